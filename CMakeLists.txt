@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.16)
+project(eocal VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(EOCAL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(EOCAL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(EOCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(gflags REQUIRED)
+find_package(glog REQUIRED)
+include(EocalFindGeographicLib)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(EOCAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+add_subdirectory(lib)
+add_subdirectory(apps)
+
+if(EOCAL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(EOCAL_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
+# Package: find_package(eocal) + eocal::eocal.
+include(CMakePackageConfigHelpers)
+set(EOCAL_CMAKE_DIR "${CMAKE_INSTALL_LIBDIR}/cmake/eocal")
+configure_package_config_file(cmake/eocalConfig.cmake.in
+  "${CMAKE_CURRENT_BINARY_DIR}/eocalConfig.cmake" INSTALL_DESTINATION "${EOCAL_CMAKE_DIR}")
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/eocalConfigVersion.cmake"
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/eocalConfig.cmake"
+  "${CMAKE_CURRENT_BINARY_DIR}/eocalConfigVersion.cmake"
+  cmake/EocalFindGeographicLib.cmake DESTINATION "${EOCAL_CMAKE_DIR}")
+install(EXPORT eocalTargets NAMESPACE eocal:: DESTINATION "${EOCAL_CMAKE_DIR}")

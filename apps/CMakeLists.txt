@@ -1,0 +1,8 @@
+add_executable(eocal_app
+  eocal_main.cc
+  cli.cc
+  calibrate_command.cc
+)
+set_target_properties(eocal_app PROPERTIES OUTPUT_NAME eocal)
+target_link_libraries(eocal_app PRIVATE eocal::eocal gflags glog::glog)
+install(TARGETS eocal_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

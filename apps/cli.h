@@ -1,0 +1,31 @@
+// Shared plumbing of the eocal subcommands: the command table, help, flag helpers.
+#ifndef EOCAL_APPS_CLI_H_
+#define EOCAL_APPS_CLI_H_
+
+#include <string>
+#include <vector>
+
+namespace eocal_cli {
+
+struct Command {
+  const char* name;
+  const char* summary;
+  const char* usage;         // one or more lines shown by `eocal NAME --help`
+  std::vector<const char*> flags;  // the gflags it reads, in display order
+  int (*run)();
+};
+
+const std::vector<Command>& Commands();
+
+// Prints the flags of `command` with their type, default and description.
+void PrintCommandHelp(const Command& command);
+
+// Splits a comma-separated list; empty items are dropped.
+std::vector<std::string> SplitList(const std::string& text);
+
+// Reports an error (and its hint) on stderr in the program's style; returns the exit code 1.
+int ReportError(const std::string& message);
+
+}  // namespace eocal_cli
+
+#endif  // EOCAL_APPS_CLI_H_

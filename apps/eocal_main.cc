@@ -1,0 +1,98 @@
+// eocal: calibration of ground electro-optical tracking systems. `eocal help` lists the
+// subcommands; `eocal SUBCOMMAND --help` shows a subcommand's flags.
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include "cli.h"
+#include "eocal/error.h"
+
+namespace {
+
+void PrintOverview() {
+  std::printf(
+      "eocal: calibrate the gimbal-to-local transform of an electro-optical tracker\n"
+      "(rotation, sensor offset, pitch offset) from surveyed reference targets.\n\n"
+      "Usage: eocal SUBCOMMAND [--flag=value ...]\n\nSubcommands:\n");
+  for (const eocal_cli::Command& c : eocal_cli::Commands())
+    std::printf("  %-10s %s\n", c.name, c.summary);
+  std::printf(
+      "  %-10s %s\n\n"
+      "Run `eocal SUBCOMMAND --help` for a subcommand's flags, units and defaults.\n"
+      "Formats and conventions: docs/formats.md and docs/model.md.\n",
+      "help", "this overview; `eocal help SUBCOMMAND` shows a subcommand's flags");
+}
+
+const eocal_cli::Command* Find(const std::string& name) {
+  for (const eocal_cli::Command& c : eocal_cli::Commands())
+    if (name == c.name) return &c;
+  return nullptr;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
+    PrintOverview();
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string sub = argv[1];
+  if (sub == "help") {
+    if (argc >= 3) {
+      const eocal_cli::Command* c = Find(argv[2]);
+      if (!c) return eocal_cli::ReportError(std::string("unknown subcommand '") + argv[2] + "'; run `eocal help`");
+      eocal_cli::PrintCommandHelp(*c);
+      return 0;
+    }
+    PrintOverview();
+    return 0;
+  }
+  if (sub == "--version" || sub == "version") {
+    std::printf("eocal 0.1.0\n");
+    return 0;
+  }
+  const eocal_cli::Command* command = Find(sub);
+  if (!command) {
+    eocal_cli::ReportError("unknown subcommand '" + sub + "'; run `eocal help` for the list");
+    return 2;
+  }
+  // Parse the flags after the subcommand; gflags sees "eocal SUB" as the program name.
+  std::string program = std::string(argv[0]) + " " + sub;
+  std::vector<char*> args;
+  args.push_back(program.data());
+  bool want_help = false;
+  for (int i = 2; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0 ||
+        std::strcmp(argv[i], "-help") == 0) {
+      want_help = true;
+      continue;
+    }
+    args.push_back(argv[i]);
+  }
+  if (want_help) {
+    eocal_cli::PrintCommandHelp(*command);
+    return 0;
+  }
+  int n = static_cast<int>(args.size());
+  char** a = args.data();
+  gflags::SetUsageMessage("run `eocal help` for the subcommands and their flags");
+  gflags::ParseCommandLineNonHelpFlags(&n, &a, true);
+  if (n > 1) {
+    return eocal_cli::ReportError(std::string("unexpected argument '") + a[1] +
+                                  "'; flags are written --name=value (see `eocal " + sub + " --help`)");
+  }
+  FLAGS_logtostderr = true;
+  if (gflags::GetCommandLineFlagInfoOrDie("minloglevel").is_default) FLAGS_minloglevel = 1;
+  google::InitGoogleLogging(argv[0]);
+  try {
+    return command->run();
+  } catch (const eocal::Error& e) {
+    return eocal_cli::ReportError(e.what());
+  } catch (const std::exception& e) {
+    return eocal_cli::ReportError(std::string("unexpected failure: ") + e.what());
+  }
+}

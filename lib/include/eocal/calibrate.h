@@ -1,0 +1,44 @@
+// One call from observations to a complete calibration record, for any method: what
+// `eocal calibrate` and `eocal compare` run, reusable by analysis tools.
+#ifndef EOCAL_CALIBRATE_H_
+#define EOCAL_CALIBRATE_H_
+
+#include <string>
+
+#include "eocal/calibration_json.h"
+#include "eocal/closed_form.h"
+#include "eocal/observations.h"
+#include "eocal/paper_flow.h"
+
+namespace eocal {
+
+enum class Method {
+  kSvd,    // the closed form (eqs. 2-5) with no pitch offset (d = 0)
+  kPaper,  // the paper's flow (steps 1-9)
+};
+
+const char* MethodName(Method method);
+bool ParseMethod(const std::string& name, Method* method);
+
+struct CalibrateOptions {
+  Method method = Method::kPaper;
+  ClosedFormOptions closed_form;
+  PaperFlowOptions paper_flow;
+  // Write per-observation residuals into the record (off for very large runs).
+  bool include_residuals = true;
+};
+
+struct CalibrateSummary {
+  double seconds = 0.0;  // wall time of the estimation
+  std::string brief;     // one-line report of the estimator
+  bool usable = true;    // false when the estimate should not be used as is
+};
+
+// Runs `options.method` on `set` and fills `record` (parameters, RMS, iterations, residuals).
+// Throws eocal::Error for invalid options or data that do not determine a calibration.
+void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
+               CalibrationRecord* record, CalibrateSummary* summary);
+
+}  // namespace eocal
+
+#endif  // EOCAL_CALIBRATE_H_

@@ -1,0 +1,77 @@
+// The 7-parameter calibration model (paper eq. 2) and its exact inverse (eq. 7).
+//
+//   target_in_local = R * (p + T),   p = rho * u(az, el + d)
+//
+// R = local_from_gimbal rotates gimbal-frame vectors into the local East-North-Up frame, T is the
+// sensor origin offset expressed in the gimbal frame (added before rotating, same length unit as
+// the ranges), d is the pitch offset in degrees ADDED to the gimbal elevation reading, u is the
+// angle-to-vector map of the chosen azimuth convention (angles.h).
+#ifndef EOCAL_CALIBRATION_H_
+#define EOCAL_CALIBRATION_H_
+
+#include <Eigen/Core>
+
+#include "eocal/angles.h"
+#include "eocal/rotation.h"
+
+namespace eocal {
+
+// A gimbal reading or command: azimuth and elevation in degrees, slant range in the survey's
+// length unit (metres for real surveys).
+struct GimbalReading {
+  double az_deg = 0.0;
+  double el_deg = 0.0;
+  double range = 0.0;
+};
+
+// The order of the 7 parameters wherever they appear as a vector or a covariance:
+// roll, pitch, yaw (deg), tx, ty, tz (length unit), pitch offset d (deg).
+enum ParameterIndex { kRoll = 0, kPitch, kYaw, kTx, kTy, kTz, kPitchOffset, kNumParameters };
+// "roll", "pitch", "yaw", "tx", "ty", "tz", "pitch_offset".
+const char* ParameterName(int index);
+
+struct Calibration {
+  // R: x_in_local = local_from_gimbal * x_in_gimbal. Orthonormal, det = +1.
+  Eigen::Matrix3d local_from_gimbal = Eigen::Matrix3d::Identity();
+  // T, in the gimbal frame, same length unit as the ranges.
+  Eigen::Vector3d translation_in_gimbal = Eigen::Vector3d::Zero();
+  // d, degrees, added to the gimbal elevation reading.
+  double pitch_offset_deg = 0.0;
+  // The convention of the gimbal's azimuth readings (and of reported angles).
+  AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
+
+  // Builds a calibration from Euler angles of R (rotation.h), T and d.
+  static Calibration FromParameters(const EulerXyzDeg& euler, const Eigen::Vector3d& translation,
+                                    double pitch_offset_deg, AzimuthConvention convention);
+
+  // X-Y-Z Euler angles of R (the reported roll, pitch, yaw).
+  EulerXyzDeg Euler() const;
+  // X-Y-Z Euler angles of R^T, computed from R^T (NOT the negated angles; see docs/errata.md).
+  EulerXyzDeg InverseEuler() const;
+  // The 7 parameters in ParameterIndex order.
+  Eigen::Matrix<double, 7, 1> ParameterVector() const;
+};
+
+// The point in the gimbal frame for a reading: p = rho u(az, el + d) (the range is rho).
+Eigen::Vector3d PointInGimbal(const Calibration& calibration, const GimbalReading& reading);
+
+// Localisation (forward model, eq. 2): the target position in the local frame for a gimbal
+// reading with its laser range.
+Eigen::Vector3d TargetInLocal(const Calibration& calibration, const GimbalReading& reading);
+
+// Direction (unit vector, local frame) of a target at infinity seen at (az_deg, el_deg):
+// R u(az, el + d); the translation has no effect on directions.
+Eigen::Vector3d DirectionInLocal(const Calibration& calibration, double az_deg, double el_deg);
+
+// Guidance (exact inverse, eq. 7): the gimbal command pointing at `target_in_local`:
+// p = R^T X - T; az = az(p), el = el(p) - d, range = |p|. The azimuth is in [0, 360).
+GimbalReading GimbalCommandForTarget(const Calibration& calibration,
+                                     const Eigen::Vector3d& target_in_local);
+
+// Guidance for a target at infinity given by its direction in the local frame (range = 0).
+GimbalReading GimbalCommandForDirection(const Calibration& calibration,
+                                        const Eigen::Vector3d& direction_in_local);
+
+}  // namespace eocal
+
+#endif  // EOCAL_CALIBRATION_H_

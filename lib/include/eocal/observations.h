@@ -1,0 +1,61 @@
+// Observations: what the gimbal read, and where the reference target is in the local frame.
+#ifndef EOCAL_OBSERVATIONS_H_
+#define EOCAL_OBSERVATIONS_H_
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "eocal/angles.h"
+#include "eocal/error.h"
+
+namespace eocal {
+
+struct Observation {
+  std::string id;  // user label; may be empty
+  // Gimbal readings, degrees, in the set's azimuth convention.
+  double gimbal_az_deg = 0.0;
+  double gimbal_el_deg = 0.0;
+  // Laser range, same length unit as the reference positions; NaN when not measured.
+  double gimbal_range = std::numeric_limits<double>::quiet_NaN();
+  // The reference target in the local frame: a position (length unit) or, when
+  // reference_is_direction, a unit direction to a target at infinity.
+  Eigen::Vector3d target_in_local = Eigen::Vector3d::Zero();
+  bool reference_is_direction = false;
+  // Relative weight, > 0 (default 1).
+  double weight = 1.0;
+  // The line of the source file it came from (for messages); 0 when built in code.
+  int source_line = 0;
+
+  bool has_gimbal_range() const { return std::isfinite(gimbal_range); }
+};
+
+struct ObservationSet {
+  std::vector<Observation> observations;
+  // The convention of every azimuth in the set (gimbal readings; references were converted).
+  AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
+  // Name of the source (file path) for messages.
+  std::string source_name;
+
+  int size() const { return static_cast<int>(observations.size()); }
+  bool AllHaveGimbalRange() const;
+  bool AnyHasGimbalRange() const;
+  bool AllReferencesAreDirections() const;
+  bool AnyReferenceIsDirection() const;
+};
+
+// Throws eocal::Error naming the observation when a value is non-finite, a weight or range is not
+// positive, an angle is out of range (azimuth outside [-360, 360], elevation outside [-90, 90]),
+// a reference position is at the origin, or a direction is not a unit vector. Also rejects an
+// empty set. Parsers call this too, so programmatically built sets get the same checks.
+void ValidateObservations(const ObservationSet& set);
+
+// A short human-readable name for observation `index` of `set`: its id and source line.
+std::string DescribeObservation(const ObservationSet& set, int index);
+
+}  // namespace eocal
+
+#endif  // EOCAL_OBSERVATIONS_H_

@@ -1,0 +1,54 @@
+// Residuals of a calibration against observations, in the local frame: reference angles minus
+// the angles of the modelled target (conventions.md, "residuals").
+#ifndef EOCAL_RESIDUALS_H_
+#define EOCAL_RESIDUALS_H_
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "eocal/calibration.h"
+#include "eocal/observations.h"
+
+namespace eocal {
+
+struct ObservationResidual {
+  std::string id;
+  double az_deg = 0.0;  // wrapped reference minus model azimuth, (-180, 180]
+  double el_deg = 0.0;  // reference minus model elevation
+  double range = 0.0;   // gimbal range minus modelled range (0 when not measured)
+  bool outlier = false;
+};
+
+struct ResidualStatistics {
+  // The paper's RMSe1, RMSe2: unweighted RMS of the plain azimuth and elevation differences.
+  double rms_az_deg = 0.0;
+  double rms_el_deg = 0.0;
+  // TPOINT's sky RMS: sqrt(mean(dA^2 cos^2 E + dE^2)), arcseconds.
+  double sky_rms_arcsec = 0.0;
+  // Mean elevation difference (the paper's mean_T, step 7), degrees.
+  double mean_el_deg = 0.0;
+};
+
+// The range used for observation `o` when placing the gimbal point p = rho u(a, e + d):
+// the laser range when measured; otherwise the range along the gimbal ray that puts the modelled
+// target at the reference's distance from the station (so that an exact model has zero residual).
+double ModelRange(const Calibration& calibration, const Observation& o);
+
+// The modelled target for an observation: R (rho u(a, e + d) + T) with rho = ModelRange(), or the
+// direction R u(a, e + d) when the reference is a direction.
+Eigen::Vector3d ModelTargetInLocal(const Calibration& calibration, const Observation& o);
+
+// Residuals of every observation (outlier = false) and their statistics.
+std::vector<ObservationResidual> ComputeResiduals(const Calibration& calibration,
+                                                  const ObservationSet& set,
+                                                  ResidualStatistics* statistics);
+
+// Statistics over residuals, skipping those flagged as outliers when `skip_outliers`.
+ResidualStatistics SummarizeResiduals(const std::vector<ObservationResidual>& residuals,
+                                      const ObservationSet& set, bool skip_outliers);
+
+}  // namespace eocal
+
+#endif  // EOCAL_RESIDUALS_H_

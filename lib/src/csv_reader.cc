@@ -1,0 +1,432 @@
+#include "eocal/csv_reader.h"
+
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <unordered_map>
+
+namespace eocal {
+namespace {
+
+enum Column {
+  kId = 0,
+  kGimbalAz,
+  kGimbalEl,
+  kGimbalRange,
+  kRefAz,
+  kRefEl,
+  kRefRange,
+  kRefLat,
+  kRefLon,
+  kRefH,
+  kWeight,
+  kNumColumns
+};
+
+constexpr std::array<const char*, kNumColumns> kColumnNames = {
+    "id",         "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "ref_az_deg", "ref_el_deg",
+    "ref_range_m", "ref_lat_deg",  "ref_lon_deg",   "ref_h_m",        "weight"};
+
+constexpr double kEarthRadiusM = 6371000.0;
+
+struct Field {
+  std::string_view text;
+  int column = 1;  // 1-based byte column of the field's first character
+  bool quoted = false;
+};
+
+std::string_view Trim(std::string_view s) {
+  size_t b = 0, e = s.size();
+  while (b < e && (s[b] == ' ' || s[b] == '\t')) ++b;
+  while (e > b && (s[e - 1] == ' ' || s[e - 1] == '\t')) --e;
+  return s.substr(b, e - b);
+}
+
+std::string Printable(std::string_view s) {
+  std::string out;
+  for (char c : s.substr(0, 40)) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (u >= 0x20 && u < 0x7f) {
+      out += c;
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\x%02x", u);
+      out += buf;
+    }
+  }
+  if (s.size() > 40) out += "...";
+  return out;
+}
+
+class Parser {
+ public:
+  Parser(std::string_view text, const std::string& source, const CsvReadOptions& options)
+      : text_(text), source_(source), options_(options) {}
+
+  [[noreturn]] void Fail(int line, int column, const std::string& what,
+                         const std::string& hint = "") const {
+    throw Error(SourceLocation{source_, line, column}, what, hint);
+  }
+
+  // Validates bytes of one line: no NUL, valid UTF-8. Returns normally or throws.
+  void CheckBytes(std::string_view line, int line_no) const {
+    for (size_t i = 0; i < line.size();) {
+      const unsigned char c = static_cast<unsigned char>(line[i]);
+      if (c < 0x80) {
+        if (c == 0)
+          Fail(line_no, static_cast<int>(i) + 1, "binary data (NUL byte): this is not a text CSV file",
+               "give the observations CSV (UTF-8 text)");
+        ++i;
+        continue;
+      }
+      int len = (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+      bool ok = len > 0 && i + len <= line.size();
+      for (int k = 1; ok && k < len; ++k)
+        ok = (static_cast<unsigned char>(line[i + k]) & 0xc0) == 0x80;
+      if (!ok)
+        Fail(line_no, static_cast<int>(i) + 1, "invalid UTF-8 byte sequence: this is not a UTF-8 text CSV file",
+             "save the file as UTF-8 text");
+      i += len;
+    }
+  }
+
+  // Splits a line into fields (RFC 4180 quotes, no embedded newlines).
+  void Split(std::string_view line, int line_no, std::vector<Field>* fields) {
+    fields->clear();
+    size_t i = 0;
+    while (true) {
+      Field f;
+      size_t start = i;
+      while (start < line.size() && (line[start] == ' ' || line[start] == '\t')) ++start;
+      f.column = static_cast<int>(start) + 1;
+      if (start < line.size() && line[start] == '"') {
+        unquoted_.emplace_back();
+        std::string& value = unquoted_.back();
+        size_t j = start + 1;
+        bool closed = false;
+        while (j < line.size()) {
+          if (line[j] == '"') {
+            if (j + 1 < line.size() && line[j + 1] == '"') {
+              value += '"';
+              j += 2;
+              continue;
+            }
+            closed = true;
+            ++j;
+            break;
+          }
+          value += line[j++];
+        }
+        if (!closed) Fail(line_no, f.column, "unterminated quoted field", "close the quote with \"");
+        while (j < line.size() && (line[j] == ' ' || line[j] == '\t')) ++j;
+        if (j < line.size() && line[j] != ',')
+          Fail(line_no, static_cast<int>(j) + 1, "unexpected text after a quoted field",
+               "separate fields with commas");
+        f.text = value;
+        f.quoted = true;
+        fields->push_back(f);
+        if (j >= line.size()) break;
+        i = j + 1;
+      } else {
+        size_t comma = line.find(',', i);
+        if (comma == std::string_view::npos) comma = line.size();
+        f.text = Trim(line.substr(i, comma - i));
+        fields->push_back(f);
+        if (comma >= line.size()) break;
+        i = comma + 1;
+      }
+    }
+  }
+
+  double Number(const Field& f, int line_no, Column col) const {
+    std::string_view s = f.text;
+    if (!s.empty() && s[0] == '+') s.remove_prefix(1);
+    double v = 0.0;
+    const auto res = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (s.empty() || res.ec == std::errc::invalid_argument || res.ptr != s.data() + s.size()) {
+      Fail(line_no, f.column,
+           std::string("column '") + kColumnNames[col] + "': '" + Printable(f.text) +
+               "' is not a number",
+           "use a plain decimal number with '.' as the decimal point, e.g. 12.5");
+    }
+    if (res.ec == std::errc::result_out_of_range || !std::isfinite(v)) {
+      Fail(line_no, f.column,
+           std::string("column '") + kColumnNames[col] + "': '" + Printable(f.text) +
+               "' is not a finite number",
+           "NaN and infinity are not valid readings; leave an optional cell empty instead");
+    }
+    return v;
+  }
+
+  void CheckRange(double v, double lo, double hi, const Field& f, int line_no, Column col,
+                  const char* hint) const {
+    if (v < lo || v > hi) {
+      char buf[160];
+      std::snprintf(buf, sizeof(buf), "column '%s': %.10g is outside [%g, %g]", kColumnNames[col],
+                    v, lo, hi);
+      Fail(line_no, f.column, buf, hint);
+    }
+  }
+
+  void CheckPositive(double v, const Field& f, int line_no, Column col, const char* hint) const {
+    if (!(v > 0.0)) {
+      char buf[160];
+      std::snprintf(buf, sizeof(buf), "column '%s': %.10g must be > 0", kColumnNames[col], v);
+      Fail(line_no, f.column, buf, hint);
+    }
+  }
+
+  ObservationSet Run(CsvReadSummary* summary) {
+    ObservationSet set;
+    set.convention = options_.convention;
+    set.source_name = source_;
+    if (text_.size() >= 3 && std::memcmp(text_.data(), "\xEF\xBB\xBF", 3) == 0) text_.remove_prefix(3);
+
+    std::vector<Field> fields;
+    std::array<int, kNumColumns> index;
+    index.fill(-1);
+    int num_header_fields = 0;
+    bool have_header = false;
+    bool geodetic = false;
+    std::optional<LocalGeodeticFrame> frame;
+    std::unordered_map<std::string, int> id_lines;
+    int header_line = 0;
+
+    size_t pos = 0;
+    int line_no = 0;
+    while (pos < text_.size()) {
+      size_t nl = text_.find('\n', pos);
+      if (nl == std::string_view::npos) nl = text_.size();
+      std::string_view line = text_.substr(pos, nl - pos);
+      pos = nl + 1;
+      ++line_no;
+      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+      if (line.size() > options_.max_line_bytes) {
+        Fail(line_no, static_cast<int>(options_.max_line_bytes) + 1,
+             "line is longer than " + std::to_string(options_.max_line_bytes) +
+                 " bytes: this is not an observation line",
+             "check that the file is the observations CSV");
+      }
+      CheckBytes(line, line_no);
+      const std::string_view trimmed = Trim(line);
+      if (trimmed.empty() || trimmed[0] == '#') continue;
+      unquoted_.clear();
+      Split(line, line_no, &fields);
+
+      if (!have_header) {
+        have_header = true;
+        header_line = line_no;
+        num_header_fields = static_cast<int>(fields.size());
+        std::unordered_map<std::string, int> seen;
+        for (int k = 0; k < num_header_fields; ++k) {
+          const std::string name(fields[k].text);
+          if (name.empty())
+            Fail(line_no, fields[k].column, "empty column name in the header",
+                 "every column needs a name, e.g. gimbal_az_deg");
+          auto it = seen.find(name);
+          if (it != seen.end())
+            Fail(line_no, fields[k].column,
+                 "duplicated column '" + name + "' (also column " + std::to_string(it->second + 1) + ")",
+                 "each column may appear once");
+          seen[name] = k;
+          bool known = false;
+          for (int c = 0; c < kNumColumns; ++c) {
+            if (name == kColumnNames[c]) {
+              index[c] = k;
+              known = true;
+            }
+          }
+          if (!known && summary) {
+            summary->warnings.push_back(source_ + ":" + std::to_string(line_no) + ":" +
+                                        std::to_string(fields[k].column) + ": unknown column '" +
+                                        Printable(name) + "' ignored");
+          }
+        }
+        for (Column c : {kGimbalAz, kGimbalEl}) {
+          if (index[c] < 0)
+            Fail(line_no, 1, std::string("missing required column '") + kColumnNames[c] + "'",
+                 "the header needs gimbal_az_deg, gimbal_el_deg and ref_az_deg,ref_el_deg[,ref_range_m] "
+                 "or ref_lat_deg,ref_lon_deg,ref_h_m");
+        }
+        const bool any_local = index[kRefAz] >= 0 || index[kRefEl] >= 0 || index[kRefRange] >= 0;
+        const bool any_geo = index[kRefLat] >= 0 || index[kRefLon] >= 0 || index[kRefH] >= 0;
+        if (any_local && any_geo)
+          Fail(line_no, 1, "both local (ref_az_deg...) and geodetic (ref_lat_deg...) reference columns",
+               "give one reference form only");
+        if (!any_local && !any_geo)
+          Fail(line_no, 1, "no reference columns",
+               "add ref_az_deg,ref_el_deg[,ref_range_m] (local) or ref_lat_deg,ref_lon_deg,ref_h_m (WGS84)");
+        if (any_local) {
+          for (Column c : {kRefAz, kRefEl})
+            if (index[c] < 0)
+              Fail(line_no, 1, std::string("missing required column '") + kColumnNames[c] + "'",
+                   "the local reference form is ref_az_deg,ref_el_deg[,ref_range_m]");
+        } else {
+          for (Column c : {kRefLat, kRefLon, kRefH})
+            if (index[c] < 0)
+              Fail(line_no, 1, std::string("missing required column '") + kColumnNames[c] + "'",
+                   "the geodetic reference form is ref_lat_deg,ref_lon_deg,ref_h_m");
+          geodetic = true;
+          if (!options_.station)
+            Fail(line_no, fields[index[kRefLat]].column,
+                 "geodetic reference columns (ref_lat_deg, ref_lon_deg, ref_h_m) need the station",
+                 "give the station's WGS84 position: --station=LAT,LON,H (degrees, degrees, "
+                 "ellipsoidal metres)");
+          frame.emplace(*options_.station);
+        }
+        continue;
+      }
+
+      if (static_cast<int>(fields.size()) != num_header_fields) {
+        const int col = static_cast<int>(fields.size()) > num_header_fields
+                            ? fields[num_header_fields].column
+                            : static_cast<int>(line.size()) + 1;
+        Fail(line_no, col,
+             "expected " + std::to_string(num_header_fields) + " fields (as in the header on line " +
+                 std::to_string(header_line) + "), found " + std::to_string(fields.size()),
+             "every line needs one value per header column; leave optional cells empty");
+      }
+      auto field = [&](Column c) -> const Field* {
+        if (index[c] < 0) return nullptr;
+        const Field& f = fields[index[c]];
+        return f.text.empty() ? nullptr : &f;
+      };
+      auto required = [&](Column c) -> const Field& {
+        const Field* f = field(c);
+        if (!f)
+          Fail(line_no, fields[index[c]].column,
+               std::string("column '") + kColumnNames[c] + "' is empty", "this value is required");
+        return *f;
+      };
+
+      Observation o;
+      o.source_line = line_no;
+      if (const Field* f = field(kId)) {
+        o.id.assign(f->text);
+        auto [it, inserted] = id_lines.emplace(o.id, line_no);
+        if (!inserted)
+          Fail(line_no, f->column,
+               "duplicated id '" + Printable(o.id) + "' (first on line " + std::to_string(it->second) + ")",
+               "ids must be unique; rename or remove the repeated observation");
+      }
+      {
+        const Field& f = required(kGimbalAz);
+        o.gimbal_az_deg = Number(f, line_no, kGimbalAz);
+        CheckRange(o.gimbal_az_deg, -360.0, 360.0, f, line_no, kGimbalAz, "azimuths are degrees");
+      }
+      {
+        const Field& f = required(kGimbalEl);
+        o.gimbal_el_deg = Number(f, line_no, kGimbalEl);
+        CheckRange(o.gimbal_el_deg, -90.0, 90.0, f, line_no, kGimbalEl,
+                   "elevations are degrees above the horizontal");
+      }
+      if (const Field* f = field(kGimbalRange)) {
+        o.gimbal_range = Number(*f, line_no, kGimbalRange);
+        CheckPositive(o.gimbal_range, *f, line_no, kGimbalRange, "leave the cell empty when the laser range is not measured");
+      }
+      if (const Field* f = field(kWeight)) {
+        o.weight = Number(*f, line_no, kWeight);
+        CheckPositive(o.weight, *f, line_no, kWeight, "weights must be > 0; delete the line to drop an observation");
+      }
+      if (!geodetic) {
+        const Field& fa = required(kRefAz);
+        const Field& fe = required(kRefEl);
+        const double az = Number(fa, line_no, kRefAz);
+        CheckRange(az, -360.0, 360.0, fa, line_no, kRefAz, "azimuths are degrees");
+        const double el = Number(fe, line_no, kRefEl);
+        CheckRange(el, -90.0, 90.0, fe, line_no, kRefEl, "elevations are degrees above the horizontal");
+        const Eigen::Vector3d u = UnitVectorFromAzEl(az, el, options_.convention);
+        if (const Field* fr = field(kRefRange)) {
+          const double r = Number(*fr, line_no, kRefRange);
+          CheckPositive(r, *fr, line_no, kRefRange, "leave the cell empty for a direction (target at infinity)");
+          o.target_in_local = r * u;
+        } else {
+          o.target_in_local = u;
+          o.reference_is_direction = true;
+        }
+      } else {
+        const Field& fla = required(kRefLat);
+        const Field& flo = required(kRefLon);
+        const Field& fh = required(kRefH);
+        GeodeticPosition g;
+        g.lat_deg = Number(fla, line_no, kRefLat);
+        CheckRange(g.lat_deg, -90.0, 90.0, fla, line_no, kRefLat, "latitude in degrees");
+        g.lon_deg = Number(flo, line_no, kRefLon);
+        CheckRange(g.lon_deg, -180.0, 360.0, flo, line_no, kRefLon, "longitude in degrees");
+        g.h_m = Number(fh, line_no, kRefH);
+        CheckRange(g.h_m, -1e5, 1e5, fh, line_no, kRefH, "ellipsoidal height in metres");
+        o.target_in_local = frame->LocalFromGeodetic(g);
+        if (!(o.target_in_local.norm() > 1e-3))
+          Fail(line_no, fla.column, "reference target is at the station itself",
+               "a reference target must be away from the station; check --station");
+        if (options_.refraction_k != 0.0) {
+          // Refraction lifts the apparent target by k D / (2 R) rad at horizontal distance D.
+          const double d = std::hypot(o.target_in_local.x(), o.target_in_local.y());
+          const double range = o.target_in_local.norm();
+          const double lift = options_.refraction_k * d / (2.0 * kEarthRadiusM);
+          const double el = std::atan2(o.target_in_local.z(), d) + lift;
+          o.target_in_local = Eigen::Vector3d(o.target_in_local.x() / d * range * std::cos(el),
+                                              o.target_in_local.y() / d * range * std::cos(el),
+                                              range * std::sin(el));
+        }
+      }
+      set.observations.push_back(std::move(o));
+    }
+    if (!have_header)
+      Fail(line_no > 0 ? line_no : 1, 1, "empty file: no header line and no observations",
+           "the file needs a header line (e.g. id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg) "
+           "and one line per observation");
+    if (set.observations.empty())
+      Fail(header_line, 1, "no observations after the header", "add one line per observation");
+    if (summary) {
+      summary->num_lines = line_no;
+      summary->num_observations = set.size();
+      summary->geodetic = geodetic;
+    }
+    return set;
+  }
+
+ private:
+  std::string_view text_;
+  std::string source_;
+  const CsvReadOptions& options_;
+  std::deque<std::string> unquoted_;  // storage for quoted fields of the current line
+};
+
+}  // namespace
+
+std::string ReadFileToString(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) {
+    throw Error(SourceLocation{path, 0, 0}, std::string("cannot open: ") + std::strerror(errno),
+                "check the path");
+  }
+  std::string data;
+  char buf[1 << 16];
+  size_t n;
+  while ((n = std::fread(buf, 1, sizeof(buf), f)) > 0) data.append(buf, n);
+  const bool failed = std::ferror(f) != 0;
+  std::fclose(f);
+  if (failed) throw Error(SourceLocation{path, 0, 0}, "read error", "is it a directory?");
+  return data;
+}
+
+ObservationSet ParseObservationsCsv(std::string_view text, const std::string& source_name,
+                                    const CsvReadOptions& options, CsvReadSummary* summary) {
+  if (summary) *summary = CsvReadSummary();
+  Parser parser(text, source_name, options);
+  ObservationSet set = parser.Run(summary);
+  ValidateObservations(set);
+  return set;
+}
+
+ObservationSet ReadObservationsCsv(const std::string& path, const CsvReadOptions& options,
+                                   CsvReadSummary* summary) {
+  const std::string text = ReadFileToString(path);
+  return ParseObservationsCsv(text, path, options, summary);
+}
+
+}  // namespace eocal

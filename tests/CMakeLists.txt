@@ -1,0 +1,35 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(eocal_test_support STATIC test_support.cc)
+target_link_libraries(eocal_test_support PUBLIC eocal::eocal GTest::gtest)
+target_compile_definitions(eocal_test_support PUBLIC
+  EOCAL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  EOCAL_BINARY="$<TARGET_FILE:eocal_app>"
+  EOCAL_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+
+set(EOCAL_TEST_SOURCES
+  angles_test.cc
+  rotation_test.cc
+  calibration_test.cc
+  closed_form_test.cc
+  paper_flow_test.cc
+  csv_reader_test.cc
+  calibration_json_test.cc
+  geodetic_test.cc
+  cli_test.cc
+)
+add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
+target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main)
+add_dependencies(eocal_tests eocal_app)
+gtest_discover_tests(eocal_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# An outside project links the installed package with find_package(eocal).
+add_test(NAME install_and_consume
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
+    -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+    -DDATA_DIR=${CMAKE_CURRENT_SOURCE_DIR}/data
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)

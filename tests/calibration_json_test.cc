@@ -1,0 +1,107 @@
+#include "eocal/calibration_json.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "eocal/csv_reader.h"
+#include "test_support.h"
+
+namespace eocal {
+namespace {
+
+using ::testing::HasSubstr;
+
+CalibrationRecord SampleRecord() {
+  CalibrationRecord r;
+  r.method = "paper";
+  r.calibration = Calibration::FromParameters({0.1, -0.2, 33.0}, Eigen::Vector3d(0.5, -0.25, 1.5),
+                                              -0.03, AzimuthConvention::kXCounterClockwise);
+  r.num_observations = 2;
+  r.rms_az_deg = 1e-3;
+  r.rms_el_deg = 2e-3;
+  r.iterations.push_back(PaperFlowPass{1, 2, 3, 4});
+  r.has_sigma = true;
+  r.sigma[kRoll].value = 0.01;
+  r.sigma[kTz].reason = "not determined";
+  r.residuals.push_back(ObservationResidual{"A", 0.1, -0.2, 0.0, false});
+  r.residuals.push_back(ObservationResidual{"B", 0.3, 0.4, 0.0, true});
+  return r;
+}
+
+TEST(CalibrationJson, HasTheConventionKeys) {
+  const nlohmann::ordered_json j = CalibrationRecordToJson(SampleRecord());
+  for (const char* key : {"format", "method", "azimuth_convention", "rotation_matrix", "euler_xyz_deg",
+                          "inverse_euler_xyz_deg", "translation", "pitch_offset_deg",
+                          "num_observations", "rms_az_deg", "rms_el_deg", "iterations", "sigma",
+                          "residuals"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j["format"], "eocal-calibration-1");
+  EXPECT_EQ(j["azimuth_convention"], "x_ccw");
+  EXPECT_TRUE(j["sigma"]["tz"].is_null());
+  EXPECT_EQ(j["sigma_null_reasons"]["tz"], "not determined");
+  EXPECT_DOUBLE_EQ(j["sigma"]["roll_deg"].get<double>(), 0.01);
+  EXPECT_EQ(j["residuals"][1]["outlier"], true);
+  EXPECT_EQ(j["iterations"][0]["offset_deg"], 4.0);
+  EXPECT_NEAR(j["euler_xyz_deg"]["yaw"].get<double>(), 33.0, 1e-12);
+}
+
+TEST(CalibrationJson, WriteReadRoundTrip) {
+  const std::string path = eocal_test::TempDir() + "/cal.json";
+  const CalibrationRecord r = SampleRecord();
+  WriteCalibrationJson(path, r);
+  const CalibrationRecord back = ReadCalibrationJson(path);
+  EXPECT_LT((back.calibration.local_from_gimbal - r.calibration.local_from_gimbal).norm(), 1e-15);
+  EXPECT_EQ(back.calibration.translation_in_gimbal, r.calibration.translation_in_gimbal);
+  EXPECT_EQ(back.calibration.pitch_offset_deg, r.calibration.pitch_offset_deg);
+  EXPECT_EQ(back.calibration.convention, AzimuthConvention::kXCounterClockwise);
+  EXPECT_EQ(back.method, "paper");
+  EXPECT_TRUE(back.has_sigma);
+  ASSERT_TRUE(back.sigma[kRoll].value.has_value());
+  EXPECT_FALSE(back.sigma[kTz].value.has_value());
+}
+
+TEST(CalibrationJson, SyntaxErrorsGiveLineAndColumn) {
+  try {
+    ParseCalibrationJson("{\n  \"format\": \"eocal-calibration-1\",\n  \"method\" \"svd\"\n}\n", "cal.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where().line, 3);
+    EXPECT_GT(e.where().column, 1);
+    EXPECT_THAT(std::string(e.what()), HasSubstr("cal.json:3:"));
+  }
+}
+
+TEST(CalibrationJson, SemanticErrorsNameTheKey) {
+  nlohmann::ordered_json j = CalibrationRecordToJson(SampleRecord());
+  j.erase("translation");
+  EXPECT_THROW(
+      {
+        try {
+          CalibrationRecordFromJson(j, "cal.json");
+        } catch (const Error& e) {
+          EXPECT_THAT(std::string(e.what()), HasSubstr("missing key 'translation'"));
+          throw;
+        }
+      },
+      Error);
+  j = CalibrationRecordToJson(SampleRecord());
+  j["rotation_matrix"][0][0] = 2.0;
+  EXPECT_THROW(CalibrationRecordFromJson(j, "cal.json"), Error);
+  j = CalibrationRecordToJson(SampleRecord());
+  j["azimuth_convention"] = "south";
+  EXPECT_THROW(CalibrationRecordFromJson(j, "cal.json"), Error);
+  j = CalibrationRecordToJson(SampleRecord());
+  j["format"] = "other";
+  EXPECT_THROW(CalibrationRecordFromJson(j, "cal.json"), Error);
+  EXPECT_THROW(ParseCalibrationJson("[1,2]", "cal.json"), Error);
+}
+
+TEST(CalibrationJson, FailedWriteLeavesNoFile) {
+  const std::string dir = eocal_test::TempDir() + "/missing_subdir";
+  EXPECT_THROW(WriteCalibrationJson(dir + "/cal.json", SampleRecord()), Error);
+  EXPECT_FALSE(eocal_test::FileExists(dir + "/cal.json"));
+}
+
+}  // namespace
+}  // namespace eocal

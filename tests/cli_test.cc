@@ -1,0 +1,126 @@
+// The eocal program from outside: flags, outputs, exit codes and messages.
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace {
+
+using ::eocal_test::DataPath;
+using ::eocal_test::FileExists;
+using ::eocal_test::RunEocal;
+using ::testing::HasSubstr;
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+TEST(Cli, HelpListsSubcommandsAndFlags) {
+  const auto overview = RunEocal("help");
+  EXPECT_EQ(overview.exit_code, 0);
+  EXPECT_THAT(overview.output, HasSubstr("calibrate"));
+  const auto help = RunEocal("calibrate --help");
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* flag : {"--observations", "--output", "--method", "--azimuth", "--station",
+                           "--paper_tolerance_deg", "--paper_max_iterations"}) {
+    EXPECT_THAT(help.output, HasSubstr(flag));
+  }
+  EXPECT_EQ(RunEocal("help calibrate").output, help.output);
+  EXPECT_NE(RunEocal("frobnicate").exit_code, 0);
+}
+
+TEST(Cli, PaperMethodOnThePaperExample) {
+  const std::string out = eocal_test::TempDir() + "/cal.json";
+  const auto r = RunEocal("calibrate --observations=" + DataPath("paper_example.csv") +
+                          " --azimuth=x_ccw --method=paper --paper_tolerance_deg=1e-10 --output=" + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = ReadJson(out);
+  EXPECT_EQ(j["method"], "paper");
+  EXPECT_EQ(j["azimuth_convention"], "x_ccw");
+  EXPECT_NEAR(j["euler_xyz_deg"]["roll"].get<double>(), -0.3455606, 1e-7);
+  EXPECT_NEAR(j["euler_xyz_deg"]["pitch"].get<double>(), -0.5390615, 1e-7);
+  EXPECT_NEAR(j["euler_xyz_deg"]["yaw"].get<double>(), -5.9966290, 1e-7);
+  EXPECT_NEAR(j["inverse_euler_xyz_deg"]["roll"].get<double>(), 0.4, 1e-7);
+  EXPECT_NEAR(j["translation"][0].get<double>(), -0.1, 1e-7);
+  EXPECT_NEAR(j["translation"][1].get<double>(), -0.2, 1e-7);
+  EXPECT_NEAR(j["translation"][2].get<double>(), -0.3, 1e-7);
+  EXPECT_NEAR(j["pitch_offset_deg"].get<double>(), -0.3, 1e-7);
+  EXPECT_EQ(j["num_observations"], 3);
+  EXPECT_EQ(j["converged"], true);
+  EXPECT_GT(j["iterations"].size(), 10u);
+  ASSERT_EQ(j["residuals"].size(), 3u);
+  EXPECT_EQ(j["residuals"][0]["id"], "P1");
+  EXPECT_LT(std::abs(j["residuals"][0]["az_deg"].get<double>()), 1e-8);
+}
+
+TEST(Cli, SvdMethodWritesTheClosedForm) {
+  const std::string out = eocal_test::TempDir() + "/cal.json";
+  const auto r = RunEocal("calibrate --observations=" + DataPath("paper_example.csv") +
+                          " --azimuth=x_ccw --method=svd --output=" + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = ReadJson(out);
+  EXPECT_EQ(j["method"], "svd");
+  EXPECT_EQ(j["pitch_offset_deg"], 0.0);
+  // Without the offset the fit leaves residuals of a few hundredths of a degree.
+  EXPECT_GT(j["rms_el_deg"].get<double>(), 0.01);
+}
+
+TEST(Cli, Table1ReportsNonConvergencePlainly) {
+  const std::string out = eocal_test::TempDir() + "/cal.json";
+  const auto r = RunEocal("calibrate --observations=" + DataPath("paper_table1.csv") +
+                          " --azimuth=x_ccw --method=paper --paper_max_iterations=300 --output=" + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("NOT converged"));
+  EXPECT_EQ(ReadJson(out)["converged"], false);
+}
+
+TEST(Cli, BadInputFailsWithLocationAndWritesNothing) {
+  const std::string dir = eocal_test::TempDir();
+  const std::string csv = dir + "/bad.csv";
+  eocal_test::WriteText(csv, "id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg\nA,1,2,3,4\nB,1,x,3,4\n");
+  const std::string out = dir + "/cal.json";
+  const auto r = RunEocal("calibrate --observations=" + csv + " --output=" + out);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr(csv + ":3:5:"));
+  EXPECT_THAT(r.output, HasSubstr("'x' is not a number"));
+  EXPECT_FALSE(FileExists(out));
+}
+
+TEST(Cli, DegenerateSurveyFailsClearly) {
+  const std::string dir = eocal_test::TempDir();
+  const std::string csv = dir + "/two.csv";
+  eocal_test::WriteText(csv, "gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,ref_range_m\n1,2,3,4,5\n10,20,30,40,50\n");
+  const std::string out = dir + "/cal.json";
+  const auto r = RunEocal("calibrate --method=svd --observations=" + csv + " --output=" + out);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("at least 3"));
+  EXPECT_FALSE(FileExists(out));
+}
+
+TEST(Cli, GeodeticColumnsNeedStation) {
+  const std::string dir = eocal_test::TempDir();
+  const std::string csv = dir + "/geo.csv";
+  eocal_test::WriteText(csv, "gimbal_az_deg,gimbal_el_deg,ref_lat_deg,ref_lon_deg,ref_h_m\n1,2,34.1,108,400\n");
+  const auto r = RunEocal("calibrate --observations=" + csv);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("--station"));
+  EXPECT_THAT(r.output, HasSubstr(csv + ":1:"));
+  const auto bad_station = RunEocal("calibrate --observations=" + csv + " --station=100,0,0");
+  EXPECT_NE(bad_station.exit_code, 0);
+  EXPECT_THAT(bad_station.output, HasSubstr("latitude"));
+}
+
+TEST(Cli, InvalidFlagValuesAreRejected) {
+  const std::string csv = DataPath("paper_example.csv");
+  EXPECT_NE(RunEocal("calibrate --observations=" + csv + " --method=magic").exit_code, 0);
+  EXPECT_NE(RunEocal("calibrate --observations=" + csv + " --azimuth=south").exit_code, 0);
+  EXPECT_NE(RunEocal("calibrate --observations=" + csv + " --no_such_flag=1").exit_code, 0);
+  EXPECT_NE(RunEocal("calibrate").exit_code, 0);
+  EXPECT_NE(RunEocal("calibrate --observations=" + csv + " stray").exit_code, 0);
+}
+
+}  // namespace

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.16)
+project(eocal_consumer LANGUAGES CXX)
+find_package(eocal 0.1 REQUIRED)
+add_executable(consumer consumer.cc)
+target_link_libraries(consumer PRIVATE eocal::eocal)

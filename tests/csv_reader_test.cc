@@ -1,0 +1,148 @@
+#include "eocal/csv_reader.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+
+namespace eocal {
+namespace {
+
+using ::testing::HasSubstr;
+
+const char kHeader[] = "id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,ref_range_m\n";
+
+ObservationSet Parse(const std::string& text, const CsvReadOptions& options = CsvReadOptions()) {
+  return ParseObservationsCsv(text, "obs.csv", options);
+}
+
+// Expects a parse failure at `line`:`column` whose message contains `fragment`.
+void ExpectError(const std::string& text, int line, int column, const std::string& fragment,
+                 const CsvReadOptions& options = CsvReadOptions()) {
+  try {
+    Parse(text, options);
+    FAIL() << "no error for:\n" << text;
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where().file, "obs.csv");
+    EXPECT_EQ(e.where().line, line) << e.what();
+    EXPECT_EQ(e.where().column, column) << e.what();
+    EXPECT_THAT(std::string(e.what()), HasSubstr(fragment));
+    EXPECT_THAT(std::string(e.what()),
+                HasSubstr("obs.csv:" + std::to_string(line) + ":" + std::to_string(column)));
+  }
+}
+
+TEST(CsvReader, ReadsThePaperExample) {
+  CsvReadOptions options;
+  options.convention = AzimuthConvention::kXCounterClockwise;
+  CsvReadSummary summary;
+  const ObservationSet set =
+      ReadObservationsCsv(eocal_test::DataPath("paper_example.csv"), options, &summary);
+  ASSERT_EQ(set.size(), 3);
+  EXPECT_EQ(set.observations[0].id, "P1");
+  EXPECT_DOUBLE_EQ(set.observations[0].gimbal_az_deg, 128.777538413813);
+  EXPECT_DOUBLE_EQ(set.observations[2].gimbal_range, 1.352349668902);
+  EXPECT_NEAR(set.observations[1].target_in_local.norm(), 1.0, 1e-15);
+  EXPECT_FALSE(set.observations[1].reference_is_direction);
+  EXPECT_TRUE(set.AllHaveGimbalRange());
+  EXPECT_EQ(set.observations[0].source_line, 8);  // 6 comment lines, the header on line 7
+}
+
+TEST(CsvReader, ColumnsInAnyOrderWithCommentsBlankLinesCrlfAndBom) {
+  const std::string text =
+      "\xEF\xBB\xBF# comment\r\n\r\nref_el_deg, ref_az_deg ,gimbal_el_deg,gimbal_az_deg,weight\r\n"
+      "10,20,11,21,2\r\n  # another\n5,100,6,101,\n30,200,31,201,0.5\n";
+  const ObservationSet set = Parse(text);
+  ASSERT_EQ(set.size(), 3);
+  EXPECT_DOUBLE_EQ(set.observations[0].gimbal_az_deg, 21.0);
+  EXPECT_DOUBLE_EQ(set.observations[0].gimbal_el_deg, 11.0);
+  EXPECT_DOUBLE_EQ(set.observations[0].weight, 2.0);
+  EXPECT_DOUBLE_EQ(set.observations[1].weight, 1.0);  // empty cell: default
+  EXPECT_TRUE(set.observations[0].reference_is_direction);
+  EXPECT_FALSE(set.observations[0].has_gimbal_range());
+  const Eigen::Vector3d u = UnitVectorFromAzEl(20, 10, AzimuthConvention::kNorthClockwise);
+  EXPECT_LT((set.observations[0].target_in_local - u).norm(), 1e-15);
+}
+
+TEST(CsvReader, QuotedIdsAndUnknownColumnsWarn) {
+  CsvReadSummary summary;
+  const ObservationSet set = ParseObservationsCsv(
+      "id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,note\n\"A, 1\",1,2,3,4,x\n"
+      "\"B \"\"x\"\"\",5,6,7,8,y\n",
+      "obs.csv", CsvReadOptions(), &summary);
+  ASSERT_EQ(set.size(), 2);
+  EXPECT_EQ(set.observations[0].id, "A, 1");
+  EXPECT_EQ(set.observations[1].id, "B \"x\"");
+  ASSERT_EQ(summary.warnings.size(), 1u);
+  EXPECT_THAT(summary.warnings[0], HasSubstr("unknown column 'note'"));
+}
+
+TEST(CsvReader, ErrorsNameLineAndColumn) {
+  const std::string h = kHeader;
+  ExpectError(h + "P1,10,abc,12,13,100\n", 2, 7, "'abc' is not a number");
+  ExpectError(h + "P1,10,5,12,13,100\nP2,10,5,12,13\n", 3, 14, "expected 6 fields");
+  ExpectError(h + "P1,10,5,12,13,100,7\n", 2, 19, "expected 6 fields");
+  ExpectError(h + "P1,10,nan,12,13,100\n", 2, 7, "not a finite number");
+  ExpectError(h + "P1,10,5,inf,13,100\n", 2, 9, "not a finite number");
+  ExpectError(h + "P1,10,95,12,13,100\n", 2, 7, "outside [-90, 90]");
+  ExpectError(h + "P1,400,5,12,13,100\n", 2, 4, "outside [-360, 360]");
+  ExpectError(h + "P1,10,5,12,13,-4\n", 2, 15, "must be > 0");
+  ExpectError(h + "P1,10,5,12,13,100\nP1,11,6,12,13,100\n", 3, 1, "duplicated id 'P1' (first on line 2)");
+  ExpectError(h + "P1,10,,12,13,100\n", 2, 7, "'gimbal_el_deg' is empty");
+  ExpectError(h + "P1,10 5,5,12,13,100\n", 2, 4, "is not a number");
+}
+
+TEST(CsvReader, HeaderErrors) {
+  ExpectError("id,gimbal_az_deg,ref_az_deg,ref_el_deg\n1,2,3,4\n", 1, 1, "missing required column 'gimbal_el_deg'");
+  ExpectError("gimbal_az_deg,gimbal_el_deg,gimbal_az_deg,ref_az_deg,ref_el_deg\n", 1, 29,
+              "duplicated column 'gimbal_az_deg'");
+  ExpectError("gimbal_az_deg,gimbal_el_deg\n1,2\n", 1, 1, "no reference columns");
+  ExpectError("gimbal_az_deg,gimbal_el_deg,ref_az_deg\n1,2,3\n", 1, 1, "missing required column 'ref_el_deg'");
+  ExpectError("gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,ref_lat_deg\n", 1, 1, "both local");
+  ExpectError("gimbal_az_deg,gimbal_el_deg,ref_lat_deg,ref_lon_deg,ref_h_m\n1,2,3,4,5\n", 1, 29,
+              "need the station");
+  ExpectError("gimbal_az_deg,gimbal_el_deg,ref_lat_deg,ref_lon_deg,ref_h_m\n1,2,3,4,5\n", 1, 29,
+              "--station=LAT,LON,H");
+}
+
+TEST(CsvReader, EmptyAndBinaryAndOverlongInput) {
+  ExpectError("", 1, 1, "empty file");
+  ExpectError("# only a comment\n\n", 2, 1, "empty file");
+  ExpectError(kHeader, 1, 1, "no observations");
+  ExpectError(std::string("id,gimbal_az_deg\x00,x\n", 20), 1, 17, "binary data");
+  ExpectError("id,gimbal_az_deg,\xff\xfe\n", 1, 18, "invalid UTF-8");
+  CsvReadOptions small;
+  small.max_line_bytes = 100;
+  ExpectError(std::string(kHeader) + std::string(200, '1') + "\n", 2, 101, "longer than 100 bytes",
+              small);
+  ExpectError("id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg\n\"P1,1,2,3,4\n", 2, 1,
+              "unterminated quoted field");
+}
+
+TEST(CsvReader, MissingFileIsAClearError) {
+  try {
+    ReadObservationsCsv("/nonexistent/obs.csv", CsvReadOptions());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("/nonexistent/obs.csv: cannot open"));
+  }
+}
+
+TEST(CsvReader, GeodeticReferencesWithStation) {
+  CsvReadOptions options;
+  options.station = GeodeticPosition{34.0, 108.0, 400.0};
+  const ObservationSet set = Parse(
+      "id,gimbal_az_deg,gimbal_el_deg,ref_lat_deg,ref_lon_deg,ref_h_m\n"
+      "N,0,0,34.01,108.0,400\nE,90,0,34.0,108.01,400\nU,0,80,34.0,108.0,1400\n",
+      options);
+  ASSERT_EQ(set.size(), 3);
+  // About 1109 m north, 923 m east, 1000 m up.
+  EXPECT_NEAR(set.observations[0].target_in_local.y(), 1109.0, 2.0);
+  EXPECT_NEAR(set.observations[0].target_in_local.x(), 0.0, 1e-6);
+  EXPECT_NEAR(set.observations[1].target_in_local.x(), 923.0, 2.0);
+  EXPECT_NEAR(set.observations[2].target_in_local.z(), 1000.0, 1e-6);
+  EXPECT_FALSE(set.observations[0].reference_is_direction);
+}
+
+}  // namespace
+}  // namespace eocal

@@ -6,8 +6,10 @@ add_library(eocal
   src/observations.cc
   src/closed_form.cc
   src/paper_flow.cc
+  src/refine.cc
   src/residuals.cc
   src/geodetic.cc
+  src/simulate.cc
   src/csv_reader.cc
   src/atomic_file.cc
   src/calibration_json.cc

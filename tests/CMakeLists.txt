@@ -18,13 +18,16 @@ set(EOCAL_TEST_SOURCES
   calibration_json_test.cc
   geodetic_test.cc
   cli_test.cc
+  refine_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
 target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main)
 add_dependencies(eocal_tests eocal_app)
 gtest_discover_tests(eocal_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
-# An outside project links the installed package with find_package(eocal).
+# An outside project links the installed package with find_package(eocal). (Not in the
+# sanitizer build: the consumer would need the sanitizer runtime too.)
+if(NOT EOCAL_SANITIZE)
 add_test(NAME install_and_consume
   COMMAND ${CMAKE_COMMAND}
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
@@ -33,3 +36,4 @@ add_test(NAME install_and_consume
     -DDATA_DIR=${CMAKE_CURRENT_SOURCE_DIR}/data
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
+endif()

@@ -1,6 +1,7 @@
 #include "eocal/calibrate.h"
 
 #include <chrono>
+#include <cmath>
 
 namespace eocal {
 
@@ -10,12 +11,14 @@ const char* MethodName(Method method) {
       return "svd";
     case Method::kPaper:
       return "paper";
+    case Method::kCeres:
+      return "ceres";
   }
   return "?";
 }
 
 bool ParseMethod(const std::string& name, Method* method) {
-  for (Method m : {Method::kSvd, Method::kPaper}) {
+  for (Method m : {Method::kSvd, Method::kPaper, Method::kCeres}) {
     if (name == MethodName(m)) {
       *method = m;
       return true;
@@ -54,6 +57,63 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
       s->brief = ps.BriefReport();
       s->usable = ps.converged;
       break;
+    }
+    case Method::kCeres: {
+      RefineOptions ro = options.refine;
+      ro.closed_form = options.closed_form;
+      RefineResult result;
+      RefineSummary rs;
+      Refine(ro, set, &result, &rs);
+      record->calibration = result.calibration;
+      record->has_sigma = true;
+      for (int k = 0; k < kNumParameters; ++k) {
+        record->sigma[k].value = result.sigma[k];
+        record->sigma[k].reason = result.sigma_reason[k];
+      }
+      record->covariance = result.covariance;
+      s->brief = rs.BriefReport();
+      s->full = rs.FullReport();
+      s->usable = rs.IsSolutionUsable();
+      nlohmann::ordered_json ident;
+      ident["determined"] = rs.IsFullyDetermined();
+      ident["rank"] = rs.rank;
+      ident["num_free_parameters"] = rs.num_free_parameters;
+      ident["undetermined"] = rs.undetermined;
+      record->extra["identifiability"] = ident;
+      nlohmann::ordered_json fit;
+      fit["loss"] = LossTypeName(ro.loss);
+      fit["sigma_arcsec"] = ro.sigma_arcsec;
+      fit["sigma_range"] = ro.sigma_range;
+      fit["converged"] = rs.converged;
+      fit["termination"] = rs.termination;
+      fit["initial_guess"] = rs.initial_guess;
+      fit["initial_cost"] = rs.initial_cost;
+      fit["final_cost"] = rs.final_cost;
+      fit["iterations"] = rs.num_iterations;
+      fit["num_residuals"] = rs.num_residuals;
+      fit["redundancy"] = rs.redundancy;
+      fit["variance_factor"] = rs.variance_factor;
+      fit["num_outliers"] = rs.num_outliers;
+      fit["seconds"] = rs.seconds;
+      fit["warnings"] = rs.warnings;
+      record->extra["refinement"] = fit;
+      nlohmann::ordered_json corr = nlohmann::ordered_json::array();
+      for (int a = 0; a < kNumParameters; ++a) {
+        nlohmann::ordered_json row = nlohmann::ordered_json::array();
+        for (int b = 0; b < kNumParameters; ++b) {
+          const double c = result.correlation(a, b);
+          row.push_back(std::isfinite(c) ? nlohmann::ordered_json(c) : nlohmann::ordered_json(nullptr));
+        }
+        corr.push_back(row);
+      }
+      record->extra["correlation"] = corr;
+      std::vector<ObservationResidual> residuals = std::move(result.residuals);
+      record->rms_az_deg = result.statistics.rms_az_deg;
+      record->rms_el_deg = result.statistics.rms_el_deg;
+      record->sky_rms_arcsec = result.statistics.sky_rms_arcsec;
+      if (options.include_residuals) record->residuals = std::move(residuals);
+      s->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      return;
     }
   }
   s->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

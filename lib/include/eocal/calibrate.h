@@ -9,21 +9,24 @@
 #include "eocal/closed_form.h"
 #include "eocal/observations.h"
 #include "eocal/paper_flow.h"
+#include "eocal/refine.h"
 
 namespace eocal {
 
 enum class Method {
   kSvd,    // the closed form (eqs. 2-5) with no pitch offset (d = 0)
   kPaper,  // the paper's flow (steps 1-9)
+  kCeres,  // the joint Ceres refinement (refine.h)
 };
 
 const char* MethodName(Method method);
 bool ParseMethod(const std::string& name, Method* method);
 
 struct CalibrateOptions {
-  Method method = Method::kPaper;
+  Method method = Method::kCeres;
   ClosedFormOptions closed_form;
   PaperFlowOptions paper_flow;
+  RefineOptions refine;
   // Write per-observation residuals into the record (off for very large runs).
   bool include_residuals = true;
 };
@@ -32,6 +35,7 @@ struct CalibrateSummary {
   double seconds = 0.0;  // wall time of the estimation
   std::string brief;     // one-line report of the estimator
   bool usable = true;    // false when the estimate should not be used as is
+  std::string full;      // multi-line report (method ceres)
 };
 
 // Runs `options.method` on `set` and fills `record` (parameters, RMS, iterations, residuals).

@@ -1,0 +1,149 @@
+// The joint refinement: rotation (on the quaternion manifold), translation and pitch offset
+// refined together over all observations by Ceres, with robust losses, outlier classification,
+// covariance and an identifiability analysis. Shaped like ceres::Solver:
+//
+//   RefineOptions options;                 // loss, sigmas, fixed parameters, limits
+//   RefineResult result;                   // the 7 parameters, covariance, residuals
+//   RefineSummary summary;                 // costs, iterations, what the data cannot determine
+//   Refine(options, observations, &result, &summary);
+//   std::cout << summary.FullReport();
+//
+// See docs/refinement.md for the model, the residuals, the losses and the statistics.
+#ifndef EOCAL_REFINE_H_
+#define EOCAL_REFINE_H_
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "eocal/calibration.h"
+#include "eocal/closed_form.h"
+#include "eocal/observations.h"
+#include "eocal/paper_flow.h"
+#include "eocal/residuals.h"
+
+namespace eocal {
+
+enum class LossType { kNone, kHuber, kCauchy, kSoftL1, kArctan, kTukey };
+// "none", "huber", "cauchy", "soft_l1", "arctan", "tukey".
+const char* LossTypeName(LossType loss);
+bool ParseLossType(const std::string& name, LossType* loss);
+
+enum class InitialGuess {
+  kClosedForm,          // the weighted closed form with d = 0 (closed_form.h)
+  kClosedFormThenPaper, // the closed form followed by the paper's flow (paper_flow.h)
+  kGiven,               // RefineOptions::initial_calibration
+};
+
+// Parameters that can be held fixed (at their initial values).
+struct FixedParameters {
+  bool rotation = false;
+  bool translation[3] = {false, false, false};  // tx, ty, tz
+  bool pitch_offset = false;
+
+  bool IsFixed(int parameter_index) const;  // ParameterIndex
+  // Parses "rotation,translation,tx,ty,tz,pitch_offset" (any subset, comma-separated);
+  // returns false and sets *error for an unknown name.
+  bool Parse(const std::string& list, std::string* error);
+};
+
+struct RefineOptions {
+  // Robust loss on the whitened residuals, and its scale in arcseconds (for angles; the range
+  // residual uses the same scale in units of its standard deviation). A scale <= 0 means
+  // 3 * sigma_arcsec.
+  LossType loss = LossType::kNone;
+  double loss_scale_arcsec = 0.0;
+  // A priori standard deviations of a gimbal angle reading (arcsec) and of a laser range (length
+  // unit of the survey). The covariance is scaled by the a posteriori variance factor, so these
+  // set the relative weighting of angles and ranges more than the size of the uncertainties.
+  double sigma_arcsec = 5.0;
+  double sigma_range = 0.5;
+  // Use the laser ranges when present (false: angles only).
+  bool use_ranges = true;
+
+  FixedParameters fixed;
+  InitialGuess initial_guess = InitialGuess::kClosedForm;
+  std::optional<Calibration> initial_calibration;  // for kGiven
+  ClosedFormOptions closed_form;
+  PaperFlowOptions paper_flow;  // for kClosedFormThenPaper
+  // Before the robust solve, reweight the closed form iteratively (Tukey weights on the
+  // residuals scaled by their median absolute deviation) so that gross outliers do not spoil the
+  // initial guess. Applies when a robust loss is chosen.
+  bool robust_initial_guess = true;
+
+  // Outliers: an observation whose largest whitened residual component, divided by the robust
+  // scale of all residuals (1.4826 x median absolute residual), exceeds this is an outlier.
+  double outlier_threshold = 4.0;
+  // Solve again on the inliers only, without a robust loss; the reported estimate, covariance and
+  // statistics are then those of the inliers.
+  bool refit_without_outliers = true;
+
+  int max_iterations = 100;
+  double function_tolerance = 1e-12;
+  double parameter_tolerance = 1e-14;
+  int num_threads = 1;
+  // Singular values of the column-scaled whitened Jacobian below this fraction of the largest
+  // mark a combination of parameters the data do not determine.
+  double rank_tolerance = 1e-8;
+  // Compute the covariance and the identifiability analysis.
+  bool compute_covariance = true;
+
+  bool IsValid(std::string* error) const;
+};
+
+struct RefineResult {
+  Calibration calibration;
+  // Covariance of the 7 parameters in ParameterIndex order and units (deg for angles, the length
+  // unit for translations), scaled by the a posteriori variance factor. Rows and columns of
+  // undetermined or fixed parameters are NaN.
+  Eigen::Matrix<double, kNumParameters, kNumParameters> covariance;
+  // One sigma per parameter (sqrt of the diagonal) or empty with a reason.
+  std::array<std::optional<double>, kNumParameters> sigma;
+  std::array<std::string, kNumParameters> sigma_reason;
+  Eigen::Matrix<double, kNumParameters, kNumParameters> correlation;
+  // Residuals of every observation in the local frame (residuals.h), with outlier flags.
+  std::vector<ObservationResidual> residuals;
+  ResidualStatistics statistics;  // over the inliers
+  // Largest whitened residual component of each observation divided by the robust scale.
+  std::vector<double> normalized_residual;
+};
+
+struct RefineSummary {
+  std::string termination;  // Ceres' termination type and message
+  bool converged = false;
+  int num_observations = 0;
+  int num_residuals = 0;
+  int num_outliers = 0;
+  int num_iterations = 0;  // over all solves
+  double initial_cost = 0.0;
+  double final_cost = 0.0;
+  double seconds = 0.0;
+  // A posteriori variance factor sigma0^2 = sum of squared whitened inlier residuals / redundancy.
+  double variance_factor = 1.0;
+  int redundancy = 0;  // residuals minus determined parameters
+  double robust_scale = 1.0;  // 1.4826 x median |whitened residual|
+  // Identifiability: the rank of the problem and the undetermined combinations.
+  int num_free_parameters = 0;
+  int rank = 0;
+  std::vector<std::string> undetermined;  // one description per null-space direction
+  std::vector<std::string> warnings;
+  std::string initial_guess;  // what was used as the initial guess
+  Calibration initial_calibration;
+
+  bool IsSolutionUsable() const;
+  bool IsFullyDetermined() const { return rank == num_free_parameters; }
+  std::string BriefReport() const;
+  std::string FullReport() const;
+};
+
+// Refines the calibration on `set`. Throws eocal::Error for invalid options or data from which no
+// initial guess can be computed.
+void Refine(const RefineOptions& options, const ObservationSet& set, RefineResult* result,
+            RefineSummary* summary);
+
+}  // namespace eocal
+
+#endif  // EOCAL_REFINE_H_

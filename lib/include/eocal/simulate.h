@@ -1,0 +1,50 @@
+// Simulated surveys with a known truth: for planning, testing and Monte Carlo studies.
+#ifndef EOCAL_SIMULATE_H_
+#define EOCAL_SIMULATE_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "eocal/calibration.h"
+#include "eocal/geodetic.h"
+#include "eocal/observations.h"
+
+namespace eocal {
+
+struct SimulationOptions {
+  int num_targets = 50;
+  // Reference targets are spread uniformly over these spans (degrees, length unit).
+  double min_az_deg = 0.0, max_az_deg = 360.0;
+  double min_el_deg = -2.0, max_el_deg = 45.0;
+  double min_range = 300.0, max_range = 5000.0;
+  // Noise (one sigma) of the gimbal angle readings (arcsec), the laser ranges (length unit) and
+  // the reference positions (length unit, per axis; GPS).
+  double angle_noise_arcsec = 5.0;
+  double range_noise = 0.3;
+  double position_noise = 0.0;
+  // Gross outliers: this fraction of observations gets a gimbal reading error of up to
+  // outlier_size_deg in azimuth and elevation (uniform in [size/4, size], random sign).
+  double outlier_fraction = 0.0;
+  double outlier_size_deg = 1.0;
+  bool gimbal_ranges = true;     // write laser ranges
+  bool reference_ranges = true;  // false: references are directions (at infinity)
+  std::uint64_t seed = 1;
+
+  bool IsValid(std::string* error) const;
+};
+
+struct SimulatedSurvey {
+  ObservationSet observations;
+  Calibration truth;
+  std::vector<bool> is_outlier;  // which observations got a gross error
+};
+
+// Generates a survey from `truth`: the gimbal readings are the exact guidance commands
+// (calibration.h) plus noise and outliers. The same options and seed give the same survey.
+SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& truth);
+
+}  // namespace eocal
+
+#endif  // EOCAL_SIMULATE_H_

@@ -1,0 +1,669 @@
+// The Ceres refinement. All Ceres templates of the project live in this translation unit.
+#include "eocal/refine.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <ceres/ceres.h>
+#include <ceres/manifold.h>
+#include <ceres/rotation.h>
+
+#include "eocal/pointing_residual.h"
+
+namespace eocal {
+
+const char* LossTypeName(LossType loss) {
+  switch (loss) {
+    case LossType::kNone: return "none";
+    case LossType::kHuber: return "huber";
+    case LossType::kCauchy: return "cauchy";
+    case LossType::kSoftL1: return "soft_l1";
+    case LossType::kArctan: return "arctan";
+    case LossType::kTukey: return "tukey";
+  }
+  return "?";
+}
+
+bool ParseLossType(const std::string& name, LossType* loss) {
+  for (LossType l : {LossType::kNone, LossType::kHuber, LossType::kCauchy, LossType::kSoftL1,
+                     LossType::kArctan, LossType::kTukey}) {
+    if (name == LossTypeName(l)) {
+      *loss = l;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool FixedParameters::IsFixed(int k) const {
+  if (k == kRoll || k == kPitch || k == kYaw) return rotation;
+  if (k >= kTx && k <= kTz) return translation[k - kTx];
+  if (k == kPitchOffset) return pitch_offset;
+  return false;
+}
+
+bool FixedParameters::Parse(const std::string& list, std::string* error) {
+  size_t start = 0;
+  while (start <= list.size()) {
+    size_t comma = list.find(',', start);
+    if (comma == std::string::npos) comma = list.size();
+    std::string name = list.substr(start, comma - start);
+    name.erase(0, name.find_first_not_of(' '));
+    name.erase(name.find_last_not_of(' ') + 1);
+    start = comma + 1;
+    if (name.empty()) continue;
+    if (name == "rotation") {
+      rotation = true;
+    } else if (name == "translation") {
+      translation[0] = translation[1] = translation[2] = true;
+    } else if (name == "tx" || name == "ty" || name == "tz") {
+      translation[name[1] - 'x'] = true;
+    } else if (name == "pitch_offset") {
+      pitch_offset = true;
+    } else {
+      *error = "unknown parameter '" + name +
+               "' (fixable: rotation, translation, tx, ty, tz, pitch_offset)";
+      return false;
+    }
+  }
+  return true;
+}
+
+bool RefineOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& e) {
+    *error = e;
+    return false;
+  };
+  if (!(sigma_arcsec > 0.0 && std::isfinite(sigma_arcsec))) return fail("sigma_arcsec must be > 0");
+  if (!(sigma_range > 0.0 && std::isfinite(sigma_range))) return fail("sigma_range must be > 0");
+  if (!std::isfinite(loss_scale_arcsec)) return fail("loss_scale_arcsec must be finite");
+  if (!(outlier_threshold > 0.0)) return fail("outlier_threshold must be > 0");
+  if (max_iterations < 1) return fail("max_iterations must be >= 1");
+  if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) return fail("rank_tolerance must be in (0, 1)");
+  if (initial_guess == InitialGuess::kGiven && !initial_calibration)
+    return fail("initial_guess is kGiven but initial_calibration is empty");
+  if (initial_guess == InitialGuess::kClosedFormThenPaper && !paper_flow.IsValid(error)) return false;
+  return closed_form.IsValid(error);
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Cost functor of one observation; parameter blocks: q (4: w, x, y, z), t (3), d (1, rad).
+struct PointingCost {
+  PointingCost(const PointingObservation& o, AzimuthConvention c) : obs(o), convention(c) {}
+  template <typename T>
+  bool operator()(const T* q, const T* t, const T* d, T* residuals) const {
+    EvaluatePointingResiduals(obs, convention, q, t, d, residuals);
+    return true;
+  }
+  PointingObservation obs;
+  AzimuthConvention convention;
+};
+
+ceres::CostFunction* MakeCost(const PointingObservation& o, AzimuthConvention c) {
+  if (NumPointingResiduals(o) == 3)
+    return new ceres::AutoDiffCostFunction<PointingCost, 3, 4, 3, 1>(new PointingCost(o, c));
+  return new ceres::AutoDiffCostFunction<PointingCost, 2, 4, 3, 1>(new PointingCost(o, c));
+}
+
+std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale) {
+  switch (type) {
+    case LossType::kNone: return nullptr;
+    case LossType::kHuber: return std::make_unique<ceres::HuberLoss>(scale);
+    case LossType::kCauchy: return std::make_unique<ceres::CauchyLoss>(scale);
+    case LossType::kSoftL1: return std::make_unique<ceres::SoftLOneLoss>(scale);
+    case LossType::kArctan: return std::make_unique<ceres::ArctanLoss>(scale);
+    case LossType::kTukey: return std::make_unique<ceres::TukeyLoss>(scale);
+  }
+  return nullptr;
+}
+
+std::vector<PointingObservation> MakePointingObservations(const RefineOptions& options,
+                                                          const ObservationSet& set) {
+  const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
+  std::vector<PointingObservation> out(set.observations.size());
+  for (size_t i = 0; i < out.size(); ++i) {
+    const Observation& o = set.observations[i];
+    PointingObservation& p = out[i];
+    for (int k = 0; k < 3; ++k) p.target_in_local[k] = o.target_in_local[k];
+    p.reference_is_direction = o.reference_is_direction;
+    p.gimbal_az_rad = DegToRad(o.gimbal_az_deg);
+    p.gimbal_el_rad = DegToRad(o.gimbal_el_deg);
+    p.has_range = options.use_ranges && o.has_gimbal_range();
+    p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
+    const double sw = std::sqrt(o.weight);
+    p.angle_scale = sw / sigma_rad;
+    p.range_scale = sw / options.sigma_range;
+  }
+  return out;
+}
+
+// The solver state: quaternion (w, x, y, z) of local_from_gimbal, T, d in radians.
+struct State {
+  double q[4] = {1, 0, 0, 0};
+  double t[3] = {0, 0, 0};
+  double d[1] = {0};
+
+  static State FromCalibration(const Calibration& c) {
+    State s;
+    const Eigen::Matrix3d& r = c.local_from_gimbal;
+    const double rm[9] = {r(0, 0), r(1, 0), r(2, 0), r(0, 1), r(1, 1), r(2, 1), r(0, 2), r(1, 2), r(2, 2)};
+    ceres::RotationMatrixToQuaternion(ceres::ColumnMajorAdapter3x3(rm), s.q);
+    for (int k = 0; k < 3; ++k) s.t[k] = c.translation_in_gimbal[k];
+    s.d[0] = DegToRad(c.pitch_offset_deg);
+    return s;
+  }
+  Calibration ToCalibration(AzimuthConvention convention) const {
+    Calibration c;
+    double rm[9];
+    ceres::QuaternionToRotation(q, ceres::ColumnMajorAdapter3x3(rm));
+    c.local_from_gimbal << rm[0], rm[3], rm[6], rm[1], rm[4], rm[7], rm[2], rm[5], rm[8];
+    c.local_from_gimbal = NearestRotation(c.local_from_gimbal);
+    c.translation_in_gimbal = Eigen::Vector3d(t[0], t[1], t[2]);
+    c.pitch_offset_deg = RadToDeg(d[0]);
+    c.convention = convention;
+    return c;
+  }
+};
+
+// Whitened residual components of one observation for a state.
+int EvaluateWhitened(const PointingObservation& o, AzimuthConvention c, const State& s, double* r) {
+  EvaluatePointingResiduals(o, c, s.q, s.t, s.d, r);
+  return NumPointingResiduals(o);
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  return v[mid];
+}
+
+// 1.4826 x median |r| over all whitened residual components, and each observation's largest
+// |component|.
+double RobustScale(const std::vector<PointingObservation>& obs, AzimuthConvention c, const State& s,
+                   std::vector<double>* largest) {
+  std::vector<double> all;
+  all.reserve(obs.size() * 3);
+  largest->assign(obs.size(), 0.0);
+  double r[3];
+  for (size_t i = 0; i < obs.size(); ++i) {
+    const int n = EvaluateWhitened(obs[i], c, s, r);
+    for (int k = 0; k < n; ++k) {
+      all.push_back(std::abs(r[k]));
+      (*largest)[i] = std::max((*largest)[i], std::abs(r[k]));
+    }
+  }
+  return 1.4826 * Median(all);
+}
+
+// Iteratively reweighted closed form (Tukey weights), for a guess that gross outliers do not spoil.
+void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
+                      const std::vector<PointingObservation>& obs, Calibration* guess) {
+  ObservationSet work = set;
+  std::vector<double> largest;
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    const State s = State::FromCalibration(*guess);
+    const double scale = std::max(RobustScale(obs, set.convention, s, &largest), 1e-12);
+    work.observations.clear();
+    for (size_t i = 0; i < obs.size(); ++i) {
+      const double u = largest[i] / (4.685 * scale);
+      if (u >= 1.0) continue;
+      Observation o = set.observations[i];
+      o.weight *= (1 - u * u) * (1 - u * u);
+      if (o.weight > 0.0) work.observations.push_back(o);
+    }
+    if (work.size() < 3) return;
+    Calibration next;
+    try {
+      EstimateClosedForm(options.closed_form, work, guess->pitch_offset_deg, &next, nullptr);
+    } catch (const Error&) {
+      return;  // the inliers are degenerate: keep the last guess
+    }
+    const double change = (next.local_from_gimbal - guess->local_from_gimbal).norm();
+    *guess = next;
+    if (change < 1e-12) return;
+  }
+}
+
+class ProblemBuilder {
+ public:
+  ProblemBuilder(const RefineOptions& options, const std::vector<PointingObservation>& obs,
+                 AzimuthConvention convention, bool fix_translation_all)
+      : options_(options), obs_(obs), convention_(convention), fix_translation_all_(fix_translation_all) {}
+
+  // Builds the problem over observations with use[i] true, with `loss` (may be null).
+  std::unique_ptr<ceres::Problem> Build(State* state, const std::vector<bool>& use,
+                                        ceres::LossFunction* loss) {
+    ceres::Problem::Options po;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.manifold_ownership = ceres::TAKE_OWNERSHIP;
+    auto problem = std::make_unique<ceres::Problem>(po);
+    problem->AddParameterBlock(state->q, 4, new ceres::QuaternionManifold());
+    problem->AddParameterBlock(state->t, 3);
+    problem->AddParameterBlock(state->d, 1);
+    for (size_t i = 0; i < obs_.size(); ++i) {
+      if (!use[i]) continue;
+      problem->AddResidualBlock(MakeCost(obs_[i], convention_), loss, state->q, state->t, state->d);
+    }
+    if (options_.fixed.rotation) problem->SetParameterBlockConstant(state->q);
+    if (options_.fixed.pitch_offset) problem->SetParameterBlockConstant(state->d);
+    std::vector<int> fixed_t;
+    for (int k = 0; k < 3; ++k)
+      if (options_.fixed.translation[k] || fix_translation_all_) fixed_t.push_back(k);
+    if (fixed_t.size() == 3) {
+      problem->SetParameterBlockConstant(state->t);
+    } else if (!fixed_t.empty()) {
+      problem->SetManifold(state->t, new ceres::SubsetManifold(3, fixed_t));
+    }
+    return problem;
+  }
+
+  ceres::Solver::Summary Solve(ceres::Problem* problem) const {
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = options_.max_iterations;
+    so.function_tolerance = options_.function_tolerance;
+    so.parameter_tolerance = options_.parameter_tolerance;
+    so.gradient_tolerance = 1e-16;
+    so.num_threads = options_.num_threads;
+    so.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, problem, &summary);
+    return summary;
+  }
+
+ private:
+  const RefineOptions& options_;
+  const std::vector<PointingObservation>& obs_;
+  AzimuthConvention convention_;
+  bool fix_translation_all_;
+};
+
+// Names of the tangent-space coordinates.
+struct Tangent {
+  std::vector<std::string> names;
+  std::vector<int> block;  // 0 rotation, 1 translation, 2 pitch offset
+  std::vector<int> index;  // index within the block (rotation axis, translation component)
+};
+
+}  // namespace
+
+bool RefineSummary::IsSolutionUsable() const { return converged && IsFullyDetermined(); }
+
+std::string RefineSummary::BriefReport() const {
+  char buf[512];
+  std::snprintf(buf, sizeof(buf),
+                "ceres refinement: %s, %d observations (%d outliers), cost %.6g -> %.6g, "
+                "%d iterations, %.3f s, rank %d/%d%s",
+                converged ? "converged" : "NOT converged", num_observations, num_outliers,
+                initial_cost, final_cost, num_iterations, seconds, rank, num_free_parameters,
+                IsFullyDetermined() ? "" : " (NOT all parameters determined)");
+  return buf;
+}
+
+std::string RefineSummary::FullReport() const {
+  std::ostringstream s;
+  s << BriefReport() << "\n";
+  s << "  initial guess: " << initial_guess << "\n";
+  s << "  termination: " << termination << "\n";
+  s << "  residuals: " << num_residuals << ", redundancy " << redundancy
+    << ", a posteriori variance factor " << variance_factor << " (sigma0 "
+    << std::sqrt(variance_factor) << ")\n";
+  s << "  robust scale of the whitened residuals: " << robust_scale << "\n";
+  if (undetermined.empty()) {
+    s << "  identifiability: all " << num_free_parameters << " free parameters are determined\n";
+  } else {
+    s << "  identifiability: the data determine " << rank << " of " << num_free_parameters
+      << " free parameter combinations; undetermined:\n";
+    for (const std::string& u : undetermined) s << "    " << u << "\n";
+  }
+  for (const std::string& w : warnings) s << "  warning: " << w << "\n";
+  return s.str();
+}
+
+void Refine(const RefineOptions& options, const ObservationSet& input, RefineResult* result,
+            RefineSummary* summary) {
+  const auto start = Clock::now();
+  std::string error;
+  if (!options.IsValid(&error)) throw Error("invalid refinement options: " + error);
+  ValidateObservations(input);
+  // Angles only: the laser ranges are not used anywhere (guess, fit, residuals).
+  ObservationSet angles_only;
+  if (!options.use_ranges && input.AnyHasGimbalRange()) {
+    angles_only = input;
+    for (Observation& o : angles_only.observations) o.gimbal_range = std::nan("");
+  }
+  const ObservationSet& set = angles_only.observations.empty() ? input : angles_only;
+  RefineSummary local_summary;
+  RefineSummary* sum = summary ? summary : &local_summary;
+  *sum = RefineSummary();
+  *result = RefineResult();
+  sum->num_observations = set.size();
+  const AzimuthConvention conv = set.convention;
+  const std::vector<PointingObservation> obs = MakePointingObservations(options, set);
+  const bool robust = options.loss != LossType::kNone;
+
+  // Initial guess.
+  Calibration guess;
+  if (options.initial_guess == InitialGuess::kGiven) {
+    guess = *options.initial_calibration;
+    guess.convention = conv;
+    sum->initial_guess = "given calibration";
+  } else {
+    EstimateClosedForm(options.closed_form, set, 0.0, &guess, nullptr);
+    sum->initial_guess = set.AllHaveGimbalRange()
+                             ? "weighted closed form (laser ranges)"
+                             : "weighted closed form (reference ranges as proxies for laser ranges)";
+    if (robust && options.robust_initial_guess) {
+      RobustClosedForm(options, set, obs, &guess);
+      sum->initial_guess += ", iteratively reweighted (Tukey)";
+    }
+    if (options.initial_guess == InitialGuess::kClosedFormThenPaper) {
+      PaperFlowOptions po = options.paper_flow;
+      po.closed_form = options.closed_form;
+      PaperFlowSummary ps;
+      EstimatePaperFlow(po, set, &guess, &ps);
+      sum->initial_guess += ", then the paper's flow (" + ps.BriefReport() + ")";
+    }
+  }
+  sum->initial_calibration = guess;
+
+  // Every reference a direction: the translation has no effect; hold it at its initial value.
+  const bool directions_only = set.AllReferencesAreDirections();
+  if (directions_only)
+    sum->warnings.push_back("every reference is a direction: the translation has no effect and is held fixed");
+
+  State state = State::FromCalibration(guess);
+  ProblemBuilder builder(options, obs, conv, directions_only);
+  std::vector<bool> use(obs.size(), true);
+
+  const double scale = (options.loss_scale_arcsec > 0.0 ? options.loss_scale_arcsec
+                                                        : 3.0 * options.sigma_arcsec) /
+                       options.sigma_arcsec;
+  std::unique_ptr<ceres::LossFunction> loss = MakeLoss(options.loss, scale);
+  std::unique_ptr<ceres::LossFunction> huber = MakeLoss(LossType::kHuber, scale);
+  bool first = true;
+  auto run = [&](ceres::LossFunction* l) {
+    std::unique_ptr<ceres::Problem> problem = builder.Build(&state, use, l);
+    const ceres::Solver::Summary s = builder.Solve(problem.get());
+    if (first) sum->initial_cost = s.initial_cost;
+    first = false;
+    sum->final_cost = s.final_cost;
+    sum->num_iterations += static_cast<int>(s.iterations.size());
+    sum->termination = ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
+    sum->converged = s.termination_type == ceres::CONVERGENCE;
+  };
+  // Redescending losses start from a Huber solution, which has a single basin.
+  if (options.loss == LossType::kCauchy || options.loss == LossType::kArctan ||
+      options.loss == LossType::kTukey) {
+    run(huber.get());
+  }
+  run(loss.get());
+
+  // Outliers.
+  std::vector<double> largest;
+  sum->robust_scale = RobustScale(obs, conv, state, &largest);
+  const double classify_scale = std::max(sum->robust_scale, 1.0);
+  result->normalized_residual.resize(obs.size());
+  for (size_t i = 0; i < obs.size(); ++i) {
+    result->normalized_residual[i] = largest[i] / classify_scale;
+    if (result->normalized_residual[i] > options.outlier_threshold) {
+      use[i] = false;
+      ++sum->num_outliers;
+    }
+  }
+  const bool refit = robust && options.refit_without_outliers && sum->num_outliers > 0;
+  std::unique_ptr<ceres::Problem> final_problem;
+  if (refit) {
+    final_problem = builder.Build(&state, use, nullptr);
+    const ceres::Solver::Summary s = builder.Solve(final_problem.get());
+    sum->final_cost = s.final_cost;
+    sum->num_iterations += static_cast<int>(s.iterations.size());
+    sum->termination = ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
+    sum->converged = s.termination_type == ceres::CONVERGENCE;
+  } else {
+    // Outliers (if any) are reported but kept in the fit.
+    std::fill(use.begin(), use.end(), true);
+    final_problem = builder.Build(&state, use, loss.get());
+    if (!robust && sum->num_outliers > 0) {
+      sum->warnings.push_back(std::to_string(sum->num_outliers) +
+                              " observation(s) look like outliers but the loss is 'none': they "
+                              "were kept; use --loss=cauchy (or another robust loss)");
+    }
+  }
+  result->calibration = state.ToCalibration(conv);
+
+  // Identifiability and covariance.
+  std::vector<double*> blocks;
+  Tangent tangent;
+  if (!final_problem->IsParameterBlockConstant(state.q)) {
+    blocks.push_back(state.q);
+    const char* axes[3] = {"rotation about local x (East)", "rotation about local y (North)",
+                           "rotation about local z (Up)"};
+    for (int k = 0; k < 3; ++k) {
+      tangent.names.push_back(axes[k]);
+      tangent.block.push_back(0);
+      tangent.index.push_back(k);
+    }
+  }
+  if (!final_problem->IsParameterBlockConstant(state.t)) {
+    blocks.push_back(state.t);
+    for (int k = 0; k < 3; ++k) {
+      if (options.fixed.translation[k]) continue;
+      tangent.names.push_back(ParameterName(kTx + k));
+      tangent.block.push_back(1);
+      tangent.index.push_back(k);
+    }
+  }
+  if (!final_problem->IsParameterBlockConstant(state.d)) {
+    blocks.push_back(state.d);
+    tangent.names.push_back("pitch_offset");
+    tangent.block.push_back(2);
+    tangent.index.push_back(0);
+  }
+  const int nt = static_cast<int>(tangent.names.size());
+  sum->num_free_parameters = nt;
+
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = blocks;
+  double cost = 0.0;
+  std::vector<double> residual_vector;
+  ceres::CRSMatrix jac;
+  final_problem->Evaluate(eo, &cost, &residual_vector, nullptr, nt > 0 ? &jac : nullptr);
+  sum->num_residuals = static_cast<int>(residual_vector.size());
+  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(nt, nt);
+  for (int row = 0; row < jac.num_rows; ++row) {
+    for (int a = jac.rows[row]; a < jac.rows[row + 1]; ++a) {
+      for (int b = jac.rows[row]; b < jac.rows[row + 1]; ++b) {
+        normal(jac.cols[a], jac.cols[b]) += jac.values[a] * jac.values[b];
+      }
+    }
+  }
+  // Column scaling, then the eigen-decomposition: eigenvalues of the scaled normal matrix are the
+  // squared singular values of the column-scaled Jacobian.
+  Eigen::VectorXd col_scale(nt);
+  for (int k = 0; k < nt; ++k) col_scale[k] = std::sqrt(normal(k, k));
+  const double max_scale = nt > 0 ? col_scale.maxCoeff() : 0.0;
+  // A column with (numerically) no effect on the residuals is left unscaled: it is all zeros.
+  std::vector<bool> zero_column(nt, false);
+  for (int k = 0; k < nt; ++k) {
+    zero_column[k] = !(col_scale[k] > 1e-14 * max_scale);
+    if (zero_column[k]) col_scale[k] = 1.0;
+  }
+  Eigen::MatrixXd scaled = normal;
+  for (int a = 0; a < nt; ++a) {
+    for (int b = 0; b < nt; ++b) {
+      scaled(a, b) = (zero_column[a] || zero_column[b]) ? 0.0 : normal(a, b) / (col_scale[a] * col_scale[b]);
+    }
+  }
+  std::vector<Eigen::VectorXd> null_vectors;  // in unscaled tangent coordinates
+  std::vector<Eigen::VectorXd> null_scaled;
+  int rank = 0;
+  if (nt > 0) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scaled);
+    const Eigen::VectorXd ev = eig.eigenvalues();  // ascending
+    const double emax = std::max(ev.maxCoeff(), 1e-300);
+    for (int k = 0; k < nt; ++k) {
+      const double rel_sv = std::sqrt(std::max(ev[k], 0.0) / emax);
+      if (rel_sv < options.rank_tolerance) {
+        Eigen::VectorXd ns = eig.eigenvectors().col(k);
+        Eigen::VectorXd n = ns.cwiseQuotient(col_scale);
+        null_vectors.push_back(n.normalized());
+        null_scaled.push_back(ns);
+      } else {
+        ++rank;
+        if (rel_sv < 1e-4) {
+          char buf[200];
+          std::snprintf(buf, sizeof(buf),
+                        "a parameter combination is only weakly determined (relative singular "
+                        "value %.2e): expect large sigmas and correlations",
+                        rel_sv);
+          sum->warnings.push_back(buf);
+        }
+      }
+    }
+  }
+  sum->rank = rank;
+  for (const Eigen::VectorXd& ns : null_scaled) {
+    std::string d = "";
+    for (int a = 0; a < nt; ++a) {
+      if (std::abs(ns[a]) < 0.05) continue;
+      char buf[128];
+      std::snprintf(buf, sizeof(buf), "%s%+.2f %s", d.empty() ? "" : " ", ns[a], tangent.names[a].c_str());
+      d += buf;
+    }
+    sum->undetermined.push_back("combination " + d);
+  }
+  if (!null_scaled.empty()) {
+    sum->warnings.push_back(
+        "the data do not determine every parameter (" + std::to_string(sum->num_residuals) +
+        " residuals, rank " + std::to_string(rank) + " of " + std::to_string(nt) +
+        "): add targets, laser ranges, or a spread in range and elevation, or fix parameters with --fix");
+  }
+  sum->redundancy = sum->num_residuals - rank;
+  if (sum->redundancy > 0) {
+    sum->variance_factor = 2.0 * cost / sum->redundancy;
+  } else {
+    sum->variance_factor = 1.0;
+    sum->warnings.push_back("no redundancy (as many residuals as determined parameters): the "
+                            "covariance is the a priori one, from the given sigmas");
+  }
+
+  // The map from the tangent space to the 7 reported parameters (deg, length, deg).
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(kNumParameters, nt);
+  {
+    ceres::QuaternionManifold manifold;
+    for (int a = 0; a < nt; ++a) {
+      if (tangent.block[a] == 0) {
+        const double h = 1e-7;
+        double delta[3] = {0, 0, 0};
+        double qp[4], qm[4];
+        delta[tangent.index[a]] = h;
+        manifold.Plus(state.q, delta, qp);
+        delta[tangent.index[a]] = -h;
+        manifold.Plus(state.q, delta, qm);
+        State sp = state, sm = state;
+        std::copy(qp, qp + 4, sp.q);
+        std::copy(qm, qm + 4, sm.q);
+        const EulerXyzDeg ep = sp.ToCalibration(conv).Euler();
+        const EulerXyzDeg em = sm.ToCalibration(conv).Euler();
+        g(kRoll, a) = WrapDeg180(ep.roll_deg - em.roll_deg) / (2 * h);
+        g(kPitch, a) = WrapDeg180(ep.pitch_deg - em.pitch_deg) / (2 * h);
+        g(kYaw, a) = WrapDeg180(ep.yaw_deg - em.yaw_deg) / (2 * h);
+      } else if (tangent.block[a] == 1) {
+        g(kTx + tangent.index[a], a) = 1.0;
+      } else {
+        g(kPitchOffset, a) = kDegPerRad;
+      }
+    }
+  }
+
+  // Covariance in the tangent space: ceres::Covariance (DENSE_SVD) drops the null space.
+  Eigen::MatrixXd cov_tangent = Eigen::MatrixXd::Constant(nt, nt, std::nan(""));
+  bool have_cov = false;
+  if (options.compute_covariance && nt > 0) {
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.null_space_rank = nt - rank;
+    co.min_reciprocal_condition_number = 1e-300;
+    co.num_threads = options.num_threads;
+    ceres::Covariance covariance(co);
+    std::vector<const double*> cblocks(blocks.begin(), blocks.end());
+    if (covariance.Compute(cblocks, final_problem.get())) {
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m(nt, nt);
+      if (covariance.GetCovarianceMatrixInTangentSpace(cblocks, m.data())) {
+        cov_tangent = m;
+        have_cov = true;
+      }
+    }
+    if (!have_cov) sum->warnings.push_back("ceres::Covariance failed: no covariance reported");
+  }
+  const Eigen::MatrixXd cov_params = g * cov_tangent * g.transpose() * sum->variance_factor;
+  result->covariance.setConstant(std::nan(""));
+  result->correlation.setConstant(std::nan(""));
+  std::array<bool, kNumParameters> determined;
+  for (int k = 0; k < kNumParameters; ++k) {
+    determined[k] = false;
+    bool fixed = options.fixed.IsFixed(k) || (directions_only && k >= kTx && k <= kTz);
+    if (fixed) {
+      result->sigma_reason[k] = directions_only && k >= kTx && k <= kTz && !options.fixed.IsFixed(k)
+                                    ? "not determined: every reference is a direction (target at "
+                                      "infinity), on which the translation has no effect"
+                                    : "held fixed";
+      continue;
+    }
+    const Eigen::VectorXd row = g.row(k).transpose();
+    bool estimable = row.norm() > 0.0;
+    for (const Eigen::VectorXd& n : null_vectors) {
+      if (std::abs(row.dot(n)) > 1e-6 * row.norm()) estimable = false;
+    }
+    if (!estimable) {
+      result->sigma_reason[k] = "not determined by the data: it is part of an undetermined "
+                                "combination (see identifiability)";
+      continue;
+    }
+    if (!have_cov) {
+      result->sigma_reason[k] = "no covariance";
+      continue;
+    }
+    determined[k] = true;
+    result->sigma[k] = std::sqrt(std::max(cov_params(k, k), 0.0));
+  }
+  for (int a = 0; a < kNumParameters; ++a) {
+    for (int b = 0; b < kNumParameters; ++b) {
+      if (!determined[a] || !determined[b]) continue;
+      result->covariance(a, b) = cov_params(a, b);
+      const double den = *result->sigma[a] * *result->sigma[b];
+      result->correlation(a, b) = den > 0 ? cov_params(a, b) / den : (a == b ? 1.0 : 0.0);
+    }
+  }
+  for (int a = 0; a < kNumParameters; ++a) {
+    for (int b = a + 1; b < kNumParameters; ++b) {
+      if (determined[a] && determined[b] && std::abs(result->correlation(a, b)) > 0.9) {
+        char buf[160];
+        std::snprintf(buf, sizeof(buf), "%s and %s are strongly correlated (%.3f)", ParameterName(a),
+                      ParameterName(b), result->correlation(a, b));
+        sum->warnings.push_back(buf);
+      }
+    }
+  }
+
+  // Residuals in the local frame, with the outlier flags.
+  result->residuals = ComputeResiduals(result->calibration, set, nullptr);
+  for (size_t i = 0; i < obs.size(); ++i)
+    result->residuals[i].outlier = result->normalized_residual[i] > options.outlier_threshold;
+  result->statistics = SummarizeResiduals(result->residuals, set, true);
+  sum->seconds = std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+}  // namespace eocal

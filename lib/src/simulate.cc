@@ -1,0 +1,84 @@
+#include "eocal/simulate.h"
+
+#include <cmath>
+#include <random>
+
+#include "eocal/error.h"
+
+namespace eocal {
+
+bool SimulationOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& e) {
+    *error = e;
+    return false;
+  };
+  if (num_targets < 1 || num_targets > 100000000) return fail("num_targets must be in [1, 1e8]");
+  if (!(min_el_deg >= -90 && max_el_deg <= 90 && min_el_deg <= max_el_deg))
+    return fail("elevation span must satisfy -90 <= min <= max <= 90");
+  if (!(min_az_deg <= max_az_deg && std::isfinite(min_az_deg) && std::isfinite(max_az_deg)))
+    return fail("azimuth span must satisfy min <= max");
+  if (!(min_range > 0 && min_range <= max_range && std::isfinite(max_range)))
+    return fail("range span must satisfy 0 < min <= max");
+  if (!(angle_noise_arcsec >= 0 && range_noise >= 0 && position_noise >= 0))
+    return fail("noise levels must be >= 0");
+  if (!(outlier_fraction >= 0 && outlier_fraction <= 1)) return fail("outlier_fraction must be in [0, 1]");
+  if (!(outlier_size_deg >= 0 && outlier_size_deg <= 90)) return fail("outlier_size_deg must be in [0, 90]");
+  return true;
+}
+
+SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& truth) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error("invalid simulation options: " + error);
+  SimulatedSurvey out;
+  out.truth = truth;
+  out.observations.convention = truth.convention;
+  out.observations.source_name = "simulation";
+  std::mt19937_64 rng(options.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const double noise_deg = options.angle_noise_arcsec / 3600.0;
+  const int n = options.num_targets;
+  out.observations.observations.reserve(n);
+  out.is_outlier.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    // Stratified in azimuth, uniform in sin(elevation) span and in range.
+    const double az = options.min_az_deg + (options.max_az_deg - options.min_az_deg) * (i + unit(rng)) / n;
+    const double el = options.min_el_deg + (options.max_el_deg - options.min_el_deg) * unit(rng);
+    const double range = options.min_range + (options.max_range - options.min_range) * unit(rng);
+    const Eigen::Vector3d dir = UnitVectorFromAzEl(az, el, truth.convention);
+    const Eigen::Vector3d target = range * dir;
+    const GimbalReading exact = options.reference_ranges ? GimbalCommandForTarget(truth, target)
+                                                         : GimbalCommandForDirection(truth, dir);
+    Observation o;
+    o.id = "S" + std::to_string(i + 1);
+    o.gimbal_az_deg = exact.az_deg + noise_deg * normal(rng);
+    o.gimbal_el_deg = exact.el_deg + noise_deg * normal(rng);
+    const bool outlier = unit(rng) < options.outlier_fraction;
+    if (outlier) {
+      auto gross = [&]() {
+        const double size = options.outlier_size_deg * (0.25 + 0.75 * unit(rng));
+        return unit(rng) < 0.5 ? -size : size;
+      };
+      o.gimbal_az_deg += gross();
+      o.gimbal_el_deg += gross();
+    }
+    o.gimbal_az_deg = WrapDeg360(o.gimbal_az_deg);
+    // Keep elevations inside [-90, 90] (a reading past the zenith folds back).
+    if (o.gimbal_el_deg > 90.0) o.gimbal_el_deg = 180.0 - o.gimbal_el_deg;
+    if (o.gimbal_el_deg < -90.0) o.gimbal_el_deg = -180.0 - o.gimbal_el_deg;
+    if (options.gimbal_ranges && options.reference_ranges)
+      o.gimbal_range = std::max(exact.range + options.range_noise * normal(rng), 1e-6);
+    if (options.reference_ranges) {
+      o.target_in_local = target + options.position_noise *
+                                       Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    } else {
+      o.target_in_local = dir;
+      o.reference_is_direction = true;
+    }
+    out.observations.observations.push_back(std::move(o));
+    out.is_outlier.push_back(outlier);
+  }
+  return out;
+}
+
+}  // namespace eocal

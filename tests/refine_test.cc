@@ -1,0 +1,265 @@
+#include "eocal/refine.h"
+
+#include <random>
+
+#include <Eigen/Cholesky>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "eocal/csv_reader.h"
+#include "eocal/simulate.h"
+#include "test_support.h"
+
+namespace eocal {
+namespace {
+
+using ::testing::HasSubstr;
+
+Calibration Truth(AzimuthConvention c = AzimuthConvention::kNorthClockwise) {
+  return Calibration::FromParameters({0.12, -0.31, 23.4}, Eigen::Vector3d(0.35, -0.22, 0.41), -0.27, c);
+}
+
+// Largest error of the 7 parameters: angles in deg, translation in length units.
+Eigen::Matrix<double, 7, 1> Errors(const Calibration& est, const Calibration& truth) {
+  Eigen::Matrix<double, 7, 1> e = est.ParameterVector() - truth.ParameterVector();
+  for (int k = 0; k < 3; ++k) e[k] = WrapDeg180(e[k]);
+  return e;
+}
+
+ObservationSet PaperExample() {
+  CsvReadOptions read;
+  read.convention = AzimuthConvention::kXCounterClockwise;
+  return ReadObservationsCsv(eocal_test::DataPath("paper_example.csv"), read);
+}
+
+TEST(Refine, NoiseFreeRecoveryFromTheClosedFormGuess) {
+  for (bool ranges : {true, false}) {
+    SimulationOptions sim;
+    sim.num_targets = 40;
+    sim.angle_noise_arcsec = 0.0;
+    sim.range_noise = 0.0;
+    sim.min_range = 50.0;
+    sim.max_range = 2000.0;
+    sim.gimbal_ranges = ranges;
+    const SimulatedSurvey survey = Simulate(sim, Truth());
+    RefineOptions options;
+    RefineResult result;
+    RefineSummary summary;
+    Refine(options, survey.observations, &result, &summary);
+    EXPECT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+    const auto e = Errors(result.calibration, survey.truth);
+    for (int k = 0; k < 7; ++k) EXPECT_NEAR(e[k], 0.0, 1e-9) << ParameterName(k) << " ranges " << ranges;
+    EXPECT_EQ(summary.num_outliers, 0);
+  }
+}
+
+TEST(Refine, PaperExampleWithRangesIsRecoveredExactly) {
+  RefineOptions options;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, PaperExample(), &result, &summary);
+  EXPECT_TRUE(summary.IsFullyDetermined()) << summary.FullReport();
+  const EulerXyzDeg e = result.calibration.Euler();
+  EXPECT_NEAR(e.roll_deg, -0.3455606, 1e-7);
+  EXPECT_NEAR(e.pitch_deg, -0.5390615, 1e-7);
+  EXPECT_NEAR(e.yaw_deg, -5.9966290, 1e-7);
+  EXPECT_NEAR(result.calibration.pitch_offset_deg, -0.3, 1e-10);
+  EXPECT_NEAR((result.calibration.translation_in_gimbal - Eigen::Vector3d(-0.1, -0.2, -0.3)).norm(), 0, 1e-10);
+}
+
+TEST(Refine, PaperExampleWithoutRangesIsReportedAsNotIdentifiable) {
+  RefineOptions options;
+  options.use_ranges = false;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, PaperExample(), &result, &summary);
+  EXPECT_FALSE(summary.IsFullyDetermined());
+  EXPECT_FALSE(summary.IsSolutionUsable());
+  EXPECT_EQ(summary.num_residuals, 6);
+  EXPECT_EQ(summary.rank, 6);
+  EXPECT_EQ(summary.num_free_parameters, 7);
+  ASSERT_EQ(summary.undetermined.size(), 1u);
+  EXPECT_THAT(summary.undetermined[0], HasSubstr("pitch_offset"));
+  EXPECT_FALSE(result.sigma[kPitchOffset].has_value());
+  EXPECT_THAT(result.sigma_reason[kPitchOffset], HasSubstr("not determined"));
+  EXPECT_THAT(summary.FullReport(), HasSubstr("undetermined"));
+}
+
+TEST(Refine, DirectionsOnlyLeaveTheTranslationUndetermined) {
+  SimulationOptions sim;
+  sim.num_targets = 30;
+  sim.reference_ranges = false;
+  sim.gimbal_ranges = false;
+  const SimulatedSurvey survey = Simulate(sim, Truth());
+  RefineOptions options;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, survey.observations, &result, &summary);
+  for (int k = kTx; k <= kTz; ++k) {
+    EXPECT_FALSE(result.sigma[k].has_value());
+    EXPECT_THAT(result.sigma_reason[k], HasSubstr("direction"));
+  }
+  ASSERT_TRUE(result.sigma[kPitchOffset].has_value());
+  EXPECT_NEAR(result.calibration.pitch_offset_deg, Truth().pitch_offset_deg, 5 * *result.sigma[kPitchOffset]);
+}
+
+TEST(Refine, FixedParametersAreHeld) {
+  SimulationOptions sim;
+  sim.num_targets = 30;
+  const SimulatedSurvey survey = Simulate(sim, Truth());
+  RefineOptions options;
+  std::string error;
+  ASSERT_TRUE(options.fixed.Parse("translation,pitch_offset", &error));
+  Calibration start = Truth();
+  start.translation_in_gimbal = Eigen::Vector3d(1.0, 2.0, 3.0);
+  start.pitch_offset_deg = 0.5;
+  options.initial_guess = InitialGuess::kGiven;
+  options.initial_calibration = start;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, survey.observations, &result, &summary);
+  EXPECT_EQ(result.calibration.translation_in_gimbal, Eigen::Vector3d(1.0, 2.0, 3.0));
+  EXPECT_NEAR(result.calibration.pitch_offset_deg, 0.5, 1e-12);
+  EXPECT_EQ(summary.num_free_parameters, 3);
+  EXPECT_THAT(result.sigma_reason[kTx], HasSubstr("fixed"));
+  EXPECT_FALSE(options.fixed.Parse("rotation,bogus", &error));
+  EXPECT_THAT(error, HasSubstr("bogus"));
+}
+
+TEST(Refine, NoFalseResidualsAcrossTheAzimuthWrapOrNearTheZenith) {
+  Calibration truth = Truth();
+  ObservationSet set;
+  set.convention = truth.convention;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int i = 0; i < 24; ++i) {
+    // Targets straddling North (az 359.99 / 0.01) and some within 0.01 deg of the zenith.
+    const double az = (i % 2 == 0) ? 359.995 + 0.004 * u(rng) : 0.005 + 0.004 * u(rng);
+    const double el = (i % 3 == 0) ? 89.99 + 0.009 * u(rng) : 10.0 + 30.0 * (i / 24.0);
+    const double range = 500.0 + 40.0 * i;
+    const Eigen::Vector3d x = range * UnitVectorFromAzEl(az + 15.0 * (i % 5), el, truth.convention);
+    const GimbalReading r = GimbalCommandForTarget(truth, x);
+    Observation o;
+    o.gimbal_az_deg = r.az_deg;
+    o.gimbal_el_deg = std::min(r.el_deg, 90.0);
+    o.gimbal_range = r.range;
+    o.target_in_local = x;
+    set.observations.push_back(o);
+  }
+  RefineOptions options;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, set, &result, &summary);
+  EXPECT_TRUE(std::isfinite(summary.final_cost));
+  EXPECT_LT(summary.final_cost, 1e-12) << summary.FullReport();
+  EXPECT_EQ(summary.num_outliers, 0);
+  const auto e = Errors(result.calibration, truth);
+  for (int k = 0; k < 7; ++k) EXPECT_NEAR(e[k], 0.0, 1e-8) << ParameterName(k);
+}
+
+// Normalised squared error of the 7 parameters: e^T C^-1 e ~ chi-square(7) when the covariance is
+// honest.
+TEST(Refine, MonteCarloErrorsMatchThePredictedCovariance) {
+  const int kTrials = 60;
+  double sum_nse = 0.0;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    SimulationOptions sim;
+    sim.num_targets = 40;
+    sim.min_range = 100.0;
+    sim.max_range = 1500.0;
+    sim.angle_noise_arcsec = 5.0;
+    sim.range_noise = 0.3;
+    sim.seed = 1000 + trial;
+    const SimulatedSurvey survey = Simulate(sim, Truth());
+    RefineOptions options;
+    options.sigma_arcsec = 5.0;
+    options.sigma_range = 0.3;
+    RefineResult result;
+    RefineSummary summary;
+    Refine(options, survey.observations, &result, &summary);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+    const Eigen::Matrix<double, 7, 1> e = Errors(result.calibration, survey.truth);
+    sum_nse += e.dot(result.covariance.ldlt().solve(e));
+  }
+  const double mean_nse = sum_nse / kTrials;
+  // chi2(7 x 60) / 60 has mean 7 and standard deviation sqrt(14 / 60) = 0.48; the a posteriori
+  // variance factor adds a little spread.
+  EXPECT_GT(mean_nse, 7.0 - 3 * 0.48 - 0.5);
+  EXPECT_LT(mean_nse, 7.0 + 3 * 0.48 + 0.5);
+}
+
+TEST(Refine, RobustLossesRecoverTheTruthWithTwentyPercentOutliers) {
+  SimulationOptions sim;
+  sim.num_targets = 200;
+  sim.angle_noise_arcsec = 5.0;
+  sim.range_noise = 0.3;
+  sim.outlier_fraction = 0.2;
+  sim.outlier_size_deg = 1.0;
+  sim.seed = 77;
+  const SimulatedSurvey survey = Simulate(sim, Truth());
+  for (LossType loss : {LossType::kHuber, LossType::kCauchy, LossType::kSoftL1, LossType::kArctan,
+                        LossType::kTukey}) {
+    RefineOptions options;
+    options.loss = loss;
+    options.sigma_range = 0.3;
+    RefineResult result;
+    RefineSummary summary;
+    Refine(options, survey.observations, &result, &summary);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << LossTypeName(loss) << "\n" << summary.FullReport();
+    const auto e = Errors(result.calibration, survey.truth);
+    for (int k = 0; k < 7; ++k) {
+      ASSERT_TRUE(result.sigma[k].has_value());
+      EXPECT_LT(std::abs(e[k]), 4.0 * *result.sigma[k]) << LossTypeName(loss) << " " << ParameterName(k);
+    }
+    // The classification finds the simulated outliers.
+    int found = 0, true_outliers = 0;
+    for (size_t i = 0; i < survey.is_outlier.size(); ++i) {
+      true_outliers += survey.is_outlier[i];
+      found += survey.is_outlier[i] && result.residuals[i].outlier;
+    }
+    EXPECT_GE(found, true_outliers * 9 / 10) << LossTypeName(loss);
+    EXPECT_LE(summary.num_outliers, true_outliers + 3) << LossTypeName(loss);
+  }
+  // The paper's flow, a least-squares method, is pulled far off by the same outliers.
+  PaperFlowOptions po;
+  po.max_iterations = 2000;
+  Calibration paper;
+  EstimatePaperFlow(po, survey.observations, &paper, nullptr);
+  const auto e = Errors(paper, survey.truth);
+  EXPECT_GT(e.head<3>().cwiseAbs().maxCoeff(), 0.01);
+}
+
+TEST(Refine, ThirtyPercentOutliersFromTheClosedFormGuess) {
+  SimulationOptions sim;
+  sim.num_targets = 300;
+  sim.outlier_fraction = 0.3;
+  sim.outlier_size_deg = 3.0;
+  sim.seed = 5;
+  const SimulatedSurvey survey = Simulate(sim, Truth());
+  RefineOptions options;
+  options.loss = LossType::kCauchy;
+  options.sigma_range = 0.3;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, survey.observations, &result, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+  const auto e = Errors(result.calibration, survey.truth);
+  for (int k = 0; k < 7; ++k) EXPECT_LT(std::abs(e[k]), 4.0 * *result.sigma[k]) << ParameterName(k);
+}
+
+TEST(Refine, InvalidOptionsAreRejected) {
+  RefineOptions options;
+  options.sigma_arcsec = 0.0;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  RefineResult result;
+  EXPECT_THROW(Refine(options, PaperExample(), &result, nullptr), Error);
+  LossType loss;
+  EXPECT_TRUE(ParseLossType("soft_l1", &loss));
+  EXPECT_EQ(loss, LossType::kSoftL1);
+  EXPECT_FALSE(ParseLossType("l1", &loss));
+}
+
+}  // namespace
+}  // namespace eocal

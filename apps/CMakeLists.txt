@@ -1,7 +1,11 @@
 add_executable(eocal_app
   eocal_main.cc
   cli.cc
+  commands.cc
+  common_flags.cc
   calibrate_command.cc
+  compare_command.cc
+  simulate_command.cc
 )
 set_target_properties(eocal_app PROPERTIES OUTPUT_NAME eocal)
 target_link_libraries(eocal_app PRIVATE eocal::eocal gflags glog::glog)

@@ -14,6 +14,8 @@ add_library(eocal
   src/atomic_file.cc
   src/calibration_json.cc
   src/calibrate.cc
+  src/compare.cc
+  src/csv_writer.cc
 )
 add_library(eocal::eocal ALIAS eocal)
 target_include_directories(eocal PUBLIC

@@ -124,3 +124,99 @@ TEST(Cli, InvalidFlagValuesAreRejected) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, CeresIsTheDefaultAndWritesSigmaAndResiduals) {
+  const std::string dir = eocal_test::TempDir();
+  const auto sim = RunEocal("simulate --num_targets=300 --outlier_fraction=0.15 --seed=3 --output=" + dir +
+                            "/survey.csv --truth_output=" + dir + "/truth.json");
+  ASSERT_EQ(sim.exit_code, 0) << sim.output;
+  const auto r = RunEocal("calibrate --observations=" + dir + "/survey.csv --sigma_range_m=0.3 --output=" +
+                          dir + "/cal.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json cal = ReadJson(dir + "/cal.json");
+  const nlohmann::json truth = ReadJson(dir + "/truth.json");
+  EXPECT_EQ(cal["method"], "ceres");
+  EXPECT_EQ(truth["method"], "truth");
+  ASSERT_TRUE(cal["sigma"].is_object());
+  // Recovered at the noise level, with honest sigmas.
+  auto check = [&](double est, double tru, double sigma, const char* what) {
+    EXPECT_LT(std::abs(est - tru), 4.0 * sigma) << what;
+    EXPECT_LT(sigma, 0.01) << what;
+  };
+  for (const char* k : {"roll", "pitch", "yaw"}) {
+    check(cal["euler_xyz_deg"][k].get<double>(), truth["euler_xyz_deg"][k].get<double>(),
+          cal["sigma"][std::string(k) + "_deg"].get<double>(), k);
+  }
+  const char* tk[3] = {"tx", "ty", "tz"};
+  for (int i = 0; i < 3; ++i)
+    check(cal["translation"][i].get<double>(), truth["translation"][i].get<double>(),
+          cal["sigma"][tk[i]].get<double>(), tk[i]);
+  check(cal["pitch_offset_deg"].get<double>(), truth["pitch_offset_deg"].get<double>(),
+        cal["sigma"]["pitch_offset_deg"].get<double>(), "d");
+  ASSERT_EQ(cal["residuals"].size(), 300u);
+  int outliers = 0;
+  for (const auto& res : cal["residuals"]) outliers += res["outlier"].get<bool>();
+  EXPECT_GT(outliers, 30);
+  EXPECT_LT(outliers, 60);
+  EXPECT_EQ(cal["identifiability"]["determined"], true);
+  EXPECT_EQ(cal["covariance"]["matrix"].size(), 7u);
+}
+
+TEST(Cli, CeresWithoutRangesOnThePaperExampleSaysWhatIsUndetermined) {
+  const std::string out = eocal_test::TempDir() + "/cal.json";
+  const auto r = RunEocal("calibrate --observations=" + DataPath("paper_example.csv") +
+                          " --azimuth=x_ccw --use_ranges=false --output=" + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("undetermined"));
+  const nlohmann::json j = ReadJson(out);
+  EXPECT_TRUE(j["sigma"]["pitch_offset_deg"].is_null());
+  EXPECT_THAT(j["sigma_null_reasons"]["pitch_offset_deg"].get<std::string>(), HasSubstr("not determined"));
+  EXPECT_EQ(j["identifiability"]["determined"], false);
+  EXPECT_EQ(j["identifiability"]["rank"], 6);
+}
+
+TEST(Cli, FixHoldsParametersAndRejectsUnknownNames) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=40 --output=" + dir + "/s.csv").exit_code, 0);
+  const auto r = RunEocal("calibrate --observations=" + dir + "/s.csv --fix=translation --output=" + dir + "/c.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = ReadJson(dir + "/c.json");
+  EXPECT_TRUE(j["sigma"]["tx"].is_null());
+  EXPECT_EQ(j["sigma_null_reasons"]["tx"], "held fixed");
+  const auto bad = RunEocal("calibrate --observations=" + dir + "/s.csv --fix=wobble");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_THAT(bad.output, HasSubstr("wobble"));
+}
+
+TEST(Cli, SimulateIsReproducibleAndRoundTripsGeodetic) {
+  const std::string dir = eocal_test::TempDir();
+  const std::string common = "simulate --num_targets=25 --seed=9 --station=34.2,108.9,450 ";
+  ASSERT_EQ(RunEocal(common + "--output=" + dir + "/a.csv").exit_code, 0);
+  ASSERT_EQ(RunEocal(common + "--output=" + dir + "/b.csv").exit_code, 0);
+  std::ifstream a(dir + "/a.csv"), b(dir + "/b.csv");
+  const std::string ta((std::istreambuf_iterator<char>(a)), {}), tb((std::istreambuf_iterator<char>(b)), {});
+  EXPECT_EQ(ta, tb);
+  EXPECT_THAT(ta, HasSubstr("ref_lat_deg"));
+  // The geodetic and local forms of the same survey give the same calibration.
+  ASSERT_EQ(RunEocal("simulate --num_targets=25 --seed=9 --output=" + dir + "/local.csv").exit_code, 0);
+  ASSERT_EQ(RunEocal("calibrate --observations=" + dir + "/a.csv --station=34.2,108.9,450 --output=" + dir + "/g.json").exit_code, 0);
+  ASSERT_EQ(RunEocal("calibrate --observations=" + dir + "/local.csv --output=" + dir + "/l.json").exit_code, 0);
+  const nlohmann::json g = ReadJson(dir + "/g.json"), l = ReadJson(dir + "/l.json");
+  for (const char* k : {"roll", "pitch", "yaw"})
+    EXPECT_NEAR(g["euler_xyz_deg"][k].get<double>(), l["euler_xyz_deg"][k].get<double>(), 1e-7) << k;
+  EXPECT_NEAR(g["pitch_offset_deg"].get<double>(), l["pitch_offset_deg"].get<double>(), 1e-7);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(g["translation"][i].get<double>(), l["translation"][i].get<double>(), 1e-4);
+}
+
+TEST(Cli, CompareShowsTheThreeMethodsAndTheirErrors) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=60 --output=" + dir + "/s.csv --truth_output=" + dir + "/t.json").exit_code, 0);
+  const auto r = RunEocal("compare --observations=" + dir + "/s.csv --truth=" + dir + "/t.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* s : {"svd", "paper", "ceres", "error against the truth", "time (ms)", "cost", "rms az"})
+    EXPECT_THAT(r.output, HasSubstr(s));
+}
+
+}  // namespace

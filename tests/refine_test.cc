@@ -104,6 +104,33 @@ TEST(Refine, DirectionsOnlyLeaveTheTranslationUndetermined) {
   EXPECT_NEAR(result.calibration.pitch_offset_deg, Truth().pitch_offset_deg, 5 * *result.sigma[kPitchOffset]);
 }
 
+TEST(Refine, FarTargetsWithAnglesOnlyLeaveTheTranslationUndetermined) {
+  SimulationOptions sim;
+  sim.num_targets = 40;
+  sim.min_range = 2e6;
+  sim.max_range = 5e6;
+  sim.gimbal_ranges = false;
+  const SimulatedSurvey survey = Simulate(sim, Truth());
+  RefineOptions options;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, survey.observations, &result, &summary);
+  for (int k = kTx; k <= kTz; ++k) {
+    EXPECT_FALSE(result.sigma[k].has_value()) << ParameterName(k);
+    EXPECT_THAT(result.sigma_reason[k], HasSubstr("too far"));
+  }
+  EXPECT_FALSE(summary.IsSolutionUsable());
+  EXPECT_THAT(summary.FullReport(), HasSubstr("not determined in practice"));
+  // The rotation and the pitch offset are still determined.
+  for (int k : {kRoll, kPitch, kYaw, kPitchOffset}) EXPECT_TRUE(result.sigma[k].has_value());
+  // With laser ranges the same geometry determines the translation along the lines of sight.
+  sim.gimbal_ranges = true;
+  sim.min_range = 200.0;
+  sim.max_range = 3000.0;
+  Refine(options, Simulate(sim, Truth()).observations, &result, &summary);
+  for (int k = kTx; k <= kTz; ++k) EXPECT_TRUE(result.sigma[k].has_value()) << ParameterName(k);
+}
+
 TEST(Refine, FixedParametersAreHeld) {
   SimulationOptions sim;
   sim.num_targets = 30;

@@ -79,6 +79,7 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
       ident["rank"] = rs.rank;
       ident["num_free_parameters"] = rs.num_free_parameters;
       ident["undetermined"] = rs.undetermined;
+      ident["not_determined_in_practice"] = rs.weakly_determined;
       record->extra["identifiability"] = ident;
       nlohmann::ordered_json fit;
       fit["loss"] = LossTypeName(ro.loss);

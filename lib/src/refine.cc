@@ -87,6 +87,8 @@ bool RefineOptions::IsValid(std::string* error) const {
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (num_threads < 1) return fail("num_threads must be >= 1");
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) return fail("rank_tolerance must be in (0, 1)");
+  if (!(max_translation_sigma > 0.0) || !(max_angle_sigma_deg > 0.0))
+    return fail("max_translation_sigma and max_angle_sigma_deg must be > 0");
   if (initial_guess == InitialGuess::kGiven && !initial_calibration)
     return fail("initial_guess is kGiven but initial_calibration is empty");
   if (initial_guess == InitialGuess::kClosedFormThenPaper && !paper_flow.IsValid(error)) return false;
@@ -298,7 +300,9 @@ struct Tangent {
 
 }  // namespace
 
-bool RefineSummary::IsSolutionUsable() const { return converged && IsFullyDetermined(); }
+bool RefineSummary::IsSolutionUsable() const {
+  return converged && IsFullyDetermined() && weakly_determined.empty();
+}
 
 std::string RefineSummary::BriefReport() const {
   char buf[512];
@@ -327,6 +331,7 @@ std::string RefineSummary::FullReport() const {
       << " free parameter combinations; undetermined:\n";
     for (const std::string& u : undetermined) s << "    " << u << "\n";
   }
+  for (const std::string& w : weakly_determined) s << "  not determined in practice: " << w << "\n";
   for (const std::string& w : warnings) s << "  warning: " << w << "\n";
   return s.str();
 }
@@ -636,8 +641,23 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
       result->sigma_reason[k] = "no covariance";
       continue;
     }
+    const double sigma = std::sqrt(std::max(cov_params(k, k), 0.0));
+    const bool is_translation = k >= kTx && k <= kTz;
+    const double bound = is_translation ? options.max_translation_sigma : options.max_angle_sigma_deg;
+    if (sigma > bound) {
+      char buf[320];
+      std::snprintf(buf, sizeof(buf),
+                    "not determined: its one-sigma %.3g %s exceeds the bound %.3g%s", sigma,
+                    is_translation ? "(length unit)" : "deg", bound,
+                    is_translation ? "; the targets are too far (or too few) for the sensor offset "
+                                     "to show in the angles, and no laser range pins it down"
+                                   : "; the data barely constrain it");
+      result->sigma_reason[k] = buf;
+      sum->weakly_determined.push_back(std::string(ParameterName(k)) + ": " + buf);
+      continue;
+    }
     determined[k] = true;
-    result->sigma[k] = std::sqrt(std::max(cov_params(k, k), 0.0));
+    result->sigma[k] = sigma;
   }
   for (int a = 0; a < kNumParameters; ++a) {
     for (int b = 0; b < kNumParameters; ++b) {

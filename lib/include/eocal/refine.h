@@ -88,6 +88,11 @@ struct RefineOptions {
   // Singular values of the column-scaled whitened Jacobian below this fraction of the largest
   // mark a combination of parameters the data do not determine.
   double rank_tolerance = 1e-8;
+  // A parameter that is formally estimable but whose one-sigma exceeds these bounds is reported as
+  // not determined (sigma null, with the reason): e.g. the translation when every target is far
+  // away and no laser range is used (its effect on the angles is ~T/range).
+  double max_translation_sigma = 1.0;  // length unit of the survey
+  double max_angle_sigma_deg = 1.0;    // roll, pitch, yaw, pitch offset
   // Compute the covariance and the identifiability analysis.
   bool compute_covariance = true;
 
@@ -129,6 +134,8 @@ struct RefineSummary {
   int num_free_parameters = 0;
   int rank = 0;
   std::vector<std::string> undetermined;  // one description per null-space direction
+  // Estimable parameters whose sigma exceeds RefineOptions' bounds, with the reason.
+  std::vector<std::string> weakly_determined;
   std::vector<std::string> warnings;
   std::string initial_guess;  // what was used as the initial guess
   Calibration initial_calibration;

@@ -1,0 +1,131 @@
+// Flags shared by several subcommands, and the helpers that turn them into library options.
+#include <cstdio>
+#include <string>
+
+#include <gflags/gflags.h>
+
+#include "common_flags.h"
+#include "eocal/calibrate.h"
+#include "eocal/calibration_json.h"
+#include "eocal/csv_reader.h"
+#include "eocal/geodetic.h"
+#include "eocal/refine.h"
+
+DEFINE_string(observations, "", "Observations CSV (docs/formats.md). Required.");
+DEFINE_string(output, "",
+              "Output file, written atomically (a failed run leaves no file): calibrate: the "
+              "calibration JSON (optional; without it the result is only printed); simulate: the "
+              "observations CSV; apply: the results CSV.");
+DEFINE_string(method, "ceres",
+              "Estimator: ceres (joint refinement of rotation, translation and pitch offset, with "
+              "uncertainty; docs/refinement.md), svd (closed form, eqs. 2-5, d = 0), paper (the "
+              "paper's flow, steps 1-9).");
+DEFINE_string(azimuth, "north_cw",
+              "Azimuth convention of every azimuth in the file: north_cw (clockwise from North) "
+              "or x_ccw (the paper's, counter-clockwise from +x).");
+DEFINE_string(station, "",
+              "Station WGS84 position LAT,LON,H (degrees, degrees, ellipsoidal metres); needed "
+              "for geodetic references (ref_lat_deg, ref_lon_deg, ref_h_m).");
+DEFINE_double(refraction_k, 0.0,
+              "Terrestrial refraction coefficient k for geodetic references (0 = off; 0.13 is "
+              "typical, about 10 arcsec at 5 km).");
+DEFINE_double(paper_tolerance_deg, 1e-7,
+              "Paper flow: stop when the azimuth and elevation RMS are both below this (deg).");
+DEFINE_int32(paper_max_iterations, 10000, "Paper flow: iteration cap (passes).");
+DEFINE_double(initial_pitch_offset_deg, 0.0, "Paper flow: pitch offset before the first pass (deg).");
+DEFINE_bool(residuals, true, "Write per-observation residuals into the JSON.");
+DEFINE_string(loss, "cauchy",
+              "ceres: robust loss on the whitened residuals: none, huber, cauchy, soft_l1, arctan, "
+              "tukey.");
+DEFINE_double(loss_scale_arcsec, 0.0,
+              "ceres: scale of the robust loss in arcsec (0 = 3 x --sigma_arcsec). The range "
+              "residual uses the same scale in units of --sigma_range_m.");
+DEFINE_double(sigma_arcsec, 5.0,
+              "ceres: a priori standard deviation of a gimbal angle reading (arcsec). Sets the "
+              "angle/range weighting; the covariance is scaled by the a posteriori variance factor.");
+DEFINE_double(sigma_range_m, 0.5,
+              "ceres: a priori standard deviation of a laser range (length unit of the survey, "
+              "metres for real surveys).");
+DEFINE_string(fix, "",
+              "ceres: parameters held fixed at their initial values, comma-separated: rotation, "
+              "translation, tx, ty, tz, pitch_offset.");
+DEFINE_string(initial, "closed_form",
+              "ceres: initial guess: closed_form (weighted closed form, iteratively reweighted "
+              "with a robust loss), paper (closed form then the paper's flow), or a calibration "
+              "JSON file whose values are the start (and the values of --fix'ed parameters).");
+DEFINE_bool(use_ranges, true, "ceres: use the laser ranges when present (false: angles only).");
+DEFINE_double(outlier_threshold, 4.0,
+              "ceres: an observation whose largest whitened residual exceeds this many robust "
+              "standard deviations (at least the a priori sigma) is an outlier.");
+DEFINE_bool(refit, true,
+              "ceres: with a robust loss, solve again without the outliers (plain least squares); "
+              "the estimate and sigmas are then those of the inliers.");
+DEFINE_int32(max_iterations, 100, "ceres: iteration limit of each solve.");
+DEFINE_int32(threads, 1, "ceres: threads for the solver and the covariance.");
+
+namespace eocal_cli {
+
+eocal::AzimuthConvention ConventionFromFlags() {
+  eocal::AzimuthConvention c;
+  if (!eocal::ParseAzimuthConvention(FLAGS_azimuth, &c))
+    throw eocal::Error("invalid --azimuth '" + FLAGS_azimuth + "'", "use --azimuth=north_cw or --azimuth=x_ccw");
+  return c;
+}
+
+eocal::ObservationSet ReadObservationsFromFlags() {
+  if (FLAGS_observations.empty())
+    throw eocal::Error("--observations is required", "give the observations CSV: --observations=FILE.csv");
+  eocal::CsvReadOptions read;
+  read.convention = ConventionFromFlags();
+  if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);
+  read.refraction_k = FLAGS_refraction_k;
+  eocal::CsvReadSummary summary;
+  eocal::ObservationSet set = eocal::ReadObservationsCsv(FLAGS_observations, read, &summary);
+  for (const std::string& w : summary.warnings) std::fprintf(stderr, "eocal: warning: %s\n", w.c_str());
+  return set;
+}
+
+eocal::RefineOptions RefineOptionsFromFlags() {
+  eocal::RefineOptions ro;
+  if (!eocal::ParseLossType(FLAGS_loss, &ro.loss))
+    throw eocal::Error("invalid --loss '" + FLAGS_loss + "'",
+                       "use none, huber, cauchy, soft_l1, arctan or tukey");
+  ro.loss_scale_arcsec = FLAGS_loss_scale_arcsec;
+  ro.sigma_arcsec = FLAGS_sigma_arcsec;
+  ro.sigma_range = FLAGS_sigma_range_m;
+  ro.use_ranges = FLAGS_use_ranges;
+  ro.outlier_threshold = FLAGS_outlier_threshold;
+  ro.refit_without_outliers = FLAGS_refit;
+  ro.max_iterations = FLAGS_max_iterations;
+  ro.num_threads = FLAGS_threads;
+  std::string error;
+  if (!ro.fixed.Parse(FLAGS_fix, &error)) throw eocal::Error("invalid --fix: " + error);
+  if (FLAGS_initial == "closed_form") {
+    ro.initial_guess = eocal::InitialGuess::kClosedForm;
+  } else if (FLAGS_initial == "paper") {
+    ro.initial_guess = eocal::InitialGuess::kClosedFormThenPaper;
+    ro.paper_flow.tolerance_deg = FLAGS_paper_tolerance_deg;
+    ro.paper_flow.max_iterations = FLAGS_paper_max_iterations;
+  } else {
+    ro.initial_guess = eocal::InitialGuess::kGiven;
+    ro.initial_calibration = eocal::ReadCalibrationJson(FLAGS_initial).calibration;
+  }
+  if (!ro.IsValid(&error)) throw eocal::Error("invalid refinement flags: " + error);
+  return ro;
+}
+
+eocal::CalibrateOptions CalibrateOptionsFromFlags() {
+  eocal::CalibrateOptions options;
+  if (!eocal::ParseMethod(FLAGS_method, &options.method))
+    throw eocal::Error("invalid --method '" + FLAGS_method + "'", "use --method=ceres, svd or paper");
+  options.paper_flow.tolerance_deg = FLAGS_paper_tolerance_deg;
+  options.paper_flow.max_iterations = FLAGS_paper_max_iterations;
+  options.paper_flow.initial_pitch_offset_deg = FLAGS_initial_pitch_offset_deg;
+  options.include_residuals = FLAGS_residuals;
+  std::string error;
+  if (!options.paper_flow.IsValid(&error)) throw eocal::Error("invalid paper-flow flags: " + error);
+  options.refine = RefineOptionsFromFlags();
+  return options;
+}
+
+}  // namespace eocal_cli

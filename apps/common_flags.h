@@ -1,0 +1,33 @@
+// Flags shared by several subcommands and the helpers that turn them into library options.
+#ifndef EOCAL_APPS_COMMON_FLAGS_H_
+#define EOCAL_APPS_COMMON_FLAGS_H_
+
+#include <gflags/gflags.h>
+
+#include "eocal/calibrate.h"
+#include "eocal/observations.h"
+#include "eocal/refine.h"
+
+DECLARE_string(observations);
+DECLARE_string(output);
+DECLARE_string(method);
+DECLARE_string(azimuth);
+DECLARE_string(station);
+DECLARE_double(refraction_k);
+DECLARE_double(sigma_arcsec);
+DECLARE_double(sigma_range_m);
+DECLARE_string(loss);
+DECLARE_string(fix);
+
+namespace eocal_cli {
+
+// --azimuth as a convention (throws eocal::Error when invalid).
+eocal::AzimuthConvention ConventionFromFlags();
+// Reads --observations with --azimuth, --station and --refraction_k; prints warnings.
+eocal::ObservationSet ReadObservationsFromFlags();
+eocal::RefineOptions RefineOptionsFromFlags();
+eocal::CalibrateOptions CalibrateOptionsFromFlags();
+
+}  // namespace eocal_cli
+
+#endif  // EOCAL_APPS_COMMON_FLAGS_H_

@@ -1,0 +1,48 @@
+// `eocal compare`: svd, paper and ceres side by side on the same observations.
+#include <cstdio>
+
+#include <gflags/gflags.h>
+
+#include "cli.h"
+#include "common_flags.h"
+#include "eocal/calibration_json.h"
+#include "eocal/compare.h"
+
+DECLARE_string(truth);
+
+namespace eocal_cli {
+
+int RunCompare() {
+  const eocal::CalibrateOptions options = CalibrateOptionsFromFlags();
+  const eocal::ObservationSet set = ReadObservationsFromFlags();
+  std::optional<eocal::Calibration> truth;
+  if (!FLAGS_truth.empty()) {
+    truth = eocal::ReadCalibrationJson(FLAGS_truth).calibration;
+    if (truth->convention != set.convention)
+      throw eocal::Error(FLAGS_truth + ": its azimuth convention differs from --azimuth",
+                         "give --azimuth=" + std::string(eocal::AzimuthConventionName(truth->convention)));
+  }
+  const std::vector<eocal::MethodComparison> rows = eocal::CompareMethods(options, set, truth);
+  std::printf("%d observations from %s (azimuth %s); ceres: loss %s, sigma %.3g arcsec, %.3g range\n\n",
+              set.size(), FLAGS_observations.c_str(), eocal::AzimuthConventionName(set.convention),
+              FLAGS_loss.c_str(), FLAGS_sigma_arcsec, FLAGS_sigma_range_m);
+  std::printf("%s", eocal::FormatComparison(rows, truth.has_value()).c_str());
+  for (const eocal::MethodComparison& r : rows)
+    std::printf("\n%s: %s", r.record.method.c_str(), r.summary.full.empty() ? (r.summary.brief + "\n").c_str() : r.summary.full.c_str());
+  return 0;
+}
+
+extern const Command kCompareCommand;
+const Command kCompareCommand = {
+    "compare",
+    "run svd, paper and ceres on the same observations and print them side by side",
+    "  eocal compare --observations=FILE.csv [--truth=TRUTH.json] [--azimuth=...] [ceres flags]\n\n"
+    "The table shows the 7 parameters, the RMS, the least-squares cost over all observations, the\n"
+    "time and, with --truth (a calibration JSON, e.g. from `eocal simulate --truth_output`), each\n"
+    "method's error against the truth.",
+    {"observations", "truth", "azimuth", "station", "refraction_k", "paper_tolerance_deg",
+     "paper_max_iterations", "loss", "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m", "fix",
+     "use_ranges", "outlier_threshold", "refit", "threads"},
+    &RunCompare};
+
+}  // namespace eocal_cli

@@ -1,0 +1,123 @@
+// `eocal simulate`: a survey with a known truth -> observations CSV + truth JSON.
+#include <cstdio>
+
+#include <gflags/gflags.h>
+
+#include "cli.h"
+#include "common_flags.h"
+#include "eocal/calibration_json.h"
+#include "eocal/csv_writer.h"
+#include "eocal/geodetic.h"
+#include "eocal/simulate.h"
+
+DEFINE_string(truth, "", "simulate: the truth as a calibration JSON (overrides the parameter flags).");
+DEFINE_string(truth_output, "", "simulate: where to write the truth (calibration JSON schema).");
+DEFINE_double(roll_deg, 0.1, "simulate: true roll (deg).");
+DEFINE_double(pitch_deg, -0.2, "simulate: true pitch (deg).");
+DEFINE_double(yaw_deg, 12.0, "simulate: true yaw (deg).");
+DEFINE_double(tx, 0.15, "simulate: true translation x (length unit, metres).");
+DEFINE_double(ty, -0.10, "simulate: true translation y (length unit, metres).");
+DEFINE_double(tz, 0.25, "simulate: true translation z (length unit, metres).");
+DEFINE_double(pitch_offset_deg, -0.05, "simulate: true pitch offset (deg).");
+DEFINE_int32(num_targets, 50, "simulate: number of observations.");
+DEFINE_double(min_az_deg, 0.0, "simulate: azimuth span start (deg).");
+DEFINE_double(max_az_deg, 360.0, "simulate: azimuth span end (deg).");
+DEFINE_double(min_el_deg, -2.0, "simulate: elevation span start (deg).");
+DEFINE_double(max_el_deg, 45.0, "simulate: elevation span end (deg).");
+DEFINE_double(min_range_m, 300.0, "simulate: target range span start (length unit).");
+DEFINE_double(max_range_m, 5000.0, "simulate: target range span end (length unit).");
+DEFINE_double(angle_noise_arcsec, 5.0, "simulate: gimbal angle noise, one sigma (arcsec).");
+DEFINE_double(range_noise_m, 0.3, "simulate: laser range noise, one sigma (length unit).");
+DEFINE_double(gps_noise_m, 0.0, "simulate: reference position noise per axis, one sigma (length unit).");
+DEFINE_double(outlier_fraction, 0.0, "simulate: fraction of observations with a gross reading error.");
+DEFINE_double(outlier_size_deg, 1.0,
+              "simulate: size of the gross errors (deg; uniform in [size/4, size] on each angle).");
+DEFINE_bool(gimbal_ranges, true, "simulate: write laser ranges (gimbal_range_m).");
+DEFINE_bool(directions, false, "simulate: references as directions (targets at infinity, no ranges).");
+DEFINE_uint64(seed, 1, "simulate: random seed; the same seed gives the same files.");
+
+namespace eocal_cli {
+
+int RunSimulate() {
+  if (FLAGS_output.empty())
+    throw eocal::Error("--output is required", "give the observations CSV to write: --output=survey.csv");
+  eocal::Calibration truth;
+  if (!FLAGS_truth.empty()) {
+    truth = eocal::ReadCalibrationJson(FLAGS_truth).calibration;
+  } else {
+    truth = eocal::Calibration::FromParameters({FLAGS_roll_deg, FLAGS_pitch_deg, FLAGS_yaw_deg},
+                                               Eigen::Vector3d(FLAGS_tx, FLAGS_ty, FLAGS_tz),
+                                               FLAGS_pitch_offset_deg, ConventionFromFlags());
+  }
+  eocal::SimulationOptions sim;
+  sim.num_targets = FLAGS_num_targets;
+  sim.min_az_deg = FLAGS_min_az_deg;
+  sim.max_az_deg = FLAGS_max_az_deg;
+  sim.min_el_deg = FLAGS_min_el_deg;
+  sim.max_el_deg = FLAGS_max_el_deg;
+  sim.min_range = FLAGS_min_range_m;
+  sim.max_range = FLAGS_max_range_m;
+  sim.angle_noise_arcsec = FLAGS_angle_noise_arcsec;
+  sim.range_noise = FLAGS_range_noise_m;
+  sim.position_noise = FLAGS_gps_noise_m;
+  sim.outlier_fraction = FLAGS_outlier_fraction;
+  sim.outlier_size_deg = FLAGS_outlier_size_deg;
+  sim.gimbal_ranges = FLAGS_gimbal_ranges;
+  sim.reference_ranges = !FLAGS_directions;
+  sim.seed = FLAGS_seed;
+  const eocal::SimulatedSurvey survey = eocal::Simulate(sim, truth);
+
+  std::optional<eocal::LocalGeodeticFrame> frame;
+  if (!FLAGS_station.empty()) {
+    if (FLAGS_directions)
+      throw eocal::Error("--station with --directions", "geodetic references need ranges; drop one of the flags");
+    frame.emplace(eocal::ParseStation(FLAGS_station));
+  }
+  eocal::CsvWriteOptions write;
+  write.geodetic_frame = frame ? &*frame : nullptr;
+  const eocal::EulerXyzDeg e = truth.Euler();
+  char comment[512];
+  std::snprintf(comment, sizeof(comment),
+                "eocal simulate: %d observations, seed %llu, azimuth %s\n"
+                "truth: roll %.9f pitch %.9f yaw %.9f deg, T (%.6f, %.6f, %.6f), d %.9f deg\n"
+                "noise: angles %.3g arcsec, ranges %.3g, positions %.3g; outliers %.3g of size %.3g deg",
+                sim.num_targets, static_cast<unsigned long long>(sim.seed),
+                eocal::AzimuthConventionName(truth.convention), e.roll_deg, e.pitch_deg, e.yaw_deg,
+                truth.translation_in_gimbal.x(), truth.translation_in_gimbal.y(),
+                truth.translation_in_gimbal.z(), truth.pitch_offset_deg, sim.angle_noise_arcsec,
+                sim.range_noise, sim.position_noise, sim.outlier_fraction, sim.outlier_size_deg);
+  write.comment = comment;
+  if (frame) write.comment += "\nstation " + FLAGS_station + " (WGS84, ellipsoidal height)";
+  eocal::WriteObservationsCsv(FLAGS_output, survey.observations, write);
+  int outliers = 0;
+  for (bool b : survey.is_outlier) outliers += b;
+  std::printf("wrote %s: %d observations (%d gross outliers)\n", FLAGS_output.c_str(), sim.num_targets, outliers);
+  if (!FLAGS_truth_output.empty()) {
+    eocal::CalibrationRecord record;
+    record.method = "truth";
+    record.calibration = truth;
+    record.num_observations = sim.num_targets;
+    eocal::WriteCalibrationJson(FLAGS_truth_output, record);
+    std::printf("wrote %s\n", FLAGS_truth_output.c_str());
+  }
+  return 0;
+}
+
+extern const Command kSimulateCommand;
+const Command kSimulateCommand = {
+    "simulate",
+    "write a simulated survey with a known truth (observations CSV and truth JSON)",
+    "  eocal simulate --output=survey.csv [--truth_output=truth.json] [--num_targets=50]\n"
+    "                 [--angle_noise_arcsec=5] [--range_noise_m=0.3] [--outlier_fraction=0.1]\n"
+    "                 [--station=LAT,LON,H] [--seed=1]\n\n"
+    "Example: a 300-target survey with 15% gross outliers, then its calibration:\n"
+    "  eocal simulate --num_targets=300 --outlier_fraction=0.15 --output=survey.csv \\\n"
+    "                 --truth_output=truth.json\n"
+    "  eocal compare --observations=survey.csv --truth=truth.json",
+    {"output", "truth_output", "truth", "azimuth", "roll_deg", "pitch_deg", "yaw_deg", "tx", "ty", "tz",
+     "pitch_offset_deg", "num_targets", "min_az_deg", "max_az_deg", "min_el_deg", "max_el_deg",
+     "min_range_m", "max_range_m", "angle_noise_arcsec", "range_noise_m", "gps_noise_m",
+     "outlier_fraction", "outlier_size_deg", "gimbal_ranges", "directions", "station", "seed"},
+    &RunSimulate};
+
+}  // namespace eocal_cli

@@ -1,0 +1,112 @@
+#include "eocal/compare.h"
+
+#include <cmath>
+#include <algorithm>
+#include <cstdio>
+
+#include <Eigen/Geometry>
+
+#include "eocal/pointing_residual.h"
+
+namespace eocal {
+
+double LeastSquaresCost(const RefineOptions& options, const ObservationSet& set,
+                        const Calibration& calibration) {
+  const Eigen::Quaterniond q(calibration.local_from_gimbal);
+  const double qa[4] = {q.w(), q.x(), q.y(), q.z()};
+  const double t[3] = {calibration.translation_in_gimbal.x(), calibration.translation_in_gimbal.y(),
+                       calibration.translation_in_gimbal.z()};
+  const double d[1] = {DegToRad(calibration.pitch_offset_deg)};
+  const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
+  double cost = 0.0;
+  for (const Observation& o : set.observations) {
+    PointingObservation p;
+    for (int k = 0; k < 3; ++k) p.target_in_local[k] = o.target_in_local[k];
+    p.reference_is_direction = o.reference_is_direction;
+    p.gimbal_az_rad = DegToRad(o.gimbal_az_deg);
+    p.gimbal_el_rad = DegToRad(o.gimbal_el_deg);
+    p.has_range = options.use_ranges && o.has_gimbal_range();
+    p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
+    p.angle_scale = std::sqrt(o.weight) / sigma_rad;
+    p.range_scale = std::sqrt(o.weight) / options.sigma_range;
+    double r[3];
+    EvaluatePointingResiduals(p, set.convention, qa, t, d, r);
+    for (int k = 0; k < NumPointingResiduals(p); ++k) cost += 0.5 * r[k] * r[k];
+  }
+  return cost;
+}
+
+std::vector<MethodComparison> CompareMethods(const CalibrateOptions& options,
+                                             const ObservationSet& set,
+                                             const std::optional<Calibration>& truth) {
+  std::vector<MethodComparison> rows;
+  for (Method m : {Method::kSvd, Method::kPaper, Method::kCeres}) {
+    CalibrateOptions o = options;
+    o.method = m;
+    MethodComparison row;
+    Calibrate(o, set, &row.record, &row.summary);
+    row.cost = LeastSquaresCost(options.refine, set, row.record.calibration);
+    if (truth) {
+      Eigen::Matrix<double, kNumParameters, 1> e =
+          row.record.calibration.ParameterVector() - truth->ParameterVector();
+      for (int k = 0; k < 3; ++k) e[k] = WrapDeg180(e[k]);
+      row.error = e;
+    }
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+std::string FormatComparison(const std::vector<MethodComparison>& rows, bool with_truth) {
+  std::string out;
+  char buf[256];
+  auto line = [&](const char* label, auto value_of) {
+    std::snprintf(buf, sizeof(buf), "%-24s", label);
+    out += buf;
+    for (const MethodComparison& r : rows) {
+      out += value_of(r);
+    }
+    out += "\n";
+  };
+  auto fmt = [&](const char* f, double v) {
+    char b[64];
+    std::snprintf(b, sizeof(b), f, v);
+    return std::string(b);
+  };
+  auto right = [](const std::string& text) {
+    return std::string(18 - std::min<size_t>(18, text.size()), ' ') + text;
+  };
+  line("", [&](const MethodComparison& r) { return right(r.record.method); });
+  const char* names[kNumParameters] = {"roll (deg)", "pitch (deg)", "yaw (deg)", "tx", "ty", "tz",
+                                       "pitch_offset (deg)"};
+  for (int k = 0; k < kNumParameters; ++k) {
+    line(names[k], [&](const MethodComparison& r) {
+      return fmt("%18.9f", r.record.calibration.ParameterVector()[k]);
+    });
+  }
+  line("sigma pitch_offset", [&](const MethodComparison& r) {
+    if (!r.record.has_sigma) return right("-");
+    if (!r.record.sigma[kPitchOffset].value) return right("n/d");
+    return fmt("%18.3e", *r.record.sigma[kPitchOffset].value);
+  });
+  line("rms az (arcsec)", [&](const MethodComparison& r) { return fmt("%18.4f", r.record.rms_az_deg * 3600); });
+  line("rms el (arcsec)", [&](const MethodComparison& r) { return fmt("%18.4f", r.record.rms_el_deg * 3600); });
+  line("sky rms (arcsec)", [&](const MethodComparison& r) { return fmt("%18.4f", r.record.sky_rms_arcsec); });
+  line("cost (LS, all obs)", [&](const MethodComparison& r) { return fmt("%18.6g", r.cost); });
+  line("time (ms)", [&](const MethodComparison& r) { return fmt("%18.3f", r.summary.seconds * 1e3); });
+  line("usable", [&](const MethodComparison& r) { return right(r.summary.usable ? "yes" : "no"); });
+  if (with_truth) {
+    out += "error against the truth:\n";
+    const char* enames[kNumParameters] = {"  roll (arcsec)", "  pitch (arcsec)", "  yaw (arcsec)", "  tx",
+                                          "  ty", "  tz", "  pitch_offset (arcsec)"};
+    for (int k = 0; k < kNumParameters; ++k) {
+      const double unit = (k <= kYaw || k == kPitchOffset) ? 3600.0 : 1.0;
+      line(enames[k], [&](const MethodComparison& r) {
+        return r.error ? fmt("%18.5f", (*r.error)[k] * unit) : std::string(18, ' ');
+      });
+    }
+  }
+  return out;
+}
+
+}  // namespace eocal

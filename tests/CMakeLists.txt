@@ -19,9 +19,10 @@ set(EOCAL_TEST_SOURCES
   geodetic_test.cc
   cli_test.cc
   refine_test.cc
+  pointing_residual_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
-target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main)
+target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres)
 add_dependencies(eocal_tests eocal_app)
 gtest_discover_tests(eocal_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 

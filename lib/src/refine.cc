@@ -86,6 +86,7 @@ bool RefineOptions::IsValid(std::string* error) const {
   if (!(outlier_threshold > 0.0)) return fail("outlier_threshold must be > 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (observations_per_block < 1) return fail("observations_per_block must be >= 1");
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) return fail("rank_tolerance must be in (0, 1)");
   if (!(max_translation_sigma > 0.0) || !(max_angle_sigma_deg > 0.0))
     return fail("max_translation_sigma and max_angle_sigma_deg must be > 0");
@@ -109,6 +110,89 @@ struct PointingCost {
   }
   PointingObservation obs;
   AzimuthConvention convention;
+};
+
+// Many observations in one residual block, analytic Jacobians. The block returns 9 residuals
+// r_b = [z; e] with Jacobian J_b = [S; 0], where S^T S = N = sum_i w_i J_i^T J_i (8 x 8, ambient
+// parameters q, t, d), S^T z = g = sum_i w_i J_i^T r_i, and e^2 = sum_i rho(|r_i|^2) - |z|^2.
+// So 0.5 |r_b|^2 is the block's exact (robust) cost, J_b^T r_b its exact gradient and J_b^T J_b
+// its exact Gauss-Newton matrix (with IRLS weights w_i = rho'(|r_i|^2) for a robust loss).
+class BatchedPointingCost : public ceres::CostFunction {
+ public:
+  static constexpr int kResiduals = 9;
+  BatchedPointingCost(const std::vector<PointingObservation>* obs, std::vector<int> indices,
+                      AzimuthConvention convention, const ceres::LossFunction* loss)
+      : obs_(obs), indices_(std::move(indices)), convention_(convention), loss_(loss) {
+    set_num_residuals(kResiduals);
+    *mutable_parameter_block_sizes() = {4, 3, 1};
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const double* q = parameters[0];
+    const double* t = parameters[1];
+    const double cd = std::cos(parameters[2][0]), sd = std::sin(parameters[2][0]);
+    const bool want_jacobian = jacobians != nullptr;
+    Eigen::Matrix<double, 8, 8> n = Eigen::Matrix<double, 8, 8>::Zero();
+    Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
+    double total = 0.0;
+    double r[3];
+    Eigen::Matrix<double, 3, 8, Eigen::RowMajor> j;
+    for (int index : indices_) {
+      const PointingObservation& o = (*obs_)[index];
+      const int rows = EvaluatePointingResidualsAnalytic(o, convention_, q, t, cd, sd, r,
+                                                         want_jacobian ? j.data() : nullptr);
+      double sq = 0.0;
+      for (int k = 0; k < rows; ++k) sq += r[k] * r[k];
+      double rho[3] = {sq, 1.0, 0.0};
+      if (loss_ != nullptr) loss_->Evaluate(sq, rho);
+      if (!std::isfinite(rho[0])) return false;
+      total += rho[0];
+      if (!want_jacobian) continue;
+      const double w = rho[1];
+      for (int k = 0; k < rows; ++k) {
+        const auto row = j.row(k);
+        n.selfadjointView<Eigen::Upper>().rankUpdate(row.transpose(), w);
+        g.noalias() += (w * r[k]) * row.transpose();
+      }
+    }
+    for (int k = 0; k < kResiduals; ++k) residuals[k] = 0.0;
+    if (!want_jacobian) {
+      residuals[0] = std::sqrt(total);
+      return true;
+    }
+    const Eigen::Matrix<double, 8, 8> full = n.selfadjointView<Eigen::Upper>();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 8, 8>> eig(full);
+    const Eigen::Matrix<double, 8, 1> lambda = eig.eigenvalues();
+    const double cutoff = 1e-15 * std::max(lambda.maxCoeff(), 0.0);
+    Eigen::Matrix<double, 8, 8> root;  // S = diag(sqrt(lambda)) V^T
+    Eigen::Matrix<double, 8, 1> z;
+    const Eigen::Matrix<double, 8, 1> vg = eig.eigenvectors().transpose() * g;
+    for (int k = 0; k < 8; ++k) {
+      const double l = lambda[k] > cutoff ? lambda[k] : 0.0;
+      const double sl = std::sqrt(l);
+      root.row(k) = sl * eig.eigenvectors().col(k).transpose();
+      z[k] = sl > 0.0 ? vg[k] / sl : 0.0;
+    }
+    for (int k = 0; k < 8; ++k) residuals[k] = z[k];
+    residuals[8] = std::sqrt(std::max(0.0, total - z.squaredNorm()));
+    const int offsets[3] = {0, 4, 7}, sizes[3] = {4, 3, 1};
+    for (int b = 0; b < 3; ++b) {
+      if (jacobians[b] == nullptr) continue;
+      for (int rrow = 0; rrow < kResiduals; ++rrow) {
+        for (int c = 0; c < sizes[b]; ++c) {
+          jacobians[b][rrow * sizes[b] + c] = rrow < 8 ? root(rrow, offsets[b] + c) : 0.0;
+        }
+      }
+    }
+    return true;
+  }
+
+ private:
+  const std::vector<PointingObservation>* obs_;
+  std::vector<int> indices_;
+  AzimuthConvention convention_;
+  const ceres::LossFunction* loss_;
 };
 
 ceres::CostFunction* MakeCost(const PointingObservation& o, AzimuthConvention c) {
@@ -145,6 +229,7 @@ std::vector<PointingObservation> MakePointingObservations(const RefineOptions& o
     const double sw = std::sqrt(o.weight);
     p.angle_scale = sw / sigma_rad;
     p.range_scale = sw / options.sigma_range;
+    p.PrecomputeTrig();
   }
   return out;
 }
@@ -253,9 +338,26 @@ class ProblemBuilder {
     problem->AddParameterBlock(state->q, 4, new ceres::QuaternionManifold());
     problem->AddParameterBlock(state->t, 3);
     problem->AddParameterBlock(state->d, 1);
-    for (size_t i = 0; i < obs_.size(); ++i) {
-      if (!use[i]) continue;
-      problem->AddResidualBlock(MakeCost(obs_[i], convention_), loss, state->q, state->t, state->d);
+    if (options_.evaluation == RefineOptions::Evaluation::kAutoDiffPerObservation) {
+      for (size_t i = 0; i < obs_.size(); ++i) {
+        if (!use[i]) continue;
+        problem->AddResidualBlock(MakeCost(obs_[i], convention_), loss, state->q, state->t, state->d);
+      }
+    } else {
+      std::vector<int> indices;
+      const size_t per_block = static_cast<size_t>(options_.observations_per_block);
+      for (size_t i = 0; i < obs_.size(); ++i) {
+        if (!use[i]) continue;
+        indices.push_back(static_cast<int>(i));
+        if (indices.size() == per_block) {
+          problem->AddResidualBlock(new BatchedPointingCost(&obs_, std::move(indices), convention_, loss),
+                                    nullptr, state->q, state->t, state->d);
+          indices.clear();
+        }
+      }
+      if (!indices.empty())
+        problem->AddResidualBlock(new BatchedPointingCost(&obs_, std::move(indices), convention_, loss),
+                                  nullptr, state->q, state->t, state->d);
     }
     if (options_.fixed.rotation) problem->SetParameterBlockConstant(state->q);
     if (options_.fixed.pitch_offset) problem->SetParameterBlockConstant(state->d);
@@ -485,7 +587,9 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   std::vector<double> residual_vector;
   ceres::CRSMatrix jac;
   final_problem->Evaluate(eo, &cost, &residual_vector, nullptr, nt > 0 ? &jac : nullptr);
-  sum->num_residuals = static_cast<int>(residual_vector.size());
+  sum->num_residuals = 0;
+  for (size_t i = 0; i < obs.size(); ++i)
+    if (use[i]) sum->num_residuals += NumPointingResiduals(obs[i]);
   Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(nt, nt);
   for (int row = 0; row < jac.num_rows; ++row) {
     for (int a = jac.rows[row]; a < jac.rows[row + 1]; ++a) {

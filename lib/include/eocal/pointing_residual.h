@@ -65,6 +65,16 @@ struct PointingObservation {
   // Whitening: residuals are multiplied by these (sqrt(weight) / sigma).
   double angle_scale = 1.0;  // 1/rad
   double range_scale = 1.0;  // 1/length
+  // cos and sin of the gimbal azimuth and elevation, computed once (PrecomputeTrig()) for the
+  // analytic evaluation.
+  double cos_az = 1.0, sin_az = 0.0, cos_el = 1.0, sin_el = 0.0;
+
+  void PrecomputeTrig() {
+    cos_az = std::cos(gimbal_az_rad);
+    sin_az = std::sin(gimbal_az_rad);
+    cos_el = std::cos(gimbal_el_rad);
+    sin_el = std::sin(gimbal_el_rad);
+  }
 };
 
 // Number of residuals of an observation: 2 angles, plus the range when measured (and the
@@ -100,6 +110,91 @@ void EvaluatePointingResiduals(const PointingObservation& o, AzimuthConvention c
     const T norm = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
     residuals[2] = (norm - T(o.gimbal_range)) * o.range_scale;
   }
+}
+
+// The same residuals as EvaluatePointingResiduals() with their analytic Jacobian, for doubles.
+// `cos_d`, `sin_d` are cos and sin of the pitch offset (computed once per evaluation); the
+// observation's trigonometric fields must be precomputed. `jacobian` (may be null) receives
+// NumPointingResiduals(o) rows of 8 (row-major): d/dq (w, x, y, z: the ambient quaternion, for a
+// unit q), d/dt (3), d/dd (1, per radian). Returns the number of residuals.
+inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
+                                             AzimuthConvention convention, const double* q,
+                                             const double* t, double cos_d, double sin_d,
+                                             double* residuals, double* jacobian) {
+  const double* x = o.target_in_local;
+  const double w = q[0], v0 = q[1], v1 = q[2], v2 = q[3];
+  // v x X and p = R^T X - T = X - 2 w (v x X) + 2 v x (v x X) (- T).
+  const double c0 = v1 * x[2] - v2 * x[1], c1 = v2 * x[0] - v0 * x[2], c2 = v0 * x[1] - v1 * x[0];
+  const double cc0 = v1 * c2 - v2 * c1, cc1 = v2 * c0 - v0 * c2, cc2 = v0 * c1 - v1 * c0;
+  double p[3] = {x[0] - 2 * w * c0 + 2 * cc0, x[1] - 2 * w * c1 + 2 * cc1, x[2] - 2 * w * c2 + 2 * cc2};
+  const bool position = !o.reference_is_direction;
+  if (position) {
+    p[0] -= t[0];
+    p[1] -= t[1];
+    p[2] -= t[2];
+  }
+  // m = u(a, e + d) and its tangents, from the precomputed trigonometry.
+  const double ce = o.cos_el * cos_d - o.sin_el * sin_d;
+  const double se = o.sin_el * cos_d + o.cos_el * sin_d;
+  const double ca = o.cos_az, sa = o.sin_az;
+  double m[3], ta[3], te[3];
+  if (convention == AzimuthConvention::kNorthClockwise) {
+    m[0] = ce * sa, m[1] = ce * ca, m[2] = se;
+    ta[0] = ca, ta[1] = -sa, ta[2] = 0.0;
+    te[0] = -se * sa, te[1] = -se * ca, te[2] = ce;
+  } else {
+    m[0] = ce * ca, m[1] = ce * sa, m[2] = se;
+    ta[0] = -sa, ta[1] = ca, ta[2] = 0.0;
+    te[0] = -se * ca, te[1] = -se * sa, te[2] = ce;
+  }
+  const double pm = p[0] * m[0] + p[1] * m[1] + p[2] * m[2];
+  const double pa = p[0] * ta[0] + p[1] * ta[1];
+  const double pe = p[0] * te[0] + p[1] * te[1] + p[2] * te[2];
+  const double s = o.angle_scale;
+  residuals[0] = std::atan2(pa, pm) * s;
+  residuals[1] = std::atan2(pe, pm) * s;
+  const bool range = o.has_range && position;
+  double norm = 0.0;
+  if (range) {
+    norm = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    residuals[2] = (norm - o.gimbal_range) * o.range_scale;
+  }
+  if (jacobian == nullptr) return range ? 3 : 2;
+
+  // d residual / d p.
+  const double da = s / (pa * pa + pm * pm), de = s / (pe * pe + pm * pm);
+  double g[3][3];
+  for (int k = 0; k < 3; ++k) {
+    g[0][k] = da * (pm * ta[k] - pa * m[k]);
+    g[1][k] = de * (pm * te[k] - pe * m[k]);
+  }
+  const int rows = range ? 3 : 2;
+  if (range) {
+    const double inv = norm > 0.0 ? o.range_scale / norm : 0.0;
+    for (int k = 0; k < 3; ++k) g[2][k] = inv * p[k];
+  }
+  // d p / d q (3 x 4): dp/dw = -2 (v x X); dp/dv = 2 w [X]x + 2 (v X^T + (v.X) I - 2 X v^T).
+  const double vx = v0 * x[0] + v1 * x[1] + v2 * x[2];
+  double dp[3][4];
+  dp[0][0] = -2 * c0, dp[1][0] = -2 * c1, dp[2][0] = -2 * c2;
+  const double v[3] = {v0, v1, v2};
+  // [X]x = [[0, -x2, x1], [x2, 0, -x0], [-x1, x0, 0]].
+  const double xc[3][3] = {{0, -x[2], x[1]}, {x[2], 0, -x[0]}, {-x[1], x[0], 0}};
+  for (int a = 0; a < 3; ++a) {
+    for (int b = 0; b < 3; ++b) {
+      dp[a][1 + b] = 2 * w * xc[a][b] + 2 * (v[a] * x[b] + (a == b ? vx : 0.0) - 2 * x[a] * v[b]);
+    }
+  }
+  for (int r = 0; r < rows; ++r) {
+    double* row = jacobian + 8 * r;
+    for (int c = 0; c < 4; ++c) row[c] = g[r][0] * dp[0][c] + g[r][1] * dp[1][c] + g[r][2] * dp[2][c];
+    for (int c = 0; c < 3; ++c) row[4 + c] = position ? -g[r][c] : 0.0;
+  }
+  // d residual / d d.
+  jacobian[7] = -s * pa * pe / (pa * pa + pm * pm);
+  jacobian[8 + 7] = -s;
+  if (range) jacobian[16 + 7] = 0.0;  // the range does not depend on d
+  return rows;
 }
 
 }  // namespace eocal

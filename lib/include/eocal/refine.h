@@ -81,6 +81,15 @@ struct RefineOptions {
   // statistics are then those of the inliers.
   bool refit_without_outliers = true;
 
+  // How the residuals are evaluated. kBatched (default): blocks of many observations with analytic
+  // Jacobians, each block handing Ceres an exact square-root compression of its normal equations
+  // (same cost, gradient and Gauss-Newton matrix; memory independent of the number of
+  // observations). kAutoDiffPerObservation: one automatically differentiated residual block per
+  // observation (the straightforward formulation; slower, kept as the reference and a baseline).
+  enum class Evaluation { kBatched, kAutoDiffPerObservation };
+  Evaluation evaluation = Evaluation::kBatched;
+  int observations_per_block = 2048;
+
   int max_iterations = 100;
   double function_tolerance = 1e-12;
   double parameter_tolerance = 1e-14;

@@ -1,0 +1,148 @@
+// The analytic Jacobian of the pointing residuals against automatic differentiation
+// (ceres::GradientChecker, in the quaternion's tangent space), and the batched evaluation
+// against one autodiff block per observation.
+#include "eocal/pointing_residual.h"
+
+#include <random>
+
+#include <ceres/ceres.h>
+#include <ceres/gradient_checker.h>
+#include <ceres/manifold.h>
+#include <gtest/gtest.h>
+
+#include "eocal/refine.h"
+#include "eocal/simulate.h"
+#include "test_support.h"
+
+namespace eocal {
+namespace {
+
+class AnalyticCost : public ceres::CostFunction {
+ public:
+  AnalyticCost(const PointingObservation& o, AzimuthConvention c) : obs_(o), convention_(c) {
+    set_num_residuals(NumPointingResiduals(o));
+    *mutable_parameter_block_sizes() = {4, 3, 1};
+  }
+  bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override {
+    double j[3 * 8];
+    const int rows = EvaluatePointingResidualsAnalytic(obs_, convention_, p[0], p[1], std::cos(p[2][0]),
+                                                       std::sin(p[2][0]), residuals,
+                                                       jacobians ? j : nullptr);
+    if (!jacobians) return true;
+    const int offsets[3] = {0, 4, 7}, sizes[3] = {4, 3, 1};
+    for (int b = 0; b < 3; ++b) {
+      if (!jacobians[b]) continue;
+      for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < sizes[b]; ++c) jacobians[b][r * sizes[b] + c] = j[r * 8 + offsets[b] + c];
+    }
+    return true;
+  }
+
+ private:
+  PointingObservation obs_;
+  AzimuthConvention convention_;
+};
+
+struct AutoCost {
+  AutoCost(const PointingObservation& o, AzimuthConvention c) : obs(o), convention(c) {}
+  template <typename T>
+  bool operator()(const T* q, const T* t, const T* d, T* r) const {
+    EvaluatePointingResiduals(obs, convention, q, t, d, r);
+    return true;
+  }
+  PointingObservation obs;
+  AzimuthConvention convention;
+};
+
+TEST(PointingResidual, AnalyticJacobianMatchesAutoDiffInTangentSpace) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  ceres::QuaternionManifold quaternion;
+  const std::vector<const ceres::Manifold*> manifolds = {&quaternion, nullptr, nullptr};
+  ceres::NumericDiffOptions numeric;
+  int checked = 0;
+  for (auto convention : {AzimuthConvention::kNorthClockwise, AzimuthConvention::kXCounterClockwise}) {
+    for (int trial = 0; trial < 200; ++trial) {
+      PointingObservation o;
+      const double range = 50.0 + 2000.0 * (0.5 + 0.5 * u(rng));
+      const double az = 180.0 * u(rng), el = 85.0 * u(rng);
+      const Eigen::Vector3d x = range * UnitVectorFromAzEl(az, el, convention);
+      for (int k = 0; k < 3; ++k) o.target_in_local[k] = x[k];
+      o.reference_is_direction = trial % 7 == 0;
+      o.gimbal_az_rad = DegToRad(az + 0.5 * u(rng));
+      o.gimbal_el_rad = DegToRad(el + 0.5 * u(rng));
+      o.has_range = trial % 2 == 0;
+      o.gimbal_range = range + u(rng);
+      o.angle_scale = 1e4;
+      o.range_scale = 2.0;
+      o.PrecomputeTrig();
+      Eigen::Vector4d q(1.0, 0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
+      q.normalize();
+      double t[3] = {u(rng), u(rng), u(rng)};
+      double d[1] = {0.01 * u(rng)};
+      const double* params[3] = {q.data(), t, d};
+
+      AnalyticCost analytic(o, convention);
+      ceres::GradientChecker checker(&analytic, &manifolds, numeric);
+      ceres::GradientChecker::ProbeResults results;
+      EXPECT_TRUE(checker.Probe(params, 1e-6, &results)) << results.error_log;
+
+      // And against autodiff exactly (same residuals, same tangent Jacobian).
+      ceres::AutoDiffCostFunction<AutoCost, ceres::DYNAMIC, 4, 3, 1> autodiff(
+          new AutoCost(o, convention), NumPointingResiduals(o));
+      const int n = NumPointingResiduals(o);
+      std::vector<double> ra(n), rb(n), ja0(n * 4), ja1(n * 3), ja2(n), jb0(n * 4), jb1(n * 3), jb2(n);
+      double* jac_a[3] = {ja0.data(), ja1.data(), ja2.data()};
+      double* jac_b[3] = {jb0.data(), jb1.data(), jb2.data()};
+      ASSERT_TRUE(analytic.Evaluate(params, ra.data(), jac_a));
+      ASSERT_TRUE(autodiff.Evaluate(params, rb.data(), jac_b));
+      Eigen::Matrix<double, 4, 3, Eigen::RowMajor> plus;
+      quaternion.PlusJacobian(q.data(), plus.data());
+      for (int r = 0; r < n; ++r) {
+        EXPECT_NEAR(ra[r], rb[r], 1e-9 * (1 + std::abs(rb[r])));
+        for (int c = 0; c < 3; ++c) {
+          double ta = 0, tb = 0;
+          for (int k = 0; k < 4; ++k) {
+            ta += ja0[r * 4 + k] * plus(k, c);
+            tb += jb0[r * 4 + k] * plus(k, c);
+          }
+          EXPECT_NEAR(ta, tb, 1e-7 * (1 + std::abs(tb)));
+          EXPECT_NEAR(ja1[r * 3 + c], jb1[r * 3 + c], 1e-9 * (1 + std::abs(jb1[r * 3 + c])));
+        }
+        EXPECT_NEAR(ja2[r], jb2[r], 1e-7 * (1 + std::abs(jb2[r])));
+      }
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 400);
+}
+
+TEST(PointingResidual, BatchedAndPerObservationRefinementsAgree) {
+  SimulationOptions sim;
+  sim.num_targets = 150;
+  sim.outlier_fraction = 0.1;
+  const Calibration truth = Calibration::FromParameters({0.2, -0.1, 5.0}, Eigen::Vector3d(0.3, 0.1, -0.2),
+                                                        0.04, AzimuthConvention::kNorthClockwise);
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  for (LossType loss : {LossType::kNone, LossType::kCauchy}) {
+    RefineOptions a;
+    a.loss = loss;
+    a.observations_per_block = 16;
+    RefineOptions b = a;
+    b.evaluation = RefineOptions::Evaluation::kAutoDiffPerObservation;
+    RefineResult ra, rb;
+    RefineSummary sa, sb;
+    Refine(a, survey.observations, &ra, &sa);
+    Refine(b, survey.observations, &rb, &sb);
+    EXPECT_EQ(sa.num_outliers, sb.num_outliers);
+    EXPECT_NEAR(sa.final_cost, sb.final_cost, 1e-6 * sb.final_cost);
+    const auto va = ra.calibration.ParameterVector(), vb = rb.calibration.ParameterVector();
+    for (int k = 0; k < 7; ++k) {
+      EXPECT_NEAR(va[k], vb[k], 1e-3 * *rb.sigma[k]) << ParameterName(k) << " " << LossTypeName(loss);
+      EXPECT_NEAR(*ra.sigma[k], *rb.sigma[k], 1e-3 * *rb.sigma[k]) << ParameterName(k);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace eocal

@@ -69,13 +69,11 @@ TEST(PointingResidual, AnalyticJacobianMatchesAutoDiffInTangentSpace) {
       const Eigen::Vector3d x = range * UnitVectorFromAzEl(az, el, convention);
       for (int k = 0; k < 3; ++k) o.target_in_local[k] = x[k];
       o.reference_is_direction = trial % 7 == 0;
-      o.gimbal_az_rad = DegToRad(az + 0.5 * u(rng));
-      o.gimbal_el_rad = DegToRad(el + 0.5 * u(rng));
+      o.SetGimbalAngles(DegToRad(az + 0.5 * u(rng)), DegToRad(el + 0.5 * u(rng)));
       o.has_range = trial % 2 == 0;
       o.gimbal_range = range + u(rng);
       o.angle_scale = 1e4;
       o.range_scale = 2.0;
-      o.PrecomputeTrig();
       Eigen::Vector4d q(1.0, 0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
       q.normalize();
       double t[3] = {u(rng), u(rng), u(rng)};

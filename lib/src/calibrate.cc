@@ -61,6 +61,7 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
     case Method::kCeres: {
       RefineOptions ro = options.refine;
       ro.closed_form = options.closed_form;
+      ro.compute_residuals = options.include_residuals;
       RefineResult result;
       RefineSummary rs;
       Refine(ro, set, &result, &rs);
@@ -119,7 +120,12 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
   }
   s->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ResidualStatistics stats;
-  std::vector<ObservationResidual> residuals = ComputeResiduals(record->calibration, set, &stats);
+  std::vector<ObservationResidual> residuals;
+  if (options.include_residuals) {
+    residuals = ComputeResiduals(record->calibration, set, &stats);
+  } else {
+    stats = ComputeResidualStatistics(record->calibration, set);
+  }
   record->rms_az_deg = stats.rms_az_deg;
   record->rms_el_deg = stats.rms_el_deg;
   record->sky_rms_arcsec = stats.sky_rms_arcsec;

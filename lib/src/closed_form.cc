@@ -2,7 +2,6 @@
 
 #include <cmath>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
@@ -42,17 +41,21 @@ void CheckInputs(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b, const Eig
   }
 }
 
-// Checks that a weighted scatter (centred or not) spans at least a plane.
-void CheckSpread(const Eigen::Matrix3d& scatter, double scale2, double tolerance,
-                 const char* set_name, bool centred) {
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scatter, Eigen::EigenvaluesOnly);
-  const Eigen::Vector3d ev = eig.eigenvalues().cwiseMax(0.0);  // ascending
+// Checks that a weighted scatter (centred or not) spans at least a plane. With eigenvalues
+// l1 >= l2 >= l3, the trace is within [l1, 3 l1] and the sum of the principal 2x2 minors within
+// [l1 l2, 3 l1 l2], so minors / trace^2 measures l2 / l1 to within a factor of 10 without an
+// eigen-decomposition (which costs more than the rest of a small closed form).
+void CheckSpread(const Eigen::Matrix3d& c, double scale2, double tolerance, const char* set_name,
+                 bool centred) {
+  const double trace = c(0, 0) + c(1, 1) + c(2, 2);
+  const double minors = (c(0, 0) * c(1, 1) - c(0, 1) * c(0, 1)) + (c(0, 0) * c(2, 2) - c(0, 2) * c(0, 2)) +
+                        (c(1, 1) * c(2, 2) - c(1, 2) * c(1, 2));
   const double tol2 = tolerance * tolerance;
-  if (centred && ev[2] <= tol2 * scale2) {
+  if (centred && !(trace > tol2 * scale2)) {
     throw Error(std::string("the ") + set_name + " points are coincident: they do not determine a rotation",
                 "use at least 3 distinct, well-separated reference targets");
   }
-  if (ev[1] <= tol2 * ev[2]) {
+  if (!(minors > tol2 * trace * trace)) {
     throw Error(std::string("the ") + set_name + (centred ? " points are collinear" : " directions are all parallel") +
                     ": the rotation about their common line is not determined",
                 "add reference targets off the line through the others");
@@ -75,41 +78,115 @@ void RotationFromCrossCovariance(const ClosedFormOptions& options, const Eigen::
 
 }  // namespace
 
+void ClosedFormAccumulator::Add(const Eigen::Vector3d& p, const Eigen::Vector3d& q, double w) {
+  if (n_ == 0) {
+    shift_p_ = p;
+    shift_q_ = q;
+  }
+  ++n_;
+  const double a0 = p[0] - shift_p_[0], a1 = p[1] - shift_p_[1], a2 = p[2] - shift_p_[2];
+  const double b0 = q[0] - shift_q_[0], b1 = q[1] - shift_q_[1], b2 = q[2] - shift_q_[2];
+  const double wa0 = w * a0, wa1 = w * a1, wa2 = w * a2;
+  const double wb0 = w * b0, wb1 = w * b1, wb2 = w * b2;
+  wsum_ += w;
+  sum_p_[0] += wa0, sum_p_[1] += wa1, sum_p_[2] += wa2;
+  sum_q_[0] += wb0, sum_q_[1] += wb1, sum_q_[2] += wb2;
+  // Cross moments (9) and the upper triangles of the two scatters (6 each; mirrored in Solve()).
+  sum_pq_(0, 0) += wa0 * b0, sum_pq_(0, 1) += wa0 * b1, sum_pq_(0, 2) += wa0 * b2;
+  sum_pq_(1, 0) += wa1 * b0, sum_pq_(1, 1) += wa1 * b1, sum_pq_(1, 2) += wa1 * b2;
+  sum_pq_(2, 0) += wa2 * b0, sum_pq_(2, 1) += wa2 * b1, sum_pq_(2, 2) += wa2 * b2;
+  sum_pp_(0, 0) += wa0 * a0, sum_pp_(0, 1) += wa0 * a1, sum_pp_(0, 2) += wa0 * a2;
+  sum_pp_(1, 1) += wa1 * a1, sum_pp_(1, 2) += wa1 * a2, sum_pp_(2, 2) += wa2 * a2;
+  sum_qq_(0, 0) += wb0 * b0, sum_qq_(0, 1) += wb0 * b1, sum_qq_(0, 2) += wb0 * b2;
+  sum_qq_(1, 1) += wb1 * b1, sum_qq_(1, 2) += wb1 * b2, sum_qq_(2, 2) += wb2 * b2;
+}
+
+void ClosedFormAccumulator::AddColumns(const Eigen::Ref<const Eigen::Matrix3Xd>& p,
+                                       const Eigen::Ref<const Eigen::Matrix3Xd>& q,
+                                       const Eigen::Ref<const Eigen::VectorXd>& w) {
+  const Eigen::Index n = p.cols();
+  if (n == 0) return;
+  if (n_ == 0) {
+    shift_p_ = p.col(0);
+    shift_q_ = q.col(0);
+  }
+  // Local accumulators (kept in registers), folded into the members at the end.
+  double ws = 0, sp[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, pq[9] = {}, pp[6] = {}, qq[6] = {};
+  const double s0 = shift_p_[0], s1 = shift_p_[1], s2 = shift_p_[2];
+  const double t0 = shift_q_[0], t1 = shift_q_[1], t2 = shift_q_[2];
+  const double* pd = p.data();
+  const double* qd = q.data();
+  const Eigen::Index ps = p.outerStride(), qs = q.outerStride();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double* pc = pd + i * ps;
+    const double* qc = qd + i * qs;
+    const double wi = w[i];
+    const double a0 = pc[0] - s0, a1 = pc[1] - s1, a2 = pc[2] - s2;
+    const double b0 = qc[0] - t0, b1 = qc[1] - t1, b2 = qc[2] - t2;
+    const double wa0 = wi * a0, wa1 = wi * a1, wa2 = wi * a2;
+    const double wb0 = wi * b0, wb1 = wi * b1, wb2 = wi * b2;
+    ws += wi;
+    sp[0] += wa0, sp[1] += wa1, sp[2] += wa2;
+    sq[0] += wb0, sq[1] += wb1, sq[2] += wb2;
+    pq[0] += wa0 * b0, pq[1] += wa0 * b1, pq[2] += wa0 * b2;
+    pq[3] += wa1 * b0, pq[4] += wa1 * b1, pq[5] += wa1 * b2;
+    pq[6] += wa2 * b0, pq[7] += wa2 * b1, pq[8] += wa2 * b2;
+    pp[0] += wa0 * a0, pp[1] += wa0 * a1, pp[2] += wa0 * a2;
+    pp[3] += wa1 * a1, pp[4] += wa1 * a2, pp[5] += wa2 * a2;
+    qq[0] += wb0 * b0, qq[1] += wb0 * b1, qq[2] += wb0 * b2;
+    qq[3] += wb1 * b1, qq[4] += wb1 * b2, qq[5] += wb2 * b2;
+  }
+  wsum_ += ws;
+  for (int k = 0; k < 3; ++k) sum_p_[k] += sp[k], sum_q_[k] += sq[k];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) sum_pq_(r, c) += pq[3 * r + c];
+  const int upper[6][2] = {{0, 0}, {0, 1}, {0, 2}, {1, 1}, {1, 2}, {2, 2}};
+  for (int k = 0; k < 6; ++k) {
+    sum_pp_(upper[k][0], upper[k][1]) += pp[k];
+    sum_qq_(upper[k][0], upper[k][1]) += qq[k];
+  }
+  n_ += static_cast<int>(n);
+}
+
+void ClosedFormAccumulator::Solve(const ClosedFormOptions& options, Eigen::Matrix3d* local_from_gimbal,
+                                  Eigen::Vector3d* translation_in_gimbal,
+                                  ClosedFormSummary* summary) const {
+  if (n_ < 3) {
+    throw Error("closed form: " + std::to_string(n_) +
+                    " usable point(s); at least 3 non-collinear points are needed",
+                "observe at least 3 well-separated reference targets");
+  }
+  ClosedFormSummary local_summary;
+  ClosedFormSummary* s = summary ? summary : &local_summary;
+  *s = ClosedFormSummary();
+  s->num_points = n_;
+  // Eq. 3: weighted centroids (in the shifted coordinates, then shifted back).
+  const Eigen::Vector3d ap = sum_p_ / wsum_, aq = sum_q_ / wsum_;
+  const Eigen::Vector3d pbar = shift_p_ + ap, big_pbar = shift_q_ + aq;
+  // Eq. 4: S = sum_i w_i (p_i - pbar)(P_i - Pbar)^T, and the two scatters for the checks.
+  const Eigen::Matrix3d cross = sum_pq_ - wsum_ * ap * aq.transpose();
+  const Eigen::Matrix3d pp = sum_pp_.selfadjointView<Eigen::Upper>();
+  const Eigen::Matrix3d qq = sum_qq_.selfadjointView<Eigen::Upper>();
+  const Eigen::Matrix3d scatter_p = pp - wsum_ * ap * ap.transpose();
+  const Eigen::Matrix3d scatter_q = qq - wsum_ * aq * aq.transpose();
+  const double scale_p = std::max(pbar.squaredNorm(), scatter_p.trace() / wsum_) * wsum_;
+  const double scale_q = std::max(big_pbar.squaredNorm(), scatter_q.trace() / wsum_) * wsum_;
+  CheckSpread(scatter_p, scale_p, options.degeneracy_tolerance, "gimbal", true);
+  CheckSpread(scatter_q, scale_q, options.degeneracy_tolerance, "reference", true);
+  RotationFromCrossCovariance(options, cross, local_from_gimbal, s);
+  // Eq. 3: T = R^-1 Pbar - pbar.
+  *translation_in_gimbal = local_from_gimbal->transpose() * big_pbar - pbar;
+  if (s->reflection_corrected) s->message = "the plain SVD solution was a reflection; corrected";
+}
+
 void AlignPointSets(const ClosedFormOptions& options, const Eigen::Matrix3Xd& p,
                     const Eigen::Matrix3Xd& big_p, const Eigen::VectorXd& w,
                     Eigen::Matrix3d* local_from_gimbal, Eigen::Vector3d* translation_in_gimbal,
                     ClosedFormSummary* summary) {
   CheckInputs(p, big_p, w, "closed form");
-  ClosedFormSummary local_summary;
-  ClosedFormSummary* s = summary ? summary : &local_summary;
-  *s = ClosedFormSummary();
-  s->num_points = static_cast<int>(p.cols());
-
-  // Eq. 3: weighted centroids.
-  const double wsum = w.sum();
-  const Eigen::Vector3d pbar = (p * w) / wsum;
-  const Eigen::Vector3d big_pbar = (big_p * w) / wsum;
-  // Eq. 4: S = sum_i w_i (p_i - pbar)(P_i - Pbar)^T, and the two scatters for the checks.
-  // One pass over the points accumulating second moments, then centred by the centroids.
-  Eigen::Matrix3d s_raw = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d cp_raw = Eigen::Matrix3d::Zero();
-  Eigen::Matrix3d cq_raw = Eigen::Matrix3d::Zero();
-  for (Eigen::Index i = 0; i < p.cols(); ++i) {
-    const Eigen::Vector3d a = p.col(i) - pbar;
-    const Eigen::Vector3d b = big_p.col(i) - big_pbar;
-    s_raw.noalias() += (w[i] * a) * b.transpose();
-    cp_raw.noalias() += (w[i] * a) * a.transpose();
-    cq_raw.noalias() += (w[i] * b) * b.transpose();
-  }
-  const double scale_p = std::max(pbar.squaredNorm(), cp_raw.trace() / wsum) * wsum;
-  const double scale_q = std::max(big_pbar.squaredNorm(), cq_raw.trace() / wsum) * wsum;
-  CheckSpread(cp_raw, scale_p, options.degeneracy_tolerance, "gimbal", true);
-  CheckSpread(cq_raw, scale_q, options.degeneracy_tolerance, "reference", true);
-
-  RotationFromCrossCovariance(options, s_raw, local_from_gimbal, s);
-  // Eq. 3: T = R^-1 Pbar - pbar.
-  *translation_in_gimbal = local_from_gimbal->transpose() * big_pbar - pbar;
-  if (s->reflection_corrected) s->message = "the plain SVD solution was a reflection; corrected";
+  ClosedFormAccumulator accumulator;
+  accumulator.AddColumns(p, big_p, w);
+  accumulator.Solve(options, local_from_gimbal, translation_in_gimbal, summary);
 }
 
 void AlignDirections(const ClosedFormOptions& options, const Eigen::Matrix3Xd& p,
@@ -129,49 +206,62 @@ void AlignDirections(const ClosedFormOptions& options, const Eigen::Matrix3Xd& p
   s->message = "references are directions: rotation only, translation not estimated (T = 0)";
 }
 
+ClosedFormPoints MakeClosedFormPoints(const ObservationSet& set, double pitch_offset_deg) {
+  const int n = set.size();
+  int num_positions = 0;
+  for (const Observation& o : set.observations) num_positions += o.reference_is_direction ? 0 : 1;
+  ClosedFormPoints pts;
+  pts.positions = num_positions >= 3;
+  pts.num_left_out = pts.positions ? n - num_positions : 0;
+  const int m = pts.positions ? num_positions : n;
+  pts.in_gimbal.resize(3, m);
+  pts.in_local.resize(3, m);
+  pts.weights.resize(m);
+  int k = 0;
+  for (const Observation& o : set.observations) {
+    if (pts.positions && o.reference_is_direction) continue;
+    const Eigen::Vector3d u =
+        UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + pitch_offset_deg, set.convention);
+    if (pts.positions) {
+      // Paper step 3: rho_i u_i, with the reference range as proxy for a missing laser range.
+      const double rho = o.has_gimbal_range() ? o.gimbal_range : o.target_in_local.norm();
+      pts.in_gimbal.col(k) = rho * u;
+      pts.in_local.col(k) = o.target_in_local;
+    } else {
+      pts.in_gimbal.col(k) = u;
+      pts.in_local.col(k) = o.target_in_local.normalized();
+    }
+    pts.weights[k] = o.weight;
+    ++k;
+  }
+  return pts;
+}
+
+void SolveClosedForm(const ClosedFormOptions& options, const ClosedFormPoints& pts,
+                     Eigen::Matrix3d* local_from_gimbal, Eigen::Vector3d* translation_in_gimbal,
+                     ClosedFormSummary* summary) {
+  if (pts.positions) {
+    AlignPointSets(options, pts.in_gimbal, pts.in_local, pts.weights, local_from_gimbal,
+                   translation_in_gimbal, summary);
+    if (summary && pts.num_left_out > 0) {
+      summary->message += (summary->message.empty() ? "" : "; ") + std::to_string(pts.num_left_out) +
+                          " direction-only reference(s) left out of the closed form";
+    }
+  } else {
+    AlignDirections(options, pts.in_gimbal, pts.in_local, pts.weights, local_from_gimbal, summary);
+    translation_in_gimbal->setZero();
+  }
+}
+
 void EstimateClosedForm(const ClosedFormOptions& options, const ObservationSet& set,
                         double pitch_offset_deg, Calibration* calibration,
                         ClosedFormSummary* summary) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("invalid closed-form options: " + error);
-  const int n = set.size();
-  int num_positions = 0;
-  for (const Observation& o : set.observations) num_positions += o.reference_is_direction ? 0 : 1;
-
   calibration->convention = set.convention;
   calibration->pitch_offset_deg = pitch_offset_deg;
-  const bool use_positions = num_positions >= 3;
-  const int m = use_positions ? num_positions : n;
-  Eigen::Matrix3Xd p(3, m), big_p(3, m);
-  Eigen::VectorXd w(m);
-  int k = 0;
-  for (const Observation& o : set.observations) {
-    if (use_positions && o.reference_is_direction) continue;
-    const Eigen::Vector3d u =
-        UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + pitch_offset_deg, set.convention);
-    if (use_positions) {
-      // Paper step 3: rho_i u_i, with the reference range as proxy for a missing laser range.
-      const double rho = o.has_gimbal_range() ? o.gimbal_range : o.target_in_local.norm();
-      p.col(k) = rho * u;
-      big_p.col(k) = o.target_in_local;
-    } else {
-      p.col(k) = u;
-      big_p.col(k) = o.target_in_local.normalized();
-    }
-    w[k] = o.weight;
-    ++k;
-  }
-  if (use_positions) {
-    AlignPointSets(options, p, big_p, w, &calibration->local_from_gimbal,
-                   &calibration->translation_in_gimbal, summary);
-    if (summary && num_positions < n) {
-      summary->message += (summary->message.empty() ? "" : "; ") + std::to_string(n - num_positions) +
-                          " direction-only reference(s) left out of the closed form";
-    }
-  } else {
-    AlignDirections(options, p, big_p, w, &calibration->local_from_gimbal, summary);
-    calibration->translation_in_gimbal.setZero();
-  }
+  SolveClosedForm(options, MakeClosedFormPoints(set, pitch_offset_deg), &calibration->local_from_gimbal,
+                  &calibration->translation_in_gimbal, summary);
 }
 
 }  // namespace eocal

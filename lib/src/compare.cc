@@ -20,15 +20,7 @@ double LeastSquaresCost(const RefineOptions& options, const ObservationSet& set,
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
   double cost = 0.0;
   for (const Observation& o : set.observations) {
-    PointingObservation p;
-    for (int k = 0; k < 3; ++k) p.target_in_local[k] = o.target_in_local[k];
-    p.reference_is_direction = o.reference_is_direction;
-    p.gimbal_az_rad = DegToRad(o.gimbal_az_deg);
-    p.gimbal_el_rad = DegToRad(o.gimbal_el_deg);
-    p.has_range = options.use_ranges && o.has_gimbal_range();
-    p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
-    p.angle_scale = std::sqrt(o.weight) / sigma_rad;
-    p.range_scale = std::sqrt(o.weight) / options.sigma_range;
+    const PointingObservation p = MakePointingObservation(o, sigma_rad, options.sigma_range, options.use_ranges);
     double r[3];
     EvaluatePointingResiduals(p, set.convention, qa, t, d, r);
     for (int k = 0; k < NumPointingResiduals(p); ++k) cost += 0.5 * r[k] * r[k];

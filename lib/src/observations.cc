@@ -42,10 +42,9 @@ void ValidateObservations(const ObservationSet& set) {
   }
   for (int i = 0; i < set.size(); ++i) {
     const Observation& o = set.observations[i];
-    const SourceLocation where{set.source_name, o.source_line, 0};
-    const std::string who = DescribeObservation(set, i);
+    auto where = [&] { return SourceLocation{set.source_name, o.source_line, 0}; };
     auto fail = [&](const std::string& what, const std::string& hint) {
-      throw Error(where, who + ": " + what, hint);
+      throw Error(where(), DescribeObservation(set, i) + ": " + what, hint);
     };
     if (!std::isfinite(o.gimbal_az_deg) || !std::isfinite(o.gimbal_el_deg))
       fail("gimbal angle is not finite", "give azimuth and elevation in degrees");

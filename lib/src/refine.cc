@@ -14,6 +14,7 @@
 #include <ceres/manifold.h>
 #include <ceres/rotation.h>
 
+#include "eocal/parallel.h"
 #include "eocal/pointing_residual.h"
 
 namespace eocal {
@@ -133,15 +134,16 @@ class BatchedPointingCost : public ceres::CostFunction {
     const double* t = parameters[1];
     const double cd = std::cos(parameters[2][0]), sd = std::sin(parameters[2][0]);
     const bool want_jacobian = jacobians != nullptr;
-    Eigen::Matrix<double, 8, 8> n = Eigen::Matrix<double, 8, 8>::Zero();
-    Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
+    // Upper triangle of N and g, accumulated with plain loops (fixed sizes, vectorised).
+    double n[8][8] = {};
+    double g[8] = {};
     double total = 0.0;
     double r[3];
-    Eigen::Matrix<double, 3, 8, Eigen::RowMajor> j;
+    double j[3][8];
     for (int index : indices_) {
       const PointingObservation& o = (*obs_)[index];
       const int rows = EvaluatePointingResidualsAnalytic(o, convention_, q, t, cd, sd, r,
-                                                         want_jacobian ? j.data() : nullptr);
+                                                         want_jacobian ? &j[0][0] : nullptr);
       double sq = 0.0;
       for (int k = 0; k < rows; ++k) sq += r[k] * r[k];
       double rho[3] = {sq, 1.0, 0.0};
@@ -151,9 +153,13 @@ class BatchedPointingCost : public ceres::CostFunction {
       if (!want_jacobian) continue;
       const double w = rho[1];
       for (int k = 0; k < rows; ++k) {
-        const auto row = j.row(k);
-        n.selfadjointView<Eigen::Upper>().rankUpdate(row.transpose(), w);
-        g.noalias() += (w * r[k]) * row.transpose();
+        const double* row = j[k];
+        const double wr = w * r[k];
+        for (int a = 0; a < 8; ++a) {
+          const double wa = w * row[a];
+          g[a] += wr * row[a];
+          for (int b = a; b < 8; ++b) n[a][b] += wa * row[b];
+        }
       }
     }
     for (int k = 0; k < kResiduals; ++k) residuals[k] = 0.0;
@@ -161,13 +167,18 @@ class BatchedPointingCost : public ceres::CostFunction {
       residuals[0] = std::sqrt(total);
       return true;
     }
-    const Eigen::Matrix<double, 8, 8> full = n.selfadjointView<Eigen::Upper>();
+    Eigen::Matrix<double, 8, 8> full;
+    Eigen::Matrix<double, 8, 1> gv;
+    for (int a = 0; a < 8; ++a) {
+      gv[a] = g[a];
+      for (int b = a; b < 8; ++b) full(a, b) = full(b, a) = n[a][b];
+    }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 8, 8>> eig(full);
     const Eigen::Matrix<double, 8, 1> lambda = eig.eigenvalues();
     const double cutoff = 1e-15 * std::max(lambda.maxCoeff(), 0.0);
     Eigen::Matrix<double, 8, 8> root;  // S = diag(sqrt(lambda)) V^T
     Eigen::Matrix<double, 8, 1> z;
-    const Eigen::Matrix<double, 8, 1> vg = eig.eigenvectors().transpose() * g;
+    const Eigen::Matrix<double, 8, 1> vg = eig.eigenvectors().transpose() * gv;
     for (int k = 0; k < 8; ++k) {
       const double l = lambda[k] > cutoff ? lambda[k] : 0.0;
       const double sl = std::sqrt(l);
@@ -217,20 +228,10 @@ std::vector<PointingObservation> MakePointingObservations(const RefineOptions& o
                                                           const ObservationSet& set) {
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
   std::vector<PointingObservation> out(set.observations.size());
-  for (size_t i = 0; i < out.size(); ++i) {
-    const Observation& o = set.observations[i];
-    PointingObservation& p = out[i];
-    for (int k = 0; k < 3; ++k) p.target_in_local[k] = o.target_in_local[k];
-    p.reference_is_direction = o.reference_is_direction;
-    p.gimbal_az_rad = DegToRad(o.gimbal_az_deg);
-    p.gimbal_el_rad = DegToRad(o.gimbal_el_deg);
-    p.has_range = options.use_ranges && o.has_gimbal_range();
-    p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
-    const double sw = std::sqrt(o.weight);
-    p.angle_scale = sw / sigma_rad;
-    p.range_scale = sw / options.sigma_range;
-    p.PrecomputeTrig();
-  }
+  ParallelFor(set.size(), options.num_threads, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i)
+      out[i] = MakePointingObservation(set.observations[i], sigma_rad, options.sigma_range, options.use_ranges);
+  });
   return out;
 }
 
@@ -262,57 +263,105 @@ struct State {
   }
 };
 
-// Whitened residual components of one observation for a state.
-int EvaluateWhitened(const PointingObservation& o, AzimuthConvention c, const State& s, double* r) {
-  EvaluatePointingResiduals(o, c, s.q, s.t, s.d, r);
-  return NumPointingResiduals(o);
-}
-
-double Median(std::vector<double> v) {
+double Median(std::vector<float> v) {
   if (v.empty()) return 0.0;
   const size_t mid = v.size() / 2;
   std::nth_element(v.begin(), v.begin() + mid, v.end());
   return v[mid];
 }
 
-// 1.4826 x median |r| over all whitened residual components, and each observation's largest
-// |component|.
+// Each observation's largest |whitened residual component| at `s`, and the robust scale
+// 1.4826 x median |component|. The median is taken over the components of at most
+// kMedianSample observations evenly spaced through the set (all of them up to that size).
+constexpr int kMedianSample = 200000;
 double RobustScale(const std::vector<PointingObservation>& obs, AzimuthConvention c, const State& s,
-                   std::vector<double>* largest) {
-  std::vector<double> all;
-  all.reserve(obs.size() * 3);
-  largest->assign(obs.size(), 0.0);
-  double r[3];
-  for (size_t i = 0; i < obs.size(); ++i) {
-    const int n = EvaluateWhitened(obs[i], c, s, r);
-    for (int k = 0; k < n; ++k) {
-      all.push_back(std::abs(r[k]));
-      (*largest)[i] = std::max((*largest)[i], std::abs(r[k]));
+                   int num_threads, std::vector<double>* largest) {
+  const int n = static_cast<int>(obs.size());
+  largest->assign(n, 0.0);
+  const double cd = std::cos(s.d[0]), sd = std::sin(s.d[0]);
+  ParallelFor(n, num_threads, [&](int begin, int end) {
+    double r[3];
+    for (int i = begin; i < end; ++i) {
+      const int rows = EvaluatePointingResidualsAnalytic(obs[i], c, s.q, s.t, cd, sd, r, nullptr);
+      double m = 0.0;
+      for (int k = 0; k < rows; ++k) m = std::max(m, std::abs(r[k]));
+      (*largest)[i] = m;
     }
+  });
+  const int stride = std::max(1, n / kMedianSample);
+  std::vector<float> sample;
+  sample.reserve(3 * (n / stride + 1));
+  double r[3];
+  for (int i = 0; i < n; i += stride) {
+    const int rows = EvaluatePointingResidualsAnalytic(obs[i], c, s.q, s.t, cd, sd, r, nullptr);
+    for (int k = 0; k < rows; ++k) sample.push_back(static_cast<float>(std::abs(r[k])));
   }
-  return 1.4826 * Median(all);
+  return 1.4826 * Median(std::move(sample));
+}
+
+// The closed-form points from the precomputed trigonometry (pitch offset d_rad), keeping
+// observation i with weight w_i * factor[i] when factor[i] > 0 (all when factor is null). Mirrors
+// MakeClosedFormPoints() (closed_form.h) without recomputing the trigonometry.
+ClosedFormPoints PointsFromPointing(const ObservationSet& set, const std::vector<PointingObservation>& obs,
+                                    AzimuthConvention convention, double d_rad,
+                                    const std::vector<double>* factor) {
+  const int n = set.size();
+  auto kept = [&](int i) { return factor == nullptr || (*factor)[i] > 0.0; };
+  int num_kept = 0, num_positions = 0;
+  for (int i = 0; i < n; ++i) {
+    if (!kept(i)) continue;
+    ++num_kept;
+    num_positions += obs[i].reference_is_direction ? 0 : 1;
+  }
+  ClosedFormPoints pts;
+  pts.positions = num_positions >= 3;
+  pts.num_left_out = pts.positions ? num_kept - num_positions : 0;
+  const int m = pts.positions ? num_positions : num_kept;
+  pts.in_gimbal.resize(3, m);
+  pts.in_local.resize(3, m);
+  pts.weights.resize(m);
+  const double cd = std::cos(d_rad), sd = std::sin(d_rad);
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    const PointingObservation& o = obs[i];
+    if (!kept(i) || (pts.positions && o.reference_is_direction)) continue;
+    double u[3], ta[3], te[3];
+    DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd, o.sin_el * cd + o.cos_el * sd,
+                         convention, u, ta, te);
+    const Eigen::Map<const Eigen::Vector3d> x(o.target_in_local);
+    if (pts.positions) {
+      const double rho = o.has_range ? o.gimbal_range : x.norm();
+      pts.in_gimbal.col(k) = rho * Eigen::Map<const Eigen::Vector3d>(u);
+      pts.in_local.col(k) = x;
+    } else {
+      pts.in_gimbal.col(k) = Eigen::Map<const Eigen::Vector3d>(u);
+      pts.in_local.col(k) = x.normalized();
+    }
+    pts.weights[k] = set.observations[i].weight * (factor ? (*factor)[i] : 1.0);
+    ++k;
+  }
+  return pts;
 }
 
 // Iteratively reweighted closed form (Tukey weights), for a guess that gross outliers do not spoil.
 void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
                       const std::vector<PointingObservation>& obs, Calibration* guess) {
-  ObservationSet work = set;
-  std::vector<double> largest;
+  std::vector<double> largest, factor(obs.size());
   for (int iteration = 0; iteration < 10; ++iteration) {
     const State s = State::FromCalibration(*guess);
-    const double scale = std::max(RobustScale(obs, set.convention, s, &largest), 1e-12);
-    work.observations.clear();
+    const double scale = std::max(RobustScale(obs, set.convention, s, options.num_threads, &largest), 1e-12);
+    int kept = 0;
     for (size_t i = 0; i < obs.size(); ++i) {
       const double u = largest[i] / (4.685 * scale);
-      if (u >= 1.0) continue;
-      Observation o = set.observations[i];
-      o.weight *= (1 - u * u) * (1 - u * u);
-      if (o.weight > 0.0) work.observations.push_back(o);
+      factor[i] = u < 1.0 ? (1 - u * u) * (1 - u * u) : 0.0;
+      kept += factor[i] > 0.0;
     }
-    if (work.size() < 3) return;
-    Calibration next;
+    if (kept < 3) return;
+    Calibration next = *guess;
     try {
-      EstimateClosedForm(options.closed_form, work, guess->pitch_offset_deg, &next, nullptr);
+      SolveClosedForm(options.closed_form,
+                      PointsFromPointing(set, obs, set.convention, DegToRad(guess->pitch_offset_deg), &factor),
+                      &next.local_from_gimbal, &next.translation_in_gimbal, nullptr);
     } catch (const Error&) {
       return;  // the inliers are degenerate: keep the last guess
     }
@@ -435,6 +484,9 @@ std::string RefineSummary::FullReport() const {
   }
   for (const std::string& w : weakly_determined) s << "  not determined in practice: " << w << "\n";
   for (const std::string& w : warnings) s << "  warning: " << w << "\n";
+  s << "  time:";
+  for (const auto& [name, sec] : phase_seconds) s << " " << name << " " << sec << " s;";
+  s << "\n";
   return s.str();
 }
 
@@ -459,6 +511,13 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   const AzimuthConvention conv = set.convention;
   const std::vector<PointingObservation> obs = MakePointingObservations(options, set);
   const bool robust = options.loss != LossType::kNone;
+  auto phase_start = Clock::now();
+  auto phase = [&](const char* name) {
+    const auto now = Clock::now();
+    sum->phase_seconds.emplace_back(name, std::chrono::duration<double>(now - phase_start).count());
+    phase_start = now;
+  };
+  phase("setup");
 
   // Initial guess.
   Calibration guess;
@@ -467,7 +526,9 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     guess.convention = conv;
     sum->initial_guess = "given calibration";
   } else {
-    EstimateClosedForm(options.closed_form, set, 0.0, &guess, nullptr);
+    guess.convention = conv;
+    SolveClosedForm(options.closed_form, PointsFromPointing(set, obs, conv, 0.0, nullptr),
+                    &guess.local_from_gimbal, &guess.translation_in_gimbal, nullptr);
     sum->initial_guess = set.AllHaveGimbalRange()
                              ? "weighted closed form (laser ranges)"
                              : "weighted closed form (reference ranges as proxies for laser ranges)";
@@ -484,6 +545,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     }
   }
   sum->initial_calibration = guess;
+  phase("initial guess");
 
   // Every reference a direction: the translation has no effect; hold it at its initial value.
   const bool directions_only = set.AllReferencesAreDirections();
@@ -516,10 +578,11 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     run(huber.get());
   }
   run(loss.get());
+  phase("solve");
 
   // Outliers.
   std::vector<double> largest;
-  sum->robust_scale = RobustScale(obs, conv, state, &largest);
+  sum->robust_scale = RobustScale(obs, conv, state, options.num_threads, &largest);
   const double classify_scale = std::max(sum->robust_scale, 1.0);
   result->normalized_residual.resize(obs.size());
   for (size_t i = 0; i < obs.size(); ++i) {
@@ -529,6 +592,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
       ++sum->num_outliers;
     }
   }
+  phase("outlier classification");
   const bool refit = robust && options.refit_without_outliers && sum->num_outliers > 0;
   std::unique_ptr<ceres::Problem> final_problem;
   if (refit) {
@@ -549,6 +613,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     }
   }
   result->calibration = state.ToCalibration(conv);
+  phase("refit");
 
   // Identifiability and covariance.
   std::vector<double*> blocks;
@@ -717,6 +782,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     }
     if (!have_cov) sum->warnings.push_back("ceres::Covariance failed: no covariance reported");
   }
+  phase("identifiability and covariance");
   const Eigen::MatrixXd cov_params = g * cov_tangent * g.transpose() * sum->variance_factor;
   result->covariance.setConstant(std::nan(""));
   result->correlation.setConstant(std::nan(""));
@@ -783,10 +849,14 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   }
 
   // Residuals in the local frame, with the outlier flags.
-  result->residuals = ComputeResiduals(result->calibration, set, nullptr);
-  for (size_t i = 0; i < obs.size(); ++i)
-    result->residuals[i].outlier = result->normalized_residual[i] > options.outlier_threshold;
-  result->statistics = SummarizeResiduals(result->residuals, set, true);
+  std::vector<bool> is_outlier(obs.size());
+  for (size_t i = 0; i < obs.size(); ++i) is_outlier[i] = result->normalized_residual[i] > options.outlier_threshold;
+  if (options.compute_residuals) {
+    result->residuals = ComputeResiduals(result->calibration, set, nullptr, options.num_threads);
+    for (size_t i = 0; i < obs.size(); ++i) result->residuals[i].outlier = is_outlier[i];
+  }
+  result->statistics = ComputeResidualStatistics(result->calibration, set, &is_outlier, options.num_threads);
+  phase("residuals");
   sum->seconds = std::chrono::duration<double>(Clock::now() - start).count();
 }
 

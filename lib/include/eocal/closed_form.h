@@ -19,9 +19,10 @@ namespace eocal {
 
 struct ClosedFormOptions {
   // A point set whose second-largest principal spread (square root of the eigenvalue of the
-  // weighted scatter) is below this fraction of the largest is rejected as collinear; one whose
-  // largest spread is below this fraction of its distance from the origin, as coincident.
-  double degeneracy_tolerance = 1e-9;
+  // weighted scatter) is below about this fraction of the largest (to within a factor of 3) is
+  // rejected as collinear; one whose spread is below this fraction of its distance from the
+  // origin, as coincident. Rounding makes spreads below ~1e-8 meaningless.
+  double degeneracy_tolerance = 1e-7;
   // Keep the paper's plain R = V U^T even when it is a reflection (det = -1). Only for studying
   // the paper; a reflection is never a valid calibration.
   bool allow_reflection = false;
@@ -41,6 +42,30 @@ struct ClosedFormSummary {
   std::string message;
 };
 
+// Eqs. 3-5 accumulated in one streaming pass (sums of the points shifted by the first one, for
+// accuracy far from the origin), for callers that do not want to build point matrices.
+class ClosedFormAccumulator {
+ public:
+  // Adds a corresponding pair with weight w > 0 (not checked here: validate before).
+  void Add(const Eigen::Vector3d& p_in_gimbal, const Eigen::Vector3d& p_in_local, double w);
+  // Adds corresponding columns (vectorised).
+  void AddColumns(const Eigen::Ref<const Eigen::Matrix3Xd>& in_gimbal,
+                  const Eigen::Ref<const Eigen::Matrix3Xd>& in_local,
+                  const Eigen::Ref<const Eigen::VectorXd>& weights);
+  int num_points() const { return n_; }
+  // R and T minimising eq. 2 over the added points; throws eocal::Error like AlignPointSets().
+  void Solve(const ClosedFormOptions& options, Eigen::Matrix3d* local_from_gimbal,
+             Eigen::Vector3d* translation_in_gimbal, ClosedFormSummary* summary) const;
+
+ private:
+  int n_ = 0;
+  Eigen::Vector3d shift_p_ = Eigen::Vector3d::Zero(), shift_q_ = Eigen::Vector3d::Zero();
+  double wsum_ = 0.0;
+  Eigen::Vector3d sum_p_ = Eigen::Vector3d::Zero(), sum_q_ = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sum_pq_ = Eigen::Matrix3d::Zero(), sum_pp_ = Eigen::Matrix3d::Zero(),
+                  sum_qq_ = Eigen::Matrix3d::Zero();
+};
+
 // Eqs. 2-5 on point sets. Columns of `points_in_gimbal` (p_i) and `points_in_local` (P_i) are
 // corresponding points; `weights` (w_i > 0) has one entry per column. Throws eocal::Error for
 // fewer than 3 points, mismatched sizes, non-finite values, non-positive weights, and collinear or
@@ -54,6 +79,24 @@ void AlignPointSets(const ClosedFormOptions& options, const Eigen::Matrix3Xd& po
 void AlignDirections(const ClosedFormOptions& options, const Eigen::Matrix3Xd& directions_in_gimbal,
                      const Eigen::Matrix3Xd& directions_in_local, const Eigen::VectorXd& weights,
                      Eigen::Matrix3d* local_from_gimbal, ClosedFormSummary* summary);
+
+// Corresponding point sets ready for the closed form: positions (eqs. 2-5) or, when fewer than 3
+// references are positions, unit directions (rotation only).
+struct ClosedFormPoints {
+  Eigen::Matrix3Xd in_gimbal;  // p_i
+  Eigen::Matrix3Xd in_local;   // P_i
+  Eigen::VectorXd weights;     // w_i > 0
+  bool positions = true;       // false: directions, rotation only
+  int num_left_out = 0;        // direction-only references left out of a position fit
+};
+
+// Builds the point sets of EstimateClosedForm() (see there) for pitch offset `pitch_offset_deg`.
+ClosedFormPoints MakeClosedFormPoints(const ObservationSet& set, double pitch_offset_deg);
+
+// Solves the closed form on prepared points; writes R and T (T = 0 for directions).
+void SolveClosedForm(const ClosedFormOptions& options, const ClosedFormPoints& points,
+                     Eigen::Matrix3d* local_from_gimbal, Eigen::Vector3d* translation_in_gimbal,
+                     ClosedFormSummary* summary);
 
 // The closed form on observations with a given pitch offset (degrees, added to the gimbal
 // elevations): p_i = rho_i u(a_i, e_i + d), P_i the reference position. rho_i is the laser range

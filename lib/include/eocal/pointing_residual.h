@@ -19,6 +19,7 @@
 #include <cmath>
 
 #include "eocal/angles.h"
+#include "eocal/observations.h"
 
 namespace eocal {
 
@@ -36,20 +37,18 @@ void RotateByConjugate(const T* q, const T* x, T* out) {
   out[2] = x[2] + w * tz + (vx * ty - vy * tx);
 }
 
-// Unit vector and its unit tangents along azimuth and elevation, for angles in radians.
+// Unit vector m = u(a, e) and its unit tangents along azimuth and elevation, from cos and sin of
+// the azimuth and of the elevation.
 template <typename T>
-void DirectionAndTangents(const T& az_rad, const T& el_rad, AzimuthConvention convention, T* m,
-                          T* t_az, T* t_el) {
-  using std::cos;
-  using std::sin;
-  const T ca = cos(az_rad), sa = sin(az_rad), ce = cos(el_rad), se = sin(el_rad);
+void DirectionAndTangents(double ca, double sa, const T& ce, const T& se, AzimuthConvention convention,
+                          T* m, T* t_az, T* t_el) {
   if (convention == AzimuthConvention::kNorthClockwise) {
     m[0] = ce * sa, m[1] = ce * ca, m[2] = se;
-    t_az[0] = ca, t_az[1] = -sa, t_az[2] = T(0);
+    t_az[0] = T(ca), t_az[1] = T(-sa), t_az[2] = T(0);
     t_el[0] = -se * sa, t_el[1] = -se * ca, t_el[2] = ce;
   } else {
     m[0] = ce * ca, m[1] = ce * sa, m[2] = se;
-    t_az[0] = -sa, t_az[1] = ca, t_az[2] = T(0);
+    t_az[0] = T(-sa), t_az[1] = T(ca), t_az[2] = T(0);
     t_el[0] = -se * ca, t_el[1] = -se * sa, t_el[2] = ce;
   }
 }
@@ -57,25 +56,38 @@ void DirectionAndTangents(const T& az_rad, const T& el_rad, AzimuthConvention co
 // One observation's data, in solver units (radians, length unit).
 struct PointingObservation {
   double target_in_local[3] = {0, 0, 0};
-  bool reference_is_direction = false;
-  double gimbal_az_rad = 0.0;
-  double gimbal_el_rad = 0.0;
+  // cos and sin of the gimbal azimuth and elevation readings (SetGimbalAngles()).
+  double cos_az = 1.0, sin_az = 0.0, cos_el = 1.0, sin_el = 0.0;
   double gimbal_range = 0.0;  // used when has_range
-  bool has_range = false;
   // Whitening: residuals are multiplied by these (sqrt(weight) / sigma).
   double angle_scale = 1.0;  // 1/rad
   double range_scale = 1.0;  // 1/length
-  // cos and sin of the gimbal azimuth and elevation, computed once (PrecomputeTrig()) for the
-  // analytic evaluation.
-  double cos_az = 1.0, sin_az = 0.0, cos_el = 1.0, sin_el = 0.0;
+  bool reference_is_direction = false;
+  bool has_range = false;
 
-  void PrecomputeTrig() {
-    cos_az = std::cos(gimbal_az_rad);
-    sin_az = std::sin(gimbal_az_rad);
-    cos_el = std::cos(gimbal_el_rad);
-    sin_el = std::sin(gimbal_el_rad);
+  void SetGimbalAngles(double az_rad, double el_rad) {
+    cos_az = std::cos(az_rad);
+    sin_az = std::sin(az_rad);
+    cos_el = std::cos(el_rad);
+    sin_el = std::sin(el_rad);
   }
 };
+
+// The solver's view of an observation: sigma_rad the angle standard deviation (radians),
+// sigma_range that of a laser range; the laser range is used when `use_range` and measured.
+inline PointingObservation MakePointingObservation(const Observation& o, double sigma_rad,
+                                                   double sigma_range, bool use_range) {
+  PointingObservation p;
+  for (int k = 0; k < 3; ++k) p.target_in_local[k] = o.target_in_local[k];
+  p.reference_is_direction = o.reference_is_direction;
+  p.SetGimbalAngles(DegToRad(o.gimbal_az_deg), DegToRad(o.gimbal_el_deg));
+  p.has_range = use_range && o.has_gimbal_range();
+  p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
+  const double sw = std::sqrt(o.weight);
+  p.angle_scale = sw / sigma_rad;
+  p.range_scale = sw / sigma_range;
+  return p;
+}
 
 // Number of residuals of an observation: 2 angles, plus the range when measured (and the
 // reference is a position).
@@ -98,8 +110,14 @@ void EvaluatePointingResiduals(const PointingObservation& o, AzimuthConvention c
     p[1] -= t[1];
     p[2] -= t[2];
   }
+  using std::cos;
+  using std::sin;
+  // cos and sin of e + d by the addition formulas.
+  const T cd = cos(d_rad[0]), sd = sin(d_rad[0]);
+  const T ce = o.cos_el * cd - o.sin_el * sd;
+  const T se = o.sin_el * cd + o.cos_el * sd;
   T m[3], t_az[3], t_el[3];
-  DirectionAndTangents(T(o.gimbal_az_rad), T(o.gimbal_el_rad) + d_rad[0], convention, m, t_az, t_el);
+  DirectionAndTangents(o.cos_az, o.sin_az, ce, se, convention, m, t_az, t_el);
   const T pm = p[0] * m[0] + p[1] * m[1] + p[2] * m[2];
   const T pa = p[0] * t_az[0] + p[1] * t_az[1];
   const T pe = p[0] * t_el[0] + p[1] * t_el[1] + p[2] * t_el[2];
@@ -113,8 +131,7 @@ void EvaluatePointingResiduals(const PointingObservation& o, AzimuthConvention c
 }
 
 // The same residuals as EvaluatePointingResiduals() with their analytic Jacobian, for doubles.
-// `cos_d`, `sin_d` are cos and sin of the pitch offset (computed once per evaluation); the
-// observation's trigonometric fields must be precomputed. `jacobian` (may be null) receives
+// `cos_d`, `sin_d` are cos and sin of the pitch offset (computed once per evaluation). `jacobian` (may be null) receives
 // NumPointingResiduals(o) rows of 8 (row-major): d/dq (w, x, y, z: the ambient quaternion, for a
 // unit q), d/dt (3), d/dd (1, per radian). Returns the number of residuals.
 inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
@@ -138,15 +155,7 @@ inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
   const double se = o.sin_el * cos_d + o.cos_el * sin_d;
   const double ca = o.cos_az, sa = o.sin_az;
   double m[3], ta[3], te[3];
-  if (convention == AzimuthConvention::kNorthClockwise) {
-    m[0] = ce * sa, m[1] = ce * ca, m[2] = se;
-    ta[0] = ca, ta[1] = -sa, ta[2] = 0.0;
-    te[0] = -se * sa, te[1] = -se * ca, te[2] = ce;
-  } else {
-    m[0] = ce * ca, m[1] = ce * sa, m[2] = se;
-    ta[0] = -sa, ta[1] = ca, ta[2] = 0.0;
-    te[0] = -se * ca, te[1] = -se * sa, te[2] = ce;
-  }
+  DirectionAndTangents(ca, sa, ce, se, convention, m, ta, te);
   const double pm = p[0] * m[0] + p[1] * m[1] + p[2] * m[2];
   const double pa = p[0] * ta[0] + p[1] * ta[1];
   const double pe = p[0] * te[0] + p[1] * te[1] + p[2] * te[2];

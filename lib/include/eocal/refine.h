@@ -15,6 +15,7 @@
 #include <array>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -102,6 +103,8 @@ struct RefineOptions {
   // away and no laser range is used (its effect on the angles is ~T/range).
   double max_translation_sigma = 1.0;  // length unit of the survey
   double max_angle_sigma_deg = 1.0;    // roll, pitch, yaw, pitch offset
+  // Fill RefineResult::residuals (the statistics are always computed).
+  bool compute_residuals = true;
   // Compute the covariance and the identifiability analysis.
   bool compute_covariance = true;
 
@@ -118,7 +121,8 @@ struct RefineResult {
   std::array<std::optional<double>, kNumParameters> sigma;
   std::array<std::string, kNumParameters> sigma_reason;
   Eigen::Matrix<double, kNumParameters, kNumParameters> correlation;
-  // Residuals of every observation in the local frame (residuals.h), with outlier flags.
+  // Residuals of every observation in the local frame (residuals.h), with outlier flags (empty
+  // when RefineOptions::compute_residuals is false).
   std::vector<ObservationResidual> residuals;
   ResidualStatistics statistics;  // over the inliers
   // Largest whitened residual component of each observation divided by the robust scale.
@@ -135,6 +139,8 @@ struct RefineSummary {
   double initial_cost = 0.0;
   double final_cost = 0.0;
   double seconds = 0.0;
+  // Wall time of each phase (initial guess, solves, outliers, covariance, residuals), seconds.
+  std::vector<std::pair<std::string, double>> phase_seconds;
   // A posteriori variance factor sigma0^2 = sum of squared whitened inlier residuals / redundancy.
   double variance_factor = 1.0;
   int redundancy = 0;  // residuals minus determined parameters

@@ -40,14 +40,24 @@ double ModelRange(const Calibration& calibration, const Observation& o);
 // direction R u(a, e + d) when the reference is a direction.
 Eigen::Vector3d ModelTargetInLocal(const Calibration& calibration, const Observation& o);
 
-// Residuals of every observation (outlier = false) and their statistics.
+// The residual of one observation (id not set); *cos_ref_el receives cos of the reference
+// elevation (for the sky RMS).
+ObservationResidual ResidualOf(const Calibration& calibration, const Observation& o,
+                               double* cos_ref_el);
+
+// Residuals of every observation (outlier = false) and, when `statistics` is not null, their
+// statistics. Runs on up to `num_threads` threads.
 std::vector<ObservationResidual> ComputeResiduals(const Calibration& calibration,
                                                   const ObservationSet& set,
-                                                  ResidualStatistics* statistics);
+                                                  ResidualStatistics* statistics,
+                                                  int num_threads = 1);
 
-// Statistics over residuals, skipping those flagged as outliers when `skip_outliers`.
-ResidualStatistics SummarizeResiduals(const std::vector<ObservationResidual>& residuals,
-                                      const ObservationSet& set, bool skip_outliers);
+// Statistics only (no per-observation output), over the observations with skip[i] false (all
+// when `skip` is null).
+ResidualStatistics ComputeResidualStatistics(const Calibration& calibration,
+                                             const ObservationSet& set,
+                                             const std::vector<bool>* skip = nullptr,
+                                             int num_threads = 1);
 
 }  // namespace eocal
 

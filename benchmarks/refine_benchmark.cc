@@ -1,0 +1,160 @@
+// The refinement against n, angles only and with ranges, plain and robust; the straightforward
+// baseline (one autodiff residual block per observation); the floor (one pass of residuals and
+// Jacobians over the observations); the paper's flow against n; CSV parsing.
+#include <cstring>
+#include <map>
+#include <memory>
+#include <tuple>
+
+#include <Eigen/Geometry>
+#include <benchmark/benchmark.h>
+
+#include "eocal/csv_reader.h"
+#include "eocal/csv_writer.h"
+#include "eocal/paper_flow.h"
+#include "eocal/pointing_residual.h"
+#include "eocal/refine.h"
+#include "eocal/simulate.h"
+
+namespace {
+
+eocal::Calibration Truth() {
+  return eocal::Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
+                                            eocal::AzimuthConvention::kNorthClockwise);
+}
+
+// Surveys are generated once per (n, ranges, outliers) and kept.
+const eocal::ObservationSet& Survey(int n, bool ranges, bool outliers) {
+  static std::map<std::tuple<int, bool, bool>, std::unique_ptr<eocal::ObservationSet>> cache;
+  auto& slot = cache[{n, ranges, outliers}];
+  if (!slot) {
+    eocal::SimulationOptions sim;
+    sim.num_targets = n;
+    sim.gimbal_ranges = ranges;
+    sim.outlier_fraction = outliers ? 0.1 : 0.0;
+    sim.seed = 1234;
+    slot = std::make_unique<eocal::ObservationSet>(eocal::Simulate(sim, Truth()).observations);
+  }
+  return *slot;
+}
+
+void RunRefine(benchmark::State& state, bool ranges, bool robust, eocal::RefineOptions::Evaluation ev) {
+  const int n = static_cast<int>(state.range(0));
+  const eocal::ObservationSet& set = Survey(n, ranges, robust);
+  eocal::RefineOptions options;
+  options.loss = robust ? eocal::LossType::kCauchy : eocal::LossType::kNone;
+  options.sigma_range = 0.3;
+  options.evaluation = ev;
+  options.num_threads = 2;
+  int iterations = 0;
+  for (auto _ : state) {
+    eocal::RefineResult result;
+    eocal::RefineSummary summary;
+    eocal::Refine(options, set, &result, &summary);
+    iterations = summary.num_iterations;
+    benchmark::DoNotOptimize(result.calibration.pitch_offset_deg);
+  }
+  state.counters["solver_iterations"] = iterations;
+  // Seconds per observation and solver iteration (compare with BM_Floor's seconds per observation).
+  state.counters["s_per_obs_iter"] = benchmark::Counter(
+      static_cast<double>(n) * std::max(iterations, 1), benchmark::Counter::kIsIterationInvariantRate |
+                                                            benchmark::Counter::kInvert);
+  state.SetItemsProcessed(state.iterations() * n);
+}
+
+void BM_Refine_Angles(benchmark::State& s) { RunRefine(s, false, false, eocal::RefineOptions::Evaluation::kBatched); }
+void BM_Refine_Ranges(benchmark::State& s) { RunRefine(s, true, false, eocal::RefineOptions::Evaluation::kBatched); }
+void BM_Refine_Angles_Robust(benchmark::State& s) { RunRefine(s, false, true, eocal::RefineOptions::Evaluation::kBatched); }
+void BM_Refine_Ranges_Robust(benchmark::State& s) { RunRefine(s, true, true, eocal::RefineOptions::Evaluation::kBatched); }
+// The straightforward formulation: one autodiff residual block per observation (the baseline).
+void BM_RefineBaseline_AutoDiff_Ranges(benchmark::State& s) {
+  RunRefine(s, true, false, eocal::RefineOptions::Evaluation::kAutoDiffPerObservation);
+}
+
+// The floor: residuals and Jacobians of every observation, once (one Gauss-Newton pass's
+// evaluation), single thread.
+void BM_Floor_Ranges(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const eocal::ObservationSet& set = Survey(n, true, false);
+  std::vector<eocal::PointingObservation> obs(set.observations.size());
+  for (size_t i = 0; i < obs.size(); ++i)
+    obs[i] = eocal::MakePointingObservation(set.observations[i], 5.0 / eocal::kArcsecPerRad, 0.3, true);
+  const Eigen::Quaterniond q(Truth().local_from_gimbal);
+  const double qa[4] = {q.w(), q.x(), q.y(), q.z()};
+  const double t[3] = {0.15, -0.1, 0.25};
+  const double d = eocal::DegToRad(-0.05);
+  double r[3], j[24];
+  for (auto _ : state) {
+    const double cd = std::cos(d), sd = std::sin(d);
+    double acc = 0.0;
+    for (const eocal::PointingObservation& o : obs) {
+      eocal::EvaluatePointingResidualsAnalytic(o, eocal::AzimuthConvention::kNorthClockwise, qa, t, cd, sd, r, j);
+      acc += r[0] + j[7];
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  state.counters["s_per_obs"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
+                                                                            benchmark::Counter::kInvert);
+  state.SetItemsProcessed(state.iterations() * n);
+}
+
+void BM_PaperFlow(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const eocal::ObservationSet& set = Survey(n, true, false);
+  eocal::PaperFlowOptions options;
+  options.max_iterations = 20;  // a fixed number of passes: the time per pass is what scales
+  options.tolerance_deg = 1e-300;
+  for (auto _ : state) {
+    eocal::Calibration c;
+    eocal::PaperFlowSummary summary;
+    eocal::EstimatePaperFlow(options, set, &c, &summary);
+    benchmark::DoNotOptimize(c.pitch_offset_deg);
+  }
+  state.counters["passes"] = options.max_iterations;
+  state.SetItemsProcessed(state.iterations() * n * options.max_iterations);
+}
+
+const std::string& CsvText(int n) {
+  static std::map<int, std::string> cache;
+  auto it = cache.find(n);
+  if (it != cache.end()) return it->second;
+  return cache[n] = eocal::FormatObservationsCsv(Survey(n, true, false), eocal::CsvWriteOptions());
+}
+
+void BM_ParseCsv(benchmark::State& state) {
+  const std::string& text = CsvText(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    eocal::ObservationSet set = eocal::ParseObservationsCsv(text, "bench.csv", eocal::CsvReadOptions());
+    benchmark::DoNotOptimize(set.observations.data());
+  }
+  state.SetBytesProcessed(state.iterations() * text.size());
+  state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+
+// Baseline for parsing: only finding the line ends of the same text.
+void BM_ParseCsvBaseline_CountLines(benchmark::State& state) {
+  const std::string& text = CsvText(static_cast<int>(state.range(0)));
+  for (auto _ : state) {
+    size_t lines = 0;
+    const char* p = text.data();
+    const char* end = p + text.size();
+    while ((p = static_cast<const char*>(std::memchr(p, '\n', end - p))) != nullptr) {
+      ++lines;
+      ++p;
+    }
+    benchmark::DoNotOptimize(lines);
+  }
+  state.SetBytesProcessed(state.iterations() * text.size());
+}
+
+BENCHMARK(BM_Refine_Angles)->RangeMultiplier(10)->Range(10, 1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Refine_Ranges)->RangeMultiplier(10)->Range(10, 1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Refine_Angles_Robust)->RangeMultiplier(10)->Range(10, 1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Refine_Ranges_Robust)->RangeMultiplier(10)->Range(10, 1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RefineBaseline_AutoDiff_Ranges)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Floor_Ranges)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PaperFlow)->RangeMultiplier(10)->Range(10, 100000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ParseCsv)->Arg(1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ParseCsvBaseline_CountLines)->Arg(1000000)->Unit(benchmark::kMillisecond);
+
+}  // namespace

@@ -20,12 +20,13 @@ double PeakRssMb() {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s N batched|autodiff [ranges|angles]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s N batched|autodiff [ranges|angles] [residuals|no_residuals]\n", argv[0]);
     return 2;
   }
   const int n = std::atoi(argv[1]);
   const bool autodiff = std::strcmp(argv[2], "autodiff") == 0;
   const bool ranges = argc < 4 || std::strcmp(argv[3], "angles") != 0;
+  const bool residuals = argc < 5 || std::strcmp(argv[4], "no_residuals") != 0;
   eocal::SimulationOptions sim;
   sim.num_targets = n;
   sim.gimbal_ranges = ranges;
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
   eocal::RefineOptions options;
   options.sigma_range = 0.3;
   options.num_threads = 2;
+  options.compute_residuals = residuals;
   options.evaluation = autodiff ? eocal::RefineOptions::Evaluation::kAutoDiffPerObservation
                                 : eocal::RefineOptions::Evaluation::kBatched;
   eocal::RefineResult result;

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <sstream>
 
@@ -15,6 +17,7 @@
 #include <ceres/rotation.h>
 
 #include "eocal/parallel.h"
+#include "large_array.h"
 #include "eocal/pointing_residual.h"
 
 namespace eocal {
@@ -100,6 +103,7 @@ bool RefineOptions::IsValid(std::string* error) const {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using PointingArray = internal::LargeArray<PointingObservation>;
 
 // Cost functor of one observation; parameter blocks: q (4: w, x, y, z), t (3), d (1, rad).
 struct PointingCost {
@@ -121,7 +125,7 @@ struct PointingCost {
 class BatchedPointingCost : public ceres::CostFunction {
  public:
   static constexpr int kResiduals = 9;
-  BatchedPointingCost(const std::vector<PointingObservation>* obs, std::vector<int> indices,
+  BatchedPointingCost(const PointingArray* obs, std::vector<int> indices,
                       AzimuthConvention convention, const ceres::LossFunction* loss)
       : obs_(obs), indices_(std::move(indices)), convention_(convention), loss_(loss) {
     set_num_residuals(kResiduals);
@@ -130,6 +134,18 @@ class BatchedPointingCost : public ceres::CostFunction {
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
+    // The solver's last Jacobian evaluation is at the final point, where the covariance and the
+    // identifiability analysis evaluate again: serve those from a cache.
+    const double key[8] = {parameters[0][0], parameters[0][1], parameters[0][2], parameters[0][3],
+                           parameters[1][0], parameters[1][1], parameters[1][2], parameters[2][0]};
+    if (jacobians != nullptr && cache_valid_ && std::memcmp(key, cache_key_, sizeof(key)) == 0) {
+      std::copy(cache_residuals_, cache_residuals_ + kResiduals, residuals);
+      for (int b = 0; b < 3; ++b) {
+        if (jacobians[b] != nullptr)
+          std::copy(cache_jacobians_[b].begin(), cache_jacobians_[b].end(), jacobians[b]);
+      }
+      return true;
+    }
     const double* q = parameters[0];
     const double* t = parameters[1];
     const double cd = std::cos(parameters[2][0]), sd = std::sin(parameters[2][0]);
@@ -189,18 +205,28 @@ class BatchedPointingCost : public ceres::CostFunction {
     residuals[8] = std::sqrt(std::max(0.0, total - z.squaredNorm()));
     const int offsets[3] = {0, 4, 7}, sizes[3] = {4, 3, 1};
     for (int b = 0; b < 3; ++b) {
-      if (jacobians[b] == nullptr) continue;
+      cache_jacobians_[b].resize(kResiduals * sizes[b]);
       for (int rrow = 0; rrow < kResiduals; ++rrow) {
         for (int c = 0; c < sizes[b]; ++c) {
-          jacobians[b][rrow * sizes[b] + c] = rrow < 8 ? root(rrow, offsets[b] + c) : 0.0;
+          const double v = rrow < 8 ? root(rrow, offsets[b] + c) : 0.0;
+          cache_jacobians_[b][rrow * sizes[b] + c] = v;
+          if (jacobians[b] != nullptr) jacobians[b][rrow * sizes[b] + c] = v;
         }
       }
     }
+    std::copy(residuals, residuals + kResiduals, cache_residuals_);
+    std::copy(key, key + 8, cache_key_);
+    cache_valid_ = true;
     return true;
   }
 
  private:
-  const std::vector<PointingObservation>* obs_;
+  // Last Jacobian evaluation (each block is evaluated by one thread at a time).
+  mutable bool cache_valid_ = false;
+  mutable double cache_key_[8] = {};
+  mutable double cache_residuals_[kResiduals] = {};
+  mutable std::vector<double> cache_jacobians_[3];
+  const PointingArray* obs_;
   std::vector<int> indices_;
   AzimuthConvention convention_;
   const ceres::LossFunction* loss_;
@@ -224,15 +250,14 @@ std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale) {
   return nullptr;
 }
 
-std::vector<PointingObservation> MakePointingObservations(const RefineOptions& options,
-                                                          const ObservationSet& set) {
+void MakePointingObservations(const RefineOptions& options, const ObservationSet& set,
+                              PointingArray* out) {
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
-  std::vector<PointingObservation> out(set.observations.size());
   ParallelFor(set.size(), options.num_threads, [&](int begin, int end) {
     for (int i = begin; i < end; ++i)
-      out[i] = MakePointingObservation(set.observations[i], sigma_rad, options.sigma_range, options.use_ranges);
+      out->Emplace(i, MakePointingObservation(set.observations[i], sigma_rad, options.sigma_range,
+                                              options.use_ranges));
   });
-  return out;
 }
 
 // The solver state: quaternion (w, x, y, z) of local_from_gimbal, T, d in radians.
@@ -274,7 +299,7 @@ double Median(std::vector<float> v) {
 // 1.4826 x median |component|. The median is taken over the components of at most
 // kMedianSample observations evenly spaced through the set (all of them up to that size).
 constexpr int kMedianSample = 200000;
-double RobustScale(const std::vector<PointingObservation>& obs, AzimuthConvention c, const State& s,
+double RobustScale(const PointingArray& obs, AzimuthConvention c, const State& s,
                    int num_threads, std::vector<double>* largest) {
   const int n = static_cast<int>(obs.size());
   largest->assign(n, 0.0);
@@ -299,53 +324,57 @@ double RobustScale(const std::vector<PointingObservation>& obs, AzimuthConventio
   return 1.4826 * Median(std::move(sample));
 }
 
-// The closed-form points from the precomputed trigonometry (pitch offset d_rad), keeping
-// observation i with weight w_i * factor[i] when factor[i] > 0 (all when factor is null). Mirrors
-// MakeClosedFormPoints() (closed_form.h) without recomputing the trigonometry.
-ClosedFormPoints PointsFromPointing(const ObservationSet& set, const std::vector<PointingObservation>& obs,
-                                    AzimuthConvention convention, double d_rad,
-                                    const std::vector<double>* factor) {
+// The closed form (closed_form.h) straight from the precomputed trigonometry (pitch offset
+// d_rad), streaming: observation i is used with weight w_i * factor[i] when factor[i] > 0 (all when
+// factor is null). Like EstimateClosedForm(): positions when at least 3 references are positions
+// (gimbal points at the laser range, or at the reference range as a proxy), else directions.
+void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationSet& set,
+                            const PointingArray& obs, AzimuthConvention convention,
+                            double d_rad, const std::vector<double>* factor, Calibration* out) {
   const int n = set.size();
   auto kept = [&](int i) { return factor == nullptr || (*factor)[i] > 0.0; };
-  int num_kept = 0, num_positions = 0;
-  for (int i = 0; i < n; ++i) {
-    if (!kept(i)) continue;
-    ++num_kept;
-    num_positions += obs[i].reference_is_direction ? 0 : 1;
-  }
-  ClosedFormPoints pts;
-  pts.positions = num_positions >= 3;
-  pts.num_left_out = pts.positions ? num_kept - num_positions : 0;
-  const int m = pts.positions ? num_positions : num_kept;
-  pts.in_gimbal.resize(3, m);
-  pts.in_local.resize(3, m);
-  pts.weights.resize(m);
+  int num_positions = 0;
+  for (int i = 0; i < n; ++i) num_positions += kept(i) && !obs[i].reference_is_direction;
+  const bool positions = num_positions >= 3;
   const double cd = std::cos(d_rad), sd = std::sin(d_rad);
+  ClosedFormAccumulator accumulator;
+  Eigen::Matrix3Xd dir_gimbal, dir_local;
+  Eigen::VectorXd dir_weights;
+  if (!positions) {
+    dir_gimbal.resize(3, n);
+    dir_local.resize(3, n);
+    dir_weights.resize(n);
+  }
   int k = 0;
   for (int i = 0; i < n; ++i) {
     const PointingObservation& o = obs[i];
-    if (!kept(i) || (pts.positions && o.reference_is_direction)) continue;
+    if (!kept(i) || (positions && o.reference_is_direction)) continue;
     double u[3], ta[3], te[3];
     DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd, o.sin_el * cd + o.cos_el * sd,
                          convention, u, ta, te);
-    const Eigen::Map<const Eigen::Vector3d> x(o.target_in_local);
-    if (pts.positions) {
-      const double rho = o.has_range ? o.gimbal_range : x.norm();
-      pts.in_gimbal.col(k) = rho * Eigen::Map<const Eigen::Vector3d>(u);
-      pts.in_local.col(k) = x;
+    const Eigen::Map<const Eigen::Vector3d> x(o.target_in_local), um(u);
+    const double w = set.observations[i].weight * (factor ? (*factor)[i] : 1.0);
+    if (positions) {
+      accumulator.Add((o.has_range ? o.gimbal_range : x.norm()) * um, x, w);
     } else {
-      pts.in_gimbal.col(k) = Eigen::Map<const Eigen::Vector3d>(u);
-      pts.in_local.col(k) = x.normalized();
+      dir_gimbal.col(k) = um;
+      dir_local.col(k) = x.normalized();
+      dir_weights[k] = w;
+      ++k;
     }
-    pts.weights[k] = set.observations[i].weight * (factor ? (*factor)[i] : 1.0);
-    ++k;
   }
-  return pts;
+  if (positions) {
+    accumulator.Solve(options, &out->local_from_gimbal, &out->translation_in_gimbal, nullptr);
+  } else {
+    AlignDirections(options, dir_gimbal.leftCols(k), dir_local.leftCols(k), dir_weights.head(k),
+                    &out->local_from_gimbal, nullptr);
+    out->translation_in_gimbal.setZero();
+  }
 }
 
 // Iteratively reweighted closed form (Tukey weights), for a guess that gross outliers do not spoil.
 void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
-                      const std::vector<PointingObservation>& obs, Calibration* guess) {
+                      const PointingArray& obs, Calibration* guess) {
   std::vector<double> largest, factor(obs.size());
   for (int iteration = 0; iteration < 10; ++iteration) {
     const State s = State::FromCalibration(*guess);
@@ -359,9 +388,8 @@ void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
     if (kept < 3) return;
     Calibration next = *guess;
     try {
-      SolveClosedForm(options.closed_form,
-                      PointsFromPointing(set, obs, set.convention, DegToRad(guess->pitch_offset_deg), &factor),
-                      &next.local_from_gimbal, &next.translation_in_gimbal, nullptr);
+      ClosedFormFromPointing(options.closed_form, set, obs, set.convention,
+                             DegToRad(guess->pitch_offset_deg), &factor, &next);
     } catch (const Error&) {
       return;  // the inliers are degenerate: keep the last guess
     }
@@ -373,7 +401,7 @@ void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
 
 class ProblemBuilder {
  public:
-  ProblemBuilder(const RefineOptions& options, const std::vector<PointingObservation>& obs,
+  ProblemBuilder(const RefineOptions& options, const PointingArray& obs,
                  AzimuthConvention convention, bool fix_translation_all)
       : options_(options), obs_(obs), convention_(convention), fix_translation_all_(fix_translation_all) {}
 
@@ -428,16 +456,19 @@ class ProblemBuilder {
     so.function_tolerance = options_.function_tolerance;
     so.parameter_tolerance = options_.parameter_tolerance;
     so.gradient_tolerance = 1e-16;
+    // The problem is small in parameters and well scaled: start with nearly Gauss-Newton steps.
+    so.initial_trust_region_radius = 1e8;
     so.num_threads = options_.num_threads;
     so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(so, problem, &summary);
+    if (std::getenv("EOCAL_DEBUG_CERES")) std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
     return summary;
   }
 
  private:
   const RefineOptions& options_;
-  const std::vector<PointingObservation>& obs_;
+  const PointingArray& obs_;
   AzimuthConvention convention_;
   bool fix_translation_all_;
 };
@@ -509,15 +540,16 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   *result = RefineResult();
   sum->num_observations = set.size();
   const AzimuthConvention conv = set.convention;
-  const std::vector<PointingObservation> obs = MakePointingObservations(options, set);
+  PointingArray obs(set.observations.size());
+  MakePointingObservations(options, set, &obs);
   const bool robust = options.loss != LossType::kNone;
-  auto phase_start = Clock::now();
+  auto phase_start = start;
   auto phase = [&](const char* name) {
     const auto now = Clock::now();
     sum->phase_seconds.emplace_back(name, std::chrono::duration<double>(now - phase_start).count());
     phase_start = now;
   };
-  phase("setup");
+  phase("validation and setup");
 
   // Initial guess.
   Calibration guess;
@@ -527,8 +559,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     sum->initial_guess = "given calibration";
   } else {
     guess.convention = conv;
-    SolveClosedForm(options.closed_form, PointsFromPointing(set, obs, conv, 0.0, nullptr),
-                    &guess.local_from_gimbal, &guess.translation_in_gimbal, nullptr);
+    ClosedFormFromPointing(options.closed_form, set, obs, conv, 0.0, nullptr, &guess);
     sum->initial_guess = set.AllHaveGimbalRange()
                              ? "weighted closed form (laser ranges)"
                              : "weighted closed form (reference ranges as proxies for laser ranges)";
@@ -648,6 +679,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
 
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = blocks;
+  eo.num_threads = options.num_threads;
   double cost = 0.0;
   std::vector<double> residual_vector;
   ceres::CRSMatrix jac;
@@ -852,10 +884,12 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   std::vector<bool> is_outlier(obs.size());
   for (size_t i = 0; i < obs.size(); ++i) is_outlier[i] = result->normalized_residual[i] > options.outlier_threshold;
   if (options.compute_residuals) {
-    result->residuals = ComputeResiduals(result->calibration, set, nullptr, options.num_threads);
+    result->residuals =
+        ComputeResiduals(result->calibration, set, &result->statistics, options.num_threads, &is_outlier);
     for (size_t i = 0; i < obs.size(); ++i) result->residuals[i].outlier = is_outlier[i];
+  } else {
+    result->statistics = ComputeResidualStatistics(result->calibration, set, &is_outlier, options.num_threads);
   }
-  result->statistics = ComputeResidualStatistics(result->calibration, set, &is_outlier, options.num_threads);
   phase("residuals");
   sum->seconds = std::chrono::duration<double>(Clock::now() - start).count();
 }

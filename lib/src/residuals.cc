@@ -6,12 +6,13 @@
 
 namespace eocal {
 
-double ModelRange(const Calibration& c, const Observation& o) {
+namespace {
+
+// The range along the gimbal ray u that puts rho u + T at the reference's distance |X|:
+// |rho u + T| = |X|, rho = -u.T + sqrt((u.T)^2 - |T|^2 + |X|^2).
+double RangeAlongRay(const Calibration& c, const Eigen::Vector3d& u, const Observation& o) {
   if (o.has_gimbal_range()) return o.gimbal_range;
   if (o.reference_is_direction) return 1.0;
-  // Solve |rho u + T| = |X| for rho > 0: rho = -u.T + sqrt((u.T)^2 - |T|^2 + |X|^2).
-  const Eigen::Vector3d u =
-      UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + c.pitch_offset_deg, c.convention);
   const Eigen::Vector3d& t = c.translation_in_gimbal;
   const double ut = u.dot(t);
   const double disc = ut * ut - t.squaredNorm() + o.target_in_local.squaredNorm();
@@ -19,27 +20,41 @@ double ModelRange(const Calibration& c, const Observation& o) {
   return rho > 0.0 ? rho : o.target_in_local.norm();
 }
 
+}  // namespace
+
+double ModelRange(const Calibration& c, const Observation& o) {
+  return RangeAlongRay(
+      c, UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + c.pitch_offset_deg, c.convention), o);
+}
+
 Eigen::Vector3d ModelTargetInLocal(const Calibration& c, const Observation& o) {
-  if (o.reference_is_direction) return DirectionInLocal(c, o.gimbal_az_deg, o.gimbal_el_deg);
-  return TargetInLocal(c, GimbalReading{o.gimbal_az_deg, o.gimbal_el_deg, ModelRange(c, o)});
+  const Eigen::Vector3d u =
+      UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + c.pitch_offset_deg, c.convention);
+  if (o.reference_is_direction) return c.local_from_gimbal * u;
+  return c.local_from_gimbal * (RangeAlongRay(c, u, o) * u + c.translation_in_gimbal);
 }
 
 ObservationResidual ResidualOf(const Calibration& c, const Observation& o, double* cos_ref_el) {
   ObservationResidual r;
   const Eigen::Vector3d model = ModelTargetInLocal(c, o);
-  const AzEl ref = AzElFromVector(o.target_in_local, c.convention);
-  const AzEl mod = AzElFromVector(model, c.convention);
-  r.az_deg = WrapDeg180(ref.az_deg - mod.az_deg);
-  r.el_deg = ref.el_deg - mod.el_deg;
+  const Eigen::Vector3d& x = o.target_in_local;
+  // Differences of angles as the angle of one vector relative to the other: one atan2 each,
+  // already wrapped to (-180, 180].
+  const double h1 = std::hypot(x.x(), x.y()), h2 = std::hypot(model.x(), model.y());
+  double az;
+  if (c.convention == AzimuthConvention::kNorthClockwise) {  // az = atan2(x, y)
+    az = std::atan2(x.x() * model.y() - x.y() * model.x(), x.y() * model.y() + x.x() * model.x());
+  } else {  // az = atan2(y, x)
+    az = std::atan2(x.y() * model.x() - x.x() * model.y(), x.x() * model.x() + x.y() * model.y());
+  }
+  r.az_deg = RadToDeg(az);
+  if (r.az_deg <= -180.0) r.az_deg += 360.0;
+  r.el_deg = RadToDeg(std::atan2(x.z() * h2 - h1 * model.z(), h1 * h2 + x.z() * model.z()));
   if (o.has_gimbal_range() && !o.reference_is_direction) {
-    const Eigen::Vector3d p =
-        c.local_from_gimbal.transpose() * o.target_in_local - c.translation_in_gimbal;
+    const Eigen::Vector3d p = c.local_from_gimbal.transpose() * x - c.translation_in_gimbal;
     r.range = o.gimbal_range - p.norm();
   }
-  if (cos_ref_el != nullptr) {
-    const Eigen::Vector3d& x = o.target_in_local;
-    *cos_ref_el = std::hypot(x.x(), x.y()) / x.norm();
-  }
+  if (cos_ref_el != nullptr) *cos_ref_el = h1 / x.norm();
   return r;
 }
 
@@ -96,13 +111,14 @@ Sums Accumulate(int n, int threads, Fn fn) {
 }  // namespace
 
 std::vector<ObservationResidual> ComputeResiduals(const Calibration& c, const ObservationSet& set,
-                                                  ResidualStatistics* statistics, int num_threads) {
+                                                  ResidualStatistics* statistics, int num_threads,
+                                                  const std::vector<bool>* skip) {
   std::vector<ObservationResidual> out(set.observations.size());
   const Sums sums = Accumulate(set.size(), num_threads, [&](int i, Sums* s) {
     double cos_el = 1.0;
     out[i] = ResidualOf(c, set.observations[i], &cos_el);
     out[i].id = set.observations[i].id;
-    s->Add(out[i], cos_el);
+    if (skip == nullptr || !(*skip)[i]) s->Add(out[i], cos_el);
   });
   if (statistics != nullptr) *statistics = sums.Statistics();
   return out;

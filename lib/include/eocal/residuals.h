@@ -46,11 +46,13 @@ ObservationResidual ResidualOf(const Calibration& calibration, const Observation
                                double* cos_ref_el);
 
 // Residuals of every observation (outlier = false) and, when `statistics` is not null, their
-// statistics. Runs on up to `num_threads` threads.
+// statistics over the observations with skip_in_statistics[i] false (all when null). Runs on up
+// to `num_threads` threads.
 std::vector<ObservationResidual> ComputeResiduals(const Calibration& calibration,
                                                   const ObservationSet& set,
                                                   ResidualStatistics* statistics,
-                                                  int num_threads = 1);
+                                                  int num_threads = 1,
+                                                  const std::vector<bool>* skip_in_statistics = nullptr);
 
 // Statistics only (no per-observation output), over the observations with skip[i] false (all
 // when `skip` is null).

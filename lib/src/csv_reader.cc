@@ -1,11 +1,16 @@
 #include "eocal/csv_reader.h"
 
+#include "large_array.h"
+
 #include <array>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
+#include <cstdint>
 #include <deque>
+#include <functional>
 #include <unordered_map>
 
 namespace eocal {
@@ -179,6 +184,61 @@ class Parser {
     }
   }
 
+  // Rejects the first repeated non-empty id (by line). Sorting 64-bit hashes is much faster than a
+  // hash table on millions of ids; equal hashes are confirmed by comparing the ids.
+  void CheckUniqueIds(const ObservationSet& set, int id_column) const {
+    std::vector<std::pair<uint64_t, int>> keys;
+    keys.reserve(set.observations.size());
+    for (int i = 0; i < set.size(); ++i) {
+      const std::string& id = set.observations[i].id;
+      if (!id.empty()) keys.emplace_back(std::hash<std::string_view>()(id), i);
+    }
+    std::sort(keys.begin(), keys.end());
+    int first_dup = -1, first_orig = -1;
+    for (size_t k = 1; k < keys.size(); ++k) {
+      if (keys[k].first != keys[k - 1].first) continue;
+      // Within a run of equal hashes, compare with every earlier member of the run.
+      for (size_t j = k; j-- > 0 && keys[j].first == keys[k].first;) {
+        const int a = keys[j].second, b = keys[k].second;
+        if (set.observations[a].id != set.observations[b].id) continue;
+        const int later = std::max(a, b), earlier = std::min(a, b);
+        if (first_dup < 0 || later < first_dup || (later == first_dup && earlier < first_orig)) {
+          first_dup = later;
+          first_orig = earlier;
+        }
+      }
+    }
+    if (first_dup < 0) return;
+    const Observation& o = set.observations[first_dup];
+    // Report the column of the id field on that line (the id column's position on the line).
+    int column = id_column;
+    {
+      const std::string_view line = LineAt(o.source_line);
+      std::vector<Field> fields;
+      const_cast<Parser*>(this)->Split(line, o.source_line, &fields);
+      if (id_index_ >= 0 && id_index_ < static_cast<int>(fields.size())) column = fields[id_index_].column;
+    }
+    Fail(o.source_line, column,
+         "duplicated id '" + Printable(o.id) + "' (first on line " +
+             std::to_string(set.observations[first_orig].source_line) + ")",
+         "ids must be unique; rename or remove the repeated observation");
+  }
+
+  // The text of line `line_no` (1-based), without its line end.
+  std::string_view LineAt(int line_no) const {
+    size_t pos = 0;
+    for (int k = 1; k < line_no && pos < text_.size(); ++k) {
+      const size_t nl = text_.find('\n', pos);
+      if (nl == std::string_view::npos) return {};
+      pos = nl + 1;
+    }
+    size_t nl = text_.find('\n', pos);
+    if (nl == std::string_view::npos) nl = text_.size();
+    std::string_view line = text_.substr(pos, nl - pos);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    return line;
+  }
+
   ObservationSet Run(CsvReadSummary* summary) {
     ObservationSet set;
     set.convention = options_.convention;
@@ -192,7 +252,15 @@ class Parser {
     bool have_header = false;
     bool geodetic = false;
     std::optional<LocalGeodeticFrame> frame;
-    std::unordered_map<std::string, int> id_lines;
+    {
+      size_t lines = 1;
+      for (const char* p = text_.data(); (p = static_cast<const char*>(std::memchr(p, '\n', text_.data() + text_.size() - p))) != nullptr; ++p)
+        ++lines;
+      set.observations.reserve(lines);
+      internal::AdviseHugePages(set.observations.data(), lines * sizeof(Observation));
+    }
+    bool have_ids = false;
+    int id_column = 0;
     int header_line = 0;
 
     size_t pos = 0;
@@ -245,6 +313,7 @@ class Parser {
                                         Printable(name) + "' ignored");
           }
         }
+        id_index_ = index[kId];
         for (Column c : {kGimbalAz, kGimbalEl}) {
           if (index[c] < 0)
             Fail(line_no, 1, std::string("missing required column '") + kColumnNames[c] + "'",
@@ -304,14 +373,8 @@ class Parser {
 
       Observation o;
       o.source_line = line_no;
-      if (const Field* f = field(kId)) {
-        o.id.assign(f->text);
-        auto [it, inserted] = id_lines.emplace(o.id, line_no);
-        if (!inserted)
-          Fail(line_no, f->column,
-               "duplicated id '" + Printable(o.id) + "' (first on line " + std::to_string(it->second) + ")",
-               "ids must be unique; rename or remove the repeated observation");
-      }
+      const Field* id_field = field(kId);
+      if (id_field) o.id.assign(id_field->text);
       {
         const Field& f = required(kGimbalAz);
         o.gimbal_az_deg = Number(f, line_no, kGimbalAz);
@@ -374,6 +437,10 @@ class Parser {
         }
       }
       set.observations.push_back(std::move(o));
+      if (id_field) {
+        have_ids = true;
+        id_column = id_field->column;
+      }
     }
     if (!have_header)
       Fail(line_no > 0 ? line_no : 1, 1, "empty file: no header line and no observations",
@@ -381,6 +448,7 @@ class Parser {
            "and one line per observation");
     if (set.observations.empty())
       Fail(header_line, 1, "no observations after the header", "add one line per observation");
+    if (have_ids) CheckUniqueIds(set, id_column);
     if (summary) {
       summary->num_lines = line_no;
       summary->num_observations = set.size();
@@ -394,6 +462,7 @@ class Parser {
   std::string source_;
   const CsvReadOptions& options_;
   std::deque<std::string> unquoted_;  // storage for quoted fields of the current line
+  int id_index_ = -1;                 // field index of the id column
 };
 
 }  // namespace
@@ -405,6 +474,15 @@ std::string ReadFileToString(const std::string& path) {
                 "check the path");
   }
   std::string data;
+  // One allocation of the file's size when it is known (regular files), then chunks for the rest.
+  if (std::fseek(f, 0, SEEK_END) == 0) {
+    const long size = std::ftell(f);
+    std::rewind(f);
+    if (size > 0) {
+      data.resize(static_cast<size_t>(size));
+      data.resize(std::fread(data.data(), 1, data.size(), f));
+    }
+  }
   char buf[1 << 16];
   size_t n;
   while ((n = std::fread(buf, 1, sizeof(buf), f)) > 0) data.append(buf, n);

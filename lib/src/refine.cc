@@ -15,6 +15,7 @@
 #include <ceres/ceres.h>
 #include <ceres/manifold.h>
 #include <ceres/rotation.h>
+#include <glog/logging.h>
 
 #include "eocal/parallel.h"
 #include "large_array.h"
@@ -150,7 +151,7 @@ class BatchedPointingCost : public ceres::CostFunction {
     const double* t = parameters[1];
     const double cd = std::cos(parameters[2][0]), sd = std::sin(parameters[2][0]);
     const bool want_jacobian = jacobians != nullptr;
-    // Upper triangle of N and g, accumulated with plain loops (fixed sizes, vectorised).
+    // N and g, accumulated with plain loops (fixed sizes, vectorised).
     double n[8][8] = {};
     double g[8] = {};
     double total = 0.0;
@@ -168,13 +169,15 @@ class BatchedPointingCost : public ceres::CostFunction {
       total += rho[0];
       if (!want_jacobian) continue;
       const double w = rho[1];
+      // Full 8 x 8 rank-one updates: fixed-size loops the compiler vectorises (cheaper than the
+      // triangle, which it does not).
       for (int k = 0; k < rows; ++k) {
         const double* row = j[k];
         const double wr = w * r[k];
         for (int a = 0; a < 8; ++a) {
           const double wa = w * row[a];
           g[a] += wr * row[a];
-          for (int b = a; b < 8; ++b) n[a][b] += wa * row[b];
+          for (int b = 0; b < 8; ++b) n[a][b] += wa * row[b];
         }
       }
     }
@@ -187,7 +190,7 @@ class BatchedPointingCost : public ceres::CostFunction {
     Eigen::Matrix<double, 8, 1> gv;
     for (int a = 0; a < 8; ++a) {
       gv[a] = g[a];
-      for (int b = a; b < 8; ++b) full(a, b) = full(b, a) = n[a][b];
+      for (int b = 0; b < 8; ++b) full(a, b) = 0.5 * (n[a][b] + n[b][a]);
     }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 8, 8>> eig(full);
     const Eigen::Matrix<double, 8, 1> lambda = eig.eigenvalues();
@@ -299,30 +302,38 @@ double Median(std::vector<float> v) {
 // 1.4826 x median |component|. The median is taken over the components of at most
 // kMedianSample observations evenly spaced through the set (all of them up to that size).
 constexpr int kMedianSample = 200000;
-double RobustScale(const PointingArray& obs, AzimuthConvention c, const State& s,
-                   int num_threads, std::vector<double>* largest) {
+// Only observations i with i % stride == 0 are evaluated (the others get 0).
+double RobustScale(const PointingArray& obs, AzimuthConvention c, const State& s, int num_threads,
+                   std::vector<double>* largest, int stride = 1) {
   const int n = static_cast<int>(obs.size());
   largest->assign(n, 0.0);
   const double cd = std::cos(s.d[0]), sd = std::sin(s.d[0]);
-  ParallelFor(n, num_threads, [&](int begin, int end) {
+  const int m = (n + stride - 1) / stride;
+  ParallelFor(m, num_threads, [&](int begin, int end) {
     double r[3];
-    for (int i = begin; i < end; ++i) {
+    for (int k = begin; k < end; ++k) {
+      const int i = k * stride;
       const int rows = EvaluatePointingResidualsAnalytic(obs[i], c, s.q, s.t, cd, sd, r, nullptr);
-      double m = 0.0;
-      for (int k = 0; k < rows; ++k) m = std::max(m, std::abs(r[k]));
-      (*largest)[i] = m;
+      double big = 0.0;
+      for (int j = 0; j < rows; ++j) big = std::max(big, std::abs(r[j]));
+      (*largest)[i] = big;
     }
   });
-  const int stride = std::max(1, n / kMedianSample);
+  const int sample_stride = stride * std::max(1, m / kMedianSample);
   std::vector<float> sample;
-  sample.reserve(3 * (n / stride + 1));
+  sample.reserve(3 * (n / sample_stride + 1));
   double r[3];
-  for (int i = 0; i < n; i += stride) {
+  for (int i = 0; i < n; i += sample_stride) {
     const int rows = EvaluatePointingResidualsAnalytic(obs[i], c, s.q, s.t, cd, sd, r, nullptr);
     for (int k = 0; k < rows; ++k) sample.push_back(static_cast<float>(std::abs(r[k])));
   }
   return 1.4826 * Median(std::move(sample));
 }
+
+// Large surveys: the robust initial guess and the Huber pre-solve use every stride-th
+// observation, at most about this many.
+constexpr int kCoarseSample = 20000;
+int CoarseStride(int n) { return std::max(1, n / kCoarseSample); }
 
 // The closed form (closed_form.h) straight from the precomputed trigonometry (pitch offset
 // d_rad), streaming: observation i is used with weight w_i * factor[i] when factor[i] > 0 (all when
@@ -376,11 +387,17 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
 void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
                       const PointingArray& obs, Calibration* guess) {
   std::vector<double> largest, factor(obs.size());
+  const int stride = CoarseStride(static_cast<int>(obs.size()));
   for (int iteration = 0; iteration < 10; ++iteration) {
     const State s = State::FromCalibration(*guess);
-    const double scale = std::max(RobustScale(obs, set.convention, s, options.num_threads, &largest), 1e-12);
+    const double scale =
+        std::max(RobustScale(obs, set.convention, s, options.num_threads, &largest, stride), 1e-12);
     int kept = 0;
     for (size_t i = 0; i < obs.size(); ++i) {
+      if (i % stride != 0) {
+        factor[i] = 0.0;
+        continue;
+      }
       const double u = largest[i] / (4.685 * scale);
       factor[i] = u < 1.0 ? (1 - u * u) * (1 - u * u) : 0.0;
       kept += factor[i] > 0.0;
@@ -395,7 +412,7 @@ void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
     }
     const double change = (next.local_from_gimbal - guess->local_from_gimbal).norm();
     *guess = next;
-    if (change < 1e-12) return;
+    if (change < 1e-10) return;
   }
 }
 
@@ -462,7 +479,7 @@ class ProblemBuilder {
     so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(so, problem, &summary);
-    if (std::getenv("EOCAL_DEBUG_CERES")) std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
+    VLOG(2) << summary.FullReport();
     return summary;
   }
 
@@ -593,8 +610,8 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   std::unique_ptr<ceres::LossFunction> loss = MakeLoss(options.loss, scale);
   std::unique_ptr<ceres::LossFunction> huber = MakeLoss(LossType::kHuber, scale);
   bool first = true;
-  auto run = [&](ceres::LossFunction* l) {
-    std::unique_ptr<ceres::Problem> problem = builder.Build(&state, use, l);
+  auto run = [&](ceres::LossFunction* l, const std::vector<bool>& subset) {
+    std::unique_ptr<ceres::Problem> problem = builder.Build(&state, subset, l);
     const ceres::Solver::Summary s = builder.Solve(problem.get());
     if (first) sum->initial_cost = s.initial_cost;
     first = false;
@@ -603,42 +620,68 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     sum->termination = ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
     sum->converged = s.termination_type == ceres::CONVERGENCE;
   };
-  // Redescending losses start from a Huber solution, which has a single basin.
+  // Redescending losses start from a Huber solution, which has a single basin. On large surveys
+  // (coarse-to-fine, when the outliers are refitted without) the robust solves run on every
+  // CoarseStride()-th observation: they only have to separate the outliers, and the final
+  // estimate is the least-squares refit of all inliers.
+  const bool refit_mode = robust && options.refit_without_outliers;
+  const int stride = CoarseStride(set.size());
+  std::vector<bool> coarse(obs.size(), false);
+  for (size_t i = 0; i < obs.size(); i += stride) coarse[i] = true;
   if (options.loss == LossType::kCauchy || options.loss == LossType::kArctan ||
       options.loss == LossType::kTukey) {
-    run(huber.get());
+    run(huber.get(), coarse);
   }
-  run(loss.get());
+  run(loss.get(), (refit_mode && stride > 1) ? coarse : use);
   phase("solve");
 
-  // Outliers.
+  // Outliers: classify, refit on the inliers, and classify again until the set is stable.
   std::vector<double> largest;
-  sum->robust_scale = RobustScale(obs, conv, state, options.num_threads, &largest);
-  const double classify_scale = std::max(sum->robust_scale, 1.0);
-  result->normalized_residual.resize(obs.size());
-  for (size_t i = 0; i < obs.size(); ++i) {
-    result->normalized_residual[i] = largest[i] / classify_scale;
-    if (result->normalized_residual[i] > options.outlier_threshold) {
-      use[i] = false;
-      ++sum->num_outliers;
+  auto classify = [&]() {
+    sum->robust_scale = RobustScale(obs, conv, state, options.num_threads, &largest);
+    const double classify_scale = std::max(sum->robust_scale, 1.0);
+    result->normalized_residual.resize(obs.size());
+    int changed = 0;
+    sum->num_outliers = 0;
+    for (size_t i = 0; i < obs.size(); ++i) {
+      result->normalized_residual[i] = largest[i] / classify_scale;
+      const bool inlier = result->normalized_residual[i] <= options.outlier_threshold;
+      changed += inlier != use[i];
+      use[i] = inlier;
+      sum->num_outliers += !inlier;
     }
-  }
+    return changed;
+  };
+  int changed = classify();
   phase("outlier classification");
-  const bool refit = robust && options.refit_without_outliers && sum->num_outliers > 0;
   std::unique_ptr<ceres::Problem> final_problem;
-  if (refit) {
-    final_problem = builder.Build(&state, use, nullptr);
-    const ceres::Solver::Summary s = builder.Solve(final_problem.get());
-    sum->final_cost = s.final_cost;
-    sum->num_iterations += static_cast<int>(s.iterations.size());
-    sum->termination = ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
-    sum->converged = s.termination_type == ceres::CONVERGENCE;
+  if (refit_mode && (sum->num_outliers > 0 || stride > 1)) {
+    for (int round = 0; round < 3; ++round) {
+      final_problem = builder.Build(&state, use, nullptr);
+      const ceres::Solver::Summary s = builder.Solve(final_problem.get());
+      sum->final_cost = s.final_cost;
+      sum->num_iterations += static_cast<int>(s.iterations.size());
+      sum->termination = ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
+      sum->converged = s.termination_type == ceres::CONVERGENCE;
+      if (changed == 0 && round > 0) break;
+      const std::vector<bool> before = use;
+      changed = classify();
+      if (changed == 0) break;
+      if (round == 2) {
+        use = before;  // keep the set the final solve used
+        sum->warnings.push_back("the outlier set was still changing after 3 refits");
+      }
+    }
+    // The reported flags are those of the set the final solve used.
+    sum->num_outliers = 0;
+    for (size_t i = 0; i < obs.size(); ++i) sum->num_outliers += !use[i];
   } else {
     // Outliers (if any) are reported but kept in the fit.
+    const int flagged = sum->num_outliers;
     std::fill(use.begin(), use.end(), true);
     final_problem = builder.Build(&state, use, loss.get());
-    if (!robust && sum->num_outliers > 0) {
-      sum->warnings.push_back(std::to_string(sum->num_outliers) +
+    if (!robust && flagged > 0) {
+      sum->warnings.push_back(std::to_string(flagged) +
                               " observation(s) look like outliers but the loss is 'none': they "
                               "were kept; use --loss=cauchy (or another robust loss)");
     }
@@ -882,7 +925,8 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
 
   // Residuals in the local frame, with the outlier flags.
   std::vector<bool> is_outlier(obs.size());
-  for (size_t i = 0; i < obs.size(); ++i) is_outlier[i] = result->normalized_residual[i] > options.outlier_threshold;
+  for (size_t i = 0; i < obs.size(); ++i)
+    is_outlier[i] = refit_mode ? !use[i] : result->normalized_residual[i] > options.outlier_threshold;
   if (options.compute_residuals) {
     result->residuals =
         ComputeResiduals(result->calibration, set, &result->statistics, options.num_threads, &is_outlier);

@@ -1,5 +1,7 @@
 #include "eocal/residuals.h"
 
+#include "large_array.h"
+
 #include <algorithm>
 #include <cmath>
 #include <thread>
@@ -113,7 +115,10 @@ Sums Accumulate(int n, int threads, Fn fn) {
 std::vector<ObservationResidual> ComputeResiduals(const Calibration& c, const ObservationSet& set,
                                                   ResidualStatistics* statistics, int num_threads,
                                                   const std::vector<bool>* skip) {
-  std::vector<ObservationResidual> out(set.observations.size());
+  std::vector<ObservationResidual> out;
+  out.reserve(set.observations.size());
+  internal::AdviseHugePages(out.data(), set.observations.size() * sizeof(ObservationResidual));
+  out.resize(set.observations.size());
   const Sums sums = Accumulate(set.size(), num_threads, [&](int i, Sums* s) {
     double cos_el = 1.0;
     out[i] = ResidualOf(c, set.observations[i], &cos_el);

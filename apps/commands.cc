@@ -6,9 +6,11 @@ namespace eocal_cli {
 extern const Command kCalibrateCommand;
 extern const Command kCompareCommand;
 extern const Command kSimulateCommand;
+extern const Command kApplyCommand;
 
 const std::vector<Command>& Commands() {
-  static const std::vector<Command> commands = {kCalibrateCommand, kCompareCommand, kSimulateCommand};
+  static const std::vector<Command> commands = {kCalibrateCommand, kCompareCommand, kSimulateCommand,
+                                                kApplyCommand};
   return commands;
 }
 

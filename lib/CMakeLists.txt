@@ -11,9 +11,11 @@ add_library(eocal
   src/geodetic.cc
   src/simulate.cc
   src/csv_reader.cc
+  src/csv_lexer.cc
   src/atomic_file.cc
   src/calibration_json.cc
   src/calibrate.cc
+  src/apply.cc
   src/compare.cc
   src/csv_writer.cc
 )

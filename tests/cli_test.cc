@@ -1,5 +1,6 @@
 // The eocal program from outside: flags, outputs, exit codes and messages.
 #include <fstream>
+#include <sstream>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -217,6 +218,44 @@ TEST(Cli, CompareShowsTheThreeMethodsAndTheirErrors) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   for (const char* s : {"svd", "paper", "ceres", "error against the truth", "time (ms)", "cost", "rms az"})
     EXPECT_THAT(r.output, HasSubstr(s));
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Cli, ApplyLocatesAndPointsWithSigmasAndRejectsBadCalibrations) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=80 --output=" + dir + "/s.csv").exit_code, 0);
+  ASSERT_EQ(RunEocal("calibrate --observations=" + dir + "/s.csv --output=" + dir + "/cal.json").exit_code, 0);
+  eocal_test::WriteText(dir + "/read.csv", "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nR1,45,10,2000\n");
+  const auto loc = RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir +
+                            "/read.csv --station=34.2,108.9,450 --output=" + dir + "/loc.csv");
+  ASSERT_EQ(loc.exit_code, 0) << loc.output;
+  EXPECT_THAT(loc.output, HasSubstr("with one-sigma"));
+  std::ifstream in(dir + "/loc.csv");
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  EXPECT_EQ(header, "id,east_m,north_m,up_m,lat_deg,lon_deg,h_m,sigma_east_m,sigma_north_m,sigma_up_m");
+  EXPECT_EQ(row.rfind("R1,", 0), 0u);
+  // Guidance to the same WGS84 point gives back the reading.
+  std::vector<std::string> cells;
+  std::stringstream ss(row);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) cells.push_back(cell);
+  eocal_test::WriteText(dir + "/tgt.csv", "id,target_lat_deg,target_lon_deg,target_h_m\nR1," + cells[4] + "," +
+                                               cells[5] + "," + cells[6] + "\n");
+  const auto point = RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir + "/tgt.csv --station=34.2,108.9,450");
+  ASSERT_EQ(point.exit_code, 0) << point.output;
+  EXPECT_THAT(point.output, HasSubstr("R1,45.0000"));
+  // A malformed calibration: line and column, non-zero exit, no output.
+  eocal_test::WriteText(dir + "/bad.json", "{\n  \"format\": \"eocal-calibration-1\",\n  oops\n}\n");
+  const auto bad = RunEocal("apply --calibration=" + dir + "/bad.json --input=" + dir + "/read.csv --output=" + dir +
+                            "/never.csv");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_THAT(bad.output, HasSubstr("bad.json:3:"));
+  EXPECT_FALSE(FileExists(dir + "/never.csv"));
 }
 
 }  // namespace

@@ -1,0 +1,51 @@
+// Internal: the lexical layer shared by the CSV readers (observations, apply inputs): line
+// checks (NUL bytes, UTF-8), field splitting with RFC 4180 quotes, numbers with locations.
+#ifndef EOCAL_SRC_CSV_LEXER_H_
+#define EOCAL_SRC_CSV_LEXER_H_
+
+#include <deque>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "eocal/error.h"
+
+namespace eocal {
+namespace internal {
+
+struct Field {
+  std::string_view text;
+  int column = 1;  // 1-based byte column of the field's first character
+  bool quoted = false;
+};
+
+std::string_view Trim(std::string_view s);
+// At most 40 characters of `s`, with non-printable bytes escaped.
+std::string Printable(std::string_view s);
+
+class CsvLexer {
+ public:
+  explicit CsvLexer(const std::string& source) : source_(source) {}
+
+  [[noreturn]] void Fail(int line, int column, const std::string& what,
+                         const std::string& hint = "") const {
+    throw Error(SourceLocation{source_, line, column}, what, hint);
+  }
+  // Throws on NUL bytes and invalid UTF-8.
+  void CheckBytes(std::string_view line, int line_no) const;
+  // Splits a line into fields (RFC 4180 quotes, no embedded newlines). Quoted fields' text lives
+  // until the next call.
+  void Split(std::string_view line, int line_no, std::vector<Field>* fields);
+  // A finite number, or an error naming `column_name` at the field.
+  double Number(const Field& f, int line_no, const char* column_name) const;
+  const std::string& source() const { return source_; }
+
+ private:
+  std::string source_;
+  std::deque<std::string> unquoted_;
+};
+
+}  // namespace internal
+}  // namespace eocal
+
+#endif  // EOCAL_SRC_CSV_LEXER_H_

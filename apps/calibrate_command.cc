@@ -1,5 +1,6 @@
 // `eocal calibrate`: observations CSV -> calibration JSON.
 #include <cstdio>
+#include <algorithm>
 #include <string>
 
 #include <gflags/gflags.h>
@@ -8,6 +9,15 @@
 #include "common_flags.h"
 #include "eocal/calibrate.h"
 #include "eocal/calibration_json.h"
+#include "eocal/atomic_file.h"
+#include "eocal/paper_flow.h"
+#include "eocal/report.h"
+
+#include <ctime>
+
+DEFINE_string(report, "",
+              "calibrate: also write a self-contained HTML report (parameters, statistics, residual "
+              "and sky plots, convergence of the paper's flow beside the refinement).");
 
 namespace eocal_cli {
 
@@ -53,6 +63,30 @@ int RunCalibrate() {
     eocal::WriteCalibrationJson(FLAGS_output, record);
     std::printf("wrote %s\n", FLAGS_output.c_str());
   }
+  if (!FLAGS_report.empty()) {
+    // The paper's flow on the same data, for the convergence plot (at most 300 passes).
+    std::vector<eocal::PaperFlowPass> passes = record.iterations;
+    if (passes.empty()) {
+      eocal::PaperFlowOptions po = options.paper_flow;
+      po.max_iterations = std::min(po.max_iterations, 300);
+      eocal::Calibration ignored;
+      eocal::PaperFlowSummary ps;
+      try {
+        eocal::EstimatePaperFlow(po, set, &ignored, &ps);
+        passes = ps.passes;
+      } catch (const eocal::Error&) {
+        // No closed form on these data: the report says the flow was not run.
+      }
+    }
+    eocal::ReportOptions ro;
+    ro.observations_path = FLAGS_observations;
+    char date[64];
+    const std::time_t now = std::time(nullptr);
+    std::strftime(date, sizeof(date), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+    ro.created = date;
+    eocal::WriteFileAtomically(FLAGS_report, eocal::RenderHtmlReport(record, set, passes, ro));
+    std::printf("wrote %s\n", FLAGS_report.c_str());
+  }
   return 0;
 }
 
@@ -72,7 +106,7 @@ const Command kCalibrateCommand = {
     {"observations", "output", "method", "azimuth", "station", "refraction_k",
      "paper_tolerance_deg", "paper_max_iterations", "initial_pitch_offset_deg", "residuals", "loss",
      "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m", "fix", "initial", "use_ranges",
-     "outlier_threshold", "refit", "max_iterations", "threads"},
+     "outlier_threshold", "refit", "max_iterations", "threads", "report"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

@@ -16,6 +16,7 @@ add_library(eocal
   src/calibration_json.cc
   src/calibrate.cc
   src/apply.cc
+  src/report.cc
   src/compare.cc
   src/csv_writer.cc
 )

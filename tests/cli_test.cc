@@ -259,3 +259,22 @@ TEST(Cli, ApplyLocatesAndPointsWithSigmasAndRejectsBadCalibrations) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, CalibrateWritesTheReport) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=60 --outlier_fraction=0.1 --output=" + dir + "/s.csv").exit_code, 0);
+  const auto r = RunEocal("calibrate --observations=" + dir + "/s.csv --report=" + dir + "/r.html");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(dir + "/r.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_THAT(html, HasSubstr("</html>"));
+  EXPECT_THAT(html, HasSubstr("paper's flow: RMS per pass"));
+  // A failing run writes no report.
+  const auto bad = RunEocal("calibrate --observations=" + dir + "/missing.csv --report=" + dir + "/none.html");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_FALSE(FileExists(dir + "/none.html"));
+}
+
+}  // namespace

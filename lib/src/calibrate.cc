@@ -97,6 +97,7 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
       fit["variance_factor"] = rs.variance_factor;
       fit["num_outliers"] = rs.num_outliers;
       fit["seconds"] = rs.seconds;
+      fit["iteration_costs"] = rs.iteration_costs;
       fit["warnings"] = rs.warnings;
       record->extra["refinement"] = fit;
       nlohmann::ordered_json corr = nlohmann::ordered_json::array();

@@ -617,6 +617,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     first = false;
     sum->final_cost = s.final_cost;
     sum->num_iterations += static_cast<int>(s.iterations.size());
+    for (const ceres::IterationSummary& it : s.iterations) sum->iteration_costs.push_back(it.cost);
     sum->termination = ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
     sum->converged = s.termination_type == ceres::CONVERGENCE;
   };
@@ -661,6 +662,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
       const ceres::Solver::Summary s = builder.Solve(final_problem.get());
       sum->final_cost = s.final_cost;
       sum->num_iterations += static_cast<int>(s.iterations.size());
+      for (const ceres::IterationSummary& it : s.iterations) sum->iteration_costs.push_back(it.cost);
       sum->termination = ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
       sum->converged = s.termination_type == ceres::CONVERGENCE;
       if (changed == 0 && round > 0) break;

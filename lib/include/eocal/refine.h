@@ -136,6 +136,8 @@ struct RefineSummary {
   int num_residuals = 0;
   int num_outliers = 0;
   int num_iterations = 0;  // over all solves
+  // Cost at each solver iteration, over all solves in order (robust solve(s), then refits).
+  std::vector<double> iteration_costs;
   double initial_cost = 0.0;
   double final_cost = 0.0;
   double seconds = 0.0;

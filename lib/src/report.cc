@@ -1,0 +1,325 @@
+#include "eocal/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "eocal/residuals.h"
+
+namespace eocal {
+namespace {
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string Num(double v, const char* fmt = "%.6g") {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), fmt, v);
+  return buf;
+}
+
+// "Nice" tick spacing for a range.
+double TickStep(double span) {
+  if (!(span > 0)) return 1.0;
+  const double raw = span / 5.0;
+  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+  const double f = raw / mag;
+  return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag;
+}
+
+struct Point {
+  double x, y;
+  bool highlight;
+};
+
+// A scatter (or line) plot as inline SVG.
+std::string Plot(const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                 const std::vector<Point>& points, bool line, bool log_y, double xmin, double xmax) {
+  const double w = 420, h = 280, l = 62, r = 12, t = 28, b = 42;
+  double ymin = 1e300, ymax = -1e300;
+  for (const Point& p : points) {
+    const double y = log_y ? std::log10(std::max(p.y, 1e-300)) : p.y;
+    if (!std::isfinite(y)) continue;
+    ymin = std::min(ymin, y);
+    ymax = std::max(ymax, y);
+  }
+  if (ymin > ymax) ymin = -1, ymax = 1;
+  if (ymax - ymin < 1e-12) ymin -= 1, ymax += 1;
+  const double pad = 0.05 * (ymax - ymin);
+  ymin -= pad, ymax += pad;
+  if (!(xmax > xmin)) xmax = xmin + 1;
+  auto sx = [&](double x) { return l + (x - xmin) / (xmax - xmin) * (w - l - r); };
+  auto sy = [&](double y) { return h - b - (y - ymin) / (ymax - ymin) * (h - t - b); };
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"0 0 "
+    << w << " " << h << "\" class=\"plot\">";
+  s << "<text x=\"" << w / 2 << "\" y=\"16\" text-anchor=\"middle\" class=\"title\">" << Escape(title) << "</text>";
+  s << "<rect x=\"" << l << "\" y=\"" << t << "\" width=\"" << w - l - r << "\" height=\"" << h - t - b
+    << "\" fill=\"none\" stroke=\"#888\"/>";
+  const double xs = TickStep(xmax - xmin);
+  const double ys = log_y ? std::max(1.0, std::round(TickStep(ymax - ymin))) : TickStep(ymax - ymin);
+  for (double x = std::ceil(xmin / xs) * xs; x <= xmax + 1e-9; x += xs) {
+    s << "<line x1=\"" << sx(x) << "\" y1=\"" << h - b << "\" x2=\"" << sx(x) << "\" y2=\"" << h - b + 4
+      << "\" stroke=\"#888\"/><text x=\"" << sx(x) << "\" y=\"" << h - b + 16 << "\" text-anchor=\"middle\">"
+      << Num(x, "%g") << "</text>";
+  }
+  for (double y = std::ceil(ymin / ys) * ys; y <= ymax + 1e-9; y += ys) {
+    const std::string label = log_y ? "1e" + Num(y, "%g") : Num(std::abs(y) < 1e-12 * ys ? 0.0 : y, "%g");
+    s << "<line x1=\"" << l - 4 << "\" y1=\"" << sy(y) << "\" x2=\"" << w - r << "\" y2=\"" << sy(y)
+      << "\" stroke=\"#eee\"/><text x=\"" << l - 6 << "\" y=\"" << sy(y) + 4 << "\" text-anchor=\"end\">" << label
+      << "</text>";
+  }
+  s << "<text x=\"" << (l + w - r) / 2 << "\" y=\"" << h - 6 << "\" text-anchor=\"middle\">" << Escape(xlabel)
+    << "</text>";
+  s << "<text x=\"14\" y=\"" << (t + h - b) / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 14 "
+    << (t + h - b) / 2 << ")\">" << Escape(ylabel) << "</text>";
+  if (line && points.size() > 1) {
+    s << "<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" points=\"";
+    for (const Point& p : points) {
+      const double y = log_y ? std::log10(std::max(p.y, 1e-300)) : p.y;
+      s << sx(p.x) << "," << sy(y) << " ";
+    }
+    s << "\"/>";
+  }
+  // Draw at most ~20000 points (every k-th) to keep the file readable.
+  const size_t step = std::max<size_t>(1, points.size() / 20000);
+  for (size_t i = 0; i < points.size(); i += step) {
+    const Point& p = points[i];
+    const double y = log_y ? std::log10(std::max(p.y, 1e-300)) : p.y;
+    if (!std::isfinite(y)) continue;
+    s << "<circle cx=\"" << sx(p.x) << "\" cy=\"" << sy(y) << "\" r=\"" << (p.highlight ? 3 : 2) << "\" fill=\""
+      << (p.highlight ? "#d62728" : "#1f77b4") << "\" fill-opacity=\"0.7\"/>";
+  }
+  s << "</svg>";
+  return s.str();
+}
+
+// Polar sky plot: azimuth clockwise from North at the top, zenith at the centre, the horizon
+// (and below) at the rim; each observation an arrow of its residual (scaled), outliers in red.
+std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResidual>& res,
+                    AzimuthConvention convention) {
+  const double size = 460, c = size / 2, radius = 190;
+  double min_el = 0.0;
+  for (const Observation& o : set.observations)
+    min_el = std::min(min_el, AzElFromVector(o.target_in_local, convention).el_deg);
+  min_el = std::floor(min_el / 10.0) * 10.0;
+  std::vector<double> mags;
+  for (const ObservationResidual& r : res)
+    if (!r.outlier) mags.push_back(std::hypot(r.az_deg, r.el_deg));
+  std::sort(mags.begin(), mags.end());
+  const double typical = mags.empty() ? 0.0 : mags[mags.size() * 9 / 10];
+  // Scale: the 90th-percentile inlier residual becomes 25 px.
+  const double scale = typical > 0 ? 25.0 / typical : 0.0;
+  auto pos = [&](double az_deg, double el_deg, double* x, double* y) {
+    const double rr = radius * (90.0 - el_deg) / (90.0 - min_el);
+    // Screen azimuth: north_cw clockwise from the top; x_ccw counter-clockwise from the right.
+    const double a = DegToRad(az_deg);
+    if (convention == AzimuthConvention::kNorthClockwise) {
+      *x = c + rr * std::sin(a), *y = c - rr * std::cos(a);
+    } else {
+      *x = c + rr * std::cos(a), *y = c - rr * std::sin(a);
+    }
+  };
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << size << "\" height=\"" << size
+    << "\" viewBox=\"0 0 " << size << " " << size << "\" class=\"plot\">";
+  s << "<defs><marker id=\"arrow\" viewBox=\"0 0 10 10\" refX=\"9\" refY=\"5\" markerWidth=\"5\" "
+       "markerHeight=\"5\" orient=\"auto\"><path d=\"M0,0 L10,5 L0,10 z\" fill=\"#1f77b4\"/></marker></defs>";
+  for (double el = 90.0 - 30.0; el >= min_el - 1e-9; el -= 30.0) {
+    const double rr = radius * (90.0 - el) / (90.0 - min_el);
+    s << "<circle cx=\"" << c << "\" cy=\"" << c << "\" r=\"" << rr << "\" fill=\"none\" stroke=\"#ddd\"/>";
+    s << "<text x=\"" << c + 3 << "\" y=\"" << c - rr - 2 << "\" class=\"small\">" << Num(el, "%g") << "&#176;</text>";
+  }
+  s << "<circle cx=\"" << c << "\" cy=\"" << c << "\" r=\"" << radius << "\" fill=\"none\" stroke=\"#888\"/>";
+  const char* labels_ncw[4] = {"N", "E", "S", "W"};
+  for (int k = 0; k < 4; ++k) {
+    double x, y;
+    pos(90.0 * k, min_el - 6.0 * (90.0 - min_el) / radius * 3, &x, &y);
+    s << "<text x=\"" << x << "\" y=\"" << y + 4 << "\" text-anchor=\"middle\">"
+      << (convention == AzimuthConvention::kNorthClockwise ? labels_ncw[k] : Num(90.0 * k, "%g")) << "</text>";
+  }
+  const size_t step = std::max<size_t>(1, res.size() / 5000);
+  for (size_t i = 0; i < res.size(); i += step) {
+    const AzEl ref = AzElFromVector(set.observations[i].target_in_local, convention);
+    double x, y;
+    pos(ref.az_deg, ref.el_deg, &x, &y);
+    if (res[i].outlier) {
+      s << "<circle cx=\"" << x << "\" cy=\"" << y << "\" r=\"4\" fill=\"none\" stroke=\"#d62728\" stroke-width=\"1.5\"/>";
+      continue;
+    }
+    // The residual as a tangent-plane vector: azimuth component times cos(el), elevation component.
+    const double da = res[i].az_deg * std::cos(DegToRad(ref.el_deg)) * scale;
+    const double de = res[i].el_deg * scale;
+    const double a = DegToRad(ref.az_deg);
+    double ex, ey;  // screen directions of increasing azimuth and elevation
+    if (convention == AzimuthConvention::kNorthClockwise) {
+      ex = std::cos(a) * da - std::sin(a) * de;
+      ey = std::sin(a) * da + std::cos(a) * de;
+    } else {
+      ex = -std::sin(a) * da - std::cos(a) * de;
+      ey = -std::cos(a) * da + std::sin(a) * de;
+    }
+    s << "<circle cx=\"" << x << "\" cy=\"" << y << "\" r=\"1.5\" fill=\"#1f77b4\"/>";
+    s << "<line x1=\"" << x << "\" y1=\"" << y << "\" x2=\"" << x + ex << "\" y2=\"" << y + ey
+      << "\" stroke=\"#1f77b4\" marker-end=\"url(#arrow)\"/>";
+  }
+  s << "<text x=\"8\" y=\"" << size - 8 << "\" class=\"small\">arrow of 25 px = " << Num(typical * 3600, "%.3g")
+    << " arcsec (90th percentile of the inliers); red circles: outliers</text>";
+  s << "</svg>";
+  return s.str();
+}
+
+}  // namespace
+
+std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationSet& set,
+                             const std::vector<PaperFlowPass>& paper_passes, const ReportOptions& options) {
+  std::vector<ObservationResidual> res = record.residuals;
+  if (res.size() != set.observations.size()) res = ComputeResiduals(record.calibration, set, nullptr);
+  const AzimuthConvention conv = record.calibration.convention;
+  const EulerXyzDeg e = record.calibration.Euler();
+  const EulerXyzDeg ie = record.calibration.InverseEuler();
+  const Eigen::Vector3d& t = record.calibration.translation_in_gimbal;
+  int outliers = 0;
+  for (const ObservationResidual& r : res) outliers += r.outlier;
+
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/><title>" << Escape(options.title)
+    << "</title><style>"
+       "body{font-family:sans-serif;margin:24px;color:#222;max-width:1400px}"
+       "table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ccc;padding:4px 10px;text-align:right}"
+       "th{background:#f4f4f4}td.l,th.l{text-align:left}.warn{color:#a33}"
+       "svg.plot{margin:6px;border:1px solid #eee;font-size:11px}svg text.title{font-size:13px;font-weight:bold}"
+       "svg text.small{font-size:10px;fill:#555}.grid{display:flex;flex-wrap:wrap}"
+       "</style></head><body>\n";
+  h << "<h1>" << Escape(options.title) << "</h1>\n<p>";
+  if (!options.observations_path.empty()) h << "Observations: <code>" << Escape(options.observations_path) << "</code>. ";
+  h << record.num_observations << " observations, method <b>" << Escape(record.method) << "</b>, azimuth convention <code>"
+    << AzimuthConventionName(conv) << "</code>.";
+  if (!options.created.empty()) h << " Created " << Escape(options.created) << ".";
+  h << "</p>\n";
+
+  // Parameters.
+  auto sigma = [&](int k, double unit, const char* fmt) -> std::string {
+    if (!record.has_sigma) return "&#8211;";
+    if (!record.sigma[k].value) return "<span class=\"warn\">not determined</span>";
+    return Num(*record.sigma[k].value * unit, fmt);
+  };
+  h << "<h2 id=\"parameters\">Parameters</h2>\n<table><tr><th class=\"l\">parameter</th><th>value</th><th>one sigma</th>"
+       "<th class=\"l\">unit</th></tr>\n";
+  const double values[7] = {e.roll_deg, e.pitch_deg, e.yaw_deg, t.x(), t.y(), t.z(), record.calibration.pitch_offset_deg};
+  const char* names[7] = {"roll (about X)", "pitch (about Y)", "yaw (about Z)", "tx", "ty", "tz", "pitch offset d"};
+  for (int k = 0; k < 7; ++k) {
+    const bool angle = k <= kYaw || k == kPitchOffset;
+    h << "<tr><td class=\"l\">" << names[k] << "</td><td>" << Num(values[k], angle ? "%.7f" : "%.5f") << "</td><td>"
+      << sigma(k, angle ? 3600.0 : 1.0, "%.3g") << "</td><td class=\"l\">" << (angle ? "deg (sigma in arcsec)" : "length unit")
+      << "</td></tr>\n";
+  }
+  h << "</table>\n<p>Inverse rotation R<sup>T</sup> (guidance), X-Y-Z angles from R<sup>T</sup>: roll "
+    << Num(ie.roll_deg, "%.7f") << ", pitch " << Num(ie.pitch_deg, "%.7f") << ", yaw " << Num(ie.yaw_deg, "%.7f")
+    << " deg.</p>\n";
+  if (record.has_sigma) {
+    for (int k = 0; k < 7; ++k) {
+      if (!record.sigma[k].value && !record.sigma[k].reason.empty())
+        h << "<p class=\"warn\">" << ParameterName(k) << ": " << Escape(record.sigma[k].reason) << "</p>\n";
+    }
+  }
+
+  // Fit statistics.
+  h << "<h2 id=\"statistics\">Fit statistics</h2>\n<table>";
+  h << "<tr><td class=\"l\">RMS azimuth (the paper's RMSe1)</td><td>" << Num(record.rms_az_deg * 3600, "%.4f")
+    << " arcsec</td></tr>";
+  h << "<tr><td class=\"l\">RMS elevation (RMSe2)</td><td>" << Num(record.rms_el_deg * 3600, "%.4f") << " arcsec</td></tr>";
+  h << "<tr><td class=\"l\">sky RMS (TPOINT)</td><td>" << Num(record.sky_rms_arcsec, "%.4f") << " arcsec</td></tr>";
+  h << "<tr><td class=\"l\">outliers</td><td>" << outliers << " of " << res.size() << "</td></tr>";
+  if (record.extra.contains("refinement")) {
+    const auto& f = record.extra["refinement"];
+    auto row = [&](const char* label, const char* key) {
+      if (!f.contains(key)) return;
+      const auto& v = f[key];
+      const std::string text = v.is_string() ? v.get<std::string>() : v.is_number_float() ? Num(v.get<double>(), "%.4g") : v.dump();
+      h << "<tr><td class=\"l\">" << label << "</td><td>" << Escape(text) << "</td></tr>";
+    };
+    row("loss", "loss");
+    row("a posteriori variance factor", "variance_factor");
+    row("redundancy", "redundancy");
+    row("solver iterations", "iterations");
+    row("converged", "converged");
+    row("time (s)", "seconds");
+  }
+  if (record.extra.contains("converged")) h << "<tr><td class=\"l\">paper flow converged</td><td>" << record.extra["converged"].dump() << "</td></tr>";
+  h << "</table>\n";
+  if (record.extra.contains("identifiability")) {
+    const auto& id = record.extra["identifiability"];
+    if (id.contains("determined") && !id["determined"].get<bool>()) {
+      h << "<p class=\"warn\"><b>Not every parameter is determined by the data.</b></p><ul>";
+      for (const auto& u : id["undetermined"]) h << "<li>" << Escape(u.get<std::string>()) << "</li>";
+      h << "</ul>\n";
+    }
+  }
+  if (record.extra.contains("refinement") && record.extra["refinement"].contains("warnings")) {
+    for (const auto& w : record.extra["refinement"]["warnings"])
+      h << "<p class=\"warn\">warning: " << Escape(w.get<std::string>()) << "</p>\n";
+  }
+
+  // Residual plots.
+  std::vector<Point> az_az, az_el, el_az, el_el;
+  for (size_t i = 0; i < res.size(); ++i) {
+    const AzEl ref = AzElFromVector(set.observations[i].target_in_local, conv);
+    const double da = res[i].az_deg * std::cos(DegToRad(ref.el_deg)) * 3600, de = res[i].el_deg * 3600;
+    az_az.push_back({ref.az_deg, da, res[i].outlier});
+    az_el.push_back({ref.el_deg, da, res[i].outlier});
+    el_az.push_back({ref.az_deg, de, res[i].outlier});
+    el_el.push_back({ref.el_deg, de, res[i].outlier});
+  }
+  double el_lo = 90, el_hi = -90;
+  for (const Point& p : az_el) el_lo = std::min(el_lo, p.x), el_hi = std::max(el_hi, p.x);
+  // Outliers would flatten the inliers' scale: plot them, but scale to the inliers when any exist.
+  auto inliers_only = [](std::vector<Point> v) {
+    std::vector<Point> kept;
+    for (const Point& p : v)
+      if (!p.highlight) kept.push_back(p);
+    return kept.empty() ? v : kept;
+  };
+  h << "<h2 id=\"residuals\">Residuals (reference minus model)</h2>\n<p>Azimuth residuals are shown times cos(elevation) "
+       "(on-sky). Outliers, in red, are listed in the JSON and left out of these axes.</p><div class=\"grid\">";
+  h << Plot("azimuth residual vs azimuth", "azimuth (deg)", "dA cos E (arcsec)", inliers_only(az_az), false, false, 0, 360);
+  h << Plot("azimuth residual vs elevation", "elevation (deg)", "dA cos E (arcsec)", inliers_only(az_el), false, false, el_lo, el_hi);
+  h << Plot("elevation residual vs azimuth", "azimuth (deg)", "dE (arcsec)", inliers_only(el_az), false, false, 0, 360);
+  h << Plot("elevation residual vs elevation", "elevation (deg)", "dE (arcsec)", inliers_only(el_el), false, false, el_lo, el_hi);
+  h << "</div>\n<h2 id=\"sky\">Sky plot of the residual vectors</h2>\n<div>" << SkyPlot(set, res, conv) << "</div>\n";
+
+  // Convergence.
+  h << "<h2 id=\"convergence\">Convergence</h2>\n<div class=\"grid\">";
+  if (!paper_passes.empty()) {
+    std::vector<Point> p;
+    for (size_t i = 0; i < paper_passes.size(); ++i)
+      p.push_back({static_cast<double>(i + 1), std::hypot(paper_passes[i].rms_az_deg, paper_passes[i].rms_el_deg) * 3600, false});
+    h << Plot("paper's flow: RMS per pass", "pass", "RMS (arcsec, log10)", p, true, true, 1, std::max<double>(2, p.size()));
+  } else {
+    h << "<p>The paper's flow was not run.</p>";
+  }
+  if (record.extra.contains("refinement") && record.extra["refinement"].contains("iteration_costs")) {
+    std::vector<Point> p;
+    int k = 0;
+    for (const auto& c : record.extra["refinement"]["iteration_costs"]) p.push_back({static_cast<double>(k++), c.get<double>(), false});
+    h << Plot("refinement: cost per solver iteration", "iteration (all solves)", "cost (log10)", p, true, true, 0,
+              std::max<double>(1, p.size() - 1));
+  }
+  h << "</div>\n<p class=\"small\">eocal, docs/refinement.md explains the statistics.</p>\n</body></html>\n";
+  return h.str();
+}
+
+}  // namespace eocal

@@ -11,6 +11,7 @@ endif()
 option(EOCAL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EOCAL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(EOCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(EOCAL_FUZZ "Build the libFuzzer targets (clang; see scripts/fuzz)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
@@ -32,6 +33,11 @@ if(EOCAL_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+if(EOCAL_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(lib)
 add_subdirectory(apps)
 
@@ -41,6 +47,9 @@ if(EOCAL_BUILD_TESTS)
 endif()
 if(EOCAL_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(EOCAL_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 # Package: find_package(eocal) + eocal::eocal.

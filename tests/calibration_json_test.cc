@@ -72,6 +72,11 @@ TEST(CalibrationJson, SyntaxErrorsGiveLineAndColumn) {
   }
 }
 
+TEST(CalibrationJson, NumberOverflowIsAnErrorNotACrash) {
+  // Found by fuzz/json_fuzzer: nlohmann throws out_of_range (not parse_error) for 1e9999.
+  EXPECT_THROW(ParseCalibrationJson("{\"format\": 1.5e8904}", "cal.json"), Error);
+}
+
 TEST(CalibrationJson, SemanticErrorsNameTheKey) {
   nlohmann::ordered_json j = CalibrationRecordToJson(SampleRecord());
   j.erase("translation");

@@ -193,8 +193,17 @@ CalibrationRecord ParseCalibrationJson(const std::string& text, const std::strin
     if (colon != std::string::npos) what = what.substr(colon);
     throw Error(SourceLocation{source, line, column}, "invalid JSON: " + what,
                 "give a calibration file written by `eocal calibrate`");
+  } catch (const nlohmann::json::exception& e) {
+    // E.g. out_of_range.406, a number too large for a double: no position is reported.
+    throw Error(SourceLocation{source, 0, 0}, std::string("invalid JSON: ") + e.what(),
+                "give a calibration file written by `eocal calibrate`");
   }
-  return CalibrationRecordFromJson(j, source);
+  try {
+    return CalibrationRecordFromJson(j, source);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(SourceLocation{source, 0, 0}, std::string("invalid calibration JSON: ") + e.what(),
+                "give a calibration file written by `eocal calibrate`");
+  }
 }
 
 CalibrationRecord ReadCalibrationJson(const std::string& path) {

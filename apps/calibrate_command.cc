@@ -4,6 +4,7 @@
 #include <string>
 
 #include <gflags/gflags.h>
+#include <glog/logging.h>
 
 #include "cli.h"
 #include "common_flags.h"
@@ -54,7 +55,9 @@ int RunCalibrate() {
   const eocal::ObservationSet set = ReadObservationsFromFlags();
   eocal::CalibrationRecord record;
   eocal::CalibrateSummary summary;
+  VLOG(1) << "calibrating with method " << eocal::MethodName(options.method);
   eocal::Calibrate(options, set, &record, &summary);
+  VLOG(1) << "estimation took " << summary.seconds << " s";
   PrintRecord(record);
   std::printf("%s\n", summary.full.empty() ? summary.brief.c_str() : summary.full.c_str());
   std::fflush(stdout);
@@ -106,7 +109,7 @@ const Command kCalibrateCommand = {
     {"observations", "output", "method", "azimuth", "station", "refraction_k",
      "paper_tolerance_deg", "paper_max_iterations", "initial_pitch_offset_deg", "residuals", "loss",
      "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m", "fix", "initial", "use_ranges",
-     "outlier_threshold", "refit", "max_iterations", "threads", "report"},
+     "outlier_threshold", "refit", "max_iterations", "threads", "report", "progress", "v"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

@@ -1,8 +1,14 @@
 #include "cli.h"
 
+#include <unistd.h>
+
+#include <chrono>
 #include <cstdio>
+#include <utility>
 
 #include <gflags/gflags.h>
+
+DEFINE_bool(progress, false, "Show a progress indication on stderr (default: only when stderr is a terminal).");
 
 namespace eocal_cli {
 
@@ -44,6 +50,25 @@ std::vector<std::string> SplitList(const std::string& text) {
     start = comma + 1;
   }
   return out;
+}
+
+Progress::Progress(std::string label)
+    : label_(std::move(label)), enabled_(FLAGS_progress || isatty(2)) {}
+
+void Progress::Update(double fraction) {
+  if (!enabled_) return;
+  using Clock = std::chrono::steady_clock;
+  const double now = std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
+  if (now - last_ < 0.2) return;
+  last_ = now;
+  shown_ = true;
+  std::fprintf(stderr, "\r%s: %3.0f%%", label_.c_str(), 100.0 * fraction);
+  std::fflush(stderr);
+}
+
+void Progress::Done() {
+  if (shown_) std::fprintf(stderr, "\r%s: done\n", label_.c_str());
+  shown_ = false;
 }
 
 int ReportError(const std::string& message) {

@@ -23,6 +23,21 @@ void PrintCommandHelp(const Command& command);
 // Splits a comma-separated list; empty items are dropped.
 std::vector<std::string> SplitList(const std::string& text);
 
+// A progress line on stderr ("\rLABEL: 45%"), shown when stderr is a terminal or --progress is
+// set, at most five times a second; Done() ends the line.
+class Progress {
+ public:
+  explicit Progress(std::string label);
+  void Update(double fraction);
+  void Done();
+
+ private:
+  std::string label_;
+  bool enabled_;
+  bool shown_ = false;
+  double last_ = -1.0;
+};
+
 // Reports an error (and its hint) on stderr in the program's style; returns the exit code 1.
 int ReportError(const std::string& message);
 

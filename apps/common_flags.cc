@@ -5,6 +5,12 @@
 #include <gflags/gflags.h>
 
 #include "common_flags.h"
+
+#include <chrono>
+
+#include <glog/logging.h>
+
+#include "cli.h"
 #include "eocal/calibrate.h"
 #include "eocal/calibration_json.h"
 #include "eocal/csv_reader.h"
@@ -80,7 +86,15 @@ eocal::ObservationSet ReadObservationsFromFlags() {
   if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);
   read.refraction_k = FLAGS_refraction_k;
   eocal::CsvReadSummary summary;
+  Progress progress("reading " + FLAGS_observations);
+  read.progress = [&](double f) { progress.Update(f); };
+  const auto start = std::chrono::steady_clock::now();
   eocal::ObservationSet set = eocal::ReadObservationsCsv(FLAGS_observations, read, &summary);
+  progress.Done();
+  VLOG(1) << "read " << set.size() << " observations (" << summary.num_lines << " lines) from "
+          << FLAGS_observations << " in "
+          << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() << " s"
+          << (summary.geodetic ? ", geodetic references" : "");
   for (const std::string& w : summary.warnings) std::fprintf(stderr, "eocal: warning: %s\n", w.c_str());
   return set;
 }

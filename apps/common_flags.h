@@ -18,6 +18,7 @@ DECLARE_double(sigma_arcsec);
 DECLARE_double(sigma_range_m);
 DECLARE_string(loss);
 DECLARE_string(fix);
+DECLARE_bool(progress);
 
 namespace eocal_cli {
 

@@ -86,7 +86,8 @@ int main(int argc, char** argv) {
                                   "'; flags are written --name=value (see `eocal " + sub + " --help`)");
   }
   FLAGS_logtostderr = true;
-  if (gflags::GetCommandLineFlagInfoOrDie("minloglevel").is_default) FLAGS_minloglevel = 1;
+  // Quiet by default (warnings and errors only); --v=1 (or more) shows the diagnostics.
+  if (gflags::GetCommandLineFlagInfoOrDie("minloglevel").is_default) FLAGS_minloglevel = FLAGS_v > 0 ? 0 : 1;
   google::InitGoogleLogging(argv[0]);
   try {
     return command->run();

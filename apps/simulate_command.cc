@@ -65,7 +65,10 @@ int RunSimulate() {
   sim.gimbal_ranges = FLAGS_gimbal_ranges;
   sim.reference_ranges = !FLAGS_directions;
   sim.seed = FLAGS_seed;
+  Progress progress("simulating");
+  sim.progress = [&](double f) { progress.Update(f); };
   const eocal::SimulatedSurvey survey = eocal::Simulate(sim, truth);
+  progress.Done();
 
   std::optional<eocal::LocalGeodeticFrame> frame;
   if (!FLAGS_station.empty()) {
@@ -117,7 +120,7 @@ const Command kSimulateCommand = {
     {"output", "truth_output", "truth", "azimuth", "roll_deg", "pitch_deg", "yaw_deg", "tx", "ty", "tz",
      "pitch_offset_deg", "num_targets", "min_az_deg", "max_az_deg", "min_el_deg", "max_el_deg",
      "min_range_m", "max_range_m", "angle_noise_arcsec", "range_noise_m", "gps_noise_m",
-     "outlier_fraction", "outlier_size_deg", "gimbal_ranges", "directions", "station", "seed"},
+     "outlier_fraction", "outlier_size_deg", "gimbal_ranges", "directions", "station", "seed", "progress"},
     &RunSimulate};
 
 }  // namespace eocal_cli

@@ -165,6 +165,7 @@ class Parser {
       std::string_view line = text_.substr(pos, nl - pos);
       pos = nl + 1;
       ++line_no;
+      if (options_.progress && (line_no & 0xffff) == 0) options_.progress(static_cast<double>(pos) / text_.size());
       if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
       if (line.size() > options_.max_line_bytes) {
         Fail(line_no, static_cast<int>(options_.max_line_bytes) + 1,

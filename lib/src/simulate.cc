@@ -41,6 +41,7 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
   out.observations.observations.reserve(n);
   out.is_outlier.reserve(n);
   for (int i = 0; i < n; ++i) {
+    if (options.progress && (i & 0xffff) == 0 && i > 0) options.progress(static_cast<double>(i) / n);
     // Stratified in azimuth, uniform in sin(elevation) span and in range.
     const double az = options.min_az_deg + (options.max_az_deg - options.min_az_deg) * (i + unit(rng)) / n;
     const double el = options.min_el_deg + (options.max_el_deg - options.min_el_deg) * unit(rng);

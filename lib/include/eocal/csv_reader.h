@@ -12,6 +12,7 @@
 #define EOCAL_CSV_READER_H_
 
 #include <cstddef>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -33,6 +34,9 @@ struct CsvReadOptions {
   // Terrestrial refraction coefficient k for geodetic references (0 = off). The reference
   // elevation is raised by k * D / (2 R_earth) (radians) for a target at horizontal distance D.
   double refraction_k = 0.0;
+  // Called now and then (every 65536 lines) with the fraction of the text read, for a progress
+  // indication on large files. May be empty.
+  std::function<void(double fraction)> progress;
 };
 
 struct CsvReadSummary {

@@ -3,6 +3,7 @@
 #define EOCAL_SIMULATE_H_
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,6 +32,8 @@ struct SimulationOptions {
   bool gimbal_ranges = true;     // write laser ranges
   bool reference_ranges = true;  // false: references are directions (at infinity)
   std::uint64_t seed = 1;
+  // Called every 65536 targets with the fraction done (may be empty).
+  std::function<void(double fraction)> progress;
 
   bool IsValid(std::string* error) const;
 };

@@ -17,6 +17,8 @@ add_library(eocal
   src/calibrate.cc
   src/apply.cc
   src/report.cc
+  src/design.cc
+  src/svg_plot.cc
   src/compare.cc
   src/csv_writer.cc
 )

@@ -6,23 +6,12 @@
 #include <sstream>
 
 #include "eocal/residuals.h"
+#include "eocal/svg_plot.h"
 
 namespace eocal {
 namespace {
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+std::string Escape(const std::string& s) { return XmlEscape(s); }
 
 std::string Num(double v, const char* fmt = "%.6g") {
   if (!std::isfinite(v)) return "n/a";
@@ -31,80 +20,29 @@ std::string Num(double v, const char* fmt = "%.6g") {
   return buf;
 }
 
-// "Nice" tick spacing for a range.
-double TickStep(double span) {
-  if (!(span > 0)) return 1.0;
-  const double raw = span / 5.0;
-  const double mag = std::pow(10.0, std::floor(std::log10(raw)));
-  const double f = raw / mag;
-  return (f < 1.5 ? 1 : f < 3.5 ? 2 : f < 7.5 ? 5 : 10) * mag;
-}
-
 struct Point {
   double x, y;
   bool highlight;
 };
 
-// A scatter (or line) plot as inline SVG.
+// A scatter (or line) plot of points (svg_plot.h).
 std::string Plot(const std::string& title, const std::string& xlabel, const std::string& ylabel,
                  const std::vector<Point>& points, bool line, bool log_y, double xmin, double xmax) {
-  const double w = 420, h = 280, l = 62, r = 12, t = 28, b = 42;
-  double ymin = 1e300, ymax = -1e300;
+  SvgSeries series;
   for (const Point& p : points) {
-    const double y = log_y ? std::log10(std::max(p.y, 1e-300)) : p.y;
-    if (!std::isfinite(y)) continue;
-    ymin = std::min(ymin, y);
-    ymax = std::max(ymax, y);
+    series.x.push_back(p.x);
+    series.y.push_back(p.y);
+    series.highlight.push_back(p.highlight);
   }
-  if (ymin > ymax) ymin = -1, ymax = 1;
-  if (ymax - ymin < 1e-12) ymin -= 1, ymax += 1;
-  const double pad = 0.05 * (ymax - ymin);
-  ymin -= pad, ymax += pad;
-  if (!(xmax > xmin)) xmax = xmin + 1;
-  auto sx = [&](double x) { return l + (x - xmin) / (xmax - xmin) * (w - l - r); };
-  auto sy = [&](double y) { return h - b - (y - ymin) / (ymax - ymin) * (h - t - b); };
-  std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"0 0 "
-    << w << " " << h << "\" class=\"plot\">";
-  s << "<text x=\"" << w / 2 << "\" y=\"16\" text-anchor=\"middle\" class=\"title\">" << Escape(title) << "</text>";
-  s << "<rect x=\"" << l << "\" y=\"" << t << "\" width=\"" << w - l - r << "\" height=\"" << h - t - b
-    << "\" fill=\"none\" stroke=\"#888\"/>";
-  const double xs = TickStep(xmax - xmin);
-  const double ys = log_y ? std::max(1.0, std::round(TickStep(ymax - ymin))) : TickStep(ymax - ymin);
-  for (double x = std::ceil(xmin / xs) * xs; x <= xmax + 1e-9; x += xs) {
-    s << "<line x1=\"" << sx(x) << "\" y1=\"" << h - b << "\" x2=\"" << sx(x) << "\" y2=\"" << h - b + 4
-      << "\" stroke=\"#888\"/><text x=\"" << sx(x) << "\" y=\"" << h - b + 16 << "\" text-anchor=\"middle\">"
-      << Num(x, "%g") << "</text>";
-  }
-  for (double y = std::ceil(ymin / ys) * ys; y <= ymax + 1e-9; y += ys) {
-    const std::string label = log_y ? "1e" + Num(y, "%g") : Num(std::abs(y) < 1e-12 * ys ? 0.0 : y, "%g");
-    s << "<line x1=\"" << l - 4 << "\" y1=\"" << sy(y) << "\" x2=\"" << w - r << "\" y2=\"" << sy(y)
-      << "\" stroke=\"#eee\"/><text x=\"" << l - 6 << "\" y=\"" << sy(y) + 4 << "\" text-anchor=\"end\">" << label
-      << "</text>";
-  }
-  s << "<text x=\"" << (l + w - r) / 2 << "\" y=\"" << h - 6 << "\" text-anchor=\"middle\">" << Escape(xlabel)
-    << "</text>";
-  s << "<text x=\"14\" y=\"" << (t + h - b) / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 14 "
-    << (t + h - b) / 2 << ")\">" << Escape(ylabel) << "</text>";
-  if (line && points.size() > 1) {
-    s << "<polyline fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"1.5\" points=\"";
-    for (const Point& p : points) {
-      const double y = log_y ? std::log10(std::max(p.y, 1e-300)) : p.y;
-      s << sx(p.x) << "," << sy(y) << " ";
-    }
-    s << "\"/>";
-  }
-  // Draw at most ~20000 points (every k-th) to keep the file readable.
-  const size_t step = std::max<size_t>(1, points.size() / 20000);
-  for (size_t i = 0; i < points.size(); i += step) {
-    const Point& p = points[i];
-    const double y = log_y ? std::log10(std::max(p.y, 1e-300)) : p.y;
-    if (!std::isfinite(y)) continue;
-    s << "<circle cx=\"" << sx(p.x) << "\" cy=\"" << sy(y) << "\" r=\"" << (p.highlight ? 3 : 2) << "\" fill=\""
-      << (p.highlight ? "#d62728" : "#1f77b4") << "\" fill-opacity=\"0.7\"/>";
-  }
-  s << "</svg>";
-  return s.str();
+  series.line = line;
+  SvgPlotOptions options;
+  options.title = title;
+  options.xlabel = xlabel;
+  options.ylabel = ylabel;
+  options.log_y = log_y;
+  options.xmin = xmin;
+  options.xmax = xmax;
+  return RenderSvgPlot({series}, options);
 }
 
 // Polar sky plot: azimuth clockwise from North at the top, zenith at the centre, the horizon
@@ -307,7 +245,7 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
     std::vector<Point> p;
     for (size_t i = 0; i < paper_passes.size(); ++i)
       p.push_back({static_cast<double>(i + 1), std::hypot(paper_passes[i].rms_az_deg, paper_passes[i].rms_el_deg) * 3600, false});
-    h << Plot("paper's flow: RMS per pass", "pass", "RMS (arcsec, log10)", p, true, true, 1, std::max<double>(2, p.size()));
+    h << Plot("paper's flow: RMS per pass", "pass", "RMS (arcsec)", p, true, true, 1, std::max<double>(2, p.size()));
   } else {
     h << "<p>The paper's flow was not run.</p>";
   }
@@ -315,7 +253,7 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
     std::vector<Point> p;
     int k = 0;
     for (const auto& c : record.extra["refinement"]["iteration_costs"]) p.push_back({static_cast<double>(k++), c.get<double>(), false});
-    h << Plot("refinement: cost per solver iteration", "iteration (all solves)", "cost (log10)", p, true, true, 0,
+    h << Plot("refinement: cost per solver iteration", "iteration (all solves)", "cost", p, true, true, 0,
               std::max<double>(1, p.size() - 1));
   }
   h << "</div>\n<p class=\"small\">eocal, docs/refinement.md explains the statistics.</p>\n</body></html>\n";

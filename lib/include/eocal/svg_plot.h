@@ -1,0 +1,37 @@
+// Small self-contained SVG charts (scatter and line plots, linear or log axes, a legend), used by
+// the HTML report and the accuracy study. No scripts, no external resources.
+#ifndef EOCAL_SVG_PLOT_H_
+#define EOCAL_SVG_PLOT_H_
+
+#include <string>
+#include <vector>
+
+namespace eocal {
+
+struct SvgSeries {
+  std::string name;            // legend entry (empty: none)
+  std::vector<double> x, y;
+  std::vector<bool> highlight;  // optional, per point: drawn in red
+  std::string color = "#1f77b4";
+  bool line = false;     // join the points
+  bool markers = true;   // draw the points
+  bool dashed = false;
+};
+
+struct SvgPlotOptions {
+  std::string title, xlabel, ylabel;
+  double width = 420, height = 280;
+  bool log_x = false, log_y = false;
+  // Axis ranges; NaN: from the data.
+  double xmin = 0.0 / 0.0, xmax = 0.0 / 0.0;
+  size_t max_points = 20000;  // per series; every k-th point beyond that
+};
+
+// Escapes &, <, >, " for text and attributes.
+std::string XmlEscape(const std::string& text);
+
+std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOptions& options);
+
+}  // namespace eocal
+
+#endif  // EOCAL_SVG_PLOT_H_

@@ -46,6 +46,7 @@ void RunRefine(benchmark::State& state, bool ranges, bool robust, eocal::RefineO
   options.sigma_range = 0.3;
   options.evaluation = ev;
   options.num_threads = 2;
+  options.compute_residuals = false;  // per-observation output is reporting, not refinement
   int iterations = 0;
   for (auto _ : state) {
     eocal::RefineResult result;
@@ -66,7 +67,8 @@ void BM_Refine_Angles(benchmark::State& s) { RunRefine(s, false, false, eocal::R
 void BM_Refine_Ranges(benchmark::State& s) { RunRefine(s, true, false, eocal::RefineOptions::Evaluation::kBatched); }
 void BM_Refine_Angles_Robust(benchmark::State& s) { RunRefine(s, false, true, eocal::RefineOptions::Evaluation::kBatched); }
 void BM_Refine_Ranges_Robust(benchmark::State& s) { RunRefine(s, true, true, eocal::RefineOptions::Evaluation::kBatched); }
-// The straightforward formulation: one autodiff residual block per observation (the baseline).
+// The straightforward formulation: one autodiff residual block per observation (the baseline),
+// the same pipeline otherwise (guess, solve, outliers, covariance).
 void BM_RefineBaseline_AutoDiff_Ranges(benchmark::State& s) {
   RunRefine(s, true, false, eocal::RefineOptions::Evaluation::kAutoDiffPerObservation);
 }

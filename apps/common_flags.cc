@@ -85,6 +85,7 @@ eocal::ObservationSet ReadObservationsFromFlags() {
   read.convention = ConventionFromFlags();
   if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);
   read.refraction_k = FLAGS_refraction_k;
+  read.num_threads = FLAGS_threads;
   eocal::CsvReadSummary summary;
   Progress progress("reading " + FLAGS_observations);
   read.progress = [&](double f) { progress.Update(f); };

@@ -126,7 +126,9 @@ const std::string& CsvText(int n) {
 void BM_ParseCsv(benchmark::State& state) {
   const std::string& text = CsvText(static_cast<int>(state.range(0)));
   for (auto _ : state) {
-    eocal::ObservationSet set = eocal::ParseObservationsCsv(text, "bench.csv", eocal::CsvReadOptions());
+    eocal::CsvReadOptions options;
+    options.num_threads = 2;
+    eocal::ObservationSet set = eocal::ParseObservationsCsv(text, "bench.csv", options);
     benchmark::DoNotOptimize(set.observations.data());
   }
   state.SetBytesProcessed(state.iterations() * text.size());

@@ -1,5 +1,8 @@
 #include "eocal/csv_reader.h"
 
+#include <cmath>
+#include <cstdio>
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -125,6 +128,73 @@ TEST(CsvReader, MissingFileIsAClearError) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_THAT(std::string(e.what()), HasSubstr("/nonexistent/obs.csv: cannot open"));
+  }
+}
+
+std::string LargeCsv(int lines) {
+  std::string text = "# a large file\nid,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,ref_az_deg,ref_el_deg,ref_range_m\n";
+  char buf[160];
+  for (int i = 0; i < lines; ++i) {
+    std::snprintf(buf, sizeof(buf), "T%d,%.6f,%.6f,%.3f,%.6f,%.6f,%.3f\n", i, std::fmod(i * 0.37, 360.0),
+                  std::fmod(i * 0.011, 80.0), 100.0 + i % 1000, std::fmod(i * 0.37 + 0.01, 360.0),
+                  std::fmod(i * 0.011, 80.0), 100.0 + i % 1000);
+    text += buf;
+    if (i % 50000 == 7) text += "# a comment inside\n";
+  }
+  return text;
+}
+
+TEST(CsvReader, TwoThreadsGiveTheSameSetAsOne) {
+  const std::string text = LargeCsv(120000);  // > 4 MiB
+  ASSERT_GT(text.size(), size_t{1} << 22);
+  CsvReadOptions one, two;
+  two.num_threads = 2;
+  CsvReadSummary s1, s2;
+  const ObservationSet a = ParseObservationsCsv(text, "big.csv", one, &s1);
+  const ObservationSet b = ParseObservationsCsv(text, "big.csv", two, &s2);
+  ASSERT_EQ(a.size(), 120000);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(s1.num_lines, s2.num_lines);
+  for (int i = 0; i < a.size(); i += 997) {
+    EXPECT_EQ(a.observations[i].id, b.observations[i].id);
+    EXPECT_EQ(a.observations[i].source_line, b.observations[i].source_line);
+    EXPECT_EQ(a.observations[i].gimbal_az_deg, b.observations[i].gimbal_az_deg);
+    EXPECT_EQ(a.observations[i].target_in_local, b.observations[i].target_in_local);
+  }
+  EXPECT_EQ(a.observations.back().source_line, b.observations.back().source_line);
+}
+
+TEST(CsvReader, TwoThreadsReportTheFirstErrorInTheFile) {
+  std::string text = LargeCsv(120000);
+  // A bad number near the end (second half) and, in a copy, one near the start too.
+  const size_t late = text.rfind("\nT119990,");
+  std::string late_bad = text;
+  late_bad.replace(late_bad.find(',', late + 1) + 1, 1, "x");
+  CsvReadOptions two;
+  two.num_threads = 2;
+  int late_line = 0;
+  try {
+    ParseObservationsCsv(late_bad, "big.csv", two);
+    FAIL();
+  } catch (const Error& e) {
+    late_line = e.where().line;
+    EXPECT_THAT(std::string(e.what()), HasSubstr("is not a number"));
+  }
+  try {
+    ParseObservationsCsv(late_bad, "big.csv", CsvReadOptions());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where().line, late_line);  // the same line as the one-thread parse
+  }
+  std::string both_bad = late_bad;
+  const size_t early = both_bad.find("\nT5,");
+  both_bad.replace(both_bad.find(',', early + 1) + 1, 1, "y");
+  try {
+    ParseObservationsCsv(both_bad, "big.csv", two);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_LT(e.where().line, 20);
+    EXPECT_THAT(std::string(e.what()), HasSubstr("'y"));
   }
 }
 

@@ -65,15 +65,6 @@ std::string Format(double v, int decimals) {
   return buf;
 }
 
-std::string Quote(std::string_view s) {
-  if (s.find_first_of(",\"") == std::string_view::npos) return std::string(s);
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + "\"";
-}
 
 }  // namespace
 
@@ -179,7 +170,7 @@ std::string ApplyCalibrationToCsv(const CalibrationRecord& record, std::string_v
       r.el_deg = number("gimbal_el_deg", -90, 90);
       r.range = number("gimbal_range_m", 1e-9, 1e12);
       const LocatedTarget t = LocateTarget(cal, cov, r);
-      out += Quote(id) + "," + Format(t.target_in_local.x(), 6) + "," + Format(t.target_in_local.y(), 6) + "," +
+      out += internal::QuoteField(id) + "," + Format(t.target_in_local.x(), 6) + "," + Format(t.target_in_local.y(), 6) + "," +
              Format(t.target_in_local.z(), 6);
       if (frame) {
         const GeodeticPosition g = frame->GeodeticFromLocal(t.target_in_local);
@@ -210,7 +201,7 @@ std::string ApplyCalibrationToCsv(const CalibrationRecord& record, std::string_v
         }
       }
       const GuidanceCommand g = PointAtTarget(cal, cov, x);
-      out += Quote(id) + "," + Format(g.command.az_deg, 10) + "," + Format(g.command.el_deg, 10) + "," +
+      out += internal::QuoteField(id) + "," + Format(g.command.az_deg, 10) + "," + Format(g.command.el_deg, 10) + "," +
              Format(g.command.range, 6);
       const double units[3] = {3600.0, 3600.0, 1.0};
       for (int k = 0; k < 3; ++k)

@@ -14,6 +14,18 @@ std::string_view Trim(std::string_view s) {
   return s.substr(b, e - b);
 }
 
+std::string QuoteField(std::string_view s) {
+  const bool plain = s.find_first_of(",\"#") == std::string_view::npos &&
+                     (s.empty() || (s.front() != ' ' && s.back() != ' '));
+  if (plain) return std::string(s);
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
 std::string Printable(std::string_view s) {
   std::string out;
   for (char c : s.substr(0, 40)) {

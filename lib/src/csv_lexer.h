@@ -20,6 +20,9 @@ struct Field {
 };
 
 std::string_view Trim(std::string_view s);
+// `s` as a CSV field: double-quoted (quotes doubled) when it holds a comma, a quote, a '#' or
+// leading/trailing spaces, so that CsvLexer::Split() reads it back unchanged.
+std::string QuoteField(std::string_view s);
 // At most 40 characters of `s`, with non-printable bytes escaped.
 std::string Printable(std::string_view s);
 

@@ -2,22 +2,10 @@
 
 #include <cstdio>
 
+#include "csv_lexer.h"
 #include "eocal/atomic_file.h"
 
 namespace eocal {
-namespace {
-
-std::string QuoteIfNeeded(const std::string& s) {
-  if (s.find_first_of(",\"#") == std::string::npos && (s.empty() || (s.front() != ' ' && s.back() != ' '))) return s;
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"') out += '"';
-    out += c;
-  }
-  return out + "\"";
-}
-
-}  // namespace
 
 std::string FormatObservationsCsv(const ObservationSet& set, const CsvWriteOptions& options) {
   std::string out;
@@ -39,7 +27,7 @@ std::string FormatObservationsCsv(const ObservationSet& set, const CsvWriteOptio
   char buf[512];
   out.reserve(out.size() + set.observations.size() * 120);
   for (const Observation& o : set.observations) {
-    out += QuoteIfNeeded(o.id);
+    out += internal::QuoteField(o.id);
     std::snprintf(buf, sizeof(buf), ",%.10f,%.10f", o.gimbal_az_deg, o.gimbal_el_deg);
     out += buf;
     if (ranges) {

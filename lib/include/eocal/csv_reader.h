@@ -37,6 +37,8 @@ struct CsvReadOptions {
   // Called now and then (every 65536 lines) with the fraction of the text read, for a progress
   // indication on large files. May be empty.
   std::function<void(double fraction)> progress;
+  // Threads for files over 4 MiB (1 or 2: the text is split at a line end).
+  int num_threads = 1;
 };
 
 struct CsvReadSummary {

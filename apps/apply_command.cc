@@ -1,7 +1,7 @@
 // `eocal apply`: localisation and guidance with a calibration, CSV in, CSV out.
-#include <cstdio>
-
 #include <gflags/gflags.h>
+
+#include <cstdio>
 
 #include "cli.h"
 #include "common_flags.h"
@@ -11,8 +11,11 @@
 #include "eocal/csv_reader.h"
 #include "eocal/geodetic.h"
 
-DEFINE_string(calibration, "", "apply: the calibration JSON written by `eocal calibrate`. Required.");
-DEFINE_string(input, "", "apply: the input CSV (gimbal readings to locate, or targets to point at). Required.");
+DEFINE_string(calibration, "",
+              "apply: the calibration JSON written by `eocal calibrate`. Required.");
+DEFINE_string(
+    input, "",
+    "apply: the input CSV (gimbal readings to locate, or targets to point at). Required.");
 DEFINE_string(mode, "auto",
               "apply: locate (gimbal az, el, laser range -> target position), point (target -> "
               "gimbal command) or auto (locate when the input has gimbal_az_deg).");
@@ -21,8 +24,10 @@ namespace eocal_cli {
 
 int RunApply() {
   if (FLAGS_calibration.empty())
-    throw eocal::Error("--calibration is required", "give the calibration JSON: --calibration=cal.json");
-  if (FLAGS_input.empty()) throw eocal::Error("--input is required", "give the input CSV: --input=targets.csv");
+    throw eocal::Error("--calibration is required",
+                       "give the calibration JSON: --calibration=cal.json");
+  if (FLAGS_input.empty())
+    throw eocal::Error("--input is required", "give the input CSV: --input=targets.csv");
   eocal::ApplyOptions options;
   if (FLAGS_mode == "locate") {
     options.mode = eocal::ApplyMode::kLocate;
@@ -35,7 +40,8 @@ int RunApply() {
   const eocal::CalibrationRecord record = eocal::ReadCalibrationJson(FLAGS_calibration);
   const std::string text = eocal::ReadFileToString(FLAGS_input);
   eocal::ApplySummary summary;
-  const std::string out = eocal::ApplyCalibrationToCsv(record, text, FLAGS_input, options, &summary);
+  const std::string out =
+      eocal::ApplyCalibrationToCsv(record, text, FLAGS_input, options, &summary);
   if (FLAGS_output.empty()) {
     std::fwrite(out.data(), 1, out.size(), stdout);
   } else {
@@ -57,7 +63,8 @@ const Command kApplyCommand = {
     "Localisation input columns: id, gimbal_az_deg, gimbal_el_deg, gimbal_range_m; output: id,\n"
     "east_m, north_m, up_m, [lat_deg, lon_deg, h_m with --station], sigma_east_m, sigma_north_m,\n"
     "sigma_up_m. Guidance input: id and target_east_m, target_north_m, target_up_m, or\n"
-    "target_lat_deg, target_lon_deg, target_h_m (WGS84, with --station); output: id, gimbal_az_deg,\n"
+    "target_lat_deg, target_lon_deg, target_h_m (WGS84, with --station); output: id, "
+    "gimbal_az_deg,\n"
     "gimbal_el_deg, gimbal_range_m, sigma_az_arcsec, sigma_el_arcsec, sigma_range_m. The sigmas\n"
     "are the calibration's contribution (its covariance), not the reading noise. Angles use the\n"
     "calibration's azimuth convention. Without --output the CSV goes to standard output.",

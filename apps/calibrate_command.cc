@@ -1,24 +1,24 @@
 // `eocal calibrate`: observations CSV -> calibration JSON.
-#include <cstdio>
-#include <algorithm>
-#include <string>
-
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <ctime>
+#include <string>
+
 #include "cli.h"
 #include "common_flags.h"
+#include "eocal/atomic_file.h"
 #include "eocal/calibrate.h"
 #include "eocal/calibration_json.h"
-#include "eocal/atomic_file.h"
 #include "eocal/paper_flow.h"
 #include "eocal/report.h"
 
-#include <ctime>
-
-DEFINE_string(report, "",
-              "calibrate: also write a self-contained HTML report (parameters, statistics, residual "
-              "and sky plots, convergence of the paper's flow beside the refinement).");
+DEFINE_string(
+    report, "",
+    "calibrate: also write a self-contained HTML report (parameters, statistics, residual "
+    "and sky plots, convergence of the paper's flow beside the refinement).");
 
 namespace eocal_cli {
 
@@ -45,8 +45,8 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
   const eocal::EulerXyzDeg ie = r.calibration.InverseEuler();
   std::printf("inverse (R^T) roll %.7f, pitch %.7f, yaw %.7f deg\n", ie.roll_deg, ie.pitch_deg,
               ie.yaw_deg);
-  std::printf("rms az %.3e deg, rms el %.3e deg, sky rms %.3f arcsec\n", r.rms_az_deg,
-              r.rms_el_deg, r.sky_rms_arcsec);
+  std::printf("rms az %.3e deg, rms el %.3e deg, sky rms %.3f arcsec\n", r.rms_az_deg, r.rms_el_deg,
+              r.sky_rms_arcsec);
 }
 
 int RunCalibrate() {
@@ -98,7 +98,8 @@ const Command kCalibrateCommand = {
     "calibrate",
     "fit the 7 calibration parameters to an observations CSV and write the calibration JSON",
     "  eocal calibrate --observations=FILE.csv [--method=ceres|svd|paper]\n"
-    "                  [--azimuth=north_cw|x_ccw] [--station=LAT,LON,H] [--output=CALIBRATION.json]\n"
+    "                  [--azimuth=north_cw|x_ccw] [--station=LAT,LON,H] "
+    "[--output=CALIBRATION.json]\n"
     "                  [--loss=cauchy] [--sigma_arcsec=5] [--sigma_range_m=0.5] [--fix=...]\n\n"
     "Example (the paper's example, which uses the x_ccw convention):\n"
     "  eocal calibrate --observations=tests/data/paper_example.csv --azimuth=x_ccw \\\n"
@@ -106,10 +107,30 @@ const Command kCalibrateCommand = {
     "Example (a survey in metres, robust joint refinement):\n"
     "  eocal calibrate --observations=survey.csv --sigma_arcsec=5 --sigma_range_m=0.3 \\\n"
     "                  --loss=cauchy --output=cal.json",
-    {"observations", "output", "method", "azimuth", "station", "refraction_k",
-     "paper_tolerance_deg", "paper_max_iterations", "initial_pitch_offset_deg", "residuals", "loss",
-     "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m", "fix", "initial", "use_ranges",
-     "outlier_threshold", "refit", "max_iterations", "threads", "report", "progress", "v"},
+    {"observations",
+     "output",
+     "method",
+     "azimuth",
+     "station",
+     "refraction_k",
+     "paper_tolerance_deg",
+     "paper_max_iterations",
+     "initial_pitch_offset_deg",
+     "residuals",
+     "loss",
+     "loss_scale_arcsec",
+     "sigma_arcsec",
+     "sigma_range_m",
+     "fix",
+     "initial",
+     "use_ranges",
+     "outlier_threshold",
+     "refit",
+     "max_iterations",
+     "threads",
+     "report",
+     "progress",
+     "v"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

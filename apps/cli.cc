@@ -1,14 +1,14 @@
 #include "cli.h"
 
+#include <gflags/gflags.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
 #include <utility>
 
-#include <gflags/gflags.h>
-
-DEFINE_bool(progress, false, "Show a progress indication on stderr (default: only when stderr is a terminal).");
+DEFINE_bool(progress, false,
+            "Show a progress indication on stderr (default: only when stderr is a terminal).");
 
 namespace eocal_cli {
 

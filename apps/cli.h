@@ -10,7 +10,7 @@ namespace eocal_cli {
 struct Command {
   const char* name;
   const char* summary;
-  const char* usage;         // one or more lines shown by `eocal NAME --help`
+  const char* usage;               // one or more lines shown by `eocal NAME --help`
   std::vector<const char*> flags;  // the gflags it reads, in display order
   int (*run)();
 };

@@ -9,8 +9,8 @@ extern const Command kSimulateCommand;
 extern const Command kApplyCommand;
 
 const std::vector<Command>& Commands() {
-  static const std::vector<Command> commands = {kCalibrateCommand, kCompareCommand, kSimulateCommand,
-                                                kApplyCommand};
+  static const std::vector<Command> commands = {kCalibrateCommand, kCompareCommand,
+                                                kSimulateCommand, kApplyCommand};
   return commands;
 }
 

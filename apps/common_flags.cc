@@ -1,14 +1,12 @@
 // Flags shared by several subcommands, and the helpers that turn them into library options.
-#include <cstdio>
-#include <string>
-
-#include <gflags/gflags.h>
-
 #include "common_flags.h"
 
-#include <chrono>
-
+#include <gflags/gflags.h>
 #include <glog/logging.h>
+
+#include <chrono>
+#include <cstdio>
+#include <string>
 
 #include "cli.h"
 #include "eocal/calibrate.h"
@@ -38,7 +36,8 @@ DEFINE_double(refraction_k, 0.0,
 DEFINE_double(paper_tolerance_deg, 1e-7,
               "Paper flow: stop when the azimuth and elevation RMS are both below this (deg).");
 DEFINE_int32(paper_max_iterations, 10000, "Paper flow: iteration cap (passes).");
-DEFINE_double(initial_pitch_offset_deg, 0.0, "Paper flow: pitch offset before the first pass (deg).");
+DEFINE_double(initial_pitch_offset_deg, 0.0,
+              "Paper flow: pitch offset before the first pass (deg).");
 DEFINE_bool(residuals, true, "Write per-observation residuals into the JSON.");
 DEFINE_string(loss, "cauchy",
               "ceres: robust loss on the whitened residuals: none, huber, cauchy, soft_l1, arctan, "
@@ -46,9 +45,10 @@ DEFINE_string(loss, "cauchy",
 DEFINE_double(loss_scale_arcsec, 0.0,
               "ceres: scale of the robust loss in arcsec (0 = 3 x --sigma_arcsec). The range "
               "residual uses the same scale in units of --sigma_range_m.");
-DEFINE_double(sigma_arcsec, 5.0,
-              "ceres: a priori standard deviation of a gimbal angle reading (arcsec). Sets the "
-              "angle/range weighting; the covariance is scaled by the a posteriori variance factor.");
+DEFINE_double(
+    sigma_arcsec, 5.0,
+    "ceres: a priori standard deviation of a gimbal angle reading (arcsec). Sets the "
+    "angle/range weighting; the covariance is scaled by the a posteriori variance factor.");
 DEFINE_double(sigma_range_m, 0.5,
               "ceres: a priori standard deviation of a laser range (length unit of the survey, "
               "metres for real surveys).");
@@ -64,8 +64,8 @@ DEFINE_double(outlier_threshold, 4.0,
               "ceres: an observation whose largest whitened residual exceeds this many robust "
               "standard deviations (at least the a priori sigma) is an outlier.");
 DEFINE_bool(refit, true,
-              "ceres: with a robust loss, solve again without the outliers (plain least squares); "
-              "the estimate and sigmas are then those of the inliers.");
+            "ceres: with a robust loss, solve again without the outliers (plain least squares); "
+            "the estimate and sigmas are then those of the inliers.");
 DEFINE_int32(max_iterations, 100, "ceres: iteration limit of each solve.");
 DEFINE_int32(threads, 1, "ceres: threads for the solver and the covariance.");
 
@@ -74,13 +74,15 @@ namespace eocal_cli {
 eocal::AzimuthConvention ConventionFromFlags() {
   eocal::AzimuthConvention c;
   if (!eocal::ParseAzimuthConvention(FLAGS_azimuth, &c))
-    throw eocal::Error("invalid --azimuth '" + FLAGS_azimuth + "'", "use --azimuth=north_cw or --azimuth=x_ccw");
+    throw eocal::Error("invalid --azimuth '" + FLAGS_azimuth + "'",
+                       "use --azimuth=north_cw or --azimuth=x_ccw");
   return c;
 }
 
 eocal::ObservationSet ReadObservationsFromFlags() {
   if (FLAGS_observations.empty())
-    throw eocal::Error("--observations is required", "give the observations CSV: --observations=FILE.csv");
+    throw eocal::Error("--observations is required",
+                       "give the observations CSV: --observations=FILE.csv");
   eocal::CsvReadOptions read;
   read.convention = ConventionFromFlags();
   if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);
@@ -96,7 +98,8 @@ eocal::ObservationSet ReadObservationsFromFlags() {
           << FLAGS_observations << " in "
           << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() << " s"
           << (summary.geodetic ? ", geodetic references" : "");
-  for (const std::string& w : summary.warnings) std::fprintf(stderr, "eocal: warning: %s\n", w.c_str());
+  for (const std::string& w : summary.warnings)
+    std::fprintf(stderr, "eocal: warning: %s\n", w.c_str());
   return set;
 }
 
@@ -132,7 +135,8 @@ eocal::RefineOptions RefineOptionsFromFlags() {
 eocal::CalibrateOptions CalibrateOptionsFromFlags() {
   eocal::CalibrateOptions options;
   if (!eocal::ParseMethod(FLAGS_method, &options.method))
-    throw eocal::Error("invalid --method '" + FLAGS_method + "'", "use --method=ceres, svd or paper");
+    throw eocal::Error("invalid --method '" + FLAGS_method + "'",
+                       "use --method=ceres, svd or paper");
   options.paper_flow.tolerance_deg = FLAGS_paper_tolerance_deg;
   options.paper_flow.max_iterations = FLAGS_paper_max_iterations;
   options.paper_flow.initial_pitch_offset_deg = FLAGS_initial_pitch_offset_deg;

@@ -1,7 +1,7 @@
 // `eocal compare`: svd, paper and ceres side by side on the same observations.
-#include <cstdio>
-
 #include <gflags/gflags.h>
+
+#include <cstdio>
 
 #include "cli.h"
 #include "common_flags.h"
@@ -19,16 +19,19 @@ int RunCompare() {
   if (!FLAGS_truth.empty()) {
     truth = eocal::ReadCalibrationJson(FLAGS_truth).calibration;
     if (truth->convention != set.convention)
-      throw eocal::Error(FLAGS_truth + ": its azimuth convention differs from --azimuth",
-                         "give --azimuth=" + std::string(eocal::AzimuthConventionName(truth->convention)));
+      throw eocal::Error(
+          FLAGS_truth + ": its azimuth convention differs from --azimuth",
+          "give --azimuth=" + std::string(eocal::AzimuthConventionName(truth->convention)));
   }
   const std::vector<eocal::MethodComparison> rows = eocal::CompareMethods(options, set, truth);
-  std::printf("%d observations from %s (azimuth %s); ceres: loss %s, sigma %.3g arcsec, %.3g range\n\n",
-              set.size(), FLAGS_observations.c_str(), eocal::AzimuthConventionName(set.convention),
-              FLAGS_loss.c_str(), FLAGS_sigma_arcsec, FLAGS_sigma_range_m);
+  std::printf(
+      "%d observations from %s (azimuth %s); ceres: loss %s, sigma %.3g arcsec, %.3g range\n\n",
+      set.size(), FLAGS_observations.c_str(), eocal::AzimuthConventionName(set.convention),
+      FLAGS_loss.c_str(), FLAGS_sigma_arcsec, FLAGS_sigma_range_m);
   std::printf("%s", eocal::FormatComparison(rows, truth.has_value()).c_str());
   for (const eocal::MethodComparison& r : rows)
-    std::printf("\n%s: %s", r.record.method.c_str(), r.summary.full.empty() ? (r.summary.brief + "\n").c_str() : r.summary.full.c_str());
+    std::printf("\n%s: %s", r.record.method.c_str(),
+                r.summary.full.empty() ? (r.summary.brief + "\n").c_str() : r.summary.full.c_str());
   return 0;
 }
 

@@ -1,12 +1,12 @@
 // eocal: calibration of ground electro-optical tracking systems. `eocal help` lists the
 // subcommands; `eocal SUBCOMMAND --help` shows a subcommand's flags.
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
 #include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
-
-#include <gflags/gflags.h>
-#include <glog/logging.h>
 
 #include "cli.h"
 #include "eocal/error.h"
@@ -44,7 +44,9 @@ int main(int argc, char** argv) {
   if (sub == "help") {
     if (argc >= 3) {
       const eocal_cli::Command* c = Find(argv[2]);
-      if (!c) return eocal_cli::ReportError(std::string("unknown subcommand '") + argv[2] + "'; run `eocal help`");
+      if (!c)
+        return eocal_cli::ReportError(std::string("unknown subcommand '") + argv[2] +
+                                      "'; run `eocal help`");
       eocal_cli::PrintCommandHelp(*c);
       return 0;
     }
@@ -83,11 +85,13 @@ int main(int argc, char** argv) {
   gflags::ParseCommandLineNonHelpFlags(&n, &a, true);
   if (n > 1) {
     return eocal_cli::ReportError(std::string("unexpected argument '") + a[1] +
-                                  "'; flags are written --name=value (see `eocal " + sub + " --help`)");
+                                  "'; flags are written --name=value (see `eocal " + sub +
+                                  " --help`)");
   }
   FLAGS_logtostderr = true;
   // Quiet by default (warnings and errors only); --v=1 (or more) shows the diagnostics.
-  if (gflags::GetCommandLineFlagInfoOrDie("minloglevel").is_default) FLAGS_minloglevel = FLAGS_v > 0 ? 0 : 1;
+  if (gflags::GetCommandLineFlagInfoOrDie("minloglevel").is_default)
+    FLAGS_minloglevel = FLAGS_v > 0 ? 0 : 1;
   google::InitGoogleLogging(argv[0]);
   try {
     return command->run();

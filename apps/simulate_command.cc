@@ -1,7 +1,7 @@
 // `eocal simulate`: a survey with a known truth -> observations CSV + truth JSON.
-#include <cstdio>
-
 #include <gflags/gflags.h>
+
+#include <cstdio>
 
 #include "cli.h"
 #include "common_flags.h"
@@ -10,7 +10,8 @@
 #include "eocal/geodetic.h"
 #include "eocal/simulate.h"
 
-DEFINE_string(truth, "", "simulate: the truth as a calibration JSON (overrides the parameter flags).");
+DEFINE_string(truth, "",
+              "simulate: the truth as a calibration JSON (overrides the parameter flags).");
 DEFINE_string(truth_output, "", "simulate: where to write the truth (calibration JSON schema).");
 DEFINE_double(roll_deg, 0.1, "simulate: true roll (deg).");
 DEFINE_double(pitch_deg, -0.2, "simulate: true pitch (deg).");
@@ -28,19 +29,23 @@ DEFINE_double(min_range_m, 300.0, "simulate: target range span start (length uni
 DEFINE_double(max_range_m, 5000.0, "simulate: target range span end (length unit).");
 DEFINE_double(angle_noise_arcsec, 5.0, "simulate: gimbal angle noise, one sigma (arcsec).");
 DEFINE_double(range_noise_m, 0.3, "simulate: laser range noise, one sigma (length unit).");
-DEFINE_double(gps_noise_m, 0.0, "simulate: reference position noise per axis, one sigma (length unit).");
-DEFINE_double(outlier_fraction, 0.0, "simulate: fraction of observations with a gross reading error.");
+DEFINE_double(gps_noise_m, 0.0,
+              "simulate: reference position noise per axis, one sigma (length unit).");
+DEFINE_double(outlier_fraction, 0.0,
+              "simulate: fraction of observations with a gross reading error.");
 DEFINE_double(outlier_size_deg, 1.0,
               "simulate: size of the gross errors (deg; uniform in [size/4, size] on each angle).");
 DEFINE_bool(gimbal_ranges, true, "simulate: write laser ranges (gimbal_range_m).");
-DEFINE_bool(directions, false, "simulate: references as directions (targets at infinity, no ranges).");
+DEFINE_bool(directions, false,
+            "simulate: references as directions (targets at infinity, no ranges).");
 DEFINE_uint64(seed, 1, "simulate: random seed; the same seed gives the same files.");
 
 namespace eocal_cli {
 
 int RunSimulate() {
   if (FLAGS_output.empty())
-    throw eocal::Error("--output is required", "give the observations CSV to write: --output=survey.csv");
+    throw eocal::Error("--output is required",
+                       "give the observations CSV to write: --output=survey.csv");
   eocal::Calibration truth;
   if (!FLAGS_truth.empty()) {
     truth = eocal::ReadCalibrationJson(FLAGS_truth).calibration;
@@ -73,28 +78,31 @@ int RunSimulate() {
   std::optional<eocal::LocalGeodeticFrame> frame;
   if (!FLAGS_station.empty()) {
     if (FLAGS_directions)
-      throw eocal::Error("--station with --directions", "geodetic references need ranges; drop one of the flags");
+      throw eocal::Error("--station with --directions",
+                         "geodetic references need ranges; drop one of the flags");
     frame.emplace(eocal::ParseStation(FLAGS_station));
   }
   eocal::CsvWriteOptions write;
   write.geodetic_frame = frame ? &*frame : nullptr;
   const eocal::EulerXyzDeg e = truth.Euler();
   char comment[512];
-  std::snprintf(comment, sizeof(comment),
-                "eocal simulate: %d observations, seed %llu, azimuth %s\n"
-                "truth: roll %.9f pitch %.9f yaw %.9f deg, T (%.6f, %.6f, %.6f), d %.9f deg\n"
-                "noise: angles %.3g arcsec, ranges %.3g, positions %.3g; outliers %.3g of size %.3g deg",
-                sim.num_targets, static_cast<unsigned long long>(sim.seed),
-                eocal::AzimuthConventionName(truth.convention), e.roll_deg, e.pitch_deg, e.yaw_deg,
-                truth.translation_in_gimbal.x(), truth.translation_in_gimbal.y(),
-                truth.translation_in_gimbal.z(), truth.pitch_offset_deg, sim.angle_noise_arcsec,
-                sim.range_noise, sim.position_noise, sim.outlier_fraction, sim.outlier_size_deg);
+  std::snprintf(
+      comment, sizeof(comment),
+      "eocal simulate: %d observations, seed %llu, azimuth %s\n"
+      "truth: roll %.9f pitch %.9f yaw %.9f deg, T (%.6f, %.6f, %.6f), d %.9f deg\n"
+      "noise: angles %.3g arcsec, ranges %.3g, positions %.3g; outliers %.3g of size %.3g deg",
+      sim.num_targets, static_cast<unsigned long long>(sim.seed),
+      eocal::AzimuthConventionName(truth.convention), e.roll_deg, e.pitch_deg, e.yaw_deg,
+      truth.translation_in_gimbal.x(), truth.translation_in_gimbal.y(),
+      truth.translation_in_gimbal.z(), truth.pitch_offset_deg, sim.angle_noise_arcsec,
+      sim.range_noise, sim.position_noise, sim.outlier_fraction, sim.outlier_size_deg);
   write.comment = comment;
   if (frame) write.comment += "\nstation " + FLAGS_station + " (WGS84, ellipsoidal height)";
   eocal::WriteObservationsCsv(FLAGS_output, survey.observations, write);
   int outliers = 0;
   for (bool b : survey.is_outlier) outliers += b;
-  std::printf("wrote %s: %d observations (%d gross outliers)\n", FLAGS_output.c_str(), sim.num_targets, outliers);
+  std::printf("wrote %s: %d observations (%d gross outliers)\n", FLAGS_output.c_str(),
+              sim.num_targets, outliers);
   if (!FLAGS_truth_output.empty()) {
     eocal::CalibrationRecord record;
     record.method = "truth";
@@ -117,10 +125,34 @@ const Command kSimulateCommand = {
     "  eocal simulate --num_targets=300 --outlier_fraction=0.15 --output=survey.csv \\\n"
     "                 --truth_output=truth.json\n"
     "  eocal compare --observations=survey.csv --truth=truth.json",
-    {"output", "truth_output", "truth", "azimuth", "roll_deg", "pitch_deg", "yaw_deg", "tx", "ty", "tz",
-     "pitch_offset_deg", "num_targets", "min_az_deg", "max_az_deg", "min_el_deg", "max_el_deg",
-     "min_range_m", "max_range_m", "angle_noise_arcsec", "range_noise_m", "gps_noise_m",
-     "outlier_fraction", "outlier_size_deg", "gimbal_ranges", "directions", "station", "seed", "progress"},
+    {"output",
+     "truth_output",
+     "truth",
+     "azimuth",
+     "roll_deg",
+     "pitch_deg",
+     "yaw_deg",
+     "tx",
+     "ty",
+     "tz",
+     "pitch_offset_deg",
+     "num_targets",
+     "min_az_deg",
+     "max_az_deg",
+     "min_el_deg",
+     "max_el_deg",
+     "min_range_m",
+     "max_range_m",
+     "angle_noise_arcsec",
+     "range_noise_m",
+     "gps_noise_m",
+     "outlier_fraction",
+     "outlier_size_deg",
+     "gimbal_ranges",
+     "directions",
+     "station",
+     "seed",
+     "progress"},
     &RunSimulate};
 
 }  // namespace eocal_cli

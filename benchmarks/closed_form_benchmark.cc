@@ -1,9 +1,9 @@
 // The closed form (eqs. 2-5) against n, next to Eigen::umeyama on the same points.
-#include <map>
-#include <random>
+#include <benchmark/benchmark.h>
 
 #include <Eigen/Geometry>
-#include <benchmark/benchmark.h>
+#include <map>
+#include <random>
 
 #include "eocal/closed_form.h"
 #include "eocal/rotation.h"
@@ -30,7 +30,8 @@ const Points& MakePoints(int n) {
   p.weights = Eigen::VectorXd::Ones(n);
   for (int i = 0; i < n; ++i) {
     p.gimbal.col(i) = Eigen::Vector3d(u(rng), u(rng), u(rng));
-    p.local.col(i) = r * (p.gimbal.col(i) + t) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    p.local.col(i) =
+        r * (p.gimbal.col(i) + t) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
   }
   return cache[n] = p;
 }
@@ -40,7 +41,8 @@ void BM_ClosedForm(benchmark::State& state) {
   Eigen::Matrix3d r;
   Eigen::Vector3d t;
   for (auto _ : state) {
-    eocal::AlignPointSets(eocal::ClosedFormOptions(), p.gimbal, p.local, p.weights, &r, &t, nullptr);
+    eocal::AlignPointSets(eocal::ClosedFormOptions(), p.gimbal, p.local, p.weights, &r, &t,
+                          nullptr);
     benchmark::DoNotOptimize(r.data());
   }
   state.SetItemsProcessed(state.iterations() * state.range(0));

@@ -20,7 +20,8 @@ double PeakRssMb() {
 
 int main(int argc, char** argv) {
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s N batched|autodiff [ranges|angles] [residuals|no_residuals]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s N batched|autodiff [ranges|angles] [residuals|no_residuals]\n",
+                 argv[0]);
     return 2;
   }
   const int n = std::atoi(argv[1]);
@@ -30,8 +31,9 @@ int main(int argc, char** argv) {
   eocal::SimulationOptions sim;
   sim.num_targets = n;
   sim.gimbal_ranges = ranges;
-  const eocal::Calibration truth = eocal::Calibration::FromParameters(
-      {0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05, eocal::AzimuthConvention::kNorthClockwise);
+  const eocal::Calibration truth =
+      eocal::Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25),
+                                         -0.05, eocal::AzimuthConvention::kNorthClockwise);
   const eocal::ObservationSet set = eocal::Simulate(sim, truth).observations;
   const double before = PeakRssMb();
   eocal::RefineOptions options;
@@ -44,12 +46,15 @@ int main(int argc, char** argv) {
   eocal::RefineSummary summary;
   const auto start = std::chrono::steady_clock::now();
   eocal::Refine(options, set, &result, &summary);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double after = PeakRssMb();
-  std::printf("{\"n\": %d, \"evaluation\": \"%s\", \"ranges\": %s, \"seconds\": %.4f, \"iterations\": %d, "
-              "\"peak_rss_before_mb\": %.1f, \"peak_rss_after_mb\": %.1f, \"refinement_peak_mb\": %.1f}\n",
-              n, autodiff ? "autodiff" : "batched", ranges ? "true" : "false", seconds, summary.num_iterations,
-              before, after, after - before);
-  for (const auto& [name, sec] : summary.phase_seconds) std::fprintf(stderr, "  %s: %.4f s\n", name.c_str(), sec);
+  std::printf(
+      "{\"n\": %d, \"evaluation\": \"%s\", \"ranges\": %s, \"seconds\": %.4f, \"iterations\": %d, "
+      "\"peak_rss_before_mb\": %.1f, \"peak_rss_after_mb\": %.1f, \"refinement_peak_mb\": %.1f}\n",
+      n, autodiff ? "autodiff" : "batched", ranges ? "true" : "false", seconds,
+      summary.num_iterations, before, after, after - before);
+  for (const auto& [name, sec] : summary.phase_seconds)
+    std::fprintf(stderr, "  %s: %.4f s\n", name.c_str(), sec);
   return 0;
 }

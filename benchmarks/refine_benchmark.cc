@@ -1,13 +1,13 @@
 // The refinement against n, angles only and with ranges, plain and robust; the straightforward
 // baseline (one autodiff residual block per observation); the floor (one pass of residuals and
 // Jacobians over the observations); the paper's flow against n; CSV parsing.
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Geometry>
 #include <cstring>
 #include <map>
 #include <memory>
 #include <tuple>
-
-#include <Eigen/Geometry>
-#include <benchmark/benchmark.h>
 
 #include "eocal/csv_reader.h"
 #include "eocal/csv_writer.h"
@@ -19,8 +19,8 @@
 namespace {
 
 eocal::Calibration Truth() {
-  return eocal::Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
-                                            eocal::AzimuthConvention::kNorthClockwise);
+  return eocal::Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25),
+                                            -0.05, eocal::AzimuthConvention::kNorthClockwise);
 }
 
 // Surveys are generated once per (n, ranges, outliers) and kept.
@@ -38,7 +38,8 @@ const eocal::ObservationSet& Survey(int n, bool ranges, bool outliers) {
   return *slot;
 }
 
-void RunRefine(benchmark::State& state, bool ranges, bool robust, eocal::RefineOptions::Evaluation ev) {
+void RunRefine(benchmark::State& state, bool ranges, bool robust,
+               eocal::RefineOptions::Evaluation ev) {
   const int n = static_cast<int>(state.range(0));
   const eocal::ObservationSet& set = Survey(n, ranges, robust);
   eocal::RefineOptions options;
@@ -58,15 +59,23 @@ void RunRefine(benchmark::State& state, bool ranges, bool robust, eocal::RefineO
   state.counters["solver_iterations"] = iterations;
   // Seconds per observation and solver iteration (compare with BM_Floor's seconds per observation).
   state.counters["s_per_obs_iter"] = benchmark::Counter(
-      static_cast<double>(n) * std::max(iterations, 1), benchmark::Counter::kIsIterationInvariantRate |
-                                                            benchmark::Counter::kInvert);
+      static_cast<double>(n) * std::max(iterations, 1),
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetItemsProcessed(state.iterations() * n);
 }
 
-void BM_Refine_Angles(benchmark::State& s) { RunRefine(s, false, false, eocal::RefineOptions::Evaluation::kBatched); }
-void BM_Refine_Ranges(benchmark::State& s) { RunRefine(s, true, false, eocal::RefineOptions::Evaluation::kBatched); }
-void BM_Refine_Angles_Robust(benchmark::State& s) { RunRefine(s, false, true, eocal::RefineOptions::Evaluation::kBatched); }
-void BM_Refine_Ranges_Robust(benchmark::State& s) { RunRefine(s, true, true, eocal::RefineOptions::Evaluation::kBatched); }
+void BM_Refine_Angles(benchmark::State& s) {
+  RunRefine(s, false, false, eocal::RefineOptions::Evaluation::kBatched);
+}
+void BM_Refine_Ranges(benchmark::State& s) {
+  RunRefine(s, true, false, eocal::RefineOptions::Evaluation::kBatched);
+}
+void BM_Refine_Angles_Robust(benchmark::State& s) {
+  RunRefine(s, false, true, eocal::RefineOptions::Evaluation::kBatched);
+}
+void BM_Refine_Ranges_Robust(benchmark::State& s) {
+  RunRefine(s, true, true, eocal::RefineOptions::Evaluation::kBatched);
+}
 // The straightforward formulation: one autodiff residual block per observation (the baseline),
 // the same pipeline otherwise (guess, solve, outliers, covariance).
 void BM_RefineBaseline_AutoDiff_Ranges(benchmark::State& s) {
@@ -80,7 +89,8 @@ void BM_Floor_Ranges(benchmark::State& state) {
   const eocal::ObservationSet& set = Survey(n, true, false);
   std::vector<eocal::PointingObservation> obs(set.observations.size());
   for (size_t i = 0; i < obs.size(); ++i)
-    obs[i] = eocal::MakePointingObservation(set.observations[i], 5.0 / eocal::kArcsecPerRad, 0.3, true);
+    obs[i] =
+        eocal::MakePointingObservation(set.observations[i], 5.0 / eocal::kArcsecPerRad, 0.3, true);
   const Eigen::Quaterniond q(Truth().local_from_gimbal);
   const double qa[4] = {q.w(), q.x(), q.y(), q.z()};
   const double t[3] = {0.15, -0.1, 0.25};
@@ -90,13 +100,15 @@ void BM_Floor_Ranges(benchmark::State& state) {
     const double cd = std::cos(d), sd = std::sin(d);
     double acc = 0.0;
     for (const eocal::PointingObservation& o : obs) {
-      eocal::EvaluatePointingResidualsAnalytic(o, eocal::AzimuthConvention::kNorthClockwise, qa, t, cd, sd, r, j);
+      eocal::EvaluatePointingResidualsAnalytic(o, eocal::AzimuthConvention::kNorthClockwise, qa, t,
+                                               cd, sd, r, j);
       acc += r[0] + j[7];
     }
     benchmark::DoNotOptimize(acc);
   }
-  state.counters["s_per_obs"] = benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
-                                                                            benchmark::Counter::kInvert);
+  state.counters["s_per_obs"] =
+      benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
+                                                     benchmark::Counter::kInvert);
   state.SetItemsProcessed(state.iterations() * n);
 }
 
@@ -153,10 +165,23 @@ void BM_ParseCsvBaseline_CountLines(benchmark::State& state) {
 
 BENCHMARK(BM_Refine_Angles)->RangeMultiplier(10)->Range(10, 1000000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Refine_Ranges)->RangeMultiplier(10)->Range(10, 1000000)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Refine_Angles_Robust)->RangeMultiplier(10)->Range(10, 1000000)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Refine_Ranges_Robust)->RangeMultiplier(10)->Range(10, 1000000)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_RefineBaseline_AutoDiff_Ranges)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_Floor_Ranges)->RangeMultiplier(10)->Range(1000, 1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Refine_Angles_Robust)
+    ->RangeMultiplier(10)
+    ->Range(10, 1000000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Refine_Ranges_Robust)
+    ->RangeMultiplier(10)
+    ->Range(10, 1000000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RefineBaseline_AutoDiff_Ranges)
+    ->RangeMultiplier(10)
+    ->Range(1000, 1000000)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK(BM_Floor_Ranges)
+    ->RangeMultiplier(10)
+    ->Range(1000, 1000000)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperFlow)->RangeMultiplier(10)->Range(10, 100000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ParseCsv)->Arg(1000000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ParseCsvBaseline_CountLines)->Arg(1000000)->Unit(benchmark::kMillisecond);

@@ -1,8 +1,8 @@
 #include "eocal/angles.h"
 
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 namespace eocal {
 namespace {

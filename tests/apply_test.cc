@@ -1,9 +1,9 @@
 #include "eocal/apply.h"
 
-#include <sstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <sstream>
 
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
@@ -17,8 +17,8 @@ using ::testing::HasSubstr;
 CalibrationRecord Record(bool with_covariance) {
   CalibrationRecord r;
   r.method = "ceres";
-  r.calibration = Calibration::FromParameters({0.2, -0.3, 15.0}, Eigen::Vector3d(0.4, -0.2, 0.3), 0.05,
-                                              AzimuthConvention::kNorthClockwise);
+  r.calibration = Calibration::FromParameters({0.2, -0.3, 15.0}, Eigen::Vector3d(0.4, -0.2, 0.3),
+                                              0.05, AzimuthConvention::kNorthClockwise);
   if (with_covariance) {
     ParameterCovariance c = ParameterCovariance::Zero();
     const double s[7] = {1e-4, 1e-4, 2e-4, 0.01, 0.01, 0.02, 1e-4};
@@ -31,7 +31,8 @@ CalibrationRecord Record(bool with_covariance) {
 TEST(Apply, LocateAndPointInvertEachOther) {
   const CalibrationRecord rec = Record(true);
   const std::string located = ApplyCalibrationToCsv(
-      rec, "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nA,10,5,1500\nB,200,30,800\n", "in.csv", ApplyOptions());
+      rec, "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nA,10,5,1500\nB,200,30,800\n", "in.csv",
+      ApplyOptions());
   EXPECT_THAT(located, HasSubstr("id,east_m,north_m,up_m,sigma_east_m"));
   // Feed the located positions back for guidance.
   std::string targets = "id,target_east_m,target_north_m,target_up_m\n";
@@ -48,7 +49,9 @@ TEST(Apply, LocateAndPointInvertEachOther) {
   const std::string pointed = ApplyCalibrationToCsv(rec, targets, "t.csv", ApplyOptions());
   std::istringstream back(pointed);
   std::getline(back, line);
-  EXPECT_EQ(line, "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,sigma_az_arcsec,sigma_el_arcsec,sigma_range_m");
+  EXPECT_EQ(line,
+            "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,sigma_az_arcsec,sigma_el_arcsec,sigma_"
+            "range_m");
   const double expected[2][3] = {{10, 5, 1500}, {200, 30, 800}};
   for (int row = 0; row < 2; ++row) {
     ASSERT_TRUE(std::getline(back, line));
@@ -87,16 +90,17 @@ TEST(Apply, LibraryRoundTripAndPropagatedSigma) {
 
 TEST(Apply, GeodeticTargetsAndOutputNeedTheStation) {
   const CalibrationRecord rec = Record(false);
-  EXPECT_THROW(ApplyCalibrationToCsv(rec, "target_lat_deg,target_lon_deg,target_h_m\n34,108,400\n", "t.csv",
-                                     ApplyOptions()),
+  EXPECT_THROW(ApplyCalibrationToCsv(rec, "target_lat_deg,target_lon_deg,target_h_m\n34,108,400\n",
+                                     "t.csv", ApplyOptions()),
                Error);
   ApplyOptions with_station;
   with_station.station = GeodeticPosition{34.0, 108.0, 400.0};
-  const std::string out = ApplyCalibrationToCsv(
-      rec, "id,target_lat_deg,target_lon_deg,target_h_m\nX,34.01,108.0,450\n", "t.csv", with_station);
+  const std::string out =
+      ApplyCalibrationToCsv(rec, "id,target_lat_deg,target_lon_deg,target_h_m\nX,34.01,108.0,450\n",
+                            "t.csv", with_station);
   EXPECT_THAT(out, HasSubstr("X,"));
-  const std::string located =
-      ApplyCalibrationToCsv(rec, "gimbal_az_deg,gimbal_el_deg,gimbal_range_m\n0,0,1000\n", "in.csv", with_station);
+  const std::string located = ApplyCalibrationToCsv(
+      rec, "gimbal_az_deg,gimbal_el_deg,gimbal_range_m\n0,0,1000\n", "in.csv", with_station);
   EXPECT_THAT(located, HasSubstr("lat_deg,lon_deg,h_m"));
   // No covariance: the three sigma cells are empty.
   EXPECT_EQ(located.substr(located.size() - 4), ",,,\n");
@@ -105,15 +109,21 @@ TEST(Apply, GeodeticTargetsAndOutputNeedTheStation) {
 TEST(Apply, BadInputHasLocations) {
   const CalibrationRecord rec = Record(false);
   try {
-    ApplyCalibrationToCsv(rec, "gimbal_az_deg,gimbal_el_deg,gimbal_range_m\n1,2,x\n", "in.csv", ApplyOptions());
+    ApplyCalibrationToCsv(rec, "gimbal_az_deg,gimbal_el_deg,gimbal_range_m\n1,2,x\n", "in.csv",
+                          ApplyOptions());
     FAIL();
   } catch (const Error& e) {
     EXPECT_THAT(std::string(e.what()), HasSubstr("in.csv:2:5"));
   }
-  EXPECT_THROW(ApplyCalibrationToCsv(rec, "gimbal_az_deg,gimbal_el_deg\n1,2\n", "in.csv", ApplyOptions()), Error);
+  EXPECT_THROW(
+      ApplyCalibrationToCsv(rec, "gimbal_az_deg,gimbal_el_deg\n1,2\n", "in.csv", ApplyOptions()),
+      Error);
   EXPECT_THROW(ApplyCalibrationToCsv(rec, "", "in.csv", ApplyOptions()), Error);
-  EXPECT_THROW(ApplyCalibrationToCsv(rec, "target_east_m,target_north_m,target_up_m\n", "in.csv", ApplyOptions()), Error);
-  EXPECT_THROW(ApplyCalibrationToCsv(rec, "gimbal_az_deg,gimbal_el_deg,gimbal_range_m\n1,95,3\n", "in.csv", ApplyOptions()),
+  EXPECT_THROW(ApplyCalibrationToCsv(rec, "target_east_m,target_north_m,target_up_m\n", "in.csv",
+                                     ApplyOptions()),
+               Error);
+  EXPECT_THROW(ApplyCalibrationToCsv(rec, "gimbal_az_deg,gimbal_el_deg,gimbal_range_m\n1,95,3\n",
+                                     "in.csv", ApplyOptions()),
                Error);
 }
 

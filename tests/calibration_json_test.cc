@@ -30,10 +30,10 @@ CalibrationRecord SampleRecord() {
 
 TEST(CalibrationJson, HasTheConventionKeys) {
   const nlohmann::ordered_json j = CalibrationRecordToJson(SampleRecord());
-  for (const char* key : {"format", "method", "azimuth_convention", "rotation_matrix", "euler_xyz_deg",
-                          "inverse_euler_xyz_deg", "translation", "pitch_offset_deg",
-                          "num_observations", "rms_az_deg", "rms_el_deg", "iterations", "sigma",
-                          "residuals"}) {
+  for (const char* key :
+       {"format", "method", "azimuth_convention", "rotation_matrix", "euler_xyz_deg",
+        "inverse_euler_xyz_deg", "translation", "pitch_offset_deg", "num_observations",
+        "rms_az_deg", "rms_el_deg", "iterations", "sigma", "residuals"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_EQ(j["format"], "eocal-calibration-1");
@@ -63,7 +63,8 @@ TEST(CalibrationJson, WriteReadRoundTrip) {
 
 TEST(CalibrationJson, SyntaxErrorsGiveLineAndColumn) {
   try {
-    ParseCalibrationJson("{\n  \"format\": \"eocal-calibration-1\",\n  \"method\" \"svd\"\n}\n", "cal.json");
+    ParseCalibrationJson("{\n  \"format\": \"eocal-calibration-1\",\n  \"method\" \"svd\"\n}\n",
+                         "cal.json");
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.where().line, 3);

@@ -1,8 +1,8 @@
 #include "eocal/calibration.h"
 
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 #include "test_support.h"
 
@@ -31,12 +31,12 @@ TEST(Calibration, ForwardThenInverseIsIdentity) {
 
 TEST(Calibration, ModelMatchesDefinition) {
   // X = R (rho u(a, e + d) + T), written out by hand.
-  const Calibration c = Calibration::FromParameters({1.0, -2.0, 30.0}, Eigen::Vector3d(0.1, 0.2, 0.3),
-                                                    0.5, AzimuthConvention::kNorthClockwise);
+  const Calibration c = Calibration::FromParameters(
+      {1.0, -2.0, 30.0}, Eigen::Vector3d(0.1, 0.2, 0.3), 0.5, AzimuthConvention::kNorthClockwise);
   const double a = DegToRad(40.0), e = DegToRad(10.0 + 0.5), rho = 100.0;
   const Eigen::Vector3d u(std::cos(e) * std::sin(a), std::cos(e) * std::cos(a), std::sin(e));
-  const Eigen::Vector3d expected =
-      RotationZ(30.0) * RotationY(-2.0) * RotationX(1.0) * (rho * u + Eigen::Vector3d(0.1, 0.2, 0.3));
+  const Eigen::Vector3d expected = RotationZ(30.0) * RotationY(-2.0) * RotationX(1.0) *
+                                   (rho * u + Eigen::Vector3d(0.1, 0.2, 0.3));
   EXPECT_NEAR((TargetInLocal(c, {40.0, 10.0, rho}) - expected).norm(), 0, 1e-12);
 }
 

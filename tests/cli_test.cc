@@ -1,10 +1,10 @@
 // The eocal program from outside: flags, outputs, exit codes and messages.
-#include <fstream>
-#include <sstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "test_support.h"
 
@@ -36,8 +36,9 @@ TEST(Cli, HelpListsSubcommandsAndFlags) {
 
 TEST(Cli, PaperMethodOnThePaperExample) {
   const std::string out = eocal_test::TempDir() + "/cal.json";
-  const auto r = RunEocal("calibrate --observations=" + DataPath("paper_example.csv") +
-                          " --azimuth=x_ccw --method=paper --paper_tolerance_deg=1e-10 --output=" + out);
+  const auto r =
+      RunEocal("calibrate --observations=" + DataPath("paper_example.csv") +
+               " --azimuth=x_ccw --method=paper --paper_tolerance_deg=1e-10 --output=" + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = ReadJson(out);
   EXPECT_EQ(j["method"], "paper");
@@ -72,8 +73,9 @@ TEST(Cli, SvdMethodWritesTheClosedForm) {
 
 TEST(Cli, Table1ReportsNonConvergencePlainly) {
   const std::string out = eocal_test::TempDir() + "/cal.json";
-  const auto r = RunEocal("calibrate --observations=" + DataPath("paper_table1.csv") +
-                          " --azimuth=x_ccw --method=paper --paper_max_iterations=300 --output=" + out);
+  const auto r =
+      RunEocal("calibrate --observations=" + DataPath("paper_table1.csv") +
+               " --azimuth=x_ccw --method=paper --paper_max_iterations=300 --output=" + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_THAT(r.output, HasSubstr("NOT converged"));
   EXPECT_EQ(ReadJson(out)["converged"], false);
@@ -82,7 +84,8 @@ TEST(Cli, Table1ReportsNonConvergencePlainly) {
 TEST(Cli, BadInputFailsWithLocationAndWritesNothing) {
   const std::string dir = eocal_test::TempDir();
   const std::string csv = dir + "/bad.csv";
-  eocal_test::WriteText(csv, "id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg\nA,1,2,3,4\nB,1,x,3,4\n");
+  eocal_test::WriteText(
+      csv, "id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg\nA,1,2,3,4\nB,1,x,3,4\n");
   const std::string out = dir + "/cal.json";
   const auto r = RunEocal("calibrate --observations=" + csv + " --output=" + out);
   EXPECT_NE(r.exit_code, 0);
@@ -94,7 +97,9 @@ TEST(Cli, BadInputFailsWithLocationAndWritesNothing) {
 TEST(Cli, DegenerateSurveyFailsClearly) {
   const std::string dir = eocal_test::TempDir();
   const std::string csv = dir + "/two.csv";
-  eocal_test::WriteText(csv, "gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,ref_range_m\n1,2,3,4,5\n10,20,30,40,50\n");
+  eocal_test::WriteText(
+      csv,
+      "gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,ref_range_m\n1,2,3,4,5\n10,20,30,40,50\n");
   const std::string out = dir + "/cal.json";
   const auto r = RunEocal("calibrate --method=svd --observations=" + csv + " --output=" + out);
   EXPECT_NE(r.exit_code, 0);
@@ -105,7 +110,8 @@ TEST(Cli, DegenerateSurveyFailsClearly) {
 TEST(Cli, GeodeticColumnsNeedStation) {
   const std::string dir = eocal_test::TempDir();
   const std::string csv = dir + "/geo.csv";
-  eocal_test::WriteText(csv, "gimbal_az_deg,gimbal_el_deg,ref_lat_deg,ref_lon_deg,ref_h_m\n1,2,34.1,108,400\n");
+  eocal_test::WriteText(
+      csv, "gimbal_az_deg,gimbal_el_deg,ref_lat_deg,ref_lon_deg,ref_h_m\n1,2,34.1,108,400\n");
   const auto r = RunEocal("calibrate --observations=" + csv);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_THAT(r.output, HasSubstr("--station"));
@@ -130,11 +136,12 @@ namespace {
 
 TEST(Cli, CeresIsTheDefaultAndWritesSigmaAndResiduals) {
   const std::string dir = eocal_test::TempDir();
-  const auto sim = RunEocal("simulate --num_targets=300 --outlier_fraction=0.15 --seed=3 --output=" + dir +
-                            "/survey.csv --truth_output=" + dir + "/truth.json");
+  const auto sim =
+      RunEocal("simulate --num_targets=300 --outlier_fraction=0.15 --seed=3 --output=" + dir +
+               "/survey.csv --truth_output=" + dir + "/truth.json");
   ASSERT_EQ(sim.exit_code, 0) << sim.output;
-  const auto r = RunEocal("calibrate --observations=" + dir + "/survey.csv --sigma_range_m=0.3 --output=" +
-                          dir + "/cal.json");
+  const auto r = RunEocal("calibrate --observations=" + dir +
+                          "/survey.csv --sigma_range_m=0.3 --output=" + dir + "/cal.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json cal = ReadJson(dir + "/cal.json");
   const nlohmann::json truth = ReadJson(dir + "/truth.json");
@@ -173,7 +180,8 @@ TEST(Cli, CeresWithoutRangesOnThePaperExampleSaysWhatIsUndetermined) {
   EXPECT_THAT(r.output, HasSubstr("undetermined"));
   const nlohmann::json j = ReadJson(out);
   EXPECT_TRUE(j["sigma"]["pitch_offset_deg"].is_null());
-  EXPECT_THAT(j["sigma_null_reasons"]["pitch_offset_deg"].get<std::string>(), HasSubstr("not determined"));
+  EXPECT_THAT(j["sigma_null_reasons"]["pitch_offset_deg"].get<std::string>(),
+              HasSubstr("not determined"));
   EXPECT_EQ(j["identifiability"]["determined"], false);
   EXPECT_EQ(j["identifiability"]["rank"], 6);
 }
@@ -181,7 +189,8 @@ TEST(Cli, CeresWithoutRangesOnThePaperExampleSaysWhatIsUndetermined) {
 TEST(Cli, FixHoldsParametersAndRejectsUnknownNames) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(RunEocal("simulate --num_targets=40 --output=" + dir + "/s.csv").exit_code, 0);
-  const auto r = RunEocal("calibrate --observations=" + dir + "/s.csv --fix=translation --output=" + dir + "/c.json");
+  const auto r = RunEocal("calibrate --observations=" + dir +
+                          "/s.csv --fix=translation --output=" + dir + "/c.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = ReadJson(dir + "/c.json");
   EXPECT_TRUE(j["sigma"]["tx"].is_null());
@@ -197,26 +206,39 @@ TEST(Cli, SimulateIsReproducibleAndRoundTripsGeodetic) {
   ASSERT_EQ(RunEocal(common + "--output=" + dir + "/a.csv").exit_code, 0);
   ASSERT_EQ(RunEocal(common + "--output=" + dir + "/b.csv").exit_code, 0);
   std::ifstream a(dir + "/a.csv"), b(dir + "/b.csv");
-  const std::string ta((std::istreambuf_iterator<char>(a)), {}), tb((std::istreambuf_iterator<char>(b)), {});
+  const std::string ta((std::istreambuf_iterator<char>(a)), {}),
+      tb((std::istreambuf_iterator<char>(b)), {});
   EXPECT_EQ(ta, tb);
   EXPECT_THAT(ta, HasSubstr("ref_lat_deg"));
   // The geodetic and local forms of the same survey give the same calibration.
-  ASSERT_EQ(RunEocal("simulate --num_targets=25 --seed=9 --output=" + dir + "/local.csv").exit_code, 0);
-  ASSERT_EQ(RunEocal("calibrate --observations=" + dir + "/a.csv --station=34.2,108.9,450 --output=" + dir + "/g.json").exit_code, 0);
-  ASSERT_EQ(RunEocal("calibrate --observations=" + dir + "/local.csv --output=" + dir + "/l.json").exit_code, 0);
+  ASSERT_EQ(RunEocal("simulate --num_targets=25 --seed=9 --output=" + dir + "/local.csv").exit_code,
+            0);
+  ASSERT_EQ(RunEocal("calibrate --observations=" + dir +
+                     "/a.csv --station=34.2,108.9,450 --output=" + dir + "/g.json")
+                .exit_code,
+            0);
+  ASSERT_EQ(RunEocal("calibrate --observations=" + dir + "/local.csv --output=" + dir + "/l.json")
+                .exit_code,
+            0);
   const nlohmann::json g = ReadJson(dir + "/g.json"), l = ReadJson(dir + "/l.json");
   for (const char* k : {"roll", "pitch", "yaw"})
-    EXPECT_NEAR(g["euler_xyz_deg"][k].get<double>(), l["euler_xyz_deg"][k].get<double>(), 1e-7) << k;
+    EXPECT_NEAR(g["euler_xyz_deg"][k].get<double>(), l["euler_xyz_deg"][k].get<double>(), 1e-7)
+        << k;
   EXPECT_NEAR(g["pitch_offset_deg"].get<double>(), l["pitch_offset_deg"].get<double>(), 1e-7);
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(g["translation"][i].get<double>(), l["translation"][i].get<double>(), 1e-4);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(g["translation"][i].get<double>(), l["translation"][i].get<double>(), 1e-4);
 }
 
 TEST(Cli, CompareShowsTheThreeMethodsAndTheirErrors) {
   const std::string dir = eocal_test::TempDir();
-  ASSERT_EQ(RunEocal("simulate --num_targets=60 --output=" + dir + "/s.csv --truth_output=" + dir + "/t.json").exit_code, 0);
+  ASSERT_EQ(RunEocal("simulate --num_targets=60 --output=" + dir + "/s.csv --truth_output=" + dir +
+                     "/t.json")
+                .exit_code,
+            0);
   const auto r = RunEocal("compare --observations=" + dir + "/s.csv --truth=" + dir + "/t.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* s : {"svd", "paper", "ceres", "error against the truth", "time (ms)", "cost", "rms az"})
+  for (const char* s :
+       {"svd", "paper", "ceres", "error against the truth", "time (ms)", "cost", "rms az"})
     EXPECT_THAT(r.output, HasSubstr(s));
 }
 
@@ -227,8 +249,11 @@ namespace {
 TEST(Cli, ApplyLocatesAndPointsWithSigmasAndRejectsBadCalibrations) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(RunEocal("simulate --num_targets=80 --output=" + dir + "/s.csv").exit_code, 0);
-  ASSERT_EQ(RunEocal("calibrate --observations=" + dir + "/s.csv --output=" + dir + "/cal.json").exit_code, 0);
-  eocal_test::WriteText(dir + "/read.csv", "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nR1,45,10,2000\n");
+  ASSERT_EQ(RunEocal("calibrate --observations=" + dir + "/s.csv --output=" + dir + "/cal.json")
+                .exit_code,
+            0);
+  eocal_test::WriteText(dir + "/read.csv",
+                        "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nR1,45,10,2000\n");
   const auto loc = RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir +
                             "/read.csv --station=34.2,108.9,450 --output=" + dir + "/loc.csv");
   ASSERT_EQ(loc.exit_code, 0) << loc.output;
@@ -237,22 +262,25 @@ TEST(Cli, ApplyLocatesAndPointsWithSigmasAndRejectsBadCalibrations) {
   std::string header, row;
   std::getline(in, header);
   std::getline(in, row);
-  EXPECT_EQ(header, "id,east_m,north_m,up_m,lat_deg,lon_deg,h_m,sigma_east_m,sigma_north_m,sigma_up_m");
+  EXPECT_EQ(header,
+            "id,east_m,north_m,up_m,lat_deg,lon_deg,h_m,sigma_east_m,sigma_north_m,sigma_up_m");
   EXPECT_EQ(row.rfind("R1,", 0), 0u);
   // Guidance to the same WGS84 point gives back the reading.
   std::vector<std::string> cells;
   std::stringstream ss(row);
   std::string cell;
   while (std::getline(ss, cell, ',')) cells.push_back(cell);
-  eocal_test::WriteText(dir + "/tgt.csv", "id,target_lat_deg,target_lon_deg,target_h_m\nR1," + cells[4] + "," +
-                                               cells[5] + "," + cells[6] + "\n");
-  const auto point = RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir + "/tgt.csv --station=34.2,108.9,450");
+  eocal_test::WriteText(dir + "/tgt.csv", "id,target_lat_deg,target_lon_deg,target_h_m\nR1," +
+                                              cells[4] + "," + cells[5] + "," + cells[6] + "\n");
+  const auto point = RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir +
+                              "/tgt.csv --station=34.2,108.9,450");
   ASSERT_EQ(point.exit_code, 0) << point.output;
   EXPECT_THAT(point.output, HasSubstr("R1,45.0000"));
   // A malformed calibration: line and column, non-zero exit, no output.
-  eocal_test::WriteText(dir + "/bad.json", "{\n  \"format\": \"eocal-calibration-1\",\n  oops\n}\n");
-  const auto bad = RunEocal("apply --calibration=" + dir + "/bad.json --input=" + dir + "/read.csv --output=" + dir +
-                            "/never.csv");
+  eocal_test::WriteText(dir + "/bad.json",
+                        "{\n  \"format\": \"eocal-calibration-1\",\n  oops\n}\n");
+  const auto bad = RunEocal("apply --calibration=" + dir + "/bad.json --input=" + dir +
+                            "/read.csv --output=" + dir + "/never.csv");
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_THAT(bad.output, HasSubstr("bad.json:3:"));
   EXPECT_FALSE(FileExists(dir + "/never.csv"));
@@ -264,7 +292,9 @@ namespace {
 
 TEST(Cli, CalibrateWritesTheReport) {
   const std::string dir = eocal_test::TempDir();
-  ASSERT_EQ(RunEocal("simulate --num_targets=60 --outlier_fraction=0.1 --output=" + dir + "/s.csv").exit_code, 0);
+  ASSERT_EQ(RunEocal("simulate --num_targets=60 --outlier_fraction=0.1 --output=" + dir + "/s.csv")
+                .exit_code,
+            0);
   const auto r = RunEocal("calibrate --observations=" + dir + "/s.csv --report=" + dir + "/r.html");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::ifstream in(dir + "/r.html");
@@ -272,7 +302,8 @@ TEST(Cli, CalibrateWritesTheReport) {
   EXPECT_THAT(html, HasSubstr("</html>"));
   EXPECT_THAT(html, HasSubstr("paper's flow: RMS per pass"));
   // A failing run writes no report.
-  const auto bad = RunEocal("calibrate --observations=" + dir + "/missing.csv --report=" + dir + "/none.html");
+  const auto bad =
+      RunEocal("calibrate --observations=" + dir + "/missing.csv --report=" + dir + "/none.html");
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_FALSE(FileExists(dir + "/none.html"));
 }

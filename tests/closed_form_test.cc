@@ -1,10 +1,10 @@
 #include "eocal/closed_form.h"
 
-#include <random>
-
-#include <Eigen/LU>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <random>
 
 #include "test_support.h"
 
@@ -172,8 +172,8 @@ TEST(ClosedForm, DirectionsOnlyGiveTheRotationAndNoTranslation) {
 
 TEST(ClosedForm, ObservationsWithRangesRecoverTheTruth) {
   std::mt19937 rng(10);
-  Calibration truth = Calibration::FromParameters({0.3, -0.2, 12.0}, Eigen::Vector3d(0.4, -0.3, 0.2),
-                                                  0.05, AzimuthConvention::kNorthClockwise);
+  Calibration truth = Calibration::FromParameters(
+      {0.3, -0.2, 12.0}, Eigen::Vector3d(0.4, -0.3, 0.2), 0.05, AzimuthConvention::kNorthClockwise);
   const ObservationSet set = eocal_test::MakeSurvey(truth, eocal_test::SurveySpec(), &rng);
   Calibration est;
   EstimateClosedForm(ClosedFormOptions(), set, truth.pitch_offset_deg, &est, nullptr);

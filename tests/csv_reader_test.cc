@@ -1,10 +1,10 @@
 #include "eocal/csv_reader.h"
 
-#include <cmath>
-#include <cstdio>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
 
 #include "test_support.h"
 
@@ -90,18 +90,22 @@ TEST(CsvReader, ErrorsNameLineAndColumn) {
   ExpectError(h + "P1,10,95,12,13,100\n", 2, 7, "outside [-90, 90]");
   ExpectError(h + "P1,400,5,12,13,100\n", 2, 4, "outside [-360, 360]");
   ExpectError(h + "P1,10,5,12,13,-4\n", 2, 15, "must be > 0");
-  ExpectError(h + "P1,10,5,12,13,100\nP1,11,6,12,13,100\n", 3, 1, "duplicated id 'P1' (first on line 2)");
+  ExpectError(h + "P1,10,5,12,13,100\nP1,11,6,12,13,100\n", 3, 1,
+              "duplicated id 'P1' (first on line 2)");
   ExpectError(h + "P1,10,,12,13,100\n", 2, 7, "'gimbal_el_deg' is empty");
   ExpectError(h + "P1,10 5,5,12,13,100\n", 2, 4, "is not a number");
 }
 
 TEST(CsvReader, HeaderErrors) {
-  ExpectError("id,gimbal_az_deg,ref_az_deg,ref_el_deg\n1,2,3,4\n", 1, 1, "missing required column 'gimbal_el_deg'");
+  ExpectError("id,gimbal_az_deg,ref_az_deg,ref_el_deg\n1,2,3,4\n", 1, 1,
+              "missing required column 'gimbal_el_deg'");
   ExpectError("gimbal_az_deg,gimbal_el_deg,gimbal_az_deg,ref_az_deg,ref_el_deg\n", 1, 29,
               "duplicated column 'gimbal_az_deg'");
   ExpectError("gimbal_az_deg,gimbal_el_deg\n1,2\n", 1, 1, "no reference columns");
-  ExpectError("gimbal_az_deg,gimbal_el_deg,ref_az_deg\n1,2,3\n", 1, 1, "missing required column 'ref_el_deg'");
-  ExpectError("gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,ref_lat_deg\n", 1, 1, "both local");
+  ExpectError("gimbal_az_deg,gimbal_el_deg,ref_az_deg\n1,2,3\n", 1, 1,
+              "missing required column 'ref_el_deg'");
+  ExpectError("gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,ref_lat_deg\n", 1, 1,
+              "both local");
   ExpectError("gimbal_az_deg,gimbal_el_deg,ref_lat_deg,ref_lon_deg,ref_h_m\n1,2,3,4,5\n", 1, 29,
               "need the station");
   ExpectError("gimbal_az_deg,gimbal_el_deg,ref_lat_deg,ref_lon_deg,ref_h_m\n1,2,3,4,5\n", 1, 29,
@@ -132,12 +136,14 @@ TEST(CsvReader, MissingFileIsAClearError) {
 }
 
 std::string LargeCsv(int lines) {
-  std::string text = "# a large file\nid,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,ref_az_deg,ref_el_deg,ref_range_m\n";
+  std::string text =
+      "# a large "
+      "file\nid,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,ref_az_deg,ref_el_deg,ref_range_m\n";
   char buf[160];
   for (int i = 0; i < lines; ++i) {
-    std::snprintf(buf, sizeof(buf), "T%d,%.6f,%.6f,%.3f,%.6f,%.6f,%.3f\n", i, std::fmod(i * 0.37, 360.0),
-                  std::fmod(i * 0.011, 80.0), 100.0 + i % 1000, std::fmod(i * 0.37 + 0.01, 360.0),
-                  std::fmod(i * 0.011, 80.0), 100.0 + i % 1000);
+    std::snprintf(buf, sizeof(buf), "T%d,%.6f,%.6f,%.3f,%.6f,%.6f,%.3f\n", i,
+                  std::fmod(i * 0.37, 360.0), std::fmod(i * 0.011, 80.0), 100.0 + i % 1000,
+                  std::fmod(i * 0.37 + 0.01, 360.0), std::fmod(i * 0.011, 80.0), 100.0 + i % 1000);
     text += buf;
     if (i % 50000 == 7) text += "# a comment inside\n";
   }

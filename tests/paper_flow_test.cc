@@ -73,9 +73,8 @@ TEST(PaperExample, InverseWithTrueParametersReproducesReadings) {
 
 TEST(PaperExample, PrintedRotationMatrixMatches) {
   // The paper's R to 4 decimals, with its first element read as 0.9945 (OCR'd as 0.0095).
-  const double printed[3][3] = {{0.9945, 0.1045, -0.0087},
-                                {-0.1045, 0.9945, 0.0070},
-                                {0.0094, -0.0060, 0.9999}};
+  const double printed[3][3] = {
+      {0.9945, 0.1045, -0.0087}, {-0.1045, 0.9945, 0.0070}, {0.0094, -0.0060, 0.9999}};
   const Eigen::Matrix3d r = PaperTruth().local_from_gimbal;
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) EXPECT_NEAR(r(a, b), printed[a][b], 0.6e-4) << a << "," << b;

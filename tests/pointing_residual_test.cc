@@ -3,12 +3,12 @@
 // against one autodiff block per observation.
 #include "eocal/pointing_residual.h"
 
-#include <random>
-
 #include <ceres/ceres.h>
 #include <ceres/gradient_checker.h>
 #include <ceres/manifold.h>
 #include <gtest/gtest.h>
+
+#include <random>
 
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
@@ -25,15 +25,16 @@ class AnalyticCost : public ceres::CostFunction {
   }
   bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override {
     double j[3 * 8];
-    const int rows = EvaluatePointingResidualsAnalytic(obs_, convention_, p[0], p[1], std::cos(p[2][0]),
-                                                       std::sin(p[2][0]), residuals,
-                                                       jacobians ? j : nullptr);
+    const int rows =
+        EvaluatePointingResidualsAnalytic(obs_, convention_, p[0], p[1], std::cos(p[2][0]),
+                                          std::sin(p[2][0]), residuals, jacobians ? j : nullptr);
     if (!jacobians) return true;
     const int offsets[3] = {0, 4, 7}, sizes[3] = {4, 3, 1};
     for (int b = 0; b < 3; ++b) {
       if (!jacobians[b]) continue;
       for (int r = 0; r < rows; ++r)
-        for (int c = 0; c < sizes[b]; ++c) jacobians[b][r * sizes[b] + c] = j[r * 8 + offsets[b] + c];
+        for (int c = 0; c < sizes[b]; ++c)
+          jacobians[b][r * sizes[b] + c] = j[r * 8 + offsets[b] + c];
     }
     return true;
   }
@@ -61,7 +62,8 @@ TEST(PointingResidual, AnalyticJacobianMatchesAutoDiffInTangentSpace) {
   const std::vector<const ceres::Manifold*> manifolds = {&quaternion, nullptr, nullptr};
   ceres::NumericDiffOptions numeric;
   int checked = 0;
-  for (auto convention : {AzimuthConvention::kNorthClockwise, AzimuthConvention::kXCounterClockwise}) {
+  for (auto convention :
+       {AzimuthConvention::kNorthClockwise, AzimuthConvention::kXCounterClockwise}) {
     for (int trial = 0; trial < 200; ++trial) {
       PointingObservation o;
       const double range = 50.0 + 2000.0 * (0.5 + 0.5 * u(rng));
@@ -89,7 +91,8 @@ TEST(PointingResidual, AnalyticJacobianMatchesAutoDiffInTangentSpace) {
       ceres::AutoDiffCostFunction<AutoCost, ceres::DYNAMIC, 4, 3, 1> autodiff(
           new AutoCost(o, convention), NumPointingResiduals(o));
       const int n = NumPointingResiduals(o);
-      std::vector<double> ra(n), rb(n), ja0(n * 4), ja1(n * 3), ja2(n), jb0(n * 4), jb1(n * 3), jb2(n);
+      std::vector<double> ra(n), rb(n), ja0(n * 4), ja1(n * 3), ja2(n), jb0(n * 4), jb1(n * 3),
+          jb2(n);
       double* jac_a[3] = {ja0.data(), ja1.data(), ja2.data()};
       double* jac_b[3] = {jb0.data(), jb1.data(), jb2.data()};
       ASSERT_TRUE(analytic.Evaluate(params, ra.data(), jac_a));
@@ -119,8 +122,8 @@ TEST(PointingResidual, BatchedAndPerObservationRefinementsAgree) {
   SimulationOptions sim;
   sim.num_targets = 150;
   sim.outlier_fraction = 0.1;
-  const Calibration truth = Calibration::FromParameters({0.2, -0.1, 5.0}, Eigen::Vector3d(0.3, 0.1, -0.2),
-                                                        0.04, AzimuthConvention::kNorthClockwise);
+  const Calibration truth = Calibration::FromParameters(
+      {0.2, -0.1, 5.0}, Eigen::Vector3d(0.3, 0.1, -0.2), 0.04, AzimuthConvention::kNorthClockwise);
   const SimulatedSurvey survey = Simulate(sim, truth);
   for (LossType loss : {LossType::kNone, LossType::kCauchy}) {
     RefineOptions a;
@@ -136,7 +139,8 @@ TEST(PointingResidual, BatchedAndPerObservationRefinementsAgree) {
     EXPECT_NEAR(sa.final_cost, sb.final_cost, 1e-6 * sb.final_cost);
     const auto va = ra.calibration.ParameterVector(), vb = rb.calibration.ParameterVector();
     for (int k = 0; k < 7; ++k) {
-      EXPECT_NEAR(va[k], vb[k], 1e-3 * *rb.sigma[k]) << ParameterName(k) << " " << LossTypeName(loss);
+      EXPECT_NEAR(va[k], vb[k], 1e-3 * *rb.sigma[k])
+          << ParameterName(k) << " " << LossTypeName(loss);
       EXPECT_NEAR(*ra.sigma[k], *rb.sigma[k], 1e-3 * *rb.sigma[k]) << ParameterName(k);
     }
   }

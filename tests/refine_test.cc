@@ -1,11 +1,10 @@
 #include "eocal/refine.h"
 
-#include <random>
-
-#include <Eigen/Cholesky>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <random>
 
 #include "eocal/csv_reader.h"
 #include "eocal/simulate.h"
@@ -17,7 +16,8 @@ namespace {
 using ::testing::HasSubstr;
 
 Calibration Truth(AzimuthConvention c = AzimuthConvention::kNorthClockwise) {
-  return Calibration::FromParameters({0.12, -0.31, 23.4}, Eigen::Vector3d(0.35, -0.22, 0.41), -0.27, c);
+  return Calibration::FromParameters({0.12, -0.31, 23.4}, Eigen::Vector3d(0.35, -0.22, 0.41), -0.27,
+                                     c);
 }
 
 // Largest error of the 7 parameters: angles in deg, translation in length units.
@@ -49,7 +49,8 @@ TEST(Refine, NoiseFreeRecoveryFromTheClosedFormGuess) {
     Refine(options, survey.observations, &result, &summary);
     EXPECT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
     const auto e = Errors(result.calibration, survey.truth);
-    for (int k = 0; k < 7; ++k) EXPECT_NEAR(e[k], 0.0, 1e-9) << ParameterName(k) << " ranges " << ranges;
+    for (int k = 0; k < 7; ++k)
+      EXPECT_NEAR(e[k], 0.0, 1e-9) << ParameterName(k) << " ranges " << ranges;
     EXPECT_EQ(summary.num_outliers, 0);
   }
 }
@@ -65,7 +66,8 @@ TEST(Refine, PaperExampleWithRangesIsRecoveredExactly) {
   EXPECT_NEAR(e.pitch_deg, -0.5390615, 1e-7);
   EXPECT_NEAR(e.yaw_deg, -5.9966290, 1e-7);
   EXPECT_NEAR(result.calibration.pitch_offset_deg, -0.3, 1e-10);
-  EXPECT_NEAR((result.calibration.translation_in_gimbal - Eigen::Vector3d(-0.1, -0.2, -0.3)).norm(), 0, 1e-10);
+  EXPECT_NEAR((result.calibration.translation_in_gimbal - Eigen::Vector3d(-0.1, -0.2, -0.3)).norm(),
+              0, 1e-10);
 }
 
 TEST(Refine, PaperExampleWithoutRangesIsReportedAsNotIdentifiable) {
@@ -101,7 +103,8 @@ TEST(Refine, DirectionsOnlyLeaveTheTranslationUndetermined) {
     EXPECT_THAT(result.sigma_reason[k], HasSubstr("direction"));
   }
   ASSERT_TRUE(result.sigma[kPitchOffset].has_value());
-  EXPECT_NEAR(result.calibration.pitch_offset_deg, Truth().pitch_offset_deg, 5 * *result.sigma[kPitchOffset]);
+  EXPECT_NEAR(result.calibration.pitch_offset_deg, Truth().pitch_offset_deg,
+              5 * *result.sigma[kPitchOffset]);
 }
 
 TEST(Refine, FarTargetsWithAnglesOnlyLeaveTheTranslationUndetermined) {
@@ -237,7 +240,8 @@ TEST(Refine, RobustLossesRecoverTheTruthWithTwentyPercentOutliers) {
     const auto e = Errors(result.calibration, survey.truth);
     for (int k = 0; k < 7; ++k) {
       ASSERT_TRUE(result.sigma[k].has_value());
-      EXPECT_LT(std::abs(e[k]), 4.0 * *result.sigma[k]) << LossTypeName(loss) << " " << ParameterName(k);
+      EXPECT_LT(std::abs(e[k]), 4.0 * *result.sigma[k])
+          << LossTypeName(loss) << " " << ParameterName(k);
     }
     // The classification finds the simulated outliers.
     int found = 0, true_outliers = 0;

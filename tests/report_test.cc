@@ -1,12 +1,12 @@
 #include "eocal/report.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <fstream>
 #include <regex>
 #include <vector>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "eocal/calibrate.h"
 #include "eocal/simulate.h"
@@ -21,9 +21,9 @@ std::string MakeReport(std::string* path_out) {
   SimulationOptions sim;
   sim.num_targets = 120;
   sim.outlier_fraction = 0.1;
-  const SimulatedSurvey survey = Simulate(
-      sim, Calibration::FromParameters({0.1, -0.2, 5}, Eigen::Vector3d(0.2, 0.1, -0.1), 0.03,
-                                       AzimuthConvention::kNorthClockwise));
+  const SimulatedSurvey survey =
+      Simulate(sim, Calibration::FromParameters({0.1, -0.2, 5}, Eigen::Vector3d(0.2, 0.1, -0.1),
+                                                0.03, AzimuthConvention::kNorthClockwise));
   CalibrateOptions options;
   options.refine.loss = LossType::kCauchy;
   CalibrationRecord record;
@@ -48,14 +48,16 @@ std::string MakeReport(std::string* path_out) {
 bool TagsBalance(const std::string& html, std::string* error) {
   std::vector<std::string> stack;
   const std::regex tag("<(/?)([a-zA-Z][a-zA-Z0-9]*)([^>]*?)(/?)>");
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), tag); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), tag); it != std::sregex_iterator();
+       ++it) {
     const std::string closing = (*it)[1], name = (*it)[2], self = (*it)[4];
     if (!self.empty()) continue;
     if (closing.empty()) {
       stack.push_back(name);
     } else {
       if (stack.empty() || stack.back() != name) {
-        *error = "unexpected </" + name + "> (open: " + (stack.empty() ? "none" : stack.back()) + ")";
+        *error =
+            "unexpected </" + name + "> (open: " + (stack.empty() ? "none" : stack.back()) + ")";
         return false;
       }
       stack.pop_back();
@@ -70,19 +72,21 @@ bool TagsBalance(const std::string& html, std::string* error) {
 
 TEST(Report, IsCompleteSelfContainedAndWellFormed) {
   const std::string html = MakeReport(nullptr);
-  for (const char* section : {"id=\"parameters\"", "id=\"statistics\"", "id=\"residuals\"", "id=\"sky\"",
-                              "id=\"convergence\"", "azimuth residual vs azimuth", "azimuth residual vs elevation",
-                              "elevation residual vs azimuth", "elevation residual vs elevation",
-                              "paper's flow: RMS per pass", "refinement: cost per solver iteration",
-                              "pitch offset d", "sky RMS"}) {
+  for (const char* section :
+       {"id=\"parameters\"", "id=\"statistics\"", "id=\"residuals\"", "id=\"sky\"",
+        "id=\"convergence\"", "azimuth residual vs azimuth", "azimuth residual vs elevation",
+        "elevation residual vs azimuth", "elevation residual vs elevation",
+        "paper's flow: RMS per pass", "refinement: cost per solver iteration", "pitch offset d",
+        "sky RMS"}) {
     EXPECT_THAT(html, HasSubstr(section));
   }
   EXPECT_THAT(html, HasSubstr("survey &lt;1&gt;.csv"));  // escaped
-  EXPECT_THAT(html, HasSubstr("stroke=\"#d62728\""));   // outliers marked
+  EXPECT_THAT(html, HasSubstr("stroke=\"#d62728\""));    // outliers marked
   // Self-contained: no scripts, no external resources.
   EXPECT_EQ(html.find("<script"), std::string::npos);
   EXPECT_EQ(html.find("http://www.w3.org/2000/svg") != std::string::npos, true);
-  std::string stripped = std::regex_replace(html, std::regex("xmlns=\"http://www.w3.org/2000/svg\""), "");
+  std::string stripped =
+      std::regex_replace(html, std::regex("xmlns=\"http://www.w3.org/2000/svg\""), "");
   EXPECT_EQ(stripped.find("http"), std::string::npos);
   std::string error;
   EXPECT_TRUE(TagsBalance(html, &error)) << error;
@@ -93,18 +97,26 @@ TEST(Report, RendersInHeadlessChromium) {
   std::string chromium;
   for (const char* c : candidates)
     if (eocal_test::FileExists(c)) chromium = c;
-  if (chromium.empty()) GTEST_SKIP() << "chromium is not installed (EOCAL_EXTRA_DEPS=1 ./scripts/install-deps)";
+  if (chromium.empty())
+    GTEST_SKIP() << "chromium is not installed (EOCAL_EXTRA_DEPS=1 ./scripts/install-deps)";
   std::string path;
   MakeReport(&path);
   const std::string dir = eocal_test::TempDir();
   const std::string png = dir + "/report.png", dom = dir + "/dom.html";
   const std::string flags =
-      " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run --disable-background-networking"
-      " --disable-component-update --disable-sync --user-data-dir=" + dir + "/profile";
-  ASSERT_EQ(std::system(("timeout 120 " + chromium + flags + " --window-size=1400,2400 --screenshot=" + png +
-                         " file://" + path + " >/dev/null 2>&1").c_str()), 0);
-  ASSERT_EQ(std::system(("timeout 120 " + chromium + flags + " --dump-dom file://" + path + " > " + dom +
-                         " 2>/dev/null").c_str()), 0);
+      " --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+      "--disable-background-networking"
+      " --disable-component-update --disable-sync --user-data-dir=" +
+      dir + "/profile";
+  ASSERT_EQ(std::system(("timeout 120 " + chromium + flags +
+                         " --window-size=1400,2400 --screenshot=" + png + " file://" + path +
+                         " >/dev/null 2>&1")
+                            .c_str()),
+            0);
+  ASSERT_EQ(std::system(("timeout 120 " + chromium + flags + " --dump-dom file://" + path + " > " +
+                         dom + " 2>/dev/null")
+                            .c_str()),
+            0);
   std::ifstream shot(png, std::ios::binary);
   std::string bytes((std::istreambuf_iterator<char>(shot)), {});
   ASSERT_GT(bytes.size(), 10000u);
@@ -112,7 +124,7 @@ TEST(Report, RendersInHeadlessChromium) {
   std::ifstream in(dom);
   std::string rendered((std::istreambuf_iterator<char>(in)), {});
   // The browser parsed the SVG plots as SVG elements.
-  EXPECT_GE(std::count(rendered.begin(), rendered.end(), '<') , 100);
+  EXPECT_GE(std::count(rendered.begin(), rendered.end(), '<'), 100);
   EXPECT_THAT(rendered, HasSubstr("<svg"));
   EXPECT_THAT(rendered, HasSubstr("<polyline"));
 }

@@ -1,9 +1,9 @@
 #include "eocal/rotation.h"
 
-#include <random>
+#include <gtest/gtest.h>
 
 #include <Eigen/LU>
-#include <gtest/gtest.h>
+#include <random>
 
 #include "test_support.h"
 
@@ -14,9 +14,12 @@ constexpr double kTolerance = 1e-12;
 
 TEST(Rotation, ElementaryRotationsAreRightHanded) {
   // Rz(90) takes x to y.
-  EXPECT_NEAR((RotationZ(90) * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 0, kTolerance);
-  EXPECT_NEAR((RotationX(90) * Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitZ()).norm(), 0, kTolerance);
-  EXPECT_NEAR((RotationY(90) * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitX()).norm(), 0, kTolerance);
+  EXPECT_NEAR((RotationZ(90) * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 0,
+              kTolerance);
+  EXPECT_NEAR((RotationX(90) * Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitZ()).norm(), 0,
+              kTolerance);
+  EXPECT_NEAR((RotationY(90) * Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitX()).norm(), 0,
+              kTolerance);
 }
 
 TEST(Rotation, EulerIsExtrinsicXyz) {

@@ -3,16 +3,17 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 
+#include <Eigen/Geometry>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <vector>
 
-#include <Eigen/Geometry>
-
 namespace eocal_test {
 
-std::string DataPath(const std::string& name) { return std::string(EOCAL_TEST_DATA_DIR) + "/" + name; }
+std::string DataPath(const std::string& name) {
+  return std::string(EOCAL_TEST_DATA_DIR) + "/" + name;
+}
 
 std::string TempDir() {
   const char* base = std::getenv("TMPDIR");

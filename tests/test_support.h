@@ -2,10 +2,9 @@
 #ifndef EOCAL_TESTS_TEST_SUPPORT_H_
 #define EOCAL_TESTS_TEST_SUPPORT_H_
 
+#include <Eigen/Core>
 #include <random>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "eocal/calibration.h"
 #include "eocal/observations.h"

@@ -15,8 +15,8 @@ bool Usable(const std::optional<ParameterCovariance>& c) { return c && c->allFin
 Calibration Perturbed(const Calibration& c, int k, double h) {
   Eigen::Matrix<double, kNumParameters, 1> v = c.ParameterVector();
   v[k] += h;
-  return Calibration::FromParameters({v[kRoll], v[kPitch], v[kYaw]}, v.segment<3>(kTx), v[kPitchOffset],
-                                     c.convention);
+  return Calibration::FromParameters({v[kRoll], v[kPitch], v[kYaw]}, v.segment<3>(kTx),
+                                     v[kPitchOffset], c.convention);
 }
 
 // First-order propagation: J C J^T with J by central differences (step 1e-6 in each unit).
@@ -24,7 +24,8 @@ template <typename Fn>
 Eigen::Matrix3d Propagate(const Calibration& c, const ParameterCovariance& cov, Fn f) {
   Eigen::Matrix<double, 3, kNumParameters> j;
   const double h = 1e-6;
-  for (int k = 0; k < kNumParameters; ++k) j.col(k) = (f(Perturbed(c, k, h)) - f(Perturbed(c, k, -h))) / (2 * h);
+  for (int k = 0; k < kNumParameters; ++k)
+    j.col(k) = (f(Perturbed(c, k, h)) - f(Perturbed(c, k, -h))) / (2 * h);
   return j * cov * j.transpose();
 }
 
@@ -35,7 +36,8 @@ LocatedTarget LocateTarget(const Calibration& c, const std::optional<ParameterCo
   LocatedTarget out;
   out.target_in_local = TargetInLocal(c, reading);
   if (Usable(cov)) {
-    out.covariance = Propagate(c, *cov, [&](const Calibration& p) { return TargetInLocal(p, reading); });
+    out.covariance =
+        Propagate(c, *cov, [&](const Calibration& p) { return TargetInLocal(p, reading); });
   }
   return out;
 }
@@ -64,7 +66,6 @@ std::string Format(double v, int decimals) {
   std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
   return buf;
 }
-
 
 }  // namespace
 
@@ -96,7 +97,8 @@ std::string ApplyCalibrationToCsv(const CalibrationRecord& record, std::string_v
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     if (line.size() > (1u << 16))
-      lexer.Fail(line_no, (1 << 16) + 1, "line is longer than 65536 bytes", "check that this is the input CSV");
+      lexer.Fail(line_no, (1 << 16) + 1, "line is longer than 65536 bytes",
+                 "check that this is the input CSV");
     lexer.CheckBytes(line, line_no);
     const std::string_view trimmed = internal::Trim(line);
     if (trimmed.empty() || trimmed[0] == '#') continue;
@@ -107,17 +109,21 @@ std::string ApplyCalibrationToCsv(const CalibrationRecord& record, std::string_v
         const std::string name(fields[k].text);
         if (name.empty()) lexer.Fail(line_no, fields[k].column, "empty column name in the header");
         if (!column.emplace(name, static_cast<int>(k)).second)
-          lexer.Fail(line_no, fields[k].column, "duplicated column '" + internal::Printable(name) + "'");
+          lexer.Fail(line_no, fields[k].column,
+                     "duplicated column '" + internal::Printable(name) + "'");
         names.push_back(name);
       }
-      if (mode == ApplyMode::kAuto) mode = has("gimbal_az_deg") ? ApplyMode::kLocate : ApplyMode::kPoint;
+      if (mode == ApplyMode::kAuto)
+        mode = has("gimbal_az_deg") ? ApplyMode::kLocate : ApplyMode::kPoint;
       auto require = [&](std::initializer_list<const char*> cols, const char* hint) {
         for (const char* c : cols)
-          if (!has(c)) lexer.Fail(line_no, 1, std::string("missing required column '") + c + "'", hint);
+          if (!has(c))
+            lexer.Fail(line_no, 1, std::string("missing required column '") + c + "'", hint);
       };
       if (mode == ApplyMode::kLocate) {
-        require({"gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m"},
-                "localisation needs gimbal_az_deg, gimbal_el_deg, gimbal_range_m (degrees, metres)");
+        require(
+            {"gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m"},
+            "localisation needs gimbal_az_deg, gimbal_el_deg, gimbal_range_m (degrees, metres)");
         out += "id,east_m,north_m,up_m";
         if (frame) out += ",lat_deg,lon_deg,h_m";
         out += ",sigma_east_m,sigma_north_m,sigma_up_m\n";
@@ -141,12 +147,15 @@ std::string ApplyCalibrationToCsv(const CalibrationRecord& record, std::string_v
         if ((target == Target::kGeodetic || target == Target::kRefGeodetic) && !frame)
           lexer.Fail(line_no, 1, "WGS84 targets need the station",
                      "give --station=LAT,LON,H (degrees, degrees, ellipsoidal metres)");
-        out += "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,sigma_az_arcsec,sigma_el_arcsec,sigma_range_m\n";
+        out +=
+            "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,sigma_az_arcsec,sigma_el_arcsec,sigma_"
+            "range_m\n";
       }
       continue;
     }
     if (fields.size() != names.size()) {
-      const int col = fields.size() > names.size() ? fields[names.size()].column : static_cast<int>(line.size()) + 1;
+      const int col = fields.size() > names.size() ? fields[names.size()].column
+                                                   : static_cast<int>(line.size()) + 1;
       lexer.Fail(line_no, col,
                  "expected " + std::to_string(names.size()) + " fields (as in the header on line " +
                      std::to_string(header_line) + "), found " + std::to_string(fields.size()),
@@ -154,7 +163,9 @@ std::string ApplyCalibrationToCsv(const CalibrationRecord& record, std::string_v
     }
     auto number = [&](const char* name, double lo, double hi) {
       const Field& f = fields[column.at(name)];
-      if (f.text.empty()) lexer.Fail(line_no, f.column, std::string("column '") + name + "' is empty", "this value is required");
+      if (f.text.empty())
+        lexer.Fail(line_no, f.column, std::string("column '") + name + "' is empty",
+                   "this value is required");
       const double v = lexer.Number(f, line_no, name);
       if (v < lo || v > hi) {
         char buf[160];
@@ -163,36 +174,41 @@ std::string ApplyCalibrationToCsv(const CalibrationRecord& record, std::string_v
       }
       return v;
     };
-    const std::string id = has("id") ? std::string(fields[column.at("id")].text) : std::to_string(rows + 1);
+    const std::string id =
+        has("id") ? std::string(fields[column.at("id")].text) : std::to_string(rows + 1);
     if (mode == ApplyMode::kLocate) {
       GimbalReading r;
       r.az_deg = number("gimbal_az_deg", -360, 360);
       r.el_deg = number("gimbal_el_deg", -90, 90);
       r.range = number("gimbal_range_m", 1e-9, 1e12);
       const LocatedTarget t = LocateTarget(cal, cov, r);
-      out += internal::QuoteField(id) + "," + Format(t.target_in_local.x(), 6) + "," + Format(t.target_in_local.y(), 6) + "," +
-             Format(t.target_in_local.z(), 6);
+      out += internal::QuoteField(id) + "," + Format(t.target_in_local.x(), 6) + "," +
+             Format(t.target_in_local.y(), 6) + "," + Format(t.target_in_local.z(), 6);
       if (frame) {
         const GeodeticPosition g = frame->GeodeticFromLocal(t.target_in_local);
         out += "," + Format(g.lat_deg, 10) + "," + Format(g.lon_deg, 10) + "," + Format(g.h_m, 4);
       }
       for (int k = 0; k < 3; ++k)
-        out += "," + (t.covariance ? Format(std::sqrt(std::max(0.0, (*t.covariance)(k, k))), 5) : std::string());
+        out += "," + (t.covariance ? Format(std::sqrt(std::max(0.0, (*t.covariance)(k, k))), 5)
+                                   : std::string());
       out += "\n";
     } else {
       Eigen::Vector3d x;
       switch (target) {
         case Target::kLocal:
-          x = Eigen::Vector3d(number("target_east_m", -1e12, 1e12), number("target_north_m", -1e12, 1e12),
+          x = Eigen::Vector3d(number("target_east_m", -1e12, 1e12),
+                              number("target_north_m", -1e12, 1e12),
                               number("target_up_m", -1e12, 1e12));
           break;
         case Target::kGeodetic:
-          x = frame->LocalFromGeodetic({number("target_lat_deg", -90, 90), number("target_lon_deg", -180, 360),
+          x = frame->LocalFromGeodetic({number("target_lat_deg", -90, 90),
+                                        number("target_lon_deg", -180, 360),
                                         number("target_h_m", -1e5, 1e5)});
           break;
         case Target::kRefGeodetic:
-          x = frame->LocalFromGeodetic(
-              {number("ref_lat_deg", -90, 90), number("ref_lon_deg", -180, 360), number("ref_h_m", -1e5, 1e5)});
+          x = frame->LocalFromGeodetic({number("ref_lat_deg", -90, 90),
+                                        number("ref_lon_deg", -180, 360),
+                                        number("ref_h_m", -1e5, 1e5)});
           break;
         case Target::kRefAzEl: {
           const double az = number("ref_az_deg", -360, 360), el = number("ref_el_deg", -90, 90);
@@ -201,17 +217,19 @@ std::string ApplyCalibrationToCsv(const CalibrationRecord& record, std::string_v
         }
       }
       const GuidanceCommand g = PointAtTarget(cal, cov, x);
-      out += internal::QuoteField(id) + "," + Format(g.command.az_deg, 10) + "," + Format(g.command.el_deg, 10) + "," +
-             Format(g.command.range, 6);
+      out += internal::QuoteField(id) + "," + Format(g.command.az_deg, 10) + "," +
+             Format(g.command.el_deg, 10) + "," + Format(g.command.range, 6);
       const double units[3] = {3600.0, 3600.0, 1.0};
       for (int k = 0; k < 3; ++k)
-        out += "," + (g.covariance ? Format(std::sqrt(std::max(0.0, (*g.covariance)(k, k))) * units[k], 4)
-                                   : std::string());
+        out += "," + (g.covariance
+                          ? Format(std::sqrt(std::max(0.0, (*g.covariance)(k, k))) * units[k], 4)
+                          : std::string());
       out += "\n";
     }
     ++rows;
   }
-  if (header_line == 0) lexer.Fail(1, 1, "empty file: no header line", "the input needs a header line and data lines");
+  if (header_line == 0)
+    lexer.Fail(1, 1, "empty file: no header line", "the input needs a header line and data lines");
   if (rows == 0) lexer.Fail(header_line, 1, "no data lines after the header");
   if (summary) {
     summary->mode = mode;

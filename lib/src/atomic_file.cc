@@ -30,8 +30,9 @@ void WriteFileAtomically(const std::string& path, std::string_view contents) {
     const int err = errno;
     ::close(fd);
     ::unlink(tmp.c_str());
-    throw Error(SourceLocation{path, 0, 0}, std::string(what) + ": " + std::strerror(err),
-                "check the free disk space and permissions; the previous file (if any) is untouched");
+    throw Error(
+        SourceLocation{path, 0, 0}, std::string(what) + ": " + std::strerror(err),
+        "check the free disk space and permissions; the previous file (if any) is untouched");
   };
   size_t done = 0;
   while (done < contents.size()) {
@@ -50,13 +51,14 @@ void WriteFileAtomically(const std::string& path, std::string_view contents) {
   if (::close(fd) != 0) {
     const int err = errno;
     ::unlink(tmp.c_str());
-    throw Error(SourceLocation{path, 0, 0}, std::string("cannot close the output file: ") + std::strerror(err));
+    throw Error(SourceLocation{path, 0, 0},
+                std::string("cannot close the output file: ") + std::strerror(err));
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const int err = errno;
     ::unlink(tmp.c_str());
-    throw Error(SourceLocation{path, 0, 0}, std::string("cannot rename the output file into place: ") +
-                                                std::strerror(err),
+    throw Error(SourceLocation{path, 0, 0},
+                std::string("cannot rename the output file into place: ") + std::strerror(err),
                 "is the output path a directory?");
   }
 }

@@ -105,7 +105,8 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
         nlohmann::ordered_json row = nlohmann::ordered_json::array();
         for (int b = 0; b < kNumParameters; ++b) {
           const double c = result.correlation(a, b);
-          row.push_back(std::isfinite(c) ? nlohmann::ordered_json(c) : nlohmann::ordered_json(nullptr));
+          row.push_back(std::isfinite(c) ? nlohmann::ordered_json(c)
+                                         : nlohmann::ordered_json(nullptr));
         }
         corr.push_back(row);
       }

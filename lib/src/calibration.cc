@@ -3,14 +3,14 @@
 namespace eocal {
 
 const char* ParameterName(int index) {
-  static const char* const kNames[kNumParameters] = {"roll", "pitch", "yaw", "tx",
+  static const char* const kNames[kNumParameters] = {"roll", "pitch", "yaw",         "tx",
                                                      "ty",   "tz",    "pitch_offset"};
   return (index >= 0 && index < kNumParameters) ? kNames[index] : "?";
 }
 
 Calibration Calibration::FromParameters(const EulerXyzDeg& euler,
-                                        const Eigen::Vector3d& translation,
-                                        double pitch_offset_deg, AzimuthConvention convention) {
+                                        const Eigen::Vector3d& translation, double pitch_offset_deg,
+                                        AzimuthConvention convention) {
   Calibration c;
   c.local_from_gimbal = RotationFromEulerXyz(euler);
   c.translation_in_gimbal = translation;
@@ -33,8 +33,8 @@ Eigen::Matrix<double, 7, 1> Calibration::ParameterVector() const {
 }
 
 Eigen::Vector3d PointInGimbal(const Calibration& c, const GimbalReading& reading) {
-  return reading.range * UnitVectorFromAzEl(reading.az_deg, reading.el_deg + c.pitch_offset_deg,
-                                            c.convention);
+  return reading.range *
+         UnitVectorFromAzEl(reading.az_deg, reading.el_deg + c.pitch_offset_deg, c.convention);
 }
 
 Eigen::Vector3d TargetInLocal(const Calibration& c, const GimbalReading& reading) {
@@ -42,8 +42,8 @@ Eigen::Vector3d TargetInLocal(const Calibration& c, const GimbalReading& reading
 }
 
 Eigen::Vector3d DirectionInLocal(const Calibration& c, double az_deg, double el_deg) {
-  return c.local_from_gimbal * UnitVectorFromAzEl(az_deg, el_deg + c.pitch_offset_deg,
-                                                  c.convention);
+  return c.local_from_gimbal *
+         UnitVectorFromAzEl(az_deg, el_deg + c.pitch_offset_deg, c.convention);
 }
 
 namespace {
@@ -61,7 +61,8 @@ GimbalReading CommandForPointInGimbal(const Calibration& c, const Eigen::Vector3
 }  // namespace
 
 GimbalReading GimbalCommandForTarget(const Calibration& c, const Eigen::Vector3d& target_in_local) {
-  const Eigen::Vector3d p = c.local_from_gimbal.transpose() * target_in_local - c.translation_in_gimbal;
+  const Eigen::Vector3d p =
+      c.local_from_gimbal.transpose() * target_in_local - c.translation_in_gimbal;
   return CommandForPointInGimbal(c, p, p.norm());
 }
 

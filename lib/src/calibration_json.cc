@@ -1,8 +1,7 @@
 #include "eocal/calibration_json.h"
 
-#include <cmath>
-
 #include <Eigen/LU>
+#include <cmath>
 
 #include "eocal/atomic_file.h"
 #include "eocal/csv_reader.h"
@@ -12,8 +11,8 @@ namespace {
 
 using Json = nlohmann::ordered_json;
 
-const char* const kSigmaKeys[kNumParameters] = {"roll_deg", "pitch_deg", "yaw_deg", "tx",
-                                                 "ty",       "tz",        "pitch_offset_deg"};
+const char* const kSigmaKeys[kNumParameters] = {"roll_deg", "pitch_deg", "yaw_deg",         "tx",
+                                                "ty",       "tz",        "pitch_offset_deg"};
 
 Json EulerJson(const EulerXyzDeg& e) {
   return Json{{"roll", e.roll_deg}, {"pitch", e.pitch_deg}, {"yaw", e.yaw_deg}};
@@ -32,12 +31,13 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
   j["azimuth_convention"] = AzimuthConventionName(c.convention);
   Json rows = Json::array();
   for (int i = 0; i < 3; ++i)
-    rows.push_back(Json{c.local_from_gimbal(i, 0), c.local_from_gimbal(i, 1), c.local_from_gimbal(i, 2)});
+    rows.push_back(
+        Json{c.local_from_gimbal(i, 0), c.local_from_gimbal(i, 1), c.local_from_gimbal(i, 2)});
   j["rotation_matrix"] = rows;
   j["euler_xyz_deg"] = EulerJson(c.Euler());
   j["inverse_euler_xyz_deg"] = EulerJson(c.InverseEuler());
-  j["translation"] = Json{c.translation_in_gimbal.x(), c.translation_in_gimbal.y(),
-                          c.translation_in_gimbal.z()};
+  j["translation"] =
+      Json{c.translation_in_gimbal.x(), c.translation_in_gimbal.y(), c.translation_in_gimbal.z()};
   j["pitch_offset_deg"] = c.pitch_offset_deg;
   j["num_observations"] = r.num_observations;
   j["rms_az_deg"] = Number(r.rms_az_deg);
@@ -68,14 +68,17 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
       for (int b = 0; b < kNumParameters; ++b) row.push_back(Number((*r.covariance)(a, b)));
       cov.push_back(row);
     }
-    j["covariance"] = Json{{"order", {"roll_deg", "pitch_deg", "yaw_deg", "tx", "ty", "tz",
-                                      "pitch_offset_deg"}},
-                           {"matrix", cov}};
+    j["covariance"] =
+        Json{{"order", {"roll_deg", "pitch_deg", "yaw_deg", "tx", "ty", "tz", "pitch_offset_deg"}},
+             {"matrix", cov}};
   }
   Json res = Json::array();
   for (const ObservationResidual& o : r.residuals) {
-    res.push_back(Json{{"id", o.id}, {"az_deg", Number(o.az_deg)}, {"el_deg", Number(o.el_deg)},
-                       {"range", Number(o.range)}, {"outlier", o.outlier}});
+    res.push_back(Json{{"id", o.id},
+                       {"az_deg", Number(o.az_deg)},
+                       {"el_deg", Number(o.el_deg)},
+                       {"range", Number(o.range)},
+                       {"outlier", o.outlier}});
   }
   j["residuals"] = res;
   for (auto& [key, value] : r.extra.items()) j[key] = value;
@@ -116,18 +119,22 @@ CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& so
   const Json& format = Get(j, "format", source);
   if (!format.is_string() || format.get<std::string>() != "eocal-calibration-1")
     Bad(source, "'format' is not \"eocal-calibration-1\"");
-  if (auto it = j.find("method"); it != j.end() && it->is_string()) r.method = it->get<std::string>();
+  if (auto it = j.find("method"); it != j.end() && it->is_string())
+    r.method = it->get<std::string>();
   const Json& conv = Get(j, "azimuth_convention", source);
-  if (!conv.is_string() || !ParseAzimuthConvention(conv.get<std::string>(), &r.calibration.convention))
+  if (!conv.is_string() ||
+      !ParseAzimuthConvention(conv.get<std::string>(), &r.calibration.convention))
     Bad(source, "'azimuth_convention' must be \"north_cw\" or \"x_ccw\"");
   const Json& rows = Get(j, "rotation_matrix", source);
-  if (!rows.is_array() || rows.size() != 3) Bad(source, "'rotation_matrix' must be 3 rows of 3 numbers");
+  if (!rows.is_array() || rows.size() != 3)
+    Bad(source, "'rotation_matrix' must be 3 rows of 3 numbers");
   for (int a = 0; a < 3; ++a) {
     if (!rows[a].is_array() || rows[a].size() != 3)
       Bad(source, "'rotation_matrix' must be 3 rows of 3 numbers");
     for (int b = 0; b < 3; ++b)
-      r.calibration.local_from_gimbal(a, b) =
-          ElementNumber(rows[a][b], "rotation_matrix[" + std::to_string(a) + "][" + std::to_string(b) + "]", source);
+      r.calibration.local_from_gimbal(a, b) = ElementNumber(
+          rows[a][b], "rotation_matrix[" + std::to_string(a) + "][" + std::to_string(b) + "]",
+          source);
   }
   const Eigen::Matrix3d& rot = r.calibration.local_from_gimbal;
   if (!rot.allFinite() || (rot.transpose() * rot - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
@@ -138,13 +145,16 @@ CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& so
   const Json& t = Get(j, "translation", source);
   if (!t.is_array() || t.size() != 3) Bad(source, "'translation' must be 3 numbers");
   for (int a = 0; a < 3; ++a)
-    r.calibration.translation_in_gimbal[a] = ElementNumber(t[a], "translation[" + std::to_string(a) + "]", source);
+    r.calibration.translation_in_gimbal[a] =
+        ElementNumber(t[a], "translation[" + std::to_string(a) + "]", source);
   if (!r.calibration.translation_in_gimbal.allFinite()) Bad(source, "'translation' is not finite");
   r.calibration.pitch_offset_deg = GetNumber(j, "pitch_offset_deg", source);
   if (auto it = j.find("num_observations"); it != j.end() && it->is_number_integer())
     r.num_observations = it->get<int>();
-  if (auto it = j.find("rms_az_deg"); it != j.end() && it->is_number()) r.rms_az_deg = it->get<double>();
-  if (auto it = j.find("rms_el_deg"); it != j.end() && it->is_number()) r.rms_el_deg = it->get<double>();
+  if (auto it = j.find("rms_az_deg"); it != j.end() && it->is_number())
+    r.rms_az_deg = it->get<double>();
+  if (auto it = j.find("rms_el_deg"); it != j.end() && it->is_number())
+    r.rms_el_deg = it->get<double>();
   if (auto it = j.find("sigma"); it != j.end() && it->is_object()) {
     r.has_sigma = true;
     for (int k = 0; k < kNumParameters; ++k) {
@@ -157,7 +167,8 @@ CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& so
     if (!m.is_array() || m.size() != kNumParameters) Bad(source, "'covariance.matrix' must be 7x7");
     Eigen::Matrix<double, kNumParameters, kNumParameters> cov;
     for (int a = 0; a < kNumParameters; ++a) {
-      if (!m[a].is_array() || m[a].size() != kNumParameters) Bad(source, "'covariance.matrix' must be 7x7");
+      if (!m[a].is_array() || m[a].size() != kNumParameters)
+        Bad(source, "'covariance.matrix' must be 7x7");
       for (int b = 0; b < kNumParameters; ++b) {
         // null marks an undetermined entry: no usable covariance.
         cov(a, b) = m[a][b].is_number() ? m[a][b].get<double>() : std::nan("");

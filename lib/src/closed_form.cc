@@ -1,9 +1,8 @@
 #include "eocal/closed_form.h"
 
-#include <cmath>
-
 #include <Eigen/LU>
 #include <Eigen/SVD>
+#include <cmath>
 
 namespace eocal {
 
@@ -48,15 +47,18 @@ void CheckInputs(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b, const Eig
 void CheckSpread(const Eigen::Matrix3d& c, double scale2, double tolerance, const char* set_name,
                  bool centred) {
   const double trace = c(0, 0) + c(1, 1) + c(2, 2);
-  const double minors = (c(0, 0) * c(1, 1) - c(0, 1) * c(0, 1)) + (c(0, 0) * c(2, 2) - c(0, 2) * c(0, 2)) +
+  const double minors = (c(0, 0) * c(1, 1) - c(0, 1) * c(0, 1)) +
+                        (c(0, 0) * c(2, 2) - c(0, 2) * c(0, 2)) +
                         (c(1, 1) * c(2, 2) - c(1, 2) * c(1, 2));
   const double tol2 = tolerance * tolerance;
   if (centred && !(trace > tol2 * scale2)) {
-    throw Error(std::string("the ") + set_name + " points are coincident: they do not determine a rotation",
-                "use at least 3 distinct, well-separated reference targets");
+    throw Error(
+        std::string("the ") + set_name + " points are coincident: they do not determine a rotation",
+        "use at least 3 distinct, well-separated reference targets");
   }
   if (!(minors > tol2 * trace * trace)) {
-    throw Error(std::string("the ") + set_name + (centred ? " points are collinear" : " directions are all parallel") +
+    throw Error(std::string("the ") + set_name +
+                    (centred ? " points are collinear" : " directions are all parallel") +
                     ": the rotation about their common line is not determined",
                 "add reference targets off the line through the others");
   }
@@ -148,7 +150,8 @@ void ClosedFormAccumulator::AddColumns(const Eigen::Ref<const Eigen::Matrix3Xd>&
   n_ += static_cast<int>(n);
 }
 
-void ClosedFormAccumulator::Solve(const ClosedFormOptions& options, Eigen::Matrix3d* local_from_gimbal,
+void ClosedFormAccumulator::Solve(const ClosedFormOptions& options,
+                                  Eigen::Matrix3d* local_from_gimbal,
                                   Eigen::Vector3d* translation_in_gimbal,
                                   ClosedFormSummary* summary) const {
   if (n_ < 3) {
@@ -199,7 +202,8 @@ void AlignDirections(const ClosedFormOptions& options, const Eigen::Matrix3Xd& p
   s->num_points = static_cast<int>(p.cols());
   s->translation_estimated = false;
   const Eigen::Matrix3d cross = p * w.asDiagonal() * big_p.transpose();
-  CheckSpread(p * w.asDiagonal() * p.transpose(), 0.0, options.degeneracy_tolerance, "gimbal", false);
+  CheckSpread(p * w.asDiagonal() * p.transpose(), 0.0, options.degeneracy_tolerance, "gimbal",
+              false);
   CheckSpread(big_p * w.asDiagonal() * big_p.transpose(), 0.0, options.degeneracy_tolerance,
               "reference", false);
   RotationFromCrossCovariance(options, cross, local_from_gimbal, s);
@@ -244,7 +248,8 @@ void SolveClosedForm(const ClosedFormOptions& options, const ClosedFormPoints& p
     AlignPointSets(options, pts.in_gimbal, pts.in_local, pts.weights, local_from_gimbal,
                    translation_in_gimbal, summary);
     if (summary && pts.num_left_out > 0) {
-      summary->message += (summary->message.empty() ? "" : "; ") + std::to_string(pts.num_left_out) +
+      summary->message += (summary->message.empty() ? "" : "; ") +
+                          std::to_string(pts.num_left_out) +
                           " direction-only reference(s) left out of the closed form";
     }
   } else {
@@ -260,8 +265,8 @@ void EstimateClosedForm(const ClosedFormOptions& options, const ObservationSet& 
   if (!options.IsValid(&error)) throw Error("invalid closed-form options: " + error);
   calibration->convention = set.convention;
   calibration->pitch_offset_deg = pitch_offset_deg;
-  SolveClosedForm(options, MakeClosedFormPoints(set, pitch_offset_deg), &calibration->local_from_gimbal,
-                  &calibration->translation_in_gimbal, summary);
+  SolveClosedForm(options, MakeClosedFormPoints(set, pitch_offset_deg),
+                  &calibration->local_from_gimbal, &calibration->translation_in_gimbal, summary);
 }
 
 }  // namespace eocal

@@ -1,10 +1,9 @@
 #include "eocal/compare.h"
 
-#include <cmath>
-#include <algorithm>
-#include <cstdio>
-
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 
 #include "eocal/pointing_residual.h"
 
@@ -20,7 +19,8 @@ double LeastSquaresCost(const RefineOptions& options, const ObservationSet& set,
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
   double cost = 0.0;
   for (const Observation& o : set.observations) {
-    const PointingObservation p = MakePointingObservation(o, sigma_rad, options.sigma_range, options.use_ranges);
+    const PointingObservation p =
+        MakePointingObservation(o, sigma_rad, options.sigma_range, options.use_ranges);
     double r[3];
     EvaluatePointingResiduals(p, set.convention, qa, t, d, r);
     for (int k = 0; k < NumPointingResiduals(p); ++k) cost += 0.5 * r[k] * r[k];
@@ -69,8 +69,8 @@ std::string FormatComparison(const std::vector<MethodComparison>& rows, bool wit
     return std::string(18 - std::min<size_t>(18, text.size()), ' ') + text;
   };
   line("", [&](const MethodComparison& r) { return right(r.record.method); });
-  const char* names[kNumParameters] = {"roll (deg)", "pitch (deg)", "yaw (deg)", "tx", "ty", "tz",
-                                       "pitch_offset (deg)"};
+  const char* names[kNumParameters] = {"roll (deg)", "pitch (deg)", "yaw (deg)",         "tx",
+                                       "ty",         "tz",          "pitch_offset (deg)"};
   for (int k = 0; k < kNumParameters; ++k) {
     line(names[k], [&](const MethodComparison& r) {
       return fmt("%18.9f", r.record.calibration.ParameterVector()[k]);
@@ -81,16 +81,21 @@ std::string FormatComparison(const std::vector<MethodComparison>& rows, bool wit
     if (!r.record.sigma[kPitchOffset].value) return right("n/d");
     return fmt("%18.3e", *r.record.sigma[kPitchOffset].value);
   });
-  line("rms az (arcsec)", [&](const MethodComparison& r) { return fmt("%18.4f", r.record.rms_az_deg * 3600); });
-  line("rms el (arcsec)", [&](const MethodComparison& r) { return fmt("%18.4f", r.record.rms_el_deg * 3600); });
-  line("sky rms (arcsec)", [&](const MethodComparison& r) { return fmt("%18.4f", r.record.sky_rms_arcsec); });
+  line("rms az (arcsec)",
+       [&](const MethodComparison& r) { return fmt("%18.4f", r.record.rms_az_deg * 3600); });
+  line("rms el (arcsec)",
+       [&](const MethodComparison& r) { return fmt("%18.4f", r.record.rms_el_deg * 3600); });
+  line("sky rms (arcsec)",
+       [&](const MethodComparison& r) { return fmt("%18.4f", r.record.sky_rms_arcsec); });
   line("cost (LS, all obs)", [&](const MethodComparison& r) { return fmt("%18.6g", r.cost); });
-  line("time (ms)", [&](const MethodComparison& r) { return fmt("%18.3f", r.summary.seconds * 1e3); });
+  line("time (ms)",
+       [&](const MethodComparison& r) { return fmt("%18.3f", r.summary.seconds * 1e3); });
   line("usable", [&](const MethodComparison& r) { return right(r.summary.usable ? "yes" : "no"); });
   if (with_truth) {
     out += "error against the truth:\n";
-    const char* enames[kNumParameters] = {"  roll (arcsec)", "  pitch (arcsec)", "  yaw (arcsec)", "  tx",
-                                          "  ty", "  tz", "  pitch_offset (arcsec)"};
+    const char* enames[kNumParameters] = {
+        "  roll (arcsec)",        "  pitch (arcsec)", "  yaw (arcsec)", "  tx", "  ty", "  tz",
+        "  pitch_offset (arcsec)"};
     for (int k = 0; k < kNumParameters; ++k) {
       const double unit = (k <= kYaw || k == kPitchOffset) ? 3600.0 : 1.0;
       line(enames[k], [&](const MethodComparison& r) {

@@ -42,97 +42,95 @@ std::string Printable(std::string_view s) {
   return out;
 }
 
-
 void CsvLexer::CheckBytes(std::string_view line, int line_no) const {
-    for (size_t i = 0; i < line.size();) {
-      const unsigned char c = static_cast<unsigned char>(line[i]);
-      if (c < 0x80) {
-        if (c == 0)
-          Fail(line_no, static_cast<int>(i) + 1, "binary data (NUL byte): this is not a text CSV file",
-               "give the observations CSV (UTF-8 text)");
-        ++i;
-        continue;
-      }
-      int len = (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
-      bool ok = len > 0 && i + len <= line.size();
-      for (int k = 1; ok && k < len; ++k)
-        ok = (static_cast<unsigned char>(line[i + k]) & 0xc0) == 0x80;
-      if (!ok)
-        Fail(line_no, static_cast<int>(i) + 1, "invalid UTF-8 byte sequence: this is not a UTF-8 text CSV file",
-             "save the file as UTF-8 text");
-      i += len;
+  for (size_t i = 0; i < line.size();) {
+    const unsigned char c = static_cast<unsigned char>(line[i]);
+    if (c < 0x80) {
+      if (c == 0)
+        Fail(line_no, static_cast<int>(i) + 1,
+             "binary data (NUL byte): this is not a text CSV file",
+             "give the observations CSV (UTF-8 text)");
+      ++i;
+      continue;
     }
+    int len = (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+    bool ok = len > 0 && i + len <= line.size();
+    for (int k = 1; ok && k < len; ++k)
+      ok = (static_cast<unsigned char>(line[i + k]) & 0xc0) == 0x80;
+    if (!ok)
+      Fail(line_no, static_cast<int>(i) + 1,
+           "invalid UTF-8 byte sequence: this is not a UTF-8 text CSV file",
+           "save the file as UTF-8 text");
+    i += len;
   }
+}
 
 void CsvLexer::Split(std::string_view line, int line_no, std::vector<Field>* fields) {
-    fields->clear();
-    unquoted_.clear();
-    size_t i = 0;
-    while (true) {
-      Field f;
-      size_t start = i;
-      while (start < line.size() && (line[start] == ' ' || line[start] == '\t')) ++start;
-      f.column = static_cast<int>(start) + 1;
-      if (start < line.size() && line[start] == '"') {
-        unquoted_.emplace_back();
-        std::string& value = unquoted_.back();
-        size_t j = start + 1;
-        bool closed = false;
-        while (j < line.size()) {
-          if (line[j] == '"') {
-            if (j + 1 < line.size() && line[j + 1] == '"') {
-              value += '"';
-              j += 2;
-              continue;
-            }
-            closed = true;
-            ++j;
-            break;
+  fields->clear();
+  unquoted_.clear();
+  size_t i = 0;
+  while (true) {
+    Field f;
+    size_t start = i;
+    while (start < line.size() && (line[start] == ' ' || line[start] == '\t')) ++start;
+    f.column = static_cast<int>(start) + 1;
+    if (start < line.size() && line[start] == '"') {
+      unquoted_.emplace_back();
+      std::string& value = unquoted_.back();
+      size_t j = start + 1;
+      bool closed = false;
+      while (j < line.size()) {
+        if (line[j] == '"') {
+          if (j + 1 < line.size() && line[j + 1] == '"') {
+            value += '"';
+            j += 2;
+            continue;
           }
-          value += line[j++];
+          closed = true;
+          ++j;
+          break;
         }
-        if (!closed) Fail(line_no, f.column, "unterminated quoted field", "close the quote with \"");
-        while (j < line.size() && (line[j] == ' ' || line[j] == '\t')) ++j;
-        if (j < line.size() && line[j] != ',')
-          Fail(line_no, static_cast<int>(j) + 1, "unexpected text after a quoted field",
-               "separate fields with commas");
-        f.text = value;
-        f.quoted = true;
-        fields->push_back(f);
-        if (j >= line.size()) break;
-        i = j + 1;
-      } else {
-        size_t comma = line.find(',', i);
-        if (comma == std::string_view::npos) comma = line.size();
-        f.text = Trim(line.substr(i, comma - i));
-        fields->push_back(f);
-        if (comma >= line.size()) break;
-        i = comma + 1;
+        value += line[j++];
       }
+      if (!closed) Fail(line_no, f.column, "unterminated quoted field", "close the quote with \"");
+      while (j < line.size() && (line[j] == ' ' || line[j] == '\t')) ++j;
+      if (j < line.size() && line[j] != ',')
+        Fail(line_no, static_cast<int>(j) + 1, "unexpected text after a quoted field",
+             "separate fields with commas");
+      f.text = value;
+      f.quoted = true;
+      fields->push_back(f);
+      if (j >= line.size()) break;
+      i = j + 1;
+    } else {
+      size_t comma = line.find(',', i);
+      if (comma == std::string_view::npos) comma = line.size();
+      f.text = Trim(line.substr(i, comma - i));
+      fields->push_back(f);
+      if (comma >= line.size()) break;
+      i = comma + 1;
     }
   }
-
+}
 
 double CsvLexer::Number(const Field& f, int line_no, const char* column_name) const {
-    std::string_view s = f.text;
-    if (!s.empty() && s[0] == '+') s.remove_prefix(1);
-    double v = 0.0;
-    const auto res = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (s.empty() || res.ec == std::errc::invalid_argument || res.ptr != s.data() + s.size()) {
-      Fail(line_no, f.column,
-           std::string("column '") + column_name + "': '" + Printable(f.text) +
-               "' is not a number",
-           "use a plain decimal number with '.' as the decimal point, e.g. 12.5");
-    }
-    if (res.ec == std::errc::result_out_of_range || !std::isfinite(v)) {
-      Fail(line_no, f.column,
-           std::string("column '") + column_name + "': '" + Printable(f.text) +
-               "' is not a finite number",
-           "NaN and infinity are not valid readings; leave an optional cell empty instead");
-    }
-    return v;
+  std::string_view s = f.text;
+  if (!s.empty() && s[0] == '+') s.remove_prefix(1);
+  double v = 0.0;
+  const auto res = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (s.empty() || res.ec == std::errc::invalid_argument || res.ptr != s.data() + s.size()) {
+    Fail(line_no, f.column,
+         std::string("column '") + column_name + "': '" + Printable(f.text) + "' is not a number",
+         "use a plain decimal number with '.' as the decimal point, e.g. 12.5");
   }
-
+  if (res.ec == std::errc::result_out_of_range || !std::isfinite(v)) {
+    Fail(line_no, f.column,
+         std::string("column '") + column_name + "': '" + Printable(f.text) +
+             "' is not a finite number",
+         "NaN and infinity are not valid readings; leave an optional cell empty instead");
+  }
+  return v;
+}
 
 }  // namespace internal
 }  // namespace eocal

@@ -1,21 +1,21 @@
 #include "eocal/csv_reader.h"
 
-#include "csv_lexer.h"
-#include "large_array.h"
-
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
-#include <algorithm>
-#include <cstdint>
 #include <deque>
-#include <functional>
 #include <exception>
+#include <functional>
 #include <iterator>
 #include <thread>
 #include <unordered_map>
+
+#include "csv_lexer.h"
+#include "large_array.h"
 
 namespace eocal {
 namespace {
@@ -36,8 +36,8 @@ enum Column {
 };
 
 constexpr std::array<const char*, kNumColumns> kColumnNames = {
-    "id",         "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "ref_az_deg", "ref_el_deg",
-    "ref_range_m", "ref_lat_deg",  "ref_lon_deg",   "ref_h_m",        "weight"};
+    "id",          "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "ref_az_deg", "ref_el_deg",
+    "ref_range_m", "ref_lat_deg",   "ref_lon_deg",   "ref_h_m",        "weight"};
 
 constexpr double kEarthRadiusM = 6371000.0;
 
@@ -113,7 +113,8 @@ class Parser {
       const std::string_view line = LineAt(o.source_line);
       std::vector<Field> fields;
       const_cast<Parser*>(this)->Split(line, o.source_line, &fields);
-      if (id_index_ >= 0 && id_index_ < static_cast<int>(fields.size())) column = fields[id_index_].column;
+      if (id_index_ >= 0 && id_index_ < static_cast<int>(fields.size()))
+        column = fields[id_index_].column;
     }
     Fail(o.source_line, column,
          "duplicated id '" + Printable(o.id) + "' (first on line " +
@@ -148,9 +149,10 @@ class Parser {
              "every column needs a name, e.g. gimbal_az_deg");
       auto it = seen.find(name);
       if (it != seen.end())
-        Fail(line_no, fields[k].column,
-             "duplicated column '" + name + "' (also column " + std::to_string(it->second + 1) + ")",
-             "each column may appear once");
+        Fail(
+            line_no, fields[k].column,
+            "duplicated column '" + name + "' (also column " + std::to_string(it->second + 1) + ")",
+            "each column may appear once");
       seen[name] = k;
       bool known = false;
       for (int c = 0; c < kNumColumns; ++c) {
@@ -168,9 +170,10 @@ class Parser {
     id_index_ = index_[kId];
     for (Column c : {kGimbalAz, kGimbalEl}) {
       if (index_[c] < 0)
-        Fail(line_no, 1, std::string("missing required column '") + kColumnNames[c] + "'",
-             "the header needs gimbal_az_deg, gimbal_el_deg and ref_az_deg,ref_el_deg[,ref_range_m] "
-             "or ref_lat_deg,ref_lon_deg,ref_h_m");
+        Fail(
+            line_no, 1, std::string("missing required column '") + kColumnNames[c] + "'",
+            "the header needs gimbal_az_deg, gimbal_el_deg and ref_az_deg,ref_el_deg[,ref_range_m] "
+            "or ref_lat_deg,ref_lon_deg,ref_h_m");
     }
     const bool any_local = index_[kRefAz] >= 0 || index_[kRefEl] >= 0 || index_[kRefRange] >= 0;
     const bool any_geo = index_[kRefLat] >= 0 || index_[kRefLon] >= 0 || index_[kRefH] >= 0;
@@ -179,7 +182,8 @@ class Parser {
            "give one reference form only");
     if (!any_local && !any_geo)
       Fail(line_no, 1, "no reference columns",
-           "add ref_az_deg,ref_el_deg[,ref_range_m] (local) or ref_lat_deg,ref_lon_deg,ref_h_m (WGS84)");
+           "add ref_az_deg,ref_el_deg[,ref_range_m] (local) or ref_lat_deg,ref_lon_deg,ref_h_m "
+           "(WGS84)");
     if (any_local) {
       for (Column c : {kRefAz, kRefEl})
         if (index_[c] < 0)
@@ -201,8 +205,8 @@ class Parser {
   }
 
   // Parses one observation line into *o; *id_field receives the id field (or null).
-  void ParseLine(std::string_view line, int line_no, const std::vector<Field>& fields, Observation* out,
-                 const Field** id_out) const {
+  void ParseLine(std::string_view line, int line_no, const std::vector<Field>& fields,
+                 Observation* out, const Field** id_out) const {
     if (static_cast<int>(fields.size()) != num_header_fields_) {
       const int col = static_cast<int>(fields.size()) > num_header_fields_
                           ? fields[num_header_fields_].column
@@ -243,11 +247,13 @@ class Parser {
     }
     if (const Field* f = field(kGimbalRange)) {
       o.gimbal_range = Number(*f, line_no, kGimbalRange);
-      CheckPositive(o.gimbal_range, *f, line_no, kGimbalRange, "leave the cell empty when the laser range is not measured");
+      CheckPositive(o.gimbal_range, *f, line_no, kGimbalRange,
+                    "leave the cell empty when the laser range is not measured");
     }
     if (const Field* f = field(kWeight)) {
       o.weight = Number(*f, line_no, kWeight);
-      CheckPositive(o.weight, *f, line_no, kWeight, "weights must be > 0; delete the line to drop an observation");
+      CheckPositive(o.weight, *f, line_no, kWeight,
+                    "weights must be > 0; delete the line to drop an observation");
     }
     if (!geodetic_) {
       const Field& fa = required(kRefAz);
@@ -255,11 +261,13 @@ class Parser {
       const double az = Number(fa, line_no, kRefAz);
       CheckRange(az, -360.0, 360.0, fa, line_no, kRefAz, "azimuths are degrees");
       const double el = Number(fe, line_no, kRefEl);
-      CheckRange(el, -90.0, 90.0, fe, line_no, kRefEl, "elevations are degrees above the horizontal");
+      CheckRange(el, -90.0, 90.0, fe, line_no, kRefEl,
+                 "elevations are degrees above the horizontal");
       const Eigen::Vector3d u = UnitVectorFromAzEl(az, el, options_.convention);
       if (const Field* fr = field(kRefRange)) {
         const double r = Number(*fr, line_no, kRefRange);
-        CheckPositive(r, *fr, line_no, kRefRange, "leave the cell empty for a direction (target at infinity)");
+        CheckPositive(r, *fr, line_no, kRefRange,
+                      "leave the cell empty for a direction (target at infinity)");
         o.target_in_local = r * u;
       } else {
         o.target_in_local = u;
@@ -284,12 +292,12 @@ class Parser {
         // Refraction lifts the apparent target by k D / (2 R) rad at horizontal distance D.
         const double d = std::hypot(o.target_in_local.x(), o.target_in_local.y());
         if (d > 0.0) {
-        const double range = o.target_in_local.norm();
-        const double lift = options_.refraction_k * d / (2.0 * kEarthRadiusM);
-        const double el = std::atan2(o.target_in_local.z(), d) + lift;
-        o.target_in_local = Eigen::Vector3d(o.target_in_local.x() / d * range * std::cos(el),
-                                            o.target_in_local.y() / d * range * std::cos(el),
-                                            range * std::sin(el));
+          const double range = o.target_in_local.norm();
+          const double lift = options_.refraction_k * d / (2.0 * kEarthRadiusM);
+          const double el = std::atan2(o.target_in_local.z(), d) + lift;
+          o.target_in_local = Eigen::Vector3d(o.target_in_local.x() / d * range * std::cos(el),
+                                              o.target_in_local.y() / d * range * std::cos(el),
+                                              range * std::sin(el));
         }
       }
     }
@@ -338,12 +346,14 @@ class Parser {
     ObservationSet set;
     set.convention = options_.convention;
     set.source_name = source_;
-    if (text_.size() >= 3 && std::memcmp(text_.data(), "\xEF\xBB\xBF", 3) == 0) text_.remove_prefix(3);
+    if (text_.size() >= 3 && std::memcmp(text_.data(), "\xEF\xBB\xBF", 3) == 0)
+      text_.remove_prefix(3);
     index_.fill(-1);
     auto count_lines = [&](size_t begin, size_t end) {
       size_t lines = 0;
       for (const char* p = text_.data() + begin;
-           (p = static_cast<const char*>(std::memchr(p, '\n', text_.data() + end - p))) != nullptr; ++p)
+           (p = static_cast<const char*>(std::memchr(p, '\n', text_.data() + end - p))) != nullptr;
+           ++p)
         ++lines;
       return lines;
     };
@@ -369,7 +379,8 @@ class Parser {
     }
     if (!have_header)
       Fail(line_no > 0 ? line_no : 1, 1, "empty file: no header line and no observations",
-           "the file needs a header line (e.g. id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg) "
+           "the file needs a header line (e.g. "
+           "id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg) "
            "and one line per observation");
 
     // The observations; large files in two halves on two threads (split at a line end). The
@@ -412,7 +423,8 @@ class Parser {
       Fail(header_line_, 1, "no observations after the header", "add one line per observation");
     if (index_[kId] >= 0) CheckUniqueIds(set, id_column);
     if (summary) {
-      summary->num_lines = static_cast<int>(total_newlines) + (text_.empty() || text_.back() == '\n' ? 0 : 1);
+      summary->num_lines =
+          static_cast<int>(total_newlines) + (text_.empty() || text_.back() == '\n' ? 0 : 1);
       summary->num_observations = set.size();
       summary->geodetic = geodetic_;
     }

@@ -6,17 +6,16 @@
 
 namespace eocal {
 
-Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(const RefineOptions& options,
-                                                                         const ObservationSet& set,
-                                                                         const Calibration& calibration) {
+Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(
+    const RefineOptions& options, const ObservationSet& set, const Calibration& calibration) {
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
   // The whitened residuals of all observations as a function of the 7 parameters.
   struct Params {
     double q[4], t[3], d[1];
   };
   auto params = [&](const Eigen::Matrix<double, kNumParameters, 1>& v) {
-    const Calibration c = Calibration::FromParameters({v[kRoll], v[kPitch], v[kYaw]}, v.segment<3>(kTx),
-                                                      v[kPitchOffset], calibration.convention);
+    const Calibration c = Calibration::FromParameters(
+        {v[kRoll], v[kPitch], v[kYaw]}, v.segment<3>(kTx), v[kPitchOffset], calibration.convention);
     const Eigen::Quaterniond q(c.local_from_gimbal);
     Params p{{q.w(), q.x(), q.y(), q.z()}, {v[kTx], v[kTy], v[kTz]}, {DegToRad(v[kPitchOffset])}};
     return p;
@@ -32,9 +31,11 @@ Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(const Re
     plus[k] = params(a);
     minus[k] = params(b);
   }
-  Eigen::Matrix<double, kNumParameters, kNumParameters> info = Eigen::Matrix<double, kNumParameters, kNumParameters>::Zero();
+  Eigen::Matrix<double, kNumParameters, kNumParameters> info =
+      Eigen::Matrix<double, kNumParameters, kNumParameters>::Zero();
   for (const Observation& o : set.observations) {
-    const PointingObservation p = MakePointingObservation(o, sigma_rad, options.sigma_range, options.use_ranges);
+    const PointingObservation p =
+        MakePointingObservation(o, sigma_rad, options.sigma_range, options.use_ranges);
     const int rows = NumPointingResiduals(p);
     Eigen::Matrix<double, 3, kNumParameters> j = Eigen::Matrix<double, 3, kNumParameters>::Zero();
     for (int k = 0; k < kNumParameters; ++k) {

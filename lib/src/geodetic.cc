@@ -1,11 +1,10 @@
 #include "eocal/geodetic.h"
 
+#include <GeographicLib/LocalCartesian.hpp>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <vector>
-
-#include <GeographicLib/LocalCartesian.hpp>
 
 #include "eocal/error.h"
 
@@ -20,12 +19,15 @@ void ValidateGeodeticPosition(const GeodeticPosition& p, const std::string& what
   if (p.lon_deg < -180.0 || p.lon_deg > 360.0)
     throw Error(what + ": longitude " + std::to_string(p.lon_deg) + " deg is outside [-180, 360]");
   if (std::abs(p.h_m) > 1e5)
-    throw Error(what + ": height " + std::to_string(p.h_m) + " m is not a plausible ellipsoidal height",
-                "heights are metres above the WGS84 ellipsoid");
+    throw Error(
+        what + ": height " + std::to_string(p.h_m) + " m is not a plausible ellipsoidal height",
+        "heights are metres above the WGS84 ellipsoid");
 }
 
 GeodeticPosition ParseStation(const std::string& text) {
-  const std::string hint = "write --station=LAT,LON,H, e.g. --station=34.5,108.9,420.0 (degrees, degrees, ellipsoidal metres)";
+  const std::string hint =
+      "write --station=LAT,LON,H, e.g. --station=34.5,108.9,420.0 (degrees, degrees, ellipsoidal "
+      "metres)";
   std::vector<double> values;
   size_t start = 0;
   while (start <= text.size()) {
@@ -43,7 +45,8 @@ GeodeticPosition ParseStation(const std::string& text) {
   }
   if (values.size() != 3)
     throw Error("invalid --station '" + text + "': expected 3 values, found " +
-                    std::to_string(values.size()), hint);
+                    std::to_string(values.size()),
+                hint);
   GeodeticPosition p{values[0], values[1], values[2]};
   ValidateGeodeticPosition(p, "invalid --station '" + text + "'");
   return p;

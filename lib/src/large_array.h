@@ -27,7 +27,8 @@ inline void AdviseHugePages(const void* data, size_t bytes) {
 
 template <typename T>
 class LargeArray {
-  static_assert(std::is_trivially_destructible<T>::value, "LargeArray holds trivially destructible types");
+  static_assert(std::is_trivially_destructible<T>::value,
+                "LargeArray holds trivially destructible types");
 
  public:
   explicit LargeArray(size_t n) : size_(n) {

@@ -57,7 +57,8 @@ void ValidateObservations(const ObservationSet& set) {
     if (!std::isnan(o.gimbal_range) && !(std::isfinite(o.gimbal_range) && o.gimbal_range > 0.0))
       fail("gimbal range must be a positive finite number", "leave the cell empty when unmeasured");
     if (!std::isfinite(o.weight) || o.weight <= 0.0)
-      fail("weight must be a positive finite number", "use weight > 0; drop an observation instead of weighting it 0");
+      fail("weight must be a positive finite number",
+           "use weight > 0; drop an observation instead of weighting it 0");
     if (!o.target_in_local.allFinite()) fail("reference position is not finite", "");
     const double norm = o.target_in_local.norm();
     if (o.reference_is_direction) {

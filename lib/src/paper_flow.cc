@@ -65,8 +65,9 @@ void EstimatePaperFlow(const PaperFlowOptions& options, const ObservationSet& se
   }
   calibration->pitch_offset_deg = offset;
   if (s->converged) {
-    s->message = "converged: azimuth and elevation RMS below " + std::to_string(options.tolerance_deg) +
-                 " deg after " + std::to_string(s->num_passes()) + " pass(es)";
+    s->message = "converged: azimuth and elevation RMS below " +
+                 std::to_string(options.tolerance_deg) + " deg after " +
+                 std::to_string(s->num_passes()) + " pass(es)";
   } else {
     s->message = "NOT converged: the iteration cap of " + std::to_string(options.max_iterations) +
                  " pass(es) was reached before both RMS values fell below " +

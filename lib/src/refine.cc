@@ -1,6 +1,13 @@
 // The Ceres refinement. All Ceres templates of the project live in this translation unit.
 #include "eocal/refine.h"
 
+#include <ceres/ceres.h>
+#include <ceres/manifold.h>
+#include <ceres/rotation.h>
+#include <glog/logging.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,27 +17,26 @@
 #include <memory>
 #include <sstream>
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
-#include <ceres/ceres.h>
-#include <ceres/manifold.h>
-#include <ceres/rotation.h>
-#include <glog/logging.h>
-
 #include "eocal/parallel.h"
-#include "large_array.h"
 #include "eocal/pointing_residual.h"
+#include "large_array.h"
 
 namespace eocal {
 
 const char* LossTypeName(LossType loss) {
   switch (loss) {
-    case LossType::kNone: return "none";
-    case LossType::kHuber: return "huber";
-    case LossType::kCauchy: return "cauchy";
-    case LossType::kSoftL1: return "soft_l1";
-    case LossType::kArctan: return "arctan";
-    case LossType::kTukey: return "tukey";
+    case LossType::kNone:
+      return "none";
+    case LossType::kHuber:
+      return "huber";
+    case LossType::kCauchy:
+      return "cauchy";
+    case LossType::kSoftL1:
+      return "soft_l1";
+    case LossType::kArctan:
+      return "arctan";
+    case LossType::kTukey:
+      return "tukey";
   }
   return "?";
 }
@@ -92,12 +98,14 @@ bool RefineOptions::IsValid(std::string* error) const {
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (num_threads < 1) return fail("num_threads must be >= 1");
   if (observations_per_block < 1) return fail("observations_per_block must be >= 1");
-  if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0)) return fail("rank_tolerance must be in (0, 1)");
+  if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0))
+    return fail("rank_tolerance must be in (0, 1)");
   if (!(max_translation_sigma > 0.0) || !(max_angle_sigma_deg > 0.0))
     return fail("max_translation_sigma and max_angle_sigma_deg must be > 0");
   if (initial_guess == InitialGuess::kGiven && !initial_calibration)
     return fail("initial_guess is kGiven but initial_calibration is empty");
-  if (initial_guess == InitialGuess::kClosedFormThenPaper && !paper_flow.IsValid(error)) return false;
+  if (initial_guess == InitialGuess::kClosedFormThenPaper && !paper_flow.IsValid(error))
+    return false;
   return closed_form.IsValid(error);
 }
 
@@ -243,12 +251,18 @@ ceres::CostFunction* MakeCost(const PointingObservation& o, AzimuthConvention c)
 
 std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale) {
   switch (type) {
-    case LossType::kNone: return nullptr;
-    case LossType::kHuber: return std::make_unique<ceres::HuberLoss>(scale);
-    case LossType::kCauchy: return std::make_unique<ceres::CauchyLoss>(scale);
-    case LossType::kSoftL1: return std::make_unique<ceres::SoftLOneLoss>(scale);
-    case LossType::kArctan: return std::make_unique<ceres::ArctanLoss>(scale);
-    case LossType::kTukey: return std::make_unique<ceres::TukeyLoss>(scale);
+    case LossType::kNone:
+      return nullptr;
+    case LossType::kHuber:
+      return std::make_unique<ceres::HuberLoss>(scale);
+    case LossType::kCauchy:
+      return std::make_unique<ceres::CauchyLoss>(scale);
+    case LossType::kSoftL1:
+      return std::make_unique<ceres::SoftLOneLoss>(scale);
+    case LossType::kArctan:
+      return std::make_unique<ceres::ArctanLoss>(scale);
+    case LossType::kTukey:
+      return std::make_unique<ceres::TukeyLoss>(scale);
   }
   return nullptr;
 }
@@ -272,7 +286,8 @@ struct State {
   static State FromCalibration(const Calibration& c) {
     State s;
     const Eigen::Matrix3d& r = c.local_from_gimbal;
-    const double rm[9] = {r(0, 0), r(1, 0), r(2, 0), r(0, 1), r(1, 1), r(2, 1), r(0, 2), r(1, 2), r(2, 2)};
+    const double rm[9] = {r(0, 0), r(1, 0), r(2, 0), r(0, 1), r(1, 1),
+                          r(2, 1), r(0, 2), r(1, 2), r(2, 2)};
     ceres::RotationMatrixToQuaternion(ceres::ColumnMajorAdapter3x3(rm), s.q);
     for (int k = 0; k < 3; ++k) s.t[k] = c.translation_in_gimbal[k];
     s.d[0] = DegToRad(c.pitch_offset_deg);
@@ -340,8 +355,8 @@ int CoarseStride(int n) { return std::max(1, n / kCoarseSample); }
 // factor is null). Like EstimateClosedForm(): positions when at least 3 references are positions
 // (gimbal points at the laser range, or at the reference range as a proxy), else directions.
 void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationSet& set,
-                            const PointingArray& obs, AzimuthConvention convention,
-                            double d_rad, const std::vector<double>* factor, Calibration* out) {
+                            const PointingArray& obs, AzimuthConvention convention, double d_rad,
+                            const std::vector<double>* factor, Calibration* out) {
   const int n = set.size();
   auto kept = [&](int i) { return factor == nullptr || (*factor)[i] > 0.0; };
   int num_positions = 0;
@@ -361,8 +376,8 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
     const PointingObservation& o = obs[i];
     if (!kept(i) || (positions && o.reference_is_direction)) continue;
     double u[3], ta[3], te[3];
-    DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd, o.sin_el * cd + o.cos_el * sd,
-                         convention, u, ta, te);
+    DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd,
+                         o.sin_el * cd + o.cos_el * sd, convention, u, ta, te);
     const Eigen::Map<const Eigen::Vector3d> x(o.target_in_local), um(u);
     const double w = set.observations[i].weight * (factor ? (*factor)[i] : 1.0);
     if (positions) {
@@ -420,7 +435,10 @@ class ProblemBuilder {
  public:
   ProblemBuilder(const RefineOptions& options, const PointingArray& obs,
                  AzimuthConvention convention, bool fix_translation_all)
-      : options_(options), obs_(obs), convention_(convention), fix_translation_all_(fix_translation_all) {}
+      : options_(options),
+        obs_(obs),
+        convention_(convention),
+        fix_translation_all_(fix_translation_all) {}
 
   // Builds the problem over observations with use[i] true, with `loss` (may be null).
   std::unique_ptr<ceres::Problem> Build(State* state, const std::vector<bool>& use,
@@ -435,7 +453,8 @@ class ProblemBuilder {
     if (options_.evaluation == RefineOptions::Evaluation::kAutoDiffPerObservation) {
       for (size_t i = 0; i < obs_.size(); ++i) {
         if (!use[i]) continue;
-        problem->AddResidualBlock(MakeCost(obs_[i], convention_), loss, state->q, state->t, state->d);
+        problem->AddResidualBlock(MakeCost(obs_[i], convention_), loss, state->q, state->t,
+                                  state->d);
       }
     } else {
       std::vector<int> indices;
@@ -444,14 +463,16 @@ class ProblemBuilder {
         if (!use[i]) continue;
         indices.push_back(static_cast<int>(i));
         if (indices.size() == per_block) {
-          problem->AddResidualBlock(new BatchedPointingCost(&obs_, std::move(indices), convention_, loss),
-                                    nullptr, state->q, state->t, state->d);
+          problem->AddResidualBlock(
+              new BatchedPointingCost(&obs_, std::move(indices), convention_, loss), nullptr,
+              state->q, state->t, state->d);
           indices.clear();
         }
       }
       if (!indices.empty())
-        problem->AddResidualBlock(new BatchedPointingCost(&obs_, std::move(indices), convention_, loss),
-                                  nullptr, state->q, state->t, state->d);
+        problem->AddResidualBlock(
+            new BatchedPointingCost(&obs_, std::move(indices), convention_, loss), nullptr,
+            state->q, state->t, state->d);
     }
     if (options_.fixed.rotation) problem->SetParameterBlockConstant(state->q);
     if (options_.fixed.pitch_offset) problem->SetParameterBlockConstant(state->d);
@@ -577,9 +598,10 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   } else {
     guess.convention = conv;
     ClosedFormFromPointing(options.closed_form, set, obs, conv, 0.0, nullptr, &guess);
-    sum->initial_guess = set.AllHaveGimbalRange()
-                             ? "weighted closed form (laser ranges)"
-                             : "weighted closed form (reference ranges as proxies for laser ranges)";
+    sum->initial_guess =
+        set.AllHaveGimbalRange()
+            ? "weighted closed form (laser ranges)"
+            : "weighted closed form (reference ranges as proxies for laser ranges)";
     if (robust && options.robust_initial_guess) {
       RobustClosedForm(options, set, obs, &guess);
       sum->initial_guess += ", iteratively reweighted (Tukey)";
@@ -598,15 +620,16 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   // Every reference a direction: the translation has no effect; hold it at its initial value.
   const bool directions_only = set.AllReferencesAreDirections();
   if (directions_only)
-    sum->warnings.push_back("every reference is a direction: the translation has no effect and is held fixed");
+    sum->warnings.push_back(
+        "every reference is a direction: the translation has no effect and is held fixed");
 
   State state = State::FromCalibration(guess);
   ProblemBuilder builder(options, obs, conv, directions_only);
   std::vector<bool> use(obs.size(), true);
 
-  const double scale = (options.loss_scale_arcsec > 0.0 ? options.loss_scale_arcsec
-                                                        : 3.0 * options.sigma_arcsec) /
-                       options.sigma_arcsec;
+  const double scale =
+      (options.loss_scale_arcsec > 0.0 ? options.loss_scale_arcsec : 3.0 * options.sigma_arcsec) /
+      options.sigma_arcsec;
   std::unique_ptr<ceres::LossFunction> loss = MakeLoss(options.loss, scale);
   std::unique_ptr<ceres::LossFunction> huber = MakeLoss(LossType::kHuber, scale);
   bool first = true;
@@ -618,7 +641,8 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     sum->final_cost = s.final_cost;
     sum->num_iterations += static_cast<int>(s.iterations.size());
     for (const ceres::IterationSummary& it : s.iterations) sum->iteration_costs.push_back(it.cost);
-    sum->termination = ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
+    sum->termination =
+        ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
     sum->converged = s.termination_type == ceres::CONVERGENCE;
   };
   // Redescending losses start from a Huber solution, which has a single basin. On large surveys
@@ -662,8 +686,10 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
       const ceres::Solver::Summary s = builder.Solve(final_problem.get());
       sum->final_cost = s.final_cost;
       sum->num_iterations += static_cast<int>(s.iterations.size());
-      for (const ceres::IterationSummary& it : s.iterations) sum->iteration_costs.push_back(it.cost);
-      sum->termination = ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
+      for (const ceres::IterationSummary& it : s.iterations)
+        sum->iteration_costs.push_back(it.cost);
+      sum->termination =
+          ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
       sum->converged = s.termination_type == ceres::CONVERGENCE;
       if (changed == 0 && round > 0) break;
       const std::vector<bool> before = use;
@@ -754,7 +780,8 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   Eigen::MatrixXd scaled = normal;
   for (int a = 0; a < nt; ++a) {
     for (int b = 0; b < nt; ++b) {
-      scaled(a, b) = (zero_column[a] || zero_column[b]) ? 0.0 : normal(a, b) / (col_scale[a] * col_scale[b]);
+      scaled(a, b) =
+          (zero_column[a] || zero_column[b]) ? 0.0 : normal(a, b) / (col_scale[a] * col_scale[b]);
     }
   }
   std::vector<Eigen::VectorXd> null_vectors;  // in unscaled tangent coordinates
@@ -790,24 +817,27 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     for (int a = 0; a < nt; ++a) {
       if (std::abs(ns[a]) < 0.05) continue;
       char buf[128];
-      std::snprintf(buf, sizeof(buf), "%s%+.2f %s", d.empty() ? "" : " ", ns[a], tangent.names[a].c_str());
+      std::snprintf(buf, sizeof(buf), "%s%+.2f %s", d.empty() ? "" : " ", ns[a],
+                    tangent.names[a].c_str());
       d += buf;
     }
     sum->undetermined.push_back("combination " + d);
   }
   if (!null_scaled.empty()) {
-    sum->warnings.push_back(
-        "the data do not determine every parameter (" + std::to_string(sum->num_residuals) +
-        " residuals, rank " + std::to_string(rank) + " of " + std::to_string(nt) +
-        "): add targets, laser ranges, or a spread in range and elevation, or fix parameters with --fix");
+    sum->warnings.push_back("the data do not determine every parameter (" +
+                            std::to_string(sum->num_residuals) + " residuals, rank " +
+                            std::to_string(rank) + " of " + std::to_string(nt) +
+                            "): add targets, laser ranges, or a spread in range and elevation, or "
+                            "fix parameters with --fix");
   }
   sum->redundancy = sum->num_residuals - rank;
   if (sum->redundancy > 0) {
     sum->variance_factor = 2.0 * cost / sum->redundancy;
   } else {
     sum->variance_factor = 1.0;
-    sum->warnings.push_back("no redundancy (as many residuals as determined parameters): the "
-                            "covariance is the a priori one, from the given sigmas");
+    sum->warnings.push_back(
+        "no redundancy (as many residuals as determined parameters): the "
+        "covariance is the a priori one, from the given sigmas");
   }
 
   // The map from the tangent space to the 7 reported parameters (deg, length, deg).
@@ -880,8 +910,9 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
       if (std::abs(row.dot(n)) > 1e-6 * row.norm()) estimable = false;
     }
     if (!estimable) {
-      result->sigma_reason[k] = "not determined by the data: it is part of an undetermined "
-                                "combination (see identifiability)";
+      result->sigma_reason[k] =
+          "not determined by the data: it is part of an undetermined "
+          "combination (see identifiability)";
       continue;
     }
     if (!have_cov) {
@@ -890,7 +921,8 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     }
     const double sigma = std::sqrt(std::max(cov_params(k, k), 0.0));
     const bool is_translation = k >= kTx && k <= kTz;
-    const double bound = is_translation ? options.max_translation_sigma : options.max_angle_sigma_deg;
+    const double bound =
+        is_translation ? options.max_translation_sigma : options.max_angle_sigma_deg;
     if (sigma > bound) {
       char buf[320];
       std::snprintf(buf, sizeof(buf),
@@ -918,8 +950,8 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     for (int b = a + 1; b < kNumParameters; ++b) {
       if (determined[a] && determined[b] && std::abs(result->correlation(a, b)) > 0.9) {
         char buf[160];
-        std::snprintf(buf, sizeof(buf), "%s and %s are strongly correlated (%.3f)", ParameterName(a),
-                      ParameterName(b), result->correlation(a, b));
+        std::snprintf(buf, sizeof(buf), "%s and %s are strongly correlated (%.3f)",
+                      ParameterName(a), ParameterName(b), result->correlation(a, b));
         sum->warnings.push_back(buf);
       }
     }
@@ -928,13 +960,15 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   // Residuals in the local frame, with the outlier flags.
   std::vector<bool> is_outlier(obs.size());
   for (size_t i = 0; i < obs.size(); ++i)
-    is_outlier[i] = refit_mode ? !use[i] : result->normalized_residual[i] > options.outlier_threshold;
+    is_outlier[i] =
+        refit_mode ? !use[i] : result->normalized_residual[i] > options.outlier_threshold;
   if (options.compute_residuals) {
-    result->residuals =
-        ComputeResiduals(result->calibration, set, &result->statistics, options.num_threads, &is_outlier);
+    result->residuals = ComputeResiduals(result->calibration, set, &result->statistics,
+                                         options.num_threads, &is_outlier);
     for (size_t i = 0; i < obs.size(); ++i) result->residuals[i].outlier = is_outlier[i];
   } else {
-    result->statistics = ComputeResidualStatistics(result->calibration, set, &is_outlier, options.num_threads);
+    result->statistics =
+        ComputeResidualStatistics(result->calibration, set, &is_outlier, options.num_threads);
   }
   phase("residuals");
   sum->seconds = std::chrono::duration<double>(Clock::now() - start).count();

@@ -27,7 +27,8 @@ struct Point {
 
 // A scatter (or line) plot of points (svg_plot.h).
 std::string Plot(const std::string& title, const std::string& xlabel, const std::string& ylabel,
-                 const std::vector<Point>& points, bool line, bool log_y, double xmin, double xmax) {
+                 const std::vector<Point>& points, bool line, bool log_y, double xmin,
+                 double xmax) {
   SvgSeries series;
   for (const Point& p : points) {
     series.x.push_back(p.x);
@@ -75,19 +76,24 @@ std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResi
   s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << size << "\" height=\"" << size
     << "\" viewBox=\"0 0 " << size << " " << size << "\" class=\"plot\">";
   s << "<defs><marker id=\"arrow\" viewBox=\"0 0 10 10\" refX=\"9\" refY=\"5\" markerWidth=\"5\" "
-       "markerHeight=\"5\" orient=\"auto\"><path d=\"M0,0 L10,5 L0,10 z\" fill=\"#1f77b4\"/></marker></defs>";
+       "markerHeight=\"5\" orient=\"auto\"><path d=\"M0,0 L10,5 L0,10 z\" "
+       "fill=\"#1f77b4\"/></marker></defs>";
   for (double el = 90.0 - 30.0; el >= min_el - 1e-9; el -= 30.0) {
     const double rr = radius * (90.0 - el) / (90.0 - min_el);
-    s << "<circle cx=\"" << c << "\" cy=\"" << c << "\" r=\"" << rr << "\" fill=\"none\" stroke=\"#ddd\"/>";
-    s << "<text x=\"" << c + 3 << "\" y=\"" << c - rr - 2 << "\" class=\"small\">" << Num(el, "%g") << "&#176;</text>";
+    s << "<circle cx=\"" << c << "\" cy=\"" << c << "\" r=\"" << rr
+      << "\" fill=\"none\" stroke=\"#ddd\"/>";
+    s << "<text x=\"" << c + 3 << "\" y=\"" << c - rr - 2 << "\" class=\"small\">" << Num(el, "%g")
+      << "&#176;</text>";
   }
-  s << "<circle cx=\"" << c << "\" cy=\"" << c << "\" r=\"" << radius << "\" fill=\"none\" stroke=\"#888\"/>";
+  s << "<circle cx=\"" << c << "\" cy=\"" << c << "\" r=\"" << radius
+    << "\" fill=\"none\" stroke=\"#888\"/>";
   const char* labels_ncw[4] = {"N", "E", "S", "W"};
   for (int k = 0; k < 4; ++k) {
     double x, y;
     pos(90.0 * k, min_el - 6.0 * (90.0 - min_el) / radius * 3, &x, &y);
     s << "<text x=\"" << x << "\" y=\"" << y + 4 << "\" text-anchor=\"middle\">"
-      << (convention == AzimuthConvention::kNorthClockwise ? labels_ncw[k] : Num(90.0 * k, "%g")) << "</text>";
+      << (convention == AzimuthConvention::kNorthClockwise ? labels_ncw[k] : Num(90.0 * k, "%g"))
+      << "</text>";
   }
   const size_t step = std::max<size_t>(1, res.size() / 5000);
   for (size_t i = 0; i < res.size(); i += step) {
@@ -95,7 +101,8 @@ std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResi
     double x, y;
     pos(ref.az_deg, ref.el_deg, &x, &y);
     if (res[i].outlier) {
-      s << "<circle cx=\"" << x << "\" cy=\"" << y << "\" r=\"4\" fill=\"none\" stroke=\"#d62728\" stroke-width=\"1.5\"/>";
+      s << "<circle cx=\"" << x << "\" cy=\"" << y
+        << "\" r=\"4\" fill=\"none\" stroke=\"#d62728\" stroke-width=\"1.5\"/>";
       continue;
     }
     // The residual as a tangent-plane vector: azimuth component times cos(el), elevation component.
@@ -114,7 +121,8 @@ std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResi
     s << "<line x1=\"" << x << "\" y1=\"" << y << "\" x2=\"" << x + ex << "\" y2=\"" << y + ey
       << "\" stroke=\"#1f77b4\" marker-end=\"url(#arrow)\"/>";
   }
-  s << "<text x=\"8\" y=\"" << size - 8 << "\" class=\"small\">arrow of 25 px = " << Num(typical * 3600, "%.3g")
+  s << "<text x=\"8\" y=\"" << size - 8
+    << "\" class=\"small\">arrow of 25 px = " << Num(typical * 3600, "%.3g")
     << " arcsec (90th percentile of the inliers); red circles: outliers</text>";
   s << "</svg>";
   return s.str();
@@ -123,9 +131,11 @@ std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResi
 }  // namespace
 
 std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationSet& set,
-                             const std::vector<PaperFlowPass>& paper_passes, const ReportOptions& options) {
+                             const std::vector<PaperFlowPass>& paper_passes,
+                             const ReportOptions& options) {
   std::vector<ObservationResidual> res = record.residuals;
-  if (res.size() != set.observations.size()) res = ComputeResiduals(record.calibration, set, nullptr);
+  if (res.size() != set.observations.size())
+    res = ComputeResiduals(record.calibration, set, nullptr);
   const AzimuthConvention conv = record.calibration.convention;
   const EulerXyzDeg e = record.calibration.Euler();
   const EulerXyzDeg ie = record.calibration.InverseEuler();
@@ -134,18 +144,22 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
   for (const ObservationResidual& r : res) outliers += r.outlier;
 
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/><title>" << Escape(options.title)
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/><title>"
+    << Escape(options.title)
     << "</title><style>"
        "body{font-family:sans-serif;margin:24px;color:#222;max-width:1400px}"
-       "table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ccc;padding:4px 10px;text-align:right}"
+       "table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ccc;padding:4px "
+       "10px;text-align:right}"
        "th{background:#f4f4f4}td.l,th.l{text-align:left}.warn{color:#a33}"
-       "svg.plot{margin:6px;border:1px solid #eee;font-size:11px}svg text.title{font-size:13px;font-weight:bold}"
+       "svg.plot{margin:6px;border:1px solid #eee;font-size:11px}svg "
+       "text.title{font-size:13px;font-weight:bold}"
        "svg text.small{font-size:10px;fill:#555}.grid{display:flex;flex-wrap:wrap}"
        "</style></head><body>\n";
   h << "<h1>" << Escape(options.title) << "</h1>\n<p>";
-  if (!options.observations_path.empty()) h << "Observations: <code>" << Escape(options.observations_path) << "</code>. ";
-  h << record.num_observations << " observations, method <b>" << Escape(record.method) << "</b>, azimuth convention <code>"
-    << AzimuthConventionName(conv) << "</code>.";
+  if (!options.observations_path.empty())
+    h << "Observations: <code>" << Escape(options.observations_path) << "</code>. ";
+  h << record.num_observations << " observations, method <b>" << Escape(record.method)
+    << "</b>, azimuth convention <code>" << AzimuthConventionName(conv) << "</code>.";
   if (!options.created.empty()) h << " Created " << Escape(options.created) << ".";
   h << "</p>\n";
 
@@ -155,39 +169,49 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
     if (!record.sigma[k].value) return "<span class=\"warn\">not determined</span>";
     return Num(*record.sigma[k].value * unit, fmt);
   };
-  h << "<h2 id=\"parameters\">Parameters</h2>\n<table><tr><th class=\"l\">parameter</th><th>value</th><th>one sigma</th>"
+  h << "<h2 id=\"parameters\">Parameters</h2>\n<table><tr><th "
+       "class=\"l\">parameter</th><th>value</th><th>one sigma</th>"
        "<th class=\"l\">unit</th></tr>\n";
-  const double values[7] = {e.roll_deg, e.pitch_deg, e.yaw_deg, t.x(), t.y(), t.z(), record.calibration.pitch_offset_deg};
-  const char* names[7] = {"roll (about X)", "pitch (about Y)", "yaw (about Z)", "tx", "ty", "tz", "pitch offset d"};
+  const double values[7] = {
+      e.roll_deg, e.pitch_deg, e.yaw_deg, t.x(), t.y(), t.z(), record.calibration.pitch_offset_deg};
+  const char* names[7] = {"roll (about X)", "pitch (about Y)", "yaw (about Z)", "tx", "ty", "tz",
+                          "pitch offset d"};
   for (int k = 0; k < 7; ++k) {
     const bool angle = k <= kYaw || k == kPitchOffset;
-    h << "<tr><td class=\"l\">" << names[k] << "</td><td>" << Num(values[k], angle ? "%.7f" : "%.5f") << "</td><td>"
-      << sigma(k, angle ? 3600.0 : 1.0, "%.3g") << "</td><td class=\"l\">" << (angle ? "deg (sigma in arcsec)" : "length unit")
-      << "</td></tr>\n";
+    h << "<tr><td class=\"l\">" << names[k] << "</td><td>"
+      << Num(values[k], angle ? "%.7f" : "%.5f") << "</td><td>"
+      << sigma(k, angle ? 3600.0 : 1.0, "%.3g") << "</td><td class=\"l\">"
+      << (angle ? "deg (sigma in arcsec)" : "length unit") << "</td></tr>\n";
   }
-  h << "</table>\n<p>Inverse rotation R<sup>T</sup> (guidance), X-Y-Z angles from R<sup>T</sup>: roll "
-    << Num(ie.roll_deg, "%.7f") << ", pitch " << Num(ie.pitch_deg, "%.7f") << ", yaw " << Num(ie.yaw_deg, "%.7f")
-    << " deg.</p>\n";
+  h << "</table>\n<p>Inverse rotation R<sup>T</sup> (guidance), X-Y-Z angles from R<sup>T</sup>: "
+       "roll "
+    << Num(ie.roll_deg, "%.7f") << ", pitch " << Num(ie.pitch_deg, "%.7f") << ", yaw "
+    << Num(ie.yaw_deg, "%.7f") << " deg.</p>\n";
   if (record.has_sigma) {
     for (int k = 0; k < 7; ++k) {
       if (!record.sigma[k].value && !record.sigma[k].reason.empty())
-        h << "<p class=\"warn\">" << ParameterName(k) << ": " << Escape(record.sigma[k].reason) << "</p>\n";
+        h << "<p class=\"warn\">" << ParameterName(k) << ": " << Escape(record.sigma[k].reason)
+          << "</p>\n";
     }
   }
 
   // Fit statistics.
   h << "<h2 id=\"statistics\">Fit statistics</h2>\n<table>";
-  h << "<tr><td class=\"l\">RMS azimuth (the paper's RMSe1)</td><td>" << Num(record.rms_az_deg * 3600, "%.4f")
+  h << "<tr><td class=\"l\">RMS azimuth (the paper's RMSe1)</td><td>"
+    << Num(record.rms_az_deg * 3600, "%.4f") << " arcsec</td></tr>";
+  h << "<tr><td class=\"l\">RMS elevation (RMSe2)</td><td>" << Num(record.rms_el_deg * 3600, "%.4f")
     << " arcsec</td></tr>";
-  h << "<tr><td class=\"l\">RMS elevation (RMSe2)</td><td>" << Num(record.rms_el_deg * 3600, "%.4f") << " arcsec</td></tr>";
-  h << "<tr><td class=\"l\">sky RMS (TPOINT)</td><td>" << Num(record.sky_rms_arcsec, "%.4f") << " arcsec</td></tr>";
+  h << "<tr><td class=\"l\">sky RMS (TPOINT)</td><td>" << Num(record.sky_rms_arcsec, "%.4f")
+    << " arcsec</td></tr>";
   h << "<tr><td class=\"l\">outliers</td><td>" << outliers << " of " << res.size() << "</td></tr>";
   if (record.extra.contains("refinement")) {
     const auto& f = record.extra["refinement"];
     auto row = [&](const char* label, const char* key) {
       if (!f.contains(key)) return;
       const auto& v = f[key];
-      const std::string text = v.is_string() ? v.get<std::string>() : v.is_number_float() ? Num(v.get<double>(), "%.4g") : v.dump();
+      const std::string text = v.is_string()         ? v.get<std::string>()
+                               : v.is_number_float() ? Num(v.get<double>(), "%.4g")
+                                                     : v.dump();
       h << "<tr><td class=\"l\">" << label << "</td><td>" << Escape(text) << "</td></tr>";
     };
     row("loss", "loss");
@@ -197,13 +221,16 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
     row("converged", "converged");
     row("time (s)", "seconds");
   }
-  if (record.extra.contains("converged")) h << "<tr><td class=\"l\">paper flow converged</td><td>" << record.extra["converged"].dump() << "</td></tr>";
+  if (record.extra.contains("converged"))
+    h << "<tr><td class=\"l\">paper flow converged</td><td>" << record.extra["converged"].dump()
+      << "</td></tr>";
   h << "</table>\n";
   if (record.extra.contains("identifiability")) {
     const auto& id = record.extra["identifiability"];
     if (id.contains("determined") && !id["determined"].get<bool>()) {
       h << "<p class=\"warn\"><b>Not every parameter is determined by the data.</b></p><ul>";
-      for (const auto& u : id["undetermined"]) h << "<li>" << Escape(u.get<std::string>()) << "</li>";
+      for (const auto& u : id["undetermined"])
+        h << "<li>" << Escape(u.get<std::string>()) << "</li>";
       h << "</ul>\n";
     }
   }
@@ -216,7 +243,8 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
   std::vector<Point> az_az, az_el, el_az, el_el;
   for (size_t i = 0; i < res.size(); ++i) {
     const AzEl ref = AzElFromVector(set.observations[i].target_in_local, conv);
-    const double da = res[i].az_deg * std::cos(DegToRad(ref.el_deg)) * 3600, de = res[i].el_deg * 3600;
+    const double da = res[i].az_deg * std::cos(DegToRad(ref.el_deg)) * 3600,
+                 de = res[i].el_deg * 3600;
     az_az.push_back({ref.az_deg, da, res[i].outlier});
     az_el.push_back({ref.el_deg, da, res[i].outlier});
     el_az.push_back({ref.az_deg, de, res[i].outlier});
@@ -231,32 +259,45 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
       if (!p.highlight) kept.push_back(p);
     return kept.empty() ? v : kept;
   };
-  h << "<h2 id=\"residuals\">Residuals (reference minus model)</h2>\n<p>Azimuth residuals are shown times cos(elevation) "
-       "(on-sky). Outliers, in red, are listed in the JSON and left out of these axes.</p><div class=\"grid\">";
-  h << Plot("azimuth residual vs azimuth", "azimuth (deg)", "dA cos E (arcsec)", inliers_only(az_az), false, false, 0, 360);
-  h << Plot("azimuth residual vs elevation", "elevation (deg)", "dA cos E (arcsec)", inliers_only(az_el), false, false, el_lo, el_hi);
-  h << Plot("elevation residual vs azimuth", "azimuth (deg)", "dE (arcsec)", inliers_only(el_az), false, false, 0, 360);
-  h << Plot("elevation residual vs elevation", "elevation (deg)", "dE (arcsec)", inliers_only(el_el), false, false, el_lo, el_hi);
-  h << "</div>\n<h2 id=\"sky\">Sky plot of the residual vectors</h2>\n<div>" << SkyPlot(set, res, conv) << "</div>\n";
+  h << "<h2 id=\"residuals\">Residuals (reference minus model)</h2>\n<p>Azimuth residuals are "
+       "shown times cos(elevation) "
+       "(on-sky). Outliers, in red, are listed in the JSON and left out of these axes.</p><div "
+       "class=\"grid\">";
+  h << Plot("azimuth residual vs azimuth", "azimuth (deg)", "dA cos E (arcsec)",
+            inliers_only(az_az), false, false, 0, 360);
+  h << Plot("azimuth residual vs elevation", "elevation (deg)", "dA cos E (arcsec)",
+            inliers_only(az_el), false, false, el_lo, el_hi);
+  h << Plot("elevation residual vs azimuth", "azimuth (deg)", "dE (arcsec)", inliers_only(el_az),
+            false, false, 0, 360);
+  h << Plot("elevation residual vs elevation", "elevation (deg)", "dE (arcsec)",
+            inliers_only(el_el), false, false, el_lo, el_hi);
+  h << "</div>\n<h2 id=\"sky\">Sky plot of the residual vectors</h2>\n<div>"
+    << SkyPlot(set, res, conv) << "</div>\n";
 
   // Convergence.
   h << "<h2 id=\"convergence\">Convergence</h2>\n<div class=\"grid\">";
   if (!paper_passes.empty()) {
     std::vector<Point> p;
     for (size_t i = 0; i < paper_passes.size(); ++i)
-      p.push_back({static_cast<double>(i + 1), std::hypot(paper_passes[i].rms_az_deg, paper_passes[i].rms_el_deg) * 3600, false});
-    h << Plot("paper's flow: RMS per pass", "pass", "RMS (arcsec)", p, true, true, 1, std::max<double>(2, p.size()));
+      p.push_back({static_cast<double>(i + 1),
+                   std::hypot(paper_passes[i].rms_az_deg, paper_passes[i].rms_el_deg) * 3600,
+                   false});
+    h << Plot("paper's flow: RMS per pass", "pass", "RMS (arcsec)", p, true, true, 1,
+              std::max<double>(2, p.size()));
   } else {
     h << "<p>The paper's flow was not run.</p>";
   }
-  if (record.extra.contains("refinement") && record.extra["refinement"].contains("iteration_costs")) {
+  if (record.extra.contains("refinement") &&
+      record.extra["refinement"].contains("iteration_costs")) {
     std::vector<Point> p;
     int k = 0;
-    for (const auto& c : record.extra["refinement"]["iteration_costs"]) p.push_back({static_cast<double>(k++), c.get<double>(), false});
-    h << Plot("refinement: cost per solver iteration", "iteration (all solves)", "cost", p, true, true, 0,
-              std::max<double>(1, p.size() - 1));
+    for (const auto& c : record.extra["refinement"]["iteration_costs"])
+      p.push_back({static_cast<double>(k++), c.get<double>(), false});
+    h << Plot("refinement: cost per solver iteration", "iteration (all solves)", "cost", p, true,
+              true, 0, std::max<double>(1, p.size() - 1));
   }
-  h << "</div>\n<p class=\"small\">eocal, docs/refinement.md explains the statistics.</p>\n</body></html>\n";
+  h << "</div>\n<p class=\"small\">eocal, docs/refinement.md explains the "
+       "statistics.</p>\n</body></html>\n";
   return h.str();
 }
 

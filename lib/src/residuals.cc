@@ -1,10 +1,10 @@
 #include "eocal/residuals.h"
 
-#include "large_array.h"
-
 #include <algorithm>
 #include <cmath>
 #include <thread>
+
+#include "large_array.h"
 
 namespace eocal {
 
@@ -26,7 +26,8 @@ double RangeAlongRay(const Calibration& c, const Eigen::Vector3d& u, const Obser
 
 double ModelRange(const Calibration& c, const Observation& o) {
   return RangeAlongRay(
-      c, UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + c.pitch_offset_deg, c.convention), o);
+      c, UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + c.pitch_offset_deg, c.convention),
+      o);
 }
 
 Eigen::Vector3d ModelTargetInLocal(const Calibration& c, const Observation& o) {
@@ -72,9 +73,7 @@ struct Sums {
     el += r.el_deg;
     ++n;
   }
-  void Merge(const Sums& o) {
-    az2 += o.az2, el2 += o.el2, sky2 += o.sky2, el += o.el, n += o.n;
-  }
+  void Merge(const Sums& o) { az2 += o.az2, el2 += o.el2, sky2 += o.sky2, el += o.el, n += o.n; }
   ResidualStatistics Statistics() const {
     ResidualStatistics s;
     if (n == 0) return s;
@@ -131,11 +130,12 @@ std::vector<ObservationResidual> ComputeResiduals(const Calibration& c, const Ob
 
 ResidualStatistics ComputeResidualStatistics(const Calibration& c, const ObservationSet& set,
                                              const std::vector<bool>* skip, int num_threads) {
-  return Accumulate(set.size(), num_threads, [&](int i, Sums* s) {
-           if (skip != nullptr && (*skip)[i]) return;
-           double cos_el = 1.0;
-           s->Add(ResidualOf(c, set.observations[i], &cos_el), cos_el);
-         })
+  return Accumulate(set.size(), num_threads,
+                    [&](int i, Sums* s) {
+                      if (skip != nullptr && (*skip)[i]) return;
+                      double cos_el = 1.0;
+                      s->Add(ResidualOf(c, set.observations[i], &cos_el), cos_el);
+                    })
       .Statistics();
 }
 

@@ -1,9 +1,8 @@
 #include "eocal/rotation.h"
 
-#include <cmath>
-
 #include <Eigen/LU>
 #include <Eigen/SVD>
+#include <cmath>
 
 #include "eocal/angles.h"
 

@@ -21,8 +21,10 @@ bool SimulationOptions::IsValid(std::string* error) const {
     return fail("range span must satisfy 0 < min <= max");
   if (!(angle_noise_arcsec >= 0 && range_noise >= 0 && position_noise >= 0))
     return fail("noise levels must be >= 0");
-  if (!(outlier_fraction >= 0 && outlier_fraction <= 1)) return fail("outlier_fraction must be in [0, 1]");
-  if (!(outlier_size_deg >= 0 && outlier_size_deg <= 90)) return fail("outlier_size_deg must be in [0, 90]");
+  if (!(outlier_fraction >= 0 && outlier_fraction <= 1))
+    return fail("outlier_fraction must be in [0, 1]");
+  if (!(outlier_size_deg >= 0 && outlier_size_deg <= 90))
+    return fail("outlier_size_deg must be in [0, 90]");
   return true;
 }
 
@@ -41,9 +43,11 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
   out.observations.observations.reserve(n);
   out.is_outlier.reserve(n);
   for (int i = 0; i < n; ++i) {
-    if (options.progress && (i & 0xffff) == 0 && i > 0) options.progress(static_cast<double>(i) / n);
+    if (options.progress && (i & 0xffff) == 0 && i > 0)
+      options.progress(static_cast<double>(i) / n);
     // Stratified in azimuth, uniform in sin(elevation) span and in range.
-    const double az = options.min_az_deg + (options.max_az_deg - options.min_az_deg) * (i + unit(rng)) / n;
+    const double az =
+        options.min_az_deg + (options.max_az_deg - options.min_az_deg) * (i + unit(rng)) / n;
     const double el = options.min_el_deg + (options.max_el_deg - options.min_el_deg) * unit(rng);
     const double range = options.min_range + (options.max_range - options.min_range) * unit(rng);
     const Eigen::Vector3d dir = UnitVectorFromAzEl(az, el, truth.convention);
@@ -70,8 +74,8 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
     if (options.gimbal_ranges && options.reference_ranges)
       o.gimbal_range = std::max(exact.range + options.range_noise * normal(rng), 1e-6);
     if (options.reference_ranges) {
-      o.target_in_local = target + options.position_noise *
-                                       Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+      o.target_in_local =
+          target + options.position_noise * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
     } else {
       o.target_in_local = dir;
       o.reference_is_direction = true;

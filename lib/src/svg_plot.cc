@@ -28,11 +28,20 @@ std::string XmlEscape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -62,31 +71,38 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
   auto sx = [&](double x) { return l + (x - xmin) / (xmax - xmin) * (w - l - r); };
   auto sy = [&](double y) { return h - b - (y - ymin) / (ymax - ymin) * (h - t - b); };
   std::ostringstream s;
-  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"0 0 " << w
-    << " " << h << "\" class=\"plot\" font-family=\"sans-serif\" font-size=\"11\">";
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h
+    << "\" viewBox=\"0 0 " << w << " " << h
+    << "\" class=\"plot\" font-family=\"sans-serif\" font-size=\"11\">";
   s << "<rect x=\"0\" y=\"0\" width=\"" << w << "\" height=\"" << h << "\" fill=\"white\"/>";
-  s << "<text x=\"" << w / 2 << "\" y=\"16\" text-anchor=\"middle\" font-weight=\"bold\" font-size=\"13\">"
+  s << "<text x=\"" << w / 2
+    << "\" y=\"16\" text-anchor=\"middle\" font-weight=\"bold\" font-size=\"13\">"
     << XmlEscape(o.title) << "</text>";
-  s << "<rect x=\"" << l << "\" y=\"" << t << "\" width=\"" << w - l - r << "\" height=\"" << h - t - b
-    << "\" fill=\"none\" stroke=\"#888\"/>";
-  const double xs = o.log_x ? std::max(1.0, std::round(TickStep(xmax - xmin))) : TickStep(xmax - xmin);
-  const double ys = o.log_y ? std::max(1.0, std::round(TickStep(ymax - ymin))) : TickStep(ymax - ymin);
+  s << "<rect x=\"" << l << "\" y=\"" << t << "\" width=\"" << w - l - r << "\" height=\""
+    << h - t - b << "\" fill=\"none\" stroke=\"#888\"/>";
+  const double xs =
+      o.log_x ? std::max(1.0, std::round(TickStep(xmax - xmin))) : TickStep(xmax - xmin);
+  const double ys =
+      o.log_y ? std::max(1.0, std::round(TickStep(ymax - ymin))) : TickStep(ymax - ymin);
   for (double x = std::ceil(xmin / xs) * xs; x <= xmax + 1e-9; x += xs) {
-    const std::string label = o.log_x ? Num(std::pow(10.0, x), "%g") : Num(std::abs(x) < 1e-12 * xs ? 0.0 : x);
+    const std::string label =
+        o.log_x ? Num(std::pow(10.0, x), "%g") : Num(std::abs(x) < 1e-12 * xs ? 0.0 : x);
     s << "<line x1=\"" << sx(x) << "\" y1=\"" << t << "\" x2=\"" << sx(x) << "\" y2=\"" << h - b + 4
-      << "\" stroke=\"#eee\"/><text x=\"" << sx(x) << "\" y=\"" << h - b + 16 << "\" text-anchor=\"middle\">"
-      << label << "</text>";
+      << "\" stroke=\"#eee\"/><text x=\"" << sx(x) << "\" y=\"" << h - b + 16
+      << "\" text-anchor=\"middle\">" << label << "</text>";
   }
   for (double y = std::ceil(ymin / ys) * ys; y <= ymax + 1e-9; y += ys) {
-    const std::string label = o.log_y ? Num(std::pow(10.0, y), "%g") : Num(std::abs(y) < 1e-12 * ys ? 0.0 : y);
+    const std::string label =
+        o.log_y ? Num(std::pow(10.0, y), "%g") : Num(std::abs(y) < 1e-12 * ys ? 0.0 : y);
     s << "<line x1=\"" << l - 4 << "\" y1=\"" << sy(y) << "\" x2=\"" << w - r << "\" y2=\"" << sy(y)
-      << "\" stroke=\"#eee\"/><text x=\"" << l - 6 << "\" y=\"" << sy(y) + 4 << "\" text-anchor=\"end\">" << label
-      << "</text>";
+      << "\" stroke=\"#eee\"/><text x=\"" << l - 6 << "\" y=\"" << sy(y) + 4
+      << "\" text-anchor=\"end\">" << label << "</text>";
   }
-  s << "<text x=\"" << (l + w - r) / 2 << "\" y=\"" << h - 6 << "\" text-anchor=\"middle\">" << XmlEscape(o.xlabel)
-    << "</text>";
-  s << "<text x=\"14\" y=\"" << (t + h - b) / 2 << "\" text-anchor=\"middle\" transform=\"rotate(-90 14 "
-    << (t + h - b) / 2 << ")\">" << XmlEscape(o.ylabel) << "</text>";
+  s << "<text x=\"" << (l + w - r) / 2 << "\" y=\"" << h - 6 << "\" text-anchor=\"middle\">"
+    << XmlEscape(o.xlabel) << "</text>";
+  s << "<text x=\"14\" y=\"" << (t + h - b) / 2
+    << "\" text-anchor=\"middle\" transform=\"rotate(-90 14 " << (t + h - b) / 2 << ")\">"
+    << XmlEscape(o.ylabel) << "</text>";
   int legend_row = 0;
   for (const SvgSeries& ser : series) {
     const size_t n = std::min(ser.x.size(), ser.y.size());
@@ -105,15 +121,16 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
         const double x = tx(ser.x[i]), y = ty(ser.y[i]);
         if (!std::isfinite(x) || !std::isfinite(y)) continue;
         const bool hl = i < ser.highlight.size() && ser.highlight[i];
-        s << "<circle cx=\"" << sx(x) << "\" cy=\"" << sy(y) << "\" r=\"" << (hl ? 3 : 2) << "\" fill=\""
-          << (hl ? "#d62728" : ser.color) << "\" fill-opacity=\"0.7\"/>";
+        s << "<circle cx=\"" << sx(x) << "\" cy=\"" << sy(y) << "\" r=\"" << (hl ? 3 : 2)
+          << "\" fill=\"" << (hl ? "#d62728" : ser.color) << "\" fill-opacity=\"0.7\"/>";
       }
     }
     if (!ser.name.empty()) {
       const double ly = t + 12 + 14 * legend_row++;
-      s << "<line x1=\"" << l + 8 << "\" y1=\"" << ly - 4 << "\" x2=\"" << l + 26 << "\" y2=\"" << ly - 4
-        << "\" stroke=\"" << ser.color << "\" stroke-width=\"2\"" << (ser.dashed ? " stroke-dasharray=\"5,3\"" : "")
-        << "/><text x=\"" << l + 30 << "\" y=\"" << ly << "\">" << XmlEscape(ser.name) << "</text>";
+      s << "<line x1=\"" << l + 8 << "\" y1=\"" << ly - 4 << "\" x2=\"" << l + 26 << "\" y2=\""
+        << ly - 4 << "\" stroke=\"" << ser.color << "\" stroke-width=\"2\""
+        << (ser.dashed ? " stroke-dasharray=\"5,3\"" : "") << "/><text x=\"" << l + 30 << "\" y=\""
+        << ly << "\">" << XmlEscape(ser.name) << "</text>";
     }
   }
   s << "</svg>";

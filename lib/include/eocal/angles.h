@@ -9,9 +9,8 @@
 #ifndef EOCAL_ANGLES_H_
 #define EOCAL_ANGLES_H_
 
-#include <string>
-
 #include <Eigen/Core>
+#include <string>
 
 namespace eocal {
 
@@ -24,7 +23,7 @@ inline double DegToRad(double deg) { return deg * kRadPerDeg; }
 inline double RadToDeg(double rad) { return rad * kDegPerRad; }
 
 enum class AzimuthConvention {
-  kNorthClockwise,  // "north_cw"
+  kNorthClockwise,     // "north_cw"
   kXCounterClockwise,  // "x_ccw", the paper's
 };
 

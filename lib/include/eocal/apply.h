@@ -4,11 +4,10 @@
 #ifndef EOCAL_APPLY_H_
 #define EOCAL_APPLY_H_
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <string_view>
-
-#include <Eigen/Core>
 
 #include "eocal/calibration.h"
 #include "eocal/calibration_json.h"

@@ -3,13 +3,12 @@
 #ifndef EOCAL_CALIBRATION_JSON_H_
 #define EOCAL_CALIBRATION_JSON_H_
 
+#include <Eigen/Core>
 #include <array>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "eocal/calibration.h"
 #include "eocal/paper_flow.h"

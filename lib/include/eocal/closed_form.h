@@ -8,9 +8,8 @@
 #ifndef EOCAL_CLOSED_FORM_H_
 #define EOCAL_CLOSED_FORM_H_
 
-#include <string>
-
 #include <Eigen/Core>
+#include <string>
 
 #include "eocal/calibration.h"
 #include "eocal/observations.h"

@@ -42,9 +42,9 @@ struct CsvReadOptions {
 };
 
 struct CsvReadSummary {
-  int num_lines = 0;         // lines in the file
-  int num_observations = 0;  // observation lines read
-  bool geodetic = false;     // references were WGS84 positions
+  int num_lines = 0;                  // lines in the file
+  int num_observations = 0;           // observation lines read
+  bool geodetic = false;              // references were WGS84 positions
   std::vector<std::string> warnings;  // e.g. ignored columns
 };
 

@@ -16,9 +16,8 @@ namespace eocal {
 // (sigma_arcsec, sigma_range, use_ranges), evaluated at `calibration` on the targets and readings
 // of `set`: sum over observations of J^T J of the whitened residuals. Its inverse, when it
 // exists, is the Cramér-Rao bound on the covariance of any unbiased estimator.
-Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(const RefineOptions& options,
-                                                                         const ObservationSet& set,
-                                                                         const Calibration& calibration);
+Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(
+    const RefineOptions& options, const ObservationSet& set, const Calibration& calibration);
 
 }  // namespace eocal
 

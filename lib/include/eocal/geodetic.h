@@ -5,10 +5,9 @@
 #ifndef EOCAL_GEODETIC_H_
 #define EOCAL_GEODETIC_H_
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
-
-#include <Eigen/Core>
 
 namespace eocal {
 

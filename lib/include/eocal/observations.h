@@ -2,12 +2,11 @@
 #ifndef EOCAL_OBSERVATIONS_H_
 #define EOCAL_OBSERVATIONS_H_
 
+#include <Eigen/Core>
 #include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "eocal/angles.h"
 #include "eocal/error.h"

@@ -40,8 +40,8 @@ void RotateByConjugate(const T* q, const T* x, T* out) {
 // Unit vector m = u(a, e) and its unit tangents along azimuth and elevation, from cos and sin of
 // the azimuth and of the elevation.
 template <typename T>
-void DirectionAndTangents(double ca, double sa, const T& ce, const T& se, AzimuthConvention convention,
-                          T* m, T* t_az, T* t_el) {
+void DirectionAndTangents(double ca, double sa, const T& ce, const T& se,
+                          AzimuthConvention convention, T* m, T* t_az, T* t_el) {
   if (convention == AzimuthConvention::kNorthClockwise) {
     m[0] = ce * sa, m[1] = ce * ca, m[2] = se;
     t_az[0] = T(ca), t_az[1] = T(-sa), t_az[2] = T(0);
@@ -131,9 +131,10 @@ void EvaluatePointingResiduals(const PointingObservation& o, AzimuthConvention c
 }
 
 // The same residuals as EvaluatePointingResiduals() with their analytic Jacobian, for doubles.
-// `cos_d`, `sin_d` are cos and sin of the pitch offset (computed once per evaluation). `jacobian` (may be null) receives
-// NumPointingResiduals(o) rows of 8 (row-major): d/dq (w, x, y, z: the ambient quaternion, for a
-// unit q), d/dt (3), d/dd (1, per radian). Returns the number of residuals.
+// `cos_d`, `sin_d` are cos and sin of the pitch offset (computed once per evaluation). `jacobian`
+// (may be null) receives NumPointingResiduals(o) rows of 8 (row-major): d/dq (w, x, y, z: the
+// ambient quaternion, for a unit q), d/dt (3), d/dd (1, per radian). Returns the number of
+// residuals.
 inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
                                              AzimuthConvention convention, const double* q,
                                              const double* t, double cos_d, double sin_d,
@@ -143,7 +144,8 @@ inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
   // v x X and p = R^T X - T = X - 2 w (v x X) + 2 v x (v x X) (- T).
   const double c0 = v1 * x[2] - v2 * x[1], c1 = v2 * x[0] - v0 * x[2], c2 = v0 * x[1] - v1 * x[0];
   const double cc0 = v1 * c2 - v2 * c1, cc1 = v2 * c0 - v0 * c2, cc2 = v0 * c1 - v1 * c0;
-  double p[3] = {x[0] - 2 * w * c0 + 2 * cc0, x[1] - 2 * w * c1 + 2 * cc1, x[2] - 2 * w * c2 + 2 * cc2};
+  double p[3] = {x[0] - 2 * w * c0 + 2 * cc0, x[1] - 2 * w * c1 + 2 * cc1,
+                 x[2] - 2 * w * c2 + 2 * cc2};
   const bool position = !o.reference_is_direction;
   if (position) {
     p[0] -= t[0];
@@ -196,7 +198,8 @@ inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
   }
   for (int r = 0; r < rows; ++r) {
     double* row = jacobian + 8 * r;
-    for (int c = 0; c < 4; ++c) row[c] = g[r][0] * dp[0][c] + g[r][1] * dp[1][c] + g[r][2] * dp[2][c];
+    for (int c = 0; c < 4; ++c)
+      row[c] = g[r][0] * dp[0][c] + g[r][1] * dp[1][c] + g[r][2] * dp[2][c];
     for (int c = 0; c < 3; ++c) row[4 + c] = position ? -g[r][c] : 0.0;
   }
   // d residual / d d.

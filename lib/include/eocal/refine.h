@@ -12,13 +12,12 @@
 #ifndef EOCAL_REFINE_H_
 #define EOCAL_REFINE_H_
 
+#include <Eigen/Core>
 #include <array>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "eocal/calibration.h"
 #include "eocal/closed_form.h"
@@ -34,9 +33,9 @@ const char* LossTypeName(LossType loss);
 bool ParseLossType(const std::string& name, LossType* loss);
 
 enum class InitialGuess {
-  kClosedForm,          // the weighted closed form with d = 0 (closed_form.h)
-  kClosedFormThenPaper, // the closed form followed by the paper's flow (paper_flow.h)
-  kGiven,               // RefineOptions::initial_calibration
+  kClosedForm,           // the weighted closed form with d = 0 (closed_form.h)
+  kClosedFormThenPaper,  // the closed form followed by the paper's flow (paper_flow.h)
+  kGiven,                // RefineOptions::initial_calibration
 };
 
 // Parameters that can be held fixed (at their initial values).
@@ -145,7 +144,7 @@ struct RefineSummary {
   std::vector<std::pair<std::string, double>> phase_seconds;
   // A posteriori variance factor sigma0^2 = sum of squared whitened inlier residuals / redundancy.
   double variance_factor = 1.0;
-  int redundancy = 0;  // residuals minus determined parameters
+  int redundancy = 0;         // residuals minus determined parameters
   double robust_scale = 1.0;  // 1.4826 x median |whitened residual|
   // Identifiability: the rank of the problem and the undetermined combinations.
   int num_free_parameters = 0;

@@ -3,10 +3,9 @@
 #ifndef EOCAL_RESIDUALS_H_
 #define EOCAL_RESIDUALS_H_
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "eocal/calibration.h"
 #include "eocal/observations.h"
@@ -48,11 +47,9 @@ ObservationResidual ResidualOf(const Calibration& calibration, const Observation
 // Residuals of every observation (outlier = false) and, when `statistics` is not null, their
 // statistics over the observations with skip_in_statistics[i] false (all when null). Runs on up
 // to `num_threads` threads.
-std::vector<ObservationResidual> ComputeResiduals(const Calibration& calibration,
-                                                  const ObservationSet& set,
-                                                  ResidualStatistics* statistics,
-                                                  int num_threads = 1,
-                                                  const std::vector<bool>* skip_in_statistics = nullptr);
+std::vector<ObservationResidual> ComputeResiduals(
+    const Calibration& calibration, const ObservationSet& set, ResidualStatistics* statistics,
+    int num_threads = 1, const std::vector<bool>* skip_in_statistics = nullptr);
 
 // Statistics only (no per-observation output), over the observations with skip[i] false (all
 // when `skip` is null).

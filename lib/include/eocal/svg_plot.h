@@ -9,12 +9,12 @@
 namespace eocal {
 
 struct SvgSeries {
-  std::string name;            // legend entry (empty: none)
+  std::string name;  // legend entry (empty: none)
   std::vector<double> x, y;
   std::vector<bool> highlight;  // optional, per point: drawn in red
   std::string color = "#1f77b4";
-  bool line = false;     // join the points
-  bool markers = true;   // draw the points
+  bool line = false;    // join the points
+  bool markers = true;  // draw the points
   bool dashed = false;
 };
 

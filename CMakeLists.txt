@@ -28,6 +28,12 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Under AddressSanitizer Eigen switches to its own aligned allocator (Memory.h checks
+# __SANITIZE_ADDRESS__), which would mismatch the Eigen matrices that the (unsanitized) Ceres
+# library allocates and ours free: keep glibc's 16-byte-aligned malloc, as Ceres was built.
+if(EOCAL_SANITIZE OR EOCAL_FUZZ)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
 if(EOCAL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

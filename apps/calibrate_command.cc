@@ -42,6 +42,15 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
   std::printf("tz            %14.7f%s\n", t.z(), sig(eocal::kTz).c_str());
   std::printf("pitch_offset  %14.7f deg%s\n", r.calibration.pitch_offset_deg,
               sig(eocal::kPitchOffset).c_str());
+  if (r.extra.contains("terms")) {
+    for (const auto& [name, t] : r.extra["terms"].items()) {
+      std::printf(
+          "%-13s %14.4f arcsec%s\n", name.c_str(), t["value_arcsec"].get<double>(),
+          t["sigma_arcsec"].is_number()
+              ? ("  +- " + std::to_string(t["sigma_arcsec"].get<double>()).substr(0, 6)).c_str()
+              : "  (not determined)");
+    }
+  }
   const eocal::EulerXyzDeg ie = r.calibration.InverseEuler();
   std::printf("inverse (R^T) roll %.7f, pitch %.7f, yaw %.7f deg\n", ie.roll_deg, ie.pitch_deg,
               ie.yaw_deg);
@@ -130,7 +139,10 @@ const Command kCalibrateCommand = {
      "threads",
      "report",
      "progress",
-     "v"},
+     "v",
+     "format",
+     "tpoint_south_zero",
+     "terms"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

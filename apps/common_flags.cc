@@ -14,6 +14,7 @@
 #include "eocal/csv_reader.h"
 #include "eocal/geodetic.h"
 #include "eocal/refine.h"
+#include "eocal/tpoint.h"
 
 DEFINE_string(observations, "", "Observations CSV (docs/formats.md). Required.");
 DEFINE_string(output, "",
@@ -38,6 +39,15 @@ DEFINE_double(paper_tolerance_deg, 1e-7,
 DEFINE_int32(paper_max_iterations, 10000, "Paper flow: iteration cap (passes).");
 DEFINE_double(initial_pitch_offset_deg, 0.0,
               "Paper flow: pitch offset before the first pass (deg).");
+DEFINE_string(format, "auto",
+              "Input format: csv (observations CSV), tpoint (TPOINT INDAT pointing file: stars, "
+              "north_cw), or auto (tpoint when the file has option records or no CSV header).");
+DEFINE_bool(tpoint_south_zero, false,
+            "TPOINT input: azimuths count from South (S=0, E=90), converted by A = 180 - A_file.");
+DEFINE_string(terms, "",
+              "ceres: axis-error terms to fit besides the 7 parameters, comma-separated: CA "
+              "(collimation), NPAE (axes non-perpendicularity), TF (tube flexure, cos E), TX "
+              "(cot E). north_cw only; IA/IE/AN/AW are already the rotation and the pitch offset.");
 DEFINE_bool(residuals, true, "Write per-observation residuals into the JSON.");
 DEFINE_string(loss, "cauchy",
               "ceres: robust loss on the whitened residuals: none, huber, cauchy, soft_l1, arctan, "
@@ -83,6 +93,24 @@ eocal::ObservationSet ReadObservationsFromFlags() {
   if (FLAGS_observations.empty())
     throw eocal::Error("--observations is required",
                        "give the observations CSV: --observations=FILE.csv");
+  if (FLAGS_format != "auto" && FLAGS_format != "csv" && FLAGS_format != "tpoint")
+    throw eocal::Error("invalid --format '" + FLAGS_format + "'",
+                       "use --format=auto, csv or tpoint");
+  bool tpoint = FLAGS_format == "tpoint";
+  if (FLAGS_format == "auto") {
+    const std::string head = eocal::ReadFileToString(FLAGS_observations).substr(0, 1 << 16);
+    tpoint = eocal::LooksLikeTpoint(head);
+  }
+  if (tpoint) {
+    if (ConventionFromFlags() != eocal::AzimuthConvention::kNorthClockwise)
+      throw eocal::Error("TPOINT files are read in the north_cw convention", "drop --azimuth");
+    eocal::TpointReadOptions read;
+    read.south_zero_azimuth = FLAGS_tpoint_south_zero;
+    eocal::TpointData data = eocal::ReadTpointIndat(FLAGS_observations, read);
+    VLOG(1) << "read " << data.observations.size() << " stars from TPOINT file "
+            << FLAGS_observations << " (" << data.caption << ")";
+    return std::move(data.observations);
+  }
   eocal::CsvReadOptions read;
   read.convention = ConventionFromFlags();
   if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);
@@ -118,6 +146,8 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   ro.num_threads = FLAGS_threads;
   std::string error;
   if (!ro.fixed.Parse(FLAGS_fix, &error)) throw eocal::Error("invalid --fix: " + error);
+  if (!eocal::ParseAxisTermList(FLAGS_terms, &ro.terms, &error))
+    throw eocal::Error("invalid --terms: " + error, "terms: CA, NPAE, TF, TX");
   if (FLAGS_initial == "closed_form") {
     ro.initial_guess = eocal::InitialGuess::kClosedForm;
   } else if (FLAGS_initial == "paper") {

@@ -2,6 +2,7 @@ add_library(eocal
   src/angles.cc
   src/rotation.cc
   src/calibration.cc
+  src/axis_terms.cc
   src/error.cc
   src/observations.cc
   src/closed_form.cc
@@ -12,6 +13,7 @@ add_library(eocal
   src/simulate.cc
   src/csv_reader.cc
   src/csv_lexer.cc
+  src/tpoint.cc
   src/atomic_file.cc
   src/calibration_json.cc
   src/calibrate.cc

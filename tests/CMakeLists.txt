@@ -22,6 +22,7 @@ set(EOCAL_TEST_SOURCES
   pointing_residual_test.cc
   apply_test.cc
   report_test.cc
+  tpoint_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
 target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres)

@@ -309,3 +309,28 @@ TEST(Cli, CalibrateWritesTheReport) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, TpointRunWithTermsWritesTheTermsKey) {
+  const std::string out = eocal_test::TempDir() + "/mmt.json";
+  const auto r = RunEocal("calibrate --observations=" + DataPath("mmt/k_and_e.dat") +
+                          " --tpoint_south_zero --terms=CA,NPAE,TF,TX --loss=none --output=" + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = ReadJson(out);
+  ASSERT_TRUE(j.contains("terms"));
+  EXPECT_NEAR(j["terms"]["TF"]["value_arcsec"].get<double>(), 21.4118, 0.05);
+  EXPECT_TRUE(j["terms"]["CA"]["sigma_arcsec"].is_number());
+  EXPECT_NEAR(j["sky_rms_arcsec"].get<double>(), 0.93, 0.01);
+  EXPECT_TRUE(j["sigma"]["tx"].is_null());  // stars: no translation
+  const auto bad =
+      RunEocal("calibrate --observations=" + DataPath("mmt/k_and_e.dat") + " --terms=IA");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_THAT(bad.output, HasSubstr("already one of the 7 parameters"));
+  const auto xccw = RunEocal("calibrate --observations=" + DataPath("paper_example.csv") +
+                             " --azimuth=x_ccw --terms=CA");
+  EXPECT_NE(xccw.exit_code, 0);
+  EXPECT_THAT(xccw.output, HasSubstr("north_cw"));
+}
+
+}  // namespace

@@ -1,5 +1,6 @@
 #include "eocal/calibrate.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -72,6 +73,20 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
         record->sigma[k].reason = result.sigma_reason[k];
       }
       record->covariance = result.covariance;
+      if (std::any_of(ro.terms.begin(), ro.terms.end(), [](bool b) { return b; })) {
+        nlohmann::ordered_json terms = nlohmann::ordered_json::object();
+        for (int k = 0; k < kNumAxisTerms; ++k) {
+          if (!ro.terms[k]) continue;
+          nlohmann::ordered_json t;
+          t["value_arcsec"] = result.calibration.terms.arcsec[k];
+          t["sigma_arcsec"] = result.term_sigma_arcsec[k]
+                                  ? nlohmann::ordered_json(*result.term_sigma_arcsec[k])
+                                  : nlohmann::ordered_json(nullptr);
+          if (!result.term_sigma_arcsec[k]) t["sigma_null_reason"] = result.term_sigma_reason[k];
+          terms[AxisTermName(k)] = t;
+        }
+        record->extra["terms"] = terms;
+      }
       s->brief = rs.BriefReport();
       s->full = rs.FullReport();
       s->usable = rs.IsSolutionUsable();

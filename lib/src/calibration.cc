@@ -1,5 +1,7 @@
 #include "eocal/calibration.h"
 
+#include <cmath>
+
 namespace eocal {
 
 const char* ParameterName(int index) {
@@ -32,9 +34,18 @@ Eigen::Matrix<double, 7, 1> Calibration::ParameterVector() const {
   return v;
 }
 
+Eigen::Vector3d GimbalDirectionOfReading(const Calibration& c, double az_deg, double el_deg) {
+  if (!c.terms.Any()) return UnitVectorFromAzEl(az_deg, el_deg + c.pitch_offset_deg, c.convention);
+  double terms_rad[kNumAxisTerms];
+  for (int k = 0; k < kNumAxisTerms; ++k) terms_rad[k] = c.terms.arcsec[k] / kArcsecPerRad;
+  Eigen::Vector3d v;
+  GimbalDirection(std::cos(DegToRad(az_deg)), std::sin(DegToRad(az_deg)), DegToRad(el_deg),
+                  DegToRad(c.pitch_offset_deg), terms_rad, v.data());
+  return v;
+}
+
 Eigen::Vector3d PointInGimbal(const Calibration& c, const GimbalReading& reading) {
-  return reading.range *
-         UnitVectorFromAzEl(reading.az_deg, reading.el_deg + c.pitch_offset_deg, c.convention);
+  return reading.range * GimbalDirectionOfReading(c, reading.az_deg, reading.el_deg);
 }
 
 Eigen::Vector3d TargetInLocal(const Calibration& c, const GimbalReading& reading) {
@@ -42,8 +53,7 @@ Eigen::Vector3d TargetInLocal(const Calibration& c, const GimbalReading& reading
 }
 
 Eigen::Vector3d DirectionInLocal(const Calibration& c, double az_deg, double el_deg) {
-  return c.local_from_gimbal *
-         UnitVectorFromAzEl(az_deg, el_deg + c.pitch_offset_deg, c.convention);
+  return c.local_from_gimbal * GimbalDirectionOfReading(c, az_deg, el_deg);
 }
 
 namespace {
@@ -55,6 +65,18 @@ GimbalReading CommandForPointInGimbal(const Calibration& c, const Eigen::Vector3
   cmd.az_deg = azel.az_deg;
   cmd.el_deg = azel.el_deg - c.pitch_offset_deg;
   cmd.range = range;
+  if (c.terms.Any()) {
+    // Fixed point: move the reading by the angular error of its rigorous direction. The terms are
+    // small (arcseconds to arcminutes), so a few passes reach double precision.
+    for (int pass = 0; pass < 20; ++pass) {
+      const AzEl got =
+          AzElFromVector(GimbalDirectionOfReading(c, cmd.az_deg, cmd.el_deg), c.convention);
+      const double daz = WrapDeg180(azel.az_deg - got.az_deg), del = azel.el_deg - got.el_deg;
+      cmd.az_deg = WrapDeg360(cmd.az_deg + daz);
+      cmd.el_deg += del;
+      if (std::abs(daz) < 1e-13 && std::abs(del) < 1e-13) break;
+    }
+  }
   return cmd;
 }
 

@@ -162,6 +162,17 @@ CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& so
       if (s != it->end() && s->is_number()) r.sigma[k].value = s->get<double>();
     }
   }
+  if (auto it = j.find("terms"); it != j.end() && it->is_object()) {
+    for (int k = 0; k < kNumAxisTerms; ++k) {
+      auto t = it->find(AxisTermName(k));
+      if (t == it->end()) continue;
+      if (!t->is_object())
+        Bad(source, std::string("'terms.") + AxisTermName(k) + "' is not an object");
+      r.calibration.terms.arcsec[k] = GetNumber(*t, "value_arcsec", source);
+    }
+    if (r.calibration.terms.Any() && r.calibration.convention != AzimuthConvention::kNorthClockwise)
+      Bad(source, "axis terms need the north_cw azimuth convention");
+  }
   if (auto it = j.find("covariance"); it != j.end() && it->is_object()) {
     const Json& m = Get(*it, "matrix", source);
     if (!m.is_array() || m.size() != kNumParameters) Bad(source, "'covariance.matrix' must be 7x7");

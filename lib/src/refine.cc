@@ -78,9 +78,15 @@ bool FixedParameters::Parse(const std::string& list, std::string* error) {
     } else if (name == "pitch_offset") {
       pitch_offset = true;
     } else {
-      *error = "unknown parameter '" + name +
-               "' (fixable: rotation, translation, tx, ty, tz, pitch_offset)";
-      return false;
+      bool term = false;
+      for (int k = 0; k < kNumAxisTerms; ++k) {
+        if (name == AxisTermName(k)) terms[k] = term = true;
+      }
+      if (!term) {
+        *error = "unknown parameter '" + name +
+                 "' (fixable: rotation, translation, tx, ty, tz, pitch_offset, CA, NPAE, TF, TX)";
+        return false;
+      }
     }
   }
   return true;
@@ -102,6 +108,10 @@ bool RefineOptions::IsValid(std::string* error) const {
     return fail("rank_tolerance must be in (0, 1)");
   if (!(max_translation_sigma > 0.0) || !(max_angle_sigma_deg > 0.0))
     return fail("max_translation_sigma and max_angle_sigma_deg must be > 0");
+  const bool any_term = std::any_of(terms.begin(), terms.end(), [](bool b) { return b; });
+  if (any_term && initial_guess == InitialGuess::kGiven && initial_calibration &&
+      initial_calibration->convention != AzimuthConvention::kNorthClockwise)
+    return fail("axis terms are defined in the north_cw convention");
   if (initial_guess == InitialGuess::kGiven && !initial_calibration)
     return fail("initial_guess is kGiven but initial_calibration is empty");
   if (initial_guess == InitialGuess::kClosedFormThenPaper && !paper_flow.IsValid(error))
@@ -243,6 +253,25 @@ class BatchedPointingCost : public ceres::CostFunction {
   const ceres::LossFunction* loss_;
 };
 
+// With axis terms: parameter blocks q (4), t (3), d (1), terms (4: CA, NPAE, TF, TX in rad).
+struct PointingTermsCost {
+  explicit PointingTermsCost(const PointingObservation& o) : obs(o) {}
+  template <typename T>
+  bool operator()(const T* q, const T* t, const T* d, const T* terms, T* residuals) const {
+    EvaluatePointingResidualsWithTerms(obs, q, t, d, terms, residuals);
+    return true;
+  }
+  PointingObservation obs;
+};
+
+ceres::CostFunction* MakeTermsCost(const PointingObservation& o) {
+  if (NumPointingResiduals(o) == 3)
+    return new ceres::AutoDiffCostFunction<PointingTermsCost, 3, 4, 3, 1, 4>(
+        new PointingTermsCost(o));
+  return new ceres::AutoDiffCostFunction<PointingTermsCost, 2, 4, 3, 1, 4>(
+      new PointingTermsCost(o));
+}
+
 ceres::CostFunction* MakeCost(const PointingObservation& o, AzimuthConvention c) {
   if (NumPointingResiduals(o) == 3)
     return new ceres::AutoDiffCostFunction<PointingCost, 3, 4, 3, 1>(new PointingCost(o, c));
@@ -282,6 +311,8 @@ struct State {
   double q[4] = {1, 0, 0, 0};
   double t[3] = {0, 0, 0};
   double d[1] = {0};
+  double terms[kNumAxisTerms] = {0, 0, 0, 0};  // radians
+  bool with_terms = false;                     // evaluate with the axis-term model
 
   static State FromCalibration(const Calibration& c) {
     State s;
@@ -291,6 +322,8 @@ struct State {
     ceres::RotationMatrixToQuaternion(ceres::ColumnMajorAdapter3x3(rm), s.q);
     for (int k = 0; k < 3; ++k) s.t[k] = c.translation_in_gimbal[k];
     s.d[0] = DegToRad(c.pitch_offset_deg);
+    for (int k = 0; k < kNumAxisTerms; ++k) s.terms[k] = c.terms.arcsec[k] / kArcsecPerRad;
+    s.with_terms = c.terms.Any();
     return s;
   }
   Calibration ToCalibration(AzimuthConvention convention) const {
@@ -301,10 +334,21 @@ struct State {
     c.local_from_gimbal = NearestRotation(c.local_from_gimbal);
     c.translation_in_gimbal = Eigen::Vector3d(t[0], t[1], t[2]);
     c.pitch_offset_deg = RadToDeg(d[0]);
+    for (int k = 0; k < kNumAxisTerms; ++k) c.terms.arcsec[k] = terms[k] * kArcsecPerRad;
     c.convention = convention;
     return c;
   }
 };
+
+// Whitened residuals of one observation at a state (with the axis-term model when it has terms).
+int EvaluateAt(const PointingObservation& o, AzimuthConvention c, const State& s, double cd,
+               double sd, double* r) {
+  if (s.with_terms) {
+    EvaluatePointingResidualsWithTerms(o, s.q, s.t, s.d, s.terms, r);
+    return NumPointingResiduals(o);
+  }
+  return EvaluatePointingResidualsAnalytic(o, c, s.q, s.t, cd, sd, r, nullptr);
+}
 
 double Median(std::vector<float> v) {
   if (v.empty()) return 0.0;
@@ -328,7 +372,7 @@ double RobustScale(const PointingArray& obs, AzimuthConvention c, const State& s
     double r[3];
     for (int k = begin; k < end; ++k) {
       const int i = k * stride;
-      const int rows = EvaluatePointingResidualsAnalytic(obs[i], c, s.q, s.t, cd, sd, r, nullptr);
+      const int rows = EvaluateAt(obs[i], c, s, cd, sd, r);
       double big = 0.0;
       for (int j = 0; j < rows; ++j) big = std::max(big, std::abs(r[j]));
       (*largest)[i] = big;
@@ -339,7 +383,7 @@ double RobustScale(const PointingArray& obs, AzimuthConvention c, const State& s
   sample.reserve(3 * (n / sample_stride + 1));
   double r[3];
   for (int i = 0; i < n; i += sample_stride) {
-    const int rows = EvaluatePointingResidualsAnalytic(obs[i], c, s.q, s.t, cd, sd, r, nullptr);
+    const int rows = EvaluateAt(obs[i], c, s, cd, sd, r);
     for (int k = 0; k < rows; ++k) sample.push_back(static_cast<float>(std::abs(r[k])));
   }
   return 1.4826 * Median(std::move(sample));
@@ -450,7 +494,22 @@ class ProblemBuilder {
     problem->AddParameterBlock(state->q, 4, new ceres::QuaternionManifold());
     problem->AddParameterBlock(state->t, 3);
     problem->AddParameterBlock(state->d, 1);
-    if (options_.evaluation == RefineOptions::Evaluation::kAutoDiffPerObservation) {
+    if (state->with_terms) {
+      problem->AddParameterBlock(state->terms, kNumAxisTerms);
+      std::vector<int> held;
+      for (int k = 0; k < kNumAxisTerms; ++k)
+        if (!options_.terms[k] || options_.fixed.terms[k]) held.push_back(k);
+      if (held.size() == kNumAxisTerms) {
+        problem->SetParameterBlockConstant(state->terms);
+      } else if (!held.empty()) {
+        problem->SetManifold(state->terms, new ceres::SubsetManifold(kNumAxisTerms, held));
+      }
+      for (size_t i = 0; i < obs_.size(); ++i) {
+        if (!use[i]) continue;
+        problem->AddResidualBlock(MakeTermsCost(obs_[i]), loss, state->q, state->t, state->d,
+                                  state->terms);
+      }
+    } else if (options_.evaluation == RefineOptions::Evaluation::kAutoDiffPerObservation) {
       for (size_t i = 0; i < obs_.size(); ++i) {
         if (!use[i]) continue;
         problem->AddResidualBlock(MakeCost(obs_[i], convention_), loss, state->q, state->t,
@@ -623,7 +682,13 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     sum->warnings.push_back(
         "every reference is a direction: the translation has no effect and is held fixed");
 
+  const bool any_term =
+      std::any_of(options.terms.begin(), options.terms.end(), [](bool b) { return b; });
+  if (any_term && conv != AzimuthConvention::kNorthClockwise)
+    throw Error("axis terms (CA, NPAE, TF, TX) are defined in the north_cw azimuth convention",
+                "give the observations with --azimuth=north_cw");
   State state = State::FromCalibration(guess);
+  state.with_terms = state.with_terms || any_term;
   ProblemBuilder builder(options, obs, conv, directions_only);
   std::vector<bool> use(obs.size(), true);
 
@@ -745,6 +810,15 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     tangent.block.push_back(2);
     tangent.index.push_back(0);
   }
+  if (state.with_terms && !final_problem->IsParameterBlockConstant(state.terms)) {
+    blocks.push_back(state.terms);
+    for (int k = 0; k < kNumAxisTerms; ++k) {
+      if (!options.terms[k] || options.fixed.terms[k]) continue;
+      tangent.names.push_back(AxisTermName(k));
+      tangent.block.push_back(3);
+      tangent.index.push_back(k);
+    }
+  }
   const int nt = static_cast<int>(tangent.names.size());
   sum->num_free_parameters = nt;
 
@@ -863,9 +937,9 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
         g(kYaw, a) = WrapDeg180(ep.yaw_deg - em.yaw_deg) / (2 * h);
       } else if (tangent.block[a] == 1) {
         g(kTx + tangent.index[a], a) = 1.0;
-      } else {
+      } else if (tangent.block[a] == 2) {
         g(kPitchOffset, a) = kDegPerRad;
-      }
+      }  // axis terms (block 3) are reported separately below
     }
   }
 
@@ -938,6 +1012,35 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     determined[k] = true;
     result->sigma[k] = sigma;
   }
+  // Axis terms: one sigma in arcsec, or why none.
+  for (int k = 0; k < kNumAxisTerms; ++k) {
+    if (!options.terms[k]) {
+      result->term_sigma_reason[k] = "not fitted";
+      continue;
+    }
+    if (options.fixed.terms[k]) {
+      result->term_sigma_reason[k] = "held fixed";
+      continue;
+    }
+    int a = -1;
+    for (int j = 0; j < nt; ++j)
+      if (tangent.block[j] == 3 && tangent.index[j] == k) a = j;
+    bool estimable = a >= 0;
+    for (const Eigen::VectorXd& n : null_vectors)
+      if (a >= 0 && std::abs(n[a]) > 1e-6) estimable = false;
+    if (!estimable) {
+      result->term_sigma_reason[k] =
+          "not determined by the data: it is part of an undetermined "
+          "combination (see identifiability)";
+      continue;
+    }
+    if (!have_cov) {
+      result->term_sigma_reason[k] = "no covariance";
+      continue;
+    }
+    result->term_sigma_arcsec[k] =
+        std::sqrt(std::max(0.0, cov_tangent(a, a) * sum->variance_factor)) * kArcsecPerRad;
+  }
   for (int a = 0; a < kNumParameters; ++a) {
     for (int b = 0; b < kNumParameters; ++b) {
       if (!determined[a] || !determined[b]) continue;
@@ -962,13 +1065,17 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   for (size_t i = 0; i < obs.size(); ++i)
     is_outlier[i] =
         refit_mode ? !use[i] : result->normalized_residual[i] > options.outlier_threshold;
+  // The statistics cover the observations the final fit used: without the refit, all of them
+  // (outliers are then only flagged).
+  const std::vector<bool> not_in_fit =
+      refit_mode ? is_outlier : std::vector<bool>(obs.size(), false);
   if (options.compute_residuals) {
     result->residuals = ComputeResiduals(result->calibration, set, &result->statistics,
-                                         options.num_threads, &is_outlier);
+                                         options.num_threads, &not_in_fit);
     for (size_t i = 0; i < obs.size(); ++i) result->residuals[i].outlier = is_outlier[i];
   } else {
     result->statistics =
-        ComputeResidualStatistics(result->calibration, set, &is_outlier, options.num_threads);
+        ComputeResidualStatistics(result->calibration, set, &not_in_fit, options.num_threads);
   }
   phase("residuals");
   sum->seconds = std::chrono::duration<double>(Clock::now() - start).count();

@@ -31,8 +31,7 @@ double ModelRange(const Calibration& c, const Observation& o) {
 }
 
 Eigen::Vector3d ModelTargetInLocal(const Calibration& c, const Observation& o) {
-  const Eigen::Vector3d u =
-      UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + c.pitch_offset_deg, c.convention);
+  const Eigen::Vector3d u = GimbalDirectionOfReading(c, o.gimbal_az_deg, o.gimbal_el_deg);
   if (o.reference_is_direction) return c.local_from_gimbal * u;
   return c.local_from_gimbal * (RangeAlongRay(c, u, o) * u + c.translation_in_gimbal);
 }

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 
 #include "eocal/angles.h"
+#include "eocal/axis_terms.h"
 #include "eocal/rotation.h"
 
 namespace eocal {
@@ -39,6 +40,8 @@ struct Calibration {
   double pitch_offset_deg = 0.0;
   // The convention of the gimbal's azimuth readings (and of reported angles).
   AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
+  // Axis-error terms (axis_terms.h; north_cw only); all zero: the 7-parameter model.
+  AxisTerms terms;
 
   // Builds a calibration from Euler angles of R (rotation.h), T and d.
   static Calibration FromParameters(const EulerXyzDeg& euler, const Eigen::Vector3d& translation,
@@ -52,6 +55,11 @@ struct Calibration {
   Eigen::Matrix<double, 7, 1> ParameterVector() const;
 };
 
+// The unit direction in the gimbal frame of a reading (degrees): u(az, el + d), or with axis
+// terms the rigorous direction of axis_terms.h.
+Eigen::Vector3d GimbalDirectionOfReading(const Calibration& calibration, double az_deg,
+                                         double el_deg);
+
 // The point in the gimbal frame for a reading: p = rho u(az, el + d) (the range is rho).
 Eigen::Vector3d PointInGimbal(const Calibration& calibration, const GimbalReading& reading);
 
@@ -64,7 +72,8 @@ Eigen::Vector3d TargetInLocal(const Calibration& calibration, const GimbalReadin
 Eigen::Vector3d DirectionInLocal(const Calibration& calibration, double az_deg, double el_deg);
 
 // Guidance (exact inverse, eq. 7): the gimbal command pointing at `target_in_local`:
-// p = R^T X - T; az = az(p), el = el(p) - d, range = |p|. The azimuth is in [0, 360).
+// p = R^T X - T; az = az(p), el = el(p) - d, range = |p|. The azimuth is in [0, 360). With axis
+// terms the reading whose rigorous direction points along p is found by fixed-point iteration.
 GimbalReading GimbalCommandForTarget(const Calibration& calibration,
                                      const Eigen::Vector3d& target_in_local);
 

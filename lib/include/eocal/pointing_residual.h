@@ -19,6 +19,7 @@
 #include <cmath>
 
 #include "eocal/angles.h"
+#include "eocal/axis_terms.h"
 #include "eocal/observations.h"
 
 namespace eocal {
@@ -127,6 +128,44 @@ void EvaluatePointingResiduals(const PointingObservation& o, AzimuthConvention c
   if (o.has_range && !o.reference_is_direction) {
     const T norm = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
     residuals[2] = (norm - T(o.gimbal_range)) * o.range_scale;
+  }
+}
+
+// The residuals with axis terms (axis_terms.h; north_cw): the measured direction is the rigorous
+// GimbalDirection() of the reading; the tangent basis is that of the sphere at it. With every term
+// zero this equals EvaluatePointingResiduals() (to rounding). terms_rad: CA, NPAE, TF, TX (rad).
+template <typename T>
+void EvaluatePointingResidualsWithTerms(const PointingObservation& o, const T* q, const T* t,
+                                        const T* d_rad, const T* terms_rad, T* residuals) {
+  using std::atan2;
+  using std::sqrt;
+  const T x[3] = {T(o.target_in_local[0]), T(o.target_in_local[1]), T(o.target_in_local[2])};
+  T p[3];
+  RotateByConjugate(q, x, p);
+  if (!o.reference_is_direction) {
+    p[0] -= t[0];
+    p[1] -= t[1];
+    p[2] -= t[2];
+  }
+  T m[3];
+  GimbalDirection(o.cos_az, o.sin_az, T(std::atan2(o.sin_el, o.cos_el)), d_rad[0], terms_rad, m);
+  // Unit tangents at m along increasing azimuth (clockwise from North) and elevation.
+  T hx = m[0], hy = m[1];
+  T h = sqrt(hx * hx + hy * hy);
+  if (!(h > T(1e-12))) {  // at the zenith: the reading's azimuth
+    hx = T(o.sin_az), hy = T(o.cos_az), h = T(1);
+  }
+  const T ux = hx / h, uy = hy / h;
+  const T t_az[3] = {uy, -ux, T(0)};
+  const T t_el[3] = {-m[2] * ux, -m[2] * uy, h};
+  const T pm = p[0] * m[0] + p[1] * m[1] + p[2] * m[2];
+  const T pa = p[0] * t_az[0] + p[1] * t_az[1];
+  const T pe = p[0] * t_el[0] + p[1] * t_el[1] + p[2] * t_el[2];
+  residuals[0] = atan2(pa, pm) * o.angle_scale;
+  residuals[1] = atan2(pe, pm) * o.angle_scale;
+  if (o.has_range && !o.reference_is_direction) {
+    residuals[2] =
+        (sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) - T(o.gimbal_range)) * o.range_scale;
   }
 }
 

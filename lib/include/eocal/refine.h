@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "eocal/axis_terms.h"
 #include "eocal/calibration.h"
 #include "eocal/closed_form.h"
 #include "eocal/observations.h"
@@ -43,9 +44,11 @@ struct FixedParameters {
   bool rotation = false;
   bool translation[3] = {false, false, false};  // tx, ty, tz
   bool pitch_offset = false;
+  bool terms[kNumAxisTerms] = {false, false, false, false};  // CA, NPAE, TF, TX
 
   bool IsFixed(int parameter_index) const;  // ParameterIndex
-  // Parses "rotation,translation,tx,ty,tz,pitch_offset" (any subset, comma-separated);
+  // Parses "rotation,translation,tx,ty,tz,pitch_offset,CA,NPAE,TF,TX" (any subset,
+  // comma-separated);
   // returns false and sets *error for an unknown name.
   bool Parse(const std::string& list, std::string* error);
 };
@@ -65,6 +68,9 @@ struct RefineOptions {
   bool use_ranges = true;
 
   FixedParameters fixed;
+  // Axis-error terms to fit besides the 7 parameters (axis_terms.h; north_cw only). With any term
+  // enabled the refinement uses one automatically differentiated block per observation.
+  std::array<bool, kNumAxisTerms> terms{};
   InitialGuess initial_guess = InitialGuess::kClosedForm;
   std::optional<Calibration> initial_calibration;  // for kGiven
   ClosedFormOptions closed_form;
@@ -119,6 +125,9 @@ struct RefineResult {
   // One sigma per parameter (sqrt of the diagonal) or empty with a reason.
   std::array<std::optional<double>, kNumParameters> sigma;
   std::array<std::string, kNumParameters> sigma_reason;
+  // Axis terms: values are in calibration.terms (arcsec); one sigma (arcsec) or the reason.
+  std::array<std::optional<double>, kNumAxisTerms> term_sigma_arcsec;
+  std::array<std::string, kNumAxisTerms> term_sigma_reason;
   Eigen::Matrix<double, kNumParameters, kNumParameters> correlation;
   // Residuals of every observation in the local frame (residuals.h), with outlier flags (empty
   // when RefineOptions::compute_residuals is false).

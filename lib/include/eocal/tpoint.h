@@ -1,0 +1,49 @@
+// TPOINT INDAT pointing files (alt-az): star positions and encoder readings, read as observations
+// whose references are directions (stars at infinity), in the north_cw convention.
+//
+// Format: a caption line; option records starting with ':' (e.g. ': ALTAZ'); '!' comment lines;
+// one run-parameter line (latitude d m s, ...); then per star `A_obs E_obs A_raw E_raw [more]`
+// in degrees, an optional comment after ';'; 'END' ends the data.
+#ifndef EOCAL_TPOINT_H_
+#define EOCAL_TPOINT_H_
+
+#include <string>
+#include <string_view>
+
+#include "eocal/calibration.h"
+#include "eocal/observations.h"
+
+namespace eocal {
+
+struct TpointReadOptions {
+  // Azimuths in the file count from South (S = 0, E = 90, as some sites write them): converted to
+  // north_cw by A = 180 - A_file.
+  bool south_zero_azimuth = false;
+};
+
+struct TpointData {
+  std::string caption;
+  double latitude_deg = 0.0;  // from the run-parameter line (0 when absent)
+  ObservationSet observations;
+};
+
+// TPOINT's IA, IE, AN, AW (arcsec, north_cw) of a calibration: IA = yaw, IE = d, and the tilt of
+// the azimuth axis R (0, 0, 1) in the local frame, AN = asin(North component), AW = -asin(East
+// component) (TPOINT: AN tilts the axis towards North, AW towards West).
+struct TpointIndexAndTilt {
+  double ia_arcsec = 0, ie_arcsec = 0, an_arcsec = 0, aw_arcsec = 0;
+};
+TpointIndexAndTilt TpointIndexAndTiltOf(const Calibration& calibration);
+
+// True when the text looks like an INDAT file rather than an observations CSV (no comma in the
+// first data line, or an option record / END).
+bool LooksLikeTpoint(std::string_view text);
+
+// Throws eocal::Error with file:line:column for a malformed file.
+TpointData ParseTpointIndat(std::string_view text, const std::string& source_name,
+                            const TpointReadOptions& options);
+TpointData ReadTpointIndat(const std::string& path, const TpointReadOptions& options);
+
+}  // namespace eocal
+
+#endif  // EOCAL_TPOINT_H_

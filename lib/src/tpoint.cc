@@ -1,0 +1,152 @@
+#include "eocal/tpoint.h"
+
+#include <charconv>
+#include <cmath>
+#include <vector>
+
+#include "eocal/csv_reader.h"
+
+namespace eocal {
+namespace {
+
+struct Token {
+  std::string_view text;
+  int column;
+};
+
+std::vector<Token> Tokens(std::string_view line) {
+  std::vector<Token> out;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    const size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+    if (i > start) out.push_back({line.substr(start, i - start), static_cast<int>(start) + 1});
+  }
+  return out;
+}
+
+bool ToNumber(std::string_view s, double* v) {
+  if (!s.empty() && s[0] == '+') s.remove_prefix(1);
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), *v);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(*v);
+}
+
+}  // namespace
+
+TpointIndexAndTilt TpointIndexAndTiltOf(const Calibration& c) {
+  TpointIndexAndTilt t;
+  t.ia_arcsec = c.Euler().yaw_deg * 3600.0;
+  t.ie_arcsec = c.pitch_offset_deg * 3600.0;
+  const Eigen::Vector3d axis = c.local_from_gimbal.col(2);
+  t.an_arcsec = std::asin(axis.y()) * kArcsecPerRad;
+  t.aw_arcsec = -std::asin(axis.x()) * kArcsecPerRad;
+  return t;
+}
+
+bool LooksLikeTpoint(std::string_view text) {
+  size_t pos = 0;
+  int content_lines = 0;
+  while (pos < text.size() && content_lines < 4) {
+    size_t nl = text.find('\n', pos);
+    if (nl == std::string_view::npos) nl = text.size();
+    std::string_view line = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.remove_suffix(1);
+    if (line.empty() || line[0] == '#' || line[0] == '!') continue;
+    if (line[0] == ':' || line == "END") return true;
+    ++content_lines;
+    if (line.find("gimbal_az_deg") != std::string_view::npos) return false;
+  }
+  return false;
+}
+
+TpointData ParseTpointIndat(std::string_view text, const std::string& source,
+                            const TpointReadOptions& options) {
+  TpointData data;
+  data.observations.convention = AzimuthConvention::kNorthClockwise;
+  data.observations.source_name = source;
+  bool have_caption = false, have_run_parameters = false;
+  size_t pos = 0;
+  int line_no = 0;
+  auto fail = [&](int column, const std::string& what, const std::string& hint = "") {
+    throw Error(SourceLocation{source, line_no, column}, what, hint);
+  };
+  while (pos < text.size()) {
+    size_t nl = text.find('\n', pos);
+    if (nl == std::string_view::npos) nl = text.size();
+    std::string_view line = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line.size() > 4096) fail(4097, "line is longer than 4096 bytes: not a TPOINT file");
+    for (size_t i = 0; i < line.size(); ++i)
+      if (line[i] == '\0')
+        fail(static_cast<int>(i) + 1, "binary data (NUL byte): not a TPOINT file");
+    const size_t semicolon = line.find(';');
+    std::string_view body = semicolon == std::string_view::npos ? line : line.substr(0, semicolon);
+    const std::vector<Token> tokens = Tokens(body);
+    if (tokens.empty() || line[0] == '!' || line[0] == '#') continue;
+    if (!have_caption) {
+      data.caption = std::string(line);
+      have_caption = true;
+      continue;
+    }
+    if (tokens[0].text[0] == ':') continue;  // option record
+    if (tokens[0].text == "END") break;
+    if (!have_run_parameters) {
+      have_run_parameters = true;
+      if (tokens.size() >= 3) {
+        double d, m, s;
+        if (ToNumber(tokens[0].text, &d) && ToNumber(tokens[1].text, &m) &&
+            ToNumber(tokens[2].text, &s)) {
+          const bool negative = tokens[0].text[0] == '-';
+          data.latitude_deg = (negative ? -1 : 1) * (std::abs(d) + m / 60 + s / 3600);
+        }
+      }
+      continue;
+    }
+    if (tokens.size() < 4)
+      fail(tokens.back().column,
+           "expected 4 numbers (A_obs E_obs A_raw E_raw), found " + std::to_string(tokens.size()),
+           "each star line is: observed azimuth, elevation, encoder azimuth, elevation (degrees)");
+    double v[4];
+    for (int k = 0; k < 4; ++k) {
+      if (!ToNumber(tokens[k].text, &v[k]))
+        fail(tokens[k].column,
+             "'" + std::string(tokens[k].text.substr(0, 40)) + "' is not a finite number");
+    }
+    for (int k : {1, 3}) {
+      if (v[k] < -90 || v[k] > 90) fail(tokens[k].column, "elevation outside [-90, 90] deg");
+    }
+    for (int k : {0, 2}) {
+      if (v[k] < -360 || v[k] > 360) fail(tokens[k].column, "azimuth outside [-360, 360] deg");
+      if (options.south_zero_azimuth) v[k] = 180.0 - v[k];
+      v[k] = WrapDeg360(v[k]);
+    }
+    Observation o;
+    if (semicolon != std::string_view::npos) {
+      const std::vector<Token> comment = Tokens(line.substr(semicolon + 1));
+      if (!comment.empty()) o.id = std::string(comment.back().text);
+    }
+    if (o.id.empty()) o.id = "L" + std::to_string(line_no);
+    o.gimbal_az_deg = v[2];
+    o.gimbal_el_deg = v[3];
+    o.target_in_local = UnitVectorFromAzEl(v[0], v[1], AzimuthConvention::kNorthClockwise);
+    o.reference_is_direction = true;
+    o.source_line = line_no;
+    data.observations.observations.push_back(std::move(o));
+  }
+  if (data.observations.observations.empty())
+    throw Error(
+        SourceLocation{source, line_no, 0}, "no star lines in the TPOINT file",
+        "after the caption and the run-parameter line, one line per star: A_obs E_obs A_raw E_raw");
+  ValidateObservations(data.observations);
+  return data;
+}
+
+TpointData ReadTpointIndat(const std::string& path, const TpointReadOptions& options) {
+  return ParseTpointIndat(ReadFileToString(path), path, options);
+}
+
+}  // namespace eocal

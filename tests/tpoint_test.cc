@@ -1,0 +1,156 @@
+// Real pointing runs against TPOINT's published fits.
+#include "eocal/tpoint.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "eocal/refine.h"
+#include "test_support.h"
+
+namespace eocal {
+namespace {
+
+using ::testing::HasSubstr;
+
+RefineOptions TermsOptions(std::initializer_list<AxisTerm> terms) {
+  RefineOptions options;
+  options.sigma_arcsec = 1.0;
+  for (AxisTerm t : terms) options.terms[t] = true;
+  return options;
+}
+
+TEST(Tpoint, ReadsTheMmtRunWithSouthZeroAzimuth) {
+  TpointReadOptions read;
+  read.south_zero_azimuth = true;
+  const TpointData data = ReadTpointIndat(eocal_test::DataPath("mmt/k_and_e.dat"), read);
+  EXPECT_EQ(data.observations.size(), 80);
+  EXPECT_NEAR(data.latitude_deg, 31 + 41 / 60.0 + 19.6 / 3600.0, 1e-9);
+  EXPECT_TRUE(data.observations.AllReferencesAreDirections());
+  // The last star: obs 231.97 (S=0) is 308.03 north_cw; raw -127.70 is 307.70.
+  EXPECT_NEAR(data.observations.observations.back().gimbal_az_deg, 180.0 + 127.6968663, 1e-9);
+  EXPECT_TRUE(LooksLikeTpoint(eocal_test::DataPath("mmt/k_and_e.dat").empty() ? "" : ": ALTAZ\n"));
+}
+
+// The MMT run fitted with IA IE NPAE CA AN AW TF TX reproduces the reference values to 0.05 arcsec
+// (../shared/realdata/README.md; converted from S=0 to north_cw: IA, CA, NPAE, AN change sign).
+TEST(Tpoint, MmtFitMatchesTheReferenceTerms) {
+  TpointReadOptions read;
+  read.south_zero_azimuth = true;
+  const TpointData data = ReadTpointIndat(eocal_test::DataPath("mmt/k_and_e.dat"), read);
+  RefineOptions options = TermsOptions({kCA, kNPAE, kTF, kTX});
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, data.observations, &result, &summary);
+  ASSERT_TRUE(summary.converged) << summary.FullReport();
+  const TpointIndexAndTilt t = TpointIndexAndTiltOf(result.calibration);
+  constexpr double kTol = 0.05;
+  EXPECT_NEAR(t.ia_arcsec, -1209.2612, kTol);
+  EXPECT_NEAR(t.ie_arcsec, -2.9933, kTol);
+  EXPECT_NEAR(t.an_arcsec, -2.4950, kTol);
+  EXPECT_NEAR(t.aw_arcsec, -10.3347, kTol);
+  const auto& terms = result.calibration.terms.arcsec;
+  EXPECT_NEAR(terms[kNPAE], 3.4724, kTol);
+  EXPECT_NEAR(terms[kCA], 5.9455, kTol);
+  EXPECT_NEAR(terms[kTF], 21.4118, kTol);
+  EXPECT_NEAR(terms[kTX], -2.7165, kTol);
+  for (int k = 0; k < kNumAxisTerms; ++k)
+    EXPECT_TRUE(result.term_sigma_arcsec[k].has_value()) << AxisTermName(k);
+  // The rigid 7-parameter model alone leaves several arcsec (sky RMS 5.7" per the issue).
+  RefineResult rigid;
+  RefineSummary rigid_summary;
+  Refine(TermsOptions({}), data.observations, &rigid, &rigid_summary);
+  EXPECT_GT(rigid.statistics.sky_rms_arcsec, 4.0);
+  EXPECT_LT(result.statistics.sky_rms_arcsec, 1.2);
+}
+
+TEST(Tpoint, AllTermsZeroGiveExactlyTheSevenParameterResult) {
+  TpointReadOptions read;
+  read.south_zero_azimuth = true;
+  const TpointData data = ReadTpointIndat(eocal_test::DataPath("mmt/k_and_e.dat"), read);
+  RefineOptions with_terms = TermsOptions({kCA, kNPAE, kTF, kTX});
+  for (int k = 0; k < kNumAxisTerms; ++k) with_terms.fixed.terms[k] = true;  // held at zero
+  RefineResult a, b;
+  RefineSummary sa, sb;
+  Refine(with_terms, data.observations, &a, &sa);
+  Refine(TermsOptions({}), data.observations, &b, &sb);
+  const auto va = a.calibration.ParameterVector(), vb = b.calibration.ParameterVector();
+  for (int k = 0; k < kNumParameters; ++k) EXPECT_NEAR(va[k], vb[k], 1e-9) << ParameterName(k);
+  EXPECT_NEAR(a.statistics.sky_rms_arcsec, b.statistics.sky_rms_arcsec, 1e-6);
+}
+
+// Parses a TPOINT .mod file: term name -> (value, sigma) and the sky RMS.
+std::map<std::string, std::pair<double, double>> ReadMod(const std::string& path, double* sky_rms) {
+  std::ifstream in(path);
+  std::map<std::string, std::pair<double, double>> out;
+  std::string line;
+  std::getline(in, line);  // caption
+  std::getline(in, line);  // "T  54   3.1416 ..."
+  std::istringstream head(line);
+  std::string tag;
+  int n = 0;
+  head >> tag >> n >> *sky_rms;
+  while (std::getline(in, line)) {
+    std::istringstream ss(line);
+    std::string name;
+    double value = 0, sigma = 0;
+    if (!(ss >> name) || name == "END") break;
+    ss >> value >> sigma;
+    out[name] = {value, sigma};
+  }
+  return out;
+}
+
+TEST(Tpoint, AuxTelFitMatchesTpointWithinOnePublishedSigma) {
+  const std::string dir = std::string(EOCAL_SHARED_DIR) + "/realdata/lsst_auxtel_20220406";
+  if (!eocal_test::FileExists(dir + "/AT_point_data_20220406_tw004_corr.dat"))
+    GTEST_SKIP() << "../shared/realdata is not present";
+  const TpointData data =
+      ReadTpointIndat(dir + "/AT_point_data_20220406_tw004_corr.dat", TpointReadOptions());
+  ASSERT_EQ(data.observations.size(), 54);
+  double sky_rms = 0;
+  const auto mod = ReadMod(dir + "/at_20220406_ia_ie_an_aw_tx10_ca.mod", &sky_rms);
+  ASSERT_EQ(mod.size(), 6u);
+  // TPOINT's TX10 acts as TX on this run.
+  RefineResult result;
+  RefineSummary summary;
+  Refine(TermsOptions({kCA, kTX}), data.observations, &result, &summary);
+  ASSERT_TRUE(summary.converged) << summary.FullReport();
+  const TpointIndexAndTilt t = TpointIndexAndTiltOf(result.calibration);
+  auto within = [&](const char* name, double value) {
+    const auto& [ref, sigma] = mod.at(name);
+    EXPECT_NEAR(value, ref, sigma) << name << " (TPOINT " << ref << " +- " << sigma << ")";
+  };
+  within("IA", t.ia_arcsec);
+  within("IE", t.ie_arcsec);
+  within("AN", t.an_arcsec);
+  within("AW", t.aw_arcsec);
+  within("CA", result.calibration.terms.arcsec[kCA]);
+  within("TX10", result.calibration.terms.arcsec[kTX]);
+  EXPECT_NEAR(result.statistics.sky_rms_arcsec, sky_rms, 0.01 * sky_rms);
+}
+
+TEST(Tpoint, MalformedFilesGiveLocations) {
+  try {
+    ParseTpointIndat("caption\n-30 14 40\n10 20 10 x\n", "bad.dat", TpointReadOptions());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("bad.dat:3:10"));
+  }
+  EXPECT_THROW(ParseTpointIndat("caption\n-30 14 40\nEND\n", "empty.dat", TpointReadOptions()),
+               Error);
+  EXPECT_THROW(ParseTpointIndat("caption\n1 2 3\n10 95 10 20\n", "el.dat", TpointReadOptions()),
+               Error);
+  std::string error;
+  std::array<bool, kNumAxisTerms> enabled;
+  EXPECT_FALSE(ParseAxisTermList("CA,IA", &enabled, &error));
+  EXPECT_THAT(error, HasSubstr("already one of the 7 parameters"));
+  EXPECT_TRUE(ParseAxisTermList("ca, npae,TF", &enabled, &error));
+  EXPECT_TRUE(enabled[kCA] && enabled[kNPAE] && enabled[kTF] && !enabled[kTX]);
+}
+
+}  // namespace
+}  // namespace eocal

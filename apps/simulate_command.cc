@@ -20,6 +20,11 @@ DEFINE_double(tx, 0.15, "simulate: true translation x (length unit, metres).");
 DEFINE_double(ty, -0.10, "simulate: true translation y (length unit, metres).");
 DEFINE_double(tz, 0.25, "simulate: true translation z (length unit, metres).");
 DEFINE_double(pitch_offset_deg, -0.05, "simulate: true pitch offset (deg).");
+DEFINE_double(ca_arcsec, 0.0, "simulate: true collimation CA (arcsec; north_cw).");
+DEFINE_double(npae_arcsec, 0.0,
+              "simulate: true axes non-perpendicularity NPAE (arcsec; north_cw).");
+DEFINE_double(tf_arcsec, 0.0, "simulate: true tube flexure TF (arcsec; north_cw).");
+DEFINE_double(tx_arcsec, 0.0, "simulate: true TX, cot E term (arcsec; north_cw).");
 DEFINE_int32(num_targets, 50, "simulate: number of observations.");
 DEFINE_double(min_az_deg, 0.0, "simulate: azimuth span start (deg).");
 DEFINE_double(max_az_deg, 360.0, "simulate: azimuth span end (deg).");
@@ -53,7 +58,10 @@ int RunSimulate() {
     truth = eocal::Calibration::FromParameters({FLAGS_roll_deg, FLAGS_pitch_deg, FLAGS_yaw_deg},
                                                Eigen::Vector3d(FLAGS_tx, FLAGS_ty, FLAGS_tz),
                                                FLAGS_pitch_offset_deg, ConventionFromFlags());
+    truth.terms.arcsec = {FLAGS_ca_arcsec, FLAGS_npae_arcsec, FLAGS_tf_arcsec, FLAGS_tx_arcsec};
   }
+  if (truth.terms.Any() && truth.convention != eocal::AzimuthConvention::kNorthClockwise)
+    throw eocal::Error("axis terms are defined in the north_cw convention", "drop --azimuth=x_ccw");
   eocal::SimulationOptions sim;
   sim.num_targets = FLAGS_num_targets;
   sim.min_az_deg = FLAGS_min_az_deg;
@@ -136,6 +144,10 @@ const Command kSimulateCommand = {
      "ty",
      "tz",
      "pitch_offset_deg",
+     "ca_arcsec",
+     "npae_arcsec",
+     "tf_arcsec",
+     "tx_arcsec",
      "num_targets",
      "min_az_deg",
      "max_az_deg",

@@ -334,3 +334,38 @@ TEST(Cli, TpointRunWithTermsWritesTheTermsKey) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, SimulateWithTermsThenCalibrateRecoversThem) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(
+      RunEocal("simulate --num_targets=300 --min_el_deg=5 --max_el_deg=80 --angle_noise_arcsec=2 "
+               "--range_noise_m=0.05 --ca_arcsec=20 --npae_arcsec=-10 --tf_arcsec=8 --tx_arcsec=3 "
+               "--output=" +
+               dir + "/s.csv --truth_output=" + dir + "/t.json")
+          .exit_code,
+      0);
+  const nlohmann::json truth = ReadJson(dir + "/t.json");
+  EXPECT_EQ(truth["terms"]["CA"]["value_arcsec"], 20.0);
+  const auto r = RunEocal("calibrate --observations=" + dir +
+                          "/s.csv --terms=CA,NPAE,TF,TX --sigma_arcsec=2 "
+                          "--sigma_range_m=0.05 --output=" +
+                          dir + "/c.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json cal = ReadJson(dir + "/c.json");
+  for (const char* term : {"CA", "NPAE", "TF", "TX"}) {
+    const double est = cal["terms"][term]["value_arcsec"].get<double>();
+    const double sigma = cal["terms"][term]["sigma_arcsec"].get<double>();
+    EXPECT_LT(std::abs(est - truth["terms"][term]["value_arcsec"].get<double>()), 4 * sigma)
+        << term;
+  }
+  // apply reads the terms back: locate then point returns the reading.
+  eocal_test::WriteText(dir + "/read.csv",
+                        "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nR,77,33,1800\n");
+  const auto loc = RunEocal("apply --calibration=" + dir + "/c.json --input=" + dir + "/read.csv");
+  ASSERT_EQ(loc.exit_code, 0) << loc.output;
+  EXPECT_THAT(loc.output, HasSubstr("R,"));
+}
+
+}  // namespace

@@ -294,3 +294,54 @@ TEST(Refine, InvalidOptionsAreRejected) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// A ground survey with laser ranges recovers the 7 parameters and the axis terms together at the
+// noise level.
+TEST(Refine, GroundSurveyRecoversSevenParametersAndAxisTermsTogether) {
+  Calibration truth =
+      Calibration::FromParameters({0.05, -0.08, 33.0}, Eigen::Vector3d(0.3, -0.2, 0.15), 0.02,
+                                  AzimuthConvention::kNorthClockwise);
+  truth.terms.arcsec = {25.0, -15.0, 12.0, 4.0};  // CA, NPAE, TF, TX
+  SimulationOptions sim;
+  sim.num_targets = 400;
+  sim.min_el_deg = 5.0;
+  sim.max_el_deg = 80.0;
+  sim.min_range = 200.0;
+  sim.max_range = 4000.0;
+  sim.angle_noise_arcsec = 2.0;
+  sim.range_noise = 0.05;
+  sim.seed = 31;
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  RefineOptions options;
+  options.sigma_arcsec = 2.0;
+  options.sigma_range = 0.05;
+  options.terms = {true, true, true, true};
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, survey.observations, &result, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+  const auto e = Errors(result.calibration, truth);
+  for (int k = 0; k < 7; ++k) {
+    ASSERT_TRUE(result.sigma[k].has_value()) << ParameterName(k);
+    EXPECT_LT(std::abs(e[k]), 4.0 * *result.sigma[k]) << ParameterName(k);
+  }
+  for (int k = 0; k < kNumAxisTerms; ++k) {
+    ASSERT_TRUE(result.term_sigma_arcsec[k].has_value()) << AxisTermName(k);
+    EXPECT_LT(std::abs(result.calibration.terms.arcsec[k] - truth.terms.arcsec[k]),
+              4.0 * *result.term_sigma_arcsec[k])
+        << AxisTermName(k);
+    EXPECT_LT(*result.term_sigma_arcsec[k], 2.0) << AxisTermName(k);
+  }
+  // Guidance with the fitted terms inverts localisation.
+  const GimbalReading reading{123.0, 37.0, 1500.0};
+  const GimbalReading back =
+      GimbalCommandForTarget(result.calibration, TargetInLocal(result.calibration, reading));
+  EXPECT_NEAR(back.az_deg, reading.az_deg, 1e-9);
+  EXPECT_NEAR(back.el_deg, reading.el_deg, 1e-9);
+}
+
+}  // namespace
+}  // namespace eocal

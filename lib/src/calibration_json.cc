@@ -81,6 +81,12 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
                        {"outlier", o.outlier}});
   }
   j["residuals"] = res;
+  if (c.terms.Any() && !r.extra.contains("terms")) {
+    Json terms = Json::object();
+    for (int k = 0; k < kNumAxisTerms; ++k)
+      terms[AxisTermName(k)] = Json{{"value_arcsec", c.terms.arcsec[k]}, {"sigma_arcsec", nullptr}};
+    j["terms"] = terms;
+  }
   for (auto& [key, value] : r.extra.items()) j[key] = value;
   return j;
 }

@@ -10,6 +10,7 @@
 #include "eocal/calibration_json.h"
 #include "eocal/csv_reader.h"
 #include "eocal/geodetic.h"
+#include "eocal/tpoint.h"
 
 DEFINE_string(calibration, "",
               "apply: the calibration JSON written by `eocal calibrate`. Required.");
@@ -37,7 +38,17 @@ int RunApply() {
     throw eocal::Error("invalid --mode '" + FLAGS_mode + "'", "use --mode=locate, point or auto");
   }
   if (!FLAGS_station.empty()) options.station = eocal::ParseStation(FLAGS_station);
-  const eocal::CalibrationRecord record = eocal::ReadCalibrationJson(FLAGS_calibration);
+  // A calibration JSON, or a TPOINT-style term list (`eocal calibrate --tpoint_output`).
+  eocal::CalibrationRecord record;
+  const std::string cal_text = eocal::ReadFileToString(FLAGS_calibration);
+  const size_t first = cal_text.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && cal_text[first] != '{') {
+    record.calibration = eocal::CalibrationFromTermList(
+        eocal::ParseTpointTermList(cal_text, FLAGS_calibration), FLAGS_calibration);
+    record.method = "tpoint";
+  } else {
+    record = eocal::ParseCalibrationJson(cal_text, FLAGS_calibration);
+  }
   const std::string text = eocal::ReadFileToString(FLAGS_input);
   eocal::ApplySummary summary;
   const std::string out =

@@ -14,11 +14,16 @@
 #include "eocal/calibration_json.h"
 #include "eocal/paper_flow.h"
 #include "eocal/report.h"
+#include "eocal/tpoint.h"
 
 DEFINE_string(
     report, "",
     "calibrate: also write a self-contained HTML report (parameters, statistics, residual "
     "and sky plots, convergence of the paper's flow beside the refinement).");
+
+DEFINE_string(tpoint_output, "",
+              "calibrate: also write the fit as a TPOINT-style term list (IA IE AN AW and the axis "
+              "terms, value and sigma in arcsec, sky RMS); `eocal apply` reads it back.");
 
 namespace eocal_cli {
 
@@ -74,6 +79,31 @@ int RunCalibrate() {
   if (!FLAGS_output.empty()) {
     eocal::WriteCalibrationJson(FLAGS_output, record);
     std::printf("wrote %s\n", FLAGS_output.c_str());
+  }
+  if (!FLAGS_tpoint_output.empty()) {
+    // IA IE AN AW (sigmas to first order from yaw, d, roll, pitch), then the fitted axis terms.
+    eocal::TpointTermList list;
+    list.caption = "eocal " + record.method + " fit of " + FLAGS_observations;
+    list.num_observations = record.num_observations;
+    list.sky_rms_arcsec = record.sky_rms_arcsec;
+    const eocal::TpointIndexAndTilt t = eocal::TpointIndexAndTiltOf(record.calibration);
+    auto sigma = [&](int k) {
+      return record.has_sigma && record.sigma[k].value ? *record.sigma[k].value * 3600.0 : 0.0;
+    };
+    list.terms.push_back({"IA", {t.ia_arcsec, sigma(eocal::kYaw)}});
+    list.terms.push_back({"IE", {t.ie_arcsec, sigma(eocal::kPitchOffset)}});
+    list.terms.push_back({"AN", {t.an_arcsec, sigma(eocal::kRoll)}});
+    list.terms.push_back({"AW", {t.aw_arcsec, sigma(eocal::kPitch)}});
+    if (record.extra.contains("terms")) {
+      for (const auto& [name, term] : record.extra["terms"].items()) {
+        list.terms.push_back(
+            {name,
+             {term["value_arcsec"].get<double>(),
+              term["sigma_arcsec"].is_number() ? term["sigma_arcsec"].get<double>() : 0.0}});
+      }
+    }
+    eocal::WriteFileAtomically(FLAGS_tpoint_output, eocal::FormatTpointTermList(list));
+    std::printf("wrote %s\n", FLAGS_tpoint_output.c_str());
   }
   if (!FLAGS_report.empty()) {
     // The paper's flow on the same data, for the convergence plot (at most 300 passes).
@@ -142,7 +172,8 @@ const Command kCalibrateCommand = {
      "v",
      "format",
      "tpoint_south_zero",
-     "terms"},
+     "terms",
+     "tpoint_output"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

@@ -369,3 +369,29 @@ TEST(Cli, SimulateWithTermsThenCalibrateRecoversThem) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, TpointTermListIsWrittenAndAppliedBack) {
+  const std::string dir = eocal_test::TempDir();
+  const auto r =
+      RunEocal("calibrate --observations=" + DataPath("mmt/k_and_e.dat") +
+               " --tpoint_south_zero --terms=CA,NPAE,TF,TX --loss=none --tpoint_output=" + dir +
+               "/mmt.mod --output=" + dir + "/mmt.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(dir + "/mmt.mod");
+  const std::string mod((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_THAT(mod, HasSubstr("  IA "));
+  EXPECT_THAT(mod, HasSubstr("  TF "));
+  EXPECT_THAT(mod, HasSubstr("END"));
+  // Guidance from the term list and from the JSON agree (the list has 1e-4 arcsec precision).
+  eocal_test::WriteText(dir + "/t.csv",
+                        "id,target_east_m,target_north_m,target_up_m\nA,100,1000,300\n");
+  const auto a = RunEocal("apply --calibration=" + dir + "/mmt.mod --input=" + dir + "/t.csv");
+  const auto b = RunEocal("apply --calibration=" + dir + "/mmt.json --input=" + dir + "/t.csv");
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  EXPECT_EQ(a.output.substr(0, a.output.find('.') + 6), b.output.substr(0, b.output.find('.') + 6));
+}
+
+}  // namespace

@@ -154,3 +154,51 @@ TEST(Tpoint, MalformedFilesGiveLocations) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+TEST(Tpoint, TermListRoundTripsAndRebuildsTheCalibration) {
+  TpointReadOptions read;
+  read.south_zero_azimuth = true;
+  const TpointData data = ReadTpointIndat(eocal_test::DataPath("mmt/k_and_e.dat"), read);
+  RefineOptions options;
+  options.terms = {true, true, true, true};
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, data.observations, &result, &summary);
+  const TpointIndexAndTilt t = TpointIndexAndTiltOf(result.calibration);
+  // IA, IE, AN, AW and the terms back to the same calibration.
+  const Calibration rebuilt = CalibrationFromTpoint(t, result.calibration.terms);
+  EXPECT_LT((rebuilt.local_from_gimbal - result.calibration.local_from_gimbal).norm(), 1e-12);
+  EXPECT_NEAR(rebuilt.pitch_offset_deg, result.calibration.pitch_offset_deg, 1e-15);
+  TpointTermList list;
+  list.caption = "test";
+  list.num_observations = 80;
+  list.sky_rms_arcsec = result.statistics.sky_rms_arcsec;
+  list.terms = {{"IA", {t.ia_arcsec, 0.1}},
+                {"IE", {t.ie_arcsec, 0.1}},
+                {"AN", {t.an_arcsec, 0.1}},
+                {"AW", {t.aw_arcsec, 0.1}}};
+  for (int k = 0; k < kNumAxisTerms; ++k)
+    list.terms.push_back(
+        {AxisTermName(k), {result.calibration.terms.arcsec[k], *result.term_sigma_arcsec[k]}});
+  const std::string text = FormatTpointTermList(list);
+  EXPECT_THAT(text, HasSubstr("  TF "));
+  const TpointTermList back = ParseTpointTermList(text, "model.txt");
+  ASSERT_EQ(back.terms.size(), 8u);
+  EXPECT_NEAR(back.sky_rms_arcsec, list.sky_rms_arcsec, 1e-4);
+  const Calibration from_list = CalibrationFromTermList(back, "model.txt");
+  // Written to 1e-4 arcsec: the pointing agrees to that.
+  const GimbalReading reading{200.0, 45.0, 1.0};
+  const Eigen::Vector3d a = DirectionInLocal(result.calibration, reading.az_deg, reading.el_deg);
+  const Eigen::Vector3d b = DirectionInLocal(from_list, reading.az_deg, reading.el_deg);
+  EXPECT_LT(std::acos(std::min(1.0, a.dot(b))) * kArcsecPerRad, 1e-3);
+  EXPECT_THROW(ParseTpointTermList("cap\nT 1 2\n  IA 1 0\n", "x"), Error);  // no END
+  TpointTermList bogus = back;
+  bogus.terms.push_back({"HVD", {1.0, 0.0}});
+  EXPECT_THROW(CalibrationFromTermList(bogus, "x"), Error);
+}
+
+}  // namespace
+}  // namespace eocal

@@ -1,10 +1,13 @@
 #include "eocal/tpoint.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "eocal/csv_reader.h"
+#include "eocal/rotation.h"
 
 namespace eocal {
 namespace {
@@ -42,6 +45,113 @@ TpointIndexAndTilt TpointIndexAndTiltOf(const Calibration& c) {
   t.an_arcsec = std::asin(axis.y()) * kArcsecPerRad;
   t.aw_arcsec = -std::asin(axis.x()) * kArcsecPerRad;
   return t;
+}
+
+Calibration CalibrationFromTpoint(const TpointIndexAndTilt& t, const AxisTerms& terms) {
+  const double yaw = t.ia_arcsec / 3600.0;
+  const double an = t.an_arcsec / kArcsecPerRad, aw = t.aw_arcsec / kArcsecPerRad;
+  // The azimuth axis in the local frame, then in the frame before the yaw rotation.
+  Eigen::Vector3d axis(-std::sin(aw), std::sin(an), 0.0);
+  axis.z() = std::sqrt(std::max(0.0, 1.0 - axis.x() * axis.x() - axis.y() * axis.y()));
+  const Eigen::Vector3d b = RotationZ(-yaw) * axis;  // (sin p cos r, -sin r, cos p cos r)
+  EulerXyzDeg e;
+  e.yaw_deg = yaw;
+  e.roll_deg = RadToDeg(-std::asin(b.y()));
+  e.pitch_deg = RadToDeg(std::atan2(b.x(), b.z()));
+  Calibration c = Calibration::FromParameters(e, Eigen::Vector3d::Zero(), t.ie_arcsec / 3600.0,
+                                              AzimuthConvention::kNorthClockwise);
+  c.terms = terms;
+  return c;
+}
+
+std::string FormatTpointTermList(const TpointTermList& list) {
+  std::string out = list.caption.empty() ? std::string("eocal fit") : list.caption;
+  out += "\n";
+  char buf[128];
+  std::snprintf(buf, sizeof(buf), "T  %3d %8.4f    0.000   0.0000\n", list.num_observations,
+                list.sky_rms_arcsec);
+  out += buf;
+  for (const auto& [name, vs] : list.terms) {
+    std::snprintf(buf, sizeof(buf), "  %-6s %+14.4f %11.5f\n", name.c_str(), vs.first, vs.second);
+    out += buf;
+  }
+  return out + "END\n";
+}
+
+TpointTermList ParseTpointTermList(std::string_view text, const std::string& source) {
+  TpointTermList list;
+  size_t pos = 0;
+  int line_no = 0;
+  bool have_caption = false, have_t = false, ended = false;
+  while (pos < text.size() && !ended) {
+    size_t nl = text.find('\n', pos);
+    if (nl == std::string_view::npos) nl = text.size();
+    std::string_view line = text.substr(pos, nl - pos);
+    pos = nl + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    const std::vector<Token> tokens = Tokens(line);
+    if (!have_caption) {
+      list.caption = std::string(line);
+      have_caption = true;
+      continue;
+    }
+    if (tokens.empty()) continue;
+    if (tokens[0].text == "END") {
+      ended = true;
+      break;
+    }
+    if (!have_t) {
+      double n = 0, rms = 0;
+      if (tokens.size() < 3 || tokens[0].text != "T" || !ToNumber(tokens[1].text, &n) ||
+          !ToNumber(tokens[2].text, &rms))
+        throw Error(SourceLocation{source, line_no, tokens[0].column},
+                    "expected the 'T  N  SKY_RMS ...' line of a TPOINT term list");
+      list.num_observations = static_cast<int>(n);
+      list.sky_rms_arcsec = rms;
+      have_t = true;
+      continue;
+    }
+    double value = 0, sigma = 0;
+    if (tokens.size() < 2 || !ToNumber(tokens[1].text, &value))
+      throw Error(SourceLocation{source, line_no, tokens.size() > 1 ? tokens[1].column : 1},
+                  "expected 'TERM VALUE [SIGMA]' (arcsec)");
+    if (tokens.size() > 2 && !ToNumber(tokens[2].text, &sigma))
+      throw Error(SourceLocation{source, line_no, tokens[2].column}, "the sigma is not a number");
+    list.terms.push_back({std::string(tokens[0].text), {value, sigma}});
+  }
+  if (!have_t || !ended)
+    throw Error(SourceLocation{source, line_no, 0},
+                "incomplete TPOINT term list (no 'T' line or no END)");
+  return list;
+}
+
+Calibration CalibrationFromTermList(const TpointTermList& list, const std::string& source) {
+  TpointIndexAndTilt t;
+  AxisTerms terms;
+  for (const auto& [name, vs] : list.terms) {
+    const double v = vs.first;
+    if (name == "IA")
+      t.ia_arcsec = v;
+    else if (name == "IE")
+      t.ie_arcsec = v;
+    else if (name == "AN")
+      t.an_arcsec = v;
+    else if (name == "AW")
+      t.aw_arcsec = v;
+    else if (name == "CA")
+      terms.arcsec[kCA] = v;
+    else if (name == "NPAE")
+      terms.arcsec[kNPAE] = v;
+    else if (name == "TF")
+      terms.arcsec[kTF] = v;
+    else if (name == "TX" || name == "TX10")
+      terms.arcsec[kTX] = v;
+    else
+      throw Error(SourceLocation{source, 0, 0}, "term '" + name + "' is not supported",
+                  "supported: IA IE AN AW CA NPAE TF TX (TX10 read as TX)");
+  }
+  return CalibrationFromTpoint(t, terms);
 }
 
 bool LooksLikeTpoint(std::string_view text) {

@@ -9,6 +9,8 @@
 
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "eocal/calibration.h"
 #include "eocal/observations.h"
@@ -34,6 +36,28 @@ struct TpointIndexAndTilt {
   double ia_arcsec = 0, ie_arcsec = 0, an_arcsec = 0, aw_arcsec = 0;
 };
 TpointIndexAndTilt TpointIndexAndTiltOf(const Calibration& calibration);
+
+// The calibration with TPOINT's IA, IE, AN, AW (arcsec, north_cw; the inverse of
+// TpointIndexAndTiltOf()) and the given axis terms; no translation.
+Calibration CalibrationFromTpoint(const TpointIndexAndTilt& index_and_tilt, const AxisTerms& terms);
+
+// A TPOINT-style term list (like TPOINT's .mod files):
+//   CAPTION
+//   T  N  SKY_RMS  0.000  0.0000
+//     IA   value  sigma        (arcsec; IA IE AN AW, then the fitted axis terms)
+//   END
+// Sigmas absent (not determined) are written as 0. Reading one back gives the calibration
+// (CalibrationFromTpoint()); unknown terms are an error.
+struct TpointTermList {
+  std::string caption;
+  int num_observations = 0;
+  double sky_rms_arcsec = 0.0;
+  std::vector<std::pair<std::string, std::pair<double, double>>> terms;  // name -> (value, sigma)
+};
+std::string FormatTpointTermList(const TpointTermList& list);
+TpointTermList ParseTpointTermList(std::string_view text, const std::string& source_name);
+// The calibration a term list describes (IA, IE, AN, AW and CA, NPAE, TF, TX; TX10 is read as TX).
+Calibration CalibrationFromTermList(const TpointTermList& list, const std::string& source_name);
 
 // True when the text looks like an INDAT file rather than an observations CSV (no comma in the
 // first data line, or an option record / END).

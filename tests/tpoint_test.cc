@@ -8,7 +8,9 @@
 #include <map>
 #include <sstream>
 
+#include "eocal/csv_reader.h"
 #include "eocal/refine.h"
+#include "eocal/simulate.h"
 #include "test_support.h"
 
 namespace eocal {
@@ -198,6 +200,83 @@ TEST(Tpoint, TermListRoundTripsAndRebuildsTheCalibration) {
   TpointTermList bogus = back;
   bogus.terms.push_back({"HVD", {1.0, 0.0}});
   EXPECT_THROW(CalibrationFromTermList(bogus, "x"), Error);
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// With one face CA and NPAE are nearly indistinguishable (with the azimuth index); with both faces
+// CA changes sign on the sky and they separate.
+TEST(Tpoint, BothFacesSeparateCollimationFromNpae) {
+  Calibration truth = Calibration::FromParameters({0.001, -0.002, 0.05}, Eigen::Vector3d::Zero(),
+                                                  0.003, AzimuthConvention::kNorthClockwise);
+  truth.terms.arcsec = {30.0, -20.0, 0.0, 0.0};
+  auto fit = [&](bool both, RefineResult* result, RefineSummary* summary) {
+    SimulationOptions sim;
+    sim.num_targets = 120;
+    sim.reference_ranges = false;
+    sim.gimbal_ranges = false;
+    sim.min_el_deg = 15.0;
+    sim.max_el_deg = 80.0;
+    sim.angle_noise_arcsec = 1.0;
+    sim.both_faces = both;
+    sim.seed = 4;
+    const SimulatedSurvey survey = Simulate(sim, truth);
+    RefineOptions options;
+    options.sigma_arcsec = 1.0;
+    options.terms = {true, true, false, false};
+    Refine(options, survey.observations, result, summary);
+    return survey;
+  };
+  RefineResult one, two;
+  RefineSummary s1, s2;
+  fit(false, &one, &s1);
+  const SimulatedSurvey survey = fit(true, &two, &s2);
+  int face2 = 0;
+  for (const Observation& o : survey.observations.observations) face2 += o.face == 2;
+  EXPECT_EQ(face2, 60);
+  ASSERT_TRUE(one.term_sigma_arcsec[kCA] && two.term_sigma_arcsec[kCA]);
+  // Both faces determine CA and NPAE several times better.
+  EXPECT_LT(*two.term_sigma_arcsec[kCA] * 3, *one.term_sigma_arcsec[kCA]);
+  EXPECT_LT(*two.term_sigma_arcsec[kNPAE] * 3, *one.term_sigma_arcsec[kNPAE]);
+  for (int k : {kCA, kNPAE}) {
+    EXPECT_NEAR(two.calibration.terms.arcsec[k], truth.terms.arcsec[k],
+                4 * *two.term_sigma_arcsec[k])
+        << AxisTermName(k);
+    EXPECT_LT(*two.term_sigma_arcsec[k], 1.0) << AxisTermName(k);
+  }
+  bool warned = false;
+  for (const std::string& w : s1.warnings)
+    warned = warned || w.find("CA and NPAE are strongly correlated") != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
+TEST(Tpoint, FaceColumnInTheCsv) {
+  const ObservationSet set = ParseObservationsCsv(
+      "gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,face\n10,20,10,20,1\n190,160,10,20,2\n",
+      "faces.csv", CsvReadOptions());
+  EXPECT_EQ(set.observations[1].face, 2);
+  EXPECT_THROW(ParseObservationsCsv(
+                   "gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,face\n10,120,10,20,1\n",
+                   "f.csv", CsvReadOptions()),
+               Error);
+  EXPECT_THROW(ParseObservationsCsv(
+                   "gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,face\n10,20,10,20,3\n",
+                   "f.csv", CsvReadOptions()),
+               Error);
+  // Face 2 guidance points the same way as face 1.
+  Calibration c = Calibration::FromParameters({0.01, 0.02, 3.0}, Eigen::Vector3d::Zero(), 0.01,
+                                              AzimuthConvention::kNorthClockwise);
+  c.terms.arcsec = {40.0, -25.0, 10.0, 3.0};
+  const Eigen::Vector3d dir = UnitVectorFromAzEl(123.0, 40.0, AzimuthConvention::kNorthClockwise);
+  const GimbalReading f1 = GimbalCommandForDirection(c, dir, 1),
+                      f2 = GimbalCommandForDirection(c, dir, 2);
+  EXPECT_GT(f2.el_deg, 90.0);
+  EXPECT_LT((DirectionInLocal(c, f1.az_deg, f1.el_deg) - dir).norm(), 1e-12);
+  EXPECT_LT((DirectionInLocal(c, f2.az_deg, f2.el_deg) - dir).norm(), 1e-12);
 }
 
 }  // namespace

@@ -83,6 +83,8 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
                                   ? nlohmann::ordered_json(*result.term_sigma_arcsec[k])
                                   : nlohmann::ordered_json(nullptr);
           if (!result.term_sigma_arcsec[k]) t["sigma_null_reason"] = result.term_sigma_reason[k];
+          if (result.term_sigma_arcsec[k] && *result.term_sigma_arcsec[k] > 0)
+            t["t_statistic"] = result.calibration.terms.arcsec[k] / *result.term_sigma_arcsec[k];
           terms[AxisTermName(k)] = t;
         }
         record->extra["terms"] = terms;
@@ -114,6 +116,9 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
       fit["seconds"] = rs.seconds;
       fit["iteration_costs"] = rs.iteration_costs;
       fit["warnings"] = rs.warnings;
+      fit["population_sd_arcsec"] = std::isfinite(rs.population_sd_arcsec)
+                                        ? nlohmann::ordered_json(rs.population_sd_arcsec)
+                                        : nlohmann::ordered_json(nullptr);
       record->extra["refinement"] = fit;
       nlohmann::ordered_json corr = nlohmann::ordered_json::array();
       for (int a = 0; a < kNumParameters; ++a) {

@@ -58,12 +58,14 @@ Eigen::Vector3d DirectionInLocal(const Calibration& c, double az_deg, double el_
 
 namespace {
 
-GimbalReading CommandForPointInGimbal(const Calibration& c, const Eigen::Vector3d& p,
-                                      double range) {
+GimbalReading CommandForPointInGimbal(const Calibration& c, const Eigen::Vector3d& p, double range,
+                                      int face) {
   const AzEl azel = AzElFromVector(p, c.convention);
   GimbalReading cmd;
-  cmd.az_deg = azel.az_deg;
-  cmd.el_deg = azel.el_deg - c.pitch_offset_deg;
+  // Face 2 ("plunged"): the gimbal reads az + 180, 180 - el for the same direction.
+  const bool face2 = face == 2;
+  cmd.az_deg = face2 ? WrapDeg360(azel.az_deg + 180.0) : azel.az_deg;
+  cmd.el_deg = face2 ? 180.0 - azel.el_deg - c.pitch_offset_deg : azel.el_deg - c.pitch_offset_deg;
   cmd.range = range;
   if (c.terms.Any()) {
     // Fixed point: move the reading by the angular error of its rigorous direction. The terms are
@@ -73,7 +75,7 @@ GimbalReading CommandForPointInGimbal(const Calibration& c, const Eigen::Vector3
           AzElFromVector(GimbalDirectionOfReading(c, cmd.az_deg, cmd.el_deg), c.convention);
       const double daz = WrapDeg180(azel.az_deg - got.az_deg), del = azel.el_deg - got.el_deg;
       cmd.az_deg = WrapDeg360(cmd.az_deg + daz);
-      cmd.el_deg += del;
+      cmd.el_deg += face2 ? -del : del;
       if (std::abs(daz) < 1e-13 && std::abs(del) < 1e-13) break;
     }
   }
@@ -82,15 +84,17 @@ GimbalReading CommandForPointInGimbal(const Calibration& c, const Eigen::Vector3
 
 }  // namespace
 
-GimbalReading GimbalCommandForTarget(const Calibration& c, const Eigen::Vector3d& target_in_local) {
+GimbalReading GimbalCommandForTarget(const Calibration& c, const Eigen::Vector3d& target_in_local,
+                                     int face) {
   const Eigen::Vector3d p =
       c.local_from_gimbal.transpose() * target_in_local - c.translation_in_gimbal;
-  return CommandForPointInGimbal(c, p, p.norm());
+  return CommandForPointInGimbal(c, p, p.norm(), face);
 }
 
 GimbalReading GimbalCommandForDirection(const Calibration& c,
-                                        const Eigen::Vector3d& direction_in_local) {
-  return CommandForPointInGimbal(c, c.local_from_gimbal.transpose() * direction_in_local, 0.0);
+                                        const Eigen::Vector3d& direction_in_local, int face) {
+  return CommandForPointInGimbal(c, c.local_from_gimbal.transpose() * direction_in_local, 0.0,
+                                 face);
 }
 
 }  // namespace eocal

@@ -32,12 +32,13 @@ enum Column {
   kRefLon,
   kRefH,
   kWeight,
+  kFace,
   kNumColumns
 };
 
 constexpr std::array<const char*, kNumColumns> kColumnNames = {
     "id",          "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "ref_az_deg", "ref_el_deg",
-    "ref_range_m", "ref_lat_deg",   "ref_lon_deg",   "ref_h_m",        "weight"};
+    "ref_range_m", "ref_lat_deg",   "ref_lon_deg",   "ref_h_m",        "weight",     "face"};
 
 constexpr double kEarthRadiusM = 6371000.0;
 
@@ -239,11 +240,24 @@ class Parser {
       o.gimbal_az_deg = Number(f, line_no, kGimbalAz);
       CheckRange(o.gimbal_az_deg, -360.0, 360.0, f, line_no, kGimbalAz, "azimuths are degrees");
     }
+    if (const Field* f = field(kFace)) {
+      const double face = Number(*f, line_no, kFace);
+      if (face != 1.0 && face != 2.0)
+        Fail(line_no, f->column, "column 'face': must be 1 or 2",
+             "face 2 is the plunged position: the gimbal reads az + 180, 180 - el");
+      o.face = static_cast<int>(face);
+    }
     {
       const Field& f = required(kGimbalEl);
       o.gimbal_el_deg = Number(f, line_no, kGimbalEl);
-      CheckRange(o.gimbal_el_deg, -90.0, 90.0, f, line_no, kGimbalEl,
-                 "elevations are degrees above the horizontal");
+      if (o.face == 2) {
+        CheckRange(o.gimbal_el_deg, 90.0, 270.0, f, line_no, kGimbalEl,
+                   "in face 2 the gimbal reads 180 - elevation");
+      } else {
+        CheckRange(
+            o.gimbal_el_deg, -90.0, 90.0, f, line_no, kGimbalEl,
+            "elevations are degrees above the horizontal (face 2 readings need a face column)");
+      }
     }
     if (const Field* f = field(kGimbalRange)) {
       o.gimbal_range = Number(*f, line_no, kGimbalRange);

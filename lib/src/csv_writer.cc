@@ -23,7 +23,9 @@ std::string FormatObservationsCsv(const ObservationSet& set, const CsvWriteOptio
   out += "id,gimbal_az_deg,gimbal_el_deg";
   if (ranges) out += ",gimbal_range_m";
   out += geodetic ? ",ref_lat_deg,ref_lon_deg,ref_h_m" : ",ref_az_deg,ref_el_deg,ref_range_m";
-  out += ",weight\n";
+  bool any_face2 = false;
+  for (const Observation& o : set.observations) any_face2 = any_face2 || o.face == 2;
+  out += any_face2 ? ",weight,face\n" : ",weight\n";
   char buf[512];
   out.reserve(out.size() + set.observations.size() * 120);
   for (const Observation& o : set.observations) {
@@ -51,7 +53,11 @@ std::string FormatObservationsCsv(const ObservationSet& set, const CsvWriteOptio
       }
     }
     out += buf;
-    std::snprintf(buf, sizeof(buf), ",%.10g\n", o.weight);
+    if (any_face2) {
+      std::snprintf(buf, sizeof(buf), ",%.10g,%d\n", o.weight, o.face);
+    } else {
+      std::snprintf(buf, sizeof(buf), ",%.10g\n", o.weight);
+    }
     out += buf;
   }
   return out;

@@ -51,9 +51,14 @@ void ValidateObservations(const ObservationSet& set) {
     if (o.gimbal_az_deg < -360.0 || o.gimbal_az_deg > 360.0)
       fail("gimbal azimuth " + std::to_string(o.gimbal_az_deg) + " is outside [-360, 360] deg",
            "azimuths are degrees; check the unit (radians?) and the column");
-    if (o.gimbal_el_deg < -90.0 || o.gimbal_el_deg > 90.0)
-      fail("gimbal elevation " + std::to_string(o.gimbal_el_deg) + " is outside [-90, 90] deg",
-           "elevations are degrees above the horizontal");
+    if (o.face != 1 && o.face != 2)
+      fail("face must be 1 or 2", "face 2 is the plunged position (az + 180, 180 - el)");
+    const double el_lo = o.face == 2 ? 90.0 : -90.0, el_hi = o.face == 2 ? 270.0 : 90.0;
+    if (o.gimbal_el_deg < el_lo || o.gimbal_el_deg > el_hi)
+      fail("gimbal elevation " + std::to_string(o.gimbal_el_deg) + " is outside [" +
+               std::to_string(el_lo) + ", " + std::to_string(el_hi) + "] deg for face " +
+               std::to_string(o.face),
+           "elevations are degrees above the horizontal (face 2 reads 180 - el)");
     if (!std::isnan(o.gimbal_range) && !(std::isfinite(o.gimbal_range) && o.gimbal_range > 0.0))
       fail("gimbal range must be a positive finite number", "leave the cell empty when unmeasured");
     if (!std::isfinite(o.weight) || o.weight <= 0.0)

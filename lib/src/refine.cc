@@ -611,6 +611,9 @@ std::string RefineSummary::FullReport() const {
     for (const std::string& u : undetermined) s << "    " << u << "\n";
   }
   for (const std::string& w : weakly_determined) s << "  not determined in practice: " << w << "\n";
+  for (const std::string& t : term_reports) s << "  term " << t << "\n";
+  if (std::isfinite(population_sd_arcsec))
+    s << "  population SD (sky residuals, dof-corrected): " << population_sd_arcsec << " arcsec\n";
   for (const std::string& w : warnings) s << "  warning: " << w << "\n";
   s << "  time:";
   for (const auto& [name, sec] : phase_seconds) s << " " << name << " " << sec << " s;";
@@ -1040,6 +1043,39 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     }
     result->term_sigma_arcsec[k] =
         std::sqrt(std::max(0.0, cov_tangent(a, a) * sum->variance_factor)) * kArcsecPerRad;
+    // TPOINT-style significance: value / sigma.
+    const double value = state.terms[k] * kArcsecPerRad;
+    const double tstat =
+        *result->term_sigma_arcsec[k] > 0 ? value / *result->term_sigma_arcsec[k] : 0.0;
+    char buf[200];
+    std::snprintf(buf, sizeof(buf), "%s = %.4f +- %.4f arcsec (t = %.1f)", AxisTermName(k), value,
+                  *result->term_sigma_arcsec[k], tstat);
+    sum->term_reports.push_back(buf);
+    if (std::abs(tstat) < 2.0) {
+      std::snprintf(
+          buf, sizeof(buf),
+          "%s is not significant (t = %.1f): the data barely determine it; consider leaving it out",
+          AxisTermName(k), tstat);
+      sum->warnings.push_back(buf);
+    }
+  }
+  // Correlations above 0.9 between an axis term and any other fitted quantity (tangent space).
+  if (have_cov) {
+    for (int a = 0; a < nt; ++a) {
+      for (int b = a + 1; b < nt; ++b) {
+        if (tangent.block[a] != 3 && tangent.block[b] != 3) continue;
+        const double den = std::sqrt(cov_tangent(a, a) * cov_tangent(b, b));
+        const double corr = den > 0 ? cov_tangent(a, b) / den : 0.0;
+        if (std::abs(corr) > 0.9) {
+          char buf[200];
+          std::snprintf(buf, sizeof(buf),
+                        "%s and %s are strongly correlated (%.3f): hard to separate (observe both "
+                        "faces, or a wider elevation range)",
+                        tangent.names[a].c_str(), tangent.names[b].c_str(), corr);
+          sum->warnings.push_back(buf);
+        }
+      }
+    }
   }
   for (int a = 0; a < kNumParameters; ++a) {
     for (int b = 0; b < kNumParameters; ++b) {
@@ -1076,6 +1112,15 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   } else {
     result->statistics =
         ComputeResidualStatistics(result->calibration, set, &not_in_fit, options.num_threads);
+  }
+  // TPOINT's population SD: the sky residuals corrected for the number of determined parameters.
+  {
+    int n_fit = 0;
+    for (size_t i = 0; i < obs.size(); ++i) n_fit += !not_in_fit[i];
+    sum->population_sd_arcsec = n_fit > rank
+                                    ? result->statistics.sky_rms_arcsec *
+                                          std::sqrt(static_cast<double>(n_fit) / (n_fit - rank))
+                                    : std::nan("");
   }
   phase("residuals");
   sum->seconds = std::chrono::duration<double>(Clock::now() - start).count();

@@ -52,8 +52,10 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
     const double range = options.min_range + (options.max_range - options.min_range) * unit(rng);
     const Eigen::Vector3d dir = UnitVectorFromAzEl(az, el, truth.convention);
     const Eigen::Vector3d target = range * dir;
-    const GimbalReading exact = options.reference_ranges ? GimbalCommandForTarget(truth, target)
-                                                         : GimbalCommandForDirection(truth, dir);
+    const int face = options.both_faces && (i % 2 == 1) ? 2 : 1;
+    const GimbalReading exact = options.reference_ranges
+                                    ? GimbalCommandForTarget(truth, target, face)
+                                    : GimbalCommandForDirection(truth, dir, face);
     Observation o;
     o.id = "S" + std::to_string(i + 1);
     o.gimbal_az_deg = exact.az_deg + noise_deg * normal(rng);
@@ -68,9 +70,12 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
       o.gimbal_el_deg += gross();
     }
     o.gimbal_az_deg = WrapDeg360(o.gimbal_az_deg);
-    // Keep elevations inside [-90, 90] (a reading past the zenith folds back).
-    if (o.gimbal_el_deg > 90.0) o.gimbal_el_deg = 180.0 - o.gimbal_el_deg;
-    if (o.gimbal_el_deg < -90.0) o.gimbal_el_deg = -180.0 - o.gimbal_el_deg;
+    o.face = face;
+    // Keep face-1 elevations inside [-90, 90] (a reading past the zenith folds back).
+    if (face == 1 && o.gimbal_el_deg > 90.0) o.gimbal_el_deg = 180.0 - o.gimbal_el_deg;
+    if (face == 1 && o.gimbal_el_deg < -90.0) o.gimbal_el_deg = -180.0 - o.gimbal_el_deg;
+    if (face == 2 && o.gimbal_el_deg < 90.0) o.gimbal_el_deg = 180.0 - o.gimbal_el_deg;
+    if (face == 2 && o.gimbal_el_deg > 270.0) o.gimbal_el_deg = 540.0 - o.gimbal_el_deg;
     if (options.gimbal_ranges && options.reference_ranges)
       o.gimbal_range = std::max(exact.range + options.range_noise * normal(rng), 1e-6);
     if (options.reference_ranges) {

@@ -226,9 +226,10 @@ TpointData ParseTpointIndat(std::string_view text, const std::string& source,
         fail(tokens[k].column,
              "'" + std::string(tokens[k].text.substr(0, 40)) + "' is not a finite number");
     }
-    for (int k : {1, 3}) {
-      if (v[k] < -90 || v[k] > 90) fail(tokens[k].column, "elevation outside [-90, 90] deg");
-    }
+    // An encoder elevation above 90 deg is a face II (plunged) reading.
+    if (v[1] < -90 || v[1] > 90) fail(tokens[1].column, "observed elevation outside [-90, 90] deg");
+    if (v[3] < -90 || v[3] > 270)
+      fail(tokens[3].column, "encoder elevation outside [-90, 270] deg");
     for (int k : {0, 2}) {
       if (v[k] < -360 || v[k] > 360) fail(tokens[k].column, "azimuth outside [-360, 360] deg");
       if (options.south_zero_azimuth) v[k] = 180.0 - v[k];
@@ -242,6 +243,7 @@ TpointData ParseTpointIndat(std::string_view text, const std::string& source,
     if (o.id.empty()) o.id = "L" + std::to_string(line_no);
     o.gimbal_az_deg = v[2];
     o.gimbal_el_deg = v[3];
+    o.face = v[3] > 90.0 ? 2 : 1;
     o.target_in_local = UnitVectorFromAzEl(v[0], v[1], AzimuthConvention::kNorthClockwise);
     o.reference_is_direction = true;
     o.source_line = line_no;

@@ -74,12 +74,13 @@ Eigen::Vector3d DirectionInLocal(const Calibration& calibration, double az_deg, 
 // Guidance (exact inverse, eq. 7): the gimbal command pointing at `target_in_local`:
 // p = R^T X - T; az = az(p), el = el(p) - d, range = |p|. The azimuth is in [0, 360). With axis
 // terms the reading whose rigorous direction points along p is found by fixed-point iteration.
+// `face` 2 gives the "plunged" reading (az + 180, 180 - el for the same direction).
 GimbalReading GimbalCommandForTarget(const Calibration& calibration,
-                                     const Eigen::Vector3d& target_in_local);
+                                     const Eigen::Vector3d& target_in_local, int face = 1);
 
 // Guidance for a target at infinity given by its direction in the local frame (range = 0).
 GimbalReading GimbalCommandForDirection(const Calibration& calibration,
-                                        const Eigen::Vector3d& direction_in_local);
+                                        const Eigen::Vector3d& direction_in_local, int face = 1);
 
 }  // namespace eocal
 

@@ -24,6 +24,9 @@ struct Observation {
   // reference_is_direction, a unit direction to a target at infinity.
   Eigen::Vector3d target_in_local = Eigen::Vector3d::Zero();
   bool reference_is_direction = false;
+  // 1, or 2 for a "plunged" reading (face II: az + 180, 180 - el for the same direction; the
+  // elevation reading is then in [90, 270]). Both faces together separate CA from NPAE.
+  int face = 1;
   // Relative weight, > 0 (default 1).
   double weight = 1.0;
   // The line of the source file it came from (for messages); 0 when built in code.
@@ -48,8 +51,9 @@ struct ObservationSet {
 
 // Throws eocal::Error naming the observation when a value is non-finite, a weight or range is not
 // positive, an angle is out of range (azimuth outside [-360, 360], elevation outside [-90, 90]),
-// a reference position is at the origin, or a direction is not a unit vector. Also rejects an
-// empty set. Parsers call this too, so programmatically built sets get the same checks.
+// a reference position is at the origin, the face is not 1 or 2, or a direction is not a unit
+// vector. Also rejects an empty set. Parsers call this too, so programmatically built sets get the
+// same checks.
 void ValidateObservations(const ObservationSet& set);
 
 // A short human-readable name for observation `index` of `set`: its id and source line.

@@ -155,6 +155,10 @@ struct RefineSummary {
   double variance_factor = 1.0;
   int redundancy = 0;         // residuals minus determined parameters
   double robust_scale = 1.0;  // 1.4826 x median |whitened residual|
+  // TPOINT's population SD: sky RMS x sqrt(N / (N - M)), N observations in the fit, M the rank.
+  double population_sd_arcsec = 0.0;
+  // One line per fitted axis term: value, sigma and t-statistic.
+  std::vector<std::string> term_reports;
   // Identifiability: the rank of the problem and the undetermined combinations.
   int num_free_parameters = 0;
   int rank = 0;

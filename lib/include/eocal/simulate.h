@@ -31,6 +31,8 @@ struct SimulationOptions {
   double outlier_size_deg = 1.0;
   bool gimbal_ranges = true;     // write laser ranges
   bool reference_ranges = true;  // false: references are directions (at infinity)
+  // Observe every other target in face 2 (plunged: az + 180, 180 - el) as well as face 1.
+  bool both_faces = false;
   std::uint64_t seed = 1;
   // Called every 65536 targets with the fraction done (may be empty).
   std::function<void(double fraction)> progress;

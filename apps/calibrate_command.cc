@@ -49,11 +49,17 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
               sig(eocal::kPitchOffset).c_str());
   if (r.extra.contains("terms")) {
     for (const auto& [name, t] : r.extra["terms"].items()) {
-      std::printf(
-          "%-13s %14.4f arcsec%s\n", name.c_str(), t["value_arcsec"].get<double>(),
-          t["sigma_arcsec"].is_number()
-              ? ("  +- " + std::to_string(t["sigma_arcsec"].get<double>()).substr(0, 6)).c_str()
-              : "  (not determined)");
+      // Angle terms in arcsec; RC in the length unit, RS in ppm.
+      const char* unit = t.contains("value_arcsec") ? "arcsec"
+                         : t.contains("value_m")    ? "m"
+                                                    : "ppm";
+      const std::string key = std::string(unit);
+      const double value = t["value_" + key].get<double>();
+      const auto& sigma = t["sigma_" + key];
+      const std::string sigma_text =
+          sigma.is_number() ? "  +- " + std::to_string(sigma.get<double>()).substr(0, 7)
+                            : "  (not determined)";
+      std::printf("%-13s %14.5f %s%s\n", name.c_str(), value, unit, sigma_text.c_str());
     }
   }
   const eocal::EulerXyzDeg ie = r.calibration.InverseEuler();

@@ -44,10 +44,12 @@ DEFINE_string(format, "auto",
               "north_cw), or auto (tpoint when the file has option records or no CSV header).");
 DEFINE_bool(tpoint_south_zero, false,
             "TPOINT input: azimuths count from South (S=0, E=90), converted by A = 180 - A_file.");
-DEFINE_string(terms, "",
-              "ceres: axis-error terms to fit besides the 7 parameters, comma-separated: CA "
-              "(collimation), NPAE (axes non-perpendicularity), TF (tube flexure, cos E), TX "
-              "(cot E). north_cw only; IA/IE/AN/AW are already the rotation and the pitch offset.");
+DEFINE_string(
+    terms, "",
+    "ceres: axis-error terms to fit besides the 7 parameters, comma-separated: CA "
+    "(collimation), NPAE (axes non-perpendicularity), TF (tube flexure, cos E), TX "
+    "(cot E), RC (laser range constant, length unit), RS (laser range scale, ppm). north_cw "
+    "only; IA/IE/AN/AW are already the rotation and the pitch offset.");
 DEFINE_bool(residuals, true, "Write per-observation residuals into the JSON.");
 DEFINE_string(loss, "cauchy",
               "ceres: robust loss on the whitened residuals: none, huber, cauchy, soft_l1, arctan, "
@@ -146,7 +148,18 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   ro.num_threads = FLAGS_threads;
   std::string error;
   if (!ro.fixed.Parse(FLAGS_fix, &error)) throw eocal::Error("invalid --fix: " + error);
-  if (!eocal::ParseAxisTermList(FLAGS_terms, &ro.terms, &error))
+  // RC and RS are range terms; the others axis terms.
+  std::string axis_terms;
+  for (const std::string& name : SplitList(FLAGS_terms)) {
+    if (name == "RC" || name == "rc") {
+      ro.range_constant = true;
+    } else if (name == "RS" || name == "rs") {
+      ro.range_scale = true;
+    } else {
+      axis_terms += name + ",";
+    }
+  }
+  if (!eocal::ParseAxisTermList(axis_terms, &ro.terms, &error))
     throw eocal::Error("invalid --terms: " + error, "terms: CA, NPAE, TF, TX");
   if (FLAGS_initial == "closed_form") {
     ro.initial_guess = eocal::InitialGuess::kClosedForm;

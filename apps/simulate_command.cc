@@ -24,6 +24,8 @@ DEFINE_double(ca_arcsec, 0.0, "simulate: true collimation CA (arcsec; north_cw).
 DEFINE_double(npae_arcsec, 0.0,
               "simulate: true axes non-perpendicularity NPAE (arcsec; north_cw).");
 DEFINE_double(tf_arcsec, 0.0, "simulate: true tube flexure TF (arcsec; north_cw).");
+DEFINE_double(rc_m, 0.0, "simulate: true laser range constant RC (length unit).");
+DEFINE_double(rs_ppm, 0.0, "simulate: true laser range scale RS (ppm).");
 DEFINE_double(tx_arcsec, 0.0, "simulate: true TX, cot E term (arcsec; north_cw).");
 DEFINE_int32(num_targets, 50, "simulate: number of observations.");
 DEFINE_double(min_az_deg, 0.0, "simulate: azimuth span start (deg).");
@@ -59,6 +61,8 @@ int RunSimulate() {
                                                Eigen::Vector3d(FLAGS_tx, FLAGS_ty, FLAGS_tz),
                                                FLAGS_pitch_offset_deg, ConventionFromFlags());
     truth.terms.arcsec = {FLAGS_ca_arcsec, FLAGS_npae_arcsec, FLAGS_tf_arcsec, FLAGS_tx_arcsec};
+    truth.range_terms.constant_m = FLAGS_rc_m;
+    truth.range_terms.scale_ppm = FLAGS_rs_ppm;
   }
   if (truth.terms.Any() && truth.convention != eocal::AzimuthConvention::kNorthClockwise)
     throw eocal::Error("axis terms are defined in the north_cw convention", "drop --azimuth=x_ccw");
@@ -148,6 +152,8 @@ const Command kSimulateCommand = {
      "npae_arcsec",
      "tf_arcsec",
      "tx_arcsec",
+     "rc_m",
+     "rs_ppm",
      "num_targets",
      "min_az_deg",
      "max_az_deg",

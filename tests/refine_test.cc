@@ -345,3 +345,38 @@ TEST(Refine, GroundSurveyRecoversSevenParametersAndAxisTermsTogether) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+TEST(Refine, LaserRangeConstantAndScaleAreRecovered) {
+  Calibration truth =
+      Calibration::FromParameters({0.05, -0.08, 33.0}, Eigen::Vector3d(0.3, -0.2, 0.15), 0.02,
+                                  AzimuthConvention::kNorthClockwise);
+  truth.range_terms.constant_m = 0.8;
+  truth.range_terms.scale_ppm = 40.0;
+  SimulationOptions sim;
+  sim.num_targets = 400;
+  sim.range_noise = 0.05;
+  sim.seed = 12;
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  RefineOptions options;
+  options.sigma_range = 0.05;
+  options.range_constant = options.range_scale = true;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, survey.observations, &result, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+  ASSERT_TRUE(result.range_term_sigma[0] && result.range_term_sigma[1]);
+  EXPECT_NEAR(result.calibration.range_terms.constant_m, 0.8, 4 * *result.range_term_sigma[0]);
+  EXPECT_NEAR(result.calibration.range_terms.scale_ppm, 40.0, 4 * *result.range_term_sigma[1]);
+  EXPECT_LT(*result.range_term_sigma[0], 0.05);
+  const auto e = Errors(result.calibration, truth);
+  for (int k = 0; k < 7; ++k) EXPECT_LT(std::abs(e[k]), 4.0 * *result.sigma[k]) << ParameterName(k);
+  // Without laser ranges the range terms are refused.
+  sim.gimbal_ranges = false;
+  EXPECT_THROW(Refine(options, Simulate(sim, truth).observations, &result, &summary), Error);
+}
+
+}  // namespace
+}  // namespace eocal

@@ -73,7 +73,8 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
         record->sigma[k].reason = result.sigma_reason[k];
       }
       record->covariance = result.covariance;
-      if (std::any_of(ro.terms.begin(), ro.terms.end(), [](bool b) { return b; })) {
+      if (std::any_of(ro.terms.begin(), ro.terms.end(), [](bool b) { return b; }) ||
+          ro.range_constant || ro.range_scale) {
         nlohmann::ordered_json terms = nlohmann::ordered_json::object();
         for (int k = 0; k < kNumAxisTerms; ++k) {
           if (!ro.terms[k]) continue;
@@ -86,6 +87,21 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
           if (result.term_sigma_arcsec[k] && *result.term_sigma_arcsec[k] > 0)
             t["t_statistic"] = result.calibration.terms.arcsec[k] / *result.term_sigma_arcsec[k];
           terms[AxisTermName(k)] = t;
+        }
+        const double range_values[2] = {result.calibration.range_terms.constant_m,
+                                        result.calibration.range_terms.scale_ppm};
+        const char* range_names[2] = {"RC", "RS"};
+        const char* range_units[2] = {"m", "ppm"};
+        for (int k = 0; k < 2; ++k) {
+          if (!(k == 0 ? ro.range_constant : ro.range_scale)) continue;
+          nlohmann::ordered_json t;
+          t[std::string("value_") + range_units[k]] = range_values[k];
+          t[std::string("sigma_") + range_units[k]] =
+              result.range_term_sigma[k] ? nlohmann::ordered_json(*result.range_term_sigma[k])
+                                         : nlohmann::ordered_json(nullptr);
+          if (!result.range_term_sigma[k])
+            t["sigma_null_reason"] = result.range_term_sigma_reason[k];
+          terms[range_names[k]] = t;
         }
         record->extra["terms"] = terms;
       }

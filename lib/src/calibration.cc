@@ -45,7 +45,8 @@ Eigen::Vector3d GimbalDirectionOfReading(const Calibration& c, double az_deg, do
 }
 
 Eigen::Vector3d PointInGimbal(const Calibration& c, const GimbalReading& reading) {
-  return reading.range * GimbalDirectionOfReading(c, reading.az_deg, reading.el_deg);
+  return c.range_terms.Corrected(reading.range) *
+         GimbalDirectionOfReading(c, reading.az_deg, reading.el_deg);
 }
 
 Eigen::Vector3d TargetInLocal(const Calibration& c, const GimbalReading& reading) {
@@ -88,7 +89,7 @@ GimbalReading GimbalCommandForTarget(const Calibration& c, const Eigen::Vector3d
                                      int face) {
   const Eigen::Vector3d p =
       c.local_from_gimbal.transpose() * target_in_local - c.translation_in_gimbal;
-  return CommandForPointInGimbal(c, p, p.norm(), face);
+  return CommandForPointInGimbal(c, p, c.range_terms.Reading(p.norm()), face);
 }
 
 GimbalReading GimbalCommandForDirection(const Calibration& c,

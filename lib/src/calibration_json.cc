@@ -81,10 +81,12 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
                        {"outlier", o.outlier}});
   }
   j["residuals"] = res;
-  if (c.terms.Any() && !r.extra.contains("terms")) {
+  if ((c.terms.Any() || c.range_terms.Any()) && !r.extra.contains("terms")) {
     Json terms = Json::object();
     for (int k = 0; k < kNumAxisTerms; ++k)
       terms[AxisTermName(k)] = Json{{"value_arcsec", c.terms.arcsec[k]}, {"sigma_arcsec", nullptr}};
+    terms["RC"] = Json{{"value_m", c.range_terms.constant_m}, {"sigma_m", nullptr}};
+    terms["RS"] = Json{{"value_ppm", c.range_terms.scale_ppm}, {"sigma_ppm", nullptr}};
     j["terms"] = terms;
   }
   for (auto& [key, value] : r.extra.items()) j[key] = value;
@@ -176,6 +178,10 @@ CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& so
         Bad(source, std::string("'terms.") + AxisTermName(k) + "' is not an object");
       r.calibration.terms.arcsec[k] = GetNumber(*t, "value_arcsec", source);
     }
+    if (auto rc = it->find("RC"); rc != it->end() && rc->is_object())
+      r.calibration.range_terms.constant_m = GetNumber(*rc, "value_m", source);
+    if (auto rs = it->find("RS"); rs != it->end() && rs->is_object())
+      r.calibration.range_terms.scale_ppm = GetNumber(*rs, "value_ppm", source);
     if (r.calibration.terms.Any() && r.calibration.convention != AzimuthConvention::kNorthClockwise)
       Bad(source, "axis terms need the north_cw azimuth convention");
   }

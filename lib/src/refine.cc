@@ -77,6 +77,10 @@ bool FixedParameters::Parse(const std::string& list, std::string* error) {
       translation[name[1] - 'x'] = true;
     } else if (name == "pitch_offset") {
       pitch_offset = true;
+    } else if (name == "RC") {
+      range_constant = true;
+    } else if (name == "RS") {
+      range_scale = true;
     } else {
       bool term = false;
       for (int k = 0; k < kNumAxisTerms; ++k) {
@@ -257,8 +261,9 @@ class BatchedPointingCost : public ceres::CostFunction {
 struct PointingTermsCost {
   explicit PointingTermsCost(const PointingObservation& o) : obs(o) {}
   template <typename T>
-  bool operator()(const T* q, const T* t, const T* d, const T* terms, T* residuals) const {
-    EvaluatePointingResidualsWithTerms(obs, q, t, d, terms, residuals);
+  bool operator()(const T* q, const T* t, const T* d, const T* terms, const T* range_terms,
+                  T* residuals) const {
+    EvaluatePointingResidualsWithTerms(obs, q, t, d, terms, range_terms, residuals);
     return true;
   }
   PointingObservation obs;
@@ -266,9 +271,9 @@ struct PointingTermsCost {
 
 ceres::CostFunction* MakeTermsCost(const PointingObservation& o) {
   if (NumPointingResiduals(o) == 3)
-    return new ceres::AutoDiffCostFunction<PointingTermsCost, 3, 4, 3, 1, 4>(
+    return new ceres::AutoDiffCostFunction<PointingTermsCost, 3, 4, 3, 1, 4, 2>(
         new PointingTermsCost(o));
-  return new ceres::AutoDiffCostFunction<PointingTermsCost, 2, 4, 3, 1, 4>(
+  return new ceres::AutoDiffCostFunction<PointingTermsCost, 2, 4, 3, 1, 4, 2>(
       new PointingTermsCost(o));
 }
 
@@ -312,6 +317,7 @@ struct State {
   double t[3] = {0, 0, 0};
   double d[1] = {0};
   double terms[kNumAxisTerms] = {0, 0, 0, 0};  // radians
+  double range_terms[2] = {0, 0};              // RC (length), RS (fraction)
   bool with_terms = false;                     // evaluate with the axis-term model
 
   static State FromCalibration(const Calibration& c) {
@@ -323,7 +329,9 @@ struct State {
     for (int k = 0; k < 3; ++k) s.t[k] = c.translation_in_gimbal[k];
     s.d[0] = DegToRad(c.pitch_offset_deg);
     for (int k = 0; k < kNumAxisTerms; ++k) s.terms[k] = c.terms.arcsec[k] / kArcsecPerRad;
-    s.with_terms = c.terms.Any();
+    s.range_terms[0] = c.range_terms.constant_m;
+    s.range_terms[1] = c.range_terms.scale_ppm * 1e-6;
+    s.with_terms = c.terms.Any() || c.range_terms.Any();
     return s;
   }
   Calibration ToCalibration(AzimuthConvention convention) const {
@@ -335,6 +343,8 @@ struct State {
     c.translation_in_gimbal = Eigen::Vector3d(t[0], t[1], t[2]);
     c.pitch_offset_deg = RadToDeg(d[0]);
     for (int k = 0; k < kNumAxisTerms; ++k) c.terms.arcsec[k] = terms[k] * kArcsecPerRad;
+    c.range_terms.constant_m = range_terms[0];
+    c.range_terms.scale_ppm = range_terms[1] * 1e6;
     c.convention = convention;
     return c;
   }
@@ -344,7 +354,7 @@ struct State {
 int EvaluateAt(const PointingObservation& o, AzimuthConvention c, const State& s, double cd,
                double sd, double* r) {
   if (s.with_terms) {
-    EvaluatePointingResidualsWithTerms(o, s.q, s.t, s.d, s.terms, r);
+    EvaluatePointingResidualsWithTerms(o, s.q, s.t, s.d, s.terms, s.range_terms, r);
     return NumPointingResiduals(o);
   }
   return EvaluatePointingResidualsAnalytic(o, c, s.q, s.t, cd, sd, r, nullptr);
@@ -504,10 +514,18 @@ class ProblemBuilder {
       } else if (!held.empty()) {
         problem->SetManifold(state->terms, new ceres::SubsetManifold(kNumAxisTerms, held));
       }
+      problem->AddParameterBlock(state->range_terms, 2);
+      const bool rc = options_.range_constant && !options_.fixed.range_constant;
+      const bool rs = options_.range_scale && !options_.fixed.range_scale;
+      if (!rc && !rs) {
+        problem->SetParameterBlockConstant(state->range_terms);
+      } else if (!rc || !rs) {
+        problem->SetManifold(state->range_terms, new ceres::SubsetManifold(2, {rc ? 1 : 0}));
+      }
       for (size_t i = 0; i < obs_.size(); ++i) {
         if (!use[i]) continue;
         problem->AddResidualBlock(MakeTermsCost(obs_[i]), loss, state->q, state->t, state->d,
-                                  state->terms);
+                                  state->terms, state->range_terms);
       }
     } else if (options_.evaluation == RefineOptions::Evaluation::kAutoDiffPerObservation) {
       for (size_t i = 0; i < obs_.size(); ++i) {
@@ -691,7 +709,10 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     throw Error("axis terms (CA, NPAE, TF, TX) are defined in the north_cw azimuth convention",
                 "give the observations with --azimuth=north_cw");
   State state = State::FromCalibration(guess);
-  state.with_terms = state.with_terms || any_term;
+  const bool any_range_term = options.range_constant || options.range_scale;
+  if (any_range_term && !set.AnyHasGimbalRange())
+    throw Error("the range terms RC and RS need laser ranges (gimbal_range_m)", "drop RC and RS");
+  state.with_terms = state.with_terms || any_term || any_range_term;
   ProblemBuilder builder(options, obs, conv, directions_only);
   std::vector<bool> use(obs.size(), true);
 
@@ -812,6 +833,21 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     tangent.names.push_back("pitch_offset");
     tangent.block.push_back(2);
     tangent.index.push_back(0);
+  }
+  if (state.with_terms && !final_problem->IsParameterBlockConstant(state.range_terms)) {
+    blocks.push_back(state.range_terms);
+    const bool rc = options.range_constant && !options.fixed.range_constant;
+    const bool rs = options.range_scale && !options.fixed.range_scale;
+    if (rc) {
+      tangent.names.push_back("RC");
+      tangent.block.push_back(4);
+      tangent.index.push_back(0);
+    }
+    if (rs) {
+      tangent.names.push_back("RS");
+      tangent.block.push_back(4);
+      tangent.index.push_back(1);
+    }
   }
   if (state.with_terms && !final_problem->IsParameterBlockConstant(state.terms)) {
     blocks.push_back(state.terms);
@@ -1059,11 +1095,32 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
       sum->warnings.push_back(buf);
     }
   }
+  // Range terms: RC in the length unit, RS in ppm.
+  for (int k = 0; k < 2; ++k) {
+    const bool fitted = k == 0 ? options.range_constant : options.range_scale;
+    const bool held = k == 0 ? options.fixed.range_constant : options.fixed.range_scale;
+    if (!fitted || held) {
+      result->range_term_sigma_reason[k] = fitted ? "held fixed" : "not fitted";
+      continue;
+    }
+    int a = -1;
+    for (int j = 0; j < nt; ++j)
+      if (tangent.block[j] == 4 && tangent.index[j] == k) a = j;
+    bool estimable = a >= 0 && have_cov;
+    for (const Eigen::VectorXd& n : null_vectors)
+      if (a >= 0 && std::abs(n[a]) > 1e-6) estimable = false;
+    if (!estimable) {
+      result->range_term_sigma_reason[k] = "not determined by the data";
+      continue;
+    }
+    result->range_term_sigma[k] =
+        std::sqrt(std::max(0.0, cov_tangent(a, a) * sum->variance_factor)) * (k == 0 ? 1.0 : 1e6);
+  }
   // Correlations above 0.9 between an axis term and any other fitted quantity (tangent space).
   if (have_cov) {
     for (int a = 0; a < nt; ++a) {
       for (int b = a + 1; b < nt; ++b) {
-        if (tangent.block[a] != 3 && tangent.block[b] != 3) continue;
+        if (tangent.block[a] < 3 && tangent.block[b] < 3) continue;
         const double den = std::sqrt(cov_tangent(a, a) * cov_tangent(b, b));
         const double corr = den > 0 ? cov_tangent(a, b) / den : 0.0;
         if (std::abs(corr) > 0.9) {

@@ -13,7 +13,7 @@ namespace {
 // The range along the gimbal ray u that puts rho u + T at the reference's distance |X|:
 // |rho u + T| = |X|, rho = -u.T + sqrt((u.T)^2 - |T|^2 + |X|^2).
 double RangeAlongRay(const Calibration& c, const Eigen::Vector3d& u, const Observation& o) {
-  if (o.has_gimbal_range()) return o.gimbal_range;
+  if (o.has_gimbal_range()) return c.range_terms.Corrected(o.gimbal_range);
   if (o.reference_is_direction) return 1.0;
   const Eigen::Vector3d& t = c.translation_in_gimbal;
   const double ut = u.dot(t);
@@ -54,7 +54,7 @@ ObservationResidual ResidualOf(const Calibration& c, const Observation& o, doubl
   r.el_deg = RadToDeg(std::atan2(x.z() * h2 - h1 * model.z(), h1 * h2 + x.z() * model.z()));
   if (o.has_gimbal_range() && !o.reference_is_direction) {
     const Eigen::Vector3d p = c.local_from_gimbal.transpose() * x - c.translation_in_gimbal;
-    r.range = o.gimbal_range - p.norm();
+    r.range = o.gimbal_range - c.range_terms.Reading(p.norm());
   }
   if (cos_ref_el != nullptr) *cos_ref_el = h1 / x.norm();
   return r;

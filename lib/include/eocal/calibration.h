@@ -17,6 +17,19 @@
 
 namespace eocal {
 
+// Laser range terms: the true range is rho + RC + RS * 1e-6 * rho for a reading rho.
+struct RangeTerms {
+  double constant_m = 0.0;  // RC, length unit of the survey
+  double scale_ppm = 0.0;   // RS, parts per million
+  bool Any() const { return constant_m != 0.0 || scale_ppm != 0.0; }
+  double Corrected(double reading) const {
+    return reading + constant_m + scale_ppm * 1e-6 * reading;
+  }
+  double Reading(double true_range) const {
+    return (true_range - constant_m) / (1.0 + scale_ppm * 1e-6);
+  }
+};
+
 // A gimbal reading or command: azimuth and elevation in degrees, slant range in the survey's
 // length unit (metres for real surveys).
 struct GimbalReading {
@@ -42,6 +55,8 @@ struct Calibration {
   AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
   // Axis-error terms (axis_terms.h; north_cw only); all zero: the 7-parameter model.
   AxisTerms terms;
+  // Laser range constant and scale; zero: the 7-parameter model.
+  RangeTerms range_terms;
 
   // Builds a calibration from Euler angles of R (rotation.h), T and d.
   static Calibration FromParameters(const EulerXyzDeg& euler, const Eigen::Vector3d& translation,
@@ -60,7 +75,8 @@ struct Calibration {
 Eigen::Vector3d GimbalDirectionOfReading(const Calibration& calibration, double az_deg,
                                          double el_deg);
 
-// The point in the gimbal frame for a reading: p = rho u(az, el + d) (the range is rho).
+// The point in the gimbal frame for a reading: p = rho u(az, el + d), rho the laser range reading
+// corrected by the range terms.
 Eigen::Vector3d PointInGimbal(const Calibration& calibration, const GimbalReading& reading);
 
 // Localisation (forward model, eq. 2): the target position in the local frame for a gimbal

@@ -134,9 +134,12 @@ void EvaluatePointingResiduals(const PointingObservation& o, AzimuthConvention c
 // The residuals with axis terms (axis_terms.h; north_cw): the measured direction is the rigorous
 // GimbalDirection() of the reading; the tangent basis is that of the sphere at it. With every term
 // zero this equals EvaluatePointingResiduals() (to rounding). terms_rad: CA, NPAE, TF, TX (rad).
+// range_terms: RC (length unit) and RS as a fraction (ppm x 1e-6); the true range is
+// rho + RC + RS rho.
 template <typename T>
 void EvaluatePointingResidualsWithTerms(const PointingObservation& o, const T* q, const T* t,
-                                        const T* d_rad, const T* terms_rad, T* residuals) {
+                                        const T* d_rad, const T* terms_rad, const T* range_terms,
+                                        T* residuals) {
   using std::atan2;
   using std::sqrt;
   const T x[3] = {T(o.target_in_local[0]), T(o.target_in_local[1]), T(o.target_in_local[2])};
@@ -164,8 +167,8 @@ void EvaluatePointingResidualsWithTerms(const PointingObservation& o, const T* q
   residuals[0] = atan2(pa, pm) * o.angle_scale;
   residuals[1] = atan2(pe, pm) * o.angle_scale;
   if (o.has_range && !o.reference_is_direction) {
-    residuals[2] =
-        (sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) - T(o.gimbal_range)) * o.range_scale;
+    const T rho = T(o.gimbal_range) * (T(1) + range_terms[1]) + range_terms[0];
+    residuals[2] = (sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) - rho) * o.range_scale;
   }
 }
 

@@ -45,6 +45,8 @@ struct FixedParameters {
   bool translation[3] = {false, false, false};  // tx, ty, tz
   bool pitch_offset = false;
   bool terms[kNumAxisTerms] = {false, false, false, false};  // CA, NPAE, TF, TX
+  bool range_constant = false;                               // RC
+  bool range_scale = false;                                  // RS
 
   bool IsFixed(int parameter_index) const;  // ParameterIndex
   // Parses "rotation,translation,tx,ty,tz,pitch_offset,CA,NPAE,TF,TX" (any subset,
@@ -71,6 +73,9 @@ struct RefineOptions {
   // Axis-error terms to fit besides the 7 parameters (axis_terms.h; north_cw only). With any term
   // enabled the refinement uses one automatically differentiated block per observation.
   std::array<bool, kNumAxisTerms> terms{};
+  // Laser range constant RC and scale RS (need laser ranges); fitted on the same path as the terms.
+  bool range_constant = false;
+  bool range_scale = false;
   InitialGuess initial_guess = InitialGuess::kClosedForm;
   std::optional<Calibration> initial_calibration;  // for kGiven
   ClosedFormOptions closed_form;
@@ -128,6 +133,9 @@ struct RefineResult {
   // Axis terms: values are in calibration.terms (arcsec); one sigma (arcsec) or the reason.
   std::array<std::optional<double>, kNumAxisTerms> term_sigma_arcsec;
   std::array<std::string, kNumAxisTerms> term_sigma_reason;
+  // RC (length unit) and RS (ppm): values in calibration.range_terms; one sigma or the reason.
+  std::array<std::optional<double>, 2> range_term_sigma;
+  std::array<std::string, 2> range_term_sigma_reason;
   Eigen::Matrix<double, kNumParameters, kNumParameters> correlation;
   // Residuals of every observation in the local frame (residuals.h), with outlier flags (empty
   // when RefineOptions::compute_residuals is false).

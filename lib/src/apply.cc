@@ -86,16 +86,11 @@ std::string ApplyCalibrationToCsv(const CalibrationRecord& record, std::string_v
   ApplyMode mode = options.mode;
   std::string out;
   int header_line = 0, rows = 0, line_no = 0;
-  size_t pos = 0;
+  internal::LineReader lines(text);
+  std::string_view line;
   enum class Target { kLocal, kGeodetic, kRefAzEl, kRefGeodetic } target = Target::kLocal;
   auto has = [&](const char* name) { return column.count(name) > 0; };
-  while (pos < text.size()) {
-    size_t nl = text.find('\n', pos);
-    if (nl == std::string_view::npos) nl = text.size();
-    std::string_view line = text.substr(pos, nl - pos);
-    pos = nl + 1;
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  while (lines.Next(&line, &line_no)) {
     if (line.size() > (1u << 16))
       lexer.Fail(line_no, (1 << 16) + 1, "line is longer than 65536 bytes",
                  "check that this is the input CSV");

@@ -26,6 +26,29 @@ std::string QuoteField(std::string_view s);
 // At most 40 characters of `s`, with non-printable bytes escaped.
 std::string Printable(std::string_view s);
 
+// Iterates the lines of a text (LF or CRLF; the line end is not part of the line), counting them.
+class LineReader {
+ public:
+  explicit LineReader(std::string_view text) : text_(text) {}
+  // The next line and its 1-based number; false at the end of the text.
+  bool Next(std::string_view* line, int* line_no) {
+    if (pos_ >= text_.size()) return false;
+    size_t nl = text_.find('\n', pos_);
+    if (nl == std::string_view::npos) nl = text_.size();
+    *line = text_.substr(pos_, nl - pos_);
+    pos_ = nl + 1;
+    if (!line->empty() && line->back() == '\r') line->remove_suffix(1);
+    *line_no = ++line_no_;
+    return true;
+  }
+  int line_no() const { return line_no_; }
+
+ private:
+  std::string_view text_;
+  size_t pos_ = 0;
+  int line_no_ = 0;
+};
+
 class CsvLexer {
  public:
   explicit CsvLexer(const std::string& source) : source_(source) {}

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "csv_lexer.h"
 #include "eocal/csv_reader.h"
 #include "eocal/rotation.h"
 
@@ -80,16 +81,11 @@ std::string FormatTpointTermList(const TpointTermList& list) {
 
 TpointTermList ParseTpointTermList(std::string_view text, const std::string& source) {
   TpointTermList list;
-  size_t pos = 0;
   int line_no = 0;
   bool have_caption = false, have_t = false, ended = false;
-  while (pos < text.size() && !ended) {
-    size_t nl = text.find('\n', pos);
-    if (nl == std::string_view::npos) nl = text.size();
-    std::string_view line = text.substr(pos, nl - pos);
-    pos = nl + 1;
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  internal::LineReader lines(text);
+  std::string_view line;
+  while (!ended && lines.Next(&line, &line_no)) {
     const std::vector<Token> tokens = Tokens(line);
     if (!have_caption) {
       list.caption = std::string(line);
@@ -177,18 +173,13 @@ TpointData ParseTpointIndat(std::string_view text, const std::string& source,
   data.observations.convention = AzimuthConvention::kNorthClockwise;
   data.observations.source_name = source;
   bool have_caption = false, have_run_parameters = false;
-  size_t pos = 0;
   int line_no = 0;
   auto fail = [&](int column, const std::string& what, const std::string& hint = "") {
     throw Error(SourceLocation{source, line_no, column}, what, hint);
   };
-  while (pos < text.size()) {
-    size_t nl = text.find('\n', pos);
-    if (nl == std::string_view::npos) nl = text.size();
-    std::string_view line = text.substr(pos, nl - pos);
-    pos = nl + 1;
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  internal::LineReader lines(text);
+  std::string_view line;
+  while (lines.Next(&line, &line_no)) {
     if (line.size() > 4096) fail(4097, "line is longer than 4096 bytes: not a TPOINT file");
     for (size_t i = 0; i < line.size(); ++i)
       if (line[i] == '\0')

@@ -90,6 +90,19 @@ inline PointingObservation MakePointingObservation(const Observation& o, double 
   return p;
 }
 
+// The predicted gimbal-frame point of an observation (eq. 7): p = R^T X - T, or R^T X for a
+// direction.
+template <typename T>
+void PredictedPointInGimbal(const PointingObservation& o, const T* q, const T* t, T* p) {
+  const T x[3] = {T(o.target_in_local[0]), T(o.target_in_local[1]), T(o.target_in_local[2])};
+  RotateByConjugate(q, x, p);
+  if (!o.reference_is_direction) {
+    p[0] -= t[0];
+    p[1] -= t[1];
+    p[2] -= t[2];
+  }
+}
+
 // Number of residuals of an observation: 2 angles, plus the range when measured (and the
 // reference is a position).
 inline int NumPointingResiduals(const PointingObservation& o) {
@@ -103,14 +116,8 @@ void EvaluatePointingResiduals(const PointingObservation& o, AzimuthConvention c
                                const T* q, const T* t, const T* d_rad, T* residuals) {
   using std::atan2;
   using std::sqrt;
-  const T x[3] = {T(o.target_in_local[0]), T(o.target_in_local[1]), T(o.target_in_local[2])};
   T p[3];
-  RotateByConjugate(q, x, p);
-  if (!o.reference_is_direction) {
-    p[0] -= t[0];
-    p[1] -= t[1];
-    p[2] -= t[2];
-  }
+  PredictedPointInGimbal(o, q, t, p);
   using std::cos;
   using std::sin;
   // cos and sin of e + d by the addition formulas.
@@ -142,14 +149,8 @@ void EvaluatePointingResidualsWithTerms(const PointingObservation& o, const T* q
                                         T* residuals) {
   using std::atan2;
   using std::sqrt;
-  const T x[3] = {T(o.target_in_local[0]), T(o.target_in_local[1]), T(o.target_in_local[2])};
   T p[3];
-  RotateByConjugate(q, x, p);
-  if (!o.reference_is_direction) {
-    p[0] -= t[0];
-    p[1] -= t[1];
-    p[2] -= t[2];
-  }
+  PredictedPointInGimbal(o, q, t, p);
   T m[3];
   GimbalDirection(o.cos_az, o.sin_az, T(std::atan2(o.sin_el, o.cos_el)), d_rad[0], terms_rad, m);
   // Unit tangents at m along increasing azimuth (clockwise from North) and elevation.

@@ -1051,6 +1051,29 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
     determined[k] = true;
     result->sigma[k] = sigma;
   }
+  // The one-sigma of tangent coordinate `index` of parameter block `block` (3: axis terms, 4: range
+  // terms) in the reporting unit (`unit` per solver unit), or why there is none.
+  auto TermSigma = [&](int block, int index, double unit, std::optional<double>* sigma,
+                       std::string* reason) {
+    int a = -1;
+    for (int j = 0; j < nt; ++j)
+      if (tangent.block[j] == block && tangent.index[j] == index) a = j;
+    bool estimable = a >= 0;
+    for (const Eigen::VectorXd& n : null_vectors)
+      if (a >= 0 && std::abs(n[a]) > 1e-6) estimable = false;
+    if (!estimable) {
+      *reason =
+          "not determined by the data: it is part of an undetermined combination (see "
+          "identifiability)";
+      return false;
+    }
+    if (!have_cov) {
+      *reason = "no covariance";
+      return false;
+    }
+    *sigma = std::sqrt(std::max(0.0, cov_tangent(a, a) * sum->variance_factor)) * unit;
+    return true;
+  };
   // Axis terms: one sigma in arcsec, or why none.
   for (int k = 0; k < kNumAxisTerms; ++k) {
     if (!options.terms[k]) {
@@ -1061,24 +1084,9 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
       result->term_sigma_reason[k] = "held fixed";
       continue;
     }
-    int a = -1;
-    for (int j = 0; j < nt; ++j)
-      if (tangent.block[j] == 3 && tangent.index[j] == k) a = j;
-    bool estimable = a >= 0;
-    for (const Eigen::VectorXd& n : null_vectors)
-      if (a >= 0 && std::abs(n[a]) > 1e-6) estimable = false;
-    if (!estimable) {
-      result->term_sigma_reason[k] =
-          "not determined by the data: it is part of an undetermined "
-          "combination (see identifiability)";
+    if (!TermSigma(3, k, kArcsecPerRad, &result->term_sigma_arcsec[k],
+                   &result->term_sigma_reason[k]))
       continue;
-    }
-    if (!have_cov) {
-      result->term_sigma_reason[k] = "no covariance";
-      continue;
-    }
-    result->term_sigma_arcsec[k] =
-        std::sqrt(std::max(0.0, cov_tangent(a, a) * sum->variance_factor)) * kArcsecPerRad;
     // TPOINT-style significance: value / sigma.
     const double value = state.terms[k] * kArcsecPerRad;
     const double tstat =
@@ -1103,18 +1111,8 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
       result->range_term_sigma_reason[k] = fitted ? "held fixed" : "not fitted";
       continue;
     }
-    int a = -1;
-    for (int j = 0; j < nt; ++j)
-      if (tangent.block[j] == 4 && tangent.index[j] == k) a = j;
-    bool estimable = a >= 0 && have_cov;
-    for (const Eigen::VectorXd& n : null_vectors)
-      if (a >= 0 && std::abs(n[a]) > 1e-6) estimable = false;
-    if (!estimable) {
-      result->range_term_sigma_reason[k] = "not determined by the data";
-      continue;
-    }
-    result->range_term_sigma[k] =
-        std::sqrt(std::max(0.0, cov_tangent(a, a) * sum->variance_factor)) * (k == 0 ? 1.0 : 1e6);
+    TermSigma(4, k, k == 0 ? 1.0 : 1e6, &result->range_term_sigma[k],
+              &result->range_term_sigma_reason[k]);
   }
   // Correlations above 0.9 between an axis term and any other fitted quantity (tangent space).
   if (have_cov) {

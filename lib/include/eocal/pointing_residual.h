@@ -103,6 +103,24 @@ void PredictedPointInGimbal(const PointingObservation& o, const T* q, const T* t
   }
 }
 
+// The whitened residuals of a predicted point p against the measured direction m with its unit
+// tangents: the gnomonic angles atan2(p.t, p.m) (scale invariant: p need not be normalised) and,
+// when the range is measured, |p| minus the true range.
+template <typename T>
+void GnomonicResiduals(const PointingObservation& o, const T* p, const T* m, const T* t_az,
+                       const T* t_el, const T& true_range, T* residuals) {
+  using std::atan2;
+  using std::sqrt;
+  const T pm = p[0] * m[0] + p[1] * m[1] + p[2] * m[2];
+  const T pa = p[0] * t_az[0] + p[1] * t_az[1] + p[2] * t_az[2];
+  const T pe = p[0] * t_el[0] + p[1] * t_el[1] + p[2] * t_el[2];
+  residuals[0] = atan2(pa, pm) * o.angle_scale;
+  residuals[1] = atan2(pe, pm) * o.angle_scale;
+  if (o.has_range && !o.reference_is_direction) {
+    residuals[2] = (sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) - true_range) * o.range_scale;
+  }
+}
+
 // Number of residuals of an observation: 2 angles, plus the range when measured (and the
 // reference is a position).
 inline int NumPointingResiduals(const PointingObservation& o) {
@@ -126,16 +144,7 @@ void EvaluatePointingResiduals(const PointingObservation& o, AzimuthConvention c
   const T se = o.sin_el * cd + o.cos_el * sd;
   T m[3], t_az[3], t_el[3];
   DirectionAndTangents(o.cos_az, o.sin_az, ce, se, convention, m, t_az, t_el);
-  const T pm = p[0] * m[0] + p[1] * m[1] + p[2] * m[2];
-  const T pa = p[0] * t_az[0] + p[1] * t_az[1];
-  const T pe = p[0] * t_el[0] + p[1] * t_el[1] + p[2] * t_el[2];
-  // atan2 is scale invariant: no need to normalise p.
-  residuals[0] = atan2(pa, pm) * o.angle_scale;
-  residuals[1] = atan2(pe, pm) * o.angle_scale;
-  if (o.has_range && !o.reference_is_direction) {
-    const T norm = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-    residuals[2] = (norm - T(o.gimbal_range)) * o.range_scale;
-  }
+  GnomonicResiduals(o, p, m, t_az, t_el, T(o.gimbal_range), residuals);
 }
 
 // The residuals with axis terms (axis_terms.h; north_cw): the measured direction is the rigorous
@@ -162,15 +171,8 @@ void EvaluatePointingResidualsWithTerms(const PointingObservation& o, const T* q
   const T ux = hx / h, uy = hy / h;
   const T t_az[3] = {uy, -ux, T(0)};
   const T t_el[3] = {-m[2] * ux, -m[2] * uy, h};
-  const T pm = p[0] * m[0] + p[1] * m[1] + p[2] * m[2];
-  const T pa = p[0] * t_az[0] + p[1] * t_az[1];
-  const T pe = p[0] * t_el[0] + p[1] * t_el[1] + p[2] * t_el[2];
-  residuals[0] = atan2(pa, pm) * o.angle_scale;
-  residuals[1] = atan2(pe, pm) * o.angle_scale;
-  if (o.has_range && !o.reference_is_direction) {
-    const T rho = T(o.gimbal_range) * (T(1) + range_terms[1]) + range_terms[0];
-    residuals[2] = (sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) - rho) * o.range_scale;
-  }
+  GnomonicResiduals(o, p, m, t_az, t_el,
+                    T(o.gimbal_range) * (T(1) + range_terms[1]) + range_terms[0], residuals);
 }
 
 // The same residuals as EvaluatePointingResiduals() with their analytic Jacobian, for doubles.

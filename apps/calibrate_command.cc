@@ -47,20 +47,10 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
   std::printf("tz            %14.7f%s\n", t.z(), sig(eocal::kTz).c_str());
   std::printf("pitch_offset  %14.7f deg%s\n", r.calibration.pitch_offset_deg,
               sig(eocal::kPitchOffset).c_str());
-  if (r.extra.contains("terms")) {
-    for (const auto& [name, t] : r.extra["terms"].items()) {
-      // Angle terms in arcsec; RC in the length unit, RS in ppm.
-      const char* unit = t.contains("value_arcsec") ? "arcsec"
-                         : t.contains("value_m")    ? "m"
-                                                    : "ppm";
-      const std::string key = std::string(unit);
-      const double value = t["value_" + key].get<double>();
-      const auto& sigma = t["sigma_" + key];
-      const std::string sigma_text =
-          sigma.is_number() ? "  +- " + std::to_string(sigma.get<double>()).substr(0, 7)
-                            : "  (not determined)";
-      std::printf("%-13s %14.5f %s%s\n", name.c_str(), value, unit, sigma_text.c_str());
-    }
+  for (const eocal::TermEstimate& t : r.terms) {
+    char sigma[64] = "  (not determined)";
+    if (t.sigma.value) std::snprintf(sigma, sizeof(sigma), "  +- %.3g", *t.sigma.value);
+    std::printf("%-13s %14.5f %s%s\n", t.name(), t.value, t.unit(), sigma);
   }
   const eocal::EulerXyzDeg ie = r.calibration.InverseEuler();
   std::printf("inverse (R^T) roll %.7f, pitch %.7f, yaw %.7f deg\n", ie.roll_deg, ie.pitch_deg,
@@ -90,6 +80,9 @@ int RunCalibrate() {
     // IA IE AN AW (sigmas to first order from yaw, d, roll, pitch), then the fitted axis terms.
     eocal::TpointTermList list;
     list.caption = "eocal " + record.method + " fit of " + FLAGS_observations;
+    if (eocal::FindTermEstimate(record.terms, eocal::kTermRC) ||
+        eocal::FindTermEstimate(record.terms, eocal::kTermRS))
+      list.caption += " (RC in the survey's length unit and RS in ppm are eocal's range terms)";
     list.num_observations = record.num_observations;
     list.sky_rms_arcsec = record.sky_rms_arcsec;
     const eocal::TpointIndexAndTilt t = eocal::TpointIndexAndTiltOf(record.calibration);
@@ -100,14 +93,10 @@ int RunCalibrate() {
     list.terms.push_back({"IE", {t.ie_arcsec, sigma(eocal::kPitchOffset)}});
     list.terms.push_back({"AN", {t.an_arcsec, sigma(eocal::kRoll)}});
     list.terms.push_back({"AW", {t.aw_arcsec, sigma(eocal::kPitch)}});
-    if (record.extra.contains("terms")) {
-      for (const auto& [name, term] : record.extra["terms"].items()) {
-        list.terms.push_back(
-            {name,
-             {term["value_arcsec"].get<double>(),
-              term["sigma_arcsec"].is_number() ? term["sigma_arcsec"].get<double>() : 0.0}});
-      }
-    }
+    // Axis terms in arcsec as TPOINT has them; RC and RS in their own units (TPOINT has no range
+    // terms: the caption says so).
+    for (const eocal::TermEstimate& term : record.terms)
+      list.terms.push_back({term.name(), {term.value, term.sigma.value.value_or(0.0)}});
     eocal::WriteFileAtomically(FLAGS_tpoint_output, eocal::FormatTpointTermList(list));
     std::printf("wrote %s\n", FLAGS_tpoint_output.c_str());
   }
@@ -115,7 +104,7 @@ int RunCalibrate() {
     // The paper's flow on the same data, for the convergence plot (at most 300 passes).
     std::vector<eocal::PaperFlowPass> passes = record.iterations;
     if (passes.empty()) {
-      eocal::PaperFlowOptions po = options.paper_flow;
+      eocal::PaperFlowOptions po = options.refine.paper_flow;
       po.max_iterations = std::min(po.max_iterations, 300);
       eocal::Calibration ignored;
       eocal::PaperFlowSummary ps;

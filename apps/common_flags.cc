@@ -46,10 +46,10 @@ DEFINE_bool(tpoint_south_zero, false,
             "TPOINT input: azimuths count from South (S=0, E=90), converted by A = 180 - A_file.");
 DEFINE_string(
     terms, "",
-    "ceres: axis-error terms to fit besides the 7 parameters, comma-separated: CA "
-    "(collimation), NPAE (axes non-perpendicularity), TF (tube flexure, cos E), TX "
-    "(cot E), RC (laser range constant, length unit), RS (laser range scale, ppm). north_cw "
-    "only; IA/IE/AN/AW are already the rotation and the pitch offset.");
+    "ceres: terms to fit besides the 7 parameters, comma-separated, case-insensitive: CA "
+    "(collimation, arcsec), NPAE (axes non-perpendicularity, arcsec), TF (tube flexure, cos E, "
+    "arcsec), TX (cot E, arcsec), RC (laser range constant, length unit), RS (laser range scale, "
+    "ppm). Axis terms need north_cw; IA/IE/AN/AW are already the rotation and the pitch offset.");
 DEFINE_bool(residuals, true, "Write per-observation residuals into the JSON.");
 DEFINE_string(loss, "cauchy",
               "ceres: robust loss on the whitened residuals: none, huber, cauchy, soft_l1, arctan, "
@@ -65,8 +65,9 @@ DEFINE_double(sigma_range_m, 0.5,
               "ceres: a priori standard deviation of a laser range (length unit of the survey, "
               "metres for real surveys).");
 DEFINE_string(fix, "",
-              "ceres: parameters held fixed at their initial values, comma-separated: rotation, "
-              "translation, tx, ty, tz, pitch_offset.");
+              "ceres: parameters held fixed at their initial values, comma-separated, "
+              "case-insensitive: rotation, translation, tx, ty, tz, pitch_offset, and fitted terms "
+              "(CA, NPAE, TF, TX, RC, RS).");
 DEFINE_string(initial, "closed_form",
               "ceres: initial guess: closed_form (weighted closed form, iteratively reweighted "
               "with a robust loss), paper (closed form then the paper's flow), or a calibration "
@@ -137,7 +138,7 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   eocal::RefineOptions ro;
   if (!eocal::ParseLossType(FLAGS_loss, &ro.loss))
     throw eocal::Error("invalid --loss '" + FLAGS_loss + "'",
-                       "use none, huber, cauchy, soft_l1, arctan or tukey");
+                       "use one of " + eocal::LossTypeNamesText());
   ro.loss_scale_arcsec = FLAGS_loss_scale_arcsec;
   ro.sigma_arcsec = FLAGS_sigma_arcsec;
   ro.sigma_range = FLAGS_sigma_range_m;
@@ -147,26 +148,17 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   ro.max_iterations = FLAGS_max_iterations;
   ro.num_threads = FLAGS_threads;
   std::string error;
-  if (!ro.fixed.Parse(FLAGS_fix, &error)) throw eocal::Error("invalid --fix: " + error);
-  // RC and RS are range terms; the others axis terms.
-  std::string axis_terms;
-  for (const std::string& name : SplitList(FLAGS_terms)) {
-    if (name == "RC" || name == "rc") {
-      ro.range_constant = true;
-    } else if (name == "RS" || name == "rs") {
-      ro.range_scale = true;
-    } else {
-      axis_terms += name + ",";
-    }
-  }
-  if (!eocal::ParseAxisTermList(axis_terms, &ro.terms, &error))
-    throw eocal::Error("invalid --terms: " + error, "terms: CA, NPAE, TF, TX");
+  if (!ro.fixed.Parse(FLAGS_fix, &error))
+    throw eocal::Error("invalid --fix: " + error, "fixable: " + eocal::FixableNamesText());
+  if (!eocal::ParseTermList(FLAGS_terms, &ro.terms, &error))
+    throw eocal::Error("invalid --terms: " + error, "terms: " + eocal::TermNamesText());
+  ro.paper_flow.tolerance_deg = FLAGS_paper_tolerance_deg;
+  ro.paper_flow.max_iterations = FLAGS_paper_max_iterations;
+  ro.paper_flow.initial_pitch_offset_deg = FLAGS_initial_pitch_offset_deg;
   if (FLAGS_initial == "closed_form") {
     ro.initial_guess = eocal::InitialGuess::kClosedForm;
   } else if (FLAGS_initial == "paper") {
     ro.initial_guess = eocal::InitialGuess::kClosedFormThenPaper;
-    ro.paper_flow.tolerance_deg = FLAGS_paper_tolerance_deg;
-    ro.paper_flow.max_iterations = FLAGS_paper_max_iterations;
   } else {
     ro.initial_guess = eocal::InitialGuess::kGiven;
     ro.initial_calibration = eocal::ReadCalibrationJson(FLAGS_initial).calibration;
@@ -180,12 +172,7 @@ eocal::CalibrateOptions CalibrateOptionsFromFlags() {
   if (!eocal::ParseMethod(FLAGS_method, &options.method))
     throw eocal::Error("invalid --method '" + FLAGS_method + "'",
                        "use --method=ceres, svd or paper");
-  options.paper_flow.tolerance_deg = FLAGS_paper_tolerance_deg;
-  options.paper_flow.max_iterations = FLAGS_paper_max_iterations;
-  options.paper_flow.initial_pitch_offset_deg = FLAGS_initial_pitch_offset_deg;
   options.include_residuals = FLAGS_residuals;
-  std::string error;
-  if (!options.paper_flow.IsValid(&error)) throw eocal::Error("invalid paper-flow flags: " + error);
   options.refine = RefineOptionsFromFlags();
   return options;
 }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "eocal/version.h"
 #include "eocal/error.h"
 
 namespace {
@@ -54,7 +55,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (sub == "--version" || sub == "version") {
-    std::printf("eocal 0.1.0\n");
+    std::printf("eocal %s\n", eocal::kVersion);
     return 0;
   }
   const eocal_cli::Command* command = Find(sub);

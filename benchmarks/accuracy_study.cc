@@ -17,7 +17,7 @@
 #include "eocal/calibrate.h"
 #include "eocal/design.h"
 #include "eocal/simulate.h"
-#include "eocal/svg_plot.h"
+#include "svg_plot.h"
 
 namespace {
 
@@ -82,7 +82,7 @@ CellResult Run(const Cell& cell, int trials) {
       o.method = m == 0   ? eocal::Method::kSvd
                  : m == 1 ? eocal::Method::kPaper
                           : eocal::Method::kCeres;
-      o.paper_flow.max_iterations = 500;
+      o.refine.paper_flow.max_iterations = 500;
       o.include_residuals = false;
       o.refine.sigma_arcsec = sim.angle_noise_arcsec;
       o.refine.sigma_range = sim.range_noise;
@@ -101,11 +101,11 @@ CellResult Run(const Cell& cell, int trials) {
     }
     // The outlier-free bound of this design: Fisher information at the truth, with the true sigmas,
     // over every observation as if all were inliers.
-    eocal::RefineOptions ro;
-    ro.sigma_arcsec = sim.angle_noise_arcsec;
-    ro.sigma_range = sim.range_noise;
+    eocal::MeasurementSigmas sigmas;
+    sigmas.angle_arcsec = sim.angle_noise_arcsec;
+    sigmas.range = sim.range_noise;
     const Eigen::Matrix<double, 7, 7> info =
-        eocal::FisherInformation(ro, survey.observations, truth);
+        eocal::FisherInformation(sigmas, survey.observations, truth);
     Eigen::FullPivLU<Eigen::Matrix<double, 7, 7>> lu(info);
     if (lu.isInvertible()) {
       crb_sum += lu.inverse().diagonal();

@@ -12,7 +12,7 @@
 #include "eocal/csv_reader.h"
 #include "eocal/csv_writer.h"
 #include "eocal/paper_flow.h"
-#include "eocal/pointing_residual.h"
+#include "pointing_residual.h"
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
 

@@ -1,4 +1,9 @@
+configure_file(include/eocal/version.h.in "${CMAKE_CURRENT_BINARY_DIR}/generated/eocal/version.h"
+  @ONLY)
+
 add_library(eocal
+  src/types.cc
+  src/parameters.cc
   src/angles.cc
   src/rotation.cc
   src/calibration.cc
@@ -7,19 +12,31 @@ add_library(eocal
   src/observations.cc
   src/closed_form.cc
   src/paper_flow.cc
-  src/refine.cc
   src/residuals.cc
   src/geodetic.cc
   src/simulate.cc
+  # The refinement (refine.cc is the pipeline; pointing_cost.cc the one autodiff unit).
+  src/solver_state.cc
+  src/pointing_cost.cc
+  src/robust_scale.cc
+  src/initial_guess.cc
+  src/problem_builder.cc
+  src/outlier_refit.cc
+  src/identifiability.cc
+  src/covariance.cc
+  src/refine_summary.cc
+  src/refine.cc
+  src/design.cc
+  # Input/output.
   src/csv_reader.cc
   src/csv_lexer.cc
   src/tpoint.cc
   src/atomic_file.cc
+  src/calibration_record.cc
   src/calibration_json.cc
   src/calibrate.cc
   src/apply.cc
   src/report.cc
-  src/design.cc
   src/svg_plot.cc
   src/compare.cc
   src/csv_writer.cc
@@ -27,15 +44,21 @@ add_library(eocal
 add_library(eocal::eocal ALIAS eocal)
 target_include_directories(eocal PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(eocal PUBLIC cxx_std_17)
+# nlohmann_json is header-only and used only in calibration_json.cc: a consumer of the installed
+# package needs no JSON headers (BUILD_INTERFACE keeps it out of the exported link interface).
 target_link_libraries(eocal
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE Ceres::ceres GeographicLib::GeographicLib)
-set_target_properties(eocal PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  PUBLIC Eigen3::Eigen
+  PRIVATE Ceres::ceres GeographicLib::GeographicLib
+          $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+set_target_properties(eocal PROPERTIES POSITION_INDEPENDENT_CODE ON VERSION ${PROJECT_VERSION})
 
 install(TARGETS eocal EXPORT eocalTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/eocal DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/eocal DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN "*.in" EXCLUDE)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/generated/eocal/version.h"
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/eocal)

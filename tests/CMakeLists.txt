@@ -25,7 +25,10 @@ set(EOCAL_TEST_SOURCES
   tpoint_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
-target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres)
+target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres
+  nlohmann_json::nlohmann_json)
+# Unit tests of the internal pieces (the refinement's phases) include lib/src headers.
+target_include_directories(eocal_tests PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 add_dependencies(eocal_tests eocal_app)
 gtest_discover_tests(eocal_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
@@ -34,7 +37,7 @@ gtest_discover_tests(eocal_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 if(NOT EOCAL_SANITIZE)
 add_test(NAME install_and_consume
   COMMAND ${CMAKE_COMMAND}
-    -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY_DIR=${PROJECT_BINARY_DIR} -DVERSION=${PROJECT_VERSION}
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install_test
     -DCONSUMER_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
     -DDATA_DIR=${CMAKE_CURRENT_SOURCE_DIR}/data

@@ -3,13 +3,25 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "eocal/csv_reader.h"
+#include "eocal/version.h"
 #include "test_support.h"
 
 namespace eocal {
 namespace {
 
 using ::testing::HasSubstr;
+
+// The JSON library is private to eocal: the tests go through the text.
+nlohmann::ordered_json CalibrationRecordToJson(const CalibrationRecord& r) {
+  return nlohmann::ordered_json::parse(FormatCalibrationJson(r));
+}
+CalibrationRecord CalibrationRecordFromJson(const nlohmann::ordered_json& j,
+                                            const std::string& source) {
+  return ParseCalibrationJson(j.dump(), source);
+}
 
 CalibrationRecord SampleRecord() {
   CalibrationRecord r;
@@ -101,6 +113,64 @@ TEST(CalibrationJson, SemanticErrorsNameTheKey) {
   j["format"] = "other";
   EXPECT_THROW(CalibrationRecordFromJson(j, "cal.json"), Error);
   EXPECT_THROW(ParseCalibrationJson("[1,2]", "cal.json"), Error);
+}
+
+TEST(CalibrationJson, EveryTermKindRoundTripsWithItsUnit) {
+  CalibrationRecord r = SampleRecord();
+  r.calibration.convention = AzimuthConvention::kNorthClockwise;
+  const double values[kNumTerms] = {5.95, -3.47, 1.25, -0.5, 0.012, 35.0};
+  for (int k = 0; k < kNumTerms; ++k) {
+    TermEstimate t;
+    t.term = k;
+    t.value = values[k];
+    if (k != kTermTF) t.sigma.value = 0.1 * (k + 1);
+    if (k == kTermTF) t.sigma.reason = "not determined by the data";
+    r.terms.push_back(t);
+  }
+  r.calibration.terms.arcsec = {5.95, -3.47, 1.25, -0.5};
+  r.calibration.range_terms.constant_m = 0.012;
+  r.calibration.range_terms.scale_ppm = 35.0;
+  const nlohmann::ordered_json j = CalibrationRecordToJson(r);
+  // Units in the keys: arcsec for the axis terms, m for RC, ppm for RS.
+  EXPECT_DOUBLE_EQ(j["terms"]["CA"]["value_arcsec"].get<double>(), 5.95);
+  EXPECT_DOUBLE_EQ(j["terms"]["RC"]["value_m"].get<double>(), 0.012);
+  EXPECT_DOUBLE_EQ(j["terms"]["RC"]["sigma_m"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(j["terms"]["RS"]["value_ppm"].get<double>(), 35.0);
+  EXPECT_DOUBLE_EQ(j["terms"]["RS"]["sigma_ppm"].get<double>(), 0.6);
+  EXPECT_TRUE(j["terms"]["TF"]["sigma_arcsec"].is_null());
+  EXPECT_EQ(j["terms"]["TF"]["sigma_null_reason"], "not determined by the data");
+  EXPECT_NEAR(j["terms"]["CA"]["t_statistic"].get<double>(), 59.5, 1e-9);
+  const CalibrationRecord back = ParseCalibrationJson(j.dump(), "cal.json");
+  ASSERT_EQ(back.terms.size(), static_cast<size_t>(kNumTerms));
+  for (int k = 0; k < kNumTerms; ++k) {
+    EXPECT_EQ(back.terms[k].term, k);
+    EXPECT_DOUBLE_EQ(back.terms[k].value, values[k]) << TermName(k);
+    EXPECT_EQ(back.terms[k].sigma.value.has_value(), k != kTermTF) << TermName(k);
+  }
+  EXPECT_DOUBLE_EQ(back.calibration.terms.arcsec[kNPAE], -3.47);
+  EXPECT_DOUBLE_EQ(back.calibration.range_terms.constant_m, 0.012);
+  EXPECT_DOUBLE_EQ(back.calibration.range_terms.scale_ppm, 35.0);
+}
+
+TEST(CalibrationJson, RecordsTheVersionAndTheTypedRefinement) {
+  CalibrationRecord r = SampleRecord();
+  r.method = "ceres";
+  r.refinement = RefinementRecord();
+  r.refinement->loss = "cauchy";
+  r.refinement->iteration_costs = {10.0, 2.0, 1.5};
+  r.refinement->phase_seconds = {{"solve", 0.25}};
+  r.refinement->identifiability.determined = false;
+  r.refinement->identifiability.undetermined = {"combination +1.00 tx"};
+  r.refinement->correlation.setIdentity();
+  const nlohmann::ordered_json j = CalibrationRecordToJson(r);
+  EXPECT_EQ(j["eocal_version"], kVersion);
+  EXPECT_EQ(j["refinement"]["loss"], "cauchy");
+  EXPECT_EQ(j["refinement"]["iteration_costs"].size(), 3u);
+  EXPECT_DOUBLE_EQ(j["refinement"]["phase_seconds"]["solve"].get<double>(), 0.25);
+  EXPECT_FALSE(j["identifiability"]["determined"].get<bool>());
+  EXPECT_DOUBLE_EQ(j["correlation"][2][2].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(j["correlation"][2][3].get<double>(), 0.0);
+  EXPECT_EQ(ParseCalibrationJson(j.dump(), "cal.json").eocal_version, kVersion);
 }
 
 TEST(CalibrationJson, FailedWriteLeavesNoFile) {

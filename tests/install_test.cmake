@@ -6,6 +6,14 @@ execute_process(COMMAND ${CMAKE_COMMAND} --install "${BINARY_DIR}" --prefix "${W
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "cmake --install failed: ${rc}")
 endif()
+# The installed package carries no JSON dependency: no header includes it, no target names it.
+file(GLOB_RECURSE installed "${WORK_DIR}/prefix/include/eocal/*" "${WORK_DIR}/prefix/lib*/cmake/eocal/*")
+foreach(f ${installed})
+  file(READ "${f}" text)
+  if(text MATCHES "nlohmann")
+    message(FATAL_ERROR "installed file ${f} refers to nlohmann_json")
+  endif()
+endforeach()
 execute_process(COMMAND ${CMAKE_COMMAND} -S "${CONSUMER_DIR}" -B "${WORK_DIR}/build"
                 "-DCMAKE_PREFIX_PATH=${WORK_DIR}/prefix" -DCMAKE_BUILD_TYPE=Release
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
@@ -22,7 +30,7 @@ execute_process(COMMAND "${WORK_DIR}/build/consumer" "${DATA_DIR}/paper_example.
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "the consumer failed (${rc}):\n${out}\n${err}")
 endif()
-if(NOT out MATCHES "pitch_offset_deg -0\\.3000")
+if(NOT out MATCHES "pitch_offset_deg -0\\.3000.* version ${VERSION}")
   message(FATAL_ERROR "unexpected consumer output:\n${out}")
 endif()
 message(STATUS "consumer output: ${out}")

@@ -1,7 +1,7 @@
 // The analytic Jacobian of the pointing residuals against automatic differentiation
 // (ceres::GradientChecker, in the quaternion's tangent space), and the batched evaluation
 // against one autodiff block per observation.
-#include "eocal/pointing_residual.h"
+#include "pointing_residual.h"
 
 #include <ceres/ceres.h>
 #include <ceres/gradient_checker.h>

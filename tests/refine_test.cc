@@ -13,6 +13,12 @@
 namespace eocal {
 namespace {
 
+// The one-sigma of a fitted term (in its unit), or empty.
+std::optional<double> TermSigma(const RefineResult& result, int term) {
+  const TermEstimate* t = FindTermEstimate(result.terms, term);
+  return t ? t->sigma.value : std::nullopt;
+}
+
 using ::testing::HasSubstr;
 
 Calibration Truth(AzimuthConvention c = AzimuthConvention::kNorthClockwise) {
@@ -318,7 +324,7 @@ TEST(Refine, GroundSurveyRecoversSevenParametersAndAxisTermsTogether) {
   RefineOptions options;
   options.sigma_arcsec = 2.0;
   options.sigma_range = 0.05;
-  options.terms = {true, true, true, true};
+  options.terms = {true, true, true, true, false, false};
   RefineResult result;
   RefineSummary summary;
   Refine(options, survey.observations, &result, &summary);
@@ -329,11 +335,11 @@ TEST(Refine, GroundSurveyRecoversSevenParametersAndAxisTermsTogether) {
     EXPECT_LT(std::abs(e[k]), 4.0 * *result.sigma[k]) << ParameterName(k);
   }
   for (int k = 0; k < kNumAxisTerms; ++k) {
-    ASSERT_TRUE(result.term_sigma_arcsec[k].has_value()) << AxisTermName(k);
+    ASSERT_TRUE(TermSigma(result, k).has_value()) << AxisTermName(k);
     EXPECT_LT(std::abs(result.calibration.terms.arcsec[k] - truth.terms.arcsec[k]),
-              4.0 * *result.term_sigma_arcsec[k])
+              4.0 * *TermSigma(result, k))
         << AxisTermName(k);
-    EXPECT_LT(*result.term_sigma_arcsec[k], 2.0) << AxisTermName(k);
+    EXPECT_LT(*TermSigma(result, k), 2.0) << AxisTermName(k);
   }
   // Guidance with the fitted terms inverts localisation.
   const GimbalReading reading{123.0, 37.0, 1500.0};
@@ -362,15 +368,15 @@ TEST(Refine, LaserRangeConstantAndScaleAreRecovered) {
   const SimulatedSurvey survey = Simulate(sim, truth);
   RefineOptions options;
   options.sigma_range = 0.05;
-  options.range_constant = options.range_scale = true;
+  options.terms[kTermRC] = options.terms[kTermRS] = true;
   RefineResult result;
   RefineSummary summary;
   Refine(options, survey.observations, &result, &summary);
   ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
-  ASSERT_TRUE(result.range_term_sigma[0] && result.range_term_sigma[1]);
-  EXPECT_NEAR(result.calibration.range_terms.constant_m, 0.8, 4 * *result.range_term_sigma[0]);
-  EXPECT_NEAR(result.calibration.range_terms.scale_ppm, 40.0, 4 * *result.range_term_sigma[1]);
-  EXPECT_LT(*result.range_term_sigma[0], 0.05);
+  ASSERT_TRUE(TermSigma(result, kTermRC) && TermSigma(result, kTermRS));
+  EXPECT_NEAR(result.calibration.range_terms.constant_m, 0.8, 4 * *TermSigma(result, kTermRC));
+  EXPECT_NEAR(result.calibration.range_terms.scale_ppm, 40.0, 4 * *TermSigma(result, kTermRS));
+  EXPECT_LT(*TermSigma(result, kTermRC), 0.05);
   const auto e = Errors(result.calibration, truth);
   for (int k = 0; k < 7; ++k) EXPECT_LT(std::abs(e[k]), 4.0 * *result.sigma[k]) << ParameterName(k);
   // Without laser ranges the range terms are refused.

@@ -16,6 +16,12 @@
 namespace eocal {
 namespace {
 
+// The one-sigma of a fitted term (in its unit), or empty.
+std::optional<double> TermSigma(const RefineResult& result, int term) {
+  const TermEstimate* t = FindTermEstimate(result.terms, term);
+  return t ? t->sigma.value : std::nullopt;
+}
+
 using ::testing::HasSubstr;
 
 RefineOptions TermsOptions(std::initializer_list<AxisTerm> terms) {
@@ -60,7 +66,7 @@ TEST(Tpoint, MmtFitMatchesTheReferenceTerms) {
   EXPECT_NEAR(terms[kTF], 21.4118, kTol);
   EXPECT_NEAR(terms[kTX], -2.7165, kTol);
   for (int k = 0; k < kNumAxisTerms; ++k)
-    EXPECT_TRUE(result.term_sigma_arcsec[k].has_value()) << AxisTermName(k);
+    EXPECT_TRUE(TermSigma(result, k).has_value()) << AxisTermName(k);
   // The rigid 7-parameter model alone leaves several arcsec (sky RMS 5.7" per the issue).
   RefineResult rigid;
   RefineSummary rigid_summary;
@@ -147,10 +153,10 @@ TEST(Tpoint, MalformedFilesGiveLocations) {
   EXPECT_THROW(ParseTpointIndat("caption\n1 2 3\n10 95 10 20\n", "el.dat", TpointReadOptions()),
                Error);
   std::string error;
-  std::array<bool, kNumAxisTerms> enabled;
-  EXPECT_FALSE(ParseAxisTermList("CA,IA", &enabled, &error));
+  TermSet enabled;
+  EXPECT_FALSE(ParseTermList("CA,IA", &enabled, &error));
   EXPECT_THAT(error, HasSubstr("already one of the 7 parameters"));
-  EXPECT_TRUE(ParseAxisTermList("ca, npae,TF", &enabled, &error));
+  EXPECT_TRUE(ParseTermList("ca, npae,TF", &enabled, &error));
   EXPECT_TRUE(enabled[kCA] && enabled[kNPAE] && enabled[kTF] && !enabled[kTX]);
 }
 
@@ -184,7 +190,7 @@ TEST(Tpoint, TermListRoundTripsAndRebuildsTheCalibration) {
                 {"AW", {t.aw_arcsec, 0.1}}};
   for (int k = 0; k < kNumAxisTerms; ++k)
     list.terms.push_back(
-        {AxisTermName(k), {result.calibration.terms.arcsec[k], *result.term_sigma_arcsec[k]}});
+        {AxisTermName(k), {result.calibration.terms.arcsec[k], *TermSigma(result, k)}});
   const std::string text = FormatTpointTermList(list);
   EXPECT_THAT(text, HasSubstr("  TF "));
   const TpointTermList back = ParseTpointTermList(text, "model.txt");
@@ -238,15 +244,15 @@ TEST(Tpoint, BothFacesSeparateCollimationFromNpae) {
   int face2 = 0;
   for (const Observation& o : survey.observations.observations) face2 += o.face == 2;
   EXPECT_EQ(face2, 60);
-  ASSERT_TRUE(one.term_sigma_arcsec[kCA] && two.term_sigma_arcsec[kCA]);
+  ASSERT_TRUE(TermSigma(one, kCA) && TermSigma(two, kCA));
   // Both faces determine CA and NPAE several times better.
-  EXPECT_LT(*two.term_sigma_arcsec[kCA] * 3, *one.term_sigma_arcsec[kCA]);
-  EXPECT_LT(*two.term_sigma_arcsec[kNPAE] * 3, *one.term_sigma_arcsec[kNPAE]);
+  EXPECT_LT(*TermSigma(two, kCA) * 3, *TermSigma(one, kCA));
+  EXPECT_LT(*TermSigma(two, kNPAE) * 3, *TermSigma(one, kNPAE));
   for (int k : {kCA, kNPAE}) {
     EXPECT_NEAR(two.calibration.terms.arcsec[k], truth.terms.arcsec[k],
-                4 * *two.term_sigma_arcsec[k])
+                4 * *TermSigma(two, k))
         << AxisTermName(k);
-    EXPECT_LT(*two.term_sigma_arcsec[k], 1.0) << AxisTermName(k);
+    EXPECT_LT(*TermSigma(two, k), 1.0) << AxisTermName(k);
   }
   bool warned = false;
   for (const std::string& w : s1.warnings)

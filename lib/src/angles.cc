@@ -4,22 +4,6 @@
 
 namespace eocal {
 
-const char* AzimuthConventionName(AzimuthConvention convention) {
-  return convention == AzimuthConvention::kNorthClockwise ? "north_cw" : "x_ccw";
-}
-
-bool ParseAzimuthConvention(const std::string& name, AzimuthConvention* convention) {
-  if (name == "north_cw") {
-    *convention = AzimuthConvention::kNorthClockwise;
-    return true;
-  }
-  if (name == "x_ccw") {
-    *convention = AzimuthConvention::kXCounterClockwise;
-    return true;
-  }
-  return false;
-}
-
 Eigen::Vector3d UnitVectorFromAzEl(double az_deg, double el_deg, AzimuthConvention convention) {
   const double az = DegToRad(az_deg);
   const double el = DegToRad(el_deg);

@@ -4,12 +4,6 @@
 
 namespace eocal {
 
-const char* ParameterName(int index) {
-  static const char* const kNames[kNumParameters] = {"roll", "pitch", "yaw",         "tx",
-                                                     "ty",   "tz",    "pitch_offset"};
-  return (index >= 0 && index < kNumParameters) ? kNames[index] : "?";
-}
-
 Calibration Calibration::FromParameters(const EulerXyzDeg& euler,
                                         const Eigen::Vector3d& translation, double pitch_offset_deg,
                                         AzimuthConvention convention) {

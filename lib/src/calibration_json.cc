@@ -1,18 +1,19 @@
 #include "eocal/calibration_json.h"
 
+#include <nlohmann/json.hpp>
+
 #include <Eigen/LU>
 #include <cmath>
+#include <type_traits>
 
 #include "eocal/atomic_file.h"
 #include "eocal/csv_reader.h"
+#include "eocal/version.h"
 
 namespace eocal {
 namespace {
 
 using Json = nlohmann::ordered_json;
-
-const char* const kSigmaKeys[kNumParameters] = {"roll_deg", "pitch_deg", "yaw_deg",         "tx",
-                                                "ty",       "tz",        "pitch_offset_deg"};
 
 Json EulerJson(const EulerXyzDeg& e) {
   return Json{{"roll", e.roll_deg}, {"pitch", e.pitch_deg}, {"yaw", e.yaw_deg}};
@@ -21,12 +22,71 @@ Json EulerJson(const EulerXyzDeg& e) {
 // Finite doubles only: JSON has no NaN.
 Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
-}  // namespace
+// The "terms" object: one entry per fitted term, value and sigma keys with the term's unit.
+Json TermsJson(const std::vector<TermEstimate>& terms) {
+  Json j = Json::object();
+  for (const TermEstimate& t : terms) {
+    const std::string unit = InfoOfTerm(t.term).json_key;
+    Json e;
+    e["value_" + unit] = Number(t.value);
+    e["sigma_" + unit] = t.sigma.value ? Number(*t.sigma.value) : Json(nullptr);
+    if (!t.sigma.value && !t.sigma.reason.empty()) e["sigma_null_reason"] = t.sigma.reason;
+    if (t.t_statistic()) e["t_statistic"] = Number(*t.t_statistic());
+    j[t.name()] = e;
+  }
+  return j;
+}
 
-Json CalibrationRecordToJson(const CalibrationRecord& r) {
+Json MatrixJson(const ParameterMatrix& m) {
+  Json rows = Json::array();
+  for (int a = 0; a < kNumParameters; ++a) {
+    Json row = Json::array();
+    for (int b = 0; b < kNumParameters; ++b) row.push_back(Number(m(a, b)));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+Json IdentifiabilityJson(const IdentifiabilityRecord& id) {
+  Json j;
+  j["determined"] = id.determined;
+  j["rank"] = id.rank;
+  j["num_free_parameters"] = id.num_free_parameters;
+  j["undetermined"] = id.undetermined;
+  j["not_determined_in_practice"] = id.not_determined_in_practice;
+  return j;
+}
+
+Json RefinementJson(const RefinementRecord& f) {
+  Json j;
+  j["loss"] = f.loss;
+  j["sigma_arcsec"] = f.sigma_arcsec;
+  j["sigma_range"] = f.sigma_range;
+  j["converged"] = f.converged;
+  j["termination"] = f.termination;
+  j["initial_guess"] = f.initial_guess;
+  j["initial_cost"] = Number(f.initial_cost);
+  j["final_cost"] = Number(f.final_cost);
+  j["iterations"] = f.iterations;
+  j["num_residuals"] = f.num_residuals;
+  j["redundancy"] = f.redundancy;
+  j["variance_factor"] = Number(f.variance_factor);
+  j["num_outliers"] = f.num_outliers;
+  j["seconds"] = f.seconds;
+  j["iteration_costs"] = f.iteration_costs;
+  j["warnings"] = f.warnings;
+  j["population_sd_arcsec"] = f.population_sd_arcsec ? Number(*f.population_sd_arcsec) : Json();
+  Json phases = Json::object();
+  for (const auto& [name, seconds] : f.phase_seconds) phases[name] = seconds;
+  j["phase_seconds"] = phases;
+  return j;
+}
+
+Json ParametersJson(const CalibrationRecord& r) {
   const Calibration& c = r.calibration;
   Json j;
   j["format"] = "eocal-calibration-1";
+  j["eocal_version"] = kVersion;
   j["method"] = r.method;
   j["azimuth_convention"] = AzimuthConventionName(c.convention);
   Json rows = Json::array();
@@ -43,6 +103,31 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
   j["rms_az_deg"] = Number(r.rms_az_deg);
   j["rms_el_deg"] = Number(r.rms_el_deg);
   j["sky_rms_arcsec"] = Number(r.sky_rms_arcsec);
+  return j;
+}
+
+Json UncertaintyJson(const CalibrationRecord& r, Json j) {
+  if (r.has_sigma) {
+    Json s = Json::object();
+    Json reasons = Json::object();
+    for (int k = 0; k < kNumParameters; ++k) {
+      const char* key = InfoOfParameter(k).json_key;
+      s[key] = r.sigma[k].value ? Number(*r.sigma[k].value) : Json(nullptr);
+      if (!r.sigma[k].value) reasons[key] = r.sigma[k].reason;
+    }
+    j["sigma"] = s;
+    if (!reasons.empty()) j["sigma_null_reasons"] = reasons;
+  }
+  if (r.covariance) {
+    Json order = Json::array();
+    for (int k = 0; k < kNumParameters; ++k) order.push_back(InfoOfParameter(k).json_key);
+    j["covariance"] = Json{{"order", order}, {"matrix", MatrixJson(*r.covariance)}};
+  }
+  return j;
+}
+
+Json CalibrationRecordToJson(const CalibrationRecord& r) {
+  Json j = ParametersJson(r);
   Json it = Json::array();
   for (const PaperFlowPass& p : r.iterations) {
     it.push_back(Json{{"rms_az_deg", Number(p.rms_az_deg)},
@@ -51,27 +136,7 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
                       {"offset_deg", Number(p.offset_deg)}});
   }
   j["iterations"] = it;
-  if (r.has_sigma) {
-    Json s = Json::object();
-    Json reasons = Json::object();
-    for (int k = 0; k < kNumParameters; ++k) {
-      s[kSigmaKeys[k]] = r.sigma[k].value ? Number(*r.sigma[k].value) : Json(nullptr);
-      if (!r.sigma[k].value) reasons[kSigmaKeys[k]] = r.sigma[k].reason;
-    }
-    j["sigma"] = s;
-    if (!reasons.empty()) j["sigma_null_reasons"] = reasons;
-  }
-  if (r.covariance) {
-    Json cov = Json::array();
-    for (int a = 0; a < kNumParameters; ++a) {
-      Json row = Json::array();
-      for (int b = 0; b < kNumParameters; ++b) row.push_back(Number((*r.covariance)(a, b)));
-      cov.push_back(row);
-    }
-    j["covariance"] =
-        Json{{"order", {"roll_deg", "pitch_deg", "yaw_deg", "tx", "ty", "tz", "pitch_offset_deg"}},
-             {"matrix", cov}};
-  }
+  j = UncertaintyJson(r, std::move(j));
   Json res = Json::array();
   for (const ObservationResidual& o : r.residuals) {
     res.push_back(Json{{"id", o.id},
@@ -81,19 +146,23 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
                        {"outlier", o.outlier}});
   }
   j["residuals"] = res;
-  if ((c.terms.Any() || c.range_terms.Any()) && !r.extra.contains("terms")) {
-    Json terms = Json::object();
-    for (int k = 0; k < kNumAxisTerms; ++k)
-      terms[AxisTermName(k)] = Json{{"value_arcsec", c.terms.arcsec[k]}, {"sigma_arcsec", nullptr}};
-    terms["RC"] = Json{{"value_m", c.range_terms.constant_m}, {"sigma_m", nullptr}};
-    terms["RS"] = Json{{"value_ppm", c.range_terms.scale_ppm}, {"sigma_ppm", nullptr}};
-    j["terms"] = terms;
+  const Calibration& c = r.calibration;
+  if (!r.terms.empty()) {
+    j["terms"] = TermsJson(r.terms);
+  } else if (c.terms.Any() || c.range_terms.Any()) {
+    j["terms"] = TermsJson(TermsOfCalibration(c));
   }
-  for (auto& [key, value] : r.extra.items()) j[key] = value;
+  if (r.paper_flow) {
+    j["converged"] = r.paper_flow->converged;
+    j["message"] = r.paper_flow->message;
+  }
+  if (r.refinement) {
+    j["identifiability"] = IdentifiabilityJson(r.refinement->identifiability);
+    j["refinement"] = RefinementJson(*r.refinement);
+    j["correlation"] = MatrixJson(r.refinement->correlation);
+  }
   return j;
 }
-
-namespace {
 
 [[noreturn]] void Bad(const std::string& source, const std::string& what) {
   throw Error(SourceLocation{source, 0, 0}, "invalid calibration JSON: " + what,
@@ -119,76 +188,77 @@ double ElementNumber(const Json& v, const std::string& what, const std::string& 
   return v.get<double>();
 }
 
-}  // namespace
+// Optional keys: read when present with the right type.
+template <typename T>
+void ReadOptional(const Json& j, const char* key, T* out) {
+  auto it = j.find(key);
+  if (it == j.end()) return;
+  if constexpr (std::is_same_v<T, std::string>) {
+    if (it->is_string()) *out = it->get<std::string>();
+  } else if constexpr (std::is_same_v<T, int>) {
+    if (it->is_number_integer()) *out = it->get<int>();
+  } else {
+    if (it->is_number()) *out = it->get<double>();
+  }
+}
 
-CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& source) {
-  if (!j.is_object()) Bad(source, "the document is not a JSON object");
-  CalibrationRecord r;
-  const Json& format = Get(j, "format", source);
-  if (!format.is_string() || format.get<std::string>() != "eocal-calibration-1")
-    Bad(source, "'format' is not \"eocal-calibration-1\"");
-  if (auto it = j.find("method"); it != j.end() && it->is_string())
-    r.method = it->get<std::string>();
-  const Json& conv = Get(j, "azimuth_convention", source);
-  if (!conv.is_string() ||
-      !ParseAzimuthConvention(conv.get<std::string>(), &r.calibration.convention))
-    Bad(source, "'azimuth_convention' must be \"north_cw\" or \"x_ccw\"");
+Eigen::Matrix3d ReadRotation(const Json& j, const std::string& source) {
   const Json& rows = Get(j, "rotation_matrix", source);
   if (!rows.is_array() || rows.size() != 3)
     Bad(source, "'rotation_matrix' must be 3 rows of 3 numbers");
+  Eigen::Matrix3d rot;
   for (int a = 0; a < 3; ++a) {
     if (!rows[a].is_array() || rows[a].size() != 3)
       Bad(source, "'rotation_matrix' must be 3 rows of 3 numbers");
     for (int b = 0; b < 3; ++b)
-      r.calibration.local_from_gimbal(a, b) = ElementNumber(
+      rot(a, b) = ElementNumber(
           rows[a][b], "rotation_matrix[" + std::to_string(a) + "][" + std::to_string(b) + "]",
           source);
   }
-  const Eigen::Matrix3d& rot = r.calibration.local_from_gimbal;
   if (!rot.allFinite() || (rot.transpose() * rot - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
       rot.determinant() < 0.0)
     Bad(source, "'rotation_matrix' is not a rotation (orthonormal with determinant +1)");
-  // Remove the rounding of a printed matrix.
-  r.calibration.local_from_gimbal = NearestRotation(rot);
+  return NearestRotation(rot);  // removes the rounding of a printed matrix
+}
+
+void ReadParameters(const Json& j, const std::string& source, CalibrationRecord* r) {
+  const Json& format = Get(j, "format", source);
+  if (!format.is_string() || format.get<std::string>() != "eocal-calibration-1")
+    Bad(source, "'format' is not \"eocal-calibration-1\"");
+  ReadOptional(j, "eocal_version", &r->eocal_version);
+  ReadOptional(j, "method", &r->method);
+  const Json& conv = Get(j, "azimuth_convention", source);
+  if (!conv.is_string() ||
+      !ParseAzimuthConvention(conv.get<std::string>(), &r->calibration.convention))
+    Bad(source, "'azimuth_convention' must be \"north_cw\" or \"x_ccw\"");
+  r->calibration.local_from_gimbal = ReadRotation(j, source);
   const Json& t = Get(j, "translation", source);
   if (!t.is_array() || t.size() != 3) Bad(source, "'translation' must be 3 numbers");
   for (int a = 0; a < 3; ++a)
-    r.calibration.translation_in_gimbal[a] =
+    r->calibration.translation_in_gimbal[a] =
         ElementNumber(t[a], "translation[" + std::to_string(a) + "]", source);
-  if (!r.calibration.translation_in_gimbal.allFinite()) Bad(source, "'translation' is not finite");
-  r.calibration.pitch_offset_deg = GetNumber(j, "pitch_offset_deg", source);
-  if (auto it = j.find("num_observations"); it != j.end() && it->is_number_integer())
-    r.num_observations = it->get<int>();
-  if (auto it = j.find("rms_az_deg"); it != j.end() && it->is_number())
-    r.rms_az_deg = it->get<double>();
-  if (auto it = j.find("rms_el_deg"); it != j.end() && it->is_number())
-    r.rms_el_deg = it->get<double>();
+  if (!r->calibration.translation_in_gimbal.allFinite()) Bad(source, "'translation' is not finite");
+  r->calibration.pitch_offset_deg = GetNumber(j, "pitch_offset_deg", source);
+  ReadOptional(j, "num_observations", &r->num_observations);
+  ReadOptional(j, "rms_az_deg", &r->rms_az_deg);
+  ReadOptional(j, "rms_el_deg", &r->rms_el_deg);
+  ReadOptional(j, "sky_rms_arcsec", &r->sky_rms_arcsec);
+}
+
+void ReadSigmas(const Json& j, const std::string& source, CalibrationRecord* r) {
   if (auto it = j.find("sigma"); it != j.end() && it->is_object()) {
-    r.has_sigma = true;
+    r->has_sigma = true;
+    const auto reasons = j.find("sigma_null_reasons");
     for (int k = 0; k < kNumParameters; ++k) {
-      auto s = it->find(kSigmaKeys[k]);
-      if (s != it->end() && s->is_number()) r.sigma[k].value = s->get<double>();
+      const char* key = InfoOfParameter(k).json_key;
+      if (auto s = it->find(key); s != it->end() && s->is_number()) r->sigma[k].value = *s;
+      if (reasons != j.end() && reasons->is_object()) ReadOptional(*reasons, key, &r->sigma[k].reason);
     }
-  }
-  if (auto it = j.find("terms"); it != j.end() && it->is_object()) {
-    for (int k = 0; k < kNumAxisTerms; ++k) {
-      auto t = it->find(AxisTermName(k));
-      if (t == it->end()) continue;
-      if (!t->is_object())
-        Bad(source, std::string("'terms.") + AxisTermName(k) + "' is not an object");
-      r.calibration.terms.arcsec[k] = GetNumber(*t, "value_arcsec", source);
-    }
-    if (auto rc = it->find("RC"); rc != it->end() && rc->is_object())
-      r.calibration.range_terms.constant_m = GetNumber(*rc, "value_m", source);
-    if (auto rs = it->find("RS"); rs != it->end() && rs->is_object())
-      r.calibration.range_terms.scale_ppm = GetNumber(*rs, "value_ppm", source);
-    if (r.calibration.terms.Any() && r.calibration.convention != AzimuthConvention::kNorthClockwise)
-      Bad(source, "axis terms need the north_cw azimuth convention");
   }
   if (auto it = j.find("covariance"); it != j.end() && it->is_object()) {
     const Json& m = Get(*it, "matrix", source);
     if (!m.is_array() || m.size() != kNumParameters) Bad(source, "'covariance.matrix' must be 7x7");
-    Eigen::Matrix<double, kNumParameters, kNumParameters> cov;
+    ParameterMatrix cov;
     for (int a = 0; a < kNumParameters; ++a) {
       if (!m[a].is_array() || m[a].size() != kNumParameters)
         Bad(source, "'covariance.matrix' must be 7x7");
@@ -197,13 +267,53 @@ CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& so
         cov(a, b) = m[a][b].is_number() ? m[a][b].get<double>() : std::nan("");
       }
     }
-    r.covariance = cov;
+    r->covariance = cov;
+  }
+}
+
+void ReadTerms(const Json& j, const std::string& source, CalibrationRecord* r) {
+  auto it = j.find("terms");
+  if (it == j.end() || !it->is_object()) return;
+  for (int k = 0; k < kNumTerms; ++k) {
+    auto t = it->find(TermName(k));
+    if (t == it->end()) continue;
+    if (!t->is_object()) Bad(source, std::string("'terms.") + TermName(k) + "' is not an object");
+    const std::string unit = InfoOfTerm(k).json_key;
+    TermEstimate e;
+    e.term = k;
+    e.value = GetNumber(*t, ("value_" + unit).c_str(), source);
+    if (auto s = t->find("sigma_" + unit); s != t->end() && s->is_number()) e.sigma.value = *s;
+    ReadOptional(*t, "sigma_null_reason", &e.sigma.reason);
+    if (k < kNumAxisTerms) r->calibration.terms.arcsec[k] = e.value;
+    if (k == kTermRC) r->calibration.range_terms.constant_m = e.value;
+    if (k == kTermRS) r->calibration.range_terms.scale_ppm = e.value;
+    r->terms.push_back(e);
+  }
+  if (r->calibration.terms.Any() && r->calibration.convention != AzimuthConvention::kNorthClockwise)
+    Bad(source, "axis terms need the north_cw azimuth convention");
+}
+
+CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& source) {
+  if (!j.is_object()) Bad(source, "the document is not a JSON object");
+  CalibrationRecord r;
+  ReadParameters(j, source, &r);
+  ReadSigmas(j, source, &r);
+  ReadTerms(j, source, &r);
+  if (auto it = j.find("converged"); it != j.end() && it->is_boolean() && r.method == "paper") {
+    r.paper_flow = PaperFlowRecord{it->get<bool>(), ""};
+    ReadOptional(j, "message", &r.paper_flow->message);
   }
   return r;
 }
 
+}  // namespace
+
+std::string FormatCalibrationJson(const CalibrationRecord& record) {
+  return CalibrationRecordToJson(record).dump(2) + "\n";
+}
+
 void WriteCalibrationJson(const std::string& path, const CalibrationRecord& record) {
-  WriteFileAtomically(path, CalibrationRecordToJson(record).dump(2) + "\n");
+  WriteFileAtomically(path, FormatCalibrationJson(record));
 }
 
 CalibrationRecord ParseCalibrationJson(const std::string& text, const std::string& source) {

@@ -5,25 +5,22 @@
 #include <cmath>
 #include <cstdio>
 
-#include "eocal/pointing_residual.h"
+#include "solver_state.h"
 
 namespace eocal {
 
 double LeastSquaresCost(const RefineOptions& options, const ObservationSet& set,
                         const Calibration& calibration) {
-  const Eigen::Quaterniond q(calibration.local_from_gimbal);
-  const double qa[4] = {q.w(), q.x(), q.y(), q.z()};
-  const double t[3] = {calibration.translation_in_gimbal.x(), calibration.translation_in_gimbal.y(),
-                       calibration.translation_in_gimbal.z()};
-  const double d[1] = {DegToRad(calibration.pitch_offset_deg)};
+  const internal::SolverState state = internal::SolverState::FromCalibration(calibration);
+  const double cd = std::cos(state.d[0]), sd = std::sin(state.d[0]);
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
   double cost = 0.0;
   for (const Observation& o : set.observations) {
     const PointingObservation p =
         MakePointingObservation(o, sigma_rad, options.sigma_range, options.use_ranges);
     double r[3];
-    EvaluatePointingResiduals(p, set.convention, qa, t, d, r);
-    for (int k = 0; k < NumPointingResiduals(p); ++k) cost += 0.5 * r[k] * r[k];
+    const int rows = internal::EvaluateAt(p, set.convention, state, cd, sd, r);
+    for (int k = 0; k < rows; ++k) cost += 0.5 * r[k] * r[k];
   }
   return cost;
 }
@@ -69,10 +66,10 @@ std::string FormatComparison(const std::vector<MethodComparison>& rows, bool wit
     return std::string(18 - std::min<size_t>(18, text.size()), ' ') + text;
   };
   line("", [&](const MethodComparison& r) { return right(r.record.method); });
-  const char* names[kNumParameters] = {"roll (deg)", "pitch (deg)", "yaw (deg)",         "tx",
-                                       "ty",         "tz",          "pitch_offset (deg)"};
   for (int k = 0; k < kNumParameters; ++k) {
-    line(names[k], [&](const MethodComparison& r) {
+    const ParameterInfo& info = InfoOfParameter(k);
+    const std::string label = std::string(info.name) + " (" + info.unit + ")";
+    line(label.c_str(), [&](const MethodComparison& r) {
       return fmt("%18.9f", r.record.calibration.ParameterVector()[k]);
     });
   }

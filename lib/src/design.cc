@@ -1,47 +1,47 @@
 #include "eocal/design.h"
 
-#include <Eigen/Geometry>
+#include <cmath>
 
-#include "eocal/pointing_residual.h"
+#include "solver_state.h"
 
 namespace eocal {
 
 Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(
-    const RefineOptions& options, const ObservationSet& set, const Calibration& calibration) {
-  const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
-  // The whitened residuals of all observations as a function of the 7 parameters.
-  struct Params {
-    double q[4], t[3], d[1];
+    const MeasurementSigmas& sigmas, const ObservationSet& set, const Calibration& calibration) {
+  using Vector7 = Eigen::Matrix<double, kNumParameters, 1>;
+  const double sigma_rad = sigmas.angle_arcsec / kArcsecPerRad;
+  // The solver state at parameter vector v (the terms of `calibration` kept).
+  auto state_at = [&](const Vector7& v) {
+    Calibration c = Calibration::FromParameters({v[kRoll], v[kPitch], v[kYaw]}, v.segment<3>(kTx),
+                                                v[kPitchOffset], calibration.convention);
+    c.terms = calibration.terms;
+    c.range_terms = calibration.range_terms;
+    return internal::SolverState::FromCalibration(c);
   };
-  auto params = [&](const Eigen::Matrix<double, kNumParameters, 1>& v) {
-    const Calibration c = Calibration::FromParameters(
-        {v[kRoll], v[kPitch], v[kYaw]}, v.segment<3>(kTx), v[kPitchOffset], calibration.convention);
-    const Eigen::Quaterniond q(c.local_from_gimbal);
-    Params p{{q.w(), q.x(), q.y(), q.z()}, {v[kTx], v[kTy], v[kTz]}, {DegToRad(v[kPitchOffset])}};
-    return p;
-  };
-  const Eigen::Matrix<double, kNumParameters, 1> v0 = calibration.ParameterVector();
+  const Vector7 v0 = calibration.ParameterVector();
   // Steps: 1e-5 deg for angles, 1e-5 length units for translations (central differences).
   const double h = 1e-5;
-  Params plus[kNumParameters], minus[kNumParameters];
+  internal::SolverState plus[kNumParameters], minus[kNumParameters];
   for (int k = 0; k < kNumParameters; ++k) {
-    Eigen::Matrix<double, kNumParameters, 1> a = v0, b = v0;
+    Vector7 a = v0, b = v0;
     a[k] += h;
     b[k] -= h;
-    plus[k] = params(a);
-    minus[k] = params(b);
+    plus[k] = state_at(a);
+    minus[k] = state_at(b);
   }
   Eigen::Matrix<double, kNumParameters, kNumParameters> info =
       Eigen::Matrix<double, kNumParameters, kNumParameters>::Zero();
   for (const Observation& o : set.observations) {
     const PointingObservation p =
-        MakePointingObservation(o, sigma_rad, options.sigma_range, options.use_ranges);
-    const int rows = NumPointingResiduals(p);
+        MakePointingObservation(o, sigma_rad, sigmas.range, sigmas.use_ranges);
     Eigen::Matrix<double, 3, kNumParameters> j = Eigen::Matrix<double, 3, kNumParameters>::Zero();
+    int rows = 0;
     for (int k = 0; k < kNumParameters; ++k) {
       double rp[3], rm[3];
-      EvaluatePointingResiduals(p, calibration.convention, plus[k].q, plus[k].t, plus[k].d, rp);
-      EvaluatePointingResiduals(p, calibration.convention, minus[k].q, minus[k].t, minus[k].d, rm);
+      const internal::SolverState& sp = plus[k];
+      const internal::SolverState& sm = minus[k];
+      rows = internal::EvaluateAt(p, set.convention, sp, std::cos(sp.d[0]), std::sin(sp.d[0]), rp);
+      internal::EvaluateAt(p, set.convention, sm, std::cos(sm.d[0]), std::sin(sm.d[0]), rm);
       for (int r = 0; r < rows; ++r) j(r, k) = (rp[r] - rm[r]) / (2 * h);
     }
     info.noalias() += j.topRows(rows).transpose() * j.topRows(rows);

@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "eocal/residuals.h"
-#include "eocal/svg_plot.h"
+#include "svg_plot.h"
 
 namespace eocal {
 namespace {
@@ -128,6 +128,24 @@ std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResi
   return s.str();
 }
 
+// The fitted axis and range terms: value, sigma and t-statistic, each in the term's unit.
+std::string TermsTable(const std::vector<TermEstimate>& terms) {
+  if (terms.empty()) return "";
+  std::ostringstream h;
+  h << "<h2 id=\"terms\">Terms</h2>\n<table><tr><th>term</th><th>value</th><th>sigma</th>"
+       "<th>unit</th><th>t</th></tr>";
+  for (const TermEstimate& t : terms) {
+    h << "<tr><td class=\"l\">" << t.name() << "</td><td>" << Num(t.value, "%.4f") << "</td><td>"
+      << (t.sigma.value ? Num(*t.sigma.value, "%.4f")
+                        : "<span class=\"warn\">" + Escape(t.sigma.reason) + "</span>")
+      << "</td><td>" << t.unit() << "</td><td>"
+      << (t.t_statistic() ? Num(*t.t_statistic(), "%.1f") : std::string("&#8211;"))
+      << "</td></tr>";
+  }
+  h << "</table>\n";
+  return h.str();
+}
+
 }  // namespace
 
 std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationSet& set,
@@ -204,39 +222,32 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
   h << "<tr><td class=\"l\">sky RMS (TPOINT)</td><td>" << Num(record.sky_rms_arcsec, "%.4f")
     << " arcsec</td></tr>";
   h << "<tr><td class=\"l\">outliers</td><td>" << outliers << " of " << res.size() << "</td></tr>";
-  if (record.extra.contains("refinement")) {
-    const auto& f = record.extra["refinement"];
-    auto row = [&](const char* label, const char* key) {
-      if (!f.contains(key)) return;
-      const auto& v = f[key];
-      const std::string text = v.is_string()         ? v.get<std::string>()
-                               : v.is_number_float() ? Num(v.get<double>(), "%.4g")
-                                                     : v.dump();
+  if (record.refinement) {
+    const RefinementRecord& f = *record.refinement;
+    auto row = [&](const char* label, const std::string& text) {
       h << "<tr><td class=\"l\">" << label << "</td><td>" << Escape(text) << "</td></tr>";
     };
-    row("loss", "loss");
-    row("a posteriori variance factor", "variance_factor");
-    row("redundancy", "redundancy");
-    row("solver iterations", "iterations");
-    row("converged", "converged");
-    row("time (s)", "seconds");
+    row("loss", f.loss);
+    row("a posteriori variance factor", Num(f.variance_factor, "%.4g"));
+    row("redundancy", std::to_string(f.redundancy));
+    row("solver iterations", std::to_string(f.iterations));
+    row("converged", f.converged ? "true" : "false");
+    row("time (s)", Num(f.seconds, "%.4g"));
   }
-  if (record.extra.contains("converged"))
-    h << "<tr><td class=\"l\">paper flow converged</td><td>" << record.extra["converged"].dump()
-      << "</td></tr>";
+  if (record.paper_flow)
+    h << "<tr><td class=\"l\">paper flow converged</td><td>"
+      << (record.paper_flow->converged ? "true" : "false") << "</td></tr>";
   h << "</table>\n";
-  if (record.extra.contains("identifiability")) {
-    const auto& id = record.extra["identifiability"];
-    if (id.contains("determined") && !id["determined"].get<bool>()) {
-      h << "<p class=\"warn\"><b>Not every parameter is determined by the data.</b></p><ul>";
-      for (const auto& u : id["undetermined"])
-        h << "<li>" << Escape(u.get<std::string>()) << "</li>";
-      h << "</ul>\n";
-    }
+  h << TermsTable(record.terms);
+  if (record.refinement && !record.refinement->identifiability.determined) {
+    h << "<p class=\"warn\"><b>Not every parameter is determined by the data.</b></p><ul>";
+    for (const std::string& u : record.refinement->identifiability.undetermined)
+      h << "<li>" << Escape(u) << "</li>";
+    h << "</ul>\n";
   }
-  if (record.extra.contains("refinement") && record.extra["refinement"].contains("warnings")) {
-    for (const auto& w : record.extra["refinement"]["warnings"])
-      h << "<p class=\"warn\">warning: " << Escape(w.get<std::string>()) << "</p>\n";
+  if (record.refinement) {
+    for (const std::string& w : record.refinement->warnings)
+      h << "<p class=\"warn\">warning: " << Escape(w) << "</p>\n";
   }
 
   // Residual plots.
@@ -287,12 +298,11 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
   } else {
     h << "<p>The paper's flow was not run.</p>";
   }
-  if (record.extra.contains("refinement") &&
-      record.extra["refinement"].contains("iteration_costs")) {
+  if (record.refinement && !record.refinement->iteration_costs.empty()) {
     std::vector<Point> p;
     int k = 0;
-    for (const auto& c : record.extra["refinement"]["iteration_costs"])
-      p.push_back({static_cast<double>(k++), c.get<double>(), false});
+    for (double c : record.refinement->iteration_costs)
+      p.push_back({static_cast<double>(k++), c, false});
     h << Plot("refinement: cost per solver iteration", "iteration (all solves)", "cost", p, true,
               true, 0, std::max<double>(1, p.size() - 1));
   }

@@ -1,4 +1,4 @@
-#include "eocal/svg_plot.h"
+#include "svg_plot.h"
 
 #include <algorithm>
 #include <cmath>

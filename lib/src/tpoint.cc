@@ -125,29 +125,33 @@ TpointTermList ParseTpointTermList(std::string_view text, const std::string& sou
 Calibration CalibrationFromTermList(const TpointTermList& list, const std::string& source) {
   TpointIndexAndTilt t;
   AxisTerms terms;
+  RangeTerms range;
   for (const auto& [name, vs] : list.terms) {
     const double v = vs.first;
-    if (name == "IA")
+    const int term = FindTerm(name == "TX10" ? "TX" : name);
+    if (name == "IA") {
       t.ia_arcsec = v;
-    else if (name == "IE")
+    } else if (name == "IE") {
       t.ie_arcsec = v;
-    else if (name == "AN")
+    } else if (name == "AN") {
       t.an_arcsec = v;
-    else if (name == "AW")
+    } else if (name == "AW") {
       t.aw_arcsec = v;
-    else if (name == "CA")
-      terms.arcsec[kCA] = v;
-    else if (name == "NPAE")
-      terms.arcsec[kNPAE] = v;
-    else if (name == "TF")
-      terms.arcsec[kTF] = v;
-    else if (name == "TX" || name == "TX10")
-      terms.arcsec[kTX] = v;
-    else
+    } else if (term >= 0 && term < kNumAxisTerms) {
+      terms.arcsec[term] = v;
+    } else if (term == kTermRC) {
+      range.constant_m = v;
+    } else if (term == kTermRS) {
+      range.scale_ppm = v;
+    } else {
       throw Error(SourceLocation{source, 0, 0}, "term '" + name + "' is not supported",
-                  "supported: IA IE AN AW CA NPAE TF TX (TX10 read as TX)");
+                  "supported: IA IE AN AW CA NPAE TF TX (TX10 read as TX), and eocal's RC (length "
+                  "unit) and RS (ppm)");
+    }
   }
-  return CalibrationFromTpoint(t, terms);
+  Calibration c = CalibrationFromTpoint(t, terms);
+  c.range_terms = range;
+  return c;
 }
 
 bool LooksLikeTpoint(std::string_view text) {

@@ -12,6 +12,8 @@
 #include <Eigen/Core>
 #include <string>
 
+#include "eocal/types.h"
+
 namespace eocal {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -21,16 +23,6 @@ constexpr double kArcsecPerRad = kDegPerRad * 3600.0;
 
 inline double DegToRad(double deg) { return deg * kRadPerDeg; }
 inline double RadToDeg(double rad) { return rad * kDegPerRad; }
-
-enum class AzimuthConvention {
-  kNorthClockwise,     // "north_cw"
-  kXCounterClockwise,  // "x_ccw", the paper's
-};
-
-// "north_cw" or "x_ccw".
-const char* AzimuthConventionName(AzimuthConvention convention);
-// Parses "north_cw" / "x_ccw"; returns false (and leaves *convention) otherwise.
-bool ParseAzimuthConvention(const std::string& name, AzimuthConvention* convention);
 
 // Azimuth and elevation, both in degrees.
 struct AzEl {

@@ -32,12 +32,6 @@ struct AxisTerms {
   bool Any() const;
 };
 
-// Parses a comma-separated list of term names (case-insensitive) into `enabled`. IA, IE, AN, AW
-// are rejected with an explanation (they are the rotation and the pitch offset); so are unknown
-// names. Returns false and sets *error on failure.
-bool ParseAxisTermList(const std::string& list, std::array<bool, kNumAxisTerms>* enabled,
-                       std::string* error);
-
 // The rigorous direction of the optical axis in the gimbal frame (north_cw) for an encoder
 // reading: azimuth given by its cos and sin, elevation e_rad, pitch offset d_rad, and the terms in
 // radians (ca, npae, tf, tx). v receives a unit vector.

@@ -5,27 +5,18 @@
 
 #include <string>
 
-#include "eocal/calibration_json.h"
-#include "eocal/closed_form.h"
+#include "eocal/calibration_record.h"
 #include "eocal/observations.h"
 #include "eocal/paper_flow.h"
 #include "eocal/refine.h"
+#include "eocal/types.h"
 
 namespace eocal {
 
-enum class Method {
-  kSvd,    // the closed form (eqs. 2-5) with no pitch offset (d = 0)
-  kPaper,  // the paper's flow (steps 1-9)
-  kCeres,  // the joint Ceres refinement (refine.h)
-};
-
-const char* MethodName(Method method);
-bool ParseMethod(const std::string& name, Method* method);
-
 struct CalibrateOptions {
-  Method method = Method::kCeres;
-  ClosedFormOptions closed_form;
-  PaperFlowOptions paper_flow;
+  Method method = Method::kCeres;  // types.h
+  // The refinement's options. Its paper_flow (with its closed_form) is the one set of paper-flow
+  // and closed-form options: the svd and paper methods use them too.
   RefineOptions refine;
   // Write per-observation residuals into the record (off for very large runs).
   bool include_residuals = true;

@@ -13,6 +13,7 @@
 
 #include "eocal/angles.h"
 #include "eocal/axis_terms.h"
+#include "eocal/parameters.h"
 #include "eocal/rotation.h"
 
 namespace eocal {
@@ -37,12 +38,6 @@ struct GimbalReading {
   double el_deg = 0.0;
   double range = 0.0;
 };
-
-// The order of the 7 parameters wherever they appear as a vector or a covariance:
-// roll, pitch, yaw (deg), tx, ty, tz (length unit), pitch offset d (deg).
-enum ParameterIndex { kRoll = 0, kPitch, kYaw, kTx, kTy, kTz, kPitchOffset, kNumParameters };
-// "roll", "pitch", "yaw", "tx", "ty", "tz", "pitch_offset".
-const char* ParameterName(int index);
 
 struct Calibration {
   // R: x_in_local = local_from_gimbal * x_in_gimbal. Orthonormal, det = +1.

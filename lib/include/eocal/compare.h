@@ -29,7 +29,8 @@ std::vector<MethodComparison> CompareMethods(const CalibrateOptions& options,
 // A plain-text table, one column per method.
 std::string FormatComparison(const std::vector<MethodComparison>& rows, bool with_truth);
 
-// 0.5 sum of squared whitened residuals of `calibration` on `set` (no robust loss).
+// 0.5 sum of squared whitened residuals of `calibration` (its axis and range terms included) on
+// `set`, with the sigmas of `options` (no robust loss).
 double LeastSquaresCost(const RefineOptions& options, const ObservationSet& set,
                         const Calibration& calibration);
 

@@ -7,17 +7,23 @@
 
 #include "eocal/calibration.h"
 #include "eocal/observations.h"
-#include "eocal/refine.h"
 
 namespace eocal {
 
+// The a priori measurement sigmas of a survey (the refinement's weighting, refine.h).
+struct MeasurementSigmas {
+  double angle_arcsec = 5.0;  // one gimbal angle reading, arcsec
+  double range = 0.5;         // one laser range, the survey's length unit
+  bool use_ranges = true;     // false: angles only
+};
+
 // Fisher information of the 7 parameters (ParameterIndex order and units: deg, length, deg) for
-// the refinement's measurement model (pointing_residual.h) with the a priori sigmas of `options`
-// (sigma_arcsec, sigma_range, use_ranges), evaluated at `calibration` on the targets and readings
-// of `set`: sum over observations of J^T J of the whitened residuals. Its inverse, when it
-// exists, is the Cramér-Rao bound on the covariance of any unbiased estimator.
+// the refinement's measurement model (the axis and range terms of `calibration` included, held at
+// their values) with `sigmas`, evaluated at `calibration` on the targets and readings of `set`:
+// sum over observations of J^T J of the whitened residuals. Its inverse, when it exists, is the
+// Cramér-Rao bound on the covariance of any unbiased estimator.
 Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(
-    const RefineOptions& options, const ObservationSet& set, const Calibration& calibration);
+    const MeasurementSigmas& sigmas, const ObservationSet& set, const Calibration& calibration);
 
 }  // namespace eocal
 

@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <utility>
@@ -21,38 +22,18 @@
 
 #include "eocal/axis_terms.h"
 #include "eocal/calibration.h"
-#include "eocal/closed_form.h"
 #include "eocal/observations.h"
 #include "eocal/paper_flow.h"
+#include "eocal/parameters.h"
 #include "eocal/residuals.h"
+#include "eocal/types.h"
 
 namespace eocal {
-
-enum class LossType { kNone, kHuber, kCauchy, kSoftL1, kArctan, kTukey };
-// "none", "huber", "cauchy", "soft_l1", "arctan", "tukey".
-const char* LossTypeName(LossType loss);
-bool ParseLossType(const std::string& name, LossType* loss);
 
 enum class InitialGuess {
   kClosedForm,           // the weighted closed form with d = 0 (closed_form.h)
   kClosedFormThenPaper,  // the closed form followed by the paper's flow (paper_flow.h)
   kGiven,                // RefineOptions::initial_calibration
-};
-
-// Parameters that can be held fixed (at their initial values).
-struct FixedParameters {
-  bool rotation = false;
-  bool translation[3] = {false, false, false};  // tx, ty, tz
-  bool pitch_offset = false;
-  bool terms[kNumAxisTerms] = {false, false, false, false};  // CA, NPAE, TF, TX
-  bool range_constant = false;                               // RC
-  bool range_scale = false;                                  // RS
-
-  bool IsFixed(int parameter_index) const;  // ParameterIndex
-  // Parses "rotation,translation,tx,ty,tz,pitch_offset,CA,NPAE,TF,TX" (any subset,
-  // comma-separated);
-  // returns false and sets *error for an unknown name.
-  bool Parse(const std::string& list, std::string* error);
 };
 
 struct RefineOptions {
@@ -69,17 +50,18 @@ struct RefineOptions {
   // Use the laser ranges when present (false: angles only).
   bool use_ranges = true;
 
+  // Parameters and terms held at their initial values (parameters.h).
   FixedParameters fixed;
-  // Axis-error terms to fit besides the 7 parameters (axis_terms.h; north_cw only). With any term
-  // enabled the refinement uses one automatically differentiated block per observation.
-  std::array<bool, kNumAxisTerms> terms{};
-  // Laser range constant RC and scale RS (need laser ranges); fitted on the same path as the terms.
-  bool range_constant = false;
-  bool range_scale = false;
+  // Terms to fit besides the 7 parameters (parameters.h, Term order): the axis terms CA, NPAE,
+  // TF, TX (axis_terms.h; north_cw only) and the laser range constant RC and scale RS (need laser
+  // ranges). With any term the refinement uses one automatically differentiated block per
+  // observation.
+  TermSet terms{};
   InitialGuess initial_guess = InitialGuess::kClosedForm;
   std::optional<Calibration> initial_calibration;  // for kGiven
-  ClosedFormOptions closed_form;
-  PaperFlowOptions paper_flow;  // for kClosedFormThenPaper
+  // The paper's flow for kClosedFormThenPaper; its closed_form is the closed form of every
+  // initial guess (and, in calibrate.h, of the svd and paper methods).
+  PaperFlowOptions paper_flow;
   // Before the robust solve, reweight the closed form iteratively (Tukey weights on the
   // residuals scaled by their median absolute deviation) so that gross outliers do not spoil the
   // initial guess. Applies when a robust loss is chosen.
@@ -118,7 +100,10 @@ struct RefineOptions {
   // Compute the covariance and the identifiability analysis.
   bool compute_covariance = true;
 
+  // Checks every option, and the options against the data when `set` is given (the azimuth
+  // convention of axis terms, laser ranges for range terms, something left to estimate).
   bool IsValid(std::string* error) const;
+  bool IsValidFor(const ObservationSet& set, std::string* error) const;
 };
 
 struct RefineResult {
@@ -126,17 +111,16 @@ struct RefineResult {
   // Covariance of the 7 parameters in ParameterIndex order and units (deg for angles, the length
   // unit for translations), scaled by the a posteriori variance factor. Rows and columns of
   // undetermined or fixed parameters are NaN.
-  Eigen::Matrix<double, kNumParameters, kNumParameters> covariance;
+  Eigen::Matrix<double, kNumParameters, kNumParameters> covariance =
+      Eigen::Matrix<double, kNumParameters, kNumParameters>::Constant(std::nan(""));
   // One sigma per parameter (sqrt of the diagonal) or empty with a reason.
   std::array<std::optional<double>, kNumParameters> sigma;
   std::array<std::string, kNumParameters> sigma_reason;
-  // Axis terms: values are in calibration.terms (arcsec); one sigma (arcsec) or the reason.
-  std::array<std::optional<double>, kNumAxisTerms> term_sigma_arcsec;
-  std::array<std::string, kNumAxisTerms> term_sigma_reason;
-  // RC (length unit) and RS (ppm): values in calibration.range_terms; one sigma or the reason.
-  std::array<std::optional<double>, 2> range_term_sigma;
-  std::array<std::string, 2> range_term_sigma_reason;
-  Eigen::Matrix<double, kNumParameters, kNumParameters> correlation;
+  // Every fitted term (RefineOptions::terms, Term order): value and one sigma in the term's unit
+  // (arcsec, length unit, ppm) or the reason; the values equal those in `calibration`.
+  std::vector<TermEstimate> terms;
+  Eigen::Matrix<double, kNumParameters, kNumParameters> correlation =
+      Eigen::Matrix<double, kNumParameters, kNumParameters>::Constant(std::nan(""));
   // Residuals of every observation in the local frame (residuals.h), with outlier flags (empty
   // when RefineOptions::compute_residuals is false).
   std::vector<ObservationResidual> residuals;
@@ -165,8 +149,8 @@ struct RefineSummary {
   double robust_scale = 1.0;  // 1.4826 x median |whitened residual|
   // TPOINT's population SD: sky RMS x sqrt(N / (N - M)), N observations in the fit, M the rank.
   double population_sd_arcsec = 0.0;
-  // One line per fitted axis term: value, sigma and t-statistic.
-  std::vector<std::string> term_reports;
+  // The fitted terms, as in RefineResult::terms (for the reports).
+  std::vector<TermEstimate> terms;
   // Identifiability: the rank of the problem and the undetermined combinations.
   int num_free_parameters = 0;
   int rank = 0;

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "eocal/calibration_json.h"
+#include "eocal/calibration_record.h"
 #include "eocal/observations.h"
 #include "eocal/paper_flow.h"
 
@@ -22,7 +22,7 @@ struct ReportOptions {
 
 // `record` as written by Calibrate() (residuals recomputed when it has none); `paper_passes` the
 // per-pass trace of the paper's flow on the same observations (may be empty); the refinement's
-// iteration costs are taken from record.extra["refinement"]["iteration_costs"] when present.
+// iteration costs are taken from record.refinement when present.
 std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationSet& set,
                              const std::vector<PaperFlowPass>& paper_passes,
                              const ReportOptions& options);

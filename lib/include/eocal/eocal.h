@@ -1,0 +1,33 @@
+// The public API of eocal in one include. Dependencies flow one way: angles and frames ->
+// closed form -> refinement -> input/output (see README.md, "Layout").
+#ifndef EOCAL_EOCAL_H_
+#define EOCAL_EOCAL_H_
+
+#include "eocal/types.h"
+#include "eocal/angles.h"
+#include "eocal/rotation.h"
+#include "eocal/parameters.h"
+#include "eocal/axis_terms.h"
+#include "eocal/calibration.h"
+#include "eocal/geodetic.h"
+#include "eocal/error.h"
+#include "eocal/observations.h"
+#include "eocal/closed_form.h"
+#include "eocal/paper_flow.h"
+#include "eocal/residuals.h"
+#include "eocal/refine.h"
+#include "eocal/design.h"
+#include "eocal/simulate.h"
+#include "eocal/calibration_record.h"
+#include "eocal/calibration_json.h"
+#include "eocal/csv_reader.h"
+#include "eocal/csv_writer.h"
+#include "eocal/tpoint.h"
+#include "eocal/atomic_file.h"
+#include "eocal/apply.h"
+#include "eocal/report.h"
+#include "eocal/calibrate.h"
+#include "eocal/compare.h"
+#include "eocal/version.h"
+
+#endif  // EOCAL_EOCAL_H_

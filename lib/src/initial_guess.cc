@@ -1,0 +1,117 @@
+#include "initial_guess.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "eocal/paper_flow.h"
+#include "robust_scale.h"
+
+namespace eocal {
+namespace internal {
+namespace {
+
+// Direction-only closed form (rotation only, Wahba): the kept observations as unit vectors.
+void DirectionsClosedForm(const ClosedFormOptions& options, const ObservationSet& set,
+                          const PointingArray& obs, double cd, double sd,
+                          const std::vector<double>* factor, Calibration* out) {
+  const int n = set.size();
+  Eigen::Matrix3Xd dir_gimbal(3, n), dir_local(3, n);
+  Eigen::VectorXd dir_weights(n);
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    if (factor != nullptr && !((*factor)[i] > 0.0)) continue;
+    const PointingObservation& o = obs[i];
+    double u[3], ta[3], te[3];
+    DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd,
+                         o.sin_el * cd + o.cos_el * sd, set.convention, u, ta, te);
+    dir_gimbal.col(k) = Eigen::Map<const Eigen::Vector3d>(u);
+    dir_local.col(k) = Eigen::Map<const Eigen::Vector3d>(o.target_in_local).normalized();
+    dir_weights[k] = set.observations[i].weight * (factor ? (*factor)[i] : 1.0);
+    ++k;
+  }
+  AlignDirections(options, dir_gimbal.leftCols(k), dir_local.leftCols(k), dir_weights.head(k),
+                  &out->local_from_gimbal, nullptr);
+  out->translation_in_gimbal.setZero();
+}
+
+}  // namespace
+
+void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationSet& set,
+                            const PointingArray& obs, double d_rad,
+                            const std::vector<double>* factor, Calibration* out) {
+  const int n = set.size();
+  auto kept = [&](int i) { return factor == nullptr || (*factor)[i] > 0.0; };
+  int num_positions = 0;
+  for (int i = 0; i < n; ++i) num_positions += kept(i) && !obs[i].reference_is_direction;
+  const double cd = std::cos(d_rad), sd = std::sin(d_rad);
+  if (num_positions < 3) return DirectionsClosedForm(options, set, obs, cd, sd, factor, out);
+  ClosedFormAccumulator accumulator;
+  for (int i = 0; i < n; ++i) {
+    const PointingObservation& o = obs[i];
+    if (!kept(i) || o.reference_is_direction) continue;
+    double u[3], ta[3], te[3];
+    DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd,
+                         o.sin_el * cd + o.cos_el * sd, set.convention, u, ta, te);
+    const Eigen::Map<const Eigen::Vector3d> x(o.target_in_local), um(u);
+    const double w = set.observations[i].weight * (factor ? (*factor)[i] : 1.0);
+    accumulator.Add((o.has_range ? o.gimbal_range : x.norm()) * um, x, w);
+  }
+  accumulator.Solve(options, &out->local_from_gimbal, &out->translation_in_gimbal, nullptr);
+}
+
+void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
+                      const PointingArray& obs, Calibration* guess) {
+  std::vector<double> largest, factor(obs.size());
+  const int stride = CoarseStride(static_cast<int>(obs.size()));
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    const SolverState s = SolverState::FromCalibration(*guess);
+    const double scale =
+        std::max(RobustScale(obs, set.convention, s, options.num_threads, &largest, stride), 1e-12);
+    int kept = 0;
+    for (size_t i = 0; i < obs.size(); ++i) {
+      const double u = largest[i] / (4.685 * scale);
+      factor[i] = (i % stride == 0 && u < 1.0) ? (1 - u * u) * (1 - u * u) : 0.0;
+      kept += factor[i] > 0.0;
+    }
+    if (kept < 3) return;
+    Calibration next = *guess;
+    try {
+      ClosedFormFromPointing(options.paper_flow.closed_form, set, obs,
+                             DegToRad(guess->pitch_offset_deg), &factor, &next);
+    } catch (const Error&) {
+      return;  // the inliers are degenerate: keep the last guess
+    }
+    const double change = (next.local_from_gimbal - guess->local_from_gimbal).norm();
+    *guess = next;
+    if (change < 1e-10) return;
+  }
+}
+
+Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationSet& set,
+                                const PointingArray& obs, std::string* description) {
+  Calibration guess;
+  if (options.initial_guess == InitialGuess::kGiven) {
+    guess = *options.initial_calibration;
+    guess.convention = set.convention;
+    *description = "given calibration";
+    return guess;
+  }
+  guess.convention = set.convention;
+  ClosedFormFromPointing(options.paper_flow.closed_form, set, obs, 0.0, nullptr, &guess);
+  *description = set.AllHaveGimbalRange()
+                     ? "weighted closed form (laser ranges)"
+                     : "weighted closed form (reference ranges as proxies for laser ranges)";
+  if (options.loss != LossType::kNone && options.robust_initial_guess) {
+    RobustClosedForm(options, set, obs, &guess);
+    *description += ", iteratively reweighted (Tukey)";
+  }
+  if (options.initial_guess == InitialGuess::kClosedFormThenPaper) {
+    PaperFlowSummary ps;
+    EstimatePaperFlow(options.paper_flow, set, &guess, &ps);
+    *description += ", then the paper's flow (" + ps.BriefReport() + ")";
+  }
+  return guess;
+}
+
+}  // namespace internal
+}  // namespace eocal

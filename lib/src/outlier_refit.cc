@@ -1,0 +1,93 @@
+#include "outlier_refit.h"
+
+#include <algorithm>
+
+#include "pointing_cost.h"
+#include "refine_messages.h"
+#include "robust_scale.h"
+
+namespace eocal {
+namespace internal {
+namespace {
+
+bool IsRedescending(LossType loss) {
+  return loss == LossType::kCauchy || loss == LossType::kArctan || loss == LossType::kTukey;
+}
+
+}  // namespace
+
+Losses::Losses(const RefineOptions& options) {
+  const double scale =
+      (options.loss_scale_arcsec > 0.0 ? options.loss_scale_arcsec : 3.0 * options.sigma_arcsec) /
+      options.sigma_arcsec;
+  loss = MakeLoss(options.loss, scale);
+  if (IsRedescending(options.loss)) huber = MakeLoss(LossType::kHuber, scale);
+  robust = options.loss != LossType::kNone;
+  refit = robust && options.refit_without_outliers;
+}
+
+void RobustSolve(const ProblemBuilder& builder, const Losses& losses, int n, SolverState* state,
+                 RefineSummary* summary) {
+  const int stride = CoarseStride(n);
+  std::vector<bool> coarse(n, false), all(n, true);
+  for (int i = 0; i < n; i += stride) coarse[i] = true;
+  // Redescending losses start from a Huber solution, which has a single basin.
+  if (losses.huber) builder.BuildAndSolve(state, coarse, losses.huber.get(), summary);
+  builder.BuildAndSolve(state, (losses.refit && stride > 1) ? coarse : all, losses.loss.get(),
+                        summary);
+}
+
+int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
+                     AzimuthConvention convention, const SolverState& state,
+                     std::vector<bool>* use, RefineResult* result, RefineSummary* summary) {
+  std::vector<double> largest;
+  summary->robust_scale = RobustScale(obs, convention, state, options.num_threads, &largest);
+  const double classify_scale = std::max(summary->robust_scale, 1.0);
+  result->normalized_residual.resize(obs.size());
+  int changed = 0;
+  summary->num_outliers = 0;
+  for (size_t i = 0; i < obs.size(); ++i) {
+    result->normalized_residual[i] = largest[i] / classify_scale;
+    const bool inlier = result->normalized_residual[i] <= options.outlier_threshold;
+    changed += inlier != (*use)[i];
+    (*use)[i] = inlier;
+    summary->num_outliers += !inlier;
+  }
+  return changed;
+}
+
+std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& options,
+                                                     const ProblemBuilder& builder,
+                                                     const Losses& losses,
+                                                     const PointingArray& obs, SolverState* state,
+                                                     std::vector<bool>* use, RefineResult* result,
+                                                     RefineSummary* summary) {
+  const AzimuthConvention conv = result->calibration.convention;
+  int changed = ClassifyOutliers(options, obs, conv, *state, use, result, summary);
+  const bool coarse = CoarseStride(static_cast<int>(obs.size())) > 1;
+  if (!losses.refit || (summary->num_outliers == 0 && !coarse)) {
+    // Outliers (if any) are reported but kept in the fit.
+    if (!losses.robust && summary->num_outliers > 0)
+      summary->warnings.push_back(OutliersKeptWarning(summary->num_outliers));
+    std::fill(use->begin(), use->end(), true);
+    return builder.Build(state, *use, losses.loss.get());
+  }
+  std::unique_ptr<ceres::Problem> problem;
+  for (int round = 0; round < 3; ++round) {
+    problem = builder.BuildAndSolve(state, *use, nullptr, summary);
+    if (changed == 0 && round > 0) break;
+    const std::vector<bool> before = *use;
+    changed = ClassifyOutliers(options, obs, conv, *state, use, result, summary);
+    if (changed == 0) break;
+    if (round == 2) {
+      *use = before;  // keep the set the final solve used
+      summary->warnings.push_back(OutlierSetChangingWarning());
+    }
+  }
+  // The reported flags are those of the set the final solve used.
+  summary->num_outliers = static_cast<int>(std::count(use->begin(), use->end(), false));
+  return problem;
+}
+
+}  // namespace internal
+}  // namespace eocal

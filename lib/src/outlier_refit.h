@@ -1,0 +1,52 @@
+// Internal: the robust solve, the outlier classification, and the least-squares refit of the
+// inliers until the outlier set is stable.
+#ifndef EOCAL_SRC_OUTLIER_REFIT_H_
+#define EOCAL_SRC_OUTLIER_REFIT_H_
+
+#include <ceres/ceres.h>
+
+#include <memory>
+#include <vector>
+
+#include "eocal/refine.h"
+#include "problem_builder.h"
+
+namespace eocal {
+namespace internal {
+
+// The losses of a refinement: the chosen one and the Huber start of the redescending ones, at the
+// scale of RefineOptions (in units of the whitened residual).
+struct Losses {
+  explicit Losses(const RefineOptions& options);
+  std::unique_ptr<ceres::LossFunction> loss;   // null for kNone
+  std::unique_ptr<ceres::LossFunction> huber;  // for cauchy, arctan, tukey
+  bool robust = false;
+  bool refit = false;  // robust, and the outliers are refitted without (coarse-to-fine)
+};
+
+// The first solve(s): a Huber start for redescending losses, then the chosen loss. On large
+// surveys with the refit the robust solves use every CoarseStride()-th observation only.
+void RobustSolve(const ProblemBuilder& builder, const Losses& losses, int num_observations,
+                 SolverState* state, RefineSummary* summary);
+
+// Classifies every observation at `state` (largest whitened component over the robust scale,
+// at least 1, against RefineOptions::outlier_threshold): sets use[i] (inlier), the normalized
+// residuals, the robust scale and the outlier count. Returns how many flags changed.
+int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
+                     AzimuthConvention convention, const SolverState& state,
+                     std::vector<bool>* use, RefineResult* result, RefineSummary* summary);
+
+// Refits the inliers without a loss and classifies again, up to 3 rounds, when the refit applies;
+// otherwise keeps every observation in the fit (warning about flagged ones under no loss).
+// Returns the final problem (for the covariance).
+std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& options,
+                                                     const ProblemBuilder& builder,
+                                                     const Losses& losses,
+                                                     const PointingArray& obs, SolverState* state,
+                                                     std::vector<bool>* use, RefineResult* result,
+                                                     RefineSummary* summary);
+
+}  // namespace internal
+}  // namespace eocal
+
+#endif  // EOCAL_SRC_OUTLIER_REFIT_H_

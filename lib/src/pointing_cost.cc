@@ -1,0 +1,178 @@
+#include "pointing_cost.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace eocal {
+namespace internal {
+namespace {
+
+struct PointingFunctor {
+  PointingFunctor(const PointingObservation& o, AzimuthConvention c) : obs(o), convention(c) {}
+  template <typename T>
+  bool operator()(const T* q, const T* t, const T* d, T* residuals) const {
+    EvaluatePointingResiduals(obs, convention, q, t, d, residuals);
+    return true;
+  }
+  PointingObservation obs;
+  AzimuthConvention convention;
+};
+
+struct PointingTermsFunctor {
+  explicit PointingTermsFunctor(const PointingObservation& o) : obs(o) {}
+  template <typename T>
+  bool operator()(const T* q, const T* t, const T* d, const T* terms, const T* range_terms,
+                  T* residuals) const {
+    EvaluatePointingResidualsWithTerms(obs, q, t, d, terms, range_terms, residuals);
+    return true;
+  }
+  PointingObservation obs;
+};
+
+constexpr int kOffsets[3] = {0, 4, 7}, kSizes[3] = {4, 3, 1};
+
+}  // namespace
+
+ceres::CostFunction* MakePointingCost(const PointingObservation& o, AzimuthConvention c) {
+  if (NumPointingResiduals(o) == 3)
+    return new ceres::AutoDiffCostFunction<PointingFunctor, 3, 4, 3, 1>(new PointingFunctor(o, c));
+  return new ceres::AutoDiffCostFunction<PointingFunctor, 2, 4, 3, 1>(new PointingFunctor(o, c));
+}
+
+ceres::CostFunction* MakePointingTermsCost(const PointingObservation& o) {
+  if (NumPointingResiduals(o) == 3)
+    return new ceres::AutoDiffCostFunction<PointingTermsFunctor, 3, 4, 3, 1, 4, 2>(
+        new PointingTermsFunctor(o));
+  return new ceres::AutoDiffCostFunction<PointingTermsFunctor, 2, 4, 3, 1, 4, 2>(
+      new PointingTermsFunctor(o));
+}
+
+BatchedPointingCost::BatchedPointingCost(const PointingArray* obs, std::vector<int> indices,
+                                         AzimuthConvention convention,
+                                         const ceres::LossFunction* loss)
+    : obs_(obs), indices_(std::move(indices)), convention_(convention), loss_(loss) {
+  set_num_residuals(kResiduals);
+  *mutable_parameter_block_sizes() = {4, 3, 1};
+}
+
+bool BatchedPointingCost::Evaluate(double const* const* parameters, double* residuals,
+                                   double** jacobians) const {
+  const double key[8] = {parameters[0][0], parameters[0][1], parameters[0][2], parameters[0][3],
+                         parameters[1][0], parameters[1][1], parameters[1][2], parameters[2][0]};
+  if (jacobians != nullptr && cache_valid_ && std::memcmp(key, cache_key_, sizeof(key)) == 0) {
+    std::copy(cache_residuals_, cache_residuals_ + kResiduals, residuals);
+    for (int b = 0; b < 3; ++b) {
+      if (jacobians[b] != nullptr)
+        std::copy(cache_jacobians_[b].begin(), cache_jacobians_[b].end(), jacobians[b]);
+    }
+    return true;
+  }
+  double n[64] = {}, g[8] = {}, total = 0.0;
+  const bool want_jacobian = jacobians != nullptr;
+  if (!Accumulate(parameters[0], parameters[1], parameters[2][0], want_jacobian, n, g, &total))
+    return false;
+  std::fill(residuals, residuals + kResiduals, 0.0);
+  if (!want_jacobian) {
+    residuals[0] = std::sqrt(total);
+    return true;
+  }
+  double root[64];
+  Compress(n, g, total, residuals, root);
+  Store(key, residuals, root, jacobians);
+  return true;
+}
+
+bool BatchedPointingCost::Accumulate(const double* q, const double* t, double d,
+                                     bool want_jacobian, double* n, double* g,
+                                     double* total) const {
+  const double cd = std::cos(d), sd = std::sin(d);
+  double r[3];
+  double j[3][8];
+  for (int index : indices_) {
+    const PointingObservation& o = (*obs_)[index];
+    const int rows = EvaluatePointingResidualsAnalytic(o, convention_, q, t, cd, sd, r,
+                                                       want_jacobian ? &j[0][0] : nullptr);
+    double sq = 0.0;
+    for (int k = 0; k < rows; ++k) sq += r[k] * r[k];
+    double rho[3] = {sq, 1.0, 0.0};
+    if (loss_ != nullptr) loss_->Evaluate(sq, rho);
+    if (!std::isfinite(rho[0])) return false;
+    *total += rho[0];
+    if (!want_jacobian) continue;
+    const double w = rho[1];
+    // Full 8 x 8 rank-one updates: fixed-size loops the compiler vectorises (cheaper than the
+    // triangle, which it does not).
+    for (int k = 0; k < rows; ++k) {
+      const double* row = j[k];
+      const double wr = w * r[k];
+      for (int a = 0; a < 8; ++a) {
+        const double wa = w * row[a];
+        g[a] += wr * row[a];
+        for (int b = 0; b < 8; ++b) n[a * 8 + b] += wa * row[b];
+      }
+    }
+  }
+  return true;
+}
+
+void BatchedPointingCost::Compress(const double* n, const double* g, double total,
+                                   double* residuals, double* root) {
+  Eigen::Matrix<double, 8, 8> full;
+  Eigen::Matrix<double, 8, 1> gv;
+  for (int a = 0; a < 8; ++a) {
+    gv[a] = g[a];
+    for (int b = 0; b < 8; ++b) full(a, b) = 0.5 * (n[a * 8 + b] + n[b * 8 + a]);
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 8, 8>> eig(full);
+  const Eigen::Matrix<double, 8, 1> lambda = eig.eigenvalues();
+  const double cutoff = 1e-15 * std::max(lambda.maxCoeff(), 0.0);
+  const Eigen::Matrix<double, 8, 1> vg = eig.eigenvectors().transpose() * gv;
+  double z_norm2 = 0.0;
+  for (int k = 0; k < 8; ++k) {  // S = diag(sqrt(lambda)) V^T, z = S^-T g
+    const double sl = std::sqrt(lambda[k] > cutoff ? lambda[k] : 0.0);
+    for (int c = 0; c < 8; ++c) root[k * 8 + c] = sl * eig.eigenvectors()(c, k);
+    residuals[k] = sl > 0.0 ? vg[k] / sl : 0.0;
+    z_norm2 += residuals[k] * residuals[k];
+  }
+  residuals[8] = std::sqrt(std::max(0.0, total - z_norm2));
+}
+
+void BatchedPointingCost::Store(const double* key, const double* residuals, const double* root,
+                                double** jacobians) const {
+  for (int b = 0; b < 3; ++b) {
+    cache_jacobians_[b].resize(kResiduals * kSizes[b]);
+    for (int row = 0; row < kResiduals; ++row) {
+      for (int c = 0; c < kSizes[b]; ++c) {
+        const double v = row < 8 ? root[row * 8 + kOffsets[b] + c] : 0.0;
+        cache_jacobians_[b][row * kSizes[b] + c] = v;
+        if (jacobians[b] != nullptr) jacobians[b][row * kSizes[b] + c] = v;
+      }
+    }
+  }
+  std::copy(residuals, residuals + kResiduals, cache_residuals_);
+  std::copy(key, key + 8, cache_key_);
+  cache_valid_ = true;
+}
+
+std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale) {
+  switch (type) {
+    case LossType::kNone:
+      return nullptr;
+    case LossType::kHuber:
+      return std::make_unique<ceres::HuberLoss>(scale);
+    case LossType::kCauchy:
+      return std::make_unique<ceres::CauchyLoss>(scale);
+    case LossType::kSoftL1:
+      return std::make_unique<ceres::SoftLOneLoss>(scale);
+    case LossType::kArctan:
+      return std::make_unique<ceres::ArctanLoss>(scale);
+    case LossType::kTukey:
+      return std::make_unique<ceres::TukeyLoss>(scale);
+  }
+  return nullptr;
+}
+
+}  // namespace internal
+}  // namespace eocal

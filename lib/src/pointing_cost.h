@@ -1,0 +1,68 @@
+// Internal: the refinement's Ceres cost functions. pointing_cost.cc is the one translation unit
+// that instantiates Ceres' automatic differentiation (slow to compile: keep it alone).
+//
+//   per observation (autodiff): parameter blocks q (4), t (3), d (1), and with terms also the axis
+//     terms (4) and the range terms (2); 2 or 3 residuals (pointing_residual.h).
+//   batched (analytic): many observations in one block with parameter blocks q, t, d, returning 9
+//     residuals r_b = [z; e] with Jacobian J_b = [S; 0], where S^T S = N = sum_i w_i J_i^T J_i
+//     (8 x 8, ambient q, t, d), S^T z = g = sum_i w_i J_i^T r_i, and e^2 = sum_i rho(|r_i|^2) -
+//     |z|^2. So 0.5 |r_b|^2 is the block's exact (robust) cost, J_b^T r_b its exact gradient and
+//     J_b^T J_b its exact Gauss-Newton matrix (IRLS weights w_i = rho'(|r_i|^2)).
+#ifndef EOCAL_SRC_POINTING_COST_H_
+#define EOCAL_SRC_POINTING_COST_H_
+
+#include <ceres/ceres.h>
+
+#include <memory>
+#include <vector>
+
+#include "eocal/types.h"
+#include "solver_state.h"
+
+namespace eocal {
+namespace internal {
+
+// One observation, blocks q, t, d.
+ceres::CostFunction* MakePointingCost(const PointingObservation& o, AzimuthConvention convention);
+// One observation with the axis-term model, blocks q, t, d, terms, range_terms (north_cw).
+ceres::CostFunction* MakePointingTermsCost(const PointingObservation& o);
+
+// Many observations in one block (see above). `obs` must outlive the cost; `loss` may be null.
+class BatchedPointingCost : public ceres::CostFunction {
+ public:
+  static constexpr int kResiduals = 9;
+  BatchedPointingCost(const PointingArray* obs, std::vector<int> indices,
+                      AzimuthConvention convention, const ceres::LossFunction* loss);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  // Accumulates N (8 x 8, row-major) and g over the block; returns false on a non-finite cost.
+  bool Accumulate(const double* q, const double* t, double d, bool want_jacobian, double* n,
+                  double* g, double* total) const;
+  // The 9 residuals and the Jacobian rows (8 x 8, row-major) of S from N, g and the total cost.
+  static void Compress(const double* n, const double* g, double total, double* residuals,
+                       double* root);
+  void Store(const double* key, const double* residuals, const double* root,
+             double** jacobians) const;
+
+  // The solver's last Jacobian evaluation is at the final point, where the covariance and the
+  // identifiability analysis evaluate again: they are served from this cache (each block is
+  // evaluated by one thread at a time).
+  mutable bool cache_valid_ = false;
+  mutable double cache_key_[8] = {};
+  mutable double cache_residuals_[kResiduals] = {};
+  mutable std::vector<double> cache_jacobians_[3];
+  const PointingArray* obs_;
+  std::vector<int> indices_;
+  AzimuthConvention convention_;
+  const ceres::LossFunction* loss_;
+};
+
+// The robust loss of `type` at `scale` (in units of the whitened residual); null for kNone.
+std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale);
+
+}  // namespace internal
+}  // namespace eocal
+
+#endif  // EOCAL_SRC_POINTING_COST_H_

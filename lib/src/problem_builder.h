@@ -1,0 +1,68 @@
+// Internal: the Ceres problem of the refinement. ProblemBuilder is the one place that knows which
+// parameters are free (RefineOptions::fixed, the fitted terms, and the translation when every
+// reference is a direction), and names the free tangent-space coordinates.
+#ifndef EOCAL_SRC_PROBLEM_BUILDER_H_
+#define EOCAL_SRC_PROBLEM_BUILDER_H_
+
+#include <ceres/ceres.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "eocal/refine.h"
+#include "solver_state.h"
+
+namespace eocal {
+namespace internal {
+
+// The free tangent-space coordinates of a problem, in Ceres' order (the order of `blocks`).
+struct Tangent {
+  enum Block { kRotation = 0, kTranslation, kPitchOffset, kAxisTerms, kRangeTerms };
+  std::vector<std::string> names;  // "rotation about local x (East)", "tx", "CA", ...
+  std::vector<int> block;          // Block
+  std::vector<int> index;          // index within the block (axis, component, Term - kTermRC..)
+  std::vector<double*> blocks;     // the non-constant parameter blocks
+  int size() const { return static_cast<int>(names.size()); }
+};
+
+class ProblemBuilder {
+ public:
+  ProblemBuilder(const RefineOptions& options, const PointingArray& obs,
+                 AzimuthConvention convention, bool translation_has_no_effect);
+
+  // The problem over the observations with use[i] true, with `loss` (may be null) on each
+  // observation's residuals.
+  std::unique_ptr<ceres::Problem> Build(SolverState* state, const std::vector<bool>& use,
+                                        ceres::LossFunction* loss) const;
+  ceres::Solver::Summary Solve(ceres::Problem* problem) const;
+  // Builds, solves and records the solve in *summary (costs, iterations, termination).
+  std::unique_ptr<ceres::Problem> BuildAndSolve(SolverState* state, const std::vector<bool>& use,
+                                                ceres::LossFunction* loss,
+                                                RefineSummary* summary) const;
+  // The free coordinates of a problem built by Build() on `state`.
+  Tangent FreeTangent(SolverState* state) const;
+
+  bool IsTermFree(int term) const { return options_.terms[term] && !options_.fixed.terms[term]; }
+  bool IsTranslationFree(int k) const {
+    return !options_.fixed.translation[k] && !translation_has_no_effect_;
+  }
+
+ private:
+  void AddResiduals(ceres::Problem* problem, SolverState* state, const std::vector<bool>& use,
+                    ceres::LossFunction* loss) const;
+  void HoldFixed(ceres::Problem* problem, SolverState* state) const;
+
+  const RefineOptions& options_;
+  const PointingArray& obs_;
+  AzimuthConvention convention_;
+  bool translation_has_no_effect_;
+};
+
+// Adds a finished solve to the summary: costs, iterations, termination, convergence.
+void RecordSolve(const ceres::Solver::Summary& solve, RefineSummary* summary);
+
+}  // namespace internal
+}  // namespace eocal
+
+#endif  // EOCAL_SRC_PROBLEM_BUILDER_H_

@@ -1,0 +1,27 @@
+// Internal: the robust scale of the whitened residuals, for the outlier classification and the
+// iteratively reweighted closed form.
+#ifndef EOCAL_SRC_ROBUST_SCALE_H_
+#define EOCAL_SRC_ROBUST_SCALE_H_
+
+#include <vector>
+
+#include "solver_state.h"
+
+namespace eocal {
+namespace internal {
+
+// Large surveys: the robust initial guess and the robust pre-solves use every CoarseStride()-th
+// observation, at most about kCoarseSample of them.
+constexpr int kCoarseSample = 20000;
+int CoarseStride(int num_observations);
+
+// Each observation's largest |whitened residual component| at `s` into *largest (only those with
+// i % stride == 0 are evaluated, the others get 0), and returns the robust scale 1.4826 x median
+// |component|, the median over the components of at most 200,000 evenly spaced observations.
+double RobustScale(const PointingArray& obs, AzimuthConvention convention, const SolverState& s,
+                   int num_threads, std::vector<double>* largest, int stride = 1);
+
+}  // namespace internal
+}  // namespace eocal
+
+#endif  // EOCAL_SRC_ROBUST_SCALE_H_

@@ -1,0 +1,39 @@
+// Internal: the refinement's solver state (the parameter blocks Ceres works on) and its
+// conversion to and from a Calibration. Shared by the refinement, the Fisher information
+// (design.cc) and the method comparison (compare.cc), so that all three evaluate the same model,
+// axis and range terms included.
+#ifndef EOCAL_SRC_SOLVER_STATE_H_
+#define EOCAL_SRC_SOLVER_STATE_H_
+
+#include "eocal/calibration.h"
+#include "large_array.h"
+#include "pointing_residual.h"
+
+namespace eocal {
+namespace internal {
+
+using PointingArray = LargeArray<PointingObservation>;
+
+// Parameter blocks: q (4: w, x, y, z) of local_from_gimbal, t (3, length unit), d (1, rad),
+// terms (4: CA, NPAE, TF, TX in rad), range_terms (2: RC in the length unit, RS as a fraction).
+struct SolverState {
+  double q[4] = {1, 0, 0, 0};
+  double t[3] = {0, 0, 0};
+  double d[1] = {0};
+  double terms[kNumAxisTerms] = {0, 0, 0, 0};
+  double range_terms[2] = {0, 0};
+  bool with_terms = false;  // evaluate with the axis-term model
+
+  static SolverState FromCalibration(const Calibration& calibration);
+  Calibration ToCalibration(AzimuthConvention convention) const;
+};
+
+// Whitened residuals of one observation at a state (with the axis-term model when the state has
+// terms); cd, sd are cos and sin of s.d[0]. Returns the number of residuals.
+int EvaluateAt(const PointingObservation& o, AzimuthConvention convention, const SolverState& s,
+               double cd, double sd, double* r);
+
+}  // namespace internal
+}  // namespace eocal
+
+#endif  // EOCAL_SRC_SOLVER_STATE_H_

@@ -229,6 +229,22 @@ TEST(Cli, SimulateIsReproducibleAndRoundTripsGeodetic) {
     EXPECT_NEAR(g["translation"][i].get<double>(), l["translation"][i].get<double>(), 1e-4);
 }
 
+// The numbers of the row of `table` whose label is `label` (one per method column).
+std::vector<double> TableRow(const std::string& table, const std::string& label) {
+  std::istringstream in(table);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind(label, 0) != 0 || line.size() <= label.size() || line[label.size()] != ' ')
+      continue;
+    std::istringstream values(line.substr(label.size()));
+    std::vector<double> out;
+    double v;
+    while (values >> v) out.push_back(v);
+    return out;
+  }
+  return {};
+}
+
 TEST(Cli, CompareShowsTheThreeMethodsAndTheirErrors) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(RunEocal("simulate --num_targets=60 --output=" + dir + "/s.csv --truth_output=" + dir +
@@ -237,9 +253,86 @@ TEST(Cli, CompareShowsTheThreeMethodsAndTheirErrors) {
             0);
   const auto r = RunEocal("compare --observations=" + dir + "/s.csv --truth=" + dir + "/t.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* s :
-       {"svd", "paper", "ceres", "error against the truth", "time (ms)", "cost", "rms az"})
-    EXPECT_THAT(r.output, HasSubstr(s));
+  const nlohmann::json truth = ReadJson(dir + "/t.json");
+  const double truth_values[7] = {
+      truth["euler_xyz_deg"]["roll"], truth["euler_xyz_deg"]["pitch"],
+      truth["euler_xyz_deg"]["yaw"],  truth["translation"][0],
+      truth["translation"][1],        truth["translation"][2],
+      truth["pitch_offset_deg"]};
+  const char* rows[7] = {"roll (deg)", "pitch (deg)", "yaw (deg)",         "tx (length)",
+                         "ty (length)", "tz (length)", "pitch_offset (deg)"};
+  const char* error_rows[7] = {"  roll (arcsec)", "  pitch (arcsec)", "  yaw (arcsec)", "  tx",
+                               "  ty",            "  tz",             "  pitch_offset (arcsec)"};
+  for (int k = 0; k < 7; ++k) {
+    const std::vector<double> value = TableRow(r.output, rows[k]);
+    const std::vector<double> error = TableRow(r.output, error_rows[k]);
+    ASSERT_EQ(value.size(), 3u) << rows[k] << "\n" << r.output;
+    ASSERT_EQ(error.size(), 3u) << error_rows[k];
+    const double unit = (k <= 2 || k == 6) ? 3600.0 : 1.0;
+    for (int m = 0; m < 3; ++m)  // the error row is the estimate minus the truth
+      EXPECT_NEAR(error[m], (value[m] - truth_values[k]) * unit, 1e-3 * unit) << rows[k] << m;
+    // The refinement recovers the simulated truth (5 arcsec noise, 60 targets).
+    EXPECT_LT(std::abs(value[2] - truth_values[k]) * unit, k <= 2 || k == 6 ? 10.0 : 0.05)
+        << rows[k];
+  }
+  EXPECT_EQ(TableRow(r.output, rows[6])[0], 0.0);  // svd does not estimate d
+  // The least-squares cost is smallest for the refinement, which minimises it.
+  const std::vector<double> cost = TableRow(r.output, "cost (LS, all obs)");
+  ASSERT_EQ(cost.size(), 3u);
+  EXPECT_LT(cost[2], cost[0]);
+  EXPECT_LT(cost[2], cost[1]);
+  // The sky RMS of the refinement is near the simulated 5 arcsec per axis (sqrt 2 on the sky).
+  EXPECT_NEAR(TableRow(r.output, "sky rms (arcsec)")[2], 5.0 * std::sqrt(2.0), 2.0);
+}
+
+TEST(Cli, RangeTermsThroughEveryOutput) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=300 --rc_m=0.8 --rs_ppm=60 --range_noise_m=0.05 "
+                     "--output=" + dir + "/s.csv")
+                .exit_code,
+            0);
+  const auto r = RunEocal("calibrate --observations=" + dir +
+                          "/s.csv --terms=RC,RS --sigma_range_m=0.05 --tpoint_output=" + dir +
+                          "/x.mod --output=" + dir + "/x.json --report=" + dir + "/x.html");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr(" m  +- "));
+  EXPECT_THAT(r.output, HasSubstr(" ppm  +- "));
+  const nlohmann::json j = ReadJson(dir + "/x.json");
+  const double rc = j["terms"]["RC"]["value_m"], rs = j["terms"]["RS"]["value_ppm"];
+  const double rc_sigma = j["terms"]["RC"]["sigma_m"], rs_sigma = j["terms"]["RS"]["sigma_ppm"];
+  EXPECT_NEAR(rc, 0.8, 4 * rc_sigma);
+  EXPECT_NEAR(rs, 60.0, 4 * rs_sigma);
+  EXPECT_FALSE(j["terms"].contains("CA"));  // only the fitted terms
+  // The term list carries RC and RS with the same values and sigmas, and says what they are.
+  std::ifstream mod(dir + "/x.mod");
+  std::stringstream text;
+  text << mod.rdbuf();
+  EXPECT_THAT(text.str(), HasSubstr("RS in ppm"));
+  EXPECT_NEAR(TableRow(text.str(), "  RC")[0], rc, 1e-4);
+  EXPECT_NEAR(TableRow(text.str(), "  RC")[1], rc_sigma, 1e-5);
+  EXPECT_NEAR(TableRow(text.str(), "  RS")[0], rs, 1e-4);
+  EXPECT_NEAR(TableRow(text.str(), "  RS")[1], rs_sigma, 1e-5);
+  // The report's terms table.
+  std::ifstream html(dir + "/x.html");
+  std::stringstream page;
+  page << html.rdbuf();
+  EXPECT_THAT(page.str(), HasSubstr("<td class=\"l\">RS</td>"));
+  EXPECT_THAT(page.str(), HasSubstr("<td>ppm</td>"));
+}
+
+TEST(Cli, FixAndTermsShareOneVocabulary) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=80 --output=" + dir + "/s.csv").exit_code, 0);
+  // Lower-case term names work in both flags; fixing an unfitted term is an error.
+  const auto ok = RunEocal("calibrate --observations=" + dir + "/s.csv --terms=rc --fix=rc");
+  EXPECT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_THAT(ok.output, HasSubstr("RC"));
+  const auto bad = RunEocal("calibrate --observations=" + dir + "/s.csv --fix=CA");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_THAT(bad.output, HasSubstr("not fitted"));
+  const auto unknown = RunEocal("calibrate --observations=" + dir + "/s.csv --fix=bogus");
+  EXPECT_NE(unknown.exit_code, 0);
+  EXPECT_THAT(unknown.output, HasSubstr("rotation, translation, tx, ty, tz, pitch_offset, CA"));
 }
 
 }  // namespace

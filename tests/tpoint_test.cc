@@ -40,7 +40,9 @@ TEST(Tpoint, ReadsTheMmtRunWithSouthZeroAzimuth) {
   EXPECT_TRUE(data.observations.AllReferencesAreDirections());
   // The last star: obs 231.97 (S=0) is 308.03 north_cw; raw -127.70 is 307.70.
   EXPECT_NEAR(data.observations.observations.back().gimbal_az_deg, 180.0 + 127.6968663, 1e-9);
-  EXPECT_TRUE(LooksLikeTpoint(eocal_test::DataPath("mmt/k_and_e.dat").empty() ? "" : ": ALTAZ\n"));
+  // Format detection on the real files: the INDAT file is TPOINT, the observations CSV is not.
+  EXPECT_TRUE(LooksLikeTpoint(ReadFileToString(eocal_test::DataPath("mmt/k_and_e.dat"))));
+  EXPECT_FALSE(LooksLikeTpoint(ReadFileToString(eocal_test::DataPath("paper_example.csv"))));
 }
 
 // The MMT run fitted with IA IE NPAE CA AN AW TF TX reproduces the reference values to 0.05 arcsec

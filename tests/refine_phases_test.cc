@@ -1,0 +1,237 @@
+// The refinement's phases, each on its own: the solver state, the batched cost against the
+// per-observation sums, the identifiability analysis on plain matrices, which parameters the
+// problem builder frees, and the parameter vocabulary.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+
+#include "eocal/parameters.h"
+#include "eocal/simulate.h"
+#include "eocal/types.h"
+#include "identifiability.h"
+#include "pointing_cost.h"
+#include "problem_builder.h"
+#include "solver_state.h"
+#include "test_support.h"
+
+namespace eocal {
+namespace internal {
+namespace {
+
+using ::testing::HasSubstr;
+
+Calibration TruthWithTerms() {
+  Calibration c = Calibration::FromParameters({0.3, -0.2, 41.0}, Eigen::Vector3d(0.4, -0.1, 0.7),
+                                              0.05, AzimuthConvention::kNorthClockwise);
+  c.terms.arcsec = {12.0, -7.0, 3.0, 0.5};
+  c.range_terms.constant_m = 0.25;
+  c.range_terms.scale_ppm = 30.0;
+  return c;
+}
+
+TEST(SolverState, RoundTripsACalibrationWithItsTerms) {
+  const Calibration c = TruthWithTerms();
+  const SolverState s = SolverState::FromCalibration(c);
+  EXPECT_TRUE(s.with_terms);
+  EXPECT_NEAR(s.d[0], DegToRad(0.05), 1e-15);
+  EXPECT_NEAR(s.terms[kCA], 12.0 / kArcsecPerRad, 1e-18);
+  EXPECT_NEAR(s.range_terms[1], 30e-6, 1e-18);
+  const Calibration back = s.ToCalibration(c.convention);
+  EXPECT_LT((back.local_from_gimbal - c.local_from_gimbal).norm(), 1e-14);
+  EXPECT_LT((back.translation_in_gimbal - c.translation_in_gimbal).norm(), 1e-15);
+  EXPECT_NEAR(back.pitch_offset_deg, 0.05, 1e-15);
+  for (int k = 0; k < kNumAxisTerms; ++k)
+    EXPECT_NEAR(back.terms.arcsec[k], c.terms.arcsec[k], 1e-12);
+  EXPECT_NEAR(back.range_terms.scale_ppm, 30.0, 1e-12);
+  // The quaternion rotates like the matrix: R^T X through the residual code's convention.
+  const double x[3] = {1.0, 2.0, 3.0};
+  double out[3];
+  RotateByConjugate(s.q, x, out);
+  const Eigen::Vector3d expected = c.local_from_gimbal.transpose() * Eigen::Vector3d(1, 2, 3);
+  EXPECT_LT((Eigen::Vector3d(out[0], out[1], out[2]) - expected).norm(), 1e-14);
+}
+
+// Evaluates a cost at (q, t, d): cost, gradient (ambient, 8) and J^T J (8 x 8).
+void EvaluateCost(const ceres::CostFunction& cost, const SolverState& s, double* value,
+                  Eigen::Matrix<double, 8, 1>* gradient, Eigen::Matrix<double, 8, 8>* jtj) {
+  const int m = cost.num_residuals();
+  std::vector<double> r(m), jq(m * 4), jt(m * 3), jd(m);
+  const double* params[3] = {s.q, s.t, s.d};
+  double* jac[3] = {jq.data(), jt.data(), jd.data()};
+  ASSERT_TRUE(cost.Evaluate(params, r.data(), jac));
+  Eigen::MatrixXd j(m, 8);
+  for (int row = 0; row < m; ++row) {
+    for (int c = 0; c < 4; ++c) j(row, c) = jq[row * 4 + c];
+    for (int c = 0; c < 3; ++c) j(row, 4 + c) = jt[row * 3 + c];
+    j(row, 7) = jd[row];
+  }
+  const Eigen::Map<Eigen::VectorXd> rv(r.data(), m);
+  *value = 0.5 * rv.squaredNorm();
+  *gradient = j.transpose() * rv;
+  *jtj = j.transpose() * j;
+}
+
+TEST(BatchedPointingCost, CostGradientAndNormalMatrixEqualThePerObservationSums) {
+  Calibration truth = TruthWithTerms();
+  truth.terms = AxisTerms();
+  truth.range_terms = RangeTerms();
+  SimulationOptions sim;
+  sim.num_targets = 150;
+  sim.outlier_fraction = 0.1;  // some large residuals, where the robust loss matters
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  const int n = survey.observations.size();
+  PointingArray obs(n);
+  for (int i = 0; i < n; ++i)
+    obs.Emplace(i, MakePointingObservation(survey.observations.observations[i],
+                                           5.0 / kArcsecPerRad, 0.3, true));
+  // Away from the optimum, so that the gradient is not zero.
+  Calibration start = truth;
+  start.pitch_offset_deg += 0.01;
+  start.translation_in_gimbal.x() += 0.5;
+  const SolverState s = SolverState::FromCalibration(start);
+  for (LossType type : {LossType::kNone, LossType::kCauchy}) {
+    std::unique_ptr<ceres::LossFunction> loss = MakeLoss(type, 3.0);
+    std::vector<int> all(n);
+    for (int i = 0; i < n; ++i) all[i] = i;
+    const BatchedPointingCost batched(&obs, all, survey.observations.convention, loss.get());
+    double value = 0;
+    Eigen::Matrix<double, 8, 1> g;
+    Eigen::Matrix<double, 8, 8> jtj;
+    EvaluateCost(batched, s, &value, &g, &jtj);
+    // The sums over per-observation autodiff costs, with the loss applied as Ceres does for the
+    // cost and with IRLS weights rho' for the gradient and the Gauss-Newton matrix.
+    double sum_value = 0;
+    Eigen::Matrix<double, 8, 1> sum_g = Eigen::Matrix<double, 8, 1>::Zero();
+    Eigen::Matrix<double, 8, 8> sum_jtj = Eigen::Matrix<double, 8, 8>::Zero();
+    for (int i = 0; i < n; ++i) {
+      std::unique_ptr<ceres::CostFunction> one(
+          MakePointingCost(obs[i], survey.observations.convention));
+      double v;
+      Eigen::Matrix<double, 8, 1> gi;
+      Eigen::Matrix<double, 8, 8> ji;
+      EvaluateCost(*one, s, &v, &gi, &ji);
+      double rho[3] = {2 * v, 1.0, 0.0};
+      if (loss) loss->Evaluate(2 * v, rho);
+      sum_value += 0.5 * rho[0];
+      sum_g += rho[1] * gi;
+      sum_jtj += rho[1] * ji;
+    }
+    EXPECT_NEAR(value, sum_value, 1e-9 * sum_value) << LossTypeName(type);
+    EXPECT_LT((g - sum_g).norm(), 1e-8 * sum_g.norm()) << LossTypeName(type);
+    EXPECT_LT((jtj - sum_jtj).norm(), 1e-8 * sum_jtj.norm()) << LossTypeName(type);
+  }
+}
+
+TEST(Identifiability, FindsTheNullSpaceOfAPlainMatrix) {
+  // Three coordinates; the second and third always act together (equal columns): one null
+  // direction (0, 1, -1) / sqrt 2, rank 2.
+  Eigen::MatrixXd j(5, 3);
+  j << 1, 2, 2, 0, 1, 1, 3, -1, -1, 1, 0, 0, 2, 5, 5;
+  const IdentifiabilityAnalysis a =
+      AnalyzeIdentifiability(j.transpose() * j, {"a", "b", "c"}, 1e-8);
+  EXPECT_EQ(a.rank, 2);
+  ASSERT_EQ(a.null_vectors.size(), 1u);
+  EXPECT_NEAR(std::abs(a.null_vectors[0][1]), std::sqrt(0.5), 1e-9);
+  EXPECT_NEAR(a.null_vectors[0][1] + a.null_vectors[0][2], 0.0, 1e-9);
+  EXPECT_NEAR(a.null_vectors[0][0], 0.0, 1e-9);
+  ASSERT_EQ(a.undetermined.size(), 1u);
+  EXPECT_THAT(a.undetermined[0], HasSubstr(" b"));
+  EXPECT_THAT(a.undetermined[0], HasSubstr(" c"));
+  EXPECT_THAT(a.undetermined[0], ::testing::Not(HasSubstr(" a")));
+  EXPECT_TRUE(a.IsCoordinateDetermined(0));
+  EXPECT_FALSE(a.IsCoordinateDetermined(1));
+  EXPECT_TRUE(a.IsEstimable(Eigen::Vector3d(0, 1, 1)));   // b + c is determined
+  EXPECT_FALSE(a.IsEstimable(Eigen::Vector3d(0, 1, 0)));  // b alone is not
+}
+
+TEST(Identifiability, ScalesColumnsAndFlagsWeakCombinations) {
+  // Full rank but badly scaled columns (1e6 apart) are fine after scaling.
+  Eigen::Matrix2d n;
+  n << 1e12, 0, 0, 1;
+  EXPECT_EQ(AnalyzeIdentifiability(n, {"big", "small"}, 1e-8).rank, 2);
+  // Two nearly parallel columns: determined, but weakly (relative singular value ~1e-5).
+  Eigen::MatrixXd j(3, 2);
+  j << 1, 1, 1, 1 + 2e-5, 1, 1;
+  const IdentifiabilityAnalysis a = AnalyzeIdentifiability(j.transpose() * j, {"x", "y"}, 1e-8);
+  EXPECT_EQ(a.rank, 2);
+  ASSERT_EQ(a.weak_singular_values.size(), 1u);
+  EXPECT_LT(a.weak_singular_values[0], 1e-4);
+  // An all-zero column is a null direction of its own.
+  Eigen::Matrix2d z;
+  z << 4, 0, 0, 0;
+  const IdentifiabilityAnalysis b = AnalyzeIdentifiability(z, {"x", "dead"}, 1e-8);
+  EXPECT_EQ(b.rank, 1);
+  EXPECT_FALSE(b.IsCoordinateDetermined(1));
+}
+
+TEST(ProblemBuilder, FreesExactlyWhatIsNotHeld) {
+  RefineOptions options;
+  options.fixed.translation[1] = true;
+  options.terms[kTermCA] = options.terms[kTermRS] = options.terms[kTermTF] = true;
+  options.fixed.terms[kTermTF] = true;
+  PointingArray obs(0);
+  SolverState state;
+  state.with_terms = true;
+  const ProblemBuilder builder(options, obs, AzimuthConvention::kNorthClockwise, false);
+  const Tangent t = builder.FreeTangent(&state);
+  EXPECT_THAT(t.names, ::testing::ElementsAre("rotation about local x (East)",
+                                              "rotation about local y (North)",
+                                              "rotation about local z (Up)", "tx", "tz",
+                                              "pitch_offset", "RS", "CA"));
+  // Directions only: no translation at all.
+  const ProblemBuilder directions(options, obs, AzimuthConvention::kNorthClockwise, true);
+  EXPECT_EQ(directions.FreeTangent(&state).size(), 6);
+}
+
+TEST(Parameters, OneVocabularyForNamesUnitsAndLists) {
+  EXPECT_STREQ(ParameterName(kPitchOffset), "pitch_offset");
+  EXPECT_STREQ(InfoOfParameter(kRoll).json_key, "roll_deg");
+  EXPECT_STREQ(InfoOfTerm(kTermRC).unit, "m");
+  EXPECT_STREQ(InfoOfTerm(kTermRS).unit, "ppm");
+  EXPECT_STREQ(InfoOfTerm(kTermNPAE).unit, "arcsec");
+  for (int k = 0; k < kNumAxisTerms; ++k) EXPECT_STREQ(TermName(k), AxisTermName(k));
+  EXPECT_EQ(FindTerm("npae"), kTermNPAE);
+  EXPECT_EQ(FindTerm("IA"), -1);
+  TermSet terms;
+  std::string error;
+  ASSERT_TRUE(ParseTermList(" ca ,RC", &terms, &error)) << error;
+  EXPECT_TRUE(terms[kTermCA] && terms[kTermRC] && !terms[kTermRS]);
+  EXPECT_FALSE(ParseTermList("CA,XY", &terms, &error));
+  EXPECT_THAT(error, HasSubstr("CA, NPAE, TF, TX, RC, RS"));
+  FixedParameters fixed;
+  ASSERT_TRUE(fixed.Parse("Rotation, ty, ca, rs", &error)) << error;
+  EXPECT_TRUE(fixed.rotation && fixed.translation[1] && !fixed.translation[0]);
+  EXPECT_TRUE(fixed.terms[kTermCA] && fixed.terms[kTermRS] && !fixed.terms[kTermRC]);
+  EXPECT_TRUE(fixed.IsFixed(kYaw) && fixed.IsFixed(kTy) && !fixed.IsFixed(kPitchOffset));
+  EXPECT_FALSE(fixed.Parse("yaw", &error));
+  EXPECT_THAT(error, HasSubstr(FixableNamesText()));
+  EXPECT_FALSE(fixed.Parse("IE", &error));
+  EXPECT_THAT(error, HasSubstr("already one of the 7 parameters"));
+}
+
+TEST(Types, EveryNameParsesBackToItsEnum) {
+  for (LossType l : {LossType::kNone, LossType::kHuber, LossType::kCauchy, LossType::kSoftL1,
+                     LossType::kArctan, LossType::kTukey}) {
+    LossType back = LossType::kNone;
+    ASSERT_TRUE(ParseLossType(LossTypeName(l), &back));
+    EXPECT_EQ(back, l);
+    EXPECT_THAT(LossTypeNamesText(), HasSubstr(LossTypeName(l)));
+  }
+  for (Method m : {Method::kSvd, Method::kPaper, Method::kCeres}) {
+    Method back = Method::kSvd;
+    ASSERT_TRUE(ParseMethod(MethodName(m), &back));
+    EXPECT_EQ(back, m);
+  }
+  AzimuthConvention c;
+  EXPECT_TRUE(ParseAzimuthConvention("x_ccw", &c));
+  EXPECT_EQ(c, AzimuthConvention::kXCounterClockwise);
+  EXPECT_FALSE(ParseAzimuthConvention("south", &c));
+  LossType l;
+  EXPECT_FALSE(ParseLossType("Cauchy", &l));
+}
+
+}  // namespace
+}  // namespace internal
+}  // namespace eocal

@@ -30,11 +30,13 @@ add_library(eocal
   # Input/output.
   src/csv_reader.cc
   src/csv_lexer.cc
+  src/csv_table.cc
   src/tpoint.cc
   src/atomic_file.cc
   src/calibration_record.cc
   src/calibration_json.cc
   src/calibrate.cc
+  src/localization.cc
   src/apply.cc
   src/report.cc
   src/svg_plot.cc

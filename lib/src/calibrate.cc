@@ -10,7 +10,7 @@ namespace {
 
 void CalibrateSvd(const CalibrateOptions& options, const ObservationSet& set,
                   CalibrationRecord* record, CalibrateSummary* s) {
-  ValidateObservations(set);  // the closed form does not validate by itself
+  ValidateObservationsOnce(set);  // the closed form does not validate by itself
   ClosedFormSummary cf;
   EstimateClosedForm(options.refine.paper_flow.closed_form, set, 0.0, &record->calibration, &cf);
   s->brief = "svd closed form (eqs. 2-5) on " + std::to_string(set.size()) +

@@ -48,8 +48,8 @@ void CsvLexer::CheckBytes(std::string_view line, int line_no) const {
     if (c < 0x80) {
       if (c == 0)
         Fail(line_no, static_cast<int>(i) + 1,
-             "binary data (NUL byte): this is not a text CSV file",
-             "give the observations CSV (UTF-8 text)");
+             "binary data (NUL byte): this is not a text file",
+             "give the input as UTF-8 text");
       ++i;
       continue;
     }
@@ -59,7 +59,7 @@ void CsvLexer::CheckBytes(std::string_view line, int line_no) const {
       ok = (static_cast<unsigned char>(line[i + k]) & 0xc0) == 0x80;
     if (!ok)
       Fail(line_no, static_cast<int>(i) + 1,
-           "invalid UTF-8 byte sequence: this is not a UTF-8 text CSV file",
+           "invalid UTF-8 byte sequence: this is not a UTF-8 text file",
            "save the file as UTF-8 text");
     i += len;
   }

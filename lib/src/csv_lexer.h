@@ -29,7 +29,9 @@ std::string Printable(std::string_view s);
 // Iterates the lines of a text (LF or CRLF; the line end is not part of the line), counting them.
 class LineReader {
  public:
-  explicit LineReader(std::string_view text) : text_(text) {}
+  // Line numbers continue from `lines_before` (for a text that starts further into a file).
+  explicit LineReader(std::string_view text, int lines_before = 0)
+      : text_(text), line_no_(lines_before) {}
   // The next line and its 1-based number; false at the end of the text.
   bool Next(std::string_view* line, int* line_no) {
     if (pos_ >= text_.size()) return false;
@@ -42,6 +44,8 @@ class LineReader {
     return true;
   }
   int line_no() const { return line_no_; }
+  // The byte offset of the next line.
+  size_t position() const { return pos_; }
 
  private:
   std::string_view text_;

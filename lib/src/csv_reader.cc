@@ -15,7 +15,9 @@
 #include <unordered_map>
 
 #include "csv_lexer.h"
+#include "csv_table.h"
 #include "large_array.h"
+#include "parallel.h"
 
 namespace eocal {
 namespace {
@@ -40,26 +42,55 @@ constexpr std::array<const char*, kNumColumns> kColumnNames = {
     "id",          "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "ref_az_deg", "ref_el_deg",
     "ref_range_m", "ref_lat_deg",   "ref_lon_deg",   "ref_h_m",        "weight",     "face"};
 
-constexpr double kEarthRadiusM = 6371000.0;
-
 using internal::Field;
 using internal::Printable;
 using internal::Trim;
+namespace lim = limits;
+
+constexpr char kEmptyHint[] =
+    "the file needs a header line (e.g. id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg) and "
+    "one line per observation";
+constexpr char kFieldCountHint[] =
+    "every line needs one value per header column; leave optional cells empty";
 
 class Parser {
  public:
   Parser(std::string_view text, const std::string& source, const CsvReadOptions& options)
-      : text_(text), source_(source), options_(options), lexer_(source) {}
+      : text_(internal::StripBom(text)), source_(source), options_(options), lexer_(source) {
+    index_.fill(-1);
+  }
 
   [[noreturn]] void Fail(int line, int column, const std::string& what,
                          const std::string& hint = "") const {
     throw Error(SourceLocation{source_, line, column}, what, hint);
   }
 
-  void CheckBytes(std::string_view line, int line_no) const { lexer_.CheckBytes(line, line_no); }
-  void Split(std::string_view line, int line_no, std::vector<Field>* fields) {
-    lexer_.Split(line, line_no, fields);
+  ObservationSet Run(CsvReadSummary* summary) {
+    ObservationSet set;
+    set.convention = options_.convention;
+    set.source_name = source_;
+    internal::ContentLines lines(text_, lexer_, options_.max_line_bytes);
+    std::vector<Field> fields;
+    header_ = internal::ReadCsvHeader(&lines, &lexer_, &fields, kEmptyHint);
+    MapColumns(fields, summary);
+    CheckReferenceForm(fields);
+    const size_t body = std::min(lines.position(), text_.size());
+    const size_t newlines = CountLines(0, text_.size());
+    ParseAll(body, header_.line, newlines, &set.observations);
+    if (set.observations.empty())
+      Fail(header_.line, 1, "no observations after the header", "add one line per observation");
+    if (index_[kId] >= 0) CheckUniqueIds(set, 1);
+    set.validated = true;  // every field was checked against limits:: as it was read
+    if (summary) {
+      summary->num_lines =
+          static_cast<int>(newlines) + (text_.empty() || text_.back() == '\n' ? 0 : 1);
+      summary->num_observations = set.size();
+      summary->geodetic = geodetic_;
+    }
+    return set;
   }
+
+ private:
   double Number(const Field& f, int line_no, Column col) const {
     return lexer_.Number(f, line_no, kColumnNames[col]);
   }
@@ -75,11 +106,21 @@ class Parser {
   }
 
   void CheckPositive(double v, const Field& f, int line_no, Column col, const char* hint) const {
-    if (!(v > 0.0)) {
+    if (!(v > 0.0 && v <= lim::kMaxRange)) {
       char buf[160];
-      std::snprintf(buf, sizeof(buf), "column '%s': %.10g must be > 0", kColumnNames[col], v);
+      std::snprintf(buf, sizeof(buf), "column '%s': %.10g must be > 0 (and at most %g)",
+                    kColumnNames[col], v, lim::kMaxRange);
       Fail(line_no, f.column, buf, hint);
     }
+  }
+
+  size_t CountLines(size_t begin, size_t end) const {
+    size_t lines = 0;
+    for (const char* p = text_.data() + begin;
+         (p = static_cast<const char*>(std::memchr(p, '\n', text_.data() + end - p))) != nullptr;
+         ++p)
+      ++lines;
+    return lines;
   }
 
   // Rejects the first repeated non-empty id (by line). Sorting 64-bit hashes is much faster than a
@@ -113,7 +154,8 @@ class Parser {
     {
       const std::string_view line = LineAt(o.source_line);
       std::vector<Field> fields;
-      const_cast<Parser*>(this)->Split(line, o.source_line, &fields);
+      internal::CsvLexer lexer(source_);
+      lexer.Split(line, o.source_line, &fields);
       if (id_index_ >= 0 && id_index_ < static_cast<int>(fields.size()))
         column = fields[id_index_].column;
     }
@@ -138,44 +180,31 @@ class Parser {
     return line;
   }
 
-  // Parses the header line's fields; sets the column map and the reference form.
-  void ParseHeader(const std::vector<Field>& fields, int line_no, CsvReadSummary* summary) {
-    header_line_ = line_no;
-    num_header_fields_ = static_cast<int>(fields.size());
-    std::unordered_map<std::string, int> seen;
-    for (int k = 0; k < num_header_fields_; ++k) {
-      const std::string name(fields[k].text);
-      if (name.empty())
-        Fail(line_no, fields[k].column, "empty column name in the header",
-             "every column needs a name, e.g. gimbal_az_deg");
-      auto it = seen.find(name);
-      if (it != seen.end())
-        Fail(
-            line_no, fields[k].column,
-            "duplicated column '" + name + "' (also column " + std::to_string(it->second + 1) + ")",
-            "each column may appear once");
-      seen[name] = k;
+  // The column map from the header (unknown columns are warned about and ignored).
+  void MapColumns(const std::vector<Field>& fields, CsvReadSummary* summary) {
+    for (int k = 0; k < header_.size(); ++k) {
       bool known = false;
       for (int c = 0; c < kNumColumns; ++c) {
-        if (name == kColumnNames[c]) {
+        if (header_.names[k] == kColumnNames[c]) {
           index_[c] = k;
           known = true;
         }
       }
       if (!known && summary) {
-        summary->warnings.push_back(source_ + ":" + std::to_string(line_no) + ":" +
+        summary->warnings.push_back(source_ + ":" + std::to_string(header_.line) + ":" +
                                     std::to_string(fields[k].column) + ": unknown column '" +
-                                    Printable(name) + "' ignored");
+                                    Printable(header_.names[k]) + "' ignored");
       }
     }
     id_index_ = index_[kId];
-    for (Column c : {kGimbalAz, kGimbalEl}) {
-      if (index_[c] < 0)
-        Fail(
-            line_no, 1, std::string("missing required column '") + kColumnNames[c] + "'",
-            "the header needs gimbal_az_deg, gimbal_el_deg and ref_az_deg,ref_el_deg[,ref_range_m] "
-            "or ref_lat_deg,ref_lon_deg,ref_h_m");
-    }
+  }
+
+  // The required columns and the reference form: local (az, el[, range]) or WGS84.
+  void CheckReferenceForm(const std::vector<Field>& fields) {
+    const int line_no = header_.line;
+    header_.Require({"gimbal_az_deg", "gimbal_el_deg"}, lexer_,
+                    "the header needs gimbal_az_deg, gimbal_el_deg and "
+                    "ref_az_deg,ref_el_deg[,ref_range_m] or ref_lat_deg,ref_lon_deg,ref_h_m");
     const bool any_local = index_[kRefAz] >= 0 || index_[kRefEl] >= 0 || index_[kRefRange] >= 0;
     const bool any_geo = index_[kRefLat] >= 0 || index_[kRefLon] >= 0 || index_[kRefH] >= 0;
     if (any_local && any_geo)
@@ -186,275 +215,181 @@ class Parser {
            "add ref_az_deg,ref_el_deg[,ref_range_m] (local) or ref_lat_deg,ref_lon_deg,ref_h_m "
            "(WGS84)");
     if (any_local) {
-      for (Column c : {kRefAz, kRefEl})
-        if (index_[c] < 0)
-          Fail(line_no, 1, std::string("missing required column '") + kColumnNames[c] + "'",
-               "the local reference form is ref_az_deg,ref_el_deg[,ref_range_m]");
-    } else {
-      for (Column c : {kRefLat, kRefLon, kRefH})
-        if (index_[c] < 0)
-          Fail(line_no, 1, std::string("missing required column '") + kColumnNames[c] + "'",
-               "the geodetic reference form is ref_lat_deg,ref_lon_deg,ref_h_m");
-      geodetic_ = true;
-      if (!options_.station)
-        Fail(line_no, fields[index_[kRefLat]].column,
-             "geodetic reference columns (ref_lat_deg, ref_lon_deg, ref_h_m) need the station",
-             "give the station's WGS84 position: --station=LAT,LON,H (degrees, degrees, "
-             "ellipsoidal metres)");
-      frame_.emplace(*options_.station);
+      header_.Require({"ref_az_deg", "ref_el_deg"}, lexer_,
+                      "the local reference form is ref_az_deg,ref_el_deg[,ref_range_m]");
+      return;
+    }
+    header_.Require({"ref_lat_deg", "ref_lon_deg", "ref_h_m"}, lexer_,
+                    "the geodetic reference form is ref_lat_deg,ref_lon_deg,ref_h_m");
+    geodetic_ = true;
+    if (!options_.station)
+      Fail(line_no, fields[index_[kRefLat]].column,
+           "geodetic reference columns (ref_lat_deg, ref_lon_deg, ref_h_m) need the station",
+           "give the station's WGS84 position: --station=LAT,LON,H (degrees, degrees, "
+           "ellipsoidal metres)");
+    frame_.emplace(*options_.station);
+  }
+
+  // The lines after the header, in chunks split at line ends on up to two threads (files over
+  // 4 MiB); the first error in the file wins.
+  void ParseAll(size_t body, int header_line, size_t newlines, std::vector<Observation>* out) {
+    const size_t bytes = text_.size() - body;
+    const int chunks = options_.num_threads >= 2 && bytes > (size_t{1} << 22)
+                           ? std::min(options_.num_threads, 2)
+                           : 1;
+    std::vector<size_t> starts = {body};
+    for (int k = 1; k < chunks; ++k) {
+      const size_t nl = text_.find('\n', body + bytes * k / chunks);
+      if (nl != std::string_view::npos && nl + 1 > starts.back()) starts.push_back(nl + 1);
+    }
+    starts.push_back(text_.size());
+    const int parts = static_cast<int>(starts.size()) - 1;
+    std::vector<int> lines_before(parts, header_line);
+    for (int k = 1; k < parts; ++k)
+      lines_before[k] =
+          lines_before[k - 1] + static_cast<int>(CountLines(starts[k - 1], starts[k]));
+    std::vector<std::vector<Observation>> parsed(parts);
+    out->reserve(newlines + 1);
+    internal::AdviseHugePages(out->data(), (newlines + 1) * sizeof(Observation));
+    internal::ParallelForChunks(parts, parts, [&](int k, int, int) {
+      std::vector<Observation>* dest = k == 0 ? out : &parsed[k];
+      if (k > 0) dest->reserve(CountLines(starts[k], starts[k + 1]) + 1);
+      internal::CsvLexer lexer(source_);
+      ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer, dest, k == 0);
+    });
+    for (int k = 1; k < parts; ++k)
+      out->insert(out->end(), std::make_move_iterator(parsed[k].begin()),
+                  std::make_move_iterator(parsed[k].end()));
+  }
+
+  void ParseBody(size_t begin, size_t end, int lines_before, internal::CsvLexer* lexer,
+                 std::vector<Observation>* out, bool report_progress) const {
+    internal::ContentLines lines(text_.substr(begin, end - begin), *lexer,
+                                 options_.max_line_bytes, "#", "an observation line",
+                                 lines_before);
+    std::vector<Field> fields;
+    std::string_view line;
+    int line_no = 0;
+    while (lines.Next(&line, &line_no)) {
+      if (report_progress && options_.progress && (line_no & 0xffff) == 0)
+        options_.progress(static_cast<double>(begin + lines.position()) / text_.size());
+      lexer->Split(line, line_no, &fields);
+      header_.CheckFieldCount(fields, line, line_no, *lexer, kFieldCountHint);
+      out->emplace_back();
+      ParseLine(fields, line_no, &out->back());
     }
   }
 
-  // Parses one observation line into *o; *id_field receives the id field (or null).
-  void ParseLine(std::string_view line, int line_no, const std::vector<Field>& fields,
-                 Observation* out, const Field** id_out) const {
-    if (static_cast<int>(fields.size()) != num_header_fields_) {
-      const int col = static_cast<int>(fields.size()) > num_header_fields_
-                          ? fields[num_header_fields_].column
-                          : static_cast<int>(line.size()) + 1;
-      Fail(line_no, col,
-           "expected " + std::to_string(num_header_fields_) + " fields (as in the header on line " +
-               std::to_string(header_line_) + "), found " + std::to_string(fields.size()),
-           "every line needs one value per header column; leave optional cells empty");
-    }
-    auto field = [&](Column c) -> const Field* {
-      if (index_[c] < 0) return nullptr;
-      const Field& f = fields[index_[c]];
-      return f.text.empty() ? nullptr : &f;
-    };
-    auto required = [&](Column c) -> const Field& {
-      const Field* f = field(c);
-      if (!f)
-        Fail(line_no, fields[index_[c]].column,
-             std::string("column '") + kColumnNames[c] + "' is empty", "this value is required");
-      return *f;
-    };
+  const Field* Optional(const std::vector<Field>& fields, Column c) const {
+    if (index_[c] < 0) return nullptr;
+    const Field& f = fields[index_[c]];
+    return f.text.empty() ? nullptr : &f;
+  }
 
-    Observation& o = *out;
-    o.source_line = line_no;
-    const Field* id_field = field(kId);
-    *id_out = id_field;
-    if (id_field) o.id.assign(id_field->text);
-    {
-      const Field& f = required(kGimbalAz);
-      o.gimbal_az_deg = Number(f, line_no, kGimbalAz);
-      CheckRange(o.gimbal_az_deg, -360.0, 360.0, f, line_no, kGimbalAz, "azimuths are degrees");
+  const Field& Required(const std::vector<Field>& fields, Column c, int line_no) const {
+    const Field* f = Optional(fields, c);
+    if (!f)
+      Fail(line_no, fields[index_[c]].column,
+           std::string("column '") + kColumnNames[c] + "' is empty", "this value is required");
+    return *f;
+  }
+
+  void ParseLine(const std::vector<Field>& fields, int line_no, Observation* o) const {
+    o->source_line = line_no;
+    if (const Field* id = Optional(fields, kId)) o->id.assign(id->text);
+    ParseGimbal(fields, line_no, o);
+    if (geodetic_) {
+      ParseGeodeticReference(fields, line_no, o);
+    } else {
+      ParseLocalReference(fields, line_no, o);
     }
-    if (const Field* f = field(kFace)) {
+  }
+
+  // The gimbal reading: azimuth, face, elevation (face 2 reads 180 - el), laser range, weight.
+  void ParseGimbal(const std::vector<Field>& fields, int line_no, Observation* o) const {
+    const Field& fa = Required(fields, kGimbalAz, line_no);
+    o->gimbal_az_deg = Number(fa, line_no, kGimbalAz);
+    CheckRange(o->gimbal_az_deg, -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg, fa, line_no,
+               kGimbalAz, "azimuths are degrees");
+    if (const Field* f = Optional(fields, kFace)) {
       const double face = Number(*f, line_no, kFace);
       if (face != 1.0 && face != 2.0)
         Fail(line_no, f->column, "column 'face': must be 1 or 2",
              "face 2 is the plunged position: the gimbal reads az + 180, 180 - el");
-      o.face = static_cast<int>(face);
+      o->face = static_cast<int>(face);
     }
-    {
-      const Field& f = required(kGimbalEl);
-      o.gimbal_el_deg = Number(f, line_no, kGimbalEl);
-      if (o.face == 2) {
-        CheckRange(o.gimbal_el_deg, 90.0, 270.0, f, line_no, kGimbalEl,
-                   "in face 2 the gimbal reads 180 - elevation");
-      } else {
-        CheckRange(
-            o.gimbal_el_deg, -90.0, 90.0, f, line_no, kGimbalEl,
-            "elevations are degrees above the horizontal (face 2 readings need a face column)");
-      }
+    const Field& fe = Required(fields, kGimbalEl, line_no);
+    o->gimbal_el_deg = Number(fe, line_no, kGimbalEl);
+    if (o->face == 2) {
+      CheckRange(o->gimbal_el_deg, lim::kMinFace2ElevationDeg, lim::kMaxFace2ElevationDeg, fe,
+                 line_no, kGimbalEl, "in face 2 the gimbal reads 180 - elevation");
+    } else {
+      CheckRange(o->gimbal_el_deg, lim::kMinElevationDeg, lim::kMaxElevationDeg, fe, line_no,
+                 kGimbalEl,
+                 "elevations are degrees above the horizontal (face 2 readings need a face column)");
     }
-    if (const Field* f = field(kGimbalRange)) {
-      o.gimbal_range = Number(*f, line_no, kGimbalRange);
-      CheckPositive(o.gimbal_range, *f, line_no, kGimbalRange,
+    if (const Field* f = Optional(fields, kGimbalRange)) {
+      o->gimbal_range = Number(*f, line_no, kGimbalRange);
+      CheckPositive(o->gimbal_range, *f, line_no, kGimbalRange,
                     "leave the cell empty when the laser range is not measured");
     }
-    if (const Field* f = field(kWeight)) {
-      o.weight = Number(*f, line_no, kWeight);
-      CheckPositive(o.weight, *f, line_no, kWeight,
+    if (const Field* f = Optional(fields, kWeight)) {
+      o->weight = Number(*f, line_no, kWeight);
+      CheckPositive(o->weight, *f, line_no, kWeight,
                     "weights must be > 0; delete the line to drop an observation");
     }
-    if (!geodetic_) {
-      const Field& fa = required(kRefAz);
-      const Field& fe = required(kRefEl);
-      const double az = Number(fa, line_no, kRefAz);
-      CheckRange(az, -360.0, 360.0, fa, line_no, kRefAz, "azimuths are degrees");
-      const double el = Number(fe, line_no, kRefEl);
-      CheckRange(el, -90.0, 90.0, fe, line_no, kRefEl,
-                 "elevations are degrees above the horizontal");
-      const Eigen::Vector3d u = UnitVectorFromAzEl(az, el, options_.convention);
-      if (const Field* fr = field(kRefRange)) {
-        const double r = Number(*fr, line_no, kRefRange);
-        CheckPositive(r, *fr, line_no, kRefRange,
-                      "leave the cell empty for a direction (target at infinity)");
-        o.target_in_local = r * u;
-      } else {
-        o.target_in_local = u;
-        o.reference_is_direction = true;
-      }
+  }
+
+  void ParseLocalReference(const std::vector<Field>& fields, int line_no, Observation* o) const {
+    const Field& fa = Required(fields, kRefAz, line_no);
+    const Field& fe = Required(fields, kRefEl, line_no);
+    const double az = Number(fa, line_no, kRefAz);
+    CheckRange(az, -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg, fa, line_no, kRefAz,
+               "azimuths are degrees");
+    const double el = Number(fe, line_no, kRefEl);
+    CheckRange(el, lim::kMinElevationDeg, lim::kMaxElevationDeg, fe, line_no, kRefEl,
+               "elevations are degrees above the horizontal");
+    const Eigen::Vector3d u = UnitVectorFromAzEl(az, el, options_.convention);
+    if (const Field* fr = Optional(fields, kRefRange)) {
+      const double r = Number(*fr, line_no, kRefRange);
+      CheckPositive(r, *fr, line_no, kRefRange,
+                    "leave the cell empty for a direction (target at infinity)");
+      o->target_in_local = r * u;
     } else {
-      const Field& fla = required(kRefLat);
-      const Field& flo = required(kRefLon);
-      const Field& fh = required(kRefH);
-      GeodeticPosition g;
-      g.lat_deg = Number(fla, line_no, kRefLat);
-      CheckRange(g.lat_deg, -90.0, 90.0, fla, line_no, kRefLat, "latitude in degrees");
-      g.lon_deg = Number(flo, line_no, kRefLon);
-      CheckRange(g.lon_deg, -180.0, 360.0, flo, line_no, kRefLon, "longitude in degrees");
-      g.h_m = Number(fh, line_no, kRefH);
-      CheckRange(g.h_m, -1e5, 1e5, fh, line_no, kRefH, "ellipsoidal height in metres");
-      o.target_in_local = frame_->LocalFromGeodetic(g);
-      if (!(o.target_in_local.norm() > 1e-3))
-        Fail(line_no, fla.column, "reference target is at the station itself",
-             "a reference target must be away from the station; check --station");
-      if (options_.refraction_k != 0.0) {
-        // Refraction lifts the apparent target by k D / (2 R) rad at horizontal distance D.
-        const double d = std::hypot(o.target_in_local.x(), o.target_in_local.y());
-        if (d > 0.0) {
-          const double range = o.target_in_local.norm();
-          const double lift = options_.refraction_k * d / (2.0 * kEarthRadiusM);
-          const double el = std::atan2(o.target_in_local.z(), d) + lift;
-          o.target_in_local = Eigen::Vector3d(o.target_in_local.x() / d * range * std::cos(el),
-                                              o.target_in_local.y() / d * range * std::cos(el),
-                                              range * std::sin(el));
-        }
-      }
+      o->target_in_local = u;
+      o->reference_is_direction = true;
     }
   }
 
-  // Parses the lines in [begin, end) of the text (whole lines), the first being line
-  // first_line_no + 1, appending to *out. Thread-compatible: each caller gives its own lexer.
-  void ParseBody(size_t begin, size_t end, int first_line_no, internal::CsvLexer* lexer,
-                 std::vector<Observation>* out, bool report_progress, int* id_column) const {
-    std::vector<Field> fields;
-    size_t pos = begin;
-    int line_no = first_line_no;
-    while (pos < end) {
-      size_t nl = text_.find('\n', pos);
-      if (nl == std::string_view::npos || nl > end) nl = end;
-      std::string_view line = text_.substr(pos, nl - pos);
-      pos = nl + 1;
-      ++line_no;
-      if (report_progress && options_.progress && (line_no & 0xffff) == 0)
-        options_.progress(static_cast<double>(pos) / text_.size());
-      if (!CheckLine(&line, line_no)) continue;
-      lexer->Split(line, line_no, &fields);
-      Observation o;
-      const Field* id_field = nullptr;
-      ParseLine(line, line_no, fields, &o, &id_field);
-      out->push_back(std::move(o));
-      if (id_field) *id_column = id_field->column;
-    }
+  void ParseGeodeticReference(const std::vector<Field>& fields, int line_no,
+                              Observation* o) const {
+    const Field& fla = Required(fields, kRefLat, line_no);
+    const Field& flo = Required(fields, kRefLon, line_no);
+    const Field& fh = Required(fields, kRefH, line_no);
+    GeodeticPosition g;
+    g.lat_deg = Number(fla, line_no, kRefLat);
+    CheckRange(g.lat_deg, lim::kMinLatitudeDeg, lim::kMaxLatitudeDeg, fla, line_no, kRefLat,
+               "latitude in degrees");
+    g.lon_deg = Number(flo, line_no, kRefLon);
+    CheckRange(g.lon_deg, lim::kMinLongitudeDeg, lim::kMaxLongitudeDeg, flo, line_no, kRefLon,
+               "longitude in degrees");
+    g.h_m = Number(fh, line_no, kRefH);
+    CheckRange(g.h_m, -lim::kMaxAbsHeightM, lim::kMaxAbsHeightM, fh, line_no, kRefH,
+               "ellipsoidal height in metres");
+    o->target_in_local =
+        ApparentTargetWithRefraction(frame_->LocalFromGeodetic(g), options_.refraction_k);
+    if (!(o->target_in_local.norm() > 1e-3))
+      Fail(line_no, fla.column, "reference target is at the station itself",
+           "a reference target must be away from the station; check --station");
   }
 
-  // Strips the line end and checks length and bytes; false for blank and comment lines.
-  bool CheckLine(std::string_view* line, int line_no) const {
-    if (!line->empty() && line->back() == '\r') line->remove_suffix(1);
-    if (line->size() > options_.max_line_bytes) {
-      Fail(line_no, static_cast<int>(options_.max_line_bytes) + 1,
-           "line is longer than " + std::to_string(options_.max_line_bytes) +
-               " bytes: this is not an observation line",
-           "check that the file is the observations CSV");
-    }
-    CheckBytes(*line, line_no);
-    const std::string_view trimmed = Trim(*line);
-    return !(trimmed.empty() || trimmed[0] == '#');
-  }
-
-  ObservationSet Run(CsvReadSummary* summary) {
-    ObservationSet set;
-    set.convention = options_.convention;
-    set.source_name = source_;
-    if (text_.size() >= 3 && std::memcmp(text_.data(), "\xEF\xBB\xBF", 3) == 0)
-      text_.remove_prefix(3);
-    index_.fill(-1);
-    auto count_lines = [&](size_t begin, size_t end) {
-      size_t lines = 0;
-      for (const char* p = text_.data() + begin;
-           (p = static_cast<const char*>(std::memchr(p, '\n', text_.data() + end - p))) != nullptr;
-           ++p)
-        ++lines;
-      return lines;
-    };
-    const size_t total_newlines = count_lines(0, text_.size());
-    set.observations.reserve(total_newlines + 1);
-    internal::AdviseHugePages(set.observations.data(), (total_newlines + 1) * sizeof(Observation));
-
-    // The header: the first line that is not blank or a comment.
-    std::vector<Field> fields;
-    size_t pos = 0;
-    int line_no = 0;
-    bool have_header = false;
-    while (pos < text_.size() && !have_header) {
-      size_t nl = text_.find('\n', pos);
-      if (nl == std::string_view::npos) nl = text_.size();
-      std::string_view line = text_.substr(pos, nl - pos);
-      pos = std::min(nl + 1, text_.size());
-      ++line_no;
-      if (!CheckLine(&line, line_no)) continue;
-      Split(line, line_no, &fields);
-      ParseHeader(fields, line_no, summary);
-      have_header = true;
-    }
-    if (!have_header)
-      Fail(line_no > 0 ? line_no : 1, 1, "empty file: no header line and no observations",
-           "the file needs a header line (e.g. "
-           "id,gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg) "
-           "and one line per observation");
-
-    // The observations; large files in two halves on two threads (split at a line end). The
-    // first error in the file wins.
-    int id_column = 0, id_column_b = 0;
-    const size_t end = text_.size();
-    size_t mid = std::string_view::npos;
-    if (options_.num_threads >= 2 && end - pos > (size_t{1} << 22)) {
-      mid = text_.find('\n', pos + (end - pos) / 2);
-      if (mid != std::string_view::npos) ++mid;
-    }
-    if (mid == std::string_view::npos || mid >= end) {
-      ParseBody(pos, end, line_no, &lexer_, &set.observations, true, &id_column);
-    } else {
-      const int lines_a = static_cast<int>(count_lines(pos, mid));
-      std::vector<Observation> second;
-      second.reserve(count_lines(mid, end) + 1);
-      std::exception_ptr error_a, error_b;
-      internal::CsvLexer lexer_b(source_);
-      std::thread worker([&] {
-        try {
-          ParseBody(mid, end, line_no + lines_a, &lexer_b, &second, false, &id_column_b);
-        } catch (...) {
-          error_b = std::current_exception();
-        }
-      });
-      try {
-        ParseBody(pos, mid, line_no, &lexer_, &set.observations, true, &id_column);
-      } catch (...) {
-        error_a = std::current_exception();
-      }
-      worker.join();
-      if (error_a) std::rethrow_exception(error_a);
-      if (error_b) std::rethrow_exception(error_b);
-      set.observations.insert(set.observations.end(), std::make_move_iterator(second.begin()),
-                              std::make_move_iterator(second.end()));
-      if (id_column == 0) id_column = id_column_b;
-    }
-    if (set.observations.empty())
-      Fail(header_line_, 1, "no observations after the header", "add one line per observation");
-    if (index_[kId] >= 0) CheckUniqueIds(set, id_column);
-    if (summary) {
-      summary->num_lines =
-          static_cast<int>(total_newlines) + (text_.empty() || text_.back() == '\n' ? 0 : 1);
-      summary->num_observations = set.size();
-      summary->geodetic = geodetic_;
-    }
-    return set;
-  }
-
- private:
   std::string_view text_;
   std::string source_;
   const CsvReadOptions& options_;
   internal::CsvLexer lexer_;
+  internal::CsvHeader header_;
   int id_index_ = -1;  // field index of the id column
-  // The header's column map and reference form.
   std::array<int, kNumColumns> index_;
-  int num_header_fields_ = 0;
-  int header_line_ = 0;
   bool geodetic_ = false;
   std::optional<LocalGeodeticFrame> frame_;
 };
@@ -490,9 +425,7 @@ ObservationSet ParseObservationsCsv(std::string_view text, const std::string& so
                                     const CsvReadOptions& options, CsvReadSummary* summary) {
   if (summary) *summary = CsvReadSummary();
   Parser parser(text, source_name, options);
-  ObservationSet set = parser.Run(summary);
-  ValidateObservations(set);
-  return set;
+  return parser.Run(summary);
 }
 
 ObservationSet ReadObservationsCsv(const std::string& path, const CsvReadOptions& options,

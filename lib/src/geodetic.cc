@@ -73,4 +73,14 @@ GeodeticPosition LocalGeodeticFrame::GeodeticFromLocal(const Eigen::Vector3d& x)
   return p;
 }
 
+Eigen::Vector3d ApparentTargetWithRefraction(const Eigen::Vector3d& x, double k) {
+  constexpr double kEarthRadiusM = 6371000.0;
+  const double d = std::hypot(x.x(), x.y());
+  if (k == 0.0 || !(d > 0.0)) return x;
+  const double range = x.norm();
+  const double el = std::atan2(x.z(), d) + k * d / (2.0 * kEarthRadiusM);
+  return Eigen::Vector3d(x.x() / d * range * std::cos(el), x.y() / d * range * std::cos(el),
+                         range * std::sin(el));
+}
+
 }  // namespace eocal

@@ -48,18 +48,21 @@ void ValidateObservations(const ObservationSet& set) {
     };
     if (!std::isfinite(o.gimbal_az_deg) || !std::isfinite(o.gimbal_el_deg))
       fail("gimbal angle is not finite", "give azimuth and elevation in degrees");
-    if (o.gimbal_az_deg < -360.0 || o.gimbal_az_deg > 360.0)
+    if (std::abs(o.gimbal_az_deg) > limits::kMaxAbsAzimuthDeg)
       fail("gimbal azimuth " + std::to_string(o.gimbal_az_deg) + " is outside [-360, 360] deg",
            "azimuths are degrees; check the unit (radians?) and the column");
     if (o.face != 1 && o.face != 2)
       fail("face must be 1 or 2", "face 2 is the plunged position (az + 180, 180 - el)");
-    const double el_lo = o.face == 2 ? 90.0 : -90.0, el_hi = o.face == 2 ? 270.0 : 90.0;
+    const double el_lo = o.face == 2 ? limits::kMinFace2ElevationDeg : limits::kMinElevationDeg;
+    const double el_hi = o.face == 2 ? limits::kMaxFace2ElevationDeg : limits::kMaxElevationDeg;
     if (o.gimbal_el_deg < el_lo || o.gimbal_el_deg > el_hi)
       fail("gimbal elevation " + std::to_string(o.gimbal_el_deg) + " is outside [" +
                std::to_string(el_lo) + ", " + std::to_string(el_hi) + "] deg for face " +
                std::to_string(o.face),
            "elevations are degrees above the horizontal (face 2 reads 180 - el)");
-    if (!std::isnan(o.gimbal_range) && !(std::isfinite(o.gimbal_range) && o.gimbal_range > 0.0))
+    if (!std::isnan(o.gimbal_range) &&
+        !(std::isfinite(o.gimbal_range) && o.gimbal_range > 0.0 &&
+          o.gimbal_range <= limits::kMaxRange))
       fail("gimbal range must be a positive finite number", "leave the cell empty when unmeasured");
     if (!std::isfinite(o.weight) || o.weight <= 0.0)
       fail("weight must be a positive finite number",
@@ -68,11 +71,18 @@ void ValidateObservations(const ObservationSet& set) {
     const double norm = o.target_in_local.norm();
     if (o.reference_is_direction) {
       if (std::abs(norm - 1.0) > 1e-9) fail("reference direction is not a unit vector", "");
+    } else if (norm > limits::kMaxRange) {
+      fail("reference target is farther than 1e12 length units",
+           "check the unit of the coordinates, or give the reference as a direction");
     } else if (!(norm > 0.0)) {
       fail("reference target is at the station itself (zero distance)",
            "a reference target must be away from the station");
     }
   }
+}
+
+void ValidateObservationsOnce(const ObservationSet& set) {
+  if (!set.validated) ValidateObservations(set);
 }
 
 }  // namespace eocal

@@ -37,7 +37,7 @@ void EstimatePaperFlow(const PaperFlowOptions& options, const ObservationSet& se
                        Calibration* calibration, PaperFlowSummary* summary) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("invalid paper-flow options: " + error);
-  ValidateObservations(set);
+  ValidateObservationsOnce(set);
   PaperFlowSummary local;
   PaperFlowSummary* s = summary ? summary : &local;
   *s = PaperFlowSummary();

@@ -107,7 +107,7 @@ ObservationSet WithoutRanges(const ObservationSet& input) {
 void MakePointingObservations(const RefineOptions& options, const ObservationSet& set,
                               PointingArray* out) {
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
-  ParallelFor(set.size(), options.num_threads, [&](int begin, int end) {
+  internal::ParallelFor(set.size(), options.num_threads, [&](int begin, int end) {
     for (int i = begin; i < end; ++i)
       out->Emplace(i, MakePointingObservation(set.observations[i], sigma_rad, options.sigma_range,
                                               options.use_ranges));
@@ -193,7 +193,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   PhaseTimer timer(sum);
   std::string error;
   if (!options.IsValidFor(input, &error)) throw Error("invalid refinement options: " + error);
-  ValidateObservations(input);
+  ValidateObservationsOnce(input);
   const bool drop_ranges = !options.use_ranges && input.AnyHasGimbalRange();
   const ObservationSet angles_only = drop_ranges ? WithoutRanges(input) : ObservationSet();
   const ObservationSet& set = drop_ranges ? angles_only : input;

@@ -146,22 +146,9 @@ std::string TermsTable(const std::vector<TermEstimate>& terms) {
   return h.str();
 }
 
-}  // namespace
-
-std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationSet& set,
-                             const std::vector<PaperFlowPass>& paper_passes,
-                             const ReportOptions& options) {
-  std::vector<ObservationResidual> res = record.residuals;
-  if (res.size() != set.observations.size())
-    res = ComputeResiduals(record.calibration, set, nullptr);
+void WriteHead(const CalibrationRecord& record, const ReportOptions& options,
+               std::ostringstream& h) {
   const AzimuthConvention conv = record.calibration.convention;
-  const EulerXyzDeg e = record.calibration.Euler();
-  const EulerXyzDeg ie = record.calibration.InverseEuler();
-  const Eigen::Vector3d& t = record.calibration.translation_in_gimbal;
-  int outliers = 0;
-  for (const ObservationResidual& r : res) outliers += r.outlier;
-
-  std::ostringstream h;
   h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/><title>"
     << Escape(options.title)
     << "</title><style>"
@@ -181,6 +168,12 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
   if (!options.created.empty()) h << " Created " << Escape(options.created) << ".";
   h << "</p>\n";
 
+}
+
+void WriteParameters(const CalibrationRecord& record, std::ostringstream& h) {
+  const EulerXyzDeg e = record.calibration.Euler();
+  const EulerXyzDeg ie = record.calibration.InverseEuler();
+  const Eigen::Vector3d& t = record.calibration.translation_in_gimbal;
   // Parameters.
   auto sigma = [&](int k, double unit, const char* fmt) -> std::string {
     if (!record.has_sigma) return "&#8211;";
@@ -214,6 +207,12 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
   }
 
   // Fit statistics.
+}
+
+void WriteStatistics(const CalibrationRecord& record, const std::vector<ObservationResidual>& res,
+                     std::ostringstream& h) {
+  int outliers = 0;
+  for (const ObservationResidual& r : res) outliers += r.outlier;
   h << "<h2 id=\"statistics\">Fit statistics</h2>\n<table>";
   h << "<tr><td class=\"l\">RMS azimuth (the paper's RMSe1)</td><td>"
     << Num(record.rms_az_deg * 3600, "%.4f") << " arcsec</td></tr>";
@@ -250,6 +249,10 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
       h << "<p class=\"warn\">warning: " << Escape(w) << "</p>\n";
   }
 
+}
+
+void WriteResidualPlots(const ObservationSet& set, const std::vector<ObservationResidual>& res,
+                        AzimuthConvention conv, std::ostringstream& h) {
   // Residual plots.
   std::vector<Point> az_az, az_el, el_az, el_el;
   for (size_t i = 0; i < res.size(); ++i) {
@@ -285,6 +288,10 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
   h << "</div>\n<h2 id=\"sky\">Sky plot of the residual vectors</h2>\n<div>"
     << SkyPlot(set, res, conv) << "</div>\n";
 
+}
+
+void WriteConvergence(const CalibrationRecord& record,
+                      const std::vector<PaperFlowPass>& paper_passes, std::ostringstream& h) {
   // Convergence.
   h << "<h2 id=\"convergence\">Convergence</h2>\n<div class=\"grid\">";
   if (!paper_passes.empty()) {
@@ -306,6 +313,22 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
     h << Plot("refinement: cost per solver iteration", "iteration (all solves)", "cost", p, true,
               true, 0, std::max<double>(1, p.size() - 1));
   }
+}
+
+}  // namespace
+
+std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationSet& set,
+                             const std::vector<PaperFlowPass>& paper_passes,
+                             const ReportOptions& options) {
+  std::vector<ObservationResidual> res = record.residuals;
+  if (res.size() != set.observations.size())
+    res = ComputeResiduals(record.calibration, set, nullptr);
+  std::ostringstream h;
+  WriteHead(record, options, h);
+  WriteParameters(record, h);
+  WriteStatistics(record, res, h);
+  WriteResidualPlots(set, res, record.calibration.convention, h);
+  WriteConvergence(record, paper_passes, h);
   h << "</div>\n<p class=\"small\">eocal, docs/refinement.md explains the "
        "statistics.</p>\n</body></html>\n";
   return h.str();

@@ -5,6 +5,7 @@
 #include <thread>
 
 #include "large_array.h"
+#include "parallel.h"
 
 namespace eocal {
 
@@ -84,25 +85,14 @@ struct Sums {
   }
 };
 
-// Runs fn(i) over the observations on up to `threads` threads, merging per-chunk sums.
+// Runs fn(i, sums) over the observations on up to `threads` threads, merging per-chunk sums.
 template <typename Fn>
 Sums Accumulate(int n, int threads, Fn fn) {
-  std::vector<Sums> partial(std::max(1, threads));
-  const int chunks = static_cast<int>(partial.size());
-  const int chunk = (n + chunks - 1) / chunks;
-  std::vector<std::thread> pool;
-  auto work = [&](int k) {
-    const int begin = k * chunk, end = std::min(n, begin + chunk);
+  const int chunks = internal::NumChunks(n, threads);
+  std::vector<Sums> partial(chunks);
+  internal::ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
     for (int i = begin; i < end; ++i) fn(i, &partial[k]);
-  };
-  const bool parallel = chunks > 1 && n >= 10000;
-  if (parallel) {
-    for (int k = 1; k < chunks; ++k) pool.emplace_back(work, k);
-    work(0);
-    for (std::thread& t : pool) t.join();
-  } else {
-    for (int k = 0; k < chunks; ++k) work(k);
-  }
+  });
   Sums total;
   for (const Sums& p : partial) total.Merge(p);
   return total;

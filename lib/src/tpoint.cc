@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "csv_lexer.h"
+#include "csv_table.h"
 #include "eocal/csv_reader.h"
 #include "eocal/rotation.h"
 
@@ -171,84 +172,93 @@ bool LooksLikeTpoint(std::string_view text) {
   return false;
 }
 
+namespace {
+
+// The latitude (d m s) of a TPOINT run-parameter line, or 0 when it does not start with one.
+double LatitudeOfRunParameters(const std::vector<Token>& tokens) {
+  double d, m, s;
+  if (tokens.size() < 3 || !ToNumber(tokens[0].text, &d) || !ToNumber(tokens[1].text, &m) ||
+      !ToNumber(tokens[2].text, &s))
+    return 0.0;
+  const bool negative = tokens[0].text[0] == '-';
+  return (negative ? -1 : 1) * (std::abs(d) + m / 60 + s / 3600);
+}
+
+// One star line `A_obs E_obs A_raw E_raw [...] [; comment]` as an observation (north_cw).
+Observation StarOfLine(std::string_view line, const std::vector<Token>& tokens, int line_no,
+                       const internal::CsvLexer& lexer, const TpointReadOptions& options) {
+  if (tokens.size() < 4)
+    lexer.Fail(line_no, tokens.back().column,
+               "expected 4 numbers (A_obs E_obs A_raw E_raw), found " +
+                   std::to_string(tokens.size()),
+               "each star line is: observed azimuth, elevation, encoder azimuth, elevation "
+               "(degrees)");
+  double v[4];
+  for (int k = 0; k < 4; ++k)
+    if (!ToNumber(tokens[k].text, &v[k]))
+      lexer.Fail(line_no, tokens[k].column,
+                 "'" + internal::Printable(tokens[k].text) + "' is not a finite number");
+  // An encoder elevation above 90 deg is a face II (plunged) reading.
+  if (v[1] < limits::kMinElevationDeg || v[1] > limits::kMaxElevationDeg)
+    lexer.Fail(line_no, tokens[1].column, "observed elevation outside [-90, 90] deg");
+  if (v[3] < limits::kMinElevationDeg || v[3] > limits::kMaxFace2ElevationDeg)
+    lexer.Fail(line_no, tokens[3].column, "encoder elevation outside [-90, 270] deg");
+  for (int k : {0, 2}) {
+    if (std::abs(v[k]) > limits::kMaxAbsAzimuthDeg)
+      lexer.Fail(line_no, tokens[k].column, "azimuth outside [-360, 360] deg");
+    if (options.south_zero_azimuth) v[k] = 180.0 - v[k];
+    v[k] = WrapDeg360(v[k]);
+  }
+  Observation o;
+  const size_t semicolon = line.find(';');
+  if (semicolon != std::string_view::npos) {
+    const std::vector<Token> comment = Tokens(line.substr(semicolon + 1));
+    if (!comment.empty()) o.id = std::string(comment.back().text);
+  }
+  if (o.id.empty()) o.id = "L" + std::to_string(line_no);
+  o.gimbal_az_deg = v[2];
+  o.gimbal_el_deg = v[3];
+  o.face = v[3] > 90.0 ? 2 : 1;
+  o.target_in_local = UnitVectorFromAzEl(v[0], v[1], AzimuthConvention::kNorthClockwise);
+  o.reference_is_direction = true;
+  o.source_line = line_no;
+  return o;
+}
+
+}  // namespace
+
 TpointData ParseTpointIndat(std::string_view text, const std::string& source,
                             const TpointReadOptions& options) {
   TpointData data;
   data.observations.convention = AzimuthConvention::kNorthClockwise;
   data.observations.source_name = source;
+  internal::CsvLexer lexer(source);
+  internal::ContentLines lines(internal::StripBom(text), lexer, 4096, "!#", "a TPOINT line");
   bool have_caption = false, have_run_parameters = false;
   int line_no = 0;
-  auto fail = [&](int column, const std::string& what, const std::string& hint = "") {
-    throw Error(SourceLocation{source, line_no, column}, what, hint);
-  };
-  internal::LineReader lines(text);
   std::string_view line;
   while (lines.Next(&line, &line_no)) {
-    if (line.size() > 4096) fail(4097, "line is longer than 4096 bytes: not a TPOINT file");
-    for (size_t i = 0; i < line.size(); ++i)
-      if (line[i] == '\0')
-        fail(static_cast<int>(i) + 1, "binary data (NUL byte): not a TPOINT file");
-    const size_t semicolon = line.find(';');
-    std::string_view body = semicolon == std::string_view::npos ? line : line.substr(0, semicolon);
-    const std::vector<Token> tokens = Tokens(body);
-    if (tokens.empty() || line[0] == '!' || line[0] == '#') continue;
+    const std::vector<Token> tokens = Tokens(line.substr(0, line.find(';')));
+    if (tokens.empty()) continue;
     if (!have_caption) {
       data.caption = std::string(line);
       have_caption = true;
-      continue;
-    }
-    if (tokens[0].text[0] == ':') continue;  // option record
-    if (tokens[0].text == "END") break;
-    if (!have_run_parameters) {
+    } else if (tokens[0].text[0] == ':') {
+      continue;  // option record
+    } else if (tokens[0].text == "END") {
+      break;
+    } else if (!have_run_parameters) {
       have_run_parameters = true;
-      if (tokens.size() >= 3) {
-        double d, m, s;
-        if (ToNumber(tokens[0].text, &d) && ToNumber(tokens[1].text, &m) &&
-            ToNumber(tokens[2].text, &s)) {
-          const bool negative = tokens[0].text[0] == '-';
-          data.latitude_deg = (negative ? -1 : 1) * (std::abs(d) + m / 60 + s / 3600);
-        }
-      }
-      continue;
+      data.latitude_deg = LatitudeOfRunParameters(tokens);
+    } else {
+      data.observations.observations.push_back(StarOfLine(line, tokens, line_no, lexer, options));
     }
-    if (tokens.size() < 4)
-      fail(tokens.back().column,
-           "expected 4 numbers (A_obs E_obs A_raw E_raw), found " + std::to_string(tokens.size()),
-           "each star line is: observed azimuth, elevation, encoder azimuth, elevation (degrees)");
-    double v[4];
-    for (int k = 0; k < 4; ++k) {
-      if (!ToNumber(tokens[k].text, &v[k]))
-        fail(tokens[k].column,
-             "'" + std::string(tokens[k].text.substr(0, 40)) + "' is not a finite number");
-    }
-    // An encoder elevation above 90 deg is a face II (plunged) reading.
-    if (v[1] < -90 || v[1] > 90) fail(tokens[1].column, "observed elevation outside [-90, 90] deg");
-    if (v[3] < -90 || v[3] > 270)
-      fail(tokens[3].column, "encoder elevation outside [-90, 270] deg");
-    for (int k : {0, 2}) {
-      if (v[k] < -360 || v[k] > 360) fail(tokens[k].column, "azimuth outside [-360, 360] deg");
-      if (options.south_zero_azimuth) v[k] = 180.0 - v[k];
-      v[k] = WrapDeg360(v[k]);
-    }
-    Observation o;
-    if (semicolon != std::string_view::npos) {
-      const std::vector<Token> comment = Tokens(line.substr(semicolon + 1));
-      if (!comment.empty()) o.id = std::string(comment.back().text);
-    }
-    if (o.id.empty()) o.id = "L" + std::to_string(line_no);
-    o.gimbal_az_deg = v[2];
-    o.gimbal_el_deg = v[3];
-    o.face = v[3] > 90.0 ? 2 : 1;
-    o.target_in_local = UnitVectorFromAzEl(v[0], v[1], AzimuthConvention::kNorthClockwise);
-    o.reference_is_direction = true;
-    o.source_line = line_no;
-    data.observations.observations.push_back(std::move(o));
   }
   if (data.observations.observations.empty())
     throw Error(
         SourceLocation{source, line_no, 0}, "no star lines in the TPOINT file",
         "after the caption and the run-parameter line, one line per star: A_obs E_obs A_raw E_raw");
-  ValidateObservations(data.observations);
+  data.observations.validated = true;  // every field was checked against limits:: as it was read
   return data;
 }
 

@@ -1,6 +1,6 @@
-// What a calibration is for: localisation (gimbal reading + laser range -> target position) and
-// guidance (target position -> gimbal command), with the uncertainty propagated from the
-// calibration's covariance.
+// `eocal apply`: a calibration applied to a CSV of gimbal readings (localisation) or of targets
+// (guidance), with the uncertainty propagated from the calibration's covariance. The geometry is
+// in localization.h.
 #ifndef EOCAL_APPLY_H_
 #define EOCAL_APPLY_H_
 
@@ -10,35 +10,11 @@
 #include <string_view>
 
 #include "eocal/calibration.h"
-#include "eocal/calibration_json.h"
+#include "eocal/localization.h"
+#include "eocal/calibration_record.h"
 #include "eocal/geodetic.h"
 
 namespace eocal {
-
-using ParameterCovariance = Eigen::Matrix<double, kNumParameters, kNumParameters>;
-
-struct LocatedTarget {
-  Eigen::Vector3d target_in_local = Eigen::Vector3d::Zero();  // metres (length unit), ENU
-  // Covariance of target_in_local due to the calibration's uncertainty (not the reading noise).
-  std::optional<Eigen::Matrix3d> covariance;
-};
-
-struct GuidanceCommand {
-  GimbalReading command;  // az, el (deg), expected laser range
-  // Covariance of (az deg, el deg, range) due to the calibration's uncertainty.
-  std::optional<Eigen::Matrix3d> covariance;
-};
-
-// Localisation: eq. 2's forward model. `parameter_covariance` (ParameterIndex order and units) is
-// propagated to first order when given and finite.
-LocatedTarget LocateTarget(const Calibration& calibration,
-                           const std::optional<ParameterCovariance>& parameter_covariance,
-                           const GimbalReading& reading);
-
-// Guidance: the exact inverse (eq. 7).
-GuidanceCommand PointAtTarget(const Calibration& calibration,
-                              const std::optional<ParameterCovariance>& parameter_covariance,
-                              const Eigen::Vector3d& target_in_local);
 
 enum class ApplyMode { kAuto, kLocate, kPoint };
 

@@ -24,6 +24,7 @@
 #include "eocal/csv_writer.h"
 #include "eocal/tpoint.h"
 #include "eocal/atomic_file.h"
+#include "eocal/localization.h"
 #include "eocal/apply.h"
 #include "eocal/report.h"
 #include "eocal/calibrate.h"

@@ -45,6 +45,11 @@ class LocalGeodeticFrame {
   std::unique_ptr<Impl> impl_;
 };
 
+// Terrestrial refraction: the apparent position of a target at `target_in_local` (ENU metres) for
+// refraction coefficient k, its elevation raised by k D / (2 R) radians at horizontal distance D
+// (R the mean Earth radius, 6371 km), range and azimuth kept. k = 0 returns the target.
+Eigen::Vector3d ApparentTargetWithRefraction(const Eigen::Vector3d& target_in_local, double k);
+
 }  // namespace eocal
 
 #endif  // EOCAL_GEODETIC_H_

@@ -13,6 +13,19 @@
 
 namespace eocal {
 
+// The value limits of every reader and of ValidateObservations() (degrees, metres, the length
+// unit), in one place.
+namespace limits {
+inline constexpr double kMaxAbsAzimuthDeg = 360.0;
+inline constexpr double kMinElevationDeg = -90.0, kMaxElevationDeg = 90.0;
+// Face 2 (plunged) elevation readings: 180 - el.
+inline constexpr double kMinFace2ElevationDeg = 90.0, kMaxFace2ElevationDeg = 270.0;
+inline constexpr double kMinLatitudeDeg = -90.0, kMaxLatitudeDeg = 90.0;
+inline constexpr double kMinLongitudeDeg = -180.0, kMaxLongitudeDeg = 360.0;
+inline constexpr double kMaxAbsHeightM = 1e5;  // ellipsoidal
+inline constexpr double kMaxRange = 1e12;      // ranges and target coordinates, length unit
+}  // namespace limits
+
 struct Observation {
   std::string id;  // user label; may be empty
   // Gimbal readings, degrees, in the set's azimuth convention.
@@ -47,14 +60,21 @@ struct ObservationSet {
   bool AnyHasGimbalRange() const;
   bool AllReferencesAreDirections() const;
   bool AnyReferenceIsDirection() const;
+
+  // True when every observation passed ValidateObservations() (the readers set it). Refine() and
+  // the paper's flow then do not check again; code that changes the observations afterwards must
+  // reset it.
+  bool validated = false;
 };
 
 // Throws eocal::Error naming the observation when a value is non-finite, a weight or range is not
 // positive, an angle is out of range (azimuth outside [-360, 360], elevation outside [-90, 90]),
 // a reference position is at the origin, the face is not 1 or 2, or a direction is not a unit
-// vector. Also rejects an empty set. Parsers call this too, so programmatically built sets get the
-// same checks.
+// vector. Also rejects an empty set. The readers check the same limits (limits::) field by field,
+// with the column in the message.
 void ValidateObservations(const ObservationSet& set);
+// ValidateObservations() unless set.validated.
+void ValidateObservationsOnce(const ObservationSet& set);
 
 // A short human-readable name for observation `index` of `set`: its id and source line.
 std::string DescribeObservation(const ObservationSet& set, int index);

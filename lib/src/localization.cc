@@ -1,0 +1,55 @@
+#include "eocal/localization.h"
+
+#include <cmath>
+
+namespace eocal {
+namespace {
+
+bool Usable(const std::optional<ParameterCovariance>& c) { return c && c->allFinite(); }
+
+// Calibration with parameter k moved by h (ParameterIndex units).
+Calibration Perturbed(const Calibration& c, int k, double h) {
+  Eigen::Matrix<double, kNumParameters, 1> v = c.ParameterVector();
+  v[k] += h;
+  return Calibration::FromParameters({v[kRoll], v[kPitch], v[kYaw]}, v.segment<3>(kTx),
+                                     v[kPitchOffset], c.convention);
+}
+
+// First-order propagation: J C J^T with J by central differences (step 1e-6 in each unit).
+template <typename Fn>
+Eigen::Matrix3d Propagate(const Calibration& c, const ParameterCovariance& cov, Fn f) {
+  Eigen::Matrix<double, 3, kNumParameters> j;
+  const double h = 1e-6;
+  for (int k = 0; k < kNumParameters; ++k)
+    j.col(k) = (f(Perturbed(c, k, h)) - f(Perturbed(c, k, -h))) / (2 * h);
+  return j * cov * j.transpose();
+}
+
+}  // namespace
+
+LocatedTarget LocateTarget(const Calibration& c, const std::optional<ParameterCovariance>& cov,
+                           const GimbalReading& reading) {
+  LocatedTarget out;
+  out.target_in_local = TargetInLocal(c, reading);
+  if (Usable(cov)) {
+    out.covariance =
+        Propagate(c, *cov, [&](const Calibration& p) { return TargetInLocal(p, reading); });
+  }
+  return out;
+}
+
+GuidanceCommand PointAtTarget(const Calibration& c, const std::optional<ParameterCovariance>& cov,
+                              const Eigen::Vector3d& target_in_local) {
+  GuidanceCommand out;
+  out.command = GimbalCommandForTarget(c, target_in_local);
+  if (Usable(cov)) {
+    const double az0 = out.command.az_deg;
+    out.covariance = Propagate(c, *cov, [&](const Calibration& p) {
+      const GimbalReading g = GimbalCommandForTarget(p, target_in_local);
+      return Eigen::Vector3d(az0 + WrapDeg180(g.az_deg - az0), g.el_deg, g.range);
+    });
+  }
+  return out;
+}
+
+}  // namespace eocal

@@ -13,6 +13,7 @@
 #include "eocal/calibration_json.h"
 #include "eocal/csv_reader.h"
 #include "eocal/geodetic.h"
+#include "eocal/parameters.h"
 #include "eocal/refine.h"
 #include "eocal/tpoint.h"
 
@@ -44,12 +45,17 @@ DEFINE_string(format, "auto",
               "north_cw), or auto (tpoint when the file has option records or no CSV header).");
 DEFINE_bool(tpoint_south_zero, false,
             "TPOINT input: azimuths count from South (S=0, E=90), converted by A = 180 - A_file.");
-DEFINE_string(
-    terms, "",
-    "ceres: terms to fit besides the 7 parameters, comma-separated, case-insensitive: CA "
-    "(collimation, arcsec), NPAE (axes non-perpendicularity, arcsec), TF (tube flexure, cos E, "
-    "arcsec), TX (cot E, arcsec), RC (laser range constant, length unit), RS (laser range scale, "
-    "ppm). Axis terms need north_cw; IA/IE/AN/AW are already the rotation and the pitch offset.");
+// The --terms and --fix help lists come from the parameter vocabulary (parameters.h).
+static const std::string kTermsHelp =
+    "ceres: terms to fit besides the 7 parameters, comma-separated, case-insensitive: " +
+    eocal::TermNamesText() +
+    " (CA collimation, NPAE axes non-perpendicularity, TF tube flexure cos E, TX cot E: arcsec; "
+    "RC laser range constant: length unit; RS laser range scale: ppm). Axis terms need north_cw; "
+    "IA/IE/AN/AW are already the rotation and the pitch offset.";
+static const std::string kFixHelp =
+    "ceres: parameters held fixed at their initial values, comma-separated, case-insensitive: " +
+    eocal::FixableNamesText() + " (a term only when it is fitted).";
+DEFINE_string(terms, "", kTermsHelp.c_str());
 DEFINE_bool(residuals, true, "Write per-observation residuals into the JSON.");
 DEFINE_string(loss, "cauchy",
               "ceres: robust loss on the whitened residuals: none, huber, cauchy, soft_l1, arctan, "
@@ -64,10 +70,7 @@ DEFINE_double(
 DEFINE_double(sigma_range_m, 0.5,
               "ceres: a priori standard deviation of a laser range (length unit of the survey, "
               "metres for real surveys).");
-DEFINE_string(fix, "",
-              "ceres: parameters held fixed at their initial values, comma-separated, "
-              "case-insensitive: rotation, translation, tx, ty, tz, pitch_offset, and fitted terms "
-              "(CA, NPAE, TF, TX, RC, RS).");
+DEFINE_string(fix, "", kFixHelp.c_str());
 DEFINE_string(initial, "closed_form",
               "ceres: initial guess: closed_form (weighted closed form, iteratively reweighted "
               "with a robust loss), paper (closed form then the paper's flow), or a calibration "

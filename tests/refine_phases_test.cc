@@ -5,12 +5,16 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 #include <random>
 
 #include "eocal/parameters.h"
 #include "eocal/simulate.h"
 #include "eocal/types.h"
+#include "covariance.h"
 #include "identifiability.h"
+#include "initial_guess.h"
+#include "outlier_refit.h"
 #include "pointing_cost.h"
 #include "problem_builder.h"
 #include "solver_state.h"
@@ -183,6 +187,110 @@ TEST(ProblemBuilder, FreesExactlyWhatIsNotHeld) {
   // Directions only: no translation at all.
   const ProblemBuilder directions(options, obs, AzimuthConvention::kNorthClockwise, true);
   EXPECT_EQ(directions.FreeTangent(&state).size(), 6);
+}
+
+void FillPointing(const ObservationSet& set, double sigma_arcsec, PointingArray* obs) {
+  for (int i = 0; i < set.size(); ++i)
+    obs->Emplace(i, MakePointingObservation(set.observations[i], sigma_arcsec / kArcsecPerRad, 0.3,
+                                            true));
+}
+
+TEST(InitialGuess, ClosedFormIsExactOnCleanDataAndRobustAgainstOutliers) {
+  const Calibration truth = Calibration::FromParameters(
+      {0.4, -0.3, 25.0}, Eigen::Vector3d(0.5, 0.2, -0.3), 0.0, AzimuthConvention::kNorthClockwise);
+  SimulationOptions sim;
+  sim.num_targets = 100;
+  sim.angle_noise_arcsec = 0.0;
+  sim.range_noise = 0.0;
+  const SimulatedSurvey clean = Simulate(sim, truth);
+  RefineOptions options;
+  std::string description;
+  PointingArray clean_obs(clean.observations.size());
+  FillPointing(clean.observations, 5, &clean_obs);
+  const Calibration guess = ComputeInitialGuess(options, clean.observations, clean_obs, &description);
+  EXPECT_LT((guess.local_from_gimbal - truth.local_from_gimbal).norm(), 1e-9);
+  EXPECT_LT((guess.translation_in_gimbal - truth.translation_in_gimbal).norm(), 1e-6);
+  EXPECT_THAT(description, HasSubstr("laser ranges"));
+  // 20% gross outliers of up to 2 deg: the plain closed form is pulled away, the reweighted one
+  // stays within a few arcsec of the truth.
+  sim.outlier_fraction = 0.2;
+  sim.outlier_size_deg = 2.0;
+  sim.angle_noise_arcsec = 2.0;
+  const SimulatedSurvey dirty = Simulate(sim, truth);
+  PointingArray obs(dirty.observations.size());
+  FillPointing(dirty.observations, 2, &obs);
+  const Calibration plain = ComputeInitialGuess(options, dirty.observations, obs, &description);
+  options.loss = LossType::kCauchy;
+  const Calibration robust = ComputeInitialGuess(options, dirty.observations, obs, &description);
+  EXPECT_THAT(description, HasSubstr("reweighted"));
+  const double plain_error = RadToDeg(Eigen::AngleAxisd(plain.local_from_gimbal.transpose() *
+                                                        truth.local_from_gimbal).angle()) * 3600;
+  const double robust_error = RadToDeg(Eigen::AngleAxisd(robust.local_from_gimbal.transpose() *
+                                                         truth.local_from_gimbal).angle()) * 3600;
+  EXPECT_LT(robust_error, 10.0);
+  EXPECT_LT(robust_error * 5, plain_error);
+}
+
+TEST(OutlierRefit, ClassificationFlagsThePlantedOutliers) {
+  const Calibration truth = Calibration::FromParameters(
+      {0.4, -0.3, 25.0}, Eigen::Vector3d(0.5, 0.2, -0.3), 0.02, AzimuthConvention::kNorthClockwise);
+  SimulationOptions sim;
+  sim.num_targets = 300;
+  sim.outlier_fraction = 0.1;
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  PointingArray obs(survey.observations.size());
+  FillPointing(survey.observations, 5, &obs);
+  RefineOptions options;
+  RefineResult result;
+  RefineSummary summary;
+  std::vector<bool> use(obs.size(), true);
+  const int changed = ClassifyOutliers(options, obs, survey.observations.convention,
+                                       SolverState::FromCalibration(truth), &use, &result, &summary);
+  int planted = 0;
+  for (size_t i = 0; i < use.size(); ++i) {
+    planted += survey.is_outlier[i];
+    EXPECT_EQ(!use[i], static_cast<bool>(survey.is_outlier[i])) << i;
+  }
+  EXPECT_EQ(changed, planted);
+  EXPECT_EQ(summary.num_outliers, planted);
+  // At the truth the inliers' whitened residuals are unit normal: the robust scale is about 1.
+  EXPECT_NEAR(summary.robust_scale, 1.0, 0.15);
+}
+
+TEST(Covariance, TangentMapsToTheReportedParameters) {
+  // At the identity a tangent step delta about local x/y/z (Ceres' quaternion manifold:
+  // q <- [cos |delta|, sin |delta| delta/|delta|] q, a rotation by 2 |delta|) changes
+  // roll/pitch/yaw by 2 rad per unit; the translation maps 1:1, the pitch offset rad -> deg.
+  SolverState state;
+  RefineOptions options;
+  PointingArray obs(0);
+  const ProblemBuilder builder(options, obs, AzimuthConvention::kNorthClockwise, false);
+  const Tangent t = builder.FreeTangent(&state);
+  const Eigen::MatrixXd g = TangentToParameters(state, t, AzimuthConvention::kNorthClockwise);
+  ASSERT_EQ(g.cols(), 7);
+  Eigen::MatrixXd expected = Eigen::MatrixXd::Zero(7, 7);
+  expected.block<3, 3>(0, 0) = 2 * kDegPerRad * Eigen::Matrix3d::Identity();
+  expected.block<3, 3>(3, 3) = Eigen::Matrix3d::Identity();
+  expected(6, 6) = kDegPerRad;
+  EXPECT_LT((g - expected).norm(), 1e-5);
+}
+
+TEST(RefineSummary, ReportsTermsInTheirUnitsAndTheReasons) {
+  RefineSummary summary;
+  summary.converged = true;
+  TermEstimate rc;
+  rc.term = kTermRC;
+  rc.value = 0.25;
+  rc.sigma.value = 0.05;
+  TermEstimate tf;
+  tf.term = kTermTF;
+  tf.value = 1.5;
+  tf.sigma.reason = "held fixed";
+  summary.terms = {rc, tf};
+  const std::string report = summary.FullReport();
+  EXPECT_THAT(report, HasSubstr("RC = 0.2500 +- 0.0500 m (t = 5.0)"));
+  EXPECT_THAT(report, HasSubstr("TF = 1.5000 arcsec (held fixed)"));
+  EXPECT_THAT(summary.BriefReport(), HasSubstr("converged"));
 }
 
 TEST(Parameters, OneVocabularyForNamesUnitsAndLists) {

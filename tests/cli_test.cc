@@ -320,6 +320,31 @@ TEST(Cli, RangeTermsThroughEveryOutput) {
   EXPECT_THAT(page.str(), HasSubstr("<td>ppm</td>"));
 }
 
+TEST(Cli, AxisTermsThroughEveryOutput) {
+  const std::string dir = eocal_test::TempDir();
+  const auto r = RunEocal("calibrate --observations=" + DataPath("mmt/k_and_e.dat") +
+                          " --tpoint_south_zero --terms=CA,NPAE,TF,TX --loss=none --output=" +
+                          dir + "/m.json --tpoint_output=" + dir + "/m.mod --report=" + dir +
+                          "/m.html");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = ReadJson(dir + "/m.json");
+  std::ifstream mod(dir + "/m.mod");
+  std::stringstream text;
+  text << mod.rdbuf();
+  std::ifstream html(dir + "/m.html");
+  std::stringstream page;
+  page << html.rdbuf();
+  for (const char* term : {"CA", "NPAE", "TF", "TX"}) {
+    const double value = j["terms"][term]["value_arcsec"], sigma = j["terms"][term]["sigma_arcsec"];
+    EXPECT_GT(sigma, 0.0) << term;
+    EXPECT_NEAR(TableRow(text.str(), std::string("  ") + term)[0], value, 1e-4) << term;
+    EXPECT_THAT(r.output, HasSubstr(std::string(term) + " ")) << term;
+    EXPECT_THAT(page.str(), HasSubstr(std::string("<td class=\"l\">") + term + "</td>")) << term;
+  }
+  EXPECT_FALSE(j["terms"].contains("RC"));
+  EXPECT_THAT(page.str(), HasSubstr("<td>arcsec</td>"));
+}
+
 TEST(Cli, FixAndTermsShareOneVocabulary) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(RunEocal("simulate --num_targets=80 --output=" + dir + "/s.csv").exit_code, 0);

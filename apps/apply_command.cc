@@ -6,7 +6,7 @@
 #include "cli.h"
 #include "common_flags.h"
 #include "eocal/apply.h"
-#include "eocal/atomic_file.h"
+#include "eocal/output_files.h"
 #include "eocal/calibration_json.h"
 #include "eocal/csv_reader.h"
 #include "eocal/geodetic.h"
@@ -38,9 +38,16 @@ int RunApply() {
     throw eocal::Error("invalid --mode '" + FLAGS_mode + "'", "use --mode=locate, point or auto");
   }
   if (!FLAGS_station.empty()) options.station = eocal::ParseStation(FLAGS_station);
+  // Without --output the CSV goes to standard output (a failed write is an error).
+  eocal::OutputFiles outputs;
+  outputs.AddInput("--calibration", FLAGS_calibration);
+  outputs.AddInput("--input", FLAGS_input);
+  outputs.AddOutput("--output", FLAGS_output.empty() ? "-" : FLAGS_output);
+  outputs.Check();
+  const size_t max_bytes = MaxInputBytesFromFlags();
   // A calibration JSON, or a TPOINT-style term list (`eocal calibrate --tpoint_output`).
   eocal::CalibrationRecord record;
-  const std::string cal_text = eocal::ReadFileToString(FLAGS_calibration);
+  const std::string cal_text = eocal::ReadFileToString(FLAGS_calibration, max_bytes);
   const size_t first = cal_text.find_first_not_of(" \t\r\n");
   if (first != std::string::npos && cal_text[first] != '{') {
     record.calibration = eocal::CalibrationFromTermList(
@@ -49,14 +56,13 @@ int RunApply() {
   } else {
     record = eocal::ParseCalibrationJson(cal_text, FLAGS_calibration);
   }
-  const std::string text = eocal::ReadFileToString(FLAGS_input);
+  const std::string text = eocal::ReadFileToString(FLAGS_input, max_bytes);
   eocal::ApplySummary summary;
   const std::string out =
       eocal::ApplyCalibrationToCsv(record, text, FLAGS_input, options, &summary);
-  if (FLAGS_output.empty()) {
-    std::fwrite(out.data(), 1, out.size(), stdout);
-  } else {
-    eocal::WriteFileAtomically(FLAGS_output, out);
+  outputs.Stage("--output", out);
+  outputs.Commit();
+  if (!FLAGS_output.empty()) {
     std::printf("wrote %s: %d row(s), %s%s\n", FLAGS_output.c_str(), summary.num_rows,
                 summary.mode == eocal::ApplyMode::kLocate ? "localisation" : "guidance",
                 summary.has_uncertainty ? ", with one-sigma from the calibration's covariance"
@@ -79,7 +85,7 @@ const Command kApplyCommand = {
     "gimbal_el_deg, gimbal_range_m, sigma_az_arcsec, sigma_el_arcsec, sigma_range_m. The sigmas\n"
     "are the calibration's contribution (its covariance), not the reading noise. Angles use the\n"
     "calibration's azimuth convention. Without --output the CSV goes to standard output.",
-    {"calibration", "input", "output", "mode", "station"},
+    {"calibration", "input", "output", "mode", "station", "max_input_mb"},
     &RunApply};
 
 }  // namespace eocal_cli

@@ -9,7 +9,7 @@
 
 #include "cli.h"
 #include "common_flags.h"
-#include "eocal/atomic_file.h"
+#include "eocal/output_files.h"
 #include "eocal/calibrate.h"
 #include "eocal/calibration_json.h"
 #include "eocal/paper_flow.h"
@@ -59,8 +59,64 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
               r.sky_rms_arcsec);
 }
 
+// The TPOINT-style term list of a record: IA IE AN AW (sigmas to first order from yaw, d, roll,
+// pitch), then the fitted terms.
+std::string TermListOf(const eocal::CalibrationRecord& record) {
+  eocal::TpointTermList list;
+  list.caption = "eocal " + record.method + " fit of " + FLAGS_observations;
+  if (eocal::FindTermEstimate(record.terms, eocal::kTermRC) ||
+      eocal::FindTermEstimate(record.terms, eocal::kTermRS))
+    list.caption += " (RC in the survey's length unit and RS in ppm are eocal's range terms)";
+  list.num_observations = record.num_observations;
+  list.sky_rms_arcsec = record.sky_rms_arcsec;
+  const eocal::TpointIndexAndTilt t = eocal::TpointIndexAndTiltOf(record.calibration);
+  auto sigma = [&](int k) {
+    return record.has_sigma && record.sigma[k].value ? *record.sigma[k].value * 3600.0 : 0.0;
+  };
+  list.terms.push_back({"IA", {t.ia_arcsec, sigma(eocal::kYaw)}});
+  list.terms.push_back({"IE", {t.ie_arcsec, sigma(eocal::kPitchOffset)}});
+  list.terms.push_back({"AN", {t.an_arcsec, sigma(eocal::kRoll)}});
+  list.terms.push_back({"AW", {t.aw_arcsec, sigma(eocal::kPitch)}});
+  for (const eocal::TermEstimate& term : record.terms)
+    list.terms.push_back({term.name(), {term.value, term.sigma.value.value_or(0.0)}});
+  return eocal::FormatTpointTermList(list);
+}
+
+// The HTML report, with the paper's flow on the same data for the convergence plot (at most 300
+// passes).
+std::string ReportOf(const eocal::CalibrateOptions& options, const eocal::ObservationSet& set,
+                     const eocal::CalibrationRecord& record) {
+  std::vector<eocal::PaperFlowPass> passes = record.iterations;
+  if (passes.empty()) {
+    eocal::PaperFlowOptions po = options.refine.paper_flow;
+    po.max_iterations = std::min(po.max_iterations, 300);
+    eocal::Calibration ignored;
+    eocal::PaperFlowSummary ps;
+    try {
+      eocal::EstimatePaperFlow(po, set, &ignored, &ps);
+      passes = ps.passes;
+    } catch (const eocal::Error&) {
+      // No closed form on these data: the report says the flow was not run.
+    }
+  }
+  eocal::ReportOptions ro;
+  ro.observations_path = FLAGS_observations;
+  char date[64];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof(date), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  ro.created = date;
+  return eocal::RenderHtmlReport(record, set, passes, ro);
+}
+
 int RunCalibrate() {
   const eocal::CalibrateOptions options = CalibrateOptionsFromFlags();
+  // Every output is checked before the work, and written only when all are ready.
+  eocal::OutputFiles outputs;
+  AddInputFlags(&outputs);
+  outputs.AddOutput("--output", FLAGS_output);
+  outputs.AddOutput("--tpoint_output", FLAGS_tpoint_output);
+  outputs.AddOutput("--report", FLAGS_report);
+  outputs.Check();
 
   const eocal::ObservationSet set = ReadObservationsFromFlags();
   eocal::CalibrationRecord record;
@@ -72,58 +128,12 @@ int RunCalibrate() {
   std::printf("%s\n", summary.full.empty() ? summary.brief.c_str() : summary.full.c_str());
   std::fflush(stdout);
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
-  if (!FLAGS_output.empty()) {
-    eocal::WriteCalibrationJson(FLAGS_output, record);
-    std::printf("wrote %s\n", FLAGS_output.c_str());
-  }
-  if (!FLAGS_tpoint_output.empty()) {
-    // IA IE AN AW (sigmas to first order from yaw, d, roll, pitch), then the fitted axis terms.
-    eocal::TpointTermList list;
-    list.caption = "eocal " + record.method + " fit of " + FLAGS_observations;
-    if (eocal::FindTermEstimate(record.terms, eocal::kTermRC) ||
-        eocal::FindTermEstimate(record.terms, eocal::kTermRS))
-      list.caption += " (RC in the survey's length unit and RS in ppm are eocal's range terms)";
-    list.num_observations = record.num_observations;
-    list.sky_rms_arcsec = record.sky_rms_arcsec;
-    const eocal::TpointIndexAndTilt t = eocal::TpointIndexAndTiltOf(record.calibration);
-    auto sigma = [&](int k) {
-      return record.has_sigma && record.sigma[k].value ? *record.sigma[k].value * 3600.0 : 0.0;
-    };
-    list.terms.push_back({"IA", {t.ia_arcsec, sigma(eocal::kYaw)}});
-    list.terms.push_back({"IE", {t.ie_arcsec, sigma(eocal::kPitchOffset)}});
-    list.terms.push_back({"AN", {t.an_arcsec, sigma(eocal::kRoll)}});
-    list.terms.push_back({"AW", {t.aw_arcsec, sigma(eocal::kPitch)}});
-    // Axis terms in arcsec as TPOINT has them; RC and RS in their own units (TPOINT has no range
-    // terms: the caption says so).
-    for (const eocal::TermEstimate& term : record.terms)
-      list.terms.push_back({term.name(), {term.value, term.sigma.value.value_or(0.0)}});
-    eocal::WriteFileAtomically(FLAGS_tpoint_output, eocal::FormatTpointTermList(list));
-    std::printf("wrote %s\n", FLAGS_tpoint_output.c_str());
-  }
-  if (!FLAGS_report.empty()) {
-    // The paper's flow on the same data, for the convergence plot (at most 300 passes).
-    std::vector<eocal::PaperFlowPass> passes = record.iterations;
-    if (passes.empty()) {
-      eocal::PaperFlowOptions po = options.refine.paper_flow;
-      po.max_iterations = std::min(po.max_iterations, 300);
-      eocal::Calibration ignored;
-      eocal::PaperFlowSummary ps;
-      try {
-        eocal::EstimatePaperFlow(po, set, &ignored, &ps);
-        passes = ps.passes;
-      } catch (const eocal::Error&) {
-        // No closed form on these data: the report says the flow was not run.
-      }
-    }
-    eocal::ReportOptions ro;
-    ro.observations_path = FLAGS_observations;
-    char date[64];
-    const std::time_t now = std::time(nullptr);
-    std::strftime(date, sizeof(date), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-    ro.created = date;
-    eocal::WriteFileAtomically(FLAGS_report, eocal::RenderHtmlReport(record, set, passes, ro));
-    std::printf("wrote %s\n", FLAGS_report.c_str());
-  }
+  if (!FLAGS_output.empty()) outputs.Stage("--output", eocal::FormatCalibrationJson(record));
+  if (!FLAGS_tpoint_output.empty()) outputs.Stage("--tpoint_output", TermListOf(record));
+  if (!FLAGS_report.empty()) outputs.Stage("--report", ReportOf(options, set, record));
+  outputs.Commit();
+  for (const char* flag : {"--output", "--tpoint_output", "--report"})
+    if (!outputs.PathOf(flag).empty()) std::printf("wrote %s\n", outputs.PathOf(flag).c_str());
   return 0;
 }
 
@@ -168,7 +178,8 @@ const Command kCalibrateCommand = {
      "format",
      "tpoint_south_zero",
      "terms",
-     "tpoint_output"},
+     "tpoint_output",
+     "max_input_mb"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

@@ -13,6 +13,7 @@
 #include "eocal/calibration_json.h"
 #include "eocal/csv_reader.h"
 #include "eocal/geodetic.h"
+#include "eocal/output_files.h"
 #include "eocal/parameters.h"
 #include "eocal/refine.h"
 #include "eocal/tpoint.h"
@@ -84,6 +85,9 @@ DEFINE_bool(refit, true,
             "the estimate and sigmas are then those of the inliers.");
 DEFINE_int32(max_iterations, 100, "ceres: iteration limit of each solve.");
 DEFINE_int32(threads, 1, "ceres: threads for the solver and the covariance.");
+DEFINE_int32(max_input_mb, 2048,
+             "Largest input file read, in MiB (an input beyond it is an error, not an "
+             "out-of-memory failure).");
 
 namespace eocal_cli {
 
@@ -95,28 +99,47 @@ eocal::AzimuthConvention ConventionFromFlags() {
   return c;
 }
 
+void AddInputFlags(eocal::OutputFiles* outputs) {
+  outputs->AddInput("--observations", FLAGS_observations);
+  if (FLAGS_initial != "closed_form" && FLAGS_initial != "paper")
+    outputs->AddInput("--initial", FLAGS_initial);
+}
+
+size_t MaxInputBytesFromFlags() {
+  if (FLAGS_max_input_mb < 1)
+    throw eocal::Error("--max_input_mb must be >= 1", "the default is 2048 (2 GiB)");
+  return static_cast<size_t>(FLAGS_max_input_mb) << 20;
+}
+
+namespace {
+
+eocal::ObservationSet ParseTpointFromFlags(const std::string& text) {
+  if (ConventionFromFlags() != eocal::AzimuthConvention::kNorthClockwise)
+    throw eocal::Error("TPOINT files are read in the north_cw convention", "drop --azimuth");
+  eocal::TpointReadOptions read;
+  read.south_zero_azimuth = FLAGS_tpoint_south_zero;
+  eocal::TpointData data = eocal::ParseTpointIndat(text, FLAGS_observations, read);
+  VLOG(1) << "read " << data.observations.size() << " stars from TPOINT file "
+          << FLAGS_observations << " (" << data.caption << ")";
+  return std::move(data.observations);
+}
+
+}  // namespace
+
 eocal::ObservationSet ReadObservationsFromFlags() {
   if (FLAGS_observations.empty())
     throw eocal::Error("--observations is required",
-                       "give the observations CSV: --observations=FILE.csv");
+                       "give the observations CSV: --observations=FILE.csv (- for standard input)");
   if (FLAGS_format != "auto" && FLAGS_format != "csv" && FLAGS_format != "tpoint")
     throw eocal::Error("invalid --format '" + FLAGS_format + "'",
                        "use --format=auto, csv or tpoint");
-  bool tpoint = FLAGS_format == "tpoint";
-  if (FLAGS_format == "auto") {
-    const std::string head = eocal::ReadFileToString(FLAGS_observations).substr(0, 1 << 16);
-    tpoint = eocal::LooksLikeTpoint(head);
-  }
-  if (tpoint) {
-    if (ConventionFromFlags() != eocal::AzimuthConvention::kNorthClockwise)
-      throw eocal::Error("TPOINT files are read in the north_cw convention", "drop --azimuth");
-    eocal::TpointReadOptions read;
-    read.south_zero_azimuth = FLAGS_tpoint_south_zero;
-    eocal::TpointData data = eocal::ReadTpointIndat(FLAGS_observations, read);
-    VLOG(1) << "read " << data.observations.size() << " stars from TPOINT file "
-            << FLAGS_observations << " (" << data.caption << ")";
-    return std::move(data.observations);
-  }
+  // Read once (a FIFO or standard input cannot be read twice); the format is detected in memory.
+  const auto start = std::chrono::steady_clock::now();
+  const std::string text = eocal::ReadFileToString(FLAGS_observations, MaxInputBytesFromFlags());
+  const bool tpoint = FLAGS_format == "tpoint" ||
+                      (FLAGS_format == "auto" &&
+                       eocal::LooksLikeTpoint(std::string_view(text).substr(0, 1 << 16)));
+  if (tpoint) return ParseTpointFromFlags(text);
   eocal::CsvReadOptions read;
   read.convention = ConventionFromFlags();
   if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);
@@ -125,8 +148,8 @@ eocal::ObservationSet ReadObservationsFromFlags() {
   eocal::CsvReadSummary summary;
   Progress progress("reading " + FLAGS_observations);
   read.progress = [&](double f) { progress.Update(f); };
-  const auto start = std::chrono::steady_clock::now();
-  eocal::ObservationSet set = eocal::ReadObservationsCsv(FLAGS_observations, read, &summary);
+  eocal::ObservationSet set = eocal::ParseObservationsCsv(
+      text, FLAGS_observations == "-" ? "standard input" : FLAGS_observations, read, &summary);
   progress.Done();
   VLOG(1) << "read " << set.size() << " observations (" << summary.num_lines << " lines) from "
           << FLAGS_observations << " in "
@@ -165,6 +188,11 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   } else {
     ro.initial_guess = eocal::InitialGuess::kGiven;
     ro.initial_calibration = eocal::ReadCalibrationJson(FLAGS_initial).calibration;
+    if (ro.initial_calibration->convention != ConventionFromFlags())
+      throw eocal::Error("--initial " + FLAGS_initial + " is in the " +
+                             eocal::AzimuthConventionName(ro.initial_calibration->convention) +
+                             " azimuth convention, the observations in " + FLAGS_azimuth,
+                         "give an initial calibration in the observations' convention");
   }
   if (!ro.IsValid(&error)) throw eocal::Error("invalid refinement flags: " + error);
   return ro;

@@ -6,6 +6,7 @@
 
 #include "eocal/calibrate.h"
 #include "eocal/observations.h"
+#include "eocal/output_files.h"
 #include "eocal/refine.h"
 
 DECLARE_string(observations);
@@ -19,6 +20,8 @@ DECLARE_double(sigma_range_m);
 DECLARE_string(loss);
 DECLARE_string(fix);
 DECLARE_bool(progress);
+DECLARE_int32(threads);
+DECLARE_int32(max_input_mb);
 
 namespace eocal_cli {
 
@@ -26,6 +29,10 @@ namespace eocal_cli {
 eocal::AzimuthConvention ConventionFromFlags();
 // Reads --observations with --azimuth, --station and --refraction_k; prints warnings.
 eocal::ObservationSet ReadObservationsFromFlags();
+// Registers --observations (and --initial when it is a file) as inputs that no output may replace.
+void AddInputFlags(eocal::OutputFiles* outputs);
+// --max_input_mb in bytes.
+size_t MaxInputBytesFromFlags();
 eocal::RefineOptions RefineOptionsFromFlags();
 eocal::CalibrateOptions CalibrateOptionsFromFlags();
 

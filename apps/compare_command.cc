@@ -45,7 +45,8 @@ const Command kCompareCommand = {
     "method's error against the truth.",
     {"observations", "truth", "azimuth", "station", "refraction_k", "paper_tolerance_deg",
      "paper_max_iterations", "loss", "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m", "fix",
-     "use_ranges", "outlier_threshold", "refit", "threads"},
+     "use_ranges", "outlier_threshold", "refit", "threads", "max_input_mb", "format",
+     "tpoint_south_zero", "terms"},
     &RunCompare};
 
 }  // namespace eocal_cli

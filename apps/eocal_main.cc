@@ -3,8 +3,10 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -95,9 +97,19 @@ int main(int argc, char** argv) {
     FLAGS_minloglevel = FLAGS_v > 0 ? 0 : 1;
   google::InitGoogleLogging(argv[0]);
   try {
-    return command->run();
+    const int code = command->run();
+    // Everything printed must have reached standard output (e.g. not a full disk or /dev/full).
+    if (std::fflush(stdout) != 0 || std::ferror(stdout))
+      return eocal_cli::ReportError(std::string("cannot write to standard output: ") +
+                                    std::strerror(errno));
+    return code;
   } catch (const eocal::Error& e) {
     return eocal_cli::ReportError(e.what());
+  } catch (const std::bad_alloc&) {
+    return eocal_cli::ReportError(
+        "out of memory during `eocal " + sub +
+        "`: the input is too large for this machine\nhint: split the survey, or lower "
+        "--max_input_mb to fail early");
   } catch (const std::exception& e) {
     return eocal_cli::ReportError(std::string("unexpected failure: ") + e.what());
   }

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli.h"
+#include "eocal/output_files.h"
 #include "common_flags.h"
 #include "eocal/calibration_json.h"
 #include "eocal/csv_writer.h"
@@ -53,6 +54,11 @@ int RunSimulate() {
   if (FLAGS_output.empty())
     throw eocal::Error("--output is required",
                        "give the observations CSV to write: --output=survey.csv");
+  eocal::OutputFiles outputs;
+  outputs.AddInput("--truth", FLAGS_truth);
+  outputs.AddOutput("--output", FLAGS_output);
+  outputs.AddOutput("--truth_output", FLAGS_truth_output);
+  outputs.Check();
   eocal::Calibration truth;
   if (!FLAGS_truth.empty()) {
     truth = eocal::ReadCalibrationJson(FLAGS_truth).calibration;
@@ -110,19 +116,20 @@ int RunSimulate() {
       sim.range_noise, sim.position_noise, sim.outlier_fraction, sim.outlier_size_deg);
   write.comment = comment;
   if (frame) write.comment += "\nstation " + FLAGS_station + " (WGS84, ellipsoidal height)";
-  eocal::WriteObservationsCsv(FLAGS_output, survey.observations, write);
-  int outliers = 0;
-  for (bool b : survey.is_outlier) outliers += b;
-  std::printf("wrote %s: %d observations (%d gross outliers)\n", FLAGS_output.c_str(),
-              sim.num_targets, outliers);
+  outputs.Stage("--output", eocal::FormatObservationsCsv(survey.observations, write));
   if (!FLAGS_truth_output.empty()) {
     eocal::CalibrationRecord record;
     record.method = "truth";
     record.calibration = truth;
     record.num_observations = sim.num_targets;
-    eocal::WriteCalibrationJson(FLAGS_truth_output, record);
-    std::printf("wrote %s\n", FLAGS_truth_output.c_str());
+    outputs.Stage("--truth_output", eocal::FormatCalibrationJson(record));
   }
+  outputs.Commit();
+  int outliers = 0;
+  for (bool b : survey.is_outlier) outliers += b;
+  std::printf("wrote %s: %d observations (%d gross outliers)\n", FLAGS_output.c_str(),
+              sim.num_targets, outliers);
+  if (!FLAGS_truth_output.empty()) std::printf("wrote %s\n", FLAGS_truth_output.c_str());
   return 0;
 }
 

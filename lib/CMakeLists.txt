@@ -32,7 +32,7 @@ add_library(eocal
   src/csv_lexer.cc
   src/csv_table.cc
   src/tpoint.cc
-  src/atomic_file.cc
+  src/output_files.cc
   src/calibration_record.cc
   src/calibration_json.cc
   src/calibrate.cc

@@ -221,6 +221,7 @@ ClosedFormPoints MakeClosedFormPoints(const ObservationSet& set, double pitch_of
   pts.in_gimbal.resize(3, m);
   pts.in_local.resize(3, m);
   pts.weights.resize(m);
+  const double scale = WeightNormalization(set);
   int k = 0;
   for (const Observation& o : set.observations) {
     if (pts.positions && o.reference_is_direction) continue;
@@ -235,7 +236,7 @@ ClosedFormPoints MakeClosedFormPoints(const ObservationSet& set, double pitch_of
       pts.in_gimbal.col(k) = u;
       pts.in_local.col(k) = o.target_in_local.normalized();
     }
-    pts.weights[k] = o.weight;
+    pts.weights[k] = o.weight * scale;
     ++k;
   }
   return pts;

@@ -14,6 +14,12 @@
 #include <thread>
 #include <unordered_map>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+
 #include "csv_lexer.h"
 #include "csv_table.h"
 #include "large_array.h"
@@ -396,28 +402,64 @@ class Parser {
 
 }  // namespace
 
-std::string ReadFileToString(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) {
-    throw Error(SourceLocation{path, 0, 0}, std::string("cannot open: ") + std::strerror(errno),
+namespace {
+
+[[noreturn]] void TooLarge(const std::string& path, size_t max_bytes) {
+  throw Error(SourceLocation{path, 0, 0},
+              "the input is larger than " + std::to_string(max_bytes >> 20) + " MiB",
+              "raise the limit with --max_input_mb (or check that this is the right file)");
+}
+
+// Reads a stream of unknown size in chunks, up to max_bytes; a NUL byte stops it (binary data).
+void ReadStream(int fd, const std::string& path, size_t max_bytes, std::string* data) {
+  std::vector<char> buf(1 << 20);
+  while (true) {
+    const ssize_t n = ::read(fd, buf.data(), buf.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0)
+      throw Error(SourceLocation{path, 0, 0}, std::string("read error: ") + std::strerror(errno));
+    if (n == 0) return;
+    if (std::memchr(buf.data(), '\0', n) != nullptr)
+      throw Error(SourceLocation{path, 0, 0}, "binary data (NUL byte): this is not a text file",
+                  "give the input as UTF-8 text");
+    if (data->size() + n > max_bytes) TooLarge(path, max_bytes);
+    data->append(buf.data(), n);
+  }
+}
+
+}  // namespace
+
+std::string ReadFileToString(const std::string& path, size_t max_bytes) {
+  const bool is_stdin = path == "-";
+  const std::string name = is_stdin ? "standard input" : path;
+  const int fd = is_stdin ? STDIN_FILENO : ::open(path.c_str(), O_RDONLY);
+  if (fd < 0)
+    throw Error(SourceLocation{name, 0, 0}, std::string("cannot open: ") + std::strerror(errno),
                 "check the path");
-  }
+  struct stat st;
   std::string data;
-  // One allocation of the file's size when it is known (regular files), then chunks for the rest.
-  if (std::fseek(f, 0, SEEK_END) == 0) {
-    const long size = std::ftell(f);
-    std::rewind(f);
-    if (size > 0) {
-      data.resize(static_cast<size_t>(size));
-      data.resize(std::fread(data.data(), 1, data.size(), f));
+  try {
+    if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode))
+      throw Error(SourceLocation{name, 0, 0}, "is a directory", "give a file");
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+      // One read of the file's size, then whatever it grew by.
+      if (static_cast<size_t>(st.st_size) > max_bytes) TooLarge(name, max_bytes);
+      data.resize(static_cast<size_t>(st.st_size));
+      size_t done = 0;
+      while (done < data.size()) {
+        const ssize_t n = ::read(fd, data.data() + done, data.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) break;
+        done += static_cast<size_t>(n);
+      }
+      data.resize(done);
     }
+    ReadStream(fd, name, max_bytes, &data);
+  } catch (...) {
+    if (!is_stdin) ::close(fd);
+    throw;
   }
-  char buf[1 << 16];
-  size_t n;
-  while ((n = std::fread(buf, 1, sizeof(buf), f)) > 0) data.append(buf, n);
-  const bool failed = std::ferror(f) != 0;
-  std::fclose(f);
-  if (failed) throw Error(SourceLocation{path, 0, 0}, "read error", "is it a directory?");
+  if (!is_stdin) ::close(fd);
   return data;
 }
 

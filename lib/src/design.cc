@@ -31,9 +31,10 @@ Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(
   }
   Eigen::Matrix<double, kNumParameters, kNumParameters> info =
       Eigen::Matrix<double, kNumParameters, kNumParameters>::Zero();
+  const double weight_scale = WeightNormalization(set);
   for (const Observation& o : set.observations) {
     const PointingObservation p =
-        MakePointingObservation(o, sigma_rad, sigmas.range, sigmas.use_ranges);
+        MakePointingObservation(o, sigma_rad, sigmas.range, sigmas.use_ranges, weight_scale);
     Eigen::Matrix<double, 3, kNumParameters> j = Eigen::Matrix<double, 3, kNumParameters>::Zero();
     int rows = 0;
     for (int k = 0; k < kNumParameters; ++k) {

@@ -15,6 +15,7 @@ void DirectionsClosedForm(const ClosedFormOptions& options, const ObservationSet
                           const PointingArray& obs, double cd, double sd,
                           const std::vector<double>* factor, Calibration* out) {
   const int n = set.size();
+  const double scale = WeightNormalization(set);
   Eigen::Matrix3Xd dir_gimbal(3, n), dir_local(3, n);
   Eigen::VectorXd dir_weights(n);
   int k = 0;
@@ -26,7 +27,7 @@ void DirectionsClosedForm(const ClosedFormOptions& options, const ObservationSet
                          o.sin_el * cd + o.cos_el * sd, set.convention, u, ta, te);
     dir_gimbal.col(k) = Eigen::Map<const Eigen::Vector3d>(u);
     dir_local.col(k) = Eigen::Map<const Eigen::Vector3d>(o.target_in_local).normalized();
-    dir_weights[k] = set.observations[i].weight * (factor ? (*factor)[i] : 1.0);
+    dir_weights[k] = set.observations[i].weight * scale * (factor ? (*factor)[i] : 1.0);
     ++k;
   }
   AlignDirections(options, dir_gimbal.leftCols(k), dir_local.leftCols(k), dir_weights.head(k),
@@ -45,6 +46,7 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
   for (int i = 0; i < n; ++i) num_positions += kept(i) && !obs[i].reference_is_direction;
   const double cd = std::cos(d_rad), sd = std::sin(d_rad);
   if (num_positions < 3) return DirectionsClosedForm(options, set, obs, cd, sd, factor, out);
+  const double scale = WeightNormalization(set);
   ClosedFormAccumulator accumulator;
   for (int i = 0; i < n; ++i) {
     const PointingObservation& o = obs[i];
@@ -53,7 +55,7 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
     DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd,
                          o.sin_el * cd + o.cos_el * sd, set.convention, u, ta, te);
     const Eigen::Map<const Eigen::Vector3d> x(o.target_in_local), um(u);
-    const double w = set.observations[i].weight * (factor ? (*factor)[i] : 1.0);
+    const double w = set.observations[i].weight * scale * (factor ? (*factor)[i] : 1.0);
     accumulator.Add((o.has_range ? o.gimbal_range : x.norm()) * um, x, w);
   }
   accumulator.Solve(options, &out->local_from_gimbal, &out->translation_in_gimbal, nullptr);

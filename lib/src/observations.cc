@@ -1,5 +1,6 @@
 #include "eocal/observations.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace eocal {
@@ -79,6 +80,16 @@ void ValidateObservations(const ObservationSet& set) {
            "a reference target must be away from the station");
     }
   }
+}
+
+double WeightNormalization(const ObservationSet& set) {
+  double largest = 0.0;
+  for (const Observation& o : set.observations) largest = std::max(largest, o.weight);
+  if (!(largest > 0.0) || !std::isfinite(largest)) return 1.0;
+  double sum = 0.0;  // of w / largest, in (0, n]
+  for (const Observation& o : set.observations) sum += o.weight / largest;
+  // 1 / mean = n / (largest * sum), as (n / sum) / largest to stay finite.
+  return (static_cast<double>(set.observations.size()) / sum) / largest;
 }
 
 void ValidateObservationsOnce(const ObservationSet& set) {

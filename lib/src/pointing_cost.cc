@@ -119,20 +119,25 @@ bool BatchedPointingCost::Accumulate(const double* q, const double* t, double d,
 
 void BatchedPointingCost::Compress(const double* n, const double* g, double total,
                                    double* residuals, double* root) {
-  Eigen::Matrix<double, 8, 8> full;
-  Eigen::Matrix<double, 8, 1> gv;
+  // Jacobi scaling first (M = D^-1 N D^-1, D = sqrt(diag N)), so that the eigen-decomposition
+  // does not lose the small directions when the parameters have very different units (e.g. a
+  // survey in millimetres): S = sqrt(L) V^T D with M = V L V^T, z = S^-T g.
+  Eigen::Matrix<double, 8, 1> d, gv;
   for (int a = 0; a < 8; ++a) {
-    gv[a] = g[a];
-    for (int b = 0; b < 8; ++b) full(a, b) = 0.5 * (n[a * 8 + b] + n[b * 8 + a]);
+    d[a] = n[a * 8 + a] > 0.0 ? std::sqrt(n[a * 8 + a]) : 1.0;
+    gv[a] = g[a] / d[a];
   }
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 8, 8>> eig(full);
+  Eigen::Matrix<double, 8, 8> scaled;
+  for (int a = 0; a < 8; ++a)
+    for (int b = 0; b < 8; ++b) scaled(a, b) = 0.5 * (n[a * 8 + b] + n[b * 8 + a]) / (d[a] * d[b]);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 8, 8>> eig(scaled);
   const Eigen::Matrix<double, 8, 1> lambda = eig.eigenvalues();
   const double cutoff = 1e-15 * std::max(lambda.maxCoeff(), 0.0);
   const Eigen::Matrix<double, 8, 1> vg = eig.eigenvectors().transpose() * gv;
   double z_norm2 = 0.0;
-  for (int k = 0; k < 8; ++k) {  // S = diag(sqrt(lambda)) V^T, z = S^-T g
+  for (int k = 0; k < 8; ++k) {
     const double sl = std::sqrt(lambda[k] > cutoff ? lambda[k] : 0.0);
-    for (int c = 0; c < 8; ++c) root[k * 8 + c] = sl * eig.eigenvectors()(c, k);
+    for (int c = 0; c < 8; ++c) root[k * 8 + c] = sl * eig.eigenvectors()(c, k) * d[c];
     residuals[k] = sl > 0.0 ? vg[k] / sl : 0.0;
     z_norm2 += residuals[k] * residuals[k];
   }

@@ -75,16 +75,18 @@ struct PointingObservation {
 };
 
 // The solver's view of an observation: sigma_rad the angle standard deviation (radians),
-// sigma_range that of a laser range; the laser range is used when `use_range` and measured.
+// sigma_range that of a laser range; the laser range is used when `use_range` and measured. The
+// weight is o.weight * weight_scale (WeightNormalization(), observations.h).
 inline PointingObservation MakePointingObservation(const Observation& o, double sigma_rad,
-                                                   double sigma_range, bool use_range) {
+                                                   double sigma_range, bool use_range,
+                                                   double weight_scale = 1.0) {
   PointingObservation p;
   for (int k = 0; k < 3; ++k) p.target_in_local[k] = o.target_in_local[k];
   p.reference_is_direction = o.reference_is_direction;
   p.SetGimbalAngles(DegToRad(o.gimbal_az_deg), DegToRad(o.gimbal_el_deg));
   p.has_range = use_range && o.has_gimbal_range();
   p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
-  const double sw = std::sqrt(o.weight);
+  const double sw = std::sqrt(o.weight * weight_scale);
   p.angle_scale = sw / sigma_rad;
   p.range_scale = sw / sigma_range;
   return p;

@@ -29,10 +29,12 @@ bool RefineOptions::IsValid(std::string* error) const {
   };
   if (!(sigma_arcsec > 0.0 && std::isfinite(sigma_arcsec))) return fail("sigma_arcsec must be > 0");
   if (!(sigma_range > 0.0 && std::isfinite(sigma_range))) return fail("sigma_range must be > 0");
-  if (!std::isfinite(loss_scale_arcsec)) return fail("loss_scale_arcsec must be finite");
+  if (!(std::isfinite(loss_scale_arcsec) && loss_scale_arcsec >= 0.0))
+    return fail("loss_scale_arcsec must be >= 0 (0: 3 x sigma_arcsec)");
   if (!(outlier_threshold > 0.0)) return fail("outlier_threshold must be > 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
-  if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (num_threads < 1 || num_threads > kMaxThreads)
+    return fail("num_threads must be in [1, " + std::to_string(kMaxThreads) + "]");
   if (observations_per_block < 1) return fail("observations_per_block must be >= 1");
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0))
     return fail("rank_tolerance must be in (0, 1)");
@@ -107,10 +109,11 @@ ObservationSet WithoutRanges(const ObservationSet& input) {
 void MakePointingObservations(const RefineOptions& options, const ObservationSet& set,
                               PointingArray* out) {
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
+  const double weight_scale = WeightNormalization(set);
   internal::ParallelFor(set.size(), options.num_threads, [&](int begin, int end) {
     for (int i = begin; i < end; ++i)
       out->Emplace(i, MakePointingObservation(set.observations[i], sigma_rad, options.sigma_range,
-                                              options.use_ranges));
+                                              options.use_ranges, weight_scale));
   });
 }
 

@@ -57,8 +57,14 @@ ObservationSet ParseObservationsCsv(std::string_view text, const std::string& so
                                     const CsvReadOptions& options,
                                     CsvReadSummary* summary = nullptr);
 
-// Reads a whole file into memory; throws eocal::Error when it cannot be read.
-std::string ReadFileToString(const std::string& path);
+// The default limit of ReadFileToString(): 2 GiB (a CSV of about 25 million observations).
+inline constexpr size_t kDefaultMaxInputBytes = size_t{2} << 30;
+
+// Reads a whole file into memory, once ("-" reads standard input; FIFOs and process substitutions
+// work). Throws eocal::Error naming the file when it cannot be opened, is a directory, is larger
+// than `max_bytes` (the message names --max_input_mb), or holds binary data (a NUL byte in a
+// stream that has no size, e.g. /dev/zero).
+std::string ReadFileToString(const std::string& path, size_t max_bytes = kDefaultMaxInputBytes);
 
 }  // namespace eocal
 

@@ -23,7 +23,7 @@
 #include "eocal/csv_reader.h"
 #include "eocal/csv_writer.h"
 #include "eocal/tpoint.h"
-#include "eocal/atomic_file.h"
+#include "eocal/output_files.h"
 #include "eocal/localization.h"
 #include "eocal/apply.h"
 #include "eocal/report.h"

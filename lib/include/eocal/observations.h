@@ -76,6 +76,11 @@ void ValidateObservations(const ObservationSet& set);
 // ValidateObservations() unless set.validated.
 void ValidateObservationsOnce(const ObservationSet& set);
 
+// Weights are relative: every estimator uses w_i / mean(w) (computed without overflow for weights
+// from 1e-300 to 1e300), so that scaling every weight by the same factor changes nothing. This is
+// 1 / mean(w) (1 for an empty set).
+double WeightNormalization(const ObservationSet& set);
+
 // A short human-readable name for observation `index` of `set`: its id and source line.
 std::string DescribeObservation(const ObservationSet& set, int index);
 

@@ -38,7 +38,7 @@ enum class InitialGuess {
 
 struct RefineOptions {
   // Robust loss on the whitened residuals, and its scale in arcseconds (for angles; the range
-  // residual uses the same scale in units of its standard deviation). A scale <= 0 means
+  // residual uses the same scale in units of its standard deviation). A scale of 0 means
   // 3 * sigma_arcsec.
   LossType loss = LossType::kNone;
   double loss_scale_arcsec = 0.0;
@@ -86,7 +86,8 @@ struct RefineOptions {
   int max_iterations = 100;
   double function_tolerance = 1e-12;
   double parameter_tolerance = 1e-14;
-  int num_threads = 1;
+  int num_threads = 1;  // at most kMaxThreads
+  static constexpr int kMaxThreads = 256;
   // Singular values of the column-scaled whitened Jacobian below this fraction of the largest
   // mark a combination of parameters the data do not determine.
   double rank_tolerance = 1e-8;

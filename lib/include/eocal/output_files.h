@@ -1,0 +1,61 @@
+// The outputs of one command, written together and never over an input (docs/formats.md,
+// "Outputs"):
+//   * AddInput()/AddOutput() then Check(), before any work: an output that names an input (the
+//     same path, or the same file through a symlink or a hard link: device and inode) or another
+//     output is an error naming both flags; so is an output whose directory is missing or not
+//     writable, or that is a directory.
+//   * Stage(): a regular file (or a new path) is written to a temporary file beside its target;
+//     a symlink is followed and its target replaced; a character device, a FIFO, "/dev/stdout" or
+//     "-" (standard output) is kept to be written directly.
+//   * Commit(): renames every temporary into place once all are written, then writes the direct
+//     outputs; any failure (a full disk, a failed write to standard output) is an error.
+//   * Temporaries never outlive the process: the destructor, and SIGINT/SIGTERM, remove them.
+#ifndef EOCAL_OUTPUT_FILES_H_
+#define EOCAL_OUTPUT_FILES_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace eocal {
+
+class OutputFiles {
+ public:
+  OutputFiles() = default;
+  OutputFiles(const OutputFiles&) = delete;
+  OutputFiles& operator=(const OutputFiles&) = delete;
+  ~OutputFiles();
+
+  // `flag` names the path in messages ("--observations"); an empty path is ignored.
+  void AddInput(const std::string& flag, const std::string& path);
+  void AddOutput(const std::string& flag, const std::string& path);
+  // Throws eocal::Error for the first collision or unwritable output (see above).
+  void Check() const;
+  // Writes the contents of output `flag` to its temporary file (or keeps them for a direct
+  // output). Throws eocal::Error naming the path on failure (the target is untouched).
+  void Stage(const std::string& flag, std::string_view contents);
+  // Puts every staged output in place.
+  void Commit();
+  // The path given for output `flag` ("" when none).
+  const std::string& PathOf(const std::string& flag) const;
+
+ private:
+  struct Entry {
+    std::string flag, path;
+    std::string target;     // the file replaced (a symlink's target), for regular outputs
+    std::string temporary;  // the staged temporary file, when staged
+    std::string direct;     // staged contents of a direct (non-regular) output
+    bool is_direct = false, staged = false;
+  };
+  Entry* Find(const std::string& flag);
+  std::vector<Entry> inputs_, outputs_;
+};
+
+// Writes `contents` to `path` as the only output of a command (OutputFiles with one entry).
+// Throws eocal::Error (naming the path and the system's reason) when the directory is not
+// writable or the disk is full; `path` is then untouched.
+void WriteFileAtomically(const std::string& path, std::string_view contents);
+
+}  // namespace eocal
+
+#endif  // EOCAL_OUTPUT_FILES_H_

@@ -2,8 +2,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
+#include <cstdio>
 #include <type_traits>
 
 #include "eocal/atomic_file.h"
@@ -188,6 +190,39 @@ double ElementNumber(const Json& v, const std::string& what, const std::string& 
   return v.get<double>();
 }
 
+void CheckPlausible(const ParameterInfo& info, double value, const std::string& key,
+                    const std::string& source) {
+  if (std::abs(value) <= info.max_abs) return;
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "'%s' = %.6g %s is implausible (|%s| <= %g %s)", key.c_str(),
+                value, info.unit, info.name, info.max_abs, info.unit);
+  Bad(source, buf);
+}
+
+// A covariance must be symmetric and positive semi-definite on its determined (finite) rows.
+void CheckCovariance(const ParameterMatrix& cov, const std::string& source) {
+  std::vector<int> rows;
+  for (int a = 0; a < kNumParameters; ++a)
+    if (cov.row(a).allFinite()) rows.push_back(a);
+  const int n = static_cast<int>(rows.size());
+  Eigen::MatrixXd m(n, n);
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b) m(a, b) = cov(rows[a], rows[b]);
+  if (n == 0) return;
+  const double scale = m.cwiseAbs().maxCoeff();
+  if ((m - m.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
+    Bad(source, "'covariance.matrix' is not symmetric");
+  // Scale-free test: the correlation matrix D^-1/2 C D^-1/2 has eigenvalues >= 0.
+  for (int a = 0; a < n; ++a)
+    if (!(m(a, a) >= 0.0)) Bad(source, "'covariance.matrix' has a negative variance");
+  Eigen::VectorXd d = m.diagonal().cwiseSqrt();
+  for (int a = 0; a < n; ++a) d[a] = d[a] > 0.0 ? 1.0 / d[a] : 0.0;
+  const Eigen::MatrixXd corr = d.asDiagonal() * m * d.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(corr, Eigen::EigenvaluesOnly);
+  if (eig.eigenvalues().minCoeff() < -1e-6)
+    Bad(source, "'covariance.matrix' is not positive semi-definite");
+}
+
 // Optional keys: read when present with the right type.
 template <typename T>
 void ReadOptional(const Json& j, const char* key, T* out) {
@@ -238,7 +273,12 @@ void ReadParameters(const Json& j, const std::string& source, CalibrationRecord*
     r->calibration.translation_in_gimbal[a] =
         ElementNumber(t[a], "translation[" + std::to_string(a) + "]", source);
   if (!r->calibration.translation_in_gimbal.allFinite()) Bad(source, "'translation' is not finite");
+  for (int a = 0; a < 3; ++a)
+    CheckPlausible(InfoOfParameter(kTx + a), r->calibration.translation_in_gimbal[a],
+                   "translation[" + std::to_string(a) + "]", source);
   r->calibration.pitch_offset_deg = GetNumber(j, "pitch_offset_deg", source);
+  CheckPlausible(InfoOfParameter(kPitchOffset), r->calibration.pitch_offset_deg,
+                 "pitch_offset_deg", source);
   ReadOptional(j, "num_observations", &r->num_observations);
   ReadOptional(j, "rms_az_deg", &r->rms_az_deg);
   ReadOptional(j, "rms_el_deg", &r->rms_el_deg);
@@ -267,6 +307,7 @@ void ReadSigmas(const Json& j, const std::string& source, CalibrationRecord* r) 
         cov(a, b) = m[a][b].is_number() ? m[a][b].get<double>() : std::nan("");
       }
     }
+    CheckCovariance(cov, source);
     r->covariance = cov;
   }
 }
@@ -282,6 +323,7 @@ void ReadTerms(const Json& j, const std::string& source, CalibrationRecord* r) {
     TermEstimate e;
     e.term = k;
     e.value = GetNumber(*t, ("value_" + unit).c_str(), source);
+    CheckPlausible(InfoOfTerm(k), e.value, std::string("terms.") + TermName(k), source);
     if (auto s = t->find("sigma_" + unit); s != t->end() && s->is_number()) e.sigma.value = *s;
     ReadOptional(*t, "sigma_null_reason", &e.sigma.reason);
     if (k < kNumAxisTerms) r->calibration.terms.arcsec[k] = e.value;
@@ -316,7 +358,11 @@ void WriteCalibrationJson(const std::string& path, const CalibrationRecord& reco
   WriteFileAtomically(path, FormatCalibrationJson(record));
 }
 
-CalibrationRecord ParseCalibrationJson(const std::string& text, const std::string& source) {
+CalibrationRecord ParseCalibrationJson(const std::string& input, const std::string& source) {
+  // A UTF-8 byte-order mark is accepted (as in the CSV readers).
+  const std::string_view text = input.compare(0, 3, "\xEF\xBB\xBF") == 0
+                                    ? std::string_view(input).substr(3)
+                                    : std::string_view(input);
   Json j;
   try {
     j = Json::parse(text);

@@ -266,8 +266,13 @@ void EstimateClosedForm(const ClosedFormOptions& options, const ObservationSet& 
   if (!options.IsValid(&error)) throw Error("invalid closed-form options: " + error);
   calibration->convention = set.convention;
   calibration->pitch_offset_deg = pitch_offset_deg;
-  SolveClosedForm(options, MakeClosedFormPoints(set, pitch_offset_deg),
-                  &calibration->local_from_gimbal, &calibration->translation_in_gimbal, summary);
+  CheckEnoughObservations(set);
+  try {
+    SolveClosedForm(options, MakeClosedFormPoints(set, pitch_offset_deg),
+                    &calibration->local_from_gimbal, &calibration->translation_in_gimbal, summary);
+  } catch (const Error& e) {
+    RethrowForSet(set, e);
+  }
 }
 
 }  // namespace eocal

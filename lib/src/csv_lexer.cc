@@ -1,5 +1,6 @@
 #include "csv_lexer.h"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -113,17 +114,37 @@ void CsvLexer::Split(std::string_view line, int line_no, std::vector<Field>* fie
   }
 }
 
+bool ParseDecimal(std::string_view s, double* v, bool* finite) {
+  if (finite) *finite = false;
+  if (!s.empty() && s[0] == '+') {
+    s.remove_prefix(1);
+    if (!s.empty() && s[0] == '-') return false;  // "+-5"
+  }
+  // After the sign: a digit or a '.' (from_chars would read "-5" after a '+', or "inf").
+  const size_t first = !s.empty() && s[0] == '-' ? 1 : 0;
+  if (s.size() <= first || !(std::isdigit(static_cast<unsigned char>(s[first])) || s[first] == '.'))
+    return false;
+  const auto res = std::from_chars(s.data(), s.data() + s.size(), *v);
+  if (res.ptr != s.data() + s.size()) return false;
+  if (res.ec == std::errc::invalid_argument) return false;
+  const bool ok = res.ec == std::errc() && std::isfinite(*v);
+  if (finite) *finite = ok;
+  return ok || res.ec == std::errc::result_out_of_range;
+}
+
 double CsvLexer::Number(const Field& f, int line_no, const char* column_name) const {
-  std::string_view s = f.text;
-  if (!s.empty() && s[0] == '+') s.remove_prefix(1);
   double v = 0.0;
-  const auto res = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (s.empty() || res.ec == std::errc::invalid_argument || res.ptr != s.data() + s.size()) {
+  bool finite = false;
+  const bool number = ParseDecimal(f.text, &v, &finite);
+  if (!number && !(f.text.find("nan") != std::string_view::npos ||
+                   f.text.find("inf") != std::string_view::npos ||
+                   f.text.find("NaN") != std::string_view::npos ||
+                   f.text.find("Inf") != std::string_view::npos)) {
     Fail(line_no, f.column,
          std::string("column '") + column_name + "': '" + Printable(f.text) + "' is not a number",
          "use a plain decimal number with '.' as the decimal point, e.g. 12.5");
   }
-  if (res.ec == std::errc::result_out_of_range || !std::isfinite(v)) {
+  if (!finite) {
     Fail(line_no, f.column,
          std::string("column '") + column_name + "': '" + Printable(f.text) +
              "' is not a finite number",

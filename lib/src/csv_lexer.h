@@ -20,6 +20,10 @@ struct Field {
 };
 
 std::string_view Trim(std::string_view s);
+// The decimal number that is the whole of `s` (an optional sign, '+' or '-', then digits with '.'
+// and an exponent): false for anything else ("+-5", "1,5", "0x10", "") and for NaN, infinity or
+// overflow (*finite false then, when the text was a number).
+bool ParseDecimal(std::string_view s, double* v, bool* finite = nullptr);
 // `s` as a CSV field: double-quoted (quotes doubled) when it holds a comma, a quote, a '#' or
 // leading/trailing spaces, so that CsvLexer::Split() reads it back unchanged.
 std::string QuoteField(std::string_view s);

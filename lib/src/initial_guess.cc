@@ -99,7 +99,12 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
     return guess;
   }
   guess.convention = set.convention;
-  ClosedFormFromPointing(options.paper_flow.closed_form, set, obs, 0.0, nullptr, &guess);
+  CheckEnoughObservations(set);
+  try {
+    ClosedFormFromPointing(options.paper_flow.closed_form, set, obs, 0.0, nullptr, &guess);
+  } catch (const Error& e) {
+    RethrowForSet(set, e);
+  }
   *description = set.AllHaveGimbalRange()
                      ? "weighted closed form (laser ranges)"
                      : "weighted closed form (reference ranges as proxies for laser ranges)";

@@ -92,6 +92,19 @@ double WeightNormalization(const ObservationSet& set) {
   return (static_cast<double>(set.observations.size()) / sum) / largest;
 }
 
+void CheckEnoughObservations(const ObservationSet& set) {
+  if (set.size() >= 3) return;
+  throw Error(SourceLocation{set.source_name, 0, 0},
+              std::to_string(set.size()) +
+                  " observation(s): at least 3 well-separated reference targets are needed",
+              "add observations of more targets");
+}
+
+void RethrowForSet(const ObservationSet& set, const Error& error) {
+  if (!error.where().file.empty()) throw error;
+  throw Error(SourceLocation{set.source_name, 0, 0}, error.message(), error.hint());
+}
+
 void ValidateObservationsOnce(const ObservationSet& set) {
   if (!set.validated) ValidateObservations(set);
 }

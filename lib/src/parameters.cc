@@ -9,23 +9,23 @@ namespace {
 using K = ParameterKind;
 
 const ParameterInfo kParameters[kNumParameters] = {
-    {"roll", K::kRotationAngle, "deg", "roll_deg", "rotation about the gimbal x axis (X-Y-Z Euler)"},
-    {"pitch", K::kRotationAngle, "deg", "pitch_deg", "rotation about the y axis (X-Y-Z Euler)"},
-    {"yaw", K::kRotationAngle, "deg", "yaw_deg", "rotation about the z axis (X-Y-Z Euler)"},
-    {"tx", K::kTranslation, "length", "tx", "sensor origin offset, gimbal x"},
-    {"ty", K::kTranslation, "length", "ty", "sensor origin offset, gimbal y"},
-    {"tz", K::kTranslation, "length", "tz", "sensor origin offset, gimbal z"},
+    {"roll", K::kRotationAngle, "deg", "roll_deg", "rotation about the gimbal x axis (X-Y-Z Euler)", 360.0},
+    {"pitch", K::kRotationAngle, "deg", "pitch_deg", "rotation about the y axis (X-Y-Z Euler)", 360.0},
+    {"yaw", K::kRotationAngle, "deg", "yaw_deg", "rotation about the z axis (X-Y-Z Euler)", 360.0},
+    {"tx", K::kTranslation, "length", "tx", "sensor origin offset, gimbal x", 1e9},
+    {"ty", K::kTranslation, "length", "ty", "sensor origin offset, gimbal y", 1e9},
+    {"tz", K::kTranslation, "length", "tz", "sensor origin offset, gimbal z", 1e9},
     {"pitch_offset", K::kPitchOffset, "deg", "pitch_offset_deg",
-     "added to the elevation reading"},
+     "added to the elevation reading", 180.0},
 };
 
 const ParameterInfo kTerms[kNumTerms] = {
-    {"CA", K::kAxisTerm, "arcsec", "arcsec", "collimation"},
-    {"NPAE", K::kAxisTerm, "arcsec", "arcsec", "axes non-perpendicularity"},
-    {"TF", K::kAxisTerm, "arcsec", "arcsec", "tube flexure, cos E"},
-    {"TX", K::kAxisTerm, "arcsec", "arcsec", "elevation term, cot E"},
-    {"RC", K::kRangeTerm, "m", "m", "laser range constant, length unit"},
-    {"RS", K::kRangeTerm, "ppm", "ppm", "laser range scale"},
+    {"CA", K::kAxisTerm, "arcsec", "arcsec", "collimation", 36000.0},
+    {"NPAE", K::kAxisTerm, "arcsec", "arcsec", "axes non-perpendicularity", 36000.0},
+    {"TF", K::kAxisTerm, "arcsec", "arcsec", "tube flexure, cos E", 36000.0},
+    {"TX", K::kAxisTerm, "arcsec", "arcsec", "elevation term, cot E", 36000.0},
+    {"RC", K::kRangeTerm, "m", "m", "laser range constant, length unit", 1e6},
+    {"RS", K::kRangeTerm, "ppm", "ppm", "laser range scale", 1e6},
 };
 
 std::string Upper(std::string s) {

@@ -17,10 +17,12 @@ bool SimulationOptions::IsValid(std::string* error) const {
     return fail("elevation span must satisfy -90 <= min <= max <= 90");
   if (!(min_az_deg <= max_az_deg && std::isfinite(min_az_deg) && std::isfinite(max_az_deg)))
     return fail("azimuth span must satisfy min <= max");
-  if (!(min_range > 0 && min_range <= max_range && std::isfinite(max_range)))
+  if (!(min_range > 0 && min_range <= max_range && max_range <= limits::kMaxRange))
     return fail("range span must satisfy 0 < min <= max");
-  if (!(angle_noise_arcsec >= 0 && range_noise >= 0 && position_noise >= 0))
-    return fail("noise levels must be >= 0");
+  if (!(angle_noise_arcsec >= 0 && range_noise >= 0 && position_noise >= 0 &&
+        std::isfinite(angle_noise_arcsec) && std::isfinite(range_noise) &&
+        std::isfinite(position_noise)))
+    return fail("noise levels must be finite and >= 0");
   if (!(outlier_fraction >= 0 && outlier_fraction <= 1))
     return fail("outlier_fraction must be in [0, 1]");
   if (!(outlier_size_deg >= 0 && outlier_size_deg <= 90))
@@ -31,6 +33,23 @@ bool SimulationOptions::IsValid(std::string* error) const {
 SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& truth) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("invalid simulation options: " + error);
+  const Eigen::Matrix<double, kNumParameters, 1> v = truth.ParameterVector();
+  for (int k = 0; k < kNumParameters; ++k)
+    if (!std::isfinite(v[k]) || std::abs(v[k]) > InfoOfParameter(k).max_abs)
+      throw Error(std::string("invalid truth: ") + ParameterName(k) + " is not a finite, plausible " +
+                      "value (|" + ParameterName(k) + "| <= " +
+                      std::to_string(InfoOfParameter(k).max_abs) + " " + InfoOfParameter(k).unit +
+                      ")",
+                  "give finite truth values");
+  const double term_values[kNumTerms] = {truth.terms.arcsec[0], truth.terms.arcsec[1],
+                                         truth.terms.arcsec[2], truth.terms.arcsec[3],
+                                         truth.range_terms.constant_m,
+                                         truth.range_terms.scale_ppm};
+  for (int k = 0; k < kNumTerms; ++k)
+    if (!std::isfinite(term_values[k]) || std::abs(term_values[k]) > InfoOfTerm(k).max_abs)
+      throw Error(std::string("invalid truth: term ") + TermName(k) + " is not a finite, plausible "
+                      "value",
+                  "give finite truth values");
   SimulatedSurvey out;
   out.truth = truth;
   out.observations.convention = truth.convention;

@@ -32,9 +32,8 @@ std::vector<Token> Tokens(std::string_view line) {
 }
 
 bool ToNumber(std::string_view s, double* v) {
-  if (!s.empty() && s[0] == '+') s.remove_prefix(1);
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), *v);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size() && std::isfinite(*v);
+  bool finite = false;
+  return internal::ParseDecimal(s, v, &finite) && finite;
 }
 
 }  // namespace
@@ -130,6 +129,12 @@ Calibration CalibrationFromTermList(const TpointTermList& list, const std::strin
   for (const auto& [name, vs] : list.terms) {
     const double v = vs.first;
     const int term = FindTerm(name == "TX10" ? "TX" : name);
+    const double bound = term >= 0 ? InfoOfTerm(term).max_abs : 360.0 * 3600.0;
+    if (!(std::abs(v) <= bound) || !(vs.second >= 0.0))
+      throw Error(SourceLocation{source, 0, 0},
+                  "term '" + name + "' = " + std::to_string(v) + " is implausible (|value| <= " +
+                      std::to_string(bound) + ", sigma >= 0)",
+                  "give a term list written by `eocal calibrate --tpoint_output` or TPOINT");
     if (name == "IA") {
       t.ia_arcsec = v;
     } else if (name == "IE") {
@@ -174,12 +179,26 @@ bool LooksLikeTpoint(std::string_view text) {
 
 namespace {
 
-// The latitude (d m s) of a TPOINT run-parameter line, or 0 when it does not start with one.
-double LatitudeOfRunParameters(const std::vector<Token>& tokens) {
-  double d, m, s;
-  if (tokens.size() < 3 || !ToNumber(tokens[0].text, &d) || !ToNumber(tokens[1].text, &m) ||
-      !ToNumber(tokens[2].text, &s))
-    return 0.0;
+bool IsInteger(std::string_view s) {
+  if (!s.empty() && (s[0] == '+' || s[0] == '-')) s.remove_prefix(1);
+  return !s.empty() && s.find_first_not_of("0123456789") == std::string_view::npos;
+}
+
+// The latitude of TPOINT's run-parameter line, which starts with it as integer degrees, integer
+// minutes and seconds (e.g. "+31 41 19.6 2021 8 21 ..."). A line that does not (a star line: the
+// file has no run-parameter line) is an error: reading it as one would lose a star.
+double LatitudeOfRunParameters(const std::vector<Token>& tokens, int line_no,
+                               const internal::CsvLexer& lexer) {
+  double d = 0, m = -1, s = -1;
+  const bool ok = tokens.size() >= 3 && IsInteger(tokens[0].text) && IsInteger(tokens[1].text) &&
+                  ToNumber(tokens[0].text, &d) && ToNumber(tokens[1].text, &m) &&
+                  ToNumber(tokens[2].text, &s) && std::abs(d) <= 90 && m >= 0 && m < 60 &&
+                  s >= 0 && s < 60;
+  if (!ok)
+    lexer.Fail(line_no, tokens[0].column,
+               "expected TPOINT's run-parameter line (the latitude as degrees minutes seconds, "
+               "e.g. '+31 41 19.6 ...') after the caption",
+               "add the run-parameter line; without it the first star would be lost");
   const bool negative = tokens[0].text[0] == '-';
   return (negative ? -1 : 1) * (std::abs(d) + m / 60 + s / 3600);
 }
@@ -249,7 +268,7 @@ TpointData ParseTpointIndat(std::string_view text, const std::string& source,
       break;
     } else if (!have_run_parameters) {
       have_run_parameters = true;
-      data.latitude_deg = LatitudeOfRunParameters(tokens);
+      data.latitude_deg = LatitudeOfRunParameters(tokens, line_no, lexer);
     } else {
       data.observations.observations.push_back(StarOfLine(line, tokens, line_no, lexer, options));
     }

@@ -81,6 +81,12 @@ void ValidateObservationsOnce(const ObservationSet& set);
 // 1 / mean(w) (1 for an empty set).
 double WeightNormalization(const ObservationSet& set);
 
+// Throws eocal::Error naming the set's source when it has fewer than 3 observations (no
+// calibration can be computed).
+void CheckEnoughObservations(const ObservationSet& set);
+// Rethrows a geometry error of an estimator on `set` with the set's source as its location.
+[[noreturn]] void RethrowForSet(const ObservationSet& set, const Error& error);
+
 // A short human-readable name for observation `index` of `set`: its id and source line.
 std::string DescribeObservation(const ObservationSet& set, int index);
 

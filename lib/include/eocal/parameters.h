@@ -41,6 +41,8 @@ struct ParameterInfo {
   const char* unit;      // "deg", "length", "arcsec", "m", "ppm"
   const char* json_key;  // sigma key of the 7 parameters; unit suffix of the term keys
   const char* description;
+  // The largest plausible |value| in `unit` (a calibration file beyond it is rejected).
+  double max_abs;
 };
 
 // index in ParameterIndex order.

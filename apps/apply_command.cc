@@ -48,7 +48,8 @@ int RunApply() {
   // A calibration JSON, or a TPOINT-style term list (`eocal calibrate --tpoint_output`).
   eocal::CalibrationRecord record;
   const std::string cal_text = eocal::ReadFileToString(FLAGS_calibration, max_bytes);
-  const size_t first = cal_text.find_first_not_of(" \t\r\n");
+  const size_t bom = cal_text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
+  const size_t first = cal_text.find_first_not_of(" \t\r\n", bom);
   if (first != std::string::npos && cal_text[first] != '{') {
     record.calibration = eocal::CalibrationFromTermList(
         eocal::ParseTpointTermList(cal_text, FLAGS_calibration), FLAGS_calibration);

@@ -83,7 +83,9 @@ TpointTermList ParseTpointTermList(std::string_view text, const std::string& sou
   TpointTermList list;
   int line_no = 0;
   bool have_caption = false, have_t = false, ended = false;
-  internal::LineReader lines(text);
+  internal::CsvLexer lexer(source);
+  internal::ContentLines lines(internal::StripBom(text), lexer, 4096, "!#",
+                               "a TPOINT term list line");
   std::string_view line;
   while (!ended && lines.Next(&line, &line_no)) {
     const std::vector<Token> tokens = Tokens(line);

@@ -12,8 +12,10 @@
 #include <gtest/gtest.h>
 
 #include <dirent.h>
+#include <sys/stat.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -123,5 +125,85 @@ INSTANTIATE_TEST_SUITE_P(Corpus, BadInput, ::testing::ValuesIn(CaseNames()),
                            std::replace(n.begin(), n.end(), '-', '_');
                            return n;
                          });
+
+}  // namespace
+
+// Fault injection: a full filesystem and a signal during the write lose nothing and leave no
+// temporary file.
+namespace {
+
+std::string Simulated(const std::string& dir, int targets) {
+  const std::string path = dir + "/s.csv";
+  EXPECT_EQ(eocal_test::RunEocal("simulate --num_targets=" + std::to_string(targets) +
+                                 " --output=" + path)
+                .exit_code,
+            0);
+  return path;
+}
+
+bool HasTemporary(const std::string& dir) {
+  bool found = false;
+  if (DIR* d = opendir(dir.c_str())) {
+    while (dirent* e = readdir(d)) found = found || std::string(e->d_name).find(".tmp.") != std::string::npos;
+    closedir(d);
+  }
+  return found;
+}
+
+TEST(FaultInjection, AFullFilesystemKeepsTheOldFilesAndLeavesNoTemporary) {
+  const std::string dir = eocal_test::TempDir();
+  const std::string fs = dir + "/small";
+  ASSERT_EQ(system(("mkdir -p " + fs).c_str()), 0);
+  if (system(("mount -t tmpfs -o size=64k tmpfs " + fs + " 2>/dev/null").c_str()) != 0)
+    GTEST_SKIP() << "cannot mount a small tmpfs here (needs root): the full-disk case is not run";
+  const std::string survey = Simulated(dir, 600);  // its JSON is well over 64 KiB
+  eocal_test::WriteText(fs + "/cal.json", "old calibration\n");
+  eocal_test::WriteText(dir + "/out.json", "old output\n");
+  const auto full = eocal_test::RunEocal("calibrate --observations=" + survey + " --output=" + fs +
+                                         "/cal.json");
+  const auto together = eocal_test::RunEocal("calibrate --observations=" + survey + " --output=" +
+                                             dir + "/out.json --report=" + fs + "/r.html");
+  const std::string cal = Slurp(fs + "/cal.json");
+  const bool tmp_left = HasTemporary(fs);
+  EXPECT_EQ(system(("umount " + fs).c_str()), 0);
+  EXPECT_EQ(full.exit_code, 1) << full.output;
+  EXPECT_NE(full.output.find("No space left on device"), std::string::npos) << full.output;
+  EXPECT_EQ(cal, "old calibration\n");
+  EXPECT_FALSE(tmp_left);
+  // The outputs are atomic together: the report did not fit, so out.json was not replaced.
+  EXPECT_EQ(together.exit_code, 1) << together.output;
+  EXPECT_EQ(Slurp(dir + "/out.json"), "old output\n");
+  EXPECT_FALSE(HasTemporary(dir));
+}
+
+TEST(FaultInjection, SigtermDuringTheWriteRemovesTheTemporary) {
+  const std::string dir = eocal_test::TempDir();
+  const std::string survey = Simulated(dir, 200);
+  for (const char* sig : {"15", "2"}) {  // SIGTERM, SIGINT
+    eocal_test::WriteText(dir + "/cal.json", "old calibration\n");
+    const auto r = eocal_test::RunEocal("calibrate --observations=" + survey + " --output=" + dir +
+                                        "/cal.json --report=" + dir + "/r.html",
+                                        std::string("EOCAL_TEST_SIGNAL_AFTER_STAGE=") + sig);
+    // Ended by the signal (the shell reports 128 + N).
+    EXPECT_TRUE(r.exit_code == -1 || r.exit_code == 128 + std::atoi(sig)) << r.exit_code << r.output;
+    EXPECT_EQ(Slurp(dir + "/cal.json"), "old calibration\n");
+    EXPECT_FALSE(eocal_test::FileExists(dir + "/r.html"));
+    EXPECT_FALSE(HasTemporary(dir)) << "signal " << sig;
+  }
+}
+
+TEST(FaultInjection, AFailedWriteToStandardOutputIsAnError) {
+  const std::string dir = eocal_test::TempDir();
+  const std::string survey = Simulated(dir, 50);
+  const auto r = eocal_test::RunEocal("calibrate --observations=" + survey + " > /dev/full");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("cannot write to standard output"), std::string::npos) << r.output;
+  // A character device is written directly, never replaced.
+  const auto null = eocal_test::RunEocal("calibrate --observations=" + survey + " --output=/dev/null");
+  EXPECT_EQ(null.exit_code, 0) << null.output;
+  struct stat st;
+  ASSERT_EQ(stat("/dev/null", &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode));
+}
 
 }  // namespace

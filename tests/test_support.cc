@@ -62,9 +62,10 @@ eocal::ObservationSet MakeSurvey(const eocal::Calibration& truth, const SurveySp
   return set;
 }
 
-CommandResult RunEocal(const std::string& args) {
+CommandResult RunEocal(const std::string& args, const std::string& env) {
   CommandResult r;
-  const std::string cmd = std::string("'") + EOCAL_BINARY + "' " + args + " 2>&1";
+  const std::string cmd =
+      "(" + (env.empty() ? std::string() : env + " ") + "'" + EOCAL_BINARY + "' " + args + ") 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
   char buf[4096];

@@ -33,7 +33,9 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 // Runs `eocal ARGS` and captures its output.
-CommandResult RunEocal(const std::string& args);
+// Runs the eocal program with `args` (a shell command line; `env` is prepended as variable
+// assignments). exit_code is -1 when the process ended by a signal.
+CommandResult RunEocal(const std::string& args, const std::string& env = "");
 
 bool FileExists(const std::string& path);
 void WriteText(const std::string& path, const std::string& text);

@@ -262,11 +262,18 @@ void OutputFiles::Stage(const std::string& flag, std::string_view contents) {
       Unregister(e->temporary);
     }
     e->temporary = WriteTemporary(e->target, contents);
+    // Fault injection for the tests: EOCAL_TEST_SIGNAL_AFTER_STAGE=N raises signal N once a
+    // temporary file is complete (the handler must remove it; the target stays untouched).
+    if (const char* sig = std::getenv("EOCAL_TEST_SIGNAL_AFTER_STAGE")) ::raise(std::atoi(sig));
   }
   e->staged = true;
 }
 
 void OutputFiles::Commit() {
+  // Direct outputs first (they cannot be undone, but a failure leaves every file untouched), then
+  // the renames.
+  for (Entry& e : outputs_)
+    if (e.staged && e.is_direct) WriteDirect(e.path, e.direct);
   for (Entry& e : outputs_) {
     if (!e.staged || e.is_direct) continue;
     if (std::rename(e.temporary.c_str(), e.target.c_str()) != 0) {
@@ -277,8 +284,6 @@ void OutputFiles::Commit() {
     Unregister(e.temporary);
     e.temporary.clear();
   }
-  for (Entry& e : outputs_)
-    if (e.staged && e.is_direct) WriteDirect(e.path, e.direct);
 }
 
 void WriteFileAtomically(const std::string& path, std::string_view contents) {

@@ -9,7 +9,9 @@
 //     "-" (standard output) is kept to be written directly.
 //   * Commit(): renames every temporary into place once all are written, then writes the direct
 //     outputs; any failure (a full disk, a failed write to standard output) is an error.
-//   * Temporaries never outlive the process: the destructor, and SIGINT/SIGTERM, remove them.
+//   * Temporaries never outlive the process: the destructor, and SIGINT/SIGTERM/SIGHUP, remove
+//     them. (For the tests, EOCAL_TEST_SIGNAL_AFTER_STAGE=N raises signal N after a temporary is
+//     written.)
 #ifndef EOCAL_OUTPUT_FILES_H_
 #define EOCAL_OUTPUT_FILES_H_
 

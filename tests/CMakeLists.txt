@@ -50,7 +50,7 @@ set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
 endif()
 
 # The fuzz targets' corpora (and past crashes) replayed through their entry points.
-foreach(target csv json apply)
+foreach(target csv json apply tpoint)
   add_executable(${target}_fuzz_replay ${PROJECT_SOURCE_DIR}/fuzz/${target}_fuzzer.cc ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cc)
   target_link_libraries(${target}_fuzz_replay PRIVATE eocal::eocal)
   add_test(NAME fuzz_replay_${target} COMMAND ${target}_fuzz_replay ${PROJECT_SOURCE_DIR}/fuzz/corpus/${target})

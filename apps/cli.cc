@@ -71,6 +71,16 @@ void Progress::Done() {
   shown_ = false;
 }
 
+namespace {
+std::string& ActivityText() {
+  static std::string activity;
+  return activity;
+}
+}  // namespace
+
+void SetActivity(const std::string& activity) { ActivityText() = activity; }
+const std::string& Activity() { return ActivityText(); }
+
 int ReportError(const std::string& message) {
   std::fprintf(stderr, "eocal: error: %s\n", message.c_str());
   return 1;

@@ -38,6 +38,10 @@ class Progress {
   double last_ = -1.0;
 };
 
+// What the program is doing ("reading survey.csv"), for the out-of-memory message.
+void SetActivity(const std::string& activity);
+const std::string& Activity();
+
 // Reports an error (and its hint) on stderr in the program's style; returns the exit code 1.
 int ReportError(const std::string& message);
 

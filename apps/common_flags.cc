@@ -135,6 +135,7 @@ eocal::ObservationSet ReadObservationsFromFlags() {
                        "use --format=auto, csv or tpoint");
   // Read once (a FIFO or standard input cannot be read twice); the format is detected in memory.
   const auto start = std::chrono::steady_clock::now();
+  SetActivity("reading " + FLAGS_observations);
   const std::string text = eocal::ReadFileToString(FLAGS_observations, MaxInputBytesFromFlags());
   const bool tpoint = FLAGS_format == "tpoint" ||
                       (FLAGS_format == "auto" &&

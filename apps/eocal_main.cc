@@ -106,9 +106,10 @@ int main(int argc, char** argv) {
   } catch (const eocal::Error& e) {
     return eocal_cli::ReportError(e.what());
   } catch (const std::bad_alloc&) {
+    const std::string& activity = eocal_cli::Activity();
     return eocal_cli::ReportError(
-        "out of memory during `eocal " + sub +
-        "`: the input is too large for this machine\nhint: split the survey, or lower "
+        "out of memory " + (activity.empty() ? "during `eocal " + sub + "`" : "while " + activity) +
+        ": the input is too large for this machine\nhint: split the survey, or lower "
         "--max_input_mb to fail early");
   } catch (const std::exception& e) {
     return eocal_cli::ReportError(std::string("unexpected failure: ") + e.what());

@@ -82,7 +82,7 @@ class Parser {
     CheckReferenceForm(fields);
     const size_t body = std::min(lines.position(), text_.size());
     const size_t newlines = CountLines(0, text_.size());
-    ParseAll(body, header_.line, newlines, &set.observations);
+    ParseAll(body, header_.line, CountNonEmptyLines(body, text_.size()), &set.observations);
     if (set.observations.empty())
       Fail(header_.line, 1, "no observations after the header", "add one line per observation");
     if (index_[kId] >= 0) CheckUniqueIds(set, 1);
@@ -118,6 +118,21 @@ class Parser {
                     kColumnNames[col], v, lim::kMaxRange);
       Fail(line_no, f.column, buf, hint);
     }
+  }
+
+  // Lines in [begin, end) with at least one character besides the line end (the observations
+  // reserved for: a header followed by a gigabyte of newlines reserves nothing).
+  size_t CountNonEmptyLines(size_t begin, size_t end) const {
+    size_t lines = 0;
+    const char* p = text_.data() + begin;
+    const char* const stop = text_.data() + end;
+    while (p < stop) {
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', stop - p));
+      const char* line_end = nl ? nl : stop;
+      if (line_end > p && !(line_end - p == 1 && *p == '\r')) ++lines;
+      p = line_end + 1;
+    }
+    return lines;
   }
 
   size_t CountLines(size_t begin, size_t end) const {
@@ -238,7 +253,7 @@ class Parser {
 
   // The lines after the header, in chunks split at line ends on up to two threads (files over
   // 4 MiB); the first error in the file wins.
-  void ParseAll(size_t body, int header_line, size_t newlines, std::vector<Observation>* out) {
+  void ParseAll(size_t body, int header_line, size_t lines, std::vector<Observation>* out) {
     const size_t bytes = text_.size() - body;
     const int chunks = options_.num_threads >= 2 && bytes > (size_t{1} << 22)
                            ? std::min(options_.num_threads, 2)
@@ -255,11 +270,11 @@ class Parser {
       lines_before[k] =
           lines_before[k - 1] + static_cast<int>(CountLines(starts[k - 1], starts[k]));
     std::vector<std::vector<Observation>> parsed(parts);
-    out->reserve(newlines + 1);
-    internal::AdviseHugePages(out->data(), (newlines + 1) * sizeof(Observation));
+    out->reserve(lines + 1);
+    internal::AdviseHugePages(out->data(), (lines + 1) * sizeof(Observation));
     internal::ParallelForChunks(parts, parts, [&](int k, int, int) {
       std::vector<Observation>* dest = k == 0 ? out : &parsed[k];
-      if (k > 0) dest->reserve(CountLines(starts[k], starts[k + 1]) + 1);
+      if (k > 0) dest->reserve(CountNonEmptyLines(starts[k], starts[k + 1]) + 1);
       internal::CsvLexer lexer(source_);
       ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer, dest, k == 0);
     });

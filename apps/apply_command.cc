@@ -6,10 +6,10 @@
 #include "cli.h"
 #include "common_flags.h"
 #include "eocal/apply.h"
-#include "eocal/output_files.h"
 #include "eocal/calibration_json.h"
 #include "eocal/csv_reader.h"
 #include "eocal/geodetic.h"
+#include "eocal/output_files.h"
 #include "eocal/tpoint.h"
 
 DEFINE_string(calibration, "",
@@ -25,17 +25,17 @@ namespace eocal_cli {
 
 int RunApply() {
   if (FLAGS_calibration.empty())
-    throw eocal::Error("--calibration is required",
-                       "give the calibration JSON: --calibration=cal.json");
+    throw UsageError("--calibration is required",
+                     "give the calibration JSON: --calibration=cal.json");
   if (FLAGS_input.empty())
-    throw eocal::Error("--input is required", "give the input CSV: --input=targets.csv");
+    throw UsageError("--input is required", "give the input CSV: --input=targets.csv");
   eocal::ApplyOptions options;
   if (FLAGS_mode == "locate") {
     options.mode = eocal::ApplyMode::kLocate;
   } else if (FLAGS_mode == "point") {
     options.mode = eocal::ApplyMode::kPoint;
   } else if (FLAGS_mode != "auto") {
-    throw eocal::Error("invalid --mode '" + FLAGS_mode + "'", "use --mode=locate, point or auto");
+    throw UsageError("invalid --mode '" + FLAGS_mode + "'", "use --mode=locate, point or auto");
   }
   if (!FLAGS_station.empty()) options.station = eocal::ParseStation(FLAGS_station);
   // Without --output the CSV goes to standard output (a failed write is an error).
@@ -77,7 +77,7 @@ const Command kApplyCommand = {
     "apply",
     "locate targets from gimbal readings, or point the gimbal at targets, with a calibration",
     "  eocal apply --calibration=cal.json --input=IN.csv [--output=OUT.csv] [--mode=auto]\n"
-    "              [--station=LAT,LON,H] [--azimuth=...]\n\n"
+    "              [--station=LAT,LON,H]\n\n"
     "Localisation input columns: id, gimbal_az_deg, gimbal_el_deg, gimbal_range_m; output: id,\n"
     "east_m, north_m, up_m, [lat_deg, lon_deg, h_m with --station], sigma_east_m, sigma_north_m,\n"
     "sigma_up_m. Guidance input: id and target_east_m, target_north_m, target_up_m, or\n"
@@ -86,7 +86,19 @@ const Command kApplyCommand = {
     "gimbal_el_deg, gimbal_range_m, sigma_az_arcsec, sigma_el_arcsec, sigma_range_m. The sigmas\n"
     "are the calibration's contribution (its covariance), not the reading noise. Angles use the\n"
     "calibration's azimuth convention. Without --output the CSV goes to standard output.",
-    {"calibration", "input", "output", "mode", "station", "max_input_mb"},
+    {"calibration",
+     "input",
+     {"output",
+      "The results CSV (docs/formats.md, \"eocal apply\"); without it the CSV goes to standard "
+      "output."},
+     "mode",
+     {"station",
+      "Station WGS84 position LAT,LON,H: adds WGS84 columns to localisation, and is needed for "
+      "WGS84 targets in guidance."},
+     "max_input_mb",
+     {"v",
+      "Verbosity of the diagnostics on stderr: 0 (default) warnings and errors only, 1 phases and "
+      "timings."}},
     &RunApply};
 
 }  // namespace eocal_cli

@@ -9,9 +9,9 @@
 
 #include "cli.h"
 #include "common_flags.h"
-#include "eocal/output_files.h"
 #include "eocal/calibrate.h"
 #include "eocal/calibration_json.h"
+#include "eocal/output_files.h"
 #include "eocal/paper_flow.h"
 #include "eocal/report.h"
 #include "eocal/tpoint.h"
@@ -151,8 +151,12 @@ const Command kCalibrateCommand = {
     "Example (a survey in metres, robust joint refinement):\n"
     "  eocal calibrate --observations=survey.csv --sigma_arcsec=5 --sigma_range_m=0.3 \\\n"
     "                  --loss=cauchy --output=cal.json",
-    {"observations",
-     "output",
+    {{"observations",
+      "Observations: a CSV (docs/formats.md) or a TPOINT INDAT file (--format); - reads standard "
+      "input. Required."},
+     {"output",
+      "The calibration JSON to write (docs/formats.md), atomically with the other outputs; "
+      "without it the result is only printed."},
      "method",
      "azimuth",
      "station",
@@ -174,7 +178,9 @@ const Command kCalibrateCommand = {
      "threads",
      "report",
      "progress",
-     "v",
+     {"v",
+      "Verbosity of the diagnostics on stderr: 0 (default) warnings and errors only, 1 phases and "
+      "timings."},
      "format",
      "tpoint_south_zero",
      "terms",

@@ -3,8 +3,11 @@
 #include <gflags/gflags.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <utility>
 
 DEFINE_bool(progress, false,
@@ -12,29 +15,114 @@ DEFINE_bool(progress, false,
 
 namespace eocal_cli {
 
+namespace {
+
+// The description without a leading tag ("calibrate: ", "ceres: ", "Paper flow: ", ...).
+std::string Untagged(const std::string& d) {
+  const size_t colon = d.find(": ");
+  if (colon == std::string::npos || colon > 12) return d;
+  for (size_t k = 0; k < colon; ++k)
+    if (!std::isalpha(static_cast<unsigned char>(d[k])) && d[k] != ' ') return d;
+  std::string out = d.substr(colon + 2);
+  if (!out.empty()) out[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(out[0])));
+  return out;
+}
+
+// A default as it would be written: 0.1, not 0.10000000000000001.
+std::string DefaultText(const gflags::CommandLineFlagInfo& info) {
+  if (info.type == "string") return "\"" + info.default_value + "\"";
+  if (info.type != "double") return info.default_value;
+  const double v = std::strtod(info.default_value.c_str(), nullptr);
+  char buf[64];
+  for (int precision = 1; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof(buf), "%.*g", precision, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+void PrintWrapped(const std::string& d) {
+  size_t pos = 0;
+  while (pos < d.size()) {
+    size_t len = std::min<size_t>(88, d.size() - pos);
+    if (pos + len < d.size()) {
+      const size_t space = d.rfind(' ', pos + len);
+      if (space != std::string::npos && space > pos) len = space - pos;
+    }
+    std::printf("      %s\n", d.substr(pos, len).c_str());
+    pos += len;
+    while (pos < d.size() && d[pos] == ' ') ++pos;
+  }
+}
+
+const FlagUse* FindUse(const Command& command, const std::string& name) {
+  for (const FlagUse& f : command.flags)
+    if (name == f.name) return &f;
+  return nullptr;
+}
+
+std::vector<std::string>& GivenFlags() {
+  static std::vector<std::string> given;
+  return given;
+}
+
+}  // namespace
+
 void PrintCommandHelp(const Command& command) {
   std::printf("eocal %s: %s\n\nUsage:\n%s\n\nFlags:\n", command.name, command.summary,
               command.usage);
-  for (const char* name : command.flags) {
+  for (const FlagUse& use : command.flags) {
     gflags::CommandLineFlagInfo info;
-    if (!gflags::GetCommandLineFlagInfo(name, &info)) continue;
-    std::string def = info.default_value;
-    if (info.type == "string") def = "\"" + def + "\"";
-    std::printf("  --%s (%s, default %s)\n", info.name.c_str(), info.type.c_str(), def.c_str());
-    // Wrap the description at ~92 columns, indented.
-    const std::string& d = info.description;
-    size_t pos = 0;
-    while (pos < d.size()) {
-      size_t len = std::min<size_t>(88, d.size() - pos);
-      if (pos + len < d.size()) {
-        const size_t space = d.rfind(' ', pos + len);
-        if (space != std::string::npos && space > pos) len = space - pos;
-      }
-      std::printf("      %s\n", d.substr(pos, len).c_str());
-      pos += len;
-      while (pos < d.size() && d[pos] == ' ') ++pos;
-    }
+    if (!gflags::GetCommandLineFlagInfo(use.name, &info)) continue;
+    std::printf("  --%s (%s, default %s)\n", info.name.c_str(), info.type.c_str(),
+                DefaultText(info).c_str());
+    PrintWrapped(use.help != nullptr ? std::string(use.help) : Untagged(info.description));
   }
+}
+
+void ParseCommandFlags(const Command& command, int argc, char** argv, int first) {
+  const std::string sub = command.name;
+  const std::string hint = "see `eocal " + sub + " --help` for its flags";
+  for (int i = first; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg.size() < 2 || arg[0] != '-')
+      throw UsageError("unexpected argument '" + arg + "' for `eocal " + sub +
+                           "`: flags are written --name=value",
+                       hint);
+    const std::string body = arg.substr(arg[1] == '-' ? 2 : 1);
+    const size_t eq = body.find('=');
+    std::string name = body.substr(0, eq);
+    std::string value = eq == std::string::npos ? "" : body.substr(eq + 1);
+    gflags::CommandLineFlagInfo info;
+    bool known = gflags::GetCommandLineFlagInfo(name.c_str(), &info);
+    if (!known && name.rfind("no", 0) == 0 && eq == std::string::npos &&
+        gflags::GetCommandLineFlagInfo(name.substr(2).c_str(), &info) && info.type == "bool") {
+      name = name.substr(2);
+      value = "false";
+      known = true;
+    } else if (known && eq == std::string::npos) {
+      if (info.type == "bool") {
+        value = "true";
+      } else if (i + 1 < argc) {
+        value = argv[++i];
+      } else {
+        throw UsageError("--" + name + " needs a value (--" + name + "=VALUE)", hint);
+      }
+    }
+    if (!known) throw UsageError("unknown flag --" + name + " for `eocal " + sub + "`", hint);
+    if (FindUse(command, name) == nullptr && name != "v")
+      throw UsageError("--" + name + " is not a flag of `eocal " + sub + "`", hint);
+    if (gflags::SetCommandLineOption(name.c_str(), value.c_str()).empty())
+      throw UsageError("invalid value '" + value + "' for --" + name + " (" + info.type + ")",
+                       hint);
+    GivenFlags().push_back(name);
+  }
+}
+
+bool FlagGiven(const char* name) {
+  for (const std::string& g : GivenFlags())
+    if (g == name) return true;
+  return false;
 }
 
 std::vector<std::string> SplitList(const std::string& text) {

@@ -5,15 +5,39 @@
 #include <string>
 #include <vector>
 
+#include "eocal/error.h"
+
 namespace eocal_cli {
+
+// A usage error (a flag the subcommand does not take, an invalid flag value, a missing required
+// flag, a combination that cannot be honoured): exit status 2.
+class UsageError : public eocal::Error {
+ public:
+  using eocal::Error::Error;
+};
+
+// A flag a subcommand reads, with its description for that subcommand (null: the flag's own
+// description, without a leading "calibrate: " or "ceres: " tag).
+struct FlagUse {
+  FlagUse(const char* n, const char* h = nullptr) : name(n), help(h) {}  // NOLINT: implicit
+  const char* name;
+  const char* help;
+};
 
 struct Command {
   const char* name;
   const char* summary;
-  const char* usage;               // one or more lines shown by `eocal NAME --help`
-  std::vector<const char*> flags;  // the gflags it reads, in display order
+  const char* usage;           // one or more lines shown by `eocal NAME --help`
+  std::vector<FlagUse> flags;  // the gflags it reads, in display order
   int (*run)();
 };
+
+// Sets the flags of argv[first..argc) for `command`: each must be one of its flags (--name=value,
+// --name value, --name / --noname for booleans). Throws UsageError naming the flag and the
+// subcommand otherwise, or for a value of the wrong type.
+void ParseCommandFlags(const Command& command, int argc, char** argv, int first);
+// True when flag `name` was given on the command line.
+bool FlagGiven(const char* name);
 
 const std::vector<Command>& Commands();
 

@@ -94,8 +94,8 @@ namespace eocal_cli {
 eocal::AzimuthConvention ConventionFromFlags() {
   eocal::AzimuthConvention c;
   if (!eocal::ParseAzimuthConvention(FLAGS_azimuth, &c))
-    throw eocal::Error("invalid --azimuth '" + FLAGS_azimuth + "'",
-                       "use --azimuth=north_cw or --azimuth=x_ccw");
+    throw UsageError("invalid --azimuth '" + FLAGS_azimuth + "'",
+                     "use --azimuth=north_cw or --azimuth=x_ccw");
   return c;
 }
 
@@ -107,7 +107,7 @@ void AddInputFlags(eocal::OutputFiles* outputs) {
 
 size_t MaxInputBytesFromFlags() {
   if (FLAGS_max_input_mb < 1)
-    throw eocal::Error("--max_input_mb must be >= 1", "the default is 2048 (2 GiB)");
+    throw UsageError("--max_input_mb must be >= 1", "the default is 2048 (2 GiB)");
   return static_cast<size_t>(FLAGS_max_input_mb) << 20;
 }
 
@@ -115,12 +115,12 @@ namespace {
 
 eocal::ObservationSet ParseTpointFromFlags(const std::string& text) {
   if (ConventionFromFlags() != eocal::AzimuthConvention::kNorthClockwise)
-    throw eocal::Error("TPOINT files are read in the north_cw convention", "drop --azimuth");
+    throw UsageError("TPOINT files are read in the north_cw convention", "drop --azimuth");
   eocal::TpointReadOptions read;
   read.south_zero_azimuth = FLAGS_tpoint_south_zero;
   eocal::TpointData data = eocal::ParseTpointIndat(text, FLAGS_observations, read);
-  VLOG(1) << "read " << data.observations.size() << " stars from TPOINT file "
-          << FLAGS_observations << " (" << data.caption << ")";
+  VLOG(1) << "read " << data.observations.size() << " stars from TPOINT file " << FLAGS_observations
+          << " (" << data.caption << ")";
   return std::move(data.observations);
 }
 
@@ -128,18 +128,17 @@ eocal::ObservationSet ParseTpointFromFlags(const std::string& text) {
 
 eocal::ObservationSet ReadObservationsFromFlags() {
   if (FLAGS_observations.empty())
-    throw eocal::Error("--observations is required",
-                       "give the observations CSV: --observations=FILE.csv (- for standard input)");
+    throw UsageError("--observations is required",
+                     "give the observations CSV: --observations=FILE.csv (- for standard input)");
   if (FLAGS_format != "auto" && FLAGS_format != "csv" && FLAGS_format != "tpoint")
-    throw eocal::Error("invalid --format '" + FLAGS_format + "'",
-                       "use --format=auto, csv or tpoint");
+    throw UsageError("invalid --format '" + FLAGS_format + "'", "use --format=auto, csv or tpoint");
   // Read once (a FIFO or standard input cannot be read twice); the format is detected in memory.
   const auto start = std::chrono::steady_clock::now();
   SetActivity("reading " + FLAGS_observations);
   const std::string text = eocal::ReadFileToString(FLAGS_observations, MaxInputBytesFromFlags());
-  const bool tpoint = FLAGS_format == "tpoint" ||
-                      (FLAGS_format == "auto" &&
-                       eocal::LooksLikeTpoint(std::string_view(text).substr(0, 1 << 16)));
+  const bool tpoint =
+      FLAGS_format == "tpoint" ||
+      (FLAGS_format == "auto" && eocal::LooksLikeTpoint(std::string_view(text).substr(0, 1 << 16)));
   if (tpoint) return ParseTpointFromFlags(text);
   eocal::CsvReadOptions read;
   read.convention = ConventionFromFlags();
@@ -164,8 +163,8 @@ eocal::ObservationSet ReadObservationsFromFlags() {
 eocal::RefineOptions RefineOptionsFromFlags() {
   eocal::RefineOptions ro;
   if (!eocal::ParseLossType(FLAGS_loss, &ro.loss))
-    throw eocal::Error("invalid --loss '" + FLAGS_loss + "'",
-                       "use one of " + eocal::LossTypeNamesText());
+    throw UsageError("invalid --loss '" + FLAGS_loss + "'",
+                     "use one of " + eocal::LossTypeNamesText());
   ro.loss_scale_arcsec = FLAGS_loss_scale_arcsec;
   ro.sigma_arcsec = FLAGS_sigma_arcsec;
   ro.sigma_range = FLAGS_sigma_range_m;
@@ -176,9 +175,9 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   ro.num_threads = FLAGS_threads;
   std::string error;
   if (!ro.fixed.Parse(FLAGS_fix, &error))
-    throw eocal::Error("invalid --fix: " + error, "fixable: " + eocal::FixableNamesText());
+    throw UsageError("invalid --fix: " + error, "fixable: " + eocal::FixableNamesText());
   if (!eocal::ParseTermList(FLAGS_terms, &ro.terms, &error))
-    throw eocal::Error("invalid --terms: " + error, "terms: " + eocal::TermNamesText());
+    throw UsageError("invalid --terms: " + error, "terms: " + eocal::TermNamesText());
   ro.paper_flow.tolerance_deg = FLAGS_paper_tolerance_deg;
   ro.paper_flow.max_iterations = FLAGS_paper_max_iterations;
   ro.paper_flow.initial_pitch_offset_deg = FLAGS_initial_pitch_offset_deg;
@@ -195,15 +194,42 @@ eocal::RefineOptions RefineOptionsFromFlags() {
                              " azimuth convention, the observations in " + FLAGS_azimuth,
                          "give an initial calibration in the observations' convention");
   }
-  if (!ro.IsValid(&error)) throw eocal::Error("invalid refinement flags: " + error);
+  if (!ro.IsValid(&error)) throw UsageError("invalid refinement flags: " + error);
   return ro;
 }
 
-eocal::CalibrateOptions CalibrateOptionsFromFlags() {
+namespace {
+
+// Flags that only the refinement reads, and those only the paper's flow reads: given with a method
+// that does not use them they would be silently ignored, so they are an error.
+void CheckFlagsForMethod(eocal::Method method) {
+  if (method == eocal::Method::kCeres) return;
+  static const char* const kCeresOnly[] = {
+      "loss",       "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m",  "fix",  "initial",
+      "use_ranges", "outlier_threshold", "refit",        "max_iterations", "terms"};
+  static const char* const kPaperOnly[] = {"paper_tolerance_deg", "paper_max_iterations",
+                                           "initial_pitch_offset_deg"};
+  const std::string m = eocal::MethodName(method);
+  for (const char* flag : kCeresOnly)
+    if (FlagGiven(flag))
+      throw UsageError("--" + std::string(flag) + " has no effect with --method=" + m +
+                           ": it is a flag of the ceres refinement",
+                       "drop it, or use --method=ceres");
+  if (method == eocal::Method::kSvd)
+    for (const char* flag : kPaperOnly)
+      if (FlagGiven(flag))
+        throw UsageError("--" + std::string(flag) +
+                             " has no effect with --method=svd: it is a flag of the paper's flow",
+                         "drop it, or use --method=paper");
+}
+
+}  // namespace
+
+eocal::CalibrateOptions CalibrateOptionsFromFlags(bool check_method_flags) {
   eocal::CalibrateOptions options;
   if (!eocal::ParseMethod(FLAGS_method, &options.method))
-    throw eocal::Error("invalid --method '" + FLAGS_method + "'",
-                       "use --method=ceres, svd or paper");
+    throw UsageError("invalid --method '" + FLAGS_method + "'", "use --method=ceres, svd or paper");
+  if (check_method_flags) CheckFlagsForMethod(options.method);
   options.include_residuals = FLAGS_residuals;
   options.refine = RefineOptionsFromFlags();
   return options;

@@ -23,6 +23,8 @@ DECLARE_bool(progress);
 DECLARE_int32(threads);
 DECLARE_int32(max_input_mb);
 
+#include "cli.h"
+
 namespace eocal_cli {
 
 // --azimuth as a convention (throws eocal::Error when invalid).
@@ -34,7 +36,9 @@ void AddInputFlags(eocal::OutputFiles* outputs);
 // --max_input_mb in bytes.
 size_t MaxInputBytesFromFlags();
 eocal::RefineOptions RefineOptionsFromFlags();
-eocal::CalibrateOptions CalibrateOptionsFromFlags();
+// `check_method_flags`: a flag that --method does not use is a usage error (calibrate; compare
+// runs every method).
+eocal::CalibrateOptions CalibrateOptionsFromFlags(bool check_method_flags = true);
 
 }  // namespace eocal_cli
 

@@ -13,7 +13,7 @@ DECLARE_string(truth);
 namespace eocal_cli {
 
 int RunCompare() {
-  const eocal::CalibrateOptions options = CalibrateOptionsFromFlags();
+  const eocal::CalibrateOptions options = CalibrateOptionsFromFlags(false);
   const eocal::ObservationSet set = ReadObservationsFromFlags();
   std::optional<eocal::Calibration> truth;
   if (!FLAGS_truth.empty()) {
@@ -43,10 +43,31 @@ const Command kCompareCommand = {
     "The table shows the 7 parameters, the RMS, the least-squares cost over all observations, the\n"
     "time and, with --truth (a calibration JSON, e.g. from `eocal simulate --truth_output`), each\n"
     "method's error against the truth.",
-    {"observations", "truth", "azimuth", "station", "refraction_k", "paper_tolerance_deg",
-     "paper_max_iterations", "loss", "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m", "fix",
-     "use_ranges", "outlier_threshold", "refit", "threads", "max_input_mb", "format",
-     "tpoint_south_zero", "terms"},
+    {{"observations", "Observations: a CSV (docs/formats.md) or a TPOINT INDAT file. Required."},
+     {"truth",
+      "A calibration JSON with the true values (e.g. from `eocal simulate --truth_output`): adds "
+      "each method's error against it."},
+     "azimuth",
+     "station",
+     "refraction_k",
+     "paper_tolerance_deg",
+     "paper_max_iterations",
+     "loss",
+     "loss_scale_arcsec",
+     "sigma_arcsec",
+     "sigma_range_m",
+     "fix",
+     "use_ranges",
+     "outlier_threshold",
+     "refit",
+     "threads",
+     "max_input_mb",
+     "format",
+     "tpoint_south_zero",
+     "terms",
+     {"v",
+      "Verbosity of the diagnostics on stderr: 0 (default) warnings and errors only, 1 phases and "
+      "timings."}},
     &RunCompare};
 
 }  // namespace eocal_cli

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "cli.h"
-#include "eocal/version.h"
 #include "eocal/error.h"
+#include "eocal/version.h"
 
 namespace {
 
@@ -47,9 +47,11 @@ int main(int argc, char** argv) {
   if (sub == "help") {
     if (argc >= 3) {
       const eocal_cli::Command* c = Find(argv[2]);
-      if (!c)
-        return eocal_cli::ReportError(std::string("unknown subcommand '") + argv[2] +
-                                      "'; run `eocal help`");
+      if (!c) {
+        eocal_cli::ReportError(std::string("unknown subcommand '") + argv[2] +
+                               "'; run `eocal help`");
+        return 2;
+      }
       eocal_cli::PrintCommandHelp(*c);
       return 0;
     }
@@ -65,31 +67,18 @@ int main(int argc, char** argv) {
     eocal_cli::ReportError("unknown subcommand '" + sub + "'; run `eocal help` for the list");
     return 2;
   }
-  // Parse the flags after the subcommand; gflags sees "eocal SUB" as the program name.
-  std::string program = std::string(argv[0]) + " " + sub;
-  std::vector<char*> args;
-  args.push_back(program.data());
-  bool want_help = false;
   for (int i = 2; i < argc; ++i) {
     if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0 ||
         std::strcmp(argv[i], "-help") == 0) {
-      want_help = true;
-      continue;
+      eocal_cli::PrintCommandHelp(*command);
+      return 0;
     }
-    args.push_back(argv[i]);
   }
-  if (want_help) {
-    eocal_cli::PrintCommandHelp(*command);
-    return 0;
-  }
-  int n = static_cast<int>(args.size());
-  char** a = args.data();
-  gflags::SetUsageMessage("run `eocal help` for the subcommands and their flags");
-  gflags::ParseCommandLineNonHelpFlags(&n, &a, true);
-  if (n > 1) {
-    return eocal_cli::ReportError(std::string("unexpected argument '") + a[1] +
-                                  "'; flags are written --name=value (see `eocal " + sub +
-                                  " --help`)");
+  try {
+    eocal_cli::ParseCommandFlags(*command, argc, argv, 2);
+  } catch (const eocal::Error& e) {
+    eocal_cli::ReportError(e.what());
+    return 2;
   }
   FLAGS_logtostderr = true;
   // Quiet by default (warnings and errors only); --v=1 (or more) shows the diagnostics.
@@ -103,6 +92,9 @@ int main(int argc, char** argv) {
       return eocal_cli::ReportError(std::string("cannot write to standard output: ") +
                                     std::strerror(errno));
     return code;
+  } catch (const eocal_cli::UsageError& e) {
+    eocal_cli::ReportError(e.what());
+    return 2;
   } catch (const eocal::Error& e) {
     return eocal_cli::ReportError(e.what());
   } catch (const std::bad_alloc&) {

@@ -4,11 +4,11 @@
 #include <cstdio>
 
 #include "cli.h"
-#include "eocal/output_files.h"
 #include "common_flags.h"
 #include "eocal/calibration_json.h"
 #include "eocal/csv_writer.h"
 #include "eocal/geodetic.h"
+#include "eocal/output_files.h"
 #include "eocal/simulate.h"
 
 DEFINE_string(truth, "",
@@ -52,8 +52,8 @@ namespace eocal_cli {
 
 int RunSimulate() {
   if (FLAGS_output.empty())
-    throw eocal::Error("--output is required",
-                       "give the observations CSV to write: --output=survey.csv");
+    throw UsageError("--output is required",
+                     "give the observations CSV to write: --output=survey.csv");
   eocal::OutputFiles outputs;
   outputs.AddInput("--truth", FLAGS_truth);
   outputs.AddOutput("--output", FLAGS_output);
@@ -71,7 +71,7 @@ int RunSimulate() {
     truth.range_terms.scale_ppm = FLAGS_rs_ppm;
   }
   if (truth.terms.Any() && truth.convention != eocal::AzimuthConvention::kNorthClockwise)
-    throw eocal::Error("axis terms are defined in the north_cw convention", "drop --azimuth=x_ccw");
+    throw UsageError("axis terms are defined in the north_cw convention", "drop --azimuth=x_ccw");
   eocal::SimulationOptions sim;
   sim.num_targets = FLAGS_num_targets;
   sim.min_az_deg = FLAGS_min_az_deg;
@@ -96,8 +96,8 @@ int RunSimulate() {
   std::optional<eocal::LocalGeodeticFrame> frame;
   if (!FLAGS_station.empty()) {
     if (FLAGS_directions)
-      throw eocal::Error("--station with --directions",
-                         "geodetic references need ranges; drop one of the flags");
+      throw UsageError("--station with --directions",
+                       "geodetic references need ranges; drop one of the flags");
     frame.emplace(eocal::ParseStation(FLAGS_station));
   }
   eocal::CsvWriteOptions write;
@@ -144,10 +144,12 @@ const Command kSimulateCommand = {
     "  eocal simulate --num_targets=300 --outlier_fraction=0.15 --output=survey.csv \\\n"
     "                 --truth_output=truth.json\n"
     "  eocal compare --observations=survey.csv --truth=truth.json",
-    {"output",
-     "truth_output",
-     "truth",
-     "azimuth",
+    {{"output",
+      "The observations CSV to write (local references, or WGS84 with --station). Required."},
+     {"truth_output", "Also write the truth as a calibration JSON (\"method\": \"truth\")."},
+     {"truth",
+      "A calibration JSON whose values are the truth, instead of --roll_deg ... --rs_ppm."},
+     {"azimuth", "Azimuth convention of the written survey and truth: north_cw or x_ccw."},
      "roll_deg",
      "pitch_deg",
      "yaw_deg",
@@ -177,7 +179,10 @@ const Command kSimulateCommand = {
      "directions",
      "station",
      "seed",
-     "progress"},
+     "progress",
+     {"v",
+      "Verbosity of the diagnostics on stderr: 0 (default) warnings and errors only, 1 phases and "
+      "timings."}},
     &RunSimulate};
 
 }  // namespace eocal_cli

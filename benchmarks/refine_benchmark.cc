@@ -12,9 +12,9 @@
 #include "eocal/csv_reader.h"
 #include "eocal/csv_writer.h"
 #include "eocal/paper_flow.h"
-#include "pointing_residual.h"
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
+#include "pointing_residual.h"
 
 namespace {
 

@@ -9,9 +9,8 @@
 //   absent: out.json                                 (optional: files that must not exist)
 //   file: in.csv                                     (then the file's text, up to the next
 //   ...                                               'file:' line or the end; \xHH escapes)
-#include <gtest/gtest.h>
-
 #include <dirent.h>
+#include <gtest/gtest.h>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -74,7 +73,8 @@ std::vector<std::string> CaseNames() {
   if (DIR* d = opendir(dir.c_str())) {
     while (dirent* e = readdir(d)) {
       const std::string n = e->d_name;
-      if (n.size() > 5 && n.substr(n.size() - 5) == ".case") names.push_back(n.substr(0, n.size() - 5));
+      if (n.size() > 5 && n.substr(n.size() - 5) == ".case")
+        names.push_back(n.substr(0, n.size() - 5));
     }
     closedir(d);
   }
@@ -104,7 +104,8 @@ TEST_P(BadInput, GivesItsExitCodeAndMessage) {
   const auto r = eocal_test::RunEocal(args);
   EXPECT_EQ(r.exit_code, c.exit_code) << r.output;
   EXPECT_NE(r.output.find(c.message), std::string::npos)
-      << "expected the message to contain '" << c.message << "'; got:\n" << r.output;
+      << "expected the message to contain '" << c.message << "'; got:\n"
+      << r.output;
   EXPECT_EQ(r.output.find("json.exception"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("basic_string"), std::string::npos) << r.output;
   for (size_t k = 0; k < c.unchanged.size(); ++k)
@@ -144,7 +145,8 @@ std::string Simulated(const std::string& dir, int targets) {
 bool HasTemporary(const std::string& dir) {
   bool found = false;
   if (DIR* d = opendir(dir.c_str())) {
-    while (dirent* e = readdir(d)) found = found || std::string(e->d_name).find(".tmp.") != std::string::npos;
+    while (dirent* e = readdir(d))
+      found = found || std::string(e->d_name).find(".tmp.") != std::string::npos;
     closedir(d);
   }
   return found;
@@ -159,10 +161,11 @@ TEST(FaultInjection, AFullFilesystemKeepsTheOldFilesAndLeavesNoTemporary) {
   const std::string survey = Simulated(dir, 600);  // its JSON is well over 64 KiB
   eocal_test::WriteText(fs + "/cal.json", "old calibration\n");
   eocal_test::WriteText(dir + "/out.json", "old output\n");
-  const auto full = eocal_test::RunEocal("calibrate --observations=" + survey + " --output=" + fs +
-                                         "/cal.json");
-  const auto together = eocal_test::RunEocal("calibrate --observations=" + survey + " --output=" +
-                                             dir + "/out.json --report=" + fs + "/r.html");
+  const auto full =
+      eocal_test::RunEocal("calibrate --observations=" + survey + " --output=" + fs + "/cal.json");
+  const auto together =
+      eocal_test::RunEocal("calibrate --observations=" + survey + " --output=" + dir +
+                           "/out.json --report=" + fs + "/r.html");
   const std::string cal = Slurp(fs + "/cal.json");
   const bool tmp_left = HasTemporary(fs);
   EXPECT_EQ(system(("umount " + fs).c_str()), 0);
@@ -182,10 +185,11 @@ TEST(FaultInjection, SigtermDuringTheWriteRemovesTheTemporary) {
   for (const char* sig : {"15", "2"}) {  // SIGTERM, SIGINT
     eocal_test::WriteText(dir + "/cal.json", "old calibration\n");
     const auto r = eocal_test::RunEocal("calibrate --observations=" + survey + " --output=" + dir +
-                                        "/cal.json --report=" + dir + "/r.html",
+                                            "/cal.json --report=" + dir + "/r.html",
                                         std::string("EOCAL_TEST_SIGNAL_AFTER_STAGE=") + sig);
     // Ended by the signal (the shell reports 128 + N).
-    EXPECT_TRUE(r.exit_code == -1 || r.exit_code == 128 + std::atoi(sig)) << r.exit_code << r.output;
+    EXPECT_TRUE(r.exit_code == -1 || r.exit_code == 128 + std::atoi(sig))
+        << r.exit_code << r.output;
     EXPECT_EQ(Slurp(dir + "/cal.json"), "old calibration\n");
     EXPECT_FALSE(eocal_test::FileExists(dir + "/r.html"));
     EXPECT_FALSE(HasTemporary(dir)) << "signal " << sig;
@@ -199,7 +203,8 @@ TEST(FaultInjection, AFailedWriteToStandardOutputIsAnError) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("cannot write to standard output"), std::string::npos) << r.output;
   // A character device is written directly, never replaced.
-  const auto null = eocal_test::RunEocal("calibrate --observations=" + survey + " --output=/dev/null");
+  const auto null =
+      eocal_test::RunEocal("calibrate --observations=" + survey + " --output=/dev/null");
   EXPECT_EQ(null.exit_code, 0) << null.output;
   struct stat st;
   ASSERT_EQ(stat("/dev/null", &st), 0);

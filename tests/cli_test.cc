@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 
 #include "test_support.h"
@@ -254,15 +256,15 @@ TEST(Cli, CompareShowsTheThreeMethodsAndTheirErrors) {
   const auto r = RunEocal("compare --observations=" + dir + "/s.csv --truth=" + dir + "/t.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json truth = ReadJson(dir + "/t.json");
-  const double truth_values[7] = {
-      truth["euler_xyz_deg"]["roll"], truth["euler_xyz_deg"]["pitch"],
-      truth["euler_xyz_deg"]["yaw"],  truth["translation"][0],
-      truth["translation"][1],        truth["translation"][2],
-      truth["pitch_offset_deg"]};
-  const char* rows[7] = {"roll (deg)", "pitch (deg)", "yaw (deg)",         "tx (length)",
+  const double truth_values[7] = {truth["euler_xyz_deg"]["roll"], truth["euler_xyz_deg"]["pitch"],
+                                  truth["euler_xyz_deg"]["yaw"],  truth["translation"][0],
+                                  truth["translation"][1],        truth["translation"][2],
+                                  truth["pitch_offset_deg"]};
+  const char* rows[7] = {"roll (deg)",  "pitch (deg)", "yaw (deg)",         "tx (length)",
                          "ty (length)", "tz (length)", "pitch_offset (deg)"};
-  const char* error_rows[7] = {"  roll (arcsec)", "  pitch (arcsec)", "  yaw (arcsec)", "  tx",
-                               "  ty",            "  tz",             "  pitch_offset (arcsec)"};
+  const char* error_rows[7] = {
+      "  roll (arcsec)",        "  pitch (arcsec)", "  yaw (arcsec)", "  tx", "  ty", "  tz",
+      "  pitch_offset (arcsec)"};
   for (int k = 0; k < 7; ++k) {
     const std::vector<double> value = TableRow(r.output, rows[k]);
     const std::vector<double> error = TableRow(r.output, error_rows[k]);
@@ -288,7 +290,8 @@ TEST(Cli, CompareShowsTheThreeMethodsAndTheirErrors) {
 TEST(Cli, RangeTermsThroughEveryOutput) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(RunEocal("simulate --num_targets=300 --rc_m=0.8 --rs_ppm=60 --range_noise_m=0.05 "
-                     "--output=" + dir + "/s.csv")
+                     "--output=" +
+                     dir + "/s.csv")
                 .exit_code,
             0);
   const auto r = RunEocal("calibrate --observations=" + dir +
@@ -323,9 +326,8 @@ TEST(Cli, RangeTermsThroughEveryOutput) {
 TEST(Cli, AxisTermsThroughEveryOutput) {
   const std::string dir = eocal_test::TempDir();
   const auto r = RunEocal("calibrate --observations=" + DataPath("mmt/k_and_e.dat") +
-                          " --tpoint_south_zero --terms=CA,NPAE,TF,TX --loss=none --output=" +
-                          dir + "/m.json --tpoint_output=" + dir + "/m.mod --report=" + dir +
-                          "/m.html");
+                          " --tpoint_south_zero --terms=CA,NPAE,TF,TX --loss=none --output=" + dir +
+                          "/m.json --tpoint_output=" + dir + "/m.mod --report=" + dir + "/m.html");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const nlohmann::json j = ReadJson(dir + "/m.json");
   std::ifstream mod(dir + "/m.mod");
@@ -510,6 +512,70 @@ TEST(Cli, TpointTermListIsWrittenAndAppliedBack) {
   ASSERT_EQ(a.exit_code, 0) << a.output;
   ASSERT_EQ(b.exit_code, 0) << b.output;
   EXPECT_EQ(a.output.substr(0, a.output.find('.') + 6), b.output.substr(0, b.output.find('.') + 6));
+}
+
+}  // namespace
+
+namespace {
+
+// The flags `eocal SUB --help` lists, with their printed defaults.
+std::vector<std::pair<std::string, std::string>> HelpFlags(const std::string& sub) {
+  std::vector<std::pair<std::string, std::string>> flags;
+  std::istringstream in(RunEocal(sub + " --help").output);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("  --", 0) != 0) continue;
+    const size_t space = line.find(' ', 4);
+    const size_t def = line.find("default ");
+    std::string value = line.substr(def + 8, line.size() - def - 9);
+    if (value.size() >= 2 && value.front() == '"') value = value.substr(1, value.size() - 2);
+    flags.emplace_back(line.substr(4, space - 4), value);
+  }
+  return flags;
+}
+
+// Every subcommand x every flag of the program: a flag of the subcommand works with the default
+// its --help prints; any other flag is a usage error (exit 2) naming the flag and the subcommand.
+TEST(Cli, EveryFlagOfEverySubcommandWorksOrIsAUsageError) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=30 --output=" + dir + "/s.csv").exit_code, 0);
+  ASSERT_EQ(RunEocal("calibrate --observations=" + dir + "/s.csv --output=" + dir + "/cal.json")
+                .exit_code,
+            0);
+  eocal_test::WriteText(dir + "/read.csv",
+                        "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nR1,45,10,2000\n");
+  const std::map<std::string, std::string> base = {
+      {"calibrate", "calibrate --observations=" + dir + "/s.csv"},
+      {"compare", "compare --observations=" + dir + "/s.csv --paper_max_iterations=20"},
+      {"simulate", "simulate --output=" + dir + "/out.csv"},
+      {"apply", "apply --calibration=" + dir + "/cal.json --input=" + dir + "/read.csv"}};
+  std::map<std::string, std::vector<std::pair<std::string, std::string>>> own;
+  std::set<std::string> all;
+  for (const auto& [sub, args] : base) {
+    own[sub] = HelpFlags(sub);
+    ASSERT_FALSE(own[sub].empty()) << sub;
+    for (const auto& f : own[sub]) all.insert(f.first);
+  }
+  // Flags whose default cannot stand alone on these commands (a required value).
+  const std::set<std::string> required = {"observations", "output", "calibration", "input"};
+  for (const auto& [sub, args] : base) {
+    std::set<std::string> mine;
+    for (const auto& [flag, def] : own[sub]) {
+      mine.insert(flag);
+      if (required.count(flag)) continue;
+      const auto r = RunEocal(args + " --" + flag + "='" + def + "'");
+      EXPECT_EQ(r.exit_code, 0) << sub << " --" << flag << "=" << def << "\n" << r.output;
+    }
+    for (const std::string& flag : all) {
+      if (mine.count(flag)) continue;
+      const auto r = RunEocal(args + " --" + flag + "=1");
+      EXPECT_EQ(r.exit_code, 2) << sub << " --" << flag;
+      EXPECT_THAT(r.output, HasSubstr("--" + flag + " is not a flag of `eocal " + sub + "`"));
+    }
+  }
+  // Defaults print as written.
+  for (const auto& [flag, def] : own["calibrate"])
+    EXPECT_EQ(def.find("0000000"), std::string::npos) << flag << " default " << def;
 }
 
 }  // namespace

@@ -118,8 +118,8 @@ TEST(Simulate, NoiseFreeSurveyHasZeroResidualsAndTheAskedOutliers) {
   }
   sim.outlier_fraction = 0.25;
   const SimulatedSurvey dirty = Simulate(sim, truth);
-  const int flagged = static_cast<int>(std::count(dirty.is_outlier.begin(), dirty.is_outlier.end(),
-                                                  true));
+  const int flagged =
+      static_cast<int>(std::count(dirty.is_outlier.begin(), dirty.is_outlier.end(), true));
   EXPECT_NEAR(flagged, 50, 15);
   // The same seed gives the same survey.
   const SimulatedSurvey again = Simulate(sim, truth);

@@ -39,13 +39,14 @@ RefineOptions Options() {
 }
 
 void RefineOk(const RefineOptions& options, const ObservationSet& set, RefineResult* result,
-         RefineSummary* summary) {
+              RefineSummary* summary) {
   Refine(options, set, result, summary);
   ASSERT_TRUE(summary->converged) << summary->FullReport();
 }
 
 double RotationDifferenceArcsec(const Calibration& a, const Calibration& b) {
-  return RadToDeg(Eigen::AngleAxisd(a.local_from_gimbal.transpose() * b.local_from_gimbal).angle()) *
+  return RadToDeg(
+             Eigen::AngleAxisd(a.local_from_gimbal.transpose() * b.local_from_gimbal).angle()) *
          3600.0;
 }
 

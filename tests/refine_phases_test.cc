@@ -8,10 +8,10 @@
 #include <Eigen/Geometry>
 #include <random>
 
+#include "covariance.h"
 #include "eocal/parameters.h"
 #include "eocal/simulate.h"
 #include "eocal/types.h"
-#include "covariance.h"
 #include "identifiability.h"
 #include "initial_guess.h"
 #include "outlier_refit.h"
@@ -88,8 +88,8 @@ TEST(BatchedPointingCost, CostGradientAndNormalMatrixEqualThePerObservationSums)
   const int n = survey.observations.size();
   PointingArray obs(n);
   for (int i = 0; i < n; ++i)
-    obs.Emplace(i, MakePointingObservation(survey.observations.observations[i],
-                                           5.0 / kArcsecPerRad, 0.3, true));
+    obs.Emplace(i, MakePointingObservation(survey.observations.observations[i], 5.0 / kArcsecPerRad,
+                                           0.3, true));
   // Away from the optimum, so that the gradient is not zero.
   Calibration start = truth;
   start.pitch_offset_deg += 0.01;
@@ -180,10 +180,9 @@ TEST(ProblemBuilder, FreesExactlyWhatIsNotHeld) {
   state.with_terms = true;
   const ProblemBuilder builder(options, obs, AzimuthConvention::kNorthClockwise, false);
   const Tangent t = builder.FreeTangent(&state);
-  EXPECT_THAT(t.names, ::testing::ElementsAre("rotation about local x (East)",
-                                              "rotation about local y (North)",
-                                              "rotation about local z (Up)", "tx", "tz",
-                                              "pitch_offset", "RS", "CA"));
+  EXPECT_THAT(t.names, ::testing::ElementsAre(
+                           "rotation about local x (East)", "rotation about local y (North)",
+                           "rotation about local z (Up)", "tx", "tz", "pitch_offset", "RS", "CA"));
   // Directions only: no translation at all.
   const ProblemBuilder directions(options, obs, AzimuthConvention::kNorthClockwise, true);
   EXPECT_EQ(directions.FreeTangent(&state).size(), 6);
@@ -191,8 +190,8 @@ TEST(ProblemBuilder, FreesExactlyWhatIsNotHeld) {
 
 void FillPointing(const ObservationSet& set, double sigma_arcsec, PointingArray* obs) {
   for (int i = 0; i < set.size(); ++i)
-    obs->Emplace(i, MakePointingObservation(set.observations[i], sigma_arcsec / kArcsecPerRad, 0.3,
-                                            true));
+    obs->Emplace(
+        i, MakePointingObservation(set.observations[i], sigma_arcsec / kArcsecPerRad, 0.3, true));
 }
 
 TEST(InitialGuess, ClosedFormIsExactOnCleanDataAndRobustAgainstOutliers) {
@@ -207,7 +206,8 @@ TEST(InitialGuess, ClosedFormIsExactOnCleanDataAndRobustAgainstOutliers) {
   std::string description;
   PointingArray clean_obs(clean.observations.size());
   FillPointing(clean.observations, 5, &clean_obs);
-  const Calibration guess = ComputeInitialGuess(options, clean.observations, clean_obs, &description);
+  const Calibration guess =
+      ComputeInitialGuess(options, clean.observations, clean_obs, &description);
   EXPECT_LT((guess.local_from_gimbal - truth.local_from_gimbal).norm(), 1e-9);
   EXPECT_LT((guess.translation_in_gimbal - truth.translation_in_gimbal).norm(), 1e-6);
   EXPECT_THAT(description, HasSubstr("laser ranges"));
@@ -223,10 +223,14 @@ TEST(InitialGuess, ClosedFormIsExactOnCleanDataAndRobustAgainstOutliers) {
   options.loss = LossType::kCauchy;
   const Calibration robust = ComputeInitialGuess(options, dirty.observations, obs, &description);
   EXPECT_THAT(description, HasSubstr("reweighted"));
-  const double plain_error = RadToDeg(Eigen::AngleAxisd(plain.local_from_gimbal.transpose() *
-                                                        truth.local_from_gimbal).angle()) * 3600;
-  const double robust_error = RadToDeg(Eigen::AngleAxisd(robust.local_from_gimbal.transpose() *
-                                                         truth.local_from_gimbal).angle()) * 3600;
+  const double plain_error =
+      RadToDeg(Eigen::AngleAxisd(plain.local_from_gimbal.transpose() * truth.local_from_gimbal)
+                   .angle()) *
+      3600;
+  const double robust_error =
+      RadToDeg(Eigen::AngleAxisd(robust.local_from_gimbal.transpose() * truth.local_from_gimbal)
+                   .angle()) *
+      3600;
   EXPECT_LT(robust_error, 10.0);
   EXPECT_LT(robust_error * 5, plain_error);
 }
@@ -244,8 +248,9 @@ TEST(OutlierRefit, ClassificationFlagsThePlantedOutliers) {
   RefineResult result;
   RefineSummary summary;
   std::vector<bool> use(obs.size(), true);
-  const int changed = ClassifyOutliers(options, obs, survey.observations.convention,
-                                       SolverState::FromCalibration(truth), &use, &result, &summary);
+  const int changed =
+      ClassifyOutliers(options, obs, survey.observations.convention,
+                       SolverState::FromCalibration(truth), &use, &result, &summary);
   int planted = 0;
   for (size_t i = 0; i < use.size(); ++i) {
     planted += survey.is_outlier[i];

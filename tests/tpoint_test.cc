@@ -251,8 +251,7 @@ TEST(Tpoint, BothFacesSeparateCollimationFromNpae) {
   EXPECT_LT(*TermSigma(two, kCA) * 3, *TermSigma(one, kCA));
   EXPECT_LT(*TermSigma(two, kNPAE) * 3, *TermSigma(one, kNPAE));
   for (int k : {kCA, kNPAE}) {
-    EXPECT_NEAR(two.calibration.terms.arcsec[k], truth.terms.arcsec[k],
-                4 * *TermSigma(two, k))
+    EXPECT_NEAR(two.calibration.terms.arcsec[k], truth.terms.arcsec[k], 4 * *TermSigma(two, k))
         << AxisTermName(k);
     EXPECT_LT(*TermSigma(two, k), 1.0) << AxisTermName(k);
   }

@@ -1,11 +1,10 @@
 #include "eocal/calibration_json.h"
 
-#include <nlohmann/json.hpp>
-
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <type_traits>
 
 #include "eocal/atomic_file.h"
@@ -277,8 +276,8 @@ void ReadParameters(const Json& j, const std::string& source, CalibrationRecord*
     CheckPlausible(InfoOfParameter(kTx + a), r->calibration.translation_in_gimbal[a],
                    "translation[" + std::to_string(a) + "]", source);
   r->calibration.pitch_offset_deg = GetNumber(j, "pitch_offset_deg", source);
-  CheckPlausible(InfoOfParameter(kPitchOffset), r->calibration.pitch_offset_deg,
-                 "pitch_offset_deg", source);
+  CheckPlausible(InfoOfParameter(kPitchOffset), r->calibration.pitch_offset_deg, "pitch_offset_deg",
+                 source);
   ReadOptional(j, "num_observations", &r->num_observations);
   ReadOptional(j, "rms_az_deg", &r->rms_az_deg);
   ReadOptional(j, "rms_el_deg", &r->rms_el_deg);
@@ -292,7 +291,8 @@ void ReadSigmas(const Json& j, const std::string& source, CalibrationRecord* r) 
     for (int k = 0; k < kNumParameters; ++k) {
       const char* key = InfoOfParameter(k).json_key;
       if (auto s = it->find(key); s != it->end() && s->is_number()) r->sigma[k].value = *s;
-      if (reasons != j.end() && reasons->is_object()) ReadOptional(*reasons, key, &r->sigma[k].reason);
+      if (reasons != j.end() && reasons->is_object())
+        ReadOptional(*reasons, key, &r->sigma[k].reason);
     }
   }
   if (auto it = j.find("covariance"); it != j.end() && it->is_object()) {

@@ -118,8 +118,8 @@ void FillCorrelations(const Eigen::MatrixXd& cov_params, RefineResult* result,
   for (int a = 0; a < kNumParameters; ++a)
     for (int b = a + 1; b < kNumParameters; ++b)
       if (result->sigma[a] && result->sigma[b] && std::abs(result->correlation(a, b)) > 0.9)
-        summary->warnings.push_back(
-            ParameterCorrelationWarning(ParameterName(a), ParameterName(b), result->correlation(a, b)));
+        summary->warnings.push_back(ParameterCorrelationWarning(ParameterName(a), ParameterName(b),
+                                                                result->correlation(a, b)));
 }
 
 }  // namespace
@@ -193,7 +193,8 @@ void FillUncertainty(const RefineOptions& options, const SolverState& state,
     if (!options.terms[k]) continue;
     result->terms.push_back(EstimateOfTerm(options, k, state, in));
     const std::optional<double> t = result->terms.back().t_statistic();
-    if (t && std::abs(*t) < 2.0) summary->warnings.push_back(TermNotSignificantWarning(TermName(k), *t));
+    if (t && std::abs(*t) < 2.0)
+      summary->warnings.push_back(TermNotSignificantWarning(TermName(k), *t));
   }
   summary->terms = result->terms;
   WarnTermCorrelations(in, summary);

@@ -48,8 +48,7 @@ void CsvLexer::CheckBytes(std::string_view line, int line_no) const {
     const unsigned char c = static_cast<unsigned char>(line[i]);
     if (c < 0x80) {
       if (c == 0)
-        Fail(line_no, static_cast<int>(i) + 1,
-             "binary data (NUL byte): this is not a text file",
+        Fail(line_no, static_cast<int>(i) + 1, "binary data (NUL byte): this is not a text file",
              "give the input as UTF-8 text");
       ++i;
       continue;

@@ -1,7 +1,12 @@
 #include "eocal/csv_reader.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -13,12 +18,6 @@
 #include <iterator>
 #include <thread>
 #include <unordered_map>
-
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
-#include <cerrno>
 
 #include "csv_lexer.h"
 #include "csv_table.h"
@@ -285,9 +284,8 @@ class Parser {
 
   void ParseBody(size_t begin, size_t end, int lines_before, internal::CsvLexer* lexer,
                  std::vector<Observation>* out, bool report_progress) const {
-    internal::ContentLines lines(text_.substr(begin, end - begin), *lexer,
-                                 options_.max_line_bytes, "#", "an observation line",
-                                 lines_before);
+    internal::ContentLines lines(text_.substr(begin, end - begin), *lexer, options_.max_line_bytes,
+                                 "#", "an observation line", lines_before);
     std::vector<Field> fields;
     std::string_view line;
     int line_no = 0;
@@ -345,9 +343,9 @@ class Parser {
       CheckRange(o->gimbal_el_deg, lim::kMinFace2ElevationDeg, lim::kMaxFace2ElevationDeg, fe,
                  line_no, kGimbalEl, "in face 2 the gimbal reads 180 - elevation");
     } else {
-      CheckRange(o->gimbal_el_deg, lim::kMinElevationDeg, lim::kMaxElevationDeg, fe, line_no,
-                 kGimbalEl,
-                 "elevations are degrees above the horizontal (face 2 readings need a face column)");
+      CheckRange(
+          o->gimbal_el_deg, lim::kMinElevationDeg, lim::kMaxElevationDeg, fe, line_no, kGimbalEl,
+          "elevations are degrees above the horizontal (face 2 readings need a face column)");
     }
     if (const Field* f = Optional(fields, kGimbalRange)) {
       o->gimbal_range = Number(*f, line_no, kGimbalRange);
@@ -382,8 +380,7 @@ class Parser {
     }
   }
 
-  void ParseGeodeticReference(const std::vector<Field>& fields, int line_no,
-                              Observation* o) const {
+  void ParseGeodeticReference(const std::vector<Field>& fields, int line_no, Observation* o) const {
     const Field& fla = Required(fields, kRefLat, line_no);
     const Field& flo = Required(fields, kRefLon, line_no);
     const Field& fh = Required(fields, kRefH, line_no);

@@ -12,8 +12,7 @@ std::string_view StripBom(std::string_view text) {
 }
 
 ContentLines::ContentLines(std::string_view text, const CsvLexer& lexer, size_t max_line_bytes,
-                           std::string_view comment_chars, const char* what,
-                           int lines_before)
+                           std::string_view comment_chars, const char* what, int lines_before)
     : lines_(text, lines_before),
       lexer_(lexer),
       max_line_bytes_(max_line_bytes),
@@ -23,10 +22,10 @@ ContentLines::ContentLines(std::string_view text, const CsvLexer& lexer, size_t 
 bool ContentLines::Next(std::string_view* line, int* line_no) {
   while (lines_.Next(line, line_no)) {
     if (line->size() > max_line_bytes_)
-      lexer_.Fail(*line_no, static_cast<int>(max_line_bytes_) + 1,
-                  "line is longer than " + std::to_string(max_line_bytes_) + " bytes: this is not " +
-                      what_,
-                  "check that the file is the right input");
+      lexer_.Fail(
+          *line_no, static_cast<int>(max_line_bytes_) + 1,
+          "line is longer than " + std::to_string(max_line_bytes_) + " bytes: this is not " + what_,
+          "check that the file is the right input");
     lexer_.CheckBytes(*line, *line_no);
     const std::string_view trimmed = Trim(*line);
     if (trimmed.empty() || comment_chars_.find(trimmed[0]) != std::string_view::npos) continue;
@@ -47,8 +46,8 @@ void CsvHeader::Require(std::initializer_list<const char*> columns, const CsvLex
     if (!Has(c)) lexer.Fail(line, 1, std::string("missing required column '") + c + "'", hint);
 }
 
-void CsvHeader::CheckFieldCount(const std::vector<Field>& fields, std::string_view row,
-                                int line_no, const CsvLexer& lexer, const char* hint) const {
+void CsvHeader::CheckFieldCount(const std::vector<Field>& fields, std::string_view row, int line_no,
+                                const CsvLexer& lexer, const char* hint) const {
   if (static_cast<int>(fields.size()) == size()) return;
   const int col = static_cast<int>(fields.size()) > size() ? fields[size()].column
                                                            : static_cast<int>(row.size()) + 1;

@@ -61,9 +61,8 @@ void ValidateObservations(const ObservationSet& set) {
                std::to_string(el_lo) + ", " + std::to_string(el_hi) + "] deg for face " +
                std::to_string(o.face),
            "elevations are degrees above the horizontal (face 2 reads 180 - el)");
-    if (!std::isnan(o.gimbal_range) &&
-        !(std::isfinite(o.gimbal_range) && o.gimbal_range > 0.0 &&
-          o.gimbal_range <= limits::kMaxRange))
+    if (!std::isnan(o.gimbal_range) && !(std::isfinite(o.gimbal_range) && o.gimbal_range > 0.0 &&
+                                         o.gimbal_range <= limits::kMaxRange))
       fail("gimbal range must be a positive finite number", "leave the cell empty when unmeasured");
     if (!std::isfinite(o.weight) || o.weight <= 0.0)
       fail("weight must be a positive finite number",

@@ -38,8 +38,8 @@ void RobustSolve(const ProblemBuilder& builder, const Losses& losses, int n, Sol
 }
 
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
-                     AzimuthConvention convention, const SolverState& state,
-                     std::vector<bool>* use, RefineResult* result, RefineSummary* summary) {
+                     AzimuthConvention convention, const SolverState& state, std::vector<bool>* use,
+                     RefineResult* result, RefineSummary* summary) {
   std::vector<double> largest;
   summary->robust_scale = RobustScale(obs, convention, state, options.num_threads, &largest);
   const double classify_scale = std::max(summary->robust_scale, 1.0);
@@ -58,10 +58,9 @@ int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
 
 std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& options,
                                                      const ProblemBuilder& builder,
-                                                     const Losses& losses,
-                                                     const PointingArray& obs, SolverState* state,
-                                                     std::vector<bool>* use, RefineResult* result,
-                                                     RefineSummary* summary) {
+                                                     const Losses& losses, const PointingArray& obs,
+                                                     SolverState* state, std::vector<bool>* use,
+                                                     RefineResult* result, RefineSummary* summary) {
   const AzimuthConvention conv = result->calibration.convention;
   int changed = ClassifyOutliers(options, obs, conv, *state, use, result, summary);
   const bool coarse = CoarseStride(static_cast<int>(obs.size())) > 1;

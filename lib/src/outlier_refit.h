@@ -33,18 +33,17 @@ void RobustSolve(const ProblemBuilder& builder, const Losses& losses, int num_ob
 // at least 1, against RefineOptions::outlier_threshold): sets use[i] (inlier), the normalized
 // residuals, the robust scale and the outlier count. Returns how many flags changed.
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
-                     AzimuthConvention convention, const SolverState& state,
-                     std::vector<bool>* use, RefineResult* result, RefineSummary* summary);
+                     AzimuthConvention convention, const SolverState& state, std::vector<bool>* use,
+                     RefineResult* result, RefineSummary* summary);
 
 // Refits the inliers without a loss and classifies again, up to 3 rounds, when the refit applies;
 // otherwise keeps every observation in the fit (warning about flagged ones under no loss).
 // Returns the final problem (for the covariance).
 std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& options,
                                                      const ProblemBuilder& builder,
-                                                     const Losses& losses,
-                                                     const PointingArray& obs, SolverState* state,
-                                                     std::vector<bool>* use, RefineResult* result,
-                                                     RefineSummary* summary);
+                                                     const Losses& losses, const PointingArray& obs,
+                                                     SolverState* state, std::vector<bool>* use,
+                                                     RefineResult* result, RefineSummary* summary);
 
 }  // namespace internal
 }  // namespace eocal

@@ -9,14 +9,16 @@ namespace {
 using K = ParameterKind;
 
 const ParameterInfo kParameters[kNumParameters] = {
-    {"roll", K::kRotationAngle, "deg", "roll_deg", "rotation about the gimbal x axis (X-Y-Z Euler)", 360.0},
-    {"pitch", K::kRotationAngle, "deg", "pitch_deg", "rotation about the y axis (X-Y-Z Euler)", 360.0},
+    {"roll", K::kRotationAngle, "deg", "roll_deg", "rotation about the gimbal x axis (X-Y-Z Euler)",
+     360.0},
+    {"pitch", K::kRotationAngle, "deg", "pitch_deg", "rotation about the y axis (X-Y-Z Euler)",
+     360.0},
     {"yaw", K::kRotationAngle, "deg", "yaw_deg", "rotation about the z axis (X-Y-Z Euler)", 360.0},
     {"tx", K::kTranslation, "length", "tx", "sensor origin offset, gimbal x", 1e9},
     {"ty", K::kTranslation, "length", "ty", "sensor origin offset, gimbal y", 1e9},
     {"tz", K::kTranslation, "length", "tz", "sensor origin offset, gimbal z", 1e9},
-    {"pitch_offset", K::kPitchOffset, "deg", "pitch_offset_deg",
-     "added to the elevation reading", 180.0},
+    {"pitch_offset", K::kPitchOffset, "deg", "pitch_offset_deg", "added to the elevation reading",
+     180.0},
 };
 
 const ParameterInfo kTerms[kNumTerms] = {

@@ -84,9 +84,8 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
   return true;
 }
 
-bool BatchedPointingCost::Accumulate(const double* q, const double* t, double d,
-                                     bool want_jacobian, double* n, double* g,
-                                     double* total) const {
+bool BatchedPointingCost::Accumulate(const double* q, const double* t, double d, bool want_jacobian,
+                                     double* n, double* g, double* total) const {
   const double cd = std::cos(d), sd = std::sin(d);
   double r[3];
   double j[3][8];

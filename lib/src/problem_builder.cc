@@ -66,8 +66,8 @@ void ProblemBuilder::AddResiduals(ceres::Problem* problem, SolverState* state,
         problem->AddResidualBlock(MakePointingTermsCost(obs_[i]), loss, state->q, state->t,
                                   state->d, state->terms, state->range_terms);
       } else {
-        problem->AddResidualBlock(MakePointingCost(obs_[i], convention_), loss, state->q,
-                                  state->t, state->d);
+        problem->AddResidualBlock(MakePointingCost(obs_[i], convention_), loss, state->q, state->t,
+                                  state->d);
       }
     }
     return;
@@ -163,7 +163,8 @@ void RecordSolve(const ceres::Solver::Summary& s, RefineSummary* summary) {
   if (summary->iteration_costs.empty()) summary->initial_cost = s.initial_cost;
   summary->final_cost = s.final_cost;
   summary->num_iterations += static_cast<int>(s.iterations.size());
-  for (const ceres::IterationSummary& it : s.iterations) summary->iteration_costs.push_back(it.cost);
+  for (const ceres::IterationSummary& it : s.iterations)
+    summary->iteration_costs.push_back(it.cost);
   summary->termination =
       ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
   summary->converged = s.termination_type == ceres::CONVERGENCE;

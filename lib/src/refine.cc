@@ -45,7 +45,8 @@ bool RefineOptions::IsValid(std::string* error) const {
     return fail("axis terms are defined in the north_cw convention");
   for (int k = 0; k < kNumTerms; ++k)
     if (fixed.terms[k] && !terms[k])
-      return fail(std::string("--fix lists ") + TermName(k) + ", which is not fitted (add it to "
+      return fail(std::string("--fix lists ") + TermName(k) +
+                  ", which is not fitted (add it to "
                   "--terms, or drop it from --fix)");
   if (initial_guess == InitialGuess::kGiven && !initial_calibration)
     return fail("initial_guess is kGiven but initial_calibration is empty");
@@ -66,9 +67,9 @@ bool RefineOptions::IsValidFor(const ObservationSet& set, std::string* error) co
     *error = "the range terms RC and RS need laser ranges (gimbal_range_m): drop RC and RS";
     return false;
   }
-  bool any_free = !fixed.rotation || !fixed.pitch_offset ||
-                  std::any_of(fixed.translation.begin(), fixed.translation.end(),
-                              [](bool b) { return !b; });
+  bool any_free =
+      !fixed.rotation || !fixed.pitch_offset ||
+      std::any_of(fixed.translation.begin(), fixed.translation.end(), [](bool b) { return !b; });
   for (int k = 0; k < kNumTerms; ++k) any_free = any_free || (terms[k] && !fixed.terms[k]);
   if (!any_free) {
     *error = "every parameter is held fixed: nothing to estimate (shorten --fix)";
@@ -161,8 +162,7 @@ void AnalyzeUncertainty(const RefineOptions& options, const internal::ProblemBui
 // Residuals in the local frame with the outlier flags; statistics over the observations the
 // final fit used (without the refit, all of them: outliers are then only flagged).
 void ComputeFinalResiduals(const RefineOptions& options, const ObservationSet& set, bool refit,
-                           const std::vector<bool>& use, RefineResult* result,
-                           RefineSummary* sum) {
+                           const std::vector<bool>& use, RefineResult* result, RefineSummary* sum) {
   const size_t n = set.observations.size();
   std::vector<bool> is_outlier(n), not_in_fit(n, false);
   for (size_t i = 0; i < n; ++i) {
@@ -179,10 +179,10 @@ void ComputeFinalResiduals(const RefineOptions& options, const ObservationSet& s
   }
   // TPOINT's population SD: the sky residuals corrected for the number of determined parameters.
   const int n_fit = static_cast<int>(std::count(not_in_fit.begin(), not_in_fit.end(), false));
-  sum->population_sd_arcsec =
-      n_fit > sum->rank ? result->statistics.sky_rms_arcsec *
-                              std::sqrt(static_cast<double>(n_fit) / (n_fit - sum->rank))
-                        : std::nan("");
+  sum->population_sd_arcsec = n_fit > sum->rank
+                                  ? result->statistics.sky_rms_arcsec *
+                                        std::sqrt(static_cast<double>(n_fit) / (n_fit - sum->rank))
+                                  : std::nan("");
 }
 
 }  // namespace

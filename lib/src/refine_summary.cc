@@ -77,8 +77,7 @@ std::string TermCorrelationWarning(const std::string& a, const std::string& b, d
   return buf;
 }
 
-std::string ParameterCorrelationWarning(const std::string& a, const std::string& b,
-                                        double corr) {
+std::string ParameterCorrelationWarning(const std::string& a, const std::string& b, double corr) {
   char buf[160];
   std::snprintf(buf, sizeof(buf), "%s and %s are strongly correlated (%.3f)", a.c_str(), b.c_str(),
                 corr);

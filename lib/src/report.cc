@@ -139,8 +139,7 @@ std::string TermsTable(const std::vector<TermEstimate>& terms) {
       << (t.sigma.value ? Num(*t.sigma.value, "%.4f")
                         : "<span class=\"warn\">" + Escape(t.sigma.reason) + "</span>")
       << "</td><td>" << t.unit() << "</td><td>"
-      << (t.t_statistic() ? Num(*t.t_statistic(), "%.1f") : std::string("&#8211;"))
-      << "</td></tr>";
+      << (t.t_statistic() ? Num(*t.t_statistic(), "%.1f") : std::string("&#8211;")) << "</td></tr>";
   }
   h << "</table>\n";
   return h.str();
@@ -167,7 +166,6 @@ void WriteHead(const CalibrationRecord& record, const ReportOptions& options,
     << "</b>, azimuth convention <code>" << AzimuthConventionName(conv) << "</code>.";
   if (!options.created.empty()) h << " Created " << Escape(options.created) << ".";
   h << "</p>\n";
-
 }
 
 void WriteParameters(const CalibrationRecord& record, std::ostringstream& h) {
@@ -248,7 +246,6 @@ void WriteStatistics(const CalibrationRecord& record, const std::vector<Observat
     for (const std::string& w : record.refinement->warnings)
       h << "<p class=\"warn\">warning: " << Escape(w) << "</p>\n";
   }
-
 }
 
 void WriteResidualPlots(const ObservationSet& set, const std::vector<ObservationResidual>& res,
@@ -287,7 +284,6 @@ void WriteResidualPlots(const ObservationSet& set, const std::vector<Observation
             inliers_only(el_el), false, false, el_lo, el_hi);
   h << "</div>\n<h2 id=\"sky\">Sky plot of the residual vectors</h2>\n<div>"
     << SkyPlot(set, res, conv) << "</div>\n";
-
 }
 
 void WriteConvergence(const CalibrationRecord& record,

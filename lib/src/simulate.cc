@@ -36,18 +36,18 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
   const Eigen::Matrix<double, kNumParameters, 1> v = truth.ParameterVector();
   for (int k = 0; k < kNumParameters; ++k)
     if (!std::isfinite(v[k]) || std::abs(v[k]) > InfoOfParameter(k).max_abs)
-      throw Error(std::string("invalid truth: ") + ParameterName(k) + " is not a finite, plausible " +
-                      "value (|" + ParameterName(k) + "| <= " +
-                      std::to_string(InfoOfParameter(k).max_abs) + " " + InfoOfParameter(k).unit +
-                      ")",
+      throw Error(std::string("invalid truth: ") + ParameterName(k) +
+                      " is not a finite, plausible " + "value (|" + ParameterName(k) +
+                      "| <= " + std::to_string(InfoOfParameter(k).max_abs) + " " +
+                      InfoOfParameter(k).unit + ")",
                   "give finite truth values");
-  const double term_values[kNumTerms] = {truth.terms.arcsec[0], truth.terms.arcsec[1],
-                                         truth.terms.arcsec[2], truth.terms.arcsec[3],
-                                         truth.range_terms.constant_m,
-                                         truth.range_terms.scale_ppm};
+  const double term_values[kNumTerms] = {truth.terms.arcsec[0],        truth.terms.arcsec[1],
+                                         truth.terms.arcsec[2],        truth.terms.arcsec[3],
+                                         truth.range_terms.constant_m, truth.range_terms.scale_ppm};
   for (int k = 0; k < kNumTerms; ++k)
     if (!std::isfinite(term_values[k]) || std::abs(term_values[k]) > InfoOfTerm(k).max_abs)
-      throw Error(std::string("invalid truth: term ") + TermName(k) + " is not a finite, plausible "
+      throw Error(std::string("invalid truth: term ") + TermName(k) +
+                      " is not a finite, plausible "
                       "value",
                   "give finite truth values");
   SimulatedSurvey out;

@@ -134,8 +134,8 @@ Calibration CalibrationFromTermList(const TpointTermList& list, const std::strin
     const double bound = term >= 0 ? InfoOfTerm(term).max_abs : 360.0 * 3600.0;
     if (!(std::abs(v) <= bound) || !(vs.second >= 0.0))
       throw Error(SourceLocation{source, 0, 0},
-                  "term '" + name + "' = " + std::to_string(v) + " is implausible (|value| <= " +
-                      std::to_string(bound) + ", sigma >= 0)",
+                  "term '" + name + "' = " + std::to_string(v) +
+                      " is implausible (|value| <= " + std::to_string(bound) + ", sigma >= 0)",
                   "give a term list written by `eocal calibrate --tpoint_output` or TPOINT");
     if (name == "IA") {
       t.ia_arcsec = v;
@@ -194,8 +194,8 @@ double LatitudeOfRunParameters(const std::vector<Token>& tokens, int line_no,
   double d = 0, m = -1, s = -1;
   const bool ok = tokens.size() >= 3 && IsInteger(tokens[0].text) && IsInteger(tokens[1].text) &&
                   ToNumber(tokens[0].text, &d) && ToNumber(tokens[1].text, &m) &&
-                  ToNumber(tokens[2].text, &s) && std::abs(d) <= 90 && m >= 0 && m < 60 &&
-                  s >= 0 && s < 60;
+                  ToNumber(tokens[2].text, &s) && std::abs(d) <= 90 && m >= 0 && m < 60 && s >= 0 &&
+                  s < 60;
   if (!ok)
     lexer.Fail(line_no, tokens[0].column,
                "expected TPOINT's run-parameter line (the latitude as degrees minutes seconds, "
@@ -209,11 +209,11 @@ double LatitudeOfRunParameters(const std::vector<Token>& tokens, int line_no,
 Observation StarOfLine(std::string_view line, const std::vector<Token>& tokens, int line_no,
                        const internal::CsvLexer& lexer, const TpointReadOptions& options) {
   if (tokens.size() < 4)
-    lexer.Fail(line_no, tokens.back().column,
-               "expected 4 numbers (A_obs E_obs A_raw E_raw), found " +
-                   std::to_string(tokens.size()),
-               "each star line is: observed azimuth, elevation, encoder azimuth, elevation "
-               "(degrees)");
+    lexer.Fail(
+        line_no, tokens.back().column,
+        "expected 4 numbers (A_obs E_obs A_raw E_raw), found " + std::to_string(tokens.size()),
+        "each star line is: observed azimuth, elevation, encoder azimuth, elevation "
+        "(degrees)");
   double v[4];
   for (int k = 0; k < 4; ++k)
     if (!ToNumber(tokens[k].text, &v[k]))

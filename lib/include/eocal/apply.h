@@ -10,9 +10,9 @@
 #include <string_view>
 
 #include "eocal/calibration.h"
-#include "eocal/localization.h"
 #include "eocal/calibration_record.h"
 #include "eocal/geodetic.h"
+#include "eocal/localization.h"
 
 namespace eocal {
 

@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 
+#include "eocal/calibrate.h"
 #include "eocal/compare.h"
 #include "eocal/csv_reader.h"
 #include "eocal/csv_writer.h"
@@ -154,6 +155,36 @@ TEST(CsvWriter, WrittenSurveysReadBackToTheSameObservations) {
     EXPECT_LT((a.target_in_local - b.target_in_local).norm(), 1e-5);
     EXPECT_DOUBLE_EQ(a.weight, b.weight);
   }
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// The library's defaults are the CLI's: Calibrate() with default options on a survey with 15%
+// gross outliers is the robust refinement; a plain least-squares fit of it is not called usable.
+TEST(Calibrate, DefaultOptionsAreTheRobustRefinementAndAPulledFitIsNotUsable) {
+  const Calibration truth = Calibration::FromParameters(
+      {0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05, AzimuthConvention::kNorthClockwise);
+  SimulationOptions sim;
+  sim.num_targets = 300;
+  sim.outlier_fraction = 0.15;
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  CalibrateOptions options;
+  EXPECT_EQ(options.method, Method::kCeres);
+  EXPECT_EQ(options.refine.loss, LossType::kCauchy);
+  CalibrationRecord record;
+  CalibrateSummary summary;
+  Calibrate(options, survey.observations, &record, &summary);
+  EXPECT_TRUE(summary.usable) << summary.full;
+  EXPECT_LT(record.sky_rms_arcsec, 10.0);  // 5 arcsec per axis on the inliers
+  options.refine.loss = LossType::kNone;
+  Calibrate(options, survey.observations, &record, &summary);
+  EXPECT_FALSE(summary.usable);
+  EXPECT_GT(record.sky_rms_arcsec, 100.0);
+  EXPECT_NE(summary.full.find("far from normal"), std::string::npos) << summary.full;
 }
 
 }  // namespace

@@ -203,6 +203,7 @@ TEST(InitialGuess, ClosedFormIsExactOnCleanDataAndRobustAgainstOutliers) {
   sim.range_noise = 0.0;
   const SimulatedSurvey clean = Simulate(sim, truth);
   RefineOptions options;
+  options.loss = LossType::kNone;  // the plain closed form first
   std::string description;
   PointingArray clean_obs(clean.observations.size());
   FillPointing(clean.observations, 5, &clean_obs);

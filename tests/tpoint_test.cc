@@ -24,8 +24,10 @@ std::optional<double> TermSigma(const RefineResult& result, int term) {
 
 using ::testing::HasSubstr;
 
+// TPOINT's fits are plain least squares: no robust loss.
 RefineOptions TermsOptions(std::initializer_list<AxisTerm> terms) {
   RefineOptions options;
+  options.loss = LossType::kNone;
   options.sigma_arcsec = 1.0;
   for (AxisTerm t : terms) options.terms[t] = true;
   return options;

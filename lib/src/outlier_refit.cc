@@ -68,6 +68,11 @@ std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& option
     // Outliers (if any) are reported but kept in the fit.
     if (!losses.robust && summary->num_outliers > 0)
       summary->warnings.push_back(OutliersKeptWarning(summary->num_outliers));
+    const int n = static_cast<int>(obs.size());
+    if (!losses.robust && summary->num_outliers > std::max(3.0, 0.005 * n)) {
+      summary->residuals_look_non_normal = true;
+      summary->warnings.push_back(NonNormalResidualsWarning(summary->num_outliers, n));
+    }
     std::fill(use->begin(), use->end(), true);
     return builder.Build(state, *use, losses.loss.get());
   }

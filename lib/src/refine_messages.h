@@ -26,6 +26,7 @@ std::string ParameterCorrelationWarning(const std::string& a, const std::string&
                                         double correlation);
 std::string OutliersKeptWarning(int num_flagged);
 std::string OutlierSetChangingWarning();
+std::string NonNormalResidualsWarning(int num_flagged, int num_observations);
 
 }  // namespace internal
 }  // namespace eocal

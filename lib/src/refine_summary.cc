@@ -90,6 +90,13 @@ std::string OutliersKeptWarning(int flagged) {
          "--loss=cauchy (or another robust loss)";
 }
 
+std::string NonNormalResidualsWarning(int flagged, int n) {
+  return "the residuals are far from normal under a plain least-squares loss (" +
+         std::to_string(flagged) + " of " + std::to_string(n) +
+         " observations beyond the outlier threshold): the estimate is pulled by blunders and is "
+         "not usable as is; use --loss=cauchy (the default)";
+}
+
 std::string OutlierSetChangingWarning() {
   return "the outlier set was still changing after 3 refits";
 }
@@ -97,7 +104,8 @@ std::string OutlierSetChangingWarning() {
 }  // namespace internal
 
 bool RefineSummary::IsSolutionUsable() const {
-  return converged && IsFullyDetermined() && weakly_determined.empty();
+  return converged && IsFullyDetermined() && weakly_determined.empty() &&
+         !residuals_look_non_normal;
 }
 
 std::string RefineSummary::BriefReport() const {

@@ -40,7 +40,7 @@ struct RefineOptions {
   // Robust loss on the whitened residuals, and its scale in arcseconds (for angles; the range
   // residual uses the same scale in units of its standard deviation). A scale of 0 means
   // 3 * sigma_arcsec.
-  LossType loss = LossType::kNone;
+  LossType loss = LossType::kCauchy;  // the CLI default too (--loss=cauchy)
   double loss_scale_arcsec = 0.0;
   // A priori standard deviations of a gimbal angle reading (arcsec) and of a laser range (length
   // unit of the survey). The covariance is scaled by the a posteriori variance factor, so these
@@ -162,6 +162,12 @@ struct RefineSummary {
   std::string initial_guess;  // what was used as the initial guess
   Calibration initial_calibration;
 
+  // Under a plain least-squares loss (kNone), more observations look like outliers than normal
+  // residuals would give (more than 3 and 0.5% of them): the estimate is pulled by blunders.
+  bool residuals_look_non_normal = false;
+
+  // Converged, every free parameter determined (in theory and in practice), and not pulled by
+  // blunders (residuals_look_non_normal); the warnings say why not.
   bool IsSolutionUsable() const;
   bool IsFullyDetermined() const { return rank == num_free_parameters; }
   std::string BriefReport() const;

@@ -7,14 +7,23 @@
 #include "common_flags.h"
 #include "eocal/calibration_json.h"
 #include "eocal/compare.h"
+#include "eocal/output_files.h"
 
 DECLARE_string(truth);
 
 namespace eocal_cli {
 
 int RunCompare() {
-  const eocal::CalibrateOptions options = CalibrateOptionsFromFlags(false);
+  eocal::CalibrateOptions options = CalibrateOptionsFromFlags(false);
+  eocal::OutputFiles outputs;
+  AddInputFlags(&outputs);
+  outputs.AddInput("--truth", FLAGS_truth);
+  outputs.AddOutput("--output", FLAGS_output);
+  outputs.Check();
   const eocal::ObservationSet set = ReadObservationsFromFlags();
+  Progress progress("paper flow");
+  const int cap = options.refine.paper_flow.max_iterations;
+  options.refine.paper_flow.progress = [&](int pass) { progress.Update(double(pass) / cap); };
   std::optional<eocal::Calibration> truth;
   if (!FLAGS_truth.empty()) {
     truth = eocal::ReadCalibrationJson(FLAGS_truth).calibration;
@@ -24,6 +33,11 @@ int RunCompare() {
           "give --azimuth=" + std::string(eocal::AzimuthConventionName(truth->convention)));
   }
   const std::vector<eocal::MethodComparison> rows = eocal::CompareMethods(options, set, truth);
+  progress.Done();
+  if (!FLAGS_output.empty()) {
+    outputs.Stage("--output", eocal::FormatComparisonJson(rows, set, truth.has_value()));
+    outputs.Commit();
+  }
   std::printf(
       "%d observations from %s (azimuth %s); ceres: loss %s, sigma %.3g arcsec, %.3g range\n\n",
       set.size(), FLAGS_observations.c_str(), eocal::AzimuthConventionName(set.convention),
@@ -32,6 +46,7 @@ int RunCompare() {
   for (const eocal::MethodComparison& r : rows)
     std::printf("\n%s: %s", r.record.method.c_str(),
                 r.summary.full.empty() ? (r.summary.brief + "\n").c_str() : r.summary.full.c_str());
+  if (!FLAGS_output.empty()) std::printf("\nwrote %s\n", FLAGS_output.c_str());
   return 0;
 }
 
@@ -44,6 +59,9 @@ const Command kCompareCommand = {
     "time and, with --truth (a calibration JSON, e.g. from `eocal simulate --truth_output`), each\n"
     "method's error against the truth.",
     {{"observations", "Observations: a CSV (docs/formats.md) or a TPOINT INDAT file. Required."},
+     {"output",
+      "Also write the comparison as JSON (every method's parameters, sigmas, RMS, cost, time and "
+      "error against --truth; docs/formats.md)."},
      {"truth",
       "A calibration JSON with the true values (e.g. from `eocal simulate --truth_output`): adds "
       "each method's error against it."},

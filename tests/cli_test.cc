@@ -579,3 +579,39 @@ TEST(Cli, EveryFlagOfEverySubcommandWorksOrIsAUsageError) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, CompareWritesAMachineReadableComparison) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=80 --output=" + dir + "/s.csv --truth_output=" + dir +
+                     "/t.json")
+                .exit_code,
+            0);
+  const auto r = RunEocal("compare --observations=" + dir + "/s.csv --truth=" + dir +
+                          "/t.json --output=" + dir + "/cmp.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json j = ReadJson(dir + "/cmp.json");
+  const nlohmann::json truth = ReadJson(dir + "/t.json");
+  EXPECT_EQ(j["format"], "eocal-comparison-1");
+  ASSERT_EQ(j["methods"].size(), 3u);
+  EXPECT_EQ(j["methods"][0]["method"], "svd");
+  EXPECT_EQ(j["methods"][2]["method"], "ceres");
+  const nlohmann::json& ceres = j["methods"][2];
+  // The error against the truth is the estimate minus the truth, and small for the refinement.
+  const double yaw = ceres["parameters"]["yaw_deg"];
+  EXPECT_NEAR(ceres["error_vs_truth"]["yaw_deg"].get<double>(),
+              yaw - truth["euler_xyz_deg"]["yaw"].get<double>(), 1e-9);
+  EXPECT_LT(std::abs(ceres["error_vs_truth"]["yaw_deg"].get<double>()) * 3600, 10.0);
+  EXPECT_GT(ceres["sigma"]["pitch_offset_deg"].get<double>(), 0.0);
+  EXPECT_FALSE(j["methods"][0].contains("sigma"));  // the closed form has no uncertainty
+  // The cost is the one the table prints, and the refinement's is the smallest.
+  const std::vector<double> table_cost = TableRow(r.output, "cost (LS, all obs)");
+  ASSERT_EQ(table_cost.size(), 3u);
+  for (int m = 0; m < 3; ++m)
+    EXPECT_NEAR(j["methods"][m]["cost"].get<double>(), table_cost[m],
+                1e-5 * std::abs(table_cost[m]) + 1e-9);
+  EXPECT_LT(j["methods"][2]["cost"].get<double>(), j["methods"][0]["cost"].get<double>());
+}
+
+}  // namespace

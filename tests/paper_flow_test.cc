@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "eocal/csv_reader.h"
 #include "eocal/residuals.h"
+#include "eocal/simulate.h"
 #include "test_support.h"
 
 namespace eocal {
@@ -137,6 +140,39 @@ TEST(PaperFlow, RejectsInvalidOptions) {
   EXPECT_FALSE(options.IsValid(&error));
   Calibration est;
   EXPECT_THROW(EstimatePaperFlow(options, PaperExample(), &est, nullptr), Error);
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// On a survey whose ranges vary widely the paper's flow diverges (docs/refinement.md): it must
+// stop and say so within a few dozen passes, not run to its cap.
+TEST(PaperFlow, StopsAndSaysSoWhenItDiverges) {
+  const Calibration truth = Calibration::FromParameters(
+      {0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05, AzimuthConvention::kNorthClockwise);
+  SimulationOptions sim;
+  sim.num_targets = 2000;
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  PaperFlowOptions options;
+  int calls = 0;
+  options.progress = [&](int pass) { calls = pass; };
+  Calibration c;
+  PaperFlowSummary summary;
+  EstimatePaperFlow(options, survey.observations, &c, &summary);
+  EXPECT_FALSE(summary.converged);
+  EXPECT_TRUE(summary.diverged);
+  EXPECT_LT(summary.num_passes(), 200);
+  EXPECT_EQ(calls, summary.num_passes());
+  EXPECT_NE(summary.message.find("diverged after"), std::string::npos) << summary.message;
+  EXPECT_NE(summary.BriefReport().find("diverged"), std::string::npos);
+  // The RMS did grow over the last divergence_passes passes.
+  const auto& p = summary.passes;
+  ASSERT_GE(p.size(), 21u);
+  EXPECT_GT(std::hypot(p.back().rms_az_deg, p.back().rms_el_deg),
+            std::hypot(p[p.size() - 21].rms_az_deg, p[p.size() - 21].rms_el_deg));
 }
 
 }  // namespace

@@ -23,7 +23,7 @@ void CalibratePaper(const CalibrateOptions& options, const ObservationSet& set,
   PaperFlowSummary ps;
   EstimatePaperFlow(options.refine.paper_flow, set, &record->calibration, &ps);
   record->iterations = ps.passes;
-  record->paper_flow = PaperFlowRecord{ps.converged, ps.message};
+  record->paper_flow = PaperFlowRecord{ps.converged, ps.message, ps.diverged};
   s->brief = ps.BriefReport();
   s->usable = ps.converged;
 }

@@ -8,6 +8,7 @@
 #include <type_traits>
 
 #include "eocal/atomic_file.h"
+#include "eocal/compare.h"
 #include "eocal/csv_reader.h"
 #include "eocal/version.h"
 
@@ -156,6 +157,7 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
   if (r.paper_flow) {
     j["converged"] = r.paper_flow->converged;
     j["message"] = r.paper_flow->message;
+    j["diverged"] = r.paper_flow->diverged;
   }
   if (r.refinement) {
     j["identifiability"] = IdentifiabilityJson(r.refinement->identifiability);
@@ -349,6 +351,42 @@ CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& so
 }
 
 }  // namespace
+
+std::string FormatComparisonJson(const std::vector<MethodComparison>& rows,
+                                 const ObservationSet& set, bool with_truth) {
+  Json j;
+  j["format"] = "eocal-comparison-1";
+  j["eocal_version"] = kVersion;
+  j["observations"] = set.source_name;
+  j["num_observations"] = set.size();
+  j["azimuth_convention"] = AzimuthConventionName(set.convention);
+  Json methods = Json::array();
+  for (const MethodComparison& r : rows) {
+    Json m;
+    m["method"] = r.record.method;
+    Json params = Json::object();
+    const Eigen::Matrix<double, kNumParameters, 1> v = r.record.calibration.ParameterVector();
+    for (int k = 0; k < kNumParameters; ++k) params[InfoOfParameter(k).json_key] = Number(v[k]);
+    m["parameters"] = params;
+    m = UncertaintyJson(r.record, std::move(m));
+    if (!r.record.terms.empty()) m["terms"] = TermsJson(r.record.terms);
+    m["rms_az_deg"] = Number(r.record.rms_az_deg);
+    m["rms_el_deg"] = Number(r.record.rms_el_deg);
+    m["sky_rms_arcsec"] = Number(r.record.sky_rms_arcsec);
+    m["cost"] = Number(r.cost);
+    m["seconds"] = r.summary.seconds;
+    m["usable"] = r.summary.usable;
+    m["summary"] = r.summary.brief;
+    if (with_truth && r.error) {
+      Json e = Json::object();
+      for (int k = 0; k < kNumParameters; ++k) e[InfoOfParameter(k).json_key] = Number((*r.error)[k]);
+      m["error_vs_truth"] = e;
+    }
+    methods.push_back(m);
+  }
+  j["methods"] = methods;
+  return j.dump(2) + "\n";
+}
 
 std::string FormatCalibrationJson(const CalibrationRecord& record) {
   return CalibrationRecordToJson(record).dump(2) + "\n";

@@ -58,6 +58,7 @@ struct RefinementRecord {
 struct PaperFlowRecord {
   bool converged = false;
   std::string message;
+  bool diverged = false;
 };
 
 // Everything `eocal calibrate` writes. Keys of conventions.md plus additions documented in

@@ -26,6 +26,12 @@ std::vector<MethodComparison> CompareMethods(const CalibrateOptions& options,
                                              const ObservationSet& set,
                                              const std::optional<Calibration>& truth);
 
+// The comparison as JSON text ("format": "eocal-comparison-1"): per method its parameters, sigmas
+// (null with the reason when undetermined), RMS, cost, time, usability, summary and, with a truth,
+// its error against it (docs/formats.md, "eocal compare").
+std::string FormatComparisonJson(const std::vector<MethodComparison>& rows,
+                                 const ObservationSet& set, bool with_truth);
+
 // A plain-text table, one column per method.
 std::string FormatComparison(const std::vector<MethodComparison>& rows, bool with_truth);
 

@@ -15,6 +15,7 @@
 #ifndef EOCAL_PAPER_FLOW_H_
 #define EOCAL_PAPER_FLOW_H_
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,11 @@ struct PaperFlowOptions {
   int max_iterations = 10000;
   // The offset before the first pass, degrees.
   double initial_pitch_offset_deg = 0.0;
+  // Divergence: stop when the RMS (hypot of the azimuth and elevation RMS) has grown for this many
+  // consecutive passes, or the offset leaves [-90, 90] deg, or a value is not finite.
+  int divergence_passes = 20;
+  // Called after each pass with its number (1-based), e.g. for a progress indication.
+  std::function<void(int pass)> progress;
   ClosedFormOptions closed_form;
 
   bool IsValid(std::string* error) const;
@@ -46,8 +52,10 @@ struct PaperFlowPass {
 
 struct PaperFlowSummary {
   std::vector<PaperFlowPass> passes;
-  // True when step 9's rule was met; false when the iteration cap stopped the flow.
+  // True when step 9's rule was met; false when the iteration cap or divergence stopped the flow.
   bool converged = false;
+  // True when the flow was stopped because it diverged (PaperFlowOptions::divergence_passes).
+  bool diverged = false;
   ClosedFormSummary last_closed_form;
   std::string message;
 

@@ -30,33 +30,35 @@ namespace eocal_cli {
 void PrintRecord(const eocal::CalibrationRecord& r) {
   const eocal::EulerXyzDeg e = r.calibration.Euler();
   const Eigen::Vector3d& t = r.calibration.translation_in_gimbal;
-  auto sig = [&](int k) -> std::string {
+  // Sigmas of angles in arcsec (as in the report), of lengths in the length unit.
+  auto sig = [&](int k, double unit, const char* unit_name) -> std::string {
     if (!r.has_sigma) return "";
     if (!r.sigma[k].value) return "  (not determined)";
     char buf[64];
-    std::snprintf(buf, sizeof(buf), "  +- %.3g", *r.sigma[k].value);
+    std::snprintf(buf, sizeof(buf), "  +- %.3g %s", *r.sigma[k].value * unit, unit_name);
     return buf;
   };
+  const char* len = "";
   std::printf("method        %s (%d observations, azimuth %s)\n", r.method.c_str(),
               r.num_observations, eocal::AzimuthConventionName(r.calibration.convention));
-  std::printf("roll          %14.7f deg%s\n", e.roll_deg, sig(eocal::kRoll).c_str());
-  std::printf("pitch         %14.7f deg%s\n", e.pitch_deg, sig(eocal::kPitch).c_str());
-  std::printf("yaw           %14.7f deg%s\n", e.yaw_deg, sig(eocal::kYaw).c_str());
-  std::printf("tx            %14.7f%s\n", t.x(), sig(eocal::kTx).c_str());
-  std::printf("ty            %14.7f%s\n", t.y(), sig(eocal::kTy).c_str());
-  std::printf("tz            %14.7f%s\n", t.z(), sig(eocal::kTz).c_str());
+  std::printf("roll          %14.7f deg%s\n", e.roll_deg, sig(eocal::kRoll, 3600, "arcsec").c_str());
+  std::printf("pitch         %14.7f deg%s\n", e.pitch_deg, sig(eocal::kPitch, 3600, "arcsec").c_str());
+  std::printf("yaw           %14.7f deg%s\n", e.yaw_deg, sig(eocal::kYaw, 3600, "arcsec").c_str());
+  std::printf("tx            %14.7f%s\n", t.x(), sig(eocal::kTx, 1, len).c_str());
+  std::printf("ty            %14.7f%s\n", t.y(), sig(eocal::kTy, 1, len).c_str());
+  std::printf("tz            %14.7f%s\n", t.z(), sig(eocal::kTz, 1, len).c_str());
   std::printf("pitch_offset  %14.7f deg%s\n", r.calibration.pitch_offset_deg,
-              sig(eocal::kPitchOffset).c_str());
-  for (const eocal::TermEstimate& t : r.terms) {
+              sig(eocal::kPitchOffset, 3600, "arcsec").c_str());
+  for (const eocal::TermEstimate& term : r.terms) {
     char sigma[64] = "  (not determined)";
-    if (t.sigma.value) std::snprintf(sigma, sizeof(sigma), "  +- %.3g", *t.sigma.value);
-    std::printf("%-13s %14.5f %s%s\n", t.name(), t.value, t.unit(), sigma);
+    if (term.sigma.value) std::snprintf(sigma, sizeof(sigma), "  +- %.3g", *term.sigma.value);
+    std::printf("%-13s %14.5f %s%s\n", term.name(), term.value, term.unit(), sigma);
   }
   const eocal::EulerXyzDeg ie = r.calibration.InverseEuler();
   std::printf("inverse (R^T) roll %.7f, pitch %.7f, yaw %.7f deg\n", ie.roll_deg, ie.pitch_deg,
               ie.yaw_deg);
-  std::printf("rms az %.3e deg, rms el %.3e deg, sky rms %.3f arcsec\n", r.rms_az_deg, r.rms_el_deg,
-              r.sky_rms_arcsec);
+  std::printf("rms az %.3f arcsec, rms el %.3f arcsec, sky rms %.3f arcsec\n",
+              r.rms_az_deg * 3600, r.rms_el_deg * 3600, r.sky_rms_arcsec);
 }
 
 // The TPOINT-style term list of a record: IA IE AN AW (sigmas to first order from yaw, d, roll,
@@ -125,6 +127,9 @@ int RunCalibrate() {
   eocal::Calibrate(options, set, &record, &summary);
   VLOG(1) << "estimation took " << summary.seconds << " s";
   PrintRecord(record);
+  if (record.refinement)
+    for (const auto& c : record.refinement->strong_correlations)
+      VLOG(1) << "strongly correlated: " << c.a << " and " << c.b << " (" << c.value << ")";
   std::printf("%s\n", summary.full.empty() ? summary.brief.c_str() : summary.full.c_str());
   std::fflush(stdout);
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());

@@ -47,6 +47,8 @@ RefinementRecord RecordOfRefinement(const RefineOptions& ro, const RefineResult&
   f.seconds = rs.seconds;
   f.iteration_costs = rs.iteration_costs;
   f.warnings = rs.warnings;
+  for (const RefineSummary::Correlation& c : rs.strong_correlations)
+    f.strong_correlations.push_back({ParameterName(c.a), ParameterName(c.b), c.value});
   if (std::isfinite(rs.population_sd_arcsec)) f.population_sd_arcsec = rs.population_sd_arcsec;
   f.phase_seconds = rs.phase_seconds;
   f.identifiability.determined = rs.IsFullyDetermined();

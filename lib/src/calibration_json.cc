@@ -77,6 +77,10 @@ Json RefinementJson(const RefinementRecord& f) {
   j["seconds"] = f.seconds;
   j["iteration_costs"] = f.iteration_costs;
   j["warnings"] = f.warnings;
+  Json corr = Json::array();
+  for (const RefinementRecord::Correlation& c : f.strong_correlations)
+    corr.push_back(Json{{"a", c.a}, {"b", c.b}, {"correlation", Number(c.value)}});
+  j["strong_correlations"] = corr;
   j["population_sd_arcsec"] = f.population_sd_arcsec ? Number(*f.population_sd_arcsec) : Json();
   Json phases = Json::object();
   for (const auto& [name, seconds] : f.phase_seconds) phases[name] = seconds;

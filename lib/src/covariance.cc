@@ -118,8 +118,10 @@ void FillCorrelations(const Eigen::MatrixXd& cov_params, RefineResult* result,
   for (int a = 0; a < kNumParameters; ++a)
     for (int b = a + 1; b < kNumParameters; ++b)
       if (result->sigma[a] && result->sigma[b] && std::abs(result->correlation(a, b)) > 0.9)
-        summary->warnings.push_back(ParameterCorrelationWarning(ParameterName(a), ParameterName(b),
-                                                                result->correlation(a, b)));
+        summary->strong_correlations.push_back({a, b, result->correlation(a, b)});
+  if (!summary->strong_correlations.empty())
+    summary->warnings.push_back(
+        StrongCorrelationsWarning(static_cast<int>(summary->strong_correlations.size())));
 }
 
 }  // namespace

@@ -24,6 +24,7 @@ std::string TermNotSignificantWarning(const std::string& term, double t_statisti
 std::string TermCorrelationWarning(const std::string& a, const std::string& b, double correlation);
 std::string ParameterCorrelationWarning(const std::string& a, const std::string& b,
                                         double correlation);
+std::string StrongCorrelationsWarning(int num_pairs);
 std::string OutliersKeptWarning(int num_flagged);
 std::string OutlierSetChangingWarning();
 std::string NonNormalResidualsWarning(int num_flagged, int num_observations);

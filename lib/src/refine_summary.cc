@@ -84,6 +84,12 @@ std::string ParameterCorrelationWarning(const std::string& a, const std::string&
   return buf;
 }
 
+std::string StrongCorrelationsWarning(int num_pairs) {
+  return std::to_string(num_pairs) +
+         " pair(s) of parameters are strongly correlated (|r| > 0.9): listed in the JSON "
+         "(refinement.strong_correlations) and with --v=1";
+}
+
 std::string OutliersKeptWarning(int flagged) {
   return std::to_string(flagged) +
          " observation(s) look like outliers but the loss is 'none': they were kept; use "
@@ -121,6 +127,12 @@ std::string RefineSummary::BriefReport() const {
 
 namespace {
 
+std::string Fixed(double v, int decimals) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.*f", decimals, v);
+  return buf;
+}
+
 std::string TermLine(const TermEstimate& t) {
   char buf[200];
   if (!t.sigma.value) {
@@ -134,6 +146,14 @@ std::string TermLine(const TermEstimate& t) {
 }
 
 }  // namespace
+
+std::string RefineSummary::CorrelationList() const {
+  std::string s;
+  for (const Correlation& c : strong_correlations)
+    s += std::string(s.empty() ? "" : ", ") + ParameterName(c.a) + "-" + ParameterName(c.b) + " " +
+         Fixed(c.value, 3);
+  return s;
+}
 
 std::string RefineSummary::FullReport() const {
   std::ostringstream s;
@@ -156,8 +176,9 @@ std::string RefineSummary::FullReport() const {
   if (std::isfinite(population_sd_arcsec))
     s << "  population SD (sky residuals, dof-corrected): " << population_sd_arcsec << " arcsec\n";
   for (const std::string& w : warnings) s << "  warning: " << w << "\n";
-  s << "  time:";
-  for (const auto& [name, sec] : phase_seconds) s << " " << name << " " << sec << " s;";
+  s << "  time (ms):";
+  for (size_t k = 0; k < phase_seconds.size(); ++k)
+    s << (k ? ", " : " ") << phase_seconds[k].first << " " << Fixed(phase_seconds[k].second * 1e3, 2);
   s << "\n";
   return s.str();
 }

@@ -47,6 +47,11 @@ struct RefinementRecord {
   double seconds = 0.0;
   std::vector<double> iteration_costs;
   std::vector<std::string> warnings;
+  struct Correlation {
+    std::string a, b;  // parameter names
+    double value = 0.0;
+  };
+  std::vector<Correlation> strong_correlations;  // |r| > 0.9
   std::optional<double> population_sd_arcsec;
   std::vector<std::pair<std::string, double>> phase_seconds;  // phase name, wall seconds
   IdentifiabilityRecord identifiability;

@@ -159,6 +159,12 @@ struct RefineSummary {
   // Estimable parameters whose sigma exceeds RefineOptions' bounds, with the reason.
   std::vector<std::string> weakly_determined;
   std::vector<std::string> warnings;
+  // Pairs of the 7 parameters correlated beyond 0.9 (one warning says how many).
+  struct Correlation {
+    int a = 0, b = 0;  // ParameterIndex
+    double value = 0.0;
+  };
+  std::vector<Correlation> strong_correlations;
   std::string initial_guess;  // what was used as the initial guess
   Calibration initial_calibration;
 
@@ -172,6 +178,8 @@ struct RefineSummary {
   bool IsFullyDetermined() const { return rank == num_free_parameters; }
   std::string BriefReport() const;
   std::string FullReport() const;
+  // "roll-pitch -0.998, ..." (strong_correlations).
+  std::string CorrelationList() const;
 };
 
 // Refines the calibration on `set`. Throws eocal::Error for invalid options or data from which no

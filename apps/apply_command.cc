@@ -51,9 +51,10 @@ int RunApply() {
   const size_t bom = cal_text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
   const size_t first = cal_text.find_first_not_of(" \t\r\n", bom);
   if (first != std::string::npos && cal_text[first] != '{') {
-    record.calibration = eocal::CalibrationFromTermList(
-        eocal::ParseTpointTermList(cal_text, FLAGS_calibration), FLAGS_calibration);
-    record.method = "tpoint";
+    const eocal::TpointTermList list = eocal::ParseTpointTermList(cal_text, FLAGS_calibration);
+    record = eocal::RecordFromTermList(list, FLAGS_calibration);
+    // A term list fitted to S=0 azimuths: the input and output azimuths count from South too.
+    options.south_zero_azimuth = list.south_zero;
   } else {
     record = eocal::ParseCalibrationJson(cal_text, FLAGS_calibration);
   }

@@ -61,27 +61,15 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
               r.rms_az_deg * 3600, r.rms_el_deg * 3600, r.sky_rms_arcsec);
 }
 
-// The TPOINT-style term list of a record: IA IE AN AW (sigmas to first order from yaw, d, roll,
-// pitch), then the fitted terms.
+// The TPOINT-style term list, in the azimuth convention of the input (S=0 with
+// --tpoint_south_zero) and with TPOINT's sigmas.
 std::string TermListOf(const eocal::CalibrationRecord& record) {
-  eocal::TpointTermList list;
-  list.caption = "eocal " + record.method + " fit of " + FLAGS_observations;
+  std::string caption = "eocal " + record.method + " fit of " + FLAGS_observations;
   if (eocal::FindTermEstimate(record.terms, eocal::kTermRC) ||
       eocal::FindTermEstimate(record.terms, eocal::kTermRS))
-    list.caption += " (RC in the survey's length unit and RS in ppm are eocal's range terms)";
-  list.num_observations = record.num_observations;
-  list.sky_rms_arcsec = record.sky_rms_arcsec;
-  const eocal::TpointIndexAndTilt t = eocal::TpointIndexAndTiltOf(record.calibration);
-  auto sigma = [&](int k) {
-    return record.has_sigma && record.sigma[k].value ? *record.sigma[k].value * 3600.0 : 0.0;
-  };
-  list.terms.push_back({"IA", {t.ia_arcsec, sigma(eocal::kYaw)}});
-  list.terms.push_back({"IE", {t.ie_arcsec, sigma(eocal::kPitchOffset)}});
-  list.terms.push_back({"AN", {t.an_arcsec, sigma(eocal::kRoll)}});
-  list.terms.push_back({"AW", {t.aw_arcsec, sigma(eocal::kPitch)}});
-  for (const eocal::TermEstimate& term : record.terms)
-    list.terms.push_back({term.name(), {term.value, term.sigma.value.value_or(0.0)}});
-  return eocal::FormatTpointTermList(list);
+    caption += " (RC in the survey's length unit and RS in ppm are eocal's range terms)";
+  return eocal::FormatTpointTermList(
+      eocal::TermListOfRecord(record, caption, FLAGS_tpoint_south_zero));
 }
 
 // The HTML report, with the paper's flow on the same data for the convergence plot (at most 300

@@ -140,6 +140,10 @@ eocal::ObservationSet ReadObservationsFromFlags() {
       FLAGS_format == "tpoint" ||
       (FLAGS_format == "auto" && eocal::LooksLikeTpoint(std::string_view(text).substr(0, 1 << 16)));
   if (tpoint) return ParseTpointFromFlags(text);
+  if (FLAGS_tpoint_south_zero)
+    throw UsageError("--tpoint_south_zero is for TPOINT input, but " + FLAGS_observations +
+                         " is read as an observations CSV",
+                     "drop the flag, or give --format=tpoint");
   eocal::CsvReadOptions read;
   read.convention = ConventionFromFlags();
   if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);

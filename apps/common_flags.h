@@ -20,6 +20,7 @@ DECLARE_double(sigma_range_m);
 DECLARE_string(loss);
 DECLARE_string(fix);
 DECLARE_bool(progress);
+DECLARE_bool(tpoint_south_zero);
 DECLARE_int32(threads);
 DECLARE_int32(max_input_mb);
 

@@ -116,7 +116,7 @@ TEST(Apply, BadInputHasLocations) {
     EXPECT_THAT(std::string(e.what()), HasSubstr("in.csv:2:5"));
   }
   EXPECT_THROW(
-      ApplyCalibrationToCsv(rec, "gimbal_az_deg,gimbal_el_deg\n1,2\n", "in.csv", ApplyOptions()),
+      ApplyCalibrationToCsv(rec, "gimbal_az_deg,gimbal_range_m\n1,2\n", "in.csv", ApplyOptions()),
       Error);
   EXPECT_THROW(ApplyCalibrationToCsv(rec, "", "in.csv", ApplyOptions()), Error);
   EXPECT_THROW(ApplyCalibrationToCsv(rec, "target_east_m,target_north_m,target_up_m\n", "in.csv",
@@ -125,6 +125,47 @@ TEST(Apply, BadInputHasLocations) {
   EXPECT_THROW(ApplyCalibrationToCsv(rec, "gimbal_az_deg,gimbal_el_deg,gimbal_range_m\n1,95,3\n",
                                      "in.csv", ApplyOptions()),
                Error);
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// Stars (targets at infinity): readings without a range give the corrected direction with its
+// sigmas, and a direction target gives the command that points at it (no range).
+TEST(Apply, DirectionsForTargetsAtInfinity) {
+  const CalibrationRecord record = Record(true);
+  const std::string out = ApplyCalibrationToCsv(
+      record, "id,gimbal_az_deg,gimbal_el_deg\nA,45,10\nB,300,60\n", "stars.csv", ApplyOptions());
+  std::istringstream in(out);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "id,az_deg,el_deg,sigma_az_arcsec,sigma_el_arcsec");
+  const double readings[2][2] = {{45, 10}, {300, 60}};
+  for (const auto& r : readings) {
+    ASSERT_TRUE(std::getline(in, line));
+    double az, el, saz, sel;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%*[^,],%lf,%lf,%lf,%lf", &az, &el, &saz, &sel), 4) << line;
+    const AzEl expected = AzElFromVector(DirectionInLocal(record.calibration, r[0], r[1]),
+                                         record.calibration.convention);
+    EXPECT_NEAR(az, expected.az_deg, 1e-9);
+    EXPECT_NEAR(el, expected.el_deg, 1e-9);
+    EXPECT_GT(saz, 0.0);
+    EXPECT_GT(sel, 0.0);
+    // Guidance at that direction returns the reading, with an empty range.
+    char target[128];
+    std::snprintf(target, sizeof(target), "id,ref_az_deg,ref_el_deg\nT,%.12f,%.12f\n", az, el);
+    const std::string cmd = ApplyCalibrationToCsv(record, target, "t.csv", ApplyOptions());
+    double gaz, gel;
+    char rest[64] = "";
+    ASSERT_EQ(std::sscanf(cmd.c_str() + cmd.find('\n') + 1, "T,%lf,%lf,%63s", &gaz, &gel, rest), 3)
+        << cmd;
+    EXPECT_NEAR(WrapDeg180(gaz - r[0]), 0.0, 1e-7);
+    EXPECT_NEAR(gel, r[1], 1e-7);
+    EXPECT_EQ(rest[0], ',') << "the range cell is empty for a direction: " << cmd;
+  }
 }
 
 }  // namespace

@@ -311,10 +311,14 @@ TEST(Cli, RangeTermsThroughEveryOutput) {
   std::stringstream text;
   text << mod.rdbuf();
   EXPECT_THAT(text.str(), HasSubstr("RS in ppm"));
+  // Sigmas in the term list are TPOINT's: eocal's x sqrt(redundancy / observations in the fit).
+  const double factor = std::sqrt(j["refinement"]["redundancy"].get<double>() /
+                                  (j["num_observations"].get<double>() -
+                                   j["refinement"]["num_outliers"].get<double>()));
   EXPECT_NEAR(TableRow(text.str(), "  RC")[0], rc, 1e-4);
-  EXPECT_NEAR(TableRow(text.str(), "  RC")[1], rc_sigma, 1e-5);
+  EXPECT_NEAR(TableRow(text.str(), "  RC")[1], rc_sigma * factor, 1e-5);
   EXPECT_NEAR(TableRow(text.str(), "  RS")[0], rs, 1e-4);
-  EXPECT_NEAR(TableRow(text.str(), "  RS")[1], rs_sigma, 1e-5);
+  EXPECT_NEAR(TableRow(text.str(), "  RS")[1], rs_sigma * factor, 1e-4);
   // The report's terms table.
   std::ifstream html(dir + "/x.html");
   std::stringstream page;
@@ -339,7 +343,9 @@ TEST(Cli, AxisTermsThroughEveryOutput) {
   for (const char* term : {"CA", "NPAE", "TF", "TX"}) {
     const double value = j["terms"][term]["value_arcsec"], sigma = j["terms"][term]["sigma_arcsec"];
     EXPECT_GT(sigma, 0.0) << term;
-    EXPECT_NEAR(TableRow(text.str(), std::string("  ") + term)[0], value, 1e-4) << term;
+    // The list is in the file's S=0 convention: CA and NPAE change sign, TF and TX do not.
+    const double sign = (std::string(term) == "CA" || std::string(term) == "NPAE") ? -1.0 : 1.0;
+    EXPECT_NEAR(TableRow(text.str(), std::string("  ") + term)[0], sign * value, 1e-4) << term;
     EXPECT_THAT(r.output, HasSubstr(std::string(term) + " ")) << term;
     EXPECT_THAT(page.str(), HasSubstr(std::string("<td class=\"l\">") + term + "</td>")) << term;
   }
@@ -504,14 +510,20 @@ TEST(Cli, TpointTermListIsWrittenAndAppliedBack) {
   EXPECT_THAT(mod, HasSubstr("  IA "));
   EXPECT_THAT(mod, HasSubstr("  TF "));
   EXPECT_THAT(mod, HasSubstr("END"));
-  // Guidance from the term list and from the JSON agree (the list has 1e-4 arcsec precision).
+  EXPECT_THAT(mod, HasSubstr("[azimuth S=0, E=90]"));
+  // Guidance from the term list (azimuths S=0, as its data) and from the JSON (north_cw) agree:
+  // A_S0 = 180 - A_north_cw (the list has 1e-4 arcsec precision).
   eocal_test::WriteText(dir + "/t.csv",
                         "id,target_east_m,target_north_m,target_up_m\nA,100,1000,300\n");
   const auto a = RunEocal("apply --calibration=" + dir + "/mmt.mod --input=" + dir + "/t.csv");
   const auto b = RunEocal("apply --calibration=" + dir + "/mmt.json --input=" + dir + "/t.csv");
   ASSERT_EQ(a.exit_code, 0) << a.output;
   ASSERT_EQ(b.exit_code, 0) << b.output;
-  EXPECT_EQ(a.output.substr(0, a.output.find('.') + 6), b.output.substr(0, b.output.find('.') + 6));
+  double az_s0, el_a, az_n, el_b;
+  ASSERT_EQ(std::sscanf(a.output.c_str() + a.output.find("\nA,") + 3, "%lf,%lf", &az_s0, &el_a), 2);
+  ASSERT_EQ(std::sscanf(b.output.c_str() + b.output.find("\nA,") + 3, "%lf,%lf", &az_n, &el_b), 2);
+  EXPECT_NEAR(az_s0, 180.0 - az_n, 1e-6);
+  EXPECT_NEAR(el_a, el_b, 1e-6);
 }
 
 }  // namespace

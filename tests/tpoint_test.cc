@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 
+#include "eocal/calibration_json.h"
 #include "eocal/csv_reader.h"
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
@@ -286,6 +287,117 @@ TEST(Tpoint, FaceColumnInTheCsv) {
   EXPECT_GT(f2.el_deg, 90.0);
   EXPECT_LT((DirectionInLocal(c, f1.az_deg, f1.el_deg) - dir).norm(), 1e-12);
   EXPECT_LT((DirectionInLocal(c, f2.az_deg, f2.el_deg) - dir).norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+std::map<std::string, std::pair<double, double>> TermsOf(const TpointTermList& list) {
+  std::map<std::string, std::pair<double, double>> m;
+  for (const auto& [name, vs] : list.terms) m[name == "TX10" ? "TX" : name] = vs;
+  return m;
+}
+
+// Every TPOINT .mod in ../shared/realdata whose terms eocal fits (and whose star count is the
+// file's), refitted through `eocal calibrate --tpoint_output`: the same terms, TPOINT's sigmas
+// within 1%, the sky RMS within 0.1%, values within 0.1 arcsec or 5% of a sigma (rigorous axis
+// terms against TPOINT's first-order forms differ in the second order on the poorly conditioned
+// 2020 runs; docs/terms.md).
+TEST(TpointInterop, TermListsMatchEveryFittablePublishedFit) {
+  const std::string root = std::string(EOCAL_SHARED_DIR) + "/realdata/";
+  struct Spec {
+    const char *data, *mod, *terms;
+  };
+  const Spec specs[] = {
+      {"lsst_auxtel_20220406/AT_point_data_20220406_tw004_corr.dat",
+       "lsst_auxtel_20220406/at_20220406_ia_ie_an_aw_tx10_ca.mod", "CA,TX"},
+      {"lsst_auxtel_20200125/AT_point_file_20200125.dat",
+       "lsst_auxtel_20200125/at_20200125_manual_same_coeff_as_before.mod", "NPAE,TX"},
+      {"lsst_auxtel_20200125/AT_point_file_20200125.dat",
+       "lsst_auxtel_20200125/at_20200125_manual_try1.mod", "NPAE,TF,TX"},
+      {"lsst_auxtel_20200219/AT_point_file_20200219T031756.dat",
+       "lsst_auxtel_20200219/at_20200219_fauto.mod", "NPAE"}};
+  if (!eocal_test::FileExists(root + specs[0].data))
+    GTEST_SKIP() << "../shared/realdata is not present";
+  for (const Spec& s : specs) {
+    SCOPED_TRACE(s.mod);
+    const std::string out = eocal_test::TempDir() + "/o.mod";
+    const auto r = eocal_test::RunEocal("calibrate --observations=" + root + s.data +
+                                        " --loss=none --terms=" + s.terms +
+                                        " --tpoint_output=" + out);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const TpointTermList ours = ParseTpointTermList(ReadFileToString(out), out);
+    const TpointTermList ref = ParseTpointTermList(ReadFileToString(root + s.mod), s.mod);
+    EXPECT_EQ(ours.num_observations, ref.num_observations);
+    EXPECT_NEAR(ours.sky_rms_arcsec, ref.sky_rms_arcsec, 1e-3 * ref.sky_rms_arcsec);
+    const auto a = TermsOf(ours);
+    auto b = TermsOf(ref);
+    for (auto it = b.begin(); it != b.end();)  // terms TPOINT held at 0 ("=CA +0.0000")
+      it = it->second.first == 0.0 && it->second.second == 0.0 ? b.erase(it) : std::next(it);
+    ASSERT_EQ(a.size(), b.size());
+    for (const auto& [name, vs] : b) {
+      ASSERT_TRUE(a.count(name)) << name;
+      EXPECT_NEAR(a.at(name).first, vs.first, std::max(0.1, 0.05 * vs.second)) << name;
+      EXPECT_NEAR(a.at(name).second, vs.second, 0.01 * vs.second) << name;
+    }
+  }
+}
+
+// The MMT run read with azimuths from South: the term list is in the file's S=0 convention (IA,
+// CA, NPAE and AN keep the reference's signs), says so, and `eocal apply` with it reproduces the
+// fit's corrected directions of the stars, read in S=0 too.
+TEST(TpointInterop, SouthZeroTermListKeepsTheFilesSignsAndAppliesBack) {
+  const std::string dir = eocal_test::TempDir();
+  const auto r = eocal_test::RunEocal(
+      "calibrate --observations=" + eocal_test::DataPath("mmt/k_and_e.dat") +
+      " --tpoint_south_zero --terms=CA,NPAE,TF,TX --loss=none --tpoint_output=" + dir +
+      "/mmt.mod --output=" + dir + "/mmt.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const TpointTermList list = ParseTpointTermList(ReadFileToString(dir + "/mmt.mod"), "mmt.mod");
+  EXPECT_TRUE(list.south_zero);
+  const auto t = TermsOf(list);
+  // tests/data/mmt/README.md: the reference fit in the file's S=0 azimuth.
+  const std::pair<const char*, double> reference[] = {
+      {"IA", 1209.2612}, {"IE", -2.9933}, {"NPAE", -3.4724}, {"CA", -5.9455},
+      {"AN", 2.4950},    {"AW", -10.3347}, {"TF", 21.4118},  {"TX", -2.7165}};
+  for (const auto& [name, value] : reference) EXPECT_NEAR(t.at(name).first, value, 0.05) << name;
+  for (const auto& [name, value] : reference) EXPECT_GT(t.at(name).second, 0.0) << name;
+  // Stars read in S=0 through apply equal the fit's model directions (the JSON, north_cw).
+  TpointReadOptions read;
+  read.south_zero_azimuth = true;
+  const TpointData data = ReadTpointIndat(eocal_test::DataPath("mmt/k_and_e.dat"), read);
+  std::string csv = "id,gimbal_az_deg,gimbal_el_deg\n";
+  char line[128];
+  for (int i = 0; i < 5; ++i) {
+    const Observation& o = data.observations.observations[i];
+    std::snprintf(line, sizeof(line), "s%d,%.10f,%.10f\n", i, 180.0 - o.gimbal_az_deg,
+                  o.gimbal_el_deg);
+    csv += line;
+  }
+  eocal_test::WriteText(dir + "/stars.csv", csv);
+  const auto a = eocal_test::RunEocal("apply --calibration=" + dir + "/mmt.mod --input=" + dir +
+                                      "/stars.csv --output=" + dir + "/dirs.csv");
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  const Calibration fit = ReadCalibrationJson(dir + "/mmt.json").calibration;
+  std::istringstream in(ReadFileToString(dir + "/dirs.csv"));
+  std::string row;
+  std::getline(in, row);
+  EXPECT_EQ(row, "id,az_deg,el_deg,sigma_az_arcsec,sigma_el_arcsec");
+  for (int i = 0; i < 5; ++i) {
+    ASSERT_TRUE(std::getline(in, row));
+    double az, el, saz, sel;
+    ASSERT_EQ(std::sscanf(row.c_str(), "s%*d,%lf,%lf,%lf,%lf", &az, &el, &saz, &sel), 4) << row;
+    const Observation& o = data.observations.observations[i];
+    const AzEl model = AzElFromVector(DirectionInLocal(fit, o.gimbal_az_deg, o.gimbal_el_deg),
+                                      AzimuthConvention::kNorthClockwise);
+    EXPECT_NEAR(WrapDeg180(180.0 - az - model.az_deg) * 3600 * std::cos(DegToRad(el)), 0.0, 0.01);
+    EXPECT_NEAR((el - model.el_deg) * 3600, 0.0, 0.01);
+    EXPECT_GT(saz, 0.0);  // sigmas from the term list's
+    EXPECT_GT(sel, 0.0);
+  }
 }
 
 }  // namespace

@@ -38,7 +38,13 @@ constexpr char kTargetsHint[] =
 class ApplyRun {
  public:
   ApplyRun(const CalibrationRecord& record, const std::string& source, const ApplyOptions& options)
-      : cal_(record.calibration), cov_(record.covariance), lexer_(source), mode_(options.mode) {
+      : cal_(record.calibration),
+        cov_(record.covariance),
+        lexer_(source),
+        mode_(options.mode),
+        south_zero_(options.south_zero_azimuth) {
+    if (south_zero_ && cal_.convention != AzimuthConvention::kNorthClockwise)
+      throw Error("S=0 azimuths need a north_cw calibration");
     if (cov_ && !cov_->allFinite()) cov_.reset();
     if (options.station) frame_.emplace(*options.station);
   }
@@ -74,9 +80,14 @@ class ApplyRun {
     if (mode_ == ApplyMode::kAuto)
       mode_ = header_.Has("gimbal_az_deg") ? ApplyMode::kLocate : ApplyMode::kPoint;
     if (mode_ == ApplyMode::kLocate) {
-      header_.Require(
-          {"gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m"}, lexer_,
-          "localisation needs gimbal_az_deg, gimbal_el_deg, gimbal_range_m (degrees, metres)");
+      header_.Require({"gimbal_az_deg", "gimbal_el_deg"}, lexer_,
+                      "localisation needs gimbal_az_deg, gimbal_el_deg and, for targets at a "
+                      "finite distance, gimbal_range_m (degrees, metres)");
+      directions_ = !header_.Has("gimbal_range_m");
+      if (directions_) {
+        out_ = "id,az_deg,el_deg,sigma_az_arcsec,sigma_el_arcsec\n";
+        return;
+      }
       out_ = "id,east_m,north_m,up_m";
       if (frame_) out_ += ",lat_deg,lon_deg,h_m";
       out_ += ",sigma_east_m,sigma_north_m,sigma_up_m\n";
@@ -98,7 +109,7 @@ class ApplyRun {
       header_.Require({"ref_lat_deg", "ref_lon_deg", "ref_h_m"}, lexer_, kTargetsHint);
     } else {
       target_ = Target::kRefAzEl;
-      header_.Require({"ref_az_deg", "ref_el_deg", "ref_range_m"}, lexer_, kTargetsHint);
+      header_.Require({"ref_az_deg", "ref_el_deg"}, lexer_, kTargetsHint);
     }
     if ((target_ == Target::kGeodetic || target_ == Target::kRefGeodetic) && !frame_)
       lexer_.Fail(header_.line, 1, "WGS84 targets need the station",
@@ -128,9 +139,31 @@ class ApplyRun {
     return k >= 0 ? std::string((*fields_)[k].text) : std::to_string(rows_ + 1);
   }
 
+  // An azimuth read from the input, in the calibration's convention; and one for the output.
+  double AzimuthIn(double az) const { return south_zero_ ? 180.0 - az : az; }
+  double AzimuthOut(double az) const { return south_zero_ ? WrapDeg360(180.0 - az) : az; }
+
+  std::string LocateDirectionRow() const {
+    const double az = AzimuthIn(
+        Number("gimbal_az_deg", -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg));
+    const double el = Number("gimbal_el_deg", lim::kMinElevationDeg, lim::kMaxFace2ElevationDeg);
+    const LocatedDirection d = LocateDirection(cal_, cov_, az, el);
+    std::optional<Eigen::Matrix3d> cov3;
+    if (d.covariance) {
+      cov3 = Eigen::Matrix3d::Zero();
+      cov3->topLeftCorner<2, 2>() = *d.covariance;
+    }
+    const double units[3] = {3600.0, 3600.0, 0.0};
+    std::string sigmas = SigmaCells(cov3, units, 4);
+    sigmas.resize(sigmas.rfind(','));  // two sigmas: on-sky azimuth and elevation
+    return internal::QuoteField(Id()) + "," + Format(AzimuthOut(d.az_deg), 10) + "," +
+           Format(d.el_deg, 10) + sigmas + "\n";
+  }
+
   std::string LocateRow() const {
+    if (directions_) return LocateDirectionRow();
     GimbalReading r;
-    r.az_deg = Number("gimbal_az_deg", -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg);
+    r.az_deg = AzimuthIn(Number("gimbal_az_deg", -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg));
     r.el_deg = Number("gimbal_el_deg", lim::kMinElevationDeg, lim::kMaxElevationDeg);
     r.range = Number("gimbal_range_m", 1e-9, lim::kMaxRange);
     const LocatedTarget t = LocateTarget(cal_, cov_, r);
@@ -163,17 +196,33 @@ class ApplyRun {
       case Target::kRefAzEl:
         break;
     }
-    const double az = Number("ref_az_deg", -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg);
+    const double az =
+        AzimuthIn(Number("ref_az_deg", -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg));
     const double el = Number("ref_el_deg", lim::kMinElevationDeg, lim::kMaxElevationDeg);
-    return Number("ref_range_m", 1e-9, r) * UnitVectorFromAzEl(az, el, cal_.convention);
+    const Eigen::Vector3d u = UnitVectorFromAzEl(az, el, cal_.convention);
+    const int k = header_.Find("ref_range_m");
+    if (k < 0 || (*fields_)[k].text.empty()) return u;  // a direction (flagged by IsDirection())
+    return Number("ref_range_m", 1e-9, r) * u;
+  }
+
+  // True when the row's target is a direction (ref_az_deg, ref_el_deg without a range).
+  bool IsDirection() const {
+    if (target_ != Target::kRefAzEl) return false;
+    const int k = header_.Find("ref_range_m");
+    return k < 0 || (*fields_)[k].text.empty();
   }
 
   std::string PointRow() const {
-    const GuidanceCommand g = PointAtTarget(cal_, cov_, TargetOfRow());
+    const bool direction = IsDirection();
+    const Eigen::Vector3d x = TargetOfRow();
+    const GuidanceCommand g =
+        direction ? PointAtDirection(cal_, cov_, x) : PointAtTarget(cal_, cov_, x);
     const double units[3] = {3600.0, 3600.0, 1.0};
-    return internal::QuoteField(Id()) + "," + Format(g.command.az_deg, 10) + "," +
-           Format(g.command.el_deg, 10) + "," + Format(g.command.range, 6) +
-           SigmaCells(g.covariance, units, 4) + "\n";
+    std::string sigmas = SigmaCells(g.covariance, units, 4);
+    if (direction && g.covariance) sigmas.resize(sigmas.rfind(',') + 1);  // no range sigma
+    return internal::QuoteField(Id()) + "," + Format(AzimuthOut(g.command.az_deg), 10) + "," +
+           Format(g.command.el_deg, 10) + "," +
+           (direction ? std::string() : Format(g.command.range, 6)) + sigmas + "\n";
   }
 
   const Calibration& cal_;
@@ -181,6 +230,7 @@ class ApplyRun {
   std::optional<LocalGeodeticFrame> frame_;
   internal::CsvLexer lexer_;
   ApplyMode mode_;
+  bool south_zero_ = false, directions_ = false;
   Target target_ = Target::kLocal;
   internal::CsvHeader header_;
   const std::vector<Field>* fields_ = nullptr;

@@ -11,8 +11,11 @@ bool Usable(const std::optional<ParameterCovariance>& c) { return c && c->allFin
 Calibration Perturbed(const Calibration& c, int k, double h) {
   Eigen::Matrix<double, kNumParameters, 1> v = c.ParameterVector();
   v[k] += h;
-  return Calibration::FromParameters({v[kRoll], v[kPitch], v[kYaw]}, v.segment<3>(kTx),
-                                     v[kPitchOffset], c.convention);
+  Calibration p = Calibration::FromParameters({v[kRoll], v[kPitch], v[kYaw]}, v.segment<3>(kTx),
+                                              v[kPitchOffset], c.convention);
+  p.terms = c.terms;
+  p.range_terms = c.range_terms;
+  return p;
 }
 
 // First-order propagation: J C J^T with J by central differences (step 1e-6 in each unit).
@@ -47,6 +50,45 @@ GuidanceCommand PointAtTarget(const Calibration& c, const std::optional<Paramete
     out.covariance = Propagate(c, *cov, [&](const Calibration& p) {
       const GimbalReading g = GimbalCommandForTarget(p, target_in_local);
       return Eigen::Vector3d(az0 + WrapDeg180(g.az_deg - az0), g.el_deg, g.range);
+    });
+  }
+  return out;
+}
+
+// (az, el) of a direction, the azimuth unwrapped near az0 (for differences).
+Eigen::Vector3d AzElNear(const Eigen::Vector3d& direction, AzimuthConvention convention,
+                         double az0) {
+  const AzEl a = AzElFromVector(direction, convention);
+  return Eigen::Vector3d(az0 + WrapDeg180(a.az_deg - az0), a.el_deg, 0.0);
+}
+
+LocatedDirection LocateDirection(const Calibration& c,
+                                 const std::optional<ParameterCovariance>& cov, double az_deg,
+                                 double el_deg) {
+  LocatedDirection out;
+  out.direction_in_local = DirectionInLocal(c, az_deg, el_deg);
+  const AzEl a = AzElFromVector(out.direction_in_local, c.convention);
+  out.az_deg = a.az_deg;
+  out.el_deg = a.el_deg;
+  if (Usable(cov)) {
+    const Eigen::Matrix3d full = Propagate(c, *cov, [&](const Calibration& p) {
+      return AzElNear(DirectionInLocal(p, az_deg, el_deg), c.convention, out.az_deg);
+    });
+    out.covariance = full.topLeftCorner<2, 2>();
+  }
+  return out;
+}
+
+GuidanceCommand PointAtDirection(const Calibration& c,
+                                 const std::optional<ParameterCovariance>& cov,
+                                 const Eigen::Vector3d& direction_in_local) {
+  GuidanceCommand out;
+  out.command = GimbalCommandForDirection(c, direction_in_local);
+  if (Usable(cov)) {
+    const double az0 = out.command.az_deg;
+    out.covariance = Propagate(c, *cov, [&](const Calibration& p) {
+      const GimbalReading g = GimbalCommandForDirection(p, direction_in_local);
+      return Eigen::Vector3d(az0 + WrapDeg180(g.az_deg - az0), g.el_deg, 0.0);
     });
   }
   return out;

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <vector>
 
 #include "csv_lexer.h"
@@ -65,8 +66,52 @@ Calibration CalibrationFromTpoint(const TpointIndexAndTilt& t, const AxisTerms& 
   return c;
 }
 
+namespace {
+
+constexpr char kSouthZeroMarker[] = " [azimuth S=0, E=90]";
+
+// S=0, E=90 azimuths are 180 - north_cw: IA, CA, NPAE and AN change sign (AW, IE, TF, TX keep).
+bool FlipsWithSouthZero(const std::string& name) {
+  return name == "IA" || name == "CA" || name == "NPAE" || name == "AN";
+}
+
+}  // namespace
+
+double TpointSigmaFactor(const CalibrationRecord& record) {
+  if (!record.refinement) return 1.0;
+  const int n = record.num_observations - record.refinement->num_outliers;
+  const int redundancy = record.refinement->redundancy;
+  return n > 0 && redundancy > 0 ? std::sqrt(static_cast<double>(redundancy) / n) : 1.0;
+}
+
+TpointTermList TermListOfRecord(const CalibrationRecord& record, const std::string& caption,
+                                bool south_zero) {
+  TpointTermList list;
+  list.caption = caption;
+  list.south_zero = south_zero;
+  list.num_observations = record.num_observations;
+  list.sky_rms_arcsec = record.sky_rms_arcsec;
+  const double factor = TpointSigmaFactor(record);
+  const TpointIndexAndTilt t = TpointIndexAndTiltOf(record.calibration);
+  auto sigma = [&](int k) {
+    return record.has_sigma && record.sigma[k].value ? *record.sigma[k].value * 3600.0 * factor
+                                                     : 0.0;
+  };
+  list.terms.push_back({"IA", {t.ia_arcsec, sigma(kYaw)}});
+  list.terms.push_back({"IE", {t.ie_arcsec, sigma(kPitchOffset)}});
+  list.terms.push_back({"AN", {t.an_arcsec, sigma(kRoll)}});
+  list.terms.push_back({"AW", {t.aw_arcsec, sigma(kPitch)}});
+  for (const TermEstimate& term : record.terms)
+    list.terms.push_back({term.name(), {term.value, term.sigma.value.value_or(0.0) * factor}});
+  if (south_zero)
+    for (auto& [name, vs] : list.terms)
+      if (FlipsWithSouthZero(name)) vs.first = -vs.first;
+  return list;
+}
+
 std::string FormatTpointTermList(const TpointTermList& list) {
   std::string out = list.caption.empty() ? std::string("eocal fit") : list.caption;
+  if (list.south_zero) out += kSouthZeroMarker;
   out += "\n";
   char buf[128];
   std::snprintf(buf, sizeof(buf), "T  %3d %8.4f    0.000   0.0000\n", list.num_observations,
@@ -116,11 +161,19 @@ TpointTermList ParseTpointTermList(std::string_view text, const std::string& sou
                   "expected 'TERM VALUE [SIGMA]' (arcsec)");
     if (tokens.size() > 2 && !ToNumber(tokens[2].text, &sigma))
       throw Error(SourceLocation{source, line_no, tokens[2].column}, "the sigma is not a number");
-    list.terms.push_back({std::string(tokens[0].text), {value, sigma}});
+    // TPOINT marks a term held at its value with a leading '='.
+    std::string_view name = tokens[0].text;
+    if (name.size() > 1 && name[0] == '=') name.remove_prefix(1);
+    list.terms.push_back({std::string(name), {value, sigma}});
   }
   if (!have_t || !ended)
     throw Error(SourceLocation{source, line_no, 0},
                 "incomplete TPOINT term list (no 'T' line or no END)");
+  const size_t marker = list.caption.rfind(kSouthZeroMarker);
+  if (marker != std::string::npos && marker + std::strlen(kSouthZeroMarker) == list.caption.size()) {
+    list.south_zero = true;
+    list.caption.resize(marker);
+  }
   return list;
 }
 
@@ -129,7 +182,7 @@ Calibration CalibrationFromTermList(const TpointTermList& list, const std::strin
   AxisTerms terms;
   RangeTerms range;
   for (const auto& [name, vs] : list.terms) {
-    const double v = vs.first;
+    const double v = list.south_zero && FlipsWithSouthZero(name) ? -vs.first : vs.first;
     const int term = FindTerm(name == "TX10" ? "TX" : name);
     const double bound = term >= 0 ? InfoOfTerm(term).max_abs : 360.0 * 3600.0;
     if (!(std::abs(v) <= bound) || !(vs.second >= 0.0))
@@ -160,6 +213,37 @@ Calibration CalibrationFromTermList(const TpointTermList& list, const std::strin
   Calibration c = CalibrationFromTpoint(t, terms);
   c.range_terms = range;
   return c;
+}
+
+CalibrationRecord RecordFromTermList(const TpointTermList& list, const std::string& source) {
+  CalibrationRecord r;
+  r.method = "tpoint";
+  r.calibration = CalibrationFromTermList(list, source);
+  r.num_observations = list.num_observations;
+  r.sky_rms_arcsec = list.sky_rms_arcsec;
+  ParameterMatrix cov = ParameterMatrix::Zero();
+  bool any_sigma = false;
+  const std::pair<const char*, int> index_terms[] = {
+      {"IA", kYaw}, {"IE", kPitchOffset}, {"AN", kRoll}, {"AW", kPitch}};
+  for (const auto& [name, vs] : list.terms) {
+    for (const auto& [tpoint_name, k] : index_terms)
+      if (name == tpoint_name && vs.second > 0.0) {
+        cov(k, k) = std::pow(vs.second / 3600.0, 2);
+        any_sigma = true;
+      }
+    const int term = FindTerm(name == "TX10" ? "TX" : name);
+    if (term < 0) continue;
+    TermEstimate e;
+    e.term = term;
+    e.value = term < kNumAxisTerms ? r.calibration.terms.arcsec[term]
+              : term == kTermRC    ? r.calibration.range_terms.constant_m
+                                   : r.calibration.range_terms.scale_ppm;
+    if (vs.second > 0.0) e.sigma.value = vs.second;
+    else e.sigma.reason = "no sigma in the term list";
+    r.terms.push_back(e);
+  }
+  if (any_sigma) r.covariance = cov;
+  return r;
 }
 
 bool LooksLikeTpoint(std::string_view text) {

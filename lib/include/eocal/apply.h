@@ -23,6 +23,9 @@ struct ApplyOptions {
   ApplyMode mode = ApplyMode::kAuto;
   // The station, for WGS84 output of localisation and WGS84 targets of guidance.
   std::optional<GeodeticPosition> station;
+  // Every azimuth of the input and the output counts from South (S=0, E=90: A = 180 - A_north_cw),
+  // as in a TPOINT term list fitted to such a file (north_cw calibrations only).
+  bool south_zero_azimuth = false;
 };
 
 struct ApplySummary {
@@ -33,9 +36,13 @@ struct ApplySummary {
 
 // Applies `calibration` to a CSV (docs/formats.md, "eocal apply"):
 //   locate: id, gimbal_az_deg, gimbal_el_deg, gimbal_range_m -> id, east_m, north_m, up_m,
-//           [lat_deg, lon_deg, h_m], sigma_east_m, sigma_north_m, sigma_up_m
+//           [lat_deg, lon_deg, h_m], sigma_east_m, sigma_north_m, sigma_up_m;
+//           without a gimbal_range_m column (targets at infinity, stars):
+//           id, gimbal_az_deg, gimbal_el_deg -> id, az_deg, el_deg, sigma_az_arcsec,
+//           sigma_el_arcsec (the corrected direction)
 //   point:  id and target_east_m, target_north_m, target_up_m | target_lat_deg, target_lon_deg,
-//           target_h_m (with the station) | ref_az_deg, ref_el_deg, ref_range_m |
+//           target_h_m (with the station) | ref_az_deg, ref_el_deg[, ref_range_m] (empty or
+//           no range: a direction, the command's range empty) |
 //           ref_lat_deg, ref_lon_deg, ref_h_m
 //           -> id, gimbal_az_deg, gimbal_el_deg, gimbal_range_m, sigma_az_arcsec,
 //              sigma_el_arcsec, sigma_range_m

@@ -31,6 +31,23 @@ LocatedTarget LocateTarget(const Calibration& calibration,
                            const std::optional<ParameterCovariance>& parameter_covariance,
                            const GimbalReading& reading);
 
+// A target at infinity (a star): the corrected direction of a reading without a range, its
+// azimuth in [0, 360) and elevation (deg, the calibration's convention), with the covariance of
+// (az, el) in deg^2 due to the calibration's uncertainty.
+struct LocatedDirection {
+  Eigen::Vector3d direction_in_local = Eigen::Vector3d::UnitZ();
+  double az_deg = 0.0, el_deg = 0.0;
+  std::optional<Eigen::Matrix2d> covariance;
+};
+LocatedDirection LocateDirection(const Calibration& calibration,
+                                 const std::optional<ParameterCovariance>& parameter_covariance,
+                                 double az_deg, double el_deg);
+
+// Guidance at a direction (a target at infinity): the command has range 0.
+GuidanceCommand PointAtDirection(const Calibration& calibration,
+                                 const std::optional<ParameterCovariance>& parameter_covariance,
+                                 const Eigen::Vector3d& direction_in_local);
+
 // Guidance: the exact inverse (eq. 7).
 GuidanceCommand PointAtTarget(const Calibration& calibration,
                               const std::optional<ParameterCovariance>& parameter_covariance,

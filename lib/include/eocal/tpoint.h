@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "eocal/calibration.h"
+#include "eocal/calibration_record.h"
 #include "eocal/observations.h"
 
 namespace eocal {
@@ -42,20 +43,37 @@ TpointIndexAndTilt TpointIndexAndTiltOf(const Calibration& calibration);
 Calibration CalibrationFromTpoint(const TpointIndexAndTilt& index_and_tilt, const AxisTerms& terms);
 
 // A TPOINT-style term list (like TPOINT's .mod files):
-//   CAPTION
+//   CAPTION [azimuth S=0, E=90]
 //   T  N  SKY_RMS  0.000  0.0000
-//     IA   value  sigma        (arcsec; IA IE AN AW, then the fitted axis terms)
+//     IA   value  sigma        (arcsec; IA IE AN AW, then the fitted terms)
 //   END
-// Sigmas absent (not determined) are written as 0. Reading one back gives the calibration
-// (CalibrationFromTpoint()); unknown terms are an error.
+// The values are in the azimuth convention of the data they were fitted to: north_cw (N=0, E=90),
+// or, for a TPOINT file read with south_zero_azimuth, S=0, E=90, where IA, CA, NPAE and AN have
+// the opposite signs; the caption then ends with the marker " [azimuth S=0, E=90]", by which
+// ParseTpointTermList() sets south_zero. Sigmas are TPOINT's (sqrt(diag((J^T J)^-1)) x sky RMS,
+// docs/terms.md); absent ones (not determined) are written as 0. Unknown terms are an error.
 struct TpointTermList {
   std::string caption;
   int num_observations = 0;
   double sky_rms_arcsec = 0.0;
   std::vector<std::pair<std::string, std::pair<double, double>>> terms;  // name -> (value, sigma)
+  bool south_zero = false;  // the values are in the S=0, E=90 azimuth convention
 };
+
+// The term list of a calibration record: IA IE AN AW (from yaw, d, roll, pitch), then its fitted
+// terms, in TPOINT's convention `south_zero` or north_cw, with TPOINT's sigmas: eocal's sigma x
+// sqrt(redundancy / N) (angle-only fits; docs/terms.md).
+TpointTermList TermListOfRecord(const CalibrationRecord& record, const std::string& caption,
+                                bool south_zero);
+// Eocal's sigma -> TPOINT's sigma factor of a record: sqrt(redundancy / observations in the fit).
+double TpointSigmaFactor(const CalibrationRecord& record);
 std::string FormatTpointTermList(const TpointTermList& list);
 TpointTermList ParseTpointTermList(std::string_view text, const std::string& source_name);
+// A calibration record from a term list: the calibration (CalibrationFromTermList()), its terms
+// with their sigmas, and a covariance of the 7 parameters from the sigmas of IA (yaw), IE (d),
+// AN (roll), AW (pitch) to first order (uncorrelated; the translation held at 0), so that
+// `eocal apply` propagates them. The sigmas are TPOINT's.
+CalibrationRecord RecordFromTermList(const TpointTermList& list, const std::string& source_name);
 // The calibration a term list describes (IA, IE, AN, AW and CA, NPAE, TF, TX; TX10 is read as TX).
 Calibration CalibrationFromTermList(const TpointTermList& list, const std::string& source_name);
 

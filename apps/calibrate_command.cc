@@ -3,6 +3,8 @@
 #include <glog/logging.h>
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
 #include <cstdio>
 #include <ctime>
 #include <string>
@@ -20,6 +22,10 @@ DEFINE_string(
     report, "",
     "calibrate: also write a self-contained HTML report (parameters, statistics, residual "
     "and sky plots, convergence of the paper's flow beside the refinement).");
+
+DEFINE_int32(residuals_table, 0,
+             "Print the N largest residuals (on the sky, arcsec) with their ids, then every "
+             "outlier and masked observation (0: none).");
 
 DEFINE_string(tpoint_output, "",
               "calibrate: also write the fit as a TPOINT-style term list (IA IE AN AW and the axis "
@@ -98,6 +104,36 @@ std::string ReportOf(const eocal::CalibrateOptions& options, const eocal::Observ
   return eocal::RenderHtmlReport(record, set, passes, ro);
 }
 
+// The N largest residuals on the sky, then the outliers and masked observations, in arcsec.
+void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::ObservationSet& set,
+                         int n) {
+  if (n <= 0 || r.residuals.size() != set.observations.size()) return;
+  std::vector<std::pair<double, int>> sky;  // (on-sky residual arcsec, index)
+  for (size_t i = 0; i < r.residuals.size(); ++i) {
+    const double el = eocal::AzElFromVector(set.observations[i].target_in_local,
+                                            r.calibration.convention).el_deg;
+    const double da = r.residuals[i].az_deg * std::cos(eocal::DegToRad(el)) * 3600;
+    sky.emplace_back(std::hypot(da, r.residuals[i].el_deg * 3600), static_cast<int>(i));
+  }
+  std::vector<std::pair<double, int>> sorted = sky;
+  std::sort(sorted.begin(), sorted.end(), std::greater<>());
+  auto row = [&](int i) {
+    const eocal::ObservationResidual& o = r.residuals[i];
+    std::printf("  %-16s %12.3f %12.3f %12.3f %12.4f  %s\n", o.id.c_str(), sky[i].first,
+                o.az_deg * 3600, o.el_deg * 3600, o.range,
+                o.masked ? "masked" : o.outlier ? "outlier" : "");
+  };
+  std::printf("largest residuals (arcsec; az is reference minus model azimuth, not x cos E):\n"
+              "  %-16s %12s %12s %12s %12s\n", "id", "sky", "az", "el", "range");
+  for (int k = 0; k < std::min<int>(n, sorted.size()); ++k) row(sorted[k].second);
+  int flagged = 0;
+  for (size_t i = 0; i < r.residuals.size(); ++i) flagged += r.residuals[i].outlier || r.residuals[i].masked;
+  if (flagged == 0) return;
+  std::printf("outliers and masked observations (%d):\n", flagged);
+  for (size_t i = 0; i < r.residuals.size(); ++i)
+    if (r.residuals[i].outlier || r.residuals[i].masked) row(static_cast<int>(i));
+}
+
 int RunCalibrate() {
   const eocal::CalibrateOptions options = CalibrateOptionsFromFlags();
   // Every output is checked before the work, and written only when all are ready.
@@ -115,10 +151,12 @@ int RunCalibrate() {
   eocal::Calibrate(options, set, &record, &summary);
   VLOG(1) << "estimation took " << summary.seconds << " s";
   PrintRecord(record);
-  if (record.refinement)
+    if (record.refinement) {
     for (const auto& c : record.refinement->strong_correlations)
       VLOG(1) << "strongly correlated: " << c.a << " and " << c.b << " (" << c.value << ")";
+  }
   std::printf("%s\n", summary.full.empty() ? summary.brief.c_str() : summary.full.c_str());
+  PrintResidualsTable(record, set, FLAGS_residuals_table);
   std::fflush(stdout);
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
   if (!FLAGS_output.empty()) outputs.Stage("--output", eocal::FormatCalibrationJson(record));
@@ -178,7 +216,9 @@ const Command kCalibrateCommand = {
      "tpoint_south_zero",
      "terms",
      "tpoint_output",
-     "max_input_mb"},
+     "max_input_mb",
+     "exclude",
+     "residuals_table"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

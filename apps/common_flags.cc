@@ -85,6 +85,9 @@ DEFINE_bool(refit, true,
             "the estimate and sigmas are then those of the inliers.");
 DEFINE_int32(max_iterations, 100, "ceres: iteration limit of each solve.");
 DEFINE_int32(threads, 1, "ceres: threads for the solver and the covariance.");
+DEFINE_string(exclude, "",
+              "Ids of observations to mask, comma-separated: left out of the fit, kept in the "
+              "outputs (flagged \"masked\"), as with weight 0 in the CSV.");
 DEFINE_int32(max_input_mb, 2048,
              "Largest input file read, in MiB (an input beyond it is an error, not an "
              "out-of-memory failure).");
@@ -126,6 +129,21 @@ eocal::ObservationSet ParseTpointFromFlags(const std::string& text) {
 
 }  // namespace
 
+void ExcludeFromFlags(eocal::ObservationSet* set) {
+  for (const std::string& id : SplitList(FLAGS_exclude)) {
+    bool found = false;
+    for (eocal::Observation& o : set->observations) {
+      if (o.id != id) continue;
+      o.weight = 0.0;  // masked: still a valid set
+      found = true;
+    }
+    if (!found)
+      throw UsageError("--exclude: no observation has the id '" + id + "' in " +
+                           FLAGS_observations,
+                       "give ids of the observations file (its id column)");
+  }
+}
+
 eocal::ObservationSet ReadObservationsFromFlags() {
   if (FLAGS_observations.empty())
     throw UsageError("--observations is required",
@@ -139,7 +157,11 @@ eocal::ObservationSet ReadObservationsFromFlags() {
   const bool tpoint =
       FLAGS_format == "tpoint" ||
       (FLAGS_format == "auto" && eocal::LooksLikeTpoint(std::string_view(text).substr(0, 1 << 16)));
-  if (tpoint) return ParseTpointFromFlags(text);
+    if (tpoint) {
+    eocal::ObservationSet set = ParseTpointFromFlags(text);
+    ExcludeFromFlags(&set);
+    return set;
+  }
   if (FLAGS_tpoint_south_zero)
     throw UsageError("--tpoint_south_zero is for TPOINT input, but " + FLAGS_observations +
                          " is read as an observations CSV",
@@ -159,8 +181,9 @@ eocal::ObservationSet ReadObservationsFromFlags() {
           << FLAGS_observations << " in "
           << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() << " s"
           << (summary.geodetic ? ", geodetic references" : "");
-  for (const std::string& w : summary.warnings)
+    for (const std::string& w : summary.warnings)
     std::fprintf(stderr, "eocal: warning: %s\n", w.c_str());
+  ExcludeFromFlags(&set);
   return set;
 }
 

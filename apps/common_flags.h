@@ -32,6 +32,8 @@ namespace eocal_cli {
 eocal::AzimuthConvention ConventionFromFlags();
 // Reads --observations with --azimuth, --station and --refraction_k; prints warnings.
 eocal::ObservationSet ReadObservationsFromFlags();
+// Masks (weight 0) the observations named by --exclude; an unknown id is a usage error.
+void ExcludeFromFlags(eocal::ObservationSet* set);
 // Registers --observations (and --initial when it is a file) as inputs that no output may replace.
 void AddInputFlags(eocal::OutputFiles* outputs);
 // --max_input_mb in bytes.

@@ -83,6 +83,7 @@ const Command kCompareCommand = {
      "format",
      "tpoint_south_zero",
      "terms",
+     "exclude",
      {"v",
       "Verbosity of the diagnostics on stderr: 0 (default) warnings and errors only, 1 phases and "
       "timings."}},

@@ -627,3 +627,31 @@ TEST(Cli, CompareWritesAMachineReadableComparison) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, ExcludeMasksAndTheResidualsTableListsThem) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=60 --outlier_fraction=0.05 --output=" + dir + "/s.csv")
+                .exit_code,
+            0);
+  const auto r = RunEocal("calibrate --observations=" + dir +
+                          "/s.csv --exclude=S3,S7 --residuals_table=5 --output=" + dir + "/m.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("largest residuals (arcsec"));
+  const nlohmann::json j = ReadJson(dir + "/m.json");
+  EXPECT_EQ(j["refinement"]["num_masked"], 2);
+  int masked = 0;
+  for (const auto& res : j["residuals"]) {
+    if (!res.contains("masked")) continue;
+    ++masked;
+    EXPECT_TRUE(res["id"] == "S3" || res["id"] == "S7");
+    EXPECT_THAT(r.output, HasSubstr(res["id"].get<std::string>()));
+  }
+  EXPECT_EQ(masked, 2);
+  const auto bad = RunEocal("calibrate --observations=" + dir + "/s.csv --exclude=NOPE");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_THAT(bad.output, HasSubstr("no observation has the id 'NOPE'"));
+}
+
+}  // namespace

@@ -133,3 +133,33 @@ TEST(Invariance, BothAzimuthConventionsGiveTheSamePhysicalCalibration) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// Masking (weight 0) leaves an observation out of the fit: the same estimate as deleting it,
+// while its residual stays in the output, flagged masked and out of the statistics.
+TEST(Invariance, MaskingAnObservationEqualsDeletingIt) {
+  const ObservationSet set = Survey();
+  ObservationSet masked = set, deleted = set;
+  const std::vector<int> drop = {3, 17, 40};
+  for (int i : drop) masked.observations[i].weight = 0.0;
+  for (auto it = drop.rbegin(); it != drop.rend(); ++it)
+    deleted.observations.erase(deleted.observations.begin() + *it);
+  RefineResult a, b;
+  RefineSummary as, bs;
+  RefineOk(Options(), masked, &a, &as);
+  RefineOk(Options(), deleted, &b, &bs);
+  ExpectSame(a, b, 1.0, "masking");
+  EXPECT_EQ(as.num_masked, 3);
+  EXPECT_EQ(as.num_outliers, bs.num_outliers);
+  EXPECT_NEAR(a.statistics.sky_rms_arcsec, b.statistics.sky_rms_arcsec, 1e-9);
+  ASSERT_EQ(a.residuals.size(), set.observations.size());
+  for (int i : drop) {
+    EXPECT_TRUE(a.residuals[i].masked);
+    EXPECT_FALSE(a.residuals[i].outlier);
+  }
+}
+
+}  // namespace
+}  // namespace eocal

@@ -251,7 +251,8 @@ TEST(OutlierRefit, ClassificationFlagsThePlantedOutliers) {
   std::vector<bool> use(obs.size(), true);
   const int changed =
       ClassifyOutliers(options, obs, survey.observations.convention,
-                       SolverState::FromCalibration(truth), &use, &result, &summary);
+                       SolverState::FromCalibration(truth), std::vector<bool>(obs.size(), true),
+                       &use, &result, &summary);
   int planted = 0;
   for (size_t i = 0; i < use.size(); ++i) {
     planted += survey.is_outlier[i];

@@ -73,7 +73,8 @@ Json RefinementJson(const RefinementRecord& f) {
   j["num_residuals"] = f.num_residuals;
   j["redundancy"] = f.redundancy;
   j["variance_factor"] = Number(f.variance_factor);
-  j["num_outliers"] = f.num_outliers;
+    j["num_outliers"] = f.num_outliers;
+  j["num_masked"] = f.num_masked;
   j["seconds"] = f.seconds;
   j["iteration_costs"] = f.iteration_costs;
   j["warnings"] = f.warnings;
@@ -150,6 +151,7 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
                        {"el_deg", Number(o.el_deg)},
                        {"range", Number(o.range)},
                        {"outlier", o.outlier}});
+    if (o.masked) res.back()["masked"] = true;
   }
   j["residuals"] = res;
   const Calibration& c = r.calibration;

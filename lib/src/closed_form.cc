@@ -211,20 +211,24 @@ void AlignDirections(const ClosedFormOptions& options, const Eigen::Matrix3Xd& p
 }
 
 ClosedFormPoints MakeClosedFormPoints(const ObservationSet& set, double pitch_offset_deg) {
-  const int n = set.size();
   int num_positions = 0;
-  for (const Observation& o : set.observations) num_positions += o.reference_is_direction ? 0 : 1;
+  int num_unmasked = 0;
+  for (const Observation& o : set.observations) {
+    if (o.masked()) continue;
+    ++num_unmasked;
+    num_positions += o.reference_is_direction ? 0 : 1;
+  }
   ClosedFormPoints pts;
   pts.positions = num_positions >= 3;
-  pts.num_left_out = pts.positions ? n - num_positions : 0;
-  const int m = pts.positions ? num_positions : n;
+  pts.num_left_out = pts.positions ? num_unmasked - num_positions : 0;
+  const int m = pts.positions ? num_positions : num_unmasked;
   pts.in_gimbal.resize(3, m);
   pts.in_local.resize(3, m);
   pts.weights.resize(m);
   const double scale = WeightNormalization(set);
   int k = 0;
   for (const Observation& o : set.observations) {
-    if (pts.positions && o.reference_is_direction) continue;
+    if (o.masked() || (pts.positions && o.reference_is_direction)) continue;
     const Eigen::Vector3d u =
         UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + pitch_offset_deg, set.convention);
     if (pts.positions) {

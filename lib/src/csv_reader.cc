@@ -354,8 +354,10 @@ class Parser {
     }
     if (const Field* f = Optional(fields, kWeight)) {
       o->weight = Number(*f, line_no, kWeight);
-      CheckPositive(o->weight, *f, line_no, kWeight,
-                    "weights must be > 0; delete the line to drop an observation");
+      if (o->weight != 0.0)
+        CheckPositive(o->weight, *f, line_no, kWeight,
+                      "weights must be > 0, or 0 to mask the observation (left out of the fit, "
+                      "kept in the outputs)");
     }
   }
 

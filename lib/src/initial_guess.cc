@@ -20,7 +20,7 @@ void DirectionsClosedForm(const ClosedFormOptions& options, const ObservationSet
   Eigen::VectorXd dir_weights(n);
   int k = 0;
   for (int i = 0; i < n; ++i) {
-    if (factor != nullptr && !((*factor)[i] > 0.0)) continue;
+    if (set.observations[i].masked() || (factor != nullptr && !((*factor)[i] > 0.0))) continue;
     const PointingObservation& o = obs[i];
     double u[3], ta[3], te[3];
     DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd,
@@ -41,7 +41,9 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
                             const PointingArray& obs, double d_rad,
                             const std::vector<double>* factor, Calibration* out) {
   const int n = set.size();
-  auto kept = [&](int i) { return factor == nullptr || (*factor)[i] > 0.0; };
+  auto kept = [&](int i) {
+    return !set.observations[i].masked() && (factor == nullptr || (*factor)[i] > 0.0);
+  };
   int num_positions = 0;
   for (int i = 0; i < n; ++i) num_positions += kept(i) && !obs[i].reference_is_direction;
   const double cd = std::cos(d_rad), sd = std::sin(d_rad);

@@ -64,9 +64,8 @@ void ValidateObservations(const ObservationSet& set) {
     if (!std::isnan(o.gimbal_range) && !(std::isfinite(o.gimbal_range) && o.gimbal_range > 0.0 &&
                                          o.gimbal_range <= limits::kMaxRange))
       fail("gimbal range must be a positive finite number", "leave the cell empty when unmeasured");
-    if (!std::isfinite(o.weight) || o.weight <= 0.0)
-      fail("weight must be a positive finite number",
-           "use weight > 0; drop an observation instead of weighting it 0");
+    if (!std::isfinite(o.weight) || o.weight < 0.0)
+      fail("weight must be a finite number >= 0", "use weight > 0, or 0 to mask the observation");
     if (!o.target_in_local.allFinite()) fail("reference position is not finite", "");
     const double norm = o.target_in_local.norm();
     if (o.reference_is_direction) {
@@ -85,17 +84,24 @@ double WeightNormalization(const ObservationSet& set) {
   double largest = 0.0;
   for (const Observation& o : set.observations) largest = std::max(largest, o.weight);
   if (!(largest > 0.0) || !std::isfinite(largest)) return 1.0;
-  double sum = 0.0;  // of w / largest, in (0, n]
-  for (const Observation& o : set.observations) sum += o.weight / largest;
+  double sum = 0.0;  // of w / largest over the unmasked observations, in (0, n]
+  int n = 0;
+  for (const Observation& o : set.observations) {
+    sum += o.weight / largest;
+    n += !o.masked();
+  }
   // 1 / mean = n / (largest * sum), as (n / sum) / largest to stay finite.
-  return (static_cast<double>(set.observations.size()) / sum) / largest;
+  return (static_cast<double>(n) / sum) / largest;
 }
 
 void CheckEnoughObservations(const ObservationSet& set) {
-  if (set.size() >= 3) return;
+  int unmasked = 0;
+  for (const Observation& o : set.observations) unmasked += !o.masked();
+  if (unmasked >= 3) return;
   throw Error(SourceLocation{set.source_name, 0, 0},
-              std::to_string(set.size()) +
-                  " observation(s): at least 3 well-separated reference targets are needed",
+              std::to_string(unmasked) + " observation(s)" +
+                  (unmasked < set.size() ? " not masked" : "") +
+                  ": at least 3 well-separated reference targets are needed",
               "add observations of more targets");
 }
 

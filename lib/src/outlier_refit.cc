@@ -26,11 +26,13 @@ Losses::Losses(const RefineOptions& options) {
   refit = robust && options.refit_without_outliers;
 }
 
-void RobustSolve(const ProblemBuilder& builder, const Losses& losses, int n, SolverState* state,
-                 RefineSummary* summary) {
+void RobustSolve(const ProblemBuilder& builder, const Losses& losses, const std::vector<bool>& fit,
+                 SolverState* state, RefineSummary* summary) {
+  const int n = static_cast<int>(fit.size());
   const int stride = CoarseStride(n);
-  std::vector<bool> coarse(n, false), all(n, true);
-  for (int i = 0; i < n; i += stride) coarse[i] = true;
+  std::vector<bool> coarse(n, false);
+  for (int i = 0; i < n; i += stride) coarse[i] = fit[i];
+  const std::vector<bool>& all = fit;
   // Redescending losses start from a Huber solution, which has a single basin.
   if (losses.huber) builder.BuildAndSolve(state, coarse, losses.huber.get(), summary);
   builder.BuildAndSolve(state, (losses.refit && stride > 1) ? coarse : all, losses.loss.get(),
@@ -38,8 +40,9 @@ void RobustSolve(const ProblemBuilder& builder, const Losses& losses, int n, Sol
 }
 
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
-                     AzimuthConvention convention, const SolverState& state, std::vector<bool>* use,
-                     RefineResult* result, RefineSummary* summary) {
+                     AzimuthConvention convention, const SolverState& state,
+                     const std::vector<bool>& fit, std::vector<bool>* use, RefineResult* result,
+                     RefineSummary* summary) {
   std::vector<double> largest;
   summary->robust_scale = RobustScale(obs, convention, state, options.num_threads, &largest);
   const double classify_scale = std::max(summary->robust_scale, 1.0);
@@ -47,7 +50,11 @@ int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
   int changed = 0;
   summary->num_outliers = 0;
   for (size_t i = 0; i < obs.size(); ++i) {
-    result->normalized_residual[i] = largest[i] / classify_scale;
+        result->normalized_residual[i] = largest[i] / classify_scale;
+    if (!fit[i]) {
+      (*use)[i] = false;
+      continue;
+    }
     const bool inlier = result->normalized_residual[i] <= options.outlier_threshold;
     changed += inlier != (*use)[i];
     (*use)[i] = inlier;
@@ -59,10 +66,11 @@ int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
 std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& options,
                                                      const ProblemBuilder& builder,
                                                      const Losses& losses, const PointingArray& obs,
+                                                     const std::vector<bool>& fit,
                                                      SolverState* state, std::vector<bool>* use,
                                                      RefineResult* result, RefineSummary* summary) {
   const AzimuthConvention conv = result->calibration.convention;
-  int changed = ClassifyOutliers(options, obs, conv, *state, use, result, summary);
+  int changed = ClassifyOutliers(options, obs, conv, *state, fit, use, result, summary);
   const bool coarse = CoarseStride(static_cast<int>(obs.size())) > 1;
   if (!losses.refit || (summary->num_outliers == 0 && !coarse)) {
     // Outliers (if any) are reported but kept in the fit.
@@ -73,7 +81,7 @@ std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& option
       summary->residuals_look_non_normal = true;
       summary->warnings.push_back(NonNormalResidualsWarning(summary->num_outliers, n));
     }
-    std::fill(use->begin(), use->end(), true);
+        *use = fit;
     return builder.Build(state, *use, losses.loss.get());
   }
   std::unique_ptr<ceres::Problem> problem;
@@ -81,7 +89,7 @@ std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& option
     problem = builder.BuildAndSolve(state, *use, nullptr, summary);
     if (changed == 0 && round > 0) break;
     const std::vector<bool> before = *use;
-    changed = ClassifyOutliers(options, obs, conv, *state, use, result, summary);
+        changed = ClassifyOutliers(options, obs, conv, *state, fit, use, result, summary);
     if (changed == 0) break;
     if (round == 2) {
       *use = before;  // keep the set the final solve used
@@ -89,7 +97,8 @@ std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& option
     }
   }
   // The reported flags are those of the set the final solve used.
-  summary->num_outliers = static_cast<int>(std::count(use->begin(), use->end(), false));
+    summary->num_outliers = 0;
+  for (size_t i = 0; i < use->size(); ++i) summary->num_outliers += fit[i] && !(*use)[i];
   return problem;
 }
 

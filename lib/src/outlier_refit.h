@@ -26,15 +26,18 @@ struct Losses {
 
 // The first solve(s): a Huber start for redescending losses, then the chosen loss. On large
 // surveys with the refit the robust solves use every CoarseStride()-th observation only.
-void RobustSolve(const ProblemBuilder& builder, const Losses& losses, int num_observations,
+// `fit`: the observations that may be used (not masked).
+void RobustSolve(const ProblemBuilder& builder, const Losses& losses, const std::vector<bool>& fit,
                  SolverState* state, RefineSummary* summary);
 
-// Classifies every observation at `state` (largest whitened component over the robust scale,
-// at least 1, against RefineOptions::outlier_threshold): sets use[i] (inlier), the normalized
-// residuals, the robust scale and the outlier count. Returns how many flags changed.
+// Classifies every observation of `fit` at `state` (largest whitened component over the robust
+// scale, at least 1, against RefineOptions::outlier_threshold): sets use[i] (inlier; false for
+// those not in `fit`), the normalized residuals, the robust scale and the outlier count. Returns
+// how many flags changed.
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
-                     AzimuthConvention convention, const SolverState& state, std::vector<bool>* use,
-                     RefineResult* result, RefineSummary* summary);
+                     AzimuthConvention convention, const SolverState& state,
+                     const std::vector<bool>& fit, std::vector<bool>* use, RefineResult* result,
+                     RefineSummary* summary);
 
 // Refits the inliers without a loss and classifies again, up to 3 rounds, when the refit applies;
 // otherwise keeps every observation in the fit (warning about flagged ones under no loss).
@@ -42,6 +45,7 @@ int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
 std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& options,
                                                      const ProblemBuilder& builder,
                                                      const Losses& losses, const PointingArray& obs,
+                                                     const std::vector<bool>& fit,
                                                      SolverState* state, std::vector<bool>* use,
                                                      RefineResult* result, RefineSummary* summary);
 

@@ -111,7 +111,8 @@ std::vector<ObservationResidual> ComputeResiduals(const Calibration& c, const Ob
     double cos_el = 1.0;
     out[i] = ResidualOf(c, set.observations[i], &cos_el);
     out[i].id = set.observations[i].id;
-    if (skip == nullptr || !(*skip)[i]) s->Add(out[i], cos_el);
+    out[i].masked = set.observations[i].masked();
+    if (!out[i].masked && (skip == nullptr || !(*skip)[i])) s->Add(out[i], cos_el);
   });
   if (statistics != nullptr) *statistics = sums.Statistics();
   return out;
@@ -121,7 +122,7 @@ ResidualStatistics ComputeResidualStatistics(const Calibration& c, const Observa
                                              const std::vector<bool>* skip, int num_threads) {
   return Accumulate(set.size(), num_threads,
                     [&](int i, Sums* s) {
-                      if (skip != nullptr && (*skip)[i]) return;
+                      if (set.observations[i].masked() || (skip != nullptr && (*skip)[i])) return;
                       double cos_el = 1.0;
                       s->Add(ResidualOf(c, set.observations[i], &cos_el), cos_el);
                     })

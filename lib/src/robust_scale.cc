@@ -43,6 +43,7 @@ double RobustScale(const PointingArray& obs, AzimuthConvention c, const SolverSt
   sample.reserve(3 * (n / sample_stride + 1));
   double r[3];
   for (int i = 0; i < n; i += sample_stride) {
+    if (obs[i].angle_scale == 0.0) continue;  // masked (weight 0)
     const int rows = EvaluateAt(obs[i], c, s, cd, sd, r);
     for (int k = 0; k < rows; ++k) sample.push_back(static_cast<float>(std::abs(r[k])));
   }

@@ -40,12 +40,14 @@ struct Observation {
   // 1, or 2 for a "plunged" reading (face II: az + 180, 180 - el for the same direction; the
   // elevation reading is then in [90, 270]). Both faces together separate CA from NPAE.
   int face = 1;
-  // Relative weight, > 0 (default 1).
+  // Relative weight, >= 0 (default 1). 0 masks the observation: it is left out of every fit but
+  // kept in the outputs (its residual flagged "masked").
   double weight = 1.0;
   // The line of the source file it came from (for messages); 0 when built in code.
   int source_line = 0;
 
   bool has_gimbal_range() const { return std::isfinite(gimbal_range); }
+  bool masked() const { return weight == 0.0; }
 };
 
 struct ObservationSet {
@@ -81,8 +83,8 @@ void ValidateObservationsOnce(const ObservationSet& set);
 // 1 / mean(w) (1 for an empty set).
 double WeightNormalization(const ObservationSet& set);
 
-// Throws eocal::Error naming the set's source when it has fewer than 3 observations (no
-// calibration can be computed).
+// Throws eocal::Error naming the set's source when it has fewer than 3 observations that are not
+// masked (no calibration can be computed).
 void CheckEnoughObservations(const ObservationSet& set);
 // Rethrows a geometry error of an estimator on `set` with the set's source as its location.
 [[noreturn]] void RethrowForSet(const ObservationSet& set, const Error& error);

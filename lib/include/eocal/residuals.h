@@ -18,6 +18,7 @@ struct ObservationResidual {
   double el_deg = 0.0;  // reference minus model elevation
   double range = 0.0;   // gimbal range minus modelled range (0 when not measured)
   bool outlier = false;
+  bool masked = false;  // weight 0: left out of the fit (and of the statistics)
 };
 
 struct ResidualStatistics {
@@ -44,15 +45,15 @@ Eigen::Vector3d ModelTargetInLocal(const Calibration& calibration, const Observa
 ObservationResidual ResidualOf(const Calibration& calibration, const Observation& o,
                                double* cos_ref_el);
 
-// Residuals of every observation (outlier = false) and, when `statistics` is not null, their
-// statistics over the observations with skip_in_statistics[i] false (all when null). Runs on up
-// to `num_threads` threads.
+// Residuals of every observation (outlier = false; masked set for weight 0) and, when
+// `statistics` is not null, their statistics over the observations that are not masked and have
+// skip_in_statistics[i] false (all of them when null). Runs on up to `num_threads` threads.
 std::vector<ObservationResidual> ComputeResiduals(
     const Calibration& calibration, const ObservationSet& set, ResidualStatistics* statistics,
     int num_threads = 1, const std::vector<bool>* skip_in_statistics = nullptr);
 
-// Statistics only (no per-observation output), over the observations with skip[i] false (all
-// when `skip` is null).
+// Statistics only (no per-observation output), over the observations that are not masked and
+// have skip[i] false (all of them when `skip` is null).
 ResidualStatistics ComputeResidualStatistics(const Calibration& calibration,
                                              const ObservationSet& set,
                                              const std::vector<bool>* skip = nullptr,

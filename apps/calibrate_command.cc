@@ -82,21 +82,24 @@ std::string TermListOf(const eocal::CalibrationRecord& record) {
 // passes).
 std::string ReportOf(const eocal::CalibrateOptions& options, const eocal::ObservationSet& set,
                      const eocal::CalibrationRecord& record) {
-  std::vector<eocal::PaperFlowPass> passes = record.iterations;
+    std::vector<eocal::PaperFlowPass> passes = record.iterations;
+  bool diverged = record.paper_flow && record.paper_flow->diverged;
   if (passes.empty()) {
     eocal::PaperFlowOptions po = options.refine.paper_flow;
     po.max_iterations = std::min(po.max_iterations, 300);
     eocal::Calibration ignored;
     eocal::PaperFlowSummary ps;
     try {
-      eocal::EstimatePaperFlow(po, set, &ignored, &ps);
+            eocal::EstimatePaperFlow(po, set, &ignored, &ps);
       passes = ps.passes;
+      diverged = ps.diverged;
     } catch (const eocal::Error&) {
       // No closed form on these data: the report says the flow was not run.
     }
   }
   eocal::ReportOptions ro;
-  ro.observations_path = FLAGS_observations;
+    ro.observations_path = FLAGS_observations;
+  ro.paper_flow_diverged = diverged;
   char date[64];
   const std::time_t now = std::time(nullptr);
   std::strftime(date, sizeof(date), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
@@ -135,7 +138,9 @@ void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::Observa
 }
 
 int RunCalibrate() {
-  const eocal::CalibrateOptions options = CalibrateOptionsFromFlags();
+  eocal::CalibrateOptions options = CalibrateOptionsFromFlags();
+  // The report needs the residuals and their outlier flags even when the JSON omits them.
+  if (!FLAGS_report.empty()) options.include_residuals = true;
   // Every output is checked before the work, and written only when all are ready.
   eocal::OutputFiles outputs;
   AddInputFlags(&outputs);
@@ -159,7 +164,15 @@ int RunCalibrate() {
   PrintResidualsTable(record, set, FLAGS_residuals_table);
   std::fflush(stdout);
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
-  if (!FLAGS_output.empty()) outputs.Stage("--output", eocal::FormatCalibrationJson(record));
+    if (!FLAGS_output.empty()) {
+    if (FLAGS_residuals) {
+      outputs.Stage("--output", eocal::FormatCalibrationJson(record));
+    } else {
+      eocal::CalibrationRecord without = record;
+      without.residuals.clear();
+      outputs.Stage("--output", eocal::FormatCalibrationJson(without));
+    }
+  }
   if (!FLAGS_tpoint_output.empty()) outputs.Stage("--tpoint_output", TermListOf(record));
   if (!FLAGS_report.empty()) outputs.Stage("--report", ReportOf(options, set, record));
   outputs.Commit();

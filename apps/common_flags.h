@@ -21,6 +21,7 @@ DECLARE_string(loss);
 DECLARE_string(fix);
 DECLARE_bool(progress);
 DECLARE_bool(tpoint_south_zero);
+DECLARE_bool(residuals);
 DECLARE_int32(threads);
 DECLARE_int32(max_input_mb);
 

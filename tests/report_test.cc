@@ -131,3 +131,50 @@ TEST(Report, RendersInHeadlessChromium) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+int Count(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+  return n;
+}
+
+// What a pointing analyst needs, at 1e5 observations: every outlier drawn in red in every residual
+// plot, range residual plots, the terms table, a binned mean, a small file, no repository paths.
+TEST(Report, LargeSurveyDrawsEveryOutlierAndStaysSmall) {
+  Calibration truth = Calibration::FromParameters(
+      {0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05, AzimuthConvention::kNorthClockwise);
+    truth.range_terms.constant_m = 0.3;
+  SimulationOptions sim;
+  sim.num_targets = 100000;
+  sim.outlier_fraction = 0.005;
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  CalibrateOptions options;
+    options.refine.terms[kTermRC] = true;
+  CalibrationRecord record;
+  CalibrateSummary summary;
+  Calibrate(options, survey.observations, &record, &summary);
+  int outliers = 0;
+  for (const ObservationResidual& r : record.residuals) outliers += r.outlier;
+  ASSERT_GT(outliers, 300);
+  PaperFlowPass pass;
+  pass.rms_az_deg = 1e-3;
+  ReportOptions ro;
+  ro.paper_flow_diverged = true;
+  const std::string html = RenderHtmlReport(record, survey.observations, {pass, pass}, ro);
+  EXPECT_LT(html.size(), 2u << 20);
+  // 6 residual plots (4 angle, 2 range) with a red marker per outlier each, and a red circle per
+  // outlier in the sky plot.
+  EXPECT_EQ(Count(html, "fill=\"#d62728\""), 6 * outliers);
+  EXPECT_EQ(Count(html, "stroke=\"#d62728\""), outliers);
+  EXPECT_EQ(Count(html, "range residual vs range"), 1);
+  EXPECT_EQ(Count(html, ">binned mean<"), 6);
+    EXPECT_NE(html.find("<td class=\"l\">RC</td>"), std::string::npos);
+  EXPECT_NE(html.find("(diverged)"), std::string::npos);
+  EXPECT_EQ(html.find("docs/"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace eocal

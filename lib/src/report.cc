@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "eocal/residuals.h"
+#include "eocal/version.h"
 #include "svg_plot.h"
 
 namespace eocal {
@@ -44,6 +45,50 @@ std::string Plot(const std::string& title, const std::string& xlabel, const std:
   options.xmin = xmin;
   options.xmax = xmax;
   return RenderSvgPlot({series}, options);
+}
+
+// A residual scatter plot: every inlier (decimated beyond 5000), every outlier in red (at the
+// edge when beyond the inliers' scale), and the binned mean of the inliers as an orange line.
+std::string ResidualPlot(const std::string& title, const std::string& xlabel,
+                         const std::string& ylabel, const std::vector<Point>& points, double xmin,
+                         double xmax) {
+  SvgSeries scatter;
+  double lo = 1e300, hi = -1e300;
+  constexpr int kBins = 18;
+  std::vector<double> sum(kBins, 0.0);
+  std::vector<int> count(kBins, 0);
+  for (const Point& p : points) {
+    scatter.x.push_back(p.x);
+    scatter.y.push_back(p.y);
+    scatter.highlight.push_back(p.highlight);
+    if (p.highlight || !std::isfinite(p.y)) continue;
+    lo = std::min(lo, p.y), hi = std::max(hi, p.y);
+    const int b = std::clamp(static_cast<int>((p.x - xmin) / (xmax - xmin) * kBins), 0, kBins - 1);
+    sum[b] += p.y;
+    ++count[b];
+  }
+  SvgSeries mean;
+  mean.name = "binned mean";
+  mean.color = "#ff7f0e";
+  mean.line = true;
+  mean.markers = false;
+  for (int b = 0; b < kBins; ++b) {
+    if (count[b] == 0) continue;
+    mean.x.push_back(xmin + (b + 0.5) * (xmax - xmin) / kBins);
+    mean.y.push_back(sum[b] / count[b]);
+  }
+  SvgPlotOptions options;
+  options.title = title;
+  options.xlabel = xlabel;
+  options.ylabel = ylabel;
+  options.xmin = xmin;
+  options.xmax = xmax;
+  if (lo <= hi) {  // scaled to the inliers; outliers beyond are drawn at the edge
+    const double pad = 0.08 * std::max(hi - lo, 1e-9);
+    options.ymin = lo - pad;
+    options.ymax = hi + pad;
+  }
+  return RenderSvgPlot({scatter, mean}, options);
 }
 
 // Polar sky plot: azimuth clockwise from North at the top, zenith at the centre, the horizon
@@ -95,8 +140,10 @@ std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResi
       << (convention == AzimuthConvention::kNorthClockwise ? labels_ncw[k] : Num(90.0 * k, "%g"))
       << "</text>";
   }
-  const size_t step = std::max<size_t>(1, res.size() / 5000);
-  for (size_t i = 0; i < res.size(); i += step) {
+      // At most about 2000 inlier arrows; every outlier is drawn.
+  const size_t step = std::max<size_t>(1, res.size() / 2000);
+  for (size_t i = 0; i < res.size(); ++i) {
+    if (res[i].masked || (i % step != 0 && !res[i].outlier)) continue;
     const AzEl ref = AzElFromVector(set.observations[i].target_in_local, convention);
     double x, y;
     pos(ref.az_deg, ref.el_deg, &x, &y);
@@ -185,12 +232,15 @@ void WriteParameters(const CalibrationRecord& record, std::ostringstream& h) {
       e.roll_deg, e.pitch_deg, e.yaw_deg, t.x(), t.y(), t.z(), record.calibration.pitch_offset_deg};
   const char* names[7] = {"roll (about X)", "pitch (about Y)", "yaw (about Z)", "tx", "ty", "tz",
                           "pitch offset d"};
-  for (int k = 0; k < 7; ++k) {
+    for (int k = 0; k < 7; ++k) {
+    // Value and sigma in one unit: arcsec for angles under a degree, deg above.
     const bool angle = k <= kYaw || k == kPitchOffset;
+    const bool arcsec = angle && std::abs(values[k]) < 1.0;
+    const double unit = arcsec ? 3600.0 : 1.0;
     h << "<tr><td class=\"l\">" << names[k] << "</td><td>"
-      << Num(values[k], angle ? "%.7f" : "%.5f") << "</td><td>"
-      << sigma(k, angle ? 3600.0 : 1.0, "%.3g") << "</td><td class=\"l\">"
-      << (angle ? "deg (sigma in arcsec)" : "length unit") << "</td></tr>\n";
+      << Num(values[k] * unit, arcsec ? "%.3f" : angle ? "%.7f" : "%.5f") << "</td><td>"
+      << sigma(k, unit, "%.3g") << "</td><td class=\"l\">"
+      << (arcsec ? "arcsec" : angle ? "deg" : "length unit") << "</td></tr>\n";
   }
   h << "</table>\n<p>Inverse rotation R<sup>T</sup> (guidance), X-Y-Z angles from R<sup>T</sup>: "
        "roll "
@@ -250,44 +300,49 @@ void WriteStatistics(const CalibrationRecord& record, const std::vector<Observat
 
 void WriteResidualPlots(const ObservationSet& set, const std::vector<ObservationResidual>& res,
                         AzimuthConvention conv, std::ostringstream& h) {
-  // Residual plots.
-  std::vector<Point> az_az, az_el, el_az, el_el;
+  std::vector<Point> az_az, az_el, el_az, el_el, r_r, r_el;
+  double el_lo = 90, el_hi = -90, range_lo = 1e300, range_hi = -1e300;
   for (size_t i = 0; i < res.size(); ++i) {
-    const AzEl ref = AzElFromVector(set.observations[i].target_in_local, conv);
+    if (res[i].masked) continue;
+    const Observation& o = set.observations[i];
+    const AzEl ref = AzElFromVector(o.target_in_local, conv);
     const double da = res[i].az_deg * std::cos(DegToRad(ref.el_deg)) * 3600,
                  de = res[i].el_deg * 3600;
     az_az.push_back({ref.az_deg, da, res[i].outlier});
     az_el.push_back({ref.el_deg, da, res[i].outlier});
     el_az.push_back({ref.az_deg, de, res[i].outlier});
     el_el.push_back({ref.el_deg, de, res[i].outlier});
+    el_lo = std::min(el_lo, ref.el_deg), el_hi = std::max(el_hi, ref.el_deg);
+    if (o.has_gimbal_range() && !o.reference_is_direction) {
+      r_r.push_back({o.gimbal_range, res[i].range, res[i].outlier});
+      r_el.push_back({ref.el_deg, res[i].range, res[i].outlier});
+      range_lo = std::min(range_lo, o.gimbal_range), range_hi = std::max(range_hi, o.gimbal_range);
+    }
   }
-  double el_lo = 90, el_hi = -90;
-  for (const Point& p : az_el) el_lo = std::min(el_lo, p.x), el_hi = std::max(el_hi, p.x);
-  // Outliers would flatten the inliers' scale: plot them, but scale to the inliers when any exist.
-  auto inliers_only = [](std::vector<Point> v) {
-    std::vector<Point> kept;
-    for (const Point& p : v)
-      if (!p.highlight) kept.push_back(p);
-    return kept.empty() ? v : kept;
-  };
   h << "<h2 id=\"residuals\">Residuals (reference minus model)</h2>\n<p>Azimuth residuals are "
-       "shown times cos(elevation) "
-       "(on-sky). Outliers, in red, are listed in the JSON and left out of these axes.</p><div "
-       "class=\"grid\">";
-  h << Plot("azimuth residual vs azimuth", "azimuth (deg)", "dA cos E (arcsec)",
-            inliers_only(az_az), false, false, 0, 360);
-  h << Plot("azimuth residual vs elevation", "elevation (deg)", "dA cos E (arcsec)",
-            inliers_only(az_el), false, false, el_lo, el_hi);
-  h << Plot("elevation residual vs azimuth", "azimuth (deg)", "dE (arcsec)", inliers_only(el_az),
-            false, false, 0, 360);
-  h << Plot("elevation residual vs elevation", "elevation (deg)", "dE (arcsec)",
-            inliers_only(el_el), false, false, el_lo, el_hi);
+       "shown times cos(elevation) (on-sky). Outliers are drawn in red (at the edge of the plot, as "
+       "a triangle, when beyond the inliers' scale); the orange line is the binned mean of the "
+       "inliers.</p><div class=\"grid\">";
+  h << ResidualPlot("azimuth residual vs azimuth", "azimuth (deg)", "dA cos E (arcsec)", az_az, 0,
+                    360);
+  h << ResidualPlot("azimuth residual vs elevation", "elevation (deg)", "dA cos E (arcsec)", az_el,
+                    el_lo, el_hi);
+  h << ResidualPlot("elevation residual vs azimuth", "azimuth (deg)", "dE (arcsec)", el_az, 0, 360);
+  h << ResidualPlot("elevation residual vs elevation", "elevation (deg)", "dE (arcsec)", el_el,
+                    el_lo, el_hi);
+  if (!r_r.empty()) {
+    h << ResidualPlot("range residual vs range", "laser range (length unit)",
+                      "range residual (length unit)", r_r, range_lo, range_hi);
+    h << ResidualPlot("range residual vs elevation", "elevation (deg)",
+                      "range residual (length unit)", r_el, el_lo, el_hi);
+  }
   h << "</div>\n<h2 id=\"sky\">Sky plot of the residual vectors</h2>\n<div>"
     << SkyPlot(set, res, conv) << "</div>\n";
 }
 
 void WriteConvergence(const CalibrationRecord& record,
-                      const std::vector<PaperFlowPass>& paper_passes, std::ostringstream& h) {
+                      const std::vector<PaperFlowPass>& paper_passes, bool paper_diverged,
+                      std::ostringstream& h) {
   // Convergence.
   h << "<h2 id=\"convergence\">Convergence</h2>\n<div class=\"grid\">";
   if (!paper_passes.empty()) {
@@ -296,8 +351,13 @@ void WriteConvergence(const CalibrationRecord& record,
       p.push_back({static_cast<double>(i + 1),
                    std::hypot(paper_passes[i].rms_az_deg, paper_passes[i].rms_el_deg) * 3600,
                    false});
-    h << Plot("paper's flow: RMS per pass", "pass", "RMS (arcsec)", p, true, true, 1,
-              std::max<double>(2, p.size()));
+    const bool diverged = record.paper_flow ? record.paper_flow->diverged
+                                            : paper_passes.size() > 1 &&
+                                                  !std::isfinite(paper_passes.back().offset_deg);
+    h << Plot(std::string("paper's flow: RMS per pass") + (paper_diverged || diverged
+                                                               ? " (diverged)"
+                                                               : ""),
+              "pass", "RMS (arcsec)", p, true, true, 1, std::max<double>(2, p.size()));
   } else {
     h << "<p>The paper's flow was not run.</p>";
   }
@@ -324,9 +384,8 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
   WriteParameters(record, h);
   WriteStatistics(record, res, h);
   WriteResidualPlots(set, res, record.calibration.convention, h);
-  WriteConvergence(record, paper_passes, h);
-  h << "</div>\n<p class=\"small\">eocal, docs/refinement.md explains the "
-       "statistics.</p>\n</body></html>\n";
+  WriteConvergence(record, paper_passes, options.paper_flow_diverged, h);
+  h << "</div>\n<p class=\"small\">eocal " << kVersion << "</p>\n</body></html>\n";
   return h.str();
 }
 

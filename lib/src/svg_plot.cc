@@ -47,6 +47,33 @@ std::string XmlEscape(const std::string& s) {
   return out;
 }
 
+namespace {
+
+// The points of a series: every step-th, and every highlighted one (in red); a point beyond the y
+// range is drawn at the edge as a triangle pointing out.
+template <typename Tx, typename Ty, typename Sx, typename Sy>
+void DrawMarkers(const SvgSeries& ser, size_t step, Tx tx, Ty ty, Sx sx, Sy sy, double ymin,
+                 double ymax, std::ostringstream& s) {
+  const size_t n = std::min(ser.x.size(), ser.y.size());
+  for (size_t i = 0; i < n; ++i) {
+    const bool hl = i < ser.highlight.size() && ser.highlight[i];
+    if (i % step != 0 && !hl) continue;
+    const double x = tx(ser.x[i]), y = ty(ser.y[i]);
+    if (!std::isfinite(x) || !std::isfinite(y)) continue;
+    const char* color = hl ? "#d62728" : ser.color.c_str();
+    if (y > ymax || y < ymin) {
+      const double cx = sx(x), cy = sy(y > ymax ? ymax : ymin), d = y > ymax ? -5 : 5;
+      s << "<path d=\"M" << cx - 4 << "," << cy << " L" << cx + 4 << "," << cy << " L" << cx
+        << "," << cy + d << " z\" fill=\"" << color << "\"/>";
+      continue;
+    }
+    s << "<circle cx=\"" << sx(x) << "\" cy=\"" << sy(y) << "\" r=\"" << (hl ? 3 : 2)
+      << "\" fill=\"" << color << "\" fill-opacity=\"0.7\"/>";
+  }
+}
+
+}  // namespace
+
 std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOptions& o) {
   const double w = o.width, h = o.height, l = 62, r = 12, t = 28, b = 42;
   auto tx = [&](double x) { return o.log_x ? std::log10(x) : x; };
@@ -60,14 +87,18 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
       ymin = std::min(ymin, y), ymax = std::max(ymax, y);
     }
   }
-  if (std::isfinite(o.xmin)) xmin = tx(o.xmin);
+    if (std::isfinite(o.xmin)) xmin = tx(o.xmin);
   if (std::isfinite(o.xmax)) xmax = tx(o.xmax);
+  if (std::isfinite(o.ymin)) ymin = ty(o.ymin);
+  if (std::isfinite(o.ymax)) ymax = ty(o.ymax);
   if (xmin > xmax) xmin = 0, xmax = 1;
   if (ymin > ymax) ymin = -1, ymax = 1;
   if (xmax - xmin < 1e-12) xmin -= 1, xmax += 1;
   if (ymax - ymin < 1e-12) ymin -= 1, ymax += 1;
-  const double pad = 0.05 * (ymax - ymin);
-  ymin -= pad, ymax += pad;
+    if (!std::isfinite(o.ymin) || !std::isfinite(o.ymax)) {
+    const double pad = 0.05 * (ymax - ymin);
+    ymin -= pad, ymax += pad;
+  }
   auto sx = [&](double x) { return l + (x - xmin) / (xmax - xmin) * (w - l - r); };
   auto sy = [&](double y) { return h - b - (y - ymin) / (ymax - ymin) * (h - t - b); };
   std::ostringstream s;
@@ -91,7 +122,15 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
       << "\" stroke=\"#eee\"/><text x=\"" << sx(x) << "\" y=\"" << h - b + 16
       << "\" text-anchor=\"middle\">" << label << "</text>";
   }
-  for (double y = std::ceil(ymin / ys) * ys; y <= ymax + 1e-9; y += ys) {
+    std::vector<double> yticks;
+  for (double y = std::ceil(ymin / ys) * ys; y <= ymax + 1e-9; y += ys) yticks.push_back(y);
+  // A log axis spanning few decades also gets labels at 2 and 5 times each decade.
+  if (o.log_y && ymax - ymin < 3.0)
+    for (double d = std::floor(ymin); d <= ymax; d += 1.0)
+      for (double m : {2.0, 5.0})
+        if (d + std::log10(m) >= ymin && d + std::log10(m) <= ymax)
+          yticks.push_back(d + std::log10(m));
+  for (double y : yticks) {
     const std::string label =
         o.log_y ? Num(std::pow(10.0, y), "%g") : Num(std::abs(y) < 1e-12 * ys ? 0.0 : y);
     s << "<line x1=\"" << l - 4 << "\" y1=\"" << sy(y) << "\" x2=\"" << w - r << "\" y2=\"" << sy(y)
@@ -116,15 +155,7 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
       }
       s << "\"/>";
     }
-    if (ser.markers) {
-      for (size_t i = 0; i < n; i += step) {
-        const double x = tx(ser.x[i]), y = ty(ser.y[i]);
-        if (!std::isfinite(x) || !std::isfinite(y)) continue;
-        const bool hl = i < ser.highlight.size() && ser.highlight[i];
-        s << "<circle cx=\"" << sx(x) << "\" cy=\"" << sy(y) << "\" r=\"" << (hl ? 3 : 2)
-          << "\" fill=\"" << (hl ? "#d62728" : ser.color) << "\" fill-opacity=\"0.7\"/>";
-      }
-    }
+        if (ser.markers) DrawMarkers(ser, step, tx, ty, sx, sy, ymin, ymax, s);
     if (!ser.name.empty()) {
       const double ly = t + 12 + 14 * legend_row++;
       s << "<line x1=\"" << l + 8 << "\" y1=\"" << ly - 4 << "\" x2=\"" << l + 26 << "\" y2=\""

@@ -22,9 +22,12 @@ struct SvgPlotOptions {
   std::string title, xlabel, ylabel;
   double width = 420, height = 280;
   bool log_x = false, log_y = false;
-  // Axis ranges; NaN: from the data.
+    // Axis ranges; NaN: from the data. Points outside the y range are drawn at its edge as
+  // triangles (e.g. outliers beyond the scale of the inliers).
   double xmin = 0.0 / 0.0, xmax = 0.0 / 0.0;
-  size_t max_points = 20000;  // per series; every k-th point beyond that
+  double ymin = 0.0 / 0.0, ymax = 0.0 / 0.0;
+  // Per series: every k-th point beyond this many; highlighted points are always drawn.
+  size_t max_points = 2000;
 };
 
 // Escapes &, <, >, " for text and attributes.

@@ -18,6 +18,7 @@ struct ReportOptions {
   std::string title = "eocal calibration report";
   std::string observations_path;  // shown in the header
   std::string created;            // date/time text shown in the header (may be empty)
+  bool paper_flow_diverged = false;  // the paper_passes stopped because the flow diverged
 };
 
 // `record` as written by Calibrate() (residuals recomputed when it has none); `paper_passes` the

@@ -23,6 +23,9 @@ DEFINE_string(
     "calibrate: also write a self-contained HTML report (parameters, statistics, residual "
     "and sky plots, convergence of the paper's flow beside the refinement).");
 
+DEFINE_string(residuals_output, "",
+              "Write the per-observation residuals as CSV (id, az_deg, el_deg, range, outlier, "
+              "masked) to this file instead of into the JSON.");
 DEFINE_int32(residuals_table, 0,
              "Print the N largest residuals (on the sky, arcsec) with their ids, then every "
              "outlier and masked observation (0: none).");
@@ -146,7 +149,10 @@ int RunCalibrate() {
   AddInputFlags(&outputs);
   outputs.AddOutput("--output", FLAGS_output);
   outputs.AddOutput("--tpoint_output", FLAGS_tpoint_output);
-  outputs.AddOutput("--report", FLAGS_report);
+    outputs.AddOutput("--report", FLAGS_report);
+  outputs.AddOutput("--residuals_output", FLAGS_residuals_output);
+  if (!FLAGS_residuals_output.empty() && !FLAGS_residuals)
+    throw UsageError("--residuals_output with --residuals=false", "drop one of the flags");
   outputs.Check();
 
   const eocal::ObservationSet set = ReadObservationsFromFlags();
@@ -164,19 +170,23 @@ int RunCalibrate() {
   PrintResidualsTable(record, set, FLAGS_residuals_table);
   std::fflush(stdout);
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
-    if (!FLAGS_output.empty()) {
-    if (FLAGS_residuals) {
-      outputs.Stage("--output", eocal::FormatCalibrationJson(record));
-    } else {
-      eocal::CalibrationRecord without = record;
-      without.residuals.clear();
-      outputs.Stage("--output", eocal::FormatCalibrationJson(without));
-    }
-  }
+      // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)
+  // the JSON has no residuals.
+  std::vector<eocal::ObservationResidual> residuals;
+  if (!FLAGS_residuals || !FLAGS_residuals_output.empty()) residuals.swap(record.residuals);
+  if (!FLAGS_output.empty())
+    outputs.StageStream("--output", [&](const eocal::OutputFiles::Writer& write) {
+      eocal::StreamCalibrationJson(record, write);
+    });
+  if (!FLAGS_residuals_output.empty())
+    outputs.StageStream("--residuals_output", [&](const eocal::OutputFiles::Writer& write) {
+      eocal::StreamResidualsCsv(residuals, write);
+    });
+  if (record.residuals.empty()) record.residuals.swap(residuals);  // for the report
   if (!FLAGS_tpoint_output.empty()) outputs.Stage("--tpoint_output", TermListOf(record));
   if (!FLAGS_report.empty()) outputs.Stage("--report", ReportOf(options, set, record));
   outputs.Commit();
-  for (const char* flag : {"--output", "--tpoint_output", "--report"})
+    for (const char* flag : {"--output", "--residuals_output", "--tpoint_output", "--report"})
     if (!outputs.PathOf(flag).empty()) std::printf("wrote %s\n", outputs.PathOf(flag).c_str());
   return 0;
 }
@@ -231,7 +241,8 @@ const Command kCalibrateCommand = {
      "tpoint_output",
      "max_input_mb",
      "exclude",
-     "residuals_table"},
+     "residuals_table",
+     "residuals_output"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

@@ -4,7 +4,9 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <chrono>
+#include <thread>
 #include <cstdio>
 #include <string>
 
@@ -84,7 +86,9 @@ DEFINE_bool(refit, true,
             "ceres: with a robust loss, solve again without the outliers (plain least squares); "
             "the estimate and sigmas are then those of the inliers.");
 DEFINE_int32(max_iterations, 100, "ceres: iteration limit of each solve.");
-DEFINE_int32(threads, 1, "ceres: threads for the solver and the covariance.");
+DEFINE_int32(threads, 0,
+             "Threads for reading, the solver and the covariance (0: every core of the machine; "
+             "the library's RefineOptions::num_threads stays explicit).");
 DEFINE_string(exclude, "",
               "Ids of observations to mask, comma-separated: left out of the fit, kept in the "
               "outputs (flagged \"masked\"), as with weight 0 in the CSV.");
@@ -100,6 +104,13 @@ eocal::AzimuthConvention ConventionFromFlags() {
     throw UsageError("invalid --azimuth '" + FLAGS_azimuth + "'",
                      "use --azimuth=north_cw or --azimuth=x_ccw");
   return c;
+}
+
+int ThreadsFromFlags() {
+  if (FLAGS_threads > 0) return FLAGS_threads;
+  if (FLAGS_threads < 0) throw UsageError("--threads must be >= 0 (0: every core)");
+  return std::max(1, std::min<int>(std::thread::hardware_concurrency(),
+                                   eocal::RefineOptions::kMaxThreads));
 }
 
 void AddInputFlags(eocal::OutputFiles* outputs) {
@@ -170,7 +181,7 @@ eocal::ObservationSet ReadObservationsFromFlags() {
   read.convention = ConventionFromFlags();
   if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);
   read.refraction_k = FLAGS_refraction_k;
-  read.num_threads = FLAGS_threads;
+  read.num_threads = ThreadsFromFlags();
   eocal::CsvReadSummary summary;
   Progress progress("reading " + FLAGS_observations);
   read.progress = [&](double f) { progress.Update(f); };
@@ -199,7 +210,7 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   ro.outlier_threshold = FLAGS_outlier_threshold;
   ro.refit_without_outliers = FLAGS_refit;
   ro.max_iterations = FLAGS_max_iterations;
-  ro.num_threads = FLAGS_threads;
+  ro.num_threads = ThreadsFromFlags();
   std::string error;
   if (!ro.fixed.Parse(FLAGS_fix, &error))
     throw UsageError("invalid --fix: " + error, "fixable: " + eocal::FixableNamesText());

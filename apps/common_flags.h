@@ -37,6 +37,8 @@ eocal::ObservationSet ReadObservationsFromFlags();
 void ExcludeFromFlags(eocal::ObservationSet* set);
 // Registers --observations (and --initial when it is a file) as inputs that no output may replace.
 void AddInputFlags(eocal::OutputFiles* outputs);
+// --threads, 0 meaning every core.
+int ThreadsFromFlags();
 // --max_input_mb in bytes.
 size_t MaxInputBytesFromFlags();
 eocal::RefineOptions RefineOptionsFromFlags();

@@ -3,7 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "eocal/csv_reader.h"
 #include "eocal/version.h"
@@ -177,6 +179,55 @@ TEST(CalibrationJson, FailedWriteLeavesNoFile) {
   const std::string dir = eocal_test::TempDir() + "/missing_subdir";
   EXPECT_THROW(WriteCalibrationJson(dir + "/cal.json", SampleRecord()), Error);
   EXPECT_FALSE(eocal_test::FileExists(dir + "/cal.json"));
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// The streamed JSON is byte for byte what nlohmann's dump(2) writes for the same document, for
+// awkward numbers and ids too; the residuals CSV carries the same values.
+TEST(CalibrationJson, StreamedResidualsAreByteIdenticalToTheDocument) {
+  CalibrationRecord r = SampleRecord();
+  const double values[] = {1e-5, 100000.0, -0.0, 0.1, 1.0 / 3.0, 123456789012345678.0, 5e-324,
+                           std::nan("")};
+  const char* ids[] = {"plain", "with \"quotes\"", "tab\there", "back\\slash", "caf\xc3\xa9",
+                       "ctl\x01", "", "S8"};
+  r.residuals.clear();
+  for (int k = 0; k < 8; ++k) {
+    ObservationResidual o{ids[k], values[k], -values[(k + 3) % 8], values[(k + 5) % 8], k % 3 == 0};
+    o.masked = k == 4;
+    r.residuals.push_back(o);
+  }
+  std::vector<std::string> pieces;
+  StreamCalibrationJson(r, [&](std::string_view p) { pieces.emplace_back(p); });
+  EXPECT_GE(pieces.size(), 3u);  // head, residuals, tail
+  std::string text;
+  for (const std::string& p : pieces) text += p;
+  EXPECT_EQ(text, FormatCalibrationJson(r));
+  EXPECT_EQ(text, nlohmann::ordered_json::parse(text).dump(2) + "\n");
+  const nlohmann::ordered_json j = nlohmann::ordered_json::parse(text);
+  ASSERT_EQ(j["residuals"].size(), 8u);
+  EXPECT_EQ(j["residuals"][1]["id"], "with \"quotes\"");
+  EXPECT_TRUE(j["residuals"][4]["masked"].get<bool>());
+  EXPECT_FALSE(j["residuals"][3].contains("masked"));
+  EXPECT_TRUE(j["residuals"][7]["az_deg"].is_null());
+  // The CSV: a header and one line per residual, numbers as in the JSON.
+  std::string csv;
+  StreamResidualsCsv(r.residuals, [&](std::string_view p) { csv.append(p); });
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "id,az_deg,el_deg,range,outlier,masked");
+  std::getline(in, line);
+  EXPECT_EQ(line, "plain," + j["residuals"][0]["az_deg"].dump() + "," +
+                      j["residuals"][0]["el_deg"].dump() + "," + j["residuals"][0]["range"].dump() +
+                      ",true,false");
+  int lines = 1;
+  while (std::getline(in, line)) ++lines;
+  EXPECT_EQ(lines, 8);
 }
 
 }  // namespace

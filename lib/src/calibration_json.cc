@@ -10,6 +10,7 @@
 #include "eocal/atomic_file.h"
 #include "eocal/compare.h"
 #include "eocal/csv_reader.h"
+#include "csv_lexer.h"
 #include "eocal/version.h"
 
 namespace eocal {
@@ -394,8 +395,112 @@ std::string FormatComparisonJson(const std::vector<MethodComparison>& rows,
   return j.dump(2) + "\n";
 }
 
+namespace {
+
+constexpr char kResidualsPlaceholder[] = "\"@eocal-residuals@\"";
+
+// A double as nlohmann's dump() writes it (its own shortest round-trip formatting), or null.
+void AppendNumber(double v, std::string* out) {
+  if (!std::isfinite(v)) {
+    *out += "null";
+    return;
+  }
+  char buf[64];
+  char* end = nlohmann::detail::to_chars(buf, buf + sizeof(buf), v);
+  out->append(buf, end);
+}
+
+// A string as nlohmann's dump() escapes it (ensure_ascii false).
+void AppendString(const std::string& s, std::string* out) {
+  *out += '"';
+  for (unsigned char c : s) {
+    switch (c) {
+      case '"': *out += "\\\""; break;
+      case '\\': *out += "\\\\"; break;
+      case '\b': *out += "\\b"; break;
+      case '\f': *out += "\\f"; break;
+      case '\n': *out += "\\n"; break;
+      case '\r': *out += "\\r"; break;
+      case '\t': *out += "\\t"; break;
+      default:
+        if (c < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof(buf), "\\u%04x", c);
+          *out += buf;
+        } else {
+          *out += static_cast<char>(c);
+        }
+    }
+  }
+  *out += '"';
+}
+
+// One residual object inside the root's "residuals" array, as dump(2) indents it.
+void AppendResidual(const ObservationResidual& o, std::string* out) {
+  *out += "    {\n      \"id\": ";
+  AppendString(o.id, out);
+  *out += ",\n      \"az_deg\": ";
+  AppendNumber(o.az_deg, out);
+  *out += ",\n      \"el_deg\": ";
+  AppendNumber(o.el_deg, out);
+  *out += ",\n      \"range\": ";
+  AppendNumber(o.range, out);
+  *out += o.outlier ? ",\n      \"outlier\": true" : ",\n      \"outlier\": false";
+  if (o.masked) *out += ",\n      \"masked\": true";
+  *out += "\n    }";
+}
+
+}  // namespace
+
+void StreamCalibrationJson(const CalibrationRecord& record,
+                           const std::function<void(std::string_view)>& sink) {
+  CalibrationRecord head = record;
+  head.residuals.clear();
+  Json j = CalibrationRecordToJson(head);
+  if (record.residuals.empty()) {
+    sink(j.dump(2) + "\n");
+    return;
+  }
+  j["residuals"] = std::string(kResidualsPlaceholder).substr(1, sizeof(kResidualsPlaceholder) - 3);
+  const std::string text = j.dump(2) + "\n";
+  const size_t at = text.find(kResidualsPlaceholder);
+  sink(std::string_view(text).substr(0, at));
+  std::string chunk = "[\n";
+  for (size_t i = 0; i < record.residuals.size(); ++i) {
+    AppendResidual(record.residuals[i], &chunk);
+    chunk += i + 1 < record.residuals.size() ? ",\n" : "\n  ]";
+    if (chunk.size() > (1 << 16)) {
+      sink(chunk);
+      chunk.clear();
+    }
+  }
+  sink(chunk);
+  sink(std::string_view(text).substr(at + sizeof(kResidualsPlaceholder) - 1));
+}
+
+void StreamResidualsCsv(const std::vector<ObservationResidual>& residuals,
+                        const std::function<void(std::string_view)>& sink) {
+  std::string chunk = "id,az_deg,el_deg,range,outlier,masked\n";
+  for (const ObservationResidual& o : residuals) {
+    chunk += internal::QuoteField(o.id);
+    for (double v : {o.az_deg, o.el_deg, o.range}) {
+      chunk += ',';
+      if (std::isfinite(v)) AppendNumber(v, &chunk);
+    }
+    chunk += o.outlier ? ",true" : ",false";
+    chunk += o.masked ? ",true\n" : ",false\n";
+    if (chunk.size() > (1 << 16)) {
+      sink(chunk);
+      chunk.clear();
+    }
+  }
+  sink(chunk);
+}
+
 std::string FormatCalibrationJson(const CalibrationRecord& record) {
-  return CalibrationRecordToJson(record).dump(2) + "\n";
+  std::string out;
+  StreamCalibrationJson(record, [&](std::string_view piece) { out.append(piece); });
+  return out;
 }
 
 void WriteCalibrationJson(const std::string& path, const CalibrationRecord& record) {

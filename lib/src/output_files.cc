@@ -133,8 +133,10 @@ void WriteAll(int fd, std::string_view contents, const std::string& path, const 
   }
 }
 
-// Writes `contents` to a fresh temporary beside `target`; returns its path (registered).
-std::string WriteTemporary(const std::string& target, std::string_view contents) {
+// Writes the pieces of produce() to a fresh temporary beside `target`; returns its path
+// (registered).
+std::string WriteTemporary(const std::string& target,
+                           const std::function<void(const OutputFiles::Writer&)>& produce) {
   std::string tmpl = target + ".tmp.XXXXXX";
   std::vector<char> name(tmpl.begin(), tmpl.end());
   name.push_back('\0');
@@ -145,7 +147,9 @@ std::string WriteTemporary(const std::string& target, std::string_view contents)
   const std::string tmp(name.data());
   Register(tmp);
   try {
-    WriteAll(fd, contents, target, "cannot write the output file");
+        produce([&](std::string_view piece) {
+      WriteAll(fd, piece, target, "cannot write the output file");
+    });
     if (::fsync(fd) != 0)
       Fail(target, std::string("cannot flush the output file: ") + std::strerror(errno),
            "check the free disk space");
@@ -252,16 +256,22 @@ void OutputFiles::Check() const {
 }
 
 void OutputFiles::Stage(const std::string& flag, std::string_view contents) {
+  StageStream(flag, [&](const Writer& write) { write(contents); });
+}
+
+void OutputFiles::StageStream(const std::string& flag,
+                              const std::function<void(const Writer&)>& produce) {
   Entry* e = Find(flag);
   if (e == nullptr) throw Error("internal: output " + flag + " was not added");
   if (e->is_direct) {
-    e->direct.assign(contents);
+    e->direct.clear();
+    produce([&](std::string_view piece) { e->direct.append(piece); });
   } else {
     if (!e->temporary.empty()) {
       ::unlink(e->temporary.c_str());
       Unregister(e->temporary);
     }
-    e->temporary = WriteTemporary(e->target, contents);
+        e->temporary = WriteTemporary(e->target, produce);
     // Fault injection for the tests: EOCAL_TEST_SIGNAL_AFTER_STAGE=N raises signal N once a
     // temporary file is complete (the handler must remove it; the target stays untouched).
     if (const char* sig = std::getenv("EOCAL_TEST_SIGNAL_AFTER_STAGE")) ::raise(std::atoi(sig));

@@ -4,7 +4,10 @@
 #ifndef EOCAL_CALIBRATION_JSON_H_
 #define EOCAL_CALIBRATION_JSON_H_
 
+#include <functional>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "eocal/calibration_record.h"
 
@@ -13,6 +16,16 @@ namespace eocal {
 // The document as pretty-printed JSON text (2-space indent, a final newline). Sets
 // "eocal_version" to this library's version.
 std::string FormatCalibrationJson(const CalibrationRecord& record);
+
+// The same text handed to `sink` in pieces, the residuals streamed (no document of a million
+// objects is built): byte for byte FormatCalibrationJson().
+void StreamCalibrationJson(const CalibrationRecord& record,
+                           const std::function<void(std::string_view)>& sink);
+
+// The residuals as CSV (id,az_deg,el_deg,range,outlier,masked; the JSON's keys and numbers),
+// streamed to `sink`.
+void StreamResidualsCsv(const std::vector<ObservationResidual>& residuals,
+                        const std::function<void(std::string_view)>& sink);
 
 // Writes FormatCalibrationJson(record), atomically (atomic_file.h).
 void WriteCalibrationJson(const std::string& path, const CalibrationRecord& record);

@@ -15,6 +15,7 @@
 #ifndef EOCAL_OUTPUT_FILES_H_
 #define EOCAL_OUTPUT_FILES_H_
 
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -35,7 +36,11 @@ class OutputFiles {
   void Check() const;
   // Writes the contents of output `flag` to its temporary file (or keeps them for a direct
   // output). Throws eocal::Error naming the path on failure (the target is untouched).
-  void Stage(const std::string& flag, std::string_view contents);
+    void Stage(const std::string& flag, std::string_view contents);
+  // The same with the contents produced in pieces: produce(write) calls write(piece) in order, each
+  // piece going straight to the temporary file (nothing of the whole is held in memory).
+  using Writer = std::function<void(std::string_view)>;
+  void StageStream(const std::string& flag, const std::function<void(const Writer&)>& produce);
   // Puts every staged output in place.
   void Commit();
   // The path given for output `flag` ("" when none).

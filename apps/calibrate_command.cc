@@ -4,9 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <cstdio>
 #include <ctime>
+#include <functional>
 #include <string>
 
 #include "cli.h"
@@ -50,8 +50,10 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
   const char* len = "";
   std::printf("method        %s (%d observations, azimuth %s)\n", r.method.c_str(),
               r.num_observations, eocal::AzimuthConventionName(r.calibration.convention));
-  std::printf("roll          %14.7f deg%s\n", e.roll_deg, sig(eocal::kRoll, 3600, "arcsec").c_str());
-  std::printf("pitch         %14.7f deg%s\n", e.pitch_deg, sig(eocal::kPitch, 3600, "arcsec").c_str());
+  std::printf("roll          %14.7f deg%s\n", e.roll_deg,
+              sig(eocal::kRoll, 3600, "arcsec").c_str());
+  std::printf("pitch         %14.7f deg%s\n", e.pitch_deg,
+              sig(eocal::kPitch, 3600, "arcsec").c_str());
   std::printf("yaw           %14.7f deg%s\n", e.yaw_deg, sig(eocal::kYaw, 3600, "arcsec").c_str());
   std::printf("tx            %14.7f%s\n", t.x(), sig(eocal::kTx, 1, len).c_str());
   std::printf("ty            %14.7f%s\n", t.y(), sig(eocal::kTy, 1, len).c_str());
@@ -66,8 +68,8 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
   const eocal::EulerXyzDeg ie = r.calibration.InverseEuler();
   std::printf("inverse (R^T) roll %.7f, pitch %.7f, yaw %.7f deg\n", ie.roll_deg, ie.pitch_deg,
               ie.yaw_deg);
-  std::printf("rms az %.3f arcsec, rms el %.3f arcsec, sky rms %.3f arcsec\n",
-              r.rms_az_deg * 3600, r.rms_el_deg * 3600, r.sky_rms_arcsec);
+  std::printf("rms az %.3f arcsec, rms el %.3f arcsec, sky rms %.3f arcsec\n", r.rms_az_deg * 3600,
+              r.rms_el_deg * 3600, r.sky_rms_arcsec);
 }
 
 // The TPOINT-style term list, in the azimuth convention of the input (S=0 with
@@ -85,7 +87,7 @@ std::string TermListOf(const eocal::CalibrationRecord& record) {
 // passes).
 std::string ReportOf(const eocal::CalibrateOptions& options, const eocal::ObservationSet& set,
                      const eocal::CalibrationRecord& record) {
-    std::vector<eocal::PaperFlowPass> passes = record.iterations;
+  std::vector<eocal::PaperFlowPass> passes = record.iterations;
   bool diverged = record.paper_flow && record.paper_flow->diverged;
   if (passes.empty()) {
     eocal::PaperFlowOptions po = options.refine.paper_flow;
@@ -93,7 +95,7 @@ std::string ReportOf(const eocal::CalibrateOptions& options, const eocal::Observ
     eocal::Calibration ignored;
     eocal::PaperFlowSummary ps;
     try {
-            eocal::EstimatePaperFlow(po, set, &ignored, &ps);
+      eocal::EstimatePaperFlow(po, set, &ignored, &ps);
       passes = ps.passes;
       diverged = ps.diverged;
     } catch (const eocal::Error&) {
@@ -101,7 +103,7 @@ std::string ReportOf(const eocal::CalibrateOptions& options, const eocal::Observ
     }
   }
   eocal::ReportOptions ro;
-    ro.observations_path = FLAGS_observations;
+  ro.observations_path = FLAGS_observations;
   ro.paper_flow_diverged = diverged;
   char date[64];
   const std::time_t now = std::time(nullptr);
@@ -116,8 +118,8 @@ void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::Observa
   if (n <= 0 || r.residuals.size() != set.observations.size()) return;
   std::vector<std::pair<double, int>> sky;  // (on-sky residual arcsec, index)
   for (size_t i = 0; i < r.residuals.size(); ++i) {
-    const double el = eocal::AzElFromVector(set.observations[i].target_in_local,
-                                            r.calibration.convention).el_deg;
+    const double el =
+        eocal::AzElFromVector(set.observations[i].target_in_local, r.calibration.convention).el_deg;
     const double da = r.residuals[i].az_deg * std::cos(eocal::DegToRad(el)) * 3600;
     sky.emplace_back(std::hypot(da, r.residuals[i].el_deg * 3600), static_cast<int>(i));
   }
@@ -127,13 +129,18 @@ void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::Observa
     const eocal::ObservationResidual& o = r.residuals[i];
     std::printf("  %-16s %12.3f %12.3f %12.3f %12.4f  %s\n", o.id.c_str(), sky[i].first,
                 o.az_deg * 3600, o.el_deg * 3600, o.range,
-                o.masked ? "masked" : o.outlier ? "outlier" : "");
+                o.masked    ? "masked"
+                : o.outlier ? "outlier"
+                            : "");
   };
-  std::printf("largest residuals (arcsec; az is reference minus model azimuth, not x cos E):\n"
-              "  %-16s %12s %12s %12s %12s\n", "id", "sky", "az", "el", "range");
+  std::printf(
+      "largest residuals (arcsec; az is reference minus model azimuth, not x cos E):\n"
+      "  %-16s %12s %12s %12s %12s\n",
+      "id", "sky", "az", "el", "range");
   for (int k = 0; k < std::min<int>(n, sorted.size()); ++k) row(sorted[k].second);
   int flagged = 0;
-  for (size_t i = 0; i < r.residuals.size(); ++i) flagged += r.residuals[i].outlier || r.residuals[i].masked;
+  for (size_t i = 0; i < r.residuals.size(); ++i)
+    flagged += r.residuals[i].outlier || r.residuals[i].masked;
   if (flagged == 0) return;
   std::printf("outliers and masked observations (%d):\n", flagged);
   for (size_t i = 0; i < r.residuals.size(); ++i)
@@ -149,7 +156,7 @@ int RunCalibrate() {
   AddInputFlags(&outputs);
   outputs.AddOutput("--output", FLAGS_output);
   outputs.AddOutput("--tpoint_output", FLAGS_tpoint_output);
-    outputs.AddOutput("--report", FLAGS_report);
+  outputs.AddOutput("--report", FLAGS_report);
   outputs.AddOutput("--residuals_output", FLAGS_residuals_output);
   if (!FLAGS_residuals_output.empty() && !FLAGS_residuals)
     throw UsageError("--residuals_output with --residuals=false", "drop one of the flags");
@@ -162,7 +169,7 @@ int RunCalibrate() {
   eocal::Calibrate(options, set, &record, &summary);
   VLOG(1) << "estimation took " << summary.seconds << " s";
   PrintRecord(record);
-    if (record.refinement) {
+  if (record.refinement) {
     for (const auto& c : record.refinement->strong_correlations)
       VLOG(1) << "strongly correlated: " << c.a << " and " << c.b << " (" << c.value << ")";
   }
@@ -170,7 +177,7 @@ int RunCalibrate() {
   PrintResidualsTable(record, set, FLAGS_residuals_table);
   std::fflush(stdout);
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
-      // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)
+  // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)
   // the JSON has no residuals.
   std::vector<eocal::ObservationResidual> residuals;
   if (!FLAGS_residuals || !FLAGS_residuals_output.empty()) residuals.swap(record.residuals);
@@ -186,7 +193,7 @@ int RunCalibrate() {
   if (!FLAGS_tpoint_output.empty()) outputs.Stage("--tpoint_output", TermListOf(record));
   if (!FLAGS_report.empty()) outputs.Stage("--report", ReportOf(options, set, record));
   outputs.Commit();
-    for (const char* flag : {"--output", "--residuals_output", "--tpoint_output", "--report"})
+  for (const char* flag : {"--output", "--residuals_output", "--tpoint_output", "--report"})
     if (!outputs.PathOf(flag).empty()) std::printf("wrote %s\n", outputs.PathOf(flag).c_str());
   return 0;
 }

@@ -6,9 +6,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <thread>
 #include <cstdio>
 #include <string>
+#include <thread>
 
 #include "cli.h"
 #include "eocal/calibrate.h"
@@ -109,8 +109,8 @@ eocal::AzimuthConvention ConventionFromFlags() {
 int ThreadsFromFlags() {
   if (FLAGS_threads > 0) return FLAGS_threads;
   if (FLAGS_threads < 0) throw UsageError("--threads must be >= 0 (0: every core)");
-  return std::max(1, std::min<int>(std::thread::hardware_concurrency(),
-                                   eocal::RefineOptions::kMaxThreads));
+  return std::max(
+      1, std::min<int>(std::thread::hardware_concurrency(), eocal::RefineOptions::kMaxThreads));
 }
 
 void AddInputFlags(eocal::OutputFiles* outputs) {
@@ -149,8 +149,7 @@ void ExcludeFromFlags(eocal::ObservationSet* set) {
       found = true;
     }
     if (!found)
-      throw UsageError("--exclude: no observation has the id '" + id + "' in " +
-                           FLAGS_observations,
+      throw UsageError("--exclude: no observation has the id '" + id + "' in " + FLAGS_observations,
                        "give ids of the observations file (its id column)");
   }
 }
@@ -168,7 +167,7 @@ eocal::ObservationSet ReadObservationsFromFlags() {
   const bool tpoint =
       FLAGS_format == "tpoint" ||
       (FLAGS_format == "auto" && eocal::LooksLikeTpoint(std::string_view(text).substr(0, 1 << 16)));
-    if (tpoint) {
+  if (tpoint) {
     eocal::ObservationSet set = ParseTpointFromFlags(text);
     ExcludeFromFlags(&set);
     return set;
@@ -192,7 +191,7 @@ eocal::ObservationSet ReadObservationsFromFlags() {
           << FLAGS_observations << " in "
           << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() << " s"
           << (summary.geodetic ? ", geodetic references" : "");
-    for (const std::string& w : summary.warnings)
+  for (const std::string& w : summary.warnings)
     std::fprintf(stderr, "eocal: warning: %s\n", w.c_str());
   ExcludeFromFlags(&set);
   return set;

@@ -191,10 +191,10 @@ namespace {
 // awkward numbers and ids too; the residuals CSV carries the same values.
 TEST(CalibrationJson, StreamedResidualsAreByteIdenticalToTheDocument) {
   CalibrationRecord r = SampleRecord();
-  const double values[] = {1e-5, 100000.0, -0.0, 0.1, 1.0 / 3.0, 123456789012345678.0, 5e-324,
-                           std::nan("")};
-  const char* ids[] = {"plain", "with \"quotes\"", "tab\there", "back\\slash", "caf\xc3\xa9",
-                       "ctl\x01", "", "S8"};
+  const double values[] = {1e-5,   100000.0,    -0.0, 0.1, 1.0 / 3.0, 123456789012345678.0,
+                           5e-324, std::nan("")};
+  const char* ids[] = {"plain",       "with \"quotes\"", "tab\there", "back\\slash",
+                       "caf\xc3\xa9", "ctl\x01",         "",          "S8"};
   r.residuals.clear();
   for (int k = 0; k < 8; ++k) {
     ObservationResidual o{ids[k], values[k], -values[(k + 3) % 8], values[(k + 5) % 8], k % 3 == 0};

@@ -312,9 +312,9 @@ TEST(Cli, RangeTermsThroughEveryOutput) {
   text << mod.rdbuf();
   EXPECT_THAT(text.str(), HasSubstr("RS in ppm"));
   // Sigmas in the term list are TPOINT's: eocal's x sqrt(redundancy / observations in the fit).
-  const double factor = std::sqrt(j["refinement"]["redundancy"].get<double>() /
-                                  (j["num_observations"].get<double>() -
-                                   j["refinement"]["num_outliers"].get<double>()));
+  const double factor = std::sqrt(
+      j["refinement"]["redundancy"].get<double>() /
+      (j["num_observations"].get<double>() - j["refinement"]["num_outliers"].get<double>()));
   EXPECT_NEAR(TableRow(text.str(), "  RC")[0], rc, 1e-4);
   EXPECT_NEAR(TableRow(text.str(), "  RC")[1], rc_sigma * factor, 1e-5);
   EXPECT_NEAR(TableRow(text.str(), "  RS")[0], rs, 1e-4);

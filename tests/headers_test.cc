@@ -166,8 +166,9 @@ namespace {
 // The library's defaults are the CLI's: Calibrate() with default options on a survey with 15%
 // gross outliers is the robust refinement; a plain least-squares fit of it is not called usable.
 TEST(Calibrate, DefaultOptionsAreTheRobustRefinementAndAPulledFitIsNotUsable) {
-  const Calibration truth = Calibration::FromParameters(
-      {0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05, AzimuthConvention::kNorthClockwise);
+  const Calibration truth =
+      Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
+                                  AzimuthConvention::kNorthClockwise);
   SimulationOptions sim;
   sim.num_targets = 300;
   sim.outlier_fraction = 0.15;

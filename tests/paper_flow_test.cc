@@ -151,8 +151,9 @@ namespace {
 // On a survey whose ranges vary widely the paper's flow diverges (docs/refinement.md): it must
 // stop and say so within a few dozen passes, not run to its cap.
 TEST(PaperFlow, StopsAndSaysSoWhenItDiverges) {
-  const Calibration truth = Calibration::FromParameters(
-      {0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05, AzimuthConvention::kNorthClockwise);
+  const Calibration truth =
+      Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
+                                  AzimuthConvention::kNorthClockwise);
   SimulationOptions sim;
   sim.num_targets = 2000;
   const SimulatedSurvey survey = Simulate(sim, truth);

@@ -249,10 +249,9 @@ TEST(OutlierRefit, ClassificationFlagsThePlantedOutliers) {
   RefineResult result;
   RefineSummary summary;
   std::vector<bool> use(obs.size(), true);
-  const int changed =
-      ClassifyOutliers(options, obs, survey.observations.convention,
-                       SolverState::FromCalibration(truth), std::vector<bool>(obs.size(), true),
-                       &use, &result, &summary);
+  const int changed = ClassifyOutliers(
+      options, obs, survey.observations.convention, SolverState::FromCalibration(truth),
+      std::vector<bool>(obs.size(), true), &use, &result, &summary);
   int planted = 0;
   for (size_t i = 0; i < use.size(); ++i) {
     planted += survey.is_outlier[i];

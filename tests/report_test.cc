@@ -144,15 +144,16 @@ int Count(const std::string& text, const std::string& what) {
 // What a pointing analyst needs, at 1e5 observations: every outlier drawn in red in every residual
 // plot, range residual plots, the terms table, a binned mean, a small file, no repository paths.
 TEST(Report, LargeSurveyDrawsEveryOutlierAndStaysSmall) {
-  Calibration truth = Calibration::FromParameters(
-      {0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05, AzimuthConvention::kNorthClockwise);
-    truth.range_terms.constant_m = 0.3;
+  Calibration truth =
+      Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
+                                  AzimuthConvention::kNorthClockwise);
+  truth.range_terms.constant_m = 0.3;
   SimulationOptions sim;
   sim.num_targets = 100000;
   sim.outlier_fraction = 0.005;
   const SimulatedSurvey survey = Simulate(sim, truth);
   CalibrateOptions options;
-    options.refine.terms[kTermRC] = true;
+  options.refine.terms[kTermRC] = true;
   CalibrationRecord record;
   CalibrateSummary summary;
   Calibrate(options, survey.observations, &record, &summary);
@@ -171,7 +172,7 @@ TEST(Report, LargeSurveyDrawsEveryOutlierAndStaysSmall) {
   EXPECT_EQ(Count(html, "stroke=\"#d62728\""), outliers);
   EXPECT_EQ(Count(html, "range residual vs range"), 1);
   EXPECT_EQ(Count(html, ">binned mean<"), 6);
-    EXPECT_NE(html.find("<td class=\"l\">RC</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"l\">RC</td>"), std::string::npos);
   EXPECT_NE(html.find("(diverged)"), std::string::npos);
   EXPECT_EQ(html.find("docs/"), std::string::npos);
 }

@@ -325,9 +325,9 @@ TEST(TpointInterop, TermListsMatchEveryFittablePublishedFit) {
   for (const Spec& s : specs) {
     SCOPED_TRACE(s.mod);
     const std::string out = eocal_test::TempDir() + "/o.mod";
-    const auto r = eocal_test::RunEocal("calibrate --observations=" + root + s.data +
-                                        " --loss=none --terms=" + s.terms +
-                                        " --tpoint_output=" + out);
+    const auto r =
+        eocal_test::RunEocal("calibrate --observations=" + root + s.data +
+                             " --loss=none --terms=" + s.terms + " --tpoint_output=" + out);
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const TpointTermList ours = ParseTpointTermList(ReadFileToString(out), out);
     const TpointTermList ref = ParseTpointTermList(ReadFileToString(root + s.mod), s.mod);
@@ -361,8 +361,8 @@ TEST(TpointInterop, SouthZeroTermListKeepsTheFilesSignsAndAppliesBack) {
   const auto t = TermsOf(list);
   // tests/data/mmt/README.md: the reference fit in the file's S=0 azimuth.
   const std::pair<const char*, double> reference[] = {
-      {"IA", 1209.2612}, {"IE", -2.9933}, {"NPAE", -3.4724}, {"CA", -5.9455},
-      {"AN", 2.4950},    {"AW", -10.3347}, {"TF", 21.4118},  {"TX", -2.7165}};
+      {"IA", 1209.2612}, {"IE", -2.9933},  {"NPAE", -3.4724}, {"CA", -5.9455},
+      {"AN", 2.4950},    {"AW", -10.3347}, {"TF", 21.4118},   {"TX", -2.7165}};
   for (const auto& [name, value] : reference) EXPECT_NEAR(t.at(name).first, value, 0.05) << name;
   for (const auto& [name, value] : reference) EXPECT_GT(t.at(name).second, 0.0) << name;
   // Stars read in S=0 through apply equal the fit's model directions (the JSON, north_cw).

@@ -144,8 +144,8 @@ class ApplyRun {
   double AzimuthOut(double az) const { return south_zero_ ? WrapDeg360(180.0 - az) : az; }
 
   std::string LocateDirectionRow() const {
-    const double az = AzimuthIn(
-        Number("gimbal_az_deg", -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg));
+    const double az =
+        AzimuthIn(Number("gimbal_az_deg", -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg));
     const double el = Number("gimbal_el_deg", lim::kMinElevationDeg, lim::kMaxFace2ElevationDeg);
     const LocatedDirection d = LocateDirection(cal_, cov_, az, el);
     std::optional<Eigen::Matrix3d> cov3;

@@ -43,7 +43,7 @@ RefinementRecord RecordOfRefinement(const RefineOptions& ro, const RefineResult&
   f.num_residuals = rs.num_residuals;
   f.redundancy = rs.redundancy;
   f.variance_factor = rs.variance_factor;
-    f.num_outliers = rs.num_outliers;
+  f.num_outliers = rs.num_outliers;
   f.num_masked = rs.num_masked;
   f.seconds = rs.seconds;
   f.iteration_costs = rs.iteration_costs;

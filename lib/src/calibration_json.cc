@@ -7,10 +7,10 @@
 #include <nlohmann/json.hpp>
 #include <type_traits>
 
+#include "csv_lexer.h"
 #include "eocal/atomic_file.h"
 #include "eocal/compare.h"
 #include "eocal/csv_reader.h"
-#include "csv_lexer.h"
 #include "eocal/version.h"
 
 namespace eocal {
@@ -74,7 +74,7 @@ Json RefinementJson(const RefinementRecord& f) {
   j["num_residuals"] = f.num_residuals;
   j["redundancy"] = f.redundancy;
   j["variance_factor"] = Number(f.variance_factor);
-    j["num_outliers"] = f.num_outliers;
+  j["num_outliers"] = f.num_outliers;
   j["num_masked"] = f.num_masked;
   j["seconds"] = f.seconds;
   j["iteration_costs"] = f.iteration_costs;
@@ -386,7 +386,8 @@ std::string FormatComparisonJson(const std::vector<MethodComparison>& rows,
     m["summary"] = r.summary.brief;
     if (with_truth && r.error) {
       Json e = Json::object();
-      for (int k = 0; k < kNumParameters; ++k) e[InfoOfParameter(k).json_key] = Number((*r.error)[k]);
+      for (int k = 0; k < kNumParameters; ++k)
+        e[InfoOfParameter(k).json_key] = Number((*r.error)[k]);
       m["error_vs_truth"] = e;
     }
     methods.push_back(m);
@@ -415,13 +416,27 @@ void AppendString(const std::string& s, std::string* out) {
   *out += '"';
   for (unsigned char c : s) {
     switch (c) {
-      case '"': *out += "\\\""; break;
-      case '\\': *out += "\\\\"; break;
-      case '\b': *out += "\\b"; break;
-      case '\f': *out += "\\f"; break;
-      case '\n': *out += "\\n"; break;
-      case '\r': *out += "\\r"; break;
-      case '\t': *out += "\\t"; break;
+      case '"':
+        *out += "\\\"";
+        break;
+      case '\\':
+        *out += "\\\\";
+        break;
+      case '\b':
+        *out += "\\b";
+        break;
+      case '\f':
+        *out += "\\f";
+        break;
+      case '\n':
+        *out += "\\n";
+        break;
+      case '\r':
+        *out += "\\r";
+        break;
+      case '\t':
+        *out += "\\t";
+        break;
       default:
         if (c < 0x20) {
           char buf[8];

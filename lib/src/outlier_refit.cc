@@ -50,7 +50,7 @@ int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
   int changed = 0;
   summary->num_outliers = 0;
   for (size_t i = 0; i < obs.size(); ++i) {
-        result->normalized_residual[i] = largest[i] / classify_scale;
+    result->normalized_residual[i] = largest[i] / classify_scale;
     if (!fit[i]) {
       (*use)[i] = false;
       continue;
@@ -81,7 +81,7 @@ std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& option
       summary->residuals_look_non_normal = true;
       summary->warnings.push_back(NonNormalResidualsWarning(summary->num_outliers, n));
     }
-        *use = fit;
+    *use = fit;
     return builder.Build(state, *use, losses.loss.get());
   }
   std::unique_ptr<ceres::Problem> problem;
@@ -89,7 +89,7 @@ std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& option
     problem = builder.BuildAndSolve(state, *use, nullptr, summary);
     if (changed == 0 && round > 0) break;
     const std::vector<bool> before = *use;
-        changed = ClassifyOutliers(options, obs, conv, *state, fit, use, result, summary);
+    changed = ClassifyOutliers(options, obs, conv, *state, fit, use, result, summary);
     if (changed == 0) break;
     if (round == 2) {
       *use = before;  // keep the set the final solve used
@@ -97,7 +97,7 @@ std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& option
     }
   }
   // The reported flags are those of the set the final solve used.
-    summary->num_outliers = 0;
+  summary->num_outliers = 0;
   for (size_t i = 0; i < use->size(); ++i) summary->num_outliers += fit[i] && !(*use)[i];
   return problem;
 }

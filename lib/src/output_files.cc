@@ -147,7 +147,7 @@ std::string WriteTemporary(const std::string& target,
   const std::string tmp(name.data());
   Register(tmp);
   try {
-        produce([&](std::string_view piece) {
+    produce([&](std::string_view piece) {
       WriteAll(fd, piece, target, "cannot write the output file");
     });
     if (::fsync(fd) != 0)
@@ -271,7 +271,7 @@ void OutputFiles::StageStream(const std::string& flag,
       ::unlink(e->temporary.c_str());
       Unregister(e->temporary);
     }
-        e->temporary = WriteTemporary(e->target, produce);
+    e->temporary = WriteTemporary(e->target, produce);
     // Fault injection for the tests: EOCAL_TEST_SIGNAL_AFTER_STAGE=N raises signal N once a
     // temporary file is complete (the handler must remove it; the target stays untouched).
     if (const char* sig = std::getenv("EOCAL_TEST_SIGNAL_AFTER_STAGE")) ::raise(std::atoi(sig));

@@ -35,8 +35,7 @@ std::string PaperFlowSummary::BriefReport() const {
                 converged  ? "converged"
                 : diverged ? "diverged (stopped)"
                            : "NOT converged (iteration cap reached)",
-                num_passes(),
-                last.offset_deg, last.rms_az_deg, last.rms_el_deg);
+                num_passes(), last.offset_deg, last.rms_az_deg, last.rms_el_deg);
   return buf;
 }
 
@@ -55,8 +54,7 @@ std::string Divergence(const std::vector<PaperFlowPass>& passes, int limit, int*
                    ? *growing + 1
                    : 0;
   }
-  if (*growing >= limit)
-    return "the RMS grew for " + std::to_string(limit) + " consecutive passes";
+  if (*growing >= limit) return "the RMS grew for " + std::to_string(limit) + " consecutive passes";
   return "";
 }
 

@@ -165,7 +165,7 @@ void ComputeFinalResiduals(const RefineOptions& options, const ObservationSet& s
                            const std::vector<bool>& use, RefineResult* result, RefineSummary* sum) {
   const size_t n = set.observations.size();
   std::vector<bool> is_outlier(n), not_in_fit(n, false);
-    for (size_t i = 0; i < n; ++i) {
+  for (size_t i = 0; i < n; ++i) {
     if (set.observations[i].masked()) continue;  // neither fitted nor an outlier
     is_outlier[i] = refit ? !use[i] : result->normalized_residual[i] > options.outlier_threshold;
     if (refit) not_in_fit[i] = is_outlier[i];
@@ -179,7 +179,7 @@ void ComputeFinalResiduals(const RefineOptions& options, const ObservationSet& s
         ComputeResidualStatistics(result->calibration, set, &not_in_fit, options.num_threads);
   }
   // TPOINT's population SD: the sky residuals corrected for the number of determined parameters.
-    const int n_fit =
+  const int n_fit =
       static_cast<int>(std::count(not_in_fit.begin(), not_in_fit.end(), false)) - sum->num_masked;
   sum->population_sd_arcsec = n_fit > sum->rank
                                   ? result->statistics.sky_rms_arcsec *
@@ -217,7 +217,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   SolverState state = SolverState::FromCalibration(sum->initial_calibration);
   state.with_terms = state.with_terms || AnyTerm(options.terms);
   const internal::ProblemBuilder builder(options, obs, set.convention, directions_only);
-    const internal::Losses losses(options);
+  const internal::Losses losses(options);
   // Masked observations (weight 0) are in no fit.
   std::vector<bool> fit(obs.size());
   for (size_t i = 0; i < obs.size(); ++i) fit[i] = !set.observations[i].masked();
@@ -226,8 +226,8 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   timer.End("solve");
 
   std::vector<bool> use = fit;
-  std::unique_ptr<ceres::Problem> problem = internal::RefitWithoutOutliers(
-      options, builder, losses, obs, fit, &state, &use, result, sum);
+  std::unique_ptr<ceres::Problem> problem =
+      internal::RefitWithoutOutliers(options, builder, losses, obs, fit, &state, &use, result, sum);
   result->calibration = state.ToCalibration(set.convention);
   timer.End("outliers and refit");
 

@@ -178,7 +178,8 @@ std::string RefineSummary::FullReport() const {
   for (const std::string& w : warnings) s << "  warning: " << w << "\n";
   s << "  time (ms):";
   for (size_t k = 0; k < phase_seconds.size(); ++k)
-    s << (k ? ", " : " ") << phase_seconds[k].first << " " << Fixed(phase_seconds[k].second * 1e3, 2);
+    s << (k ? ", " : " ") << phase_seconds[k].first << " "
+      << Fixed(phase_seconds[k].second * 1e3, 2);
   s << "\n";
   return s.str();
 }

@@ -140,7 +140,7 @@ std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResi
       << (convention == AzimuthConvention::kNorthClockwise ? labels_ncw[k] : Num(90.0 * k, "%g"))
       << "</text>";
   }
-      // At most about 2000 inlier arrows; every outlier is drawn.
+  // At most about 2000 inlier arrows; every outlier is drawn.
   const size_t step = std::max<size_t>(1, res.size() / 2000);
   for (size_t i = 0; i < res.size(); ++i) {
     if (res[i].masked || (i % step != 0 && !res[i].outlier)) continue;
@@ -232,15 +232,20 @@ void WriteParameters(const CalibrationRecord& record, std::ostringstream& h) {
       e.roll_deg, e.pitch_deg, e.yaw_deg, t.x(), t.y(), t.z(), record.calibration.pitch_offset_deg};
   const char* names[7] = {"roll (about X)", "pitch (about Y)", "yaw (about Z)", "tx", "ty", "tz",
                           "pitch offset d"};
-    for (int k = 0; k < 7; ++k) {
+  for (int k = 0; k < 7; ++k) {
     // Value and sigma in one unit: arcsec for angles under a degree, deg above.
     const bool angle = k <= kYaw || k == kPitchOffset;
     const bool arcsec = angle && std::abs(values[k]) < 1.0;
     const double unit = arcsec ? 3600.0 : 1.0;
     h << "<tr><td class=\"l\">" << names[k] << "</td><td>"
-      << Num(values[k] * unit, arcsec ? "%.3f" : angle ? "%.7f" : "%.5f") << "</td><td>"
-      << sigma(k, unit, "%.3g") << "</td><td class=\"l\">"
-      << (arcsec ? "arcsec" : angle ? "deg" : "length unit") << "</td></tr>\n";
+      << Num(values[k] * unit, arcsec  ? "%.3f"
+                               : angle ? "%.7f"
+                                       : "%.5f")
+      << "</td><td>" << sigma(k, unit, "%.3g") << "</td><td class=\"l\">"
+      << (arcsec  ? "arcsec"
+          : angle ? "deg"
+                  : "length unit")
+      << "</td></tr>\n";
   }
   h << "</table>\n<p>Inverse rotation R<sup>T</sup> (guidance), X-Y-Z angles from R<sup>T</sup>: "
        "roll "
@@ -320,7 +325,8 @@ void WriteResidualPlots(const ObservationSet& set, const std::vector<Observation
     }
   }
   h << "<h2 id=\"residuals\">Residuals (reference minus model)</h2>\n<p>Azimuth residuals are "
-       "shown times cos(elevation) (on-sky). Outliers are drawn in red (at the edge of the plot, as "
+       "shown times cos(elevation) (on-sky). Outliers are drawn in red (at the edge of the plot, "
+       "as "
        "a triangle, when beyond the inliers' scale); the orange line is the binned mean of the "
        "inliers.</p><div class=\"grid\">";
   h << ResidualPlot("azimuth residual vs azimuth", "azimuth (deg)", "dA cos E (arcsec)", az_az, 0,
@@ -354,9 +360,8 @@ void WriteConvergence(const CalibrationRecord& record,
     const bool diverged = record.paper_flow ? record.paper_flow->diverged
                                             : paper_passes.size() > 1 &&
                                                   !std::isfinite(paper_passes.back().offset_deg);
-    h << Plot(std::string("paper's flow: RMS per pass") + (paper_diverged || diverged
-                                                               ? " (diverged)"
-                                                               : ""),
+    h << Plot(std::string("paper's flow: RMS per pass") +
+                  (paper_diverged || diverged ? " (diverged)" : ""),
               "pass", "RMS (arcsec)", p, true, true, 1, std::max<double>(2, p.size()));
   } else {
     h << "<p>The paper's flow was not run.</p>";

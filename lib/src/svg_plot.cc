@@ -63,8 +63,8 @@ void DrawMarkers(const SvgSeries& ser, size_t step, Tx tx, Ty ty, Sx sx, Sy sy, 
     const char* color = hl ? "#d62728" : ser.color.c_str();
     if (y > ymax || y < ymin) {
       const double cx = sx(x), cy = sy(y > ymax ? ymax : ymin), d = y > ymax ? -5 : 5;
-      s << "<path d=\"M" << cx - 4 << "," << cy << " L" << cx + 4 << "," << cy << " L" << cx
-        << "," << cy + d << " z\" fill=\"" << color << "\"/>";
+      s << "<path d=\"M" << cx - 4 << "," << cy << " L" << cx + 4 << "," << cy << " L" << cx << ","
+        << cy + d << " z\" fill=\"" << color << "\"/>";
       continue;
     }
     s << "<circle cx=\"" << sx(x) << "\" cy=\"" << sy(y) << "\" r=\"" << (hl ? 3 : 2)
@@ -87,7 +87,7 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
       ymin = std::min(ymin, y), ymax = std::max(ymax, y);
     }
   }
-    if (std::isfinite(o.xmin)) xmin = tx(o.xmin);
+  if (std::isfinite(o.xmin)) xmin = tx(o.xmin);
   if (std::isfinite(o.xmax)) xmax = tx(o.xmax);
   if (std::isfinite(o.ymin)) ymin = ty(o.ymin);
   if (std::isfinite(o.ymax)) ymax = ty(o.ymax);
@@ -95,7 +95,7 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
   if (ymin > ymax) ymin = -1, ymax = 1;
   if (xmax - xmin < 1e-12) xmin -= 1, xmax += 1;
   if (ymax - ymin < 1e-12) ymin -= 1, ymax += 1;
-    if (!std::isfinite(o.ymin) || !std::isfinite(o.ymax)) {
+  if (!std::isfinite(o.ymin) || !std::isfinite(o.ymax)) {
     const double pad = 0.05 * (ymax - ymin);
     ymin -= pad, ymax += pad;
   }
@@ -122,7 +122,7 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
       << "\" stroke=\"#eee\"/><text x=\"" << sx(x) << "\" y=\"" << h - b + 16
       << "\" text-anchor=\"middle\">" << label << "</text>";
   }
-    std::vector<double> yticks;
+  std::vector<double> yticks;
   for (double y = std::ceil(ymin / ys) * ys; y <= ymax + 1e-9; y += ys) yticks.push_back(y);
   // A log axis spanning few decades also gets labels at 2 and 5 times each decade.
   if (o.log_y && ymax - ymin < 3.0)
@@ -155,7 +155,7 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
       }
       s << "\"/>";
     }
-        if (ser.markers) DrawMarkers(ser, step, tx, ty, sx, sy, ymin, ymax, s);
+    if (ser.markers) DrawMarkers(ser, step, tx, ty, sx, sy, ymin, ymax, s);
     if (!ser.name.empty()) {
       const double ly = t + 12 + 14 * legend_row++;
       s << "<line x1=\"" << l + 8 << "\" y1=\"" << ly - 4 << "\" x2=\"" << l + 26 << "\" y2=\""

@@ -22,7 +22,7 @@ struct SvgPlotOptions {
   std::string title, xlabel, ylabel;
   double width = 420, height = 280;
   bool log_x = false, log_y = false;
-    // Axis ranges; NaN: from the data. Points outside the y range are drawn at its edge as
+  // Axis ranges; NaN: from the data. Points outside the y range are drawn at its edge as
   // triangles (e.g. outliers beyond the scale of the inliers).
   double xmin = 0.0 / 0.0, xmax = 0.0 / 0.0;
   double ymin = 0.0 / 0.0, ymax = 0.0 / 0.0;

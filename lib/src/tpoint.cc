@@ -170,7 +170,8 @@ TpointTermList ParseTpointTermList(std::string_view text, const std::string& sou
     throw Error(SourceLocation{source, line_no, 0},
                 "incomplete TPOINT term list (no 'T' line or no END)");
   const size_t marker = list.caption.rfind(kSouthZeroMarker);
-  if (marker != std::string::npos && marker + std::strlen(kSouthZeroMarker) == list.caption.size()) {
+  if (marker != std::string::npos &&
+      marker + std::strlen(kSouthZeroMarker) == list.caption.size()) {
     list.south_zero = true;
     list.caption.resize(marker);
   }
@@ -238,8 +239,10 @@ CalibrationRecord RecordFromTermList(const TpointTermList& list, const std::stri
     e.value = term < kNumAxisTerms ? r.calibration.terms.arcsec[term]
               : term == kTermRC    ? r.calibration.range_terms.constant_m
                                    : r.calibration.range_terms.scale_ppm;
-    if (vs.second > 0.0) e.sigma.value = vs.second;
-    else e.sigma.reason = "no sigma in the term list";
+    if (vs.second > 0.0)
+      e.sigma.value = vs.second;
+    else
+      e.sigma.reason = "no sigma in the term list";
     r.terms.push_back(e);
   }
   if (any_sigma) r.covariance = cov;

@@ -43,7 +43,7 @@ struct RefinementRecord {
   int num_residuals = 0;
   int redundancy = 0;
   double variance_factor = 1.0;
-    int num_outliers = 0;
+  int num_outliers = 0;
   int num_masked = 0;
   double seconds = 0.0;
   std::vector<double> iteration_costs;

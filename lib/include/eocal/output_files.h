@@ -36,7 +36,7 @@ class OutputFiles {
   void Check() const;
   // Writes the contents of output `flag` to its temporary file (or keeps them for a direct
   // output). Throws eocal::Error naming the path on failure (the target is untouched).
-    void Stage(const std::string& flag, std::string_view contents);
+  void Stage(const std::string& flag, std::string_view contents);
   // The same with the contents produced in pieces: produce(write) calls write(piece) in order, each
   // piece going straight to the temporary file (nothing of the whole is held in memory).
   using Writer = std::function<void(std::string_view)>;

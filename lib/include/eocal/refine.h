@@ -135,8 +135,8 @@ struct RefineSummary {
   bool converged = false;
   int num_observations = 0;
   int num_residuals = 0;
-    int num_outliers = 0;
-  int num_masked = 0;  // weight 0: left out of the fit, kept in the residuals
+  int num_outliers = 0;
+  int num_masked = 0;      // weight 0: left out of the fit, kept in the residuals
   int num_iterations = 0;  // over all solves
   // Cost at each solver iteration, over all solves in order (robust solve(s), then refits).
   std::vector<double> iteration_costs;

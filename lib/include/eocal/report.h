@@ -16,8 +16,8 @@ namespace eocal {
 
 struct ReportOptions {
   std::string title = "eocal calibration report";
-  std::string observations_path;  // shown in the header
-  std::string created;            // date/time text shown in the header (may be empty)
+  std::string observations_path;     // shown in the header
+  std::string created;               // date/time text shown in the header (may be empty)
   bool paper_flow_diverged = false;  // the paper_passes stopped because the flow diverged
 };
 

@@ -27,6 +27,7 @@ add_library(eocal
   src/refine_summary.cc
   src/refine.cc
   src/design.cc
+  src/statistics.cc
   # Input/output.
   src/csv_reader.cc
   src/csv_lexer.cc

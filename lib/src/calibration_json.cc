@@ -73,7 +73,12 @@ Json RefinementJson(const RefinementRecord& f) {
   j["iterations"] = f.iterations;
   j["num_residuals"] = f.num_residuals;
   j["redundancy"] = f.redundancy;
-  j["variance_factor"] = Number(f.variance_factor);
+    j["variance_factor"] = Number(f.variance_factor);
+  j["global_test"] = Json{{"alpha", f.global_test.alpha},
+                          {"statistic", Number(f.global_test.statistic)},
+                          {"lower", Number(f.global_test.lower)},
+                          {"upper", Number(f.global_test.upper)},
+                          {"accepted", f.global_test.accepted}};
   j["num_outliers"] = f.num_outliers;
   j["num_masked"] = f.num_masked;
   j["seconds"] = f.seconds;

@@ -32,6 +32,8 @@ bool RefineOptions::IsValid(std::string* error) const {
   if (!(std::isfinite(loss_scale_arcsec) && loss_scale_arcsec >= 0.0))
     return fail("loss_scale_arcsec must be >= 0 (0: 3 x sigma_arcsec)");
   if (!(outlier_threshold > 0.0)) return fail("outlier_threshold must be > 0");
+  if (!(global_test_alpha > 0.0 && global_test_alpha < 1.0))
+    return fail("global_test_alpha must be in (0, 1)");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (num_threads < 1 || num_threads > kMaxThreads)
     return fail("num_threads must be in [1, " + std::to_string(kMaxThreads) + "]");
@@ -142,7 +144,9 @@ void AnalyzeUncertainty(const RefineOptions& options, const internal::ProblemBui
         internal::UndeterminedWarning(sum->num_residuals, analysis.rank, tangent.size()));
   sum->redundancy = sum->num_residuals - analysis.rank;
   sum->variance_factor = sum->redundancy > 0 ? 2.0 * cost / sum->redundancy : 1.0;
-  if (sum->redundancy <= 0) sum->warnings.push_back(internal::NoRedundancyWarning());
+    if (sum->redundancy <= 0) sum->warnings.push_back(internal::NoRedundancyWarning());
+  sum->global_test =
+      GlobalVarianceTest(sum->variance_factor, sum->redundancy, options.global_test_alpha);
   Eigen::MatrixXd cov;
   bool have_cov = false;
   if (options.compute_covariance && tangent.size() > 0) {

@@ -15,6 +15,7 @@
 #include "eocal/paper_flow.h"
 #include "eocal/parameters.h"
 #include "eocal/residuals.h"
+#include "eocal/statistics.h"
 
 namespace eocal {
 
@@ -42,7 +43,8 @@ struct RefinementRecord {
   int iterations = 0;
   int num_residuals = 0;
   int redundancy = 0;
-  double variance_factor = 1.0;
+    double variance_factor = 1.0;
+  GlobalTest global_test;
   int num_outliers = 0;
   int num_masked = 0;
   double seconds = 0.0;

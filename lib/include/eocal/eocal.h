@@ -15,6 +15,7 @@
 #include "eocal/csv_reader.h"
 #include "eocal/csv_writer.h"
 #include "eocal/design.h"
+#include "eocal/statistics.h"
 #include "eocal/error.h"
 #include "eocal/geodetic.h"
 #include "eocal/localization.h"

@@ -26,6 +26,7 @@
 #include "eocal/paper_flow.h"
 #include "eocal/parameters.h"
 #include "eocal/residuals.h"
+#include "eocal/statistics.h"
 #include "eocal/types.h"
 
 namespace eocal {
@@ -103,6 +104,9 @@ struct RefineOptions {
 
   // Checks every option, and the options against the data when `set` is given (the azimuth
   // convention of axis terms, laser ranges for range terms, something left to estimate).
+    // Significance of the global test of the variance factor (statistics.h).
+  double global_test_alpha = 0.05;
+
   bool IsValid(std::string* error) const;
   bool IsValidFor(const ObservationSet& set, std::string* error) const;
 };
@@ -147,7 +151,10 @@ struct RefineSummary {
   std::vector<std::pair<std::string, double>> phase_seconds;
   // A posteriori variance factor sigma0^2 = sum of squared whitened inlier residuals / redundancy.
   double variance_factor = 1.0;
-  int redundancy = 0;         // residuals minus determined parameters
+    int redundancy = 0;         // residuals minus determined parameters
+  // The global test of the variance factor on the final least-squares fit (not meaningful under a
+  // robust loss without the refit: then accepted is set but the statistic is the robust cost).
+  GlobalTest global_test;
   double robust_scale = 1.0;  // 1.4826 x median |whitened residual|
   // TPOINT's population SD: sky RMS x sqrt(N / (N - M)), N observations in the fit, M the rank.
   double population_sd_arcsec = 0.0;

@@ -655,3 +655,27 @@ TEST(Cli, ExcludeMasksAndTheResidualsTableListsThem) {
 }
 
 }  // namespace
+
+namespace {
+
+// The terminal speaks the report's units: angle sigmas and RMS in arcsec; the pairwise
+// correlation warnings are one line (the list is in the JSON); the phase times read in ms.
+TEST(Cli, TerminalUnitsCorrelationsAndPhaseTimesAreReadable) {
+  const std::string dir = eocal_test::TempDir();
+  const auto r = RunEocal("calibrate --observations=" + DataPath("paper_example.csv") +
+                          " --azimuth=x_ccw --output=" + dir + "/p.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, ::testing::ContainsRegex("roll +-?[0-9.]+ deg  \\+- [0-9.e-]+ arcsec"));
+  EXPECT_THAT(r.output, ::testing::ContainsRegex("rms az [0-9.]+ arcsec, rms el [0-9.]+ arcsec"));
+  int lines = 0;
+  for (size_t p = r.output.find("strongly correlated"); p != std::string::npos;
+       p = r.output.find("strongly correlated", p + 1))
+    ++lines;
+  EXPECT_EQ(lines, 1) << r.output;
+  EXPECT_THAT(r.output, ::testing::ContainsRegex("time \\(ms\\): validation and setup [0-9.]+, "));
+  EXPECT_EQ(r.output.find(" s;"), std::string::npos);
+  const nlohmann::json j = ReadJson(dir + "/p.json");
+  EXPECT_EQ(j["refinement"]["strong_correlations"].size(), 21u);
+}
+
+}  // namespace

@@ -30,20 +30,21 @@ TEST(Statistics, ChiSquareQuantilesMatchTheTables) {
 // sigma cos E on the sky, while the refinement whitens the on-sky residual by sigma: near the
 // horizon the two agree, so the targets are kept within 3 deg of it.)
 TEST(Statistics, GlobalTestRejectsAtItsSignificance) {
-  const Calibration truth = Calibration::FromParameters(
-      {0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05, AzimuthConvention::kNorthClockwise);
+  const Calibration truth =
+      Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
+                                  AzimuthConvention::kNorthClockwise);
   RefineOptions options;
   options.loss = LossType::kNone;
   options.sigma_arcsec = 5.0;
   options.sigma_range = 0.3;
   options.compute_covariance = false;
   options.compute_residuals = false;
-    int rejected = 0;
+  int rejected = 0;
   double mean_factor = 0.0;
   const int trials = 1000;  // 200 would leave a 1.5% binomial sd on the rate; 1000, 0.7%
   for (int k = 0; k < trials; ++k) {
     SimulationOptions sim;
-        sim.num_targets = 100;
+    sim.num_targets = 100;
     sim.min_el_deg = -1.0;
     sim.max_el_deg = 3.0;
     sim.seed = 1000 + k;
@@ -51,7 +52,7 @@ TEST(Statistics, GlobalTestRejectsAtItsSignificance) {
     RefineSummary summary;
     Refine(options, Simulate(sim, truth).observations, &result, &summary);
     ASSERT_EQ(summary.global_test.redundancy, 300 - 7);
-        rejected += !summary.global_test.accepted;
+    rejected += !summary.global_test.accepted;
     mean_factor += summary.variance_factor / trials;
   }
   // The variance factor averages 1 (its sd over one survey is sqrt(2 / 293) = 0.083).

@@ -13,13 +13,14 @@ namespace {
 // Direction-only closed form (rotation only, Wahba): the kept observations as unit vectors.
 void DirectionsClosedForm(const ClosedFormOptions& options, const ObservationSet& set,
                           const PointingArray& obs, double cd, double sd,
-                          const std::vector<double>* factor, Calibration* out) {
+                          const std::vector<double>* factor, int stride, double scale,
+                          Calibration* out) {
   const int n = set.size();
-  const double scale = WeightNormalization(set);
-  Eigen::Matrix3Xd dir_gimbal(3, n), dir_local(3, n);
-  Eigen::VectorXd dir_weights(n);
+  const int m = (n + stride - 1) / stride;
+  Eigen::Matrix3Xd dir_gimbal(3, m), dir_local(3, m);
+  Eigen::VectorXd dir_weights(m);
   int k = 0;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n; i += stride) {
     if (set.observations[i].masked() || (factor != nullptr && !((*factor)[i] > 0.0))) continue;
     const PointingObservation& o = obs[i];
     double u[3], ta[3], te[3];
@@ -39,18 +40,19 @@ void DirectionsClosedForm(const ClosedFormOptions& options, const ObservationSet
 
 void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationSet& set,
                             const PointingArray& obs, double d_rad,
-                            const std::vector<double>* factor, Calibration* out) {
+                            const std::vector<double>* factor, int stride, double scale,
+                            Calibration* out) {
   const int n = set.size();
   auto kept = [&](int i) {
     return !set.observations[i].masked() && (factor == nullptr || (*factor)[i] > 0.0);
   };
   int num_positions = 0;
-  for (int i = 0; i < n; ++i) num_positions += kept(i) && !obs[i].reference_is_direction;
+  for (int i = 0; i < n; i += stride) num_positions += kept(i) && !obs[i].reference_is_direction;
   const double cd = std::cos(d_rad), sd = std::sin(d_rad);
-  if (num_positions < 3) return DirectionsClosedForm(options, set, obs, cd, sd, factor, out);
-  const double scale = WeightNormalization(set);
+  if (num_positions < 3)
+    return DirectionsClosedForm(options, set, obs, cd, sd, factor, stride, scale, out);
   ClosedFormAccumulator accumulator;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n; i += stride) {
     const PointingObservation& o = obs[i];
     if (!kept(i) || o.reference_is_direction) continue;
     double u[3], ta[3], te[3];
@@ -65,23 +67,26 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
 
 void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
                       const PointingArray& obs, Calibration* guess) {
-  std::vector<double> largest, factor(obs.size());
+  // Only every stride-th observation is used (factor stays 0 elsewhere).
+  std::vector<double> largest, factor(obs.size(), 0.0);
   const int stride = CoarseStride(static_cast<int>(obs.size()));
+  const double weight_scale = WeightNormalization(set);
   for (int iteration = 0; iteration < 10; ++iteration) {
     const SolverState s = SolverState::FromCalibration(*guess);
     const double scale =
         std::max(RobustScale(obs, set.convention, s, options.num_threads, &largest, stride), 1e-12);
     int kept = 0;
-    for (size_t i = 0; i < obs.size(); ++i) {
+    for (size_t i = 0; i < obs.size(); i += stride) {
       const double u = largest[i] / (4.685 * scale);
-      factor[i] = (i % stride == 0 && u < 1.0) ? (1 - u * u) * (1 - u * u) : 0.0;
+      factor[i] = u < 1.0 ? (1 - u * u) * (1 - u * u) : 0.0;
       kept += factor[i] > 0.0;
     }
     if (kept < 3) return;
     Calibration next = *guess;
     try {
       ClosedFormFromPointing(options.paper_flow.closed_form, set, obs,
-                             DegToRad(guess->pitch_offset_deg), &factor, &next);
+                             DegToRad(guess->pitch_offset_deg), &factor, stride, weight_scale,
+                             &next);
     } catch (const Error&) {
       return;  // the inliers are degenerate: keep the last guess
     }
@@ -103,7 +108,8 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
   guess.convention = set.convention;
   CheckEnoughObservations(set);
   try {
-    ClosedFormFromPointing(options.paper_flow.closed_form, set, obs, 0.0, nullptr, &guess);
+    ClosedFormFromPointing(options.paper_flow.closed_form, set, obs, 0.0, nullptr, 1,
+                           WeightNormalization(set), &guess);
   } catch (const Error& e) {
     RethrowForSet(set, e);
   }

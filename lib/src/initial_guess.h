@@ -15,12 +15,15 @@ namespace eocal {
 namespace internal {
 
 // The closed form (closed_form.h) from the precomputed trigonometry at pitch offset d_rad,
-// streaming: observation i is used with weight w_i * factor[i] when factor[i] > 0 (all when
-// factor is null). Like EstimateClosedForm(): positions when at least 3 references are positions
-// (gimbal points at the laser range, or at the reference range as a proxy), else directions.
+// streaming over every stride-th observation: observation i is used with weight
+// w_i * weight_scale * factor[i] when factor[i] > 0 (all when factor is null); weight_scale is
+// WeightNormalization(set), computed once by the caller. Like EstimateClosedForm(): positions
+// when at least 3 references are positions (gimbal points at the laser range, or at the reference
+// range as a proxy), else directions.
 void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationSet& set,
                             const PointingArray& obs, double d_rad,
-                            const std::vector<double>* factor, Calibration* out);
+                            const std::vector<double>* factor, int stride, double weight_scale,
+                            Calibration* out);
 
 // Iteratively reweighted closed form (Tukey weights on the residuals over their robust scale),
 // for a guess that gross outliers do not spoil. Keeps *guess when the inliers are degenerate.

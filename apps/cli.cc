@@ -38,7 +38,12 @@ std::string DefaultText(const gflags::CommandLineFlagInfo& info) {
     std::snprintf(buf, sizeof(buf), "%.*g", precision, v);
     if (std::strtod(buf, nullptr) == v) break;
   }
-  return buf;
+  std::string text = buf;  // 1e-07 -> 1e-7, as a person writes it
+  for (const char* e : {"e-0", "e+0"}) {
+    const size_t p = text.find(e);
+    if (p != std::string::npos) text.erase(p + 2, 1);
+  }
+  return text;
 }
 
 void PrintWrapped(const std::string& d) {

@@ -38,11 +38,13 @@ DEFINE_string(station, "",
 DEFINE_double(refraction_k, 0.0,
               "Terrestrial refraction coefficient k for geodetic references (0 = off; 0.13 is "
               "typical, about 10 arcsec at 5 km).");
-DEFINE_double(paper_tolerance_deg, 1e-7,
-              "Paper flow: stop when the azimuth and elevation RMS are both below this (deg).");
-DEFINE_int32(paper_max_iterations, 10000, "Paper flow: iteration cap (passes).");
+DEFINE_double(
+    paper_tolerance_deg, 1e-7,
+    "The paper's flow stops when the azimuth and elevation RMS are both below this (deg).");
+DEFINE_int32(paper_max_iterations, 10000,
+             "The paper's flow: iteration cap (passes; it also stops when it diverges).");
 DEFINE_double(initial_pitch_offset_deg, 0.0,
-              "Paper flow: pitch offset before the first pass (deg).");
+              "The paper's flow: pitch offset before the first pass (deg).");
 DEFINE_string(format, "auto",
               "Input format: csv (observations CSV), tpoint (TPOINT INDAT pointing file: stars, "
               "north_cw), or auto (tpoint when the file has option records or no CSV header).");

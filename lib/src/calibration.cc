@@ -4,6 +4,21 @@
 
 namespace eocal {
 
+double Calibration::TermValue(int term) const {
+  if (term < kNumAxisTerms) return terms.arcsec[term];
+  return term == kTermRC ? range_terms.constant_m : range_terms.scale_ppm;
+}
+
+void Calibration::SetTermValue(int term, double value) {
+  if (term < kNumAxisTerms) {
+    terms.arcsec[term] = value;
+  } else if (term == kTermRC) {
+    range_terms.constant_m = value;
+  } else {
+    range_terms.scale_ppm = value;
+  }
+}
+
 Calibration Calibration::FromParameters(const EulerXyzDeg& euler,
                                         const Eigen::Vector3d& translation, double pitch_offset_deg,
                                         AzimuthConvention convention) {

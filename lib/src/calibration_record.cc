@@ -7,9 +7,7 @@ std::vector<TermEstimate> TermsOfCalibration(const Calibration& calibration) {
   for (int k = 0; k < kNumTerms; ++k) {
     TermEstimate t;
     t.term = k;
-    t.value = k < kNumAxisTerms ? calibration.terms.arcsec[k]
-              : k == kTermRC    ? calibration.range_terms.constant_m
-                                : calibration.range_terms.scale_ppm;
+    t.value = calibration.TermValue(k);
     t.sigma.reason = "no covariance";
     terms.push_back(t);
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 
 namespace eocal {
 namespace {
@@ -60,6 +61,10 @@ bool IsIndexOrTilt(const std::string& upper, std::string* error) {
 }
 
 }  // namespace
+
+bool IsPlausibleValue(const ParameterInfo& info, double value) {
+  return std::isfinite(value) && std::abs(value) <= info.max_abs;
+}
 
 const ParameterInfo& InfoOfParameter(int index) { return kParameters[index]; }
 const ParameterInfo& InfoOfTerm(int term) { return kTerms[term]; }

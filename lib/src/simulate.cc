@@ -30,26 +30,28 @@ bool SimulationOptions::IsValid(std::string* error) const {
   return true;
 }
 
+namespace {
+
+// Every parameter and term of the truth finite and plausible (parameters.h bounds).
+void CheckTruth(const Calibration& truth) {
+  const Eigen::Matrix<double, kNumParameters, 1> v = truth.ParameterVector();
+  auto check = [](const ParameterInfo& info, double value, const char* what) {
+    if (IsPlausibleValue(info, value)) return;
+    throw Error(std::string("invalid truth: ") + what + info.name +
+                    " is not a finite, plausible value (|" + info.name +
+                    "| <= " + std::to_string(info.max_abs) + " " + info.unit + ")",
+                "give finite truth values");
+  };
+  for (int k = 0; k < kNumParameters; ++k) check(InfoOfParameter(k), v[k], "");
+  for (int k = 0; k < kNumTerms; ++k) check(InfoOfTerm(k), truth.TermValue(k), "term ");
+}
+
+}  // namespace
+
 SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& truth) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("invalid simulation options: " + error);
-  const Eigen::Matrix<double, kNumParameters, 1> v = truth.ParameterVector();
-  for (int k = 0; k < kNumParameters; ++k)
-    if (!std::isfinite(v[k]) || std::abs(v[k]) > InfoOfParameter(k).max_abs)
-      throw Error(std::string("invalid truth: ") + ParameterName(k) +
-                      " is not a finite, plausible " + "value (|" + ParameterName(k) +
-                      "| <= " + std::to_string(InfoOfParameter(k).max_abs) + " " +
-                      InfoOfParameter(k).unit + ")",
-                  "give finite truth values");
-  const double term_values[kNumTerms] = {truth.terms.arcsec[0],        truth.terms.arcsec[1],
-                                         truth.terms.arcsec[2],        truth.terms.arcsec[3],
-                                         truth.range_terms.constant_m, truth.range_terms.scale_ppm};
-  for (int k = 0; k < kNumTerms; ++k)
-    if (!std::isfinite(term_values[k]) || std::abs(term_values[k]) > InfoOfTerm(k).max_abs)
-      throw Error(std::string("invalid truth: term ") + TermName(k) +
-                      " is not a finite, plausible "
-                      "value",
-                  "give finite truth values");
+  CheckTruth(truth);
   SimulatedSurvey out;
   out.truth = truth;
   out.observations.convention = truth.convention;

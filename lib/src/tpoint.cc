@@ -70,6 +70,11 @@ namespace {
 
 constexpr char kSouthZeroMarker[] = " [azimuth S=0, E=90]";
 
+// TPOINT's IA, IE, AN, AW in a term list (arcsec, at most a turn).
+const ParameterInfo kIndexOrTiltInfo = {"IA/IE/AN/AW",   ParameterKind::kRotationAngle,
+                                        "arcsec",        "arcsec",
+                                        "index or tilt", 360.0 * 3600.0};
+
 // S=0, E=90 azimuths are 180 - north_cw: IA, CA, NPAE and AN change sign (AW, IE, TF, TX keep).
 bool FlipsWithSouthZero(const std::string& name) {
   return name == "IA" || name == "CA" || name == "NPAE" || name == "AN";
@@ -180,13 +185,14 @@ TpointTermList ParseTpointTermList(std::string_view text, const std::string& sou
 
 Calibration CalibrationFromTermList(const TpointTermList& list, const std::string& source) {
   TpointIndexAndTilt t;
-  AxisTerms terms;
-  RangeTerms range;
+  Calibration fitted;  // holds the terms' values
   for (const auto& [name, vs] : list.terms) {
     const double v = list.south_zero && FlipsWithSouthZero(name) ? -vs.first : vs.first;
     const int term = FindTerm(name == "TX10" ? "TX" : name);
-    const double bound = term >= 0 ? InfoOfTerm(term).max_abs : 360.0 * 3600.0;
-    if (!(std::abs(v) <= bound) || !(vs.second >= 0.0))
+    // IA, IE, AN, AW are angles up to a turn; the terms have their own bounds.
+    const ParameterInfo& info = term >= 0 ? InfoOfTerm(term) : kIndexOrTiltInfo;
+    const double bound = info.max_abs;
+    if (!IsPlausibleValue(info, v) || !(vs.second >= 0.0))
       throw Error(SourceLocation{source, 0, 0},
                   "term '" + name + "' = " + std::to_string(v) +
                       " is implausible (|value| <= " + std::to_string(bound) + ", sigma >= 0)",
@@ -199,20 +205,16 @@ Calibration CalibrationFromTermList(const TpointTermList& list, const std::strin
       t.an_arcsec = v;
     } else if (name == "AW") {
       t.aw_arcsec = v;
-    } else if (term >= 0 && term < kNumAxisTerms) {
-      terms.arcsec[term] = v;
-    } else if (term == kTermRC) {
-      range.constant_m = v;
-    } else if (term == kTermRS) {
-      range.scale_ppm = v;
+    } else if (term >= 0) {
+      fitted.SetTermValue(term, v);
     } else {
       throw Error(SourceLocation{source, 0, 0}, "term '" + name + "' is not supported",
                   "supported: IA IE AN AW CA NPAE TF TX (TX10 read as TX), and eocal's RC (length "
                   "unit) and RS (ppm)");
     }
   }
-  Calibration c = CalibrationFromTpoint(t, terms);
-  c.range_terms = range;
+  Calibration c = CalibrationFromTpoint(t, fitted.terms);
+  c.range_terms = fitted.range_terms;
   return c;
 }
 
@@ -236,9 +238,7 @@ CalibrationRecord RecordFromTermList(const TpointTermList& list, const std::stri
     if (term < 0) continue;
     TermEstimate e;
     e.term = term;
-    e.value = term < kNumAxisTerms ? r.calibration.terms.arcsec[term]
-              : term == kTermRC    ? r.calibration.range_terms.constant_m
-                                   : r.calibration.range_terms.scale_ppm;
+    e.value = r.calibration.TermValue(term);
     if (vs.second > 0.0)
       e.sigma.value = vs.second;
     else

@@ -59,6 +59,10 @@ struct Calibration {
 
   // X-Y-Z Euler angles of R (the reported roll, pitch, yaw).
   EulerXyzDeg Euler() const;
+  // The value of a term (parameters.h, Term order) in its unit: the axis terms in arcsec, RC in
+  // the length unit, RS in ppm.
+  double TermValue(int term) const;
+  void SetTermValue(int term, double value);
   // X-Y-Z Euler angles of R^T, computed from R^T (NOT the negated angles; see docs/errata.md).
   EulerXyzDeg InverseEuler() const;
   // The 7 parameters in ParameterIndex order.

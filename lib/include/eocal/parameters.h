@@ -45,6 +45,10 @@ struct ParameterInfo {
   double max_abs;
 };
 
+// A finite value within the entry's bound (|value| <= max_abs): what a calibration file, a term
+// list or a simulation truth may hold.
+bool IsPlausibleValue(const ParameterInfo& info, double value);
+
 // index in ParameterIndex order.
 const ParameterInfo& InfoOfParameter(int index);
 // term in Term order.

@@ -179,17 +179,15 @@ int RunCalibrate() {
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
   // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)
   // the JSON has no residuals.
-  std::vector<eocal::ObservationResidual> residuals;
-  if (!FLAGS_residuals || !FLAGS_residuals_output.empty()) residuals.swap(record.residuals);
+  const bool residuals_in_json = FLAGS_residuals && FLAGS_residuals_output.empty();
   if (!FLAGS_output.empty())
     outputs.StageStream("--output", [&](const eocal::OutputFiles::Writer& write) {
-      eocal::StreamCalibrationJson(record, write);
+      eocal::StreamCalibrationJson(record, write, residuals_in_json);
     });
   if (!FLAGS_residuals_output.empty())
     outputs.StageStream("--residuals_output", [&](const eocal::OutputFiles::Writer& write) {
-      eocal::StreamResidualsCsv(residuals, write);
+      eocal::StreamResidualsCsv(record.residuals, write);
     });
-  if (record.residuals.empty()) record.residuals.swap(residuals);  // for the report
   if (!FLAGS_tpoint_output.empty()) outputs.Stage("--tpoint_output", TermListOf(record));
   if (!FLAGS_report.empty()) outputs.Stage("--report", ReportOf(options, set, record));
   outputs.Commit();

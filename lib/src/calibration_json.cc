@@ -73,7 +73,7 @@ Json RefinementJson(const RefinementRecord& f) {
   j["iterations"] = f.iterations;
   j["num_residuals"] = f.num_residuals;
   j["redundancy"] = f.redundancy;
-    j["variance_factor"] = Number(f.variance_factor);
+  j["variance_factor"] = Number(f.variance_factor);
   j["global_test"] = Json{{"alpha", f.global_test.alpha},
                           {"statistic", Number(f.global_test.statistic)},
                           {"lower", Number(f.global_test.lower)},
@@ -150,16 +150,8 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
   }
   j["iterations"] = it;
   j = UncertaintyJson(r, std::move(j));
-  Json res = Json::array();
-  for (const ObservationResidual& o : r.residuals) {
-    res.push_back(Json{{"id", o.id},
-                       {"az_deg", Number(o.az_deg)},
-                       {"el_deg", Number(o.el_deg)},
-                       {"range", Number(o.range)},
-                       {"outlier", o.outlier}});
-    if (o.masked) res.back()["masked"] = true;
-  }
-  j["residuals"] = res;
+  // The residuals are streamed in its place by StreamCalibrationJson().
+  j["residuals"] = Json::array();
   const Calibration& c = r.calibration;
   if (!r.terms.empty()) {
     j["terms"] = TermsJson(r.terms);
@@ -205,7 +197,7 @@ double ElementNumber(const Json& v, const std::string& what, const std::string& 
 
 void CheckPlausible(const ParameterInfo& info, double value, const std::string& key,
                     const std::string& source) {
-  if (std::abs(value) <= info.max_abs) return;
+  if (IsPlausibleValue(info, value)) return;
   char buf[200];
   std::snprintf(buf, sizeof(buf), "'%s' = %.6g %s is implausible (|%s| <= %g %s)", key.c_str(),
                 value, info.unit, info.name, info.max_abs, info.unit);
@@ -340,9 +332,7 @@ void ReadTerms(const Json& j, const std::string& source, CalibrationRecord* r) {
     CheckPlausible(InfoOfTerm(k), e.value, std::string("terms.") + TermName(k), source);
     if (auto s = t->find("sigma_" + unit); s != t->end() && s->is_number()) e.sigma.value = *s;
     ReadOptional(*t, "sigma_null_reason", &e.sigma.reason);
-    if (k < kNumAxisTerms) r->calibration.terms.arcsec[k] = e.value;
-    if (k == kTermRC) r->calibration.range_terms.constant_m = e.value;
-    if (k == kTermRS) r->calibration.range_terms.scale_ppm = e.value;
+    r->calibration.SetTermValue(k, e.value);
     r->terms.push_back(e);
   }
   if (r->calibration.terms.Any() && r->calibration.convention != AzimuthConvention::kNorthClockwise)
@@ -473,11 +463,9 @@ void AppendResidual(const ObservationResidual& o, std::string* out) {
 }  // namespace
 
 void StreamCalibrationJson(const CalibrationRecord& record,
-                           const std::function<void(std::string_view)>& sink) {
-  CalibrationRecord head = record;
-  head.residuals.clear();
-  Json j = CalibrationRecordToJson(head);
-  if (record.residuals.empty()) {
+                           const std::function<void(std::string_view)>& sink, bool with_residuals) {
+  Json j = CalibrationRecordToJson(record);
+  if (!with_residuals || record.residuals.empty()) {
     sink(j.dump(2) + "\n");
     return;
   }

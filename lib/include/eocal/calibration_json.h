@@ -18,9 +18,11 @@ namespace eocal {
 std::string FormatCalibrationJson(const CalibrationRecord& record);
 
 // The same text handed to `sink` in pieces, the residuals streamed (no document of a million
-// objects is built): byte for byte FormatCalibrationJson().
+// objects is built): byte for byte FormatCalibrationJson(). Without `with_residuals` the
+// document's "residuals" is [] (they go elsewhere, e.g. StreamResidualsCsv()).
 void StreamCalibrationJson(const CalibrationRecord& record,
-                           const std::function<void(std::string_view)>& sink);
+                           const std::function<void(std::string_view)>& sink,
+                           bool with_residuals = true);
 
 // The residuals as CSV (id,az_deg,el_deg,range,outlier,masked; the JSON's keys and numbers),
 // streamed to `sink`.

@@ -28,6 +28,31 @@ Eigen::Matrix3d Propagate(const Calibration& c, const ParameterCovariance& cov, 
   return j * cov * j.transpose();
 }
 
+// The command `command_of(calibration)`, with the covariance of (az, el, range) propagated (the
+// azimuth unwrapped near the nominal one).
+template <typename Fn>
+GuidanceCommand CommandWithCovariance(const Calibration& c,
+                                      const std::optional<ParameterCovariance>& cov,
+                                      Fn command_of) {
+  GuidanceCommand out;
+  out.command = command_of(c);
+  if (Usable(cov)) {
+    const double az0 = out.command.az_deg;
+    out.covariance = Propagate(c, *cov, [&](const Calibration& p) {
+      const GimbalReading g = command_of(p);
+      return Eigen::Vector3d(az0 + WrapDeg180(g.az_deg - az0), g.el_deg, g.range);
+    });
+  }
+  return out;
+}
+
+// (az, el) of a direction, the azimuth unwrapped near az0 (for differences).
+Eigen::Vector3d AzElNear(const Eigen::Vector3d& direction, AzimuthConvention convention,
+                         double az0) {
+  const AzEl a = AzElFromVector(direction, convention);
+  return Eigen::Vector3d(az0 + WrapDeg180(a.az_deg - az0), a.el_deg, 0.0);
+}
+
 }  // namespace
 
 LocatedTarget LocateTarget(const Calibration& c, const std::optional<ParameterCovariance>& cov,
@@ -43,23 +68,8 @@ LocatedTarget LocateTarget(const Calibration& c, const std::optional<ParameterCo
 
 GuidanceCommand PointAtTarget(const Calibration& c, const std::optional<ParameterCovariance>& cov,
                               const Eigen::Vector3d& target_in_local) {
-  GuidanceCommand out;
-  out.command = GimbalCommandForTarget(c, target_in_local);
-  if (Usable(cov)) {
-    const double az0 = out.command.az_deg;
-    out.covariance = Propagate(c, *cov, [&](const Calibration& p) {
-      const GimbalReading g = GimbalCommandForTarget(p, target_in_local);
-      return Eigen::Vector3d(az0 + WrapDeg180(g.az_deg - az0), g.el_deg, g.range);
-    });
-  }
-  return out;
-}
-
-// (az, el) of a direction, the azimuth unwrapped near az0 (for differences).
-Eigen::Vector3d AzElNear(const Eigen::Vector3d& direction, AzimuthConvention convention,
-                         double az0) {
-  const AzEl a = AzElFromVector(direction, convention);
-  return Eigen::Vector3d(az0 + WrapDeg180(a.az_deg - az0), a.el_deg, 0.0);
+  return CommandWithCovariance(
+      c, cov, [&](const Calibration& p) { return GimbalCommandForTarget(p, target_in_local); });
 }
 
 LocatedDirection LocateDirection(const Calibration& c,
@@ -82,16 +92,10 @@ LocatedDirection LocateDirection(const Calibration& c,
 GuidanceCommand PointAtDirection(const Calibration& c,
                                  const std::optional<ParameterCovariance>& cov,
                                  const Eigen::Vector3d& direction_in_local) {
-  GuidanceCommand out;
-  out.command = GimbalCommandForDirection(c, direction_in_local);
-  if (Usable(cov)) {
-    const double az0 = out.command.az_deg;
-    out.covariance = Propagate(c, *cov, [&](const Calibration& p) {
-      const GimbalReading g = GimbalCommandForDirection(p, direction_in_local);
-      return Eigen::Vector3d(az0 + WrapDeg180(g.az_deg - az0), g.el_deg, 0.0);
-    });
-  }
-  return out;
+  // The command's range is 0, and so is its variance.
+  return CommandWithCovariance(c, cov, [&](const Calibration& p) {
+    return GimbalCommandForDirection(p, direction_in_local);
+  });
 }
 
 }  // namespace eocal

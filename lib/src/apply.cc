@@ -19,11 +19,13 @@ std::string Format(double v, int decimals) {
   return buf;
 }
 
-// The sigmas (sqrt of the diagonal, times units) of a covariance as CSV cells, or empty cells.
-std::string SigmaCells(const std::optional<Eigen::Matrix3d>& cov, const double* units,
+// The first `cells` sigmas (sqrt of the diagonal, times units) of a covariance as CSV cells, or
+// empty cells.
+template <typename Matrix>
+std::string SigmaCells(const std::optional<Matrix>& cov, const double* units, int cells,
                        int decimals) {
   std::string out;
-  for (int k = 0; k < 3; ++k)
+  for (int k = 0; k < cells; ++k)
     out += "," + (cov ? Format(std::sqrt(std::max(0.0, (*cov)(k, k))) * units[k], decimals)
                       : std::string());
   return out;
@@ -148,16 +150,9 @@ class ApplyRun {
         AzimuthIn(Number("gimbal_az_deg", -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg));
     const double el = Number("gimbal_el_deg", lim::kMinElevationDeg, lim::kMaxFace2ElevationDeg);
     const LocatedDirection d = LocateDirection(cal_, cov_, az, el);
-    std::optional<Eigen::Matrix3d> cov3;
-    if (d.covariance) {
-      cov3 = Eigen::Matrix3d::Zero();
-      cov3->topLeftCorner<2, 2>() = *d.covariance;
-    }
-    const double units[3] = {3600.0, 3600.0, 0.0};
-    std::string sigmas = SigmaCells(cov3, units, 4);
-    sigmas.resize(sigmas.rfind(','));  // two sigmas: on-sky azimuth and elevation
+    const double units[2] = {3600.0, 3600.0};  // azimuth and elevation, arcsec
     return internal::QuoteField(Id()) + "," + Format(AzimuthOut(d.az_deg), 10) + "," +
-           Format(d.el_deg, 10) + sigmas + "\n";
+           Format(d.el_deg, 10) + SigmaCells(d.covariance, units, 2, 4) + "\n";
   }
 
   std::string LocateRow() const {
@@ -174,7 +169,7 @@ class ApplyRun {
       out += "," + Format(g.lat_deg, 10) + "," + Format(g.lon_deg, 10) + "," + Format(g.h_m, 4);
     }
     const double units[3] = {1.0, 1.0, 1.0};
-    return out + SigmaCells(t.covariance, units, 5) + "\n";
+    return out + SigmaCells(t.covariance, units, 3, 5) + "\n";
   }
 
   Eigen::Vector3d TargetOfRow() const {
@@ -218,8 +213,9 @@ class ApplyRun {
     const GuidanceCommand g =
         direction ? PointAtDirection(cal_, cov_, x) : PointAtTarget(cal_, cov_, x);
     const double units[3] = {3600.0, 3600.0, 1.0};
-    std::string sigmas = SigmaCells(g.covariance, units, 4);
-    if (direction && g.covariance) sigmas.resize(sigmas.rfind(',') + 1);  // no range sigma
+    // A direction has no range: its range and range-sigma cells stay empty.
+    const std::string sigmas = direction ? SigmaCells(g.covariance, units, 2, 4) + ","
+                                         : SigmaCells(g.covariance, units, 3, 4);
     return internal::QuoteField(Id()) + "," + Format(AzimuthOut(g.command.az_deg), 10) + "," +
            Format(g.command.el_deg, 10) + "," +
            (direction ? std::string() : Format(g.command.range, 6)) + sigmas + "\n";

@@ -1,5 +1,6 @@
 #include "csv_lexer.h"
 
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -119,10 +120,18 @@ bool ParseDecimal(std::string_view s, double* v, bool* finite) {
     s.remove_prefix(1);
     if (!s.empty() && s[0] == '-') return false;  // "+-5"
   }
-  // After the sign: a digit or a '.' (from_chars would read "-5" after a '+', or "inf").
+  // After the sign: a digit or a '.' (from_chars would read "-5" after a '+'); NaN and infinity
+  // (any case) are numbers that are not finite.
   const size_t first = !s.empty() && s[0] == '-' ? 1 : 0;
-  if (s.size() <= first || !(std::isdigit(static_cast<unsigned char>(s[first])) || s[first] == '.'))
-    return false;
+  if (s.size() <= first ||
+      !(std::isdigit(static_cast<unsigned char>(s[first])) || s[first] == '.')) {
+    std::string word(s.substr(first));  // off the hot path: not a digit
+    std::transform(word.begin(), word.end(), word.begin(),
+                   [](unsigned char c) { return std::tolower(c); });
+    if (word != "nan" && word != "inf" && word != "infinity") return false;
+    *v = word == "nan" ? std::nan("") : HUGE_VAL;
+    return true;
+  }
   const auto res = std::from_chars(s.data(), s.data() + s.size(), *v);
   if (res.ptr != s.data() + s.size()) return false;
   if (res.ec == std::errc::invalid_argument) return false;
@@ -135,10 +144,7 @@ double CsvLexer::Number(const Field& f, int line_no, const char* column_name) co
   double v = 0.0;
   bool finite = false;
   const bool number = ParseDecimal(f.text, &v, &finite);
-  if (!number && !(f.text.find("nan") != std::string_view::npos ||
-                   f.text.find("inf") != std::string_view::npos ||
-                   f.text.find("NaN") != std::string_view::npos ||
-                   f.text.find("Inf") != std::string_view::npos)) {
+  if (!number) {
     Fail(line_no, f.column,
          std::string("column '") + column_name + "': '" + Printable(f.text) + "' is not a number",
          "use a plain decimal number with '.' as the decimal point, e.g. 12.5");

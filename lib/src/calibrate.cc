@@ -42,7 +42,7 @@ RefinementRecord RecordOfRefinement(const RefineOptions& ro, const RefineResult&
   f.iterations = rs.num_iterations;
   f.num_residuals = rs.num_residuals;
   f.redundancy = rs.redundancy;
-    f.variance_factor = rs.variance_factor;
+  f.variance_factor = rs.variance_factor;
   f.global_test = rs.global_test;
   f.num_outliers = rs.num_outliers;
   f.num_masked = rs.num_masked;

@@ -144,7 +144,7 @@ void AnalyzeUncertainty(const RefineOptions& options, const internal::ProblemBui
         internal::UndeterminedWarning(sum->num_residuals, analysis.rank, tangent.size()));
   sum->redundancy = sum->num_residuals - analysis.rank;
   sum->variance_factor = sum->redundancy > 0 ? 2.0 * cost / sum->redundancy : 1.0;
-    if (sum->redundancy <= 0) sum->warnings.push_back(internal::NoRedundancyWarning());
+  if (sum->redundancy <= 0) sum->warnings.push_back(internal::NoRedundancyWarning());
   sum->global_test =
       GlobalVarianceTest(sum->variance_factor, sum->redundancy, options.global_test_alpha);
   Eigen::MatrixXd cov;

@@ -163,11 +163,11 @@ std::string RefineSummary::FullReport() const {
   s << "  residuals: " << num_residuals << ", redundancy " << redundancy
     << ", a posteriori variance factor " << variance_factor << " (sigma0 "
     << std::sqrt(variance_factor) << ")\n";
-    s << "  robust scale of the whitened residuals: " << robust_scale << "\n";
+  s << "  robust scale of the whitened residuals: " << robust_scale << "\n";
   if (global_test.redundancy > 0)
-    s << "  global test (alpha " << global_test.alpha << "): r sigma0^2 = "
-      << Fixed(global_test.statistic, 1) << " in [" << Fixed(global_test.lower, 1) << ", "
-      << Fixed(global_test.upper, 1) << "]: "
+    s << "  global test (alpha " << global_test.alpha
+      << "): r sigma0^2 = " << Fixed(global_test.statistic, 1) << " in ["
+      << Fixed(global_test.lower, 1) << ", " << Fixed(global_test.upper, 1) << "]: "
       << (global_test.accepted ? "accepted" : "REJECTED (the a priori sigmas or the model are off)")
       << "\n";
   if (undetermined.empty()) {

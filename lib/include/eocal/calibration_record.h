@@ -43,7 +43,7 @@ struct RefinementRecord {
   int iterations = 0;
   int num_residuals = 0;
   int redundancy = 0;
-    double variance_factor = 1.0;
+  double variance_factor = 1.0;
   GlobalTest global_test;
   int num_outliers = 0;
   int num_masked = 0;

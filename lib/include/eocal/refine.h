@@ -104,7 +104,7 @@ struct RefineOptions {
 
   // Checks every option, and the options against the data when `set` is given (the azimuth
   // convention of axis terms, laser ranges for range terms, something left to estimate).
-    // Significance of the global test of the variance factor (statistics.h).
+  // Significance of the global test of the variance factor (statistics.h).
   double global_test_alpha = 0.05;
 
   bool IsValid(std::string* error) const;
@@ -151,7 +151,7 @@ struct RefineSummary {
   std::vector<std::pair<std::string, double>> phase_seconds;
   // A posteriori variance factor sigma0^2 = sum of squared whitened inlier residuals / redundancy.
   double variance_factor = 1.0;
-    int redundancy = 0;         // residuals minus determined parameters
+  int redundancy = 0;  // residuals minus determined parameters
   // The global test of the variance factor on the final least-squares fit (not meaningful under a
   // robust loss without the refit: then accepted is set but the statistic is the robust cost).
   GlobalTest global_test;

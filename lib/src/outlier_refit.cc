@@ -32,10 +32,10 @@ void RobustSolve(const ProblemBuilder& builder, const Losses& losses, const std:
   const int stride = CoarseStride(n);
   std::vector<bool> coarse(n, false);
   for (int i = 0; i < n; i += stride) coarse[i] = fit[i];
-  const std::vector<bool>& all = fit;
+
   // Redescending losses start from a Huber solution, which has a single basin.
   if (losses.huber) builder.BuildAndSolve(state, coarse, losses.huber.get(), summary);
-  builder.BuildAndSolve(state, (losses.refit && stride > 1) ? coarse : all, losses.loss.get(),
+  builder.BuildAndSolve(state, (losses.refit && stride > 1) ? coarse : fit, losses.loss.get(),
                         summary);
 }
 

@@ -26,41 +26,50 @@ struct Point {
   bool highlight;
 };
 
-// A scatter (or line) plot of points (svg_plot.h).
-std::string Plot(const std::string& title, const std::string& xlabel, const std::string& ylabel,
-                 const std::vector<Point>& points, bool line, bool log_y, double xmin,
-                 double xmax) {
+SvgSeries SeriesOf(const std::vector<Point>& points) {
   SvgSeries series;
   for (const Point& p : points) {
     series.x.push_back(p.x);
     series.y.push_back(p.y);
     series.highlight.push_back(p.highlight);
   }
-  series.line = line;
+  return series;
+}
+
+SvgPlotOptions AxesOf(const std::string& title, const std::string& xlabel,
+                      const std::string& ylabel, double xmin, double xmax) {
   SvgPlotOptions options;
   options.title = title;
   options.xlabel = xlabel;
   options.ylabel = ylabel;
-  options.log_y = log_y;
   options.xmin = xmin;
   options.xmax = xmax;
+  return options;
+}
+
+// A scatter (or line) plot of points (svg_plot.h).
+std::string Plot(const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                 const std::vector<Point>& points, bool line, bool log_y, double xmin,
+                 double xmax) {
+  SvgSeries series = SeriesOf(points);
+  series.line = line;
+  SvgPlotOptions options = AxesOf(title, xlabel, ylabel, xmin, xmax);
+  options.log_y = log_y;
   return RenderSvgPlot({series}, options);
 }
 
-// A residual scatter plot: every inlier (decimated beyond 5000), every outlier in red (at the
-// edge when beyond the inliers' scale), and the binned mean of the inliers as an orange line.
+// A residual scatter plot: every inlier (decimated beyond SvgPlotOptions::max_points), every
+// outlier in red (at the edge when beyond the inliers' scale), and the binned mean of the inliers
+// as an orange line.
 std::string ResidualPlot(const std::string& title, const std::string& xlabel,
                          const std::string& ylabel, const std::vector<Point>& points, double xmin,
                          double xmax) {
-  SvgSeries scatter;
+  const SvgSeries scatter = SeriesOf(points);
   double lo = 1e300, hi = -1e300;
   constexpr int kBins = 18;
   std::vector<double> sum(kBins, 0.0);
   std::vector<int> count(kBins, 0);
   for (const Point& p : points) {
-    scatter.x.push_back(p.x);
-    scatter.y.push_back(p.y);
-    scatter.highlight.push_back(p.highlight);
     if (p.highlight || !std::isfinite(p.y)) continue;
     lo = std::min(lo, p.y), hi = std::max(hi, p.y);
     const int b = std::clamp(static_cast<int>((p.x - xmin) / (xmax - xmin) * kBins), 0, kBins - 1);
@@ -77,12 +86,7 @@ std::string ResidualPlot(const std::string& title, const std::string& xlabel,
     mean.x.push_back(xmin + (b + 0.5) * (xmax - xmin) / kBins);
     mean.y.push_back(sum[b] / count[b]);
   }
-  SvgPlotOptions options;
-  options.title = title;
-  options.xlabel = xlabel;
-  options.ylabel = ylabel;
-  options.xmin = xmin;
-  options.xmax = xmax;
+  SvgPlotOptions options = AxesOf(title, xlabel, ylabel, xmin, xmax);
   if (lo <= hi) {  // scaled to the inliers; outliers beyond are drawn at the edge
     const double pad = 0.08 * std::max(hi - lo, 1e-9);
     options.ymin = lo - pad;

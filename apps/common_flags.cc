@@ -17,6 +17,7 @@
 #include "eocal/geodetic.h"
 #include "eocal/output_files.h"
 #include "eocal/parameters.h"
+#include "eocal/read_observations.h"
 #include "eocal/refine.h"
 #include "eocal/tpoint.h"
 
@@ -127,73 +128,58 @@ size_t MaxInputBytesFromFlags() {
   return static_cast<size_t>(FLAGS_max_input_mb) << 20;
 }
 
-namespace {
-
-eocal::ObservationSet ParseTpointFromFlags(const std::string& text) {
-  if (ConventionFromFlags() != eocal::AzimuthConvention::kNorthClockwise)
-    throw UsageError("TPOINT files are read in the north_cw convention", "drop --azimuth");
-  eocal::TpointReadOptions read;
-  read.south_zero_azimuth = FLAGS_tpoint_south_zero;
-  eocal::TpointData data = eocal::ParseTpointIndat(text, FLAGS_observations, read);
-  VLOG(1) << "read " << data.observations.size() << " stars from TPOINT file " << FLAGS_observations
-          << " (" << data.caption << ")";
-  return std::move(data.observations);
+void ExcludeFromFlags(eocal::ObservationSet* set) {
+  try {
+    eocal::MaskObservationsById(SplitList(FLAGS_exclude), set);
+  } catch (const eocal::Error& e) {
+    throw UsageError("--exclude: " + e.message(), e.hint());
+  }
 }
 
-}  // namespace
-
-void ExcludeFromFlags(eocal::ObservationSet* set) {
-  for (const std::string& id : SplitList(FLAGS_exclude)) {
-    bool found = false;
-    for (eocal::Observation& o : set->observations) {
-      if (o.id != id) continue;
-      o.weight = 0.0;  // masked: still a valid set
-      found = true;
-    }
-    if (!found)
-      throw UsageError("--exclude: no observation has the id '" + id + "' in " + FLAGS_observations,
-                       "give ids of the observations file (its id column)");
-  }
+eocal::ReadObservationsOptions ReadOptionsFromFlags() {
+  eocal::ReadObservationsOptions read;
+  if (!eocal::ParseObservationFormat(FLAGS_format, &read.format))
+    throw UsageError("invalid --format '" + FLAGS_format + "'", "use --format=auto, csv or tpoint");
+  read.convention = ConventionFromFlags();
+  if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);
+  read.refraction_k = FLAGS_refraction_k;
+  read.tpoint_south_zero = FLAGS_tpoint_south_zero;
+  read.max_bytes = MaxInputBytesFromFlags();
+  read.num_threads = ThreadsFromFlags();
+  return read;
 }
 
 eocal::ObservationSet ReadObservationsFromFlags() {
   if (FLAGS_observations.empty())
     throw UsageError("--observations is required",
                      "give the observations CSV: --observations=FILE.csv (- for standard input)");
-  if (FLAGS_format != "auto" && FLAGS_format != "csv" && FLAGS_format != "tpoint")
-    throw UsageError("invalid --format '" + FLAGS_format + "'", "use --format=auto, csv or tpoint");
-  // Read once (a FIFO or standard input cannot be read twice); the format is detected in memory.
+  eocal::ReadObservationsOptions read = ReadOptionsFromFlags();
   const auto start = std::chrono::steady_clock::now();
   SetActivity("reading " + FLAGS_observations);
-  const std::string text = eocal::ReadFileToString(FLAGS_observations, MaxInputBytesFromFlags());
-  const bool tpoint =
-      FLAGS_format == "tpoint" ||
-      (FLAGS_format == "auto" && eocal::LooksLikeTpoint(std::string_view(text).substr(0, 1 << 16)));
-  if (tpoint) {
-    eocal::ObservationSet set = ParseTpointFromFlags(text);
-    ExcludeFromFlags(&set);
-    return set;
-  }
-  if (FLAGS_tpoint_south_zero)
-    throw UsageError("--tpoint_south_zero is for TPOINT input, but " + FLAGS_observations +
-                         " is read as an observations CSV",
-                     "drop the flag, or give --format=tpoint");
-  eocal::CsvReadOptions read;
-  read.convention = ConventionFromFlags();
-  if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);
-  read.refraction_k = FLAGS_refraction_k;
-  read.num_threads = ThreadsFromFlags();
-  eocal::CsvReadSummary summary;
   Progress progress("reading " + FLAGS_observations);
   read.progress = [&](double f) { progress.Update(f); };
-  eocal::ObservationSet set = eocal::ParseObservationsCsv(
-      text, FLAGS_observations == "-" ? "standard input" : FLAGS_observations, read, &summary);
+  eocal::ReadObservationsSummary summary;
+  eocal::ObservationSet set;
+  try {
+    set = eocal::ReadObservations(FLAGS_observations, read, &summary);
+  } catch (const eocal::Error& e) {
+    // The format's options are checked before its data: a flag that does not fit the format
+    // read is a usage error.
+    if (FLAGS_tpoint_south_zero && summary.format == eocal::ObservationFormat::kCsv)
+      throw UsageError("--tpoint_south_zero is for TPOINT input, but " + FLAGS_observations +
+                           " is read as an observations CSV",
+                       "drop the flag, or give --format=tpoint");
+    if (summary.format == eocal::ObservationFormat::kTpoint &&
+        read.convention != eocal::AzimuthConvention::kNorthClockwise)
+      throw UsageError("TPOINT files are read in the north_cw convention", "drop --azimuth");
+    throw;
+  }
   progress.Done();
-  VLOG(1) << "read " << set.size() << " observations (" << summary.num_lines << " lines) from "
-          << FLAGS_observations << " in "
+  VLOG(1) << "read " << set.size() << " observations from " << FLAGS_observations << " ("
+          << eocal::ObservationFormatName(summary.format) << ") in "
           << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() << " s"
-          << (summary.geodetic ? ", geodetic references" : "");
-  for (const std::string& w : summary.warnings)
+          << (summary.csv.geodetic ? ", geodetic references" : "");
+  for (const std::string& w : summary.csv.warnings)
     std::fprintf(stderr, "eocal: warning: %s\n", w.c_str());
   ExcludeFromFlags(&set);
   return set;

@@ -7,6 +7,7 @@
 #include "eocal/calibrate.h"
 #include "eocal/observations.h"
 #include "eocal/output_files.h"
+#include "eocal/read_observations.h"
 #include "eocal/refine.h"
 
 DECLARE_string(observations);
@@ -31,6 +32,9 @@ namespace eocal_cli {
 
 // --azimuth as a convention (throws eocal::Error when invalid).
 eocal::AzimuthConvention ConventionFromFlags();
+// The reading flags (--format, --azimuth, --station, --refraction_k, --tpoint_south_zero,
+// --max_input_mb, --threads) as library options.
+eocal::ReadObservationsOptions ReadOptionsFromFlags();
 // Reads --observations with --azimuth, --station and --refraction_k; prints warnings.
 eocal::ObservationSet ReadObservationsFromFlags();
 // Masks (weight 0) the observations named by --exclude; an unknown id is a usage error.

@@ -30,6 +30,7 @@ add_library(eocal
   src/statistics.cc
   # Input/output.
   src/csv_reader.cc
+  src/read_observations.cc
   src/csv_lexer.cc
   src/csv_table.cc
   src/tpoint.cc

@@ -24,6 +24,29 @@ bool ParseAzimuthConvention(const std::string& name, AzimuthConvention* conventi
   return false;
 }
 
+const char* ObservationFormatName(ObservationFormat format) {
+  switch (format) {
+    case ObservationFormat::kAuto:
+      return "auto";
+    case ObservationFormat::kCsv:
+      return "csv";
+    case ObservationFormat::kTpoint:
+      return "tpoint";
+  }
+  return "?";
+}
+
+bool ParseObservationFormat(const std::string& name, ObservationFormat* format) {
+  for (ObservationFormat f :
+       {ObservationFormat::kAuto, ObservationFormat::kCsv, ObservationFormat::kTpoint}) {
+    if (name == ObservationFormatName(f)) {
+      *format = f;
+      return true;
+    }
+  }
+  return false;
+}
+
 const char* LossTypeName(LossType loss) {
   switch (loss) {
     case LossType::kNone:

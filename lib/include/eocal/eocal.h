@@ -13,6 +13,7 @@
 #include "eocal/closed_form.h"
 #include "eocal/compare.h"
 #include "eocal/csv_reader.h"
+#include "eocal/read_observations.h"
 #include "eocal/csv_writer.h"
 #include "eocal/design.h"
 #include "eocal/error.h"

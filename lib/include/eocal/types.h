@@ -27,6 +27,17 @@ const char* AzimuthConventionName(AzimuthConvention convention);
 // Parses "north_cw" / "x_ccw"; returns false (and leaves *convention) otherwise.
 bool ParseAzimuthConvention(const std::string& name, AzimuthConvention* convention);
 
+// Input formats of observations (read_observations.h).
+enum class ObservationFormat {
+  kAuto,    // "auto": tpoint when the file has TPOINT option records or no CSV header
+  kCsv,     // "csv": the observations CSV (conventions.md)
+  kTpoint,  // "tpoint": a TPOINT INDAT pointing file (stars, north_cw)
+};
+
+// "auto", "csv", "tpoint".
+const char* ObservationFormatName(ObservationFormat format);
+bool ParseObservationFormat(const std::string& name, ObservationFormat* format);
+
 // "none", "huber", "cauchy", "soft_l1", "arctan", "tukey".
 const char* LossTypeName(LossType loss);
 bool ParseLossType(const std::string& name, LossType* loss);

@@ -1,0 +1,75 @@
+#include "eocal/read_observations.h"
+
+#include <string>
+#include <string_view>
+#include <utility>
+
+#include "eocal/csv_reader.h"
+#include "eocal/error.h"
+#include "eocal/tpoint.h"
+
+namespace eocal {
+namespace {
+
+std::string SourceName(const std::string& path) { return path == "-" ? "standard input" : path; }
+
+ObservationSet ParseTpoint(const std::string& text, const std::string& path,
+                           const ReadObservationsOptions& options,
+                           ReadObservationsSummary* summary) {
+  if (options.convention != AzimuthConvention::kNorthClockwise)
+    throw Error(SourceName(path) + " is a TPOINT file, read in the north_cw convention",
+                "drop the x_ccw azimuth convention (--azimuth)");
+  TpointReadOptions read;
+  read.south_zero_azimuth = options.tpoint_south_zero;
+  TpointData data = ParseTpointIndat(text, SourceName(path), read);
+  summary->tpoint_caption = data.caption;
+  return std::move(data.observations);
+}
+
+ObservationSet ParseCsv(const std::string& text, const std::string& path,
+                        const ReadObservationsOptions& options, ReadObservationsSummary* summary) {
+  if (options.tpoint_south_zero)
+    throw Error("the TPOINT south-zero azimuth option is for TPOINT input, but " +
+                    SourceName(path) + " is read as an observations CSV",
+                "drop the option (--tpoint_south_zero), or give the tpoint format");
+  CsvReadOptions read;
+  read.convention = options.convention;
+  read.station = options.station;
+  read.refraction_k = options.refraction_k;
+  read.num_threads = options.num_threads;
+  read.progress = options.progress;
+  return ParseObservationsCsv(text, SourceName(path), read, &summary->csv);
+}
+
+}  // namespace
+
+ObservationSet ReadObservations(const std::string& path, const ReadObservationsOptions& options,
+                                ReadObservationsSummary* summary) {
+  ReadObservationsSummary local;
+  if (summary == nullptr) summary = &local;
+  const std::string text = ReadFileToString(path, options.max_bytes);
+  const bool tpoint = options.format == ObservationFormat::kTpoint ||
+                      (options.format == ObservationFormat::kAuto &&
+                       LooksLikeTpoint(std::string_view(text).substr(0, 1 << 16)));
+  summary->format = tpoint ? ObservationFormat::kTpoint : ObservationFormat::kCsv;
+  ObservationSet set = tpoint ? ParseTpoint(text, path, options, summary)
+                              : ParseCsv(text, path, options, summary);
+  MaskObservationsById(options.exclude, &set);
+  return set;
+}
+
+void MaskObservationsById(const std::vector<std::string>& ids, ObservationSet* set) {
+  for (const std::string& id : ids) {
+    bool found = false;
+    for (Observation& o : set->observations) {
+      if (o.id != id) continue;
+      o.weight = 0.0;  // masked: the set stays valid
+      found = true;
+    }
+    if (!found)
+      throw Error("no observation has the id '" + id + "' in " + set->source_name,
+                  "give ids of the observations file (its id column)");
+  }
+}
+
+}  // namespace eocal

@@ -66,6 +66,11 @@ const FlagUse* FindUse(const Command& command, const std::string& name) {
   return nullptr;
 }
 
+std::vector<std::string>& Positional() {
+  static std::vector<std::string> args;
+  return args;
+}
+
 std::vector<std::string>& GivenFlags() {
   static std::vector<std::string> given;
   return given;
@@ -74,8 +79,9 @@ std::vector<std::string>& GivenFlags() {
 }  // namespace
 
 void PrintCommandHelp(const Command& command) {
-  std::printf("eocal %s: %s\n\nUsage:\n%s\n\nFlags:\n", command.name, command.summary,
-              command.usage);
+  std::printf("eocal %s: %s\n\nUsage:\n%s\n\n", command.name, command.summary, command.usage);
+  if (command.positional != nullptr) std::printf("Arguments:\n  %s\n\n", command.positional);
+  std::printf("Flags:\n");
   for (const FlagUse& use : command.flags) {
     gflags::CommandLineFlagInfo info;
     if (!gflags::GetCommandLineFlagInfo(use.name, &info)) continue;
@@ -90,6 +96,10 @@ void ParseCommandFlags(const Command& command, int argc, char** argv, int first)
   const std::string hint = "see `eocal " + sub + " --help` for its flags";
   for (int i = first; i < argc; ++i) {
     const std::string arg = argv[i];
+    if ((arg.size() < 2 || arg[0] != '-') && command.positional != nullptr) {
+      Positional().push_back(arg);
+      continue;
+    }
     if (arg.size() < 2 || arg[0] != '-')
       throw UsageError("unexpected argument '" + arg + "' for `eocal " + sub +
                            "`: flags are written --name=value",
@@ -124,6 +134,8 @@ void ParseCommandFlags(const Command& command, int argc, char** argv, int first)
   }
 }
 
+const std::vector<std::string>& PositionalArgs() { return Positional(); }
+
 bool FlagGiven(const char* name) {
   for (const std::string& g : GivenFlags())
     if (g == name) return true;
@@ -148,14 +160,14 @@ std::vector<std::string> SplitList(const std::string& text) {
 Progress::Progress(std::string label)
     : label_(std::move(label)), enabled_(FLAGS_progress || isatty(2)) {}
 
-void Progress::Update(double fraction) {
+void Progress::Update(double fraction, const std::string& detail) {
   if (!enabled_) return;
   using Clock = std::chrono::steady_clock;
   const double now = std::chrono::duration<double>(Clock::now().time_since_epoch()).count();
   if (now - last_ < 0.2) return;
   last_ = now;
   shown_ = true;
-  std::fprintf(stderr, "\r%s: %3.0f%%", label_.c_str(), 100.0 * fraction);
+  std::fprintf(stderr, "\r%s: %3.0f%% %s", label_.c_str(), 100.0 * fraction, detail.c_str());
   std::fflush(stderr);
 }
 

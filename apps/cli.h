@@ -16,6 +16,9 @@ class UsageError : public eocal::Error {
   using eocal::Error::Error;
 };
 
+// `eocal batch`: some surveys failed (the others were written; the summary says which).
+inline constexpr int kExitSomeSurveysFailed = 3;
+
 // A flag a subcommand reads, with its description for that subcommand (null: the flag's own
 // description, without a leading "calibrate: " or "ceres: " tag).
 struct FlagUse {
@@ -30,12 +33,16 @@ struct Command {
   const char* usage;           // one or more lines shown by `eocal NAME --help`
   std::vector<FlagUse> flags;  // the gflags it reads, in display order
   int (*run)();
+  // Arguments that are not flags (e.g. "FILE..."), described for --help; null: none accepted.
+  const char* positional = nullptr;
 };
 
 // Sets the flags of argv[first..argc) for `command`: each must be one of its flags (--name=value,
 // --name value, --name / --noname for booleans). Throws UsageError naming the flag and the
 // subcommand otherwise, or for a value of the wrong type.
 void ParseCommandFlags(const Command& command, int argc, char** argv, int first);
+// The arguments that are not flags, in order (for a command with `positional`).
+const std::vector<std::string>& PositionalArgs();
 // True when flag `name` was given on the command line.
 bool FlagGiven(const char* name);
 
@@ -52,7 +59,8 @@ std::vector<std::string> SplitList(const std::string& text);
 class Progress {
  public:
   explicit Progress(std::string label);
-  void Update(double fraction);
+  // `detail` is shown after the percentage ("(45/100 surveys)").
+  void Update(double fraction, const std::string& detail = "");
   void Done();
 
  private:

@@ -7,10 +7,12 @@ extern const Command kCalibrateCommand;
 extern const Command kCompareCommand;
 extern const Command kSimulateCommand;
 extern const Command kApplyCommand;
+extern const Command kBatchCommand;
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {kCalibrateCommand, kCompareCommand,
-                                                kSimulateCommand, kApplyCommand};
+                                                kSimulateCommand, kApplyCommand,
+                                                kBatchCommand};
   return commands;
 }
 

@@ -44,6 +44,10 @@ add_library(eocal
   src/svg_plot.cc
   src/compare.cc
   src/csv_writer.cc
+  src/batch_manifest.cc
+  src/batch.cc
+  src/batch_output.cc
+  src/drift_report.cc
 )
 add_library(eocal::eocal ALIAS eocal)
 target_include_directories(eocal PUBLIC

@@ -28,6 +28,7 @@ set(EOCAL_TEST_SOURCES
   invariance_test.cc
   bad_inputs_test.cc
   statistics_test.cc
+  batch_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
 target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres

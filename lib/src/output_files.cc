@@ -133,6 +133,17 @@ void WriteAll(int fd, std::string_view contents, const std::string& path, const 
   }
 }
 
+// The process's umask, read once (umask() can only be read by setting it, which would race with
+// threads writing files, e.g. `eocal batch`'s).
+mode_t ProcessUmask() {
+  static const mode_t mask = [] {
+    const mode_t m = ::umask(0);
+    ::umask(m);
+    return m;
+  }();
+  return mask;
+}
+
 // Writes the pieces of produce() to a fresh temporary beside `target`; returns its path
 // (registered).
 std::string WriteTemporary(const std::string& target,
@@ -154,9 +165,7 @@ std::string WriteTemporary(const std::string& target,
       Fail(target, std::string("cannot flush the output file: ") + std::strerror(errno),
            "check the free disk space");
     // mkstemp creates 0600; give the file the usual permissions (subject to the umask).
-    const mode_t mask = ::umask(0);
-    ::umask(mask);
-    ::fchmod(fd, 0666 & ~mask);
+    ::fchmod(fd, 0666 & ~ProcessUmask());
   } catch (...) {
     ::close(fd);
     ::unlink(tmp.c_str());

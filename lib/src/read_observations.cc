@@ -52,8 +52,8 @@ ObservationSet ReadObservations(const std::string& path, const ReadObservationsO
                       (options.format == ObservationFormat::kAuto &&
                        LooksLikeTpoint(std::string_view(text).substr(0, 1 << 16)));
   summary->format = tpoint ? ObservationFormat::kTpoint : ObservationFormat::kCsv;
-  ObservationSet set = tpoint ? ParseTpoint(text, path, options, summary)
-                              : ParseCsv(text, path, options, summary);
+  ObservationSet set =
+      tpoint ? ParseTpoint(text, path, options, summary) : ParseCsv(text, path, options, summary);
   MaskObservationsById(options.exclude, &set);
   return set;
 }

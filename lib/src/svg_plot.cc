@@ -61,6 +61,12 @@ void DrawMarkers(const SvgSeries& ser, size_t step, Tx tx, Ty ty, Sx sx, Sy sy, 
     const double x = tx(ser.x[i]), y = ty(ser.y[i]);
     if (!std::isfinite(x) || !std::isfinite(y)) continue;
     const char* color = hl ? "#d62728" : ser.color.c_str();
+    if (i < ser.y_error.size() && std::isfinite(ser.y_error[i])) {
+      const double lo = std::max(ymin, y - ser.y_error[i]), hi = std::min(ymax, y + ser.y_error[i]);
+      if (lo < hi)
+        s << "<line x1=\"" << sx(x) << "\" y1=\"" << sy(lo) << "\" x2=\"" << sx(x) << "\" y2=\""
+          << sy(hi) << "\" stroke=\"" << color << "\" stroke-opacity=\"0.6\"/>";
+    }
     if (y > ymax || y < ymin) {
       const double cx = sx(x), cy = sy(y > ymax ? ymax : ymin), d = y > ymax ? -5 : 5;
       s << "<path d=\"M" << cx - 4 << "," << cy << " L" << cx + 4 << "," << cy << " L" << cx << ","
@@ -83,8 +89,11 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
     for (size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
       const double x = tx(s.x[i]), y = ty(s.y[i]);
       if (!std::isfinite(x) || !std::isfinite(y)) continue;
+      const double e = !o.log_y && i < s.y_error.size() && std::isfinite(s.y_error[i])
+                           ? std::abs(s.y_error[i])
+                           : 0.0;
       xmin = std::min(xmin, x), xmax = std::max(xmax, x);
-      ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+      ymin = std::min(ymin, y - e), ymax = std::max(ymax, y + e);
     }
   }
   if (std::isfinite(o.xmin)) xmin = tx(o.xmin);

@@ -12,6 +12,7 @@ struct SvgSeries {
   std::string name;  // legend entry (empty: none)
   std::vector<double> x, y;
   std::vector<bool> highlight;  // optional, per point: drawn in red
+  std::vector<double> y_error;  // optional, per point: a bar from y - e to y + e (linear y axes)
   std::string color = "#1f77b4";
   bool line = false;    // join the points
   bool markers = true;  // draw the points

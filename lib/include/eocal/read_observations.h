@@ -30,8 +30,8 @@ struct ReadObservationsOptions {
   bool tpoint_south_zero = false;
   // Ids of observations to mask (weight 0); an id that no observation has is an error.
   std::vector<std::string> exclude;
-  size_t max_bytes = kDefaultMaxInputBytes;  // ReadFileToString()
-  int num_threads = 1;                       // CSV parsing threads
+  size_t max_bytes = kDefaultMaxInputBytes;       // ReadFileToString()
+  int num_threads = 1;                            // CSV parsing threads
   std::function<void(double fraction)> progress;  // CSV: fraction of the text read; may be empty
 };
 

@@ -1,0 +1,200 @@
+// `eocal batch`: many surveys -> one calibration JSON each, a summary table and a drift report.
+#include <gflags/gflags.h>
+#include <glob.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "common_flags.h"
+#include "eocal/batch.h"
+#include "eocal/output_files.h"
+
+DEFINE_string(manifest, "",
+              "batch: the manifest CSV, one survey per line (docs/batch.md): observations, and "
+              "optional name, label and per-survey overrides of the flags.");
+DEFINE_string(output_dir, "",
+              "batch: the existing directory for NAME.json (and NAME.html), summary.csv, "
+              "summary.json and drift.html.");
+DEFINE_bool(force, false,
+            "batch: calibrate every survey, also those whose outputs are newer than their inputs.");
+DEFINE_bool(reports, false, "batch: also write each survey's HTML report (NAME.html).");
+DEFINE_string(shard, "",
+              "batch: I/N runs every N-th survey starting at the I-th (0-based), e.g. "
+              "--shard=$SLURM_ARRAY_TASK_ID/16; its summary is summary.I-of-N.csv.");
+DEFINE_double(drift_sigmas, 3.0,
+              "batch: the drift report flags a step between consecutive labelled calibrations "
+              "beyond this many combined sigmas.");
+
+namespace eocal_cli {
+namespace {
+
+// The positional arguments, with quoted glob patterns (for lists too long for the shell)
+// expanded; a pattern that matches nothing is an error.
+std::vector<std::string> ObservationFiles() {
+  std::vector<std::string> files;
+  for (const std::string& arg : PositionalArgs()) {
+    if (arg.find_first_of("*?[") == std::string::npos) {
+      files.push_back(arg);
+      continue;
+    }
+    glob_t g;
+    const int rc = ::glob(arg.c_str(), 0, nullptr, &g);
+    if (rc != 0) {
+      if (rc != GLOB_NOMATCH) ::globfree(&g);
+      throw UsageError("no file matches '" + arg + "'", "check the pattern and the directory");
+    }
+    for (size_t i = 0; i < g.gl_pathc; ++i) files.emplace_back(g.gl_pathv[i]);
+    ::globfree(&g);
+  }
+  return files;
+}
+
+void ParseShard(int* index, int* count) {
+  const size_t slash = FLAGS_shard.find('/');
+  bool ok = slash != std::string::npos;
+  try {
+    size_t used = 0;
+    *index = ok ? std::stoi(FLAGS_shard.substr(0, slash), &used) : 0;
+    ok = ok && used == slash;
+    *count = ok ? std::stoi(FLAGS_shard.substr(slash + 1), &used) : 0;
+    ok = ok && used == FLAGS_shard.size() - slash - 1;
+  } catch (const std::exception&) {
+    ok = false;
+  }
+  if (!ok || *count < 1 || *index < 0 || *index >= *count)
+    throw UsageError("invalid --shard '" + FLAGS_shard + "'",
+                     "write --shard=I/N with 0 <= I < N, e.g. --shard=$SLURM_ARRAY_TASK_ID/16");
+}
+
+std::vector<eocal::BatchSurvey> SurveysFromFlags(std::string* summary_suffix) {
+  eocal::BatchSurvey defaults;
+  defaults.read = ReadOptionsFromFlags();
+  defaults.read.num_threads = 1;
+  defaults.calibrate = CalibrateOptionsFromFlags();
+  const std::vector<std::string> files = ObservationFiles();
+  if (FLAGS_manifest.empty() == files.empty())
+    throw UsageError(files.empty() ? "no surveys: give --manifest or observation files"
+                                   : "both --manifest and observation files given",
+                     "eocal batch --manifest=M.csv --output_dir=DIR, or eocal batch "
+                     "--output_dir=DIR a.csv b.csv ...");
+  std::vector<eocal::BatchSurvey> surveys =
+      FLAGS_manifest.empty() ? eocal::BatchSurveysOfFiles(files, defaults)
+                             : eocal::ReadBatchManifest(FLAGS_manifest, defaults);
+  if (!FLAGS_shard.empty()) {
+    int index = 0, count = 1;
+    ParseShard(&index, &count);
+    surveys = eocal::ShardOf(surveys, index, count);
+    *summary_suffix = "." + std::to_string(index) + "-of-" + std::to_string(count);
+  }
+  return surveys;
+}
+
+}  // namespace
+
+int RunBatch() {
+  if (FLAGS_output_dir.empty())
+    throw UsageError("--output_dir is required", "give an existing directory for the outputs");
+  std::string suffix;
+  const std::vector<eocal::BatchSurvey> surveys = SurveysFromFlags(&suffix);
+  eocal::BatchOptions options;
+  options.output_dir = FLAGS_output_dir;
+  options.num_threads = ThreadsFromFlags();
+  options.force = FLAGS_force;
+  options.newer_than = FLAGS_manifest;
+  options.write_reports = FLAGS_reports;
+  Progress progress("batch");
+  int failed = 0;
+  options.progress = [&](int done, int total) {
+    progress.Update(static_cast<double>(done) / total,
+                    "(" + std::to_string(done) + "/" + std::to_string(total) + " surveys)");
+  };
+  eocal::BatchSummary summary;
+  eocal::RunBatch(options, surveys, &summary);
+  progress.Done();
+  failed = summary.num_failed;
+  const std::string base = FLAGS_output_dir + "/summary" + suffix;
+  eocal::OutputFiles outputs;
+  outputs.AddOutput("summary CSV", base + ".csv");
+  outputs.AddOutput("summary JSON", base + ".json");
+  const bool labelled = std::any_of(surveys.begin(), surveys.end(),
+                                    [](const eocal::BatchSurvey& s) { return !s.label.empty(); });
+  eocal::DriftOptions drift;
+  drift.flag_sigmas = FLAGS_drift_sigmas;
+  if (labelled) outputs.AddOutput("drift report", FLAGS_output_dir + "/drift" + suffix + ".html");
+  outputs.Check();
+  outputs.Stage("summary CSV", eocal::FormatBatchSummaryCsv(summary));
+  outputs.Stage("summary JSON", eocal::FormatBatchSummaryJson(summary));
+  if (labelled) outputs.Stage("drift report", eocal::RenderDriftReport(summary, drift));
+  outputs.Commit();
+  for (const eocal::BatchRow& row : summary.rows)
+    if (row.status == eocal::BatchStatus::kFailed)
+      std::fprintf(stderr, "eocal: survey %s failed: %s\n", row.name.c_str(), row.error.c_str());
+  std::printf("%d surveys: %d calibrated, %d up to date, %d failed, in %.2f s\n",
+              static_cast<int>(summary.rows.size()), summary.num_calibrated, summary.num_up_to_date,
+              failed, summary.seconds);
+  if (labelled)
+    std::printf("drift: %zu steps beyond %g sigma\n", eocal::FindDrift(summary, drift).size(),
+                FLAGS_drift_sigmas);
+  for (const char* flag : {"summary CSV", "summary JSON", "drift report"})
+    if (!outputs.PathOf(flag).empty()) std::printf("wrote %s\n", outputs.PathOf(flag).c_str());
+  return failed > 0 ? kExitSomeSurveysFailed : 0;
+}
+
+extern const Command kBatchCommand;
+const Command kBatchCommand = {
+    "batch",
+    "calibrate many surveys in parallel: one calibration JSON each, a summary table and a drift "
+    "report",
+    "  eocal batch --manifest=MANIFEST.csv --output_dir=DIR [--threads=0] [--force] [--reports]\n"
+    "  eocal batch --output_dir=DIR [common flags] FILE.csv... (or a quoted pattern 'runs/*.csv')\n"
+    "\n"
+    "Every survey is calibrated as `eocal calibrate` would with the same flags (a manifest\n"
+    "column overrides its flag for that survey); its outputs are DIR/NAME.json (and\n"
+    "DIR/NAME.html with --reports). DIR/summary.csv and summary.json have one row per survey:\n"
+    "parameters, sigmas, sky RMS, outliers, time, or the error. With labels (dates), drift.html\n"
+    "plots every parameter against time. A survey whose outputs are newer than its inputs is\n"
+    "not run again unless --force. A failed survey does not stop the others.\n"
+    "Exit status: 0 every survey calibrated or up to date; 3 some surveys failed (their rows in\n"
+    "the summary say why; the others are written); 1 the batch could not run; 2 a usage error.\n"
+    "\n"
+    "Example:\n"
+    "  eocal batch --manifest=nightly.csv --output_dir=out --sigma_arcsec=3\n"
+    "Example (a Slurm array job of 16 tasks, each taking every 16th survey):\n"
+    "  eocal batch --manifest=all.csv --output_dir=out --shard=$SLURM_ARRAY_TASK_ID/16",
+    {"manifest",
+     "output_dir",
+     {"threads", "Surveys calibrated in parallel (0: every core); each survey uses one thread."},
+     "force",
+     "reports",
+     "shard",
+     "drift_sigmas",
+     "progress",
+     "method",
+     "format",
+     "azimuth",
+     "station",
+     "refraction_k",
+     "tpoint_south_zero",
+     "residuals",
+     "loss",
+     "loss_scale_arcsec",
+     "sigma_arcsec",
+     "sigma_range_m",
+     "fix",
+     "use_ranges",
+     "outlier_threshold",
+     "refit",
+     "max_iterations",
+     "terms",
+     "paper_tolerance_deg",
+     "paper_max_iterations",
+     "initial_pitch_offset_deg",
+     "max_input_mb",
+     {"v", "Verbosity of the diagnostics on stderr (0: warnings and errors)."}},
+    &RunBatch,
+    "FILE...  observation files (CSV or TPOINT), instead of --manifest"};
+
+}  // namespace eocal_cli

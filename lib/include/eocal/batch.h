@@ -1,0 +1,136 @@
+// Many surveys in one run: `eocal batch` and analysis tools that calibrate a site's trackers,
+// nightly pointing runs or a drift series (docs/batch.md).
+//
+//   std::vector<BatchSurvey> surveys = ReadBatchManifest("manifest.csv", defaults);
+//   BatchOptions options;                  // output directory, threads, --force, reports
+//   BatchSummary summary;                  // one row per survey, in manifest order
+//   RunBatch(options, surveys, &summary);  // a failed survey is a row with its error
+//   WriteFileAtomically("summary.csv", FormatBatchSummaryCsv(summary));
+//
+// Surveys run in parallel on a pool of threads, each survey's solve on one thread. A survey that
+// fails (a missing file, a bad number, a degenerate geometry) never stops the others: its row
+// carries the error with its file, line and column.
+#ifndef EOCAL_BATCH_H_
+#define EOCAL_BATCH_H_
+
+#include <array>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "eocal/calibrate.h"
+#include "eocal/parameters.h"
+#include "eocal/read_observations.h"
+
+namespace eocal {
+
+// One survey of a batch: where its observations are and how to calibrate them.
+struct BatchSurvey {
+  // Unique within the batch: the outputs are NAME.json (and NAME.html) in the output directory.
+  std::string name;
+  std::string observations_path;
+  // A date or time (ISO 8601: 2026-12-13, 2026-12-13T21:05:00Z, ...), or empty. Surveys with
+  // labels are ordered by label in the drift report.
+  std::string label;
+  ReadObservationsOptions read;
+  CalibrateOptions calibrate;
+  int manifest_line = 0;  // the manifest line it came from (0: not from a manifest)
+};
+
+// The manifest CSV (docs/batch.md): a header of column names, one survey per line. Required:
+// observations (a path; relative paths are relative to the manifest's directory). Optional, each
+// overriding `defaults` when not empty, with the values of the CLI flags of the same names: name
+// (default: the file name without its extension), label, format, azimuth, station ("LAT,LON,H",
+// quoted), refraction_k, tpoint_south_zero, exclude, method, loss, loss_scale_arcsec,
+// sigma_arcsec, sigma_range_m, use_ranges, terms and fix (comma lists, quoted), outlier_threshold,
+// refit, max_iterations. An unknown column, an invalid value or a repeated name is an error with
+// the manifest's file, line and column (the batch does not start).
+std::vector<BatchSurvey> ReadBatchManifest(const std::string& path, const BatchSurvey& defaults);
+
+// Surveys for a list of observation files with common options: `defaults` with the path and
+// the name (the file name without its extension; two files of the same name are an error).
+std::vector<BatchSurvey> BatchSurveysOfFiles(const std::vector<std::string>& paths,
+                                             const BatchSurvey& defaults);
+
+// The surveys of shard `index` of `count` (index in [0, count)): every count-th survey, starting
+// at `index`, for array jobs (Slurm's SLURM_ARRAY_TASK_ID).
+std::vector<BatchSurvey> ShardOf(const std::vector<BatchSurvey>& surveys, int index, int count);
+
+struct BatchOptions {
+  std::string output_dir;  // must exist; the calibrations and reports are written here
+  int num_threads = 1;     // surveys in parallel (each survey's solve uses one thread)
+  // Calibrate every survey; otherwise a survey whose outputs are newer than its observations
+  // (and than `newer_than`, e.g. the manifest) is not run again: its row is read from its JSON.
+  bool force = false;
+  std::string newer_than;      // a path, or empty
+  bool write_reports = false;  // NAME.html beside NAME.json
+  // Called after each survey (from the worker threads, one call at a time) with the number done.
+  std::function<void(int done, int total)> progress;
+};
+
+enum class BatchStatus {
+  kCalibrated,  // "calibrated"
+  kUpToDate,    // "up_to_date": outputs newer than the inputs, not run again
+  kFailed,      // "failed": `error` says why
+};
+const char* BatchStatusName(BatchStatus status);
+
+// One survey's line of the summary.
+struct BatchRow {
+  std::string name, label, observations_path;
+  std::string output_path;  // the calibration JSON (empty when failed)
+  BatchStatus status = BatchStatus::kFailed;
+  std::string error;  // failed: "file:line:column: what (hint)"
+  std::string method;
+  int num_observations = 0;
+  int num_outliers = 0;
+  bool converged = false;
+  bool usable = false;  // the estimator's verdict (CalibrateSummary::usable)
+  double sky_rms_arcsec = 0.0;
+  double seconds = 0.0;  // wall time of reading, estimating and writing
+  // The 7 parameters in ParameterIndex order and units (deg, length unit), and their sigmas.
+  std::array<double, kNumParameters> parameters{};
+  std::array<ParameterSigma, kNumParameters> sigma;
+  std::vector<TermEstimate> terms;  // every fitted term
+};
+
+struct BatchSummary {
+  std::vector<BatchRow> rows;  // in the order of the surveys
+  int num_calibrated = 0, num_up_to_date = 0, num_failed = 0;
+  double seconds = 0.0;
+};
+
+// Calibrates every survey, writing NAME.json (and NAME.html) atomically into the output
+// directory. Throws eocal::Error only for a problem of the batch itself (a missing output
+// directory, repeated names); a survey's failure is its row.
+void RunBatch(const BatchOptions& options, const std::vector<BatchSurvey>& surveys,
+              BatchSummary* summary);
+
+// The summary as CSV: one row per survey, columns name, label, status, observations, output,
+// method, num_observations, num_outliers, converged, usable, sky_rms_arcsec, seconds, then each
+// parameter and its sigma (roll_deg, sigma_roll_deg, ..., tx, sigma_tx, ...), each term and its
+// sigma (CA_arcsec, sigma_CA_arcsec, ..., RS_ppm, sigma_RS_ppm; empty when not fitted), error.
+std::string FormatBatchSummaryCsv(const BatchSummary& summary);
+// The same as JSON: {"surveys": [...], "num_calibrated", "num_up_to_date", "num_failed"}.
+std::string FormatBatchSummaryJson(const BatchSummary& summary);
+
+// The drift report (HTML with inline SVG): every parameter and fitted term of the labelled,
+// successful surveys against their labels, with one-sigma bars, and a flag where two consecutive
+// calibrations differ by more than `flag_sigmas` combined sigmas (sqrt(s1^2 + s2^2)).
+struct DriftOptions {
+  double flag_sigmas = 3.0;
+  std::string title = "eocal drift report";
+};
+// A step between consecutive labelled calibrations beyond DriftOptions::flag_sigmas.
+struct DriftFlag {
+  std::string parameter;                          // vocabulary name ("roll", "CA")
+  std::string from, to;                           // the two labels
+  double difference = 0.0, combined_sigma = 0.0;  // the parameter's unit
+};
+std::vector<DriftFlag> FindDrift(const BatchSummary& summary, const DriftOptions& options);
+std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& options);
+
+}  // namespace eocal
+
+#endif  // EOCAL_BATCH_H_

@@ -1,0 +1,248 @@
+// eocal batch: the manifest, the run (failures isolated, up-to-date surveys skipped), the summary
+// and the drift report; through the library and through the CLI.
+#include "eocal/batch.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "batch_internal.h"
+#include "eocal/calibration_json.h"
+#include "eocal/csv_writer.h"
+#include "eocal/error.h"
+#include "eocal/simulate.h"
+#include "test_support.h"
+
+namespace {
+
+using eocal_test::RunEocal;
+using eocal_test::TempDir;
+using eocal_test::WriteText;
+using ::testing::HasSubstr;
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A 300-observation survey with 5% outliers; `roll_deg` is its true roll.
+void WriteSurvey(const std::string& path, uint64_t seed, double roll_deg = 0.1) {
+  eocal::SimulationOptions so;
+  so.num_targets = 300;
+  so.outlier_fraction = 0.05;
+  so.seed = seed;
+  const eocal::Calibration truth = eocal::Calibration::FromParameters(
+      {roll_deg, -0.2, 12.0}, {0.15, -0.1, 0.25}, -0.05, eocal::AzimuthConvention::kNorthClockwise);
+  eocal::WriteObservationsCsv(path, eocal::Simulate(so, truth).observations, {});
+}
+
+// 100 surveys, 3 broken: a missing file, a bad number, every target on one line (colinear).
+std::string MakeBatchOf100(const std::string& dir) {
+  ::mkdir((dir + "/s").c_str(), 0755);
+  std::string manifest = "observations,name,label\n";
+  for (int i = 0; i < 100; ++i) {
+    const std::string file = "s/survey" + std::to_string(i) + ".csv";
+    char label[32];
+    std::snprintf(label, sizeof(label), "2026-%02d-%02d", 1 + i / 28, 1 + i % 28);
+    manifest += file + ",run" + std::to_string(i) + "," + label + "\n";
+    if (i == 10) continue;  // missing
+    if (i == 20) {
+      WriteText(dir + "/" + file,
+                "gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,ref_range_m\n"
+                "10,5,10,5,100\n20,5,20,x5,100\n30,5,30,5,100\n");
+      continue;
+    }
+    if (i == 30) {  // all targets along one line through the origin: no rotation about it
+      std::string text =
+          "gimbal_az_deg,gimbal_el_deg,gimbal_range_m,ref_az_deg,ref_el_deg,ref_range_m\n";
+      for (int k = 1; k <= 10; ++k)
+        text += "45,10," + std::to_string(100 * k) + ",45,10," + std::to_string(100 * k) + "\n";
+      WriteText(dir + "/" + file, text);
+      continue;
+    }
+    WriteSurvey(dir + "/" + file, 100 + i);
+  }
+  WriteText(dir + "/manifest.csv", manifest);
+  return dir + "/manifest.csv";
+}
+
+TEST(BatchTest, HundredSurveysWithThreeBrokenWriteNinetySevenAndThreeErrorRows) {
+  const std::string dir = TempDir();
+  const std::string manifest = MakeBatchOf100(dir);
+  ::mkdir((dir + "/out").c_str(), 0755);
+  const auto r =
+      RunEocal("batch --manifest=" + manifest + " --output_dir=" + dir + "/out --residuals=false");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("100 surveys: 97 calibrated, 0 up to date, 3 failed"));
+  int written = 0;
+  for (int i = 0; i < 100; ++i)
+    written += eocal_test::FileExists(dir + "/out/run" + std::to_string(i) + ".json");
+  EXPECT_EQ(written, 97);
+  const nlohmann::json summary = nlohmann::json::parse(ReadText(dir + "/out/summary.json"));
+  ASSERT_EQ(summary["surveys"].size(), 100u);
+  EXPECT_EQ(summary["num_failed"], 3);
+  for (int i : {10, 20, 30}) {
+    const auto& row = summary["surveys"][i];
+    EXPECT_EQ(row["status"], "failed") << i;
+    EXPECT_FALSE(eocal_test::FileExists(dir + "/out/run" + std::to_string(i) + ".json"));
+  }
+  EXPECT_THAT(summary["surveys"][10]["error"].get<std::string>(), HasSubstr("survey10.csv"));
+  // The bad number: file, line and column.
+  EXPECT_THAT(summary["surveys"][20]["error"].get<std::string>(), HasSubstr("survey20.csv:3:"));
+  EXPECT_FALSE(summary["surveys"][30]["error"].get<std::string>().empty());
+  // A good row: its parameters are those of its calibration file.
+  const eocal::CalibrationRecord rec = eocal::ReadCalibrationJson(dir + "/out/run5.json");
+  EXPECT_NEAR(summary["surveys"][5]["parameters"]["roll_deg"].get<double>(),
+              rec.calibration.Euler().roll_deg, 1e-12);
+  EXPECT_NEAR(rec.calibration.Euler().roll_deg, 0.1, 0.002);
+  // The CSV has a header and one line per survey.
+  const std::string csv = ReadText(dir + "/out/summary.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 101);
+  EXPECT_TRUE(eocal_test::FileExists(dir + "/out/drift.html"));
+}
+
+TEST(BatchTest, UpToDateSurveysAreSkippedUnlessForced) {
+  const std::string dir = TempDir();
+  WriteSurvey(dir + "/a.csv", 1);
+  WriteSurvey(dir + "/b.csv", 2);
+  ::mkdir((dir + "/out").c_str(), 0755);
+  const std::string cmd = "batch --output_dir=" + dir + "/out " + dir + "/a.csv " + dir + "/b.csv";
+  auto r = RunEocal(cmd);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("2 calibrated, 0 up to date"));
+  r = RunEocal(cmd);
+  EXPECT_THAT(r.output, HasSubstr("0 calibrated, 2 up to date"));
+  // The skipped rows are read back from the calibrations.
+  const nlohmann::json s = nlohmann::json::parse(ReadText(dir + "/out/summary.json"));
+  EXPECT_NEAR(s["surveys"][0]["parameters"]["roll_deg"].get<double>(), 0.1, 0.002);
+  // A newer input is calibrated again.
+  sleep(1);
+  WriteSurvey(dir + "/b.csv", 3);
+  r = RunEocal(cmd);
+  EXPECT_THAT(r.output, HasSubstr("1 calibrated, 1 up to date"));
+  r = RunEocal(cmd + " --force");
+  EXPECT_THAT(r.output, HasSubstr("2 calibrated, 0 up to date"));
+}
+
+TEST(BatchTest, ManifestErrorsNameTheFileLineAndColumn) {
+  const std::string dir = TempDir();
+  eocal::BatchSurvey defaults;
+  auto error_of = [&](const std::string& text) -> std::string {
+    WriteText(dir + "/m.csv", text);
+    try {
+      eocal::ReadBatchManifest(dir + "/m.csv", defaults);
+    } catch (const eocal::Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_THAT(error_of("observations,sigma_arcsek\na.csv,3\n"),
+              HasSubstr("m.csv:1:1: unknown manifest column 'sigma_arcsek'"));
+  EXPECT_THAT(error_of("observations,sigma_arcsec\na.csv,3x\n"), HasSubstr("m.csv:2:7:"));
+  EXPECT_THAT(error_of("observations,terms\na.csv,\"CA,IA\"\n"), HasSubstr("m.csv:2:7:"));
+  EXPECT_THAT(error_of("observations\na/s.csv\nb/s.csv\n"),
+              HasSubstr("m.csv:3:1: survey name 's' is also that of line 2"));
+  EXPECT_THAT(error_of("observations,label\na.csv,13/12/2026\n"), HasSubstr("ISO 8601"));
+  EXPECT_THAT(error_of("observations,method,loss\na.csv,svd,huber\n"),
+              HasSubstr("would have no effect"));
+  EXPECT_THAT(error_of("observations,name\na.csv,../x\n"), HasSubstr("cannot name"));
+}
+
+TEST(BatchTest, ManifestOverridesTheDefaultsPerSurvey) {
+  const std::string dir = TempDir();
+  WriteText(dir + "/m.csv",
+            "observations,name,azimuth,terms,sigma_arcsec,station,use_ranges\n"
+            "a.csv,,x_ccw,,2,,\n"
+            "/abs/b.csv,bee,,\"CA,NPAE\",,\"45,7,100\",false\n");
+  eocal::BatchSurvey defaults;
+  defaults.calibrate.refine.sigma_arcsec = 7;
+  const auto surveys = eocal::ReadBatchManifest(dir + "/m.csv", defaults);
+  ASSERT_EQ(surveys.size(), 2u);
+  EXPECT_EQ(surveys[0].name, "a");
+  EXPECT_EQ(surveys[0].observations_path, dir + "/a.csv");  // relative to the manifest
+  EXPECT_EQ(surveys[0].read.convention, eocal::AzimuthConvention::kXCounterClockwise);
+  EXPECT_EQ(surveys[0].calibrate.refine.sigma_arcsec, 2);
+  EXPECT_EQ(surveys[1].name, "bee");
+  EXPECT_EQ(surveys[1].observations_path, "/abs/b.csv");
+  EXPECT_EQ(surveys[1].calibrate.refine.sigma_arcsec, 7);  // the default
+  EXPECT_TRUE(surveys[1].calibrate.refine.terms[eocal::kTermCA]);
+  EXPECT_TRUE(surveys[1].calibrate.refine.terms[eocal::kTermNPAE]);
+  EXPECT_FALSE(surveys[1].calibrate.refine.use_ranges);
+  ASSERT_TRUE(surveys[1].read.station.has_value());
+  EXPECT_EQ(surveys[1].read.station->lat_deg, 45);
+}
+
+TEST(BatchTest, ShardsPartitionTheSurveys) {
+  std::vector<eocal::BatchSurvey> all(10);
+  for (int i = 0; i < 10; ++i) all[i].name = std::to_string(i);
+  int total = 0;
+  for (int k = 0; k < 3; ++k) {
+    const auto shard = eocal::ShardOf(all, k, 3);
+    for (size_t j = 0; j < shard.size(); ++j) EXPECT_EQ(shard[j].name, std::to_string(k + 3 * j));
+    total += static_cast<int>(shard.size());
+  }
+  EXPECT_EQ(total, 10);
+  EXPECT_THROW(eocal::ShardOf(all, 3, 3), eocal::Error);
+}
+
+TEST(BatchTest, LabelsAreIso8601) {
+  using eocal::internal::DaysOfLabel;
+  EXPECT_EQ(DaysOfLabel("1970-01-01"), 0.0);
+  EXPECT_EQ(DaysOfLabel("2000-03-01"), 11017.0);
+  EXPECT_NEAR(DaysOfLabel("2026-12-13T12:00Z"), DaysOfLabel("2026-12-13") + 0.5, 1e-9);
+  EXPECT_NEAR(DaysOfLabel("2026-12-13T14:00:00+02:00"), DaysOfLabel("2026-12-13T12:00"), 1e-9);
+  EXPECT_NEAR(DaysOfLabel("2026-12-13 06:30:30.5"), DaysOfLabel("2026-12-13") + 23430.5 / 86400,
+              1e-9);
+  for (const char* bad : {"2026-13-01", "2026-12-1", "26-12-13", "2026-12-13T25:00",
+                          "2026-12-13T12", "2026-12-13X", "2026-12-13T12:00+1"})
+    EXPECT_THROW(DaysOfLabel(bad), eocal::Error) << bad;
+}
+
+TEST(BatchTest, DriftFlagsAStepBeyondThreeCombinedSigmas) {
+  eocal::BatchSummary summary;
+  const char* labels[] = {"2026-01-03", "2026-01-01", "2026-01-02", "2026-01-04"};
+  const double roll[] = {0.1 + 10.0 / 3600, 0.1, 0.1 + 1.0 / 3600, 0.1 + 10.5 / 3600};
+  for (int i = 0; i < 4; ++i) {
+    eocal::BatchRow row;
+    row.status = eocal::BatchStatus::kCalibrated;
+    row.label = labels[i];
+    row.parameters[eocal::kRoll] = roll[i];
+    row.sigma[eocal::kRoll].value = 1.0 / 3600;  // 1 arcsec each: combined 1.41 arcsec
+    summary.rows.push_back(row);
+  }
+  // In time order: 0.1, +1", +10" (a 9" step: flagged), +10.5" (0.5": not flagged).
+  const auto flags = eocal::FindDrift(summary, {});
+  ASSERT_EQ(flags.size(), 1u);
+  EXPECT_EQ(flags[0].parameter, "roll");
+  EXPECT_EQ(flags[0].from, "2026-01-02");
+  EXPECT_EQ(flags[0].to, "2026-01-03");
+  EXPECT_NEAR(flags[0].difference * 3600, 9.0, 1e-9);
+  EXPECT_NEAR(flags[0].combined_sigma * 3600, std::sqrt(2.0), 1e-9);
+  const std::string html = eocal::RenderDriftReport(summary, {});
+  EXPECT_THAT(html, HasSubstr("<svg"));
+  EXPECT_THAT(html, HasSubstr("Steps beyond 3 sigma (1)"));
+}
+
+TEST(BatchTest, CliUsageErrors) {
+  const std::string dir = TempDir();
+  EXPECT_EQ(RunEocal("batch --output_dir=" + dir).exit_code, 2);  // no surveys
+  EXPECT_EQ(RunEocal("batch " + dir + "/a.csv").exit_code, 2);    // no --output_dir
+  EXPECT_EQ(RunEocal("batch --output_dir=" + dir + " --shard=3/3 a.csv").exit_code, 2);
+  const auto r = RunEocal("batch --output_dir=" + dir + " '" + dir + "/nothing*.csv'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_THAT(r.output, HasSubstr("no file matches"));
+  const auto missing = RunEocal("batch --output_dir=" + dir + "/nope " + dir + "/a.csv");
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_THAT(missing.output, HasSubstr("does not exist"));
+}
+
+}  // namespace

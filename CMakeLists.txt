@@ -12,6 +12,7 @@ option(EOCAL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(EOCAL_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(EOCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(EOCAL_FUZZ "Build the libFuzzer targets (clang; see scripts/fuzz)" OFF)
+option(EOCAL_BUILD_PYTHON "Build the eocal Python module when pybind11 and Python are found" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
@@ -46,6 +47,25 @@ endif()
 
 add_subdirectory(lib)
 add_subdirectory(apps)
+
+# The Python module (pybind11; docs/python.md). Not under the sanitizers or the fuzzer: the
+# interpreter would need their runtimes preloaded.
+if(EOCAL_BUILD_PYTHON AND NOT EOCAL_SANITIZE AND NOT EOCAL_FUZZ)
+  # Debian's interpreter, whose packages (numpy, pytest) the module and its tests use, unless
+  # another is given with -DPython_EXECUTABLE=...
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python COMPONENTS Interpreter Development.Module)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG QUIET)
+  if(Python_FOUND AND pybind11_FOUND)
+    set(EOCAL_PYTHON_MODULE ON)
+    add_subdirectory(python)
+  else()
+    message(STATUS "eocal: the Python module is not built (pybind11-dev and python3-dev needed)")
+  endif()
+endif()
 
 if(EOCAL_BUILD_TESTS)
   enable_testing()

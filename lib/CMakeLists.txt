@@ -31,6 +31,7 @@ add_library(eocal
   # Input/output.
   src/csv_reader.cc
   src/read_observations.cc
+  src/observation_columns.cc
   src/csv_lexer.cc
   src/csv_table.cc
   src/tpoint.cc

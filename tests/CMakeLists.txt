@@ -57,3 +57,17 @@ foreach(target csv json apply tpoint)
   target_link_libraries(${target}_fuzz_replay PRIVATE eocal::eocal)
   add_test(NAME fuzz_replay_${target} COMMAND ${target}_fuzz_replay ${PROJECT_SOURCE_DIR}/fuzz/corpus/${target})
 endforeach()
+
+# The Python module's pytest suite (tests/python), with Debian's interpreter and pytest.
+if(EOCAL_PYTHON_MODULE)
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import pytest, numpy"
+    RESULT_VARIABLE EOCAL_HAVE_PYTEST OUTPUT_QUIET ERROR_QUIET)
+  if(EOCAL_HAVE_PYTEST EQUAL 0)
+    add_test(NAME python_pytest
+      COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(python_pytest PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;EOCAL_TEST_DATA_DIR=${CMAKE_CURRENT_SOURCE_DIR}/data;EOCAL_BINARY=$<TARGET_FILE:eocal_app>")
+  else()
+    message(STATUS "eocal: the Python tests need python3-pytest and python3-numpy")
+  endif()
+endif()

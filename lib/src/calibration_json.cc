@@ -339,12 +339,47 @@ void ReadTerms(const Json& j, const std::string& source, CalibrationRecord* r) {
     Bad(source, "axis terms need the north_cw azimuth convention");
 }
 
+// What a reader needs of the refinement's account (its verdict and counts; the rest is for
+// people), and the residuals: present keys of the right type are read, others ignored.
+void ReadRefinementAndResiduals(const Json& j, CalibrationRecord* r) {
+  if (auto f = j.find("refinement"); f != j.end() && f->is_object()) {
+    RefinementRecord rr;
+    if (auto c = f->find("converged"); c != f->end() && c->is_boolean())
+      rr.converged = c->get<bool>();
+    ReadOptional(*f, "loss", &rr.loss);
+    ReadOptional(*f, "iterations", &rr.iterations);
+    ReadOptional(*f, "redundancy", &rr.redundancy);
+    ReadOptional(*f, "variance_factor", &rr.variance_factor);
+    ReadOptional(*f, "num_outliers", &rr.num_outliers);
+    ReadOptional(*f, "num_masked", &rr.num_masked);
+    if (auto id = j.find("identifiability"); id != j.end() && id->is_object())
+      if (auto d = id->find("determined"); d != id->end() && d->is_boolean())
+        rr.identifiability.determined = d->get<bool>();
+    r->refinement = rr;
+  }
+  auto res = j.find("residuals");
+  if (res == j.end() || !res->is_array()) return;
+  r->residuals.reserve(res->size());
+  for (const Json& e : *res) {
+    if (!e.is_object()) continue;
+    ObservationResidual o;
+    ReadOptional(e, "id", &o.id);
+    ReadOptional(e, "az_deg", &o.az_deg);
+    ReadOptional(e, "el_deg", &o.el_deg);
+    ReadOptional(e, "range", &o.range);
+    if (auto b = e.find("outlier"); b != e.end() && b->is_boolean()) o.outlier = b->get<bool>();
+    if (auto b = e.find("masked"); b != e.end() && b->is_boolean()) o.masked = b->get<bool>();
+    r->residuals.push_back(std::move(o));
+  }
+}
+
 CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& source) {
   if (!j.is_object()) Bad(source, "the document is not a JSON object");
   CalibrationRecord r;
   ReadParameters(j, source, &r);
   ReadSigmas(j, source, &r);
   ReadTerms(j, source, &r);
+  ReadRefinementAndResiduals(j, &r);
   if (auto it = j.find("converged"); it != j.end() && it->is_boolean() && r.method == "paper") {
     r.paper_flow = PaperFlowRecord{it->get<bool>(), ""};
     ReadOptional(j, "message", &r.paper_flow->message);

@@ -32,7 +32,8 @@ void StreamResidualsCsv(const std::vector<ObservationResidual>& residuals,
 // Writes FormatCalibrationJson(record), atomically (atomic_file.h).
 void WriteCalibrationJson(const std::string& path, const CalibrationRecord& record);
 
-// Reads a calibration JSON file; syntax errors are reported with line and column. Throws
+// Reads a calibration JSON file (with its residuals and the refinement's verdict and counts, when
+// present); syntax errors are reported with line and column. Throws
 // eocal::Error naming the file and the offending key when a key is missing or has the wrong type,
 // the rotation is not orthonormal, or the convention is unknown.
 CalibrationRecord ReadCalibrationJson(const std::string& path);

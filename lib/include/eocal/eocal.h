@@ -19,6 +19,7 @@
 #include "eocal/error.h"
 #include "eocal/geodetic.h"
 #include "eocal/localization.h"
+#include "eocal/observation_columns.h"
 #include "eocal/observations.h"
 #include "eocal/output_files.h"
 #include "eocal/paper_flow.h"

@@ -1,0 +1,127 @@
+// The `eocal` Python module: simulation, and localisation and guidance vectorised over arrays.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <string>
+
+#include "eocal/eocal.h"
+
+namespace py = pybind11;
+
+namespace {
+
+using eocal::Calibration;
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+py::tuple Simulate(const py::object& truth, int num_targets, double min_az_deg, double max_az_deg,
+                   double min_el_deg, double max_el_deg, double min_range_m, double max_range_m,
+                   double angle_noise_arcsec, double range_noise_m, double outlier_fraction,
+                   double outlier_size_deg, bool gimbal_ranges, bool directions, uint64_t seed) {
+  eocal::SimulationOptions o;
+  o.num_targets = num_targets;
+  o.min_az_deg = min_az_deg, o.max_az_deg = max_az_deg;
+  o.min_el_deg = min_el_deg, o.max_el_deg = max_el_deg;
+  o.min_range = min_range_m, o.max_range = max_range_m;
+  o.angle_noise_arcsec = angle_noise_arcsec;
+  o.range_noise = range_noise_m;
+  o.outlier_fraction = outlier_fraction;
+  o.outlier_size_deg = outlier_size_deg;
+  o.gimbal_ranges = gimbal_ranges;
+  o.reference_ranges = !directions;
+  o.seed = seed;
+  std::string error;
+  if (!o.IsValid(&error)) throw eocal::Error("invalid simulation options: " + error);
+  // The defaults of `eocal simulate`.
+  const Calibration t =
+      truth.is_none() ? Calibration::FromParameters({0.1, -0.2, 12.0}, {0.15, -0.1, 0.25}, -0.05,
+                                                    eocal::AzimuthConvention::kNorthClockwise)
+                      : truth.cast<Calibration>();
+  eocal::SimulatedSurvey s;
+  {
+    py::gil_scoped_release release;
+    s = eocal::Simulate(o, t);
+  }
+  s.observations.source_name = "simulation (seed " + std::to_string(seed) + ")";
+  py::array_t<bool> outliers(static_cast<py::ssize_t>(s.is_outlier.size()));
+  for (size_t i = 0; i < s.is_outlier.size(); ++i) outliers.mutable_at(i) = s.is_outlier[i];
+  return py::make_tuple(std::move(s.observations), s.truth, outliers);
+}
+
+void CheckSameLength(const Array& a, const Array& b, const char* na, const char* nb) {
+  if (a.ndim() != 1 || b.ndim() != 1 || a.size() != b.size())
+    throw eocal::Error(std::string(na) + " and " + nb + " must be 1-D arrays of the same length");
+}
+
+// Localisation (eq. 2) of every reading: an N x 3 array of target_in_local.
+py::array_t<double> Locate(const Calibration& cal, const Array& az, const Array& el,
+                           const Array& range) {
+  CheckSameLength(az, el, "az_deg", "el_deg");
+  CheckSameLength(az, range, "az_deg", "range_m");
+  const py::ssize_t n = az.size();
+  py::array_t<double> out({n, py::ssize_t{3}});
+  auto o = out.mutable_unchecked<2>();
+  const double *a = az.data(), *e = el.data(), *r = range.data();
+  {
+    py::gil_scoped_release release;
+    for (py::ssize_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d x = eocal::TargetInLocal(cal, {a[i], e[i], r[i]});
+      for (int k = 0; k < 3; ++k) o(i, k) = x[k];
+    }
+  }
+  return out;
+}
+
+// Guidance (eq. 7) at every target (N x 3, local frame): (az_deg, el_deg, range) arrays.
+py::tuple Point(const Calibration& cal, const Array& targets, int face) {
+  if (targets.ndim() != 2 || targets.shape(1) != 3)
+    throw eocal::Error("target_in_local must be an N x 3 array (east, north, up)");
+  if (face != 1 && face != 2) throw eocal::Error("face must be 1 or 2");
+  const py::ssize_t n = targets.shape(0);
+  py::array_t<double> az(n), el(n), range(n);
+  auto t = targets.unchecked<2>();
+  double *pa = az.mutable_data(), *pe = el.mutable_data(), *pr = range.mutable_data();
+  {
+    py::gil_scoped_release release;
+    for (py::ssize_t i = 0; i < n; ++i) {
+      const eocal::GimbalReading g =
+          eocal::GimbalCommandForTarget(cal, Eigen::Vector3d(t(i, 0), t(i, 1), t(i, 2)), face);
+      pa[i] = g.az_deg, pe[i] = g.el_deg, pr[i] = g.range;
+    }
+  }
+  return py::make_tuple(az, el, range);
+}
+
+}  // namespace
+
+void BindGeometry(py::module_& m) {
+  m.def("simulate", &Simulate, R"doc(
+simulate(truth=None, *, num_targets=50, min_az_deg=0, max_az_deg=360, min_el_deg=-2,
+         max_el_deg=45, min_range_m=300, max_range_m=5000, angle_noise_arcsec=5,
+         range_noise_m=0.3, outlier_fraction=0, outlier_size_deg=1, gimbal_ranges=True,
+         directions=False, seed=1) -> (Observations, Calibration truth, outlier mask)
+
+A survey simulated from `truth` (default: the truth of `eocal simulate`), with the flags of
+`eocal simulate`.)doc",
+        py::arg("truth") = py::none(), py::kw_only(), py::arg("num_targets") = 50,
+        py::arg("min_az_deg") = 0.0, py::arg("max_az_deg") = 360.0, py::arg("min_el_deg") = -2.0,
+        py::arg("max_el_deg") = 45.0, py::arg("min_range_m") = 300.0,
+        py::arg("max_range_m") = 5000.0, py::arg("angle_noise_arcsec") = 5.0,
+        py::arg("range_noise_m") = 0.3, py::arg("outlier_fraction") = 0.0,
+        py::arg("outlier_size_deg") = 1.0, py::arg("gimbal_ranges") = true,
+        py::arg("directions") = false, py::arg("seed") = 1);
+  m.def("locate", &Locate, R"doc(
+locate(calibration, az_deg, el_deg, range_m) -> N x 3 ndarray
+
+Localisation (eq. 2) over arrays of gimbal readings (deg, deg, length unit): the targets in the
+local ENU frame.)doc",
+        py::arg("calibration"), py::arg("az_deg"), py::arg("el_deg"), py::arg("range_m"));
+  m.def("point", &Point, R"doc(
+point(calibration, target_in_local, *, face=1) -> (az_deg, el_deg, range) ndarrays
+
+Guidance (the exact inverse, eq. 7): the gimbal commands pointing at targets given as an N x 3
+array in the local ENU frame. face=2 gives the plunged readings.)doc",
+        py::arg("calibration"), py::arg("target_in_local"), py::kw_only(), py::arg("face") = 1);
+}

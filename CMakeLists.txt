@@ -14,6 +14,14 @@ option(EOCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitize
 option(EOCAL_FUZZ "Build the libFuzzer targets (clang; see scripts/fuzz)" OFF)
 option(EOCAL_BUILD_PYTHON "Build the eocal Python module when pybind11 and Python are found" ON)
 
+# The tests and benchmarks exercise internal pieces (lib/src), which a shared libeocal does not
+# export: they are built with the static library (scripts/check-shared checks a shared build).
+if(BUILD_SHARED_LIBS AND (EOCAL_BUILD_TESTS OR EOCAL_BUILD_BENCHMARKS))
+  message(STATUS "eocal: BUILD_SHARED_LIBS=ON: tests and benchmarks are not built")
+  set(EOCAL_BUILD_TESTS OFF)
+  set(EOCAL_BUILD_BENCHMARKS OFF)
+endif()
+
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GNUInstallDirs)
 

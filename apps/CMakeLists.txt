@@ -11,4 +11,7 @@ add_executable(eocal_app
 )
 set_target_properties(eocal_app PROPERTIES OUTPUT_NAME eocal)
 target_link_libraries(eocal_app PRIVATE eocal::eocal gflags glog::glog)
+if(BUILD_SHARED_LIBS)
+  set_target_properties(eocal_app PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+endif()
 install(TARGETS eocal_app RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

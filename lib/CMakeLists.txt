@@ -62,7 +62,14 @@ target_link_libraries(eocal
   PUBLIC Eigen3::Eigen
   PRIVATE Ceres::ceres GeographicLib::GeographicLib
           $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
-set_target_properties(eocal PROPERTIES POSITION_INDEPENDENT_CODE ON VERSION ${PROJECT_VERSION})
+set_target_properties(eocal PROPERTIES POSITION_INDEPENDENT_CODE ON VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+# A shared libeocal exports the public API only (eocal.map): not eocal::internal, nor the
+# libraries it is built on.
+if(BUILD_SHARED_LIBS)
+  target_link_options(eocal PRIVATE "LINKER:--version-script=${CMAKE_CURRENT_SOURCE_DIR}/eocal.map")
+  set_target_properties(eocal PROPERTIES LINK_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/eocal.map")
+endif()
 
 install(TARGETS eocal EXPORT eocalTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -10,3 +10,8 @@ set(EOCAL_PYTHON_INSTALL_DIR
   "${CMAKE_INSTALL_LIBDIR}/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/site-packages"
   CACHE STRING "Where `cmake --install` puts the Python module (relative to the prefix)")
 install(TARGETS eocal_python LIBRARY DESTINATION "${EOCAL_PYTHON_INSTALL_DIR}")
+# With a shared libeocal, the installed module finds it in the prefix's lib directory.
+if(BUILD_SHARED_LIBS)
+  file(RELATIVE_PATH EOCAL_PYTHON_TO_LIB "/prefix/${EOCAL_PYTHON_INSTALL_DIR}" "/prefix/${CMAKE_INSTALL_LIBDIR}")
+  set_target_properties(eocal_python PROPERTIES INSTALL_RPATH "$ORIGIN/${EOCAL_PYTHON_TO_LIB}")
+endif()

@@ -242,6 +242,26 @@ Calibration(roll_deg=0, pitch_deg=0, yaw_deg=0, tx=0, ty=0, tz=0, pitch_offset_d
             return d;
           },
           "The 7 parameters: roll_deg, pitch_deg, yaw_deg, tx, ty, tz, pitch_offset_deg.")
+      .def(py::pickle(
+          [](const Calibration& c) {
+            std::vector<double> terms;
+            for (int t = 0; t < eocal::kNumTerms; ++t) terms.push_back(c.TermValue(t));
+            return py::make_tuple(Eigen::Matrix3d(c.local_from_gimbal),
+                                  Eigen::Vector3d(c.translation_in_gimbal), c.pitch_offset_deg,
+                                  eocal::AzimuthConventionName(c.convention), terms);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 5) throw eocal::Error("not a pickled eocal.Calibration");
+            Calibration c;
+            c.local_from_gimbal = t[0].cast<Eigen::Matrix3d>();
+            c.translation_in_gimbal = t[1].cast<Eigen::Vector3d>();
+            c.pitch_offset_deg = t[2].cast<double>();
+            c.convention = ConventionOf(t[3].cast<std::string>());
+            const auto terms = t[4].cast<std::vector<double>>();
+            for (int k = 0; k < eocal::kNumTerms && k < static_cast<int>(terms.size()); ++k)
+              c.SetTermValue(k, terms[k]);
+            return c;
+          }))
       .def("__repr__", [](const Calibration& c) {
         const auto e = c.Euler();
         const auto& t = c.translation_in_gimbal;

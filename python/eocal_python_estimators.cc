@@ -137,6 +137,23 @@ rms_el_deg, converged, usable, num_outliers, brief, full (the reports).)doc")
       .def(
           "to_json", [](const Result& r) { return eocal::FormatCalibrationJson(r.record); },
           "The calibration JSON (docs/formats.md), as `eocal calibrate --output` writes it.")
+      // Pickled as its JSON and reports (for multiprocessing and dask.distributed workers).
+      .def(py::pickle(
+          [](const Result& r) {
+            return py::make_tuple(eocal::FormatCalibrationJson(r.record), r.summary.brief,
+                                  r.summary.full, r.summary.usable, r.summary.seconds);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 5) throw eocal::Error("not a pickled eocal.Result");
+            Result r;
+            r.record = eocal::ParseCalibrationJson(t[0].cast<std::string>(), "pickle");
+            r.summary.brief = t[1].cast<std::string>();
+            r.summary.full = t[2].cast<std::string>();
+            r.summary.usable = t[3].cast<bool>();
+            r.summary.seconds = t[4].cast<double>();
+            r.has_summary = true;
+            return r;
+          }))
       .def("__repr__", [](const Result& r) {
         return "<eocal.Result " + r.record.method + ", " +
                std::to_string(r.record.num_observations) + " observations, sky RMS " +

@@ -64,7 +64,7 @@ if(EOCAL_PYTHON_MODULE)
     RESULT_VARIABLE EOCAL_HAVE_PYTEST OUTPUT_QUIET ERROR_QUIET)
   if(EOCAL_HAVE_PYTEST EQUAL 0)
     add_test(NAME python_pytest
-      COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+      COMMAND ${Python_EXECUTABLE} -m pytest -q -rs -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
     set_tests_properties(python_pytest PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE
       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;EOCAL_TEST_DATA_DIR=${CMAKE_CURRENT_SOURCE_DIR}/data;EOCAL_BINARY=$<TARGET_FILE:eocal_app>")
   else()

@@ -115,7 +115,8 @@ std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& o
          << Fixed(std::abs(f.difference) / f.combined_sigma, "%.1f") << "</td></tr>\n";
   html << "</table>\n<h2>Parameters against time</h2>\n<p>Time in days from "
        << (rows.empty() ? "-" : XmlEscape(rows.front()->label))
-       << "; angles in arcsec, translations in the survey's length unit.</p>\n";
+       << "; each parameter about its mean, angles in arcsec, translations in the survey's "
+          "length unit.</p>\n";
   const double t0 = rows.empty() ? 0.0 : internal::DaysOfLabel(rows.front()->label);
   for (const Quantity& q : QuantitiesOf(rows)) {
     SvgSeries series;
@@ -132,10 +133,16 @@ std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& o
       series.highlight.push_back(flagged);
     }
     series.line = true;
+    // Plotted about the series' mean (the mean in the title), so that the ticks show the drift.
+    double mean = 0.0;
+    for (double y : series.y) mean += y / static_cast<double>(series.y.size());
+    for (double& y : series.y) y -= mean;
     SvgPlotOptions po;
-    po.title = q.name;
+    po.title = q.name + " (mean " + Fixed(mean / q.scale, "%.10g") + " " +
+               (q.parameter >= 0 ? InfoOfParameter(q.parameter).unit : InfoOfTerm(q.term).unit) +
+               ")";
     po.xlabel = "days";
-    po.ylabel = q.name + " (" + q.unit + ")";
+    po.ylabel = q.name + " - mean (" + q.unit + ")";
     html << RenderSvgPlot({series}, po) << "\n";
   }
   html << "</body></html>\n";

@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -401,7 +402,13 @@ TEST(Cli, ApplyLocatesAndPointsWithSigmasAndRejectsBadCalibrations) {
   const auto point = RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir +
                               "/tgt.csv --station=34.2,108.9,450");
   ASSERT_EQ(point.exit_code, 0) << point.output;
-  EXPECT_THAT(point.output, HasSubstr("R1,45.0000"));
+  // (Within the precision of the printed WGS84 position: a nanodegree and a millimetre.)
+  const size_t at = point.output.find("\nR1,");
+  ASSERT_NE(at, std::string::npos) << point.output;
+  double az = 0.0, el = 0.0;
+  ASSERT_EQ(std::sscanf(point.output.c_str() + at + 4, "%lf,%lf", &az, &el), 2);
+  EXPECT_NEAR(az, 45.0, 1e-5);
+  EXPECT_NEAR(el, 10.0, 1e-5);
   // A malformed calibration: line and column, non-zero exit, no output.
   eocal_test::WriteText(dir + "/bad.json",
                         "{\n  \"format\": \"eocal-calibration-1\",\n  oops\n}\n");

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <mutex>
 #include <new>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -108,6 +109,7 @@ void Calibrate(const BatchOptions& options, const BatchSurvey& survey, const Sur
   CalibrateSummary summary;
   eocal::Calibrate(calibrate, set, &record, &summary);
   OutputFiles outputs;
+  outputs.set_sync(false);  // RunBatch() flushes every output at once
   outputs.AddInput("observations", survey.observations_path);
   outputs.AddOutput("calibration", paths.json);
   outputs.AddOutput("report", paths.report);
@@ -150,8 +152,16 @@ BatchRow RunSurvey(const BatchOptions& options, const BatchSurvey& survey) {
   row.method = MethodName(survey.calibrate.method);
   const SurveyPaths paths = PathsOf(options, survey);
   try {
+    std::optional<CalibrationRecord> existing;
     if (UpToDate(options, survey, paths)) {
-      const CalibrationRecord record = ReadCalibrationJson(paths.json);
+      try {
+        existing = ReadCalibrationJson(paths.json);
+      } catch (const Error&) {
+        // Not a calibration (e.g. cut short by a crash before the batch flushed it): redo it.
+      }
+    }
+    if (existing) {
+      const CalibrationRecord& record = *existing;
       FillFromRecord(record, &row);
       // What the file says: converged and every parameter determined.
       row.usable =
@@ -212,6 +222,8 @@ void RunBatch(const BatchOptions& options, const std::vector<BatchSurvey>& surve
   for (int t = 1; t < threads; ++t) pool.emplace_back(work);
   work();
   for (std::thread& t : pool) t.join();
+  // The calibrations are on the disk before the batch reports them (one flush for all of them).
+  SyncFileSystemOf(options.output_dir);
   for (const BatchRow& row : summary->rows) {
     summary->num_calibrated += row.status == BatchStatus::kCalibrated;
     summary->num_up_to_date += row.status == BatchStatus::kUpToDate;

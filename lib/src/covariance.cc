@@ -159,23 +159,6 @@ Eigen::MatrixXd TangentToParameters(const SolverState& state, const Tangent& tan
   return g;
 }
 
-bool TangentCovariance(ceres::Problem* problem, const Tangent& tangent, int null_space_rank,
-                       int num_threads, Eigen::MatrixXd* covariance) {
-  const int nt = tangent.size();
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = null_space_rank;
-  co.min_reciprocal_condition_number = 1e-300;
-  co.num_threads = num_threads;
-  ceres::Covariance cov(co);
-  std::vector<const double*> blocks(tangent.blocks.begin(), tangent.blocks.end());
-  if (!cov.Compute(blocks, problem)) return false;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m(nt, nt);
-  if (!cov.GetCovarianceMatrixInTangentSpace(blocks, m.data())) return false;
-  *covariance = m;
-  return true;
-}
-
 void FillUncertainty(const RefineOptions& options, const SolverState& state,
                      const UncertaintyInputs& in, RefineResult* result, RefineSummary* summary) {
   const Eigen::MatrixXd g = TangentToParameters(state, *in.tangent, result->calibration.convention);

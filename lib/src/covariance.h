@@ -26,11 +26,6 @@ Eigen::MatrixXd NormalMatrix(ceres::Problem* problem, const Tangent& tangent, in
 Eigen::MatrixXd TangentToParameters(const SolverState& state, const Tangent& tangent,
                                     AzimuthConvention convention);
 
-// The covariance in tangent coordinates, not yet scaled by the variance factor; false when
-// ceres::Covariance fails.
-bool TangentCovariance(ceres::Problem* problem, const Tangent& tangent, int null_space_rank,
-                       int num_threads, Eigen::MatrixXd* covariance);
-
 // What the uncertainty step knows: the analysis, the (unscaled) tangent covariance if any, the
 // variance factor, and why the translation is not free.
 struct UncertaintyInputs {

@@ -60,6 +60,7 @@ IdentifiabilityAnalysis AnalyzeIdentifiability(const Eigen::MatrixXd& normal,
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scaled);
   const Eigen::VectorXd ev = eig.eigenvalues();  // ascending
   const double emax = std::max(ev.maxCoeff(), 1e-300);
+  out.pseudo_inverse = Eigen::MatrixXd::Zero(nt, nt);
   for (int k = 0; k < nt; ++k) {
     const double rel_sv = std::sqrt(std::max(ev[k], 0.0) / emax);
     if (rel_sv < rank_tolerance) {
@@ -68,6 +69,8 @@ IdentifiabilityAnalysis AnalyzeIdentifiability(const Eigen::MatrixXd& normal,
       out.null_scaled.push_back(ns);
       out.undetermined.push_back(DescribeCombination(ns, names));
     } else {
+      const Eigen::VectorXd v = eig.eigenvectors().col(k).cwiseQuotient(col_scale);
+      out.pseudo_inverse += v * v.transpose() / ev[k];
       ++out.rank;
       if (rel_sv < 1e-4) out.weak_singular_values.push_back(rel_sv);
     }

@@ -21,6 +21,10 @@ struct IdentifiabilityAnalysis {
   std::vector<double> weak_singular_values;
   // "combination +0.71 tx -0.71 ty" per null-space direction (coefficients above 0.05).
   std::vector<std::string> undetermined;
+  // The pseudo-inverse of the normal matrix on its determined subspace (the null directions
+  // removed), computed in column-scaled coordinates: the unscaled tangent covariance before the
+  // variance factor.
+  Eigen::MatrixXd pseudo_inverse;
 
   // True when tangent coordinate `a` has no component in any null direction.
   bool IsCoordinateDetermined(int a) const;

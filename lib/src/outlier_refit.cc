@@ -34,9 +34,10 @@ void RobustSolve(const ProblemBuilder& builder, const Losses& losses, const std:
   for (int i = 0; i < n; i += stride) coarse[i] = fit[i];
 
   // Redescending losses start from a Huber solution, which has a single basin.
-  if (losses.huber) builder.BuildAndSolve(state, coarse, losses.huber.get(), summary);
+  if (losses.huber) builder.BuildAndSolve(state, coarse, losses.huber.get(), summary, true);
+  // With the refit, the robust solve is not the last: RefitWithoutOutliers() continues from it.
   builder.BuildAndSolve(state, (losses.refit && stride > 1) ? coarse : fit, losses.loss.get(),
-                        summary);
+                        summary, losses.refit);
 }
 
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
@@ -82,6 +83,9 @@ std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& option
       summary->warnings.push_back(NonNormalResidualsWarning(summary->num_outliers, n));
     }
     *use = fit;
+    // No outliers: the refit of the inliers is the least-squares fit of every observation,
+    // from the robust solve (which stopped early for it).
+    if (losses.refit) return builder.BuildAndSolve(state, *use, nullptr, summary);
     return builder.Build(state, *use, losses.loss.get());
   }
   std::unique_ptr<ceres::Problem> problem;

@@ -147,7 +147,8 @@ mode_t ProcessUmask() {
 // Writes the pieces of produce() to a fresh temporary beside `target`; returns its path
 // (registered).
 std::string WriteTemporary(const std::string& target,
-                           const std::function<void(const OutputFiles::Writer&)>& produce) {
+                           const std::function<void(const OutputFiles::Writer&)>& produce,
+                           bool sync) {
   std::string tmpl = target + ".tmp.XXXXXX";
   std::vector<char> name(tmpl.begin(), tmpl.end());
   name.push_back('\0');
@@ -161,7 +162,7 @@ std::string WriteTemporary(const std::string& target,
     produce([&](std::string_view piece) {
       WriteAll(fd, piece, target, "cannot write the output file");
     });
-    if (::fsync(fd) != 0)
+    if (sync && ::fsync(fd) != 0)
       Fail(target, std::string("cannot flush the output file: ") + std::strerror(errno),
            "check the free disk space");
     // mkstemp creates 0600; give the file the usual permissions (subject to the umask).
@@ -280,7 +281,7 @@ void OutputFiles::StageStream(const std::string& flag,
       ::unlink(e->temporary.c_str());
       Unregister(e->temporary);
     }
-    e->temporary = WriteTemporary(e->target, produce);
+    e->temporary = WriteTemporary(e->target, produce, sync_);
     // Fault injection for the tests: EOCAL_TEST_SIGNAL_AFTER_STAGE=N raises signal N once a
     // temporary file is complete (the handler must remove it; the target stays untouched).
     if (const char* sig = std::getenv("EOCAL_TEST_SIGNAL_AFTER_STAGE")) ::raise(std::atoi(sig));
@@ -311,6 +312,17 @@ void WriteFileAtomically(const std::string& path, std::string_view contents) {
   out.AddOutput("output", path);
   out.Stage("output", contents);
   out.Commit();
+}
+
+void SyncFileSystemOf(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0 || ::syncfs(fd) != 0) {
+    const int err = errno;
+    if (fd >= 0) ::close(fd);
+    throw Error(path + ": cannot flush the written files to the disk: " + std::strerror(err),
+                "check the free disk space");
+  }
+  ::close(fd);
 }
 
 }  // namespace eocal

@@ -61,26 +61,25 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
                                    double** jacobians) const {
   const double key[8] = {parameters[0][0], parameters[0][1], parameters[0][2], parameters[0][3],
                          parameters[1][0], parameters[1][1], parameters[1][2], parameters[2][0]};
-  if (jacobians != nullptr && cache_valid_ && std::memcmp(key, cache_key_, sizeof(key)) == 0) {
+  if (cache_valid_ && std::memcmp(key, cache_key_, sizeof(key)) == 0) {
     std::copy(cache_residuals_, cache_residuals_ + kResiduals, residuals);
-    for (int b = 0; b < 3; ++b) {
+    for (int b = 0; jacobians != nullptr && b < 3; ++b) {
       if (jacobians[b] != nullptr)
         std::copy(cache_jacobians_[b].begin(), cache_jacobians_[b].end(), jacobians[b]);
     }
     return true;
   }
+  // The Jacobian is computed with every cost, also when only the cost is asked for: Ceres asks
+  // for the cost at a trial point and, when the step is accepted (nearly always here), for the
+  // Jacobian at the same point next, which the cache then serves (one pass over the
+  // observations per iteration instead of two).
   double n[64] = {}, g[8] = {}, total = 0.0;
-  const bool want_jacobian = jacobians != nullptr;
-  if (!Accumulate(parameters[0], parameters[1], parameters[2][0], want_jacobian, n, g, &total))
-    return false;
+  if (!Accumulate(parameters[0], parameters[1], parameters[2][0], true, n, g, &total)) return false;
   std::fill(residuals, residuals + kResiduals, 0.0);
-  if (!want_jacobian) {
-    residuals[0] = std::sqrt(total);
-    return true;
-  }
   double root[64];
   Compress(n, g, total, residuals, root);
-  Store(key, residuals, root, jacobians);
+  double* none[3] = {nullptr, nullptr, nullptr};
+  Store(key, residuals, root, jacobians != nullptr ? jacobians : none);
   return true;
 }
 

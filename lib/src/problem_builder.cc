@@ -3,6 +3,8 @@
 #include <ceres/manifold.h>
 #include <glog/logging.h>
 
+#include <algorithm>
+
 #include "pointing_cost.h"
 
 namespace eocal {
@@ -99,12 +101,16 @@ void ProblemBuilder::HoldFixed(ceres::Problem* problem, SolverState* state) cons
   HoldCoordinates(problem, state->range_terms, 2, held_range);
 }
 
-ceres::Solver::Summary ProblemBuilder::Solve(ceres::Problem* problem) const {
+ceres::Solver::Summary ProblemBuilder::Solve(ceres::Problem* problem, bool intermediate) const {
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
   so.max_num_iterations = options_.max_iterations;
-  so.function_tolerance = options_.function_tolerance;
-  so.parameter_tolerance = options_.parameter_tolerance;
+  so.function_tolerance = intermediate
+                              ? std::max(options_.function_tolerance, kIntermediateTolerance)
+                              : options_.function_tolerance;
+  so.parameter_tolerance = intermediate
+                               ? std::max(options_.parameter_tolerance, kIntermediateTolerance)
+                               : options_.parameter_tolerance;
   so.gradient_tolerance = 1e-16;
   // The problem is small in parameters and well scaled: start with nearly Gauss-Newton steps.
   so.initial_trust_region_radius = 1e8;
@@ -119,9 +125,10 @@ ceres::Solver::Summary ProblemBuilder::Solve(ceres::Problem* problem) const {
 std::unique_ptr<ceres::Problem> ProblemBuilder::BuildAndSolve(SolverState* state,
                                                               const std::vector<bool>& use,
                                                               ceres::LossFunction* loss,
-                                                              RefineSummary* summary) const {
+                                                              RefineSummary* summary,
+                                                              bool intermediate) const {
   std::unique_ptr<ceres::Problem> problem = Build(state, use, loss);
-  RecordSolve(Solve(problem.get()), summary);
+  RecordSolve(Solve(problem.get(), intermediate), summary);
   return problem;
 }
 

@@ -35,11 +35,17 @@ class ProblemBuilder {
   // observation's residuals.
   std::unique_ptr<ceres::Problem> Build(SolverState* state, const std::vector<bool>& use,
                                         ceres::LossFunction* loss) const;
-  ceres::Solver::Summary Solve(ceres::Problem* problem) const;
+  // `intermediate`: a solve that another solve continues from (a warm-up, or the robust solve
+  // before the refit) stops at kIntermediateTolerance, the last one at the options' tolerances.
+  ceres::Solver::Summary Solve(ceres::Problem* problem, bool intermediate = false) const;
   // Builds, solves and records the solve in *summary (costs, iterations, termination).
   std::unique_ptr<ceres::Problem> BuildAndSolve(SolverState* state, const std::vector<bool>& use,
-                                                ceres::LossFunction* loss,
-                                                RefineSummary* summary) const;
+                                                ceres::LossFunction* loss, RefineSummary* summary,
+                                                bool intermediate = false) const;
+  // Relative cost change at which an intermediate solve stops (the options' function tolerance
+  // when tighter): its parameters are then within a small fraction of a sigma of its optimum,
+  // which the next solve, from there, reaches exactly.
+  static constexpr double kIntermediateTolerance = 1e-6;
   // The free coordinates of a problem built by Build() on `state`.
   Tangent FreeTangent(SolverState* state) const;
 

@@ -150,8 +150,8 @@ void AnalyzeUncertainty(const RefineOptions& options, const internal::ProblemBui
   Eigen::MatrixXd cov;
   bool have_cov = false;
   if (options.compute_covariance && tangent.size() > 0) {
-    have_cov = internal::TangentCovariance(problem, tangent, tangent.size() - analysis.rank,
-                                           options.num_threads, &cov);
+    cov = analysis.pseudo_inverse;  // the normal matrix's, from the identifiability analysis
+    have_cov = cov.allFinite();
     if (!have_cov) sum->warnings.push_back(internal::CovarianceFailedWarning());
   }
   internal::UncertaintyInputs in;

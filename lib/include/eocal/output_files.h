@@ -45,6 +45,9 @@ class OutputFiles {
   void Commit();
   // The path given for output `flag` ("" when none).
   const std::string& PathOf(const std::string& flag) const;
+  // Flush each temporary to the disk (fsync) before it is renamed into place (default). A caller
+  // writing many files may turn it off and flush them all at once (SyncFileSystemOf()).
+  void set_sync(bool sync) { sync_ = sync; }
 
  private:
   struct Entry {
@@ -56,7 +59,12 @@ class OutputFiles {
   };
   Entry* Find(const std::string& flag);
   std::vector<Entry> inputs_, outputs_;
+  bool sync_ = true;
 };
+
+// Flushes every written file of the file system that holds `path` to the disk (syncfs); throws
+// eocal::Error naming the path when it fails.
+void SyncFileSystemOf(const std::string& path);
 
 // Writes `contents` to `path` as the only output of a command (OutputFiles with one entry).
 // Throws eocal::Error (naming the path and the system's reason) when the directory is not

@@ -125,8 +125,12 @@ int RunBatch() {
   drift.flag_sigmas = FLAGS_drift_sigmas;
   if (labelled) outputs.AddOutput("drift report", FLAGS_output_dir + "/drift" + suffix + ".html");
   outputs.Check();
-  outputs.Stage("summary CSV", eocal::FormatBatchSummaryCsv(summary));
-  outputs.Stage("summary JSON", eocal::FormatBatchSummaryJson(summary));
+  outputs.StageStream("summary CSV", [&](const eocal::OutputFiles::Writer& write) {
+    eocal::StreamBatchSummaryCsv(summary, write);
+  });
+  outputs.StageStream("summary JSON", [&](const eocal::OutputFiles::Writer& write) {
+    eocal::StreamBatchSummaryJson(summary, write);
+  });
   if (labelled) outputs.Stage("drift report", eocal::RenderDriftReport(summary, drift));
   outputs.Commit();
   for (const eocal::BatchRow& row : summary.rows)

@@ -104,6 +104,9 @@ TEST(BatchTest, HundredSurveysWithThreeBrokenWriteNinetySevenAndThreeErrorRows) 
   EXPECT_NEAR(summary["surveys"][5]["parameters"]["roll_deg"].get<double>(),
               rec.calibration.Euler().roll_deg, 1e-12);
   EXPECT_NEAR(rec.calibration.Euler().roll_deg, 0.1, 0.002);
+  // The streamed JSON is what a JSON library would write for the same document.
+  const std::string text = ReadText(dir + "/out/summary.json");
+  EXPECT_EQ(text, nlohmann::json::parse(text).dump(2) + "\n");
   // The CSV has a header and one line per survey.
   const std::string csv = ReadText(dir + "/out/summary.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 101);

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -76,7 +77,8 @@ std::string TermColumn(int t) { return std::string(TermName(t)) + "_" + InfoOfTe
 
 }  // namespace
 
-std::string FormatBatchSummaryCsv(const BatchSummary& summary) {
+void StreamBatchSummaryCsv(const BatchSummary& summary,
+                           const std::function<void(std::string_view)>& sink) {
   std::string out =
       "name,label,status,observations,output,method,num_observations,num_outliers,converged,"
       "usable,sky_rms_arcsec,seconds";
@@ -84,7 +86,9 @@ std::string FormatBatchSummaryCsv(const BatchSummary& summary) {
     out += "," + ParameterColumn(k) + ",sigma_" + ParameterColumn(k);
   for (int t = 0; t < kNumTerms; ++t) out += "," + TermColumn(t) + ",sigma_" + TermColumn(t);
   out += ",error\n";
+  sink(out);
   for (const BatchRow& r : summary.rows) {
+    out.clear();
     const bool ok = r.status != BatchStatus::kFailed;
     out += internal::QuoteField(r.name) + "," + internal::QuoteField(r.label) + "," +
            BatchStatusName(r.status) + "," + internal::QuoteField(r.observations_path) + "," +
@@ -104,52 +108,83 @@ std::string FormatBatchSummaryCsv(const BatchSummary& summary) {
       out += e ? "," + Number(e->value) + "," + SigmaText(e->sigma) : ",,";
     }
     out += "," + internal::QuoteField(r.error) + "\n";
+    sink(out);
   }
+}
+
+std::string FormatBatchSummaryCsv(const BatchSummary& summary) {
+  std::string out;
+  StreamBatchSummaryCsv(summary, [&](std::string_view piece) { out.append(piece); });
   return out;
 }
 
-std::string FormatBatchSummaryJson(const BatchSummary& summary) {
+namespace {
+
+nlohmann::json RowJson(const BatchRow& r) {
   using nlohmann::json;
-  json surveys = json::array();
   auto number = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
   auto sigma = [&](const ParameterSigma& s) { return s.value ? number(*s.value) : json(nullptr); };
-  for (const BatchRow& r : summary.rows) {
-    json j = {{"name", r.name},
-              {"label", r.label},
-              {"status", BatchStatusName(r.status)},
-              {"observations", r.observations_path},
-              {"output", r.output_path},
-              {"method", r.method},
-              {"seconds", r.seconds}};
-    if (r.status == BatchStatus::kFailed) {
-      j["error"] = r.error;
-    } else {
-      j["num_observations"] = r.num_observations;
-      j["num_outliers"] = r.num_outliers;
-      j["converged"] = r.converged;
-      j["usable"] = r.usable;
-      j["sky_rms_arcsec"] = number(r.sky_rms_arcsec);
-      json p = json::object(), s = json::object(), terms = json::array();
-      for (int k = 0; k < kNumParameters; ++k) {
-        p[ParameterColumn(k)] = number(r.parameters[k]);
-        s[ParameterColumn(k)] = sigma(r.sigma[k]);
-      }
-      for (const TermEstimate& e : r.terms)
-        terms.push_back({{"name", e.name()},
-                         {std::string("value_") + InfoOfTerm(e.term).json_key, number(e.value)},
-                         {std::string("sigma_") + InfoOfTerm(e.term).json_key, sigma(e.sigma)}});
-      j["parameters"] = p;
-      j["sigma"] = s;
-      j["terms"] = terms;
-    }
-    surveys.push_back(std::move(j));
+  json j = {{"name", r.name},
+            {"label", r.label},
+            {"status", BatchStatusName(r.status)},
+            {"observations", r.observations_path},
+            {"output", r.output_path},
+            {"method", r.method},
+            {"seconds", r.seconds}};
+  if (r.status == BatchStatus::kFailed) {
+    j["error"] = r.error;
+    return j;
   }
-  const json doc = {{"surveys", surveys},
-                    {"num_calibrated", summary.num_calibrated},
-                    {"num_up_to_date", summary.num_up_to_date},
-                    {"num_failed", summary.num_failed},
-                    {"seconds", summary.seconds}};
-  return doc.dump(2) + "\n";
+  j["num_observations"] = r.num_observations;
+  j["num_outliers"] = r.num_outliers;
+  j["converged"] = r.converged;
+  j["usable"] = r.usable;
+  j["sky_rms_arcsec"] = number(r.sky_rms_arcsec);
+  json p = json::object(), s = json::object(), terms = json::array();
+  for (int k = 0; k < kNumParameters; ++k) {
+    p[ParameterColumn(k)] = number(r.parameters[k]);
+    s[ParameterColumn(k)] = sigma(r.sigma[k]);
+  }
+  for (const TermEstimate& e : r.terms)
+    terms.push_back({{"name", e.name()},
+                     {std::string("value_") + InfoOfTerm(e.term).json_key, number(e.value)},
+                     {std::string("sigma_") + InfoOfTerm(e.term).json_key, sigma(e.sigma)}});
+  j["parameters"] = p;
+  j["sigma"] = s;
+  j["terms"] = terms;
+  return j;
+}
+
+}  // namespace
+
+void StreamBatchSummaryJson(const BatchSummary& summary,
+                            const std::function<void(std::string_view)>& sink) {
+  // One row at a time (no document of every survey in memory), indented as dump(2) would.
+  const nlohmann::json counts = {{"num_calibrated", summary.num_calibrated},
+                                 {"num_up_to_date", summary.num_up_to_date},
+                                 {"num_failed", summary.num_failed},
+                                 {"seconds", summary.seconds}};
+  std::string head = counts.dump(2);
+  head.pop_back();  // the closing brace
+  while (!head.empty() && (head.back() == '\n' || head.back() == ' ')) head.pop_back();
+  sink(head + ",\n  \"surveys\": [");
+  std::string piece;
+  for (size_t i = 0; i < summary.rows.size(); ++i) {
+    std::string row = RowJson(summary.rows[i]).dump(2);
+    piece = i == 0 ? "\n    " : ",\n    ";
+    for (char c : row) {
+      piece += c;
+      if (c == '\n') piece += "    ";
+    }
+    sink(piece);
+  }
+  sink(summary.rows.empty() ? "]\n}\n" : "\n  ]\n}\n");
+}
+
+std::string FormatBatchSummaryJson(const BatchSummary& summary) {
+  std::string out;
+  StreamBatchSummaryJson(summary, [&](std::string_view piece) { out.append(piece); });
+  return out;
 }
 
 }  // namespace eocal

@@ -17,6 +17,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "eocal/calibrate.h"
@@ -112,8 +113,15 @@ void RunBatch(const BatchOptions& options, const std::vector<BatchSurvey>& surve
 // parameter and its sigma (roll_deg, sigma_roll_deg, ..., tx, sigma_tx, ...), each term and its
 // sigma (CA_arcsec, sigma_CA_arcsec, ..., RS_ppm, sigma_RS_ppm; empty when not fitted), error.
 std::string FormatBatchSummaryCsv(const BatchSummary& summary);
-// The same as JSON: {"surveys": [...], "num_calibrated", "num_up_to_date", "num_failed"}.
+// The same as JSON: {"num_calibrated", "num_up_to_date", "num_failed", "seconds", "surveys":
+// [...]}.
 std::string FormatBatchSummaryJson(const BatchSummary& summary);
+// Both in pieces, row by row, to `sink` (for OutputFiles::StageStream: nothing of the whole
+// table is held in memory).
+void StreamBatchSummaryCsv(const BatchSummary& summary,
+                           const std::function<void(std::string_view)>& sink);
+void StreamBatchSummaryJson(const BatchSummary& summary,
+                            const std::function<void(std::string_view)>& sink);
 
 // The drift report (HTML with inline SVG): every parameter and fitted term of the labelled,
 // successful surveys against their labels, with one-sigma bars, and a flag where two consecutive

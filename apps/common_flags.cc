@@ -89,6 +89,17 @@ DEFINE_bool(refit, true,
             "ceres: with a robust loss, solve again without the outliers (plain least squares); "
             "the estimate and sigmas are then those of the inliers.");
 DEFINE_int32(max_iterations, 100, "ceres: iteration limit of each solve.");
+DEFINE_bool(data_snooping, false,
+            "ceres: Baarda's data snooping on the final least-squares fit: remove the observation "
+            "of largest |w| beyond the critical value of --w_test_alpha, solve again, repeat; the "
+            "removed ones are outliers (\"rejected\"). docs/statistics.md.");
+DEFINE_double(w_test_alpha, 0.001,
+              "ceres: family-wise significance of the w-tests over all residual components (the "
+              "critical value grows with the survey so that a blunder-free survey is flagged with "
+              "this probability).");
+DEFINE_double(test_power, 0.8,
+              "ceres: power of the w-test that sets the minimal detectable biases (MDB) and the "
+              "bias-to-noise ratios.");
 DEFINE_int32(threads, 0,
              "Threads for reading, the solver and the covariance (0: every core of the machine; "
              "the library's RefineOptions::num_threads stays explicit).");
@@ -197,6 +208,9 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   ro.outlier_threshold = FLAGS_outlier_threshold;
   ro.refit_without_outliers = FLAGS_refit;
   ro.max_iterations = FLAGS_max_iterations;
+  ro.data_snooping = FLAGS_data_snooping;
+  ro.w_test_alpha = FLAGS_w_test_alpha;
+  ro.test_power = FLAGS_test_power;
   ro.num_threads = ThreadsFromFlags();
   std::string error;
   if (!ro.fixed.Parse(FLAGS_fix, &error))
@@ -230,8 +244,9 @@ namespace {
 void CheckFlagsForMethod(eocal::Method method) {
   if (method == eocal::Method::kCeres) return;
   static const char* const kCeresOnly[] = {
-      "loss",       "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m",  "fix",  "initial",
-      "use_ranges", "outlier_threshold", "refit",        "max_iterations", "terms"};
+      "loss",    "loss_scale_arcsec", "sigma_arcsec",      "sigma_range_m", "fix",
+      "initial", "use_ranges",        "outlier_threshold", "refit",         "max_iterations",
+      "terms",   "data_snooping",     "w_test_alpha",      "test_power"};
   static const char* const kPaperOnly[] = {"paper_tolerance_deg", "paper_max_iterations",
                                            "initial_pitch_offset_deg"};
   const std::string m = eocal::MethodName(method);

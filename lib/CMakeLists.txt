@@ -24,6 +24,7 @@ add_library(eocal
   src/outlier_refit.cc
   src/identifiability.cc
   src/covariance.cc
+  src/reliability.cc
   src/refine_summary.cc
   src/refine.cc
   src/design.cc

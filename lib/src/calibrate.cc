@@ -44,6 +44,13 @@ RefinementRecord RecordOfRefinement(const RefineOptions& ro, const RefineResult&
   f.redundancy = rs.redundancy;
   f.variance_factor = rs.variance_factor;
   f.global_test = rs.global_test;
+  f.w_tested = rs.w_tested;
+  f.w_test = rs.w_test;
+  f.num_rejected = rs.num_rejected;
+  f.num_beyond_critical = rs.num_beyond_critical;
+  f.min_redundancy = rs.min_redundancy;
+  f.max_mdb_arcsec = rs.max_mdb_arcsec;
+  f.max_bnr = rs.max_bnr;
   f.num_outliers = rs.num_outliers;
   f.num_masked = rs.num_masked;
   f.seconds = rs.seconds;

@@ -79,6 +79,18 @@ Json RefinementJson(const RefinementRecord& f) {
                           {"lower", Number(f.global_test.lower)},
                           {"upper", Number(f.global_test.upper)},
                           {"accepted", f.global_test.accepted}};
+  if (f.w_tested)
+    j["w_test"] = Json{{"alpha", f.w_test.alpha},
+                       {"num_tests", f.w_test.num_tests},
+                       {"alpha_single", Number(f.w_test.alpha_single)},
+                       {"critical_value", Number(f.w_test.critical_value)},
+                       {"power", f.w_test.power},
+                       {"delta0", Number(f.w_test.delta0)},
+                       {"num_beyond_critical", f.num_beyond_critical},
+                       {"num_rejected", f.num_rejected},
+                       {"min_redundancy", Number(f.min_redundancy)},
+                       {"max_mdb_arcsec", Number(f.max_mdb_arcsec)},
+                       {"max_bnr", Number(f.max_bnr)}};
   j["num_outliers"] = f.num_outliers;
   j["num_masked"] = f.num_masked;
   j["seconds"] = f.seconds;
@@ -369,6 +381,12 @@ void ReadRefinementAndResiduals(const Json& j, CalibrationRecord* r) {
     ReadOptional(e, "range", &o.range);
     if (auto b = e.find("outlier"); b != e.end() && b->is_boolean()) o.outlier = b->get<bool>();
     if (auto b = e.find("masked"); b != e.end() && b->is_boolean()) o.masked = b->get<bool>();
+    ReadOptional(e, "w", &o.w);
+    ReadOptional(e, "redundancy", &o.redundancy);
+    ReadOptional(e, "mdb_arcsec", &o.mdb_arcsec);
+    ReadOptional(e, "mdb_range", &o.mdb_range);
+    ReadOptional(e, "bnr", &o.bnr);
+    if (auto b = e.find("rejected"); b != e.end() && b->is_boolean()) o.rejected = b->get<bool>();
     r->residuals.push_back(std::move(o));
   }
 }
@@ -492,6 +510,23 @@ void AppendResidual(const ObservationResidual& o, std::string* out) {
   AppendNumber(o.range, out);
   *out += o.outlier ? ",\n      \"outlier\": true" : ",\n      \"outlier\": false";
   if (o.masked) *out += ",\n      \"masked\": true";
+  // The w-test and reliability, when the fit was tested and the observation was in it (or
+  // rejected from it).
+  if (std::isfinite(o.w)) {
+    *out += ",\n      \"w\": ";
+    AppendNumber(o.w, out);
+    *out += ",\n      \"redundancy\": ";
+    AppendNumber(o.redundancy, out);
+    *out += ",\n      \"mdb_arcsec\": ";
+    AppendNumber(o.mdb_arcsec, out);
+    if (std::isfinite(o.mdb_range)) {
+      *out += ",\n      \"mdb_range\": ";
+      AppendNumber(o.mdb_range, out);
+    }
+    *out += ",\n      \"bnr\": ";
+    AppendNumber(o.bnr, out);
+    if (o.rejected) *out += ",\n      \"rejected\": true";
+  }
   *out += "\n    }";
 }
 

@@ -19,6 +19,7 @@
 #include "parallel.h"
 #include "problem_builder.h"
 #include "refine_messages.h"
+#include "reliability.h"
 
 namespace eocal {
 
@@ -34,6 +35,9 @@ bool RefineOptions::IsValid(std::string* error) const {
   if (!(outlier_threshold > 0.0)) return fail("outlier_threshold must be > 0");
   if (!(global_test_alpha > 0.0 && global_test_alpha < 1.0))
     return fail("global_test_alpha must be in (0, 1)");
+  if (!(w_test_alpha > 0.0 && w_test_alpha < 1.0)) return fail("w_test_alpha must be in (0, 1)");
+  if (!(test_power > 0.0 && test_power < 1.0)) return fail("test_power must be in (0, 1)");
+  if (max_rejected < 0) return fail("max_rejected must be >= 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (num_threads < 1 || num_threads > kMaxThreads)
     return fail("num_threads must be in [1, " + std::to_string(kMaxThreads) + "]");
@@ -121,10 +125,22 @@ void MakePointingObservations(const RefineOptions& options, const ObservationSet
 }
 
 // Identifiability, the variance factor and the covariance of the final problem.
-void AnalyzeUncertainty(const RefineOptions& options, const internal::ProblemBuilder& builder,
-                        ceres::Problem* problem, const PointingArray& obs,
-                        const std::vector<bool>& use, bool translation_has_no_effect,
-                        SolverState* state, RefineResult* result, RefineSummary* sum) {
+// The tangent of the free coordinates and its unscaled covariance (the pseudo-inverse of the
+// normal matrix), for the w-tests.
+struct TangentUncertainty {
+  internal::Tangent tangent;
+  Eigen::MatrixXd normal_inverse;
+};
+
+TangentUncertainty AnalyzeUncertainty(const RefineOptions& options,
+                                      const internal::ProblemBuilder& builder,
+                                      ceres::Problem* problem, const PointingArray& obs,
+                                      const std::vector<bool>& use, bool translation_has_no_effect,
+                                      SolverState* state, RefineResult* result,
+                                      RefineSummary* sum) {
+  sum->weakly_determined.clear();
+  sum->strong_correlations.clear();
+  result->terms.clear();
   const internal::Tangent tangent = builder.FreeTangent(state);
   sum->num_free_parameters = tangent.size();
   double cost = 0.0;
@@ -161,6 +177,45 @@ void AnalyzeUncertainty(const RefineOptions& options, const internal::ProblemBui
   in.variance_factor = sum->variance_factor;
   in.translation_has_no_effect = translation_has_no_effect;
   internal::FillUncertainty(options, *state, in, result, sum);
+  return {tangent, analysis.pseudo_inverse};
+}
+
+// Baarda's w-tests of the final least-squares fit, with data snooping when asked: the
+// observation of largest |w| beyond the critical value is left out, the problem solved again and
+// the uncertainty analysed again, until none is beyond (internal::TestObservations).
+void TestAndSnoop(const RefineOptions& options, const internal::ProblemBuilder& builder,
+                  const PointingArray& obs, AzimuthConvention convention, bool directions_only,
+                  std::unique_ptr<ceres::Problem>* problem, SolverState* state,
+                  std::vector<bool>* use, TangentUncertainty* u, size_t warnings_mark,
+                  RefineResult* result, RefineSummary* sum,
+                  std::vector<internal::ObservationTest>* tests) {
+  sum->w_tested = true;
+  std::vector<std::pair<int, internal::ObservationTest>> at_rejection;
+  while (true) {
+    sum->w_test = WTestCriticalValue(options.w_test_alpha, internal::NumTestedComponents(obs, *use),
+                                     options.test_power);
+    *tests = internal::TestObservations(obs, convention, *state, u->tangent, u->normal_inverse,
+                                        *use, options.num_threads);
+    int worst = -1;
+    double worst_w = sum->w_test.critical_value;
+    for (size_t i = 0; i < obs.size(); ++i) {
+      if (!(*use)[i]) continue;
+      const double w = std::abs((*tests)[i].w[(*tests)[i].WorstComponent()]);
+      if (w > worst_w) worst = static_cast<int>(i), worst_w = w;
+    }
+    if (worst < 0 || !options.data_snooping || sum->num_rejected >= options.max_rejected) break;
+    (*use)[worst] = false;
+    result->rejected.push_back(worst);
+    at_rejection.emplace_back(worst, (*tests)[worst]);
+    at_rejection.back().second.rejected = true;
+    ++sum->num_rejected;
+    *problem = builder.BuildAndSolve(state, *use, nullptr, sum);
+    result->calibration = state->ToCalibration(convention);
+    sum->warnings.resize(warnings_mark);  // the analysis' warnings are those of the last fit
+    *u = AnalyzeUncertainty(options, builder, problem->get(), obs, *use, directions_only, state,
+                            result, sum);
+  }
+  for (const auto& [i, test] : at_rejection) (*tests)[i] = test;
 }
 
 // Residuals in the local frame with the outlier flags; statistics over the observations the
@@ -171,9 +226,12 @@ void ComputeFinalResiduals(const RefineOptions& options, const ObservationSet& s
   std::vector<bool> is_outlier(n), not_in_fit(n, false);
   for (size_t i = 0; i < n; ++i) {
     if (set.observations[i].masked()) continue;  // neither fitted nor an outlier
-    is_outlier[i] = refit ? !use[i] : result->normalized_residual[i] > options.outlier_threshold;
-    if (refit) not_in_fit[i] = is_outlier[i];
+    // Without the refit, only the observations data snooping rejected are out of the fit.
+    is_outlier[i] =
+        !use[i] || (!refit && result->normalized_residual[i] > options.outlier_threshold);
+    not_in_fit[i] = !use[i];
   }
+  sum->num_outliers = static_cast<int>(std::count(is_outlier.begin(), is_outlier.end(), true));
   if (options.compute_residuals) {
     result->residuals = ComputeResiduals(result->calibration, set, &result->statistics,
                                          options.num_threads, &not_in_fit);
@@ -235,11 +293,21 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   result->calibration = state.ToCalibration(set.convention);
   timer.End("outliers and refit");
 
-  AnalyzeUncertainty(options, builder, problem.get(), obs, use, directions_only, &state, result,
-                     sum);
+  const size_t warnings_mark = sum->warnings.size();
+  TangentUncertainty u = AnalyzeUncertainty(options, builder, problem.get(), obs, use,
+                                            directions_only, &state, result, sum);
   timer.End("identifiability and covariance");
 
+  // The w-tests need the final fit to be least squares (no loss, or the refit of the inliers).
+  std::vector<internal::ObservationTest> tests;
+  if (options.compute_covariance && (losses.refit || !losses.robust) && u.tangent.size() > 0) {
+    TestAndSnoop(options, builder, obs, set.convention, directions_only, &problem, &state, &use, &u,
+                 warnings_mark, result, sum, &tests);
+    timer.End("w-tests and data snooping");
+  }
+
   ComputeFinalResiduals(options, set, losses.refit, use, result, sum);
+  internal::FillTests(obs, tests, sum, result);
   timer.End("residuals");
   sum->seconds = timer.Total();
 }

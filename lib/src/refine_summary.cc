@@ -170,6 +170,16 @@ std::string RefineSummary::FullReport() const {
       << Fixed(global_test.lower, 1) << ", " << Fixed(global_test.upper, 1) << "]: "
       << (global_test.accepted ? "accepted" : "REJECTED (the a priori sigmas or the model are off)")
       << "\n";
+  if (w_tested) {
+    s << "  w-test (alpha " << w_test.alpha << " family-wise over " << w_test.num_tests
+      << " components, critical |w| " << Fixed(w_test.critical_value, 2)
+      << "): " << num_beyond_critical << " beyond";
+    if (num_rejected > 0) s << "; data snooping rejected " << num_rejected;
+    s << "\n  reliability (power " << w_test.power << ", delta0 " << Fixed(w_test.delta0, 2)
+      << "): smallest redundancy number " << Fixed(min_redundancy, 3) << ", largest MDB "
+      << Fixed(max_mdb_arcsec, 1) << " arcsec, largest bias-to-noise ratio " << Fixed(max_bnr, 2)
+      << "\n";
+  }
   if (undetermined.empty()) {
     s << "  identifiability: all " << num_free_parameters << " free parameters are determined\n";
   } else {

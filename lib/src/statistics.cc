@@ -1,5 +1,6 @@
 #include "eocal/statistics.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace eocal {
@@ -64,6 +65,39 @@ GlobalTest GlobalVarianceTest(double variance_factor, int redundancy, double alp
   t.upper = ChiSquareQuantile(1.0 - 0.5 * alpha, redundancy);
   t.accepted = t.statistic >= t.lower && t.statistic <= t.upper;
   return t;
+}
+
+double NormalUpperQuantile(double p) {
+  // Newton's method on log Q(x), Q(x) = erfc(x / sqrt 2) / 2, from an asymptotic start; converges
+  // in a few steps for any p (the logarithm keeps tiny tails accurate).
+  if (!(p > 0.0 && p < 1.0)) return std::nan("");
+  if (p > 0.5) return -NormalUpperQuantile(1.0 - p);
+  const double t = std::sqrt(-2.0 * std::log(p));
+  double x = t - (2.515517 + 0.802853 * t + 0.010328 * t * t) /
+                     (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t);
+  const double log_p = std::log(p);
+  for (int k = 0; k < 50; ++k) {
+    const double q = 0.5 * std::erfc(x / std::sqrt(2.0));
+    if (!(q > 0.0)) break;
+    const double pdf = std::exp(-0.5 * x * x) / std::sqrt(2.0 * M_PI);
+    // d log Q / dx = -pdf / Q.
+    const double step = (std::log(q) - log_p) / (pdf / q);
+    x += step;
+    if (std::abs(step) < 1e-15 * std::max(1.0, std::abs(x))) break;
+  }
+  return x;
+}
+
+WTestCritical WTestCriticalValue(double alpha, int num_tests, double power) {
+  WTestCritical c;
+  c.alpha = alpha;
+  c.num_tests = std::max(1, num_tests);
+  c.power = power;
+  // 1 - (1 - alpha)^(1/n) without cancellation: -expm1(log1p(-alpha) / n).
+  c.alpha_single = -std::expm1(std::log1p(-alpha) / c.num_tests);
+  c.critical_value = NormalUpperQuantile(0.5 * c.alpha_single);
+  c.delta0 = c.critical_value + NormalUpperQuantile(1.0 - power);  // 3.29 + 0.84 = 4.13 (Baarda)
+  return c;
 }
 
 }  // namespace eocal

@@ -45,6 +45,14 @@ struct RefinementRecord {
   int redundancy = 0;
   double variance_factor = 1.0;
   GlobalTest global_test;
+  // Baarda's w-test of the final least-squares fit and its reliability (RefineSummary).
+  bool w_tested = false;
+  WTestCritical w_test;
+  int num_rejected = 0;
+  int num_beyond_critical = 0;
+  double min_redundancy = 0.0;
+  double max_mdb_arcsec = 0.0;
+  double max_bnr = 0.0;
   int num_outliers = 0;
   int num_masked = 0;
   double seconds = 0.0;

@@ -106,6 +106,15 @@ struct RefineOptions {
   // convention of axis terms, laser ranges for range terms, something left to estimate).
   // Significance of the global test of the variance factor (statistics.h).
   double global_test_alpha = 0.05;
+  // Baarda's w-test of every residual component of the final least-squares fit (statistics.h):
+  // the family-wise significance over all components, and the power that sets the minimal
+  // detectable biases.
+  double w_test_alpha = 0.001;
+  double test_power = 0.8;
+  // Data snooping: remove the observation whose |w| is largest beyond the critical value, solve
+  // again, repeat (at most max_rejected observations); each is flagged an outlier ("rejected").
+  bool data_snooping = false;
+  int max_rejected = 1000;
 
   bool IsValid(std::string* error) const;
   bool IsValidFor(const ObservationSet& set, std::string* error) const;
@@ -132,6 +141,8 @@ struct RefineResult {
   ResidualStatistics statistics;  // over the inliers
   // Largest whitened residual component of each observation divided by the robust scale.
   std::vector<double> normalized_residual;
+  // The observations data snooping removed (RefineOptions::data_snooping), in order.
+  std::vector<int> rejected;
 };
 
 struct RefineSummary {
@@ -155,6 +166,15 @@ struct RefineSummary {
   // The global test of the variance factor on the final least-squares fit (not meaningful under a
   // robust loss without the refit: then accepted is set but the statistic is the robust cost).
   GlobalTest global_test;
+  // The w-tests and reliability of the final least-squares fit (in each residual: w, redundancy,
+  // MDB, BNR). Not computed when the final fit is robust (a robust loss without the refit).
+  bool w_tested = false;
+  WTestCritical w_test;
+  int num_rejected = 0;         // by data snooping
+  int num_beyond_critical = 0;  // observations of the final fit with |w| > the critical value
+  double min_redundancy = 0.0;  // over the components of the final fit
+  double max_mdb_arcsec = 0.0;  // the largest angle MDB (the least reliable observation)
+  double max_bnr = 0.0;         // the largest bias-to-noise ratio
   double robust_scale = 1.0;  // 1.4826 x median |whitened residual|
   // TPOINT's population SD: sky RMS x sqrt(N / (N - M)), N observations in the fit, M the rank.
   double population_sd_arcsec = 0.0;

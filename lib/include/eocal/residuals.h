@@ -4,6 +4,7 @@
 #define EOCAL_RESIDUALS_H_
 
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,18 @@ struct ObservationResidual {
   double range = 0.0;   // gimbal range minus modelled range (0 when not measured)
   bool outlier = false;
   bool masked = false;  // weight 0: left out of the fit (and of the statistics)
+  // Baarda's w-test and the reliability of the final least-squares fit (statistics.h; NaN when
+  // not computed, e.g. for an observation not in the fit):
+  double w = std::numeric_limits<double>::quiet_NaN();           // the component of largest |w|
+  double redundancy = std::numeric_limits<double>::quiet_NaN();  // smallest of its components
+  // Minimal detectable bias at the test's power: of its angles (the larger, arcsec on the sky)
+  // and of its laser range (length unit).
+  double mdb_arcsec = std::numeric_limits<double>::quiet_NaN();
+  double mdb_range = std::numeric_limits<double>::quiet_NaN();
+  // External reliability: the largest bias-to-noise ratio of its components, the effect of an
+  // undetected bias of one MDB on the parameters in units of their own uncertainty.
+  double bnr = std::numeric_limits<double>::quiet_NaN();
+  bool rejected = false;  // removed from the fit by data snooping (its w beyond the critical value)
 };
 
 struct ResidualStatistics {

@@ -1,0 +1,49 @@
+// Internal: Baarda's w-test and the reliability of the final least-squares fit, per observation
+// (statistics.h, docs/statistics.md): redundancy numbers r_i = 1 - a_i^T N^+ a_i of every
+// whitened residual component, w_i = e_i / sqrt(r_i), the minimal detectable bias
+// delta0 / sqrt(r_i) sigmas, and the bias-to-noise ratio delta0 sqrt((1 - r_i) / r_i).
+#ifndef EOCAL_SRC_RELIABILITY_H_
+#define EOCAL_SRC_RELIABILITY_H_
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "eocal/refine.h"
+#include "eocal/statistics.h"
+#include "eocal/types.h"
+#include "pointing_residual.h"
+#include "problem_builder.h"
+#include "solver_state.h"
+
+namespace eocal {
+namespace internal {
+
+// One observation's tests (NaN for an observation not in the fit).
+struct ObservationTest {
+  double w[3] = {NAN, NAN, NAN};           // az, el, range components
+  double redundancy[3] = {NAN, NAN, NAN};  // in [0, 1]
+  int rows = 0;
+  bool rejected = false;       // by data snooping: the tests of the fit it was rejected from
+  int WorstComponent() const;  // the component of largest |w|
+};
+
+// The tests of every observation with use[i] at `state`: `tangent_normal_inverse` is the
+// pseudo-inverse of the normal matrix in the coordinates of `tangent` (the unscaled covariance).
+std::vector<ObservationTest> TestObservations(const PointingArray& obs,
+                                              AzimuthConvention convention,
+                                              const SolverState& state, const Tangent& tangent,
+                                              const Eigen::MatrixXd& tangent_normal_inverse,
+                                              const std::vector<bool>& use, int num_threads);
+
+// Puts the tests into the residuals (w, redundancy, MDB, BNR, rejected) and their extremes into
+// the summary; `tests` empty: not tested.
+void FillTests(const PointingArray& obs, const std::vector<ObservationTest>& tests,
+               RefineSummary* summary, RefineResult* result);
+
+// The number of residual components tested (those of the observations in use).
+int NumTestedComponents(const PointingArray& obs, const std::vector<bool>& use);
+
+}  // namespace internal
+}  // namespace eocal
+
+#endif  // EOCAL_SRC_RELIABILITY_H_

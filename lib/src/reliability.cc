@@ -1,6 +1,7 @@
 #include "reliability.h"
 
 #include <ceres/ceres.h>
+#include <glog/logging.h>
 
 #include <cmath>
 #include <memory>
@@ -21,11 +22,16 @@ int ObservationTest::WorstComponent() const {
 
 namespace {
 
+// At most the 3 rotation, 3 translation, pitch offset, 4 axis and 2 range coordinates.
+constexpr int kMaxTangent = 13;
+
 // The whitened residuals and their Jacobian rows over the tangent coordinates (as the problem's
 // manifolds define them: the quaternion's 3-dimensional tangent, the free coordinates only).
+using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, 3, kMaxTangent>;
+
 int TangentRows(const PointingObservation& o, AzimuthConvention convention,
-                const SolverState& state, const Tangent& tangent, double* r,
-                Eigen::MatrixXd* rows) {
+                const SolverState& state, const Tangent& tangent, const double* plus, double* r,
+                Rows* rows) {
   // Ambient Jacobians of the parameter blocks q (4), t (3), d (1), terms (4), range terms (2).
   double jq[3 * 4], jt[3 * 3], jd[3], ja[3 * 4], jr[3 * 2];
   int k = 0;
@@ -45,8 +51,6 @@ int TangentRows(const PointingObservation& o, AzimuthConvention convention,
     double* jac[5] = {jq, jt, jd, ja, jr};
     cost->Evaluate(params, r, jac);
   }
-  double plus[4 * 3];
-  ceres::QuaternionManifold().PlusJacobian(state.q, plus);
   rows->resize(k, tangent.size());
   for (int a = 0; a < tangent.size(); ++a) {
     const int i = tangent.index[a];
@@ -83,16 +87,20 @@ std::vector<ObservationTest> TestObservations(const PointingArray& obs,
                                               const Eigen::MatrixXd& tangent_normal_inverse,
                                               const std::vector<bool>& use, int num_threads) {
   std::vector<ObservationTest> out(obs.size());
+  double plus[4 * 3];  // the quaternion manifold's Plus Jacobian at the state, row-major 4 x 3
+  ceres::QuaternionManifold().PlusJacobian(state.q, plus);
+  CHECK_LE(tangent.size(), kMaxTangent);
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTangent, kMaxTangent> ninv =
+      tangent_normal_inverse;
   ParallelFor(static_cast<int>(obs.size()), num_threads, [&](int begin, int end) {
-    Eigen::MatrixXd rows;
+    Rows rows;
     double r[3];
     for (int i = begin; i < end; ++i) {
       if (!use[i]) continue;
       ObservationTest& t = out[i];
-      t.rows = TangentRows(obs[i], convention, state, tangent, r, &rows);
+      t.rows = TangentRows(obs[i], convention, state, tangent, plus, r, &rows);
       for (int k = 0; k < t.rows; ++k) {
-        const Eigen::VectorXd a = rows.row(k).transpose();
-        const double h = a.dot(tangent_normal_inverse * a);
+        const double h = rows.row(k).dot(rows.row(k) * ninv);
         t.redundancy[k] = std::min(1.0, std::max(0.0, 1.0 - h));
         t.w[k] = t.redundancy[k] > 1e-12 ? r[k] / std::sqrt(t.redundancy[k]) : 0.0;
       }

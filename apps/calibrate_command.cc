@@ -147,6 +147,25 @@ void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::Observa
     if (r.residuals[i].outlier || r.residuals[i].masked) row(static_cast<int>(i));
 }
 
+void PrintCrossValidation(const eocal::CrossValidationResult& cv) {
+  std::printf(
+      "cross-validation (%d folds over %d targets, %d predicted%s): pointing error at "
+      "directions not in the fit, arcsec on the sky\n"
+      "               %10s %10s %10s\n",
+      cv.folds, cv.num_groups, cv.num_predicted,
+      cv.failed_folds ? (", " + std::to_string(cv.failed_folds) + " folds failed").c_str() : "",
+      "azimuth", "elevation", "total");
+  std::printf("  predicted RMS %10.3f %10.3f %10.3f\n  predicted p95 %10.3f %10.3f %10.3f\n",
+              cv.azimuth.rms_arcsec, cv.elevation.rms_arcsec, cv.total.rms_arcsec,
+              cv.azimuth.p95_arcsec, cv.elevation.p95_arcsec, cv.total.p95_arcsec);
+  std::printf("  fit RMS       %10.3f %10.3f %10.3f   (the same observations, seen by the fit)\n",
+              cv.fit_azimuth.rms_arcsec, cv.fit_elevation.rms_arcsec, cv.fit_total.rms_arcsec);
+  std::printf(
+      "  covariance    %10.3f %10.3f              (reading noise and calibration "
+      "uncertainty)\n",
+      cv.predicted_azimuth_arcsec, cv.predicted_elevation_arcsec);
+}
+
 int RunCalibrate() {
   eocal::CalibrateOptions options = CalibrateOptionsFromFlags();
   // The report needs the residuals and their outlier flags even when the JSON omits them.
@@ -175,6 +194,7 @@ int RunCalibrate() {
   }
   std::printf("%s\n", summary.full.empty() ? summary.brief.c_str() : summary.full.c_str());
   PrintResidualsTable(record, set, FLAGS_residuals_table);
+  if (record.cross_validation) PrintCrossValidation(*record.cross_validation);
   std::fflush(stdout);
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
   // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)
@@ -235,6 +255,7 @@ const Command kCalibrateCommand = {
      "refit",
      "max_iterations",
      "data_snooping",
+     "cross_validate",
      "w_test_alpha",
      "test_power",
      "threads",

@@ -89,6 +89,10 @@ DEFINE_bool(refit, true,
             "ceres: with a robust loss, solve again without the outliers (plain least squares); "
             "the estimate and sigmas are then those of the inliers.");
 DEFINE_int32(max_iterations, 100, "ceres: iteration limit of each solve.");
+DEFINE_int32(cross_validate, 0,
+             "ceres: K-fold cross-validation of the refinement (0: none; the number of targets: "
+             "leave-one-out; repeated ids are held out together): the pointing error at "
+             "directions not used in the fit, per axis, next to the fit's own RMS.");
 DEFINE_bool(data_snooping, false,
             "ceres: Baarda's data snooping on the final least-squares fit: remove the observation "
             "of largest |w| beyond the critical value of --w_test_alpha, solve again, repeat; the "
@@ -246,7 +250,7 @@ void CheckFlagsForMethod(eocal::Method method) {
   static const char* const kCeresOnly[] = {
       "loss",    "loss_scale_arcsec", "sigma_arcsec",      "sigma_range_m", "fix",
       "initial", "use_ranges",        "outlier_threshold", "refit",         "max_iterations",
-      "terms",   "data_snooping",     "w_test_alpha",      "test_power"};
+      "terms",   "data_snooping",     "w_test_alpha",      "test_power",    "cross_validate"};
   static const char* const kPaperOnly[] = {"paper_tolerance_deg", "paper_max_iterations",
                                            "initial_pitch_offset_deg"};
   const std::string m = eocal::MethodName(method);
@@ -271,6 +275,8 @@ eocal::CalibrateOptions CalibrateOptionsFromFlags(bool check_method_flags) {
     throw UsageError("invalid --method '" + FLAGS_method + "'", "use --method=ceres, svd or paper");
   if (check_method_flags) CheckFlagsForMethod(options.method);
   options.include_residuals = FLAGS_residuals;
+  if (FLAGS_cross_validate < 0) throw UsageError("--cross_validate must be >= 0 (0: none)");
+  options.cross_validate_folds = FLAGS_cross_validate;
   options.refine = RefineOptionsFromFlags();
   return options;
 }

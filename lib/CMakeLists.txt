@@ -28,6 +28,7 @@ add_library(eocal
   src/refine_summary.cc
   src/refine.cc
   src/design.cc
+  src/cross_validation.cc
   src/statistics.cc
   # Input/output.
   src/csv_reader.cc

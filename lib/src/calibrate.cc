@@ -72,10 +72,18 @@ RefinementRecord RecordOfRefinement(const RefineOptions& ro, const RefineResult&
 void CalibrateCeres(const CalibrateOptions& options, const ObservationSet& set,
                     CalibrationRecord* record, CalibrateSummary* s) {
   RefineOptions ro = options.refine;
-  ro.compute_residuals = options.include_residuals;
+  // Cross-validation predicts the full fit's inliers: it needs their flags.
+  ro.compute_residuals = options.include_residuals || options.cross_validate_folds > 0;
   RefineResult result;
   RefineSummary rs;
   Refine(ro, set, &result, &rs);
+  if (options.cross_validate_folds > 0) {
+    CrossValidationOptions cv;
+    cv.folds = options.cross_validate_folds;
+    cv.num_threads = options.refine.num_threads;
+    record->cross_validation = CrossValidate(options.refine, set, result, rs, cv);
+    if (!options.include_residuals) result.residuals.clear();
+  }
   record->calibration = result.calibration;
   record->has_sigma = true;
   for (int k = 0; k < kNumParameters; ++k)

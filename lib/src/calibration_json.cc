@@ -175,6 +175,26 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
     j["message"] = r.paper_flow->message;
     j["diverged"] = r.paper_flow->diverged;
   }
+  if (r.cross_validation) {
+    const CrossValidationResult& cv = *r.cross_validation;
+    auto errors = [](const PredictionErrors& e) {
+      return Json{{"rms_arcsec", Number(e.rms_arcsec)}, {"p95_arcsec", Number(e.p95_arcsec)}};
+    };
+    j["cross_validation"] =
+        Json{{"folds", cv.folds},
+             {"num_groups", cv.num_groups},
+             {"num_predicted", cv.num_predicted},
+             {"failed_folds", cv.failed_folds},
+             {"azimuth", errors(cv.azimuth)},
+             {"elevation", errors(cv.elevation)},
+             {"total", errors(cv.total)},
+             {"fit", Json{{"azimuth", errors(cv.fit_azimuth)},
+                          {"elevation", errors(cv.fit_elevation)},
+                          {"total", errors(cv.fit_total)}}},
+             {"predicted_from_covariance",
+              Json{{"azimuth_rms_arcsec", Number(cv.predicted_azimuth_arcsec)},
+                   {"elevation_rms_arcsec", Number(cv.predicted_elevation_arcsec)}}}};
+  }
   if (r.refinement) {
     j["identifiability"] = IdentifiabilityJson(r.refinement->identifiability);
     j["refinement"] = RefinementJson(*r.refinement);

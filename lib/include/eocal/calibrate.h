@@ -20,6 +20,9 @@ struct CalibrateOptions {
   RefineOptions refine;
   // Write per-observation residuals into the record (off for very large runs).
   bool include_residuals = true;
+  // Cross-validate the refinement with this many folds (cross_validation.h; 0: not; method
+  // ceres). The result is CalibrationRecord::cross_validation.
+  int cross_validate_folds = 0;
 };
 
 struct CalibrateSummary {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "eocal/calibration.h"
+#include "eocal/cross_validation.h"
 #include "eocal/paper_flow.h"
 #include "eocal/parameters.h"
 #include "eocal/residuals.h"
@@ -99,6 +100,8 @@ struct CalibrationRecord {
   std::vector<TermEstimate> terms;
   std::optional<PaperFlowRecord> paper_flow;
   std::optional<RefinementRecord> refinement;
+  // The refinement's cross-validation (CalibrateOptions::cross_validate_folds).
+  std::optional<CrossValidationResult> cross_validation;
 };
 
 // The terms of a calibration without sigmas ("no covariance"): every axis and range term, for a

@@ -13,6 +13,7 @@
 #include "eocal/calibration_record.h"
 #include "eocal/closed_form.h"
 #include "eocal/compare.h"
+#include "eocal/cross_validation.h"
 #include "eocal/csv_reader.h"
 #include "eocal/csv_writer.h"
 #include "eocal/design.h"

@@ -1,0 +1,55 @@
+// Cross-validation of the refinement (docs/statistics.md, "Cross-validation"): how well the
+// calibrated tracker points at directions the fit did not use. The survey's observations are
+// split into K folds (observations with the same id in the same fold: a target observed several
+// times is held out as a whole); each fold is predicted by the refinement of the other folds.
+// The prediction errors, on the sky per axis, are the number to quote for "how well will it
+// point", next to the fit's own RMS (optimistic: the fit has seen those residuals) and the
+// prediction from the covariance.
+#ifndef EOCAL_CROSS_VALIDATION_H_
+#define EOCAL_CROSS_VALIDATION_H_
+
+#include <cstdint>
+
+#include "eocal/observations.h"
+#include "eocal/refine.h"
+
+namespace eocal {
+
+struct CrossValidationOptions {
+  // Folds; the number of groups (observations, or ids when repeated) for leave-one-out.
+  int folds = 10;
+  std::uint64_t seed = 1;  // the random assignment of groups to folds
+  int num_threads = 1;     // folds refined in parallel (each refinement on one thread)
+};
+
+// Prediction errors of one axis on the sky, arcsec: azimuth as dA cos E, elevation dE, and
+// their combination sqrt(dA^2 cos^2 E + dE^2).
+struct PredictionErrors {
+  double rms_arcsec = 0.0;
+  double p95_arcsec = 0.0;  // 95th percentile of |error|
+};
+
+struct CrossValidationResult {
+  int folds = 0;
+  int num_groups = 0;
+  int num_predicted = 0;  // held-out observations predicted (the full fit's inliers)
+  int failed_folds = 0;   // folds whose training set determined no calibration
+  PredictionErrors azimuth, elevation, total;
+  // The full fit's own residuals over the same observations (on the sky).
+  PredictionErrors fit_azimuth, fit_elevation, fit_total;
+  // The RMS the full fit's covariance predicts for a held-out residual: the a posteriori noise
+  // of a reading and the calibration's uncertainty at the observation's direction, per axis.
+  double predicted_azimuth_arcsec = 0.0, predicted_elevation_arcsec = 0.0;
+};
+
+// Cross-validates `options` (the refinement as configured) on `set`, whose full fit is
+// `full_result` (its outlier flags and covariance). Throws eocal::Error for folds < 2 or more
+// folds than groups.
+CrossValidationResult CrossValidate(const RefineOptions& options, const ObservationSet& set,
+                                    const RefineResult& full_result,
+                                    const RefineSummary& full_summary,
+                                    const CrossValidationOptions& cv);
+
+}  // namespace eocal
+
+#endif  // EOCAL_CROSS_VALIDATION_H_

@@ -1,0 +1,113 @@
+// Cross-validation: the prediction errors agree with the covariance on a well-modelled survey,
+// exceed the fit's own residuals when the model overfits few targets, and hold out repeated
+// targets together.
+#include "eocal/cross_validation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "eocal/error.h"
+#include "eocal/simulate.h"
+#include "test_support.h"
+
+namespace eocal {
+namespace {
+
+Calibration Truth() {
+  return Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
+                                     AzimuthConvention::kNorthClockwise);
+}
+
+RefineOptions Options() {
+  RefineOptions o;
+  o.sigma_arcsec = 5.0;
+  o.sigma_range = 0.3;
+  return o;
+}
+
+CrossValidationResult CrossValidateFit(const RefineOptions& options, const ObservationSet& set,
+                                       int folds) {
+  RefineResult r;
+  RefineSummary s;
+  Refine(options, set, &r, &s);
+  CrossValidationOptions cv;
+  cv.folds = folds;
+  return CrossValidate(options, set, r, s, cv);
+}
+
+TEST(CrossValidation, AgreesWithTheCovarianceOnAWellModelledSurvey) {
+  SimulationOptions sim;
+  sim.num_targets = 300;
+  sim.min_el_deg = -1.0;
+  sim.max_el_deg = 3.0;  // near the horizon (statistics_test.cc explains why)
+  sim.seed = 21;
+  const CrossValidationResult cv =
+      CrossValidateFit(Options(), Simulate(sim, Truth()).observations, 10);
+  EXPECT_EQ(cv.num_predicted, 300);
+  EXPECT_EQ(cv.failed_folds, 0);
+  EXPECT_NEAR(cv.azimuth.rms_arcsec / cv.predicted_azimuth_arcsec, 1.0, 0.1);
+  EXPECT_NEAR(cv.elevation.rms_arcsec / cv.predicted_elevation_arcsec, 1.0, 0.1);
+  // A held-out residual is larger than a fitted one by about sqrt(1 + u/n) (u = 7 parameters).
+  EXPECT_GT(cv.total.rms_arcsec, cv.fit_total.rms_arcsec);
+  EXPECT_LT(cv.total.rms_arcsec, 1.05 * cv.fit_total.rms_arcsec);
+  EXPECT_GT(cv.total.p95_arcsec, cv.total.rms_arcsec);
+}
+
+TEST(CrossValidation, ShowsOverfittingThatTheFitResidualsHide) {
+  // 12 targets, 11 parameters (the 7 and CA, NPAE, TF, TX): the fit's residuals are small, the
+  // predictions are not.
+  SimulationOptions sim;
+  sim.num_targets = 12;
+  sim.min_el_deg = 5.0;
+  sim.max_el_deg = 60.0;
+  sim.seed = 4;
+  RefineOptions o = Options();
+  o.loss = LossType::kNone;
+  std::string error;
+  ASSERT_TRUE(ParseTermList("CA,NPAE,TF,TX", &o.terms, &error));
+  const CrossValidationResult cv =
+      CrossValidateFit(o, Simulate(sim, Truth()).observations, 12);  // LOO
+  EXPECT_GT(cv.total.rms_arcsec, 1.3 * cv.fit_total.rms_arcsec);
+}
+
+TEST(CrossValidation, RepeatedIdsAreHeldOutTogetherAndFoldsAreChecked) {
+  SimulationOptions sim;
+  sim.num_targets = 60;
+  sim.seed = 5;
+  ObservationSet set = Simulate(sim, Truth()).observations;
+  for (int i = 0; i < set.size(); ++i) set.observations[i].id = "T" + std::to_string(i / 3);
+  RefineOptions o = Options();
+  const CrossValidationResult cv =
+      CrossValidateFit(o, set, 20);  // 20 targets of 3 observations: LOO
+  EXPECT_EQ(cv.num_groups, 20);
+  EXPECT_THROW(CrossValidateFit(o, set, 21), Error);
+  EXPECT_THROW(CrossValidateFit(o, set, 1), Error);
+}
+
+TEST(CrossValidation, ThroughTheCli) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(eocal_test::RunEocal("simulate --num_targets=80 --output=" + dir + "/s.csv").exit_code,
+            0);
+  const auto r = eocal_test::RunEocal("calibrate --observations=" + dir +
+                                      "/s.csv --cross_validate=8 --residuals=false --output=" +
+                                      dir + "/c.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("cross-validation (8 folds over 80 targets"), std::string::npos);
+  std::ifstream in(dir + "/c.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["cross_validation"]["folds"], 8);
+  EXPECT_GT(j["cross_validation"]["total"]["rms_arcsec"].get<double>(), 0.0);
+  EXPECT_FALSE(j.contains("residuals") && !j["residuals"].empty());
+  // Not a flag of the closed form: a usage error.
+  EXPECT_EQ(eocal_test::RunEocal("calibrate --observations=" + dir +
+                                 "/s.csv --method=svd --cross_validate=8")
+                .exit_code,
+            2);
+}
+
+}  // namespace
+}  // namespace eocal

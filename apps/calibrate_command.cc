@@ -147,6 +147,17 @@ void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::Observa
     if (r.residuals[i].outlier || r.residuals[i].masked) row(static_cast<int>(i));
 }
 
+void PrintTermSelection(const eocal::TermSelection& ts) {
+  std::printf("term selection (candidates %s; %d observations, least squares): selected %s\n",
+              eocal::SelectedTermsText(ts.candidates).c_str(), ts.num_observations,
+              eocal::SelectedTermsText(ts.selected).c_str());
+  for (const eocal::TermSelectionStep& step : ts.path)
+    std::printf("  %-8s %-5s BIC %10.1f  sky RMS %8.3f arcsec  %s\n",
+                eocal::TermSelectionActionName(step.action),
+                step.term >= 0 ? eocal::TermName(step.term) : "", step.bic, step.sky_rms_arcsec,
+                step.reason.c_str());
+}
+
 void PrintCrossValidation(const eocal::CrossValidationResult& cv) {
   std::printf(
       "cross-validation (%d folds over %d targets, %d predicted%s): pointing error at "
@@ -195,6 +206,7 @@ int RunCalibrate() {
   std::printf("%s\n", summary.full.empty() ? summary.brief.c_str() : summary.full.c_str());
   PrintResidualsTable(record, set, FLAGS_residuals_table);
   if (record.cross_validation) PrintCrossValidation(*record.cross_validation);
+  if (record.term_selection) PrintTermSelection(*record.term_selection);
   std::fflush(stdout);
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
   // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)

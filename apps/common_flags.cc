@@ -57,7 +57,8 @@ static const std::string kTermsHelp =
     eocal::TermNamesText() +
     " (CA collimation, NPAE axes non-perpendicularity, TF tube flexure cos E, TX cot E: arcsec; "
     "RC laser range constant: length unit; RS laser range scale: ppm). Axis terms need north_cw; "
-    "IA/IE/AN/AW are already the rotation and the pitch offset.";
+    "IA/IE/AN/AW are already the rotation and the pitch offset. auto[:CANDIDATES] chooses the terms "
+    "the data support (BIC and |t| >= 3, the path printed; docs/statistics.md).";
 static const std::string kFixHelp =
     "ceres: parameters held fixed at their initial values, comma-separated, case-insensitive: " +
     eocal::FixableNamesText() + " (a term only when it is fitted).";
@@ -219,8 +220,10 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   std::string error;
   if (!ro.fixed.Parse(FLAGS_fix, &error))
     throw UsageError("invalid --fix: " + error, "fixable: " + eocal::FixableNamesText());
-  if (!eocal::ParseTermList(FLAGS_terms, &ro.terms, &error))
-    throw UsageError("invalid --terms: " + error, "terms: " + eocal::TermNamesText());
+  // --terms=auto[:CANDIDATES] is the term selection (CalibrateOptionsFromFlags()).
+  if (FLAGS_terms.rfind("auto", 0) != 0 && !eocal::ParseTermList(FLAGS_terms, &ro.terms, &error))
+    throw UsageError("invalid --terms: " + error,
+                     "terms: " + eocal::TermNamesText() + ", or auto[:CANDIDATES]");
   ro.paper_flow.tolerance_deg = FLAGS_paper_tolerance_deg;
   ro.paper_flow.max_iterations = FLAGS_paper_max_iterations;
   ro.paper_flow.initial_pitch_offset_deg = FLAGS_initial_pitch_offset_deg;
@@ -278,6 +281,18 @@ eocal::CalibrateOptions CalibrateOptionsFromFlags(bool check_method_flags) {
   if (FLAGS_cross_validate < 0) throw UsageError("--cross_validate must be >= 0 (0: none)");
   options.cross_validate_folds = FLAGS_cross_validate;
   options.refine = RefineOptionsFromFlags();
+  if (FLAGS_terms == "auto" || FLAGS_terms.rfind("auto:", 0) == 0) {
+    options.select_terms = true;
+    std::string error;
+    if (FLAGS_terms.size() > 5 &&
+        !eocal::ParseTermList(FLAGS_terms.substr(5), &options.term_selection.candidates, &error))
+      throw UsageError("invalid --terms=auto candidates: " + error,
+                       "terms: " + eocal::TermNamesText());
+    if (options.refine.fixed.Any() && eocal::AnyTerm(options.refine.fixed.terms))
+      throw UsageError("--fix of a term with --terms=auto", "drop the term from --fix");
+  } else if (FLAGS_terms.rfind("auto", 0) == 0) {
+    throw UsageError("invalid --terms '" + FLAGS_terms + "'", "write --terms=auto or auto:CA,NPAE");
+  }
   return options;
 }
 

@@ -29,6 +29,7 @@ add_library(eocal
   src/refine.cc
   src/design.cc
   src/cross_validation.cc
+  src/term_selection.cc
   src/statistics.cc
   # Input/output.
   src/csv_reader.cc

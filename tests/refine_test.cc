@@ -386,3 +386,32 @@ TEST(Refine, LaserRangeConstantAndScaleAreRecovered) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// Regression: without per-observation residuals the sky RMS used cos E = 1 (a call read its
+// argument before the callee had set it).
+TEST(Refine, StatisticsAreTheSameWithoutResiduals) {
+  SimulationOptions sim;
+  sim.num_targets = 100;
+  sim.min_el_deg = 30.0;
+  sim.max_el_deg = 70.0;  // far from the horizon: cos E matters
+  const ObservationSet set =
+      Simulate(sim, Calibration::FromParameters({0.1, -0.2, 12.0}, {0.15, -0.1, 0.25}, -0.05,
+                                                AzimuthConvention::kNorthClockwise))
+          .observations;
+  RefineOptions options;
+  RefineResult with, without;
+  RefineSummary s1, s2;
+  Refine(options, set, &with, &s1);
+  options.compute_residuals = false;
+  Refine(options, set, &without, &s2);
+  EXPECT_DOUBLE_EQ(with.statistics.sky_rms_arcsec, without.statistics.sky_rms_arcsec);
+  EXPECT_DOUBLE_EQ(with.statistics.rms_az_deg, without.statistics.rms_az_deg);
+  EXPECT_LT(with.statistics.sky_rms_arcsec,
+            3600 * std::hypot(with.statistics.rms_az_deg, with.statistics.rms_el_deg));
+}
+
+}  // namespace
+}  // namespace eocal

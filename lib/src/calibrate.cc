@@ -72,6 +72,10 @@ RefinementRecord RecordOfRefinement(const RefineOptions& ro, const RefineResult&
 void CalibrateCeres(const CalibrateOptions& options, const ObservationSet& set,
                     CalibrationRecord* record, CalibrateSummary* s) {
   RefineOptions ro = options.refine;
+  if (options.select_terms) {
+    record->term_selection = SelectTerms(options.refine, set, options.term_selection);
+    ro.terms = record->term_selection->selected;
+  }
   // Cross-validation predicts the full fit's inliers: it needs their flags.
   ro.compute_residuals = options.include_residuals || options.cross_validate_folds > 0;
   RefineResult result;
@@ -81,7 +85,7 @@ void CalibrateCeres(const CalibrateOptions& options, const ObservationSet& set,
     CrossValidationOptions cv;
     cv.folds = options.cross_validate_folds;
     cv.num_threads = options.refine.num_threads;
-    record->cross_validation = CrossValidate(options.refine, set, result, rs, cv);
+    record->cross_validation = CrossValidate(ro, set, result, rs, cv);
     if (!options.include_residuals) result.residuals.clear();
   }
   record->calibration = result.calibration;

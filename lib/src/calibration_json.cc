@@ -175,6 +175,21 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
     j["message"] = r.paper_flow->message;
     j["diverged"] = r.paper_flow->diverged;
   }
+  if (r.term_selection) {
+    const TermSelection& ts = *r.term_selection;
+    Json path = Json::array();
+    for (const TermSelectionStep& step : ts.path)
+      path.push_back(Json{{"action", TermSelectionActionName(step.action)},
+                          {"term", step.term >= 0 ? Json(TermName(step.term)) : Json()},
+                          {"bic", Number(step.bic)},
+                          {"abs_t", Number(step.t)},
+                          {"sky_rms_arcsec", Number(step.sky_rms_arcsec)},
+                          {"reason", step.reason}});
+    j["term_selection"] = Json{{"candidates", SelectedTermsText(ts.candidates)},
+                               {"selected", SelectedTermsText(ts.selected)},
+                               {"num_observations", ts.num_observations},
+                               {"path", path}};
+  }
   if (r.cross_validation) {
     const CrossValidationResult& cv = *r.cross_validation;
     auto errors = [](const PredictionErrors& e) {

@@ -123,8 +123,11 @@ ResidualStatistics ComputeResidualStatistics(const Calibration& c, const Observa
   return Accumulate(set.size(), num_threads,
                     [&](int i, Sums* s) {
                       if (set.observations[i].masked() || (skip != nullptr && (*skip)[i])) return;
+                      // Two statements: the order of a call's arguments is unspecified, and
+                      // cos_el must be read after ResidualOf() set it.
                       double cos_el = 1.0;
-                      s->Add(ResidualOf(c, set.observations[i], &cos_el), cos_el);
+                      const ObservationResidual r = ResidualOf(c, set.observations[i], &cos_el);
+                      s->Add(r, cos_el);
                     })
       .Statistics();
 }

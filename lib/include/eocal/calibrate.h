@@ -9,6 +9,7 @@
 #include "eocal/observations.h"
 #include "eocal/paper_flow.h"
 #include "eocal/refine.h"
+#include "eocal/term_selection.h"
 #include "eocal/types.h"
 
 namespace eocal {
@@ -23,6 +24,10 @@ struct CalibrateOptions {
   // Cross-validate the refinement with this many folds (cross_validation.h; 0: not; method
   // ceres). The result is CalibrationRecord::cross_validation.
   int cross_validate_folds = 0;
+  // Choose the terms (term_selection.h) before the refinement, which then fits them (method
+  // ceres); the path is CalibrationRecord::term_selection.
+  bool select_terms = false;
+  TermSelectionOptions term_selection;
 };
 
 struct CalibrateSummary {

@@ -13,6 +13,7 @@
 
 #include "eocal/calibration.h"
 #include "eocal/cross_validation.h"
+#include "eocal/term_selection.h"
 #include "eocal/paper_flow.h"
 #include "eocal/parameters.h"
 #include "eocal/residuals.h"
@@ -102,6 +103,8 @@ struct CalibrationRecord {
   std::optional<RefinementRecord> refinement;
   // The refinement's cross-validation (CalibrateOptions::cross_validate_folds).
   std::optional<CrossValidationResult> cross_validation;
+  // The automatic term selection (CalibrateOptions::select_terms).
+  std::optional<TermSelection> term_selection;
 };
 
 // The terms of a calibration without sigmas ("no covariance"): every axis and range term, for a

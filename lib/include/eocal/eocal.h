@@ -32,6 +32,7 @@
 #include "eocal/rotation.h"
 #include "eocal/simulate.h"
 #include "eocal/statistics.h"
+#include "eocal/term_selection.h"
 #include "eocal/tpoint.h"
 #include "eocal/types.h"
 #include "eocal/version.h"

@@ -11,8 +11,7 @@ extern const Command kBatchCommand;
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {kCalibrateCommand, kCompareCommand,
-                                                kSimulateCommand, kApplyCommand,
-                                                kBatchCommand};
+                                                kSimulateCommand, kApplyCommand, kBatchCommand};
   return commands;
 }
 

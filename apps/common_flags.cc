@@ -57,7 +57,8 @@ static const std::string kTermsHelp =
     eocal::TermNamesText() +
     " (CA collimation, NPAE axes non-perpendicularity, TF tube flexure cos E, TX cot E: arcsec; "
     "RC laser range constant: length unit; RS laser range scale: ppm). Axis terms need north_cw; "
-    "IA/IE/AN/AW are already the rotation and the pitch offset. auto[:CANDIDATES] chooses the terms "
+    "IA/IE/AN/AW are already the rotation and the pitch offset. auto[:CANDIDATES] chooses the "
+    "terms "
     "the data support (BIC and |t| >= 3, the path printed; docs/statistics.md).";
 static const std::string kFixHelp =
     "ceres: parameters held fixed at their initial values, comma-separated, case-insensitive: " +

@@ -67,7 +67,8 @@ std::string Format(const char* format, double a, double b = 0.0) {
 // strong-correlation warnings' source: the tangent covariance is not public, so the fit's
 // sigmas with and without the other term are used instead: see below).
 bool CorrelatedWithModel(const RefineOptions& ls, const ObservationSet& set, const TermSet& model,
-                         int term, const Fit& with, double max_correlation, std::string* with_what) {
+                         int term, const Fit& with, double max_correlation,
+                         std::string* with_what) {
   // The variance inflation of `term` when each model term is added: sigma_with^2 / sigma_alone^2
   // = 1 / (1 - rho^2) for a pair, so rho^2 = 1 - sigma_alone^2 / sigma_with^2.
   TermSet alone{};
@@ -113,10 +114,18 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
   RefineResult base_result;
   RefineSummary base_summary;
   Refine(b, set, &base_result, &base_summary);
+  // The observations the base fit left out (the outliers of a robust fit with the refit, those
+  // data snooping rejected) are left out of every candidate fit; a plain fit's flagged outliers
+  // stay, as they stay in its fit.
   ObservationSet inliers = set;
-  for (size_t i = 0; i < base_result.residuals.size(); ++i)
-    if (base_result.residuals[i].outlier) inliers.observations[i].weight = 0.0;
-  out.num_observations = set.size() - base_summary.num_outliers - base_summary.num_masked;
+  const bool refit = b.loss != LossType::kNone && b.refit_without_outliers;
+  out.num_observations = set.size() - base_summary.num_masked;
+  for (size_t i = 0; i < base_result.residuals.size(); ++i) {
+    const ObservationResidual& r = base_result.residuals[i];
+    if (r.masked || !(r.rejected || (refit && r.outlier))) continue;
+    inliers.observations[i].weight = 0.0;
+    --out.num_observations;
+  }
   RefineOptions ls = b;
   ls.loss = LossType::kNone;
   ls.compute_residuals = false;
@@ -141,8 +150,8 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
     std::string with;
     if (CorrelatedWithModel(ls, inliers, model, best, best_fit, options.max_correlation, &with)) {
       held[best] = true;
-      out.path.push_back({TermSelectionStep::Action::kHoldOut, best, current.bic, AbsT(best_fit, best),
-                          current.result.statistics.sky_rms_arcsec,
+      out.path.push_back({TermSelectionStep::Action::kHoldOut, best, current.bic,
+                          AbsT(best_fit, best), current.result.statistics.sky_rms_arcsec,
                           "too correlated with " + with + " to separate"});
       continue;
     }
@@ -168,10 +177,10 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
     }
   }
   out.selected = model;
-  out.path.push_back({TermSelectionStep::Action::kStop, -1, current.bic, 0.0,
-                      current.result.statistics.sky_rms_arcsec,
-                      "no candidate lowers the BIC with |t| >= " +
-                          Format("%.1f", options.t_threshold)});
+  out.path.push_back(
+      {TermSelectionStep::Action::kStop, -1, current.bic, 0.0,
+       current.result.statistics.sky_rms_arcsec,
+       "no candidate lowers the BIC with |t| >= " + Format("%.1f", options.t_threshold)});
   return out;
 }
 

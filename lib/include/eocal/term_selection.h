@@ -31,11 +31,11 @@ struct TermSelectionOptions {
 struct TermSelectionStep {
   enum class Action { kStart, kEnter, kLeave, kHoldOut, kStop };
   Action action = Action::kStart;
-  int term = -1;             // Term (-1 for start and stop)
-  double bic = 0.0;          // of the model after the step
-  double t = 0.0;            // the term's |value / sigma| (enter, leave)
+  int term = -1;     // Term (-1 for start and stop)
+  double bic = 0.0;  // of the model after the step
+  double t = 0.0;    // the term's |value / sigma| (enter, leave)
   double sky_rms_arcsec = 0.0;
-  std::string reason;        // why, in words
+  std::string reason;  // why, in words
 };
 const char* TermSelectionActionName(TermSelectionStep::Action action);  // "enter", ...
 

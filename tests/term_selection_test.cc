@@ -1,0 +1,119 @@
+// Automatic term selection: on simulated surveys it finds the terms that are there and no other;
+// on the MMT run it reaches the 8-term reference fit's sky RMS within 5%; on the AuxTel runs of
+// ../shared/realdata (when present) it chooses no term TPOINT's published fits show to be
+// insignificant.
+#include "eocal/term_selection.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+#include <string>
+
+#include "eocal/csv_reader.h"
+#include "eocal/simulate.h"
+#include "eocal/tpoint.h"
+#include "test_support.h"
+
+namespace eocal {
+namespace {
+
+TEST(TermSelection, FindsThePlantedTermsAndNoOther) {
+  Calibration truth = Calibration::FromParameters({0.1, -0.2, 12.0}, {0.15, -0.1, 0.25}, -0.05,
+                                                  AzimuthConvention::kNorthClockwise);
+  truth.SetTermValue(kTermCA, 30.0);  // arcsec
+  truth.SetTermValue(kTermTF, 20.0);
+  SimulationOptions sim;
+  sim.num_targets = 200;
+  sim.min_el_deg = 5.0;
+  sim.max_el_deg = 80.0;
+  sim.reference_ranges = false;
+  sim.gimbal_ranges = false;
+  sim.seed = 3;
+  RefineOptions base;
+  base.loss = LossType::kNone;
+  const TermSelection ts = SelectTerms(base, Simulate(sim, truth).observations, {});
+  EXPECT_EQ(SelectedTermsText(ts.selected), "CA TF");
+  ASSERT_GE(ts.path.size(), 3u);
+  EXPECT_EQ(ts.path.front().action, TermSelectionStep::Action::kStart);
+  EXPECT_EQ(ts.path.back().action, TermSelectionStep::Action::kStop);
+  for (size_t k = 1; k + 1 < ts.path.size(); ++k) {
+    if (ts.path[k].action == TermSelectionStep::Action::kEnter) {
+      EXPECT_LT(ts.path[k].bic, ts.path[k - 1].bic);
+    }
+  }
+}
+
+TEST(TermSelection, MmtRunReachesTheReferenceFit) {
+  TpointReadOptions read;
+  read.south_zero_azimuth = true;
+  const ObservationSet set =
+      ReadTpointIndat(eocal_test::DataPath("mmt/k_and_e.dat"), read).observations;
+  RefineOptions o;
+  o.loss = LossType::kNone;
+  const TermSelection ts = SelectTerms(o, set, {});
+  RefineOptions with = o;
+  with.terms = ts.selected;
+  RefineResult r_auto, r_all;
+  RefineSummary s_auto, s_all;
+  Refine(with, set, &r_auto, &s_auto);
+  std::string error;
+  ASSERT_TRUE(ParseTermList("CA,NPAE,TF,TX", &with.terms, &error));
+  Refine(with, set, &r_all, &s_all);  // the 8-term reference fit (tests/data/mmt/README.md)
+  EXPECT_LE(r_auto.statistics.sky_rms_arcsec, 1.05 * r_all.statistics.sky_rms_arcsec)
+      << SelectedTermsText(ts.selected);
+  for (const TermEstimate& e : r_auto.terms) EXPECT_GE(std::abs(*e.t_statistic()), 3.0) << e.name();
+}
+
+// name -> |value / sigma| of a published TPOINT fit.
+std::map<std::string, double> Significance(const std::string& path) {
+  const TpointTermList list = ParseTpointTermList(ReadFileToString(path), path);
+  std::map<std::string, double> t;
+  for (const auto& [name, vs] : list.terms)
+    if (vs.second > 0) t[name == "TX10" ? "TX" : name] = std::abs(vs.first / vs.second);
+  return t;
+}
+
+TEST(TermSelection, AuxTelRunsChooseNoTermTpointFoundInsignificant) {
+  const std::string root = std::string(EOCAL_SHARED_DIR) + "/realdata/";
+  struct Run {
+    const char* data;
+    std::vector<const char*> mods;
+  };
+  const Run runs[] = {{"lsst_auxtel_20220406/AT_point_data_20220406_tw004_corr.dat",
+                       // (at_20220406_fauto.mod fits harmonics, which are not candidates.)
+                       {"lsst_auxtel_20220406/at_20220406_ia_ie_an_aw_tx10_ca.mod"}},
+                      {"lsst_auxtel_20200125/AT_point_file_20200125.dat",
+                       {"lsst_auxtel_20200125/at_20200125_fauto.mod",
+                        "lsst_auxtel_20200125/at_20200125_manual_same_coeff_as_before.mod",
+                        "lsst_auxtel_20200125/at_20200125_manual_try1.mod"}},
+                      {"lsst_auxtel_20200219/AT_point_file_20200219T031756.dat",
+                       {"lsst_auxtel_20200219/at_20200219_fauto.mod",
+                        "lsst_auxtel_20200219/at_20200219_manual.mod"}}};
+  if (!eocal_test::FileExists(root + runs[0].data))
+    GTEST_SKIP() << "../shared/realdata is not present";
+  for (const Run& run : runs) {
+    SCOPED_TRACE(run.data);
+    const ObservationSet set = ReadTpointIndat(root + run.data, {}).observations;
+    RefineOptions o;
+    o.loss = LossType::kNone;
+    const TermSelection ts = SelectTerms(o, set, {});
+    for (int k = 0; k < kNumTerms; ++k) {
+      if (!ts.selected[k]) continue;
+      for (const char* mod : run.mods) {
+        const auto t = Significance(root + mod);
+        if (t.count(TermName(k))) {
+          EXPECT_GE(t.at(TermName(k)), 2.0) << TermName(k) << " in " << mod;
+        }
+      }
+    }
+  }
+  // Where a published fit used the same terms, the same sky RMS (the fit itself is checked
+  // against TPOINT in tpoint_test.cc); the 2020-02-19 fauto chose NPAE as eocal does.
+  const ObservationSet feb = ReadTpointIndat(root + runs[2].data, {}).observations;
+  RefineOptions o;
+  o.loss = LossType::kNone;
+  EXPECT_EQ(SelectedTermsText(SelectTerms(o, feb, {}).selected), "NPAE");
+}
+
+}  // namespace
+}  // namespace eocal

@@ -30,6 +30,7 @@ add_library(eocal
   src/design.cc
   src/cross_validation.cc
   src/term_selection.cc
+  src/plan.cc
   src/statistics.cc
   # Input/output.
   src/csv_reader.cc

@@ -26,6 +26,7 @@
 #include "eocal/paper_flow.h"
 #include "eocal/read_observations.h"
 #include "eocal/parameters.h"
+#include "eocal/plan.h"
 #include "eocal/refine.h"
 #include "eocal/report.h"
 #include "eocal/residuals.h"

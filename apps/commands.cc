@@ -8,10 +8,11 @@ extern const Command kCompareCommand;
 extern const Command kSimulateCommand;
 extern const Command kApplyCommand;
 extern const Command kBatchCommand;
+extern const Command kPlanCommand;
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {kCalibrateCommand, kCompareCommand,
-                                                kSimulateCommand, kApplyCommand, kBatchCommand};
+                                                kSimulateCommand, kApplyCommand, kBatchCommand, kPlanCommand};
   return commands;
 }
 

@@ -25,6 +25,9 @@ DECLARE_bool(tpoint_south_zero);
 DECLARE_bool(residuals);
 DECLARE_int32(threads);
 DECLARE_int32(max_input_mb);
+DECLARE_bool(use_ranges);
+DECLARE_string(terms);
+DECLARE_string(report);
 
 #include "cli.h"
 

@@ -31,6 +31,7 @@ add_library(eocal
   src/cross_validation.cc
   src/term_selection.cc
   src/plan.cc
+  src/plan_report.cc
   src/statistics.cc
   # Input/output.
   src/csv_reader.cc

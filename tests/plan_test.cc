@@ -173,3 +173,52 @@ TEST(Plan, UndeterminedDesignsAreSaidSo) {
 
 }  // namespace
 }  // namespace eocal
+
+#include <fstream>
+#include <sstream>
+
+#include "test_support.h"
+
+namespace eocal {
+namespace {
+
+TEST(Plan, ThroughTheCliSelectsTargetsThatApplyTurnsIntoCommands) {
+  const std::string dir = eocal_test::TempDir();
+  const auto r = eocal_test::RunEocal(
+      "plan --grid_az_step_deg=30 --grid_el_deg=0,10,30 --grid_range_m=500,2000 "
+      "--sigma_range_m=0.3 --select=10 --output=" +
+      dir + "/sel.csv --report=" + dir + "/p.html");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("all candidates: 72 targets, 7 of 7 parameters determined"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("selected by worst_pointing: 10 targets"), std::string::npos);
+  const std::vector<PlanTarget> sel =
+      ReadPlanTargets(dir + "/sel.csv", AzimuthConvention::kNorthClockwise);
+  EXPECT_EQ(sel.size(), 10u);
+  ASSERT_EQ(eocal_test::RunEocal("simulate --num_targets=20 --output=" + dir + "/s.csv " +
+                                 "--truth_output=" + dir + "/t.json")
+                .exit_code,
+            0);
+  const auto a =
+      eocal_test::RunEocal("apply --calibration=" + dir + "/t.json --input=" + dir + "/sel.csv");
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  EXPECT_EQ(std::count(a.output.begin(), a.output.end(), '\n'), 11);  // header + 10 commands
+  // Usage errors: no candidates, --output without --select, a bad criterion.
+  EXPECT_EQ(eocal_test::RunEocal("plan").exit_code, 2);
+  EXPECT_EQ(
+      eocal_test::RunEocal("plan --grid_az_step_deg=30 --grid_el_deg=5 --output=x.csv").exit_code,
+      2);
+  EXPECT_EQ(eocal_test::RunEocal("plan --grid_az_step_deg=30 --grid_el_deg=5 --select=3 "
+                                 "--criterion=best")
+                .exit_code,
+            2);
+  // A malformed candidates file: its line and column.
+  eocal_test::WriteText(dir + "/bad.csv", "id,ref_az_deg,ref_el_deg\nA,10,5\nB,x,5\n");
+  const auto bad = eocal_test::RunEocal("plan --candidates=" + dir + "/bad.csv");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("bad.csv:3:3"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+}  // namespace eocal

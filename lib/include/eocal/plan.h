@@ -103,6 +103,13 @@ std::vector<PlanTarget> ReadPlanTargets(const std::string& path, AzimuthConventi
 std::string FormatPlanTargetsCsv(const std::vector<PlanTarget>& targets,
                                  AzimuthConvention convention);
 
+// The plan as a self-contained HTML page: the predicted sigmas, the pointing-error map (one line
+// per map elevation, against azimuth) and the candidates on the sky with the selected ones in
+// red (`selected` may be empty).
+std::string RenderPlanReport(const PlanResult& plan, const std::vector<PlanTarget>& candidates,
+                             const std::vector<int>& selected, const PlanOptions& options,
+                             const std::string& title = "eocal survey plan");
+
 }  // namespace eocal
 
 #endif  // EOCAL_PLAN_H_

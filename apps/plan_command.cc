@@ -1,0 +1,191 @@
+// `eocal plan`: survey design before going to the field.
+#include <gflags/gflags.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "common_flags.h"
+#include "eocal/calibration_json.h"
+#include "eocal/output_files.h"
+#include "eocal/plan.h"
+
+DEFINE_string(candidates, "",
+              "plan: candidate targets CSV: id, ref_az_deg, ref_el_deg, ref_range_m (empty: a "
+              "direction), or id, target_east_m, target_north_m, target_up_m.");
+DEFINE_double(grid_az_step_deg, 0.0,
+              "plan: generate candidates every this many degrees of azimuth (with --grid_el_deg; "
+              "instead of --candidates).");
+DEFINE_string(grid_el_deg, "",
+              "plan: the elevations of the generated candidates, comma-separated.");
+DEFINE_string(grid_range_m, "",
+              "plan: the ranges of the generated candidates, comma-separated (length unit; none: "
+              "directions, stars).");
+DEFINE_int32(select, 0,
+             "plan: choose the best K candidates (greedy optimal design by --criterion) and "
+             "write them with --output (0: predict for every candidate).");
+DEFINE_string(criterion, "worst_pointing",
+              "plan: the design criterion of --select: worst_pointing (the largest predicted "
+              "pointing error over the map) or d_optimal (the determinant of the covariance).");
+DEFINE_double(map_range_m, 0.0,
+              "plan: the pointing-error map at targets at this range (0: at directions).");
+DECLARE_string(calibration);  // apply_command.cc
+
+namespace eocal_cli {
+namespace {
+
+std::vector<double> NumberList(const std::string& flag, const std::string& text) {
+  std::vector<double> out;
+  for (const std::string& item : SplitList(text)) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (end == item.c_str() || *end != '\0' || !std::isfinite(v))
+      throw UsageError("--" + flag + ": '" + item + "' is not a number",
+                       "give comma-separated numbers");
+    out.push_back(v);
+  }
+  return out;
+}
+
+std::vector<eocal::PlanTarget> CandidatesFromFlags(eocal::AzimuthConvention convention) {
+  const bool grid = FlagGiven("grid_az_step_deg") || FlagGiven("grid_el_deg");
+  if (grid == !FLAGS_candidates.empty())
+    throw UsageError(grid ? "--candidates and a generated grid given"
+                          : "no candidates: give --candidates or --grid_az_step_deg",
+                     "eocal plan --candidates=targets.csv, or --grid_az_step_deg=30 "
+                     "--grid_el_deg=5,30,60 [--grid_range_m=500,2000]");
+  if (!grid) return eocal::ReadPlanTargets(FLAGS_candidates, convention);
+  if (!(FLAGS_grid_az_step_deg > 0 && FLAGS_grid_az_step_deg <= 360))
+    throw UsageError("--grid_az_step_deg must be in (0, 360]");
+  const std::vector<double> els = NumberList("grid_el_deg", FLAGS_grid_el_deg);
+  if (els.empty()) throw UsageError("--grid_el_deg is required with --grid_az_step_deg");
+  for (double el : els)
+    if (std::abs(el) > 90) throw UsageError("--grid_el_deg: elevations are within [-90, 90]");
+  const std::vector<double> ranges = NumberList("grid_range_m", FLAGS_grid_range_m);
+  for (double r : ranges)
+    if (!(r > 0)) throw UsageError("--grid_range_m: ranges must be > 0");
+  return ranges.empty() ? eocal::SkyGridTargets(FLAGS_grid_az_step_deg, els, convention)
+                        : eocal::RingTargets(FLAGS_grid_az_step_deg, els, ranges, convention);
+}
+
+eocal::PlanOptions PlanOptionsFromFlags() {
+  eocal::PlanOptions o;
+  o.sigmas.angle_arcsec = FLAGS_sigma_arcsec;
+  o.sigmas.range = FLAGS_sigma_range_m;
+  o.sigmas.use_ranges = FLAGS_use_ranges;
+  std::string error;
+  if (!eocal::ParseTermList(FLAGS_terms, &o.terms, &error))
+    throw UsageError("invalid --terms: " + error, "terms: " + eocal::TermNamesText());
+  if (!eocal::ParseDesignCriterion(FLAGS_criterion, &o.criterion))
+    throw UsageError("invalid --criterion '" + FLAGS_criterion + "'",
+                     "use worst_pointing or d_optimal");
+  o.nominal.convention = ConventionFromFlags();
+  if (!FLAGS_calibration.empty()) {
+    o.nominal = eocal::ReadCalibrationJson(FLAGS_calibration).calibration;
+    if (FlagGiven("azimuth") && o.nominal.convention != ConventionFromFlags())
+      throw UsageError("--calibration is in another azimuth convention than --azimuth",
+                       "drop --azimuth: the calibration's convention is used");
+  }
+  o.map_range = FLAGS_map_range_m;
+  if (!o.IsValid(&error)) throw UsageError("invalid plan flags: " + error);
+  return o;
+}
+
+void PrintPlan(const eocal::PlanResult& p, const char* what) {
+  std::printf("%s: %d targets, %d of %d parameters determined\n", what, p.num_targets, p.rank,
+              p.num_parameters);
+  for (const std::string& u : p.undetermined) std::printf("  undetermined: %s\n", u.c_str());
+  for (const eocal::PredictedSigma& s : p.sigmas) {
+    const bool deg = s.unit == std::string("deg");
+    if (s.sigma.value)
+      std::printf("  %-13s +- %10.4g %s\n", s.name.c_str(), *s.sigma.value * (deg ? 3600 : 1),
+                  deg ? "arcsec" : s.unit.c_str());
+    else
+      std::printf("  %-13s (%s)\n", s.name.c_str(), s.sigma.reason.c_str());
+  }
+  if (p.determined())
+    std::printf(
+        "  predicted pointing error (one sigma on the sky, from the calibration): worst "
+        "%.3f arcsec, RMS %.3f arcsec\n",
+        p.worst_pointing_arcsec, p.rms_pointing_arcsec);
+}
+
+}  // namespace
+
+int RunPlan() {
+  if (FLAGS_select < 0) throw UsageError("--select must be >= 0 (0: no selection)");
+  if (!FLAGS_output.empty() && FLAGS_select == 0)
+    throw UsageError("--output writes the selected targets: give --select=K");
+  if (FlagGiven("criterion") && FLAGS_select == 0)
+    throw UsageError("--criterion is the criterion of --select: give --select=K");
+  eocal::OutputFiles outputs;
+  outputs.AddInput("--candidates", FLAGS_candidates);
+  outputs.AddInput("--calibration", FLAGS_calibration);
+  outputs.AddOutput("--output", FLAGS_output);
+  outputs.AddOutput("--report", FLAGS_report);
+  outputs.Check();
+  const eocal::PlanOptions options = PlanOptionsFromFlags();
+  const std::vector<eocal::PlanTarget> candidates = CandidatesFromFlags(options.nominal.convention);
+  const eocal::PlanResult all = eocal::PredictSurvey(candidates, options);
+  PrintPlan(all, "all candidates");
+  std::vector<int> selected;
+  eocal::PlanResult plan = all;
+  if (FLAGS_select > 0) {
+    selected = eocal::SelectTargets(candidates, FLAGS_select, options);
+    std::vector<eocal::PlanTarget> chosen;
+    for (int i : selected) chosen.push_back(candidates[i]);
+    plan = eocal::PredictSurvey(chosen, options);
+    PrintPlan(plan, ("selected by " + FLAGS_criterion).c_str());
+    if (!FLAGS_output.empty())
+      outputs.Stage("--output", eocal::FormatPlanTargetsCsv(chosen, options.nominal.convention));
+  }
+  if (!FLAGS_report.empty())
+    outputs.Stage("--report", eocal::RenderPlanReport(plan, candidates, selected, options));
+  outputs.Commit();
+  for (const char* flag : {"--output", "--report"})
+    if (!outputs.PathOf(flag).empty()) std::printf("wrote %s\n", outputs.PathOf(flag).c_str());
+  return 0;
+}
+
+extern const Command kPlanCommand;
+const Command kPlanCommand = {
+    "plan",
+    "design a survey: predicted sigmas, pointing-error map and the best K of candidate targets",
+    "  eocal plan --candidates=targets.csv | --grid_az_step_deg=D --grid_el_deg=E1,E2 "
+    "[--grid_range_m=R1,R2]\n"
+    "             [--sigma_arcsec=5] [--sigma_range_m=0.5] [--use_ranges] [--terms=...]\n"
+    "             [--select=K --criterion=worst_pointing|d_optimal --output=selected.csv]\n"
+    "             [--report=plan.html]\n\n"
+    "Predicts, from the Fisher information at --calibration (default: no installation error),\n"
+    "the standard deviation of every parameter a survey of the targets would give, whether they\n"
+    "determine them all, and the pointing error of the calibrated tracker over the sky. With\n"
+    "--select=K it chooses the best K candidates and writes them as a target list that\n"
+    "`eocal apply --calibration=... --input=selected.csv` turns into gimbal commands.\n\n"
+    "Example (200 ground targets on rings, choose 12):\n"
+    "  eocal plan --grid_az_step_deg=18 --grid_el_deg=0,5,15,30,45 --grid_range_m=300,1000,3000 "
+    "\\\n             --sigma_range_m=0.3 --select=12 --output=selected.csv --report=plan.html",
+    {"candidates",
+     "grid_az_step_deg",
+     "grid_el_deg",
+     "grid_range_m",
+     "azimuth",
+     {"calibration",
+      "A calibration JSON at which to evaluate the design (default: no installation error, in "
+      "the --azimuth convention)."},
+     "sigma_arcsec",
+     "sigma_range_m",
+     "use_ranges",
+     "terms",
+     "select",
+     "criterion",
+     {"output",
+      "The selected targets CSV (with --select): id, ref_az_deg, ref_el_deg, ref_range_m."},
+     "map_range_m",
+     {"report",
+      "A self-contained HTML page: predicted sigmas, the pointing-error map, the targets."},
+     {"v", "Verbosity of the diagnostics on stderr (0: warnings and errors)."}},
+    &RunPlan};
+
+}  // namespace eocal_cli

@@ -162,12 +162,32 @@ TEST(Plan, UndeterminedDesignsAreSaidSo) {
   PlanOptions o;
   o.nominal = Truth();
   o.sigmas.use_ranges = false;
-  // Directions only: the translation has no effect on them.
-  const PlanResult r =
-      PredictSurvey(SkyGridTargets(45, {10, 40, 70}, AzimuthConvention::kNorthClockwise), o);
-  EXPECT_FALSE(r.determined());
+  // Directions only: the translation has no effect on them; at directions it is held, at
+  // targets at a range it is undetermined.
+  const std::vector<PlanTarget> stars =
+      SkyGridTargets(45, {10, 40, 70}, AzimuthConvention::kNorthClockwise);
+  const PlanResult r = PredictSurvey(stars, o);
+  EXPECT_TRUE(r.determined());
+  EXPECT_EQ(r.num_parameters, 4);
   EXPECT_FALSE(r.sigmas[kTx].sigma.value.has_value());
+  EXPECT_EQ(r.sigmas[kTx].sigma.reason, "held: no effect on directions");
   EXPECT_TRUE(r.sigmas[kYaw].sigma.value.has_value());
+  o.map_range = 1000;
+  const PlanResult at_range = PredictSurvey(stars, o);
+  EXPECT_FALSE(at_range.determined());
+  EXPECT_EQ(at_range.undetermined.size(), 3u);
+  // Stars at a single elevation: TF (cos E) can hardly be told from the pitch offset (only the
+  // second-order terms of the rigorous model separate them): its predicted sigma explodes.
+  o.map_range = 0;
+  std::string error;
+  ASSERT_TRUE(ParseTermList("TF", &o.terms, &error));
+  const PlanResult three = PredictSurvey(stars, o);
+  const PlanResult one =
+      PredictSurvey(SkyGridTargets(45, {30}, AzimuthConvention::kNorthClockwise), o);
+  const int tf = kNumParameters;  // the first term
+  ASSERT_TRUE(three.sigmas[tf].sigma.value.has_value());
+  EXPECT_TRUE(!one.sigmas[tf].sigma.value ||
+              *one.sigmas[tf].sigma.value > 50 * *three.sigmas[tf].sigma.value);
   EXPECT_THROW(SelectTargets({}, 1, o), Error);
 }
 

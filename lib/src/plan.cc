@@ -3,6 +3,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -187,23 +188,44 @@ PlanResult PredictSurvey(const std::vector<PlanTarget>& targets, const PlanOptio
   if (!options.IsValid(&error)) throw Error("invalid plan options: " + error);
   if (targets.empty()) throw Error("no targets to plan with", "give candidate targets");
   const Design d(options);
-  const Eigen::MatrixXd f = SumInformation(d, targets);
-  const internal::IdentifiabilityAnalysis a = internal::AnalyzeIdentifiability(f, d.Names(), 1e-8);
+  Eigen::MatrixXd f = SumInformation(d, targets);
+  // Directions only, and the map at directions: the translation has no effect on anything
+  // asked; it is held (as the refinement holds it) instead of reported undetermined.
+  const bool hold_translation = options.map_range == 0 &&
+                                std::all_of(targets.begin(), targets.end(),
+                                            [](const PlanTarget& t) { return t.is_direction; });
+  std::vector<int> keep;
+  for (int c = 0; c < d.size(); ++c)
+    if (!(hold_translation && c >= kTx && c <= kTz)) keep.push_back(c);
+  const std::vector<std::string> names = d.Names();
+  std::vector<std::string> kept_names;
+  Eigen::MatrixXd reduced(keep.size(), keep.size());
+  for (size_t a = 0; a < keep.size(); ++a) {
+    kept_names.push_back(names[keep[a]]);
+    for (size_t b = 0; b < keep.size(); ++b) reduced(a, b) = f(keep[a], keep[b]);
+  }
+  const internal::IdentifiabilityAnalysis a =
+      internal::AnalyzeIdentifiability(reduced, kept_names, 1e-8);
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(d.size(), d.size());
+  for (size_t i = 0; i < keep.size(); ++i)
+    for (size_t j = 0; j < keep.size(); ++j) cov(keep[i], keep[j]) = a.pseudo_inverse(i, j);
   PlanResult r;
   r.num_targets = static_cast<int>(targets.size());
-  r.num_parameters = d.size();
+  r.num_parameters = static_cast<int>(keep.size());
   r.rank = a.rank;
   r.undetermined = a.undetermined;
-  const std::vector<std::string> names = d.Names();
   for (int c = 0; c < d.size(); ++c) {
     PredictedSigma p;
     p.name = names[c];
     p.unit =
         c < kNumParameters ? InfoOfParameter(c).unit : InfoOfTerm(d.terms[c - kNumParameters]).unit;
-    Eigen::VectorXd e = Eigen::VectorXd::Zero(d.size());
-    e[c] = 1.0;
-    if (a.IsEstimable(e)) {
-      p.sigma.value = std::sqrt(std::max(0.0, a.pseudo_inverse(c, c)));
+    const auto at = std::find(keep.begin(), keep.end(), c);
+    Eigen::VectorXd e = Eigen::VectorXd::Zero(keep.size());
+    if (at != keep.end()) e[at - keep.begin()] = 1.0;
+    if (at == keep.end()) {
+      p.sigma.reason = "held: no effect on directions";
+    } else if (a.IsEstimable(e)) {
+      p.sigma.value = std::sqrt(std::max(0.0, cov(c, c)));
     } else {
       p.sigma.reason = "not determined by these targets";
     }
@@ -211,7 +233,7 @@ PlanResult PredictSurvey(const std::vector<PlanTarget>& targets, const PlanOptio
   }
   PointingMap map(d);
   if (r.determined())
-    map.Evaluate(a.pseudo_inverse, &r.worst_pointing_arcsec, &r.rms_pointing_arcsec, &r.map);
+    map.Evaluate(cov, &r.worst_pointing_arcsec, &r.rms_pointing_arcsec, &r.map);
   else
     r.worst_pointing_arcsec = r.rms_pointing_arcsec = std::numeric_limits<double>::infinity();
   return r;

@@ -350,6 +350,42 @@ void WriteResidualPlots(const ObservationSet& set, const std::vector<Observation
     << SkyPlot(set, res, conv) << "</div>\n";
 }
 
+// Baarda's reliability over the sky (docs/statistics.md): the redundancy number and the minimal
+// detectable bias of every tested observation against azimuth and elevation; rejected ones red.
+void WriteReliabilityPlots(const ObservationSet& set, const std::vector<ObservationResidual>& res,
+                           const CalibrationRecord& record, AzimuthConvention conv,
+                           std::ostringstream& h) {
+  std::vector<Point> r_az, r_el, m_az, m_el;
+  for (size_t i = 0; i < res.size(); ++i) {
+    if (!std::isfinite(res[i].redundancy)) continue;
+    const AzEl ref = AzElFromVector(set.observations[i].target_in_local, conv);
+    r_az.push_back({ref.az_deg, res[i].redundancy, res[i].rejected});
+    r_el.push_back({ref.el_deg, res[i].redundancy, res[i].rejected});
+    m_az.push_back({ref.az_deg, res[i].mdb_arcsec, res[i].rejected});
+    m_el.push_back({ref.el_deg, res[i].mdb_arcsec, res[i].rejected});
+  }
+  if (r_az.empty() || !record.refinement) return;
+  const RefinementRecord& f = *record.refinement;
+  char buf[400];
+  std::snprintf(buf, sizeof(buf),
+                "w-test at family-wise alpha %g over %d components (critical |w| %.2f): %d beyond, "
+                "%d rejected by data snooping. Reliability at power %g: smallest redundancy "
+                "number %.3f, largest MDB %.1f arcsec, largest bias-to-noise ratio %.2f.",
+                f.w_test.alpha, f.w_test.num_tests, f.w_test.critical_value, f.num_beyond_critical,
+                f.num_rejected, f.w_test.power, f.min_redundancy, f.max_mdb_arcsec, f.max_bnr);
+  h << "<h2 id=\"reliability\">Tests and reliability</h2>\n<p>" << Escape(buf)
+    << " A small redundancy number (an observation the others hardly check) means a large "
+       "minimal detectable bias; rejected observations are red.</p><div class=\"grid\">";
+  h << Plot("redundancy number vs azimuth", "azimuth (deg)", "r", r_az, false, false, 0, 360);
+  h << Plot("redundancy number vs elevation", "elevation (deg)", "r", r_el, false, false,
+            std::nan(""), std::nan(""));
+  h << Plot("MDB of the angles vs azimuth", "azimuth (deg)", "MDB (arcsec)", m_az, false, false, 0,
+            360);
+  h << Plot("MDB of the angles vs elevation", "elevation (deg)", "MDB (arcsec)", m_el, false, false,
+            std::nan(""), std::nan(""));
+  h << "</div>\n";
+}
+
 void WriteConvergence(const CalibrationRecord& record,
                       const std::vector<PaperFlowPass>& paper_passes, bool paper_diverged,
                       std::ostringstream& h) {
@@ -393,6 +429,7 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
   WriteParameters(record, h);
   WriteStatistics(record, res, h);
   WriteResidualPlots(set, res, record.calibration.convention, h);
+  WriteReliabilityPlots(set, res, record, record.calibration.convention, h);
   WriteConvergence(record, paper_passes, options.paper_flow_diverged, h);
   h << "</div>\n<p class=\"small\">eocal " << kVersion << "</p>\n</body></html>\n";
   return h.str();

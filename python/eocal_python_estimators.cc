@@ -89,7 +89,9 @@ Attributes: calibration, method, sigma (name -> one sigma in the parameter's uni
 angles, or None), sigma_reason (name -> why None), covariance and correlation (7 x 7 ndarrays in
 the order roll, pitch, yaw, tx, ty, tz, pitch_offset, or None), residual_az_deg, residual_el_deg,
 residual_range (ndarrays), outliers and masked (bool ndarrays), sky_rms_arcsec, rms_az_deg,
-rms_el_deg, converged, usable, num_outliers, brief, full (the reports).)doc")
+rms_el_deg, converged, usable, num_outliers, brief, full (the reports); and Baarda's tests of
+the final least-squares fit per observation: w, redundancy, mdb_arcsec (NaN when not tested),
+rejected (by data snooping).)doc")
       .def_property_readonly("calibration", [](const Result& r) { return r.record.calibration; })
       .def_property_readonly("method", [](const Result& r) { return r.record.method; })
       .def_property_readonly("sigma", [](const Result& r) { return SigmaOf(r, false); })
@@ -110,6 +112,17 @@ rms_el_deg, converged, usable, num_outliers, brief, full (the reports).)doc")
       .def_property_readonly(
           "residual_range",
           [](const Result& r) { return PerResidual(r, [](auto& o) { return o.range; }); })
+      .def_property_readonly(
+          "w", [](const Result& r) { return PerResidual(r, [](auto& o) { return o.w; }); })
+      .def_property_readonly(
+          "redundancy",
+          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.redundancy; }); })
+      .def_property_readonly(
+          "mdb_arcsec",
+          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.mdb_arcsec; }); })
+      .def_property_readonly(
+          "rejected",
+          [](const Result& r) { return Flags(r, &eocal::ObservationResidual::rejected); })
       .def_property_readonly(
           "outliers",
           [](const Result& r) { return Flags(r, &eocal::ObservationResidual::outlier); })
@@ -187,6 +200,12 @@ eocal::CalibrateOptions RefineOptionsOf(const py::dict& kw) {
       ro.refit_without_outliers = v.cast<bool>();
     } else if (key == "max_iterations") {
       ro.max_iterations = v.cast<int>();
+    } else if (key == "data_snooping") {
+      ro.data_snooping = v.cast<bool>();
+    } else if (key == "w_test_alpha") {
+      ro.w_test_alpha = v.cast<double>();
+    } else if (key == "test_power") {
+      ro.test_power = v.cast<double>();
     } else if (key == "threads") {
       ro.num_threads = v.cast<int>();
     } else if (key == "residuals") {
@@ -238,7 +257,8 @@ void BindEstimatorFunctions(py::module_& m) {
       R"doc(
 refine(obs, *, loss="cauchy", loss_scale_arcsec=0, sigma_arcsec=5, sigma_range_m=0.5,
        use_ranges=True, terms=[], fix=[], initial="closed_form", outlier_threshold=4,
-       refit=True, max_iterations=100, threads=1, residuals=True) -> Result
+       refit=True, max_iterations=100, data_snooping=False, w_test_alpha=0.001,
+       test_power=0.8, threads=1, residuals=True) -> Result
 
 The joint Ceres refinement of rotation, translation and pitch offset (and `terms`: CA, NPAE,
 TF, TX, RC, RS) from the closed form, with a robust loss, outlier classification, the refit on

@@ -112,6 +112,14 @@ const std::map<std::string, CellSetter>& Setters() {
            throw Error("max_iterations must be a whole number from 1 to 1000000");
          s->calibrate.refine.max_iterations = static_cast<int>(n);
        }},
+      {"data_snooping",
+       [](const std::string& v, BatchSurvey* s) {
+         s->calibrate.refine.data_snooping = BoolOf(v, "data_snooping");
+       }},
+      {"w_test_alpha",
+       [](const std::string& v, BatchSurvey* s) {
+         s->calibrate.refine.w_test_alpha = NumberOf(v, "w_test_alpha");
+       }},
       {"terms",
        [](const std::string& v, BatchSurvey* s) {
          std::string error;
@@ -131,11 +139,10 @@ const std::map<std::string, CellSetter>& Setters() {
 
 // The columns only the ceres refinement reads: set with another method they would be ignored.
 bool IsRefinementColumn(const std::string& name) {
-  static const std::set<std::string> kColumns = {"loss",         "loss_scale_arcsec",
-                                                 "sigma_arcsec", "sigma_range_m",
-                                                 "use_ranges",   "outlier_threshold",
-                                                 "refit",        "max_iterations",
-                                                 "terms",        "fix"};
+  static const std::set<std::string> kColumns = {
+      "loss",       "loss_scale_arcsec", "sigma_arcsec",  "sigma_range_m",
+      "use_ranges", "outlier_threshold", "data_snooping", "w_test_alpha",
+      "refit",      "max_iterations",    "terms",         "fix"};
   return kColumns.count(name) > 0;
 }
 

@@ -177,3 +177,15 @@ def test_help_is_useful():
               eocal.closed_form, eocal.paper_flow, eocal.read_calibration, eocal.write_calibration):
         assert f.__doc__ and len(f.__doc__) > 60, f
     assert "sigma_arcsec" in eocal.refine.__doc__ and "terms" in eocal.refine.__doc__
+
+
+def test_data_snooping_through_python():
+    obs, _, _ = eocal.simulate(num_targets=300, max_el_deg=3, outlier_fraction=0.01,
+                               outlier_size_deg=0.02, seed=4)
+    r = eocal.refine(obs, loss="none", sigma_range_m=0.3, data_snooping=True)
+    assert r.rejected.sum() >= 1
+    assert np.all(r.outliers[r.rejected])
+    tested = ~np.isnan(r.redundancy)
+    assert tested.sum() >= 290
+    assert np.all((r.redundancy[tested] > 0) & (r.redundancy[tested] <= 1))
+    assert np.all(np.abs(r.w[tested & ~r.rejected]) < 4.9)

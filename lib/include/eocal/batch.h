@@ -45,8 +45,8 @@ struct BatchSurvey {
 // (default: the file name without its extension), label, format, azimuth, station ("LAT,LON,H",
 // quoted), refraction_k, tpoint_south_zero, exclude, method, loss, loss_scale_arcsec,
 // sigma_arcsec, sigma_range_m, use_ranges, terms and fix (comma lists, quoted), outlier_threshold,
-// refit, max_iterations. An unknown column, an invalid value or a repeated name is an error with
-// the manifest's file, line and column (the batch does not start).
+// refit, max_iterations, data_snooping, w_test_alpha. An unknown column, an invalid value or a
+// repeated name is an error with the manifest's file, line and column (the batch does not start).
 std::vector<BatchSurvey> ReadBatchManifest(const std::string& path, const BatchSurvey& defaults);
 
 // Surveys for a list of observation files with common options: `defaults` with the path and

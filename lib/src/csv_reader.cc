@@ -1,6 +1,7 @@
 #include "eocal/csv_reader.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -475,6 +476,53 @@ std::string ReadFileToString(const std::string& path, size_t max_bytes) {
   }
   if (!is_stdin) ::close(fd);
   return data;
+}
+
+FileText::FileText(FileText&& other) noexcept
+    : mapped_(other.mapped_), size_(other.size_), text_(std::move(other.text_)) {
+  other.mapped_ = nullptr;
+  other.size_ = 0;
+}
+
+FileText& FileText::operator=(FileText&& other) noexcept {
+  if (this != &other) {
+    if (mapped_) ::munmap(const_cast<char*>(mapped_), size_);
+    mapped_ = other.mapped_;
+    size_ = other.size_;
+    text_ = std::move(other.text_);
+    other.mapped_ = nullptr;
+    other.size_ = 0;
+  }
+  return *this;
+}
+
+FileText::~FileText() {
+  if (mapped_) ::munmap(const_cast<char*>(mapped_), size_);
+}
+
+FileText ReadFileText(const std::string& path, size_t max_bytes) {
+  FileText out;
+  if (path != "-") {
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    struct stat st;
+    if (fd >= 0 && ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0 &&
+        static_cast<size_t>(st.st_size) <= max_bytes) {
+      void* p = ::mmap(nullptr, static_cast<size_t>(st.st_size), PROT_READ,
+                       MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      ::close(fd);
+      if (p != MAP_FAILED) {
+        ::madvise(p, static_cast<size_t>(st.st_size), MADV_SEQUENTIAL);
+        out.mapped_ = static_cast<const char*>(p);
+        out.size_ = static_cast<size_t>(st.st_size);
+        return out;
+      }
+    } else if (fd >= 0) {
+      ::close(fd);
+    }
+  }
+  // Standard input, FIFOs, empty or special files, and every error: as ReadFileToString().
+  out.text_ = ReadFileToString(path, max_bytes);
+  return out;
 }
 
 ObservationSet ParseObservationsCsv(std::string_view text, const std::string& source_name,

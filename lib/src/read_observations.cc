@@ -13,7 +13,7 @@ namespace {
 
 std::string SourceName(const std::string& path) { return path == "-" ? "standard input" : path; }
 
-ObservationSet ParseTpoint(const std::string& text, const std::string& path,
+ObservationSet ParseTpoint(std::string_view text, const std::string& path,
                            const ReadObservationsOptions& options,
                            ReadObservationsSummary* summary) {
   if (options.convention != AzimuthConvention::kNorthClockwise)
@@ -26,7 +26,7 @@ ObservationSet ParseTpoint(const std::string& text, const std::string& path,
   return std::move(data.observations);
 }
 
-ObservationSet ParseCsv(const std::string& text, const std::string& path,
+ObservationSet ParseCsv(std::string_view text, const std::string& path,
                         const ReadObservationsOptions& options, ReadObservationsSummary* summary) {
   if (options.tpoint_south_zero)
     throw Error("the TPOINT south-zero azimuth option is for TPOINT input, but " +
@@ -47,10 +47,11 @@ ObservationSet ReadObservations(const std::string& path, const ReadObservationsO
                                 ReadObservationsSummary* summary) {
   ReadObservationsSummary local;
   if (summary == nullptr) summary = &local;
-  const std::string text = ReadFileToString(path, options.max_bytes);
-  const bool tpoint = options.format == ObservationFormat::kTpoint ||
-                      (options.format == ObservationFormat::kAuto &&
-                       LooksLikeTpoint(std::string_view(text).substr(0, 1 << 16)));
+  const FileText file = ReadFileText(path, options.max_bytes);
+  const std::string_view text = file.view();
+  const bool tpoint =
+      options.format == ObservationFormat::kTpoint ||
+      (options.format == ObservationFormat::kAuto && LooksLikeTpoint(text.substr(0, 1 << 16)));
   summary->format = tpoint ? ObservationFormat::kTpoint : ObservationFormat::kCsv;
   ObservationSet set =
       tpoint ? ParseTpoint(text, path, options, summary) : ParseCsv(text, path, options, summary);

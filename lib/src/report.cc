@@ -376,13 +376,18 @@ void WriteReliabilityPlots(const ObservationSet& set, const std::vector<Observat
   h << "<h2 id=\"reliability\">Tests and reliability</h2>\n<p>" << Escape(buf)
     << " A small redundancy number (an observation the others hardly check) means a large "
        "minimal detectable bias; rejected observations are red.</p><div class=\"grid\">";
-  h << Plot("redundancy number vs azimuth", "azimuth (deg)", "r", r_az, false, false, 0, 360);
-  h << Plot("redundancy number vs elevation", "elevation (deg)", "r", r_el, false, false,
-            std::nan(""), std::nan(""));
-  h << Plot("MDB of the angles vs azimuth", "azimuth (deg)", "MDB (arcsec)", m_az, false, false, 0,
-            360);
-  h << Plot("MDB of the angles vs elevation", "elevation (deg)", "MDB (arcsec)", m_el, false, false,
-            std::nan(""), std::nan(""));
+  // At most 1000 points a plot (every rejected one drawn): the report stays small at 1e6.
+  auto plot = [&](const char* title, const char* xlabel, const char* ylabel,
+                  const std::vector<Point>& points, double xmin, double xmax) {
+    SvgPlotOptions o = AxesOf(title, xlabel, ylabel, xmin, xmax);
+    o.max_points = 1000;
+    return RenderSvgPlot({SeriesOf(points)}, o);
+  };
+  const double none = std::nan("");
+  h << plot("redundancy number vs azimuth", "azimuth (deg)", "r", r_az, 0, 360);
+  h << plot("redundancy number vs elevation", "elevation (deg)", "r", r_el, none, none);
+  h << plot("MDB of the angles vs azimuth", "azimuth (deg)", "MDB (arcsec)", m_az, 0, 360);
+  h << plot("MDB of the angles vs elevation", "elevation (deg)", "MDB (arcsec)", m_el, none, none);
   h << "</div>\n";
 }
 

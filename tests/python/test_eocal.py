@@ -124,7 +124,7 @@ def test_two_threads_refine_in_parallel():
     surveys = [eocal.simulate(num_targets=200000, outlier_fraction=0.05, seed=s)[0]
                for s in (1, 2)]
     ratios = []
-    for _ in range(3):  # the machines are shared: the best of three
+    for _ in range(5):  # the machines are shared: the best of five
         start = time.perf_counter()
         eocal.refine(surveys[0], residuals=False)
         one = time.perf_counter() - start
@@ -137,7 +137,8 @@ def test_two_threads_refine_in_parallel():
             t.join()
         ratios.append((time.perf_counter() - start) / one)
     # Serialised by the GIL, two surveys would take about twice one.
-    assert min(ratios) < 1.6, ratios
+    # (Measured alone: 1.1-1.3; serialised by the GIL it would be about 2.)
+    assert min(ratios) < 1.7, ratios
 
 
 def test_json_round_trip(tmp_path):

@@ -66,6 +66,28 @@ inline constexpr size_t kDefaultMaxInputBytes = size_t{2} << 30;
 // stream that has no size, e.g. /dev/zero).
 std::string ReadFileToString(const std::string& path, size_t max_bytes = kDefaultMaxInputBytes);
 
+// The text of a file as ReadFileToString() reads it, without a copy for a regular file: the file
+// is mapped read-only (no buffer to allocate, zero and fill; the page cache is the memory).
+// Streams (standard input, FIFOs) are read into memory. The same errors as ReadFileToString().
+class FileText {
+ public:
+  FileText() = default;
+  FileText(const FileText&) = delete;
+  FileText& operator=(const FileText&) = delete;
+  FileText(FileText&& other) noexcept;
+  FileText& operator=(FileText&& other) noexcept;
+  ~FileText();
+
+  std::string_view view() const { return mapped_ ? std::string_view(mapped_, size_) : text_; }
+
+ private:
+  friend FileText ReadFileText(const std::string& path, size_t max_bytes);
+  const char* mapped_ = nullptr;
+  size_t size_ = 0;
+  std::string text_;
+};
+FileText ReadFileText(const std::string& path, size_t max_bytes = kDefaultMaxInputBytes);
+
 }  // namespace eocal
 
 #endif  // EOCAL_CSV_READER_H_

@@ -12,7 +12,8 @@ extern const Command kPlanCommand;
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {kCalibrateCommand, kCompareCommand,
-                                                kSimulateCommand, kApplyCommand, kBatchCommand, kPlanCommand};
+                                                kSimulateCommand,  kApplyCommand,
+                                                kBatchCommand,     kPlanCommand};
   return commands;
 }
 

@@ -245,11 +245,7 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   return ro;
 }
 
-namespace {
-
-// Flags that only the refinement reads, and those only the paper's flow reads: given with a method
-// that does not use them they would be silently ignored, so they are an error.
-void CheckFlagsForMethod(eocal::Method method) {
+void CheckFlagsForMethod(eocal::Method method, const std::string& where) {
   if (method == eocal::Method::kCeres) return;
   static const char* const kCeresOnly[] = {
       "loss",    "loss_scale_arcsec", "sigma_arcsec",      "sigma_range_m", "fix",
@@ -260,18 +256,16 @@ void CheckFlagsForMethod(eocal::Method method) {
   const std::string m = eocal::MethodName(method);
   for (const char* flag : kCeresOnly)
     if (FlagGiven(flag))
-      throw UsageError("--" + std::string(flag) + " has no effect with --method=" + m +
+      throw UsageError("--" + std::string(flag) + " has no effect with --method=" + m + where +
                            ": it is a flag of the ceres refinement",
                        "drop it, or use --method=ceres");
   if (method == eocal::Method::kSvd)
     for (const char* flag : kPaperOnly)
       if (FlagGiven(flag))
-        throw UsageError("--" + std::string(flag) +
-                             " has no effect with --method=svd: it is a flag of the paper's flow",
+        throw UsageError("--" + std::string(flag) + " has no effect with --method=svd" + where +
+                             ": it is a flag of the paper's flow",
                          "drop it, or use --method=paper");
 }
-
-}  // namespace
 
 eocal::CalibrateOptions CalibrateOptionsFromFlags(bool check_method_flags) {
   eocal::CalibrateOptions options;

@@ -49,6 +49,10 @@ int ThreadsFromFlags();
 // --max_input_mb in bytes.
 size_t MaxInputBytesFromFlags();
 eocal::RefineOptions RefineOptionsFromFlags();
+// Flags that only the refinement reads, and those only the paper's flow reads: given with a method
+// that does not use them they would be silently ignored, so they are a usage error (`where` is
+// appended to the method in the message, e.g. " (manifest.csv:3)").
+void CheckFlagsForMethod(eocal::Method method, const std::string& where = "");
 // `check_method_flags`: a flag that --method does not use is a usage error (calibrate; compare
 // runs every method).
 eocal::CalibrateOptions CalibrateOptionsFromFlags(bool check_method_flags = true);

@@ -101,7 +101,7 @@ void PrintPlan(const eocal::PlanResult& p, const char* what) {
     const bool deg = s.unit == std::string("deg");
     if (s.sigma.value)
       std::printf("  %-13s +- %10.4g %s\n", s.name.c_str(), *s.sigma.value * (deg ? 3600 : 1),
-                  deg                             ? "arcsec"
+                  deg                               ? "arcsec"
                   : s.unit == std::string("length") ? "length unit"
                                                     : s.unit.c_str());
     else

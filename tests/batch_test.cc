@@ -243,6 +243,12 @@ TEST(BatchTest, CliUsageErrors) {
   const auto r = RunEocal("batch --output_dir=" + dir + " '" + dir + "/nothing*.csv'");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_THAT(r.output, HasSubstr("no file matches"));
+  // A flag the method of a manifest row does not use is a usage error naming the row.
+  WriteText(dir + "/m.csv", "observations,method\na.csv,svd\n");
+  const auto ignored =
+      RunEocal("batch --output_dir=" + dir + " --manifest=" + dir + "/m.csv --sigma_arcsec=3");
+  EXPECT_EQ(ignored.exit_code, 2);
+  EXPECT_THAT(ignored.output, HasSubstr("m.csv:2"));
   const auto missing = RunEocal("batch --output_dir=" + dir + "/nope " + dir + "/a.csv");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_THAT(missing.output, HasSubstr("does not exist"));

@@ -134,6 +134,16 @@ TEST(Statistics, DataSnoopingFindsThreePlantedBlundersAndNoOther) {
   }
   // The fit without them is the fit of the clean survey's other observations: near the truth.
   EXPECT_NEAR(result.calibration.Euler().roll_deg, 0.1, 3 * *result.sigma[kRoll]);
+  // Without per-observation residuals (only the extremes kept) the same rejections and summary.
+  RefineOptions lean = SnoopOptions(0.001);
+  lean.compute_residuals = false;
+  RefineResult r2;
+  RefineSummary s2;
+  Refine(lean, set, &r2, &s2);
+  EXPECT_EQ(r2.rejected, result.rejected);
+  EXPECT_EQ(s2.num_beyond_critical, summary.num_beyond_critical);
+  EXPECT_DOUBLE_EQ(s2.min_redundancy, summary.min_redundancy);
+  EXPECT_DOUBLE_EQ(s2.max_mdb_arcsec, summary.max_mdb_arcsec);
   // Every observation of the fit has its redundancy number, MDB (at least delta0 sigmas) and BNR.
   for (const ObservationResidual& o : result.residuals) {
     if (o.rejected) continue;

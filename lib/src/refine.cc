@@ -188,26 +188,24 @@ void TestAndSnoop(const RefineOptions& options, const internal::ProblemBuilder& 
                   std::unique_ptr<ceres::Problem>* problem, SolverState* state,
                   std::vector<bool>* use, TangentUncertainty* u, size_t warnings_mark,
                   RefineResult* result, RefineSummary* sum,
-                  std::vector<internal::ObservationTest>* tests) {
+                  std::vector<internal::ObservationTest>* tests, internal::TestExtremes* extremes) {
   sum->w_tested = true;
+  // Per-observation tests only when there are residuals to put them in.
+  std::vector<internal::ObservationTest>* keep = options.compute_residuals ? tests : nullptr;
   std::vector<std::pair<int, internal::ObservationTest>> at_rejection;
   while (true) {
     sum->w_test = WTestCriticalValue(options.w_test_alpha, internal::NumTestedComponents(obs, *use),
                                      options.test_power);
-    *tests = internal::TestObservations(obs, convention, *state, u->tangent, u->normal_inverse,
-                                        *use, options.num_threads);
-    int worst = -1;
-    double worst_w = sum->w_test.critical_value;
-    for (size_t i = 0; i < obs.size(); ++i) {
-      if (!(*use)[i]) continue;
-      const double w = std::abs((*tests)[i].w[(*tests)[i].WorstComponent()]);
-      if (w > worst_w) worst = static_cast<int>(i), worst_w = w;
-    }
+    *extremes = internal::TestObservations(obs, convention, *state, u->tangent, u->normal_inverse,
+                                           *use, sum->w_test, options.num_threads, keep);
+    const int worst = extremes->worst_abs_w > sum->w_test.critical_value ? extremes->worst : -1;
     if (worst < 0 || !options.data_snooping || sum->num_rejected >= options.max_rejected) break;
     (*use)[worst] = false;
     result->rejected.push_back(worst);
-    at_rejection.emplace_back(worst, (*tests)[worst]);
-    at_rejection.back().second.rejected = true;
+    if (keep != nullptr) {
+      at_rejection.emplace_back(worst, (*tests)[worst]);
+      at_rejection.back().second.rejected = true;
+    }
     ++sum->num_rejected;
     *problem = builder.BuildAndSolve(state, *use, nullptr, sum);
     result->calibration = state->ToCalibration(convention);
@@ -300,14 +298,15 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
 
   // The w-tests need the final fit to be least squares (no loss, or the refit of the inliers).
   std::vector<internal::ObservationTest> tests;
+  internal::TestExtremes extremes;
   if (options.compute_covariance && (losses.refit || !losses.robust) && u.tangent.size() > 0) {
     TestAndSnoop(options, builder, obs, set.convention, directions_only, &problem, &state, &use, &u,
-                 warnings_mark, result, sum, &tests);
+                 warnings_mark, result, sum, &tests, &extremes);
     timer.End("w-tests and data snooping");
   }
 
   ComputeFinalResiduals(options, set, losses.refit, use, result, sum);
-  internal::FillTests(obs, tests, sum, result);
+  if (sum->w_tested) internal::FillTests(obs, tests, extremes, sum, result);
   timer.End("residuals");
   sum->seconds = timer.Total();
 }

@@ -81,72 +81,94 @@ int TangentRows(const PointingObservation& o, AzimuthConvention convention,
 
 }  // namespace
 
-std::vector<ObservationTest> TestObservations(const PointingArray& obs,
-                                              AzimuthConvention convention,
-                                              const SolverState& state, const Tangent& tangent,
-                                              const Eigen::MatrixXd& tangent_normal_inverse,
-                                              const std::vector<bool>& use, int num_threads) {
-  std::vector<ObservationTest> out(obs.size());
+namespace {
+
+// One observation's MDB of its angles (arcsec on the sky, the larger), of its range (length
+// unit; NaN without), its bias-to-noise ratio and smallest redundancy number.
+void Reliability(const ObservationTest& t, const PointingObservation& o, double delta0,
+                 double* mdb_angle, double* mdb_range, double* bnr, double* r_min) {
+  *mdb_angle = 0.0, *mdb_range = NAN, *bnr = 0.0, *r_min = 1.0;
+  for (int k = 0; k < t.rows; ++k) {
+    const double r = t.redundancy[k];
+    *r_min = std::min(*r_min, r);
+    const double mdb_sigmas = r > 1e-12 ? delta0 / std::sqrt(r) : INFINITY;
+    *bnr = std::max(*bnr, r > 1e-12 ? delta0 * std::sqrt((1.0 - r) / r) : INFINITY);
+    if (k < 2) {
+      *mdb_angle = std::max(*mdb_angle, mdb_sigmas / o.angle_scale * kArcsecPerRad);
+    } else {
+      *mdb_range = mdb_sigmas / o.range_scale;
+    }
+  }
+}
+
+void Merge(const TestExtremes& a, TestExtremes* into) {
+  if (a.worst >= 0 && (into->worst < 0 || a.worst_abs_w > into->worst_abs_w))
+    into->worst = a.worst, into->worst_abs_w = a.worst_abs_w;
+  into->num_beyond += a.num_beyond;
+  into->min_redundancy = std::min(into->min_redundancy, a.min_redundancy);
+  into->max_mdb_arcsec = std::max(into->max_mdb_arcsec, a.max_mdb_arcsec);
+  into->max_bnr = std::max(into->max_bnr, a.max_bnr);
+}
+
+}  // namespace
+
+TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention convention,
+                              const SolverState& state, const Tangent& tangent,
+                              const Eigen::MatrixXd& tangent_normal_inverse,
+                              const std::vector<bool>& use, const WTestCritical& critical,
+                              int num_threads, std::vector<ObservationTest>* tests) {
+  if (tests != nullptr) tests->assign(obs.size(), ObservationTest());
   double plus[4 * 3];  // the quaternion manifold's Plus Jacobian at the state, row-major 4 x 3
   ceres::QuaternionManifold().PlusJacobian(state.q, plus);
   CHECK_LE(tangent.size(), kMaxTangent);
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTangent, kMaxTangent> ninv =
       tangent_normal_inverse;
-  ParallelFor(static_cast<int>(obs.size()), num_threads, [&](int begin, int end) {
+  const int n = static_cast<int>(obs.size());
+  const int chunks = NumChunks(n, num_threads);
+  std::vector<TestExtremes> partial(chunks);
+  ParallelForChunks(n, chunks, [&](int chunk, int begin, int end) {
     Rows rows;
     double r[3];
+    TestExtremes& x = partial[chunk];
     for (int i = begin; i < end; ++i) {
       if (!use[i]) continue;
-      ObservationTest& t = out[i];
+      ObservationTest t;
       t.rows = TangentRows(obs[i], convention, state, tangent, plus, r, &rows);
       for (int k = 0; k < t.rows; ++k) {
         const double h = rows.row(k).dot(rows.row(k) * ninv);
         t.redundancy[k] = std::min(1.0, std::max(0.0, 1.0 - h));
         t.w[k] = t.redundancy[k] > 1e-12 ? r[k] / std::sqrt(t.redundancy[k]) : 0.0;
       }
+      const double w = std::abs(t.w[t.WorstComponent()]);
+      if (x.worst < 0 || w > x.worst_abs_w) x.worst = i, x.worst_abs_w = w;
+      x.num_beyond += w > critical.critical_value;
+      double mdb_angle, mdb_range, bnr, r_min;
+      Reliability(t, obs[i], critical.delta0, &mdb_angle, &mdb_range, &bnr, &r_min);
+      x.min_redundancy = std::min(x.min_redundancy, r_min);
+      x.max_mdb_arcsec = std::max(x.max_mdb_arcsec, mdb_angle);
+      x.max_bnr = std::max(x.max_bnr, bnr);
+      if (tests != nullptr) (*tests)[i] = t;
     }
   });
-  return out;
+  TestExtremes all;
+  for (const TestExtremes& p : partial) Merge(p, &all);
+  return all;
 }
 
 void FillTests(const PointingArray& obs, const std::vector<ObservationTest>& tests,
-               RefineSummary* summary, RefineResult* result) {
-  if (tests.empty()) return;
-  const double delta0 = summary->w_test.delta0;
-  double min_r = 1.0;
-  summary->num_beyond_critical = 0;
-  for (size_t i = 0; i < tests.size() && i < obs.size(); ++i) {
+               const TestExtremes& extremes, RefineSummary* summary, RefineResult* result) {
+  summary->num_beyond_critical = extremes.num_beyond;
+  summary->min_redundancy = extremes.min_redundancy;
+  summary->max_mdb_arcsec = extremes.max_mdb_arcsec;
+  summary->max_bnr = extremes.max_bnr;
+  for (size_t i = 0; i < tests.size() && i < result->residuals.size(); ++i) {
     const ObservationTest& t = tests[i];
     if (t.rows == 0) continue;
-    const int worst = t.WorstComponent();
-    if (!t.rejected)
-      summary->num_beyond_critical += std::abs(t.w[worst]) > summary->w_test.critical_value;
-    double r_min = 1.0, mdb_angle = 0.0, mdb_range = NAN, bnr = 0.0;
-    for (int k = 0; k < t.rows; ++k) {
-      const double r = t.redundancy[k];
-      r_min = std::min(r_min, r);
-      const double mdb_sigmas = r > 1e-12 ? delta0 / std::sqrt(r) : INFINITY;
-      bnr = std::max(bnr, r > 1e-12 ? delta0 * std::sqrt((1.0 - r) / r) : INFINITY);
-      if (k < 2) {
-        mdb_angle = std::max(mdb_angle, mdb_sigmas / obs[i].angle_scale * kArcsecPerRad);
-      } else {
-        mdb_range = mdb_sigmas / obs[i].range_scale;
-      }
-    }
-    if (!t.rejected) {
-      min_r = std::min(min_r, r_min);
-      summary->max_mdb_arcsec = std::max(summary->max_mdb_arcsec, mdb_angle);
-      summary->max_bnr = std::max(summary->max_bnr, bnr);
-    }
-    if (i >= result->residuals.size()) continue;
     ObservationResidual& o = result->residuals[i];
-    o.w = t.w[worst];
-    o.redundancy = r_min;
-    o.mdb_arcsec = mdb_angle;
-    o.mdb_range = mdb_range;
-    o.bnr = bnr;
+    o.w = t.w[t.WorstComponent()];
+    Reliability(t, obs[i], summary->w_test.delta0, &o.mdb_arcsec, &o.mdb_range, &o.bnr,
+                &o.redundancy);
   }
-  summary->min_redundancy = min_r;
   for (int i : result->rejected)
     if (i < static_cast<int>(result->residuals.size())) result->residuals[i].rejected = true;
 }

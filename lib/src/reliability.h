@@ -27,18 +27,28 @@ struct ObservationTest {
   int WorstComponent() const;  // the component of largest |w|
 };
 
+// The extremes of the tests over the fit (what the summary and data snooping need).
+struct TestExtremes {
+  int worst = -1;  // the observation of largest |w|
+  double worst_abs_w = 0.0;
+  int num_beyond = 0;  // observations with |w| beyond the critical value
+  double min_redundancy = 1.0, max_mdb_arcsec = 0.0, max_bnr = 0.0;
+};
+
 // The tests of every observation with use[i] at `state`: `tangent_normal_inverse` is the
 // pseudo-inverse of the normal matrix in the coordinates of `tangent` (the unscaled covariance).
-std::vector<ObservationTest> TestObservations(const PointingArray& obs,
-                                              AzimuthConvention convention,
-                                              const SolverState& state, const Tangent& tangent,
-                                              const Eigen::MatrixXd& tangent_normal_inverse,
-                                              const std::vector<bool>& use, int num_threads);
+// Their extremes always; each observation's test into *tests when it is not null (else nothing
+// per observation is kept: a summary of 1e6 observations needs no 56 MB).
+TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention convention,
+                              const SolverState& state, const Tangent& tangent,
+                              const Eigen::MatrixXd& tangent_normal_inverse,
+                              const std::vector<bool>& use, const WTestCritical& critical,
+                              int num_threads, std::vector<ObservationTest>* tests);
 
-// Puts the tests into the residuals (w, redundancy, MDB, BNR, rejected) and their extremes into
-// the summary; `tests` empty: not tested.
+// Puts the tests into the residuals (w, redundancy, MDB, BNR, rejected; `tests` may be empty)
+// and their extremes into the summary.
 void FillTests(const PointingArray& obs, const std::vector<ObservationTest>& tests,
-               RefineSummary* summary, RefineResult* result);
+               const TestExtremes& extremes, RefineSummary* summary, RefineResult* result);
 
 // The number of residual components tested (those of the observations in use).
 int NumTestedComponents(const PointingArray& obs, const std::vector<bool>& use);

@@ -144,6 +144,14 @@ TEST(Statistics, DataSnoopingFindsThreePlantedBlundersAndNoOther) {
   EXPECT_EQ(s2.num_beyond_critical, summary.num_beyond_critical);
   EXPECT_DOUBLE_EQ(s2.min_redundancy, summary.min_redundancy);
   EXPECT_DOUBLE_EQ(s2.max_mdb_arcsec, summary.max_mdb_arcsec);
+  // External reliability: no parameter moves by more than the largest bias-to-noise ratio times
+  // its a priori sigma (the BNR bounds every function of the parameters), and each can move.
+  for (int k = 0; k < kNumParameters; ++k) {
+    const double a_priori_sigma = *result.sigma[k] / std::sqrt(summary.variance_factor);
+    EXPECT_GT(summary.max_parameter_effect[k], 0.0) << k;
+    EXPECT_LE(summary.max_parameter_effect[k], summary.max_bnr * a_priori_sigma * (1 + 1e-6)) << k;
+  }
+  EXPECT_EQ(s2.max_parameter_effect, summary.max_parameter_effect);
   // Every observation of the fit has its redundancy number, MDB (at least delta0 sigmas) and BNR.
   for (const ObservationResidual& o : result.residuals) {
     if (o.rejected) continue;

@@ -51,6 +51,7 @@ RefinementRecord RecordOfRefinement(const RefineOptions& ro, const RefineResult&
   f.min_redundancy = rs.min_redundancy;
   f.max_mdb_arcsec = rs.max_mdb_arcsec;
   f.max_bnr = rs.max_bnr;
+  f.max_parameter_effect = rs.max_parameter_effect;
   f.num_outliers = rs.num_outliers;
   f.num_masked = rs.num_masked;
   f.seconds = rs.seconds;

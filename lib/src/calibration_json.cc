@@ -60,6 +60,13 @@ Json IdentifiabilityJson(const IdentifiabilityRecord& id) {
   return j;
 }
 
+// The 7 parameters' values keyed by their sigma keys (roll_deg, ..., tx, ..., pitch_offset_deg).
+Json ParameterEffectJson(const std::array<double, kNumParameters>& v) {
+  Json j = Json::object();
+  for (int k = 0; k < kNumParameters; ++k) j[InfoOfParameter(k).json_key] = Number(v[k]);
+  return j;
+}
+
 Json RefinementJson(const RefinementRecord& f) {
   Json j;
   j["loss"] = f.loss;
@@ -90,7 +97,8 @@ Json RefinementJson(const RefinementRecord& f) {
                        {"num_rejected", f.num_rejected},
                        {"min_redundancy", Number(f.min_redundancy)},
                        {"max_mdb_arcsec", Number(f.max_mdb_arcsec)},
-                       {"max_bnr", Number(f.max_bnr)}};
+                       {"max_bnr", Number(f.max_bnr)},
+                       {"max_parameter_effect", ParameterEffectJson(f.max_parameter_effect)}};
   j["num_outliers"] = f.num_outliers;
   j["num_masked"] = f.num_masked;
   j["seconds"] = f.seconds;

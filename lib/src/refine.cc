@@ -196,8 +196,9 @@ void TestAndSnoop(const RefineOptions& options, const internal::ProblemBuilder& 
   while (true) {
     sum->w_test = WTestCriticalValue(options.w_test_alpha, internal::NumTestedComponents(obs, *use),
                                      options.test_power);
-    *extremes = internal::TestObservations(obs, convention, *state, u->tangent, u->normal_inverse,
-                                           *use, sum->w_test, options.num_threads, keep);
+    *extremes = internal::TestObservations(
+        obs, convention, *state, u->tangent, u->normal_inverse, *use, sum->w_test,
+        internal::TangentToParameters(*state, u->tangent, convention), options.num_threads, keep);
     const int worst = extremes->worst_abs_w > sum->w_test.critical_value ? extremes->worst : -1;
     if (worst < 0 || !options.data_snooping || sum->num_rejected >= options.max_rejected) break;
     (*use)[worst] = false;

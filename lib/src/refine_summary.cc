@@ -178,7 +178,15 @@ std::string RefineSummary::FullReport() const {
     s << "\n  reliability (power " << w_test.power << ", delta0 " << Fixed(w_test.delta0, 2)
       << "): smallest redundancy number " << Fixed(min_redundancy, 3) << ", largest MDB "
       << Fixed(max_mdb_arcsec, 1) << " arcsec, largest bias-to-noise ratio " << Fixed(max_bnr, 2)
-      << "\n";
+      << "\n  external reliability (largest shift from an undetected bias of one MDB):";
+    for (int k = 0; k < kNumParameters; ++k) {
+      if (!(max_parameter_effect[k] > 0.0)) continue;  // held, or without effect
+      const bool angle = InfoOfParameter(k).kind != ParameterKind::kTranslation;
+      s << " " << ParameterName(k) << " "
+        << Fixed(max_parameter_effect[k] * (angle ? 3600.0 : 1.0), angle ? 2 : 4)
+        << (angle ? "\"" : "");
+    }
+    s << "\n";
   }
   if (undetermined.empty()) {
     s << "  identifiability: all " << num_free_parameters << " free parameters are determined\n";

@@ -108,6 +108,9 @@ void Merge(const TestExtremes& a, TestExtremes* into) {
   into->min_redundancy = std::min(into->min_redundancy, a.min_redundancy);
   into->max_mdb_arcsec = std::max(into->max_mdb_arcsec, a.max_mdb_arcsec);
   into->max_bnr = std::max(into->max_bnr, a.max_bnr);
+  for (int k = 0; k < kNumParameters; ++k)
+    into->max_parameter_effect[k] =
+        std::max(into->max_parameter_effect[k], a.max_parameter_effect[k]);
 }
 
 }  // namespace
@@ -116,13 +119,16 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
                               const SolverState& state, const Tangent& tangent,
                               const Eigen::MatrixXd& tangent_normal_inverse,
                               const std::vector<bool>& use, const WTestCritical& critical,
-                              int num_threads, std::vector<ObservationTest>* tests) {
+                              const Eigen::MatrixXd& tangent_to_parameters, int num_threads,
+                              std::vector<ObservationTest>* tests) {
   if (tests != nullptr) tests->assign(obs.size(), ObservationTest());
   double plus[4 * 3];  // the quaternion manifold's Plus Jacobian at the state, row-major 4 x 3
   ceres::QuaternionManifold().PlusJacobian(state.q, plus);
   CHECK_LE(tangent.size(), kMaxTangent);
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTangent, kMaxTangent> ninv =
       tangent_normal_inverse;
+  const Eigen::Matrix<double, kNumParameters, Eigen::Dynamic, 0, kNumParameters, kMaxTangent> g =
+      tangent_to_parameters;
   const int n = static_cast<int>(obs.size());
   const int chunks = NumChunks(n, num_threads);
   std::vector<TestExtremes> partial(chunks);
@@ -135,9 +141,19 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
       ObservationTest t;
       t.rows = TangentRows(obs[i], convention, state, tangent, plus, r, &rows);
       for (int k = 0; k < t.rows; ++k) {
-        const double h = rows.row(k).dot(rows.row(k) * ninv);
+        // N^+ a: the shift of the tangent coordinates per unit (whitened) bias of the component.
+        const Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxTangent> v =
+            rows.row(k) * ninv;
+        const double h = v.dot(rows.row(k));
         t.redundancy[k] = std::min(1.0, std::max(0.0, 1.0 - h));
         t.w[k] = t.redundancy[k] > 1e-12 ? r[k] / std::sqrt(t.redundancy[k]) : 0.0;
+        if (t.redundancy[k] > 1e-12) {
+          // External reliability: a bias of one MDB (delta0 / sqrt(r) in whitened units).
+          const Eigen::Matrix<double, kNumParameters, 1> shift =
+              g * v.transpose() * (critical.delta0 / std::sqrt(t.redundancy[k]));
+          for (int p = 0; p < kNumParameters; ++p)
+            x.max_parameter_effect[p] = std::max(x.max_parameter_effect[p], std::abs(shift[p]));
+        }
       }
       const double w = std::abs(t.w[t.WorstComponent()]);
       if (x.worst < 0 || w > x.worst_abs_w) x.worst = i, x.worst_abs_w = w;
@@ -161,6 +177,7 @@ void FillTests(const PointingArray& obs, const std::vector<ObservationTest>& tes
   summary->min_redundancy = extremes.min_redundancy;
   summary->max_mdb_arcsec = extremes.max_mdb_arcsec;
   summary->max_bnr = extremes.max_bnr;
+  summary->max_parameter_effect = extremes.max_parameter_effect;
   for (size_t i = 0; i < tests.size() && i < result->residuals.size(); ++i) {
     const ObservationTest& t = tests[i];
     if (t.rows == 0) continue;

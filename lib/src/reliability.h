@@ -33,6 +33,8 @@ struct TestExtremes {
   double worst_abs_w = 0.0;
   int num_beyond = 0;  // observations with |w| beyond the critical value
   double min_redundancy = 1.0, max_mdb_arcsec = 0.0, max_bnr = 0.0;
+  // The largest |shift| of each parameter from a bias of one MDB in any component.
+  std::array<double, kNumParameters> max_parameter_effect{};
 };
 
 // The tests of every observation with use[i] at `state`: `tangent_normal_inverse` is the
@@ -43,7 +45,8 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
                               const SolverState& state, const Tangent& tangent,
                               const Eigen::MatrixXd& tangent_normal_inverse,
                               const std::vector<bool>& use, const WTestCritical& critical,
-                              int num_threads, std::vector<ObservationTest>* tests);
+                              const Eigen::MatrixXd& tangent_to_parameters, int num_threads,
+                              std::vector<ObservationTest>* tests);
 
 // Puts the tests into the residuals (w, redundancy, MDB, BNR, rejected; `tests` may be empty)
 // and their extremes into the summary.

@@ -13,11 +13,11 @@
 
 #include "eocal/calibration.h"
 #include "eocal/cross_validation.h"
-#include "eocal/term_selection.h"
 #include "eocal/paper_flow.h"
 #include "eocal/parameters.h"
 #include "eocal/residuals.h"
 #include "eocal/statistics.h"
+#include "eocal/term_selection.h"
 
 namespace eocal {
 
@@ -55,6 +55,7 @@ struct RefinementRecord {
   double min_redundancy = 0.0;
   double max_mdb_arcsec = 0.0;
   double max_bnr = 0.0;
+  std::array<double, kNumParameters> max_parameter_effect{};  // RefineSummary's
   int num_outliers = 0;
   int num_masked = 0;
   double seconds = 0.0;

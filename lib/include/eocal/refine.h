@@ -175,6 +175,10 @@ struct RefineSummary {
   double min_redundancy = 0.0;  // over the components of the final fit
   double max_mdb_arcsec = 0.0;  // the largest angle MDB (the least reliable observation)
   double max_bnr = 0.0;         // the largest bias-to-noise ratio
+  // External reliability per parameter: the largest shift of each of the 7 parameters
+  // (ParameterIndex units: deg, length unit) that an undetected bias of one MDB in any
+  // component of the fit would cause.
+  std::array<double, kNumParameters> max_parameter_effect{};
   double robust_scale = 1.0;  // 1.4826 x median |whitened residual|
   // TPOINT's population SD: sky RMS x sqrt(N / (N - M)), N observations in the fit, M the rank.
   double population_sd_arcsec = 0.0;

@@ -444,38 +444,54 @@ void ReadStream(int fd, const std::string& path, size_t max_bytes, std::string* 
 
 }  // namespace
 
-std::string ReadFileToString(const std::string& path, size_t max_bytes) {
-  const bool is_stdin = path == "-";
-  const std::string name = is_stdin ? "standard input" : path;
-  const int fd = is_stdin ? STDIN_FILENO : ::open(path.c_str(), O_RDONLY);
+namespace {
+
+// The input `path` opened once ("-" is standard input); throws naming it when it cannot be.
+int OpenInput(const std::string& path, const std::string& name) {
+  const int fd = path == "-" ? STDIN_FILENO : ::open(path.c_str(), O_RDONLY);
   if (fd < 0)
     throw Error(SourceLocation{name, 0, 0}, std::string("cannot open: ") + std::strerror(errno),
                 "check the path");
+  return fd;
+}
+
+// Everything on the open `fd`: a regular file by its size, then whatever it grew by; a stream
+// to its end.
+std::string ReadOpenInput(int fd, const std::string& name, size_t max_bytes) {
   struct stat st;
   std::string data;
-  try {
-    if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode))
-      throw Error(SourceLocation{name, 0, 0}, "is a directory", "give a file");
-    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
-      // One read of the file's size, then whatever it grew by.
-      if (static_cast<size_t>(st.st_size) > max_bytes) TooLarge(name, max_bytes);
-      data.resize(static_cast<size_t>(st.st_size));
-      size_t done = 0;
-      while (done < data.size()) {
-        const ssize_t n = ::read(fd, data.data() + done, data.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) break;
-        done += static_cast<size_t>(n);
-      }
-      data.resize(done);
+  if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode))
+    throw Error(SourceLocation{name, 0, 0}, "is a directory", "give a file");
+  if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+    if (static_cast<size_t>(st.st_size) > max_bytes) TooLarge(name, max_bytes);
+    data.resize(static_cast<size_t>(st.st_size));
+    size_t done = 0;
+    while (done < data.size()) {
+      const ssize_t n = ::read(fd, data.data() + done, data.size() - done);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) break;
+      done += static_cast<size_t>(n);
     }
-    ReadStream(fd, name, max_bytes, &data);
-  } catch (...) {
-    if (!is_stdin) ::close(fd);
-    throw;
+    data.resize(done);
   }
-  if (!is_stdin) ::close(fd);
+  ReadStream(fd, name, max_bytes, &data);
   return data;
+}
+
+// Closes `fd` (not standard input) when the scope ends, also on an exception.
+struct InputCloser {
+  int fd;
+  ~InputCloser() {
+    if (fd != STDIN_FILENO) ::close(fd);
+  }
+};
+
+}  // namespace
+
+std::string ReadFileToString(const std::string& path, size_t max_bytes) {
+  const std::string name = path == "-" ? "standard input" : path;
+  const InputCloser input{OpenInput(path, name)};
+  return ReadOpenInput(input.fd, name, max_bytes);
 }
 
 FileText::FileText(FileText&& other) noexcept
@@ -501,27 +517,24 @@ FileText::~FileText() {
 }
 
 FileText ReadFileText(const std::string& path, size_t max_bytes) {
+  const std::string name = path == "-" ? "standard input" : path;
+  const InputCloser input{OpenInput(path, name)};
   FileText out;
-  if (path != "-") {
-    const int fd = ::open(path.c_str(), O_RDONLY);
-    struct stat st;
-    if (fd >= 0 && ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0 &&
-        static_cast<size_t>(st.st_size) <= max_bytes) {
-      void* p = ::mmap(nullptr, static_cast<size_t>(st.st_size), PROT_READ,
-                       MAP_PRIVATE | MAP_POPULATE, fd, 0);
-      ::close(fd);
-      if (p != MAP_FAILED) {
-        ::madvise(p, static_cast<size_t>(st.st_size), MADV_SEQUENTIAL);
-        out.mapped_ = static_cast<const char*>(p);
-        out.size_ = static_cast<size_t>(st.st_size);
-        return out;
-      }
-    } else if (fd >= 0) {
-      ::close(fd);
+  struct stat st;
+  if (::fstat(input.fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0 &&
+      static_cast<size_t>(st.st_size) <= max_bytes) {
+    void* p = ::mmap(nullptr, static_cast<size_t>(st.st_size), PROT_READ,
+                     MAP_PRIVATE | MAP_POPULATE, input.fd, 0);
+    if (p != MAP_FAILED) {
+      ::madvise(p, static_cast<size_t>(st.st_size), MADV_SEQUENTIAL);
+      out.mapped_ = static_cast<const char*>(p);
+      out.size_ = static_cast<size_t>(st.st_size);
+      return out;
     }
   }
-  // Standard input, FIFOs, empty or special files, and every error: as ReadFileToString().
-  out.text_ = ReadFileToString(path, max_bytes);
+  // Standard input, FIFOs, empty or special files, files beyond max_bytes (an error): read from
+  // the same descriptor (a FIFO cannot be opened twice without losing what it carries).
+  out.text_ = ReadOpenInput(input.fd, name, max_bytes);
   return out;
 }
 

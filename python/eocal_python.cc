@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,8 +37,10 @@ std::optional<eocal::GeodeticPosition> StationOf(const py::object& station) {
   const auto v = station.cast<std::vector<double>>();
   if (v.size() != 3)
     throw eocal::Error("station needs 3 values", "give station=(lat_deg, lon_deg, h_m)");
-  return eocal::ParseStation(std::to_string(v[0]) + "," + std::to_string(v[1]) + "," +
-                             std::to_string(v[2]));
+  // Through ParseStation() for its checks, in full precision (std::to_string keeps 6 decimals).
+  char text[96];
+  std::snprintf(text, sizeof(text), "%.17g,%.17g,%.17g", v[0], v[1], v[2]);
+  return eocal::ParseStation(text);
 }
 
 // ----- Observations -----

@@ -190,3 +190,14 @@ def test_data_snooping_through_python():
     assert tested.sum() >= 290
     assert np.all((r.redundancy[tested] > 0) & (r.redundancy[tested] <= 1))
     assert np.all(np.abs(r.w[tested & ~r.rejected]) < 4.9)
+
+
+def test_station_keeps_full_precision(tmp_path):
+    # The same WGS84 survey read with the station as text and as numbers with 9 decimals.
+    path = tmp_path / "g.csv"
+    path.write_text("gimbal_az_deg,gimbal_el_deg,ref_lat_deg,ref_lon_deg,ref_h_m\n"
+                    "10,1,34.2100000,108.9000000,460\n120,2,34.1900000,108.9100000,455\n"
+                    "250,3,34.2000000,108.8800000,470\n")
+    a = eocal.read_observations(str(path), station="34.200000123,108.900000456,450.0000007")
+    b = eocal.read_observations(str(path), station=(34.200000123, 108.900000456, 450.0000007))
+    np.testing.assert_array_equal(a.target_in_local, b.target_in_local)

@@ -63,12 +63,10 @@ std::string Format(const char* format, double a, double b = 0.0) {
   return buf;
 }
 
-// The largest |correlation| of `term` with a term of `model` in the fit (from the terms'
-// strong-correlation warnings' source: the tangent covariance is not public, so the fit's
-// sigmas with and without the other term are used instead: see below).
+// True when `term` is correlated beyond max_correlation with a term of `model` (*with_what names
+// it): the pairwise correlation from the fits of `term` alone and with each model term.
 bool CorrelatedWithModel(const RefineOptions& ls, const ObservationSet& set, const TermSet& model,
-                         int term, const Fit& with, double max_correlation,
-                         std::string* with_what) {
+                         int term, double max_correlation, std::string* with_what) {
   // The variance inflation of `term` when each model term is added: sigma_with^2 / sigma_alone^2
   // = 1 / (1 - rho^2) for a pair, so rho^2 = 1 - sigma_alone^2 / sigma_with^2.
   TermSet alone{};
@@ -89,7 +87,6 @@ bool CorrelatedWithModel(const RefineOptions& ls, const ObservationSet& set, con
       return true;
     }
   }
-  (void)with;
   return false;
 }
 
@@ -148,7 +145,7 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
     }
     if (best < 0) break;
     std::string with;
-    if (CorrelatedWithModel(ls, inliers, model, best, best_fit, options.max_correlation, &with)) {
+    if (CorrelatedWithModel(ls, inliers, model, best, options.max_correlation, &with)) {
       held[best] = true;
       out.path.push_back({TermSelectionStep::Action::kHoldOut, best, current.bic,
                           AbsT(best_fit, best), current.result.statistics.sky_rms_arcsec,

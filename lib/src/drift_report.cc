@@ -52,14 +52,22 @@ bool ValueOf(const Quantity& q, const BatchRow& row, double* value, std::optiona
   return true;
 }
 
-// The successful, labelled rows in time order.
-std::vector<const BatchRow*> Series(const BatchSummary& summary) {
-  std::vector<const BatchRow*> rows;
+// The successful, labelled rows in time order; *days (when not null) receives each one's label
+// as days since 1970 (each label parsed once).
+std::vector<const BatchRow*> Series(const BatchSummary& summary,
+                                    std::vector<double>* days = nullptr) {
+  std::vector<std::pair<double, const BatchRow*>> dated;
   for (const BatchRow& r : summary.rows)
-    if (r.status != BatchStatus::kFailed && !r.label.empty()) rows.push_back(&r);
-  std::stable_sort(rows.begin(), rows.end(), [](const BatchRow* a, const BatchRow* b) {
-    return internal::DaysOfLabel(a->label) < internal::DaysOfLabel(b->label);
-  });
+    if (r.status != BatchStatus::kFailed && !r.label.empty())
+      dated.emplace_back(internal::DaysOfLabel(r.label), &r);
+  std::stable_sort(dated.begin(), dated.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<const BatchRow*> rows;
+  if (days) days->clear();
+  for (const auto& [d, r] : dated) {
+    rows.push_back(r);
+    if (days) days->push_back(d);
+  }
   return rows;
 }
 
@@ -94,7 +102,8 @@ std::vector<DriftFlag> FindDrift(const BatchSummary& summary, const DriftOptions
 }
 
 std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& options) {
-  const std::vector<const BatchRow*> rows = Series(summary);
+  std::vector<double> days;
+  const std::vector<const BatchRow*> rows = Series(summary, &days);
   const std::vector<DriftFlag> flags = FindDrift(summary, options);
   std::ostringstream html;
   html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>" << XmlEscape(options.title)
@@ -117,14 +126,15 @@ std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& o
        << (rows.empty() ? "-" : XmlEscape(rows.front()->label))
        << "; each parameter about its mean, angles in arcsec, translations in the survey's "
           "length unit.</p>\n";
-  const double t0 = rows.empty() ? 0.0 : internal::DaysOfLabel(rows.front()->label);
+  const double t0 = rows.empty() ? 0.0 : days.front();
   for (const Quantity& q : QuantitiesOf(rows)) {
     SvgSeries series;
-    for (const BatchRow* r : rows) {
+    for (size_t j = 0; j < rows.size(); ++j) {
+      const BatchRow* r = rows[j];
       double v = 0.0;
       std::optional<double> s;
       if (!ValueOf(q, *r, &v, &s)) continue;
-      series.x.push_back(internal::DaysOfLabel(r->label) - t0);
+      series.x.push_back(days[j] - t0);
       series.y.push_back(v * q.scale);
       series.y_error.push_back(s ? *s * q.scale : std::nan(""));
       const bool flagged = std::any_of(flags.begin(), flags.end(), [&](const DriftFlag& f) {

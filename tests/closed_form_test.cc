@@ -181,5 +181,60 @@ TEST(ClosedForm, ObservationsWithRangesRecoverTheTruth) {
   EXPECT_LT((est.translation_in_gimbal - truth.translation_in_gimbal).norm(), 1e-8);
 }
 
+// Accumulators of parts merged (each with its own shift, far from the origin) give the closed
+// form of the whole: the parallel pass of EstimateClosedForm() relies on it.
+TEST(ClosedForm, MergedAccumulatorsEqualOneOverAllPoints) {
+  std::mt19937 rng(12);
+  const Eigen::Matrix3d r = eocal_test::RandomRotation(&rng);
+  const Eigen::Vector3d t(3, -4, 5);
+  PointSets s = MakePoints(r, t, 301, &rng);
+  s.local.colwise() += Eigen::Vector3d(4e5, -3e5, 2e3);  // a survey far from the origin
+  std::uniform_real_distribution<double> w(0.5, 2.0);
+  for (Eigen::Index i = 0; i < s.weights.size(); ++i) s.weights[i] = w(rng);
+  // Noise so that the fit is not exact and the sums matter.
+  std::normal_distribution<double> noise(0.0, 0.01);
+  for (Eigen::Index i = 0; i < s.local.size(); ++i) s.local.data()[i] += noise(rng);
+  ClosedFormAccumulator whole, first, second, empty;
+  whole.AddColumns(s.gimbal, s.local, s.weights);
+  first.AddColumns(s.gimbal.leftCols(100), s.local.leftCols(100), s.weights.head(100));
+  for (int i = 100; i < 301; ++i) second.Add(s.gimbal.col(i), s.local.col(i), s.weights[i]);
+  empty.Merge(first);
+  empty.Merge(ClosedFormAccumulator());
+  empty.Merge(second);
+  EXPECT_EQ(empty.num_points(), 301);
+  Eigen::Matrix3d r_whole, r_merged;
+  Eigen::Vector3d t_whole, t_merged;
+  ClosedFormSummary s_whole, s_merged;
+  whole.Solve(ClosedFormOptions(), &r_whole, &t_whole, &s_whole);
+  empty.Solve(ClosedFormOptions(), &r_merged, &t_merged, &s_merged);
+  EXPECT_LT((r_merged - r_whole).norm(), 1e-13);
+  EXPECT_LT((t_merged - t_whole).norm(), 1e-8);
+  EXPECT_LT((s_merged.singular_values - s_whole.singular_values).norm(),
+            1e-9 * s_whole.singular_values[0]);
+  // And the fit itself is right (to the noise).
+  EXPECT_LT((r_whole - r).norm(), 1e-4);
+}
+
+// The closed form of a set does not depend on the number of threads (beyond rounding).
+TEST(ClosedForm, ThreadsGiveTheSameCalibration) {
+  std::mt19937 rng(13);
+  Calibration truth = Calibration::FromParameters(
+      {0.3, -0.2, 12.0}, Eigen::Vector3d(0.4, -0.3, 0.2), 0.0, AzimuthConvention::kNorthClockwise);
+  eocal_test::SurveySpec spec;
+  spec.n = 120000;
+  const ObservationSet set = eocal_test::MakeSurvey(truth, spec, &rng);
+  ClosedFormOptions one, two;
+  two.num_threads = 2;
+  Calibration a, b;
+  EstimateClosedForm(one, set, 0.0, &a, nullptr);
+  EstimateClosedForm(two, set, 0.0, &b, nullptr);
+  EXPECT_LT((a.local_from_gimbal - b.local_from_gimbal).norm(), 1e-13);
+  EXPECT_LT((a.translation_in_gimbal - b.translation_in_gimbal).norm(), 1e-10);
+  two.num_threads = 0;
+  std::string error;
+  EXPECT_FALSE(two.IsValid(&error));
+  EXPECT_THAT(error, HasSubstr("num_threads"));
+}
+
 }  // namespace
 }  // namespace eocal

@@ -3,12 +3,20 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 #include <cmath>
+#include <vector>
+
+#include "parallel.h"
+#include "point_batch.h"
 
 namespace eocal {
 
 bool ClosedFormOptions::IsValid(std::string* error) const {
   if (!(degeneracy_tolerance > 0.0 && degeneracy_tolerance < 1.0)) {
     *error = "degeneracy_tolerance must be in (0, 1)";
+    return false;
+  }
+  if (num_threads < 1 || num_threads > 1024) {
+    *error = "num_threads must be in [1, 1024]";
     return false;
   }
   return true;
@@ -150,6 +158,28 @@ void ClosedFormAccumulator::AddColumns(const Eigen::Ref<const Eigen::Matrix3Xd>&
   n_ += static_cast<int>(n);
 }
 
+void ClosedFormAccumulator::Merge(const ClosedFormAccumulator& other) {
+  if (other.n_ == 0) return;
+  if (n_ == 0) {
+    *this = other;
+    return;
+  }
+  // The other's sums are about its own shifts: p - shift_p_ = (p - other.shift_p_) + d.
+  const Eigen::Vector3d d = other.shift_p_ - shift_p_, e = other.shift_q_ - shift_q_;
+  const double ws = other.wsum_;
+  const Eigen::Vector3d& sp = other.sum_p_;
+  const Eigen::Vector3d& sq = other.sum_q_;
+  const Eigen::Matrix3d pp = other.sum_pp_.selfadjointView<Eigen::Upper>();
+  const Eigen::Matrix3d qq = other.sum_qq_.selfadjointView<Eigen::Upper>();
+  sum_pq_ += other.sum_pq_ + sp * e.transpose() + d * sq.transpose() + ws * d * e.transpose();
+  sum_pp_ += pp + sp * d.transpose() + d * sp.transpose() + ws * d * d.transpose();
+  sum_qq_ += qq + sq * e.transpose() + e * sq.transpose() + ws * e * e.transpose();
+  sum_p_ += sp + ws * d;
+  sum_q_ += sq + ws * e;
+  wsum_ += ws;
+  n_ += other.n_;
+}
+
 void ClosedFormAccumulator::Solve(const ClosedFormOptions& options,
                                   Eigen::Matrix3d* local_from_gimbal,
                                   Eigen::Vector3d* translation_in_gimbal,
@@ -158,6 +188,10 @@ void ClosedFormAccumulator::Solve(const ClosedFormOptions& options,
     throw Error("closed form: " + std::to_string(n_) +
                     " usable point(s); at least 3 non-collinear points are needed",
                 "observe at least 3 well-separated reference targets");
+  }
+  if (!(wsum_ > 0.0 && std::isfinite(wsum_)) || !sum_pq_.allFinite() || !sum_pp_.allFinite() ||
+      !sum_qq_.allFinite()) {
+    throw Error("closed form: a point coordinate or weight is not finite (NaN or infinity)");
   }
   ClosedFormSummary local_summary;
   ClosedFormSummary* s = summary ? summary : &local_summary;
@@ -263,6 +297,41 @@ void SolveClosedForm(const ClosedFormOptions& options, const ClosedFormPoints& p
   }
 }
 
+namespace {
+
+// The position pairs of MakeClosedFormPoints() accumulated without building the point matrices,
+// on up to num_threads chunks; counts the unmasked direction-only references it leaves out.
+ClosedFormAccumulator AccumulatePositions(const ObservationSet& set, double pitch_offset_deg,
+                                          int num_threads, int* num_directions) {
+  const int n = set.size();
+  const int chunks = internal::NumChunks(n, num_threads, 50000);
+  std::vector<ClosedFormAccumulator> parts(chunks);
+  std::vector<int> directions(chunks, 0);
+  const double scale = WeightNormalization(set);
+  internal::ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
+    internal::PointBatch batch(&parts[k]);
+    for (int i = begin; i < end; ++i) {
+      const Observation& o = set.observations[i];
+      if (o.masked()) continue;
+      if (o.reference_is_direction) {
+        ++directions[k];
+        continue;
+      }
+      const Eigen::Vector3d u =
+          UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + pitch_offset_deg, set.convention);
+      // Paper step 3: rho_i u_i, with the reference range as proxy for a missing laser range.
+      const double rho = o.has_gimbal_range() ? o.gimbal_range : o.target_in_local.norm();
+      batch.Add(rho * u, o.target_in_local, o.weight * scale);
+    }
+  });
+  for (int k = 1; k < chunks; ++k) parts[0].Merge(parts[k]);
+  *num_directions = 0;
+  for (int d : directions) *num_directions += d;
+  return parts[0];
+}
+
+}  // namespace
+
 void EstimateClosedForm(const ClosedFormOptions& options, const ObservationSet& set,
                         double pitch_offset_deg, Calibration* calibration,
                         ClosedFormSummary* summary) {
@@ -272,8 +341,22 @@ void EstimateClosedForm(const ClosedFormOptions& options, const ObservationSet& 
   calibration->pitch_offset_deg = pitch_offset_deg;
   CheckEnoughObservations(set);
   try {
-    SolveClosedForm(options, MakeClosedFormPoints(set, pitch_offset_deg),
-                    &calibration->local_from_gimbal, &calibration->translation_in_gimbal, summary);
+    int num_directions = 0;
+    const ClosedFormAccumulator positions =
+        AccumulatePositions(set, pitch_offset_deg, options.num_threads, &num_directions);
+    if (positions.num_points() < 3) {
+      // Fewer than 3 positions: every reference as a direction (rotation only).
+      SolveClosedForm(options, MakeClosedFormPoints(set, pitch_offset_deg),
+                      &calibration->local_from_gimbal, &calibration->translation_in_gimbal,
+                      summary);
+      return;
+    }
+    positions.Solve(options, &calibration->local_from_gimbal, &calibration->translation_in_gimbal,
+                    summary);
+    if (summary && num_directions > 0) {
+      summary->message += (summary->message.empty() ? "" : "; ") + std::to_string(num_directions) +
+                          " direction-only reference(s) left out of the closed form";
+    }
   } catch (const Error& e) {
     RethrowForSet(set, e);
   }

@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "eocal/paper_flow.h"
+#include "parallel.h"
+#include "point_batch.h"
 #include "robust_scale.h"
 
 namespace eocal {
@@ -51,22 +53,32 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
   const double cd = std::cos(d_rad), sd = std::sin(d_rad);
   if (num_positions < 3)
     return DirectionsClosedForm(options, set, obs, cd, sd, factor, stride, scale, out);
-  ClosedFormAccumulator accumulator;
-  for (int i = 0; i < n; i += stride) {
-    const PointingObservation& o = obs[i];
-    if (!kept(i) || o.reference_is_direction) continue;
-    double u[3], ta[3], te[3];
-    DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd,
-                         o.sin_el * cd + o.cos_el * sd, set.convention, u, ta, te);
-    const Eigen::Map<const Eigen::Vector3d> x(o.target_in_local), um(u);
-    const double w = set.observations[i].weight * scale * (factor ? (*factor)[i] : 1.0);
-    accumulator.Add((o.has_range ? o.gimbal_range : x.norm()) * um, x, w);
-  }
-  accumulator.Solve(options, &out->local_from_gimbal, &out->translation_in_gimbal, nullptr);
+  // The sampled indices i = j * stride, j in [0, m), in chunks accumulated in parallel.
+  const int m = (n + stride - 1) / stride;
+  const int chunks = NumChunks(m, options.num_threads, 50000);
+  std::vector<ClosedFormAccumulator> parts(chunks);
+  ParallelForChunks(m, chunks, [&](int k, int begin, int end) {
+    PointBatch batch(&parts[k]);
+    for (int j = begin; j < end; ++j) {
+      const int i = j * stride;
+      const PointingObservation& o = obs[i];
+      if (!kept(i) || o.reference_is_direction) continue;
+      double u[3], ta[3], te[3];
+      DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd,
+                           o.sin_el * cd + o.cos_el * sd, set.convention, u, ta, te);
+      const Eigen::Map<const Eigen::Vector3d> x(o.target_in_local), um(u);
+      const double w = set.observations[i].weight * scale * (factor ? (*factor)[i] : 1.0);
+      batch.Add((o.has_range ? o.gimbal_range : x.norm()) * um, x, w);
+    }
+  });
+  for (int k = 1; k < chunks; ++k) parts[0].Merge(parts[k]);
+  parts[0].Solve(options, &out->local_from_gimbal, &out->translation_in_gimbal, nullptr);
 }
 
 void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
                       const PointingArray& obs, Calibration* guess) {
+  ClosedFormOptions closed_form = options.paper_flow.closed_form;
+  closed_form.num_threads = options.num_threads;
   // Only every stride-th observation is used (factor stays 0 elsewhere).
   std::vector<double> largest, factor(obs.size(), 0.0);
   const int stride = CoarseStride(static_cast<int>(obs.size()));
@@ -84,9 +96,8 @@ void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
     if (kept < 3) return;
     Calibration next = *guess;
     try {
-      ClosedFormFromPointing(options.paper_flow.closed_form, set, obs,
-                             DegToRad(guess->pitch_offset_deg), &factor, stride, weight_scale,
-                             &next);
+      ClosedFormFromPointing(closed_form, set, obs, DegToRad(guess->pitch_offset_deg), &factor,
+                             stride, weight_scale, &next);
     } catch (const Error&) {
       return;  // the inliers are degenerate: keep the last guess
     }
@@ -107,9 +118,11 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
   }
   guess.convention = set.convention;
   CheckEnoughObservations(set);
+  ClosedFormOptions closed_form = options.paper_flow.closed_form;
+  closed_form.num_threads = options.num_threads;
   try {
-    ClosedFormFromPointing(options.paper_flow.closed_form, set, obs, 0.0, nullptr, 1,
-                           WeightNormalization(set), &guess);
+    ClosedFormFromPointing(closed_form, set, obs, 0.0, nullptr, 1, WeightNormalization(set),
+                           &guess);
   } catch (const Error& e) {
     RethrowForSet(set, e);
   }
@@ -122,7 +135,9 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
   }
   if (options.initial_guess == InitialGuess::kClosedFormThenPaper) {
     PaperFlowSummary ps;
-    EstimatePaperFlow(options.paper_flow, set, &guess, &ps);
+    PaperFlowOptions paper_flow = options.paper_flow;
+    paper_flow.closed_form.num_threads = options.num_threads;
+    EstimatePaperFlow(paper_flow, set, &guess, &ps);
     *description += ", then the paper's flow (" + ps.BriefReport() + ")";
   }
   return guess;

@@ -25,6 +25,9 @@ struct ClosedFormOptions {
   // Keep the paper's plain R = V U^T even when it is a reflection (det = -1). Only for studying
   // the paper; a reflection is never a valid calibration.
   bool allow_reflection = false;
+  // EstimateClosedForm() accumulates the observations on up to this many threads (>= 1); the
+  // result differs between thread counts only by rounding.
+  int num_threads = 1;
 
   bool IsValid(std::string* error) const;
 };
@@ -51,6 +54,8 @@ class ClosedFormAccumulator {
   void AddColumns(const Eigen::Ref<const Eigen::Matrix3Xd>& in_gimbal,
                   const Eigen::Ref<const Eigen::Matrix3Xd>& in_local,
                   const Eigen::Ref<const Eigen::VectorXd>& weights);
+  // Adds every point of `other` (accumulated independently, e.g. on another thread).
+  void Merge(const ClosedFormAccumulator& other);
   int num_points() const { return n_; }
   // R and T minimising eq. 2 over the added points; throws eocal::Error like AlignPointSets().
   void Solve(const ClosedFormOptions& options, Eigen::Matrix3d* local_from_gimbal,

@@ -35,6 +35,7 @@ add_library(eocal
   src/statistics.cc
   # Input/output.
   src/csv_reader.cc
+  src/unique_ids.cc
   src/read_observations.cc
   src/observation_columns.cc
   src/csv_lexer.cc

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -201,6 +202,39 @@ TEST(CsvReader, TwoThreadsReportTheFirstErrorInTheFile) {
   } catch (const Error& e) {
     EXPECT_LT(e.where().line, 20);
     EXPECT_THAT(std::string(e.what()), HasSubstr("'y"));
+  }
+}
+
+// Duplicates across the parts of a parallel read: the first repeat by line is reported, with the
+// line of its first occurrence, the same as on one thread.
+TEST(CsvReader, RepeatedIdsInALargeFileReportTheFirstRepeat) {
+  std::string text = LargeCsv(120000);
+  auto rename = [&](const std::string& from, const std::string& to) {
+    const size_t at = text.find("\n" + from + ",");
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at + 1, from.size(), to);
+  };
+  rename("T100000", "T50");    // repeats T50 (line ~52), far later
+  rename("T60000", "T70000");  // T70000's own line is then the first repeat
+  auto line_of = [&](const std::string& id_line_start, size_t from = 0) {
+    const size_t at = text.find("\n" + id_line_start + ",", from);
+    return 2 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
+  };
+  const int renamed_line = line_of("T70000");
+  const int original_line = line_of("T70000", text.find("\nT70000,") + 1);
+  ASSERT_LT(renamed_line, original_line);
+  for (int threads : {1, 2}) {
+    CsvReadOptions options;
+    options.num_threads = threads;
+    try {
+      ParseObservationsCsv(text, "big.csv", options);
+      FAIL() << threads;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.where().line, original_line) << threads;
+      EXPECT_EQ(e.where().column, 1);
+      EXPECT_THAT(std::string(e.what()), HasSubstr("duplicated id 'T70000' (first on line " +
+                                                   std::to_string(renamed_line) + ")"));
+    }
   }
 }
 

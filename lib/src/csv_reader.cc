@@ -24,6 +24,7 @@
 #include "csv_table.h"
 #include "large_array.h"
 #include "parallel.h"
+#include "unique_ids.h"
 
 namespace eocal {
 namespace {
@@ -81,8 +82,7 @@ class Parser {
     MapColumns(fields, summary);
     CheckReferenceForm(fields);
     const size_t body = std::min(lines.position(), text_.size());
-    const size_t newlines = CountLines(0, text_.size());
-    ParseAll(body, header_.line, CountNonEmptyLines(body, text_.size()), &set.observations);
+    const size_t newlines = CountLines(0, body) + ParseAll(body, header_.line, &set.observations);
     if (set.observations.empty())
       Fail(header_.line, 1, "no observations after the header", "add one line per observation");
     if (index_[kId] >= 0) CheckUniqueIds(set, 1);
@@ -120,21 +120,6 @@ class Parser {
     }
   }
 
-  // Lines in [begin, end) with at least one character besides the line end (the observations
-  // reserved for: a header followed by a gigabyte of newlines reserves nothing).
-  size_t CountNonEmptyLines(size_t begin, size_t end) const {
-    size_t lines = 0;
-    const char* p = text_.data() + begin;
-    const char* const stop = text_.data() + end;
-    while (p < stop) {
-      const char* nl = static_cast<const char*>(std::memchr(p, '\n', stop - p));
-      const char* line_end = nl ? nl : stop;
-      if (line_end > p && !(line_end - p == 1 && *p == '\r')) ++lines;
-      p = line_end + 1;
-    }
-    return lines;
-  }
-
   size_t CountLines(size_t begin, size_t end) const {
     size_t lines = 0;
     for (const char* p = text_.data() + begin;
@@ -144,30 +129,11 @@ class Parser {
     return lines;
   }
 
-  // Rejects the first repeated non-empty id (by line). Sorting 64-bit hashes is much faster than a
-  // hash table on millions of ids; equal hashes are confirmed by comparing the ids.
+  // Rejects the first repeated non-empty id (by line).
   void CheckUniqueIds(const ObservationSet& set, int id_column) const {
-    std::vector<std::pair<uint64_t, int>> keys;
-    keys.reserve(set.observations.size());
-    for (int i = 0; i < set.size(); ++i) {
-      const std::string& id = set.observations[i].id;
-      if (!id.empty()) keys.emplace_back(std::hash<std::string_view>()(id), i);
-    }
-    std::sort(keys.begin(), keys.end());
-    int first_dup = -1, first_orig = -1;
-    for (size_t k = 1; k < keys.size(); ++k) {
-      if (keys[k].first != keys[k - 1].first) continue;
-      // Within a run of equal hashes, compare with every earlier member of the run.
-      for (size_t j = k; j-- > 0 && keys[j].first == keys[k].first;) {
-        const int a = keys[j].second, b = keys[k].second;
-        if (set.observations[a].id != set.observations[b].id) continue;
-        const int later = std::max(a, b), earlier = std::min(a, b);
-        if (first_dup < 0 || later < first_dup || (later == first_dup && earlier < first_orig)) {
-          first_dup = later;
-          first_orig = earlier;
-        }
-      }
-    }
+    const internal::RepeatedId repeat =
+        internal::FindFirstRepeatedId(set.observations, options_.num_threads);
+    const int first_dup = repeat.later, first_orig = repeat.earlier;
     if (first_dup < 0) return;
     const Observation& o = set.observations[first_dup];
     // Report the column of the id field on that line (the id column's position on the line).
@@ -251,13 +217,32 @@ class Parser {
     frame_.emplace(*options_.station);
   }
 
-  // The lines after the header, in chunks split at line ends on up to two threads (files over
-  // 4 MiB); the first error in the file wins.
-  void ParseAll(size_t body, int header_line, size_t lines, std::vector<Observation>* out) {
+  // Newlines and lines with content in one part of the text (one pass).
+  struct PartLines {
+    int newlines = 0;
+    size_t non_empty = 0;
+  };
+  PartLines CountPart(size_t begin, size_t end) const {
+    PartLines c;
+    const char* p = text_.data() + begin;
+    const char* const stop = text_.data() + end;
+    while (p < stop) {
+      const char* nl = static_cast<const char*>(std::memchr(p, '\n', stop - p));
+      const char* line_end = nl ? nl : stop;
+      if (line_end > p && !(line_end - p == 1 && *p == '\r')) ++c.non_empty;
+      c.newlines += nl != nullptr;
+      p = line_end + 1;
+    }
+    return c;
+  }
+
+  // The lines after the header, in parts split at line ends on up to num_threads threads (files
+  // over 4 MiB), each parsed in place into its slice of *out (sized by the lines with content:
+  // comment lines leave gaps, closed at the end); the first error in the file wins. Returns the
+  // number of newlines after the header.
+  int ParseAll(size_t body, int header_line, std::vector<Observation>* out) {
     const size_t bytes = text_.size() - body;
-    const int chunks = options_.num_threads >= 2 && bytes > (size_t{1} << 22)
-                           ? std::min(options_.num_threads, 2)
-                           : 1;
+    const int chunks = bytes > (size_t{1} << 22) ? std::max(1, options_.num_threads) : 1;
     std::vector<size_t> starts = {body};
     for (int k = 1; k < chunks; ++k) {
       const size_t nl = text_.find('\n', body + bytes * k / chunks);
@@ -265,39 +250,54 @@ class Parser {
     }
     starts.push_back(text_.size());
     const int parts = static_cast<int>(starts.size()) - 1;
+    std::vector<PartLines> counts(parts);
+    internal::ParallelForChunks(
+        parts, parts, [&](int k, int, int) { counts[k] = CountPart(starts[k], starts[k + 1]); });
     std::vector<int> lines_before(parts, header_line);
-    for (int k = 1; k < parts; ++k)
-      lines_before[k] =
-          lines_before[k - 1] + static_cast<int>(CountLines(starts[k - 1], starts[k]));
-    std::vector<std::vector<Observation>> parsed(parts);
-    out->reserve(lines + 1);
-    internal::AdviseHugePages(out->data(), (lines + 1) * sizeof(Observation));
+    std::vector<size_t> slot(parts + 1, 0);
+    for (int k = 0; k < parts; ++k) {
+      if (k > 0) lines_before[k] = lines_before[k - 1] + counts[k - 1].newlines;
+      slot[k + 1] = slot[k] + counts[k].non_empty;
+    }
+    out->reserve(slot[parts]);
+    internal::AdviseHugePages(out->data(), slot[parts] * sizeof(Observation));
+    out->resize(slot[parts]);
+    std::vector<size_t> parsed(parts, 0);
     internal::ParallelForChunks(parts, parts, [&](int k, int, int) {
-      std::vector<Observation>* dest = k == 0 ? out : &parsed[k];
-      if (k > 0) dest->reserve(CountNonEmptyLines(starts[k], starts[k + 1]) + 1);
       internal::CsvLexer lexer(source_);
-      ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer, dest, k == 0);
+      parsed[k] = ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer,
+                            out->data() + slot[k], k == 0);
     });
-    for (int k = 1; k < parts; ++k)
-      out->insert(out->end(), std::make_move_iterator(parsed[k].begin()),
-                  std::make_move_iterator(parsed[k].end()));
+    // Close the gaps left by comment lines.
+    size_t kept = parsed[0];
+    for (int k = 1; k < parts; ++k) {
+      if (slot[k] != kept)
+        std::move(out->begin() + slot[k], out->begin() + slot[k] + parsed[k], out->begin() + kept);
+      kept += parsed[k];
+    }
+    out->resize(kept);
+    int newlines = 0;
+    for (const PartLines& c : counts) newlines += c.newlines;
+    return newlines;
   }
 
-  void ParseBody(size_t begin, size_t end, int lines_before, internal::CsvLexer* lexer,
-                 std::vector<Observation>* out, bool report_progress) const {
+  // Parses the lines of [begin, end) into out[0], out[1], ...; returns how many.
+  size_t ParseBody(size_t begin, size_t end, int lines_before, internal::CsvLexer* lexer,
+                   Observation* out, bool report_progress) const {
     internal::ContentLines lines(text_.substr(begin, end - begin), *lexer, options_.max_line_bytes,
                                  "#", "an observation line", lines_before);
     std::vector<Field> fields;
     std::string_view line;
     int line_no = 0;
+    size_t count = 0;
     while (lines.Next(&line, &line_no)) {
       if (report_progress && options_.progress && (line_no & 0xffff) == 0)
         options_.progress(static_cast<double>(begin + lines.position()) / text_.size());
       lexer->Split(line, line_no, &fields);
       header_.CheckFieldCount(fields, line, line_no, *lexer, kFieldCountHint);
-      out->emplace_back();
-      ParseLine(fields, line_no, &out->back());
+      ParseLine(fields, line_no, out + count++);
     }
+    return count;
   }
 
   const Field* Optional(const std::vector<Field>& fields, Column c) const {

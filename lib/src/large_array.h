@@ -58,6 +58,8 @@ class LargeArray {
   void Emplace(size_t i, const T& value) { new (data_ + i) T(value); }
   const T& operator[](size_t i) const { return data_[i]; }
   size_t size() const { return size_; }
+  // Raw storage, e.g. to sort constructed elements in place.
+  T* data() { return data_; }
   const T* begin() const { return data_; }
   const T* end() const { return data_ + size_; }
 

@@ -1,0 +1,104 @@
+#include "unique_ids.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <functional>
+#include <string_view>
+
+#include "large_array.h"
+#include "parallel.h"
+
+namespace eocal {
+namespace internal {
+namespace {
+
+constexpr int kBucketBits = 10;
+constexpr int kBuckets = 1 << kBucketBits;  // about 1,000 ids per bucket at 1e6: sorted in cache
+
+struct Key {
+  uint64_t hash;
+  int index;
+  bool operator<(const Key& o) const { return hash != o.hash ? hash < o.hash : index < o.index; }
+};
+
+int BucketOf(uint64_t hash) { return static_cast<int>(hash >> (64 - kBucketBits)); }
+
+bool Before(const RepeatedId& a, const RepeatedId& b) {
+  if (b.later < 0) return a.later >= 0;
+  return a.later >= 0 && (a.later < b.later || (a.later == b.later && a.earlier < b.earlier));
+}
+
+// The first repeat within sorted keys of one bucket (equal hashes confirmed by the ids).
+RepeatedId FirstRepeatInBucket(const std::vector<Observation>& obs, const Key* begin,
+                               const Key* end) {
+  RepeatedId best;
+  for (const Key* k = begin + (begin < end ? 1 : 0); k < end; ++k) {
+    if (k->hash != (k - 1)->hash) continue;
+    // Within a run of equal hashes (sorted by index), compare with every earlier member.
+    for (const Key* j = k; j-- > begin && j->hash == k->hash;) {
+      if (obs[j->index].id != obs[k->index].id) continue;
+      const RepeatedId r{j->index, k->index};
+      if (Before(r, best)) best = r;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+RepeatedId FindFirstRepeatedId(const std::vector<Observation>& obs, int num_threads) {
+  const int n = static_cast<int>(obs.size());
+  const int chunks = NumChunks(n, num_threads, 50000);
+  // Pass 1: the hashes and, per chunk, how many fall in each bucket.
+  LargeArray<uint64_t> hashes(n);
+  std::vector<int> counts(static_cast<size_t>(chunks) * kBuckets, 0);
+  ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
+    int* count = counts.data() + static_cast<size_t>(k) * kBuckets;
+    for (int i = begin; i < end; ++i) {
+      if (obs[i].id.empty()) continue;
+      const uint64_t h = std::hash<std::string_view>()(obs[i].id);
+      hashes.Emplace(i, h);
+      ++count[BucketOf(h)];
+    }
+  });
+  // Where each chunk's keys of each bucket go: buckets in order, chunks in order within them.
+  std::vector<int> next(counts.size()), bucket_start(kBuckets + 1, 0);
+  int total = 0;
+  for (int b = 0; b < kBuckets; ++b) {
+    bucket_start[b] = total;
+    for (int k = 0; k < chunks; ++k) {
+      next[static_cast<size_t>(k) * kBuckets + b] = total;
+      total += counts[static_cast<size_t>(k) * kBuckets + b];
+    }
+  }
+  bucket_start[kBuckets] = total;
+  // Pass 2: scatter the keys into their buckets.
+  LargeArray<Key> keys(total);
+  ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
+    int* pos = next.data() + static_cast<size_t>(k) * kBuckets;
+    for (int i = begin; i < end; ++i) {
+      if (obs[i].id.empty()) continue;
+      const uint64_t h = hashes[i];
+      keys.Emplace(pos[BucketOf(h)]++, Key{h, i});
+    }
+  });
+  // Pass 3: sort and scan each bucket.
+  const int threads = total >= 100000 ? std::max(1, num_threads) : 1;
+  std::vector<RepeatedId> found(threads);
+  ParallelForChunks(kBuckets, threads, [&](int t, int first, int last) {
+    for (int b = first; b < last; ++b) {
+      Key* begin = keys.data() + bucket_start[b];
+      Key* end = keys.data() + bucket_start[b + 1];
+      std::sort(begin, end);
+      const RepeatedId r = FirstRepeatInBucket(obs, begin, end);
+      if (Before(r, found[t])) found[t] = r;
+    }
+  });
+  RepeatedId best;
+  for (const RepeatedId& r : found)
+    if (Before(r, best)) best = r;
+  return best;
+}
+
+}  // namespace internal
+}  // namespace eocal

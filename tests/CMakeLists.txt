@@ -13,6 +13,7 @@ set(EOCAL_TEST_SOURCES
   rotation_test.cc
   calibration_test.cc
   closed_form_test.cc
+  csv_lexer_test.cc
   paper_flow_test.cc
   csv_reader_test.cc
   calibration_json_test.cc

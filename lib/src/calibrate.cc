@@ -113,10 +113,11 @@ void CalibrateCeres(const CalibrateOptions& options, const ObservationSet& set,
 void FillResiduals(const CalibrateOptions& options, const ObservationSet& set,
                    CalibrationRecord* record) {
   ResidualStatistics stats;
+  const int threads = options.refine.num_threads;
   if (options.include_residuals) {
-    record->residuals = ComputeResiduals(record->calibration, set, &stats);
+    record->residuals = ComputeResiduals(record->calibration, set, &stats, threads);
   } else {
-    stats = ComputeResidualStatistics(record->calibration, set);
+    stats = ComputeResidualStatistics(record->calibration, set, nullptr, threads);
   }
   record->rms_az_deg = stats.rms_az_deg;
   record->rms_el_deg = stats.rms_el_deg;

@@ -4,7 +4,9 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 
 namespace eocal {
 namespace internal {
@@ -46,6 +48,16 @@ std::string Printable(std::string_view s) {
 
 void CsvLexer::CheckBytes(std::string_view line, int line_no) const {
   for (size_t i = 0; i < line.size();) {
+    // Eight ASCII bytes without a NUL at a time (the common case), then byte by byte.
+    if (i + 8 <= line.size()) {
+      uint64_t w;
+      std::memcpy(&w, line.data() + i, 8);
+      const uint64_t has_zero = (w - 0x0101010101010101ull) & ~w & 0x8080808080808080ull;
+      if (((w & 0x8080808080808080ull) | has_zero) == 0) {
+        i += 8;
+        continue;
+      }
+    }
     const unsigned char c = static_cast<unsigned char>(line[i]);
     if (c < 0x80) {
       if (c == 0)
@@ -104,8 +116,9 @@ void CsvLexer::Split(std::string_view line, int line_no, std::vector<Field>* fie
       if (j >= line.size()) break;
       i = j + 1;
     } else {
-      size_t comma = line.find(',', i);
-      if (comma == std::string_view::npos) comma = line.size();
+      // A plain loop: fields are short, and a memchr call per field costs more.
+      size_t comma = i;
+      while (comma < line.size() && line[comma] != ',') ++comma;
       f.text = Trim(line.substr(i, comma - i));
       fields->push_back(f);
       if (comma >= line.size()) break;
@@ -113,6 +126,48 @@ void CsvLexer::Split(std::string_view line, int line_no, std::vector<Field>* fie
     }
   }
 }
+
+namespace {
+
+// Exact powers of ten (every one up to 1e22 is a double).
+constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                   1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                   1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+
+// The common form [-]digits[.digits] with at most 15 significant digits in all: the digits are an
+// exact integer m < 2^53 and the value m / 10^k is one correctly rounded division (Clinger's fast
+// path), the same double std::from_chars gives. False (nothing written) for any other form.
+bool ParsePlainDecimal(std::string_view s, double* v) {
+  size_t i = 0;
+  const bool negative = !s.empty() && s[0] == '-';
+  i += negative;
+  uint64_t m = 0;
+  int digits = 0, fraction = 0;
+  bool point = false, any = false;
+  for (; i < s.size(); ++i) {
+    const char c = s[i];
+    if (c >= '0' && c <= '9') {
+      any = true;
+      if (m == 0 && c == '0') {  // leading zeros are not significant
+        fraction += point;
+        continue;
+      }
+      if (++digits > 15) return false;
+      m = m * 10 + static_cast<uint64_t>(c - '0');
+      fraction += point;
+    } else if (c == '.' && !point) {
+      point = true;
+    } else {
+      return false;  // an exponent, a second point, other text: std::from_chars decides
+    }
+  }
+  if (!any || fraction > 22) return false;
+  const double x = static_cast<double>(m) / kPowersOfTen[fraction];
+  *v = negative ? -x : x;
+  return true;
+}
+
+}  // namespace
 
 bool ParseDecimal(std::string_view s, double* v, bool* finite) {
   if (finite) *finite = false;
@@ -130,6 +185,10 @@ bool ParseDecimal(std::string_view s, double* v, bool* finite) {
                    [](unsigned char c) { return std::tolower(c); });
     if (word != "nan" && word != "inf" && word != "infinity") return false;
     *v = word == "nan" ? std::nan("") : HUGE_VAL;
+    return true;
+  }
+  if (ParsePlainDecimal(s, v)) {
+    if (finite) *finite = true;
     return true;
   }
   const auto res = std::from_chars(s.data(), s.data() + s.size(), *v);

@@ -86,9 +86,7 @@ struct RefineOptions {
 
   int max_iterations = 100;
   double function_tolerance = 1e-12;
-  // A step below parameter_tolerance (|x| + parameter_tolerance) ends the solve without another
-  // evaluation: 1e-12 of the parameters is far below any of their uncertainties.
-  double parameter_tolerance = 1e-12;
+  double parameter_tolerance = 1e-14;
   int num_threads = 1;  // at most kMaxThreads
   static constexpr int kMaxThreads = 256;
   // Singular values of the column-scaled whitened Jacobian below this fraction of the largest

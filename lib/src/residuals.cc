@@ -43,7 +43,9 @@ ObservationResidual ResidualOf(const Calibration& c, const Observation& o, doubl
   const Eigen::Vector3d& x = o.target_in_local;
   // Differences of angles as the angle of one vector relative to the other: one atan2 each,
   // already wrapped to (-180, 180].
-  const double h1 = std::hypot(x.x(), x.y()), h2 = std::hypot(model.x(), model.y());
+  // sqrt, not hypot (several times slower): coordinates are at most 1e12, their squares finite.
+  const double h1 = std::sqrt(x.x() * x.x() + x.y() * x.y());
+  const double h2 = std::sqrt(model.x() * model.x() + model.y() * model.y());
   double az;
   if (c.convention == AzimuthConvention::kNorthClockwise) {  // az = atan2(x, y)
     az = std::atan2(x.x() * model.y() - x.y() * model.x(), x.y() * model.y() + x.x() * model.x());

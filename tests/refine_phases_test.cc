@@ -128,6 +128,51 @@ TEST(BatchedPointingCost, CostGradientAndNormalMatrixEqualThePerObservationSums)
   }
 }
 
+// The cache: a point within a negligible step of an evaluated one is served by its linearization
+// (the same cost, gradient and Gauss-Newton matrix as a full evaluation, to rounding), the older
+// of two evaluated points is still served, and a point farther away is evaluated in full.
+TEST(BatchedPointingCost, CachedLinearizationEqualsAFullEvaluation) {
+  SimulationOptions sim;
+  sim.num_targets = 200;
+  const SimulatedSurvey survey = Simulate(sim, TruthWithTerms());
+  const int n = survey.observations.size();
+  PointingArray obs(n);
+  for (int i = 0; i < n; ++i)
+    obs.Emplace(i, MakePointingObservation(survey.observations.observations[i], 5.0 / kArcsecPerRad,
+                                           0.3, true));
+  std::vector<int> all(n);
+  for (int i = 0; i < n; ++i) all[i] = i;
+  const AzimuthConvention conv = survey.observations.convention;
+  Calibration start = TruthWithTerms();
+  start.translation_in_gimbal.x() += 0.5;
+  SolverState a = SolverState::FromCalibration(start);
+  SolverState near = a, far = a;
+  near.t[0] += 3e-14;  // within the linearization step (1e-13 of the parameters)
+  near.d[0] += 2e-14;
+  far.t[0] += 1e-6;
+  auto shared = std::make_shared<BatchedCache>();
+  const BatchedPointingCost cached(&obs, all, conv, nullptr, shared);
+  double v[3];
+  Eigen::Matrix<double, 8, 1> g[3];
+  Eigen::Matrix<double, 8, 8> jtj[3];
+  EvaluateCost(cached, a, &v[0], &g[0], &jtj[0]);
+  for (const SolverState* s : {&near, &far, &a, &near}) {
+    EvaluateCost(cached, *s, &v[1], &g[1], &jtj[1]);
+    const BatchedPointingCost fresh(&obs, all, conv, nullptr);
+    EvaluateCost(fresh, *s, &v[2], &g[2], &jtj[2]);
+    EXPECT_NEAR(v[1], v[2], 1e-13 * v[2]);
+    EXPECT_LT((g[1] - g[2]).norm(), 1e-9 * g[2].norm());
+    EXPECT_LT((jtj[1] - jtj[2]).norm(), 1e-9 * jtj[2].norm());
+  }
+  // The far point was a full evaluation: its cost differs from the start's as it should.
+  EvaluateCost(cached, far, &v[1], &g[1], &jtj[1]);
+  EXPECT_GT(std::abs(v[1] - v[0]), 1e-9 * v[0]);
+  // A new cost object handed the same cache serves the cached points (ProblemBuilder's reuse).
+  const BatchedPointingCost reused(&obs, all, conv, nullptr, shared);
+  EvaluateCost(reused, a, &v[1], &g[1], &jtj[1]);
+  EXPECT_EQ(v[1], v[0]);
+}
+
 TEST(Identifiability, FindsTheNullSpaceOfAPlainMatrix) {
   // Three coordinates; the second and third always act together (equal columns): one null
   // direction (0, 1, -1) / sqrt 2, rank 2.

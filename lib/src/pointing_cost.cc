@@ -51,8 +51,13 @@ ceres::CostFunction* MakePointingTermsCost(const PointingObservation& o) {
 
 BatchedPointingCost::BatchedPointingCost(const PointingArray* obs, std::vector<int> indices,
                                          AzimuthConvention convention,
-                                         const ceres::LossFunction* loss)
-    : obs_(obs), indices_(std::move(indices)), convention_(convention), loss_(loss) {
+                                         const ceres::LossFunction* loss,
+                                         std::shared_ptr<BatchedCache> cache)
+    : cache_(cache ? std::move(cache) : std::make_shared<BatchedCache>()),
+      obs_(obs),
+      indices_(std::move(indices)),
+      convention_(convention),
+      loss_(loss) {
   set_num_residuals(kResiduals);
   *mutable_parameter_block_sizes() = {4, 3, 1};
 }
@@ -61,14 +66,7 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
                                    double** jacobians) const {
   const double key[8] = {parameters[0][0], parameters[0][1], parameters[0][2], parameters[0][3],
                          parameters[1][0], parameters[1][1], parameters[1][2], parameters[2][0]};
-  if (cache_valid_ && std::memcmp(key, cache_key_, sizeof(key)) == 0) {
-    std::copy(cache_residuals_, cache_residuals_ + kResiduals, residuals);
-    for (int b = 0; jacobians != nullptr && b < 3; ++b) {
-      if (jacobians[b] != nullptr)
-        std::copy(cache_jacobians_[b].begin(), cache_jacobians_[b].end(), jacobians[b]);
-    }
-    return true;
-  }
+  if (ServeFromCache(key, residuals, jacobians)) return true;
   // The Jacobian is computed with every cost, also when only the cost is asked for: Ceres asks
   // for the cost at a trial point and, when the step is accepted (nearly always here), for the
   // Jacobian at the same point next, which the cache then serves (one pass over the
@@ -81,6 +79,38 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
   double* none[3] = {nullptr, nullptr, nullptr};
   Store(key, residuals, root, jacobians != nullptr ? jacobians : none);
   return true;
+}
+
+bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
+                                         double** jacobians) const {
+  // A point within kLinearizationStep of a cached one (e.g. the last, negligible step of a
+  // converged solve, or the covariance at that point) is served by the cached linearization
+  // r + J dx: exact to first order, and the second-order difference (|dx|^2 ~ 1e-26 relative)
+  // is far below the rounding of a full evaluation.
+  for (int e = 0; e < 2; ++e) {
+    const BatchedCache::Entry& entry = cache_->entries[(cache_->newest + e) % 2];
+    if (!entry.valid) continue;
+    double dx[8], scale = 1.0, largest = 0.0;
+    for (int k = 0; k < 8; ++k) {
+      dx[k] = key[k] - entry.key[k];
+      scale = std::max(scale, std::abs(entry.key[k]));
+      largest = std::max(largest, std::abs(dx[k]));
+    }
+    if (!(largest <= kLinearizationStep * scale)) continue;
+    for (int row = 0; row < kResiduals; ++row) {
+      double r = entry.residuals[row];
+      for (int b = 0; b < 3 && largest > 0.0; ++b)
+        for (int c = 0; c < kSizes[b]; ++c)
+          r += entry.jacobians[b][row * kSizes[b] + c] * dx[kOffsets[b] + c];
+      residuals[row] = r;
+    }
+    for (int b = 0; jacobians != nullptr && b < 3; ++b) {
+      if (jacobians[b] != nullptr)
+        std::copy(entry.jacobians[b].begin(), entry.jacobians[b].end(), jacobians[b]);
+    }
+    return true;
+  }
+  return false;
 }
 
 bool BatchedPointingCost::Accumulate(const double* q, const double* t, double d, bool want_jacobian,
@@ -144,19 +174,21 @@ void BatchedPointingCost::Compress(const double* n, const double* g, double tota
 
 void BatchedPointingCost::Store(const double* key, const double* residuals, const double* root,
                                 double** jacobians) const {
+  cache_->newest = 1 - cache_->newest;  // the older entry is replaced
+  BatchedCache::Entry& entry = cache_->entries[cache_->newest];
   for (int b = 0; b < 3; ++b) {
-    cache_jacobians_[b].resize(kResiduals * kSizes[b]);
+    entry.jacobians[b].resize(kResiduals * kSizes[b]);
     for (int row = 0; row < kResiduals; ++row) {
       for (int c = 0; c < kSizes[b]; ++c) {
         const double v = row < 8 ? root[row * 8 + kOffsets[b] + c] : 0.0;
-        cache_jacobians_[b][row * kSizes[b] + c] = v;
+        entry.jacobians[b][row * kSizes[b] + c] = v;
         if (jacobians[b] != nullptr) jacobians[b][row * kSizes[b] + c] = v;
       }
     }
   }
-  std::copy(residuals, residuals + kResiduals, cache_residuals_);
-  std::copy(key, key + 8, cache_key_);
-  cache_valid_ = true;
+  std::copy(residuals, residuals + kResiduals, entry.residuals);
+  std::copy(key, key + 8, entry.key);
+  entry.valid = true;
 }
 
 std::unique_ptr<ceres::LossFunction> MakeLoss(LossType type, double scale) {

@@ -28,15 +28,39 @@ ceres::CostFunction* MakePointingCost(const PointingObservation& o, AzimuthConve
 ceres::CostFunction* MakePointingTermsCost(const PointingObservation& o);
 
 // Many observations in one block (see above). `obs` must outlive the cost; `loss` may be null.
+// A batched block's last full evaluation. The solver's last Jacobian evaluation is at the final
+// point, where the covariance and the identifiability analysis evaluate again, and the next
+// problem of a refinement (the refit's next round) starts there: ProblemBuilder hands the same
+// cache to the block of the next problem that has the same observations and loss.
+// Two points are kept: a solve's rejected last candidate does not evict the accepted point the
+// solve ends at.
+struct BatchedCache {
+  struct Entry {
+    bool valid = false;
+    double key[8] = {};
+    double residuals[9] = {};
+    std::vector<double> jacobians[3];
+  };
+  Entry entries[2];
+  int newest = 0;
+};
+
 class BatchedPointingCost : public ceres::CostFunction {
  public:
   static constexpr int kResiduals = 9;
+  // `cache`: shared with earlier blocks of the same observations and loss (a new one when null).
   BatchedPointingCost(const PointingArray* obs, std::vector<int> indices,
-                      AzimuthConvention convention, const ceres::LossFunction* loss);
+                      AzimuthConvention convention, const ceres::LossFunction* loss,
+                      std::shared_ptr<BatchedCache> cache = nullptr);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
  private:
+  // Relative distance (to max(1, |x|_inf)) from the cached point within which the cached
+  // linearization serves an evaluation.
+  static constexpr double kLinearizationStep = 1e-13;
+  // Serves an evaluation at `key` (the 8 parameters) from the cache when it applies.
+  bool ServeFromCache(const double* key, double* residuals, double** jacobians) const;
   // Accumulates N (8 x 8, row-major) and g over the block; returns false on a non-finite cost.
   bool Accumulate(const double* q, const double* t, double d, bool want_jacobian, double* n,
                   double* g, double* total) const;
@@ -46,13 +70,8 @@ class BatchedPointingCost : public ceres::CostFunction {
   void Store(const double* key, const double* residuals, const double* root,
              double** jacobians) const;
 
-  // The solver's last Jacobian evaluation is at the final point, where the covariance and the
-  // identifiability analysis evaluate again: they are served from this cache (each block is
-  // evaluated by one thread at a time).
-  mutable bool cache_valid_ = false;
-  mutable double cache_key_[8] = {};
-  mutable double cache_residuals_[kResiduals] = {};
-  mutable std::vector<double> cache_jacobians_[3];
+  // Each block is evaluated by one thread at a time, and one problem at a time.
+  std::shared_ptr<BatchedCache> cache_;
   const PointingArray* obs_;
   std::vector<int> indices_;
   AzimuthConvention convention_;

@@ -21,13 +21,6 @@ void HoldCoordinates(ceres::Problem* problem, double* block, int size,
   }
 }
 
-void AddBatched(ceres::Problem* problem, const PointingArray* obs, std::vector<int>* indices,
-                AzimuthConvention convention, ceres::LossFunction* loss, SolverState* state) {
-  problem->AddResidualBlock(new BatchedPointingCost(obs, std::move(*indices), convention, loss),
-                            nullptr, state->q, state->t, state->d);
-  indices->clear();
-}
-
 }  // namespace
 
 ProblemBuilder::ProblemBuilder(const RefineOptions& options, const PointingArray& obs,
@@ -74,14 +67,34 @@ void ProblemBuilder::AddResiduals(ceres::Problem* problem, SolverState* state,
     }
     return;
   }
-  std::vector<int> indices;
+  AddBatchedResiduals(problem, state, use, loss);
+}
+
+// Blocks over fixed ranges of observations (about observations_per_block used ones each), so that
+// a change of the used set changes only the blocks it falls in: the others keep their cache.
+void ProblemBuilder::AddBatchedResiduals(ceres::Problem* problem, SolverState* state,
+                                         const std::vector<bool>& use,
+                                         ceres::LossFunction* loss) const {
+  const size_t n = obs_.size();
+  const size_t used = static_cast<size_t>(std::count(use.begin(), use.end(), true));
   const size_t per_block = static_cast<size_t>(options_.observations_per_block);
-  for (size_t i = 0; i < obs_.size(); ++i) {
-    if (!use[i]) continue;
-    indices.push_back(static_cast<int>(i));
-    if (indices.size() == per_block) AddBatched(problem, &obs_, &indices, convention_, loss, state);
+  const size_t range = per_block * std::max<size_t>(1, n / std::max<size_t>(1, used));
+  std::vector<int> indices;
+  for (size_t begin = 0; begin < n; begin += range) {
+    const size_t end = std::min(n, begin + range);
+    indices.clear();
+    for (size_t i = begin; i < end; ++i)
+      if (use[i]) indices.push_back(static_cast<int>(i));
+    if (indices.empty()) continue;
+    CachedBlock& block = blocks_[BlockKey{begin, range, loss}];
+    if (!block.cache || block.indices != indices) {
+      block.indices = indices;
+      block.cache = std::make_shared<BatchedCache>();
+    }
+    problem->AddResidualBlock(
+        new BatchedPointingCost(&obs_, indices, convention_, loss, block.cache), nullptr, state->q,
+        state->t, state->d);
   }
-  if (!indices.empty()) AddBatched(problem, &obs_, &indices, convention_, loss, state);
 }
 
 void ProblemBuilder::HoldFixed(ceres::Problem* problem, SolverState* state) const {

@@ -6,11 +6,14 @@
 
 #include <ceres/ceres.h>
 
+#include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "eocal/refine.h"
+#include "pointing_cost.h"
 #include "solver_state.h"
 
 namespace eocal {
@@ -57,7 +60,24 @@ class ProblemBuilder {
  private:
   void AddResiduals(ceres::Problem* problem, SolverState* state, const std::vector<bool>& use,
                     ceres::LossFunction* loss) const;
+  void AddBatchedResiduals(ceres::Problem* problem, SolverState* state,
+                           const std::vector<bool>& use, ceres::LossFunction* loss) const;
   void HoldFixed(ceres::Problem* problem, SolverState* state) const;
+
+  // The batched blocks of earlier problems, by their range of observations and loss, with their
+  // observations: a block of a later problem with the same ones shares the cache.
+  struct BlockKey {
+    size_t begin, range;
+    const void* loss;
+    bool operator<(const BlockKey& o) const {
+      return std::tie(begin, range, loss) < std::tie(o.begin, o.range, o.loss);
+    }
+  };
+  struct CachedBlock {
+    std::vector<int> indices;
+    std::shared_ptr<BatchedCache> cache;
+  };
+  mutable std::map<BlockKey, CachedBlock> blocks_;
 
   const RefineOptions& options_;
   const PointingArray& obs_;

@@ -146,5 +146,27 @@ TEST(PointingResidual, BatchedAndPerObservationRefinementsAgree) {
   }
 }
 
+// The small-angle atan2 of the residuals agrees with std::atan2 to about an ulp, on both sides of
+// its range and beyond it (where it is std::atan2).
+TEST(SmallAngleAtan2, AgreesWithStdAtan2) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> log_angle(-12.0, -2.0), log_scale(-6.0, 12.0);
+  for (int trial = 0; trial < 200000; ++trial) {
+    const double angle = (trial % 2 ? 1.0 : -1.0) * std::pow(10.0, log_angle(rng));
+    const double x = std::pow(10.0, log_scale(rng));
+    const double y = x * std::tan(angle);
+    const double expected = std::atan2(y, x);
+    ASSERT_NEAR(internal::SmallAngleAtan2(y, x), expected, 2.5e-16 * std::abs(expected))
+        << y << " " << x;
+  }
+  for (double y : {0.0, -0.0, 1e-3, -1e-3, 1.0000001e-3, 0.5, -3.0}) {
+    for (double x : {1.0, -1.0, 0.0}) {
+      const double expected = std::atan2(y, x);
+      EXPECT_NEAR(internal::SmallAngleAtan2(y, x), expected, 2.5e-16 * std::abs(expected))
+          << y << " " << x;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace eocal

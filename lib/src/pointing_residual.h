@@ -21,6 +21,7 @@
 #include "eocal/angles.h"
 #include "eocal/axis_terms.h"
 #include "eocal/observations.h"
+#include "small_angle.h"
 
 namespace eocal {
 
@@ -209,8 +210,8 @@ inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
   const double pa = p[0] * ta[0] + p[1] * ta[1];
   const double pe = p[0] * te[0] + p[1] * te[1] + p[2] * te[2];
   const double s = o.angle_scale;
-  residuals[0] = std::atan2(pa, pm) * s;
-  residuals[1] = std::atan2(pe, pm) * s;
+  residuals[0] = internal::SmallAngleAtan2(pa, pm) * s;
+  residuals[1] = internal::SmallAngleAtan2(pe, pm) * s;
   const bool range = o.has_range && position;
   double norm = 0.0;
   if (range) {

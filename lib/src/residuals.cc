@@ -6,6 +6,7 @@
 
 #include "large_array.h"
 #include "parallel.h"
+#include "small_angle.h"
 
 namespace eocal {
 
@@ -48,13 +49,16 @@ ObservationResidual ResidualOf(const Calibration& c, const Observation& o, doubl
   const double h2 = std::sqrt(model.x() * model.x() + model.y() * model.y());
   double az;
   if (c.convention == AzimuthConvention::kNorthClockwise) {  // az = atan2(x, y)
-    az = std::atan2(x.x() * model.y() - x.y() * model.x(), x.y() * model.y() + x.x() * model.x());
+    az = internal::SmallAngleAtan2(x.x() * model.y() - x.y() * model.x(),
+                                   x.y() * model.y() + x.x() * model.x());
   } else {  // az = atan2(y, x)
-    az = std::atan2(x.y() * model.x() - x.x() * model.y(), x.x() * model.x() + x.y() * model.y());
+    az = internal::SmallAngleAtan2(x.y() * model.x() - x.x() * model.y(),
+                                   x.x() * model.x() + x.y() * model.y());
   }
   r.az_deg = RadToDeg(az);
   if (r.az_deg <= -180.0) r.az_deg += 360.0;
-  r.el_deg = RadToDeg(std::atan2(x.z() * h2 - h1 * model.z(), h1 * h2 + x.z() * model.z()));
+  r.el_deg =
+      RadToDeg(internal::SmallAngleAtan2(x.z() * h2 - h1 * model.z(), h1 * h2 + x.z() * model.z()));
   if (o.has_gimbal_range() && !o.reference_is_direction) {
     const Eigen::Vector3d p = c.local_from_gimbal.transpose() * x - c.translation_in_gimbal;
     r.range = o.gimbal_range - c.range_terms.Reading(p.norm());

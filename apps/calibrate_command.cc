@@ -3,6 +3,7 @@
 #include <glog/logging.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -211,18 +212,22 @@ int RunCalibrate() {
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
   // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)
   // the JSON has no residuals.
+  const auto write_start = std::chrono::steady_clock::now();
   const bool residuals_in_json = FLAGS_residuals && FLAGS_residuals_output.empty();
   if (!FLAGS_output.empty())
     outputs.StageStream("--output", [&](const eocal::OutputFiles::Writer& write) {
-      eocal::StreamCalibrationJson(record, write, residuals_in_json);
+      eocal::StreamCalibrationJson(record, write, residuals_in_json, ThreadsFromFlags());
     });
   if (!FLAGS_residuals_output.empty())
     outputs.StageStream("--residuals_output", [&](const eocal::OutputFiles::Writer& write) {
-      eocal::StreamResidualsCsv(record.residuals, write);
+      eocal::StreamResidualsCsv(record.residuals, write, ThreadsFromFlags());
     });
   if (!FLAGS_tpoint_output.empty()) outputs.Stage("--tpoint_output", TermListOf(record));
   if (!FLAGS_report.empty()) outputs.Stage("--report", ReportOf(options, set, record));
   outputs.Commit();
+  VLOG(1) << "outputs written in "
+          << std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count()
+          << " s";
   for (const char* flag : {"--output", "--residuals_output", "--tpoint_output", "--report"})
     if (!outputs.PathOf(flag).empty()) std::printf("wrote %s\n", outputs.PathOf(flag).c_str());
   return 0;

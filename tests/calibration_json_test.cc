@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -189,6 +190,41 @@ namespace {
 
 // The streamed JSON is byte for byte what nlohmann's dump(2) writes for the same document, for
 // awkward numbers and ids too; the residuals CSV carries the same values.
+// Formatted on several threads (many chunks), the streamed JSON and CSV are the same text as on
+// one, and a sink that fails stops the stream with its error.
+TEST(CalibrationJson, StreamsOnThreadsGiveTheSameTextAndStopOnASinkError) {
+  CalibrationRecord r = SampleRecord();
+  r.residuals.clear();
+  for (int k = 0; k < 25000; ++k) {
+    ObservationResidual o{"S" + std::to_string(k), 1e-4 * k, -2e-4 * k, 0.001 * (k % 17),
+                          k % 7 == 0};
+    if (k % 5 == 0) o.w = 0.1 * (k % 11), o.redundancy = 0.9, o.mdb_arcsec = 20, o.bnr = 0.1;
+    r.residuals.push_back(o);
+  }
+  std::string one, three, csv_one, csv_three;
+  StreamCalibrationJson(
+      r, [&](std::string_view p) { one.append(p); }, true, 1);
+  StreamCalibrationJson(
+      r, [&](std::string_view p) { three.append(p); }, true, 3);
+  EXPECT_EQ(one, three);
+  EXPECT_EQ(one, FormatCalibrationJson(r));
+  StreamResidualsCsv(
+      r.residuals, [&](std::string_view p) { csv_one.append(p); }, 1);
+  StreamResidualsCsv(
+      r.residuals, [&](std::string_view p) { csv_three.append(p); }, 3);
+  EXPECT_EQ(csv_one, csv_three);
+  EXPECT_EQ(std::count(csv_three.begin(), csv_three.end(), '\n'), 25001);
+  int calls = 0;
+  EXPECT_THROW(StreamCalibrationJson(
+                   r,
+                   [&](std::string_view) {
+                     if (++calls == 5) throw Error("disk full");
+                   },
+                   true, 3),
+               Error);
+  EXPECT_EQ(calls, 5);
+}
+
 TEST(CalibrationJson, StreamedResidualsAreByteIdenticalToTheDocument) {
   CalibrationRecord r = SampleRecord();
   const double values[] = {1e-5,   100000.0,    -0.0, 0.1, 1.0 / 3.0, 123456789012345678.0,

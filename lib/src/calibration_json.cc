@@ -12,6 +12,7 @@
 #include "eocal/compare.h"
 #include "eocal/csv_reader.h"
 #include "eocal/version.h"
+#include "ordered_chunks.h"
 
 namespace eocal {
 namespace {
@@ -541,6 +542,9 @@ void AppendString(const std::string& s, std::string* out) {
   *out += '"';
 }
 
+// Residuals formatted per chunk of the streamed outputs (about 200-350 KB of text).
+constexpr size_t kResidualsPerChunk = 1000;
+
 // One residual object inside the root's "residuals" array, as dump(2) indents it.
 void AppendResidual(const ObservationResidual& o, std::string* out) {
   *out += "    {\n      \"id\": ";
@@ -576,7 +580,8 @@ void AppendResidual(const ObservationResidual& o, std::string* out) {
 }  // namespace
 
 void StreamCalibrationJson(const CalibrationRecord& record,
-                           const std::function<void(std::string_view)>& sink, bool with_residuals) {
+                           const std::function<void(std::string_view)>& sink, bool with_residuals,
+                           int num_threads) {
   Json j = CalibrationRecordToJson(record);
   if (!with_residuals || record.residuals.empty()) {
     sink(j.dump(2) + "\n");
@@ -586,36 +591,38 @@ void StreamCalibrationJson(const CalibrationRecord& record,
   const std::string text = j.dump(2) + "\n";
   const size_t at = text.find(kResidualsPlaceholder);
   sink(std::string_view(text).substr(0, at));
-  std::string chunk = "[\n";
-  for (size_t i = 0; i < record.residuals.size(); ++i) {
-    AppendResidual(record.residuals[i], &chunk);
-    chunk += i + 1 < record.residuals.size() ? ",\n" : "\n  ]";
-    if (chunk.size() > (1 << 16)) {
-      sink(chunk);
-      chunk.clear();
-    }
-  }
-  sink(chunk);
+  sink("[\n");
+  const size_t n = record.residuals.size();
+  internal::FormatChunksInOrder(
+      n, kResidualsPerChunk, num_threads,
+      [&](size_t begin, size_t end, std::string* chunk) {
+        for (size_t i = begin; i < end; ++i) {
+          AppendResidual(record.residuals[i], chunk);
+          *chunk += i + 1 < n ? ",\n" : "\n  ]";
+        }
+      },
+      sink);
   sink(std::string_view(text).substr(at + sizeof(kResidualsPlaceholder) - 1));
 }
 
 void StreamResidualsCsv(const std::vector<ObservationResidual>& residuals,
-                        const std::function<void(std::string_view)>& sink) {
-  std::string chunk = "id,az_deg,el_deg,range,outlier,masked\n";
-  for (const ObservationResidual& o : residuals) {
-    chunk += internal::QuoteField(o.id);
-    for (double v : {o.az_deg, o.el_deg, o.range}) {
-      chunk += ',';
-      if (std::isfinite(v)) AppendNumber(v, &chunk);
-    }
-    chunk += o.outlier ? ",true" : ",false";
-    chunk += o.masked ? ",true\n" : ",false\n";
-    if (chunk.size() > (1 << 16)) {
-      sink(chunk);
-      chunk.clear();
-    }
-  }
-  sink(chunk);
+                        const std::function<void(std::string_view)>& sink, int num_threads) {
+  sink("id,az_deg,el_deg,range,outlier,masked\n");
+  internal::FormatChunksInOrder(
+      residuals.size(), kResidualsPerChunk, num_threads,
+      [&](size_t begin, size_t end, std::string* chunk) {
+        for (size_t i = begin; i < end; ++i) {
+          const ObservationResidual& o = residuals[i];
+          *chunk += internal::QuoteField(o.id);
+          for (double v : {o.az_deg, o.el_deg, o.range}) {
+            *chunk += ',';
+            if (std::isfinite(v)) AppendNumber(v, chunk);
+          }
+          *chunk += o.outlier ? ",true" : ",false";
+          *chunk += o.masked ? ",true\n" : ",false\n";
+        }
+      },
+      sink);
 }
 
 std::string FormatCalibrationJson(const CalibrationRecord& record) {

@@ -159,8 +159,18 @@ std::string WriteTemporary(const std::string& target,
   const std::string tmp(name.data());
   Register(tmp);
   try {
+    off_t written = 0, flushed = 0;
     produce([&](std::string_view piece) {
       WriteAll(fd, piece, target, "cannot write the output file");
+      written += static_cast<off_t>(piece.size());
+#ifdef SYNC_FILE_RANGE_WRITE
+      // Start the write-back of every 8 MiB written, so that the final fsync of a large output
+      // waits for little more than its tail (the disk writes while the rest is produced).
+      if (sync && written - flushed >= (off_t{1} << 23)) {
+        ::sync_file_range(fd, flushed, written - flushed, SYNC_FILE_RANGE_WRITE);
+        flushed = written;
+      }
+#endif
     });
     if (sync && ::fsync(fd) != 0)
       Fail(target, std::string("cannot flush the output file: ") + std::strerror(errno),

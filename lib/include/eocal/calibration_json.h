@@ -19,15 +19,17 @@ std::string FormatCalibrationJson(const CalibrationRecord& record);
 
 // The same text handed to `sink` in pieces, the residuals streamed (no document of a million
 // objects is built): byte for byte FormatCalibrationJson(). Without `with_residuals` the
-// document's "residuals" is [] (they go elsewhere, e.g. StreamResidualsCsv()).
+// document's "residuals" is [] (they go elsewhere, e.g. StreamResidualsCsv()). The residuals are
+// formatted on up to `num_threads` threads (the text is the same); `sink` is called in order, on
+// the calling thread.
 void StreamCalibrationJson(const CalibrationRecord& record,
                            const std::function<void(std::string_view)>& sink,
-                           bool with_residuals = true);
+                           bool with_residuals = true, int num_threads = 1);
 
 // The residuals as CSV (id,az_deg,el_deg,range,outlier,masked; the JSON's keys and numbers),
-// streamed to `sink`.
+// streamed to `sink` (formatted on up to `num_threads` threads, sunk in order).
 void StreamResidualsCsv(const std::vector<ObservationResidual>& residuals,
-                        const std::function<void(std::string_view)>& sink);
+                        const std::function<void(std::string_view)>& sink, int num_threads = 1);
 
 // Writes FormatCalibrationJson(record), atomically (atomic_file.h).
 void WriteCalibrationJson(const std::string& path, const CalibrationRecord& record);

@@ -115,6 +115,57 @@ void Merge(const TestExtremes& a, TestExtremes* into) {
 
 }  // namespace
 
+namespace {
+
+// The tests of the observations [begin, end) with use[i] into *x (and *tests). N: the number of
+// tangent coordinates when fixed at compile time (the common 7: unrolled products), or
+// Eigen::Dynamic.
+template <int N>
+void TestRange(const PointingArray& obs, AzimuthConvention convention, const SolverState& state,
+               const Tangent& tangent, const double* plus, const Eigen::MatrixXd& normal_inverse,
+               const std::vector<bool>& use, const WTestCritical& critical,
+               const Eigen::MatrixXd& tangent_to_parameters, int begin, int end, TestExtremes* x,
+               std::vector<ObservationTest>* tests) {
+  constexpr int kMax = N == Eigen::Dynamic ? kMaxTangent : N;
+  using Square = Eigen::Matrix<double, N, N, 0, kMax, kMax>;
+  using Row = Eigen::Matrix<double, 1, N, Eigen::RowMajor, 1, kMax>;
+  const Square ninv = normal_inverse;
+  const Eigen::Matrix<double, kNumParameters, N, 0, kNumParameters, kMax> g = tangent_to_parameters;
+  Rows rows;
+  double r[3];
+  for (int i = begin; i < end; ++i) {
+    if (!use[i]) continue;
+    ObservationTest t;
+    t.rows = TangentRows(obs[i], convention, state, tangent, plus, r, &rows);
+    for (int k = 0; k < t.rows; ++k) {
+      const Row a = rows.row(k);
+      // N^+ a: the shift of the tangent coordinates per unit (whitened) bias of the component.
+      const Row v = a * ninv;
+      const double h = v.dot(a);
+      t.redundancy[k] = std::min(1.0, std::max(0.0, 1.0 - h));
+      t.w[k] = t.redundancy[k] > 1e-12 ? r[k] / std::sqrt(t.redundancy[k]) : 0.0;
+      if (t.redundancy[k] > 1e-12) {
+        // External reliability: a bias of one MDB (delta0 / sqrt(r) in whitened units).
+        const Eigen::Matrix<double, kNumParameters, 1> shift =
+            g * v.transpose() * (critical.delta0 / std::sqrt(t.redundancy[k]));
+        for (int p = 0; p < kNumParameters; ++p)
+          x->max_parameter_effect[p] = std::max(x->max_parameter_effect[p], std::abs(shift[p]));
+      }
+    }
+    const double w = std::abs(t.w[t.WorstComponent()]);
+    if (x->worst < 0 || w > x->worst_abs_w) x->worst = i, x->worst_abs_w = w;
+    x->num_beyond += w > critical.critical_value;
+    double mdb_angle, mdb_range, bnr, r_min;
+    Reliability(t, obs[i], critical.delta0, &mdb_angle, &mdb_range, &bnr, &r_min);
+    x->min_redundancy = std::min(x->min_redundancy, r_min);
+    x->max_mdb_arcsec = std::max(x->max_mdb_arcsec, mdb_angle);
+    x->max_bnr = std::max(x->max_bnr, bnr);
+    if (tests != nullptr) (*tests)[i] = t;
+  }
+}
+
+}  // namespace
+
 TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention convention,
                               const SolverState& state, const Tangent& tangent,
                               const Eigen::MatrixXd& tangent_normal_inverse,
@@ -125,45 +176,17 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
   double plus[4 * 3];  // the quaternion manifold's Plus Jacobian at the state, row-major 4 x 3
   ceres::QuaternionManifold().PlusJacobian(state.q, plus);
   CHECK_LE(tangent.size(), kMaxTangent);
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTangent, kMaxTangent> ninv =
-      tangent_normal_inverse;
-  const Eigen::Matrix<double, kNumParameters, Eigen::Dynamic, 0, kNumParameters, kMaxTangent> g =
-      tangent_to_parameters;
   const int n = static_cast<int>(obs.size());
   const int chunks = NumChunks(n, num_threads);
   std::vector<TestExtremes> partial(chunks);
   ParallelForChunks(n, chunks, [&](int chunk, int begin, int end) {
-    Rows rows;
-    double r[3];
-    TestExtremes& x = partial[chunk];
-    for (int i = begin; i < end; ++i) {
-      if (!use[i]) continue;
-      ObservationTest t;
-      t.rows = TangentRows(obs[i], convention, state, tangent, plus, r, &rows);
-      for (int k = 0; k < t.rows; ++k) {
-        // N^+ a: the shift of the tangent coordinates per unit (whitened) bias of the component.
-        const Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxTangent> v =
-            rows.row(k) * ninv;
-        const double h = v.dot(rows.row(k));
-        t.redundancy[k] = std::min(1.0, std::max(0.0, 1.0 - h));
-        t.w[k] = t.redundancy[k] > 1e-12 ? r[k] / std::sqrt(t.redundancy[k]) : 0.0;
-        if (t.redundancy[k] > 1e-12) {
-          // External reliability: a bias of one MDB (delta0 / sqrt(r) in whitened units).
-          const Eigen::Matrix<double, kNumParameters, 1> shift =
-              g * v.transpose() * (critical.delta0 / std::sqrt(t.redundancy[k]));
-          for (int p = 0; p < kNumParameters; ++p)
-            x.max_parameter_effect[p] = std::max(x.max_parameter_effect[p], std::abs(shift[p]));
-        }
-      }
-      const double w = std::abs(t.w[t.WorstComponent()]);
-      if (x.worst < 0 || w > x.worst_abs_w) x.worst = i, x.worst_abs_w = w;
-      x.num_beyond += w > critical.critical_value;
-      double mdb_angle, mdb_range, bnr, r_min;
-      Reliability(t, obs[i], critical.delta0, &mdb_angle, &mdb_range, &bnr, &r_min);
-      x.min_redundancy = std::min(x.min_redundancy, r_min);
-      x.max_mdb_arcsec = std::max(x.max_mdb_arcsec, mdb_angle);
-      x.max_bnr = std::max(x.max_bnr, bnr);
-      if (tests != nullptr) (*tests)[i] = t;
+    if (tangent.size() == 7) {
+      TestRange<7>(obs, convention, state, tangent, plus, tangent_normal_inverse, use, critical,
+                   tangent_to_parameters, begin, end, &partial[chunk], tests);
+    } else {
+      TestRange<Eigen::Dynamic>(obs, convention, state, tangent, plus, tangent_normal_inverse, use,
+                                critical, tangent_to_parameters, begin, end, &partial[chunk],
+                                tests);
     }
   });
   TestExtremes all;

@@ -146,6 +146,51 @@ TEST(PointingResidual, BatchedAndPerObservationRefinementsAgree) {
   }
 }
 
+// With axis and range terms the batched blocks (rows by automatic differentiation inside each
+// block) give the per-observation fit: the same parameters, terms and sigmas.
+TEST(PointingResidual, BatchedAndPerObservationRefinementsWithTermsAgree) {
+  SimulationOptions sim;
+  sim.num_targets = 200;
+  sim.outlier_fraction = 0.05;
+  Calibration truth = Calibration::FromParameters({0.2, -0.1, 5.0}, Eigen::Vector3d(0.3, 0.1, -0.2),
+                                                  0.04, AzimuthConvention::kNorthClockwise);
+  truth.terms.arcsec[kCA] = 20.0;
+  truth.terms.arcsec[kNPAE] = -15.0;
+  truth.terms.arcsec[kTF] = 8.0;
+  truth.terms.arcsec[kTX] = 3.0;
+  truth.range_terms.constant_m = 0.4;
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  RefineOptions a;
+  for (int k : {kTermCA, kTermNPAE, kTermTF, kTermTX, kTermRC}) a.terms[k] = true;
+  a.observations_per_block = 32;
+  RefineOptions b = a;
+  b.evaluation = RefineOptions::Evaluation::kAutoDiffPerObservation;
+  RefineResult ra, rb;
+  RefineSummary sa, sb;
+  Refine(a, survey.observations, &ra, &sa);
+  Refine(b, survey.observations, &rb, &sb);
+  ASSERT_TRUE(sb.IsSolutionUsable()) << sb.FullReport();
+  EXPECT_EQ(sa.num_outliers, sb.num_outliers);
+  EXPECT_NEAR(sa.final_cost, sb.final_cost, 1e-6 * sb.final_cost);
+  const auto va = ra.calibration.ParameterVector(), vb = rb.calibration.ParameterVector();
+  for (int k = 0; k < 7; ++k) {
+    EXPECT_NEAR(va[k], vb[k], 1e-3 * *rb.sigma[k]) << ParameterName(k);
+    EXPECT_NEAR(*ra.sigma[k], *rb.sigma[k], 1e-3 * *rb.sigma[k]) << ParameterName(k);
+  }
+  ASSERT_EQ(ra.terms.size(), rb.terms.size());
+  ASSERT_EQ(ra.terms.size(), 5u);
+  for (size_t k = 0; k < ra.terms.size(); ++k) {
+    ASSERT_TRUE(rb.terms[k].sigma.value) << rb.terms[k].name();
+    EXPECT_NEAR(ra.terms[k].value, rb.terms[k].value, 1e-3 * *rb.terms[k].sigma.value)
+        << rb.terms[k].name();
+    EXPECT_NEAR(*ra.terms[k].sigma.value, *rb.terms[k].sigma.value, 1e-3 * *rb.terms[k].sigma.value)
+        << rb.terms[k].name();
+  }
+  // And the fit recovers the simulated terms (within 5 sigma).
+  EXPECT_NEAR(ra.terms[0].value, 20.0, 5 * *ra.terms[0].sigma.value);
+  EXPECT_NEAR(ra.terms[4].value, 0.4, 5 * *ra.terms[4].sigma.value);
+}
+
 // The small-angle atan2 of the residuals agrees with std::atan2 to about an ulp, on both sides of
 // its range and beyond it (where it is std::atan2).
 TEST(SmallAngleAtan2, AgreesWithStdAtan2) {

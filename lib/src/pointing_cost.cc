@@ -31,7 +31,53 @@ struct PointingTermsFunctor {
   PointingObservation obs;
 };
 
-constexpr int kOffsets[3] = {0, 4, 7}, kSizes[3] = {4, 3, 1};
+// The parameter blocks q, t, d, terms, range terms: their offsets in the ambient vector and sizes.
+constexpr int kOffsets[5] = {0, 4, 7, 8, 12}, kSizes[5] = {4, 3, 1, 4, 2};
+
+// The P + 1 residuals and the Jacobian rows S (P x P, row-major) of a block from its normal
+// matrix N, gradient g and total cost (pointing_cost.h). Jacobi scaling first (M = D^-1 N D^-1,
+// D = sqrt(diag N)), so that the eigen-decomposition does not lose the small directions when the
+// parameters have very different units (e.g. a survey in millimetres): S = sqrt(L) V^T D with
+// M = V L V^T, z = S^-T g.
+template <int P>
+void CompressNormalEquations(const double* n, const double* g, double total, double* residuals,
+                             double* root) {
+  Eigen::Matrix<double, P, 1> d, gv;
+  for (int a = 0; a < P; ++a) {
+    d[a] = n[a * P + a] > 0.0 ? std::sqrt(n[a * P + a]) : 1.0;
+    gv[a] = g[a] / d[a];
+  }
+  Eigen::Matrix<double, P, P> scaled;
+  for (int a = 0; a < P; ++a)
+    for (int b = 0; b < P; ++b) scaled(a, b) = 0.5 * (n[a * P + b] + n[b * P + a]) / (d[a] * d[b]);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, P, P>> eig(scaled);
+  const Eigen::Matrix<double, P, 1> lambda = eig.eigenvalues();
+  const double cutoff = 1e-15 * std::max(lambda.maxCoeff(), 0.0);
+  const Eigen::Matrix<double, P, 1> vg = eig.eigenvectors().transpose() * gv;
+  double z_norm2 = 0.0;
+  for (int k = 0; k < P; ++k) {
+    const double sl = std::sqrt(lambda[k] > cutoff ? lambda[k] : 0.0);
+    for (int c = 0; c < P; ++c) root[k * P + c] = sl * eig.eigenvectors()(c, k) * d[c];
+    residuals[k] = sl > 0.0 ? vg[k] / sl : 0.0;
+    z_norm2 += residuals[k] * residuals[k];
+  }
+  residuals[P] = std::sqrt(std::max(0.0, total - z_norm2));
+}
+
+// N += w J^T J and g += w J^T r over `rows` rows of P (fixed-size loops the compiler
+// vectorises; the full square is cheaper than the triangle, which it does not).
+template <int P>
+void AddRows(const double* j, const double* r, int rows, double w, double* n, double* g) {
+  for (int k = 0; k < rows; ++k) {
+    const double* row = j + k * P;
+    const double wr = w * r[k];
+    for (int a = 0; a < P; ++a) {
+      const double wa = w * row[a];
+      g[a] += wr * row[a];
+      for (int b = 0; b < P; ++b) n[a * P + b] += wa * row[b];
+    }
+  }
+}
 
 }  // namespace
 
@@ -52,31 +98,44 @@ ceres::CostFunction* MakePointingTermsCost(const PointingObservation& o) {
 BatchedPointingCost::BatchedPointingCost(const PointingArray* obs, std::vector<int> indices,
                                          AzimuthConvention convention,
                                          const ceres::LossFunction* loss,
-                                         std::shared_ptr<BatchedCache> cache)
+                                         std::shared_ptr<BatchedCache> cache, bool with_terms)
     : cache_(cache ? std::move(cache) : std::make_shared<BatchedCache>()),
       obs_(obs),
       indices_(std::move(indices)),
       convention_(convention),
       loss_(loss) {
-  set_num_residuals(kResiduals);
-  *mutable_parameter_block_sizes() = {4, 3, 1};
+  num_parameters_ = with_terms ? 14 : 8;
+  num_blocks_ = with_terms ? 5 : 3;
+  set_num_residuals(num_parameters_ + 1);
+  if (with_terms) {
+    *mutable_parameter_block_sizes() = {4, 3, 1, 4, 2};
+  } else {
+    *mutable_parameter_block_sizes() = {4, 3, 1};
+  }
 }
 
 bool BatchedPointingCost::Evaluate(double const* const* parameters, double* residuals,
                                    double** jacobians) const {
-  const double key[8] = {parameters[0][0], parameters[0][1], parameters[0][2], parameters[0][3],
-                         parameters[1][0], parameters[1][1], parameters[1][2], parameters[2][0]};
+  const int np = num_parameters_;
+  double key[BatchedCache::kMaxParameters];
+  for (int b = 0; b < num_blocks_; ++b)
+    std::copy(parameters[b], parameters[b] + kSizes[b], key + kOffsets[b]);
   if (ServeFromCache(key, residuals, jacobians)) return true;
   // The Jacobian is computed with every cost, also when only the cost is asked for: Ceres asks
   // for the cost at a trial point and, when the step is accepted (nearly always here), for the
   // Jacobian at the same point next, which the cache then serves (one pass over the
   // observations per iteration instead of two).
-  double n[64] = {}, g[8] = {}, total = 0.0;
-  if (!Accumulate(parameters[0], parameters[1], parameters[2][0], true, n, g, &total)) return false;
-  std::fill(residuals, residuals + kResiduals, 0.0);
-  double root[64];
-  Compress(n, g, total, residuals, root);
-  double* none[3] = {nullptr, nullptr, nullptr};
+  double n[14 * 14] = {}, g[14] = {}, total = 0.0, root[14 * 14];
+  std::fill(residuals, residuals + np + 1, 0.0);
+  if (np == 8) {
+    if (!Accumulate(parameters[0], parameters[1], parameters[2][0], true, n, g, &total))
+      return false;
+    CompressNormalEquations<8>(n, g, total, residuals, root);
+  } else {
+    if (!AccumulateWithTerms(parameters, n, g, &total)) return false;
+    CompressNormalEquations<14>(n, g, total, residuals, root);
+  }
+  double* none[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
   Store(key, residuals, root, jacobians != nullptr ? jacobians : none);
   return true;
 }
@@ -87,24 +146,25 @@ bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
   // converged solve, or the covariance at that point) is served by the cached linearization
   // r + J dx: exact to first order, and the second-order difference (|dx|^2 ~ 1e-26 relative)
   // is far below the rounding of a full evaluation.
+  const int np = num_parameters_;
   for (int e = 0; e < 2; ++e) {
     const BatchedCache::Entry& entry = cache_->entries[(cache_->newest + e) % 2];
     if (!entry.valid) continue;
-    double dx[8], scale = 1.0, largest = 0.0;
-    for (int k = 0; k < 8; ++k) {
+    double dx[BatchedCache::kMaxParameters], scale = 1.0, largest = 0.0;
+    for (int k = 0; k < np; ++k) {
       dx[k] = key[k] - entry.key[k];
       scale = std::max(scale, std::abs(entry.key[k]));
       largest = std::max(largest, std::abs(dx[k]));
     }
     if (!(largest <= kLinearizationStep * scale)) continue;
-    for (int row = 0; row < kResiduals; ++row) {
+    for (int row = 0; row <= np; ++row) {
       double r = entry.residuals[row];
-      for (int b = 0; b < 3 && largest > 0.0; ++b)
+      for (int b = 0; b < num_blocks_ && largest > 0.0; ++b)
         for (int c = 0; c < kSizes[b]; ++c)
           r += entry.jacobians[b][row * kSizes[b] + c] * dx[kOffsets[b] + c];
       residuals[row] = r;
     }
-    for (int b = 0; jacobians != nullptr && b < 3; ++b) {
+    for (int b = 0; jacobians != nullptr && b < num_blocks_; ++b) {
       if (jacobians[b] != nullptr)
         std::copy(entry.jacobians[b].begin(), entry.jacobians[b].end(), jacobians[b]);
     }
@@ -129,65 +189,57 @@ bool BatchedPointingCost::Accumulate(const double* q, const double* t, double d,
     if (!std::isfinite(rho[0])) return false;
     *total += rho[0];
     if (!want_jacobian) continue;
-    const double w = rho[1];
-    // Full 8 x 8 rank-one updates: fixed-size loops the compiler vectorises (cheaper than the
-    // triangle, which it does not).
-    for (int k = 0; k < rows; ++k) {
-      const double* row = j[k];
-      const double wr = w * r[k];
-      for (int a = 0; a < 8; ++a) {
-        const double wa = w * row[a];
-        g[a] += wr * row[a];
-        for (int b = 0; b < 8; ++b) n[a * 8 + b] += wa * row[b];
-      }
-    }
+    AddRows<8>(&j[0][0], r, rows, rho[1], n, g);
   }
   return true;
 }
 
-void BatchedPointingCost::Compress(const double* n, const double* g, double total,
-                                   double* residuals, double* root) {
-  // Jacobi scaling first (M = D^-1 N D^-1, D = sqrt(diag N)), so that the eigen-decomposition
-  // does not lose the small directions when the parameters have very different units (e.g. a
-  // survey in millimetres): S = sqrt(L) V^T D with M = V L V^T, z = S^-T g.
-  Eigen::Matrix<double, 8, 1> d, gv;
-  for (int a = 0; a < 8; ++a) {
-    d[a] = n[a * 8 + a] > 0.0 ? std::sqrt(n[a * 8 + a]) : 1.0;
-    gv[a] = g[a] / d[a];
+bool BatchedPointingCost::AccumulateWithTerms(double const* const* parameters, double* n, double* g,
+                                              double* total) const {
+  // Each observation's rows by forward-mode automatic differentiation over all 14 parameters.
+  using Jet = ceres::Jet<double, 14>;
+  Jet x[14];
+  for (int b = 0; b < 5; ++b)
+    for (int c = 0; c < kSizes[b]; ++c) x[kOffsets[b] + c] = Jet(parameters[b][c], kOffsets[b] + c);
+  Jet jr[3];
+  double r[3], j[3 * 14];
+  for (int index : indices_) {
+    const PointingObservation& o = (*obs_)[index];
+    EvaluatePointingResidualsWithTerms(o, x + kOffsets[0], x + kOffsets[1], x + kOffsets[2],
+                                       x + kOffsets[3], x + kOffsets[4], jr);
+    const int rows = NumPointingResiduals(o);
+    double sq = 0.0;
+    for (int k = 0; k < rows; ++k) {
+      r[k] = jr[k].a;
+      sq += r[k] * r[k];
+      for (int c = 0; c < 14; ++c) j[k * 14 + c] = jr[k].v[c];
+    }
+    double rho[3] = {sq, 1.0, 0.0};
+    if (loss_ != nullptr) loss_->Evaluate(sq, rho);
+    if (!std::isfinite(rho[0])) return false;
+    *total += rho[0];
+    AddRows<14>(j, r, rows, rho[1], n, g);
   }
-  Eigen::Matrix<double, 8, 8> scaled;
-  for (int a = 0; a < 8; ++a)
-    for (int b = 0; b < 8; ++b) scaled(a, b) = 0.5 * (n[a * 8 + b] + n[b * 8 + a]) / (d[a] * d[b]);
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 8, 8>> eig(scaled);
-  const Eigen::Matrix<double, 8, 1> lambda = eig.eigenvalues();
-  const double cutoff = 1e-15 * std::max(lambda.maxCoeff(), 0.0);
-  const Eigen::Matrix<double, 8, 1> vg = eig.eigenvectors().transpose() * gv;
-  double z_norm2 = 0.0;
-  for (int k = 0; k < 8; ++k) {
-    const double sl = std::sqrt(lambda[k] > cutoff ? lambda[k] : 0.0);
-    for (int c = 0; c < 8; ++c) root[k * 8 + c] = sl * eig.eigenvectors()(c, k) * d[c];
-    residuals[k] = sl > 0.0 ? vg[k] / sl : 0.0;
-    z_norm2 += residuals[k] * residuals[k];
-  }
-  residuals[8] = std::sqrt(std::max(0.0, total - z_norm2));
+  return true;
 }
 
 void BatchedPointingCost::Store(const double* key, const double* residuals, const double* root,
                                 double** jacobians) const {
+  const int np = num_parameters_;
   cache_->newest = 1 - cache_->newest;  // the older entry is replaced
   BatchedCache::Entry& entry = cache_->entries[cache_->newest];
-  for (int b = 0; b < 3; ++b) {
-    entry.jacobians[b].resize(kResiduals * kSizes[b]);
-    for (int row = 0; row < kResiduals; ++row) {
+  for (int b = 0; b < num_blocks_; ++b) {
+    entry.jacobians[b].resize((np + 1) * kSizes[b]);
+    for (int row = 0; row <= np; ++row) {
       for (int c = 0; c < kSizes[b]; ++c) {
-        const double v = row < 8 ? root[row * 8 + kOffsets[b] + c] : 0.0;
+        const double v = row < np ? root[row * np + kOffsets[b] + c] : 0.0;
         entry.jacobians[b][row * kSizes[b] + c] = v;
         if (jacobians[b] != nullptr) jacobians[b][row * kSizes[b] + c] = v;
       }
     }
   }
-  std::copy(residuals, residuals + kResiduals, entry.residuals);
-  std::copy(key, key + 8, entry.key);
+  std::copy(residuals, residuals + np + 1, entry.residuals);
+  std::copy(key, key + np, entry.key);
   entry.valid = true;
 }
 

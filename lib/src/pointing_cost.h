@@ -35,23 +35,27 @@ ceres::CostFunction* MakePointingTermsCost(const PointingObservation& o);
 // Two points are kept: a solve's rejected last candidate does not evict the accepted point the
 // solve ends at.
 struct BatchedCache {
+  static constexpr int kMaxParameters = 14;
   struct Entry {
     bool valid = false;
-    double key[8] = {};
-    double residuals[9] = {};
-    std::vector<double> jacobians[3];
+    double key[kMaxParameters] = {};
+    double residuals[kMaxParameters + 1] = {};
+    std::vector<double> jacobians[5];
   };
   Entry entries[2];
   int newest = 0;
 };
 
+// Two models: without terms the blocks q, t, d (8 ambient parameters, analytic Jacobians); with
+// `with_terms` also the axis terms (4) and the range terms (2) (14, north_cw, the rows by
+// automatic differentiation of each observation inside the block). P + 1 residuals.
 class BatchedPointingCost : public ceres::CostFunction {
  public:
-  static constexpr int kResiduals = 9;
+  static constexpr int kResiduals = 9;  // without terms (8 + 1)
   // `cache`: shared with earlier blocks of the same observations and loss (a new one when null).
   BatchedPointingCost(const PointingArray* obs, std::vector<int> indices,
                       AzimuthConvention convention, const ceres::LossFunction* loss,
-                      std::shared_ptr<BatchedCache> cache = nullptr);
+                      std::shared_ptr<BatchedCache> cache = nullptr, bool with_terms = false);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
 
@@ -59,16 +63,18 @@ class BatchedPointingCost : public ceres::CostFunction {
   // Relative distance (to max(1, |x|_inf)) from the cached point within which the cached
   // linearization serves an evaluation.
   static constexpr double kLinearizationStep = 1e-13;
-  // Serves an evaluation at `key` (the 8 parameters) from the cache when it applies.
+  // Serves an evaluation at `key` (the P parameters) from the cache when it applies.
   bool ServeFromCache(const double* key, double* residuals, double** jacobians) const;
-  // Accumulates N (8 x 8, row-major) and g over the block; returns false on a non-finite cost.
+  // Accumulates N (P x P, row-major) and g over the block; returns false on a non-finite cost.
   bool Accumulate(const double* q, const double* t, double d, bool want_jacobian, double* n,
                   double* g, double* total) const;
-  // The 9 residuals and the Jacobian rows (8 x 8, row-major) of S from N, g and the total cost.
-  static void Compress(const double* n, const double* g, double total, double* residuals,
-                       double* root);
+  bool AccumulateWithTerms(double const* const* parameters, double* n, double* g,
+                           double* total) const;
   void Store(const double* key, const double* residuals, const double* root,
              double** jacobians) const;
+
+  int num_parameters_;  // P: 8, or 14 with terms
+  int num_blocks_;      // 3, or 5
 
   // Each block is evaluated by one thread at a time, and one problem at a time.
   std::shared_ptr<BatchedCache> cache_;

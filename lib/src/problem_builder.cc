@@ -52,7 +52,6 @@ std::unique_ptr<ceres::Problem> ProblemBuilder::Build(SolverState* state,
 void ProblemBuilder::AddResiduals(ceres::Problem* problem, SolverState* state,
                                   const std::vector<bool>& use, ceres::LossFunction* loss) const {
   const bool per_observation =
-      state->with_terms ||
       options_.evaluation == RefineOptions::Evaluation::kAutoDiffPerObservation;
   if (per_observation) {
     for (size_t i = 0; i < obs_.size(); ++i) {
@@ -86,14 +85,19 @@ void ProblemBuilder::AddBatchedResiduals(ceres::Problem* problem, SolverState* s
     for (size_t i = begin; i < end; ++i)
       if (use[i]) indices.push_back(static_cast<int>(i));
     if (indices.empty()) continue;
-    CachedBlock& block = blocks_[BlockKey{begin, range, loss}];
+    CachedBlock& block = blocks_[BlockKey{begin, range, loss, state->with_terms}];
     if (!block.cache || block.indices != indices) {
       block.indices = indices;
       block.cache = std::make_shared<BatchedCache>();
     }
-    problem->AddResidualBlock(
-        new BatchedPointingCost(&obs_, indices, convention_, loss, block.cache), nullptr, state->q,
-        state->t, state->d);
+    auto* cost =
+        new BatchedPointingCost(&obs_, indices, convention_, loss, block.cache, state->with_terms);
+    if (state->with_terms) {
+      problem->AddResidualBlock(cost, nullptr,
+                                {state->q, state->t, state->d, state->terms, state->range_terms});
+    } else {
+      problem->AddResidualBlock(cost, nullptr, state->q, state->t, state->d);
+    }
   }
 }
 

@@ -69,8 +69,9 @@ class ProblemBuilder {
   struct BlockKey {
     size_t begin, range;
     const void* loss;
+    bool terms;
     bool operator<(const BlockKey& o) const {
-      return std::tie(begin, range, loss) < std::tie(o.begin, o.range, o.loss);
+      return std::tie(begin, range, loss, terms) < std::tie(o.begin, o.range, o.loss, o.terms);
     }
   };
   struct CachedBlock {

@@ -194,26 +194,36 @@ bool BatchedPointingCost::Accumulate(const double* q, const double* t, double d,
   return true;
 }
 
+TermsParameters::TermsParameters(double const* const* parameters) {
+  for (int b = 0; b < 5; ++b)
+    for (int c = 0; c < kSizes[b]; ++c)
+      x[kOffsets[b] + c] = ceres::Jet<double, 14>(parameters[b][c], kOffsets[b] + c);
+}
+
+int EvaluateTermsRows(const PointingObservation& o, const TermsParameters& p, double* r,
+                      double* jacobian) {
+  ceres::Jet<double, 14> jr[3];
+  const ceres::Jet<double, 14>* x = p.x;
+  EvaluatePointingResidualsWithTerms(o, x + kOffsets[0], x + kOffsets[1], x + kOffsets[2],
+                                     x + kOffsets[3], x + kOffsets[4], jr);
+  const int rows = NumPointingResiduals(o);
+  for (int k = 0; k < rows; ++k) {
+    r[k] = jr[k].a;
+    for (int c = 0; c < 14; ++c) jacobian[k * 14 + c] = jr[k].v[c];
+  }
+  return rows;
+}
+
 bool BatchedPointingCost::AccumulateWithTerms(double const* const* parameters, double* n, double* g,
                                               double* total) const {
   // Each observation's rows by forward-mode automatic differentiation over all 14 parameters.
-  using Jet = ceres::Jet<double, 14>;
-  Jet x[14];
-  for (int b = 0; b < 5; ++b)
-    for (int c = 0; c < kSizes[b]; ++c) x[kOffsets[b] + c] = Jet(parameters[b][c], kOffsets[b] + c);
-  Jet jr[3];
+  const TermsParameters x(parameters);
   double r[3], j[3 * 14];
   for (int index : indices_) {
     const PointingObservation& o = (*obs_)[index];
-    EvaluatePointingResidualsWithTerms(o, x + kOffsets[0], x + kOffsets[1], x + kOffsets[2],
-                                       x + kOffsets[3], x + kOffsets[4], jr);
-    const int rows = NumPointingResiduals(o);
+    const int rows = EvaluateTermsRows(o, x, r, j);
     double sq = 0.0;
-    for (int k = 0; k < rows; ++k) {
-      r[k] = jr[k].a;
-      sq += r[k] * r[k];
-      for (int c = 0; c < 14; ++c) j[k * 14 + c] = jr[k].v[c];
-    }
+    for (int k = 0; k < rows; ++k) sq += r[k] * r[k];
     double rho[3] = {sq, 1.0, 0.0};
     if (loss_ != nullptr) loss_->Evaluate(sq, rho);
     if (!std::isfinite(rho[0])) return false;

@@ -27,7 +27,16 @@ ceres::CostFunction* MakePointingCost(const PointingObservation& o, AzimuthConve
 // One observation with the axis-term model, blocks q, t, d, terms, range_terms (north_cw).
 ceres::CostFunction* MakePointingTermsCost(const PointingObservation& o);
 
-// Many observations in one block (see above). `obs` must outlive the cost; `loss` may be null.
+// The 14 ambient parameters q, t, d, terms, range terms as seeded Jets (for EvaluateTermsRows).
+struct TermsParameters {
+  explicit TermsParameters(double const* const* parameters);  // the 5 blocks
+  ceres::Jet<double, 14> x[14];
+};
+// One observation's whitened residuals with terms and their rows of 14 ambient derivatives
+// (row-major) by automatic differentiation; returns the number of rows.
+int EvaluateTermsRows(const PointingObservation& o, const TermsParameters& parameters, double* r,
+                      double* jacobian);
+
 // A batched block's last full evaluation. The solver's last Jacobian evaluation is at the final
 // point, where the covariance and the identifiability analysis evaluate again, and the next
 // problem of a refinement (the refit's next round) starts there: ProblemBuilder hands the same
@@ -49,6 +58,7 @@ struct BatchedCache {
 // Two models: without terms the blocks q, t, d (8 ambient parameters, analytic Jacobians); with
 // `with_terms` also the axis terms (4) and the range terms (2) (14, north_cw, the rows by
 // automatic differentiation of each observation inside the block). P + 1 residuals.
+// Many observations in one block (see above). `obs` must outlive the cost; `loss` may be null.
 class BatchedPointingCost : public ceres::CostFunction {
  public:
   static constexpr int kResiduals = 9;  // without terms (8 + 1)

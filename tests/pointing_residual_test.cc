@@ -12,6 +12,7 @@
 
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
+#include "pointing_cost.h"
 #include "test_support.h"
 
 namespace eocal {
@@ -116,6 +117,66 @@ TEST(PointingResidual, AnalyticJacobianMatchesAutoDiffInTangentSpace) {
     }
   }
   EXPECT_EQ(checked, 400);
+}
+
+// The rows of the model with terms (analytic for the point, the direction by 5-dimensional
+// automatic differentiation) equal full automatic differentiation of the residual, in the
+// quaternion's tangent space and for every other parameter, at random points.
+TEST(PointingResidual, TermsRowsMatchAutoDiff) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const ceres::QuaternionManifold quaternion;
+  int checked = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    PointingObservation o;
+    const double range = 50.0 + 2000.0 * (0.5 + 0.5 * u(rng));
+    const double az = 180.0 * u(rng), el = trial % 50 == 0 ? 89.9999999 : 80.0 * u(rng);
+    const Eigen::Vector3d x =
+        range * UnitVectorFromAzEl(az, el, AzimuthConvention::kNorthClockwise);
+    for (int k = 0; k < 3; ++k) o.target_in_local[k] = x[k];
+    o.reference_is_direction = trial % 7 == 0;
+    o.SetGimbalAngles(DegToRad(az + 0.5 * u(rng)), DegToRad(el + 0.5 * u(rng)));
+    o.has_range = trial % 2 == 0;
+    o.gimbal_range = range + u(rng);
+    o.angle_scale = 1e4;
+    o.range_scale = 2.0;
+    Eigen::Vector4d q(1.0, 0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
+    q.normalize();
+    double t[3] = {u(rng), u(rng), u(rng)}, d[1] = {0.01 * u(rng)};
+    double terms[4] = {1e-4 * u(rng), 1e-4 * u(rng), 1e-4 * u(rng), 1e-4 * u(rng)};
+    double range_terms[2] = {0.3 * u(rng), 1e-5 * u(rng)};
+    const double* blocks[5] = {q.data(), t, d, terms, range_terms};
+    double r[3], j[3 * 14];
+    const int rows = internal::EvaluateTermsRows(o, blocks, r, j);
+    ASSERT_EQ(rows, NumPointingResiduals(o));
+    // Full automatic differentiation over the 14 ambient parameters.
+    using Jet = ceres::Jet<double, 14>;
+    Jet xj[14];
+    const int sizes[5] = {4, 3, 1, 4, 2};
+    int at = 0;
+    for (int b = 0; b < 5; ++b)
+      for (int c = 0; c < sizes[b]; ++c, ++at) xj[at] = Jet(blocks[b][c], at);
+    Jet rj[3];
+    EvaluatePointingResidualsWithTerms(o, xj, xj + 4, xj + 7, xj + 8, xj + 12, rj);
+    double plus[4 * 3];
+    quaternion.PlusJacobian(q.data(), plus);
+    for (int k = 0; k < rows; ++k) {
+      EXPECT_NEAR(r[k], rj[k].a, 1e-9 * (1 + std::abs(rj[k].a))) << trial;
+      for (int c = 0; c < 3; ++c) {  // the quaternion's tangent
+        double a = 0, b = 0;
+        for (int e = 0; e < 4; ++e) {
+          a += j[k * 14 + e] * plus[e * 3 + c];
+          b += rj[k].v[e] * plus[e * 3 + c];
+        }
+        EXPECT_NEAR(a, b, 1e-7 * (1 + std::abs(b))) << trial << " q" << c;
+      }
+      for (int c = 4; c < 14; ++c)
+        EXPECT_NEAR(j[k * 14 + c], rj[k].v[c], 1e-7 * (1 + std::abs(rj[k].v[c])))
+            << trial << " column " << c;
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 300);
 }
 
 TEST(PointingResidual, BatchedAndPerObservationRefinementsAgree) {

@@ -4,6 +4,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -206,7 +207,9 @@ TEST(Tpoint, TermListRoundTripsAndRebuildsTheCalibration) {
   const GimbalReading reading{200.0, 45.0, 1.0};
   const Eigen::Vector3d a = DirectionInLocal(result.calibration, reading.az_deg, reading.el_deg);
   const Eigen::Vector3d b = DirectionInLocal(from_list, reading.az_deg, reading.el_deg);
-  EXPECT_LT(std::acos(std::min(1.0, a.dot(b))) * kArcsecPerRad, 1e-3);
+  // The angle by atan2(|a x b|, a.b): acos of the dot product cannot resolve 1e-3 arcsec (one
+  // ulp below 1 is already 0.003 arcsec).
+  EXPECT_LT(std::atan2(a.cross(b).norm(), a.dot(b)) * kArcsecPerRad, 1e-3);
   EXPECT_THROW(ParseTpointTermList("cap\nT 1 2\n  IA 1 0\n", "x"), Error);  // no END
   TpointTermList bogus = back;
   bogus.terms.push_back({"HVD", {1.0, 0.0}});

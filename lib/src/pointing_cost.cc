@@ -194,34 +194,93 @@ bool BatchedPointingCost::Accumulate(const double* q, const double* t, double d,
   return true;
 }
 
-TermsParameters::TermsParameters(double const* const* parameters) {
-  for (int b = 0; b < 5; ++b)
-    for (int c = 0; c < kSizes[b]; ++c)
-      x[kOffsets[b] + c] = ceres::Jet<double, 14>(parameters[b][c], kOffsets[b] + c);
-}
-
-int EvaluateTermsRows(const PointingObservation& o, const TermsParameters& p, double* r,
+int EvaluateTermsRows(const PointingObservation& o, double const* const* blocks, double* r,
                       double* jacobian) {
-  ceres::Jet<double, 14> jr[3];
-  const ceres::Jet<double, 14>* x = p.x;
-  EvaluatePointingResidualsWithTerms(o, x + kOffsets[0], x + kOffsets[1], x + kOffsets[2],
-                                     x + kOffsets[3], x + kOffsets[4], jr);
-  const int rows = NumPointingResiduals(o);
+  const double *q = blocks[0], *t = blocks[1], *d = blocks[2], *terms = blocks[3],
+               *range_terms = blocks[4];
+  // p = R^T X - T = X - 2 w (v x X) + 2 v x (v x X) (- T), as in the model without terms.
+  const double* x = o.target_in_local;
+  const double w = q[0], v0 = q[1], v1 = q[2], v2 = q[3];
+  const double c0 = v1 * x[2] - v2 * x[1], c1 = v2 * x[0] - v0 * x[2], c2 = v0 * x[1] - v1 * x[0];
+  const double cc0 = v1 * c2 - v2 * c1, cc1 = v2 * c0 - v0 * c2, cc2 = v0 * c1 - v1 * c0;
+  double p[3] = {x[0] - 2 * w * c0 + 2 * cc0, x[1] - 2 * w * c1 + 2 * cc1,
+                 x[2] - 2 * w * c2 + 2 * cc2};
+  const bool position = !o.reference_is_direction;
+  if (position)
+    for (int k = 0; k < 3; ++k) p[k] -= t[k];
+  // The measured direction m and its tangents (EvaluatePointingResidualsWithTerms()) with their
+  // derivatives over the 5 parameters they depend on: d, CA, NPAE, TF, TX.
+  using J5 = ceres::Jet<double, 5>;
+  const J5 dj(d[0], 0);
+  const J5 tj[4] = {J5(terms[0], 1), J5(terms[1], 2), J5(terms[2], 3), J5(terms[3], 4)};
+  J5 m[3];
+  GimbalDirection(o.cos_az, o.sin_az, J5(std::atan2(o.sin_el, o.cos_el)), dj, tj, m);
+  J5 hx = m[0], hy = m[1];
+  J5 h = sqrt(hx * hx + hy * hy);
+  if (!(h.a > 1e-12)) {  // at the zenith: the reading's azimuth
+    hx = J5(o.sin_az), hy = J5(o.cos_az), h = J5(1.0);
+  }
+  const J5 ux = hx / h, uy = hy / h;
+  const J5 ta[3] = {uy, -ux, J5(0.0)};
+  const J5 te[3] = {-m[2] * ux, -m[2] * uy, h};
+  const J5 pm = p[0] * m[0] + p[1] * m[1] + p[2] * m[2];
+  const J5 pa = p[0] * ta[0] + p[1] * ta[1];
+  const J5 pe = p[0] * te[0] + p[1] * te[1] + p[2] * te[2];
+  const double s = o.angle_scale;
+  r[0] = SmallAngleAtan2(pa.a, pm.a) * s;
+  r[1] = SmallAngleAtan2(pe.a, pm.a) * s;
+  const bool range = o.has_range && position;
+  double norm = 0.0;
+  const double true_range = o.gimbal_range * (1.0 + range_terms[1]) + range_terms[0];
+  if (range) {
+    norm = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    r[2] = (norm - true_range) * o.range_scale;
+  }
+  const int rows = range ? 3 : 2;
+  if (jacobian == nullptr) return rows;
+  // d residual / d p, and d atan2(y, x) = (x dy - y dx) / (x^2 + y^2) for the direction's part.
+  const double da = s / (pa.a * pa.a + pm.a * pm.a), de = s / (pe.a * pe.a + pm.a * pm.a);
+  double g[3][3];
+  for (int k = 0; k < 3; ++k) {
+    g[0][k] = da * (pm.a * ta[k].a - pa.a * m[k].a);
+    g[1][k] = de * (pm.a * te[k].a - pe.a * m[k].a);
+  }
+  if (range) {
+    const double inv = norm > 0.0 ? o.range_scale / norm : 0.0;
+    for (int k = 0; k < 3; ++k) g[2][k] = inv * p[k];
+  }
+  // d p / d q (3 x 4) for a unit q: dp/dw = -2 (v x X); dp/dv = 2 w [X]x + 2 (v X^T + (v.X) I -
+  // 2 X v^T).
+  const double vx = v0 * x[0] + v1 * x[1] + v2 * x[2];
+  const double v[3] = {v0, v1, v2};
+  const double xc[3][3] = {{0, -x[2], x[1]}, {x[2], 0, -x[0]}, {-x[1], x[0], 0}};
+  double dp[3][4];
+  dp[0][0] = -2 * c0, dp[1][0] = -2 * c1, dp[2][0] = -2 * c2;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      dp[a][1 + b] = 2 * w * xc[a][b] + 2 * (v[a] * x[b] + (a == b ? vx : 0.0) - 2 * x[a] * v[b]);
   for (int k = 0; k < rows; ++k) {
-    r[k] = jr[k].a;
-    for (int c = 0; c < 14; ++c) jacobian[k * 14 + c] = jr[k].v[c];
+    double* row = jacobian + 14 * k;
+    for (int c = 0; c < 4; ++c)
+      row[c] = g[k][0] * dp[0][c] + g[k][1] * dp[1][c] + g[k][2] * dp[2][c];
+    for (int c = 0; c < 3; ++c) row[4 + c] = position ? -g[k][c] : 0.0;
+    for (int c = 0; c < 5; ++c) {  // d (7) and CA, NPAE, TF, TX (8..11)
+      row[7 + c] = k == 0   ? da * (pm.a * pa.v[c] - pa.a * pm.v[c])
+                   : k == 1 ? de * (pm.a * pe.v[c] - pe.a * pm.v[c])
+                            : 0.0;
+    }
+    row[12] = k == 2 ? -o.range_scale : 0.0;                   // RC
+    row[13] = k == 2 ? -o.range_scale * o.gimbal_range : 0.0;  // RS (a fraction)
   }
   return rows;
 }
 
 bool BatchedPointingCost::AccumulateWithTerms(double const* const* parameters, double* n, double* g,
                                               double* total) const {
-  // Each observation's rows by forward-mode automatic differentiation over all 14 parameters.
-  const TermsParameters x(parameters);
   double r[3], j[3 * 14];
   for (int index : indices_) {
     const PointingObservation& o = (*obs_)[index];
-    const int rows = EvaluateTermsRows(o, x, r, j);
+    const int rows = EvaluateTermsRows(o, parameters, r, j);
     double sq = 0.0;
     for (int k = 0; k < rows; ++k) sq += r[k] * r[k];
     double rho[3] = {sq, 1.0, 0.0};

@@ -27,14 +27,12 @@ ceres::CostFunction* MakePointingCost(const PointingObservation& o, AzimuthConve
 // One observation with the axis-term model, blocks q, t, d, terms, range_terms (north_cw).
 ceres::CostFunction* MakePointingTermsCost(const PointingObservation& o);
 
-// The 14 ambient parameters q, t, d, terms, range terms as seeded Jets (for EvaluateTermsRows).
-struct TermsParameters {
-  explicit TermsParameters(double const* const* parameters);  // the 5 blocks
-  ceres::Jet<double, 14> x[14];
-};
-// One observation's whitened residuals with terms and their rows of 14 ambient derivatives
-// (row-major) by automatic differentiation; returns the number of rows.
-int EvaluateTermsRows(const PointingObservation& o, const TermsParameters& parameters, double* r,
+// One observation's whitened residuals with terms (EvaluatePointingResidualsWithTerms(); for a
+// unit q) and, when `jacobian` is not null, their rows of 14 ambient derivatives (row-major: q 4,
+// t 3, d, CA, NPAE, TF, TX, RC, RS): analytic for the point, the direction's part by automatic
+// differentiation over its 5 parameters. `blocks`: q, t, d, terms, range terms. Returns the
+// number of rows.
+int EvaluateTermsRows(const PointingObservation& o, double const* const* blocks, double* r,
                       double* jacobian);
 
 // A batched block's last full evaluation. The solver's last Jacobian evaluation is at the final

@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <memory>
-#include <optional>
 
 #include "eocal/angles.h"
 #include "parallel.h"
@@ -31,7 +30,7 @@ constexpr int kMaxTangent = 13;
 using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, 3, kMaxTangent>;
 
 int TangentRows(const PointingObservation& o, AzimuthConvention convention,
-                const SolverState& state, const TermsParameters* terms, const Tangent& tangent,
+                const SolverState& state, const double* const* blocks, const Tangent& tangent,
                 const double* plus, double* r, Rows* rows) {
   // Ambient Jacobians of the parameter blocks q (4), t (3), d (1), terms (4), range terms (2).
   double jq[3 * 4], jt[3 * 3], jd[3], ja[3 * 4], jr[3 * 2];
@@ -47,7 +46,7 @@ int TangentRows(const PointingObservation& o, AzimuthConvention convention,
     }
   } else {
     double j[3 * 14];
-    k = EvaluateTermsRows(o, *terms, r, j);
+    k = EvaluateTermsRows(o, blocks, r, j);
     for (int row = 0; row < k; ++row) {
       const double* a = j + row * 14;
       for (int c = 0; c < 4; ++c) jq[row * 4 + c] = a[c];
@@ -137,19 +136,13 @@ void TestRange(const PointingArray& obs, AzimuthConvention convention, const Sol
   using Row = Eigen::Matrix<double, 1, N, Eigen::RowMajor, 1, kMax>;
   const Square ninv = normal_inverse;
   const Eigen::Matrix<double, kNumParameters, N, 0, kNumParameters, kMax> g = tangent_to_parameters;
-  // With terms, the 14 seeded parameters of the automatic differentiation, set up once.
-  std::optional<TermsParameters> terms;
-  if (state.with_terms) {
-    const double* blocks[5] = {state.q, state.t, state.d, state.terms, state.range_terms};
-    terms.emplace(blocks);
-  }
+  const double* blocks[5] = {state.q, state.t, state.d, state.terms, state.range_terms};
   Rows rows;
   double r[3];
   for (int i = begin; i < end; ++i) {
     if (!use[i]) continue;
     ObservationTest t;
-    t.rows =
-        TangentRows(obs[i], convention, state, terms ? &*terms : nullptr, tangent, plus, r, &rows);
+    t.rows = TangentRows(obs[i], convention, state, blocks, tangent, plus, r, &rows);
     for (int k = 0; k < t.rows; ++k) {
       const Row a = rows.row(k);
       // N^+ a: the shift of the tangent coordinates per unit (whitened) bias of the component.

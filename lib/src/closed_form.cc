@@ -310,11 +310,12 @@ ClosedFormAccumulator AccumulatePositions(const ObservationSet& set, double pitc
   const double scale = WeightNormalization(set);
   internal::ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
     internal::PointBatch batch(&parts[k]);
+    int local_directions = 0;  // counted on this thread's stack
     for (int i = begin; i < end; ++i) {
       const Observation& o = set.observations[i];
       if (o.masked()) continue;
       if (o.reference_is_direction) {
-        ++directions[k];
+        ++local_directions;
         continue;
       }
       const Eigen::Vector3d u =
@@ -323,6 +324,7 @@ ClosedFormAccumulator AccumulatePositions(const ObservationSet& set, double pitc
       const double rho = o.has_gimbal_range() ? o.gimbal_range : o.target_in_local.norm();
       batch.Add(rho * u, o.target_in_local, o.weight * scale);
     }
+    directions[k] = local_directions;
   });
   for (int k = 1; k < chunks; ++k) parts[0].Merge(parts[k]);
   *num_directions = 0;

@@ -186,14 +186,15 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
   const int chunks = NumChunks(n, num_threads);
   std::vector<TestExtremes> partial(chunks);
   ParallelForChunks(n, chunks, [&](int chunk, int begin, int end) {
+    TestExtremes local;  // on this thread's stack: no cache line shared with another chunk's
     if (tangent.size() == 7) {
       TestRange<7>(obs, convention, state, tangent, plus, tangent_normal_inverse, use, critical,
-                   tangent_to_parameters, begin, end, &partial[chunk], tests);
+                   tangent_to_parameters, begin, end, &local, tests);
     } else {
       TestRange<Eigen::Dynamic>(obs, convention, state, tangent, plus, tangent_normal_inverse, use,
-                                critical, tangent_to_parameters, begin, end, &partial[chunk],
-                                tests);
+                                critical, tangent_to_parameters, begin, end, &local, tests);
     }
+    partial[chunk] = local;
   });
   TestExtremes all;
   for (const TestExtremes& p : partial) Merge(p, &all);

@@ -97,7 +97,9 @@ Sums Accumulate(int n, int threads, Fn fn) {
   const int chunks = internal::NumChunks(n, threads);
   std::vector<Sums> partial(chunks);
   internal::ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
-    for (int i = begin; i < end; ++i) fn(i, &partial[k]);
+    Sums local;  // on this thread's stack: no cache line shared with another chunk's sums
+    for (int i = begin; i < end; ++i) fn(i, &local);
+    partial[k] = local;
   });
   Sums total;
   for (const Sums& p : partial) total.Merge(p);

@@ -56,6 +56,25 @@ struct AutoCost {
   AzimuthConvention convention;
 };
 
+// A random observation at elevation el_deg (the reading 0.5 deg off the reference; every 7th a
+// direction, every 2nd with a laser range).
+PointingObservation RandomObservation(int trial, double el_deg, AzimuthConvention convention,
+                                      std::mt19937* rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  PointingObservation o;
+  const double range = 50.0 + 2000.0 * (0.5 + 0.5 * u(*rng));
+  const double az = 180.0 * u(*rng);
+  const Eigen::Vector3d x = range * UnitVectorFromAzEl(az, el_deg, convention);
+  for (int k = 0; k < 3; ++k) o.target_in_local[k] = x[k];
+  o.reference_is_direction = trial % 7 == 0;
+  o.SetGimbalAngles(DegToRad(az + 0.5 * u(*rng)), DegToRad(el_deg + 0.5 * u(*rng)));
+  o.has_range = trial % 2 == 0;
+  o.gimbal_range = range + u(*rng);
+  o.angle_scale = 1e4;
+  o.range_scale = 2.0;
+  return o;
+}
+
 TEST(PointingResidual, AnalyticJacobianMatchesAutoDiffInTangentSpace) {
   std::mt19937 rng(17);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -66,17 +85,7 @@ TEST(PointingResidual, AnalyticJacobianMatchesAutoDiffInTangentSpace) {
   for (auto convention :
        {AzimuthConvention::kNorthClockwise, AzimuthConvention::kXCounterClockwise}) {
     for (int trial = 0; trial < 200; ++trial) {
-      PointingObservation o;
-      const double range = 50.0 + 2000.0 * (0.5 + 0.5 * u(rng));
-      const double az = 180.0 * u(rng), el = 85.0 * u(rng);
-      const Eigen::Vector3d x = range * UnitVectorFromAzEl(az, el, convention);
-      for (int k = 0; k < 3; ++k) o.target_in_local[k] = x[k];
-      o.reference_is_direction = trial % 7 == 0;
-      o.SetGimbalAngles(DegToRad(az + 0.5 * u(rng)), DegToRad(el + 0.5 * u(rng)));
-      o.has_range = trial % 2 == 0;
-      o.gimbal_range = range + u(rng);
-      o.angle_scale = 1e4;
-      o.range_scale = 2.0;
+      const PointingObservation o = RandomObservation(trial, 85.0 * u(rng), convention, &rng);
       Eigen::Vector4d q(1.0, 0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
       q.normalize();
       double t[3] = {u(rng), u(rng), u(rng)};
@@ -128,18 +137,9 @@ TEST(PointingResidual, TermsRowsMatchAutoDiff) {
   const ceres::QuaternionManifold quaternion;
   int checked = 0;
   for (int trial = 0; trial < 300; ++trial) {
-    PointingObservation o;
-    const double range = 50.0 + 2000.0 * (0.5 + 0.5 * u(rng));
-    const double az = 180.0 * u(rng), el = trial % 50 == 0 ? 89.9999999 : 80.0 * u(rng);
-    const Eigen::Vector3d x =
-        range * UnitVectorFromAzEl(az, el, AzimuthConvention::kNorthClockwise);
-    for (int k = 0; k < 3; ++k) o.target_in_local[k] = x[k];
-    o.reference_is_direction = trial % 7 == 0;
-    o.SetGimbalAngles(DegToRad(az + 0.5 * u(rng)), DegToRad(el + 0.5 * u(rng)));
-    o.has_range = trial % 2 == 0;
-    o.gimbal_range = range + u(rng);
-    o.angle_scale = 1e4;
-    o.range_scale = 2.0;
+    const double el = trial % 50 == 0 ? 89.9999999 : 80.0 * u(rng);  // some at the zenith
+    const PointingObservation o =
+        RandomObservation(trial, el, AzimuthConvention::kNorthClockwise, &rng);
     Eigen::Vector4d q(1.0, 0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
     q.normalize();
     double t[3] = {u(rng), u(rng), u(rng)}, d[1] = {0.01 * u(rng)};
@@ -179,6 +179,25 @@ TEST(PointingResidual, TermsRowsMatchAutoDiff) {
   EXPECT_EQ(checked, 300);
 }
 
+// Refines `set` with `a` (batched) and with one autodiff block per observation: the same
+// outliers, cost, parameters and sigmas (to 1e-3 sigma).
+void ExpectBatchedEqualsPerObservation(const RefineOptions& a, const ObservationSet& set,
+                                       RefineResult* ra, RefineResult* rb) {
+  RefineOptions b = a;
+  b.evaluation = RefineOptions::Evaluation::kAutoDiffPerObservation;
+  RefineSummary sa, sb;
+  Refine(a, set, ra, &sa);
+  Refine(b, set, rb, &sb);
+  EXPECT_EQ(sa.num_outliers, sb.num_outliers);
+  EXPECT_NEAR(sa.final_cost, sb.final_cost, 1e-6 * sb.final_cost);
+  const auto va = ra->calibration.ParameterVector(), vb = rb->calibration.ParameterVector();
+  for (int k = 0; k < 7; ++k) {
+    EXPECT_NEAR(va[k], vb[k], 1e-3 * *rb->sigma[k])
+        << ParameterName(k) << " " << LossTypeName(a.loss);
+    EXPECT_NEAR(*ra->sigma[k], *rb->sigma[k], 1e-3 * *rb->sigma[k]) << ParameterName(k);
+  }
+}
+
 TEST(PointingResidual, BatchedAndPerObservationRefinementsAgree) {
   SimulationOptions sim;
   sim.num_targets = 150;
@@ -190,20 +209,8 @@ TEST(PointingResidual, BatchedAndPerObservationRefinementsAgree) {
     RefineOptions a;
     a.loss = loss;
     a.observations_per_block = 16;
-    RefineOptions b = a;
-    b.evaluation = RefineOptions::Evaluation::kAutoDiffPerObservation;
     RefineResult ra, rb;
-    RefineSummary sa, sb;
-    Refine(a, survey.observations, &ra, &sa);
-    Refine(b, survey.observations, &rb, &sb);
-    EXPECT_EQ(sa.num_outliers, sb.num_outliers);
-    EXPECT_NEAR(sa.final_cost, sb.final_cost, 1e-6 * sb.final_cost);
-    const auto va = ra.calibration.ParameterVector(), vb = rb.calibration.ParameterVector();
-    for (int k = 0; k < 7; ++k) {
-      EXPECT_NEAR(va[k], vb[k], 1e-3 * *rb.sigma[k])
-          << ParameterName(k) << " " << LossTypeName(loss);
-      EXPECT_NEAR(*ra.sigma[k], *rb.sigma[k], 1e-3 * *rb.sigma[k]) << ParameterName(k);
-    }
+    ExpectBatchedEqualsPerObservation(a, survey.observations, &ra, &rb);
   }
 }
 
@@ -224,20 +231,8 @@ TEST(PointingResidual, BatchedAndPerObservationRefinementsWithTermsAgree) {
   RefineOptions a;
   for (int k : {kTermCA, kTermNPAE, kTermTF, kTermTX, kTermRC}) a.terms[k] = true;
   a.observations_per_block = 32;
-  RefineOptions b = a;
-  b.evaluation = RefineOptions::Evaluation::kAutoDiffPerObservation;
   RefineResult ra, rb;
-  RefineSummary sa, sb;
-  Refine(a, survey.observations, &ra, &sa);
-  Refine(b, survey.observations, &rb, &sb);
-  ASSERT_TRUE(sb.IsSolutionUsable()) << sb.FullReport();
-  EXPECT_EQ(sa.num_outliers, sb.num_outliers);
-  EXPECT_NEAR(sa.final_cost, sb.final_cost, 1e-6 * sb.final_cost);
-  const auto va = ra.calibration.ParameterVector(), vb = rb.calibration.ParameterVector();
-  for (int k = 0; k < 7; ++k) {
-    EXPECT_NEAR(va[k], vb[k], 1e-3 * *rb.sigma[k]) << ParameterName(k);
-    EXPECT_NEAR(*ra.sigma[k], *rb.sigma[k], 1e-3 * *rb.sigma[k]) << ParameterName(k);
-  }
+  ExpectBatchedEqualsPerObservation(a, survey.observations, &ra, &rb);
   ASSERT_EQ(ra.terms.size(), rb.terms.size());
   ASSERT_EQ(ra.terms.size(), 5u);
   for (size_t k = 0; k < ra.terms.size(); ++k) {

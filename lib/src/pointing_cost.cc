@@ -198,16 +198,9 @@ int EvaluateTermsRows(const PointingObservation& o, double const* const* blocks,
                       double* jacobian) {
   const double *q = blocks[0], *t = blocks[1], *d = blocks[2], *terms = blocks[3],
                *range_terms = blocks[4];
-  // p = R^T X - T = X - 2 w (v x X) + 2 v x (v x X) (- T), as in the model without terms.
-  const double* x = o.target_in_local;
-  const double w = q[0], v0 = q[1], v1 = q[2], v2 = q[3];
-  const double c0 = v1 * x[2] - v2 * x[1], c1 = v2 * x[0] - v0 * x[2], c2 = v0 * x[1] - v1 * x[0];
-  const double cc0 = v1 * c2 - v2 * c1, cc1 = v2 * c0 - v0 * c2, cc2 = v0 * c1 - v1 * c0;
-  double p[3] = {x[0] - 2 * w * c0 + 2 * cc0, x[1] - 2 * w * c1 + 2 * cc1,
-                 x[2] - 2 * w * c2 + 2 * cc2};
+  double p[3], vxx[3];
+  PointForUnitQuaternion(o, q, t, p, vxx);
   const bool position = !o.reference_is_direction;
-  if (position)
-    for (int k = 0; k < 3; ++k) p[k] -= t[k];
   // The measured direction m and its tangents (EvaluatePointingResidualsWithTerms()) with their
   // derivatives over the 5 parameters they depend on: d, CA, NPAE, TF, TX.
   using J5 = ceres::Jet<double, 5>;
@@ -240,25 +233,11 @@ int EvaluateTermsRows(const PointingObservation& o, double const* const* blocks,
   if (jacobian == nullptr) return rows;
   // d residual / d p, and d atan2(y, x) = (x dy - y dx) / (x^2 + y^2) for the direction's part.
   const double da = s / (pa.a * pa.a + pm.a * pm.a), de = s / (pe.a * pe.a + pm.a * pm.a);
-  double g[3][3];
-  for (int k = 0; k < 3; ++k) {
-    g[0][k] = da * (pm.a * ta[k].a - pa.a * m[k].a);
-    g[1][k] = de * (pm.a * te[k].a - pe.a * m[k].a);
-  }
-  if (range) {
-    const double inv = norm > 0.0 ? o.range_scale / norm : 0.0;
-    for (int k = 0; k < 3; ++k) g[2][k] = inv * p[k];
-  }
-  // d p / d q (3 x 4) for a unit q: dp/dw = -2 (v x X); dp/dv = 2 w [X]x + 2 (v X^T + (v.X) I -
-  // 2 X v^T).
-  const double vx = v0 * x[0] + v1 * x[1] + v2 * x[2];
-  const double v[3] = {v0, v1, v2};
-  const double xc[3][3] = {{0, -x[2], x[1]}, {x[2], 0, -x[0]}, {-x[1], x[0], 0}};
+  double mv[3], tav[3], tev[3], g[3][3];
+  for (int k = 0; k < 3; ++k) mv[k] = m[k].a, tav[k] = ta[k].a, tev[k] = te[k].a;
+  GnomonicGradientInPoint(p, mv, tav, tev, pa.a, pe.a, pm.a, s, range, norm, o.range_scale, g);
   double dp[3][4];
-  dp[0][0] = -2 * c0, dp[1][0] = -2 * c1, dp[2][0] = -2 * c2;
-  for (int a = 0; a < 3; ++a)
-    for (int b = 0; b < 3; ++b)
-      dp[a][1 + b] = 2 * w * xc[a][b] + 2 * (v[a] * x[b] + (a == b ? vx : 0.0) - 2 * x[a] * v[b]);
+  PointJacobianForUnitQuaternion(o, q, vxx, dp);
   for (int k = 0; k < rows; ++k) {
     double* row = jacobian + 14 * k;
     for (int c = 0; c < 4; ++c)

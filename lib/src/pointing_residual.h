@@ -178,6 +178,56 @@ void EvaluatePointingResidualsWithTerms(const PointingObservation& o, const T* q
                     T(o.gimbal_range) * (T(1) + range_terms[1]) + range_terms[0], residuals);
 }
 
+// p = R^T X - T (T only for a position) for a unit q = (w, v), as X - 2 w (v x X) + 2 v x (v x X);
+// *v_cross_x receives v x X for PointJacobianForUnitQuaternion().
+inline void PointForUnitQuaternion(const PointingObservation& o, const double* q, const double* t,
+                                   double* p, double* v_cross_x) {
+  const double* x = o.target_in_local;
+  const double w = q[0], v0 = q[1], v1 = q[2], v2 = q[3];
+  const double c0 = v1 * x[2] - v2 * x[1], c1 = v2 * x[0] - v0 * x[2], c2 = v0 * x[1] - v1 * x[0];
+  const double cc0 = v1 * c2 - v2 * c1, cc1 = v2 * c0 - v0 * c2, cc2 = v0 * c1 - v1 * c0;
+  p[0] = x[0] - 2 * w * c0 + 2 * cc0;
+  p[1] = x[1] - 2 * w * c1 + 2 * cc1;
+  p[2] = x[2] - 2 * w * c2 + 2 * cc2;
+  if (!o.reference_is_direction)
+    for (int k = 0; k < 3; ++k) p[k] -= t[k];
+  v_cross_x[0] = c0, v_cross_x[1] = c1, v_cross_x[2] = c2;
+}
+
+// d p / d q (3 x 4) of PointForUnitQuaternion(): dp/dw = -2 (v x X); dp/dv = 2 w [X]x +
+// 2 (v X^T + (v.X) I - 2 X v^T).
+inline void PointJacobianForUnitQuaternion(const PointingObservation& o, const double* q,
+                                           const double* v_cross_x, double dp[3][4]) {
+  const double* x = o.target_in_local;
+  const double w = q[0];
+  const double v[3] = {q[1], q[2], q[3]};
+  const double vx = v[0] * x[0] + v[1] * x[1] + v[2] * x[2];
+  // [X]x = [[0, -x2, x1], [x2, 0, -x0], [-x1, x0, 0]].
+  const double xc[3][3] = {{0, -x[2], x[1]}, {x[2], 0, -x[0]}, {-x[1], x[0], 0}};
+  for (int a = 0; a < 3; ++a) {
+    dp[a][0] = -2 * v_cross_x[a];
+    for (int b = 0; b < 3; ++b)
+      dp[a][1 + b] = 2 * w * xc[a][b] + 2 * (v[a] * x[b] + (a == b ? vx : 0.0) - 2 * x[a] * v[b]);
+  }
+}
+
+// d residual / d p of the gnomonic residuals (GnomonicResiduals()) at p with pm = p.m,
+// pa = p.t_az, pe = p.t_el: rows az, el and, when `range`, the range (|p| = norm).
+inline void GnomonicGradientInPoint(const double* p, const double* m, const double* ta,
+                                    const double* te, double pa, double pe, double pm,
+                                    double angle_scale, bool range, double norm, double range_scale,
+                                    double g[3][3]) {
+  const double da = angle_scale / (pa * pa + pm * pm), de = angle_scale / (pe * pe + pm * pm);
+  for (int k = 0; k < 3; ++k) {
+    g[0][k] = da * (pm * ta[k] - pa * m[k]);
+    g[1][k] = de * (pm * te[k] - pe * m[k]);
+  }
+  if (range) {
+    const double inv = norm > 0.0 ? range_scale / norm : 0.0;
+    for (int k = 0; k < 3; ++k) g[2][k] = inv * p[k];
+  }
+}
+
 // The same residuals as EvaluatePointingResiduals() with their analytic Jacobian, for doubles.
 // `cos_d`, `sin_d` are cos and sin of the pitch offset (computed once per evaluation). `jacobian`
 // (may be null) receives NumPointingResiduals(o) rows of 8 (row-major): d/dq (w, x, y, z: the
@@ -187,19 +237,9 @@ inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
                                              AzimuthConvention convention, const double* q,
                                              const double* t, double cos_d, double sin_d,
                                              double* residuals, double* jacobian) {
-  const double* x = o.target_in_local;
-  const double w = q[0], v0 = q[1], v1 = q[2], v2 = q[3];
-  // v x X and p = R^T X - T = X - 2 w (v x X) + 2 v x (v x X) (- T).
-  const double c0 = v1 * x[2] - v2 * x[1], c1 = v2 * x[0] - v0 * x[2], c2 = v0 * x[1] - v1 * x[0];
-  const double cc0 = v1 * c2 - v2 * c1, cc1 = v2 * c0 - v0 * c2, cc2 = v0 * c1 - v1 * c0;
-  double p[3] = {x[0] - 2 * w * c0 + 2 * cc0, x[1] - 2 * w * c1 + 2 * cc1,
-                 x[2] - 2 * w * c2 + 2 * cc2};
+  double p[3], vxx[3];
+  PointForUnitQuaternion(o, q, t, p, vxx);
   const bool position = !o.reference_is_direction;
-  if (position) {
-    p[0] -= t[0];
-    p[1] -= t[1];
-    p[2] -= t[2];
-  }
   // m = u(a, e + d) and its tangents, from the precomputed trigonometry.
   const double ce = o.cos_el * cos_d - o.sin_el * sin_d;
   const double se = o.sin_el * cos_d + o.cos_el * sin_d;
@@ -220,30 +260,11 @@ inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
   }
   if (jacobian == nullptr) return range ? 3 : 2;
 
-  // d residual / d p.
-  const double da = s / (pa * pa + pm * pm), de = s / (pe * pe + pm * pm);
   double g[3][3];
-  for (int k = 0; k < 3; ++k) {
-    g[0][k] = da * (pm * ta[k] - pa * m[k]);
-    g[1][k] = de * (pm * te[k] - pe * m[k]);
-  }
+  GnomonicGradientInPoint(p, m, ta, te, pa, pe, pm, s, range, norm, o.range_scale, g);
   const int rows = range ? 3 : 2;
-  if (range) {
-    const double inv = norm > 0.0 ? o.range_scale / norm : 0.0;
-    for (int k = 0; k < 3; ++k) g[2][k] = inv * p[k];
-  }
-  // d p / d q (3 x 4): dp/dw = -2 (v x X); dp/dv = 2 w [X]x + 2 (v X^T + (v.X) I - 2 X v^T).
-  const double vx = v0 * x[0] + v1 * x[1] + v2 * x[2];
   double dp[3][4];
-  dp[0][0] = -2 * c0, dp[1][0] = -2 * c1, dp[2][0] = -2 * c2;
-  const double v[3] = {v0, v1, v2};
-  // [X]x = [[0, -x2, x1], [x2, 0, -x0], [-x1, x0, 0]].
-  const double xc[3][3] = {{0, -x[2], x[1]}, {x[2], 0, -x[0]}, {-x[1], x[0], 0}};
-  for (int a = 0; a < 3; ++a) {
-    for (int b = 0; b < 3; ++b) {
-      dp[a][1 + b] = 2 * w * xc[a][b] + 2 * (v[a] * x[b] + (a == b ? vx : 0.0) - 2 * x[a] * v[b]);
-    }
-  }
+  PointJacobianForUnitQuaternion(o, q, vxx, dp);
   for (int r = 0; r < rows; ++r) {
     double* row = jacobian + 8 * r;
     for (int c = 0; c < 4; ++c)

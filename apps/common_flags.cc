@@ -107,8 +107,9 @@ DEFINE_double(test_power, 0.8,
               "ceres: power of the w-test that sets the minimal detectable biases (MDB) and the "
               "bias-to-noise ratios.");
 DEFINE_int32(threads, 0,
-             "Threads for reading, the solver and the covariance (0: every core of the machine; "
-             "the library's RefineOptions::num_threads stays explicit).");
+             "Threads for reading, the closed form, the solver, the tests and formatting the "
+             "streamed residuals (0: every core of the machine; the library's num_threads "
+             "options stay explicit, default 1).");
 DEFINE_string(exclude, "",
               "Ids of observations to mask, comma-separated: left out of the fit, kept in the "
               "outputs (flagged \"masked\"), as with weight 0 in the CSV.");

@@ -147,8 +147,8 @@ TEST(BatchedPointingCost, CachedLinearizationEqualsAFullEvaluation) {
   start.translation_in_gimbal.x() += 0.5;
   SolverState a = SolverState::FromCalibration(start);
   SolverState near = a, far = a;
-  near.t[0] += 3e-14;  // within the linearization step (1e-13 of the parameters)
-  near.d[0] += 2e-14;
+  near.t[0] += 3e-11;  // within the linearization step (1e-10 of the parameters)
+  near.d[0] += 2e-11;
   far.t[0] += 1e-6;
   auto shared = std::make_shared<BatchedCache>();
   const BatchedPointingCost cached(&obs, all, conv, nullptr, shared);

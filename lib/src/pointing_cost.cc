@@ -144,8 +144,9 @@ bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
                                          double** jacobians) const {
   // A point within kLinearizationStep of a cached one (e.g. the last, negligible step of a
   // converged solve, or the covariance at that point) is served by the cached linearization
-  // r + J dx: exact to first order, and the second-order difference (|dx|^2 ~ 1e-26 relative)
-  // is far below the rounding of a full evaluation.
+  // r + J dx: exact to first order, with J^T J's second-order term; what it leaves out, the
+  // residuals' curvature (about |r| / angle scale of J^T J) times |dx|^2 <= 1e-20, is far below
+  // the rounding of a full evaluation's cost.
   const int np = num_parameters_;
   for (int e = 0; e < 2; ++e) {
     const BatchedCache::Entry& entry = cache_->entries[(cache_->newest + e) % 2];

@@ -69,8 +69,9 @@ class BatchedPointingCost : public ceres::CostFunction {
 
  private:
   // Relative distance (to max(1, |x|_inf)) from the cached point within which the cached
-  // linearization serves an evaluation.
-  static constexpr double kLinearizationStep = 1e-13;
+  // linearization serves an evaluation (the second Gauss-Newton step of a solve from a good
+  // start is about 1e-12 of the parameters).
+  static constexpr double kLinearizationStep = 1e-10;
   // Serves an evaluation at `key` (the P parameters) from the cache when it applies.
   bool ServeFromCache(const double* key, double* residuals, double** jacobians) const;
   // Accumulates N (P x P, row-major) and g over the block; returns false on a non-finite cost.

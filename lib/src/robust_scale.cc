@@ -25,11 +25,7 @@ int CoarseStride(int n) { return std::max(1, n / kCoarseSample); }
 double RobustScale(const PointingArray& obs, AzimuthConvention c, const SolverState& s,
                    int num_threads, std::vector<double>* largest, int stride) {
   const int n = static_cast<int>(obs.size());
-  if (stride == 1) {
-    largest->resize(n);  // every element is written below
-  } else {
-    largest->assign(n, 0.0);
-  }
+  largest->resize(n);  // the evaluated elements are written below (a reused vector: no fill)
   const double cd = std::cos(s.d[0]), sd = std::sin(s.d[0]);
   const int m = (n + stride - 1) / stride;
   // The median's sample: the components of every sample_stride-th observation (a multiple of

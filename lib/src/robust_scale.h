@@ -15,8 +15,9 @@ namespace internal {
 constexpr int kCoarseSample = 20000;
 int CoarseStride(int num_observations);
 
-// Each observation's largest |whitened residual component| at `s` into *largest (only those with
-// i % stride == 0 are evaluated, the others get 0), and returns the robust scale 1.4826 x median
+// Each observation's largest |whitened residual component| at `s` into *largest (sized to the
+// observations; only those with i % stride == 0 are evaluated and written: the others are 0 in a
+// new vector and left as they were in a reused one), and returns the robust scale 1.4826 x median
 // |component|, the median over the components of at most 200,000 evenly spaced observations.
 double RobustScale(const PointingArray& obs, AzimuthConvention convention, const SolverState& s,
                    int num_threads, std::vector<double>* largest, int stride = 1);

@@ -217,7 +217,9 @@ class Parser {
     frame_.emplace(*options_.station);
   }
 
-  // Newlines and lines with content in one part of the text (one pass).
+  // Newlines in one part of the text and an upper bound of its lines with content: the lines
+  // (newlines + 1) by a vectorised count, unless that is more than one line per 8 bytes (no
+  // observation line is that short: mostly empty lines), then the lines with content exactly.
   struct PartLines {
     int newlines = 0;
     size_t non_empty = 0;
@@ -226,11 +228,14 @@ class Parser {
     PartLines c;
     const char* p = text_.data() + begin;
     const char* const stop = text_.data() + end;
+    c.newlines = static_cast<int>(std::count(p, stop, '\n'));
+    c.non_empty = static_cast<size_t>(c.newlines) + 1;
+    if (c.non_empty <= (end - begin) / 8 + 1) return c;
+    c.non_empty = 0;
     while (p < stop) {
       const char* nl = static_cast<const char*>(std::memchr(p, '\n', stop - p));
       const char* line_end = nl ? nl : stop;
       if (line_end > p && !(line_end - p == 1 && *p == '\r')) ++c.non_empty;
-      c.newlines += nl != nullptr;
       p = line_end + 1;
     }
     return c;

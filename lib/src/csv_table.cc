@@ -28,7 +28,7 @@ bool ContentLines::Next(std::string_view* line, int* line_no) {
           "check that the file is the right input");
     lexer_.CheckBytes(*line, *line_no);
     const std::string_view trimmed = Trim(*line);
-    if (trimmed.empty() || comment_chars_.find(trimmed[0]) != std::string_view::npos) continue;
+    if (trimmed.empty() || IsCommentStart(trimmed[0])) continue;
     return true;
   }
   return false;

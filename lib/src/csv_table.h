@@ -35,6 +35,13 @@ class ContentLines {
   LineReader lines_;
   const CsvLexer& lexer_;
   size_t max_line_bytes_;
+  // A loop, not find(): a memchr call per line costs more than the one or two characters.
+  bool IsCommentStart(char c) const {
+    for (char k : comment_chars_)
+      if (c == k) return true;
+    return false;
+  }
+
   std::string_view comment_chars_;
   const char* what_;
 };

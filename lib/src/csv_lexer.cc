@@ -4,6 +4,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -134,34 +135,29 @@ constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7
                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
-// The common form [-]digits[.digits] with at most 15 significant digits in all: the digits are an
-// exact integer m < 2^53 and the value m / 10^k is one correctly rounded division (Clinger's fast
-// path), the same double std::from_chars gives. False (nothing written) for any other form.
+// The common form [-]digits[.digits] whose digits, read as one integer m, are below 2^53: m is
+// then exact, and so is 10^k for the k <= 22 digits after the point, and the value m / 10^k is
+// one correctly rounded division (Clinger's fast path): the same double std::from_chars gives.
+// False (nothing written) for any other form, which std::from_chars then decides.
 bool ParsePlainDecimal(std::string_view s, double* v) {
-  size_t i = 0;
-  const bool negative = !s.empty() && s[0] == '-';
-  i += negative;
+  const char* p = s.data();
+  const char* const end = p + s.size();
+  const bool negative = p < end && *p == '-';
+  p += negative;
   uint64_t m = 0;
-  int digits = 0, fraction = 0;
-  bool point = false, any = false;
-  for (; i < s.size(); ++i) {
-    const char c = s[i];
-    if (c >= '0' && c <= '9') {
-      any = true;
-      if (m == 0 && c == '0') {  // leading zeros are not significant
-        fraction += point;
-        continue;
-      }
-      if (++digits > 15) return false;
-      m = m * 10 + static_cast<uint64_t>(c - '0');
-      fraction += point;
-    } else if (c == '.' && !point) {
-      point = true;
-    } else {
-      return false;  // an exponent, a second point, other text: std::from_chars decides
-    }
+  const char* const int_start = p;
+  while (p < end && static_cast<unsigned char>(*p - '0') < 10) m = m * 10 + (*p++ - '0');
+  const ptrdiff_t int_digits = p - int_start;
+  ptrdiff_t fraction = 0;
+  if (p < end && *p == '.') {
+    const char* const frac_start = ++p;
+    while (p < end && static_cast<unsigned char>(*p - '0') < 10) m = m * 10 + (*p++ - '0');
+    fraction = p - frac_start;
   }
-  if (!any || fraction > 22) return false;
+  // At most 19 digits cannot overflow m; an exponent or other text is left to from_chars.
+  if (p != end || int_digits + fraction == 0 || int_digits + fraction > 19 || fraction > 22 ||
+      m >= (uint64_t{1} << 53))
+    return false;
   const double x = static_cast<double>(m) / kPowersOfTen[fraction];
   *v = negative ? -x : x;
   return true;

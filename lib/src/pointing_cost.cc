@@ -79,6 +79,29 @@ void AddRows(const double* j, const double* r, int rows, double w, double* n, do
   }
 }
 
+// Accumulates N (P x P, row-major), g and the total (robust) cost over the block's observations,
+// rows_of(o, r, j) giving an observation's residuals and their rows of P derivatives; false on a
+// non-finite cost.
+// Not inlined: a loop of its own compiles better than one inside the large Evaluate().
+template <int P, typename RowsOf>
+__attribute__((noinline)) bool AccumulateBlock(const PointingArray& obs,
+                                               const std::vector<int>& indices,
+                                               const ceres::LossFunction* loss, RowsOf rows_of,
+                                               double* n, double* g, double* total) {
+  double r[3], j[3 * P];
+  for (int index : indices) {
+    const int rows = rows_of(obs[index], r, j);
+    double sq = 0.0;
+    for (int k = 0; k < rows; ++k) sq += r[k] * r[k];
+    double rho[3] = {sq, 1.0, 0.0};
+    if (loss != nullptr) loss->Evaluate(sq, rho);
+    if (!std::isfinite(rho[0])) return false;
+    *total += rho[0];
+    AddRows<P>(j, r, rows, rho[1], n, g);
+  }
+  return true;
+}
+
 }  // namespace
 
 ceres::CostFunction* MakePointingCost(const PointingObservation& o, AzimuthConvention c) {
@@ -99,15 +122,14 @@ BatchedPointingCost::BatchedPointingCost(const PointingArray* obs, std::vector<i
                                          AzimuthConvention convention,
                                          const ceres::LossFunction* loss,
                                          std::shared_ptr<BatchedCache> cache, bool with_terms)
-    : cache_(cache ? std::move(cache) : std::make_shared<BatchedCache>()),
+    : with_terms_(with_terms),
+      cache_(cache ? std::move(cache) : std::make_shared<BatchedCache>()),
       obs_(obs),
       indices_(std::move(indices)),
       convention_(convention),
       loss_(loss) {
-  num_parameters_ = with_terms ? 14 : 8;
-  num_blocks_ = with_terms ? 5 : 3;
-  set_num_residuals(num_parameters_ + 1);
-  if (with_terms) {
+  set_num_residuals(num_parameters() + 1);
+  if (with_terms_) {
     *mutable_parameter_block_sizes() = {4, 3, 1, 4, 2};
   } else {
     *mutable_parameter_block_sizes() = {4, 3, 1};
@@ -116,9 +138,9 @@ BatchedPointingCost::BatchedPointingCost(const PointingArray* obs, std::vector<i
 
 bool BatchedPointingCost::Evaluate(double const* const* parameters, double* residuals,
                                    double** jacobians) const {
-  const int np = num_parameters_;
+  const int np = num_parameters();
   double key[BatchedCache::kMaxParameters];
-  for (int b = 0; b < num_blocks_; ++b)
+  for (int b = 0; b < num_blocks(); ++b)
     std::copy(parameters[b], parameters[b] + kSizes[b], key + kOffsets[b]);
   if (ServeFromCache(key, residuals, jacobians)) return true;
   // The Jacobian is computed with every cost, also when only the cost is asked for: Ceres asks
@@ -128,11 +150,25 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
   double n[14 * 14] = {}, g[14] = {}, total = 0.0, root[14 * 14];
   std::fill(residuals, residuals + np + 1, 0.0);
   if (np == 8) {
-    if (!Accumulate(parameters[0], parameters[1], parameters[2][0], true, n, g, &total))
-      return false;
+    const double* q = parameters[0];
+    const double* t = parameters[1];
+    const double cd = std::cos(parameters[2][0]), sd = std::sin(parameters[2][0]);
+    const bool finite = AccumulateBlock<8>(
+        *obs_, indices_, loss_,
+        [&](const PointingObservation& o, double* r, double* j) {
+          return EvaluatePointingResidualsAnalytic(o, convention_, q, t, cd, sd, r, j);
+        },
+        n, g, &total);
+    if (!finite) return false;
     CompressNormalEquations<8>(n, g, total, residuals, root);
   } else {
-    if (!AccumulateWithTerms(parameters, n, g, &total)) return false;
+    const bool finite = AccumulateBlock<14>(
+        *obs_, indices_, loss_,
+        [&](const PointingObservation& o, double* r, double* j) {
+          return EvaluateTermsRows(o, parameters, r, j);
+        },
+        n, g, &total);
+    if (!finite) return false;
     CompressNormalEquations<14>(n, g, total, residuals, root);
   }
   double* none[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
@@ -147,7 +183,7 @@ bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
   // r + J dx: exact to first order, with J^T J's second-order term; what it leaves out, the
   // residuals' curvature (about |r| / angle scale of J^T J) times |dx|^2 <= 1e-20, is far below
   // the rounding of a full evaluation's cost.
-  const int np = num_parameters_;
+  const int np = num_parameters();
   for (int e = 0; e < 2; ++e) {
     const BatchedCache::Entry& entry = cache_->entries[(cache_->newest + e) % 2];
     if (!entry.valid) continue;
@@ -160,39 +196,18 @@ bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
     if (!(largest <= kLinearizationStep * scale)) continue;
     for (int row = 0; row <= np; ++row) {
       double r = entry.residuals[row];
-      for (int b = 0; b < num_blocks_ && largest > 0.0; ++b)
+      for (int b = 0; b < num_blocks() && largest > 0.0; ++b)
         for (int c = 0; c < kSizes[b]; ++c)
           r += entry.jacobians[b][row * kSizes[b] + c] * dx[kOffsets[b] + c];
       residuals[row] = r;
     }
-    for (int b = 0; jacobians != nullptr && b < num_blocks_; ++b) {
+    for (int b = 0; jacobians != nullptr && b < num_blocks(); ++b) {
       if (jacobians[b] != nullptr)
         std::copy(entry.jacobians[b].begin(), entry.jacobians[b].end(), jacobians[b]);
     }
     return true;
   }
   return false;
-}
-
-bool BatchedPointingCost::Accumulate(const double* q, const double* t, double d, bool want_jacobian,
-                                     double* n, double* g, double* total) const {
-  const double cd = std::cos(d), sd = std::sin(d);
-  double r[3];
-  double j[3][8];
-  for (int index : indices_) {
-    const PointingObservation& o = (*obs_)[index];
-    const int rows = EvaluatePointingResidualsAnalytic(o, convention_, q, t, cd, sd, r,
-                                                       want_jacobian ? &j[0][0] : nullptr);
-    double sq = 0.0;
-    for (int k = 0; k < rows; ++k) sq += r[k] * r[k];
-    double rho[3] = {sq, 1.0, 0.0};
-    if (loss_ != nullptr) loss_->Evaluate(sq, rho);
-    if (!std::isfinite(rho[0])) return false;
-    *total += rho[0];
-    if (!want_jacobian) continue;
-    AddRows<8>(&j[0][0], r, rows, rho[1], n, g);
-  }
-  return true;
 }
 
 int EvaluateTermsRows(const PointingObservation& o, double const* const* blocks, double* r,
@@ -255,29 +270,12 @@ int EvaluateTermsRows(const PointingObservation& o, double const* const* blocks,
   return rows;
 }
 
-bool BatchedPointingCost::AccumulateWithTerms(double const* const* parameters, double* n, double* g,
-                                              double* total) const {
-  double r[3], j[3 * 14];
-  for (int index : indices_) {
-    const PointingObservation& o = (*obs_)[index];
-    const int rows = EvaluateTermsRows(o, parameters, r, j);
-    double sq = 0.0;
-    for (int k = 0; k < rows; ++k) sq += r[k] * r[k];
-    double rho[3] = {sq, 1.0, 0.0};
-    if (loss_ != nullptr) loss_->Evaluate(sq, rho);
-    if (!std::isfinite(rho[0])) return false;
-    *total += rho[0];
-    AddRows<14>(j, r, rows, rho[1], n, g);
-  }
-  return true;
-}
-
 void BatchedPointingCost::Store(const double* key, const double* residuals, const double* root,
                                 double** jacobians) const {
-  const int np = num_parameters_;
+  const int np = num_parameters();
   cache_->newest = 1 - cache_->newest;  // the older entry is replaced
   BatchedCache::Entry& entry = cache_->entries[cache_->newest];
-  for (int b = 0; b < num_blocks_; ++b) {
+  for (int b = 0; b < num_blocks(); ++b) {
     entry.jacobians[b].resize((np + 1) * kSizes[b]);
     for (int row = 0; row <= np; ++row) {
       for (int c = 0; c < kSizes[b]; ++c) {

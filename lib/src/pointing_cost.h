@@ -59,7 +59,6 @@ struct BatchedCache {
 // Many observations in one block (see above). `obs` must outlive the cost; `loss` may be null.
 class BatchedPointingCost : public ceres::CostFunction {
  public:
-  static constexpr int kResiduals = 9;  // without terms (8 + 1)
   // `cache`: shared with earlier blocks of the same observations and loss (a new one when null).
   BatchedPointingCost(const PointingArray* obs, std::vector<int> indices,
                       AzimuthConvention convention, const ceres::LossFunction* loss,
@@ -74,16 +73,12 @@ class BatchedPointingCost : public ceres::CostFunction {
   static constexpr double kLinearizationStep = 1e-10;
   // Serves an evaluation at `key` (the P parameters) from the cache when it applies.
   bool ServeFromCache(const double* key, double* residuals, double** jacobians) const;
-  // Accumulates N (P x P, row-major) and g over the block; returns false on a non-finite cost.
-  bool Accumulate(const double* q, const double* t, double d, bool want_jacobian, double* n,
-                  double* g, double* total) const;
-  bool AccumulateWithTerms(double const* const* parameters, double* n, double* g,
-                           double* total) const;
   void Store(const double* key, const double* residuals, const double* root,
              double** jacobians) const;
+  int num_parameters() const { return with_terms_ ? 14 : 8; }  // P
+  int num_blocks() const { return with_terms_ ? 5 : 3; }
 
-  int num_parameters_;  // P: 8, or 14 with terms
-  int num_blocks_;      // 3, or 5
+  bool with_terms_;
 
   // Each block is evaluated by one thread at a time, and one problem at a time.
   std::shared_ptr<BatchedCache> cache_;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "eocal/closed_form.h"
+#include "initial_guess.h"
 
 namespace eocal {
 namespace {
@@ -12,9 +13,8 @@ void CalibrateSvd(const CalibrateOptions& options, const ObservationSet& set,
                   CalibrationRecord* record, CalibrateSummary* s) {
   ValidateObservationsOnce(set);  // the closed form does not validate by itself
   ClosedFormSummary cf;
-  ClosedFormOptions closed_form = options.refine.paper_flow.closed_form;
-  closed_form.num_threads = options.refine.num_threads;
-  EstimateClosedForm(closed_form, set, 0.0, &record->calibration, &cf);
+  EstimateClosedForm(internal::PaperFlowOnThreads(options.refine).closed_form, set, 0.0,
+                     &record->calibration, &cf);
   s->brief = "svd closed form (eqs. 2-5) on " + std::to_string(set.size()) +
              " observations, pitch offset not estimated (d = 0)";
   if (!cf.message.empty()) s->brief += "; " + cf.message;
@@ -23,9 +23,7 @@ void CalibrateSvd(const CalibrateOptions& options, const ObservationSet& set,
 void CalibratePaper(const CalibrateOptions& options, const ObservationSet& set,
                     CalibrationRecord* record, CalibrateSummary* s) {
   PaperFlowSummary ps;
-  PaperFlowOptions paper_flow = options.refine.paper_flow;
-  paper_flow.closed_form.num_threads = options.refine.num_threads;
-  EstimatePaperFlow(paper_flow, set, &record->calibration, &ps);
+  EstimatePaperFlow(internal::PaperFlowOnThreads(options.refine), set, &record->calibration, &ps);
   record->iterations = ps.passes;
   record->paper_flow = PaperFlowRecord{ps.converged, ps.message, ps.diverged};
   s->brief = ps.BriefReport();

@@ -2,10 +2,10 @@
 
 #include <Eigen/LU>
 #include <Eigen/SVD>
+#include <atomic>
 #include <cmath>
 #include <vector>
 
-#include "parallel.h"
 #include "point_batch.h"
 
 namespace eocal {
@@ -303,33 +303,28 @@ namespace {
 // on up to num_threads chunks; counts the unmasked direction-only references it leaves out.
 ClosedFormAccumulator AccumulatePositions(const ObservationSet& set, double pitch_offset_deg,
                                           int num_threads, int* num_directions) {
-  const int n = set.size();
-  const int chunks = internal::NumChunks(n, num_threads, 50000);
-  std::vector<ClosedFormAccumulator> parts(chunks);
-  std::vector<int> directions(chunks, 0);
   const double scale = WeightNormalization(set);
-  internal::ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
-    internal::PointBatch batch(&parts[k]);
-    int local_directions = 0;  // counted on this thread's stack
-    for (int i = begin; i < end; ++i) {
-      const Observation& o = set.observations[i];
-      if (o.masked()) continue;
-      if (o.reference_is_direction) {
-        ++local_directions;
-        continue;
-      }
-      const Eigen::Vector3d u =
-          UnitVectorFromAzEl(o.gimbal_az_deg, o.gimbal_el_deg + pitch_offset_deg, set.convention);
-      // Paper step 3: rho_i u_i, with the reference range as proxy for a missing laser range.
-      const double rho = o.has_gimbal_range() ? o.gimbal_range : o.target_in_local.norm();
-      batch.Add(rho * u, o.target_in_local, o.weight * scale);
-    }
-    directions[k] = local_directions;
-  });
-  for (int k = 1; k < chunks; ++k) parts[0].Merge(parts[k]);
-  *num_directions = 0;
-  for (int d : directions) *num_directions += d;
-  return parts[0];
+  std::atomic<int> directions{0};
+  const ClosedFormAccumulator positions = internal::AccumulateInParallel(
+      set.size(), num_threads, [&](int begin, int end, internal::PointBatch* batch) {
+        int chunk_directions = 0;
+        for (int i = begin; i < end; ++i) {
+          const Observation& o = set.observations[i];
+          if (o.masked()) continue;
+          if (o.reference_is_direction) {
+            ++chunk_directions;
+            continue;
+          }
+          const Eigen::Vector3d u = UnitVectorFromAzEl(
+              o.gimbal_az_deg, o.gimbal_el_deg + pitch_offset_deg, set.convention);
+          // Paper step 3: rho_i u_i, with the reference range as proxy for a missing laser range.
+          const double rho = o.has_gimbal_range() ? o.gimbal_range : o.target_in_local.norm();
+          batch->Add(rho * u, o.target_in_local, o.weight * scale);
+        }
+        directions += chunk_directions;
+      });
+  *num_directions = directions;
+  return positions;
 }
 
 }  // namespace

@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include "eocal/paper_flow.h"
-#include "parallel.h"
 #include "point_batch.h"
 #include "robust_scale.h"
 
@@ -53,32 +52,28 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
   const double cd = std::cos(d_rad), sd = std::sin(d_rad);
   if (num_positions < 3)
     return DirectionsClosedForm(options, set, obs, cd, sd, factor, stride, scale, out);
-  // The sampled indices i = j * stride, j in [0, m), in chunks accumulated in parallel.
+  // The sampled indices i = j * stride, j in [0, m), accumulated in parallel.
   const int m = (n + stride - 1) / stride;
-  const int chunks = NumChunks(m, options.num_threads, 50000);
-  std::vector<ClosedFormAccumulator> parts(chunks);
-  ParallelForChunks(m, chunks, [&](int k, int begin, int end) {
-    PointBatch batch(&parts[k]);
-    for (int j = begin; j < end; ++j) {
-      const int i = j * stride;
-      const PointingObservation& o = obs[i];
-      if (!kept(i) || o.reference_is_direction) continue;
-      double u[3], ta[3], te[3];
-      DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd,
-                           o.sin_el * cd + o.cos_el * sd, set.convention, u, ta, te);
-      const Eigen::Map<const Eigen::Vector3d> x(o.target_in_local), um(u);
-      const double w = set.observations[i].weight * scale * (factor ? (*factor)[i] : 1.0);
-      batch.Add((o.has_range ? o.gimbal_range : x.norm()) * um, x, w);
-    }
-  });
-  for (int k = 1; k < chunks; ++k) parts[0].Merge(parts[k]);
-  parts[0].Solve(options, &out->local_from_gimbal, &out->translation_in_gimbal, nullptr);
+  const ClosedFormAccumulator positions =
+      AccumulateInParallel(m, options.num_threads, [&](int begin, int end, PointBatch* batch) {
+        for (int j = begin; j < end; ++j) {
+          const int i = j * stride;
+          const PointingObservation& o = obs[i];
+          if (!kept(i) || o.reference_is_direction) continue;
+          double u[3], ta[3], te[3];
+          DirectionAndTangents(o.cos_az, o.sin_az, o.cos_el * cd - o.sin_el * sd,
+                               o.sin_el * cd + o.cos_el * sd, set.convention, u, ta, te);
+          const Eigen::Map<const Eigen::Vector3d> x(o.target_in_local), um(u);
+          const double w = set.observations[i].weight * scale * (factor ? (*factor)[i] : 1.0);
+          batch->Add((o.has_range ? o.gimbal_range : x.norm()) * um, x, w);
+        }
+      });
+  positions.Solve(options, &out->local_from_gimbal, &out->translation_in_gimbal, nullptr);
 }
 
 void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
                       const PointingArray& obs, Calibration* guess) {
-  ClosedFormOptions closed_form = options.paper_flow.closed_form;
-  closed_form.num_threads = options.num_threads;
+  const ClosedFormOptions closed_form = PaperFlowOnThreads(options).closed_form;
   // Only every stride-th observation is used (factor stays 0 elsewhere).
   std::vector<double> largest, factor(obs.size(), 0.0);
   const int stride = CoarseStride(static_cast<int>(obs.size()));
@@ -107,6 +102,12 @@ void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
   }
 }
 
+PaperFlowOptions PaperFlowOnThreads(const RefineOptions& options) {
+  PaperFlowOptions paper_flow = options.paper_flow;
+  paper_flow.closed_form.num_threads = options.num_threads;
+  return paper_flow;
+}
+
 Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationSet& set,
                                 const PointingArray& obs, std::string* description) {
   Calibration guess;
@@ -118,11 +119,10 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
   }
   guess.convention = set.convention;
   CheckEnoughObservations(set);
-  ClosedFormOptions closed_form = options.paper_flow.closed_form;
-  closed_form.num_threads = options.num_threads;
+  const PaperFlowOptions paper_flow = PaperFlowOnThreads(options);
   try {
-    ClosedFormFromPointing(closed_form, set, obs, 0.0, nullptr, 1, WeightNormalization(set),
-                           &guess);
+    ClosedFormFromPointing(paper_flow.closed_form, set, obs, 0.0, nullptr, 1,
+                           WeightNormalization(set), &guess);
   } catch (const Error& e) {
     RethrowForSet(set, e);
   }
@@ -135,8 +135,6 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
   }
   if (options.initial_guess == InitialGuess::kClosedFormThenPaper) {
     PaperFlowSummary ps;
-    PaperFlowOptions paper_flow = options.paper_flow;
-    paper_flow.closed_form.num_threads = options.num_threads;
     EstimatePaperFlow(paper_flow, set, &guess, &ps);
     *description += ", then the paper's flow (" + ps.BriefReport() + ")";
   }

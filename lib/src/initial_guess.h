@@ -14,6 +14,10 @@
 namespace eocal {
 namespace internal {
 
+// RefineOptions::paper_flow with its closed form on RefineOptions::num_threads: the closed forms
+// and the paper's flow of a refinement (and of the svd and paper methods) use its threads.
+PaperFlowOptions PaperFlowOnThreads(const RefineOptions& options);
+
 // The closed form (closed_form.h) from the precomputed trigonometry at pitch offset d_rad,
 // streaming over every stride-th observation: observation i is used with weight
 // w_i * weight_scale * factor[i] when factor[i] > 0 (all when factor is null); weight_scale is

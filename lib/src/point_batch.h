@@ -1,11 +1,14 @@
 // Internal: corresponding points added to a ClosedFormAccumulator in batches of columns, so that
-// the sums run in AddColumns()' register loop instead of one call per point.
+// the sums run in AddColumns()' register loop instead of one call per point, and accumulated on
+// several threads.
 #ifndef EOCAL_SRC_POINT_BATCH_H_
 #define EOCAL_SRC_POINT_BATCH_H_
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "eocal/closed_form.h"
+#include "parallel.h"
 
 namespace eocal {
 namespace internal {
@@ -38,6 +41,20 @@ class PointBatch {
   Eigen::Matrix<double, kColumns, 1> weights_;
   int count_ = 0;
 };
+
+// The points that add_range(begin, end, &batch) adds for the indices [begin, end), accumulated
+// on up to num_threads chunks of [0, n) (at least 50,000 indices each) and merged in order.
+template <typename AddRange>
+ClosedFormAccumulator AccumulateInParallel(int n, int num_threads, AddRange add_range) {
+  const int chunks = NumChunks(n, num_threads, 50000);
+  std::vector<ClosedFormAccumulator> parts(chunks);
+  ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
+    PointBatch batch(&parts[k]);
+    add_range(begin, end, &batch);
+  });
+  for (int k = 1; k < chunks; ++k) parts[0].Merge(parts[k]);
+  return parts[0];
+}
 
 }  // namespace internal
 }  // namespace eocal

@@ -30,8 +30,8 @@ constexpr int kMaxTangent = 13;
 using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, 3, kMaxTangent>;
 
 int TangentRows(const PointingObservation& o, AzimuthConvention convention,
-                const SolverState& state, const double* const* blocks, const Tangent& tangent,
-                const double* plus, double* r, Rows* rows) {
+                const SolverState& state, const Tangent& tangent, const double* plus, double* r,
+                Rows* rows) {
   // Ambient Jacobians of the parameter blocks q (4), t (3), d (1), terms (4), range terms (2).
   double jq[3 * 4], jt[3 * 3], jd[3], ja[3 * 4], jr[3 * 2];
   int k = 0;
@@ -45,6 +45,7 @@ int TangentRows(const PointingObservation& o, AzimuthConvention convention,
       jd[row] = j[row * 8 + 7];
     }
   } else {
+    const double* blocks[5] = {state.q, state.t, state.d, state.terms, state.range_terms};
     double j[3 * 14];
     k = EvaluateTermsRows(o, blocks, r, j);
     for (int row = 0; row < k; ++row) {
@@ -136,13 +137,12 @@ void TestRange(const PointingArray& obs, AzimuthConvention convention, const Sol
   using Row = Eigen::Matrix<double, 1, N, Eigen::RowMajor, 1, kMax>;
   const Square ninv = normal_inverse;
   const Eigen::Matrix<double, kNumParameters, N, 0, kNumParameters, kMax> g = tangent_to_parameters;
-  const double* blocks[5] = {state.q, state.t, state.d, state.terms, state.range_terms};
   Rows rows;
   double r[3];
   for (int i = begin; i < end; ++i) {
     if (!use[i]) continue;
     ObservationTest t;
-    t.rows = TangentRows(obs[i], convention, state, blocks, tangent, plus, r, &rows);
+    t.rows = TangentRows(obs[i], convention, state, tangent, plus, r, &rows);
     for (int k = 0; k < t.rows; ++k) {
       const Row a = rows.row(k);
       // N^+ a: the shift of the tangent coordinates per unit (whitened) bias of the component.

@@ -147,13 +147,11 @@ std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& o
     double mean = 0.0;
     for (double y : series.y) mean += y / static_cast<double>(series.y.size());
     for (double& y : series.y) y -= mean;
-    SvgPlotOptions po;
-    po.title = q.name + " (mean " + Fixed(mean / q.scale, "%.10g") + " " +
-               (q.parameter >= 0 ? InfoOfParameter(q.parameter).unit : InfoOfTerm(q.term).unit) +
-               ")";
-    po.xlabel = "days";
-    po.ylabel = q.name + " - mean (" + q.unit + ")";
-    html << RenderSvgPlot({series}, po) << "\n";
+    const std::string title =
+        q.name + " (mean " + Fixed(mean / q.scale, "%.10g") + " " +
+        (q.parameter >= 0 ? InfoOfParameter(q.parameter).unit : InfoOfTerm(q.term).unit) + ")";
+    html << RenderSvgPlot({series}, SvgAxes(title, "days", q.name + " - mean (" + q.unit + ")"))
+         << "\n";
   }
   html << "</body></html>\n";
   return html.str();

@@ -65,10 +65,8 @@ std::string RenderPlanReport(const PlanResult& plan, const std::vector<PlanTarge
       s.color = colors[series.size() % 10];
       series.push_back(s);
     }
-    SvgPlotOptions po;
-    po.title = "predicted pointing error";
-    po.xlabel = "azimuth (deg)";
-    po.ylabel = "sigma on the sky (arcsec)";
+    SvgPlotOptions po =
+        SvgAxes("predicted pointing error", "azimuth (deg)", "sigma on the sky (arcsec)");
     po.width = 640;
     po.height = 360;
     po.ymin = 0;
@@ -83,10 +81,7 @@ std::string RenderPlanReport(const PlanResult& plan, const std::vector<PlanTarge
   }
   all.highlight.assign(candidates.size(), false);
   for (int i : selected) all.highlight[i] = true;
-  SvgPlotOptions po;
-  po.title = "targets on the sky";
-  po.xlabel = "azimuth (deg)";
-  po.ylabel = "elevation (deg)";
+  SvgPlotOptions po = SvgAxes("targets on the sky", "azimuth (deg)", "elevation (deg)");
   po.width = 640;
   po.height = 320;
   h << "<h2>Targets</h2>\n" << RenderSvgPlot({all}, po) << "\n</body></html>\n";

@@ -36,24 +36,13 @@ SvgSeries SeriesOf(const std::vector<Point>& points) {
   return series;
 }
 
-SvgPlotOptions AxesOf(const std::string& title, const std::string& xlabel,
-                      const std::string& ylabel, double xmin, double xmax) {
-  SvgPlotOptions options;
-  options.title = title;
-  options.xlabel = xlabel;
-  options.ylabel = ylabel;
-  options.xmin = xmin;
-  options.xmax = xmax;
-  return options;
-}
-
 // A scatter (or line) plot of points (svg_plot.h).
 std::string Plot(const std::string& title, const std::string& xlabel, const std::string& ylabel,
                  const std::vector<Point>& points, bool line, bool log_y, double xmin,
                  double xmax) {
   SvgSeries series = SeriesOf(points);
   series.line = line;
-  SvgPlotOptions options = AxesOf(title, xlabel, ylabel, xmin, xmax);
+  SvgPlotOptions options = SvgAxes(title, xlabel, ylabel, xmin, xmax);
   options.log_y = log_y;
   return RenderSvgPlot({series}, options);
 }
@@ -86,7 +75,7 @@ std::string ResidualPlot(const std::string& title, const std::string& xlabel,
     mean.x.push_back(xmin + (b + 0.5) * (xmax - xmin) / kBins);
     mean.y.push_back(sum[b] / count[b]);
   }
-  SvgPlotOptions options = AxesOf(title, xlabel, ylabel, xmin, xmax);
+  SvgPlotOptions options = SvgAxes(title, xlabel, ylabel, xmin, xmax);
   if (lo <= hi) {  // scaled to the inliers; outliers beyond are drawn at the edge
     const double pad = 0.08 * std::max(hi - lo, 1e-9);
     options.ymin = lo - pad;
@@ -379,7 +368,7 @@ void WriteReliabilityPlots(const ObservationSet& set, const std::vector<Observat
   // At most 1000 points a plot (every rejected one drawn): the report stays small at 1e6.
   auto plot = [&](const char* title, const char* xlabel, const char* ylabel,
                   const std::vector<Point>& points, double xmin, double xmax) {
-    SvgPlotOptions o = AxesOf(title, xlabel, ylabel, xmin, xmax);
+    SvgPlotOptions o = SvgAxes(title, xlabel, ylabel, xmin, xmax);
     o.max_points = 1000;
     return RenderSvgPlot({SeriesOf(points)}, o);
   };

@@ -80,6 +80,17 @@ void DrawMarkers(const SvgSeries& ser, size_t step, Tx tx, Ty ty, Sx sx, Sy sy, 
 
 }  // namespace
 
+SvgPlotOptions SvgAxes(const std::string& title, const std::string& xlabel,
+                       const std::string& ylabel, double xmin, double xmax) {
+  SvgPlotOptions options;
+  options.title = title;
+  options.xlabel = xlabel;
+  options.ylabel = ylabel;
+  options.xmin = xmin;
+  options.xmax = xmax;
+  return options;
+}
+
 std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOptions& o) {
   const double w = o.width, h = o.height, l = 62, r = 12, t = 28, b = 42;
   auto tx = [&](double x) { return o.log_x ? std::log10(x) : x; };

@@ -31,6 +31,10 @@ struct SvgPlotOptions {
   size_t max_points = 2000;
 };
 
+// Options with a title and axis labels, and the x range (NaN: from the data).
+SvgPlotOptions SvgAxes(const std::string& title, const std::string& xlabel,
+                       const std::string& ylabel, double xmin = 0.0 / 0.0, double xmax = 0.0 / 0.0);
+
 // Escapes &, <, >, " for text and attributes.
 std::string XmlEscape(const std::string& text);
 

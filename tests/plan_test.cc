@@ -53,6 +53,14 @@ ObservationSet Observe(const std::vector<PlanTarget>& targets, const PlanOptions
   return set;
 }
 
+// The plan of a survey of ground targets with laser ranges (0.3 m) about Truth().
+PlanOptions GroundSurveyOptions() {
+  PlanOptions o;
+  o.nominal = Truth();
+  o.sigmas.range = 0.3;
+  return o;
+}
+
 RefineOptions FitOptions(const PlanOptions& o) {
   RefineOptions r;
   r.loss = LossType::kNone;
@@ -64,9 +72,7 @@ RefineOptions FitOptions(const PlanOptions& o) {
 
 TEST(Plan, PredictedSigmasAreTheMonteCarloSpread) {
   std::mt19937_64 rng(11);
-  PlanOptions o;
-  o.nominal = Truth();
-  o.sigmas.range = 0.3;
+  PlanOptions o = GroundSurveyOptions();
   const std::vector<PlanTarget> targets = RandomGroundTargets(40, &rng);
   const PlanResult plan = PredictSurvey(targets, o);
   ASSERT_TRUE(plan.determined());
@@ -130,9 +136,7 @@ double Median(std::vector<double> v) {
 
 TEST(Plan, SelectedTwelveBeatRandomTwelve) {
   std::mt19937_64 rng(5);
-  PlanOptions o;
-  o.nominal = Truth();
-  o.sigmas.range = 0.3;
+  PlanOptions o = GroundSurveyOptions();
   const std::vector<PlanTarget> candidates = RandomGroundTargets(200, &rng);
   const std::vector<int> chosen = SelectTargets(candidates, 12, o);
   ASSERT_EQ(chosen.size(), 12u);

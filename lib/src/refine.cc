@@ -205,7 +205,6 @@ void TestAndSnoop(const RefineOptions& options, const internal::ProblemBuilder& 
     result->rejected.push_back(worst);
     if (keep != nullptr) {
       at_rejection.emplace_back(worst, (*tests)[worst]);
-      at_rejection.back().second.rejected = true;
     }
     ++sum->num_rejected;
     *problem = builder.BuildAndSolve(state, *use, nullptr, sum);
@@ -248,6 +247,61 @@ void ComputeFinalResiduals(const RefineOptions& options, const ObservationSet& s
                                   : std::nan("");
 }
 
+// What the fit leaves for the residuals: the observations of the final fit and their tests.
+struct FitOutcome {
+  std::vector<bool> use;
+  bool refit = false;  // the final fit is the least-squares refit of the inliers
+  std::vector<internal::ObservationTest> tests;
+  internal::TestExtremes extremes;
+};
+
+// The fit and its tests (every phase but the residuals). The solver's arrays (a compact copy of
+// every observation, the problem) are local: they are gone before the residuals are made.
+FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, RefineResult* result,
+                      RefineSummary* sum, PhaseTimer* timer) {
+  PointingArray obs(set.observations.size());
+  MakePointingObservations(options, set, &obs);
+  timer->End("validation and setup");
+
+  sum->initial_calibration = internal::ComputeInitialGuess(options, set, obs, &sum->initial_guess);
+  timer->End("initial guess");
+
+  // Every reference a direction: the translation has no effect; it is held at its initial value.
+  const bool directions_only = set.AllReferencesAreDirections();
+  if (directions_only) sum->warnings.push_back(internal::DirectionsOnlyWarning());
+  SolverState state = SolverState::FromCalibration(sum->initial_calibration);
+  state.with_terms = state.with_terms || AnyTerm(options.terms);
+  const internal::ProblemBuilder builder(options, obs, set.convention, directions_only);
+  const internal::Losses losses(options);
+  // Masked observations (weight 0) are in no fit.
+  std::vector<bool> fit(obs.size());
+  for (size_t i = 0; i < obs.size(); ++i) fit[i] = !set.observations[i].masked();
+  sum->num_masked = static_cast<int>(std::count(fit.begin(), fit.end(), false));
+  internal::RobustSolve(builder, losses, fit, &state, sum);
+  timer->End("solve");
+
+  FitOutcome out;
+  out.refit = losses.refit;
+  out.use = fit;
+  std::unique_ptr<ceres::Problem> problem = internal::RefitWithoutOutliers(
+      options, builder, losses, obs, fit, &state, &out.use, result, sum);
+  result->calibration = state.ToCalibration(set.convention);
+  timer->End("outliers and refit");
+
+  const size_t warnings_mark = sum->warnings.size();
+  TangentUncertainty u = AnalyzeUncertainty(options, builder, problem.get(), obs, out.use,
+                                            directions_only, &state, result, sum);
+  timer->End("identifiability and covariance");
+
+  // The w-tests need the final fit to be least squares (no loss, or the refit of the inliers).
+  if (options.compute_covariance && (losses.refit || !losses.robust) && u.tangent.size() > 0) {
+    TestAndSnoop(options, builder, obs, set.convention, directions_only, &problem, &state, &out.use,
+                 &u, warnings_mark, result, sum, &out.tests, &out.extremes);
+    timer->End("w-tests and data snooping");
+  }
+  return out;
+}
+
 }  // namespace
 
 void Refine(const RefineOptions& options, const ObservationSet& input, RefineResult* result,
@@ -265,49 +319,10 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   const ObservationSet& set = drop_ranges ? angles_only : input;
   sum->num_observations = set.size();
   result->calibration.convention = set.convention;
-  PointingArray obs(set.observations.size());
-  MakePointingObservations(options, set, &obs);
-  timer.End("validation and setup");
+  FitOutcome fit = FitAndTest(options, set, result, sum, &timer);
 
-  sum->initial_calibration = internal::ComputeInitialGuess(options, set, obs, &sum->initial_guess);
-  timer.End("initial guess");
-
-  // Every reference a direction: the translation has no effect; it is held at its initial value.
-  const bool directions_only = set.AllReferencesAreDirections();
-  if (directions_only) sum->warnings.push_back(internal::DirectionsOnlyWarning());
-  SolverState state = SolverState::FromCalibration(sum->initial_calibration);
-  state.with_terms = state.with_terms || AnyTerm(options.terms);
-  const internal::ProblemBuilder builder(options, obs, set.convention, directions_only);
-  const internal::Losses losses(options);
-  // Masked observations (weight 0) are in no fit.
-  std::vector<bool> fit(obs.size());
-  for (size_t i = 0; i < obs.size(); ++i) fit[i] = !set.observations[i].masked();
-  sum->num_masked = static_cast<int>(std::count(fit.begin(), fit.end(), false));
-  internal::RobustSolve(builder, losses, fit, &state, sum);
-  timer.End("solve");
-
-  std::vector<bool> use = fit;
-  std::unique_ptr<ceres::Problem> problem =
-      internal::RefitWithoutOutliers(options, builder, losses, obs, fit, &state, &use, result, sum);
-  result->calibration = state.ToCalibration(set.convention);
-  timer.End("outliers and refit");
-
-  const size_t warnings_mark = sum->warnings.size();
-  TangentUncertainty u = AnalyzeUncertainty(options, builder, problem.get(), obs, use,
-                                            directions_only, &state, result, sum);
-  timer.End("identifiability and covariance");
-
-  // The w-tests need the final fit to be least squares (no loss, or the refit of the inliers).
-  std::vector<internal::ObservationTest> tests;
-  internal::TestExtremes extremes;
-  if (options.compute_covariance && (losses.refit || !losses.robust) && u.tangent.size() > 0) {
-    TestAndSnoop(options, builder, obs, set.convention, directions_only, &problem, &state, &use, &u,
-                 warnings_mark, result, sum, &tests, &extremes);
-    timer.End("w-tests and data snooping");
-  }
-
-  ComputeFinalResiduals(options, set, losses.refit, use, result, sum);
-  if (sum->w_tested) internal::FillTests(obs, tests, extremes, sum, result);
+  ComputeFinalResiduals(options, set, fit.refit, fit.use, result, sum);
+  if (sum->w_tested) internal::FillTests(fit.tests, fit.extremes, sum, result);
   timer.End("residuals");
   sum->seconds = timer.Total();
 }

@@ -13,13 +13,6 @@
 namespace eocal {
 namespace internal {
 
-int ObservationTest::WorstComponent() const {
-  int worst = 0;
-  for (int k = 1; k < rows; ++k)
-    if (std::abs(w[k]) > std::abs(w[worst])) worst = k;
-  return worst;
-}
-
 namespace {
 
 // At most the 3 rotation, 3 translation, pitch offset, 4 axis and 2 range coordinates.
@@ -89,9 +82,23 @@ int TangentRows(const PointingObservation& o, AzimuthConvention convention,
 
 namespace {
 
+// The tests of one observation's residual components.
+struct ComponentTests {
+  double w[3] = {NAN, NAN, NAN};           // az, el, range components
+  double redundancy[3] = {NAN, NAN, NAN};  // in [0, 1]
+  int rows = 0;
+
+  int WorstComponent() const {  // the component of largest |w|
+    int worst = 0;
+    for (int k = 1; k < rows; ++k)
+      if (std::abs(w[k]) > std::abs(w[worst])) worst = k;
+    return worst;
+  }
+};
+
 // One observation's MDB of its angles (arcsec on the sky, the larger), of its range (length
 // unit; NaN without), its bias-to-noise ratio and smallest redundancy number.
-void Reliability(const ObservationTest& t, const PointingObservation& o, double delta0,
+void Reliability(const ComponentTests& t, const PointingObservation& o, double delta0,
                  double* mdb_angle, double* mdb_range, double* bnr, double* r_min) {
   *mdb_angle = 0.0, *mdb_range = NAN, *bnr = 0.0, *r_min = 1.0;
   for (int k = 0; k < t.rows; ++k) {
@@ -141,7 +148,7 @@ void TestRange(const PointingArray& obs, AzimuthConvention convention, const Sol
   double r[3];
   for (int i = begin; i < end; ++i) {
     if (!use[i]) continue;
-    ObservationTest t;
+    ComponentTests t;
     t.rows = TangentRows(obs[i], convention, state, tangent, plus, r, &rows);
     for (int k = 0; k < t.rows; ++k) {
       const Row a = rows.row(k);
@@ -161,12 +168,13 @@ void TestRange(const PointingArray& obs, AzimuthConvention convention, const Sol
     const double w = std::abs(t.w[t.WorstComponent()]);
     if (x->worst < 0 || w > x->worst_abs_w) x->worst = i, x->worst_abs_w = w;
     x->num_beyond += w > critical.critical_value;
-    double mdb_angle, mdb_range, bnr, r_min;
-    Reliability(t, obs[i], critical.delta0, &mdb_angle, &mdb_range, &bnr, &r_min);
-    x->min_redundancy = std::min(x->min_redundancy, r_min);
-    x->max_mdb_arcsec = std::max(x->max_mdb_arcsec, mdb_angle);
-    x->max_bnr = std::max(x->max_bnr, bnr);
-    if (tests != nullptr) (*tests)[i] = t;
+    ObservationTest o;
+    o.w = t.w[t.WorstComponent()];
+    Reliability(t, obs[i], critical.delta0, &o.mdb_arcsec, &o.mdb_range, &o.bnr, &o.redundancy);
+    x->min_redundancy = std::min(x->min_redundancy, o.redundancy);
+    x->max_mdb_arcsec = std::max(x->max_mdb_arcsec, o.mdb_arcsec);
+    x->max_bnr = std::max(x->max_bnr, o.bnr);
+    if (tests != nullptr) (*tests)[i] = o;
   }
 }
 
@@ -201,8 +209,8 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
   return all;
 }
 
-void FillTests(const PointingArray& obs, const std::vector<ObservationTest>& tests,
-               const TestExtremes& extremes, RefineSummary* summary, RefineResult* result) {
+void FillTests(const std::vector<ObservationTest>& tests, const TestExtremes& extremes,
+               RefineSummary* summary, RefineResult* result) {
   summary->num_beyond_critical = extremes.num_beyond;
   summary->min_redundancy = extremes.min_redundancy;
   summary->max_mdb_arcsec = extremes.max_mdb_arcsec;
@@ -210,11 +218,9 @@ void FillTests(const PointingArray& obs, const std::vector<ObservationTest>& tes
   summary->max_parameter_effect = extremes.max_parameter_effect;
   for (size_t i = 0; i < tests.size() && i < result->residuals.size(); ++i) {
     const ObservationTest& t = tests[i];
-    if (t.rows == 0) continue;
     ObservationResidual& o = result->residuals[i];
-    o.w = t.w[t.WorstComponent()];
-    Reliability(t, obs[i], summary->w_test.delta0, &o.mdb_arcsec, &o.mdb_range, &o.bnr,
-                &o.redundancy);
+    o.w = t.w, o.redundancy = t.redundancy, o.mdb_arcsec = t.mdb_arcsec;
+    o.mdb_range = t.mdb_range, o.bnr = t.bnr;
   }
   for (int i : result->rejected)
     if (i < static_cast<int>(result->residuals.size())) result->residuals[i].rejected = true;

@@ -18,13 +18,14 @@
 namespace eocal {
 namespace internal {
 
-// One observation's tests (NaN for an observation not in the fit).
+// One observation's tests, as the residuals report them (NaN for an observation not in the fit):
+// kept compact and free of the solver's arrays, so that those can go before the residuals come.
 struct ObservationTest {
-  double w[3] = {NAN, NAN, NAN};           // az, el, range components
-  double redundancy[3] = {NAN, NAN, NAN};  // in [0, 1]
-  int rows = 0;
-  bool rejected = false;       // by data snooping: the tests of the fit it was rejected from
-  int WorstComponent() const;  // the component of largest |w|
+  double w = NAN;           // the component of largest |w|
+  double redundancy = NAN;  // the smallest of its components, in [0, 1]
+  double mdb_arcsec = NAN;  // minimal detectable bias of its angles (the larger, arcsec on sky)
+  double mdb_range = NAN;   // of its laser range (length unit; NaN without)
+  double bnr = NAN;         // its largest bias-to-noise ratio
 };
 
 // The extremes of the tests over the fit (what the summary and data snooping need).
@@ -40,7 +41,7 @@ struct TestExtremes {
 // The tests of every observation with use[i] at `state`: `tangent_normal_inverse` is the
 // pseudo-inverse of the normal matrix in the coordinates of `tangent` (the unscaled covariance).
 // Their extremes always; each observation's test into *tests when it is not null (else nothing
-// per observation is kept: a summary of 1e6 observations needs no 56 MB).
+// per observation is kept: a summary of 1e6 observations needs no 48 MB).
 TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention convention,
                               const SolverState& state, const Tangent& tangent,
                               const Eigen::MatrixXd& tangent_normal_inverse,
@@ -50,8 +51,8 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
 
 // Puts the tests into the residuals (w, redundancy, MDB, BNR, rejected; `tests` may be empty)
 // and their extremes into the summary.
-void FillTests(const PointingArray& obs, const std::vector<ObservationTest>& tests,
-               const TestExtremes& extremes, RefineSummary* summary, RefineResult* result);
+void FillTests(const std::vector<ObservationTest>& tests, const TestExtremes& extremes,
+               RefineSummary* summary, RefineResult* result);
 
 // The number of residual components tested (those of the observations in use).
 int NumTestedComponents(const PointingArray& obs, const std::vector<bool>& use);

@@ -9,6 +9,7 @@ add_library(eocal
   src/calibration.cc
   src/axis_terms.cc
   src/error.cc
+  src/id_list.cc
   src/observations.cc
   src/closed_form.cc
   src/paper_flow.cc

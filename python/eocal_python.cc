@@ -145,7 +145,7 @@ eocal.Error naming the column and the row (its `line`).)doc")
       .def_property_readonly("id",
                              [](const ObservationSet& s) {
                                std::vector<std::string> ids;
-                               for (const auto& o : s.observations) ids.push_back(o.id);
+                               for (int i = 0; i < s.size(); ++i) ids.emplace_back(s.id(i));
                                return ids;
                              })
       .def("__repr__", [](const ObservationSet& s) {

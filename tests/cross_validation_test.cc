@@ -79,7 +79,8 @@ TEST(CrossValidation, RepeatedIdsAreHeldOutTogetherAndFoldsAreChecked) {
   sim.num_targets = 60;
   sim.seed = 5;
   ObservationSet set = Simulate(sim, Truth()).observations;
-  for (int i = 0; i < set.size(); ++i) set.observations[i].id = "T" + std::to_string(i / 3);
+  set.ids.clear();
+  for (int i = 0; i < set.size(); ++i) set.ids.push_back("T" + std::to_string(i / 3));
   RefineOptions o = Options();
   const CrossValidationResult cv =
       CrossValidateFit(o, set, 20);  // 20 targets of 3 observations: LOO

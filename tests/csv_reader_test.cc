@@ -43,7 +43,7 @@ TEST(CsvReader, ReadsThePaperExample) {
   const ObservationSet set =
       ReadObservationsCsv(eocal_test::DataPath("paper_example.csv"), options, &summary);
   ASSERT_EQ(set.size(), 3);
-  EXPECT_EQ(set.observations[0].id, "P1");
+  EXPECT_EQ(set.id(0), "P1");
   EXPECT_DOUBLE_EQ(set.observations[0].gimbal_az_deg, 128.777538413813);
   EXPECT_DOUBLE_EQ(set.observations[2].gimbal_range, 1.352349668902);
   EXPECT_NEAR(set.observations[1].target_in_local.norm(), 1.0, 1e-15);
@@ -75,8 +75,8 @@ TEST(CsvReader, QuotedIdsAndUnknownColumnsWarn) {
       "\"B \"\"x\"\"\",5,6,7,8,y\n",
       "obs.csv", CsvReadOptions(), &summary);
   ASSERT_EQ(set.size(), 2);
-  EXPECT_EQ(set.observations[0].id, "A, 1");
-  EXPECT_EQ(set.observations[1].id, "B \"x\"");
+  EXPECT_EQ(set.id(0), "A, 1");
+  EXPECT_EQ(set.id(1), "B \"x\"");
   ASSERT_EQ(summary.warnings.size(), 1u);
   EXPECT_THAT(summary.warnings[0], HasSubstr("unknown column 'note'"));
 }
@@ -163,7 +163,7 @@ TEST(CsvReader, TwoThreadsGiveTheSameSetAsOne) {
   ASSERT_EQ(a.size(), b.size());
   EXPECT_EQ(s1.num_lines, s2.num_lines);
   for (int i = 0; i < a.size(); i += 997) {
-    EXPECT_EQ(a.observations[i].id, b.observations[i].id);
+    EXPECT_EQ(a.id(i), b.id(i));
     EXPECT_EQ(a.observations[i].source_line, b.observations[i].source_line);
     EXPECT_EQ(a.observations[i].gimbal_az_deg, b.observations[i].gimbal_az_deg);
     EXPECT_EQ(a.observations[i].target_in_local, b.observations[i].target_in_local);

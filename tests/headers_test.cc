@@ -81,15 +81,14 @@ TEST(Residuals, AKnownReferenceErrorShowsAsItsResidual) {
     o.gimbal_range = 1000.0;
     o.target_in_local = 1000.0 * UnitVectorFromAzEl(100.0 + az_err_deg, el + el_err_deg,
                                                     AzimuthConvention::kNorthClockwise);
-    o.id = "e" + std::to_string(static_cast<int>(el));
-    set.observations.push_back(o);
+    set.Add(o, "e" + std::to_string(static_cast<int>(el)));
   }
   ResidualStatistics stats;
   const std::vector<ObservationResidual> res = ComputeResiduals(c, set, &stats);
   ASSERT_EQ(res.size(), 3u);
   double sky2 = 0.0;
   for (size_t i = 0; i < res.size(); ++i) {
-    EXPECT_EQ(res[i].id, set.observations[i].id);
+    EXPECT_EQ(res[i].id, set.id(i));
     EXPECT_NEAR(res[i].az_deg, az_err_deg, 1e-9);
     EXPECT_NEAR(res[i].el_deg, el_err_deg, 1e-9);
     EXPECT_NEAR(res[i].range, 0.0, 1e-6);
@@ -134,7 +133,7 @@ TEST(CsvWriter, WrittenSurveysReadBackToTheSameObservations) {
   SimulationOptions sim;
   sim.num_targets = 30;
   ObservationSet set = Simulate(sim, truth).observations;
-  set.observations[0].id = "with,comma \"quoted\"";
+  set.ids.Set(0, "with,comma \"quoted\"");
   set.observations[1].weight = 2.5;
   set.observations[2].gimbal_range = std::nan("");
   const std::string path = eocal_test::TempDir() + "/w.csv";
@@ -145,7 +144,7 @@ TEST(CsvWriter, WrittenSurveysReadBackToTheSameObservations) {
   ASSERT_EQ(back.size(), set.size());
   for (int i = 0; i < set.size(); ++i) {
     const Observation &a = set.observations[i], &b = back.observations[i];
-    EXPECT_EQ(a.id, b.id);
+    EXPECT_EQ(set.id(i), back.id(i));
     EXPECT_NEAR(a.gimbal_az_deg, b.gimbal_az_deg, 1e-9);
     EXPECT_NEAR(a.gimbal_el_deg, b.gimbal_el_deg, 1e-9);
     EXPECT_EQ(a.has_gimbal_range(), b.has_gimbal_range());

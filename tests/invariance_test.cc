@@ -144,8 +144,11 @@ TEST(Invariance, MaskingAnObservationEqualsDeletingIt) {
   ObservationSet masked = set, deleted = set;
   const std::vector<int> drop = {3, 17, 40};
   for (int i : drop) masked.observations[i].weight = 0.0;
-  for (auto it = drop.rbegin(); it != drop.rend(); ++it)
-    deleted.observations.erase(deleted.observations.begin() + *it);
+  deleted.observations.clear();
+  deleted.ids.clear();
+  for (int i = 0; i < set.size(); ++i)
+    if (std::find(drop.begin(), drop.end(), i) == drop.end())
+      deleted.Add(set.observations[i], set.id(i));
   RefineResult a, b;
   RefineSummary as, bs;
   RefineOk(Options(), masked, &a, &as);

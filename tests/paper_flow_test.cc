@@ -48,8 +48,8 @@ TEST(PaperExample, Table2FromTrueTransformOnUncorrectedReadings) {
     const Eigen::Vector3d b =
         TargetInLocal(no_offset, {o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range});
     const AzEl azel = AzElFromVector(b, AzimuthConvention::kXCounterClockwise);
-    EXPECT_NEAR(azel.az_deg, expected[i][0], kPrinted4Decimals) << o.id;
-    EXPECT_NEAR(azel.el_deg, expected[i][1], kPrinted4Decimals) << o.id;
+    EXPECT_NEAR(azel.az_deg, expected[i][0], kPrinted4Decimals) << set.id(i);
+    EXPECT_NEAR(azel.el_deg, expected[i][1], kPrinted4Decimals) << set.id(i);
   }
 }
 
@@ -65,12 +65,13 @@ TEST(PaperExample, SvdOfOffsetCorrectedPointsRecoversRAndT) {
 TEST(PaperExample, InverseWithTrueParametersReproducesReadings) {
   const ObservationSet set = PaperExample();
   const Calibration truth = PaperTruth();
-  for (const Observation& o : set.observations) {
+  for (int i = 0; i < set.size(); ++i) {
+    const Observation& o = set.observations[i];
     const GimbalReading cmd = GimbalCommandForTarget(truth, o.target_in_local);
     // The readings are printed to 12 decimals in the CSV.
-    EXPECT_NEAR(WrapDeg180(cmd.az_deg - o.gimbal_az_deg), 0.0, 1e-11) << o.id;
-    EXPECT_NEAR(cmd.el_deg - o.gimbal_el_deg, 0.0, 1e-11) << o.id;
-    EXPECT_NEAR(cmd.range - o.gimbal_range, 0.0, 1e-11) << o.id;
+    EXPECT_NEAR(WrapDeg180(cmd.az_deg - o.gimbal_az_deg), 0.0, 1e-11) << set.id(i);
+    EXPECT_NEAR(cmd.el_deg - o.gimbal_el_deg, 0.0, 1e-11) << set.id(i);
+    EXPECT_NEAR(cmd.range - o.gimbal_range, 0.0, 1e-11) << set.id(i);
   }
 }
 

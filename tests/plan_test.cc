@@ -42,13 +42,12 @@ ObservationSet Observe(const std::vector<PlanTarget>& targets, const PlanOptions
   for (const PlanTarget& t : targets) {
     const GimbalReading g = GimbalCommandForTarget(o.nominal, t.target_in_local);
     Observation obs;
-    obs.id = t.id;
     obs.target_in_local = t.target_in_local;
     const double s = o.sigmas.angle_arcsec / 3600;
     obs.gimbal_az_deg = g.az_deg + z(*rng) * s / std::cos(DegToRad(g.el_deg));
     obs.gimbal_el_deg = g.el_deg + z(*rng) * s;
     obs.gimbal_range = g.range + z(*rng) * o.sigmas.range;
-    set.observations.push_back(obs);
+    set.Add(obs, t.id);
   }
   return set;
 }

@@ -47,7 +47,6 @@ eocal::ObservationSet MakeSurvey(const eocal::Calibration& truth, const SurveySp
         spec.reference_ranges ? eocal::GimbalCommandForTarget(truth, target)
                               : eocal::GimbalCommandForDirection(truth, target.normalized());
     eocal::Observation o;
-    o.id = "T" + std::to_string(i + 1);
     o.gimbal_az_deg = reading.az_deg;
     o.gimbal_el_deg = reading.el_deg;
     if (spec.gimbal_ranges && spec.reference_ranges) o.gimbal_range = reading.range;
@@ -57,7 +56,7 @@ eocal::ObservationSet MakeSurvey(const eocal::Calibration& truth, const SurveySp
       o.target_in_local = target.normalized();
       o.reference_is_direction = true;
     }
-    set.observations.push_back(o);
+    set.Add(o, "T" + std::to_string(i + 1));
   }
   return set;
 }

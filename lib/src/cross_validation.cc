@@ -27,11 +27,12 @@ std::vector<int> AssignFolds(const ObservationSet& set, const CrossValidationOpt
   for (int i = 0; i < n; ++i) {
     const Observation& o = set.observations[i];
     if (o.masked()) continue;
-    if (o.id.empty()) {
+    const std::string_view id = set.id(i);
+    if (id.empty()) {
       group[i] = groups++;
       continue;
     }
-    const auto [it, inserted] = by_id.emplace(o.id, groups);
+    const auto [it, inserted] = by_id.emplace(id, groups);
     if (inserted) ++groups;
     group[i] = it->second;
   }

@@ -82,7 +82,8 @@ class Parser {
     MapColumns(fields, summary);
     CheckReferenceForm(fields);
     const size_t body = std::min(lines.position(), text_.size());
-    const size_t newlines = CountLines(0, body) + ParseAll(body, header_.line, &set.observations);
+    const size_t newlines =
+        CountLines(0, body) + ParseAll(body, header_.line, &set.observations, &set.ids);
     if (set.observations.empty())
       Fail(header_.line, 1, "no observations after the header", "add one line per observation");
     if (index_[kId] >= 0) CheckUniqueIds(set, 1);
@@ -132,10 +133,11 @@ class Parser {
   // Rejects the first repeated non-empty id (by line).
   void CheckUniqueIds(const ObservationSet& set, int id_column) const {
     const internal::RepeatedId repeat =
-        internal::FindFirstRepeatedId(set.observations, options_.num_threads);
+        internal::FindFirstRepeatedId(set.ids, options_.num_threads);
     const int first_dup = repeat.later, first_orig = repeat.earlier;
     if (first_dup < 0) return;
     const Observation& o = set.observations[first_dup];
+    const std::string id(set.id(first_dup));
     // Report the column of the id field on that line (the id column's position on the line).
     int column = id_column;
     {
@@ -147,7 +149,7 @@ class Parser {
         column = fields[id_index_].column;
     }
     Fail(o.source_line, column,
-         "duplicated id '" + Printable(o.id) + "' (first on line " +
+         "duplicated id '" + Printable(id) + "' (first on line " +
              std::to_string(set.observations[first_orig].source_line) + ")",
          "ids must be unique; rename or remove the repeated observation");
   }
@@ -243,9 +245,10 @@ class Parser {
 
   // The lines after the header, in parts split at line ends on up to num_threads threads (files
   // over 4 MiB), each parsed in place into its slice of *out (sized by the lines with content:
-  // comment lines leave gaps, closed at the end); the first error in the file wins. Returns the
-  // number of newlines after the header.
-  int ParseAll(size_t body, int header_line, std::vector<Observation>* out) {
+  // comment lines leave gaps, closed at the end), the ids (with an id column) into one list per
+  // part, appended in order at the end; the first error in the file wins. Returns the number of
+  // newlines after the header.
+  int ParseAll(size_t body, int header_line, std::vector<Observation>* out, IdList* ids) {
     const size_t bytes = text_.size() - body;
     const int chunks = bytes > (size_t{1} << 22) ? std::max(1, options_.num_threads) : 1;
     std::vector<size_t> starts = {body};
@@ -268,11 +271,14 @@ class Parser {
     internal::AdviseHugePages(out->data(), slot[parts] * sizeof(Observation));
     out->resize(slot[parts]);
     std::vector<size_t> parsed(parts, 0);
+    std::vector<IdList> part_ids(id_index_ >= 0 ? parts : 0);
     internal::ParallelForChunks(parts, parts, [&](int k, int, int) {
       internal::CsvLexer lexer(source_);
-      parsed[k] = ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer,
-                            out->data() + slot[k], k == 0);
+      parsed[k] =
+          ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer, out->data() + slot[k],
+                    part_ids.empty() ? nullptr : &part_ids[k], k == 0);
     });
+    for (const IdList& p : part_ids) ids->Append(p);
     // Close the gaps left by comment lines.
     size_t kept = parsed[0];
     for (int k = 1; k < parts; ++k) {
@@ -286,9 +292,10 @@ class Parser {
     return newlines;
   }
 
-  // Parses the lines of [begin, end) into out[0], out[1], ...; returns how many.
+  // Parses the lines of [begin, end) into out[0], out[1], ... and their ids into *ids (when not
+  // null); returns how many.
   size_t ParseBody(size_t begin, size_t end, int lines_before, internal::CsvLexer* lexer,
-                   Observation* out, bool report_progress) const {
+                   Observation* out, IdList* ids, bool report_progress) const {
     internal::ContentLines lines(text_.substr(begin, end - begin), *lexer, options_.max_line_bytes,
                                  "#", "an observation line", lines_before);
     std::vector<Field> fields;
@@ -300,6 +307,7 @@ class Parser {
         options_.progress(static_cast<double>(begin + lines.position()) / text_.size());
       lexer->Split(line, line_no, &fields);
       header_.CheckFieldCount(fields, line, line_no, *lexer, kFieldCountHint);
+      if (ids != nullptr) ids->push_back(fields[id_index_].text);
       ParseLine(fields, line_no, out + count++);
     }
     return count;
@@ -321,7 +329,6 @@ class Parser {
 
   void ParseLine(const std::vector<Field>& fields, int line_no, Observation* o) const {
     o->source_line = line_no;
-    if (const Field* id = Optional(fields, kId)) o->id.assign(id->text);
     ParseGimbal(fields, line_no, o);
     if (geodetic_) {
       ParseGeodeticReference(fields, line_no, o);

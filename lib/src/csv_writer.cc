@@ -28,8 +28,9 @@ std::string FormatObservationsCsv(const ObservationSet& set, const CsvWriteOptio
   out += any_face2 ? ",weight,face\n" : ",weight\n";
   char buf[512];
   out.reserve(out.size() + set.observations.size() * 120);
-  for (const Observation& o : set.observations) {
-    out += internal::QuoteField(o.id);
+  for (int i = 0; i < set.size(); ++i) {
+    const Observation& o = set.observations[i];
+    out += internal::QuoteField(set.id(i));
     std::snprintf(buf, sizeof(buf), ",%.10f,%.10f", o.gimbal_az_deg, o.gimbal_el_deg);
     out += buf;
     if (ranges) {

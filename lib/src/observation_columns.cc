@@ -25,6 +25,9 @@ class ColumnReader {
     set.observations.resize(n_);
     if (geodetic_) frame_.emplace(*o_.station);
     for (size_t i = 0; i < n_; ++i) Row(i, &set.observations[i]);
+    if (!c_.id.empty()) {
+      for (const std::string& id : c_.id) set.ids.push_back(id);
+    }
     ValidateObservations(set);
     set.validated = true;
     return set;
@@ -90,7 +93,6 @@ class ColumnReader {
   }
 
   void Row(size_t i, Observation* o) const {
-    if (!c_.id.empty()) o->id = c_.id[i];
     o->source_line = static_cast<int>(i + 1);
     if (!c_.face.empty()) {
       if (c_.face[i] != 1 && c_.face[i] != 2) Fail(i, "face", "must be 1 or 2");

@@ -29,10 +29,17 @@ bool ObservationSet::AnyReferenceIsDirection() const {
   return false;
 }
 
+void ObservationSet::Add(const Observation& o, std::string_view id) {
+  observations.push_back(o);
+  if (id.empty() && ids.empty()) return;  // no ids so far, none now
+  ids.Resize(observations.size() - 1);
+  ids.push_back(id);
+}
+
 std::string DescribeObservation(const ObservationSet& set, int index) {
-  const Observation& o = set.observations[index];
   std::string s = "observation " + std::to_string(index + 1);
-  if (!o.id.empty()) s += " (id '" + o.id + "')";
+  const std::string_view id = set.id(index);
+  if (!id.empty()) s += " (id '" + std::string(id) + "')";
   return s;
 }
 

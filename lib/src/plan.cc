@@ -191,8 +191,8 @@ PlanResult PredictSurvey(const std::vector<PlanTarget>& targets, const PlanOptio
   Eigen::MatrixXd f = SumInformation(d, targets);
   // Directions only, and the map at directions: the translation has no effect on anything
   // asked; it is held (as the refinement holds it) instead of reported undetermined.
-  const bool hold_translation = options.map_range == 0 &&
-                                std::all_of(targets.begin(), targets.end(),
+  const bool hold_translation =
+      options.map_range == 0 && std::all_of(targets.begin(), targets.end(),
                                             [](const PlanTarget& t) { return t.is_direction; });
   std::vector<int> keep;
   for (int c = 0; c < d.size(); ++c)

@@ -62,9 +62,9 @@ ObservationSet ReadObservations(const std::string& path, const ReadObservationsO
 void MaskObservationsById(const std::vector<std::string>& ids, ObservationSet* set) {
   for (const std::string& id : ids) {
     bool found = false;
-    for (Observation& o : set->observations) {
-      if (o.id != id) continue;
-      o.weight = 0.0;  // masked: the set stays valid
+    for (int i = 0; i < set->size(); ++i) {
+      if (set->id(i) != id) continue;
+      set->observations[i].weight = 0.0;  // masked: the set stays valid
       found = true;
     }
     if (!found)

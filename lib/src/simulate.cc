@@ -78,7 +78,6 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
                                     ? GimbalCommandForTarget(truth, target, face)
                                     : GimbalCommandForDirection(truth, dir, face);
     Observation o;
-    o.id = "S" + std::to_string(i + 1);
     o.gimbal_az_deg = exact.az_deg + noise_deg * normal(rng);
     o.gimbal_el_deg = exact.el_deg + noise_deg * normal(rng);
     const bool outlier = unit(rng) < options.outlier_fraction;
@@ -106,7 +105,7 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
       o.target_in_local = dir;
       o.reference_is_direction = true;
     }
-    out.observations.observations.push_back(std::move(o));
+    out.observations.Add(o, "S" + std::to_string(i + 1));
     out.is_outlier.push_back(outlier);
   }
   return out;

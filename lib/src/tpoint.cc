@@ -292,6 +292,16 @@ double LatitudeOfRunParameters(const std::vector<Token>& tokens, int line_no,
   return (negative ? -1 : 1) * (std::abs(d) + m / 60 + s / 3600);
 }
 
+// The id of a star line: the last word of its comment, else "L" and its line number.
+std::string StarId(std::string_view line, int line_no) {
+  const size_t semicolon = line.find(';');
+  if (semicolon != std::string_view::npos) {
+    const std::vector<Token> comment = Tokens(line.substr(semicolon + 1));
+    if (!comment.empty() && !comment.back().text.empty()) return std::string(comment.back().text);
+  }
+  return "L" + std::to_string(line_no);
+}
+
 // One star line `A_obs E_obs A_raw E_raw [...] [; comment]` as an observation (north_cw).
 Observation StarOfLine(std::string_view line, const std::vector<Token>& tokens, int line_no,
                        const internal::CsvLexer& lexer, const TpointReadOptions& options) {
@@ -318,12 +328,6 @@ Observation StarOfLine(std::string_view line, const std::vector<Token>& tokens, 
     v[k] = WrapDeg360(v[k]);
   }
   Observation o;
-  const size_t semicolon = line.find(';');
-  if (semicolon != std::string_view::npos) {
-    const std::vector<Token> comment = Tokens(line.substr(semicolon + 1));
-    if (!comment.empty()) o.id = std::string(comment.back().text);
-  }
-  if (o.id.empty()) o.id = "L" + std::to_string(line_no);
   o.gimbal_az_deg = v[2];
   o.gimbal_el_deg = v[3];
   o.face = v[3] > 90.0 ? 2 : 1;
@@ -359,7 +363,8 @@ TpointData ParseTpointIndat(std::string_view text, const std::string& source,
       have_run_parameters = true;
       data.latitude_deg = LatitudeOfRunParameters(tokens, line_no, lexer);
     } else {
-      data.observations.observations.push_back(StarOfLine(line, tokens, line_no, lexer, options));
+      data.observations.Add(StarOfLine(line, tokens, line_no, lexer, options),
+                            StarId(line, line_no));
     }
   }
   if (data.observations.observations.empty())

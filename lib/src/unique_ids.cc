@@ -29,14 +29,13 @@ bool Before(const RepeatedId& a, const RepeatedId& b) {
 }
 
 // The first repeat within sorted keys of one bucket (equal hashes confirmed by the ids).
-RepeatedId FirstRepeatInBucket(const std::vector<Observation>& obs, const Key* begin,
-                               const Key* end) {
+RepeatedId FirstRepeatInBucket(const IdList& ids, const Key* begin, const Key* end) {
   RepeatedId best;
   for (const Key* k = begin + (begin < end ? 1 : 0); k < end; ++k) {
     if (k->hash != (k - 1)->hash) continue;
     // Within a run of equal hashes (sorted by index), compare with every earlier member.
     for (const Key* j = k; j-- > begin && j->hash == k->hash;) {
-      if (obs[j->index].id != obs[k->index].id) continue;
+      if (ids[j->index] != ids[k->index]) continue;
       const RepeatedId r{j->index, k->index};
       if (Before(r, best)) best = r;
     }
@@ -46,8 +45,8 @@ RepeatedId FirstRepeatInBucket(const std::vector<Observation>& obs, const Key* b
 
 }  // namespace
 
-RepeatedId FindFirstRepeatedId(const std::vector<Observation>& obs, int num_threads) {
-  const int n = static_cast<int>(obs.size());
+RepeatedId FindFirstRepeatedId(const IdList& ids, int num_threads) {
+  const int n = static_cast<int>(ids.size());
   const int chunks = NumChunks(n, num_threads, 50000);
   // Pass 1: the hashes and, per chunk, how many fall in each bucket.
   LargeArray<uint64_t> hashes(n);
@@ -55,8 +54,9 @@ RepeatedId FindFirstRepeatedId(const std::vector<Observation>& obs, int num_thre
   ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
     int* count = counts.data() + static_cast<size_t>(k) * kBuckets;
     for (int i = begin; i < end; ++i) {
-      if (obs[i].id.empty()) continue;
-      const uint64_t h = std::hash<std::string_view>()(obs[i].id);
+      const std::string_view id = ids[i];
+      if (id.empty()) continue;
+      const uint64_t h = std::hash<std::string_view>()(id);
       hashes.Emplace(i, h);
       ++count[BucketOf(h)];
     }
@@ -77,7 +77,7 @@ RepeatedId FindFirstRepeatedId(const std::vector<Observation>& obs, int num_thre
   ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
     int* pos = next.data() + static_cast<size_t>(k) * kBuckets;
     for (int i = begin; i < end; ++i) {
-      if (obs[i].id.empty()) continue;
+      if (ids[i].empty()) continue;
       const uint64_t h = hashes[i];
       keys.Emplace(pos[BucketOf(h)]++, Key{h, i});
     }
@@ -90,7 +90,7 @@ RepeatedId FindFirstRepeatedId(const std::vector<Observation>& obs, int num_thre
       Key* begin = keys.data() + bucket_start[b];
       Key* end = keys.data() + bucket_start[b + 1];
       std::sort(begin, end);
-      const RepeatedId r = FirstRepeatInBucket(obs, begin, end);
+      const RepeatedId r = FirstRepeatInBucket(ids, begin, end);
       if (Before(r, found[t])) found[t] = r;
     }
   });

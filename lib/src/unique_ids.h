@@ -1,17 +1,15 @@
-// Internal: the first repeated id among observations, found without copying or sorting the ids:
+// Internal: the first repeated id of a list, found without copying or sorting the ids:
 // their 64-bit hashes are partitioned by the top bits and each partition sorted on its own, in
 // parallel (the CSV reader's duplicate check).
 #ifndef EOCAL_SRC_UNIQUE_IDS_H_
 #define EOCAL_SRC_UNIQUE_IDS_H_
 
-#include <vector>
-
-#include "eocal/observations.h"
+#include "eocal/id_list.h"
 
 namespace eocal {
 namespace internal {
 
-// Indexes into the observations; later < 0 when every non-empty id is unique. The first repeat is
+// Indexes into the ids; later < 0 when every non-empty id is unique. The first repeat is
 // the one with the smallest `later`, and of its earlier equals the first.
 struct RepeatedId {
   int earlier = -1;
@@ -19,7 +17,7 @@ struct RepeatedId {
 };
 
 // Empty ids are not compared. Uses up to num_threads threads.
-RepeatedId FindFirstRepeatedId(const std::vector<Observation>& observations, int num_threads);
+RepeatedId FindFirstRepeatedId(const IdList& ids, int num_threads);
 
 }  // namespace internal
 }  // namespace eocal

@@ -6,10 +6,12 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "eocal/angles.h"
 #include "eocal/error.h"
+#include "eocal/id_list.h"
 
 namespace eocal {
 
@@ -26,8 +28,9 @@ inline constexpr double kMaxAbsHeightM = 1e5;  // ellipsoidal
 inline constexpr double kMaxRange = 1e12;      // ranges and target coordinates, length unit
 }  // namespace limits
 
+// One observation. Its id (user label) is kept by its set (ObservationSet::ids), not here: a
+// million ids are one buffer, not a million strings.
 struct Observation {
-  std::string id;  // user label; may be empty
   // Gimbal readings, degrees, in the set's azimuth convention.
   double gimbal_az_deg = 0.0;
   double gimbal_el_deg = 0.0;
@@ -52,12 +55,21 @@ struct Observation {
 
 struct ObservationSet {
   std::vector<Observation> observations;
+  // The observations' ids: ids[i] is that of observations[i]. The list may be shorter than the
+  // observations (empty when none has an id): those beyond it have none. Use id(i) and Add().
+  IdList ids;
   // The convention of every azimuth in the set (gimbal readings; references were converted).
   AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
   // Name of the source (file path) for messages.
   std::string source_name;
 
   int size() const { return static_cast<int>(observations.size()); }
+  // The id of observation i ("" when it has none).
+  std::string_view id(size_t i) const { return i < ids.size() ? ids[i] : std::string_view(); }
+  // Appends an observation with its id (may be empty).
+  void Add(const Observation& o, std::string_view id = {});
+  // True when some observation has a non-empty id.
+  bool HasIds() const { return !ids.AllEmpty(); }
   bool AllHaveGimbalRange() const;
   bool AnyHasGimbalRange() const;
   bool AllReferencesAreDirections() const;

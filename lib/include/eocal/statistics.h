@@ -37,7 +37,7 @@ double NormalUpperQuantile(double p);
 // delta0 / sqrt(r_i) sigmas is found with probability `power` (the non-centrality
 // delta0 = z(alpha0 / 2) + z(1 - power), Baarda 1968).
 struct WTestCritical {
-  double alpha = 0.001;      // family-wise
+  double alpha = 0.001;  // family-wise
   int num_tests = 0;
   double alpha_single = 0.0;  // alpha0
   double critical_value = 0.0;

@@ -1,0 +1,36 @@
+#include "eocal/id_list.h"
+
+#include <glog/logging.h>
+
+namespace eocal {
+
+void IdList::Append(const IdList& other) {
+  const size_t shift = text_.size();
+  text_.append(other.text_);
+  ends_.reserve(ends_.size() + other.ends_.size());
+  for (size_t end : other.ends_) ends_.push_back(shift + end);
+}
+
+void IdList::Reserve(size_t ids, size_t chars) {
+  ends_.reserve(ends_.size() + ids);
+  text_.reserve(text_.size() + chars);
+}
+
+void IdList::Resize(size_t n) {
+  if (n < ends_.size()) {
+    text_.resize(n == 0 ? 0 : ends_[n - 1]);
+    ends_.resize(n);
+  } else {
+    ends_.resize(n, text_.size());
+  }
+}
+
+void IdList::Set(size_t i, std::string_view id) {
+  CHECK_LT(i, ends_.size());
+  const size_t begin = i == 0 ? 0 : ends_[i - 1];
+  const size_t old_length = ends_[i] - begin;
+  text_.replace(begin, old_length, id);
+  for (size_t k = i; k < ends_.size(); ++k) ends_[k] = ends_[k] - old_length + id.size();
+}
+
+}  // namespace eocal

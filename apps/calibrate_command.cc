@@ -128,8 +128,8 @@ void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::Observa
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
   auto row = [&](int i) {
     const eocal::ObservationResidual& o = r.residuals[i];
-    std::printf("  %-16s %12.3f %12.3f %12.3f %12.4f  %s\n", o.id.c_str(), sky[i].first,
-                o.az_deg * 3600, o.el_deg * 3600, o.range,
+    std::printf("  %-16s %12.3f %12.3f %12.3f %12.4f  %s\n", std::string(set.id(i)).c_str(),
+                sky[i].first, o.az_deg * 3600, o.el_deg * 3600, o.range,
                 o.masked    ? "masked"
                 : o.outlier ? "outlier"
                             : "");
@@ -220,7 +220,7 @@ int RunCalibrate() {
     });
   if (!FLAGS_residuals_output.empty())
     outputs.StageStream("--residuals_output", [&](const eocal::OutputFiles::Writer& write) {
-      eocal::StreamResidualsCsv(record.residuals, write, ThreadsFromFlags());
+      eocal::StreamResidualsCsv(record, write, ThreadsFromFlags());
     });
   if (!FLAGS_tpoint_output.empty()) outputs.Stage("--tpoint_output", TermListOf(record));
   if (!FLAGS_report.empty()) outputs.Stage("--report", ReportOf(options, set, record));

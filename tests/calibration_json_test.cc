@@ -38,8 +38,10 @@ CalibrationRecord SampleRecord() {
   r.has_sigma = true;
   r.sigma[kRoll].value = 0.01;
   r.sigma[kTz].reason = "not determined";
-  r.residuals.push_back(ObservationResidual{"A", 0.1, -0.2, 0.0, false});
-  r.residuals.push_back(ObservationResidual{"B", 0.3, 0.4, 0.0, true});
+  r.residuals.push_back(ObservationResidual{0.1, -0.2, 0.0, false});
+  r.residuals.push_back(ObservationResidual{0.3, 0.4, 0.0, true});
+  r.residual_ids.push_back("A");
+  r.residual_ids.push_back("B");
   return r;
 }
 
@@ -195,9 +197,10 @@ namespace {
 TEST(CalibrationJson, StreamsOnThreadsGiveTheSameTextAndStopOnASinkError) {
   CalibrationRecord r = SampleRecord();
   r.residuals.clear();
+  r.residual_ids.clear();
   for (int k = 0; k < 25000; ++k) {
-    ObservationResidual o{"S" + std::to_string(k), 1e-4 * k, -2e-4 * k, 0.001 * (k % 17),
-                          k % 7 == 0};
+    ObservationResidual o{1e-4 * k, -2e-4 * k, 0.001 * (k % 17), k % 7 == 0};
+    r.residual_ids.push_back("S" + std::to_string(k));
     if (k % 5 == 0) o.w = 0.1 * (k % 11), o.redundancy = 0.9, o.mdb_arcsec = 20, o.bnr = 0.1;
     r.residuals.push_back(o);
   }
@@ -209,9 +212,9 @@ TEST(CalibrationJson, StreamsOnThreadsGiveTheSameTextAndStopOnASinkError) {
   EXPECT_EQ(one, three);
   EXPECT_EQ(one, FormatCalibrationJson(r));
   StreamResidualsCsv(
-      r.residuals, [&](std::string_view p) { csv_one.append(p); }, 1);
+      r, [&](std::string_view p) { csv_one.append(p); }, 1);
   StreamResidualsCsv(
-      r.residuals, [&](std::string_view p) { csv_three.append(p); }, 3);
+      r, [&](std::string_view p) { csv_three.append(p); }, 3);
   EXPECT_EQ(csv_one, csv_three);
   EXPECT_EQ(std::count(csv_three.begin(), csv_three.end(), '\n'), 25001);
   int calls = 0;
@@ -232,8 +235,10 @@ TEST(CalibrationJson, StreamedResidualsAreByteIdenticalToTheDocument) {
   const char* ids[] = {"plain",       "with \"quotes\"", "tab\there", "back\\slash",
                        "caf\xc3\xa9", "ctl\x01",         "",          "S8"};
   r.residuals.clear();
+  r.residual_ids.clear();
   for (int k = 0; k < 8; ++k) {
-    ObservationResidual o{ids[k], values[k], -values[(k + 3) % 8], values[(k + 5) % 8], k % 3 == 0};
+    ObservationResidual o{values[k], -values[(k + 3) % 8], values[(k + 5) % 8], k % 3 == 0};
+    r.residual_ids.push_back(ids[k]);
     o.masked = k == 4;
     r.residuals.push_back(o);
   }
@@ -252,7 +257,7 @@ TEST(CalibrationJson, StreamedResidualsAreByteIdenticalToTheDocument) {
   EXPECT_TRUE(j["residuals"][7]["az_deg"].is_null());
   // The CSV: a header and one line per residual, numbers as in the JSON.
   std::string csv;
-  StreamResidualsCsv(r.residuals, [&](std::string_view p) { csv.append(p); });
+  StreamResidualsCsv(r, [&](std::string_view p) { csv.append(p); });
   std::istringstream in(csv);
   std::string line;
   std::getline(in, line);

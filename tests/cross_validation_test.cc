@@ -93,9 +93,9 @@ TEST(CrossValidation, ThroughTheCli) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(eocal_test::RunEocal("simulate --num_targets=80 --output=" + dir + "/s.csv").exit_code,
             0);
-  const auto r = eocal_test::RunEocal("calibrate --observations=" + dir +
-                                      "/s.csv --cross_validate=8 --residuals=false --output=" +
-                                      dir + "/c.json");
+  const auto r = eocal_test::RunEocal(
+      "calibrate --observations=" + dir +
+      "/s.csv --cross_validate=8 --residuals=false --output=" + dir + "/c.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("cross-validation (8 folds over 80 targets"), std::string::npos);
   std::ifstream in(dir + "/c.json");

@@ -36,9 +36,9 @@ TEST(CsvLexer, PlainDecimalsParseToTheSameDoubleAsFromChars) {
     ASSERT_EQ(std::signbit(v), std::signbit(expected)) << s;
     ASSERT_EQ(v, expected) << s;
   }
-  for (const char* s : {"0", "-0", "0.", ".5", "-.5", "5.", "000123.4500", "0.000000000000000000001",
-                        "123456789012345", "1234567890123456", "9007199254740993",
-                        "0.1234567890123456789", "1e5", "-2.5E-3", "+7.25"}) {
+  for (const char* s : {"0", "-0", "0.", ".5", "-.5", "5.", "000123.4500",
+                        "0.000000000000000000001", "123456789012345", "1234567890123456",
+                        "9007199254740993", "0.1234567890123456789", "1e5", "-2.5E-3", "+7.25"}) {
     double v = -1.0;
     ASSERT_TRUE(ParseDecimal(s, &v, nullptr)) << s;
     const std::string text = s[0] == '+' ? std::string(s + 1) : std::string(s);

@@ -88,7 +88,6 @@ TEST(Residuals, AKnownReferenceErrorShowsAsItsResidual) {
   ASSERT_EQ(res.size(), 3u);
   double sky2 = 0.0;
   for (size_t i = 0; i < res.size(); ++i) {
-    EXPECT_EQ(res[i].id, set.id(i));
     EXPECT_NEAR(res[i].az_deg, az_err_deg, 1e-9);
     EXPECT_NEAR(res[i].el_deg, el_err_deg, 1e-9);
     EXPECT_NEAR(res[i].range, 0.0, 1e-6);

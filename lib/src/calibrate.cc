@@ -102,6 +102,7 @@ void CalibrateCeres(const CalibrateOptions& options, const ObservationSet& set,
   record->rms_el_deg = result.statistics.rms_el_deg;
   record->sky_rms_arcsec = result.statistics.sky_rms_arcsec;
   record->residuals = std::move(result.residuals);
+  if (!record->residuals.empty()) record->residual_ids = set.ids;
   s->brief = rs.BriefReport();
   s->full = rs.FullReport();
   s->usable = rs.IsSolutionUsable();
@@ -114,6 +115,7 @@ void FillResiduals(const CalibrateOptions& options, const ObservationSet& set,
   const int threads = options.refine.num_threads;
   if (options.include_residuals) {
     record->residuals = ComputeResiduals(record->calibration, set, &stats, threads);
+    record->residual_ids = set.ids;
   } else {
     stats = ComputeResidualStatistics(record->calibration, set, nullptr, threads);
   }

@@ -419,7 +419,9 @@ void ReadRefinementAndResiduals(const Json& j, CalibrationRecord* r) {
   for (const Json& e : *res) {
     if (!e.is_object()) continue;
     ObservationResidual o;
-    ReadOptional(e, "id", &o.id);
+    std::string id;
+    ReadOptional(e, "id", &id);
+    r->residual_ids.push_back(id);
     ReadOptional(e, "az_deg", &o.az_deg);
     ReadOptional(e, "el_deg", &o.el_deg);
     ReadOptional(e, "range", &o.range);
@@ -504,7 +506,7 @@ void AppendNumber(double v, std::string* out) {
 }
 
 // A string as nlohmann's dump() escapes it (ensure_ascii false).
-void AppendString(const std::string& s, std::string* out) {
+void AppendString(std::string_view s, std::string* out) {
   *out += '"';
   for (unsigned char c : s) {
     switch (c) {
@@ -546,9 +548,9 @@ void AppendString(const std::string& s, std::string* out) {
 constexpr size_t kResidualsPerChunk = 1000;
 
 // One residual object inside the root's "residuals" array, as dump(2) indents it.
-void AppendResidual(const ObservationResidual& o, std::string* out) {
+void AppendResidual(const ObservationResidual& o, std::string_view id, std::string* out) {
   *out += "    {\n      \"id\": ";
-  AppendString(o.id, out);
+  AppendString(id, out);
   *out += ",\n      \"az_deg\": ";
   AppendNumber(o.az_deg, out);
   *out += ",\n      \"el_deg\": ";
@@ -597,7 +599,7 @@ void StreamCalibrationJson(const CalibrationRecord& record,
       n, kResidualsPerChunk, num_threads,
       [&](size_t begin, size_t end, std::string* chunk) {
         for (size_t i = begin; i < end; ++i) {
-          AppendResidual(record.residuals[i], chunk);
+          AppendResidual(record.residuals[i], record.residual_id(i), chunk);
           *chunk += i + 1 < n ? ",\n" : "\n  ]";
         }
       },
@@ -605,15 +607,16 @@ void StreamCalibrationJson(const CalibrationRecord& record,
   sink(std::string_view(text).substr(at + sizeof(kResidualsPlaceholder) - 1));
 }
 
-void StreamResidualsCsv(const std::vector<ObservationResidual>& residuals,
+void StreamResidualsCsv(const CalibrationRecord& record,
                         const std::function<void(std::string_view)>& sink, int num_threads) {
+  const std::vector<ObservationResidual>& residuals = record.residuals;
   sink("id,az_deg,el_deg,range,outlier,masked\n");
   internal::FormatChunksInOrder(
       residuals.size(), kResidualsPerChunk, num_threads,
       [&](size_t begin, size_t end, std::string* chunk) {
         for (size_t i = begin; i < end; ++i) {
           const ObservationResidual& o = residuals[i];
-          *chunk += internal::QuoteField(o.id);
+          *chunk += internal::QuoteField(record.residual_id(i));
           for (double v : {o.az_deg, o.el_deg, o.range}) {
             *chunk += ',';
             if (std::isfinite(v)) AppendNumber(v, chunk);

@@ -118,7 +118,6 @@ std::vector<ObservationResidual> ComputeResiduals(const Calibration& c, const Ob
   const Sums sums = Accumulate(set.size(), num_threads, [&](int i, Sums* s) {
     double cos_el = 1.0;
     out[i] = ResidualOf(c, set.observations[i], &cos_el);
-    out[i].id = set.id(i);
     out[i].masked = set.observations[i].masked();
     if (!out[i].masked && (skip == nullptr || !(*skip)[i])) s->Add(out[i], cos_el);
   });

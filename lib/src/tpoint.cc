@@ -302,8 +302,9 @@ std::string StarId(std::string_view line, int line_no) {
   return "L" + std::to_string(line_no);
 }
 
-// One star line `A_obs E_obs A_raw E_raw [...] [; comment]` as an observation (north_cw).
-Observation StarOfLine(std::string_view line, const std::vector<Token>& tokens, int line_no,
+// One star line `A_obs E_obs A_raw E_raw [...]` (its tokens before the comment) as an observation
+// (north_cw).
+Observation StarOfLine(const std::vector<Token>& tokens, int line_no,
                        const internal::CsvLexer& lexer, const TpointReadOptions& options) {
   if (tokens.size() < 4)
     lexer.Fail(
@@ -363,8 +364,7 @@ TpointData ParseTpointIndat(std::string_view text, const std::string& source,
       have_run_parameters = true;
       data.latitude_deg = LatitudeOfRunParameters(tokens, line_no, lexer);
     } else {
-      data.observations.Add(StarOfLine(line, tokens, line_no, lexer, options),
-                            StarId(line, line_no));
+      data.observations.Add(StarOfLine(tokens, line_no, lexer, options), StarId(line, line_no));
     }
   }
   if (data.observations.observations.empty())

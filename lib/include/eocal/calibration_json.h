@@ -28,7 +28,7 @@ void StreamCalibrationJson(const CalibrationRecord& record,
 
 // The residuals as CSV (id,az_deg,el_deg,range,outlier,masked; the JSON's keys and numbers),
 // streamed to `sink` (formatted on up to `num_threads` threads, sunk in order).
-void StreamResidualsCsv(const std::vector<ObservationResidual>& residuals,
+void StreamResidualsCsv(const CalibrationRecord& record,
                         const std::function<void(std::string_view)>& sink, int num_threads = 1);
 
 // Writes FormatCalibrationJson(record), atomically (atomic_file.h).

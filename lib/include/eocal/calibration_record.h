@@ -8,11 +8,13 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
 #include "eocal/calibration.h"
 #include "eocal/cross_validation.h"
+#include "eocal/id_list.h"
 #include "eocal/paper_flow.h"
 #include "eocal/parameters.h"
 #include "eocal/residuals.h"
@@ -97,6 +99,12 @@ struct CalibrationRecord {
   // Covariance of the 7 parameters (deg, deg, deg, len, len, len, deg units), when known.
   std::optional<ParameterMatrix> covariance;
   std::vector<ObservationResidual> residuals;
+  // The ids of the residuals' observations, in one buffer: that of residuals[i] is
+  // residual_id(i) ("" when none; the list may be shorter than the residuals).
+  IdList residual_ids;
+  std::string_view residual_id(size_t i) const {
+    return i < residual_ids.size() ? residual_ids[i] : std::string_view();
+  }
   // Every fitted axis and range term (Term order), value and sigma in its unit; the values equal
   // those in `calibration`.
   std::vector<TermEstimate> terms;

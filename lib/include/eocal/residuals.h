@@ -13,8 +13,10 @@
 
 namespace eocal {
 
+// The residual of one observation. The residuals of a set are in the order of its observations
+// (residual i is that of observation i: its id is the set's id(i), or in a calibration record
+// CalibrationRecord::residual_id(i)).
 struct ObservationResidual {
-  std::string id;
   double az_deg = 0.0;  // wrapped reference minus model azimuth, (-180, 180]
   double el_deg = 0.0;  // reference minus model elevation
   double range = 0.0;   // gimbal range minus modelled range (0 when not measured)
@@ -53,7 +55,7 @@ double ModelRange(const Calibration& calibration, const Observation& o);
 // direction R u(a, e + d) when the reference is a direction.
 Eigen::Vector3d ModelTargetInLocal(const Calibration& calibration, const Observation& o);
 
-// The residual of one observation (id not set); *cos_ref_el receives cos of the reference
+// The residual of one observation; *cos_ref_el receives cos of the reference
 // elevation (for the sky RMS).
 ObservationResidual ResidualOf(const Calibration& calibration, const Observation& o,
                                double* cos_ref_el);

@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <memory>
 #include <random>
 
 #include "covariance.h"
@@ -97,8 +98,8 @@ TEST(BatchedPointingCost, CostGradientAndNormalMatrixEqualThePerObservationSums)
   const SolverState s = SolverState::FromCalibration(start);
   for (LossType type : {LossType::kNone, LossType::kCauchy}) {
     std::unique_ptr<ceres::LossFunction> loss = MakeLoss(type, 3.0);
-    std::vector<int> all(n);
-    for (int i = 0; i < n; ++i) all[i] = i;
+    auto all = std::make_shared<std::vector<int>>(n);
+    for (int i = 0; i < n; ++i) (*all)[i] = i;
     const BatchedPointingCost batched(&obs, all, survey.observations.convention, loss.get());
     double value = 0;
     Eigen::Matrix<double, 8, 1> g;
@@ -140,8 +141,8 @@ TEST(BatchedPointingCost, CachedLinearizationEqualsAFullEvaluation) {
   for (int i = 0; i < n; ++i)
     obs.Emplace(i, MakePointingObservation(survey.observations.observations[i], 5.0 / kArcsecPerRad,
                                            0.3, true));
-  std::vector<int> all(n);
-  for (int i = 0; i < n; ++i) all[i] = i;
+  auto all = std::make_shared<std::vector<int>>(n);
+  for (int i = 0; i < n; ++i) (*all)[i] = i;
   const AzimuthConvention conv = survey.observations.convention;
   Calibration start = TruthWithTerms();
   start.translation_in_gimbal.x() += 0.5;

@@ -44,19 +44,20 @@ int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
                      AzimuthConvention convention, const SolverState& state,
                      const std::vector<bool>& fit, std::vector<bool>* use, RefineResult* result,
                      RefineSummary* summary) {
-  std::vector<double> largest;
-  summary->robust_scale = RobustScale(obs, convention, state, options.num_threads, &largest);
+  // The largest whitened residual components, divided in place by the scale (no second array
+  // of a million).
+  std::vector<double>& normalized = result->normalized_residual;
+  summary->robust_scale = RobustScale(obs, convention, state, options.num_threads, &normalized);
   const double classify_scale = std::max(summary->robust_scale, 1.0);
-  result->normalized_residual.resize(obs.size());
   int changed = 0;
   summary->num_outliers = 0;
   for (size_t i = 0; i < obs.size(); ++i) {
-    result->normalized_residual[i] = largest[i] / classify_scale;
+    normalized[i] /= classify_scale;
     if (!fit[i]) {
       (*use)[i] = false;
       continue;
     }
-    const bool inlier = result->normalized_residual[i] <= options.outlier_threshold;
+    const bool inlier = normalized[i] <= options.outlier_threshold;
     changed += inlier != (*use)[i];
     (*use)[i] = inlier;
     summary->num_outliers += !inlier;

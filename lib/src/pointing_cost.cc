@@ -118,7 +118,8 @@ ceres::CostFunction* MakePointingTermsCost(const PointingObservation& o) {
       new PointingTermsFunctor(o));
 }
 
-BatchedPointingCost::BatchedPointingCost(const PointingArray* obs, std::vector<int> indices,
+BatchedPointingCost::BatchedPointingCost(const PointingArray* obs,
+                                         std::shared_ptr<const std::vector<int>> indices,
                                          AzimuthConvention convention,
                                          const ceres::LossFunction* loss,
                                          std::shared_ptr<BatchedCache> cache, bool with_terms)
@@ -154,7 +155,7 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
     const double* t = parameters[1];
     const double cd = std::cos(parameters[2][0]), sd = std::sin(parameters[2][0]);
     const bool finite = AccumulateBlock<8>(
-        *obs_, indices_, loss_,
+        *obs_, *indices_, loss_,
         [&](const PointingObservation& o, double* r, double* j) {
           return EvaluatePointingResidualsAnalytic(o, convention_, q, t, cd, sd, r, j);
         },
@@ -163,7 +164,7 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
     CompressNormalEquations<8>(n, g, total, residuals, root);
   } else {
     const bool finite = AccumulateBlock<14>(
-        *obs_, indices_, loss_,
+        *obs_, *indices_, loss_,
         [&](const PointingObservation& o, double* r, double* j) {
           return EvaluateTermsRows(o, parameters, r, j);
         },

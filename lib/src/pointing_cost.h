@@ -60,7 +60,8 @@ struct BatchedCache {
 class BatchedPointingCost : public ceres::CostFunction {
  public:
   // `cache`: shared with earlier blocks of the same observations and loss (a new one when null).
-  BatchedPointingCost(const PointingArray* obs, std::vector<int> indices,
+  // `indices`: the block's observations (shared with the builder's record of the block).
+  BatchedPointingCost(const PointingArray* obs, std::shared_ptr<const std::vector<int>> indices,
                       AzimuthConvention convention, const ceres::LossFunction* loss,
                       std::shared_ptr<BatchedCache> cache = nullptr, bool with_terms = false);
   bool Evaluate(double const* const* parameters, double* residuals,
@@ -83,7 +84,7 @@ class BatchedPointingCost : public ceres::CostFunction {
   // Each block is evaluated by one thread at a time, and one problem at a time.
   std::shared_ptr<BatchedCache> cache_;
   const PointingArray* obs_;
-  std::vector<int> indices_;
+  std::shared_ptr<const std::vector<int>> indices_;
   AzimuthConvention convention_;
   const ceres::LossFunction* loss_;
 };

@@ -86,12 +86,12 @@ void ProblemBuilder::AddBatchedResiduals(ceres::Problem* problem, SolverState* s
       if (use[i]) indices.push_back(static_cast<int>(i));
     if (indices.empty()) continue;
     CachedBlock& block = blocks_[BlockKey{begin, range, loss, state->with_terms}];
-    if (!block.cache || block.indices != indices) {
-      block.indices = indices;
+    if (!block.cache || *block.indices != indices) {
+      block.indices = std::make_shared<const std::vector<int>>(indices);
       block.cache = std::make_shared<BatchedCache>();
     }
-    auto* cost =
-        new BatchedPointingCost(&obs_, indices, convention_, loss, block.cache, state->with_terms);
+    auto* cost = new BatchedPointingCost(&obs_, block.indices, convention_, loss, block.cache,
+                                         state->with_terms);
     if (state->with_terms) {
       problem->AddResidualBlock(cost, nullptr,
                                 {state->q, state->t, state->d, state->terms, state->range_terms});

@@ -75,7 +75,7 @@ class ProblemBuilder {
     }
   };
   struct CachedBlock {
-    std::vector<int> indices;
+    std::shared_ptr<const std::vector<int>> indices;  // shared with the block's cost functions
     std::shared_ptr<BatchedCache> cache;
   };
   mutable std::map<BlockKey, CachedBlock> blocks_;

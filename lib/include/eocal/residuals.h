@@ -21,7 +21,9 @@ struct ObservationResidual {
   double el_deg = 0.0;  // reference minus model elevation
   double range = 0.0;   // gimbal range minus modelled range (0 when not measured)
   bool outlier = false;
-  bool masked = false;  // weight 0: left out of the fit (and of the statistics)
+  bool masked = false;    // weight 0: left out of the fit (and of the statistics)
+  bool rejected = false;  // removed from the fit by data snooping (its w beyond the critical value)
+  // (The flags together: 72 bytes a residual, a million of them 69 MiB.)
   // Baarda's w-test and the reliability of the final least-squares fit (statistics.h; NaN when
   // not computed, e.g. for an observation not in the fit):
   double w = std::numeric_limits<double>::quiet_NaN();           // the component of largest |w|
@@ -33,7 +35,6 @@ struct ObservationResidual {
   // External reliability: the largest bias-to-noise ratio of its components, the effect of an
   // undetected bias of one MDB on the parameters in units of their own uncertainty.
   double bnr = std::numeric_limits<double>::quiet_NaN();
-  bool rejected = false;  // removed from the fit by data snooping (its w beyond the critical value)
 };
 
 struct ResidualStatistics {

@@ -19,18 +19,17 @@ namespace eocal {
 namespace {
 
 // Temporary files of this process, removed by the SIGINT/SIGTERM handler (async-signal-safe:
-// fixed slots, unlink only).
+// fixed slots, unlink only). The flags are apart from the paths: a scan of the flags reads one
+// page, not one page per slot (each a page fault in a fresh process: 64 of them were a tenth of a
+// small survey's calibration).
 constexpr int kSlots = 64;
-struct Slot {
-  char path[PATH_MAX + 32];
-  volatile sig_atomic_t used;
-};
-Slot g_slots[kSlots];
+volatile sig_atomic_t g_slot_used[kSlots];
+char g_slot_path[kSlots][PATH_MAX + 32];
 std::mutex g_slots_mutex;
 
 extern "C" void RemoveTemporariesAndReraise(int sig) {
-  for (Slot& s : g_slots)
-    if (s.used) ::unlink(s.path);
+  for (int k = 0; k < kSlots; ++k)
+    if (g_slot_used[k]) ::unlink(g_slot_path[k]);
   ::signal(sig, SIG_DFL);
   ::raise(sig);
 }
@@ -53,18 +52,19 @@ void InstallHandlersOnce() {
 void Register(const std::string& path) {
   InstallHandlersOnce();
   std::lock_guard<std::mutex> lock(g_slots_mutex);
-  for (Slot& s : g_slots) {
-    if (s.used || path.size() >= sizeof(s.path)) continue;
-    std::memcpy(s.path, path.c_str(), path.size() + 1);
-    s.used = 1;
+  if (path.size() >= sizeof(g_slot_path[0])) return;
+  for (int k = 0; k < kSlots; ++k) {
+    if (g_slot_used[k]) continue;
+    std::memcpy(g_slot_path[k], path.c_str(), path.size() + 1);
+    g_slot_used[k] = 1;
     return;
   }
 }
 
 void Unregister(const std::string& path) {
   std::lock_guard<std::mutex> lock(g_slots_mutex);
-  for (Slot& s : g_slots)
-    if (s.used && path == s.path) s.used = 0;
+  for (int k = 0; k < kSlots; ++k)
+    if (g_slot_used[k] && path == g_slot_path[k]) g_slot_used[k] = 0;
 }
 
 [[noreturn]] void Fail(const std::string& path, const std::string& what, const std::string& hint) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "eocal/paper_flow.h"
 #include "point_batch.h"
@@ -71,19 +72,38 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
   positions.Solve(options, &out->local_from_gimbal, &out->translation_in_gimbal, nullptr);
 }
 
+// The every stride-th observation of `set` and of `obs`, contiguous: the passes of the iteration
+// below read them from cache instead of one cache line (or page) apart each.
+void GatherSample(const ObservationSet& set, const PointingArray& obs, int stride,
+                  ObservationSet* sample_set, std::unique_ptr<PointingArray>* sample_obs) {
+  const int n = set.size();
+  const int m = (n + stride - 1) / stride;
+  sample_set->convention = set.convention;
+  sample_set->observations.resize(m);
+  *sample_obs = std::make_unique<PointingArray>(m);
+  for (int j = 0; j < m; ++j) {
+    sample_set->observations[j] = set.observations[static_cast<size_t>(j) * stride];
+    (*sample_obs)->Emplace(j, obs[static_cast<size_t>(j) * stride]);
+  }
+}
+
 void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
                       const PointingArray& obs, Calibration* guess) {
   const ClosedFormOptions closed_form = PaperFlowOnThreads(options).closed_form;
-  // Only every stride-th observation is used (factor stays 0 elsewhere).
-  std::vector<double> largest, factor(obs.size(), 0.0);
+  // Only every stride-th observation is used, gathered once.
   const int stride = CoarseStride(static_cast<int>(obs.size()));
-  const double weight_scale = WeightNormalization(set);
+  ObservationSet sample_set;
+  std::unique_ptr<PointingArray> sample_obs;
+  GatherSample(set, obs, stride, &sample_set, &sample_obs);
+  const PointingArray& sample = *sample_obs;
+  std::vector<double> largest, factor(sample.size(), 0.0);
+  const double weight_scale = WeightNormalization(set);  // of the whole set
   for (int iteration = 0; iteration < 10; ++iteration) {
     const SolverState s = SolverState::FromCalibration(*guess);
     const double scale =
-        std::max(RobustScale(obs, set.convention, s, options.num_threads, &largest, stride), 1e-12);
+        std::max(RobustScale(sample, set.convention, s, options.num_threads, &largest), 1e-12);
     int kept = 0;
-    for (size_t i = 0; i < obs.size(); i += stride) {
+    for (size_t i = 0; i < sample.size(); ++i) {
       const double u = largest[i] / (4.685 * scale);
       factor[i] = u < 1.0 ? (1 - u * u) * (1 - u * u) : 0.0;
       kept += factor[i] > 0.0;
@@ -91,8 +111,8 @@ void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
     if (kept < 3) return;
     Calibration next = *guess;
     try {
-      ClosedFormFromPointing(closed_form, set, obs, DegToRad(guess->pitch_offset_deg), &factor,
-                             stride, weight_scale, &next);
+      ClosedFormFromPointing(closed_form, sample_set, sample, DegToRad(guess->pitch_offset_deg),
+                             &factor, 1, weight_scale, &next);
     } catch (const Error&) {
       return;  // the inliers are degenerate: keep the last guess
     }

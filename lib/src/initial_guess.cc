@@ -80,11 +80,9 @@ void GatherSample(const ObservationSet& set, const PointingArray& obs, int strid
   const int m = (n + stride - 1) / stride;
   sample_set->convention = set.convention;
   sample_set->observations.resize(m);
-  *sample_obs = std::make_unique<PointingArray>(m);
-  for (int j = 0; j < m; ++j) {
+  for (int j = 0; j < m; ++j)
     sample_set->observations[j] = set.observations[static_cast<size_t>(j) * stride];
-    (*sample_obs)->Emplace(j, obs[static_cast<size_t>(j) * stride]);
-  }
+  *sample_obs = GatherEvery(obs, stride);
 }
 
 void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,

@@ -26,18 +26,29 @@ Losses::Losses(const RefineOptions& options) {
   refit = robust && options.refit_without_outliers;
 }
 
-void RobustSolve(const ProblemBuilder& builder, const Losses& losses, const std::vector<bool>& fit,
-                 SolverState* state, RefineSummary* summary) {
+void RobustSolve(const ProblemBuilder& builder, const PointingArray& obs, const Losses& losses,
+                 const std::vector<bool>& fit, SolverState* state, RefineSummary* summary) {
   const int n = static_cast<int>(fit.size());
   const int stride = CoarseStride(n);
-  std::vector<bool> coarse(n, false);
-  for (int i = 0; i < n; i += stride) coarse[i] = fit[i];
-
-  // Redescending losses start from a Huber solution, which has a single basin.
-  if (losses.huber) builder.BuildAndSolve(state, coarse, losses.huber.get(), summary, true);
-  // With the refit, the robust solve is not the last: RefitWithoutOutliers() continues from it.
-  builder.BuildAndSolve(state, (losses.refit && stride > 1) ? coarse : fit, losses.loss.get(),
-                        summary, losses.refit);
+  if (stride == 1) {
+    // Redescending losses start from a Huber solution, which has a single basin.
+    if (losses.huber) builder.BuildAndSolve(state, fit, losses.huber.get(), summary, true);
+    // With the refit, the robust solve is not the last: RefitWithoutOutliers() continues from it.
+    builder.BuildAndSolve(state, fit, losses.loss.get(), summary, losses.refit);
+    return;
+  }
+  // The coarse sample gathered into contiguous arrays, with its own problem builder (its blocks
+  // group the same observations as blocks of every stride-th one of the whole set would).
+  const std::unique_ptr<PointingArray> sample = GatherEvery(obs, stride);
+  std::vector<bool> sample_fit(sample->size());
+  for (size_t j = 0; j < sample->size(); ++j) sample_fit[j] = fit[j * stride];
+  const ProblemBuilder coarse = builder.ForObservations(*sample);
+  if (losses.huber) coarse.BuildAndSolve(state, sample_fit, losses.huber.get(), summary, true);
+  if (losses.refit) {
+    coarse.BuildAndSolve(state, sample_fit, losses.loss.get(), summary, true);
+  } else {
+    builder.BuildAndSolve(state, fit, losses.loss.get(), summary, false);
+  }
 }
 
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,

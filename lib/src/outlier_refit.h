@@ -27,8 +27,8 @@ struct Losses {
 // The first solve(s): a Huber start for redescending losses, then the chosen loss. On large
 // surveys with the refit the robust solves use every CoarseStride()-th observation only.
 // `fit`: the observations that may be used (not masked).
-void RobustSolve(const ProblemBuilder& builder, const Losses& losses, const std::vector<bool>& fit,
-                 SolverState* state, RefineSummary* summary);
+void RobustSolve(const ProblemBuilder& builder, const PointingArray& obs, const Losses& losses,
+                 const std::vector<bool>& fit, SolverState* state, RefineSummary* summary);
 
 // Classifies every observation of `fit` at `state` (largest whitened component over the robust
 // scale, at least 1, against RefineOptions::outlier_threshold): sets use[i] (inlier; false for

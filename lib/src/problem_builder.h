@@ -33,6 +33,10 @@ class ProblemBuilder {
  public:
   ProblemBuilder(const RefineOptions& options, const PointingArray& obs,
                  AzimuthConvention convention, bool translation_has_no_effect);
+  // The same problem over other observations (e.g. a coarse sample of these), `obs` outliving it.
+  ProblemBuilder ForObservations(const PointingArray& obs) const {
+    return ProblemBuilder(options_, obs, convention_, translation_has_no_effect_);
+  }
 
   // The problem over the observations with use[i] true, with `loss` (may be null) on each
   // observation's residuals.

@@ -277,7 +277,7 @@ FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, R
   std::vector<bool> fit(obs.size());
   for (size_t i = 0; i < obs.size(); ++i) fit[i] = !set.observations[i].masked();
   sum->num_masked = static_cast<int>(std::count(fit.begin(), fit.end(), false));
-  internal::RobustSolve(builder, losses, fit, &state, sum);
+  internal::RobustSolve(builder, obs, losses, fit, &state, sum);
   timer->End("solve");
 
   FitOutcome out;

@@ -22,21 +22,26 @@ double Median(std::vector<float> v) {
 
 int CoarseStride(int n) { return std::max(1, n / kCoarseSample); }
 
+std::unique_ptr<PointingArray> GatherEvery(const PointingArray& obs, int stride) {
+  const size_t m = (obs.size() + stride - 1) / stride;
+  auto out = std::make_unique<PointingArray>(m);
+  for (size_t j = 0; j < m; ++j) out->Emplace(j, obs[j * stride]);
+  return out;
+}
+
 double RobustScale(const PointingArray& obs, AzimuthConvention c, const SolverState& s,
-                   int num_threads, std::vector<double>* largest, int stride) {
+                   int num_threads, std::vector<double>* largest) {
   const int n = static_cast<int>(obs.size());
-  largest->resize(n);  // the evaluated elements are written below (a reused vector: no fill)
+  largest->resize(n);  // every element is written below (a reused vector: no fill)
   const double cd = std::cos(s.d[0]), sd = std::sin(s.d[0]);
-  const int m = (n + stride - 1) / stride;
-  // The median's sample: the components of every sample_stride-th observation (a multiple of
-  // stride, so evaluated in the same pass), NaN where there is none (masked, or no range).
-  const int sample_stride = stride * std::max(1, m / kMedianSample);
+  // The median's sample: the components of every sample_stride-th observation (evaluated in the
+  // same pass), NaN where there is none (masked, or no range).
+  const int sample_stride = std::max(1, n / kMedianSample);
   std::vector<float> sample(3 * static_cast<size_t>((n + sample_stride - 1) / sample_stride),
                             std::nanf(""));
-  ParallelFor(m, num_threads, [&](int begin, int end) {
+  ParallelFor(n, num_threads, [&](int begin, int end) {
     double r[3];
-    for (int k = begin; k < end; ++k) {
-      const int i = k * stride;
+    for (int i = begin; i < end; ++i) {
       const int rows = EvaluateAt(obs[i], c, s, cd, sd, r);
       double big = 0.0;
       for (int j = 0; j < rows; ++j) big = std::max(big, std::abs(r[j]));

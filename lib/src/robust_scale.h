@@ -3,6 +3,7 @@
 #ifndef EOCAL_SRC_ROBUST_SCALE_H_
 #define EOCAL_SRC_ROBUST_SCALE_H_
 
+#include <memory>
 #include <vector>
 
 #include "solver_state.h"
@@ -15,12 +16,15 @@ namespace internal {
 constexpr int kCoarseSample = 20000;
 int CoarseStride(int num_observations);
 
+// Every stride-th observation of `obs`, contiguous: the coarse passes then read them from cache,
+// not one cache line (or page) apart each.
+std::unique_ptr<PointingArray> GatherEvery(const PointingArray& obs, int stride);
+
 // Each observation's largest |whitened residual component| at `s` into *largest (sized to the
-// observations; only those with i % stride == 0 are evaluated and written: the others are 0 in a
-// new vector and left as they were in a reused one), and returns the robust scale 1.4826 x median
-// |component|, the median over the components of at most 200,000 evenly spaced observations.
+// observations), and returns the robust scale 1.4826 x median |component|, the median over the
+// components of at most 200,000 evenly spaced observations.
 double RobustScale(const PointingArray& obs, AzimuthConvention convention, const SolverState& s,
-                   int num_threads, std::vector<double>* largest, int stride = 1);
+                   int num_threads, std::vector<double>* largest);
 
 }  // namespace internal
 }  // namespace eocal

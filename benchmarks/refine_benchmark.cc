@@ -1,6 +1,7 @@
 // The refinement against n, angles only and with ranges, plain and robust; the straightforward
 // baseline (one autodiff residual block per observation); the floor (one pass of residuals and
-// Jacobians over the observations); the paper's flow against n; CSV parsing.
+// Jacobians over the observations); the local-frame residual statistics on 1 and 2 threads; the
+// paper's flow against n; CSV parsing.
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Geometry>
@@ -13,6 +14,7 @@
 #include "eocal/csv_writer.h"
 #include "eocal/paper_flow.h"
 #include "eocal/refine.h"
+#include "eocal/residuals.h"
 #include "eocal/simulate.h"
 #include "pointing_residual.h"
 
@@ -112,6 +114,23 @@ void BM_Floor_Ranges(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n);
 }
 
+// The residual statistics in the local frame (ComputeResidualStatistics, what every calibration
+// reports) over n observations on the given threads: seconds per observation against BM_Floor's.
+void BM_ResidualStatistics(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const eocal::ObservationSet& set = Survey(n, true, false);
+  const eocal::Calibration truth = Truth();
+  for (auto _ : state) {
+    const eocal::ResidualStatistics s =
+        eocal::ComputeResidualStatistics(truth, set, nullptr, static_cast<int>(state.range(1)));
+    benchmark::DoNotOptimize(s.sky_rms_arcsec);
+  }
+  state.counters["s_per_obs"] =
+      benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
+                                                     benchmark::Counter::kInvert);
+  state.SetItemsProcessed(state.iterations() * n);
+}
+
 void BM_PaperFlow(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const eocal::ObservationSet& set = Survey(n, true, false);
@@ -181,6 +200,10 @@ BENCHMARK(BM_RefineBaseline_AutoDiff_Ranges)
 BENCHMARK(BM_Floor_Ranges)
     ->RangeMultiplier(10)
     ->Range(1000, 1000000)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ResidualStatistics)
+    ->Args({1000000, 1})
+    ->Args({1000000, 2})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperFlow)->RangeMultiplier(10)->Range(10, 100000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ParseCsv)->Arg(1000000)->Unit(benchmark::kMillisecond);

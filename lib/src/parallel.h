@@ -3,13 +3,28 @@
 #ifndef EOCAL_SRC_PARALLEL_H_
 #define EOCAL_SRC_PARALLEL_H_
 
+#include <alloca.h>
+
 #include <algorithm>
+#include <cstddef>
 #include <exception>
 #include <thread>
 #include <vector>
 
 namespace eocal {
 namespace internal {
+
+// Moves the rest of the calling frame's stack by an amount that differs for each `slot` (modulo
+// 4 KiB). Threads started alike have their stack slots at the same addresses modulo 4 KiB; two of
+// them on the two hardware threads of one core (as a VM's two vCPUs can be) then stall on each
+// other's stores (4K aliasing): a pass over 1e6 observations took 117 ms on two threads and 55 ms
+// on one (BM_ResidualStatistics), 29 ms on two with the stacks staggered. A macro: the alloca
+// belongs to the frame it is written in, and lasts until that frame returns.
+#define EOCAL_STAGGER_STACK(slot)                                                 \
+  do {                                                                            \
+    void* eocal_stagger = alloca(64 + (static_cast<size_t>(slot) * 1088) % 4096); \
+    asm volatile("" : : "r"(eocal_stagger) : "memory");                           \
+  } while (false)
 
 // How many chunks [0, n) is cut into: at most num_threads, each at least min_per_chunk long.
 inline int NumChunks(int n, int num_threads, int min_per_chunk = 10000) {
@@ -25,6 +40,7 @@ void ParallelForChunks(int n, int chunks, Fn fn) {
   const int size = (n + chunks - 1) / chunks;
   std::vector<std::exception_ptr> errors(chunks);
   auto run = [&](int k) {
+    EOCAL_STAGGER_STACK(k);
     const int begin = std::min(n, k * size), end = std::min(n, begin + size);
     try {
       fn(k, begin, end);

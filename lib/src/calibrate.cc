@@ -102,7 +102,6 @@ void CalibrateCeres(const CalibrateOptions& options, const ObservationSet& set,
   record->rms_el_deg = result.statistics.rms_el_deg;
   record->sky_rms_arcsec = result.statistics.sky_rms_arcsec;
   record->residuals = std::move(result.residuals);
-  if (!record->residuals.empty()) record->residual_ids = set.ids;
   s->brief = rs.BriefReport();
   s->full = rs.FullReport();
   s->usable = rs.IsSolutionUsable();
@@ -115,7 +114,6 @@ void FillResiduals(const CalibrateOptions& options, const ObservationSet& set,
   const int threads = options.refine.num_threads;
   if (options.include_residuals) {
     record->residuals = ComputeResiduals(record->calibration, set, &stats, threads);
-    record->residual_ids = set.ids;
   } else {
     stats = ComputeResidualStatistics(record->calibration, set, nullptr, threads);
   }
@@ -147,11 +145,12 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
       break;
     case Method::kCeres:
       CalibrateCeres(options, set, record, s);
-      s->seconds = elapsed();
-      return;
+      break;
   }
   s->seconds = elapsed();
-  FillResiduals(options, set, record);
+  if (options.method != Method::kCeres) FillResiduals(options, set, record);
+  // The residuals are those of the set's observations, in order: their ids are the set's.
+  if (!record->residuals.empty()) record->residual_ids = set.ids;
 }
 
 }  // namespace eocal

@@ -137,7 +137,6 @@ class Parser {
     const int first_dup = repeat.later, first_orig = repeat.earlier;
     if (first_dup < 0) return;
     const Observation& o = set.observations[first_dup];
-    const std::string id(set.id(first_dup));
     // Report the column of the id field on that line (the id column's position on the line).
     int column = id_column;
     {
@@ -149,7 +148,7 @@ class Parser {
         column = fields[id_index_].column;
     }
     Fail(o.source_line, column,
-         "duplicated id '" + Printable(id) + "' (first on line " +
+         "duplicated id '" + Printable(set.id(first_dup)) + "' (first on line " +
              std::to_string(set.observations[first_orig].source_line) + ")",
          "ids must be unique; rename or remove the repeated observation");
   }

@@ -11,11 +11,6 @@ void IdList::Append(const IdList& other) {
   for (size_t end : other.ends_) ends_.push_back(shift + end);
 }
 
-void IdList::Reserve(size_t ids, size_t chars) {
-  ends_.reserve(ends_.size() + ids);
-  text_.reserve(text_.size() + chars);
-}
-
 void IdList::Resize(size_t n) {
   if (n < ends_.size()) {
     text_.resize(n == 0 ? 0 : ends_[n - 1]);

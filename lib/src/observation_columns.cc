@@ -25,9 +25,7 @@ class ColumnReader {
     set.observations.resize(n_);
     if (geodetic_) frame_.emplace(*o_.station);
     for (size_t i = 0; i < n_; ++i) Row(i, &set.observations[i]);
-    if (!c_.id.empty()) {
-      for (const std::string& id : c_.id) set.ids.push_back(id);
-    }
+    for (const std::string& id : c_.id) set.ids.push_back(id);  // none without an id column
     ValidateObservations(set);
     set.validated = true;
     return set;

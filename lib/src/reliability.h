@@ -41,7 +41,7 @@ struct TestExtremes {
 // The tests of every observation with use[i] at `state`: `tangent_normal_inverse` is the
 // pseudo-inverse of the normal matrix in the coordinates of `tangent` (the unscaled covariance).
 // Their extremes always; each observation's test into *tests when it is not null (else nothing
-// per observation is kept: a summary of 1e6 observations needs no 48 MB).
+// per observation is kept: a summary of 1e6 observations needs no 40 MB).
 TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention convention,
                               const SolverState& state, const Tangent& tangent,
                               const Eigen::MatrixXd& tangent_normal_inverse,

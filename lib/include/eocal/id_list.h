@@ -29,8 +29,6 @@ class IdList {
   }
   // Appends every id of `other`, in order.
   void Append(const IdList& other);
-  // Room for `ids` more ids of `chars` characters in all.
-  void Reserve(size_t ids, size_t chars);
   // Keeps the first n ids, or adds empty ones up to n.
   void Resize(size_t n);
   // Replaces id i (i < size()). Moves every later id: O(characters after it); build a list with

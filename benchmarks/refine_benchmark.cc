@@ -158,7 +158,7 @@ void BM_ParseCsv(benchmark::State& state) {
   const std::string& text = CsvText(static_cast<int>(state.range(0)));
   for (auto _ : state) {
     eocal::CsvReadOptions options;
-    options.num_threads = 2;
+    options.num_threads = static_cast<int>(state.range(1));
     eocal::ObservationSet set = eocal::ParseObservationsCsv(text, "bench.csv", options);
     benchmark::DoNotOptimize(set.observations.data());
   }
@@ -206,7 +206,7 @@ BENCHMARK(BM_ResidualStatistics)
     ->Args({1000000, 2})
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperFlow)->RangeMultiplier(10)->Range(10, 100000)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ParseCsv)->Arg(1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ParseCsv)->Args({1000000, 1})->Args({1000000, 2})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ParseCsvBaseline_CountLines)->Arg(1000000)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -2,11 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <string>
+#include <vector>
 
 namespace eocal {
 namespace internal {
@@ -74,6 +76,30 @@ TEST(CsvLexer, ChecksEveryByteOfLongLines) {
     bad = line;
     bad.replace(at, 1, "\xc3\xa9");  // UTF-8 e-acute is text
     lexer.CheckBytes(bad, 3);
+  }
+}
+
+// Against a byte-by-byte count: every offset and length around the eight-byte words, dense runs
+// (a lane that matches in every word of a 255-word block) and sparse random bytes.
+TEST(CsvLexer, CountByteCountsEveryMatch) {
+  std::mt19937 rng(7);
+  std::string random(20000, ' ');
+  for (char& c : random) c = static_cast<char>(rng() % 256);
+  const std::string dense(5000, '\n');
+  const std::string mixed = dense + random + std::string(4097, 'x') + dense;
+  for (const std::string* text : std::vector<const std::string*>{&random, &dense, &mixed}) {
+    for (size_t offset : {0, 1, 3, 7, 8, 9}) {
+      for (size_t length : {size_t{0}, size_t{1}, size_t{7}, size_t{8}, size_t{15}, size_t{2040},
+                            size_t{2041}, text->size() - offset}) {
+        if (offset + length > text->size()) continue;
+        const std::string_view view = std::string_view(*text).substr(offset, length);
+        for (char c : {'\n', 'x', '\0', static_cast<char>(0xff), static_cast<char>(0x80)}) {
+          EXPECT_EQ(CountByte(view, c),
+                    static_cast<size_t>(std::count(view.begin(), view.end(), c)))
+              << "offset " << offset << " length " << length << " byte " << int(c);
+        }
+      }
+    }
   }
 }
 

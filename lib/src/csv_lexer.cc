@@ -31,6 +31,32 @@ std::string QuoteField(std::string_view s) {
   return out + "\"";
 }
 
+size_t CountByte(std::string_view text, char c) {
+  constexpr uint64_t kOnes = 0x0101010101010101ull, kLow7 = 0x7f7f7f7f7f7f7f7full;
+  const uint64_t pattern = kOnes * static_cast<unsigned char>(c);
+  const char* const p = text.data();
+  const size_t n = text.size();
+  size_t count = 0, i = 0;
+  while (i + 8 <= n) {
+    // Up to 255 words: each byte of acc counts the matches of its lane without overflowing.
+    uint64_t acc = 0;
+    const size_t words = std::min<size_t>((n - i) / 8, 255);
+    for (size_t k = 0; k < words; ++k, i += 8) {
+      uint64_t w;
+      std::memcpy(&w, p + i, 8);
+      const uint64_t x = w ^ pattern;  // zero bytes where w has c
+      // High bit of each byte set exactly when that byte of x is zero (no borrow across bytes).
+      acc += (~(((x & kLow7) + kLow7) | x) >> 7) & kOnes;
+    }
+    // The sum of acc's eight bytes (up to 8 x 255): pairs into 16-bit lanes, then those summed.
+    constexpr uint64_t kEvenBytes = 0x00ff00ff00ff00ffull, kOnes16 = 0x0001000100010001ull;
+    const uint64_t pairs = (acc & kEvenBytes) + ((acc >> 8) & kEvenBytes);
+    count += (pairs * kOnes16) >> 48;
+  }
+  for (; i < n; ++i) count += p[i] == c;
+  return count;
+}
+
 std::string Printable(std::string_view s) {
   std::string out;
   for (char c : s.substr(0, 40)) {

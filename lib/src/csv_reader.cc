@@ -122,12 +122,7 @@ class Parser {
   }
 
   size_t CountLines(size_t begin, size_t end) const {
-    size_t lines = 0;
-    for (const char* p = text_.data() + begin;
-         (p = static_cast<const char*>(std::memchr(p, '\n', text_.data() + end - p))) != nullptr;
-         ++p)
-      ++lines;
-    return lines;
+    return internal::CountByte(text_.substr(begin, end - begin), '\n');
   }
 
   // Rejects the first repeated non-empty id (by line).
@@ -229,7 +224,7 @@ class Parser {
     PartLines c;
     const char* p = text_.data() + begin;
     const char* const stop = text_.data() + end;
-    c.newlines = static_cast<int>(std::count(p, stop, '\n'));
+    c.newlines = static_cast<int>(CountLines(begin, end));
     c.non_empty = static_cast<size_t>(c.newlines) + 1;
     if (c.non_empty <= (end - begin) / 8 + 1) return c;
     c.non_empty = 0;
@@ -270,14 +265,19 @@ class Parser {
     internal::AdviseHugePages(out->data(), slot[parts] * sizeof(Observation));
     out->resize(slot[parts]);
     std::vector<size_t> parsed(parts, 0);
+    // The first part's ids go straight into *ids, the others' into lists appended after; each
+    // list has room for its part (an id is at most its line): no reallocation while parsing.
     std::vector<IdList> part_ids(id_index_ >= 0 ? parts : 0);
+    if (id_index_ >= 0) ids->Reserve(slot[parts], text_.size() - body);
+    for (int k = 1; k < static_cast<int>(part_ids.size()); ++k)
+      part_ids[k].Reserve(slot[k + 1] - slot[k], starts[k + 1] - starts[k]);
     internal::ParallelForChunks(parts, parts, [&](int k, int, int) {
       internal::CsvLexer lexer(source_);
-      parsed[k] =
-          ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer, out->data() + slot[k],
-                    part_ids.empty() ? nullptr : &part_ids[k], k == 0);
+      IdList* part = part_ids.empty() ? nullptr : k == 0 ? ids : &part_ids[k];
+      parsed[k] = ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer,
+                            out->data() + slot[k], part, k == 0);
     });
-    for (const IdList& p : part_ids) ids->Append(p);
+    for (size_t k = 1; k < part_ids.size(); ++k) ids->Append(part_ids[k]);
     // Close the gaps left by comment lines.
     size_t kept = parsed[0];
     for (int k = 1; k < parts; ++k) {

@@ -2,7 +2,17 @@
 
 #include <glog/logging.h>
 
+#include "large_array.h"
+
 namespace eocal {
+
+void IdList::Reserve(size_t ids, size_t text_bytes) {
+  text_.reserve(text_.size() + text_bytes);
+  ends_.reserve(ends_.size() + ids);
+  // Large lists: huge pages for the room, fewer page faults as it fills.
+  internal::AdviseHugePages(text_.data() + text_.size(), text_bytes);
+  internal::AdviseHugePages(ends_.data() + ends_.size(), ids * sizeof(size_t));
+}
 
 void IdList::Append(const IdList& other) {
   const size_t shift = text_.size();

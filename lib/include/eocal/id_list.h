@@ -27,6 +27,10 @@ class IdList {
     text_.append(id);
     ends_.push_back(text_.size());
   }
+  // Makes room for `ids` more ids of `text_bytes` more characters in all: push_back() then does
+  // not reallocate (a reader that knows an upper bound, e.g. its lines and bytes, says so; the
+  // room untouched costs address space only).
+  void Reserve(size_t ids, size_t text_bytes);
   // Appends every id of `other`, in order.
   void Append(const IdList& other);
   // Keeps the first n ids, or adds empty ones up to n.

@@ -34,6 +34,7 @@ set(EOCAL_TEST_SOURCES
   term_selection_test.cc
   plan_test.cc
   id_list_test.cc
+  unique_ids_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
 target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres

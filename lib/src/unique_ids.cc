@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <functional>
 #include <string_view>
+#include <vector>
 
 #include "large_array.h"
 #include "parallel.h"
@@ -18,7 +19,6 @@ constexpr int kBuckets = 1 << kBucketBits;  // about 1,000 ids per bucket at 1e6
 struct Key {
   uint64_t hash;
   int index;
-  bool operator<(const Key& o) const { return hash != o.hash ? hash < o.hash : index < o.index; }
 };
 
 int BucketOf(uint64_t hash) { return static_cast<int>(hash >> (64 - kBucketBits)); }
@@ -28,19 +28,29 @@ bool Before(const RepeatedId& a, const RepeatedId& b) {
   return a.later >= 0 && (a.later < b.later || (a.later == b.later && a.earlier < b.earlier));
 }
 
-// The first repeat within sorted keys of one bucket (equal hashes confirmed by the ids).
-RepeatedId FirstRepeatInBucket(const IdList& ids, const Key* begin, const Key* end) {
-  RepeatedId best;
-  for (const Key* k = begin + (begin < end ? 1 : 0); k < end; ++k) {
-    if (k->hash != (k - 1)->hash) continue;
-    // Within a run of equal hashes (sorted by index), compare with every earlier member.
-    for (const Key* j = k; j-- > begin && j->hash == k->hash;) {
-      if (ids[j->index] != ids[k->index]) continue;
-      const RepeatedId r{j->index, k->index};
-      if (Before(r, best)) best = r;
+// The first repeat among the keys of one bucket, which are in index order: each key is looked up
+// in an open-addressing table of the first occurrences seen so far (equal hashes confirmed by the
+// ids), so the first key found there is the bucket's smallest `later`, and the entry it matches
+// is its first occurrence. `table` is scratch space, reused between buckets.
+RepeatedId FirstRepeatInBucket(const IdList& ids, const Key* begin, const Key* end,
+                               std::vector<int>* table) {
+  size_t size = 16;
+  while (size < 2 * static_cast<size_t>(end - begin)) size *= 2;
+  table->assign(size, -1);  // positions of keys in [begin, end), -1 empty
+  const size_t mask = size - 1;
+  for (const Key* k = begin; k < end; ++k) {
+    for (size_t slot = k->hash & mask;; slot = (slot + 1) & mask) {
+      int& entry = (*table)[slot];
+      if (entry < 0) {
+        entry = static_cast<int>(k - begin);
+        break;
+      }
+      const Key& seen = begin[entry];
+      if (seen.hash == k->hash && ids[seen.index] == ids[k->index])
+        return RepeatedId{seen.index, k->index};
     }
   }
-  return best;
+  return RepeatedId();
 }
 
 }  // namespace
@@ -82,15 +92,15 @@ RepeatedId FindFirstRepeatedId(const IdList& ids, int num_threads) {
       keys.Emplace(pos[BucketOf(h)]++, Key{h, i});
     }
   });
-  // Pass 3: sort and scan each bucket.
+  // Pass 3: the first repeat of each bucket, by a table of the bucket (in cache).
   const int threads = total >= 100000 ? std::max(1, num_threads) : 1;
   std::vector<RepeatedId> found(threads);
   ParallelForChunks(kBuckets, threads, [&](int t, int first, int last) {
+    std::vector<int> table;
     for (int b = first; b < last; ++b) {
-      Key* begin = keys.data() + bucket_start[b];
-      Key* end = keys.data() + bucket_start[b + 1];
-      std::sort(begin, end);
-      const RepeatedId r = FirstRepeatInBucket(ids, begin, end);
+      const Key* begin = keys.data() + bucket_start[b];
+      const Key* end = keys.data() + bucket_start[b + 1];
+      const RepeatedId r = FirstRepeatInBucket(ids, begin, end, &table);
       if (Before(r, found[t])) found[t] = r;
     }
   });

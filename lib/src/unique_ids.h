@@ -1,6 +1,6 @@
 // Internal: the first repeated id of a list, found without copying or sorting the ids:
-// their 64-bit hashes are partitioned by the top bits and each partition sorted on its own, in
-// parallel (the CSV reader's duplicate check).
+// their 64-bit hashes are partitioned by the top bits and each partition searched for repeats
+// with a small hash table of its own, in parallel (the CSV reader's duplicate check).
 #ifndef EOCAL_SRC_UNIQUE_IDS_H_
 #define EOCAL_SRC_UNIQUE_IDS_H_
 

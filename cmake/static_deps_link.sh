@@ -4,6 +4,8 @@
 # archive beside it, and the C++ and Fortran runtimes static. Loading some twenty shared libraries
 # (Ceres' SuiteSparse, LAPACK and BLAS, glog, gflags, GeographicLib) costs a process about 8 ms of
 # CPU; a static command starts in about 2 ms, which is most of a small calibration's time.
+# The command is linked at a fixed address (-no-pie): the loader then has no relocations to apply
+# to its 57 KB of vtables and tables (6,000 fewer relocations, 15 fewer page faults a process).
 # When any archive is missing or the static link fails, the original command is run unchanged.
 set -u
 cxx=$1
@@ -29,7 +31,7 @@ done
 metis=$("$cxx" -print-file-name=libmetis.so.5)
 [[ $metis == /* ]] && extra+=("$metis")
 if [[ $replaced == 1 ]] &&
-  "${args[@]}" "${extra[@]}" -lunwind -lpthread -static-libstdc++ -static-libgcc 2>/dev/null; then
+  "${args[@]}" "${extra[@]}" -lunwind -lpthread -static-libstdc++ -static-libgcc -no-pie 2>/dev/null; then
   exit 0
 fi
 exec "$@"

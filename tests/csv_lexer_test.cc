@@ -38,16 +38,35 @@ TEST(CsvLexer, PlainDecimalsParseToTheSameDoubleAsFromChars) {
     ASSERT_EQ(std::signbit(v), std::signbit(expected)) << s;
     ASSERT_EQ(v, expected) << s;
   }
-  for (const char* s : {"0", "-0", "0.", ".5", "-.5", "5.", "000123.4500",
-                        "0.000000000000000000001", "123456789012345", "1234567890123456",
-                        "9007199254740993", "0.1234567890123456789", "1e5", "-2.5E-3", "+7.25"}) {
+  for (const char* s : {"0",
+                        "-0",
+                        "0.",
+                        ".5",
+                        "-.5",
+                        "5.",
+                        "000123.4500",
+                        "0.000000000000000000001",
+                        "123456789012345",
+                        "1234567890123456",
+                        "9007199254740993",
+                        "0.1234567890123456789",
+                        "1e5",
+                        "-2.5E-3",
+                        "+7.25",
+                        "12345678",
+                        "-87654321.12345678",
+                        "0.99999999",
+                        "1234567.123456789e2",
+                        "12345678901234567890123",
+                        "0.00000000000000000000012345678"}) {
     double v = -1.0;
     ASSERT_TRUE(ParseDecimal(s, &v, nullptr)) << s;
     const std::string text = s[0] == '+' ? std::string(s + 1) : std::string(s);
     EXPECT_EQ(v, FromChars(text)) << s;
     EXPECT_EQ(std::signbit(v), std::signbit(FromChars(text))) << s;
   }
-  for (const char* s : {".", "-", "1.2.3", "1-2", "12a", "--1", "+-1", "1 2", ""}) {
+  for (const char* s : {".", "-", "1.2.3", "1-2", "12a", "--1", "+-1", "1 2", "", "1234567:9",
+                        "12345678/", "1234567a.5", "0.1234567 ", "12345678.1234567x"}) {
     double v = 0.0;
     EXPECT_FALSE(ParseDecimal(s, &v, nullptr)) << s;
   }
@@ -76,6 +95,37 @@ TEST(CsvLexer, ChecksEveryByteOfLongLines) {
     bad = line;
     bad.replace(at, 1, "\xc3\xa9");  // UTF-8 e-acute is text
     lexer.CheckBytes(bad, 3);
+  }
+}
+
+// Fields of every length around the eight-byte steps of the comma search, with spaces around
+// them and empty ones: each field's text and 1-based column as written.
+TEST(CsvLexer, SplitFindsEveryFieldAndItsColumn) {
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 2000; ++trial) {
+    std::string line;
+    std::vector<std::string> texts;
+    std::vector<int> columns;
+    const int n = 1 + static_cast<int>(rng() % 9);
+    for (int k = 0; k < n; ++k) {
+      if (k > 0) line += ',';
+      line += std::string(rng() % 3, ' ');
+      columns.push_back(static_cast<int>(line.size()) + 1);
+      std::string text;
+      for (int c = static_cast<int>(rng() % 20); c > 0; --c) text += "0123456789.-eAz"[rng() % 15];
+      texts.push_back(text);
+      line += text + std::string(rng() % 3, rng() % 2 ? ' ' : '\t');
+    }
+    CsvLexer lexer("x.csv");
+    std::vector<Field> fields;
+    lexer.Split(line, 1, &fields);
+    ASSERT_EQ(fields.size(), texts.size()) << line;
+    for (int k = 0; k < n; ++k) {
+      EXPECT_EQ(fields[k].text, texts[k]) << line;
+      if (!texts[k].empty()) {
+        EXPECT_EQ(fields[k].column, columns[k]) << line;
+      }
+    }
   }
 }
 

@@ -105,6 +105,29 @@ void CsvLexer::CheckBytes(std::string_view line, int line_no) const {
   }
 }
 
+namespace {
+
+// The position of the first ',' of `line` at or after `from`, or line.size(): eight bytes at a
+// time while eight are left (a zero byte of w ^ ",,,,,,,," marks a comma), then one by one.
+inline size_t FindComma(std::string_view line, size_t from) {
+  size_t i = from;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__ && defined(__GNUC__)
+  constexpr uint64_t kOnes = 0x0101010101010101ull, kHighs = 0x8080808080808080ull;
+  for (; i + 8 <= line.size(); i += 8) {
+    uint64_t w;
+    std::memcpy(&w, line.data() + i, 8);
+    const uint64_t x = w ^ (kOnes * ',');
+    // The lowest set high bit is exactly the first zero byte (borrows only run upwards).
+    const uint64_t zero = (x - kOnes) & ~x & kHighs;
+    if (zero != 0) return i + static_cast<size_t>(__builtin_ctzll(zero)) / 8;
+  }
+#endif
+  while (i < line.size() && line[i] != ',') ++i;
+  return i;
+}
+
+}  // namespace
+
 void CsvLexer::Split(std::string_view line, int line_no, std::vector<Field>* fields) {
   fields->clear();
   unquoted_.clear();
@@ -143,10 +166,11 @@ void CsvLexer::Split(std::string_view line, int line_no, std::vector<Field>* fie
       if (j >= line.size()) break;
       i = j + 1;
     } else {
-      // A plain loop: fields are short, and a memchr call per field costs more.
-      size_t comma = i;
-      while (comma < line.size() && line[comma] != ',') ++comma;
-      f.text = Trim(line.substr(i, comma - i));
+      // Inline, not memchr: fields are short, and a call per field costs more.
+      const size_t comma = FindComma(line, start);
+      size_t e = comma;
+      while (e > start && (line[e - 1] == ' ' || line[e - 1] == '\t')) --e;
+      f.text = line.substr(start, e - start);
       fields->push_back(f);
       if (comma >= line.size()) break;
       i = comma + 1;
@@ -161,6 +185,29 @@ constexpr double kPowersOfTen[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7
                                    1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
                                    1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
 
+// Appends the decimal digits at *p (up to end) to m, advancing *p past them: eight at a time
+// where eight are there (SWAR, little-endian), then one by one.
+inline void AppendDigits(const char** p, const char* end, uint64_t* m) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  constexpr uint64_t kHigh = 0xf0f0f0f0f0f0f0f0ull, kZeros = 0x3030303030303030ull;
+  while (end - *p >= 8) {
+    uint64_t w;
+    std::memcpy(&w, *p, 8);
+    // Every byte '0'..'9': high nibble 3, and still 3 after adding 6.
+    if (((w & kHigh) | (((w + 0x0606060606060606ull) & kHigh) >> 4)) != 0x3333333333333333ull)
+      break;
+    w -= kZeros;
+    w = w * 10 + (w >> 8);  // each 16-bit lane: two digits' value (low byte)
+    w = (((w & 0x000000ff000000ffull) * 0x000f424000000064ull) +
+         (((w >> 16) & 0x000000ff000000ffull) * 0x0000271000000001ull)) >>
+        32;  // the eight digits' value
+    *m = *m * 100000000 + w;
+    *p += 8;
+  }
+#endif
+  while (*p < end && static_cast<unsigned char>(**p - '0') < 10) *m = *m * 10 + (*(*p)++ - '0');
+}
+
 // The common form [-]digits[.digits] whose digits, read as one integer m, are below 2^53: m is
 // then exact, and so is 10^k for the k <= 22 digits after the point, and the value m / 10^k is
 // one correctly rounded division (Clinger's fast path): the same double std::from_chars gives.
@@ -172,15 +219,16 @@ bool ParsePlainDecimal(std::string_view s, double* v) {
   p += negative;
   uint64_t m = 0;
   const char* const int_start = p;
-  while (p < end && static_cast<unsigned char>(*p - '0') < 10) m = m * 10 + (*p++ - '0');
+  AppendDigits(&p, end, &m);
   const ptrdiff_t int_digits = p - int_start;
   ptrdiff_t fraction = 0;
   if (p < end && *p == '.') {
     const char* const frac_start = ++p;
-    while (p < end && static_cast<unsigned char>(*p - '0') < 10) m = m * 10 + (*p++ - '0');
+    AppendDigits(&p, end, &m);
     fraction = p - frac_start;
   }
-  // At most 19 digits cannot overflow m; an exponent or other text is left to from_chars.
+  // At most 19 digits cannot overflow m (more may have wrapped it: rejected here); an exponent or
+  // other text is left to from_chars.
   if (p != end || int_digits + fraction == 0 || int_digits + fraction > 19 || fraction > 22 ||
       m >= (uint64_t{1} << 53))
     return false;

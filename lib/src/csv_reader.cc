@@ -263,6 +263,7 @@ class Parser {
     }
     out->reserve(slot[parts]);
     internal::AdviseHugePages(out->data(), slot[parts] * sizeof(Observation));
+    internal::TouchPagesInParallel(out->data(), slot[parts] * sizeof(Observation), parts);
     out->resize(slot[parts]);
     std::vector<size_t> parsed(parts, 0);
     // The first part's ids go straight into *ids, the others' into lists appended after; each

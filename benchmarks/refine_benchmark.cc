@@ -16,6 +16,7 @@
 #include "eocal/refine.h"
 #include "eocal/residuals.h"
 #include "eocal/simulate.h"
+#include "pointing_cost.h"
 #include "pointing_residual.h"
 
 namespace {
@@ -114,6 +115,44 @@ void BM_Floor_Ranges(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n);
 }
 
+// One full evaluation of the batched cost (residuals, Jacobian, the normal equations compressed)
+// over n observations in blocks of 1,500 as the refinement cuts them, on one thread: what each
+// pass of the refit costs, per observation against BM_Floor's (which forms no normal equations).
+void BM_BatchedPass(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const eocal::ObservationSet& set = Survey(n, true, false);
+  eocal::internal::PointingArray obs(set.observations.size());
+  for (size_t i = 0; i < set.observations.size(); ++i)
+    obs.Emplace(i, eocal::MakePointingObservation(set.observations[i], 5.0 / eocal::kArcsecPerRad,
+                                                  0.3, true));
+  std::vector<std::unique_ptr<eocal::internal::BatchedPointingCost>> blocks;
+  for (int begin = 0; begin < n; begin += 1500) {
+    auto indices = std::make_shared<std::vector<int>>();
+    for (int i = begin; i < std::min(n, begin + 1500); ++i) indices->push_back(i);
+    blocks.push_back(std::make_unique<eocal::internal::BatchedPointingCost>(
+        &obs, indices, eocal::AzimuthConvention::kNorthClockwise, nullptr));
+  }
+  const Eigen::Quaterniond q(Truth().local_from_gimbal);
+  double qa[4] = {q.w(), q.x(), q.y(), q.z()}, t[3] = {0.15, -0.1, 0.25};
+  double d[1] = {eocal::DegToRad(-0.05)};
+  double residuals[9], jq[9 * 4], jt[9 * 3], jd[9];
+  const double* parameters[3] = {qa, t, d};
+  double* jacobians[3] = {jq, jt, jd};
+  for (auto _ : state) {
+    t[0] += 1e-6;  // a new point each time: no block serves it from its cache
+    double acc = 0.0;
+    for (const auto& b : blocks) {
+      b->Evaluate(parameters, residuals, jacobians);
+      acc += residuals[8] + jq[0];
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  state.counters["s_per_obs"] =
+      benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
+                                                     benchmark::Counter::kInvert);
+  state.SetItemsProcessed(state.iterations() * n);
+}
+
 // The residual statistics in the local frame (ComputeResidualStatistics, what every calibration
 // reports) over n observations on the given threads: seconds per observation against BM_Floor's.
 void BM_ResidualStatistics(benchmark::State& state) {
@@ -201,6 +240,7 @@ BENCHMARK(BM_Floor_Ranges)
     ->RangeMultiplier(10)
     ->Range(1000, 1000000)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BatchedPass)->Arg(1000000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ResidualStatistics)
     ->Args({1000000, 1})
     ->Args({1000000, 2})

@@ -22,6 +22,29 @@ constexpr int kMaxTangent = 13;
 // manifolds define them: the quaternion's 3-dimensional tangent, the free coordinates only).
 using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, 3, kMaxTangent>;
 
+// The map from the 8 ambient derivatives without terms (q 4, t 3, d) to the tangent coordinates
+// (8 x tangent size, column a = tangent coordinate a).
+Eigen::MatrixXd AmbientToTangent(const Tangent& tangent, const double* plus) {
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(8, tangent.size());
+  for (int a = 0; a < tangent.size(); ++a) {
+    const int i = tangent.index[a];
+    switch (tangent.block[a]) {
+      case Tangent::kRotation:
+        for (int c = 0; c < 4; ++c) m(c, a) = plus[c * 3 + i];
+        break;
+      case Tangent::kTranslation:
+        m(4 + i, a) = 1.0;
+        break;
+      case Tangent::kPitchOffset:
+        m(7, a) = 1.0;
+        break;
+      default:
+        LOG(FATAL) << "axis or range terms have no ambient row without terms";
+    }
+  }
+  return m;
+}
+
 int TangentRows(const PointingObservation& o, AzimuthConvention convention,
                 const SolverState& state, const Tangent& tangent, const double* plus, double* r,
                 Rows* rows) {
@@ -130,20 +153,44 @@ void Merge(const TestExtremes& a, TestExtremes* into) {
 
 namespace {
 
-// The tests of the observations [begin, end) with use[i] into *x (and *tests). N: the number of
-// tangent coordinates when fixed at compile time (the common 7: unrolled products), or
-// Eigen::Dynamic.
-template <int N>
+// Observation i's tests from its components' into *x and (when not null) (*tests)[i].
+void RecordTests(const ComponentTests& t, const PointingObservation& o, int i,
+                 const WTestCritical& critical, TestExtremes* x,
+                 std::vector<ObservationTest>* tests) {
+  const double w = std::abs(t.w[t.WorstComponent()]);
+  if (x->worst < 0 || w > x->worst_abs_w) x->worst = i, x->worst_abs_w = w;
+  x->num_beyond += w > critical.critical_value;
+  ObservationTest test;
+  test.w = t.w[t.WorstComponent()];
+  Reliability(t, o, critical.delta0, &test.mdb_arcsec, &test.mdb_range, &test.bnr,
+              &test.redundancy);
+  x->min_redundancy = std::min(x->min_redundancy, test.redundancy);
+  x->max_mdb_arcsec = std::max(x->max_mdb_arcsec, test.mdb_arcsec);
+  x->max_bnr = std::max(x->max_bnr, test.bnr);
+  if (tests != nullptr) (*tests)[i] = test;
+}
+
+// Component k's redundancy from h = a N^+ a^T and its w from the residual r; its external
+// reliability (a bias of one MDB, delta0 / sqrt(redundancy) whitened, shifts the parameters by
+// shift_per_bias times that) into x->max_parameter_effect.
+template <typename Shift>
+void TestComponent(int k, double h, double r, const Shift& shift_per_bias, double delta0,
+                   ComponentTests* t, TestExtremes* x) {
+  t->redundancy[k] = std::min(1.0, std::max(0.0, 1.0 - h));
+  t->w[k] = t->redundancy[k] > 1e-12 ? r / std::sqrt(t->redundancy[k]) : 0.0;
+  if (!(t->redundancy[k] > 1e-12)) return;
+  const double mdb = delta0 / std::sqrt(t->redundancy[k]);
+  for (int p = 0; p < kNumParameters; ++p)
+    x->max_parameter_effect[p] =
+        std::max(x->max_parameter_effect[p], std::abs(shift_per_bias[p] * mdb));
+}
+
+// The tests of the observations [begin, end) with use[i] into *x (and *tests), any tangent.
 void TestRange(const PointingArray& obs, AzimuthConvention convention, const SolverState& state,
-               const Tangent& tangent, const double* plus, const Eigen::MatrixXd& normal_inverse,
+               const Tangent& tangent, const double* plus, const Eigen::MatrixXd& ninv,
                const std::vector<bool>& use, const WTestCritical& critical,
-               const Eigen::MatrixXd& tangent_to_parameters, int begin, int end, TestExtremes* x,
+               const Eigen::MatrixXd& g, int begin, int end, TestExtremes* x,
                std::vector<ObservationTest>* tests) {
-  constexpr int kMax = N == Eigen::Dynamic ? kMaxTangent : N;
-  using Square = Eigen::Matrix<double, N, N, 0, kMax, kMax>;
-  using Row = Eigen::Matrix<double, 1, N, Eigen::RowMajor, 1, kMax>;
-  const Square ninv = normal_inverse;
-  const Eigen::Matrix<double, kNumParameters, N, 0, kNumParameters, kMax> g = tangent_to_parameters;
   Rows rows;
   double r[3];
   for (int i = begin; i < end; ++i) {
@@ -151,30 +198,42 @@ void TestRange(const PointingArray& obs, AzimuthConvention convention, const Sol
     ComponentTests t;
     t.rows = TangentRows(obs[i], convention, state, tangent, plus, r, &rows);
     for (int k = 0; k < t.rows; ++k) {
-      const Row a = rows.row(k);
       // N^+ a: the shift of the tangent coordinates per unit (whitened) bias of the component.
-      const Row v = a * ninv;
-      const double h = v.dot(a);
-      t.redundancy[k] = std::min(1.0, std::max(0.0, 1.0 - h));
-      t.w[k] = t.redundancy[k] > 1e-12 ? r[k] / std::sqrt(t.redundancy[k]) : 0.0;
-      if (t.redundancy[k] > 1e-12) {
-        // External reliability: a bias of one MDB (delta0 / sqrt(r) in whitened units).
-        const Eigen::Matrix<double, kNumParameters, 1> shift =
-            g * v.transpose() * (critical.delta0 / std::sqrt(t.redundancy[k]));
-        for (int p = 0; p < kNumParameters; ++p)
-          x->max_parameter_effect[p] = std::max(x->max_parameter_effect[p], std::abs(shift[p]));
-      }
+      const Eigen::RowVectorXd v = rows.row(k) * ninv;
+      const Eigen::VectorXd shift = g * v.transpose();
+      TestComponent(k, v.dot(rows.row(k)), r[k], shift, critical.delta0, &t, x);
     }
-    const double w = std::abs(t.w[t.WorstComponent()]);
-    if (x->worst < 0 || w > x->worst_abs_w) x->worst = i, x->worst_abs_w = w;
-    x->num_beyond += w > critical.critical_value;
-    ObservationTest o;
-    o.w = t.w[t.WorstComponent()];
-    Reliability(t, obs[i], critical.delta0, &o.mdb_arcsec, &o.mdb_range, &o.bnr, &o.redundancy);
-    x->min_redundancy = std::min(x->min_redundancy, o.redundancy);
-    x->max_mdb_arcsec = std::max(x->max_mdb_arcsec, o.mdb_arcsec);
-    x->max_bnr = std::max(x->max_bnr, o.bnr);
-    if (tests != nullptr) (*tests)[i] = o;
+    RecordTests(t, obs[i], i, critical, x, tests);
+  }
+}
+
+// The same without terms (the common case), from each observation's 8 ambient derivatives a
+// (q 4, t 3, d) and the tangent map T (8 x tangent): h = a (T N^+ T^T) a^T and the parameter
+// shifts per unit bias (g N^+ T^T) a^T, both 8 x 8 products formed once (zero-padded), the
+// pitch offset's cos and sin once.
+void TestRangeWithoutTerms(const PointingArray& obs, AzimuthConvention convention,
+                           const SolverState& state, const Tangent& tangent, const double* plus,
+                           const Eigen::MatrixXd& ninv, const std::vector<bool>& use,
+                           const WTestCritical& critical, const Eigen::MatrixXd& g, int begin,
+                           int end, TestExtremes* x, std::vector<ObservationTest>* tests) {
+  const Eigen::MatrixXd to_tangent = AmbientToTangent(tangent, plus);  // 8 x tangent
+  const Eigen::Matrix<double, 8, 8> q = to_tangent * ninv * to_tangent.transpose();
+  static_assert(kNumParameters <= 8, "the shifts' columns are the parameters, zero-padded to 8");
+  Eigen::Matrix<double, 8, 8> shifts = Eigen::Matrix<double, 8, 8>::Zero();
+  shifts.leftCols<kNumParameters>() = to_tangent * ninv * g.transpose();
+  const double cd = std::cos(state.d[0]), sd = std::sin(state.d[0]);
+  Eigen::Matrix<double, 3, 8, Eigen::RowMajor> a;
+  double r[3];
+  for (int i = begin; i < end; ++i) {
+    if (!use[i]) continue;
+    ComponentTests t;
+    a.row(2).setZero();  // an observation without range has two rows
+    t.rows = EvaluatePointingResidualsAnalytic(obs[i], convention, state.q, state.t, cd, sd, r,
+                                               a.data());
+    const Eigen::Matrix<double, 3, 8, Eigen::RowMajor> aq = a * q, shift = a * shifts;
+    for (int k = 0; k < t.rows; ++k)
+      TestComponent(k, aq.row(k).dot(a.row(k)), r[k], shift.row(k), critical.delta0, &t, x);
+    RecordTests(t, obs[i], i, critical, x, tests);
   }
 }
 
@@ -195,12 +254,12 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
   std::vector<TestExtremes> partial(chunks);
   ParallelForChunks(n, chunks, [&](int chunk, int begin, int end) {
     TestExtremes local;  // on this thread's stack: no cache line shared with another chunk's
-    if (tangent.size() == 7) {
-      TestRange<7>(obs, convention, state, tangent, plus, tangent_normal_inverse, use, critical,
-                   tangent_to_parameters, begin, end, &local, tests);
+    if (!state.with_terms) {
+      TestRangeWithoutTerms(obs, convention, state, tangent, plus, tangent_normal_inverse, use,
+                            critical, tangent_to_parameters, begin, end, &local, tests);
     } else {
-      TestRange<Eigen::Dynamic>(obs, convention, state, tangent, plus, tangent_normal_inverse, use,
-                                critical, tangent_to_parameters, begin, end, &local, tests);
+      TestRange(obs, convention, state, tangent, plus, tangent_normal_inverse, use, critical,
+                tangent_to_parameters, begin, end, &local, tests);
     }
     partial[chunk] = local;
   });

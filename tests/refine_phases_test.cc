@@ -254,7 +254,8 @@ TEST(InitialGuess, ClosedFormIsExactOnCleanDataAndRobustAgainstOutliers) {
   PointingArray clean_obs(clean.observations.size());
   FillPointing(clean.observations, 5, &clean_obs);
   const Calibration guess =
-      ComputeInitialGuess(options, clean.observations, clean_obs, &description);
+      ComputeInitialGuess(options, clean.observations, clean_obs,
+                          WeightNormalization(clean.observations), &description);
   EXPECT_LT((guess.local_from_gimbal - truth.local_from_gimbal).norm(), 1e-9);
   EXPECT_LT((guess.translation_in_gimbal - truth.translation_in_gimbal).norm(), 1e-6);
   EXPECT_THAT(description, HasSubstr("laser ranges"));
@@ -266,9 +267,12 @@ TEST(InitialGuess, ClosedFormIsExactOnCleanDataAndRobustAgainstOutliers) {
   const SimulatedSurvey dirty = Simulate(sim, truth);
   PointingArray obs(dirty.observations.size());
   FillPointing(dirty.observations, 2, &obs);
-  const Calibration plain = ComputeInitialGuess(options, dirty.observations, obs, &description);
+  const double scale = WeightNormalization(dirty.observations);
+  const Calibration plain =
+      ComputeInitialGuess(options, dirty.observations, obs, scale, &description);
   options.loss = LossType::kCauchy;
-  const Calibration robust = ComputeInitialGuess(options, dirty.observations, obs, &description);
+  const Calibration robust =
+      ComputeInitialGuess(options, dirty.observations, obs, scale, &description);
   EXPECT_THAT(description, HasSubstr("reweighted"));
   const double plain_error =
       RadToDeg(Eigen::AngleAxisd(plain.local_from_gimbal.transpose() * truth.local_from_gimbal)

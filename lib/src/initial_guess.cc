@@ -48,8 +48,11 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
   auto kept = [&](int i) {
     return !set.observations[i].masked() && (factor == nullptr || (*factor)[i] > 0.0);
   };
+  // Whether there are 3 positions: the first 3 found will do (a count would read every
+  // observation, serially).
   int num_positions = 0;
-  for (int i = 0; i < n; i += stride) num_positions += kept(i) && !obs[i].reference_is_direction;
+  for (int i = 0; i < n && num_positions < 3; i += stride)
+    num_positions += kept(i) && !obs[i].reference_is_direction;
   const double cd = std::cos(d_rad), sd = std::sin(d_rad);
   if (num_positions < 3)
     return DirectionsClosedForm(options, set, obs, cd, sd, factor, stride, scale, out);
@@ -86,7 +89,7 @@ void GatherSample(const ObservationSet& set, const PointingArray& obs, int strid
 }
 
 void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
-                      const PointingArray& obs, Calibration* guess) {
+                      const PointingArray& obs, double weight_scale, Calibration* guess) {
   const ClosedFormOptions closed_form = PaperFlowOnThreads(options).closed_form;
   // Only every stride-th observation is used, gathered once.
   const int stride = CoarseStride(static_cast<int>(obs.size()));
@@ -95,7 +98,6 @@ void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
   GatherSample(set, obs, stride, &sample_set, &sample_obs);
   const PointingArray& sample = *sample_obs;
   std::vector<double> largest, factor(sample.size(), 0.0);
-  const double weight_scale = WeightNormalization(set);  // of the whole set
   for (int iteration = 0; iteration < 10; ++iteration) {
     const SolverState s = SolverState::FromCalibration(*guess);
     const double scale =
@@ -127,7 +129,8 @@ PaperFlowOptions PaperFlowOnThreads(const RefineOptions& options) {
 }
 
 Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationSet& set,
-                                const PointingArray& obs, std::string* description) {
+                                const PointingArray& obs, double weight_scale,
+                                std::string* description) {
   Calibration guess;
   if (options.initial_guess == InitialGuess::kGiven) {
     guess = *options.initial_calibration;
@@ -139,8 +142,7 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
   CheckEnoughObservations(set);
   const PaperFlowOptions paper_flow = PaperFlowOnThreads(options);
   try {
-    ClosedFormFromPointing(paper_flow.closed_form, set, obs, 0.0, nullptr, 1,
-                           WeightNormalization(set), &guess);
+    ClosedFormFromPointing(paper_flow.closed_form, set, obs, 0.0, nullptr, 1, weight_scale, &guess);
   } catch (const Error& e) {
     RethrowForSet(set, e);
   }
@@ -148,7 +150,7 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
                      ? "weighted closed form (laser ranges)"
                      : "weighted closed form (reference ranges as proxies for laser ranges)";
   if (options.loss != LossType::kNone && options.robust_initial_guess) {
-    RobustClosedForm(options, set, obs, &guess);
+    RobustClosedForm(options, set, obs, weight_scale, &guess);
     *description += ", iteratively reweighted (Tukey)";
   }
   if (options.initial_guess == InitialGuess::kClosedFormThenPaper) {

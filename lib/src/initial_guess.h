@@ -31,12 +31,15 @@ void ClosedFormFromPointing(const ClosedFormOptions& options, const ObservationS
 
 // Iteratively reweighted closed form (Tukey weights on the residuals over their robust scale),
 // for a guess that gross outliers do not spoil. Keeps *guess when the inliers are degenerate.
+// weight_scale: WeightNormalization(set).
 void RobustClosedForm(const RefineOptions& options, const ObservationSet& set,
-                      const PointingArray& obs, Calibration* guess);
+                      const PointingArray& obs, double weight_scale, Calibration* guess);
 
 // The initial guess of RefineOptions::initial_guess; *description says what it was.
+// weight_scale: WeightNormalization(set) (a pass over the set: computed once by the caller).
 Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationSet& set,
-                                const PointingArray& obs, std::string* description);
+                                const PointingArray& obs, double weight_scale,
+                                std::string* description);
 
 }  // namespace internal
 }  // namespace eocal

@@ -102,8 +102,9 @@ double WeightNormalization(const ObservationSet& set) {
 }
 
 void CheckEnoughObservations(const ObservationSet& set) {
-  int unmasked = 0;
-  for (const Observation& o : set.observations) unmasked += !o.masked();
+  int unmasked = 0;  // up to 3: the count beyond is not needed (and would read every observation)
+  for (size_t i = 0; i < set.observations.size() && unmasked < 3; ++i)
+    unmasked += !set.observations[i].masked();
   if (unmasked >= 3) return;
   throw Error(SourceLocation{set.source_name, 0, 0},
               std::to_string(unmasked) + " observation(s)" +

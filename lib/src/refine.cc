@@ -114,9 +114,8 @@ ObservationSet WithoutRanges(const ObservationSet& input) {
 }
 
 void MakePointingObservations(const RefineOptions& options, const ObservationSet& set,
-                              PointingArray* out) {
+                              double weight_scale, PointingArray* out) {
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
-  const double weight_scale = WeightNormalization(set);
   internal::ParallelFor(set.size(), options.num_threads, [&](int begin, int end) {
     for (int i = begin; i < end; ++i)
       out->Emplace(i, MakePointingObservation(set.observations[i], sigma_rad, options.sigma_range,
@@ -260,10 +259,12 @@ struct FitOutcome {
 FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, RefineResult* result,
                       RefineSummary* sum, PhaseTimer* timer) {
   PointingArray obs(set.observations.size());
-  MakePointingObservations(options, set, &obs);
+  const double weight_scale = WeightNormalization(set);  // one pass over the set, for both
+  MakePointingObservations(options, set, weight_scale, &obs);
   timer->End("validation and setup");
 
-  sum->initial_calibration = internal::ComputeInitialGuess(options, set, obs, &sum->initial_guess);
+  sum->initial_calibration =
+      internal::ComputeInitialGuess(options, set, obs, weight_scale, &sum->initial_guess);
   timer->End("initial guess");
 
   // Every reference a direction: the translation has no effect; it is held at its initial value.

@@ -2,6 +2,8 @@
 
 #include <glog/logging.h>
 
+#include <algorithm>
+
 #include "large_array.h"
 
 namespace eocal {
@@ -14,10 +16,22 @@ void IdList::Reserve(size_t ids, size_t text_bytes) {
   internal::AdviseHugePages(ends_.data() + ends_.size(), ids * sizeof(size_t));
 }
 
+IdList::IdList(const IdList& other) { Append(other); }
+
+IdList& IdList::operator=(const IdList& other) {
+  if (this != &other) {
+    IdList copy(other);
+    *this = std::move(copy);
+  }
+  return *this;
+}
+
 void IdList::Append(const IdList& other) {
   const size_t shift = text_.size();
+  // At least doubling when it grows: appending many lists stays linear.
+  if (ends_.capacity() < size() + other.size() || text_.capacity() < shift + other.text_.size())
+    Reserve(std::max(other.size(), size()), std::max(other.text_.size(), shift));
   text_.append(other.text_);
-  ends_.reserve(ends_.size() + other.ends_.size());
   for (size_t end : other.ends_) ends_.push_back(shift + end);
 }
 

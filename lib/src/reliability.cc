@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "eocal/angles.h"
+#include "large_array.h"
 #include "parallel.h"
 #include "pointing_cost.h"
 
@@ -245,7 +246,13 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
                               const std::vector<bool>& use, const WTestCritical& critical,
                               const Eigen::MatrixXd& tangent_to_parameters, int num_threads,
                               std::vector<ObservationTest>* tests) {
-  if (tests != nullptr) tests->assign(obs.size(), ObservationTest());
+  if (tests != nullptr) {
+    // 40 MB at 1e6: on huge pages, touched on every thread before the serial fill.
+    tests->reserve(obs.size());
+    AdviseHugePages(tests->data(), obs.size() * sizeof(ObservationTest));
+    TouchPagesInParallel(tests->data(), obs.size() * sizeof(ObservationTest), num_threads);
+    tests->assign(obs.size(), ObservationTest());
+  }
   double plus[4 * 3];  // the quaternion manifold's Plus Jacobian at the state, row-major 4 x 3
   ceres::QuaternionManifold().PlusJacobian(state.q, plus);
   CHECK_LE(tangent.size(), kMaxTangent);

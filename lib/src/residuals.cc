@@ -114,6 +114,8 @@ std::vector<ObservationResidual> ComputeResiduals(const Calibration& c, const Ob
   std::vector<ObservationResidual> out;
   out.reserve(set.observations.size());
   internal::AdviseHugePages(out.data(), set.observations.size() * sizeof(ObservationResidual));
+  internal::TouchPagesInParallel(out.data(), set.observations.size() * sizeof(ObservationResidual),
+                                 num_threads);
   out.resize(set.observations.size());
   const Sums sums = Accumulate(set.size(), num_threads, [&](int i, Sums* s) {
     double cos_el = 1.0;

@@ -12,6 +12,14 @@ namespace eocal {
 
 class IdList {
  public:
+  IdList() = default;
+  // A copy's buffers are reserved at their size first (large lists on huge pages: a copy of a
+  // million ids then takes a few page faults, not thousands).
+  IdList(const IdList& other);
+  IdList& operator=(const IdList& other);
+  IdList(IdList&&) noexcept = default;
+  IdList& operator=(IdList&&) noexcept = default;
+
   // The number of ids (some may be empty).
   size_t size() const { return ends_.size(); }
   bool empty() const { return ends_.empty(); }

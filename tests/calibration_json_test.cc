@@ -240,6 +240,14 @@ TEST(CalibrationJson, StreamedResidualsAreByteIdenticalToTheDocument) {
     ObservationResidual o{values[k], -values[(k + 3) % 8], values[(k + 5) % 8], k % 3 == 0};
     r.residual_ids.push_back(ids[k]);
     o.masked = k == 4;
+    if (k % 2 == 0) {  // tested: the w-test and reliability fields, the range MDB on some
+      o.w = 0.5 - k;
+      o.redundancy = 0.25 * k;
+      o.mdb_arcsec = values[(k + 2) % 8];
+      if (k % 4 == 0) o.mdb_range = values[(k + 6) % 8];
+      o.bnr = 1.0 / (k + 1);
+      o.rejected = k == 6;
+    }
     r.residuals.push_back(o);
   }
   std::vector<std::string> pieces;
@@ -255,6 +263,10 @@ TEST(CalibrationJson, StreamedResidualsAreByteIdenticalToTheDocument) {
   EXPECT_TRUE(j["residuals"][4]["masked"].get<bool>());
   EXPECT_FALSE(j["residuals"][3].contains("masked"));
   EXPECT_TRUE(j["residuals"][7]["az_deg"].is_null());
+  EXPECT_TRUE(j["residuals"][0].contains("mdb_range"));
+  EXPECT_FALSE(j["residuals"][2].contains("mdb_range"));
+  EXPECT_TRUE(j["residuals"][6]["rejected"].get<bool>());
+  EXPECT_FALSE(j["residuals"][1].contains("w"));
   // The CSV: a header and one line per residual, numbers as in the JSON.
   std::string csv;
   StreamResidualsCsv(r, [&](std::string_view p) { csv.append(p); });

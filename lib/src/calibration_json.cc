@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <nlohmann/json.hpp>
 #include <type_traits>
 
@@ -494,17 +495,6 @@ namespace {
 
 constexpr char kResidualsPlaceholder[] = "\"@eocal-residuals@\"";
 
-// A double as nlohmann's dump() writes it (its own shortest round-trip formatting), or null.
-void AppendNumber(double v, std::string* out) {
-  if (!std::isfinite(v)) {
-    *out += "null";
-    return;
-  }
-  char buf[64];
-  char* end = nlohmann::detail::to_chars(buf, buf + sizeof(buf), v);
-  out->append(buf, end);
-}
-
 // A string as nlohmann's dump() escapes it (ensure_ascii false).
 void AppendString(std::string_view s, std::string* out) {
   *out += '"';
@@ -547,36 +537,75 @@ void AppendString(std::string_view s, std::string* out) {
 // Residuals formatted per chunk of the streamed outputs (about 200-350 KB of text).
 constexpr size_t kResidualsPerChunk = 1000;
 
+// Writers at a pointer into room reserved beforehand (no capacity check or call per piece: a
+// residual is some twenty pieces).
+template <size_t N>
+char* Put(char* p, const char (&literal)[N]) {
+  std::memcpy(p, literal, N - 1);
+  return p + N - 1;
+}
+
+// A double as nlohmann's dump() writes it (its own shortest round-trip formatting), or null: at
+// most kNumberBytes characters.
+constexpr size_t kNumberBytes = 32;
+char* PutNumber(char* p, double v) {
+  if (!std::isfinite(v)) return Put(p, "null");
+  return nlohmann::detail::to_chars(p, p + kNumberBytes, v);
+}
+
+// At most 2 + 6 * s.size() characters, as AppendString().
+char* PutString(char* p, std::string_view s) {
+  *p++ = '"';
+  for (unsigned char c : s) {
+    if (c >= 0x20 && c != '"' && c != '\\') {
+      *p++ = static_cast<char>(c);
+      continue;
+    }
+    std::string escaped;
+    AppendString(std::string_view(reinterpret_cast<const char*>(&c), 1), &escaped);
+    const size_t inner = escaped.size() - 2;  // without AppendString's quotes
+    std::memcpy(p, escaped.data() + 1, inner);
+    p += inner;
+  }
+  *p++ = '"';
+  return p;
+}
+
 // One residual object inside the root's "residuals" array, as dump(2) indents it.
 void AppendResidual(const ObservationResidual& o, std::string_view id, std::string* out) {
-  *out += "    {\n      \"id\": ";
-  AppendString(id, out);
-  *out += ",\n      \"az_deg\": ";
-  AppendNumber(o.az_deg, out);
-  *out += ",\n      \"el_deg\": ";
-  AppendNumber(o.el_deg, out);
-  *out += ",\n      \"range\": ";
-  AppendNumber(o.range, out);
-  *out += o.outlier ? ",\n      \"outlier\": true" : ",\n      \"outlier\": false";
-  if (o.masked) *out += ",\n      \"masked\": true";
+  // The literals (under 300 characters), 8 numbers and the id escaped at most.
+  const size_t old = out->size();
+  out->resize(old + 300 + 8 * kNumberBytes + 2 + 6 * id.size());
+  char* p = out->data() + old;
+  p = Put(p, "    {\n      \"id\": ");
+  p = PutString(p, id);
+  p = Put(p, ",\n      \"az_deg\": ");
+  p = PutNumber(p, o.az_deg);
+  p = Put(p, ",\n      \"el_deg\": ");
+  p = PutNumber(p, o.el_deg);
+  p = Put(p, ",\n      \"range\": ");
+  p = PutNumber(p, o.range);
+  p = o.outlier ? Put(p, ",\n      \"outlier\": true") : Put(p, ",\n      \"outlier\": false");
+  if (o.masked) p = Put(p, ",\n      \"masked\": true");
   // The w-test and reliability, when the fit was tested and the observation was in it (or
   // rejected from it).
   if (std::isfinite(o.w)) {
-    *out += ",\n      \"w\": ";
-    AppendNumber(o.w, out);
-    *out += ",\n      \"redundancy\": ";
-    AppendNumber(o.redundancy, out);
-    *out += ",\n      \"mdb_arcsec\": ";
-    AppendNumber(o.mdb_arcsec, out);
+    p = Put(p, ",\n      \"w\": ");
+    p = PutNumber(p, o.w);
+    p = Put(p, ",\n      \"redundancy\": ");
+    p = PutNumber(p, o.redundancy);
+    p = Put(p, ",\n      \"mdb_arcsec\": ");
+    p = PutNumber(p, o.mdb_arcsec);
     if (std::isfinite(o.mdb_range)) {
-      *out += ",\n      \"mdb_range\": ";
-      AppendNumber(o.mdb_range, out);
+      p = Put(p, ",\n      \"mdb_range\": ");
+      p = PutNumber(p, o.mdb_range);
     }
-    *out += ",\n      \"bnr\": ";
-    AppendNumber(o.bnr, out);
-    if (o.rejected) *out += ",\n      \"rejected\": true";
+    p = Put(p, ",\n      \"bnr\": ");
+    p = PutNumber(p, o.bnr);
+    if (o.rejected) p = Put(p, ",\n      \"rejected\": true");
   }
-  *out += "\n    }";
+  p = Put(p, "\n    }");
+  out->resize(p - out->data());
 }
 
 }  // namespace
@@ -617,12 +646,16 @@ void StreamResidualsCsv(const CalibrationRecord& record,
         for (size_t i = begin; i < end; ++i) {
           const ObservationResidual& o = residuals[i];
           *chunk += internal::QuoteField(record.residual_id(i));
+          const size_t old = chunk->size();
+          chunk->resize(old + 3 * (1 + kNumberBytes) + 16);  // the numbers and flags at most
+          char* p = chunk->data() + old;
           for (double v : {o.az_deg, o.el_deg, o.range}) {
-            *chunk += ',';
-            if (std::isfinite(v)) AppendNumber(v, chunk);
+            *p++ = ',';
+            if (std::isfinite(v)) p = PutNumber(p, v);  // empty when not finite
           }
-          *chunk += o.outlier ? ",true" : ",false";
-          *chunk += o.masked ? ",true\n" : ",false\n";
+          p = o.outlier ? Put(p, ",true") : Put(p, ",false");
+          p = o.masked ? Put(p, ",true\n") : Put(p, ",false\n");
+          chunk->resize(p - chunk->data());
         }
       },
       sink);

@@ -579,29 +579,19 @@ void AppendResidual(const ObservationResidual& o, std::string_view id, std::stri
   char* p = out->data() + old;
   p = Put(p, "    {\n      \"id\": ");
   p = PutString(p, id);
-  p = Put(p, ",\n      \"az_deg\": ");
-  p = PutNumber(p, o.az_deg);
-  p = Put(p, ",\n      \"el_deg\": ");
-  p = PutNumber(p, o.el_deg);
-  p = Put(p, ",\n      \"range\": ");
-  p = PutNumber(p, o.range);
+  p = PutNumber(Put(p, ",\n      \"az_deg\": "), o.az_deg);
+  p = PutNumber(Put(p, ",\n      \"el_deg\": "), o.el_deg);
+  p = PutNumber(Put(p, ",\n      \"range\": "), o.range);
   p = o.outlier ? Put(p, ",\n      \"outlier\": true") : Put(p, ",\n      \"outlier\": false");
   if (o.masked) p = Put(p, ",\n      \"masked\": true");
   // The w-test and reliability, when the fit was tested and the observation was in it (or
   // rejected from it).
   if (std::isfinite(o.w)) {
-    p = Put(p, ",\n      \"w\": ");
-    p = PutNumber(p, o.w);
-    p = Put(p, ",\n      \"redundancy\": ");
-    p = PutNumber(p, o.redundancy);
-    p = Put(p, ",\n      \"mdb_arcsec\": ");
-    p = PutNumber(p, o.mdb_arcsec);
-    if (std::isfinite(o.mdb_range)) {
-      p = Put(p, ",\n      \"mdb_range\": ");
-      p = PutNumber(p, o.mdb_range);
-    }
-    p = Put(p, ",\n      \"bnr\": ");
-    p = PutNumber(p, o.bnr);
+    p = PutNumber(Put(p, ",\n      \"w\": "), o.w);
+    p = PutNumber(Put(p, ",\n      \"redundancy\": "), o.redundancy);
+    p = PutNumber(Put(p, ",\n      \"mdb_arcsec\": "), o.mdb_arcsec);
+    if (std::isfinite(o.mdb_range)) p = PutNumber(Put(p, ",\n      \"mdb_range\": "), o.mdb_range);
+    p = PutNumber(Put(p, ",\n      \"bnr\": "), o.bnr);
     if (o.rejected) p = Put(p, ",\n      \"rejected\": true");
   }
   p = Put(p, "\n    }");

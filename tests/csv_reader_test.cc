@@ -171,6 +171,31 @@ TEST(CsvReader, TwoThreadsGiveTheSameSetAsOne) {
   EXPECT_EQ(a.observations.back().source_line, b.observations.back().source_line);
 }
 
+// Ids longer than the room the reader reserves per line (their lists grow while parsing), in a
+// file read in parallel parts: every id as written, in order.
+TEST(CsvReader, LongIdsInAParallelReadAreKeptInOrder) {
+  std::string text = LargeCsv(60000);
+  std::vector<std::string> ids;
+  std::string out;
+  size_t pos = 0;
+  for (size_t nl; (nl = text.find('\n', pos)) != std::string::npos; pos = nl + 1) {
+    std::string line = text.substr(pos, nl - pos);
+    if (line[0] == 'T') {
+      const std::string id =
+          line.substr(0, line.find(',')) + std::string(40 + ids.size() % 50, 'x');
+      ids.push_back(id);
+      line = id + line.substr(line.find(','));
+    }
+    out += line + "\n";
+  }
+  ASSERT_GT(out.size(), size_t{1} << 22);
+  CsvReadOptions two;
+  two.num_threads = 2;
+  const ObservationSet set = ParseObservationsCsv(out, "long.csv", two);
+  ASSERT_EQ(set.size(), static_cast<int>(ids.size()));
+  for (int i = 0; i < set.size(); ++i) ASSERT_EQ(set.id(i), ids[i]) << i;
+}
+
 TEST(CsvReader, TwoThreadsReportTheFirstErrorInTheFile) {
   std::string text = LargeCsv(120000);
   // A bad number near the end (second half) and, in a copy, one near the start too.

@@ -267,11 +267,19 @@ class Parser {
     out->resize(slot[parts]);
     std::vector<size_t> parsed(parts, 0);
     // The first part's ids go straight into *ids, the others' into lists appended after; each
-    // list has room for its part (an id is at most its line): no reallocation while parsing.
+    // list has room for its lines' ids (at most its bytes, and kIdRoomPerLine a line: longer
+    // ids grow the list as push_back does): no reallocation while parsing in the common case,
+    // and no reservation far beyond what the ids need (it is address space only, but counts
+    // under strict overcommit).
+    constexpr size_t kIdRoomPerLine = 32;
+    auto id_room = [&](size_t lines, size_t bytes) {
+      return std::min(bytes, lines * kIdRoomPerLine);
+    };
     std::vector<IdList> part_ids(id_index_ >= 0 ? parts : 0);
-    if (id_index_ >= 0) ids->Reserve(slot[parts], text_.size() - body);
+    if (id_index_ >= 0) ids->Reserve(slot[parts], id_room(slot[parts], text_.size() - body));
     for (int k = 1; k < static_cast<int>(part_ids.size()); ++k)
-      part_ids[k].Reserve(slot[k + 1] - slot[k], starts[k + 1] - starts[k]);
+      part_ids[k].Reserve(slot[k + 1] - slot[k],
+                          id_room(slot[k + 1] - slot[k], starts[k + 1] - starts[k]));
     internal::ParallelForChunks(parts, parts, [&](int k, int, int) {
       internal::CsvLexer lexer(source_);
       IdList* part = part_ids.empty() ? nullptr : k == 0 ? ids : &part_ids[k];

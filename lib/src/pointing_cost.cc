@@ -85,8 +85,11 @@ __attribute__((noinline)) bool AccumulateBlock(const PointingArray& obs,
     lower.template selfadjointView<Eigen::Lower>().rankUpdate(scaled.leftCols(filled));
     filled = 0;
   };
-  double r[3], j[3 * P];
+  double r[3];
   for (int index : indices) {
+    // The rows (row-major, rows x P) are written straight into the next columns of `scaled`
+    // (column-major P x kBatch: the same layout), then scaled there.
+    double* const j = scaled.data() + static_cast<size_t>(filled) * P;
     const int rows = rows_of(obs[index], r, j);
     double sq = 0.0;
     for (int k = 0; k < rows; ++k) sq += r[k] * r[k];
@@ -94,15 +97,15 @@ __attribute__((noinline)) bool AccumulateBlock(const PointingArray& obs,
     if (loss != nullptr) loss->Evaluate(sq, rho);
     if (!std::isfinite(rho[0])) return false;
     *total += rho[0];
-    const double sw = std::sqrt(rho[1]);  // rho' >= 0: the losses do not decrease
-    for (int k = 0; k < rows; ++k, ++filled) {
+    for (int k = 0; k < rows; ++k) {
       const double wr = rho[1] * r[k];
-      for (int a = 0; a < P; ++a) {
-        const double v = j[k * P + a];
-        scaled(a, filled) = sw * v;
-        g[a] += wr * v;
-      }
+      for (int a = 0; a < P; ++a) g[a] += wr * j[k * P + a];
     }
+    if (loss != nullptr) {                  // without a loss every weight is 1
+      const double sw = std::sqrt(rho[1]);  // rho' >= 0: the losses do not decrease
+      for (int k = 0; k < rows * P; ++k) j[k] *= sw;
+    }
+    filled += rows;
     if (filled > kBatch - 3) flush();
   }
   if (filled > 0) flush();

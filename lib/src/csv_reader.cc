@@ -261,9 +261,7 @@ class Parser {
       if (k > 0) lines_before[k] = lines_before[k - 1] + counts[k - 1].newlines;
       slot[k + 1] = slot[k] + counts[k].non_empty;
     }
-    out->reserve(slot[parts]);
-    internal::AdviseHugePages(out->data(), slot[parts] * sizeof(Observation));
-    internal::TouchPagesInParallel(out->data(), slot[parts] * sizeof(Observation), parts);
+    internal::ReserveLarge(out, slot[parts], parts);
     out->resize(slot[parts]);
     std::vector<size_t> parsed(parts, 0);
     // The first part's ids go straight into *ids, the others' into lists appended after; each

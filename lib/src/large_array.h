@@ -1,6 +1,8 @@
-// Internal: a fixed-size array for millions of elements, backed by an anonymous mapping with
-// transparent huge pages requested (madvise), so that touching it costs few page faults.
-// Elements are constructed by the caller (Emplace) in parallel; T must be trivially destructible.
+// Internal: memory for millions of elements with few page faults. LargeArray, a fixed-size array
+// backed by an anonymous mapping with transparent huge pages requested (madvise), its elements
+// constructed by the caller (Emplace) in parallel (T trivially destructible); and for
+// std::vectors, huge pages for reserved room (AdviseHugePages) and its pages touched on every
+// thread before a serial fill (ReserveLarge).
 #ifndef EOCAL_SRC_LARGE_ARRAY_H_
 #define EOCAL_SRC_LARGE_ARRAY_H_
 
@@ -11,6 +13,9 @@
 #include <cstdint>
 #include <new>
 #include <type_traits>
+#include <vector>
+
+#include "parallel.h"
 
 namespace eocal {
 namespace internal {
@@ -23,6 +28,31 @@ inline void AdviseHugePages(const void* data, size_t bytes) {
   const uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
   const uintptr_t end = (reinterpret_cast<uintptr_t>(data) + bytes) & ~(kHuge - 1);
   if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+// Writes a zero byte to every 4 KiB page of [data, data + bytes) on up to num_threads threads:
+// allocated memory not yet touched (e.g. a std::vector's reserved capacity) gets its pages now,
+// the kernel's zeroing of them shared between the threads, where the single-threaded code that
+// fills it would take every page fault itself (on this kind of VM a fresh 2 MiB page can cost
+// milliseconds). Small ranges are left alone.
+inline void TouchPagesInParallel(void* data, size_t bytes, int num_threads) {
+  constexpr size_t kPage = 4096;
+  if (bytes < (size_t{8} << 20) || num_threads <= 1) return;
+  char* const begin = static_cast<char*>(data);
+  const int pages = static_cast<int>((bytes + kPage - 1) / kPage);
+  ParallelForChunks(pages, num_threads, [&](int, int first, int last) {
+    for (int p = first; p < last; ++p) *reinterpret_cast<volatile char*>(begin + p * kPage) = 0;
+  });
+}
+
+// Room for n elements in *v (empty or smaller) before a serial fill (resize(), assign()): large
+// ones on huge pages, their pages touched on up to num_threads threads first.
+template <typename T>
+void ReserveLarge(std::vector<T>* v, size_t n, int num_threads) {
+  if (v->capacity() >= n) return;
+  v->reserve(n);
+  AdviseHugePages(v->data(), n * sizeof(T));
+  TouchPagesInParallel(v->data(), n * sizeof(T), num_threads);
 }
 
 template <typename T>

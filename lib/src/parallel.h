@@ -63,21 +63,6 @@ void ParallelFor(int n, int num_threads, Fn fn) {
   ParallelForChunks(n, NumChunks(n, num_threads), [&](int, int begin, int end) { fn(begin, end); });
 }
 
-// Writes a zero byte to every 4 KiB page of [data, data + bytes) on up to num_threads threads:
-// allocated memory not yet touched (e.g. a std::vector's reserved capacity) gets its pages now,
-// the kernel's zeroing of them shared between the threads, where the single-threaded code that
-// fills it would take every page fault itself (on this kind of VM a fresh 2 MiB page can cost
-// milliseconds). Small ranges are left alone.
-inline void TouchPagesInParallel(void* data, size_t bytes, int num_threads) {
-  constexpr size_t kPage = 4096;
-  if (bytes < (size_t{8} << 20) || num_threads <= 1) return;
-  char* const begin = static_cast<char*>(data);
-  const int pages = static_cast<int>((bytes + kPage - 1) / kPage);
-  ParallelForChunks(pages, num_threads, [&](int, int first, int last) {
-    for (int p = first; p < last; ++p) *reinterpret_cast<volatile char*>(begin + p * kPage) = 0;
-  });
-}
-
 }  // namespace internal
 }  // namespace eocal
 

@@ -247,10 +247,7 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
                               const Eigen::MatrixXd& tangent_to_parameters, int num_threads,
                               std::vector<ObservationTest>* tests) {
   if (tests != nullptr) {
-    // 40 MB at 1e6: on huge pages, touched on every thread before the serial fill.
-    tests->reserve(obs.size());
-    AdviseHugePages(tests->data(), obs.size() * sizeof(ObservationTest));
-    TouchPagesInParallel(tests->data(), obs.size() * sizeof(ObservationTest), num_threads);
+    ReserveLarge(tests, obs.size(), num_threads);  // 40 MB at 1e6
     tests->assign(obs.size(), ObservationTest());
   }
   double plus[4 * 3];  // the quaternion manifold's Plus Jacobian at the state, row-major 4 x 3

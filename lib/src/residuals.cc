@@ -112,10 +112,7 @@ std::vector<ObservationResidual> ComputeResiduals(const Calibration& c, const Ob
                                                   ResidualStatistics* statistics, int num_threads,
                                                   const std::vector<bool>* skip) {
   std::vector<ObservationResidual> out;
-  out.reserve(set.observations.size());
-  internal::AdviseHugePages(out.data(), set.observations.size() * sizeof(ObservationResidual));
-  internal::TouchPagesInParallel(out.data(), set.observations.size() * sizeof(ObservationResidual),
-                                 num_threads);
+  internal::ReserveLarge(&out, set.observations.size(), num_threads);
   out.resize(set.observations.size());
   const Sums sums = Accumulate(set.size(), num_threads, [&](int i, Sums* s) {
     double cos_el = 1.0;

@@ -33,12 +33,8 @@ std::unique_ptr<PointingArray> GatherEvery(const PointingArray& obs, int stride)
 double RobustScale(const PointingArray& obs, AzimuthConvention c, const SolverState& s,
                    int num_threads, std::vector<double>* largest) {
   const int n = static_cast<int>(obs.size());
-  // Every element is written below (a reused vector: no fill). A new one (8 MB at 1e6) on huge
-  // pages: its first fill is then a few page faults instead of 2,000.
-  if (largest->capacity() < static_cast<size_t>(n)) {
-    largest->reserve(n);
-    AdviseHugePages(largest->data(), n * sizeof(double));
-  }
+  // Every element is written below (a reused vector: no fill). A new one is 8 MB at 1e6.
+  ReserveLarge(largest, n, num_threads);
   largest->resize(n);
   const double cd = std::cos(s.d[0]), sd = std::sin(s.d[0]);
   // The median's sample: the components of every sample_stride-th observation (evaluated in the

@@ -188,10 +188,16 @@ void TestComponent(int k, double h, double r, const Shift& shift_per_bias, doubl
 
 // The tests of the observations [begin, end) with use[i] into *x (and *tests), any tangent.
 void TestRange(const PointingArray& obs, AzimuthConvention convention, const SolverState& state,
-               const Tangent& tangent, const double* plus, const Eigen::MatrixXd& ninv,
+               const Tangent& tangent, const double* plus, const Eigen::MatrixXd& normal_inverse,
                const std::vector<bool>& use, const WTestCritical& critical,
-               const Eigen::MatrixXd& g, int begin, int end, TestExtremes* x,
+               const Eigen::MatrixXd& tangent_to_parameters, int begin, int end, TestExtremes* x,
                std::vector<ObservationTest>* tests) {
+  // Bounded sizes throughout: no heap allocation per component.
+  using Row = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxTangent>;
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTangent, kMaxTangent> ninv =
+      normal_inverse;
+  const Eigen::Matrix<double, kNumParameters, Eigen::Dynamic, 0, kNumParameters, kMaxTangent> g =
+      tangent_to_parameters;
   Rows rows;
   double r[3];
   for (int i = begin; i < end; ++i) {
@@ -200,8 +206,8 @@ void TestRange(const PointingArray& obs, AzimuthConvention convention, const Sol
     t.rows = TangentRows(obs[i], convention, state, tangent, plus, r, &rows);
     for (int k = 0; k < t.rows; ++k) {
       // N^+ a: the shift of the tangent coordinates per unit (whitened) bias of the component.
-      const Eigen::RowVectorXd v = rows.row(k) * ninv;
-      const Eigen::VectorXd shift = g * v.transpose();
+      const Row v = rows.row(k) * ninv;
+      const Eigen::Matrix<double, kNumParameters, 1> shift = g * v.transpose();
       TestComponent(k, v.dot(rows.row(k)), r[k], shift, critical.delta0, &t, x);
     }
     RecordTests(t, obs[i], i, critical, x, tests);

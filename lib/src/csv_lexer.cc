@@ -19,6 +19,17 @@ std::string_view Trim(std::string_view s) {
   return s.substr(b, e - b);
 }
 
+namespace {
+
+constexpr uint64_t kByteOnes = 0x0101010101010101ull, kByteHighs = 0x8080808080808080ull;
+
+// The high bit of each byte of x that is zero is set, and of no byte below the lowest zero one
+// (borrows run upwards only: above it a 0x01 byte may show too). Nonzero exactly when x has a
+// zero byte; its lowest set bit is that of the first zero byte.
+inline uint64_t ZeroBytes(uint64_t x) { return (x - kByteOnes) & ~x & kByteHighs; }
+
+}  // namespace
+
 std::string QuoteField(std::string_view s) {
   const bool plain = s.find_first_of(",\"#") == std::string_view::npos &&
                      (s.empty() || (s.front() != ' ' && s.back() != ' '));
@@ -32,8 +43,8 @@ std::string QuoteField(std::string_view s) {
 }
 
 size_t CountByte(std::string_view text, char c) {
-  constexpr uint64_t kOnes = 0x0101010101010101ull, kLow7 = 0x7f7f7f7f7f7f7f7full;
-  const uint64_t pattern = kOnes * static_cast<unsigned char>(c);
+  constexpr uint64_t kLow7 = 0x7f7f7f7f7f7f7f7full;
+  const uint64_t pattern = kByteOnes * static_cast<unsigned char>(c);
   const char* const p = text.data();
   const size_t n = text.size();
   size_t count = 0, i = 0;
@@ -45,8 +56,9 @@ size_t CountByte(std::string_view text, char c) {
       uint64_t w;
       std::memcpy(&w, p + i, 8);
       const uint64_t x = w ^ pattern;  // zero bytes where w has c
-      // High bit of each byte set exactly when that byte of x is zero (no borrow across bytes).
-      acc += (~(((x & kLow7) + kLow7) | x) >> 7) & kOnes;
+      // High bit of each byte set exactly when that byte of x is zero (no borrow across bytes,
+      // unlike ZeroBytes(): a count needs every byte exact).
+      acc += (~(((x & kLow7) + kLow7) | x) >> 7) & kByteOnes;
     }
     // The sum of acc's eight bytes (up to 8 x 255): pairs into 16-bit lanes, then those summed.
     constexpr uint64_t kEvenBytes = 0x00ff00ff00ff00ffull, kOnes16 = 0x0001000100010001ull;
@@ -79,8 +91,7 @@ void CsvLexer::CheckBytes(std::string_view line, int line_no) const {
     if (i + 8 <= line.size()) {
       uint64_t w;
       std::memcpy(&w, line.data() + i, 8);
-      const uint64_t has_zero = (w - 0x0101010101010101ull) & ~w & 0x8080808080808080ull;
-      if (((w & 0x8080808080808080ull) | has_zero) == 0) {
+      if (((w & kByteHighs) | ZeroBytes(w)) == 0) {
         i += 8;
         continue;
       }
@@ -112,14 +123,11 @@ namespace {
 inline size_t FindComma(std::string_view line, size_t from) {
   size_t i = from;
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__ && defined(__GNUC__)
-  constexpr uint64_t kOnes = 0x0101010101010101ull, kHighs = 0x8080808080808080ull;
   for (; i + 8 <= line.size(); i += 8) {
     uint64_t w;
     std::memcpy(&w, line.data() + i, 8);
-    const uint64_t x = w ^ (kOnes * ',');
-    // The lowest set high bit is exactly the first zero byte (borrows only run upwards).
-    const uint64_t zero = (x - kOnes) & ~x & kHighs;
-    if (zero != 0) return i + static_cast<size_t>(__builtin_ctzll(zero)) / 8;
+    const uint64_t commas = ZeroBytes(w ^ (kByteOnes * ','));
+    if (commas != 0) return i + static_cast<size_t>(__builtin_ctzll(commas)) / 8;
   }
 #endif
   while (i < line.size() && line[i] != ',') ++i;

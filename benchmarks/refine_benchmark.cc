@@ -85,34 +85,52 @@ void BM_RefineBaseline_AutoDiff_Ranges(benchmark::State& s) {
   RunRefine(s, true, false, eocal::RefineOptions::Evaluation::kAutoDiffPerObservation);
 }
 
-// The floor: residuals and Jacobians of every observation, once (one Gauss-Newton pass's
-// evaluation), single thread.
-void BM_Floor_Ranges(benchmark::State& state) {
-  const int n = static_cast<int>(state.range(0));
-  const eocal::ObservationSet& set = Survey(n, true, false);
-  std::vector<eocal::PointingObservation> obs(set.observations.size());
-  for (size_t i = 0; i < obs.size(); ++i)
-    obs[i] =
-        eocal::MakePointingObservation(set.observations[i], 5.0 / eocal::kArcsecPerRad, 0.3, true);
-  const Eigen::Quaterniond q(Truth().local_from_gimbal);
-  const double qa[4] = {q.w(), q.x(), q.y(), q.z()};
-  const double t[3] = {0.15, -0.1, 0.25};
-  const double d = eocal::DegToRad(-0.05);
-  double r[3], j[24];
-  for (auto _ : state) {
-    const double cd = std::cos(d), sd = std::sin(d);
-    double acc = 0.0;
-    for (const eocal::PointingObservation& o : obs) {
-      eocal::EvaluatePointingResidualsAnalytic(o, eocal::AzimuthConvention::kNorthClockwise, qa, t,
-                                               cd, sd, r, j);
-      acc += r[0] + j[7];
-    }
-    benchmark::DoNotOptimize(acc);
-  }
+// Seconds per observation (s_per_obs, the figure compared across these benchmarks) and the
+// observations processed, for a benchmark that passes over n observations per iteration.
+void CountPerObservation(benchmark::State& state, int n) {
   state.counters["s_per_obs"] =
       benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
                                                      benchmark::Counter::kInvert);
   state.SetItemsProcessed(state.iterations() * n);
+}
+
+// The solver's view of the n-observation survey (5 arcsec, 0.3 length units, ranges used).
+std::unique_ptr<eocal::internal::PointingArray> SurveyPointing(int n) {
+  const eocal::ObservationSet& set = Survey(n, true, false);
+  auto obs = std::make_unique<eocal::internal::PointingArray>(set.observations.size());
+  for (size_t i = 0; i < set.observations.size(); ++i)
+    obs->Emplace(i, eocal::MakePointingObservation(set.observations[i], 5.0 / eocal::kArcsecPerRad,
+                                                   0.3, true));
+  return obs;
+}
+
+// The solver's parameters near the truth: q (w, x, y, z), t, d (radians).
+struct SolverPoint {
+  double q[4], t[3] = {0.15, -0.1, 0.25}, d = eocal::DegToRad(-0.05);
+  SolverPoint() {
+    const Eigen::Quaterniond rotation(Truth().local_from_gimbal);
+    q[0] = rotation.w(), q[1] = rotation.x(), q[2] = rotation.y(), q[3] = rotation.z();
+  }
+};
+
+// The floor: residuals and Jacobians of every observation, once (one Gauss-Newton pass's
+// evaluation), single thread.
+void BM_Floor_Ranges(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const std::unique_ptr<eocal::internal::PointingArray> obs = SurveyPointing(n);
+  const SolverPoint x;
+  double r[3], j[24];
+  for (auto _ : state) {
+    const double cd = std::cos(x.d), sd = std::sin(x.d);
+    double acc = 0.0;
+    for (const eocal::PointingObservation& o : *obs) {
+      eocal::EvaluatePointingResidualsAnalytic(o, eocal::AzimuthConvention::kNorthClockwise, x.q,
+                                               x.t, cd, sd, r, j);
+      acc += r[0] + j[7];
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  CountPerObservation(state, n);
 }
 
 // One full evaluation of the batched cost (residuals, Jacobian, the normal equations compressed)
@@ -120,26 +138,20 @@ void BM_Floor_Ranges(benchmark::State& state) {
 // pass of the refit costs, per observation against BM_Floor's (which forms no normal equations).
 void BM_BatchedPass(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const eocal::ObservationSet& set = Survey(n, true, false);
-  eocal::internal::PointingArray obs(set.observations.size());
-  for (size_t i = 0; i < set.observations.size(); ++i)
-    obs.Emplace(i, eocal::MakePointingObservation(set.observations[i], 5.0 / eocal::kArcsecPerRad,
-                                                  0.3, true));
+  const std::unique_ptr<eocal::internal::PointingArray> obs = SurveyPointing(n);
   std::vector<std::unique_ptr<eocal::internal::BatchedPointingCost>> blocks;
   for (int begin = 0; begin < n; begin += 1500) {
     auto indices = std::make_shared<std::vector<int>>();
     for (int i = begin; i < std::min(n, begin + 1500); ++i) indices->push_back(i);
     blocks.push_back(std::make_unique<eocal::internal::BatchedPointingCost>(
-        &obs, indices, eocal::AzimuthConvention::kNorthClockwise, nullptr));
+        obs.get(), indices, eocal::AzimuthConvention::kNorthClockwise, nullptr));
   }
-  const Eigen::Quaterniond q(Truth().local_from_gimbal);
-  double qa[4] = {q.w(), q.x(), q.y(), q.z()}, t[3] = {0.15, -0.1, 0.25};
-  double d[1] = {eocal::DegToRad(-0.05)};
+  SolverPoint x;
   double residuals[9], jq[9 * 4], jt[9 * 3], jd[9];
-  const double* parameters[3] = {qa, t, d};
+  const double* parameters[3] = {x.q, x.t, &x.d};
   double* jacobians[3] = {jq, jt, jd};
   for (auto _ : state) {
-    t[0] += 1e-6;  // a new point each time: no block serves it from its cache
+    x.t[0] += 1e-6;  // a new point each time: no block serves it from its cache
     double acc = 0.0;
     for (const auto& b : blocks) {
       b->Evaluate(parameters, residuals, jacobians);
@@ -147,10 +159,7 @@ void BM_BatchedPass(benchmark::State& state) {
     }
     benchmark::DoNotOptimize(acc);
   }
-  state.counters["s_per_obs"] =
-      benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
-                                                     benchmark::Counter::kInvert);
-  state.SetItemsProcessed(state.iterations() * n);
+  CountPerObservation(state, n);
 }
 
 // The residual statistics in the local frame (ComputeResidualStatistics, what every calibration
@@ -164,10 +173,7 @@ void BM_ResidualStatistics(benchmark::State& state) {
         eocal::ComputeResidualStatistics(truth, set, nullptr, static_cast<int>(state.range(1)));
     benchmark::DoNotOptimize(s.sky_rms_arcsec);
   }
-  state.counters["s_per_obs"] =
-      benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
-                                                     benchmark::Counter::kInvert);
-  state.SetItemsProcessed(state.iterations() * n);
+  CountPerObservation(state, n);
 }
 
 void BM_PaperFlow(benchmark::State& state) {

@@ -11,7 +11,7 @@ add_executable(eocal_app
   plan_command.cc
 )
 set_target_properties(eocal_app PROPERTIES OUTPUT_NAME eocal)
-target_link_libraries(eocal_app PRIVATE eocal::eocal gflags glog::glog)
+target_link_libraries(eocal_app PRIVATE eocal::eocal eocal_huge_page_new gflags glog::glog)
 if(BUILD_SHARED_LIBS)
   set_target_properties(eocal_app PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 endif()

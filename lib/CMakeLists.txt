@@ -78,6 +78,13 @@ if(BUILD_SHARED_LIBS)
   set_target_properties(eocal PROPERTIES LINK_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/eocal.map")
 endif()
 
+# The eocal command's allocation policy (eocal/huge_page_new.h): global operator new and delete
+# that give large blocks huge pages. Linked into executables that want it, not into the library.
+add_library(eocal_huge_page_new OBJECT src/huge_page_new.cc)
+target_include_directories(eocal_huge_page_new PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> PRIVATE src)
+target_compile_features(eocal_huge_page_new PUBLIC cxx_std_17)
+
 install(TARGETS eocal EXPORT eocalTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -35,10 +35,12 @@ set(EOCAL_TEST_SOURCES
   plan_test.cc
   id_list_test.cc
   unique_ids_test.cc
+  huge_page_new_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
+# On the eocal command's allocation policy (eocal/huge_page_new.h), as the command is.
 target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres
-  nlohmann_json::nlohmann_json)
+  nlohmann_json::nlohmann_json eocal_huge_page_new)
 # Unit tests of the internal pieces (the refinement's phases) include lib/src headers.
 target_include_directories(eocal_tests PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 add_dependencies(eocal_tests eocal_app)

@@ -1,5 +1,6 @@
 // Internal: memory for millions of elements with few page faults. LargeArray, a fixed-size array
-// backed by an anonymous mapping with transparent huge pages requested (madvise), its elements
+// backed by an anonymous mapping aligned to 2 MiB with transparent huge pages requested
+// (MapHugePageAligned), its elements
 // constructed by the caller (Emplace) in parallel (T trivially destructible); and for
 // std::vectors, huge pages for reserved room (AdviseHugePages) and its pages touched on every
 // thread before a serial fill (ReserveLarge).
@@ -28,6 +29,34 @@ inline void AdviseHugePages(const void* data, size_t bytes) {
   const uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
   const uintptr_t end = (reinterpret_cast<uintptr_t>(data) + bytes) & ~(kHuge - 1);
   if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+// A mapping of `bytes` (a multiple of 2 MiB: HugePages()) that starts on a 2 MiB boundary (the
+// surplus of a larger mapping returned), transparent huge pages requested; null when the system
+// refuses. Unmapped with munmap(data, bytes). Every page of it can then be huge: the kernel puts
+// a huge page only where a whole aligned 2 MiB lies inside the mapping, so a mapping that is not
+// aligned, or not a multiple, keeps its ends on small pages (on a VM each small page's fault
+// costs 10-20 us, 3 ms per MiB; a huge page about 0.07 ms per MiB once the host backs it).
+inline void* MapHugePageAligned(size_t bytes) {
+  constexpr size_t kHuge = size_t{1} << 21;
+  void* p =
+      mmap(nullptr, bytes + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (p == MAP_FAILED) return nullptr;
+  const uintptr_t begin = reinterpret_cast<uintptr_t>(p);
+  const uintptr_t aligned = (begin + kHuge - 1) & ~(kHuge - 1);
+  if (aligned > begin) munmap(p, aligned - begin);
+  const uintptr_t end = begin + bytes + kHuge;
+  if (end > aligned + bytes)
+    munmap(reinterpret_cast<void*>(aligned + bytes), end - aligned - bytes);
+  void* data = reinterpret_cast<void*>(aligned);
+  madvise(data, bytes, MADV_HUGEPAGE);
+  return data;
+}
+
+// `bytes` rounded up to whole 2 MiB pages.
+inline size_t HugePages(size_t bytes) {
+  constexpr size_t kHuge = size_t{1} << 21;
+  return (bytes + kHuge - 1) & ~(kHuge - 1);
 }
 
 // Writes a zero byte to every 4 KiB page of [data, data + bytes) on up to num_threads threads:
@@ -63,10 +92,9 @@ class LargeArray {
  public:
   explicit LargeArray(size_t n) : size_(n) {
     bytes_ = std::max<size_t>(n * sizeof(T), 1);
-    if (bytes_ >= (size_t{1} << 21)) {
-      void* p = mmap(nullptr, bytes_, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-      if (p != MAP_FAILED) {
-        madvise(p, bytes_, MADV_HUGEPAGE);
+    if (bytes_ >= (size_t{1} << 20)) {
+      bytes_ = HugePages(bytes_);
+      if (void* p = MapHugePageAligned(bytes_)) {
         data_ = static_cast<T*>(p);
         mapped_ = true;
         return;

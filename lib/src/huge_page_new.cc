@@ -1,0 +1,164 @@
+// The replacement global operator new and delete of eocal/huge_page_new.h.
+#include "eocal/huge_page_new.h"
+
+#include <malloc.h>
+#include <sys/mman.h>
+
+#include <atomic>
+#include <cstdint>
+#include <cstdlib>
+#include <mutex>
+#include <new>
+
+#include "large_array.h"
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define EOCAL_HUGE_PAGE_NEW 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer) || \
+    __has_feature(memory_sanitizer)
+#define EOCAL_HUGE_PAGE_NEW 0
+#endif
+#endif
+#ifndef EOCAL_HUGE_PAGE_NEW
+#define EOCAL_HUGE_PAGE_NEW 1
+#endif
+
+namespace eocal {
+namespace {
+
+constexpr size_t kHugePage = size_t{2} << 20;
+
+// The live large blocks: few (tens at a time), so a locked table. A block's address is 2 MiB
+// aligned; malloc's rarely are, and only those are looked up here.
+struct Block {
+  void* data;
+  size_t bytes;  // mapped
+};
+constexpr int kMaxBlocks = 4096;
+std::mutex blocks_mutex;
+Block blocks[kMaxBlocks];
+int num_blocks = 0;
+size_t mapped_bytes = 0;
+std::atomic<int> live{0};
+
+bool Record(void* data, size_t bytes) {
+  std::lock_guard<std::mutex> lock(blocks_mutex);
+  if (num_blocks == kMaxBlocks) return false;
+  blocks[num_blocks++] = Block{data, bytes};
+  mapped_bytes += bytes;
+  live.store(num_blocks, std::memory_order_relaxed);
+  return true;
+}
+
+// Removes `data` from the table; its mapped size, or 0 when it is not a large block.
+size_t Forget(void* data) {
+  std::lock_guard<std::mutex> lock(blocks_mutex);
+  for (int i = 0; i < num_blocks; ++i) {
+    if (blocks[i].data != data) continue;
+    const size_t bytes = blocks[i].bytes;
+    blocks[i] = blocks[--num_blocks];
+    mapped_bytes -= bytes;
+    live.store(num_blocks, std::memory_order_relaxed);
+    return bytes;
+  }
+  return 0;
+}
+
+// A huge-page mapping of at least n bytes, recorded; null when the system refuses.
+void* MapAligned(size_t n) {
+  const size_t bytes = internal::HugePages(n);
+  void* data = internal::MapHugePageAligned(bytes);
+  if (data == nullptr) return nullptr;
+  if (!Record(data, bytes)) {
+    munmap(data, bytes);
+    return nullptr;
+  }
+  return data;
+}
+
+void* TryAllocate(size_t n) {
+  if (n >= kHugePageNewThreshold) {
+    if (void* p = MapAligned(n)) return p;
+  }
+  return std::malloc(n == 0 ? 1 : n);
+}
+
+void* Allocate(size_t n) {
+  for (;;) {
+    if (void* p = TryAllocate(n)) return p;
+    const std::new_handler handler = std::get_new_handler();
+    if (handler == nullptr) throw std::bad_alloc();
+    handler();
+  }
+}
+
+void Release(void* p) noexcept {
+  if (p == nullptr) return;
+  if ((reinterpret_cast<uintptr_t>(p) & (kHugePage - 1)) == 0 &&
+      live.load(std::memory_order_relaxed) > 0) {
+    if (const size_t bytes = Forget(p)) {
+      munmap(p, bytes);
+      return;
+    }
+  }
+  std::free(p);
+}
+
+#if EOCAL_HUGE_PAGE_NEW
+// The start of malloc's heap on huge pages too: small allocations come from the heap, which
+// grows page by page (a 300-observation run faults in some 150 of its pages, a million-observation
+// one 1,500). Before main, a chunk of kHeapPrime bytes is taken from the heap (brk), the whole
+// 2 MiB pages inside it are advised, and it is freed again without the heap being trimmed: later
+// allocations are carved from advised memory. Only touched pages are backed. Blocks from
+// kHugePageNewThreshold on keep going to their own mappings (operator new above; malloc's own
+// mapping threshold is set to the same size).
+constexpr size_t kHeapPrime = size_t{30} << 20;
+
+struct HeapOnHugePages {
+  HeapOnHugePages() {
+    if (mallopt(M_MMAP_THRESHOLD, static_cast<int>(kHeapPrime + (size_t{1} << 20))) != 1) return;
+    mallopt(M_TRIM_THRESHOLD, static_cast<int>(4 * kHeapPrime));
+    if (void* p = std::malloc(kHeapPrime)) {
+      internal::AdviseHugePages(p, kHeapPrime);
+      std::free(p);
+    }
+    mallopt(M_MMAP_THRESHOLD, static_cast<int>(kHugePageNewThreshold));
+  }
+};
+const HeapOnHugePages heap_on_huge_pages;
+#endif
+
+}  // namespace
+
+HugePageNewStats GetHugePageNewStats() {
+  std::lock_guard<std::mutex> lock(blocks_mutex);
+  return HugePageNewStats{num_blocks, mapped_bytes, EOCAL_HUGE_PAGE_NEW == 1};
+}
+
+}  // namespace eocal
+
+#if EOCAL_HUGE_PAGE_NEW
+void* operator new(size_t n) { return eocal::Allocate(n); }
+void* operator new[](size_t n) { return eocal::Allocate(n); }
+void* operator new(size_t n, const std::nothrow_t&) noexcept {
+  try {
+    return eocal::Allocate(n);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void* operator new[](size_t n, const std::nothrow_t&) noexcept {
+  try {
+    return eocal::Allocate(n);
+  } catch (...) {
+    return nullptr;
+  }
+}
+void operator delete(void* p) noexcept { eocal::Release(p); }
+void operator delete[](void* p) noexcept { eocal::Release(p); }
+void operator delete(void* p, size_t) noexcept { eocal::Release(p); }
+void operator delete[](void* p, size_t) noexcept { eocal::Release(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { eocal::Release(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { eocal::Release(p); }
+#endif

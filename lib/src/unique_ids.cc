@@ -16,11 +16,15 @@ namespace {
 constexpr int kBucketBits = 10;
 constexpr int kBuckets = 1 << kBucketBits;  // about 1,000 ids per bucket at 1e6: sorted in cache
 
+// An id's place in its bucket: the low half of its hash (the bucket is chosen by the high bits)
+// and its index. 8 bytes: at 1e6 ids the keys are 8 MB of fresh memory, where the hashes and
+// 16-byte keys were 24 (a fresh MB costs about a millisecond on these VMs).
 struct Key {
-  uint64_t hash;
+  uint32_t hash;
   int index;
 };
 
+uint64_t HashOf(std::string_view id) { return std::hash<std::string_view>()(id); }
 int BucketOf(uint64_t hash) { return static_cast<int>(hash >> (64 - kBucketBits)); }
 
 bool Before(const RepeatedId& a, const RepeatedId& b) {
@@ -58,17 +62,14 @@ RepeatedId FirstRepeatInBucket(const IdList& ids, const Key* begin, const Key* e
 RepeatedId FindFirstRepeatedId(const IdList& ids, int num_threads) {
   const int n = static_cast<int>(ids.size());
   const int chunks = NumChunks(n, num_threads, 50000);
-  // Pass 1: the hashes and, per chunk, how many fall in each bucket.
-  LargeArray<uint64_t> hashes(n);
+  // Pass 1: per chunk, how many ids fall in each bucket (the hashes are computed again in pass
+  // 2, which is cheaper than storing them).
   std::vector<int> counts(static_cast<size_t>(chunks) * kBuckets, 0);
   ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
     int* count = counts.data() + static_cast<size_t>(k) * kBuckets;
     for (int i = begin; i < end; ++i) {
       const std::string_view id = ids[i];
-      if (id.empty()) continue;
-      const uint64_t h = std::hash<std::string_view>()(id);
-      hashes.Emplace(i, h);
-      ++count[BucketOf(h)];
+      if (!id.empty()) ++count[BucketOf(HashOf(id))];
     }
   });
   // Where each chunk's keys of each bucket go: buckets in order, chunks in order within them.
@@ -87,9 +88,10 @@ RepeatedId FindFirstRepeatedId(const IdList& ids, int num_threads) {
   ParallelForChunks(n, chunks, [&](int k, int begin, int end) {
     int* pos = next.data() + static_cast<size_t>(k) * kBuckets;
     for (int i = begin; i < end; ++i) {
-      if (ids[i].empty()) continue;
-      const uint64_t h = hashes[i];
-      keys.Emplace(pos[BucketOf(h)]++, Key{h, i});
+      const std::string_view id = ids[i];
+      if (id.empty()) continue;
+      const uint64_t h = HashOf(id);
+      keys.Emplace(pos[BucketOf(h)]++, Key{static_cast<uint32_t>(h), i});
     }
   });
   // Pass 3: the first repeat of each bucket, by a table of the bucket (in cache).

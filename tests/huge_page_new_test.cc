@@ -29,14 +29,39 @@ TEST(HugePageNew, LargeBlocksGetTheirOwnAlignedMappingAndAreReleased) {
     v.back() = 1.0;
     const HugePageNewStats during = GetHugePageNewStats();
     EXPECT_EQ(during.live_blocks, before.live_blocks + 1);
-    // Whole huge pages: 4 MiB for 3.
-    EXPECT_EQ(during.mapped_bytes - before.mapped_bytes, size_t{4} << 20);
+    // Whole huge pages: 4 MiB for 3 (or a kept block of at most twice that).
+    const size_t mapped = during.mapped_bytes - before.mapped_bytes;
+    EXPECT_EQ(mapped % (size_t{2} << 20), 0u);
+    EXPECT_GE(mapped, size_t{4} << 20);
+    EXPECT_LE(mapped, size_t{8} << 20);
     std::vector<char> exact(kHugePageNewThreshold);
     EXPECT_TRUE(HugeAligned(exact.data()));
     EXPECT_EQ(GetHugePageNewStats().live_blocks, before.live_blocks + 2);
   }
   EXPECT_EQ(GetHugePageNewStats().live_blocks, before.live_blocks);
   EXPECT_EQ(GetHugePageNewStats().mapped_bytes, before.mapped_bytes);
+}
+
+TEST(HugePageNew, ReleasedBlocksAreKeptAndReused) {
+  if (!GetHugePageNewStats().active) GTEST_SKIP() << "not replaced in sanitizer builds";
+  const size_t bytes = size_t{5} << 20;  // 6 MiB mapped
+  const HugePageNewStats before = GetHugePageNewStats();
+  auto first = std::make_unique<char[]>(bytes);
+  first[bytes - 1] = 'x';
+  const void* address = first.get();
+  first.reset();
+  const HugePageNewStats after = GetHugePageNewStats();
+  EXPECT_EQ(after.live_blocks, before.live_blocks);
+  if (before.kept_bytes + (size_t{6} << 20) > (size_t{32} << 20))
+    GTEST_SKIP() << "the kept blocks are full";
+  EXPECT_EQ(after.kept_bytes, before.kept_bytes + (size_t{6} << 20));
+  // The next block of that size is the kept one, not a new mapping; a much smaller one is not.
+  auto small = std::make_unique<char[]>(size_t{1} << 20);
+  EXPECT_NE(small.get(), address);
+  const size_t kept = GetHugePageNewStats().kept_bytes;
+  auto second = std::make_unique<char[]>(bytes - 100);
+  EXPECT_EQ(second.get(), address);
+  EXPECT_EQ(GetHugePageNewStats().kept_bytes, kept - (size_t{6} << 20));
 }
 
 TEST(HugePageNew, SmallBlocksStayWithMalloc) {

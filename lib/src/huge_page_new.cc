@@ -29,45 +29,83 @@ namespace {
 
 constexpr size_t kHugePage = size_t{2} << 20;
 
-// The live large blocks: few (tens at a time), so a locked table. A block's address is 2 MiB
-// aligned; malloc's rarely are, and only those are looked up here.
+// The large blocks, live or kept for reuse: few (tens at a time), so a locked table. A block's
+// address is 2 MiB aligned; malloc's rarely are, and only those are looked up here.
 struct Block {
   void* data;
   size_t bytes;  // mapped
+  bool free;     // released, kept for the next block that fits
 };
 constexpr int kMaxBlocks = 4096;
+// Released blocks are kept up to this many bytes in all: a fresh page costs the kernel's zeroing
+// and, on a VM, the host's backing again (0.5-1.6 ms per MiB measured here), where a kept one is
+// ready. Temporaries of the same size follow one another (a classification's sample, a sample's
+// copy, a reader's per-thread buffers).
+constexpr size_t kMaxFreeBytes = size_t{32} << 20;
 std::mutex blocks_mutex;
 Block blocks[kMaxBlocks];
 int num_blocks = 0;
-size_t mapped_bytes = 0;
-std::atomic<int> live{0};
+size_t live_bytes = 0, free_bytes = 0;
+std::atomic<int> recorded{0};
+
+// A kept block of at least `bytes` and at most twice that (the smallest), marked live; null
+// when none.
+void* Reuse(size_t bytes) {
+  std::lock_guard<std::mutex> lock(blocks_mutex);
+  Block* best = nullptr;
+  for (int i = 0; i < num_blocks; ++i) {
+    Block& b = blocks[i];
+    if (b.free && b.bytes >= bytes && b.bytes <= 2 * bytes && (!best || b.bytes < best->bytes))
+      best = &b;
+  }
+  if (best == nullptr) return nullptr;
+  best->free = false;
+  free_bytes -= best->bytes;
+  live_bytes += best->bytes;
+  return best->data;
+}
 
 bool Record(void* data, size_t bytes) {
   std::lock_guard<std::mutex> lock(blocks_mutex);
   if (num_blocks == kMaxBlocks) return false;
-  blocks[num_blocks++] = Block{data, bytes};
-  mapped_bytes += bytes;
-  live.store(num_blocks, std::memory_order_relaxed);
+  blocks[num_blocks++] = Block{data, bytes, false};
+  live_bytes += bytes;
+  recorded.store(num_blocks, std::memory_order_relaxed);
   return true;
 }
 
-// Removes `data` from the table; its mapped size, or 0 when it is not a large block.
-size_t Forget(void* data) {
-  std::lock_guard<std::mutex> lock(blocks_mutex);
-  for (int i = 0; i < num_blocks; ++i) {
-    if (blocks[i].data != data) continue;
-    const size_t bytes = blocks[i].bytes;
-    blocks[i] = blocks[--num_blocks];
-    mapped_bytes -= bytes;
-    live.store(num_blocks, std::memory_order_relaxed);
-    return bytes;
-  }
-  return 0;
+void RemoveLocked(int i) {
+  blocks[i] = blocks[--num_blocks];
+  recorded.store(num_blocks, std::memory_order_relaxed);
 }
 
-// A huge-page mapping of at least n bytes, recorded; null when the system refuses.
+// Releases the large block at `data`: kept for reuse while the kept ones stay within
+// kMaxFreeBytes, else unmapped. False when `data` is not a large block.
+bool ReleaseBlock(void* data) {
+  size_t unmap = 0;
+  {
+    std::lock_guard<std::mutex> lock(blocks_mutex);
+    int i = 0;
+    while (i < num_blocks && (blocks[i].data != data || blocks[i].free)) ++i;
+    if (i == num_blocks) return false;
+    Block& b = blocks[i];
+    live_bytes -= b.bytes;
+    if (free_bytes + b.bytes <= kMaxFreeBytes) {
+      b.free = true;
+      free_bytes += b.bytes;
+    } else {
+      unmap = b.bytes;
+      RemoveLocked(i);
+    }
+  }
+  if (unmap > 0) munmap(data, unmap);
+  return true;
+}
+
+// A huge-page block of at least n bytes, kept or new; null when the system refuses.
 void* MapAligned(size_t n) {
   const size_t bytes = internal::HugePages(n);
+  if (void* kept = Reuse(bytes)) return kept;
   void* data = internal::MapHugePageAligned(bytes);
   if (data == nullptr) return nullptr;
   if (!Record(data, bytes)) {
@@ -96,12 +134,8 @@ void* Allocate(size_t n) {
 void Release(void* p) noexcept {
   if (p == nullptr) return;
   if ((reinterpret_cast<uintptr_t>(p) & (kHugePage - 1)) == 0 &&
-      live.load(std::memory_order_relaxed) > 0) {
-    if (const size_t bytes = Forget(p)) {
-      munmap(p, bytes);
-      return;
-    }
-  }
+      recorded.load(std::memory_order_relaxed) > 0 && ReleaseBlock(p))
+    return;
   std::free(p);
 }
 
@@ -133,7 +167,9 @@ const HeapOnHugePages heap_on_huge_pages;
 
 HugePageNewStats GetHugePageNewStats() {
   std::lock_guard<std::mutex> lock(blocks_mutex);
-  return HugePageNewStats{num_blocks, mapped_bytes, EOCAL_HUGE_PAGE_NEW == 1};
+  int live_blocks = 0;
+  for (int i = 0; i < num_blocks; ++i) live_blocks += !blocks[i].free;
+  return HugePageNewStats{live_blocks, live_bytes, free_bytes, EOCAL_HUGE_PAGE_NEW == 1};
 }
 
 }  // namespace eocal

@@ -22,10 +22,13 @@ namespace eocal {
 // Allocations from this size on (bytes) get their own huge-page mapping.
 inline constexpr size_t kHugePageNewThreshold = size_t{1} << 20;
 
-// The large blocks live now (for tests): their count and mapped bytes.
+// The large blocks live now (for tests): their count and mapped bytes; and the bytes of released
+// ones kept for reuse (at most 32 MiB in all: a kept block is ready, a fresh one costs the
+// kernel's zeroing and the host's backing again).
 struct HugePageNewStats {
   int live_blocks = 0;
   size_t mapped_bytes = 0;
+  size_t kept_bytes = 0;
   bool active = false;  // operator new is replaced (false in sanitizer builds)
 };
 HugePageNewStats GetHugePageNewStats();

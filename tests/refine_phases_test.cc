@@ -6,6 +6,9 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -18,6 +21,7 @@
 #include "outlier_refit.h"
 #include "pointing_cost.h"
 #include "problem_builder.h"
+#include "robust_scale.h"
 #include "solver_state.h"
 #include "test_support.h"
 
@@ -394,6 +398,38 @@ TEST(Types, EveryNameParsesBackToItsEnum) {
   EXPECT_FALSE(ParseAzimuthConvention("south", &c));
   LossType l;
   EXPECT_FALSE(ParseLossType("Cauchy", &l));
+}
+
+}  // namespace
+}  // namespace internal
+}  // namespace eocal
+
+namespace eocal {
+namespace internal {
+namespace {
+
+TEST(MedianOfNonNegative, EqualsNthElementOnTiesZerosAndWideRanges) {
+  std::mt19937 rng(7);
+  std::exponential_distribution<float> spread(1.0f);
+  for (int size : {0, 1, 2, 3, 10, 1001, 60000}) {
+    for (int kind = 0; kind < 4; ++kind) {
+      std::vector<float> v(size);
+      for (float& x : v) {
+        x = kind == 0   ? spread(rng)                                    // continuous
+            : kind == 1 ? static_cast<float>(rng() % 5)                  // ties, zeros
+            : kind == 2 ? std::ldexp(spread(rng), rng() % 60 - 30)       // many decades
+                        : 1.0f + static_cast<float>(rng() % 3) * 1e-7f;  // one bin
+      }
+      std::vector<float> sorted = v;
+      const float expected =
+          size == 0 ? 0.0f
+                    : (std::nth_element(sorted.begin(), sorted.begin() + size / 2, sorted.end()),
+                       sorted[size / 2]);
+      EXPECT_EQ(MedianOfNonNegative(v), expected) << "size " << size << " kind " << kind;
+    }
+  }
+  EXPECT_EQ(MedianOfNonNegative({std::numeric_limits<float>::infinity(), 1.0f, 2.0f}), 2.0f);
+  EXPECT_EQ(MedianOfNonNegative({-0.0f, 1.0f, 0.0f, -0.0f, 3.0f}), 0.0f);  // -0 is 0
 }
 
 }  // namespace

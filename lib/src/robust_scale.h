@@ -26,6 +26,10 @@ std::unique_ptr<PointingArray> GatherEvery(const PointingArray& obs, int stride)
 double RobustScale(const PointingArray& obs, AzimuthConvention convention, const SolverState& s,
                    int num_threads, std::vector<double>* largest);
 
+// The value of rank v.size() / 2 of non-negative values (what std::nth_element puts there;
+// NaN-free), 0 for none.
+double MedianOfNonNegative(const std::vector<float>& v);
+
 }  // namespace internal
 }  // namespace eocal
 

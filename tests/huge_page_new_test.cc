@@ -42,9 +42,9 @@ TEST(HugePageNew, LargeBlocksGetTheirOwnAlignedMappingAndAreReleased) {
   EXPECT_EQ(GetHugePageNewStats().mapped_bytes, before.mapped_bytes);
 }
 
-TEST(HugePageNew, ReleasedBlocksAreKeptAndReused) {
+TEST(HugePageNew, ReleasedBlocksAreKeptReusedAndDroppedForANewMapping) {
   if (!GetHugePageNewStats().active) GTEST_SKIP() << "not replaced in sanitizer builds";
-  const size_t bytes = size_t{5} << 20;  // 6 MiB mapped
+  const size_t bytes = size_t{13} << 20;  // 14 MiB mapped
   const HugePageNewStats before = GetHugePageNewStats();
   auto first = std::make_unique<char[]>(bytes);
   first[bytes - 1] = 'x';
@@ -52,16 +52,17 @@ TEST(HugePageNew, ReleasedBlocksAreKeptAndReused) {
   first.reset();
   const HugePageNewStats after = GetHugePageNewStats();
   EXPECT_EQ(after.live_blocks, before.live_blocks);
-  if (before.kept_bytes + (size_t{6} << 20) > (size_t{32} << 20))
-    GTEST_SKIP() << "the kept blocks are full";
-  EXPECT_EQ(after.kept_bytes, before.kept_bytes + (size_t{6} << 20));
-  // The next block of that size is the kept one, not a new mapping; a much smaller one is not.
-  auto small = std::make_unique<char[]>(size_t{1} << 20);
-  EXPECT_NE(small.get(), address);
-  const size_t kept = GetHugePageNewStats().kept_bytes;
+  EXPECT_GE(after.kept_bytes, size_t{14} << 20);
+  // The next block of about that size is the kept one, not a new mapping.
   auto second = std::make_unique<char[]>(bytes - 100);
   EXPECT_EQ(second.get(), address);
-  EXPECT_EQ(GetHugePageNewStats().kept_bytes, kept - (size_t{6} << 20));
+  EXPECT_EQ(GetHugePageNewStats().kept_bytes, after.kept_bytes - (size_t{14} << 20));
+  // One that no kept block fits is a new mapping, and the kept ones are unmapped before it (they
+  // never add to the peak).
+  second.reset();
+  EXPECT_GE(GetHugePageNewStats().kept_bytes, size_t{14} << 20);
+  auto big = std::make_unique<char[]>(size_t{40} << 20);
+  EXPECT_EQ(GetHugePageNewStats().kept_bytes, 0u);
 }
 
 TEST(HugePageNew, SmallBlocksStayWithMalloc) {

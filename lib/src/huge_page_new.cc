@@ -48,8 +48,14 @@ int num_blocks = 0;
 size_t live_bytes = 0, free_bytes = 0;
 std::atomic<int> recorded{0};
 
-// A kept block of at least `bytes` and at most twice that (the smallest), marked live; null
-// when none.
+void RemoveLocked(int i) {
+  blocks[i] = blocks[--num_blocks];
+  recorded.store(num_blocks, std::memory_order_relaxed);
+}
+
+// A kept block of at least `bytes` and at most twice that (the smallest), marked live. When none
+// fits, null, and every kept block is unmapped first: a new mapping then never adds to the kept
+// ones, which therefore do not raise the process's peak memory.
 void* Reuse(size_t bytes) {
   std::lock_guard<std::mutex> lock(blocks_mutex);
   Block* best = nullptr;
@@ -58,7 +64,15 @@ void* Reuse(size_t bytes) {
     if (b.free && b.bytes >= bytes && b.bytes <= 2 * bytes && (!best || b.bytes < best->bytes))
       best = &b;
   }
-  if (best == nullptr) return nullptr;
+  if (best == nullptr) {
+    for (int i = num_blocks - 1; i >= 0; --i) {
+      if (!blocks[i].free) continue;
+      munmap(blocks[i].data, blocks[i].bytes);
+      free_bytes -= blocks[i].bytes;
+      RemoveLocked(i);
+    }
+    return nullptr;
+  }
   best->free = false;
   free_bytes -= best->bytes;
   live_bytes += best->bytes;
@@ -72,11 +86,6 @@ bool Record(void* data, size_t bytes) {
   live_bytes += bytes;
   recorded.store(num_blocks, std::memory_order_relaxed);
   return true;
-}
-
-void RemoveLocked(int i) {
-  blocks[i] = blocks[--num_blocks];
-  recorded.store(num_blocks, std::memory_order_relaxed);
 }
 
 // Releases the large block at `data`: kept for reuse while the kept ones stay within

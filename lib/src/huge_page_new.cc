@@ -153,9 +153,12 @@ void Release(void* p) noexcept {
 // grows page by page (a 300-observation run faults in some 150 of its pages, a million-observation
 // one 1,500). Before main, a chunk of kHeapPrime bytes is taken from the heap (brk), the whole
 // 2 MiB pages inside it are advised, and it is freed again without the heap being trimmed: later
-// allocations are carved from advised memory. Only touched pages are backed. Blocks from
-// kHugePageNewThreshold on keep going to their own mappings (operator new above; malloc's own
-// mapping threshold is set to the same size).
+// allocations are carved from advised memory. The chunk's start up to the first 2 MiB boundary
+// cannot be a huge page (where the heap starts is random): a filler block, never touched beyond
+// its header, is left allocated over it, so that the allocations after it start on the boundary
+// (a small run's faults then do not depend on where the heap began: 233-310 before). Only
+// touched pages are backed. Blocks from kHugePageNewThreshold on keep going to their own mappings
+// (operator new above; malloc's own mapping threshold is set to the same size).
 constexpr size_t kHeapPrime = size_t{30} << 20;
 
 struct HeapOnHugePages {
@@ -164,12 +167,18 @@ struct HeapOnHugePages {
     mallopt(M_TRIM_THRESHOLD, static_cast<int>(4 * kHeapPrime));
     if (void* p = std::malloc(kHeapPrime)) {
       internal::AdviseHugePages(p, kHeapPrime);
+      const uintptr_t begin = reinterpret_cast<uintptr_t>(p);
+      const uintptr_t boundary = (begin + kHugePage - 1) & ~(kHugePage - 1);
       std::free(p);
+      // The filler's chunk starts where p's did (the top of the heap again); its end, and the
+      // next chunk's header, at the boundary (malloc's chunk header is 16 bytes).
+      if (boundary - begin >= 64) filler = std::malloc(boundary - begin - 16);
     }
     mallopt(M_MMAP_THRESHOLD, static_cast<int>(kHugePageNewThreshold));
   }
+  void* filler = nullptr;  // kept for the process's life (reachable: no leak report)
 };
-const HeapOnHugePages heap_on_huge_pages;
+HeapOnHugePages heap_on_huge_pages;
 #endif
 
 }  // namespace

@@ -123,7 +123,8 @@ void BM_Floor_Ranges(benchmark::State& state) {
   for (auto _ : state) {
     const double cd = std::cos(x.d), sd = std::sin(x.d);
     double acc = 0.0;
-    for (const eocal::PointingObservation& o : *obs) {
+    for (size_t i = 0; i < obs->size(); ++i) {
+      const eocal::PointingObservation& o = (*obs)[i];
       eocal::EvaluatePointingResidualsAnalytic(o, eocal::AzimuthConvention::kNorthClockwise, x.q,
                                                x.t, cd, sd, r, j);
       acc += r[0] + j[7];

@@ -18,6 +18,7 @@ add_library(eocal
   src/simulate.cc
   # The refinement (refine.cc is the pipeline; pointing_cost.cc the one autodiff unit).
   src/solver_state.cc
+  src/pointing_array.cc
   src/pointing_cost.cc
   src/robust_scale.cc
   src/initial_guess.cc

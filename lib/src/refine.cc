@@ -113,16 +113,6 @@ ObservationSet WithoutRanges(const ObservationSet& input) {
   return set;
 }
 
-void MakePointingObservations(const RefineOptions& options, const ObservationSet& set,
-                              double weight_scale, PointingArray* out) {
-  const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
-  internal::ParallelFor(set.size(), options.num_threads, [&](int begin, int end) {
-    for (int i = begin; i < end; ++i)
-      out->Emplace(i, MakePointingObservation(set.observations[i], sigma_rad, options.sigma_range,
-                                              options.use_ranges, weight_scale));
-  });
-}
-
 // Identifiability, the variance factor and the covariance of the final problem.
 // The tangent of the free coordinates and its unscaled covariance (the pseudo-inverse of the
 // normal matrix), for the w-tests.
@@ -258,9 +248,12 @@ struct FitOutcome {
 // every observation, the problem) are local: they are gone before the residuals are made.
 FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, RefineResult* result,
                       RefineSummary* sum, PhaseTimer* timer) {
-  PointingArray obs(set.observations.size());
   const double weight_scale = WeightNormalization(set);  // one pass over the set, for both
-  MakePointingObservations(options, set, weight_scale, &obs);
+  // The solver's view of the set (its trigonometry and scales; the rest read from the set).
+  const std::unique_ptr<PointingArray> view = PointingArray::View(
+      set.observations, options.sigma_arcsec / kArcsecPerRad, options.sigma_range,
+      options.use_ranges, weight_scale, options.num_threads);
+  const PointingArray& obs = *view;
   timer->End("validation and setup");
 
   sum->initial_calibration =

@@ -6,13 +6,11 @@
 #define EOCAL_SRC_SOLVER_STATE_H_
 
 #include "eocal/calibration.h"
-#include "large_array.h"
+#include "pointing_array.h"
 #include "pointing_residual.h"
 
 namespace eocal {
 namespace internal {
-
-using PointingArray = LargeArray<PointingObservation>;
 
 // Parameter blocks: q (4: w, x, y, z) of local_from_gimbal, t (3, length unit), d (1, rad),
 // terms (4: CA, NPAE, TF, TX in rad), range_terms (2: RC in the length unit, RS as a fraction).

@@ -94,9 +94,13 @@ void CountPerObservation(benchmark::State& state, int n) {
   state.SetItemsProcessed(state.iterations() * n);
 }
 
-// The solver's view of the n-observation survey (5 arcsec, 0.3 length units, ranges used).
-std::unique_ptr<eocal::internal::PointingArray> SurveyPointing(int n) {
+// The solver's observations of the n-observation survey (5 arcsec, 0.3 length units, ranges
+// used): owned (every field stored), or a view of the set as the refinement makes them.
+std::unique_ptr<eocal::internal::PointingArray> SurveyPointing(int n, bool view = false) {
   const eocal::ObservationSet& set = Survey(n, true, false);
+  if (view)
+    return eocal::internal::PointingArray::View(set.observations, 5.0 / eocal::kArcsecPerRad, 0.3,
+                                                true, 1.0, 1);
   auto obs = std::make_unique<eocal::internal::PointingArray>(set.observations.size());
   for (size_t i = 0; i < set.observations.size(); ++i)
     obs->Emplace(i, eocal::MakePointingObservation(set.observations[i], 5.0 / eocal::kArcsecPerRad,
@@ -137,9 +141,10 @@ void BM_Floor_Ranges(benchmark::State& state) {
 // One full evaluation of the batched cost (residuals, Jacobian, the normal equations compressed)
 // over n observations in blocks of 1,500 as the refinement cuts them, on one thread: what each
 // pass of the refit costs, per observation against BM_Floor's (which forms no normal equations).
+// Arguments: n, and 1 for the view of the set (PointingArray::View), 0 for an owned array.
 void BM_BatchedPass(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
-  const std::unique_ptr<eocal::internal::PointingArray> obs = SurveyPointing(n);
+  const std::unique_ptr<eocal::internal::PointingArray> obs = SurveyPointing(n, state.range(1));
   std::vector<std::unique_ptr<eocal::internal::BatchedPointingCost>> blocks;
   for (int begin = 0; begin < n; begin += 1500) {
     auto indices = std::make_shared<std::vector<int>>();
@@ -247,7 +252,7 @@ BENCHMARK(BM_Floor_Ranges)
     ->RangeMultiplier(10)
     ->Range(1000, 1000000)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_BatchedPass)->Arg(1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BatchedPass)->Args({1000000, 0})->Args({1000000, 1})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ResidualStatistics)
     ->Args({1000000, 1})
     ->Args({1000000, 2})

@@ -411,7 +411,7 @@ namespace {
 TEST(MedianOfNonNegative, EqualsNthElementOnTiesZerosAndWideRanges) {
   std::mt19937 rng(7);
   std::exponential_distribution<float> spread(1.0f);
-  for (int size : {0, 1, 2, 3, 10, 1001, 60000}) {
+  for (int size : {0, 1, 2, 3, 10, 1001, 32767, 32768, 60000}) {
     for (int kind = 0; kind < 4; ++kind) {
       std::vector<float> v(size);
       for (float& x : v) {

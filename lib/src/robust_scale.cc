@@ -29,6 +29,11 @@ uint32_t Bits(float x) {
 double MedianOfNonNegative(const std::vector<float>& v) {
   if (v.empty()) return 0.0;
   const size_t mid = v.size() / 2;
+  if (v.size() < (size_t{1} << 15)) {  // small: the histogram's 65,536 bins would cost more
+    std::vector<float> copy = v;
+    std::nth_element(copy.begin(), copy.begin() + mid, copy.end());
+    return copy[mid];
+  }
   std::vector<uint32_t> count(size_t{1} << 16, 0);
   for (float x : v) ++count[Bits(x) >> 16];
   size_t below = 0;

@@ -108,8 +108,9 @@ namespace {
 
 // The tests of one observation's residual components.
 struct ComponentTests {
-  double w[3] = {NAN, NAN, NAN};           // az, el, range components
-  double redundancy[3] = {NAN, NAN, NAN};  // in [0, 1]
+  double w[3] = {NAN, NAN, NAN};                // az, el, range components
+  double redundancy[3] = {NAN, NAN, NAN};       // in [0, 1]
+  double sqrt_redundancy[3] = {NAN, NAN, NAN};  // its square root, taken once
   int rows = 0;
 
   int WorstComponent() const {  // the component of largest |w|
@@ -128,7 +129,7 @@ void Reliability(const ComponentTests& t, const PointingObservation& o, double d
   for (int k = 0; k < t.rows; ++k) {
     const double r = t.redundancy[k];
     *r_min = std::min(*r_min, r);
-    const double mdb_sigmas = r > 1e-12 ? delta0 / std::sqrt(r) : INFINITY;
+    const double mdb_sigmas = r > 1e-12 ? delta0 / t.sqrt_redundancy[k] : INFINITY;
     *bnr = std::max(*bnr, r > 1e-12 ? delta0 * std::sqrt((1.0 - r) / r) : INFINITY);
     if (k < 2) {
       *mdb_angle = std::max(*mdb_angle, mdb_sigmas / o.angle_scale * kArcsecPerRad);
@@ -158,11 +159,12 @@ namespace {
 void RecordTests(const ComponentTests& t, const PointingObservation& o, int i,
                  const WTestCritical& critical, TestExtremes* x,
                  std::vector<ObservationTest>* tests) {
-  const double w = std::abs(t.w[t.WorstComponent()]);
+  const double signed_w = t.w[t.WorstComponent()];
+  const double w = std::abs(signed_w);
   if (x->worst < 0 || w > x->worst_abs_w) x->worst = i, x->worst_abs_w = w;
   x->num_beyond += w > critical.critical_value;
   ObservationTest test;
-  test.w = t.w[t.WorstComponent()];
+  test.w = signed_w;
   Reliability(t, o, critical.delta0, &test.mdb_arcsec, &test.mdb_range, &test.bnr,
               &test.redundancy);
   x->min_redundancy = std::min(x->min_redundancy, test.redundancy);
@@ -178,9 +180,10 @@ template <typename Shift>
 void TestComponent(int k, double h, double r, const Shift& shift_per_bias, double delta0,
                    ComponentTests* t, TestExtremes* x) {
   t->redundancy[k] = std::min(1.0, std::max(0.0, 1.0 - h));
-  t->w[k] = t->redundancy[k] > 1e-12 ? r / std::sqrt(t->redundancy[k]) : 0.0;
+  t->sqrt_redundancy[k] = std::sqrt(t->redundancy[k]);
+  t->w[k] = t->redundancy[k] > 1e-12 ? r / t->sqrt_redundancy[k] : 0.0;
   if (!(t->redundancy[k] > 1e-12)) return;
-  const double mdb = delta0 / std::sqrt(t->redundancy[k]);
+  const double mdb = delta0 / t->sqrt_redundancy[k];
   for (int p = 0; p < kNumParameters; ++p)
     x->max_parameter_effect[p] =
         std::max(x->max_parameter_effect[p], std::abs(shift_per_bias[p] * mdb));

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <string>
 
 #include "eocal/paper_flow.h"
 #include "point_batch.h"
@@ -141,15 +142,29 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
   guess.convention = set.convention;
   CheckEnoughObservations(set);
   const PaperFlowOptions paper_flow = PaperFlowOnThreads(options);
+  // The reweighting below uses every CoarseStride()-th observation only: its start, the first
+  // closed form, comes from those same observations (at 1e6 a pass over 20,000 instead of all:
+  // 15-20 ms less); the whole set when the sample is degenerate.
+  const bool reweight = options.loss != LossType::kNone && options.robust_initial_guess;
+  int stride = reweight ? CoarseStride(set.size()) : 1;
   try {
-    ClosedFormFromPointing(paper_flow.closed_form, set, obs, 0.0, nullptr, 1, weight_scale, &guess);
+    try {
+      ClosedFormFromPointing(paper_flow.closed_form, set, obs, 0.0, nullptr, stride, weight_scale,
+                             &guess);
+    } catch (const Error&) {
+      if (stride == 1) throw;
+      stride = 1;
+      ClosedFormFromPointing(paper_flow.closed_form, set, obs, 0.0, nullptr, 1, weight_scale,
+                             &guess);
+    }
   } catch (const Error& e) {
     RethrowForSet(set, e);
   }
   *description = set.AllHaveGimbalRange()
                      ? "weighted closed form (laser ranges)"
                      : "weighted closed form (reference ranges as proxies for laser ranges)";
-  if (options.loss != LossType::kNone && options.robust_initial_guess) {
+  if (stride > 1) *description += " of one observation in " + std::to_string(stride);
+  if (reweight) {
     RobustClosedForm(options, set, obs, weight_scale, &guess);
     *description += ", iteratively reweighted (Tukey)";
   }

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <string_view>
@@ -39,19 +40,21 @@ struct Observation {
   // The reference target in the local frame: a position (length unit) or, when
   // reference_is_direction, a unit direction to a target at infinity.
   Eigen::Vector3d target_in_local = Eigen::Vector3d::Zero();
-  bool reference_is_direction = false;
-  // 1, or 2 for a "plunged" reading (face II: az + 180, 180 - el for the same direction; the
-  // elevation reading is then in [90, 270]). Both faces together separate CA from NPAE.
-  int face = 1;
   // Relative weight, >= 0 (default 1). 0 masks the observation: it is left out of every fit but
   // kept in the outputs (its residual flagged "masked").
   double weight = 1.0;
   // The line of the source file it came from (for messages); 0 when built in code.
   int source_line = 0;
+  // 1, or 2 for a "plunged" reading (face II: az + 180, 180 - el for the same direction; the
+  // elevation reading is then in [90, 270]). Both faces together separate CA from NPAE.
+  // 16 bits (and the members in this order): an observation is 64 bytes, a million 64 MB.
+  std::int16_t face = 1;
+  bool reference_is_direction = false;
 
   bool has_gimbal_range() const { return std::isfinite(gimbal_range); }
   bool masked() const { return weight == 0.0; }
 };
+static_assert(sizeof(Observation) == 64, "an observation is one cache line");
 
 struct ObservationSet {
   std::vector<Observation> observations;

@@ -58,6 +58,9 @@ TEST(Refine, NoiseFreeRecoveryFromTheClosedFormGuess) {
     for (int k = 0; k < 7; ++k)
       EXPECT_NEAR(e[k], 0.0, 1e-9) << ParameterName(k) << " ranges " << ranges;
     EXPECT_EQ(summary.num_outliers, 0);
+    // The initial guess says which gimbal points it used.
+    EXPECT_THAT(summary.initial_guess,
+                testing::HasSubstr(ranges ? "(laser ranges)" : "(reference ranges as proxies"));
   }
 }
 

@@ -93,6 +93,8 @@ TEST(HugePageNew, ManyThreadsAllocateAndFreeLargeBlocks) {
 }
 
 TEST(HugePageNew, ImpossibleRequestsFailAsTheStandardSays) {
+  // (The sanitizers' operator new aborts on such sizes by default.)
+  if (!GetHugePageNewStats().active) GTEST_SKIP() << "not replaced in sanitizer builds";
   // More than any address space: the mapping and malloc both refuse.
   const size_t huge = size_t{1} << 62;
   EXPECT_EQ(new (std::nothrow) char[huge], nullptr);

@@ -10,6 +10,8 @@
 #ifndef EOCAL_SRC_POINTING_ARRAY_H_
 #define EOCAL_SRC_POINTING_ARRAY_H_
 
+#include <glog/logging.h>
+
 #include <memory>
 #include <vector>
 
@@ -48,8 +50,11 @@ class PointingArray {
     p.reference_is_direction = o.reference_is_direction;
     return p;
   }
-  // Sets observation i of an owned array.
-  void Emplace(size_t i, const PointingObservation& o) { owned_->Emplace(i, o); }
+  // Sets observation i of an owned array (a view's observations are the set's).
+  void Emplace(size_t i, const PointingObservation& o) {
+    CHECK(owned_) << "PointingArray::Emplace on a view";
+    owned_->Emplace(i, o);
+  }
 
  private:
   struct Derived {

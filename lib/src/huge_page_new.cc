@@ -27,7 +27,7 @@
 namespace eocal {
 namespace {
 
-constexpr size_t kHugePage = size_t{2} << 20;
+using internal::kHugePageBytes;
 
 // The large blocks, live or kept for reuse: few (tens at a time), so a locked table. A block's
 // address is 2 MiB aligned; malloc's rarely are, and only those are looked up here.
@@ -142,7 +142,7 @@ void* Allocate(size_t n) {
 
 void Release(void* p) noexcept {
   if (p == nullptr) return;
-  if ((reinterpret_cast<uintptr_t>(p) & (kHugePage - 1)) == 0 &&
+  if ((reinterpret_cast<uintptr_t>(p) & (kHugePageBytes - 1)) == 0 &&
       recorded.load(std::memory_order_relaxed) > 0 && ReleaseBlock(p))
     return;
   std::free(p);
@@ -168,7 +168,7 @@ struct HeapOnHugePages {
     if (void* p = std::malloc(kHeapPrime)) {
       internal::AdviseHugePages(p, kHeapPrime);
       const uintptr_t begin = reinterpret_cast<uintptr_t>(p);
-      const uintptr_t boundary = (begin + kHugePage - 1) & ~(kHugePage - 1);
+      const uintptr_t boundary = (begin + kHugePageBytes - 1) & ~(kHugePageBytes - 1);
       std::free(p);
       // The filler's chunk starts where p's did (the top of the heap again); its end, and the
       // next chunk's header, at the boundary (malloc's chunk header is 16 bytes).

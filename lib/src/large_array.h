@@ -21,10 +21,13 @@
 namespace eocal {
 namespace internal {
 
+// The size of a transparent huge page (x86-64 and arm64 with 4 KiB base pages).
+inline constexpr size_t kHugePageBytes = size_t{1} << 21;
+
 // Asks for transparent huge pages on the whole 2 MiB pages inside [data, data + bytes) (memory
 // not yet touched, e.g. just reserved by a std::vector): fewer page faults when it is filled.
 inline void AdviseHugePages(const void* data, size_t bytes) {
-  constexpr uintptr_t kHuge = uintptr_t{1} << 21;
+  constexpr uintptr_t kHuge = kHugePageBytes;
   if (bytes < 2 * kHuge) return;
   const uintptr_t begin = (reinterpret_cast<uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
   const uintptr_t end = (reinterpret_cast<uintptr_t>(data) + bytes) & ~(kHuge - 1);
@@ -38,14 +41,13 @@ inline void AdviseHugePages(const void* data, size_t bytes) {
 // aligned, or not a multiple, keeps its ends on small pages (on a VM each small page's fault
 // costs 10-20 us, 3 ms per MiB; a huge page about 0.07 ms per MiB once the host backs it).
 inline void* MapHugePageAligned(size_t bytes) {
-  constexpr size_t kHuge = size_t{1} << 21;
-  void* p =
-      mmap(nullptr, bytes + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  void* p = mmap(nullptr, bytes + kHugePageBytes, PROT_READ | PROT_WRITE,
+                 MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (p == MAP_FAILED) return nullptr;
   const uintptr_t begin = reinterpret_cast<uintptr_t>(p);
-  const uintptr_t aligned = (begin + kHuge - 1) & ~(kHuge - 1);
+  const uintptr_t aligned = (begin + kHugePageBytes - 1) & ~(kHugePageBytes - 1);
   if (aligned > begin) munmap(p, aligned - begin);
-  const uintptr_t end = begin + bytes + kHuge;
+  const uintptr_t end = begin + bytes + kHugePageBytes;
   if (end > aligned + bytes)
     munmap(reinterpret_cast<void*>(aligned + bytes), end - aligned - bytes);
   void* data = reinterpret_cast<void*>(aligned);
@@ -55,8 +57,7 @@ inline void* MapHugePageAligned(size_t bytes) {
 
 // `bytes` rounded up to whole 2 MiB pages.
 inline size_t HugePages(size_t bytes) {
-  constexpr size_t kHuge = size_t{1} << 21;
-  return (bytes + kHuge - 1) & ~(kHuge - 1);
+  return (bytes + kHugePageBytes - 1) & ~(kHugePageBytes - 1);
 }
 
 // Writes a zero byte to every 4 KiB page of [data, data + bytes) on up to num_threads threads:

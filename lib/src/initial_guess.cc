@@ -1,13 +1,11 @@
 #include "initial_guess.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <memory>
 #include <string>
 
 #include "eocal/paper_flow.h"
-#include "parallel.h"
 #include "point_batch.h"
 #include "robust_scale.h"
 
@@ -39,17 +37,6 @@ void DirectionsClosedForm(const ClosedFormOptions& options, const ObservationSet
   AlignDirections(options, dir_gimbal.leftCols(k), dir_local.leftCols(k), dir_weights.head(k),
                   &out->local_from_gimbal, nullptr);
   out->translation_in_gimbal.setZero();
-}
-
-// set.AllHaveGimbalRange() on up to num_threads threads (serially, a million observations take
-// about 5 ms).
-bool AllHaveGimbalRange(const ObservationSet& set, int num_threads) {
-  std::atomic<bool> all{true};
-  ParallelFor(set.size(), num_threads, [&](int begin, int end) {
-    for (int i = begin; i < end && all.load(std::memory_order_relaxed); ++i)
-      if (!set.observations[i].has_gimbal_range()) all.store(false, std::memory_order_relaxed);
-  });
-  return all.load();
 }
 
 }  // namespace
@@ -173,7 +160,7 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
   } catch (const Error& e) {
     RethrowForSet(set, e);
   }
-  *description = AllHaveGimbalRange(set, options.num_threads)
+  *description = set.AllHaveGimbalRange(options.num_threads)
                      ? "weighted closed form (laser ranges)"
                      : "weighted closed form (reference ranges as proxies for laser ranges)";
   if (stride > 1) *description += " of one observation in " + std::to_string(stride);

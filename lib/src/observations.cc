@@ -1,14 +1,20 @@
 #include "eocal/observations.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+
+#include "parallel.h"
 
 namespace eocal {
 
-bool ObservationSet::AllHaveGimbalRange() const {
-  for (const Observation& o : observations)
-    if (!o.has_gimbal_range()) return false;
-  return !observations.empty();
+bool ObservationSet::AllHaveGimbalRange(int num_threads) const {
+  std::atomic<bool> all{!observations.empty()};
+  internal::ParallelFor(size(), num_threads, [&](int begin, int end) {
+    for (int i = begin; i < end && all.load(std::memory_order_relaxed); ++i)
+      if (!observations[i].has_gimbal_range()) all.store(false, std::memory_order_relaxed);
+  });
+  return all.load();
 }
 
 bool ObservationSet::AnyHasGimbalRange() const {

@@ -73,7 +73,9 @@ struct ObservationSet {
   void Add(const Observation& o, std::string_view id = {});
   // True when some observation has a non-empty id.
   bool HasIds() const { return !ids.AllEmpty(); }
-  bool AllHaveGimbalRange() const;
+  // True when the set is not empty and every observation has a laser range; on up to num_threads
+  // threads (a million observations take a few milliseconds on one).
+  bool AllHaveGimbalRange(int num_threads = 1) const;
   bool AnyHasGimbalRange() const;
   bool AllReferencesAreDirections() const;
   bool AnyReferenceIsDirection() const;

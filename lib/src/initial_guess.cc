@@ -147,16 +147,19 @@ Calibration ComputeInitialGuess(const RefineOptions& options, const ObservationS
   // 15-20 ms less); the whole set when the sample is degenerate.
   const bool reweight = options.loss != LossType::kNone && options.robust_initial_guess;
   int stride = reweight ? CoarseStride(set.size()) : 1;
+  auto closed_form = [&](int every) {
+    ClosedFormFromPointing(paper_flow.closed_form, set, obs, 0.0, nullptr, every, weight_scale,
+                           &guess);
+  };
   try {
-    try {
-      ClosedFormFromPointing(paper_flow.closed_form, set, obs, 0.0, nullptr, stride, weight_scale,
-                             &guess);
-    } catch (const Error&) {
-      if (stride == 1) throw;
-      stride = 1;
-      ClosedFormFromPointing(paper_flow.closed_form, set, obs, 0.0, nullptr, 1, weight_scale,
-                             &guess);
+    if (stride > 1) {
+      try {
+        closed_form(stride);
+      } catch (const Error&) {
+        stride = 1;  // a degenerate sample
+      }
     }
+    if (stride == 1) closed_form(1);
   } catch (const Error& e) {
     RethrowForSet(set, e);
   }

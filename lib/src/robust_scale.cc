@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <utility>
 
 #include "large_array.h"
 #include "parallel.h"
@@ -26,13 +27,12 @@ uint32_t Bits(float x) {
 // Non-negative floats' bit patterns order as the values: a histogram of the patterns' high 16
 // bits finds the median's bin, and nth_element orders only that bin's values (a few thousand of
 // the 600,000 components of a million-observation survey: 7 -> about 1 ms).
-double MedianOfNonNegative(const std::vector<float>& v) {
+double MedianOfNonNegative(std::vector<float> v) {
   if (v.empty()) return 0.0;
   const size_t mid = v.size() / 2;
   if (v.size() < (size_t{1} << 15)) {  // small: the histogram's 65,536 bins would cost more
-    std::vector<float> copy = v;
-    std::nth_element(copy.begin(), copy.begin() + mid, copy.end());
-    return copy[mid];
+    std::nth_element(v.begin(), v.begin() + mid, v.end());
+    return v[mid];
   }
   std::vector<uint32_t> count(size_t{1} << 16, 0);
   for (float x : v) ++count[Bits(x) >> 16];
@@ -82,7 +82,7 @@ double RobustScale(const PointingArray& obs, AzimuthConvention c, const SolverSt
   });
   sample.erase(std::remove_if(sample.begin(), sample.end(), [](float v) { return std::isnan(v); }),
                sample.end());
-  return 1.4826 * MedianOfNonNegative(sample);
+  return 1.4826 * MedianOfNonNegative(std::move(sample));
 }
 
 }  // namespace internal

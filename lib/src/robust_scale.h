@@ -28,7 +28,7 @@ double RobustScale(const PointingArray& obs, AzimuthConvention convention, const
 
 // The value of rank v.size() / 2 of non-negative values (what std::nth_element puts there;
 // NaN-free), 0 for none.
-double MedianOfNonNegative(const std::vector<float>& v);
+double MedianOfNonNegative(std::vector<float> v);
 
 }  // namespace internal
 }  // namespace eocal

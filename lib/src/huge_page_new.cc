@@ -25,6 +25,7 @@
 #endif
 
 namespace eocal {
+#if EOCAL_HUGE_PAGE_NEW
 namespace {
 
 using internal::kHugePageBytes;
@@ -148,7 +149,6 @@ void Release(void* p) noexcept {
   std::free(p);
 }
 
-#if EOCAL_HUGE_PAGE_NEW
 // The start of malloc's heap on huge pages too: small allocations come from the heap, which
 // grows page by page (a 300-observation run faults in some 150 of its pages, a million-observation
 // one 1,500). Before main, a chunk of kHeapPrime bytes is taken from the heap (brk), the whole
@@ -179,15 +179,19 @@ struct HeapOnHugePages {
   void* filler = nullptr;  // kept for the process's life (reachable: no leak report)
 };
 HeapOnHugePages heap_on_huge_pages;
-#endif
 
 }  // namespace
+#endif  // EOCAL_HUGE_PAGE_NEW
 
 HugePageNewStats GetHugePageNewStats() {
+#if EOCAL_HUGE_PAGE_NEW
   std::lock_guard<std::mutex> lock(blocks_mutex);
   int live_blocks = 0;
   for (int i = 0; i < num_blocks; ++i) live_blocks += !blocks[i].free;
-  return HugePageNewStats{live_blocks, live_bytes, free_bytes, EOCAL_HUGE_PAGE_NEW == 1};
+  return HugePageNewStats{live_blocks, live_bytes, free_bytes, true};
+#else
+  return HugePageNewStats();  // nothing replaced: no large blocks of its own
+#endif
 }
 
 }  // namespace eocal

@@ -3,10 +3,11 @@
 //   owned: every field stored (88 bytes an observation), filled with Emplace(); for samples,
 //     tests and benchmarks;
 //   a view of a set's observations (View()): only what the solver derives is stored (the
-//     gimbal trigonometry and the whitening scales, 48 bytes), the target, the laser range and
-//     the reference kind are read from the set's Observation, which must outlive the array. At
-//     1e6 observations 48 MB of fresh memory instead of 88 (a fresh MB costs about a millisecond
-//     on these VMs), the same values.
+//     gimbal trigonometry, 32 bytes, and the whitening scales, 16 bytes, once for all when every
+//     observation has the same weight), the target, the laser range and the reference kind are
+//     read from the set's Observation, which must outlive the array. At 1e6 observations of one
+//     weight 32 MB of fresh memory instead of 88 (a fresh MB costs 1-2 ms on these VMs), the same
+//     values.
 #ifndef EOCAL_SRC_POINTING_ARRAY_H_
 #define EOCAL_SRC_POINTING_ARRAY_H_
 
@@ -40,13 +41,14 @@ class PointingArray {
   PointingObservation operator[](size_t i) const {
     if (owned_) return (*owned_)[i];
     const Observation& o = (*observations_)[i];
-    const Derived& d = (*derived_)[i];
+    const Trig& d = (*trig_)[i];
+    const Scales& s = scales_ ? (*scales_)[i] : uniform_scales_;
     PointingObservation p;
     for (int k = 0; k < 3; ++k) p.target_in_local[k] = o.target_in_local[k];
     p.cos_az = d.cos_az, p.sin_az = d.sin_az, p.cos_el = d.cos_el, p.sin_el = d.sin_el;
     p.has_range = use_range_ && o.has_gimbal_range();
     p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
-    p.angle_scale = d.angle_scale, p.range_scale = d.range_scale;
+    p.angle_scale = s.angle_scale, p.range_scale = s.range_scale;
     p.reference_is_direction = o.reference_is_direction;
     return p;
   }
@@ -57,8 +59,10 @@ class PointingArray {
   }
 
  private:
-  struct Derived {
+  struct Trig {
     double cos_az, sin_az, cos_el, sin_el;
+  };
+  struct Scales {
     double angle_scale, range_scale;
   };
   PointingArray() = default;
@@ -66,7 +70,10 @@ class PointingArray {
   size_t size_ = 0;
   std::unique_ptr<LargeArray<PointingObservation>> owned_;
   const std::vector<Observation>* observations_ = nullptr;
-  std::unique_ptr<LargeArray<Derived>> derived_;
+  std::unique_ptr<LargeArray<Trig>> trig_;
+  // Per observation; null when every observation's are uniform_scales_.
+  std::unique_ptr<LargeArray<Scales>> scales_;
+  Scales uniform_scales_ = {0.0, 0.0};
   bool use_range_ = false;
 };
 

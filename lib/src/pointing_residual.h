@@ -75,6 +75,15 @@ struct PointingObservation {
   }
 };
 
+// The whitening scales of an observation of weight w: sqrt(w * weight_scale) / sigma, for its
+// angles (sigma_rad) and its range (sigma_range).
+inline void WhiteningScales(const Observation& o, double sigma_rad, double sigma_range,
+                            double weight_scale, double* angle_scale, double* range_scale) {
+  const double sw = std::sqrt(o.weight * weight_scale);
+  *angle_scale = sw / sigma_rad;
+  *range_scale = sw / sigma_range;
+}
+
 // The solver's view of an observation: sigma_rad the angle standard deviation (radians),
 // sigma_range that of a laser range; the laser range is used when `use_range` and measured. The
 // weight is o.weight * weight_scale (WeightNormalization(), observations.h).
@@ -87,9 +96,7 @@ inline PointingObservation MakePointingObservation(const Observation& o, double 
   p.SetGimbalAngles(DegToRad(o.gimbal_az_deg), DegToRad(o.gimbal_el_deg));
   p.has_range = use_range && o.has_gimbal_range();
   p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
-  const double sw = std::sqrt(o.weight * weight_scale);
-  p.angle_scale = sw / sigma_rad;
-  p.range_scale = sw / sigma_range;
+  WhiteningScales(o, sigma_rad, sigma_range, weight_scale, &p.angle_scale, &p.range_scale);
   return p;
 }
 

@@ -108,5 +108,22 @@ TEST(HugePageNew, LargeArrayIsOnWholeAlignedHugePages) {
   EXPECT_EQ(a[299999], 2.0);
 }
 
+// With the policy linked, a LargeArray's memory is one of its blocks: a released array's is kept
+// and is the next one's (no fresh pages), where an array mapping its own would unmap it.
+TEST(HugePageNew, LargeArraysTakeTheirMemoryFromThePolicyAndReuseIt) {
+  if (!GetHugePageNewStats().active) GTEST_SKIP() << "not replaced in sanitizer builds";
+  EXPECT_TRUE(internal::operator_new_maps_huge_pages.load());
+  const HugePageNewStats before = GetHugePageNewStats();
+  const void* first = nullptr;
+  {
+    internal::LargeArray<double> a(400000);  // 3.1 MiB: two huge pages
+    first = a.begin();
+    EXPECT_EQ(GetHugePageNewStats().live_blocks, before.live_blocks + 1);
+  }
+  EXPECT_EQ(GetHugePageNewStats().live_blocks, before.live_blocks);
+  internal::LargeArray<double> b(350000);  // fits the kept block (within twice its size)
+  EXPECT_EQ(static_cast<const void*>(b.begin()), first);
+}
+
 }  // namespace
 }  // namespace eocal

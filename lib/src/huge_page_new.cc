@@ -163,6 +163,7 @@ constexpr size_t kHeapPrime = size_t{30} << 20;
 
 struct HeapOnHugePages {
   HeapOnHugePages() {
+    internal::operator_new_maps_huge_pages.store(true, std::memory_order_relaxed);
     if (mallopt(M_MMAP_THRESHOLD, static_cast<int>(kHeapPrime + (size_t{1} << 20))) != 1) return;
     mallopt(M_TRIM_THRESHOLD, static_cast<int>(4 * kHeapPrime));
     if (void* p = std::malloc(kHeapPrime)) {

@@ -1,6 +1,6 @@
 // Internal: memory for millions of elements with few page faults. LargeArray, a fixed-size array
 // backed by an anonymous mapping aligned to 2 MiB with transparent huge pages requested
-// (MapHugePageAligned), its elements
+// (MapHugePageAligned, or the allocation policy's operator new when it is linked), its elements
 // constructed by the caller (Emplace) in parallel (T trivially destructible); and for
 // std::vectors, huge pages for reserved room (AdviseHugePages) and its pages touched on every
 // thread before a serial fill (ReserveLarge).
@@ -10,6 +10,7 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <new>
@@ -55,6 +56,12 @@ inline void* MapHugePageAligned(size_t bytes) {
   return data;
 }
 
+// True when the process's global operator new is eocal's allocation policy (eocal/huge_page_new.h,
+// which sets it before main): its large blocks are then such mappings already, and a released
+// one is kept for the next block that fits (no fresh pages), so LargeArray takes its memory from
+// operator new instead of mapping its own.
+inline std::atomic<bool> operator_new_maps_huge_pages{false};
+
 // `bytes` rounded up to whole 2 MiB pages.
 inline size_t HugePages(size_t bytes) {
   return (bytes + kHugePageBytes - 1) & ~(kHugePageBytes - 1);
@@ -93,7 +100,8 @@ class LargeArray {
  public:
   explicit LargeArray(size_t n) : size_(n) {
     bytes_ = std::max<size_t>(n * sizeof(T), 1);
-    if (bytes_ >= (size_t{1} << 20)) {
+    if (bytes_ >= (size_t{1} << 20) &&
+        !operator_new_maps_huge_pages.load(std::memory_order_relaxed)) {
       bytes_ = HugePages(bytes_);
       if (void* p = MapHugePageAligned(bytes_)) {
         data_ = static_cast<T*>(p);

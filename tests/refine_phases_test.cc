@@ -354,6 +354,68 @@ TEST(OutlierRefit, ClassificationFlagsThePlantedOutliers) {
   EXPECT_NEAR(summary.robust_scale, 1.0, 0.15);
 }
 
+// The classification after a refit takes the inliers' residuals from what the refit's passes
+// noted: the same largest components and robust scale as a full RobustScale() pass, bit for bit;
+// blocks whose record is stale (another epoch, another point) are evaluated again.
+TEST(OutlierRefit, RecordedResidualsEqualAFullPass) {
+  const Calibration truth = Calibration::FromParameters(
+      {0.4, -0.3, 25.0}, Eigen::Vector3d(0.5, 0.2, -0.3), 0.02, AzimuthConvention::kNorthClockwise);
+  SimulationOptions sim;
+  sim.num_targets = 6000;  // several blocks of observations_per_block, a sample stride of 1
+  sim.outlier_fraction = 0.1;
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  PointingArray obs(survey.observations.size());
+  FillPointing(survey.observations, 5, &obs);
+  const AzimuthConvention c = survey.observations.convention;
+  RefineOptions options;
+  options.observations_per_block = 500;
+  const ProblemBuilder builder(options, obs, c, false);
+  std::vector<bool> use(obs.size());
+  for (size_t i = 0; i < use.size(); ++i) use[i] = !survey.is_outlier[i];
+  std::vector<double> noted(obs.size(), -1.0);
+  auto record = std::make_shared<ResidualRecord>(&noted, static_cast<int>(obs.size()));
+  // From a start off the solution: a full step, then a negligible one served by the cache, so
+  // that the solve ends where its passes last noted the inliers.
+  Calibration start = truth;
+  start.translation_in_gimbal += Eigen::Vector3d(0.01, -0.02, 0.01);
+  start.pitch_offset_deg += 0.002;
+  SolverState state = SolverState::FromCalibration(start);
+  RefineSummary summary;
+  const std::unique_ptr<ceres::Problem> problem =
+      builder.BuildAndSolve(&state, use, nullptr, &summary, false, record);
+  std::vector<double> full;
+  const double expected = RobustScale(obs, c, state, 2, &full);
+  EXPECT_EQ(RobustScaleFromRecord(obs, c, state, *problem, 2, record.get()), expected);
+  EXPECT_EQ(noted, full);
+  // The inliers are taken from the record, not evaluated again: marks left in it stay.
+  for (size_t i = 0; i < obs.size(); ++i) noted[i] = -5.0;
+  (void)RobustScaleFromRecord(obs, c, state, *problem, 1, record.get());
+  int kept = 0;
+  for (size_t i = 0; i < obs.size(); ++i) {
+    kept += noted[i] == -5.0;
+    if (!use[i]) {
+      EXPECT_EQ(noted[i], full[i]) << i;  // the outliers are evaluated
+    }
+  }
+  EXPECT_GT(kept, static_cast<int>(obs.size()) / 2);
+  noted = full;
+  // After the epoch moves on (the classification normalized the record in place), nothing is
+  // taken from it: a scrambled record is rewritten whole.
+  ++record->epoch;
+  std::fill(noted.begin(), noted.end(), 123.0);
+  for (float& v : record->sample)
+    if (!std::isnan(v)) v = 7.0f;
+  EXPECT_EQ(RobustScaleFromRecord(obs, c, state, *problem, 2, record.get()), expected);
+  EXPECT_EQ(noted, full);
+  // At another point than the one noted, every observation is evaluated there.
+  SolverState moved = state;
+  moved.t[0] += 1e-3;
+  std::vector<double> at_moved;
+  const double expected_moved = RobustScale(obs, c, moved, 1, &at_moved);
+  EXPECT_EQ(RobustScaleFromRecord(obs, c, moved, *problem, 1, record.get()), expected_moved);
+  EXPECT_EQ(noted, at_moved);
+}
+
 TEST(Covariance, TangentMapsToTheReportedParameters) {
   // At the identity a tangent step delta about local x/y/z (Ceres' quaternion manifold:
   // q <- [cos |delta|, sin |delta| delta/|delta|] q, a rotation by 2 |delta|) changes

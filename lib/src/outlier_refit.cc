@@ -1,7 +1,11 @@
 #include "outlier_refit.h"
 
-#include <algorithm>
+#include <glog/logging.h>
 
+#include <algorithm>
+#include <cmath>
+
+#include "parallel.h"
 #include "pointing_cost.h"
 #include "refine_messages.h"
 #include "robust_scale.h"
@@ -51,14 +55,49 @@ void RobustSolve(const ProblemBuilder& builder, const PointingArray& obs, const 
   }
 }
 
+double RobustScaleFromRecord(const PointingArray& obs, AzimuthConvention convention,
+                             const SolverState& state, const ceres::Problem& solved,
+                             int num_threads, ResidualRecord* record) {
+  const int n = static_cast<int>(obs.size());
+  CHECK_EQ(record->largest->size(), obs.size());
+  std::vector<char> noted(n, 0);
+  if (!state.with_terms) {
+    const double key[8] = {state.q[0], state.q[1], state.q[2], state.q[3],
+                           state.t[0], state.t[1], state.t[2], state.d[0]};
+    std::vector<ceres::ResidualBlockId> blocks;
+    solved.GetResidualBlocks(&blocks);
+    for (ceres::ResidualBlockId id : blocks) {
+      const auto* cost =
+          dynamic_cast<const BatchedPointingCost*>(solved.GetCostFunctionForResidualBlock(id));
+      if (cost == nullptr || !cost->RecordedAt(key)) continue;
+      for (int i : cost->indices()) noted[i] = 1;
+    }
+  }
+  const double cd = std::cos(state.d[0]), sd = std::sin(state.d[0]);
+  ParallelFor(n, num_threads, [&](int begin, int end) {
+    double r[3];
+    for (int i = begin; i < end; ++i) {
+      if (noted[i]) continue;
+      const PointingObservation o = obs[i];
+      record->Note(i, r, EvaluateAt(o, convention, state, cd, sd, r), o.angle_scale == 0.0);
+    }
+  });
+  return ScaleOfSample(record->sample);
+}
+
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
                      AzimuthConvention convention, const SolverState& state,
                      const std::vector<bool>& fit, std::vector<bool>* use, RefineResult* result,
-                     RefineSummary* summary) {
+                     RefineSummary* summary, const ceres::Problem* solved, ResidualRecord* record) {
   // The largest whitened residual components, divided in place by the scale (no second array
   // of a million).
   std::vector<double>& normalized = result->normalized_residual;
-  summary->robust_scale = RobustScale(obs, convention, state, options.num_threads, &normalized);
+  const bool from_record = solved != nullptr && record != nullptr && record->largest == &normalized;
+  summary->robust_scale =
+      from_record
+          ? RobustScaleFromRecord(obs, convention, state, *solved, options.num_threads, record)
+          : RobustScale(obs, convention, state, options.num_threads, &normalized);
+  if (record != nullptr) ++record->epoch;  // normalized below: no longer the raw record
   const double classify_scale = std::max(summary->robust_scale, 1.0);
   int changed = 0;
   summary->num_outliers = 0;
@@ -100,18 +139,26 @@ std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& option
     if (losses.refit) return builder.BuildAndSolve(state, *use, nullptr, summary);
     return builder.Build(state, *use, losses.loss.get());
   }
+  // The refits' evaluation passes note each inlier's residuals, so that the classification after
+  // a refit evaluates only the observations out of it (and any block whose last evaluation was
+  // not at the solution).
+  const auto record =
+      std::make_shared<ResidualRecord>(&result->normalized_residual, static_cast<int>(obs.size()));
   std::unique_ptr<ceres::Problem> problem;
   for (int round = 0; round < 3; ++round) {
-    problem = builder.BuildAndSolve(state, *use, nullptr, summary);
+    problem = builder.BuildAndSolve(state, *use, nullptr, summary, false, record);
     if (changed == 0 && round > 0) break;
     const std::vector<bool> before = *use;
-    changed = ClassifyOutliers(options, obs, conv, *state, fit, use, result, summary);
+    changed = ClassifyOutliers(options, obs, conv, *state, fit, use, result, summary, problem.get(),
+                               record.get());
     if (changed == 0) break;
     if (round == 2) {
       *use = before;  // keep the set the final solve used
       summary->warnings.push_back(OutlierSetChangingWarning());
     }
   }
+  // The returned problem is evaluated again (the covariance): the normalized residuals stay.
+  record->open = false;
   // The reported flags are those of the set the final solve used.
   summary->num_outliers = 0;
   for (size_t i = 0; i < use->size(); ++i) summary->num_outliers += fit[i] && !(*use)[i];

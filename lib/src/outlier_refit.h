@@ -33,11 +33,20 @@ void RobustSolve(const ProblemBuilder& builder, const PointingArray& obs, const 
 // Classifies every observation of `fit` at `state` (largest whitened component over the robust
 // scale, at least 1, against RefineOptions::outlier_threshold): sets use[i] (inlier; false for
 // those not in `fit`), the normalized residuals, the robust scale and the outlier count. Returns
-// how many flags changed.
+// how many flags changed. With `solved` (the problem solved to `state`) and its `record`, the
+// observations its last evaluations noted at `state` are not evaluated again (the same values).
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
                      AzimuthConvention convention, const SolverState& state,
                      const std::vector<bool>& fit, std::vector<bool>* use, RefineResult* result,
-                     RefineSummary* summary);
+                     RefineSummary* summary, const ceres::Problem* solved = nullptr,
+                     ResidualRecord* record = nullptr);
+
+// RobustScale() at `state` into *record's `largest`, taking the observations of every batched
+// block of `solved` whose last full evaluation noted them at exactly `state` from the record and
+// evaluating the others (the same values as RobustScale()).
+double RobustScaleFromRecord(const PointingArray& obs, AzimuthConvention convention,
+                             const SolverState& state, const ceres::Problem& solved,
+                             int num_threads, ResidualRecord* record);
 
 // Refits the inliers without a loss and classifies again, up to 3 rounds, when the refit applies;
 // otherwise keeps every observation in the fit (warning about flagged ones under no loss).

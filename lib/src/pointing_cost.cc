@@ -65,12 +65,11 @@ void CompressNormalEquations(const double* n, const double* g, double total, dou
 }
 
 // Accumulates N (P x P, row-major), g and the total (robust) cost over the block's observations,
-// rows_of(o, r, j) giving an observation's residuals and their rows of P derivatives; false on a
+// rows_of(i, r, j) giving observation i's residuals and their rows of P derivatives; false on a
 // non-finite cost.
 // Not inlined: a loop of its own compiles better than one inside the large Evaluate().
 template <int P, typename RowsOf>
-__attribute__((noinline)) bool AccumulateBlock(const PointingArray& obs,
-                                               const std::vector<int>& indices,
+__attribute__((noinline)) bool AccumulateBlock(const std::vector<int>& indices,
                                                const ceres::LossFunction* loss, RowsOf rows_of,
                                                double* n, double* g, double* total) {
   // N += sum w J^T J as a symmetric rank update per batch of rows (up to kBatch: 80 observations),
@@ -90,7 +89,7 @@ __attribute__((noinline)) bool AccumulateBlock(const PointingArray& obs,
     // The rows (row-major, rows x P) are written straight into the next columns of `scaled`
     // (column-major P x kBatch: the same layout), then scaled there.
     double* const j = scaled.data() + static_cast<size_t>(filled) * P;
-    const int rows = rows_of(obs[index], r, j);
+    const int rows = rows_of(index, r, j);
     double sq = 0.0;
     for (int k = 0; k < rows; ++k) sq += r[k] * r[k];
     double rho[3] = {sq, 1.0, 0.0};
@@ -137,13 +136,15 @@ BatchedPointingCost::BatchedPointingCost(const PointingArray* obs,
                                          std::shared_ptr<const std::vector<int>> indices,
                                          AzimuthConvention convention,
                                          const ceres::LossFunction* loss,
-                                         std::shared_ptr<BatchedCache> cache, bool with_terms)
+                                         std::shared_ptr<BatchedCache> cache, bool with_terms,
+                                         std::shared_ptr<ResidualRecord> record)
     : with_terms_(with_terms),
       cache_(cache ? std::move(cache) : std::make_shared<BatchedCache>()),
       obs_(obs),
       indices_(std::move(indices)),
       convention_(convention),
-      loss_(loss) {
+      loss_(loss),
+      record_(std::move(record)) {
   set_num_residuals(num_parameters() + 1);
   if (with_terms_) {
     *mutable_parameter_block_sizes() = {4, 3, 1, 4, 2};
@@ -165,23 +166,33 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
   // observations per iteration instead of two).
   double n[14 * 14] = {}, g[14] = {}, total = 0.0, root[14 * 14];
   std::fill(residuals, residuals + np + 1, 0.0);
+  cache_->recorded = false;  // until this evaluation has noted every observation
   if (np == 8) {
     const double* q = parameters[0];
     const double* t = parameters[1];
     const double cd = std::cos(parameters[2][0]), sd = std::sin(parameters[2][0]);
+    ResidualRecord* const record = record_ && record_->open ? record_.get() : nullptr;
     const bool finite = AccumulateBlock<8>(
-        *obs_, *indices_, loss_,
-        [&](const PointingObservation& o, double* r, double* j) {
-          return EvaluatePointingResidualsAnalytic(o, convention_, q, t, cd, sd, r, j);
+        *indices_, loss_,
+        [&](int i, double* r, double* j) {
+          const PointingObservation o = (*obs_)[i];
+          const int rows = EvaluatePointingResidualsAnalytic(o, convention_, q, t, cd, sd, r, j);
+          if (record != nullptr) record->Note(i, r, rows, o.angle_scale == 0.0);
+          return rows;
         },
         n, g, &total);
     if (!finite) return false;
     CompressNormalEquations<8>(n, g, total, residuals, root);
+    if (record != nullptr) {
+      cache_->recorded = true;
+      cache_->recorded_epoch = record->epoch;
+      std::copy(key, key + np, cache_->recorded_key);
+    }
   } else {
     const bool finite = AccumulateBlock<14>(
-        *obs_, *indices_, loss_,
-        [&](const PointingObservation& o, double* r, double* j) {
-          return EvaluateTermsRows(o, parameters, r, j);
+        *indices_, loss_,
+        [&](int i, double* r, double* j) {
+          return EvaluateTermsRows((*obs_)[i], parameters, r, j);
         },
         n, g, &total);
     if (!finite) return false;
@@ -189,6 +200,15 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
   }
   double* none[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
   Store(key, residuals, root, jacobians != nullptr ? jacobians : none);
+  return true;
+}
+
+bool BatchedPointingCost::RecordedAt(const double* key) const {
+  if (with_terms_ || record_ == nullptr || !record_->open || !cache_->recorded ||
+      cache_->recorded_epoch != record_->epoch)
+    return false;
+  for (int k = 0; k < 8; ++k)
+    if (!(cache_->recorded_key[k] == key[k])) return false;
   return true;
 }
 

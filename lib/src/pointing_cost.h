@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "eocal/types.h"
+#include "robust_scale.h"
 #include "solver_state.h"
 
 namespace eocal {
@@ -51,6 +52,11 @@ struct BatchedCache {
   };
   Entry entries[2];
   int newest = 0;
+  // The last full evaluation's point when it noted its observations in a ResidualRecord (under
+  // recorded_epoch); recorded is false when it did not (none attached, with terms, or it failed).
+  bool recorded = false;
+  unsigned recorded_epoch = 0;
+  double recorded_key[kMaxParameters] = {};
 };
 
 // Two models: without terms the blocks q, t, d (8 ambient parameters, analytic Jacobians); with
@@ -61,11 +67,19 @@ class BatchedPointingCost : public ceres::CostFunction {
  public:
   // `cache`: shared with earlier blocks of the same observations and loss (a new one when null).
   // `indices`: the block's observations (shared with the builder's record of the block).
+  // `record` (may be null; outliving the cost): where full evaluations without terms note their
+  // observations' residuals for the next classification (robust_scale.h).
   BatchedPointingCost(const PointingArray* obs, std::shared_ptr<const std::vector<int>> indices,
                       AzimuthConvention convention, const ceres::LossFunction* loss,
-                      std::shared_ptr<BatchedCache> cache = nullptr, bool with_terms = false);
+                      std::shared_ptr<BatchedCache> cache = nullptr, bool with_terms = false,
+                      std::shared_ptr<ResidualRecord> record = nullptr);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
+  // The block's observations.
+  const std::vector<int>& indices() const { return *indices_; }
+  // Whether the record holds this block's observations at exactly `key` (q 4, t 3, d: the
+  // ambient parameters without terms), noted under the record's current epoch.
+  bool RecordedAt(const double* key) const;
 
  private:
   // Relative distance (to max(1, |x|_inf)) from the cached point within which the cached
@@ -87,6 +101,7 @@ class BatchedPointingCost : public ceres::CostFunction {
   std::shared_ptr<const std::vector<int>> indices_;
   AzimuthConvention convention_;
   const ceres::LossFunction* loss_;
+  std::shared_ptr<ResidualRecord> record_;  // noted only while open
 };
 
 // The robust loss of `type` at `scale` (in units of the whitened residual); null for kNone.

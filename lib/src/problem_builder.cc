@@ -30,9 +30,9 @@ ProblemBuilder::ProblemBuilder(const RefineOptions& options, const PointingArray
       convention_(convention),
       translation_has_no_effect_(translation_has_no_effect) {}
 
-std::unique_ptr<ceres::Problem> ProblemBuilder::Build(SolverState* state,
-                                                      const std::vector<bool>& use,
-                                                      ceres::LossFunction* loss) const {
+std::unique_ptr<ceres::Problem> ProblemBuilder::Build(
+    SolverState* state, const std::vector<bool>& use, ceres::LossFunction* loss,
+    std::shared_ptr<ResidualRecord> record) const {
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.manifold_ownership = ceres::TAKE_OWNERSHIP;
@@ -44,13 +44,14 @@ std::unique_ptr<ceres::Problem> ProblemBuilder::Build(SolverState* state,
     problem->AddParameterBlock(state->terms, kNumAxisTerms);
     problem->AddParameterBlock(state->range_terms, 2);
   }
-  AddResiduals(problem.get(), state, use, loss);
+  AddResiduals(problem.get(), state, use, loss, record);
   HoldFixed(problem.get(), state);
   return problem;
 }
 
 void ProblemBuilder::AddResiduals(ceres::Problem* problem, SolverState* state,
-                                  const std::vector<bool>& use, ceres::LossFunction* loss) const {
+                                  const std::vector<bool>& use, ceres::LossFunction* loss,
+                                  std::shared_ptr<ResidualRecord> record) const {
   const bool per_observation =
       options_.evaluation == RefineOptions::Evaluation::kAutoDiffPerObservation;
   if (per_observation) {
@@ -66,14 +67,14 @@ void ProblemBuilder::AddResiduals(ceres::Problem* problem, SolverState* state,
     }
     return;
   }
-  AddBatchedResiduals(problem, state, use, loss);
+  AddBatchedResiduals(problem, state, use, loss, record);
 }
 
 // Blocks over fixed ranges of observations (about observations_per_block used ones each), so that
 // a change of the used set changes only the blocks it falls in: the others keep their cache.
 void ProblemBuilder::AddBatchedResiduals(ceres::Problem* problem, SolverState* state,
-                                         const std::vector<bool>& use,
-                                         ceres::LossFunction* loss) const {
+                                         const std::vector<bool>& use, ceres::LossFunction* loss,
+                                         std::shared_ptr<ResidualRecord> record) const {
   const size_t n = obs_.size();
   const size_t used = static_cast<size_t>(std::count(use.begin(), use.end(), true));
   const size_t per_block = static_cast<size_t>(options_.observations_per_block);
@@ -91,7 +92,7 @@ void ProblemBuilder::AddBatchedResiduals(ceres::Problem* problem, SolverState* s
       block.cache = std::make_shared<BatchedCache>();
     }
     auto* cost = new BatchedPointingCost(&obs_, block.indices, convention_, loss, block.cache,
-                                         state->with_terms);
+                                         state->with_terms, record);
     if (state->with_terms) {
       problem->AddResidualBlock(cost, nullptr,
                                 {state->q, state->t, state->d, state->terms, state->range_terms});
@@ -139,12 +140,10 @@ ceres::Solver::Summary ProblemBuilder::Solve(ceres::Problem* problem, bool inter
   return summary;
 }
 
-std::unique_ptr<ceres::Problem> ProblemBuilder::BuildAndSolve(SolverState* state,
-                                                              const std::vector<bool>& use,
-                                                              ceres::LossFunction* loss,
-                                                              RefineSummary* summary,
-                                                              bool intermediate) const {
-  std::unique_ptr<ceres::Problem> problem = Build(state, use, loss);
+std::unique_ptr<ceres::Problem> ProblemBuilder::BuildAndSolve(
+    SolverState* state, const std::vector<bool>& use, ceres::LossFunction* loss,
+    RefineSummary* summary, bool intermediate, std::shared_ptr<ResidualRecord> record) const {
+  std::unique_ptr<ceres::Problem> problem = Build(state, use, loss, std::move(record));
   RecordSolve(Solve(problem.get(), intermediate), summary);
   return problem;
 }

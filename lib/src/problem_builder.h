@@ -39,16 +39,19 @@ class ProblemBuilder {
   }
 
   // The problem over the observations with use[i] true, with `loss` (may be null) on each
-  // observation's residuals.
+  // observation's residuals; its batched blocks note their residuals in `record` when given
+  // (BatchedPointingCost).
   std::unique_ptr<ceres::Problem> Build(SolverState* state, const std::vector<bool>& use,
-                                        ceres::LossFunction* loss) const;
+                                        ceres::LossFunction* loss,
+                                        std::shared_ptr<ResidualRecord> record = nullptr) const;
   // `intermediate`: a solve that another solve continues from (a warm-up, or the robust solve
   // before the refit) stops at kIntermediateTolerance, the last one at the options' tolerances.
   ceres::Solver::Summary Solve(ceres::Problem* problem, bool intermediate = false) const;
   // Builds, solves and records the solve in *summary (costs, iterations, termination).
-  std::unique_ptr<ceres::Problem> BuildAndSolve(SolverState* state, const std::vector<bool>& use,
-                                                ceres::LossFunction* loss, RefineSummary* summary,
-                                                bool intermediate = false) const;
+  std::unique_ptr<ceres::Problem> BuildAndSolve(
+      SolverState* state, const std::vector<bool>& use, ceres::LossFunction* loss,
+      RefineSummary* summary, bool intermediate = false,
+      std::shared_ptr<ResidualRecord> record = nullptr) const;
   // Relative cost change at which an intermediate solve stops (the options' function tolerance
   // when tighter): its parameters are then within a small fraction of a sigma of its optimum,
   // which the next solve, from there, reaches exactly.
@@ -63,9 +66,10 @@ class ProblemBuilder {
 
  private:
   void AddResiduals(ceres::Problem* problem, SolverState* state, const std::vector<bool>& use,
-                    ceres::LossFunction* loss) const;
+                    ceres::LossFunction* loss, std::shared_ptr<ResidualRecord> record) const;
   void AddBatchedResiduals(ceres::Problem* problem, SolverState* state,
-                           const std::vector<bool>& use, ceres::LossFunction* loss) const;
+                           const std::vector<bool>& use, ceres::LossFunction* loss,
+                           std::shared_ptr<ResidualRecord> record) const;
   void HoldFixed(ceres::Problem* problem, SolverState* state) const;
 
   // The batched blocks of earlier problems, by their range of observations and loss, with their

@@ -56,6 +56,18 @@ std::unique_ptr<PointingArray> GatherEvery(const PointingArray& obs, int stride)
   return out;
 }
 
+int MedianSampleStride(int num_observations) {
+  return std::max(1, num_observations / kMedianSample);
+}
+
+double ScaleOfSample(const std::vector<float>& sample) {
+  std::vector<float> values;
+  values.reserve(sample.size());
+  for (float v : sample)
+    if (!std::isnan(v)) values.push_back(v);
+  return 1.4826 * MedianOfNonNegative(std::move(values));
+}
+
 double RobustScale(const PointingArray& obs, AzimuthConvention c, const SolverState& s,
                    int num_threads, std::vector<double>* largest) {
   const int n = static_cast<int>(obs.size());
@@ -65,24 +77,19 @@ double RobustScale(const PointingArray& obs, AzimuthConvention c, const SolverSt
   const double cd = std::cos(s.d[0]), sd = std::sin(s.d[0]);
   // The median's sample: the components of every sample_stride-th observation (evaluated in the
   // same pass), NaN where there is none (masked, or no range).
-  const int sample_stride = std::max(1, n / kMedianSample);
-  std::vector<float> sample(3 * static_cast<size_t>((n + sample_stride - 1) / sample_stride),
+  const SampleStride every(MedianSampleStride(n));
+  std::vector<float> sample(3 * static_cast<size_t>((n + every.stride - 1) / every.stride),
                             std::nanf(""));
   ParallelFor(n, num_threads, [&](int begin, int end) {
     double r[3];
     for (int i = begin; i < end; ++i) {
-      const int rows = EvaluateAt(obs[i], c, s, cd, sd, r);
-      double big = 0.0;
-      for (int j = 0; j < rows; ++j) big = std::max(big, std::abs(r[j]));
-      (*largest)[i] = big;
-      if (i % sample_stride != 0 || obs[i].angle_scale == 0.0) continue;  // masked: weight 0
-      float* slot = sample.data() + 3 * static_cast<size_t>(i / sample_stride);
-      for (int j = 0; j < rows; ++j) slot[j] = static_cast<float>(std::abs(r[j]));
+      const PointingObservation o = obs[i];
+      const int rows = EvaluateAt(o, c, s, cd, sd, r);
+      NoteResiduals(i, r, rows, o.angle_scale == 0.0, every, largest->data(),
+                    sample.data());  // masked: weight 0
     }
   });
-  sample.erase(std::remove_if(sample.begin(), sample.end(), [](float v) { return std::isnan(v); }),
-               sample.end());
-  return 1.4826 * MedianOfNonNegative(std::move(sample));
+  return ScaleOfSample(sample);
 }
 
 }  // namespace internal

@@ -3,6 +3,9 @@
 #ifndef EOCAL_SRC_ROBUST_SCALE_H_
 #define EOCAL_SRC_ROBUST_SCALE_H_
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -22,9 +25,58 @@ std::unique_ptr<PointingArray> GatherEvery(const PointingArray& obs, int stride)
 
 // Each observation's largest |whitened residual component| at `s` into *largest (sized to the
 // observations), and returns the robust scale 1.4826 x median |component|, the median over the
-// components of at most 200,000 evenly spaced observations.
+// components of every MedianSampleStride()-th observation (at most about 200,000 of them).
 double RobustScale(const PointingArray& obs, AzimuthConvention convention, const SolverState& s,
                    int num_threads, std::vector<double>* largest);
+int MedianSampleStride(int num_observations);
+
+// Which observations the median's sample takes: every stride-th. Divides() is i % stride == 0
+// without a division (Lemire's test, exact for every 32-bit i): a pass asks it of each of a
+// million observations.
+struct SampleStride {
+  explicit SampleStride(int s) : stride(s), c(1 + ~uint64_t{0} / static_cast<uint64_t>(s)) {}
+  bool Divides(int i) const { return static_cast<uint64_t>(static_cast<uint32_t>(i)) * c <= c - 1; }
+  int stride;
+  uint64_t c;
+};
+
+// What RobustScale() keeps of observation i's `rows` residuals r: the largest |component| into
+// largest[i]; for every stride-th observation not masked, its |components| into its three slots
+// of `sample` (floats; the slots of components it does not have stay NaN).
+inline void NoteResiduals(int i, const double* r, int rows, bool masked, const SampleStride& every,
+                          double* largest, float* sample) {
+  double big = 0.0;
+  for (int j = 0; j < rows; ++j) big = std::max(big, std::abs(r[j]));
+  largest[i] = big;
+  if (masked || !every.Divides(i)) return;
+  float* slot = sample + 3 * static_cast<size_t>(i / every.stride);
+  for (int j = 0; j < rows; ++j) slot[j] = static_cast<float>(std::abs(r[j]));
+}
+
+// The same, recorded by the evaluation passes of a least-squares solve for the classification
+// that follows it (outlier_refit.cc): `largest` has one entry per observation, `sample` three per
+// sampled one (NaN-filled at first). Each batched block records its observations at its full
+// evaluations and remembers the point and the epoch; the classification takes a block's
+// observations from here when its last full evaluation was at the state classified, and moves the
+// epoch on once it has normalized `largest` in place (the record is then no longer raw).
+struct ResidualRecord {
+  ResidualRecord(std::vector<double>* largest_per_observation, int num_observations)
+      : largest(largest_per_observation),
+        every(MedianSampleStride(num_observations)),
+        sample(3 * static_cast<size_t>((num_observations + every.stride - 1) / every.stride),
+               std::nanf("")) {}
+  std::vector<double>* largest;
+  SampleStride every;
+  std::vector<float> sample;
+  unsigned epoch = 1;
+  bool open = true;  // false: the passes no longer note (the problems may outlive the refit)
+  void Note(int i, const double* r, int rows, bool masked) {
+    NoteResiduals(i, r, rows, masked, every, largest->data(), sample.data());
+  }
+};
+
+// The median of the sample's values that are not NaN, times 1.4826.
+double ScaleOfSample(const std::vector<float>& sample);
 
 // The value of rank v.size() / 2 of non-negative values (what std::nth_element puts there;
 // NaN-free), 0 for none.

@@ -48,19 +48,18 @@ done
 
 runs() { "$out" --version >/dev/null 2>&1; }
 
-# 1. Fully static.
-static=()
-metis_a=$("$cxx" -print-file-name=libmetis.a)
+# 1. Fully static: METIS from its archive or the stand-ins.
 workdir=$(mktemp -d) || exec "$@"
 trap 'rm -rf "$workdir"' EXIT
-if [[ $metis_a == /* ]]; then
-  static+=("$metis_a")
-elif "$cxx" -x c -O2 -c "$(dirname "$0")/metis_unavailable.c" -o "$workdir/metis_unavailable.o" \
-  2>/dev/null; then
-  static+=("$workdir/metis_unavailable.o")
+metis_static=$("$cxx" -print-file-name=libmetis.a)
+if [[ $metis_static != /* ]]; then
+  metis_static="$workdir/metis_unavailable.o"
+  "$cxx" -x c -O2 -c "$(dirname "$0")/metis_unavailable.c" -o "$metis_static" 2>/dev/null ||
+    metis_static=""
 fi
 gcc_eh=$("$cxx" -print-file-name=libgcc_eh.a)
-if [[ ${#static[@]} == 1 && $gcc_eh == /* ]]; then
+if [[ -n $metis_static && $gcc_eh == /* ]]; then
+  static=("$metis_static")
   for s in pthread_once pthread_getspecific pthread_setspecific pthread_create pthread_join \
     pthread_equal pthread_self pthread_detach pthread_cancel sched_yield pthread_mutex_lock \
     pthread_mutex_trylock pthread_mutex_timedlock pthread_mutex_unlock pthread_mutex_init \

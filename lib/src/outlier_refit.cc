@@ -3,9 +3,7 @@
 #include <glog/logging.h>
 
 #include <algorithm>
-#include <cmath>
 
-#include "parallel.h"
 #include "pointing_cost.h"
 #include "refine_messages.h"
 #include "robust_scale.h"
@@ -58,30 +56,17 @@ void RobustSolve(const ProblemBuilder& builder, const PointingArray& obs, const 
 double RobustScaleFromRecord(const PointingArray& obs, AzimuthConvention convention,
                              const SolverState& state, const ceres::Problem& solved,
                              int num_threads, ResidualRecord* record) {
-  const int n = static_cast<int>(obs.size());
   CHECK_EQ(record->largest->size(), obs.size());
-  std::vector<char> noted(n, 0);
-  if (!state.with_terms) {
-    const double key[8] = {state.q[0], state.q[1], state.q[2], state.q[3],
-                           state.t[0], state.t[1], state.t[2], state.d[0]};
-    std::vector<ceres::ResidualBlockId> blocks;
-    solved.GetResidualBlocks(&blocks);
-    for (ceres::ResidualBlockId id : blocks) {
-      const auto* cost =
-          dynamic_cast<const BatchedPointingCost*>(solved.GetCostFunctionForResidualBlock(id));
-      if (cost == nullptr || !cost->RecordedAt(key)) continue;
-      for (int i : cost->indices()) noted[i] = 1;
-    }
+  std::vector<char> noted(obs.size(), 0);
+  std::vector<ceres::ResidualBlockId> blocks;
+  solved.GetResidualBlocks(&blocks);
+  for (ceres::ResidualBlockId id : blocks) {
+    const auto* cost =
+        dynamic_cast<const BatchedPointingCost*>(solved.GetCostFunctionForResidualBlock(id));
+    if (cost == nullptr || !cost->RecordedAt(state)) continue;
+    for (int i : cost->indices()) noted[i] = 1;
   }
-  const double cd = std::cos(state.d[0]), sd = std::sin(state.d[0]);
-  ParallelFor(n, num_threads, [&](int begin, int end) {
-    double r[3];
-    for (int i = begin; i < end; ++i) {
-      if (noted[i]) continue;
-      const PointingObservation o = obs[i];
-      record->Note(i, r, EvaluateAt(o, convention, state, cd, sd, r), o.angle_scale == 0.0);
-    }
-  });
+  NoteResidualsAt(obs, convention, state, num_threads, &noted, record);
   return ScaleOfSample(record->sample);
 }
 
@@ -92,7 +77,8 @@ int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
   // The largest whitened residual components, divided in place by the scale (no second array
   // of a million).
   std::vector<double>& normalized = result->normalized_residual;
-  const bool from_record = solved != nullptr && record != nullptr && record->largest == &normalized;
+  const bool from_record = solved != nullptr && record != nullptr;
+  if (from_record) CHECK_EQ(record->largest, &normalized);
   summary->robust_scale =
       from_record
           ? RobustScaleFromRecord(obs, convention, state, *solved, options.num_threads, record)

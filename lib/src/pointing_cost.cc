@@ -203,12 +203,15 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
   return true;
 }
 
-bool BatchedPointingCost::RecordedAt(const double* key) const {
-  if (with_terms_ || record_ == nullptr || !record_->open || !cache_->recorded ||
-      cache_->recorded_epoch != record_->epoch)
+bool BatchedPointingCost::RecordedAt(const SolverState& state) const {
+  if (with_terms_ || state.with_terms || record_ == nullptr || !record_->open ||
+      !cache_->recorded || cache_->recorded_epoch != record_->epoch)
     return false;
-  for (int k = 0; k < 8; ++k)
-    if (!(cache_->recorded_key[k] == key[k])) return false;
+  // The key as Evaluate() makes it from the blocks q, t, d.
+  const double* blocks[3] = {state.q, state.t, state.d};
+  for (int b = 0; b < 3; ++b)
+    for (int k = 0; k < kSizes[b]; ++k)
+      if (!(cache_->recorded_key[kOffsets[b] + k] == blocks[b][k])) return false;
   return true;
 }
 

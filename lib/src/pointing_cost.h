@@ -77,9 +77,9 @@ class BatchedPointingCost : public ceres::CostFunction {
                 double** jacobians) const override;
   // The block's observations.
   const std::vector<int>& indices() const { return *indices_; }
-  // Whether the record holds this block's observations at exactly `key` (q 4, t 3, d: the
-  // ambient parameters without terms), noted under the record's current epoch.
-  bool RecordedAt(const double* key) const;
+  // Whether the record holds this block's observations at exactly `state` (without terms),
+  // noted under the record's current epoch.
+  bool RecordedAt(const SolverState& state) const;
 
  private:
   // Relative distance (to max(1, |x|_inf)) from the cached point within which the cached

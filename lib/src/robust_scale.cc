@@ -68,28 +68,30 @@ double ScaleOfSample(const std::vector<float>& sample) {
   return 1.4826 * MedianOfNonNegative(std::move(values));
 }
 
+void NoteResidualsAt(const PointingArray& obs, AzimuthConvention c, const SolverState& s,
+                     int num_threads, const std::vector<char>* skip, ResidualRecord* record) {
+  const double cd = std::cos(s.d[0]), sd = std::sin(s.d[0]);
+  ParallelFor(static_cast<int>(obs.size()), num_threads, [&](int begin, int end) {
+    double r[3];
+    for (int i = begin; i < end; ++i) {
+      if (skip != nullptr && (*skip)[i]) continue;
+      const PointingObservation o = obs[i];
+      record->Note(i, r, EvaluateAt(o, c, s, cd, sd, r), o.angle_scale == 0.0);
+    }
+  });
+}
+
 double RobustScale(const PointingArray& obs, AzimuthConvention c, const SolverState& s,
                    int num_threads, std::vector<double>* largest) {
   const int n = static_cast<int>(obs.size());
   // Every element is written below (a reused vector: no fill). A new one is 8 MB at 1e6.
   ReserveLarge(largest, n, num_threads);
   largest->resize(n);
-  const double cd = std::cos(s.d[0]), sd = std::sin(s.d[0]);
-  // The median's sample: the components of every sample_stride-th observation (evaluated in the
-  // same pass), NaN where there is none (masked, or no range).
-  const SampleStride every(MedianSampleStride(n));
-  std::vector<float> sample(3 * static_cast<size_t>((n + every.stride - 1) / every.stride),
-                            std::nanf(""));
-  ParallelFor(n, num_threads, [&](int begin, int end) {
-    double r[3];
-    for (int i = begin; i < end; ++i) {
-      const PointingObservation o = obs[i];
-      const int rows = EvaluateAt(o, c, s, cd, sd, r);
-      NoteResiduals(i, r, rows, o.angle_scale == 0.0, every, largest->data(),
-                    sample.data());  // masked: weight 0
-    }
-  });
-  return ScaleOfSample(sample);
+  // The median's sample: the components of every sampled observation, evaluated in the same
+  // pass.
+  ResidualRecord record(largest, n);
+  NoteResidualsAt(obs, c, s, num_threads, nullptr, &record);
+  return ScaleOfSample(record.sample);
 }
 
 }  // namespace internal

@@ -40,25 +40,15 @@ struct SampleStride {
   uint64_t c;
 };
 
-// What RobustScale() keeps of observation i's `rows` residuals r: the largest |component| into
-// largest[i]; for every stride-th observation not masked, its |components| into its three slots
-// of `sample` (floats; the slots of components it does not have stay NaN).
-inline void NoteResiduals(int i, const double* r, int rows, bool masked, const SampleStride& every,
-                          double* largest, float* sample) {
-  double big = 0.0;
-  for (int j = 0; j < rows; ++j) big = std::max(big, std::abs(r[j]));
-  largest[i] = big;
-  if (masked || !every.Divides(i)) return;
-  float* slot = sample + 3 * static_cast<size_t>(i / every.stride);
-  for (int j = 0; j < rows; ++j) slot[j] = static_cast<float>(std::abs(r[j]));
-}
-
-// The same, recorded by the evaluation passes of a least-squares solve for the classification
-// that follows it (outlier_refit.cc): `largest` has one entry per observation, `sample` three per
-// sampled one (NaN-filled at first). Each batched block records its observations at its full
-// evaluations and remembers the point and the epoch; the classification takes a block's
-// observations from here when its last full evaluation was at the state classified, and moves the
-// epoch on once it has normalized `largest` in place (the record is then no longer raw).
+// What RobustScale() keeps of each observation's residuals: the largest |component| in
+// `largest` (one entry per observation, sized by the caller); for every sampled one not masked,
+// its |components| in its three slots of `sample` (floats, NaN-filled at first: the slots of
+// components it does not have stay NaN). RobustScale() fills one in a pass of its own; the
+// evaluation passes of a least-squares solve fill one for the classification that follows
+// (outlier_refit.cc): each batched block notes its observations at its full evaluations and
+// remembers the point and the epoch, the classification takes a block's observations from here
+// when its last full evaluation was at the state classified, and moves the epoch on once it has
+// normalized `largest` in place (the record is then no longer raw).
 struct ResidualRecord {
   ResidualRecord(std::vector<double>* largest_per_observation, int num_observations)
       : largest(largest_per_observation),
@@ -70,10 +60,21 @@ struct ResidualRecord {
   std::vector<float> sample;
   unsigned epoch = 1;
   bool open = true;  // false: the passes no longer note (the problems may outlive the refit)
+  // Observation i's `rows` residuals r (`masked`: weight 0, in no sample).
   void Note(int i, const double* r, int rows, bool masked) {
-    NoteResiduals(i, r, rows, masked, every, largest->data(), sample.data());
+    double big = 0.0;
+    for (int j = 0; j < rows; ++j) big = std::max(big, std::abs(r[j]));
+    (*largest)[i] = big;
+    if (masked || !every.Divides(i)) return;
+    float* slot = sample.data() + 3 * static_cast<size_t>(i / every.stride);
+    for (int j = 0; j < rows; ++j) slot[j] = static_cast<float>(std::abs(r[j]));
   }
 };
+
+// Evaluates at `s` every observation with no (*skip)[i] (skip may be null: all of them) and
+// notes it in *record, on up to num_threads threads.
+void NoteResidualsAt(const PointingArray& obs, AzimuthConvention convention, const SolverState& s,
+                     int num_threads, const std::vector<char>* skip, ResidualRecord* record);
 
 // The median of the sample's values that are not NaN, times 1.4826.
 double ScaleOfSample(const std::vector<float>& sample);

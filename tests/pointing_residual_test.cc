@@ -147,8 +147,19 @@ TEST(PointingResidual, TermsRowsMatchAutoDiff) {
     double range_terms[2] = {0.3 * u(rng), 1e-5 * u(rng)};
     const double* blocks[5] = {q.data(), t, d, terms, range_terms};
     double r[3], j[3 * 14];
-    const int rows = internal::EvaluateTermsRows(o, blocks, r, j);
+    const int rows = internal::EvaluateTermsRows(internal::TermsPoint(blocks), o, r, j);
     ASSERT_EQ(rows, NumPointingResiduals(o));
+    // The residuals of a pass without Jacobians (the classifications, the w-tests) are the
+    // solve's, to the bit.
+    internal::SolverState s;
+    std::copy(q.data(), q.data() + 4, s.q), std::copy(t, t + 3, s.t), s.d[0] = d[0];
+    std::copy(terms, terms + 4, s.terms), std::copy(range_terms, range_terms + 2, s.range_terms);
+    s.with_terms = true;
+    double r_at[3];
+    ASSERT_EQ(internal::EvaluateAt(o, AzimuthConvention::kNorthClockwise,
+                                   internal::EvaluationPoint(s), r_at),
+              rows);
+    for (int k = 0; k < rows; ++k) EXPECT_EQ(r_at[k], r[k]) << trial;
     // Full automatic differentiation over the 14 ambient parameters.
     using Jet = ceres::Jet<double, 14>;
     Jet xj[14];
@@ -267,6 +278,22 @@ TEST(SmallAngleAtan2, AgreesWithStdAtan2) {
           << y << " " << x;
     }
   }
+}
+
+// The small-angle cos and sin of the elevation's correction agree with std::cos and std::sin to
+// about an ulp, inside their range and at its edges and beyond (where they are std's).
+TEST(CosSinOfCorrection, AgreesWithStdCosSin) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> log_angle(-12.0, -2.0);
+  const auto expect_close = [](double x) {
+    double c = 0.0, s = 0.0;
+    internal::CosSinOfCorrection(x, &c, &s);
+    ASSERT_NEAR(c, std::cos(x), 2.3e-16) << x;
+    ASSERT_NEAR(s, std::sin(x), 2.3e-16 * std::abs(std::sin(x))) << x;
+  };
+  for (int trial = 0; trial < 200000; ++trial)
+    expect_close((trial % 2 ? 1.0 : -1.0) * std::pow(10.0, log_angle(rng)));
+  for (double x : {0.0, -0.0, 1e-2, -1e-2, 1.0000001e-2, 0.3, -2.0}) expect_close(x);
 }
 
 }  // namespace

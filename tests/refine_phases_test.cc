@@ -387,17 +387,52 @@ TEST(OutlierRefit, RecordedResidualsEqualAFullPass) {
   const double expected = RobustScale(obs, c, state, 2, &full);
   EXPECT_EQ(RobustScaleFromRecord(obs, c, state, *problem, 2, record.get()), expected);
   EXPECT_EQ(noted, full);
-  // The inliers are taken from the record, not evaluated again: marks left in it stay.
-  for (size_t i = 0; i < obs.size(); ++i) noted[i] = -5.0;
-  (void)RobustScaleFromRecord(obs, c, state, *problem, 1, record.get());
-  int kept = 0;
-  for (size_t i = 0; i < obs.size(); ++i) {
-    kept += noted[i] == -5.0;
-    if (!use[i]) {
-      EXPECT_EQ(noted[i], full[i]) << i;  // the outliers are evaluated
+  // A solve's last candidate may be evaluated and rejected: the solve ends at the point before.
+  // What the passes noted there stays in the other slot, and each slot is read where its values
+  // are: round 0, a pass at another point fills the other slot; round 1, one more point evicts
+  // the solution from the cache and a pass at it notes it in the other slot.
+  const SolverState solution = state;
+  const auto evaluate_at = [&](double dx) {
+    state = solution;
+    state.t[0] += dx;
+    double cost = 0.0;
+    ASSERT_TRUE(
+        problem->Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr));
+    state = solution;
+  };
+  const auto slots = [&] {
+    std::vector<ceres::ResidualBlockId> blocks;
+    problem->GetResidualBlocks(&blocks);
+    std::vector<int> out;
+    for (ceres::ResidualBlockId id : blocks)
+      out.push_back(
+          dynamic_cast<const BatchedPointingCost*>(problem->GetCostFunctionForResidualBlock(id))
+              ->RecordedSlotAt(state));
+    return out;
+  };
+  std::vector<int> slots_of_round[2];
+  for (int round = 0; round < 2; ++round) {
+    if (round == 0) {
+      evaluate_at(1e-3);
+    } else {
+      evaluate_at(2e-3), evaluate_at(0.0);
     }
+    slots_of_round[round] = slots();
+    // Slot 0 is `noted` itself: in the round where a block's solution is in slot 1, its slot 0
+    // holds the other point's values, which the classification must replace.
+    EXPECT_EQ(RobustScaleFromRecord(obs, c, state, *problem, 2, record.get()), expected);
+    EXPECT_EQ(noted, full);
   }
-  EXPECT_GT(kept, static_cast<int>(obs.size()) / 2);
+  ASSERT_EQ(slots_of_round[0].size(), slots_of_round[1].size());
+  for (size_t b = 0; b < slots_of_round[0].size(); ++b) {
+    EXPECT_GE(slots_of_round[0][b], 0);
+    EXPECT_EQ(slots_of_round[0][b] + slots_of_round[1][b], 1) << b;
+  }
+  // The inliers are taken from the record (either slot), not evaluated again: marks left in it
+  // stay, and the outliers are evaluated.
+  for (size_t i = 0; i < obs.size(); ++i) noted[i] = record->largest_1[i] = -5.0;
+  (void)RobustScaleFromRecord(obs, c, state, *problem, 1, record.get());
+  for (size_t i = 0; i < obs.size(); ++i) EXPECT_EQ(noted[i], use[i] ? -5.0 : full[i]) << i;
   noted = full;
   // After the epoch moves on (the classification normalized the record in place), nothing is
   // taken from it: a scrambled record is rewritten whole.
@@ -405,6 +440,7 @@ TEST(OutlierRefit, RecordedResidualsEqualAFullPass) {
   std::fill(noted.begin(), noted.end(), 123.0);
   for (float& v : record->sample)
     if (!std::isnan(v)) v = 7.0f;
+  std::fill_n(record->sample_1.get(), record->sample_size, 7.0f);
   EXPECT_EQ(RobustScaleFromRecord(obs, c, state, *problem, 2, record.get()), expected);
   EXPECT_EQ(noted, full);
   // At another point than the one noted, every observation is evaluated there.

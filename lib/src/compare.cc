@@ -12,7 +12,7 @@ namespace eocal {
 double LeastSquaresCost(const RefineOptions& options, const ObservationSet& set,
                         const Calibration& calibration) {
   const internal::SolverState state = internal::SolverState::FromCalibration(calibration);
-  const double cd = std::cos(state.d[0]), sd = std::sin(state.d[0]);
+  const internal::EvaluationPoint at(state);
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
   const double weight_scale = WeightNormalization(set);
   double cost = 0.0;
@@ -20,7 +20,7 @@ double LeastSquaresCost(const RefineOptions& options, const ObservationSet& set,
     const PointingObservation p = MakePointingObservation(o, sigma_rad, options.sigma_range,
                                                           options.use_ranges, weight_scale);
     double r[3];
-    const int rows = internal::EvaluateAt(p, set.convention, state, cd, sd, r);
+    const int rows = internal::EvaluateAt(p, set.convention, at, r);
     for (int k = 0; k < rows; ++k) cost += 0.5 * r[k] * r[k];
   }
   return cost;

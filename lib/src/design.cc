@@ -41,8 +41,8 @@ Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(
       double rp[3], rm[3];
       const internal::SolverState& sp = plus[k];
       const internal::SolverState& sm = minus[k];
-      rows = internal::EvaluateAt(p, set.convention, sp, std::cos(sp.d[0]), std::sin(sp.d[0]), rp);
-      internal::EvaluateAt(p, set.convention, sm, std::cos(sm.d[0]), std::sin(sm.d[0]), rm);
+      rows = internal::EvaluateAt(p, set.convention, internal::EvaluationPoint(sp), rp);
+      internal::EvaluateAt(p, set.convention, internal::EvaluationPoint(sm), rm);
       for (int r = 0; r < rows; ++r) j(r, k) = (rp[r] - rm[r]) / (2 * h);
     }
     info.noalias() += j.topRows(rows).transpose() * j.topRows(rows);

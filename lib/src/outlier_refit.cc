@@ -63,8 +63,12 @@ double RobustScaleFromRecord(const PointingArray& obs, AzimuthConvention convent
   for (ceres::ResidualBlockId id : blocks) {
     const auto* cost =
         dynamic_cast<const BatchedPointingCost*>(solved.GetCostFunctionForResidualBlock(id));
-    if (cost == nullptr || !cost->RecordedAt(state)) continue;
-    for (int i : cost->indices()) noted[i] = 1;
+    const int slot = cost == nullptr ? -1 : cost->RecordedSlotAt(state);
+    if (slot < 0) continue;
+    for (int i : cost->indices()) {
+      if (slot == 1) record->TakeFromSlot1(i);
+      noted[i] = 1;
+    }
   }
   NoteResidualsAt(obs, convention, state, num_threads, &noted, record);
   return ScaleOfSample(record->sample);

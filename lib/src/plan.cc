@@ -107,10 +107,8 @@ struct Design {
       const double h = 1e-5;
       const internal::SolverState sp = StateAt(c, h), sm = StateAt(c, -h);
       double rp[3], rm[3];
-      rows = internal::EvaluateAt(p, options.nominal.convention, sp, std::cos(sp.d[0]),
-                                  std::sin(sp.d[0]), rp);
-      internal::EvaluateAt(p, options.nominal.convention, sm, std::cos(sm.d[0]), std::sin(sm.d[0]),
-                           rm);
+      rows = internal::EvaluateAt(p, options.nominal.convention, internal::EvaluationPoint(sp), rp);
+      internal::EvaluateAt(p, options.nominal.convention, internal::EvaluationPoint(sm), rm);
       for (int r = 0; r < rows; ++r) (*j)(r, c) = (rp[r] - rm[r]) / (2 * h);
     }
     return rows;

@@ -1,5 +1,7 @@
 #include "pointing_cost.h"
 
+#include <glog/logging.h>
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -137,14 +139,16 @@ BatchedPointingCost::BatchedPointingCost(const PointingArray* obs,
                                          AzimuthConvention convention,
                                          const ceres::LossFunction* loss,
                                          std::shared_ptr<BatchedCache> cache, bool with_terms,
-                                         std::shared_ptr<ResidualRecord> record)
+                                         std::shared_ptr<ResidualRecord> record,
+                                         double negligible_change)
     : with_terms_(with_terms),
       cache_(cache ? std::move(cache) : std::make_shared<BatchedCache>()),
       obs_(obs),
       indices_(std::move(indices)),
       convention_(convention),
       loss_(loss),
-      record_(std::move(record)) {
+      record_(std::move(record)),
+      negligible_change_(loss == nullptr ? negligible_change : 0.0) {
   set_num_residuals(num_parameters() + 1);
   if (with_terms_) {
     *mutable_parameter_block_sizes() = {4, 3, 1, 4, 2};
@@ -166,33 +170,35 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
   // observations per iteration instead of two).
   double n[14 * 14] = {}, g[14] = {}, total = 0.0, root[14 * 14];
   std::fill(residuals, residuals + np + 1, 0.0);
-  cache_->recorded = false;  // until this evaluation has noted every observation
+  // The record's slot is that of the cache entry Store() replaces below; it is not the entry's
+  // until this evaluation has noted every observation.
+  const int slot = 1 - cache_->newest;
+  cache_->entries[slot].recorded = false;
+  ResidualRecord* const record = record_ && record_->open ? record_.get() : nullptr;
   if (np == 8) {
     const double* q = parameters[0];
     const double* t = parameters[1];
     const double cd = std::cos(parameters[2][0]), sd = std::sin(parameters[2][0]);
-    ResidualRecord* const record = record_ && record_->open ? record_.get() : nullptr;
     const bool finite = AccumulateBlock<8>(
         *indices_, loss_,
         [&](int i, double* r, double* j) {
           const PointingObservation o = (*obs_)[i];
           const int rows = EvaluatePointingResidualsAnalytic(o, convention_, q, t, cd, sd, r, j);
-          if (record != nullptr) record->Note(i, r, rows, o.angle_scale == 0.0);
+          if (record != nullptr) record->Note(slot, i, r, rows, o.angle_scale == 0.0);
           return rows;
         },
         n, g, &total);
     if (!finite) return false;
     CompressNormalEquations<8>(n, g, total, residuals, root);
-    if (record != nullptr) {
-      cache_->recorded = true;
-      cache_->recorded_epoch = record->epoch;
-      std::copy(key, key + np, cache_->recorded_key);
-    }
   } else {
+    const TermsPoint at(parameters);
     const bool finite = AccumulateBlock<14>(
         *indices_, loss_,
         [&](int i, double* r, double* j) {
-          return EvaluateTermsRows((*obs_)[i], parameters, r, j);
+          const PointingObservation o = (*obs_)[i];
+          const int rows = EvaluateTermsRows(at, o, r, j);
+          if (record != nullptr) record->Note(slot, i, r, rows, o.angle_scale == 0.0);
+          return rows;
         },
         n, g, &total);
     if (!finite) return false;
@@ -200,19 +206,27 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
   }
   double* none[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
   Store(key, residuals, root, jacobians != nullptr ? jacobians : none);
+  CHECK_EQ(cache_->newest, slot);
+  if (record != nullptr) {
+    cache_->entries[slot].recorded = true;
+    cache_->entries[slot].recorded_epoch = record->epoch;
+  }
   return true;
 }
 
-bool BatchedPointingCost::RecordedAt(const SolverState& state) const {
-  if (with_terms_ || state.with_terms || record_ == nullptr || !record_->open ||
-      !cache_->recorded || cache_->recorded_epoch != record_->epoch)
-    return false;
-  // The key as Evaluate() makes it from the blocks q, t, d.
-  const double* blocks[3] = {state.q, state.t, state.d};
-  for (int b = 0; b < 3; ++b)
-    for (int k = 0; k < kSizes[b]; ++k)
-      if (!(cache_->recorded_key[kOffsets[b] + k] == blocks[b][k])) return false;
-  return true;
+int BatchedPointingCost::RecordedSlotAt(const SolverState& state) const {
+  if (with_terms_ != state.with_terms || record_ == nullptr || !record_->open) return -1;
+  // The key as Evaluate() makes it from the blocks.
+  const double* blocks[5] = {state.q, state.t, state.d, state.terms, state.range_terms};
+  for (int slot = 0; slot < 2; ++slot) {
+    const BatchedCache::Entry& entry = cache_->entries[slot];
+    if (!entry.valid || !entry.recorded || entry.recorded_epoch != record_->epoch) continue;
+    bool same = true;
+    for (int b = 0; b < num_blocks(); ++b)
+      for (int k = 0; k < kSizes[b]; ++k) same = same && entry.key[kOffsets[b] + k] == blocks[b][k];
+    if (same) return slot;
+  }
+  return -1;
 }
 
 bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
@@ -222,6 +236,13 @@ bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
   // r + J dx: exact to first order, with J^T J's second-order term; what it leaves out, the
   // residuals' curvature (about |r| / angle scale of J^T J) times |dx|^2 <= 1e-20, is far below
   // the rounding of a full evaluation's cost.
+  // Without a loss, also a point within kNegligibleStep whose linearized cost differs from the
+  // cached one by at most negligible_change_ of it: the candidate of a converged solve's last
+  // iteration, whose cost change is below the solver's function tolerance. The solver then stops
+  // at the point before it, as it does after a full evaluation, which differs from the
+  // linearization by about 1e-14 of the cost at such steps (measured on 1e6 observations with
+  // and without terms); and the classification that follows finds the residuals its passes
+  // noted there (robust_scale.h) instead of evaluating every observation again.
   const int np = num_parameters();
   for (int e = 0; e < 2; ++e) {
     const BatchedCache::Entry& entry = cache_->entries[(cache_->newest + e) % 2];
@@ -232,14 +253,22 @@ bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
       scale = std::max(scale, std::abs(entry.key[k]));
       largest = std::max(largest, std::abs(dx[k]));
     }
-    if (!(largest <= kLinearizationStep * scale)) continue;
+    const bool near = largest <= kLinearizationStep * scale;
+    if (!near && !(negligible_change_ > 0.0 && largest <= kNegligibleStep * scale)) continue;
+    double linear[BatchedCache::kMaxParameters + 1];
+    double cached_cost = 0.0, linear_cost = 0.0;
     for (int row = 0; row <= np; ++row) {
       double r = entry.residuals[row];
       for (int b = 0; b < num_blocks() && largest > 0.0; ++b)
         for (int c = 0; c < kSizes[b]; ++c)
           r += entry.jacobians[b][row * kSizes[b] + c] * dx[kOffsets[b] + c];
-      residuals[row] = r;
+      linear[row] = r;
+      cached_cost += entry.residuals[row] * entry.residuals[row];
+      linear_cost += r * r;
     }
+    if (!near && !(std::abs(linear_cost - cached_cost) <= negligible_change_ * cached_cost))
+      continue;
+    std::copy(linear, linear + np + 1, residuals);
     for (int b = 0; jacobians != nullptr && b < num_blocks(); ++b) {
       if (jacobians[b] != nullptr)
         std::copy(entry.jacobians[b].begin(), entry.jacobians[b].end(), jacobians[b]);
@@ -249,58 +278,41 @@ bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
   return false;
 }
 
-int EvaluateTermsRows(const PointingObservation& o, double const* const* blocks, double* r,
+TermsPoint::TermsPoint(double const* const* blocks)
+    : q(blocks[0]),
+      t(blocks[1]),
+      d(blocks[2]),
+      terms(blocks[3]),
+      range_terms(blocks[4]),
+      frame(MakeAxisFrame(terms)),
+      frame_derivatives(MakeAxisFrameDerivatives(frame)) {}
+
+int EvaluateTermsRows(const TermsPoint& at, const PointingObservation& o, double* r,
                       double* jacobian) {
-  const double *q = blocks[0], *t = blocks[1], *d = blocks[2], *terms = blocks[3],
-               *range_terms = blocks[4];
-  double p[3], vxx[3];
-  PointForUnitQuaternion(o, q, t, p, vxx);
-  const bool position = !o.reference_is_direction;
-  // The measured direction m and its tangents (EvaluatePointingResidualsWithTerms()) with their
-  // derivatives over the 5 parameters they depend on: d, CA, NPAE, TF, TX.
-  using J5 = ceres::Jet<double, 5>;
-  const J5 dj(d[0], 0);
-  const J5 tj[4] = {J5(terms[0], 1), J5(terms[1], 2), J5(terms[2], 3), J5(terms[3], 4)};
-  J5 m[3];
-  GimbalDirection(o.cos_az, o.sin_az, J5(std::atan2(o.sin_el, o.cos_el)), dj, tj, m);
-  J5 hx = m[0], hy = m[1];
-  J5 h = sqrt(hx * hx + hy * hy);
-  if (!(h.a > 1e-12)) {  // at the zenith: the reading's azimuth
-    hx = J5(o.sin_az), hy = J5(o.cos_az), h = J5(1.0);
-  }
-  const J5 ux = hx / h, uy = hy / h;
-  const J5 ta[3] = {uy, -ux, J5(0.0)};
-  const J5 te[3] = {-m[2] * ux, -m[2] * uy, h};
-  const J5 pm = p[0] * m[0] + p[1] * m[1] + p[2] * m[2];
-  const J5 pa = p[0] * ta[0] + p[1] * ta[1];
-  const J5 pe = p[0] * te[0] + p[1] * te[1] + p[2] * te[2];
-  const double s = o.angle_scale;
-  r[0] = SmallAngleAtan2(pa.a, pm.a) * s;
-  r[1] = SmallAngleAtan2(pe.a, pm.a) * s;
-  const bool range = o.has_range && position;
-  double norm = 0.0;
-  const double true_range = o.gimbal_range * (1.0 + range_terms[1]) + range_terms[0];
-  if (range) {
-    norm = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-    r[2] = (norm - true_range) * o.range_scale;
-  }
-  const int rows = range ? 3 : 2;
+  TermsGeometry geo;
+  const int rows =
+      EvaluateTermsResiduals(o, at.q, at.t, at.d, at.terms, at.range_terms, at.frame, r, &geo);
   if (jacobian == nullptr) return rows;
   // d residual / d p, and d atan2(y, x) = (x dy - y dx) / (x^2 + y^2) for the direction's part.
-  const double da = s / (pa.a * pa.a + pm.a * pm.a), de = s / (pe.a * pe.a + pm.a * pm.a);
-  double mv[3], tav[3], tev[3], g[3][3];
-  for (int k = 0; k < 3; ++k) mv[k] = m[k].a, tav[k] = ta[k].a, tev[k] = te[k].a;
-  GnomonicGradientInPoint(p, mv, tav, tev, pa.a, pe.a, pm.a, s, range, norm, o.range_scale, g);
+  double dpa[5], dpe[5], dpm[5];
+  TermsDirectionDerivatives(o, at.frame, at.frame_derivatives, geo, dpa, dpe, dpm);
+  const double s = o.angle_scale;
+  const double da = s / (geo.pa * geo.pa + geo.pm * geo.pm);
+  const double de = s / (geo.pe * geo.pe + geo.pm * geo.pm);
+  const bool position = !o.reference_is_direction;
+  double g[3][3];
+  GnomonicGradientInPoint(geo.p, geo.m, geo.ta, geo.te, geo.pa, geo.pe, geo.pm, s, rows == 3,
+                          geo.norm, o.range_scale, g);
   double dp[3][4];
-  PointJacobianForUnitQuaternion(o, q, vxx, dp);
+  PointJacobianForUnitQuaternion(o, at.q, geo.v_cross_x, dp);
   for (int k = 0; k < rows; ++k) {
     double* row = jacobian + 14 * k;
     for (int c = 0; c < 4; ++c)
       row[c] = g[k][0] * dp[0][c] + g[k][1] * dp[1][c] + g[k][2] * dp[2][c];
     for (int c = 0; c < 3; ++c) row[4 + c] = position ? -g[k][c] : 0.0;
     for (int c = 0; c < 5; ++c) {  // d (7) and CA, NPAE, TF, TX (8..11)
-      row[7 + c] = k == 0   ? da * (pm.a * pa.v[c] - pa.a * pm.v[c])
-                   : k == 1 ? de * (pm.a * pe.v[c] - pe.a * pm.v[c])
+      row[7 + c] = k == 0   ? da * (geo.pm * dpa[c] - geo.pa * dpm[c])
+                   : k == 1 ? de * (geo.pm * dpe[c] - geo.pe * dpm[c])
                             : 0.0;
     }
     row[12] = k == 2 ? -o.range_scale : 0.0;                   // RC

@@ -16,6 +16,7 @@
 #include <memory>
 #include <vector>
 
+#include "eocal/axis_terms.h"
 #include "eocal/types.h"
 #include "robust_scale.h"
 #include "solver_state.h"
@@ -28,12 +29,19 @@ ceres::CostFunction* MakePointingCost(const PointingObservation& o, AzimuthConve
 // One observation with the axis-term model, blocks q, t, d, terms, range_terms (north_cw).
 ceres::CostFunction* MakePointingTermsCost(const PointingObservation& o);
 
-// One observation's whitened residuals with terms (EvaluatePointingResidualsWithTerms(); for a
-// unit q) and, when `jacobian` is not null, their rows of 14 ambient derivatives (row-major: q 4,
-// t 3, d, CA, NPAE, TF, TX, RC, RS): analytic for the point, the direction's part by automatic
-// differentiation over its 5 parameters. `blocks`: q, t, d, terms, range terms. Returns the
-// number of rows.
-int EvaluateTermsRows(const PointingObservation& o, double const* const* blocks, double* r,
+// The point of an evaluation with terms (the blocks q, t, d, terms, range terms) and what every
+// observation's evaluation there shares: the frame of the axis terms and its derivatives.
+struct TermsPoint {
+  explicit TermsPoint(double const* const* blocks);
+  const double *q, *t, *d, *terms, *range_terms;
+  AxisFrame<double> frame;
+  AxisFrameDerivatives frame_derivatives;
+};
+
+// One observation's whitened residuals with terms (EvaluateTermsResiduals()) and, when `jacobian`
+// is not null, their rows of 14 ambient derivatives (row-major: q 4, t 3, d, CA, NPAE, TF, TX, RC,
+// RS), analytic. Returns the number of rows.
+int EvaluateTermsRows(const TermsPoint& at, const PointingObservation& o, double* r,
                       double* jacobian);
 
 // A batched block's last full evaluation. The solver's last Jacobian evaluation is at the final
@@ -49,14 +57,13 @@ struct BatchedCache {
     double key[kMaxParameters] = {};
     double residuals[kMaxParameters + 1] = {};
     std::vector<double> jacobians[5];
+    // Whether the evaluation at `key` noted its observations in the ResidualRecord's slot of the
+    // entry's index, under recorded_epoch (false: none attached, or it failed).
+    bool recorded = false;
+    unsigned recorded_epoch = 0;
   };
   Entry entries[2];
   int newest = 0;
-  // The last full evaluation's point when it noted its observations in a ResidualRecord (under
-  // recorded_epoch); recorded is false when it did not (none attached, with terms, or it failed).
-  bool recorded = false;
-  unsigned recorded_epoch = 0;
-  double recorded_key[kMaxParameters] = {};
 };
 
 // Two models: without terms the blocks q, t, d (8 ambient parameters, analytic Jacobians); with
@@ -67,25 +74,32 @@ class BatchedPointingCost : public ceres::CostFunction {
  public:
   // `cache`: shared with earlier blocks of the same observations and loss (a new one when null).
   // `indices`: the block's observations (shared with the builder's record of the block).
-  // `record` (may be null; outliving the cost): where full evaluations without terms note their
-  // observations' residuals for the next classification (robust_scale.h).
+  // `record` (may be null; outliving the cost): where full evaluations note their observations'
+  // residuals for the next classification (robust_scale.h).
+  // `negligible_change` (without a loss; 0: none): a point whose cached linearization changes
+  // the block's cost by at most this fraction is served by it (ServeFromCache()); the solver's
+  // function tolerance.
   BatchedPointingCost(const PointingArray* obs, std::shared_ptr<const std::vector<int>> indices,
                       AzimuthConvention convention, const ceres::LossFunction* loss,
                       std::shared_ptr<BatchedCache> cache = nullptr, bool with_terms = false,
-                      std::shared_ptr<ResidualRecord> record = nullptr);
+                      std::shared_ptr<ResidualRecord> record = nullptr,
+                      double negligible_change = 0.0);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
   // The block's observations.
   const std::vector<int>& indices() const { return *indices_; }
-  // Whether the record holds this block's observations at exactly `state` (without terms),
-  // noted under the record's current epoch.
-  bool RecordedAt(const SolverState& state) const;
+  // The slot of the record that holds this block's observations at exactly `state`, noted under
+  // the record's current epoch; -1 when none does.
+  int RecordedSlotAt(const SolverState& state) const;
 
  private:
   // Relative distance (to max(1, |x|_inf)) from the cached point within which the cached
   // linearization serves an evaluation (the second Gauss-Newton step of a solve from a good
   // start is about 1e-12 of the parameters).
   static constexpr double kLinearizationStep = 1e-10;
+  // ... and within which it serves one whose change of the cost is negligible (see
+  // ServeFromCache()).
+  static constexpr double kNegligibleStep = 1e-7;
   // Serves an evaluation at `key` (the P parameters) from the cache when it applies.
   bool ServeFromCache(const double* key, double* residuals, double** jacobians) const;
   void Store(const double* key, const double* residuals, const double* root,
@@ -102,6 +116,7 @@ class BatchedPointingCost : public ceres::CostFunction {
   AzimuthConvention convention_;
   const ceres::LossFunction* loss_;
   std::shared_ptr<ResidualRecord> record_;  // noted only while open
+  double negligible_change_;
 };
 
 // The robust loss of `type` at `scale` (in units of the whitened residual); null for kNone.

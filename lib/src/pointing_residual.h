@@ -157,6 +157,27 @@ void EvaluatePointingResiduals(const PointingObservation& o, AzimuthConvention c
   GnomonicResiduals(o, p, m, t_az, t_el, T(o.gimbal_range), residuals);
 }
 
+// The measured direction m with axis terms (GimbalDirectionInFrame() of the reading; `frame`:
+// MakeAxisFrame(terms_rad)) and the unit tangents of the sphere at it along increasing azimuth
+// (clockwise from North) and elevation.
+// `cos_sin_true_e` as GimbalDirectionInFrame()'s.
+template <typename T>
+void TermsDirectionAndTangents(const PointingObservation& o, const AxisFrame<T>& frame,
+                               const T& d_rad, const T* terms_rad, T* m, T* t_az, T* t_el,
+                               T* cos_sin_true_e = nullptr) {
+  using std::sqrt;
+  GimbalDirectionInFrame(frame, o.cos_az, o.sin_az, o.cos_el, o.sin_el, d_rad, terms_rad, m,
+                         cos_sin_true_e);
+  T hx = m[0], hy = m[1];
+  T h = sqrt(hx * hx + hy * hy);
+  if (!(h > T(1e-12))) {  // at the zenith: the reading's azimuth
+    hx = T(o.sin_az), hy = T(o.cos_az), h = T(1);
+  }
+  const T ux = hx / h, uy = hy / h;
+  t_az[0] = uy, t_az[1] = -ux, t_az[2] = T(0);
+  t_el[0] = -m[2] * ux, t_el[1] = -m[2] * uy, t_el[2] = h;
+}
+
 // The residuals with axis terms (axis_terms.h; north_cw): the measured direction is the rigorous
 // GimbalDirection() of the reading; the tangent basis is that of the sphere at it. With every term
 // zero this equals EvaluatePointingResiduals() (to rounding). terms_rad: CA, NPAE, TF, TX (rad).
@@ -170,17 +191,8 @@ void EvaluatePointingResidualsWithTerms(const PointingObservation& o, const T* q
   using std::sqrt;
   T p[3];
   PredictedPointInGimbal(o, q, t, p);
-  T m[3];
-  GimbalDirection(o.cos_az, o.sin_az, T(std::atan2(o.sin_el, o.cos_el)), d_rad[0], terms_rad, m);
-  // Unit tangents at m along increasing azimuth (clockwise from North) and elevation.
-  T hx = m[0], hy = m[1];
-  T h = sqrt(hx * hx + hy * hy);
-  if (!(h > T(1e-12))) {  // at the zenith: the reading's azimuth
-    hx = T(o.sin_az), hy = T(o.cos_az), h = T(1);
-  }
-  const T ux = hx / h, uy = hy / h;
-  const T t_az[3] = {uy, -ux, T(0)};
-  const T t_el[3] = {-m[2] * ux, -m[2] * uy, h};
+  T m[3], t_az[3], t_el[3];
+  TermsDirectionAndTangents(o, MakeAxisFrame(terms_rad), d_rad[0], terms_rad, m, t_az, t_el);
   GnomonicResiduals(o, p, m, t_az, t_el,
                     T(o.gimbal_range) * (T(1) + range_terms[1]) + range_terms[0], residuals);
 }
@@ -283,6 +295,112 @@ inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
   jacobian[8 + 7] = -s;
   if (range) jacobian[16 + 7] = 0.0;  // the range does not depend on d
   return rows;
+}
+
+// What EvaluateTermsResiduals() computes on its way that the Jacobian rows reuse.
+struct TermsGeometry {
+  double p[3], v_cross_x[3];  // PointForUnitQuaternion()
+  double m[3], ta[3], te[3];  // TermsDirectionAndTangents()
+  double true_e[2];           // cos and sin of the elevation with the index error and terms
+  double pm, pa, pe;          // p.m, p.t_az, p.t_el
+  double norm;                // |p| (with a measured range)
+};
+
+// The residuals of EvaluatePointingResidualsWithTerms() (to rounding) for doubles and a unit q,
+// the angles by SmallAngleAtan2 (as EvaluatePointingResidualsAnalytic()); `frame`:
+// MakeAxisFrame(terms), made once for many observations. Every pass that evaluates with terms
+// (the solve's Jacobian rows, the classifications, the w-tests) goes through here, so that they
+// see the same residuals to the bit. `geometry` (may be null) receives the intermediates.
+// Returns the number of residuals.
+inline int EvaluateTermsResiduals(const PointingObservation& o, const double* q, const double* t,
+                                  const double* d, const double* terms, const double* range_terms,
+                                  const AxisFrame<double>& frame, double* residuals,
+                                  TermsGeometry* geometry = nullptr) {
+  TermsGeometry local;
+  TermsGeometry& g = geometry != nullptr ? *geometry : local;
+  PointForUnitQuaternion(o, q, t, g.p, g.v_cross_x);
+  TermsDirectionAndTangents(o, frame, d[0], terms, g.m, g.ta, g.te, g.true_e);
+  const double* p = g.p;
+  g.pm = p[0] * g.m[0] + p[1] * g.m[1] + p[2] * g.m[2];
+  g.pa = p[0] * g.ta[0] + p[1] * g.ta[1];
+  g.pe = p[0] * g.te[0] + p[1] * g.te[1] + p[2] * g.te[2];
+  residuals[0] = internal::SmallAngleAtan2(g.pa, g.pm) * o.angle_scale;
+  residuals[1] = internal::SmallAngleAtan2(g.pe, g.pm) * o.angle_scale;
+  g.norm = 0.0;
+  if (!o.has_range || o.reference_is_direction) return 2;
+  g.norm = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+  const double true_range = o.gimbal_range * (1.0 + range_terms[1]) + range_terms[0];
+  residuals[2] = (g.norm - true_range) * o.range_scale;
+  return 3;
+}
+
+// The derivatives of an AxisFrame over CA (u does not depend on it) and NPAE (b does not).
+struct AxisFrameDerivatives {
+  double b_ca[3], uxb_ca[3], ub_ca;
+  double u_npae[3], uxb_npae[3], ub_npae;
+};
+
+inline AxisFrameDerivatives MakeAxisFrameDerivatives(const AxisFrame<double>& f) {
+  AxisFrameDerivatives df;
+  // b = (-sin CA, cos CA, 0), u = (cos NPAE, 0, sin NPAE).
+  df.b_ca[0] = -f.b[1], df.b_ca[1] = f.b[0], df.b_ca[2] = 0.0;
+  df.u_npae[0] = -f.u[2], df.u_npae[1] = 0.0, df.u_npae[2] = f.u[0];
+  const auto cross = [](const double* a, const double* b, double* out) {
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+  };
+  cross(f.u, df.b_ca, df.uxb_ca);
+  cross(df.u_npae, f.b, df.uxb_npae);
+  df.ub_ca = f.u[0] * df.b_ca[0] + f.u[1] * df.b_ca[1] + f.u[2] * df.b_ca[2];
+  df.ub_npae = df.u_npae[0] * f.b[0] + df.u_npae[1] * f.b[1] + df.u_npae[2] * f.b[2];
+  return df;
+}
+
+// The derivatives of p.t_az, p.t_el and p.m (EvaluateTermsResiduals(), at its geometry g) over
+// the 5 parameters of the measured direction: d, CA, NPAE, TF, TX, analytic. The elevation's
+// correction delta = d - TF cos e - TX cot e carries d, TF and TX; the frame carries CA and NPAE.
+inline void TermsDirectionDerivatives(const PointingObservation& o, const AxisFrame<double>& f,
+                                      const AxisFrameDerivatives& df, const TermsGeometry& g,
+                                      double dpa[5], double dpe[5], double dpm[5]) {
+  // dv0 / d(delta, CA, NPAE) of v0 = b ce + (u x b) se + u (u.b)(1 - ce), then m = Rz(-a) v0.
+  const double ce = g.true_e[0], se = g.true_e[1];
+  double dv0[3][3];
+  for (int k = 0; k < 3; ++k) {
+    dv0[0][k] = -f.b[k] * se + f.uxb[k] * ce + f.u[k] * f.ub * se;
+    dv0[1][k] = df.b_ca[k] * ce + df.uxb_ca[k] * se + f.u[k] * df.ub_ca * (1.0 - ce);
+    dv0[2][k] = df.uxb_npae[k] * se + (df.u_npae[k] * f.ub + f.u[k] * df.ub_npae) * (1.0 - ce);
+  }
+  // The tangents from m (TermsDirectionAndTangents()): h = |m_xy|, (ux, uy) = m_xy / h.
+  const double* m = g.m;
+  const double h = std::sqrt(m[0] * m[0] + m[1] * m[1]);
+  const bool zenith = !(h > 1e-12);  // the reading's azimuth: ux, uy, h constant
+  const double inv_h = zenith ? 0.0 : 1.0 / h;
+  const double ux = zenith ? o.sin_az : m[0] * inv_h, uy = zenith ? o.cos_az : m[1] * inv_h;
+  const double* p = g.p;
+  double d3[3][3];  // d(pa, pe, pm) / d(delta, CA, NPAE)
+  for (int c = 0; c < 3; ++c) {
+    const double dm[3] = {dv0[c][0] * o.cos_az + dv0[c][1] * o.sin_az,
+                          -dv0[c][0] * o.sin_az + dv0[c][1] * o.cos_az, dv0[c][2]};
+    // Zero at the zenith (inv_h = 0): the tangents are the reading's there, constant.
+    const double dh = (m[0] * dm[0] + m[1] * dm[1]) * inv_h;
+    const double dux = (dm[0] - ux * dh) * inv_h;
+    const double duy = (dm[1] - uy * dh) * inv_h;
+    d3[0][c] = p[0] * duy - p[1] * dux;  // t_az = (uy, -ux, 0)
+    // t_el = (-m2 ux, -m2 uy, h)
+    d3[1][c] = -p[0] * (dm[2] * ux + m[2] * dux) - p[1] * (dm[2] * uy + m[2] * duy) + p[2] * dh;
+    d3[2][c] = p[0] * dm[0] + p[1] * dm[1] + p[2] * dm[2];
+  }
+  // d delta / d(d, TF, TX) = (1, -cos e, -cot e) at the encoder elevation.
+  const double cot = o.cos_el / o.sin_el;
+  double* out[3] = {dpa, dpe, dpm};
+  for (int r = 0; r < 3; ++r) {
+    out[r][0] = d3[r][0];
+    out[r][1] = d3[r][1];
+    out[r][2] = d3[r][2];
+    out[r][3] = -o.cos_el * d3[r][0];
+    out[r][4] = -cot * d3[r][0];
+  }
 }
 
 }  // namespace eocal

@@ -92,7 +92,7 @@ void ProblemBuilder::AddBatchedResiduals(ceres::Problem* problem, SolverState* s
       block.cache = std::make_shared<BatchedCache>();
     }
     auto* cost = new BatchedPointingCost(&obs_, block.indices, convention_, loss, block.cache,
-                                         state->with_terms, record);
+                                         state->with_terms, record, options_.function_tolerance);
     if (state->with_terms) {
       problem->AddResidualBlock(cost, nullptr,
                                 {state->q, state->t, state->d, state->terms, state->range_terms});

@@ -16,90 +16,36 @@ namespace internal {
 
 namespace {
 
-// At most the 3 rotation, 3 translation, pitch offset, 4 axis and 2 range coordinates.
-constexpr int kMaxTangent = 13;
-
-// The whitened residuals and their Jacobian rows over the tangent coordinates (as the problem's
-// manifolds define them: the quaternion's 3-dimensional tangent, the free coordinates only).
-using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor, 3, kMaxTangent>;
-
-// The map from the 8 ambient derivatives without terms (q 4, t 3, d) to the tangent coordinates
-// (8 x tangent size, column a = tangent coordinate a).
-Eigen::MatrixXd AmbientToTangent(const Tangent& tangent, const double* plus) {
-  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(8, tangent.size());
+// The map from the P ambient derivatives (q 4, t 3, d and, with terms, CA, NPAE, TF, TX, RC, RS)
+// to the tangent coordinates (as the problem's manifolds define them: the quaternion's
+// 3-dimensional tangent, the free coordinates only): P x tangent size, column a = tangent
+// coordinate a.
+Eigen::MatrixXd AmbientToTangent(const Tangent& tangent, const double* plus, int num_ambient) {
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(num_ambient, tangent.size());
   for (int a = 0; a < tangent.size(); ++a) {
     const int i = tangent.index[a];
+    int row = -1;
     switch (tangent.block[a]) {
       case Tangent::kRotation:
         for (int c = 0; c < 4; ++c) m(c, a) = plus[c * 3 + i];
-        break;
+        continue;
       case Tangent::kTranslation:
-        m(4 + i, a) = 1.0;
+        row = 4 + i;
         break;
       case Tangent::kPitchOffset:
-        m(7, a) = 1.0;
+        row = 7;
         break;
-      default:
-        LOG(FATAL) << "axis or range terms have no ambient row without terms";
+      case Tangent::kAxisTerms:
+        row = 8 + i;
+        break;
+      case Tangent::kRangeTerms:
+        row = 12 + i;
+        break;
     }
+    CHECK_LT(row, num_ambient) << "axis or range terms have no ambient row without terms";
+    m(row, a) = 1.0;
   }
   return m;
-}
-
-int TangentRows(const PointingObservation& o, AzimuthConvention convention,
-                const SolverState& state, const Tangent& tangent, const double* plus, double* r,
-                Rows* rows) {
-  // Ambient Jacobians of the parameter blocks q (4), t (3), d (1), terms (4), range terms (2).
-  double jq[3 * 4], jt[3 * 3], jd[3], ja[3 * 4], jr[3 * 2];
-  int k = 0;
-  if (!state.with_terms) {
-    double j[3 * 8];
-    k = EvaluatePointingResidualsAnalytic(o, convention, state.q, state.t, std::cos(state.d[0]),
-                                          std::sin(state.d[0]), r, j);
-    for (int row = 0; row < k; ++row) {
-      for (int c = 0; c < 4; ++c) jq[row * 4 + c] = j[row * 8 + c];
-      for (int c = 0; c < 3; ++c) jt[row * 3 + c] = j[row * 8 + 4 + c];
-      jd[row] = j[row * 8 + 7];
-    }
-  } else {
-    const double* blocks[5] = {state.q, state.t, state.d, state.terms, state.range_terms};
-    double j[3 * 14];
-    k = EvaluateTermsRows(o, blocks, r, j);
-    for (int row = 0; row < k; ++row) {
-      const double* a = j + row * 14;
-      for (int c = 0; c < 4; ++c) jq[row * 4 + c] = a[c];
-      for (int c = 0; c < 3; ++c) jt[row * 3 + c] = a[4 + c];
-      jd[row] = a[7];
-      for (int c = 0; c < 4; ++c) ja[row * 4 + c] = a[8 + c];
-      for (int c = 0; c < 2; ++c) jr[row * 2 + c] = a[12 + c];
-    }
-  }
-  rows->resize(k, tangent.size());
-  for (int a = 0; a < tangent.size(); ++a) {
-    const int i = tangent.index[a];
-    for (int row = 0; row < k; ++row) {
-      double v = 0.0;
-      switch (tangent.block[a]) {
-        case Tangent::kRotation:
-          for (int c = 0; c < 4; ++c) v += jq[row * 4 + c] * plus[c * 3 + i];
-          break;
-        case Tangent::kTranslation:
-          v = jt[row * 3 + i];
-          break;
-        case Tangent::kPitchOffset:
-          v = jd[row];
-          break;
-        case Tangent::kAxisTerms:
-          v = ja[row * 4 + i];
-          break;
-        case Tangent::kRangeTerms:
-          v = jr[row * 2 + i];
-          break;
-      }
-      (*rows)(row, a) = v;
-    }
-  }
-  return k;
 }
 
 }  // namespace
@@ -189,58 +135,48 @@ void TestComponent(int k, double h, double r, const Shift& shift_per_bias, doubl
         std::max(x->max_parameter_effect[p], std::abs(shift_per_bias[p] * mdb));
 }
 
-// The tests of the observations [begin, end) with use[i] into *x (and *tests), any tangent.
-void TestRange(const PointingArray& obs, AzimuthConvention convention, const SolverState& state,
-               const Tangent& tangent, const double* plus, const Eigen::MatrixXd& normal_inverse,
-               const std::vector<bool>& use, const WTestCritical& critical,
-               const Eigen::MatrixXd& tangent_to_parameters, int begin, int end, TestExtremes* x,
-               std::vector<ObservationTest>* tests) {
-  // Bounded sizes throughout: no heap allocation per component.
-  using Row = Eigen::Matrix<double, 1, Eigen::Dynamic, Eigen::RowMajor, 1, kMaxTangent>;
-  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxTangent, kMaxTangent> ninv =
-      normal_inverse;
-  const Eigen::Matrix<double, kNumParameters, Eigen::Dynamic, 0, kNumParameters, kMaxTangent> g =
-      tangent_to_parameters;
-  Rows rows;
-  double r[3];
-  for (int i = begin; i < end; ++i) {
-    if (!use[i]) continue;
-    ComponentTests t;
-    t.rows = TangentRows(obs[i], convention, state, tangent, plus, r, &rows);
-    for (int k = 0; k < t.rows; ++k) {
-      // N^+ a: the shift of the tangent coordinates per unit (whitened) bias of the component.
-      const Row v = rows.row(k) * ninv;
-      const Eigen::Matrix<double, kNumParameters, 1> shift = g * v.transpose();
-      TestComponent(k, v.dot(rows.row(k)), r[k], shift, critical.delta0, &t, x);
-    }
-    RecordTests(t, obs[i], i, critical, x, tests);
+// Observation o's residuals r and their P ambient derivatives a (3 x P, row-major; rows beyond
+// the residuals left as they are): the batched solve's rows, without terms (P = 8: q, t, d) or
+// with (P = 14). Returns the number of residuals.
+struct AmbientRows {
+  AmbientRows(AzimuthConvention c, const SolverState& s, double const* const* blocks)
+      : convention(c), state(s), cos_d(std::cos(s.d[0])), sin_d(std::sin(s.d[0])), terms(blocks) {}
+  int operator()(const PointingObservation& o, double* r, double* a) const {
+    if (!state.with_terms)
+      return EvaluatePointingResidualsAnalytic(o, convention, state.q, state.t, cos_d, sin_d, r, a);
+    return EvaluateTermsRows(terms, o, r, a);
   }
-}
+  AzimuthConvention convention;
+  const SolverState& state;
+  double cos_d, sin_d;
+  TermsPoint terms;
+};
 
-// The same without terms (the common case), from each observation's 8 ambient derivatives a
-// (q 4, t 3, d) and the tangent map T (8 x tangent): h = a (T N^+ T^T) a^T and the parameter
-// shifts per unit bias (g N^+ T^T) a^T, both 8 x 8 products formed once (zero-padded), the
-// pitch offset's cos and sin once.
-void TestRangeWithoutTerms(const PointingArray& obs, AzimuthConvention convention,
-                           const SolverState& state, const Tangent& tangent, const double* plus,
-                           const Eigen::MatrixXd& ninv, const std::vector<bool>& use,
-                           const WTestCritical& critical, const Eigen::MatrixXd& g, int begin,
-                           int end, TestExtremes* x, std::vector<ObservationTest>* tests) {
-  const Eigen::MatrixXd to_tangent = AmbientToTangent(tangent, plus);  // 8 x tangent
-  const Eigen::Matrix<double, 8, 8> q = to_tangent * ninv * to_tangent.transpose();
+// The tests of the observations [begin, end) with use[i] into *x (and *tests), from each
+// observation's P ambient derivatives a and the tangent map T (P x tangent): h = a (T N^+ T^T)
+// a^T and the parameter shifts per unit bias (g N^+ T^T) a^T, both products formed once (the
+// shifts zero-padded to 8 columns).
+template <int P>
+void TestRangeOfModel(const PointingArray& obs, const AmbientRows& rows_of, const Tangent& tangent,
+                      const double* plus, const Eigen::MatrixXd& ninv, const std::vector<bool>& use,
+                      const WTestCritical& critical, const Eigen::MatrixXd& g, int begin, int end,
+                      TestExtremes* x, std::vector<ObservationTest>* tests) {
+  const Eigen::MatrixXd to_tangent = AmbientToTangent(tangent, plus, P);  // P x tangent
+  const Eigen::Matrix<double, P, P> q = to_tangent * ninv * to_tangent.transpose();
   static_assert(kNumParameters <= 8, "the shifts' columns are the parameters, zero-padded to 8");
-  Eigen::Matrix<double, 8, 8> shifts = Eigen::Matrix<double, 8, 8>::Zero();
-  shifts.leftCols<kNumParameters>() = to_tangent * ninv * g.transpose();
-  const double cd = std::cos(state.d[0]), sd = std::sin(state.d[0]);
-  Eigen::Matrix<double, 3, 8, Eigen::RowMajor> a;
+  Eigen::Matrix<double, P, 8> shifts = Eigen::Matrix<double, P, 8>::Zero();
+  shifts.template leftCols<kNumParameters>() = to_tangent * ninv * g.transpose();
+  Eigen::Matrix<double, 3, P, Eigen::RowMajor> a;
   double r[3];
   for (int i = begin; i < end; ++i) {
     if (!use[i]) continue;
     ComponentTests t;
     a.row(2).setZero();  // an observation without range has two rows
-    t.rows = EvaluatePointingResidualsAnalytic(obs[i], convention, state.q, state.t, cd, sd, r,
-                                               a.data());
-    const Eigen::Matrix<double, 3, 8, Eigen::RowMajor> aq = a * q, shift = a * shifts;
+    t.rows = rows_of(obs[i], r, a.data());
+    // Coefficient-based products (Eigen would pack the operands of the 14-wide ones for its
+    // blocked kernel, per observation).
+    const Eigen::Matrix<double, 3, P, Eigen::RowMajor> aq = a.lazyProduct(q);
+    const Eigen::Matrix<double, 3, 8, Eigen::RowMajor> shift = a.lazyProduct(shifts);
     for (int k = 0; k < t.rows; ++k)
       TestComponent(k, aq.row(k).dot(a.row(k)), r[k], shift.row(k), critical.delta0, &t, x);
     RecordTests(t, obs[i], i, critical, x, tests);
@@ -261,18 +197,19 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
   }
   double plus[4 * 3];  // the quaternion manifold's Plus Jacobian at the state, row-major 4 x 3
   ceres::QuaternionManifold().PlusJacobian(state.q, plus);
-  CHECK_LE(tangent.size(), kMaxTangent);
+  const double* blocks[5] = {state.q, state.t, state.d, state.terms, state.range_terms};
+  const AmbientRows rows_of(convention, state, blocks);
   const int n = static_cast<int>(obs.size());
   const int chunks = NumChunks(n, num_threads);
   std::vector<TestExtremes> partial(chunks);
   ParallelForChunks(n, chunks, [&](int chunk, int begin, int end) {
     TestExtremes local;  // on this thread's stack: no cache line shared with another chunk's
     if (!state.with_terms) {
-      TestRangeWithoutTerms(obs, convention, state, tangent, plus, tangent_normal_inverse, use,
-                            critical, tangent_to_parameters, begin, end, &local, tests);
+      TestRangeOfModel<8>(obs, rows_of, tangent, plus, tangent_normal_inverse, use, critical,
+                          tangent_to_parameters, begin, end, &local, tests);
     } else {
-      TestRange(obs, convention, state, tangent, plus, tangent_normal_inverse, use, critical,
-                tangent_to_parameters, begin, end, &local, tests);
+      TestRangeOfModel<14>(obs, rows_of, tangent, plus, tangent_normal_inverse, use, critical,
+                           tangent_to_parameters, begin, end, &local, tests);
     }
     partial[chunk] = local;
   });

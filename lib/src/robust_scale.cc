@@ -70,13 +70,13 @@ double ScaleOfSample(const std::vector<float>& sample) {
 
 void NoteResidualsAt(const PointingArray& obs, AzimuthConvention c, const SolverState& s,
                      int num_threads, const std::vector<char>* skip, ResidualRecord* record) {
-  const double cd = std::cos(s.d[0]), sd = std::sin(s.d[0]);
+  const EvaluationPoint at(s);
   ParallelFor(static_cast<int>(obs.size()), num_threads, [&](int begin, int end) {
     double r[3];
     for (int i = begin; i < end; ++i) {
       if (skip != nullptr && (*skip)[i]) continue;
       const PointingObservation o = obs[i];
-      record->Note(i, r, EvaluateAt(o, c, s, cd, sd, r), o.angle_scale == 0.0);
+      record->Note(0, i, r, EvaluateAt(o, c, at, r), o.angle_scale == 0.0);
     }
   });
 }

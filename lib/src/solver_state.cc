@@ -34,13 +34,15 @@ Calibration SolverState::ToCalibration(AzimuthConvention convention) const {
   return c;
 }
 
-int EvaluateAt(const PointingObservation& o, AzimuthConvention c, const SolverState& s, double cd,
-               double sd, double* r) {
-  if (s.with_terms) {
-    EvaluatePointingResidualsWithTerms(o, s.q, s.t, s.d, s.terms, s.range_terms, r);
-    return NumPointingResiduals(o);
-  }
-  return EvaluatePointingResidualsAnalytic(o, c, s.q, s.t, cd, sd, r, nullptr);
+EvaluationPoint::EvaluationPoint(const SolverState& s)
+    : state(&s), cos_d(std::cos(s.d[0])), sin_d(std::sin(s.d[0])), frame(MakeAxisFrame(s.terms)) {}
+
+int EvaluateAt(const PointingObservation& o, AzimuthConvention c, const EvaluationPoint& at,
+               double* r) {
+  const SolverState& s = *at.state;
+  if (s.with_terms)
+    return EvaluateTermsResiduals(o, s.q, s.t, s.d, s.terms, s.range_terms, at.frame, r);
+  return EvaluatePointingResidualsAnalytic(o, c, s.q, s.t, at.cos_d, at.sin_d, r, nullptr);
 }
 
 }  // namespace internal

@@ -26,10 +26,20 @@ struct SolverState {
   Calibration ToCalibration(AzimuthConvention convention) const;
 };
 
-// Whitened residuals of one observation at a state (with the axis-term model when the state has
-// terms); cd, sd are cos and sin of s.d[0]. Returns the number of residuals.
-int EvaluateAt(const PointingObservation& o, AzimuthConvention convention, const SolverState& s,
-               double cd, double sd, double* r);
+// A state with what every observation's evaluation at it shares: cos and sin of the pitch offset,
+// the frame of the axis terms. Made once for a pass over many observations.
+struct EvaluationPoint {
+  explicit EvaluationPoint(const SolverState& s);
+  const SolverState* state;  // outlives the point
+  double cos_d, sin_d;
+  AxisFrame<double> frame;
+};
+
+// Whitened residuals of one observation at a state (with the axis-term model,
+// EvaluateTermsResiduals(), when the state has terms; the same residuals as the batched solve's
+// blocks). Returns the number of residuals.
+int EvaluateAt(const PointingObservation& o, AzimuthConvention convention,
+               const EvaluationPoint& at, double* r);
 
 }  // namespace internal
 }  // namespace eocal

@@ -32,33 +32,85 @@ struct AxisTerms {
   bool Any() const;
 };
 
-// The rigorous direction of the optical axis in the gimbal frame (north_cw) for an encoder
-// reading: azimuth given by its cos and sin, elevation e_rad, pitch offset d_rad, and the terms in
-// radians (ca, npae, tf, tx). v receives a unit vector.
+namespace internal {
+
+// cos and sin of the elevation's correction (index error and terms: a small angle). For
+// |x| <= 1e-2 rad by their Taylor series to x^8 and x^9 (the first omitted terms below 3e-27 and
+// 3e-30 of the results: within about an ulp of std::cos and std::sin, several times faster);
+// beyond, and for other types (automatic differentiation), std::cos and std::sin.
+inline void CosSinOfCorrection(double x, double* c, double* s) {
+  if (std::abs(x) <= 1e-2) {
+    const double x2 = x * x;
+    *c = 1.0 + x2 * (-1.0 / 2 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320))));
+    *s = x + x * x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880))));
+    return;
+  }
+  *c = std::cos(x), *s = std::sin(x);
+}
 template <typename T>
-void GimbalDirection(double cos_a, double sin_a, const T& e_rad, const T& d_rad, const T* terms_rad,
-                     T* v) {
+void CosSinOfCorrection(const T& x, T* c, T* s) {
+  using std::cos;
+  using std::sin;
+  *c = cos(x), *s = sin(x);
+}
+
+}  // namespace internal
+
+// What of the direction depends on the terms only, not on the reading: the boresight at zero
+// elevation after the collimation, b = (-sin CA, cos CA, 0), the tilted elevation axis
+// u = (cos NPAE, 0, sin NPAE), u x b and u.b. A pass over many readings makes it once.
+template <typename T>
+struct AxisFrame {
+  T b[3], u[3], uxb[3], ub;
+};
+
+// terms_rad: CA, NPAE, TF, TX in radians.
+template <typename T>
+AxisFrame<T> MakeAxisFrame(const T* terms_rad) {
   using std::cos;
   using std::sin;
   const T& ca = terms_rad[kCA];
   const T& npae = terms_rad[kNPAE];
-  // Elevation with the index error and the elevation-dependent terms (at the encoder elevation).
-  const T e =
-      e_rad + d_rad - terms_rad[kTF] * cos(e_rad) - terms_rad[kTX] * cos(e_rad) / sin(e_rad);
-  // Boresight at zero elevation (collimation), then the rotation by e about the tilted elevation
-  // axis u (Rodrigues): v0 = b cos e + (u x b) sin e + u (u.b)(1 - cos e).
-  const T b[3] = {-sin(ca), cos(ca), T(0)};
-  const T u[3] = {cos(npae), T(0), sin(npae)};
-  const T uxb[3] = {u[1] * b[2] - u[2] * b[1], u[2] * b[0] - u[0] * b[2],
-                    u[0] * b[1] - u[1] * b[0]};
-  const T ub = u[0] * b[0] + u[1] * b[1] + u[2] * b[2];
-  const T ce = cos(e), se = sin(e);
+  AxisFrame<T> f{{-sin(ca), cos(ca), T(0)}, {cos(npae), T(0), sin(npae)}, {}, {}};
+  f.uxb[0] = f.u[1] * f.b[2] - f.u[2] * f.b[1];
+  f.uxb[1] = f.u[2] * f.b[0] - f.u[0] * f.b[2];
+  f.uxb[2] = f.u[0] * f.b[1] - f.u[1] * f.b[0];
+  f.ub = f.u[0] * f.b[0] + f.u[1] * f.b[1] + f.u[2] * f.b[2];
+  return f;
+}
+
+// The rigorous direction of the optical axis in the gimbal frame (north_cw) for an encoder
+// reading: azimuth and elevation given by their cos and sin, pitch offset d_rad, the terms in
+// radians (ca, npae, tf, tx) and their frame (MakeAxisFrame(terms_rad)). v receives a unit vector;
+// `cos_sin_true_e` (may be null) cos and sin of the elevation with the index error and the terms.
+template <typename T>
+void GimbalDirectionInFrame(const AxisFrame<T>& f, double cos_a, double sin_a, double cos_e,
+                            double sin_e, const T& d_rad, const T* terms_rad, T* v,
+                            T* cos_sin_true_e = nullptr) {
+  // The elevation e = e_enc + delta with the index error and the elevation-dependent terms (at
+  // the encoder elevation); cos e and sin e by the addition formulas (no angle recovered from
+  // the reading's cos and sin).
+  const T delta = d_rad - terms_rad[kTF] * cos_e - terms_rad[kTX] * cos_e / sin_e;
+  T cd, sd;
+  internal::CosSinOfCorrection(delta, &cd, &sd);
+  const T ce = cos_e * cd - sin_e * sd, se = sin_e * cd + cos_e * sd;
+  if (cos_sin_true_e != nullptr) cos_sin_true_e[0] = ce, cos_sin_true_e[1] = se;
+  // The rotation by e about the tilted elevation axis u (Rodrigues):
+  // v0 = b cos e + (u x b) sin e + u (u.b)(1 - cos e).
   T v0[3];
-  for (int k = 0; k < 3; ++k) v0[k] = b[k] * ce + uxb[k] * se + u[k] * ub * (T(1) - ce);
+  for (int k = 0; k < 3; ++k) v0[k] = f.b[k] * ce + f.uxb[k] * se + f.u[k] * f.ub * (T(1) - ce);
   // Azimuth, clockwise from North: Rz(-a).
   v[0] = v0[0] * cos_a + v0[1] * sin_a;
   v[1] = -v0[0] * sin_a + v0[1] * cos_a;
   v[2] = v0[2];
+}
+
+// The same for one reading of elevation e_rad.
+template <typename T>
+void GimbalDirection(double cos_a, double sin_a, double e_rad, const T& d_rad, const T* terms_rad,
+                     T* v) {
+  GimbalDirectionInFrame(MakeAxisFrame(terms_rad), cos_a, sin_a, std::cos(e_rad), std::sin(e_rad),
+                         d_rad, terms_rad, v);
 }
 
 }  // namespace eocal

@@ -179,6 +179,51 @@ TEST(BatchedPointingCost, CachedLinearizationEqualsAFullEvaluation) {
   EXPECT_EQ(v[1], v[0]);
 }
 
+// Without a loss, a point beyond the linearization step but within 1e-7 whose linearized cost
+// change is at most the negligible fraction is served by the linearization (no pass over the
+// observations: what the last pass noted stays); a larger change, a farther point or a robust
+// loss are evaluated in full.
+TEST(BatchedPointingCost, NegligibleCostChangesAreServedByTheLinearization) {
+  SimulationOptions sim;
+  sim.num_targets = 200;
+  const SimulatedSurvey survey = Simulate(sim, TruthWithTerms());
+  const int n = survey.observations.size();
+  PointingArray obs(n);
+  for (int i = 0; i < n; ++i)
+    obs.Emplace(i, MakePointingObservation(survey.observations.observations[i], 5.0 / kArcsecPerRad,
+                                           0.3, true));
+  auto all = std::make_shared<std::vector<int>>(n);
+  for (int i = 0; i < n; ++i) (*all)[i] = i;
+  const AzimuthConvention conv = survey.observations.convention;
+  const SolverState a = SolverState::FromCalibration(TruthWithTerms());
+  SolverState step = a, far = a;
+  step.t[0] += 2e-8;  // beyond 1e-10, within 1e-7 of the parameters
+  far.t[0] += 1e-6;
+  const auto cauchy = MakeLoss(LossType::kCauchy, 3.0);
+  // Whether evaluating at `b` after `a` went over the observations (a full evaluation notes them).
+  const auto full_pass_at = [&](const SolverState& b, double negligible,
+                                const ceres::LossFunction* loss, double* cost) {
+    std::vector<double> largest(n, 0.0);
+    auto record = std::make_shared<ResidualRecord>(&largest, n);
+    const BatchedPointingCost c(&obs, all, conv, loss, nullptr, false, record, negligible);
+    double v;
+    Eigen::Matrix<double, 8, 1> g;
+    Eigen::Matrix<double, 8, 8> jtj;
+    EvaluateCost(c, a, &v, &g, &jtj);
+    std::fill(largest.begin(), largest.end(), -5.0);
+    EvaluateCost(c, b, cost, &g, &jtj);
+    return largest[0] != -5.0;
+  };
+  double served = 0.0, exact = 0.0, unused = 0.0;
+  EXPECT_FALSE(full_pass_at(step, 1e-3, nullptr, &served));
+  EXPECT_TRUE(full_pass_at(step, 0.0, nullptr, &exact));
+  EXPECT_NEAR(served, exact, 1e-12 * exact);  // the linearization, to its second order
+  EXPECT_NE(served, exact);
+  EXPECT_TRUE(full_pass_at(step, 1e-15, nullptr, &unused));  // not negligible
+  EXPECT_TRUE(full_pass_at(far, 1e-3, nullptr, &unused));    // too far
+  EXPECT_TRUE(full_pass_at(step, 1e-3, cauchy.get(), &unused));  // a robust loss
+}
+
 TEST(Identifiability, FindsTheNullSpaceOfAPlainMatrix) {
   // Three coordinates; the second and third always act together (equal columns): one null
   // direction (0, 1, -1) / sqrt 2, rank 2.

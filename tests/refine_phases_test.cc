@@ -134,6 +134,53 @@ TEST(BatchedPointingCost, CostGradientAndNormalMatrixEqualThePerObservationSums)
   }
 }
 
+// With the range terms held, a terms block leaves their rows of the normal matrix zero: the same
+// cost, and the same gradient and Gauss-Newton matrix over the other 12 parameters, as the block
+// over all 14.
+TEST(BatchedPointingCost, RangeTermsHeldGiveTheSameCostAndRowsOverTheOthers) {
+  SimulationOptions sim;
+  sim.num_targets = 150;
+  const SimulatedSurvey survey = Simulate(sim, TruthWithTerms());
+  const int n = survey.observations.size();
+  PointingArray obs(n);
+  for (int i = 0; i < n; ++i)
+    obs.Emplace(i, MakePointingObservation(survey.observations.observations[i], 5.0 / kArcsecPerRad,
+                                           0.3, true));
+  auto all = std::make_shared<std::vector<int>>(n);
+  for (int i = 0; i < n; ++i) (*all)[i] = i;
+  Calibration start = TruthWithTerms();
+  start.translation_in_gimbal.x() += 0.5;  // away from the optimum: a gradient
+  SolverState s = SolverState::FromCalibration(start);
+  const double* params[5] = {s.q, s.t, s.d, s.terms, s.range_terms};
+  const int sizes[5] = {4, 3, 1, 4, 2};
+  Eigen::MatrixXd j[2];
+  Eigen::VectorXd r[2];
+  int k = 0;
+  for (BatchedModel model : {BatchedModel::kTerms, BatchedModel::kTermsRangeHeld}) {
+    const BatchedPointingCost c(&obs, all, survey.observations.convention, nullptr, nullptr, model);
+    const int m = c.num_residuals();
+    std::vector<std::vector<double>> jb(5);
+    double* jac[5];
+    for (int b = 0; b < 5; ++b) jb[b].resize(m * sizes[b]), jac[b] = jb[b].data();
+    r[k].resize(m);
+    ASSERT_TRUE(c.Evaluate(params, r[k].data(), jac));
+    j[k].resize(m, 14);
+    for (int row = 0, col = 0; row < m; ++row, col = 0)
+      for (int b = 0; b < 5; ++b)
+        for (int e = 0; e < sizes[b]; ++e) j[k](row, col++) = jb[b][row * sizes[b] + e];
+    ++k;
+  }
+  EXPECT_NEAR(r[0].squaredNorm(), r[1].squaredNorm(), 1e-12 * r[0].squaredNorm());
+  const Eigen::VectorXd g0 = (j[0].transpose() * r[0]).head(12);
+  const Eigen::VectorXd g1 = j[1].transpose() * r[1];
+  EXPECT_LT((g0 - g1.head(12)).norm(), 1e-9 * g0.norm());
+  EXPECT_EQ(g1.tail(2).norm(), 0.0);
+  const Eigen::MatrixXd n0 = (j[0].transpose() * j[0]).topLeftCorner(12, 12);
+  const Eigen::MatrixXd n1 = j[1].transpose() * j[1];
+  EXPECT_LT((n0 - n1.topLeftCorner(12, 12)).norm(), 1e-9 * n0.norm());
+  EXPECT_EQ(j[1].rightCols(2).norm(), 0.0);
+}
+
 // The cache: a point within a negligible step of an evaluated one is served by its linearization
 // (the same cost, gradient and Gauss-Newton matrix as a full evaluation, to rounding), the older
 // of two evaluated points is still served, and a point farther away is evaluated in full.
@@ -177,51 +224,6 @@ TEST(BatchedPointingCost, CachedLinearizationEqualsAFullEvaluation) {
   const BatchedPointingCost reused(&obs, all, conv, nullptr, shared);
   EvaluateCost(reused, a, &v[1], &g[1], &jtj[1]);
   EXPECT_EQ(v[1], v[0]);
-}
-
-// Without a loss, a point beyond the linearization step but within 1e-7 whose linearized cost
-// change is at most the negligible fraction is served by the linearization (no pass over the
-// observations: what the last pass noted stays); a larger change, a farther point or a robust
-// loss are evaluated in full.
-TEST(BatchedPointingCost, NegligibleCostChangesAreServedByTheLinearization) {
-  SimulationOptions sim;
-  sim.num_targets = 200;
-  const SimulatedSurvey survey = Simulate(sim, TruthWithTerms());
-  const int n = survey.observations.size();
-  PointingArray obs(n);
-  for (int i = 0; i < n; ++i)
-    obs.Emplace(i, MakePointingObservation(survey.observations.observations[i], 5.0 / kArcsecPerRad,
-                                           0.3, true));
-  auto all = std::make_shared<std::vector<int>>(n);
-  for (int i = 0; i < n; ++i) (*all)[i] = i;
-  const AzimuthConvention conv = survey.observations.convention;
-  const SolverState a = SolverState::FromCalibration(TruthWithTerms());
-  SolverState step = a, far = a;
-  step.t[0] += 2e-8;  // beyond 1e-10, within 1e-7 of the parameters
-  far.t[0] += 1e-6;
-  const auto cauchy = MakeLoss(LossType::kCauchy, 3.0);
-  // Whether evaluating at `b` after `a` went over the observations (a full evaluation notes them).
-  const auto full_pass_at = [&](const SolverState& b, double negligible,
-                                const ceres::LossFunction* loss, double* cost) {
-    std::vector<double> largest(n, 0.0);
-    auto record = std::make_shared<ResidualRecord>(&largest, n);
-    const BatchedPointingCost c(&obs, all, conv, loss, nullptr, false, record, negligible);
-    double v;
-    Eigen::Matrix<double, 8, 1> g;
-    Eigen::Matrix<double, 8, 8> jtj;
-    EvaluateCost(c, a, &v, &g, &jtj);
-    std::fill(largest.begin(), largest.end(), -5.0);
-    EvaluateCost(c, b, cost, &g, &jtj);
-    return largest[0] != -5.0;
-  };
-  double served = 0.0, exact = 0.0, unused = 0.0;
-  EXPECT_FALSE(full_pass_at(step, 1e-3, nullptr, &served));
-  EXPECT_TRUE(full_pass_at(step, 0.0, nullptr, &exact));
-  EXPECT_NEAR(served, exact, 1e-12 * exact);  // the linearization, to its second order
-  EXPECT_NE(served, exact);
-  EXPECT_TRUE(full_pass_at(step, 1e-15, nullptr, &unused));  // not negligible
-  EXPECT_TRUE(full_pass_at(far, 1e-3, nullptr, &unused));    // too far
-  EXPECT_TRUE(full_pass_at(step, 1e-3, cauchy.get(), &unused));  // a robust loss
 }
 
 TEST(Identifiability, FindsTheNullSpaceOfAPlainMatrix) {

@@ -68,9 +68,9 @@ void CompressNormalEquations(const double* n, const double* g, double total, dou
 
 // Accumulates N (P x P, row-major), g and the total (robust) cost over the block's observations,
 // rows_of(i, r, j) giving observation i's residuals and their rows of P derivatives; false on a
-// non-finite cost.
+// non-finite cost. N and g over the first W parameters only (the rest left zero).
 // Not inlined: a loop of its own compiles better than one inside the large Evaluate().
-template <int P, typename RowsOf>
+template <int P, int W, typename RowsOf>
 __attribute__((noinline)) bool AccumulateBlock(const std::vector<int>& indices,
                                                const ceres::LossFunction* loss, RowsOf rows_of,
                                                double* n, double* g, double* total) {
@@ -82,8 +82,10 @@ __attribute__((noinline)) bool AccumulateBlock(const std::vector<int>& indices,
   Eigen::Matrix<double, P, kBatch> scaled;
   Eigen::Matrix<double, P, P> lower = Eigen::Matrix<double, P, P>::Zero();
   int filled = 0;
+  static_assert(W <= P, "N over some of the parameters");
   auto flush = [&] {
-    lower.template selfadjointView<Eigen::Lower>().rankUpdate(scaled.leftCols(filled));
+    lower.template topLeftCorner<W, W>().template selfadjointView<Eigen::Lower>().rankUpdate(
+        scaled.template topRows<W>().leftCols(filled));
     filled = 0;
   };
   double r[3];
@@ -100,7 +102,7 @@ __attribute__((noinline)) bool AccumulateBlock(const std::vector<int>& indices,
     *total += rho[0];
     for (int k = 0; k < rows; ++k) {
       const double wr = rho[1] * r[k];
-      for (int a = 0; a < P; ++a) g[a] += wr * j[k * P + a];
+      for (int a = 0; a < W; ++a) g[a] += wr * j[k * P + a];
     }
     if (loss != nullptr) {                  // without a loss every weight is 1
       const double sw = std::sqrt(rho[1]);  // rho' >= 0: the losses do not decrease
@@ -138,17 +140,16 @@ BatchedPointingCost::BatchedPointingCost(const PointingArray* obs,
                                          std::shared_ptr<const std::vector<int>> indices,
                                          AzimuthConvention convention,
                                          const ceres::LossFunction* loss,
-                                         std::shared_ptr<BatchedCache> cache, bool with_terms,
-                                         std::shared_ptr<ResidualRecord> record,
-                                         double negligible_change)
-    : with_terms_(with_terms),
+                                         std::shared_ptr<BatchedCache> cache, BatchedModel model,
+                                         std::shared_ptr<ResidualRecord> record)
+    : with_terms_(model != BatchedModel::kPlain),
+      range_terms_held_(model == BatchedModel::kTermsRangeHeld),
       cache_(cache ? std::move(cache) : std::make_shared<BatchedCache>()),
       obs_(obs),
       indices_(std::move(indices)),
       convention_(convention),
       loss_(loss),
-      record_(std::move(record)),
-      negligible_change_(loss == nullptr ? negligible_change : 0.0) {
+      record_(std::move(record)) {
   set_num_residuals(num_parameters() + 1);
   if (with_terms_) {
     *mutable_parameter_block_sizes() = {4, 3, 1, 4, 2};
@@ -179,7 +180,7 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
     const double* q = parameters[0];
     const double* t = parameters[1];
     const double cd = std::cos(parameters[2][0]), sd = std::sin(parameters[2][0]);
-    const bool finite = AccumulateBlock<8>(
+    const bool finite = AccumulateBlock<8, 8>(
         *indices_, loss_,
         [&](int i, double* r, double* j) {
           const PointingObservation o = (*obs_)[i];
@@ -192,15 +193,15 @@ bool BatchedPointingCost::Evaluate(double const* const* parameters, double* resi
     CompressNormalEquations<8>(n, g, total, residuals, root);
   } else {
     const TermsPoint at(parameters);
-    const bool finite = AccumulateBlock<14>(
-        *indices_, loss_,
-        [&](int i, double* r, double* j) {
-          const PointingObservation o = (*obs_)[i];
-          const int rows = EvaluateTermsRows(at, o, r, j);
-          if (record != nullptr) record->Note(slot, i, r, rows, o.angle_scale == 0.0);
-          return rows;
-        },
-        n, g, &total);
+    const auto rows_of = [&](int i, double* r, double* j) {
+      const PointingObservation o = (*obs_)[i];
+      const int rows = EvaluateTermsRows(at, o, r, j);
+      if (record != nullptr) record->Note(slot, i, r, rows, o.angle_scale == 0.0);
+      return rows;
+    };
+    const bool finite = range_terms_held_
+                            ? AccumulateBlock<14, 12>(*indices_, loss_, rows_of, n, g, &total)
+                            : AccumulateBlock<14, 14>(*indices_, loss_, rows_of, n, g, &total);
     if (!finite) return false;
     CompressNormalEquations<14>(n, g, total, residuals, root);
   }
@@ -236,13 +237,6 @@ bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
   // r + J dx: exact to first order, with J^T J's second-order term; what it leaves out, the
   // residuals' curvature (about |r| / angle scale of J^T J) times |dx|^2 <= 1e-20, is far below
   // the rounding of a full evaluation's cost.
-  // Without a loss, also a point within kNegligibleStep whose linearized cost differs from the
-  // cached one by at most negligible_change_ of it: the candidate of a converged solve's last
-  // iteration, whose cost change is below the solver's function tolerance. The solver then stops
-  // at the point before it, as it does after a full evaluation, which differs from the
-  // linearization by about 1e-14 of the cost at such steps (measured on 1e6 observations with
-  // and without terms); and the classification that follows finds the residuals its passes
-  // noted there (robust_scale.h) instead of evaluating every observation again.
   const int np = num_parameters();
   for (int e = 0; e < 2; ++e) {
     const BatchedCache::Entry& entry = cache_->entries[(cache_->newest + e) % 2];
@@ -253,22 +247,14 @@ bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
       scale = std::max(scale, std::abs(entry.key[k]));
       largest = std::max(largest, std::abs(dx[k]));
     }
-    const bool near = largest <= kLinearizationStep * scale;
-    if (!near && !(negligible_change_ > 0.0 && largest <= kNegligibleStep * scale)) continue;
-    double linear[BatchedCache::kMaxParameters + 1];
-    double cached_cost = 0.0, linear_cost = 0.0;
+    if (!(largest <= kLinearizationStep * scale)) continue;
     for (int row = 0; row <= np; ++row) {
       double r = entry.residuals[row];
       for (int b = 0; b < num_blocks() && largest > 0.0; ++b)
         for (int c = 0; c < kSizes[b]; ++c)
           r += entry.jacobians[b][row * kSizes[b] + c] * dx[kOffsets[b] + c];
-      linear[row] = r;
-      cached_cost += entry.residuals[row] * entry.residuals[row];
-      linear_cost += r * r;
+      residuals[row] = r;
     }
-    if (!near && !(std::abs(linear_cost - cached_cost) <= negligible_change_ * cached_cost))
-      continue;
-    std::copy(linear, linear + np + 1, residuals);
     for (int b = 0; jacobians != nullptr && b < num_blocks(); ++b) {
       if (jacobians[b] != nullptr)
         std::copy(entry.jacobians[b].begin(), entry.jacobians[b].end(), jacobians[b]);

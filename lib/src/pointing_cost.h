@@ -66,9 +66,13 @@ struct BatchedCache {
   int newest = 0;
 };
 
-// Two models: without terms the blocks q, t, d (8 ambient parameters, analytic Jacobians); with
-// `with_terms` also the axis terms (4) and the range terms (2) (14, north_cw, the rows by
-// automatic differentiation of each observation inside the block). P + 1 residuals.
+// The model of a batched block: without terms the blocks q, t, d (8 ambient parameters); with
+// terms also the axis terms (4) and the range terms (2) (14, north_cw). With kTermsRangeHeld the
+// range terms are constant in the problem: their rows of the normal matrix are left zero (the
+// solver never reads their Jacobian), a sixth less work per observation.
+enum class BatchedModel { kPlain, kTerms, kTermsRangeHeld };
+
+// Analytic Jacobians; P + 1 residuals.
 // Many observations in one block (see above). `obs` must outlive the cost; `loss` may be null.
 class BatchedPointingCost : public ceres::CostFunction {
  public:
@@ -76,14 +80,11 @@ class BatchedPointingCost : public ceres::CostFunction {
   // `indices`: the block's observations (shared with the builder's record of the block).
   // `record` (may be null; outliving the cost): where full evaluations note their observations'
   // residuals for the next classification (robust_scale.h).
-  // `negligible_change` (without a loss; 0: none): a point whose cached linearization changes
-  // the block's cost by at most this fraction is served by it (ServeFromCache()); the solver's
-  // function tolerance.
   BatchedPointingCost(const PointingArray* obs, std::shared_ptr<const std::vector<int>> indices,
                       AzimuthConvention convention, const ceres::LossFunction* loss,
-                      std::shared_ptr<BatchedCache> cache = nullptr, bool with_terms = false,
-                      std::shared_ptr<ResidualRecord> record = nullptr,
-                      double negligible_change = 0.0);
+                      std::shared_ptr<BatchedCache> cache = nullptr,
+                      BatchedModel model = BatchedModel::kPlain,
+                      std::shared_ptr<ResidualRecord> record = nullptr);
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
   // The block's observations.
@@ -97,9 +98,6 @@ class BatchedPointingCost : public ceres::CostFunction {
   // linearization serves an evaluation (the second Gauss-Newton step of a solve from a good
   // start is about 1e-12 of the parameters).
   static constexpr double kLinearizationStep = 1e-10;
-  // ... and within which it serves one whose change of the cost is negligible (see
-  // ServeFromCache()).
-  static constexpr double kNegligibleStep = 1e-7;
   // Serves an evaluation at `key` (the P parameters) from the cache when it applies.
   bool ServeFromCache(const double* key, double* residuals, double** jacobians) const;
   void Store(const double* key, const double* residuals, const double* root,
@@ -108,6 +106,7 @@ class BatchedPointingCost : public ceres::CostFunction {
   int num_blocks() const { return with_terms_ ? 5 : 3; }
 
   bool with_terms_;
+  bool range_terms_held_;
 
   // Each block is evaluated by one thread at a time, and one problem at a time.
   std::shared_ptr<BatchedCache> cache_;
@@ -116,7 +115,6 @@ class BatchedPointingCost : public ceres::CostFunction {
   AzimuthConvention convention_;
   const ceres::LossFunction* loss_;
   std::shared_ptr<ResidualRecord> record_;  // noted only while open
-  double negligible_change_;
 };
 
 // The robust loss of `type` at `scale` (in units of the whitened residual); null for kNone.

@@ -91,8 +91,12 @@ void ProblemBuilder::AddBatchedResiduals(ceres::Problem* problem, SolverState* s
       block.indices = std::make_shared<const std::vector<int>>(indices);
       block.cache = std::make_shared<BatchedCache>();
     }
+    const BatchedModel model = !state->with_terms ? BatchedModel::kPlain
+                               : IsTermFree(kTermRC) || IsTermFree(kTermRS)
+                                   ? BatchedModel::kTerms
+                                   : BatchedModel::kTermsRangeHeld;
     auto* cost = new BatchedPointingCost(&obs_, block.indices, convention_, loss, block.cache,
-                                         state->with_terms, record, options_.function_tolerance);
+                                         model, record);
     if (state->with_terms) {
       problem->AddResidualBlock(cost, nullptr,
                                 {state->q, state->t, state->d, state->terms, state->range_terms});

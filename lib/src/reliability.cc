@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -155,17 +156,21 @@ struct AmbientRows {
 // The tests of the observations [begin, end) with use[i] into *x (and *tests), from each
 // observation's P ambient derivatives a and the tangent map T (P x tangent): h = a (T N^+ T^T)
 // a^T and the parameter shifts per unit bias (g N^+ T^T) a^T, both products formed once (the
-// shifts zero-padded to 8 columns).
-template <int P>
+// shifts zero-padded to 8 columns). The products run over the first W ambient columns: the rows
+// of T beyond are zero (the range terms, when held).
+template <int P, int W = P>
 void TestRangeOfModel(const PointingArray& obs, const AmbientRows& rows_of, const Tangent& tangent,
                       const double* plus, const Eigen::MatrixXd& ninv, const std::vector<bool>& use,
                       const WTestCritical& critical, const Eigen::MatrixXd& g, int begin, int end,
                       TestExtremes* x, std::vector<ObservationTest>* tests) {
+  static_assert(W <= P, "the products' columns are some of the ambient ones");
   const Eigen::MatrixXd to_tangent = AmbientToTangent(tangent, plus, P);  // P x tangent
-  const Eigen::Matrix<double, P, P> q = to_tangent * ninv * to_tangent.transpose();
+  CHECK(to_tangent.bottomRows(P - W).isZero(0.0)) << "a free coordinate beyond the first " << W;
+  const Eigen::Matrix<double, W, W> q =
+      to_tangent.topRows(W) * ninv * to_tangent.topRows(W).transpose();
   static_assert(kNumParameters <= 8, "the shifts' columns are the parameters, zero-padded to 8");
-  Eigen::Matrix<double, P, 8> shifts = Eigen::Matrix<double, P, 8>::Zero();
-  shifts.template leftCols<kNumParameters>() = to_tangent * ninv * g.transpose();
+  Eigen::Matrix<double, W, 8> shifts = Eigen::Matrix<double, W, 8>::Zero();
+  shifts.template leftCols<kNumParameters>() = to_tangent.topRows(W) * ninv * g.transpose();
   Eigen::Matrix<double, 3, P, Eigen::RowMajor> a;
   double r[3];
   for (int i = begin; i < end; ++i) {
@@ -173,12 +178,13 @@ void TestRangeOfModel(const PointingArray& obs, const AmbientRows& rows_of, cons
     ComponentTests t;
     a.row(2).setZero();  // an observation without range has two rows
     t.rows = rows_of(obs[i], r, a.data());
-    // Coefficient-based products (Eigen would pack the operands of the 14-wide ones for its
+    // Coefficient-based products (Eigen would pack the operands of the wider ones for its
     // blocked kernel, per observation).
-    const Eigen::Matrix<double, 3, P, Eigen::RowMajor> aq = a.lazyProduct(q);
-    const Eigen::Matrix<double, 3, 8, Eigen::RowMajor> shift = a.lazyProduct(shifts);
+    const auto aw = a.template leftCols<W>();
+    const Eigen::Matrix<double, 3, W, Eigen::RowMajor> aq = aw.lazyProduct(q);
+    const Eigen::Matrix<double, 3, 8, Eigen::RowMajor> shift = aw.lazyProduct(shifts);
     for (int k = 0; k < t.rows; ++k)
-      TestComponent(k, aq.row(k).dot(a.row(k)), r[k], shift.row(k), critical.delta0, &t, x);
+      TestComponent(k, aq.row(k).dot(aw.row(k)), r[k], shift.row(k), critical.delta0, &t, x);
     RecordTests(t, obs[i], i, critical, x, tests);
   }
 }
@@ -199,6 +205,8 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
   ceres::QuaternionManifold().PlusJacobian(state.q, plus);
   const double* blocks[5] = {state.q, state.t, state.d, state.terms, state.range_terms};
   const AmbientRows rows_of(convention, state, blocks);
+  const bool range_terms_free =
+      std::count(tangent.block.begin(), tangent.block.end(), Tangent::kRangeTerms) > 0;
   const int n = static_cast<int>(obs.size());
   const int chunks = NumChunks(n, num_threads);
   std::vector<TestExtremes> partial(chunks);
@@ -207,9 +215,12 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
     if (!state.with_terms) {
       TestRangeOfModel<8>(obs, rows_of, tangent, plus, tangent_normal_inverse, use, critical,
                           tangent_to_parameters, begin, end, &local, tests);
-    } else {
+    } else if (range_terms_free) {
       TestRangeOfModel<14>(obs, rows_of, tangent, plus, tangent_normal_inverse, use, critical,
                            tangent_to_parameters, begin, end, &local, tests);
+    } else {  // the common case: axis terms only, the last two ambient columns unused
+      TestRangeOfModel<14, 12>(obs, rows_of, tangent, plus, tangent_normal_inverse, use, critical,
+                               tangent_to_parameters, begin, end, &local, tests);
     }
     partial[chunk] = local;
   });

@@ -83,6 +83,17 @@ void EvaluateCost(const ceres::CostFunction& cost, const SolverState& s, double*
   *jtj = j.transpose() * j;
 }
 
+// The solver's view of every observation of `set` into *obs (5 arcsec, 0.3 m, ranges), and a
+// block's indices of them all.
+std::shared_ptr<std::vector<int>> ViewOfAll(const ObservationSet& set, PointingArray* obs) {
+  const int n = set.size();
+  for (int i = 0; i < n; ++i)
+    obs->Emplace(i, MakePointingObservation(set.observations[i], 5.0 / kArcsecPerRad, 0.3, true));
+  auto all = std::make_shared<std::vector<int>>(n);
+  for (int i = 0; i < n; ++i) (*all)[i] = i;
+  return all;
+}
+
 TEST(BatchedPointingCost, CostGradientAndNormalMatrixEqualThePerObservationSums) {
   Calibration truth = TruthWithTerms();
   truth.terms = AxisTerms();
@@ -93,9 +104,7 @@ TEST(BatchedPointingCost, CostGradientAndNormalMatrixEqualThePerObservationSums)
   const SimulatedSurvey survey = Simulate(sim, truth);
   const int n = survey.observations.size();
   PointingArray obs(n);
-  for (int i = 0; i < n; ++i)
-    obs.Emplace(i, MakePointingObservation(survey.observations.observations[i], 5.0 / kArcsecPerRad,
-                                           0.3, true));
+  const auto all = ViewOfAll(survey.observations, &obs);
   // Away from the optimum, so that the gradient is not zero.
   Calibration start = truth;
   start.pitch_offset_deg += 0.01;
@@ -103,8 +112,6 @@ TEST(BatchedPointingCost, CostGradientAndNormalMatrixEqualThePerObservationSums)
   const SolverState s = SolverState::FromCalibration(start);
   for (LossType type : {LossType::kNone, LossType::kCauchy}) {
     std::unique_ptr<ceres::LossFunction> loss = MakeLoss(type, 3.0);
-    auto all = std::make_shared<std::vector<int>>(n);
-    for (int i = 0; i < n; ++i) (*all)[i] = i;
     const BatchedPointingCost batched(&obs, all, survey.observations.convention, loss.get());
     double value = 0;
     Eigen::Matrix<double, 8, 1> g;
@@ -143,11 +150,7 @@ TEST(BatchedPointingCost, RangeTermsHeldGiveTheSameCostAndRowsOverTheOthers) {
   const SimulatedSurvey survey = Simulate(sim, TruthWithTerms());
   const int n = survey.observations.size();
   PointingArray obs(n);
-  for (int i = 0; i < n; ++i)
-    obs.Emplace(i, MakePointingObservation(survey.observations.observations[i], 5.0 / kArcsecPerRad,
-                                           0.3, true));
-  auto all = std::make_shared<std::vector<int>>(n);
-  for (int i = 0; i < n; ++i) (*all)[i] = i;
+  const auto all = ViewOfAll(survey.observations, &obs);
   Calibration start = TruthWithTerms();
   start.translation_in_gimbal.x() += 0.5;  // away from the optimum: a gradient
   SolverState s = SolverState::FromCalibration(start);
@@ -190,11 +193,7 @@ TEST(BatchedPointingCost, CachedLinearizationEqualsAFullEvaluation) {
   const SimulatedSurvey survey = Simulate(sim, TruthWithTerms());
   const int n = survey.observations.size();
   PointingArray obs(n);
-  for (int i = 0; i < n; ++i)
-    obs.Emplace(i, MakePointingObservation(survey.observations.observations[i], 5.0 / kArcsecPerRad,
-                                           0.3, true));
-  auto all = std::make_shared<std::vector<int>>(n);
-  for (int i = 0; i < n; ++i) (*all)[i] = i;
+  const auto all = ViewOfAll(survey.observations, &obs);
   const AzimuthConvention conv = survey.observations.convention;
   Calibration start = TruthWithTerms();
   start.translation_in_gimbal.x() += 0.5;

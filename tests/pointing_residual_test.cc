@@ -280,14 +280,14 @@ TEST(SmallAngleAtan2, AgreesWithStdAtan2) {
   }
 }
 
-// The small-angle cos and sin of the elevation's correction agree with std::cos and std::sin to
-// about an ulp, inside their range and at its edges and beyond (where they are std's).
-TEST(CosSinOfCorrection, AgreesWithStdCosSin) {
+// The small-angle cos and sin (of the terms and the elevation's correction) agree with std::cos and
+// std::sin to about an ulp, inside their range and at its edges and beyond (where they are std's).
+TEST(CosSinOfSmallAngle, AgreesWithStdCosSin) {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> log_angle(-12.0, -2.0);
   const auto expect_close = [](double x) {
     double c = 0.0, s = 0.0;
-    internal::CosSinOfCorrection(x, &c, &s);
+    internal::CosSinOfSmallAngle(x, &c, &s);
     ASSERT_NEAR(c, std::cos(x), 2.3e-16) << x;
     ASSERT_NEAR(s, std::sin(x), 2.3e-16 * std::abs(std::sin(x))) << x;
   };

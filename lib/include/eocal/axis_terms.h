@@ -34,11 +34,11 @@ struct AxisTerms {
 
 namespace internal {
 
-// cos and sin of the elevation's correction (index error and terms: a small angle). For
-// |x| <= 1e-2 rad by their Taylor series to x^8 and x^9 (the first omitted terms below 3e-27 and
-// 3e-30 of the results: within about an ulp of std::cos and std::sin, several times faster);
-// beyond, and for other types (automatic differentiation), std::cos and std::sin.
-inline void CosSinOfCorrection(double x, double* c, double* s) {
+// cos and sin of a small angle (a term, the elevation's correction by the index error and the
+// terms). For |x| <= 1e-2 rad by their Taylor series to x^8 and x^9 (the first omitted terms
+// below 3e-27 and 3e-30 of the results: within about an ulp of std::cos and std::sin, several
+// times faster); beyond, and for other types (automatic differentiation), std::cos and std::sin.
+inline void CosSinOfSmallAngle(double x, double* c, double* s) {
   if (std::abs(x) <= 1e-2) {
     const double x2 = x * x;
     *c = 1.0 + x2 * (-1.0 / 2 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320))));
@@ -48,7 +48,7 @@ inline void CosSinOfCorrection(double x, double* c, double* s) {
   *c = std::cos(x), *s = std::sin(x);
 }
 template <typename T>
-void CosSinOfCorrection(const T& x, T* c, T* s) {
+void CosSinOfSmallAngle(const T& x, T* c, T* s) {
   using std::cos;
   using std::sin;
   *c = cos(x), *s = sin(x);
@@ -67,11 +67,10 @@ struct AxisFrame {
 // terms_rad: CA, NPAE, TF, TX in radians.
 template <typename T>
 AxisFrame<T> MakeAxisFrame(const T* terms_rad) {
-  using std::cos;
-  using std::sin;
-  const T& ca = terms_rad[kCA];
-  const T& npae = terms_rad[kNPAE];
-  AxisFrame<T> f{{-sin(ca), cos(ca), T(0)}, {cos(npae), T(0), sin(npae)}, {}, {}};
+  T cos_ca, sin_ca, cos_npae, sin_npae;
+  internal::CosSinOfSmallAngle(terms_rad[kCA], &cos_ca, &sin_ca);
+  internal::CosSinOfSmallAngle(terms_rad[kNPAE], &cos_npae, &sin_npae);
+  AxisFrame<T> f{{-sin_ca, cos_ca, T(0)}, {cos_npae, T(0), sin_npae}, {}, {}};
   f.uxb[0] = f.u[1] * f.b[2] - f.u[2] * f.b[1];
   f.uxb[1] = f.u[2] * f.b[0] - f.u[0] * f.b[2];
   f.uxb[2] = f.u[0] * f.b[1] - f.u[1] * f.b[0];
@@ -92,7 +91,7 @@ void GimbalDirectionInFrame(const AxisFrame<T>& f, double cos_a, double sin_a, d
   // the reading's cos and sin).
   const T delta = d_rad - terms_rad[kTF] * cos_e - terms_rad[kTX] * cos_e / sin_e;
   T cd, sd;
-  internal::CosSinOfCorrection(delta, &cd, &sd);
+  internal::CosSinOfSmallAngle(delta, &cd, &sd);
   const T ce = cos_e * cd - sin_e * sd, se = sin_e * cd + cos_e * sd;
   if (cos_sin_true_e != nullptr) cos_sin_true_e[0] = ce, cos_sin_true_e[1] = se;
   // The rotation by e about the tilted elevation axis u (Rodrigues):

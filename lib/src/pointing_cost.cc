@@ -235,8 +235,12 @@ bool BatchedPointingCost::ServeFromCache(const double* key, double* residuals,
   // A point within kLinearizationStep of a cached one (e.g. the last, negligible step of a
   // converged solve, or the covariance at that point) is served by the cached linearization
   // r + J dx: exact to first order, with J^T J's second-order term; what it leaves out, the
-  // residuals' curvature (about |r| / angle scale of J^T J) times |dx|^2 <= 1e-20, is far below
-  // the rounding of a full evaluation's cost.
+  // residuals' curvature times |dx|^2, is far below the rounding of a full evaluation's cost.
+  // Measured on blocks of 2,000 of a 1e6-observation survey (ranges 0.1-2 km): the linearized
+  // cost differs from a full evaluation by 3e-15 to 3e-14 of it at a step of 9e-10 and 6e-14 at
+  // 1.5e-7, as two full evaluations' sums differ by rounding; the curvature's share appears only
+  // beyond (2e-13 at 7e-7), so that at 1e-9 it is below 1e-17, and below 1e-15 with ranges a
+  // hundred times shorter (the translation's curvature grows as 1 / range^2).
   const int np = num_parameters();
   for (int e = 0; e < 2; ++e) {
     const BatchedCache::Entry& entry = cache_->entries[(cache_->newest + e) % 2];

@@ -96,8 +96,9 @@ class BatchedPointingCost : public ceres::CostFunction {
  private:
   // Relative distance (to max(1, |x|_inf)) from the cached point within which the cached
   // linearization serves an evaluation (the second Gauss-Newton step of a solve from a good
-  // start is about 1e-12 of the parameters).
-  static constexpr double kLinearizationStep = 1e-10;
+  // start is about 1e-12 of the parameters without terms; with terms, whose combinations with
+  // the rotation and the pitch offset are weakly determined, about 1e-9).
+  static constexpr double kLinearizationStep = 1e-9;
   // Serves an evaluation at `key` (the P parameters) from the cache when it applies.
   bool ServeFromCache(const double* key, double* residuals, double** jacobians) const;
   void Store(const double* key, const double* residuals, const double* root,

@@ -198,9 +198,11 @@ TEST(BatchedPointingCost, CachedLinearizationEqualsAFullEvaluation) {
   Calibration start = TruthWithTerms();
   start.translation_in_gimbal.x() += 0.5;
   SolverState a = SolverState::FromCalibration(start);
-  SolverState near = a, far = a;
-  near.t[0] += 3e-11;  // within the linearization step (1e-10 of the parameters)
+  SolverState near = a, edge = a, far = a;
+  near.t[0] += 3e-11;  // within the linearization step (1e-9 of the parameters)
   near.d[0] += 2e-11;
+  edge.t[0] += 8e-10;  // near its edge: the linearization still within rounding of the cost
+  edge.d[0] -= 5e-10;
   far.t[0] += 1e-6;
   auto shared = std::make_shared<BatchedCache>();
   const BatchedPointingCost cached(&obs, all, conv, nullptr, shared);
@@ -208,7 +210,7 @@ TEST(BatchedPointingCost, CachedLinearizationEqualsAFullEvaluation) {
   Eigen::Matrix<double, 8, 1> g[3];
   Eigen::Matrix<double, 8, 8> jtj[3];
   EvaluateCost(cached, a, &v[0], &g[0], &jtj[0]);
-  for (const SolverState* s : {&near, &far, &a, &near}) {
+  for (const SolverState* s : {&near, &far, &a, &near, &edge}) {
     EvaluateCost(cached, *s, &v[1], &g[1], &jtj[1]);
     const BatchedPointingCost fresh(&obs, all, conv, nullptr);
     EvaluateCost(fresh, *s, &v[2], &g[2], &jtj[2]);

@@ -42,8 +42,8 @@ int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
                      ResidualRecord* record = nullptr);
 
 // RobustScale() at `state` into *record's `largest`, taking the observations of every batched
-// block of `solved` whose last full evaluation noted them at exactly `state` from the record and
-// evaluating the others (the same values as RobustScale()).
+// block of `solved` one of whose last two full evaluations noted them at exactly `state` from the
+// record (either slot) and evaluating the others (the same values as RobustScale()).
 double RobustScaleFromRecord(const PointingArray& obs, AzimuthConvention convention,
                              const SolverState& state, const ceres::Problem& solved,
                              int num_threads, ResidualRecord* record);

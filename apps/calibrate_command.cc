@@ -84,28 +84,17 @@ std::string TermListOf(const eocal::CalibrationRecord& record) {
       eocal::TermListOfRecord(record, caption, FLAGS_tpoint_south_zero));
 }
 
-// The HTML report, with the paper's flow on the same data for the convergence plot (at most 300
-// passes).
+// The HTML report, with the paper's flow on the same data for the convergence plot
+// (eocal::PaperFlowForReport: at most 300 passes, on a sample of a large set).
 std::string ReportOf(const eocal::CalibrateOptions& options, const eocal::ObservationSet& set,
                      const eocal::CalibrationRecord& record) {
-  std::vector<eocal::PaperFlowPass> passes = record.iterations;
-  bool diverged = record.paper_flow && record.paper_flow->diverged;
-  if (passes.empty()) {
-    eocal::PaperFlowOptions po = options.refine.paper_flow;
-    po.max_iterations = std::min(po.max_iterations, 300);
-    eocal::Calibration ignored;
-    eocal::PaperFlowSummary ps;
-    try {
-      eocal::EstimatePaperFlow(po, set, &ignored, &ps);
-      passes = ps.passes;
-      diverged = ps.diverged;
-    } catch (const eocal::Error&) {
-      // No closed form on these data: the report says the flow was not run.
-    }
-  }
   eocal::ReportOptions ro;
+  std::vector<eocal::PaperFlowPass> passes = record.iterations;
+  ro.paper_flow_diverged = record.paper_flow && record.paper_flow->diverged;
+  if (passes.empty())
+    passes = eocal::PaperFlowForReport(options.refine.paper_flow, set, &ro.paper_flow_diverged,
+                                       &ro.paper_flow_note);
   ro.observations_path = FLAGS_observations;
-  ro.paper_flow_diverged = diverged;
   char date[64];
   const std::time_t now = std::time(nullptr);
   std::strftime(date, sizeof(date), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));

@@ -177,5 +177,47 @@ TEST(Report, LargeSurveyDrawsEveryOutlierAndStaysSmall) {
   EXPECT_EQ(html.find("docs/"), std::string::npos);
 }
 
+// Beyond 1000 outliers a plot draws an even sample of them and says so; the flow for the
+// convergence plot runs on a sample of a set beyond kReportFlowSample, and says so too.
+TEST(Report, ManyOutliersAreSampledAndTheCaptionsSaySo) {
+  const Calibration truth =
+      Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
+                                  AzimuthConvention::kNorthClockwise);
+  SimulationOptions sim;
+  sim.num_targets = 60000;
+  sim.outlier_fraction = 0.1;
+  const SimulatedSurvey survey = Simulate(sim, truth);
+  CalibrationRecord record;
+  CalibrateSummary summary;
+  Calibrate(CalibrateOptions(), survey.observations, &record, &summary);
+  int outliers = 0;
+  for (const ObservationResidual& r : record.residuals) outliers += r.outlier;
+  ASSERT_GT(outliers, 4000);
+  const int step = (outliers + 999) / 1000, drawn = (outliers + step - 1) / step;
+  bool diverged = true;
+  ReportOptions ro;
+  const std::vector<PaperFlowPass> passes =
+      PaperFlowForReport(PaperFlowOptions(), survey.observations, &diverged, &ro.paper_flow_note);
+  EXPECT_FALSE(passes.empty());
+  EXPECT_LE(passes.size(), 300u);
+  EXPECT_EQ(ro.paper_flow_note, "the paper's flow on one observation in 3 (20000 of 60000)");
+  const std::string html = RenderHtmlReport(record, survey.observations, passes, ro);
+  // 6 residual plots with `drawn` red markers each, and as many red circles in the sky plot.
+  EXPECT_EQ(Count(html, "fill=\"#d62728\""), 6 * drawn);
+  EXPECT_EQ(Count(html, "stroke=\"#d62728\""), drawn);
+  const std::string note = "(one in " + std::to_string(step) + " of the " +
+                           std::to_string(outliers) + " outliers drawn)";
+  EXPECT_EQ(Count(html, note), 2);  // the residual plots' caption and the sky plot's
+  EXPECT_NE(html.find(ro.paper_flow_note), std::string::npos);
+  EXPECT_LT(html.size(), 2u << 20);
+  // A smaller set: the flow on every observation, no note.
+  SimulationOptions small = sim;
+  small.num_targets = 500;
+  std::string small_note = "unset";
+  PaperFlowForReport(PaperFlowOptions(), Simulate(small, truth).observations, &diverged,
+                     &small_note);
+  EXPECT_EQ(small_note, "");
+}
+
 }  // namespace
 }  // namespace eocal

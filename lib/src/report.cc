@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "eocal/error.h"
 #include "eocal/residuals.h"
 #include "eocal/version.h"
 #include "svg_plot.h"
@@ -36,6 +37,55 @@ SvgSeries SeriesOf(const std::vector<Point>& points) {
   return series;
 }
 
+// Which of many observations a plot draws, so that the report stays small and fast at 1e6: every
+// k-th of the plain points (at most about max_plain) and of the highlighted ones (outliers,
+// rejected: every one up to max_highlighted, else every k-th), decided in the order of the
+// observations, the same for every plot of a group. Only the drawn points are collected.
+class DrawnSample {
+ public:
+  static constexpr size_t kMaxPlain = 2000, kMaxHighlighted = 1000;
+  DrawnSample(size_t num_plain, size_t num_highlighted, size_t max_plain = kMaxPlain,
+              size_t max_highlighted = kMaxHighlighted)
+      : plain_step_(Step(num_plain, max_plain)),
+        highlighted_step_(Step(num_highlighted, max_highlighted)),
+        num_highlighted_(num_highlighted) {}
+  // Whether the next point is drawn (call once per point, in order).
+  bool Take(bool highlighted) {
+    return highlighted ? highlighted_seen_++ % highlighted_step_ == 0
+                       : plain_seen_++ % plain_step_ == 0;
+  }
+  // For a caption: "" when every highlighted point is drawn, else which are.
+  std::string HighlightedNote(const char* what) const {
+    if (highlighted_step_ == 1) return "";
+    return " (one in " + std::to_string(highlighted_step_) + " of the " +
+           std::to_string(num_highlighted_) + " " + what + " drawn)";
+  }
+
+ private:
+  static size_t Step(size_t n, size_t max) { return std::max<size_t>(1, (n + max - 1) / max); }
+  size_t plain_step_, highlighted_step_, num_highlighted_;
+  size_t plain_seen_ = 0, highlighted_seen_ = 0;
+};
+
+// A residual plot's data: the drawn points and, over every inlier, the y range and the binned
+// mean (kBins over [xmin, xmax]).
+struct ResidualSeries {
+  static constexpr int kBins = 18;
+  ResidualSeries(double x_lo, double x_hi) : xmin(x_lo), xmax(x_hi) {}
+  void Add(double x, double y, bool outlier, bool drawn) {
+    if (drawn) points.push_back({x, y, outlier});
+    if (outlier || !std::isfinite(y)) return;
+    lo = std::min(lo, y), hi = std::max(hi, y);
+    const int b = std::clamp(static_cast<int>((x - xmin) / (xmax - xmin) * kBins), 0, kBins - 1);
+    sum[b] += y;
+    ++count[b];
+  }
+  std::vector<Point> points;
+  double xmin, xmax, lo = 1e300, hi = -1e300;
+  double sum[kBins] = {};
+  int count[kBins] = {};
+};
+
 // A scatter (or line) plot of points (svg_plot.h).
 std::string Plot(const std::string& title, const std::string& xlabel, const std::string& ylabel,
                  const std::vector<Point>& points, bool line, bool log_y, double xmin,
@@ -47,57 +97,73 @@ std::string Plot(const std::string& title, const std::string& xlabel, const std:
   return RenderSvgPlot({series}, options);
 }
 
-// A residual scatter plot: every inlier (decimated beyond SvgPlotOptions::max_points), every
-// outlier in red (at the edge when beyond the inliers' scale), and the binned mean of the inliers
-// as an orange line.
+// A residual scatter plot: the drawn points (outliers in red, at the edge when beyond the
+// inliers' scale), and the binned mean of every inlier as an orange line.
 std::string ResidualPlot(const std::string& title, const std::string& xlabel,
-                         const std::string& ylabel, const std::vector<Point>& points, double xmin,
-                         double xmax) {
-  const SvgSeries scatter = SeriesOf(points);
-  double lo = 1e300, hi = -1e300;
-  constexpr int kBins = 18;
-  std::vector<double> sum(kBins, 0.0);
-  std::vector<int> count(kBins, 0);
-  for (const Point& p : points) {
-    if (p.highlight || !std::isfinite(p.y)) continue;
-    lo = std::min(lo, p.y), hi = std::max(hi, p.y);
-    const int b = std::clamp(static_cast<int>((p.x - xmin) / (xmax - xmin) * kBins), 0, kBins - 1);
-    sum[b] += p.y;
-    ++count[b];
-  }
+                         const std::string& ylabel, const ResidualSeries& data) {
+  const SvgSeries scatter = SeriesOf(data.points);
   SvgSeries mean;
   mean.name = "binned mean";
   mean.color = "#ff7f0e";
   mean.line = true;
   mean.markers = false;
-  for (int b = 0; b < kBins; ++b) {
-    if (count[b] == 0) continue;
-    mean.x.push_back(xmin + (b + 0.5) * (xmax - xmin) / kBins);
-    mean.y.push_back(sum[b] / count[b]);
+  for (int b = 0; b < ResidualSeries::kBins; ++b) {
+    if (data.count[b] == 0) continue;
+    mean.x.push_back(data.xmin + (b + 0.5) * (data.xmax - data.xmin) / ResidualSeries::kBins);
+    mean.y.push_back(data.sum[b] / data.count[b]);
   }
-  SvgPlotOptions options = SvgAxes(title, xlabel, ylabel, xmin, xmax);
-  if (lo <= hi) {  // scaled to the inliers; outliers beyond are drawn at the edge
-    const double pad = 0.08 * std::max(hi - lo, 1e-9);
-    options.ymin = lo - pad;
-    options.ymax = hi + pad;
+  SvgPlotOptions options = SvgAxes(title, xlabel, ylabel, data.xmin, data.xmax);
+  options.max_points = data.points.size();  // already the drawn sample
+  if (data.lo <= data.hi) {  // scaled to the inliers; outliers beyond are drawn at the edge
+    const double pad = 0.08 * std::max(data.hi - data.lo, 1e-9);
+    options.ymin = data.lo - pad;
+    options.ymax = data.hi + pad;
   }
   return RenderSvgPlot({scatter, mean}, options);
+}
+
+// The extent of the references' elevations and of the laser ranges, and the counts of the
+// plotted observations (not masked; with a range), inliers and outliers.
+struct PlotExtent {
+  double el_lo = 90, el_hi = -90, range_lo = 1e300, range_hi = -1e300;
+  size_t inliers = 0, outliers = 0, range_inliers = 0, range_outliers = 0;
+};
+
+bool HasRangeResidual(const Observation& o) {
+  return o.has_gimbal_range() && !o.reference_is_direction;
+}
+
+PlotExtent ExtentOf(const ObservationSet& set, const std::vector<ObservationResidual>& res,
+                    AzimuthConvention conv) {
+  PlotExtent e;
+  for (size_t i = 0; i < res.size(); ++i) {
+    if (res[i].masked) continue;
+    const Observation& o = set.observations[i];
+    const double el = AzElFromVector(o.target_in_local, conv).el_deg;
+    e.el_lo = std::min(e.el_lo, el), e.el_hi = std::max(e.el_hi, el);
+    (res[i].outlier ? e.outliers : e.inliers)++;
+    if (!HasRangeResidual(o)) continue;
+    e.range_lo = std::min(e.range_lo, o.gimbal_range);
+    e.range_hi = std::max(e.range_hi, o.gimbal_range);
+    (res[i].outlier ? e.range_outliers : e.range_inliers)++;
+  }
+  return e;
 }
 
 // Polar sky plot: azimuth clockwise from North at the top, zenith at the centre, the horizon
 // (and below) at the rim; each observation an arrow of its residual (scaled), outliers in red.
 std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResidual>& res,
-                    AzimuthConvention convention) {
+                    AzimuthConvention convention, const PlotExtent& extent) {
   const double size = 460, c = size / 2, radius = 190;
-  double min_el = 0.0;
-  for (const Observation& o : set.observations)
-    min_el = std::min(min_el, AzElFromVector(o.target_in_local, convention).el_deg);
-  min_el = std::floor(min_el / 10.0) * 10.0;
+  // The rim at the lowest plotted elevation (or the horizon), rounded down to 10 degrees.
+  const double min_el = std::floor(std::min(0.0, extent.el_lo) / 10.0) * 10.0;
   std::vector<double> mags;
   for (const ObservationResidual& r : res)
     if (!r.outlier) mags.push_back(std::hypot(r.az_deg, r.el_deg));
-  std::sort(mags.begin(), mags.end());
-  const double typical = mags.empty() ? 0.0 : mags[mags.size() * 9 / 10];
+  // The 90th percentile (the value a sort would put there).
+  const size_t at = mags.size() * 9 / 10;
+  if (!mags.empty()) std::nth_element(mags.begin(), mags.begin() + at, mags.end());
+  const double typical = mags.empty() ? 0.0 : mags[at];
   // Scale: the 90th-percentile inlier residual becomes 25 px.
   const double scale = typical > 0 ? 25.0 / typical : 0.0;
   auto pos = [&](double az_deg, double el_deg, double* x, double* y) {
@@ -133,10 +199,10 @@ std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResi
       << (convention == AzimuthConvention::kNorthClockwise ? labels_ncw[k] : Num(90.0 * k, "%g"))
       << "</text>";
   }
-  // At most about 2000 inlier arrows; every outlier is drawn.
-  const size_t step = std::max<size_t>(1, res.size() / 2000);
+  // At most about 2000 inlier arrows and 1000 outliers (DrawnSample).
+  DrawnSample drawn(extent.inliers, extent.outliers);
   for (size_t i = 0; i < res.size(); ++i) {
-    if (res[i].masked || (i % step != 0 && !res[i].outlier)) continue;
+    if (res[i].masked || !drawn.Take(res[i].outlier)) continue;
     const AzEl ref = AzElFromVector(set.observations[i].target_in_local, convention);
     double x, y;
     pos(ref.az_deg, ref.el_deg, &x, &y);
@@ -163,7 +229,8 @@ std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResi
   }
   s << "<text x=\"8\" y=\"" << size - 8
     << "\" class=\"small\">arrow of 25 px = " << Num(typical * 3600, "%.3g")
-    << " arcsec (90th percentile of the inliers); red circles: outliers</text>";
+    << " arcsec (90th percentile of the inliers); red circles: outliers"
+    << Escape(drawn.HighlightedNote("outliers")) << "</text>";
   s << "</svg>";
   return s.str();
 }
@@ -298,45 +365,45 @@ void WriteStatistics(const CalibrationRecord& record, const std::vector<Observat
 
 void WriteResidualPlots(const ObservationSet& set, const std::vector<ObservationResidual>& res,
                         AzimuthConvention conv, std::ostringstream& h) {
-  std::vector<Point> az_az, az_el, el_az, el_el, r_r, r_el;
-  double el_lo = 90, el_hi = -90, range_lo = 1e300, range_hi = -1e300;
+  const PlotExtent e = ExtentOf(set, res, conv);
+  ResidualSeries az_az(0, 360), az_el(e.el_lo, e.el_hi), el_az(0, 360), el_el(e.el_lo, e.el_hi);
+  ResidualSeries r_r(e.range_lo, e.range_hi), r_el(e.el_lo, e.el_hi);
+  DrawnSample angles(e.inliers, e.outliers), ranges(e.range_inliers, e.range_outliers);
   for (size_t i = 0; i < res.size(); ++i) {
     if (res[i].masked) continue;
     const Observation& o = set.observations[i];
     const AzEl ref = AzElFromVector(o.target_in_local, conv);
     const double da = res[i].az_deg * std::cos(DegToRad(ref.el_deg)) * 3600,
                  de = res[i].el_deg * 3600;
-    az_az.push_back({ref.az_deg, da, res[i].outlier});
-    az_el.push_back({ref.el_deg, da, res[i].outlier});
-    el_az.push_back({ref.az_deg, de, res[i].outlier});
-    el_el.push_back({ref.el_deg, de, res[i].outlier});
-    el_lo = std::min(el_lo, ref.el_deg), el_hi = std::max(el_hi, ref.el_deg);
-    if (o.has_gimbal_range() && !o.reference_is_direction) {
-      r_r.push_back({o.gimbal_range, res[i].range, res[i].outlier});
-      r_el.push_back({ref.el_deg, res[i].range, res[i].outlier});
-      range_lo = std::min(range_lo, o.gimbal_range), range_hi = std::max(range_hi, o.gimbal_range);
-    }
+    const bool out = res[i].outlier, drawn = angles.Take(out);
+    az_az.Add(ref.az_deg, da, out, drawn);
+    az_el.Add(ref.el_deg, da, out, drawn);
+    el_az.Add(ref.az_deg, de, out, drawn);
+    el_el.Add(ref.el_deg, de, out, drawn);
+    if (!HasRangeResidual(o)) continue;
+    const bool range_drawn = ranges.Take(out);
+    r_r.Add(o.gimbal_range, res[i].range, out, range_drawn);
+    r_el.Add(ref.el_deg, res[i].range, out, range_drawn);
   }
   h << "<h2 id=\"residuals\">Residuals (reference minus model)</h2>\n<p>Azimuth residuals are "
-       "shown times cos(elevation) (on-sky). Outliers are drawn in red (at the edge of the plot, "
-       "as "
-       "a triangle, when beyond the inliers' scale); the orange line is the binned mean of the "
-       "inliers.</p><div class=\"grid\">";
-  h << ResidualPlot("azimuth residual vs azimuth", "azimuth (deg)", "dA cos E (arcsec)", az_az, 0,
-                    360);
-  h << ResidualPlot("azimuth residual vs elevation", "elevation (deg)", "dA cos E (arcsec)", az_el,
-                    el_lo, el_hi);
-  h << ResidualPlot("elevation residual vs azimuth", "azimuth (deg)", "dE (arcsec)", el_az, 0, 360);
-  h << ResidualPlot("elevation residual vs elevation", "elevation (deg)", "dE (arcsec)", el_el,
-                    el_lo, el_hi);
-  if (!r_r.empty()) {
+       "shown times cos(elevation) (on-sky). Outliers are drawn in red"
+    << Escape(angles.HighlightedNote("outliers"))
+    << " (at the edge of the plot, as a triangle, when beyond the inliers' scale); at most about "
+    << DrawnSample::kMaxPlain
+    << " inliers are drawn per plot; the orange line is the binned mean of every inlier.</p>"
+       "<div class=\"grid\">";
+  h << ResidualPlot("azimuth residual vs azimuth", "azimuth (deg)", "dA cos E (arcsec)", az_az);
+  h << ResidualPlot("azimuth residual vs elevation", "elevation (deg)", "dA cos E (arcsec)", az_el);
+  h << ResidualPlot("elevation residual vs azimuth", "azimuth (deg)", "dE (arcsec)", el_az);
+  h << ResidualPlot("elevation residual vs elevation", "elevation (deg)", "dE (arcsec)", el_el);
+  if (e.range_inliers + e.range_outliers > 0) {
     h << ResidualPlot("range residual vs range", "laser range (length unit)",
-                      "range residual (length unit)", r_r, range_lo, range_hi);
+                      "range residual (length unit)", r_r);
     h << ResidualPlot("range residual vs elevation", "elevation (deg)",
-                      "range residual (length unit)", r_el, el_lo, el_hi);
+                      "range residual (length unit)", r_el);
   }
   h << "</div>\n<h2 id=\"sky\">Sky plot of the residual vectors</h2>\n<div>"
-    << SkyPlot(set, res, conv) << "</div>\n";
+    << SkyPlot(set, res, conv, e) << "</div>\n";
 }
 
 // Baarda's reliability over the sky (docs/statistics.md): the redundancy number and the minimal
@@ -344,16 +411,37 @@ void WriteResidualPlots(const ObservationSet& set, const std::vector<Observation
 void WriteReliabilityPlots(const ObservationSet& set, const std::vector<ObservationResidual>& res,
                            const CalibrationRecord& record, AzimuthConvention conv,
                            std::ostringstream& h) {
+  if (!record.refinement) return;
+  // The tested observations: how many (plain and rejected), and those at the extremes of the
+  // plotted quantities, always drawn so that the axes span every one.
+  size_t plain = 0, rejected = 0;
+  int extreme[6] = {-1, -1, -1, -1, -1, -1};  // min and max of r, MDB, elevation
+  double lo_hi[6] = {1e300, -1e300, 1e300, -1e300, 1e300, -1e300};
+  for (size_t i = 0; i < res.size(); ++i) {
+    if (!std::isfinite(res[i].redundancy)) continue;
+    (res[i].rejected ? rejected : plain)++;
+    const double el = AzElFromVector(set.observations[i].target_in_local, conv).el_deg;
+    const double v[3] = {res[i].redundancy, res[i].mdb_arcsec, el};
+    for (int k = 0; k < 3; ++k) {
+      if (v[k] < lo_hi[2 * k]) lo_hi[2 * k] = v[k], extreme[2 * k] = static_cast<int>(i);
+      if (v[k] > lo_hi[2 * k + 1])
+        lo_hi[2 * k + 1] = v[k], extreme[2 * k + 1] = static_cast<int>(i);
+    }
+  }
+  if (plain + rejected == 0) return;
+  // At most about 1000 points a plot (every rejected one up to 1000): small at 1e6.
+  DrawnSample sample(plain, rejected, 1000, 1000);
   std::vector<Point> r_az, r_el, m_az, m_el;
   for (size_t i = 0; i < res.size(); ++i) {
     if (!std::isfinite(res[i].redundancy)) continue;
+    const bool taken = sample.Take(res[i].rejected);
+    if (!taken && std::find(extreme, extreme + 6, static_cast<int>(i)) == extreme + 6) continue;
     const AzEl ref = AzElFromVector(set.observations[i].target_in_local, conv);
     r_az.push_back({ref.az_deg, res[i].redundancy, res[i].rejected});
     r_el.push_back({ref.el_deg, res[i].redundancy, res[i].rejected});
     m_az.push_back({ref.az_deg, res[i].mdb_arcsec, res[i].rejected});
     m_el.push_back({ref.el_deg, res[i].mdb_arcsec, res[i].rejected});
   }
-  if (r_az.empty() || !record.refinement) return;
   const RefinementRecord& f = *record.refinement;
   char buf[400];
   std::snprintf(buf, sizeof(buf),
@@ -364,12 +452,12 @@ void WriteReliabilityPlots(const ObservationSet& set, const std::vector<Observat
                 f.num_rejected, f.w_test.power, f.min_redundancy, f.max_mdb_arcsec, f.max_bnr);
   h << "<h2 id=\"reliability\">Tests and reliability</h2>\n<p>" << Escape(buf)
     << " A small redundancy number (an observation the others hardly check) means a large "
-       "minimal detectable bias; rejected observations are red.</p><div class=\"grid\">";
-  // At most 1000 points a plot (every rejected one drawn): the report stays small at 1e6.
+       "minimal detectable bias; rejected observations are red"
+    << Escape(sample.HighlightedNote("rejected")) << ".</p><div class=\"grid\">";
   auto plot = [&](const char* title, const char* xlabel, const char* ylabel,
                   const std::vector<Point>& points, double xmin, double xmax) {
     SvgPlotOptions o = SvgAxes(title, xlabel, ylabel, xmin, xmax);
-    o.max_points = 1000;
+    o.max_points = points.size();  // already the drawn sample
     return RenderSvgPlot({SeriesOf(points)}, o);
   };
   const double none = std::nan("");
@@ -382,7 +470,7 @@ void WriteReliabilityPlots(const ObservationSet& set, const std::vector<Observat
 
 void WriteConvergence(const CalibrationRecord& record,
                       const std::vector<PaperFlowPass>& paper_passes, bool paper_diverged,
-                      std::ostringstream& h) {
+                      const std::string& note, std::ostringstream& h) {
   // Convergence.
   h << "<h2 id=\"convergence\">Convergence</h2>\n<div class=\"grid\">";
   if (!paper_passes.empty()) {
@@ -397,6 +485,7 @@ void WriteConvergence(const CalibrationRecord& record,
     h << Plot(std::string("paper's flow: RMS per pass") +
                   (paper_diverged || diverged ? " (diverged)" : ""),
               "pass", "RMS (arcsec)", p, true, true, 1, std::max<double>(2, p.size()));
+    if (!note.empty()) h << "<p class=\"small\">" << Escape(note) << ".</p>";
   } else {
     h << "<p>The paper's flow was not run.</p>";
   }
@@ -412,19 +501,51 @@ void WriteConvergence(const CalibrationRecord& record,
 
 }  // namespace
 
+std::vector<PaperFlowPass> PaperFlowForReport(const PaperFlowOptions& options,
+                                              const ObservationSet& set, bool* diverged,
+                                              std::string* note) {
+  PaperFlowOptions po = options;
+  po.max_iterations = std::min(po.max_iterations, 300);
+  const size_t n = set.size();
+  const size_t step = (n + kReportFlowSample - 1) / kReportFlowSample;
+  ObservationSet sample;
+  if (step > 1) {
+    sample.convention = set.convention;
+    sample.source_name = set.source_name;
+    for (size_t i = 0; i < n; i += step) sample.Add(set.observations[i], set.id(i));
+    *note = "the paper's flow on one observation in " + std::to_string(step) + " (" +
+            std::to_string(sample.size()) + " of " + std::to_string(n) + ")";
+  } else {
+    note->clear();
+  }
+  Calibration ignored;
+  PaperFlowSummary summary;
+  *diverged = false;
+  try {
+    EstimatePaperFlow(po, step > 1 ? sample : set, &ignored, &summary);
+  } catch (const Error&) {
+    return {};  // no closed form on these data: the report says the flow was not run
+  }
+  *diverged = summary.diverged;
+  return summary.passes;
+}
+
 std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationSet& set,
                              const std::vector<PaperFlowPass>& paper_passes,
                              const ReportOptions& options) {
-  std::vector<ObservationResidual> res = record.residuals;
-  if (res.size() != set.observations.size())
-    res = ComputeResiduals(record.calibration, set, nullptr);
+  // The record's residuals, or (when it has none for these observations) computed here.
+  std::vector<ObservationResidual> computed;
+  if (record.residuals.size() != set.observations.size())
+    computed = ComputeResiduals(record.calibration, set, nullptr);
+  const std::vector<ObservationResidual>& res =
+      record.residuals.size() == set.observations.size() ? record.residuals : computed;
   std::ostringstream h;
   WriteHead(record, options, h);
   WriteParameters(record, h);
   WriteStatistics(record, res, h);
   WriteResidualPlots(set, res, record.calibration.convention, h);
   WriteReliabilityPlots(set, res, record, record.calibration.convention, h);
-  WriteConvergence(record, paper_passes, options.paper_flow_diverged, h);
+  WriteConvergence(record, paper_passes, options.paper_flow_diverged, options.paper_flow_note, h);
   h << "</div>\n<p class=\"small\">eocal " << kVersion << "</p>\n</body></html>\n";
   return h.str();
 }

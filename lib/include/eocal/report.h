@@ -19,7 +19,19 @@ struct ReportOptions {
   std::string observations_path;     // shown in the header
   std::string created;               // date/time text shown in the header (may be empty)
   bool paper_flow_diverged = false;  // the paper_passes stopped because the flow diverged
+  // Which observations the paper_passes are of, shown with the plot (empty: all of them).
+  std::string paper_flow_note;
 };
+
+// The paper's flow for the report's convergence plot: at most 300 passes of `options`, on every
+// k-th observation of `set` when it has more than kReportFlowSample (the plot shows how the
+// passes' RMS converges, which a sample shows as well, in a fraction of the time at 1e6).
+// *diverged: the flow stopped because it diverged; *note: ReportOptions::paper_flow_note. Empty
+// (no passes) when the flow cannot run on these data.
+constexpr size_t kReportFlowSample = 20000;
+std::vector<PaperFlowPass> PaperFlowForReport(const PaperFlowOptions& options,
+                                              const ObservationSet& set, bool* diverged,
+                                              std::string* note);
 
 // `record` as written by Calibrate() (residuals recomputed when it has none); `paper_passes` the
 // per-pass trace of the paper's flow on the same observations (may be empty); the refinement's

@@ -1,6 +1,7 @@
 #include "eocal/cross_validation.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <map>
@@ -102,16 +103,22 @@ CrossValidationResult CrossValidate(const RefineOptions& options, const Observat
   std::vector<bool> predicted(n, false);
   for (int i = 0; i < n; ++i)
     predicted[i] = fold[i] >= 0 && (full.residuals.empty() || !full.residuals[i].outlier);
-  std::vector<ObservationResidual> held_out(n);
+  // Each held-out observation's angle residuals at its fold's calibration (deg).
+  std::vector<std::array<double, 2>> held_out(n, {0.0, 0.0});
   std::vector<bool> fold_failed(cv.folds, false);
+  const bool parallel_folds = n <= CrossValidationOptions::kParallelFoldsMaxObservations;
   RefineOptions fold_options = options;
-  fold_options.num_threads = 1;
+  fold_options.num_threads = parallel_folds ? 1 : std::max(1, cv.num_threads);
   fold_options.compute_residuals = false;
   fold_options.data_snooping = false;
   std::atomic<int> next{0};
   auto work = [&] {
     for (int k = next++; k < cv.folds; k = next++) {
-      ObservationSet training = set;
+      // The observations without their ids (the fit does not read them), the fold masked.
+      ObservationSet training;
+      training.observations = set.observations;
+      training.convention = set.convention;
+      training.source_name = set.source_name;
       for (int i = 0; i < n; ++i)
         if (fold[i] == k) training.observations[i].weight = 0.0;  // masked: left out of the fit
       try {
@@ -121,14 +128,15 @@ CrossValidationResult CrossValidate(const RefineOptions& options, const Observat
         for (int i = 0; i < n; ++i) {
           if (fold[i] != k) continue;
           double cos_el = 1.0;
-          held_out[i] = ResidualOf(r.calibration, set.observations[i], &cos_el);
+          const ObservationResidual res = ResidualOf(r.calibration, set.observations[i], &cos_el);
+          held_out[i] = {res.az_deg, res.el_deg};
         }
       } catch (const Error&) {
         fold_failed[k] = true;  // e.g. a fold that leaves too few targets
       }
     }
   };
-  const int threads = std::max(1, std::min(cv.num_threads, cv.folds));
+  const int threads = parallel_folds ? std::max(1, std::min(cv.num_threads, cv.folds)) : 1;
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) pool.emplace_back(work);
   work();
@@ -146,7 +154,9 @@ CrossValidationResult CrossValidate(const RefineOptions& options, const Observat
     if (!predicted[i] || fold_failed[fold[i]]) continue;
     const Observation& o = set.observations[i];
     double da = 0.0, de = 0.0;
-    SkyErrors(held_out[i], o, set.convention, &da, &de);
+    ObservationResidual held;
+    held.az_deg = held_out[i][0], held.el_deg = held_out[i][1];
+    SkyErrors(held, o, set.convention, &da, &de);
     cv_errors.Add(da, de);
     if (!full.residuals.empty()) {
       SkyErrors(full.residuals[i], o, set.convention, &da, &de);

@@ -19,7 +19,11 @@ struct CrossValidationOptions {
   // Folds; the number of groups (observations, or ids when repeated) for leave-one-out.
   int folds = 10;
   std::uint64_t seed = 1;  // the random assignment of groups to folds
-  int num_threads = 1;     // folds refined in parallel (each refinement on one thread)
+  // Threads: folds refined in parallel, each refinement on one thread; beyond
+  // kParallelFoldsMaxObservations observations one fold at a time on every thread (one training
+  // set in memory at a time).
+  int num_threads = 1;
+  static constexpr int kParallelFoldsMaxObservations = 100000;
 };
 
 // Prediction errors of one axis on the sky, arcsec: azimuth as dA cos E, elevation dE, and

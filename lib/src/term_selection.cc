@@ -114,7 +114,11 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
   // The observations the base fit left out (the outliers of a robust fit with the refit, those
   // data snooping rejected) are left out of every candidate fit; a plain fit's flagged outliers
   // stay, as they stay in its fit.
-  ObservationSet inliers = set;
+  // (The observations without their ids, which no fit reads.)
+  ObservationSet inliers;
+  inliers.observations = set.observations;
+  inliers.convention = set.convention;
+  inliers.source_name = set.source_name;
   const bool refit = b.loss != LossType::kNone && b.refit_without_outliers;
   out.num_observations = set.size() - base_summary.num_masked;
   for (size_t i = 0; i < base_result.residuals.size(); ++i) {
@@ -123,6 +127,7 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
     inliers.observations[i].weight = 0.0;
     --out.num_observations;
   }
+  base_result = RefineResult();  // its residuals are not needed again
   RefineOptions ls = b;
   ls.loss = LossType::kNone;
   ls.compute_residuals = false;

@@ -143,10 +143,14 @@ int Count(const std::string& text, const std::string& what) {
 
 // What a pointing analyst needs, at 1e5 observations: every outlier drawn in red in every residual
 // plot, range residual plots, the terms table, a binned mean, a small file, no repository paths.
+// The large surveys' truth.
+Calibration LargeSurveyTruth() {
+  return Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
+                                     AzimuthConvention::kNorthClockwise);
+}
+
 TEST(Report, LargeSurveyDrawsEveryOutlierAndStaysSmall) {
-  Calibration truth =
-      Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
-                                  AzimuthConvention::kNorthClockwise);
+  Calibration truth = LargeSurveyTruth();
   truth.range_terms.constant_m = 0.3;
   SimulationOptions sim;
   sim.num_targets = 100000;
@@ -180,9 +184,7 @@ TEST(Report, LargeSurveyDrawsEveryOutlierAndStaysSmall) {
 // Beyond 1000 outliers a plot draws an even sample of them and says so; the flow for the
 // convergence plot runs on a sample of a set beyond kReportFlowSample, and says so too.
 TEST(Report, ManyOutliersAreSampledAndTheCaptionsSaySo) {
-  const Calibration truth =
-      Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
-                                  AzimuthConvention::kNorthClockwise);
+  const Calibration truth = LargeSurveyTruth();
   SimulationOptions sim;
   sim.num_targets = 60000;
   sim.outlier_fraction = 0.1;

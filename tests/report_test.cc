@@ -141,14 +141,14 @@ int Count(const std::string& text, const std::string& what) {
   return n;
 }
 
-// What a pointing analyst needs, at 1e5 observations: every outlier drawn in red in every residual
-// plot, range residual plots, the terms table, a binned mean, a small file, no repository paths.
 // The large surveys' truth.
 Calibration LargeSurveyTruth() {
   return Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25), -0.05,
                                      AzimuthConvention::kNorthClockwise);
 }
 
+// What a pointing analyst needs, at 1e5 observations: every outlier drawn in red in every residual
+// plot, range residual plots, the terms table, a binned mean, a small file, no repository paths.
 TEST(Report, LargeSurveyDrawsEveryOutlierAndStaysSmall) {
   Calibration truth = LargeSurveyTruth();
   truth.range_terms.constant_m = 0.3;

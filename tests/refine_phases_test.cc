@@ -529,10 +529,15 @@ TEST(RefineSummary, ReportsTermsInTheirUnitsAndTheReasons) {
   tf.term = kTermTF;
   tf.value = 1.5;
   tf.sigma.reason = "held fixed";
-  summary.terms = {rc, tf};
+  TermEstimate tx;  // tiny: significant digits, not four zero decimals
+  tx.term = kTermTX;
+  tx.value = -4.516e-7;
+  tx.sigma.value = 3.696e-7;
+  summary.terms = {rc, tf, tx};
   const std::string report = summary.FullReport();
   EXPECT_THAT(report, HasSubstr("RC = 0.2500 +- 0.0500 m (t = 5.0)"));
   EXPECT_THAT(report, HasSubstr("TF = 1.5000 arcsec (held fixed)"));
+  EXPECT_THAT(report, HasSubstr("TX = -4.52e-07 +- 3.7e-07 arcsec (t = -1.2)"));
   EXPECT_THAT(summary.BriefReport(), HasSubstr("converged"));
 }
 

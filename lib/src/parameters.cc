@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 
 namespace eocal {
 namespace {
@@ -159,6 +160,13 @@ const TermEstimate* FindTermEstimate(const std::vector<TermEstimate>& terms, int
   for (const TermEstimate& t : terms)
     if (t.term == term) return &t;
   return nullptr;
+}
+
+std::string FormatTermNumber(double v) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[48];
+  std::snprintf(buf, sizeof(buf), v != 0.0 && std::abs(v) < 1e-3 ? "%.3g" : "%.4f", v);
+  return buf;
 }
 
 }  // namespace eocal

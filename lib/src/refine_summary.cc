@@ -133,23 +133,15 @@ std::string Fixed(double v, int decimals) {
   return buf;
 }
 
-// A term's value or sigma: four decimals, or three significant digits below 1e-3 (a TX of
-// 4.5e-7 arcsec would print as -0.0000).
-std::string TermNumber(double v) {
-  char buf[48];
-  std::snprintf(buf, sizeof(buf), v != 0.0 && std::abs(v) < 1e-3 ? "%.3g" : "%.4f", v);
-  return buf;
-}
-
 std::string TermLine(const TermEstimate& t) {
   char buf[200];
   if (!t.sigma.value) {
-    std::snprintf(buf, sizeof(buf), "%s = %s %s (%s)", t.name(), TermNumber(t.value).c_str(),
+    std::snprintf(buf, sizeof(buf), "%s = %s %s (%s)", t.name(), FormatTermNumber(t.value).c_str(),
                   t.unit(), t.sigma.reason.c_str());
   } else {
     std::snprintf(buf, sizeof(buf), "%s = %s +- %s %s (t = %.1f)", t.name(),
-                  TermNumber(t.value).c_str(), TermNumber(*t.sigma.value).c_str(), t.unit(),
-                  t.t_statistic().value_or(0.0));
+                  FormatTermNumber(t.value).c_str(), FormatTermNumber(*t.sigma.value).c_str(),
+                  t.unit(), t.t_statistic().value_or(0.0));
   }
   return buf;
 }

@@ -242,8 +242,9 @@ std::string TermsTable(const std::vector<TermEstimate>& terms) {
   h << "<h2 id=\"terms\">Terms</h2>\n<table><tr><th>term</th><th>value</th><th>sigma</th>"
        "<th>unit</th><th>t</th></tr>";
   for (const TermEstimate& t : terms) {
-    h << "<tr><td class=\"l\">" << t.name() << "</td><td>" << Num(t.value, "%.4f") << "</td><td>"
-      << (t.sigma.value ? Num(*t.sigma.value, "%.4f")
+    h << "<tr><td class=\"l\">" << t.name() << "</td><td>" << FormatTermNumber(t.value)
+      << "</td><td>"
+      << (t.sigma.value ? FormatTermNumber(*t.sigma.value)
                         : "<span class=\"warn\">" + Escape(t.sigma.reason) + "</span>")
       << "</td><td>" << t.unit() << "</td><td>"
       << (t.t_statistic() ? Num(*t.t_statistic(), "%.1f") : std::string("&#8211;")) << "</td></tr>";

@@ -109,6 +109,11 @@ struct TermEstimate {
 // The estimate of `term` in `terms`, or null.
 const TermEstimate* FindTermEstimate(const std::vector<TermEstimate>& terms, int term);
 
+// A term's value or sigma for people (the summary, the report): four decimals, or three
+// significant digits below 1e-3 in magnitude (a TX of 4.5e-7 arcsec is not "-0.0000"); "n/a"
+// when not finite.
+std::string FormatTermNumber(double v);
+
 }  // namespace eocal
 
 #endif  // EOCAL_PARAMETERS_H_

@@ -7,7 +7,8 @@
 //     residuals r_b = [z; e] with Jacobian J_b = [S; 0], where S^T S = N = sum_i w_i J_i^T J_i
 //     (8 x 8, ambient q, t, d), S^T z = g = sum_i w_i J_i^T r_i, and e^2 = sum_i rho(|r_i|^2) -
 //     |z|^2. So 0.5 |r_b|^2 is the block's exact (robust) cost, J_b^T r_b its exact gradient and
-//     J_b^T J_b its exact Gauss-Newton matrix (IRLS weights w_i = rho'(|r_i|^2)).
+//     J_b^T J_b its exact Gauss-Newton matrix (IRLS weights w_i = rho'(|r_i|^2)). With terms the
+//     same over 14 ambient parameters (q, t, d, CA, NPAE, TF, TX, RC, RS): 15 residuals.
 #ifndef EOCAL_SRC_POINTING_COST_H_
 #define EOCAL_SRC_POINTING_COST_H_
 
@@ -72,8 +73,9 @@ struct BatchedCache {
 // solver never reads their Jacobian), a sixth less work per observation.
 enum class BatchedModel { kPlain, kTerms, kTermsRangeHeld };
 
-// Analytic Jacobians; P + 1 residuals.
-// Many observations in one block (see above). `obs` must outlive the cost; `loss` may be null.
+// Many observations in one block (see above), of the model `model` (P = 8 or 14 ambient
+// parameters, analytic Jacobians), P + 1 residuals. `obs` must outlive the cost; `loss` may be
+// null.
 class BatchedPointingCost : public ceres::CostFunction {
  public:
   // `cache`: shared with earlier blocks of the same observations and loss (a new one when null).

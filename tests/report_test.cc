@@ -212,6 +212,22 @@ TEST(Report, ManyOutliersAreSampledAndTheCaptionsSaySo) {
   EXPECT_EQ(Count(html, note), 2);  // the residual plots' caption and the sky plot's
   EXPECT_NE(html.find(ro.paper_flow_note), std::string::npos);
   EXPECT_LT(html.size(), 2u << 20);
+  // Without a range on every other observation, the range plots' own sample is named too.
+  ObservationSet mixed = survey.observations;
+  for (size_t i = 0; i < mixed.observations.size(); i += 2)
+    mixed.observations[i].gimbal_range = std::nan("");
+  CalibrationRecord mixed_record;
+  Calibrate(CalibrateOptions(), mixed, &mixed_record, &summary);
+  int with_range = 0;
+  for (size_t i = 1; i < mixed.observations.size(); i += 2)
+    with_range += mixed_record.residuals[i].outlier;
+  ASSERT_GT(with_range, 1000);
+  const std::string mixed_html = RenderHtmlReport(mixed_record, mixed, passes, ro);
+  const int range_step = (with_range + 999) / 1000;
+  EXPECT_NE(
+      mixed_html.find(", in the range plots (one in " + std::to_string(range_step) + " of the " +
+                      std::to_string(with_range) + " outliers with a range drawn)"),
+      std::string::npos);
   // A smaller set: the flow on every observation, no note.
   SimulationOptions small = sim;
   small.num_targets = 500;

@@ -388,8 +388,13 @@ void WriteResidualPlots(const ObservationSet& set, const std::vector<Observation
   }
   h << "<h2 id=\"residuals\">Residuals (reference minus model)</h2>\n<p>Azimuth residuals are "
        "shown times cos(elevation) (on-sky). Outliers are drawn in red"
-    << Escape(angles.HighlightedNote("outliers"))
-    << " (at the edge of the plot, as a triangle, when beyond the inliers' scale); at most about "
+    << Escape(angles.HighlightedNote("outliers"));
+  // The range plots draw their own sample (of the observations with a range): named when it
+  // differs.
+  const std::string range_note = ranges.HighlightedNote("outliers with a range");
+  if (e.range_outliers != e.outliers && !range_note.empty())
+    h << ", in the range plots" << Escape(range_note);
+  h << " (at the edge of the plot, as a triangle, when beyond the inliers' scale); at most about "
     << DrawnSample::kMaxPlain
     << " inliers are drawn per plot; the orange line is the binned mean of every inlier.</p>"
        "<div class=\"grid\">";

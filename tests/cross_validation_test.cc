@@ -89,6 +89,60 @@ TEST(CrossValidation, RepeatedIdsAreHeldOutTogetherAndFoldsAreChecked) {
   EXPECT_THROW(CrossValidateFit(o, set, 1), Error);
 }
 
+TEST(CrossValidation, MaskedObservationsAreLeftOutAsIfAbsent) {
+  // Every fifth observation masked: the folds (dealt over the unmasked targets), their training
+  // sets and the scores are those of the survey without them.
+  SimulationOptions sim;
+  sim.num_targets = 150;
+  sim.seed = 8;
+  const ObservationSet all = Simulate(sim, Truth()).observations;
+  ObservationSet masked = all, without = all;
+  without.observations.clear();
+  without.ids.clear();
+  for (int i = 0; i < all.size(); ++i) {
+    if (i % 5 == 0) {
+      masked.observations[i].weight = 0.0;
+    } else {
+      without.Add(all.observations[i], all.id(i));
+    }
+  }
+  const CrossValidationResult a = CrossValidateFit(Options(), masked, 6);
+  const CrossValidationResult b = CrossValidateFit(Options(), without, 6);
+  EXPECT_EQ(a.num_groups, 120);
+  EXPECT_EQ(a.num_predicted, b.num_predicted);
+  EXPECT_NEAR(a.total.rms_arcsec, b.total.rms_arcsec, 1e-6 * b.total.rms_arcsec);
+  EXPECT_NEAR(a.azimuth.p95_arcsec, b.azimuth.p95_arcsec, 1e-6 * b.azimuth.p95_arcsec);
+  EXPECT_NEAR(a.fit_total.rms_arcsec, b.fit_total.rms_arcsec, 1e-6 * b.fit_total.rms_arcsec);
+}
+
+TEST(CrossValidation, TheTwoPhasesAreTheWhole) {
+  // PredictHeldOut() before the full fit (as Calibrate() runs them), then ScoreCrossValidation().
+  SimulationOptions sim;
+  sim.num_targets = 90;
+  sim.seed = 9;
+  ObservationSet set = Simulate(sim, Truth()).observations;
+  set.ids.clear();
+  for (int i = 0; i < set.size(); ++i) set.ids.push_back("T" + std::to_string(i % 45));
+  CrossValidationOptions cv;
+  cv.folds = 5;
+  const HeldOutPredictions held = PredictHeldOut(Options(), set, cv);
+  EXPECT_EQ(held.num_groups, 45);
+  ASSERT_EQ(held.sky_errors.size(), 90u);
+  EXPECT_EQ(held.failed_folds, 0);
+  for (const HeldOutPredictions::SkyError& e : held.sky_errors)  // every one predicted
+    EXPECT_FALSE(std::isnan(e.azimuth_arcsec) || std::isnan(e.elevation_arcsec));
+  RefineResult r;
+  RefineSummary s;
+  RefineOptions o = Options();
+  o.compute_residuals = true;
+  Refine(o, set, &r, &s);
+  const CrossValidationResult scored = ScoreCrossValidation(held, o, set, r, s);
+  const CrossValidationResult whole = CrossValidate(o, set, r, s, cv);
+  EXPECT_EQ(scored.num_predicted, whole.num_predicted);
+  EXPECT_DOUBLE_EQ(scored.total.rms_arcsec, whole.total.rms_arcsec);
+  EXPECT_DOUBLE_EQ(scored.predicted_azimuth_arcsec, whole.predicted_azimuth_arcsec);
+}
+
 TEST(CrossValidation, ThroughTheCli) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(eocal_test::RunEocal("simulate --num_targets=80 --output=" + dir + "/s.csv").exit_code,

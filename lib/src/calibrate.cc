@@ -79,16 +79,22 @@ void CalibrateCeres(const CalibrateOptions& options, const ObservationSet& set,
     record->term_selection = SelectTerms(options.refine, set, options.term_selection);
     ro.terms = record->term_selection->selected;
   }
-  // Cross-validation predicts the full fit's inliers: it needs their flags.
-  ro.compute_residuals = options.include_residuals || options.cross_validate_folds > 0;
-  RefineResult result;
-  RefineSummary rs;
-  Refine(ro, set, &result, &rs);
-  if (options.cross_validate_folds > 0) {
+  // Cross-validation: its folds first (a training set and the full fit's residuals are then not
+  // in memory together), scored on the full fit's inliers: it needs their flags.
+  const bool cross_validate = options.cross_validate_folds > 0;
+  HeldOutPredictions held_out;
+  if (cross_validate) {
     CrossValidationOptions cv;
     cv.folds = options.cross_validate_folds;
     cv.num_threads = options.refine.num_threads;
-    record->cross_validation = CrossValidate(ro, set, result, rs, cv);
+    held_out = PredictHeldOut(ro, set, cv);
+  }
+  ro.compute_residuals = options.include_residuals || cross_validate;
+  RefineResult result;
+  RefineSummary rs;
+  Refine(ro, set, &result, &rs);
+  if (cross_validate) {
+    record->cross_validation = ScoreCrossValidation(held_out, ro, set, result, rs);
     if (!options.include_residuals) result.residuals.clear();
   }
   record->calibration = result.calibration;

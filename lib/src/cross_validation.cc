@@ -1,10 +1,12 @@
 #include "eocal/cross_validation.h"
 
+#include <glog/logging.h>
+
 #include <algorithm>
-#include <array>
 #include <atomic>
 #include <cmath>
-#include <map>
+#include <functional>
+#include <limits>
 #include <random>
 #include <string>
 #include <thread>
@@ -14,30 +16,52 @@
 #include "eocal/error.h"
 #include "eocal/localization.h"
 #include "eocal/residuals.h"
+#include "unique_ids.h"
 
 namespace eocal {
 namespace {
 
-// The fold of every observation (-1: masked), groups by id when ids repeat.
-std::vector<int> AssignFolds(const ObservationSet& set, const CrossValidationOptions& cv,
-                             int* num_groups) {
+// The group of every observation (-1: masked): its own, or, when ids repeat, that of the first
+// observation with its id. The ids are compared as views into the set's list, through an
+// open-addressing table of first indices (no copy of an id; none at all when no id repeats).
+std::vector<int> GroupObservations(const ObservationSet& set, int num_threads, int* num_groups) {
   const int n = set.size();
+  const bool repeats = internal::FindFirstRepeatedId(set.ids, num_threads).later >= 0;
+  std::vector<int> first;  // slot -> the first observation with the id hashed there, or -1
+  if (repeats) {
+    size_t slots = 1;
+    while (slots < 2 * set.ids.size()) slots <<= 1;
+    first.assign(slots, -1);
+  }
+  const size_t last_slot = first.empty() ? 0 : first.size() - 1;
   std::vector<int> group(n, -1);
-  std::map<std::string, int> by_id;
   int groups = 0;
   for (int i = 0; i < n; ++i) {
-    const Observation& o = set.observations[i];
-    if (o.masked()) continue;
+    if (set.observations[i].masked()) continue;
     const std::string_view id = set.id(i);
-    if (id.empty()) {
+    if (!repeats || id.empty()) {
       group[i] = groups++;
       continue;
     }
-    const auto [it, inserted] = by_id.emplace(id, groups);
-    if (inserted) ++groups;
-    group[i] = it->second;
+    size_t slot = std::hash<std::string_view>()(id) & last_slot;
+    while (first[slot] >= 0 && set.id(first[slot]) != id) slot = (slot + 1) & last_slot;
+    if (first[slot] < 0) {
+      first[slot] = i;
+      group[i] = groups++;
+    } else {
+      group[i] = group[first[slot]];
+    }
   }
   *num_groups = groups;
+  return group;
+}
+
+// The fold of every observation (-1: masked): the groups in a random order, dealt to the folds
+// in turn (sizes differ by at most one).
+std::vector<int> AssignFolds(const ObservationSet& set, const CrossValidationOptions& cv,
+                             int* num_groups) {
+  std::vector<int> fold = GroupObservations(set, cv.num_threads, num_groups);
+  const int groups = *num_groups;
   if (cv.folds < 2)
     throw Error("cross-validation needs at least 2 folds", "give --cross_validate=K with K >= 2");
   if (cv.folds > groups)
@@ -45,67 +69,81 @@ std::vector<int> AssignFolds(const ObservationSet& set, const CrossValidationOpt
                     " folds, but the survey has " + std::to_string(groups) +
                     " targets (observations, or ids when repeated)",
                 "give at most " + std::to_string(groups) + " folds (that many is leave-one-out)");
-  // Groups in a random order, dealt to the folds in turn: sizes differ by at most one.
   std::vector<int> order(groups);
   for (int g = 0; g < groups; ++g) order[g] = g;
   std::mt19937_64 rng(cv.seed);
   std::shuffle(order.begin(), order.end(), rng);
   std::vector<int> fold_of_group(groups);
   for (int k = 0; k < groups; ++k) fold_of_group[order[k]] = k % cv.folds;
-  std::vector<int> fold(n, -1);
-  for (int i = 0; i < n; ++i)
-    if (group[i] >= 0) fold[i] = fold_of_group[group[i]];
+  for (int& f : fold)
+    if (f >= 0) f = fold_of_group[f];
   return fold;
 }
 
-// On-sky errors (arcsec) of one residual.
-void SkyErrors(const ObservationResidual& r, const Observation& o, AzimuthConvention c, double* da,
-               double* de) {
-  const double el = AzElFromVector(o.target_in_local, c).el_deg;
-  *da = r.az_deg * std::cos(DegToRad(el)) * 3600.0;
-  *de = r.el_deg * 3600.0;
+// The training set of fold k: the observations of the other folds (none masked), without ids
+// (the fit does not read them).
+ObservationSet TrainingSet(const ObservationSet& set, const std::vector<int>& fold, int k) {
+  ObservationSet training;
+  training.convention = set.convention;
+  training.source_name = set.source_name;
+  training.validated = set.validated;  // a part of a valid set is valid
+  const int n = set.size();
+  training.observations.reserve(
+      std::count_if(fold.begin(), fold.end(), [k](int f) { return f >= 0 && f != k; }));
+  for (int i = 0; i < n; ++i)
+    if (fold[i] >= 0 && fold[i] != k) training.observations.push_back(set.observations[i]);
+  return training;
 }
 
-PredictionErrors ErrorsOf(std::vector<double> v) {
+// On-sky errors (arcsec) of one residual: dA cos E at the target's elevation, dE.
+HeldOutPredictions::SkyError SkyErrorOf(const ObservationResidual& r, const Observation& o,
+                                        AzimuthConvention c) {
+  const double el = AzElFromVector(o.target_in_local, c).el_deg;
+  return {static_cast<float>(r.az_deg * std::cos(DegToRad(el)) * 3600.0),
+          static_cast<float>(r.el_deg * 3600.0)};
+}
+
+PredictionErrors ErrorsOf(std::vector<float>* v) {
   PredictionErrors e;
-  if (v.empty()) return e;
+  if (v->empty()) return e;
   double ss = 0.0;
-  for (double& x : v) {
-    ss += x * x;
+  for (float& x : *v) {
+    ss += static_cast<double>(x) * x;
     x = std::abs(x);
   }
-  e.rms_arcsec = std::sqrt(ss / v.size());
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::ceil(0.95 * v.size())) - 1);
-  std::nth_element(v.begin(), v.begin() + k, v.end());
-  e.p95_arcsec = v[k];
+  e.rms_arcsec = std::sqrt(ss / v->size());
+  const size_t k = std::min(v->size() - 1, static_cast<size_t>(std::ceil(0.95 * v->size())) - 1);
+  std::nth_element(v->begin(), v->begin() + k, v->end());
+  e.p95_arcsec = (*v)[k];
   return e;
 }
 
+// Sky errors per axis and combined, arcsec.
 struct Errors {
-  std::vector<double> az, el, total;
-  void Add(double da, double de) {
-    az.push_back(da);
-    el.push_back(de);
-    total.push_back(std::hypot(da, de));
+  std::vector<float> az, el, total;
+  void Add(HeldOutPredictions::SkyError e) {
+    az.push_back(e.azimuth_arcsec);
+    el.push_back(e.elevation_arcsec);
+    total.push_back(std::hypot(e.azimuth_arcsec, e.elevation_arcsec));
+  }
+  void Into(PredictionErrors* a, PredictionErrors* e, PredictionErrors* t) {
+    *a = ErrorsOf(&az);
+    *e = ErrorsOf(&el);
+    *t = ErrorsOf(&total);
   }
 };
 
 }  // namespace
 
-CrossValidationResult CrossValidate(const RefineOptions& options, const ObservationSet& set,
-                                    const RefineResult& full, const RefineSummary& full_summary,
-                                    const CrossValidationOptions& cv) {
-  CrossValidationResult out;
+HeldOutPredictions PredictHeldOut(const RefineOptions& options, const ObservationSet& set,
+                                  const CrossValidationOptions& cv) {
+  HeldOutPredictions out;
   const std::vector<int> fold = AssignFolds(set, cv, &out.num_groups);
   out.folds = cv.folds;
   const int n = set.size();
-  // Predicted: the full fit's inliers (a blunder's prediction error says nothing of the model).
-  std::vector<bool> predicted(n, false);
-  for (int i = 0; i < n; ++i)
-    predicted[i] = fold[i] >= 0 && (full.residuals.empty() || !full.residuals[i].outlier);
-  // Each held-out observation's angle residuals at its fold's calibration (deg).
-  std::vector<std::array<double, 2>> held_out(n, {0.0, 0.0});
-  std::vector<bool> fold_failed(cv.folds, false);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  out.sky_errors.assign(n, {nan, nan});
+  std::vector<char> fold_failed(cv.folds, 0);
   const bool parallel_folds = n <= CrossValidationOptions::kParallelFoldsMaxObservations;
   RefineOptions fold_options = options;
   fold_options.num_threads = parallel_folds ? 1 : std::max(1, cv.num_threads);
@@ -114,25 +152,18 @@ CrossValidationResult CrossValidate(const RefineOptions& options, const Observat
   std::atomic<int> next{0};
   auto work = [&] {
     for (int k = next++; k < cv.folds; k = next++) {
-      // The observations without their ids (the fit does not read them), the fold masked.
-      ObservationSet training;
-      training.observations = set.observations;
-      training.convention = set.convention;
-      training.source_name = set.source_name;
-      for (int i = 0; i < n; ++i)
-        if (fold[i] == k) training.observations[i].weight = 0.0;  // masked: left out of the fit
       try {
         RefineResult r;
         RefineSummary s;
-        Refine(fold_options, training, &r, &s);
+        Refine(fold_options, TrainingSet(set, fold, k), &r, &s);
         for (int i = 0; i < n; ++i) {
           if (fold[i] != k) continue;
           double cos_el = 1.0;
           const ObservationResidual res = ResidualOf(r.calibration, set.observations[i], &cos_el);
-          held_out[i] = {res.az_deg, res.el_deg};
+          out.sky_errors[i] = SkyErrorOf(res, set.observations[i], set.convention);
         }
       } catch (const Error&) {
-        fold_failed[k] = true;  // e.g. a fold that leaves too few targets
+        fold_failed[k] = 1;  // e.g. a fold that leaves too few targets
       }
     }
   };
@@ -141,8 +172,19 @@ CrossValidationResult CrossValidate(const RefineOptions& options, const Observat
   for (int t = 1; t < threads; ++t) pool.emplace_back(work);
   work();
   for (std::thread& t : pool) t.join();
-  out.failed_folds = static_cast<int>(std::count(fold_failed.begin(), fold_failed.end(), true));
+  out.failed_folds = static_cast<int>(std::count(fold_failed.begin(), fold_failed.end(), 1));
+  return out;
+}
 
+CrossValidationResult ScoreCrossValidation(const HeldOutPredictions& held_out,
+                                           const RefineOptions& options, const ObservationSet& set,
+                                           const RefineResult& full,
+                                           const RefineSummary& full_summary) {
+  CHECK_EQ(held_out.sky_errors.size(), set.observations.size()) << "held out from another set";
+  CrossValidationResult out;
+  out.folds = held_out.folds;
+  out.num_groups = held_out.num_groups;
+  out.failed_folds = held_out.failed_folds;
   Errors cv_errors, fit_errors;
   double pred_az = 0.0, pred_el = 0.0;
   const double noise_deg2 = full_summary.variance_factor * std::pow(options.sigma_arcsec / 3600, 2);
@@ -150,18 +192,15 @@ CrossValidationResult CrossValidate(const RefineOptions& options, const Observat
   std::optional<ParameterCovariance> cov;
   if (full.covariance.array().isFinite().any())
     cov = full.covariance.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; });
+  const int n = set.size();
   for (int i = 0; i < n; ++i) {
-    if (!predicted[i] || fold_failed[fold[i]]) continue;
+    // Predicted: the full fit's inliers (a blunder's prediction error says nothing of the model).
+    const HeldOutPredictions::SkyError held = held_out.sky_errors[i];
+    if (std::isnan(held.azimuth_arcsec)) continue;
+    if (!full.residuals.empty() && full.residuals[i].outlier) continue;
     const Observation& o = set.observations[i];
-    double da = 0.0, de = 0.0;
-    ObservationResidual held;
-    held.az_deg = held_out[i][0], held.el_deg = held_out[i][1];
-    SkyErrors(held, o, set.convention, &da, &de);
-    cv_errors.Add(da, de);
-    if (!full.residuals.empty()) {
-      SkyErrors(full.residuals[i], o, set.convention, &da, &de);
-      fit_errors.Add(da, de);
-    }
+    cv_errors.Add(held);
+    if (!full.residuals.empty()) fit_errors.Add(SkyErrorOf(full.residuals[i], o, set.convention));
     const GuidanceCommand g = o.reference_is_direction
                                   ? PointAtDirection(full.calibration, cov, o.target_in_local)
                                   : PointAtTarget(full.calibration, cov, o.target_in_local);
@@ -172,17 +211,19 @@ CrossValidationResult CrossValidate(const RefineOptions& options, const Observat
     pred_el += noise_deg2 + var_el;
     ++out.num_predicted;
   }
-  out.azimuth = ErrorsOf(cv_errors.az);
-  out.elevation = ErrorsOf(cv_errors.el);
-  out.total = ErrorsOf(cv_errors.total);
-  out.fit_azimuth = ErrorsOf(fit_errors.az);
-  out.fit_elevation = ErrorsOf(fit_errors.el);
-  out.fit_total = ErrorsOf(fit_errors.total);
+  cv_errors.Into(&out.azimuth, &out.elevation, &out.total);
+  fit_errors.Into(&out.fit_azimuth, &out.fit_elevation, &out.fit_total);
   if (out.num_predicted > 0) {
     out.predicted_azimuth_arcsec = std::sqrt(pred_az / out.num_predicted) * 3600;
     out.predicted_elevation_arcsec = std::sqrt(pred_el / out.num_predicted) * 3600;
   }
   return out;
+}
+
+CrossValidationResult CrossValidate(const RefineOptions& options, const ObservationSet& set,
+                                    const RefineResult& full, const RefineSummary& full_summary,
+                                    const CrossValidationOptions& cv) {
+  return ScoreCrossValidation(PredictHeldOut(options, set, cv), options, set, full, full_summary);
 }
 
 }  // namespace eocal

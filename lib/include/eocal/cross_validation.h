@@ -9,6 +9,7 @@
 #define EOCAL_CROSS_VALIDATION_H_
 
 #include <cstdint>
+#include <vector>
 
 #include "eocal/observations.h"
 #include "eocal/refine.h"
@@ -21,7 +22,8 @@ struct CrossValidationOptions {
   std::uint64_t seed = 1;  // the random assignment of groups to folds
   // Threads: folds refined in parallel, each refinement on one thread; beyond
   // kParallelFoldsMaxObservations observations one fold at a time on every thread (one training
-  // set in memory at a time).
+  // set in memory at a time). A training set holds only the other folds' observations (not the
+  // masked ones).
   int num_threads = 1;
   static constexpr int kParallelFoldsMaxObservations = 100000;
 };
@@ -46,9 +48,37 @@ struct CrossValidationResult {
   double predicted_azimuth_arcsec = 0.0, predicted_elevation_arcsec = 0.0;
 };
 
-// Cross-validates `options` (the refinement as configured) on `set`, whose full fit is
-// `full_result` (its outlier flags and covariance). Throws eocal::Error for folds < 2 or more
-// folds than groups.
+// The folds' half of the cross-validation: each fold's observations predicted by the refinement
+// of the others, before (and without) the full fit. Calibrate() runs it before the full fit, so
+// that a training set and the full fit's residuals are never in memory together.
+struct HeldOutPredictions {
+  int folds = 0;
+  int num_groups = 0;
+  int failed_folds = 0;  // folds whose training set determined no calibration
+  // Per observation, its prediction error on the sky at its fold's calibration, arcsec: azimuth
+  // as dA cos E, elevation dE (float: 8 bytes an observation). NaN when it was not predicted
+  // (masked, or its fold failed).
+  struct SkyError {
+    float azimuth_arcsec, elevation_arcsec;
+  };
+  std::vector<SkyError> sky_errors;
+};
+
+// The folds of `options` (the refinement as configured, without residuals or data snooping) on
+// `set`. Throws eocal::Error for folds < 2 or more folds than groups.
+HeldOutPredictions PredictHeldOut(const RefineOptions& options, const ObservationSet& set,
+                                  const CrossValidationOptions& cv);
+
+// The prediction errors of `held_out` over the full fit's inliers, and the full fit's own
+// residuals and covariance prediction over the same observations. `full_result` is the full fit
+// of `options` on `set`, with its residuals (their outlier flags).
+CrossValidationResult ScoreCrossValidation(const HeldOutPredictions& held_out,
+                                           const RefineOptions& options, const ObservationSet& set,
+                                           const RefineResult& full_result,
+                                           const RefineSummary& full_summary);
+
+// Both: cross-validates `options` on `set`, whose full fit is `full_result` (its outlier flags
+// and covariance). Throws eocal::Error for folds < 2 or more folds than groups.
 CrossValidationResult CrossValidate(const RefineOptions& options, const ObservationSet& set,
                                     const RefineResult& full_result,
                                     const RefineSummary& full_summary,

@@ -94,21 +94,41 @@ std::shared_ptr<std::vector<int>> ViewOfAll(const ObservationSet& set, PointingA
   return all;
 }
 
+// A simulated survey, the solver's array of it with every index, and a start away from the truth
+// (so that the gradient is not zero).
+struct SolverFixture {
+  SolverFixture(const Calibration& truth, const SimulationOptions& sim)
+      : survey(Simulate(sim, truth)),
+        obs(survey.observations.size()),
+        all(ViewOfAll(survey.observations, &obs)),
+        start(truth) {
+    start.translation_in_gimbal.x() += 0.5;
+  }
+  const SimulatedSurvey survey;
+  PointingArray obs;
+  const std::shared_ptr<std::vector<int>> all;
+  Calibration start;
+};
+
+SimulationOptions Targets(int num_targets) {
+  SimulationOptions sim;
+  sim.num_targets = num_targets;
+  return sim;
+}
+
 TEST(BatchedPointingCost, CostGradientAndNormalMatrixEqualThePerObservationSums) {
   Calibration truth = TruthWithTerms();
   truth.terms = AxisTerms();
   truth.range_terms = RangeTerms();
-  SimulationOptions sim;
-  sim.num_targets = 150;
+  SimulationOptions sim = Targets(150);
   sim.outlier_fraction = 0.1;  // some large residuals, where the robust loss matters
-  const SimulatedSurvey survey = Simulate(sim, truth);
+  SolverFixture f(truth, sim);
+  const SimulatedSurvey& survey = f.survey;
   const int n = survey.observations.size();
-  PointingArray obs(n);
-  const auto all = ViewOfAll(survey.observations, &obs);
-  // Away from the optimum, so that the gradient is not zero.
-  Calibration start = truth;
+  PointingArray& obs = f.obs;
+  const auto& all = f.all;
+  Calibration start = f.start;
   start.pitch_offset_deg += 0.01;
-  start.translation_in_gimbal.x() += 0.5;
   const SolverState s = SolverState::FromCalibration(start);
   for (LossType type : {LossType::kNone, LossType::kCauchy}) {
     std::unique_ptr<ceres::LossFunction> loss = MakeLoss(type, 3.0);
@@ -145,22 +165,16 @@ TEST(BatchedPointingCost, CostGradientAndNormalMatrixEqualThePerObservationSums)
 // cost, and the same gradient and Gauss-Newton matrix over the other 12 parameters, as the block
 // over all 14.
 TEST(BatchedPointingCost, RangeTermsHeldGiveTheSameCostAndRowsOverTheOthers) {
-  SimulationOptions sim;
-  sim.num_targets = 150;
-  const SimulatedSurvey survey = Simulate(sim, TruthWithTerms());
-  const int n = survey.observations.size();
-  PointingArray obs(n);
-  const auto all = ViewOfAll(survey.observations, &obs);
-  Calibration start = TruthWithTerms();
-  start.translation_in_gimbal.x() += 0.5;  // away from the optimum: a gradient
-  SolverState s = SolverState::FromCalibration(start);
+  SolverFixture f(TruthWithTerms(), Targets(150));
+  SolverState s = SolverState::FromCalibration(f.start);
   const double* params[5] = {s.q, s.t, s.d, s.terms, s.range_terms};
   const int sizes[5] = {4, 3, 1, 4, 2};
   Eigen::MatrixXd j[2];
   Eigen::VectorXd r[2];
   int k = 0;
   for (BatchedModel model : {BatchedModel::kTerms, BatchedModel::kTermsRangeHeld}) {
-    const BatchedPointingCost c(&obs, all, survey.observations.convention, nullptr, nullptr, model);
+    const BatchedPointingCost c(&f.obs, f.all, f.survey.observations.convention, nullptr, nullptr,
+                                model);
     const int m = c.num_residuals();
     std::vector<std::vector<double>> jb(5);
     double* jac[5];
@@ -188,16 +202,11 @@ TEST(BatchedPointingCost, RangeTermsHeldGiveTheSameCostAndRowsOverTheOthers) {
 // (the same cost, gradient and Gauss-Newton matrix as a full evaluation, to rounding), the older
 // of two evaluated points is still served, and a point farther away is evaluated in full.
 TEST(BatchedPointingCost, CachedLinearizationEqualsAFullEvaluation) {
-  SimulationOptions sim;
-  sim.num_targets = 200;
-  const SimulatedSurvey survey = Simulate(sim, TruthWithTerms());
-  const int n = survey.observations.size();
-  PointingArray obs(n);
-  const auto all = ViewOfAll(survey.observations, &obs);
-  const AzimuthConvention conv = survey.observations.convention;
-  Calibration start = TruthWithTerms();
-  start.translation_in_gimbal.x() += 0.5;
-  SolverState a = SolverState::FromCalibration(start);
+  SolverFixture f(TruthWithTerms(), Targets(200));
+  const PointingArray& obs = f.obs;
+  const auto& all = f.all;
+  const AzimuthConvention conv = f.survey.observations.convention;
+  SolverState a = SolverState::FromCalibration(f.start);
   SolverState near = a, edge = a, far = a;
   near.t[0] += 3e-11;  // within the linearization step (1e-9 of the parameters)
   near.d[0] += 2e-11;

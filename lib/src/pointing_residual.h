@@ -160,19 +160,22 @@ void EvaluatePointingResiduals(const PointingObservation& o, AzimuthConvention c
 // The measured direction m with axis terms (GimbalDirectionInFrame() of the reading; `frame`:
 // MakeAxisFrame(terms_rad)) and the unit tangents of the sphere at it along increasing azimuth
 // (clockwise from North) and elevation.
-// `cos_sin_true_e` as GimbalDirectionInFrame()'s.
+// `cos_sin_true_e` as GimbalDirectionInFrame()'s; `inv_h` (may be null) receives 1 / |m_xy|, or 0
+// at the zenith, where the tangents are the reading's (constant).
 template <typename T>
 void TermsDirectionAndTangents(const PointingObservation& o, const AxisFrame<T>& frame,
                                const T& d_rad, const T* terms_rad, T* m, T* t_az, T* t_el,
-                               T* cos_sin_true_e = nullptr) {
+                               T* cos_sin_true_e = nullptr, T* inv_h = nullptr) {
   using std::sqrt;
   GimbalDirectionInFrame(frame, o.cos_az, o.sin_az, o.cos_el, o.sin_el, d_rad, terms_rad, m,
                          cos_sin_true_e);
   T hx = m[0], hy = m[1];
   T h = sqrt(hx * hx + hy * hy);
-  if (!(h > T(1e-12))) {  // at the zenith: the reading's azimuth
+  const bool zenith = !(h > T(1e-12));
+  if (zenith) {  // the reading's azimuth
     hx = T(o.sin_az), hy = T(o.cos_az), h = T(1);
   }
+  if (inv_h != nullptr) *inv_h = zenith ? T(0) : T(1) / h;
   const T ux = hx / h, uy = hy / h;
   t_az[0] = uy, t_az[1] = -ux, t_az[2] = T(0);
   t_el[0] = -m[2] * ux, t_el[1] = -m[2] * uy, t_el[2] = h;
@@ -302,6 +305,7 @@ struct TermsGeometry {
   double p[3], v_cross_x[3];  // PointForUnitQuaternion()
   double m[3], ta[3], te[3];  // TermsDirectionAndTangents()
   double true_e[2];           // cos and sin of the elevation with the index error and terms
+  double inv_h;               // 1 / |m_xy|, 0 at the zenith
   double pm, pa, pe;          // p.m, p.t_az, p.t_el
   double norm;                // |p| (with a measured range)
 };
@@ -319,7 +323,7 @@ inline int EvaluateTermsResiduals(const PointingObservation& o, const double* q,
   TermsGeometry local;
   TermsGeometry& g = geometry != nullptr ? *geometry : local;
   PointForUnitQuaternion(o, q, t, g.p, g.v_cross_x);
-  TermsDirectionAndTangents(o, frame, d[0], terms, g.m, g.ta, g.te, g.true_e);
+  TermsDirectionAndTangents(o, frame, d[0], terms, g.m, g.ta, g.te, g.true_e, &g.inv_h);
   const double* p = g.p;
   g.pm = p[0] * g.m[0] + p[1] * g.m[1] + p[2] * g.m[2];
   g.pa = p[0] * g.ta[0] + p[1] * g.ta[1];
@@ -345,15 +349,10 @@ inline AxisFrameDerivatives MakeAxisFrameDerivatives(const AxisFrame<double>& f)
   // b = (-sin CA, cos CA, 0), u = (cos NPAE, 0, sin NPAE).
   df.b_ca[0] = -f.b[1], df.b_ca[1] = f.b[0], df.b_ca[2] = 0.0;
   df.u_npae[0] = -f.u[2], df.u_npae[1] = 0.0, df.u_npae[2] = f.u[0];
-  const auto cross = [](const double* a, const double* b, double* out) {
-    out[0] = a[1] * b[2] - a[2] * b[1];
-    out[1] = a[2] * b[0] - a[0] * b[2];
-    out[2] = a[0] * b[1] - a[1] * b[0];
-  };
-  cross(f.u, df.b_ca, df.uxb_ca);
-  cross(df.u_npae, f.b, df.uxb_npae);
-  df.ub_ca = f.u[0] * df.b_ca[0] + f.u[1] * df.b_ca[1] + f.u[2] * df.b_ca[2];
-  df.ub_npae = df.u_npae[0] * f.b[0] + df.u_npae[1] * f.b[1] + df.u_npae[2] * f.b[2];
+  internal::Cross(f.u, df.b_ca, df.uxb_ca);
+  internal::Cross(df.u_npae, f.b, df.uxb_npae);
+  df.ub_ca = internal::Dot(f.u, df.b_ca);
+  df.ub_npae = internal::Dot(df.u_npae, f.b);
   return df;
 }
 
@@ -371,12 +370,10 @@ inline void TermsDirectionDerivatives(const PointingObservation& o, const AxisFr
     dv0[1][k] = df.b_ca[k] * ce + df.uxb_ca[k] * se + f.u[k] * df.ub_ca * (1.0 - ce);
     dv0[2][k] = df.uxb_npae[k] * se + (df.u_npae[k] * f.ub + f.u[k] * df.ub_npae) * (1.0 - ce);
   }
-  // The tangents from m (TermsDirectionAndTangents()): h = |m_xy|, (ux, uy) = m_xy / h.
+  // The tangents from m (TermsDirectionAndTangents()): t_az = (uy, -ux, 0) with
+  // (ux, uy) = m_xy / |m_xy|.
   const double* m = g.m;
-  const double h = std::sqrt(m[0] * m[0] + m[1] * m[1]);
-  const bool zenith = !(h > 1e-12);  // the reading's azimuth: ux, uy, h constant
-  const double inv_h = zenith ? 0.0 : 1.0 / h;
-  const double ux = zenith ? o.sin_az : m[0] * inv_h, uy = zenith ? o.cos_az : m[1] * inv_h;
+  const double inv_h = g.inv_h, ux = -g.ta[1], uy = g.ta[0];
   const double* p = g.p;
   double d3[3][3];  // d(pa, pe, pm) / d(delta, CA, NPAE)
   for (int c = 0; c < 3; ++c) {

@@ -141,16 +141,16 @@ void TestComponent(int k, double h, double r, const Shift& shift_per_bias, doubl
 // with (P = 14). Returns the number of residuals.
 struct AmbientRows {
   AmbientRows(AzimuthConvention c, const SolverState& s, double const* const* blocks)
-      : convention(c), state(s), cos_d(std::cos(s.d[0])), sin_d(std::sin(s.d[0])), terms(blocks) {}
+      : convention(c), at(s), terms(blocks) {}
   int operator()(const PointingObservation& o, double* r, double* a) const {
-    if (!state.with_terms)
-      return EvaluatePointingResidualsAnalytic(o, convention, state.q, state.t, cos_d, sin_d, r, a);
+    const SolverState& s = *at.state;
+    if (!s.with_terms)
+      return EvaluatePointingResidualsAnalytic(o, convention, s.q, s.t, at.cos_d, at.sin_d, r, a);
     return EvaluateTermsRows(terms, o, r, a);
   }
   AzimuthConvention convention;
-  const SolverState& state;
-  double cos_d, sin_d;
-  TermsPoint terms;
+  EvaluationPoint at;  // without terms
+  TermsPoint terms;    // with
 };
 
 // The tests of the observations [begin, end) with use[i] into *x (and *tests), from each

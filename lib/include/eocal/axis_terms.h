@@ -54,6 +54,18 @@ void CosSinOfSmallAngle(const T& x, T* c, T* s) {
   *c = cos(x), *s = sin(x);
 }
 
+// The cross product out = a x b and the dot product a.b of 3-vectors.
+template <typename T>
+void Cross(const T* a, const T* b, T* out) {
+  out[0] = a[1] * b[2] - a[2] * b[1];
+  out[1] = a[2] * b[0] - a[0] * b[2];
+  out[2] = a[0] * b[1] - a[1] * b[0];
+}
+template <typename T>
+T Dot(const T* a, const T* b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
 }  // namespace internal
 
 // What of the direction depends on the terms only, not on the reading: the boresight at zero
@@ -71,10 +83,8 @@ AxisFrame<T> MakeAxisFrame(const T* terms_rad) {
   internal::CosSinOfSmallAngle(terms_rad[kCA], &cos_ca, &sin_ca);
   internal::CosSinOfSmallAngle(terms_rad[kNPAE], &cos_npae, &sin_npae);
   AxisFrame<T> f{{-sin_ca, cos_ca, T(0)}, {cos_npae, T(0), sin_npae}, {}, {}};
-  f.uxb[0] = f.u[1] * f.b[2] - f.u[2] * f.b[1];
-  f.uxb[1] = f.u[2] * f.b[0] - f.u[0] * f.b[2];
-  f.uxb[2] = f.u[0] * f.b[1] - f.u[1] * f.b[0];
-  f.ub = f.u[0] * f.b[0] + f.u[1] * f.b[1] + f.u[2] * f.b[2];
+  internal::Cross(f.u, f.b, f.uxb);
+  f.ub = internal::Dot(f.u, f.b);
   return f;
 }
 

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -27,6 +28,18 @@ RefineOptions Options() {
   o.sigma_arcsec = 5.0;
   o.sigma_range = 0.3;
   return o;
+}
+
+// A simulated survey of num_targets targets, with the id of observation i "T" + id_of(i).
+template <typename IdOf>
+ObservationSet SurveyWithIds(int num_targets, std::uint64_t seed, IdOf id_of) {
+  SimulationOptions sim;
+  sim.num_targets = num_targets;
+  sim.seed = seed;
+  ObservationSet set = Simulate(sim, Truth()).observations;
+  set.ids.clear();
+  for (int i = 0; i < set.size(); ++i) set.ids.push_back("T" + std::to_string(id_of(i)));
+  return set;
 }
 
 CrossValidationResult CrossValidateFit(const RefineOptions& options, const ObservationSet& set,
@@ -75,12 +88,7 @@ TEST(CrossValidation, ShowsOverfittingThatTheFitResidualsHide) {
 }
 
 TEST(CrossValidation, RepeatedIdsAreHeldOutTogetherAndFoldsAreChecked) {
-  SimulationOptions sim;
-  sim.num_targets = 60;
-  sim.seed = 5;
-  ObservationSet set = Simulate(sim, Truth()).observations;
-  set.ids.clear();
-  for (int i = 0; i < set.size(); ++i) set.ids.push_back("T" + std::to_string(i / 3));
+  const ObservationSet set = SurveyWithIds(60, 5, [](int i) { return i / 3; });
   RefineOptions o = Options();
   const CrossValidationResult cv =
       CrossValidateFit(o, set, 20);  // 20 targets of 3 observations: LOO
@@ -117,12 +125,7 @@ TEST(CrossValidation, MaskedObservationsAreLeftOutAsIfAbsent) {
 
 TEST(CrossValidation, TheTwoPhasesAreTheWhole) {
   // PredictHeldOut() before the full fit (as Calibrate() runs them), then ScoreCrossValidation().
-  SimulationOptions sim;
-  sim.num_targets = 90;
-  sim.seed = 9;
-  ObservationSet set = Simulate(sim, Truth()).observations;
-  set.ids.clear();
-  for (int i = 0; i < set.size(); ++i) set.ids.push_back("T" + std::to_string(i % 45));
+  const ObservationSet set = SurveyWithIds(90, 9, [](int i) { return i % 45; });
   CrossValidationOptions cv;
   cv.folds = 5;
   const HeldOutPredictions held = PredictHeldOut(Options(), set, cv);

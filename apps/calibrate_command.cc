@@ -260,6 +260,7 @@ const Command kCalibrateCommand = {
      "outlier_threshold",
      "refit",
      "max_iterations",
+     "evaluation",
      "data_snooping",
      "cross_validate",
      "w_test_alpha",

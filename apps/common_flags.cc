@@ -91,6 +91,12 @@ DEFINE_bool(refit, true,
             "ceres: with a robust loss, solve again without the outliers (plain least squares); "
             "the estimate and sigmas are then those of the inliers.");
 DEFINE_int32(max_iterations, 100, "ceres: iteration limit of each solve.");
+DEFINE_string(evaluation, "batched",
+              "ceres: how the solver evaluates the cost: batched (analytic Jacobians accumulated "
+              "per block of observations) or autodiff (one automatically differentiated residual "
+              "block per observation: the straightforward formulation, the same estimate to the "
+              "solver's tolerance, about ten times slower and larger; the reference and the "
+              "baseline of docs/performance.md).");
 DEFINE_int32(cross_validate, 0,
              "ceres: K-fold cross-validation of the refinement (0: none; the number of targets: "
              "leave-one-out; repeated ids are held out together): the pointing error at "
@@ -215,6 +221,14 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   ro.outlier_threshold = FLAGS_outlier_threshold;
   ro.refit_without_outliers = FLAGS_refit;
   ro.max_iterations = FLAGS_max_iterations;
+  if (FLAGS_evaluation == "batched") {
+    ro.evaluation = eocal::RefineOptions::Evaluation::kBatched;
+  } else if (FLAGS_evaluation == "autodiff") {
+    ro.evaluation = eocal::RefineOptions::Evaluation::kAutoDiffPerObservation;
+  } else {
+    throw UsageError("invalid --evaluation '" + FLAGS_evaluation + "'",
+                     "use batched (the default) or autodiff");
+  }
   ro.data_snooping = FLAGS_data_snooping;
   ro.w_test_alpha = FLAGS_w_test_alpha;
   ro.test_power = FLAGS_test_power;
@@ -249,9 +263,10 @@ eocal::RefineOptions RefineOptionsFromFlags() {
 void CheckFlagsForMethod(eocal::Method method, const std::string& where) {
   if (method == eocal::Method::kCeres) return;
   static const char* const kCeresOnly[] = {
-      "loss",    "loss_scale_arcsec", "sigma_arcsec",      "sigma_range_m", "fix",
-      "initial", "use_ranges",        "outlier_threshold", "refit",         "max_iterations",
-      "terms",   "data_snooping",     "w_test_alpha",      "test_power",    "cross_validate"};
+      "loss",         "loss_scale_arcsec", "sigma_arcsec",   "sigma_range_m",
+      "fix",          "initial",           "use_ranges",     "outlier_threshold",
+      "refit",        "max_iterations",    "terms",          "data_snooping",
+      "w_test_alpha", "test_power",        "cross_validate", "evaluation"};
   static const char* const kPaperOnly[] = {"paper_tolerance_deg", "paper_max_iterations",
                                            "initial_pitch_offset_deg"};
   const std::string m = eocal::MethodName(method);

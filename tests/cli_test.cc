@@ -555,6 +555,39 @@ std::vector<std::pair<std::string, std::string>> HelpFlags(const std::string& su
 
 // Every subcommand x every flag of the program: a flag of the subcommand works with the default
 // its --help prints; any other flag is a usage error (exit 2) naming the flag and the subcommand.
+// --evaluation=autodiff, the per-observation formulation, gives the batched estimate (to the
+// solver's tolerance) and the same sigmas; a value it does not know and a closed form are usage
+// errors.
+TEST(Cli, EvaluationAutodiffGivesTheBatchedEstimate) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(
+      RunEocal("simulate --num_targets=200 --outlier_fraction=0.05 --output=" + dir + "/s.csv")
+          .exit_code,
+      0);
+  const std::string calibrate = "calibrate --observations=" + dir + "/s.csv --residuals=false";
+  ASSERT_EQ(RunEocal(calibrate + " --output=" + dir + "/b.json").exit_code, 0);
+  const auto r = RunEocal(calibrate + " --evaluation=autodiff --output=" + dir + "/a.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json b = ReadJson(dir + "/b.json"), a = ReadJson(dir + "/a.json");
+  // The estimates within 1e-4 of their sigma, the sigmas to 1e-4 of themselves.
+  const char* const sigma_names[7] = {"roll_deg", "pitch_deg", "yaw_deg",         "tx",
+                                      "ty",       "tz",        "pitch_offset_deg"};
+  for (int k = 0; k < 7; ++k) {
+    auto value = [k](const nlohmann::json& j) {
+      static const char* const euler[3] = {"roll", "pitch", "yaw"};
+      return k < 3   ? j["euler_xyz_deg"][euler[k]].get<double>()
+             : k < 6 ? j["translation"][k - 3].get<double>()
+                     : j["pitch_offset_deg"].get<double>();
+    };
+    const double sigma = b["sigma"][sigma_names[k]].get<double>();
+    EXPECT_NEAR(value(a), value(b), 1e-4 * sigma) << sigma_names[k];
+    EXPECT_NEAR(a["sigma"][sigma_names[k]].get<double>(), sigma, 1e-4 * sigma) << sigma_names[k];
+  }
+  EXPECT_EQ(a["refinement"]["num_outliers"], b["refinement"]["num_outliers"]);
+  EXPECT_EQ(RunEocal(calibrate + " --evaluation=numeric").exit_code, 2);
+  EXPECT_EQ(RunEocal(calibrate + " --evaluation=autodiff --method=svd").exit_code, 2);
+}
+
 TEST(Cli, EveryFlagOfEverySubcommandWorksOrIsAUsageError) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(RunEocal("simulate --num_targets=30 --output=" + dir + "/s.csv").exit_code, 0);

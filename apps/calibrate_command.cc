@@ -182,7 +182,10 @@ int RunCalibrate() {
     throw UsageError("--residuals_output with --residuals=false", "drop one of the flags");
   outputs.Check();
 
-  const eocal::ObservationSet set = ReadObservationsFromFlags();
+  eocal::ObservationSet set = ReadObservationsFromFlags();
+  // Angles only: the ranges dropped here, once, not copied away by every refinement.
+  if (options.method == eocal::Method::kCeres && !options.refine.use_ranges)
+    set.DropGimbalRanges();
   eocal::CalibrationRecord record;
   eocal::CalibrateSummary summary;
   VLOG(1) << "calibrating with method " << eocal::MethodName(options.method);

@@ -123,6 +123,25 @@ TEST(CrossValidation, MaskedObservationsAreLeftOutAsIfAbsent) {
   EXPECT_NEAR(a.fit_total.rms_arcsec, b.fit_total.rms_arcsec, 1e-6 * b.fit_total.rms_arcsec);
 }
 
+TEST(CrossValidation, AnglesOnlyPredictsWithoutTheRanges) {
+  // use_ranges = false on a survey with laser ranges: the survey without them, prediction too.
+  SimulationOptions sim;
+  sim.num_targets = 120;
+  sim.seed = 10;
+  const ObservationSet with = Simulate(sim, Truth()).observations;
+  ObservationSet without = with;
+  without.DropGimbalRanges();
+  ASSERT_FALSE(without.AnyHasGimbalRange());
+  RefineOptions o = Options();
+  o.use_ranges = false;
+  const CrossValidationResult a = CrossValidateFit(o, with, 6);
+  const CrossValidationResult b = CrossValidateFit(o, without, 6);
+  EXPECT_EQ(a.num_predicted, b.num_predicted);
+  EXPECT_DOUBLE_EQ(a.total.rms_arcsec, b.total.rms_arcsec);
+  EXPECT_DOUBLE_EQ(a.elevation.p95_arcsec, b.elevation.p95_arcsec);
+  EXPECT_DOUBLE_EQ(a.fit_total.rms_arcsec, b.fit_total.rms_arcsec);
+}
+
 TEST(CrossValidation, TheTwoPhasesAreTheWhole) {
   // PredictHeldOut() before the full fit (as Calibrate() runs them), then ScoreCrossValidation().
   const ObservationSet set = SurveyWithIds(90, 9, [](int i) { return i % 45; });

@@ -101,8 +101,10 @@ void FillFromRecord(const CalibrationRecord& record, BatchRow* row) {
 // The calibration, written with its report, or an exception.
 void Calibrate(const BatchOptions& options, const BatchSurvey& survey, const SurveyPaths& paths,
                BatchRow* row) {
-  const ObservationSet set = ReadObservations(survey.observations_path, survey.read);
+  ObservationSet set = ReadObservations(survey.observations_path, survey.read);
   CalibrateOptions calibrate = survey.calibrate;
+  // Angles only: the ranges dropped once, not copied away by the refinement.
+  if (calibrate.method == Method::kCeres && !calibrate.refine.use_ranges) set.DropGimbalRanges();
   calibrate.refine.num_threads = 1;  // the surveys are the parallelism
   if (options.write_reports) calibrate.include_residuals = true;
   CalibrationRecord record;

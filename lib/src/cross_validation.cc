@@ -158,9 +158,11 @@ HeldOutPredictions PredictHeldOut(const RefineOptions& options, const Observatio
         Refine(fold_options, TrainingSet(set, fold, k), &r, &s);
         for (int i = 0; i < n; ++i) {
           if (fold[i] != k) continue;
+          // Angles only: predicted without the laser range, as the fit's residuals are.
+          Observation o = set.observations[i];
+          if (!options.use_ranges) o.gimbal_range = std::nan("");
           double cos_el = 1.0;
-          const ObservationResidual res = ResidualOf(r.calibration, set.observations[i], &cos_el);
-          out.sky_errors[i] = SkyErrorOf(res, set.observations[i], set.convention);
+          out.sky_errors[i] = SkyErrorOf(ResidualOf(r.calibration, o, &cos_el), o, set.convention);
         }
       } catch (const Error&) {
         fold_failed[k] = 1;  // e.g. a fold that leaves too few targets

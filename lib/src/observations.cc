@@ -35,6 +35,10 @@ bool ObservationSet::AnyReferenceIsDirection() const {
   return false;
 }
 
+void ObservationSet::DropGimbalRanges() {
+  for (Observation& o : observations) o.gimbal_range = std::nan("");
+}
+
 void ObservationSet::Add(const Observation& o, std::string_view id) {
   observations.push_back(o);
   if (id.empty() && ids.empty()) return;  // no ids so far, none now

@@ -109,7 +109,7 @@ class PhaseTimer {
 // Angles only: the laser ranges are not used anywhere (guess, fit, residuals).
 ObservationSet WithoutRanges(const ObservationSet& input) {
   ObservationSet set = input;
-  for (Observation& o : set.observations) o.gimbal_range = std::nan("");
+  set.DropGimbalRanges();
   return set;
 }
 

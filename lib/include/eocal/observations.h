@@ -79,6 +79,11 @@ struct ObservationSet {
   bool AnyHasGimbalRange() const;
   bool AllReferencesAreDirections() const;
   bool AnyReferenceIsDirection() const;
+  // Forgets every laser range (NaN: not measured), for an angles-only calibration: Refine() with
+  // RefineOptions::use_ranges = false on a set with ranges refines a copy without them (the
+  // set's size again, in every refinement of a term selection or cross-validation); a caller
+  // that owns the set drops them in place instead, with the same results.
+  void DropGimbalRanges();
 
   // True when every observation passed ValidateObservations() (the readers set it). Refine() and
   // the paper's flow then do not check again; code that changes the observations afterwards must

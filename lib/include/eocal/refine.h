@@ -48,7 +48,9 @@ struct RefineOptions {
   // set the relative weighting of angles and ranges more than the size of the uncertainties.
   double sigma_arcsec = 5.0;
   double sigma_range = 0.5;
-  // Use the laser ranges when present (false: angles only).
+  // Use the laser ranges when present (false: angles only: the fit, the residuals and the
+  // cross-validation's predictions as if the set had none; Refine() then works on a copy of the
+  // set without them unless the caller dropped them, ObservationSet::DropGimbalRanges()).
   bool use_ranges = true;
 
   // Parameters and terms held at their initial values (parameters.h).

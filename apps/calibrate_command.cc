@@ -184,8 +184,7 @@ int RunCalibrate() {
 
   eocal::ObservationSet set = ReadObservationsFromFlags();
   // Angles only: the ranges dropped here, once, not copied away by every refinement.
-  if (options.method == eocal::Method::kCeres && !options.refine.use_ranges)
-    set.DropGimbalRanges();
+  if (options.method == eocal::Method::kCeres && !options.refine.use_ranges) set.DropGimbalRanges();
   eocal::CalibrationRecord record;
   eocal::CalibrateSummary summary;
   VLOG(1) << "calibrating with method " << eocal::MethodName(options.method);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -103,6 +104,16 @@ HeldOutPredictions::SkyError SkyErrorOf(const ObservationResidual& r, const Obse
           static_cast<float>(r.el_deg * 3600.0)};
 }
 
+// The float's shortest decimal as a double (8.956358, not 8.956357955932617): its digits are all
+// it knows.
+double ShortestDouble(float x) {
+  char text[32];
+  const std::to_chars_result end = std::to_chars(text, text + sizeof(text), x);
+  double d = x;
+  std::from_chars(text, end.ptr, d);
+  return d;
+}
+
 PredictionErrors ErrorsOf(std::vector<float>* v) {
   PredictionErrors e;
   if (v->empty()) return e;
@@ -114,7 +125,7 @@ PredictionErrors ErrorsOf(std::vector<float>* v) {
   e.rms_arcsec = std::sqrt(ss / v->size());
   const size_t k = std::min(v->size() - 1, static_cast<size_t>(std::ceil(0.95 * v->size())) - 1);
   std::nth_element(v->begin(), v->begin() + k, v->end());
-  e.p95_arcsec = (*v)[k];
+  e.p95_arcsec = ShortestDouble((*v)[k]);
   return e;
 }
 

@@ -81,19 +81,11 @@ std::vector<int> AssignFolds(const ObservationSet& set, const CrossValidationOpt
   return fold;
 }
 
-// The training set of fold k: the observations of the other folds (none masked), without ids
-// (the fit does not read them).
+// The training set of fold k: the observations of the other folds (none masked).
 ObservationSet TrainingSet(const ObservationSet& set, const std::vector<int>& fold, int k) {
-  ObservationSet training;
-  training.convention = set.convention;
-  training.source_name = set.source_name;
-  training.validated = set.validated;  // a part of a valid set is valid
-  const int n = set.size();
-  training.observations.reserve(
-      std::count_if(fold.begin(), fold.end(), [k](int f) { return f >= 0 && f != k; }));
-  for (int i = 0; i < n; ++i)
-    if (fold[i] >= 0 && fold[i] != k) training.observations.push_back(set.observations[i]);
-  return training;
+  std::vector<char> keep(fold.size());
+  for (size_t i = 0; i < fold.size(); ++i) keep[i] = fold[i] >= 0 && fold[i] != k;
+  return set.Subset(keep);
 }
 
 // On-sky errors (arcsec) of one residual: dA cos E at the target's elevation, dE.

@@ -1,5 +1,7 @@
 #include "eocal/observations.h"
 
+#include <glog/logging.h>
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -37,6 +39,18 @@ bool ObservationSet::AnyReferenceIsDirection() const {
 
 void ObservationSet::DropGimbalRanges() {
   for (Observation& o : observations) o.gimbal_range = std::nan("");
+}
+
+ObservationSet ObservationSet::Subset(const std::vector<char>& keep) const {
+  CHECK_EQ(keep.size(), observations.size()) << "one keep flag per observation";
+  ObservationSet part;
+  part.convention = convention;
+  part.source_name = source_name;
+  part.validated = validated;  // a part of a valid set is valid
+  part.observations.reserve(std::count(keep.begin(), keep.end(), 1));
+  for (size_t i = 0; i < observations.size(); ++i)
+    if (keep[i]) part.observations.push_back(observations[i]);
+  return part;
 }
 
 void ObservationSet::Add(const Observation& o, std::string_view id) {

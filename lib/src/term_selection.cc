@@ -114,20 +114,17 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
   // The observations the base fit left out (the outliers of a robust fit with the refit, those
   // data snooping rejected) are left out of every candidate fit; a plain fit's flagged outliers
   // stay, as they stay in its fit.
-  // (The observations without their ids, which no fit reads.)
-  ObservationSet inliers;
-  inliers.observations = set.observations;
-  inliers.convention = set.convention;
-  inliers.source_name = set.source_name;
+  // The candidates are fitted on a copy of the others only (no masked ones either: they are in
+  // no fit), so that its solver arrays have one weight again and are no larger than needed.
   const bool refit = b.loss != LossType::kNone && b.refit_without_outliers;
-  out.num_observations = set.size() - base_summary.num_masked;
-  for (size_t i = 0; i < base_result.residuals.size(); ++i) {
+  std::vector<char> keep(set.observations.size());
+  for (size_t i = 0; i < keep.size(); ++i) {
     const ObservationResidual& r = base_result.residuals[i];
-    if (r.masked || !(r.rejected || (refit && r.outlier))) continue;
-    inliers.observations[i].weight = 0.0;
-    --out.num_observations;
+    keep[i] = !r.masked && !(r.rejected || (refit && r.outlier));
   }
   base_result = RefineResult();  // its residuals are not needed again
+  const ObservationSet inliers = set.Subset(keep);
+  out.num_observations = inliers.size();
   RefineOptions ls = b;
   ls.loss = LossType::kNone;
   ls.compute_residuals = false;

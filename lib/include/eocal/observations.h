@@ -84,6 +84,10 @@ struct ObservationSet {
   // set's size again, in every refinement of a term selection or cross-validation); a caller
   // that owns the set drops them in place instead, with the same results.
   void DropGimbalRanges();
+  // The observations i with keep[i] (keep has one entry per observation), in order, without
+  // their ids (what a refinement of a part of the set needs: it reads no id), with the set's
+  // convention, source name and validated flag.
+  ObservationSet Subset(const std::vector<char>& keep) const;
 
   // True when every observation passed ValidateObservations() (the readers set it). Refine() and
   // the paper's flow then do not check again; code that changes the observations afterwards must

@@ -200,6 +200,14 @@ eocal::CalibrateOptions RefineOptionsOf(const py::dict& kw) {
       ro.refit_without_outliers = v.cast<bool>();
     } else if (key == "max_iterations") {
       ro.max_iterations = v.cast<int>();
+    } else if (key == "evaluation") {
+      const std::string e = v.cast<std::string>();
+      if (e == "batched")
+        ro.evaluation = eocal::RefineOptions::Evaluation::kBatched;
+      else if (e == "autodiff")
+        ro.evaluation = eocal::RefineOptions::Evaluation::kAutoDiffPerObservation;
+      else
+        throw eocal::Error("invalid evaluation '" + e + "'", "use 'batched' or 'autodiff'");
     } else if (key == "data_snooping") {
       ro.data_snooping = v.cast<bool>();
     } else if (key == "w_test_alpha") {
@@ -257,8 +265,8 @@ void BindEstimatorFunctions(py::module_& m) {
       R"doc(
 refine(obs, *, loss="cauchy", loss_scale_arcsec=0, sigma_arcsec=5, sigma_range_m=0.5,
        use_ranges=True, terms=[], fix=[], initial="closed_form", outlier_threshold=4,
-       refit=True, max_iterations=100, data_snooping=False, w_test_alpha=0.001,
-       test_power=0.8, threads=1, residuals=True) -> Result
+       refit=True, max_iterations=100, evaluation="batched", data_snooping=False,
+       w_test_alpha=0.001, test_power=0.8, threads=1, residuals=True) -> Result
 
 The joint Ceres refinement of rotation, translation and pitch offset (and `terms`: CA, NPAE,
 TF, TX, RC, RS) from the closed form, with a robust loss, outlier classification, the refit on

@@ -201,3 +201,15 @@ def test_station_keeps_full_precision(tmp_path):
     a = eocal.read_observations(str(path), station="34.200000123,108.900000456,450.0000007")
     b = eocal.read_observations(str(path), station=(34.200000123, 108.900000456, 450.0000007))
     np.testing.assert_array_equal(a.target_in_local, b.target_in_local)
+
+
+def test_autodiff_evaluation_gives_the_batched_estimate():
+    obs, _, _ = eocal.simulate(num_targets=200, outlier_fraction=0.05, seed=6)
+    batched = eocal.refine(obs, sigma_range_m=0.3)
+    autodiff = eocal.refine(obs, sigma_range_m=0.3, evaluation="autodiff")
+    assert np.allclose(autodiff.calibration.euler_deg, batched.calibration.euler_deg,
+                       rtol=0, atol=1e-9)
+    assert np.allclose(autodiff.calibration.T, batched.calibration.T, rtol=0, atol=1e-9)
+    assert np.array_equal(autodiff.outliers, batched.outliers)
+    with pytest.raises(eocal.Error):
+        eocal.refine(obs, evaluation="numeric")

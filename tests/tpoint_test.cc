@@ -164,6 +164,15 @@ TEST(Tpoint, MalformedFilesGiveLocations) {
   EXPECT_THAT(error, HasSubstr("already one of the 7 parameters"));
   EXPECT_TRUE(ParseTermList("ca, npae,TF", &enabled, &error));
   EXPECT_TRUE(enabled[kCA] && enabled[kNPAE] && enabled[kTF] && !enabled[kTX]);
+  // A file that is neither a calibration JSON nor a term list (an observations CSV given as
+  // --calibration) says what a calibration is.
+  try {
+    ParseTpointTermList("id,gimbal_az_deg\nS1,10\n", "obs.csv");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("obs.csv:2:1"));
+    EXPECT_THAT(e.hint(), HasSubstr("eocal calibrate --output"));
+  }
 }
 
 }  // namespace

@@ -154,7 +154,9 @@ TpointTermList ParseTpointTermList(std::string_view text, const std::string& sou
       if (tokens.size() < 3 || tokens[0].text != "T" || !ToNumber(tokens[1].text, &n) ||
           !ToNumber(tokens[2].text, &rms))
         throw Error(SourceLocation{source, line_no, tokens[0].column},
-                    "expected the 'T  N  SKY_RMS ...' line of a TPOINT term list");
+                    "expected the 'T  N  SKY_RMS ...' line of a TPOINT term list",
+                    "a calibration is a JSON written by `eocal calibrate --output` or a TPOINT "
+                    "term list written by its --tpoint_output (docs/formats.md)");
       list.num_observations = static_cast<int>(n);
       list.sky_rms_arcsec = rms;
       have_t = true;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -31,8 +32,19 @@ DEFINE_double(drift_sigmas, 3.0,
 namespace eocal_cli {
 namespace {
 
+// True when `path` is an output of an earlier batch into the output directory (its summary or
+// drift report, or a shard's), which a pattern such as 'DIR/*.csv' matches on a re-run.
+bool IsEarlierBatchOutput(const std::string& path) {
+  if (!eocal::IsReservedBatchName(eocal::BatchNameOfPath(path))) return false;
+  std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  if (dir.empty()) dir = ".";
+  std::error_code error;
+  return std::filesystem::equivalent(dir, FLAGS_output_dir, error);
+}
+
 // The positional arguments, with quoted glob patterns (for lists too long for the shell)
-// expanded; a pattern that matches nothing is an error.
+// expanded, but for the batch's own earlier outputs (a note names each); a pattern that matches
+// nothing is an error.
 std::vector<std::string> ObservationFiles() {
   std::vector<std::string> files;
   for (const std::string& arg : PositionalArgs()) {
@@ -46,8 +58,20 @@ std::vector<std::string> ObservationFiles() {
       if (rc != GLOB_NOMATCH) ::globfree(&g);
       throw UsageError("no file matches '" + arg + "'", "check the pattern and the directory");
     }
-    for (size_t i = 0; i < g.gl_pathc; ++i) files.emplace_back(g.gl_pathv[i]);
+    for (size_t i = 0; i < g.gl_pathc; ++i) {
+      if (IsEarlierBatchOutput(g.gl_pathv[i])) {
+        std::fprintf(stderr,
+                     "eocal: note: '%s' matches %s, a summary of an earlier batch: not a "
+                     "survey\n",
+                     arg.c_str(), g.gl_pathv[i]);
+        continue;
+      }
+      files.emplace_back(g.gl_pathv[i]);
+    }
     ::globfree(&g);
+    if (files.empty())
+      throw UsageError("'" + arg + "' matches only the outputs of an earlier batch",
+                       "check the pattern and the directory");
   }
   return files;
 }
@@ -115,20 +139,22 @@ int RunBatch() {
     progress.Update(static_cast<double>(done) / total,
                     "(" + std::to_string(done) + "/" + std::to_string(total) + " surveys)");
   };
-  eocal::BatchSummary summary;
-  eocal::RunBatch(options, surveys, &summary);
-  progress.Done();
-  failed = summary.num_failed;
-  const std::string base = FLAGS_output_dir + "/summary" + suffix;
+  // The batch's own outputs are checked before any survey runs.
+  const eocal::BatchOutputPaths paths = eocal::BatchOutputPathsOf(FLAGS_output_dir, suffix);
   eocal::OutputFiles outputs;
-  outputs.AddOutput("summary CSV", base + ".csv");
-  outputs.AddOutput("summary JSON", base + ".json");
+  outputs.AddInput("--manifest", FLAGS_manifest);
+  outputs.AddOutput("summary CSV", paths.summary_csv);
+  outputs.AddOutput("summary JSON", paths.summary_json);
   const bool labelled = std::any_of(surveys.begin(), surveys.end(),
                                     [](const eocal::BatchSurvey& s) { return !s.label.empty(); });
   eocal::DriftOptions drift;
   drift.flag_sigmas = FLAGS_drift_sigmas;
-  if (labelled) outputs.AddOutput("drift report", FLAGS_output_dir + "/drift" + suffix + ".html");
+  if (labelled) outputs.AddOutput("drift report", paths.drift_report);
   outputs.Check();
+  eocal::BatchSummary summary;
+  eocal::RunBatch(options, surveys, &summary);
+  progress.Done();
+  failed = summary.num_failed;
   outputs.StageStream("summary CSV", [&](const eocal::OutputFiles::Writer& write) {
     eocal::StreamBatchSummaryCsv(summary, write);
   });

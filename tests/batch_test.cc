@@ -255,3 +255,45 @@ TEST(BatchTest, CliUsageErrors) {
 }
 
 }  // namespace
+
+namespace {
+
+// The batch's own outputs are no survey's: "summary" and "drift" (and a shard's) are reserved
+// names, and a re-run of `eocal batch --output_dir=DIR 'DIR/*.csv'` leaves its earlier summary
+// out of the surveys (with a note) instead of reading it as a survey and then replacing it.
+TEST(BatchTest, TheBatchsOwnOutputsAreNoSurveys) {
+  EXPECT_TRUE(eocal::IsReservedBatchName("summary"));
+  EXPECT_TRUE(eocal::IsReservedBatchName("drift"));
+  EXPECT_TRUE(eocal::IsReservedBatchName("summary.3-of-16"));
+  EXPECT_FALSE(eocal::IsReservedBatchName("summary_2026"));
+  EXPECT_FALSE(eocal::IsReservedBatchName("summary.3-of-"));
+  EXPECT_FALSE(eocal::IsReservedBatchName("summary.-of-4"));
+  EXPECT_FALSE(eocal::IsReservedBatchName("drifts"));
+  EXPECT_EQ(eocal::BatchOutputPathsOf("d", ".1-of-2").summary_json, "d/summary.1-of-2.json");
+
+  const std::string dir = TempDir();
+  WriteSurvey(dir + "/a.csv", 1);
+  WriteSurvey(dir + "/b.csv", 2);
+  const std::string run = "batch --output_dir=" + dir + " '" + dir + "/*.csv'";
+  ASSERT_EQ(RunEocal(run).exit_code, 0);
+  const std::string summary = ReadText(dir + "/summary.csv");
+  ASSERT_THAT(summary, HasSubstr("\na,"));
+  const auto again = RunEocal(run);
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_THAT(again.output, HasSubstr("summary of an earlier batch: not a survey"));
+  EXPECT_THAT(again.output, HasSubstr("2 surveys: 0 calibrated, 2 up to date"));
+  // A file named summary.csv given as a survey is an error before any work.
+  const auto named =
+      RunEocal("batch --output_dir=" + dir + " " + dir + "/a.csv " + dir + "/summary.csv");
+  EXPECT_EQ(named.exit_code, 1);
+  EXPECT_THAT(named.output, HasSubstr("cannot be named 'summary'"));
+  EXPECT_EQ(ReadText(dir + "/summary.csv").substr(0, 40), summary.substr(0, 40));
+  // And so is a manifest's name.
+  WriteText(dir + "/m.csv", "observations,name\na.csv,drift\n");
+  const auto manifest = RunEocal("batch --output_dir=" + dir + " --manifest=" + dir + "/m.csv");
+  EXPECT_EQ(manifest.exit_code, 1);
+  EXPECT_THAT(manifest.output, HasSubstr("m.csv:2"));
+  EXPECT_THAT(manifest.output, HasSubstr("cannot be named 'drift'"));
+}
+
+}  // namespace

@@ -13,6 +13,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -23,7 +24,6 @@
 #include "eocal/report.h"
 
 namespace eocal {
-namespace internal {
 
 std::string BatchNameOfPath(const std::string& path) {
   const size_t slash = path.rfind('/');
@@ -33,6 +33,8 @@ std::string BatchNameOfPath(const std::string& path) {
   return name;
 }
 
+namespace internal {
+
 void CheckBatchName(const std::string& name) {
   bool ok = !name.empty() && name.front() != '.';
   for (char c : name)
@@ -41,9 +43,43 @@ void CheckBatchName(const std::string& name) {
   if (!ok)
     throw Error("'" + name + "' cannot name the survey's output files",
                 "use letters, digits, '.', '_', '-' and '+' (not starting with '.')");
+  if (IsReservedBatchName(name))
+    throw Error("a survey cannot be named '" + name +
+                    "': the batch writes its own summary (summary.csv, .json) and drift report "
+                    "(drift.html) beside the surveys' NAME.json",
+                "rename its file, or list the surveys in a manifest with a name column");
 }
 
 }  // namespace internal
+
+BatchOutputPaths BatchOutputPathsOf(const std::string& output_dir, const std::string& suffix) {
+  const std::string dir = output_dir + "/";
+  return {dir + "summary" + suffix + ".csv", dir + "summary" + suffix + ".json",
+          dir + "drift" + suffix + ".html"};
+}
+
+bool IsReservedBatchName(const std::string& name) {
+  for (const std::string_view stem : {"summary", "drift"}) {
+    if (name.compare(0, stem.size(), stem) != 0) continue;
+    std::string_view rest = std::string_view(name).substr(stem.size());
+    if (rest.empty()) return true;
+    // A shard's ".I-of-N".
+    auto digits = [&rest] {
+      size_t k = 0;
+      while (k < rest.size() && std::isdigit(static_cast<unsigned char>(rest[k]))) ++k;
+      rest.remove_prefix(k);
+      return k > 0;
+    };
+    if (rest.front() != '.') continue;
+    rest.remove_prefix(1);
+    if (!digits() || rest.substr(0, 4) != "-of-") continue;
+    rest.remove_prefix(4);
+    if (digits() && rest.empty()) return true;
+  }
+  return false;
+}
+
+namespace internal {}  // namespace internal
 
 const char* BatchStatusName(BatchStatus status) {
   switch (status) {

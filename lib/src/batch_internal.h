@@ -7,8 +7,6 @@
 namespace eocal {
 namespace internal {
 
-// The survey name of an observations path: its file name without the extension.
-std::string BatchNameOfPath(const std::string& path);
 // Throws eocal::Error unless `name` can name output files: letters, digits, '.', '_', '-', '+',
 // not starting with '.'.
 void CheckBatchName(const std::string& name);

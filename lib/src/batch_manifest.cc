@@ -219,7 +219,7 @@ class ManifestReader {
                   "empty the cell, or use method ceres");
     std::string error;
     if (!s.calibrate.refine.IsValid(&error)) lexer_.Fail(line_no, 1, error);
-    if (s.name.empty()) s.name = internal::BatchNameOfPath(s.observations_path);
+    if (s.name.empty()) s.name = BatchNameOfPath(s.observations_path);
     CheckUniqueName(s.name, line_no);
     return s;
   }
@@ -266,7 +266,7 @@ std::vector<BatchSurvey> BatchSurveysOfFiles(const std::vector<std::string>& pat
   for (const std::string& path : paths) {
     BatchSurvey s = defaults;
     s.observations_path = path;
-    s.name = internal::BatchNameOfPath(path);
+    s.name = BatchNameOfPath(path);
     const auto [it, inserted] = names.emplace(s.name, path);
     if (!inserted)
       throw Error("the observation files " + it->second + " and " + path + " have the same name '" +

@@ -54,6 +54,21 @@ std::vector<BatchSurvey> ReadBatchManifest(const std::string& path, const BatchS
 std::vector<BatchSurvey> BatchSurveysOfFiles(const std::vector<std::string>& paths,
                                              const BatchSurvey& defaults);
 
+// The survey name of an observations path: its file name without the directory and extension.
+std::string BatchNameOfPath(const std::string& path);
+
+// The batch's own outputs in `output_dir`, beside the surveys' NAME.json: summary{suffix}.csv
+// and .json, and drift{suffix}.html (`suffix` ".I-of-N" for shard I of N, else empty).
+struct BatchOutputPaths {
+  std::string summary_csv, summary_json, drift_report;
+};
+BatchOutputPaths BatchOutputPathsOf(const std::string& output_dir, const std::string& suffix);
+
+// True for the names of those outputs, which no survey may have: "summary" and "drift", alone or
+// followed by a shard's ".I-of-N". (RunBatch() and the manifest reject them; `eocal batch` leaves
+// its own earlier summaries out of the files a pattern matches.)
+bool IsReservedBatchName(const std::string& name);
+
 // The surveys of shard `index` of `count` (index in [0, count)): every count-th survey, starting
 // at `index`, for array jobs (Slurm's SLURM_ARRAY_TASK_ID).
 std::vector<BatchSurvey> ShardOf(const std::vector<BatchSurvey>& surveys, int index, int count);

@@ -8,7 +8,6 @@
 #include <chrono>
 #include <cstdio>
 #include <string>
-#include <thread>
 
 #include "cli.h"
 #include "eocal/calibrate.h"
@@ -134,10 +133,10 @@ eocal::AzimuthConvention ConventionFromFlags() {
 }
 
 int ThreadsFromFlags() {
-  if (FLAGS_threads > 0) return FLAGS_threads;
-  if (FLAGS_threads < 0) throw UsageError("--threads must be >= 0 (0: every core)");
-  return std::max(
-      1, std::min<int>(std::thread::hardware_concurrency(), eocal::RefineOptions::kMaxThreads));
+  if (FLAGS_threads < 0 || FLAGS_threads > eocal::RefineOptions::kMaxThreads)
+    throw UsageError("--threads must be in [0, " +
+                     std::to_string(eocal::RefineOptions::kMaxThreads) + "] (0: every core)");
+  return FLAGS_threads > 0 ? FLAGS_threads : eocal::RefineOptions::EveryCore();
 }
 
 void AddInputFlags(eocal::OutputFiles* outputs) {

@@ -215,7 +215,12 @@ eocal::CalibrateOptions RefineOptionsOf(const py::dict& kw) {
     } else if (key == "test_power") {
       ro.test_power = v.cast<double>();
     } else if (key == "threads") {
+      // As the CLI's --threads: 0 is every core.
       ro.num_threads = v.cast<int>();
+      if (ro.num_threads < 0 || ro.num_threads > eocal::RefineOptions::kMaxThreads)
+        throw eocal::Error("threads must be in [0, " +
+                           std::to_string(eocal::RefineOptions::kMaxThreads) + "] (0: every core)");
+      if (ro.num_threads == 0) ro.num_threads = eocal::RefineOptions::EveryCore();
     } else if (key == "residuals") {
       o.include_residuals = v.cast<bool>();
     } else if (key == "terms") {
@@ -272,8 +277,9 @@ The joint Ceres refinement of rotation, translation and pitch offset (and `terms
 TF, TX, RC, RS) from the closed form, with a robust loss, outlier classification, the refit on
 the inliers, covariance and what the data cannot determine. The keywords are the flags of
 `eocal calibrate` (docs/refinement.md); `fix` takes rotation, translation, tx, ty, tz,
-pitch_offset and term names; `initial` also takes an eocal.Calibration. The GIL is released
-during the solve. Raises eocal.Error for invalid options or data that determine no calibration.)doc",
+pitch_offset and term names; `initial` also takes an eocal.Calibration. `threads=0` is every
+core, the CLI's default; the default here is 1, as the library's (Python threads and dask
+workers run surveys in parallel). The GIL is released during the solve. Raises eocal.Error for invalid options or data that determine no calibration.)doc",
       py::arg("obs"));
   m.def(
       "closed_form",

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <thread>
 
 #include "covariance.h"
 #include "identifiability.h"
@@ -23,13 +24,18 @@
 
 namespace eocal {
 
+int RefineOptions::EveryCore() {
+  return std::max(1, std::min<int>(std::thread::hardware_concurrency(), kMaxThreads));
+}
+
 bool RefineOptions::IsValid(std::string* error) const {
   auto fail = [&](const std::string& e) {
     *error = e;
     return false;
   };
   if (!(sigma_arcsec > 0.0 && std::isfinite(sigma_arcsec))) return fail("sigma_arcsec must be > 0");
-  if (!(sigma_range > 0.0 && std::isfinite(sigma_range))) return fail("sigma_range must be > 0");
+  if (!(sigma_range > 0.0 && std::isfinite(sigma_range)))
+    return fail("sigma_range (--sigma_range_m) must be > 0");
   if (!(std::isfinite(loss_scale_arcsec) && loss_scale_arcsec >= 0.0))
     return fail("loss_scale_arcsec must be >= 0 (0: 3 x sigma_arcsec)");
   if (!(outlier_threshold > 0.0)) return fail("outlier_threshold must be > 0");
@@ -40,7 +46,7 @@ bool RefineOptions::IsValid(std::string* error) const {
   if (max_rejected < 0) return fail("max_rejected must be >= 0");
   if (max_iterations < 1) return fail("max_iterations must be >= 1");
   if (num_threads < 1 || num_threads > kMaxThreads)
-    return fail("num_threads must be in [1, " + std::to_string(kMaxThreads) + "]");
+    return fail("num_threads (--threads) must be in [1, " + std::to_string(kMaxThreads) + "]");
   if (observations_per_block < 1) return fail("observations_per_block must be >= 1");
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0))
     return fail("rank_tolerance must be in (0, 1)");

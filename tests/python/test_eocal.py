@@ -103,6 +103,12 @@ def test_errors_carry_the_location(tmp_path):
         eocal.refine(obs, terms=["XX"])
     with pytest.raises(eocal.Error, match="TPOINT|IA"):
         eocal.refine(obs, terms=["IA"])
+    # The keywords' names in the errors; threads as the CLI's --threads (0: every core).
+    with pytest.raises(eocal.Error, match=r"threads must be in \[0, 256\]"):
+        eocal.refine(obs, threads=-1)
+    with pytest.raises(eocal.Error, match="--sigma_range_m"):
+        eocal.refine(obs, sigma_range_m=0)
+    assert eocal.refine(obs, threads=0).converged
 
 
 def test_python_runs_while_a_solve_runs():

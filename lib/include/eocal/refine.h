@@ -89,8 +89,11 @@ struct RefineOptions {
   int max_iterations = 100;
   double function_tolerance = 1e-12;
   double parameter_tolerance = 1e-14;
-  int num_threads = 1;  // at most kMaxThreads
+  int num_threads = 1;  // at most kMaxThreads (the CLI's --threads, 0 there: EveryCore())
   static constexpr int kMaxThreads = 256;
+  // The machine's cores, at most kMaxThreads: what --threads=0 (the CLI's default) and Python's
+  // threads=0 ask for.
+  static int EveryCore();
   // Singular values of the column-scaled whitened Jacobian below this fraction of the largest
   // mark a combination of parameters the data do not determine.
   double rank_tolerance = 1e-8;

@@ -108,9 +108,15 @@ std::vector<eocal::BatchSurvey> SurveysFromFlags(std::string* summary_suffix) {
       FLAGS_manifest.empty() ? eocal::BatchSurveysOfFiles(files, defaults)
                              : eocal::ReadBatchManifest(FLAGS_manifest, defaults);
   // A manifest row's method may not use a flag given for the batch.
-  for (const eocal::BatchSurvey& s : surveys)
-    CheckFlagsForMethod(s.calibrate.method, " (survey " + s.name + ", " + FLAGS_manifest + ":" +
-                                                std::to_string(s.manifest_line) + ")");
+  for (const eocal::BatchSurvey& s : surveys) {
+    const std::string where =
+        " (survey " + s.name +
+        (FLAGS_manifest.empty() ? ""
+                                : ", " + FLAGS_manifest + ":" + std::to_string(s.manifest_line)) +
+        ")";
+    CheckFlagsForMethod(s.calibrate.method, where);
+    CheckPaperFlagsTakeEffect(s.calibrate, false, where);
+  }
   if (!FLAGS_shard.empty()) {
     int index = 0, count = 1;
     ParseShard(&index, &count);

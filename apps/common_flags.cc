@@ -40,7 +40,9 @@ DEFINE_double(refraction_k, 0.0,
               "typical, about 10 arcsec at 5 km).");
 DEFINE_double(
     paper_tolerance_deg, 1e-7,
-    "The paper's flow stops when the azimuth and elevation RMS are both below this (deg).");
+    "The paper's flow stops when the azimuth and elevation RMS are both below this (deg). The "
+    "paper's flags act with --method=paper, and with ceres only through --initial=paper or the "
+    "--report's convergence plot (otherwise they are an error).");
 DEFINE_int32(paper_max_iterations, 10000,
              "The paper's flow: iteration cap (passes; it also stops when it diverges).");
 DEFINE_double(initial_pitch_offset_deg, 0.0,
@@ -259,6 +261,10 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   return ro;
 }
 
+// The flags only the paper's flow reads.
+const char* const kPaperOnly[] = {"paper_tolerance_deg", "paper_max_iterations",
+                                  "initial_pitch_offset_deg"};
+
 void CheckFlagsForMethod(eocal::Method method, const std::string& where) {
   if (method == eocal::Method::kCeres) return;
   static const char* const kCeresOnly[] = {
@@ -266,8 +272,6 @@ void CheckFlagsForMethod(eocal::Method method, const std::string& where) {
       "fix",          "initial",           "use_ranges",     "outlier_threshold",
       "refit",        "max_iterations",    "terms",          "data_snooping",
       "w_test_alpha", "test_power",        "cross_validate", "evaluation"};
-  static const char* const kPaperOnly[] = {"paper_tolerance_deg", "paper_max_iterations",
-                                           "initial_pitch_offset_deg"};
   const std::string m = eocal::MethodName(method);
   for (const char* flag : kCeresOnly)
     if (FlagGiven(flag))
@@ -280,6 +284,20 @@ void CheckFlagsForMethod(eocal::Method method, const std::string& where) {
         throw UsageError("--" + std::string(flag) + " has no effect with --method=svd" + where +
                              ": it is a flag of the paper's flow",
                          "drop it, or use --method=paper");
+}
+
+void CheckPaperFlagsTakeEffect(const eocal::CalibrateOptions& options, bool report_runs_paper_flow,
+                               const std::string& where) {
+  if (options.method != eocal::Method::kCeres || report_runs_paper_flow ||
+      options.refine.initial_guess == eocal::InitialGuess::kClosedFormThenPaper)
+    return;
+  for (const char* flag : kPaperOnly)
+    if (FlagGiven(flag))
+      throw UsageError("--" + std::string(flag) + " has no effect with --method=ceres" + where +
+                           " and --initial=" + FLAGS_initial +
+                           ": the refinement runs the paper's flow only with --initial=paper",
+                       "drop it, or add --initial=paper (the refinement then starts from the "
+                       "paper's flow)");
 }
 
 eocal::CalibrateOptions CalibrateOptionsFromFlags(bool check_method_flags) {

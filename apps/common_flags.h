@@ -53,6 +53,11 @@ eocal::RefineOptions RefineOptionsFromFlags();
 // that does not use them they would be silently ignored, so they are a usage error (`where` is
 // appended to the method in the message, e.g. " (manifest.csv:3)").
 void CheckFlagsForMethod(eocal::Method method, const std::string& where = "");
+// The paper's flags with --method=ceres act only through a paper's flow that it runs: the
+// initial guess of --initial=paper, or the convergence plot of calibrate's --report
+// (`report_runs_paper_flow`); otherwise they are a usage error too.
+void CheckPaperFlagsTakeEffect(const eocal::CalibrateOptions& options, bool report_runs_paper_flow,
+                               const std::string& where = "");
 // `check_method_flags`: a flag that --method does not use is a usage error (calibrate; compare
 // runs every method).
 eocal::CalibrateOptions CalibrateOptionsFromFlags(bool check_method_flags = true);

@@ -610,13 +610,22 @@ TEST(Cli, EveryFlagOfEverySubcommandWorksOrIsAUsageError) {
   }
   // Flags whose default cannot stand alone on these commands (a required value).
   const std::set<std::string> required = {"observations", "output", "calibration", "input"};
+  // The paper's flags act in calibrate's default method only through the paper's flow it runs
+  // with --initial=paper (or for --report): without it they are a usage error.
+  const std::set<std::string> paper = {"paper_tolerance_deg", "paper_max_iterations",
+                                       "initial_pitch_offset_deg"};
   for (const auto& [sub, args] : base) {
     std::set<std::string> mine;
     for (const auto& [flag, def] : own[sub]) {
       mine.insert(flag);
       if (required.count(flag)) continue;
-      const auto r = RunEocal(args + " --" + flag + "='" + def + "'");
+      const std::string given = args + " --" + flag + "='" + def + "'";
+      const bool needs_paper_flow = sub == "calibrate" && paper.count(flag);
+      const auto r = RunEocal(given + (needs_paper_flow ? " --initial=paper" : ""));
       EXPECT_EQ(r.exit_code, 0) << sub << " --" << flag << "=" << def << "\n" << r.output;
+      if (needs_paper_flow) {
+        EXPECT_EQ(RunEocal(given).exit_code, 2) << flag;
+      }
     }
     for (const std::string& flag : all) {
       if (mine.count(flag)) continue;

@@ -9,11 +9,11 @@ namespace eocal {
 
 bool PaperFlowOptions::IsValid(std::string* error) const {
   if (!(tolerance_deg > 0.0)) {
-    *error = "tolerance_deg must be > 0";
+    *error = "tolerance_deg (--paper_tolerance_deg) must be > 0";
     return false;
   }
   if (max_iterations < 1) {
-    *error = "max_iterations must be >= 1";
+    *error = "max_iterations (--paper_max_iterations) must be >= 1";
     return false;
   }
   if (divergence_passes < 1) {

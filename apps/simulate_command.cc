@@ -61,6 +61,14 @@ int RunSimulate() {
   outputs.Check();
   eocal::Calibration truth;
   if (!FLAGS_truth.empty()) {
+    // The truth's values and convention are its JSON's: the flags that would set them are errors.
+    for (const char* flag :
+         {"roll_deg", "pitch_deg", "yaw_deg", "tx", "ty", "tz", "pitch_offset_deg", "ca_arcsec",
+          "npae_arcsec", "tf_arcsec", "tx_arcsec", "rc_m", "rs_ppm", "azimuth"})
+      if (FlagGiven(flag))
+        throw UsageError("--" + std::string(flag) + " has no effect with --truth: the truth is " +
+                             FLAGS_truth + "'s (its values and azimuth convention)",
+                         "drop --" + std::string(flag) + ", or drop --truth");
     truth = eocal::ReadCalibrationJson(FLAGS_truth).calibration;
   } else {
     truth = eocal::Calibration::FromParameters({FLAGS_roll_deg, FLAGS_pitch_deg, FLAGS_yaw_deg},

@@ -50,13 +50,17 @@ std::vector<double> NumberList(const std::string& flag, const std::string& text)
 }
 
 std::vector<eocal::PlanTarget> CandidatesFromFlags(eocal::AzimuthConvention convention) {
-  const bool grid = FlagGiven("grid_az_step_deg") || FlagGiven("grid_el_deg");
+  const bool grid =
+      FlagGiven("grid_az_step_deg") || FlagGiven("grid_el_deg") || FlagGiven("grid_range_m");
   if (grid == !FLAGS_candidates.empty())
     throw UsageError(grid ? "--candidates and a generated grid given"
                           : "no candidates: give --candidates or --grid_az_step_deg",
                      "eocal plan --candidates=targets.csv, or --grid_az_step_deg=30 "
                      "--grid_el_deg=5,30,60 [--grid_range_m=500,2000]");
   if (!grid) return eocal::ReadPlanTargets(FLAGS_candidates, convention);
+  if (!FlagGiven("grid_az_step_deg"))
+    throw UsageError("a generated grid needs --grid_az_step_deg",
+                     "e.g. --grid_az_step_deg=30 --grid_el_deg=5,30,60");
   if (!(FLAGS_grid_az_step_deg > 0 && FLAGS_grid_az_step_deg <= 360))
     throw UsageError("--grid_az_step_deg must be in (0, 360]");
   const std::vector<double> els = NumberList("grid_el_deg", FLAGS_grid_el_deg);

@@ -236,6 +236,14 @@ TEST(Plan, ThroughTheCliSelectsTargetsThatApplyTurnsIntoCommands) {
                                  "--criterion=best")
                 .exit_code,
             2);
+  // A grid flag with --candidates would be ignored; a grid without its azimuth step is incomplete.
+  const auto both =
+      eocal_test::RunEocal("plan --candidates=" + dir + "/sel.csv --grid_range_m=100");
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_NE(both.output.find("--candidates and a generated grid"), std::string::npos);
+  const auto no_step = eocal_test::RunEocal("plan --grid_el_deg=5,30");
+  EXPECT_EQ(no_step.exit_code, 2);
+  EXPECT_NE(no_step.output.find("needs --grid_az_step_deg"), std::string::npos);
   // A malformed candidates file: its line and column.
   eocal_test::WriteText(dir + "/bad.csv", "id,ref_az_deg,ref_el_deg\nA,10,5\nB,x,5\n");
   const auto bad = eocal_test::RunEocal("plan --candidates=" + dir + "/bad.csv");

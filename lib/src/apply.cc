@@ -87,6 +87,7 @@ class ApplyRun {
                       "finite distance, gimbal_range_m (degrees, metres)");
       directions_ = !header_.Has("gimbal_range_m");
       if (directions_) {
+        if (frame_) FailUnusedStation("readings without gimbal_range_m locate directions");
         out_ = "id,az_deg,el_deg,sigma_az_arcsec,sigma_el_arcsec\n";
         return;
       }
@@ -113,12 +114,21 @@ class ApplyRun {
       target_ = Target::kRefAzEl;
       header_.Require({"ref_az_deg", "ref_el_deg"}, lexer_, kTargetsHint);
     }
-    if ((target_ == Target::kGeodetic || target_ == Target::kRefGeodetic) && !frame_)
+    const bool wgs84 = target_ == Target::kGeodetic || target_ == Target::kRefGeodetic;
+    if (wgs84 && !frame_)
       lexer_.Fail(header_.line, 1, "WGS84 targets need the station",
                   "give --station=LAT,LON,H (degrees, degrees, ellipsoidal metres)");
+    if (!wgs84 && frame_) FailUnusedStation("the targets are in the local frame");
     out_ =
         "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,sigma_az_arcsec,sigma_el_arcsec,sigma_"
         "range_m\n";
+  }
+
+  // The station (ApplyOptions::station, --station) is used for WGS84 positions only.
+  [[noreturn]] void FailUnusedStation(const std::string& why) const {
+    lexer_.Fail(header_.line, 1, "--station has no effect: " + why + ", with no WGS84 position",
+                "drop --station (it adds WGS84 columns to a localisation with ranges, and "
+                "places WGS84 targets)");
   }
 
   // The required number in column `name`, within [lo, hi].

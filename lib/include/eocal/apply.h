@@ -21,7 +21,8 @@ enum class ApplyMode { kAuto, kLocate, kPoint };
 struct ApplyOptions {
   // kAuto: kLocate when the input has gimbal_az_deg, else kPoint.
   ApplyMode mode = ApplyMode::kAuto;
-  // The station, for WGS84 output of localisation and WGS84 targets of guidance.
+  // The station, for WGS84 output of localisation (with ranges) and WGS84 targets of guidance;
+  // given for an input with neither it is an error (it would have no effect).
   std::optional<GeodeticPosition> station;
   // Every azimuth of the input and the output counts from South (S=0, E=90: A = 180 - A_north_cw),
   // as in a TPOINT term list fitted to such a file (north_cw calibrations only).

@@ -200,6 +200,12 @@ class Parser {
     if (any_local) {
       header_.Require({"ref_az_deg", "ref_el_deg"}, lexer_,
                       "the local reference form is ref_az_deg,ref_el_deg[,ref_range_m]");
+      // The station and the refraction act on geodetic references only.
+      if (options_.station || options_.refraction_k != 0.0)
+        Fail(line_no, fields[index_[kRefAz]].column,
+             std::string(options_.station ? "--station" : "--refraction_k") +
+                 " has no effect: the references are local (ref_az_deg, ref_el_deg), not WGS84",
+             "drop it (it places and corrects ref_lat_deg, ref_lon_deg, ref_h_m references)");
       return;
     }
     header_.Require({"ref_lat_deg", "ref_lon_deg", "ref_h_m"}, lexer_,

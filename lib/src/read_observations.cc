@@ -19,6 +19,11 @@ ObservationSet ParseTpoint(std::string_view text, const std::string& path,
   if (options.convention != AzimuthConvention::kNorthClockwise)
     throw Error(SourceName(path) + " is a TPOINT file, read in the north_cw convention",
                 "drop the x_ccw azimuth convention (--azimuth)");
+  if (options.station || options.refraction_k != 0.0)
+    throw Error(std::string(options.station ? "the station (--station)" : "--refraction_k") +
+                    " has no effect on " + SourceName(path) +
+                    ", a TPOINT file of star positions (not WGS84 references)",
+                "drop it");
   TpointReadOptions read;
   read.south_zero_azimuth = options.tpoint_south_zero;
   TpointData data = ParseTpointIndat(text, SourceName(path), read);

@@ -27,7 +27,8 @@ namespace eocal {
 struct CsvReadOptions {
   // The convention of every azimuth in the file (gimbal and reference).
   AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
-  // The station, needed for geodetic references (WGS84, ellipsoidal height).
+  // The station, needed for geodetic references (WGS84, ellipsoidal height). With local
+  // references it, or a refraction_k, is an error (it would have no effect).
   std::optional<GeodeticPosition> station;
   // Lines longer than this (bytes) are rejected as not being observation lines.
   size_t max_line_bytes = 1 << 16;

@@ -22,7 +22,8 @@ struct ReadObservationsOptions {
   // CSV: the convention of every azimuth in the file. TPOINT files are north_cw: any other
   // convention is an error.
   AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
-  // CSV: the station (WGS84, ellipsoidal height), needed for geodetic references.
+  // CSV: the station (WGS84, ellipsoidal height), needed for geodetic references (an error
+  // with local references or a TPOINT file, as is refraction_k).
   std::optional<GeodeticPosition> station;
   // CSV: terrestrial refraction coefficient of geodetic references (csv_reader.h).
   double refraction_k = 0.0;

@@ -181,6 +181,12 @@ int RunCalibrate() {
   outputs.AddOutput("--residuals_output", FLAGS_residuals_output);
   if (!FLAGS_residuals_output.empty() && !FLAGS_residuals)
     throw UsageError("--residuals_output with --residuals=false", "drop one of the flags");
+  if (FLAGS_residuals_table != 0 && !FLAGS_residuals)
+    throw UsageError(
+        "--residuals_table with --residuals=false: there would be no residuals to "
+        "print",
+        "drop one of the flags");
+  if (FLAGS_residuals_table < 0) throw UsageError("--residuals_table must be >= 0 (0: no table)");
   outputs.Check();
 
   eocal::ObservationSet set = ReadObservationsFromFlags();

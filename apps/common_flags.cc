@@ -215,6 +215,13 @@ eocal::RefineOptions RefineOptionsFromFlags() {
   if (!eocal::ParseLossType(FLAGS_loss, &ro.loss))
     throw UsageError("invalid --loss '" + FLAGS_loss + "'",
                      "use one of " + eocal::LossTypeNamesText());
+  // The loss's scale and the refit of the inliers belong to a robust loss.
+  if (ro.loss == eocal::LossType::kNone)
+    for (const char* flag : {"loss_scale_arcsec", "refit"})
+      if (FlagGiven(flag))
+        throw UsageError("--" + std::string(flag) +
+                             " has no effect with --loss=none: it belongs to a robust loss",
+                         "drop it, or choose a robust --loss (" + eocal::LossTypeNamesText() + ")");
   ro.loss_scale_arcsec = FLAGS_loss_scale_arcsec;
   ro.sigma_arcsec = FLAGS_sigma_arcsec;
   ro.sigma_range = FLAGS_sigma_range_m;

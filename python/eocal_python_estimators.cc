@@ -248,6 +248,13 @@ eocal::CalibrateOptions RefineOptionsOf(const py::dict& kw) {
                          "see help(eocal.refine) for its keywords");
     }
   }
+  if (ro.loss == eocal::LossType::kNone)
+    for (const char* key : {"loss_scale_arcsec", "refit"})
+      if (kw.contains(key))
+        throw eocal::Error(std::string(key) +
+                               " has no effect with loss='none': it belongs to a "
+                               "robust loss",
+                           "drop it, or choose a robust loss");
   if (!ro.IsValid(&error)) throw eocal::Error("invalid refinement options: " + error);
   return o;
 }

@@ -109,6 +109,8 @@ def test_errors_carry_the_location(tmp_path):
     with pytest.raises(eocal.Error, match="--sigma_range_m"):
         eocal.refine(obs, sigma_range_m=0)
     assert eocal.refine(obs, threads=0).converged
+    with pytest.raises(eocal.Error, match="no effect with loss='none'"):
+        eocal.refine(obs, loss="none", loss_scale_arcsec=3)
 
 
 def test_python_runs_while_a_solve_runs():

@@ -222,6 +222,9 @@ eocal::RefineOptions RefineOptionsFromFlags() {
         throw UsageError("--" + std::string(flag) +
                              " has no effect with --loss=none: it belongs to a robust loss",
                          "drop it, or choose a robust --loss (" + eocal::LossTypeNamesText() + ")");
+  if (!FLAGS_use_ranges && FlagGiven("sigma_range_m"))
+    throw UsageError("--sigma_range_m has no effect with --use_ranges=false: the fit uses no range",
+                     "drop one of the flags");
   ro.loss_scale_arcsec = FLAGS_loss_scale_arcsec;
   ro.sigma_arcsec = FLAGS_sigma_arcsec;
   ro.sigma_range = FLAGS_sigma_range_m;

@@ -248,6 +248,9 @@ eocal::CalibrateOptions RefineOptionsOf(const py::dict& kw) {
                          "see help(eocal.refine) for its keywords");
     }
   }
+  if (!ro.use_ranges && kw.contains("sigma_range_m"))
+    throw eocal::Error("sigma_range_m has no effect with use_ranges=False: the fit uses no range",
+                       "drop one of the keywords");
   if (ro.loss == eocal::LossType::kNone)
     for (const char* key : {"loss_scale_arcsec", "refit"})
       if (kw.contains(key))

@@ -80,6 +80,19 @@ std::string TermListOf(const eocal::CalibrationRecord& record) {
   if (eocal::FindTermEstimate(record.terms, eocal::kTermRC) ||
       eocal::FindTermEstimate(record.terms, eocal::kTermRS))
     caption += " (RC in the survey's length unit and RS in ppm are eocal's range terms)";
+  // A TPOINT model has no sensor offset: the list says it leaves the fitted one out.
+  const Eigen::Vector3d& t = record.calibration.translation_in_gimbal;
+  if (t.norm() > 0.0) {
+    char offset[160];
+    std::snprintf(offset, sizeof(offset), "T = (%.6g, %.6g, %.6g)", t.x(), t.y(), t.z());
+    caption += std::string(" (without the sensor offset ") + offset +
+               " in the survey's length unit: a TPOINT model has none)";
+    std::fprintf(stderr,
+                 "eocal: warning: the term list (--tpoint_output) leaves out the sensor offset %s: "
+                 "`eocal apply` of it locates and points at targets at a finite range without it "
+                 "(apply the calibration JSON for those)\n",
+                 offset);
+  }
   return eocal::FormatTpointTermList(
       eocal::TermListOfRecord(record, caption, FLAGS_tpoint_south_zero));
 }

@@ -312,6 +312,15 @@ TEST(Cli, RangeTermsThroughEveryOutput) {
   std::stringstream text;
   text << mod.rdbuf();
   EXPECT_THAT(text.str(), HasSubstr("RS in ppm"));
+  // A TPOINT model has no sensor offset: the list and a warning say it is left out.
+  const nlohmann::json& t = j["translation"];
+  char offset[160];
+  std::snprintf(offset, sizeof(offset), "T = (%.6g, %.6g, %.6g)", t[0].get<double>(),
+                t[1].get<double>(), t[2].get<double>());
+  EXPECT_THAT(text.str().substr(0, text.str().find('\n')),
+              HasSubstr(std::string("without the sensor offset ") + offset));
+  EXPECT_THAT(r.output,
+              HasSubstr("warning: the term list (--tpoint_output) leaves out the sensor"));
   // Sigmas in the term list are TPOINT's: eocal's x sqrt(redundancy / observations in the fit).
   const double factor = std::sqrt(
       j["refinement"]["redundancy"].get<double>() /

@@ -136,7 +136,9 @@ ceres::Solver::Summary ProblemBuilder::Solve(ceres::Problem* problem, bool inter
   so.gradient_tolerance = 1e-16;
   // The problem is small in parameters and well scaled: start with nearly Gauss-Newton steps.
   so.initial_trust_region_radius = 1e8;
-  so.num_threads = options_.num_threads;
+  // No more threads than residual blocks (a survey of a few hundred observations is one block):
+  // Ceres would start a thread of its pool for each problem and give it no work.
+  so.num_threads = std::max(1, std::min(options_.num_threads, problem->NumResidualBlocks()));
   so.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(so, problem, &summary);

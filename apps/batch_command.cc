@@ -116,6 +116,8 @@ std::vector<eocal::BatchSurvey> SurveysFromFlags(std::string* summary_suffix) {
         ")";
     CheckFlagsForMethod(s.calibrate.method, where);
     CheckPaperFlagsTakeEffect(s.calibrate, false, where);
+    if (s.calibrate.method == eocal::Method::kCeres)
+      CheckRefinementFlagsTakeEffect(s.calibrate.refine, where);
   }
   if (!FLAGS_shard.empty()) {
     int index = 0, count = 1;

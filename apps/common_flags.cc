@@ -210,21 +210,25 @@ eocal::ObservationSet ReadObservationsFromFlags() {
   return set;
 }
 
+void CheckRefinementFlagsTakeEffect(const eocal::RefineOptions& ro, const std::string& where) {
+  // The loss's scale and the refit of the inliers belong to a robust loss.
+  if (ro.loss == eocal::LossType::kNone)
+    for (const char* flag : {"loss_scale_arcsec", "refit"})
+      if (FlagGiven(flag))
+        throw UsageError("--" + std::string(flag) + " has no effect with --loss=none" + where +
+                             ": it belongs to a robust loss",
+                         "drop it, or choose a robust --loss (" + eocal::LossTypeNamesText() + ")");
+  if (!ro.use_ranges && FlagGiven("sigma_range_m"))
+    throw UsageError(
+        "--sigma_range_m has no effect with --use_ranges=false" + where + ": the fit uses no range",
+        "drop one of the flags");
+}
+
 eocal::RefineOptions RefineOptionsFromFlags() {
   eocal::RefineOptions ro;
   if (!eocal::ParseLossType(FLAGS_loss, &ro.loss))
     throw UsageError("invalid --loss '" + FLAGS_loss + "'",
                      "use one of " + eocal::LossTypeNamesText());
-  // The loss's scale and the refit of the inliers belong to a robust loss.
-  if (ro.loss == eocal::LossType::kNone)
-    for (const char* flag : {"loss_scale_arcsec", "refit"})
-      if (FlagGiven(flag))
-        throw UsageError("--" + std::string(flag) +
-                             " has no effect with --loss=none: it belongs to a robust loss",
-                         "drop it, or choose a robust --loss (" + eocal::LossTypeNamesText() + ")");
-  if (!FLAGS_use_ranges && FlagGiven("sigma_range_m"))
-    throw UsageError("--sigma_range_m has no effect with --use_ranges=false: the fit uses no range",
-                     "drop one of the flags");
   ro.loss_scale_arcsec = FLAGS_loss_scale_arcsec;
   ro.sigma_arcsec = FLAGS_sigma_arcsec;
   ro.sigma_range = FLAGS_sigma_range_m;
@@ -267,6 +271,7 @@ eocal::RefineOptions RefineOptionsFromFlags() {
                              " azimuth convention, the observations in " + FLAGS_azimuth,
                          "give an initial calibration in the observations' convention");
   }
+  CheckRefinementFlagsTakeEffect(ro);
   if (!ro.IsValid(&error)) throw UsageError("invalid refinement flags: " + error);
   return ro;
 }

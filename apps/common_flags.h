@@ -53,6 +53,10 @@ eocal::RefineOptions RefineOptionsFromFlags();
 // that does not use them they would be silently ignored, so they are a usage error (`where` is
 // appended to the method in the message, e.g. " (manifest.csv:3)").
 void CheckFlagsForMethod(eocal::Method method, const std::string& where = "");
+// A refinement flag given with an option that takes its effect away (--loss_scale_arcsec or
+// --refit with --loss=none, --sigma_range_m with --use_ranges=false) is a usage error; `ro` may
+// be a batch survey's, whose manifest row set the option (`where` names it).
+void CheckRefinementFlagsTakeEffect(const eocal::RefineOptions& ro, const std::string& where = "");
 // The paper's flags with --method=ceres act only through a paper's flow that it runs: the
 // initial guess of --initial=paper, or the convergence plot of calibrate's --report
 // (`report_runs_paper_flow`); otherwise they are a usage error too.

@@ -249,6 +249,13 @@ TEST(BatchTest, CliUsageErrors) {
       RunEocal("batch --output_dir=" + dir + " --manifest=" + dir + "/m.csv --sigma_arcsec=3");
   EXPECT_EQ(ignored.exit_code, 2);
   EXPECT_THAT(ignored.output, HasSubstr("m.csv:2"));
+  // So is a batch flag that a row's own option takes the effect from (loss none: no scale).
+  WriteText(dir + "/robust.csv", "observations,loss\na.csv,none\n");
+  const auto no_loss = RunEocal("batch --output_dir=" + dir + " --manifest=" + dir +
+                                "/robust.csv --loss_scale_arcsec=10");
+  EXPECT_EQ(no_loss.exit_code, 2);
+  EXPECT_THAT(no_loss.output, HasSubstr("--loss_scale_arcsec has no effect with --loss=none"));
+  EXPECT_THAT(no_loss.output, HasSubstr("robust.csv:2"));
   const auto missing = RunEocal("batch --output_dir=" + dir + "/nope " + dir + "/a.csv");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_THAT(missing.output, HasSubstr("does not exist"));

@@ -126,6 +126,18 @@ TEST(CsvReader, HeaderErrors) {
               "need the station");
   ExpectError("gimbal_az_deg,gimbal_el_deg,ref_lat_deg,ref_lon_deg,ref_h_m\n1,2,3,4,5\n", 1, 29,
               "--station=LAT,LON,H");
+  // Another separator than the comma, and line ends of CR alone (with and without a comment
+  // first): said as such, not as a missing column or an empty file.
+  ExpectError("gimbal_az_deg;gimbal_el_deg;ref_az_deg;ref_el_deg\n1;2;3;4\n", 1, 14,
+              "one column with semicolons");
+  ExpectError("gimbal_az_deg\tgimbal_el_deg\tref_az_deg\tref_el_deg\n1\t2\t3\t4\n", 1, 14,
+              "one column with tabs");
+  ExpectError("gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg\r1,2,3,4\r", 1, 50,
+              "lines end in CR alone");
+  ExpectError("# a comment\rgimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg\r1,2,3,4\r", 1, 12,
+              "lines end in CR alone");
+  // CRLF stays fine.
+  EXPECT_EQ(Parse("gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg\r\n1,2,3,4\r\n").size(), 1);
 }
 
 TEST(CsvReader, EmptyAndBinaryAndOverlongInput) {

@@ -19,8 +19,18 @@ ContentLines::ContentLines(std::string_view text, const CsvLexer& lexer, size_t 
       comment_chars_(comment_chars),
       what_(what) {}
 
+void ContentLines::CheckLineEnds(std::string_view line, int line_no) const {
+  const size_t cr = line.find('\r');
+  if (cr != std::string_view::npos && cr + 1 < line.size())
+    lexer_.Fail(line_no, static_cast<int>(cr) + 1,
+                "a carriage return inside the line: the file's lines end in CR alone (classic "
+                "Mac OS line ends), which read as one line",
+                "convert the line ends to LF or CRLF, e.g. tr '\\r' '\\n' < in.csv > out.csv");
+}
+
 bool ContentLines::Next(std::string_view* line, int* line_no) {
   while (lines_.Next(line, line_no)) {
+    if (line->size() > max_line_bytes_) CheckLineEnds(*line, *line_no);
     if (line->size() > max_line_bytes_)
       lexer_.Fail(
           *line_no, static_cast<int>(max_line_bytes_) + 1,
@@ -28,7 +38,10 @@ bool ContentLines::Next(std::string_view* line, int* line_no) {
           "check that the file is the right input");
     lexer_.CheckBytes(*line, *line_no);
     const std::string_view trimmed = Trim(*line);
-    if (trimmed.empty() || IsCommentStart(trimmed[0])) continue;
+    if (trimmed.empty() || IsCommentStart(trimmed[0])) {
+      CheckLineEnds(*line, *line_no);
+      continue;
+    }
     return true;
   }
   return false;
@@ -64,8 +77,18 @@ CsvHeader ReadCsvHeader(ContentLines* lines, CsvLexer* lexer, std::vector<Field>
   int line_no = 0;
   if (!lines->Next(&text, &line_no))
     lexer->Fail(std::max(1, lines->line_no()), 1, "empty file: no header line", empty_hint);
+  lines->CheckLineEnds(text, line_no);
   lexer->Split(text, line_no, fields);
   header.line = line_no;
+  // One column, with semicolons or tabs in it: values separated by another character.
+  const size_t other = text.find_first_of(";\t");
+  if (fields->size() == 1 && other != std::string_view::npos)
+    lexer->Fail(line_no, static_cast<int>(other) + 1,
+                std::string("the header is one column with ") +
+                    (text[other] == ';' ? "semicolons" : "tabs") +
+                    " in it: the values are separated by another character than the comma",
+                "eocal reads comma-separated values with a '.' decimal point: export the file "
+                "as CSV with commas");
   std::unordered_map<std::string, int> seen;
   for (size_t k = 0; k < fields->size(); ++k) {
     const Field& f = (*fields)[k];

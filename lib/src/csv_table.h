@@ -30,6 +30,10 @@ class ContentLines {
   bool Next(std::string_view* line, int* line_no);
   int line_no() const { return lines_.line_no(); }
   size_t position() const { return lines_.position(); }
+  // Fails when `line` holds a carriage return before its end: the file's lines end in CR alone
+  // (classic Mac OS), which would read as one line. Checked on the skipped lines, a line too long
+  // and (ReadCsvHeader) the header, not on every data line.
+  void CheckLineEnds(std::string_view line, int line_no) const;
 
  private:
   LineReader lines_;

@@ -44,6 +44,7 @@ int RunApply() {
   outputs.AddInput("--input", FLAGS_input);
   outputs.AddOutput("--output", FLAGS_output.empty() ? "-" : FLAGS_output);
   outputs.Check();
+  KeepMessagesOffStandardOutput(outputs);
   const size_t max_bytes = MaxInputBytesFromFlags();
   // A calibration JSON, or a TPOINT-style term list (`eocal calibrate --tpoint_output`).
   eocal::CalibrationRecord record;
@@ -65,10 +66,10 @@ int RunApply() {
   outputs.Stage("--output", out);
   outputs.Commit();
   if (!FLAGS_output.empty()) {
-    std::printf("wrote %s: %d row(s), %s%s\n", FLAGS_output.c_str(), summary.num_rows,
-                summary.mode == eocal::ApplyMode::kLocate ? "localisation" : "guidance",
-                summary.has_uncertainty ? ", with one-sigma from the calibration's covariance"
-                                        : " (the calibration has no covariance: no sigmas)");
+    std::fprintf(Messages(), "wrote %s: %d row(s), %s%s\n", FLAGS_output.c_str(), summary.num_rows,
+                 summary.mode == eocal::ApplyMode::kLocate ? "localisation" : "guidance",
+                 summary.has_uncertainty ? ", with one-sigma from the calibration's covariance"
+                                         : " (the calibration has no covariance: no sigmas)");
   }
   return 0;
 }

@@ -159,6 +159,7 @@ int RunBatch() {
   drift.flag_sigmas = FLAGS_drift_sigmas;
   if (labelled) outputs.AddOutput("drift report", paths.drift_report);
   outputs.Check();
+  KeepMessagesOffStandardOutput(outputs);
   eocal::BatchSummary summary;
   eocal::RunBatch(options, surveys, &summary);
   progress.Done();
@@ -174,14 +175,15 @@ int RunBatch() {
   for (const eocal::BatchRow& row : summary.rows)
     if (row.status == eocal::BatchStatus::kFailed)
       std::fprintf(stderr, "eocal: survey %s failed: %s\n", row.name.c_str(), row.error.c_str());
-  std::printf("%d surveys: %d calibrated, %d up to date, %d failed, in %.2f s\n",
-              static_cast<int>(summary.rows.size()), summary.num_calibrated, summary.num_up_to_date,
-              failed, summary.seconds);
+  std::fprintf(Messages(), "%d surveys: %d calibrated, %d up to date, %d failed, in %.2f s\n",
+               static_cast<int>(summary.rows.size()), summary.num_calibrated,
+               summary.num_up_to_date, failed, summary.seconds);
   if (labelled)
-    std::printf("drift: %zu steps beyond %g sigma\n", eocal::FindDrift(summary, drift).size(),
-                FLAGS_drift_sigmas);
+    std::fprintf(Messages(), "drift: %zu steps beyond %g sigma\n",
+                 eocal::FindDrift(summary, drift).size(), FLAGS_drift_sigmas);
   for (const char* flag : {"summary CSV", "summary JSON", "drift report"})
-    if (!outputs.PathOf(flag).empty()) std::printf("wrote %s\n", outputs.PathOf(flag).c_str());
+    if (!outputs.PathOf(flag).empty())
+      std::fprintf(Messages(), "wrote %s\n", outputs.PathOf(flag).c_str());
   return failed > 0 ? kExitSomeSurveysFailed : 0;
 }
 

@@ -49,28 +49,29 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
     return buf;
   };
   const char* len = "";
-  std::printf("method        %s (%d observations, azimuth %s)\n", r.method.c_str(),
-              r.num_observations, eocal::AzimuthConventionName(r.calibration.convention));
-  std::printf("roll          %14.7f deg%s\n", e.roll_deg,
-              sig(eocal::kRoll, 3600, "arcsec").c_str());
-  std::printf("pitch         %14.7f deg%s\n", e.pitch_deg,
-              sig(eocal::kPitch, 3600, "arcsec").c_str());
-  std::printf("yaw           %14.7f deg%s\n", e.yaw_deg, sig(eocal::kYaw, 3600, "arcsec").c_str());
-  std::printf("tx            %14.7f%s\n", t.x(), sig(eocal::kTx, 1, len).c_str());
-  std::printf("ty            %14.7f%s\n", t.y(), sig(eocal::kTy, 1, len).c_str());
-  std::printf("tz            %14.7f%s\n", t.z(), sig(eocal::kTz, 1, len).c_str());
-  std::printf("pitch_offset  %14.7f deg%s\n", r.calibration.pitch_offset_deg,
-              sig(eocal::kPitchOffset, 3600, "arcsec").c_str());
+  std::fprintf(Messages(), "method        %s (%d observations, azimuth %s)\n", r.method.c_str(),
+               r.num_observations, eocal::AzimuthConventionName(r.calibration.convention));
+  std::fprintf(Messages(), "roll          %14.7f deg%s\n", e.roll_deg,
+               sig(eocal::kRoll, 3600, "arcsec").c_str());
+  std::fprintf(Messages(), "pitch         %14.7f deg%s\n", e.pitch_deg,
+               sig(eocal::kPitch, 3600, "arcsec").c_str());
+  std::fprintf(Messages(), "yaw           %14.7f deg%s\n", e.yaw_deg,
+               sig(eocal::kYaw, 3600, "arcsec").c_str());
+  std::fprintf(Messages(), "tx            %14.7f%s\n", t.x(), sig(eocal::kTx, 1, len).c_str());
+  std::fprintf(Messages(), "ty            %14.7f%s\n", t.y(), sig(eocal::kTy, 1, len).c_str());
+  std::fprintf(Messages(), "tz            %14.7f%s\n", t.z(), sig(eocal::kTz, 1, len).c_str());
+  std::fprintf(Messages(), "pitch_offset  %14.7f deg%s\n", r.calibration.pitch_offset_deg,
+               sig(eocal::kPitchOffset, 3600, "arcsec").c_str());
   for (const eocal::TermEstimate& term : r.terms) {
     char sigma[64] = "  (not determined)";
     if (term.sigma.value) std::snprintf(sigma, sizeof(sigma), "  +- %.3g", *term.sigma.value);
-    std::printf("%-13s %14.5f %s%s\n", term.name(), term.value, term.unit(), sigma);
+    std::fprintf(Messages(), "%-13s %14.5f %s%s\n", term.name(), term.value, term.unit(), sigma);
   }
   const eocal::EulerXyzDeg ie = r.calibration.InverseEuler();
-  std::printf("inverse (R^T) roll %.7f, pitch %.7f, yaw %.7f deg\n", ie.roll_deg, ie.pitch_deg,
-              ie.yaw_deg);
-  std::printf("rms az %.3f arcsec, rms el %.3f arcsec, sky rms %.3f arcsec\n", r.rms_az_deg * 3600,
-              r.rms_el_deg * 3600, r.sky_rms_arcsec);
+  std::fprintf(Messages(), "inverse (R^T) roll %.7f, pitch %.7f, yaw %.7f deg\n", ie.roll_deg,
+               ie.pitch_deg, ie.yaw_deg);
+  std::fprintf(Messages(), "rms az %.3f arcsec, rms el %.3f arcsec, sky rms %.3f arcsec\n",
+               r.rms_az_deg * 3600, r.rms_el_deg * 3600, r.sky_rms_arcsec);
 }
 
 // The TPOINT-style term list, in the azimuth convention of the input (S=0 with
@@ -130,54 +131,59 @@ void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::Observa
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
   auto row = [&](int i) {
     const eocal::ObservationResidual& o = r.residuals[i];
-    std::printf("  %-16s %12.3f %12.3f %12.3f %12.4f  %s\n", std::string(set.id(i)).c_str(),
-                sky[i].first, o.az_deg * 3600, o.el_deg * 3600, o.range,
-                o.masked    ? "masked"
-                : o.outlier ? "outlier"
-                            : "");
+    std::fprintf(Messages(), "  %-16s %12.3f %12.3f %12.3f %12.4f  %s\n",
+                 std::string(set.id(i)).c_str(), sky[i].first, o.az_deg * 3600, o.el_deg * 3600,
+                 o.range,
+                 o.masked    ? "masked"
+                 : o.outlier ? "outlier"
+                             : "");
   };
-  std::printf(
-      "largest residuals (arcsec; az is reference minus model azimuth, not x cos E):\n"
-      "  %-16s %12s %12s %12s %12s\n",
-      "id", "sky", "az", "el", "range");
+  std::fprintf(Messages(),
+               "largest residuals (arcsec; az is reference minus model azimuth, not x cos E):\n"
+               "  %-16s %12s %12s %12s %12s\n",
+               "id", "sky", "az", "el", "range");
   for (int k = 0; k < std::min<int>(n, sorted.size()); ++k) row(sorted[k].second);
   int flagged = 0;
   for (size_t i = 0; i < r.residuals.size(); ++i)
     flagged += r.residuals[i].outlier || r.residuals[i].masked;
   if (flagged == 0) return;
-  std::printf("outliers and masked observations (%d):\n", flagged);
+  std::fprintf(Messages(), "outliers and masked observations (%d):\n", flagged);
   for (size_t i = 0; i < r.residuals.size(); ++i)
     if (r.residuals[i].outlier || r.residuals[i].masked) row(static_cast<int>(i));
 }
 
 void PrintTermSelection(const eocal::TermSelection& ts) {
-  std::printf("term selection (candidates %s; %d observations, least squares): selected %s\n",
-              eocal::SelectedTermsText(ts.candidates).c_str(), ts.num_observations,
-              eocal::SelectedTermsText(ts.selected).c_str());
+  std::fprintf(Messages(),
+               "term selection (candidates %s; %d observations, least squares): selected %s\n",
+               eocal::SelectedTermsText(ts.candidates).c_str(), ts.num_observations,
+               eocal::SelectedTermsText(ts.selected).c_str());
   for (const eocal::TermSelectionStep& step : ts.path)
-    std::printf("  %-8s %-5s BIC %10.1f  sky RMS %8.3f arcsec  %s\n",
-                eocal::TermSelectionActionName(step.action),
-                step.term >= 0 ? eocal::TermName(step.term) : "", step.bic, step.sky_rms_arcsec,
-                step.reason.c_str());
+    std::fprintf(Messages(), "  %-8s %-5s BIC %10.1f  sky RMS %8.3f arcsec  %s\n",
+                 eocal::TermSelectionActionName(step.action),
+                 step.term >= 0 ? eocal::TermName(step.term) : "", step.bic, step.sky_rms_arcsec,
+                 step.reason.c_str());
 }
 
 void PrintCrossValidation(const eocal::CrossValidationResult& cv) {
-  std::printf(
+  std::fprintf(
+      Messages(),
       "cross-validation (%d folds over %d targets, %d predicted%s): pointing error at "
       "directions not in the fit, arcsec on the sky\n"
       "               %10s %10s %10s\n",
       cv.folds, cv.num_groups, cv.num_predicted,
       cv.failed_folds ? (", " + std::to_string(cv.failed_folds) + " folds failed").c_str() : "",
       "azimuth", "elevation", "total");
-  std::printf("  predicted RMS %10.3f %10.3f %10.3f\n  predicted p95 %10.3f %10.3f %10.3f\n",
-              cv.azimuth.rms_arcsec, cv.elevation.rms_arcsec, cv.total.rms_arcsec,
-              cv.azimuth.p95_arcsec, cv.elevation.p95_arcsec, cv.total.p95_arcsec);
-  std::printf("  fit RMS       %10.3f %10.3f %10.3f   (the same observations, seen by the fit)\n",
-              cv.fit_azimuth.rms_arcsec, cv.fit_elevation.rms_arcsec, cv.fit_total.rms_arcsec);
-  std::printf(
-      "  covariance    %10.3f %10.3f              (reading noise and calibration "
-      "uncertainty)\n",
-      cv.predicted_azimuth_arcsec, cv.predicted_elevation_arcsec);
+  std::fprintf(Messages(),
+               "  predicted RMS %10.3f %10.3f %10.3f\n  predicted p95 %10.3f %10.3f %10.3f\n",
+               cv.azimuth.rms_arcsec, cv.elevation.rms_arcsec, cv.total.rms_arcsec,
+               cv.azimuth.p95_arcsec, cv.elevation.p95_arcsec, cv.total.p95_arcsec);
+  std::fprintf(Messages(),
+               "  fit RMS       %10.3f %10.3f %10.3f   (the same observations, seen by the fit)\n",
+               cv.fit_azimuth.rms_arcsec, cv.fit_elevation.rms_arcsec, cv.fit_total.rms_arcsec);
+  std::fprintf(Messages(),
+               "  covariance    %10.3f %10.3f              (reading noise and calibration "
+               "uncertainty)\n",
+               cv.predicted_azimuth_arcsec, cv.predicted_elevation_arcsec);
 }
 
 int RunCalibrate() {
@@ -201,6 +207,7 @@ int RunCalibrate() {
         "drop one of the flags");
   if (FLAGS_residuals_table < 0) throw UsageError("--residuals_table must be >= 0 (0: no table)");
   outputs.Check();
+  KeepMessagesOffStandardOutput(outputs);
 
   eocal::ObservationSet set = ReadObservationsFromFlags();
   // Angles only: the ranges dropped here, once, not copied away by every refinement.
@@ -215,11 +222,12 @@ int RunCalibrate() {
     for (const auto& c : record.refinement->strong_correlations)
       VLOG(1) << "strongly correlated: " << c.a << " and " << c.b << " (" << c.value << ")";
   }
-  std::printf("%s\n", summary.full.empty() ? summary.brief.c_str() : summary.full.c_str());
+  std::fprintf(Messages(), "%s\n",
+               summary.full.empty() ? summary.brief.c_str() : summary.full.c_str());
   PrintResidualsTable(record, set, FLAGS_residuals_table);
   if (record.cross_validation) PrintCrossValidation(*record.cross_validation);
   if (record.term_selection) PrintTermSelection(*record.term_selection);
-  std::fflush(stdout);
+  std::fflush(Messages());
   if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
   // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)
   // the JSON has no residuals.
@@ -240,7 +248,8 @@ int RunCalibrate() {
           << std::chrono::duration<double>(std::chrono::steady_clock::now() - write_start).count()
           << " s";
   for (const char* flag : {"--output", "--residuals_output", "--tpoint_output", "--report"})
-    if (!outputs.PathOf(flag).empty()) std::printf("wrote %s\n", outputs.PathOf(flag).c_str());
+    if (!outputs.PathOf(flag).empty())
+      std::fprintf(Messages(), "wrote %s\n", outputs.PathOf(flag).c_str());
   return 0;
 }
 

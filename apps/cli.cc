@@ -186,6 +186,18 @@ std::string& ActivityText() {
 void SetActivity(const std::string& activity) { ActivityText() = activity; }
 const std::string& Activity() { return ActivityText(); }
 
+namespace {
+std::FILE* g_messages = stdout;
+}  // namespace
+
+std::FILE* Messages() { return g_messages; }
+
+void KeepMessagesOffStandardOutput(const eocal::OutputFiles& outputs) {
+  if (!outputs.WritesToStandardOutput()) return;
+  std::fflush(stdout);
+  g_messages = stderr;
+}
+
 int ReportError(const std::string& message) {
   std::fprintf(stderr, "eocal: error: %s\n", message.c_str());
   return 1;

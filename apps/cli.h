@@ -2,10 +2,12 @@
 #ifndef EOCAL_APPS_CLI_H_
 #define EOCAL_APPS_CLI_H_
 
+#include <cstdio>
 #include <string>
 #include <vector>
 
 #include "eocal/error.h"
+#include "eocal/output_files.h"
 
 namespace eocal_cli {
 
@@ -76,6 +78,12 @@ const std::string& Activity();
 
 // Reports an error (and its hint) on stderr in the program's style; returns the exit code 1.
 int ReportError(const std::string& message);
+
+// Where a command prints its messages (its summary, "wrote ..."): standard output, or standard
+// error once the command's outputs include standard output (KeepMessagesOffStandardOutput), so
+// that `--output=-` pipes only the file's bytes.
+std::FILE* Messages();
+void KeepMessagesOffStandardOutput(const eocal::OutputFiles& outputs);
 
 }  // namespace eocal_cli
 

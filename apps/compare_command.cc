@@ -20,6 +20,7 @@ int RunCompare() {
   outputs.AddInput("--truth", FLAGS_truth);
   outputs.AddOutput("--output", FLAGS_output);
   outputs.Check();
+  KeepMessagesOffStandardOutput(outputs);
   const eocal::ObservationSet set = ReadObservationsFromFlags();
   Progress progress("paper flow");
   const int cap = options.refine.paper_flow.max_iterations;
@@ -38,15 +39,17 @@ int RunCompare() {
     outputs.Stage("--output", eocal::FormatComparisonJson(rows, set, truth.has_value()));
     outputs.Commit();
   }
-  std::printf(
+  std::fprintf(
+      Messages(),
       "%d observations from %s (azimuth %s); ceres: loss %s, sigma %.3g arcsec, %.3g range\n\n",
       set.size(), FLAGS_observations.c_str(), eocal::AzimuthConventionName(set.convention),
       FLAGS_loss.c_str(), FLAGS_sigma_arcsec, FLAGS_sigma_range_m);
-  std::printf("%s", eocal::FormatComparison(rows, truth.has_value()).c_str());
+  std::fprintf(Messages(), "%s", eocal::FormatComparison(rows, truth.has_value()).c_str());
   for (const eocal::MethodComparison& r : rows)
-    std::printf("\n%s: %s", r.record.method.c_str(),
-                r.summary.full.empty() ? (r.summary.brief + "\n").c_str() : r.summary.full.c_str());
-  if (!FLAGS_output.empty()) std::printf("\nwrote %s\n", FLAGS_output.c_str());
+    std::fprintf(
+        Messages(), "\n%s: %s", r.record.method.c_str(),
+        r.summary.full.empty() ? (r.summary.brief + "\n").c_str() : r.summary.full.c_str());
+  if (!FLAGS_output.empty()) std::fprintf(Messages(), "\nwrote %s\n", FLAGS_output.c_str());
   return 0;
 }
 

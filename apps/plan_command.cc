@@ -103,24 +103,26 @@ eocal::PlanOptions PlanOptionsFromFlags() {
 }
 
 void PrintPlan(const eocal::PlanResult& p, const char* what) {
-  std::printf("%s: %d targets, %d of %d parameters determined\n", what, p.num_targets, p.rank,
-              p.num_parameters);
-  for (const std::string& u : p.undetermined) std::printf("  undetermined: %s\n", u.c_str());
+  std::fprintf(Messages(), "%s: %d targets, %d of %d parameters determined\n", what, p.num_targets,
+               p.rank, p.num_parameters);
+  for (const std::string& u : p.undetermined)
+    std::fprintf(Messages(), "  undetermined: %s\n", u.c_str());
   for (const eocal::PredictedSigma& s : p.sigmas) {
     const bool deg = s.unit == std::string("deg");
     if (s.sigma.value)
-      std::printf("  %-13s +- %10.4g %s\n", s.name.c_str(), *s.sigma.value * (deg ? 3600 : 1),
-                  deg                               ? "arcsec"
-                  : s.unit == std::string("length") ? "length unit"
-                                                    : s.unit.c_str());
+      std::fprintf(Messages(), "  %-13s +- %10.4g %s\n", s.name.c_str(),
+                   *s.sigma.value * (deg ? 3600 : 1),
+                   deg                               ? "arcsec"
+                   : s.unit == std::string("length") ? "length unit"
+                                                     : s.unit.c_str());
     else
-      std::printf("  %-13s (%s)\n", s.name.c_str(), s.sigma.reason.c_str());
+      std::fprintf(Messages(), "  %-13s (%s)\n", s.name.c_str(), s.sigma.reason.c_str());
   }
   if (p.determined())
-    std::printf(
-        "  predicted pointing error (one sigma on the sky, from the calibration): worst "
-        "%.3f arcsec, RMS %.3f arcsec\n",
-        p.worst_pointing_arcsec, p.rms_pointing_arcsec);
+    std::fprintf(Messages(),
+                 "  predicted pointing error (one sigma on the sky, from the calibration): worst "
+                 "%.3f arcsec, RMS %.3f arcsec\n",
+                 p.worst_pointing_arcsec, p.rms_pointing_arcsec);
 }
 
 }  // namespace
@@ -137,6 +139,7 @@ int RunPlan() {
   outputs.AddOutput("--output", FLAGS_output);
   outputs.AddOutput("--report", FLAGS_report);
   outputs.Check();
+  KeepMessagesOffStandardOutput(outputs);
   const eocal::PlanOptions options = PlanOptionsFromFlags();
   const std::vector<eocal::PlanTarget> candidates = CandidatesFromFlags(options.nominal.convention);
   const eocal::PlanResult all = eocal::PredictSurvey(candidates, options);
@@ -156,7 +159,8 @@ int RunPlan() {
     outputs.Stage("--report", eocal::RenderPlanReport(plan, candidates, selected, options));
   outputs.Commit();
   for (const char* flag : {"--output", "--report"})
-    if (!outputs.PathOf(flag).empty()) std::printf("wrote %s\n", outputs.PathOf(flag).c_str());
+    if (!outputs.PathOf(flag).empty())
+      std::fprintf(Messages(), "wrote %s\n", outputs.PathOf(flag).c_str());
   return 0;
 }
 

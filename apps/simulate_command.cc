@@ -59,6 +59,7 @@ int RunSimulate() {
   outputs.AddOutput("--output", FLAGS_output);
   outputs.AddOutput("--truth_output", FLAGS_truth_output);
   outputs.Check();
+  KeepMessagesOffStandardOutput(outputs);
   eocal::Calibration truth;
   if (!FLAGS_truth.empty()) {
     // The truth's values and convention are its JSON's: the flags that would set them are errors.
@@ -135,9 +136,10 @@ int RunSimulate() {
   outputs.Commit();
   int outliers = 0;
   for (bool b : survey.is_outlier) outliers += b;
-  std::printf("wrote %s: %d observations (%d gross outliers)\n", FLAGS_output.c_str(),
-              sim.num_targets, outliers);
-  if (!FLAGS_truth_output.empty()) std::printf("wrote %s\n", FLAGS_truth_output.c_str());
+  std::fprintf(Messages(), "wrote %s: %d observations (%d gross outliers)\n", FLAGS_output.c_str(),
+               sim.num_targets, outliers);
+  if (!FLAGS_truth_output.empty())
+    std::fprintf(Messages(), "wrote %s\n", FLAGS_truth_output.c_str());
   return 0;
 }
 

@@ -2,6 +2,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -734,6 +735,36 @@ TEST(Cli, TerminalUnitsCorrelationsAndPhaseTimesAreReadable) {
   EXPECT_EQ(r.output.find(" s;"), std::string::npos);
   const nlohmann::json j = ReadJson(dir + "/p.json");
   EXPECT_EQ(j["refinement"]["strong_correlations"].size(), 21u);
+}
+
+}  // namespace
+
+namespace {
+
+// An output on standard output (--output=-) carries only the file: the command's summary and its
+// "wrote" lines go to standard error.
+TEST(Cli, StandardOutputCarriesOnlyTheFile) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=40 --output=" + dir + "/s.csv").exit_code, 0);
+  const auto json = RunEocal("calibrate --observations=" + dir + "/s.csv --output=- 2>" + dir +
+                             "/messages.txt >" + dir + "/cal.json");
+  ASSERT_EQ(json.exit_code, 0) << json.output;
+  EXPECT_EQ(ReadJson(dir + "/cal.json")["method"], "ceres");
+  std::ifstream messages(dir + "/messages.txt");
+  std::stringstream text;
+  text << messages.rdbuf();
+  EXPECT_THAT(text.str(), HasSubstr("roll"));  // the summary, on standard error
+  eocal_test::WriteText(dir + "/read.csv",
+                        "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nR1,45,10,2000\n");
+  const auto csv = RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir +
+                            "/read.csv --output=- 2>/dev/null");
+  ASSERT_EQ(csv.exit_code, 0) << csv.output;
+  EXPECT_EQ(csv.output.rfind("id,east_m,", 0), 0u) << csv.output;
+  EXPECT_EQ(std::count(csv.output.begin(), csv.output.end(), '\n'), 2) << csv.output;
+  // Without an output on standard output the summary stays there.
+  const auto file = RunEocal("calibrate --observations=" + dir + "/s.csv --output=" + dir +
+                             "/c2.json 2>/dev/null");
+  EXPECT_THAT(file.output, HasSubstr("wrote " + dir + "/c2.json"));
 }
 
 }  // namespace

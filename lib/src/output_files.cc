@@ -244,6 +244,12 @@ OutputFiles::Entry* OutputFiles::Find(const std::string& flag) {
   return nullptr;
 }
 
+bool OutputFiles::WritesToStandardOutput() const {
+  for (const Entry& o : outputs_)
+    if (o.path == "-" || o.path == "/dev/stdout") return true;
+  return false;
+}
+
 void OutputFiles::Check() const {
   auto same = [](const Entry& a, const Entry& b) {
     if (a.path == "-" || b.path == "-") return a.path == b.path;

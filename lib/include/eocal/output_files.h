@@ -43,6 +43,9 @@ class OutputFiles {
   void StageStream(const std::string& flag, const std::function<void(const Writer&)>& produce);
   // Puts every staged output in place.
   void Commit();
+  // True when an output is standard output ("-" or "/dev/stdout"): a command then keeps its own
+  // messages off it (the CLI prints them on standard error), so that it carries only the file.
+  bool WritesToStandardOutput() const;
   // The path given for output `flag` ("" when none).
   const std::string& PathOf(const std::string& flag) const;
   // Flush each temporary to the disk (fsync) before it is renamed into place (default). A caller

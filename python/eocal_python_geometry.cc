@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "eocal/eocal.h"
@@ -56,10 +57,32 @@ void CheckSameLength(const Array& a, const Array& b, const char* na, const char*
 }
 
 // Localisation (eq. 2) of every reading: an N x 3 array of target_in_local.
+// Throws eocal::Error naming `name`[i] unless every value is finite and within [lo, hi].
+void CheckValues(const Array& values, const char* name, double lo, double hi, const char* hint) {
+  const double* v = values.data();
+  for (py::ssize_t i = 0; i < values.size(); ++i) {
+    if (v[i] >= lo && v[i] <= hi) continue;  // NaN fails too
+    char what[160];
+    if (std::isfinite(v[i]))
+      std::snprintf(what, sizeof(what), "%s[%zd] = %.10g is outside [%g, %g]", name,
+                    static_cast<ssize_t>(i), v[i], lo, hi);
+    else
+      std::snprintf(what, sizeof(what), "%s[%zd] is not a finite number", name,
+                    static_cast<ssize_t>(i));
+    throw eocal::Error(what, hint);
+  }
+}
+
 py::array_t<double> Locate(const Calibration& cal, const Array& az, const Array& el,
                            const Array& range) {
   CheckSameLength(az, el, "az_deg", "el_deg");
   CheckSameLength(az, range, "az_deg", "range_m");
+  namespace lim = eocal::limits;
+  CheckValues(az, "az_deg", -lim::kMaxAbsAzimuthDeg, lim::kMaxAbsAzimuthDeg,
+              "gimbal azimuths in degrees");
+  CheckValues(el, "el_deg", lim::kMinElevationDeg, lim::kMaxFace2ElevationDeg,
+              "gimbal elevations in degrees (above 90: face 2, plunged)");
+  CheckValues(range, "range_m", 1e-9, lim::kMaxRange, "laser ranges are > 0, in the length unit");
   const py::ssize_t n = az.size();
   py::array_t<double> out({n, py::ssize_t{3}});
   auto o = out.mutable_unchecked<2>();
@@ -79,6 +102,15 @@ py::tuple Point(const Calibration& cal, const Array& targets, int face) {
   if (targets.ndim() != 2 || targets.shape(1) != 3)
     throw eocal::Error("target_in_local must be an N x 3 array (east, north, up)");
   if (face != 1 && face != 2) throw eocal::Error("face must be 1 or 2");
+  {
+    auto c = targets.unchecked<2>();
+    for (py::ssize_t i = 0; i < c.shape(0); ++i)
+      for (int k = 0; k < 3; ++k)
+        if (!(std::abs(c(i, k)) <= eocal::limits::kMaxRange))
+          throw eocal::Error("target_in_local[" + std::to_string(i) + ", " + std::to_string(k) +
+                                 "] is not a finite coordinate within the length limit",
+                             "targets in the local ENU frame, in the length unit");
+  }
   const py::ssize_t n = targets.shape(0);
   py::array_t<double> az(n), el(n), range(n);
   auto t = targets.unchecked<2>();

@@ -179,6 +179,17 @@ def test_locate_and_point_are_inverse():
     np.testing.assert_allclose((a2 - az + 180) % 360 - 180, 0, atol=1e-9)
     np.testing.assert_allclose(e2, el, atol=1e-9)
     np.testing.assert_allclose(r2, r, atol=1e-8)  # the laser range reading (RC applied)
+    # Face 2 (plunged) readings round-trip too.
+    a3, e3, r3 = eocal.point(cal, targets, face=2)
+    assert (e3 > 90).all()
+    np.testing.assert_allclose(eocal.locate(cal, a3, e3, r3), targets, atol=1e-6)
+    # Invalid readings and targets are errors naming the element, not NaN or a point behind.
+    for bad, match in (((az, el, -r), r"range_m\[0\] = -"), ((az * np.nan, el, r), r"az_deg\[0\]"),
+                       ((az, el + 300, r), r"el_deg\[0\]")):
+        with pytest.raises(eocal.Error, match=match):
+            eocal.locate(cal, *bad)
+    with pytest.raises(eocal.Error, match=r"target_in_local\[0, 1\]"):
+        eocal.point(cal, np.array([[1.0, np.inf, 1.0]]))
 
 
 def test_help_is_useful():

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "eocal/read_observations.h"
 #include "test_support.h"
 
 namespace eocal {
@@ -136,6 +137,23 @@ TEST(CsvReader, HeaderErrors) {
               "lines end in CR alone");
   ExpectError("# a comment\rgimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg\r1,2,3,4\r", 1, 12,
               "lines end in CR alone");
+  // A TPOINT file read as CSV: the header's error says what the file looks like.
+  try {
+    ReadObservationsOptions as_csv;
+    as_csv.format = ObservationFormat::kCsv;
+    ReadObservations(eocal_test::DataPath("mmt/k_and_e.dat"), as_csv);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.hint(), HasSubstr("--format=tpoint"));
+  }
+  // --exclude on a file without ids says so.
+  ObservationSet no_ids = Parse("gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg\n1,2,3,4\n");
+  try {
+    MaskObservationsById({"S1"}, &no_ids);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(std::string(e.what()), HasSubstr("has no ids"));
+  }
   // CRLF stays fine.
   EXPECT_EQ(Parse("gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg\r\n1,2,3,4\r\n").size(), 1);
 }

@@ -43,7 +43,15 @@ ObservationSet ParseCsv(std::string_view text, const std::string& path,
   read.refraction_k = options.refraction_k;
   read.num_threads = options.num_threads;
   read.progress = options.progress;
-  return ParseObservationsCsv(text, SourceName(path), read, &summary->csv);
+  // A TPOINT file read as CSV (--format=csv) fails on its header: the hint says what it is.
+  if (options.format != ObservationFormat::kCsv || !LooksLikeTpoint(text.substr(0, 1 << 16)))
+    return ParseObservationsCsv(text, SourceName(path), read, &summary->csv);
+  try {
+    return ParseObservationsCsv(text, SourceName(path), read, &summary->csv);
+  } catch (const Error& e) {
+    throw Error(e.where(), e.message(),
+                "the file looks like a TPOINT INDAT file: read it with --format=tpoint (or auto)");
+  }
 }
 
 }  // namespace
@@ -65,6 +73,10 @@ ObservationSet ReadObservations(const std::string& path, const ReadObservationsO
 }
 
 void MaskObservationsById(const std::vector<std::string>& ids, ObservationSet* set) {
+  if (!ids.empty() && !set->HasIds())
+    throw Error(set->source_name + " has no ids (no id column): the ids to exclude ('" +
+                    ids.front() + "', ...) name no observation",
+                "add an id column to the CSV, or mask observations with weight 0");
   for (const std::string& id : ids) {
     bool found = false;
     for (int i = 0; i < set->size(); ++i) {

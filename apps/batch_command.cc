@@ -58,6 +58,7 @@ std::vector<std::string> ObservationFiles() {
       if (rc != GLOB_NOMATCH) ::globfree(&g);
       throw UsageError("no file matches '" + arg + "'", "check the pattern and the directory");
     }
+    const size_t before = files.size();
     for (size_t i = 0; i < g.gl_pathc; ++i) {
       if (IsEarlierBatchOutput(g.gl_pathv[i])) {
         std::fprintf(stderr,
@@ -69,7 +70,7 @@ std::vector<std::string> ObservationFiles() {
       files.emplace_back(g.gl_pathv[i]);
     }
     ::globfree(&g);
-    if (files.empty())
+    if (files.size() == before)
       throw UsageError("'" + arg + "' matches only the outputs of an earlier batch",
                        "check the pattern and the directory");
   }

@@ -218,9 +218,13 @@ void CheckRefinementFlagsTakeEffect(const eocal::RefineOptions& ro, const std::s
         throw UsageError("--" + std::string(flag) + " has no effect with --loss=none" + where +
                              ": it belongs to a robust loss",
                          "drop it, or choose a robust --loss (" + eocal::LossTypeNamesText() + ")");
-  if (!ro.use_ranges && FlagGiven("sigma_range_m"))
+  CheckSigmaRangeTakesEffect(ro.use_ranges, where);
+}
+
+void CheckSigmaRangeTakesEffect(bool use_ranges, const std::string& where) {
+  if (!use_ranges && FlagGiven("sigma_range_m"))
     throw UsageError(
-        "--sigma_range_m has no effect with --use_ranges=false" + where + ": the fit uses no range",
+        "--sigma_range_m has no effect with --use_ranges=false" + where + ": no range is used",
         "drop one of the flags");
 }
 

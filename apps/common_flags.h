@@ -57,6 +57,8 @@ void CheckFlagsForMethod(eocal::Method method, const std::string& where = "");
 // --refit with --loss=none, --sigma_range_m with --use_ranges=false) is a usage error; `ro` may
 // be a batch survey's, whose manifest row set the option (`where` names it).
 void CheckRefinementFlagsTakeEffect(const eocal::RefineOptions& ro, const std::string& where = "");
+// Its range part, also for `eocal plan`: --sigma_range_m given with --use_ranges=false.
+void CheckSigmaRangeTakesEffect(bool use_ranges, const std::string& where = "");
 // The paper's flags with --method=ceres act only through a paper's flow that it runs: the
 // initial guess of --initial=paper, or the convergence plot of calibrate's --report
 // (`report_runs_paper_flow`); otherwise they are a usage error too.

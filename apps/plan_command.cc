@@ -77,11 +77,7 @@ std::vector<eocal::PlanTarget> CandidatesFromFlags(eocal::AzimuthConvention conv
 eocal::PlanOptions PlanOptionsFromFlags() {
   eocal::PlanOptions o;
   o.sigmas.angle_arcsec = FLAGS_sigma_arcsec;
-  if (!FLAGS_use_ranges && FlagGiven("sigma_range_m"))
-    throw UsageError(
-        "--sigma_range_m has no effect with --use_ranges=false: the design uses no "
-        "range",
-        "drop one of the flags");
+  CheckSigmaRangeTakesEffect(FLAGS_use_ranges);
   o.sigmas.range = FLAGS_sigma_range_m;
   o.sigmas.use_ranges = FLAGS_use_ranges;
   std::string error;

@@ -79,8 +79,6 @@ bool IsReservedBatchName(const std::string& name) {
   return false;
 }
 
-namespace internal {}  // namespace internal
-
 const char* BatchStatusName(BatchStatus status) {
   switch (status) {
     case BatchStatus::kCalibrated:

@@ -30,12 +30,13 @@ void ContentLines::CheckLineEnds(std::string_view line, int line_no) const {
 
 bool ContentLines::Next(std::string_view* line, int* line_no) {
   while (lines_.Next(line, line_no)) {
-    if (line->size() > max_line_bytes_) CheckLineEnds(*line, *line_no);
-    if (line->size() > max_line_bytes_)
+    if (line->size() > max_line_bytes_) {
+      CheckLineEnds(*line, *line_no);
       lexer_.Fail(
           *line_no, static_cast<int>(max_line_bytes_) + 1,
           "line is longer than " + std::to_string(max_line_bytes_) + " bytes: this is not " + what_,
           "check that the file is the right input");
+    }
     lexer_.CheckBytes(*line, *line_no);
     const std::string_view trimmed = Trim(*line);
     if (trimmed.empty() || IsCommentStart(trimmed[0])) {

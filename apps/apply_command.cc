@@ -47,22 +47,12 @@ int RunApply() {
   KeepMessagesOffStandardOutput(outputs);
   const size_t max_bytes = MaxInputBytesFromFlags();
   // A calibration JSON, or a TPOINT-style term list (`eocal calibrate --tpoint_output`).
-  eocal::CalibrationRecord record;
-  const std::string cal_text = eocal::ReadFileToString(FLAGS_calibration, max_bytes);
-  const size_t bom = cal_text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
-  const size_t first = cal_text.find_first_not_of(" \t\r\n", bom);
-  if (first != std::string::npos && cal_text[first] != '{') {
-    const eocal::TpointTermList list = eocal::ParseTpointTermList(cal_text, FLAGS_calibration);
-    record = eocal::RecordFromTermList(list, FLAGS_calibration);
-    // A term list fitted to S=0 azimuths: the input and output azimuths count from South too.
-    options.south_zero_azimuth = list.south_zero;
-  } else {
-    record = eocal::ParseCalibrationJson(cal_text, FLAGS_calibration);
-  }
-  const std::string text = eocal::ReadFileToString(FLAGS_input, max_bytes);
+  const eocal::CalibrationFile calibration =
+      eocal::ReadCalibrationFile(FLAGS_calibration, max_bytes);
+  options.south_zero_azimuth = calibration.south_zero_azimuth;
   eocal::ApplySummary summary;
-  const std::string out =
-      eocal::ApplyCalibrationToCsv(record, text, FLAGS_input, options, &summary);
+  const std::string out = eocal::ApplyCalibrationToCsvFile(calibration.record, FLAGS_input,
+                                                           max_bytes, options, &summary);
   outputs.Stage("--output", out);
   outputs.Commit();
   if (!FLAGS_output.empty()) {

@@ -17,7 +17,7 @@
 #include "eocal/calibrate.h"
 #include "eocal/design.h"
 #include "eocal/simulate.h"
-#include "svg_plot.h"
+#include "report/svg_plot.h"
 
 namespace {
 

@@ -16,8 +16,8 @@
 #include "eocal/refine.h"
 #include "eocal/residuals.h"
 #include "eocal/simulate.h"
-#include "pointing_cost.h"
-#include "pointing_residual.h"
+#include "estimation/pointing_cost.h"
+#include "model/pointing_residual.h"
 
 namespace {
 

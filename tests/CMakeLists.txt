@@ -38,7 +38,7 @@ set(EOCAL_TEST_SOURCES
   huge_page_new_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
-# On the eocal command's allocation policy (eocal/huge_page_new.h), as the command is.
+# On the eocal command's allocation policy (src/base/huge_page_new.h), as the command is.
 target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres
   nlohmann_json::nlohmann_json eocal_huge_page_new)
 # Unit tests of the internal pieces (the refinement's phases) include lib/src headers.
@@ -57,6 +57,13 @@ add_test(NAME install_and_consume
     -DDATA_DIR=${CMAKE_CURRENT_SOURCE_DIR}/data
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
+endif()
+
+# The layering of lib/src (docs/architecture.md): no include from a lower folder to a higher one.
+find_program(EOCAL_PYTHON3 python3)
+if(EOCAL_PYTHON3)
+  add_test(NAME layering COMMAND ${EOCAL_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.py
+    ${PROJECT_SOURCE_DIR})
 endif()
 
 # The fuzz targets' corpora (and past crashes) replayed through their entry points.

@@ -13,7 +13,7 @@
 #include <sstream>
 #include <string>
 
-#include "batch_internal.h"
+#include "batch/batch_internal.h"
 #include "eocal/calibration_json.h"
 #include "eocal/csv_writer.h"
 #include "eocal/error.h"

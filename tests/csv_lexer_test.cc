@@ -1,4 +1,4 @@
-#include "csv_lexer.h"
+#include "io/csv_lexer.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // The large-block allocation policy (eocal/huge_page_new.h), linked into this test binary as into
 // the eocal command: every test here runs on it.
-#include "eocal/huge_page_new.h"
+#include "base/huge_page_new.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include <thread>
 #include <vector>
 
-#include "large_array.h"
+#include "base/large_array.h"
 
 namespace eocal {
 namespace {

@@ -1,7 +1,7 @@
 // The analytic Jacobian of the pointing residuals against automatic differentiation
 // (ceres::GradientChecker, in the quaternion's tangent space), and the batched evaluation
 // against one autodiff block per observation.
-#include "pointing_residual.h"
+#include "model/pointing_residual.h"
 
 #include <ceres/ceres.h>
 #include <ceres/gradient_checker.h>
@@ -12,7 +12,8 @@
 
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
-#include "pointing_cost.h"
+#include "estimation/pointing_cost.h"
+#include "model/axis_frame.h"
 #include "test_support.h"
 
 namespace eocal {

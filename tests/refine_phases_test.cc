@@ -12,18 +12,18 @@
 #include <memory>
 #include <random>
 
-#include "covariance.h"
 #include "eocal/parameters.h"
 #include "eocal/simulate.h"
 #include "eocal/types.h"
-#include "identifiability.h"
-#include "initial_guess.h"
-#include "outlier_refit.h"
-#include "pointing_array.h"
-#include "pointing_cost.h"
-#include "problem_builder.h"
-#include "robust_scale.h"
-#include "solver_state.h"
+#include "estimation/covariance.h"
+#include "estimation/identifiability.h"
+#include "estimation/initial_guess.h"
+#include "estimation/outlier_refit.h"
+#include "estimation/pointing_array.h"
+#include "estimation/pointing_cost.h"
+#include "estimation/problem_builder.h"
+#include "estimation/robust_scale.h"
+#include "estimation/solver_state.h"
 #include "test_support.h"
 
 namespace eocal {

@@ -12,6 +12,7 @@
 #include "eocal/csv_reader.h"
 #include "eocal/simulate.h"
 #include "eocal/tpoint.h"
+#include "io/file_text.h"
 #include "test_support.h"
 
 namespace eocal {

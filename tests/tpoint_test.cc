@@ -13,6 +13,7 @@
 #include "eocal/csv_reader.h"
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
+#include "io/file_text.h"
 #include "test_support.h"
 
 namespace eocal {

@@ -1,4 +1,4 @@
-#include "unique_ids.h"
+#include "base/unique_ids.h"
 
 #include <gtest/gtest.h>
 

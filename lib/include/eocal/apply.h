@@ -52,6 +52,21 @@ std::string ApplyCalibrationToCsv(const CalibrationRecord& calibration, std::str
                                   const std::string& source_name, const ApplyOptions& options,
                                   ApplySummary* summary = nullptr);
 
+// The same on the input file `path` ("-": standard input), read up to `max_bytes`.
+std::string ApplyCalibrationToCsvFile(const CalibrationRecord& calibration, const std::string& path,
+                                      size_t max_bytes, const ApplyOptions& options,
+                                      ApplySummary* summary = nullptr);
+
+// A calibration file as `eocal apply --calibration` takes it: a calibration JSON, or a TPOINT-style
+// term list (`eocal calibrate --tpoint_output`), told apart by its first character.
+struct CalibrationFile {
+  CalibrationRecord record;
+  // A term list fitted to S=0 azimuths: the input and output azimuths count from South too
+  // (ApplyOptions::south_zero_azimuth).
+  bool south_zero_azimuth = false;
+};
+CalibrationFile ReadCalibrationFile(const std::string& path, size_t max_bytes);
+
 }  // namespace eocal
 
 #endif  // EOCAL_APPLY_H_

@@ -1,0 +1,272 @@
+// Running a batch of surveys on a pool of threads (batch.h).
+#include "eocal/batch.h"
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cctype>
+#include <chrono>
+#include <cstdio>
+#include <mutex>
+#include <new>
+#include <optional>
+#include <set>
+#include <string>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+#include "batch/batch_internal.h"
+#include "eocal/calibration_json.h"
+#include "eocal/error.h"
+#include "eocal/output_files.h"
+#include "eocal/report.h"
+
+namespace eocal {
+
+std::string BatchNameOfPath(const std::string& path) {
+  const size_t slash = path.rfind('/');
+  std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+  const size_t dot = name.rfind('.');
+  if (dot != std::string::npos && dot > 0) name.resize(dot);
+  return name;
+}
+
+namespace internal {
+
+void CheckBatchName(const std::string& name) {
+  bool ok = !name.empty() && name.front() != '.';
+  for (char c : name)
+    ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-' ||
+                c == '+');
+  if (!ok)
+    throw Error("'" + name + "' cannot name the survey's output files",
+                "use letters, digits, '.', '_', '-' and '+' (not starting with '.')");
+  if (IsReservedBatchName(name))
+    throw Error("a survey cannot be named '" + name +
+                    "': the batch writes its own summary (summary.csv, .json) and drift report "
+                    "(drift.html) beside the surveys' NAME.json",
+                "rename its file, or list the surveys in a manifest with a name column");
+}
+
+}  // namespace internal
+
+BatchOutputPaths BatchOutputPathsOf(const std::string& output_dir, const std::string& suffix) {
+  const std::string dir = output_dir + "/";
+  return {dir + "summary" + suffix + ".csv", dir + "summary" + suffix + ".json",
+          dir + "drift" + suffix + ".html"};
+}
+
+bool IsReservedBatchName(const std::string& name) {
+  for (const std::string_view stem : {"summary", "drift"}) {
+    if (name.compare(0, stem.size(), stem) != 0) continue;
+    std::string_view rest = std::string_view(name).substr(stem.size());
+    if (rest.empty()) return true;
+    // A shard's ".I-of-N".
+    auto digits = [&rest] {
+      size_t k = 0;
+      while (k < rest.size() && std::isdigit(static_cast<unsigned char>(rest[k]))) ++k;
+      rest.remove_prefix(k);
+      return k > 0;
+    };
+    if (rest.front() != '.') continue;
+    rest.remove_prefix(1);
+    if (!digits() || rest.substr(0, 4) != "-of-") continue;
+    rest.remove_prefix(4);
+    if (digits() && rest.empty()) return true;
+  }
+  return false;
+}
+
+const char* BatchStatusName(BatchStatus status) {
+  switch (status) {
+    case BatchStatus::kCalibrated:
+      return "calibrated";
+    case BatchStatus::kUpToDate:
+      return "up_to_date";
+    case BatchStatus::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+namespace {
+
+// Modification time in nanoseconds, or -1 when the file does not exist.
+long long MtimeOf(const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) return -1;
+  return static_cast<long long>(st.st_mtim.tv_sec) * 1000000000LL + st.st_mtim.tv_nsec;
+}
+
+struct SurveyPaths {
+  std::string json, report;
+};
+
+SurveyPaths PathsOf(const BatchOptions& options, const BatchSurvey& survey) {
+  const std::string base = options.output_dir + "/" + survey.name;
+  return {base + ".json", options.write_reports ? base + ".html" : ""};
+}
+
+bool UpToDate(const BatchOptions& options, const BatchSurvey& survey, const SurveyPaths& paths) {
+  if (options.force) return false;
+  long long oldest = MtimeOf(paths.json);
+  if (!paths.report.empty()) oldest = std::min(oldest, MtimeOf(paths.report));
+  const long long input = MtimeOf(survey.observations_path);
+  if (oldest < 0 || input < 0 || oldest <= input) return false;
+  return options.newer_than.empty() || oldest > MtimeOf(options.newer_than);
+}
+
+void FillFromRecord(const CalibrationRecord& record, BatchRow* row) {
+  row->method = record.method;
+  row->num_observations = record.num_observations;
+  row->sky_rms_arcsec = record.sky_rms_arcsec;
+  const Eigen::Matrix<double, kNumParameters, 1> p = record.calibration.ParameterVector();
+  for (int k = 0; k < kNumParameters; ++k) row->parameters[k] = p[k];
+  if (record.has_sigma) row->sigma = record.sigma;
+  row->terms = record.terms;
+  row->converged = record.refinement   ? record.refinement->converged
+                   : record.paper_flow ? record.paper_flow->converged
+                                       : true;
+  row->num_outliers = record.refinement ? record.refinement->num_outliers : 0;
+}
+
+// The calibration, written with its report, or an exception.
+void Calibrate(const BatchOptions& options, const BatchSurvey& survey, const SurveyPaths& paths,
+               BatchRow* row) {
+  ObservationSet set = ReadObservations(survey.observations_path, survey.read);
+  CalibrateOptions calibrate = survey.calibrate;
+  // Angles only: the ranges dropped once, not copied away by the refinement.
+  if (calibrate.method == Method::kCeres && !calibrate.refine.use_ranges) set.DropGimbalRanges();
+  calibrate.refine.num_threads = 1;  // the surveys are the parallelism
+  if (options.write_reports) calibrate.include_residuals = true;
+  CalibrationRecord record;
+  CalibrateSummary summary;
+  eocal::Calibrate(calibrate, set, &record, &summary);
+  OutputFiles outputs;
+  outputs.set_sync(false);  // RunBatch() flushes every output at once
+  outputs.AddInput("observations", survey.observations_path);
+  outputs.AddOutput("calibration", paths.json);
+  outputs.AddOutput("report", paths.report);
+  outputs.Check();
+  outputs.StageStream("calibration", [&](const OutputFiles::Writer& write) {
+    StreamCalibrationJson(record, write, survey.calibrate.include_residuals);
+  });
+  if (!paths.report.empty()) {
+    ReportOptions ro;
+    ro.title = "eocal calibration report: " + survey.name;
+    ro.observations_path = survey.observations_path;
+    ro.created = survey.label;
+    outputs.Stage("report", RenderHtmlReport(record, set, record.iterations, ro));
+  }
+  outputs.Commit();
+  FillFromRecord(record, row);
+  row->usable = summary.usable;
+  row->output_path = paths.json;
+  row->status = BatchStatus::kCalibrated;
+}
+
+// "file:line:column: what (hint: ...)" on one line.
+std::string OneLine(const std::string& text) {
+  std::string out = text;
+  const std::string sep = "\n  hint: ";
+  const size_t at = out.find(sep);
+  if (at != std::string::npos)
+    out = out.substr(0, at) + " (hint: " + out.substr(at + sep.size()) + ")";
+  for (char& c : out)
+    if (c == '\n' || c == '\r') c = ' ';
+  return out;
+}
+
+BatchRow RunSurvey(const BatchOptions& options, const BatchSurvey& survey) {
+  const auto start = std::chrono::steady_clock::now();
+  BatchRow row;
+  row.name = survey.name;
+  row.label = survey.label;
+  row.observations_path = survey.observations_path;
+  row.method = MethodName(survey.calibrate.method);
+  const SurveyPaths paths = PathsOf(options, survey);
+  try {
+    std::optional<CalibrationRecord> existing;
+    if (UpToDate(options, survey, paths)) {
+      try {
+        existing = ReadCalibrationJson(paths.json);
+      } catch (const Error&) {
+        // Not a calibration (e.g. cut short by a crash before the batch flushed it): redo it.
+      }
+    }
+    if (existing) {
+      const CalibrationRecord& record = *existing;
+      FillFromRecord(record, &row);
+      // What the file says: converged and every parameter determined.
+      row.usable =
+          row.converged && (!record.refinement || record.refinement->identifiability.determined);
+      row.output_path = paths.json;
+      row.status = BatchStatus::kUpToDate;
+    } else {
+      Calibrate(options, survey, paths, &row);
+    }
+  } catch (const std::bad_alloc&) {
+    row.status = BatchStatus::kFailed;
+    row.error = "out of memory calibrating " + survey.observations_path;
+  } catch (const std::exception& e) {  // eocal::Error above all: file:line:column and the hint
+    row.status = BatchStatus::kFailed;
+    row.error = OneLine(e.what());
+  }
+  row.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return row;
+}
+
+void CheckOutputDirectory(const std::string& dir) {
+  struct stat st;
+  if (dir.empty()) throw Error("no output directory given", "give the directory for the outputs");
+  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+    throw Error("the output directory " + dir + " does not exist", "create it first (mkdir -p)");
+  if (::access(dir.c_str(), W_OK) != 0)
+    throw Error("the output directory " + dir + " is not writable", "check its permissions");
+}
+
+}  // namespace
+
+void RunBatch(const BatchOptions& options, const std::vector<BatchSurvey>& surveys,
+              BatchSummary* summary) {
+  CheckOutputDirectory(options.output_dir);
+  std::set<std::string> names;
+  for (const BatchSurvey& s : surveys) {
+    internal::CheckBatchName(s.name);
+    if (!names.insert(s.name).second)
+      throw Error("two surveys are named '" + s.name + "'", "give each survey its own name");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  *summary = BatchSummary{};
+  summary->rows.resize(surveys.size());
+  std::atomic<size_t> next{0};
+  std::mutex progress_mutex;
+  int done = 0;
+  auto work = [&] {
+    for (size_t i = next++; i < surveys.size(); i = next++) {
+      summary->rows[i] = RunSurvey(options, surveys[i]);
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      ++done;
+      if (options.progress) options.progress(done, static_cast<int>(surveys.size()));
+    }
+  };
+  const int threads =
+      std::max(1, std::min<int>(options.num_threads, static_cast<int>(surveys.size())));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  // The calibrations are on the disk before the batch reports them (one flush for all of them).
+  SyncFileSystemOf(options.output_dir);
+  for (const BatchRow& row : summary->rows) {
+    summary->num_calibrated += row.status == BatchStatus::kCalibrated;
+    summary->num_up_to_date += row.status == BatchStatus::kUpToDate;
+    summary->num_failed += row.status == BatchStatus::kFailed;
+  }
+  summary->seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace eocal

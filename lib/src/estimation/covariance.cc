@@ -1,0 +1,190 @@
+#include "estimation/covariance.h"
+
+#include <ceres/manifold.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "estimation/refine_messages.h"
+
+namespace eocal {
+namespace internal {
+namespace {
+
+// Euler-angle columns of the rotation tangent coordinate `axis` by central differences.
+Eigen::Vector3d EulerDerivative(const SolverState& state, int axis, AzimuthConvention conv) {
+  const double h = 1e-7;
+  ceres::QuaternionManifold manifold;
+  double delta[3] = {0, 0, 0};
+  SolverState sp = state, sm = state;
+  delta[axis] = h;
+  manifold.Plus(state.q, delta, sp.q);
+  delta[axis] = -h;
+  manifold.Plus(state.q, delta, sm.q);
+  const EulerXyzDeg ep = sp.ToCalibration(conv).Euler();
+  const EulerXyzDeg em = sm.ToCalibration(conv).Euler();
+  return Eigen::Vector3d(WrapDeg180(ep.roll_deg - em.roll_deg),
+                         WrapDeg180(ep.pitch_deg - em.pitch_deg),
+                         WrapDeg180(ep.yaw_deg - em.yaw_deg)) /
+         (2 * h);
+}
+
+// The sigma of parameter k (deg or length unit) from the scaled covariance, or why there is none.
+// *beyond_bound: estimable, but the sigma exceeds the practical bound.
+ParameterSigma SigmaOfParameter(const RefineOptions& options, int k, const Eigen::MatrixXd& g,
+                                const Eigen::MatrixXd& cov_params, const UncertaintyInputs& in,
+                                bool* beyond_bound) {
+  *beyond_bound = false;
+  ParameterSigma s;
+  const bool is_translation = k >= kTx && k <= kTz;
+  if (options.fixed.IsFixed(k)) {
+    s.reason = HeldFixedReason();
+  } else if (is_translation && in.translation_has_no_effect) {
+    s.reason = DirectionsOnlyTranslationReason();
+  } else if (!in.analysis->IsEstimable(g.row(k).transpose())) {
+    s.reason = UndeterminedReason();
+  } else if (in.tangent_covariance == nullptr) {
+    s.reason = NoCovarianceReason();
+  } else {
+    const double sigma = std::sqrt(std::max(cov_params(k, k), 0.0));
+    const double bound =
+        is_translation ? options.max_translation_sigma : options.max_angle_sigma_deg;
+    if (sigma > bound) {
+      s.reason = SigmaBeyondBoundReason(sigma, is_translation, bound);
+      *beyond_bound = true;
+    } else {
+      s.value = sigma;
+    }
+  }
+  return s;
+}
+
+// The estimate of a fitted term: value and sigma in its unit, or why there is no sigma.
+TermEstimate EstimateOfTerm(const RefineOptions& options, int term, const SolverState& state,
+                            const UncertaintyInputs& in) {
+  TermEstimate e;
+  e.term = term;
+  const bool axis = term < kNumAxisTerms;
+  const double unit = axis ? kArcsecPerRad : term == kTermRC ? 1.0 : 1e6;
+  e.value = (axis ? state.terms[term] : state.range_terms[term - kTermRC]) * unit;
+  if (options.fixed.terms[term]) {
+    e.sigma.reason = HeldFixedReason();
+    return e;
+  }
+  int a = -1;
+  const Tangent& t = *in.tangent;
+  for (int j = 0; j < t.size(); ++j) {
+    const bool same = axis ? (t.block[j] == Tangent::kAxisTerms && t.index[j] == term)
+                           : (t.block[j] == Tangent::kRangeTerms && t.index[j] == term - kTermRC);
+    if (same) a = j;
+  }
+  if (a < 0 || !in.analysis->IsCoordinateDetermined(a)) {
+    e.sigma.reason = UndeterminedReason();
+  } else if (in.tangent_covariance == nullptr) {
+    e.sigma.reason = NoCovarianceReason();
+  } else {
+    e.sigma.value =
+        std::sqrt(std::max(0.0, (*in.tangent_covariance)(a, a) * in.variance_factor)) * unit;
+  }
+  return e;
+}
+
+// Correlations above 0.9 between a term and any other fitted quantity (tangent space).
+void WarnTermCorrelations(const UncertaintyInputs& in, RefineSummary* summary) {
+  if (in.tangent_covariance == nullptr) return;
+  const Eigen::MatrixXd& c = *in.tangent_covariance;
+  const Tangent& t = *in.tangent;
+  for (int a = 0; a < t.size(); ++a) {
+    for (int b = a + 1; b < t.size(); ++b) {
+      if (t.block[a] < Tangent::kAxisTerms && t.block[b] < Tangent::kAxisTerms) continue;
+      const double den = std::sqrt(c(a, a) * c(b, b));
+      const double corr = den > 0 ? c(a, b) / den : 0.0;
+      if (std::abs(corr) > 0.9)
+        summary->warnings.push_back(TermCorrelationWarning(t.names[a], t.names[b], corr));
+    }
+  }
+}
+
+void FillCorrelations(const Eigen::MatrixXd& cov_params, RefineResult* result,
+                      RefineSummary* summary) {
+  for (int a = 0; a < kNumParameters; ++a) {
+    for (int b = 0; b < kNumParameters; ++b) {
+      if (!result->sigma[a] || !result->sigma[b]) continue;
+      result->covariance(a, b) = cov_params(a, b);
+      const double den = *result->sigma[a] * *result->sigma[b];
+      result->correlation(a, b) = den > 0 ? cov_params(a, b) / den : (a == b ? 1.0 : 0.0);
+    }
+  }
+  for (int a = 0; a < kNumParameters; ++a)
+    for (int b = a + 1; b < kNumParameters; ++b)
+      if (result->sigma[a] && result->sigma[b] && std::abs(result->correlation(a, b)) > 0.9)
+        summary->strong_correlations.push_back({a, b, result->correlation(a, b)});
+  if (!summary->strong_correlations.empty())
+    summary->warnings.push_back(
+        StrongCorrelationsWarning(static_cast<int>(summary->strong_correlations.size())));
+}
+
+}  // namespace
+
+Eigen::MatrixXd NormalMatrix(ceres::Problem* problem, const Tangent& tangent, int num_threads,
+                             double* cost) {
+  const int nt = tangent.size();
+  ceres::Problem::EvaluateOptions eo;
+  eo.parameter_blocks = tangent.blocks;
+  eo.num_threads = num_threads;
+  std::vector<double> residuals;
+  ceres::CRSMatrix jac;
+  problem->Evaluate(eo, cost, &residuals, nullptr, nt > 0 ? &jac : nullptr);
+  Eigen::MatrixXd normal = Eigen::MatrixXd::Zero(nt, nt);
+  if (nt == 0) return normal;
+  for (int row = 0; row < jac.num_rows; ++row)
+    for (int a = jac.rows[row]; a < jac.rows[row + 1]; ++a)
+      for (int b = jac.rows[row]; b < jac.rows[row + 1]; ++b)
+        normal(jac.cols[a], jac.cols[b]) += jac.values[a] * jac.values[b];
+  return normal;
+}
+
+Eigen::MatrixXd TangentToParameters(const SolverState& state, const Tangent& tangent,
+                                    AzimuthConvention convention) {
+  Eigen::MatrixXd g = Eigen::MatrixXd::Zero(kNumParameters, tangent.size());
+  for (int a = 0; a < tangent.size(); ++a) {
+    if (tangent.block[a] == Tangent::kRotation) {
+      g.block<3, 1>(kRoll, a) = EulerDerivative(state, tangent.index[a], convention);
+    } else if (tangent.block[a] == Tangent::kTranslation) {
+      g(kTx + tangent.index[a], a) = 1.0;
+    } else if (tangent.block[a] == Tangent::kPitchOffset) {
+      g(kPitchOffset, a) = kDegPerRad;
+    }
+  }
+  return g;
+}
+
+void FillUncertainty(const RefineOptions& options, const SolverState& state,
+                     const UncertaintyInputs& in, RefineResult* result, RefineSummary* summary) {
+  const Eigen::MatrixXd g = TangentToParameters(state, *in.tangent, result->calibration.convention);
+  const Eigen::MatrixXd cov_params =
+      in.tangent_covariance != nullptr
+          ? Eigen::MatrixXd(g * *in.tangent_covariance * g.transpose() * in.variance_factor)
+          : Eigen::MatrixXd::Constant(kNumParameters, kNumParameters, std::nan(""));
+  for (int k = 0; k < kNumParameters; ++k) {
+    bool beyond_bound = false;
+    const ParameterSigma s = SigmaOfParameter(options, k, g, cov_params, in, &beyond_bound);
+    result->sigma[k] = s.value;
+    result->sigma_reason[k] = s.reason;
+    if (beyond_bound)
+      summary->weakly_determined.push_back(std::string(ParameterName(k)) + ": " + s.reason);
+  }
+  for (int k = 0; k < kNumTerms; ++k) {
+    if (!options.terms[k]) continue;
+    result->terms.push_back(EstimateOfTerm(options, k, state, in));
+    const std::optional<double> t = result->terms.back().t_statistic();
+    if (t && std::abs(*t) < 2.0)
+      summary->warnings.push_back(TermNotSignificantWarning(TermName(k), *t));
+  }
+  summary->terms = result->terms;
+  WarnTermCorrelations(in, summary);
+  FillCorrelations(cov_params, result, summary);
+}
+
+}  // namespace internal
+}  // namespace eocal

@@ -1,0 +1,64 @@
+// Internal: the robust solve, the outlier classification, and the least-squares refit of the
+// inliers until the outlier set is stable.
+#ifndef EOCAL_SRC_OUTLIER_REFIT_H_
+#define EOCAL_SRC_OUTLIER_REFIT_H_
+
+#include <ceres/ceres.h>
+
+#include <memory>
+#include <vector>
+
+#include "eocal/refine.h"
+#include "estimation/problem_builder.h"
+
+namespace eocal {
+namespace internal {
+
+// The losses of a refinement: the chosen one and the Huber start of the redescending ones, at the
+// scale of RefineOptions (in units of the whitened residual).
+struct Losses {
+  explicit Losses(const RefineOptions& options);
+  std::unique_ptr<ceres::LossFunction> loss;   // null for kNone
+  std::unique_ptr<ceres::LossFunction> huber;  // for cauchy, arctan, tukey
+  bool robust = false;
+  bool refit = false;  // robust, and the outliers are refitted without (coarse-to-fine)
+};
+
+// The first solve(s): a Huber start for redescending losses, then the chosen loss. On large
+// surveys with the refit the robust solves use every CoarseStride()-th observation only.
+// `fit`: the observations that may be used (not masked).
+void RobustSolve(const ProblemBuilder& builder, const PointingArray& obs, const Losses& losses,
+                 const std::vector<bool>& fit, SolverState* state, RefineSummary* summary);
+
+// Classifies every observation of `fit` at `state` (largest whitened component over the robust
+// scale, at least 1, against RefineOptions::outlier_threshold): sets use[i] (inlier; false for
+// those not in `fit`), the normalized residuals, the robust scale and the outlier count. Returns
+// how many flags changed. With `solved` (the problem solved to `state`) and its `record`, the
+// observations its last evaluations noted at `state` are not evaluated again (the same values).
+int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
+                     AzimuthConvention convention, const SolverState& state,
+                     const std::vector<bool>& fit, std::vector<bool>* use, RefineResult* result,
+                     RefineSummary* summary, const ceres::Problem* solved = nullptr,
+                     ResidualRecord* record = nullptr);
+
+// RobustScale() at `state` into *record's `largest`, taking the observations of every batched
+// block of `solved` one of whose last two full evaluations noted them at exactly `state` from the
+// record (either slot) and evaluating the others (the same values as RobustScale()).
+double RobustScaleFromRecord(const PointingArray& obs, AzimuthConvention convention,
+                             const SolverState& state, const ceres::Problem& solved,
+                             int num_threads, ResidualRecord* record);
+
+// Refits the inliers without a loss and classifies again, up to 3 rounds, when the refit applies;
+// otherwise keeps every observation in the fit (warning about flagged ones under no loss).
+// Returns the final problem (for the covariance).
+std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& options,
+                                                     const ProblemBuilder& builder,
+                                                     const Losses& losses, const PointingArray& obs,
+                                                     const std::vector<bool>& fit,
+                                                     SolverState* state, std::vector<bool>* use,
+                                                     RefineResult* result, RefineSummary* summary);
+
+}  // namespace internal
+}  // namespace eocal
+
+#endif  // EOCAL_SRC_OUTLIER_REFIT_H_

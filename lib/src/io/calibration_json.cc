@@ -1,0 +1,707 @@
+#include "eocal/calibration_json.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <type_traits>
+
+#include "base/ordered_chunks.h"
+#include "eocal/compare.h"
+#include "eocal/csv_reader.h"
+#include "eocal/output_files.h"
+#include "eocal/version.h"
+#include "io/csv_lexer.h"
+#include "io/file_text.h"
+
+namespace eocal {
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+Json EulerJson(const EulerXyzDeg& e) {
+  return Json{{"roll", e.roll_deg}, {"pitch", e.pitch_deg}, {"yaw", e.yaw_deg}};
+}
+
+// Finite doubles only: JSON has no NaN.
+Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+// The "terms" object: one entry per fitted term, value and sigma keys with the term's unit.
+Json TermsJson(const std::vector<TermEstimate>& terms) {
+  Json j = Json::object();
+  for (const TermEstimate& t : terms) {
+    const std::string unit = InfoOfTerm(t.term).json_key;
+    Json e;
+    e["value_" + unit] = Number(t.value);
+    e["sigma_" + unit] = t.sigma.value ? Number(*t.sigma.value) : Json(nullptr);
+    if (!t.sigma.value && !t.sigma.reason.empty()) e["sigma_null_reason"] = t.sigma.reason;
+    if (t.t_statistic()) e["t_statistic"] = Number(*t.t_statistic());
+    j[t.name()] = e;
+  }
+  return j;
+}
+
+Json MatrixJson(const ParameterMatrix& m) {
+  Json rows = Json::array();
+  for (int a = 0; a < kNumParameters; ++a) {
+    Json row = Json::array();
+    for (int b = 0; b < kNumParameters; ++b) row.push_back(Number(m(a, b)));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+Json IdentifiabilityJson(const IdentifiabilityRecord& id) {
+  Json j;
+  j["determined"] = id.determined;
+  j["rank"] = id.rank;
+  j["num_free_parameters"] = id.num_free_parameters;
+  j["undetermined"] = id.undetermined;
+  j["not_determined_in_practice"] = id.not_determined_in_practice;
+  return j;
+}
+
+// The 7 parameters' values keyed by their sigma keys (roll_deg, ..., tx, ..., pitch_offset_deg).
+Json ParameterEffectJson(const std::array<double, kNumParameters>& v) {
+  Json j = Json::object();
+  for (int k = 0; k < kNumParameters; ++k) j[InfoOfParameter(k).json_key] = Number(v[k]);
+  return j;
+}
+
+Json RefinementJson(const RefinementRecord& f) {
+  Json j;
+  j["loss"] = f.loss;
+  j["sigma_arcsec"] = f.sigma_arcsec;
+  j["sigma_range"] = f.sigma_range;
+  j["converged"] = f.converged;
+  j["termination"] = f.termination;
+  j["initial_guess"] = f.initial_guess;
+  j["initial_cost"] = Number(f.initial_cost);
+  j["final_cost"] = Number(f.final_cost);
+  j["iterations"] = f.iterations;
+  j["num_residuals"] = f.num_residuals;
+  j["redundancy"] = f.redundancy;
+  j["variance_factor"] = Number(f.variance_factor);
+  j["global_test"] = Json{{"alpha", f.global_test.alpha},
+                          {"statistic", Number(f.global_test.statistic)},
+                          {"lower", Number(f.global_test.lower)},
+                          {"upper", Number(f.global_test.upper)},
+                          {"accepted", f.global_test.accepted}};
+  if (f.w_tested)
+    j["w_test"] = Json{{"alpha", f.w_test.alpha},
+                       {"num_tests", f.w_test.num_tests},
+                       {"alpha_single", Number(f.w_test.alpha_single)},
+                       {"critical_value", Number(f.w_test.critical_value)},
+                       {"power", f.w_test.power},
+                       {"delta0", Number(f.w_test.delta0)},
+                       {"num_beyond_critical", f.num_beyond_critical},
+                       {"num_rejected", f.num_rejected},
+                       {"min_redundancy", Number(f.min_redundancy)},
+                       {"max_mdb_arcsec", Number(f.max_mdb_arcsec)},
+                       {"max_bnr", Number(f.max_bnr)},
+                       {"max_parameter_effect", ParameterEffectJson(f.max_parameter_effect)}};
+  j["num_outliers"] = f.num_outliers;
+  j["num_masked"] = f.num_masked;
+  j["seconds"] = f.seconds;
+  j["iteration_costs"] = f.iteration_costs;
+  j["warnings"] = f.warnings;
+  Json corr = Json::array();
+  for (const RefinementRecord::Correlation& c : f.strong_correlations)
+    corr.push_back(Json{{"a", c.a}, {"b", c.b}, {"correlation", Number(c.value)}});
+  j["strong_correlations"] = corr;
+  j["population_sd_arcsec"] = f.population_sd_arcsec ? Number(*f.population_sd_arcsec) : Json();
+  Json phases = Json::object();
+  for (const auto& [name, seconds] : f.phase_seconds) phases[name] = seconds;
+  j["phase_seconds"] = phases;
+  return j;
+}
+
+Json ParametersJson(const CalibrationRecord& r) {
+  const Calibration& c = r.calibration;
+  Json j;
+  j["format"] = "eocal-calibration-1";
+  j["eocal_version"] = kVersion;
+  j["method"] = r.method;
+  j["azimuth_convention"] = AzimuthConventionName(c.convention);
+  Json rows = Json::array();
+  for (int i = 0; i < 3; ++i)
+    rows.push_back(
+        Json{c.local_from_gimbal(i, 0), c.local_from_gimbal(i, 1), c.local_from_gimbal(i, 2)});
+  j["rotation_matrix"] = rows;
+  j["euler_xyz_deg"] = EulerJson(c.Euler());
+  j["inverse_euler_xyz_deg"] = EulerJson(c.InverseEuler());
+  j["translation"] =
+      Json{c.translation_in_gimbal.x(), c.translation_in_gimbal.y(), c.translation_in_gimbal.z()};
+  j["pitch_offset_deg"] = c.pitch_offset_deg;
+  j["num_observations"] = r.num_observations;
+  j["rms_az_deg"] = Number(r.rms_az_deg);
+  j["rms_el_deg"] = Number(r.rms_el_deg);
+  j["sky_rms_arcsec"] = Number(r.sky_rms_arcsec);
+  return j;
+}
+
+Json UncertaintyJson(const CalibrationRecord& r, Json j) {
+  if (r.has_sigma) {
+    Json s = Json::object();
+    Json reasons = Json::object();
+    for (int k = 0; k < kNumParameters; ++k) {
+      const char* key = InfoOfParameter(k).json_key;
+      s[key] = r.sigma[k].value ? Number(*r.sigma[k].value) : Json(nullptr);
+      if (!r.sigma[k].value) reasons[key] = r.sigma[k].reason;
+    }
+    j["sigma"] = s;
+    if (!reasons.empty()) j["sigma_null_reasons"] = reasons;
+  }
+  if (r.covariance) {
+    Json order = Json::array();
+    for (int k = 0; k < kNumParameters; ++k) order.push_back(InfoOfParameter(k).json_key);
+    j["covariance"] = Json{{"order", order}, {"matrix", MatrixJson(*r.covariance)}};
+  }
+  return j;
+}
+
+Json CalibrationRecordToJson(const CalibrationRecord& r) {
+  Json j = ParametersJson(r);
+  Json it = Json::array();
+  for (const PaperFlowPass& p : r.iterations) {
+    it.push_back(Json{{"rms_az_deg", Number(p.rms_az_deg)},
+                      {"rms_el_deg", Number(p.rms_el_deg)},
+                      {"mean_pitch_diff_deg", Number(p.mean_pitch_diff_deg)},
+                      {"offset_deg", Number(p.offset_deg)}});
+  }
+  j["iterations"] = it;
+  j = UncertaintyJson(r, std::move(j));
+  // The residuals are streamed in its place by StreamCalibrationJson().
+  j["residuals"] = Json::array();
+  const Calibration& c = r.calibration;
+  if (!r.terms.empty()) {
+    j["terms"] = TermsJson(r.terms);
+  } else if (c.terms.Any() || c.range_terms.Any()) {
+    j["terms"] = TermsJson(TermsOfCalibration(c));
+  }
+  if (r.paper_flow) {
+    j["converged"] = r.paper_flow->converged;
+    j["message"] = r.paper_flow->message;
+    j["diverged"] = r.paper_flow->diverged;
+  }
+  if (r.term_selection) {
+    const TermSelection& ts = *r.term_selection;
+    Json path = Json::array();
+    for (const TermSelectionStep& step : ts.path)
+      path.push_back(Json{{"action", TermSelectionActionName(step.action)},
+                          {"term", step.term >= 0 ? Json(TermName(step.term)) : Json()},
+                          {"bic", Number(step.bic)},
+                          {"abs_t", Number(step.t)},
+                          {"sky_rms_arcsec", Number(step.sky_rms_arcsec)},
+                          {"reason", step.reason}});
+    j["term_selection"] = Json{{"candidates", SelectedTermsText(ts.candidates)},
+                               {"selected", SelectedTermsText(ts.selected)},
+                               {"num_observations", ts.num_observations},
+                               {"path", path}};
+  }
+  if (r.cross_validation) {
+    const CrossValidationResult& cv = *r.cross_validation;
+    auto errors = [](const PredictionErrors& e) {
+      return Json{{"rms_arcsec", Number(e.rms_arcsec)}, {"p95_arcsec", Number(e.p95_arcsec)}};
+    };
+    j["cross_validation"] =
+        Json{{"folds", cv.folds},
+             {"num_groups", cv.num_groups},
+             {"num_predicted", cv.num_predicted},
+             {"failed_folds", cv.failed_folds},
+             {"azimuth", errors(cv.azimuth)},
+             {"elevation", errors(cv.elevation)},
+             {"total", errors(cv.total)},
+             {"fit", Json{{"azimuth", errors(cv.fit_azimuth)},
+                          {"elevation", errors(cv.fit_elevation)},
+                          {"total", errors(cv.fit_total)}}},
+             {"predicted_from_covariance",
+              Json{{"azimuth_rms_arcsec", Number(cv.predicted_azimuth_arcsec)},
+                   {"elevation_rms_arcsec", Number(cv.predicted_elevation_arcsec)}}}};
+  }
+  if (r.refinement) {
+    j["identifiability"] = IdentifiabilityJson(r.refinement->identifiability);
+    j["refinement"] = RefinementJson(*r.refinement);
+    j["correlation"] = MatrixJson(r.refinement->correlation);
+  }
+  return j;
+}
+
+[[noreturn]] void Bad(const std::string& source, const std::string& what) {
+  throw Error(SourceLocation{source, 0, 0}, "invalid calibration JSON: " + what,
+              "give a file written by `eocal calibrate` (format eocal-calibration-1)");
+}
+
+const Json& Get(const Json& j, const char* key, const std::string& source) {
+  auto it = j.find(key);
+  if (it == j.end()) Bad(source, std::string("missing key '") + key + "'");
+  return *it;
+}
+
+double GetNumber(const Json& j, const char* key, const std::string& source) {
+  const Json& v = Get(j, key, source);
+  if (!v.is_number()) Bad(source, std::string("key '") + key + "' is not a number");
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) Bad(source, std::string("key '") + key + "' is not finite");
+  return d;
+}
+
+double ElementNumber(const Json& v, const std::string& what, const std::string& source) {
+  if (!v.is_number()) Bad(source, what + " is not a number");
+  return v.get<double>();
+}
+
+void CheckPlausible(const ParameterInfo& info, double value, const std::string& key,
+                    const std::string& source) {
+  if (IsPlausibleValue(info, value)) return;
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "'%s' = %.6g %s is implausible (|%s| <= %g %s)", key.c_str(),
+                value, info.unit, info.name, info.max_abs, info.unit);
+  Bad(source, buf);
+}
+
+// A covariance must be symmetric and positive semi-definite on its determined (finite) rows.
+void CheckCovariance(const ParameterMatrix& cov, const std::string& source) {
+  std::vector<int> rows;
+  for (int a = 0; a < kNumParameters; ++a)
+    if (cov.row(a).allFinite()) rows.push_back(a);
+  const int n = static_cast<int>(rows.size());
+  Eigen::MatrixXd m(n, n);
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b) m(a, b) = cov(rows[a], rows[b]);
+  if (n == 0) return;
+  const double scale = m.cwiseAbs().maxCoeff();
+  if ((m - m.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
+    Bad(source, "'covariance.matrix' is not symmetric");
+  // Scale-free test: the correlation matrix D^-1/2 C D^-1/2 has eigenvalues >= 0.
+  for (int a = 0; a < n; ++a)
+    if (!(m(a, a) >= 0.0)) Bad(source, "'covariance.matrix' has a negative variance");
+  Eigen::VectorXd d = m.diagonal().cwiseSqrt();
+  for (int a = 0; a < n; ++a) d[a] = d[a] > 0.0 ? 1.0 / d[a] : 0.0;
+  const Eigen::MatrixXd corr = d.asDiagonal() * m * d.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(corr, Eigen::EigenvaluesOnly);
+  if (eig.eigenvalues().minCoeff() < -1e-6)
+    Bad(source, "'covariance.matrix' is not positive semi-definite");
+}
+
+// Optional keys: read when present with the right type.
+template <typename T>
+void ReadOptional(const Json& j, const char* key, T* out) {
+  auto it = j.find(key);
+  if (it == j.end()) return;
+  if constexpr (std::is_same_v<T, std::string>) {
+    if (it->is_string()) *out = it->get<std::string>();
+  } else if constexpr (std::is_same_v<T, int>) {
+    if (it->is_number_integer()) *out = it->get<int>();
+  } else {
+    if (it->is_number()) *out = it->get<double>();
+  }
+}
+
+Eigen::Matrix3d ReadRotation(const Json& j, const std::string& source) {
+  const Json& rows = Get(j, "rotation_matrix", source);
+  if (!rows.is_array() || rows.size() != 3)
+    Bad(source, "'rotation_matrix' must be 3 rows of 3 numbers");
+  Eigen::Matrix3d rot;
+  for (int a = 0; a < 3; ++a) {
+    if (!rows[a].is_array() || rows[a].size() != 3)
+      Bad(source, "'rotation_matrix' must be 3 rows of 3 numbers");
+    for (int b = 0; b < 3; ++b)
+      rot(a, b) = ElementNumber(
+          rows[a][b], "rotation_matrix[" + std::to_string(a) + "][" + std::to_string(b) + "]",
+          source);
+  }
+  if (!rot.allFinite() || (rot.transpose() * rot - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
+      rot.determinant() < 0.0)
+    Bad(source, "'rotation_matrix' is not a rotation (orthonormal with determinant +1)");
+  return NearestRotation(rot);  // removes the rounding of a printed matrix
+}
+
+void ReadParameters(const Json& j, const std::string& source, CalibrationRecord* r) {
+  const Json& format = Get(j, "format", source);
+  if (!format.is_string() || format.get<std::string>() != "eocal-calibration-1")
+    Bad(source, "'format' is not \"eocal-calibration-1\"");
+  ReadOptional(j, "eocal_version", &r->eocal_version);
+  ReadOptional(j, "method", &r->method);
+  const Json& conv = Get(j, "azimuth_convention", source);
+  if (!conv.is_string() ||
+      !ParseAzimuthConvention(conv.get<std::string>(), &r->calibration.convention))
+    Bad(source, "'azimuth_convention' must be \"north_cw\" or \"x_ccw\"");
+  r->calibration.local_from_gimbal = ReadRotation(j, source);
+  const Json& t = Get(j, "translation", source);
+  if (!t.is_array() || t.size() != 3) Bad(source, "'translation' must be 3 numbers");
+  for (int a = 0; a < 3; ++a)
+    r->calibration.translation_in_gimbal[a] =
+        ElementNumber(t[a], "translation[" + std::to_string(a) + "]", source);
+  if (!r->calibration.translation_in_gimbal.allFinite()) Bad(source, "'translation' is not finite");
+  for (int a = 0; a < 3; ++a)
+    CheckPlausible(InfoOfParameter(kTx + a), r->calibration.translation_in_gimbal[a],
+                   "translation[" + std::to_string(a) + "]", source);
+  r->calibration.pitch_offset_deg = GetNumber(j, "pitch_offset_deg", source);
+  CheckPlausible(InfoOfParameter(kPitchOffset), r->calibration.pitch_offset_deg, "pitch_offset_deg",
+                 source);
+  ReadOptional(j, "num_observations", &r->num_observations);
+  ReadOptional(j, "rms_az_deg", &r->rms_az_deg);
+  ReadOptional(j, "rms_el_deg", &r->rms_el_deg);
+  ReadOptional(j, "sky_rms_arcsec", &r->sky_rms_arcsec);
+}
+
+void ReadSigmas(const Json& j, const std::string& source, CalibrationRecord* r) {
+  if (auto it = j.find("sigma"); it != j.end() && it->is_object()) {
+    r->has_sigma = true;
+    const auto reasons = j.find("sigma_null_reasons");
+    for (int k = 0; k < kNumParameters; ++k) {
+      const char* key = InfoOfParameter(k).json_key;
+      if (auto s = it->find(key); s != it->end() && s->is_number()) r->sigma[k].value = *s;
+      if (reasons != j.end() && reasons->is_object())
+        ReadOptional(*reasons, key, &r->sigma[k].reason);
+    }
+  }
+  if (auto it = j.find("covariance"); it != j.end() && it->is_object()) {
+    const Json& m = Get(*it, "matrix", source);
+    if (!m.is_array() || m.size() != kNumParameters) Bad(source, "'covariance.matrix' must be 7x7");
+    ParameterMatrix cov;
+    for (int a = 0; a < kNumParameters; ++a) {
+      if (!m[a].is_array() || m[a].size() != kNumParameters)
+        Bad(source, "'covariance.matrix' must be 7x7");
+      for (int b = 0; b < kNumParameters; ++b) {
+        // null marks an undetermined entry: no usable covariance.
+        cov(a, b) = m[a][b].is_number() ? m[a][b].get<double>() : std::nan("");
+      }
+    }
+    CheckCovariance(cov, source);
+    r->covariance = cov;
+  }
+}
+
+void ReadTerms(const Json& j, const std::string& source, CalibrationRecord* r) {
+  auto it = j.find("terms");
+  if (it == j.end() || !it->is_object()) return;
+  for (int k = 0; k < kNumTerms; ++k) {
+    auto t = it->find(TermName(k));
+    if (t == it->end()) continue;
+    if (!t->is_object()) Bad(source, std::string("'terms.") + TermName(k) + "' is not an object");
+    const std::string unit = InfoOfTerm(k).json_key;
+    TermEstimate e;
+    e.term = k;
+    e.value = GetNumber(*t, ("value_" + unit).c_str(), source);
+    CheckPlausible(InfoOfTerm(k), e.value, std::string("terms.") + TermName(k), source);
+    if (auto s = t->find("sigma_" + unit); s != t->end() && s->is_number()) e.sigma.value = *s;
+    ReadOptional(*t, "sigma_null_reason", &e.sigma.reason);
+    r->calibration.SetTermValue(k, e.value);
+    r->terms.push_back(e);
+  }
+  if (r->calibration.terms.Any() && r->calibration.convention != AzimuthConvention::kNorthClockwise)
+    Bad(source, "axis terms need the north_cw azimuth convention");
+}
+
+// What a reader needs of the refinement's account (its verdict and counts; the rest is for
+// people), and the residuals: present keys of the right type are read, others ignored.
+void ReadRefinementAndResiduals(const Json& j, CalibrationRecord* r) {
+  if (auto f = j.find("refinement"); f != j.end() && f->is_object()) {
+    RefinementRecord rr;
+    if (auto c = f->find("converged"); c != f->end() && c->is_boolean())
+      rr.converged = c->get<bool>();
+    ReadOptional(*f, "loss", &rr.loss);
+    ReadOptional(*f, "iterations", &rr.iterations);
+    ReadOptional(*f, "redundancy", &rr.redundancy);
+    ReadOptional(*f, "variance_factor", &rr.variance_factor);
+    ReadOptional(*f, "num_outliers", &rr.num_outliers);
+    ReadOptional(*f, "num_masked", &rr.num_masked);
+    if (auto id = j.find("identifiability"); id != j.end() && id->is_object())
+      if (auto d = id->find("determined"); d != id->end() && d->is_boolean())
+        rr.identifiability.determined = d->get<bool>();
+    r->refinement = rr;
+  }
+  auto res = j.find("residuals");
+  if (res == j.end() || !res->is_array()) return;
+  r->residuals.reserve(res->size());
+  for (const Json& e : *res) {
+    if (!e.is_object()) continue;
+    ObservationResidual o;
+    std::string id;
+    ReadOptional(e, "id", &id);
+    r->residual_ids.push_back(id);
+    ReadOptional(e, "az_deg", &o.az_deg);
+    ReadOptional(e, "el_deg", &o.el_deg);
+    ReadOptional(e, "range", &o.range);
+    if (auto b = e.find("outlier"); b != e.end() && b->is_boolean()) o.outlier = b->get<bool>();
+    if (auto b = e.find("masked"); b != e.end() && b->is_boolean()) o.masked = b->get<bool>();
+    ReadOptional(e, "w", &o.w);
+    ReadOptional(e, "redundancy", &o.redundancy);
+    ReadOptional(e, "mdb_arcsec", &o.mdb_arcsec);
+    ReadOptional(e, "mdb_range", &o.mdb_range);
+    ReadOptional(e, "bnr", &o.bnr);
+    if (auto b = e.find("rejected"); b != e.end() && b->is_boolean()) o.rejected = b->get<bool>();
+    r->residuals.push_back(std::move(o));
+  }
+}
+
+CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& source) {
+  if (!j.is_object()) Bad(source, "the document is not a JSON object");
+  CalibrationRecord r;
+  ReadParameters(j, source, &r);
+  ReadSigmas(j, source, &r);
+  ReadTerms(j, source, &r);
+  ReadRefinementAndResiduals(j, &r);
+  if (auto it = j.find("converged"); it != j.end() && it->is_boolean() && r.method == "paper") {
+    r.paper_flow = PaperFlowRecord{it->get<bool>(), ""};
+    ReadOptional(j, "message", &r.paper_flow->message);
+  }
+  return r;
+}
+
+}  // namespace
+
+std::string FormatComparisonJson(const std::vector<MethodComparison>& rows,
+                                 const ObservationSet& set, bool with_truth) {
+  Json j;
+  j["format"] = "eocal-comparison-1";
+  j["eocal_version"] = kVersion;
+  j["observations"] = set.source_name;
+  j["num_observations"] = set.size();
+  j["azimuth_convention"] = AzimuthConventionName(set.convention);
+  Json methods = Json::array();
+  for (const MethodComparison& r : rows) {
+    Json m;
+    m["method"] = r.record.method;
+    Json params = Json::object();
+    const Eigen::Matrix<double, kNumParameters, 1> v = r.record.calibration.ParameterVector();
+    for (int k = 0; k < kNumParameters; ++k) params[InfoOfParameter(k).json_key] = Number(v[k]);
+    m["parameters"] = params;
+    m = UncertaintyJson(r.record, std::move(m));
+    if (!r.record.terms.empty()) m["terms"] = TermsJson(r.record.terms);
+    m["rms_az_deg"] = Number(r.record.rms_az_deg);
+    m["rms_el_deg"] = Number(r.record.rms_el_deg);
+    m["sky_rms_arcsec"] = Number(r.record.sky_rms_arcsec);
+    m["cost"] = Number(r.cost);
+    m["seconds"] = r.summary.seconds;
+    m["usable"] = r.summary.usable;
+    m["summary"] = r.summary.brief;
+    if (with_truth && r.error) {
+      Json e = Json::object();
+      for (int k = 0; k < kNumParameters; ++k)
+        e[InfoOfParameter(k).json_key] = Number((*r.error)[k]);
+      m["error_vs_truth"] = e;
+    }
+    methods.push_back(m);
+  }
+  j["methods"] = methods;
+  return j.dump(2) + "\n";
+}
+
+namespace {
+
+constexpr char kResidualsPlaceholder[] = "\"@eocal-residuals@\"";
+
+// A string as nlohmann's dump() escapes it (ensure_ascii false).
+void AppendString(std::string_view s, std::string* out) {
+  *out += '"';
+  for (unsigned char c : s) {
+    switch (c) {
+      case '"':
+        *out += "\\\"";
+        break;
+      case '\\':
+        *out += "\\\\";
+        break;
+      case '\b':
+        *out += "\\b";
+        break;
+      case '\f':
+        *out += "\\f";
+        break;
+      case '\n':
+        *out += "\\n";
+        break;
+      case '\r':
+        *out += "\\r";
+        break;
+      case '\t':
+        *out += "\\t";
+        break;
+      default:
+        if (c < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof(buf), "\\u%04x", c);
+          *out += buf;
+        } else {
+          *out += static_cast<char>(c);
+        }
+    }
+  }
+  *out += '"';
+}
+
+// Residuals formatted per chunk of the streamed outputs (about 200-350 KB of text).
+constexpr size_t kResidualsPerChunk = 1000;
+
+// Writers at a pointer into room reserved beforehand (no capacity check or call per piece: a
+// residual is some twenty pieces).
+template <size_t N>
+char* Put(char* p, const char (&literal)[N]) {
+  std::memcpy(p, literal, N - 1);
+  return p + N - 1;
+}
+
+// A double as nlohmann's dump() writes it (its own shortest round-trip formatting), or null: at
+// most kNumberBytes characters.
+constexpr size_t kNumberBytes = 32;
+char* PutNumber(char* p, double v) {
+  if (!std::isfinite(v)) return Put(p, "null");
+  return nlohmann::detail::to_chars(p, p + kNumberBytes, v);
+}
+
+// At most 2 + 6 * s.size() characters, as AppendString().
+char* PutString(char* p, std::string_view s) {
+  *p++ = '"';
+  for (unsigned char c : s) {
+    if (c >= 0x20 && c != '"' && c != '\\') {
+      *p++ = static_cast<char>(c);
+      continue;
+    }
+    std::string escaped;
+    AppendString(std::string_view(reinterpret_cast<const char*>(&c), 1), &escaped);
+    const size_t inner = escaped.size() - 2;  // without AppendString's quotes
+    std::memcpy(p, escaped.data() + 1, inner);
+    p += inner;
+  }
+  *p++ = '"';
+  return p;
+}
+
+// One residual object inside the root's "residuals" array, as dump(2) indents it.
+void AppendResidual(const ObservationResidual& o, std::string_view id, std::string* out) {
+  // The literals (under 300 characters), 8 numbers and the id escaped at most.
+  const size_t old = out->size();
+  out->resize(old + 300 + 8 * kNumberBytes + 2 + 6 * id.size());
+  char* p = out->data() + old;
+  p = Put(p, "    {\n      \"id\": ");
+  p = PutString(p, id);
+  p = PutNumber(Put(p, ",\n      \"az_deg\": "), o.az_deg);
+  p = PutNumber(Put(p, ",\n      \"el_deg\": "), o.el_deg);
+  p = PutNumber(Put(p, ",\n      \"range\": "), o.range);
+  p = o.outlier ? Put(p, ",\n      \"outlier\": true") : Put(p, ",\n      \"outlier\": false");
+  if (o.masked) p = Put(p, ",\n      \"masked\": true");
+  // The w-test and reliability, when the fit was tested and the observation was in it (or
+  // rejected from it).
+  if (std::isfinite(o.w)) {
+    p = PutNumber(Put(p, ",\n      \"w\": "), o.w);
+    p = PutNumber(Put(p, ",\n      \"redundancy\": "), o.redundancy);
+    p = PutNumber(Put(p, ",\n      \"mdb_arcsec\": "), o.mdb_arcsec);
+    if (std::isfinite(o.mdb_range)) p = PutNumber(Put(p, ",\n      \"mdb_range\": "), o.mdb_range);
+    p = PutNumber(Put(p, ",\n      \"bnr\": "), o.bnr);
+    if (o.rejected) p = Put(p, ",\n      \"rejected\": true");
+  }
+  p = Put(p, "\n    }");
+  out->resize(p - out->data());
+}
+
+}  // namespace
+
+void StreamCalibrationJson(const CalibrationRecord& record,
+                           const std::function<void(std::string_view)>& sink, bool with_residuals,
+                           int num_threads) {
+  Json j = CalibrationRecordToJson(record);
+  if (!with_residuals || record.residuals.empty()) {
+    sink(j.dump(2) + "\n");
+    return;
+  }
+  j["residuals"] = std::string(kResidualsPlaceholder).substr(1, sizeof(kResidualsPlaceholder) - 3);
+  const std::string text = j.dump(2) + "\n";
+  const size_t at = text.find(kResidualsPlaceholder);
+  sink(std::string_view(text).substr(0, at));
+  sink("[\n");
+  const size_t n = record.residuals.size();
+  internal::FormatChunksInOrder(
+      n, kResidualsPerChunk, num_threads,
+      [&](size_t begin, size_t end, std::string* chunk) {
+        for (size_t i = begin; i < end; ++i) {
+          AppendResidual(record.residuals[i], record.residual_id(i), chunk);
+          *chunk += i + 1 < n ? ",\n" : "\n  ]";
+        }
+      },
+      sink);
+  sink(std::string_view(text).substr(at + sizeof(kResidualsPlaceholder) - 1));
+}
+
+void StreamResidualsCsv(const CalibrationRecord& record,
+                        const std::function<void(std::string_view)>& sink, int num_threads) {
+  const std::vector<ObservationResidual>& residuals = record.residuals;
+  sink("id,az_deg,el_deg,range,outlier,masked\n");
+  internal::FormatChunksInOrder(
+      residuals.size(), kResidualsPerChunk, num_threads,
+      [&](size_t begin, size_t end, std::string* chunk) {
+        for (size_t i = begin; i < end; ++i) {
+          const ObservationResidual& o = residuals[i];
+          *chunk += internal::QuoteField(record.residual_id(i));
+          const size_t old = chunk->size();
+          chunk->resize(old + 3 * (1 + kNumberBytes) + 16);  // the numbers and flags at most
+          char* p = chunk->data() + old;
+          for (double v : {o.az_deg, o.el_deg, o.range}) {
+            *p++ = ',';
+            if (std::isfinite(v)) p = PutNumber(p, v);  // empty when not finite
+          }
+          p = o.outlier ? Put(p, ",true") : Put(p, ",false");
+          p = o.masked ? Put(p, ",true\n") : Put(p, ",false\n");
+          chunk->resize(p - chunk->data());
+        }
+      },
+      sink);
+}
+
+std::string FormatCalibrationJson(const CalibrationRecord& record) {
+  std::string out;
+  StreamCalibrationJson(record, [&](std::string_view piece) { out.append(piece); });
+  return out;
+}
+
+void WriteCalibrationJson(const std::string& path, const CalibrationRecord& record) {
+  WriteFileAtomically(path, FormatCalibrationJson(record));
+}
+
+CalibrationRecord ParseCalibrationJson(const std::string& input, const std::string& source) {
+  // A UTF-8 byte-order mark is accepted (as in the CSV readers).
+  const std::string_view text = input.compare(0, 3, "\xEF\xBB\xBF") == 0
+                                    ? std::string_view(input).substr(3)
+                                    : std::string_view(input);
+  Json j;
+  try {
+    j = Json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // e.byte is the 1-based byte position of the error; turn it into line and column.
+    int line = 1, column = 1;
+    const size_t end = std::min<size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
+    for (size_t i = 0; i < end; ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        column = 1;
+      } else {
+        ++column;
+      }
+    }
+    std::string what = e.what();
+    const size_t colon = what.find("syntax error");
+    if (colon != std::string::npos) what = what.substr(colon);
+    throw Error(SourceLocation{source, line, column}, "invalid JSON: " + what,
+                "give a calibration file written by `eocal calibrate`");
+  } catch (const nlohmann::json::exception& e) {
+    // E.g. out_of_range.406, a number too large for a double: no position is reported.
+    throw Error(SourceLocation{source, 0, 0}, std::string("invalid JSON: ") + e.what(),
+                "give a calibration file written by `eocal calibrate`");
+  }
+  try {
+    return CalibrationRecordFromJson(j, source);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(SourceLocation{source, 0, 0}, std::string("invalid calibration JSON: ") + e.what(),
+                "give a calibration file written by `eocal calibrate`");
+  }
+}
+
+CalibrationRecord ReadCalibrationJson(const std::string& path) {
+  return ParseCalibrationJson(ReadFileToString(path), path);
+}
+
+}  // namespace eocal

@@ -1,0 +1,94 @@
+#include "eocal/read_observations.h"
+
+#include <string>
+#include <string_view>
+#include <utility>
+
+#include "eocal/csv_reader.h"
+#include "eocal/error.h"
+#include "eocal/tpoint.h"
+#include "io/file_text.h"
+
+namespace eocal {
+namespace {
+
+std::string SourceName(const std::string& path) { return path == "-" ? "standard input" : path; }
+
+ObservationSet ParseTpoint(std::string_view text, const std::string& path,
+                           const ReadObservationsOptions& options,
+                           ReadObservationsSummary* summary) {
+  if (options.convention != AzimuthConvention::kNorthClockwise)
+    throw Error(SourceName(path) + " is a TPOINT file, read in the north_cw convention",
+                "drop the x_ccw azimuth convention (--azimuth)");
+  if (options.station || options.refraction_k != 0.0)
+    throw Error(std::string(options.station ? "the station (--station)" : "--refraction_k") +
+                    " has no effect on " + SourceName(path) +
+                    ", a TPOINT file of star positions (not WGS84 references)",
+                "drop it");
+  TpointReadOptions read;
+  read.south_zero_azimuth = options.tpoint_south_zero;
+  TpointData data = ParseTpointIndat(text, SourceName(path), read);
+  summary->tpoint_caption = data.caption;
+  return std::move(data.observations);
+}
+
+ObservationSet ParseCsv(std::string_view text, const std::string& path,
+                        const ReadObservationsOptions& options, ReadObservationsSummary* summary) {
+  if (options.tpoint_south_zero)
+    throw Error("the TPOINT south-zero azimuth option is for TPOINT input, but " +
+                    SourceName(path) + " is read as an observations CSV",
+                "drop the option (--tpoint_south_zero), or give the tpoint format");
+  CsvReadOptions read;
+  read.convention = options.convention;
+  read.station = options.station;
+  read.refraction_k = options.refraction_k;
+  read.num_threads = options.num_threads;
+  read.progress = options.progress;
+  // A TPOINT file read as CSV (--format=csv) fails on its header: the hint says what it is.
+  if (options.format != ObservationFormat::kCsv || !LooksLikeTpoint(text.substr(0, 1 << 16)))
+    return ParseObservationsCsv(text, SourceName(path), read, &summary->csv);
+  try {
+    return ParseObservationsCsv(text, SourceName(path), read, &summary->csv);
+  } catch (const Error& e) {
+    throw Error(e.where(), e.message(),
+                "the file looks like a TPOINT INDAT file: read it with --format=tpoint (or auto)");
+  }
+}
+
+}  // namespace
+
+ObservationSet ReadObservations(const std::string& path, const ReadObservationsOptions& options,
+                                ReadObservationsSummary* summary) {
+  ReadObservationsSummary local;
+  if (summary == nullptr) summary = &local;
+  const FileText file = ReadFileText(path, options.max_bytes);
+  const std::string_view text = file.view();
+  const bool tpoint =
+      options.format == ObservationFormat::kTpoint ||
+      (options.format == ObservationFormat::kAuto && LooksLikeTpoint(text.substr(0, 1 << 16)));
+  summary->format = tpoint ? ObservationFormat::kTpoint : ObservationFormat::kCsv;
+  ObservationSet set =
+      tpoint ? ParseTpoint(text, path, options, summary) : ParseCsv(text, path, options, summary);
+  MaskObservationsById(options.exclude, &set);
+  return set;
+}
+
+void MaskObservationsById(const std::vector<std::string>& ids, ObservationSet* set) {
+  if (!ids.empty() && !set->HasIds())
+    throw Error(set->source_name + " has no ids (no id column): the ids to exclude ('" +
+                    ids.front() + "', ...) name no observation",
+                "add an id column to the CSV, or mask observations with weight 0");
+  for (const std::string& id : ids) {
+    bool found = false;
+    for (int i = 0; i < set->size(); ++i) {
+      if (set->id(i) != id) continue;
+      set->observations[i].weight = 0.0;  // masked: the set stays valid
+      found = true;
+    }
+    if (!found)
+      throw Error("no observation has the id '" + id + "' in " + set->source_name,
+                  "give ids of the observations file (its id column)");
+  }
+}
+
+}  // namespace eocal

@@ -37,6 +37,25 @@ set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+
+# A standard hardened build, as the distribution builds its packages (dpkg-buildflags with
+# hardening=+all): position-independent executables, full RELRO with immediate binding, the
+# stack protector and stack-clash protection, FORTIFY_SOURCE in optimised builds.
+option(EOCAL_HARDENING "Build with the distribution's hardening flags (PIE, RELRO, BIND_NOW, ...)" ON)
+if(EOCAL_HARDENING)
+  include(CheckPIESupported)
+  check_pie_supported()
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  add_compile_options(-fstack-protector-strong -fstack-clash-protection -Wformat
+                      -Werror=format-security)
+  if(NOT EOCAL_SANITIZE AND NOT EOCAL_FUZZ)
+    add_compile_options($<$<NOT:$<CONFIG:Debug>>:-D_FORTIFY_SOURCE=2>)
+  endif()
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+    add_compile_options(-fcf-protection)
+  endif()
+  add_link_options(LINKER:-z,relro LINKER:-z,now)
+endif()
 # Under AddressSanitizer Eigen switches to its own aligned allocator (Memory.h checks
 # __SANITIZE_ADDRESS__), which would mismatch the Eigen matrices that the (unsanitized) Ceres
 # library allocates and ours free: keep glibc's 16-byte-aligned malloc, as Ceres was built.

@@ -35,16 +35,29 @@ set(EOCAL_TEST_SOURCES
   plan_test.cc
   id_list_test.cc
   unique_ids_test.cc
-  huge_page_new_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
-# On the eocal command's allocation policy (src/base/huge_page_new.h), as the command is.
 target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres
-  nlohmann_json::nlohmann_json eocal_huge_page_new)
+  nlohmann_json::nlohmann_json)
 # Unit tests of the internal pieces (the refinement's phases) include lib/src headers.
 target_include_directories(eocal_tests PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 add_dependencies(eocal_tests eocal_app)
 gtest_discover_tests(eocal_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The opt-in allocation policy of the command (EOCAL_HUGE_PAGE_NEW, src/base/huge_page_new.h) in a
+# test binary of its own: it replaces the global operator new of the whole process.
+add_executable(huge_page_new_tests huge_page_new_test.cc)
+target_link_libraries(huge_page_new_tests PRIVATE eocal::eocal GTest::gtest_main
+  eocal_huge_page_new)
+target_include_directories(huge_page_new_tests PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
+gtest_discover_tests(huge_page_new_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The hardening of the built command and Python module (PIE, GNU_RELRO, BIND_NOW), from their ELF
+# headers.
+if(EOCAL_HARDENING AND NOT BUILD_SHARED_LIBS)
+  add_test(NAME hardening COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-hardening
+    $<TARGET_FILE:eocal_app> $<$<TARGET_EXISTS:eocal_python>:$<TARGET_FILE:eocal_python>>)
+endif()
 
 # An outside project links the installed package with find_package(eocal). (Not in the
 # sanitizer build: the consumer would need the sanitizer runtime too.)

@@ -2,9 +2,11 @@
 // subcommands; `eocal SUBCOMMAND --help` shows a subcommand's flags.
 #include <gflags/gflags.h>
 #include <glog/logging.h>
+#include <signal.h>
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <new>
 #include <string>
@@ -12,6 +14,7 @@
 
 #include "cli.h"
 #include "eocal/error.h"
+#include "eocal/output_files.h"
 #include "eocal/version.h"
 
 namespace {
@@ -30,6 +33,36 @@ void PrintOverview() {
       "help", "this overview; `eocal help SUBCOMMAND` shows a subcommand's flags");
 }
 
+// The command's own signal handling (the library installs none): SIGINT, SIGTERM and SIGHUP remove
+// the temporary files of the outputs being written, then end the process by the signal as its
+// default would. A signal the parent ignores (nohup) stays ignored.
+extern "C" void RemoveTemporariesAndReraise(int sig) {
+  eocal::RemoveTemporaryOutputs();
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+int g_signal_after_stage = 0;
+void RaiseAfterStage(const std::string&) { ::raise(g_signal_after_stage); }
+
+void InstallSignalCleanup() {
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction old;
+    if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    struct sigaction sa;
+    std::memset(&sa, 0, sizeof(sa));
+    sa.sa_handler = RemoveTemporariesAndReraise;
+    sigemptyset(&sa.sa_mask);
+    ::sigaction(sig, &sa, nullptr);
+  }
+  // Fault injection for the tests: EOCAL_TEST_SIGNAL_AFTER_STAGE=N raises signal N once a
+  // temporary file is complete (the handler must remove it; the target stays untouched).
+  if (const char* sig = std::getenv("EOCAL_TEST_SIGNAL_AFTER_STAGE")) {
+    g_signal_after_stage = std::atoi(sig);
+    eocal::SetStagedOutputObserver(&RaiseAfterStage);
+  }
+}
+
 const eocal_cli::Command* Find(const std::string& name) {
   for (const eocal_cli::Command& c : eocal_cli::Commands())
     if (name == c.name) return &c;
@@ -39,6 +72,7 @@ const eocal_cli::Command* Find(const std::string& name) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  InstallSignalCleanup();
   if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
     PrintOverview();
     return argc < 2 ? 2 : 0;

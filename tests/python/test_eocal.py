@@ -1,6 +1,8 @@
 """The eocal Python module: the paper example, arrays = file, errors, the GIL, JSON round trip."""
 import csv
 import os
+import subprocess
+import sys
 import threading
 import time
 
@@ -127,26 +129,67 @@ def test_python_runs_while_a_solve_runs():
 
 
 def test_two_threads_refine_in_parallel():
-    if (os.cpu_count() or 1) < 2:
-        pytest.skip("one core: no parallelism to measure")
+    # Overlap, not a timing ratio: the second solve starts while the first is still inside its
+    # solve. The second thread waits until the first has entered refine() (plus a 5 ms pause in
+    # which the first reaches the solve, which takes 0.1-0.2 s); were the GIL held during a solve, the second thread could not
+    # run again, nor start its own, until the first had returned.
     surveys = [eocal.simulate(num_targets=200000, outlier_fraction=0.05, seed=s)[0]
                for s in (1, 2)]
-    ratios = []
-    for _ in range(5):  # the machines are shared: the best of five
+    entered = threading.Event()
+    spans = {}
+
+    def first():
+        entered.set()
         start = time.perf_counter()
         eocal.refine(surveys[0], residuals=False)
-        one = time.perf_counter() - start
+        spans["first"] = (start, time.perf_counter())
+
+    def second():
+        entered.wait()
+        time.sleep(0.005)
         start = time.perf_counter()
-        threads = [threading.Thread(target=eocal.refine, args=(s,), kwargs={"residuals": False})
-                   for s in surveys]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-        ratios.append((time.perf_counter() - start) / one)
-    # Serialised by the GIL, two surveys would take about twice one.
-    # (Measured alone: 1.1-1.3; serialised by the GIL it would be about 2.)
-    assert min(ratios) < 1.7, ratios
+        eocal.refine(surveys[1], residuals=False)
+        spans["second"] = (start, time.perf_counter())
+
+    threads = [threading.Thread(target=first), threading.Thread(target=second)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert spans["second"][0] < spans["first"][1], spans
+
+
+def test_ctrl_c_after_write_calibration_raises_keyboard_interrupt(tmp_path):
+    # The library installs no signal handler: Python's SIGINT stays Python's, during and after
+    # eocal's calls (write_calibration writes through the library's atomic outputs).
+    script = tmp_path / "interrupt.py"
+    script.write_text(
+        "import os, signal, sys, threading, time\n"
+        "import eocal\n"
+        "obs, _, _ = eocal.simulate(num_targets=50, seed=1)\n"
+        "r = eocal.refine(obs)\n"
+        "eocal.write_calibration(sys.argv[1], r)\n"
+        "try:\n"
+        "    os.kill(os.getpid(), signal.SIGINT)\n"
+        "    time.sleep(5)\n"
+        "    print('no interrupt')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('KeyboardInterrupt after')\n"
+        "big = eocal.simulate(num_targets=200000, seed=2)[0]\n"
+        "threading.Timer(0.05, lambda: os.kill(os.getpid(), signal.SIGINT)).start()\n"
+        "try:\n"
+        "    eocal.write_calibration(sys.argv[1], eocal.refine(big))\n"
+        "    time.sleep(5)\n"
+        "    print('no interrupt')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('KeyboardInterrupt during')\n")
+    out = subprocess.run([sys.executable, str(script), str(tmp_path / "cal.json")],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split("\n")[:2] == ["KeyboardInterrupt after", "KeyboardInterrupt during"], \
+        out.stdout + out.stderr
+    # Nothing was left half-written beside the output.
+    assert [p.name for p in tmp_path.iterdir() if ".tmp." in p.name] == []
 
 
 def test_json_round_trip(tmp_path):

@@ -9,9 +9,10 @@
 //     "-" (standard output) is kept to be written directly.
 //   * Commit(): renames every temporary into place once all are written, then writes the direct
 //     outputs; any failure (a full disk, a failed write to standard output) is an error.
-//   * Temporaries never outlive the process: the destructor, and SIGINT/SIGTERM/SIGHUP, remove
-//     them. (For the tests, EOCAL_TEST_SIGNAL_AFTER_STAGE=N raises signal N after a temporary is
-//     written.)
+//   * Temporaries never outlive an OutputFiles: its destructor removes them. The library installs
+//     no signal handler: a program that wants them removed on a signal too calls
+//     RemoveTemporaryOutputs() from its own handler (the eocal command does, on SIGINT, SIGTERM
+//     and SIGHUP).
 #ifndef EOCAL_OUTPUT_FILES_H_
 #define EOCAL_OUTPUT_FILES_H_
 
@@ -64,6 +65,17 @@ class OutputFiles {
   std::vector<Entry> inputs_, outputs_;
   bool sync_ = true;
 };
+
+// Removes every temporary file that an OutputFiles of this process has staged and not yet put in
+// place or removed. Async-signal-safe (unlink only, no allocation, no lock): for a program's own
+// signal handler, which then ends the process. The library never installs one itself.
+void RemoveTemporaryOutputs();
+
+// Called with the path of each temporary file once it is complete, before it is put in place
+// (null: none, the default). A program's fault injection (the eocal command's tests raise a
+// signal there); it must not throw.
+using StagedOutputObserver = void (*)(const std::string& temporary_path);
+void SetStagedOutputObserver(StagedOutputObserver observer);
 
 // Flushes every written file of the file system that holds `path` to the disk (syncfs); throws
 // eocal::Error naming the path when it fails.

@@ -6,10 +6,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstdio>
-#include <cstdlib>
+#include <cstdint>
 #include <cstring>
+#include <ctime>
 #include <mutex>
 #include <optional>
 
@@ -18,39 +20,18 @@
 namespace eocal {
 namespace {
 
-// Temporary files of this process, removed by the SIGINT/SIGTERM handler (async-signal-safe:
-// fixed slots, unlink only). The flags are apart from the paths: a scan of the flags reads one
-// page, not one page per slot (each a page fault in a fresh process: 64 of them were a tenth of a
-// small survey's calibration).
+// Temporary files of this process, removed by RemoveTemporaryOutputs() (async-signal-safe:
+// fixed slots, unlink only; the program's own signal handler may call it). The flags are apart
+// from the paths: a scan of the flags reads one page, not one page per slot (each a page fault in
+// a fresh process: 64 of them were a tenth of a small survey's calibration).
 constexpr int kSlots = 64;
 volatile sig_atomic_t g_slot_used[kSlots];
 char g_slot_path[kSlots][PATH_MAX + 32];
 std::mutex g_slots_mutex;
-
-extern "C" void RemoveTemporariesAndReraise(int sig) {
-  for (int k = 0; k < kSlots; ++k)
-    if (g_slot_used[k]) ::unlink(g_slot_path[k]);
-  ::signal(sig, SIG_DFL);
-  ::raise(sig);
-}
-
-void InstallHandlersOnce() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
-      struct sigaction old;
-      if (::sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
-      struct sigaction sa;
-      std::memset(&sa, 0, sizeof(sa));
-      sa.sa_handler = RemoveTemporariesAndReraise;
-      sigemptyset(&sa.sa_mask);
-      ::sigaction(sig, &sa, nullptr);
-    }
-  });
-}
+// The program's observer of each staged temporary (SetStagedOutputObserver), or null.
+std::atomic<StagedOutputObserver> g_staged_observer{nullptr};
 
 void Register(const std::string& path) {
-  InstallHandlersOnce();
   std::lock_guard<std::mutex> lock(g_slots_mutex);
   if (path.size() >= sizeof(g_slot_path[0])) return;
   for (int k = 0; k < kSlots; ++k) {
@@ -133,15 +114,31 @@ void WriteAll(int fd, std::string_view contents, const std::string& path, const 
   }
 }
 
-// The process's umask, read once (umask() can only be read by setting it, which would race with
-// threads writing files, e.g. `eocal batch`'s).
-mode_t ProcessUmask() {
-  static const mode_t mask = [] {
-    const mode_t m = ::umask(0);
-    ::umask(m);
-    return m;
-  }();
-  return mask;
+// Creates a new file `target`.tmp.XXXXXX (six random letters and digits), exclusively, with mode
+// 0666 less the process's umask, as any new file: the kernel applies the umask, which is never
+// read or changed here. Returns the descriptor (-1 with errno on failure) and the name.
+int CreateTemporary(const std::string& target, std::string* name) {
+  static constexpr char kLetters[] =
+      "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789";
+  static std::atomic<uint64_t> counter{0};
+  uint64_t state = (static_cast<uint64_t>(::getpid()) << 32) ^
+                   static_cast<uint64_t>(reinterpret_cast<uintptr_t>(name)) ^
+                   (counter.fetch_add(1) * 0x9E3779B97F4A7C15ull);
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    struct timespec now;
+    ::clock_gettime(CLOCK_REALTIME, &now);
+    state ^= static_cast<uint64_t>(now.tv_nsec) + (state << 7);
+    std::string suffix(6, 'x');
+    for (char& c : suffix) {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      c = kLetters[(state >> 33) % (sizeof(kLetters) - 1)];
+    }
+    *name = target + ".tmp." + suffix;
+    const int fd = ::open(name->c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd >= 0 || errno != EEXIST) return fd;
+  }
+  errno = EEXIST;
+  return -1;
 }
 
 // Writes the pieces of produce() to a fresh temporary beside `target`; returns its path
@@ -149,14 +146,11 @@ mode_t ProcessUmask() {
 std::string WriteTemporary(const std::string& target,
                            const std::function<void(const OutputFiles::Writer&)>& produce,
                            bool sync) {
-  std::string tmpl = target + ".tmp.XXXXXX";
-  std::vector<char> name(tmpl.begin(), tmpl.end());
-  name.push_back('\0');
-  const int fd = ::mkstemp(name.data());
+  std::string tmp;
+  const int fd = CreateTemporary(target, &tmp);
   if (fd < 0)
     Fail(target, std::string("cannot create the output file: ") + std::strerror(errno),
          "check that the directory exists and is writable");
-  const std::string tmp(name.data());
   Register(tmp);
   try {
     off_t written = 0, flushed = 0;
@@ -175,8 +169,6 @@ std::string WriteTemporary(const std::string& target,
     if (sync && ::fsync(fd) != 0)
       Fail(target, std::string("cannot flush the output file: ") + std::strerror(errno),
            "check the free disk space");
-    // mkstemp creates 0600; give the file the usual permissions (subject to the umask).
-    ::fchmod(fd, 0666 & ~ProcessUmask());
   } catch (...) {
     ::close(fd);
     ::unlink(tmp.c_str());
@@ -298,9 +290,7 @@ void OutputFiles::StageStream(const std::string& flag,
       Unregister(e->temporary);
     }
     e->temporary = WriteTemporary(e->target, produce, sync_);
-    // Fault injection for the tests: EOCAL_TEST_SIGNAL_AFTER_STAGE=N raises signal N once a
-    // temporary file is complete (the handler must remove it; the target stays untouched).
-    if (const char* sig = std::getenv("EOCAL_TEST_SIGNAL_AFTER_STAGE")) ::raise(std::atoi(sig));
+    if (const StagedOutputObserver observer = g_staged_observer.load()) observer(e->temporary);
   }
   e->staged = true;
 }
@@ -329,6 +319,13 @@ void WriteFileAtomically(const std::string& path, std::string_view contents) {
   out.Stage("output", contents);
   out.Commit();
 }
+
+void RemoveTemporaryOutputs() {
+  for (int k = 0; k < kSlots; ++k)
+    if (g_slot_used[k]) ::unlink(g_slot_path[k]);
+}
+
+void SetStagedOutputObserver(StagedOutputObserver observer) { g_staged_observer.store(observer); }
 
 void SyncFileSystemOf(const std::string& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);

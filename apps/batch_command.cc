@@ -115,10 +115,7 @@ std::vector<eocal::BatchSurvey> SurveysFromFlags(std::string* summary_suffix) {
         (FLAGS_manifest.empty() ? ""
                                 : ", " + FLAGS_manifest + ":" + std::to_string(s.manifest_line)) +
         ")";
-    CheckFlagsForMethod(s.calibrate.method, where);
-    CheckPaperFlagsTakeEffect(s.calibrate, false, where);
-    if (s.calibrate.method == eocal::Method::kCeres)
-      CheckRefinementFlagsTakeEffect(s.calibrate.refine, where);
+    CheckOptionFlagsTakeEffect(s.calibrate, false, where);
   }
   if (!FLAGS_shard.empty()) {
     int index = 0, count = 1;

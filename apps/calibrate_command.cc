@@ -188,7 +188,7 @@ void PrintCrossValidation(const eocal::CrossValidationResult& cv) {
 
 int RunCalibrate() {
   eocal::CalibrateOptions options = CalibrateOptionsFromFlags();
-  CheckPaperFlagsTakeEffect(options, !FLAGS_report.empty());
+  CheckOptionFlagsTakeEffect(options, !FLAGS_report.empty());
   // The report needs the residuals and their outlier flags even when the JSON omits them.
   if (!FLAGS_report.empty()) options.include_residuals = true;
   // Every output is checked before the work, and written only when all are ready.

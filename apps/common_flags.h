@@ -48,24 +48,21 @@ void AddInputFlags(eocal::OutputFiles* outputs);
 int ThreadsFromFlags();
 // --max_input_mb in bytes.
 size_t MaxInputBytesFromFlags();
-eocal::RefineOptions RefineOptionsFromFlags();
-// Flags that only the refinement reads, and those only the paper's flow reads: given with a method
-// that does not use them they would be silently ignored, so they are a usage error (`where` is
-// appended to the method in the message, e.g. " (manifest.csv:3)").
-void CheckFlagsForMethod(eocal::Method method, const std::string& where = "");
-// A refinement flag given with an option that takes its effect away (--loss_scale_arcsec or
-// --refit with --loss=none, --sigma_range_m with --use_ranges=false) is a usage error; `ro` may
-// be a batch survey's, whose manifest row set the option (`where` names it).
-void CheckRefinementFlagsTakeEffect(const eocal::RefineOptions& ro, const std::string& where = "");
-// Its range part, also for `eocal plan`: --sigma_range_m given with --use_ranges=false.
+// The calibration options given as flags (names of the option table, calibrate_options.h).
+std::vector<std::string> GivenOptionFlags();
+// A calibration option given as a flag that takes no effect with the others (another method's,
+// the paper's flow's with ceres unless it runs -- --initial=paper, or calibrate's --report with
+// `report_runs_paper_flow` --, a robust loss's with --loss=none, --sigma_range_m with
+// --use_ranges=false) is a usage error; `where` names a batch survey whose manifest row set the
+// other option (" (survey n1, manifest.csv:3)").
+void CheckOptionFlagsTakeEffect(const eocal::CalibrateOptions& options, bool report_runs_paper_flow,
+                                const std::string& where = "");
+// --sigma_range_m given with --use_ranges=false, for `eocal plan`.
 void CheckSigmaRangeTakesEffect(bool use_ranges, const std::string& where = "");
-// The paper's flags with --method=ceres act only through a paper's flow that it runs: the
-// initial guess of --initial=paper, or the convergence plot of calibrate's --report
-// (`report_runs_paper_flow`); otherwise they are a usage error too.
-void CheckPaperFlagsTakeEffect(const eocal::CalibrateOptions& options, bool report_runs_paper_flow,
-                               const std::string& where = "");
-// `check_method_flags`: a flag that --method does not use is a usage error (calibrate; compare
-// runs every method).
+// Every calibration option from its flag (the option table); `check_method_flags`: a flag that
+// takes no effect is a usage error (calibrate; compare runs every method). With --report the
+// paper's flags may act through the report's convergence plot: calibrate checks them once more
+// with CheckOptionFlagsTakeEffect(options, !FLAGS_report.empty()).
 eocal::CalibrateOptions CalibrateOptionsFromFlags(bool check_method_flags = true);
 
 }  // namespace eocal_cli

@@ -37,6 +37,7 @@ add_library(eocal
   src/analysis/cross_validation.cc
   src/analysis/term_selection.cc
   src/calibrate/calibrate.cc
+  src/calibrate/calibrate_options.cc
   src/calibrate/calibration_record.cc
   src/calibrate/compare.cc
   src/io/calibration_json.cc

@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "eocal/calibrate_options.h"
 #include "eocal/calibration_record.h"
 #include "eocal/observations.h"
 #include "eocal/paper_flow.h"
@@ -13,22 +14,6 @@
 #include "eocal/types.h"
 
 namespace eocal {
-
-struct CalibrateOptions {
-  Method method = Method::kCeres;  // types.h
-  // The refinement's options. Its paper_flow (with its closed_form) is the one set of paper-flow
-  // and closed-form options: the svd and paper methods use them too.
-  RefineOptions refine;
-  // Write per-observation residuals into the record (off for very large runs).
-  bool include_residuals = true;
-  // Cross-validate the refinement with this many folds (cross_validation.h; 0: not; method
-  // ceres). The result is CalibrationRecord::cross_validation.
-  int cross_validate_folds = 0;
-  // Choose the terms (term_selection.h) before the refinement, which then fits them (method
-  // ceres); the path is CalibrationRecord::term_selection.
-  bool select_terms = false;
-  TermSelectionOptions term_selection;
-};
 
 struct CalibrateSummary {
   double seconds = 0.0;  // wall time of the estimation

@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "eocal/calibrate_options.h"
 #include "eocal/calibration_record.h"
 
 namespace eocal {
@@ -41,6 +42,11 @@ void WriteCalibrationJson(const std::string& path, const CalibrationRecord& reco
 CalibrationRecord ReadCalibrationJson(const std::string& path);
 // The same on text in memory.
 CalibrationRecord ParseCalibrationJson(const std::string& text, const std::string& source);
+
+// Reads the calibration JSON that option `initial` names (options->initial_path) into
+// options->refine.initial_calibration; nothing when it names none. Throws eocal::Error as
+// ReadCalibrationJson().
+void ReadInitialCalibration(CalibrateOptions* options);
 
 }  // namespace eocal
 

@@ -114,6 +114,10 @@ struct CalibrationRecord {
   std::optional<CrossValidationResult> cross_validation;
   // The automatic term selection (CalibrateOptions::select_terms).
   std::optional<TermSelection> term_selection;
+  // The effective options of the run that made it (calibrate_options.h: name and value as text,
+  // in the table's order; the options that change the result only). Empty when unknown (a record
+  // made from a calibration alone, or a file written before eocal 0.2.1).
+  std::vector<std::pair<std::string, std::string>> options;
 };
 
 // The terms of a calibration without sigmas ("no covariance"): every axis and range term, for a

@@ -9,6 +9,7 @@
 #include <type_traits>
 
 #include "base/ordered_chunks.h"
+#include "eocal/calibrate_options.h"
 #include "eocal/compare.h"
 #include "eocal/csv_reader.h"
 #include "eocal/output_files.h"
@@ -162,6 +163,24 @@ Json UncertaintyJson(const CalibrationRecord& r, Json j) {
   return j;
 }
 
+// The run's options, each value in its JSON type (calibrate_options.h's kinds).
+Json OptionsJson(const std::vector<std::pair<std::string, std::string>>& options) {
+  Json j = Json::object();
+  for (const auto& [name, value] : options) {
+    const CalibrateOption* o = FindCalibrateOption(name);
+    const OptionKind kind = o ? o->kind : OptionKind::kText;
+    if (kind == OptionKind::kBool)
+      j[name] = value == "true";
+    else if (kind == OptionKind::kInteger)
+      j[name] = std::stoll(value);
+    else if (kind == OptionKind::kNumber)
+      j[name] = Number(std::stod(value));
+    else
+      j[name] = value;
+  }
+  return j;
+}
+
 Json CalibrationRecordToJson(const CalibrationRecord& r) {
   Json j = ParametersJson(r);
   Json it = Json::array();
@@ -226,6 +245,7 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
     j["refinement"] = RefinementJson(*r.refinement);
     j["correlation"] = MatrixJson(r.refinement->correlation);
   }
+  if (!r.options.empty()) j["options"] = OptionsJson(r.options);
   return j;
 }
 
@@ -439,6 +459,30 @@ void ReadRefinementAndResiduals(const Json& j, CalibrationRecord* r) {
   }
 }
 
+// The options read back as text (the form SetCalibrateOption() takes).
+void ReadOptions(const Json& j, const std::string& source, CalibrationRecord* r) {
+  auto it = j.find("options");
+  if (it == j.end()) return;
+  if (!it->is_object()) Bad(source, "'options' is not an object");
+  for (const auto& [name, value] : it->items()) {
+    std::string text;
+    if (value.is_boolean()) {
+      text = value.get<bool>() ? "true" : "false";
+    } else if (value.is_number_integer()) {
+      text = std::to_string(value.get<long long>());
+    } else if (value.is_number()) {
+      char buf[32];
+      std::snprintf(buf, sizeof(buf), "%.17g", value.get<double>());
+      text = buf;
+    } else if (value.is_string()) {
+      text = value.get<std::string>();
+    } else {
+      Bad(source, "option '" + name + "' is neither a bool, a number nor a string");
+    }
+    r->options.emplace_back(name, text);
+  }
+}
+
 CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& source) {
   if (!j.is_object()) Bad(source, "the document is not a JSON object");
   CalibrationRecord r;
@@ -446,6 +490,7 @@ CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& so
   ReadSigmas(j, source, &r);
   ReadTerms(j, source, &r);
   ReadRefinementAndResiduals(j, &r);
+  ReadOptions(j, source, &r);
   if (auto it = j.find("converged"); it != j.end() && it->is_boolean() && r.method == "paper") {
     r.paper_flow = PaperFlowRecord{it->get<bool>(), ""};
     ReadOptional(j, "message", &r.paper_flow->message);
@@ -702,6 +747,11 @@ CalibrationRecord ParseCalibrationJson(const std::string& input, const std::stri
 
 CalibrationRecord ReadCalibrationJson(const std::string& path) {
   return ParseCalibrationJson(ReadFileToString(path), path);
+}
+
+void ReadInitialCalibration(CalibrateOptions* options) {
+  if (options->initial_path.empty()) return;
+  options->refine.initial_calibration = ReadCalibrationJson(options->initial_path).calibration;
 }
 
 }  // namespace eocal

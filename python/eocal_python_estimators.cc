@@ -145,6 +145,64 @@ rejected (by data snooping).)doc")
                                return true;
                              })
       .def_property_readonly("usable", [](const Result& r) { return r.summary.usable; })
+      .def_property_readonly(
+          "options",
+          [](const Result& r) {
+            py::dict d;
+            for (const auto& [name, value] : r.record.options) d[py::str(name)] = value;
+            return d;
+          },
+          "The run's effective options (name: value as text), as the JSON's \"options\".")
+      .def_property_readonly(
+          "cross_validation",
+          [](const Result& r) -> py::object {
+            if (!r.record.cross_validation) return py::none();
+            const eocal::CrossValidationResult& cv = *r.record.cross_validation;
+            auto errors = [](const eocal::PredictionErrors& e) {
+              py::dict d;
+              d["rms_arcsec"] = e.rms_arcsec;
+              d["p95_arcsec"] = e.p95_arcsec;
+              return d;
+            };
+            py::dict d;
+            d["folds"] = cv.folds;
+            d["num_groups"] = cv.num_groups;
+            d["num_predicted"] = cv.num_predicted;
+            d["failed_folds"] = cv.failed_folds;
+            d["azimuth"] = errors(cv.azimuth);
+            d["elevation"] = errors(cv.elevation);
+            d["total"] = errors(cv.total);
+            d["fit_total"] = errors(cv.fit_total);
+            return d;
+          },
+          "K-fold cross-validation (cross_validate=K): the pointing errors at held-out "
+          "directions (arcsec), as the JSON's \"cross_validation\"; None without it.")
+      .def_property_readonly(
+          "term_selection",
+          [](const Result& r) -> py::object {
+            if (!r.record.term_selection) return py::none();
+            const eocal::TermSelection& ts = *r.record.term_selection;
+            py::list selected, path;
+            for (int k = 0; k < eocal::kNumTerms; ++k)
+              if (ts.selected[k]) selected.append(eocal::TermName(k));
+            for (const eocal::TermSelectionStep& s : ts.path) {
+              py::dict d;
+              d["action"] = eocal::TermSelectionActionName(s.action);
+              d["term"] = s.term >= 0 ? py::object(py::str(eocal::TermName(s.term))) : py::none();
+              d["bic"] = s.bic;
+              d["abs_t"] = s.t;
+              d["sky_rms_arcsec"] = s.sky_rms_arcsec;
+              d["reason"] = s.reason;
+              path.append(d);
+            }
+            py::dict d;
+            d["selected"] = selected;
+            d["path"] = path;
+            d["num_observations"] = ts.num_observations;
+            return d;
+          },
+          "The automatic term selection (terms=\"auto\"): the terms chosen and every step; None "
+          "without it.")
       .def_property_readonly("brief", [](const Result& r) { return r.summary.brief; })
       .def_property_readonly("full", [](const Result& r) { return r.summary.full; })
       .def(
@@ -174,91 +232,94 @@ rejected (by data snooping).)doc")
       });
 }
 
-eocal::CalibrateOptions RefineOptionsOf(const py::dict& kw) {
-  eocal::CalibrateOptions o;
-  o.method = eocal::Method::kCeres;
-  eocal::RefineOptions& ro = o.refine;
-  std::string error;
-  for (const auto& item : kw) {
-    const std::string key = py::str(item.first);
-    const py::handle v = item.second;
-    if (key == "loss") {
-      if (!eocal::ParseLossType(v.cast<std::string>(), &ro.loss))
-        throw eocal::Error("invalid loss '" + v.cast<std::string>() + "'",
-                           "use one of " + eocal::LossTypeNamesText());
-    } else if (key == "loss_scale_arcsec") {
-      ro.loss_scale_arcsec = v.cast<double>();
-    } else if (key == "sigma_arcsec") {
-      ro.sigma_arcsec = v.cast<double>();
-    } else if (key == "sigma_range_m") {
-      ro.sigma_range = v.cast<double>();
-    } else if (key == "use_ranges") {
-      ro.use_ranges = v.cast<bool>();
-    } else if (key == "outlier_threshold") {
-      ro.outlier_threshold = v.cast<double>();
-    } else if (key == "refit") {
-      ro.refit_without_outliers = v.cast<bool>();
-    } else if (key == "max_iterations") {
-      ro.max_iterations = v.cast<int>();
-    } else if (key == "evaluation") {
-      const std::string e = v.cast<std::string>();
-      if (e == "batched")
-        ro.evaluation = eocal::RefineOptions::Evaluation::kBatched;
-      else if (e == "autodiff")
-        ro.evaluation = eocal::RefineOptions::Evaluation::kAutoDiffPerObservation;
-      else
-        throw eocal::Error("invalid evaluation '" + e + "'", "use 'batched' or 'autodiff'");
-    } else if (key == "data_snooping") {
-      ro.data_snooping = v.cast<bool>();
-    } else if (key == "w_test_alpha") {
-      ro.w_test_alpha = v.cast<double>();
-    } else if (key == "test_power") {
-      ro.test_power = v.cast<double>();
-    } else if (key == "threads") {
-      // As the CLI's --threads: 0 is every core.
-      ro.num_threads = v.cast<int>();
-      if (ro.num_threads < 0 || ro.num_threads > eocal::RefineOptions::kMaxThreads)
-        throw eocal::Error("threads must be in [0, " +
-                           std::to_string(eocal::RefineOptions::kMaxThreads) + "] (0: every core)");
-      if (ro.num_threads == 0) ro.num_threads = eocal::RefineOptions::EveryCore();
-    } else if (key == "residuals") {
-      o.include_residuals = v.cast<bool>();
-    } else if (key == "terms") {
-      if (!eocal::ParseTermList(JoinList(v.cast<std::vector<std::string>>()), &ro.terms, &error))
-        throw eocal::Error("invalid terms: " + error, "terms: " + eocal::TermNamesText());
-    } else if (key == "fix") {
-      if (!ro.fixed.Parse(JoinList(v.cast<std::vector<std::string>>()), &error))
-        throw eocal::Error("invalid fix: " + error, "fixable: " + eocal::FixableNamesText());
-    } else if (key == "initial") {
-      if (py::isinstance<py::str>(v)) {
-        const std::string s = v.cast<std::string>();
-        if (s == "closed_form")
-          ro.initial_guess = eocal::InitialGuess::kClosedForm;
-        else if (s == "paper")
-          ro.initial_guess = eocal::InitialGuess::kClosedFormThenPaper;
-        else
-          throw eocal::Error("invalid initial '" + s + "'",
-                             "use 'closed_form', 'paper' or an eocal.Calibration");
-      } else {
-        ro.initial_guess = eocal::InitialGuess::kGiven;
-        ro.initial_calibration = v.cast<Calibration>();
+// A keyword's Python value as the option table's text (calibrate_options.h), checked against the
+// option's kind: eocal.Error naming the keyword for a value of another type.
+std::string OptionText(const eocal::CalibrateOption& o, const py::handle v) {
+  const bool is_bool = py::isinstance<py::bool_>(v) ||
+                       py::str(py::type::of(v).attr("__name__")).cast<std::string>() == "bool_";
+  const bool is_int = !is_bool && (py::isinstance<py::int_>(v) || py::hasattr(v, "__index__"));
+  const bool is_real =
+      !is_bool &&
+      (is_int || py::isinstance<py::float_>(v) ||
+       (py::hasattr(v, "__float__") && !py::isinstance<py::str>(v) && !PyComplex_Check(v.ptr())));
+  auto wrong = [&](const std::string& takes) -> std::string {
+    throw eocal::Error("keyword " + o.name + " takes " + takes + ", not " +
+                           py::str(py::type::of(v).attr("__name__")).cast<std::string>() + " (" +
+                           py::repr(v).cast<std::string>() + ")",
+                       "see help(eocal.refine)");
+  };
+  switch (o.kind) {
+    case eocal::OptionKind::kBool:
+      if (!is_bool) wrong("True or False");
+      return v.cast<bool>() ? "true" : "false";
+    case eocal::OptionKind::kInteger:
+      if (!is_int) wrong("a whole number");
+      return py::str(py::int_(py::reinterpret_borrow<py::object>(v))).cast<std::string>();
+    case eocal::OptionKind::kNumber:
+      if (!is_real) wrong("a number");
+      return py::repr(py::float_(py::reinterpret_borrow<py::object>(v))).cast<std::string>();
+    case eocal::OptionKind::kChoice:
+    case eocal::OptionKind::kText:
+      if (!py::isinstance<py::str>(v))
+        wrong(o.choices.empty() ? "a string" : "a string (" + o.choices + ")");
+      return v.cast<std::string>();
+    case eocal::OptionKind::kList: {
+      if (py::isinstance<py::str>(v)) return v.cast<std::string>();  // "CA,NPAE", as the CLI's
+      if (!py::isinstance<py::sequence>(v)) wrong("a list of names or a comma-separated string");
+      std::vector<std::string> items;
+      for (const py::handle item : v) {
+        if (!py::isinstance<py::str>(item)) wrong("a list of names (strings)");
+        items.push_back(item.cast<std::string>());
       }
-    } else {
-      throw eocal::Error("refine() has no keyword '" + key + "'",
-                         "see help(eocal.refine) for its keywords");
+      return JoinList(items);
     }
   }
-  if (!ro.use_ranges && kw.contains("sigma_range_m"))
-    throw eocal::Error("sigma_range_m has no effect with use_ranges=False: the fit uses no range",
-                       "drop one of the keywords");
-  if (ro.loss == eocal::LossType::kNone)
-    for (const char* key : {"loss_scale_arcsec", "refit"})
-      if (kw.contains(key))
-        throw eocal::Error(std::string(key) +
-                               " has no effect with loss='none': it belongs to a "
-                               "robust loss",
-                           "drop it, or choose a robust loss");
-  if (!ro.IsValid(&error)) throw eocal::Error("invalid refinement options: " + error);
+  return "";
+}
+
+// The keywords of refine() / calibrate(): the option table's options, by name. `method` is the
+// estimator when the function has none of its own (calibrate()).
+eocal::CalibrateOptions CalibrateOptionsOf(const py::dict& kw, eocal::Method method,
+                                           bool method_keyword) {
+  eocal::CalibrateOptions o;
+  o.method = method;
+  // The library's default of threads: 1 (Python threads and dask workers run surveys in parallel).
+  o.refine.num_threads = 1;
+  std::vector<std::string> given;
+  std::optional<Calibration> initial;
+  for (const auto& item : kw) {
+    const std::string key = py::str(item.first);
+    const eocal::CalibrateOption* option = eocal::FindCalibrateOption(key);
+    if (option == nullptr || (key == "method" && !method_keyword))
+      throw eocal::Error(std::string(method_keyword ? "calibrate()" : "refine()") +
+                             " has no keyword '" + key + "'",
+                         key == "method" ? "refine() is the ceres refinement: use "
+                                           "eocal.calibrate(obs, method=...) for another method"
+                                         : "see help(eocal.refine) for its keywords");
+    if (key == "initial" && py::isinstance<Calibration>(item.second)) {
+      initial = item.second.cast<Calibration>();
+    } else {
+      eocal::SetCalibrateOption(key, OptionText(*option, item.second), key, &o);
+    }
+    given.push_back(key);
+  }
+  if (initial) {
+    o.refine.initial_guess = eocal::InitialGuess::kGiven;
+    o.refine.initial_calibration = initial;
+  }
+  eocal::ReadInitialCalibration(&o);
+  if (o.select_terms && eocal::AnyTerm(o.refine.fixed.terms))
+    throw eocal::Error("fix lists a term with terms='auto'", "drop the term from fix");
+  if (const std::optional<eocal::InertOption> inert = eocal::FindInertOption(o, given))
+    throw eocal::Error(
+        inert->name + " has no effect with " + inert->because + "='" + inert->because_value + "'" +
+            (inert->and_because.empty()
+                 ? ""
+                 : " and " + inert->and_because + "='" + inert->and_because_value + "'") +
+            ": " + inert->reason,
+        inert->hint);
+  std::string error;
+  if (!o.refine.IsValid(&error)) throw eocal::Error("invalid refinement options: " + error);
   return o;
 }
 
@@ -276,21 +337,71 @@ eocal::CalibrateOptions PaperOptionsOf(eocal::Method method, double tolerance, i
 void BindEstimatorFunctions(py::module_& m) {
   m.def(
       "refine",
-      [](const ObservationSet& obs, const py::kwargs& kw) { return Run(RefineOptionsOf(kw), obs); },
+      [](const ObservationSet& obs, const py::kwargs& kw) {
+        return Run(CalibrateOptionsOf(kw, eocal::Method::kCeres, false), obs);
+      },
       R"doc(
 refine(obs, *, loss="cauchy", loss_scale_arcsec=0, sigma_arcsec=5, sigma_range_m=0.5,
        use_ranges=True, terms=[], fix=[], initial="closed_form", outlier_threshold=4,
-       refit=True, max_iterations=100, evaluation="batched", data_snooping=False,
-       w_test_alpha=0.001, test_power=0.8, threads=1, residuals=True) -> Result
+       refit=True, max_iterations=100, evaluation="batched", threads=1, residuals=True,
+       cross_validate=0, data_snooping=False, w_test_alpha=0.001, test_power=0.8,
+       paper_tolerance_deg=1e-7, paper_max_iterations=10000,
+       initial_pitch_offset_deg=0) -> Result
 
 The joint Ceres refinement of rotation, translation and pitch offset (and `terms`: CA, NPAE,
 TF, TX, RC, RS) from the closed form, with a robust loss, outlier classification, the refit on
-the inliers, covariance and what the data cannot determine. The keywords are the flags of
-`eocal calibrate` (docs/refinement.md); `fix` takes rotation, translation, tx, ty, tz,
-pitch_offset and term names; `initial` also takes an eocal.Calibration. `threads=0` is every
-core, the CLI's default; the default here is 1, as the library's (Python threads and dask
-workers run surveys in parallel). The GIL is released during the solve. Raises eocal.Error for invalid options or data that determine no calibration.)doc",
+the inliers, covariance and what the data cannot determine. The keywords are the options of
+`eocal calibrate`, by the same names, from one table (eocal.options(); docs/formats.md,
+"Options"): `terms` and `fix` take a list of names or a comma-separated string; terms="auto"
+(or "auto:CA,NPAE,...") chooses the terms (result.term_selection); cross_validate=K is K-fold
+cross-validation (result.cross_validation); `fix` takes rotation, translation, tx, ty, tz,
+pitch_offset and term names; `initial` also takes an eocal.Calibration; the paper's options act
+with initial="paper". `threads=0` is every core, the CLI's default; the default here is 1, as
+the library's (Python threads and dask workers run surveys in parallel). The GIL is released
+during the solve. Raises eocal.Error for a keyword of the wrong type, an option that takes no
+effect, invalid options or data that determine no calibration.)doc",
       py::arg("obs"));
+  m.def(
+      "calibrate",
+      [](const ObservationSet& obs, const py::kwargs& kw) {
+        return Run(CalibrateOptionsOf(kw, eocal::Method::kCeres, true), obs);
+      },
+      R"doc(
+calibrate(obs, *, method="ceres", **options) -> Result
+
+Any method, as `eocal calibrate`: method="ceres" is refine(), "svd" the closed form, "paper" the
+paper's flow; the other keywords are refine()'s, and one that the method does not use is an
+error (eocal.options() lists each option's methods).)doc",
+      py::arg("obs"));
+  m.def(
+      "options",
+      [] {
+        py::list out;
+        for (const eocal::CalibrateOption& o : eocal::CalibrateOptionTable()) {
+          py::list methods;
+          for (auto [bit, name] :
+               {std::pair{eocal::kForCeres, "ceres"}, std::pair{eocal::kForSvd, "svd"},
+                std::pair{eocal::kForPaper, "paper"}})
+            if (o.methods & bit) methods.append(name);
+          py::dict d;
+          d["name"] = o.name;
+          d["kind"] = eocal::OptionKindName(o.kind);
+          d["unit"] = o.unit;
+          d["default"] = o.default_value;
+          d["methods"] = methods;
+          d["help"] = o.help;
+          if (o.kind == eocal::OptionKind::kNumber || o.kind == eocal::OptionKind::kInteger)
+            d["bounds"] = py::make_tuple(o.min, o.max);
+          if (!o.choices.empty()) d["choices"] = o.choices;
+          out.append(d);
+        }
+        return out;
+      },
+      R"doc(
+options() -> list of dict
+
+The option table of calibrate() and refine() (and of `eocal calibrate`'s flags and the batch
+manifest's columns): name, kind, unit, default, methods, help, bounds, choices.)doc");
   m.def(
       "closed_form",
       [](const ObservationSet& obs, bool residuals) {

@@ -156,7 +156,11 @@ TEST(BatchTest, ManifestErrorsNameTheFileLineAndColumn) {
               HasSubstr("m.csv:3:1: survey name 's' is also that of line 2"));
   EXPECT_THAT(error_of("observations,label\na.csv,13/12/2026\n"), HasSubstr("ISO 8601"));
   EXPECT_THAT(error_of("observations,method,loss\na.csv,svd,huber\n"),
-              HasSubstr("would have no effect"));
+              HasSubstr("m.csv:2:11: column loss has no effect with method svd"));
+  EXPECT_THAT(error_of("observations,loss,refit\na.csv,none,false\n"),
+              HasSubstr("m.csv:2:12: column refit has no effect with loss none"));
+  EXPECT_THAT(error_of("observations,threads\na.csv,2\n"),
+              HasSubstr("m.csv:1:1: threads is not a manifest column"));
   EXPECT_THAT(error_of("observations,name\na.csv,../x\n"), HasSubstr("cannot name"));
 }
 

@@ -108,7 +108,7 @@ def test_errors_carry_the_location(tmp_path):
     # The keywords' names in the errors; threads as the CLI's --threads (0: every core).
     with pytest.raises(eocal.Error, match=r"threads must be in \[0, 256\]"):
         eocal.refine(obs, threads=-1)
-    with pytest.raises(eocal.Error, match="--sigma_range_m"):
+    with pytest.raises(eocal.Error, match="sigma_range_m must be > 0"):
         eocal.refine(obs, sigma_range_m=0)
     assert eocal.refine(obs, threads=0).converged
     with pytest.raises(eocal.Error, match="no effect with loss='none'"):

@@ -1,6 +1,7 @@
 // The batch manifest and the other ways of listing surveys (batch.h).
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <string_view>
@@ -8,6 +9,8 @@
 
 #include "batch/batch_internal.h"
 #include "eocal/batch.h"
+#include "eocal/calibrate_options.h"
+#include "eocal/calibration_json.h"
 #include "eocal/csv_reader.h"
 #include "eocal/error.h"
 #include "eocal/geodetic.h"
@@ -50,8 +53,8 @@ std::vector<std::string> ListOf(const std::string& value) {
   return out;
 }
 
-// The columns a manifest may have besides observations, name and label: the CLI flags of the
-// same names.
+// The columns of the reading options a manifest may have (the CLI flags of the same names); the
+// calibration's are the option table's (calibrate_options.h), besides observations, name and label.
 const std::map<std::string, CellSetter>& Setters() {
   static const std::map<std::string, CellSetter> setters = {
       {"format",
@@ -72,79 +75,14 @@ const std::map<std::string, CellSetter>& Setters() {
          s->read.tpoint_south_zero = BoolOf(v, "tpoint_south_zero");
        }},
       {"exclude", [](const std::string& v, BatchSurvey* s) { s->read.exclude = ListOf(v); }},
-      {"method",
-       [](const std::string& v, BatchSurvey* s) {
-         if (!ParseMethod(v, &s->calibrate.method))
-           throw Error("invalid method '" + v + "'", "use ceres, svd or paper");
-       }},
-      {"loss",
-       [](const std::string& v, BatchSurvey* s) {
-         if (!ParseLossType(v, &s->calibrate.refine.loss))
-           throw Error("invalid loss '" + v + "'", "use one of " + LossTypeNamesText());
-       }},
-      {"loss_scale_arcsec",
-       [](const std::string& v, BatchSurvey* s) {
-         s->calibrate.refine.loss_scale_arcsec = NumberOf(v, "loss_scale_arcsec");
-       }},
-      {"sigma_arcsec",
-       [](const std::string& v, BatchSurvey* s) {
-         s->calibrate.refine.sigma_arcsec = NumberOf(v, "sigma_arcsec");
-       }},
-      {"sigma_range_m",
-       [](const std::string& v, BatchSurvey* s) {
-         s->calibrate.refine.sigma_range = NumberOf(v, "sigma_range_m");
-       }},
-      {"use_ranges",
-       [](const std::string& v, BatchSurvey* s) {
-         s->calibrate.refine.use_ranges = BoolOf(v, "use_ranges");
-       }},
-      {"outlier_threshold",
-       [](const std::string& v, BatchSurvey* s) {
-         s->calibrate.refine.outlier_threshold = NumberOf(v, "outlier_threshold");
-       }},
-      {"refit",
-       [](const std::string& v, BatchSurvey* s) {
-         s->calibrate.refine.refit_without_outliers = BoolOf(v, "refit");
-       }},
-      {"max_iterations",
-       [](const std::string& v, BatchSurvey* s) {
-         const double n = NumberOf(v, "max_iterations");
-         if (n != static_cast<int>(n) || n < 1 || n > 1e6)
-           throw Error("max_iterations must be a whole number from 1 to 1000000");
-         s->calibrate.refine.max_iterations = static_cast<int>(n);
-       }},
-      {"data_snooping",
-       [](const std::string& v, BatchSurvey* s) {
-         s->calibrate.refine.data_snooping = BoolOf(v, "data_snooping");
-       }},
-      {"w_test_alpha",
-       [](const std::string& v, BatchSurvey* s) {
-         s->calibrate.refine.w_test_alpha = NumberOf(v, "w_test_alpha");
-       }},
-      {"terms",
-       [](const std::string& v, BatchSurvey* s) {
-         std::string error;
-         if (!ParseTermList(v, &s->calibrate.refine.terms, &error))
-           throw Error("invalid terms: " + error, "terms: " + TermNamesText());
-       }},
-      {"fix",
-       [](const std::string& v, BatchSurvey* s) {
-         std::string error;
-         s->calibrate.refine.fixed = FixedParameters{};
-         if (!s->calibrate.refine.fixed.Parse(v, &error))
-           throw Error("invalid fix: " + error, "fixable: " + FixableNamesText());
-       }},
   };
   return setters;
 }
 
-// The columns only the ceres refinement reads: set with another method they would be ignored.
-bool IsRefinementColumn(const std::string& name) {
-  static const std::set<std::string> kColumns = {
-      "loss",       "loss_scale_arcsec", "sigma_arcsec",  "sigma_range_m",
-      "use_ranges", "outlier_threshold", "data_snooping", "w_test_alpha",
-      "refit",      "max_iterations",    "terms",         "fix"};
-  return kColumns.count(name) > 0;
+// A column of the option table; threads is not one: a batch runs each survey on one thread, its
+// --threads surveys in parallel.
+bool IsOptionColumn(const std::string& name) {
+  return name != "threads" && FindCalibrateOption(name) != nullptr;
 }
 
 std::string DirectoryOf(const std::string& path) {
@@ -184,10 +122,17 @@ class ManifestReader {
     header_.Require({"observations"}, lexer_, "the manifest lists the observation files");
     for (int c = 0; c < header_.size(); ++c) {
       const std::string& name = header_.names[c];
-      if (name == "observations" || name == "name" || name == "label" || Setters().count(name))
+      if (name == "observations" || name == "name" || name == "label" || Setters().count(name) ||
+          IsOptionColumn(name))
         continue;
+      if (name == "threads")
+        lexer_.Fail(header_.line, 1, "threads is not a manifest column",
+                    "a batch calibrates each survey on one thread and --threads surveys in "
+                    "parallel: give eocal batch --threads=N");
       std::string known = "observations, name, label";
       for (const auto& entry : Setters()) known += ", " + entry.first;
+      for (const CalibrateOption& o : CalibrateOptionTable())
+        if (IsOptionColumn(o.name)) known += ", " + o.name;
       lexer_.Fail(header_.line, 1, "unknown manifest column '" + name + "'",
                   "the columns are " + known);
     }
@@ -196,7 +141,8 @@ class ManifestReader {
   BatchSurvey Row(const std::vector<Field>& fields, int line_no) {
     BatchSurvey s = defaults_;
     s.manifest_line = line_no;
-    bool refinement_column = false;
+    std::vector<std::string> given;
+    std::vector<int> given_columns;
     for (int c = 0; c < header_.size(); ++c) {
       const std::string value(internal::Trim(fields[c].text));
       const std::string& column = header_.names[c];
@@ -211,18 +157,42 @@ class ManifestReader {
       } catch (const Error& e) {
         lexer_.Fail(line_no, fields[c].column, "column " + column + ": " + e.message(), e.hint());
       }
-      refinement_column = refinement_column || IsRefinementColumn(column);
+      if (IsOptionColumn(column))
+        given.push_back(column), given_columns.push_back(fields[c].column);
     }
-    if (refinement_column && s.calibrate.method != Method::kCeres)
-      lexer_.Fail(line_no, 1,
-                  std::string("a refinement column is set for a survey of method ") +
-                      MethodName(s.calibrate.method) + ": it would have no effect",
-                  "empty the cell, or use method ceres");
+    CheckOptionsTakeEffect(s, given, given_columns, line_no);
+    if (!s.calibrate.initial_path.empty()) {
+      try {
+        ReadInitialCalibration(&s.calibrate);
+      } catch (const Error& e) {
+        lexer_.Fail(line_no, 1, std::string("column initial: ") + e.what(), e.hint());
+      }
+    }
     std::string error;
     if (!s.calibrate.refine.IsValid(&error)) lexer_.Fail(line_no, 1, error);
     if (s.name.empty()) s.name = BatchNameOfPath(s.observations_path);
     CheckUniqueName(s.name, line_no);
     return s;
+  }
+
+  // A cell that sets an option with no effect on its row (another method's, a robust loss's with
+  // loss none, ...) is an error at the cell.
+  void CheckOptionsTakeEffect(const BatchSurvey& s, const std::vector<std::string>& given,
+                              const std::vector<int>& columns, int line_no) const {
+    const std::optional<InertOption> inert = FindInertOption(s.calibrate, given);
+    if (!inert) return;
+    int column = 1;
+    for (size_t k = 0; k < given.size(); ++k)
+      if (given[k] == inert->name) column = columns[k];
+    const std::string also = inert->and_because.empty()
+                                 ? ""
+                                 : " and " + inert->and_because + " " + inert->and_because_value;
+    lexer_.Fail(line_no, column,
+                "column " + inert->name + " has no effect with " + inert->because + " " +
+                    inert->because_value + also + ": " + inert->reason,
+                "empty the cell, or " + inert->hint.substr(inert->hint.find("drop it, or ") == 0
+                                                               ? std::string("drop it, or ").size()
+                                                               : 0));
   }
 
   void Apply(const std::string& column, const std::string& value, BatchSurvey* s) const {
@@ -234,6 +204,11 @@ class ManifestReader {
     } else if (column == "label") {
       internal::DaysOfLabel(value);  // throws when not ISO 8601
       s->label = value;
+    } else if (IsOptionColumn(column)) {
+      // A calibration JSON of column initial is found beside the manifest, as the observations.
+      const bool path = column == "initial" && value != "closed_form" && value != "paper";
+      SetCalibrateOption(column, path && value.front() != '/' ? dir_ + value : value, column,
+                         &s->calibrate);
     } else {
       Setters().at(column)(value, s);
     }

@@ -1,0 +1,134 @@
+"""The option table (eocal/calibrate_options.h) walked through the three front ends: each option,
+set to a value other than its default through `eocal calibrate`'s flag, Python's keyword and a
+batch manifest's column, gives the same effective options in the calibration JSON ("options"),
+and the value given."""
+import csv
+import json
+import os
+import subprocess
+
+import pytest
+
+import eocal
+
+EOCAL = os.environ.get("EOCAL_BINARY", "eocal")
+
+# A value other than the default for every option (and what else it needs to take effect).
+SAMPLES = {
+    "method": ("svd", {}),
+    "loss": ("huber", {}),
+    "loss_scale_arcsec": (12.5, {}),
+    "sigma_arcsec": (3.5, {}),
+    "sigma_range_m": (0.25, {}),
+    "use_ranges": (False, {}),
+    "terms": ("RC,CA", {}),
+    "fix": ("tz,pitch_offset", {}),
+    "initial": ("paper", {}),
+    "outlier_threshold": (3.5, {}),
+    "refit": (False, {}),
+    "max_iterations": (50, {}),
+    "evaluation": ("autodiff", {}),
+    "threads": (2, {}),
+    "residuals": (False, {}),
+    "cross_validate": (4, {}),
+    "data_snooping": (True, {}),
+    "w_test_alpha": (0.01, {}),
+    "test_power": (0.9, {}),
+    "paper_tolerance_deg": (1e-6, {"initial": "paper"}),
+    "paper_max_iterations": (500, {"initial": "paper"}),
+    "initial_pitch_offset_deg": (0.01, {"initial": "paper"}),
+}
+
+
+def as_text(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+@pytest.fixture(scope="module")
+def survey(tmp_path_factory):
+    d = tmp_path_factory.mktemp("options")
+    path = d / "s.csv"
+    subprocess.run([EOCAL, "simulate", "--num_targets=60", "--seed=4", "--output=" + str(path)],
+                   check=True, capture_output=True)
+    return d, path
+
+
+def test_the_table_is_the_samples_table():
+    # A new option needs a sample here (and so reaches this test).
+    assert sorted(o["name"] for o in eocal.options()) == sorted(SAMPLES)
+
+
+def test_every_flag_default_is_the_tables():
+    # The command's --help shows each flag's default from the same table.
+    text = subprocess.run([EOCAL, "calibrate", "--help"], capture_output=True, text=True).stdout
+    for o in eocal.options():
+        assert "--" + o["name"] in text, o["name"]
+
+
+@pytest.mark.parametrize("name", sorted(SAMPLES))
+def test_an_option_is_the_same_through_the_three_front_ends(survey, name):
+    d, path = survey
+    value, companions = SAMPLES[name]
+    given = dict(companions, **{name: value})
+    case = d / name
+    case.mkdir()
+    # The command.
+    out = case / "cli.json"
+    flags = ["--%s=%s" % (k, as_text(v)) for k, v in given.items()]
+    run = subprocess.run([EOCAL, "calibrate", "--observations=" + str(path), "--output=" + str(out)]
+                         + flags, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    cli = json.loads(out.read_text())["options"]
+    # Python.
+    obs = eocal.read_observations(str(path))
+    py = json.loads(eocal.calibrate(obs, **given).to_json())["options"]
+    # The manifest.
+    manifest = case / "m.csv"
+    with open(manifest, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["observations", "name"] + list(given))
+        w.writerow([str(path), "s"] + [as_text(v) for v in given.values()])
+    (case / "out").mkdir()
+    run = subprocess.run([EOCAL, "batch", "--manifest=" + str(manifest),
+                          "--output_dir=" + str(case / "out")], capture_output=True, text=True)
+    if name == "threads":
+        # A batch runs each survey on one thread; its own --threads are surveys in parallel.
+        assert run.returncode == 1 and "threads is not a manifest column" in run.stderr
+        assert "threads" not in cli and cli == py  # it changes no result: not recorded
+        return
+    assert run.returncode == 0, run.stderr
+    batch = json.loads((case / "out" / "s.json").read_text())["options"]
+    assert cli == py == batch
+    # The value took effect (terms and fix in the table's order and spelling).
+    expected = {"terms": "CA,RC", "fix": "tz,pitch_offset"}.get(name, value)
+    recorded = cli[name]
+    if isinstance(expected, float):
+        assert recorded == pytest.approx(expected, rel=1e-15)
+    else:
+        assert recorded == expected
+
+
+def test_python_keywords_of_the_wrong_type_name_the_keyword(survey):
+    obs = eocal.read_observations(str(survey[1]))
+    for kw, pattern in [({"loss": 3}, "keyword loss takes a string"),
+                        ({"terms": [1]}, "keyword terms takes a list of names"),
+                        ({"threads": 1.5}, "keyword threads takes a whole number"),
+                        ({"threads": 2 ** 70}, "threads must be in"),
+                        ({"sigma_arcsec": "5"}, "keyword sigma_arcsec takes a number"),
+                        ({"sigma_arcsec": True}, "keyword sigma_arcsec takes a number"),
+                        ({"use_ranges": 1}, "keyword use_ranges takes True or False"),
+                        ({"method": "svd"}, "refine\\(\\) is the ceres refinement")]:
+        with pytest.raises(eocal.Error, match=pattern):
+            eocal.refine(obs, **kw)
+    assert eocal.refine(obs, terms="CA,NPAE").converged
+
+
+def test_cross_validation_and_term_selection_from_python(survey):
+    obs = eocal.read_observations(str(survey[1]))
+    cv = eocal.refine(obs, cross_validate=5).cross_validation
+    assert cv["folds"] == 5 and cv["total"]["rms_arcsec"] > 0
+    ts = eocal.refine(obs, terms="auto").term_selection
+    assert ts["path"][0]["action"] == "start" and isinstance(ts["selected"], list)
+    assert eocal.refine(obs).cross_validation is None

@@ -132,3 +132,14 @@ def test_cross_validation_and_term_selection_from_python(survey):
     ts = eocal.refine(obs, terms="auto").term_selection
     assert ts["path"][0]["action"] == "start" and isinstance(ts["selected"], list)
     assert eocal.refine(obs).cross_validation is None
+
+
+def test_docs_formats_lists_the_table():
+    docs = os.path.join(os.path.dirname(__file__), "..", "..", "docs", "formats.md")
+    text = open(docs, encoding="utf-8").read()
+    for o in eocal.options():
+        kind = o["kind"] + (" (" + o["choices"] + ")" if "choices" in o else "")
+        row = "| `%s` | %s | %s | %s | %s |" % (
+            o["name"], kind, o["unit"], "`%s`" % o["default"] if o["default"] else "(none)",
+            ", ".join(o["methods"]))
+        assert row in text, row

@@ -10,7 +10,7 @@
 # Three attempts, the first that links and runs (`eocal --version`) is kept:
 # 1. Fully static (-static, C library included): no dynamic loader at all. The shared libraries
 #    that remain in 2 (the C and maths libraries, libunwind, liblzma, METIS) cost a process about
-#    1.5 ms of CPU and 60 page faults more (docs/performance.md, "Session of 2026-12-14 (2)").
+#    1.5 ms of CPU and 60 page faults more (measured when this link was the default; CHANGELOG.md).
 #    Debian has no static METIS; CHOLMOD refers to two of its functions for its nested-dissection
 #    ordering, which eocal never asks for (its solves are dense: DENSE_QR). When libmetis.a is
 #    missing, cmake/metis_unavailable.c stands in for them: each returns METIS_ERROR, which

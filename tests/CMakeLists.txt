@@ -24,8 +24,24 @@ set(EOCAL_TEST_SOURCES
   apply_test.cc
   report_test.cc
   tpoint_test.cc
-  refine_phases_test.cc
-  headers_test.cc
+  solver_state_test.cc
+  pointing_cost_test.cc
+  identifiability_test.cc
+  problem_builder_test.cc
+  pointing_array_test.cc
+  initial_guess_test.cc
+  outlier_refit_test.cc
+  covariance_test.cc
+  refine_summary_test.cc
+  parameters_test.cc
+  types_test.cc
+  robust_scale_test.cc
+  calibrate_test.cc
+  compare_test.cc
+  csv_writer_test.cc
+  design_test.cc
+  residuals_test.cc
+  simulate_test.cc
   invariance_test.cc
   bad_inputs_test.cc
   statistics_test.cc

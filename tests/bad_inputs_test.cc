@@ -7,8 +7,15 @@
 //   message: is not a number                         (a fragment of stdout + stderr)
 //   unchanged: in.csv                                (optional: files that must not change)
 //   absent: out.json                                 (optional: files that must not exist)
+//   edit: cal.json: OLD => NEW                       (optional, before the files: OLD, which
+//                                                     must occur once, replaced; \n, \xHH)
 //   file: in.csv                                     (then the file's text, up to the next
-//   ...                                               'file:' line or the end; \xHH escapes)
+//   ...                                               'file:' line or the end; \xHH escapes;
+//   \repeat N TEXT                                    a line TEXT N times)
+//   file: cal.json from calibration.json             (the text of tests/data/bad/include/...,
+//                                                     then any lines that follow)
+// Shared fixtures live in include/ and are varied by edit: lines, so that a case holds only what
+// is particular to it.
 #include <dirent.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -27,19 +34,70 @@ struct Case {
   int exit_code = -1;
   std::vector<std::string> unchanged, absent;
   std::vector<std::pair<std::string, std::string>> files;
+  struct Edit {
+    std::string file, from, to;
+  };
+  std::vector<Edit> edits;
 };
 
-std::string Unescape(const std::string& s) {
+// \xHH escapes (and \n when `newlines`).
+std::string Unescape(const std::string& s, bool newlines = false) {
   std::string out;
   for (size_t i = 0; i < s.size(); ++i) {
     if (s[i] == '\\' && i + 3 < s.size() + 0 && s[i + 1] == 'x') {
       out += static_cast<char>(std::stoi(s.substr(i + 2, 2), nullptr, 16));
       i += 3;
+    } else if (newlines && s[i] == '\\' && i + 1 < s.size() && s[i + 1] == 'n') {
+      out += '\n';
+      ++i;
     } else {
       out += s[i];
     }
   }
   return out;
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A content line "\repeat N TEXT": TEXT and a newline, N times.
+bool AppendRepeat(const std::string& line, std::string* file) {
+  if (line.rfind("\\repeat ", 0) != 0) return false;
+  size_t end = 0;
+  const int n = std::stoi(line.substr(8), &end);
+  const size_t text_at = 8 + end + (8 + end < line.size() ? 1 : 0);
+  const std::string text = Unescape(line.substr(std::min(text_at, line.size())));
+  for (int k = 0; k < n; ++k) *file += text + "\n";
+  return true;
+}
+
+// "cal.json: OLD => NEW"
+Case::Edit ParseEdit(const std::string& value) {
+  const size_t colon = value.find(": ");
+  const size_t arrow = value.find(" =>", colon);
+  EXPECT_TRUE(colon != std::string::npos && arrow != std::string::npos) << "bad edit: " << value;
+  if (colon == std::string::npos || arrow == std::string::npos) return {};
+  std::string to = value.substr(arrow + 3);
+  if (!to.empty() && to.front() == ' ') to.erase(0, 1);
+  return {value.substr(0, colon), Unescape(value.substr(colon + 2, arrow - colon - 2), true),
+          Unescape(to, true)};
+}
+
+void ApplyEdits(Case* c) {
+  for (const Case::Edit& e : c->edits) {
+    auto file = std::find_if(c->files.begin(), c->files.end(),
+                             [&](const auto& f) { return f.first == e.file; });
+    ASSERT_NE(file, c->files.end()) << "edit of a file the case has not: " << e.file;
+    const size_t at = file->second.find(e.from);
+    ASSERT_NE(at, std::string::npos) << e.file << " has no '" << e.from << "'";
+    ASSERT_EQ(file->second.find(e.from, at + 1), std::string::npos)
+        << e.file << " has '" << e.from << "' more than once";
+    file->second.replace(at, e.from.size(), e.to);
+  }
 }
 
 Case ReadCase(const std::string& path, const std::string& name) {
@@ -50,7 +108,7 @@ Case ReadCase(const std::string& path, const std::string& name) {
   std::string* file = nullptr;
   while (std::getline(in, line)) {
     if (file != nullptr && line.rfind("file: ", 0) != 0) {
-      *file += Unescape(line) + "\n";
+      if (!AppendRepeat(line, file)) *file += Unescape(line) + "\n";
       continue;
     }
     auto value = [&](const char* key) { return line.substr(std::string(key).size()); };
@@ -59,11 +117,19 @@ Case ReadCase(const std::string& path, const std::string& name) {
     if (line.rfind("message: ", 0) == 0) c.message = value("message: ");
     if (line.rfind("unchanged: ", 0) == 0) c.unchanged.push_back(value("unchanged: "));
     if (line.rfind("absent: ", 0) == 0) c.absent.push_back(value("absent: "));
+    if (line.rfind("edit: ", 0) == 0) c.edits.push_back(ParseEdit(value("edit: ")));
     if (line.rfind("file: ", 0) == 0) {
-      c.files.emplace_back(value("file: "), "");
+      std::string file_name = value("file: "), text;
+      const size_t from = file_name.find(" from ");
+      if (from != std::string::npos) {
+        text = Slurp(eocal_test::DataPath("bad/include/" + file_name.substr(from + 6)));
+        file_name.erase(from);
+      }
+      c.files.emplace_back(file_name, text);
       file = &c.files.back().second;
     }
   }
+  ApplyEdits(&c);
   return c;
 }
 
@@ -82,12 +148,6 @@ std::vector<std::string> CaseNames() {
   return names;
 }
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 class BadInput : public ::testing::TestWithParam<std::string> {};
 

@@ -51,6 +51,7 @@ set(EOCAL_TEST_SOURCES
   plan_test.cc
   id_list_test.cc
   unique_ids_test.cc
+  parallel_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
 target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres

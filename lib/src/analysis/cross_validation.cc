@@ -13,6 +13,7 @@
 #include <thread>
 #include <vector>
 
+#include "base/parallel.h"
 #include "base/unique_ids.h"
 #include "eocal/angles.h"
 #include "eocal/error.h"
@@ -152,31 +153,24 @@ HeldOutPredictions PredictHeldOut(const RefineOptions& options, const Observatio
   fold_options.num_threads = parallel_folds ? 1 : std::max(1, cv.num_threads);
   fold_options.compute_residuals = false;
   fold_options.data_snooping = false;
-  std::atomic<int> next{0};
-  auto work = [&] {
-    for (int k = next++; k < cv.folds; k = next++) {
-      try {
-        RefineResult r;
-        RefineSummary s;
-        Refine(fold_options, TrainingSet(set, fold, k), &r, &s);
-        for (int i = 0; i < n; ++i) {
-          if (fold[i] != k) continue;
-          // Angles only: predicted without the laser range, as the fit's residuals are.
-          Observation o = set.observations[i];
-          if (!options.use_ranges) o.gimbal_range = std::nan("");
-          double cos_el = 1.0;
-          out.sky_errors[i] = SkyErrorOf(ResidualOf(r.calibration, o, &cos_el), o, set.convention);
-        }
-      } catch (const Error&) {
-        fold_failed[k] = 1;  // e.g. a fold that leaves too few targets
-      }
-    }
-  };
   const int threads = parallel_folds ? std::max(1, std::min(cv.num_threads, cv.folds)) : 1;
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  internal::ParallelForEachIndex(cv.folds, threads, [&](int k) {
+    try {
+      RefineResult r;
+      RefineSummary s;
+      Refine(fold_options, TrainingSet(set, fold, k), &r, &s);
+      for (int i = 0; i < n; ++i) {
+        if (fold[i] != k) continue;
+        // Angles only: predicted without the laser range, as the fit's residuals are.
+        Observation o = set.observations[i];
+        if (!options.use_ranges) o.gimbal_range = std::nan("");
+        double cos_el = 1.0;
+        out.sky_errors[i] = SkyErrorOf(ResidualOf(r.calibration, o, &cos_el), o, set.convention);
+      }
+    } catch (const Error&) {
+      fold_failed[k] = 1;  // e.g. a fold that leaves too few targets
+    }
+  });
   out.failed_folds = static_cast<int>(std::count(fold_failed.begin(), fold_failed.end(), 1));
   return out;
 }

@@ -11,8 +11,9 @@
 #include <mutex>
 #include <string>
 #include <string_view>
-#include <thread>
 #include <vector>
+
+#include "base/parallel.h"
 
 namespace eocal {
 namespace internal {
@@ -47,7 +48,7 @@ inline void FormatChunksInOrder(size_t n, size_t per_chunk, int num_threads,
   std::condition_variable changed;
   size_t next_to_format = 0, next_to_sink = 0;
   bool stop = false;
-  auto work = [&] {
+  auto work = [&](int) {
     while (true) {
       size_t k;
       {
@@ -76,33 +77,39 @@ inline void FormatChunksInOrder(size_t n, size_t per_chunk, int num_threads,
       changed.notify_all();
     }
   };
-  std::vector<std::thread> pool;
-  for (size_t t = 0; t < threads; ++t) pool.emplace_back(work);
+  // The calling thread (k = 0) sinks the chunks in order; the others format them.
   std::exception_ptr failure;
-  for (size_t k = 0; k < chunks && !failure; ++k) {
-    Slot& s = slot[k % slots];
-    std::string text;
-    {
-      std::unique_lock<std::mutex> lock(mu);
-      changed.wait(lock, [&] { return s.ready && s.chunk == k; });
-      failure = s.error;
-      text = std::move(s.text);
-    }
-    if (!failure) {
-      try {
-        sink(text);
-      } catch (...) {
-        failure = std::current_exception();
+  auto sink_in_order = [&] {
+    for (size_t k = 0; k < chunks && !failure; ++k) {
+      Slot& s = slot[k % slots];
+      std::string text;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        changed.wait(lock, [&] { return s.ready && s.chunk == k; });
+        failure = s.error;
+        text = std::move(s.text);
       }
+      if (!failure) {
+        try {
+          sink(text);
+        } catch (...) {
+          failure = std::current_exception();
+        }
+      }
+      std::lock_guard<std::mutex> lock(mu);
+      s.text = std::move(text);  // reuse the buffer
+      s.ready = false;
+      ++next_to_sink;
+      if (failure) stop = true;
+      changed.notify_all();
     }
-    std::lock_guard<std::mutex> lock(mu);
-    s.text = std::move(text);  // reuse the buffer
-    s.ready = false;
-    ++next_to_sink;
-    if (failure) stop = true;
-    changed.notify_all();
-  }
-  for (std::thread& t : pool) t.join();
+  };
+  RunOnThreads(static_cast<int>(threads) + 1, [&](int k) {
+    if (k == 0)
+      sink_in_order();
+    else
+      work(k);
+  });
   if (failure) std::rethrow_exception(failure);
 }
 

@@ -1,11 +1,15 @@
-// Internal: the one parallel-for of the library (the solver's observations, the robust scale, the
-// residual statistics and the CSV reader), with std::thread.
+// Internal: the one fan-out of the library. RunOnThreads() starts the threads of every parallel
+// pass; on it are built ParallelForChunks()/ParallelFor() (contiguous chunks: the solver's
+// observations, the robust scale, the residual statistics, the CSV reader) and
+// ParallelForEachIndex() (one index at a time, from a shared counter: the surveys of a batch, the
+// folds of cross-validation); the ordered output (ordered_chunks.h) runs its workers on it too.
 #ifndef EOCAL_SRC_PARALLEL_H_
 #define EOCAL_SRC_PARALLEL_H_
 
 #include <alloca.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstddef>
 #include <exception>
 #include <thread>
@@ -26,6 +30,41 @@ namespace internal {
     asm volatile("" : : "r"(eocal_stagger) : "memory");                           \
   } while (false)
 
+// Calls worker(k) for k = 0 .. num_threads - 1, each on its own thread (k = 0 on the calling
+// thread; a worker's stack staggered by k), and returns when every call has; at most one thread
+// when num_threads < 2. When calls throw, all still finish and the exception of the lowest k is
+// rethrown.
+template <typename Worker>
+void RunOnThreads(int num_threads, Worker worker) {
+  num_threads = std::max(1, num_threads);
+  std::vector<std::exception_ptr> errors(num_threads);
+  auto run = [&](int k) {
+    EOCAL_STAGGER_STACK(k);
+    try {
+      worker(k);
+    } catch (...) {
+      errors[k] = std::current_exception();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 1; k < num_threads; ++k) pool.emplace_back(run, k);
+  run(0);
+  for (std::thread& t : pool) t.join();
+  for (const std::exception_ptr& e : errors)
+    if (e) std::rethrow_exception(e);
+}
+
+// Calls fn(i) for every i in [0, n) on up to num_threads threads, each taking the next index when
+// it is free (for tasks of unequal length: surveys, folds). An exception is rethrown as
+// RunOnThreads() does, once every index has been run.
+template <typename Fn>
+void ParallelForEachIndex(int n, int num_threads, Fn fn) {
+  std::atomic<int> next{0};
+  RunOnThreads(std::min(num_threads, n), [&](int) {
+    for (int i = next++; i < n; i = next++) fn(i);
+  });
+}
+
 // How many chunks [0, n) is cut into: at most num_threads, each at least min_per_chunk long.
 inline int NumChunks(int n, int num_threads, int min_per_chunk = 10000) {
   return std::max(1, std::min(num_threads, n / std::max(1, min_per_chunk)));
@@ -38,22 +77,10 @@ template <typename Fn>
 void ParallelForChunks(int n, int chunks, Fn fn) {
   chunks = std::max(1, chunks);
   const int size = (n + chunks - 1) / chunks;
-  std::vector<std::exception_ptr> errors(chunks);
-  auto run = [&](int k) {
-    EOCAL_STAGGER_STACK(k);
+  RunOnThreads(chunks, [&](int k) {
     const int begin = std::min(n, k * size), end = std::min(n, begin + size);
-    try {
-      fn(k, begin, end);
-    } catch (...) {
-      errors[k] = std::current_exception();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int k = 1; k < chunks; ++k) pool.emplace_back(run, k);
-  run(0);
-  for (std::thread& t : pool) t.join();
-  for (const std::exception_ptr& e : errors)
-    if (e) std::rethrow_exception(e);
+    fn(k, begin, end);
+  });
 }
 
 // Calls fn(begin, end) on up to `num_threads` contiguous chunks of [0, n) of at least 10,000

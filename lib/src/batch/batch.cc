@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "base/parallel.h"
 #include "batch/batch_internal.h"
 #include "eocal/calibration_json.h"
 #include "eocal/error.h"
@@ -241,23 +242,14 @@ void RunBatch(const BatchOptions& options, const std::vector<BatchSurvey>& surve
   const auto start = std::chrono::steady_clock::now();
   *summary = BatchSummary{};
   summary->rows.resize(surveys.size());
-  std::atomic<size_t> next{0};
   std::mutex progress_mutex;
   int done = 0;
-  auto work = [&] {
-    for (size_t i = next++; i < surveys.size(); i = next++) {
-      summary->rows[i] = RunSurvey(options, surveys[i]);
-      std::lock_guard<std::mutex> lock(progress_mutex);
-      ++done;
-      if (options.progress) options.progress(done, static_cast<int>(surveys.size()));
-    }
-  };
-  const int threads =
-      std::max(1, std::min<int>(options.num_threads, static_cast<int>(surveys.size())));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  internal::ParallelForEachIndex(static_cast<int>(surveys.size()), options.num_threads, [&](int i) {
+    summary->rows[i] = RunSurvey(options, surveys[i]);
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    ++done;
+    if (options.progress) options.progress(done, static_cast<int>(surveys.size()));
+  });
   // The calibrations are on the disk before the batch reports them (one flush for all of them).
   SyncFileSystemOf(options.output_dir);
   for (const BatchRow& row : summary->rows) {

@@ -41,12 +41,11 @@ TEST(OutlierRefit, ClassificationFlagsThePlantedOutliers) {
   PointingArray obs(survey.observations.size());
   FillPointing(survey.observations, 5, &obs);
   RefineOptions options;
-  RefineResult result;
-  RefineSummary summary;
+  OutlierClassification summary;
   std::vector<bool> use(obs.size(), true);
-  const int changed = ClassifyOutliers(
-      options, obs, survey.observations.convention, SolverState::FromCalibration(truth),
-      std::vector<bool>(obs.size(), true), &use, &result, &summary);
+  const int changed = ClassifyOutliers(options, obs, survey.observations.convention,
+                                       SolverState::FromCalibration(truth),
+                                       std::vector<bool>(obs.size(), true), &use, &summary);
   int planted = 0;
   for (size_t i = 0; i < use.size(); ++i) {
     planted += survey.is_outlier[i];
@@ -84,9 +83,9 @@ TEST(OutlierRefit, RecordedResidualsEqualAFullPass) {
   start.translation_in_gimbal += Eigen::Vector3d(0.01, -0.02, 0.01);
   start.pitch_offset_deg += 0.002;
   SolverState state = SolverState::FromCalibration(start);
-  RefineSummary summary;
+  SolveLog log;
   const std::unique_ptr<ceres::Problem> problem =
-      builder.BuildAndSolve(&state, use, nullptr, &summary, false, record);
+      builder.BuildAndSolve(&state, use, nullptr, &log, false, record);
   std::vector<double> full;
   const double expected = RobustScale(obs, c, state, 2, &full);
   EXPECT_EQ(RobustScaleFromRecord(obs, c, state, *problem, 2, record.get()), expected);

@@ -90,7 +90,7 @@ TermEstimate EstimateOfTerm(const RefineOptions& options, int term, const Solver
 }
 
 // Correlations above 0.9 between a term and any other fitted quantity (tangent space).
-void WarnTermCorrelations(const UncertaintyInputs& in, RefineSummary* summary) {
+void WarnTermCorrelations(const UncertaintyInputs& in, Uncertainty* summary) {
   if (in.tangent_covariance == nullptr) return;
   const Eigen::MatrixXd& c = *in.tangent_covariance;
   const Tangent& t = *in.tangent;
@@ -105,8 +105,8 @@ void WarnTermCorrelations(const UncertaintyInputs& in, RefineSummary* summary) {
   }
 }
 
-void FillCorrelations(const Eigen::MatrixXd& cov_params, RefineResult* result,
-                      RefineSummary* summary) {
+void FillCorrelations(const Eigen::MatrixXd& cov_params, Uncertainty* result) {
+  Uncertainty* summary = result;
   for (int a = 0; a < kNumParameters; ++a) {
     for (int b = 0; b < kNumParameters; ++b) {
       if (!result->sigma[a] || !result->sigma[b]) continue;
@@ -122,6 +122,36 @@ void FillCorrelations(const Eigen::MatrixXd& cov_params, RefineResult* result,
   if (!summary->strong_correlations.empty())
     summary->warnings.push_back(
         StrongCorrelationsWarning(static_cast<int>(summary->strong_correlations.size())));
+}
+
+// Sigmas (or reasons), covariance and correlation of the 7 parameters; the terms with their
+// sigmas; the correlation warnings.
+void FillUncertainty(const RefineOptions& options, const SolverState& state,
+                     AzimuthConvention convention, const UncertaintyInputs& in,
+                     Uncertainty* result) {
+  Uncertainty* summary = result;
+  const Eigen::MatrixXd g = TangentToParameters(state, *in.tangent, convention);
+  const Eigen::MatrixXd cov_params =
+      in.tangent_covariance != nullptr
+          ? Eigen::MatrixXd(g * *in.tangent_covariance * g.transpose() * in.variance_factor)
+          : Eigen::MatrixXd::Constant(kNumParameters, kNumParameters, std::nan(""));
+  for (int k = 0; k < kNumParameters; ++k) {
+    bool beyond_bound = false;
+    const ParameterSigma s = SigmaOfParameter(options, k, g, cov_params, in, &beyond_bound);
+    result->sigma[k] = s.value;
+    result->sigma_reason[k] = s.reason;
+    if (beyond_bound)
+      summary->weakly_determined.push_back(std::string(ParameterName(k)) + ": " + s.reason);
+  }
+  for (int k = 0; k < kNumTerms; ++k) {
+    if (!options.terms[k]) continue;
+    result->terms.push_back(EstimateOfTerm(options, k, state, in));
+    const std::optional<double> t = result->terms.back().t_statistic();
+    if (t && std::abs(*t) < 2.0)
+      summary->warnings.push_back(TermNotSignificantWarning(TermName(k), *t));
+  }
+  WarnTermCorrelations(in, summary);
+  FillCorrelations(cov_params, result);
 }
 
 }  // namespace
@@ -159,31 +189,44 @@ Eigen::MatrixXd TangentToParameters(const SolverState& state, const Tangent& tan
   return g;
 }
 
-void FillUncertainty(const RefineOptions& options, const SolverState& state,
-                     const UncertaintyInputs& in, RefineResult* result, RefineSummary* summary) {
-  const Eigen::MatrixXd g = TangentToParameters(state, *in.tangent, result->calibration.convention);
-  const Eigen::MatrixXd cov_params =
-      in.tangent_covariance != nullptr
-          ? Eigen::MatrixXd(g * *in.tangent_covariance * g.transpose() * in.variance_factor)
-          : Eigen::MatrixXd::Constant(kNumParameters, kNumParameters, std::nan(""));
-  for (int k = 0; k < kNumParameters; ++k) {
-    bool beyond_bound = false;
-    const ParameterSigma s = SigmaOfParameter(options, k, g, cov_params, in, &beyond_bound);
-    result->sigma[k] = s.value;
-    result->sigma_reason[k] = s.reason;
-    if (beyond_bound)
-      summary->weakly_determined.push_back(std::string(ParameterName(k)) + ": " + s.reason);
+Uncertainty AnalyzeUncertainty(const RefineOptions& options, const ProblemBuilder& builder,
+                               ceres::Problem* problem, const PointingArray& obs,
+                               const std::vector<bool>& use, bool translation_has_no_effect,
+                               AzimuthConvention convention, SolverState* state) {
+  Uncertainty u;
+  u.tangent = builder.FreeTangent(state);
+  u.num_free_parameters = u.tangent.size();
+  double cost = 0.0;
+  const Eigen::MatrixXd normal = NormalMatrix(problem, u.tangent, options.num_threads, &cost);
+  const IdentifiabilityAnalysis analysis =
+      AnalyzeIdentifiability(normal, u.tangent.names, options.rank_tolerance);
+  u.rank = analysis.rank;
+  u.undetermined = analysis.undetermined;
+  for (double sv : analysis.weak_singular_values) u.warnings.push_back(WeakCombinationWarning(sv));
+  for (size_t i = 0; i < obs.size(); ++i)
+    if (use[i]) u.num_residuals += NumPointingResiduals(obs[i]);
+  if (!analysis.undetermined.empty())
+    u.warnings.push_back(UndeterminedWarning(u.num_residuals, analysis.rank, u.tangent.size()));
+  u.redundancy = u.num_residuals - analysis.rank;
+  u.variance_factor = u.redundancy > 0 ? 2.0 * cost / u.redundancy : 1.0;
+  if (u.redundancy <= 0) u.warnings.push_back(NoRedundancyWarning());
+  u.global_test = GlobalVarianceTest(u.variance_factor, u.redundancy, options.global_test_alpha);
+  Eigen::MatrixXd cov;
+  bool have_cov = false;
+  if (options.compute_covariance && u.tangent.size() > 0) {
+    cov = analysis.pseudo_inverse;  // the normal matrix's, from the identifiability analysis
+    have_cov = cov.allFinite();
+    if (!have_cov) u.warnings.push_back(CovarianceFailedWarning());
   }
-  for (int k = 0; k < kNumTerms; ++k) {
-    if (!options.terms[k]) continue;
-    result->terms.push_back(EstimateOfTerm(options, k, state, in));
-    const std::optional<double> t = result->terms.back().t_statistic();
-    if (t && std::abs(*t) < 2.0)
-      summary->warnings.push_back(TermNotSignificantWarning(TermName(k), *t));
-  }
-  summary->terms = result->terms;
-  WarnTermCorrelations(in, summary);
-  FillCorrelations(cov_params, result, summary);
+  UncertaintyInputs in;
+  in.tangent = &u.tangent;
+  in.analysis = &analysis;
+  in.tangent_covariance = have_cov ? &cov : nullptr;
+  in.variance_factor = u.variance_factor;
+  in.translation_has_no_effect = translation_has_no_effect;
+  FillUncertainty(options, *state, convention, in, &u);
+  u.normal_inverse = analysis.pseudo_inverse;
+  return u;
 }
 
 }  // namespace internal

@@ -7,6 +7,10 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "eocal/refine.h"
@@ -15,6 +19,8 @@
 
 namespace eocal {
 namespace internal {
+
+using ParameterMatrix7 = Eigen::Matrix<double, kNumParameters, kNumParameters>;
 
 // J^T J of the whitened residuals of `problem` in the coordinates of `tangent`; *cost receives
 // the problem's cost (0.5 sum of squares, loss included).
@@ -36,10 +42,32 @@ struct UncertaintyInputs {
   bool translation_has_no_effect = false;
 };
 
-// Sigmas (or reasons), covariance and correlation of the 7 parameters; the terms with their
-// sigmas; the correlation warnings.
-void FillUncertainty(const RefineOptions& options, const SolverState& state,
-                     const UncertaintyInputs& in, RefineResult* result, RefineSummary* summary);
+// The phase "identifiability and covariance" of the final problem: what the data determine, the
+// variance factor and its global test, and the parameters' and terms' uncertainty.
+struct Uncertainty {
+  Tangent tangent;                 // the free coordinates
+  Eigen::MatrixXd normal_inverse;  // their unscaled covariance (pseudo-inverse), for the w-tests
+  int num_free_parameters = 0, rank = 0, num_residuals = 0, redundancy = 0;
+  double variance_factor = 1.0;
+  GlobalTest global_test;
+  std::vector<std::string> undetermined;       // one per null-space direction
+  std::vector<std::string> weakly_determined;  // sigma beyond the practical bound
+  std::vector<std::string> warnings;
+  std::vector<RefineSummary::Correlation> strong_correlations;  // |r| > 0.9
+  // Sigmas (or reasons), covariance and correlation of the 7 parameters (NaN where undetermined).
+  std::array<std::optional<double>, kNumParameters> sigma;
+  std::array<std::string, kNumParameters> sigma_reason;
+  ParameterMatrix7 covariance = ParameterMatrix7::Constant(std::nan(""));
+  ParameterMatrix7 correlation = ParameterMatrix7::Constant(std::nan(""));
+  std::vector<TermEstimate> terms;  // the fitted terms with their sigmas
+};
+
+// The uncertainty of `problem` (built by `builder` on *state over the observations `use` of
+// `obs`); `translation_has_no_effect` when every reference is a direction.
+Uncertainty AnalyzeUncertainty(const RefineOptions& options, const ProblemBuilder& builder,
+                               ceres::Problem* problem, const PointingArray& obs,
+                               const std::vector<bool>& use, bool translation_has_no_effect,
+                               AzimuthConvention convention, SolverState* state);
 
 }  // namespace internal
 }  // namespace eocal

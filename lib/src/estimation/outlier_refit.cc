@@ -29,14 +29,14 @@ Losses::Losses(const RefineOptions& options) {
 }
 
 void RobustSolve(const ProblemBuilder& builder, const PointingArray& obs, const Losses& losses,
-                 const std::vector<bool>& fit, SolverState* state, RefineSummary* summary) {
+                 const std::vector<bool>& fit, SolverState* state, SolveLog* log) {
   const int n = static_cast<int>(fit.size());
   const int stride = CoarseStride(n);
   if (stride == 1) {
     // Redescending losses start from a Huber solution, which has a single basin.
-    if (losses.huber) builder.BuildAndSolve(state, fit, losses.huber.get(), summary, true);
+    if (losses.huber) builder.BuildAndSolve(state, fit, losses.huber.get(), log, true);
     // With the refit, the robust solve is not the last: RefitWithoutOutliers() continues from it.
-    builder.BuildAndSolve(state, fit, losses.loss.get(), summary, losses.refit);
+    builder.BuildAndSolve(state, fit, losses.loss.get(), log, losses.refit);
     return;
   }
   // The coarse sample gathered into contiguous arrays, with its own problem builder (its blocks
@@ -45,11 +45,11 @@ void RobustSolve(const ProblemBuilder& builder, const PointingArray& obs, const 
   std::vector<bool> sample_fit(sample->size());
   for (size_t j = 0; j < sample->size(); ++j) sample_fit[j] = fit[j * stride];
   const ProblemBuilder coarse = builder.ForObservations(*sample);
-  if (losses.huber) coarse.BuildAndSolve(state, sample_fit, losses.huber.get(), summary, true);
+  if (losses.huber) coarse.BuildAndSolve(state, sample_fit, losses.huber.get(), log, true);
   if (losses.refit) {
-    coarse.BuildAndSolve(state, sample_fit, losses.loss.get(), summary, true);
+    coarse.BuildAndSolve(state, sample_fit, losses.loss.get(), log, true);
   } else {
-    builder.BuildAndSolve(state, fit, losses.loss.get(), summary, false);
+    builder.BuildAndSolve(state, fit, losses.loss.get(), log, false);
   }
 }
 
@@ -76,21 +76,22 @@ double RobustScaleFromRecord(const PointingArray& obs, AzimuthConvention convent
 
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
                      AzimuthConvention convention, const SolverState& state,
-                     const std::vector<bool>& fit, std::vector<bool>* use, RefineResult* result,
-                     RefineSummary* summary, const ceres::Problem* solved, ResidualRecord* record) {
+                     const std::vector<bool>& fit, std::vector<bool>* use,
+                     OutlierClassification* out, const ceres::Problem* solved,
+                     ResidualRecord* record) {
   // The largest whitened residual components, divided in place by the scale (no second array
   // of a million).
-  std::vector<double>& normalized = result->normalized_residual;
+  std::vector<double>& normalized = out->normalized_residual;
   const bool from_record = solved != nullptr && record != nullptr;
   if (from_record) CHECK_EQ(record->largest, &normalized);
-  summary->robust_scale =
+  out->robust_scale =
       from_record
           ? RobustScaleFromRecord(obs, convention, state, *solved, options.num_threads, record)
           : RobustScale(obs, convention, state, options.num_threads, &normalized);
   if (record != nullptr) ++record->epoch;  // normalized below: no longer the raw record
-  const double classify_scale = std::max(summary->robust_scale, 1.0);
+  const double classify_scale = std::max(out->robust_scale, 1.0);
   int changed = 0;
-  summary->num_outliers = 0;
+  out->num_outliers = 0;
   for (size_t i = 0; i < obs.size(); ++i) {
     normalized[i] /= classify_scale;
     if (!fit[i]) {
@@ -100,59 +101,59 @@ int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
     const bool inlier = normalized[i] <= options.outlier_threshold;
     changed += inlier != (*use)[i];
     (*use)[i] = inlier;
-    summary->num_outliers += !inlier;
+    out->num_outliers += !inlier;
   }
   return changed;
 }
 
-std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& options,
-                                                     const ProblemBuilder& builder,
-                                                     const Losses& losses, const PointingArray& obs,
-                                                     const std::vector<bool>& fit,
-                                                     SolverState* state, std::vector<bool>* use,
-                                                     RefineResult* result, RefineSummary* summary) {
-  const AzimuthConvention conv = result->calibration.convention;
-  int changed = ClassifyOutliers(options, obs, conv, *state, fit, use, result, summary);
+RefitOutcome RefitWithoutOutliers(const RefineOptions& options, const ProblemBuilder& builder,
+                                  const Losses& losses, const PointingArray& obs,
+                                  AzimuthConvention conv, const std::vector<bool>& fit,
+                                  SolverState* state, SolveLog* log) {
+  RefitOutcome r;
+  r.use = fit;
+  OutlierClassification& c = r.outliers;
+  int changed = ClassifyOutliers(options, obs, conv, *state, fit, &r.use, &c);
   const bool coarse = CoarseStride(static_cast<int>(obs.size())) > 1;
-  if (!losses.refit || (summary->num_outliers == 0 && !coarse)) {
+  if (!losses.refit || (c.num_outliers == 0 && !coarse)) {
     // Outliers (if any) are reported but kept in the fit.
-    if (!losses.robust && summary->num_outliers > 0)
-      summary->warnings.push_back(OutliersKeptWarning(summary->num_outliers));
+    if (!losses.robust && c.num_outliers > 0)
+      c.warnings.push_back(OutliersKeptWarning(c.num_outliers));
     const int n = static_cast<int>(obs.size());
-    if (!losses.robust && summary->num_outliers > std::max(3.0, 0.005 * n)) {
-      summary->residuals_look_non_normal = true;
-      summary->warnings.push_back(NonNormalResidualsWarning(summary->num_outliers, n));
+    if (!losses.robust && c.num_outliers > std::max(3.0, 0.005 * n)) {
+      c.residuals_look_non_normal = true;
+      c.warnings.push_back(NonNormalResidualsWarning(c.num_outliers, n));
     }
-    *use = fit;
+    r.use = fit;
     // No outliers: the refit of the inliers is the least-squares fit of every observation,
     // from the robust solve (which stopped early for it).
-    if (losses.refit) return builder.BuildAndSolve(state, *use, nullptr, summary);
-    return builder.Build(state, *use, losses.loss.get());
+    r.problem = losses.refit ? builder.BuildAndSolve(state, r.use, nullptr, log)
+                             : builder.Build(state, r.use, losses.loss.get());
+    return r;
   }
   // The refits' evaluation passes note each inlier's residuals, so that the classification after
   // a refit evaluates only the observations out of it (and any block whose last evaluation was
   // not at the solution).
   const auto record =
-      std::make_shared<ResidualRecord>(&result->normalized_residual, static_cast<int>(obs.size()));
-  std::unique_ptr<ceres::Problem> problem;
+      std::make_shared<ResidualRecord>(&c.normalized_residual, static_cast<int>(obs.size()));
   for (int round = 0; round < 3; ++round) {
-    problem = builder.BuildAndSolve(state, *use, nullptr, summary, false, record);
+    r.problem = builder.BuildAndSolve(state, r.use, nullptr, log, false, record);
     if (changed == 0 && round > 0) break;
-    const std::vector<bool> before = *use;
-    changed = ClassifyOutliers(options, obs, conv, *state, fit, use, result, summary, problem.get(),
+    const std::vector<bool> before = r.use;
+    changed = ClassifyOutliers(options, obs, conv, *state, fit, &r.use, &c, r.problem.get(),
                                record.get());
     if (changed == 0) break;
     if (round == 2) {
-      *use = before;  // keep the set the final solve used
-      summary->warnings.push_back(OutlierSetChangingWarning());
+      r.use = before;  // keep the set the final solve used
+      c.warnings.push_back(OutlierSetChangingWarning());
     }
   }
   // The returned problem is evaluated again (the covariance): the normalized residuals stay.
   record->open = false;
   // The reported flags are those of the set the final solve used.
-  summary->num_outliers = 0;
-  for (size_t i = 0; i < use->size(); ++i) summary->num_outliers += fit[i] && !(*use)[i];
-  return problem;
+  c.num_outliers = 0;
+  for (size_t i = 0; i < r.use.size(); ++i) c.num_outliers += fit[i] && !r.use[i];
+  return r;
 }
 
 }  // namespace internal

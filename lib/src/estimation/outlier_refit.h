@@ -6,6 +6,7 @@
 #include <ceres/ceres.h>
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "eocal/refine.h"
@@ -28,17 +29,27 @@ struct Losses {
 // surveys with the refit the robust solves use every CoarseStride()-th observation only.
 // `fit`: the observations that may be used (not masked).
 void RobustSolve(const ProblemBuilder& builder, const PointingArray& obs, const Losses& losses,
-                 const std::vector<bool>& fit, SolverState* state, RefineSummary* summary);
+                 const std::vector<bool>& fit, SolverState* state, SolveLog* log);
+
+// The outlier classification of a fit: what RefineSummary and RefineResult report of it.
+struct OutlierClassification {
+  // Per observation, its largest whitened residual component over the robust scale (at least 1).
+  std::vector<double> normalized_residual;
+  double robust_scale = 1.0;  // 1.4826 x median |whitened residual|
+  int num_outliers = 0;       // of the observations that may be fitted
+  bool residuals_look_non_normal = false;
+  std::vector<std::string> warnings;
+};
 
 // Classifies every observation of `fit` at `state` (largest whitened component over the robust
 // scale, at least 1, against RefineOptions::outlier_threshold): sets use[i] (inlier; false for
-// those not in `fit`), the normalized residuals, the robust scale and the outlier count. Returns
+// those not in `fit`) and out's normalized residuals, robust scale and outlier count. Returns
 // how many flags changed. With `solved` (the problem solved to `state`) and its `record`, the
 // observations its last evaluations noted at `state` are not evaluated again (the same values).
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
                      AzimuthConvention convention, const SolverState& state,
-                     const std::vector<bool>& fit, std::vector<bool>* use, RefineResult* result,
-                     RefineSummary* summary, const ceres::Problem* solved = nullptr,
+                     const std::vector<bool>& fit, std::vector<bool>* use,
+                     OutlierClassification* out, const ceres::Problem* solved = nullptr,
                      ResidualRecord* record = nullptr);
 
 // RobustScale() at `state` into *record's `largest`, taking the observations of every batched
@@ -48,15 +59,21 @@ double RobustScaleFromRecord(const PointingArray& obs, AzimuthConvention convent
                              const SolverState& state, const ceres::Problem& solved,
                              int num_threads, ResidualRecord* record);
 
-// Refits the inliers without a loss and classifies again, up to 3 rounds, when the refit applies;
-// otherwise keeps every observation in the fit (warning about flagged ones under no loss).
-// Returns the final problem (for the covariance).
-std::unique_ptr<ceres::Problem> RefitWithoutOutliers(const RefineOptions& options,
-                                                     const ProblemBuilder& builder,
-                                                     const Losses& losses, const PointingArray& obs,
-                                                     const std::vector<bool>& fit,
-                                                     SolverState* state, std::vector<bool>* use,
-                                                     RefineResult* result, RefineSummary* summary);
+// The phase "outliers and refit": the final problem (for the covariance), the observations it
+// uses and the classification.
+struct RefitOutcome {
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<bool> use;
+  OutlierClassification outliers;
+};
+
+// Classifies the observations of `fit` at *state, then refits the inliers without a loss and
+// classifies again, up to 3 rounds, when the refit applies; otherwise keeps every observation in
+// the fit (warning about flagged ones under no loss). Its solves go to *log.
+RefitOutcome RefitWithoutOutliers(const RefineOptions& options, const ProblemBuilder& builder,
+                                  const Losses& losses, const PointingArray& obs,
+                                  AzimuthConvention convention, const std::vector<bool>& fit,
+                                  SolverState* state, SolveLog* log);
 
 }  // namespace internal
 }  // namespace eocal

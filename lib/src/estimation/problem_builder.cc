@@ -147,10 +147,10 @@ ceres::Solver::Summary ProblemBuilder::Solve(ceres::Problem* problem, bool inter
 }
 
 std::unique_ptr<ceres::Problem> ProblemBuilder::BuildAndSolve(
-    SolverState* state, const std::vector<bool>& use, ceres::LossFunction* loss,
-    RefineSummary* summary, bool intermediate, std::shared_ptr<ResidualRecord> record) const {
+    SolverState* state, const std::vector<bool>& use, ceres::LossFunction* loss, SolveLog* log,
+    bool intermediate, std::shared_ptr<ResidualRecord> record) const {
   std::unique_ptr<ceres::Problem> problem = Build(state, use, loss, std::move(record));
-  RecordSolve(Solve(problem.get(), intermediate), summary);
+  log->Add(Solve(problem.get(), intermediate));
   return problem;
 }
 
@@ -188,15 +188,13 @@ Tangent ProblemBuilder::FreeTangent(SolverState* state) const {
   return t;
 }
 
-void RecordSolve(const ceres::Solver::Summary& s, RefineSummary* summary) {
-  if (summary->iteration_costs.empty()) summary->initial_cost = s.initial_cost;
-  summary->final_cost = s.final_cost;
-  summary->num_iterations += static_cast<int>(s.iterations.size());
-  for (const ceres::IterationSummary& it : s.iterations)
-    summary->iteration_costs.push_back(it.cost);
-  summary->termination =
-      ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
-  summary->converged = s.termination_type == ceres::CONVERGENCE;
+void SolveLog::Add(const ceres::Solver::Summary& s) {
+  if (iteration_costs.empty()) initial_cost = s.initial_cost;
+  final_cost = s.final_cost;
+  num_iterations += static_cast<int>(s.iterations.size());
+  for (const ceres::IterationSummary& it : s.iterations) iteration_costs.push_back(it.cost);
+  termination = ceres::TerminationTypeToString(s.termination_type) + std::string(": ") + s.message;
+  converged = s.termination_type == ceres::CONVERGENCE;
 }
 
 }  // namespace internal

@@ -29,6 +29,16 @@ struct Tangent {
   int size() const { return static_cast<int>(names.size()); }
 };
 
+// The solves of one refinement, in order: what RefineSummary reports of them.
+struct SolveLog {
+  std::string termination;  // of the last solve: Ceres' termination type and message
+  bool converged = false;   // the last solve converged
+  int num_iterations = 0;   // over all solves
+  std::vector<double> iteration_costs;
+  double initial_cost = 0.0, final_cost = 0.0;  // of the first and the last solve
+  void Add(const ceres::Solver::Summary& solve);
+};
+
 class ProblemBuilder {
  public:
   ProblemBuilder(const RefineOptions& options, const PointingArray& obs,
@@ -47,11 +57,10 @@ class ProblemBuilder {
   // `intermediate`: a solve that another solve continues from (a warm-up, or the robust solve
   // before the refit) stops at kIntermediateTolerance, the last one at the options' tolerances.
   ceres::Solver::Summary Solve(ceres::Problem* problem, bool intermediate = false) const;
-  // Builds, solves and records the solve in *summary (costs, iterations, termination).
+  // Builds, solves and adds the solve to *log (costs, iterations, termination).
   std::unique_ptr<ceres::Problem> BuildAndSolve(
-      SolverState* state, const std::vector<bool>& use, ceres::LossFunction* loss,
-      RefineSummary* summary, bool intermediate = false,
-      std::shared_ptr<ResidualRecord> record = nullptr) const;
+      SolverState* state, const std::vector<bool>& use, ceres::LossFunction* loss, SolveLog* log,
+      bool intermediate = false, std::shared_ptr<ResidualRecord> record = nullptr) const;
   // Relative cost change at which an intermediate solve stops (the options' function tolerance
   // when tighter): its parameters are then within a small fraction of a sigma of its optimum,
   // which the next solve, from there, reaches exactly.
@@ -93,9 +102,6 @@ class ProblemBuilder {
   AzimuthConvention convention_;
   bool translation_has_no_effect_;
 };
-
-// Adds a finished solve to the summary: costs, iterations, termination, convergence.
-void RecordSolve(const ceres::Solver::Summary& solve, RefineSummary* summary);
 
 }  // namespace internal
 }  // namespace eocal

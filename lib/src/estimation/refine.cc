@@ -96,19 +96,19 @@ using Clock = std::chrono::steady_clock;
 using internal::PointingArray;
 using internal::SolverState;
 
-// Wall time of each phase into RefineSummary::phase_seconds.
+// Wall time of each phase, for RefineSummary::phase_seconds.
 class PhaseTimer {
  public:
-  explicit PhaseTimer(RefineSummary* summary) : summary_(summary) {}
   void End(const char* name) {
     const auto now = Clock::now();
-    summary_->phase_seconds.emplace_back(name, std::chrono::duration<double>(now - last_).count());
+    phases_.emplace_back(name, std::chrono::duration<double>(now - last_).count());
     last_ = now;
   }
   double Total() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
+  const std::vector<std::pair<std::string, double>>& phases() const { return phases_; }
 
  private:
-  RefineSummary* summary_;
+  std::vector<std::pair<std::string, double>> phases_;
   Clock::time_point start_ = Clock::now(), last_ = start_;
 };
 
@@ -119,141 +119,25 @@ ObservationSet WithoutRanges(const ObservationSet& input) {
   return set;
 }
 
-// Identifiability, the variance factor and the covariance of the final problem.
-// The tangent of the free coordinates and its unscaled covariance (the pseudo-inverse of the
-// normal matrix), for the w-tests.
-struct TangentUncertainty {
-  internal::Tangent tangent;
-  Eigen::MatrixXd normal_inverse;
-};
-
-TangentUncertainty AnalyzeUncertainty(const RefineOptions& options,
-                                      const internal::ProblemBuilder& builder,
-                                      ceres::Problem* problem, const PointingArray& obs,
-                                      const std::vector<bool>& use, bool translation_has_no_effect,
-                                      SolverState* state, RefineResult* result,
-                                      RefineSummary* sum) {
-  sum->weakly_determined.clear();
-  sum->strong_correlations.clear();
-  result->terms.clear();
-  const internal::Tangent tangent = builder.FreeTangent(state);
-  sum->num_free_parameters = tangent.size();
-  double cost = 0.0;
-  const Eigen::MatrixXd normal =
-      internal::NormalMatrix(problem, tangent, options.num_threads, &cost);
-  const internal::IdentifiabilityAnalysis analysis =
-      internal::AnalyzeIdentifiability(normal, tangent.names, options.rank_tolerance);
-  sum->rank = analysis.rank;
-  sum->undetermined = analysis.undetermined;
-  for (double sv : analysis.weak_singular_values)
-    sum->warnings.push_back(internal::WeakCombinationWarning(sv));
-  sum->num_residuals = 0;
-  for (size_t i = 0; i < obs.size(); ++i)
-    if (use[i]) sum->num_residuals += NumPointingResiduals(obs[i]);
-  if (!analysis.undetermined.empty())
-    sum->warnings.push_back(
-        internal::UndeterminedWarning(sum->num_residuals, analysis.rank, tangent.size()));
-  sum->redundancy = sum->num_residuals - analysis.rank;
-  sum->variance_factor = sum->redundancy > 0 ? 2.0 * cost / sum->redundancy : 1.0;
-  if (sum->redundancy <= 0) sum->warnings.push_back(internal::NoRedundancyWarning());
-  sum->global_test =
-      GlobalVarianceTest(sum->variance_factor, sum->redundancy, options.global_test_alpha);
-  Eigen::MatrixXd cov;
-  bool have_cov = false;
-  if (options.compute_covariance && tangent.size() > 0) {
-    cov = analysis.pseudo_inverse;  // the normal matrix's, from the identifiability analysis
-    have_cov = cov.allFinite();
-    if (!have_cov) sum->warnings.push_back(internal::CovarianceFailedWarning());
-  }
-  internal::UncertaintyInputs in;
-  in.tangent = &tangent;
-  in.analysis = &analysis;
-  in.tangent_covariance = have_cov ? &cov : nullptr;
-  in.variance_factor = sum->variance_factor;
-  in.translation_has_no_effect = translation_has_no_effect;
-  internal::FillUncertainty(options, *state, in, result, sum);
-  return {tangent, analysis.pseudo_inverse};
-}
-
-// Baarda's w-tests of the final least-squares fit, with data snooping when asked: the
-// observation of largest |w| beyond the critical value is left out, the problem solved again and
-// the uncertainty analysed again, until none is beyond (internal::TestObservations).
-void TestAndSnoop(const RefineOptions& options, const internal::ProblemBuilder& builder,
-                  const PointingArray& obs, AzimuthConvention convention, bool directions_only,
-                  std::unique_ptr<ceres::Problem>* problem, SolverState* state,
-                  std::vector<bool>* use, TangentUncertainty* u, size_t warnings_mark,
-                  RefineResult* result, RefineSummary* sum,
-                  std::vector<internal::ObservationTest>* tests, internal::TestExtremes* extremes) {
-  sum->w_tested = true;
-  // Per-observation tests only when there are residuals to put them in.
-  std::vector<internal::ObservationTest>* keep = options.compute_residuals ? tests : nullptr;
-  std::vector<std::pair<int, internal::ObservationTest>> at_rejection;
-  while (true) {
-    sum->w_test = WTestCriticalValue(options.w_test_alpha, internal::NumTestedComponents(obs, *use),
-                                     options.test_power);
-    *extremes = internal::TestObservations(
-        obs, convention, *state, u->tangent, u->normal_inverse, *use, sum->w_test,
-        internal::TangentToParameters(*state, u->tangent, convention), options.num_threads, keep);
-    const int worst = extremes->worst_abs_w > sum->w_test.critical_value ? extremes->worst : -1;
-    if (worst < 0 || !options.data_snooping || sum->num_rejected >= options.max_rejected) break;
-    (*use)[worst] = false;
-    result->rejected.push_back(worst);
-    if (keep != nullptr) {
-      at_rejection.emplace_back(worst, (*tests)[worst]);
-    }
-    ++sum->num_rejected;
-    *problem = builder.BuildAndSolve(state, *use, nullptr, sum);
-    result->calibration = state->ToCalibration(convention);
-    sum->warnings.resize(warnings_mark);  // the analysis' warnings are those of the last fit
-    *u = AnalyzeUncertainty(options, builder, problem->get(), obs, *use, directions_only, state,
-                            result, sum);
-  }
-  for (const auto& [i, test] : at_rejection) (*tests)[i] = test;
-}
-
-// Residuals in the local frame with the outlier flags; statistics over the observations the
-// final fit used (without the refit, all of them: outliers are then only flagged).
-void ComputeFinalResiduals(const RefineOptions& options, const ObservationSet& set, bool refit,
-                           const std::vector<bool>& use, RefineResult* result, RefineSummary* sum) {
-  const size_t n = set.observations.size();
-  std::vector<bool> is_outlier(n), not_in_fit(n, false);
-  for (size_t i = 0; i < n; ++i) {
-    if (set.observations[i].masked()) continue;  // neither fitted nor an outlier
-    // Without the refit, only the observations data snooping rejected are out of the fit.
-    is_outlier[i] =
-        !use[i] || (!refit && result->normalized_residual[i] > options.outlier_threshold);
-    not_in_fit[i] = !use[i];
-  }
-  sum->num_outliers = static_cast<int>(std::count(is_outlier.begin(), is_outlier.end(), true));
-  if (options.compute_residuals) {
-    result->residuals = ComputeResiduals(result->calibration, set, &result->statistics,
-                                         options.num_threads, &not_in_fit);
-    for (size_t i = 0; i < n; ++i) result->residuals[i].outlier = is_outlier[i];
-  } else {
-    result->statistics =
-        ComputeResidualStatistics(result->calibration, set, &not_in_fit, options.num_threads);
-  }
-  // TPOINT's population SD: the sky residuals corrected for the number of determined parameters.
-  const int n_fit =
-      static_cast<int>(std::count(not_in_fit.begin(), not_in_fit.end(), false)) - sum->num_masked;
-  sum->population_sd_arcsec = n_fit > sum->rank
-                                  ? result->statistics.sky_rms_arcsec *
-                                        std::sqrt(static_cast<double>(n_fit) / (n_fit - sum->rank))
-                                  : std::nan("");
-}
-
-// What the fit leaves for the residuals: the observations of the final fit and their tests.
+// What the fit and its tests leave (every phase but the residuals); the solver's arrays (a
+// compact copy of every observation, the problem) are gone by then.
 struct FitOutcome {
-  std::vector<bool> use;
+  std::string initial_guess;  // what the initial guess was
+  Calibration initial_calibration;
+  std::vector<std::string> setup_warnings;
+  int num_masked = 0;
+  internal::SolveLog solves;
   bool refit = false;  // the final fit is the least-squares refit of the inliers
-  std::vector<internal::ObservationTest> tests;
-  internal::TestExtremes extremes;
+  internal::OutlierClassification outliers;
+  std::vector<bool> use;  // the observations of the final fit
+  Calibration calibration;
+  internal::Uncertainty uncertainty;  // its tangent refers to a state that is gone
+  bool w_tested = false;
+  internal::TestOutcome tests;
 };
 
-// The fit and its tests (every phase but the residuals). The solver's arrays (a compact copy of
-// every observation, the problem) are local: they are gone before the residuals are made.
-FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, RefineResult* result,
-                      RefineSummary* sum, PhaseTimer* timer) {
+// The phases from the initial guess to the tests.
+FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, PhaseTimer* timer) {
   const double weight_scale = WeightNormalization(set);  // one pass over the set, for both
   // The solver's view of the set (its trigonometry and scales; the rest read from the set).
   const std::unique_ptr<PointingArray> view = PointingArray::View(
@@ -262,69 +146,171 @@ FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, R
   const PointingArray& obs = *view;
   timer->End("validation and setup");
 
-  sum->initial_calibration =
-      internal::ComputeInitialGuess(options, set, obs, weight_scale, &sum->initial_guess);
+  FitOutcome out;
+  out.initial_calibration =
+      internal::ComputeInitialGuess(options, set, obs, weight_scale, &out.initial_guess);
   timer->End("initial guess");
 
   // Every reference a direction: the translation has no effect; it is held at its initial value.
   const bool directions_only = set.AllReferencesAreDirections();
-  if (directions_only) sum->warnings.push_back(internal::DirectionsOnlyWarning());
-  SolverState state = SolverState::FromCalibration(sum->initial_calibration);
-  state.with_terms = state.with_terms || AnyTerm(options.terms);
+  if (directions_only) out.setup_warnings.push_back(internal::DirectionsOnlyWarning());
+  internal::FitState fit;
+  fit.state = SolverState::FromCalibration(out.initial_calibration);
+  fit.state.with_terms = fit.state.with_terms || AnyTerm(options.terms);
   const internal::ProblemBuilder builder(options, obs, set.convention, directions_only);
   const internal::Losses losses(options);
   // Masked observations (weight 0) are in no fit.
-  std::vector<bool> fit(obs.size());
-  for (size_t i = 0; i < obs.size(); ++i) fit[i] = !set.observations[i].masked();
-  sum->num_masked = static_cast<int>(std::count(fit.begin(), fit.end(), false));
-  internal::RobustSolve(builder, obs, losses, fit, &state, sum);
+  std::vector<bool> fittable(obs.size());
+  for (size_t i = 0; i < obs.size(); ++i) fittable[i] = !set.observations[i].masked();
+  out.num_masked = static_cast<int>(std::count(fittable.begin(), fittable.end(), false));
+  internal::RobustSolve(builder, obs, losses, fittable, &fit.state, &out.solves);
   timer->End("solve");
 
-  FitOutcome out;
+  internal::RefitOutcome refit = internal::RefitWithoutOutliers(
+      options, builder, losses, obs, set.convention, fittable, &fit.state, &out.solves);
   out.refit = losses.refit;
-  out.use = fit;
-  std::unique_ptr<ceres::Problem> problem = internal::RefitWithoutOutliers(
-      options, builder, losses, obs, fit, &state, &out.use, result, sum);
-  result->calibration = state.ToCalibration(set.convention);
+  out.outliers = std::move(refit.outliers);
+  fit.problem = std::move(refit.problem);
+  fit.use = std::move(refit.use);
   timer->End("outliers and refit");
 
-  const size_t warnings_mark = sum->warnings.size();
-  TangentUncertainty u = AnalyzeUncertainty(options, builder, problem.get(), obs, out.use,
-                                            directions_only, &state, result, sum);
+  fit.uncertainty = internal::AnalyzeUncertainty(options, builder, fit.problem.get(), obs, fit.use,
+                                                 directions_only, set.convention, &fit.state);
   timer->End("identifiability and covariance");
 
   // The w-tests need the final fit to be least squares (no loss, or the refit of the inliers).
-  if (options.compute_covariance && (losses.refit || !losses.robust) && u.tangent.size() > 0) {
-    TestAndSnoop(options, builder, obs, set.convention, directions_only, &problem, &state, &out.use,
-                 &u, warnings_mark, result, sum, &out.tests, &out.extremes);
+  if (options.compute_covariance && (losses.refit || !losses.robust) &&
+      fit.uncertainty.tangent.size() > 0) {
+    out.w_tested = true;
+    out.tests = internal::TestAndSnoop(options, builder, obs, set.convention, directions_only, &fit,
+                                       &out.solves);
     timer->End("w-tests and data snooping");
   }
+  out.calibration = fit.state.ToCalibration(set.convention);
+  out.use = std::move(fit.use);
+  out.uncertainty = std::move(fit.uncertainty);
   return out;
+}
+
+// The phase "residuals": residuals in the local frame with the outlier flags, and statistics over
+// the observations the final fit used (without the refit, all of them: outliers are then only
+// flagged).
+struct FinalResiduals {
+  std::vector<ObservationResidual> residuals;  // when options.compute_residuals
+  ResidualStatistics statistics;
+  int num_outliers = 0;
+  double population_sd_arcsec = 0.0;  // TPOINT's
+};
+
+FinalResiduals ComputeFinalResiduals(const RefineOptions& options, const ObservationSet& set,
+                                     const FitOutcome& fit) {
+  const size_t n = set.observations.size();
+  std::vector<bool> is_outlier(n), not_in_fit(n, false);
+  const std::vector<double>& normalized = fit.outliers.normalized_residual;
+  for (size_t i = 0; i < n; ++i) {
+    if (set.observations[i].masked()) continue;  // neither fitted nor an outlier
+    // Without the refit, only the observations data snooping rejected are out of the fit.
+    is_outlier[i] = !fit.use[i] || (!fit.refit && normalized[i] > options.outlier_threshold);
+    not_in_fit[i] = !fit.use[i];
+  }
+  FinalResiduals out;
+  out.num_outliers = static_cast<int>(std::count(is_outlier.begin(), is_outlier.end(), true));
+  if (options.compute_residuals) {
+    out.residuals =
+        ComputeResiduals(fit.calibration, set, &out.statistics, options.num_threads, &not_in_fit);
+    for (size_t i = 0; i < n; ++i) out.residuals[i].outlier = is_outlier[i];
+  } else {
+    out.statistics =
+        ComputeResidualStatistics(fit.calibration, set, &not_in_fit, options.num_threads);
+  }
+  // TPOINT's population SD: the sky residuals corrected for the number of determined parameters.
+  const int rank = fit.uncertainty.rank;
+  const int n_fit =
+      static_cast<int>(std::count(not_in_fit.begin(), not_in_fit.end(), false)) - fit.num_masked;
+  out.population_sd_arcsec =
+      n_fit > rank
+          ? out.statistics.sky_rms_arcsec * std::sqrt(static_cast<double>(n_fit) / (n_fit - rank))
+          : std::nan("");
+  return out;
+}
+
+// The summary of the phases, assembled once.
+RefineSummary SummaryOf(const FitOutcome& fit, const FinalResiduals& residuals,
+                        int num_observations, const PhaseTimer& timer) {
+  RefineSummary s;
+  const internal::SolveLog& solves = fit.solves;
+  s.termination = solves.termination;
+  s.converged = solves.converged;
+  s.num_iterations = solves.num_iterations;
+  s.iteration_costs = solves.iteration_costs;
+  s.initial_cost = solves.initial_cost;
+  s.final_cost = solves.final_cost;
+  s.num_observations = num_observations;
+  s.num_masked = fit.num_masked;
+  s.initial_guess = fit.initial_guess;
+  s.initial_calibration = fit.initial_calibration;
+  s.robust_scale = fit.outliers.robust_scale;
+  s.residuals_look_non_normal = fit.outliers.residuals_look_non_normal;
+  const internal::Uncertainty& u = fit.uncertainty;
+  s.num_free_parameters = u.num_free_parameters;
+  s.rank = u.rank;
+  s.num_residuals = u.num_residuals;
+  s.redundancy = u.redundancy;
+  s.variance_factor = u.variance_factor;
+  s.global_test = u.global_test;
+  s.undetermined = u.undetermined;
+  s.weakly_determined = u.weakly_determined;
+  s.strong_correlations = u.strong_correlations;
+  s.terms = u.terms;
+  s.warnings = fit.setup_warnings;
+  for (const auto* w : {&fit.outliers.warnings, &u.warnings})
+    s.warnings.insert(s.warnings.end(), w->begin(), w->end());
+  s.w_tested = fit.w_tested;
+  s.w_test = fit.tests.w_test;
+  s.num_rejected = static_cast<int>(fit.tests.rejected.size());
+  s.num_outliers = residuals.num_outliers;
+  s.population_sd_arcsec = residuals.population_sd_arcsec;
+  s.phase_seconds = timer.phases();
+  return s;
+}
+
+// The result of the phases, assembled once.
+RefineResult ResultOf(FitOutcome* fit, FinalResiduals* residuals) {
+  RefineResult r;
+  r.calibration = fit->calibration;
+  const internal::Uncertainty& u = fit->uncertainty;
+  r.covariance = u.covariance;
+  r.sigma = u.sigma;
+  r.sigma_reason = u.sigma_reason;
+  r.terms = u.terms;
+  r.correlation = u.correlation;
+  r.residuals = std::move(residuals->residuals);
+  r.statistics = residuals->statistics;
+  r.normalized_residual = std::move(fit->outliers.normalized_residual);
+  r.rejected = fit->tests.rejected;
+  return r;
 }
 
 }  // namespace
 
 void Refine(const RefineOptions& options, const ObservationSet& input, RefineResult* result,
             RefineSummary* summary) {
-  RefineSummary local_summary;
-  RefineSummary* sum = summary ? summary : &local_summary;
-  *sum = RefineSummary();
-  *result = RefineResult();
-  PhaseTimer timer(sum);
+  PhaseTimer timer;
   std::string error;
   if (!options.IsValidFor(input, &error)) throw Error("invalid refinement options: " + error);
   ValidateObservationsOnce(input);
   const bool drop_ranges = !options.use_ranges && input.AnyHasGimbalRange();
   const ObservationSet angles_only = drop_ranges ? WithoutRanges(input) : ObservationSet();
   const ObservationSet& set = drop_ranges ? angles_only : input;
-  sum->num_observations = set.size();
-  result->calibration.convention = set.convention;
-  FitOutcome fit = FitAndTest(options, set, result, sum, &timer);
-
-  ComputeFinalResiduals(options, set, fit.refit, fit.use, result, sum);
-  if (sum->w_tested) internal::FillTests(fit.tests, fit.extremes, sum, result);
+  FitOutcome fit = FitAndTest(options, set, &timer);
+  FinalResiduals residuals = ComputeFinalResiduals(options, set, fit);
+  RefineSummary s = SummaryOf(fit, residuals, set.size(), timer);
+  *result = ResultOf(&fit, &residuals);
+  if (s.w_tested) internal::FillTests(fit.tests.tests, fit.tests.extremes, &s, result);
   timer.End("residuals");
-  sum->seconds = timer.Total();
+  s.phase_seconds = timer.phases();
+  s.seconds = timer.Total();
+  if (summary != nullptr) *summary = std::move(s);
 }
 
 }  // namespace eocal

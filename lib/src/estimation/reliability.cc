@@ -253,5 +253,35 @@ int NumTestedComponents(const PointingArray& obs, const std::vector<bool>& use) 
   return n;
 }
 
+TestOutcome TestAndSnoop(const RefineOptions& options, const ProblemBuilder& builder,
+                         const PointingArray& obs, AzimuthConvention convention,
+                         bool directions_only, FitState* fit, SolveLog* log) {
+  TestOutcome out;
+  // Per-observation tests only when there are residuals to put them in.
+  std::vector<ObservationTest>* keep = options.compute_residuals ? &out.tests : nullptr;
+  std::vector<std::pair<int, ObservationTest>> at_rejection;
+  while (true) {
+    const Uncertainty& u = fit->uncertainty;
+    out.w_test = WTestCriticalValue(options.w_test_alpha, NumTestedComponents(obs, fit->use),
+                                    options.test_power);
+    out.extremes = TestObservations(
+        obs, convention, fit->state, u.tangent, u.normal_inverse, fit->use, out.w_test,
+        TangentToParameters(fit->state, u.tangent, convention), options.num_threads, keep);
+    const int worst =
+        out.extremes.worst_abs_w > out.w_test.critical_value ? out.extremes.worst : -1;
+    if (worst < 0 || !options.data_snooping ||
+        static_cast<int>(out.rejected.size()) >= options.max_rejected)
+      break;
+    fit->use[worst] = false;
+    out.rejected.push_back(worst);
+    if (keep != nullptr) at_rejection.emplace_back(worst, out.tests[worst]);
+    fit->problem = builder.BuildAndSolve(&fit->state, fit->use, nullptr, log);
+    fit->uncertainty = AnalyzeUncertainty(options, builder, fit->problem.get(), obs, fit->use,
+                                          directions_only, convention, &fit->state);
+  }
+  for (const auto& [i, test] : at_rejection) out.tests[i] = test;
+  return out;
+}
+
 }  // namespace internal
 }  // namespace eocal

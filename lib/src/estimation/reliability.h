@@ -6,11 +6,13 @@
 #define EOCAL_SRC_RELIABILITY_H_
 
 #include <Eigen/Core>
+#include <memory>
 #include <vector>
 
 #include "eocal/refine.h"
 #include "eocal/statistics.h"
 #include "eocal/types.h"
+#include "estimation/covariance.h"
 #include "estimation/problem_builder.h"
 #include "estimation/solver_state.h"
 #include "model/pointing_residual.h"
@@ -56,6 +58,30 @@ void FillTests(const std::vector<ObservationTest>& tests, const TestExtremes& ex
 
 // The number of residual components tested (those of the observations in use).
 int NumTestedComponents(const PointingArray& obs, const std::vector<bool>& use);
+
+// The final least-squares fit as the tests find it and data snooping changes it: its state, its
+// problem, the observations it uses and its uncertainty.
+struct FitState {
+  SolverState state;
+  std::unique_ptr<ceres::Problem> problem;
+  std::vector<bool> use;
+  Uncertainty uncertainty;
+};
+
+// The phase "w-tests and data snooping".
+struct TestOutcome {
+  WTestCritical w_test;
+  std::vector<int> rejected;           // by data snooping, in order
+  std::vector<ObservationTest> tests;  // per observation (when residuals are computed)
+  TestExtremes extremes;
+};
+
+// Baarda's w-tests of the final least-squares fit `fit`, with data snooping when asked: the
+// observation of largest |w| beyond the critical value is left out, the problem solved again
+// (into *log) and its uncertainty analysed again, until none is beyond.
+TestOutcome TestAndSnoop(const RefineOptions& options, const ProblemBuilder& builder,
+                         const PointingArray& obs, AzimuthConvention convention,
+                         bool directions_only, FitState* fit, SolveLog* log);
 
 }  // namespace internal
 }  // namespace eocal

@@ -219,8 +219,9 @@ int RunCalibrate() {
   VLOG(1) << "estimation took " << summary.seconds << " s";
   PrintRecord(record);
   if (record.refinement) {
-    for (const auto& c : record.refinement->strong_correlations)
-      VLOG(1) << "strongly correlated: " << c.a << " and " << c.b << " (" << c.value << ")";
+    for (const auto& c : record.refinement->summary.strong_correlations)
+      VLOG(1) << "strongly correlated: " << eocal::ParameterName(c.a) << " and "
+              << eocal::ParameterName(c.b) << " (" << c.value << ")";
   }
   std::fprintf(Messages(), "%s\n",
                summary.full.empty() ? summary.brief.c_str() : summary.full.c_str());

@@ -134,13 +134,15 @@ rejected (by data snooping).)doc")
       .def_property_readonly("rms_el_deg", [](const Result& r) { return r.record.rms_el_deg; })
       .def_property_readonly("num_observations",
                              [](const Result& r) { return r.record.num_observations; })
-      .def_property_readonly("num_outliers",
-                             [](const Result& r) {
-                               return r.record.refinement ? r.record.refinement->num_outliers : 0;
-                             })
+      .def_property_readonly(
+          "num_outliers",
+          [](const Result& r) {
+            return r.record.refinement ? r.record.refinement->summary.num_outliers : 0;
+          })
       .def_property_readonly("converged",
                              [](const Result& r) {
-                               if (r.record.refinement) return r.record.refinement->converged;
+                               if (r.record.refinement)
+                                 return r.record.refinement->summary.converged;
                                if (r.record.paper_flow) return r.record.paper_flow->converged;
                                return true;
                              })

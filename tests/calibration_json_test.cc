@@ -162,10 +162,11 @@ TEST(CalibrationJson, RecordsTheVersionAndTheTypedRefinement) {
   r.method = "ceres";
   r.refinement = RefinementRecord();
   r.refinement->loss = "cauchy";
-  r.refinement->iteration_costs = {10.0, 2.0, 1.5};
-  r.refinement->phase_seconds = {{"solve", 0.25}};
-  r.refinement->identifiability.determined = false;
-  r.refinement->identifiability.undetermined = {"combination +1.00 tx"};
+  r.refinement->summary.iteration_costs = {10.0, 2.0, 1.5};
+  r.refinement->summary.phase_seconds = {{"solve", 0.25}};
+  r.refinement->summary.rank = 6;
+  r.refinement->summary.num_free_parameters = 7;
+  r.refinement->summary.undetermined = {"combination +1.00 tx"};
   r.refinement->correlation.setIdentity();
   const nlohmann::ordered_json j = CalibrationRecordToJson(r);
   EXPECT_EQ(j["eocal_version"], kVersion);

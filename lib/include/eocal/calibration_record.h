@@ -17,6 +17,7 @@
 #include "eocal/id_list.h"
 #include "eocal/paper_flow.h"
 #include "eocal/parameters.h"
+#include "eocal/refine.h"
 #include "eocal/residuals.h"
 #include "eocal/statistics.h"
 #include "eocal/term_selection.h"
@@ -34,45 +35,17 @@ struct IdentifiabilityRecord {
   std::vector<std::string> not_determined_in_practice;  // sigma beyond the practical bounds
 };
 
-// The joint refinement's account of itself (method ceres).
+// The joint refinement's account of itself (method ceres): the summary Refine() gave, embedded
+// (a record read from a file holds what its JSON does: the verdict, the counts, the warnings, the
+// identifiability, the solve), with the a priori model it was given and the correlation matrix.
 struct RefinementRecord {
   std::string loss;           // LossTypeName()
   double sigma_arcsec = 0.0;  // a priori sigma of an angle reading
   double sigma_range = 0.0;   // a priori sigma of a laser range (length unit)
-  bool converged = false;
-  std::string termination;
-  std::string initial_guess;
-  double initial_cost = 0.0;
-  double final_cost = 0.0;
-  int iterations = 0;
-  int num_residuals = 0;
-  int redundancy = 0;
-  double variance_factor = 1.0;
-  GlobalTest global_test;
-  // Baarda's w-test of the final least-squares fit and its reliability (RefineSummary).
-  bool w_tested = false;
-  WTestCritical w_test;
-  int num_rejected = 0;
-  int num_beyond_critical = 0;
-  double min_redundancy = 0.0;
-  double max_mdb_arcsec = 0.0;
-  double max_bnr = 0.0;
-  std::array<double, kNumParameters> max_parameter_effect{};  // RefineSummary's
-  int num_outliers = 0;
-  int num_masked = 0;
-  double seconds = 0.0;
-  std::vector<double> iteration_costs;
-  std::vector<std::string> warnings;
-  struct Correlation {
-    std::string a, b;  // parameter names
-    double value = 0.0;
-  };
-  std::vector<Correlation> strong_correlations;  // |r| > 0.9
-  std::optional<double> population_sd_arcsec;
-  std::vector<std::pair<std::string, double>> phase_seconds;  // phase name, wall seconds
-  IdentifiabilityRecord identifiability;
-  // Correlations of the 7 parameters; NaN where a parameter is not determined.
+  RefineSummary summary;
   ParameterMatrix correlation = ParameterMatrix::Constant(std::numeric_limits<double>::quiet_NaN());
+  // What the data determine, as the JSON's "identifiability" has it.
+  IdentifiabilityRecord identifiability() const;
 };
 
 // The paper's flow (method paper).

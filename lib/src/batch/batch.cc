@@ -127,10 +127,10 @@ void FillFromRecord(const CalibrationRecord& record, BatchRow* row) {
   for (int k = 0; k < kNumParameters; ++k) row->parameters[k] = p[k];
   if (record.has_sigma) row->sigma = record.sigma;
   row->terms = record.terms;
-  row->converged = record.refinement   ? record.refinement->converged
+  row->converged = record.refinement   ? record.refinement->summary.converged
                    : record.paper_flow ? record.paper_flow->converged
                                        : true;
-  row->num_outliers = record.refinement ? record.refinement->num_outliers : 0;
+  row->num_outliers = record.refinement ? record.refinement->summary.num_outliers : 0;
 }
 
 // The calibration, written with its report, or an exception.
@@ -202,7 +202,7 @@ BatchRow RunSurvey(const BatchOptions& options, const BatchSurvey& survey) {
       FillFromRecord(record, &row);
       // What the file says: converged and every parameter determined.
       row.usable =
-          row.converged && (!record.refinement || record.refinement->identifiability.determined);
+          row.converged && (!record.refinement || record.refinement->summary.IsFullyDetermined());
       row.output_path = paths.json;
       row.status = BatchStatus::kUpToDate;
     } else {

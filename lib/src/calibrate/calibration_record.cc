@@ -14,4 +14,14 @@ std::vector<TermEstimate> TermsOfCalibration(const Calibration& calibration) {
   return terms;
 }
 
+IdentifiabilityRecord RefinementRecord::identifiability() const {
+  IdentifiabilityRecord id;
+  id.determined = summary.IsFullyDetermined();
+  id.rank = summary.rank;
+  id.num_free_parameters = summary.num_free_parameters;
+  id.undetermined = summary.undetermined;
+  id.not_determined_in_practice = summary.weakly_determined;
+  return id;
+}
+
 }  // namespace eocal

@@ -71,17 +71,18 @@ Json ParameterEffectJson(const std::array<double, kNumParameters>& v) {
   return j;
 }
 
-Json RefinementJson(const RefinementRecord& f) {
+Json RefinementJson(const RefinementRecord& r) {
+  const RefineSummary& f = r.summary;
   Json j;
-  j["loss"] = f.loss;
-  j["sigma_arcsec"] = f.sigma_arcsec;
-  j["sigma_range"] = f.sigma_range;
+  j["loss"] = r.loss;
+  j["sigma_arcsec"] = r.sigma_arcsec;
+  j["sigma_range"] = r.sigma_range;
   j["converged"] = f.converged;
   j["termination"] = f.termination;
   j["initial_guess"] = f.initial_guess;
   j["initial_cost"] = Number(f.initial_cost);
   j["final_cost"] = Number(f.final_cost);
-  j["iterations"] = f.iterations;
+  j["iterations"] = f.num_iterations;
   j["num_residuals"] = f.num_residuals;
   j["redundancy"] = f.redundancy;
   j["variance_factor"] = Number(f.variance_factor);
@@ -109,10 +110,12 @@ Json RefinementJson(const RefinementRecord& f) {
   j["iteration_costs"] = f.iteration_costs;
   j["warnings"] = f.warnings;
   Json corr = Json::array();
-  for (const RefinementRecord::Correlation& c : f.strong_correlations)
-    corr.push_back(Json{{"a", c.a}, {"b", c.b}, {"correlation", Number(c.value)}});
+  for (const RefineSummary::Correlation& c : f.strong_correlations)
+    corr.push_back(Json{
+        {"a", ParameterName(c.a)}, {"b", ParameterName(c.b)}, {"correlation", Number(c.value)}});
   j["strong_correlations"] = corr;
-  j["population_sd_arcsec"] = f.population_sd_arcsec ? Number(*f.population_sd_arcsec) : Json();
+  j["population_sd_arcsec"] =
+      std::isfinite(f.population_sd_arcsec) ? Number(f.population_sd_arcsec) : Json();
   Json phases = Json::object();
   for (const auto& [name, seconds] : f.phase_seconds) phases[name] = seconds;
   j["phase_seconds"] = phases;
@@ -241,7 +244,7 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
                    {"elevation_rms_arcsec", Number(cv.predicted_elevation_arcsec)}}}};
   }
   if (r.refinement) {
-    j["identifiability"] = IdentifiabilityJson(r.refinement->identifiability);
+    j["identifiability"] = IdentifiabilityJson(r.refinement->identifiability());
     j["refinement"] = RefinementJson(*r.refinement);
     j["correlation"] = MatrixJson(r.refinement->correlation);
   }
@@ -422,17 +425,22 @@ void ReadTerms(const Json& j, const std::string& source, CalibrationRecord* r) {
 void ReadRefinementAndResiduals(const Json& j, CalibrationRecord* r) {
   if (auto f = j.find("refinement"); f != j.end() && f->is_object()) {
     RefinementRecord rr;
+    RefineSummary& s = rr.summary;
     if (auto c = f->find("converged"); c != f->end() && c->is_boolean())
-      rr.converged = c->get<bool>();
+      s.converged = c->get<bool>();
     ReadOptional(*f, "loss", &rr.loss);
-    ReadOptional(*f, "iterations", &rr.iterations);
-    ReadOptional(*f, "redundancy", &rr.redundancy);
-    ReadOptional(*f, "variance_factor", &rr.variance_factor);
-    ReadOptional(*f, "num_outliers", &rr.num_outliers);
-    ReadOptional(*f, "num_masked", &rr.num_masked);
-    if (auto id = j.find("identifiability"); id != j.end() && id->is_object())
+    ReadOptional(*f, "iterations", &s.num_iterations);
+    ReadOptional(*f, "redundancy", &s.redundancy);
+    ReadOptional(*f, "variance_factor", &s.variance_factor);
+    ReadOptional(*f, "num_outliers", &s.num_outliers);
+    ReadOptional(*f, "num_masked", &s.num_masked);
+    if (auto id = j.find("identifiability"); id != j.end() && id->is_object()) {
+      ReadOptional(*id, "rank", &s.rank);
+      ReadOptional(*id, "num_free_parameters", &s.num_free_parameters);
+      // "determined" false with no (or equal) counts: one free parameter more than the rank.
       if (auto d = id->find("determined"); d != id->end() && d->is_boolean())
-        rr.identifiability.determined = d->get<bool>();
+        if (!d->get<bool>() && s.rank >= s.num_free_parameters) s.num_free_parameters = s.rank + 1;
+    }
     r->refinement = rr;
   }
   auto res = j.find("residuals");

@@ -85,8 +85,8 @@ bool FlipsWithSouthZero(const std::string& name) {
 
 double TpointSigmaFactor(const CalibrationRecord& record) {
   if (!record.refinement) return 1.0;
-  const int n = record.num_observations - record.refinement->num_outliers;
-  const int redundancy = record.refinement->redundancy;
+  const int n = record.num_observations - record.refinement->summary.num_outliers;
+  const int redundancy = record.refinement->summary.redundancy;
   return n > 0 && redundancy > 0 ? std::sqrt(static_cast<double>(redundancy) / n) : 1.0;
 }
 

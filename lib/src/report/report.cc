@@ -341,25 +341,25 @@ void WriteStatistics(const CalibrationRecord& record, const std::vector<Observat
       h << "<tr><td class=\"l\">" << label << "</td><td>" << Escape(text) << "</td></tr>";
     };
     row("loss", f.loss);
-    row("a posteriori variance factor", Num(f.variance_factor, "%.4g"));
-    row("redundancy", std::to_string(f.redundancy));
-    row("solver iterations", std::to_string(f.iterations));
-    row("converged", f.converged ? "true" : "false");
-    row("time (s)", Num(f.seconds, "%.4g"));
+    row("a posteriori variance factor", Num(f.summary.variance_factor, "%.4g"));
+    row("redundancy", std::to_string(f.summary.redundancy));
+    row("solver iterations", std::to_string(f.summary.num_iterations));
+    row("converged", f.summary.converged ? "true" : "false");
+    row("time (s)", Num(f.summary.seconds, "%.4g"));
   }
   if (record.paper_flow)
     h << "<tr><td class=\"l\">paper flow converged</td><td>"
       << (record.paper_flow->converged ? "true" : "false") << "</td></tr>";
   h << "</table>\n";
   h << TermsTable(record.terms);
-  if (record.refinement && !record.refinement->identifiability.determined) {
+  if (record.refinement && !record.refinement->summary.IsFullyDetermined()) {
     h << "<p class=\"warn\"><b>Not every parameter is determined by the data.</b></p><ul>";
-    for (const std::string& u : record.refinement->identifiability.undetermined)
+    for (const std::string& u : record.refinement->summary.undetermined)
       h << "<li>" << Escape(u) << "</li>";
     h << "</ul>\n";
   }
   if (record.refinement) {
-    for (const std::string& w : record.refinement->warnings)
+    for (const std::string& w : record.refinement->summary.warnings)
       h << "<p class=\"warn\">warning: " << Escape(w) << "</p>\n";
   }
 }
@@ -448,7 +448,7 @@ void WriteReliabilityPlots(const ObservationSet& set, const std::vector<Observat
     m_az.push_back({ref.az_deg, res[i].mdb_arcsec, res[i].rejected});
     m_el.push_back({ref.el_deg, res[i].mdb_arcsec, res[i].rejected});
   }
-  const RefinementRecord& f = *record.refinement;
+  const RefineSummary& f = record.refinement->summary;
   char buf[400];
   std::snprintf(buf, sizeof(buf),
                 "w-test at family-wise alpha %g over %d components (critical |w| %.2f): %d beyond, "
@@ -495,10 +495,10 @@ void WriteConvergence(const CalibrationRecord& record,
   } else {
     h << "<p>The paper's flow was not run.</p>";
   }
-  if (record.refinement && !record.refinement->iteration_costs.empty()) {
+  if (record.refinement && !record.refinement->summary.iteration_costs.empty()) {
     std::vector<Point> p;
     int k = 0;
-    for (double c : record.refinement->iteration_costs)
+    for (double c : record.refinement->summary.iteration_costs)
       p.push_back({static_cast<double>(k++), c, false});
     h << Plot("refinement: cost per solver iteration", "iteration (all solves)", "cost", p, true,
               true, 0, std::max<double>(1, p.size() - 1));

@@ -81,72 +81,10 @@ py::dict SigmaOf(const Result& r, bool reasons) {
   return d;
 }
 
-void BindResult(py::module_& m) {
-  py::class_<Result>(m, "Result", R"doc(
-A fit: the calibration, sigmas, covariance, residuals and the estimator's summary.
-
-Attributes: calibration, method, sigma (name -> one sigma in the parameter's unit, deg for
-angles, or None), sigma_reason (name -> why None), covariance and correlation (7 x 7 ndarrays in
-the order roll, pitch, yaw, tx, ty, tz, pitch_offset, or None), residual_az_deg, residual_el_deg,
-residual_range (ndarrays), outliers and masked (bool ndarrays), sky_rms_arcsec, rms_az_deg,
-rms_el_deg, converged, usable, num_outliers, brief, full (the reports); and Baarda's tests of
-the final least-squares fit per observation: w, redundancy, mdb_arcsec (NaN when not tested),
-rejected (by data snooping).)doc")
-      .def_property_readonly("calibration", [](const Result& r) { return r.record.calibration; })
-      .def_property_readonly("method", [](const Result& r) { return r.record.method; })
-      .def_property_readonly("sigma", [](const Result& r) { return SigmaOf(r, false); })
-      .def_property_readonly("sigma_reason", [](const Result& r) { return SigmaOf(r, true); })
-      .def_property_readonly("covariance",
-                             [](const Result& r) { return MatrixOrNone(r.record.covariance); })
-      .def_property_readonly("correlation",
-                             [](const Result& r) {
-                               if (!r.record.refinement) return py::object(py::none());
-                               return MatrixOrNone(r.record.refinement->correlation);
-                             })
-      .def_property_readonly(
-          "residual_az_deg",
-          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.az_deg; }); })
-      .def_property_readonly(
-          "residual_el_deg",
-          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.el_deg; }); })
-      .def_property_readonly(
-          "residual_range",
-          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.range; }); })
-      .def_property_readonly(
-          "w", [](const Result& r) { return PerResidual(r, [](auto& o) { return o.w; }); })
-      .def_property_readonly(
-          "redundancy",
-          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.redundancy; }); })
-      .def_property_readonly(
-          "mdb_arcsec",
-          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.mdb_arcsec; }); })
-      .def_property_readonly(
-          "rejected",
-          [](const Result& r) { return Flags(r, &eocal::ObservationResidual::rejected); })
-      .def_property_readonly(
-          "outliers",
-          [](const Result& r) { return Flags(r, &eocal::ObservationResidual::outlier); })
-      .def_property_readonly(
-          "masked", [](const Result& r) { return Flags(r, &eocal::ObservationResidual::masked); })
-      .def_property_readonly("sky_rms_arcsec",
-                             [](const Result& r) { return r.record.sky_rms_arcsec; })
-      .def_property_readonly("rms_az_deg", [](const Result& r) { return r.record.rms_az_deg; })
-      .def_property_readonly("rms_el_deg", [](const Result& r) { return r.record.rms_el_deg; })
-      .def_property_readonly("num_observations",
-                             [](const Result& r) { return r.record.num_observations; })
-      .def_property_readonly(
-          "num_outliers",
-          [](const Result& r) {
-            return r.record.refinement ? r.record.refinement->summary.num_outliers : 0;
-          })
-      .def_property_readonly("converged",
-                             [](const Result& r) {
-                               if (r.record.refinement)
-                                 return r.record.refinement->summary.converged;
-                               if (r.record.paper_flow) return r.record.paper_flow->converged;
-                               return true;
-                             })
-      .def_property_readonly("usable", [](const Result& r) { return r.summary.usable; })
+// The run's options and what the analyses around the fit found (cross-validation, term
+// selection), as dicts.
+void BindResultAnalyses(py::class_<Result>* result) {
+  (*result)
       .def_property_readonly(
           "options",
           [](const Result& r) {
@@ -204,7 +142,77 @@ rejected (by data snooping).)doc")
             return d;
           },
           "The automatic term selection (terms=\"auto\"): the terms chosen and every step; None "
-          "without it.")
+          "without it.");
+}
+
+void BindResult(py::module_& m) {
+  py::class_<Result> result(m, "Result", R"doc(
+A fit: the calibration, sigmas, covariance, residuals and the estimator's summary.
+
+Attributes: calibration, method, sigma (name -> one sigma in the parameter's unit, deg for
+angles, or None), sigma_reason (name -> why None), covariance and correlation (7 x 7 ndarrays in
+the order roll, pitch, yaw, tx, ty, tz, pitch_offset, or None), residual_az_deg, residual_el_deg,
+residual_range (ndarrays), outliers and masked (bool ndarrays), sky_rms_arcsec, rms_az_deg,
+rms_el_deg, converged, usable, num_outliers, brief, full (the reports); and Baarda's tests of
+the final least-squares fit per observation: w, redundancy, mdb_arcsec (NaN when not tested),
+rejected (by data snooping); options, cross_validation and term_selection.)doc");
+  BindResultAnalyses(&result);
+  result.def_property_readonly("calibration", [](const Result& r) { return r.record.calibration; })
+      .def_property_readonly("method", [](const Result& r) { return r.record.method; })
+      .def_property_readonly("sigma", [](const Result& r) { return SigmaOf(r, false); })
+      .def_property_readonly("sigma_reason", [](const Result& r) { return SigmaOf(r, true); })
+      .def_property_readonly("covariance",
+                             [](const Result& r) { return MatrixOrNone(r.record.covariance); })
+      .def_property_readonly("correlation",
+                             [](const Result& r) {
+                               if (!r.record.refinement) return py::object(py::none());
+                               return MatrixOrNone(r.record.refinement->correlation);
+                             })
+      .def_property_readonly(
+          "residual_az_deg",
+          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.az_deg; }); })
+      .def_property_readonly(
+          "residual_el_deg",
+          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.el_deg; }); })
+      .def_property_readonly(
+          "residual_range",
+          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.range; }); })
+      .def_property_readonly(
+          "w", [](const Result& r) { return PerResidual(r, [](auto& o) { return o.w; }); })
+      .def_property_readonly(
+          "redundancy",
+          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.redundancy; }); })
+      .def_property_readonly(
+          "mdb_arcsec",
+          [](const Result& r) { return PerResidual(r, [](auto& o) { return o.mdb_arcsec; }); })
+      .def_property_readonly(
+          "rejected",
+          [](const Result& r) { return Flags(r, &eocal::ObservationResidual::rejected); })
+      .def_property_readonly(
+          "outliers",
+          [](const Result& r) { return Flags(r, &eocal::ObservationResidual::outlier); })
+      .def_property_readonly(
+          "masked", [](const Result& r) { return Flags(r, &eocal::ObservationResidual::masked); })
+      .def_property_readonly("sky_rms_arcsec",
+                             [](const Result& r) { return r.record.sky_rms_arcsec; })
+      .def_property_readonly("rms_az_deg", [](const Result& r) { return r.record.rms_az_deg; })
+      .def_property_readonly("rms_el_deg", [](const Result& r) { return r.record.rms_el_deg; })
+      .def_property_readonly("num_observations",
+                             [](const Result& r) { return r.record.num_observations; })
+      .def_property_readonly(
+          "num_outliers",
+          [](const Result& r) {
+            return r.record.refinement ? r.record.refinement->summary.num_outliers : 0;
+          })
+      .def_property_readonly("converged",
+                             [](const Result& r) {
+                               if (r.record.refinement)
+                                 return r.record.refinement->summary.converged;
+                               if (r.record.paper_flow) return r.record.paper_flow->converged;
+                               return true;
+                             })
+      .def_property_readonly("usable", [](const Result& r) { return r.summary.usable; })
+
       .def_property_readonly("brief", [](const Result& r) { return r.summary.brief; })
       .def_property_readonly("full", [](const Result& r) { return r.summary.full; })
       .def(

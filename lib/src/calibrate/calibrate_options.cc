@@ -154,11 +154,13 @@ Access BoolField(bool RefineOptions::*field) {
 }
 
 std::vector<Entry> MakeEstimationEntries();
+std::vector<Entry> MakeSolverEntries();
 std::vector<Entry> MakeAnalysisEntries();
 
 const std::vector<Entry>& Entries() {
   static const std::vector<Entry> entries = [] {
     std::vector<Entry> all = MakeEstimationEntries();
+    for (Entry& e : MakeSolverEntries()) all.push_back(std::move(e));
     for (Entry& e : MakeAnalysisEntries()) all.push_back(std::move(e));
     return all;
   }();
@@ -250,7 +252,7 @@ std::vector<std::pair<std::string, std::string>> CalibrateOptionValues(
 
 namespace {
 
-// The estimator's options: the method, the refinement's model, loss and solver.
+// The estimator's options: the method, the refinement's model and loss, what it fits.
 std::vector<Entry> MakeEstimationEntries() {
   std::vector<Entry> v;
   v.push_back(
@@ -337,6 +339,12 @@ std::vector<Entry> MakeEstimationEntries() {
                                 "fixable: " + FixableNamesText());
                 },
                 [](const CalibrateOptions& o) { return FixedText(o.refine.fixed); }}});
+  return v;
+}
+
+// The solver's options: the start, the outliers, the iterations, the evaluation, the threads.
+std::vector<Entry> MakeSolverEntries() {
+  std::vector<Entry> v;
   v.push_back({Option("initial", OptionKind::kText, "", "closed_form", kForCeres,
                       "Initial guess: closed_form (weighted closed form, iteratively reweighted "
                       "with a robust loss), paper (closed form then the paper's flow), or a "

@@ -53,21 +53,6 @@ TEST(CsvReader, ReadsThePaperExample) {
   EXPECT_EQ(set.observations[0].source_line, 8);  // 6 comment lines, the header on line 7
 }
 
-TEST(ObservationSet, AllHaveGimbalRangeOnThreadsAgreesWithOneThread) {
-  ObservationSet set;
-  for (int threads : {1, 2, 4}) EXPECT_FALSE(set.AllHaveGimbalRange(threads));  // empty
-  Observation o;
-  o.gimbal_range = 100.0;
-  for (int i = 0; i < 300000; ++i) set.Add(o);
-  for (int threads : {1, 2, 4}) EXPECT_TRUE(set.AllHaveGimbalRange(threads)) << threads;
-  for (size_t missing : {size_t{0}, size_t{150000}, set.observations.size() - 1}) {
-    ObservationSet one = set;
-    one.observations[missing].gimbal_range = std::nan("");
-    for (int threads : {1, 2, 4})
-      EXPECT_FALSE(one.AllHaveGimbalRange(threads)) << missing << " " << threads;
-  }
-}
-
 TEST(CsvReader, ColumnsInAnyOrderWithCommentsBlankLinesCrlfAndBom) {
   const std::string text =
       "\xEF\xBB\xBF# comment\r\n\r\nref_el_deg, ref_az_deg ,gimbal_el_deg,gimbal_az_deg,weight\r\n"

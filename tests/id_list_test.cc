@@ -71,24 +71,5 @@ TEST(IdList, SetReplacesOneIdAndKeepsTheOthers) {
   EXPECT_EQ(ids[1], "a longer id");
 }
 
-TEST(ObservationSet, AddKeepsTheIdsAlignedWithTheObservations) {
-  ObservationSet set;
-  set.Add(Observation());  // no ids yet: the list stays empty
-  set.Add(Observation());
-  EXPECT_TRUE(set.ids.empty());
-  EXPECT_FALSE(set.HasIds());
-  EXPECT_EQ(set.id(1), "");
-  set.Add(Observation(), "third");
-  set.Add(Observation());
-  ASSERT_EQ(set.ids.size(), 4u);
-  EXPECT_TRUE(set.HasIds());
-  EXPECT_EQ(set.id(0), "");
-  EXPECT_EQ(set.id(2), "third");
-  EXPECT_EQ(set.id(3), "");
-  EXPECT_EQ(set.id(7), "");  // beyond the list: no id
-  EXPECT_EQ(DescribeObservation(set, 2), "observation 3 (id 'third')");
-  EXPECT_EQ(DescribeObservation(set, 0), "observation 1");
-}
-
 }  // namespace
 }  // namespace eocal

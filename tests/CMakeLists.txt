@@ -53,6 +53,7 @@ set(EOCAL_TEST_SOURCES
   unique_ids_test.cc
   parallel_test.cc
   observations_test.cc
+  output_files_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})
 target_link_libraries(eocal_tests PRIVATE eocal_test_support GTest::gtest_main Ceres::ceres

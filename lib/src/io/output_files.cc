@@ -141,6 +141,18 @@ int CreateTemporary(const std::string& target, std::string* name) {
   return -1;
 }
 
+// A file that replaces `target` keeps its permissions and group (a new file: the umask's, as any
+// new file). The group only where the process may give it (its own groups, or root).
+void KeepModeAndGroupOf(const std::string& target, int fd) {
+  struct stat st;
+  if (::stat(target.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return;
+  ::fchmod(fd, st.st_mode & 07777);
+  struct stat mine;
+  if (::fstat(fd, &mine) == 0 && mine.st_gid != st.st_gid) {
+    if (::fchown(fd, static_cast<uid_t>(-1), st.st_gid) == 0) ::fchmod(fd, st.st_mode & 07777);
+  }
+}
+
 // Writes the pieces of produce() to a fresh temporary beside `target`; returns its path
 // (registered).
 std::string WriteTemporary(const std::string& target,
@@ -148,6 +160,7 @@ std::string WriteTemporary(const std::string& target,
                            bool sync) {
   std::string tmp;
   const int fd = CreateTemporary(target, &tmp);
+  if (fd >= 0) KeepModeAndGroupOf(target, fd);
   if (fd < 0)
     Fail(target, std::string("cannot create the output file: ") + std::strerror(errno),
          "check that the directory exists and is writable");
@@ -243,11 +256,15 @@ bool OutputFiles::WritesToStandardOutput() const {
 }
 
 void OutputFiles::Check() const {
+  // Two names of one file: the same device and inode, or (for a file that does not exist yet,
+  // also behind a dangling symlink or a chain of them) the same final target.
   auto same = [](const Entry& a, const Entry& b) {
     if (a.path == "-" || b.path == "-") return a.path == b.path;
     const std::optional<FileId> ia = IdOf(a.path), ib = IdOf(b.path);
     if (ia && ib) return *ia == *ib;
-    return Canonical(a.path) == Canonical(b.path);
+    const std::string& ta = a.target.empty() ? a.path : a.target;
+    const std::string& tb = b.target.empty() ? b.path : b.target;
+    return Canonical(ta) == Canonical(tb);
   };
   for (size_t k = 0; k < outputs_.size(); ++k) {
     const Entry& o = outputs_[k];

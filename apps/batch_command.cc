@@ -137,7 +137,6 @@ int RunBatch() {
   options.output_dir = FLAGS_output_dir;
   options.num_threads = ThreadsFromFlags();
   options.force = FLAGS_force;
-  options.newer_than = FLAGS_manifest;
   options.write_reports = FLAGS_reports;
   Progress progress("batch");
   int failed = 0;
@@ -170,9 +169,14 @@ int RunBatch() {
   });
   if (labelled) outputs.Stage("drift report", eocal::RenderDriftReport(summary, drift));
   outputs.Commit();
-  for (const eocal::BatchRow& row : summary.rows)
+  for (const eocal::BatchRow& row : summary.rows) {
     if (row.status == eocal::BatchStatus::kFailed)
       std::fprintf(stderr, "eocal: survey %s failed: %s\n", row.name.c_str(), row.error.c_str());
+    // Why an earlier result was not reused (a first run says nothing).
+    if (row.status == eocal::BatchStatus::kCalibrated && row.reason != "no earlier result")
+      std::fprintf(Messages(), "eocal: survey %s calibrated again: %s\n", row.name.c_str(),
+                   row.reason.c_str());
+  }
   std::fprintf(Messages(), "%d surveys: %d calibrated, %d up to date, %d failed, in %.2f s\n",
                static_cast<int>(summary.rows.size()), summary.num_calibrated,
                summary.num_up_to_date, failed, summary.seconds);

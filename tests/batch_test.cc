@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -134,6 +135,39 @@ TEST(BatchTest, UpToDateSurveysAreSkippedUnlessForced) {
   EXPECT_THAT(r.output, HasSubstr("1 calibrated, 1 up to date"));
   r = RunEocal(cmd + " --force");
   EXPECT_THAT(r.output, HasSubstr("2 calibrated, 0 up to date"));
+}
+
+// An earlier result is reused only when its input (path, size, content) and every option that
+// changes the result are the same, by this eocal: not by the files' times (issue 26, 5).
+TEST(BatchTest, AStaleResultIsNeverReused) {
+  const std::string dir = TempDir();
+  WriteSurvey(dir + "/a.csv", 1);
+  WriteSurvey(dir + "/other.csv", 2);
+  ::mkdir((dir + "/out").c_str(), 0755);
+  const std::string cmd = "batch --output_dir=" + dir + "/out " + dir + "/a.csv";
+  ASSERT_EQ(RunEocal(cmd).exit_code, 0);
+  EXPECT_THAT(RunEocal(cmd).output, HasSubstr("0 calibrated, 1 up to date"));
+  for (const std::string flags : {"--method=svd", "--terms=CA,NPAE --loss=none", "--azimuth=x_ccw",
+                                  "--noresiduals", "--sigma_arcsec=3", "--format=csv"}) {
+    // Each option that changes the result makes the survey run again, and says why.
+    const auto r = RunEocal(cmd + " " + flags);
+    EXPECT_THAT(r.output, HasSubstr("1 calibrated, 0 up to date")) << flags << r.output;
+    EXPECT_THAT(r.output, HasSubstr("survey a calibrated again: ")) << flags;
+    ASSERT_EQ(RunEocal(cmd).exit_code, 0);  // back to the defaults
+  }
+  // Another content with the old time (cp -p, rsync, tar), and a result from the future.
+  ASSERT_EQ(std::system(("cp -p " + dir + "/other.csv " + dir + "/a.csv && touch -d 2037-01-01 " +
+                         dir + "/out/a.json")
+                            .c_str()),
+            0);
+  auto r = RunEocal(cmd);
+  EXPECT_THAT(r.output, HasSubstr("survey a calibrated again: the input file changed"));
+  // A manifest row now naming another file.
+  WriteText(dir + "/m.csv", "observations,name\nother.csv,a\n");
+  r = RunEocal("batch --output_dir=" + dir + "/out --manifest=" + dir + "/m.csv");
+  EXPECT_THAT(r.output, HasSubstr("survey a calibrated again: the survey's file is now"));
+  EXPECT_THAT(RunEocal("batch --output_dir=" + dir + "/out --manifest=" + dir + "/m.csv").output,
+              HasSubstr("0 calibrated, 1 up to date"));
 }
 
 TEST(BatchTest, ManifestErrorsNameTheFileLineAndColumn) {

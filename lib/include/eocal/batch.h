@@ -76,10 +76,11 @@ std::vector<BatchSurvey> ShardOf(const std::vector<BatchSurvey>& surveys, int in
 struct BatchOptions {
   std::string output_dir;  // must exist; the calibrations and reports are written here
   int num_threads = 1;     // surveys in parallel (each survey's solve uses one thread)
-  // Calibrate every survey; otherwise a survey whose outputs are newer than its observations
-  // (and than `newer_than`, e.g. the manifest) is not run again: its row is read from its JSON.
+  // Calibrate every survey; otherwise a survey whose NAME.json was made from the same input (its
+  // path, size and content hash), with the same reading and calibration options, by this eocal
+  // version (and whose report exists, with write_reports) is not run again: its row is read from
+  // its JSON (docs/batch.md, "Up to date").
   bool force = false;
-  std::string newer_than;      // a path, or empty
   bool write_reports = false;  // NAME.html beside NAME.json
   // Called after each survey (from the worker threads, one call at a time) with the number done.
   std::function<void(int done, int total)> progress;
@@ -87,7 +88,7 @@ struct BatchOptions {
 
 enum class BatchStatus {
   kCalibrated,  // "calibrated"
-  kUpToDate,    // "up_to_date": outputs newer than the inputs, not run again
+  kUpToDate,    // "up_to_date": made from the same input and options, not run again
   kFailed,      // "failed": `error` says why
 };
 const char* BatchStatusName(BatchStatus status);
@@ -98,6 +99,9 @@ struct BatchRow {
   std::string output_path;  // the calibration JSON (empty when failed)
   BatchStatus status = BatchStatus::kFailed;
   std::string error;  // failed: "file:line:column: what (hint)"
+  // Why it was calibrated rather than found up to date ("no earlier result", "the input
+  // changed", "the options changed: loss cauchy -> huber", "--force", ...); empty when up to date.
+  std::string reason;
   std::string method;
   int num_observations = 0;
   int num_outliers = 0;

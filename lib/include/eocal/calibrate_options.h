@@ -80,6 +80,11 @@ std::string CalibrateOptionValue(const std::string& name, const CalibrateOptions
 std::vector<std::pair<std::string, std::string>> CalibrateOptionValues(
     const CalibrateOptions& options);
 
+// The options that act on a run of `options` and change its result, in the table's order: what
+// Calibrate() records (CalibrationRecord::options) and what a batch compares to rerun a survey.
+std::vector<std::pair<std::string, std::string>> RecordedCalibrateOptions(
+    const CalibrateOptions& options);
+
 // An option that was given but has no effect with the other options, and why.
 struct InertOption {
   std::string name;           // the option given

@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <string>
@@ -87,6 +88,15 @@ struct CalibrationRecord {
   std::optional<CrossValidationResult> cross_validation;
   // The automatic term selection (CalibrateOptions::select_terms).
   std::optional<TermSelection> term_selection;
+  // What a batch's result depends on besides the options (eocal batch writes it; docs/batch.md,
+  // "Up to date"): the observation file, its size and content hash, and the reading options.
+  struct InputIdentity {
+    std::string path;
+    uint64_t size = 0;
+    std::string fnv1a64;  // FNV-1a 64 of the file's bytes, 16 hexadecimal digits
+    std::vector<std::pair<std::string, std::string>> read_options;  // name, value as text
+  };
+  std::optional<InputIdentity> input;
   // The effective options of the run that made it (calibrate_options.h: name and value as text,
   // in the table's order; the options that change the result only). Empty when unknown (a record
   // made from a calibration alone, or a file written before eocal 0.2.1).

@@ -19,10 +19,13 @@
 
 #include "base/parallel.h"
 #include "batch/batch_internal.h"
+#include "eocal/calibrate_options.h"
 #include "eocal/calibration_json.h"
 #include "eocal/error.h"
 #include "eocal/output_files.h"
 #include "eocal/report.h"
+#include "eocal/version.h"
+#include "io/file_text.h"
 
 namespace eocal {
 
@@ -94,13 +97,6 @@ const char* BatchStatusName(BatchStatus status) {
 
 namespace {
 
-// Modification time in nanoseconds, or -1 when the file does not exist.
-long long MtimeOf(const std::string& path) {
-  struct stat st;
-  if (::stat(path.c_str(), &st) != 0) return -1;
-  return static_cast<long long>(st.st_mtim.tv_sec) * 1000000000LL + st.st_mtim.tv_nsec;
-}
-
 struct SurveyPaths {
   std::string json, report;
 };
@@ -110,13 +106,102 @@ SurveyPaths PathsOf(const BatchOptions& options, const BatchSurvey& survey) {
   return {base + ".json", options.write_reports ? base + ".html" : ""};
 }
 
-bool UpToDate(const BatchOptions& options, const BatchSurvey& survey, const SurveyPaths& paths) {
-  if (options.force) return false;
-  long long oldest = MtimeOf(paths.json);
-  if (!paths.report.empty()) oldest = std::min(oldest, MtimeOf(paths.report));
-  const long long input = MtimeOf(survey.observations_path);
-  if (oldest < 0 || input < 0 || oldest <= input) return false;
-  return options.newer_than.empty() || oldest > MtimeOf(options.newer_than);
+bool Exists(const std::string& path) {
+  struct stat st;
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+// The options a survey is calibrated with in a batch: one thread, the residuals for a report.
+CalibrateOptions EffectiveOptions(const BatchOptions& options, const BatchSurvey& survey) {
+  CalibrateOptions calibrate = survey.calibrate;
+  calibrate.refine.num_threads = 1;  // the surveys are the parallelism
+  if (options.write_reports) calibrate.include_residuals = true;
+  return calibrate;
+}
+
+std::string FormatPosition(const GeodeticPosition& p) {
+  char buf[96];
+  std::snprintf(buf, sizeof(buf), "%.17g,%.17g,%.17g", p.lat_deg, p.lon_deg, p.h_m);
+  return buf;
+}
+
+// The reading options as text (CalibrationRecord::InputIdentity::read_options).
+std::vector<std::pair<std::string, std::string>> ReadOptionValues(
+    const ReadObservationsOptions& read) {
+  std::string exclude;
+  for (const std::string& id : read.exclude) exclude += (exclude.empty() ? "" : ",") + id;
+  char k[32];
+  std::snprintf(k, sizeof(k), "%.17g", read.refraction_k);
+  return {{"format", ObservationFormatName(read.format)},
+          {"azimuth", AzimuthConventionName(read.convention)},
+          {"station", read.station ? FormatPosition(*read.station) : ""},
+          {"refraction_k", k},
+          {"tpoint_south_zero", read.tpoint_south_zero ? "true" : "false"},
+          {"exclude", exclude}};
+}
+
+// FNV-1a 64 of the file's bytes, in 16 hexadecimal digits; *size its size.
+std::string ContentHash(const std::string& path, uint64_t* size) {
+  const FileText text = ReadFileText(path);
+  const std::string_view bytes = text.view();
+  uint64_t h = 14695981039346656037ull;
+  for (const char c : bytes) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 1099511628211ull;
+  }
+  *size = bytes.size();
+  char buf[17];
+  std::snprintf(buf, sizeof(buf), "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+CalibrationRecord::InputIdentity IdentityOf(const BatchSurvey& survey) {
+  CalibrationRecord::InputIdentity id;
+  id.path = survey.observations_path;
+  id.fnv1a64 = ContentHash(survey.observations_path, &id.size);
+  id.read_options = ReadOptionValues(survey.read);
+  return id;
+}
+
+// The first difference of two lists of (name, value), as "name a -> b", or "".
+std::string FirstDifference(const std::vector<std::pair<std::string, std::string>>& was,
+                            const std::vector<std::pair<std::string, std::string>>& now) {
+  auto value = [](const std::vector<std::pair<std::string, std::string>>& list,
+                  const std::string& name) -> std::string {
+    for (const auto& [n, v] : list)
+      if (n == name) return v;
+    return "(none)";
+  };
+  for (const auto* list : {&now, &was})
+    for (const auto& [name, v] : *list)
+      if (value(was, name) != value(now, name))
+        return name + " " + value(was, name) + " -> " + value(now, name);
+  return "";
+}
+
+// Why the survey's earlier result cannot be reused ("" when it can); `existing` is its NAME.json
+// when that parses.
+std::string WhyNotUpToDate(const BatchOptions& options, const BatchSurvey& survey,
+                           const SurveyPaths& paths,
+                           const std::optional<CalibrationRecord>& existing,
+                           const CalibrationRecord::InputIdentity& input) {
+  if (options.force) return "--force";
+  if (!Exists(paths.json)) return "no earlier result";
+  if (!existing) return "the earlier " + paths.json + " is not a calibration";
+  if (!paths.report.empty() && !Exists(paths.report)) return "no report yet";
+  if (existing->eocal_version != kVersion)
+    return "the earlier result is of eocal " + existing->eocal_version + ", this is " + kVersion;
+  if (!existing->input) return "the earlier result does not record its input";
+  const CalibrationRecord::InputIdentity& was = *existing->input;
+  if (was.path != input.path)
+    return "the survey's file is now " + input.path + " (was " + was.path + ")";
+  if (was.size != input.size || was.fnv1a64 != input.fnv1a64) return "the input file changed";
+  const std::string read = FirstDifference(was.read_options, input.read_options);
+  if (!read.empty()) return "a reading option changed: " + read;
+  const std::string opts = FirstDifference(
+      existing->options, RecordedCalibrateOptions(EffectiveOptions(options, survey)));
+  if (!opts.empty()) return "an option changed: " + opts;
+  return "";
 }
 
 void FillFromRecord(const CalibrationRecord& record, BatchRow* row) {
@@ -135,16 +220,15 @@ void FillFromRecord(const CalibrationRecord& record, BatchRow* row) {
 
 // The calibration, written with its report, or an exception.
 void Calibrate(const BatchOptions& options, const BatchSurvey& survey, const SurveyPaths& paths,
-               BatchRow* row) {
+               CalibrationRecord::InputIdentity input, BatchRow* row) {
   ObservationSet set = ReadObservations(survey.observations_path, survey.read);
-  CalibrateOptions calibrate = survey.calibrate;
+  const CalibrateOptions calibrate = EffectiveOptions(options, survey);
   // Angles only: the ranges dropped once, not copied away by the refinement.
   if (calibrate.method == Method::kCeres && !calibrate.refine.use_ranges) set.DropGimbalRanges();
-  calibrate.refine.num_threads = 1;  // the surveys are the parallelism
-  if (options.write_reports) calibrate.include_residuals = true;
   CalibrationRecord record;
   CalibrateSummary summary;
   eocal::Calibrate(calibrate, set, &record, &summary);
+  record.input = std::move(input);
   OutputFiles outputs;
   outputs.set_sync(false);  // RunBatch() flushes every output at once
   outputs.AddInput("observations", survey.observations_path);
@@ -190,14 +274,16 @@ BatchRow RunSurvey(const BatchOptions& options, const BatchSurvey& survey) {
   const SurveyPaths paths = PathsOf(options, survey);
   try {
     std::optional<CalibrationRecord> existing;
-    if (UpToDate(options, survey, paths)) {
+    if (!options.force && Exists(paths.json)) {
       try {
         existing = ReadCalibrationJson(paths.json);
       } catch (const Error&) {
         // Not a calibration (e.g. cut short by a crash before the batch flushed it): redo it.
       }
     }
-    if (existing) {
+    CalibrationRecord::InputIdentity input = IdentityOf(survey);
+    row.reason = WhyNotUpToDate(options, survey, paths, existing, input);
+    if (row.reason.empty()) {
       const CalibrationRecord& record = *existing;
       FillFromRecord(record, &row);
       // What the file says: converged and every parameter determined.
@@ -206,7 +292,7 @@ BatchRow RunSurvey(const BatchOptions& options, const BatchSurvey& survey) {
       row.output_path = paths.json;
       row.status = BatchStatus::kUpToDate;
     } else {
-      Calibrate(options, survey, paths, &row);
+      Calibrate(options, survey, paths, std::move(input), &row);
     }
   } catch (const std::bad_alloc&) {
     row.status = BatchStatus::kFailed;

@@ -97,20 +97,6 @@ void FillResiduals(const CalibrateOptions& options, const ObservationSet& set,
   record->sky_rms_arcsec = stats.sky_rms_arcsec;
 }
 
-// The options that act on this run and change its result (CalibrationRecord::options).
-std::vector<std::pair<std::string, std::string>> RecordedOptions(const CalibrateOptions& options) {
-  const unsigned bit = options.method == Method::kCeres ? kForCeres
-                       : options.method == Method::kSvd ? kForSvd
-                                                        : kForPaper;
-  std::vector<std::pair<std::string, std::string>> out;
-  for (const CalibrateOption& o : CalibrateOptionTable()) {
-    if (!o.affects_result || (o.methods & bit) == 0) continue;
-    if (FindInertOption(options, {o.name})) continue;  // e.g. the paper's flow's, not run
-    out.emplace_back(o.name, CalibrateOptionValue(o.name, options));
-  }
-  return out;
-}
-
 }  // namespace
 
 void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
@@ -121,7 +107,7 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
   *record = CalibrationRecord();
   record->method = MethodName(options.method);
   record->num_observations = set.size();
-  record->options = RecordedOptions(options);
+  record->options = RecordedCalibrateOptions(options);
   const auto start = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

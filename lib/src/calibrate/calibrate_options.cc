@@ -563,4 +563,18 @@ std::optional<InertOption> FindInertOption(const CalibrateOptions& options,
   return std::nullopt;
 }
 
+std::vector<std::pair<std::string, std::string>> RecordedCalibrateOptions(
+    const CalibrateOptions& options) {
+  const unsigned bit = options.method == Method::kCeres ? kForCeres
+                       : options.method == Method::kSvd ? kForSvd
+                                                        : kForPaper;
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const CalibrateOption& o : CalibrateOptionTable()) {
+    if (!o.affects_result || (o.methods & bit) == 0) continue;
+    if (FindInertOption(options, {o.name})) continue;  // e.g. the paper's flow's, not run
+    out.emplace_back(o.name, CalibrateOptionValue(o.name, options));
+  }
+  return out;
+}
+
 }  // namespace eocal

@@ -248,6 +248,14 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
     j["refinement"] = RefinementJson(*r.refinement);
     j["correlation"] = MatrixJson(r.refinement->correlation);
   }
+  if (r.input) {
+    Json read = Json::object();
+    for (const auto& [name, value] : r.input->read_options) read[name] = value;
+    j["input"] = Json{{"path", r.input->path},
+                      {"size", r.input->size},
+                      {"fnv1a64", r.input->fnv1a64},
+                      {"read_options", read}};
+  }
   if (!r.options.empty()) j["options"] = OptionsJson(r.options);
   return j;
 }
@@ -479,8 +487,13 @@ void ReadOptions(const Json& j, const std::string& source, CalibrationRecord* r)
     } else if (value.is_number_integer()) {
       text = std::to_string(value.get<long long>());
     } else if (value.is_number()) {
+      // The shortest text that reads back to the same double, as the option table writes it.
+      const double v = value.get<double>();
       char buf[32];
-      std::snprintf(buf, sizeof(buf), "%.17g", value.get<double>());
+      for (int digits = 1; digits <= 17; ++digits) {
+        std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
+        if (std::strtod(buf, nullptr) == v) break;
+      }
       text = buf;
     } else if (value.is_string()) {
       text = value.get<std::string>();
@@ -491,6 +504,22 @@ void ReadOptions(const Json& j, const std::string& source, CalibrationRecord* r)
   }
 }
 
+// The batch's "input" object (absent in other files).
+void ReadInputIdentity(const Json& j, const std::string& source, CalibrationRecord* r) {
+  auto it = j.find("input");
+  if (it == j.end()) return;
+  if (!it->is_object()) Bad(source, "'input' is not an object");
+  CalibrationRecord::InputIdentity id;
+  ReadOptional(*it, "path", &id.path);
+  ReadOptional(*it, "fnv1a64", &id.fnv1a64);
+  if (auto s = it->find("size"); s != it->end() && s->is_number_unsigned())
+    id.size = s->get<uint64_t>();
+  if (auto ro = it->find("read_options"); ro != it->end() && ro->is_object())
+    for (const auto& [name, value] : ro->items())
+      if (value.is_string()) id.read_options.emplace_back(name, value.get<std::string>());
+  r->input = id;
+}
+
 CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& source) {
   if (!j.is_object()) Bad(source, "the document is not a JSON object");
   CalibrationRecord r;
@@ -499,6 +528,7 @@ CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& so
   ReadTerms(j, source, &r);
   ReadRefinementAndResiduals(j, &r);
   ReadOptions(j, source, &r);
+  ReadInputIdentity(j, source, &r);
   if (auto it = j.find("converged"); it != j.end() && it->is_boolean() && r.method == "paper") {
     r.paper_flow = PaperFlowRecord{it->get<bool>(), ""};
     ReadOptional(j, "message", &r.paper_flow->message);

@@ -138,6 +138,9 @@ int RunBatch() {
   options.num_threads = ThreadsFromFlags();
   options.force = FLAGS_force;
   options.write_reports = FLAGS_reports;
+  // One batch at a time into a directory, its summary included.
+  const eocal::BatchDirectoryLock lock(FLAGS_output_dir);
+  options.lock_output_dir = false;
   Progress progress("batch");
   int failed = 0;
   options.progress = [&](int done, int total) {

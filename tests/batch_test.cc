@@ -170,6 +170,32 @@ TEST(BatchTest, AStaleResultIsNeverReused) {
               HasSubstr("0 calibrated, 1 up to date"));
 }
 
+// Two batches into one output directory: the second fails at once, naming the first's lock, and
+// writes nothing (issue 26, 6).
+TEST(BatchTest, ASecondBatchIntoTheSameDirectoryFails) {
+  const std::string dir = TempDir();
+  WriteSurvey(dir + "/a.csv", 1);
+  ::mkdir((dir + "/out").c_str(), 0755);
+  {
+    const eocal::BatchDirectoryLock first(dir + "/out");
+    const auto r = RunEocal("batch --output_dir=" + dir + "/out " + dir + "/a.csv");
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_THAT(r.output, HasSubstr("another eocal batch is writing into"));
+    EXPECT_FALSE(eocal_test::FileExists(dir + "/out/a.json"));
+    EXPECT_FALSE(eocal_test::FileExists(dir + "/out/summary.csv"));
+    EXPECT_THROW(eocal::BatchDirectoryLock(dir + "/out"), eocal::Error);
+  }
+  EXPECT_EQ(RunEocal("batch --output_dir=" + dir + "/out " + dir + "/a.csv").exit_code, 0);
+  // The lock file is the batch's own: a symlink in its place is refused, not followed.
+  const std::string other = TempDir();
+  ::unlink((dir + "/out/.eocal-batch.lock").c_str());
+  ASSERT_EQ(::symlink((other + "/elsewhere").c_str(), (dir + "/out/.eocal-batch.lock").c_str()), 0);
+  const auto r = RunEocal("batch --output_dir=" + dir + "/out " + dir + "/a.csv");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_THAT(r.output, HasSubstr("it is a symlink"));
+  EXPECT_FALSE(eocal_test::FileExists(other + "/elsewhere"));
+}
+
 TEST(BatchTest, ManifestErrorsNameTheFileLineAndColumn) {
   const std::string dir = TempDir();
   eocal::BatchSurvey defaults;

@@ -82,6 +82,10 @@ struct BatchOptions {
   // its JSON (docs/batch.md, "Up to date").
   bool force = false;
   bool write_reports = false;  // NAME.html beside NAME.json
+  // Hold DIR/.eocal-batch.lock (BatchDirectoryLock) during the run, so that a second batch into
+  // the same directory fails instead of mixing its results with this one's. False when the caller
+  // holds the lock itself (the eocal command: across its summary too).
+  bool lock_output_dir = true;
   // Called after each survey (from the worker threads, one call at a time) with the number done.
   std::function<void(int done, int total)> progress;
 };
@@ -119,6 +123,20 @@ struct BatchSummary {
   std::vector<BatchRow> rows;  // in the order of the surveys
   int num_calibrated = 0, num_up_to_date = 0, num_failed = 0;
   double seconds = 0.0;
+};
+
+// An advisory lock on a batch's output directory: the file DIR/.eocal-batch.lock (created, never
+// through a symlink) locked with flock() while the object lives. Throws eocal::Error when another
+// process holds it ("another eocal batch is writing into DIR"), or the file cannot be made.
+class BatchDirectoryLock {
+ public:
+  explicit BatchDirectoryLock(const std::string& output_dir);
+  ~BatchDirectoryLock();
+  BatchDirectoryLock(const BatchDirectoryLock&) = delete;
+  BatchDirectoryLock& operator=(const BatchDirectoryLock&) = delete;
+
+ private:
+  int fd_ = -1;
 };
 
 // Calibrates every survey, writing NAME.json (and NAME.html) atomically into the output

@@ -1,13 +1,17 @@
 // Running a batch of surveys on a pool of threads (batch.h).
 #include "eocal/batch.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <mutex>
 #include <new>
 #include <optional>
@@ -316,9 +320,34 @@ void CheckOutputDirectory(const std::string& dir) {
 
 }  // namespace
 
+BatchDirectoryLock::BatchDirectoryLock(const std::string& output_dir) {
+  CheckOutputDirectory(output_dir);
+  const std::string path = output_dir + "/.eocal-batch.lock";
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0666);
+  if (fd_ < 0)
+    throw Error(path + ": cannot create the batch's lock file: " + std::strerror(errno),
+                errno == ELOOP ? "it is a symlink: remove it (the batch makes its own)"
+                               : "check the output directory's permissions");
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    if (err == EWOULDBLOCK)
+      throw Error("another eocal batch is writing into " + output_dir + " (it holds " + path + ")",
+                  "wait for it to finish, or give this batch another --output_dir");
+    throw Error(path + ": cannot lock: " + std::strerror(err));
+  }
+}
+
+BatchDirectoryLock::~BatchDirectoryLock() {
+  if (fd_ >= 0) ::close(fd_);  // releases the lock
+}
+
 void RunBatch(const BatchOptions& options, const std::vector<BatchSurvey>& surveys,
               BatchSummary* summary) {
   CheckOutputDirectory(options.output_dir);
+  std::optional<BatchDirectoryLock> lock;
+  if (options.lock_output_dir) lock.emplace(options.output_dir);
   std::set<std::string> names;
   for (const BatchSurvey& s : surveys) {
     internal::CheckBatchName(s.name);

@@ -158,6 +158,8 @@ int RunBatch() {
   eocal::DriftOptions drift;
   drift.flag_sigmas = FLAGS_drift_sigmas;
   if (labelled) outputs.AddOutput("drift report", paths.drift_report);
+  for (const char* flag : {"summary CSV", "summary JSON", "drift report"})
+    if (!outputs.PathOf(flag).empty()) eocal::RefuseLinkedBatchOutput(outputs.PathOf(flag));
   outputs.Check();
   KeepMessagesOffStandardOutput(outputs);
   eocal::BatchSummary summary;

@@ -196,6 +196,45 @@ TEST(BatchTest, ASecondBatchIntoTheSameDirectoryFails) {
   EXPECT_FALSE(eocal_test::FileExists(other + "/elsewhere"));
 }
 
+// The names the batch derives (NAME.json, summary.csv, ...) are never written through a link it
+// did not make, and no output of the batch is another survey's input (issue 26, 2 and 3).
+TEST(BatchTest, NoOutputThroughALinkOrOverAnInput) {
+  const std::string dir = TempDir(), elsewhere = TempDir();
+  ::mkdir((dir + "/vic").c_str(), 0755);
+  ::mkdir((dir + "/out").c_str(), 0755);
+  WriteSurvey(dir + "/n1.csv", 1);
+  WriteSurvey(dir + "/vic/n2.csv", 2);
+  const std::string n2 = ReadText(dir + "/vic/n2.csv");
+  WriteText(dir + "/m.csv", "observations,name\nn1.csv,n1\nvic/n2.csv,n2\n");
+  const std::string cmd = "batch --output_dir=" + dir + "/out --manifest=" + dir + "/m.csv";
+  auto refused = [&](const std::string& what) {
+    const auto r = RunEocal(cmd);
+    EXPECT_EQ(r.exit_code, 1) << what << r.output;
+    EXPECT_EQ(ReadText(dir + "/vic/n2.csv"), n2) << what;
+    EXPECT_FALSE(eocal_test::FileExists(dir + "/out/n2.json")) << what;
+    return r.output;
+  };
+  // A link in the output directory to another survey's input.
+  ASSERT_EQ(::symlink("../vic/n2.csv", (dir + "/out/n1.json").c_str()), 0);
+  EXPECT_THAT(refused("symlink to an input"), HasSubstr("n1.json is a symlink"));
+  ::unlink((dir + "/out/n1.json").c_str());
+  // The same through a hard link.
+  ASSERT_EQ(::link((dir + "/vic/n2.csv").c_str(), (dir + "/out/n1.json").c_str()), 0);
+  EXPECT_THAT(refused("hard link to an input"), HasSubstr("is the same file as"));
+  ::unlink((dir + "/out/n1.json").c_str());
+  // A pre-placed link to a file elsewhere, and a summary.csv link out of the directory.
+  WriteText(elsewhere + "/file", "keep\n");
+  ASSERT_EQ(::symlink((elsewhere + "/file").c_str(), (dir + "/out/n1.json").c_str()), 0);
+  EXPECT_THAT(refused("link elsewhere"), HasSubstr("is a symlink"));
+  EXPECT_EQ(ReadText(elsewhere + "/file"), "keep\n");
+  ::unlink((dir + "/out/n1.json").c_str());
+  ASSERT_EQ(::symlink((elsewhere + "/summary").c_str(), (dir + "/out/summary.csv").c_str()), 0);
+  EXPECT_THAT(refused("summary link"), HasSubstr("summary.csv is a symlink"));
+  EXPECT_FALSE(eocal_test::FileExists(elsewhere + "/summary"));
+  ::unlink((dir + "/out/summary.csv").c_str());
+  EXPECT_EQ(RunEocal(cmd).exit_code, 0);
+}
+
 TEST(BatchTest, ManifestErrorsNameTheFileLineAndColumn) {
   const std::string dir = TempDir();
   eocal::BatchSurvey defaults;

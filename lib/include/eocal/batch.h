@@ -125,6 +125,10 @@ struct BatchSummary {
   double seconds = 0.0;
 };
 
+// A name the batch derives itself (NAME.json, NAME.html, summary.csv, ...) is never written through
+// a symlink, which the batch did not make: throws eocal::Error naming it when `path` is one.
+void RefuseLinkedBatchOutput(const std::string& path);
+
 // An advisory lock on a batch's output directory: the file DIR/.eocal-batch.lock (created, never
 // through a symlink) locked with flock() while the object lives. Throws eocal::Error when another
 // process holds it ("another eocal batch is writing into DIR"), or the file cannot be made.

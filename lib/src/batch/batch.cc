@@ -320,6 +320,50 @@ void CheckOutputDirectory(const std::string& dir) {
 
 }  // namespace
 
+void RefuseLinkedBatchOutput(const std::string& path) {
+  struct stat st;
+  if (::lstat(path.c_str(), &st) == 0 && S_ISLNK(st.st_mode))
+    throw Error(path +
+                    " is a symlink, which the batch did not make: its outputs are never written "
+                    "through one",
+                "remove the link, or give another --output_dir");
+}
+
+namespace {
+
+// Before any survey runs: no output of the batch is a link it did not make, or the same file as
+// an input of the batch (another survey's observations, through a hard link).
+void CheckOutputsAgainstInputs(const BatchOptions& options,
+                               const std::vector<BatchSurvey>& surveys) {
+  struct Id {
+    dev_t dev;
+    ino_t ino;
+  };
+  std::vector<std::pair<Id, std::string>> inputs;
+  for (const BatchSurvey& s : surveys) {
+    struct stat st;
+    if (::stat(s.observations_path.c_str(), &st) == 0)
+      inputs.push_back({{st.st_dev, st.st_ino}, s.observations_path});
+  }
+  for (const BatchSurvey& s : surveys) {
+    const SurveyPaths paths = PathsOf(options, s);
+    for (const std::string& out : {paths.json, paths.report}) {
+      if (out.empty()) continue;
+      RefuseLinkedBatchOutput(out);
+      struct stat st;
+      if (::stat(out.c_str(), &st) != 0) continue;
+      for (const auto& [id, path] : inputs)
+        if (id.dev == st.st_dev && id.ino == st.st_ino)
+          throw Error(
+              out + ", an output of survey " + s.name + ", is the same file as " + path +
+                  ", an input of the batch",
+              "an output never replaces an input: remove " + out + " or give another --output_dir");
+    }
+  }
+}
+
+}  // namespace
+
 BatchDirectoryLock::BatchDirectoryLock(const std::string& output_dir) {
   CheckOutputDirectory(output_dir);
   const std::string path = output_dir + "/.eocal-batch.lock";
@@ -348,6 +392,7 @@ void RunBatch(const BatchOptions& options, const std::vector<BatchSurvey>& surve
   CheckOutputDirectory(options.output_dir);
   std::optional<BatchDirectoryLock> lock;
   if (options.lock_output_dir) lock.emplace(options.output_dir);
+  CheckOutputsAgainstInputs(options, surveys);
   std::set<std::string> names;
   for (const BatchSurvey& s : surveys) {
     internal::CheckBatchName(s.name);

@@ -235,6 +235,21 @@ TEST(BatchTest, NoOutputThroughALinkOrOverAnInput) {
   EXPECT_EQ(RunEocal(cmd).exit_code, 0);
 }
 
+// A FIFO with no writer in a manifest fails its row at once; the others run (issue 26, 12).
+TEST(BatchTest, AFifoFailsItsRowAndTheOthersRun) {
+  const std::string dir = TempDir();
+  ::mkdir((dir + "/out").c_str(), 0755);
+  WriteSurvey(dir + "/a.csv", 1);
+  ASSERT_EQ(::mkfifo((dir + "/fifo.csv").c_str(), 0644), 0);
+  WriteText(dir + "/m.csv", "observations,name\nfifo.csv,f\na.csv,a\n");
+  const auto r =
+      RunEocal("batch --output_dir=" + dir + "/out --manifest=" + dir + "/m.csv");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("survey f failed"));
+  EXPECT_THAT(r.output, HasSubstr("not a regular file"));
+  EXPECT_TRUE(eocal_test::FileExists(dir + "/out/a.json"));
+}
+
 TEST(BatchTest, ManifestErrorsNameTheFileLineAndColumn) {
   const std::string dir = TempDir();
   eocal::BatchSurvey defaults;

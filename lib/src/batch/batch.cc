@@ -160,6 +160,14 @@ std::string ContentHash(const std::string& path, uint64_t* size) {
 }
 
 CalibrationRecord::InputIdentity IdentityOf(const BatchSurvey& survey) {
+  // A survey is read twice (its identity, then its data), and a FIFO without a writer would block
+  // the whole batch: only regular files (and what links to one).
+  struct stat st;
+  if (::stat(survey.observations_path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
+    throw Error(SourceLocation{survey.observations_path, 0, 0},
+                S_ISDIR(st.st_mode) ? "is a directory"
+                                    : "is not a regular file (a FIFO, socket or device)",
+                "a batch reads each survey from a file: save it to one first");
   CalibrationRecord::InputIdentity id;
   id.path = survey.observations_path;
   id.fnv1a64 = ContentHash(survey.observations_path, &id.size);

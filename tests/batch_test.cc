@@ -242,12 +242,24 @@ TEST(BatchTest, AFifoFailsItsRowAndTheOthersRun) {
   WriteSurvey(dir + "/a.csv", 1);
   ASSERT_EQ(::mkfifo((dir + "/fifo.csv").c_str(), 0644), 0);
   WriteText(dir + "/m.csv", "observations,name\nfifo.csv,f\na.csv,a\n");
-  const auto r =
-      RunEocal("batch --output_dir=" + dir + "/out --manifest=" + dir + "/m.csv");
+  const auto r = RunEocal("batch --output_dir=" + dir + "/out --manifest=" + dir + "/m.csv");
   EXPECT_EQ(r.exit_code, 3) << r.output;
   EXPECT_THAT(r.output, HasSubstr("survey f failed"));
   EXPECT_THAT(r.output, HasSubstr("not a regular file"));
   EXPECT_TRUE(eocal_test::FileExists(dir + "/out/a.json"));
+}
+
+// What a killed batch left (NAME.json.tmp.XXXXXX) is removed by the next; others' files stay.
+TEST(BatchTest, TheNextBatchRemovesAKilledOnesTemporaries) {
+  const std::string dir = TempDir();
+  ::mkdir((dir + "/out").c_str(), 0755);
+  WriteSurvey(dir + "/a.csv", 1);
+  for (const char* name : {"a.json.tmp.Ab12Cd", "summary.csv.tmp.xYz789", "mine.txt.tmp.abcdef"})
+    WriteText(dir + "/out/" + name, "partial\n");
+  ASSERT_EQ(RunEocal("batch --output_dir=" + dir + "/out " + dir + "/a.csv").exit_code, 0);
+  EXPECT_FALSE(eocal_test::FileExists(dir + "/out/a.json.tmp.Ab12Cd"));
+  EXPECT_FALSE(eocal_test::FileExists(dir + "/out/summary.csv.tmp.xYz789"));
+  EXPECT_TRUE(eocal_test::FileExists(dir + "/out/mine.txt.tmp.abcdef"));
 }
 
 TEST(BatchTest, ManifestErrorsNameTheFileLineAndColumn) {

@@ -1,6 +1,7 @@
 // Running a batch of surveys on a pool of threads (batch.h).
 #include "eocal/batch.h"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
@@ -164,10 +165,10 @@ CalibrationRecord::InputIdentity IdentityOf(const BatchSurvey& survey) {
   // the whole batch: only regular files (and what links to one).
   struct stat st;
   if (::stat(survey.observations_path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))
-    throw Error(SourceLocation{survey.observations_path, 0, 0},
-                S_ISDIR(st.st_mode) ? "is a directory"
-                                    : "is not a regular file (a FIFO, socket or device)",
-                "a batch reads each survey from a file: save it to one first");
+    throw Error(
+        SourceLocation{survey.observations_path, 0, 0},
+        S_ISDIR(st.st_mode) ? "is a directory" : "is not a regular file (a FIFO, socket or device)",
+        "a batch reads each survey from a file: save it to one first");
   CalibrationRecord::InputIdentity id;
   id.path = survey.observations_path;
   id.fnv1a64 = ContentHash(survey.observations_path, &id.size);
@@ -320,8 +321,15 @@ BatchRow RunSurvey(const BatchOptions& options, const BatchSurvey& survey) {
 void CheckOutputDirectory(const std::string& dir) {
   struct stat st;
   if (dir.empty()) throw Error("no output directory given", "give the directory for the outputs");
-  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+  if (::stat(dir.c_str(), &st) != 0)
     throw Error("the output directory " + dir + " does not exist", "create it first (mkdir -p)");
+  if (!S_ISDIR(st.st_mode))
+    throw Error("the output directory " + dir + " is not a directory (" +
+                    (S_ISCHR(st.st_mode)   ? "a device"
+                     : S_ISREG(st.st_mode) ? "a file"
+                                           : "not a directory") +
+                    ")",
+                "give a directory for the outputs");
   if (::access(dir.c_str(), W_OK) != 0)
     throw Error("the output directory " + dir + " is not writable", "check its permissions");
 }
@@ -370,6 +378,27 @@ void CheckOutputsAgainstInputs(const BatchOptions& options,
   }
 }
 
+// The temporary files (NAME.json.tmp.XXXXXX, ...) that a batch killed before it could remove them
+// left beside its outputs: removed by the next batch into the directory, which holds its lock.
+void RemoveStaleTemporaries(const BatchOptions& options, const std::vector<BatchSurvey>& surveys) {
+  std::set<std::string> derived = {"summary.csv", "summary.json", "drift.html"};
+  for (const BatchSurvey& s : surveys) derived.insert({s.name + ".json", s.name + ".html"});
+  DIR* d = ::opendir(options.output_dir.c_str());
+  if (d == nullptr) return;
+  std::vector<std::string> stale;
+  while (const dirent* e = ::readdir(d)) {
+    const std::string name = e->d_name;
+    const size_t at = name.rfind(".tmp.");
+    if (at == std::string::npos || name.size() != at + 5 + 6) continue;
+    const std::string base = name.substr(0, at);
+    // A shard's summary.I-of-N.csv is derived too.
+    if (derived.count(base) || base.rfind("summary.", 0) == 0 || base.rfind("drift.", 0) == 0)
+      stale.push_back(options.output_dir + "/" + name);
+  }
+  ::closedir(d);
+  for (const std::string& path : stale) ::unlink(path.c_str());
+}
+
 }  // namespace
 
 BatchDirectoryLock::BatchDirectoryLock(const std::string& output_dir) {
@@ -401,6 +430,7 @@ void RunBatch(const BatchOptions& options, const std::vector<BatchSurvey>& surve
   std::optional<BatchDirectoryLock> lock;
   if (options.lock_output_dir) lock.emplace(options.output_dir);
   CheckOutputsAgainstInputs(options, surveys);
+  RemoveStaleTemporaries(options, surveys);
   std::set<std::string> names;
   for (const BatchSurvey& s : surveys) {
     internal::CheckBatchName(s.name);

@@ -443,8 +443,11 @@ std::vector<Entry> MakeAnalysisEntries() {
                               "pointing error at directions not used in the fit, per axis, next "
                               "to the fit's own RMS."),
                        0.0, false, 1e9, false),
-               {[](const std::string& v, const std::string&, CalibrateOptions* o) {
+               {[](const std::string& v, const std::string& spelled, CalibrateOptions* o) {
                   o->cross_validate_folds = static_cast<int>(std::strtod(v.c_str(), nullptr));
+                  if (o->cross_validate_folds == 1)
+                    throw Error(spelled + "=1 holds every target out at once: nothing to fit",
+                                "give 0 (none) or at least 2 folds (e.g. 10)");
                 },
                 [](const CalibrateOptions& o) { return std::to_string(o.cross_validate_folds); }}});
   v.push_back({Option("data_snooping", OptionKind::kBool, "", "false", kForCeres,

@@ -267,7 +267,8 @@ CalibrationFile ReadCalibrationFile(const std::string& path, size_t max_bytes) {
   const size_t bom = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;
   const size_t first = text.find_first_not_of(" \t\r\n", bom);
   CalibrationFile file;
-  if (first != std::string::npos && text[first] != '{') {
+  // A JSON document (an object; an array is a JSON error, not a term list) or a term list.
+  if (first != std::string::npos && text[first] != '{' && text[first] != '[') {
     const TpointTermList list = ParseTpointTermList(text, path);
     file.record = RecordFromTermList(list, path);
     file.south_zero_azimuth = list.south_zero;

@@ -770,8 +770,23 @@ CalibrationRecord ParseCalibrationJson(const std::string& input, const std::stri
     if (colon != std::string::npos) what = what.substr(colon);
     throw Error(SourceLocation{source, line, column}, "invalid JSON: " + what,
                 "give a calibration file written by `eocal calibrate`");
+  } catch (const nlohmann::json::out_of_range& e) {
+    // out_of_range.406, a number too large for a double: the library gives the number, not where
+    // it is; found again in the text.
+    const std::string what = e.what();
+    const size_t open = what.find('\''), close = what.rfind('\'');
+    const std::string number =
+        open != std::string::npos && close > open ? what.substr(open + 1, close - open - 1) : "";
+    int line = 0, column = 0;
+    const size_t at = number.empty() ? std::string_view::npos : text.find(number);
+    if (at != std::string_view::npos) {
+      line = 1, column = 1;
+      for (size_t i = 0; i < at; ++i) text[i] == '\n' ? (++line, column = 1) : ++column;
+    }
+    throw Error(SourceLocation{source, line, column},
+                "invalid JSON: the number " + number + " is beyond the range of a double",
+                "write a finite number (at most about 1.8e308 in magnitude)");
   } catch (const nlohmann::json::exception& e) {
-    // E.g. out_of_range.406, a number too large for a double: no position is reported.
     throw Error(SourceLocation{source, 0, 0}, std::string("invalid JSON: ") + e.what(),
                 "give a calibration file written by `eocal calibrate`");
   }

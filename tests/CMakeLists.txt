@@ -99,7 +99,7 @@ if(EOCAL_PYTHON3)
 endif()
 
 # The fuzz targets' corpora (and past crashes) replayed through their entry points.
-foreach(target csv json apply tpoint)
+foreach(target csv json apply tpoint manifest)
   add_executable(${target}_fuzz_replay ${PROJECT_SOURCE_DIR}/fuzz/${target}_fuzzer.cc ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cc)
   target_link_libraries(${target}_fuzz_replay PRIVATE eocal::eocal)
   add_test(NAME fuzz_replay_${target} COMMAND ${target}_fuzz_replay ${PROJECT_SOURCE_DIR}/fuzz/corpus/${target})

@@ -48,6 +48,10 @@ struct BatchSurvey {
 // refit, max_iterations, data_snooping, w_test_alpha. An unknown column, an invalid value or a
 // repeated name is an error with the manifest's file, line and column (the batch does not start).
 std::vector<BatchSurvey> ReadBatchManifest(const std::string& path, const BatchSurvey& defaults);
+// The same on the manifest's text; `path` names it in messages and its directory is that of the
+// relative paths.
+std::vector<BatchSurvey> ParseBatchManifest(const std::string& text, const std::string& path,
+                                            const BatchSurvey& defaults);
 
 // Surveys for a list of observation files with common options: `defaults` with the path and
 // the name (the file name without its extension; two files of the same name are an error).

@@ -95,8 +95,9 @@ class ManifestReader {
   ManifestReader(const std::string& path, const BatchSurvey& defaults)
       : path_(path), dir_(DirectoryOf(path)), defaults_(defaults), lexer_(path) {}
 
-  std::vector<BatchSurvey> Read() {
-    const std::string text = ReadFileToString(path_);
+  std::vector<BatchSurvey> Read() { return Parse(ReadFileToString(path_)); }
+
+  std::vector<BatchSurvey> Parse(const std::string& text) {
     internal::ContentLines lines(internal::StripBom(text), lexer_, 1 << 16, "#", "a manifest line");
     std::vector<Field> fields;
     header_ = internal::ReadCsvHeader(&lines, &lexer_, &fields,
@@ -230,6 +231,11 @@ class ManifestReader {
 };
 
 }  // namespace
+
+std::vector<BatchSurvey> ParseBatchManifest(const std::string& text, const std::string& path,
+                                            const BatchSurvey& defaults) {
+  return ManifestReader(path, defaults).Parse(text);
+}
 
 std::vector<BatchSurvey> ReadBatchManifest(const std::string& path, const BatchSurvey& defaults) {
   return ManifestReader(path, defaults).Read();

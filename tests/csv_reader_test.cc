@@ -53,6 +53,17 @@ TEST(CsvReader, ReadsThePaperExample) {
   EXPECT_EQ(set.observations[0].source_line, 8);  // 6 comment lines, the header on line 7
 }
 
+// One rule for weights in every reader: any positive finite weight, or 0 to mask (issue 26, 8).
+TEST(CsvReader, AnyPositiveFiniteWeight) {
+  const std::string head = "gimbal_az_deg,gimbal_el_deg,ref_az_deg,ref_el_deg,weight\n";
+  const ObservationSet set = Parse(head + "1,2,1,2,1e300\n3,4,3,4,1e-300\n5,6,5,6,0\n");
+  EXPECT_EQ(set.observations[0].weight, 1e300);
+  EXPECT_EQ(set.observations[1].weight, 1e-300);
+  EXPECT_TRUE(set.observations[2].masked());
+  for (const char* bad : {"-1", "inf", "nan", "1e400"})
+    EXPECT_THROW(Parse(head + "1,2,1,2," + std::string(bad) + "\n"), Error) << bad;
+}
+
 TEST(CsvReader, ColumnsInAnyOrderWithCommentsBlankLinesCrlfAndBom) {
   const std::string text =
       "\xEF\xBB\xBF# comment\r\n\r\nref_el_deg, ref_az_deg ,gimbal_el_deg,gimbal_az_deg,weight\r\n"

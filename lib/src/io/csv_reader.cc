@@ -374,11 +374,16 @@ class Parser {
                     "leave the cell empty when the laser range is not measured");
     }
     if (const Field* f = Optional(fields, kWeight)) {
+      // Any positive finite weight (the result is invariant to a common scale), or 0 to mask:
+      // the rule of every reader and of data built in code (observations.h).
       o->weight = Number(*f, line_no, kWeight);
-      if (o->weight != 0.0)
-        CheckPositive(o->weight, *f, line_no, kWeight,
-                      "weights must be > 0, or 0 to mask the observation (left out of the fit, "
-                      "kept in the outputs)");
+      if (!(o->weight >= 0.0)) {
+        char buf[160];
+        std::snprintf(buf, sizeof(buf), "column 'weight': %.10g must be > 0, or 0", o->weight);
+        Fail(line_no, f->column, buf,
+             "weights must be > 0, or 0 to mask the observation (left out of the fit, kept in "
+             "the outputs)");
+      }
     }
   }
 

@@ -2,10 +2,13 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <type_traits>
 
 #include "base/ordered_chunks.h"
@@ -307,8 +310,15 @@ void CheckCovariance(const ParameterMatrix& cov, const std::string& source) {
   if ((m - m.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
     Bad(source, "'covariance.matrix' is not symmetric");
   // Scale-free test: the correlation matrix D^-1/2 C D^-1/2 has eigenvalues >= 0.
-  for (int a = 0; a < n; ++a)
+  for (int a = 0; a < n; ++a) {
     if (!(m(a, a) >= 0.0)) Bad(source, "'covariance.matrix' has a negative variance");
+    const ParameterInfo& info = InfoOfParameter(rows[a]);
+    if (m(a, a) > info.max_abs * info.max_abs)
+      Bad(source, "/covariance/matrix/" + std::to_string(rows[a]) + "/" + std::to_string(rows[a]) +
+                      ": the variance of " + info.json_key +
+                      " is beyond its bound (a sigma above " + FormatTermNumber(info.max_abs) +
+                      ")");
+  }
   Eigen::VectorXd d = m.diagonal().cwiseSqrt();
   for (int a = 0; a < n; ++a) d[a] = d[a] > 0.0 ? 1.0 / d[a] : 0.0;
   const Eigen::MatrixXd corr = d.asDiagonal() * m * d.asDiagonal();
@@ -350,6 +360,28 @@ Eigen::Matrix3d ReadRotation(const Json& j, const std::string& source) {
   return NearestRotation(rot);  // removes the rounding of a printed matrix
 }
 
+// The Euler angles, when the file has them, say what the matrix says (a hand-edited angle would
+// otherwise be ignored): the matrices of the two agree to 1e-9.
+void CheckEulerAgrees(const Json& j, const Eigen::Matrix3d& rotation, const std::string& source) {
+  auto it = j.find("euler_xyz_deg");
+  if (it == j.end()) return;
+  if (!it->is_object()) Bad(source, "/euler_xyz_deg is not an object of roll, pitch and yaw");
+  EulerXyzDeg e;
+  e.roll_deg = GetNumber(*it, "roll", source);
+  e.pitch_deg = GetNumber(*it, "pitch", source);
+  e.yaw_deg = GetNumber(*it, "yaw", source);
+  if ((RotationFromEulerXyz(e) - rotation).cwiseAbs().maxCoeff() > 1e-9) {
+    const EulerXyzDeg m = EulerXyzFromRotation(rotation);
+    char buf[320];
+    std::snprintf(buf, sizeof(buf),
+                  "/euler_xyz_deg (roll %.9g, pitch %.9g, yaw %.9g deg) disagrees with "
+                  "/rotation_matrix (roll %.9g, pitch %.9g, yaw %.9g deg)",
+                  e.roll_deg, e.pitch_deg, e.yaw_deg, m.roll_deg, m.pitch_deg, m.yaw_deg);
+    throw Error(SourceLocation{source, 0, 0}, std::string("invalid calibration JSON: ") + buf,
+                "the rotation is read from rotation_matrix: edit both, or delete euler_xyz_deg");
+  }
+}
+
 void ReadParameters(const Json& j, const std::string& source, CalibrationRecord* r) {
   const Json& format = Get(j, "format", source);
   if (!format.is_string() || format.get<std::string>() != "eocal-calibration-1")
@@ -361,6 +393,7 @@ void ReadParameters(const Json& j, const std::string& source, CalibrationRecord*
       !ParseAzimuthConvention(conv.get<std::string>(), &r->calibration.convention))
     Bad(source, "'azimuth_convention' must be \"north_cw\" or \"x_ccw\"");
   r->calibration.local_from_gimbal = ReadRotation(j, source);
+  CheckEulerAgrees(j, r->calibration.local_from_gimbal, source);
   const Json& t = Get(j, "translation", source);
   if (!t.is_array() || t.size() != 3) Bad(source, "'translation' must be 3 numbers");
   for (int a = 0; a < 3; ++a)
@@ -379,18 +412,40 @@ void ReadParameters(const Json& j, const std::string& source, CalibrationRecord*
   ReadOptional(j, "sky_rms_arcsec", &r->sky_rms_arcsec);
 }
 
+// The covariance's "order" is the 7 parameters' sigma keys, in ParameterIndex order.
+void CheckCovarianceOrder(const Json& covariance, const std::string& source) {
+  auto order = covariance.find("order");
+  if (order == covariance.end()) return;
+  std::string expected;
+  for (int k = 0; k < kNumParameters; ++k)
+    expected += std::string(k ? ", " : "") + InfoOfParameter(k).json_key;
+  bool ok = order->is_array() && order->size() == kNumParameters;
+  for (int k = 0; ok && k < kNumParameters; ++k)
+    ok = (*order)[k].is_string() && (*order)[k].get<std::string>() == InfoOfParameter(k).json_key;
+  if (!ok)
+    Bad(source, "/covariance/order must be [" + expected + "] (the matrix is in that order)");
+}
+
 void ReadSigmas(const Json& j, const std::string& source, CalibrationRecord* r) {
   if (auto it = j.find("sigma"); it != j.end() && it->is_object()) {
     r->has_sigma = true;
     const auto reasons = j.find("sigma_null_reasons");
     for (int k = 0; k < kNumParameters; ++k) {
       const char* key = InfoOfParameter(k).json_key;
-      if (auto s = it->find(key); s != it->end() && s->is_number()) r->sigma[k].value = *s;
+      if (auto s = it->find(key); s != it->end() && !s->is_null()) {
+        if (!s->is_number() || !(s->get<double>() >= 0.0) ||
+            !(s->get<double>() <= InfoOfParameter(k).max_abs))
+          Bad(source, std::string("/sigma/") + key + " must be null or a number from 0 to " +
+                          FormatTermNumber(InfoOfParameter(k).max_abs));
+        r->sigma[k].value = s->get<double>();
+      }
       if (reasons != j.end() && reasons->is_object())
         ReadOptional(*reasons, key, &r->sigma[k].reason);
     }
   }
-  if (auto it = j.find("covariance"); it != j.end() && it->is_object()) {
+  if (auto it = j.find("covariance"); it != j.end() && !it->is_null()) {
+    if (!it->is_object()) Bad(source, "/covariance must be an object of order and matrix");
+    CheckCovarianceOrder(*it, source);
     const Json& m = Get(*it, "matrix", source);
     if (!m.is_array() || m.size() != kNumParameters) Bad(source, "'covariance.matrix' must be 7x7");
     ParameterMatrix cov;
@@ -409,7 +464,11 @@ void ReadSigmas(const Json& j, const std::string& source, CalibrationRecord* r) 
 
 void ReadTerms(const Json& j, const std::string& source, CalibrationRecord* r) {
   auto it = j.find("terms");
-  if (it == j.end() || !it->is_object()) return;
+  if (it == j.end() || it->is_null()) return;
+  if (!it->is_object()) Bad(source, "/terms must be an object of terms");
+  for (const auto& [name, value] : it->items())
+    if (FindTerm(name) < 0 || TermName(FindTerm(name)) != name)
+      Bad(source, "/terms/" + name + " is not a term eocal knows (" + TermNamesText() + ")");
   for (int k = 0; k < kNumTerms; ++k) {
     auto t = it->find(TermName(k));
     if (t == it->end()) continue;
@@ -745,6 +804,42 @@ void WriteCalibrationJson(const std::string& path, const CalibrationRecord& reco
   WriteFileAtomically(path, FormatCalibrationJson(record));
 }
 
+// A parser callback that refuses a key given twice in one object (the JSON library would keep
+// the last silently), naming it by its JSON pointer.
+Json::parser_callback_t DuplicateKeyRefuser(const std::string& source) {
+  struct Level {
+    std::string name;  // of this value in its parent ("" for an array element or the root)
+    std::vector<std::string> keys;  // few per object: a linear search is the fastest
+  };
+  auto levels = std::make_shared<std::vector<Level>>();
+  auto pending = std::make_shared<std::string>();
+  return [levels, pending, source](int, nlohmann::json::parse_event_t event, Json& parsed) {
+    using E = nlohmann::json::parse_event_t;
+    if (event == E::object_start || event == E::array_start) {
+      levels->push_back({*pending, {}});
+      pending->clear();
+    } else if (event == E::object_end || event == E::array_end) {
+      if (!levels->empty()) levels->pop_back();
+    } else if (event == E::key) {
+      const std::string key = parsed.get<std::string>();
+      std::vector<std::string>* keys = levels->empty() ? nullptr : &levels->back().keys;
+      if (keys != nullptr && std::find(keys->begin(), keys->end(), key) != keys->end()) {
+        std::string pointer;
+        for (size_t k = 1; k < levels->size(); ++k)
+          pointer += "/" + ((*levels)[k].name.empty() ? std::string("-") : (*levels)[k].name);
+        throw Error(SourceLocation{source, 0, 0},
+                    "invalid calibration JSON: the key " + pointer + "/" + key + " is given twice",
+                    "keep one of them: which one was meant cannot be known");
+      }
+      if (keys != nullptr) keys->push_back(key);
+      *pending = key;
+    } else if (event == E::value) {
+      pending->clear();
+    }
+    return true;
+  };
+}
+
 CalibrationRecord ParseCalibrationJson(const std::string& input, const std::string& source) {
   // A UTF-8 byte-order mark is accepted (as in the CSV readers).
   const std::string_view text = input.compare(0, 3, "\xEF\xBB\xBF") == 0
@@ -752,7 +847,7 @@ CalibrationRecord ParseCalibrationJson(const std::string& input, const std::stri
                                     : std::string_view(input);
   Json j;
   try {
-    j = Json::parse(text);
+    j = Json::parse(text, DuplicateKeyRefuser(source));
   } catch (const nlohmann::json::parse_error& e) {
     // e.byte is the 1-based byte position of the error; turn it into line and column.
     int line = 1, column = 1;

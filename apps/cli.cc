@@ -91,6 +91,25 @@ void PrintCommandHelp(const Command& command) {
   }
 }
 
+// A decimal integer, or (with `fraction`) a decimal number with an optional exponent: no
+// hexadecimal, no inf or nan.
+static bool IsDecimalNumber(const std::string& s, bool fraction) {
+  size_t i = 0, digits = 0;
+  if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+  for (; i < s.size() && std::isdigit(static_cast<unsigned char>(s[i])); ++i) ++digits;
+  if (fraction && i < s.size() && s[i] == '.')
+    for (++i; i < s.size() && std::isdigit(static_cast<unsigned char>(s[i])); ++i) ++digits;
+  if (digits == 0) return false;
+  if (fraction && i < s.size() && (s[i] == 'e' || s[i] == 'E')) {
+    ++i;
+    if (i < s.size() && (s[i] == '+' || s[i] == '-')) ++i;
+    size_t exponent = 0;
+    for (; i < s.size() && std::isdigit(static_cast<unsigned char>(s[i])); ++i) ++exponent;
+    if (exponent == 0) return false;
+  }
+  return i == s.size();
+}
+
 void ParseCommandFlags(const Command& command, int argc, char** argv, int first) {
   const std::string sub = command.name;
   const std::string hint = "see `eocal " + sub + " --help` for its flags";
@@ -127,6 +146,15 @@ void ParseCommandFlags(const Command& command, int argc, char** argv, int first)
     if (!known) throw UsageError("unknown flag --" + name + " for `eocal " + sub + "`", hint);
     if (FindUse(command, name) == nullptr && name != "v")
       throw UsageError("--" + name + " is not a flag of `eocal " + sub + "`", hint);
+    if (FlagGiven(name.c_str()))
+      throw UsageError("--" + name + " is given twice", "give each flag once (the last would win)");
+    // Numbers are decimal (gflags would also take 0x10 for 16, and inf or nan for a double).
+    if ((info.type == "double" || info.type == "int32" || info.type == "int64" ||
+         info.type == "uint64") &&
+        !IsDecimalNumber(value, info.type == "double"))
+      throw UsageError("invalid value '" + value + "' for --" + name + " (" + info.type +
+                           "): not a decimal number",
+                       "write e.g. --" + name + "=" + info.default_value);
     if (gflags::SetCommandLineOption(name.c_str(), value.c_str()).empty())
       throw UsageError("invalid value '" + value + "' for --" + name + " (" + info.type + ")",
                        hint);

@@ -629,6 +629,7 @@ TEST(Cli, EveryFlagOfEverySubcommandWorksOrIsAUsageError) {
     for (const auto& [flag, def] : own[sub]) {
       mine.insert(flag);
       if (required.count(flag)) continue;
+      if (args.find(" --" + flag + "=") != std::string::npos) continue;  // given once already
       const std::string given = args + " --" + flag + "='" + def + "'";
       const bool needs_paper_flow = sub == "calibrate" && paper.count(flag);
       const auto r = RunEocal(given + (needs_paper_flow ? " --initial=paper" : ""));

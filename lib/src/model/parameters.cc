@@ -4,6 +4,8 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 namespace eocal {
 namespace {
@@ -39,7 +41,10 @@ std::string Upper(std::string s) {
 
 // Calls fn(name) for each non-empty, trimmed, comma-separated name; stops at the first false.
 template <typename Fn>
-bool ForEachName(const std::string& list, Fn fn) {
+bool ForEachName(const std::string& list, Fn fn, std::string* error) {
+  // An empty list names nothing; in a list, every item is a name, each once (case-insensitive).
+  if (list.find_first_not_of(" \t") == std::string::npos) return true;
+  std::vector<std::string> seen;
   size_t start = 0;
   while (start <= list.size()) {
     size_t comma = list.find(',', start);
@@ -48,7 +53,17 @@ bool ForEachName(const std::string& list, Fn fn) {
     start = comma + 1;
     name.erase(0, name.find_first_not_of(" \t"));
     name.erase(name.find_last_not_of(" \t") + 1);
-    if (!name.empty() && !fn(name)) return false;
+    if (name.empty()) {
+      *error = "an empty name in the list '" + list + "' (names are separated by single commas)";
+      return false;
+    }
+    const std::string upper = Upper(name);
+    if (std::find(seen.begin(), seen.end(), upper) != seen.end()) {
+      *error = name + " is listed twice in '" + list + "'";
+      return false;
+    }
+    seen.push_back(upper);
+    if (!fn(name)) return false;
   }
   return true;
 }
@@ -99,16 +114,19 @@ std::string TermNamesText() {
 
 bool ParseTermList(const std::string& list, TermSet* terms, std::string* error) {
   terms->fill(false);
-  return ForEachName(list, [&](const std::string& name) {
-    if (IsIndexOrTilt(Upper(name), error)) return false;
-    const int k = FindTerm(name);
-    if (k < 0) {
-      *error = "unknown term '" + name + "' (terms: " + TermNamesText() + ")";
-      return false;
-    }
-    (*terms)[k] = true;
-    return true;
-  });
+  return ForEachName(
+      list,
+      [&](const std::string& name) {
+        if (IsIndexOrTilt(Upper(name), error)) return false;
+        const int k = FindTerm(name);
+        if (k < 0) {
+          *error = "unknown term '" + name + "' (terms: " + TermNamesText() + ")";
+          return false;
+        }
+        (*terms)[k] = true;
+        return true;
+      },
+      error);
 }
 
 bool FixedParameters::IsFixed(int k) const {
@@ -128,27 +146,30 @@ std::string FixableNamesText() {
 }
 
 bool FixedParameters::Parse(const std::string& list, std::string* error) {
-  return ForEachName(list, [&](const std::string& name) {
-    std::string lower = name;
-    std::transform(lower.begin(), lower.end(), lower.begin(),
-                   [](unsigned char c) { return std::tolower(c); });
-    if (lower == "rotation") {
-      rotation = true;
-    } else if (lower == "translation") {
-      translation.fill(true);
-    } else if (lower == "tx" || lower == "ty" || lower == "tz") {
-      translation[lower[1] - 'x'] = true;
-    } else if (lower == "pitch_offset") {
-      pitch_offset = true;
-    } else if (FindTerm(name) >= 0) {
-      terms[FindTerm(name)] = true;
-    } else {
-      if (!IsIndexOrTilt(Upper(name), error))
-        *error = "unknown parameter '" + name + "' (fixable: " + FixableNamesText() + ")";
-      return false;
-    }
-    return true;
-  });
+  return ForEachName(
+      list,
+      [&](const std::string& name) {
+        std::string lower = name;
+        std::transform(lower.begin(), lower.end(), lower.begin(),
+                       [](unsigned char c) { return std::tolower(c); });
+        if (lower == "rotation") {
+          rotation = true;
+        } else if (lower == "translation") {
+          translation.fill(true);
+        } else if (lower == "tx" || lower == "ty" || lower == "tz") {
+          translation[lower[1] - 'x'] = true;
+        } else if (lower == "pitch_offset") {
+          pitch_offset = true;
+        } else if (FindTerm(name) >= 0) {
+          terms[FindTerm(name)] = true;
+        } else {
+          if (!IsIndexOrTilt(Upper(name), error))
+            *error = "unknown parameter '" + name + "' (fixable: " + FixableNamesText() + ")";
+          return false;
+        }
+        return true;
+      },
+      error);
 }
 
 std::optional<double> TermEstimate::t_statistic() const {

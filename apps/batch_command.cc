@@ -156,6 +156,9 @@ int RunBatch() {
   const bool labelled = std::any_of(surveys.begin(), surveys.end(),
                                     [](const eocal::BatchSurvey& s) { return !s.label.empty(); });
   eocal::DriftOptions drift;
+  if (!(FLAGS_drift_sigmas > 0.0))
+    throw UsageError("--drift_sigmas must be > 0 (got " + std::to_string(FLAGS_drift_sigmas) + ")",
+                     "a step is flagged beyond this many combined sigmas; the default is 3");
   drift.flag_sigmas = FLAGS_drift_sigmas;
   if (labelled) outputs.AddOutput("drift report", paths.drift_report);
   for (const char* flag : {"summary CSV", "summary JSON", "drift report"})

@@ -338,6 +338,11 @@ TEST(BatchTest, LabelsAreIso8601) {
   for (const char* bad : {"2026-13-01", "2026-12-1", "26-12-13", "2026-12-13T25:00",
                           "2026-12-13T12", "2026-12-13X", "2026-12-13T12:00+1"})
     EXPECT_THROW(DaysOfLabel(bad), eocal::Error) << bad;
+  for (const char* bad : {"2026-02-30", "2023-02-29", "2026-04-31", "2026-12-13T21:05+25:00",
+                          "2026-12-13T21:05-12:60"})
+    EXPECT_THROW(eocal::internal::DaysOfLabel(bad), eocal::Error) << bad;
+  EXPECT_NO_THROW(eocal::internal::DaysOfLabel("2024-02-29"));
+  EXPECT_NO_THROW(eocal::internal::DaysOfLabel("2026-12-13T21:05+14:00"));
 }
 
 TEST(BatchTest, DriftFlagsAStepBeyondThreeCombinedSigmas) {

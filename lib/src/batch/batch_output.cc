@@ -25,7 +25,10 @@ double DaysOfLabel(const std::string& label) {
                 "write e.g. 2026-12-13, 2026-12-13T21:05 or 2026-12-13T21:05:30Z");
   };
   if (std::sscanf(s, "%4d-%2d-%2d%n", &y, &mo, &d, &consumed) != 3 || consumed != 10) fail();
-  if (mo < 1 || mo > 12 || d < 1 || d > 31) fail();
+  // A day the month has (29 February in leap years only).
+  const bool leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
+  const int month_days[] = {31, leap ? 29 : 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
+  if (mo < 1 || mo > 12 || d < 1 || d > month_days[mo - 1]) fail();
   size_t at = 10;
   double offset_minutes = 0.0;
   if (at < label.size()) {
@@ -43,6 +46,7 @@ double DaysOfLabel(const std::string& label) {
     } else if (at < label.size() && (label[at] == '+' || label[at] == '-')) {
       int oh = 0, om = 0;
       if (std::sscanf(s + at + 1, "%2d:%2d%n", &oh, &om, &consumed) != 2 || consumed != 5) fail();
+      if (oh > 23 || om > 59) fail();  // UTC offsets are within +-23:59 (real ones +-14:00)
       offset_minutes = (label[at] == '+' ? 1 : -1) * (oh * 60.0 + om);
       at += 6;
     }

@@ -49,6 +49,15 @@ DEFINE_bool(directions, false,
 DEFINE_uint64(seed, 1, "simulate: random seed; the same seed gives the same files.");
 
 namespace eocal_cli {
+namespace {
+
+std::string FormatNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%g", v);
+  return buf;
+}
+
+}  // namespace
 
 int RunSimulate() {
   if (FLAGS_output.empty())
@@ -72,6 +81,28 @@ int RunSimulate() {
                          "drop --" + std::string(flag) + ", or drop --truth");
     truth = eocal::ReadCalibrationJson(FLAGS_truth).calibration;
   } else {
+    // Each truth flag within its parameter's bound, checked before any wrapping (parameters.h).
+    const std::pair<const char*, std::pair<double, const eocal::ParameterInfo*>> truths[] = {
+        {"roll_deg", {FLAGS_roll_deg, &eocal::InfoOfParameter(eocal::kRoll)}},
+        {"pitch_deg", {FLAGS_pitch_deg, &eocal::InfoOfParameter(eocal::kPitch)}},
+        {"yaw_deg", {FLAGS_yaw_deg, &eocal::InfoOfParameter(eocal::kYaw)}},
+        {"tx", {FLAGS_tx, &eocal::InfoOfParameter(eocal::kTx)}},
+        {"ty", {FLAGS_ty, &eocal::InfoOfParameter(eocal::kTy)}},
+        {"tz", {FLAGS_tz, &eocal::InfoOfParameter(eocal::kTz)}},
+        {"pitch_offset_deg",
+         {FLAGS_pitch_offset_deg, &eocal::InfoOfParameter(eocal::kPitchOffset)}},
+        {"ca_arcsec", {FLAGS_ca_arcsec, &eocal::InfoOfTerm(eocal::kTermCA)}},
+        {"npae_arcsec", {FLAGS_npae_arcsec, &eocal::InfoOfTerm(eocal::kTermNPAE)}},
+        {"tf_arcsec", {FLAGS_tf_arcsec, &eocal::InfoOfTerm(eocal::kTermTF)}},
+        {"tx_arcsec", {FLAGS_tx_arcsec, &eocal::InfoOfTerm(eocal::kTermTX)}},
+        {"rc_m", {FLAGS_rc_m, &eocal::InfoOfTerm(eocal::kTermRC)}},
+        {"rs_ppm", {FLAGS_rs_ppm, &eocal::InfoOfTerm(eocal::kTermRS)}}};
+    for (const auto& [flag, value_info] : truths)
+      if (!eocal::IsPlausibleValue(*value_info.second, value_info.first))
+        throw UsageError("--" + std::string(flag) + "=" + FormatNumber(value_info.first) +
+                             " is beyond its bound (at most " +
+                             FormatNumber(value_info.second->max_abs) + " in magnitude)",
+                         "give a truth a real tracker could have");
     truth = eocal::Calibration::FromParameters({FLAGS_roll_deg, FLAGS_pitch_deg, FLAGS_yaw_deg},
                                                Eigen::Vector3d(FLAGS_tx, FLAGS_ty, FLAGS_tz),
                                                FLAGS_pitch_offset_deg, ConventionFromFlags());

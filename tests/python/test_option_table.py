@@ -5,13 +5,14 @@ and the value given."""
 import csv
 import json
 import os
+import shutil
 import subprocess
 
 import pytest
 
 import eocal
 
-EOCAL = os.environ.get("EOCAL_BINARY", "eocal")
+EOCAL = os.environ.get("EOCAL_BINARY") or shutil.which("eocal")
 
 # A value other than the default for every option (and what else it needs to take effect).
 SAMPLES = {
@@ -48,6 +49,8 @@ def as_text(value):
 
 @pytest.fixture(scope="module")
 def survey(tmp_path_factory):
+    if EOCAL is None:
+        pytest.skip("no eocal command: set EOCAL_BINARY")
     d = tmp_path_factory.mktemp("options")
     path = d / "s.csv"
     subprocess.run([EOCAL, "simulate", "--num_targets=60", "--seed=4", "--output=" + str(path)],
@@ -61,6 +64,8 @@ def test_the_table_is_the_samples_table():
 
 
 def test_every_flag_default_is_the_tables():
+    if EOCAL is None:
+        pytest.skip("no eocal command: set EOCAL_BINARY")
     # The command's --help shows each flag's default from the same table.
     text = subprocess.run([EOCAL, "calibrate", "--help"], capture_output=True, text=True).stdout
     for o in eocal.options():
@@ -110,8 +115,8 @@ def test_an_option_is_the_same_through_the_three_front_ends(survey, name):
         assert recorded == expected
 
 
-def test_python_keywords_of_the_wrong_type_name_the_keyword(survey):
-    obs = eocal.read_observations(str(survey[1]))
+def test_python_keywords_of_the_wrong_type_name_the_keyword():
+    obs = eocal.simulate(num_targets=60, seed=4)[0]
     for kw, pattern in [({"loss": 3}, "keyword loss takes a string"),
                         ({"terms": [1]}, "keyword terms takes a list of names"),
                         ({"threads": 1.5}, "keyword threads takes a whole number"),
@@ -119,14 +124,17 @@ def test_python_keywords_of_the_wrong_type_name_the_keyword(survey):
                         ({"sigma_arcsec": "5"}, "keyword sigma_arcsec takes a number"),
                         ({"sigma_arcsec": True}, "keyword sigma_arcsec takes a number"),
                         ({"use_ranges": 1}, "keyword use_ranges takes True or False"),
-                        ({"method": "svd"}, "refine\\(\\) is the ceres refinement")]:
+                        ({"method": "svd"}, "refine\\(\\) is the ceres refinement"),
+                        ({"loss": None}, "keyword loss takes a string"),
+                        ({"fix": 3}, "keyword fix takes a list of names")]:
         with pytest.raises(eocal.Error, match=pattern):
             eocal.refine(obs, **kw)
     assert eocal.refine(obs, terms="CA,NPAE").converged
+    assert eocal.refine(obs, fix="rotation").converged  # a comma list of one
 
 
-def test_cross_validation_and_term_selection_from_python(survey):
-    obs = eocal.read_observations(str(survey[1]))
+def test_cross_validation_and_term_selection_from_python():
+    obs = eocal.simulate(num_targets=60, seed=4)[0]
     cv = eocal.refine(obs, cross_validate=5).cross_validation
     assert cv["folds"] == 5 and cv["total"]["rms_arcsec"] > 0
     ts = eocal.refine(obs, terms="auto").term_selection

@@ -45,8 +45,16 @@ std::optional<eocal::GeodeticPosition> StationOf(const py::object& station) {
 
 // ----- Observations -----
 
-std::vector<double> Column(const py::object& a) {
+// A column of numbers: integers or floating point (not bool, complex, strings or objects, which a
+// cast to double would turn into numbers silently).
+std::vector<double> Column(const py::object& a, const char* name) {
   if (a.is_none()) return {};
+  const py::array probe = py::module_::import("numpy").attr("asarray")(a);
+  const char kind = probe.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u')
+    throw eocal::Error(std::string(name) + " must be an array of numbers, not of dtype " +
+                           py::str(probe.dtype()).cast<std::string>(),
+                       "give integers or floats (numpy.asarray(values, dtype=float))");
   py::array_t<double, py::array::c_style | py::array::forcecast> arr(a);
   if (arr.ndim() != 1) throw eocal::Error("a column must be a 1-D array");
   return std::vector<double>(arr.data(), arr.data() + arr.size());
@@ -61,16 +69,16 @@ ObservationSet MakeObservations(const py::object& gimbal_az_deg, const py::objec
                                 const std::string& azimuth, const py::object& station,
                                 double refraction_k) {
   eocal::ObservationColumns c;
-  c.gimbal_az_deg = Column(gimbal_az_deg);
-  c.gimbal_el_deg = Column(gimbal_el_deg);
-  c.gimbal_range_m = Column(gimbal_range_m);
-  c.ref_az_deg = Column(ref_az_deg);
-  c.ref_el_deg = Column(ref_el_deg);
-  c.ref_range_m = Column(ref_range_m);
-  c.ref_lat_deg = Column(ref_lat_deg);
-  c.ref_lon_deg = Column(ref_lon_deg);
-  c.ref_h_m = Column(ref_h_m);
-  c.weight = Column(weight);
+  c.gimbal_az_deg = Column(gimbal_az_deg, "gimbal_az_deg");
+  c.gimbal_el_deg = Column(gimbal_el_deg, "gimbal_el_deg");
+  c.gimbal_range_m = Column(gimbal_range_m, "gimbal_range_m");
+  c.ref_az_deg = Column(ref_az_deg, "ref_az_deg");
+  c.ref_el_deg = Column(ref_el_deg, "ref_el_deg");
+  c.ref_range_m = Column(ref_range_m, "ref_range_m");
+  c.ref_lat_deg = Column(ref_lat_deg, "ref_lat_deg");
+  c.ref_lon_deg = Column(ref_lon_deg, "ref_lon_deg");
+  c.ref_h_m = Column(ref_h_m, "ref_h_m");
+  c.weight = Column(weight, "weight");
   if (!face.is_none()) c.face = face.cast<std::vector<int>>();
   if (!id.is_none())
     for (const py::handle& item : id) c.id.push_back(py::str(item).cast<std::string>());

@@ -151,3 +151,17 @@ def test_docs_formats_lists_the_table():
             o["name"], kind, o["unit"], "`%s`" % o["default"] if o["default"] else "(none)",
             ", ".join(o["methods"]))
         assert row in text, row
+
+
+def test_observation_arrays_of_numbers_and_unique_ids():
+    # Complex, bool and string arrays would be cast to numbers silently; ids repeat as in the CSV
+    # (issue 26, 10).
+    import numpy as np
+    base = dict(ref_az_deg=[1, 2, 3], ref_el_deg=[1, 2, 3])
+    for bad in (np.array([1 + 1j, 2, 3]), [True, False, True], ["1", "2", "3"]):
+        with pytest.raises(eocal.Error, match="gimbal_az_deg must be an array of numbers"):
+            eocal.Observations(bad, [1, 2, 3], **base)
+    with pytest.raises(eocal.Error, match="id 'a' is also that of row 1") as e:
+        eocal.Observations([1, 2, 3], [1, 2, 3], id=["a", "b", "a"], **base)
+    assert e.value.line == 3
+    assert len(eocal.Observations(np.arange(3, dtype=np.int32), [1, 2, 3], **base)) == 3

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <string>
 
+#include "base/unique_ids.h"
+#include "base/unique_ids.h"
 #include "eocal/angles.h"
 #include "eocal/error.h"
 
@@ -26,6 +28,13 @@ class ColumnReader {
     if (geodetic_) frame_.emplace(*o_.station);
     for (size_t i = 0; i < n_; ++i) Row(i, &set.observations[i]);
     for (const std::string& id : c_.id) set.ids.push_back(id);  // none without an id column
+    // Ids are unique, as in the CSV (cross-validation and --exclude name observations by them).
+    const internal::RepeatedId repeat = internal::FindFirstRepeatedId(set.ids, 1);
+    if (repeat.later >= 0)
+      Fail(static_cast<size_t>(repeat.later), "id",
+           "id '" + std::string(set.ids[repeat.later]) + "' is also that of row " +
+               std::to_string(repeat.earlier + 1),
+           "give each observation its own id (repeated sightings of one target: T1a, T1b)");
     ValidateObservations(set);
     set.validated = true;
     return set;

@@ -1,6 +1,7 @@
 // `eocal plan`: survey design before going to the field.
 #include <gflags/gflags.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -29,6 +30,11 @@ DEFINE_int32(select, 0,
 DEFINE_string(criterion, "worst_pointing",
               "plan: the design criterion of --select: worst_pointing (the largest predicted "
               "pointing error over the map) or d_optimal (the determinant of the covariance).");
+DEFINE_int32(
+    max_candidates, 100000,
+    "plan: the most candidates a plan considers (a generated grid or a candidates file): "
+    "each costs a 7x7 information matrix, the greedy selection a pass over all of them per "
+    "selected target.");
 DEFINE_double(map_range_m, 0.0,
               "plan: the pointing-error map at targets at this range (0: at directions).");
 DECLARE_string(calibration);  // apply_command.cc
@@ -38,6 +44,10 @@ namespace {
 
 std::vector<double> NumberList(const std::string& flag, const std::string& text) {
   std::vector<double> out;
+  if (SplitList(text).size() !=
+      static_cast<size_t>(std::count(text.begin(), text.end(), ',') + (text.empty() ? 0 : 1)))
+    throw UsageError("--" + flag + ": an empty item in '" + text + "'",
+                     "give numbers separated by single commas, e.g. 5,30,60");
   for (const std::string& item : SplitList(text)) {
     char* end = nullptr;
     const double v = std::strtod(item.c_str(), &end);
@@ -70,6 +80,15 @@ std::vector<eocal::PlanTarget> CandidatesFromFlags(eocal::AzimuthConvention conv
   const std::vector<double> ranges = NumberList("grid_range_m", FLAGS_grid_range_m);
   for (double r : ranges)
     if (!(r > 0)) throw UsageError("--grid_range_m: ranges must be > 0");
+  // The size of the grid before it is made (a tiny step would ask for billions).
+  const double count = std::ceil(360.0 / FLAGS_grid_az_step_deg) * static_cast<double>(els.size()) *
+                       static_cast<double>(std::max<size_t>(1, ranges.size()));
+  if (count > FLAGS_max_candidates)
+    throw UsageError(
+        "the grid asks for " + std::to_string(static_cast<long long>(count)) +
+            " candidates, more than --max_candidates=" + std::to_string(FLAGS_max_candidates),
+        "give a coarser --grid_az_step_deg or fewer elevations and ranges, or raise "
+        "--max_candidates");
   return ranges.empty() ? eocal::SkyGridTargets(FLAGS_grid_az_step_deg, els, convention)
                         : eocal::RingTargets(FLAGS_grid_az_step_deg, els, ranges, convention);
 }
@@ -137,7 +156,13 @@ int RunPlan() {
   outputs.Check();
   KeepMessagesOffStandardOutput(outputs);
   const eocal::PlanOptions options = PlanOptionsFromFlags();
+  if (FLAGS_max_candidates < 1) throw UsageError("--max_candidates must be >= 1");
   const std::vector<eocal::PlanTarget> candidates = CandidatesFromFlags(options.nominal.convention);
+  if (candidates.size() > static_cast<size_t>(FLAGS_max_candidates))
+    throw UsageError(
+        FLAGS_candidates + " has " + std::to_string(candidates.size()) +
+            " candidates, more than --max_candidates=" + std::to_string(FLAGS_max_candidates),
+        "raise --max_candidates (each costs time in the selection), or thin the file");
   const eocal::PlanResult all = eocal::PredictSurvey(candidates, options);
   PrintPlan(all, "all candidates");
   std::vector<int> selected;
@@ -181,6 +206,7 @@ const Command kPlanCommand = {
      "grid_az_step_deg",
      "grid_el_deg",
      "grid_range_m",
+     "max_candidates",
      "azimuth",
      {"calibration",
       "A calibration JSON at which to evaluate the design (default: no installation error, in "

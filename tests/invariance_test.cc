@@ -90,14 +90,51 @@ TEST(Invariance, MillimetresInsteadOfMetresScaleOnlyTheTranslation) {
     if (o.has_gimbal_range()) o.gimbal_range *= 1000.0;
   }
   RefineOptions options = Options(), options_mm = Options();
-  options_mm.sigma_range *= 1000.0;
-  options_mm.max_translation_sigma *= 1000.0;
+  options_mm.sigma_range *= 1000.0;  // the range sigma in the survey's unit: nothing else
   RefineResult m, millimetre;
   RefineSummary ms, mms;
   RefineOk(options, set, &m, &ms);
   RefineOk(options_mm, mm, &millimetre, &mms);
   ExpectSame(m, millimetre, 1000.0, "units");
   EXPECT_EQ(ms.num_outliers, mms.num_outliers);
+}
+
+// A property over units: metres, millimetres and kilometres, each with the range sigma in its
+// unit and nothing else changed, give the same verdicts (which sigmas exist, and why not) and the
+// same sigmas but for the unit. The translation's determinability bound is relative (issue 26, 7).
+TEST(Invariance, TheUnitOfLengthChangesNothingButTheUnit) {
+  const ObservationSet set = Survey();
+  RefineResult m;
+  RefineSummary ms;
+  RefineOk(Options(), set, &m, &ms);
+  for (double unit : {1000.0, 1e-3}) {  // millimetres, kilometres
+    ObservationSet scaled = set;
+    for (Observation& o : scaled.observations) {
+      o.target_in_local *= unit;
+      if (o.has_gimbal_range()) o.gimbal_range *= unit;
+    }
+    RefineOptions options = Options();
+    options.sigma_range *= unit;
+    RefineResult r;
+    RefineSummary rs;
+    RefineOk(options, scaled, &r, &rs);
+    // The same estimate to the solver's tolerance (the kilometre survey's numbers are 1e6 times
+    // smaller than the millimetre one's: its last digits differ), the same sigmas but the unit.
+    EXPECT_LT(RotationDifferenceArcsec(m.calibration, r.calibration), 1e-4) << unit;
+    EXPECT_NEAR(m.calibration.pitch_offset_deg, r.calibration.pitch_offset_deg, 1e-8) << unit;
+    EXPECT_LT(
+        (m.calibration.translation_in_gimbal * unit - r.calibration.translation_in_gimbal).norm(),
+        1e-6 * unit)
+        << unit;
+    for (int k = 0; k < kNumParameters; ++k) {
+      ASSERT_EQ(m.sigma[k].has_value(), r.sigma[k].has_value()) << unit << ParameterName(k);
+      EXPECT_EQ(m.sigma_reason[k].empty(), r.sigma_reason[k].empty()) << unit << ParameterName(k);
+      if (!m.sigma[k]) continue;
+      const double scale = (k >= kTx && k <= kTz) ? unit : 1.0;
+      EXPECT_NEAR(*m.sigma[k] * scale, *r.sigma[k], 1e-5 * *r.sigma[k]) << unit << ParameterName(k);
+    }
+    EXPECT_EQ(ms.weakly_determined.size(), rs.weakly_determined.size()) << unit;
+  }
 }
 
 TEST(Invariance, TheOrderOfTheObservationsDoesNotMatter) {

@@ -99,9 +99,11 @@ struct RefineOptions {
   double rank_tolerance = 1e-8;
   // A parameter that is formally estimable but whose one-sigma exceeds these bounds is reported as
   // not determined (sigma null, with the reason): e.g. the translation when every target is far
-  // away and no laser range is used (its effect on the angles is ~T/range).
-  double max_translation_sigma = 1.0;  // length unit of the survey
-  double max_angle_sigma_deg = 1.0;    // roll, pitch, yaw, pitch offset
+  // away and no laser range is used (its effect on the angles is ~T/range). The translation's
+  // bound is relative to the survey's length scale, the range sigma: this many sigma_range (the
+  // default, 2 x 0.5, is 1 length unit), so that a change of unit changes nothing but the unit.
+  double max_translation_sigma_in_range_sigmas = 2.0;
+  double max_angle_sigma_deg = 1.0;  // roll, pitch, yaw, pitch offset
   // Fill RefineResult::residuals (the statistics are always computed).
   bool compute_residuals = true;
   // Compute the covariance and the identifiability analysis.

@@ -50,8 +50,8 @@ bool RefineOptions::IsValid(std::string* error) const {
   if (observations_per_block < 1) return fail("observations_per_block must be >= 1");
   if (!(rank_tolerance > 0.0 && rank_tolerance < 1.0))
     return fail("rank_tolerance must be in (0, 1)");
-  if (!(max_translation_sigma > 0.0) || !(max_angle_sigma_deg > 0.0))
-    return fail("max_translation_sigma and max_angle_sigma_deg must be > 0");
+  if (!(max_translation_sigma_in_range_sigmas > 0.0) || !(max_angle_sigma_deg > 0.0))
+    return fail("max_translation_sigma_in_range_sigmas and max_angle_sigma_deg must be > 0");
   if (AnyAxisTerm(terms) && initial_guess == InitialGuess::kGiven && initial_calibration &&
       initial_calibration->convention != AzimuthConvention::kNorthClockwise)
     return fail("axis terms are defined in the north_cw convention");

@@ -110,6 +110,11 @@ py::tuple Point(const Calibration& cal, const Array& targets, int face) {
           throw eocal::Error("target_in_local[" + std::to_string(i) + ", " + std::to_string(k) +
                                  "] is not a finite coordinate within the length limit",
                              "targets in the local ENU frame, in the length unit");
+    for (py::ssize_t i = 0; i < c.shape(0); ++i)
+      if (eocal::IsAtSensorOrigin(cal, Eigen::Vector3d(c(i, 0), c(i, 1), c(i, 2))))
+        throw eocal::Error("target_in_local[" + std::to_string(i) +
+                               "] is at the sensor's origin: there is no direction to point at",
+                           "a target must be away from the tracker");
   }
   const py::ssize_t n = targets.shape(0);
   py::array_t<double> az(n), el(n), range(n);

@@ -165,3 +165,15 @@ def test_observation_arrays_of_numbers_and_unique_ids():
         eocal.Observations([1, 2, 3], [1, 2, 3], id=["a", "b", "a"], **base)
     assert e.value.line == 3
     assert len(eocal.Observations(np.arange(3, dtype=np.int32), [1, 2, 3], **base)) == 3
+
+
+def test_point_at_the_sensor_itself_is_an_error():
+    # No direction points at the sensor's own origin (issue 26, 10): an error naming the target.
+    import numpy as np
+    obs = eocal.simulate(num_targets=60, seed=4)[0]
+    cal = eocal.refine(obs).calibration
+    sensor = np.asarray(cal.R) @ np.asarray(cal.T)  # X = R (p + T) with p = 0
+    with pytest.raises(eocal.Error, match=r"target_in_local\[1\] is at the sensor's origin"):
+        eocal.point(cal, np.array([[100.0, 50.0, 10.0], sensor]))
+    az, el, rho = eocal.point(cal, np.array([[100.0, 50.0, 10.0]]))
+    assert rho[0] > 0

@@ -93,6 +93,10 @@ Eigen::Vector3d DirectionInLocal(const Calibration& calibration, double az_deg, 
 GimbalReading GimbalCommandForTarget(const Calibration& calibration,
                                      const Eigen::Vector3d& target_in_local, int face = 1);
 
+// True when `target_in_local` is at the sensor's origin (within 1e-9 of its distance from the
+// local origin, or 1e-9 length units): it has no direction to point at.
+bool IsAtSensorOrigin(const Calibration& calibration, const Eigen::Vector3d& target_in_local);
+
 // Guidance for a target at infinity given by its direction in the local frame (range = 0).
 GimbalReading GimbalCommandForDirection(const Calibration& calibration,
                                         const Eigen::Vector3d& direction_in_local, int face = 1);

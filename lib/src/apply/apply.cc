@@ -223,6 +223,10 @@ class ApplyRun {
   std::string PointRow() const {
     const bool direction = IsDirection();
     const Eigen::Vector3d x = TargetOfRow();
+    if (!direction && IsAtSensorOrigin(cal_, x))
+      lexer_.Fail(line_no_, 1,
+                  "the target is at the sensor's origin: there is no direction to point at",
+                  "a target must be away from the tracker");
     const GuidanceCommand g =
         direction ? PointAtDirection(cal_, cov_, x) : PointAtTarget(cal_, cov_, x);
     const double units[3] = {3600.0, 3600.0, 1.0};

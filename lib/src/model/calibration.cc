@@ -1,5 +1,6 @@
 #include "eocal/calibration.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "model/axis_frame.h"
@@ -101,6 +102,12 @@ GimbalReading GimbalCommandForTarget(const Calibration& c, const Eigen::Vector3d
   const Eigen::Vector3d p =
       c.local_from_gimbal.transpose() * target_in_local - c.translation_in_gimbal;
   return CommandForPointInGimbal(c, p, c.range_terms.Reading(p.norm()), face);
+}
+
+bool IsAtSensorOrigin(const Calibration& c, const Eigen::Vector3d& target_in_local) {
+  const Eigen::Vector3d p =
+      c.local_from_gimbal.transpose() * target_in_local - c.translation_in_gimbal;
+  return p.norm() <= 1e-9 * std::max(1.0, target_in_local.norm());
 }
 
 GimbalReading GimbalCommandForDirection(const Calibration& c,

@@ -69,6 +69,18 @@ TEST(Apply, LocateAndPointInvertEachOther) {
   }
 }
 
+// An id that a spreadsheet would run as a formula gets a leading apostrophe in the results CSV
+// (issue 26, 15); others are written as given.
+TEST(Apply, AFormulaLikeIdIsNotAFormulaInTheOutput) {
+  const std::string out = ApplyCalibrationToCsv(
+      Record(false),
+      "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\n=1+2,10,5,100\n@x,11,5,100\nT1,12,5,100\n",
+      "in.csv", ApplyOptions());
+  EXPECT_NE(out.find("\n\"'=1+2\","), std::string::npos) << out;
+  EXPECT_NE(out.find("\n\"'@x\","), std::string::npos) << out;
+  EXPECT_NE(out.find("\nT1,"), std::string::npos) << out;
+}
+
 TEST(Apply, LibraryRoundTripAndPropagatedSigma) {
   const CalibrationRecord rec = Record(true);
   const GimbalReading reading{33.0, 12.0, 2500.0};

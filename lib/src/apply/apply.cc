@@ -164,7 +164,7 @@ class ApplyRun {
     const double el = Number("gimbal_el_deg", lim::kMinElevationDeg, lim::kMaxFace2ElevationDeg);
     const LocatedDirection d = LocateDirection(cal_, cov_, az, el);
     const double units[2] = {3600.0, 3600.0};  // azimuth and elevation, arcsec
-    return internal::QuoteField(Id()) + "," + Format(AzimuthOut(d.az_deg), 10) + "," +
+    return internal::QuoteTextCell(Id()) + "," + Format(AzimuthOut(d.az_deg), 10) + "," +
            Format(d.el_deg, 10) + SigmaCells(d.covariance, units, 2, 4) + "\n";
   }
 
@@ -175,7 +175,7 @@ class ApplyRun {
     r.el_deg = Number("gimbal_el_deg", lim::kMinElevationDeg, lim::kMaxElevationDeg);
     r.range = Number("gimbal_range_m", 1e-9, lim::kMaxRange);
     const LocatedTarget t = LocateTarget(cal_, cov_, r);
-    std::string out = internal::QuoteField(Id()) + "," + Format(t.target_in_local.x(), 6) + "," +
+    std::string out = internal::QuoteTextCell(Id()) + "," + Format(t.target_in_local.x(), 6) + "," +
                       Format(t.target_in_local.y(), 6) + "," + Format(t.target_in_local.z(), 6);
     if (frame_) {
       const GeodeticPosition g = frame_->GeodeticFromLocal(t.target_in_local);
@@ -233,7 +233,7 @@ class ApplyRun {
     // A direction has no range: its range and range-sigma cells stay empty.
     const std::string sigmas = direction ? SigmaCells(g.covariance, units, 2, 4) + ","
                                          : SigmaCells(g.covariance, units, 3, 4);
-    return internal::QuoteField(Id()) + "," + Format(AzimuthOut(g.command.az_deg), 10) + "," +
+    return internal::QuoteTextCell(Id()) + "," + Format(AzimuthOut(g.command.az_deg), 10) + "," +
            Format(g.command.el_deg, 10) + "," +
            (direction ? std::string() : Format(g.command.range, 6)) + sigmas + "\n";
   }

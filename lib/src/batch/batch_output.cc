@@ -94,9 +94,9 @@ void StreamBatchSummaryCsv(const BatchSummary& summary,
   for (const BatchRow& r : summary.rows) {
     out.clear();
     const bool ok = r.status != BatchStatus::kFailed;
-    out += internal::QuoteField(r.name) + "," + internal::QuoteField(r.label) + "," +
-           BatchStatusName(r.status) + "," + internal::QuoteField(r.observations_path) + "," +
-           internal::QuoteField(r.output_path) + "," + r.method + ",";
+    out += internal::QuoteTextCell(r.name) + "," + internal::QuoteTextCell(r.label) + "," +
+           BatchStatusName(r.status) + "," + internal::QuoteTextCell(r.observations_path) + "," +
+           internal::QuoteTextCell(r.output_path) + "," + r.method + ",";
     if (ok) {
       out += std::to_string(r.num_observations) + "," + std::to_string(r.num_outliers) + "," +
              (r.converged ? "true" : "false") + "," + (r.usable ? "true" : "false") + "," +
@@ -111,7 +111,7 @@ void StreamBatchSummaryCsv(const BatchSummary& summary,
       const TermEstimate* e = FindTermEstimate(r.terms, t);
       out += e ? "," + Number(e->value) + "," + SigmaText(e->sigma) : ",,";
     }
-    out += "," + internal::QuoteField(r.error) + "\n";
+    out += "," + internal::QuoteTextCell(r.error) + "\n";
     sink(out);
   }
 }

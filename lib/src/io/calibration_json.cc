@@ -778,7 +778,7 @@ void StreamResidualsCsv(const CalibrationRecord& record,
       [&](size_t begin, size_t end, std::string* chunk) {
         for (size_t i = begin; i < end; ++i) {
           const ObservationResidual& o = residuals[i];
-          *chunk += internal::QuoteField(record.residual_id(i));
+          *chunk += internal::QuoteTextCell(record.residual_id(i));
           const size_t old = chunk->size();
           chunk->resize(old + 3 * (1 + kNumberBytes) + 16);  // the numbers and flags at most
           char* p = chunk->data() + old;

@@ -42,6 +42,17 @@ std::string QuoteField(std::string_view s) {
   return out + "\"";
 }
 
+std::string QuoteTextCell(std::string_view s) {
+  if (s.empty() || std::string_view("=+-@\t\r").find(s.front()) == std::string_view::npos)
+    return QuoteField(s);
+  std::string out = "\"'";
+  for (char c : s) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+
 size_t CountByte(std::string_view text, char c) {
   constexpr uint64_t kLow7 = 0x7f7f7f7f7f7f7f7full;
   const uint64_t pattern = kByteOnes * static_cast<unsigned char>(c);

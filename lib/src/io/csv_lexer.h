@@ -27,6 +27,11 @@ bool ParseDecimal(std::string_view s, double* v, bool* finite = nullptr);
 // `s` as a CSV field: double-quoted (quotes doubled) when it holds a comma, a quote, a '#' or
 // leading/trailing spaces, so that CsvLexer::Split() reads it back unchanged.
 std::string QuoteField(std::string_view s);
+// A text cell of a CSV meant for people and spreadsheets (results, residuals, summaries): as
+// QuoteField(), and a cell that starts with =, +, -, @, a tab or a carriage return (which a
+// spreadsheet would run as a formula) gets a leading apostrophe, inside quotes, as spreadsheet
+// exports do (OWASP, "CSV injection"; docs/formats.md, "Outputs").
+std::string QuoteTextCell(std::string_view s);
 // How many bytes of `text` are `c` (eight bytes at a time: about 5x std::count).
 size_t CountByte(std::string_view text, char c);
 // At most 40 characters of `s`, with non-printable bytes escaped.

@@ -64,6 +64,11 @@ bool RefineOptions::IsValid(std::string* error) const {
     return fail("initial_guess is kGiven but initial_calibration is empty");
   if (initial_guess == InitialGuess::kClosedFormThenPaper && !paper_flow.IsValid(error))
     return false;
+  bool any_free =
+      !fixed.rotation || !fixed.pitch_offset ||
+      std::any_of(fixed.translation.begin(), fixed.translation.end(), [](bool b) { return !b; });
+  for (int k = 0; k < kNumTerms; ++k) any_free = any_free || (terms[k] && !fixed.terms[k]);
+  if (!any_free) return fail("every parameter is held fixed: nothing to estimate (shorten --fix)");
   return paper_flow.closed_form.IsValid(error);
 }
 
@@ -77,14 +82,6 @@ bool RefineOptions::IsValidFor(const ObservationSet& set, std::string* error) co
   }
   if (AnyRangeTerm(terms) && !(use_ranges && set.AnyHasGimbalRange())) {
     *error = "the range terms RC and RS need laser ranges (gimbal_range_m): drop RC and RS";
-    return false;
-  }
-  bool any_free =
-      !fixed.rotation || !fixed.pitch_offset ||
-      std::any_of(fixed.translation.begin(), fixed.translation.end(), [](bool b) { return !b; });
-  for (int k = 0; k < kNumTerms; ++k) any_free = any_free || (terms[k] && !fixed.terms[k]);
-  if (!any_free) {
-    *error = "every parameter is held fixed: nothing to estimate (shorten --fix)";
     return false;
   }
   return true;

@@ -168,7 +168,15 @@ int RunPlan() {
   std::vector<int> selected;
   eocal::PlanResult plan = all;
   if (FLAGS_select > 0) {
-    selected = eocal::SelectTargets(candidates, FLAGS_select, options);
+    // A long selection shows its progress (on a terminal: Progress's rule).
+    Progress progress("selecting");
+    eocal::PlanOptions selecting = options;
+    selecting.progress = [&](int done, int total) {
+      progress.Update(static_cast<double>(done) / total,
+                      "(" + std::to_string(done) + "/" + std::to_string(total) + " targets)");
+    };
+    selected = eocal::SelectTargets(candidates, FLAGS_select, selecting);
+    progress.Done();
     std::vector<eocal::PlanTarget> chosen;
     for (int i : selected) chosen.push_back(candidates[i]);
     plan = eocal::PredictSurvey(chosen, options);

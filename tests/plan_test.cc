@@ -69,6 +69,20 @@ RefineOptions FitOptions(const PlanOptions& o) {
   return r;
 }
 
+// A long selection reports its progress after each selected target (issue 26, 11).
+TEST(Plan, SelectionReportsItsProgress) {
+  PlanOptions options;
+  std::vector<int> calls;
+  options.progress = [&](int done, int total) {
+    EXPECT_EQ(total, 8);
+    calls.push_back(done);
+  };
+  const std::vector<PlanTarget> grid =
+      SkyGridTargets(30.0, {5.0, 30.0, 60.0}, AzimuthConvention::kNorthClockwise);
+  EXPECT_EQ(SelectTargets(grid, 8, options).size(), 8u);
+  EXPECT_EQ(calls, (std::vector<int>{1, 2, 3, 4, 5, 6, 7, 8}));
+}
+
 TEST(Plan, PredictedSigmasAreTheMonteCarloSpread) {
   std::mt19937_64 rng(11);
   PlanOptions o = GroundSurveyOptions();

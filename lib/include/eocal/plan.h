@@ -7,6 +7,7 @@
 #ifndef EOCAL_PLAN_H_
 #define EOCAL_PLAN_H_
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -45,6 +46,8 @@ struct PlanOptions {
   double map_el_min_deg = 0.0, map_el_max_deg = 80.0, map_el_step_deg = 10.0;
   double map_range = 0.0;
   DesignCriterion criterion = DesignCriterion::kWorstPointing;
+  // Called by SelectTargets() after each selected target with (selected, to select); may be empty.
+  std::function<void(int done, int total)> progress;
 
   bool IsValid(std::string* error) const;
 };

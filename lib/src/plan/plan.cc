@@ -285,6 +285,7 @@ std::vector<int> SelectTargets(const std::vector<PlanTarget>& candidates, int k,
     used[best] = true;
     chosen.push_back(best);
     f += info[best];
+    if (options.progress) options.progress(step + 1, k);
   }
   return chosen;
 }

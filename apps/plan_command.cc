@@ -118,8 +118,11 @@ eocal::PlanOptions PlanOptionsFromFlags() {
 }
 
 void PrintPlan(const eocal::PlanResult& p, const char* what) {
+  // Determined: estimable with a sigma within the practical bound (as eocal calibrate reports).
+  int determined = 0;
+  for (const eocal::PredictedSigma& s : p.sigmas) determined += s.sigma.value.has_value();
   std::fprintf(Messages(), "%s: %d targets, %d of %d parameters determined\n", what, p.num_targets,
-               p.rank, p.num_parameters);
+               std::min(determined, p.num_parameters), p.num_parameters);
   for (const std::string& u : p.undetermined)
     std::fprintf(Messages(), "  undetermined: %s\n", u.c_str());
   for (const eocal::PredictedSigma& s : p.sigmas) {

@@ -12,7 +12,9 @@
 #include "eocal/angles.h"
 #include "eocal/csv_reader.h"
 #include "eocal/error.h"
+#include "eocal/refine.h"
 #include "estimation/identifiability.h"
+#include "estimation/refine_messages.h"
 #include "estimation/solver_state.h"
 #include "io/csv_lexer.h"
 #include "io/csv_table.h"
@@ -224,7 +226,17 @@ PlanResult PredictSurvey(const std::vector<PlanTarget>& targets, const PlanOptio
     if (at == keep.end()) {
       p.sigma.reason = "held: no effect on directions";
     } else if (a.IsEstimable(e)) {
-      p.sigma.value = std::sqrt(std::max(0.0, cov(c, c)));
+      // The practical bound of eocal calibrate (refine.h): beyond it, not determined either.
+      const double sigma = std::sqrt(std::max(0.0, cov(c, c)));
+      const bool translation = c >= kTx && c <= kTz;
+      const double bound =
+          translation ? RefineOptions().max_translation_sigma_in_range_sigmas * options.sigmas.range
+          : c < kNumParameters ? RefineOptions().max_angle_sigma_deg
+                               : std::numeric_limits<double>::infinity();
+      if (sigma > bound)
+        p.sigma.reason = internal::SigmaBeyondBoundReason(sigma, translation, bound);
+      else
+        p.sigma.value = sigma;
     } else {
       p.sigma.reason = "not determined by these targets";
     }

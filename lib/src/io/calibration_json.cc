@@ -840,6 +840,53 @@ Json::parser_callback_t DuplicateKeyRefuser(const std::string& source) {
   };
 }
 
+// The first JSON pointer ("/covariance/order") in a message, or "".
+std::string PointerIn(const std::string& message) {
+  size_t at = message.find(" /");
+  if (at == std::string::npos) at = message.rfind(": /");
+  if (at == std::string::npos) return "";
+  at = message.find('/', at);
+  size_t end = at;
+  while (end < message.size() && message[end] != ' ' && message[end] != ',' && message[end] != ':')
+    ++end;
+  return message.substr(at, end - at);
+}
+
+// Where the key a JSON pointer ends at stands in `text`: each named component found as "name":
+// after the previous one (array indices are skipped), the position of the last. Line 0 when a
+// component is not found.
+SourceLocation LocateJsonPointer(std::string_view text, const std::string& pointer,
+                                 const std::string& source) {
+  SourceLocation where{source, 0, 0};
+  size_t from = 0, found = std::string_view::npos;
+  size_t start = 1;
+  while (start <= pointer.size() && !pointer.empty()) {
+    size_t slash = pointer.find('/', start);
+    if (slash == std::string::npos) slash = pointer.size();
+    const std::string name = pointer.substr(start, slash - start);
+    start = slash + 1;
+    if (name.empty() || name.find_first_not_of("0123456789") == std::string::npos) continue;
+    const std::string quoted = "\"" + name + "\"";
+    size_t at = text.find(quoted, from);
+    while (at != std::string_view::npos) {
+      size_t k = at + quoted.size();
+      while (k < text.size() &&
+             (text[k] == ' ' || text[k] == '\t' || text[k] == '\n' || text[k] == '\r'))
+        ++k;
+      if (k < text.size() && text[k] == ':') break;  // a key, not a string value
+      at = text.find(quoted, at + 1);
+    }
+    if (at == std::string_view::npos) return where;
+    found = at;
+    from = at + quoted.size();
+  }
+  if (found == std::string_view::npos) return where;
+  where.line = 1, where.column = 1;
+  for (size_t i = 0; i < found; ++i)
+    text[i] == '\n' ? (++where.line, where.column = 1) : ++where.column;
+  return where;
+}
+
 CalibrationRecord ParseCalibrationJson(const std::string& input, const std::string& source) {
   // A UTF-8 byte-order mark is accepted (as in the CSV readers).
   const std::string_view text = input.compare(0, 3, "\xEF\xBB\xBF") == 0
@@ -848,6 +895,10 @@ CalibrationRecord ParseCalibrationJson(const std::string& input, const std::stri
   Json j;
   try {
     j = Json::parse(text, DuplicateKeyRefuser(source));
+  } catch (const Error& e) {  // a duplicate key: located at its first occurrence
+    const SourceLocation at = LocateJsonPointer(text, PointerIn(e.message()), source);
+    if (at.line == 0) throw;
+    throw Error(at, e.message(), e.hint());
   } catch (const nlohmann::json::parse_error& e) {
     // e.byte is the 1-based byte position of the error; turn it into line and column.
     int line = 1, column = 1;
@@ -887,6 +938,12 @@ CalibrationRecord ParseCalibrationJson(const std::string& input, const std::stri
   }
   try {
     return CalibrationRecordFromJson(j, source);
+  } catch (const Error& e) {
+    // A semantic error names its key by a JSON pointer: give it the key's line and column too.
+    if (e.where().line != 0) throw;
+    const SourceLocation at = LocateJsonPointer(text, PointerIn(e.message()), source);
+    if (at.line == 0) throw;
+    throw Error(at, e.message(), e.hint());
   } catch (const nlohmann::json::exception& e) {
     throw Error(SourceLocation{source, 0, 0}, std::string("invalid calibration JSON: ") + e.what(),
                 "give a calibration file written by `eocal calibrate`");

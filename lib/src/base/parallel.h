@@ -34,6 +34,14 @@ namespace internal {
 // thread; a worker's stack staggered by k), and returns when every call has; at most one thread
 // when num_threads < 2. When calls throw, all still finish and the exception of the lowest k is
 // rethrown.
+// Calls worker(k) in a frame of its own, below the staggered stack of the caller: were it inlined
+// into the caller, its locals would sit in the caller's fixed frame, above the alloca, and every
+// thread's at the same addresses again (measured: the w-tests on two threads 66 -> 105 ms).
+template <typename Worker>
+__attribute__((noinline)) void CallBelowTheStagger(Worker& worker, int k) {
+  worker(k);
+}
+
 template <typename Worker>
 void RunOnThreads(int num_threads, Worker worker) {
   num_threads = std::max(1, num_threads);
@@ -41,7 +49,7 @@ void RunOnThreads(int num_threads, Worker worker) {
   auto run = [&](int k) {
     EOCAL_STAGGER_STACK(k);
     try {
-      worker(k);
+      CallBelowTheStagger(worker, k);
     } catch (...) {
       errors[k] = std::current_exception();
     }

@@ -76,6 +76,8 @@ void SetCalibrateOption(const std::string& name, const std::string& value,
 
 // The value of option `name` in `options`, as text SetCalibrateOption() takes back.
 std::string CalibrateOptionValue(const std::string& name, const CalibrateOptions& options);
+// A number as the table writes an option's value: the shortest text that reads back to it.
+std::string CalibrateOptionNumberText(double value);
 // Every option's value, in the table's order.
 std::vector<std::pair<std::string, std::string>> CalibrateOptionValues(
     const CalibrateOptions& options);

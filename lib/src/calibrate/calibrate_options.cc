@@ -36,6 +36,11 @@ std::string NumberText(double v) {
 }
 std::string BoolText(bool v) { return v ? "true" : "false"; }
 
+// The OptionMethods bit of a method.
+unsigned MethodBit(Method method) {
+  return method == Method::kCeres ? kForCeres : method == Method::kSvd ? kForSvd : kForPaper;
+}
+
 std::string TermListText(const TermSet& terms) {
   std::string out;
   for (int k = 0; k < kNumTerms; ++k)
@@ -236,6 +241,8 @@ void SetCalibrateOption(const std::string& name, const std::string& value,
   }
   e->access.set(value, spelled, options);
 }
+
+std::string CalibrateOptionNumberText(double value) { return NumberText(value); }
 
 std::string CalibrateOptionValue(const std::string& name, const CalibrateOptions& options) {
   const Entry* e = FindEntry(name);
@@ -518,9 +525,7 @@ std::optional<InertOption> FindInertOption(const CalibrateOptions& options,
                                            const std::vector<std::string>& given,
                                            bool paper_flow_runs) {
   const std::string method = MethodName(options.method);
-  const unsigned bit = options.method == Method::kCeres ? kForCeres
-                       : options.method == Method::kSvd ? kForSvd
-                                                        : kForPaper;
+  const unsigned bit = MethodBit(options.method);
   for (const CalibrateOption& o : CalibrateOptionTable()) {
     if (!Given(given, o.name)) continue;
     if (IsPaperFlowOption(o) && options.method != Method::kPaper &&
@@ -568,9 +573,7 @@ std::optional<InertOption> FindInertOption(const CalibrateOptions& options,
 
 std::vector<std::pair<std::string, std::string>> RecordedCalibrateOptions(
     const CalibrateOptions& options) {
-  const unsigned bit = options.method == Method::kCeres ? kForCeres
-                       : options.method == Method::kSvd ? kForSvd
-                                                        : kForPaper;
+  const unsigned bit = MethodBit(options.method);
   std::vector<std::pair<std::string, std::string>> out;
   for (const CalibrateOption& o : CalibrateOptionTable()) {
     if (!o.affects_result || (o.methods & bit) == 0) continue;

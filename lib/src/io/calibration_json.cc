@@ -546,14 +546,7 @@ void ReadOptions(const Json& j, const std::string& source, CalibrationRecord* r)
     } else if (value.is_number_integer()) {
       text = std::to_string(value.get<long long>());
     } else if (value.is_number()) {
-      // The shortest text that reads back to the same double, as the option table writes it.
-      const double v = value.get<double>();
-      char buf[32];
-      for (int digits = 1; digits <= 17; ++digits) {
-        std::snprintf(buf, sizeof(buf), "%.*g", digits, v);
-        if (std::strtod(buf, nullptr) == v) break;
-      }
-      text = buf;
+      text = CalibrateOptionNumberText(value.get<double>());  // as the option table writes it
     } else if (value.is_string()) {
       text = value.get<std::string>();
     } else {
@@ -840,6 +833,14 @@ Json::parser_callback_t DuplicateKeyRefuser(const std::string& source) {
   };
 }
 
+// The line and column of byte `offset` of `text` (1-based).
+SourceLocation LocationAt(std::string_view text, size_t offset, const std::string& source) {
+  SourceLocation where{source, 1, 1};
+  for (size_t i = 0; i < std::min(offset, text.size()); ++i)
+    text[i] == '\n' ? (++where.line, where.column = 1) : ++where.column;
+  return where;
+}
+
 // The first JSON pointer ("/covariance/order") in a message, or "".
 std::string PointerIn(const std::string& message) {
   size_t at = message.find(" /");
@@ -881,10 +882,15 @@ SourceLocation LocateJsonPointer(std::string_view text, const std::string& point
     from = at + quoted.size();
   }
   if (found == std::string_view::npos) return where;
-  where.line = 1, where.column = 1;
-  for (size_t i = 0; i < found; ++i)
-    text[i] == '\n' ? (++where.line, where.column = 1) : ++where.column;
-  return where;
+  return LocationAt(text, found, source);
+}
+
+// `e` again with the line and column of the key its JSON pointer names, when found.
+[[noreturn]] void RethrowAtItsKey(const Error& e, std::string_view text,
+                                  const std::string& source) {
+  const SourceLocation at = LocateJsonPointer(text, PointerIn(e.message()), source);
+  if (at.line == 0) throw e;
+  throw Error(at, e.message(), e.hint());
 }
 
 CalibrationRecord ParseCalibrationJson(const std::string& input, const std::string& source) {
@@ -896,25 +902,13 @@ CalibrationRecord ParseCalibrationJson(const std::string& input, const std::stri
   try {
     j = Json::parse(text, DuplicateKeyRefuser(source));
   } catch (const Error& e) {  // a duplicate key: located at its first occurrence
-    const SourceLocation at = LocateJsonPointer(text, PointerIn(e.message()), source);
-    if (at.line == 0) throw;
-    throw Error(at, e.message(), e.hint());
+    RethrowAtItsKey(e, text, source);
   } catch (const nlohmann::json::parse_error& e) {
-    // e.byte is the 1-based byte position of the error; turn it into line and column.
-    int line = 1, column = 1;
-    const size_t end = std::min<size_t>(e.byte > 0 ? e.byte - 1 : 0, text.size());
-    for (size_t i = 0; i < end; ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        column = 1;
-      } else {
-        ++column;
-      }
-    }
+    // e.byte is the 1-based byte position of the error.
     std::string what = e.what();
     const size_t colon = what.find("syntax error");
     if (colon != std::string::npos) what = what.substr(colon);
-    throw Error(SourceLocation{source, line, column}, "invalid JSON: " + what,
+    throw Error(LocationAt(text, e.byte > 0 ? e.byte - 1 : 0, source), "invalid JSON: " + what,
                 "give a calibration file written by `eocal calibrate`");
   } catch (const nlohmann::json::out_of_range& e) {
     // out_of_range.406, a number too large for a double: the library gives the number, not where
@@ -923,15 +917,11 @@ CalibrationRecord ParseCalibrationJson(const std::string& input, const std::stri
     const size_t open = what.find('\''), close = what.rfind('\'');
     const std::string number =
         open != std::string::npos && close > open ? what.substr(open + 1, close - open - 1) : "";
-    int line = 0, column = 0;
     const size_t at = number.empty() ? std::string_view::npos : text.find(number);
-    if (at != std::string_view::npos) {
-      line = 1, column = 1;
-      for (size_t i = 0; i < at; ++i) text[i] == '\n' ? (++line, column = 1) : ++column;
-    }
-    throw Error(SourceLocation{source, line, column},
-                "invalid JSON: the number " + number + " is beyond the range of a double",
-                "write a finite number (at most about 1.8e308 in magnitude)");
+    throw Error(
+        at != std::string_view::npos ? LocationAt(text, at, source) : SourceLocation{source, 0, 0},
+        "invalid JSON: the number " + number + " is beyond the range of a double",
+        "write a finite number (at most about 1.8e308 in magnitude)");
   } catch (const nlohmann::json::exception& e) {
     throw Error(SourceLocation{source, 0, 0}, std::string("invalid JSON: ") + e.what(),
                 "give a calibration file written by `eocal calibrate`");
@@ -941,9 +931,7 @@ CalibrationRecord ParseCalibrationJson(const std::string& input, const std::stri
   } catch (const Error& e) {
     // A semantic error names its key by a JSON pointer: give it the key's line and column too.
     if (e.where().line != 0) throw;
-    const SourceLocation at = LocateJsonPointer(text, PointerIn(e.message()), source);
-    if (at.line == 0) throw;
-    throw Error(at, e.message(), e.hint());
+    RethrowAtItsKey(e, text, source);
   } catch (const nlohmann::json::exception& e) {
     throw Error(SourceLocation{source, 0, 0}, std::string("invalid calibration JSON: ") + e.what(),
                 "give a calibration file written by `eocal calibrate`");

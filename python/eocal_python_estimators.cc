@@ -333,17 +333,6 @@ eocal::CalibrateOptions CalibrateOptionsOf(const py::dict& kw, eocal::Method met
   return o;
 }
 
-eocal::CalibrateOptions PaperOptionsOf(eocal::Method method, double tolerance, int max_iterations,
-                                       double initial_pitch_offset_deg, bool residuals) {
-  eocal::CalibrateOptions o;
-  o.method = method;
-  o.include_residuals = residuals;
-  o.refine.paper_flow.tolerance_deg = tolerance;
-  o.refine.paper_flow.max_iterations = max_iterations;
-  o.refine.paper_flow.initial_pitch_offset_deg = initial_pitch_offset_deg;
-  return o;
-}
-
 void BindEstimatorFunctions(py::module_& m) {
   m.def(
       "refine",
@@ -415,7 +404,11 @@ manifest's columns): name, kind, unit, default, methods, help, bounds, choices.)
   m.def(
       "closed_form",
       [](const ObservationSet& obs, bool residuals) {
-        return Run(PaperOptionsOf(eocal::Method::kSvd, 1e-7, 10000, 0.0, residuals), obs);
+        // Through the option table, as calibrate(obs, method="svd", residuals=...).
+        py::dict kw;
+        kw["method"] = "svd";
+        kw["residuals"] = residuals;
+        return Run(CalibrateOptionsOf(kw, eocal::Method::kSvd, true), obs);
       },
       R"doc(
 closed_form(obs, *, residuals=True) -> Result
@@ -426,7 +419,14 @@ The SVD closed form of the paper (eqs. 2-5) with no pitch offset: `eocal calibra
   m.def(
       "paper_flow",
       [](const ObservationSet& obs, double tol, int max_it, double d0, bool residuals) {
-        return Run(PaperOptionsOf(eocal::Method::kPaper, tol, max_it, d0, residuals), obs);
+        // Through the option table (its bounds too), as calibrate(obs, method="paper", ...).
+        py::dict kw;
+        kw["method"] = "paper";
+        kw["paper_tolerance_deg"] = tol;
+        kw["paper_max_iterations"] = max_it;
+        kw["initial_pitch_offset_deg"] = d0;
+        kw["residuals"] = residuals;
+        return Run(CalibrateOptionsOf(kw, eocal::Method::kPaper, true), obs);
       },
       R"doc(
 paper_flow(obs, *, paper_tolerance_deg=1e-7, paper_max_iterations=10000,

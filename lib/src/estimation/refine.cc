@@ -231,9 +231,9 @@ FinalResiduals ComputeFinalResiduals(const RefineOptions& options, const Observa
   return out;
 }
 
-// The summary of the phases, assembled once.
+// The summary of the phases, assembled once (Refine() adds their times).
 RefineSummary SummaryOf(const FitOutcome& fit, const FinalResiduals& residuals,
-                        int num_observations, const PhaseTimer& timer) {
+                        int num_observations) {
   RefineSummary s;
   const internal::SolveLog& solves = fit.solves;
   s.termination = solves.termination;
@@ -267,7 +267,6 @@ RefineSummary SummaryOf(const FitOutcome& fit, const FinalResiduals& residuals,
   s.num_rejected = static_cast<int>(fit.tests.rejected.size());
   s.num_outliers = residuals.num_outliers;
   s.population_sd_arcsec = residuals.population_sd_arcsec;
-  s.phase_seconds = timer.phases();
   return s;
 }
 
@@ -301,7 +300,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   const ObservationSet& set = drop_ranges ? angles_only : input;
   FitOutcome fit = FitAndTest(options, set, &timer);
   FinalResiduals residuals = ComputeFinalResiduals(options, set, fit);
-  RefineSummary s = SummaryOf(fit, residuals, set.size(), timer);
+  RefineSummary s = SummaryOf(fit, residuals, set.size());
   *result = ResultOf(&fit, &residuals);
   if (s.w_tested) internal::FillTests(fit.tests.tests, fit.tests.extremes, &s, result);
   timer.End("residuals");

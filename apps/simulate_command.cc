@@ -35,7 +35,12 @@ DEFINE_double(min_el_deg, -2.0, "simulate: elevation span start (deg).");
 DEFINE_double(max_el_deg, 45.0, "simulate: elevation span end (deg).");
 DEFINE_double(min_range_m, 300.0, "simulate: target range span start (length unit).");
 DEFINE_double(max_range_m, 5000.0, "simulate: target range span end (length unit).");
-DEFINE_double(angle_noise_arcsec, 5.0, "simulate: gimbal angle noise, one sigma (arcsec).");
+DEFINE_double(angle_noise_arcsec, 5.0,
+              "simulate: gimbal angle noise, one sigma on the sky (arcsec): the azimuth "
+              "reading's is this / cos E, as calibrate's --sigma_arcsec means.");
+DEFINE_bool(angle_noise_on_encoders, false,
+            "simulate: the old rule: --angle_noise_arcsec on both encoder readings (the "
+            "azimuth's on-sky noise is then smaller by cos E).");
 DEFINE_double(range_noise_m, 0.3, "simulate: laser range noise, one sigma (length unit).");
 DEFINE_double(gps_noise_m, 0.0,
               "simulate: reference position noise per axis, one sigma (length unit).");
@@ -121,6 +126,7 @@ int RunSimulate() {
   sim.min_range = FLAGS_min_range_m;
   sim.max_range = FLAGS_max_range_m;
   sim.angle_noise_arcsec = FLAGS_angle_noise_arcsec;
+  sim.angle_noise_on_sky = !FLAGS_angle_noise_on_encoders;
   sim.range_noise = FLAGS_range_noise_m;
   sim.position_noise = FLAGS_gps_noise_m;
   sim.outlier_fraction = FLAGS_outlier_fraction;
@@ -148,12 +154,12 @@ int RunSimulate() {
       comment, sizeof(comment),
       "eocal simulate: %d observations, seed %llu, azimuth %s\n"
       "truth: roll %.9f pitch %.9f yaw %.9f deg, T (%.6f, %.6f, %.6f), d %.9f deg\n"
-      "noise: angles %.3g arcsec, ranges %.3g, positions %.3g; outliers %.3g of size %.3g deg",
+      "noise: angles %.3g arcsec %s, ranges %.3g, positions %.3g; outliers %.3g of size %.3g deg",
       sim.num_targets, static_cast<unsigned long long>(sim.seed),
       eocal::AzimuthConventionName(truth.convention), e.roll_deg, e.pitch_deg, e.yaw_deg,
       truth.translation_in_gimbal.x(), truth.translation_in_gimbal.y(),
       truth.translation_in_gimbal.z(), truth.pitch_offset_deg, sim.angle_noise_arcsec,
-      sim.range_noise, sim.position_noise, sim.outlier_fraction, sim.outlier_size_deg);
+      sim.angle_noise_on_sky ? "on the sky" : "on the encoders", sim.range_noise, sim.position_noise, sim.outlier_fraction, sim.outlier_size_deg);
   write.comment = comment;
   if (frame) write.comment += "\nstation " + FLAGS_station + " (WGS84, ellipsoidal height)";
   outputs.Stage("--output", eocal::FormatObservationsCsv(survey.observations, write));
@@ -179,7 +185,7 @@ const Command kSimulateCommand = {
     "simulate",
     "write a simulated survey with a known truth (observations CSV and truth JSON)",
     "  eocal simulate --output=survey.csv [--truth_output=truth.json] [--num_targets=50]\n"
-    "                 [--angle_noise_arcsec=5] [--range_noise_m=0.3] [--outlier_fraction=0.1]\n"
+    "                 [--angle_noise_arcsec=5] [--range_noise_m=0.3] [--outlier_fraction=0]\n"
     "                 [--station=LAT,LON,H] [--seed=1]\n\n"
     "Example: a 300-target survey with 15% gross outliers, then its calibration:\n"
     "  eocal simulate --num_targets=300 --outlier_fraction=0.15 --output=survey.csv \\\n"
@@ -212,6 +218,7 @@ const Command kSimulateCommand = {
      "min_range_m",
      "max_range_m",
      "angle_noise_arcsec",
+     "angle_noise_on_encoders",
      "range_noise_m",
      "gps_noise_m",
      "outlier_fraction",

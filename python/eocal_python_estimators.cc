@@ -341,7 +341,7 @@ void BindEstimatorFunctions(py::module_& m) {
       },
       R"doc(
 refine(obs, *, loss="cauchy", loss_scale_arcsec=0, sigma_arcsec=5, sigma_range_m=0.5,
-       use_ranges=True, terms=[], fix=[], initial="closed_form", outlier_threshold=4,
+       use_ranges=True, terms=[], fix=[], initial="closed_form", outlier_threshold=0,
        refit=True, max_iterations=100, evaluation="batched", threads=1, residuals=True,
        cross_validate=0, data_snooping=False, w_test_alpha=0.001, test_power=0.8,
        paper_tolerance_deg=1e-7, paper_max_iterations=10000,

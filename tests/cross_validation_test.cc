@@ -188,3 +188,48 @@ TEST(CrossValidation, ThroughTheCli) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// Each fold repeats the full fit's outlier handling: under --loss=none with data snooping a
+// survey with 15% blunders predicts held-out directions as well as the robust fit does (the
+// folds used to fit without snooping, blunders and all).
+TEST(CrossValidation, FoldsRepeatTheFitsDataSnooping) {
+  SimulationOptions sim;
+  sim.num_targets = 300;
+  sim.outlier_fraction = 0.15;
+  const ObservationSet set = Simulate(sim, Truth()).observations;
+  RefineOptions snooping = Options();
+  snooping.loss = LossType::kNone;
+  snooping.data_snooping = true;
+  const CrossValidationResult a = CrossValidateFit(snooping, set, 10);
+  const CrossValidationResult b = CrossValidateFit(Options(), set, 10);
+  EXPECT_EQ(a.num_predicted, b.num_predicted);
+  EXPECT_NEAR(a.total.rms_arcsec, b.total.rms_arcsec, 0.05 * b.total.rms_arcsec);
+  EXPECT_LT(a.total.rms_arcsec, 1.2 * a.fit_total.rms_arcsec);
+}
+
+// The covariance's prediction of a held-out error uses the fold's covariance (the held-out
+// point's leverage, not the in-sample one): over 1500 small surveys (20 targets, 5 folds) the
+// mean predicted squared error equals the mean held-out squared error within 2% (the binomial
+// of 30000 squared errors is 0.8%; the in-sample leverage was about 4% low).
+TEST(CrossValidation, PredictionUsesTheHeldOutLeverage) {
+  double predicted = 0.0, held_out = 0.0;
+  for (int k = 0; k < 1500; ++k) {
+    SimulationOptions sim;
+    sim.num_targets = 20;
+    sim.seed = 500 + k;
+    const ObservationSet set = Simulate(sim, Truth()).observations;
+    RefineOptions options = Options();
+    options.loss = LossType::kNone;
+    const CrossValidationResult r = CrossValidateFit(options, set, 5);
+    ASSERT_EQ(r.num_predicted, 20);
+    predicted += std::pow(r.predicted_azimuth_arcsec, 2) + std::pow(r.predicted_elevation_arcsec, 2);
+    held_out += std::pow(r.total.rms_arcsec, 2);
+  }
+  EXPECT_NEAR(predicted / held_out, 1.0, 0.02);
+}
+
+}  // namespace
+}  // namespace eocal

@@ -43,9 +43,10 @@ TEST(OutlierRefit, ClassificationFlagsThePlantedOutliers) {
   RefineOptions options;
   OutlierClassification summary;
   std::vector<bool> use(obs.size(), true);
+  const std::vector<bool> all(obs.size(), true);
+  summary.threshold = OutlierThreshold(options, obs, all);
   const int changed = ClassifyOutliers(options, obs, survey.observations.convention,
-                                       SolverState::FromCalibration(truth),
-                                       std::vector<bool>(obs.size(), true), &use, &summary);
+                                       SolverState::FromCalibration(truth), all, &use, &summary);
   int planted = 0;
   for (size_t i = 0; i < use.size(); ++i) {
     planted += survey.is_outlier[i];

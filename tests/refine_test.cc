@@ -20,6 +20,7 @@ std::optional<double> TermSigma(const RefineResult& result, int term) {
 }
 
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 Calibration Truth(AzimuthConvention c = AzimuthConvention::kNorthClockwise) {
   return Calibration::FromParameters({0.12, -0.31, 23.4}, Eigen::Vector3d(0.35, -0.22, 0.41), -0.27,
@@ -414,6 +415,70 @@ TEST(Refine, StatisticsAreTheSameWithoutResiduals) {
   EXPECT_DOUBLE_EQ(with.statistics.rms_az_deg, without.statistics.rms_az_deg);
   EXPECT_LT(with.statistics.sky_rms_arcsec,
             3600 * std::hypot(with.statistics.rms_az_deg, with.statistics.rms_el_deg));
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// The default classification threshold is the w-test's family-wise critical value: a survey of
+// 1e5 observations without blunders flags none (or one, with probability about w_test_alpha),
+// where a fixed 4-sigma rule flags a score.
+TEST(Refine, CleanLargeSurveyFlagsAtMostOneOutlier) {
+  SimulationOptions sim;
+  sim.num_targets = 100000;
+  const SimulatedSurvey survey = Simulate(sim, Truth());
+  RefineOptions options;
+  options.sigma_range = 0.3;
+  options.compute_residuals = false;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, survey.observations, &result, &summary);
+  EXPECT_LE(summary.num_outliers, 1);
+  EXPECT_GT(summary.outlier_threshold, 5.0);  // ~5.5 over 3e5 components at alpha 0.001
+  options.outlier_threshold = 4.0;
+  Refine(options, survey.observations, &result, &summary);
+  EXPECT_GT(summary.num_outliers, 5);
+}
+
+// Under --loss=none with data snooping the outliers are the observations snooping rejected: one
+// count (summary, flags), and no "pulled by blunders" warning once the global test accepts.
+TEST(Refine, DataSnoopingsRejectionsAreTheOutliers) {
+  SimulationOptions sim;
+  sim.num_targets = 300;
+  sim.outlier_fraction = 0.15;
+  const SimulatedSurvey survey = Simulate(sim, Truth());
+  RefineOptions options;
+  options.loss = LossType::kNone;
+  options.sigma_range = 0.3;
+  options.data_snooping = true;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, survey.observations, &result, &summary);
+  ASSERT_TRUE(summary.global_test.accepted);
+  EXPECT_EQ(summary.num_outliers, summary.num_rejected);
+  EXPECT_EQ(summary.num_outliers_kept, 0);
+  EXPECT_FALSE(summary.residuals_look_non_normal);
+  EXPECT_TRUE(summary.IsSolutionUsable());
+  int flagged = 0, planted = 0;
+  for (size_t i = 0; i < result.residuals.size(); ++i) {
+    flagged += result.residuals[i].outlier;
+    planted += survey.is_outlier[i];
+    EXPECT_EQ(result.residuals[i].outlier, result.residuals[i].rejected) << i;
+  }
+  EXPECT_EQ(flagged, summary.num_outliers);
+  EXPECT_EQ(summary.num_rejected, planted);
+  for (const std::string& w : summary.warnings) EXPECT_THAT(w, Not(HasSubstr("not usable")));
+  // Without snooping the same fit keeps them: they are flagged by the w-test and the fit is not
+  // usable.
+  options.data_snooping = false;
+  Refine(options, survey.observations, &result, &summary);
+  EXPECT_EQ(summary.num_outliers, summary.num_outliers_kept);
+  EXPECT_GT(summary.num_outliers, planted);
+  EXPECT_TRUE(summary.residuals_look_non_normal);
+  EXPECT_FALSE(summary.IsSolutionUsable());
 }
 
 }  // namespace

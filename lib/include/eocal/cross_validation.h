@@ -43,8 +43,9 @@ struct CrossValidationResult {
   PredictionErrors azimuth, elevation, total;
   // The full fit's own residuals over the same observations (on the sky).
   PredictionErrors fit_azimuth, fit_elevation, fit_total;
-  // The RMS the full fit's covariance predicts for a held-out residual: the a posteriori noise
-  // of a reading and the calibration's uncertainty at the observation's direction, per axis.
+  // The RMS the covariance predicts for a held-out residual: the full fit's a posteriori noise of
+  // a reading and the uncertainty of the fold's calibration at the observation's direction (its
+  // held-out leverage; the full fit's covariance when a fold has none), per axis.
   double predicted_azimuth_arcsec = 0.0, predicted_elevation_arcsec = 0.0;
 };
 
@@ -60,12 +61,15 @@ struct HeldOutPredictions {
   // (masked, or its fold failed).
   struct SkyError {
     float azimuth_arcsec, elevation_arcsec;
+    // The variance of the fold's calibration at the observation's direction (arcsec^2 on the
+    // sky; from the fold's covariance, the held-out point's own leverage), NaN without.
+    float azimuth_variance_arcsec2, elevation_variance_arcsec2;
   };
   std::vector<SkyError> sky_errors;
 };
 
-// The folds of `options` (the refinement as configured, without residuals or data snooping) on
-// `set`. Throws eocal::Error for folds < 2 or more folds than groups.
+// The folds of `options` (the refinement as configured, with its outlier handling: robust loss
+// and refit, or data snooping; without residuals) on `set`. Throws eocal::Error for folds < 2 or more folds than groups.
 HeldOutPredictions PredictHeldOut(const RefineOptions& options, const ObservationSet& set,
                                   const CrossValidationOptions& cv);
 

@@ -71,8 +71,11 @@ struct RefineOptions {
   bool robust_initial_guess = true;
 
   // Outliers: an observation whose largest whitened residual component, divided by the robust
-  // scale of all residuals (1.4826 x median absolute residual), exceeds this is an outlier.
-  double outlier_threshold = 4.0;
+  // scale of all residuals (1.4826 x median absolute residual, at least 1), exceeds this is an
+  // outlier. 0 (the default): Baarda's family-wise critical value at w_test_alpha over the
+  // residual components fitted (statistics.h), so that a survey without blunders flags one
+  // with probability about w_test_alpha, whatever its size.
+  double outlier_threshold = 0.0;
   // Solve again on the inliers only, without a robust loss; the reported estimate, covariance and
   // statistics are then those of the inliers.
   bool refit_without_outliers = true;
@@ -157,7 +160,13 @@ struct RefineSummary {
   bool converged = false;
   int num_observations = 0;
   int num_residuals = 0;
+  // The one outlier verdict of the run, from its final fit: the observations out of it (the
+  // refit's and data snooping's), and, with no refit and no snooping of them, those flagged but
+  // kept (num_outliers_kept): beyond the w-test's critical value under the loss 'none', beyond
+  // outlier_threshold under a robust loss without the refit.
   int num_outliers = 0;
+  int num_outliers_kept = 0;
+  double outlier_threshold = 0.0;  // the classification threshold used (robust sigmas)
   int num_masked = 0;      // weight 0: left out of the fit, kept in the residuals
   int num_iterations = 0;  // over all solves
   // Cost at each solver iteration, over all solves in order (robust solve(s), then refits).
@@ -207,8 +216,9 @@ struct RefineSummary {
   std::string initial_guess;  // what was used as the initial guess
   Calibration initial_calibration;
 
-  // Under a plain least-squares loss (kNone), more observations look like outliers than normal
-  // residuals would give (more than 3 and 0.5% of them): the estimate is pulled by blunders.
+  // Under a plain least-squares loss (kNone), more observations of the final fit fail the w-test
+  // than normal residuals would give (more than 3 and 0.5% of them): the estimate is pulled by
+  // blunders (data snooping, which removes them, clears it).
   bool residuals_look_non_normal = false;
 
   // Converged, every free parameter determined (in theory and in practice), and not pulled by

@@ -23,6 +23,11 @@ struct SimulationOptions {
   // Noise (one sigma) of the gimbal angle readings (arcsec), the laser ranges (length unit) and
   // the reference positions (length unit, per axis; GPS).
   double angle_noise_arcsec = 5.0;
+  // The angle noise is on the sky, as the refinement's sigma_arcsec is: the azimuth reading's
+  // noise is angle_noise_arcsec / cos(E) (E the elevation, |cos E| at least 1e-3), so that the
+  // residual (dA cos E, dE) has angle_noise_arcsec in both components. false: the same noise on
+  // both encoder readings (the sky's azimuth component then has angle_noise_arcsec cos E).
+  bool angle_noise_on_sky = true;
   double range_noise = 0.3;
   double position_noise = 0.0;
   // Gross outliers: this fraction of observations gets a gimbal reading error of up to

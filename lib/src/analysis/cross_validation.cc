@@ -9,6 +9,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "base/parallel.h"
@@ -91,8 +92,29 @@ ObservationSet TrainingSet(const ObservationSet& set, const std::vector<int>& fo
 HeldOutPredictions::SkyError SkyErrorOf(const ObservationResidual& r, const Observation& o,
                                         AzimuthConvention c) {
   const double el = AzElFromVector(o.target_in_local, c).el_deg;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
   return {static_cast<float>(r.az_deg * std::cos(DegToRad(el)) * 3600.0),
-          static_cast<float>(r.el_deg * 3600.0)};
+          static_cast<float>(r.el_deg * 3600.0), nan, nan};
+}
+
+// The covariance without its NaN rows (fixed parameters have no uncertainty), or none when no
+// parameter has one (an undetermined fit leaves no prediction).
+std::optional<ParameterCovariance> FiniteCovariance(const ParameterCovariance& c) {
+  if (!c.array().isFinite().any()) return std::nullopt;
+  return ParameterCovariance(c.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; }));
+}
+
+// The variance of `calibration` (covariance `cov`) at o's direction, deg^2 on the sky: azimuth
+// as dA cos E, elevation.
+std::pair<double, double> DirectionVariance(const Calibration& calibration,
+                                            const std::optional<ParameterCovariance>& cov,
+                                            const Observation& o) {
+  const GuidanceCommand g = o.reference_is_direction
+                                ? PointAtDirection(calibration, cov, o.target_in_local)
+                                : PointAtTarget(calibration, cov, o.target_in_local);
+  if (!g.covariance) return {NAN, NAN};
+  const double cos_el = std::cos(DegToRad(g.command.el_deg));
+  return {(*g.covariance)(0, 0) * cos_el * cos_el, (*g.covariance)(1, 1)};
 }
 
 // The float's shortest decimal as a double (8.956358, not 8.956357955932617): its digits are all
@@ -144,26 +166,30 @@ HeldOutPredictions PredictHeldOut(const RefineOptions& options, const Observatio
   out.folds = cv.folds;
   const int n = set.size();
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  out.sky_errors.assign(n, {nan, nan});
+  out.sky_errors.assign(n, {nan, nan, nan, nan});
   std::vector<char> fold_failed(cv.folds, 0);
   const bool parallel_folds = n <= CrossValidationOptions::kParallelFoldsMaxObservations;
   RefineOptions fold_options = options;
   fold_options.num_threads = parallel_folds ? 1 : std::max(1, cv.num_threads);
-  fold_options.compute_residuals = false;
-  fold_options.data_snooping = false;
+  fold_options.compute_residuals = false;  // the fold's outlier handling is the full fit's
   const int threads = parallel_folds ? std::max(1, std::min(cv.num_threads, cv.folds)) : 1;
   internal::ParallelForEachIndex(cv.folds, threads, [&](int k) {
     try {
       RefineResult r;
       RefineSummary s;
       Refine(fold_options, TrainingSet(set, fold, k), &r, &s);
+      const std::optional<ParameterCovariance> cov = FiniteCovariance(r.covariance);
       for (int i = 0; i < n; ++i) {
         if (fold[i] != k) continue;
         // Angles only: predicted without the laser range, as the fit's residuals are.
         Observation o = set.observations[i];
         if (!options.use_ranges) o.gimbal_range = std::nan("");
         double cos_el = 1.0;
-        out.sky_errors[i] = SkyErrorOf(ResidualOf(r.calibration, o, &cos_el), o, set.convention);
+        HeldOutPredictions::SkyError& e = out.sky_errors[i];
+        e = SkyErrorOf(ResidualOf(r.calibration, o, &cos_el), o, set.convention);
+        const auto [var_az, var_el] = DirectionVariance(r.calibration, cov, o);
+        e.azimuth_variance_arcsec2 = static_cast<float>(var_az * 3600.0 * 3600.0);
+        e.elevation_variance_arcsec2 = static_cast<float>(var_el * 3600.0 * 3600.0);
       }
     } catch (const Error&) {
       fold_failed[k] = 1;  // e.g. a fold that leaves too few targets
@@ -184,11 +210,8 @@ CrossValidationResult ScoreCrossValidation(const HeldOutPredictions& held_out,
   out.failed_folds = held_out.failed_folds;
   Errors cv_errors, fit_errors;
   double pred_az = 0.0, pred_el = 0.0;
-  const double noise_deg2 = full_summary.variance_factor * std::pow(options.sigma_arcsec / 3600, 2);
-  // Fixed parameters (NaN rows) have no uncertainty; an undetermined one leaves no prediction.
-  std::optional<ParameterCovariance> cov;
-  if (full.covariance.array().isFinite().any())
-    cov = full.covariance.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; });
+  const double noise_arcsec2 = full_summary.variance_factor * std::pow(options.sigma_arcsec, 2);
+  const std::optional<ParameterCovariance> cov = FiniteCovariance(full.covariance);
   const int n = set.size();
   for (int i = 0; i < n; ++i) {
     // Predicted: the full fit's inliers (a blunder's prediction error says nothing of the model).
@@ -198,21 +221,21 @@ CrossValidationResult ScoreCrossValidation(const HeldOutPredictions& held_out,
     const Observation& o = set.observations[i];
     cv_errors.Add(held);
     if (!full.residuals.empty()) fit_errors.Add(SkyErrorOf(full.residuals[i], o, set.convention));
-    const GuidanceCommand g = o.reference_is_direction
-                                  ? PointAtDirection(full.calibration, cov, o.target_in_local)
-                                  : PointAtTarget(full.calibration, cov, o.target_in_local);
-    const double cos_el = std::cos(DegToRad(g.command.el_deg));
-    const double var_az = g.covariance ? (*g.covariance)(0, 0) : 0.0;
-    const double var_el = g.covariance ? (*g.covariance)(1, 1) : 0.0;
-    pred_az += noise_deg2 + var_az * cos_el * cos_el;
-    pred_el += noise_deg2 + var_el;
+    // The fold's uncertainty at the held-out direction; the full fit's when the fold has none.
+    double var_az = held.azimuth_variance_arcsec2, var_el = held.elevation_variance_arcsec2;
+    if (std::isnan(var_az) || std::isnan(var_el)) {
+      std::tie(var_az, var_el) = DirectionVariance(full.calibration, cov, o);
+      var_az *= 3600.0 * 3600.0, var_el *= 3600.0 * 3600.0;
+    }
+    pred_az += noise_arcsec2 + (std::isnan(var_az) ? 0.0 : var_az);
+    pred_el += noise_arcsec2 + (std::isnan(var_el) ? 0.0 : var_el);
     ++out.num_predicted;
   }
   cv_errors.Into(&out.azimuth, &out.elevation, &out.total);
   fit_errors.Into(&out.fit_azimuth, &out.fit_elevation, &out.fit_total);
   if (out.num_predicted > 0) {
-    out.predicted_azimuth_arcsec = std::sqrt(pred_az / out.num_predicted) * 3600;
-    out.predicted_elevation_arcsec = std::sqrt(pred_el / out.num_predicted) * 3600;
+    out.predicted_azimuth_arcsec = std::sqrt(pred_az / out.num_predicted);
+    out.predicted_elevation_arcsec = std::sqrt(pred_el / out.num_predicted);
   }
   return out;
 }

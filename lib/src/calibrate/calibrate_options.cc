@@ -383,11 +383,13 @@ std::vector<Entry> MakeSolverEntries() {
                   }
                   return o.initial_path.empty() ? std::string("calibration") : o.initial_path;
                 }}});
-  v.push_back({Bounded(Option("outlier_threshold", OptionKind::kNumber, "", "4", kForCeres,
+  v.push_back({Bounded(Option("outlier_threshold", OptionKind::kNumber, "", "0", kForCeres,
                               "An observation whose largest whitened residual exceeds this many "
                               "robust standard deviations (at least the a priori sigma) is an "
-                              "outlier."),
-                       0.0, true, kInf, false),
+                              "outlier; 0: the w-test's family-wise critical value at "
+                              "--w_test_alpha, so that a clean survey of any size flags none "
+                              "but with that probability."),
+                       0.0, false, kInf, false),
                NumberField(&RefineOptions::outlier_threshold)});
   v.push_back({Option("refit", OptionKind::kBool, "", "true", kForCeres,
                       "With a robust loss, solve again without the outliers (plain least "

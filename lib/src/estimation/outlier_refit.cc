@@ -3,6 +3,9 @@
 #include <glog/logging.h>
 
 #include <algorithm>
+#include <cmath>
+
+#include "eocal/statistics.h"
 
 #include "estimation/pointing_cost.h"
 #include "estimation/refine_messages.h"
@@ -74,6 +77,16 @@ double RobustScaleFromRecord(const PointingArray& obs, AzimuthConvention convent
   return ScaleOfSample(record->sample);
 }
 
+double OutlierThreshold(const RefineOptions& options, const PointingArray& obs,
+                        const std::vector<bool>& fit) {
+  if (options.outlier_threshold > 0.0) return options.outlier_threshold;
+  int components = 0;
+  for (size_t i = 0; i < obs.size(); ++i)
+    if (fit[i]) components += NumPointingResiduals(obs[i]);
+  return WTestCriticalValue(options.w_test_alpha, std::max(components, 1), options.test_power)
+      .critical_value;
+}
+
 int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
                      AzimuthConvention convention, const SolverState& state,
                      const std::vector<bool>& fit, std::vector<bool>* use,
@@ -98,7 +111,7 @@ int ClassifyOutliers(const RefineOptions& options, const PointingArray& obs,
       (*use)[i] = false;
       continue;
     }
-    const bool inlier = normalized[i] <= options.outlier_threshold;
+    const bool inlier = normalized[i] <= out->threshold;
     changed += inlier != (*use)[i];
     (*use)[i] = inlier;
     out->num_outliers += !inlier;
@@ -113,17 +126,11 @@ RefitOutcome RefitWithoutOutliers(const RefineOptions& options, const ProblemBui
   RefitOutcome r;
   r.use = fit;
   OutlierClassification& c = r.outliers;
+  c.threshold = OutlierThreshold(options, obs, fit);
   int changed = ClassifyOutliers(options, obs, conv, *state, fit, &r.use, &c);
   const bool coarse = CoarseStride(static_cast<int>(obs.size())) > 1;
   if (!losses.refit || (c.num_outliers == 0 && !coarse)) {
-    // Outliers (if any) are reported but kept in the fit.
-    if (!losses.robust && c.num_outliers > 0)
-      c.warnings.push_back(OutliersKeptWarning(c.num_outliers));
-    const int n = static_cast<int>(obs.size());
-    if (!losses.robust && c.num_outliers > std::max(3.0, 0.005 * n)) {
-      c.residuals_look_non_normal = true;
-      c.warnings.push_back(NonNormalResidualsWarning(c.num_outliers, n));
-    }
+    // Outliers (if any) are kept in the fit (JudgeOutliers() reports them).
     r.use = fit;
     // No outliers: the refit of the inliers is the least-squares fit of every observation,
     // from the robust solve (which stopped early for it).
@@ -154,6 +161,37 @@ RefitOutcome RefitWithoutOutliers(const RefineOptions& options, const ProblemBui
   c.num_outliers = 0;
   for (size_t i = 0; i < r.use.size(); ++i) c.num_outliers += fit[i] && !r.use[i];
   return r;
+}
+
+OutlierVerdict JudgeOutliers(const FinalFitFlags& f) {
+  const std::vector<bool>& fittable = *f.fittable;
+  const std::vector<bool>& use = *f.use;
+  const std::vector<double>& normalized = f.classification->normalized_residual;
+  const bool by_w = !f.robust && f.tests != nullptr;
+  OutlierVerdict v;
+  v.is_outlier.assign(fittable.size(), false);
+  for (size_t i = 0; i < fittable.size(); ++i) {
+    if (!fittable[i]) continue;  // masked: neither fitted nor an outlier
+    bool kept_flagged = false;
+    if (use[i] && !f.refit) {
+      kept_flagged = by_w ? (i < f.tests->size() && std::abs((*f.tests)[i].w) > f.critical_value)
+                          : normalized[i] > f.classification->threshold;
+    }
+    v.is_outlier[i] = !use[i] || kept_flagged;
+    v.num_kept += kept_flagged;
+  }
+  // Without each observation's w (no residuals asked for), the w-tests' count.
+  if (by_w && !f.refit && f.tests->empty()) v.num_kept = f.num_beyond;
+  v.num_outliers = v.num_kept;
+  for (size_t i = 0; i < fittable.size(); ++i) v.num_outliers += fittable[i] && !use[i];
+  if (f.robust || v.num_kept == 0) return v;
+  v.warnings.push_back(OutliersKeptWarning(v.num_kept, by_w));
+  const int n = static_cast<int>(std::count(fittable.begin(), fittable.end(), true));
+  if (v.num_kept > std::max(3.0, 0.005 * n)) {
+    v.residuals_look_non_normal = true;
+    v.warnings.push_back(NonNormalResidualsWarning(v.num_kept, n));
+  }
+  return v;
 }
 
 }  // namespace internal

@@ -11,6 +11,7 @@
 
 #include "eocal/refine.h"
 #include "estimation/problem_builder.h"
+#include "estimation/reliability.h"
 
 namespace eocal {
 namespace internal {
@@ -36,13 +37,19 @@ struct OutlierClassification {
   // Per observation, its largest whitened residual component over the robust scale (at least 1).
   std::vector<double> normalized_residual;
   double robust_scale = 1.0;  // 1.4826 x median |whitened residual|
+  double threshold = 0.0;     // OutlierThreshold()
   int num_outliers = 0;       // of the observations that may be fitted
-  bool residuals_look_non_normal = false;
   std::vector<std::string> warnings;
 };
 
+// The classification threshold: RefineOptions::outlier_threshold, or (when 0) Baarda's
+// family-wise critical value at w_test_alpha over the residual components of the observations
+// of `fit` (the same rule as the w-tests of the final fit).
+double OutlierThreshold(const RefineOptions& options, const PointingArray& obs,
+                        const std::vector<bool>& fit);
+
 // Classifies every observation of `fit` at `state` (largest whitened component over the robust
-// scale, at least 1, against RefineOptions::outlier_threshold): sets use[i] (inlier; false for
+// scale, at least 1, against out->threshold): sets use[i] (inlier; false for
 // those not in `fit`) and out's normalized residuals, robust scale and outlier count. Returns
 // how many flags changed. With `solved` (the problem solved to `state`) and its `record`, the
 // observations its last evaluations noted at `state` are not evaluated again (the same values).
@@ -69,11 +76,39 @@ struct RefitOutcome {
 
 // Classifies the observations of `fit` at *state, then refits the inliers without a loss and
 // classifies again, up to 3 rounds, when the refit applies; otherwise keeps every observation in
-// the fit (warning about flagged ones under no loss). Its solves go to *log.
+// the fit. Its solves go to *log.
 RefitOutcome RefitWithoutOutliers(const RefineOptions& options, const ProblemBuilder& builder,
                                   const Losses& losses, const PointingArray& obs,
                                   AzimuthConvention convention, const std::vector<bool>& fit,
                                   SolverState* state, SolveLog* log);
+
+// What the final fit says of each observation, for the one outlier verdict.
+struct FinalFitFlags {
+  const std::vector<bool>* fittable = nullptr;  // not masked
+  const std::vector<bool>* use = nullptr;       // in the final fit
+  bool robust = false, refit = false;
+  const OutlierClassification* classification = nullptr;
+  // The w-tests of the final fit (null when not run): per observation (may be empty: then only
+  // the count is known), the critical value and how many are beyond it.
+  const std::vector<ObservationTest>* tests = nullptr;
+  double critical_value = 0.0;
+  int num_beyond = 0;
+};
+
+// The one outlier verdict of a run, from its final fit.
+struct OutlierVerdict {
+  std::vector<bool> is_outlier;  // per observation (masked ones are not)
+  int num_outliers = 0;          // out of the final fit, or flagged and kept
+  int num_kept = 0;              // flagged and kept in the final fit
+  bool residuals_look_non_normal = false;
+  std::vector<std::string> warnings;
+};
+
+// An observation is an outlier when it may be fitted and is not in the final fit (the refit's
+// and data snooping's), or is kept in it but flagged: |w| beyond the critical value under the
+// loss 'none' (by the classification when there are no w-tests), beyond the threshold under a
+// robust loss without the refit.
+OutlierVerdict JudgeOutliers(const FinalFitFlags& final_fit);
 
 }  // namespace internal
 }  // namespace eocal

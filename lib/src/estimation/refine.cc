@@ -38,7 +38,8 @@ bool RefineOptions::IsValid(std::string* error) const {
     return fail("sigma_range (--sigma_range_m) must be > 0");
   if (!(std::isfinite(loss_scale_arcsec) && loss_scale_arcsec >= 0.0))
     return fail("loss_scale_arcsec must be >= 0 (0: 3 x sigma_arcsec)");
-  if (!(outlier_threshold > 0.0)) return fail("outlier_threshold must be > 0");
+  if (!(outlier_threshold >= 0.0 && std::isfinite(outlier_threshold)))
+    return fail("outlier_threshold must be >= 0 (0: the w-test's family-wise critical value)");
   if (!(global_test_alpha > 0.0 && global_test_alpha < 1.0))
     return fail("global_test_alpha must be in (0, 1)");
   if (!(w_test_alpha > 0.0 && w_test_alpha < 1.0)) return fail("w_test_alpha must be in (0, 1)");
@@ -131,6 +132,7 @@ struct FitOutcome {
   internal::Uncertainty uncertainty;  // its tangent refers to a state that is gone
   bool w_tested = false;
   internal::TestOutcome tests;
+  internal::OutlierVerdict verdict;  // from the final fit
 };
 
 // The phases from the initial guess to the tests.
@@ -183,6 +185,18 @@ FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, P
                                        &out.solves);
     timer->End("w-tests and data snooping");
   }
+  internal::FinalFitFlags final_fit;
+  final_fit.fittable = &fittable;
+  final_fit.use = &fit.use;
+  final_fit.robust = losses.robust;
+  final_fit.refit = losses.refit;
+  final_fit.classification = &out.outliers;
+  if (out.w_tested) {
+    final_fit.tests = &out.tests.tests;
+    final_fit.critical_value = out.tests.w_test.critical_value;
+    final_fit.num_beyond = out.tests.extremes.num_beyond;
+  }
+  out.verdict = internal::JudgeOutliers(final_fit);
   out.calibration = fit.state.ToCalibration(set.convention);
   out.use = std::move(fit.use);
   out.uncertainty = std::move(fit.uncertainty);
@@ -195,27 +209,19 @@ FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, P
 struct FinalResiduals {
   std::vector<ObservationResidual> residuals;  // when options.compute_residuals
   ResidualStatistics statistics;
-  int num_outliers = 0;
   double population_sd_arcsec = 0.0;  // TPOINT's
 };
 
 FinalResiduals ComputeFinalResiduals(const RefineOptions& options, const ObservationSet& set,
                                      const FitOutcome& fit) {
   const size_t n = set.observations.size();
-  std::vector<bool> is_outlier(n), not_in_fit(n, false);
-  const std::vector<double>& normalized = fit.outliers.normalized_residual;
-  for (size_t i = 0; i < n; ++i) {
-    if (set.observations[i].masked()) continue;  // neither fitted nor an outlier
-    // Without the refit, only the observations data snooping rejected are out of the fit.
-    is_outlier[i] = !fit.use[i] || (!fit.refit && normalized[i] > options.outlier_threshold);
-    not_in_fit[i] = !fit.use[i];
-  }
+  std::vector<bool> not_in_fit(n, false);
+  for (size_t i = 0; i < n; ++i) not_in_fit[i] = !set.observations[i].masked() && !fit.use[i];
   FinalResiduals out;
-  out.num_outliers = static_cast<int>(std::count(is_outlier.begin(), is_outlier.end(), true));
   if (options.compute_residuals) {
     out.residuals =
         ComputeResiduals(fit.calibration, set, &out.statistics, options.num_threads, &not_in_fit);
-    for (size_t i = 0; i < n; ++i) out.residuals[i].outlier = is_outlier[i];
+    for (size_t i = 0; i < n; ++i) out.residuals[i].outlier = fit.verdict.is_outlier[i];
   } else {
     out.statistics =
         ComputeResidualStatistics(fit.calibration, set, &not_in_fit, options.num_threads);
@@ -247,7 +253,10 @@ RefineSummary SummaryOf(const FitOutcome& fit, const FinalResiduals& residuals,
   s.initial_guess = fit.initial_guess;
   s.initial_calibration = fit.initial_calibration;
   s.robust_scale = fit.outliers.robust_scale;
-  s.residuals_look_non_normal = fit.outliers.residuals_look_non_normal;
+  s.residuals_look_non_normal = fit.verdict.residuals_look_non_normal;
+  s.outlier_threshold = fit.outliers.threshold;
+  s.num_outliers = fit.verdict.num_outliers;
+  s.num_outliers_kept = fit.verdict.num_kept;
   const internal::Uncertainty& u = fit.uncertainty;
   s.num_free_parameters = u.num_free_parameters;
   s.rank = u.rank;
@@ -260,12 +269,11 @@ RefineSummary SummaryOf(const FitOutcome& fit, const FinalResiduals& residuals,
   s.strong_correlations = u.strong_correlations;
   s.terms = u.terms;
   s.warnings = fit.setup_warnings;
-  for (const auto* w : {&fit.outliers.warnings, &u.warnings})
+  for (const auto* w : {&fit.outliers.warnings, &fit.verdict.warnings, &u.warnings})
     s.warnings.insert(s.warnings.end(), w->begin(), w->end());
   s.w_tested = fit.w_tested;
   s.w_test = fit.tests.w_test;
   s.num_rejected = static_cast<int>(fit.tests.rejected.size());
-  s.num_outliers = residuals.num_outliers;
   s.population_sd_arcsec = residuals.population_sd_arcsec;
   return s;
 }

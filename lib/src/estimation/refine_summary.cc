@@ -90,17 +90,18 @@ std::string StrongCorrelationsWarning(int num_pairs) {
          "(refinement.strong_correlations) and with --v=1";
 }
 
-std::string OutliersKeptWarning(int flagged) {
+std::string OutliersKeptWarning(int flagged, bool by_w_test) {
   return std::to_string(flagged) +
-         " observation(s) look like outliers but the loss is 'none': they were kept; use "
-         "--loss=cauchy (or another robust loss)";
+         (by_w_test ? " observation(s) fail Baarda's w-test" : " observation(s) look like outliers") +
+         " but the loss is 'none': they were kept in the fit; use --data_snooping to remove them, "
+         "or a robust loss (--loss=cauchy)";
 }
 
 std::string NonNormalResidualsWarning(int flagged, int n) {
   return "the residuals are far from normal under a plain least-squares loss (" +
          std::to_string(flagged) + " of " + std::to_string(n) +
-         " observations beyond the outlier threshold): the estimate is pulled by blunders and is "
-         "not usable as is; use --loss=cauchy (the default)";
+         " observations of the final fit are outliers): the estimate is pulled by blunders and "
+         "is not usable as is; use --data_snooping or --loss=cauchy (the default)";
 }
 
 std::string OutlierSetChangingWarning() {

@@ -108,6 +108,8 @@ Json RefinementJson(const RefinementRecord& r) {
                        {"max_bnr", Number(f.max_bnr)},
                        {"max_parameter_effect", ParameterEffectJson(f.max_parameter_effect)}};
   j["num_outliers"] = f.num_outliers;
+  j["num_outliers_kept"] = f.num_outliers_kept;
+  j["outlier_threshold"] = Number(f.outlier_threshold);
   j["num_masked"] = f.num_masked;
   j["seconds"] = f.seconds;
   j["iteration_costs"] = f.iteration_costs;
@@ -500,6 +502,7 @@ void ReadRefinementAndResiduals(const Json& j, CalibrationRecord* r) {
     ReadOptional(*f, "redundancy", &s.redundancy);
     ReadOptional(*f, "variance_factor", &s.variance_factor);
     ReadOptional(*f, "num_outliers", &s.num_outliers);
+    ReadOptional(*f, "num_outliers_kept", &s.num_outliers_kept);
     ReadOptional(*f, "num_masked", &s.num_masked);
     if (auto id = j.find("identifiability"); id != j.end() && id->is_object()) {
       ReadOptional(*id, "rank", &s.rank);

@@ -85,7 +85,8 @@ bool FlipsWithSouthZero(const std::string& name) {
 
 double TpointSigmaFactor(const CalibrationRecord& record) {
   if (!record.refinement) return 1.0;
-  const int n = record.num_observations - record.refinement->summary.num_outliers;
+  const RefineSummary& s = record.refinement->summary;
+  const int n = record.num_observations - s.num_masked - (s.num_outliers - s.num_outliers_kept);
   const int redundancy = record.refinement->summary.redundancy;
   return n > 0 && redundancy > 0 ? std::sqrt(static_cast<double>(redundancy) / n) : 1.0;
 }

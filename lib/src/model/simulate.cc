@@ -3,6 +3,7 @@
 #include <cmath>
 #include <random>
 
+#include "eocal/angles.h"
 #include "eocal/error.h"
 
 namespace eocal {
@@ -78,7 +79,12 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
                                     ? GimbalCommandForTarget(truth, target, face)
                                     : GimbalCommandForDirection(truth, dir, face);
     Observation o;
-    o.gimbal_az_deg = exact.az_deg + noise_deg * normal(rng);
+    // On the sky: the azimuth reading's noise grows as 1 / cos E (eq. of the residual r_az).
+    const double az_noise_deg =
+        options.angle_noise_on_sky
+            ? noise_deg / std::max(std::abs(std::cos(exact.el_deg * kRadPerDeg)), 1e-3)
+            : noise_deg;
+    o.gimbal_az_deg = exact.az_deg + az_noise_deg * normal(rng);
     o.gimbal_el_deg = exact.el_deg + noise_deg * normal(rng);
     const bool outlier = unit(rng) < options.outlier_fraction;
     if (outlier) {

@@ -49,6 +49,13 @@ int RunApply() {
   // A calibration JSON, or a TPOINT-style term list (`eocal calibrate --tpoint_output`).
   const eocal::CalibrationFile calibration =
       eocal::ReadCalibrationFile(FLAGS_calibration, max_bytes);
+  if (!calibration.record.usable && !FLAGS_allow_unusable) {
+    std::string reasons;
+    for (const std::string& r : calibration.record.unusable_reasons) reasons += "; " + r;
+    throw eocal::Error(FLAGS_calibration + ": the calibration is marked not usable" + reasons,
+                       "calibrate again (the reasons say how), or give --allow_unusable to use it "
+                       "as it is");
+  }
   options.south_zero_azimuth = calibration.south_zero_azimuth;
   eocal::ApplySummary summary;
   const std::string out = eocal::ApplyCalibrationToCsvFile(calibration.record, FLAGS_input,
@@ -88,6 +95,9 @@ const Command kApplyCommand = {
       "Station WGS84 position LAT,LON,H: adds WGS84 columns to localisation, and is needed for "
       "WGS84 targets in guidance."},
      "max_input_mb",
+     {"allow_unusable",
+      "Use a calibration marked not usable (\"usable\": false; `eocal calibrate` exit status "
+      "4)."},
      {"v",
       "Verbosity of the diagnostics on stderr: 0 (default) warnings and errors only, 1 phases and "
       "timings."}},

@@ -37,6 +37,24 @@ DEFINE_string(tpoint_output, "",
 
 namespace eocal_cli {
 
+// The verdict first: usable, or not and why, with the pointing error to expect.
+void PrintVerdict(const eocal::CalibrationRecord& r) {
+  std::string pointing;
+  if (std::isfinite(r.predicted_pointing_arcsec)) {
+    char text[160];
+    std::snprintf(text, sizeof(text), " (predicted pointing error %.3g arcsec RMS, from the %s)",
+                  r.predicted_pointing_arcsec, r.predicted_pointing_source.c_str());
+    pointing = text;
+  }
+  if (r.usable) {
+    std::fprintf(Messages(), "verdict       usable%s\n", pointing.c_str());
+    return;
+  }
+  std::fprintf(Messages(), "verdict       NOT USABLE%s\n", pointing.c_str());
+  for (const std::string& reason : r.unusable_reasons)
+    std::fprintf(Messages(), "  - %s\n", reason.c_str());
+}
+
 void PrintRecord(const eocal::CalibrationRecord& r) {
   const eocal::EulerXyzDeg e = r.calibration.Euler();
   const Eigen::Vector3d& t = r.calibration.translation_in_gimbal;
@@ -217,6 +235,7 @@ int RunCalibrate() {
   VLOG(1) << "calibrating with method " << eocal::MethodName(options.method);
   eocal::Calibrate(options, set, &record, &summary);
   VLOG(1) << "estimation took " << summary.seconds << " s";
+  PrintVerdict(record);
   PrintRecord(record);
   if (record.refinement) {
     for (const auto& c : record.refinement->summary.strong_correlations)
@@ -229,7 +248,12 @@ int RunCalibrate() {
   if (record.cross_validation) PrintCrossValidation(*record.cross_validation);
   if (record.term_selection) PrintTermSelection(*record.term_selection);
   std::fflush(Messages());
-  if (!summary.usable) std::fprintf(stderr, "eocal: warning: %s\n", summary.brief.c_str());
+  if (!record.usable) {
+    std::fprintf(stderr, "eocal: %s: the calibration is not usable:\n",
+                 FLAGS_allow_unusable ? "warning" : "error");
+    for (const std::string& reason : record.unusable_reasons)
+      std::fprintf(stderr, "  - %s\n", reason.c_str());
+  }
   // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)
   // the JSON has no residuals.
   const auto write_start = std::chrono::steady_clock::now();
@@ -251,6 +275,13 @@ int RunCalibrate() {
   for (const char* flag : {"--output", "--residuals_output", "--tpoint_output", "--report"})
     if (!outputs.PathOf(flag).empty())
       std::fprintf(Messages(), "wrote %s\n", outputs.PathOf(flag).c_str());
+  if (!record.usable && !FLAGS_allow_unusable) {
+    std::fprintf(stderr,
+                 "  hint: the outputs are written (\"usable\": false) for inspection; `eocal "
+                 "apply` refuses them. --allow_unusable exits 0 (exit status %d)\n",
+                 kExitUnusable);
+    return kExitUnusable;
+  }
   return 0;
 }
 
@@ -267,7 +298,11 @@ const Command kCalibrateCommand = {
     "                  --method=paper --output=cal.json\n"
     "Example (a survey in metres, robust joint refinement):\n"
     "  eocal calibrate --observations=survey.csv --sigma_arcsec=5 --sigma_range_m=0.3 \\\n"
-    "                  --loss=cauchy --output=cal.json",
+    "                  --loss=cauchy --output=cal.json\n\n"
+    "Exit status: 0 a usable calibration; 4 a calibration that is not usable (diverged, not\n"
+    "converged, rank deficient, blunder-pulled, residuals > 3 x the a priori sigmas: the reasons\n"
+    "are printed; the outputs are written with \"usable\": false, and `eocal apply` refuses them;\n"
+    "--allow_unusable exits 0); 1 an error in the data or files (nothing written); 2 a usage error.",
     {{"observations",
       "Observations: a CSV (docs/formats.md) or a TPOINT INDAT file (--format); - reads standard "
       "input. Required."},
@@ -310,7 +345,8 @@ const Command kCalibrateCommand = {
      "max_input_mb",
      "exclude",
      "residuals_table",
-     "residuals_output"},
+     "residuals_output",
+     "allow_unusable"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

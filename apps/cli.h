@@ -20,6 +20,9 @@ class UsageError : public eocal::Error {
 
 // `eocal batch`: some surveys failed (the others were written; the summary says which).
 inline constexpr int kExitSomeSurveysFailed = 3;
+// `eocal calibrate`: the calibration was written but is not usable (its reasons printed; the
+// JSON says "usable": false). --allow_unusable makes it 0.
+inline constexpr int kExitUnusable = 4;
 
 // A flag a subcommand reads, with its description for that subcommand (null: the flag's own
 // description, without a leading "calibrate: " or "ceres: " tag).

@@ -90,6 +90,9 @@ EOCAL_OPTION_DOUBLE(test_power);
 EOCAL_OPTION_DOUBLE(paper_tolerance_deg);
 EOCAL_OPTION_INT32(paper_max_iterations);
 EOCAL_OPTION_DOUBLE(initial_pitch_offset_deg);
+DEFINE_bool(allow_unusable, false,
+            "calibrate: exit 0 although the calibration is not usable (it is written either "
+            "way, with \"usable\": false); apply: use a calibration marked not usable.");
 DEFINE_string(exclude, "",
               "Ids of observations to mask, comma-separated: left out of the fit, kept in the "
               "outputs (flagged \"masked\"), as with weight 0 in the CSV.");

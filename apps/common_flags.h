@@ -21,6 +21,7 @@ DECLARE_double(sigma_range_m);
 DECLARE_string(loss);
 DECLARE_string(fix);
 DECLARE_bool(progress);
+DECLARE_bool(allow_unusable);
 DECLARE_bool(tpoint_south_zero);
 DECLARE_bool(residuals);
 DECLARE_int32(threads);

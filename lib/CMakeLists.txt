@@ -40,6 +40,7 @@ add_library(eocal
   src/calibrate/calibrate_options.cc
   src/calibrate/calibration_record.cc
   src/calibrate/compare.cc
+  src/calibrate/verdict.cc
   src/io/calibration_json.cc
   src/io/csv_lexer.cc
   src/io/csv_reader.cc

@@ -80,9 +80,12 @@ TEST(Cli, Table1ReportsNonConvergencePlainly) {
   const auto r =
       RunEocal("calibrate --observations=" + DataPath("paper_table1.csv") +
                " --azimuth=x_ccw --method=paper --paper_max_iterations=300 --output=" + out);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Written for inspection, with the verdict, and exit status 4 (not usable).
+  ASSERT_EQ(r.exit_code, 4) << r.output;
   EXPECT_THAT(r.output, HasSubstr("NOT converged"));
+  EXPECT_THAT(r.output, HasSubstr("verdict       NOT USABLE"));
   EXPECT_EQ(ReadJson(out)["converged"], false);
+  EXPECT_EQ(ReadJson(out)["usable"], false);
 }
 
 TEST(Cli, BadInputFailsWithLocationAndWritesNothing) {
@@ -180,8 +183,9 @@ TEST(Cli, CeresWithoutRangesOnThePaperExampleSaysWhatIsUndetermined) {
   const std::string out = eocal_test::TempDir() + "/cal.json";
   const auto r = RunEocal("calibrate --observations=" + DataPath("paper_example.csv") +
                           " --azimuth=x_ccw --use_ranges=false --output=" + out);
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_EQ(r.exit_code, 4) << r.output;  // rank deficient: not usable
   EXPECT_THAT(r.output, HasSubstr("undetermined"));
+  EXPECT_THAT(r.output, HasSubstr("rank deficient"));
   const nlohmann::json j = ReadJson(out);
   EXPECT_TRUE(j["sigma"]["pitch_offset_deg"].is_null());
   EXPECT_THAT(j["sigma_null_reasons"]["pitch_offset_deg"].get<std::string>(),
@@ -769,3 +773,73 @@ TEST(Cli, StandardOutputCarriesOnlyTheFile) {
 }
 
 }  // namespace
+
+namespace eocal {
+namespace {
+
+// A diverging paper's flow (ranges 0.1-5 km, 10% blunders) is not a solution: calibrate writes
+// it for inspection with "usable": false and its reason, exits 4, and apply refuses it unless
+// --allow_unusable; the default refinement of the same survey is usable.
+TEST(Cli, AnUnusableCalibrationExitsFourAndApplyRefusesIt) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=300 --min_range_m=100 --max_range_m=5000 "
+                     "--outlier_fraction=0.1 --output=" + dir + "/s.csv")
+                .exit_code,
+            0);
+  const auto paper = RunEocal("calibrate --observations=" + dir + "/s.csv --method=paper --output=" +
+                              dir + "/paper.json");
+  ASSERT_EQ(paper.exit_code, 4) << paper.output;
+  EXPECT_THAT(paper.output, HasSubstr("verdict       NOT USABLE"));
+  const nlohmann::json j = ReadJson(dir + "/paper.json");
+  EXPECT_EQ(j["usable"], false);
+  ASSERT_EQ(j["unusable_reasons"].size(), 1u);
+  EXPECT_THAT(j["unusable_reasons"][0].get<std::string>(), HasSubstr("diverged"));
+  eocal_test::WriteText(dir + "/r.csv",
+                        "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nA,10,20,500\n");
+  const std::string apply = "apply --calibration=" + dir + "/paper.json --input=" + dir +
+                            "/r.csv --output=" + dir + "/located.csv";
+  const auto refused = RunEocal(apply);
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_THAT(refused.output, HasSubstr("marked not usable; diverged"));
+  EXPECT_FALSE(FileExists(dir + "/located.csv"));
+  EXPECT_EQ(RunEocal(apply + " --allow_unusable").exit_code, 0);
+  EXPECT_EQ(RunEocal("calibrate --observations=" + dir + "/s.csv --method=paper --allow_unusable")
+                .exit_code,
+            0);
+  const auto ceres =
+      RunEocal("calibrate --observations=" + dir + "/s.csv --output=" + dir + "/ceres.json");
+  ASSERT_EQ(ceres.exit_code, 0) << ceres.output;
+  EXPECT_THAT(ceres.output, HasSubstr("verdict       usable (predicted pointing error"));
+  EXPECT_EQ(ReadJson(dir + "/ceres.json")["usable"], true);
+  // The closed form through 10% blunders is pulled by them: the same verdict, another reason.
+  const auto svd = RunEocal("calibrate --observations=" + dir + "/s.csv --method=svd");
+  EXPECT_EQ(svd.exit_code, 4);
+  EXPECT_THAT(svd.output, HasSubstr("blunder-pulled"));
+}
+
+// A file without "usable" (eocal before 0.3, or by hand) is usable unless it records that its
+// method did not converge.
+TEST(Cli, AFileThatRecordsNonConvergenceIsRefusedWithoutTheVerdictKey) {
+  const std::string dir = eocal_test::TempDir();
+  const auto r = RunEocal("calibrate --observations=" + DataPath("paper_example.csv") +
+                          " --azimuth=x_ccw --output=" + dir + "/c.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  nlohmann::json j = ReadJson(dir + "/c.json");
+  j.erase("usable");
+  j.erase("unusable_reasons");
+  eocal_test::WriteText(dir + "/old.json", j.dump());
+  eocal_test::WriteText(dir + "/r.csv",
+                        "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nA,10,20,500\n");
+  EXPECT_EQ(RunEocal("apply --calibration=" + dir + "/old.json --input=" + dir + "/r.csv")
+                .exit_code,
+            0);
+  j["refinement"]["converged"] = false;
+  eocal_test::WriteText(dir + "/old.json", j.dump());
+  const auto refused =
+      RunEocal("apply --calibration=" + dir + "/old.json --input=" + dir + "/r.csv");
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_THAT(refused.output, HasSubstr("not converged"));
+}
+
+}  // namespace
+}  // namespace eocal

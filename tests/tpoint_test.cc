@@ -340,7 +340,7 @@ TEST(TpointInterop, TermListsMatchEveryFittablePublishedFit) {
     const std::string out = eocal_test::TempDir() + "/o.mod";
     const auto r =
         eocal_test::RunEocal("calibrate --observations=" + root + s.data +
-                             " --loss=none --terms=" + s.terms + " --tpoint_output=" + out);
+                             " --loss=none --terms=" + s.terms + " --allow_unusable --tpoint_output=" + out);
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const TpointTermList ours = ParseTpointTermList(ReadFileToString(out), out);
     const TpointTermList ref = ParseTpointTermList(ReadFileToString(root + s.mod), s.mod);

@@ -84,7 +84,8 @@ def test_an_option_is_the_same_through_the_three_front_ends(survey, name):
     flags = ["--%s=%s" % (k, as_text(v)) for k, v in given.items()]
     run = subprocess.run([EOCAL, "calibrate", "--observations=" + str(path), "--output=" + str(out)]
                          + flags, capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
+    # 4: written but not usable (some samples, e.g. a small sigma, make it so): the options stand.
+    assert run.returncode in (0, 4), run.stderr
     cli = json.loads(out.read_text())["options"]
     # Python.
     obs = eocal.read_observations(str(path))

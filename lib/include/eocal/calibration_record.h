@@ -62,6 +62,17 @@ struct CalibrationRecord {
   std::string eocal_version;  // of the program that wrote it ("" until written or read)
   std::string method;         // "svd", "paper", "ceres"
   Calibration calibration;
+  // The verdict (docs/formats.md, "The verdict"): whether the calibration is a solution to use,
+  // and if not, why (one reason each, with the fix). `eocal calibrate` exits with status 4 and
+  // `eocal apply` refuses the file when it is not (unless --allow_unusable). A file without
+  // "usable" is usable unless it records that its method did not converge.
+  bool usable = true;
+  std::vector<std::string> unusable_reasons;
+  // The pointing error to expect at the survey's directions and ranges, arcsec on the sky: the
+  // cross-validated RMS when it was run (a new reading's noise included), else the RMS of the
+  // calibration's own uncertainty (its covariance) over the survey's targets; NaN without either.
+  double predicted_pointing_arcsec = std::numeric_limits<double>::quiet_NaN();
+  std::string predicted_pointing_source;  // "cross-validation", "covariance" or 
   int num_observations = 0;
   double rms_az_deg = 0.0;
   double rms_el_deg = 0.0;

@@ -221,9 +221,13 @@ struct RefineSummary {
   // blunders (data snooping, which removes them, clears it).
   bool residuals_look_non_normal = false;
 
-  // Converged, every free parameter determined (in theory and in practice), and not pulled by
-  // blunders (residuals_look_non_normal); the warnings say why not.
-  bool IsSolutionUsable() const;
+  // Converged, every free parameter determined (in theory and in practice), not pulled by
+  // blunders (residuals_look_non_normal), and residuals at most kMaxUsableSigma0 times the a
+  // priori sigmas (the global test rejected by more than that factor: a missing term, blunders
+  // or wrong sigmas); UnusableReasons() says why not, one reason each, with the fix.
+  static constexpr double kMaxUsableSigma0 = 3.0;
+  std::vector<std::string> UnusableReasons() const;
+  bool IsSolutionUsable() const { return UnusableReasons().empty(); }
   bool IsFullyDetermined() const { return rank == num_free_parameters; }
   std::string BriefReport() const;
   std::string FullReport() const;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "eocal/closed_form.h"
+#include "calibrate/verdict.h"
 #include "estimation/initial_guess.h"
 
 namespace eocal {
@@ -27,7 +28,6 @@ void CalibratePaper(const CalibrateOptions& options, const ObservationSet& set,
   record->iterations = ps.passes;
   record->paper_flow = PaperFlowRecord{ps.converged, ps.message, ps.diverged};
   s->brief = ps.BriefReport();
-  s->usable = ps.converged;
 }
 
 RefinementRecord RecordOfRefinement(const RefineOptions& ro, const RefineResult& result,
@@ -79,7 +79,6 @@ void CalibrateCeres(const CalibrateOptions& options, const ObservationSet& set,
   record->residuals = std::move(result.residuals);
   s->brief = rs.BriefReport();
   s->full = rs.FullReport();
-  s->usable = rs.IsSolutionUsable();
 }
 
 // The residuals and statistics of a closed-form or paper-flow calibration.
@@ -125,6 +124,10 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
   }
   s->seconds = elapsed();
   if (options.method != Method::kCeres) FillResiduals(options, set, record);
+  record->unusable_reasons = internal::UnusableReasons(*record, set);
+  internal::PredictPointingError(set, record);
+  record->usable = record->unusable_reasons.empty();
+  s->usable = record->usable;
   // The residuals are those of the set's observations, in order: their ids are the set's.
   if (!record->residuals.empty()) record->residual_ids = set.ids;
 }

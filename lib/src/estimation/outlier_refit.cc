@@ -166,26 +166,19 @@ RefitOutcome RefitWithoutOutliers(const RefineOptions& options, const ProblemBui
 OutlierVerdict JudgeOutliers(const FinalFitFlags& f) {
   const std::vector<bool>& fittable = *f.fittable;
   const std::vector<bool>& use = *f.use;
-  const std::vector<double>& normalized = f.classification->normalized_residual;
-  const bool by_w = !f.robust && f.tests != nullptr;
+  const OutlierClassification& c = *f.classification;
   OutlierVerdict v;
   v.is_outlier.assign(fittable.size(), false);
   for (size_t i = 0; i < fittable.size(); ++i) {
     if (!fittable[i]) continue;  // masked: neither fitted nor an outlier
-    bool kept_flagged = false;
-    if (use[i] && !f.refit) {
-      kept_flagged = by_w ? (i < f.tests->size() && std::abs((*f.tests)[i].w) > f.critical_value)
-                          : normalized[i] > f.classification->threshold;
-    }
+    // Without the refit the classification's flags stay in the fit.
+    const bool kept_flagged = use[i] && !f.refit && c.normalized_residual[i] > c.threshold;
     v.is_outlier[i] = !use[i] || kept_flagged;
     v.num_kept += kept_flagged;
+    v.num_outliers += v.is_outlier[i];
   }
-  // Without each observation's w (no residuals asked for), the w-tests' count.
-  if (by_w && !f.refit && f.tests->empty()) v.num_kept = f.num_beyond;
-  v.num_outliers = v.num_kept;
-  for (size_t i = 0; i < fittable.size(); ++i) v.num_outliers += fittable[i] && !use[i];
   if (f.robust || v.num_kept == 0) return v;
-  v.warnings.push_back(OutliersKeptWarning(v.num_kept, by_w));
+  v.warnings.push_back(OutliersKeptWarning(v.num_kept));
   const int n = static_cast<int>(std::count(fittable.begin(), fittable.end(), true));
   if (v.num_kept > std::max(3.0, 0.005 * n)) {
     v.residuals_look_non_normal = true;

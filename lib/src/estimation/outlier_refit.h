@@ -11,7 +11,6 @@
 
 #include "eocal/refine.h"
 #include "estimation/problem_builder.h"
-#include "estimation/reliability.h"
 
 namespace eocal {
 namespace internal {
@@ -87,12 +86,7 @@ struct FinalFitFlags {
   const std::vector<bool>* fittable = nullptr;  // not masked
   const std::vector<bool>* use = nullptr;       // in the final fit
   bool robust = false, refit = false;
-  const OutlierClassification* classification = nullptr;
-  // The w-tests of the final fit (null when not run): per observation (may be empty: then only
-  // the count is known), the critical value and how many are beyond it.
-  const std::vector<ObservationTest>* tests = nullptr;
-  double critical_value = 0.0;
-  int num_beyond = 0;
+  const OutlierClassification* classification = nullptr;  // of the fit before any refit
 };
 
 // The one outlier verdict of a run, from its final fit.
@@ -105,9 +99,9 @@ struct OutlierVerdict {
 };
 
 // An observation is an outlier when it may be fitted and is not in the final fit (the refit's
-// and data snooping's), or is kept in it but flagged: |w| beyond the critical value under the
-// loss 'none' (by the classification when there are no w-tests), beyond the threshold under a
-// robust loss without the refit.
+// and data snooping's), or, without the refit (the loss 'none', or a robust loss with --refit=
+// false), is kept in it but classified an outlier. Under the loss 'none' more than 3 and 0.5%
+// kept outliers make the residuals look non-normal (the fit is pulled by blunders).
 OutlierVerdict JudgeOutliers(const FinalFitFlags& final_fit);
 
 }  // namespace internal

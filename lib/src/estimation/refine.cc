@@ -185,17 +185,18 @@ FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, P
                                        &out.solves);
     timer->End("w-tests and data snooping");
   }
+  // Without the refit the classification is that of the final fit: again after data snooping.
+  if (!losses.refit && !out.tests.rejected.empty()) {
+    std::vector<bool> flags(obs.size());
+    internal::ClassifyOutliers(options, obs, set.convention, fit.state, fit.use, &flags,
+                               &out.outliers);
+  }
   internal::FinalFitFlags final_fit;
   final_fit.fittable = &fittable;
   final_fit.use = &fit.use;
   final_fit.robust = losses.robust;
   final_fit.refit = losses.refit;
   final_fit.classification = &out.outliers;
-  if (out.w_tested) {
-    final_fit.tests = &out.tests.tests;
-    final_fit.critical_value = out.tests.w_test.critical_value;
-    final_fit.num_beyond = out.tests.extremes.num_beyond;
-  }
   out.verdict = internal::JudgeOutliers(final_fit);
   out.calibration = fit.state.ToCalibration(set.convention);
   out.use = std::move(fit.use);

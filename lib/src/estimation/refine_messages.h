@@ -25,7 +25,7 @@ std::string TermCorrelationWarning(const std::string& a, const std::string& b, d
 std::string ParameterCorrelationWarning(const std::string& a, const std::string& b,
                                         double correlation);
 std::string StrongCorrelationsWarning(int num_pairs);
-std::string OutliersKeptWarning(int num_flagged, bool by_w_test);
+std::string OutliersKeptWarning(int num_flagged);
 std::string OutlierSetChangingWarning();
 std::string NonNormalResidualsWarning(int num_flagged, int num_observations);
 

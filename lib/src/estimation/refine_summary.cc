@@ -90,10 +90,9 @@ std::string StrongCorrelationsWarning(int num_pairs) {
          "(refinement.strong_correlations) and with --v=1";
 }
 
-std::string OutliersKeptWarning(int flagged, bool by_w_test) {
+std::string OutliersKeptWarning(int flagged) {
   return std::to_string(flagged) +
-         (by_w_test ? " observation(s) fail Baarda's w-test" : " observation(s) look like outliers") +
-         " but the loss is 'none': they were kept in the fit; use --data_snooping to remove them, "
+         " observation(s) look like outliers (beyond the outlier threshold) but the loss is 'none': they were kept in the fit; use --data_snooping to remove them, "
          "or a robust loss (--loss=cauchy)";
 }
 
@@ -110,9 +109,33 @@ std::string OutlierSetChangingWarning() {
 
 }  // namespace internal
 
-bool RefineSummary::IsSolutionUsable() const {
-  return converged && IsFullyDetermined() && weakly_determined.empty() &&
-         !residuals_look_non_normal;
+std::vector<std::string> RefineSummary::UnusableReasons() const {
+  std::vector<std::string> reasons;
+  if (!converged)
+    reasons.push_back("not converged (" + termination +
+                      "): raise --max_iterations, or look for blunders");
+  if (!IsFullyDetermined())
+    reasons.push_back("rank deficient: " + std::to_string(num_free_parameters - rank) + " of " +
+                      std::to_string(num_free_parameters) +
+                      " free parameter combinations are not determined by the data (see "
+                      "identifiability); hold them with --fix or add observations");
+  for (const std::string& w : weakly_determined)
+    reasons.push_back("not determined in practice: " + w);
+  if (residuals_look_non_normal)
+    reasons.push_back(
+        "blunder-pulled: a least-squares fit with " + std::to_string(num_outliers_kept) +
+        " outliers kept; use --data_snooping or a robust loss (--loss=cauchy)");
+  const double sigma0 = std::sqrt(variance_factor);
+  if (redundancy > 0 && sigma0 > kMaxUsableSigma0) {
+    char text[320];
+    std::snprintf(text, sizeof(text),
+                  "the residuals are %.1f times the a priori sigmas (sigma0; the global test "
+                  "rejects by more than a factor %.0f): a missing term, blunders, or sigmas "
+                  "that are too small (--sigma_arcsec, --sigma_range_m)",
+                  sigma0, kMaxUsableSigma0);
+    reasons.push_back(text);
+  }
+  return reasons;
 }
 
 std::string RefineSummary::BriefReport() const {

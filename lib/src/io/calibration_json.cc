@@ -133,6 +133,11 @@ Json ParametersJson(const CalibrationRecord& r) {
   j["format"] = "eocal-calibration-1";
   j["eocal_version"] = kVersion;
   j["method"] = r.method;
+  j["usable"] = r.usable;
+  j["unusable_reasons"] = r.unusable_reasons;
+  if (std::isfinite(r.predicted_pointing_arcsec))
+    j["predicted_pointing"] =
+        Json{{"rms_arcsec", r.predicted_pointing_arcsec}, {"source", r.predicted_pointing_source}};
   j["azimuth_convention"] = AzimuthConventionName(c.convention);
   Json rows = Json::array();
   for (int i = 0; i < 3; ++i)
@@ -575,6 +580,27 @@ void ReadInputIdentity(const Json& j, const std::string& source, CalibrationReco
   r->input = id;
 }
 
+// "usable" and "unusable_reasons"; without them (a file of eocal before 0.3, or written by
+// hand), usable unless the file records that its method did not converge.
+void ReadVerdict(const Json& j, const std::string& source, CalibrationRecord* r) {
+  if (auto u = j.find("usable"); u != j.end()) {
+    if (!u->is_boolean()) Bad(source, "'usable' must be true or false");
+    r->usable = u->get<bool>();
+    if (auto reasons = j.find("unusable_reasons"); reasons != j.end() && reasons->is_array())
+      for (const Json& reason : *reasons)
+        if (reason.is_string()) r->unusable_reasons.push_back(reason.get<std::string>());
+    return;
+  }
+  bool recorded_not_converged = r->paper_flow && !r->paper_flow->converged;
+  if (auto f = j.find("refinement"); f != j.end() && f->is_object())
+    if (auto c = f->find("converged"); c != f->end() && c->is_boolean() && !c->get<bool>())
+      recorded_not_converged = true;
+  if (recorded_not_converged) {
+    r->usable = false;
+    r->unusable_reasons.push_back("not converged (the file records \"converged\": false)");
+  }
+}
+
 CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& source) {
   if (!j.is_object()) Bad(source, "the document is not a JSON object");
   CalibrationRecord r;
@@ -588,6 +614,7 @@ CalibrationRecord CalibrationRecordFromJson(const Json& j, const std::string& so
     r.paper_flow = PaperFlowRecord{it->get<bool>(), ""};
     ReadOptional(j, "message", &r.paper_flow->message);
   }
+  ReadVerdict(j, source, &r);
   return r;
 }
 
@@ -617,6 +644,7 @@ std::string FormatComparisonJson(const std::vector<MethodComparison>& rows,
     m["cost"] = Number(r.cost);
     m["seconds"] = r.summary.seconds;
     m["usable"] = r.summary.usable;
+    m["unusable_reasons"] = r.record.unusable_reasons;
     m["summary"] = r.summary.brief;
     if (with_truth && r.error) {
       Json e = Json::object();

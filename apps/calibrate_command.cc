@@ -42,8 +42,11 @@ void PrintVerdict(const eocal::CalibrationRecord& r) {
   std::string pointing;
   if (std::isfinite(r.predicted_pointing_arcsec)) {
     char text[160];
-    std::snprintf(text, sizeof(text), " (predicted pointing error %.3g arcsec RMS, from the %s)",
-                  r.predicted_pointing_arcsec, r.predicted_pointing_source.c_str());
+    std::snprintf(text, sizeof(text), " (predicted pointing error %.3g arcsec RMS, %s)",
+                  r.predicted_pointing_arcsec,
+                  r.predicted_pointing_source == "cross-validation"
+                      ? "cross-validated, a reading's noise included"
+                      : "the calibration's own, from its covariance at the survey's targets");
     pointing = text;
   }
   if (r.usable) {
@@ -66,7 +69,7 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
     std::snprintf(buf, sizeof(buf), "  +- %.3g %s", *r.sigma[k].value * unit, unit_name);
     return buf;
   };
-  const char* len = "";
+  const char* len = r.length_unit.c_str();
   std::fprintf(Messages(), "method        %s (%d observations, azimuth %s)\n", r.method.c_str(),
                r.num_observations, eocal::AzimuthConventionName(r.calibration.convention));
   std::fprintf(Messages(), "roll          %14.7f deg%s\n", e.roll_deg,
@@ -75,15 +78,17 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
                sig(eocal::kPitch, 3600, "arcsec").c_str());
   std::fprintf(Messages(), "yaw           %14.7f deg%s\n", e.yaw_deg,
                sig(eocal::kYaw, 3600, "arcsec").c_str());
-  std::fprintf(Messages(), "tx            %14.7f%s\n", t.x(), sig(eocal::kTx, 1, len).c_str());
-  std::fprintf(Messages(), "ty            %14.7f%s\n", t.y(), sig(eocal::kTy, 1, len).c_str());
-  std::fprintf(Messages(), "tz            %14.7f%s\n", t.z(), sig(eocal::kTz, 1, len).c_str());
+  std::fprintf(Messages(), "tx            %14.7f %s%s\n", t.x(), len, sig(eocal::kTx, 1, len).c_str());
+  std::fprintf(Messages(), "ty            %14.7f %s%s\n", t.y(), len, sig(eocal::kTy, 1, len).c_str());
+  std::fprintf(Messages(), "tz            %14.7f %s%s\n", t.z(), len, sig(eocal::kTz, 1, len).c_str());
   std::fprintf(Messages(), "pitch_offset  %14.7f deg%s\n", r.calibration.pitch_offset_deg,
                sig(eocal::kPitchOffset, 3600, "arcsec").c_str());
   for (const eocal::TermEstimate& term : r.terms) {
     char sigma[64] = "  (not determined)";
-    if (term.sigma.value) std::snprintf(sigma, sizeof(sigma), "  +- %.3g", *term.sigma.value);
-    std::fprintf(Messages(), "%-13s %14.5f %s%s\n", term.name(), term.value, term.unit(), sigma);
+    const std::string unit = eocal::UnitText(eocal::InfoOfTerm(term.term), r.length_unit);
+    if (term.sigma.value)
+      std::snprintf(sigma, sizeof(sigma), "  +- %.3g %s", *term.sigma.value, unit.c_str());
+    std::fprintf(Messages(), "%-13s %14.5f %s%s\n", term.name(), term.value, unit.c_str(), sigma);
   }
   const eocal::EulerXyzDeg ie = r.calibration.InverseEuler();
   std::fprintf(Messages(), "inverse (R^T) roll %.7f, pitch %.7f, yaw %.7f deg\n", ie.roll_deg,
@@ -346,7 +351,8 @@ const Command kCalibrateCommand = {
      "exclude",
      "residuals_table",
      "residuals_output",
-     "allow_unusable"},
+     "allow_unusable",
+     "length_unit"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

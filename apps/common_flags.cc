@@ -90,6 +90,10 @@ EOCAL_OPTION_DOUBLE(test_power);
 EOCAL_OPTION_DOUBLE(paper_tolerance_deg);
 EOCAL_OPTION_INT32(paper_max_iterations);
 EOCAL_OPTION_DOUBLE(initial_pitch_offset_deg);
+DEFINE_string(length_unit, "m",
+              "The name of the survey's length unit (ranges, positions, the offset T, RC): the "
+              "terminal, the report and the JSON label lengths with it; the numbers are used as "
+              "read (1-16 letters).");
 DEFINE_bool(allow_unusable, false,
             "calibrate: exit 0 although the calibration is not usable (it is written either "
             "way, with \"usable\": false); apply: use a calibration marked not usable.");
@@ -145,6 +149,7 @@ eocal::ReadObservationsOptions ReadOptionsFromFlags() {
   if (!FLAGS_station.empty()) read.station = eocal::ParseStation(FLAGS_station);
   read.refraction_k = FLAGS_refraction_k;
   read.tpoint_south_zero = FLAGS_tpoint_south_zero;
+  read.length_unit = FLAGS_length_unit;
   read.max_bytes = MaxInputBytesFromFlags();
   read.num_threads = ThreadsFromFlags();
   return read;

@@ -41,9 +41,10 @@ int RunCompare() {
   }
   std::fprintf(
       Messages(),
-      "%d observations from %s (azimuth %s); ceres: loss %s, sigma %.3g arcsec, %.3g range\n\n",
+      "%d observations from %s (azimuth %s); ceres: loss %s, sigma %.3g arcsec, range sigma "
+      "%.3g %s\n\n",
       set.size(), FLAGS_observations.c_str(), eocal::AzimuthConventionName(set.convention),
-      FLAGS_loss.c_str(), FLAGS_sigma_arcsec, FLAGS_sigma_range_m);
+      FLAGS_loss.c_str(), FLAGS_sigma_arcsec, FLAGS_sigma_range_m, set.length_unit.c_str());
   std::fprintf(Messages(), "%s", eocal::FormatComparison(rows, truth.has_value()).c_str());
   for (const eocal::MethodComparison& r : rows)
     std::fprintf(
@@ -83,6 +84,7 @@ const Command kCompareCommand = {
      "refit",
      "threads",
      "max_input_mb",
+     "length_unit",
      "format",
      "tpoint_south_zero",
      "terms",

@@ -266,11 +266,11 @@ TEST(Cli, CompareShowsTheThreeMethodsAndTheirErrors) {
                                   truth["euler_xyz_deg"]["yaw"],  truth["translation"][0],
                                   truth["translation"][1],        truth["translation"][2],
                                   truth["pitch_offset_deg"]};
-  const char* rows[7] = {"roll (deg)",  "pitch (deg)", "yaw (deg)",         "tx (length)",
-                         "ty (length)", "tz (length)", "pitch_offset (deg)"};
-  const char* error_rows[7] = {
-      "  roll (arcsec)",        "  pitch (arcsec)", "  yaw (arcsec)", "  tx", "  ty", "  tz",
-      "  pitch_offset (arcsec)"};
+  const char* rows[7] = {"roll (deg)", "pitch (deg)", "yaw (deg)",         "tx (m)",
+                         "ty (m)",     "tz (m)",      "pitch_offset (deg)"};
+  const char* error_rows[7] = {"  roll (arcsec)", "  pitch (arcsec)", "  yaw (arcsec)",
+                               "  tx (m)",        "  ty (m)",         "  tz (m)",
+                               "  pitch_offset (arcsec)"};
   for (int k = 0; k < 7; ++k) {
     const std::vector<double> value = TableRow(r.output, rows[k]);
     const std::vector<double> error = TableRow(r.output, error_rows[k]);

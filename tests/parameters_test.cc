@@ -33,7 +33,10 @@ using ::testing::HasSubstr;
 TEST(Parameters, OneVocabularyForNamesUnitsAndLists) {
   EXPECT_STREQ(ParameterName(kPitchOffset), "pitch_offset");
   EXPECT_STREQ(InfoOfParameter(kRoll).json_key, "roll_deg");
-  EXPECT_STREQ(InfoOfTerm(kTermRC).unit, "m");
+  EXPECT_STREQ(InfoOfTerm(kTermRC).unit, "length");  // shown in the survey's length unit
+  EXPECT_EQ(UnitText(InfoOfTerm(kTermRC), "ft"), "ft");
+  EXPECT_EQ(UnitText(InfoOfParameter(kTx), "m"), "m");
+  EXPECT_EQ(UnitText(InfoOfTerm(kTermCA), "ft"), "arcsec");
   EXPECT_STREQ(InfoOfTerm(kTermRS).unit, "ppm");
   EXPECT_STREQ(InfoOfTerm(kTermNPAE).unit, "arcsec");
   for (int k = 0; k < kNumAxisTerms; ++k) EXPECT_STREQ(TermName(k), AxisTermName(k));

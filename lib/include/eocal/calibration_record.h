@@ -62,6 +62,7 @@ struct CalibrationRecord {
   std::string eocal_version;  // of the program that wrote it ("" until written or read)
   std::string method;         // "svd", "paper", "ceres"
   Calibration calibration;
+  std::string length_unit = "m";  // of T, RC and every length (ObservationSet::length_unit)
   // The verdict (docs/formats.md, "The verdict"): whether the calibration is a solution to use,
   // and if not, why (one reason each, with the fix). `eocal calibrate` exits with status 4 and
   // `eocal apply` refuses the file when it is not (unless --allow_unusable). A file without

@@ -65,6 +65,9 @@ struct ObservationSet {
   AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
   // Name of the source (file path) for messages.
   std::string source_name;
+  // The name of the length unit of every length in the set (ranges, positions, T): a label the
+  // reports, the JSON and Python show (`--length_unit`); the numbers are as read.
+  std::string length_unit = "m";
 
   int size() const { return static_cast<int>(observations.size()); }
   // The id of observation i ("" when it has none).

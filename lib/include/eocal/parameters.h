@@ -51,6 +51,9 @@ bool IsPlausibleValue(const ParameterInfo& info, double value);
 
 // index in ParameterIndex order.
 const ParameterInfo& InfoOfParameter(int index);
+// The unit of a parameter or term as shown to people: its `unit`, with "length" named by the
+// survey's length unit (ObservationSet::length_unit, default "m").
+std::string UnitText(const ParameterInfo& info, const std::string& length_unit);
 // term in Term order.
 const ParameterInfo& InfoOfTerm(int term);
 // "roll", "pitch", "yaw", "tx", "ty", "tz", "pitch_offset".

@@ -29,6 +29,8 @@ struct ReadObservationsOptions {
   double refraction_k = 0.0;
   // TPOINT: azimuths count from South (S=0, E=90). An error for a CSV.
   bool tpoint_south_zero = false;
+  // The name of the file's length unit (ObservationSet::length_unit): letters, at most 16.
+  std::string length_unit = "m";
   // Ids of observations to mask (weight 0); an id that no observation has is an error.
   std::vector<std::string> exclude;
   size_t max_bytes = kDefaultMaxInputBytes;       // ReadFileToString()
@@ -49,6 +51,9 @@ ObservationSet ReadObservations(const std::string& path, const ReadObservationsO
 
 // Masks (weight 0) every observation whose id is in `ids`; throws eocal::Error naming an id that
 // no observation has.
+// Throws eocal::Error unless `unit` is 1-16 letters (ReadObservationsOptions::length_unit).
+void CheckLengthUnit(const std::string& unit);
+
 void MaskObservationsById(const std::vector<std::string>& ids, ObservationSet* set);
 
 }  // namespace eocal

@@ -213,6 +213,7 @@ struct RefineSummary {
     double value = 0.0;
   };
   std::vector<Correlation> strong_correlations;
+  std::string length_unit = "m";  // the set's (ObservationSet::length_unit), for the reports
   std::string initial_guess;  // what was used as the initial guess
   Calibration initial_calibration;
 

@@ -105,6 +105,7 @@ void Calibrate(const CalibrateOptions& options, const ObservationSet& set,
   *s = CalibrateSummary();
   *record = CalibrationRecord();
   record->method = MethodName(options.method);
+  record->length_unit = set.length_unit;
   record->num_observations = set.size();
   record->options = RecordedCalibrateOptions(options);
   const auto start = std::chrono::steady_clock::now();

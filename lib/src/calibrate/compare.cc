@@ -51,7 +51,7 @@ std::string FormatComparison(const std::vector<MethodComparison>& rows, bool wit
   std::string out;
   char buf[256];
   auto line = [&](const char* label, auto value_of) {
-    std::snprintf(buf, sizeof(buf), "%-24s", label);
+    std::snprintf(buf, sizeof(buf), "%-28s", label);
     out += buf;
     for (const MethodComparison& r : rows) {
       out += value_of(r);
@@ -69,15 +69,16 @@ std::string FormatComparison(const std::vector<MethodComparison>& rows, bool wit
   line("", [&](const MethodComparison& r) { return right(r.record.method); });
   for (int k = 0; k < kNumParameters; ++k) {
     const ParameterInfo& info = InfoOfParameter(k);
-    const std::string label = std::string(info.name) + " (" + info.unit + ")";
+    const std::string label =
+        std::string(info.name) + " (" + UnitText(info, rows.empty() ? "m" : rows.front().record.length_unit) + ")";
     line(label.c_str(), [&](const MethodComparison& r) {
       return fmt("%18.9f", r.record.calibration.ParameterVector()[k]);
     });
   }
-  line("sigma pitch_offset", [&](const MethodComparison& r) {
+  line("sigma pitch_offset (arcsec)", [&](const MethodComparison& r) {
     if (!r.record.has_sigma) return right("-");
     if (!r.record.sigma[kPitchOffset].value) return right("n/d");
-    return fmt("%18.3e", *r.record.sigma[kPitchOffset].value);
+    return fmt("%18.4g", *r.record.sigma[kPitchOffset].value * 3600.0);
   });
   line("rms az (arcsec)",
        [&](const MethodComparison& r) { return fmt("%18.4f", r.record.rms_az_deg * 3600); });
@@ -91,12 +92,13 @@ std::string FormatComparison(const std::vector<MethodComparison>& rows, bool wit
   line("usable", [&](const MethodComparison& r) { return right(r.summary.usable ? "yes" : "no"); });
   if (with_truth) {
     out += "error against the truth:\n";
-    const char* enames[kNumParameters] = {
-        "  roll (arcsec)",        "  pitch (arcsec)", "  yaw (arcsec)", "  tx", "  ty", "  tz",
-        "  pitch_offset (arcsec)"};
+    const std::string length_unit = rows.empty() ? "m" : rows.front().record.length_unit;
     for (int k = 0; k < kNumParameters; ++k) {
-      const double unit = (k <= kYaw || k == kPitchOffset) ? 3600.0 : 1.0;
-      line(enames[k], [&](const MethodComparison& r) {
+      const bool angle = k <= kYaw || k == kPitchOffset;
+      const double unit = angle ? 3600.0 : 1.0;
+      const std::string label =
+          std::string("  ") + ParameterName(k) + " (" + (angle ? "arcsec" : length_unit) + ")";
+      line(label.c_str(), [&](const MethodComparison& r) {
         return r.error ? fmt("%18.5f", (*r.error)[k] * unit) : std::string(18, ' ');
       });
     }

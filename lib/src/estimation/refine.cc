@@ -310,6 +310,7 @@ void Refine(const RefineOptions& options, const ObservationSet& input, RefineRes
   FitOutcome fit = FitAndTest(options, set, &timer);
   FinalResiduals residuals = ComputeFinalResiduals(options, set, fit);
   RefineSummary s = SummaryOf(fit, residuals, set.size());
+  s.length_unit = set.length_unit;
   *result = ResultOf(&fit, &residuals);
   if (s.w_tested) internal::FillTests(fit.tests.tests, fit.tests.extremes, &s, result);
   timer.End("residuals");

@@ -157,15 +157,17 @@ std::string Fixed(double v, int decimals) {
   return buf;
 }
 
-std::string TermLine(const TermEstimate& t) {
+std::string TermLine(const TermEstimate& t, const std::string& length_unit) {
+  const std::string unit_text = UnitText(InfoOfTerm(t.term), length_unit);
+  const char* unit = unit_text.c_str();
   char buf[200];
   if (!t.sigma.value) {
     std::snprintf(buf, sizeof(buf), "%s = %s %s (%s)", t.name(), FormatTermNumber(t.value).c_str(),
-                  t.unit(), t.sigma.reason.c_str());
+                  unit, t.sigma.reason.c_str());
   } else {
     std::snprintf(buf, sizeof(buf), "%s = %s +- %s %s (t = %.1f)", t.name(),
                   FormatTermNumber(t.value).c_str(), FormatTermNumber(*t.sigma.value).c_str(),
-                  t.unit(), t.t_statistic().value_or(0.0));
+                  unit, t.t_statistic().value_or(0.0));
   }
   return buf;
 }
@@ -209,7 +211,7 @@ std::string RefineSummary::FullReport() const {
       const bool angle = InfoOfParameter(k).kind != ParameterKind::kTranslation;
       s << " " << ParameterName(k) << " "
         << Fixed(max_parameter_effect[k] * (angle ? 3600.0 : 1.0), angle ? 2 : 4)
-        << (angle ? "\"" : "");
+        << (angle ? std::string("\"") : " " + length_unit);
     }
     s << "\n";
   }
@@ -221,7 +223,7 @@ std::string RefineSummary::FullReport() const {
     for (const std::string& u : undetermined) s << "    " << u << "\n";
   }
   for (const std::string& w : weakly_determined) s << "  not determined in practice: " << w << "\n";
-  for (const TermEstimate& t : terms) s << "  term " << TermLine(t) << "\n";
+  for (const TermEstimate& t : terms) s << "  term " << TermLine(t, length_unit) << "\n";
   if (std::isfinite(population_sd_arcsec))
     s << "  population SD (sky residuals, dof-corrected): " << population_sd_arcsec << " arcsec\n";
   for (const std::string& w : warnings) s << "  warning: " << w << "\n";

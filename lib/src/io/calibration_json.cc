@@ -139,6 +139,7 @@ Json ParametersJson(const CalibrationRecord& r) {
     j["predicted_pointing"] =
         Json{{"rms_arcsec", r.predicted_pointing_arcsec}, {"source", r.predicted_pointing_source}};
   j["azimuth_convention"] = AzimuthConventionName(c.convention);
+  j["length_unit"] = r.length_unit;
   Json rows = Json::array();
   for (int i = 0; i < 3; ++i)
     rows.push_back(
@@ -414,6 +415,7 @@ void ReadParameters(const Json& j, const std::string& source, CalibrationRecord*
   CheckPlausible(InfoOfParameter(kPitchOffset), r->calibration.pitch_offset_deg, "pitch_offset_deg",
                  source);
   ReadOptional(j, "num_observations", &r->num_observations);
+  ReadOptional(j, "length_unit", &r->length_unit);
   ReadOptional(j, "rms_az_deg", &r->rms_az_deg);
   ReadOptional(j, "rms_el_deg", &r->rms_el_deg);
   ReadOptional(j, "sky_rms_arcsec", &r->sky_rms_arcsec);

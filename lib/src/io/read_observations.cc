@@ -1,5 +1,7 @@
 #include "eocal/read_observations.h"
 
+#include <algorithm>
+#include <cctype>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -61,6 +63,7 @@ ObservationSet ReadObservations(const std::string& path, const ReadObservationsO
                                 ReadObservationsSummary* summary) {
   ReadObservationsSummary local;
   if (summary == nullptr) summary = &local;
+  CheckLengthUnit(options.length_unit);
   const FileText file = ReadFileText(path, options.max_bytes);
   const std::string_view text = file.view();
   const bool tpoint =
@@ -70,7 +73,18 @@ ObservationSet ReadObservations(const std::string& path, const ReadObservationsO
   ObservationSet set =
       tpoint ? ParseTpoint(text, path, options, summary) : ParseCsv(text, path, options, summary);
   MaskObservationsById(options.exclude, &set);
+  set.length_unit = options.length_unit;
   return set;
+}
+
+void CheckLengthUnit(const std::string& unit) {
+  const bool letters =
+      !unit.empty() && unit.size() <= 16 &&
+      std::all_of(unit.begin(), unit.end(), [](unsigned char c) { return std::isalpha(c); });
+  if (!letters)
+    throw Error("invalid length unit '" + unit + "'",
+                "name the survey's length unit with 1-16 letters (m, km, ft, mm): it only labels "
+                "the lengths, which are used as read");
 }
 
 void MaskObservationsById(const std::vector<std::string>& ids, ObservationSet* set) {

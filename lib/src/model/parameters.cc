@@ -30,7 +30,7 @@ const ParameterInfo kTerms[kNumTerms] = {
     {"NPAE", K::kAxisTerm, "arcsec", "arcsec", "axes non-perpendicularity", 36000.0},
     {"TF", K::kAxisTerm, "arcsec", "arcsec", "tube flexure, cos E", 36000.0},
     {"TX", K::kAxisTerm, "arcsec", "arcsec", "elevation term, cot E", 36000.0},
-    {"RC", K::kRangeTerm, "m", "m", "laser range constant, length unit", 1e6},
+    {"RC", K::kRangeTerm, "length", "m", "laser range constant, length unit", 1e6},
     {"RS", K::kRangeTerm, "ppm", "ppm", "laser range scale", 1e6},
 };
 
@@ -84,6 +84,10 @@ bool IsPlausibleValue(const ParameterInfo& info, double value) {
 
 const ParameterInfo& InfoOfParameter(int index) { return kParameters[index]; }
 const ParameterInfo& InfoOfTerm(int term) { return kTerms[term]; }
+
+std::string UnitText(const ParameterInfo& info, const std::string& length_unit) {
+  return info.unit == std::string("length") ? length_unit : info.unit;
+}
 
 const char* ParameterName(int index) {
   return (index >= 0 && index < kNumParameters) ? kParameters[index].name : "?";

@@ -236,7 +236,7 @@ std::string SkyPlot(const ObservationSet& set, const std::vector<ObservationResi
 }
 
 // The fitted axis and range terms: value, sigma and t-statistic, each in the term's unit.
-std::string TermsTable(const std::vector<TermEstimate>& terms) {
+std::string TermsTable(const std::vector<TermEstimate>& terms, const std::string& length_unit) {
   if (terms.empty()) return "";
   std::ostringstream h;
   h << "<h2 id=\"terms\">Terms</h2>\n<table><tr><th>term</th><th>value</th><th>sigma</th>"
@@ -246,7 +246,7 @@ std::string TermsTable(const std::vector<TermEstimate>& terms) {
       << "</td><td>"
       << (t.sigma.value ? FormatTermNumber(*t.sigma.value)
                         : "<span class=\"warn\">" + Escape(t.sigma.reason) + "</span>")
-      << "</td><td>" << t.unit() << "</td><td>"
+      << "</td><td>" << Escape(UnitText(InfoOfTerm(t.term), length_unit)) << "</td><td>"
       << (t.t_statistic() ? Num(*t.t_statistic(), "%.1f") : std::string("&#8211;")) << "</td></tr>";
   }
   h << "</table>\n";
@@ -287,25 +287,19 @@ void WriteParameters(const CalibrationRecord& record, std::ostringstream& h) {
     return Num(*record.sigma[k].value * unit, fmt);
   };
   h << "<h2 id=\"parameters\">Parameters</h2>\n<table><tr><th "
-       "class=\"l\">parameter</th><th>value</th><th>one sigma</th>"
-       "<th class=\"l\">unit</th></tr>\n";
+       "class=\"l\">parameter</th><th>value</th><th>one sigma</th></tr>\n";
   const double values[7] = {
       e.roll_deg, e.pitch_deg, e.yaw_deg, t.x(), t.y(), t.z(), record.calibration.pitch_offset_deg};
   const char* names[7] = {"roll (about X)", "pitch (about Y)", "yaw (about Z)", "tx", "ty", "tz",
                           "pitch offset d"};
   for (int k = 0; k < 7; ++k) {
-    // Value and sigma in one unit: arcsec for angles under a degree, deg above.
+    // As everywhere (terminal, JSON, Python): angles in deg with their sigmas in arcsec,
+    // lengths and their sigmas in the survey's length unit.
     const bool angle = k <= kYaw || k == kPitchOffset;
-    const bool arcsec = angle && std::abs(values[k]) < 1.0;
-    const double unit = arcsec ? 3600.0 : 1.0;
+    const std::string unit = angle ? "deg" : record.length_unit;
     h << "<tr><td class=\"l\">" << names[k] << "</td><td>"
-      << Num(values[k] * unit, arcsec  ? "%.3f"
-                               : angle ? "%.7f"
-                                       : "%.5f")
-      << "</td><td>" << sigma(k, unit, "%.3g") << "</td><td class=\"l\">"
-      << (arcsec  ? "arcsec"
-          : angle ? "deg"
-                  : "length unit")
+      << Num(values[k], angle ? "%.7f" : "%.5f") << " " << Escape(unit) << "</td><td>"
+      << sigma(k, angle ? 3600.0 : 1.0, "%.3g") << " " << (angle ? "arcsec" : Escape(unit))
       << "</td></tr>\n";
   }
   h << "</table>\n<p>Inverse rotation R<sup>T</sup> (guidance), X-Y-Z angles from R<sup>T</sup>: "
@@ -351,7 +345,7 @@ void WriteStatistics(const CalibrationRecord& record, const std::vector<Observat
     h << "<tr><td class=\"l\">paper flow converged</td><td>"
       << (record.paper_flow->converged ? "true" : "false") << "</td></tr>";
   h << "</table>\n";
-  h << TermsTable(record.terms);
+  h << TermsTable(record.terms, record.length_unit);
   if (record.refinement && !record.refinement->summary.IsFullyDetermined()) {
     h << "<p class=\"warn\"><b>Not every parameter is determined by the data.</b></p><ul>";
     for (const std::string& u : record.refinement->summary.undetermined)
@@ -366,6 +360,7 @@ void WriteStatistics(const CalibrationRecord& record, const std::vector<Observat
 
 void WriteResidualPlots(const ObservationSet& set, const std::vector<ObservationResidual>& res,
                         AzimuthConvention conv, std::ostringstream& h) {
+  const std::string& length_unit = set.length_unit;
   const PlotExtent e = ExtentOf(set, res, conv);
   ResidualSeries az_az(0, 360), az_el(e.el_lo, e.el_hi), el_az(0, 360), el_el(e.el_lo, e.el_hi);
   ResidualSeries r_r(e.range_lo, e.range_hi), r_el(e.el_lo, e.el_hi);
@@ -403,10 +398,10 @@ void WriteResidualPlots(const ObservationSet& set, const std::vector<Observation
   h << ResidualPlot("elevation residual vs azimuth", "azimuth (deg)", "dE (arcsec)", el_az);
   h << ResidualPlot("elevation residual vs elevation", "elevation (deg)", "dE (arcsec)", el_el);
   if (e.range_inliers + e.range_outliers > 0) {
-    h << ResidualPlot("range residual vs range", "laser range (length unit)",
-                      "range residual (length unit)", r_r);
+    h << ResidualPlot("range residual vs range", "laser range (" + length_unit + ")",
+                      "range residual (" + length_unit + ")", r_r);
     h << ResidualPlot("range residual vs elevation", "elevation (deg)",
-                      "range residual (length unit)", r_el);
+                      "range residual (" + length_unit + ")", r_el);
   }
   h << "</div>\n<h2 id=\"sky\">Sky plot of the residual vectors</h2>\n<div>"
     << SkyPlot(set, res, conv, e) << "</div>\n";

@@ -70,8 +70,9 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
     return buf;
   };
   const char* len = r.length_unit.c_str();
-  std::fprintf(Messages(), "method        %s (%d observations, azimuth %s)\n", r.method.c_str(),
-               r.num_observations, eocal::AzimuthConventionName(r.calibration.convention));
+  std::fprintf(Messages(), "method        %s (%d observations, azimuth %s%s)\n", r.method.c_str(),
+               r.num_observations, eocal::AzimuthConventionName(r.calibration.convention),
+               FLAGS_tpoint_south_zero ? ", read from TPOINT's S=0" : "");
   std::fprintf(Messages(), "roll          %14.7f deg%s\n", e.roll_deg,
                sig(eocal::kRoll, 3600, "arcsec").c_str());
   std::fprintf(Messages(), "pitch         %14.7f deg%s\n", e.pitch_deg,
@@ -83,7 +84,9 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
   std::fprintf(Messages(), "tz            %14.7f %s%s\n", t.z(), len, sig(eocal::kTz, 1, len).c_str());
   std::fprintf(Messages(), "pitch_offset  %14.7f deg%s\n", r.calibration.pitch_offset_deg,
                sig(eocal::kPitchOffset, 3600, "arcsec").c_str());
-  for (const eocal::TermEstimate& term : r.terms) {
+  // A run read in S=0 shows its terms as TPOINT does (PrintTpointTerms), not in north_cw.
+  for (const eocal::TermEstimate& term : FLAGS_tpoint_south_zero ? std::vector<eocal::TermEstimate>()
+                                                                  : r.terms) {
     char sigma[64] = "  (not determined)";
     const std::string unit = eocal::UnitText(eocal::InfoOfTerm(term.term), r.length_unit);
     if (term.sigma.value)
@@ -95,6 +98,25 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
                ie.pitch_deg, ie.yaw_deg);
   std::fprintf(Messages(), "rms az %.3f arcsec, rms el %.3f arcsec, sky rms %.3f arcsec\n",
                r.rms_az_deg * 3600, r.rms_el_deg * 3600, r.sky_rms_arcsec);
+}
+
+// What the S=0 display says of its sigmas.
+std::string TpointSigmaNote(const eocal::CalibrationRecord& record) {
+  char note[240];
+  std::snprintf(note, sizeof(note),
+                "in TPOINT's S=0 azimuth convention and names, as --tpoint_output writes them; "
+                "sigma: TPOINT's, eocal's x sqrt(redundancy / N) = x %.4g",
+                eocal::TpointSigmaFactor(record));
+  return note;
+}
+
+// A star run read with --tpoint_south_zero: the model as TPOINT names and signs it.
+void PrintTpointTerms(const eocal::CalibrationRecord& record) {
+  const eocal::TpointTermList list = eocal::TermListOfRecord(record, "", true);
+  std::fprintf(Messages(), "TPOINT terms (%s):\n", TpointSigmaNote(record).c_str());
+  for (const auto& [name, vs] : list.terms)
+    std::fprintf(Messages(), "  %-6s %+12.4f arcsec  +- %.4f\n", name.c_str(), vs.first,
+                 vs.second);
 }
 
 // The TPOINT-style term list, in the azimuth convention of the input (S=0 with
@@ -132,6 +154,11 @@ std::string ReportOf(const eocal::CalibrateOptions& options, const eocal::Observ
     passes = eocal::PaperFlowForReport(options.refine.paper_flow, set, &ro.paper_flow_diverged,
                                        &ro.paper_flow_note);
   ro.observations_path = FLAGS_observations;
+  if (FLAGS_tpoint_south_zero) {
+    for (const auto& [name, vs] : eocal::TermListOfRecord(record, "", true).terms)
+      ro.tpoint_terms.push_back({name, vs.first, vs.second});
+    ro.tpoint_note = "The model " + TpointSigmaNote(record) + ".";
+  }
   char date[64];
   const std::time_t now = std::time(nullptr);
   std::strftime(date, sizeof(date), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
@@ -152,19 +179,24 @@ void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::Observa
   }
   std::vector<std::pair<double, int>> sorted = sky;
   std::sort(sorted.begin(), sorted.end(), std::greater<>());
+  // A star run (no laser range) has no range column.
+  const bool ranges = set.AnyHasGimbalRange();
   auto row = [&](int i) {
     const eocal::ObservationResidual& o = r.residuals[i];
-    std::fprintf(Messages(), "  %-16s %12.3f %12.3f %12.3f %12.4f  %s\n",
+    char range[32] = "";
+    if (ranges) std::snprintf(range, sizeof(range), " %12.4f", o.range);
+    std::fprintf(Messages(), "  %-16s %12.3f %12.3f %12.3f%s  %s\n",
                  std::string(set.id(i)).c_str(), sky[i].first, o.az_deg * 3600, o.el_deg * 3600,
-                 o.range,
+                 range,
                  o.masked    ? "masked"
                  : o.outlier ? "outlier"
                              : "");
   };
   std::fprintf(Messages(),
-               "largest residuals (arcsec; az is reference minus model azimuth, not x cos E):\n"
-               "  %-16s %12s %12s %12s %12s\n",
-               "id", "sky", "az", "el", "range");
+               "largest residuals (arcsec%s; az is reference minus model azimuth, not x cos E):\n"
+               "  %-16s %12s %12s %12s%s\n",
+               (ranges ? ", range in " + r.length_unit : std::string()).c_str(), "id", "sky", "az", "el",
+               ranges ? "        range" : "");
   for (int k = 0; k < std::min<int>(n, sorted.size()); ++k) row(sorted[k].second);
   int flagged = 0;
   for (size_t i = 0; i < r.residuals.size(); ++i)
@@ -242,6 +274,7 @@ int RunCalibrate() {
   VLOG(1) << "estimation took " << summary.seconds << " s";
   PrintVerdict(record);
   PrintRecord(record);
+  if (FLAGS_tpoint_south_zero) PrintTpointTerms(record);
   if (record.refinement) {
     for (const auto& c : record.refinement->summary.strong_correlations)
       VLOG(1) << "strongly correlated: " << eocal::ParameterName(c.a) << " and "

@@ -92,6 +92,29 @@ TEST(Report, IsCompleteSelfContainedAndWellFormed) {
   EXPECT_TRUE(TagsBalance(html, &error)) << error;
 }
 
+// The verdict is at the top, before the parameters, with the predicted pointing error; an
+// unusable record lists its reasons; the angles are in deg with their sigmas in arcsec (one
+// unit, as in the terminal and JSON), lengths in the survey's length unit.
+TEST(Report, StartsWithTheVerdictAndUsesOneUnitPerQuantity) {
+  const std::string html = MakeReport(nullptr);
+  const size_t verdict = html.find("id=\"verdict\"");
+  ASSERT_NE(verdict, std::string::npos);
+  EXPECT_LT(verdict, html.find("id=\"parameters\""));
+  EXPECT_THAT(html, HasSubstr("<b style=\"font-size:1.2em\">Usable</b>"));
+  EXPECT_THAT(html, HasSubstr("predicted pointing error"));
+  EXPECT_THAT(html, HasSubstr(" deg</td><td>"));
+  EXPECT_THAT(html, HasSubstr(" arcsec</td></tr>"));
+  EXPECT_THAT(html, HasSubstr(" m</td><td>"));
+  CalibrationRecord record;
+  record.usable = false;
+  record.unusable_reasons = {"diverged: a <reason>"};
+  record.length_unit = "ft";
+  const std::string bad = RenderHtmlReport(record, ObservationSet(), {}, ReportOptions());
+  EXPECT_THAT(bad, HasSubstr("NOT USABLE"));
+  EXPECT_THAT(bad, HasSubstr("diverged: a &lt;reason&gt;"));
+  EXPECT_THAT(bad, HasSubstr(" ft</td><td>"));
+}
+
 TEST(Report, RendersInHeadlessChromium) {
   const char* candidates[] = {"/usr/bin/chromium", "/usr/bin/chromium-browser"};
   std::string chromium;

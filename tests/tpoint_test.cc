@@ -415,3 +415,35 @@ TEST(TpointInterop, SouthZeroTermListKeepsTheFilesSignsAndAppliesBack) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// A run read in S=0 shows its model as TPOINT does, in the terminal and the report: the same
+// names, signs and sigmas as the term list it writes (one truth across the views).
+TEST(TpointInterop, SouthZeroRunShowsTheTermListsValuesEverywhere) {
+  const std::string dir = eocal_test::TempDir();
+  const auto r = eocal_test::RunEocal(
+      "calibrate --observations=" + eocal_test::DataPath("mmt/k_and_e.dat") +
+      " --tpoint_south_zero --terms=CA,NPAE,TF,TX --loss=none --tpoint_output=" + dir +
+      "/m.mod --report=" + dir + "/r.html");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const TpointTermList list =
+      ParseTpointTermList(ReadFileToString(dir + "/m.mod"), dir + "/m.mod");
+  const std::string report = ReadFileToString(dir + "/r.html");
+  EXPECT_NE(r.output.find("sigma: TPOINT's"), std::string::npos);
+  for (const auto& [name, vs] : list.terms) {
+    char line[128], cell[128];
+    std::snprintf(line, sizeof(line), "  %-6s %+12.4f arcsec  +- %.4f", name.c_str(), vs.first,
+                  vs.second);
+    EXPECT_NE(r.output.find(line), std::string::npos) << line << "\n" << r.output;
+    std::snprintf(cell, sizeof(cell), "<td class=\"l\">%s</td><td>%+.4f</td><td>%.4f</td>",
+                  name.c_str(), vs.first, vs.second);
+    EXPECT_NE(report.find(cell), std::string::npos) << cell;
+  }
+  // The north_cw value of CA (the opposite sign) is shown nowhere.
+  EXPECT_EQ(r.output.find("CA                 "), std::string::npos);
+}
+
+}  // namespace
+}  // namespace eocal

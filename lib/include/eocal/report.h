@@ -21,6 +21,15 @@ struct ReportOptions {
   bool paper_flow_diverged = false;  // the paper_passes stopped because the flow diverged
   // Which observations the paper_passes are of, shown with the plot (empty: all of them).
   std::string paper_flow_note;
+  // A star run read in TPOINT's S=0 convention: its model as TPOINT names and signs it (IA IE
+  // AN AW and the terms, arcsec, with TPOINT's sigmas; the term list `--tpoint_output` writes),
+  // shown in place of the north_cw terms table, with `tpoint_note` saying which sigma it is.
+  struct TpointTerm {
+    std::string name;
+    double value_arcsec = 0.0, sigma_arcsec = 0.0;
+  };
+  std::vector<TpointTerm> tpoint_terms;
+  std::string tpoint_note;
 };
 
 // The paper's flow for the report's convergence plot: at most 300 passes of `options`, on every

@@ -276,6 +276,28 @@ void WriteHead(const CalibrationRecord& record, const ReportOptions& options,
   h << "</p>\n";
 }
 
+// The verdict in a box at the top: usable or not and why, with the pointing error to expect.
+void WriteVerdict(const CalibrationRecord& record, std::ostringstream& h) {
+  h << "<div id=\"verdict\" style=\"border:2px solid " << (record.usable ? "#393" : "#c33")
+    << ";padding:8px 14px;margin:12px 0;max-width:900px\"><b style=\"font-size:1.2em\">"
+    << (record.usable ? "Usable" : "NOT USABLE") << "</b>";
+  if (std::isfinite(record.predicted_pointing_arcsec)) {
+    h << " &#8212; predicted pointing error <b>" << Num(record.predicted_pointing_arcsec, "%.3g")
+      << " arcsec</b> RMS on the sky at the survey's directions and ranges ("
+      << (record.predicted_pointing_source == "cross-validation"
+              ? "cross-validated; a new reading's noise included"
+              : "the calibration's own uncertainty, from its covariance")
+      << ")";
+  }
+  if (!record.unusable_reasons.empty()) {
+    h << "<ul>";
+    for (const std::string& reason : record.unusable_reasons)
+      h << "<li class=\"warn\">" << Escape(reason) << "</li>";
+    h << "</ul>";
+  }
+  h << "</div>\n";
+}
+
 void WriteParameters(const CalibrationRecord& record, std::ostringstream& h) {
   const EulerXyzDeg e = record.calibration.Euler();
   const EulerXyzDeg ie = record.calibration.InverseEuler();
@@ -318,7 +340,7 @@ void WriteParameters(const CalibrationRecord& record, std::ostringstream& h) {
 }
 
 void WriteStatistics(const CalibrationRecord& record, const std::vector<ObservationResidual>& res,
-                     std::ostringstream& h) {
+                     const ReportOptions& options, std::ostringstream& h) {
   int outliers = 0;
   for (const ObservationResidual& r : res) outliers += r.outlier;
   h << "<h2 id=\"statistics\">Fit statistics</h2>\n<table>";
@@ -345,7 +367,16 @@ void WriteStatistics(const CalibrationRecord& record, const std::vector<Observat
     h << "<tr><td class=\"l\">paper flow converged</td><td>"
       << (record.paper_flow->converged ? "true" : "false") << "</td></tr>";
   h << "</table>\n";
-  h << TermsTable(record.terms, record.length_unit);
+  if (options.tpoint_terms.empty()) {
+    h << TermsTable(record.terms, record.length_unit);
+  } else {
+    h << "<h2 id=\"terms\">Terms (TPOINT)</h2>\n<p>" << Escape(options.tpoint_note)
+      << "</p>\n<table><tr><th>term</th><th>value</th><th>sigma</th><th>unit</th></tr>";
+    for (const ReportOptions::TpointTerm& t : options.tpoint_terms)
+      h << "<tr><td class=\"l\">" << Escape(t.name) << "</td><td>" << Num(t.value_arcsec, "%+.4f")
+        << "</td><td>" << Num(t.sigma_arcsec, "%.4f") << "</td><td>arcsec</td></tr>";
+    h << "</table>\n";
+  }
   if (record.refinement && !record.refinement->summary.IsFullyDetermined()) {
     h << "<p class=\"warn\"><b>Not every parameter is determined by the data.</b></p><ul>";
     for (const std::string& u : record.refinement->summary.undetermined)
@@ -542,8 +573,9 @@ std::string RenderHtmlReport(const CalibrationRecord& record, const ObservationS
       record.residuals.size() == set.observations.size() ? record.residuals : computed;
   std::ostringstream h;
   WriteHead(record, options, h);
+  WriteVerdict(record, h);
   WriteParameters(record, h);
-  WriteStatistics(record, res, h);
+  WriteStatistics(record, res, options, h);
   WriteResidualPlots(set, res, record.calibration.convention, h);
   WriteReliabilityPlots(set, res, record, record.calibration.convention, h);
   WriteConvergence(record, paper_passes, options.paper_flow_diverged, options.paper_flow_note, h);

@@ -97,8 +97,14 @@ py::array_t<double> PerObservation(const ObservationSet& set, F value) {
   return out;
 }
 
+}  // namespace
+
+void BindObservationExtras(py::class_<ObservationSet>& c);
+
+namespace {
+
 void BindObservations(py::module_& m) {
-  py::class_<ObservationSet>(m, "Observations", R"doc(
+  py::class_<ObservationSet> observations(m, "Observations", R"doc(
 A survey: what the gimbal read and where each reference target is.
 
 Observations(gimbal_az_deg, gimbal_el_deg, *, gimbal_range_m=None, ref_az_deg=None,
@@ -110,7 +116,11 @@ Each column is a 1-D array with one value per observation (the observations CSV'
 docs/formats.md); omit the optional ones. NaN in gimbal_range_m or ref_range_m is a missing
 value. References are local (ref_az_deg, ref_el_deg, ref_range_m) or WGS84 (ref_lat_deg,
 ref_lon_deg, ref_h_m, with station=(lat, lon, h) or "LAT,LON,H"). Invalid values raise
-eocal.Error naming the column and the row (its `line`).)doc")
+eocal.Error naming the column and the 1-based row (its `line`). obs[mask], obs[a:b] and
+obs[[i, j]] select observations; they pickle; to_dataframe() and from_dataframe() convert to
+and from pandas.)doc");
+  BindObservationExtras(observations);
+  observations
       .def(py::init(&MakeObservations), py::arg("gimbal_az_deg"), py::arg("gimbal_el_deg"),
            py::kw_only(), py::arg("gimbal_range_m") = py::none(),
            py::arg("ref_az_deg") = py::none(), py::arg("ref_el_deg") = py::none(),
@@ -296,6 +306,7 @@ Calibration(roll_deg=0, pitch_deg=0, yaw_deg=0, tx=0, ty=0, tz=0, pitch_offset_d
 // The rest of the bindings (results, estimators, simulation, localisation, JSON), in
 // eocal_python_estimators.cc.
 void BindEstimators(py::module_& m);
+void AddSignatures(py::module_& m);
 
 PYBIND11_MODULE(eocal, m) {
   m.doc() = R"doc(eocal: calibration of electro-optical trackers (docs/python.md).
@@ -327,4 +338,5 @@ PYBIND11_MODULE(eocal, m) {
   BindObservations(m);
   BindCalibration(m);
   BindEstimators(m);
+  AddSignatures(m);
 }

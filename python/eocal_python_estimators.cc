@@ -60,25 +60,79 @@ py::array_t<bool> Flags(const Result& r, bool eocal::ObservationResidual::*flag)
   return out;
 }
 
+// The sigma's key: the name and the unit its value is in, as the terminal and the report show
+// sigmas: angles in arcsec, lengths in the survey's length unit, terms in their units.
+std::string SigmaKey(const eocal::ParameterInfo& info, const std::string& length_unit) {
+  const bool angle = info.unit == std::string("deg");
+  return std::string(info.name) + "_" + (angle ? "arcsec" : eocal::UnitText(info, length_unit));
+}
+
 py::dict SigmaOf(const Result& r, bool reasons) {
   py::dict d;
   if (!r.record.has_sigma) return d;
+  const std::string& length = r.record.length_unit;
   for (int k = 0; k < eocal::kNumParameters; ++k) {
+    const eocal::ParameterInfo& info = eocal::InfoOfParameter(k);
     const eocal::ParameterSigma& s = r.record.sigma[k];
+    const double unit = info.unit == std::string("deg") ? 3600.0 : 1.0;
+    const std::string key = SigmaKey(info, length);
     if (reasons) {
-      if (!s.value) d[eocal::ParameterName(k)] = s.reason;
+      if (!s.value) d[py::str(key)] = s.reason;
     } else {
-      d[eocal::ParameterName(k)] = s.value ? py::cast(*s.value) : py::none();
+      d[py::str(key)] = s.value ? py::cast(*s.value * unit) : py::none();
     }
   }
   for (const eocal::TermEstimate& t : r.record.terms) {
+    const std::string key = SigmaKey(eocal::InfoOfTerm(t.term), length);
     if (reasons) {
-      if (!t.sigma.value) d[t.name()] = t.sigma.reason;
+      if (!t.sigma.value) d[py::str(key)] = t.sigma.reason;
     } else {
-      d[t.name()] = t.sigma.value ? py::cast(*t.sigma.value) : py::none();
+      d[py::str(key)] = t.sigma.value ? py::cast(*t.sigma.value) : py::none();
     }
   }
   return d;
+}
+
+// The names of the covariance's rows: the 7 parameters, then the fitted terms.
+std::vector<std::string> ParameterNamesOf(const Result& r) {
+  if (!r.record.full_covariance_names.empty()) return r.record.full_covariance_names;
+  std::vector<std::string> names;
+  for (int k = 0; k < eocal::kNumParameters; ++k) names.push_back(eocal::ParameterName(k));
+  return names;
+}
+
+// Their units, those of the covariance (and of the JSON): deg for angles, the length unit,
+// arcsec for axis terms, ppm for RS.
+std::vector<std::string> ParameterUnitsOf(const Result& r) {
+  std::vector<std::string> units;
+  for (const std::string& name : ParameterNamesOf(r)) {
+    int k = 0;
+    while (k < eocal::kNumParameters && name != eocal::ParameterName(k)) ++k;
+    const eocal::ParameterInfo& info =
+        k < eocal::kNumParameters ? eocal::InfoOfParameter(k) : eocal::InfoOfTerm(eocal::FindTerm(name));
+    units.push_back(eocal::UnitText(info, r.record.length_unit));
+  }
+  return units;
+}
+
+// Every fitted quantity's covariance (ParameterNamesOf order), or None.
+py::object FullCovarianceOf(const Result& r) {
+  if (r.record.full_covariance) return py::cast(*r.record.full_covariance);
+  return MatrixOrNone(r.record.covariance);
+}
+
+py::object FullCorrelationOf(const Result& r) {
+  std::optional<Eigen::MatrixXd> c;
+  if (r.record.full_covariance) c = *r.record.full_covariance;
+  else if (r.record.covariance) c = Eigen::MatrixXd(*r.record.covariance);
+  if (!c) return py::none();
+  Eigen::MatrixXd corr = *c;
+  for (int a = 0; a < c->rows(); ++a)
+    for (int b = 0; b < c->cols(); ++b) {
+      const double den = std::sqrt((*c)(a, a) * (*c)(b, b));
+      corr(a, b) = den > 0 ? (*c)(a, b) / den : (a == b ? 1.0 : std::nan(""));
+    }
+  return py::cast(corr);
 }
 
 // The run's options and what the analyses around the fit found (cross-validation, term
@@ -149,11 +203,13 @@ void BindResult(py::module_& m) {
   py::class_<Result> result(m, "Result", R"doc(
 A fit: the calibration, sigmas, covariance, residuals and the estimator's summary.
 
-Attributes: calibration, method, sigma (name -> one sigma in the parameter's unit, deg for
-angles, or None), sigma_reason (name -> why None), covariance and correlation (7 x 7 ndarrays in
-the order roll, pitch, yaw, tx, ty, tz, pitch_offset, or None), residual_az_deg, residual_el_deg,
-residual_range (ndarrays), outliers and masked (bool ndarrays), sky_rms_arcsec, rms_az_deg,
-rms_el_deg, converged, usable, num_outliers, brief, full (the reports); and Baarda's tests of
+Attributes: calibration, method, sigma (one sigma keyed by name and unit, as the terminal and
+report show them: roll_arcsec ... pitch_offset_arcsec, tx_m ... (the length unit), CA_arcsec,
+RC_m, RS_ppm; None where undetermined), sigma_reason (the same keys -> why None), covariance and
+correlation (every fitted quantity: parameter_names, in parameter_units, or None),
+residual_az_deg, residual_el_deg, residual_range (ndarrays), outliers and masked (bool
+ndarrays), sky_rms_arcsec, rms_az_deg, rms_el_deg, converged, usable, unusable_reasons,
+predicted_pointing_arcsec, length_unit, num_outliers, brief, full (the reports); and Baarda's tests of
 the final least-squares fit per observation: w, redundancy, mdb_arcsec (NaN when not tested),
 rejected (by data snooping); options, cross_validation and term_selection.)doc");
   BindResultAnalyses(&result);
@@ -161,13 +217,24 @@ rejected (by data snooping); options, cross_validation and term_selection.)doc")
       .def_property_readonly("method", [](const Result& r) { return r.record.method; })
       .def_property_readonly("sigma", [](const Result& r) { return SigmaOf(r, false); })
       .def_property_readonly("sigma_reason", [](const Result& r) { return SigmaOf(r, true); })
-      .def_property_readonly("covariance",
-                             [](const Result& r) { return MatrixOrNone(r.record.covariance); })
-      .def_property_readonly("correlation",
-                             [](const Result& r) {
-                               if (!r.record.refinement) return py::object(py::none());
-                               return MatrixOrNone(r.record.refinement->correlation);
-                             })
+      .def_property_readonly("covariance", &FullCovarianceOf,
+                             "The covariance of every fitted quantity, rows and columns named by "
+                             "parameter_names, in parameter_units (NaN where undetermined).")
+      .def_property_readonly("correlation", &FullCorrelationOf,
+                             "The correlation matrix of the same quantities.")
+      .def_property_readonly("parameter_names", &ParameterNamesOf,
+                             "roll, pitch, yaw, tx, ty, tz, pitch_offset, then the fitted terms.")
+      .def_property_readonly("parameter_units", &ParameterUnitsOf,
+                             "The unit of each of parameter_names in covariance: deg, the length "
+                             "unit, arcsec, ppm.")
+      .def_property_readonly("length_unit", [](const Result& r) { return r.record.length_unit; })
+      .def_property_readonly("unusable_reasons",
+                             [](const Result& r) { return r.record.unusable_reasons; })
+      .def_property_readonly(
+          "predicted_pointing_arcsec",
+          [](const Result& r) { return r.record.predicted_pointing_arcsec; },
+          "The pointing error to expect (arcsec RMS on the sky): cross-validated when run, else "
+          "the calibration's own from its covariance; NaN without either.")
       .def_property_readonly(
           "residual_az_deg",
           [](const Result& r) { return PerResidual(r, [](auto& o) { return o.az_deg; }); })
@@ -211,7 +278,7 @@ rejected (by data snooping); options, cross_validation and term_selection.)doc")
                                if (r.record.paper_flow) return r.record.paper_flow->converged;
                                return true;
                              })
-      .def_property_readonly("usable", [](const Result& r) { return r.summary.usable; })
+      .def_property_readonly("usable", [](const Result& r) { return r.record.usable; })
 
       .def_property_readonly("brief", [](const Result& r) { return r.summary.brief; })
       .def_property_readonly("full", [](const Result& r) { return r.summary.full; })

@@ -73,8 +73,35 @@ void CheckValues(const Array& values, const char* name, double lo, double hi, co
   }
 }
 
-py::array_t<double> Locate(const Calibration& cal, const Array& az, const Array& el,
-                           const Array& range) {
+// The calibration of an eocal.Calibration, or of anything with one (an eocal.Result from
+// refine() or read_calibration()).
+Calibration CalibrationOf(const py::object& c) {
+  if (py::isinstance<Calibration>(c)) return c.cast<Calibration>();
+  if (py::hasattr(c, "calibration")) return c.attr("calibration").cast<Calibration>();
+  throw eocal::Error("calibration must be an eocal.Calibration or an eocal.Result, not " +
+                         py::str(py::type::of(c).attr("__name__")).cast<std::string>(),
+                     "give read_calibration(path), a result of refine(), or its .calibration");
+}
+
+// A scalar or a 1-D array as a 1-D array; *scalar true when it was a scalar.
+Array AsColumn(const py::object& v, const char* name, bool* scalar) {
+  const Array a = Array::ensure(v);
+  if (!a) throw eocal::Error(std::string(name) + " must be a number or a 1-D array of numbers");
+  *scalar = a.ndim() == 0;
+  if (a.ndim() > 1) throw eocal::Error(std::string(name) + " must be a number or a 1-D array");
+  return Array(py::module_::import("numpy").attr("atleast_1d")(a));
+}
+
+// Localisation (eq. 2) of every reading: N x 3 target_in_local (3 values for scalars); without
+// ranges the directions (unit vectors) of star readings.
+py::array_t<double> Locate(const py::object& calibration, const py::object& az_deg,
+                           const py::object& el_deg, const py::object& range_m) {
+  const Calibration cal = CalibrationOf(calibration);
+  bool scalar_az = false, scalar_el = false, scalar_range = true;
+  const Array az = AsColumn(az_deg, "az_deg", &scalar_az);
+  const Array el = AsColumn(el_deg, "el_deg", &scalar_el);
+  const bool directions = range_m.is_none();
+  const Array range = directions ? az : AsColumn(range_m, "range_m", &scalar_range);
   CheckSameLength(az, el, "az_deg", "el_deg");
   CheckSameLength(az, range, "az_deg", "range_m");
   namespace lim = eocal::limits;
@@ -82,7 +109,8 @@ py::array_t<double> Locate(const Calibration& cal, const Array& az, const Array&
               "gimbal azimuths in degrees");
   CheckValues(el, "el_deg", lim::kMinElevationDeg, lim::kMaxFace2ElevationDeg,
               "gimbal elevations in degrees (above 90: face 2, plunged)");
-  CheckValues(range, "range_m", 1e-9, lim::kMaxRange, "laser ranges are > 0, in the length unit");
+  if (!directions)
+    CheckValues(range, "range_m", 1e-9, lim::kMaxRange, "laser ranges are > 0, in the length unit");
   const py::ssize_t n = az.size();
   py::array_t<double> out({n, py::ssize_t{3}});
   auto o = out.mutable_unchecked<2>();
@@ -90,17 +118,25 @@ py::array_t<double> Locate(const Calibration& cal, const Array& az, const Array&
   {
     py::gil_scoped_release release;
     for (py::ssize_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d x = eocal::TargetInLocal(cal, {a[i], e[i], r[i]});
+      const Eigen::Vector3d x = directions ? eocal::DirectionInLocal(cal, a[i], e[i])
+                                           : eocal::TargetInLocal(cal, {a[i], e[i], r[i]});
       for (int k = 0; k < 3; ++k) o(i, k) = x[k];
     }
   }
+  if (scalar_az && scalar_el && scalar_range) return out.attr("reshape")(3);
   return out;
 }
 
-// Guidance (eq. 7) at every target (N x 3, local frame): (az_deg, el_deg, range) arrays.
-py::tuple Point(const Calibration& cal, const Array& targets, int face) {
+// Guidance (eq. 7) at every target (N x 3, local frame; one target as 3 values): (az_deg,
+// el_deg, range) arrays, or numbers for one target.
+py::tuple Point(const py::object& calibration, const py::object& target_in_local, int face) {
+  const Calibration cal = CalibrationOf(calibration);
+  const Array given = Array::ensure(target_in_local);
+  if (!given) throw eocal::Error("target_in_local must be an N x 3 array of numbers");
+  const bool single = given.ndim() == 1 && given.size() == 3;
+  const Array targets = single ? Array(given.attr("reshape")(1, 3)) : given;
   if (targets.ndim() != 2 || targets.shape(1) != 3)
-    throw eocal::Error("target_in_local must be an N x 3 array (east, north, up)");
+    throw eocal::Error("target_in_local must be an N x 3 array (east, north, up), or 3 values");
   if (face != 1 && face != 2) throw eocal::Error("face must be 1 or 2");
   {
     auto c = targets.unchecked<2>();
@@ -128,6 +164,7 @@ py::tuple Point(const Calibration& cal, const Array& targets, int face) {
       pa[i] = g.az_deg, pe[i] = g.el_deg, pr[i] = g.range;
     }
   }
+  if (single) return py::make_tuple(pa[0], pe[0], pr[0]);
   return py::make_tuple(az, el, range);
 }
 
@@ -150,15 +187,18 @@ A survey simulated from `truth` (default: the truth of `eocal simulate`), with t
         py::arg("outlier_size_deg") = 1.0, py::arg("gimbal_ranges") = true,
         py::arg("directions") = false, py::arg("seed") = 1);
   m.def("locate", &Locate, R"doc(
-locate(calibration, az_deg, el_deg, range_m) -> N x 3 ndarray
+locate(calibration, az_deg, el_deg, range_m=None) -> N x 3 ndarray (3 values for numbers)
 
-Localisation (eq. 2) over arrays of gimbal readings (deg, deg, length unit): the targets in the
-local ENU frame.)doc",
-        py::arg("calibration"), py::arg("az_deg"), py::arg("el_deg"), py::arg("range_m"));
+Localisation (eq. 2) of gimbal readings (deg, deg, length unit; numbers or 1-D arrays): the
+targets in the local ENU frame. Without range_m (star readings): the directions, unit vectors.
+`calibration` is an eocal.Calibration or an eocal.Result (refine(), read_calibration()).)doc",
+        py::arg("calibration"), py::arg("az_deg"), py::arg("el_deg"),
+        py::arg("range_m") = py::none());
   m.def("point", &Point, R"doc(
 point(calibration, target_in_local, *, face=1) -> (az_deg, el_deg, range) ndarrays
 
 Guidance (the exact inverse, eq. 7): the gimbal commands pointing at targets given as an N x 3
-array in the local ENU frame. face=2 gives the plunged readings.)doc",
+array in the local ENU frame (one target as 3 values: numbers back). face=2 gives the plunged
+readings. `calibration` is an eocal.Calibration or an eocal.Result.)doc",
         py::arg("calibration"), py::arg("target_in_local"), py::kw_only(), py::arg("face") = 1);
 }

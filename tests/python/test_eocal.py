@@ -72,10 +72,18 @@ def test_arrays_in_equal_file_in(tmp_path):
 def test_result_contents():
     obs, truth, outlier = eocal.simulate(num_targets=300, outlier_fraction=0.05, seed=3)
     r = eocal.refine(obs, terms=["RC"], fix=["tz"])
-    assert set(r.sigma) == {"roll", "pitch", "yaw", "tx", "ty", "tz", "pitch_offset", "RC"}
-    assert r.sigma["tz"] is None and "fixed" in r.sigma_reason["tz"]
-    assert r.sigma["roll"] > 0
-    assert r.covariance.shape == (7, 7) and r.correlation.shape == (7, 7)
+    assert set(r.sigma) == {"roll_arcsec", "pitch_arcsec", "yaw_arcsec", "tx_m", "ty_m", "tz_m",
+                            "pitch_offset_arcsec", "RC_m"}
+    assert r.sigma["tz_m"] is None and "fixed" in r.sigma_reason["tz_m"]
+    assert r.sigma["roll_arcsec"] > 0
+    # Every fitted quantity, named: the 7 parameters and RC.
+    assert r.parameter_names == ["roll", "pitch", "yaw", "tx", "ty", "tz", "pitch_offset", "RC"]
+    assert r.parameter_units == ["deg", "deg", "deg", "m", "m", "m", "deg", "m"]
+    assert r.covariance.shape == (8, 8) and r.correlation.shape == (8, 8)
+    # The sigmas are the covariance's diagonal, in the keys' units.
+    assert r.sigma["roll_arcsec"] == pytest.approx(np.sqrt(r.covariance[0, 0]) * 3600, rel=1e-9)
+    assert r.sigma["RC_m"] == pytest.approx(np.sqrt(r.covariance[7, 7]), rel=1e-9)
+    assert np.isnan(r.covariance[5, 5])  # tz held
     assert r.residual_az_deg.shape == (300,) and r.outliers.dtype == bool
     # The planted outliers are found.
     assert np.count_nonzero(r.outliers & outlier) >= 0.9 * np.count_nonzero(outlier)

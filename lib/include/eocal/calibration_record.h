@@ -84,6 +84,10 @@ struct CalibrationRecord {
   std::array<ParameterSigma, kNumParameters> sigma;
   // Covariance of the 7 parameters (deg, deg, deg, len, len, len, deg units), when known.
   std::optional<ParameterMatrix> covariance;
+  // Of the 7 parameters and the fitted terms (RefineResult::full_covariance), when known; the
+  // JSON's "covariance_with_terms" when there are terms.
+  std::optional<Eigen::MatrixXd> full_covariance;
+  std::vector<std::string> full_covariance_names;
   std::vector<ObservationResidual> residuals;
   // The ids of the residuals' observations, in one buffer: that of residuals[i] is
   // residual_id(i) ("" when none; the list may be shorter than the residuals).

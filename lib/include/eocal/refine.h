@@ -145,6 +145,11 @@ struct RefineResult {
   std::vector<TermEstimate> terms;
   Eigen::Matrix<double, kNumParameters, kNumParameters> correlation =
       Eigen::Matrix<double, kNumParameters, kNumParameters>::Constant(std::nan(""));
+  // The covariance of every fitted quantity, named by full_covariance_names: the 7 parameters
+  // (deg, length unit, deg) then the fitted terms (each in its unit: arcsec, length unit, ppm);
+  // NaN rows and columns where there is no sigma. Without terms it equals `covariance`.
+  Eigen::MatrixXd full_covariance;
+  std::vector<std::string> full_covariance_names;
   // Residuals of every observation in the local frame (residuals.h), with outlier flags (empty
   // when RefineOptions::compute_residuals is false).
   std::vector<ObservationResidual> residuals;

@@ -71,6 +71,10 @@ void CalibrateCeres(const CalibrateOptions& options, const ObservationSet& set,
   for (int k = 0; k < kNumParameters; ++k)
     record->sigma[k] = ParameterSigma{result.sigma[k], result.sigma_reason[k]};
   record->covariance = result.covariance;
+  if (result.full_covariance.size() > 0) {
+    record->full_covariance = result.full_covariance;
+    record->full_covariance_names = result.full_covariance_names;
+  }
   record->terms = result.terms;
   record->refinement = RecordOfRefinement(ro, result, rs);
   record->rms_az_deg = result.statistics.rms_az_deg;

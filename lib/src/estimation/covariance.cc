@@ -125,6 +125,37 @@ void FillCorrelations(const Eigen::MatrixXd& cov_params, Uncertainty* result) {
         StrongCorrelationsWarning(static_cast<int>(summary->strong_correlations.size())));
 }
 
+// The covariance of the 7 parameters and the fitted terms together: the parameters' Jacobian `g`
+// with a row per fitted term (its tangent coordinate in its unit), NaN where there is no sigma.
+void FillFullCovariance(const Eigen::MatrixXd& g, const UncertaintyInputs& in,
+                        Uncertainty* result) {
+  const int n = kNumParameters + static_cast<int>(result->terms.size());
+  result->full_names.clear();
+  for (int k = 0; k < kNumParameters; ++k) result->full_names.push_back(ParameterName(k));
+  Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(n, in.tangent->size());
+  jac.topRows(kNumParameters) = g;
+  std::vector<bool> has_sigma(n, false);
+  for (int k = 0; k < kNumParameters; ++k) has_sigma[k] = result->sigma[k].has_value();
+  const Tangent& t = *in.tangent;
+  for (size_t e = 0; e < result->terms.size(); ++e) {
+    const int term = result->terms[e].term, row = kNumParameters + static_cast<int>(e);
+    result->full_names.push_back(TermName(term));
+    has_sigma[row] = result->terms[e].sigma.value.has_value();
+    const bool axis = term < kNumAxisTerms;
+    const double unit = axis ? kArcsecPerRad : term == kTermRC ? 1.0 : 1e6;
+    for (int j = 0; j < t.size(); ++j)
+      if (axis ? (t.block[j] == Tangent::kAxisTerms && t.index[j] == term)
+               : (t.block[j] == Tangent::kRangeTerms && t.index[j] == term - kTermRC))
+        jac(row, j) = unit;
+  }
+  result->full_covariance = Eigen::MatrixXd::Constant(n, n, std::nan(""));
+  if (in.tangent_covariance == nullptr) return;
+  const Eigen::MatrixXd c = jac * *in.tangent_covariance * jac.transpose() * in.variance_factor;
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b)
+      if (has_sigma[a] && has_sigma[b]) result->full_covariance(a, b) = c(a, b);
+}
+
 // Sigmas (or reasons), covariance and correlation of the 7 parameters; the terms with their
 // sigmas; the correlation warnings.
 void FillUncertainty(const RefineOptions& options, const SolverState& state,
@@ -153,6 +184,7 @@ void FillUncertainty(const RefineOptions& options, const SolverState& state,
   }
   WarnTermCorrelations(in, summary);
   FillCorrelations(cov_params, result);
+  FillFullCovariance(g, in, result);
 }
 
 }  // namespace

@@ -60,6 +60,10 @@ struct Uncertainty {
   ParameterMatrix7 covariance = ParameterMatrix7::Constant(std::nan(""));
   ParameterMatrix7 correlation = ParameterMatrix7::Constant(std::nan(""));
   std::vector<TermEstimate> terms;  // the fitted terms with their sigmas
+  // The covariance of every fitted quantity: the 7 parameters (their units) then the fitted
+  // terms (each in its unit), NaN rows and columns where there is no sigma.
+  Eigen::MatrixXd full_covariance;
+  std::vector<std::string> full_names;
 };
 
 // The uncertainty of `problem` (built by `builder` on *state over the observations `use` of

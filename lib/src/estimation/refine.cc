@@ -285,6 +285,8 @@ RefineResult ResultOf(FitOutcome* fit, FinalResiduals* residuals) {
   r.calibration = fit->calibration;
   const internal::Uncertainty& u = fit->uncertainty;
   r.covariance = u.covariance;
+  r.full_covariance = u.full_covariance;
+  r.full_covariance_names = u.full_names;
   r.sigma = u.sigma;
   r.sigma_reason = u.sigma_reason;
   r.terms = u.terms;

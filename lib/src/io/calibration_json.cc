@@ -174,6 +174,17 @@ Json UncertaintyJson(const CalibrationRecord& r, Json j) {
     for (int k = 0; k < kNumParameters; ++k) order.push_back(InfoOfParameter(k).json_key);
     j["covariance"] = Json{{"order", order}, {"matrix", MatrixJson(*r.covariance)}};
   }
+  // With terms: every fitted quantity's covariance, each in its unit (docs/formats.md).
+  if (r.full_covariance && r.full_covariance->rows() > kNumParameters) {
+    const Eigen::MatrixXd& m = *r.full_covariance;
+    Json rows = Json::array();
+    for (int a = 0; a < m.rows(); ++a) {
+      Json row = Json::array();
+      for (int b = 0; b < m.cols(); ++b) row.push_back(Number(m(a, b)));
+      rows.push_back(row);
+    }
+    j["covariance_with_terms"] = Json{{"order", r.full_covariance_names}, {"matrix", rows}};
+  }
   return j;
 }
 
@@ -435,6 +446,39 @@ void CheckCovarianceOrder(const Json& covariance, const std::string& source) {
     Bad(source, "/covariance/order must be [" + expected + "] (the matrix is in that order)");
 }
 
+// "covariance_with_terms": an order of the 7 parameters then terms, and a square matrix.
+void ReadFullCovariance(const Json& j, const std::string& source, CalibrationRecord* r) {
+  auto it = j.find("covariance_with_terms");
+  if (it == j.end() || it->is_null()) return;
+  const std::string where = "/covariance_with_terms";
+  if (!it->is_object()) Bad(source, where + " must be an object of order and matrix");
+  const Json& order = Get(*it, "order", source);
+  const Json& m = Get(*it, "matrix", source);
+  if (!order.is_array() || order.size() < kNumParameters || !m.is_array() ||
+      m.size() != order.size())
+    Bad(source, where + ": 'order' must name the 7 parameters and the terms, and 'matrix' be "
+                        "square of that size");
+  const int n = static_cast<int>(order.size());
+  std::vector<std::string> names;
+  for (int a = 0; a < n; ++a) {
+    const bool known = order[a].is_string() &&
+                       (a < kNumParameters ? order[a].get<std::string>() == ParameterName(a)
+                                           : FindTerm(order[a].get<std::string>()) >= 0);
+    if (!known) Bad(source, where + "/order/" + std::to_string(a) + " is not the expected name");
+    names.push_back(order[a].get<std::string>());
+  }
+  Eigen::MatrixXd cov(n, n);
+  for (int a = 0; a < n; ++a) {
+    if (!m[a].is_array() || static_cast<int>(m[a].size()) != n)
+      Bad(source, where + "/matrix/" + std::to_string(a) + " must have " + std::to_string(n) +
+                      " numbers");
+    for (int b = 0; b < n; ++b)
+      cov(a, b) = m[a][b].is_number() ? m[a][b].get<double>() : std::nan("");
+  }
+  r->full_covariance = cov;
+  r->full_covariance_names = names;
+}
+
 void ReadSigmas(const Json& j, const std::string& source, CalibrationRecord* r) {
   if (auto it = j.find("sigma"); it != j.end() && it->is_object()) {
     r->has_sigma = true;
@@ -469,6 +513,7 @@ void ReadSigmas(const Json& j, const std::string& source, CalibrationRecord* r) 
     CheckCovariance(cov, source);
     r->covariance = cov;
   }
+  ReadFullCovariance(j, source, r);
 }
 
 void ReadTerms(const Json& j, const std::string& source, CalibrationRecord* r) {

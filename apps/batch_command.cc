@@ -17,8 +17,8 @@ DEFINE_string(manifest, "",
               "batch: the manifest CSV, one survey per line (docs/batch.md): observations, and "
               "optional name, label and per-survey overrides of the flags.");
 DEFINE_string(output_dir, "",
-              "batch: the existing directory for NAME.json (and NAME.html), summary.csv, "
-              "summary.json and drift.html.");
+              "batch: the directory (created with its parents when missing) for NAME.json (and "
+              "NAME.html), summary.csv, summary.json and drift.html.");
 DEFINE_bool(force, false,
             "batch: calibrate every survey, also those whose outputs are newer than their inputs.");
 DEFINE_bool(reports, false, "batch: also write each survey's HTML report (NAME.html).");
@@ -130,7 +130,7 @@ std::vector<eocal::BatchSurvey> SurveysFromFlags(std::string* summary_suffix) {
 
 int RunBatch() {
   if (FLAGS_output_dir.empty())
-    throw UsageError("--output_dir is required", "give an existing directory for the outputs");
+    throw UsageError("--output_dir is required", "give the directory for the outputs (created when missing)");
   std::string suffix;
   const std::vector<eocal::BatchSurvey> surveys = SurveysFromFlags(&suffix);
   eocal::BatchOptions options;

@@ -3,7 +3,7 @@
 # NO_EXTRAS: no link-time optimisation (a serial LTO link would slow the 2-core build).
 pybind11_add_module(eocal_python MODULE NO_EXTRAS eocal_python.cc eocal_python_estimators.cc
   eocal_python_geometry.cc eocal_python_signatures.cc
-  eocal_python_observations.cc)
+  eocal_python_observations.cc eocal_python_tools.cc)
 set_target_properties(eocal_python PROPERTIES OUTPUT_NAME eocal
   LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/python")
 target_link_libraries(eocal_python PRIVATE eocal::eocal)

@@ -307,6 +307,7 @@ Calibration(roll_deg=0, pitch_deg=0, yaw_deg=0, tx=0, ty=0, tz=0, pitch_offset_d
 // eocal_python_estimators.cc.
 void BindEstimators(py::module_& m);
 void AddSignatures(py::module_& m);
+void BindTools(py::module_& m);
 
 PYBIND11_MODULE(eocal, m) {
   m.doc() = R"doc(eocal: calibration of electro-optical trackers (docs/python.md).
@@ -338,5 +339,6 @@ PYBIND11_MODULE(eocal, m) {
   BindObservations(m);
   BindCalibration(m);
   BindEstimators(m);
+  BindTools(m);
   AddSignatures(m);
 }

@@ -6,6 +6,8 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <optional>
 #include <string>
 #include <vector>
@@ -13,6 +15,11 @@
 #include "eocal/eocal.h"
 
 namespace py = pybind11;
+
+// The keywords of refine() / calibrate() as options (defined below; eocal_python_tools.cc uses
+// it for batch()).
+eocal::CalibrateOptions CalibrateOptionsOf(const py::dict& kw, eocal::Method method,
+                                           bool method_keyword);
 
 namespace {
 
@@ -354,51 +361,6 @@ std::string OptionText(const eocal::CalibrateOption& o, const py::handle v) {
   return "";
 }
 
-// The keywords of refine() / calibrate(): the option table's options, by name. `method` is the
-// estimator when the function has none of its own (calibrate()).
-eocal::CalibrateOptions CalibrateOptionsOf(const py::dict& kw, eocal::Method method,
-                                           bool method_keyword) {
-  eocal::CalibrateOptions o;
-  o.method = method;
-  // The library's default of threads: 1 (Python threads and dask workers run surveys in parallel).
-  o.refine.num_threads = 1;
-  std::vector<std::string> given;
-  std::optional<Calibration> initial;
-  for (const auto& item : kw) {
-    const std::string key = py::str(item.first);
-    const eocal::CalibrateOption* option = eocal::FindCalibrateOption(key);
-    if (option == nullptr || (key == "method" && !method_keyword))
-      throw eocal::Error(std::string(method_keyword ? "calibrate()" : "refine()") +
-                             " has no keyword '" + key + "'",
-                         key == "method" ? "refine() is the ceres refinement: use "
-                                           "eocal.calibrate(obs, method=...) for another method"
-                                         : "see help(eocal.refine) for its keywords");
-    if (key == "initial" && py::isinstance<Calibration>(item.second)) {
-      initial = item.second.cast<Calibration>();
-    } else {
-      eocal::SetCalibrateOption(key, OptionText(*option, item.second), key, &o);
-    }
-    given.push_back(key);
-  }
-  if (initial) {
-    o.refine.initial_guess = eocal::InitialGuess::kGiven;
-    o.refine.initial_calibration = initial;
-  }
-  eocal::ReadInitialCalibration(&o);
-  if (o.select_terms && eocal::AnyTerm(o.refine.fixed.terms))
-    throw eocal::Error("fix lists a term with terms='auto'", "drop the term from fix");
-  if (const std::optional<eocal::InertOption> inert = eocal::FindInertOption(o, given))
-    throw eocal::Error(
-        inert->name + " has no effect with " + inert->because + "='" + inert->because_value + "'" +
-            (inert->and_because.empty()
-                 ? ""
-                 : " and " + inert->and_because + "='" + inert->and_because_value + "'") +
-            ": " + inert->reason,
-        inert->hint);
-  std::string error;
-  if (!o.refine.IsValid(&error)) throw eocal::Error("invalid refinement options: " + error);
-  return o;
-}
 
 void BindEstimatorFunctions(py::module_& m) {
   m.def(
@@ -511,11 +473,64 @@ void BindJson(py::module_& m) {
       "read_calibration",
       [](const std::string& path) {
         Result r;
-        r.record = eocal::ReadCalibrationJson(path);
+        const eocal::CalibrationFile file =
+            eocal::ReadCalibrationFile(path, eocal::kDefaultMaxInputBytes);
+        if (file.south_zero_azimuth)
+          throw eocal::Error(path + " is a TPOINT term list in S=0 azimuths",
+                             "read it with read_tpoint(path) (its azimuths count from South)");
+        r.record = file.record;
         r.summary.brief = "read from " + path;
+        r.summary.usable = r.record.usable;
         return r;
       },
-      "Reads a calibration JSON (docs/formats.md) into a Result (no summary reports).",
+      "Reads a calibration JSON (docs/formats.md) or a north_cw TPOINT term list (.mod, `eocal "
+      "calibrate --tpoint_output`) into a Result (no summary reports), as `eocal apply` reads "
+      "them; locate() and point() take it.",
+      py::arg("path"));
+  m.def(
+      "write_tpoint",
+      [](const std::string& path, const Result& r, bool south_zero, const std::string& caption) {
+        const std::string text = eocal::FormatTpointTermList(eocal::TermListOfRecord(
+            r.record, caption.empty() ? "eocal " + r.record.method + " fit" : caption,
+            south_zero));
+        eocal::WriteFileAtomically(path, text);
+      },
+      "Writes the fit as a TPOINT term list (IA IE AN AW and the axis terms, arcsec, TPOINT's "
+      "sigmas; south_zero: TPOINT's S=0 azimuths), as `eocal calibrate --tpoint_output`.",
+      py::arg("path"), py::arg("result"), py::kw_only(), py::arg("south_zero") = false,
+      py::arg("caption") = "");
+  m.def(
+      "tpoint_terms",
+      [](const Result& r, bool south_zero) {
+        py::dict d;
+        for (const auto& [name, vs] : eocal::TermListOfRecord(r.record, "", south_zero).terms)
+          d[py::str(name)] = py::make_tuple(vs.first, vs.second);
+        return d;
+      },
+      "The fit's TPOINT terms: name -> (value_arcsec, sigma_arcsec), TPOINT's names, signs "
+      "(south_zero: S=0) and sigmas, as the term list has them.",
+      py::arg("result"), py::kw_only(), py::arg("south_zero") = false);
+  m.def(
+      "read_tpoint",
+      [](const std::string& path) {
+        std::ifstream in(path, std::ios::binary);
+        if (!in) throw eocal::Error("cannot read " + path, "check the path");
+        const std::string text((std::istreambuf_iterator<char>(in)),
+                               std::istreambuf_iterator<char>());
+        const eocal::TpointTermList list = eocal::ParseTpointTermList(text, path);
+        py::dict terms;
+        for (const auto& [name, vs] : list.terms)
+          terms[py::str(name)] = py::make_tuple(vs.first, vs.second);
+        py::dict d;
+        d["caption"] = list.caption;
+        d["num_observations"] = list.num_observations;
+        d["sky_rms_arcsec"] = list.sky_rms_arcsec;
+        d["south_zero"] = list.south_zero;
+        d["terms"] = terms;
+        return d;
+      },
+      "Reads a TPOINT term list (.mod): caption, num_observations, sky_rms_arcsec, south_zero "
+      "and terms (name -> (value_arcsec, sigma_arcsec)), as written.",
       py::arg("path"));
   m.def(
       "calibration_from_json",
@@ -533,6 +548,56 @@ void BindJson(py::module_& m) {
       "Writes the result as a calibration JSON, atomically (as `eocal calibrate --output`).",
       py::arg("path"), py::arg("result"));
 }
+
+}  // namespace
+
+// The keywords of refine() / calibrate(): the option table's options, by name. `method` is the
+// estimator when the function has none of its own (calibrate()).
+eocal::CalibrateOptions CalibrateOptionsOf(const py::dict& kw, eocal::Method method,
+                                           bool method_keyword) {
+  eocal::CalibrateOptions o;
+  o.method = method;
+  // The library's default of threads: 1 (Python threads and dask workers run surveys in parallel).
+  o.refine.num_threads = 1;
+  std::vector<std::string> given;
+  std::optional<Calibration> initial;
+  for (const auto& item : kw) {
+    const std::string key = py::str(item.first);
+    const eocal::CalibrateOption* option = eocal::FindCalibrateOption(key);
+    if (option == nullptr || (key == "method" && !method_keyword))
+      throw eocal::Error(std::string(method_keyword ? "calibrate()" : "refine()") +
+                             " has no keyword '" + key + "'",
+                         key == "method" ? "refine() is the ceres refinement: use "
+                                           "eocal.calibrate(obs, method=...) for another method"
+                                         : "see help(eocal.refine) for its keywords");
+    if (key == "initial" && py::isinstance<Calibration>(item.second)) {
+      initial = item.second.cast<Calibration>();
+    } else {
+      eocal::SetCalibrateOption(key, OptionText(*option, item.second), key, &o);
+    }
+    given.push_back(key);
+  }
+  if (initial) {
+    o.refine.initial_guess = eocal::InitialGuess::kGiven;
+    o.refine.initial_calibration = initial;
+  }
+  eocal::ReadInitialCalibration(&o);
+  if (o.select_terms && eocal::AnyTerm(o.refine.fixed.terms))
+    throw eocal::Error("fix lists a term with terms='auto'", "drop the term from fix");
+  if (const std::optional<eocal::InertOption> inert = eocal::FindInertOption(o, given))
+    throw eocal::Error(
+        inert->name + " has no effect with " + inert->because + "='" + inert->because_value + "'" +
+            (inert->and_because.empty()
+                 ? ""
+                 : " and " + inert->and_because + "='" + inert->and_because_value + "'") +
+            ": " + inert->reason,
+        inert->hint);
+  std::string error;
+  if (!o.refine.IsValid(&error)) throw eocal::Error("invalid refinement options: " + error);
+  return o;
+}
+
+namespace {
 
 }  // namespace
 

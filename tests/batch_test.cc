@@ -4,6 +4,8 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <filesystem>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -391,9 +393,17 @@ TEST(BatchTest, CliUsageErrors) {
   EXPECT_EQ(no_loss.exit_code, 2);
   EXPECT_THAT(no_loss.output, HasSubstr("--loss_scale_arcsec has no effect with --loss=none"));
   EXPECT_THAT(no_loss.output, HasSubstr("robust.csv:2"));
-  const auto missing = RunEocal("batch --output_dir=" + dir + "/nope " + dir + "/a.csv");
-  EXPECT_EQ(missing.exit_code, 1);
-  EXPECT_THAT(missing.output, HasSubstr("does not exist"));
+  // A missing output directory is created with its parents (as mkdir -p)...
+  std::filesystem::copy_file(eocal_test::DataPath("paper_example.csv"), dir + "/ok.csv");
+  const auto missing =
+      RunEocal("batch --azimuth=x_ccw --output_dir=" + dir + "/new/deeper " + dir + "/ok.csv");
+  EXPECT_EQ(missing.exit_code, 0) << missing.output;
+  EXPECT_TRUE(eocal_test::FileExists(dir + "/new/deeper/ok.json"));
+  // ...but one that cannot be is an error naming it.
+  WriteText(dir + "/plain", "");
+  const auto blocked = RunEocal("batch --output_dir=" + dir + "/plain/sub " + dir + "/ok.csv");
+  EXPECT_EQ(blocked.exit_code, 1);
+  EXPECT_THAT(blocked.output, HasSubstr("plain/sub cannot be used: Not a directory"));
 }
 
 }  // namespace

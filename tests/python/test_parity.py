@@ -104,3 +104,71 @@ def test_array_errors_name_the_one_based_row():
         eocal.Observations([1.0, 2.0, 3.0], [1.0, 2.0, np.nan], ref_az_deg=[1, 2, 3],
                            ref_el_deg=[1, 2, 3], ref_range_m=[5, 5, 5])
     assert e.value.line == 3 and "row 3" in str(e.value)
+
+
+def test_tpoint_term_list_write_read_and_terms(tmp_path):
+    mmt = os.path.join(os.path.dirname(__file__), "..", "data", "mmt", "k_and_e.dat")
+    obs = eocal.read_observations(mmt, tpoint_south_zero=True)
+    r = eocal.refine(obs, terms=["CA", "NPAE", "TF", "TX"], loss="none")
+    path = str(tmp_path / "m.mod")
+    eocal.write_tpoint(path, r, south_zero=True, caption="MMT k_and_e")
+    back = eocal.read_tpoint(path)
+    assert back["south_zero"] and back["caption"] == "MMT k_and_e"
+    assert back["num_observations"] == len(obs)
+    terms = eocal.tpoint_terms(r, south_zero=True)
+    assert list(back["terms"]) == list(terms) == ["IA", "IE", "AN", "AW", "CA", "NPAE", "TF", "TX"]
+    for name, (value, sigma) in terms.items():
+        assert back["terms"][name][0] == pytest.approx(value, abs=1e-4)
+        assert back["terms"][name][1] == pytest.approx(sigma, abs=1e-5)
+    # S=0 flips CA's sign against the fit's north_cw value.
+    assert terms["CA"][0] == pytest.approx(-r.calibration.terms["CA"], abs=1e-4)
+    with pytest.raises(eocal.Error, match="S=0"):
+        eocal.read_calibration(path)
+    north = str(tmp_path / "n.mod")
+    eocal.write_tpoint(north, r)
+    assert eocal.read_calibration(north).calibration.terms["CA"] == pytest.approx(
+        r.calibration.terms["CA"], abs=1e-4)
+
+
+def test_plan_from_python_selects_and_predicts(tmp_path):
+    az = np.radians(np.arange(0, 360, 30.0))
+    rings = [np.c_[r * np.cos(e) * np.sin(az), r * np.cos(e) * np.cos(az), r * np.sin(e) + 0 * az]
+             for e in np.radians([2.0, 20.0, 45.0]) for r in (300.0, 3000.0)]
+    candidates = np.vstack(rings)
+    all_of = eocal.plan(candidates, sigma_range_m=0.3)
+    best = eocal.plan(candidates, select=12, sigma_range_m=0.3, report=str(tmp_path / "p.html"))
+    assert len(best["selected"]) == 12 and len(set(best["selected"])) == 12
+    assert best["determined"] and best["sigma"]["roll_deg"] > 0
+    # Twelve well-chosen targets are worse than all 72, but within a small factor.
+    assert all_of["worst_pointing_arcsec"] < best["worst_pointing_arcsec"]
+    assert best["worst_pointing_arcsec"] < 3 * all_of["worst_pointing_arcsec"]
+    assert best["map"].shape[1] == 5
+    assert (tmp_path / "p.html").read_text().startswith("<!DOCTYPE html>")
+
+
+def test_batch_and_drift_from_python(tmp_path):
+    paths = []
+    for k in range(3):
+        obs, _, _ = eocal.simulate(num_targets=60, seed=20 + k)
+        path = tmp_path / ("s%d.csv" % k)
+        # Through the CLI's simulate would do as well; here the library writes the CSV.
+        paths.append(str(path))
+        df_rows = ["id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,ref_az_deg,ref_el_deg,ref_range_m"]
+        for i in range(len(obs)):
+            df_rows.append("%s,%.12f,%.12f,%.12f,%.12f,%.12f,%.12f" % (
+                obs.id[i], obs.gimbal_az_deg[i], obs.gimbal_el_deg[i], obs.gimbal_range_m[i],
+                obs.ref_az_deg[i], obs.ref_el_deg[i], obs.ref_range_m[i]))
+        path.write_text("\n".join(df_rows) + "\n")
+    (tmp_path / "broken.csv").write_text("id,gimbal_az_deg\nA,x\n")
+    out = tmp_path / "out" / "deeper"
+    s = eocal.batch(paths + [str(tmp_path / "broken.csv")], str(out), loss="huber")
+    assert s.num_calibrated == 3 and s.num_failed == 1
+    failed = [r for r in s.rows if r["status"] == "failed"]
+    assert failed[0]["name"] == "broken" and "broken.csv:1:1" in failed[0]["error"]
+    assert (out / "s0.json").exists()
+    assert json.loads((out / "s0.json").read_text())["options"]["loss"] == "huber"
+    assert s.csv().splitlines()[0].startswith("name,label,status")
+    again = eocal.batch(paths, str(out), loss="huber")
+    assert again.num_up_to_date == 3
+    assert "<svg" in s.drift_report() or "no labelled" in s.drift_report()
+    assert isinstance(s.drift_flags(), list)

@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <mutex>
 #include <new>
 #include <optional>
@@ -316,11 +317,20 @@ BatchRow RunSurvey(const BatchOptions& options, const BatchSurvey& survey) {
   return row;
 }
 
+// The output directory, created with its parents when missing (as mkdir -p), and checked.
 void CheckOutputDirectory(const std::string& dir) {
   struct stat st;
   if (dir.empty()) throw Error("no output directory given", "give the directory for the outputs");
+  if (::stat(dir.c_str(), &st) != 0 && errno == ENOENT) {
+    std::error_code error;
+    std::filesystem::create_directories(dir, error);
+    if (error)
+      throw Error("cannot create the output directory " + dir + ": " + error.message(),
+                  "give a directory that can be created, or create it first");
+  }
   if (::stat(dir.c_str(), &st) != 0)
-    throw Error("the output directory " + dir + " does not exist", "create it first (mkdir -p)");
+    throw Error("the output directory " + dir + " cannot be used: " + std::strerror(errno),
+                "give a directory for the outputs");
   if (!S_ISDIR(st.st_mode))
     throw Error("the output directory " + dir + " is not a directory (" +
                     (S_ISCHR(st.st_mode)   ? "a device"

@@ -39,13 +39,34 @@ def test_refine_many_on_a_local_cluster(tmp_path):
                     np.degrees(np.arctan2(t[i, 0], t[i, 1])) % 360,
                     np.degrees(np.arcsin(t[i, 2] / rng[i])), rng[i]))
         paths.append(str(path))
+    # A broken survey among them: its entry is its error, the others are calibrated.
+    (tmp_path / "broken.csv").write_text("gimbal_az_deg,gimbal_el_deg\n1,x\n")
+    paths.insert(3, str(tmp_path / "broken.csv"))
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         assert len(client.scheduler_info()["workers"]) == 2
         results = dask_refine.refine_many(client, paths, sigma_arcsec=5)
-    assert len(results) == 6
+    assert len(results) == 7
+    assert isinstance(results[3], str) and "broken.csv:1:1" in results[3]
+    del paths[3], results[3]
     for path, r in zip(paths, results):
         local = eocal.refine(eocal.read_observations(path), sigma_arcsec=5)
         np.testing.assert_allclose(r.calibration.R, local.calibration.R, atol=1e-14)
         assert r.num_outliers == local.num_outliers
+
+
+def test_refine_file_passes_the_station_through(tmp_path):
+    # Without a cluster: the task function itself, on a WGS84 survey that needs its station.
+    import dask_refine
+    eocal_binary = os.environ.get("EOCAL_BINARY")
+    if eocal_binary is None:
+        pytest.skip("no eocal command: set EOCAL_BINARY")
+    import subprocess
+    path = str(tmp_path / "w.csv")
+    subprocess.run([eocal_binary, "simulate", "--num_targets=80", "--station=34.2,108.9,450",
+                    "--output=" + path], check=True, capture_output=True)
+    without = dask_refine.refine_file(path)
+    assert isinstance(without, str) and "station" in without
+    r = dask_refine.refine_file(path, station=(34.2, 108.9, 450), sigma_arcsec=5)
+    assert r.usable and r.num_observations == 80

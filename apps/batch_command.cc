@@ -25,9 +25,13 @@ DEFINE_bool(reports, false, "batch: also write each survey's HTML report (NAME.h
 DEFINE_string(shard, "",
               "batch: I/N runs every N-th survey starting at the I-th (0-based), e.g. "
               "--shard=$SLURM_ARRAY_TASK_ID/16; its summary is summary.I-of-N.csv.");
-DEFINE_double(drift_sigmas, 3.0,
+DEFINE_double(drift_sigmas, 0.0,
               "batch: the drift report flags a step between consecutive labelled calibrations "
-              "beyond this many combined sigmas.");
+              "(beyond their trend) beyond this many combined sigmas; 0: the family-wise "
+              "critical value at --drift_alpha over every step tested.");
+DEFINE_double(drift_alpha, 0.05,
+              "batch: the family-wise significance of the drift report's step tests (with "
+              "--drift_sigmas=0).");
 
 namespace eocal_cli {
 namespace {
@@ -128,6 +132,21 @@ std::vector<eocal::BatchSurvey> SurveysFromFlags(std::string* summary_suffix) {
 
 }  // namespace
 
+// The drift in brief: the flagged steps (most significant first) and the significant trends.
+void PrintDrift(const eocal::DriftAnalysis& a) {
+  std::fprintf(Messages(), "drift: %zu of %d steps beyond the trend by more than %.3g sigma\n",
+               a.flags.size(), a.num_tests, a.critical_value);
+  for (size_t i = 0; i < a.flags.size() && i < 5; ++i) {
+    const eocal::DriftFlag& f = a.flags[i];
+    std::fprintf(Messages(), "  %-12s %s -> %s: %+.4g %s (%.1f sigma)\n", f.parameter.c_str(),
+                 f.from.c_str(), f.to.c_str(), f.difference, f.unit.c_str(), f.ratio);
+  }
+  for (const eocal::DriftTrend& t : a.trends)
+    if (std::isfinite(t.rate_sigma) && std::abs(t.rate_per_day) > 3.0 * t.rate_sigma)
+      std::fprintf(Messages(), "  trend %-6s %+.4g +- %.2g %s/day\n", t.parameter.c_str(),
+                   t.rate_per_day, t.rate_sigma, t.unit.c_str());
+}
+
 int RunBatch() {
   if (FLAGS_output_dir.empty())
     throw UsageError("--output_dir is required", "give the directory for the outputs (created when missing)");
@@ -156,10 +175,16 @@ int RunBatch() {
   const bool labelled = std::any_of(surveys.begin(), surveys.end(),
                                     [](const eocal::BatchSurvey& s) { return !s.label.empty(); });
   eocal::DriftOptions drift;
-  if (!(FLAGS_drift_sigmas > 0.0))
-    throw UsageError("--drift_sigmas must be > 0 (got " + std::to_string(FLAGS_drift_sigmas) + ")",
-                     "a step is flagged beyond this many combined sigmas; the default is 3");
+  if (!(FLAGS_drift_sigmas >= 0.0))
+    throw UsageError("--drift_sigmas must be >= 0 (got " + std::to_string(FLAGS_drift_sigmas) + ")",
+                     "a step is flagged beyond this many combined sigmas; 0 (the default): the "
+                     "family-wise critical value at --drift_alpha");
+  if (!(FLAGS_drift_alpha > 0.0 && FLAGS_drift_alpha < 1.0))
+    throw UsageError("--drift_alpha must be in (0, 1)");
+  if (FlagGiven("drift_alpha") && FLAGS_drift_sigmas > 0.0)
+    throw UsageError("--drift_alpha has no effect with --drift_sigmas > 0", "drop one of them");
   drift.flag_sigmas = FLAGS_drift_sigmas;
+  drift.alpha = FLAGS_drift_alpha;
   if (labelled) outputs.AddOutput("drift report", paths.drift_report);
   for (const char* flag : {"summary CSV", "summary JSON", "drift report"})
     if (!outputs.PathOf(flag).empty()) eocal::RefuseLinkedBatchOutput(outputs.PathOf(flag));
@@ -188,9 +213,7 @@ int RunBatch() {
   std::fprintf(Messages(), "%d surveys: %d calibrated, %d up to date, %d failed, in %.2f s\n",
                static_cast<int>(summary.rows.size()), summary.num_calibrated,
                summary.num_up_to_date, failed, summary.seconds);
-  if (labelled)
-    std::fprintf(Messages(), "drift: %zu steps beyond %g sigma\n",
-                 eocal::FindDrift(summary, drift).size(), FLAGS_drift_sigmas);
+  if (labelled) PrintDrift(eocal::AnalyzeDrift(summary, drift));
   for (const char* flag : {"summary CSV", "summary JSON", "drift report"})
     if (!outputs.PathOf(flag).empty())
       std::fprintf(Messages(), "wrote %s\n", outputs.PathOf(flag).c_str());
@@ -225,6 +248,7 @@ const Command kBatchCommand = {
      "reports",
      "shard",
      "drift_sigmas",
+     "drift_alpha",
      "progress",
      "method",
      "format",

@@ -127,6 +127,38 @@ py::list RowsOf(const eocal::BatchSummary& s) {
   return rows;
 }
 
+eocal::DriftOptions DriftOptionsOf(double alpha, double flag_sigmas) {
+  eocal::DriftOptions o;
+  if (!(alpha > 0.0 && alpha < 1.0)) throw eocal::Error("alpha must be in (0, 1)");
+  if (!(flag_sigmas >= 0.0)) throw eocal::Error("flag_sigmas must be >= 0 (0: family-wise)");
+  o.alpha = alpha;
+  o.flag_sigmas = flag_sigmas;
+  return o;
+}
+
+py::dict DriftDict(const eocal::BatchSummary& s, double alpha, double flag_sigmas) {
+  const eocal::DriftAnalysis a = eocal::AnalyzeDrift(s, DriftOptionsOf(alpha, flag_sigmas));
+  py::list flags, trends, failed;
+  for (const eocal::DriftFlag& f : a.flags) {
+    py::dict d;
+    d["parameter"] = f.parameter, d["from"] = f.from, d["to"] = f.to, d["unit"] = f.unit;
+    d["difference"] = f.difference, d["combined_sigma"] = f.combined_sigma, d["ratio"] = f.ratio;
+    flags.append(d);
+  }
+  for (const eocal::DriftTrend& t : a.trends) {
+    py::dict d;
+    d["parameter"] = t.parameter, d["unit"] = t.unit, d["mean"] = t.mean;
+    d["num_calibrations"] = t.num_calibrations, d["rate_per_day"] = t.rate_per_day;
+    d["rate_sigma"] = t.rate_sigma, d["reduced_chi_square"] = t.reduced_chi_square;
+    trends.append(d);
+  }
+  for (const eocal::BatchRow* r : a.failed) failed.append(r->name);
+  py::dict d;
+  d["flags"] = flags, d["trends"] = trends, d["failed"] = failed;
+  d["num_tests"] = a.num_tests, d["critical_value"] = a.critical_value;
+  return d;
+}
+
 eocal::BatchSummary Batch(const py::object& surveys, const std::string& output_dir,
                           const std::string& manifest, bool force, bool reports, int threads,
                           const std::string& azimuth, const py::kwargs& kw) {
@@ -176,7 +208,8 @@ HTML report.)doc",
   py::class_<eocal::BatchSummary>(m, "BatchSummary", R"doc(
 The summary of batch(): rows (one dict per survey: name, label, status, error, usable,
 parameters, ...), num_calibrated, num_up_to_date, num_failed, csv() and json() (the files `eocal
-batch` writes), drift_report(flag_sigmas=3) (the HTML drift report) and drift_flags().)doc")
+batch` writes), drift_report(alpha=0.05, flag_sigmas=0) (the HTML drift report) and drift()
+(the same analysis as a dict).)doc")
       .def_property_readonly("rows", &RowsOf)
       .def_readonly("num_calibrated", &eocal::BatchSummary::num_calibrated)
       .def_readonly("num_up_to_date", &eocal::BatchSummary::num_up_to_date)
@@ -185,27 +218,15 @@ batch` writes), drift_report(flag_sigmas=3) (the HTML drift report) and drift_fl
       .def("json", &eocal::FormatBatchSummaryJson)
       .def(
           "drift_report",
-          [](const eocal::BatchSummary& s, double flag_sigmas) {
-            eocal::DriftOptions o;
-            o.flag_sigmas = flag_sigmas;
-            return eocal::RenderDriftReport(s, o);
+          [](const eocal::BatchSummary& s, double alpha, double flag_sigmas) {
+            return eocal::RenderDriftReport(s, DriftOptionsOf(alpha, flag_sigmas));
           },
-          py::arg("flag_sigmas") = 3.0)
-      .def(
-          "drift_flags",
-          [](const eocal::BatchSummary& s, double flag_sigmas) {
-            eocal::DriftOptions o;
-            o.flag_sigmas = flag_sigmas;
-            py::list out;
-            for (const eocal::DriftFlag& f : eocal::FindDrift(s, o)) {
-              py::dict d;
-              d["parameter"] = f.parameter, d["from"] = f.from, d["to"] = f.to;
-              d["difference"] = f.difference, d["combined_sigma"] = f.combined_sigma;
-              out.append(d);
-            }
-            return out;
-          },
-          py::arg("flag_sigmas") = 3.0);
+          py::kw_only(), py::arg("alpha") = 0.05, py::arg("flag_sigmas") = 0.0)
+      .def("drift", &DriftDict, py::kw_only(), py::arg("alpha") = 0.05,
+           py::arg("flag_sigmas") = 0.0,
+           "The drift analysis: flags (steps beyond the trend, most significant first: "
+           "parameter, from, to, difference, combined_sigma, ratio, unit), trends (parameter, "
+           "rate_per_day, rate_sigma, unit, ...), num_tests, critical_value, failed (names).");
   m.def("batch", &Batch, R"doc(
 batch(surveys, output_dir, *, manifest="", force=False, reports=False, threads=1,
       azimuth="north_cw", **options) -> BatchSummary

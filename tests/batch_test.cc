@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <random>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -359,17 +360,64 @@ TEST(BatchTest, DriftFlagsAStepBeyondThreeCombinedSigmas) {
     row.sigma[eocal::kRoll].value = 1.0 / 3600;  // 1 arcsec each: combined 1.41 arcsec
     summary.rows.push_back(row);
   }
-  // In time order: 0.1, +1", +10" (a 9" step: flagged), +10.5" (0.5": not flagged).
-  const auto flags = eocal::FindDrift(summary, {});
-  ASSERT_EQ(flags.size(), 1u);
-  EXPECT_EQ(flags[0].parameter, "roll");
-  EXPECT_EQ(flags[0].from, "2026-01-02");
-  EXPECT_EQ(flags[0].to, "2026-01-03");
-  EXPECT_NEAR(flags[0].difference * 3600, 9.0, 1e-9);
-  EXPECT_NEAR(flags[0].combined_sigma * 3600, std::sqrt(2.0), 1e-9);
-  const std::string html = eocal::RenderDriftReport(summary, {});
+  // In time order: 0.1, +1", +10" (a 9" step: flagged), +10.5" (0.5": not flagged). With the
+  // jump as a level shift, the trend is the mean rate of the two other steps, 0.75"/day, and
+  // the step beyond it 9 - 0.75 = 8.25".
+  eocal::DriftOptions fixed;
+  fixed.flag_sigmas = 3.0;
+  const eocal::DriftAnalysis a = eocal::AnalyzeDrift(summary, fixed);
+  ASSERT_EQ(a.flags.size(), 1u);
+  const eocal::DriftFlag& f = a.flags[0];
+  EXPECT_EQ(f.parameter, "roll");
+  EXPECT_EQ(f.from, "2026-01-02");
+  EXPECT_EQ(f.to, "2026-01-03");
+  EXPECT_EQ(f.unit, "arcsec");
+  EXPECT_NEAR(f.difference, 9.0 - 0.75, 1e-9);
+  EXPECT_NEAR(f.combined_sigma, std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(a.trends[0].rate_per_day, 0.75, 1e-9);
+  EXPECT_EQ(a.num_tests, 3);
+  const std::string html = eocal::RenderDriftReport(summary, fixed);
   EXPECT_THAT(html, HasSubstr("<svg"));
-  EXPECT_THAT(html, HasSubstr("Steps beyond 3 sigma (1)"));
+  EXPECT_THAT(html, HasSubstr("Steps beyond the trend (1 of 3 tested)"));
+}
+
+// A slow linear drift is a trend, not a series of steps; a real jump on top of it is the one
+// flagged step, first; the family-wise threshold keeps a long drift-free series clean; failed
+// surveys are listed.
+TEST(BatchTest, DriftSeparatesATrendFromAJump) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  eocal::BatchSummary summary;
+  for (int d = 0; d < 60; ++d) {
+    eocal::BatchRow row;
+    row.status = eocal::BatchStatus::kCalibrated;
+    char label[16];
+    std::snprintf(label, sizeof(label), "2026-%02d-%02d", 1 + d / 28, 1 + d % 28);
+    row.label = label;
+    const double arcsec = 0.5 * d + (d >= 40 ? 30.0 : 0.0) + noise(rng);  // 0.5"/day, a 30" jump
+    row.parameters[eocal::kRoll] = 0.1 + arcsec / 3600;
+    row.sigma[eocal::kRoll].value = 1.0 / 3600;
+    for (int k = 1; k < eocal::kNumParameters; ++k) {
+      row.parameters[k] = noise(rng) * 1e-4;
+      row.sigma[k].value = 1e-4;
+    }
+    summary.rows.push_back(row);
+  }
+  eocal::BatchRow failed;
+  failed.name = "n61";
+  failed.error = "n61.csv:3:2: 'x' is not a number";
+  summary.rows.push_back(failed);
+  const eocal::DriftAnalysis a = eocal::AnalyzeDrift(summary, {});
+  EXPECT_EQ(a.num_tests, 7 * 59);
+  EXPECT_GT(a.critical_value, 3.5);  // Sidak over 413 tests at 0.05: 3.66
+  ASSERT_GE(a.flags.size(), 1u);
+  EXPECT_EQ(a.flags[0].parameter, "roll");
+  EXPECT_NEAR(a.flags[0].difference, 30.0, 5.0);
+  EXPECT_EQ(a.flags.size(), 1u) << a.flags[1].parameter << " " << a.flags[1].to;
+  EXPECT_NEAR(a.trends[0].rate_per_day, 0.5, 0.05);
+  EXPECT_LT(std::abs(a.trends[1].rate_per_day), 4 * a.trends[1].rate_sigma);
+  ASSERT_EQ(a.failed.size(), 1u);
+  EXPECT_THAT(eocal::RenderDriftReport(summary, {}), HasSubstr("Failed surveys (1, left out)"));
 }
 
 TEST(BatchTest, CliUsageErrors) {

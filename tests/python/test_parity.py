@@ -170,5 +170,6 @@ def test_batch_and_drift_from_python(tmp_path):
     assert s.csv().splitlines()[0].startswith("name,label,status")
     again = eocal.batch(paths, str(out), loss="huber")
     assert again.num_up_to_date == 3
-    assert "<svg" in s.drift_report() or "no labelled" in s.drift_report()
-    assert isinstance(s.drift_flags(), list)
+    drift = s.drift()
+    assert drift["failed"] == ["broken"] and drift["flags"] == []  # no labels: no series
+    assert "Failed surveys (1, left out)" in s.drift_report()

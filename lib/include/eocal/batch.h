@@ -14,6 +14,7 @@
 #define EOCAL_BATCH_H_
 
 #include <array>
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <string>
@@ -168,19 +169,43 @@ void StreamBatchSummaryCsv(const BatchSummary& summary,
 void StreamBatchSummaryJson(const BatchSummary& summary,
                             const std::function<void(std::string_view)>& sink);
 
-// The drift report (HTML with inline SVG): every parameter and fitted term of the labelled,
-// successful surveys against their labels, with one-sigma bars, and a flag where two consecutive
-// calibrations differ by more than `flag_sigmas` combined sigmas (sqrt(s1^2 + s2^2)).
+// The drift of a calibration series (docs/batch.md, "Drift"): for every parameter and fitted
+// term of the labelled, successful surveys, a linear trend against time (weighted least squares,
+// rate per day with its sigma), and the steps between consecutive calibrations beyond the trend
+// (the step minus the trend's over the interval, against the combined sigma sqrt(s1^2 + s2^2)),
+// tested family-wise: a step is flagged beyond the two-sided critical value of `alpha` over all
+// the steps tested (Sidak), or beyond flag_sigmas when that is > 0. Angles in arcsec, lengths in
+// the survey's length unit.
 struct DriftOptions {
-  double flag_sigmas = 3.0;
+  double alpha = 0.05;      // family-wise, over every step of every quantity
+  double flag_sigmas = 0.0;  // > 0: a fixed threshold instead
   std::string title = "eocal drift report";
 };
-// A step between consecutive labelled calibrations beyond DriftOptions::flag_sigmas.
-struct DriftFlag {
-  std::string parameter;                          // vocabulary name ("roll", "CA")
-  std::string from, to;                           // the two labels
-  double difference = 0.0, combined_sigma = 0.0;  // the parameter's unit
+// A linear trend of one quantity: value = mean + rate (t - t_mean), t in days.
+struct DriftTrend {
+  std::string parameter, unit;  // vocabulary name; display unit (arcsec, m, ppm)
+  int num_calibrations = 0;     // with a sigma
+  double mean = 0.0;            // weighted, display unit
+  double rate_per_day = 0.0, rate_sigma = std::nan("");  // display unit per day
+  double reduced_chi_square = std::nan("");  // of the points about the trend
 };
+// A step between consecutive labelled calibrations beyond the critical value.
+struct DriftFlag {
+  std::string parameter;  // vocabulary name ("roll", "CA")
+  std::string from, to;   // the two labels
+  std::string unit;       // display unit
+  double difference = 0.0, combined_sigma = 0.0;  // the step beyond the trend; display unit
+  double ratio = 0.0;                             // |difference| / combined_sigma
+};
+struct DriftAnalysis {
+  std::vector<DriftTrend> trends;
+  std::vector<DriftFlag> flags;  // by ratio, largest first
+  int num_tests = 0;             // steps tested
+  double critical_value = 0.0;   // in combined sigmas
+  std::vector<const BatchRow*> failed;  // the surveys left out (status failed)
+};
+DriftAnalysis AnalyzeDrift(const BatchSummary& summary, const DriftOptions& options);
+// AnalyzeDrift(...).flags.
 std::vector<DriftFlag> FindDrift(const BatchSummary& summary, const DriftOptions& options);
 std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& options);
 

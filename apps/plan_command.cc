@@ -36,7 +36,9 @@ DEFINE_int32(
     "each costs a 7x7 information matrix, the greedy selection a pass over all of them per "
     "selected target.");
 DEFINE_double(map_range_m, 0.0,
-              "plan: the pointing-error map at targets at this range (0: at directions).");
+              "plan: the pointing-error map at targets at this range (0: at directions, targets "
+              "at infinity); default: the candidates' median range (directions when any is "
+              "one).");
 DECLARE_string(calibration);  // apply_command.cc
 
 namespace eocal_cli {
@@ -143,6 +145,28 @@ void PrintPlan(const eocal::PlanResult& p, const char* what) {
                  p.worst_pointing_arcsec, p.rms_pointing_arcsec);
 }
 
+// All the candidates against the selected targets, side by side: what the selection gives up.
+void PrintComparison(const eocal::PlanResult& all, const eocal::PlanResult& selected) {
+  std::fprintf(Messages(), "all %d candidates vs the %d selected (one sigma):\n", all.num_targets,
+               selected.num_targets);
+  std::fprintf(Messages(), "  %-22s %12s %12s %8s\n", "", "all", "selected", "ratio");
+  auto row = [](const std::string& name, double a, double s) {
+    std::fprintf(Messages(), "  %-22s %12.4g %12.4g %8.2f\n", name.c_str(), a, s, s / a);
+  };
+  for (size_t k = 0; k < all.sigmas.size() && k < selected.sigmas.size(); ++k) {
+    const eocal::PredictedSigma& a = all.sigmas[k];
+    const eocal::PredictedSigma& s = selected.sigmas[k];
+    if (!a.sigma.value || !s.sigma.value) continue;
+    const bool deg = a.unit == std::string("deg");
+    row(a.name + (deg ? " (arcsec)" : a.unit == std::string("length") ? " (length)" : " (" + a.unit + ")"),
+        *a.sigma.value * (deg ? 3600 : 1), *s.sigma.value * (deg ? 3600 : 1));
+  }
+  if (all.determined() && selected.determined()) {
+    row("worst pointing (arcsec)", all.worst_pointing_arcsec, selected.worst_pointing_arcsec);
+    row("RMS pointing (arcsec)", all.rms_pointing_arcsec, selected.rms_pointing_arcsec);
+  }
+}
+
 }  // namespace
 
 int RunPlan() {
@@ -158,7 +182,7 @@ int RunPlan() {
   outputs.AddOutput("--report", FLAGS_report);
   outputs.Check();
   KeepMessagesOffStandardOutput(outputs);
-  const eocal::PlanOptions options = PlanOptionsFromFlags();
+  eocal::PlanOptions options = PlanOptionsFromFlags();
   if (FLAGS_max_candidates < 1) throw UsageError("--max_candidates must be >= 1");
   const std::vector<eocal::PlanTarget> candidates = CandidatesFromFlags(options.nominal.convention);
   if (candidates.size() > static_cast<size_t>(FLAGS_max_candidates))
@@ -166,6 +190,17 @@ int RunPlan() {
         FLAGS_candidates + " has " + std::to_string(candidates.size()) +
             " candidates, more than --max_candidates=" + std::to_string(FLAGS_max_candidates),
         "raise --max_candidates (each costs time in the selection), or thin the file");
+  // The map where the targets are: at the candidates' median range unless given.
+  if (!FlagGiven("map_range_m")) options.map_range = eocal::MedianRangeOf(candidates);
+  if (options.map_range > 0)
+    std::fprintf(Messages(),
+                 "pointing-error map: at %g length units (the candidates' median range unless "
+                 "--map_range_m)\n",
+                 options.map_range);
+  else
+    std::fprintf(Messages(),
+                 "pointing-error map: at directions, targets at infinity (--map_range_m=R for a "
+                 "range)\n");
   const eocal::PlanResult all = eocal::PredictSurvey(candidates, options);
   PrintPlan(all, "all candidates");
   std::vector<int> selected;
@@ -184,6 +219,7 @@ int RunPlan() {
     for (int i : selected) chosen.push_back(candidates[i]);
     plan = eocal::PredictSurvey(chosen, options);
     PrintPlan(plan, ("selected by " + FLAGS_criterion).c_str());
+    PrintComparison(all, plan);
     if (!FLAGS_output.empty())
       outputs.Stage("--output", eocal::FormatPlanTargetsCsv(chosen, options.nominal.convention));
   }

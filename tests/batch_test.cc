@@ -409,7 +409,7 @@ TEST(BatchTest, DriftSeparatesATrendFromAJump) {
   summary.rows.push_back(failed);
   const eocal::DriftAnalysis a = eocal::AnalyzeDrift(summary, {});
   EXPECT_EQ(a.num_tests, 7 * 59);
-  EXPECT_GT(a.critical_value, 3.5);  // Sidak over 413 tests at 0.05: 3.66
+  EXPECT_GT(a.critical_value, 3.5);  // Sidak over 413 tests at 0.05: 3.84
   ASSERT_GE(a.flags.size(), 1u);
   EXPECT_EQ(a.flags[0].parameter, "roll");
   EXPECT_NEAR(a.flags[0].difference, 30.0, 5.0);

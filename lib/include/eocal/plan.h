@@ -96,6 +96,10 @@ std::vector<PlanTarget> RingTargets(double az_step_deg, const std::vector<double
                                     const std::vector<double>& ranges,
                                     AzimuthConvention convention);
 
+// The median range of the candidates (the map range that shows the pointing error where the
+// survey's targets are), or 0 when any is a direction.
+double MedianRangeOf(const std::vector<PlanTarget>& candidates);
+
 // Reads candidate targets from a CSV: columns id (optional) and ref_az_deg, ref_el_deg with an
 // optional ref_range_m (empty: a direction), or target_east_m, target_north_m, target_up_m.
 // Throws eocal::Error with file, line and column.

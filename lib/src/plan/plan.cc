@@ -320,6 +320,17 @@ std::vector<PlanTarget> SkyGridTargets(double az_step_deg, const std::vector<dou
   return out;
 }
 
+double MedianRangeOf(const std::vector<PlanTarget>& candidates) {
+  std::vector<double> ranges;
+  for (const PlanTarget& t : candidates) {
+    if (t.is_direction) return 0.0;
+    ranges.push_back(t.target_in_local.norm());
+  }
+  if (ranges.empty()) return 0.0;
+  std::nth_element(ranges.begin(), ranges.begin() + ranges.size() / 2, ranges.end());
+  return ranges[ranges.size() / 2];
+}
+
 std::vector<PlanTarget> RingTargets(double az_step_deg, const std::vector<double>& el_deg,
                                     const std::vector<double>& ranges,
                                     AzimuthConvention convention) {

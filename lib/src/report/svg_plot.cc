@@ -49,6 +49,21 @@ std::string XmlEscape(const std::string& s) {
 
 namespace {
 
+void DrawShape(const std::string& shape, double cx, double cy, double r, const char* color,
+               std::ostringstream& s) {
+  if (shape == "square") {
+    s << "<rect x=\"" << cx - r << "\" y=\"" << cy - r << "\" width=\"" << 2 * r
+      << "\" height=\"" << 2 * r << "\" fill=\"" << color << "\" fill-opacity=\"0.85\"/>";
+  } else if (shape == "diamond") {
+    s << "<path d=\"M" << cx << "," << cy - r << " L" << cx + r << "," << cy << " L" << cx << ","
+      << cy + r << " L" << cx - r << "," << cy << " z\" fill=\"" << color
+      << "\" fill-opacity=\"0.85\"/>";
+  } else {
+    s << "<circle cx=\"" << cx << "\" cy=\"" << cy << "\" r=\"" << r << "\" fill=\"" << color
+      << "\" fill-opacity=\"0.7\"/>";
+  }
+}
+
 // The points of a series: every step-th, and every highlighted one (in red); a point beyond the y
 // range is drawn at the edge as a triangle pointing out.
 template <typename Tx, typename Ty, typename Sx, typename Sy>
@@ -73,8 +88,8 @@ void DrawMarkers(const SvgSeries& ser, size_t step, Tx tx, Ty ty, Sx sx, Sy sy, 
         << cy + d << " z\" fill=\"" << color << "\"/>";
       continue;
     }
-    s << "<circle cx=\"" << sx(x) << "\" cy=\"" << sy(y) << "\" r=\"" << (hl ? 3 : 2)
-      << "\" fill=\"" << color << "\" fill-opacity=\"0.7\"/>";
+    DrawShape(ser.marker, sx(x), sy(y), ser.marker_size > 0 ? ser.marker_size : (hl ? 3 : 2),
+              color, s);
   }
 }
 
@@ -92,7 +107,7 @@ SvgPlotOptions SvgAxes(const std::string& title, const std::string& xlabel,
 }
 
 std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOptions& o) {
-  const double w = o.width, h = o.height, l = 62, r = 12, t = 28, b = 42;
+  const double w = o.width, h = o.height, l = 62, r = 12 + o.legend_width, t = 28, b = 42;
   auto tx = [&](double x) { return o.log_x ? std::log10(x) : x; };
   auto ty = [&](double y) { return o.log_y ? std::log10(y) : y; };
   double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
@@ -178,10 +193,16 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
     if (ser.markers) DrawMarkers(ser, step, tx, ty, sx, sy, ymin, ymax, s);
     if (!ser.name.empty()) {
       const double ly = t + 12 + 14 * legend_row++;
-      s << "<line x1=\"" << l + 8 << "\" y1=\"" << ly - 4 << "\" x2=\"" << l + 26 << "\" y2=\""
-        << ly - 4 << "\" stroke=\"" << ser.color << "\" stroke-width=\"2\""
-        << (ser.dashed ? " stroke-dasharray=\"5,3\"" : "") << "/><text x=\"" << l + 30 << "\" y=\""
-        << ly << "\">" << XmlEscape(ser.name) << "</text>";
+      const double lx = o.legend_width > 0 ? w - o.legend_width + 4 : l + 8;
+      if (ser.line || !ser.markers) {
+        s << "<line x1=\"" << lx << "\" y1=\"" << ly - 4 << "\" x2=\"" << lx + 18 << "\" y2=\""
+          << ly - 4 << "\" stroke=\"" << ser.color << "\" stroke-width=\"2\""
+          << (ser.dashed ? " stroke-dasharray=\"5,3\"" : "") << "/>";
+      } else {
+        DrawShape(ser.marker, lx + 9, ly - 4, ser.marker_size > 0 ? ser.marker_size : 3,
+                  ser.color.c_str(), s);
+      }
+      s << "<text x=\"" << lx + 22 << "\" y=\"" << ly << "\">" << XmlEscape(ser.name) << "</text>";
     }
   }
   s << "</svg>";

@@ -17,12 +17,18 @@ struct SvgSeries {
   bool line = false;    // join the points
   bool markers = true;  // draw the points
   bool dashed = false;
+  // The marker's shape: "circle" (default), "square", "diamond", and its radius (px; 0: 2, or 3
+  // when highlighted).
+  std::string marker = "circle";
+  double marker_size = 0.0;
 };
 
 struct SvgPlotOptions {
   std::string title, xlabel, ylabel;
   double width = 420, height = 280;
   bool log_x = false, log_y = false;
+  // The legend to the right of the plot area (this many px wide), not over the curves; 0: inside.
+  double legend_width = 0.0;
   // Axis ranges; NaN: from the data. Points outside the y range are drawn at its edge as
   // triangles (e.g. outliers beyond the scale of the inliers).
   double xmin = 0.0 / 0.0, xmax = 0.0 / 0.0;

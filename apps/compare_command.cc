@@ -46,6 +46,10 @@ int RunCompare() {
       set.size(), FLAGS_observations.c_str(), eocal::AzimuthConventionName(set.convention),
       FLAGS_loss.c_str(), FLAGS_sigma_arcsec, FLAGS_sigma_range_m, set.length_unit.c_str());
   std::fprintf(Messages(), "%s", eocal::FormatComparison(rows, truth.has_value()).c_str());
+  // Why a method's calibration is not usable, before the details.
+  for (const eocal::MethodComparison& r : rows)
+    for (const std::string& reason : r.record.unusable_reasons)
+      std::fprintf(Messages(), "%s not usable: %s\n", r.record.method.c_str(), reason.c_str());
   for (const eocal::MethodComparison& r : rows)
     std::fprintf(
         Messages(), "\n%s: %s", r.record.method.c_str(),

@@ -98,6 +98,14 @@ if(EOCAL_PYTHON3)
     ${PROJECT_SOURCE_DIR})
 endif()
 
+# Docs are code: every sh and python block of README.md and docs/*.md runs as written
+# (tests/docs_test.py), with Debian's interpreter (the python blocks need numpy).
+if(EOCAL_PYTHON_MODULE)
+  add_test(NAME docs COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/docs_test.py
+    ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+  set_tests_properties(docs PROPERTIES TIMEOUT 1800)
+endif()
+
 # The fuzz targets' corpora (and past crashes) replayed through their entry points.
 foreach(target csv json apply tpoint manifest)
   add_executable(${target}_fuzz_replay ${PROJECT_SOURCE_DIR}/fuzz/${target}_fuzzer.cc ${PROJECT_SOURCE_DIR}/fuzz/replay_main.cc)

@@ -15,7 +15,10 @@ The rules, which a doc must follow (docs/architecture.md, "Docs that run"):
   PYTHONPATH.
 * `sh ci` marks the README's set-up commands, which CI runs itself: each of their commands must
   be one that .ci/run runs (so the test does not run the tests).
-* EOCAL_DOC_TEST=1 is set: the long reproduction scripts (bench, accuracy) run a smoke version.
+* `sh slow` marks a block of minutes (the benchmarks): run only with EOCAL_DOC_TEST_SLOW=1,
+  which .ci/run sets in a step of its own (so that ./scripts/test stays quick).
+* docs/conventions.md is the contract, kept as ../shared has it: its one bare fence (a schema
+  sketch) is shown only.
 """
 import os
 import re
@@ -47,6 +50,8 @@ def blocks_of(path):
             if i == len(lines):
                 errors.append("%s:%d: an unclosed code fence" % (path, start))
             language = info[0] if info else ""
+            if not language and os.path.basename(path) == "conventions.md":
+                language = "text"
             if language not in RUN | SHOWN:
                 errors.append("%s:%d: a code block needs a language (%s), not '%s'" %
                               (path, start, ", ".join(sorted(RUN | SHOWN)), language))
@@ -83,6 +88,9 @@ def run_document(path, source, build, env):
                     if command and not any(command in c for c in ci):
                         errors.append("%s: '%s' is a `sh ci` command that .ci/run does not run"
                                       % (where, command))
+                continue
+            if language == "sh" and "slow" in info and os.environ.get("EOCAL_DOC_TEST_SLOW") != "1":
+                print("%s: a slow block, not run (EOCAL_DOC_TEST_SLOW=1 runs it)" % where)
                 continue
             if language == "sh":
                 shell.append("echo '@@ %s' >&2\n%s" % (where, text))
@@ -132,7 +140,6 @@ def main(argv):
     env = dict(os.environ)
     env["PATH"] = os.path.join(build, "bin") + os.pathsep + env.get("PATH", "")
     env["PYTHONPATH"] = os.path.join(build, "python")
-    env["EOCAL_DOC_TEST"] = "1"
     env["EOCAL_BINARY"] = os.path.join(build, "bin", "eocal")
     failures = []
     for doc in docs:

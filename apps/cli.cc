@@ -5,6 +5,7 @@
 
 #include <cctype>
 #include <chrono>
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -14,6 +15,31 @@ DEFINE_bool(progress, false,
             "Show a progress indication on stderr (default: only when stderr is a terminal).");
 
 namespace eocal_cli {
+
+std::string DidYouMean(const std::string& word, const std::vector<std::string>& candidates,
+                       const std::string& prefix) {
+  auto distance = [](const std::string& a, const std::string& b) {
+    std::vector<size_t> row(b.size() + 1);
+    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (size_t i = 1; i <= a.size(); ++i) {
+      size_t diagonal = row[0];
+      row[0] = i;
+      for (size_t j = 1; j <= b.size(); ++j) {
+        const size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1])});
+        diagonal = up;
+      }
+    }
+    return row[b.size()];
+  };
+  std::string best;
+  size_t best_distance = std::max<size_t>(2, word.size() / 3) + 1;
+  for (const std::string& c : candidates) {
+    const size_t d = distance(word, c);
+    if (d < best_distance) best = c, best_distance = d;
+  }
+  return best.empty() ? "" : " (did you mean " + prefix + best + "?)";
+}
 
 namespace {
 
@@ -87,7 +113,10 @@ void PrintCommandHelp(const Command& command) {
     if (!gflags::GetCommandLineFlagInfo(use.name, &info)) continue;
     std::printf("  --%s (%s, default %s)\n", info.name.c_str(), info.type.c_str(),
                 DefaultText(info).c_str());
-    PrintWrapped(use.help != nullptr ? std::string(use.help) : Untagged(info.description));
+    std::string help = use.help != nullptr ? std::string(use.help) : Untagged(info.description);
+    // Sentence case, whatever the flag's own description starts with.
+    if (!help.empty() && help[0] >= 'a' && help[0] <= 'z') help[0] = help[0] - 'a' + 'A';
+    PrintWrapped(help);
   }
 }
 
@@ -143,9 +172,16 @@ void ParseCommandFlags(const Command& command, int argc, char** argv, int first)
         throw UsageError("--" + name + " needs a value (--" + name + "=VALUE)", hint);
       }
     }
-    if (!known) throw UsageError("unknown flag --" + name + " for `eocal " + sub + "`", hint);
+    std::vector<std::string> flag_names;
+    for (const FlagUse& use : command.flags) flag_names.push_back(use.name);
+    if (!known)
+      throw UsageError("unknown flag --" + name + " for `eocal " + sub + "`" +
+                           DidYouMean(name, flag_names, "--"),
+                       hint);
     if (FindUse(command, name) == nullptr && name != "v")
-      throw UsageError("--" + name + " is not a flag of `eocal " + sub + "`", hint);
+      throw UsageError("--" + name + " is not a flag of `eocal " + sub + "`" +
+                           DidYouMean(name, flag_names, "--"),
+                       hint);
     if (FlagGiven(name.c_str()))
       throw UsageError("--" + name + " is given twice", "give each flag once (the last would win)");
     // Numbers are decimal (gflags would also take 0x10 for 16, and inf or nan for a double).

@@ -79,6 +79,12 @@ class Progress {
 void SetActivity(const std::string& activity);
 const std::string& Activity();
 
+// " (did you mean X?)" for the candidate nearest to `word` by edit distance, when it is near
+// enough to be a typo (at most 2 edits, or a third of the word); "" otherwise. `prefix` is put
+// before the candidate ("--" for flags).
+std::string DidYouMean(const std::string& word, const std::vector<std::string>& candidates,
+                       const std::string& prefix = "");
+
 // Reports an error (and its hint) on stderr in the program's style; returns the exit code 1.
 int ReportError(const std::string& message);
 

@@ -133,13 +133,6 @@ size_t MaxInputBytesFromFlags() {
   return static_cast<size_t>(FLAGS_max_input_mb) << 20;
 }
 
-void ExcludeFromFlags(eocal::ObservationSet* set) {
-  try {
-    eocal::MaskObservationsById(SplitList(FLAGS_exclude), set);
-  } catch (const eocal::Error& e) {
-    throw UsageError("--exclude: " + e.message(), e.hint());
-  }
-}
 
 eocal::ReadObservationsOptions ReadOptionsFromFlags() {
   eocal::ReadObservationsOptions read;
@@ -160,6 +153,8 @@ eocal::ObservationSet ReadObservationsFromFlags() {
     throw UsageError("--observations is required",
                      "give the observations CSV: --observations=FILE.csv (- for standard input)");
   eocal::ReadObservationsOptions read = ReadOptionsFromFlags();
+  // Masked by the reader, which knows a TPOINT file's star numbers ([0044] or 44).
+  read.exclude = SplitList(FLAGS_exclude);
   const auto start = std::chrono::steady_clock::now();
   SetActivity("reading " + FLAGS_observations);
   Progress progress("reading " + FLAGS_observations);
@@ -178,6 +173,10 @@ eocal::ObservationSet ReadObservationsFromFlags() {
     if (summary.format == eocal::ObservationFormat::kTpoint &&
         read.convention != eocal::AzimuthConvention::kNorthClockwise)
       throw UsageError("TPOINT files are read in the north_cw convention", "drop --azimuth");
+    // An id of --exclude that no observation has is a usage error.
+    if (!read.exclude.empty() && (e.message().rfind("no observation has the id", 0) == 0 ||
+                                  e.message().find("the ids to exclude") != std::string::npos))
+      throw UsageError("--exclude: " + e.message(), e.hint());
     throw;
   }
   progress.Done();
@@ -187,7 +186,6 @@ eocal::ObservationSet ReadObservationsFromFlags() {
           << (summary.csv.geodetic ? ", geodetic references" : "");
   for (const std::string& w : summary.csv.warnings)
     std::fprintf(stderr, "eocal: warning: %s\n", w.c_str());
-  ExcludeFromFlags(&set);
   return set;
 }
 

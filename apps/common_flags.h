@@ -41,8 +41,6 @@ eocal::AzimuthConvention ConventionFromFlags();
 eocal::ReadObservationsOptions ReadOptionsFromFlags();
 // Reads --observations with --azimuth, --station and --refraction_k; prints warnings.
 eocal::ObservationSet ReadObservationsFromFlags();
-// Masks (weight 0) the observations named by --exclude; an unknown id is a usage error.
-void ExcludeFromFlags(eocal::ObservationSet* set);
 // Registers --observations (and --initial when it is a file) as inputs that no output may replace.
 void AddInputFlags(eocal::OutputFiles* outputs);
 // --threads, 0 meaning every core.

@@ -19,6 +19,12 @@
 
 namespace {
 
+std::vector<std::string> CommandNames() {
+  std::vector<std::string> names = {"help"};
+  for (const eocal_cli::Command& c : eocal_cli::Commands()) names.push_back(c.name);
+  return names;
+}
+
 void PrintOverview() {
   std::printf(
       "eocal: calibrate the gimbal-to-local transform of an electro-optical tracker\n"
@@ -82,8 +88,9 @@ int main(int argc, char** argv) {
     if (argc >= 3) {
       const eocal_cli::Command* c = Find(argv[2]);
       if (!c) {
-        eocal_cli::ReportError(std::string("unknown subcommand '") + argv[2] +
-                               "'; run `eocal help`");
+        eocal_cli::ReportError(std::string("unknown subcommand '") + argv[2] + "'" +
+                               eocal_cli::DidYouMean(argv[2], CommandNames()) +
+                               "; run `eocal help`");
         return 2;
       }
       eocal_cli::PrintCommandHelp(*c);
@@ -98,7 +105,9 @@ int main(int argc, char** argv) {
   }
   const eocal_cli::Command* command = Find(sub);
   if (!command) {
-    eocal_cli::ReportError("unknown subcommand '" + sub + "'; run `eocal help` for the list");
+    eocal_cli::ReportError("unknown subcommand '" + sub + "'" +
+                           eocal_cli::DidYouMean(sub, CommandNames()) +
+                           "; run `eocal help` for the list");
     return 2;
   }
   for (int i = 2; i < argc; ++i) {

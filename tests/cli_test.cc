@@ -843,3 +843,31 @@ TEST(Cli, AFileThatRecordsNonConvergenceIsRefusedWithoutTheVerdictKey) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// Every flag's help in --help is in sentence case, and a near miss of a flag or a subcommand
+// gets "did you mean".
+TEST(Cli, HelpIsInSentenceCaseAndTyposGetASuggestion) {
+  for (const char* sub : {"calibrate", "compare", "simulate", "apply", "plan", "batch"}) {
+    const auto r = RunEocal(std::string(sub) + " --help");
+    ASSERT_EQ(r.exit_code, 0);
+    std::istringstream lines(r.output);
+    std::string line, previous;
+    while (std::getline(lines, line)) {
+      if (previous.rfind("  --", 0) == 0 && line.size() > 6)
+        EXPECT_FALSE(line[6] >= 'a' && line[6] <= 'z') << sub << ": " << previous << "\n" << line;
+      previous = line;
+    }
+  }
+  EXPECT_THAT(RunEocal("simulat --output=x.csv").output, HasSubstr("did you mean simulate?"));
+  EXPECT_THAT(RunEocal("help plann").output, HasSubstr("did you mean plan?"));
+  EXPECT_THAT(RunEocal("apply --calibraton=x.json").output,
+              HasSubstr("did you mean --calibration?"));
+  // Far from every name: no suggestion.
+  EXPECT_THAT(RunEocal("calibrate --zzzzzzzz=1").output, Not(HasSubstr("did you mean")));
+}
+
+}  // namespace
+}  // namespace eocal

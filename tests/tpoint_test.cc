@@ -447,3 +447,32 @@ TEST(TpointInterop, SouthZeroRunShowsTheTermListsValuesEverywhere) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// --exclude takes TPOINT's star numbers ("[0044]" or "44") as well as ids; the summary counts
+// the masked stars; an unknown one is a usage error whose hint shows a valid id.
+TEST(TpointInterop, ExcludeTakesStarNumbers) {
+  const std::string dir = eocal_test::TempDir();
+  std::string text = "test run\n: ALTAZ\n+32 00 00 2026 12 22 20 0 0 0\n";
+  for (int k = 0; k < 30; ++k) {
+    char line[160];
+    const double az = 12.0 * k, el = 20.0 + 2.0 * (k % 20);
+    std::snprintf(line, sizeof(line), "%.6f %.6f %.6f %.6f ; [%04d] star%02d\n", az, el,
+                  az + 0.01, el + 0.005, 40 + k, k);
+    text += line;
+  }
+  eocal_test::WriteText(dir + "/run.dat", text + "END\n");
+  const auto r = eocal_test::RunEocal("calibrate --observations=" + dir +
+                                      "/run.dat --loss=none --exclude=[0044],45 --output=" + dir +
+                                      "/c.json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("30 observations (2 masked, "), std::string::npos) << r.output;
+  const auto bad = eocal_test::RunEocal("calibrate --observations=" + dir + "/run.dat --exclude=99");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("e.g. 'star00'"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+}  // namespace eocal

@@ -28,6 +28,8 @@ struct TpointData {
   std::string caption;
   double latitude_deg = 0.0;  // from the run-parameter line (0 when absent)
   ObservationSet observations;
+  // TPOINT's star number of each observation, the [NNNN] of its comment (0 when it has none).
+  std::vector<int> star_numbers;
 };
 
 // TPOINT's IA, IE, AN, AW (arcsec, north_cw) of a calibration: IA = yaw, IE = d, and the tilt of

@@ -140,10 +140,14 @@ std::vector<std::string> RefineSummary::UnusableReasons() const {
 
 std::string RefineSummary::BriefReport() const {
   char buf[512];
+  // The counts of the one outlier verdict: masked, out of the fit, and kept in it.
+  std::string counts = std::to_string(num_outliers) + " outliers";
+  if (num_outliers_kept > 0) counts += ", " + std::to_string(num_outliers_kept) + " kept in the fit";
+  if (num_masked > 0) counts = std::to_string(num_masked) + " masked, " + counts;
   std::snprintf(buf, sizeof(buf),
-                "ceres refinement: %s, %d observations (%d outliers), cost %.6g -> %.6g, "
+                "ceres refinement: %s, %d observations (%s), cost %.6g -> %.6g, "
                 "%d iterations, %.3f s, rank %d/%d%s",
-                converged ? "converged" : "NOT converged", num_observations, num_outliers,
+                converged ? "converged" : "NOT converged", num_observations, counts.c_str(),
                 initial_cost, final_cost, num_iterations, seconds, rank, num_free_parameters,
                 IsFullyDetermined() ? "" : " (NOT all parameters determined)");
   return buf;

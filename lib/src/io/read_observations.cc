@@ -16,9 +16,34 @@ namespace {
 
 std::string SourceName(const std::string& path) { return path == "-" ? "standard input" : path; }
 
+// `exclude` with TPOINT's star numbers ("39" or "[0039]") that are no observation's id replaced by
+// the id of the star with that number.
+std::vector<std::string> StarNumbersAsIds(const std::vector<std::string>& exclude,
+                                          const TpointData& data) {
+  std::vector<std::string> out;
+  for (const std::string& entry : exclude) {
+    std::string digits = entry;
+    if (digits.size() > 2 && digits.front() == '[' && digits.back() == ']')
+      digits = digits.substr(1, digits.size() - 2);
+    const bool number = !digits.empty() && digits.size() < 8 &&
+                        std::all_of(digits.begin(), digits.end(), [](unsigned char c) {
+                          return std::isdigit(c);
+                        });
+    bool is_id = false;
+    for (int i = 0; i < data.observations.size() && !is_id; ++i)
+      is_id = data.observations.id(i) == entry;
+    std::string id = entry;
+    if (number && !is_id)
+      for (size_t i = 0; i < data.star_numbers.size(); ++i)
+        if (data.star_numbers[i] == std::stoi(digits)) id = std::string(data.observations.id(i));
+    out.push_back(id);
+  }
+  return out;
+}
+
 ObservationSet ParseTpoint(std::string_view text, const std::string& path,
                            const ReadObservationsOptions& options,
-                           ReadObservationsSummary* summary) {
+                           ReadObservationsSummary* summary, std::vector<std::string>* exclude) {
   if (options.convention != AzimuthConvention::kNorthClockwise)
     throw Error(SourceName(path) + " is a TPOINT file, read in the north_cw convention",
                 "drop the x_ccw azimuth convention (--azimuth)");
@@ -31,6 +56,7 @@ ObservationSet ParseTpoint(std::string_view text, const std::string& path,
   read.south_zero_azimuth = options.tpoint_south_zero;
   TpointData data = ParseTpointIndat(text, SourceName(path), read);
   summary->tpoint_caption = data.caption;
+  *exclude = StarNumbersAsIds(options.exclude, data);
   return std::move(data.observations);
 }
 
@@ -70,9 +96,10 @@ ObservationSet ReadObservations(const std::string& path, const ReadObservationsO
       options.format == ObservationFormat::kTpoint ||
       (options.format == ObservationFormat::kAuto && LooksLikeTpoint(text.substr(0, 1 << 16)));
   summary->format = tpoint ? ObservationFormat::kTpoint : ObservationFormat::kCsv;
-  ObservationSet set =
-      tpoint ? ParseTpoint(text, path, options, summary) : ParseCsv(text, path, options, summary);
-  MaskObservationsById(options.exclude, &set);
+  std::vector<std::string> exclude = options.exclude;
+  ObservationSet set = tpoint ? ParseTpoint(text, path, options, summary, &exclude)
+                              : ParseCsv(text, path, options, summary);
+  MaskObservationsById(exclude, &set);
   set.length_unit = options.length_unit;
   return set;
 }
@@ -101,7 +128,9 @@ void MaskObservationsById(const std::vector<std::string>& ids, ObservationSet* s
     }
     if (!found)
       throw Error("no observation has the id '" + id + "' in " + set->source_name,
-                  "give ids of the observations file (its id column)");
+                  "give ids of the observations file (its id column, e.g. '" +
+                      std::string(set->id(0)) +
+                      "'; of a TPOINT file also its star numbers, [0044] or 44)");
   }
 }
 

@@ -164,6 +164,18 @@ TpointTermList ParseTpointTermList(std::string_view text, const std::string& sou
       have_t = true;
       continue;
     }
+    // TPOINT's '&' marks a term its automatic fit (fauto) chose ("& HASA2" or "&HASA2").
+    if (tokens[0].text[0] == '&')
+      throw Error(SourceLocation{source, line_no, tokens[0].column},
+                  "'" +
+                      internal::Printable(tokens[0].text == "&" && tokens.size() > 1
+                                              ? "& " + std::string(tokens[1].text)
+                                              : std::string(tokens[0].text)) +
+                      "': a term TPOINT's automatic fit (fauto) chose, with the '&' prefix, which "
+                      "eocal does not read yet (nor the harmonic terms such lists use)",
+                  "refit the run with eocal (`eocal calibrate --observations=RUN.dat "
+                  "--terms=auto`), or give a term list of the terms eocal fits (IA IE AN AW CA "
+                  "NPAE TF TX)");
     double value = 0, sigma = 0;
     if (tokens.size() < 2 || !ToNumber(tokens[1].text, &value))
       throw Error(SourceLocation{source, line_no, tokens.size() > 1 ? tokens[1].column : 1},
@@ -306,6 +318,23 @@ std::string StarId(std::string_view line, int line_no) {
   return "L" + std::to_string(line_no);
 }
 
+// The star number of a star line: the [NNNN] of its comment, or 0.
+int StarNumber(std::string_view line) {
+  const size_t semicolon = line.find(';');
+  if (semicolon == std::string_view::npos) return 0;
+  for (const Token& t : Tokens(line.substr(semicolon + 1))) {
+    const std::string_view w = t.text;
+    if (w.size() < 3 || w.front() != '[' || w.back() != ']') continue;
+    int n = 0;
+    for (char c : w.substr(1, w.size() - 2)) {
+      if (c < '0' || c > '9' || n > 1000000) return 0;
+      n = n * 10 + (c - '0');
+    }
+    return n;
+  }
+  return 0;
+}
+
 // One star line `A_obs E_obs A_raw E_raw [...]` (its tokens before the comment) as an observation
 // (north_cw).
 Observation StarOfLine(const std::vector<Token>& tokens, int line_no,
@@ -369,6 +398,7 @@ TpointData ParseTpointIndat(std::string_view text, const std::string& source,
       data.latitude_deg = LatitudeOfRunParameters(tokens, line_no, lexer);
     } else {
       data.observations.Add(StarOfLine(tokens, line_no, lexer, options), StarId(line, line_no));
+      data.star_numbers.push_back(StarNumber(line));
     }
   }
   if (data.observations.observations.empty())

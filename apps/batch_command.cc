@@ -149,7 +149,8 @@ void PrintDrift(const eocal::DriftAnalysis& a) {
 
 int RunBatch() {
   if (FLAGS_output_dir.empty())
-    throw UsageError("--output_dir is required", "give the directory for the outputs (created when missing)");
+    throw UsageError("--output_dir is required",
+                     "give the directory for the outputs (created when missing)");
   std::string suffix;
   const std::vector<eocal::BatchSurvey> surveys = SurveysFromFlags(&suffix);
   eocal::BatchOptions options;

@@ -79,14 +79,17 @@ void PrintRecord(const eocal::CalibrationRecord& r) {
                sig(eocal::kPitch, 3600, "arcsec").c_str());
   std::fprintf(Messages(), "yaw           %14.7f deg%s\n", e.yaw_deg,
                sig(eocal::kYaw, 3600, "arcsec").c_str());
-  std::fprintf(Messages(), "tx            %14.7f %s%s\n", t.x(), len, sig(eocal::kTx, 1, len).c_str());
-  std::fprintf(Messages(), "ty            %14.7f %s%s\n", t.y(), len, sig(eocal::kTy, 1, len).c_str());
-  std::fprintf(Messages(), "tz            %14.7f %s%s\n", t.z(), len, sig(eocal::kTz, 1, len).c_str());
+  std::fprintf(Messages(), "tx            %14.7f %s%s\n", t.x(), len,
+               sig(eocal::kTx, 1, len).c_str());
+  std::fprintf(Messages(), "ty            %14.7f %s%s\n", t.y(), len,
+               sig(eocal::kTy, 1, len).c_str());
+  std::fprintf(Messages(), "tz            %14.7f %s%s\n", t.z(), len,
+               sig(eocal::kTz, 1, len).c_str());
   std::fprintf(Messages(), "pitch_offset  %14.7f deg%s\n", r.calibration.pitch_offset_deg,
                sig(eocal::kPitchOffset, 3600, "arcsec").c_str());
   // A run read in S=0 shows its terms as TPOINT does (PrintTpointTerms), not in north_cw.
-  for (const eocal::TermEstimate& term : FLAGS_tpoint_south_zero ? std::vector<eocal::TermEstimate>()
-                                                                  : r.terms) {
+  for (const eocal::TermEstimate& term :
+       FLAGS_tpoint_south_zero ? std::vector<eocal::TermEstimate>() : r.terms) {
     char sigma[64] = "  (not determined)";
     const std::string unit = eocal::UnitText(eocal::InfoOfTerm(term.term), r.length_unit);
     if (term.sigma.value)
@@ -115,8 +118,7 @@ void PrintTpointTerms(const eocal::CalibrationRecord& record) {
   const eocal::TpointTermList list = eocal::TermListOfRecord(record, "", true);
   std::fprintf(Messages(), "TPOINT terms (%s):\n", TpointSigmaNote(record).c_str());
   for (const auto& [name, vs] : list.terms)
-    std::fprintf(Messages(), "  %-6s %+12.4f arcsec  +- %.4f\n", name.c_str(), vs.first,
-                 vs.second);
+    std::fprintf(Messages(), "  %-6s %+12.4f arcsec  +- %.4f\n", name.c_str(), vs.first, vs.second);
 }
 
 // The TPOINT-style term list, in the azimuth convention of the input (S=0 with
@@ -185,9 +187,8 @@ void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::Observa
     const eocal::ObservationResidual& o = r.residuals[i];
     char range[32] = "";
     if (ranges) std::snprintf(range, sizeof(range), " %12.4f", o.range);
-    std::fprintf(Messages(), "  %-16s %12.3f %12.3f %12.3f%s  %s\n",
-                 std::string(set.id(i)).c_str(), sky[i].first, o.az_deg * 3600, o.el_deg * 3600,
-                 range,
+    std::fprintf(Messages(), "  %-16s %12.3f %12.3f %12.3f%s  %s\n", std::string(set.id(i)).c_str(),
+                 sky[i].first, o.az_deg * 3600, o.el_deg * 3600, range,
                  o.masked    ? "masked"
                  : o.outlier ? "outlier"
                              : "");
@@ -195,8 +196,8 @@ void PrintResidualsTable(const eocal::CalibrationRecord& r, const eocal::Observa
   std::fprintf(Messages(),
                "largest residuals (arcsec%s; az is reference minus model azimuth, not x cos E):\n"
                "  %-16s %12s %12s %12s%s\n",
-               (ranges ? ", range in " + r.length_unit : std::string()).c_str(), "id", "sky", "az", "el",
-               ranges ? "        range" : "");
+               (ranges ? ", range in " + r.length_unit : std::string()).c_str(), "id", "sky", "az",
+               "el", ranges ? "        range" : "");
   for (int k = 0; k < std::min<int>(n, sorted.size()); ++k) row(sorted[k].second);
   int flagged = 0;
   for (size_t i = 0; i < r.residuals.size(); ++i)
@@ -340,7 +341,8 @@ const Command kCalibrateCommand = {
     "Exit status: 0 a usable calibration; 4 a calibration that is not usable (diverged, not\n"
     "converged, rank deficient, blunder-pulled, residuals > 3 x the a priori sigmas: the reasons\n"
     "are printed; the outputs are written with \"usable\": false, and `eocal apply` refuses them;\n"
-    "--allow_unusable exits 0); 1 an error in the data or files (nothing written); 2 a usage error.",
+    "--allow_unusable exits 0); 1 an error in the data or files (nothing written); 2 a usage "
+    "error.",
     {{"observations",
       "Observations: a CSV (docs/formats.md) or a TPOINT INDAT file (--format); - reads standard "
       "input. Required."},

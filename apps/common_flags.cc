@@ -133,7 +133,6 @@ size_t MaxInputBytesFromFlags() {
   return static_cast<size_t>(FLAGS_max_input_mb) << 20;
 }
 
-
 eocal::ReadObservationsOptions ReadOptionsFromFlags() {
   eocal::ReadObservationsOptions read;
   if (!eocal::ParseObservationFormat(FLAGS_format, &read.format))

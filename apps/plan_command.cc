@@ -158,7 +158,9 @@ void PrintComparison(const eocal::PlanResult& all, const eocal::PlanResult& sele
     const eocal::PredictedSigma& s = selected.sigmas[k];
     if (!a.sigma.value || !s.sigma.value) continue;
     const bool deg = a.unit == std::string("deg");
-    row(a.name + (deg ? " (arcsec)" : a.unit == std::string("length") ? " (length)" : " (" + a.unit + ")"),
+    row(a.name + (deg                               ? " (arcsec)"
+                  : a.unit == std::string("length") ? " (length)"
+                                                    : " (" + a.unit + ")"),
         *a.sigma.value * (deg ? 3600 : 1), *s.sigma.value * (deg ? 3600 : 1));
   }
   if (all.determined() && selected.determined()) {

@@ -159,7 +159,8 @@ int RunSimulate() {
       eocal::AzimuthConventionName(truth.convention), e.roll_deg, e.pitch_deg, e.yaw_deg,
       truth.translation_in_gimbal.x(), truth.translation_in_gimbal.y(),
       truth.translation_in_gimbal.z(), truth.pitch_offset_deg, sim.angle_noise_arcsec,
-      sim.angle_noise_on_sky ? "on the sky" : "on the encoders", sim.range_noise, sim.position_noise, sim.outlier_fraction, sim.outlier_size_deg);
+      sim.angle_noise_on_sky ? "on the sky" : "on the encoders", sim.range_noise,
+      sim.position_noise, sim.outlier_fraction, sim.outlier_size_deg);
   write.comment = comment;
   if (frame) write.comment += "\nstation " + FLAGS_station + " (WGS84, ellipsoidal height)";
   outputs.Stage("--output", eocal::FormatObservationsCsv(survey.observations, write));

@@ -115,8 +115,9 @@ std::vector<std::string> ParameterUnitsOf(const Result& r) {
   for (const std::string& name : ParameterNamesOf(r)) {
     int k = 0;
     while (k < eocal::kNumParameters && name != eocal::ParameterName(k)) ++k;
-    const eocal::ParameterInfo& info =
-        k < eocal::kNumParameters ? eocal::InfoOfParameter(k) : eocal::InfoOfTerm(eocal::FindTerm(name));
+    const eocal::ParameterInfo& info = k < eocal::kNumParameters
+                                           ? eocal::InfoOfParameter(k)
+                                           : eocal::InfoOfTerm(eocal::FindTerm(name));
     units.push_back(eocal::UnitText(info, r.record.length_unit));
   }
   return units;
@@ -130,8 +131,10 @@ py::object FullCovarianceOf(const Result& r) {
 
 py::object FullCorrelationOf(const Result& r) {
   std::optional<Eigen::MatrixXd> c;
-  if (r.record.full_covariance) c = *r.record.full_covariance;
-  else if (r.record.covariance) c = Eigen::MatrixXd(*r.record.covariance);
+  if (r.record.full_covariance)
+    c = *r.record.full_covariance;
+  else if (r.record.covariance)
+    c = Eigen::MatrixXd(*r.record.covariance);
   if (!c) return py::none();
   Eigen::MatrixXd corr = *c;
   for (int a = 0; a < c->rows(); ++a)
@@ -361,7 +364,6 @@ std::string OptionText(const eocal::CalibrateOption& o, const py::handle v) {
   return "";
 }
 
-
 void BindEstimatorFunctions(py::module_& m) {
   m.def(
       "refine",
@@ -491,8 +493,7 @@ void BindJson(py::module_& m) {
       "write_tpoint",
       [](const std::string& path, const Result& r, bool south_zero, const std::string& caption) {
         const std::string text = eocal::FormatTpointTermList(eocal::TermListOfRecord(
-            r.record, caption.empty() ? "eocal " + r.record.method + " fit" : caption,
-            south_zero));
+            r.record, caption.empty() ? "eocal " + r.record.method + " fit" : caption, south_zero));
         eocal::WriteFileAtomically(path, text);
       },
       "Writes the fit as a TPOINT term list (IA IE AN AW and the axis terms, arcsec, TPOINT's "
@@ -597,9 +598,7 @@ eocal::CalibrateOptions CalibrateOptionsOf(const py::dict& kw, eocal::Method met
   return o;
 }
 
-namespace {
-
-}  // namespace
+namespace {}  // namespace
 
 void BindGeometry(py::module_& m);
 

@@ -5,9 +5,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cstdint>
 #include <cstring>
 #include <string>
-#include <cstdint>
 #include <vector>
 
 #include "eocal/eocal.h"
@@ -45,8 +45,8 @@ std::vector<py::ssize_t> IndicesOf(const ObservationSet& set, const py::object& 
   const py::array a = py::module_::import("numpy").attr("asarray")(key);
   if (a.dtype().kind() == 'b') {
     if (a.ndim() != 1 || a.size() != n)
-      throw py::index_error("a boolean mask needs one value per observation (" +
-                            std::to_string(n) + ")");
+      throw py::index_error("a boolean mask needs one value per observation (" + std::to_string(n) +
+                            ")");
     const auto m = py::array_t<bool>(a).unchecked<1>();
     for (py::ssize_t i = 0; i < n; ++i)
       if (m(i)) out.push_back(i);
@@ -86,10 +86,14 @@ py::tuple Pickle(const ObservationSet& s) {
   std::vector<double> v;
   v.reserve(s.observations.size() * kPickleFields);
   for (const Observation& o : s.observations) {
-    const double row[kPickleFields] = {o.gimbal_az_deg,       o.gimbal_el_deg,
-                                       o.gimbal_range,        o.target_in_local.x(),
-                                       o.target_in_local.y(), o.target_in_local.z(),
-                                       o.weight,              static_cast<double>(o.source_line),
+    const double row[kPickleFields] = {o.gimbal_az_deg,
+                                       o.gimbal_el_deg,
+                                       o.gimbal_range,
+                                       o.target_in_local.x(),
+                                       o.target_in_local.y(),
+                                       o.target_in_local.z(),
+                                       o.weight,
+                                       static_cast<double>(o.source_line),
                                        static_cast<double>(o.face),
                                        o.reference_is_direction ? 1.0 : 0.0};
     v.insert(v.end(), row, row + kPickleFields);
@@ -145,9 +149,8 @@ py::object ToDataFrame(const ObservationSet& s) {
   columns["gimbal_range_m"] = Each(s, [](auto& o) { return o.gimbal_range; });
   columns["ref_az_deg"] = Each(s, [&](auto& o) { return ReferenceAngle(s, o, true); });
   columns["ref_el_deg"] = Each(s, [&](auto& o) { return ReferenceAngle(s, o, false); });
-  columns["ref_range_m"] = Each(s, [](auto& o) {
-    return o.reference_is_direction ? NAN : o.target_in_local.norm();
-  });
+  columns["ref_range_m"] =
+      Each(s, [](auto& o) { return o.reference_is_direction ? NAN : o.target_in_local.norm(); });
   columns["weight"] = Each(s, [](auto& o) { return o.weight; });
   std::vector<int> face;
   for (const Observation& o : s.observations) face.push_back(o.face);
@@ -193,8 +196,7 @@ void BindObservationExtras(py::class_<ObservationSet>& c) {
           "The references' azimuths in the set's convention (local frame).")
       .def_property_readonly("ref_el_deg",
                              [](const ObservationSet& s) {
-                               return Each(s,
-                                           [&](auto& o) { return ReferenceAngle(s, o, false); });
+                               return Each(s, [&](auto& o) { return ReferenceAngle(s, o, false); });
                              })
       .def_property_readonly(
           "ref_range_m",

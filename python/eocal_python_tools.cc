@@ -90,7 +90,8 @@ py::dict Plan(const py::object& candidates, int select, double sigma_arcsec, dou
     throw eocal::Error("invalid azimuth '" + azimuth + "'", "use north_cw or x_ccw");
   o.map_range = map_range_m;
   if (!o.IsValid(&error)) throw eocal::Error("invalid plan options: " + error);
-  const std::vector<eocal::PlanTarget> all = CandidatesOf(candidates, directions, o.nominal.convention);
+  const std::vector<eocal::PlanTarget> all =
+      CandidatesOf(candidates, directions, o.nominal.convention);
   if (select < 0 || select > static_cast<int>(all.size()))
     throw eocal::Error("select must be in [0, " + std::to_string(all.size()) + "] (0: all)");
   std::vector<int> chosen;
@@ -172,9 +173,9 @@ eocal::BatchSummary Batch(const py::object& surveys, const std::string& output_d
     throw eocal::Error(paths.empty() ? "no surveys: give a manifest or observation files"
                                      : "both a manifest and observation files given",
                        "batch(['a.csv', 'b.csv'], 'out'), or batch(None, 'out', manifest='m.csv')");
-  const std::vector<eocal::BatchSurvey> list =
-      manifest.empty() ? eocal::BatchSurveysOfFiles(paths, defaults)
-                       : eocal::ReadBatchManifest(manifest, defaults);
+  const std::vector<eocal::BatchSurvey> list = manifest.empty()
+                                                   ? eocal::BatchSurveysOfFiles(paths, defaults)
+                                                   : eocal::ReadBatchManifest(manifest, defaults);
   eocal::BatchOptions o;
   o.output_dir = output_dir;
   o.force = force;
@@ -200,9 +201,8 @@ CSV path, or an N x 3 array of local positions; directions=True: unit directions
 determined), sigma_reason, undetermined, worst_pointing_arcsec, rms_pointing_arcsec and map
 (rows az_deg, el_deg, sigma_az_arcsec, sigma_el_arcsec, sigma_arcsec); report=PATH writes the
 HTML report.)doc",
-        py::arg("candidates"), py::kw_only(), py::arg("select") = 0,
-        py::arg("sigma_arcsec") = 5.0, py::arg("sigma_range_m") = 0.5,
-        py::arg("use_ranges") = true, py::arg("terms") = "",
+        py::arg("candidates"), py::kw_only(), py::arg("select") = 0, py::arg("sigma_arcsec") = 5.0,
+        py::arg("sigma_range_m") = 0.5, py::arg("use_ranges") = true, py::arg("terms") = "",
         py::arg("criterion") = "worst_pointing", py::arg("map_range_m") = 0.0,
         py::arg("directions") = false, py::arg("azimuth") = "north_cw", py::arg("report") = "");
   py::class_<eocal::BatchSummary>(m, "BatchSummary", R"doc(

@@ -268,9 +268,9 @@ TEST(Cli, CompareShowsTheThreeMethodsAndTheirErrors) {
                                   truth["pitch_offset_deg"]};
   const char* rows[7] = {"roll (deg)", "pitch (deg)", "yaw (deg)",         "tx (m)",
                          "ty (m)",     "tz (m)",      "pitch_offset (deg)"};
-  const char* error_rows[7] = {"  roll (arcsec)", "  pitch (arcsec)", "  yaw (arcsec)",
-                               "  tx (m)",        "  ty (m)",         "  tz (m)",
-                               "  pitch_offset (arcsec)"};
+  const char* error_rows[7] = {
+      "  roll (arcsec)", "  pitch (arcsec)", "  yaw (arcsec)",         "  tx (m)",
+      "  ty (m)",        "  tz (m)",         "  pitch_offset (arcsec)"};
   for (int k = 0; k < 7; ++k) {
     const std::vector<double> value = TableRow(r.output, rows[k]);
     const std::vector<double> error = TableRow(r.output, error_rows[k]);
@@ -783,11 +783,12 @@ namespace {
 TEST(Cli, AnUnusableCalibrationExitsFourAndApplyRefusesIt) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(RunEocal("simulate --num_targets=300 --min_range_m=100 --max_range_m=5000 "
-                     "--outlier_fraction=0.1 --output=" + dir + "/s.csv")
+                     "--outlier_fraction=0.1 --output=" +
+                     dir + "/s.csv")
                 .exit_code,
             0);
-  const auto paper = RunEocal("calibrate --observations=" + dir + "/s.csv --method=paper --output=" +
-                              dir + "/paper.json");
+  const auto paper = RunEocal("calibrate --observations=" + dir +
+                              "/s.csv --method=paper --output=" + dir + "/paper.json");
   ASSERT_EQ(paper.exit_code, 4) << paper.output;
   EXPECT_THAT(paper.output, HasSubstr("verdict       NOT USABLE"));
   const nlohmann::json j = ReadJson(dir + "/paper.json");
@@ -830,9 +831,8 @@ TEST(Cli, AFileThatRecordsNonConvergenceIsRefusedWithoutTheVerdictKey) {
   eocal_test::WriteText(dir + "/old.json", j.dump());
   eocal_test::WriteText(dir + "/r.csv",
                         "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nA,10,20,500\n");
-  EXPECT_EQ(RunEocal("apply --calibration=" + dir + "/old.json --input=" + dir + "/r.csv")
-                .exit_code,
-            0);
+  EXPECT_EQ(
+      RunEocal("apply --calibration=" + dir + "/old.json --input=" + dir + "/r.csv").exit_code, 0);
   j["refinement"]["converged"] = false;
   eocal_test::WriteText(dir + "/old.json", j.dump());
   const auto refused =
@@ -856,8 +856,9 @@ TEST(Cli, HelpIsInSentenceCaseAndTyposGetASuggestion) {
     std::istringstream lines(r.output);
     std::string line, previous;
     while (std::getline(lines, line)) {
-      if (previous.rfind("  --", 0) == 0 && line.size() > 6)
+      if (previous.rfind("  --", 0) == 0 && line.size() > 6) {
         EXPECT_FALSE(line[6] >= 'a' && line[6] <= 'z') << sub << ": " << previous << "\n" << line;
+      }
       previous = line;
     }
   }

@@ -225,7 +225,8 @@ TEST(CrossValidation, PredictionUsesTheHeldOutLeverage) {
     options.loss = LossType::kNone;
     const CrossValidationResult r = CrossValidateFit(options, set, 5);
     ASSERT_EQ(r.num_predicted, 20);
-    predicted += std::pow(r.predicted_azimuth_arcsec, 2) + std::pow(r.predicted_elevation_arcsec, 2);
+    predicted +=
+        std::pow(r.predicted_azimuth_arcsec, 2) + std::pow(r.predicted_elevation_arcsec, 2);
     held_out += std::pow(r.total.rms_arcsec, 2);
   }
   EXPECT_NEAR(predicted / held_out, 1.0, 0.02);

@@ -338,9 +338,9 @@ TEST(TpointInterop, TermListsMatchEveryFittablePublishedFit) {
   for (const Spec& s : specs) {
     SCOPED_TRACE(s.mod);
     const std::string out = eocal_test::TempDir() + "/o.mod";
-    const auto r =
-        eocal_test::RunEocal("calibrate --observations=" + root + s.data +
-                             " --loss=none --terms=" + s.terms + " --allow_unusable --tpoint_output=" + out);
+    const auto r = eocal_test::RunEocal("calibrate --observations=" + root + s.data +
+                                        " --loss=none --terms=" + s.terms +
+                                        " --allow_unusable --tpoint_output=" + out);
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const TpointTermList ours = ParseTpointTermList(ReadFileToString(out), out);
     const TpointTermList ref = ParseTpointTermList(ReadFileToString(root + s.mod), s.mod);
@@ -428,8 +428,7 @@ TEST(TpointInterop, SouthZeroRunShowsTheTermListsValuesEverywhere) {
       " --tpoint_south_zero --terms=CA,NPAE,TF,TX --loss=none --tpoint_output=" + dir +
       "/m.mod --report=" + dir + "/r.html");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const TpointTermList list =
-      ParseTpointTermList(ReadFileToString(dir + "/m.mod"), dir + "/m.mod");
+  const TpointTermList list = ParseTpointTermList(ReadFileToString(dir + "/m.mod"), dir + "/m.mod");
   const std::string report = ReadFileToString(dir + "/r.html");
   EXPECT_NE(r.output.find("sigma: TPOINT's"), std::string::npos);
   for (const auto& [name, vs] : list.terms) {
@@ -459,17 +458,18 @@ TEST(TpointInterop, ExcludeTakesStarNumbers) {
   for (int k = 0; k < 30; ++k) {
     char line[160];
     const double az = 12.0 * k, el = 20.0 + 2.0 * (k % 20);
-    std::snprintf(line, sizeof(line), "%.6f %.6f %.6f %.6f ; [%04d] star%02d\n", az, el,
-                  az + 0.01, el + 0.005, 40 + k, k);
+    std::snprintf(line, sizeof(line), "%.6f %.6f %.6f %.6f ; [%04d] star%02d\n", az, el, az + 0.01,
+                  el + 0.005, 40 + k, k);
     text += line;
   }
   eocal_test::WriteText(dir + "/run.dat", text + "END\n");
-  const auto r = eocal_test::RunEocal("calibrate --observations=" + dir +
-                                      "/run.dat --loss=none --exclude=[0044],45 --output=" + dir +
-                                      "/c.json");
+  const auto r =
+      eocal_test::RunEocal("calibrate --observations=" + dir +
+                           "/run.dat --loss=none --exclude=[0044],45 --output=" + dir + "/c.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("30 observations (2 masked, "), std::string::npos) << r.output;
-  const auto bad = eocal_test::RunEocal("calibrate --observations=" + dir + "/run.dat --exclude=99");
+  const auto bad =
+      eocal_test::RunEocal("calibrate --observations=" + dir + "/run.dat --exclude=99");
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.output.find("e.g. 'star00'"), std::string::npos) << bad.output;
 }

@@ -177,7 +177,7 @@ void StreamBatchSummaryJson(const BatchSummary& summary,
 // the steps tested (Sidak), or beyond flag_sigmas when that is > 0. Angles in arcsec, lengths in
 // the survey's length unit.
 struct DriftOptions {
-  double alpha = 0.05;      // family-wise, over every step of every quantity
+  double alpha = 0.05;       // family-wise, over every step of every quantity
   double flag_sigmas = 0.0;  // > 0: a fixed threshold instead
   std::string title = "eocal drift report";
 };
@@ -187,21 +187,21 @@ struct DriftTrend {
   int num_calibrations = 0;     // with a sigma
   double mean = 0.0;            // weighted, display unit
   double rate_per_day = 0.0, rate_sigma = std::nan("");  // display unit per day
-  double reduced_chi_square = std::nan("");  // of the points about the trend
+  double reduced_chi_square = std::nan("");              // of the points about the trend
 };
 // A step between consecutive labelled calibrations beyond the critical value.
 struct DriftFlag {
-  std::string parameter;  // vocabulary name ("roll", "CA")
-  std::string from, to;   // the two labels
-  std::string unit;       // display unit
+  std::string parameter;                          // vocabulary name ("roll", "CA")
+  std::string from, to;                           // the two labels
+  std::string unit;                               // display unit
   double difference = 0.0, combined_sigma = 0.0;  // the step beyond the trend; display unit
   double ratio = 0.0;                             // |difference| / combined_sigma
 };
 struct DriftAnalysis {
   std::vector<DriftTrend> trends;
-  std::vector<DriftFlag> flags;  // by ratio, largest first
-  int num_tests = 0;             // steps tested
-  double critical_value = 0.0;   // in combined sigmas
+  std::vector<DriftFlag> flags;         // by ratio, largest first
+  int num_tests = 0;                    // steps tested
+  double critical_value = 0.0;          // in combined sigmas
   std::vector<const BatchRow*> failed;  // the surveys left out (status failed)
 };
 DriftAnalysis AnalyzeDrift(const BatchSummary& summary, const DriftOptions& options);

@@ -73,7 +73,7 @@ struct CalibrationRecord {
   // cross-validated RMS when it was run (a new reading's noise included), else the RMS of the
   // calibration's own uncertainty (its covariance) over the survey's targets; NaN without either.
   double predicted_pointing_arcsec = std::numeric_limits<double>::quiet_NaN();
-  std::string predicted_pointing_source;  // "cross-validation", "covariance" or 
+  std::string predicted_pointing_source;  // "cross-validation", "covariance" or
   int num_observations = 0;
   double rms_az_deg = 0.0;
   double rms_el_deg = 0.0;

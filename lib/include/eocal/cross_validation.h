@@ -69,7 +69,8 @@ struct HeldOutPredictions {
 };
 
 // The folds of `options` (the refinement as configured, with its outlier handling: robust loss
-// and refit, or data snooping; without residuals) on `set`. Throws eocal::Error for folds < 2 or more folds than groups.
+// and refit, or data snooping; without residuals) on `set`. Throws eocal::Error for folds < 2 or
+// more folds than groups.
 HeldOutPredictions PredictHeldOut(const RefineOptions& options, const ObservationSet& set,
                                   const CrossValidationOptions& cv);
 

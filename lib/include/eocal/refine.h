@@ -172,8 +172,8 @@ struct RefineSummary {
   int num_outliers = 0;
   int num_outliers_kept = 0;
   double outlier_threshold = 0.0;  // the classification threshold used (robust sigmas)
-  int num_masked = 0;      // weight 0: left out of the fit, kept in the residuals
-  int num_iterations = 0;  // over all solves
+  int num_masked = 0;              // weight 0: left out of the fit, kept in the residuals
+  int num_iterations = 0;          // over all solves
   // Cost at each solver iteration, over all solves in order (robust solve(s), then refits).
   std::vector<double> iteration_costs;
   double initial_cost = 0.0;
@@ -219,7 +219,7 @@ struct RefineSummary {
   };
   std::vector<Correlation> strong_correlations;
   std::string length_unit = "m";  // the set's (ObservationSet::length_unit), for the reports
-  std::string initial_guess;  // what was used as the initial guess
+  std::string initial_guess;      // what was used as the initial guess
   Calibration initial_calibration;
 
   // Under a plain least-squares loss (kNone), more observations of the final fit fail the w-test

@@ -140,8 +140,9 @@ SegmentedTrend TrendOf(const Quantity& q, const Points& p, const std::vector<boo
   tr.rate_sigma = 1.0 / std::sqrt(stt);
   double chi2 = 0.0;
   for (size_t i = 0; i < n; ++i) {
-    const double r = (p.v[i] - out.segment_mean_v[i] -
-                      tr.rate_per_day * (p.t[i] - out.segment_mean_t[i])) / p.s[i];
+    const double r =
+        (p.v[i] - out.segment_mean_v[i] - tr.rate_per_day * (p.t[i] - out.segment_mean_t[i])) /
+        p.s[i];
     chi2 += r * r;
   }
   const int dof = static_cast<int>(n) - segments - 1;
@@ -234,10 +235,10 @@ void WriteDriftTables(const DriftAnalysis& a, const DriftOptions& options,
        << ". Most significant first.</p>\n<table><tr><th>parameter</th><th>from</th><th>to</th>"
           "<th>step beyond trend</th><th>combined sigma</th><th>ratio</th></tr>\n";
   for (const DriftFlag& f : a.flags)
-    html << "<tr class=\"flag\"><td>" << XmlEscape(f.parameter) << "</td><td>"
-         << XmlEscape(f.from) << "</td><td>" << XmlEscape(f.to) << "</td><td>"
-         << Fixed(f.difference) << " " << f.unit << "</td><td>" << Fixed(f.combined_sigma) << " "
-         << f.unit << "</td><td>" << Fixed(f.ratio, "%.1f") << "</td></tr>\n";
+    html << "<tr class=\"flag\"><td>" << XmlEscape(f.parameter) << "</td><td>" << XmlEscape(f.from)
+         << "</td><td>" << XmlEscape(f.to) << "</td><td>" << Fixed(f.difference) << " " << f.unit
+         << "</td><td>" << Fixed(f.combined_sigma) << " " << f.unit << "</td><td>"
+         << Fixed(f.ratio, "%.1f") << "</td></tr>\n";
   html << "</table>\n<h2>Trends</h2>\n<table><tr><th>parameter</th><th>calibrations</th>"
           "<th>rate per day</th><th>sigma</th><th>rate / sigma</th><th>reduced chi^2 about the "
           "trend</th></tr>\n";
@@ -288,9 +289,9 @@ std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& o
       series.x.push_back(p.t[i] - t0);
       series.y.push_back(p.v[i] - trend.mean);
       series.y_error.push_back(p.s[i]);
-      series.highlight.push_back(std::any_of(a.flags.begin(), a.flags.end(), [&](const DriftFlag& f) {
-        return f.parameter == q.name && f.to == p.rows[i]->label;
-      }));
+      series.highlight.push_back(std::any_of(
+          a.flags.begin(), a.flags.end(),
+          [&](const DriftFlag& f) { return f.parameter == q.name && f.to == p.rows[i]->label; }));
     }
     series.line = true;
     std::vector<SvgSeries> plotted = {series};
@@ -315,10 +316,10 @@ std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& o
       }
     }
     const bool angle = q.unit == "arcsec" && q.parameter >= 0;
-    const std::string title =
-        q.name + " (mean " +
-        (angle ? Fixed(trend.mean / 3600.0, "%.7f") + " deg" : Fixed(trend.mean, "%.6g") + " " + q.unit) +
-        ")";
+    const std::string title = q.name + " (mean " +
+                              (angle ? Fixed(trend.mean / 3600.0, "%.7f") + " deg"
+                                     : Fixed(trend.mean, "%.6g") + " " + q.unit) +
+                              ")";
     html << RenderSvgPlot(plotted, SvgAxes(title, "days", q.name + " - mean (" + q.unit + ")"))
          << "\n";
   }

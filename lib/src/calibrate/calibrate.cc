@@ -3,8 +3,8 @@
 #include <chrono>
 #include <cmath>
 
-#include "eocal/closed_form.h"
 #include "calibrate/verdict.h"
+#include "eocal/closed_form.h"
 #include "estimation/initial_guess.h"
 
 namespace eocal {

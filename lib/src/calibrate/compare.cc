@@ -69,8 +69,9 @@ std::string FormatComparison(const std::vector<MethodComparison>& rows, bool wit
   line("", [&](const MethodComparison& r) { return right(r.record.method); });
   for (int k = 0; k < kNumParameters; ++k) {
     const ParameterInfo& info = InfoOfParameter(k);
-    const std::string label =
-        std::string(info.name) + " (" + UnitText(info, rows.empty() ? "m" : rows.front().record.length_unit) + ")";
+    const std::string label = std::string(info.name) + " (" +
+                              UnitText(info, rows.empty() ? "m" : rows.front().record.length_unit) +
+                              ")";
     line(label.c_str(), [&](const MethodComparison& r) {
       return fmt("%18.9f", r.record.calibration.ParameterVector()[k]);
     });

@@ -47,9 +47,9 @@ ParameterSigma SigmaOfParameter(const RefineOptions& options, int k, const Eigen
     s.reason = NoCovarianceReason();
   } else {
     const double sigma = std::sqrt(std::max(cov_params(k, k), 0.0));
-    const double bound =
-        is_translation ? options.max_translation_sigma_in_range_sigmas * options.sigma_range
-                       : options.max_angle_sigma_deg;
+    const double bound = is_translation
+                             ? options.max_translation_sigma_in_range_sigmas * options.sigma_range
+                             : options.max_angle_sigma_deg;
     if (sigma > bound) {
       s.reason = SigmaBeyondBoundReason(sigma, is_translation, bound);
       *beyond_bound = true;

@@ -6,7 +6,6 @@
 #include <cmath>
 
 #include "eocal/statistics.h"
-
 #include "estimation/pointing_cost.h"
 #include "estimation/refine_messages.h"
 #include "estimation/robust_scale.h"

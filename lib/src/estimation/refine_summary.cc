@@ -92,7 +92,8 @@ std::string StrongCorrelationsWarning(int num_pairs) {
 
 std::string OutliersKeptWarning(int flagged) {
   return std::to_string(flagged) +
-         " observation(s) look like outliers (beyond the outlier threshold) but the loss is 'none': they were kept in the fit; use --data_snooping to remove them, "
+         " observation(s) look like outliers (beyond the outlier threshold) but the loss is "
+         "'none': they were kept in the fit; use --data_snooping to remove them, "
          "or a robust loss (--loss=cauchy)";
 }
 
@@ -122,9 +123,9 @@ std::vector<std::string> RefineSummary::UnusableReasons() const {
   for (const std::string& w : weakly_determined)
     reasons.push_back("not determined in practice: " + w);
   if (residuals_look_non_normal)
-    reasons.push_back(
-        "blunder-pulled: a least-squares fit with " + std::to_string(num_outliers_kept) +
-        " outliers kept; use --data_snooping or a robust loss (--loss=cauchy)");
+    reasons.push_back("blunder-pulled: a least-squares fit with " +
+                      std::to_string(num_outliers_kept) +
+                      " outliers kept; use --data_snooping or a robust loss (--loss=cauchy)");
   const double sigma0 = std::sqrt(variance_factor);
   if (redundancy > 0 && sigma0 > kMaxUsableSigma0) {
     char text[320];
@@ -142,7 +143,8 @@ std::string RefineSummary::BriefReport() const {
   char buf[512];
   // The counts of the one outlier verdict: masked, out of the fit, and kept in it.
   std::string counts = std::to_string(num_outliers) + " outliers";
-  if (num_outliers_kept > 0) counts += ", " + std::to_string(num_outliers_kept) + " kept in the fit";
+  if (num_outliers_kept > 0)
+    counts += ", " + std::to_string(num_outliers_kept) + " kept in the fit";
   if (num_masked > 0) counts = std::to_string(num_masked) + " masked, " + counts;
   std::snprintf(buf, sizeof(buf),
                 "ceres refinement: %s, %d observations (%s), cost %.6g -> %.6g, "
@@ -170,8 +172,8 @@ std::string TermLine(const TermEstimate& t, const std::string& length_unit) {
                   unit, t.sigma.reason.c_str());
   } else {
     std::snprintf(buf, sizeof(buf), "%s = %s +- %s %s (t = %.1f)", t.name(),
-                  FormatTermNumber(t.value).c_str(), FormatTermNumber(*t.sigma.value).c_str(),
-                  unit, t.t_statistic().value_or(0.0));
+                  FormatTermNumber(t.value).c_str(), FormatTermNumber(*t.sigma.value).c_str(), unit,
+                  t.t_statistic().value_or(0.0));
   }
   return buf;
 }

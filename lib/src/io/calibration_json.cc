@@ -456,8 +456,9 @@ void ReadFullCovariance(const Json& j, const std::string& source, CalibrationRec
   const Json& m = Get(*it, "matrix", source);
   if (!order.is_array() || order.size() < kNumParameters || !m.is_array() ||
       m.size() != order.size())
-    Bad(source, where + ": 'order' must name the 7 parameters and the terms, and 'matrix' be "
-                        "square of that size");
+    Bad(source, where +
+                    ": 'order' must name the 7 parameters and the terms, and 'matrix' be "
+                    "square of that size");
   const int n = static_cast<int>(order.size());
   std::vector<std::string> names;
   for (int a = 0; a < n; ++a) {
@@ -470,8 +471,8 @@ void ReadFullCovariance(const Json& j, const std::string& source, CalibrationRec
   Eigen::MatrixXd cov(n, n);
   for (int a = 0; a < n; ++a) {
     if (!m[a].is_array() || static_cast<int>(m[a].size()) != n)
-      Bad(source, where + "/matrix/" + std::to_string(a) + " must have " + std::to_string(n) +
-                      " numbers");
+      Bad(source,
+          where + "/matrix/" + std::to_string(a) + " must have " + std::to_string(n) + " numbers");
     for (int b = 0; b < n; ++b)
       cov(a, b) = m[a][b].is_number() ? m[a][b].get<double>() : std::nan("");
   }

@@ -25,10 +25,9 @@ std::vector<std::string> StarNumbersAsIds(const std::vector<std::string>& exclud
     std::string digits = entry;
     if (digits.size() > 2 && digits.front() == '[' && digits.back() == ']')
       digits = digits.substr(1, digits.size() - 2);
-    const bool number = !digits.empty() && digits.size() < 8 &&
-                        std::all_of(digits.begin(), digits.end(), [](unsigned char c) {
-                          return std::isdigit(c);
-                        });
+    const bool number =
+        !digits.empty() && digits.size() < 8 &&
+        std::all_of(digits.begin(), digits.end(), [](unsigned char c) { return std::isdigit(c); });
     bool is_id = false;
     for (int i = 0; i < data.observations.size() && !is_id; ++i)
       is_id = data.observations.id(i) == entry;
@@ -42,8 +41,8 @@ std::vector<std::string> StarNumbersAsIds(const std::vector<std::string>& exclud
 }
 
 ObservationSet ParseTpoint(std::string_view text, const std::string& path,
-                           const ReadObservationsOptions& options,
-                           ReadObservationsSummary* summary, std::vector<std::string>* exclude) {
+                           const ReadObservationsOptions& options, ReadObservationsSummary* summary,
+                           std::vector<std::string>* exclude) {
   if (options.convention != AzimuthConvention::kNorthClockwise)
     throw Error(SourceName(path) + " is a TPOINT file, read in the north_cw convention",
                 "drop the x_ccw azimuth convention (--azimuth)");

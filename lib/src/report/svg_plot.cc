@@ -52,8 +52,8 @@ namespace {
 void DrawShape(const std::string& shape, double cx, double cy, double r, const char* color,
                std::ostringstream& s) {
   if (shape == "square") {
-    s << "<rect x=\"" << cx - r << "\" y=\"" << cy - r << "\" width=\"" << 2 * r
-      << "\" height=\"" << 2 * r << "\" fill=\"" << color << "\" fill-opacity=\"0.85\"/>";
+    s << "<rect x=\"" << cx - r << "\" y=\"" << cy - r << "\" width=\"" << 2 * r << "\" height=\""
+      << 2 * r << "\" fill=\"" << color << "\" fill-opacity=\"0.85\"/>";
   } else if (shape == "diamond") {
     s << "<path d=\"M" << cx << "," << cy - r << " L" << cx + r << "," << cy << " L" << cx << ","
       << cy + r << " L" << cx - r << "," << cy << " z\" fill=\"" << color
@@ -88,8 +88,8 @@ void DrawMarkers(const SvgSeries& ser, size_t step, Tx tx, Ty ty, Sx sx, Sy sy, 
         << cy + d << " z\" fill=\"" << color << "\"/>";
       continue;
     }
-    DrawShape(ser.marker, sx(x), sy(y), ser.marker_size > 0 ? ser.marker_size : (hl ? 3 : 2),
-              color, s);
+    DrawShape(ser.marker, sx(x), sy(y), ser.marker_size > 0 ? ser.marker_size : (hl ? 3 : 2), color,
+              s);
   }
 }
 

@@ -298,9 +298,8 @@ BatchRow RunSurvey(const BatchOptions& options, const BatchSurvey& survey) {
     if (row.reason.empty()) {
       const CalibrationRecord& record = *existing;
       FillFromRecord(record, &row);
-      // What the file says: converged and every parameter determined.
-      row.usable =
-          row.converged && (!record.refinement || record.refinement->summary.IsFullyDetermined());
+      // The file's verdict, as the run that wrote it gave it (one verdict, not recomputed).
+      row.usable = record.usable;
       row.output_path = paths.json;
       row.status = BatchStatus::kUpToDate;
     } else {

@@ -386,7 +386,9 @@ const Command kCalibrateCommand = {
      "exclude",
      "residuals_table",
      "residuals_output",
-     "allow_unusable",
+     {"allow_unusable",
+      "Exit 0 although the calibration is not usable (its outputs are written either way, with "
+      "\"usable\": false, and `eocal apply` refuses them without its own --allow_unusable)."},
      "length_unit"},
     &RunCalibrate};
 

@@ -22,6 +22,7 @@ DECLARE_string(loss);
 DECLARE_string(fix);
 DECLARE_bool(progress);
 DECLARE_bool(allow_unusable);
+DECLARE_string(length_unit);
 DECLARE_bool(tpoint_south_zero);
 DECLARE_bool(residuals);
 DECLARE_int32(threads);

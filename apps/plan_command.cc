@@ -115,6 +115,8 @@ eocal::PlanOptions PlanOptionsFromFlags() {
                        "drop --azimuth: the calibration's convention is used");
   }
   o.map_range = FLAGS_map_range_m;
+  eocal::CheckLengthUnit(FLAGS_length_unit);
+  o.length_unit = FLAGS_length_unit;
   if (!o.IsValid(&error)) throw UsageError("invalid plan flags: " + error);
   return o;
 }
@@ -133,7 +135,7 @@ void PrintPlan(const eocal::PlanResult& p, const char* what) {
       std::fprintf(Messages(), "  %-13s +- %10.4g %s\n", s.name.c_str(),
                    *s.sigma.value * (deg ? 3600 : 1),
                    deg                               ? "arcsec"
-                   : s.unit == std::string("length") ? "length unit"
+                   : s.unit == std::string("length") ? FLAGS_length_unit.c_str()
                                                      : s.unit.c_str());
     else
       std::fprintf(Messages(), "  %-13s (%s)\n", s.name.c_str(), s.sigma.reason.c_str());
@@ -159,7 +161,7 @@ void PrintComparison(const eocal::PlanResult& all, const eocal::PlanResult& sele
     if (!a.sigma.value || !s.sigma.value) continue;
     const bool deg = a.unit == std::string("deg");
     row(a.name + (deg                               ? " (arcsec)"
-                  : a.unit == std::string("length") ? " (length)"
+                  : a.unit == std::string("length") ? " (" + FLAGS_length_unit + ")"
                                                     : " (" + a.unit + ")"),
         *a.sigma.value * (deg ? 3600 : 1), *s.sigma.value * (deg ? 3600 : 1));
   }
@@ -196,9 +198,9 @@ int RunPlan() {
   if (!FlagGiven("map_range_m")) options.map_range = eocal::MedianRangeOf(candidates);
   if (options.map_range > 0)
     std::fprintf(Messages(),
-                 "pointing-error map: at %g length units (the candidates' median range unless "
+                 "pointing-error map: at %g %s (the candidates' median range unless "
                  "--map_range_m)\n",
-                 options.map_range);
+                 options.map_range, options.length_unit.c_str());
   else
     std::fprintf(Messages(),
                  "pointing-error map: at directions, targets at infinity (--map_range_m=R for a "
@@ -269,6 +271,7 @@ const Command kPlanCommand = {
      {"output",
       "The selected targets CSV (with --select): id, ref_az_deg, ref_el_deg, ref_range_m."},
      "map_range_m",
+     "length_unit",
      {"report",
       "A self-contained HTML page: predicted sigmas, the pointing-error map, the targets."},
      {"v", "Verbosity of the diagnostics on stderr (0: warnings and errors)."}},

@@ -76,7 +76,7 @@ py::dict PlanDict(const eocal::PlanResult& p, const std::vector<int>& selected) 
 py::dict Plan(const py::object& candidates, int select, double sigma_arcsec, double sigma_range_m,
               bool use_ranges, const std::string& terms, const std::string& criterion,
               double map_range_m, bool directions, const std::string& azimuth,
-              const std::string& report) {
+              const std::string& report, const std::string& length_unit) {
   eocal::PlanOptions o;
   o.sigmas.angle_arcsec = sigma_arcsec;
   o.sigmas.range = sigma_range_m;
@@ -89,6 +89,8 @@ py::dict Plan(const py::object& candidates, int select, double sigma_arcsec, dou
   if (!eocal::ParseAzimuthConvention(azimuth, &o.nominal.convention))
     throw eocal::Error("invalid azimuth '" + azimuth + "'", "use north_cw or x_ccw");
   o.map_range = map_range_m;
+  eocal::CheckLengthUnit(length_unit);
+  o.length_unit = length_unit;
   if (!o.IsValid(&error)) throw eocal::Error("invalid plan options: " + error);
   const std::vector<eocal::PlanTarget> all =
       CandidatesOf(candidates, directions, o.nominal.convention);
@@ -193,7 +195,7 @@ void BindTools(py::module_& m) {
   m.def("plan", &Plan, R"doc(
 plan(candidates, *, select=0, sigma_arcsec=5, sigma_range_m=0.5, use_ranges=True, terms="",
      criterion="worst_pointing", map_range_m=0, directions=False, azimuth="north_cw",
-     report="") -> dict
+     report="", length_unit="m") -> dict
 
 `eocal plan`: the predicted sigmas and pointing-error map of a survey of `candidates` (a targets
 CSV path, or an N x 3 array of local positions; directions=True: unit directions), or of the best
@@ -204,7 +206,8 @@ HTML report.)doc",
         py::arg("candidates"), py::kw_only(), py::arg("select") = 0, py::arg("sigma_arcsec") = 5.0,
         py::arg("sigma_range_m") = 0.5, py::arg("use_ranges") = true, py::arg("terms") = "",
         py::arg("criterion") = "worst_pointing", py::arg("map_range_m") = 0.0,
-        py::arg("directions") = false, py::arg("azimuth") = "north_cw", py::arg("report") = "");
+        py::arg("directions") = false, py::arg("azimuth") = "north_cw", py::arg("report") = "",
+        py::arg("length_unit") = "m");
   py::class_<eocal::BatchSummary>(m, "BatchSummary", R"doc(
 The summary of batch(): rows (one dict per survey: name, label, status, error, usable,
 parameters, ...), num_calibrated, num_up_to_date, num_failed, csv() and json() (the files `eocal

@@ -46,6 +46,8 @@ struct PlanOptions {
   double map_el_min_deg = 0.0, map_el_max_deg = 80.0, map_el_step_deg = 10.0;
   double map_range = 0.0;
   DesignCriterion criterion = DesignCriterion::kWorstPointing;
+  // The name of the length unit of the targets, ranges and sigmas (a label: the report's).
+  std::string length_unit = "m";
   // Called by SelectTargets() after each selected target with (selected, to select); may be empty.
   std::function<void(int done, int total)> progress;
 

@@ -21,7 +21,8 @@ const char* kColors[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b",
 std::string MapPlace(const PlanOptions& options) {
   if (options.map_range > 0) {
     char text[96];
-    std::snprintf(text, sizeof(text), "at targets %g length units away", options.map_range);
+    std::snprintf(text, sizeof(text), "at targets %g %s away", options.map_range,
+                  options.length_unit.c_str());
     return text;
   }
   return "at directions: targets at infinity (no sensor offset effect; give a map range for "
@@ -91,7 +92,8 @@ void WriteTargets(const std::vector<PlanTarget>& candidates, const std::vector<i
        "by range.</p>\n"
     << RenderSvgPlot({all, chosen}, po) << "\n";
   if (!any_range) return;
-  SvgPlotOptions pr = SvgAxes("targets by range", "azimuth (deg)", "range (length unit)", 0, 360);
+  SvgPlotOptions pr =
+      SvgAxes("targets by range", "azimuth (deg)", "range (" + options.length_unit + ")", 0, 360);
   pr.width = 760, pr.height = 280, pr.legend_width = 130, pr.log_y = true;
   h << RenderSvgPlot({all_range, chosen_range}, pr) << "\n";
 }
@@ -119,7 +121,7 @@ std::string RenderPlanReport(const PlanResult& plan, const std::vector<PlanTarge
       std::snprintf(v, sizeof(v), "%.4g", *s.sigma.value * (deg ? 3600 : 1));
     }
     const std::string unit = s.unit == std::string("deg")      ? "arcsec"
-                             : s.unit == std::string("length") ? "length unit"
+                             : s.unit == std::string("length") ? options.length_unit
                                                                : s.unit;
     h << "<tr><td>" << XmlEscape(s.name) << "</td><td>" << v << "</td><td>" << unit
       << "</td></tr>\n";

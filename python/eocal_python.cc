@@ -175,7 +175,7 @@ and from pandas.)doc");
       "read_observations",
       [](const std::string& path, const std::string& azimuth, const py::object& station,
          const std::string& format, double refraction_k, bool tpoint_south_zero,
-         const std::vector<std::string>& exclude) {
+         const std::vector<std::string>& exclude, const std::string& length_unit) {
         eocal::ReadObservationsOptions o;
         o.convention = ConventionOf(azimuth);
         o.station = StationOf(station);
@@ -184,6 +184,7 @@ and from pandas.)doc");
         o.refraction_k = refraction_k;
         o.tpoint_south_zero = tpoint_south_zero;
         o.exclude = exclude;
+        o.length_unit = length_unit;
         py::gil_scoped_release release;
         return eocal::ReadObservations(path, o);
       },
@@ -192,11 +193,13 @@ Reads an observations CSV or a TPOINT file (format="auto", "csv" or "tpoint").
 
 azimuth: the convention of every azimuth in the file, "north_cw" or "x_ccw" (the paper's).
 station: (lat_deg, lon_deg, h_m) or "LAT,LON,H", for WGS84 references.
-exclude: ids of observations to mask (weight 0).
+exclude: ids of observations to mask (weight 0; of a TPOINT file also its star numbers).
+length_unit: the name of the file's length unit (default "m"), as `--length_unit`.
 Raises eocal.Error with the file, line and column of malformed data.)doc",
       py::arg("path"), py::kw_only(), py::arg("azimuth") = "north_cw",
       py::arg("station") = py::none(), py::arg("format") = "auto", py::arg("refraction_k") = 0.0,
-      py::arg("tpoint_south_zero") = false, py::arg("exclude") = std::vector<std::string>{});
+      py::arg("tpoint_south_zero") = false, py::arg("exclude") = std::vector<std::string>{},
+      py::arg("length_unit") = "m");
 }
 
 // ----- Calibration -----

@@ -173,3 +173,19 @@ def test_batch_and_drift_from_python(tmp_path):
     drift = s.drift()
     assert drift["failed"] == ["broken"] and drift["flags"] == []  # no labels: no series
     assert "Failed surveys (1, left out)" in s.drift_report()
+
+
+def test_length_unit_names_lengths(tmp_path):
+    obs, _, _ = _survey()
+    path = str(tmp_path / "cal.json")
+    feet = eocal.read_observations(os.path.join(os.path.dirname(__file__), "..", "data",
+                                                "paper_example.csv"), azimuth="x_ccw",
+                                   length_unit="ft")
+    assert feet.length_unit == "ft"
+    r = eocal.paper_flow(feet)
+    assert r.length_unit == "ft"
+    eocal.write_calibration(path, r)
+    assert json.loads(open(path).read())["length_unit"] == "ft"
+    with pytest.raises(eocal.Error, match="length unit"):
+        eocal.read_observations(os.path.join(os.path.dirname(__file__), "..", "data",
+                                             "paper_example.csv"), length_unit="metres 2")

@@ -60,25 +60,36 @@ ParameterSigma SigmaOfParameter(const RefineOptions& options, int k, const Eigen
   return s;
 }
 
+// A term's unit per solver unit: arcsec per rad for axis terms, 1 for RC, ppm for RS.
+double TermUnit(int term) {
+  return term < kNumAxisTerms ? kArcsecPerRad : term == kTermRC ? 1.0 : 1e6;
+}
+
+// The tangent coordinate of a term, or -1 (held, or not fitted).
+int TangentCoordinateOfTerm(const Tangent& t, int term) {
+  const bool axis = term < kNumAxisTerms;
+  int a = -1;
+  for (int j = 0; j < t.size(); ++j) {
+    const bool same = axis ? (t.block[j] == Tangent::kAxisTerms && t.index[j] == term)
+                           : (t.block[j] == Tangent::kRangeTerms && t.index[j] == term - kTermRC);
+    if (same) a = j;
+  }
+  return a;
+}
+
 // The estimate of a fitted term: value and sigma in its unit, or why there is no sigma.
 TermEstimate EstimateOfTerm(const RefineOptions& options, int term, const SolverState& state,
                             const UncertaintyInputs& in) {
   TermEstimate e;
   e.term = term;
   const bool axis = term < kNumAxisTerms;
-  const double unit = axis ? kArcsecPerRad : term == kTermRC ? 1.0 : 1e6;
+  const double unit = TermUnit(term);
   e.value = (axis ? state.terms[term] : state.range_terms[term - kTermRC]) * unit;
   if (options.fixed.terms[term]) {
     e.sigma.reason = HeldFixedReason();
     return e;
   }
-  int a = -1;
-  const Tangent& t = *in.tangent;
-  for (int j = 0; j < t.size(); ++j) {
-    const bool same = axis ? (t.block[j] == Tangent::kAxisTerms && t.index[j] == term)
-                           : (t.block[j] == Tangent::kRangeTerms && t.index[j] == term - kTermRC);
-    if (same) a = j;
-  }
+  const int a = TangentCoordinateOfTerm(*in.tangent, term);
   if (a < 0 || !in.analysis->IsCoordinateDetermined(a)) {
     e.sigma.reason = UndeterminedReason();
   } else if (in.tangent_covariance == nullptr) {
@@ -136,17 +147,12 @@ void FillFullCovariance(const Eigen::MatrixXd& g, const UncertaintyInputs& in,
   jac.topRows(kNumParameters) = g;
   std::vector<bool> has_sigma(n, false);
   for (int k = 0; k < kNumParameters; ++k) has_sigma[k] = result->sigma[k].has_value();
-  const Tangent& t = *in.tangent;
   for (size_t e = 0; e < result->terms.size(); ++e) {
     const int term = result->terms[e].term, row = kNumParameters + static_cast<int>(e);
     result->full_names.push_back(TermName(term));
     has_sigma[row] = result->terms[e].sigma.value.has_value();
-    const bool axis = term < kNumAxisTerms;
-    const double unit = axis ? kArcsecPerRad : term == kTermRC ? 1.0 : 1e6;
-    for (int j = 0; j < t.size(); ++j)
-      if (axis ? (t.block[j] == Tangent::kAxisTerms && t.index[j] == term)
-               : (t.block[j] == Tangent::kRangeTerms && t.index[j] == term - kTermRC))
-        jac(row, j) = unit;
+    const int a = TangentCoordinateOfTerm(*in.tangent, term);
+    if (a >= 0) jac(row, a) = TermUnit(term);
   }
   result->full_covariance = Eigen::MatrixXd::Constant(n, n, std::nan(""));
   if (in.tangent_covariance == nullptr) return;

@@ -8,6 +8,7 @@
 #include "eocal/statistics.h"
 #include "estimation/pointing_cost.h"
 #include "estimation/refine_messages.h"
+#include "estimation/reliability.h"
 #include "estimation/robust_scale.h"
 
 namespace eocal {
@@ -79,10 +80,9 @@ double RobustScaleFromRecord(const PointingArray& obs, AzimuthConvention convent
 double OutlierThreshold(const RefineOptions& options, const PointingArray& obs,
                         const std::vector<bool>& fit) {
   if (options.outlier_threshold > 0.0) return options.outlier_threshold;
-  int components = 0;
-  for (size_t i = 0; i < obs.size(); ++i)
-    if (fit[i]) components += NumPointingResiduals(obs[i]);
-  return WTestCriticalValue(options.w_test_alpha, std::max(components, 1), options.test_power)
+  // The same count as the w-tests' (reliability.h).
+  return WTestCriticalValue(options.w_test_alpha, std::max(NumTestedComponents(obs, fit), 1),
+                            options.test_power)
       .critical_value;
 }
 

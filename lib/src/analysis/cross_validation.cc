@@ -18,6 +18,7 @@
 #include "eocal/error.h"
 #include "eocal/localization.h"
 #include "eocal/residuals.h"
+#include "model/pointing_variance.h"
 
 namespace eocal {
 namespace {
@@ -97,26 +98,6 @@ HeldOutPredictions::SkyError SkyErrorOf(const ObservationResidual& r, const Obse
           static_cast<float>(r.el_deg * 3600.0), nan, nan};
 }
 
-// The covariance without its NaN rows (fixed parameters have no uncertainty), or none when no
-// parameter has one (an undetermined fit leaves no prediction).
-std::optional<ParameterCovariance> FiniteCovariance(const ParameterCovariance& c) {
-  if (!c.array().isFinite().any()) return std::nullopt;
-  return ParameterCovariance(c.unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; }));
-}
-
-// The variance of `calibration` (covariance `cov`) at o's direction, deg^2 on the sky: azimuth
-// as dA cos E, elevation.
-std::pair<double, double> DirectionVariance(const Calibration& calibration,
-                                            const std::optional<ParameterCovariance>& cov,
-                                            const Observation& o) {
-  const GuidanceCommand g = o.reference_is_direction
-                                ? PointAtDirection(calibration, cov, o.target_in_local)
-                                : PointAtTarget(calibration, cov, o.target_in_local);
-  if (!g.covariance) return {NAN, NAN};
-  const double cos_el = std::cos(DegToRad(g.command.el_deg));
-  return {(*g.covariance)(0, 0) * cos_el * cos_el, (*g.covariance)(1, 1)};
-}
-
 // The float's shortest decimal as a double (8.956358, not 8.956357955932617): its digits are all
 // it knows.
 double ShortestDouble(float x) {
@@ -178,7 +159,7 @@ HeldOutPredictions PredictHeldOut(const RefineOptions& options, const Observatio
       RefineResult r;
       RefineSummary s;
       Refine(fold_options, TrainingSet(set, fold, k), &r, &s);
-      const std::optional<ParameterCovariance> cov = FiniteCovariance(r.covariance);
+      const std::optional<ParameterCovariance> cov = internal::FiniteCovariance(r.covariance);
       for (int i = 0; i < n; ++i) {
         if (fold[i] != k) continue;
         // Angles only: predicted without the laser range, as the fit's residuals are.
@@ -187,7 +168,7 @@ HeldOutPredictions PredictHeldOut(const RefineOptions& options, const Observatio
         double cos_el = 1.0;
         HeldOutPredictions::SkyError& e = out.sky_errors[i];
         e = SkyErrorOf(ResidualOf(r.calibration, o, &cos_el), o, set.convention);
-        const auto [var_az, var_el] = DirectionVariance(r.calibration, cov, o);
+        const auto [var_az, var_el] = internal::SkyPointingVariance(r.calibration, cov, o);
         e.azimuth_variance_arcsec2 = static_cast<float>(var_az * 3600.0 * 3600.0);
         e.elevation_variance_arcsec2 = static_cast<float>(var_el * 3600.0 * 3600.0);
       }
@@ -211,7 +192,7 @@ CrossValidationResult ScoreCrossValidation(const HeldOutPredictions& held_out,
   Errors cv_errors, fit_errors;
   double pred_az = 0.0, pred_el = 0.0;
   const double noise_arcsec2 = full_summary.variance_factor * std::pow(options.sigma_arcsec, 2);
-  const std::optional<ParameterCovariance> cov = FiniteCovariance(full.covariance);
+  const std::optional<ParameterCovariance> cov = internal::FiniteCovariance(full.covariance);
   const int n = set.size();
   for (int i = 0; i < n; ++i) {
     // Predicted: the full fit's inliers (a blunder's prediction error says nothing of the model).
@@ -224,7 +205,7 @@ CrossValidationResult ScoreCrossValidation(const HeldOutPredictions& held_out,
     // The fold's uncertainty at the held-out direction; the full fit's when the fold has none.
     double var_az = held.azimuth_variance_arcsec2, var_el = held.elevation_variance_arcsec2;
     if (std::isnan(var_az) || std::isnan(var_el)) {
-      std::tie(var_az, var_el) = DirectionVariance(full.calibration, cov, o);
+      std::tie(var_az, var_el) = internal::SkyPointingVariance(full.calibration, cov, o);
       var_az *= 3600.0 * 3600.0, var_el *= 3600.0 * 3600.0;
     }
     pred_az += noise_arcsec2 + (std::isnan(var_az) ? 0.0 : var_az);

@@ -4,9 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "eocal/angles.h"
-#include "eocal/localization.h"
 #include "eocal/residuals.h"
+#include "model/pointing_variance.h"
 
 namespace eocal {
 namespace internal {
@@ -68,9 +67,9 @@ void PredictPointingError(const ObservationSet& set, CalibrationRecord* record) 
     record->predicted_pointing_source = "cross-validation";
     return;
   }
-  if (!record->covariance || !record->covariance->array().isFinite().any()) return;
-  const ParameterMatrix cov =
-      record->covariance->unaryExpr([](double v) { return std::isfinite(v) ? v : 0.0; });
+  if (!record->covariance) return;
+  const std::optional<ParameterCovariance> cov = FiniteCovariance(*record->covariance);
+  if (!cov) return;
   const int n = set.size();
   const int stride = std::max(1, n / 20000);
   double sum = 0.0;
@@ -78,12 +77,9 @@ void PredictPointingError(const ObservationSet& set, CalibrationRecord* record) 
   for (int i = 0; i < n; i += stride) {
     const Observation& o = set.observations[i];
     if (o.masked()) continue;
-    const GuidanceCommand g = o.reference_is_direction
-                                  ? PointAtDirection(record->calibration, cov, o.target_in_local)
-                                  : PointAtTarget(record->calibration, cov, o.target_in_local);
-    if (!g.covariance) continue;
-    const double cos_el = std::cos(g.command.el_deg * kRadPerDeg);
-    sum += (*g.covariance)(0, 0) * cos_el * cos_el + (*g.covariance)(1, 1);
+    const auto [var_az, var_el] = SkyPointingVariance(record->calibration, cov, o);
+    if (std::isnan(var_az)) continue;
+    sum += var_az + var_el;
     ++count;
   }
   if (count == 0) return;

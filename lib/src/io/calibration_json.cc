@@ -47,11 +47,12 @@ Json TermsJson(const std::vector<TermEstimate>& terms) {
   return j;
 }
 
-Json MatrixJson(const ParameterMatrix& m) {
+// Rows of numbers (null for NaN) of any matrix: the 7x7 ones and the covariance with terms.
+Json MatrixJson(const Eigen::MatrixXd& m) {
   Json rows = Json::array();
-  for (int a = 0; a < kNumParameters; ++a) {
+  for (int a = 0; a < m.rows(); ++a) {
     Json row = Json::array();
-    for (int b = 0; b < kNumParameters; ++b) row.push_back(Number(m(a, b)));
+    for (int b = 0; b < m.cols(); ++b) row.push_back(Number(m(a, b)));
     rows.push_back(row);
   }
   return rows;
@@ -176,14 +177,8 @@ Json UncertaintyJson(const CalibrationRecord& r, Json j) {
   }
   // With terms: every fitted quantity's covariance, each in its unit (docs/formats.md).
   if (r.full_covariance && r.full_covariance->rows() > kNumParameters) {
-    const Eigen::MatrixXd& m = *r.full_covariance;
-    Json rows = Json::array();
-    for (int a = 0; a < m.rows(); ++a) {
-      Json row = Json::array();
-      for (int b = 0; b < m.cols(); ++b) row.push_back(Number(m(a, b)));
-      rows.push_back(row);
-    }
-    j["covariance_with_terms"] = Json{{"order", r.full_covariance_names}, {"matrix", rows}};
+    j["covariance_with_terms"] =
+        Json{{"order", r.full_covariance_names}, {"matrix", MatrixJson(*r.full_covariance)}};
   }
   return j;
 }

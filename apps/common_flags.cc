@@ -173,9 +173,7 @@ eocal::ObservationSet ReadObservationsFromFlags() {
         read.convention != eocal::AzimuthConvention::kNorthClockwise)
       throw UsageError("TPOINT files are read in the north_cw convention", "drop --azimuth");
     // An id of --exclude that no observation has is a usage error.
-    if (!read.exclude.empty() && (e.message().rfind("no observation has the id", 0) == 0 ||
-                                  e.message().find("the ids to exclude") != std::string::npos))
-      throw UsageError("--exclude: " + e.message(), e.hint());
+    if (summary.masking) throw UsageError("--exclude: " + e.message(), e.hint());
     throw;
   }
   progress.Done();

@@ -42,6 +42,9 @@ struct ReadObservationsSummary {
   ObservationFormat format = ObservationFormat::kCsv;  // the format read
   std::string tpoint_caption;                          // TPOINT: the caption line
   CsvReadSummary csv;                                  // CSV: lines, geodetic, warnings
+  // The file was read and the reader was masking ReadObservationsOptions::exclude when it
+  // threw: the error is one of those ids (no observation has it), not of the file.
+  bool masking = false;
 };
 
 // Reads `path` ("-" is standard input). Throws eocal::Error with the file, line and column of

@@ -98,7 +98,9 @@ ObservationSet ReadObservations(const std::string& path, const ReadObservationsO
   std::vector<std::string> exclude = options.exclude;
   ObservationSet set = tpoint ? ParseTpoint(text, path, options, summary, &exclude)
                               : ParseCsv(text, path, options, summary);
+  summary->masking = true;
   MaskObservationsById(exclude, &set);
+  summary->masking = false;
   set.length_unit = options.length_unit;
   return set;
 }

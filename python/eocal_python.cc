@@ -89,14 +89,6 @@ ObservationSet MakeObservations(const py::object& gimbal_az_deg, const py::objec
   return eocal::ObservationsFromColumns(c, o);
 }
 
-template <typename F>
-py::array_t<double> PerObservation(const ObservationSet& set, F value) {
-  py::array_t<double> out(set.size());
-  auto m = out.mutable_unchecked<1>();
-  for (int i = 0; i < set.size(); ++i) m(i) = value(set.observations[i]);
-  return out;
-}
-
 }  // namespace
 
 void BindObservationExtras(py::class_<ObservationSet>& c);
@@ -134,22 +126,6 @@ and from pandas.)doc");
       .def_property_readonly(
           "azimuth",
           [](const ObservationSet& s) { return eocal::AzimuthConventionName(s.convention); })
-      .def_property_readonly("gimbal_az_deg",
-                             [](const ObservationSet& s) {
-                               return PerObservation(s, [](auto& o) { return o.gimbal_az_deg; });
-                             })
-      .def_property_readonly("gimbal_el_deg",
-                             [](const ObservationSet& s) {
-                               return PerObservation(s, [](auto& o) { return o.gimbal_el_deg; });
-                             })
-      .def_property_readonly("gimbal_range_m",
-                             [](const ObservationSet& s) {
-                               return PerObservation(s, [](auto& o) { return o.gimbal_range; });
-                             })
-      .def_property_readonly("weight",
-                             [](const ObservationSet& s) {
-                               return PerObservation(s, [](auto& o) { return o.weight; });
-                             })
       .def_property_readonly(
           "target_in_local",
           [](const ObservationSet& s) {

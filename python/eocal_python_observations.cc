@@ -1,6 +1,6 @@
 // The `eocal` Python module: what an eocal.Observations offers beyond its construction (eocal_
-// python.cc): every column, slicing (obs[mask], obs[10:20], obs[[1, 5]]), pickling, and pandas
-// DataFrames (when pandas is installed).
+// python.cc): every column as an array, slicing (obs[mask], obs[10:20], obs[[1, 5]]), pickling, and
+// pandas DataFrames (when pandas is installed).
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
@@ -72,6 +72,14 @@ py::array_t<double> Each(const ObservationSet& set, F value) {
   return out;
 }
 
+template <typename F>
+py::array_t<bool> EachFlag(const ObservationSet& set, F flag) {
+  py::array_t<bool> out(set.size());
+  auto m = out.mutable_unchecked<1>();
+  for (int i = 0; i < set.size(); ++i) m(i) = flag(set.observations[i]);
+  return out;
+}
+
 // The reference's azimuth, elevation (deg) and range (NaN for a direction), in the set's
 // convention: the CSV's local reference columns.
 double ReferenceAngle(const ObservationSet& s, const Observation& o, bool az) {
@@ -81,6 +89,24 @@ double ReferenceAngle(const ObservationSet& s, const Observation& o, bool az) {
 
 // Pickled as one row of 10 doubles an observation (every field, exactly) and the ids.
 constexpr int kPickleFields = 10;
+
+// The columns that more than one view shows (the attributes, the DataFrame).
+py::array_t<int> FaceColumn(const ObservationSet& s) {
+  py::array_t<int> out(s.size());
+  auto m = out.mutable_unchecked<1>();
+  for (int i = 0; i < s.size(); ++i) m(i) = s.observations[i].face;
+  return out;
+}
+
+py::array_t<double> ReferenceAngleColumn(const ObservationSet& s, bool az) {
+  return Each(s, [&](const Observation& o) { return ReferenceAngle(s, o, az); });
+}
+
+py::array_t<double> ReferenceRangeColumn(const ObservationSet& s) {
+  return Each(s, [](const Observation& o) {
+    return o.reference_is_direction ? NAN : o.target_in_local.norm();
+  });
+}
 
 py::tuple Pickle(const ObservationSet& s) {
   std::vector<double> v;
@@ -147,14 +173,11 @@ py::object ToDataFrame(const ObservationSet& s) {
   columns["gimbal_az_deg"] = Each(s, [](auto& o) { return o.gimbal_az_deg; });
   columns["gimbal_el_deg"] = Each(s, [](auto& o) { return o.gimbal_el_deg; });
   columns["gimbal_range_m"] = Each(s, [](auto& o) { return o.gimbal_range; });
-  columns["ref_az_deg"] = Each(s, [&](auto& o) { return ReferenceAngle(s, o, true); });
-  columns["ref_el_deg"] = Each(s, [&](auto& o) { return ReferenceAngle(s, o, false); });
-  columns["ref_range_m"] =
-      Each(s, [](auto& o) { return o.reference_is_direction ? NAN : o.target_in_local.norm(); });
+  columns["ref_az_deg"] = ReferenceAngleColumn(s, true);
+  columns["ref_el_deg"] = ReferenceAngleColumn(s, false);
+  columns["ref_range_m"] = ReferenceRangeColumn(s);
   columns["weight"] = Each(s, [](auto& o) { return o.weight; });
-  std::vector<int> face;
-  for (const Observation& o : s.observations) face.push_back(o.face);
-  columns["face"] = face;
+  columns["face"] = FaceColumn(s);
   return pandas.attr("DataFrame")(columns);
 }
 
@@ -168,44 +191,32 @@ void BindObservationExtras(py::class_<ObservationSet>& c) {
       .def(py::pickle(&Pickle, &Unpickle))
       .def_readonly("length_unit", &ObservationSet::length_unit)
       .def_property_readonly(
-          "face",
-          [](const ObservationSet& s) {
-            std::vector<int> face;
-            for (const Observation& o : s.observations) face.push_back(o.face);
-            return py::array_t<int>(py::cast(face));
-          },
-          "1, or 2 for a plunged reading.")
+          "gimbal_az_deg",
+          [](const ObservationSet& s) { return Each(s, [](auto& o) { return o.gimbal_az_deg; }); })
+      .def_property_readonly(
+          "gimbal_el_deg",
+          [](const ObservationSet& s) { return Each(s, [](auto& o) { return o.gimbal_el_deg; }); })
+      .def_property_readonly(
+          "gimbal_range_m",
+          [](const ObservationSet& s) { return Each(s, [](auto& o) { return o.gimbal_range; }); })
+      .def_property_readonly(
+          "weight",
+          [](const ObservationSet& s) { return Each(s, [](auto& o) { return o.weight; }); })
+      .def_property_readonly("face", &FaceColumn, "1, or 2 for a plunged reading.")
       .def_property_readonly("reference_is_direction",
                              [](const ObservationSet& s) {
-                               std::vector<bool> d;
-                               for (const Observation& o : s.observations)
-                                 d.push_back(o.reference_is_direction);
-                               return py::array_t<bool>(py::cast(d));
-                             })
-      .def_property_readonly("masked",
-                             [](const ObservationSet& s) {
-                               std::vector<bool> d;
-                               for (const Observation& o : s.observations) d.push_back(o.masked());
-                               return py::array_t<bool>(py::cast(d));
+                               return EachFlag(s, [](auto& o) { return o.reference_is_direction; });
                              })
       .def_property_readonly(
-          "ref_az_deg",
-          [](const ObservationSet& s) {
-            return Each(s, [&](auto& o) { return ReferenceAngle(s, o, true); });
-          },
+          "masked",
+          [](const ObservationSet& s) { return EachFlag(s, [](auto& o) { return o.masked(); }); })
+      .def_property_readonly(
+          "ref_az_deg", [](const ObservationSet& s) { return ReferenceAngleColumn(s, true); },
           "The references' azimuths in the set's convention (local frame).")
       .def_property_readonly("ref_el_deg",
-                             [](const ObservationSet& s) {
-                               return Each(s, [&](auto& o) { return ReferenceAngle(s, o, false); });
-                             })
-      .def_property_readonly(
-          "ref_range_m",
-          [](const ObservationSet& s) {
-            return Each(s, [](auto& o) {
-              return o.reference_is_direction ? NAN : o.target_in_local.norm();
-            });
-          },
-          "The references' ranges from the local origin (NaN for directions).")
+                             [](const ObservationSet& s) { return ReferenceAngleColumn(s, false); })
+      .def_property_readonly("ref_range_m", &ReferenceRangeColumn,
+                             "The references' ranges from the local origin (NaN for directions).")
       .def("to_dataframe", &ToDataFrame,
            "A pandas DataFrame of the observations CSV's columns (local references: ref_az_deg, "
            "ref_el_deg, ref_range_m); Observations.from_dataframe() reads it back.")

@@ -167,45 +167,72 @@ std::vector<DriftFlag> StepsOf(const Quantity& q, const Points& p, double rate) 
 
 }  // namespace
 
-DriftAnalysis AnalyzeDrift(const BatchSummary& summary, const DriftOptions& options) {
+namespace {
+
+// One quantity's series and what the analysis found in it: its points, its segmented trend and
+// which points end a flagged step (a jump: where a new segment starts).
+struct QuantityDrift {
+  Quantity quantity;
+  Points points;
+  SegmentedTrend fit;
+  std::vector<bool> jump;
+};
+
+// The analysis, and the per-quantity fits the report plots (computed once for both).
+struct DriftComputation {
+  std::vector<const BatchRow*> rows;
   std::vector<double> days;
-  const std::vector<const BatchRow*> rows = Series(summary, &days);
-  DriftAnalysis a;
+  std::vector<QuantityDrift> quantities;
+  DriftAnalysis analysis;
+};
+
+// The trend of `d` and its jumps together: a flagged step becomes a level shift of the trend,
+// until the flags are stable (a few rounds). Returns the steps of the last round.
+std::vector<DriftFlag> FitTrendAndJumps(double critical_value, QuantityDrift* d) {
+  const Points& p = d->points;
+  d->jump.assign(p.t.size(), false);
+  std::vector<DriftFlag> steps;
+  for (int round = 0; round < 5; ++round) {
+    d->fit = TrendOf(d->quantity, p, d->jump);
+    const double rate = std::isfinite(d->fit.trend.rate_sigma) ? d->fit.trend.rate_per_day : 0.0;
+    steps = StepsOf(d->quantity, p, rate);
+    std::vector<bool> next(p.t.size(), false);
+    for (size_t i = 0; i < steps.size(); ++i) next[i + 1] = steps[i].ratio > critical_value;
+    if (next == d->jump) break;
+    d->jump = next;
+  }
+  return steps;
+}
+
+DriftComputation ComputeDrift(const BatchSummary& summary, const DriftOptions& options) {
+  DriftComputation c;
+  c.rows = Series(summary, &c.days);
+  DriftAnalysis& a = c.analysis;
   for (const BatchRow& r : summary.rows)
     if (r.status == BatchStatus::kFailed) a.failed.push_back(&r);
-  const std::vector<Quantity> quantities = QuantitiesOf(rows);
-  std::vector<Points> points;
-  for (const Quantity& q : quantities) {
-    points.push_back(PointsOf(q, rows, days));
-    a.num_tests += std::max(0, static_cast<int>(points.back().t.size()) - 1);
+  for (const Quantity& q : QuantitiesOf(c.rows)) {
+    c.quantities.push_back({q, PointsOf(q, c.rows, c.days), {}, {}});
+    a.num_tests += std::max(0, static_cast<int>(c.quantities.back().points.t.size()) - 1);
   }
   a.critical_value =
       options.flag_sigmas > 0.0
           ? options.flag_sigmas
           : WTestCriticalValue(options.alpha, std::max(1, a.num_tests), 0.8).critical_value;
-  for (size_t k = 0; k < quantities.size(); ++k) {
-    // The trend and its jumps together: a flagged step becomes a level shift of the trend, until
-    // the flags are stable (a few rounds).
-    const Points& p = points[k];
-    std::vector<bool> jump(p.t.size(), false);
-    SegmentedTrend fit;
-    std::vector<DriftFlag> steps;
-    for (int round = 0; round < 5; ++round) {
-      fit = TrendOf(quantities[k], p, jump);
-      const double rate = std::isfinite(fit.trend.rate_sigma) ? fit.trend.rate_per_day : 0.0;
-      steps = StepsOf(quantities[k], p, rate);
-      std::vector<bool> next(p.t.size(), false);
-      for (size_t i = 0; i < steps.size(); ++i) next[i + 1] = steps[i].ratio > a.critical_value;
-      if (next == jump) break;
-      jump = next;
-    }
-    a.trends.push_back(fit.trend);
+  for (QuantityDrift& d : c.quantities) {
+    const std::vector<DriftFlag> steps = FitTrendAndJumps(a.critical_value, &d);
+    a.trends.push_back(d.fit.trend);
     for (const DriftFlag& f : steps)
       if (f.ratio > a.critical_value) a.flags.push_back(f);
   }
   std::stable_sort(a.flags.begin(), a.flags.end(),
                    [](const DriftFlag& x, const DriftFlag& y) { return x.ratio > y.ratio; });
-  return a;
+  return c;
+}
+
+}  // namespace
+
+DriftAnalysis AnalyzeDrift(const BatchSummary& summary, const DriftOptions& options) {
+  return ComputeDrift(summary, options).analysis;
 }
 
 std::vector<DriftFlag> FindDrift(const BatchSummary& summary, const DriftOptions& options) {
@@ -258,12 +285,49 @@ void WriteDriftTables(const DriftAnalysis& a, const DriftOptions& options,
   html << "</table>\n";
 }
 
+// One quantity's plot: its points about the weighted mean with one-sigma bars, those that end a
+// flagged step in red, and its trend as a dashed line per segment (the fit's own segments).
+std::string DriftPlot(const QuantityDrift& d, double t0) {
+  const Quantity& q = d.quantity;
+  const Points& p = d.points;
+  const DriftTrend& trend = d.fit.trend;
+  SvgSeries series;
+  for (size_t i = 0; i < p.t.size(); ++i) {
+    series.x.push_back(p.t[i] - t0);
+    series.y.push_back(p.v[i] - trend.mean);
+    series.y_error.push_back(p.s[i]);
+    series.highlight.push_back(d.jump[i]);
+  }
+  series.line = true;
+  std::vector<SvgSeries> plotted = {series};
+  if (std::isfinite(trend.rate_sigma)) {
+    for (size_t begin = 0; begin < p.t.size();) {
+      size_t end = begin + 1;
+      while (end < p.t.size() && !d.jump[end]) ++end;
+      SvgSeries line;
+      for (size_t i : {begin, end - 1}) {
+        line.x.push_back(p.t[i] - t0);
+        line.y.push_back(d.fit.segment_mean_v[i] - trend.mean +
+                         trend.rate_per_day * (p.t[i] - d.fit.segment_mean_t[i]));
+      }
+      line.line = true, line.markers = false, line.dashed = true, line.color = "#555";
+      plotted.push_back(line);
+      begin = end;
+    }
+  }
+  const bool angle = q.unit == "arcsec" && q.parameter >= 0;
+  const std::string title = q.name + " (mean " +
+                            (angle ? Fixed(trend.mean / 3600.0, "%.7f") + " deg"
+                                   : Fixed(trend.mean, "%.6g") + " " + q.unit) +
+                            ")";
+  return RenderSvgPlot(plotted, SvgAxes(title, "days", q.name + " - mean (" + q.unit + ")"));
+}
+
 }  // namespace
 
 std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& options) {
-  std::vector<double> days;
-  const std::vector<const BatchRow*> rows = Series(summary, &days);
-  const DriftAnalysis a = AnalyzeDrift(summary, options);
+  const DriftComputation c = ComputeDrift(summary, options);
+  const std::vector<const BatchRow*>& rows = c.rows;
   std::ostringstream html;
   html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>" << XmlEscape(options.title)
        << "</title><style>body{font-family:sans-serif;margin:2em}td,th{padding:2px 8px;"
@@ -274,55 +338,13 @@ std::string RenderDriftReport(const BatchSummary& summary, const DriftOptions& o
        << (rows.empty() ? "-" : XmlEscape(rows.back()->label))
        << ". Values of angles in deg; their steps, sigmas and rates in arcsec; lengths in the "
           "survey's length unit.</p>\n";
-  WriteDriftTables(a, options, html);
+  WriteDriftTables(c.analysis, options, html);
   html << "<h2>Parameters against time</h2>\n<p>Days from "
        << (rows.empty() ? "-" : XmlEscape(rows.front()->label))
        << "; each quantity about its weighted mean, with one-sigma bars, its trend (dashed) and "
           "the calibrations that end a flagged step in red.</p>\n<div class=\"grid\">\n";
-  const double t0 = rows.empty() ? 0.0 : days.front();
-  size_t k = 0;
-  for (const Quantity& q : QuantitiesOf(rows)) {
-    const DriftTrend& trend = a.trends[k++];
-    const Points p = PointsOf(q, rows, days);
-    SvgSeries series;
-    for (size_t i = 0; i < p.t.size(); ++i) {
-      series.x.push_back(p.t[i] - t0);
-      series.y.push_back(p.v[i] - trend.mean);
-      series.y_error.push_back(p.s[i]);
-      series.highlight.push_back(std::any_of(
-          a.flags.begin(), a.flags.end(),
-          [&](const DriftFlag& f) { return f.parameter == q.name && f.to == p.rows[i]->label; }));
-    }
-    series.line = true;
-    std::vector<SvgSeries> plotted = {series};
-    // The trend, a dashed line per segment between the flagged steps.
-    if (std::isfinite(trend.rate_sigma)) {
-      for (size_t begin = 0; begin < p.t.size();) {
-        size_t end = begin + 1;
-        while (end < p.t.size() && !series.highlight[end]) ++end;
-        double sw = 0.0, st = 0.0, sv = 0.0;
-        for (size_t i = begin; i < end; ++i) {
-          const double w = 1.0 / (p.s[i] * p.s[i]);
-          sw += w, st += w * p.t[i], sv += w * p.v[i];
-        }
-        SvgSeries line;
-        for (size_t i : {begin, end - 1}) {
-          line.x.push_back(p.t[i] - t0);
-          line.y.push_back(sv / sw - trend.mean + trend.rate_per_day * (p.t[i] - st / sw));
-        }
-        line.line = true, line.markers = false, line.dashed = true, line.color = "#555";
-        plotted.push_back(line);
-        begin = end;
-      }
-    }
-    const bool angle = q.unit == "arcsec" && q.parameter >= 0;
-    const std::string title = q.name + " (mean " +
-                              (angle ? Fixed(trend.mean / 3600.0, "%.7f") + " deg"
-                                     : Fixed(trend.mean, "%.6g") + " " + q.unit) +
-                              ")";
-    html << RenderSvgPlot(plotted, SvgAxes(title, "days", q.name + " - mean (" + q.unit + ")"))
-         << "\n";
-  }
+  const double t0 = rows.empty() ? 0.0 : c.days.front();
+  for (const QuantityDrift& d : c.quantities) html << DriftPlot(d, t0) << "\n";
   html << "</div>\n</body></html>\n";
   return html.str();
 }

@@ -130,13 +130,9 @@ void PrintPlan(const eocal::PlanResult& p, const char* what) {
   for (const std::string& u : p.undetermined)
     std::fprintf(Messages(), "  undetermined: %s\n", u.c_str());
   for (const eocal::PredictedSigma& s : p.sigmas) {
-    const bool deg = s.unit == std::string("deg");
     if (s.sigma.value)
-      std::fprintf(Messages(), "  %-13s +- %10.4g %s\n", s.name.c_str(),
-                   *s.sigma.value * (deg ? 3600 : 1),
-                   deg                               ? "arcsec"
-                   : s.unit == std::string("length") ? FLAGS_length_unit.c_str()
-                                                     : s.unit.c_str());
+      std::fprintf(Messages(), "  %-13s +- %10.4g %s\n", s.name.c_str(), *s.DisplaySigma(),
+                   s.DisplayUnit(FLAGS_length_unit).c_str());
     else
       std::fprintf(Messages(), "  %-13s (%s)\n", s.name.c_str(), s.sigma.reason.c_str());
   }
@@ -159,11 +155,8 @@ void PrintComparison(const eocal::PlanResult& all, const eocal::PlanResult& sele
     const eocal::PredictedSigma& a = all.sigmas[k];
     const eocal::PredictedSigma& s = selected.sigmas[k];
     if (!a.sigma.value || !s.sigma.value) continue;
-    const bool deg = a.unit == std::string("deg");
-    row(a.name + (deg                               ? " (arcsec)"
-                  : a.unit == std::string("length") ? " (" + FLAGS_length_unit + ")"
-                                                    : " (" + a.unit + ")"),
-        *a.sigma.value * (deg ? 3600 : 1), *s.sigma.value * (deg ? 3600 : 1));
+    row(a.name + " (" + a.DisplayUnit(FLAGS_length_unit) + ")", *a.DisplaySigma(),
+        *s.DisplaySigma());
   }
   if (all.determined() && selected.determined()) {
     row("worst pointing (arcsec)", all.worst_pointing_arcsec, selected.worst_pointing_arcsec);

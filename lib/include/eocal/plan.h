@@ -60,6 +60,10 @@ struct PredictedSigma {
   std::string name;
   std::string unit;
   ParameterSigma sigma;
+  // As the terminal and the report show it: angles in arcsec, lengths in `length_unit`, terms in
+  // their own unit; the sigma in that unit (empty without one).
+  std::string DisplayUnit(const std::string& length_unit) const;
+  std::optional<double> DisplaySigma() const;
 };
 
 struct PointingPrediction {

@@ -320,6 +320,15 @@ std::vector<PlanTarget> SkyGridTargets(double az_step_deg, const std::vector<dou
   return out;
 }
 
+std::string PredictedSigma::DisplayUnit(const std::string& length_unit) const {
+  return unit == "deg" ? "arcsec" : unit == "length" ? length_unit : unit;
+}
+
+std::optional<double> PredictedSigma::DisplaySigma() const {
+  if (!sigma.value) return std::nullopt;
+  return *sigma.value * (unit == "deg" ? 3600.0 : 1.0);
+}
+
 double MedianRangeOf(const std::vector<PlanTarget>& candidates) {
   std::vector<double> ranges;
   for (const PlanTarget& t : candidates) {

@@ -116,15 +116,9 @@ std::string RenderPlanReport(const PlanResult& plan, const std::vector<PlanTarge
        "<tr><th>parameter</th><th>sigma</th><th>unit</th></tr>\n";
   for (const PredictedSigma& s : plan.sigmas) {
     char v[64] = "not determined";
-    if (s.sigma.value) {
-      const bool deg = s.unit == std::string("deg");
-      std::snprintf(v, sizeof(v), "%.4g", *s.sigma.value * (deg ? 3600 : 1));
-    }
-    const std::string unit = s.unit == std::string("deg")      ? "arcsec"
-                             : s.unit == std::string("length") ? options.length_unit
-                                                               : s.unit;
-    h << "<tr><td>" << XmlEscape(s.name) << "</td><td>" << v << "</td><td>" << unit
-      << "</td></tr>\n";
+    if (s.sigma.value) std::snprintf(v, sizeof(v), "%.4g", *s.DisplaySigma());
+    h << "<tr><td>" << XmlEscape(s.name) << "</td><td>" << v << "</td><td>"
+      << XmlEscape(s.DisplayUnit(options.length_unit)) << "</td></tr>\n";
   }
   h << "</table>\n";
   for (const std::string& u : plan.undetermined)

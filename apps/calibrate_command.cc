@@ -41,12 +41,9 @@ namespace eocal_cli {
 void PrintVerdict(const eocal::CalibrationRecord& r) {
   std::string pointing;
   if (std::isfinite(r.predicted_pointing_arcsec)) {
-    char text[160];
+    char text[240];
     std::snprintf(text, sizeof(text), " (predicted pointing error %.3g arcsec RMS, %s)",
-                  r.predicted_pointing_arcsec,
-                  r.predicted_pointing_source == "cross-validation"
-                      ? "cross-validated, a reading's noise included"
-                      : "the calibration's own, from its covariance at the survey's targets");
+                  r.predicted_pointing_arcsec, eocal::PredictedPointingSourceText(r).c_str());
     pointing = text;
   }
   if (r.usable) {

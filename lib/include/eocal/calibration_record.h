@@ -119,6 +119,11 @@ struct CalibrationRecord {
   std::vector<std::pair<std::string, std::string>> options;
 };
 
+// What the predicted pointing error of `record` is, for people (the terminal and the report):
+// "cross-validated, a new reading's noise included" or "the calibration's own uncertainty, from
+// its covariance at the survey's targets".
+std::string PredictedPointingSourceText(const CalibrationRecord& record);
+
 // The terms of a calibration without sigmas ("no covariance"): every axis and range term, for a
 // record made from a calibration alone.
 std::vector<TermEstimate> TermsOfCalibration(const Calibration& calibration);

@@ -2,6 +2,12 @@
 
 namespace eocal {
 
+std::string PredictedPointingSourceText(const CalibrationRecord& record) {
+  return record.predicted_pointing_source == "cross-validation"
+             ? "cross-validated, a new reading's noise included"
+             : "the calibration's own uncertainty, from its covariance at the survey's targets";
+}
+
 std::vector<TermEstimate> TermsOfCalibration(const Calibration& calibration) {
   std::vector<TermEstimate> terms;
   for (int k = 0; k < kNumTerms; ++k) {

@@ -66,12 +66,12 @@ std::string FormatComparison(const std::vector<MethodComparison>& rows, bool wit
   auto right = [](const std::string& text) {
     return std::string(18 - std::min<size_t>(18, text.size()), ' ') + text;
   };
+  // The methods ran on one set: one length unit.
+  const std::string length_unit = rows.empty() ? "m" : rows.front().record.length_unit;
   line("", [&](const MethodComparison& r) { return right(r.record.method); });
   for (int k = 0; k < kNumParameters; ++k) {
     const ParameterInfo& info = InfoOfParameter(k);
-    const std::string label = std::string(info.name) + " (" +
-                              UnitText(info, rows.empty() ? "m" : rows.front().record.length_unit) +
-                              ")";
+    const std::string label = std::string(info.name) + " (" + UnitText(info, length_unit) + ")";
     line(label.c_str(), [&](const MethodComparison& r) {
       return fmt("%18.9f", r.record.calibration.ParameterVector()[k]);
     });
@@ -93,7 +93,6 @@ std::string FormatComparison(const std::vector<MethodComparison>& rows, bool wit
   line("usable", [&](const MethodComparison& r) { return right(r.summary.usable ? "yes" : "no"); });
   if (with_truth) {
     out += "error against the truth:\n";
-    const std::string length_unit = rows.empty() ? "m" : rows.front().record.length_unit;
     for (int k = 0; k < kNumParameters; ++k) {
       const bool angle = k <= kYaw || k == kPitchOffset;
       const double unit = angle ? 3600.0 : 1.0;

@@ -284,10 +284,7 @@ void WriteVerdict(const CalibrationRecord& record, std::ostringstream& h) {
   if (std::isfinite(record.predicted_pointing_arcsec)) {
     h << " &#8212; predicted pointing error <b>" << Num(record.predicted_pointing_arcsec, "%.3g")
       << " arcsec</b> RMS on the sky at the survey's directions and ranges ("
-      << (record.predicted_pointing_source == "cross-validation"
-              ? "cross-validated; a new reading's noise included"
-              : "the calibration's own uncertainty, from its covariance")
-      << ")";
+      << Escape(PredictedPointingSourceText(record)) << ")";
   }
   if (!record.unusable_reasons.empty()) {
     h << "<ul>";

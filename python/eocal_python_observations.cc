@@ -64,19 +64,12 @@ std::vector<py::ssize_t> IndicesOf(const ObservationSet& set, const py::object& 
   return out;
 }
 
-template <typename F>
-py::array_t<double> Each(const ObservationSet& set, F value) {
-  py::array_t<double> out(set.size());
-  auto m = out.mutable_unchecked<1>();
+// A column of `value` of every observation, as an array of T (double, bool, int).
+template <typename T = double, typename F>
+py::array_t<T> Each(const ObservationSet& set, F value) {
+  py::array_t<T> out(set.size());
+  auto m = out.template mutable_unchecked<1>();
   for (int i = 0; i < set.size(); ++i) m(i) = value(set.observations[i]);
-  return out;
-}
-
-template <typename F>
-py::array_t<bool> EachFlag(const ObservationSet& set, F flag) {
-  py::array_t<bool> out(set.size());
-  auto m = out.mutable_unchecked<1>();
-  for (int i = 0; i < set.size(); ++i) m(i) = flag(set.observations[i]);
   return out;
 }
 
@@ -92,10 +85,7 @@ constexpr int kPickleFields = 10;
 
 // The columns that more than one view shows (the attributes, the DataFrame).
 py::array_t<int> FaceColumn(const ObservationSet& s) {
-  py::array_t<int> out(s.size());
-  auto m = out.mutable_unchecked<1>();
-  for (int i = 0; i < s.size(); ++i) m(i) = s.observations[i].face;
-  return out;
+  return Each<int>(s, [](const Observation& o) { return o.face; });
 }
 
 py::array_t<double> ReferenceAngleColumn(const ObservationSet& s, bool az) {
@@ -205,11 +195,12 @@ void BindObservationExtras(py::class_<ObservationSet>& c) {
       .def_property_readonly("face", &FaceColumn, "1, or 2 for a plunged reading.")
       .def_property_readonly("reference_is_direction",
                              [](const ObservationSet& s) {
-                               return EachFlag(s, [](auto& o) { return o.reference_is_direction; });
+                               return Each<bool>(s,
+                                                 [](auto& o) { return o.reference_is_direction; });
                              })
       .def_property_readonly(
           "masked",
-          [](const ObservationSet& s) { return EachFlag(s, [](auto& o) { return o.masked(); }); })
+          [](const ObservationSet& s) { return Each<bool>(s, [](auto& o) { return o.masked(); }); })
       .def_property_readonly(
           "ref_az_deg", [](const ObservationSet& s) { return ReferenceAngleColumn(s, true); },
           "The references' azimuths in the set's convention (local frame).")

@@ -121,7 +121,10 @@ void PrintTpointTerms(const eocal::CalibrationRecord& record) {
 // The TPOINT-style term list, in the azimuth convention of the input (S=0 with
 // --tpoint_south_zero) and with TPOINT's sigmas.
 std::string TermListOf(const eocal::CalibrationRecord& record) {
-  std::string caption = "eocal " + record.method + " fit of " + FLAGS_observations;
+  // A TPOINT run's list carries its caption, as TPOINT's own lists do.
+  std::string caption = TpointCaptionOfObservations().empty()
+                            ? "eocal " + record.method + " fit of " + FLAGS_observations
+                            : TpointCaptionOfObservations();
   if (eocal::FindTermEstimate(record.terms, eocal::kTermRC) ||
       eocal::FindTermEstimate(record.terms, eocal::kTermRS))
     caption += " (RC in the survey's length unit and RS in ppm are eocal's range terms)";

@@ -147,6 +147,15 @@ eocal::ReadObservationsOptions ReadOptionsFromFlags() {
   return read;
 }
 
+namespace {
+std::string& TpointCaptionStore() {
+  static std::string caption;
+  return caption;
+}
+}  // namespace
+
+const std::string& TpointCaptionOfObservations() { return TpointCaptionStore(); }
+
 eocal::ObservationSet ReadObservationsFromFlags() {
   if (FLAGS_observations.empty())
     throw UsageError("--observations is required",
@@ -177,6 +186,7 @@ eocal::ObservationSet ReadObservationsFromFlags() {
     throw;
   }
   progress.Done();
+  TpointCaptionStore() = summary.tpoint_caption;
   VLOG(1) << "read " << set.size() << " observations from " << FLAGS_observations << " ("
           << eocal::ObservationFormatName(summary.format) << ") in "
           << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() << " s"

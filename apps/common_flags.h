@@ -41,6 +41,8 @@ eocal::AzimuthConvention ConventionFromFlags();
 // --max_input_mb, --threads) as library options.
 eocal::ReadObservationsOptions ReadOptionsFromFlags();
 // Reads --observations with --azimuth, --station and --refraction_k; prints warnings.
+// The caption line of the TPOINT file ReadObservationsFromFlags() read ("" for a CSV).
+const std::string& TpointCaptionOfObservations();
 eocal::ObservationSet ReadObservationsFromFlags();
 // Registers --observations (and --initial when it is a file) as inputs that no output may replace.
 void AddInputFlags(eocal::OutputFiles* outputs);

@@ -11,6 +11,7 @@ add_library(eocal
   src/model/angles.cc
   src/model/axis_terms.cc
   src/model/calibration.cc
+  src/model/first_order_terms.cc
   src/model/geodetic.cc
   src/model/localization.cc
   src/model/observations.cc

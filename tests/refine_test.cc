@@ -328,7 +328,7 @@ TEST(Refine, GroundSurveyRecoversSevenParametersAndAxisTermsTogether) {
   RefineOptions options;
   options.sigma_arcsec = 2.0;
   options.sigma_range = 0.05;
-  options.terms = {true, true, true, true, false, false};
+  for (int k : {kTermCA, kTermNPAE, kTermTF, kTermTX}) options.terms[k] = true;
   RefineResult result;
   RefineSummary summary;
   Refine(options, survey.observations, &result, &summary);

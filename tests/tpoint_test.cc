@@ -187,7 +187,7 @@ TEST(Tpoint, TermListRoundTripsAndRebuildsTheCalibration) {
   read.south_zero_azimuth = true;
   const TpointData data = ReadTpointIndat(eocal_test::DataPath("mmt/k_and_e.dat"), read);
   RefineOptions options;
-  options.terms = {true, true, true, true};
+  for (int k : {kTermCA, kTermNPAE, kTermTF, kTermTX}) options.terms[k] = true;
   RefineResult result;
   RefineSummary summary;
   Refine(options, data.observations, &result, &summary);
@@ -251,7 +251,7 @@ TEST(Tpoint, BothFacesSeparateCollimationFromNpae) {
     const SimulatedSurvey survey = Simulate(sim, truth);
     RefineOptions options;
     options.sigma_arcsec = 1.0;
-    options.terms = {true, true, false, false};
+    for (int k : {kTermCA, kTermNPAE}) options.terms[k] = true;
     Refine(options, survey.observations, result, summary);
     return survey;
   };

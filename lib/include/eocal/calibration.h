@@ -13,6 +13,7 @@
 
 #include "eocal/angles.h"
 #include "eocal/axis_terms.h"
+#include "eocal/first_order_terms.h"
 #include "eocal/parameters.h"
 #include "eocal/rotation.h"
 
@@ -52,6 +53,8 @@ struct Calibration {
   AxisTerms terms;
   // Laser range constant and scale; zero: the 7-parameter model.
   RangeTerms range_terms;
+  // TPOINT's first-order terms (first_order_terms.h; north_cw only), in the order listed.
+  FirstOrderTerms first_order;
 
   // Builds a calibration from Euler angles of R (rotation.h), T and d.
   static Calibration FromParameters(const EulerXyzDeg& euler, const Eigen::Vector3d& translation,
@@ -59,8 +62,8 @@ struct Calibration {
 
   // X-Y-Z Euler angles of R (the reported roll, pitch, yaw).
   EulerXyzDeg Euler() const;
-  // The value of a term (parameters.h, Term order) in its unit: the axis terms in arcsec, RC in
-  // the length unit, RS in ppm.
+  // The value of a term (parameters.h) in its unit: the axis and first-order terms in arcsec, RC
+  // in the length unit, RS in ppm.
   double TermValue(int term) const;
   void SetTermValue(int term, double value);
   // X-Y-Z Euler angles of R^T, computed from R^T (NOT the negated angles; see docs/errata.md).
@@ -70,9 +73,17 @@ struct Calibration {
 };
 
 // The unit direction in the gimbal frame of a reading (degrees): u(az, el + d), or with axis
-// terms the rigorous direction of axis_terms.h.
+// terms the rigorous direction of axis_terms.h. With first-order terms, which are evaluated at
+// the observed position, that position is found by fixed-point iteration.
 Eigen::Vector3d GimbalDirectionOfReading(const Calibration& calibration, double az_deg,
                                          double el_deg);
+// The same for a reading whose observed position (the target's direction in the local frame) is
+// known: the first-order terms evaluated there.
+Eigen::Vector3d GimbalDirectionOfReadingAt(const Calibration& calibration, double az_deg,
+                                           double el_deg,
+                                           const Eigen::Vector3d& observed_in_local);
+// Whether the calibration has any term beyond the 7 parameters.
+bool HasAnyTerm(const Calibration& calibration);
 
 // The point in the gimbal frame for a reading: p = rho u(az, el + d), rho the laser range reading
 // corrected by the range terms.

@@ -98,6 +98,10 @@ struct CalibrationRecord {
   // Every fitted axis and range term (Term order), value and sigma in its unit; the values equal
   // those in `calibration`.
   std::vector<TermEstimate> terms;
+  // Of a record read from a TPOINT term list: its names (IA IE AN AW included) in the list's
+  // order and spelling with their marks (' ', '&' chosen by fauto, '=' held), so that the list is
+  // written back as read. Empty otherwise.
+  std::vector<std::pair<std::string, char>> tpoint_order;
   std::optional<PaperFlowRecord> paper_flow;
   std::optional<RefinementRecord> refinement;
   // The refinement's cross-validation (CalibrateOptions::cross_validate_folds).

@@ -44,10 +44,12 @@ TpointIndexAndTilt TpointIndexAndTiltOf(const Calibration& calibration);
 // TpointIndexAndTiltOf()) and the given axis terms; no translation.
 Calibration CalibrationFromTpoint(const TpointIndexAndTilt& index_and_tilt, const AxisTerms& terms);
 
-// A TPOINT-style term list (like TPOINT's .mod files):
+// A TPOINT-style term list (TPOINT's .mod files, byte for byte in its layout):
 //   CAPTION [azimuth S=0, E=90]
-//   T  N  SKY_RMS  0.000  0.0000
+//   T   N  SKY_RMS    0.000   0.0000     (N: the stars used, masked and rejected ones left out)
 //     IA   value  sigma        (arcsec; IA IE AN AW, then the fitted terms)
+//   & HASA2  value  sigma      ('&': chosen by the automatic selection, TPOINT's fauto)
+//    =IE     value             ('=': held fixed, no sigma)
 //   END
 // The values are in the azimuth convention of the data they were fitted to: north_cw (N=0, E=90),
 // or, for a TPOINT file read with south_zero_azimuth, S=0, E=90, where IA, CA, NPAE and AN have
@@ -59,7 +61,11 @@ struct TpointTermList {
   int num_observations = 0;
   double sky_rms_arcsec = 0.0;
   std::vector<std::pair<std::string, std::pair<double, double>>> terms;  // name -> (value, sigma)
+  // Per term (empty: none): TPOINT's prefix, ' ' none, '&' chosen by its automatic fit (fauto),
+  // '=' held fixed at its value (written without a sigma).
+  std::vector<char> marks;
   bool south_zero = false;  // the values are in the S=0, E=90 azimuth convention
+  char MarkOf(size_t k) const { return k < marks.size() ? marks[k] : ' '; }
 };
 
 // The term list of a calibration record: IA IE AN AW (from yaw, d, roll, pitch), then its fitted

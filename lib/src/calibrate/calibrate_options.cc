@@ -43,8 +43,7 @@ unsigned MethodBit(Method method) {
 
 std::string TermListText(const TermSet& terms) {
   std::string out;
-  for (int k = 0; k < kNumTerms; ++k)
-    if (terms[k]) out += std::string(out.empty() ? "" : ",") + TermName(k);
+  for (int k : terms) out += std::string(out.empty() ? "" : ",") + terms.Spelling(k);
   return out;
 }
 

@@ -17,6 +17,13 @@ std::vector<TermEstimate> TermsOfCalibration(const Calibration& calibration) {
     t.sigma.reason = "no covariance";
     terms.push_back(t);
   }
+  for (int k : calibration.first_order.ids) {
+    TermEstimate t;
+    t.term = k;
+    t.value = calibration.TermValue(k);
+    t.sigma.reason = "no covariance";
+    terms.push_back(t);
+  }
   return terms;
 }
 

@@ -62,7 +62,9 @@ ParameterSigma SigmaOfParameter(const RefineOptions& options, int k, const Eigen
 
 // A term's unit per solver unit: arcsec per rad for axis terms, 1 for RC, ppm for RS.
 double TermUnit(int term) {
-  return term < kNumAxisTerms ? kArcsecPerRad : term == kTermRC ? 1.0 : 1e6;
+  return term < kNumAxisTerms || IsFirstOrderTerm(term) ? kArcsecPerRad
+         : term == kTermRC                              ? 1.0
+                                                        : 1e6;
 }
 
 // The tangent coordinate of a term, or -1 (held, or not fitted).
@@ -70,8 +72,10 @@ int TangentCoordinateOfTerm(const Tangent& t, int term) {
   const bool axis = term < kNumAxisTerms;
   int a = -1;
   for (int j = 0; j < t.size(); ++j) {
-    const bool same = axis ? (t.block[j] == Tangent::kAxisTerms && t.index[j] == term)
-                           : (t.block[j] == Tangent::kRangeTerms && t.index[j] == term - kTermRC);
+    const bool same =
+        IsFirstOrderTerm(term) ? (t.block[j] == Tangent::kFirstOrderTerms && t.names[j] == TermName(term))
+        : axis                 ? (t.block[j] == Tangent::kAxisTerms && t.index[j] == term)
+                               : (t.block[j] == Tangent::kRangeTerms && t.index[j] == term - kTermRC);
     if (same) a = j;
   }
   return a;
@@ -84,7 +88,14 @@ TermEstimate EstimateOfTerm(const RefineOptions& options, int term, const Solver
   e.term = term;
   const bool axis = term < kNumAxisTerms;
   const double unit = TermUnit(term);
+  if (!axis && !IsFirstOrderTerm(term) && term != kTermRC && term != kTermRS) return e;
   e.value = (axis ? state.terms[term] : state.range_terms[term - kTermRC]) * unit;
+  if (IsFirstOrderTerm(term)) {
+    e.value = 0.0;
+    for (size_t k = 0; k < state.first_order_ids.size(); ++k)
+      if (state.first_order_ids[k] == term) e.value = state.first_order[k] * unit;
+  }
+  e.spelling = options.terms.Spelling(term);
   if (options.fixed.terms[term]) {
     e.sigma.reason = HeldFixedReason();
     return e;
@@ -181,8 +192,7 @@ void FillUncertainty(const RefineOptions& options, const SolverState& state,
     if (beyond_bound)
       summary->weakly_determined.push_back(std::string(ParameterName(k)) + ": " + s.reason);
   }
-  for (int k = 0; k < kNumTerms; ++k) {
-    if (!options.terms[k]) continue;
+  for (int k : options.terms) {
     result->terms.push_back(EstimateOfTerm(options, k, state, in));
     const std::optional<double> t = result->terms.back().t_statistic();
     if (t && std::abs(*t) < 2.0)

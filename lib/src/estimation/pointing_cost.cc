@@ -278,7 +278,7 @@ TermsPoint::TermsPoint(double const* const* blocks)
       frame_derivatives(MakeAxisFrameDerivatives(frame)) {}
 
 int EvaluateTermsRows(const TermsPoint& at, const PointingObservation& o, double* r,
-                      double* jacobian) {
+                      double* jacobian, double* d_azimuth) {
   TermsGeometry geo;
   const int rows =
       EvaluateTermsResiduals(o, at.q, at.t, at.d, at.terms, at.range_terms, at.frame, r, &geo);
@@ -307,8 +307,74 @@ int EvaluateTermsRows(const TermsPoint& at, const PointingObservation& o, double
     }
     row[12] = k == 2 ? -o.range_scale : 0.0;                   // RC
     row[13] = k == 2 ? -o.range_scale * o.gimbal_range : 0.0;  // RS (a fraction)
+    // Turning the reading by da turns the measured frame about z: r(a + da, p) = r(a, Rz(da) p).
+    if (d_azimuth != nullptr) d_azimuth[k] = -g[k][0] * geo.p[1] + g[k][1] * geo.p[0];
   }
   return rows;
+}
+
+int EvaluateFirstOrderRows(const TermsPoint& at, const std::vector<int>& ids,
+                           const double* first_order, const PointingObservation& o, double* r,
+                           double* jacobian) {
+  double d_az, d_el;
+  std::vector<double> basis;
+  FirstOrderCorrectionOf(o, ids, first_order, &d_az, &d_el, &basis);
+  const double d = at.d[0] + d_el;
+  TermsPoint shifted = at;
+  shifted.d = &d;
+  const PointingObservation moved = WithAzimuthShift(o, d_az);
+  if (jacobian == nullptr) return EvaluateTermsRows(shifted, moved, r, nullptr);
+  const int n = static_cast<int>(ids.size()), width = 14 + n;
+  double rows14[3 * 14], d_azimuth[3];
+  const int rows = EvaluateTermsRows(shifted, moved, r, rows14, d_azimuth);
+  for (int k = 0; k < rows; ++k) {
+    double* row = jacobian + width * k;
+    std::copy(rows14 + 14 * k, rows14 + 14 * (k + 1), row);
+    for (int j = 0; j < n; ++j)
+      row[14 + j] = d_azimuth[k] * basis[2 * j] + rows14[14 * k + 7] * basis[2 * j + 1];
+  }
+  return rows;
+}
+
+namespace {
+
+// Blocks q (4), t (3), d (1), terms (4), range terms (2), first-order terms (N).
+class FirstOrderTermsCost : public ceres::CostFunction {
+ public:
+  FirstOrderTermsCost(const PointingObservation& o, const std::vector<int>& ids)
+      : obs_(o), ids_(ids) {
+    set_num_residuals(NumPointingResiduals(o));
+    for (int size : {4, 3, 1, 4, 2}) mutable_parameter_block_sizes()->push_back(size);
+    mutable_parameter_block_sizes()->push_back(static_cast<int>(ids.size()));
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const TermsPoint at(parameters);
+    const int width = 14 + static_cast<int>(ids_.size());
+    std::vector<double> rows(jacobians != nullptr ? 3 * width : 0);
+    const int n = EvaluateFirstOrderRows(at, ids_, parameters[5], obs_, residuals,
+                                         jacobians != nullptr ? rows.data() : nullptr);
+    if (jacobians == nullptr) return true;
+    const int offsets[6] = {0, 4, 7, 8, 12, 14};
+    for (int b = 0; b < 6; ++b) {
+      if (jacobians[b] == nullptr) continue;
+      const int size = parameter_block_sizes()[b];
+      for (int k = 0; k < n; ++k)
+        for (int c = 0; c < size; ++c) jacobians[b][k * size + c] = rows[k * width + offsets[b] + c];
+    }
+    return true;
+  }
+
+ private:
+  PointingObservation obs_;
+  std::vector<int> ids_;
+};
+
+}  // namespace
+
+ceres::CostFunction* MakeFirstOrderTermsCost(const PointingObservation& o,
+                                             const std::vector<int>& ids) {
+  return new FirstOrderTermsCost(o, ids);
 }
 
 void BatchedPointingCost::Store(const double* key, const double* residuals, const double* root,

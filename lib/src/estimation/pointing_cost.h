@@ -43,8 +43,20 @@ struct TermsPoint {
 // One observation's whitened residuals with terms (EvaluateTermsResiduals()) and, when `jacobian`
 // is not null, their rows of 14 ambient derivatives (row-major: q 4, t 3, d, CA, NPAE, TF, TX, RC,
 // RS), analytic. Returns the number of rows.
+// `d_azimuth` (may be null) receives the rows' derivatives over the azimuth reading (per rad).
 int EvaluateTermsRows(const TermsPoint& at, const PointingObservation& o, double* r,
-                      double* jacobian);
+                      double* jacobian, double* d_azimuth = nullptr);
+
+// With TPOINT's first-order terms `ids` at `first_order` (rad; first_order_terms.h): the
+// observation's residuals and, when `jacobian` is not null, rows of 14 + N (the 14 of
+// EvaluateTermsRows(), then the N terms), analytic: a term moves the azimuth reading and the
+// elevation (through the pitch offset's column) by its unit correction.
+int EvaluateFirstOrderRows(const TermsPoint& at, const std::vector<int>& ids,
+                           const double* first_order, const PointingObservation& o, double* r,
+                           double* jacobian);
+// One observation with first-order terms: blocks q, t, d, terms, range_terms, first_order (N).
+ceres::CostFunction* MakeFirstOrderTermsCost(const PointingObservation& o,
+                                             const std::vector<int>& ids);
 
 // A batched block's last full evaluation. The solver's last Jacobian evaluation is at the final
 // point, where the covariance and the identifiability analysis evaluate again, and the next

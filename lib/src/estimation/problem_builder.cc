@@ -44,6 +44,9 @@ std::unique_ptr<ceres::Problem> ProblemBuilder::Build(
     problem->AddParameterBlock(state->terms, kNumAxisTerms);
     problem->AddParameterBlock(state->range_terms, 2);
   }
+  if (state->has_first_order())
+    problem->AddParameterBlock(state->first_order.data(),
+                               static_cast<int>(state->first_order.size()));
   AddResiduals(problem.get(), state, use, loss, record);
   HoldFixed(problem.get(), state);
   return problem;
@@ -52,6 +55,16 @@ std::unique_ptr<ceres::Problem> ProblemBuilder::Build(
 void ProblemBuilder::AddResiduals(ceres::Problem* problem, SolverState* state,
                                   const std::vector<bool>& use, ceres::LossFunction* loss,
                                   std::shared_ptr<ResidualRecord> record) const {
+  if (state->has_first_order()) {  // one analytic block per observation
+    for (size_t i = 0; i < obs_.size(); ++i) {
+      if (!use[i]) continue;
+      problem->AddResidualBlock(
+          MakeFirstOrderTermsCost(obs_[i], state->first_order_ids), loss,
+          {state->q, state->t, state->d, state->terms, state->range_terms,
+           state->first_order.data()});
+    }
+    return;
+  }
   const bool per_observation =
       options_.evaluation == RefineOptions::Evaluation::kAutoDiffPerObservation;
   if (per_observation) {
@@ -121,6 +134,12 @@ void ProblemBuilder::HoldFixed(ceres::Problem* problem, SolverState* state) cons
     if (!IsTermFree(k)) held_range.push_back(k - kTermRC);
   HoldCoordinates(problem, state->terms, kNumAxisTerms, held_axis);
   HoldCoordinates(problem, state->range_terms, 2, held_range);
+  std::vector<int> held_first_order;
+  for (size_t k = 0; k < state->first_order_ids.size(); ++k)
+    if (!IsTermFree(state->first_order_ids[k])) held_first_order.push_back(static_cast<int>(k));
+  if (state->has_first_order())
+    HoldCoordinates(problem, state->first_order.data(),
+                    static_cast<int>(state->first_order.size()), held_first_order);
 }
 
 ceres::Solver::Summary ProblemBuilder::Solve(ceres::Problem* problem, bool intermediate) const {
@@ -185,6 +204,13 @@ Tangent ProblemBuilder::FreeTangent(SolverState* state) const {
   if (any_axis) t.blocks.push_back(state->terms);
   for (int k = 0; k < kNumAxisTerms; ++k)
     if (IsTermFree(k)) add(TermName(k), Tangent::kAxisTerms, k);
+  bool any_first_order = false;
+  for (size_t k = 0; k < state->first_order_ids.size(); ++k) {
+    if (!IsTermFree(state->first_order_ids[k])) continue;
+    if (!any_first_order) t.blocks.push_back(state->first_order.data());
+    any_first_order = true;
+    add(TermName(state->first_order_ids[k]), Tangent::kFirstOrderTerms, static_cast<int>(k));
+  }
   return t;
 }
 

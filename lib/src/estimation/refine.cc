@@ -56,8 +56,8 @@ bool RefineOptions::IsValid(std::string* error) const {
   if (AnyAxisTerm(terms) && initial_guess == InitialGuess::kGiven && initial_calibration &&
       initial_calibration->convention != AzimuthConvention::kNorthClockwise)
     return fail("axis terms are defined in the north_cw convention");
-  for (int k = 0; k < kNumTerms; ++k)
-    if (fixed.terms[k] && !terms[k])
+  for (int k : fixed.terms)
+    if (!terms[k])
       return fail(std::string("--fix lists ") + TermName(k) +
                   ", which is not fitted (add it to "
                   "--terms, or drop it from --fix)");
@@ -68,14 +68,15 @@ bool RefineOptions::IsValid(std::string* error) const {
   bool any_free =
       !fixed.rotation || !fixed.pitch_offset ||
       std::any_of(fixed.translation.begin(), fixed.translation.end(), [](bool b) { return !b; });
-  for (int k = 0; k < kNumTerms; ++k) any_free = any_free || (terms[k] && !fixed.terms[k]);
+  for (int k : terms) any_free = any_free || !fixed.terms[k];
   if (!any_free) return fail("every parameter is held fixed: nothing to estimate (shorten --fix)");
   return paper_flow.closed_form.IsValid(error);
 }
 
 bool RefineOptions::IsValidFor(const ObservationSet& set, std::string* error) const {
   if (!IsValid(error)) return false;
-  if (AnyAxisTerm(terms) && set.convention != AzimuthConvention::kNorthClockwise) {
+  if ((AnyAxisTerm(terms) || AnyFirstOrderTerm(terms)) &&
+      set.convention != AzimuthConvention::kNorthClockwise) {
     *error =
         "axis terms (CA, NPAE, TF, TX) are defined in the north_cw azimuth convention: give the "
         "observations with --azimuth=north_cw";
@@ -154,8 +155,11 @@ FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, P
   const bool directions_only = set.AllReferencesAreDirections();
   if (directions_only) out.setup_warnings.push_back(internal::DirectionsOnlyWarning());
   internal::FitState fit;
+  if (options.fixed.pitch_offset_at_zero) out.initial_calibration.pitch_offset_deg = 0.0;
   fit.state = SolverState::FromCalibration(out.initial_calibration);
   fit.state.with_terms = fit.state.with_terms || AnyTerm(options.terms);
+  for (int k : options.terms)
+    if (IsFirstOrderTerm(k)) fit.state.AddFirstOrderTerm(k);
   const internal::ProblemBuilder builder(options, obs, set.convention, directions_only);
   const internal::Losses losses(options);
   // Masked observations (weight 0) are in no fit.

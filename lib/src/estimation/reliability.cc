@@ -42,6 +42,9 @@ Eigen::MatrixXd AmbientToTangent(const Tangent& tangent, const double* plus, int
       case Tangent::kRangeTerms:
         row = 12 + i;
         break;
+      case Tangent::kFirstOrderTerms:
+        row = 14 + i;
+        break;
     }
     CHECK_LT(row, num_ambient) << "axis or range terms have no ambient row without terms";
     m(row, a) = 1.0;
@@ -146,6 +149,8 @@ struct AmbientRows {
     const SolverState& s = *at.state;
     if (!s.with_terms)
       return EvaluatePointingResidualsAnalytic(o, convention, s.q, s.t, at.cos_d, at.sin_d, r, a);
+    if (s.has_first_order())
+      return EvaluateFirstOrderRows(terms, s.first_order_ids, s.first_order.data(), o, r, a);
     return EvaluateTermsRows(terms, o, r, a);
   }
   AzimuthConvention convention;
@@ -189,6 +194,32 @@ void TestRangeOfModel(const PointingArray& obs, const AmbientRows& rows_of, cons
   }
 }
 
+// The same with first-order terms: 14 + N ambient columns, sized at run time (star runs: small).
+void TestRangeWithFirstOrder(const PointingArray& obs, const AmbientRows& rows_of,
+                             const Tangent& tangent, const double* plus,
+                             const Eigen::MatrixXd& ninv, const std::vector<bool>& use,
+                             const WTestCritical& critical, const Eigen::MatrixXd& g, int begin,
+                             int end, TestExtremes* x, std::vector<ObservationTest>* tests) {
+  const int width = 14 + static_cast<int>(rows_of.at.state->first_order.size());
+  const Eigen::MatrixXd to_tangent = AmbientToTangent(tangent, plus, width);
+  const Eigen::MatrixXd q = to_tangent * ninv * to_tangent.transpose();
+  Eigen::MatrixXd shifts = Eigen::MatrixXd::Zero(width, 8);
+  shifts.leftCols(kNumParameters) = to_tangent * ninv * g.transpose();
+  Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> a(3, width);
+  double r[3];
+  for (int i = begin; i < end; ++i) {
+    if (!use[i]) continue;
+    ComponentTests t;
+    a.row(2).setZero();
+    t.rows = rows_of(obs[i], r, a.data());
+    const Eigen::MatrixXd aq = a * q;
+    const Eigen::MatrixXd shift = a * shifts;
+    for (int k = 0; k < t.rows; ++k)
+      TestComponent(k, aq.row(k).dot(a.row(k)), r[k], shift.row(k), critical.delta0, &t, x);
+    RecordTests(t, obs[i], i, critical, x, tests);
+  }
+}
+
 }  // namespace
 
 TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention convention,
@@ -212,7 +243,10 @@ TestExtremes TestObservations(const PointingArray& obs, AzimuthConvention conven
   std::vector<TestExtremes> partial(chunks);
   ParallelForChunks(n, chunks, [&](int chunk, int begin, int end) {
     TestExtremes local;  // on this thread's stack: no cache line shared with another chunk's
-    if (!state.with_terms) {
+    if (state.has_first_order()) {
+      TestRangeWithFirstOrder(obs, rows_of, tangent, plus, tangent_normal_inverse, use, critical,
+                              tangent_to_parameters, begin, end, &local, tests);
+    } else if (!state.with_terms) {
       TestRangeOfModel<8>(obs, rows_of, tangent, plus, tangent_normal_inverse, use, critical,
                           tangent_to_parameters, begin, end, &local, tests);
     } else if (range_terms_free) {

@@ -17,8 +17,35 @@ SolverState SolverState::FromCalibration(const Calibration& c) {
   for (int k = 0; k < kNumAxisTerms; ++k) s.terms[k] = c.terms.arcsec[k] / kArcsecPerRad;
   s.range_terms[0] = c.range_terms.constant_m;
   s.range_terms[1] = c.range_terms.scale_ppm * 1e-6;
-  s.with_terms = c.terms.Any() || c.range_terms.Any();
+  for (size_t k = 0; k < c.first_order.ids.size(); ++k) {
+    s.first_order_ids.push_back(c.first_order.ids[k]);
+    s.first_order.push_back(c.first_order.arcsec[k] / kArcsecPerRad);
+  }
+  s.with_terms = c.terms.Any() || c.range_terms.Any() || s.has_first_order();
   return s;
+}
+
+void SolverState::AddFirstOrderTerm(int term) {
+  for (int id : first_order_ids)
+    if (id == term) return;
+  first_order_ids.push_back(term);
+  first_order.push_back(0.0);
+  with_terms = true;
+}
+
+void FirstOrderCorrectionOf(const PointingObservation& o, const std::vector<int>& ids,
+                            const double* first_order, double* d_az, double* d_el,
+                            std::vector<double>* basis) {
+  const TermArguments at = FirstOrderArgumentsOf(o);
+  *d_az = 0.0, *d_el = 0.0;
+  if (basis != nullptr) basis->resize(2 * ids.size());
+  for (size_t k = 0; k < ids.size(); ++k) {
+    double a, e;
+    FirstOrderBasis(ids[k], at, &a, &e);
+    *d_az += a * first_order[k];
+    *d_el += e * first_order[k];
+    if (basis != nullptr) (*basis)[2 * k] = a, (*basis)[2 * k + 1] = e;
+  }
 }
 
 Calibration SolverState::ToCalibration(AzimuthConvention convention) const {
@@ -30,6 +57,8 @@ Calibration SolverState::ToCalibration(AzimuthConvention convention) const {
   for (int k = 0; k < kNumAxisTerms; ++k) c.terms.arcsec[k] = terms[k] * kArcsecPerRad;
   c.range_terms.constant_m = range_terms[0];
   c.range_terms.scale_ppm = range_terms[1] * 1e6;
+  for (size_t k = 0; k < first_order_ids.size(); ++k)
+    c.first_order.Set(first_order_ids[k], first_order[k] * kArcsecPerRad);
   c.convention = convention;
   return c;
 }
@@ -40,6 +69,13 @@ EvaluationPoint::EvaluationPoint(const SolverState& s)
 int EvaluateAt(const PointingObservation& o, AzimuthConvention c, const EvaluationPoint& at,
                double* r) {
   const SolverState& s = *at.state;
+  if (s.has_first_order()) {
+    double d_az, d_el;
+    FirstOrderCorrectionOf(o, s.first_order_ids, s.first_order.data(), &d_az, &d_el);
+    const double d = s.d[0] + d_el;
+    return EvaluateTermsResiduals(WithAzimuthShift(o, d_az), s.q, s.t, &d, s.terms, s.range_terms,
+                                  at.frame, r);
+  }
   if (s.with_terms)
     return EvaluateTermsResiduals(o, s.q, s.t, s.d, s.terms, s.range_terms, at.frame, r);
   return EvaluatePointingResidualsAnalytic(o, c, s.q, s.t, at.cos_d, at.sin_d, r, nullptr);

@@ -5,6 +5,8 @@
 #ifndef EOCAL_SRC_SOLVER_STATE_H_
 #define EOCAL_SRC_SOLVER_STATE_H_
 
+#include <vector>
+
 #include "eocal/calibration.h"
 #include "estimation/pointing_array.h"
 #include "model/axis_frame.h"
@@ -21,7 +23,13 @@ struct SolverState {
   double d[1] = {0};
   double terms[kNumAxisTerms] = {0, 0, 0, 0};
   double range_terms[2] = {0, 0};
+  // TPOINT's first-order terms (first_order_terms.h): their ids and values (rad); one more block.
+  std::vector<int> first_order_ids;
+  std::vector<double> first_order;
   bool with_terms = false;  // evaluate with the axis-term model
+  bool has_first_order() const { return !first_order_ids.empty(); }
+  // Adds a first-order term (at 0) unless present.
+  void AddFirstOrderTerm(int term);
 
   static SolverState FromCalibration(const Calibration& calibration);
   Calibration ToCalibration(AzimuthConvention convention) const;
@@ -41,6 +49,12 @@ struct EvaluationPoint {
 // blocks). Returns the number of residuals.
 int EvaluateAt(const PointingObservation& o, AzimuthConvention convention,
                const EvaluationPoint& at, double* r);
+
+// The first-order correction (rad) of an observation at the values `first_order` (rad) of the
+// terms `ids`; `basis` (may be null) receives each term's unit correction (d_az, d_el pairs).
+void FirstOrderCorrectionOf(const PointingObservation& o, const std::vector<int>& ids,
+                            const double* first_order, double* d_az, double* d_el,
+                            std::vector<double>* basis = nullptr);
 
 }  // namespace internal
 }  // namespace eocal

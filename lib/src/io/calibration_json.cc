@@ -217,7 +217,7 @@ Json CalibrationRecordToJson(const CalibrationRecord& r) {
   const Calibration& c = r.calibration;
   if (!r.terms.empty()) {
     j["terms"] = TermsJson(r.terms);
-  } else if (c.terms.Any() || c.range_terms.Any()) {
+  } else if (HasAnyTerm(c)) {
     j["terms"] = TermsJson(TermsOfCalibration(c));
   }
   if (r.paper_flow) {
@@ -516,12 +516,16 @@ void ReadTerms(const Json& j, const std::string& source, CalibrationRecord* r) {
   auto it = j.find("terms");
   if (it == j.end() || it->is_null()) return;
   if (!it->is_object()) Bad(source, "/terms must be an object of terms");
-  for (const auto& [name, value] : it->items())
+  std::vector<int> listed;  // the rigorous terms in Term order, then the first-order ones
+  for (const auto& [name, value] : it->items()) {
     if (FindTerm(name) < 0 || TermName(FindTerm(name)) != name)
       Bad(source, "/terms/" + name + " is not a term eocal knows (" + TermNamesText() + ")");
-  for (int k = 0; k < kNumTerms; ++k) {
+    listed.push_back(FindTerm(name));
+  }
+  std::stable_sort(listed.begin(), listed.end(),
+                   [](int a, int b) { return !IsFirstOrderTerm(a) && IsFirstOrderTerm(b); });
+  for (int k : listed) {
     auto t = it->find(TermName(k));
-    if (t == it->end()) continue;
     if (!t->is_object()) Bad(source, std::string("'terms.") + TermName(k) + "' is not an object");
     const std::string unit = InfoOfTerm(k).json_key;
     TermEstimate e;
@@ -533,7 +537,8 @@ void ReadTerms(const Json& j, const std::string& source, CalibrationRecord* r) {
     r->calibration.SetTermValue(k, e.value);
     r->terms.push_back(e);
   }
-  if (r->calibration.terms.Any() && r->calibration.convention != AzimuthConvention::kNorthClockwise)
+  if ((r->calibration.terms.Any() || r->calibration.first_order.Any()) &&
+      r->calibration.convention != AzimuthConvention::kNorthClockwise)
     Bad(source, "axis terms need the north_cw azimuth convention");
 }
 

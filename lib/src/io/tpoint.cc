@@ -81,12 +81,42 @@ bool FlipsWithSouthZero(const std::string& name) {
   return name == "IA" || name == "CA" || name == "NPAE" || name == "AN";
 }
 
+// The stars a fit used (TPOINT's N): masked ones and rejected outliers left out.
+int StarsUsed(const CalibrationRecord& record) {
+  if (!record.refinement) return record.num_observations;
+  const RefineSummary& s = record.refinement->summary;
+  return record.num_observations - s.num_masked - (s.num_outliers - s.num_outliers_kept);
+}
+
+// '=' for a term held fixed, '&' for one the automatic selection chose, else ' '.
+char MarkOfTerm(const CalibrationRecord& record, const TermEstimate& term) {
+  if (!term.sigma.value && term.sigma.reason.find("held") != std::string::npos) return '=';
+  if (record.term_selection && record.term_selection->selected[term.term]) return '&';
+  return ' ';
+}
+
+// IA IE AN AW of `t` with their sigmas (sigma(ParameterIndex)); false for another name.
+template <typename Sigma>
+bool IndexOrTiltEntry(const std::string& name, const TpointIndexAndTilt& t, const Sigma& sigma,
+                      double* value, double* s) {
+  const std::pair<const char*, std::pair<double, int>> entries[] = {
+      {"IA", {t.ia_arcsec, kYaw}},
+      {"IE", {t.ie_arcsec, kPitchOffset}},
+      {"AN", {t.an_arcsec, kRoll}},
+      {"AW", {t.aw_arcsec, kPitch}}};
+  for (const auto& [n, vk] : entries)
+    if (name == n) {
+      *value = vk.first, *s = sigma(vk.second);
+      return true;
+    }
+  return false;
+}
+
 }  // namespace
 
 double TpointSigmaFactor(const CalibrationRecord& record) {
   if (!record.refinement) return 1.0;
-  const RefineSummary& s = record.refinement->summary;
-  const int n = record.num_observations - s.num_masked - (s.num_outliers - s.num_outliers_kept);
+  const int n = StarsUsed(record);
   const int redundancy = record.refinement->summary.redundancy;
   return n > 0 && redundancy > 0 ? std::sqrt(static_cast<double>(redundancy) / n) : 1.0;
 }
@@ -96,7 +126,7 @@ TpointTermList TermListOfRecord(const CalibrationRecord& record, const std::stri
   TpointTermList list;
   list.caption = caption;
   list.south_zero = south_zero;
-  list.num_observations = record.num_observations;
+  list.num_observations = StarsUsed(record);
   list.sky_rms_arcsec = record.sky_rms_arcsec;
   const double factor = TpointSigmaFactor(record);
   const TpointIndexAndTilt t = TpointIndexAndTiltOf(record.calibration);
@@ -104,12 +134,28 @@ TpointTermList TermListOfRecord(const CalibrationRecord& record, const std::stri
     return record.has_sigma && record.sigma[k].value ? *record.sigma[k].value * 3600.0 * factor
                                                      : 0.0;
   };
-  list.terms.push_back({"IA", {t.ia_arcsec, sigma(kYaw)}});
-  list.terms.push_back({"IE", {t.ie_arcsec, sigma(kPitchOffset)}});
-  list.terms.push_back({"AN", {t.an_arcsec, sigma(kRoll)}});
-  list.terms.push_back({"AW", {t.aw_arcsec, sigma(kPitch)}});
+  auto held = [&](int k) {
+    return record.has_sigma && !record.sigma[k].value &&
+           record.sigma[k].reason.find("held") != std::string::npos;
+  };
+  std::vector<std::pair<std::string, char>> entries = {
+      {"IA", held(kYaw) ? '=' : ' '},
+      {"IE", held(kPitchOffset) ? '=' : ' '},
+      {"AN", held(kRoll) ? '=' : ' '},
+      {"AW", held(kPitch) ? '=' : ' '}};
   for (const TermEstimate& term : record.terms)
-    list.terms.push_back({term.name(), {term.value, term.sigma.value.value_or(0.0) * factor}});
+    entries.push_back({term.spelling.empty() ? term.name() : term.spelling, MarkOfTerm(record, term)});
+  if (!record.tpoint_order.empty()) entries = record.tpoint_order;
+  for (const auto& [name, mark] : entries) {
+    double value = 0.0, s = 0.0;
+    if (!IndexOrTiltEntry(name, t, sigma, &value, &s)) {
+      const TermEstimate* e = FindTermEstimate(record.terms, FindTerm(name));
+      if (e == nullptr) continue;
+      value = e->value, s = e->sigma.value.value_or(0.0) * factor;
+    }
+    list.terms.push_back({name, {value, mark == '=' ? 0.0 : s}});
+    list.marks.push_back(mark);
+  }
   if (south_zero)
     for (auto& [name, vs] : list.terms)
       if (FlipsWithSouthZero(name)) vs.first = -vs.first;
@@ -120,12 +166,19 @@ std::string FormatTpointTermList(const TpointTermList& list) {
   std::string out = list.caption.empty() ? std::string("eocal fit") : list.caption;
   if (list.south_zero) out += kSouthZeroMarker;
   out += "\n";
-  char buf[128];
-  std::snprintf(buf, sizeof(buf), "T  %3d %8.4f    0.000   0.0000\n", list.num_observations,
-                list.sky_rms_arcsec);
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), "T%5d%9.4f%9.3f%9.4f\n", list.num_observations,
+                list.sky_rms_arcsec, 0.0, 0.0);
   out += buf;
-  for (const auto& [name, vs] : list.terms) {
-    std::snprintf(buf, sizeof(buf), "  %-6s %+14.4f %11.5f\n", name.c_str(), vs.first, vs.second);
+  for (size_t k = 0; k < list.terms.size(); ++k) {
+    const auto& [name, vs] = list.terms[k];
+    const char mark = list.MarkOf(k);
+    const char* prefix = mark == '&' ? "& " : mark == '=' ? " =" : "  ";
+    if (mark == '=')
+      std::snprintf(buf, sizeof(buf), "%s%-8s%+10.4f\n", prefix, name.c_str(), vs.first);
+    else
+      std::snprintf(buf, sizeof(buf), "%s%-8s%+10.4f%12.5f\n", prefix, name.c_str(), vs.first,
+                    vs.second);
     out += buf;
   }
   return out + "END\n";
@@ -164,28 +217,34 @@ TpointTermList ParseTpointTermList(std::string_view text, const std::string& sou
       have_t = true;
       continue;
     }
-    // TPOINT's '&' marks a term its automatic fit (fauto) chose ("& HASA2" or "&HASA2").
-    if (tokens[0].text[0] == '&')
-      throw Error(SourceLocation{source, line_no, tokens[0].column},
-                  "'" +
-                      internal::Printable(tokens[0].text == "&" && tokens.size() > 1
-                                              ? "& " + std::string(tokens[1].text)
-                                              : std::string(tokens[0].text)) +
-                      "': a term TPOINT's automatic fit (fauto) chose, with the '&' prefix, which "
-                      "eocal does not read yet (nor the harmonic terms such lists use)",
-                  "refit the run with eocal (`eocal calibrate --observations=RUN.dat "
-                  "--terms=auto`), or give a term list of the terms eocal fits (IA IE AN AW CA "
-                  "NPAE TF TX)");
+    // TPOINT's prefixes: '&' a term its automatic fit (fauto) chose, '=' one held at its value
+    // ("& HASA2", "&HASA2", " =IE", "= IE").
+    std::vector<Token> rest = tokens;
+    char mark = ' ';
+    if (rest[0].text[0] == '&' || rest[0].text[0] == '=') {
+      mark = rest[0].text[0];
+      if (rest[0].text.size() == 1) {
+        rest.erase(rest.begin());
+      } else {
+        rest[0].text.remove_prefix(1);
+        ++rest[0].column;
+      }
+    }
     double value = 0, sigma = 0;
-    if (tokens.size() < 2 || !ToNumber(tokens[1].text, &value))
-      throw Error(SourceLocation{source, line_no, tokens.size() > 1 ? tokens[1].column : 1},
-                  "expected 'TERM VALUE [SIGMA]' (arcsec)");
-    if (tokens.size() > 2 && !ToNumber(tokens[2].text, &sigma))
-      throw Error(SourceLocation{source, line_no, tokens[2].column}, "the sigma is not a number");
-    // TPOINT marks a term held at its value with a leading '='.
-    std::string_view name = tokens[0].text;
-    if (name.size() > 1 && name[0] == '=') name.remove_prefix(1);
-    list.terms.push_back({std::string(name), {value, sigma}});
+    if (rest.size() < 2 || !ToNumber(rest[1].text, &value))
+      throw Error(SourceLocation{source, line_no, rest.size() > 1 ? rest[1].column : 1},
+                  "expected '[&|=]TERM VALUE [SIGMA]' (arcsec)");
+    if (rest.size() > 2 && !ToNumber(rest[2].text, &sigma))
+      throw Error(SourceLocation{source, line_no, rest[2].column}, "the sigma is not a number");
+    const std::string name(rest[0].text);
+    const bool index_or_tilt = name == "IA" || name == "IE" || name == "AN" || name == "AW";
+    if (!index_or_tilt && FindTerm(name) < 0)
+      throw Error(SourceLocation{source, line_no, rest[0].column},
+                  "term '" + internal::Printable(name) + "' is not supported: " +
+                      UnknownTermText(name),
+                  "supported: IA IE AN AW, " + TermNamesText());
+    list.terms.push_back({name, {value, sigma}});
+    list.marks.push_back(mark);
   }
   if (!have_t || !ended)
     throw Error(SourceLocation{source, line_no, 0},
@@ -204,7 +263,7 @@ Calibration CalibrationFromTermList(const TpointTermList& list, const std::strin
   Calibration fitted;  // holds the terms' values
   for (const auto& [name, vs] : list.terms) {
     const double v = list.south_zero && FlipsWithSouthZero(name) ? -vs.first : vs.first;
-    const int term = FindTerm(name == "TX10" ? "TX" : name);
+    const int term = FindTerm(name);
     // IA, IE, AN, AW are angles up to a turn; the terms have their own bounds.
     const ParameterInfo& info = term >= 0 ? InfoOfTerm(term) : kIndexOrTiltInfo;
     const double bound = info.max_abs;
@@ -225,12 +284,17 @@ Calibration CalibrationFromTermList(const TpointTermList& list, const std::strin
       fitted.SetTermValue(term, v);
     } else {
       throw Error(SourceLocation{source, 0, 0}, "term '" + name + "' is not supported",
-                  "supported: IA IE AN AW CA NPAE TF TX (TX10 read as TX), and eocal's RC (length "
-                  "unit) and RS (ppm)");
+                  "supported: IA IE AN AW, " + TermNamesText());
     }
   }
+  if (list.south_zero && fitted.first_order.Any())
+    throw Error(SourceLocation{source, 0, 0},
+                "first-order terms (harmonics, encoder centring, NRX/NRY) in a term list of the "
+                "S=0 azimuth convention",
+                "eocal reads first-order terms in north_cw term lists only (docs/terms.md)");
   Calibration c = CalibrationFromTpoint(t, fitted.terms);
   c.range_terms = fitted.range_terms;
+  c.first_order = fitted.first_order;
   return c;
 }
 
@@ -244,16 +308,19 @@ CalibrationRecord RecordFromTermList(const TpointTermList& list, const std::stri
   bool any_sigma = false;
   const std::pair<const char*, int> index_terms[] = {
       {"IA", kYaw}, {"IE", kPitchOffset}, {"AN", kRoll}, {"AW", kPitch}};
+  for (size_t k = 0; k < list.terms.size(); ++k)
+    r.tpoint_order.push_back({list.terms[k].first, list.MarkOf(k)});
   for (const auto& [name, vs] : list.terms) {
     for (const auto& [tpoint_name, k] : index_terms)
       if (name == tpoint_name && vs.second > 0.0) {
         cov(k, k) = std::pow(vs.second / 3600.0, 2);
         any_sigma = true;
       }
-    const int term = FindTerm(name == "TX10" ? "TX" : name);
+    const int term = FindTerm(name);
     if (term < 0) continue;
     TermEstimate e;
     e.term = term;
+    e.spelling = name;
     e.value = r.calibration.TermValue(term);
     if (vs.second > 0.0)
       e.sigma.value = vs.second;

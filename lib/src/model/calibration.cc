@@ -8,12 +8,15 @@
 namespace eocal {
 
 double Calibration::TermValue(int term) const {
+  if (IsFirstOrderTerm(term)) return first_order.Value(term);
   if (term < kNumAxisTerms) return terms.arcsec[term];
   return term == kTermRC ? range_terms.constant_m : range_terms.scale_ppm;
 }
 
 void Calibration::SetTermValue(int term, double value) {
-  if (term < kNumAxisTerms) {
+  if (IsFirstOrderTerm(term)) {
+    first_order.Set(term, value);
+  } else if (term < kNumAxisTerms) {
     terms.arcsec[term] = value;
   } else if (term == kTermRC) {
     range_terms.constant_m = value;
@@ -46,7 +49,14 @@ Eigen::Matrix<double, 7, 1> Calibration::ParameterVector() const {
   return v;
 }
 
-Eigen::Vector3d GimbalDirectionOfReading(const Calibration& c, double az_deg, double el_deg) {
+bool HasAnyTerm(const Calibration& c) {
+  return c.terms.Any() || c.range_terms.Any() || c.first_order.Any();
+}
+
+namespace {
+
+// The rigorous direction of a reading already corrected by the first-order terms.
+Eigen::Vector3d RigorousDirection(const Calibration& c, double az_deg, double el_deg) {
   if (!c.terms.Any()) return UnitVectorFromAzEl(az_deg, el_deg + c.pitch_offset_deg, c.convention);
   double terms_rad[kNumAxisTerms];
   for (int k = 0; k < kNumAxisTerms; ++k) terms_rad[k] = c.terms.arcsec[k] / kArcsecPerRad;
@@ -56,9 +66,46 @@ Eigen::Vector3d GimbalDirectionOfReading(const Calibration& c, double az_deg, do
   return v;
 }
 
+}  // namespace
+
+Eigen::Vector3d GimbalDirectionOfReadingAt(const Calibration& c, double az_deg, double el_deg,
+                                           const Eigen::Vector3d& observed_in_local) {
+  if (!c.first_order.Any()) return RigorousDirection(c, az_deg, el_deg);
+  const AzEl observed = AzElFromVector(observed_in_local, AzimuthConvention::kNorthClockwise);
+  TermArguments at;
+  at.observed_az = DegToRad(observed.az_deg), at.observed_el = DegToRad(observed.el_deg);
+  at.encoder_az = DegToRad(az_deg), at.encoder_el = DegToRad(el_deg);
+  double d_az = 0.0, d_el = 0.0;
+  c.first_order.Correction(at, &d_az, &d_el);
+  return RigorousDirection(c, az_deg + RadToDeg(d_az), el_deg + RadToDeg(d_el));
+}
+
+Eigen::Vector3d GimbalDirectionOfReading(const Calibration& c, double az_deg, double el_deg) {
+  Eigen::Vector3d v = RigorousDirection(c, az_deg, el_deg);
+  // The observed position moves by the corrections (arcseconds to arcminutes): a few passes.
+  for (int pass = 0; c.first_order.Any() && pass < 8; ++pass) {
+    const Eigen::Vector3d next = GimbalDirectionOfReadingAt(c, az_deg, el_deg, c.local_from_gimbal * v);
+    const double change = (next - v).norm();
+    v = next;
+    if (change < 1e-15) break;
+  }
+  return v;
+}
+
 Eigen::Vector3d PointInGimbal(const Calibration& c, const GimbalReading& reading) {
-  return c.range_terms.Corrected(reading.range) *
-         GimbalDirectionOfReading(c, reading.az_deg, reading.el_deg);
+  const double range = c.range_terms.Corrected(reading.range);
+  Eigen::Vector3d p = range * GimbalDirectionOfReading(c, reading.az_deg, reading.el_deg);
+  // The first-order terms are evaluated at the target's direction from the local origin (as in
+  // the fit): iterate on the located point.
+  for (int pass = 0; c.first_order.Any() && reading.range > 0.0 && pass < 8; ++pass) {
+    const Eigen::Vector3d x = c.local_from_gimbal * (p + c.translation_in_gimbal);
+    const Eigen::Vector3d next =
+        range * GimbalDirectionOfReadingAt(c, reading.az_deg, reading.el_deg, x);
+    const double change = (next - p).norm();
+    p = next;
+    if (change <= 1e-15 * std::max(1.0, range)) break;
+  }
+  return p;
 }
 
 Eigen::Vector3d TargetInLocal(const Calibration& c, const GimbalReading& reading) {
@@ -71,8 +118,10 @@ Eigen::Vector3d DirectionInLocal(const Calibration& c, double az_deg, double el_
 
 namespace {
 
+// `observed_in_local`: the target's direction (or position) in the local frame, where the
+// first-order terms are evaluated.
 GimbalReading CommandForPointInGimbal(const Calibration& c, const Eigen::Vector3d& p, double range,
-                                      int face) {
+                                      int face, const Eigen::Vector3d& observed_in_local) {
   const AzEl azel = AzElFromVector(p, c.convention);
   GimbalReading cmd;
   // Face 2 ("plunged"): the gimbal reads az + 180, 180 - el for the same direction.
@@ -80,12 +129,13 @@ GimbalReading CommandForPointInGimbal(const Calibration& c, const Eigen::Vector3
   cmd.az_deg = face2 ? WrapDeg360(azel.az_deg + 180.0) : azel.az_deg;
   cmd.el_deg = face2 ? 180.0 - azel.el_deg - c.pitch_offset_deg : azel.el_deg - c.pitch_offset_deg;
   cmd.range = range;
-  if (c.terms.Any()) {
+  if (c.terms.Any() || c.first_order.Any()) {
     // Fixed point: move the reading by the angular error of its rigorous direction. The terms are
     // small (arcseconds to arcminutes), so a few passes reach double precision.
     for (int pass = 0; pass < 20; ++pass) {
-      const AzEl got =
-          AzElFromVector(GimbalDirectionOfReading(c, cmd.az_deg, cmd.el_deg), c.convention);
+      const AzEl got = AzElFromVector(
+          GimbalDirectionOfReadingAt(c, cmd.az_deg, cmd.el_deg, observed_in_local),
+          c.convention);
       const double daz = WrapDeg180(azel.az_deg - got.az_deg), del = azel.el_deg - got.el_deg;
       cmd.az_deg = WrapDeg360(cmd.az_deg + daz);
       cmd.el_deg += face2 ? -del : del;
@@ -101,7 +151,7 @@ GimbalReading GimbalCommandForTarget(const Calibration& c, const Eigen::Vector3d
                                      int face) {
   const Eigen::Vector3d p =
       c.local_from_gimbal.transpose() * target_in_local - c.translation_in_gimbal;
-  return CommandForPointInGimbal(c, p, c.range_terms.Reading(p.norm()), face);
+  return CommandForPointInGimbal(c, p, c.range_terms.Reading(p.norm()), face, target_in_local);
 }
 
 bool IsAtSensorOrigin(const Calibration& c, const Eigen::Vector3d& target_in_local) {
@@ -113,7 +163,7 @@ bool IsAtSensorOrigin(const Calibration& c, const Eigen::Vector3d& target_in_loc
 GimbalReading GimbalCommandForDirection(const Calibration& c,
                                         const Eigen::Vector3d& direction_in_local, int face) {
   return CommandForPointInGimbal(c, c.local_from_gimbal.transpose() * direction_in_local, 0.0,
-                                 face);
+                                 face, direction_in_local);
 }
 
 }  // namespace eocal

@@ -4,8 +4,13 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <deque>
+#include <mutex>
 #include <string>
+#include <unordered_map>
 #include <vector>
+
+#include "eocal/first_order_terms.h"
 
 namespace eocal {
 namespace {
@@ -33,6 +38,52 @@ const ParameterInfo kTerms[kNumTerms] = {
     {"RC", K::kRangeTerm, "length", "m", "laser range constant, length unit", 1e6},
     {"RS", K::kRangeTerm, "ppm", "ppm", "laser range scale", 1e6},
 };
+
+const ParameterInfo kFirstOrder[kNumNamedTerms - kNumTerms] = {
+    {"ACEC", K::kFirstOrderTerm, "arcsec", "arcsec", "azimuth encoder centring, cos", 36000.0},
+    {"ACES", K::kFirstOrderTerm, "arcsec", "arcsec", "azimuth encoder centring, sin", 36000.0},
+    {"ECEC", K::kFirstOrderTerm, "arcsec", "arcsec", "elevation encoder centring, cos", 36000.0},
+    {"ECES", K::kFirstOrderTerm, "arcsec", "arcsec", "elevation encoder centring, sin", 36000.0},
+    {"NRX", K::kFirstOrderTerm, "arcsec", "arcsec", "Nasmyth rotator displacement, horizontal",
+     36000.0},
+    {"NRY", K::kFirstOrderTerm, "arcsec", "arcsec", "Nasmyth rotator displacement, vertical",
+     36000.0},
+};
+
+// The harmonics' entries, made on first use and kept for the process (stable addresses).
+class HarmonicInfos {
+ public:
+  const ParameterInfo& Of(int term) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = index_.find(term);
+    if (it != index_.end()) return infos_[it->second];
+    HarmonicTerm h;
+    HarmonicOfTerm(term, &h);
+    names_.push_back(HarmonicName(h));
+    infos_.push_back({names_.back().c_str(), K::kFirstOrderTerm, "arcsec", "arcsec",
+                      "TPOINT harmonic", 36000.0});
+    index_[term] = infos_.size() - 1;
+    return infos_.back();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::deque<std::string> names_;
+  std::deque<ParameterInfo> infos_;
+  std::unordered_map<int, size_t> index_;
+};
+
+HarmonicInfos& Harmonics() {
+  static HarmonicInfos* infos = new HarmonicInfos;  // never destroyed: names outlive statics
+  return *infos;
+}
+
+const ParameterInfo kUnknownTerm = {"?", K::kFirstOrderTerm, "arcsec", "arcsec", "?", 0.0};
+
+bool IsValidTerm(int term) {
+  HarmonicTerm h;
+  return (term >= 0 && term < kNumNamedTerms) || HarmonicOfTerm(term, &h);
+}
 
 std::string Upper(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::toupper(c); });
@@ -83,7 +134,11 @@ bool IsPlausibleValue(const ParameterInfo& info, double value) {
 }
 
 const ParameterInfo& InfoOfParameter(int index) { return kParameters[index]; }
-const ParameterInfo& InfoOfTerm(int term) { return kTerms[term]; }
+const ParameterInfo& InfoOfTerm(int term) {
+  if (term >= 0 && term < kNumTerms) return kTerms[term];
+  if (term >= kNumTerms && term < kNumNamedTerms) return kFirstOrder[term - kNumTerms];
+  return IsValidTerm(term) ? Harmonics().Of(term) : kUnknownTerm;
+}
 
 std::string UnitText(const ParameterInfo& info, const std::string& length_unit) {
   return info.unit == std::string("length") ? length_unit : info.unit;
@@ -93,41 +148,81 @@ const char* ParameterName(int index) {
   return (index >= 0 && index < kNumParameters) ? kParameters[index].name : "?";
 }
 
-const char* TermName(int term) { return (term >= 0 && term < kNumTerms) ? kTerms[term].name : "?"; }
+const char* TermName(int term) { return IsValidTerm(term) ? InfoOfTerm(term).name : "?"; }
 
 int FindTerm(const std::string& name) {
   const std::string upper = Upper(name);
   for (int k = 0; k < kNumTerms; ++k)
     if (upper == kTerms[k].name) return k;
-  return -1;
+  if (upper == "TX10") return kTermTX;  // TPOINT's spelling of TX
+  for (int k = kNumTerms; k < kNumNamedTerms; ++k)
+    if (upper == kFirstOrder[k - kNumTerms].name) return k;
+  HarmonicTerm h;
+  std::string error;
+  return !upper.empty() && upper[0] == 'H' && ParseHarmonic(upper, &h, &error) ? HarmonicTermId(h)
+                                                                              : -1;
 }
 
-bool AnyTerm(const TermSet& terms) {
-  return std::any_of(terms.begin(), terms.end(), [](bool b) { return b; });
+std::string UnknownTermText(const std::string& name) {
+  const std::string upper = Upper(name);
+  HarmonicTerm h;
+  std::string error;
+  if (upper.size() > 1 && upper[0] == 'H' && !ParseHarmonic(upper, &h, &error)) return error;
+  return "unknown term '" + name + "' (terms: " + TermNamesText() + ")";
 }
+
+bool TermSet::Contains(int term) const {
+  return std::find(ids_.begin(), ids_.end(), term) != ids_.end();
+}
+
+void TermSet::Set(int term, bool on, const std::string& spelling) {
+  const auto it = std::find(ids_.begin(), ids_.end(), term);
+  if (on && it == ids_.end()) {
+    ids_.push_back(term);
+    spellings_.push_back(spelling.empty() ? TermName(term) : Upper(spelling));
+  } else if (!on && it != ids_.end()) {
+    spellings_.erase(spellings_.begin() + (it - ids_.begin()));
+    ids_.erase(it);
+  }
+}
+
+std::string TermSet::Spelling(int term) const {
+  const auto it = std::find(ids_.begin(), ids_.end(), term);
+  return it == ids_.end() ? TermName(term) : spellings_[it - ids_.begin()];
+}
+
+bool AnyTerm(const TermSet& terms) { return !terms.empty(); }
 bool AnyAxisTerm(const TermSet& terms) {
-  return std::any_of(terms.begin(), terms.begin() + kNumAxisTerms, [](bool b) { return b; });
+  return std::any_of(terms.begin(), terms.end(), [](int k) { return k < kNumAxisTerms; });
 }
 bool AnyRangeTerm(const TermSet& terms) { return terms[kTermRC] || terms[kTermRS]; }
+bool AnyFirstOrderTerm(const TermSet& terms) {
+  return std::any_of(terms.begin(), terms.end(), [](int k) { return IsFirstOrderTerm(k); });
+}
 
 std::string TermNamesText() {
   std::string text;
   for (const ParameterInfo& t : kTerms) text += std::string(text.empty() ? "" : ", ") + t.name;
-  return text;
+  for (const ParameterInfo& t : kFirstOrder) text += std::string(", ") + t.name;
+  return text + " and TPOINT's harmonics H... (docs/terms.md)";
 }
 
 bool ParseTermList(const std::string& list, TermSet* terms, std::string* error) {
-  terms->fill(false);
+  terms->clear();
   return ForEachName(
       list,
       [&](const std::string& name) {
         if (IsIndexOrTilt(Upper(name), error)) return false;
         const int k = FindTerm(name);
         if (k < 0) {
-          *error = "unknown term '" + name + "' (terms: " + TermNamesText() + ")";
+          *error = UnknownTermText(name);
           return false;
         }
-        (*terms)[k] = true;
+        if ((*terms)[k]) {
+          *error = name + " is listed twice in '" + list + "' (as " + terms->Spelling(k) + ")";
+          return false;
+        }
+        terms->Set(k, true, name);
         return true;
       },
       error);
@@ -164,11 +259,15 @@ bool FixedParameters::Parse(const std::string& list, std::string* error) {
           translation[lower[1] - 'x'] = true;
         } else if (lower == "pitch_offset") {
           pitch_offset = true;
+        } else if (lower == "ie") {  // TPOINT's =IE: held at 0
+          pitch_offset = pitch_offset_at_zero = true;
         } else if (FindTerm(name) >= 0) {
-          terms[FindTerm(name)] = true;
+          terms.Set(FindTerm(name), true, name);
         } else {
           if (!IsIndexOrTilt(Upper(name), error))
-            *error = "unknown parameter '" + name + "' (fixable: " + FixableNamesText() + ")";
+            *error = UnknownTermText(name).rfind("'", 0) == 0
+                         ? UnknownTermText(name)
+                         : "unknown parameter '" + name + "' (fixable: " + FixableNamesText() + ")";
           return false;
         }
         return true;

@@ -21,6 +21,7 @@
 #include "base/small_angle.h"
 #include "eocal/angles.h"
 #include "eocal/axis_terms.h"
+#include "eocal/first_order_terms.h"
 #include "eocal/observations.h"
 #include "model/axis_frame.h"
 
@@ -299,6 +300,28 @@ inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
   jacobian[8 + 7] = -s;
   if (range) jacobian[16 + 7] = 0.0;  // the range does not depend on d
   return rows;
+}
+
+// Where the first-order terms of an observation are evaluated (first_order_terms.h): the
+// reference's direction in the local frame (for a ground target, from the local origin) and the
+// reading (north_cw).
+inline TermArguments FirstOrderArgumentsOf(const PointingObservation& o) {
+  TermArguments at;
+  const double* x = o.target_in_local;
+  at.observed_az = std::atan2(x[0], x[1]);
+  at.observed_el = std::atan2(x[2], std::sqrt(x[0] * x[0] + x[1] * x[1]));
+  at.encoder_az = std::atan2(o.sin_az, o.cos_az);
+  at.encoder_el = std::atan2(o.sin_el, o.cos_el);
+  return at;
+}
+
+// The observation with its azimuth reading moved by d_az (rad): a first-order correction.
+inline PointingObservation WithAzimuthShift(const PointingObservation& o, double d_az) {
+  PointingObservation s = o;
+  const double c = std::cos(d_az), sn = std::sin(d_az);
+  s.cos_az = o.cos_az * c - o.sin_az * sn;
+  s.sin_az = o.sin_az * c + o.cos_az * sn;
+  return s;
 }
 
 // What EvaluateTermsResiduals() computes on its way that the Jacobian rows reuse.

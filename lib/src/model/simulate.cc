@@ -45,6 +45,7 @@ void CheckTruth(const Calibration& truth) {
   };
   for (int k = 0; k < kNumParameters; ++k) check(InfoOfParameter(k), v[k], "");
   for (int k = 0; k < kNumTerms; ++k) check(InfoOfTerm(k), truth.TermValue(k), "term ");
+  for (int k : truth.first_order.ids) check(InfoOfTerm(k), truth.TermValue(k), "term ");
 }
 
 }  // namespace

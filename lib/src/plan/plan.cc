@@ -63,8 +63,7 @@ struct Design {
   int size() const { return kNumParameters + static_cast<int>(terms.size()); }
 
   explicit Design(const PlanOptions& o) : options(o) {
-    for (int k = 0; k < kNumTerms; ++k)
-      if (o.terms[k]) terms.push_back(k);
+    for (int k : o.terms) terms.push_back(k);
   }
 
   // The solver state at the nominal calibration moved by `step` along coordinate `c`.
@@ -77,6 +76,7 @@ struct Design {
           {v[kRoll], v[kPitch], v[kYaw]}, v.segment<3>(kTx), v[kPitchOffset], cal.convention);
       with.terms = cal.terms;
       with.range_terms = cal.range_terms;
+      with.first_order = cal.first_order;
       cal = with;
     } else if (c >= kNumParameters) {
       const int t = terms[c - kNumParameters];

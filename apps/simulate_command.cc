@@ -28,6 +28,10 @@ DEFINE_double(tf_arcsec, 0.0, "simulate: true tube flexure TF (arcsec; north_cw)
 DEFINE_double(rc_m, 0.0, "simulate: true laser range constant RC (length unit).");
 DEFINE_double(rs_ppm, 0.0, "simulate: true laser range scale RS (ppm).");
 DEFINE_double(tx_arcsec, 0.0, "simulate: true TX, cot E term (arcsec; north_cw).");
+DEFINE_string(term_truth, "",
+              "simulate: true values of any terms, NAME:VALUE in the term's unit (arcsec for the "
+              "axis, first-order and harmonic terms), e.g. HASA2:1.5,HESE:-20,NRX:3 "
+              "(docs/terms.md; north_cw). A term given here may not also have its own flag.");
 DEFINE_int32(num_targets, 50, "simulate: number of observations.");
 DEFINE_double(min_az_deg, 0.0, "simulate: azimuth span start (deg).");
 DEFINE_double(max_az_deg, 360.0, "simulate: azimuth span end (deg).");
@@ -115,7 +119,21 @@ int RunSimulate() {
     truth.range_terms.constant_m = FLAGS_rc_m;
     truth.range_terms.scale_ppm = FLAGS_rs_ppm;
   }
-  if (truth.terms.Any() && truth.convention != eocal::AzimuthConvention::kNorthClockwise)
+  if (!FLAGS_term_truth.empty()) {
+    std::vector<std::pair<int, double>> values;
+    std::string error;
+    if (!eocal::ParseTermValues(FLAGS_term_truth, &values, &error))
+      throw UsageError("--term_truth: " + error, "give NAME:VALUE,... e.g. HASA2:1.5,HESE:-20");
+    for (const auto& [term, value] : values) {
+      if (truth.TermValue(term) != 0.0)
+        throw UsageError(std::string("--term_truth gives ") + eocal::TermName(term) +
+                             ", which the truth already has (its own flag or --truth)",
+                         "give each term once");
+      truth.SetTermValue(term, value);
+    }
+  }
+  if ((truth.terms.Any() || truth.first_order.Any()) &&
+      truth.convention != eocal::AzimuthConvention::kNorthClockwise)
     throw UsageError("axis terms are defined in the north_cw convention", "drop --azimuth=x_ccw");
   eocal::SimulationOptions sim;
   sim.num_targets = FLAGS_num_targets;
@@ -211,6 +229,7 @@ const Command kSimulateCommand = {
      "tx_arcsec",
      "rc_m",
      "rs_ppm",
+     "term_truth",
      "num_targets",
      "min_az_deg",
      "max_az_deg",

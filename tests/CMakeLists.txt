@@ -34,6 +34,7 @@ set(EOCAL_TEST_SOURCES
   covariance_test.cc
   refine_summary_test.cc
   parameters_test.cc
+  first_order_terms_test.cc
   types_test.cc
   robust_scale_test.cc
   calibrate_test.cc

@@ -55,7 +55,11 @@ TEST(Parameters, OneVocabularyForNamesUnitsAndLists) {
   EXPECT_TRUE(fixed.IsFixed(kYaw) && fixed.IsFixed(kTy) && !fixed.IsFixed(kPitchOffset));
   EXPECT_FALSE(fixed.Parse("yaw", &error));
   EXPECT_THAT(error, HasSubstr(FixableNamesText()));
-  EXPECT_FALSE(fixed.Parse("IE", &error));
+  // TPOINT's =IE: the pitch offset held at 0; IA, AN, AW are parts of the rotation.
+  FixedParameters ie;
+  ASSERT_TRUE(ie.Parse("IE", &error)) << error;
+  EXPECT_TRUE(ie.pitch_offset && ie.pitch_offset_at_zero);
+  EXPECT_FALSE(fixed.Parse("AN", &error));
   EXPECT_THAT(error, HasSubstr("already one of the 7 parameters"));
 }
 

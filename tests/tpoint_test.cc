@@ -476,3 +476,120 @@ TEST(TpointInterop, ExcludeTakesStarNumbers) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// Every TPOINT term list in ../shared/realdata reads, and is written back byte for byte (its
+// layout, order, spelling and '&'/'=' marks).
+TEST(TpointInterop, EveryPublishedTermListReadsAndWritesBackByteForByte) {
+  const std::string root = std::string(EOCAL_SHARED_DIR) + "/realdata/";
+  const char* mods[] = {"lsst_auxtel_20220406/at_20220406_fauto.mod",
+                        "lsst_auxtel_20220406/at_20220406_ia_ie_an_aw_tx10_ca.mod",
+                        "lsst_auxtel_20200219/at_20200219_fauto.mod",
+                        "lsst_auxtel_20200219/at_20200219_manual.mod",
+                        "lsst_auxtel_20200125/at_20200125_fauto.mod",
+                        "lsst_auxtel_20200125/at_20200125_manual_try1.mod",
+                        "lsst_auxtel_20200125/at_20200125_manual_same_coeff_as_before.mod"};
+  if (!eocal_test::FileExists(root + mods[0])) GTEST_SKIP() << "../shared/realdata is not present";
+  for (const char* mod : mods) {
+    SCOPED_TRACE(mod);
+    const std::string text = ReadFileToString(root + mod);
+    const TpointTermList list = ParseTpointTermList(text, mod);
+    EXPECT_EQ(FormatTpointTermList(list), text);
+    // Through a record (what `eocal apply` and Python read) and back.
+    const CalibrationRecord record = RecordFromTermList(list, mod);
+    TpointTermList again = TermListOfRecord(record, list.caption, false);
+    for (size_t k = 0; k < list.terms.size(); ++k) {
+      ASSERT_LT(k, again.terms.size());
+      EXPECT_EQ(again.terms[k].first, list.terms[k].first);
+      EXPECT_NEAR(again.terms[k].second.first, list.terms[k].second.first, 5e-5);
+      EXPECT_EQ(again.MarkOf(k), list.MarkOf(k));
+    }
+  }
+}
+
+struct PublishedFit {
+  const char *data, *mod, *terms, *fix, *exclude;
+};
+
+// Fits a run with exactly a published model's terms and fixes (`eocal calibrate --loss=none
+// --tpoint_output`): every value within 0.3 of its published sigma, the sigmas within 2%, the
+// sky RMS within 1% and the star count equal.
+void ExpectReproduces(const PublishedFit& f) {
+  const std::string root = std::string(EOCAL_SHARED_DIR) + "/realdata/";
+  const std::string out = eocal_test::TempDir() + "/fit.mod";
+  const auto r = eocal_test::RunEocal("calibrate --observations=" + root + f.data + " --terms=" +
+                                      f.terms + (*f.fix ? std::string(" --fix=") + f.fix : "") +
+                                      (*f.exclude ? std::string(" --exclude=") + f.exclude : "") +
+                                      " --loss=none --allow_unusable --tpoint_output=" + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const TpointTermList ours = ParseTpointTermList(ReadFileToString(out), out);
+  const TpointTermList ref = ParseTpointTermList(ReadFileToString(root + f.mod), f.mod);
+  EXPECT_EQ(ours.num_observations, ref.num_observations);
+  EXPECT_EQ(ours.caption, ref.caption);
+  EXPECT_NEAR(ours.sky_rms_arcsec, ref.sky_rms_arcsec, 0.01 * ref.sky_rms_arcsec);
+  std::map<std::string, std::pair<double, double>> a;
+  for (const auto& [name, vs] : ours.terms) a[name] = vs;
+  for (size_t k = 0; k < ref.terms.size(); ++k) {
+    const auto& [name, vs] = ref.terms[k];
+    ASSERT_TRUE(a.count(name)) << name;
+    if (ref.MarkOf(k) == '=') {
+      EXPECT_EQ(a.at(name).first, vs.first) << name;
+      continue;
+    }
+    EXPECT_NEAR(a.at(name).first, vs.first, 0.3 * vs.second) << name;
+    EXPECT_NEAR(a.at(name).second, vs.second, 0.02 * vs.second) << name;
+  }
+}
+
+// TPOINT's automatic (fauto) 17-term model of AuxTel 2022: IE and NPAE held at 0, star [0039]
+// left out (its T line counts 53 of the 54).
+TEST(TpointInterop, ReproducesTheAuxTel2022HarmonicModel) {
+  if (!eocal_test::FileExists(std::string(EOCAL_SHARED_DIR) + "/realdata/lsst_auxtel_20220406"))
+    GTEST_SKIP() << "../shared/realdata is not present";
+  ExpectReproduces({"lsst_auxtel_20220406/AT_point_data_20220406_tw004_corr.dat",
+                    "lsst_auxtel_20220406/at_20220406_fauto.mod",
+                    "HASA2,HACA3,HESA2,HECA2,HESA3,HECA4,HESE,HECE3,NPAE,CA,HSSE5,TF,TX10",
+                    "IE,NPAE", "39"});
+}
+
+// The 2020-02-19 manual model with the Nasmyth rotator terms NRX and NRY.
+TEST(TpointInterop, ReproducesTheAuxTel2020NasmythModel) {
+  if (!eocal_test::FileExists(std::string(EOCAL_SHARED_DIR) + "/realdata/lsst_auxtel_20200219"))
+    GTEST_SKIP() << "../shared/realdata is not present";
+  ExpectReproduces({"lsst_auxtel_20200219/AT_point_file_20200219T031756.dat",
+                    "lsst_auxtel_20200219/at_20200219_manual.mod", "CA,NRX,NRY", "", ""});
+}
+
+// A list written from a harmonic fit reads back (apply's and Python's reader) to the same numbers,
+// and applying it gives the fit's directions.
+TEST(TpointInterop, HarmonicTermListReadsBackToTheFit) {
+  const std::string dir = eocal_test::TempDir();
+  const auto sim = eocal_test::RunEocal(
+      "simulate --directions --num_targets=120 --min_el_deg=15 --max_el_deg=85 "
+      "--angle_noise_arcsec=1 --tx=0 --ty=0 --tz=0 --term_truth=HASA2:2,HECE3:-15,NRX:4 "
+      "--output=" + dir + "/stars.csv");
+  ASSERT_EQ(sim.exit_code, 0) << sim.output;
+  const auto fit = eocal_test::RunEocal("calibrate --observations=" + dir +
+                                        "/stars.csv --terms=HASA2,HECE3,NRX --loss=none "
+                                        "--output=" + dir + "/fit.json --tpoint_output=" + dir +
+                                        "/fit.mod");
+  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  const CalibrationRecord json = ReadCalibrationJson(dir + "/fit.json");
+  const CalibrationRecord mod =
+      RecordFromTermList(ParseTpointTermList(ReadFileToString(dir + "/fit.mod"), "fit.mod"),
+                         "fit.mod");
+  for (const char* name : {"HASA2", "HECE3", "NRX"})
+    EXPECT_NEAR(mod.calibration.TermValue(FindTerm(name)),
+                json.calibration.TermValue(FindTerm(name)), 5e-5)
+        << name;
+  for (const Eigen::Vector2d ae : {Eigen::Vector2d(10, 20), Eigen::Vector2d(200, 70)})
+    EXPECT_LT((DirectionInLocal(mod.calibration, ae[0], ae[1]) -
+               DirectionInLocal(json.calibration, ae[0], ae[1]))
+                  .norm(),
+              1e-9);
+}
+
+}  // namespace
+}  // namespace eocal

@@ -145,6 +145,11 @@ bool AnyFirstOrderTerm(const TermSet& terms);
 // RC, RS, the first-order terms and the harmonics. IA, IE, AN, AW are rejected with an explanation (they are the rotation and the pitch
 // offset), so are unknown names. Returns false and sets *error on failure.
 bool ParseTermList(const std::string& list, TermSet* terms, std::string* error);
+// Parses "NAME:VALUE,..." (a term's value in its unit, e.g. "HASA2:1.5,HESE:-20,CA:30") into
+// (term, value) pairs in the listed order; every name once, every value finite and within the
+// term's bound. Returns false and sets *error on failure.
+bool ParseTermValues(const std::string& list, std::vector<std::pair<int, double>>* values,
+                     std::string* error);
 // "CA, NPAE, TF, TX, RC, RS, ACEC, ACES, ECEC, ECES, NRX, NRY and TPOINT's harmonics H...".
 std::string TermNamesText();
 

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <mutex>
 #include <string>
@@ -223,6 +224,43 @@ bool ParseTermList(const std::string& list, TermSet* terms, std::string* error) 
           return false;
         }
         terms->Set(k, true, name);
+        return true;
+      },
+      error);
+}
+
+bool ParseTermValues(const std::string& list, std::vector<std::pair<int, double>>* values,
+                     std::string* error) {
+  values->clear();
+  std::vector<std::string> names;
+  return ForEachName(
+      list,
+      [&](const std::string& item) {
+        const size_t colon = item.find(':');
+        const std::string name = item.substr(0, colon);
+        if (colon == std::string::npos) {
+          *error = "'" + item + "': expected NAME:VALUE (e.g. HASA2:1.5)";
+          return false;
+        }
+        const int k = FindTerm(name);
+        if (k < 0) {
+          *error = UnknownTermText(name);
+          return false;
+        }
+        for (const auto& [term, value] : *values)
+          if (term == k) {
+            *error = name + " is given twice in '" + list + "'";
+            return false;
+          }
+        const std::string text = item.substr(colon + 1);
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (text.empty() || end == nullptr || *end != '\0' || !IsPlausibleValue(InfoOfTerm(k), v)) {
+          *error = "'" + item + "': the value must be a finite number within +-" +
+                   FormatTermNumber(InfoOfTerm(k).max_abs) + " " + InfoOfTerm(k).unit;
+          return false;
+        }
+        values->push_back({k, v});
         return true;
       },
       error);

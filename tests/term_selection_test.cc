@@ -12,6 +12,8 @@
 #include "eocal/csv_reader.h"
 #include "eocal/simulate.h"
 #include "eocal/tpoint.h"
+#include <nlohmann/json.hpp>
+
 #include "io/file_text.h"
 #include "test_support.h"
 
@@ -32,7 +34,12 @@ TEST(TermSelection, FindsThePlantedTermsAndNoOther) {
   sim.seed = 3;
   RefineOptions base;
   base.loss = LossType::kNone;
-  const TermSelection ts = SelectTerms(base, Simulate(sim, truth).observations, {});
+  // Among the classic terms (with the harmonics, cos 2E fits this noise as well as TF's cos E
+  // with the pitch offset: the data cannot tell them apart).
+  TermSelectionOptions classic;
+  std::string error;
+  ASSERT_TRUE(ParseTermList("CA,NPAE,TF,TX", &classic.candidates, &error)) << error;
+  const TermSelection ts = SelectTerms(base, Simulate(sim, truth).observations, classic);
   EXPECT_EQ(SelectedTermsText(ts.selected), "CA TF");
   ASSERT_GE(ts.path.size(), 3u);
   EXPECT_EQ(ts.path.front().action, TermSelectionStep::Action::kStart);
@@ -113,7 +120,41 @@ TEST(TermSelection, AuxTelRunsChooseNoTermTpointFoundInsignificant) {
   const ObservationSet feb = ReadTpointIndat(root + runs[2].data, {}).observations;
   RefineOptions o;
   o.loss = LossType::kNone;
-  EXPECT_EQ(SelectedTermsText(SelectTerms(o, feb, {}).selected), "NPAE");
+  TermSelectionOptions classic;
+  std::string error;
+  ASSERT_TRUE(ParseTermList("CA,NPAE,TF,TX", &classic.candidates, &error)) << error;
+  EXPECT_EQ(SelectedTermsText(SelectTerms(o, feb, classic).selected), "NPAE");
+}
+
+// Over the whole vocabulary (the default candidates, harmonics to frequency 5), the AuxTel 2022
+// run (star [0039] left out, as TPOINT did) reaches at most 1.45" with every chosen term at
+// |t| >= 3, and its 10-fold cross-validated pointing error is no worse than that of TPOINT's
+// 17-term fauto model fitted by eocal: the extra terms are real, not over-fitting.
+TEST(TermSelection, AuxTel2022ReachesTpointsHarmonicFitWithoutOverfitting) {
+  const std::string dir = std::string(EOCAL_SHARED_DIR) + "/realdata/lsst_auxtel_20220406";
+  const std::string data = dir + "/AT_point_data_20220406_tw004_corr.dat";
+  if (!eocal_test::FileExists(data)) GTEST_SKIP() << "../shared/realdata is not present";
+  const std::string out = eocal_test::TempDir();
+  auto run = [&](const std::string& terms, const std::string& json) {
+    const auto r = eocal_test::RunEocal("calibrate --observations=" + data + " --exclude=39 " +
+                                        terms + " --loss=none --cross_validate=10 --output=" +
+                                        out + "/" + json);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return nlohmann::json::parse(ReadFileToString(out + "/" + json));
+  };
+  const auto autofit = run("--terms=auto", "auto.json");
+  const auto fauto = run(
+      "--terms=HASA2,HACA3,HESA2,HECA2,HESA3,HECA4,HESE,HECE3,NPAE,CA,HSSE5,TF,TX10 "
+      "--fix=IE,NPAE",
+      "fauto.json");
+  EXPECT_LE(autofit["sky_rms_arcsec"].get<double>(), 1.45);
+  EXPECT_NEAR(fauto["sky_rms_arcsec"].get<double>(), 1.3005, 0.013);
+  for (const auto& [name, term] : autofit["terms"].items())
+    EXPECT_GE(std::abs(term["t_statistic"].get<double>()), 3.0) << name;
+  EXPECT_GE(autofit["terms"].size(), 5u);
+  EXPECT_EQ(autofit["predicted_pointing"]["source"], "cross-validation");
+  EXPECT_LE(autofit["predicted_pointing"]["rms_arcsec"].get<double>(),
+            fauto["predicted_pointing"]["rms_arcsec"].get<double>());
 }
 
 }  // namespace

@@ -112,6 +112,9 @@ class TermSet {
       set_->Set(term_, on);
       return *this;
     }
+    // `a[x] = a[y] = true` sets both (a membership, not a reference, is assigned).
+    Ref& operator=(const Ref& other) { return *this = static_cast<bool>(other); }
+    Ref(const Ref&) = default;
 
    private:
     TermSet* set_;

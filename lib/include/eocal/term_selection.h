@@ -7,7 +7,13 @@
 //                                       chi2 the sum of squared whitened residuals)
 // most among the candidates and is significant (|value / sigma| >= t_threshold); a term in the
 // model whose |t| falls below the threshold leaves. A candidate correlated beyond
-// max_correlation with a term already in the model is held out (the data cannot separate them).
+// max_correlation with a term already in the model, in the covariance of the fit of both (the
+// model with the candidate), is held out (the data cannot separate them).
+//
+// The default candidates (north_cw): CA NPAE TF TX; the harmonics of the results A, E and S with
+// one component, the sine or cosine of A or E at frequencies 1 to max_harmonic_frequency (4 x 3
+// x max_harmonic_frequency terms; Z results are E results with the opposite sign); the encoder
+// centring terms ACEC ACES ECEC ECES; and RC RS with laser ranges.
 // The selection runs on the base fit's inliers with plain least squares (so that every model is
 // judged on the same observations); the final fit with the chosen terms uses the given options.
 #ifndef EOCAL_TERM_SELECTION_H_
@@ -23,9 +29,10 @@
 namespace eocal {
 
 struct TermSelectionOptions {
-  TermSet candidates{};  // empty: CA, NPAE, TF, TX (north_cw), and RC, RS with laser ranges
+  TermSet candidates{};  // empty: the default candidates above
   double t_threshold = 3.0;
   double max_correlation = 0.95;
+  int max_harmonic_frequency = 5;  // of the default candidates (0: no harmonics)
 };
 
 struct TermSelectionStep {
@@ -50,6 +57,10 @@ struct TermSelection {
 // Refine() does.
 TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
                           const TermSelectionOptions& options);
+
+// The default candidates for `set` (above).
+TermSet DefaultTermCandidates(const RefineOptions& base, const ObservationSet& set,
+                              int max_harmonic_frequency);
 
 // "CA NPAE TF" (the selected terms) or "none".
 std::string SelectedTermsText(const TermSet& terms);

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "eocal/error.h"
+#include "eocal/first_order_terms.h"
 
 namespace eocal {
 
@@ -26,9 +27,28 @@ const char* TermSelectionActionName(TermSelectionStep::Action action) {
 
 std::string SelectedTermsText(const TermSet& terms) {
   std::string out;
-  for (int k = 0; k < kNumTerms; ++k)
-    if (terms[k]) out += std::string(out.empty() ? "" : " ") + TermName(k);
+  for (int k : terms) out += std::string(out.empty() ? "" : " ") + terms.Spelling(k);
   return out.empty() ? "none" : out;
+}
+
+TermSet DefaultTermCandidates(const RefineOptions& base, const ObservationSet& set,
+                              int max_harmonic_frequency) {
+  TermSet c;
+  if (set.convention == AzimuthConvention::kNorthClockwise) {
+    for (int k = kTermCA; k <= kTermTX; ++k) c.Set(k);
+    for (char result : {'A', 'E', 'S'})
+      for (char function : {'S', 'C'})
+        for (char coordinate : {'A', 'E'})
+          for (int f = 1; f <= max_harmonic_frequency; ++f) {
+            HarmonicTerm h;
+            h.result = result;
+            h.components.push_back({function, coordinate, f});
+            c.Set(HarmonicTermId(h));
+          }
+    for (int k = kTermACEC; k <= kTermECES; ++k) c.Set(k);
+  }
+  if (base.use_ranges && set.AnyHasGimbalRange()) c.Set(kTermRC), c.Set(kTermRS);
+  return c;
 }
 
 namespace {
@@ -63,25 +83,24 @@ std::string Format(const char* format, double a, double b = 0.0) {
   return buf;
 }
 
+// The row of `name` in a fit's covariance of every fitted quantity, or -1.
+int CovarianceRow(const RefineResult& r, const std::string& name) {
+  for (size_t k = 0; k < r.full_covariance_names.size(); ++k)
+    if (r.full_covariance_names[k] == name) return static_cast<int>(k);
+  return -1;
+}
+
 // True when `term` is correlated beyond max_correlation with a term of `model` (*with_what names
-// it): the pairwise correlation from the fits of `term` alone and with each model term.
-bool CorrelatedWithModel(const RefineOptions& ls, const ObservationSet& set, const TermSet& model,
-                         int term, double max_correlation, std::string* with_what) {
-  // The variance inflation of `term` when each model term is added: sigma_with^2 / sigma_alone^2
-  // = 1 / (1 - rho^2) for a pair, so rho^2 = 1 - sigma_alone^2 / sigma_with^2.
-  TermSet alone{};
-  alone[term] = true;
-  const Fit a = FitTerms(ls, set, alone);
-  const TermEstimate* ea = FindTermEstimate(a.result.terms, term);
-  for (int k = 0; k < kNumTerms; ++k) {
-    if (!model[k]) continue;
-    TermSet pair = alone;
-    pair[k] = true;
-    const Fit p = FitTerms(ls, set, pair);
-    const TermEstimate* ep = FindTermEstimate(p.result.terms, term);
-    if (!ea || !ep || !ea->sigma.value || !ep->sigma.value || *ep->sigma.value <= 0) continue;
-    const double ratio = *ea->sigma.value / *ep->sigma.value;
-    const double rho = std::sqrt(std::max(0.0, 1.0 - ratio * ratio));
+// it), in the covariance of `joint`, the fit of the model with `term`: one fit, one sigma0.
+bool CorrelatedWithModel(const Fit& joint, const TermSet& model, int term, double max_correlation,
+                         std::string* with_what) {
+  const Eigen::MatrixXd& c = joint.result.full_covariance;
+  const int a = CovarianceRow(joint.result, TermName(term));
+  if (a < 0) return false;
+  for (int k : model) {
+    const int b = CovarianceRow(joint.result, TermName(k));
+    if (b < 0 || !(c(a, a) > 0.0) || !(c(b, b) > 0.0)) continue;
+    const double rho = std::abs(c(a, b)) / std::sqrt(c(a, a) * c(b, b));
     if (rho > max_correlation) {
       *with_what = std::string(TermName(k)) + Format(" (correlation %.3f)", rho);
       return true;
@@ -96,12 +115,8 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
                           const TermSelectionOptions& options) {
   TermSelection out;
   out.candidates = options.candidates;
-  if (!AnyTerm(out.candidates)) {
-    const bool axis = set.convention == AzimuthConvention::kNorthClockwise;
-    const bool ranges = base.use_ranges && set.AnyHasGimbalRange();
-    for (int k = kTermCA; k <= kTermTX; ++k) out.candidates[k] = axis;
-    out.candidates[kTermRC] = out.candidates[kTermRS] = ranges;
-  }
+  if (!AnyTerm(out.candidates))
+    out.candidates = DefaultTermCandidates(base, set, options.max_harmonic_frequency);
   // The base fit (the user's loss) decides the inliers; the selection compares plain
   // least-squares fits on them.
   RefineOptions b = base;
@@ -134,11 +149,11 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
   Fit current = FitTerms(ls, inliers, model);
   out.path.push_back({TermSelectionStep::Action::kStart, -1, current.bic, 0.0,
                       current.result.statistics.sky_rms_arcsec, "the 7 parameters"});
-  for (int round = 0; round < 2 * kNumTerms; ++round) {
+  for (int round = 0; round < 2 * out.candidates.size(); ++round) {
     int best = -1;
     Fit best_fit;
-    for (int k = 0; k < kNumTerms; ++k) {
-      if (!out.candidates[k] || model[k] || held[k]) continue;
+    for (int k : out.candidates) {
+      if (model[k] || held[k]) continue;
       TermSet trial = model;
       trial[k] = true;
       Fit f = FitTerms(ls, inliers, trial);
@@ -147,14 +162,14 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
     }
     if (best < 0) break;
     std::string with;
-    if (CorrelatedWithModel(ls, inliers, model, best, options.max_correlation, &with)) {
+    if (CorrelatedWithModel(best_fit, model, best, options.max_correlation, &with)) {
       held[best] = true;
       out.path.push_back({TermSelectionStep::Action::kHoldOut, best, current.bic,
                           AbsT(best_fit, best), current.result.statistics.sky_rms_arcsec,
                           "too correlated with " + with + " to separate"});
       continue;
     }
-    model[best] = true;
+    model.Set(best);
     out.path.push_back({TermSelectionStep::Action::kEnter, best, best_fit.bic, AbsT(best_fit, best),
                         best_fit.result.statistics.sky_rms_arcsec,
                         Format("BIC %.1f -> %.1f", current.bic, best_fit.bic) +
@@ -163,11 +178,11 @@ TermSelection SelectTerms(const RefineOptions& base, const ObservationSet& set,
     // Backward: the least significant term leaves while one is below the threshold.
     while (true) {
       int weakest = -1;
-      for (int k = 0; k < kNumTerms; ++k)
-        if (model[k] && (weakest < 0 || AbsT(current, k) < AbsT(current, weakest))) weakest = k;
+      for (int k : model)
+        if (weakest < 0 || AbsT(current, k) < AbsT(current, weakest)) weakest = k;
       if (weakest < 0 || AbsT(current, weakest) >= options.t_threshold) break;
       const double t = AbsT(current, weakest);
-      model[weakest] = false;
+      model.Set(weakest, false);
       held[weakest] = true;  // not offered again: the path stays finite
       current = FitTerms(ls, inliers, model);
       out.path.push_back({TermSelectionStep::Action::kLeave, weakest, current.bic, t,

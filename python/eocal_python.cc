@@ -197,7 +197,7 @@ Calibration MakeCalibration(double roll_deg, double pitch_deg, double yaw_deg, d
 
 py::dict TermsOf(const Calibration& c) {
   py::dict d;
-  for (int t = 0; t < eocal::kNumTerms; ++t)
+  for (int t : eocal::TermIdsOf(c))
     if (c.TermValue(t) != 0.0) d[eocal::TermName(t)] = c.TermValue(t);
   return d;
 }
@@ -246,12 +246,16 @@ Calibration(roll_deg=0, pitch_deg=0, yaw_deg=0, tx=0, ty=0, tz=0, pitch_offset_d
           [](const Calibration& c) {
             std::vector<double> terms;
             for (int t = 0; t < eocal::kNumTerms; ++t) terms.push_back(c.TermValue(t));
+            std::vector<std::pair<std::string, double>> first_order;
+            for (size_t k = 0; k < c.first_order.ids.size(); ++k)
+              first_order.push_back({eocal::TermName(c.first_order.ids[k]), c.first_order.arcsec[k]});
             return py::make_tuple(Eigen::Matrix3d(c.local_from_gimbal),
                                   Eigen::Vector3d(c.translation_in_gimbal), c.pitch_offset_deg,
-                                  eocal::AzimuthConventionName(c.convention), terms);
+                                  eocal::AzimuthConventionName(c.convention), terms, first_order);
           },
           [](const py::tuple& t) {
-            if (t.size() != 5) throw eocal::Error("not a pickled eocal.Calibration");
+            if (t.size() != 5 && t.size() != 6)
+              throw eocal::Error("not a pickled eocal.Calibration");
             Calibration c;
             c.local_from_gimbal = t[0].cast<Eigen::Matrix3d>();
             c.translation_in_gimbal = t[1].cast<Eigen::Vector3d>();
@@ -260,6 +264,11 @@ Calibration(roll_deg=0, pitch_deg=0, yaw_deg=0, tx=0, ty=0, tz=0, pitch_offset_d
             const auto terms = t[4].cast<std::vector<double>>();
             for (int k = 0; k < eocal::kNumTerms && k < static_cast<int>(terms.size()); ++k)
               c.SetTermValue(k, terms[k]);
+            if (t.size() == 6)
+              for (const auto& [name, v] : t[5].cast<std::vector<std::pair<std::string, double>>>()) {
+                if (eocal::FindTerm(name) < 0) throw eocal::Error("not a pickled eocal.Calibration");
+                c.SetTermValue(eocal::FindTerm(name), v);
+              }
             return c;
           }))
       .def("__repr__", [](const Calibration& c) {
@@ -272,7 +281,7 @@ Calibration(roll_deg=0, pitch_deg=0, yaw_deg=0, tx=0, ty=0, tz=0, pitch_offset_d
                       e.roll_deg, e.pitch_deg, e.yaw_deg, t.x(), t.y(), t.z(), c.pitch_offset_deg,
                       eocal::AzimuthConventionName(c.convention));
         std::string s = buf;
-        for (int k = 0; k < eocal::kNumTerms; ++k)
+        for (int k : eocal::TermIdsOf(c))
           if (c.TermValue(k) != 0.0)
             s.insert(s.size() - 1,
                      std::string(", ") + eocal::TermName(k) + " " + std::to_string(c.TermValue(k)));

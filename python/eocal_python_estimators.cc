@@ -187,8 +187,7 @@ void BindResultAnalyses(py::class_<Result>* result) {
             if (!r.record.term_selection) return py::none();
             const eocal::TermSelection& ts = *r.record.term_selection;
             py::list selected, path;
-            for (int k = 0; k < eocal::kNumTerms; ++k)
-              if (ts.selected[k]) selected.append(eocal::TermName(k));
+            for (int k : ts.selected) selected.append(eocal::TermName(k));
             for (const eocal::TermSelectionStep& s : ts.path) {
               py::dict d;
               d["action"] = eocal::TermSelectionActionName(s.action);

@@ -107,8 +107,8 @@ def test_an_option_is_the_same_through_the_three_front_ends(survey, name):
     assert run.returncode == 0, run.stderr
     batch = json.loads((case / "out" / "s.json").read_text())["options"]
     assert cli == py == batch
-    # The value took effect (terms and fix in the table's order and spelling).
-    expected = {"terms": "CA,RC", "fix": "tz,pitch_offset"}.get(name, value)
+    # The value took effect (terms in the order and spelling listed, fix in the table's order).
+    expected = {"terms": "RC,CA", "fix": "tz,pitch_offset"}.get(name, value)
     recorded = cli[name]
     if isinstance(expected, float):
         assert recorded == pytest.approx(expected, rel=1e-15)

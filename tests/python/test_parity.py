@@ -189,3 +189,39 @@ def test_length_unit_names_lengths(tmp_path):
     with pytest.raises(eocal.Error, match="length unit"):
         eocal.read_observations(os.path.join(os.path.dirname(__file__), "..", "data",
                                              "paper_example.csv"), length_unit="metres 2")
+
+
+def test_harmonic_terms_through_python_match_the_cli(tmp_path):
+    """TPOINT's harmonic and Nasmyth terms: fitted from Python as from the CLI, term lists with
+    them read back, and every published .mod of ../shared/realdata read."""
+    stars = str(tmp_path / "stars.csv")
+    subprocess.run([EOCAL, "simulate", "--directions", "--num_targets=120", "--min_el_deg=15",
+                    "--max_el_deg=85", "--angle_noise_arcsec=1", "--tx=0", "--ty=0", "--tz=0",
+                    "--term_truth=HASA2:2,HECE3:-15,NRX:4", "--output=" + stars],
+                   check=True, capture_output=True)
+    cli_json = str(tmp_path / "cli.json")
+    subprocess.run([EOCAL, "calibrate", "--observations=" + stars, "--terms=HASA2,HECE3,NRX",
+                    "--loss=none", "--output=" + cli_json], check=True, capture_output=True)
+    cli = json.loads(open(cli_json).read())
+    r = eocal.refine(eocal.read_observations(stars), terms=["HASA2", "HECE3", "NRX"], loss="none")
+    for name in ("HASA2", "HECE3", "NRX"):
+        assert r.calibration.terms[name] == pytest.approx(cli["terms"][name]["value_arcsec"],
+                                                          abs=1e-6)
+        assert r.calibration.terms[name] == pytest.approx(
+            {"HASA2": 2, "HECE3": -15, "NRX": 4}[name], abs=5 * r.sigma[name + "_arcsec"])
+    assert pickle.loads(pickle.dumps(r.calibration)).terms == r.calibration.terms
+    mod = str(tmp_path / "h.mod")
+    eocal.write_tpoint(mod, r)
+    back = eocal.read_calibration(mod)
+    for name in ("HASA2", "HECE3", "NRX"):
+        assert back.calibration.terms[name] == pytest.approx(r.calibration.terms[name], abs=1e-4)
+    realdata = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "realdata")
+    mods = [os.path.join(d, f) for d, _, fs in os.walk(realdata) for f in fs if f.endswith(".mod")]
+    if not mods:
+        pytest.skip("../shared/realdata is not present")
+    for path in mods:
+        listed = eocal.read_tpoint(path)
+        cal = eocal.read_calibration(path).calibration
+        for name in listed["terms"]:
+            if name not in ("IA", "IE", "AN", "AW"):
+                assert name.replace("TX10", "TX") in cal.terms or listed["terms"][name][0] == 0

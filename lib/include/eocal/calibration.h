@@ -82,6 +82,9 @@ Eigen::Vector3d GimbalDirectionOfReading(const Calibration& calibration, double 
 Eigen::Vector3d GimbalDirectionOfReadingAt(const Calibration& calibration, double az_deg,
                                            double el_deg,
                                            const Eigen::Vector3d& observed_in_local);
+// Every term a calibration can hold a value of: CA NPAE TF TX RC RS, then its first-order terms in
+// their order.
+std::vector<int> TermIdsOf(const Calibration& calibration);
 // Whether the calibration has any term beyond the 7 parameters.
 bool HasAnyTerm(const Calibration& calibration);
 

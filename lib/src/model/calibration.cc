@@ -49,6 +49,13 @@ Eigen::Matrix<double, 7, 1> Calibration::ParameterVector() const {
   return v;
 }
 
+std::vector<int> TermIdsOf(const Calibration& c) {
+  std::vector<int> ids;
+  for (int k = 0; k < kNumTerms; ++k) ids.push_back(k);
+  ids.insert(ids.end(), c.first_order.ids.begin(), c.first_order.ids.end());
+  return ids;
+}
+
 bool HasAnyTerm(const Calibration& c) {
   return c.terms.Any() || c.range_terms.Any() || c.first_order.Any();
 }

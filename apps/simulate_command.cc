@@ -66,6 +66,23 @@ std::string FormatNumber(double v) {
   return buf;
 }
 
+
+// --term_truth: any term's true value (NAME:VALUE,...), each not already in the truth.
+void AddTermTruth(eocal::Calibration* truth) {
+  if (FLAGS_term_truth.empty()) return;
+  std::vector<std::pair<int, double>> values;
+  std::string error;
+  if (!eocal::ParseTermValues(FLAGS_term_truth, &values, &error))
+    throw UsageError("--term_truth: " + error, "give NAME:VALUE,... e.g. HASA2:1.5,HESE:-20");
+  for (const auto& [term, value] : values) {
+    if (truth->TermValue(term) != 0.0)
+      throw UsageError(std::string("--term_truth gives ") + eocal::TermName(term) +
+                           ", which the truth already has (its own flag or --truth)",
+                       "give each term once");
+    truth->SetTermValue(term, value);
+  }
+}
+
 }  // namespace
 
 int RunSimulate() {
@@ -119,19 +136,7 @@ int RunSimulate() {
     truth.range_terms.constant_m = FLAGS_rc_m;
     truth.range_terms.scale_ppm = FLAGS_rs_ppm;
   }
-  if (!FLAGS_term_truth.empty()) {
-    std::vector<std::pair<int, double>> values;
-    std::string error;
-    if (!eocal::ParseTermValues(FLAGS_term_truth, &values, &error))
-      throw UsageError("--term_truth: " + error, "give NAME:VALUE,... e.g. HASA2:1.5,HESE:-20");
-    for (const auto& [term, value] : values) {
-      if (truth.TermValue(term) != 0.0)
-        throw UsageError(std::string("--term_truth gives ") + eocal::TermName(term) +
-                             ", which the truth already has (its own flag or --truth)",
-                         "give each term once");
-      truth.SetTermValue(term, value);
-    }
-  }
+  AddTermTruth(&truth);
   if ((truth.terms.Any() || truth.first_order.Any()) &&
       truth.convention != eocal::AzimuthConvention::kNorthClockwise)
     throw UsageError("axis terms are defined in the north_cw convention", "drop --azimuth=x_ccw");

@@ -248,7 +248,8 @@ Calibration(roll_deg=0, pitch_deg=0, yaw_deg=0, tx=0, ty=0, tz=0, pitch_offset_d
             for (int t = 0; t < eocal::kNumTerms; ++t) terms.push_back(c.TermValue(t));
             std::vector<std::pair<std::string, double>> first_order;
             for (size_t k = 0; k < c.first_order.ids.size(); ++k)
-              first_order.push_back({eocal::TermName(c.first_order.ids[k]), c.first_order.arcsec[k]});
+              first_order.push_back(
+                  {eocal::TermName(c.first_order.ids[k]), c.first_order.arcsec[k]});
             return py::make_tuple(Eigen::Matrix3d(c.local_from_gimbal),
                                   Eigen::Vector3d(c.translation_in_gimbal), c.pitch_offset_deg,
                                   eocal::AzimuthConventionName(c.convention), terms, first_order);
@@ -265,8 +266,10 @@ Calibration(roll_deg=0, pitch_deg=0, yaw_deg=0, tx=0, ty=0, tz=0, pitch_offset_d
             for (int k = 0; k < eocal::kNumTerms && k < static_cast<int>(terms.size()); ++k)
               c.SetTermValue(k, terms[k]);
             if (t.size() == 6)
-              for (const auto& [name, v] : t[5].cast<std::vector<std::pair<std::string, double>>>()) {
-                if (eocal::FindTerm(name) < 0) throw eocal::Error("not a pickled eocal.Calibration");
+              for (const auto& [name, v] :
+                   t[5].cast<std::vector<std::pair<std::string, double>>>()) {
+                if (eocal::FindTerm(name) < 0)
+                  throw eocal::Error("not a pickled eocal.Calibration");
                 c.SetTermValue(eocal::FindTerm(name), v);
               }
             return c;

@@ -92,9 +92,11 @@ TEST(FirstOrderTerms, CommandAndLocationInvertEachOther) {
                                               0.05, AzimuthConvention::kNorthClockwise);
   c.terms.arcsec[kCA] = 30.0;
   for (const auto& [name, v] : {std::pair<const char*, double>{"HASA2", 40.0},
-                                {"HESE", -200.0}, {"NRY", 25.0}, {"ACEC", 15.0}})
+                                {"HESE", -200.0},
+                                {"NRY", 25.0},
+                                {"ACEC", 15.0}})
     c.SetTermValue(FindTerm(name), v);
-  for (const Eigen::Vector3d x : {Eigen::Vector3d(300, 800, 120), Eigen::Vector3d(-900, -40, 30),
+  for (const Eigen::Vector3d& x : {Eigen::Vector3d(300, 800, 120), Eigen::Vector3d(-900, -40, 30),
                                   Eigen::Vector3d(50, -60, 400)}) {
     const GimbalReading cmd = GimbalCommandForTarget(c, x);
     EXPECT_LT((TargetInLocal(c, cmd) - x).norm(), 1e-7 * x.norm()) << x.transpose();
@@ -106,8 +108,8 @@ TEST(FirstOrderTerms, CommandAndLocationInvertEachOther) {
 // A star run with six planted harmonics (1" noise): each recovered within 3 sigma; the same run
 // without them leaves a sky RMS well above the noise.
 TEST(FirstOrderTerms, SimulatedStarRunRecoversPlantedHarmonics) {
-  Calibration truth = Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d::Zero(),
-                                                  -0.05, AzimuthConvention::kNorthClockwise);
+  Calibration truth = Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d::Zero(), -0.05,
+                                                  AzimuthConvention::kNorthClockwise);
   const std::pair<const char*, double> planted[] = {{"HASA2", 1.5},  {"HACA3", -2.5},
                                                     {"HESA2", 1.2},  {"HECE3", -20.0},
                                                     {"HSSE5", -0.9}, {"HZCZ2SA", 3.0}};

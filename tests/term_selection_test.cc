@@ -7,13 +7,12 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "eocal/csv_reader.h"
 #include "eocal/simulate.h"
 #include "eocal/tpoint.h"
-#include <nlohmann/json.hpp>
-
 #include "io/file_text.h"
 #include "test_support.h"
 
@@ -136,17 +135,17 @@ TEST(TermSelection, AuxTel2022ReachesTpointsHarmonicFitWithoutOverfitting) {
   if (!eocal_test::FileExists(data)) GTEST_SKIP() << "../shared/realdata is not present";
   const std::string out = eocal_test::TempDir();
   auto run = [&](const std::string& terms, const std::string& json) {
-    const auto r = eocal_test::RunEocal("calibrate --observations=" + data + " --exclude=39 " +
-                                        terms + " --loss=none --cross_validate=10 --output=" +
-                                        out + "/" + json);
+    const auto r =
+        eocal_test::RunEocal("calibrate --observations=" + data + " --exclude=39 " + terms +
+                             " --loss=none --cross_validate=10 --output=" + out + "/" + json);
     EXPECT_EQ(r.exit_code, 0) << r.output;
     return nlohmann::json::parse(ReadFileToString(out + "/" + json));
   };
   const auto autofit = run("--terms=auto", "auto.json");
-  const auto fauto = run(
-      "--terms=HASA2,HACA3,HESA2,HECA2,HESA3,HECA4,HESE,HECE3,NPAE,CA,HSSE5,TF,TX10 "
-      "--fix=IE,NPAE",
-      "fauto.json");
+  const auto fauto =
+      run("--terms=HASA2,HACA3,HESA2,HECA2,HESA3,HECA4,HESE,HECE3,NPAE,CA,HSSE5,TF,TX10 "
+          "--fix=IE,NPAE",
+          "fauto.json");
   EXPECT_LE(autofit["sky_rms_arcsec"].get<double>(), 1.45);
   EXPECT_NEAR(fauto["sky_rms_arcsec"].get<double>(), 1.3005, 0.013);
   for (const auto& [name, term] : autofit["terms"].items())

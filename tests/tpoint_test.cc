@@ -519,10 +519,11 @@ struct PublishedFit {
 void ExpectReproduces(const PublishedFit& f) {
   const std::string root = std::string(EOCAL_SHARED_DIR) + "/realdata/";
   const std::string out = eocal_test::TempDir() + "/fit.mod";
-  const auto r = eocal_test::RunEocal("calibrate --observations=" + root + f.data + " --terms=" +
-                                      f.terms + (*f.fix ? std::string(" --fix=") + f.fix : "") +
-                                      (*f.exclude ? std::string(" --exclude=") + f.exclude : "") +
-                                      " --loss=none --allow_unusable --tpoint_output=" + out);
+  const auto r =
+      eocal_test::RunEocal("calibrate --observations=" + root + f.data + " --terms=" + f.terms +
+                           (*f.fix ? std::string(" --fix=") + f.fix : "") +
+                           (*f.exclude ? std::string(" --exclude=") + f.exclude : "") +
+                           " --loss=none --allow_unusable --tpoint_output=" + out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const TpointTermList ours = ParseTpointTermList(ReadFileToString(out), out);
   const TpointTermList ref = ParseTpointTermList(ReadFileToString(root + f.mod), f.mod);
@@ -569,22 +570,22 @@ TEST(TpointInterop, HarmonicTermListReadsBackToTheFit) {
   const auto sim = eocal_test::RunEocal(
       "simulate --directions --num_targets=120 --min_el_deg=15 --max_el_deg=85 "
       "--angle_noise_arcsec=1 --tx=0 --ty=0 --tz=0 --term_truth=HASA2:2,HECE3:-15,NRX:4 "
-      "--output=" + dir + "/stars.csv");
+      "--output=" +
+      dir + "/stars.csv");
   ASSERT_EQ(sim.exit_code, 0) << sim.output;
   const auto fit = eocal_test::RunEocal("calibrate --observations=" + dir +
                                         "/stars.csv --terms=HASA2,HECE3,NRX --loss=none "
-                                        "--output=" + dir + "/fit.json --tpoint_output=" + dir +
-                                        "/fit.mod");
+                                        "--output=" +
+                                        dir + "/fit.json --tpoint_output=" + dir + "/fit.mod");
   ASSERT_EQ(fit.exit_code, 0) << fit.output;
   const CalibrationRecord json = ReadCalibrationJson(dir + "/fit.json");
-  const CalibrationRecord mod =
-      RecordFromTermList(ParseTpointTermList(ReadFileToString(dir + "/fit.mod"), "fit.mod"),
-                         "fit.mod");
+  const CalibrationRecord mod = RecordFromTermList(
+      ParseTpointTermList(ReadFileToString(dir + "/fit.mod"), "fit.mod"), "fit.mod");
   for (const char* name : {"HASA2", "HECE3", "NRX"})
     EXPECT_NEAR(mod.calibration.TermValue(FindTerm(name)),
                 json.calibration.TermValue(FindTerm(name)), 5e-5)
         << name;
-  for (const Eigen::Vector2d ae : {Eigen::Vector2d(10, 20), Eigen::Vector2d(200, 70)})
+  for (const Eigen::Vector2d& ae : {Eigen::Vector2d(10, 20), Eigen::Vector2d(200, 70)})
     EXPECT_LT((DirectionInLocal(mod.calibration, ae[0], ae[1]) -
                DirectionInLocal(json.calibration, ae[0], ae[1]))
                   .norm(),

@@ -80,8 +80,7 @@ Eigen::Vector3d GimbalDirectionOfReading(const Calibration& calibration, double 
 // The same for a reading whose observed position (the target's direction in the local frame) is
 // known: the first-order terms evaluated there.
 Eigen::Vector3d GimbalDirectionOfReadingAt(const Calibration& calibration, double az_deg,
-                                           double el_deg,
-                                           const Eigen::Vector3d& observed_in_local);
+                                           double el_deg, const Eigen::Vector3d& observed_in_local);
 // Every term a calibration can hold a value of: CA NPAE TF TX RC RS, then its first-order terms in
 // their order.
 std::vector<int> TermIdsOf(const Calibration& calibration);

@@ -145,8 +145,9 @@ bool AnyRangeTerm(const TermSet& terms);
 bool AnyFirstOrderTerm(const TermSet& terms);
 
 // Parses a comma-separated list of term names (case-insensitive) into *terms: CA, NPAE, TF, TX,
-// RC, RS, the first-order terms and the harmonics. IA, IE, AN, AW are rejected with an explanation (they are the rotation and the pitch
-// offset), so are unknown names. Returns false and sets *error on failure.
+// RC, RS, the first-order terms and the harmonics. IA, IE, AN, AW are rejected with an explanation
+// (they are the rotation and the pitch offset), so are unknown names. Returns false and sets *error
+// on failure.
 bool ParseTermList(const std::string& list, TermSet* terms, std::string* error);
 // Parses "NAME:VALUE,..." (a term's value in its unit, e.g. "HASA2:1.5,HESE:-20,CA:30") into
 // (term, value) pairs in the listed order; every name once, every value finite and within the
@@ -168,7 +169,8 @@ struct FixedParameters {
   bool IsFixed(int parameter_index) const;  // ParameterIndex
   bool Any() const;
   // Parses a comma-separated list (case-insensitive) of "rotation", "translation", "tx", "ty",
-  // "tz", "pitch_offset", TPOINT's "IE" (the pitch offset held at 0) and the term names. Returns false and sets *error for an unknown name.
+  // "tz", "pitch_offset", TPOINT's "IE" (the pitch offset held at 0) and the term names. Returns
+  // false and sets *error for an unknown name.
   bool Parse(const std::string& list, std::string* error);
 };
 // "rotation, translation, tx, ty, tz, pitch_offset, CA, NPAE, TF, TX, RC, RS".

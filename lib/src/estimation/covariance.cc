@@ -72,10 +72,10 @@ int TangentCoordinateOfTerm(const Tangent& t, int term) {
   const bool axis = term < kNumAxisTerms;
   int a = -1;
   for (int j = 0; j < t.size(); ++j) {
-    const bool same =
-        IsFirstOrderTerm(term) ? (t.block[j] == Tangent::kFirstOrderTerms && t.names[j] == TermName(term))
-        : axis                 ? (t.block[j] == Tangent::kAxisTerms && t.index[j] == term)
-                               : (t.block[j] == Tangent::kRangeTerms && t.index[j] == term - kTermRC);
+    const bool same = IsFirstOrderTerm(term) ? (t.block[j] == Tangent::kFirstOrderTerms &&
+                                                t.names[j] == TermName(term))
+                      : axis ? (t.block[j] == Tangent::kAxisTerms && t.index[j] == term)
+                             : (t.block[j] == Tangent::kRangeTerms && t.index[j] == term - kTermRC);
     if (same) a = j;
   }
   return a;

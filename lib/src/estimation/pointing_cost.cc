@@ -360,7 +360,8 @@ class FirstOrderTermsCost : public ceres::CostFunction {
       if (jacobians[b] == nullptr) continue;
       const int size = parameter_block_sizes()[b];
       for (int k = 0; k < n; ++k)
-        for (int c = 0; c < size; ++c) jacobians[b][k * size + c] = rows[k * width + offsets[b] + c];
+        for (int c = 0; c < size; ++c)
+          jacobians[b][k * size + c] = rows[k * width + offsets[b] + c];
     }
     return true;
   }

@@ -58,10 +58,9 @@ void ProblemBuilder::AddResiduals(ceres::Problem* problem, SolverState* state,
   if (state->has_first_order()) {  // one analytic block per observation
     for (size_t i = 0; i < obs_.size(); ++i) {
       if (!use[i]) continue;
-      problem->AddResidualBlock(
-          MakeFirstOrderTermsCost(obs_[i], state->first_order_ids), loss,
-          {state->q, state->t, state->d, state->terms, state->range_terms,
-           state->first_order.data()});
+      problem->AddResidualBlock(MakeFirstOrderTermsCost(obs_[i], state->first_order_ids), loss,
+                                {state->q, state->t, state->d, state->terms, state->range_terms,
+                                 state->first_order.data()});
     }
     return;
   }
@@ -138,8 +137,8 @@ void ProblemBuilder::HoldFixed(ceres::Problem* problem, SolverState* state) cons
   for (size_t k = 0; k < state->first_order_ids.size(); ++k)
     if (!IsTermFree(state->first_order_ids[k])) held_first_order.push_back(static_cast<int>(k));
   if (state->has_first_order())
-    HoldCoordinates(problem, state->first_order.data(),
-                    static_cast<int>(state->first_order.size()), held_first_order);
+    HoldCoordinates(problem, state->first_order.data(), static_cast<int>(state->first_order.size()),
+                    held_first_order);
 }
 
 ceres::Solver::Summary ProblemBuilder::Solve(ceres::Problem* problem, bool intermediate) const {

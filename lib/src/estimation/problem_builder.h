@@ -21,7 +21,14 @@ namespace internal {
 
 // The free tangent-space coordinates of a problem, in Ceres' order (the order of `blocks`).
 struct Tangent {
-  enum Block { kRotation = 0, kTranslation, kPitchOffset, kAxisTerms, kRangeTerms, kFirstOrderTerms };
+  enum Block {
+    kRotation = 0,
+    kTranslation,
+    kPitchOffset,
+    kAxisTerms,
+    kRangeTerms,
+    kFirstOrderTerms
+  };
   std::vector<std::string> names;  // "rotation about local x (East)", "tx", "CA", ...
   std::vector<int> block;          // Block
   std::vector<int> index;          // index within the block (axis, component, Term - kTermRC..)

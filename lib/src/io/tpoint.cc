@@ -138,13 +138,13 @@ TpointTermList TermListOfRecord(const CalibrationRecord& record, const std::stri
     return record.has_sigma && !record.sigma[k].value &&
            record.sigma[k].reason.find("held") != std::string::npos;
   };
-  std::vector<std::pair<std::string, char>> entries = {
-      {"IA", held(kYaw) ? '=' : ' '},
-      {"IE", held(kPitchOffset) ? '=' : ' '},
-      {"AN", held(kRoll) ? '=' : ' '},
-      {"AW", held(kPitch) ? '=' : ' '}};
+  std::vector<std::pair<std::string, char>> entries = {{"IA", held(kYaw) ? '=' : ' '},
+                                                       {"IE", held(kPitchOffset) ? '=' : ' '},
+                                                       {"AN", held(kRoll) ? '=' : ' '},
+                                                       {"AW", held(kPitch) ? '=' : ' '}};
   for (const TermEstimate& term : record.terms)
-    entries.push_back({term.spelling.empty() ? term.name() : term.spelling, MarkOfTerm(record, term)});
+    entries.push_back(
+        {term.spelling.empty() ? term.name() : term.spelling, MarkOfTerm(record, term)});
   if (!record.tpoint_order.empty()) entries = record.tpoint_order;
   for (const auto& [name, mark] : entries) {
     double value = 0.0, s = 0.0;
@@ -239,10 +239,10 @@ TpointTermList ParseTpointTermList(std::string_view text, const std::string& sou
     const std::string name(rest[0].text);
     const bool index_or_tilt = name == "IA" || name == "IE" || name == "AN" || name == "AW";
     if (!index_or_tilt && FindTerm(name) < 0)
-      throw Error(SourceLocation{source, line_no, rest[0].column},
-                  "term '" + internal::Printable(name) + "' is not supported: " +
-                      UnknownTermText(name),
-                  "supported: IA IE AN AW, " + TermNamesText());
+      throw Error(
+          SourceLocation{source, line_no, rest[0].column},
+          "term '" + internal::Printable(name) + "' is not supported: " + UnknownTermText(name),
+          "supported: IA IE AN AW, " + TermNamesText());
     list.terms.push_back({name, {value, sigma}});
     list.marks.push_back(mark);
   }

@@ -91,7 +91,8 @@ Eigen::Vector3d GimbalDirectionOfReading(const Calibration& c, double az_deg, do
   Eigen::Vector3d v = RigorousDirection(c, az_deg, el_deg);
   // The observed position moves by the corrections (arcseconds to arcminutes): a few passes.
   for (int pass = 0; c.first_order.Any() && pass < 8; ++pass) {
-    const Eigen::Vector3d next = GimbalDirectionOfReadingAt(c, az_deg, el_deg, c.local_from_gimbal * v);
+    const Eigen::Vector3d next =
+        GimbalDirectionOfReadingAt(c, az_deg, el_deg, c.local_from_gimbal * v);
     const double change = (next - v).norm();
     v = next;
     if (change < 1e-15) break;
@@ -141,8 +142,7 @@ GimbalReading CommandForPointInGimbal(const Calibration& c, const Eigen::Vector3
     // small (arcseconds to arcminutes), so a few passes reach double precision.
     for (int pass = 0; pass < 20; ++pass) {
       const AzEl got = AzElFromVector(
-          GimbalDirectionOfReadingAt(c, cmd.az_deg, cmd.el_deg, observed_in_local),
-          c.convention);
+          GimbalDirectionOfReadingAt(c, cmd.az_deg, cmd.el_deg, observed_in_local), c.convention);
       const double daz = WrapDeg180(azel.az_deg - got.az_deg), del = azel.el_deg - got.el_deg;
       cmd.az_deg = WrapDeg360(cmd.az_deg + daz);
       cmd.el_deg += face2 ? -del : del;
@@ -169,8 +169,8 @@ bool IsAtSensorOrigin(const Calibration& c, const Eigen::Vector3d& target_in_loc
 
 GimbalReading GimbalCommandForDirection(const Calibration& c,
                                         const Eigen::Vector3d& direction_in_local, int face) {
-  return CommandForPointInGimbal(c, c.local_from_gimbal.transpose() * direction_in_local, 0.0,
-                                 face, direction_in_local);
+  return CommandForPointInGimbal(c, c.local_from_gimbal.transpose() * direction_in_local, 0.0, face,
+                                 direction_in_local);
 }
 
 }  // namespace eocal

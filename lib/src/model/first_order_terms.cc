@@ -122,22 +122,43 @@ void FirstOrderBasis(int term, const TermArguments& at, double* d_az, double* d_
   const double obs_az = M_PI - at.observed_az, enc_az = M_PI - at.encoder_az;
   const double e = at.observed_el;
   switch (term) {
-    case kTermACEC: *d_az = -std::cos(enc_az); return;
-    case kTermACES: *d_az = -std::sin(enc_az); return;
-    case kTermECEC: *d_el = std::cos(at.encoder_el); return;
-    case kTermECES: *d_el = std::sin(at.encoder_el); return;
-    case kTermNRX: *d_az = -1.0, *d_el = -std::sin(e); return;
-    case kTermNRY: *d_az = -std::tan(e), *d_el = std::cos(e); return;
-    default: break;
+    case kTermACEC:
+      *d_az = -std::cos(enc_az);
+      return;
+    case kTermACES:
+      *d_az = -std::sin(enc_az);
+      return;
+    case kTermECEC:
+      *d_el = std::cos(at.encoder_el);
+      return;
+    case kTermECES:
+      *d_el = std::sin(at.encoder_el);
+      return;
+    case kTermNRX:
+      *d_az = -1.0, *d_el = -std::sin(e);
+      return;
+    case kTermNRY:
+      *d_az = -std::tan(e), *d_el = std::cos(e);
+      return;
+    default:
+      break;
   }
   HarmonicTerm h;
   if (!HarmonicOfTerm(term, &h)) return;
   const double f = HarmonicValue(h, obs_az, e);
   switch (h.result) {
-    case 'A': *d_az = -f; return;
-    case 'S': *d_az = -f / std::max(std::abs(std::cos(e)), 1e-3); return;
-    case 'E': *d_el = f; return;
-    default: *d_el = -f; return;  // 'Z'
+    case 'A':
+      *d_az = -f;
+      return;
+    case 'S':
+      *d_az = -f / std::max(std::abs(std::cos(e)), 1e-3);
+      return;
+    case 'E':
+      *d_el = f;
+      return;
+    default:
+      *d_el = -f;
+      return;  // 'Z'
   }
 }
 

@@ -161,7 +161,7 @@ int FindTerm(const std::string& name) {
   HarmonicTerm h;
   std::string error;
   return !upper.empty() && upper[0] == 'H' && ParseHarmonic(upper, &h, &error) ? HarmonicTermId(h)
-                                                                              : -1;
+                                                                               : -1;
 }
 
 std::string UnknownTermText(const std::string& name) {

@@ -68,6 +68,9 @@ struct ObservationSet {
   // The name of the length unit of every length in the set (ranges, positions, T): a label the
   // reports, the JSON and Python show (`--length_unit`); the numbers are as read.
   std::string length_unit = "m";
+  // A TPOINT run of a left Nasmyth focus (its option record ': ROTNL'): NRX and NRY are known
+  // for a right Nasmyth only (first_order_terms.h), so a fit of them is refused.
+  bool left_nasmyth = false;
 
   int size() const { return static_cast<int>(observations.size()); }
   // The id of observation i ("" when it has none).

@@ -82,6 +82,12 @@ bool RefineOptions::IsValidFor(const ObservationSet& set, std::string* error) co
         "observations with --azimuth=north_cw";
     return false;
   }
+  if ((terms[kTermNRX] || terms[kTermNRY]) && set.left_nasmyth) {
+    *error =
+        "NRX and NRY are known in TPOINT's form for a right Nasmyth focus (': ROTNR') only, and " +
+        set.source_name + " is a left Nasmyth run (': ROTNL'): drop NRX and NRY (docs/terms.md)";
+    return false;
+  }
   if (AnyRangeTerm(terms) && !(use_ranges && set.AnyHasGimbalRange())) {
     *error = "the range terms RC and RS need laser ranges (gimbal_range_m): drop RC and RS";
     return false;

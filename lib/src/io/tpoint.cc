@@ -456,8 +456,12 @@ TpointData ParseTpointIndat(std::string_view text, const std::string& source,
     if (!have_caption) {
       data.caption = std::string(line);
       have_caption = true;
-    } else if (tokens[0].text[0] == ':') {
-      continue;  // option record
+    } else if (tokens[0].text[0] == ':') {  // option record (": ALTAZ", ":ROTNL")
+      const std::string_view option =
+          tokens[0].text.size() > 1 ? tokens[0].text.substr(1)
+                                    : (tokens.size() > 1 ? tokens[1].text : std::string_view());
+      if (option == "ROTNL") data.observations.left_nasmyth = true;
+      continue;
     } else if (tokens[0].text == "END") {
       break;
     } else if (!have_run_parameters) {

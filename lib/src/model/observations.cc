@@ -47,6 +47,7 @@ ObservationSet ObservationSet::Subset(const std::vector<char>& keep) const {
   part.convention = convention;
   part.source_name = source_name;
   part.length_unit = length_unit;
+  part.left_nasmyth = left_nasmyth;
   part.validated = validated;  // a part of a valid set is valid
   part.observations.reserve(std::count(keep.begin(), keep.end(), 1));
   for (size_t i = 0; i < observations.size(); ++i)

@@ -215,6 +215,12 @@ def test_harmonic_terms_through_python_match_the_cli(tmp_path):
     back = eocal.read_calibration(mod)
     for name in ("HASA2", "HECE3", "NRX"):
         assert back.calibration.terms[name] == pytest.approx(r.calibration.terms[name], abs=1e-4)
+    # A batch summary has a harmonic's columns (value and sigma) when a survey fitted it.
+    out = tmp_path / "batch"
+    subprocess.run([EOCAL, "batch", "--output_dir=" + str(out), "--terms=HASA2,NRX", "--loss=none",
+                    stars], check=True, capture_output=True)
+    header = (out / "summary.csv").read_text().splitlines()[0].split(",")
+    assert {"HASA2_arcsec", "sigma_HASA2_arcsec", "NRX_arcsec"} <= set(header)
     realdata = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared", "realdata")
     mods = [os.path.join(d, f) for d, _, fs in os.walk(realdata) for f in fs if f.endswith(".mod")]
     if not mods:

@@ -79,6 +79,18 @@ std::string SigmaText(const ParameterSigma& s) { return s.value ? Number(*s.valu
 std::string ParameterColumn(int k) { return InfoOfParameter(k).json_key; }
 std::string TermColumn(int t) { return std::string(TermName(t)) + "_" + InfoOfTerm(t).json_key; }
 
+// The term columns: CA NPAE TF TX RC RS, then every first-order term a row fitted, in the order
+// first met (a harmonic fitted by one survey has its columns, empty in the others).
+std::vector<int> TermColumns(const BatchSummary& summary) {
+  std::vector<int> terms;
+  for (int t = 0; t < kNumTerms; ++t) terms.push_back(t);
+  for (const BatchRow& r : summary.rows)
+    for (const TermEstimate& e : r.terms)
+      if (IsFirstOrderTerm(e.term) && std::find(terms.begin(), terms.end(), e.term) == terms.end())
+        terms.push_back(e.term);
+  return terms;
+}
+
 }  // namespace
 
 void StreamBatchSummaryCsv(const BatchSummary& summary,
@@ -88,7 +100,8 @@ void StreamBatchSummaryCsv(const BatchSummary& summary,
       "usable,sky_rms_arcsec,seconds";
   for (int k = 0; k < kNumParameters; ++k)
     out += "," + ParameterColumn(k) + ",sigma_" + ParameterColumn(k);
-  for (int t = 0; t < kNumTerms; ++t) out += "," + TermColumn(t) + ",sigma_" + TermColumn(t);
+  const std::vector<int> term_columns = TermColumns(summary);
+  for (int t : term_columns) out += "," + TermColumn(t) + ",sigma_" + TermColumn(t);
   out += ",error\n";
   sink(out);
   for (const BatchRow& r : summary.rows) {
@@ -107,7 +120,7 @@ void StreamBatchSummaryCsv(const BatchSummary& summary,
     out += "," + Number(r.seconds);
     for (int k = 0; k < kNumParameters; ++k)
       out += ok ? "," + Number(r.parameters[k]) + "," + SigmaText(r.sigma[k]) : ",,";
-    for (int t = 0; t < kNumTerms; ++t) {
+    for (int t : term_columns) {
       const TermEstimate* e = FindTermEstimate(r.terms, t);
       out += e ? "," + Number(e->value) + "," + SigmaText(e->sigma) : ",,";
     }

@@ -271,6 +271,7 @@ const Command kBatchCommand = {
      "w_test_alpha",
      "test_power",
      "terms",
+     "harmonic_frequency",
      "paper_tolerance_deg",
      "paper_max_iterations",
      "initial_pitch_offset_deg",

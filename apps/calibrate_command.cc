@@ -381,6 +381,7 @@ const Command kCalibrateCommand = {
      "format",
      "tpoint_south_zero",
      "terms",
+     "harmonic_frequency",
      "tpoint_output",
      "max_input_mb",
      "exclude",

@@ -75,6 +75,7 @@ EOCAL_OPTION_DOUBLE(sigma_arcsec);
 EOCAL_OPTION_DOUBLE(sigma_range_m);
 EOCAL_OPTION_BOOL(use_ranges);
 EOCAL_OPTION_STRING(terms);
+EOCAL_OPTION_INT32(harmonic_frequency);
 EOCAL_OPTION_STRING(fix);
 EOCAL_OPTION_STRING(initial);
 EOCAL_OPTION_DOUBLE(outlier_threshold);

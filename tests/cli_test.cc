@@ -636,9 +636,12 @@ TEST(Cli, EveryFlagOfEverySubcommandWorksOrIsAUsageError) {
       if (args.find(" --" + flag + "=") != std::string::npos) continue;  // given once already
       const std::string given = args + " --" + flag + "='" + def + "'";
       const bool needs_paper_flow = sub == "calibrate" && paper.count(flag);
-      const auto r = RunEocal(given + (needs_paper_flow ? " --initial=paper" : ""));
+      // --harmonic_frequency sets terms auto's default candidates: it needs --terms=auto.
+      const bool needs_auto = flag == "harmonic_frequency";
+      const auto r = RunEocal(given + (needs_paper_flow ? " --initial=paper" : "") +
+                              (needs_auto ? " --terms=auto" : ""));
       EXPECT_EQ(r.exit_code, 0) << sub << " --" << flag << "=" << def << "\n" << r.output;
-      if (needs_paper_flow) {
+      if (needs_paper_flow || needs_auto) {
         EXPECT_EQ(RunEocal(given).exit_code, 2) << flag;
       }
     }

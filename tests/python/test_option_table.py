@@ -23,6 +23,7 @@ SAMPLES = {
     "sigma_range_m": (0.25, {}),
     "use_ranges": (False, {}),
     "terms": ("RC,CA", {}),
+    "harmonic_frequency": (2, {"terms": "auto"}),
     "fix": ("tz,pitch_offset", {}),
     "initial": ("paper", {}),
     "outlier_threshold": (3.5, {}),

@@ -306,10 +306,13 @@ std::vector<Entry> MakeEstimationEntries() {
               "Terms to fit besides the 7 parameters, comma-separated, case-insensitive: " +
                   TermNamesText() +
                   " (CA collimation, NPAE axes non-perpendicularity, TF tube flexure cos "
-                  "E, TX cot E: arcsec; RC laser range constant: length unit; RS laser "
-                  "range scale: ppm). Axis terms need north_cw; IA/IE/AN/AW are already "
-                  "the rotation and the pitch offset. auto[:CANDIDATES] chooses the terms "
-                  "the data support (BIC and |t| >= 3, the path printed; "
+                  "E, TX cot E, and TPOINT's first-order terms, e.g. HASA2 HECE3 NRX: "
+                  "arcsec; RC laser range constant: length unit; RS laser range scale: ppm; "
+                  "docs/terms.md). Axis and first-order terms need north_cw; IA/IE/AN/AW "
+                  "are already the rotation and the pitch offset. auto[:CANDIDATES] "
+                  "chooses the terms the data support (BIC and |t| >= 3, the path printed; "
+                  "the default candidates: CA NPAE TF TX, the harmonics to "
+                  "harmonic_frequency, ACEC ACES ECEC ECES, RC RS with ranges; "
                   "docs/statistics.md)."),
        {[](const std::string& v, const std::string& spelled, CalibrateOptions* o) {
           std::string error;
@@ -332,6 +335,19 @@ std::vector<Entry> MakeEstimationEntries() {
           if (!o.select_terms) return TermListText(o.refine.terms);
           const std::string c = TermListText(o.term_selection.candidates);
           return c.empty() ? std::string("auto") : "auto:" + c;
+        }}});
+  v.push_back(
+      {Bounded(Option("harmonic_frequency", OptionKind::kInteger, "", "5", kForCeres,
+                      "The highest frequency of the harmonics among the default candidates of "
+                      "terms auto (results A, E, S; sine and cosine of A and E; 0: no "
+                      "harmonics)."),
+               0.0, false, 9.0, false),
+       {[](const std::string& v, const std::string&, CalibrateOptions* o) {
+          o->term_selection.max_harmonic_frequency =
+              static_cast<int>(std::strtod(v.c_str(), nullptr));
+        },
+        [](const CalibrateOptions& o) {
+          return std::to_string(o.term_selection.max_harmonic_frequency);
         }}});
   v.push_back({Option("fix", OptionKind::kList, "", "", kForCeres,
                       "Parameters held fixed at their initial values, comma-separated, "
@@ -565,6 +581,15 @@ std::optional<InertOption> FindInertOption(const CalibrateOptions& options,
                          "",
                          "it belongs to a robust loss",
                          "drop it, or choose a robust loss (" + LossTypeNamesText() + ")"};
+    if (o.name == "harmonic_frequency" &&
+        !(options.select_terms && options.term_selection.candidates.empty()))
+      return InertOption{o.name,
+                         "terms",
+                         CalibrateOptionValue("terms", options),
+                         "",
+                         "",
+                         "it sets the harmonics of the default candidates of terms auto",
+                         "drop it, or give terms auto (without a candidate list)"};
     if (!options.refine.use_ranges && o.name == "sigma_range_m")
       return InertOption{
           o.name, "use_ranges", "false", "", "", "no range is used", "drop one of the two"};

@@ -262,6 +262,12 @@ int RunCalibrate() {
         "print",
         "drop one of the flags");
   if (FLAGS_residuals_table < 0) throw UsageError("--residuals_table must be >= 0 (0: no table)");
+  if (FLAGS_tpoint_south_zero &&
+      (options.refine.terms[eocal::kTermNRX] || options.refine.terms[eocal::kTermNRY]))
+    throw UsageError(
+        "NRX and NRY with --tpoint_south_zero: they have no form in TPOINT's S=0 azimuth "
+        "convention (the mirrored azimuth turns a right Nasmyth into a left one)",
+        "read the run in north_cw (without --tpoint_south_zero) to fit them");
   outputs.Check();
   KeepMessagesOffStandardOutput(outputs);
 

@@ -59,6 +59,15 @@ struct TermArguments {
 // The correction (dA, dE in radians) of a unit (1 rad) coefficient of `term` at `at`.
 void FirstOrderBasis(int term, const TermArguments& at, double* d_az, double* d_el);
 
+// The factor that turns a term's value into TPOINT's S=0, E=90 convention (a file whose azimuth
+// is A_file = 180 deg - A): TPOINT evaluates its harmonics at 180 deg - (the file's azimuth),
+// which for such a file is A itself, and its azimuth corrections along the file's azimuth.
+// So an azimuth component of frequency k contributes (-1)^(k+1) (sine) or (-1)^k (cosine), and
+// an A or S result a further -1; ACEC keeps its sign, ACES changes it, ECEC ECES keep theirs.
+// 0 for NRX and NRY: the mirrored azimuth turns a right Nasmyth into a left one. Derived, not
+// checked against a published S=0 fit (docs/terms.md).
+double FirstOrderSouthZeroSign(int term);
+
 // The fitted or given values of a calibration's first-order terms, in the order listed.
 struct FirstOrderTerms {
   std::vector<int> ids;

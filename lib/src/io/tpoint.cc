@@ -76,9 +76,13 @@ const ParameterInfo kIndexOrTiltInfo = {"IA/IE/AN/AW",   ParameterKind::kRotatio
                                         "arcsec",        "arcsec",
                                         "index or tilt", 360.0 * 3600.0};
 
-// S=0, E=90 azimuths are 180 - north_cw: IA, CA, NPAE and AN change sign (AW, IE, TF, TX keep).
-bool FlipsWithSouthZero(const std::string& name) {
-  return name == "IA" || name == "CA" || name == "NPAE" || name == "AN";
+// The sign a value takes in the S=0, E=90 convention (A_file = 180 - A): IA, CA, NPAE and AN
+// change sign (AW, IE, TF, TX keep theirs); a first-order term by FirstOrderSouthZeroSign(), 0
+// when it has no S=0 form (NRX, NRY).
+double SouthZeroSign(const std::string& name) {
+  if (name == "IA" || name == "CA" || name == "NPAE" || name == "AN") return -1.0;
+  const int term = FindTerm(name);
+  return term >= 0 && IsFirstOrderTerm(term) ? FirstOrderSouthZeroSign(term) : 1.0;
 }
 
 // The stars a fit used (TPOINT's N): masked ones and rejected outliers left out.
@@ -157,8 +161,14 @@ TpointTermList TermListOfRecord(const CalibrationRecord& record, const std::stri
     list.marks.push_back(mark);
   }
   if (south_zero)
-    for (auto& [name, vs] : list.terms)
-      if (FlipsWithSouthZero(name)) vs.first = -vs.first;
+    for (auto& [name, vs] : list.terms) {
+      if (SouthZeroSign(name) == 0.0)
+        throw Error(name +
+                        " has no form in TPOINT's S=0 azimuth convention (the mirrored "
+                        "azimuth turns a right Nasmyth into a left one)",
+                    "write the term list in north_cw (without --tpoint_south_zero)");
+      vs.first *= SouthZeroSign(name);
+    }
   return list;
 }
 
@@ -262,7 +272,11 @@ Calibration CalibrationFromTermList(const TpointTermList& list, const std::strin
   TpointIndexAndTilt t;
   Calibration fitted;  // holds the terms' values
   for (const auto& [name, vs] : list.terms) {
-    const double v = list.south_zero && FlipsWithSouthZero(name) ? -vs.first : vs.first;
+    if (list.south_zero && SouthZeroSign(name) == 0.0)
+      throw Error(SourceLocation{source, 0, 0},
+                  "term '" + name + "' in a term list of the S=0 azimuth convention",
+                  "NRX and NRY have no S=0 form (docs/terms.md): give a north_cw term list");
+    const double v = list.south_zero ? SouthZeroSign(name) * vs.first : vs.first;
     const int term = FindTerm(name);
     // IA, IE, AN, AW are angles up to a turn; the terms have their own bounds.
     const ParameterInfo& info = term >= 0 ? InfoOfTerm(term) : kIndexOrTiltInfo;
@@ -287,11 +301,6 @@ Calibration CalibrationFromTermList(const TpointTermList& list, const std::strin
                   "supported: IA IE AN AW, " + TermNamesText());
     }
   }
-  if (list.south_zero && fitted.first_order.Any())
-    throw Error(SourceLocation{source, 0, 0},
-                "first-order terms (harmonics, encoder centring, NRX/NRY) in a term list of the "
-                "S=0 azimuth convention",
-                "eocal reads first-order terms in north_cw term lists only (docs/terms.md)");
   Calibration c = CalibrationFromTpoint(t, fitted.terms);
   c.range_terms = fitted.range_terms;
   c.first_order = fitted.first_order;

@@ -162,6 +162,32 @@ void FirstOrderBasis(int term, const TermArguments& at, double* d_az, double* d_
   }
 }
 
+double FirstOrderSouthZeroSign(int term) {
+  switch (term) {
+    case kTermACES:
+      return -1.0;
+    case kTermACEC:
+    case kTermECEC:
+    case kTermECES:
+      return 1.0;
+    case kTermNRX:
+    case kTermNRY:
+      return 0.0;
+    default:
+      break;
+  }
+  HarmonicTerm h;
+  if (!HarmonicOfTerm(term, &h)) return 1.0;
+  double sign = h.result == 'A' || h.result == 'S' ? -1.0 : 1.0;
+  for (const HarmonicComponent& c : h.components) {
+    if (c.coordinate != 'A') continue;
+    const bool odd = c.frequency % 2 == 1;
+    // sin(k (180 - x)) = -(-1)^k sin(kx), cos(k (180 - x)) = (-1)^k cos(kx).
+    sign *= c.function == 'S' ? (odd ? 1.0 : -1.0) : (odd ? -1.0 : 1.0);
+  }
+  return sign;
+}
+
 bool FirstOrderTerms::Any() const {
   return std::any_of(arcsec.begin(), arcsec.end(), [](double v) { return v != 0.0; });
 }

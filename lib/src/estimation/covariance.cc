@@ -88,12 +88,11 @@ TermEstimate EstimateOfTerm(const RefineOptions& options, int term, const Solver
   e.term = term;
   const bool axis = term < kNumAxisTerms;
   const double unit = TermUnit(term);
-  if (!axis && !IsFirstOrderTerm(term) && term != kTermRC && term != kTermRS) return e;
-  e.value = (axis ? state.terms[term] : state.range_terms[term - kTermRC]) * unit;
   if (IsFirstOrderTerm(term)) {
-    e.value = 0.0;
     for (size_t k = 0; k < state.first_order_ids.size(); ++k)
       if (state.first_order_ids[k] == term) e.value = state.first_order[k] * unit;
+  } else {
+    e.value = (axis ? state.terms[term] : state.range_terms[term - kTermRC]) * unit;
   }
   e.spelling = options.terms.Spelling(term);
   if (options.fixed.terms[term]) {

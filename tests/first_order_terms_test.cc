@@ -97,7 +97,7 @@ TEST(FirstOrderTerms, CommandAndLocationInvertEachOther) {
                                 {"ACEC", 15.0}})
     c.SetTermValue(FindTerm(name), v);
   for (const Eigen::Vector3d& x : {Eigen::Vector3d(300, 800, 120), Eigen::Vector3d(-900, -40, 30),
-                                  Eigen::Vector3d(50, -60, 400)}) {
+                                   Eigen::Vector3d(50, -60, 400)}) {
     const GimbalReading cmd = GimbalCommandForTarget(c, x);
     EXPECT_LT((TargetInLocal(c, cmd) - x).norm(), 1e-7 * x.norm()) << x.transpose();
     const GimbalReading dir = GimbalCommandForDirection(c, x.normalized());
@@ -142,6 +142,39 @@ TEST(FirstOrderTerms, SimulatedStarRunRecoversPlantedHarmonics) {
   options.terms.clear();
   Refine(options, survey.observations, &rigid, &rigid_summary);
   EXPECT_GT(rigid.statistics.sky_rms_arcsec, 2.0 * result.statistics.sky_rms_arcsec);
+}
+
+// A ground survey with laser ranges: a harmonic and an encoder-centring term planted with the
+// 7 parameters (sensor offset included), each recovered within 3 sigma.
+TEST(FirstOrderTerms, GroundSurveyRecoversPlantedTermsWithTheOffset) {
+  Calibration truth = Calibration::FromParameters({0.05, -0.08, 33.0}, {0.3, -0.2, 0.15}, 0.02,
+                                                  AzimuthConvention::kNorthClockwise);
+  truth.SetTermValue(FindTerm("HASA2"), 12.0);
+  truth.SetTermValue(kTermECES, -25.0);
+  SimulationOptions sim;
+  sim.num_targets = 400;
+  sim.min_el_deg = -2, sim.max_el_deg = 60;
+  sim.angle_noise_arcsec = 2.0;
+  sim.range_noise = 0.01;
+  sim.seed = 21;
+  RefineOptions options;
+  options.sigma_arcsec = 2.0;
+  options.sigma_range = 0.01;
+  options.loss = LossType::kNone;
+  options.terms.Set(FindTerm("HASA2"));
+  options.terms.Set(kTermECES);
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, Simulate(sim, truth).observations, &result, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+  for (const auto& [term, v] :
+       {std::pair<int, double>{FindTerm("HASA2"), 12.0}, {kTermECES, -25.0}}) {
+    const TermEstimate* e = FindTermEstimate(result.terms, term);
+    ASSERT_TRUE(e != nullptr && e->sigma.value) << TermName(term);
+    EXPECT_NEAR(e->value, v, 3 * *e->sigma.value) << TermName(term);
+  }
+  const Eigen::Vector3d t = result.calibration.translation_in_gimbal;
+  EXPECT_LT((t - Eigen::Vector3d(0.3, -0.2, 0.15)).norm(), 0.05);
 }
 
 }  // namespace

@@ -231,3 +231,12 @@ def test_harmonic_terms_through_python_match_the_cli(tmp_path):
         for name in listed["terms"]:
             if name not in ("IA", "IE", "AN", "AW"):
                 assert name.replace("TX10", "TX") in cal.terms or listed["terms"][name][0] == 0
+    # Python's automatic selection over the whole vocabulary is the CLI's (AuxTel 2022).
+    run = os.path.join(realdata, "lsst_auxtel_20220406", "AT_point_data_20220406_tw004_corr.dat")
+    auto = eocal.refine(eocal.read_observations(run, exclude=["39"]), terms="auto", loss="none")
+    cli_auto = str(tmp_path / "auto.json")
+    subprocess.run([EOCAL, "calibrate", "--observations=" + run, "--exclude=39", "--terms=auto",
+                    "--loss=none", "--output=" + cli_auto], check=True, capture_output=True)
+    selected = json.loads(open(cli_auto).read())["term_selection"]["selected"]
+    assert " ".join(auto.term_selection["selected"]) == selected
+    assert auto.sky_rms_arcsec <= 1.45

@@ -137,7 +137,8 @@ TEST(TermSelection, AuxTel2022ReachesTpointsHarmonicFitWithoutOverfitting) {
   auto run = [&](const std::string& terms, const std::string& json) {
     const auto r =
         eocal_test::RunEocal("calibrate --observations=" + data + " --exclude=39 " + terms +
-                             " --loss=none --cross_validate=10 --output=" + out + "/" + json);
+                             " --loss=none --cross_validate=10 --output=" + out + "/" + json +
+                             " --tpoint_output=" + out + "/" + json + ".mod");
     EXPECT_EQ(r.exit_code, 0) << r.output;
     return nlohmann::json::parse(ReadFileToString(out + "/" + json));
   };
@@ -154,6 +155,17 @@ TEST(TermSelection, AuxTel2022ReachesTpointsHarmonicFitWithoutOverfitting) {
   EXPECT_EQ(autofit["predicted_pointing"]["source"], "cross-validation");
   EXPECT_LE(autofit["predicted_pointing"]["rms_arcsec"].get<double>(),
             fauto["predicted_pointing"]["rms_arcsec"].get<double>());
+  // The term list marks the chosen terms with TPOINT's '&' (fauto's mark), and only those.
+  const TpointTermList list =
+      ParseTpointTermList(ReadFileToString(out + "/auto.json.mod"), "auto.json.mod");
+  int marked = 0;
+  for (size_t k = 0; k < list.terms.size(); ++k) {
+    const bool chosen = autofit["terms"].contains(list.terms[k].first);
+    EXPECT_EQ(list.MarkOf(k) == '&', chosen) << list.terms[k].first;
+    marked += list.MarkOf(k) == '&';
+  }
+  EXPECT_EQ(marked, static_cast<int>(autofit["terms"].size()));
+  EXPECT_EQ(list.num_observations, 53);
 }
 
 }  // namespace

@@ -173,7 +173,7 @@ struct FixedParameters {
   // false and sets *error for an unknown name.
   bool Parse(const std::string& list, std::string* error);
 };
-// "rotation, translation, tx, ty, tz, pitch_offset, CA, NPAE, TF, TX, RC, RS".
+// "rotation, translation, tx, ty, tz, pitch_offset, CA, NPAE, ...; and IE (...)".
 std::string FixableNamesText();
 
 // One parameter's one-sigma uncertainty, or the reason it has none.

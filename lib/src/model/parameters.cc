@@ -279,7 +279,8 @@ bool FixedParameters::Any() const {
 }
 
 std::string FixableNamesText() {
-  return "rotation, translation, tx, ty, tz, pitch_offset, " + TermNamesText();
+  return "rotation, translation, tx, ty, tz, pitch_offset, " + TermNamesText() +
+         "; and IE (TPOINT's =IE: the pitch offset held at 0)";
 }
 
 bool FixedParameters::Parse(const std::string& list, std::string* error) {

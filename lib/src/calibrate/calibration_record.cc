@@ -10,14 +10,7 @@ std::string PredictedPointingSourceText(const CalibrationRecord& record) {
 
 std::vector<TermEstimate> TermsOfCalibration(const Calibration& calibration) {
   std::vector<TermEstimate> terms;
-  for (int k = 0; k < kNumTerms; ++k) {
-    TermEstimate t;
-    t.term = k;
-    t.value = calibration.TermValue(k);
-    t.sigma.reason = "no covariance";
-    terms.push_back(t);
-  }
-  for (int k : calibration.first_order.ids) {
+  for (int k : TermIdsOf(calibration)) {
     TermEstimate t;
     t.term = k;
     t.value = calibration.TermValue(k);

@@ -3,9 +3,17 @@
 #define EOCAL_SRC_BATCH_INTERNAL_H_
 
 #include <string>
+#include <vector>
+
+#include "eocal/batch.h"
 
 namespace eocal {
 namespace internal {
+
+// The terms of a batch's columns and plots: CA NPAE TF TX RC RS, then every first-order term a
+// row fitted, in the order first met (a harmonic fitted by one survey has its columns, empty in
+// the others).
+std::vector<int> TermsOfRows(const std::vector<const BatchRow*>& rows);
 
 // Throws eocal::Error unless `name` can name output files: letters, digits, '.', '_', '-', '+',
 // not starting with '.'.

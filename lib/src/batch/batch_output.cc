@@ -79,19 +79,16 @@ std::string SigmaText(const ParameterSigma& s) { return s.value ? Number(*s.valu
 std::string ParameterColumn(int k) { return InfoOfParameter(k).json_key; }
 std::string TermColumn(int t) { return std::string(TermName(t)) + "_" + InfoOfTerm(t).json_key; }
 
-// The term columns: CA NPAE TF TX RC RS, then every first-order term a row fitted, in the order
-// first met (a harmonic fitted by one survey has its columns, empty in the others).
-std::vector<int> TermColumns(const BatchSummary& summary) {
+}  // namespace
+
+std::vector<int> internal::TermsOfRows(const std::vector<const BatchRow*>& rows) {
   std::vector<int> terms;
   for (int t = 0; t < kNumTerms; ++t) terms.push_back(t);
-  for (const BatchRow& r : summary.rows)
-    for (const TermEstimate& e : r.terms)
-      if (IsFirstOrderTerm(e.term) && std::find(terms.begin(), terms.end(), e.term) == terms.end())
-        terms.push_back(e.term);
+  for (const BatchRow* r : rows)
+    for (const TermEstimate& e : r->terms)
+      if (std::find(terms.begin(), terms.end(), e.term) == terms.end()) terms.push_back(e.term);
   return terms;
 }
-
-}  // namespace
 
 void StreamBatchSummaryCsv(const BatchSummary& summary,
                            const std::function<void(std::string_view)>& sink) {
@@ -100,7 +97,9 @@ void StreamBatchSummaryCsv(const BatchSummary& summary,
       "usable,sky_rms_arcsec,seconds";
   for (int k = 0; k < kNumParameters; ++k)
     out += "," + ParameterColumn(k) + ",sigma_" + ParameterColumn(k);
-  const std::vector<int> term_columns = TermColumns(summary);
+  std::vector<const BatchRow*> rows;
+  for (const BatchRow& r : summary.rows) rows.push_back(&r);
+  const std::vector<int> term_columns = internal::TermsOfRows(rows);
   for (int t : term_columns) out += "," + TermColumn(t) + ",sigma_" + TermColumn(t);
   out += ",error\n";
   sink(out);

@@ -30,13 +30,7 @@ std::vector<Quantity> QuantitiesOf(const std::vector<const BatchRow*>& rows) {
     const bool angle = info.kind != ParameterKind::kTranslation;
     out.push_back({info.name, angle ? "arcsec" : UnitText(info, "m"), angle ? 3600.0 : 1.0, k, -1});
   }
-  // The terms any row fitted: CA NPAE TF TX RC RS, then the first-order ones in the order met.
-  std::vector<int> terms;
-  for (int t = 0; t < kNumTerms; ++t) terms.push_back(t);
-  for (const BatchRow* r : rows)
-    for (const TermEstimate& e : r->terms)
-      if (std::find(terms.begin(), terms.end(), e.term) == terms.end()) terms.push_back(e.term);
-  for (int t : terms) {
+  for (int t : internal::TermsOfRows(rows)) {
     const bool fitted = std::any_of(rows.begin(), rows.end(), [&](const BatchRow* r) {
       return FindTermEstimate(r->terms, t) != nullptr;
     });

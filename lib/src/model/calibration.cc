@@ -87,12 +87,17 @@ Eigen::Vector3d GimbalDirectionOfReadingAt(const Calibration& c, double az_deg, 
   return RigorousDirection(c, az_deg + RadToDeg(d_az), el_deg + RadToDeg(d_el));
 }
 
-Eigen::Vector3d GimbalDirectionOfReading(const Calibration& c, double az_deg, double el_deg) {
+namespace {
+
+// The direction of a reading whose first-order terms are evaluated at the observed position
+// observed_of(v) of its own direction v, by fixed point: the position moves by the corrections
+// (arcseconds to arcminutes), so a few passes reach double precision.
+template <typename ObservedOf>
+Eigen::Vector3d DirectionAtItsObservedPosition(const Calibration& c, double az_deg, double el_deg,
+                                               const ObservedOf& observed_of) {
   Eigen::Vector3d v = RigorousDirection(c, az_deg, el_deg);
-  // The observed position moves by the corrections (arcseconds to arcminutes): a few passes.
   for (int pass = 0; c.first_order.Any() && pass < 8; ++pass) {
-    const Eigen::Vector3d next =
-        GimbalDirectionOfReadingAt(c, az_deg, el_deg, c.local_from_gimbal * v);
+    const Eigen::Vector3d next = GimbalDirectionOfReadingAt(c, az_deg, el_deg, observed_of(v));
     const double change = (next - v).norm();
     v = next;
     if (change < 1e-15) break;
@@ -100,20 +105,24 @@ Eigen::Vector3d GimbalDirectionOfReading(const Calibration& c, double az_deg, do
   return v;
 }
 
+}  // namespace
+
+Eigen::Vector3d GimbalDirectionOfReading(const Calibration& c, double az_deg, double el_deg) {
+  return DirectionAtItsObservedPosition(
+      c, az_deg, el_deg, [&](const Eigen::Vector3d& v) { return c.local_from_gimbal * v; });
+}
+
 Eigen::Vector3d PointInGimbal(const Calibration& c, const GimbalReading& reading) {
   const double range = c.range_terms.Corrected(reading.range);
-  Eigen::Vector3d p = range * GimbalDirectionOfReading(c, reading.az_deg, reading.el_deg);
+  if (!(reading.range > 0.0))
+    return range * GimbalDirectionOfReading(c, reading.az_deg, reading.el_deg);
   // The first-order terms are evaluated at the target's direction from the local origin (as in
-  // the fit): iterate on the located point.
-  for (int pass = 0; c.first_order.Any() && reading.range > 0.0 && pass < 8; ++pass) {
-    const Eigen::Vector3d x = c.local_from_gimbal * (p + c.translation_in_gimbal);
-    const Eigen::Vector3d next =
-        range * GimbalDirectionOfReadingAt(c, reading.az_deg, reading.el_deg, x);
-    const double change = (next - p).norm();
-    p = next;
-    if (change <= 1e-15 * std::max(1.0, range)) break;
-  }
-  return p;
+  // the fit): the located point.
+  return range *
+         DirectionAtItsObservedPosition(
+             c, reading.az_deg, reading.el_deg, [&](const Eigen::Vector3d& v) {
+               return Eigen::Vector3d(c.local_from_gimbal * (range * v + c.translation_in_gimbal));
+             });
 }
 
 Eigen::Vector3d TargetInLocal(const Calibration& c, const GimbalReading& reading) {

@@ -313,18 +313,20 @@ int EvaluateTermsRows(const TermsPoint& at, const PointingObservation& o, double
   return rows;
 }
 
-int EvaluateFirstOrderRows(const TermsPoint& at, const std::vector<int>& ids,
-                           const double* first_order, const PointingObservation& o, double* r,
-                           double* jacobian) {
-  double d_az, d_el;
-  std::vector<double> basis;
-  FirstOrderCorrectionOf(o, ids, first_order, &d_az, &d_el, &basis);
+int EvaluateFirstOrderRows(const TermsPoint& at, const double* first_order,
+                           const std::vector<double>& basis, const PointingObservation& o,
+                           double* r, double* jacobian) {
+  const int n = static_cast<int>(basis.size() / 2), width = 14 + n;
+  double d_az = 0.0, d_el = 0.0;
+  for (int j = 0; j < n; ++j) {
+    d_az += basis[2 * j] * first_order[j];
+    d_el += basis[2 * j + 1] * first_order[j];
+  }
   const double d = at.d[0] + d_el;
   TermsPoint shifted = at;
   shifted.d = &d;
   const PointingObservation moved = WithAzimuthShift(o, d_az);
   if (jacobian == nullptr) return EvaluateTermsRows(shifted, moved, r, nullptr);
-  const int n = static_cast<int>(ids.size()), width = 14 + n;
   double rows14[3 * 14], d_azimuth[3];
   const int rows = EvaluateTermsRows(shifted, moved, r, rows14, d_azimuth);
   for (int k = 0; k < rows; ++k) {
@@ -342,7 +344,7 @@ namespace {
 class FirstOrderTermsCost : public ceres::CostFunction {
  public:
   FirstOrderTermsCost(const PointingObservation& o, const std::vector<int>& ids)
-      : obs_(o), ids_(ids) {
+      : obs_(o), basis_(FirstOrderBasisOf(o, ids)) {
     set_num_residuals(NumPointingResiduals(o));
     for (int size : {4, 3, 1, 4, 2}) mutable_parameter_block_sizes()->push_back(size);
     mutable_parameter_block_sizes()->push_back(static_cast<int>(ids.size()));
@@ -350,9 +352,9 @@ class FirstOrderTermsCost : public ceres::CostFunction {
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
     const TermsPoint at(parameters);
-    const int width = 14 + static_cast<int>(ids_.size());
+    const int width = 14 + static_cast<int>(basis_.size() / 2);
     std::vector<double> rows(jacobians != nullptr ? 3 * width : 0);
-    const int n = EvaluateFirstOrderRows(at, ids_, parameters[5], obs_, residuals,
+    const int n = EvaluateFirstOrderRows(at, parameters[5], basis_, obs_, residuals,
                                          jacobians != nullptr ? rows.data() : nullptr);
     if (jacobians == nullptr) return true;
     const int offsets[6] = {0, 4, 7, 8, 12, 14};
@@ -368,7 +370,7 @@ class FirstOrderTermsCost : public ceres::CostFunction {
 
  private:
   PointingObservation obs_;
-  std::vector<int> ids_;
+  std::vector<double> basis_;  // the terms' unit corrections here (FirstOrderBasisOf())
 };
 
 }  // namespace

@@ -47,13 +47,14 @@ struct TermsPoint {
 int EvaluateTermsRows(const TermsPoint& at, const PointingObservation& o, double* r,
                       double* jacobian, double* d_azimuth = nullptr);
 
-// With TPOINT's first-order terms `ids` at `first_order` (rad; first_order_terms.h): the
-// observation's residuals and, when `jacobian` is not null, rows of 14 + N (the 14 of
-// EvaluateTermsRows(), then the N terms), analytic: a term moves the azimuth reading and the
-// elevation (through the pitch offset's column) by its unit correction.
-int EvaluateFirstOrderRows(const TermsPoint& at, const std::vector<int>& ids,
-                           const double* first_order, const PointingObservation& o, double* r,
-                           double* jacobian);
+// With N first-order terms at `first_order` (rad; first_order_terms.h) whose unit corrections at
+// the observation are `basis` (FirstOrderBasisOf()): the observation's residuals and, when
+// `jacobian` is not null, rows of 14 + N (the 14 of EvaluateTermsRows(), then the N terms),
+// analytic: a term moves the azimuth reading and the elevation (through the pitch offset's
+// column) by its unit correction.
+int EvaluateFirstOrderRows(const TermsPoint& at, const double* first_order,
+                           const std::vector<double>& basis, const PointingObservation& o,
+                           double* r, double* jacobian);
 // One observation with first-order terms: blocks q, t, d, terms, range_terms, first_order (N).
 ceres::CostFunction* MakeFirstOrderTermsCost(const PointingObservation& o,
                                              const std::vector<int>& ids);

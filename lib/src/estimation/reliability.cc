@@ -150,7 +150,8 @@ struct AmbientRows {
     if (!s.with_terms)
       return EvaluatePointingResidualsAnalytic(o, convention, s.q, s.t, at.cos_d, at.sin_d, r, a);
     if (s.has_first_order())
-      return EvaluateFirstOrderRows(terms, s.first_order_ids, s.first_order.data(), o, r, a);
+      return EvaluateFirstOrderRows(terms, s.first_order.data(),
+                                    FirstOrderBasisOf(o, s.first_order_ids), o, r, a);
     return EvaluateTermsRows(terms, o, r, a);
   }
   AzimuthConvention convention;

@@ -34,18 +34,23 @@ void SolverState::AddFirstOrderTerm(int term) {
 }
 
 void FirstOrderCorrectionOf(const PointingObservation& o, const std::vector<int>& ids,
-                            const double* first_order, double* d_az, double* d_el,
-                            std::vector<double>* basis) {
+                            const double* first_order, double* d_az, double* d_el) {
   const TermArguments at = FirstOrderArgumentsOf(o);
   *d_az = 0.0, *d_el = 0.0;
-  if (basis != nullptr) basis->resize(2 * ids.size());
   for (size_t k = 0; k < ids.size(); ++k) {
     double a, e;
     FirstOrderBasis(ids[k], at, &a, &e);
     *d_az += a * first_order[k];
     *d_el += e * first_order[k];
-    if (basis != nullptr) (*basis)[2 * k] = a, (*basis)[2 * k + 1] = e;
   }
+}
+
+std::vector<double> FirstOrderBasisOf(const PointingObservation& o, const std::vector<int>& ids) {
+  const TermArguments at = FirstOrderArgumentsOf(o);
+  std::vector<double> basis(2 * ids.size());
+  for (size_t k = 0; k < ids.size(); ++k)
+    FirstOrderBasis(ids[k], at, &basis[2 * k], &basis[2 * k + 1]);
+  return basis;
 }
 
 Calibration SolverState::ToCalibration(AzimuthConvention convention) const {

@@ -51,10 +51,12 @@ int EvaluateAt(const PointingObservation& o, AzimuthConvention convention,
                const EvaluationPoint& at, double* r);
 
 // The first-order correction (rad) of an observation at the values `first_order` (rad) of the
-// terms `ids`; `basis` (may be null) receives each term's unit correction (d_az, d_el pairs).
+// terms `ids`.
 void FirstOrderCorrectionOf(const PointingObservation& o, const std::vector<int>& ids,
-                            const double* first_order, double* d_az, double* d_el,
-                            std::vector<double>* basis = nullptr);
+                            const double* first_order, double* d_az, double* d_el);
+// Each term's unit correction at the observation, (d_az, d_el) pairs: constant, since the reading
+// and the reference are data, so a cost function makes it once.
+std::vector<double> FirstOrderBasisOf(const PointingObservation& o, const std::vector<int>& ids);
 
 }  // namespace internal
 }  // namespace eocal

@@ -164,11 +164,20 @@ int FindTerm(const std::string& name) {
                                                                                : -1;
 }
 
-std::string UnknownTermText(const std::string& name) {
+namespace {
+
+// True when `name` is meant as a harmonic (H and more) but breaks its grammar; *error says how.
+bool IsMalformedHarmonic(const std::string& name, std::string* error) {
   const std::string upper = Upper(name);
   HarmonicTerm h;
+  return upper.size() > 1 && upper[0] == 'H' && !ParseHarmonic(upper, &h, error);
+}
+
+}  // namespace
+
+std::string UnknownTermText(const std::string& name) {
   std::string error;
-  if (upper.size() > 1 && upper[0] == 'H' && !ParseHarmonic(upper, &h, &error)) return error;
+  if (IsMalformedHarmonic(name, &error)) return error;
   return "unknown term '" + name + "' (terms: " + TermNamesText() + ")";
 }
 
@@ -303,10 +312,8 @@ bool FixedParameters::Parse(const std::string& list, std::string* error) {
         } else if (FindTerm(name) >= 0) {
           terms.Set(FindTerm(name), true, name);
         } else {
-          if (!IsIndexOrTilt(Upper(name), error))
-            *error = UnknownTermText(name).rfind("'", 0) == 0
-                         ? UnknownTermText(name)
-                         : "unknown parameter '" + name + "' (fixable: " + FixableNamesText() + ")";
+          if (!IsIndexOrTilt(Upper(name), error) && !IsMalformedHarmonic(name, error))
+            *error = "unknown parameter '" + name + "' (fixable: " + FixableNamesText() + ")";
           return false;
         }
         return true;

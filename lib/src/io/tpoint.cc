@@ -92,28 +92,35 @@ int StarsUsed(const CalibrationRecord& record) {
   return record.num_observations - s.num_masked - (s.num_outliers - s.num_outliers_kept);
 }
 
+// A sigma that is absent because its quantity was held fixed (HeldFixedReason(): "held fixed").
+bool IsHeld(const ParameterSigma& s) {
+  return !s.value && s.reason.find("held") != std::string::npos;
+}
+
 // '=' for a term held fixed, '&' for one the automatic selection chose, else ' '.
 char MarkOfTerm(const CalibrationRecord& record, const TermEstimate& term) {
-  if (!term.sigma.value && term.sigma.reason.find("held") != std::string::npos) return '=';
+  if (IsHeld(term.sigma)) return '=';
   if (record.term_selection && record.term_selection->selected[term.term]) return '&';
   return ' ';
 }
 
-// IA IE AN AW of `t` with their sigmas (sigma(ParameterIndex)); false for another name.
-template <typename Sigma>
-bool IndexOrTiltEntry(const std::string& name, const TpointIndexAndTilt& t, const Sigma& sigma,
-                      double* value, double* s) {
-  const std::pair<const char*, std::pair<double, int>> entries[] = {
-      {"IA", {t.ia_arcsec, kYaw}},
-      {"IE", {t.ie_arcsec, kPitchOffset}},
-      {"AN", {t.an_arcsec, kRoll}},
-      {"AW", {t.aw_arcsec, kPitch}}};
-  for (const auto& [n, vk] : entries)
-    if (name == n) {
-      *value = vk.first, *s = sigma(vk.second);
-      return true;
-    }
-  return false;
+// TPOINT's IA IE AN AW: their field of TpointIndexAndTilt and the parameter whose sigma they
+// carry.
+struct IndexOrTilt {
+  const char* name;
+  double TpointIndexAndTilt::*field;
+  int parameter;  // ParameterIndex
+};
+constexpr IndexOrTilt kIndexOrTilt[] = {{"IA", &TpointIndexAndTilt::ia_arcsec, kYaw},
+                                        {"IE", &TpointIndexAndTilt::ie_arcsec, kPitchOffset},
+                                        {"AN", &TpointIndexAndTilt::an_arcsec, kRoll},
+                                        {"AW", &TpointIndexAndTilt::aw_arcsec, kPitch}};
+
+// The entry named `name`, or null.
+const IndexOrTilt* FindIndexOrTilt(const std::string& name) {
+  for (const IndexOrTilt& e : kIndexOrTilt)
+    if (name == e.name) return &e;
+  return nullptr;
 }
 
 }  // namespace
@@ -138,21 +145,18 @@ TpointTermList TermListOfRecord(const CalibrationRecord& record, const std::stri
     return record.has_sigma && record.sigma[k].value ? *record.sigma[k].value * 3600.0 * factor
                                                      : 0.0;
   };
-  auto held = [&](int k) {
-    return record.has_sigma && !record.sigma[k].value &&
-           record.sigma[k].reason.find("held") != std::string::npos;
-  };
-  std::vector<std::pair<std::string, char>> entries = {{"IA", held(kYaw) ? '=' : ' '},
-                                                       {"IE", held(kPitchOffset) ? '=' : ' '},
-                                                       {"AN", held(kRoll) ? '=' : ' '},
-                                                       {"AW", held(kPitch) ? '=' : ' '}};
+  std::vector<std::pair<std::string, char>> entries;
+  for (const IndexOrTilt& e : kIndexOrTilt)
+    entries.push_back({e.name, record.has_sigma && IsHeld(record.sigma[e.parameter]) ? '=' : ' '});
   for (const TermEstimate& term : record.terms)
     entries.push_back(
         {term.spelling.empty() ? term.name() : term.spelling, MarkOfTerm(record, term)});
   if (!record.tpoint_order.empty()) entries = record.tpoint_order;
   for (const auto& [name, mark] : entries) {
     double value = 0.0, s = 0.0;
-    if (!IndexOrTiltEntry(name, t, sigma, &value, &s)) {
+    if (const IndexOrTilt* index_or_tilt = FindIndexOrTilt(name)) {
+      value = t.*(index_or_tilt->field), s = sigma(index_or_tilt->parameter);
+    } else {
       const TermEstimate* e = FindTermEstimate(record.terms, FindTerm(name));
       if (e == nullptr) continue;
       value = e->value, s = e->sigma.value.value_or(0.0) * factor;
@@ -247,8 +251,7 @@ TpointTermList ParseTpointTermList(std::string_view text, const std::string& sou
     if (rest.size() > 2 && !ToNumber(rest[2].text, &sigma))
       throw Error(SourceLocation{source, line_no, rest[2].column}, "the sigma is not a number");
     const std::string name(rest[0].text);
-    const bool index_or_tilt = name == "IA" || name == "IE" || name == "AN" || name == "AW";
-    if (!index_or_tilt && FindTerm(name) < 0)
+    if (FindIndexOrTilt(name) == nullptr && FindTerm(name) < 0)
       throw Error(
           SourceLocation{source, line_no, rest[0].column},
           "term '" + internal::Printable(name) + "' is not supported: " + UnknownTermText(name),
@@ -286,14 +289,8 @@ Calibration CalibrationFromTermList(const TpointTermList& list, const std::strin
                   "term '" + name + "' = " + std::to_string(v) +
                       " is implausible (|value| <= " + std::to_string(bound) + ", sigma >= 0)",
                   "give a term list written by `eocal calibrate --tpoint_output` or TPOINT");
-    if (name == "IA") {
-      t.ia_arcsec = v;
-    } else if (name == "IE") {
-      t.ie_arcsec = v;
-    } else if (name == "AN") {
-      t.an_arcsec = v;
-    } else if (name == "AW") {
-      t.aw_arcsec = v;
+    if (const IndexOrTilt* e = FindIndexOrTilt(name)) {
+      t.*(e->field) = v;
     } else if (term >= 0) {
       fitted.SetTermValue(term, v);
     } else {
@@ -315,16 +312,13 @@ CalibrationRecord RecordFromTermList(const TpointTermList& list, const std::stri
   r.sky_rms_arcsec = list.sky_rms_arcsec;
   ParameterMatrix cov = ParameterMatrix::Zero();
   bool any_sigma = false;
-  const std::pair<const char*, int> index_terms[] = {
-      {"IA", kYaw}, {"IE", kPitchOffset}, {"AN", kRoll}, {"AW", kPitch}};
   for (size_t k = 0; k < list.terms.size(); ++k)
     r.tpoint_order.push_back({list.terms[k].first, list.MarkOf(k)});
   for (const auto& [name, vs] : list.terms) {
-    for (const auto& [tpoint_name, k] : index_terms)
-      if (name == tpoint_name && vs.second > 0.0) {
-        cov(k, k) = std::pow(vs.second / 3600.0, 2);
-        any_sigma = true;
-      }
+    if (const IndexOrTilt* e = FindIndexOrTilt(name); e != nullptr && vs.second > 0.0) {
+      cov(e->parameter, e->parameter) = std::pow(vs.second / 3600.0, 2);
+      any_sigma = true;
+    }
     const int term = FindTerm(name);
     if (term < 0) continue;
     TermEstimate e;

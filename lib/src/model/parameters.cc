@@ -31,16 +31,14 @@ const ParameterInfo kParameters[kNumParameters] = {
      180.0},
 };
 
-const ParameterInfo kTerms[kNumTerms] = {
+// The named terms in Term order: the rigorous ones, then the named first-order ones.
+const ParameterInfo kTerms[kNumNamedTerms] = {
     {"CA", K::kAxisTerm, "arcsec", "arcsec", "collimation", 36000.0},
     {"NPAE", K::kAxisTerm, "arcsec", "arcsec", "axes non-perpendicularity", 36000.0},
     {"TF", K::kAxisTerm, "arcsec", "arcsec", "tube flexure, cos E", 36000.0},
     {"TX", K::kAxisTerm, "arcsec", "arcsec", "elevation term, cot E", 36000.0},
     {"RC", K::kRangeTerm, "length", "m", "laser range constant, length unit", 1e6},
     {"RS", K::kRangeTerm, "ppm", "ppm", "laser range scale", 1e6},
-};
-
-const ParameterInfo kFirstOrder[kNumNamedTerms - kNumTerms] = {
     {"ACEC", K::kFirstOrderTerm, "arcsec", "arcsec", "azimuth encoder centring, cos", 36000.0},
     {"ACES", K::kFirstOrderTerm, "arcsec", "arcsec", "azimuth encoder centring, sin", 36000.0},
     {"ECEC", K::kFirstOrderTerm, "arcsec", "arcsec", "elevation encoder centring, cos", 36000.0},
@@ -136,8 +134,7 @@ bool IsPlausibleValue(const ParameterInfo& info, double value) {
 
 const ParameterInfo& InfoOfParameter(int index) { return kParameters[index]; }
 const ParameterInfo& InfoOfTerm(int term) {
-  if (term >= 0 && term < kNumTerms) return kTerms[term];
-  if (term >= kNumTerms && term < kNumNamedTerms) return kFirstOrder[term - kNumTerms];
+  if (term >= 0 && term < kNumNamedTerms) return kTerms[term];
   return IsValidTerm(term) ? Harmonics().Of(term) : kUnknownTerm;
 }
 
@@ -153,11 +150,9 @@ const char* TermName(int term) { return IsValidTerm(term) ? InfoOfTerm(term).nam
 
 int FindTerm(const std::string& name) {
   const std::string upper = Upper(name);
-  for (int k = 0; k < kNumTerms; ++k)
+  for (int k = 0; k < kNumNamedTerms; ++k)
     if (upper == kTerms[k].name) return k;
   if (upper == "TX10") return kTermTX;  // TPOINT's spelling of TX
-  for (int k = kNumTerms; k < kNumNamedTerms; ++k)
-    if (upper == kFirstOrder[k - kNumTerms].name) return k;
   HarmonicTerm h;
   std::string error;
   return !upper.empty() && upper[0] == 'H' && ParseHarmonic(upper, &h, &error) ? HarmonicTermId(h)
@@ -213,7 +208,6 @@ bool AnyFirstOrderTerm(const TermSet& terms) {
 std::string TermNamesText() {
   std::string text;
   for (const ParameterInfo& t : kTerms) text += std::string(text.empty() ? "" : ", ") + t.name;
-  for (const ParameterInfo& t : kFirstOrder) text += std::string(", ") + t.name;
   return text + " and TPOINT's harmonics H... (docs/terms.md)";
 }
 

@@ -48,6 +48,10 @@ DEFINE_bool(angle_noise_on_encoders, false,
 DEFINE_double(range_noise_m, 0.3, "simulate: laser range noise, one sigma (length unit).");
 DEFINE_double(gps_noise_m, 0.0,
               "simulate: reference position noise per axis, one sigma (length unit).");
+DEFINE_double(target_sigma_m, 0.0,
+              "simulate: survey error of each target position per axis, one sigma (length "
+              "unit), declared in the ref_sigma_m column for the errors-in-variables fit (the "
+              "noise of --gps_noise_m, which is undeclared; give one of them).");
 DEFINE_double(outlier_fraction, 0.0,
               "simulate: fraction of observations with a gross reading error.");
 DEFINE_double(outlier_size_deg, 1.0,
@@ -65,7 +69,6 @@ std::string FormatNumber(double v) {
   std::snprintf(buf, sizeof(buf), "%g", v);
   return buf;
 }
-
 
 // --term_truth: any term's true value (NAME:VALUE,...), each not already in the truth.
 void AddTermTruth(eocal::Calibration* truth) {
@@ -151,7 +154,15 @@ int RunSimulate() {
   sim.angle_noise_arcsec = FLAGS_angle_noise_arcsec;
   sim.angle_noise_on_sky = !FLAGS_angle_noise_on_encoders;
   sim.range_noise = FLAGS_range_noise_m;
-  sim.position_noise = FLAGS_gps_noise_m;
+  if (FLAGS_gps_noise_m != 0.0 && FLAGS_target_sigma_m != 0.0)
+    throw UsageError("--gps_noise_m and --target_sigma_m are both given",
+                     "give one: --target_sigma_m declares the noise (ref_sigma_m), --gps_noise_m "
+                     "hides it from the fit");
+  if (FLAGS_target_sigma_m != 0.0 && FLAGS_directions)
+    throw UsageError("--target_sigma_m with --directions",
+                     "a direction has no position to survey; drop one of the flags");
+  sim.position_noise = FLAGS_target_sigma_m != 0.0 ? FLAGS_target_sigma_m : FLAGS_gps_noise_m;
+  sim.declare_position_noise = FLAGS_target_sigma_m != 0.0;
   sim.outlier_fraction = FLAGS_outlier_fraction;
   sim.outlier_size_deg = FLAGS_outlier_size_deg;
   sim.gimbal_ranges = FLAGS_gimbal_ranges;
@@ -177,13 +188,14 @@ int RunSimulate() {
       comment, sizeof(comment),
       "eocal simulate: %d observations, seed %llu, azimuth %s\n"
       "truth: roll %.9f pitch %.9f yaw %.9f deg, T (%.6f, %.6f, %.6f), d %.9f deg\n"
-      "noise: angles %.3g arcsec %s, ranges %.3g, positions %.3g; outliers %.3g of size %.3g deg",
+      "noise: angles %.3g arcsec %s, ranges %.3g, positions %.3g%s; outliers %.3g of size %.3g deg",
       sim.num_targets, static_cast<unsigned long long>(sim.seed),
       eocal::AzimuthConventionName(truth.convention), e.roll_deg, e.pitch_deg, e.yaw_deg,
       truth.translation_in_gimbal.x(), truth.translation_in_gimbal.y(),
       truth.translation_in_gimbal.z(), truth.pitch_offset_deg, sim.angle_noise_arcsec,
       sim.angle_noise_on_sky ? "on the sky" : "on the encoders", sim.range_noise,
-      sim.position_noise, sim.outlier_fraction, sim.outlier_size_deg);
+      sim.position_noise, sim.declare_position_noise ? " (declared: ref_sigma_m)" : "",
+      sim.outlier_fraction, sim.outlier_size_deg);
   write.comment = comment;
   if (frame) write.comment += "\nstation " + FLAGS_station + " (WGS84, ellipsoidal height)";
   outputs.Stage("--output", eocal::FormatObservationsCsv(survey.observations, write));
@@ -246,6 +258,7 @@ const Command kSimulateCommand = {
      "angle_noise_on_encoders",
      "range_noise_m",
      "gps_noise_m",
+     "target_sigma_m",
      "outlier_fraction",
      "outlier_size_deg",
      "gimbal_ranges",

@@ -4,7 +4,7 @@ target_link_libraries(eocal_benchmarks PRIVATE eocal::eocal benchmark::benchmark
 target_include_directories(eocal_benchmarks PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 add_executable(eocal_memory_probe memory_probe.cc)
 target_link_libraries(eocal_memory_probe PRIVATE eocal::eocal)
-add_executable(eocal_accuracy accuracy_study.cc)
+add_executable(eocal_accuracy accuracy_study.cc survey_error_study.cc)
 target_link_libraries(eocal_accuracy PRIVATE eocal::eocal)
 target_include_directories(eocal_accuracy PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 add_executable(eocal_term_signatures term_signatures.cc)

@@ -1,9 +1,12 @@
 // The accuracy study: Monte Carlo over angle noise, number of targets, outlier fraction and
 // laser ranges; the RMS error of each parameter for svd, paper, ceres (plain) and ceres (robust)
 // next to the Cramér-Rao bound of the same designs. Writes OUTPUT_DIR/accuracy.md and its SVG
-// plots. Usage: eocal_accuracy [--trials=200] [--output_dir=docs]
+// plots; then the errors-in-variables study of surveyed targets (survey_error_study.h, at least
+// 300 surveys). Usage: eocal_accuracy [--trials=200] [--output_dir=docs]
+// [--only_surveyed_targets] (that section alone, on stdout).
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,6 +21,7 @@
 #include "eocal/design.h"
 #include "eocal/simulate.h"
 #include "report/svg_plot.h"
+#include "survey_error_study.h"
 
 namespace {
 
@@ -141,15 +145,25 @@ std::string Fmt(double v) {
 int main(int argc, char** argv) {
   int trials = 200;
   std::string dir = "docs";
+  bool only_surveyed_targets = false;
   for (int i = 1; i < argc; ++i) {
     if (std::strncmp(argv[i], "--trials=", 9) == 0)
       trials = std::atoi(argv[i] + 9);
     else if (std::strncmp(argv[i], "--output_dir=", 13) == 0)
       dir = argv[i] + 13;
+    else if (std::strcmp(argv[i], "--only_surveyed_targets") == 0)
+      only_surveyed_targets = true;
     else {
-      std::fprintf(stderr, "usage: %s [--trials=200] [--output_dir=docs]\n", argv[0]);
+      std::fprintf(stderr,
+                   "usage: %s [--trials=200] [--output_dir=docs] [--only_surveyed_targets]\n",
+                   argv[0]);
       return 2;
     }
+  }
+  const int survey_trials = std::max(trials, 300);
+  if (only_surveyed_targets) {
+    std::fputs(SurveyErrorSection(survey_trials).c_str(), stdout);
+    return 0;
   }
   std::vector<Cell> cells;
   for (double noise : {1.0, 5.0, 20.0}) {
@@ -232,6 +246,7 @@ int main(int argc, char** argv) {
     if (!failures.empty()) md += "\nFailed trials (errors thrown):" + failures + "\n";
     md += "\n";
   }
+  md += SurveyErrorSection(survey_trials);
   // Plots: the pitch offset's and yaw's RMS error against each varied factor.
   auto plot = [&](const std::string& group, const std::string& xlabel, bool log_x, int k,
                   const std::string& file) {

@@ -99,8 +99,8 @@ void CountPerObservation(benchmark::State& state, int n) {
 std::unique_ptr<eocal::internal::PointingArray> SurveyPointing(int n, bool view = false) {
   const eocal::ObservationSet& set = Survey(n, true, false);
   if (view)
-    return eocal::internal::PointingArray::View(set.observations, 5.0 / eocal::kArcsecPerRad, 0.3,
-                                                true, 1.0, 1);
+    return eocal::internal::PointingArray::View(set.observations, set.reference_sigma,
+                                                5.0 / eocal::kArcsecPerRad, 0.3, true, 1.0, 1);
   auto obs = std::make_unique<eocal::internal::PointingArray>(set.observations.size());
   for (size_t i = 0; i < set.observations.size(); ++i)
     obs->Emplace(i, eocal::MakePointingObservation(set.observations[i], 5.0 / eocal::kArcsecPerRad,

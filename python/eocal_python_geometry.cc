@@ -19,8 +19,9 @@ using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
 py::tuple Simulate(const py::object& truth, int num_targets, double min_az_deg, double max_az_deg,
                    double min_el_deg, double max_el_deg, double min_range_m, double max_range_m,
-                   double angle_noise_arcsec, double range_noise_m, double outlier_fraction,
-                   double outlier_size_deg, bool gimbal_ranges, bool directions, uint64_t seed) {
+                   double angle_noise_arcsec, double range_noise_m, double gps_noise_m,
+                   double target_sigma_m, double outlier_fraction, double outlier_size_deg,
+                   bool gimbal_ranges, bool directions, uint64_t seed) {
   eocal::SimulationOptions o;
   o.num_targets = num_targets;
   o.min_az_deg = min_az_deg, o.max_az_deg = max_az_deg;
@@ -28,6 +29,13 @@ py::tuple Simulate(const py::object& truth, int num_targets, double min_az_deg, 
   o.min_range = min_range_m, o.max_range = max_range_m;
   o.angle_noise_arcsec = angle_noise_arcsec;
   o.range_noise = range_noise_m;
+  // As `eocal simulate`: target_sigma_m is declared noise (ref_sigma_m), gps_noise_m hidden.
+  if (gps_noise_m != 0.0 && target_sigma_m != 0.0)
+    throw eocal::Error("gps_noise_m and target_sigma_m are both given",
+                       "give one: target_sigma_m declares the noise (ref_sigma_m), gps_noise_m "
+                       "hides it from the fit");
+  o.position_noise = target_sigma_m != 0.0 ? target_sigma_m : gps_noise_m;
+  o.declare_position_noise = target_sigma_m != 0.0;
   o.outlier_fraction = outlier_fraction;
   o.outlier_size_deg = outlier_size_deg;
   o.gimbal_ranges = gimbal_ranges;
@@ -174,8 +182,9 @@ void BindGeometry(py::module_& m) {
   m.def("simulate", &Simulate, R"doc(
 simulate(truth=None, *, num_targets=50, min_az_deg=0, max_az_deg=360, min_el_deg=-2,
          max_el_deg=45, min_range_m=300, max_range_m=5000, angle_noise_arcsec=5,
-         range_noise_m=0.3, outlier_fraction=0, outlier_size_deg=1, gimbal_ranges=True,
-         directions=False, seed=1) -> (Observations, Calibration truth, outlier mask)
+         range_noise_m=0.3, gps_noise_m=0, target_sigma_m=0, outlier_fraction=0,
+         outlier_size_deg=1, gimbal_ranges=True, directions=False, seed=1)
+         -> (Observations, Calibration truth, outlier mask)
 
 A survey simulated from `truth` (default: the truth of `eocal simulate`), with the flags of
 `eocal simulate`.)doc",
@@ -183,7 +192,8 @@ A survey simulated from `truth` (default: the truth of `eocal simulate`), with t
         py::arg("min_az_deg") = 0.0, py::arg("max_az_deg") = 360.0, py::arg("min_el_deg") = -2.0,
         py::arg("max_el_deg") = 45.0, py::arg("min_range_m") = 300.0,
         py::arg("max_range_m") = 5000.0, py::arg("angle_noise_arcsec") = 5.0,
-        py::arg("range_noise_m") = 0.3, py::arg("outlier_fraction") = 0.0,
+        py::arg("range_noise_m") = 0.3, py::arg("gps_noise_m") = 0.0,
+        py::arg("target_sigma_m") = 0.0, py::arg("outlier_fraction") = 0.0,
         py::arg("outlier_size_deg") = 1.0, py::arg("gimbal_ranges") = true,
         py::arg("directions") = false, py::arg("seed") = 1);
   m.def("locate", &Locate, R"doc(

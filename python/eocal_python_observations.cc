@@ -26,7 +26,7 @@ ObservationSet Take(const ObservationSet& set, const std::vector<py::ssize_t>& i
   part.source_name = set.source_name;
   part.length_unit = set.length_unit;
   part.observations.reserve(indices.size());
-  for (py::ssize_t i : indices) part.Add(set.observations[i], set.id(i));
+  for (py::ssize_t i : indices) part.Add(set.observations[i], set.id(i), set.reference_sigma_of(i));
   part.validated = set.validated;  // a part of a valid set is valid
   return part;
 }
@@ -98,6 +98,15 @@ py::array_t<double> ReferenceRangeColumn(const ObservationSet& s) {
   });
 }
 
+// The survey sigma of each reference (0 when exact; NaN for a direction, as its CSV cell).
+py::array_t<double> ReferenceSigmaColumn(const ObservationSet& s) {
+  py::array_t<double> out(s.size());
+  auto a = out.mutable_unchecked<1>();
+  for (int i = 0; i < s.size(); ++i)
+    a(i) = s.observations[i].reference_is_direction ? NAN : s.reference_sigma_of(i);
+  return out;
+}
+
 py::tuple Pickle(const ObservationSet& s) {
   std::vector<double> v;
   v.reserve(s.observations.size() * kPickleFields);
@@ -118,11 +127,12 @@ py::tuple Pickle(const ObservationSet& s) {
   std::vector<std::string> ids;
   for (size_t i = 0; i < s.ids.size(); ++i) ids.emplace_back(s.ids[i]);
   return py::make_tuple(raw, ids, eocal::AzimuthConventionName(s.convention), s.source_name,
-                        s.length_unit);
+                        s.length_unit, s.reference_sigma);
 }
 
 ObservationSet Unpickle(const py::tuple& t) {
-  if (t.size() != 5) throw eocal::Error("not a pickled eocal.Observations");
+  // 5 fields up to 0.x (no reference sigmas), 6 since.
+  if (t.size() != 5 && t.size() != 6) throw eocal::Error("not a pickled eocal.Observations");
   const std::string raw = t[0].cast<std::string>();
   constexpr size_t kRowBytes = kPickleFields * sizeof(double);
   if (raw.size() % kRowBytes != 0) throw eocal::Error("a damaged pickled Observations");
@@ -145,6 +155,7 @@ ObservationSet Unpickle(const py::tuple& t) {
     throw eocal::Error("a damaged pickled Observations (azimuth)");
   s.source_name = t[3].cast<std::string>();
   s.length_unit = t[4].cast<std::string>();
+  if (t.size() == 6) s.reference_sigma = t[5].cast<std::vector<double>>();
   eocal::ValidateObservations(s);  // what came in a pickle is checked as any input
   return s;
 }
@@ -167,6 +178,7 @@ py::object ToDataFrame(const ObservationSet& s) {
   columns["ref_el_deg"] = ReferenceAngleColumn(s, false);
   columns["ref_range_m"] = ReferenceRangeColumn(s);
   columns["weight"] = Each(s, [](auto& o) { return o.weight; });
+  if (s.HasReferenceSigma()) columns["ref_sigma_m"] = ReferenceSigmaColumn(s);
   columns["face"] = FaceColumn(s);
   return pandas.attr("DataFrame")(columns);
 }
@@ -208,6 +220,9 @@ void BindObservationExtras(py::class_<ObservationSet>& c) {
                              [](const ObservationSet& s) { return ReferenceAngleColumn(s, false); })
       .def_property_readonly("ref_range_m", &ReferenceRangeColumn,
                              "The references' ranges from the local origin (NaN for directions).")
+      .def_property_readonly("ref_sigma_m", &ReferenceSigmaColumn,
+                             "Each reference position's survey sigma per axis (length unit; 0: "
+                             "exact, NaN for directions).")
       .def("to_dataframe", &ToDataFrame,
            "A pandas DataFrame of the observations CSV's columns (local references: ref_az_deg, "
            "ref_el_deg, ref_range_m); Observations.from_dataframe() reads it back.")
@@ -218,7 +233,7 @@ void BindObservationExtras(py::class_<ObservationSet>& c) {
             const py::object cols = df.attr("columns");
             for (const char* name :
                  {"gimbal_range_m", "ref_az_deg", "ref_el_deg", "ref_range_m", "ref_lat_deg",
-                  "ref_lon_deg", "ref_h_m", "weight", "face", "id"})
+                  "ref_lon_deg", "ref_h_m", "weight", "ref_sigma_m", "face", "id"})
               if (cols.attr("__contains__")(name).cast<bool>())
                 args[name] = df[name].attr("to_numpy")();
             for (const auto& item : kw) args[item.first] = item.second;

@@ -54,6 +54,7 @@ set(EOCAL_TEST_SOURCES
   unique_ids_test.cc
   parallel_test.cc
   observations_test.cc
+  reference_sigma_test.cc
   output_files_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})

@@ -484,6 +484,46 @@ TEST(Cli, TpointRunWithTermsWritesTheTermsKey) {
 
 namespace {
 
+// --target_sigma_m writes the survey error it adds as ref_sigma_m; calibrate takes it (its global
+// test accepts), and the same file without the column is rejected by the global test.
+TEST(Cli, SimulatedSurveySigmasAreDeclaredAndTakenByCalibrate) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_targets=120 --min_range_m=100 --max_range_m=1500 "
+                     "--angle_noise_arcsec=2 --range_noise_m=0.005 --target_sigma_m=0.03 "
+                     "--seed=4 --output=" +
+                     dir + "/s.csv")
+                .exit_code,
+            0);
+  const std::string text = eocal_test::ReadText(dir + "/s.csv");
+  const size_t header = text.find("id,");
+  ASSERT_NE(header, std::string::npos);
+  EXPECT_EQ(text.substr(header, text.find('\n', header) - header),
+            "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,ref_az_deg,ref_el_deg,ref_range_m,"
+            "weight,ref_sigma_m");
+  EXPECT_NE(text.find(",1,0.03\n"), std::string::npos);
+  // The same survey without its last column: the targets taken as exact.
+  std::string exact;
+  for (size_t pos = 0; pos < text.size();) {
+    const size_t nl = text.find('\n', pos);
+    std::string line = text.substr(pos, nl - pos);
+    if (!line.empty() && line[0] != '#') line = line.substr(0, line.rfind(','));
+    exact += line + "\n";
+    pos = nl + 1;
+  }
+  eocal_test::WriteText(dir + "/exact.csv", exact);
+  for (const std::string name : {"s", "exact"}) {
+    const auto r =
+        RunEocal("calibrate --observations=" + dir + "/" + name +
+                 ".csv --loss=none --sigma_arcsec=2 --sigma_range_m=0.005 --output=" + dir + "/" +
+                 name + ".json");
+    // Taken as exact, the survey's error is 7 times the a priori sigmas: not usable (exit 4).
+    ASSERT_EQ(r.exit_code, name == "s" ? 0 : 4) << r.output;
+    EXPECT_EQ(ReadJson(dir + "/" + name + ".json")["refinement"]["global_test"]["accepted"],
+              name == "s")
+        << name;
+  }
+}
+
 TEST(Cli, SimulateWithTermsThenCalibrateRecoversThem) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(

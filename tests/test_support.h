@@ -39,6 +39,7 @@ CommandResult RunEocal(const std::string& args, const std::string& env = "");
 
 bool FileExists(const std::string& path);
 void WriteText(const std::string& path, const std::string& text);
+std::string ReadText(const std::string& path);  // the whole file ("" when unreadable)
 
 }  // namespace eocal_test
 

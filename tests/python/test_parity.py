@@ -240,3 +240,44 @@ def test_harmonic_terms_through_python_match_the_cli(tmp_path):
     selected = json.loads(open(cli_auto).read())["term_selection"]["selected"]
     assert " ".join(auto.term_selection["selected"]) == selected
     assert auto.sky_rms_arcsec <= 1.45
+
+
+def test_reference_sigmas_through_python_match_the_cli(tmp_path):
+    """ref_sigma_m: simulate declares it, Observations take it, slices, pickles and DataFrames
+    keep it, and refine() gives what `eocal calibrate` gives on the same file."""
+    obs, _, _ = eocal.simulate(num_targets=80, min_range_m=100, max_range_m=1500,
+                               angle_noise_arcsec=2, range_noise_m=0.005, target_sigma_m=0.02,
+                               seed=9)
+    np.testing.assert_array_equal(obs.ref_sigma_m, np.full(80, 0.02))
+    np.testing.assert_array_equal(obs[5:9].ref_sigma_m, np.full(4, 0.02))
+    back = pickle.loads(pickle.dumps(obs))
+    np.testing.assert_array_equal(back.ref_sigma_m, obs.ref_sigma_m)
+    made = eocal.Observations(obs.gimbal_az_deg, obs.gimbal_el_deg,
+                              gimbal_range_m=obs.gimbal_range_m, ref_az_deg=obs.ref_az_deg,
+                              ref_el_deg=obs.ref_el_deg, ref_range_m=obs.ref_range_m,
+                              ref_sigma_m=obs.ref_sigma_m)
+    kw = dict(loss="none", sigma_arcsec=2, sigma_range_m=0.005)
+    declared = eocal.refine(made, **kw)
+    exact = eocal.refine(eocal.Observations(obs.gimbal_az_deg, obs.gimbal_el_deg,
+                                            gimbal_range_m=obs.gimbal_range_m,
+                                            ref_az_deg=obs.ref_az_deg, ref_el_deg=obs.ref_el_deg,
+                                            ref_range_m=obs.ref_range_m), **kw)
+    assert declared.calibration.euler_deg != exact.calibration.euler_deg
+    # The CLI on the CSV of the same survey.
+    pd = pytest.importorskip("pandas")
+    df = obs.to_dataframe()
+    assert "ref_sigma_m" in df.columns
+    np.testing.assert_array_equal(eocal.Observations.from_dataframe(df).ref_sigma_m, obs.ref_sigma_m)
+    csv = tmp_path / "s.csv"
+    df.to_csv(csv, index=False, float_format="%.17g")
+    out = tmp_path / "c.json"
+    subprocess.run([os.environ.get("EOCAL_BINARY", "eocal"), "calibrate", f"--observations={csv}",
+                    "--loss=none", "--sigma_arcsec=2", "--sigma_range_m=0.005", f"--output={out}"],
+                   check=True, capture_output=True)
+    cli = json.loads(out.read_text())
+    for k, name in enumerate(("roll", "pitch", "yaw")):
+        assert cli["euler_xyz_deg"][name] == pytest.approx(declared.calibration.euler_deg[k],
+                                                           abs=1e-9)
+    assert cli["refinement"]["global_test"]["accepted"]
+    with pytest.raises(eocal.Error, match="target_sigma_m"):
+        eocal.simulate(gps_noise_m=0.01, target_sigma_m=0.02)

@@ -15,8 +15,9 @@
 
 namespace eocal {
 
-// Each column is empty when absent, or holds one value per observation. NaN in gimbal_range_m
-// or ref_range_m is a missing value (an empty CSV cell: no laser range; a direction reference).
+// Each column is empty when absent, or holds one value per observation. NaN in gimbal_range_m,
+// ref_range_m or ref_sigma_m is a missing value (an empty CSV cell: no laser range; a direction
+// reference).
 struct ObservationColumns {
   std::vector<std::string> id;
   std::vector<double> gimbal_az_deg, gimbal_el_deg;  // required
@@ -26,7 +27,10 @@ struct ObservationColumns {
   std::vector<double> ref_az_deg, ref_el_deg, ref_range_m;
   std::vector<double> ref_lat_deg, ref_lon_deg, ref_h_m;
   std::vector<double> weight;  // >= 0; 0 masks
-  std::vector<int> face;       // 1 or 2
+  // The survey sigma of each reference position, per axis (ObservationSet::reference_sigma);
+  // NaN or 0: exact.
+  std::vector<double> ref_sigma_m;
+  std::vector<int> face;  // 1 or 2
 };
 
 struct ObservationColumnsOptions {

@@ -71,12 +71,25 @@ struct ObservationSet {
   // A TPOINT run of a left Nasmyth focus (its option record ': ROTNL'): NRX and NRY are known
   // for a right Nasmyth only (first_order_terms.h), so a fit of them is refused.
   bool left_nasmyth = false;
+  // The survey uncertainty of the reference positions (the errors-in-variables model): empty when
+  // every reference is exact, else one value per observation, the standard deviation of its
+  // target's surveyed position along each axis (isotropic), in the length unit; 0 for an exact
+  // one. A direction's is 0. Each observed target is its own: the fit marginalises it
+  // (WhiteningScales(), pointing_residual.h), so that the gimbal's parameters, their covariance
+  // and every test are those of the model with the targets as parameters with priors.
+  std::vector<double> reference_sigma;
 
   int size() const { return static_cast<int>(observations.size()); }
   // The id of observation i ("" when it has none).
   std::string_view id(size_t i) const { return i < ids.size() ? ids[i] : std::string_view(); }
-  // Appends an observation with its id (may be empty).
-  void Add(const Observation& o, std::string_view id = {});
+  // Appends an observation with its id (may be empty) and its reference's sigma.
+  void Add(const Observation& o, std::string_view id = {}, double reference_sigma = 0.0);
+  // The survey sigma of observation i's reference (0 when exact).
+  double reference_sigma_of(size_t i) const {
+    return i < reference_sigma.size() ? reference_sigma[i] : 0.0;
+  }
+  // True when some reference has a survey sigma.
+  bool HasReferenceSigma() const;
   // True when some observation has a non-empty id.
   bool HasIds() const { return !ids.AllEmpty(); }
   // True when the set is not empty and every observation has a laser range; on up to num_threads
@@ -90,9 +103,9 @@ struct ObservationSet {
   // set's size again, in every refinement of a term selection or cross-validation); a caller
   // that owns the set drops them in place instead, with the same results.
   void DropGimbalRanges();
-  // The observations i with keep[i] (keep has one entry per observation), in order, without
-  // their ids (what a refinement of a part of the set needs: it reads no id), with the set's
-  // convention, source name and validated flag.
+  // The observations i with keep[i] (keep has one entry per observation), in order, with their
+  // reference sigmas but without their ids (what a refinement of a part of the set needs: it
+  // reads no id), with the set's convention, source name and validated flag.
   ObservationSet Subset(const std::vector<char>& keep) const;
 
   // True when every observation passed ValidateObservations() (the readers set it). Refine() and
@@ -103,9 +116,10 @@ struct ObservationSet {
 
 // Throws eocal::Error naming the observation when a value is non-finite, a weight or range is not
 // positive, an angle is out of range (azimuth outside [-360, 360], elevation outside [-90, 90]),
-// a reference position is at the origin, the face is not 1 or 2, or a direction is not a unit
-// vector. Also rejects an empty set. The readers check the same limits (limits::) field by field,
-// with the column in the message.
+// a reference position is at the origin, the face is not 1 or 2, a direction is not a unit
+// vector, or a reference sigma is negative, not finite or on a direction (or the list of them is
+// not one per observation). Also rejects an empty set. The readers check the same limits (limits::)
+// field by field, with the column in the message.
 void ValidateObservations(const ObservationSet& set);
 // ValidateObservations() unless set.validated.
 void ValidateObservationsOnce(const ObservationSet& set);

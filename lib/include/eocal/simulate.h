@@ -30,6 +30,10 @@ struct SimulationOptions {
   bool angle_noise_on_sky = true;
   double range_noise = 0.3;
   double position_noise = 0.0;
+  // Declare position_noise as each reference position's survey sigma
+  // (ObservationSet::reference_sigma, the CSV's ref_sigma_m), for the errors-in-variables fit;
+  // false: the noise is unknown to the fit (the survey looks exact).
+  bool declare_position_noise = false;
   // Gross outliers: this fraction of observations gets a gimbal reading error of up to
   // outlier_size_deg in azimuth and elevation (uniform in [size/4, size], random sign).
   double outlier_fraction = 0.0;

@@ -16,9 +16,10 @@ double LeastSquaresCost(const RefineOptions& options, const ObservationSet& set,
   const double sigma_rad = options.sigma_arcsec / kArcsecPerRad;
   const double weight_scale = WeightNormalization(set);
   double cost = 0.0;
-  for (const Observation& o : set.observations) {
-    const PointingObservation p = MakePointingObservation(o, sigma_rad, options.sigma_range,
-                                                          options.use_ranges, weight_scale);
+  for (int i = 0; i < set.size(); ++i) {
+    const PointingObservation p =
+        MakePointingObservation(set.observations[i], sigma_rad, options.sigma_range,
+                                options.use_ranges, weight_scale, set.reference_sigma_of(i));
     double r[3];
     const int rows = internal::EvaluateAt(p, set.convention, at, r);
     for (int k = 0; k < rows; ++k) cost += 0.5 * r[k] * r[k];

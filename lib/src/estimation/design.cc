@@ -32,9 +32,10 @@ Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(
   Eigen::Matrix<double, kNumParameters, kNumParameters> info =
       Eigen::Matrix<double, kNumParameters, kNumParameters>::Zero();
   const double weight_scale = WeightNormalization(set);
-  for (const Observation& o : set.observations) {
-    const PointingObservation p =
-        MakePointingObservation(o, sigma_rad, sigmas.range, sigmas.use_ranges, weight_scale);
+  for (int i = 0; i < set.size(); ++i) {
+    const Observation& o = set.observations[i];
+    const PointingObservation p = MakePointingObservation(
+        o, sigma_rad, sigmas.range, sigmas.use_ranges, weight_scale, set.reference_sigma_of(i));
     Eigen::Matrix<double, 3, kNumParameters> j = Eigen::Matrix<double, 3, kNumParameters>::Zero();
     int rows = 0;
     for (int k = 0; k < kNumParameters; ++k) {

@@ -29,8 +29,10 @@ class PointingArray {
   explicit PointingArray(size_t n)
       : size_(n), owned_(std::make_unique<LargeArray<PointingObservation>>(n)) {}
   // The solver's view of every observation of `observations` (MakePointingObservation() with
-  // these arguments), derived on up to num_threads threads.
+  // these arguments and reference_sigma[i], empty when every reference is exact:
+  // ObservationSet::reference_sigma), derived on up to num_threads threads.
   static std::unique_ptr<PointingArray> View(const std::vector<Observation>& observations,
+                                             const std::vector<double>& reference_sigma,
                                              double sigma_rad, double sigma_range, bool use_range,
                                              double weight_scale, int num_threads);
   PointingArray(const PointingArray&) = delete;

@@ -38,12 +38,16 @@ enum Column {
   kRefH,
   kWeight,
   kFace,
+  kRefSigma,
+  kRefSigmaH,
+  kRefSigmaV,
   kNumColumns
 };
 
 constexpr std::array<const char*, kNumColumns> kColumnNames = {
-    "id",          "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "ref_az_deg", "ref_el_deg",
-    "ref_range_m", "ref_lat_deg",   "ref_lon_deg",   "ref_h_m",        "weight",     "face"};
+    "id",         "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "ref_az_deg",
+    "ref_el_deg", "ref_range_m",   "ref_lat_deg",   "ref_lon_deg",    "ref_h_m",
+    "weight",     "face",          "ref_sigma_m",   "ref_sigma_h_m",  "ref_sigma_v_m"};
 
 using internal::Field;
 using internal::Printable;
@@ -78,8 +82,8 @@ class Parser {
     MapColumns(fields, summary);
     CheckReferenceForm(fields);
     const size_t body = std::min(lines.position(), text_.size());
-    const size_t newlines =
-        CountLines(0, body) + ParseAll(body, header_.line, &set.observations, &set.ids);
+    const size_t newlines = CountLines(0, body) + ParseAll(body, header_.line, &set.observations,
+                                                           &set.ids, &set.reference_sigma);
     if (set.observations.empty())
       Fail(header_.line, 1, "no observations after the header", "add one line per observation");
     if (index_[kId] >= 0) CheckUniqueIds(set, 1);
@@ -186,6 +190,12 @@ class Parser {
                     "ref_az_deg,ref_el_deg[,ref_range_m] or ref_lat_deg,ref_lon_deg,ref_h_m");
     const bool any_local = index_[kRefAz] >= 0 || index_[kRefEl] >= 0 || index_[kRefRange] >= 0;
     const bool any_geo = index_[kRefLat] >= 0 || index_[kRefLon] >= 0 || index_[kRefH] >= 0;
+    for (Column c : {kRefSigmaH, kRefSigmaV})
+      if (index_[c] >= 0)
+        Fail(line_no, fields[index_[c]].column,
+             std::string("column '") + kColumnNames[c] +
+                 "': separate horizontal and vertical survey sigmas are not supported yet",
+             "give ref_sigma_m, one sigma per axis (isotropic): e.g. the larger of the two");
     if (any_local && any_geo)
       Fail(line_no, 1, "both local (ref_az_deg...) and geodetic (ref_lat_deg...) reference columns",
            "give one reference form only");
@@ -244,7 +254,9 @@ class Parser {
   // comment lines leave gaps, closed at the end), the ids (with an id column) into one list per
   // part, appended in order at the end; the first error in the file wins. Returns the number of
   // newlines after the header.
-  int ParseAll(size_t body, int header_line, std::vector<Observation>* out, IdList* ids) {
+  int ParseAll(size_t body, int header_line, std::vector<Observation>* out, IdList* ids,
+               std::vector<double>* sigmas) {
+    const bool with_sigmas = index_[kRefSigma] >= 0;
     const size_t bytes = text_.size() - body;
     const int chunks = bytes > (size_t{1} << 22) ? std::max(1, options_.num_threads) : 1;
     std::vector<size_t> starts = {body};
@@ -265,6 +277,7 @@ class Parser {
     }
     internal::ReserveLarge(out, slot[parts], parts);
     out->resize(slot[parts]);
+    if (with_sigmas) sigmas->resize(slot[parts]);
     std::vector<size_t> parsed(parts, 0);
     // The first part's ids go straight into *ids, the others' into lists appended after; each
     // list has room for its lines' ids (at most its bytes, and kIdRoomPerLine a line: longer
@@ -283,27 +296,33 @@ class Parser {
     internal::ParallelForChunks(parts, parts, [&](int k, int, int) {
       internal::CsvLexer lexer(source_);
       IdList* part = part_ids.empty() ? nullptr : k == 0 ? ids : &part_ids[k];
-      parsed[k] = ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer,
-                            out->data() + slot[k], part, k == 0);
+      parsed[k] =
+          ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer, out->data() + slot[k], part,
+                    with_sigmas ? sigmas->data() + slot[k] : nullptr, k == 0);
     });
     for (size_t k = 1; k < part_ids.size(); ++k) ids->Append(part_ids[k]);
     // Close the gaps left by comment lines.
     size_t kept = parsed[0];
     for (int k = 1; k < parts; ++k) {
-      if (slot[k] != kept)
+      if (slot[k] != kept) {
         std::move(out->begin() + slot[k], out->begin() + slot[k] + parsed[k], out->begin() + kept);
+        if (with_sigmas)
+          std::move(sigmas->begin() + slot[k], sigmas->begin() + slot[k] + parsed[k],
+                    sigmas->begin() + kept);
+      }
       kept += parsed[k];
     }
     out->resize(kept);
+    if (with_sigmas) sigmas->resize(kept);
     int newlines = 0;
     for (const PartLines& c : counts) newlines += c.newlines;
     return newlines;
   }
 
-  // Parses the lines of [begin, end) into out[0], out[1], ... and their ids into *ids (when not
-  // null); returns how many.
+  // Parses the lines of [begin, end) into out[0], out[1], ..., their ids into *ids and their
+  // reference sigmas into sigmas[0], ... (each when not null); returns how many.
   size_t ParseBody(size_t begin, size_t end, int lines_before, internal::CsvLexer* lexer,
-                   Observation* out, IdList* ids, bool report_progress) const {
+                   Observation* out, IdList* ids, double* sigmas, bool report_progress) const {
     internal::ContentLines lines(text_.substr(begin, end - begin), *lexer, options_.max_line_bytes,
                                  "#", "an observation line", lines_before);
     std::vector<Field> fields;
@@ -316,7 +335,9 @@ class Parser {
       lexer->Split(line, line_no, &fields);
       header_.CheckFieldCount(fields, line, line_no, *lexer, kFieldCountHint);
       if (ids != nullptr) ids->push_back(fields[id_index_].text);
-      ParseLine(fields, line_no, out + count++);
+      ParseLine(fields, line_no, out + count);
+      if (sigmas != nullptr) sigmas[count] = ParseReferenceSigma(fields, line_no, out[count]);
+      ++count;
     }
     return count;
   }
@@ -385,6 +406,26 @@ class Parser {
              "the outputs)");
       }
     }
+  }
+
+  // The survey sigma of the reference (ref_sigma_m; empty: exact), >= 0, of a position only.
+  double ParseReferenceSigma(const std::vector<Field>& fields, int line_no,
+                             const Observation& o) const {
+    const Field* f = Optional(fields, kRefSigma);
+    if (f == nullptr) return 0.0;
+    const double sigma = Number(*f, line_no, kRefSigma);
+    if (!(sigma >= 0.0 && sigma <= lim::kMaxRange)) {
+      char buf[160];
+      std::snprintf(buf, sizeof(buf), "column 'ref_sigma_m': %.10g must be >= 0 (and at most %g)",
+                    sigma, lim::kMaxRange);
+      Fail(line_no, f->column, buf,
+           "the surveyed position's standard deviation per axis, in the length unit; leave the "
+           "cell empty (or 0) for an exact target");
+    }
+    if (sigma > 0.0 && o.reference_is_direction)
+      Fail(line_no, f->column, "column 'ref_sigma_m': a direction (no ref_range_m) has no position",
+           "leave ref_sigma_m empty for a direction (a target at infinity)");
+    return sigma;
   }
 
   void ParseLocalReference(const std::vector<Field>& fields, int line_no, Observation* o) const {

@@ -25,7 +25,9 @@ std::string FormatObservationsCsv(const ObservationSet& set, const CsvWriteOptio
   out += geodetic ? ",ref_lat_deg,ref_lon_deg,ref_h_m" : ",ref_az_deg,ref_el_deg,ref_range_m";
   bool any_face2 = false;
   for (const Observation& o : set.observations) any_face2 = any_face2 || o.face == 2;
-  out += any_face2 ? ",weight,face\n" : ",weight\n";
+  out += any_face2 ? ",weight,face" : ",weight";
+  const bool sigmas = set.HasReferenceSigma();
+  out += sigmas ? ",ref_sigma_m\n" : "\n";
   char buf[512];
   out.reserve(out.size() + set.observations.size() * 120);
   for (int i = 0; i < set.size(); ++i) {
@@ -55,11 +57,17 @@ std::string FormatObservationsCsv(const ObservationSet& set, const CsvWriteOptio
     }
     out += buf;
     if (any_face2) {
-      std::snprintf(buf, sizeof(buf), ",%.10g,%d\n", o.weight, o.face);
+      std::snprintf(buf, sizeof(buf), ",%.10g,%d", o.weight, o.face);
     } else {
-      std::snprintf(buf, sizeof(buf), ",%.10g\n", o.weight);
+      std::snprintf(buf, sizeof(buf), ",%.10g", o.weight);
     }
     out += buf;
+    if (sigmas) {
+      std::snprintf(buf, sizeof(buf), ",%.10g", set.reference_sigma_of(i));
+      if (o.reference_is_direction) buf[1] = '\0';  // a direction's cell is empty
+      out += buf;
+    }
+    out += '\n';
   }
   return out;
 }

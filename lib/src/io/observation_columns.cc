@@ -5,7 +5,6 @@
 #include <string>
 
 #include "base/unique_ids.h"
-#include "base/unique_ids.h"
 #include "eocal/angles.h"
 #include "eocal/error.h"
 
@@ -27,6 +26,10 @@ class ColumnReader {
     set.observations.resize(n_);
     if (geodetic_) frame_.emplace(*o_.station);
     for (size_t i = 0; i < n_; ++i) Row(i, &set.observations[i]);
+    if (!c_.ref_sigma_m.empty()) {
+      set.reference_sigma.resize(n_);
+      for (size_t i = 0; i < n_; ++i) set.reference_sigma[i] = Sigma(i, set.observations[i]);
+    }
     for (const std::string& id : c_.id) set.ids.push_back(id);  // none without an id column
     // Ids are unique, as in the CSV (cross-validation and --exclude name observations by them).
     const internal::RepeatedId repeat = internal::FindFirstRepeatedId(set.ids, 1);
@@ -67,7 +70,8 @@ class ColumnReader {
                            {&c_.ref_lat_deg, "ref_lat_deg"},
                            {&c_.ref_lon_deg, "ref_lon_deg"},
                            {&c_.ref_h_m, "ref_h_m"},
-                           {&c_.weight, "weight"}})
+                           {&c_.weight, "weight"},
+                           {&c_.ref_sigma_m, "ref_sigma_m"}})
       CheckLength(*v, name, false);
     CheckLength(c_.face, "face", false);
     CheckLength(c_.id, "id", false);
@@ -122,6 +126,18 @@ class ColumnReader {
     } else {
       Local(i, o);
     }
+  }
+
+  // The reference's survey sigma (NaN: exact, as 0), of a position only.
+  double Sigma(size_t i, const Observation& o) const {
+    const double v = c_.ref_sigma_m[i];
+    if (std::isnan(v)) return 0.0;
+    In(i, "ref_sigma_m", v, 0.0, lim::kMaxRange,
+       "the surveyed position's standard deviation per axis, >= 0 (NaN or 0: exact)");
+    if (v > 0.0 && o.reference_is_direction)
+      Fail(i, "ref_sigma_m", "a direction (no ref_range_m) has no position",
+           "give NaN or 0 for a direction");
+    return v;
   }
 
   double Positive(size_t row, const char* column, double v) const {

@@ -52,14 +52,28 @@ ObservationSet ObservationSet::Subset(const std::vector<char>& keep) const {
   part.observations.reserve(std::count(keep.begin(), keep.end(), 1));
   for (size_t i = 0; i < observations.size(); ++i)
     if (keep[i]) part.observations.push_back(observations[i]);
+  if (!reference_sigma.empty()) {
+    part.reference_sigma.reserve(part.observations.size());
+    for (size_t i = 0; i < observations.size(); ++i)
+      if (keep[i]) part.reference_sigma.push_back(reference_sigma_of(i));
+  }
   return part;
 }
 
-void ObservationSet::Add(const Observation& o, std::string_view id) {
+void ObservationSet::Add(const Observation& o, std::string_view id, double sigma) {
   observations.push_back(o);
+  if (sigma != 0.0 || !reference_sigma.empty()) {
+    reference_sigma.resize(observations.size() - 1, 0.0);
+    reference_sigma.push_back(sigma);
+  }
   if (id.empty() && ids.empty()) return;  // no ids so far, none now
   ids.Resize(observations.size() - 1);
   ids.push_back(id);
+}
+
+bool ObservationSet::HasReferenceSigma() const {
+  return std::any_of(reference_sigma.begin(), reference_sigma.end(),
+                     [](double s) { return s != 0.0; });
 }
 
 std::string DescribeObservation(const ObservationSet& set, int index) {
@@ -74,6 +88,11 @@ void ValidateObservations(const ObservationSet& set) {
     throw Error(SourceLocation{set.source_name, 0, 0}, "no observations",
                 "the file needs a header line and at least 3 observation lines");
   }
+  if (!set.reference_sigma.empty() && set.reference_sigma.size() != set.observations.size())
+    throw Error(SourceLocation{set.source_name, 0, 0},
+                std::to_string(set.reference_sigma.size()) + " reference sigmas for " +
+                    std::to_string(set.size()) + " observations",
+                "give one per observation (0 for an exact reference), or none");
   for (int i = 0; i < set.size(); ++i) {
     const Observation& o = set.observations[i];
     auto where = [&] { return SourceLocation{set.source_name, o.source_line, 0}; };
@@ -110,6 +129,13 @@ void ValidateObservations(const ObservationSet& set) {
       fail("reference target is at the station itself (zero distance)",
            "a reference target must be away from the station");
     }
+    const double sigma = set.reference_sigma_of(i);
+    if (!(std::isfinite(sigma) && sigma >= 0.0 && sigma <= limits::kMaxRange))
+      fail("reference sigma must be a finite number >= 0",
+           "give the surveyed position's standard deviation per axis, 0 for an exact target");
+    if (sigma != 0.0 && o.reference_is_direction)
+      fail("a direction reference has a survey sigma (a length)",
+           "leave ref_sigma_m empty for a direction (a target at infinity)");
   }
 }
 

@@ -78,27 +78,46 @@ struct PointingObservation {
 };
 
 // The whitening scales of an observation of weight w: sqrt(w * weight_scale) / sigma, for its
-// angles (sigma_rad) and its range (sigma_range).
+// angles (sigma_rad) and its range (sigma_range). A reference position surveyed with
+// `reference_sigma` per axis (isotropic, the length unit; ObservationSet::reference_sigma) is a
+// parameter of the errors-in-variables model with its prior; observed once, it is eliminated
+// exactly (at the linearisation, as the Schur complement of its block would): its error moves the
+// direction by reference_sigma / rho on each axis of the sky and the range by reference_sigma,
+// independently (isotropic), so the scales are 1 / sqrt(sigma^2 / w' + its share), rho the laser
+// range when measured (the distance to the gimbal), else the reference's distance from the local
+// origin (which the gimbal is at up to its offset T).
 inline void WhiteningScales(const Observation& o, double sigma_rad, double sigma_range,
-                            double weight_scale, double* angle_scale, double* range_scale) {
-  const double sw = std::sqrt(o.weight * weight_scale);
-  *angle_scale = sw / sigma_rad;
-  *range_scale = sw / sigma_range;
+                            double weight_scale, double reference_sigma, double* angle_scale,
+                            double* range_scale) {
+  const double w = o.weight * weight_scale;
+  const double sw = std::sqrt(w);
+  if (!(reference_sigma > 0.0) || o.reference_is_direction || w == 0.0) {
+    *angle_scale = sw / sigma_rad;  // bit for bit the scales of an exact reference
+    *range_scale = sw / sigma_range;
+    return;
+  }
+  const double rho = o.has_gimbal_range() ? o.gimbal_range : o.target_in_local.norm();
+  const double angle = reference_sigma / rho;
+  *angle_scale = 1.0 / std::sqrt(sigma_rad * sigma_rad / w + angle * angle);
+  *range_scale = 1.0 / std::sqrt(sigma_range * sigma_range / w + reference_sigma * reference_sigma);
 }
 
 // The solver's view of an observation: sigma_rad the angle standard deviation (radians),
 // sigma_range that of a laser range; the laser range is used when `use_range` and measured. The
-// weight is o.weight * weight_scale (WeightNormalization(), observations.h).
+// weight is o.weight * weight_scale (WeightNormalization(), observations.h); `reference_sigma`
+// that of its reference's survey (WhiteningScales()).
 inline PointingObservation MakePointingObservation(const Observation& o, double sigma_rad,
                                                    double sigma_range, bool use_range,
-                                                   double weight_scale = 1.0) {
+                                                   double weight_scale = 1.0,
+                                                   double reference_sigma = 0.0) {
   PointingObservation p;
   for (int k = 0; k < 3; ++k) p.target_in_local[k] = o.target_in_local[k];
   p.reference_is_direction = o.reference_is_direction;
   p.SetGimbalAngles(DegToRad(o.gimbal_az_deg), DegToRad(o.gimbal_el_deg));
   p.has_range = use_range && o.has_gimbal_range();
   p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
-  WhiteningScales(o, sigma_rad, sigma_range, weight_scale, &p.angle_scale, &p.range_scale);
+  WhiteningScales(o, sigma_rad, sigma_range, weight_scale, reference_sigma, &p.angle_scale,
+                  &p.range_scale);
   return p;
 }
 

@@ -112,7 +112,8 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
       o.target_in_local = dir;
       o.reference_is_direction = true;
     }
-    out.observations.Add(o, "S" + std::to_string(i + 1));
+    const bool declared = options.declare_position_noise && !o.reference_is_direction;
+    out.observations.Add(o, "S" + std::to_string(i + 1), declared ? options.position_noise : 0.0);
     out.is_outlier.push_back(outlier);
   }
   return out;

@@ -1,0 +1,195 @@
+// The accuracy study's errors-in-variables section: reference targets surveyed with an error
+// (ObservationSet::reference_sigma, the CSV's ref_sigma_m). Each trial simulates one survey whose
+// surveyed target positions carry 2 cm per axis of noise, fits it twice with eocal (declaring
+// the survey sigma, and as today taking the targets as exact), and compares both with the
+// Cramér-Rao bound of the errors-in-variables model. The bound is computed here, from this
+// file's own measurement model and numerical derivatives (not from eocal's residuals or
+// covariance): for each observation the Jacobian J_theta of its (azimuth on the sky, elevation,
+// range) over the 7 parameters and J_X over the target's position; the target is a nuisance
+// parameter with its prior, and its elimination (Woodbury) leaves the information
+// J_theta^T (C + sigma_X^2 J_X J_X^T)^-1 J_theta, C the readings' covariance.
+#include "survey_error_study.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "eocal/calibrate.h"
+#include "eocal/simulate.h"
+
+namespace {
+
+using Vec7 = Eigen::Matrix<double, 7, 1>;
+using Mat7 = Eigen::Matrix<double, 7, 7>;
+const char* kNames[7] = {"roll", "pitch", "yaw", "tx", "ty", "tz", "pitch offset d"};
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+// The conventions.md model, written out again: R = Rz(yaw) Ry(pitch) Rx(roll), p = R^T X - T,
+// the reading (az clockwise from North, el - d, |p|), as (az cos el, el, range) so that the
+// angles are on the sky. theta = (roll, pitch, yaw deg, tx, ty, tz, d deg).
+Eigen::Vector3d Reading(const Vec7& theta, const Eigen::Vector3d& x) {
+  const Eigen::Matrix3d r = (Eigen::AngleAxisd(theta[2] * kDeg, Eigen::Vector3d::UnitZ()) *
+                             Eigen::AngleAxisd(theta[1] * kDeg, Eigen::Vector3d::UnitY()) *
+                             Eigen::AngleAxisd(theta[0] * kDeg, Eigen::Vector3d::UnitX()))
+                                .toRotationMatrix();
+  const Eigen::Vector3d p = r.transpose() * x - theta.segment<3>(3);
+  const double el = std::atan2(p.z(), std::hypot(p.x(), p.y()));
+  return {std::atan2(p.x(), p.y()), el - theta[6] * kDeg, p.norm()};
+}
+
+// The reading's difference, the azimuth wrapped and scaled by cos el (on the sky).
+Eigen::Vector3d Difference(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double cos_el) {
+  return {std::remainder(a[0] - b[0], 2 * kPi) * cos_el, a[1] - b[1], a[2] - b[2]};
+}
+
+// The errors-in-variables Fisher information of a survey at the truth.
+Mat7 FisherInformation(const eocal::ObservationSet& set, const Vec7& theta, double sigma_rad,
+                       double sigma_range, double sigma_x, bool ranges) {
+  Mat7 info = Mat7::Zero();
+  const int rows = ranges ? 3 : 2;
+  for (const eocal::Observation& o : set.observations) {
+    const Eigen::Vector3d x = o.target_in_local;  // the surveyed position: the truth's neighbour
+    const Eigen::Vector3d h0 = Reading(theta, x);
+    const double cos_el = std::cos(h0[1]);
+    Eigen::Matrix<double, 3, 7> jt;
+    for (int k = 0; k < 7; ++k) {
+      const double step = 1e-6;  // deg or m
+      Vec7 a = theta, b = theta;
+      a[k] += step, b[k] -= step;
+      jt.col(k) = Difference(Reading(a, x), Reading(b, x), cos_el) / (2 * step);
+    }
+    Eigen::Matrix3d jx;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::Vector3d a = x, b = x;
+      a[k] += 1e-4, b[k] -= 1e-4;
+      jx.col(k) = Difference(Reading(theta, a), Reading(theta, b), cos_el) / 2e-4;
+    }
+    const Eigen::Vector3d reading_variance(sigma_rad * sigma_rad, sigma_rad * sigma_rad,
+                                           sigma_range * sigma_range);
+    const Eigen::MatrixXd c = Eigen::MatrixXd(reading_variance.head(rows).asDiagonal()) +
+                              sigma_x * sigma_x * jx.topRows(rows) * jx.topRows(rows).transpose();
+    info += jt.topRows(rows).transpose() * c.llt().solve(jt.topRows(rows));
+  }
+  return info;
+}
+
+struct Accumulator {
+  Vec7 sum_sq = Vec7::Zero(), norm_sum = Vec7::Zero(), norm_sum_sq = Vec7::Zero();
+  int count = 0, failures = 0, global_test_rejections = 0;
+
+  void Add(const Vec7& error, const Vec7& sigma, bool global_test_rejected) {
+    sum_sq += error.cwiseProduct(error);
+    const Vec7 z = error.cwiseQuotient(sigma);
+    norm_sum += z;
+    norm_sum_sq += z.cwiseProduct(z);
+    ++count;
+    global_test_rejections += global_test_rejected;
+  }
+  Vec7 Rmse() const { return (sum_sq / count).cwiseSqrt(); }
+  Vec7 NormalisedSd() const {
+    const Vec7 mean = norm_sum / count;
+    return ((norm_sum_sq / count - mean.cwiseProduct(mean)) * count / (count - 1.0)).cwiseSqrt();
+  }
+};
+
+// Fits `set` with eocal (plain least squares, the true sigmas) and adds its error to `acc`.
+void FitAndAdd(const eocal::ObservationSet& set, const eocal::SimulationOptions& sim,
+               const eocal::Calibration& truth, Accumulator* acc) {
+  eocal::CalibrateOptions o;
+  o.include_residuals = false;
+  o.refine.loss = eocal::LossType::kNone;
+  o.refine.sigma_arcsec = sim.angle_noise_arcsec;
+  o.refine.sigma_range = sim.range_noise;
+  try {
+    eocal::CalibrationRecord record;
+    eocal::Calibrate(o, set, &record, nullptr);
+    if (!record.covariance || !record.refinement) throw eocal::Error("no covariance");
+    Vec7 e = record.calibration.ParameterVector() - truth.ParameterVector();
+    for (int k = 0; k < 3; ++k) e[k] = std::remainder(e[k], 360.0);
+    const Vec7 sigma = record.covariance->diagonal().cwiseSqrt();
+    acc->Add(e, sigma, !record.refinement->summary.global_test.accepted);
+  } catch (const eocal::Error&) {
+    ++acc->failures;
+  }
+}
+
+double Unit(int k) { return (k <= 2 || k == 6) ? 3600.0 : 1000.0; }
+const char* UnitName(int k) { return (k <= 2 || k == 6) ? "arcsec" : "mm"; }
+
+std::string Format(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, v);
+  return buf;
+}
+
+}  // namespace
+
+std::string SurveyErrorSection(int trials) {
+  const auto start = std::chrono::steady_clock::now();
+  const eocal::Calibration truth =
+      eocal::Calibration::FromParameters({0.1, -0.2, 12.0}, Eigen::Vector3d(0.15, -0.1, 0.25),
+                                         -0.05, eocal::AzimuthConvention::kNorthClockwise);
+  eocal::SimulationOptions sim;
+  sim.num_targets = 120;
+  sim.min_range = 100.0;
+  sim.max_range = 1500.0;
+  sim.angle_noise_arcsec = 2.0;
+  sim.range_noise = 0.005;
+  sim.position_noise = 0.02;
+  sim.declare_position_noise = true;
+  const double sigma_rad = sim.angle_noise_arcsec / 3600.0 * kDeg;
+  Accumulator declared, exact;
+  Vec7 crb_sum = Vec7::Zero();
+  for (int trial = 0; trial < trials; ++trial) {
+    sim.seed = 300000 + trial;
+    const eocal::SimulatedSurvey survey = eocal::Simulate(sim, truth);
+    FitAndAdd(survey.observations, sim, truth, &declared);
+    eocal::ObservationSet as_exact = survey.observations;
+    as_exact.reference_sigma.clear();
+    FitAndAdd(as_exact, sim, truth, &exact);
+    const Mat7 info = FisherInformation(survey.observations, truth.ParameterVector(), sigma_rad,
+                                        sim.range_noise, sim.position_noise, true);
+    crb_sum += info.inverse().diagonal();
+  }
+  const Vec7 crb = (crb_sum / trials).cwiseSqrt();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::fprintf(stderr, "%-20s ... %.1f s\n", "surveyed targets", seconds);
+
+  std::string md = "## Targets surveyed with an error (errors-in-variables)\n\n";
+  md += std::to_string(trials) +
+        " simulated surveys (seeds 300000...): 120 targets at 100-1500 m, 2 arcsec angles, 5 mm "
+        "laser ranges, each target's surveyed position off its truth by 2 cm per axis (normal). "
+        "`declared`: the fit is told (`ref_sigma_m` = 0.02); `as exact`: today's fit of the same "
+        "surveys without the column. **CRB**: the Cramér-Rao bound of the errors-in-variables "
+        "model (targets as nuisance parameters with their survey prior), from this study's own "
+        "model and numerical derivatives (benchmarks/survey_error_study.cc), not from eocal's "
+        "covariance. **z SD**: the standard deviation over the surveys of the error divided by "
+        "the sigma eocal reports (1 when the sigmas are right). Goal: RMSE at most 1.05 CRB, z "
+        "SD in 0.95-1.05 (0.9-1.1 for the issue to be done); with 300 surveys an RMSE ratio or "
+        "a z SD is itself uncertain by about 4%.\n\n";
+  md +=
+      "| parameter | unit | CRB | RMSE declared | RMSE/CRB | z SD declared | RMSE as exact | "
+      "RMSE/CRB | z SD as exact |\n|---|---|---|---|---|---|---|---|---|\n";
+  const Vec7 rd = declared.Rmse(), re = exact.Rmse();
+  const Vec7 zd = declared.NormalisedSd(), ze = exact.NormalisedSd();
+  for (int k = 0; k < 7; ++k) {
+    md += std::string("| ") + kNames[k] + " | " + UnitName(k) + " | " +
+          Format("%.3f", crb[k] * Unit(k)) + " | " + Format("%.3f", rd[k] * Unit(k)) + " | " +
+          Format("%.3f", rd[k] / crb[k]) + " | " + Format("%.3f", zd[k]) + " | " +
+          Format("%.3f", re[k] * Unit(k)) + " | " + Format("%.3f", re[k] / crb[k]) + " | " +
+          Format("%.3f", ze[k]) + " |\n";
+  }
+  md += "\nGlobal test rejected (alpha 0.05): declared " +
+        std::to_string(declared.global_test_rejections) + " of " + std::to_string(declared.count) +
+        ", as exact " + std::to_string(exact.global_test_rejections) + " of " +
+        std::to_string(exact.count) + ". Failed fits: declared " +
+        std::to_string(declared.failures) + ", as exact " + std::to_string(exact.failures) +
+        ".\n\n";
+  return md;
+}

@@ -1,0 +1,10 @@
+// The accuracy study's section on reference targets surveyed with an error (survey_error_study.cc).
+#ifndef EOCAL_BENCHMARKS_SURVEY_ERROR_STUDY_H_
+#define EOCAL_BENCHMARKS_SURVEY_ERROR_STUDY_H_
+
+#include <string>
+
+// Runs `trials` surveys (at least 300 for the criteria) and returns the Markdown section.
+std::string SurveyErrorSection(int trials);
+
+#endif  // EOCAL_BENCHMARKS_SURVEY_ERROR_STUDY_H_

@@ -86,6 +86,36 @@ void AddTermTruth(eocal::Calibration* truth) {
   }
 }
 
+// The survey's design and noise, from the flags.
+eocal::SimulationOptions SimulationOptionsFromFlags() {
+  eocal::SimulationOptions sim;
+  sim.num_targets = FLAGS_num_targets;
+  sim.min_az_deg = FLAGS_min_az_deg;
+  sim.max_az_deg = FLAGS_max_az_deg;
+  sim.min_el_deg = FLAGS_min_el_deg;
+  sim.max_el_deg = FLAGS_max_el_deg;
+  sim.min_range = FLAGS_min_range_m;
+  sim.max_range = FLAGS_max_range_m;
+  sim.angle_noise_arcsec = FLAGS_angle_noise_arcsec;
+  sim.angle_noise_on_sky = !FLAGS_angle_noise_on_encoders;
+  sim.range_noise = FLAGS_range_noise_m;
+  if (FLAGS_gps_noise_m != 0.0 && FLAGS_target_sigma_m != 0.0)
+    throw UsageError("--gps_noise_m and --target_sigma_m are both given",
+                     "give one: --target_sigma_m declares the noise (ref_sigma_m), --gps_noise_m "
+                     "hides it from the fit");
+  if (FLAGS_target_sigma_m != 0.0 && FLAGS_directions)
+    throw UsageError("--target_sigma_m with --directions",
+                     "a direction has no position to survey; drop one of the flags");
+  sim.position_noise = FLAGS_target_sigma_m != 0.0 ? FLAGS_target_sigma_m : FLAGS_gps_noise_m;
+  sim.declare_position_noise = FLAGS_target_sigma_m != 0.0;
+  sim.outlier_fraction = FLAGS_outlier_fraction;
+  sim.outlier_size_deg = FLAGS_outlier_size_deg;
+  sim.gimbal_ranges = FLAGS_gimbal_ranges;
+  sim.reference_ranges = !FLAGS_directions;
+  sim.seed = FLAGS_seed;
+  return sim;
+}
+
 }  // namespace
 
 int RunSimulate() {
@@ -143,31 +173,7 @@ int RunSimulate() {
   if ((truth.terms.Any() || truth.first_order.Any()) &&
       truth.convention != eocal::AzimuthConvention::kNorthClockwise)
     throw UsageError("axis terms are defined in the north_cw convention", "drop --azimuth=x_ccw");
-  eocal::SimulationOptions sim;
-  sim.num_targets = FLAGS_num_targets;
-  sim.min_az_deg = FLAGS_min_az_deg;
-  sim.max_az_deg = FLAGS_max_az_deg;
-  sim.min_el_deg = FLAGS_min_el_deg;
-  sim.max_el_deg = FLAGS_max_el_deg;
-  sim.min_range = FLAGS_min_range_m;
-  sim.max_range = FLAGS_max_range_m;
-  sim.angle_noise_arcsec = FLAGS_angle_noise_arcsec;
-  sim.angle_noise_on_sky = !FLAGS_angle_noise_on_encoders;
-  sim.range_noise = FLAGS_range_noise_m;
-  if (FLAGS_gps_noise_m != 0.0 && FLAGS_target_sigma_m != 0.0)
-    throw UsageError("--gps_noise_m and --target_sigma_m are both given",
-                     "give one: --target_sigma_m declares the noise (ref_sigma_m), --gps_noise_m "
-                     "hides it from the fit");
-  if (FLAGS_target_sigma_m != 0.0 && FLAGS_directions)
-    throw UsageError("--target_sigma_m with --directions",
-                     "a direction has no position to survey; drop one of the flags");
-  sim.position_noise = FLAGS_target_sigma_m != 0.0 ? FLAGS_target_sigma_m : FLAGS_gps_noise_m;
-  sim.declare_position_noise = FLAGS_target_sigma_m != 0.0;
-  sim.outlier_fraction = FLAGS_outlier_fraction;
-  sim.outlier_size_deg = FLAGS_outlier_size_deg;
-  sim.gimbal_ranges = FLAGS_gimbal_ranges;
-  sim.reference_ranges = !FLAGS_directions;
-  sim.seed = FLAGS_seed;
+  eocal::SimulationOptions sim = SimulationOptionsFromFlags();
   Progress progress("simulating");
   sim.progress = [&](double f) { progress.Update(f); };
   const eocal::SimulatedSurvey survey = eocal::Simulate(sim, truth);

@@ -55,6 +55,10 @@ add_library(eocal
   src/report/report.cc
   src/report/svg_plot.cc
   src/apply/apply.cc
+  src/network/network.cc
+  src/network/network_layout.cc
+  src/network/network_simulate.cc
+  src/network/network_solve.cc
   src/plan/plan.cc
   src/plan/plan_report.cc
   src/batch/batch.cc

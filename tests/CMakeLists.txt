@@ -55,6 +55,7 @@ set(EOCAL_TEST_SOURCES
   parallel_test.cc
   observations_test.cc
   reference_sigma_test.cc
+  network_test.cc
   output_files_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})

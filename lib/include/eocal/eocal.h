@@ -26,6 +26,7 @@
 #include "eocal/output_files.h"
 #include "eocal/paper_flow.h"
 #include "eocal/parameters.h"
+#include "eocal/network.h"
 #include "eocal/plan.h"
 #include "eocal/read_observations.h"
 #include "eocal/refine.h"

@@ -1,0 +1,144 @@
+// The network adjustment (docs/bundle.md): several trackers and the targets they look at in one
+// least-squares problem. Each tracker has the 7 parameters of the rigid model (conventions.md) in
+// its own local frame, the site frame shifted to its nominal position; each target is a
+// parameter block of 3 (site frame), with its survey position and sigma as a prior (a known
+// target), or free (an unknown target, solved from the trackers that see it). The target blocks
+// are eliminated by the Schur complement (Ceres' SPARSE_SCHUR, targets in the first elimination
+// group), and so is the covariance: the trackers' joint covariance is marginal over the targets.
+//
+//   Network network;            // trackers, targets, observations (network_csv.h reads them)
+//   NetworkOptions options;
+//   NetworkResult result = AdjustNetwork(network, options);
+#ifndef EOCAL_NETWORK_H_
+#define EOCAL_NETWORK_H_
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "eocal/calibration.h"
+#include "eocal/calibration_record.h"
+#include "eocal/statistics.h"
+#include "eocal/types.h"
+
+namespace eocal {
+
+struct NetworkTracker {
+  std::string name;
+  // Its nominal position in the site frame (east, north, up; length unit): the origin of its
+  // local frame, whose axes are the site frame's.
+  Eigen::Vector3d nominal_in_site = Eigen::Vector3d::Zero();
+  AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
+  double sigma_arcsec = 2.0;   // a gimbal angle reading, on the sky
+  double sigma_range = 0.005;  // a laser range (length unit)
+};
+
+struct NetworkTarget {
+  std::string id;
+  // A known target: its surveyed position in the site frame and its sigma per axis (0: exact,
+  // held). An unknown one has neither.
+  bool known = false;
+  Eigen::Vector3d surveyed_in_site = Eigen::Vector3d::Zero();
+  double sigma = 0.0;
+};
+
+struct NetworkObservation {
+  int tracker = 0;  // index into Network::trackers
+  int target = 0;   // index into Network::targets
+  double gimbal_az_deg = 0.0, gimbal_el_deg = 0.0;
+  double gimbal_range = std::nan("");  // NaN: not measured
+  double weight = 1.0;
+  int source_line = 0;  // for messages
+};
+
+struct Network {
+  std::vector<NetworkTracker> trackers;
+  std::vector<NetworkTarget> targets;
+  std::vector<NetworkObservation> observations;
+  std::string source_name;  // for messages
+  std::string length_unit = "m";
+};
+
+struct NetworkOptions {
+  LossType loss = LossType::kNone;  // on the readings (the priors have none)
+  double loss_scale = 3.0;          // in sigmas of the whitened residuals
+  int max_iterations = 100;
+  int num_threads = 1;
+  double global_test_alpha = 0.05;
+};
+
+struct NetworkTrackerResult {
+  Calibration calibration;  // in the tracker's local frame
+  // Marginal over the targets, in ParameterIndex units (deg, length unit), scaled by the
+  // variance factor as the single-tracker refinement's is.
+  ParameterMatrix covariance = ParameterMatrix::Zero();
+  int num_observations = 0;
+  double sky_rms_arcsec = 0.0;
+};
+
+struct NetworkTargetResult {
+  Eigen::Vector3d position_in_site = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // length unit^2
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();       // from the surveyed position (known)
+  int num_observations = 0;
+  // A known target with a sigma: the w-test of its prior (its largest component) and that
+  // component's redundancy number; NaN otherwise.
+  double w = std::nan("");
+  double redundancy = std::nan("");
+};
+
+struct NetworkResult {
+  std::vector<NetworkTrackerResult> trackers;
+  std::vector<NetworkTargetResult> targets;
+  // The trackers' joint covariance, 7 per tracker in their order, marginal over the targets.
+  Eigen::MatrixXd tracker_covariance;
+  int num_residuals = 0;
+  int redundancy = 0;
+  double variance_factor = 0.0;
+  GlobalTest global_test;
+  int num_iterations = 0;
+  double initial_cost = 0.0, final_cost = 0.0;
+  bool converged = false;
+  std::string termination;
+  double seconds = 0.0;
+};
+
+// Throws eocal::Error when the network is not determined, naming each cause block by block: an
+// unknown target seen by one tracker without a range, or by none; a tracker with fewer than 3
+// observations of known targets (its initial guess and datum); an observation out of range.
+NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& options);
+
+// The record of tracker k's result in the calibrate JSON schema (calibration_json.h), so that
+// `eocal apply` and Python read it as any calibration.
+CalibrationRecord TrackerRecord(const Network& network, const NetworkResult& result, int k);
+
+// A simulated site with a known truth, for tests, studies and the docs: trackers on a circle about
+// the site origin, targets spread over the azimuth circle at ranges from the origin, every
+// tracker reading every target.
+struct SiteSimulationOptions {
+  int num_trackers = 3;
+  int num_targets = 60;
+  double known_fraction = 1.0 / 3.0;  // the first round(F N) targets are known (surveyed)
+  double target_sigma = 0.02;         // survey error per axis of a known target (length unit)
+  double tracker_radius = 200.0;      // trackers' distance from the site origin
+  double min_range = 100.0, max_range = 1500.0;  // targets' distance from the origin
+  double min_el_deg = -2.0, max_el_deg = 20.0;   // seen from the origin
+  double angle_noise_arcsec = 2.0;               // on the sky
+  double range_noise = 0.005;
+  bool ranges = true;
+  std::uint64_t seed = 1;
+};
+
+struct SimulatedSite {
+  Network network;
+  std::vector<Calibration> truth;             // per tracker, in its local frame
+  std::vector<Eigen::Vector3d> true_targets;  // site frame
+};
+
+SimulatedSite SimulateSite(const SiteSimulationOptions& options);
+
+}  // namespace eocal
+
+#endif  // EOCAL_NETWORK_H_

@@ -1,0 +1,158 @@
+// The network adjustment (network.h): what determines the network, the initial values (each
+// tracker from its known targets, each unknown target by intersection), the Ceres problem with
+// the targets eliminated first, and the covariance marginal over the targets.
+#include "eocal/network.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <chrono>
+#include <memory>
+
+#include "eocal/angles.h"
+#include "eocal/refine.h"
+#include "model/pointing_residual.h"
+#include "network/network_internal.h"
+
+namespace eocal {
+namespace internal {
+
+Eigen::Vector3d PointInLocal(const NetworkTracker& tracker, const Eigen::Vector3d& site) {
+  return site - tracker.nominal_in_site;
+}
+
+PointingObservation SolverObservation(const Network& network, const NetworkObservation& o) {
+  const NetworkTracker& tracker = network.trackers[o.tracker];
+  Observation reading;
+  reading.gimbal_az_deg = o.gimbal_az_deg;
+  reading.gimbal_el_deg = o.gimbal_el_deg;
+  reading.gimbal_range = o.gimbal_range;
+  reading.weight = o.weight;
+  reading.target_in_local = Eigen::Vector3d(1, 0, 0);  // the target is a parameter
+  return MakePointingObservation(reading, tracker.sigma_arcsec / kArcsecPerRad, tracker.sigma_range,
+                                 true);
+}
+
+Eigen::Matrix<double, 7, 1> ThetaOf(const Calibration& c) { return c.ParameterVector(); }
+
+Calibration CalibrationOf(const Eigen::Matrix<double, 7, 1>& theta, AzimuthConvention convention) {
+  return Calibration::FromParameters({theta[0], theta[1], theta[2]}, theta.segment<3>(3), theta[6],
+                                     convention);
+}
+
+}  // namespace internal
+
+namespace {
+
+using internal::TargetBlock;
+using Theta = Eigen::Matrix<double, 7, 1>;
+
+// An unknown target's first position: the mean of its located points (with ranges), else the
+// least-squares intersection of its rays, sum (I - u u^T)(X - o) = 0.
+Eigen::Vector3d IntersectRays(const Network& network, const std::vector<Theta>& theta,
+                              const std::vector<int>& observations) {
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero(), located = Eigen::Vector3d::Zero();
+  int num_located = 0;
+  for (int i : observations) {
+    const NetworkObservation& o = network.observations[i];
+    const NetworkTracker& tracker = network.trackers[o.tracker];
+    const Calibration c = internal::CalibrationOf(theta[o.tracker], tracker.convention);
+    const Eigen::Vector3d u_gimbal = UnitVectorFromAzEl(
+        o.gimbal_az_deg, o.gimbal_el_deg + c.pitch_offset_deg, tracker.convention);
+    const Eigen::Vector3d origin =
+        tracker.nominal_in_site + c.local_from_gimbal * c.translation_in_gimbal;
+    const Eigen::Vector3d u = c.local_from_gimbal * u_gimbal;
+    if (std::isfinite(o.gimbal_range)) {
+      located += origin + o.gimbal_range * u;
+      ++num_located;
+    }
+    const Eigen::Matrix3d perp = Eigen::Matrix3d::Identity() - u * u.transpose();
+    a += perp;
+    b += perp * origin;
+  }
+  if (num_located > 0) return located / num_located;
+  return a.ldlt().solve(b);
+}
+
+// Each tracker's initial parameters: the refinement of its observations of known targets (at
+// their surveyed positions, with their sigmas).
+std::vector<Theta> InitialTrackers(const Network& network, const NetworkOptions& options) {
+  std::vector<ObservationSet> sets(network.trackers.size());
+  for (size_t k = 0; k < sets.size(); ++k) {
+    sets[k].convention = network.trackers[k].convention;
+    sets[k].source_name = network.source_name;
+  }
+  for (const NetworkObservation& o : network.observations) {
+    const NetworkTarget& target = network.targets[o.target];
+    if (!target.known) continue;
+    Observation reading;
+    reading.gimbal_az_deg = o.gimbal_az_deg;
+    reading.gimbal_el_deg = o.gimbal_el_deg;
+    reading.gimbal_range = o.gimbal_range;
+    reading.weight = o.weight;
+    reading.source_line = o.source_line;
+    reading.target_in_local =
+        internal::PointInLocal(network.trackers[o.tracker], target.surveyed_in_site);
+    sets[o.tracker].Add(reading, target.id, target.sigma);
+  }
+  std::vector<Theta> theta;
+  for (size_t k = 0; k < sets.size(); ++k) {
+    RefineOptions refine;
+    refine.loss = options.loss == LossType::kNone ? LossType::kCauchy : options.loss;
+    refine.sigma_arcsec = network.trackers[k].sigma_arcsec;
+    refine.sigma_range = network.trackers[k].sigma_range;
+    refine.compute_covariance = false;
+    refine.num_threads = options.num_threads;
+    RefineResult result;
+    RefineSummary summary;
+    Refine(refine, sets[k], &result, &summary);
+    if (!summary.IsSolutionUsable())
+      throw Error(network.source_name + ": tracker '" + network.trackers[k].name +
+                      "': no initial calibration from its known targets (" + summary.termination +
+                      ")",
+                  "give it at least 3 well-spread known targets");
+    theta.push_back(internal::ThetaOf(result.calibration));
+  }
+  return theta;
+}
+
+}  // namespace
+
+NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const internal::NetworkLayout layout = internal::CheckNetworkDetermined(network);
+  std::vector<Theta> theta = InitialTrackers(network, options);
+  std::vector<TargetBlock> targets(network.targets.size());
+  for (size_t j = 0; j < targets.size(); ++j) {
+    const NetworkTarget& t = network.targets[j];
+    targets[j].position =
+        t.known ? t.surveyed_in_site : IntersectRays(network, theta, layout.of_target[j]);
+  }
+  NetworkResult result;
+  internal::SolveNetwork(network, options, &theta, &targets, &result);
+  internal::NetworkCovariance(network, theta, targets, &result);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+CalibrationRecord TrackerRecord(const Network& network, const NetworkResult& result, int k) {
+  const NetworkTrackerResult& t = result.trackers[k];
+  CalibrationRecord record;
+  record.method = "network";
+  record.calibration = t.calibration;
+  record.length_unit = network.length_unit;
+  record.usable = result.converged;
+  if (!result.converged)
+    record.unusable_reasons.push_back("the network adjustment did not converge: " +
+                                      result.termination);
+  record.num_observations = t.num_observations;
+  record.sky_rms_arcsec = t.sky_rms_arcsec;
+  record.has_sigma = true;
+  for (int p = 0; p < kNumParameters; ++p) record.sigma[p].value = std::sqrt(t.covariance(p, p));
+  record.covariance = t.covariance;
+  return record;
+}
+
+}  // namespace eocal

@@ -1,0 +1,77 @@
+// What determines a network (network.h): every block is named when it is not.
+#include <set>
+#include <string>
+
+#include "eocal/error.h"
+#include "eocal/observations.h"
+#include "network/network_internal.h"
+
+namespace eocal {
+namespace internal {
+namespace {
+
+void CheckObservation(const Network& network, const NetworkObservation& o) {
+  const SourceLocation where{network.source_name, o.source_line, 0};
+  if (o.tracker < 0 || o.tracker >= static_cast<int>(network.trackers.size()) || o.target < 0 ||
+      o.target >= static_cast<int>(network.targets.size()))
+    throw Error(where, "an observation of an unknown tracker or target",
+                "every observation names a tracker of the trackers file and a target of the "
+                "targets file");
+  if (!(std::abs(o.gimbal_az_deg) <= limits::kMaxAbsAzimuthDeg &&
+        o.gimbal_el_deg >= limits::kMinElevationDeg && o.gimbal_el_deg <= limits::kMaxElevationDeg))
+    throw Error(where, "a gimbal reading out of range",
+                "azimuths in [-360, 360], elevations in [-90, 90] degrees (face 1)");
+  if (!std::isnan(o.gimbal_range) && !(o.gimbal_range > 0.0 && o.gimbal_range <= limits::kMaxRange))
+    throw Error(where, "a laser range must be > 0", "leave the cell empty when not measured");
+  if (!(o.weight >= 0.0 && std::isfinite(o.weight)))
+    throw Error(where, "a weight must be >= 0", "0 masks the observation");
+}
+
+}  // namespace
+
+NetworkLayout CheckNetworkDetermined(const Network& network) {
+  NetworkLayout layout;
+  layout.of_target.resize(network.targets.size());
+  layout.of_tracker.resize(network.trackers.size());
+  for (size_t i = 0; i < network.observations.size(); ++i) {
+    const NetworkObservation& o = network.observations[i];
+    CheckObservation(network, o);
+    if (o.weight == 0.0) continue;  // masked
+    layout.of_target[o.target].push_back(static_cast<int>(i));
+    layout.of_tracker[o.tracker].push_back(static_cast<int>(i));
+  }
+  std::string causes;
+  for (size_t j = 0; j < network.targets.size(); ++j) {
+    const NetworkTarget& t = network.targets[j];
+    if (t.known) continue;
+    std::set<int> trackers;
+    bool range = false;
+    for (int i : layout.of_target[j]) {
+      trackers.insert(network.observations[i].tracker);
+      range = range || std::isfinite(network.observations[i].gimbal_range);
+    }
+    if (trackers.empty())
+      causes += "\n  target '" + t.id + "': unknown and seen by no tracker";
+    else if (trackers.size() == 1 && !range)
+      causes += "\n  target '" + t.id +
+                "': unknown and seen by one tracker without a range (its distance is free)";
+  }
+  for (size_t k = 0; k < network.trackers.size(); ++k) {
+    int known = 0;
+    for (int i : layout.of_tracker[k])
+      known += network.targets[network.observations[i].target].known;
+    if (known < 3)
+      causes += "\n  tracker '" + network.trackers[k].name + "': " + std::to_string(known) +
+                " observation(s) of known targets; at least 3 are needed (its initial guess "
+                "and datum)";
+  }
+  if (!causes.empty())
+    throw Error(SourceLocation{network.source_name, 0, 0},
+                "the network is not determined:" + causes,
+                "add observations of the blocks named (a second tracker or a laser range for "
+                "an unknown target, known targets for a tracker), or drop them");
+  return layout;
+}
+
+}  // namespace internal
+}  // namespace eocal

@@ -1,0 +1,79 @@
+// A simulated site (network.h): the readings are the exact model's plus noise.
+#include <random>
+
+#include "eocal/angles.h"
+#include "eocal/network.h"
+
+namespace eocal {
+namespace {
+
+// The tracker's exact reading of a site point, plus noise: (az, el - d) of p = R^T x - T.
+NetworkObservation Read(const Calibration& truth, const NetworkTracker& tracker,
+                        const Eigen::Vector3d& x_site, const SiteSimulationOptions& options,
+                        std::mt19937_64* rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const Eigen::Vector3d p =
+      truth.local_from_gimbal.transpose() * (x_site - tracker.nominal_in_site) -
+      truth.translation_in_gimbal;
+  const AzEl azel = AzElFromVector(p, tracker.convention);
+  const double sigma_deg = options.angle_noise_arcsec / 3600.0;
+  NetworkObservation o;
+  const double cos_el = std::max(std::cos(azel.el_deg * kRadPerDeg), 1e-3);
+  o.gimbal_az_deg = WrapDeg360(azel.az_deg + sigma_deg / cos_el * normal(*rng));
+  o.gimbal_el_deg = azel.el_deg - truth.pitch_offset_deg + sigma_deg * normal(*rng);
+  if (options.ranges) o.gimbal_range = p.norm() + options.range_noise * normal(*rng);
+  return o;
+}
+
+}  // namespace
+
+SimulatedSite SimulateSite(const SiteSimulationOptions& options) {
+  SimulatedSite site;
+  std::mt19937_64 rng(options.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Network& network = site.network;
+  network.source_name = "simulated site (seed " + std::to_string(options.seed) + ")";
+  for (int k = 0; k < options.num_trackers; ++k) {
+    NetworkTracker t;
+    t.name = "T" + std::to_string(k + 1);
+    const double a = 2 * kPi * k / std::max(1, options.num_trackers);
+    t.nominal_in_site = options.tracker_radius * Eigen::Vector3d(std::sin(a), std::cos(a), 0.0);
+    t.sigma_arcsec = options.angle_noise_arcsec;
+    t.sigma_range = options.range_noise;
+    network.trackers.push_back(t);
+    site.truth.push_back(Calibration::FromParameters(
+        {0.3 * (unit(rng) - 0.5), 0.3 * (unit(rng) - 0.5), 360.0 * unit(rng)},
+        Eigen::Vector3d(0.4 * (unit(rng) - 0.5), 0.4 * (unit(rng) - 0.5), 0.4 * unit(rng)),
+        0.2 * (unit(rng) - 0.5), t.convention));
+  }
+  const int known = static_cast<int>(std::lround(options.known_fraction * options.num_targets));
+  for (int j = 0; j < options.num_targets; ++j) {
+    const double az = 360.0 * unit(rng);
+    const double el = options.min_el_deg + (options.max_el_deg - options.min_el_deg) * unit(rng);
+    const double range = options.min_range + (options.max_range - options.min_range) * unit(rng);
+    const Eigen::Vector3d x =
+        range * UnitVectorFromAzEl(az, el, AzimuthConvention::kNorthClockwise);
+    NetworkTarget t;
+    t.id = (j < known ? "K" : "U") + std::to_string(j + 1);
+    t.known = j < known;
+    if (t.known) {
+      t.sigma = options.target_sigma;
+      t.surveyed_in_site = x + t.sigma * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    }
+    network.targets.push_back(t);
+    site.true_targets.push_back(x);
+  }
+  for (int k = 0; k < options.num_trackers; ++k) {
+    for (int j = 0; j < options.num_targets; ++j) {
+      NetworkObservation o =
+          Read(site.truth[k], network.trackers[k], site.true_targets[j], options, &rng);
+      o.tracker = k;
+      o.target = j;
+      network.observations.push_back(o);
+    }
+  }
+  return site;
+}
+
+}  // namespace eocal

@@ -1,0 +1,115 @@
+// The network adjustment against the truth of simulated sites: every tracker's parameters and
+// every unknown target within their stated covariance, over a Monte Carlo of sites.
+#include "eocal/network.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "eocal/angles.h"
+
+namespace eocal {
+namespace {
+
+Eigen::Matrix<double, 7, 1> ParameterError(const Calibration& est, const Calibration& truth) {
+  Eigen::Matrix<double, 7, 1> e = est.ParameterVector() - truth.ParameterVector();
+  for (int k = 0; k < 3; ++k) e[k] = WrapDeg180(e[k]);
+  return e;
+}
+
+struct MonteCarlo {
+  double sum_z2_trackers = 0.0;
+  int num_tracker_values = 0;
+  int unknown = 0, unknown_within_3_sigma = 0;
+  double sum_z2_targets = 0.0;
+  int rejected = 0;
+};
+
+MonteCarlo RunSites(SiteSimulationOptions sim, int sites) {
+  MonteCarlo mc;
+  for (int s = 0; s < sites; ++s) {
+    sim.seed = 1000 + s;
+    const SimulatedSite site = SimulateSite(sim);
+    const NetworkResult r = AdjustNetwork(site.network, NetworkOptions());
+    EXPECT_TRUE(r.converged) << r.termination;
+    mc.rejected += !r.global_test.accepted;
+    for (size_t k = 0; k < site.truth.size(); ++k) {
+      const auto e = ParameterError(r.trackers[k].calibration, site.truth[k]);
+      for (int p = 0; p < 7; ++p) {
+        mc.sum_z2_trackers += e[p] * e[p] / r.trackers[k].covariance(p, p);
+        ++mc.num_tracker_values;
+      }
+    }
+    for (size_t j = 0; j < site.true_targets.size(); ++j) {
+      if (site.network.targets[j].known) continue;
+      const Eigen::Vector3d e = r.targets[j].position_in_site - site.true_targets[j];
+      bool within = true;
+      for (int a = 0; a < 3; ++a) {
+        const double z = e[a] / std::sqrt(r.targets[j].covariance(a, a));
+        within = within && std::abs(z) < 3.0;
+        mc.sum_z2_targets += z * z;
+      }
+      ++mc.unknown;
+      mc.unknown_within_3_sigma += within;
+    }
+  }
+  return mc;
+}
+
+// A 3-tracker site of 20 known (2 cm) and 40 unknown targets, with laser ranges and without.
+TEST(Network, TrackersAndUnknownTargetsWithinTheirCovariance) {
+  for (bool ranges : {true, false}) {
+    SiteSimulationOptions sim;
+    sim.ranges = ranges;
+    const MonteCarlo mc = RunSites(sim, 40);
+    const double z_trackers = std::sqrt(mc.sum_z2_trackers / mc.num_tracker_values);
+    const double z_targets = std::sqrt(mc.sum_z2_targets / (3.0 * mc.unknown));
+    EXPECT_NEAR(z_trackers, 1.0, 0.12) << "ranges " << ranges;
+    EXPECT_NEAR(z_targets, 1.0, 0.08) << "ranges " << ranges;
+    EXPECT_GE(mc.unknown_within_3_sigma, 0.98 * mc.unknown) << "ranges " << ranges;
+    EXPECT_LE(mc.rejected, 6) << "ranges " << ranges;
+  }
+}
+
+TEST(Network, UndeterminedBlocksAreNamed) {
+  SiteSimulationOptions sim;
+  sim.ranges = false;
+  SimulatedSite site = SimulateSite(sim);
+  // U60 seen by T1 only, without a range; T3 sees no known target.
+  std::vector<NetworkObservation> kept;
+  for (const NetworkObservation& o : site.network.observations) {
+    const bool last = o.target == sim.num_targets - 1;
+    const bool t3_known = o.tracker == 2 && site.network.targets[o.target].known;
+    if ((last && o.tracker != 0) || t3_known) continue;
+    kept.push_back(o);
+  }
+  site.network.observations = kept;
+  try {
+    AdjustNetwork(site.network, NetworkOptions());
+    FAIL() << "not determined";
+  } catch (const Error& e) {
+    EXPECT_NE(e.message().find("target 'U60': unknown and seen by one tracker without a range"),
+              std::string::npos)
+        << e.message();
+    EXPECT_NE(e.message().find("tracker 'T3': 0 observation(s) of known targets"),
+              std::string::npos)
+        << e.message();
+  }
+}
+
+// A mis-surveyed known target is named by its prior's w-test.
+TEST(Network, AMisSurveyedTargetFailsItsPriorsWTest) {
+  SiteSimulationOptions sim;
+  SimulatedSite site = SimulateSite(sim);
+  site.network.targets[4].surveyed_in_site += Eigen::Vector3d(0.3, 0.0, 0.0);
+  const NetworkResult r = AdjustNetwork(site.network, NetworkOptions());
+  int worst = 0;
+  for (size_t j = 0; j < r.targets.size(); ++j)
+    if (std::abs(r.targets[j].w) > std::abs(r.targets[worst].w) || std::isnan(r.targets[worst].w))
+      if (!std::isnan(r.targets[j].w)) worst = static_cast<int>(j);
+  EXPECT_EQ(worst, 4);
+  EXPECT_GT(std::abs(r.targets[4].w), 5.0);
+}
+
+}  // namespace
+}  // namespace eocal

@@ -9,6 +9,7 @@ add_executable(eocal_app
   apply_command.cc
   batch_command.cc
   plan_command.cc
+  adjust_command.cc
 )
 set_target_properties(eocal_app PROPERTIES OUTPUT_NAME eocal)
 target_link_libraries(eocal_app PRIVATE eocal::eocal gflags glog::glog)

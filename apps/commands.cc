@@ -9,11 +9,13 @@ extern const Command kSimulateCommand;
 extern const Command kApplyCommand;
 extern const Command kBatchCommand;
 extern const Command kPlanCommand;
+extern const Command kAdjustCommand;
 
 const std::vector<Command>& Commands() {
   static const std::vector<Command> commands = {kCalibrateCommand, kCompareCommand,
                                                 kSimulateCommand,  kApplyCommand,
-                                                kBatchCommand,     kPlanCommand};
+                                                kBatchCommand,     kPlanCommand,
+                                                kAdjustCommand};
   return commands;
 }
 

@@ -2,12 +2,15 @@
 #include <gflags/gflags.h>
 
 #include <cstdio>
+#include <filesystem>
 
 #include "cli.h"
 #include "common_flags.h"
 #include "eocal/calibration_json.h"
 #include "eocal/csv_writer.h"
 #include "eocal/geodetic.h"
+#include "eocal/network.h"
+#include "eocal/network_csv.h"
 #include "eocal/output_files.h"
 #include "eocal/simulate.h"
 
@@ -52,6 +55,13 @@ DEFINE_double(target_sigma_m, 0.0,
               "simulate: survey error of each target position per axis, one sigma (length "
               "unit), declared in the ref_sigma_m column for the errors-in-variables fit (the "
               "noise of --gps_noise_m, which is undeclared; give one of them).");
+DEFINE_int32(num_trackers, 0,
+             "simulate: a site of this many trackers (0: one survey) sharing --num_targets "
+             "targets, written to --output_dir as observations.csv, targets.csv, trackers.csv "
+             "(eocal adjust's inputs) and truth.json (docs/bundle.md).");
+DEFINE_double(known_fraction, 1.0 / 3.0,
+              "simulate: with --num_trackers, the fraction of the targets that are surveyed "
+              "(known, with --target_sigma_m); the others are unknown.");
 DEFINE_double(outlier_fraction, 0.0,
               "simulate: fraction of observations with a gross reading error.");
 DEFINE_double(outlier_size_deg, 1.0,
@@ -60,6 +70,8 @@ DEFINE_bool(gimbal_ranges, true, "simulate: write laser ranges (gimbal_range_m).
 DEFINE_bool(directions, false,
             "simulate: references as directions (targets at infinity, no ranges).");
 DEFINE_uint64(seed, 1, "simulate: random seed; the same seed gives the same files.");
+
+DECLARE_string(output_dir);
 
 namespace eocal_cli {
 namespace {
@@ -116,9 +128,114 @@ eocal::SimulationOptions SimulationOptionsFromFlags() {
   return sim;
 }
 
+// The site's truth: each tracker's calibration and every target's true position.
+std::string SiteTruthJson(const eocal::SimulatedSite& site) {
+  std::string out = "{\n  \"format\": \"eocal-site-truth-1\",\n  \"trackers\": [";
+  for (size_t k = 0; k < site.truth.size(); ++k) {
+    eocal::CalibrationRecord record;
+    record.method = "truth";
+    record.calibration = site.truth[k];
+    std::string json = eocal::FormatCalibrationJson(record);
+    while (!json.empty() && json.back() == '\n') json.pop_back();
+    out += std::string(k ? "," : "") + "\n    {\"tracker\": \"" + site.network.trackers[k].name +
+           "\", \"calibration\": " + json + "}";
+  }
+  out += "\n  ],\n  \"targets\": [";
+  char buf[256];
+  for (size_t j = 0; j < site.true_targets.size(); ++j) {
+    const Eigen::Vector3d& x = site.true_targets[j];
+    std::snprintf(buf, sizeof(buf),
+                  "%s\n    {\"id\": \"%s\", \"e_m\": %.6f, \"n_m\": %.6f, \"u_m\": %.6f}",
+                  j ? "," : "", site.network.targets[j].id.c_str(), x.x(), x.y(), x.z());
+    out += buf;
+  }
+  return out + "\n  ]\n}\n";
+}
+
+// `--num_trackers=N`: a site for `eocal adjust`.
+int RunSimulateSite() {
+  // The site draws each tracker's truth itself (SimulateSite()), over the full azimuth circle.
+  for (const char* flag : {"output",
+                           "truth_output",
+                           "truth",
+                           "station",
+                           "directions",
+                           "outlier_fraction",
+                           "outlier_size_deg",
+                           "gps_noise_m",
+                           "term_truth",
+                           "roll_deg",
+                           "pitch_deg",
+                           "yaw_deg",
+                           "tx",
+                           "ty",
+                           "tz",
+                           "pitch_offset_deg",
+                           "ca_arcsec",
+                           "npae_arcsec",
+                           "tf_arcsec",
+                           "tx_arcsec",
+                           "rc_m",
+                           "rs_ppm",
+                           "azimuth",
+                           "min_az_deg",
+                           "max_az_deg",
+                           "angle_noise_on_encoders"})
+    if (FlagGiven(flag))
+      throw UsageError("--" + std::string(flag) + " has no effect with --num_trackers",
+                       "a site takes --num_targets, --known_fraction, --target_sigma_m, the "
+                       "noise, span and --seed flags");
+  if (FLAGS_output_dir.empty())
+    throw UsageError("--num_trackers needs --output_dir", "the directory for the site's files");
+  eocal::SiteSimulationOptions o;
+  o.num_trackers = FLAGS_num_trackers;
+  o.num_targets = FLAGS_num_targets;
+  o.known_fraction = FLAGS_known_fraction;
+  o.target_sigma = FLAGS_target_sigma_m;
+  o.min_range = FLAGS_min_range_m;
+  o.max_range = FLAGS_max_range_m;
+  o.min_el_deg = FLAGS_min_el_deg;
+  o.max_el_deg = FLAGS_max_el_deg;
+  o.angle_noise_arcsec = FLAGS_angle_noise_arcsec;
+  o.range_noise = FLAGS_range_noise_m;
+  o.ranges = FLAGS_gimbal_ranges;
+  o.seed = FLAGS_seed;
+  if (!(o.known_fraction >= 0.0 && o.known_fraction <= 1.0) || o.num_targets < 1 ||
+      !(o.target_sigma >= 0.0) || !(o.min_range > 0.0 && o.min_range <= o.max_range))
+    throw UsageError("invalid site options",
+                     "--known_fraction in [0, 1], --num_targets >= 1, --target_sigma_m >= 0, "
+                     "0 < --min_range_m <= --max_range_m");
+  const eocal::SimulatedSite site = eocal::SimulateSite(o);
+  std::error_code error;
+  std::filesystem::create_directories(FLAGS_output_dir, error);
+  if (error) throw eocal::Error(FLAGS_output_dir + ": cannot create: " + error.message());
+  const std::string dir = FLAGS_output_dir + "/";
+  eocal::OutputFiles outputs;
+  for (const char* name : {"observations.csv", "targets.csv", "trackers.csv", "truth.json"})
+    outputs.AddOutput(name, dir + name);
+  outputs.Check();
+  outputs.Stage("observations.csv", eocal::FormatNetworkObservationsCsv(site.network));
+  outputs.Stage("targets.csv", eocal::FormatNetworkTargetsCsv(site.network));
+  outputs.Stage("trackers.csv", eocal::FormatNetworkTrackersCsv(site.network));
+  outputs.Stage("truth.json", SiteTruthJson(site));
+  outputs.Commit();
+  std::fprintf(Messages(), "wrote %s: %d trackers, %d targets (%zu observations)\n",
+               FLAGS_output_dir.c_str(), o.num_trackers, o.num_targets,
+               site.network.observations.size());
+  return 0;
+}
+
 }  // namespace
 
 int RunSimulate() {
+  if (FLAGS_num_trackers != 0) {
+    if (FLAGS_num_trackers < 1 || FLAGS_num_trackers > 1000)
+      throw UsageError("--num_trackers must be in [1, 1000]", "or 0 for one survey");
+    return RunSimulateSite();
+  }
+  if (!FLAGS_output_dir.empty())
+    throw UsageError("--output_dir has no effect without --num_trackers",
+                     "give --num_trackers=N for a site, or --output=FILE.csv for one survey");
   if (FLAGS_output.empty())
     throw UsageError("--output is required",
                      "give the observations CSV to write: --output=survey.csv");
@@ -265,6 +382,9 @@ const Command kSimulateCommand = {
      "range_noise_m",
      "gps_noise_m",
      "target_sigma_m",
+     "num_trackers",
+     "known_fraction",
+     {"output_dir", "With --num_trackers: the directory for the site's files."},
      "outlier_fraction",
      "outlier_size_deg",
      "gimbal_ranges",

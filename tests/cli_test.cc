@@ -915,3 +915,52 @@ TEST(Cli, HelpIsInSentenceCaseAndTyposGetASuggestion) {
 
 }  // namespace
 }  // namespace eocal
+
+namespace {
+
+// A simulated 3-tracker site through `eocal adjust`: the three trackers' JSONs (apply reads them),
+// targets.csv and network.json; a failed run changes no file.
+TEST(Cli, AdjustASimulatedSite) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_trackers=3 --num_targets=45 --target_sigma_m=0.02 "
+                     "--angle_noise_arcsec=2 --range_noise_m=0.005 --min_range_m=100 "
+                     "--max_range_m=1500 --output_dir=" +
+                     dir + "/site")
+                .exit_code,
+            0);
+  const std::string inputs = "adjust --observations=" + dir +
+                             "/site/observations.csv --targets=" + dir +
+                             "/site/targets.csv --trackers=" + dir + "/site/trackers.csv";
+  const auto r = RunEocal(inputs + " --loss=none --output_dir=" + dir + "/out");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* name : {"T1.json", "T2.json", "T3.json", "targets.csv", "network.json"})
+    EXPECT_TRUE(eocal_test::FileExists(dir + "/out/" + name)) << name;
+  const nlohmann::json network = ReadJson(dir + "/out/network.json");
+  EXPECT_EQ(network["format"], "eocal-network-1");
+  EXPECT_EQ(network["tracker_covariance"].size(), 21u);
+  const nlohmann::json truth = ReadJson(dir + "/site/truth.json");
+  // Each tracker's yaw within 4 sigma of its truth.
+  for (int k = 0; k < 3; ++k) {
+    const nlohmann::json cal = ReadJson(dir + "/out/T" + std::to_string(k + 1) + ".json");
+    const double yaw = cal["euler_xyz_deg"]["yaw"];
+    const double sigma = cal["sigma"]["yaw_deg"];
+    const double true_yaw = truth["trackers"][k]["calibration"]["euler_xyz_deg"]["yaw"];
+    EXPECT_LT(std::abs(std::remainder(yaw - true_yaw, 360.0)), 4 * sigma) << k;
+  }
+  eocal_test::WriteText(dir + "/r.csv",
+                        "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nR,10,5,800\n");
+  EXPECT_EQ(
+      RunEocal("apply --calibration=" + dir + "/out/T2.json --input=" + dir + "/r.csv").exit_code,
+      0);
+  // An observation of a tracker the trackers file does not have: an error, nothing written.
+  const std::string before = eocal_test::ReadText(dir + "/out/targets.csv");
+  eocal_test::WriteText(dir + "/bad.csv", "tracker,id,gimbal_az_deg,gimbal_el_deg\nT9,K1,10,5\n");
+  const auto bad = RunEocal("adjust --observations=" + dir + "/bad.csv --targets=" + dir +
+                            "/site/targets.csv --trackers=" + dir +
+                            "/site/trackers.csv --output_dir=" + dir + "/out");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_THAT(bad.output, HasSubstr("bad.csv:2:1: tracker 'T9' is not in the trackers file"));
+  EXPECT_EQ(eocal_test::ReadText(dir + "/out/targets.csv"), before);
+}
+
+}  // namespace

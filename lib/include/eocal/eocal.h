@@ -27,6 +27,7 @@
 #include "eocal/paper_flow.h"
 #include "eocal/parameters.h"
 #include "eocal/network.h"
+#include "eocal/network_csv.h"
 #include "eocal/plan.h"
 #include "eocal/read_observations.h"
 #include "eocal/refine.h"

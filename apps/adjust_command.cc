@@ -1,0 +1,108 @@
+// `eocal adjust`: several trackers and their targets in one network adjustment (docs/bundle.md).
+#include <gflags/gflags.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "cli.h"
+#include "common_flags.h"
+#include "eocal/calibration_json.h"
+#include "eocal/network.h"
+#include "eocal/network_csv.h"
+#include "eocal/output_files.h"
+
+DEFINE_string(targets, "",
+              "adjust: the targets CSV: id,e_m,n_m,u_m[,sigma_m] in the site frame; empty "
+              "coordinates for an unknown target (docs/bundle.md).");
+DEFINE_string(trackers, "",
+              "adjust: the trackers CSV: tracker,e_m,n_m,u_m[,azimuth,sigma_arcsec,sigma_range_m] "
+              "(nominal positions in the site frame; docs/bundle.md).");
+DECLARE_string(output_dir);
+
+namespace eocal_cli {
+
+int RunAdjust() {
+  for (const auto& [flag, value] : {std::pair{"observations", FLAGS_observations},
+                                    {"targets", FLAGS_targets},
+                                    {"trackers", FLAGS_trackers},
+                                    {"output_dir", FLAGS_output_dir}})
+    if (value.empty())
+      throw UsageError(std::string("--") + flag + " is required",
+                       "eocal adjust --observations=obs.csv --targets=targets.csv "
+                       "--trackers=trackers.csv --output_dir=DIR");
+  eocal::NetworkOptions options;
+  if (!eocal::ParseLossType(FLAGS_loss, &options.loss))
+    throw UsageError("invalid --loss '" + FLAGS_loss + "'",
+                     "use none, huber, cauchy, soft_l1, arctan or tukey");
+  options.num_threads = ThreadsFromFlags();
+  const eocal::Network network =
+      eocal::ReadNetwork(FLAGS_observations, FLAGS_targets, FLAGS_trackers);
+  const eocal::NetworkResult result = eocal::AdjustNetwork(network, options);
+
+  std::error_code error;
+  std::filesystem::create_directories(FLAGS_output_dir, error);
+  if (error)
+    throw eocal::Error(FLAGS_output_dir + ": cannot create the directory: " + error.message());
+  const std::string dir = FLAGS_output_dir + "/";
+  eocal::OutputFiles outputs;
+  outputs.AddInput("--observations", FLAGS_observations);
+  outputs.AddInput("--targets", FLAGS_targets);
+  outputs.AddInput("--trackers", FLAGS_trackers);
+  outputs.AddOutput("targets.csv", dir + "targets.csv");
+  outputs.AddOutput("network.json", dir + "network.json");
+  for (const eocal::NetworkTracker& t : network.trackers)
+    outputs.AddOutput(t.name + ".json", dir + t.name + ".json");
+  outputs.Check();
+  for (size_t k = 0; k < network.trackers.size(); ++k)
+    outputs.Stage(
+        network.trackers[k].name + ".json",
+        eocal::FormatCalibrationJson(eocal::TrackerRecord(network, result, static_cast<int>(k))));
+  outputs.Stage("targets.csv", eocal::FormatAdjustedTargetsCsv(network, result));
+  outputs.Stage("network.json", eocal::FormatNetworkJson(network, result));
+  outputs.Commit();
+
+  std::fprintf(Messages(),
+               "network: %zu trackers, %zu targets, %zu observations; %s after %d iterations\n"
+               "variance factor %.4g (redundancy %d), global test (alpha %.2g): %s\n",
+               network.trackers.size(), network.targets.size(), network.observations.size(),
+               result.converged ? "converged" : "NOT converged", result.num_iterations,
+               result.variance_factor, result.redundancy, result.global_test.alpha,
+               result.global_test.accepted ? "accepted" : "rejected");
+  for (size_t k = 0; k < network.trackers.size(); ++k) {
+    const eocal::NetworkTrackerResult& t = result.trackers[k];
+    const eocal::EulerXyzDeg e = t.calibration.Euler();
+    std::fprintf(Messages(),
+                 "  %-8s roll %.7f pitch %.7f yaw %.7f deg, T (%.4f, %.4f, %.4f), d %.7f deg; "
+                 "sky rms %.3f arcsec\n",
+                 network.trackers[k].name.c_str(), e.roll_deg, e.pitch_deg, e.yaw_deg,
+                 t.calibration.translation_in_gimbal.x(), t.calibration.translation_in_gimbal.y(),
+                 t.calibration.translation_in_gimbal.z(), t.calibration.pitch_offset_deg,
+                 t.sky_rms_arcsec);
+  }
+  std::fprintf(Messages(), "wrote %s: targets.csv, network.json and one JSON per tracker\n",
+               FLAGS_output_dir.c_str());
+  return result.converged ? 0 : 4;
+}
+
+extern const Command kAdjustCommand;
+const Command kAdjustCommand = {
+    "adjust",
+    "adjust several trackers and their targets together (the network adjustment)",
+    "  eocal adjust --observations=obs.csv --targets=targets.csv --trackers=trackers.csv\n"
+    "      --output_dir=DIR [--loss=none]\n\n"
+    "Each tracker's 7 parameters and every target (known: its survey prior; unknown: free) in\n"
+    "one least-squares problem, the targets eliminated by the Schur complement. Writes\n"
+    "DIR/TRACKER.json (the calibrate JSON: eocal apply reads it), DIR/targets.csv and\n"
+    "DIR/network.json. `eocal simulate --num_trackers=3 --output_dir=DIR` makes a site to try.",
+    {{"observations",
+      "The readings: tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight]. Required."},
+     {"targets", "The targets CSV. Required."},
+     {"trackers", "The trackers CSV. Required."},
+     {"output_dir", "The directory for the results (created when missing). Required."},
+     {"loss",
+      "Robust loss on the readings: none, huber, cauchy (default), soft_l1, arctan, "
+      "tukey; scale 3 sigmas."},
+     "threads"},
+    &RunAdjust};
+
+}  // namespace eocal_cli

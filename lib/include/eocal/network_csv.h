@@ -1,0 +1,33 @@
+// The network adjustment's files (docs/bundle.md): the observations, targets and trackers CSVs it
+// reads (and `eocal simulate --trackers` writes), and the adjusted targets CSV and network JSON it
+// writes. Every column is known or an error; every error names the file, line and column.
+#ifndef EOCAL_NETWORK_CSV_H_
+#define EOCAL_NETWORK_CSV_H_
+
+#include <string>
+
+#include "eocal/network.h"
+
+namespace eocal {
+
+// Reads the three files into a network. Throws eocal::Error with file:line:column.
+Network ReadNetwork(const std::string& observations_path, const std::string& targets_path,
+                    const std::string& trackers_path);
+
+// The three input files of a network, as ReadNetwork() reads them back.
+std::string FormatNetworkObservationsCsv(const Network& network);
+std::string FormatNetworkTargetsCsv(const Network& network);
+std::string FormatNetworkTrackersCsv(const Network& network);
+
+// The adjusted targets: id, known, e_m, n_m, u_m, sigma_e_m, sigma_n_m, sigma_u_m, cov_en_m2,
+// cov_eu_m2, cov_nu_m2, shift_e_m, shift_n_m, shift_u_m (known targets), w, redundancy,
+// num_observations.
+std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult& result);
+
+// Everything: the solve, the global test, each tracker's calibration and the trackers' joint
+// covariance (7 per tracker, ParameterIndex order and units), each target's result.
+std::string FormatNetworkJson(const Network& network, const NetworkResult& result);
+
+}  // namespace eocal
+
+#endif  // EOCAL_NETWORK_CSV_H_

@@ -1,0 +1,314 @@
+// The network's files (network_csv.h).
+#include "eocal/network_csv.h"
+
+#include <cstdarg>
+#include <cstdio>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+
+#include "eocal/calibration_json.h"
+#include "io/csv_lexer.h"
+#include "io/csv_table.h"
+#include "io/file_text.h"
+
+namespace eocal {
+namespace {
+
+using internal::Field;
+
+// One CSV file read row by row, its columns by name: every header column must be one of
+// `known`, each of `required` present.
+class Table {
+ public:
+  Table(const std::string& path, const std::vector<const char*>& known,
+        std::initializer_list<const char*> required, const char* hint)
+      : path_(path), text_(ReadFileToString(path)), lexer_(path) {
+    lines_.emplace(internal::StripBom(text_), lexer_, size_t{1} << 16, "#", "a line");
+    std::vector<Field> fields;
+    header_ = internal::ReadCsvHeader(&*lines_, &lexer_, &fields, hint);
+    for (int k = 0; k < header_.size(); ++k) {
+      bool ok = false;
+      for (const char* name : known) ok = ok || header_.names[k] == name;
+      if (!ok) {
+        std::string list;
+        for (const char* name : known) list += std::string(list.empty() ? "" : ", ") + name;
+        lexer_.Fail(header_.line, fields[k].column, "unknown column '" + header_.names[k] + "'",
+                    std::string("the columns of this file are ") + list);
+      }
+    }
+    header_.Require(required, lexer_, hint);
+  }
+
+  bool Next() {
+    std::string_view line;
+    if (!lines_->Next(&line, &line_)) return false;
+    lexer_.Split(line, line_, &fields_);
+    header_.CheckFieldCount(fields_, line, line_, lexer_, "one value per header column");
+    return true;
+  }
+  // The cell of column `name` on this row, or null when the column is absent or the cell empty.
+  const Field* Cell(const char* name) const {
+    const int k = header_.Find(name);
+    return k < 0 || fields_[k].text.empty() ? nullptr : &fields_[k];
+  }
+  std::optional<double> Number(const char* name) const {
+    const Field* f = Cell(name);
+    if (f == nullptr) return std::nullopt;
+    return lexer_.Number(*f, line_, name);
+  }
+  double Required(const char* name) const {
+    const std::optional<double> v = Number(name);
+    if (!v) Fail(name, std::string("column '") + name + "' is empty", "this value is required");
+    return *v;
+  }
+  std::string Text(const char* name) const {
+    const Field* f = Cell(name);
+    return f ? std::string(f->text) : std::string();
+  }
+  [[noreturn]] void Fail(const char* name, const std::string& what, const std::string& hint) const {
+    const Field* f = Cell(name);
+    lexer_.Fail(line_, f ? f->column : 1, what, hint);
+  }
+  bool Has(const char* name) const { return header_.Has(name); }
+  int line() const { return line_; }
+
+ private:
+  std::string path_, text_;
+  internal::CsvLexer lexer_;
+  std::optional<internal::ContentLines> lines_;
+  internal::CsvHeader header_;
+  std::vector<Field> fields_;
+  int line_ = 0;
+};
+
+void RefuseNotYet(const Table& t, std::initializer_list<const char*> names, const char* hint) {
+  for (const char* name : names)
+    if (t.Has(name)) t.Fail(name, std::string("column '") + name + "' is not supported yet", hint);
+}
+
+std::vector<NetworkTracker> ReadTrackers(const std::string& path) {
+  Table t(path,
+          {"tracker", "e_m", "n_m", "u_m", "azimuth", "sigma_arcsec", "sigma_range_m", "lat_deg",
+           "lon_deg", "h_m", "terms"},
+          {"tracker", "e_m", "n_m", "u_m"}, "the header is tracker,e_m,n_m,u_m[,azimuth,...]");
+  std::vector<NetworkTracker> trackers;
+  std::set<std::string> names;
+  while (t.Next()) {
+    RefuseNotYet(t, {"lat_deg", "lon_deg", "h_m"}, "give the site frame's e_m, n_m, u_m");
+    if (!t.Text("terms").empty())
+      t.Fail("terms", "axis terms in a network are not supported yet", "leave terms empty");
+    NetworkTracker k;
+    k.name = t.Text("tracker");
+    if (k.name.empty() || !names.insert(k.name).second)
+      t.Fail("tracker", "a tracker needs a name of its own", "name each tracker once");
+    k.nominal_in_site = {t.Required("e_m"), t.Required("n_m"), t.Required("u_m")};
+    const std::string azimuth = t.Text("azimuth");
+    if (!azimuth.empty() && !ParseAzimuthConvention(azimuth, &k.convention))
+      t.Fail("azimuth", "azimuth must be north_cw or x_ccw", "or leave it empty (north_cw)");
+    k.sigma_arcsec = t.Number("sigma_arcsec").value_or(k.sigma_arcsec);
+    k.sigma_range = t.Number("sigma_range_m").value_or(k.sigma_range);
+    if (!(k.sigma_arcsec > 0.0) || !(k.sigma_range > 0.0))
+      t.Fail("sigma_arcsec", "sigmas must be > 0", "a priori sigmas of a reading");
+    trackers.push_back(k);
+  }
+  return trackers;
+}
+
+std::vector<NetworkTarget> ReadTargets(const std::string& path) {
+  Table t(
+      path,
+      {"id", "e_m", "n_m", "u_m", "sigma_m", "lat_deg", "lon_deg", "h_m", "sigma_h_m", "sigma_v_m"},
+      {"id", "e_m", "n_m", "u_m"}, "the header is id,e_m,n_m,u_m[,sigma_m]");
+  std::vector<NetworkTarget> targets;
+  std::set<std::string> ids;
+  while (t.Next()) {
+    RefuseNotYet(t, {"lat_deg", "lon_deg", "h_m"}, "give the site frame's e_m, n_m, u_m");
+    RefuseNotYet(t, {"sigma_h_m", "sigma_v_m"}, "give sigma_m, one sigma per axis");
+    NetworkTarget x;
+    x.id = t.Text("id");
+    if (x.id.empty() || !ids.insert(x.id).second)
+      t.Fail("id", "a target needs an id of its own", "name each target once");
+    const int given = !!t.Cell("e_m") + !!t.Cell("n_m") + !!t.Cell("u_m");
+    if (given != 0 && given != 3)
+      t.Fail("e_m", "give all three coordinates or none", "empty coordinates: an unknown target");
+    x.known = given == 3;
+    if (x.known) x.surveyed_in_site = {t.Required("e_m"), t.Required("n_m"), t.Required("u_m")};
+    x.sigma = t.Number("sigma_m").value_or(0.0);
+    if (!(x.sigma >= 0.0) || (!x.known && x.sigma != 0.0))
+      t.Fail("sigma_m", "sigma_m is >= 0, for a known target",
+             "leave it empty for an unknown target (or 0 for an exact one)");
+    targets.push_back(x);
+  }
+  return targets;
+}
+
+template <typename T, typename F>
+int IndexOf(const std::vector<T>& v, const std::string& name, F key) {
+  for (size_t i = 0; i < v.size(); ++i)
+    if (key(v[i]) == name) return static_cast<int>(i);
+  return -1;
+}
+
+void ReadObservationsInto(const std::string& path, Network* network) {
+  Table t(path,
+          {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "weight", "face"},
+          {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg"},
+          "the header is tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight]");
+  while (t.Next()) {
+    NetworkObservation o;
+    o.source_line = t.line();
+    o.tracker = IndexOf(network->trackers, t.Text("tracker"),
+                        [](const NetworkTracker& k) { return k.name; });
+    if (o.tracker < 0)
+      t.Fail("tracker", "tracker '" + t.Text("tracker") + "' is not in the trackers file",
+             "add it there, or fix the name");
+    o.target = IndexOf(network->targets, t.Text("id"), [](const NetworkTarget& x) { return x.id; });
+    if (o.target < 0)
+      t.Fail("id", "target '" + t.Text("id") + "' is not in the targets file",
+             "add it there (empty coordinates for an unknown target)");
+    if (t.Number("face").value_or(1.0) != 1.0)
+      t.Fail("face", "face 2 readings in a network are not supported yet", "give face 1");
+    o.gimbal_az_deg = t.Required("gimbal_az_deg");
+    o.gimbal_el_deg = t.Required("gimbal_el_deg");
+    o.gimbal_range = t.Number("gimbal_range_m").value_or(std::nan(""));
+    o.weight = t.Number("weight").value_or(1.0);
+    network->observations.push_back(o);
+  }
+}
+
+}  // namespace
+
+Network ReadNetwork(const std::string& observations_path, const std::string& targets_path,
+                    const std::string& trackers_path) {
+  Network network;
+  network.source_name = observations_path;
+  network.trackers = ReadTrackers(trackers_path);
+  network.targets = ReadTargets(targets_path);
+  ReadObservationsInto(observations_path, &network);
+  return network;
+}
+
+namespace {
+
+std::string Row(const char* format, ...) __attribute__((format(printf, 1, 2)));
+std::string Row(const char* format, ...) {
+  char buf[1024];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(buf, sizeof(buf), format, args);
+  va_end(args);
+  return buf;
+}
+
+}  // namespace
+
+std::string FormatNetworkObservationsCsv(const Network& network) {
+  std::string out = "tracker,id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,weight\n";
+  for (const NetworkObservation& o : network.observations) {
+    out += network.trackers[o.tracker].name + "," + network.targets[o.target].id;
+    out += Row(",%.10f,%.10f,", o.gimbal_az_deg, o.gimbal_el_deg);
+    if (std::isfinite(o.gimbal_range)) out += Row("%.6f", o.gimbal_range);
+    out += Row(",%.10g\n", o.weight);
+  }
+  return out;
+}
+
+std::string FormatNetworkTargetsCsv(const Network& network) {
+  std::string out = "id,e_m,n_m,u_m,sigma_m\n";
+  for (const NetworkTarget& t : network.targets) {
+    out += t.id;
+    out += t.known ? Row(",%.6f,%.6f,%.6f,%.10g\n", t.surveyed_in_site.x(), t.surveyed_in_site.y(),
+                         t.surveyed_in_site.z(), t.sigma)
+                   : std::string(",,,,\n");
+  }
+  return out;
+}
+
+std::string FormatNetworkTrackersCsv(const Network& network) {
+  std::string out = "tracker,e_m,n_m,u_m,azimuth,sigma_arcsec,sigma_range_m\n";
+  for (const NetworkTracker& k : network.trackers)
+    out += k.name + Row(",%.6f,%.6f,%.6f,%s,%.10g,%.10g\n", k.nominal_in_site.x(),
+                        k.nominal_in_site.y(), k.nominal_in_site.z(),
+                        AzimuthConventionName(k.convention), k.sigma_arcsec, k.sigma_range);
+  return out;
+}
+
+std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult& result) {
+  std::string out =
+      "id,known,e_m,n_m,u_m,sigma_e_m,sigma_n_m,sigma_u_m,cov_en_m2,cov_eu_m2,cov_nu_m2,"
+      "shift_e_m,shift_n_m,shift_u_m,w,redundancy,num_observations\n";
+  for (size_t j = 0; j < result.targets.size(); ++j) {
+    const NetworkTargetResult& r = result.targets[j];
+    const NetworkTarget& t = network.targets[j];
+    const Eigen::Matrix3d& c = r.covariance;
+    out += t.id + (t.known ? ",1" : ",0");
+    out += Row(",%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g", r.position_in_site.x(),
+               r.position_in_site.y(), r.position_in_site.z(), std::sqrt(c(0, 0)),
+               std::sqrt(c(1, 1)), std::sqrt(c(2, 2)), c(0, 1), c(0, 2), c(1, 2));
+    if (t.known)
+      out += Row(",%.6f,%.6f,%.6f", r.shift.x(), r.shift.y(), r.shift.z());
+    else
+      out += ",,,";
+    out += std::isfinite(r.w) ? Row(",%.4f,%.4f", r.w, r.redundancy) : std::string(",,");
+    out += Row(",%d\n", r.num_observations);
+  }
+  return out;
+}
+
+std::string FormatNetworkJson(const Network& network, const NetworkResult& result) {
+  using Json = nlohmann::ordered_json;
+  Json j;
+  j["format"] = "eocal-network-1";
+  j["length_unit"] = network.length_unit;
+  j["converged"] = result.converged;
+  j["termination"] = result.termination;
+  j["iterations"] = result.num_iterations;
+  j["num_residuals"] = result.num_residuals;
+  j["redundancy"] = result.redundancy;
+  j["variance_factor"] = result.variance_factor;
+  j["global_test"] = Json{{"alpha", result.global_test.alpha},
+                          {"statistic", result.global_test.statistic},
+                          {"lower", result.global_test.lower},
+                          {"upper", result.global_test.upper},
+                          {"accepted", result.global_test.accepted}};
+  Json trackers = Json::array();
+  for (size_t k = 0; k < network.trackers.size(); ++k) {
+    const NetworkTracker& t = network.trackers[k];
+    Json e =
+        Json::parse(FormatCalibrationJson(TrackerRecord(network, result, static_cast<int>(k))));
+    trackers.push_back(Json{
+        {"tracker", t.name},
+        {"nominal_in_site", {t.nominal_in_site.x(), t.nominal_in_site.y(), t.nominal_in_site.z()}},
+        {"calibration", e}});
+  }
+  j["trackers"] = trackers;
+  Json cov = Json::array();
+  for (int r = 0; r < result.tracker_covariance.rows(); ++r) {
+    Json row = Json::array();
+    for (int c = 0; c < result.tracker_covariance.cols(); ++c)
+      row.push_back(result.tracker_covariance(r, c));
+    cov.push_back(row);
+  }
+  j["tracker_covariance"] = cov;
+  Json targets = Json::array();
+  for (size_t i = 0; i < result.targets.size(); ++i) {
+    const NetworkTargetResult& r = result.targets[i];
+    Json c = Json::array();
+    for (int a = 0; a < 3; ++a)
+      c.push_back({r.covariance(a, 0), r.covariance(a, 1), r.covariance(a, 2)});
+    Json t{{"id", network.targets[i].id},
+           {"known", network.targets[i].known},
+           {"position_in_site",
+            {r.position_in_site.x(), r.position_in_site.y(), r.position_in_site.z()}},
+           {"covariance", c},
+           {"num_observations", r.num_observations}};
+    if (std::isfinite(r.w)) t["w"] = r.w, t["redundancy"] = r.redundancy;
+    targets.push_back(t);
+  }
+  j["targets"] = targets;
+  return j.dump(2) + "\n";
+}
+
+}  // namespace eocal

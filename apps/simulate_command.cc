@@ -3,6 +3,8 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
+#include <vector>
 
 #include "cli.h"
 #include "common_flags.h"
@@ -128,6 +130,11 @@ eocal::SimulationOptions SimulationOptionsFromFlags() {
   return sim;
 }
 
+// The flags that give the truth (its values and convention).
+constexpr const char* kTruthFlags[] = {
+    "roll_deg",  "pitch_deg",   "yaw_deg",   "tx",        "ty",   "tz",     "pitch_offset_deg",
+    "ca_arcsec", "npae_arcsec", "tf_arcsec", "tx_arcsec", "rc_m", "rs_ppm", "azimuth"};
+
 // The site's truth: each tracker's calibration and every target's true position.
 std::string SiteTruthJson(const eocal::SimulatedSite& site) {
   std::string out = "{\n  \"format\": \"eocal-site-truth-1\",\n  \"trackers\": [";
@@ -155,32 +162,12 @@ std::string SiteTruthJson(const eocal::SimulatedSite& site) {
 // `--num_trackers=N`: a site for `eocal adjust`.
 int RunSimulateSite() {
   // The site draws each tracker's truth itself (SimulateSite()), over the full azimuth circle.
-  for (const char* flag : {"output",
-                           "truth_output",
-                           "truth",
-                           "station",
-                           "directions",
-                           "outlier_fraction",
-                           "outlier_size_deg",
-                           "gps_noise_m",
-                           "term_truth",
-                           "roll_deg",
-                           "pitch_deg",
-                           "yaw_deg",
-                           "tx",
-                           "ty",
-                           "tz",
-                           "pitch_offset_deg",
-                           "ca_arcsec",
-                           "npae_arcsec",
-                           "tf_arcsec",
-                           "tx_arcsec",
-                           "rc_m",
-                           "rs_ppm",
-                           "azimuth",
-                           "min_az_deg",
-                           "max_az_deg",
-                           "angle_noise_on_encoders"})
+  std::vector<const char*> inert(std::begin(kTruthFlags), std::end(kTruthFlags));
+  for (const char* flag : {"output", "truth_output", "truth", "station", "directions",
+                           "outlier_fraction", "outlier_size_deg", "gps_noise_m", "term_truth",
+                           "min_az_deg", "max_az_deg", "angle_noise_on_encoders"})
+    inert.push_back(flag);
+  for (const char* flag : inert)
     if (FlagGiven(flag))
       throw UsageError("--" + std::string(flag) + " has no effect with --num_trackers",
                        "a site takes --num_targets, --known_fraction, --target_sigma_m, the "
@@ -248,9 +235,7 @@ int RunSimulate() {
   eocal::Calibration truth;
   if (!FLAGS_truth.empty()) {
     // The truth's values and convention are its JSON's: the flags that would set them are errors.
-    for (const char* flag :
-         {"roll_deg", "pitch_deg", "yaw_deg", "tx", "ty", "tz", "pitch_offset_deg", "ca_arcsec",
-          "npae_arcsec", "tf_arcsec", "tx_arcsec", "rc_m", "rs_ppm", "azimuth"})
+    for (const char* flag : kTruthFlags)
       if (FlagGiven(flag))
         throw UsageError("--" + std::string(flag) + " has no effect with --truth: the truth is " +
                              FLAGS_truth + "'s (its values and azimuth convention)",

@@ -9,6 +9,7 @@
 #include "eocal/calibration_json.h"
 #include "eocal/csv_reader.h"
 #include "eocal/geodetic.h"
+#include "eocal/network_csv.h"
 #include "eocal/output_files.h"
 #include "eocal/tpoint.h"
 
@@ -17,13 +18,44 @@ DEFINE_string(calibration, "",
 DEFINE_string(
     input, "",
     "apply: the input CSV (gimbal readings to locate, or targets to point at). Required.");
+DEFINE_string(network, "",
+              "apply: a network.json of `eocal adjust`: locate each target of --input (tracker, "
+              "id, gimbal_az_deg, gimbal_el_deg[, gimbal_range_m]) from the readings of every "
+              "tracker that sees it (docs/bundle.md). Instead of --calibration.");
 DEFINE_string(mode, "auto",
               "apply: locate (gimbal az, el, laser range -> target position), point (target -> "
               "gimbal command) or auto (locate when the input has gimbal_az_deg).");
 
 namespace eocal_cli {
 
+// --network: each target of the input intersected from its readings.
+int RunApplyNetwork() {
+  if (!FLAGS_calibration.empty())
+    throw UsageError("--network and --calibration are both given",
+                     "give one: --network locates from several trackers' readings");
+  for (const char* flag : {"mode", "station", "allow_unusable"})
+    if (FlagGiven(flag))
+      throw UsageError("--" + std::string(flag) + " has no effect with --network",
+                       "a network locates (site frame, its trackers' calibrations)");
+  eocal::OutputFiles outputs;
+  outputs.AddInput("--network", FLAGS_network);
+  outputs.AddInput("--input", FLAGS_input);
+  outputs.AddOutput("--output", FLAGS_output.empty() ? "-" : FLAGS_output);
+  outputs.Check();
+  KeepMessagesOffStandardOutput(outputs);
+  const eocal::NetworkCalibration network = eocal::ReadNetworkCalibration(FLAGS_network);
+  outputs.Stage("--output", eocal::IntersectReadingsCsv(network, FLAGS_input));
+  outputs.Commit();
+  if (!FLAGS_output.empty())
+    std::fprintf(Messages(), "wrote %s: the targets located by the network's trackers\n",
+                 FLAGS_output.c_str());
+  return 0;
+}
+
 int RunApply() {
+  if (FLAGS_input.empty())
+    throw UsageError("--input is required", "give the input CSV: --input=targets.csv");
+  if (!FLAGS_network.empty()) return RunApplyNetwork();
   if (FLAGS_calibration.empty())
     throw UsageError("--calibration is required",
                      "give the calibration JSON: --calibration=cal.json");
@@ -84,9 +116,14 @@ const Command kApplyCommand = {
     "gimbal_az_deg,\n"
     "gimbal_el_deg, gimbal_range_m, sigma_az_arcsec, sigma_el_arcsec, sigma_range_m. The sigmas\n"
     "are the calibration's contribution (its covariance), not the reading noise. Angles use the\n"
-    "calibration's azimuth convention. Without --output the CSV goes to standard output.",
-    {"calibration",
+    "calibration's azimuth convention. Without --output the CSV goes to standard output.\n\n"
+    "  eocal apply --network=DIR/network.json --input=READINGS.csv [--output=OUT.csv]\n\n"
+    "locates each target (id) of the readings (tracker, id, gimbal_az_deg, gimbal_el_deg,\n"
+    "gimbal_range_m) from every tracker that read it: e_m, n_m, u_m in the site frame with the\n"
+    "covariance of the readings' noise and of the trackers' calibrations (docs/bundle.md).",
+    {{"calibration", "The calibration JSON written by `eocal calibrate`. Required, or --network."},
      "input",
+     "network",
      {"output",
       "The results CSV (docs/formats.md, \"eocal apply\"); without it the CSV goes to standard "
       "output."},

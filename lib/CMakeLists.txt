@@ -57,6 +57,7 @@ add_library(eocal
   src/apply/apply.cc
   src/network/network.cc
   src/network/network_csv.cc
+  src/network/network_intersect.cc
   src/network/network_layout.cc
   src/network/network_simulate.cc
   src/network/network_solve.cc

@@ -952,6 +952,41 @@ TEST(Cli, AdjustASimulatedSite) {
   EXPECT_EQ(
       RunEocal("apply --calibration=" + dir + "/out/T2.json --input=" + dir + "/r.csv").exit_code,
       0);
+  // apply --network: the unknown targets' readings by T1 and T2, angles only (the simulated
+  // site's), intersected; each within 4.5 sigma of its truth on every axis.
+  {
+    const std::string obs = eocal_test::ReadText(dir + "/site/observations.csv");
+    std::string readings = "tracker,id,gimbal_az_deg,gimbal_el_deg\n";
+    for (size_t pos = obs.find('\n') + 1; pos < obs.size();) {
+      const size_t nl = obs.find('\n', pos);
+      const std::string line = obs.substr(pos, nl - pos);
+      pos = nl + 1;
+      if (line.rfind("T3,", 0) == 0 || line.find(",U") == std::string::npos) continue;
+      size_t cut = line.find(',');
+      for (int k = 0; k < 3; ++k) cut = line.find(',', cut + 1);
+      readings += line.substr(0, cut) + "\n";
+    }
+    eocal_test::WriteText(dir + "/readings.csv", readings);
+    const auto located = RunEocal("apply --network=" + dir + "/out/network.json --input=" + dir +
+                                  "/readings.csv --output=" + dir + "/located.csv");
+    ASSERT_EQ(located.exit_code, 0) << located.output;
+    const std::string text = eocal_test::ReadText(dir + "/located.csv");
+    int rows = 0;
+    for (const auto& t : truth["targets"]) {
+      const std::string id = t["id"];
+      const size_t at = text.find("\n" + id + ",");
+      if (id[0] != 'U') continue;
+      ASSERT_NE(at, std::string::npos) << id;
+      double v[10];
+      ASSERT_EQ(std::sscanf(text.c_str() + at + id.size() + 2, "%lf,%lf,%lf,%lf,%lf,%lf", &v[0],
+                            &v[1], &v[2], &v[3], &v[4], &v[5]),
+                6);
+      const double truth_xyz[3] = {t["e_m"], t["n_m"], t["u_m"]};
+      for (int a = 0; a < 3; ++a) EXPECT_LT(std::abs(v[a] - truth_xyz[a]), 4.5 * v[3 + a]) << id;
+      ++rows;
+    }
+    EXPECT_EQ(rows, 30);
+  }
   // An observation of a tracker the trackers file does not have: an error, nothing written.
   const std::string before = eocal_test::ReadText(dir + "/out/targets.csv");
   eocal_test::WriteText(dir + "/bad.csv", "tracker,id,gimbal_az_deg,gimbal_el_deg\nT9,K1,10,5\n");

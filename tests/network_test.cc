@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "eocal/angles.h"
 
@@ -109,6 +110,79 @@ TEST(Network, AMisSurveyedTargetFailsItsPriorsWTest) {
       if (!std::isnan(r.targets[j].w)) worst = static_cast<int>(j);
   EXPECT_EQ(worst, 4);
   EXPECT_GT(std::abs(r.targets[4].w), 5.0);
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// A reading of a site point by a tracker (conventions.md, written out here): (az, el - d) of
+// p = R^T (x - nominal) - T, north_cw, with noise on the sky.
+NetworkReading ReadingOf(const Calibration& truth, const NetworkTracker& tracker, int k,
+                         const Eigen::Vector3d& x, bool range, std::mt19937_64* rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const Eigen::Vector3d p =
+      truth.local_from_gimbal.transpose() * (x - tracker.nominal_in_site) -
+      truth.translation_in_gimbal;
+  const double el = std::atan2(p.z(), std::hypot(p.x(), p.y())) * kDegPerRad;
+  const double s = tracker.sigma_arcsec / 3600.0;
+  NetworkReading r;
+  r.tracker = k;
+  r.gimbal_az_deg = std::atan2(p.x(), p.y()) * kDegPerRad +
+                    s / std::cos(el * kRadPerDeg) * normal(*rng);
+  r.gimbal_el_deg = el - truth.pitch_offset_deg + s * normal(*rng);
+  if (range) r.gimbal_range = p.norm() + tracker.sigma_range * normal(*rng);
+  return r;
+}
+
+// New targets seen by two trackers (angles only) or one with a range: within the covariance the
+// intersection states (readings and calibrations), over sites and points.
+TEST(Network, IntersectionIsWithinItsStatedCovariance) {
+  for (int mode = 0; mode < 2; ++mode) {  // 0: two trackers, angles only; 1: one with a range
+    double sum_z2 = 0.0;
+    int n = 0, within = 0;
+    for (int s = 0; s < 30; ++s) {
+      SiteSimulationOptions sim;
+      sim.seed = 500 + s;
+      sim.ranges = mode == 1;
+      const SimulatedSite site = SimulateSite(sim);
+      const NetworkResult result = AdjustNetwork(site.network, NetworkOptions());
+      const NetworkCalibration cal = NetworkCalibrationOf(site.network, result);
+      std::mt19937_64 rng(77 + s);
+      std::uniform_real_distribution<double> unit(0.0, 1.0);
+      for (int p = 0; p < 20; ++p) {
+        const double az = 360 * unit(rng), el = 15 * unit(rng), range = 200 + 1000 * unit(rng);
+        const Eigen::Vector3d x =
+            range * UnitVectorFromAzEl(az, el, AzimuthConvention::kNorthClockwise);
+        std::vector<NetworkReading> readings;
+        readings.push_back(ReadingOf(site.truth[0], cal.trackers[0], 0, x, mode == 1, &rng));
+        if (mode == 0)
+          readings.push_back(ReadingOf(site.truth[1], cal.trackers[1], 1, x, false, &rng));
+        const Intersection i = IntersectReadings(cal, readings);
+        bool ok = true;
+        for (int a = 0; a < 3; ++a) {
+          const double z = (i.position_in_site[a] - x[a]) / std::sqrt(i.covariance(a, a));
+          sum_z2 += z * z;
+          ok = ok && std::abs(z) < 3.0;
+        }
+        n += 1;
+        within += ok;
+      }
+    }
+    EXPECT_NEAR(std::sqrt(sum_z2 / (3.0 * n)), 1.0, 0.1) << "mode " << mode;
+    EXPECT_GE(within, 0.97 * n) << "mode " << mode;
+  }
+}
+
+TEST(Network, OneTrackerWithoutARangeIsNoIntersection) {
+  const SimulatedSite site = SimulateSite(SiteSimulationOptions());
+  const NetworkCalibration cal =
+      NetworkCalibrationOf(site.network, AdjustNetwork(site.network, NetworkOptions()));
+  NetworkReading r;
+  r.gimbal_az_deg = 10, r.gimbal_el_deg = 5;
+  EXPECT_THROW(IntersectReadings(cal, {r, r}), Error);
 }
 
 }  // namespace

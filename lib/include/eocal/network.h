@@ -114,6 +114,41 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
 // `eocal apply` and Python read it as any calibration.
 CalibrationRecord TrackerRecord(const Network& network, const NetworkResult& result, int k);
 
+// What locating with an adjusted network needs (`eocal apply --network`): each tracker (nominal
+// position, convention, a priori sigmas), its calibration and the trackers' joint covariance.
+struct NetworkCalibration {
+  std::vector<NetworkTracker> trackers;
+  std::vector<Calibration> calibrations;
+  Eigen::MatrixXd tracker_covariance;  // 7 per tracker, ParameterIndex order and units
+  std::string length_unit = "m";
+  // The index of the tracker named `name`, or -1.
+  int TrackerIndex(const std::string& name) const;
+};
+NetworkCalibration NetworkCalibrationOf(const Network& network, const NetworkResult& result);
+
+// One reading of a target to locate.
+struct NetworkReading {
+  int tracker = 0;  // index into NetworkCalibration::trackers
+  double gimbal_az_deg = 0.0, gimbal_el_deg = 0.0;
+  double gimbal_range = std::nan("");  // NaN: not measured
+};
+
+struct Intersection {
+  Eigen::Vector3d position_in_site = Eigen::Vector3d::Zero();
+  // The readings' noise (the trackers' a priori sigmas) and the calibrations' covariance
+  // propagated (marginal over the network's targets, correlated between trackers): the total.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d covariance_from_readings = Eigen::Matrix3d::Zero();
+  int num_readings = 0, num_trackers = 0;
+  double rms_whitened = 0.0;  // of the readings' residuals, in sigmas
+};
+
+// The point the readings see, by least squares (the classic intersection with angles only; with
+// ranges all combined; one tracker with a range is its localisation). Throws eocal::Error when
+// the readings do not determine it: none, or one tracker without a range.
+Intersection IntersectReadings(const NetworkCalibration& network,
+                               const std::vector<NetworkReading>& readings);
+
 // A simulated site with a known truth, for tests, studies and the docs: trackers on a circle about
 // the site origin, targets spread over the azimuth circle at ranges from the origin, every
 // tracker reading every target.

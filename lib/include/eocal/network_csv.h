@@ -28,6 +28,15 @@ std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult
 // covariance (7 per tracker, ParameterIndex order and units), each target's result.
 std::string FormatNetworkJson(const Network& network, const NetworkResult& result);
 
+// The trackers, calibrations and joint covariance of a network.json (FormatNetworkJson()).
+NetworkCalibration ReadNetworkCalibration(const std::string& path);
+
+// `eocal apply --network`: the readings CSV (tracker, id, gimbal_az_deg, gimbal_el_deg, optional
+// gimbal_range_m), grouped by id, each group intersected (IntersectReadings()): the CSV id, e_m,
+// n_m, u_m (site frame), sigma_e_m, sigma_n_m, sigma_u_m, cov_en_m2, cov_eu_m2, cov_nu_m2,
+// num_readings, num_trackers, rms_sigmas; ids in the order of their first reading.
+std::string IntersectReadingsCsv(const NetworkCalibration& network, const std::string& path);
+
 }  // namespace eocal
 
 #endif  // EOCAL_NETWORK_CSV_H_

@@ -48,32 +48,18 @@ namespace {
 using internal::TargetBlock;
 using Theta = Eigen::Matrix<double, 7, 1>;
 
-// An unknown target's first position: the mean of its located points (with ranges), else the
-// least-squares intersection of its rays, sum (I - u u^T)(X - o) = 0.
+// An unknown target's first position (internal::InitialPoint()) from its observations.
 Eigen::Vector3d IntersectRays(const Network& network, const std::vector<Theta>& theta,
                               const std::vector<int>& observations) {
-  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d b = Eigen::Vector3d::Zero(), located = Eigen::Vector3d::Zero();
-  int num_located = 0;
+  std::vector<Calibration> calibrations;
+  for (size_t k = 0; k < theta.size(); ++k)
+    calibrations.push_back(internal::CalibrationOf(theta[k], network.trackers[k].convention));
+  std::vector<NetworkReading> readings;
   for (int i : observations) {
     const NetworkObservation& o = network.observations[i];
-    const NetworkTracker& tracker = network.trackers[o.tracker];
-    const Calibration c = internal::CalibrationOf(theta[o.tracker], tracker.convention);
-    const Eigen::Vector3d u_gimbal = UnitVectorFromAzEl(
-        o.gimbal_az_deg, o.gimbal_el_deg + c.pitch_offset_deg, tracker.convention);
-    const Eigen::Vector3d origin =
-        tracker.nominal_in_site + c.local_from_gimbal * c.translation_in_gimbal;
-    const Eigen::Vector3d u = c.local_from_gimbal * u_gimbal;
-    if (std::isfinite(o.gimbal_range)) {
-      located += origin + o.gimbal_range * u;
-      ++num_located;
-    }
-    const Eigen::Matrix3d perp = Eigen::Matrix3d::Identity() - u * u.transpose();
-    a += perp;
-    b += perp * origin;
+    readings.push_back({o.tracker, o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range});
   }
-  if (num_located > 0) return located / num_located;
-  return a.ldlt().solve(b);
+  return internal::InitialPoint(network.trackers, calibrations, readings);
 }
 
 // Each tracker's initial parameters: the refinement of its observations of known targets (at

@@ -281,6 +281,8 @@ std::string FormatNetworkJson(const Network& network, const NetworkResult& resul
     trackers.push_back(Json{
         {"tracker", t.name},
         {"nominal_in_site", {t.nominal_in_site.x(), t.nominal_in_site.y(), t.nominal_in_site.z()}},
+        {"sigma_arcsec", t.sigma_arcsec},
+        {"sigma_range_m", t.sigma_range},
         {"calibration", e}});
   }
   j["trackers"] = trackers;
@@ -309,6 +311,88 @@ std::string FormatNetworkJson(const Network& network, const NetworkResult& resul
   }
   j["targets"] = targets;
   return j.dump(2) + "\n";
+}
+
+NetworkCalibration ReadNetworkCalibration(const std::string& path) {
+  const std::string text = ReadFileToString(path);
+  NetworkCalibration n;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    if (j.value("format", "") != "eocal-network-1")
+      throw Error(path + ": not a network JSON (\"format\": \"eocal-network-1\")",
+                  "give the network.json that `eocal adjust` wrote");
+    n.length_unit = j.value("length_unit", "m");
+    for (const auto& t : j.at("trackers")) {
+      NetworkTracker k;
+      k.name = t.at("tracker").get<std::string>();
+      const auto& p = t.at("nominal_in_site");
+      k.nominal_in_site = {p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>()};
+      k.sigma_arcsec = t.at("sigma_arcsec").get<double>();
+      k.sigma_range = t.at("sigma_range_m").get<double>();
+      const CalibrationRecord record =
+          ParseCalibrationJson(t.at("calibration").dump(), path + " (tracker " + k.name + ")");
+      k.convention = record.calibration.convention;
+      n.trackers.push_back(k);
+      n.calibrations.push_back(record.calibration);
+    }
+    const auto& c = j.at("tracker_covariance");
+    n.tracker_covariance.resize(c.size(), c.size());
+    for (size_t r = 0; r < c.size(); ++r)
+      for (size_t k = 0; k < c.size(); ++k)
+        n.tracker_covariance(r, k) = c.at(r).at(k).get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path + ": not a valid network JSON: " + e.what(),
+                "give the network.json that `eocal adjust` wrote");
+  }
+  if (n.tracker_covariance.rows() != 7 * static_cast<int>(n.trackers.size()))
+    throw Error(path + ": the tracker covariance is not 7 per tracker", "write it again");
+  return n;
+}
+
+std::string IntersectReadingsCsv(const NetworkCalibration& network, const std::string& path) {
+  Table t(path, {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m"},
+          {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg"},
+          "the header is tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m]");
+  std::vector<std::string> ids;
+  std::map<std::string, std::vector<NetworkReading>> groups;
+  std::map<std::string, int> first_line;
+  while (t.Next()) {
+    NetworkReading r;
+    r.tracker = network.TrackerIndex(t.Text("tracker"));
+    if (r.tracker < 0)
+      t.Fail("tracker", "tracker '" + t.Text("tracker") + "' is not in the network",
+             "the network's trackers are those of its network.json");
+    r.gimbal_az_deg = t.Required("gimbal_az_deg");
+    r.gimbal_el_deg = t.Required("gimbal_el_deg");
+    r.gimbal_range = t.Number("gimbal_range_m").value_or(std::nan(""));
+    if (!(std::abs(r.gimbal_az_deg) <= 360.0 && std::abs(r.gimbal_el_deg) <= 90.0))
+      t.Fail("gimbal_az_deg", "a gimbal reading out of range",
+             "azimuths in [-360, 360], elevations in [-90, 90] degrees");
+    if (!std::isnan(r.gimbal_range) && !(r.gimbal_range > 0.0))
+      t.Fail("gimbal_range_m", "a laser range must be > 0", "leave it empty when not measured");
+    const std::string id = t.Text("id");
+    if (id.empty()) t.Fail("id", "a reading needs the id of its target", "name the target");
+    if (!groups.count(id)) ids.push_back(id), first_line[id] = t.line();
+    groups[id].push_back(r);
+  }
+  std::string out =
+      "id,e_m,n_m,u_m,sigma_e_m,sigma_n_m,sigma_u_m,cov_en_m2,cov_eu_m2,cov_nu_m2,num_readings,"
+      "num_trackers,rms_sigmas\n";
+  for (const std::string& id : ids) {
+    Intersection i;
+    try {
+      i = IntersectReadings(network, groups[id]);
+    } catch (const Error& e) {
+      throw Error(SourceLocation{path, first_line[id], 0}, "target '" + id + "': " + e.message(),
+                  e.hint());
+    }
+    const Eigen::Matrix3d& c = i.covariance;
+    out += id + Row(",%.6f,%.6f,%.6f,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d,%.3f\n",
+                    i.position_in_site.x(), i.position_in_site.y(), i.position_in_site.z(),
+                    std::sqrt(c(0, 0)), std::sqrt(c(1, 1)), std::sqrt(c(2, 2)), c(0, 1), c(0, 2),
+                    c(1, 2), i.num_readings, i.num_trackers, i.rms_whitened);
+  }
+  return out;
 }
 
 }  // namespace eocal

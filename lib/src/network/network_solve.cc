@@ -18,40 +18,6 @@ namespace {
 
 using Theta = Eigen::Matrix<double, 7, 1>;
 
-// The reading of a target X (site frame) by a tracker of parameters theta = (roll, pitch, yaw
-// deg, T, d deg) at `nominal`: the residuals of pointing_residual.h, p = R^T (X - nominal) - T
-// against u(a, e + d), R = Rz(yaw) Ry(pitch) Rx(roll) (conventions.md) as a quaternion.
-template <int kRows>
-struct ReadingCost {
-  PointingObservation o;
-  Eigen::Vector3d nominal;
-  AzimuthConvention convention;
-
-  template <typename T>
-  bool operator()(const T* theta, const T* x, T* residuals) const {
-    using std::cos;
-    using std::sin;
-    const T k = T(kRadPerDeg / 2);
-    const T cr = cos(theta[0] * k), sr = sin(theta[0] * k);
-    const T cp = cos(theta[1] * k), sp = sin(theta[1] * k);
-    const T cy = cos(theta[2] * k), sy = sin(theta[2] * k);
-    // q = qz(yaw) qy(pitch) qx(roll), Hamilton, scalar first.
-    const T q[4] = {cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr,
-                    cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr};
-    const T local[3] = {x[0] - nominal[0], x[1] - nominal[1], x[2] - nominal[2]};
-    T p[3];
-    RotateByConjugate(q, local, p);
-    for (int a = 0; a < 3; ++a) p[a] -= theta[3 + a];
-    const T d = theta[6] * T(kRadPerDeg);
-    const T cd = cos(d), sd = sin(d);
-    const T ce = o.cos_el * cd - o.sin_el * sd, se = o.sin_el * cd + o.cos_el * sd;
-    T m[3], t_az[3], t_el[3];
-    DirectionAndTangents(o.cos_az, o.sin_az, ce, se, convention, m, t_az, t_el);
-    GnomonicResiduals(o, p, m, t_az, t_el, T(o.gimbal_range), residuals);
-    return true;
-  }
-};
-
 struct PriorCost {
   Eigen::Vector3d surveyed;
   double inv_sigma;
@@ -62,14 +28,8 @@ struct PriorCost {
   }
 };
 
-ceres::CostFunction* MakeReadingCost(const Network& network, const NetworkObservation& o) {
-  const PointingObservation p = SolverObservation(network, o);
-  const NetworkTracker& tracker = network.trackers[o.tracker];
-  if (p.has_range)
-    return new ceres::AutoDiffCostFunction<ReadingCost<3>, 3, 7, 3>(
-        new ReadingCost<3>{p, tracker.nominal_in_site, tracker.convention});
-  return new ceres::AutoDiffCostFunction<ReadingCost<2>, 2, 7, 3>(
-      new ReadingCost<2>{p, tracker.nominal_in_site, tracker.convention});
+ceres::CostFunction* ReadingCostOf(const Network& network, const NetworkObservation& o) {
+  return MakeReadingCost(network.trackers[o.tracker], SolverObservation(network, o));
 }
 
 ceres::LossFunction* MakeLoss(const NetworkOptions& options) {
@@ -94,6 +54,14 @@ ceres::LossFunction* MakeLoss(const NetworkOptions& options) {
 bool IsFree(const NetworkTarget& t) { return !t.known || t.sigma > 0.0; }
 
 }  // namespace
+
+ceres::CostFunction* MakeReadingCost(const NetworkTracker& tracker, const PointingObservation& p) {
+  if (p.has_range)
+    return new ceres::AutoDiffCostFunction<ReadingCost<3>, 3, 7, 3>(
+        new ReadingCost<3>{p, tracker.nominal_in_site, tracker.convention});
+  return new ceres::AutoDiffCostFunction<ReadingCost<2>, 2, 7, 3>(
+      new ReadingCost<2>{p, tracker.nominal_in_site, tracker.convention});
+}
 
 void SolveNetwork(const Network& network, const NetworkOptions& options, std::vector<Theta>* theta,
                   std::vector<TargetBlock>* targets, NetworkResult* result) {
@@ -120,7 +88,7 @@ void SolveNetwork(const Network& network, const NetworkOptions& options, std::ve
   }
   for (const NetworkObservation& o : network.observations) {
     if (o.weight == 0.0) continue;
-    problem.AddResidualBlock(MakeReadingCost(network, o), MakeLoss(options),
+    problem.AddResidualBlock(ReadingCostOf(network, o), MakeLoss(options),
                              (*theta)[o.tracker].data(), (*targets)[o.target].position.data());
   }
   ceres::Solver::Options so;
@@ -179,7 +147,7 @@ NormalBlocks Accumulate(const Network& network, const std::vector<Theta>& theta,
   }
   for (const NetworkObservation& o : network.observations) {
     if (o.weight == 0.0) continue;
-    std::unique_ptr<ceres::CostFunction> cost(MakeReadingCost(network, o));
+    std::unique_ptr<ceres::CostFunction> cost(ReadingCostOf(network, o));
     const int rows = cost->num_residuals();
     double r[3];
     Eigen::Matrix<double, 3, 7, Eigen::RowMajor> jt;

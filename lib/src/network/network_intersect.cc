@@ -1,0 +1,150 @@
+// Locating a target with an adjusted network (network.h): Gauss-Newton on its position with
+// the trackers' calibrations held, then the covariance of the readings' noise and of the
+// calibrations (dX/dtheta = -N^-1 J_X^T J_theta, C = N^-1 + G C_theta G^T).
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <memory>
+#include <set>
+
+#include "eocal/angles.h"
+#include "eocal/error.h"
+#include "network/network_internal.h"
+
+namespace eocal {
+
+int NetworkCalibration::TrackerIndex(const std::string& name) const {
+  for (size_t k = 0; k < trackers.size(); ++k)
+    if (trackers[k].name == name) return static_cast<int>(k);
+  return -1;
+}
+
+NetworkCalibration NetworkCalibrationOf(const Network& network, const NetworkResult& result) {
+  NetworkCalibration n;
+  n.trackers = network.trackers;
+  for (const NetworkTrackerResult& t : result.trackers) n.calibrations.push_back(t.calibration);
+  n.tracker_covariance = result.tracker_covariance;
+  n.length_unit = network.length_unit;
+  return n;
+}
+
+namespace internal {
+
+PointingObservation ReadingObservation(const NetworkTracker& tracker, const NetworkReading& r) {
+  Observation reading;
+  reading.gimbal_az_deg = r.gimbal_az_deg;
+  reading.gimbal_el_deg = r.gimbal_el_deg;
+  reading.gimbal_range = r.gimbal_range;
+  reading.target_in_local = Eigen::Vector3d(1, 0, 0);  // the target is the unknown
+  return MakePointingObservation(reading, tracker.sigma_arcsec / kArcsecPerRad, tracker.sigma_range,
+                                 true);
+}
+
+Eigen::Vector3d InitialPoint(const std::vector<NetworkTracker>& trackers,
+                             const std::vector<Calibration>& calibrations,
+                             const std::vector<NetworkReading>& readings) {
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero(), located = Eigen::Vector3d::Zero();
+  int num_located = 0;
+  for (const NetworkReading& r : readings) {
+    const NetworkTracker& tracker = trackers[r.tracker];
+    const Calibration& c = calibrations[r.tracker];
+    const Eigen::Vector3d u =
+        c.local_from_gimbal * UnitVectorFromAzEl(r.gimbal_az_deg,
+                                                 r.gimbal_el_deg + c.pitch_offset_deg,
+                                                 tracker.convention);
+    const Eigen::Vector3d origin =
+        tracker.nominal_in_site + c.local_from_gimbal * c.translation_in_gimbal;
+    if (std::isfinite(r.gimbal_range)) {
+      located += origin + r.gimbal_range * u;
+      ++num_located;
+    }
+    const Eigen::Matrix3d perp = Eigen::Matrix3d::Identity() - u * u.transpose();
+    a += perp;
+    b += perp * origin;
+  }
+  if (num_located > 0) return located / num_located;
+  return a.ldlt().solve(b);
+}
+
+}  // namespace internal
+
+namespace {
+
+// The whitened Jacobians of every reading at x: over x (rows x 3) and over the trackers' 7
+// parameters each (rows x 7T), and the residuals.
+struct Linearisation {
+  Eigen::MatrixXd jx, jt;
+  Eigen::VectorXd r;
+};
+
+Linearisation Linearise(const NetworkCalibration& n, const std::vector<NetworkReading>& readings,
+                        const Eigen::Vector3d& x) {
+  const int nt = static_cast<int>(n.trackers.size());
+  int rows = 0;
+  for (const NetworkReading& r : readings) rows += std::isfinite(r.gimbal_range) ? 3 : 2;
+  Linearisation l{Eigen::MatrixXd::Zero(rows, 3), Eigen::MatrixXd::Zero(rows, 7 * nt),
+                  Eigen::VectorXd::Zero(rows)};
+  int row = 0;
+  for (const NetworkReading& r : readings) {
+    const NetworkTracker& tracker = n.trackers[r.tracker];
+    std::unique_ptr<ceres::CostFunction> cost(
+        internal::MakeReadingCost(tracker, internal::ReadingObservation(tracker, r)));
+    const Eigen::Matrix<double, 7, 1> theta = internal::ThetaOf(n.calibrations[r.tracker]);
+    const int m = cost->num_residuals();
+    double res[3];
+    Eigen::Matrix<double, 3, 7, Eigen::RowMajor> jt;
+    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> jx;
+    const double* params[2] = {theta.data(), x.data()};
+    double* jac[2] = {jt.data(), jx.data()};
+    cost->Evaluate(params, res, jac);
+    for (int i = 0; i < m; ++i) {
+      l.r[row + i] = res[i];
+      l.jx.row(row + i) = jx.row(i);
+      l.jt.block<1, 7>(row + i, 7 * r.tracker) = jt.row(i);
+    }
+    row += m;
+  }
+  return l;
+}
+
+}  // namespace
+
+Intersection IntersectReadings(const NetworkCalibration& n,
+                               const std::vector<NetworkReading>& readings) {
+  std::set<int> trackers;
+  bool range = false;
+  for (const NetworkReading& r : readings) {
+    if (r.tracker < 0 || r.tracker >= static_cast<int>(n.trackers.size()))
+      throw Error("a reading of an unknown tracker", "name a tracker of the network");
+    trackers.insert(r.tracker);
+    range = range || std::isfinite(r.gimbal_range);
+  }
+  if (readings.empty()) throw Error("no readings to intersect");
+  if (trackers.size() == 1 && !range)
+    throw Error("one tracker without a laser range sees a direction, not a point",
+                "give the readings of a second tracker, or a laser range");
+  Eigen::Vector3d x = internal::InitialPoint(n.trackers, n.calibrations, readings);
+  Linearisation l;
+  for (int iteration = 0; iteration < 20; ++iteration) {
+    l = Linearise(n, readings, x);
+    const Eigen::Vector3d step = (l.jx.transpose() * l.jx).ldlt().solve(-l.jx.transpose() * l.r);
+    x += step;
+    if (step.norm() < 1e-10 * (1.0 + x.norm())) break;
+  }
+  l = Linearise(n, readings, x);
+  Intersection out;
+  out.position_in_site = x;
+  const Eigen::Matrix3d n_inv = (l.jx.transpose() * l.jx).inverse();
+  out.covariance_from_readings = n_inv;
+  out.covariance = n_inv;
+  if (n.tracker_covariance.rows() == l.jt.cols()) {
+    const Eigen::MatrixXd g = -n_inv * l.jx.transpose() * l.jt;
+    out.covariance += g * n.tracker_covariance * g.transpose();
+  }
+  out.num_readings = static_cast<int>(readings.size());
+  out.num_trackers = static_cast<int>(trackers.size());
+  out.rms_whitened = std::sqrt(l.r.squaredNorm() / l.r.size());
+  return out;
+}
+
+}  // namespace eocal

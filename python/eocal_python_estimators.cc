@@ -597,7 +597,126 @@ eocal::CalibrateOptions CalibrateOptionsOf(const py::dict& kw, eocal::Method met
   return o;
 }
 
-namespace {}  // namespace
+namespace {
+
+// The network adjustment (docs/bundle.md): eocal.adjust(), eocal.read_network(), and
+// eocal.intersect(), as `eocal adjust` and `eocal apply --network`.
+py::dict TargetsOf(const eocal::Network& network, const eocal::NetworkResult& r) {
+  const py::ssize_t n = static_cast<py::ssize_t>(r.targets.size());
+  py::array_t<double> position({n, py::ssize_t{3}}), shift({n, py::ssize_t{3}});
+  py::array_t<double> covariance({n, py::ssize_t{3}, py::ssize_t{3}});
+  py::array_t<double> w(n), redundancy(n);
+  py::array_t<bool> known(n);
+  py::array_t<int> count(n);
+  std::vector<std::string> ids;
+  for (py::ssize_t j = 0; j < n; ++j) {
+    const eocal::NetworkTargetResult& t = r.targets[j];
+    ids.push_back(network.targets[j].id);
+    known.mutable_at(j) = network.targets[j].known;
+    for (int a = 0; a < 3; ++a) {
+      position.mutable_at(j, a) = t.position_in_site[a];
+      shift.mutable_at(j, a) = network.targets[j].known ? t.shift[a] : NAN;
+      for (int b = 0; b < 3; ++b) covariance.mutable_at(j, a, b) = t.covariance(a, b);
+    }
+    w.mutable_at(j) = t.w;
+    redundancy.mutable_at(j) = t.redundancy;
+    count.mutable_at(j) = t.num_observations;
+  }
+  py::dict d;
+  d["id"] = ids, d["known"] = known, d["position"] = position, d["covariance"] = covariance;
+  d["shift"] = shift, d["w"] = w, d["redundancy"] = redundancy, d["num_observations"] = count;
+  return d;
+}
+
+py::dict Adjust(const std::string& observations, const std::string& targets,
+                const std::string& trackers, const std::string& loss, int threads) {
+  eocal::NetworkOptions options;
+  if (!eocal::ParseLossType(loss, &options.loss))
+    throw eocal::Error("invalid loss '" + loss + "'",
+                       "use none, huber, cauchy, soft_l1, arctan or tukey");
+  options.num_threads = threads > 0 ? threads : eocal::RefineOptions::EveryCore();
+  const eocal::Network network = eocal::ReadNetwork(observations, targets, trackers);
+  eocal::NetworkResult r;
+  {
+    py::gil_scoped_release release;
+    r = eocal::AdjustNetwork(network, options);
+  }
+  py::dict per_tracker;
+  for (size_t k = 0; k < network.trackers.size(); ++k) {
+    Result t;
+    t.record = eocal::TrackerRecord(network, r, static_cast<int>(k));
+    t.summary.brief = "tracker " + network.trackers[k].name + " of a network adjustment";
+    t.summary.usable = t.record.usable;
+    per_tracker[py::str(network.trackers[k].name)] = t;
+  }
+  py::dict d;
+  d["trackers"] = per_tracker;
+  d["targets"] = TargetsOf(network, r);
+  d["tracker_covariance"] = r.tracker_covariance;
+  d["variance_factor"] = r.variance_factor;
+  d["redundancy"] = r.redundancy;
+  d["global_test_accepted"] = r.global_test.accepted;
+  d["converged"] = r.converged;
+  d["network"] = eocal::NetworkCalibrationOf(network, r);
+  return d;
+}
+
+py::tuple Intersect(const py::object& network, const std::vector<std::string>& tracker,
+                    const std::vector<double>& az_deg, const std::vector<double>& el_deg,
+                    const py::object& range_m) {
+  const eocal::NetworkCalibration n =
+      py::isinstance<eocal::NetworkCalibration>(network)
+          ? network.cast<eocal::NetworkCalibration>()
+          : eocal::ReadNetworkCalibration(py::str(network).cast<std::string>());
+  std::vector<double> range = range_m.is_none() ? std::vector<double>(az_deg.size(), NAN)
+                                                : range_m.cast<std::vector<double>>();
+  if (tracker.size() != az_deg.size() || el_deg.size() != az_deg.size() ||
+      range.size() != az_deg.size())
+    throw eocal::Error("tracker, az_deg, el_deg (and range_m) need one value per reading");
+  std::vector<eocal::NetworkReading> readings;
+  for (size_t i = 0; i < tracker.size(); ++i) {
+    const int k = n.TrackerIndex(tracker[i]);
+    if (k < 0) throw eocal::Error("tracker '" + tracker[i] + "' is not in the network");
+    readings.push_back({k, az_deg[i], el_deg[i], range[i]});
+  }
+  const eocal::Intersection x = eocal::IntersectReadings(n, readings);
+  return py::make_tuple(Eigen::Vector3d(x.position_in_site), Eigen::Matrix3d(x.covariance));
+}
+
+void BindNetwork(py::module_& m) {
+  py::class_<eocal::NetworkCalibration>(m, "NetworkCalibration",
+                                        "An adjusted network's trackers, calibrations and joint "
+                                        "covariance (adjust()['network'], read_network()).")
+      .def_property_readonly("trackers",
+                             [](const eocal::NetworkCalibration& n) {
+                               std::vector<std::string> names;
+                               for (const auto& t : n.trackers) names.push_back(t.name);
+                               return names;
+                             })
+      .def_readonly("tracker_covariance", &eocal::NetworkCalibration::tracker_covariance);
+  m.def("adjust", &Adjust, R"doc(
+adjust(observations, targets, trackers, *, loss="cauchy", threads=0) -> dict
+
+The network adjustment of `eocal adjust` on its three CSV files (paths; docs/bundle.md):
+"trackers" (name -> Result, the calibrate schema), "targets" (arrays: id, known, position N x 3
+in the site frame, covariance N x 3 x 3, shift, w, redundancy, num_observations),
+"tracker_covariance" (7 per tracker), "variance_factor", "redundancy", "global_test_accepted",
+"converged" and "network" (a NetworkCalibration for intersect()).)doc",
+        py::arg("observations"), py::arg("targets"), py::arg("trackers"), py::kw_only(),
+        py::arg("loss") = "cauchy", py::arg("threads") = 0);
+  m.def("read_network", &eocal::ReadNetworkCalibration,
+        "The NetworkCalibration of a network.json (`eocal adjust`).", py::arg("path"));
+  m.def("intersect", &Intersect, R"doc(
+intersect(network, tracker, az_deg, el_deg, range_m=None) -> (position 3, covariance 3 x 3)
+
+One target located from its readings by the network's trackers (names, degrees, length unit),
+as `eocal apply --network`: the site-frame position and its covariance (the readings' noise and
+the trackers' calibrations). `network`: a NetworkCalibration or the path of a network.json.)doc",
+        py::arg("network"), py::arg("tracker"), py::arg("az_deg"), py::arg("el_deg"),
+        py::arg("range_m") = py::none());
+}
+
+}  // namespace
 
 void BindGeometry(py::module_& m);
 
@@ -606,4 +725,5 @@ void BindEstimators(py::module_& m) {
   BindEstimatorFunctions(m);
   BindJson(m);
   BindGeometry(m);
+  BindNetwork(m);
 }

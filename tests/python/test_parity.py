@@ -281,3 +281,44 @@ def test_reference_sigmas_through_python_match_the_cli(tmp_path):
     assert cli["refinement"]["global_test"]["accepted"]
     with pytest.raises(eocal.Error, match="target_sigma_m"):
         eocal.simulate(gps_noise_m=0.01, target_sigma_m=0.02)
+
+
+def test_adjust_and_intersect_match_the_cli(tmp_path):
+    """eocal.adjust() and eocal.intersect() give what `eocal adjust` and `eocal apply --network`
+    give on the same files."""
+    site = tmp_path / "site"
+    run = lambda *args: subprocess.run([os.environ.get("EOCAL_BINARY", "eocal"), *args],
+                                       check=True, capture_output=True, text=True)
+    run("simulate", "--num_trackers=3", "--num_targets=30", "--target_sigma_m=0.02",
+        "--angle_noise_arcsec=2", "--range_noise_m=0.005", "--gimbal_ranges=false",
+        f"--output_dir={site}")
+    files = [str(site / n) for n in ("observations.csv", "targets.csv", "trackers.csv")]
+    out = tmp_path / "out"
+    run("adjust", f"--observations={files[0]}", f"--targets={files[1]}",
+        f"--trackers={files[2]}", "--loss=none", f"--output_dir={out}")
+    r = eocal.adjust(*files, loss="none")
+    assert r["converged"] and set(r["trackers"]) == {"T1", "T2", "T3"}
+    cli = json.loads((out / "T2.json").read_text())
+    assert cli["euler_xyz_deg"]["yaw"] == pytest.approx(
+        r["trackers"]["T2"].calibration.euler_deg[2], abs=1e-9)
+    assert r["tracker_covariance"].shape == (21, 21)
+    targets = r["targets"]
+    assert targets["position"].shape == (30, 3) and targets["covariance"].shape == (30, 3, 3)
+    assert targets["known"].sum() == 10 and np.isnan(targets["shift"][~targets["known"]]).all()
+    # One unknown target's readings by T1 and T3 (angles only), through both.
+    lines = [l.split(",") for l in open(files[0]).read().splitlines()[1:]]
+    seen = [l for l in lines if l[1] == "U20" and l[0] in ("T1", "T3")]
+    readings = tmp_path / "readings.csv"
+    readings.write_text("tracker,id,gimbal_az_deg,gimbal_el_deg\n" +
+                        "".join(f"{l[0]},{l[1]},{l[2]},{l[3]}\n" for l in seen))
+    located = run("apply", f"--network={out / 'network.json'}", f"--input={readings}").stdout
+    row = located.splitlines()[1].split(",")
+    for network in (r["network"], str(out / "network.json")):
+        position, covariance = eocal.intersect(network, [l[0] for l in seen],
+                                               [float(l[2]) for l in seen],
+                                               [float(l[3]) for l in seen])
+        np.testing.assert_allclose(position, [float(v) for v in row[1:4]], atol=2e-6)
+        np.testing.assert_allclose(np.sqrt(np.diag(covariance)), [float(v) for v in row[4:7]],
+                                   rtol=1e-4)
+    with pytest.raises(eocal.Error, match="one tracker without a laser range"):
+        eocal.intersect(r["network"], ["T1"], [10.0], [5.0])

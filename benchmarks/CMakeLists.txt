@@ -1,5 +1,5 @@
 find_package(benchmark REQUIRED)
-add_executable(eocal_benchmarks closed_form_benchmark.cc refine_benchmark.cc)
+add_executable(eocal_benchmarks closed_form_benchmark.cc refine_benchmark.cc network_benchmark.cc)
 target_link_libraries(eocal_benchmarks PRIVATE eocal::eocal benchmark::benchmark benchmark::benchmark_main)
 target_include_directories(eocal_benchmarks PRIVATE ${PROJECT_SOURCE_DIR}/lib/src)
 add_executable(eocal_memory_probe memory_probe.cc)

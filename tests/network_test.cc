@@ -123,15 +123,14 @@ namespace {
 NetworkReading ReadingOf(const Calibration& truth, const NetworkTracker& tracker, int k,
                          const Eigen::Vector3d& x, bool range, std::mt19937_64* rng) {
   std::normal_distribution<double> normal(0.0, 1.0);
-  const Eigen::Vector3d p =
-      truth.local_from_gimbal.transpose() * (x - tracker.nominal_in_site) -
-      truth.translation_in_gimbal;
+  const Eigen::Vector3d p = truth.local_from_gimbal.transpose() * (x - tracker.nominal_in_site) -
+                            truth.translation_in_gimbal;
   const double el = std::atan2(p.z(), std::hypot(p.x(), p.y())) * kDegPerRad;
   const double s = tracker.sigma_arcsec / 3600.0;
   NetworkReading r;
   r.tracker = k;
-  r.gimbal_az_deg = std::atan2(p.x(), p.y()) * kDegPerRad +
-                    s / std::cos(el * kRadPerDeg) * normal(*rng);
+  r.gimbal_az_deg =
+      std::atan2(p.x(), p.y()) * kDegPerRad + s / std::cos(el * kRadPerDeg) * normal(*rng);
   r.gimbal_el_deg = el - truth.pitch_offset_deg + s * normal(*rng);
   if (range) r.gimbal_range = p.norm() + tracker.sigma_range * normal(*rng);
   return r;
@@ -183,6 +182,42 @@ TEST(Network, OneTrackerWithoutARangeIsNoIntersection) {
   NetworkReading r;
   r.gimbal_az_deg = 10, r.gimbal_el_deg = 5;
   EXPECT_THROW(IntersectReadings(cal, {r, r}), Error);
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// eocal's solver and the straightforward Ceres formulation find the same minimum, with and
+// without a robust loss (eocal's stops when its steps are below 1e-4 sigma: the two agree to
+// 1e-3 sigma).
+TEST(Network, OwnSolverAndCeresAgree) {
+  for (LossType loss : {LossType::kNone, LossType::kCauchy}) {
+    SiteSimulationOptions sim;
+    sim.seed = 99;
+    sim.ranges = loss == LossType::kNone;
+    const SimulatedSite site = SimulateSite(sim);
+    NetworkOptions a, b;
+    a.loss = b.loss = loss;
+    b.solver = NetworkOptions::Solver::kCeres;
+    const NetworkResult ra = AdjustNetwork(site.network, a), rb = AdjustNetwork(site.network, b);
+    ASSERT_TRUE(ra.converged) << ra.termination;
+    ASSERT_TRUE(rb.converged) << rb.termination;
+    EXPECT_NEAR(ra.final_cost, rb.final_cost, 1e-9 * rb.final_cost);
+    for (size_t k = 0; k < ra.trackers.size(); ++k) {
+      const auto da = ra.trackers[k].calibration.ParameterVector();
+      const auto db = rb.trackers[k].calibration.ParameterVector();
+      for (int p = 0; p < 7; ++p)
+        EXPECT_NEAR(da[p], db[p], 1e-3 * std::sqrt(ra.trackers[k].covariance(p, p))) << k << p;
+    }
+    for (size_t j = 0; j < ra.targets.size(); ++j)
+      for (int a = 0; a < 3; ++a)
+        EXPECT_NEAR(ra.targets[j].position_in_site[a], rb.targets[j].position_in_site[a],
+                    1e-3 * std::sqrt(ra.targets[j].covariance(a, a)))
+            << j;
+  }
 }
 
 }  // namespace

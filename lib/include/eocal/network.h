@@ -62,6 +62,12 @@ struct Network {
 };
 
 struct NetworkOptions {
+  // kSchur: eocal's own Levenberg-Marquardt with analytic Jacobians, each target eliminated as
+  // it is linearised (network_schur.cc); kCeres: the straightforward Ceres formulation (one
+  // autodiff residual block per reading, the targets as parameter blocks, SPARSE_SCHUR), the
+  // benchmark's baseline. The same minimum.
+  enum class Solver { kSchur, kCeres };
+  Solver solver = Solver::kSchur;
   LossType loss = LossType::kNone;  // on the readings (the priors have none)
   double loss_scale = 3.0;          // in sigmas of the whitened residuals
   int max_iterations = 100;
@@ -103,6 +109,9 @@ struct NetworkResult {
   bool converged = false;
   std::string termination;
   double seconds = 0.0;
+  // Of its phases: the initial values (each tracker's refinement, the targets' intersections),
+  // the solve, the covariance.
+  double initial_seconds = 0.0, solve_seconds = 0.0, covariance_seconds = 0.0;
 };
 
 // Throws eocal::Error when the network is not determined, naming each cause block by block: an

@@ -14,6 +14,7 @@
 #include "eocal/refine.h"
 #include "model/pointing_residual.h"
 #include "network/network_internal.h"
+#include "network/network_schur.h"
 
 namespace eocal {
 namespace internal {
@@ -110,6 +111,7 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
   const auto start = std::chrono::steady_clock::now();
   const internal::NetworkLayout layout = internal::CheckNetworkDetermined(network);
   std::vector<Theta> theta = InitialTrackers(network, options);
+  const auto t_init = std::chrono::steady_clock::now();
   std::vector<TargetBlock> targets(network.targets.size());
   for (size_t j = 0; j < targets.size(); ++j) {
     const NetworkTarget& t = network.targets[j];
@@ -117,8 +119,16 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
         t.known ? t.surveyed_in_site : IntersectRays(network, theta, layout.of_target[j]);
   }
   NetworkResult result;
-  internal::SolveNetwork(network, options, &theta, &targets, &result);
-  internal::NetworkCovariance(network, theta, targets, &result);
+  if (options.solver == NetworkOptions::Solver::kCeres)
+    internal::SolveNetwork(network, options, &theta, &targets, &result);
+  else
+    internal::SolveNetworkSchur(network, options, layout, &theta, &targets, &result);
+  const auto t_solve = std::chrono::steady_clock::now();
+  internal::NetworkCovariance(network, layout, theta, targets, options.num_threads, &result);
+  result.initial_seconds = std::chrono::duration<double>(t_init - start).count();
+  result.solve_seconds = std::chrono::duration<double>(t_solve - t_init).count();
+  result.covariance_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_solve).count();
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }

@@ -88,9 +88,10 @@ void SolveNetwork(const Network& network, const NetworkOptions& options,
 // The trackers' and targets' results at the solution, with the covariance marginal over the
 // targets (the Schur complement of the normal matrix), the variance factor, the global test
 // and the priors' w-tests.
-void NetworkCovariance(const Network& network,
+void NetworkCovariance(const Network& network, const NetworkLayout& layout,
                        const std::vector<Eigen::Matrix<double, 7, 1>>& theta,
-                       const std::vector<TargetBlock>& targets, NetworkResult* result);
+                       const std::vector<TargetBlock>& targets, int num_threads,
+                       NetworkResult* result);
 
 }  // namespace internal
 }  // namespace eocal

@@ -9,8 +9,10 @@
 #include <cmath>
 #include <memory>
 
+#include "base/parallel.h"
 #include "eocal/angles.h"
 #include "network/network_internal.h"
+#include "network/network_schur.h"
 
 namespace eocal {
 namespace internal {
@@ -32,6 +34,11 @@ ceres::CostFunction* ReadingCostOf(const Network& network, const NetworkObservat
   return MakeReadingCost(network.trackers[o.tracker], SolverObservation(network, o));
 }
 
+// Whether target j is a parameter (not a known target held exact).
+bool IsFree(const NetworkTarget& t) { return !t.known || t.sigma > 0.0; }
+
+}  // namespace
+
 ceres::LossFunction* MakeLoss(const NetworkOptions& options) {
   const double s = options.loss_scale;
   switch (options.loss) {
@@ -49,11 +56,6 @@ ceres::LossFunction* MakeLoss(const NetworkOptions& options) {
       return new ceres::CauchyLoss(s);
   }
 }
-
-// Whether target j is a parameter (not a known target held exact).
-bool IsFree(const NetworkTarget& t) { return !t.known || t.sigma > 0.0; }
-
-}  // namespace
 
 ceres::CostFunction* MakeReadingCost(const NetworkTracker& tracker, const PointingObservation& p) {
   if (p.has_range)
@@ -109,128 +111,97 @@ void SolveNetwork(const Network& network, const NetworkOptions& options, std::ve
 
 namespace {
 
-// The normal matrix's blocks: the trackers' (dense, 7 per tracker), each free target's 3 x 3 and
-// its 3 x 7 blocks with the trackers that see it.
-struct NormalBlocks {
-  Eigen::MatrixXd tt;
-  std::vector<Eigen::Matrix3d> pp;
-  std::vector<std::vector<std::pair<int, Eigen::Matrix<double, 3, 7>>>> pt;
-  double chi2 = 0.0;
-  int rows = 0;
-  std::vector<double> sum_sq_sky;  // per tracker, radians^2 (unwhitened)
-  std::vector<int> count;
-
-  Eigen::Matrix<double, 3, 7>& Pt(int j, int k) {
-    for (auto& [tracker, block] : pt[j])
-      if (tracker == k) return block;
-    pt[j].emplace_back(k, Eigen::Matrix<double, 3, 7>::Zero());
-    return pt[j].back().second;
-  }
-};
-
-NormalBlocks Accumulate(const Network& network, const std::vector<Theta>& theta,
-                        const std::vector<TargetBlock>& targets) {
-  const int nt = static_cast<int>(theta.size());
-  NormalBlocks n;
-  n.tt = Eigen::MatrixXd::Zero(7 * nt, 7 * nt);
-  n.pp.assign(targets.size(), Eigen::Matrix3d::Zero());
-  n.pt.resize(targets.size());
-  n.sum_sq_sky.assign(nt, 0.0);
-  n.count.assign(nt, 0);
-  for (size_t j = 0; j < targets.size(); ++j) {
-    const NetworkTarget& t = network.targets[j];
-    if (!t.known || !(t.sigma > 0.0)) continue;
-    n.pp[j] += Eigen::Matrix3d::Identity() / (t.sigma * t.sigma);
-    const Eigen::Vector3d e = (targets[j].position - t.surveyed_in_site) / t.sigma;
-    n.chi2 += e.squaredNorm();
-    n.rows += 3;
-  }
-  for (const NetworkObservation& o : network.observations) {
+// Each tracker's readings (count) and the RMS of their angle residuals on the sky (arcsec).
+void SkyRms(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
+            const std::vector<TargetBlock>& targets, NetworkResult* result) {
+  std::vector<double> sum(frames.size(), 0.0);
+  std::vector<int> count(frames.size(), 0);
+  for (size_t i = 0; i < p.network->observations.size(); ++i) {
+    const NetworkObservation& o = p.network->observations[i];
     if (o.weight == 0.0) continue;
-    std::unique_ptr<ceres::CostFunction> cost(ReadingCostOf(network, o));
-    const int rows = cost->num_residuals();
-    double r[3];
-    Eigen::Matrix<double, 3, 7, Eigen::RowMajor> jt;
-    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> jx;
-    const double* params[2] = {theta[o.tracker].data(), targets[o.target].position.data()};
-    double* jac[2] = {jt.data(), jx.data()};
-    cost->Evaluate(params, r, jac);
-    const int k = o.tracker;
-    const auto a = jt.topRows(rows);
-    const auto b = jx.topRows(rows);
-    n.tt.block<7, 7>(7 * k, 7 * k) += a.transpose() * a;
-    if (IsFree(network.targets[o.target])) {
-      n.pp[o.target] += b.transpose() * b;
-      n.Pt(o.target, k) += b.transpose() * a;
-    }
-    for (int i = 0; i < rows; ++i) n.chi2 += r[i] * r[i];
-    n.rows += rows;
-    const double scale = SolverObservation(network, o).angle_scale;
-    n.sum_sq_sky[k] += (r[0] * r[0] + r[1] * r[1]) / (scale * scale);
-    ++n.count[k];
+    ReadingRows rr;
+    LineariseReading(frames[o.tracker], p.observations[i], targets[o.target].position, &rr, false);
+    const double s = p.observations[i].angle_scale;
+    sum[o.tracker] += (rr.r[0] * rr.r[0] + rr.r[1] * rr.r[1]) / (s * s);
+    ++count[o.tracker];
   }
-  return n;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    result->trackers[k].num_observations = count[k];
+    result->trackers[k].sky_rms_arcsec =
+        count[k] > 0 ? std::sqrt(sum[k] / count[k]) * kArcsecPerRad : 0.0;
+  }
+}
+
+// Target j's covariance, L^-T (I + Y C Y^T) L^-1 (C the trackers' a priori covariance), scaled
+// by f; a known target's prior w-test.
+void TargetCovariance(const SchurProblem& p, const SchurSystem& sys, const Eigen::MatrixXd& c,
+                      double f, int j, NetworkTargetResult* r) {
+  const NetworkTarget& t = p.network->targets[j];
+  Eigen::MatrixXd y = Eigen::MatrixXd::Zero(3, c.rows());
+  for (int i : p.layout->of_target[j])
+    y.middleCols<7>(7 * p.network->observations[i].tracker) += sys.y[i];
+  const Eigen::Matrix3d l_inv =
+      sys.l[j].triangularView<Eigen::Lower>().solve(Eigen::Matrix3d(Eigen::Matrix3d::Identity()));
+  const Eigen::Matrix3d inner = Eigen::Matrix3d::Identity() + y * c * y.transpose();
+  const Eigen::Matrix3d cpp = l_inv.transpose() * inner * l_inv;  // a priori
+  r->covariance = f * cpp;
+  if (!t.known) return;
+  // The prior's w-test: e / sqrt(r), r = 1 - C_kk / sigma^2 (a priori).
+  double best = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const double red = 1.0 - cpp(a, a) / (t.sigma * t.sigma);
+    const double w = red > 1e-12 ? r->shift[a] / t.sigma / std::sqrt(red) : 0.0;
+    if (std::abs(w) >= std::abs(best)) best = w, r->redundancy = red;
+  }
+  r->w = best;
 }
 
 }  // namespace
 
-void NetworkCovariance(const Network& network, const std::vector<Theta>& theta,
-                       const std::vector<TargetBlock>& targets, NetworkResult* result) {
-  NormalBlocks n = Accumulate(network, theta, targets);
+void NetworkCovariance(const Network& network, const NetworkLayout& layout,
+                       const std::vector<Theta>& theta, const std::vector<TargetBlock>& targets,
+                       int num_threads, NetworkResult* result) {
+  SchurProblem p{&network, &layout, {}, nullptr, num_threads};
+  p.observations.reserve(network.observations.size());
+  for (const NetworkObservation& o : network.observations)
+    p.observations.push_back(SolverObservation(network, o));
+  std::vector<TrackerFrame> frames;
+  for (size_t k = 0; k < theta.size(); ++k)
+    frames.push_back(FrameOf(network.trackers[k], theta[k]));
+  SchurSystem sys;
+  BuildSchurSystem(p, frames, targets, 0.0, &sys);
   const int nt = static_cast<int>(theta.size());
-  // The Schur complement over the free targets: S = N_tt - sum N_tp N_pp^-1 N_pt.
-  Eigen::MatrixXd s = n.tt;
-  std::vector<Eigen::Matrix3d> pp_inv(targets.size(), Eigen::Matrix3d::Zero());
-  int free_targets = 0;
-  for (size_t j = 0; j < targets.size(); ++j) {
-    if (!IsFree(network.targets[j])) continue;
-    ++free_targets;
-    pp_inv[j] = n.pp[j].inverse();
-    for (const auto& [k1, b1] : n.pt[j])
-      for (const auto& [k2, b2] : n.pt[j])
-        s.block<7, 7>(7 * k1, 7 * k2) -= b1.transpose() * pp_inv[j] * b2;
+  int free_targets = 0, rows = 0;
+  for (const NetworkTarget& t : network.targets) {
+    free_targets += IsFree(t);
+    rows += t.known && t.sigma > 0.0 ? 3 : 0;
   }
-  const Eigen::MatrixXd c = s.inverse();  // a priori (unscaled)
-  result->num_residuals = n.rows;
-  result->redundancy = n.rows - 7 * nt - 3 * free_targets;
-  result->variance_factor = result->redundancy > 0 ? n.chi2 / result->redundancy : NAN;
+  for (const PointingObservation& o : p.observations)
+    rows += o.angle_scale > 0.0 ? NumPointingResiduals(o) : 0;
+  const Eigen::MatrixXd c = sys.s.inverse();  // a priori (unscaled)
+  result->num_residuals = rows;
+  result->redundancy = rows - 7 * nt - 3 * free_targets;
+  result->variance_factor = result->redundancy > 0 ? 2.0 * sys.cost / result->redundancy : NAN;
   result->global_test = GlobalVarianceTest(result->variance_factor, result->redundancy, 0.05);
   const double f = std::isfinite(result->variance_factor) ? result->variance_factor : 1.0;
   result->tracker_covariance = f * c;
   result->trackers.resize(nt);
   for (int k = 0; k < nt; ++k) {
-    NetworkTrackerResult& t = result->trackers[k];
-    t.calibration = CalibrationOf(theta[k], network.trackers[k].convention);
-    t.covariance = f * c.block<7, 7>(7 * k, 7 * k);
-    t.num_observations = n.count[k];
-    t.sky_rms_arcsec =
-        n.count[k] > 0 ? std::sqrt(n.sum_sq_sky[k] / n.count[k]) * kArcsecPerRad : 0.0;
+    result->trackers[k].calibration = CalibrationOf(theta[k], network.trackers[k].convention);
+    result->trackers[k].covariance = f * c.block<7, 7>(7 * k, 7 * k);
   }
+  SkyRms(p, frames, targets, result);
   result->targets.resize(targets.size());
-  for (size_t j = 0; j < targets.size(); ++j) {
-    NetworkTargetResult& r = result->targets[j];
-    const NetworkTarget& t = network.targets[j];
-    r.position_in_site = targets[j].position;
-    if (t.known) r.shift = targets[j].position - t.surveyed_in_site;
-    if (!IsFree(t)) continue;
-    // C_pp = N_pp^-1 + N_pp^-1 N_pt C_tt N_tp N_pp^-1.
-    Eigen::Matrix<double, 3, Eigen::Dynamic> g = Eigen::MatrixXd::Zero(3, 7 * nt);
-    for (const auto& [k, b] : n.pt[j]) g.middleCols<7>(7 * k) = pp_inv[j] * b;
-    const Eigen::Matrix3d cpp = pp_inv[j] + g * c * g.transpose();
-    r.covariance = f * cpp;
-    if (t.known) {
-      // The prior's w-test: e / sqrt(r), r = 1 - C_kk / sigma^2 (a priori).
-      double best = 0.0;
-      for (int a = 0; a < 3; ++a) {
-        const double red = 1.0 - cpp(a, a) / (t.sigma * t.sigma);
-        const double w = red > 1e-12 ? r.shift[a] / t.sigma / std::sqrt(red) : 0.0;
-        if (std::abs(w) >= std::abs(best)) best = w, r.redundancy = red;
-      }
-      r.w = best;
+  ParallelFor(static_cast<int>(targets.size()), num_threads, [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      NetworkTargetResult& r = result->targets[j];
+      const NetworkTarget& t = network.targets[j];
+      r.position_in_site = targets[j].position;
+      r.num_observations = static_cast<int>(layout.of_target[j].size());
+      if (t.known) r.shift = targets[j].position - t.surveyed_in_site;
+      if (IsFree(t)) TargetCovariance(p, sys, c, f, j, &r);
     }
-  }
-  for (const NetworkObservation& o : network.observations)
-    if (o.weight != 0.0) ++result->targets[o.target].num_observations;
+  });
 }
 
 }  // namespace internal

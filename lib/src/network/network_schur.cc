@@ -1,0 +1,329 @@
+// The network's own Levenberg-Marquardt solver (network.h): analytic Jacobians of each reading
+// (EvaluatePointingResidualsAnalytic(), pointing_residual.h, with the target as a parameter),
+// the normal equations built target by target on every core, each target's 3 x 3 block
+// eliminated on the spot (the Schur complement: S = U - sum W^T V^-1 W) so that only the
+// trackers' 7 T x 7 T system is solved, then each target back-substituted. A robust loss weights
+// each reading by rho'(|r|^2) (iteratively reweighted). Its passes are the linearisation, the
+// back-substitution and the trial cost, each one sweep over the observations.
+#include "network/network_schur.h"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "base/parallel.h"
+#include "eocal/angles.h"
+
+namespace eocal {
+namespace internal {
+namespace {
+
+using Theta = Eigen::Matrix<double, 7, 1>;
+
+// Rx(a), Ry(b), Rz(c) and their derivatives (per radian).
+void AxisRotations(const Theta& theta, Eigen::Matrix3d r[3], Eigen::Matrix3d dr[3]) {
+  const double a = theta[0] * kRadPerDeg, b = theta[1] * kRadPerDeg, c = theta[2] * kRadPerDeg;
+  const double ca = std::cos(a), sa = std::sin(a), cb = std::cos(b), sb = std::sin(b);
+  const double cc = std::cos(c), sc = std::sin(c);
+  r[0] << 1, 0, 0, 0, ca, -sa, 0, sa, ca;
+  dr[0] << 0, 0, 0, 0, -sa, -ca, 0, ca, -sa;
+  r[1] << cb, 0, sb, 0, 1, 0, -sb, 0, cb;
+  dr[1] << -sb, 0, cb, 0, 0, 0, -cb, 0, -sb;
+  r[2] << cc, -sc, 0, sc, cc, 0, 0, 0, 1;
+  dr[2] << -sc, -cc, 0, cc, -sc, 0, 0, 0, 0;
+}
+
+}  // namespace
+
+TrackerFrame FrameOf(const NetworkTracker& tracker, const Theta& theta) {
+  TrackerFrame f;
+  f.nominal = tracker.nominal_in_site;
+  f.convention = tracker.convention;
+  Eigen::Matrix3d r[3], dr[3];
+  AxisRotations(theta, r, dr);
+  // R^T = Rx^T Ry^T Rz^T; its derivative over each angle, per degree.
+  f.rt = r[0].transpose() * r[1].transpose() * r[2].transpose();
+  f.drt[0] = dr[0].transpose() * r[1].transpose() * r[2].transpose() * kRadPerDeg;
+  f.drt[1] = r[0].transpose() * dr[1].transpose() * r[2].transpose() * kRadPerDeg;
+  f.drt[2] = r[0].transpose() * r[1].transpose() * dr[2].transpose() * kRadPerDeg;
+  const Eigen::Quaterniond q(f.rt.transpose());
+  f.q[0] = q.w(), f.q[1] = q.x(), f.q[2] = q.y(), f.q[3] = q.z();
+  for (int k = 0; k < 3; ++k) f.t[k] = theta[3 + k];
+  f.cos_d = std::cos(theta[6] * kRadPerDeg);
+  f.sin_d = std::sin(theta[6] * kRadPerDeg);
+  return f;
+}
+
+int LineariseReading(const TrackerFrame& f, PointingObservation o, const Eigen::Vector3d& x,
+                     ReadingRows* out, bool jacobians) {
+  const Eigen::Vector3d local = x - f.nominal;
+  for (int k = 0; k < 3; ++k) o.target_in_local[k] = local[k];
+  double jac[24];
+  const int rows = EvaluatePointingResidualsAnalytic(o, f.convention, f.q, f.t, f.cos_d, f.sin_d,
+                                                     out->r, jacobians ? jac : nullptr);
+  out->rows = rows;
+  if (!jacobians) return rows;
+  const Eigen::Vector3d d_angle[3] = {f.drt[0] * local, f.drt[1] * local, f.drt[2] * local};
+  for (int i = 0; i < rows; ++i) {
+    const double* row = jac + 8 * i;
+    // d r / d p = -(d r / d T): the translation enters as p = R^T X - T.
+    const Eigen::Vector3d g(-row[4], -row[5], -row[6]);
+    const Eigen::Vector3d gx = f.rt.transpose() * g;  // d r / d X = g^T R^T
+    for (int k = 0; k < 3; ++k) {
+      out->jx[i][k] = gx[k];
+      out->jt[i][k] = g.dot(d_angle[k]);
+      out->jt[i][3 + k] = row[4 + k];
+    }
+    out->jt[i][6] = row[7] * kRadPerDeg;
+  }
+  return rows;
+}
+
+namespace {
+
+constexpr int kBatch = 64;  // targets per rank update of the reduced system
+
+bool IsFreeTarget(const NetworkTarget& t) { return !t.known || t.sigma > 0.0; }
+
+// The per-thread sums of BuildSchurSystem(): the reduced system's lower triangle, the trackers'
+// diagonal (for the damping), the right side and the cost; and the batch of targets' rows
+// (Y stacked, c stacked) awaiting a rank update.
+struct Partial {
+  Eigen::MatrixXd s, rows;
+  Eigen::VectorXd b, diag, c_rows;
+  std::vector<Eigen::Matrix<double, 7, 7>> u;  // each tracker's block, added to s at the end
+  double cost = 0.0;
+  int filled = 0;
+  explicit Partial(int n)
+      : s(Eigen::MatrixXd::Zero(n, n)),
+        rows(Eigen::MatrixXd::Zero(3 * kBatch, n)),
+        b(Eigen::VectorXd::Zero(n)),
+        diag(Eigen::VectorXd::Zero(n)),
+        c_rows(Eigen::VectorXd::Zero(3 * kBatch)),
+        u(n / 7, Eigen::Matrix<double, 7, 7>::Zero()) {}
+  void Flush() {
+    if (filled == 0) return;
+    const auto r = rows.topRows(3 * filled);
+    // (The blocks of s outside the trackers' own are the rank updates' alone.)
+    s.selfadjointView<Eigen::Lower>().rankUpdate(r.transpose(), -1.0);
+    b.noalias() += r.transpose() * c_rows.head(3 * filled);
+    rows.topRows(3 * filled).setZero();
+    filled = 0;
+  }
+};
+
+// A reading's weight and cost under the loss (1 and |r|^2 / 2 without one).
+double Weigh(const ceres::LossFunction* loss, const ReadingRows& rr, double* cost) {
+  double sq = 0.0;
+  for (int i = 0; i < rr.rows; ++i) sq += rr.r[i] * rr.r[i];
+  if (loss == nullptr) {
+    *cost += 0.5 * sq;
+    return 1.0;
+  }
+  double rho[3];
+  loss->Evaluate(sq, rho);
+  *cost += 0.5 * rho[0];
+  return rho[1];
+}
+
+// Target j's readings into the trackers' blocks and its own; its block eliminated into `part`.
+void AddTarget(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
+               const std::vector<TargetBlock>& x, double lambda, int j, Partial* part,
+               SchurSystem* out) {
+  const NetworkTarget& t = p.network->targets[j];
+  const bool free = IsFreeTarget(t);
+  Eigen::Matrix3d v = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d gx = Eigen::Vector3d::Zero();
+  if (t.known && t.sigma > 0.0) {
+    const Eigen::Vector3d e = (x[j].position - t.surveyed_in_site) / t.sigma;
+    part->cost += 0.5 * e.squaredNorm();
+    v.diagonal().setConstant(1.0 / (t.sigma * t.sigma));
+    gx = e / t.sigma;
+  }
+  const std::vector<int>& obs = p.layout->of_target[j];
+  for (int i : obs) {
+    const int k = p.network->observations[i].tracker;
+    ReadingRows rr;
+    LineariseReading(frames[k], p.observations[i], x[j].position, &rr, true);
+    const double w = Weigh(p.loss, rr, &part->cost);
+    if (rr.rows == 2) {  // a zero third row: the products below stay fixed-size
+      rr.r[2] = 0.0;
+      for (int k = 0; k < 7; ++k) rr.jt[2][k] = 0.0;
+      for (int k = 0; k < 3; ++k) rr.jx[2][k] = 0.0;
+    }
+    const Eigen::Map<const Eigen::Matrix<double, 3, 7, Eigen::RowMajor>> jt(&rr.jt[0][0]);
+    const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> jx(&rr.jx[0][0]);
+    const Eigen::Map<const Eigen::Vector3d> r(rr.r);
+    part->u[k].noalias() += w * jt.transpose() * jt;
+    part->diag.segment<7>(7 * k) += w * jt.colwise().squaredNorm().transpose();
+    part->b.segment<7>(7 * k).noalias() -= w * jt.transpose() * r;
+    if (!free) continue;
+    v.noalias() += w * jx.transpose() * jx;
+    gx.noalias() += w * jx.transpose() * r;
+    out->y[i].noalias() = w * jx.transpose() * jt;  // W, made L^-1 W below
+  }
+  if (!free) return;
+  Eigen::Matrix3d vd = v;
+  vd.diagonal() *= 1.0 + lambda;
+  const Eigen::LLT<Eigen::Matrix3d> llt(vd);
+  if (llt.info() != Eigen::Success)
+    throw Error(p.network->source_name + ": target '" + t.id + "' is not determined",
+                "give it readings from trackers that see it from different directions, or ranges");
+  out->l[j] = llt.matrixL();
+  const Eigen::Matrix3d l_inv =
+      out->l[j].triangularView<Eigen::Lower>().solve(Eigen::Matrix3d(Eigen::Matrix3d::Identity()));
+  out->c[j].noalias() = l_inv * gx;
+  const int row = 3 * part->filled;
+  for (int i : obs) {
+    const int k = p.network->observations[i].tracker;
+    const Eigen::Matrix<double, 3, 7> w = out->y[i];
+    out->y[i].noalias() = l_inv * w;
+    part->rows.block<3, 7>(row, 7 * k) += out->y[i];
+  }
+  part->c_rows.segment<3>(row) = out->c[j];
+  if (++part->filled == kBatch) part->Flush();
+}
+
+}  // namespace
+
+void BuildSchurSystem(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
+                      const std::vector<TargetBlock>& x, double lambda, SchurSystem* out) {
+  const int n = 7 * static_cast<int>(frames.size());
+  const int targets = static_cast<int>(x.size());
+  out->l.resize(targets);
+  out->c.resize(targets);
+  out->y.resize(p.network->observations.size());
+  std::vector<std::unique_ptr<Partial>> parts;
+  const int chunks = NumChunks(targets, p.num_threads, 2000);
+  for (int k = 0; k < chunks; ++k) parts.push_back(std::make_unique<Partial>(n));
+  ParallelForChunks(targets, chunks, [&](int chunk, int begin, int end) {
+    Partial& part = *parts[chunk];
+    for (int j = begin; j < end; ++j) AddTarget(p, frames, x, lambda, j, &part, out);
+    part.Flush();
+    for (size_t k = 0; k < part.u.size(); ++k) part.s.block<7, 7>(7 * k, 7 * k) += part.u[k];
+  });
+  Partial& sum = *parts[0];
+  for (int k = 1; k < chunks; ++k) {
+    sum.s += parts[k]->s, sum.b += parts[k]->b, sum.diag += parts[k]->diag;
+    sum.cost += parts[k]->cost;
+  }
+  out->s = sum.s.selfadjointView<Eigen::Lower>();
+  out->s.diagonal() += lambda * sum.diag;
+  out->b = sum.b;
+  out->cost = sum.cost;
+}
+
+double NetworkCost(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
+                   const std::vector<TargetBlock>& x) {
+  const int targets = static_cast<int>(x.size());
+  const int chunks = NumChunks(targets, p.num_threads, 2000);
+  std::vector<double> cost(chunks, 0.0);
+  ParallelForChunks(targets, chunks, [&](int chunk, int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      const NetworkTarget& t = p.network->targets[j];
+      if (t.known && t.sigma > 0.0)
+        cost[chunk] += 0.5 * ((x[j].position - t.surveyed_in_site) / t.sigma).squaredNorm();
+      for (int i : p.layout->of_target[j]) {
+        ReadingRows rr;
+        LineariseReading(frames[p.network->observations[i].tracker], p.observations[i],
+                         x[j].position, &rr, false);
+        Weigh(p.loss, rr, &cost[chunk]);
+      }
+    }
+  });
+  double total = 0.0;
+  for (double c : cost) total += c;
+  return total;
+}
+
+namespace {
+
+std::vector<TrackerFrame> FramesOf(const Network& network, const std::vector<Theta>& theta) {
+  std::vector<TrackerFrame> frames;
+  for (size_t k = 0; k < theta.size(); ++k)
+    frames.push_back(FrameOf(network.trackers[k], theta[k]));
+  return frames;
+}
+
+// The step of every target from the trackers' step: d_x = -L^-T (c + Y d_theta).
+void BackSubstitute(const SchurProblem& p, const SchurSystem& sys, const Eigen::VectorXd& d_theta,
+                    const std::vector<TargetBlock>& x, std::vector<TargetBlock>* trial) {
+  const int targets = static_cast<int>(x.size());
+  ParallelFor(targets, p.num_threads, [&](int begin, int end) {
+    for (int j = begin; j < end; ++j) {
+      (*trial)[j] = x[j];
+      if (!IsFreeTarget(p.network->targets[j])) continue;
+      Eigen::Vector3d rhs = sys.c[j];
+      for (int i : p.layout->of_target[j])
+        rhs.noalias() += sys.y[i] * d_theta.segment<7>(7 * p.network->observations[i].tracker);
+      (*trial)[j].position -= sys.l[j].transpose().triangularView<Eigen::Upper>().solve(rhs);
+    }
+  });
+}
+
+}  // namespace
+
+// Whether a step of the trackers' parameters is below 1e-4 of each one's sigma (from the damped
+// reduced system: the a priori sigma to within the damping): the remaining error is well below
+// what the data determine.
+bool StepIsNegligible(const SchurSystem& sys, const Eigen::VectorXd& d_theta) {
+  const Eigen::VectorXd sigma =
+      sys.s.ldlt().solve(Eigen::MatrixXd::Identity(sys.s.rows(), sys.s.cols())).diagonal();
+  for (int k = 0; k < d_theta.size(); ++k)
+    if (std::abs(d_theta[k]) > 1e-4 * std::sqrt(std::max(sigma[k], 0.0))) return false;
+  return true;
+}
+
+void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
+                       const NetworkLayout& layout, std::vector<Theta>* theta,
+                       std::vector<TargetBlock>* targets, NetworkResult* result) {
+  std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options));
+  SchurProblem p{&network, &layout, {}, loss.get(), options.num_threads};
+  p.observations.reserve(network.observations.size());
+  for (const NetworkObservation& o : network.observations)
+    p.observations.push_back(SolverObservation(network, o));
+  double lambda = 1e-4;
+  SchurSystem sys, next;
+  BuildSchurSystem(p, FramesOf(network, *theta), *targets, lambda, &sys);
+  result->initial_cost = result->final_cost = sys.cost;
+  std::vector<TargetBlock> trial(targets->size());
+  result->converged = false;
+  result->termination = "the iteration limit was reached";
+  int iteration = 0;
+  // Each trial point is linearised at once (its cost comes with it): accepted, it is the next
+  // iteration's system; rejected, the current point is linearised again with more damping.
+  while (iteration < options.max_iterations) {
+    ++iteration;
+    const Eigen::VectorXd d_theta = sys.s.ldlt().solve(sys.b);
+    BackSubstitute(p, sys, d_theta, *targets, &trial);
+    std::vector<Theta> theta_trial = *theta;
+    for (size_t k = 0; k < theta->size(); ++k) theta_trial[k] += d_theta.segment<7>(7 * k);
+    const double next_lambda = std::max(lambda / 3.0, 1e-12);
+    BuildSchurSystem(p, FramesOf(network, theta_trial), trial, next_lambda, &next);
+    if (next.cost <= sys.cost) {
+      const bool small = sys.cost - next.cost <= 1e-12 * sys.cost || StepIsNegligible(sys, d_theta);
+      *theta = theta_trial;
+      targets->swap(trial);
+      std::swap(sys, next);
+      result->final_cost = sys.cost;
+      lambda = next_lambda;
+      if (small) {
+        result->converged = true;
+        result->termination = "the step is below 1e-4 sigma of every tracker parameter";
+        break;
+      }
+    } else {
+      if ((lambda *= 5.0) > 1e12) {
+        result->converged = true;  // no step decreases the cost: the minimum, to rounding
+        result->termination = "no step decreases the cost (the minimum, to rounding)";
+        break;
+      }
+      BuildSchurSystem(p, FramesOf(network, *theta), *targets, lambda, &sys);
+    }
+  }
+  result->num_iterations = iteration;
+}
+
+}  // namespace internal
+}  // namespace eocal

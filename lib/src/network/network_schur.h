@@ -1,0 +1,78 @@
+// Internal: the network's own solver (network_schur.cc): each reading linearised analytically,
+// the normal equations reduced to the trackers' parameters target by target (the Schur
+// complement), the Levenberg-Marquardt loop; the covariance uses the same reduction.
+#ifndef EOCAL_SRC_NETWORK_NETWORK_SCHUR_H_
+#define EOCAL_SRC_NETWORK_NETWORK_SCHUR_H_
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "network/network_internal.h"
+
+namespace eocal {
+namespace internal {
+
+// A tracker's parameters as the readings' linearisation uses them: q (local_from_gimbal), R^T
+// and its derivatives over roll, pitch and yaw (per degree), T, cos and sin of d.
+struct TrackerFrame {
+  double q[4];
+  Eigen::Matrix3d rt, drt[3];
+  double t[3];
+  double cos_d, sin_d;
+  Eigen::Vector3d nominal;
+  AzimuthConvention convention;
+};
+TrackerFrame FrameOf(const NetworkTracker& tracker, const Eigen::Matrix<double, 7, 1>& theta);
+
+// One reading's whitened residuals and their derivatives over its tracker's 7 parameters (deg,
+// length unit, deg) and its target's position.
+struct ReadingRows {
+  int rows = 2;
+  double r[3], jt[3][7], jx[3][3];
+};
+// `o` is the reading's solver data (SolverObservation()); x the target in the site frame.
+int LineariseReading(const TrackerFrame& f, PointingObservation o, const Eigen::Vector3d& x,
+                     ReadingRows* out, bool jacobians);
+
+// What one linearisation of the network gives: the reduced system S d_theta = b over the
+// trackers (damped by lambda), the cost, and per target what its back-substitution needs
+// (L L^T = its damped block V, c = L^-1 g_x; per observation Y = L^-1 W, in observation order).
+struct SchurSystem {
+  Eigen::MatrixXd s;
+  Eigen::VectorXd b;
+  double cost = 0.0;
+  std::vector<Eigen::Matrix3d> l;
+  std::vector<Eigen::Vector3d> c;
+  std::vector<Eigen::Matrix<double, 3, 7>> y;
+};
+
+struct SchurProblem {
+  const Network* network;
+  const NetworkLayout* layout;
+  std::vector<PointingObservation> observations;  // SolverObservation() of each
+  const ceres::LossFunction* loss = nullptr;      // null: none
+  int num_threads = 1;
+};
+
+// Linearises at (theta, x); with `loss` the readings are weighted by rho'. Throws eocal::Error
+// naming a target whose block is singular.
+void BuildSchurSystem(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
+                      const std::vector<TargetBlock>& x, double lambda, SchurSystem* out);
+// The cost at (theta, x).
+double NetworkCost(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
+                   const std::vector<TargetBlock>& x);
+
+ceres::LossFunction* MakeLoss(const NetworkOptions& options);  // null for none
+
+// Solves from the initial values in place with the solver above; fills the solve's fields.
+void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
+                       const NetworkLayout& layout, std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                       std::vector<TargetBlock>* targets, NetworkResult* result);
+
+}  // namespace internal
+}  // namespace eocal
+
+#endif  // EOCAL_SRC_NETWORK_NETWORK_SCHUR_H_

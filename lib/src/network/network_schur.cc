@@ -13,6 +13,7 @@
 #include <memory>
 
 #include "base/parallel.h"
+#include "base/small_angle.h"
 #include "eocal/angles.h"
 
 namespace eocal {
@@ -47,37 +48,50 @@ TrackerFrame FrameOf(const NetworkTracker& tracker, const Theta& theta) {
   f.drt[0] = dr[0].transpose() * r[1].transpose() * r[2].transpose() * kRadPerDeg;
   f.drt[1] = r[0].transpose() * dr[1].transpose() * r[2].transpose() * kRadPerDeg;
   f.drt[2] = r[0].transpose() * r[1].transpose() * dr[2].transpose() * kRadPerDeg;
-  const Eigen::Quaterniond q(f.rt.transpose());
-  f.q[0] = q.w(), f.q[1] = q.x(), f.q[2] = q.y(), f.q[3] = q.z();
   for (int k = 0; k < 3; ++k) f.t[k] = theta[3 + k];
   f.cos_d = std::cos(theta[6] * kRadPerDeg);
   f.sin_d = std::sin(theta[6] * kRadPerDeg);
   return f;
 }
 
-int LineariseReading(const TrackerFrame& f, PointingObservation o, const Eigen::Vector3d& x,
+int LineariseReading(const TrackerFrame& f, const PointingObservation& o, const Eigen::Vector3d& x,
                      ReadingRows* out, bool jacobians) {
+  // The residuals of EvaluatePointingResidualsAnalytic() (pointing_residual.h) with p = R^T X - T
+  // for the target X - nominal: the gnomonic angles against u(a, e + d), and the range.
   const Eigen::Vector3d local = x - f.nominal;
-  for (int k = 0; k < 3; ++k) o.target_in_local[k] = local[k];
-  double jac[24];
-  const int rows = EvaluatePointingResidualsAnalytic(o, f.convention, f.q, f.t, f.cos_d, f.sin_d,
-                                                     out->r, jacobians ? jac : nullptr);
-  out->rows = rows;
-  if (!jacobians) return rows;
+  const Eigen::Vector3d pv = f.rt * local - Eigen::Map<const Eigen::Vector3d>(f.t);
+  const double p[3] = {pv[0], pv[1], pv[2]};
+  const double ce = o.cos_el * f.cos_d - o.sin_el * f.sin_d;
+  const double se = o.sin_el * f.cos_d + o.cos_el * f.sin_d;
+  double m[3], ta[3], te[3];
+  DirectionAndTangents(o.cos_az, o.sin_az, ce, se, f.convention, m, ta, te);
+  const double pm = p[0] * m[0] + p[1] * m[1] + p[2] * m[2];
+  const double pa = p[0] * ta[0] + p[1] * ta[1];
+  const double pe = p[0] * te[0] + p[1] * te[1] + p[2] * te[2];
+  const double s = o.angle_scale;
+  out->r[0] = SmallAngleAtan2(pa, pm) * s;
+  out->r[1] = SmallAngleAtan2(pe, pm) * s;
+  const bool range = o.has_range;
+  out->rows = range ? 3 : 2;
+  const double norm = range ? pv.norm() : 0.0;
+  if (range) out->r[2] = (norm - o.gimbal_range) * o.range_scale;
+  if (!jacobians) return out->rows;
+  double g[3][3];
+  GnomonicGradientInPoint(p, m, ta, te, pa, pe, pm, s, range, norm, o.range_scale, g);
   const Eigen::Vector3d d_angle[3] = {f.drt[0] * local, f.drt[1] * local, f.drt[2] * local};
-  for (int i = 0; i < rows; ++i) {
-    const double* row = jac + 8 * i;
-    // d r / d p = -(d r / d T): the translation enters as p = R^T X - T.
-    const Eigen::Vector3d g(-row[4], -row[5], -row[6]);
-    const Eigen::Vector3d gx = f.rt.transpose() * g;  // d r / d X = g^T R^T
+  // d r / d d (per radian; the range does not depend on d).
+  const double dd[3] = {-s * pa * pe / (pa * pa + pm * pm), -s, 0.0};
+  for (int i = 0; i < out->rows; ++i) {
+    const Eigen::Map<const Eigen::Vector3d> gi(g[i]);
+    const Eigen::Vector3d gx = f.rt.transpose() * gi;  // d r / d X = g^T R^T
     for (int k = 0; k < 3; ++k) {
       out->jx[i][k] = gx[k];
-      out->jt[i][k] = g.dot(d_angle[k]);
-      out->jt[i][3 + k] = row[4 + k];
+      out->jt[i][k] = gi.dot(d_angle[k]);
+      out->jt[i][3 + k] = -g[i][k];  // d p / d T = -I
     }
-    out->jt[i][6] = row[7] * kRadPerDeg;
+    out->jt[i][6] = dd[i] * kRadPerDeg;
   }
-  return rows;
+  return out->rows;
 }
 
 namespace {

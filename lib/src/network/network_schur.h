@@ -15,10 +15,9 @@
 namespace eocal {
 namespace internal {
 
-// A tracker's parameters as the readings' linearisation uses them: q (local_from_gimbal), R^T
+// A tracker's parameters as the readings' linearisation uses them: R^T (R = local_from_gimbal)
 // and its derivatives over roll, pitch and yaw (per degree), T, cos and sin of d.
 struct TrackerFrame {
-  double q[4];
   Eigen::Matrix3d rt, drt[3];
   double t[3];
   double cos_d, sin_d;
@@ -34,7 +33,7 @@ struct ReadingRows {
   double r[3], jt[3][7], jx[3][3];
 };
 // `o` is the reading's solver data (SolverObservation()); x the target in the site frame.
-int LineariseReading(const TrackerFrame& f, PointingObservation o, const Eigen::Vector3d& x,
+int LineariseReading(const TrackerFrame& f, const PointingObservation& o, const Eigen::Vector3d& x,
                      ReadingRows* out, bool jacobians);
 
 // What one linearisation of the network gives: the reduced system S d_theta = b over the

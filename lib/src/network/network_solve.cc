@@ -132,17 +132,13 @@ void SkyRms(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
   }
 }
 
-// Target j's covariance, L^-T (I + Y C Y^T) L^-1 (C the trackers' a priori covariance), scaled
-// by f; a known target's prior w-test.
-void TargetCovariance(const SchurProblem& p, const SchurSystem& sys, const Eigen::MatrixXd& c,
+// Target j's covariance from its rows' product I + Y C Y^T: L^-T (I + Y C Y^T) L^-1 (C the
+// trackers' a priori covariance), scaled by f; a known target's prior w-test.
+void TargetCovariance(const SchurProblem& p, const SchurSystem& sys, const Eigen::Matrix3d& inner,
                       double f, int j, NetworkTargetResult* r) {
   const NetworkTarget& t = p.network->targets[j];
-  Eigen::MatrixXd y = Eigen::MatrixXd::Zero(3, c.rows());
-  for (int i : p.layout->of_target[j])
-    y.middleCols<7>(7 * p.network->observations[i].tracker) += sys.y[i];
   const Eigen::Matrix3d l_inv =
       sys.l[j].triangularView<Eigen::Lower>().solve(Eigen::Matrix3d(Eigen::Matrix3d::Identity()));
-  const Eigen::Matrix3d inner = Eigen::Matrix3d::Identity() + y * c * y.transpose();
   const Eigen::Matrix3d cpp = l_inv.transpose() * inner * l_inv;  // a priori
   r->covariance = f * cpp;
   if (!t.known) return;
@@ -154,6 +150,30 @@ void TargetCovariance(const SchurProblem& p, const SchurSystem& sys, const Eigen
     if (std::abs(w) >= std::abs(best)) best = w, r->redundancy = red;
   }
   r->w = best;
+}
+
+// The covariances of targets [begin, end), 64 at a time: their rows Y stacked, times C in one
+// product, each target's I + Y C Y^T from its own rows.
+void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eigen::MatrixXd& c,
+                       double f, int begin, int end, NetworkResult* result) {
+  constexpr int kBatch = 64;
+  Eigen::MatrixXd rows(3 * kBatch, c.rows()), rows_c;
+  for (int j0 = begin; j0 < end; j0 += kBatch) {
+    const int m = std::min(kBatch, end - j0);
+    rows.setZero();
+    for (int a = 0; a < m; ++a)
+      if (IsFree(p.network->targets[j0 + a]))
+        for (int i : p.layout->of_target[j0 + a])
+          rows.block<3, 7>(3 * a, 7 * p.network->observations[i].tracker) += sys.y[i];
+    rows_c.noalias() = rows.topRows(3 * m) * c;
+    for (int a = 0; a < m; ++a) {
+      if (!IsFree(p.network->targets[j0 + a])) continue;
+      const Eigen::Matrix3d inner =
+          Eigen::Matrix3d::Identity() +
+          rows_c.middleRows<3>(3 * a) * rows.middleRows<3>(3 * a).transpose();
+      TargetCovariance(p, sys, inner, f, j0 + a, &result->targets[j0 + a]);
+    }
+  }
 }
 
 }  // namespace
@@ -192,16 +212,15 @@ void NetworkCovariance(const Network& network, const NetworkLayout& layout,
   }
   SkyRms(p, frames, targets, result);
   result->targets.resize(targets.size());
-  ParallelFor(static_cast<int>(targets.size()), num_threads, [&](int begin, int end) {
-    for (int j = begin; j < end; ++j) {
-      NetworkTargetResult& r = result->targets[j];
-      const NetworkTarget& t = network.targets[j];
-      r.position_in_site = targets[j].position;
-      r.num_observations = static_cast<int>(layout.of_target[j].size());
-      if (t.known) r.shift = targets[j].position - t.surveyed_in_site;
-      if (IsFree(t)) TargetCovariance(p, sys, c, f, j, &r);
-    }
-  });
+  for (size_t j = 0; j < targets.size(); ++j) {
+    NetworkTargetResult& r = result->targets[j];
+    const NetworkTarget& t = network.targets[j];
+    r.position_in_site = targets[j].position;
+    r.num_observations = static_cast<int>(layout.of_target[j].size());
+    if (t.known) r.shift = targets[j].position - t.surveyed_in_site;
+  }
+  ParallelFor(static_cast<int>(targets.size()), num_threads,
+              [&](int begin, int end) { TargetCovariances(p, sys, c, f, begin, end, result); });
 }
 
 }  // namespace internal

@@ -162,7 +162,7 @@ int main(int argc, char** argv) {
   }
   const int survey_trials = std::max(trials, 300);
   if (only_surveyed_targets) {
-    std::fputs(SurveyErrorSection(survey_trials).c_str(), stdout);
+    std::fputs((SurveyErrorSection(survey_trials) + NetworkSection(survey_trials)).c_str(), stdout);
     return 0;
   }
   std::vector<Cell> cells;
@@ -247,6 +247,7 @@ int main(int argc, char** argv) {
     md += "\n";
   }
   md += SurveyErrorSection(survey_trials);
+  md += NetworkSection(survey_trials);
   // Plots: the pitch offset's and yaw's RMS error against each varied factor.
   auto plot = [&](const std::string& group, const std::string& xlabel, bool log_x, int k,
                   const std::string& file) {

@@ -19,6 +19,7 @@
 #include <string>
 
 #include "eocal/calibrate.h"
+#include "eocal/network.h"
 #include "eocal/simulate.h"
 
 namespace {
@@ -191,5 +192,108 @@ std::string SurveyErrorSection(int trials) {
         std::to_string(exact.count) + ". Failed fits: declared " +
         std::to_string(declared.failures) + ", as exact " + std::to_string(exact.failures) +
         ".\n\n";
+  return md;
+}
+
+namespace {
+
+// The network's Fisher information at the truth of a site: the trackers' 7 parameters each and
+// every target's position, with the readings' information (this file's model) and the known
+// targets' priors; its inverse is the network's Cramér-Rao bound.
+Eigen::MatrixXd NetworkFisher(const eocal::SimulatedSite& site, double sigma_rad,
+                              double sigma_range) {
+  const eocal::Network& n = site.network;
+  const int nt = static_cast<int>(n.trackers.size()), nx = static_cast<int>(n.targets.size());
+  Eigen::MatrixXd info = Eigen::MatrixXd::Zero(7 * nt + 3 * nx, 7 * nt + 3 * nx);
+  const Eigen::Vector3d w(1 / (sigma_rad * sigma_rad), 1 / (sigma_rad * sigma_rad),
+                          1 / (sigma_range * sigma_range));
+  for (const eocal::NetworkObservation& o : n.observations) {
+    const Vec7 theta = site.truth[o.tracker].ParameterVector();
+    const Eigen::Vector3d x = site.true_targets[o.target] - n.trackers[o.tracker].nominal_in_site;
+    const double cos_el = std::cos(Reading(theta, x)[1]);
+    Eigen::Matrix<double, 3, 10> j;
+    for (int k = 0; k < 10; ++k) {
+      Vec7 ta = theta, tb = theta;
+      Eigen::Vector3d xa = x, xb = x;
+      const double step = k < 7 ? 1e-6 : 1e-4;
+      if (k < 7)
+        ta[k] += step, tb[k] -= step;
+      else
+        xa[k - 7] += step, xb[k - 7] -= step;
+      j.col(k) = Difference(Reading(ta, xa), Reading(tb, xb), cos_el) / (2 * step);
+    }
+    const Eigen::Matrix<double, 10, 10> block = j.transpose() * w.asDiagonal() * j;
+    const int a = 7 * o.tracker, b = 7 * nt + 3 * o.target;
+    info.block<7, 7>(a, a) += block.topLeftCorner<7, 7>();
+    info.block<3, 3>(b, b) += block.bottomRightCorner<3, 3>();
+    info.block<7, 3>(a, b) += block.topRightCorner<7, 3>();
+    info.block<3, 7>(b, a) += block.bottomLeftCorner<3, 7>();
+  }
+  for (int t = 0; t < nx; ++t)
+    if (n.targets[t].known)
+      info.block<3, 3>(7 * nt + 3 * t, 7 * nt + 3 * t).diagonal().array() +=
+          1.0 / (n.targets[t].sigma * n.targets[t].sigma);
+  return info;
+}
+
+}  // namespace
+
+std::string NetworkSection(int trials) {
+  const auto start = std::chrono::steady_clock::now();
+  Accumulator trackers, targets;  // 7 parameters; 3 axes (in the first 3 slots)
+  Vec7 crb_t = Vec7::Zero(), crb_x = Vec7::Zero();
+  int unknown_total = 0, within = 0;
+  for (int trial = 0; trial < trials; ++trial) {
+    eocal::SiteSimulationOptions sim;  // 3 trackers, 20 known (2 cm) and 40 unknown targets
+    sim.seed = 400000 + trial;
+    const eocal::SimulatedSite site = eocal::SimulateSite(sim);
+    const eocal::NetworkResult r = eocal::AdjustNetwork(site.network, eocal::NetworkOptions());
+    const Eigen::MatrixXd crb =
+        NetworkFisher(site, sim.angle_noise_arcsec / 3600.0 * kDeg, sim.range_noise).inverse();
+    const int nt = sim.num_trackers;
+    for (int k = 0; k < nt; ++k) {
+      Vec7 e = r.trackers[k].calibration.ParameterVector() - site.truth[k].ParameterVector();
+      for (int a = 0; a < 3; ++a) e[a] = std::remainder(e[a], 360.0);
+      trackers.Add(e, r.trackers[k].covariance.diagonal().cwiseSqrt(), false);
+      crb_t += crb.diagonal().segment<7>(7 * k);
+    }
+    for (size_t j = 0; j < site.true_targets.size(); ++j) {
+      if (site.network.targets[j].known) continue;
+      Vec7 e = Vec7::Zero(), sigma = Vec7::Ones();
+      e.head<3>() = r.targets[j].position_in_site - site.true_targets[j];
+      sigma.head<3>() = r.targets[j].covariance.diagonal().cwiseSqrt();
+      targets.Add(e, sigma, false);
+      crb_x.head<3>() += crb.diagonal().segment<3>(7 * nt + 3 * static_cast<int>(j));
+      ++unknown_total;
+      within += (e.head<3>().cwiseQuotient(sigma.head<3>()).cwiseAbs().maxCoeff() < 3.0);
+    }
+  }
+  crb_t = (crb_t / trackers.count).cwiseSqrt();
+  crb_x = (crb_x / targets.count).cwiseSqrt();
+  std::fprintf(stderr, "%-20s ... %.1f s\n", "network",
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  std::string md = "## A network: 3 trackers, 20 known and 40 unknown targets\n\n";
+  md += std::to_string(trials) +
+        " simulated sites (`SimulateSite()`, seeds 400000...): 3 trackers 200 m from the site "
+        "origin, each reading 60 targets at 100-1500 m (20 known, surveyed with 2 cm per axis; 40 "
+        "unknown), 2 arcsec angles, 5 mm ranges; `eocal adjust`'s solver (loss none). **CRB**: "
+        "the inverse of the joint Fisher information of every tracker's parameters and every "
+        "target (the known ones with their priors), from this study's own model. The trackers' "
+        "rows pool the 3 trackers; the targets' rows pool the unknown targets.\n\n";
+  md += "| quantity | unit | CRB | RMSE | RMSE/CRB | z SD |\n|---|---|---|---|---|---|\n";
+  const Vec7 rt = trackers.Rmse(), zt = trackers.NormalisedSd();
+  for (int k = 0; k < 7; ++k)
+    md += std::string("| tracker ") + kNames[k] + " | " + UnitName(k) + " | " +
+          Format("%.3f", crb_t[k] * Unit(k)) + " | " + Format("%.3f", rt[k] * Unit(k)) + " | " +
+          Format("%.3f", rt[k] / crb_t[k]) + " | " + Format("%.3f", zt[k]) + " |\n";
+  const Vec7 rx = targets.Rmse(), zx = targets.NormalisedSd();
+  const char* axes[3] = {"east", "north", "up"};
+  for (int a = 0; a < 3; ++a)
+    md += std::string("| unknown target ") + axes[a] + " | mm | " +
+          Format("%.3f", crb_x[a] * 1000) + " | " + Format("%.3f", rx[a] * 1000) + " | " +
+          Format("%.3f", rx[a] / crb_x[a]) + " | " + Format("%.3f", zx[a]) + " |\n";
+  md += "\nUnknown targets within 3 sigma on every axis: " + std::to_string(within) + " of " +
+        std::to_string(unknown_total) + " (" + Format("%.2f", 100.0 * within / unknown_total) +
+        "%).\n\n";
   return md;
 }

@@ -6,5 +6,7 @@
 
 // Runs `trials` surveys (at least 300 for the criteria) and returns the Markdown section.
 std::string SurveyErrorSection(int trials);
+// The network's section: `trials` simulated 3-tracker sites against their Cramér-Rao bound.
+std::string NetworkSection(int trials);
 
 #endif  // EOCAL_BENCHMARKS_SURVEY_ERROR_STUDY_H_

@@ -1,5 +1,7 @@
-// Peak memory of one refinement: `eocal_memory_probe N batched|autodiff [ranges|angles]`.
-// Prints the process's peak resident set before and after the refinement (getrusage), in MB.
+// Peak memory of one refinement: `eocal_memory_probe N batched|autodiff [ranges|angles]`; of
+// one network adjustment: `eocal_memory_probe M network|network_ceres` (10 trackers each
+// reading M targets, 10% known with 2 cm, laser ranges, the Cauchy loss).
+// Prints the process's peak resident set before and after (getrusage), in MB.
 #include <sys/resource.h>
 
 #include <chrono>
@@ -7,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "eocal/network.h"
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
 
@@ -16,6 +19,32 @@ double PeakRssMb() {
   getrusage(RUSAGE_SELF, &u);
   return u.ru_maxrss / 1024.0;
 }
+// The network adjustment of a simulated site (see the header comment).
+int ProbeNetwork(int targets, bool ceres) {
+  eocal::SiteSimulationOptions sim;
+  sim.num_trackers = 10;
+  sim.num_targets = targets;
+  sim.known_fraction = 0.1;
+  sim.seed = 4321;
+  const eocal::SimulatedSite site = eocal::SimulateSite(sim);
+  const double before = PeakRssMb();
+  eocal::NetworkOptions options;
+  options.loss = eocal::LossType::kCauchy;
+  options.num_threads = 2;
+  if (ceres) options.solver = eocal::NetworkOptions::Solver::kCeres;
+  const eocal::NetworkResult r = eocal::AdjustNetwork(site.network, options);
+  const double after = PeakRssMb();
+  std::printf(
+      "{\"targets\": %d, \"observations\": %zu, \"solver\": \"%s\", \"seconds\": %.4f, "
+      "\"initial_seconds\": %.4f, \"solve_seconds\": %.4f, \"covariance_seconds\": %.4f, "
+      "\"iterations\": %d, \"peak_rss_before_mb\": %.1f, \"peak_rss_after_mb\": %.1f, "
+      "\"adjustment_peak_mb\": %.1f}\n",
+      targets, site.network.observations.size(), ceres ? "ceres" : "eocal", r.seconds,
+      r.initial_seconds, r.solve_seconds, r.covariance_seconds, r.num_iterations, before, after,
+      after - before);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -25,6 +54,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   const int n = std::atoi(argv[1]);
+  if (std::strncmp(argv[2], "network", 7) == 0)
+    return ProbeNetwork(n, std::strcmp(argv[2], "network_ceres") == 0);
   const bool autodiff = std::strcmp(argv[2], "autodiff") == 0;
   const bool ranges = argc < 4 || std::strcmp(argv[3], "angles") != 0;
   const bool residuals = argc < 5 || std::strcmp(argv[4], "no_residuals") != 0;

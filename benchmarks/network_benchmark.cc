@@ -1,8 +1,7 @@
 // The network adjustment (network.h) against its size: T trackers each reading every one of M
 // targets (10% known with 2 cm), laser ranges, the Cauchy loss, end to end (initial values,
-// solve, covariance); eocal's solver (solver 0) and the straightforward Ceres formulation
-// (solver 1: one autodiff residual block per reading, targets as parameter blocks,
-// SPARSE_SCHUR), the baseline.
+// solve, covariance): eocal's solver, and the straightforward Ceres formulation (one autodiff
+// residual block per reading, the targets as parameter blocks, SPARSE_SCHUR), the baseline.
 #include <benchmark/benchmark.h>
 
 #include <map>
@@ -28,14 +27,13 @@ const eocal::SimulatedSite& Site(int trackers, int targets) {
   return *slot;
 }
 
-void BM_Network(benchmark::State& state) {
+void RunNetwork(benchmark::State& state, eocal::NetworkOptions::Solver solver) {
   const eocal::SimulatedSite& site =
       Site(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   eocal::NetworkOptions options;
   options.loss = eocal::LossType::kCauchy;
   options.num_threads = 2;
-  options.solver = state.range(2) == 1 ? eocal::NetworkOptions::Solver::kCeres
-                                       : eocal::NetworkOptions::Solver::kSchur;
+  options.solver = solver;
   int iterations = 0;
   for (auto _ : state) {
     const eocal::NetworkResult r = eocal::AdjustNetwork(site.network, options);
@@ -46,13 +44,24 @@ void BM_Network(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * site.network.observations.size());
 }
 
+void BM_Network(benchmark::State& state) {
+  RunNetwork(state, eocal::NetworkOptions::Solver::kSchur);
+}
+// The baseline (named so that BENCH_QUICK=1 leaves it out with the other baselines).
+void BM_RefineBaseline_NetworkCeres(benchmark::State& state) {
+  RunNetwork(state, eocal::NetworkOptions::Solver::kCeres);
+}
+
 }  // namespace
 
+// Arguments: trackers, targets (every tracker reads every target).
 BENCHMARK(BM_Network)
-    ->Args({3, 1000, 0})
-    ->Args({3, 1000, 1})
-    ->Args({10, 10000, 0})
-    ->Args({10, 10000, 1})
-    ->Args({10, 100000, 0})
-    ->Args({10, 100000, 1})
+    ->Args({3, 1000})
+    ->Args({10, 10000})
+    ->Args({10, 100000})
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RefineBaseline_NetworkCeres)
+    ->Args({3, 1000})
+    ->Args({10, 10000})
+    ->Args({10, 100000})
     ->Unit(benchmark::kMillisecond);

@@ -42,9 +42,15 @@ const eocal::ObservationSet& Survey(int n, bool ranges, bool outliers) {
 }
 
 void RunRefine(benchmark::State& state, bool ranges, bool robust,
-               eocal::RefineOptions::Evaluation ev) {
+               eocal::RefineOptions::Evaluation ev, double reference_sigma = 0.0) {
   const int n = static_cast<int>(state.range(0));
-  const eocal::ObservationSet& set = Survey(n, ranges, robust);
+  const eocal::ObservationSet& survey = Survey(n, ranges, robust);
+  eocal::ObservationSet with_sigma;
+  if (reference_sigma > 0.0) {
+    with_sigma = survey;
+    with_sigma.reference_sigma.assign(survey.observations.size(), reference_sigma);
+  }
+  const eocal::ObservationSet& set = reference_sigma > 0.0 ? with_sigma : survey;
   eocal::RefineOptions options;
   options.loss = robust ? eocal::LossType::kCauchy : eocal::LossType::kNone;
   options.sigma_range = 0.3;
@@ -78,6 +84,11 @@ void BM_Refine_Angles_Robust(benchmark::State& s) {
 }
 void BM_Refine_Ranges_Robust(benchmark::State& s) {
   RunRefine(s, true, true, eocal::RefineOptions::Evaluation::kBatched);
+}
+// The same survey with a survey sigma on every reference (ref_sigma_m, 2 cm): the whitening is
+// per observation.
+void BM_Refine_Ranges_Robust_ReferenceSigma(benchmark::State& s) {
+  RunRefine(s, true, true, eocal::RefineOptions::Evaluation::kBatched, 0.02);
 }
 // The straightforward formulation: one autodiff residual block per observation (the baseline),
 // the same pipeline otherwise (guess, solve, outliers, covariance).
@@ -239,6 +250,7 @@ BENCHMARK(BM_Refine_Angles_Robust)
     ->RangeMultiplier(10)
     ->Range(10, 1000000)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Refine_Ranges_Robust_ReferenceSigma)->Arg(1000000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Refine_Ranges_Robust)
     ->RangeMultiplier(10)
     ->Range(10, 1000000)

@@ -7,6 +7,7 @@
 #include "cli.h"
 #include "common_flags.h"
 #include "eocal/calibration_json.h"
+#include "eocal/geodetic.h"
 #include "eocal/network.h"
 #include "eocal/network_csv.h"
 #include "eocal/output_files.h"
@@ -17,6 +18,9 @@ DEFINE_string(targets, "",
 DEFINE_string(trackers, "",
               "adjust: the trackers CSV: tracker,e_m,n_m,u_m[,azimuth,sigma_arcsec,sigma_range_m] "
               "(nominal positions in the site frame; docs/bundle.md).");
+DEFINE_string(site, "",
+              "adjust: the site frame's origin LAT,LON,H (WGS84, ellipsoidal): positions may then "
+              "be lat_deg,lon_deg,h_m, and each tracker's local frame is its own East-North-Up.");
 DECLARE_string(output_dir);
 
 namespace eocal_cli {
@@ -35,8 +39,10 @@ int RunAdjust() {
     throw UsageError("invalid --loss '" + FLAGS_loss + "'",
                      "use none, huber, cauchy, soft_l1, arctan or tukey");
   options.num_threads = ThreadsFromFlags();
+  std::optional<eocal::GeodeticPosition> site;
+  if (!FLAGS_site.empty()) site = eocal::ParseStation(FLAGS_site);
   const eocal::Network network =
-      eocal::ReadNetwork(FLAGS_observations, FLAGS_targets, FLAGS_trackers);
+      eocal::ReadNetwork(FLAGS_observations, FLAGS_targets, FLAGS_trackers, site);
   const eocal::NetworkResult result = eocal::AdjustNetwork(network, options);
 
   std::error_code error;
@@ -99,6 +105,7 @@ const Command kAdjustCommand = {
      {"targets", "The targets CSV. Required."},
      {"trackers", "The trackers CSV. Required."},
      {"output_dir", "The directory for the results (created when missing). Required."},
+     "site",
      {"loss",
       "Robust loss on the readings: none, huber, cauchy (default), soft_l1, arctan, "
       "tukey; scale 3 sigmas."},

@@ -629,13 +629,22 @@ py::dict TargetsOf(const eocal::Network& network, const eocal::NetworkResult& r)
 }
 
 py::dict Adjust(const std::string& observations, const std::string& targets,
-                const std::string& trackers, const std::string& loss, int threads) {
+                const std::string& trackers, const std::string& loss, int threads,
+                const py::object& site) {
   eocal::NetworkOptions options;
   if (!eocal::ParseLossType(loss, &options.loss))
     throw eocal::Error("invalid loss '" + loss + "'",
                        "use none, huber, cauchy, soft_l1, arctan or tukey");
   options.num_threads = threads > 0 ? threads : eocal::RefineOptions::EveryCore();
-  const eocal::Network network = eocal::ReadNetwork(observations, targets, trackers);
+  std::optional<eocal::GeodeticPosition> origin;
+  if (!site.is_none())
+    origin = py::isinstance<py::str>(site)
+                 ? eocal::ParseStation(site.cast<std::string>())
+                 : eocal::GeodeticPosition{site.cast<std::vector<double>>().at(0),
+                                           site.cast<std::vector<double>>().at(1),
+                                           site.cast<std::vector<double>>().at(2)};
+  if (origin) eocal::ValidateGeodeticPosition(*origin, "site");
+  const eocal::Network network = eocal::ReadNetwork(observations, targets, trackers, origin);
   eocal::NetworkResult r;
   {
     py::gil_scoped_release release;
@@ -695,15 +704,16 @@ void BindNetwork(py::module_& m) {
                              })
       .def_readonly("tracker_covariance", &eocal::NetworkCalibration::tracker_covariance);
   m.def("adjust", &Adjust, R"doc(
-adjust(observations, targets, trackers, *, loss="cauchy", threads=0) -> dict
+adjust(observations, targets, trackers, *, loss="cauchy", threads=0, site=None) -> dict
 
-The network adjustment of `eocal adjust` on its three CSV files (paths; docs/bundle.md):
+The network adjustment of `eocal adjust` on its three CSV files (paths; docs/bundle.md; site:
+(lat, lon, h) or "LAT,LON,H", as --site):
 "trackers" (name -> Result, the calibrate schema), "targets" (arrays: id, known, position N x 3
 in the site frame, covariance N x 3 x 3, shift, w, redundancy, num_observations),
 "tracker_covariance" (7 per tracker), "variance_factor", "redundancy", "global_test_accepted",
 "converged" and "network" (a NetworkCalibration for intersect()).)doc",
         py::arg("observations"), py::arg("targets"), py::arg("trackers"), py::kw_only(),
-        py::arg("loss") = "cauchy", py::arg("threads") = 0);
+        py::arg("loss") = "cauchy", py::arg("threads") = 0, py::arg("site") = py::none());
   m.def("read_network", &eocal::ReadNetworkCalibration,
         "The NetworkCalibration of a network.json (`eocal adjust`).", py::arg("path"));
   m.def("intersect", &Intersect, R"doc(

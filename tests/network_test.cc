@@ -4,10 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <random>
 
 #include "eocal/angles.h"
+#include "eocal/geodetic.h"
+#include "eocal/network_csv.h"
+#include "test_support.h"
 
 namespace eocal {
 namespace {
@@ -217,6 +221,61 @@ TEST(Network, OwnSolverAndCeresAgree) {
         EXPECT_NEAR(ra.targets[j].position_in_site[a], rb.targets[j].position_in_site[a],
                     1e-3 * std::sqrt(ra.targets[j].covariance(a, a)))
             << j;
+  }
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// The same site given in WGS84 (--site): the targets come out where the flat site frame puts
+// them, and each tracker's rotation is that of its own East-North-Up frame (R' = M R).
+TEST(Network, WgsPositionsGiveEachTrackerItsOwnEastNorthUp) {
+  SiteSimulationOptions sim;
+  sim.tracker_radius = 1500.0;  // far enough for the frames to differ by arcseconds
+  const SimulatedSite site = SimulateSite(sim);
+  const std::string dir = eocal_test::TempDir();
+  const GeodeticPosition origin{35.0, -106.5, 1600.0};
+  const LocalGeodeticFrame frame(origin);
+  char buf[256];
+  std::string trackers = "tracker,lat_deg,lon_deg,h_m\n",
+              targets = "id,lat_deg,lon_deg,h_m,sigma_m\n";
+  for (const NetworkTracker& t : site.network.trackers) {
+    const GeodeticPosition g = frame.GeodeticFromLocal(t.nominal_in_site);
+    std::snprintf(buf, sizeof(buf), "%s,%.12f,%.12f,%.6f\n", t.name.c_str(), g.lat_deg, g.lon_deg,
+                  g.h_m);
+    trackers += buf;
+  }
+  for (const NetworkTarget& t : site.network.targets) {
+    if (!t.known) {
+      targets += t.id + ",,,,\n";
+      continue;
+    }
+    const GeodeticPosition g = frame.GeodeticFromLocal(t.surveyed_in_site);
+    std::snprintf(buf, sizeof(buf), "%s,%.12f,%.12f,%.6f,%g\n", t.id.c_str(), g.lat_deg, g.lon_deg,
+                  g.h_m, t.sigma);
+    targets += buf;
+  }
+  eocal_test::WriteText(dir + "/trackers.csv", trackers);
+  eocal_test::WriteText(dir + "/targets.csv", targets);
+  eocal_test::WriteText(dir + "/obs.csv", FormatNetworkObservationsCsv(site.network));
+  const Network wgs =
+      ReadNetwork(dir + "/obs.csv", dir + "/targets.csv", dir + "/trackers.csv", origin);
+  // Each tracker's frame turns by the angle between its vertical and the origin's: ~1500 m / R.
+  const double turn = Eigen::AngleAxisd(wgs.trackers[0].local_from_site).angle();
+  EXPECT_NEAR(turn, 1500.0 / 6.371e6, 2e-5);
+  // The flat site's readings in the earth's frames: R' = M R absorbs the turn exactly.
+  const NetworkResult flat = AdjustNetwork(site.network, NetworkOptions());
+  const NetworkResult round = AdjustNetwork(wgs, NetworkOptions());
+  EXPECT_NEAR(round.final_cost, flat.final_cost, 1e-5 * flat.final_cost);  // both stop at 1e-4 sigma
+  for (size_t j = 0; j < flat.targets.size(); ++j)
+    EXPECT_LT((round.targets[j].position_in_site - flat.targets[j].position_in_site).norm(), 2e-5);
+  for (size_t k = 0; k < flat.trackers.size(); ++k) {
+    const Eigen::Matrix3d expected =
+        wgs.trackers[k].local_from_site * flat.trackers[k].calibration.local_from_gimbal;
+    EXPECT_LT((round.trackers[k].calibration.local_from_gimbal - expected).norm(), 1e-7) << k;
   }
 }
 

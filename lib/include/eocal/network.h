@@ -28,8 +28,13 @@ namespace eocal {
 struct NetworkTracker {
   std::string name;
   // Its nominal position in the site frame (east, north, up; length unit): the origin of its
-  // local frame, whose axes are the site frame's.
+  // local frame.
   Eigen::Vector3d nominal_in_site = Eigen::Vector3d::Zero();
+  // The rotation of the site frame's axes into the tracker's local frame: the identity for a flat
+  // site frame; with a WGS84 site (ReadNetwork()'s `site`), the tracker's own East-North-Up
+  // (the frames of two points on the ellipsoid differ by their meridians' and verticals' angle).
+  // A site point X is at local_from_site (X - nominal_in_site) in the tracker's local frame.
+  Eigen::Matrix3d local_from_site = Eigen::Matrix3d::Identity();
   AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
   double sigma_arcsec = 2.0;   // a gimbal angle reading, on the sky
   double sigma_range = 0.005;  // a laser range (length unit)

@@ -4,15 +4,21 @@
 #ifndef EOCAL_NETWORK_CSV_H_
 #define EOCAL_NETWORK_CSV_H_
 
+#include <optional>
 #include <string>
 
+#include "eocal/geodetic.h"
 #include "eocal/network.h"
 
 namespace eocal {
 
-// Reads the three files into a network. Throws eocal::Error with file:line:column.
+// Reads the three files into a network. Positions are e_m, n_m, u_m in the site frame, or
+// lat_deg, lon_deg, h_m (WGS84, ellipsoidal) with `site`, the site frame's origin (then each
+// tracker's local frame is its own East-North-Up: NetworkTracker::local_from_site). Throws
+// eocal::Error with file:line:column.
 Network ReadNetwork(const std::string& observations_path, const std::string& targets_path,
-                    const std::string& trackers_path);
+                    const std::string& trackers_path,
+                    const std::optional<GeodeticPosition>& site = std::nullopt);
 
 // The three input files of a network, as ReadNetwork() reads them back.
 std::string FormatNetworkObservationsCsv(const Network& network);

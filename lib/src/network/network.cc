@@ -20,7 +20,7 @@ namespace eocal {
 namespace internal {
 
 Eigen::Vector3d PointInLocal(const NetworkTracker& tracker, const Eigen::Vector3d& site) {
-  return site - tracker.nominal_in_site;
+  return tracker.local_from_site * (site - tracker.nominal_in_site);
 }
 
 PointingObservation SolverObservation(const Network& network, const NetworkObservation& o) {

@@ -1,6 +1,7 @@
 // The network's files (network_csv.h).
 #include "eocal/network_csv.h"
 
+#include <Eigen/SVD>
 #include <cstdarg>
 #include <cstdio>
 #include <map>
@@ -9,6 +10,7 @@
 #include <set>
 
 #include "eocal/calibration_json.h"
+#include "eocal/geodetic.h"
 #include "io/csv_lexer.h"
 #include "io/csv_table.h"
 #include "io/file_text.h"
@@ -88,22 +90,70 @@ void RefuseNotYet(const Table& t, std::initializer_list<const char*> names, cons
     if (t.Has(name)) t.Fail(name, std::string("column '") + name + "' is not supported yet", hint);
 }
 
-std::vector<NetworkTracker> ReadTrackers(const std::string& path) {
+// A row's position in the site frame: e_m, n_m, u_m, or lat_deg, lon_deg, h_m (WGS84, with the
+// site); false when every cell of the form is empty (allowed when `may_be_empty`).
+bool PositionOf(const Table& t, const LocalGeodeticFrame* site, bool may_be_empty,
+                Eigen::Vector3d* out) {
+  const bool geodetic = t.Has("lat_deg") || t.Has("lon_deg") || t.Has("h_m");
+  if (geodetic && (t.Has("e_m") || t.Has("n_m") || t.Has("u_m")))
+    t.Fail("lat_deg", "both e_m,n_m,u_m and lat_deg,lon_deg,h_m columns", "give one form");
+  if (geodetic && site == nullptr)
+    t.Fail("lat_deg", "WGS84 positions need the site",
+           "give --site=LAT,LON,H (the site frame's origin)");
+  const char* names[3] = {"e_m", "n_m", "u_m"};
+  if (geodetic) names[0] = "lat_deg", names[1] = "lon_deg", names[2] = "h_m";
+  const int given = !!t.Cell(names[0]) + !!t.Cell(names[1]) + !!t.Cell(names[2]);
+  if (given == 0 && may_be_empty) return false;
+  if (given != 3)
+    t.Fail(names[0], "give all three coordinates" + std::string(may_be_empty ? " or none" : ""),
+           may_be_empty ? "empty coordinates: an unknown target" : "the position is required");
+  const double a = t.Required(names[0]), b = t.Required(names[1]), c = t.Required(names[2]);
+  if (!geodetic) {
+    *out = {a, b, c};
+    return true;
+  }
+  GeodeticPosition g{a, b, c};
+  try {
+    ValidateGeodeticPosition(g, "the position");
+  } catch (const Error& e) {
+    t.Fail(names[0], e.message(), e.hint());
+  }
+  *out = site->LocalFromGeodetic(g);
+  return true;
+}
+
+// The rotation of the site frame into the East-North-Up frame at `nominal` (site frame): the
+// map between two such frames is a rotation and a shift, its columns the images of the axes.
+Eigen::Matrix3d LocalFromSite(const LocalGeodeticFrame& site, const Eigen::Vector3d& nominal) {
+  const LocalGeodeticFrame local(site.GeodeticFromLocal(nominal));
+  const double step = 100.0;
+  Eigen::Matrix3d m;
+  const Eigen::Vector3d origin = local.LocalFromGeodetic(site.GeodeticFromLocal(nominal));
+  for (int k = 0; k < 3; ++k)
+    m.col(k) = (local.LocalFromGeodetic(
+                    site.GeodeticFromLocal(nominal + step * Eigen::Vector3d::Unit(k))) -
+                origin) /
+               step;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  return svd.matrixU() * svd.matrixV().transpose();  // the nearest rotation (rounding)
+}
+
+std::vector<NetworkTracker> ReadTrackers(const std::string& path, const LocalGeodeticFrame* site) {
   Table t(path,
           {"tracker", "e_m", "n_m", "u_m", "azimuth", "sigma_arcsec", "sigma_range_m", "lat_deg",
            "lon_deg", "h_m", "terms"},
-          {"tracker", "e_m", "n_m", "u_m"}, "the header is tracker,e_m,n_m,u_m[,azimuth,...]");
+          {"tracker"}, "the header is tracker,e_m,n_m,u_m[,azimuth,...]");
   std::vector<NetworkTracker> trackers;
   std::set<std::string> names;
   while (t.Next()) {
-    RefuseNotYet(t, {"lat_deg", "lon_deg", "h_m"}, "give the site frame's e_m, n_m, u_m");
     if (!t.Text("terms").empty())
       t.Fail("terms", "axis terms in a network are not supported yet", "leave terms empty");
     NetworkTracker k;
     k.name = t.Text("tracker");
     if (k.name.empty() || !names.insert(k.name).second)
       t.Fail("tracker", "a tracker needs a name of its own", "name each tracker once");
-    k.nominal_in_site = {t.Required("e_m"), t.Required("n_m"), t.Required("u_m")};
+    PositionOf(t, site, false, &k.nominal_in_site);
+    if (site != nullptr) k.local_from_site = LocalFromSite(*site, k.nominal_in_site);
     const std::string azimuth = t.Text("azimuth");
     if (!azimuth.empty() && !ParseAzimuthConvention(azimuth, &k.convention))
       t.Fail("azimuth", "azimuth must be north_cw or x_ccw", "or leave it empty (north_cw)");
@@ -116,25 +166,20 @@ std::vector<NetworkTracker> ReadTrackers(const std::string& path) {
   return trackers;
 }
 
-std::vector<NetworkTarget> ReadTargets(const std::string& path) {
+std::vector<NetworkTarget> ReadTargets(const std::string& path, const LocalGeodeticFrame* site) {
   Table t(
       path,
       {"id", "e_m", "n_m", "u_m", "sigma_m", "lat_deg", "lon_deg", "h_m", "sigma_h_m", "sigma_v_m"},
-      {"id", "e_m", "n_m", "u_m"}, "the header is id,e_m,n_m,u_m[,sigma_m]");
+      {"id"}, "the header is id,e_m,n_m,u_m[,sigma_m] (or lat_deg,lon_deg,h_m with --site)");
   std::vector<NetworkTarget> targets;
   std::set<std::string> ids;
   while (t.Next()) {
-    RefuseNotYet(t, {"lat_deg", "lon_deg", "h_m"}, "give the site frame's e_m, n_m, u_m");
     RefuseNotYet(t, {"sigma_h_m", "sigma_v_m"}, "give sigma_m, one sigma per axis");
     NetworkTarget x;
     x.id = t.Text("id");
     if (x.id.empty() || !ids.insert(x.id).second)
       t.Fail("id", "a target needs an id of its own", "name each target once");
-    const int given = !!t.Cell("e_m") + !!t.Cell("n_m") + !!t.Cell("u_m");
-    if (given != 0 && given != 3)
-      t.Fail("e_m", "give all three coordinates or none", "empty coordinates: an unknown target");
-    x.known = given == 3;
-    if (x.known) x.surveyed_in_site = {t.Required("e_m"), t.Required("n_m"), t.Required("u_m")};
+    x.known = PositionOf(t, site, true, &x.surveyed_in_site);
     x.sigma = t.Number("sigma_m").value_or(0.0);
     if (!(x.sigma >= 0.0) || (!x.known && x.sigma != 0.0))
       t.Fail("sigma_m", "sigma_m is >= 0, for a known target",
@@ -181,11 +226,13 @@ void ReadObservationsInto(const std::string& path, Network* network) {
 }  // namespace
 
 Network ReadNetwork(const std::string& observations_path, const std::string& targets_path,
-                    const std::string& trackers_path) {
+                    const std::string& trackers_path, const std::optional<GeodeticPosition>& site) {
   Network network;
   network.source_name = observations_path;
-  network.trackers = ReadTrackers(trackers_path);
-  network.targets = ReadTargets(targets_path);
+  std::optional<LocalGeodeticFrame> frame;
+  if (site) frame.emplace(*site);
+  network.trackers = ReadTrackers(trackers_path, frame ? &*frame : nullptr);
+  network.targets = ReadTargets(targets_path, frame ? &*frame : nullptr);
   ReadObservationsInto(observations_path, &network);
   return network;
 }
@@ -281,6 +328,10 @@ std::string FormatNetworkJson(const Network& network, const NetworkResult& resul
     trackers.push_back(Json{
         {"tracker", t.name},
         {"nominal_in_site", {t.nominal_in_site.x(), t.nominal_in_site.y(), t.nominal_in_site.z()}},
+        {"local_from_site",
+         {{t.local_from_site(0, 0), t.local_from_site(0, 1), t.local_from_site(0, 2)},
+          {t.local_from_site(1, 0), t.local_from_site(1, 1), t.local_from_site(1, 2)},
+          {t.local_from_site(2, 0), t.local_from_site(2, 1), t.local_from_site(2, 2)}}},
         {"sigma_arcsec", t.sigma_arcsec},
         {"sigma_range_m", t.sigma_range},
         {"calibration", e}});
@@ -327,6 +378,10 @@ NetworkCalibration ReadNetworkCalibration(const std::string& path) {
       k.name = t.at("tracker").get<std::string>();
       const auto& p = t.at("nominal_in_site");
       k.nominal_in_site = {p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>()};
+      if (t.contains("local_from_site"))
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c)
+            k.local_from_site(r, c) = t.at("local_from_site").at(r).at(c).get<double>();
       k.sigma_arcsec = t.at("sigma_arcsec").get<double>();
       k.sigma_range = t.at("sigma_range_m").get<double>();
       const CalibrationRecord record =

@@ -25,12 +25,13 @@ struct NetworkLayout {
 NetworkLayout CheckNetworkDetermined(const Network& network);
 
 // The reading of a target X (site frame) by a tracker of parameters theta = (roll, pitch, yaw
-// deg, T, d deg) at `nominal`: the residuals of pointing_residual.h, p = R^T (X - nominal) - T
+// deg, T, d deg) at `nominal`: the residuals of pointing_residual.h, p = R^T M (X - nominal) - T
 // against u(a, e + d), R = Rz(yaw) Ry(pitch) Rx(roll) (conventions.md) as a quaternion.
 template <int kRows>
 struct ReadingCost {
   PointingObservation o;
   Eigen::Vector3d nominal;
+  Eigen::Matrix3d local_from_site;
   AzimuthConvention convention;
 
   template <typename T>
@@ -44,12 +45,16 @@ struct ReadingCost {
     // q = qz(yaw) qy(pitch) qx(roll), Hamilton, scalar first.
     const T q[4] = {cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr,
                     cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr};
-    const T local[3] = {x[0] - nominal[0], x[1] - nominal[1], x[2] - nominal[2]};
+    const T d[3] = {x[0] - nominal[0], x[1] - nominal[1], x[2] - nominal[2]};
+    T local[3];
+    for (int a = 0; a < 3; ++a)
+      local[a] = local_from_site(a, 0) * d[0] + local_from_site(a, 1) * d[1] +
+                 local_from_site(a, 2) * d[2];
     T p[3];
     RotateByConjugate(q, local, p);
     for (int a = 0; a < 3; ++a) p[a] -= theta[3 + a];
-    const T d = theta[6] * T(kRadPerDeg);
-    const T cd = cos(d), sd = sin(d);
+    const T dd = theta[6] * T(kRadPerDeg);
+    const T cd = cos(dd), sd = sin(dd);
     const T ce = o.cos_el * cd - o.sin_el * sd, se = o.sin_el * cd + o.cos_el * sd;
     T m[3], t_az[3], t_el[3];
     DirectionAndTangents(o.cos_az, o.sin_az, ce, se, convention, m, t_az, t_el);

@@ -48,12 +48,14 @@ Eigen::Vector3d InitialPoint(const std::vector<NetworkTracker>& trackers,
   for (const NetworkReading& r : readings) {
     const NetworkTracker& tracker = trackers[r.tracker];
     const Calibration& c = calibrations[r.tracker];
+    // Into the site frame: X = nominal + M^T R (p + T).
+    const Eigen::Matrix3d site_from_gimbal =
+        tracker.local_from_site.transpose() * c.local_from_gimbal;
     const Eigen::Vector3d u =
-        c.local_from_gimbal * UnitVectorFromAzEl(r.gimbal_az_deg,
-                                                 r.gimbal_el_deg + c.pitch_offset_deg,
-                                                 tracker.convention);
+        site_from_gimbal * UnitVectorFromAzEl(r.gimbal_az_deg, r.gimbal_el_deg + c.pitch_offset_deg,
+                                              tracker.convention);
     const Eigen::Vector3d origin =
-        tracker.nominal_in_site + c.local_from_gimbal * c.translation_in_gimbal;
+        tracker.nominal_in_site + site_from_gimbal * c.translation_in_gimbal;
     if (std::isfinite(r.gimbal_range)) {
       located += origin + r.gimbal_range * u;
       ++num_located;

@@ -40,6 +40,7 @@ void AxisRotations(const Theta& theta, Eigen::Matrix3d r[3], Eigen::Matrix3d dr[
 TrackerFrame FrameOf(const NetworkTracker& tracker, const Theta& theta) {
   TrackerFrame f;
   f.nominal = tracker.nominal_in_site;
+  f.local_from_site = tracker.local_from_site;
   f.convention = tracker.convention;
   Eigen::Matrix3d r[3], dr[3];
   AxisRotations(theta, r, dr);
@@ -48,6 +49,7 @@ TrackerFrame FrameOf(const NetworkTracker& tracker, const Theta& theta) {
   f.drt[0] = dr[0].transpose() * r[1].transpose() * r[2].transpose() * kRadPerDeg;
   f.drt[1] = r[0].transpose() * dr[1].transpose() * r[2].transpose() * kRadPerDeg;
   f.drt[2] = r[0].transpose() * r[1].transpose() * dr[2].transpose() * kRadPerDeg;
+  f.rt_m = f.rt * f.local_from_site;
   for (int k = 0; k < 3; ++k) f.t[k] = theta[3 + k];
   f.cos_d = std::cos(theta[6] * kRadPerDeg);
   f.sin_d = std::sin(theta[6] * kRadPerDeg);
@@ -58,7 +60,7 @@ int LineariseReading(const TrackerFrame& f, const PointingObservation& o, const 
                      ReadingRows* out, bool jacobians) {
   // The residuals of EvaluatePointingResidualsAnalytic() (pointing_residual.h) with p = R^T X - T
   // for the target X - nominal: the gnomonic angles against u(a, e + d), and the range.
-  const Eigen::Vector3d local = x - f.nominal;
+  const Eigen::Vector3d local = f.local_from_site * (x - f.nominal);
   const Eigen::Vector3d pv = f.rt * local - Eigen::Map<const Eigen::Vector3d>(f.t);
   const double p[3] = {pv[0], pv[1], pv[2]};
   const double ce = o.cos_el * f.cos_d - o.sin_el * f.sin_d;
@@ -83,7 +85,7 @@ int LineariseReading(const TrackerFrame& f, const PointingObservation& o, const 
   const double dd[3] = {-s * pa * pe / (pa * pa + pm * pm), -s, 0.0};
   for (int i = 0; i < out->rows; ++i) {
     const Eigen::Map<const Eigen::Vector3d> gi(g[i]);
-    const Eigen::Vector3d gx = f.rt.transpose() * gi;  // d r / d X = g^T R^T
+    const Eigen::Vector3d gx = f.rt_m.transpose() * gi;  // d r / d X = g^T R^T M
     for (int k = 0; k < 3; ++k) {
       out->jx[i][k] = gx[k];
       out->jt[i][k] = gi.dot(d_angle[k]);

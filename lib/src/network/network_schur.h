@@ -16,9 +16,11 @@ namespace eocal {
 namespace internal {
 
 // A tracker's parameters as the readings' linearisation uses them: R^T (R = local_from_gimbal)
-// and its derivatives over roll, pitch and yaw (per degree), T, cos and sin of d.
+// and its derivatives over roll, pitch and yaw (per degree), M = local_from_site, T, cos and sin
+// of d.
 struct TrackerFrame {
   Eigen::Matrix3d rt, drt[3];
+  Eigen::Matrix3d local_from_site, rt_m;  // M and R^T M
   double t[3];
   double cos_d, sin_d;
   Eigen::Vector3d nominal;

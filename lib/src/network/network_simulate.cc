@@ -12,9 +12,9 @@ NetworkObservation Read(const Calibration& truth, const NetworkTracker& tracker,
                         const Eigen::Vector3d& x_site, const SiteSimulationOptions& options,
                         std::mt19937_64* rng) {
   std::normal_distribution<double> normal(0.0, 1.0);
-  const Eigen::Vector3d p =
-      truth.local_from_gimbal.transpose() * (x_site - tracker.nominal_in_site) -
-      truth.translation_in_gimbal;
+  const Eigen::Vector3d p = truth.local_from_gimbal.transpose() * tracker.local_from_site *
+                                (x_site - tracker.nominal_in_site) -
+                            truth.translation_in_gimbal;
   const AzEl azel = AzElFromVector(p, tracker.convention);
   const double sigma_deg = options.angle_noise_arcsec / 3600.0;
   NetworkObservation o;

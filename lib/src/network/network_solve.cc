@@ -59,10 +59,10 @@ ceres::LossFunction* MakeLoss(const NetworkOptions& options) {
 
 ceres::CostFunction* MakeReadingCost(const NetworkTracker& tracker, const PointingObservation& p) {
   if (p.has_range)
-    return new ceres::AutoDiffCostFunction<ReadingCost<3>, 3, 7, 3>(
-        new ReadingCost<3>{p, tracker.nominal_in_site, tracker.convention});
+    return new ceres::AutoDiffCostFunction<ReadingCost<3>, 3, 7, 3>(new ReadingCost<3>{
+        p, tracker.nominal_in_site, tracker.local_from_site, tracker.convention});
   return new ceres::AutoDiffCostFunction<ReadingCost<2>, 2, 7, 3>(
-      new ReadingCost<2>{p, tracker.nominal_in_site, tracker.convention});
+      new ReadingCost<2>{p, tracker.nominal_in_site, tracker.local_from_site, tracker.convention});
 }
 
 void SolveNetwork(const Network& network, const NetworkOptions& options, std::vector<Theta>* theta,

@@ -100,8 +100,19 @@ struct NetworkTargetResult {
   double redundancy = std::nan("");
 };
 
+// One reading's residual at the solution, as calibrate's (residuals.h): the target's direction
+// minus the reading's through the model (azimuth on the sky, elevation; arcsec), the laser range
+// minus the target's distance (length unit; NaN without one); and the RMS of its whitened
+// components (in sigmas).
+struct NetworkReadingResidual {
+  double az_arcsec = 0.0, el_arcsec = 0.0;
+  double range = std::nan("");
+  double whitened_rms = 0.0;
+};
+
 struct NetworkResult {
   std::vector<NetworkTrackerResult> trackers;
+  std::vector<NetworkReadingResidual> readings;  // one per observation (masked: zeros)
   std::vector<NetworkTargetResult> targets;
   // The trackers' joint covariance, 7 per tracker in their order, marginal over the targets.
   Eigen::MatrixXd tracker_covariance;

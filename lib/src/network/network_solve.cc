@@ -111,24 +111,34 @@ void SolveNetwork(const Network& network, const NetworkOptions& options, std::ve
 
 namespace {
 
-// Each tracker's readings (count) and the RMS of their angle residuals on the sky (arcsec).
-void SkyRms(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
-            const std::vector<TargetBlock>& targets, NetworkResult* result) {
+// Each reading's residual, each tracker's readings (count) and the RMS of their angle residuals
+// on the sky (arcsec).
+void ReadingResiduals(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
+                      const std::vector<TargetBlock>& targets, NetworkResult* result) {
   std::vector<double> sum(frames.size(), 0.0);
   std::vector<int> count(frames.size(), 0);
+  result->readings.assign(p.network->observations.size(), NetworkReadingResidual());
   for (size_t i = 0; i < p.network->observations.size(); ++i) {
     const NetworkObservation& o = p.network->observations[i];
     if (o.weight == 0.0) continue;
     ReadingRows rr;
     LineariseReading(frames[o.tracker], p.observations[i], targets[o.target].position, &rr, false);
-    const double s = p.observations[i].angle_scale;
-    sum[o.tracker] += (rr.r[0] * rr.r[0] + rr.r[1] * rr.r[1]) / (s * s);
+    const PointingObservation& po = p.observations[i];
+    // As calibrate's (residuals.h): the target's direction minus the reading's, on the sky, and
+    // the laser range minus the target's distance.
+    NetworkReadingResidual& out = result->readings[i];
+    out.az_arcsec = rr.r[0] / po.angle_scale * kArcsecPerRad;
+    out.el_arcsec = rr.r[1] / po.angle_scale * kArcsecPerRad;
+    if (rr.rows == 3) out.range = -rr.r[2] / po.range_scale;
+    double sq = 0.0;
+    for (int k = 0; k < rr.rows; ++k) sq += rr.r[k] * rr.r[k];
+    out.whitened_rms = std::sqrt(sq / rr.rows);
+    sum[o.tracker] += out.az_arcsec * out.az_arcsec + out.el_arcsec * out.el_arcsec;
     ++count[o.tracker];
   }
   for (size_t k = 0; k < frames.size(); ++k) {
     result->trackers[k].num_observations = count[k];
-    result->trackers[k].sky_rms_arcsec =
-        count[k] > 0 ? std::sqrt(sum[k] / count[k]) * kArcsecPerRad : 0.0;
+    result->trackers[k].sky_rms_arcsec = count[k] > 0 ? std::sqrt(sum[k] / count[k]) : 0.0;
   }
 }
 
@@ -210,7 +220,7 @@ void NetworkCovariance(const Network& network, const NetworkLayout& layout,
     result->trackers[k].calibration = CalibrationOf(theta[k], network.trackers[k].convention);
     result->trackers[k].covariance = f * c.block<7, 7>(7 * k, 7 * k);
   }
-  SkyRms(p, frames, targets, result);
+  ReadingResiduals(p, frames, targets, result);
   result->targets.resize(targets.size());
   for (size_t j = 0; j < targets.size(); ++j) {
     NetworkTargetResult& r = result->targets[j];

@@ -195,8 +195,8 @@ namespace eocal {
 namespace {
 
 // eocal's solver and the straightforward Ceres formulation find the same minimum, with and
-// without a robust loss (eocal's stops when its steps are below 1e-4 sigma: the two agree to
-// 1e-3 sigma).
+// without a robust loss (eocal's stops when its steps are below 1e-3 sigma: the two agree to
+// 1e-2 sigma).
 TEST(Network, OwnSolverAndCeresAgree) {
   for (LossType loss : {LossType::kNone, LossType::kCauchy}) {
     SiteSimulationOptions sim;
@@ -209,17 +209,17 @@ TEST(Network, OwnSolverAndCeresAgree) {
     const NetworkResult ra = AdjustNetwork(site.network, a), rb = AdjustNetwork(site.network, b);
     ASSERT_TRUE(ra.converged) << ra.termination;
     ASSERT_TRUE(rb.converged) << rb.termination;
-    EXPECT_NEAR(ra.final_cost, rb.final_cost, 1e-9 * rb.final_cost);
+    EXPECT_NEAR(ra.final_cost, rb.final_cost, 1e-6 * rb.final_cost);
     for (size_t k = 0; k < ra.trackers.size(); ++k) {
       const auto da = ra.trackers[k].calibration.ParameterVector();
       const auto db = rb.trackers[k].calibration.ParameterVector();
       for (int p = 0; p < 7; ++p)
-        EXPECT_NEAR(da[p], db[p], 1e-3 * std::sqrt(ra.trackers[k].covariance(p, p))) << k << p;
+        EXPECT_NEAR(da[p], db[p], 1e-2 * std::sqrt(ra.trackers[k].covariance(p, p))) << k << p;
     }
     for (size_t j = 0; j < ra.targets.size(); ++j)
       for (int a = 0; a < 3; ++a)
         EXPECT_NEAR(ra.targets[j].position_in_site[a], rb.targets[j].position_in_site[a],
-                    1e-3 * std::sqrt(ra.targets[j].covariance(a, a)))
+                    1e-2 * std::sqrt(ra.targets[j].covariance(a, a)))
             << j;
   }
 }
@@ -269,7 +269,8 @@ TEST(Network, WgsPositionsGiveEachTrackerItsOwnEastNorthUp) {
   // The flat site's readings in the earth's frames: R' = M R absorbs the turn exactly.
   const NetworkResult flat = AdjustNetwork(site.network, NetworkOptions());
   const NetworkResult round = AdjustNetwork(wgs, NetworkOptions());
-  EXPECT_NEAR(round.final_cost, flat.final_cost, 1e-5 * flat.final_cost);  // both stop at 1e-4 sigma
+  EXPECT_NEAR(round.final_cost, flat.final_cost,
+              1e-5 * flat.final_cost);  // both stop at 1e-3 sigma
   for (size_t j = 0; j < flat.targets.size(); ++j)
     EXPECT_LT((round.targets[j].position_in_site - flat.targets[j].position_in_site).norm(), 2e-5);
   for (size_t k = 0; k < flat.trackers.size(); ++k) {

@@ -94,6 +94,7 @@ void SolveNetwork(const Network& network, const NetworkOptions& options,
 // targets (the Schur complement of the normal matrix), the variance factor, the global test
 // and the priors' w-tests.
 void NetworkCovariance(const Network& network, const NetworkLayout& layout,
+                       const std::vector<PointingObservation>& observations,
                        const std::vector<Eigen::Matrix<double, 7, 1>>& theta,
                        const std::vector<TargetBlock>& targets, int num_threads,
                        NetworkResult* result);

@@ -161,7 +161,7 @@ void AddTarget(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
   for (int i : obs) {
     const int k = p.network->observations[i].tracker;
     ReadingRows rr;
-    LineariseReading(frames[k], p.observations[i], x[j].position, &rr, true);
+    LineariseReading(frames[k], p.reading(i), x[j].position, &rr, true);
     const double w = Weigh(p.loss, rr, &part->cost);
     if (rr.rows == 2) {  // a zero third row: the products below stay fixed-size
       rr.r[2] = 0.0;
@@ -242,8 +242,8 @@ double NetworkCost(const SchurProblem& p, const std::vector<TrackerFrame>& frame
         cost[chunk] += 0.5 * ((x[j].position - t.surveyed_in_site) / t.sigma).squaredNorm();
       for (int i : p.layout->of_target[j]) {
         ReadingRows rr;
-        LineariseReading(frames[p.network->observations[i].tracker], p.observations[i],
-                         x[j].position, &rr, false);
+        LineariseReading(frames[p.network->observations[i].tracker], p.reading(i), x[j].position,
+                         &rr, false);
         Weigh(p.loss, rr, &cost[chunk]);
       }
     }
@@ -280,25 +280,32 @@ void BackSubstitute(const SchurProblem& p, const SchurSystem& sys, const Eigen::
 
 }  // namespace
 
-// Whether a step of the trackers' parameters is below 1e-4 of each one's sigma (from the damped
+// Whether a step of the trackers' parameters is below 1e-3 of each one's sigma (from the damped
 // reduced system: the a priori sigma to within the damping): the remaining error is well below
 // what the data determine.
 bool StepIsNegligible(const SchurSystem& sys, const Eigen::VectorXd& d_theta) {
   const Eigen::VectorXd sigma =
       sys.s.ldlt().solve(Eigen::MatrixXd::Identity(sys.s.rows(), sys.s.cols())).diagonal();
   for (int k = 0; k < d_theta.size(); ++k)
-    if (std::abs(d_theta[k]) > 1e-4 * std::sqrt(std::max(sigma[k], 0.0))) return false;
+    if (std::abs(d_theta[k]) > 1e-3 * std::sqrt(std::max(sigma[k], 0.0))) return false;
   return true;
 }
 
+std::vector<PointingObservation> SolverObservations(const Network& network, int num_threads) {
+  std::vector<PointingObservation> out(network.observations.size());
+  ParallelFor(static_cast<int>(out.size()), num_threads, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) out[i] = SolverObservation(network, network.observations[i]);
+  });
+  return out;
+}
+
 void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
-                       const NetworkLayout& layout, std::vector<Theta>* theta,
-                       std::vector<TargetBlock>* targets, NetworkResult* result) {
+                       const NetworkLayout& layout,
+                       const std::vector<PointingObservation>& observations,
+                       std::vector<Theta>* theta, std::vector<TargetBlock>* targets,
+                       NetworkResult* result) {
   std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options));
-  SchurProblem p{&network, &layout, {}, loss.get(), options.num_threads};
-  p.observations.reserve(network.observations.size());
-  for (const NetworkObservation& o : network.observations)
-    p.observations.push_back(SolverObservation(network, o));
+  const SchurProblem p{&network, &layout, &observations, loss.get(), options.num_threads};
   double lambda = 1e-4;
   SchurSystem sys, next;
   BuildSchurSystem(p, FramesOf(network, *theta), *targets, lambda, &sys);
@@ -326,7 +333,7 @@ void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
       lambda = next_lambda;
       if (small) {
         result->converged = true;
-        result->termination = "the step is below 1e-4 sigma of every tracker parameter";
+        result->termination = "the step is below 1e-3 sigma of every tracker parameter";
         break;
       }
     } else {

@@ -53,10 +53,14 @@ struct SchurSystem {
 struct SchurProblem {
   const Network* network;
   const NetworkLayout* layout;
-  std::vector<PointingObservation> observations;  // SolverObservation() of each
-  const ceres::LossFunction* loss = nullptr;      // null: none
+  const std::vector<PointingObservation>* observations;  // SolverObservations()
+  const ceres::LossFunction* loss = nullptr;             // null: none
   int num_threads = 1;
+  const PointingObservation& reading(int i) const { return (*observations)[i]; }
 };
+
+// SolverObservation() of every observation, on up to num_threads threads.
+std::vector<PointingObservation> SolverObservations(const Network& network, int num_threads);
 
 // Linearises at (theta, x); with `loss` the readings are weighted by rho'. Throws eocal::Error
 // naming a target whose block is singular.
@@ -70,7 +74,9 @@ ceres::LossFunction* MakeLoss(const NetworkOptions& options);  // null for none
 
 // Solves from the initial values in place with the solver above; fills the solve's fields.
 void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
-                       const NetworkLayout& layout, std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                       const NetworkLayout& layout,
+                       const std::vector<PointingObservation>& observations,
+                       std::vector<Eigen::Matrix<double, 7, 1>>* theta,
                        std::vector<TargetBlock>* targets, NetworkResult* result);
 
 }  // namespace internal

@@ -115,30 +115,37 @@ namespace {
 // on the sky (arcsec).
 void ReadingResiduals(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
                       const std::vector<TargetBlock>& targets, NetworkResult* result) {
-  std::vector<double> sum(frames.size(), 0.0);
-  std::vector<int> count(frames.size(), 0);
-  result->readings.assign(p.network->observations.size(), NetworkReadingResidual());
-  for (size_t i = 0; i < p.network->observations.size(); ++i) {
-    const NetworkObservation& o = p.network->observations[i];
-    if (o.weight == 0.0) continue;
-    ReadingRows rr;
-    LineariseReading(frames[o.tracker], p.observations[i], targets[o.target].position, &rr, false);
-    const PointingObservation& po = p.observations[i];
-    // As calibrate's (residuals.h): the target's direction minus the reading's, on the sky, and
-    // the laser range minus the target's distance.
-    NetworkReadingResidual& out = result->readings[i];
-    out.az_arcsec = rr.r[0] / po.angle_scale * kArcsecPerRad;
-    out.el_arcsec = rr.r[1] / po.angle_scale * kArcsecPerRad;
-    if (rr.rows == 3) out.range = -rr.r[2] / po.range_scale;
-    double sq = 0.0;
-    for (int k = 0; k < rr.rows; ++k) sq += rr.r[k] * rr.r[k];
-    out.whitened_rms = std::sqrt(sq / rr.rows);
-    sum[o.tracker] += out.az_arcsec * out.az_arcsec + out.el_arcsec * out.el_arcsec;
-    ++count[o.tracker];
-  }
+  const int n = static_cast<int>(p.network->observations.size());
+  const int chunks = NumChunks(n, p.num_threads);
+  std::vector<std::vector<double>> sum(chunks, std::vector<double>(frames.size(), 0.0));
+  std::vector<std::vector<int>> count(chunks, std::vector<int>(frames.size(), 0));
+  result->readings.assign(n, NetworkReadingResidual());
+  ParallelForChunks(n, chunks, [&](int chunk, int begin, int end) {
+    for (int i = begin; i < end; ++i) {
+      const NetworkObservation& o = p.network->observations[i];
+      if (o.weight == 0.0) continue;
+      ReadingRows rr;
+      LineariseReading(frames[o.tracker], p.reading(i), targets[o.target].position, &rr, false);
+      const PointingObservation& po = p.reading(i);
+      // As calibrate's (residuals.h): the target's direction minus the reading's, on the sky,
+      // and the laser range minus the target's distance.
+      NetworkReadingResidual& out = result->readings[i];
+      out.az_arcsec = rr.r[0] / po.angle_scale * kArcsecPerRad;
+      out.el_arcsec = rr.r[1] / po.angle_scale * kArcsecPerRad;
+      if (rr.rows == 3) out.range = -rr.r[2] / po.range_scale;
+      double sq = 0.0;
+      for (int k = 0; k < rr.rows; ++k) sq += rr.r[k] * rr.r[k];
+      out.whitened_rms = std::sqrt(sq / rr.rows);
+      sum[chunk][o.tracker] += out.az_arcsec * out.az_arcsec + out.el_arcsec * out.el_arcsec;
+      ++count[chunk][o.tracker];
+    }
+  });
   for (size_t k = 0; k < frames.size(); ++k) {
-    result->trackers[k].num_observations = count[k];
-    result->trackers[k].sky_rms_arcsec = count[k] > 0 ? std::sqrt(sum[k] / count[k]) : 0.0;
+    double total = 0.0;
+    int readings = 0;
+    for (int c = 0; c < chunks; ++c) total += sum[c][k], readings += count[c][k];
+    result->trackers[k].num_observations = readings;
+    result->trackers[k].sky_rms_arcsec = readings > 0 ? std::sqrt(total / readings) : 0.0;
   }
 }
 
@@ -189,12 +196,10 @@ void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eige
 }  // namespace
 
 void NetworkCovariance(const Network& network, const NetworkLayout& layout,
+                       const std::vector<PointingObservation>& observations,
                        const std::vector<Theta>& theta, const std::vector<TargetBlock>& targets,
                        int num_threads, NetworkResult* result) {
-  SchurProblem p{&network, &layout, {}, nullptr, num_threads};
-  p.observations.reserve(network.observations.size());
-  for (const NetworkObservation& o : network.observations)
-    p.observations.push_back(SolverObservation(network, o));
+  const SchurProblem p{&network, &layout, &observations, nullptr, num_threads};
   std::vector<TrackerFrame> frames;
   for (size_t k = 0; k < theta.size(); ++k)
     frames.push_back(FrameOf(network.trackers[k], theta[k]));
@@ -206,7 +211,7 @@ void NetworkCovariance(const Network& network, const NetworkLayout& layout,
     free_targets += IsFree(t);
     rows += t.known && t.sigma > 0.0 ? 3 : 0;
   }
-  for (const PointingObservation& o : p.observations)
+  for (const PointingObservation& o : observations)
     rows += o.angle_scale > 0.0 ? NumPointingResiduals(o) : 0;
   const Eigen::MatrixXd c = sys.s.inverse();  // a priori (unscaled)
   result->num_residuals = rows;

@@ -121,13 +121,15 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
   NetworkResult result;
   const std::vector<PointingObservation> observations =
       internal::SolverObservations(network, options.num_threads);
+  internal::ReadingBlocks buffer;  // the readings' blocks, for the solve and the covariance
   if (options.solver == NetworkOptions::Solver::kCeres)
     internal::SolveNetwork(network, options, &theta, &targets, &result);
   else
-    internal::SolveNetworkSchur(network, options, layout, observations, &theta, &targets, &result);
+    internal::SolveNetworkSchur(network, options, layout, observations, &theta, &targets, &buffer,
+                                &result);
   const auto t_solve = std::chrono::steady_clock::now();
   internal::NetworkCovariance(network, layout, observations, theta, targets, options.num_threads,
-                              &result);
+                              &buffer, &result);
   result.initial_seconds = std::chrono::duration<double>(t_init - start).count();
   result.solve_seconds = std::chrono::duration<double>(t_solve - t_init).count();
   result.covariance_seconds =

@@ -92,12 +92,12 @@ void SolveNetwork(const Network& network, const NetworkOptions& options,
 
 // The trackers' and targets' results at the solution, with the covariance marginal over the
 // targets (the Schur complement of the normal matrix), the variance factor, the global test
-// and the priors' w-tests.
+// and the priors' w-tests. `buffer`: memory for the readings' blocks (SolveNetworkSchur()'s).
 void NetworkCovariance(const Network& network, const NetworkLayout& layout,
                        const std::vector<PointingObservation>& observations,
                        const std::vector<Eigen::Matrix<double, 7, 1>>& theta,
                        const std::vector<TargetBlock>& targets, int num_threads,
-                       NetworkResult* result);
+                       std::vector<Eigen::Matrix<double, 3, 7>>* buffer, NetworkResult* result);
 
 }  // namespace internal
 }  // namespace eocal

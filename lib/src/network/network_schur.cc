@@ -303,11 +303,12 @@ void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
                        const NetworkLayout& layout,
                        const std::vector<PointingObservation>& observations,
                        std::vector<Theta>* theta, std::vector<TargetBlock>* targets,
-                       NetworkResult* result) {
+                       ReadingBlocks* buffer, NetworkResult* result) {
   std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options));
   const SchurProblem p{&network, &layout, &observations, loss.get(), options.num_threads};
   double lambda = 1e-4;
   SchurSystem sys, next;
+  sys.y.swap(*buffer);
   BuildSchurSystem(p, FramesOf(network, *theta), *targets, lambda, &sys);
   result->initial_cost = result->final_cost = sys.cost;
   std::vector<TargetBlock> trial(targets->size());
@@ -323,6 +324,7 @@ void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
     std::vector<Theta> theta_trial = *theta;
     for (size_t k = 0; k < theta->size(); ++k) theta_trial[k] += d_theta.segment<7>(7 * k);
     const double next_lambda = std::max(lambda / 3.0, 1e-12);
+    next.y.swap(sys.y);  // the current blocks are spent: the back-substitution is done
     BuildSchurSystem(p, FramesOf(network, theta_trial), trial, next_lambda, &next);
     if (next.cost <= sys.cost) {
       const bool small = sys.cost - next.cost <= 1e-12 * sys.cost || StepIsNegligible(sys, d_theta);
@@ -342,9 +344,11 @@ void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
         result->termination = "no step decreases the cost (the minimum, to rounding)";
         break;
       }
+      sys.y.swap(next.y);
       BuildSchurSystem(p, FramesOf(network, *theta), *targets, lambda, &sys);
     }
   }
+  buffer->swap(sys.y);
   result->num_iterations = iteration;
 }
 

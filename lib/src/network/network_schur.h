@@ -47,8 +47,10 @@ struct SchurSystem {
   double cost = 0.0;
   std::vector<Eigen::Matrix3d> l;
   std::vector<Eigen::Vector3d> c;
-  std::vector<Eigen::Matrix<double, 3, 7>> y;
+  std::vector<Eigen::Matrix<double, 3, 7>> y;  // 168 bytes a reading: one buffer, swapped on
 };
+
+using ReadingBlocks = std::vector<Eigen::Matrix<double, 3, 7>>;
 
 struct SchurProblem {
   const Network* network;
@@ -73,11 +75,14 @@ double NetworkCost(const SchurProblem& p, const std::vector<TrackerFrame>& frame
 ceres::LossFunction* MakeLoss(const NetworkOptions& options);  // null for none
 
 // Solves from the initial values in place with the solver above; fills the solve's fields.
+// `buffer` is the readings' blocks' memory (its pages written once, for the solve and then the
+// covariance: a fresh MB costs 1-2 ms here).
 void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
                        const NetworkLayout& layout,
                        const std::vector<PointingObservation>& observations,
                        std::vector<Eigen::Matrix<double, 7, 1>>* theta,
-                       std::vector<TargetBlock>* targets, NetworkResult* result);
+                       std::vector<TargetBlock>* targets, ReadingBlocks* buffer,
+                       NetworkResult* result);
 
 }  // namespace internal
 }  // namespace eocal

@@ -198,12 +198,13 @@ void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eige
 void NetworkCovariance(const Network& network, const NetworkLayout& layout,
                        const std::vector<PointingObservation>& observations,
                        const std::vector<Theta>& theta, const std::vector<TargetBlock>& targets,
-                       int num_threads, NetworkResult* result) {
+                       int num_threads, ReadingBlocks* buffer, NetworkResult* result) {
   const SchurProblem p{&network, &layout, &observations, nullptr, num_threads};
   std::vector<TrackerFrame> frames;
   for (size_t k = 0; k < theta.size(); ++k)
     frames.push_back(FrameOf(network.trackers[k], theta[k]));
   SchurSystem sys;
+  sys.y.swap(*buffer);
   BuildSchurSystem(p, frames, targets, 0.0, &sys);
   const int nt = static_cast<int>(theta.size());
   int free_targets = 0, rows = 0;

@@ -172,7 +172,6 @@ void AddTarget(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
     const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> jx(&rr.jx[0][0]);
     const Eigen::Map<const Eigen::Vector3d> r(rr.r);
     part->u[k].noalias() += w * jt.transpose() * jt;
-    part->diag.segment<7>(7 * k) += w * jt.colwise().squaredNorm().transpose();
     part->b.segment<7>(7 * k).noalias() -= w * jt.transpose() * r;
     if (!free) continue;
     v.noalias() += w * jx.transpose() * jx;
@@ -217,7 +216,10 @@ void BuildSchurSystem(const SchurProblem& p, const std::vector<TrackerFrame>& fr
     Partial& part = *parts[chunk];
     for (int j = begin; j < end; ++j) AddTarget(p, frames, x, lambda, j, &part, out);
     part.Flush();
-    for (size_t k = 0; k < part.u.size(); ++k) part.s.block<7, 7>(7 * k, 7 * k) += part.u[k];
+    for (size_t k = 0; k < part.u.size(); ++k) {
+      part.s.block<7, 7>(7 * k, 7 * k) += part.u[k];
+      part.diag.segment<7>(7 * k) += part.u[k].diagonal();  // the damping's scale
+    }
   });
   Partial& sum = *parts[0];
   for (int k = 1; k < chunks; ++k) {

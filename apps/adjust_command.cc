@@ -56,6 +56,7 @@ int RunAdjust() {
   outputs.AddInput("--trackers", FLAGS_trackers);
   outputs.AddOutput("targets.csv", dir + "targets.csv");
   outputs.AddOutput("network.json", dir + "network.json");
+  outputs.AddOutput("readings.csv", dir + "readings.csv");
   for (const eocal::NetworkTracker& t : network.trackers)
     outputs.AddOutput(t.name + ".json", dir + t.name + ".json");
   outputs.Check();
@@ -65,6 +66,7 @@ int RunAdjust() {
         eocal::FormatCalibrationJson(eocal::TrackerRecord(network, result, static_cast<int>(k))));
   outputs.Stage("targets.csv", eocal::FormatAdjustedTargetsCsv(network, result));
   outputs.Stage("network.json", eocal::FormatNetworkJson(network, result));
+  outputs.Stage("readings.csv", eocal::FormatReadingResidualsCsv(network, result));
   outputs.Commit();
 
   std::fprintf(Messages(),
@@ -85,7 +87,8 @@ int RunAdjust() {
                  t.calibration.translation_in_gimbal.z(), t.calibration.pitch_offset_deg,
                  t.sky_rms_arcsec);
   }
-  std::fprintf(Messages(), "wrote %s: targets.csv, network.json and one JSON per tracker\n",
+  std::fprintf(Messages(),
+               "wrote %s: targets.csv, readings.csv, network.json and one JSON per tracker\n",
                FLAGS_output_dir.c_str());
   return result.converged ? 0 : 4;
 }
@@ -98,8 +101,9 @@ const Command kAdjustCommand = {
     "      --output_dir=DIR [--loss=none]\n\n"
     "Each tracker's 7 parameters and every target (known: its survey prior; unknown: free) in\n"
     "one least-squares problem, the targets eliminated by the Schur complement. Writes\n"
-    "DIR/TRACKER.json (the calibrate JSON: eocal apply reads it), DIR/targets.csv and\n"
-    "DIR/network.json. `eocal simulate --num_trackers=3 --output_dir=DIR` makes a site to try.",
+    "DIR/TRACKER.json (the calibrate JSON: eocal apply reads it), DIR/targets.csv,\n"
+    "DIR/readings.csv (each reading's residual) and DIR/network.json. `eocal simulate "
+    "--num_trackers=3 --output_dir=DIR` makes a site to try.",
     {{"observations",
       "The readings: tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight]. Required."},
      {"targets", "The targets CSV. Required."},

@@ -661,6 +661,16 @@ py::dict Adjust(const std::string& observations, const std::string& targets,
   py::dict d;
   d["trackers"] = per_tracker;
   d["targets"] = TargetsOf(network, r);
+  const py::ssize_t n = static_cast<py::ssize_t>(r.readings.size());
+  py::array_t<double> az(n), el(n), range(n), rms(n);
+  for (py::ssize_t i = 0; i < n; ++i) {
+    az.mutable_at(i) = r.readings[i].az_arcsec, el.mutable_at(i) = r.readings[i].el_arcsec;
+    range.mutable_at(i) = r.readings[i].range, rms.mutable_at(i) = r.readings[i].whitened_rms;
+  }
+  py::dict readings;
+  readings["az_residual_arcsec"] = az, readings["el_residual_arcsec"] = el;
+  readings["range_residual_m"] = range, readings["whitened_rms"] = rms;
+  d["readings"] = readings;
   d["tracker_covariance"] = r.tracker_covariance;
   d["variance_factor"] = r.variance_factor;
   d["redundancy"] = r.redundancy;
@@ -709,7 +719,9 @@ adjust(observations, targets, trackers, *, loss="cauchy", threads=0, site=None) 
 The network adjustment of `eocal adjust` on its three CSV files (paths; docs/bundle.md; site:
 (lat, lon, h) or "LAT,LON,H", as --site):
 "trackers" (name -> Result, the calibrate schema), "targets" (arrays: id, known, position N x 3
-in the site frame, covariance N x 3 x 3, shift, w, redundancy, num_observations),
+in the site frame, covariance N x 3 x 3, shift, w, redundancy, num_observations), "readings"
+(arrays in the observations' order: az_residual_arcsec, el_residual_arcsec, range_residual_m,
+whitened_rms),
 "tracker_covariance" (7 per tracker), "variance_factor", "redundancy", "global_test_accepted",
 "converged" and "network" (a NetworkCalibration for intersect()).)doc",
         py::arg("observations"), py::arg("targets"), py::arg("trackers"), py::kw_only(),

@@ -933,7 +933,8 @@ TEST(Cli, AdjustASimulatedSite) {
                              "/site/targets.csv --trackers=" + dir + "/site/trackers.csv";
   const auto r = RunEocal(inputs + " --loss=none --output_dir=" + dir + "/out");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* name : {"T1.json", "T2.json", "T3.json", "targets.csv", "network.json"})
+  for (const char* name :
+       {"T1.json", "T2.json", "T3.json", "targets.csv", "readings.csv", "network.json"})
     EXPECT_TRUE(eocal_test::FileExists(dir + "/out/" + name)) << name;
   const nlohmann::json network = ReadJson(dir + "/out/network.json");
   EXPECT_EQ(network["format"], "eocal-network-1");

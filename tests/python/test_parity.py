@@ -305,6 +305,11 @@ def test_adjust_and_intersect_match_the_cli(tmp_path):
     targets = r["targets"]
     assert targets["position"].shape == (30, 3) and targets["covariance"].shape == (30, 3, 3)
     assert targets["known"].sum() == 10 and np.isnan(targets["shift"][~targets["known"]]).all()
+    # The readings' residuals: those of readings.csv, in the observations' order.
+    cli_rows = [l.split(",") for l in (out / "readings.csv").read_text().splitlines()[1:]]
+    np.testing.assert_allclose(r["readings"]["az_residual_arcsec"],
+                               [float(l[2]) for l in cli_rows], atol=1e-4)
+    assert np.isnan(r["readings"]["range_residual_m"]).all()  # angles only
     # One unknown target's readings by T1 and T3 (angles only), through both.
     lines = [l.split(",") for l in open(files[0]).read().splitlines()[1:]]
     seen = [l for l in lines if l[1] == "U20" and l[0] in ("T1", "T3")]

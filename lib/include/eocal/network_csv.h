@@ -30,6 +30,11 @@ std::string FormatNetworkTrackersCsv(const Network& network);
 // num_observations.
 std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult& result);
 
+// Each reading's residual (NetworkResult::readings): tracker, id, az_residual_arcsec,
+// el_residual_arcsec, range_residual_m (empty without a range), whitened_rms, in the
+// observations' order; a masked reading's residuals are empty.
+std::string FormatReadingResidualsCsv(const Network& network, const NetworkResult& result);
+
 // Everything: the solve, the global test, each tracker's calibration and the trackers' joint
 // covariance (7 per tracker, ParameterIndex order and units), each target's result.
 std::string FormatNetworkJson(const Network& network, const NetworkResult& result);

@@ -304,6 +304,24 @@ std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult
   return out;
 }
 
+std::string FormatReadingResidualsCsv(const Network& network, const NetworkResult& result) {
+  std::string out =
+      "tracker,id,az_residual_arcsec,el_residual_arcsec,range_residual_m,whitened_rms\n";
+  for (size_t i = 0; i < network.observations.size(); ++i) {
+    const NetworkObservation& o = network.observations[i];
+    out += network.trackers[o.tracker].name + "," + network.targets[o.target].id;
+    if (o.weight == 0.0) {
+      out += ",,,,\n";
+      continue;
+    }
+    const NetworkReadingResidual& r = result.readings[i];
+    out += Row(",%.4f,%.4f,", r.az_arcsec, r.el_arcsec);
+    if (std::isfinite(r.range)) out += Row("%.6f", r.range);
+    out += Row(",%.4f\n", r.whitened_rms);
+  }
+  return out;
+}
+
 std::string FormatNetworkJson(const Network& network, const NetworkResult& result) {
   using Json = nlohmann::ordered_json;
   Json j;

@@ -111,6 +111,7 @@ std::unique_ptr<eocal::internal::PointingArray> SurveyPointing(int n, bool view 
   const eocal::ObservationSet& set = Survey(n, true, false);
   if (view)
     return eocal::internal::PointingArray::View(set.observations, set.reference_sigma,
+                                                set.reference_sigma_vertical,
                                                 5.0 / eocal::kArcsecPerRad, 0.3, true, 1.0, 1);
   auto obs = std::make_unique<eocal::internal::PointingArray>(set.observations.size());
   for (size_t i = 0; i < set.observations.size(); ++i)

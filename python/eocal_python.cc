@@ -65,7 +65,8 @@ ObservationSet MakeObservations(const py::object& gimbal_az_deg, const py::objec
                                 const py::object& ref_el_deg, const py::object& ref_range_m,
                                 const py::object& ref_lat_deg, const py::object& ref_lon_deg,
                                 const py::object& ref_h_m, const py::object& weight,
-                                const py::object& ref_sigma_m, const py::object& face,
+                                const py::object& ref_sigma_m, const py::object& ref_sigma_h_m,
+                                const py::object& ref_sigma_v_m, const py::object& face,
                                 const py::object& id, const std::string& azimuth,
                                 const py::object& station, double refraction_k) {
   eocal::ObservationColumns c;
@@ -80,6 +81,8 @@ ObservationSet MakeObservations(const py::object& gimbal_az_deg, const py::objec
   c.ref_h_m = Column(ref_h_m, "ref_h_m");
   c.weight = Column(weight, "weight");
   c.ref_sigma_m = Column(ref_sigma_m, "ref_sigma_m");
+  c.ref_sigma_h_m = Column(ref_sigma_h_m, "ref_sigma_h_m");
+  c.ref_sigma_v_m = Column(ref_sigma_v_m, "ref_sigma_v_m");
   if (!face.is_none()) c.face = face.cast<std::vector<int>>();
   if (!id.is_none())
     for (const py::handle& item : id) c.id.push_back(py::str(item).cast<std::string>());
@@ -102,13 +105,15 @@ A survey: what the gimbal read and where each reference target is.
 
 Observations(gimbal_az_deg, gimbal_el_deg, *, gimbal_range_m=None, ref_az_deg=None,
              ref_el_deg=None, ref_range_m=None, ref_lat_deg=None, ref_lon_deg=None,
-             ref_h_m=None, weight=None, ref_sigma_m=None, face=None, id=None,
-             azimuth="north_cw", station=None, refraction_k=0.0)
+             ref_h_m=None, weight=None, ref_sigma_m=None, ref_sigma_h_m=None,
+             ref_sigma_v_m=None, face=None, id=None, azimuth="north_cw", station=None,
+             refraction_k=0.0)
 
 Each column is a 1-D array with one value per observation (the observations CSV's columns,
 docs/formats.md); omit the optional ones. NaN in gimbal_range_m, ref_range_m or ref_sigma_m
 is a missing value. ref_sigma_m: each reference position's survey sigma per axis (length unit;
-NaN or 0: exact), for the errors-in-variables fit (docs/bundle.md). References are local (ref_az_deg, ref_el_deg, ref_range_m) or WGS84 (ref_lat_deg,
+NaN or 0: exact), for the errors-in-variables fit (docs/bundle.md); or ref_sigma_h_m (per
+horizontal axis) and ref_sigma_v_m (vertical) together. References are local (ref_az_deg, ref_el_deg, ref_range_m) or WGS84 (ref_lat_deg,
 ref_lon_deg, ref_h_m, with station=(lat, lon, h) or "LAT,LON,H"). Invalid values raise
 eocal.Error naming the column and the 1-based row (its `line`). obs[mask], obs[a:b] and
 obs[[i, j]] select observations; they pickle; to_dataframe() and from_dataframe() convert to
@@ -121,6 +126,7 @@ and from pandas.)doc");
            py::arg("ref_range_m") = py::none(), py::arg("ref_lat_deg") = py::none(),
            py::arg("ref_lon_deg") = py::none(), py::arg("ref_h_m") = py::none(),
            py::arg("weight") = py::none(), py::arg("ref_sigma_m") = py::none(),
+           py::arg("ref_sigma_h_m") = py::none(), py::arg("ref_sigma_v_m") = py::none(),
            py::arg("face") = py::none(), py::arg("id") = py::none(),
            py::arg("azimuth") = "north_cw", py::arg("station") = py::none(),
            py::arg("refraction_k") = 0.0)

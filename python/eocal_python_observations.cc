@@ -26,7 +26,9 @@ ObservationSet Take(const ObservationSet& set, const std::vector<py::ssize_t>& i
   part.source_name = set.source_name;
   part.length_unit = set.length_unit;
   part.observations.reserve(indices.size());
-  for (py::ssize_t i : indices) part.Add(set.observations[i], set.id(i), set.reference_sigma_of(i));
+  for (py::ssize_t i : indices)
+    part.Add(set.observations[i], set.id(i), set.reference_sigma_of(i),
+             set.reference_sigma_vertical_of(i));
   part.validated = set.validated;  // a part of a valid set is valid
   return part;
 }
@@ -98,12 +100,15 @@ py::array_t<double> ReferenceRangeColumn(const ObservationSet& s) {
   });
 }
 
-// The survey sigma of each reference (0 when exact; NaN for a direction, as its CSV cell).
-py::array_t<double> ReferenceSigmaColumn(const ObservationSet& s) {
+// The survey sigma of each reference, horizontal or vertical (0 when exact; NaN for a
+// direction, as its CSV cell).
+py::array_t<double> ReferenceSigmaColumn(const ObservationSet& s, bool vertical) {
   py::array_t<double> out(s.size());
   auto a = out.mutable_unchecked<1>();
   for (int i = 0; i < s.size(); ++i)
-    a(i) = s.observations[i].reference_is_direction ? NAN : s.reference_sigma_of(i);
+    a(i) = s.observations[i].reference_is_direction ? NAN
+           : vertical                               ? s.reference_sigma_vertical_of(i)
+                                                    : s.reference_sigma_of(i);
   return out;
 }
 
@@ -127,12 +132,12 @@ py::tuple Pickle(const ObservationSet& s) {
   std::vector<std::string> ids;
   for (size_t i = 0; i < s.ids.size(); ++i) ids.emplace_back(s.ids[i]);
   return py::make_tuple(raw, ids, eocal::AzimuthConventionName(s.convention), s.source_name,
-                        s.length_unit, s.reference_sigma);
+                        s.length_unit, s.reference_sigma, s.reference_sigma_vertical);
 }
 
 ObservationSet Unpickle(const py::tuple& t) {
-  // 5 fields up to 0.x (no reference sigmas), 6 since.
-  if (t.size() != 5 && t.size() != 6) throw eocal::Error("not a pickled eocal.Observations");
+  // 5 fields up to 0.2 (no reference sigmas), 7 since.
+  if (t.size() != 5 && t.size() != 7) throw eocal::Error("not a pickled eocal.Observations");
   const std::string raw = t[0].cast<std::string>();
   constexpr size_t kRowBytes = kPickleFields * sizeof(double);
   if (raw.size() % kRowBytes != 0) throw eocal::Error("a damaged pickled Observations");
@@ -155,7 +160,10 @@ ObservationSet Unpickle(const py::tuple& t) {
     throw eocal::Error("a damaged pickled Observations (azimuth)");
   s.source_name = t[3].cast<std::string>();
   s.length_unit = t[4].cast<std::string>();
-  if (t.size() == 6) s.reference_sigma = t[5].cast<std::vector<double>>();
+  if (t.size() == 7) {
+    s.reference_sigma = t[5].cast<std::vector<double>>();
+    s.reference_sigma_vertical = t[6].cast<std::vector<double>>();
+  }
   eocal::ValidateObservations(s);  // what came in a pickle is checked as any input
   return s;
 }
@@ -178,7 +186,12 @@ py::object ToDataFrame(const ObservationSet& s) {
   columns["ref_el_deg"] = ReferenceAngleColumn(s, false);
   columns["ref_range_m"] = ReferenceRangeColumn(s);
   columns["weight"] = Each(s, [](auto& o) { return o.weight; });
-  if (s.HasReferenceSigma()) columns["ref_sigma_m"] = ReferenceSigmaColumn(s);
+  if (s.HasReferenceSigma() && s.reference_sigma_vertical.empty()) {
+    columns["ref_sigma_m"] = ReferenceSigmaColumn(s, false);
+  } else if (s.HasReferenceSigma()) {
+    columns["ref_sigma_h_m"] = ReferenceSigmaColumn(s, false);
+    columns["ref_sigma_v_m"] = ReferenceSigmaColumn(s, true);
+  }
   columns["face"] = FaceColumn(s);
   return pandas.attr("DataFrame")(columns);
 }
@@ -220,9 +233,13 @@ void BindObservationExtras(py::class_<ObservationSet>& c) {
                              [](const ObservationSet& s) { return ReferenceAngleColumn(s, false); })
       .def_property_readonly("ref_range_m", &ReferenceRangeColumn,
                              "The references' ranges from the local origin (NaN for directions).")
-      .def_property_readonly("ref_sigma_m", &ReferenceSigmaColumn,
-                             "Each reference position's survey sigma per axis (length unit; 0: "
-                             "exact, NaN for directions).")
+      .def_property_readonly(
+          "ref_sigma_m", [](const ObservationSet& s) { return ReferenceSigmaColumn(s, false); },
+          "Each reference position's survey sigma per axis, horizontal with separate ones "
+          "(length unit; 0: exact, NaN for directions).")
+      .def_property_readonly(
+          "ref_sigma_v_m", [](const ObservationSet& s) { return ReferenceSigmaColumn(s, true); },
+          "Each reference position's vertical survey sigma (ref_sigma_m when isotropic).")
       .def("to_dataframe", &ToDataFrame,
            "A pandas DataFrame of the observations CSV's columns (local references: ref_az_deg, "
            "ref_el_deg, ref_range_m); Observations.from_dataframe() reads it back.")
@@ -231,9 +248,9 @@ void BindObservationExtras(py::class_<ObservationSet>& c) {
           [](const py::object& df, const py::kwargs& kw) {
             py::dict args;
             const py::object cols = df.attr("columns");
-            for (const char* name :
-                 {"gimbal_range_m", "ref_az_deg", "ref_el_deg", "ref_range_m", "ref_lat_deg",
-                  "ref_lon_deg", "ref_h_m", "weight", "ref_sigma_m", "face", "id"})
+            for (const char* name : {"gimbal_range_m", "ref_az_deg", "ref_el_deg", "ref_range_m",
+                                     "ref_lat_deg", "ref_lon_deg", "ref_h_m", "weight",
+                                     "ref_sigma_m", "ref_sigma_h_m", "ref_sigma_v_m", "face", "id"})
               if (cols.attr("__contains__")(name).cast<bool>())
                 args[name] = df[name].attr("to_numpy")();
             for (const auto& item : kw) args[item.first] = item.second;

@@ -49,8 +49,9 @@ TEST(PointingArray, ViewEqualsMakePointingObservationWithUniformAndMixedWeights)
     for (const int threads : {1, 2}) {
       SCOPED_TRACE(std::string(mixed ? "mixed" : "uniform") + " weights, " +
                    std::to_string(threads) + " thread(s)");
-      const std::unique_ptr<PointingArray> view = PointingArray::View(
-          set.observations, set.reference_sigma, 4e-5, 0.3, true, 1.25, threads);
+      const std::unique_ptr<PointingArray> view =
+          PointingArray::View(set.observations, set.reference_sigma, set.reference_sigma_vertical,
+                              4e-5, 0.3, true, 1.25, threads);
       ASSERT_EQ(view->size(), set.observations.size());
       for (size_t i = 0; i < set.observations.size(); ++i) {
         const PointingObservation a = (*view)[i];

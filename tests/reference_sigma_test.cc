@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
@@ -42,8 +43,10 @@ RefineOptions PlainOptions() {
 }
 
 // One observation of the joint problem: theta = (roll, pitch, yaw deg, tx, ty, tz, d deg), the
-// target X (a parameter); residuals (az cos el, el, range) of the reading, whitened. The model
-// of conventions.md: p = R^T X - T, R = Rz(yaw) Ry(pitch) Rx(roll), reading (az(p), el(p) - d).
+// target X (a parameter); residuals (az cos el, el and, kRows 3, range) of the reading, whitened.
+// The model of conventions.md: p = R^T X - T, R = Rz(yaw) Ry(pitch) Rx(roll), reading (az(p), el(p)
+// - d).
+template <int kRows>
 struct JointReading {
   double az_rad, el_rad, range, sigma_rad, sigma_range;
   template <typename T>
@@ -68,17 +71,17 @@ struct JointReading {
     while (daz < T(-M_PI)) daz += T(2 * M_PI);
     r[0] = daz * cos(el) / sigma_rad;
     r[1] = (el - theta[6] * kDegToRad - el_rad) / sigma_rad;
-    r[2] = (sqrt(h * h + p[2] * p[2]) - range) / sigma_range;
+    if (kRows == 3) r[2] = (sqrt(h * h + p[2] * p[2]) - range) / sigma_range;
     return true;
   }
 };
 
 struct SurveyPrior {
   Eigen::Vector3d surveyed;
-  double sigma;
+  double sigma_h, sigma_v;
   template <typename T>
   bool operator()(const T* x, T* r) const {
-    for (int k = 0; k < 3; ++k) r[k] = (x[k] - surveyed[k]) / sigma;
+    for (int k = 0; k < 3; ++k) r[k] = (x[k] - surveyed[k]) / (k < 2 ? sigma_h : sigma_v);
     return true;
   }
 };
@@ -94,14 +97,22 @@ void SolveJoint(const ObservationSet& set, const Calibration& start, double sigm
   for (int i = 0; i < set.size(); ++i) {
     const Observation& o = set.observations[i];
     targets[i] = o.target_in_local;
+    if (o.has_gimbal_range())
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<JointReading<3>, 3, 7, 3>(
+              new JointReading<3>{o.gimbal_az_deg * kDegToRad, o.gimbal_el_deg * kDegToRad,
+                                  o.gimbal_range, sigma_rad, sigma_range}),
+          nullptr, theta->data(), targets[i].data());
+    else
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<JointReading<2>, 2, 7, 3>(
+              new JointReading<2>{o.gimbal_az_deg * kDegToRad, o.gimbal_el_deg * kDegToRad,
+                                  o.gimbal_range, sigma_rad, sigma_range}),
+          nullptr, theta->data(), targets[i].data());
     problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<JointReading, 3, 7, 3>(
-            new JointReading{o.gimbal_az_deg * kDegToRad, o.gimbal_el_deg * kDegToRad,
-                             o.gimbal_range, sigma_rad, sigma_range}),
-        nullptr, theta->data(), targets[i].data());
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SurveyPrior, 3, 3>(
-                                 new SurveyPrior{o.target_in_local, set.reference_sigma_of(i)}),
-                             nullptr, targets[i].data());
+        new ceres::AutoDiffCostFunction<SurveyPrior, 3, 3>(new SurveyPrior{
+            o.target_in_local, set.reference_sigma_of(i), set.reference_sigma_vertical_of(i)}),
+        nullptr, targets[i].data());
     ordering->AddElementToGroup(targets[i].data(), 0);
   }
   ordering->AddElementToGroup(theta->data(), 1);
@@ -159,6 +170,53 @@ TEST(ReferenceSigma, EqualsTheJointProblemWithTargetsAsParameters) {
       EXPECT_NEAR(ours[k], theta[k], 0.02 * sigma) << ParameterName(k) << " seed " << seed;
       EXPECT_NEAR(std::sqrt(result.covariance(k, k)) / sigma, 1.0, 0.02)
           << ParameterName(k) << " seed " << seed;
+    }
+  }
+}
+
+// Separate horizontal and vertical survey sigmas (the elevation and the range then correlate):
+// the joint problem's solution and covariance again, with laser ranges and with angles only.
+TEST(ReferenceSigma, SeparateHorizontalAndVerticalSigmasEqualTheJointProblem) {
+  for (bool ranges : {true, false}) {
+    SimulationOptions sim;
+    sim.num_targets = 40;
+    sim.min_range = ranges ? 80.0 : 15.0;  // angles only: near, for the translation
+    sim.max_range = ranges ? 900.0 : 120.0;
+    sim.min_el_deg = -5.0;
+    sim.max_el_deg = 60.0;  // elevations where sin E cos E is large
+    sim.angle_noise_arcsec = 2.0;
+    sim.range_noise = 0.005;
+    sim.gimbal_ranges = ranges;
+    sim.seed = 21;
+    SimulatedSurvey survey = Simulate(sim, Truth());
+    std::mt19937 rng(5);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    const double h = 0.01, v = 0.04;
+    for (int i = 0; i < survey.observations.size(); ++i) {
+      survey.observations.observations[i].target_in_local +=
+          Eigen::Vector3d(h * normal(rng), h * normal(rng), v * normal(rng));
+      survey.observations.reference_sigma.push_back(h);
+      survey.observations.reference_sigma_vertical.push_back(v);
+    }
+    RefineOptions options = PlainOptions();
+    options.max_translation_sigma_in_range_sigmas = 100.0;  // angles only: tz is 3 range sigmas
+    RefineResult result;
+    RefineSummary summary;
+    Refine(options, survey.observations, &result, &summary);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+    Eigen::Matrix<double, 7, 1> theta;
+    Eigen::Matrix<double, 7, 7> covariance;
+    SolveJoint(survey.observations, result.calibration, 2.0 / 3600 * kDegToRad, 0.005, &theta,
+               &covariance);
+    const Eigen::Matrix<double, 7, 1> ours = result.calibration.ParameterVector();
+    for (int k = 0; k < kNumParameters; ++k) {
+      const double sigma = std::sqrt(covariance(k, k));
+      // Angles only the targets are 15-120 m away: the distance from the local origin stands for
+      // the distance from the gimbal (0.4 m off), a few 1e-2 sigma.
+      EXPECT_NEAR(ours[k], theta[k], (ranges ? 0.03 : 0.06) * sigma)
+          << ParameterName(k) << " ranges " << ranges;
+      EXPECT_NEAR(std::sqrt(result.covariance(k, k)) / sigma, 1.0, 0.03)
+          << ParameterName(k) << " ranges " << ranges;
     }
   }
 }

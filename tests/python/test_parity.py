@@ -327,3 +327,30 @@ def test_adjust_and_intersect_match_the_cli(tmp_path):
                                    rtol=1e-4)
     with pytest.raises(eocal.Error, match="one tracker without a laser range"):
         eocal.intersect(r["network"], ["T1"], [10.0], [5.0])
+
+
+def test_separate_horizontal_and_vertical_sigmas_round_trip():
+    """ref_sigma_h_m and ref_sigma_v_m: taken, kept by slices, pickles and DataFrames, and they
+    change the fit against the isotropic sigma."""
+    obs, _, _ = eocal.simulate(num_targets=60, min_range_m=50, max_range_m=800,
+                               angle_noise_arcsec=2, range_noise_m=0.005, max_el_deg=60, seed=4)
+    kw = dict(gimbal_range_m=obs.gimbal_range_m, ref_az_deg=obs.ref_az_deg,
+              ref_el_deg=obs.ref_el_deg, ref_range_m=obs.ref_range_m)
+    hv = eocal.Observations(obs.gimbal_az_deg, obs.gimbal_el_deg, ref_sigma_h_m=np.full(60, 0.01),
+                            ref_sigma_v_m=np.full(60, 0.04), **kw)
+    np.testing.assert_array_equal(hv.ref_sigma_v_m, np.full(60, 0.04))
+    np.testing.assert_array_equal(hv[2:5].ref_sigma_v_m, np.full(3, 0.04))
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(hv)).ref_sigma_v_m, hv.ref_sigma_v_m)
+    pd = pytest.importorskip("pandas")
+    df = hv.to_dataframe()
+    assert "ref_sigma_h_m" in df.columns and "ref_sigma_m" not in df.columns
+    np.testing.assert_array_equal(eocal.Observations.from_dataframe(df).ref_sigma_v_m,
+                                  hv.ref_sigma_v_m)
+    iso = eocal.Observations(obs.gimbal_az_deg, obs.gimbal_el_deg, ref_sigma_m=np.full(60, 0.01),
+                             **kw)
+    fit = dict(loss="none", sigma_arcsec=2, sigma_range_m=0.005)
+    assert (eocal.refine(hv, **fit).calibration.euler_deg !=
+            eocal.refine(iso, **fit).calibration.euler_deg)
+    with pytest.raises(eocal.Error, match="go together"):
+        eocal.Observations(obs.gimbal_az_deg, obs.gimbal_el_deg, ref_sigma_h_m=np.full(60, 0.01),
+                           **kw)

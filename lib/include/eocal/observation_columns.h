@@ -30,6 +30,9 @@ struct ObservationColumns {
   // The survey sigma of each reference position, per axis (ObservationSet::reference_sigma);
   // NaN or 0: exact.
   std::vector<double> ref_sigma_m;
+  // Or separate sigmas, per horizontal axis and vertical
+  // (ObservationSet::reference_sigma_vertical), both or neither, not with ref_sigma_m.
+  std::vector<double> ref_sigma_h_m, ref_sigma_v_m;
   std::vector<int> face;  // 1 or 2
 };
 

@@ -78,15 +78,25 @@ struct ObservationSet {
   // (WhiteningScales(), pointing_residual.h), so that the gimbal's parameters, their covariance
   // and every test are those of the model with the targets as parameters with priors.
   std::vector<double> reference_sigma;
+  // Of a survey with separate horizontal and vertical sigmas (ref_sigma_h_m, ref_sigma_v_m):
+  // empty, else one per observation, the vertical sigma; reference_sigma is then the horizontal
+  // one (per horizontal axis).
+  std::vector<double> reference_sigma_vertical;
 
   int size() const { return static_cast<int>(observations.size()); }
   // The id of observation i ("" when it has none).
   std::string_view id(size_t i) const { return i < ids.size() ? ids[i] : std::string_view(); }
-  // Appends an observation with its id (may be empty) and its reference's sigma.
-  void Add(const Observation& o, std::string_view id = {}, double reference_sigma = 0.0);
-  // The survey sigma of observation i's reference (0 when exact).
+  // Appends an observation with its id (may be empty) and its reference's sigma (horizontal
+  // and, when `vertical` is not NaN and differs, vertical).
+  void Add(const Observation& o, std::string_view id = {}, double reference_sigma = 0.0,
+           double vertical = std::numeric_limits<double>::quiet_NaN());
+  // The survey sigma of observation i's reference, horizontal (0 when exact), and vertical.
   double reference_sigma_of(size_t i) const {
     return i < reference_sigma.size() ? reference_sigma[i] : 0.0;
+  }
+  double reference_sigma_vertical_of(size_t i) const {
+    return i < reference_sigma_vertical.size() ? reference_sigma_vertical[i]
+                                               : reference_sigma_of(i);
   }
   // True when some reference has a survey sigma.
   bool HasReferenceSigma() const;

@@ -17,9 +17,9 @@ double LeastSquaresCost(const RefineOptions& options, const ObservationSet& set,
   const double weight_scale = WeightNormalization(set);
   double cost = 0.0;
   for (int i = 0; i < set.size(); ++i) {
-    const PointingObservation p =
-        MakePointingObservation(set.observations[i], sigma_rad, options.sigma_range,
-                                options.use_ranges, weight_scale, set.reference_sigma_of(i));
+    const PointingObservation p = MakePointingObservation(
+        set.observations[i], sigma_rad, options.sigma_range, options.use_ranges, weight_scale,
+        set.reference_sigma_of(i), set.reference_sigma_vertical_of(i));
     double r[3];
     const int rows = internal::EvaluateAt(p, set.convention, at, r);
     for (int k = 0; k < rows; ++k) cost += 0.5 * r[k] * r[k];

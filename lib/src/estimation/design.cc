@@ -34,8 +34,9 @@ Eigen::Matrix<double, kNumParameters, kNumParameters> FisherInformation(
   const double weight_scale = WeightNormalization(set);
   for (int i = 0; i < set.size(); ++i) {
     const Observation& o = set.observations[i];
-    const PointingObservation p = MakePointingObservation(
-        o, sigma_rad, sigmas.range, sigmas.use_ranges, weight_scale, set.reference_sigma_of(i));
+    const PointingObservation p =
+        MakePointingObservation(o, sigma_rad, sigmas.range, sigmas.use_ranges, weight_scale,
+                                set.reference_sigma_of(i), set.reference_sigma_vertical_of(i));
     Eigen::Matrix<double, 3, kNumParameters> j = Eigen::Matrix<double, 3, kNumParameters>::Zero();
     int rows = 0;
     for (int k = 0; k < kNumParameters; ++k) {

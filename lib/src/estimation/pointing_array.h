@@ -3,7 +3,7 @@
 //   owned: every field stored (88 bytes an observation), filled with Emplace(); for samples,
 //     tests and benchmarks;
 //   a view of a set's observations (View()): only what the solver derives is stored (the
-//     gimbal trigonometry, 32 bytes, and the whitening scales, 16 bytes, once for all when every
+//     gimbal trigonometry, 32 bytes, and the whitening, 32 bytes, once for all when every
 //     observation has the same weight), the target, the laser range and the reference kind are
 //     read from the set's Observation, which must outlive the array. At 1e6 observations of one
 //     weight 32 MB of fresh memory instead of 88 (a fresh MB costs 1-2 ms on these VMs), the same
@@ -29,10 +29,12 @@ class PointingArray {
   explicit PointingArray(size_t n)
       : size_(n), owned_(std::make_unique<LargeArray<PointingObservation>>(n)) {}
   // The solver's view of every observation of `observations` (MakePointingObservation() with
-  // these arguments and reference_sigma[i], empty when every reference is exact:
-  // ObservationSet::reference_sigma), derived on up to num_threads threads.
+  // these arguments and reference_sigma[i], empty when every reference is exact, and
+  // reference_sigma_vertical[i], empty when isotropic: ObservationSet::reference_sigma and
+  // reference_sigma_vertical), derived on up to num_threads threads.
   static std::unique_ptr<PointingArray> View(const std::vector<Observation>& observations,
                                              const std::vector<double>& reference_sigma,
+                                             const std::vector<double>& reference_sigma_vertical,
                                              double sigma_rad, double sigma_range, bool use_range,
                                              double weight_scale, int num_threads);
   PointingArray(const PointingArray&) = delete;
@@ -44,13 +46,14 @@ class PointingArray {
     if (owned_) return (*owned_)[i];
     const Observation& o = (*observations_)[i];
     const Trig& d = (*trig_)[i];
-    const Scales& s = scales_ ? (*scales_)[i] : uniform_scales_;
+    const Whitening& s = scales_ ? (*scales_)[i] : uniform_scales_;
     PointingObservation p;
     for (int k = 0; k < 3; ++k) p.target_in_local[k] = o.target_in_local[k];
     p.cos_az = d.cos_az, p.sin_az = d.sin_az, p.cos_el = d.cos_el, p.sin_el = d.sin_el;
     p.has_range = use_range_ && o.has_gimbal_range();
     p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
-    p.angle_scale = s.angle_scale, p.range_scale = s.range_scale;
+    p.angle_scale = s.angle, p.range_scale = s.range;
+    p.el_ratio = s.el_ratio, p.range_from_el = s.range_from_el;
     p.reference_is_direction = o.reference_is_direction;
     return p;
   }
@@ -64,9 +67,6 @@ class PointingArray {
   struct Trig {
     double cos_az, sin_az, cos_el, sin_el;
   };
-  struct Scales {
-    double angle_scale, range_scale;
-  };
   PointingArray() = default;
 
   size_t size_ = 0;
@@ -74,8 +74,8 @@ class PointingArray {
   const std::vector<Observation>* observations_ = nullptr;
   std::unique_ptr<LargeArray<Trig>> trig_;
   // Per observation; null when every observation's are uniform_scales_.
-  std::unique_ptr<LargeArray<Scales>> scales_;
-  Scales uniform_scales_ = {0.0, 0.0};
+  std::unique_ptr<LargeArray<Whitening>> scales_;
+  Whitening uniform_scales_;
   bool use_range_ = false;
 };
 

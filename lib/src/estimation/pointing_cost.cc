@@ -310,6 +310,8 @@ int EvaluateTermsRows(const TermsPoint& at, const PointingObservation& o, double
     // Turning the reading by da turns the measured frame about z: r(a + da, p) = r(a, Rz(da) p).
     if (d_azimuth != nullptr) d_azimuth[k] = -g[k][0] * geo.p[1] + g[k][1] * geo.p[0];
   }
+  ApplyElevationWhitening(o, rows, 14, jacobian);
+  if (d_azimuth != nullptr) ApplyElevationWhitening(o, rows, 1, d_azimuth);
   return rows;
 }
 

@@ -146,9 +146,10 @@ struct FitOutcome {
 FitOutcome FitAndTest(const RefineOptions& options, const ObservationSet& set, PhaseTimer* timer) {
   const double weight_scale = WeightNormalization(set);  // one pass over the set, for both
   // The solver's view of the set (its trigonometry and scales; the rest read from the set).
-  const std::unique_ptr<PointingArray> view = PointingArray::View(
-      set.observations, set.reference_sigma, options.sigma_arcsec / kArcsecPerRad,
-      options.sigma_range, options.use_ranges, weight_scale, options.num_threads);
+  const std::unique_ptr<PointingArray> view =
+      PointingArray::View(set.observations, set.reference_sigma, set.reference_sigma_vertical,
+                          options.sigma_arcsec / kArcsecPerRad, options.sigma_range,
+                          options.use_ranges, weight_scale, options.num_threads);
   const PointingArray& obs = *view;
   timer->End("validation and setup");
 

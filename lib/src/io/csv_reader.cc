@@ -82,8 +82,10 @@ class Parser {
     MapColumns(fields, summary);
     CheckReferenceForm(fields);
     const size_t body = std::min(lines.position(), text_.size());
-    const size_t newlines = CountLines(0, body) + ParseAll(body, header_.line, &set.observations,
-                                                           &set.ids, &set.reference_sigma);
+    std::vector<double> sigmas;  // horizontal, vertical of each observation
+    const size_t newlines =
+        CountLines(0, body) + ParseAll(body, header_.line, &set.observations, &set.ids, &sigmas);
+    SplitSigmas(sigmas, &set);
     if (set.observations.empty())
       Fail(header_.line, 1, "no observations after the header", "add one line per observation");
     if (index_[kId] >= 0) CheckUniqueIds(set, 1);
@@ -190,12 +192,15 @@ class Parser {
                     "ref_az_deg,ref_el_deg[,ref_range_m] or ref_lat_deg,ref_lon_deg,ref_h_m");
     const bool any_local = index_[kRefAz] >= 0 || index_[kRefEl] >= 0 || index_[kRefRange] >= 0;
     const bool any_geo = index_[kRefLat] >= 0 || index_[kRefLon] >= 0 || index_[kRefH] >= 0;
-    for (Column c : {kRefSigmaH, kRefSigmaV})
-      if (index_[c] >= 0)
-        Fail(line_no, fields[index_[c]].column,
-             std::string("column '") + kColumnNames[c] +
-                 "': separate horizontal and vertical survey sigmas are not supported yet",
-             "give ref_sigma_m, one sigma per axis (isotropic): e.g. the larger of the two");
+    const bool hv = index_[kRefSigmaH] >= 0 || index_[kRefSigmaV] >= 0;
+    if (hv && index_[kRefSigma] >= 0)
+      Fail(line_no, fields[index_[kRefSigma]].column,
+           "both ref_sigma_m and ref_sigma_h_m/ref_sigma_v_m columns",
+           "give one form: ref_sigma_m (isotropic), or ref_sigma_h_m and ref_sigma_v_m");
+    if (hv)
+      header_.Require({"ref_sigma_h_m", "ref_sigma_v_m"}, lexer_,
+                      "separate survey sigmas are ref_sigma_h_m (per horizontal axis) and "
+                      "ref_sigma_v_m (vertical), together");
     if (any_local && any_geo)
       Fail(line_no, 1, "both local (ref_az_deg...) and geodetic (ref_lat_deg...) reference columns",
            "give one reference form only");
@@ -256,7 +261,8 @@ class Parser {
   // newlines after the header.
   int ParseAll(size_t body, int header_line, std::vector<Observation>* out, IdList* ids,
                std::vector<double>* sigmas) {
-    const bool with_sigmas = index_[kRefSigma] >= 0;
+    const bool with_sigmas =
+        index_[kRefSigma] >= 0 || index_[kRefSigmaH] >= 0 || index_[kRefSigmaV] >= 0;
     const size_t bytes = text_.size() - body;
     const int chunks = bytes > (size_t{1} << 22) ? std::max(1, options_.num_threads) : 1;
     std::vector<size_t> starts = {body};
@@ -277,7 +283,7 @@ class Parser {
     }
     internal::ReserveLarge(out, slot[parts], parts);
     out->resize(slot[parts]);
-    if (with_sigmas) sigmas->resize(slot[parts]);
+    if (with_sigmas) sigmas->resize(2 * slot[parts]);
     std::vector<size_t> parsed(parts, 0);
     // The first part's ids go straight into *ids, the others' into lists appended after; each
     // list has room for its lines' ids (at most its bytes, and kIdRoomPerLine a line: longer
@@ -298,7 +304,7 @@ class Parser {
       IdList* part = part_ids.empty() ? nullptr : k == 0 ? ids : &part_ids[k];
       parsed[k] =
           ParseBody(starts[k], starts[k + 1], lines_before[k], &lexer, out->data() + slot[k], part,
-                    with_sigmas ? sigmas->data() + slot[k] : nullptr, k == 0);
+                    with_sigmas ? sigmas->data() + 2 * slot[k] : nullptr, k == 0);
     });
     for (size_t k = 1; k < part_ids.size(); ++k) ids->Append(part_ids[k]);
     // Close the gaps left by comment lines.
@@ -307,20 +313,21 @@ class Parser {
       if (slot[k] != kept) {
         std::move(out->begin() + slot[k], out->begin() + slot[k] + parsed[k], out->begin() + kept);
         if (with_sigmas)
-          std::move(sigmas->begin() + slot[k], sigmas->begin() + slot[k] + parsed[k],
-                    sigmas->begin() + kept);
+          std::move(sigmas->begin() + 2 * slot[k], sigmas->begin() + 2 * (slot[k] + parsed[k]),
+                    sigmas->begin() + 2 * kept);
       }
       kept += parsed[k];
     }
     out->resize(kept);
-    if (with_sigmas) sigmas->resize(kept);
+    if (with_sigmas) sigmas->resize(2 * kept);
     int newlines = 0;
     for (const PartLines& c : counts) newlines += c.newlines;
     return newlines;
   }
 
   // Parses the lines of [begin, end) into out[0], out[1], ..., their ids into *ids and their
-  // reference sigmas into sigmas[0], ... (each when not null); returns how many.
+  // reference sigmas (horizontal, vertical) into sigmas[0, 1], ... (each when not null); returns
+  // how many.
   size_t ParseBody(size_t begin, size_t end, int lines_before, internal::CsvLexer* lexer,
                    Observation* out, IdList* ids, double* sigmas, bool report_progress) const {
     internal::ContentLines lines(text_.substr(begin, end - begin), *lexer, options_.max_line_bytes,
@@ -336,7 +343,7 @@ class Parser {
       header_.CheckFieldCount(fields, line, line_no, *lexer, kFieldCountHint);
       if (ids != nullptr) ids->push_back(fields[id_index_].text);
       ParseLine(fields, line_no, out + count);
-      if (sigmas != nullptr) sigmas[count] = ParseReferenceSigma(fields, line_no, out[count]);
+      if (sigmas != nullptr) ParseReferenceSigma(fields, line_no, out[count], sigmas + 2 * count);
       ++count;
     }
     return count;
@@ -408,24 +415,49 @@ class Parser {
     }
   }
 
-  // The survey sigma of the reference (ref_sigma_m; empty: exact), >= 0, of a position only.
-  double ParseReferenceSigma(const std::vector<Field>& fields, int line_no,
-                             const Observation& o) const {
-    const Field* f = Optional(fields, kRefSigma);
+  // The set's reference sigmas from the parsed pairs: horizontal (isotropic with ref_sigma_m),
+  // and vertical when the columns are ref_sigma_h_m and ref_sigma_v_m.
+  void SplitSigmas(const std::vector<double>& pairs, ObservationSet* set) const {
+    if (pairs.empty()) return;
+    const size_t n = pairs.size() / 2;
+    set->reference_sigma.resize(n);
+    for (size_t i = 0; i < n; ++i) set->reference_sigma[i] = pairs[2 * i];
+    if (index_[kRefSigma] >= 0) return;
+    set->reference_sigma_vertical.resize(n);
+    for (size_t i = 0; i < n; ++i) set->reference_sigma_vertical[i] = pairs[2 * i + 1];
+  }
+
+  // One survey sigma column's value (empty: 0, exact), >= 0, of a position only.
+  double SigmaCell(const std::vector<Field>& fields, int line_no, const Observation& o,
+                   Column c) const {
+    const Field* f = Optional(fields, c);
     if (f == nullptr) return 0.0;
-    const double sigma = Number(*f, line_no, kRefSigma);
+    const double sigma = Number(*f, line_no, c);
     if (!(sigma >= 0.0 && sigma <= lim::kMaxRange)) {
       char buf[160];
-      std::snprintf(buf, sizeof(buf), "column 'ref_sigma_m': %.10g must be >= 0 (and at most %g)",
-                    sigma, lim::kMaxRange);
+      std::snprintf(buf, sizeof(buf), "column '%s': %.10g must be >= 0 (and at most %g)",
+                    kColumnNames[c], sigma, lim::kMaxRange);
       Fail(line_no, f->column, buf,
            "the surveyed position's standard deviation per axis, in the length unit; leave the "
            "cell empty (or 0) for an exact target");
     }
     if (sigma > 0.0 && o.reference_is_direction)
-      Fail(line_no, f->column, "column 'ref_sigma_m': a direction (no ref_range_m) has no position",
-           "leave ref_sigma_m empty for a direction (a target at infinity)");
+      Fail(line_no, f->column,
+           std::string("column '") + kColumnNames[c] +
+               "': a direction (no ref_range_m) has no position",
+           "leave the survey sigmas empty for a direction (a target at infinity)");
     return sigma;
+  }
+
+  // The survey sigmas of the reference: out[0] horizontal, out[1] vertical (ref_sigma_m: both).
+  void ParseReferenceSigma(const std::vector<Field>& fields, int line_no, const Observation& o,
+                           double* out) const {
+    if (index_[kRefSigma] >= 0) {
+      out[0] = out[1] = SigmaCell(fields, line_no, o, kRefSigma);
+      return;
+    }
+    out[0] = SigmaCell(fields, line_no, o, kRefSigmaH);
+    out[1] = SigmaCell(fields, line_no, o, kRefSigmaV);
   }
 
   void ParseLocalReference(const std::vector<Field>& fields, int line_no, Observation* o) const {

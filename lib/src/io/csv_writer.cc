@@ -27,7 +27,8 @@ std::string FormatObservationsCsv(const ObservationSet& set, const CsvWriteOptio
   for (const Observation& o : set.observations) any_face2 = any_face2 || o.face == 2;
   out += any_face2 ? ",weight,face" : ",weight";
   const bool sigmas = set.HasReferenceSigma();
-  out += sigmas ? ",ref_sigma_m\n" : "\n";
+  const bool hv = sigmas && !set.reference_sigma_vertical.empty();
+  out += !sigmas ? "\n" : hv ? ",ref_sigma_h_m,ref_sigma_v_m\n" : ",ref_sigma_m\n";
   char buf[512];
   out.reserve(out.size() + set.observations.size() * 120);
   for (int i = 0; i < set.size(); ++i) {
@@ -62,10 +63,15 @@ std::string FormatObservationsCsv(const ObservationSet& set, const CsvWriteOptio
       std::snprintf(buf, sizeof(buf), ",%.10g", o.weight);
     }
     out += buf;
-    if (sigmas) {
+    if (sigmas && o.reference_is_direction) {
+      out += hv ? ",," : ",";  // a direction's cells are empty
+    } else if (sigmas) {
       std::snprintf(buf, sizeof(buf), ",%.10g", set.reference_sigma_of(i));
-      if (o.reference_is_direction) buf[1] = '\0';  // a direction's cell is empty
       out += buf;
+      if (hv) {
+        std::snprintf(buf, sizeof(buf), ",%.10g", set.reference_sigma_vertical_of(i));
+        out += buf;
+      }
     }
     out += '\n';
   }

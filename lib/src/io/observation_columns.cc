@@ -28,7 +28,17 @@ class ColumnReader {
     for (size_t i = 0; i < n_; ++i) Row(i, &set.observations[i]);
     if (!c_.ref_sigma_m.empty()) {
       set.reference_sigma.resize(n_);
-      for (size_t i = 0; i < n_; ++i) set.reference_sigma[i] = Sigma(i, set.observations[i]);
+      for (size_t i = 0; i < n_; ++i)
+        set.reference_sigma[i] = Sigma(i, "ref_sigma_m", c_.ref_sigma_m, set.observations[i]);
+    }
+    if (!c_.ref_sigma_h_m.empty()) {
+      set.reference_sigma.resize(n_);
+      set.reference_sigma_vertical.resize(n_);
+      for (size_t i = 0; i < n_; ++i) {
+        set.reference_sigma[i] = Sigma(i, "ref_sigma_h_m", c_.ref_sigma_h_m, set.observations[i]);
+        set.reference_sigma_vertical[i] =
+            Sigma(i, "ref_sigma_v_m", c_.ref_sigma_v_m, set.observations[i]);
+      }
     }
     for (const std::string& id : c_.id) set.ids.push_back(id);  // none without an id column
     // Ids are unique, as in the CSV (cross-validation and --exclude name observations by them).
@@ -71,10 +81,18 @@ class ColumnReader {
                            {&c_.ref_lon_deg, "ref_lon_deg"},
                            {&c_.ref_h_m, "ref_h_m"},
                            {&c_.weight, "weight"},
-                           {&c_.ref_sigma_m, "ref_sigma_m"}})
+                           {&c_.ref_sigma_m, "ref_sigma_m"},
+                           {&c_.ref_sigma_h_m, "ref_sigma_h_m"},
+                           {&c_.ref_sigma_v_m, "ref_sigma_v_m"}})
       CheckLength(*v, name, false);
     CheckLength(c_.face, "face", false);
     CheckLength(c_.id, "id", false);
+    if (c_.ref_sigma_h_m.empty() != c_.ref_sigma_v_m.empty())
+      throw Error(o_.source_name + ": ref_sigma_h_m and ref_sigma_v_m go together",
+                  "give both (per horizontal axis, vertical), or ref_sigma_m");
+    if (!c_.ref_sigma_m.empty() && !c_.ref_sigma_h_m.empty())
+      throw Error(o_.source_name + ": both ref_sigma_m and ref_sigma_h_m/ref_sigma_v_m",
+                  "give one form");
     const bool local = !c_.ref_az_deg.empty() || !c_.ref_el_deg.empty();
     geodetic_ = !c_.ref_lat_deg.empty() || !c_.ref_lon_deg.empty() || !c_.ref_h_m.empty();
     const char* hint =
@@ -128,14 +146,15 @@ class ColumnReader {
     }
   }
 
-  // The reference's survey sigma (NaN: exact, as 0), of a position only.
-  double Sigma(size_t i, const Observation& o) const {
-    const double v = c_.ref_sigma_m[i];
+  // A survey sigma column's value (NaN: exact, as 0), of a position only.
+  double Sigma(size_t i, const char* column, const std::vector<double>& values,
+               const Observation& o) const {
+    const double v = values[i];
     if (std::isnan(v)) return 0.0;
-    In(i, "ref_sigma_m", v, 0.0, lim::kMaxRange,
+    In(i, column, v, 0.0, lim::kMaxRange,
        "the surveyed position's standard deviation per axis, >= 0 (NaN or 0: exact)");
     if (v > 0.0 && o.reference_is_direction)
-      Fail(i, "ref_sigma_m", "a direction (no ref_range_m) has no position",
+      Fail(i, column, "a direction (no ref_range_m) has no position",
            "give NaN or 0 for a direction");
     return v;
   }

@@ -57,12 +57,22 @@ ObservationSet ObservationSet::Subset(const std::vector<char>& keep) const {
     for (size_t i = 0; i < observations.size(); ++i)
       if (keep[i]) part.reference_sigma.push_back(reference_sigma_of(i));
   }
+  if (!reference_sigma_vertical.empty())
+    for (size_t i = 0; i < observations.size(); ++i)
+      if (keep[i]) part.reference_sigma_vertical.push_back(reference_sigma_vertical_of(i));
   return part;
 }
 
-void ObservationSet::Add(const Observation& o, std::string_view id, double sigma) {
+void ObservationSet::Add(const Observation& o, std::string_view id, double sigma,
+                         double vertical) {
+  const bool separate = !std::isnan(vertical) && vertical != sigma;
+  if (separate || !reference_sigma_vertical.empty()) {
+    for (size_t i = reference_sigma_vertical.size(); i < observations.size(); ++i)
+      reference_sigma_vertical.push_back(reference_sigma_of(i));
+    reference_sigma_vertical.push_back(std::isnan(vertical) ? sigma : vertical);
+  }
   observations.push_back(o);
-  if (sigma != 0.0 || !reference_sigma.empty()) {
+  if (sigma != 0.0 || separate || !reference_sigma.empty()) {
     reference_sigma.resize(observations.size() - 1, 0.0);
     reference_sigma.push_back(sigma);
   }
@@ -72,8 +82,9 @@ void ObservationSet::Add(const Observation& o, std::string_view id, double sigma
 }
 
 bool ObservationSet::HasReferenceSigma() const {
-  return std::any_of(reference_sigma.begin(), reference_sigma.end(),
-                     [](double s) { return s != 0.0; });
+  const auto nonzero = [](double s) { return s != 0.0; };
+  return std::any_of(reference_sigma.begin(), reference_sigma.end(), nonzero) ||
+         std::any_of(reference_sigma_vertical.begin(), reference_sigma_vertical.end(), nonzero);
 }
 
 std::string DescribeObservation(const ObservationSet& set, int index) {
@@ -93,6 +104,13 @@ void ValidateObservations(const ObservationSet& set) {
                 std::to_string(set.reference_sigma.size()) + " reference sigmas for " +
                     std::to_string(set.size()) + " observations",
                 "give one per observation (0 for an exact reference), or none");
+  if (!set.reference_sigma_vertical.empty() &&
+      set.reference_sigma_vertical.size() != set.observations.size())
+    throw Error(SourceLocation{set.source_name, 0, 0},
+                std::to_string(set.reference_sigma_vertical.size()) +
+                    " vertical reference sigmas for " + std::to_string(set.size()) +
+                    " observations",
+                "give one per observation, or none");
   for (int i = 0; i < set.size(); ++i) {
     const Observation& o = set.observations[i];
     auto where = [&] { return SourceLocation{set.source_name, o.source_line, 0}; };
@@ -129,11 +147,12 @@ void ValidateObservations(const ObservationSet& set) {
       fail("reference target is at the station itself (zero distance)",
            "a reference target must be away from the station");
     }
-    const double sigma = set.reference_sigma_of(i);
-    if (!(std::isfinite(sigma) && sigma >= 0.0 && sigma <= limits::kMaxRange))
-      fail("reference sigma must be a finite number >= 0",
-           "give the surveyed position's standard deviation per axis, 0 for an exact target");
-    if (sigma != 0.0 && o.reference_is_direction)
+    const double sigma = set.reference_sigma_of(i), vertical = set.reference_sigma_vertical_of(i);
+    for (double s : {sigma, vertical})
+      if (!(std::isfinite(s) && s >= 0.0 && s <= limits::kMaxRange))
+        fail("reference sigma must be a finite number >= 0",
+             "give the surveyed position's standard deviation per axis, 0 for an exact target");
+    if ((sigma != 0.0 || vertical != 0.0) && o.reference_is_direction)
       fail("a direction reference has a survey sigma (a length)",
            "leave ref_sigma_m empty for a direction (a target at infinity)");
   }

@@ -66,6 +66,10 @@ struct PointingObservation {
   // Whitening: residuals are multiplied by these (sqrt(weight) / sigma).
   double angle_scale = 1.0;  // 1/rad
   double range_scale = 1.0;  // 1/length
+  // With a reference of separate horizontal and vertical survey sigmas (WhiteningOf()): the
+  // elevation's scale is angle_scale el_ratio, and the whitened range loses range_from_el times
+  // the whitened elevation (1 and 0 otherwise; ApplyElevationWhitening()).
+  double el_ratio = 1.0, range_from_el = 0.0;
   bool reference_is_direction = false;
   bool has_range = false;
 
@@ -77,48 +81,92 @@ struct PointingObservation {
   }
 };
 
-// The whitening scales of an observation of weight w: sqrt(w * weight_scale) / sigma, for its
-// angles (sigma_rad) and its range (sigma_range). A reference position surveyed with
-// `reference_sigma` per axis (isotropic, the length unit; ObservationSet::reference_sigma) is a
+// The whitening of an observation (PointingObservation's angle_scale, el_ratio, range_scale,
+// range_from_el).
+struct Whitening {
+  double angle = 1.0, el_ratio = 1.0, range = 1.0, range_from_el = 0.0;
+};
+
+// The whitening of an observation of weight w: sqrt(w * weight_scale) / sigma, for its angles
+// (sigma_rad) and its range (sigma_range). A reference position surveyed with sigma_h per
+// horizontal axis and sigma_v vertically (the length unit; ObservationSet::reference_sigma) is a
 // parameter of the errors-in-variables model with its prior; observed once, it is eliminated
-// exactly (at the linearisation, as the Schur complement of its block would): its error moves the
-// direction by reference_sigma / rho on each axis of the sky and the range by reference_sigma,
-// independently (isotropic), so the scales are 1 / sqrt(sigma^2 / w' + its share), rho the laser
-// range when measured (the distance to the gimbal), else the reference's distance from the local
-// origin (which the gimbal is at up to its offset T).
-inline void WhiteningScales(const Observation& o, double sigma_rad, double sigma_range,
-                            double weight_scale, double reference_sigma, double* angle_scale,
-                            double* range_scale) {
+// exactly (at the linearisation, as the Schur complement of its block would be): its error adds
+// its covariance projected on the sky and on the line of sight, at the reference's elevation E
+// from the local origin and distance rho (the laser range when measured, the distance to the
+// gimbal; else the reference's distance from the local origin, which the gimbal is at up to T):
+//   azimuth sigma_h^2 / rho^2, elevation (sigma_h^2 sin^2 E + sigma_v^2 cos^2 E) / rho^2,
+//   range sigma_h^2 cos^2 E + sigma_v^2 sin^2 E, elevation-range (sigma_v^2 - sigma_h^2) sin E
+//   cos E / rho;
+// the elevation and the range are whitened together (their 2 x 2 Cholesky factor): the whitened
+// range is range_scale r_range - range_from_el w_el. Isotropic (sigma_h = sigma_v) nothing is
+// correlated and both angles share one scale.
+inline Whitening WhiteningOf(const Observation& o, double sigma_rad, double sigma_range,
+                             double weight_scale, double sigma_h, double sigma_v) {
+  Whitening out;
   const double w = o.weight * weight_scale;
   const double sw = std::sqrt(w);
-  if (!(reference_sigma > 0.0) || o.reference_is_direction || w == 0.0) {
-    *angle_scale = sw / sigma_rad;  // bit for bit the scales of an exact reference
-    *range_scale = sw / sigma_range;
-    return;
+  if (!(sigma_h > 0.0 || sigma_v > 0.0) || o.reference_is_direction || w == 0.0) {
+    out.angle = sw / sigma_rad;  // bit for bit the scales of an exact reference
+    out.range = sw / sigma_range;
+    return out;
   }
   const double rho = o.has_gimbal_range() ? o.gimbal_range : o.target_in_local.norm();
-  const double angle = reference_sigma / rho;
-  *angle_scale = 1.0 / std::sqrt(sigma_rad * sigma_rad / w + angle * angle);
-  *range_scale = 1.0 / std::sqrt(sigma_range * sigma_range / w + reference_sigma * reference_sigma);
+  const double angle = sigma_h / rho;
+  const double angle_variance = sigma_rad * sigma_rad / w,
+               range_variance = sigma_range * sigma_range / w;
+  out.angle = 1.0 / std::sqrt(angle_variance + angle * angle);
+  if (sigma_h == sigma_v) {
+    out.range = 1.0 / std::sqrt(range_variance + sigma_h * sigma_h);
+    return out;
+  }
+  const Eigen::Vector3d& x = o.target_in_local;
+  const double sin_e = x.z() / x.norm(), cos_e = std::hypot(x.x(), x.y()) / x.norm();
+  const double hh = sigma_h * sigma_h, vv = sigma_v * sigma_v;
+  const double el_variance =
+      angle_variance + (hh * sin_e * sin_e + vv * cos_e * cos_e) / (rho * rho);
+  const double a = std::sqrt(el_variance);
+  out.el_ratio = 1.0 / a / out.angle;
+  const double b = (vv - hh) * sin_e * cos_e / rho / a;  // the elevation-range covariance / a
+  const double c = std::sqrt(range_variance + hh * cos_e * cos_e + vv * sin_e * sin_e - b * b);
+  out.range = 1.0 / c;
+  out.range_from_el = b / c;
+  return out;
 }
 
 // The solver's view of an observation: sigma_rad the angle standard deviation (radians),
 // sigma_range that of a laser range; the laser range is used when `use_range` and measured. The
-// weight is o.weight * weight_scale (WeightNormalization(), observations.h); `reference_sigma`
-// that of its reference's survey (WhiteningScales()).
+// weight is o.weight * weight_scale (WeightNormalization(), observations.h); the reference's
+// survey sigmas (WhiteningOf()): horizontal, and vertical (negative: the horizontal).
 inline PointingObservation MakePointingObservation(const Observation& o, double sigma_rad,
                                                    double sigma_range, bool use_range,
                                                    double weight_scale = 1.0,
-                                                   double reference_sigma = 0.0) {
+                                                   double reference_sigma = 0.0,
+                                                   double reference_sigma_vertical = -1.0) {
   PointingObservation p;
   for (int k = 0; k < 3; ++k) p.target_in_local[k] = o.target_in_local[k];
   p.reference_is_direction = o.reference_is_direction;
   p.SetGimbalAngles(DegToRad(o.gimbal_az_deg), DegToRad(o.gimbal_el_deg));
   p.has_range = use_range && o.has_gimbal_range();
   p.gimbal_range = p.has_range ? o.gimbal_range : 0.0;
-  WhiteningScales(o, sigma_rad, sigma_range, weight_scale, reference_sigma, &p.angle_scale,
-                  &p.range_scale);
+  const Whitening w =
+      WhiteningOf(o, sigma_rad, sigma_range, weight_scale, reference_sigma,
+                  reference_sigma_vertical < 0.0 ? reference_sigma : reference_sigma_vertical);
+  p.angle_scale = w.angle, p.range_scale = w.range;
+  p.el_ratio = w.el_ratio, p.range_from_el = w.range_from_el;
   return p;
+}
+
+// The whitening of the elevation and the range of a reference with separate horizontal and
+// vertical survey sigmas (PointingObservation::el_ratio, range_from_el) on `rows` rows of
+// `width` values (the residuals: width 1; Jacobian rows: their width), whose angles were
+// whitened by angle_scale: row 1 times el_ratio, then row 2 less range_from_el times row 1.
+template <typename T>
+void ApplyElevationWhitening(const PointingObservation& o, int rows, int width, T* values) {
+  if (o.el_ratio == 1.0 && o.range_from_el == 0.0) return;
+  for (int c = 0; c < width; ++c) values[width + c] *= o.el_ratio;
+  if (rows < 3) return;
+  for (int c = 0; c < width; ++c) values[2 * width + c] -= o.range_from_el * values[width + c];
 }
 
 // The predicted gimbal-frame point of an observation (eq. 7): p = R^T X - T, or R^T X for a
@@ -150,6 +198,7 @@ void GnomonicResiduals(const PointingObservation& o, const T* p, const T* m, con
   if (o.has_range && !o.reference_is_direction) {
     residuals[2] = (sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) - true_range) * o.range_scale;
   }
+  ApplyElevationWhitening(o, (o.has_range && !o.reference_is_direction) ? 3 : 2, 1, residuals);
 }
 
 // Number of residuals of an observation: 2 angles, plus the range when measured (and the
@@ -301,6 +350,7 @@ inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
     norm = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
     residuals[2] = (norm - o.gimbal_range) * o.range_scale;
   }
+  ApplyElevationWhitening(o, range ? 3 : 2, 1, residuals);
   if (jacobian == nullptr) return range ? 3 : 2;
 
   double g[3][3];
@@ -318,6 +368,7 @@ inline int EvaluatePointingResidualsAnalytic(const PointingObservation& o,
   jacobian[7] = -s * pa * pe / (pa * pa + pm * pm);
   jacobian[8 + 7] = -s;
   if (range) jacobian[16 + 7] = 0.0;  // the range does not depend on d
+  ApplyElevationWhitening(o, rows, 8, jacobian);
   return rows;
 }
 
@@ -374,10 +425,14 @@ inline int EvaluateTermsResiduals(const PointingObservation& o, const double* q,
   residuals[0] = internal::SmallAngleAtan2(g.pa, g.pm) * o.angle_scale;
   residuals[1] = internal::SmallAngleAtan2(g.pe, g.pm) * o.angle_scale;
   g.norm = 0.0;
-  if (!o.has_range || o.reference_is_direction) return 2;
+  if (!o.has_range || o.reference_is_direction) {
+    ApplyElevationWhitening(o, 2, 1, residuals);
+    return 2;
+  }
   g.norm = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
   const double true_range = o.gimbal_range * (1.0 + range_terms[1]) + range_terms[0];
   residuals[2] = (g.norm - true_range) * o.range_scale;
+  ApplyElevationWhitening(o, 3, 1, residuals);
   return 3;
 }
 

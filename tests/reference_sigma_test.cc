@@ -8,6 +8,8 @@
 #include <cmath>
 #include <random>
 
+#include "eocal/csv_reader.h"
+#include "eocal/csv_writer.h"
 #include "eocal/refine.h"
 #include "eocal/simulate.h"
 
@@ -246,6 +248,26 @@ TEST(ReferenceSigma, AMisSurveyedTargetIsTheOutlier) {
   ASSERT_EQ(summary.num_outliers, 1) << summary.FullReport();
   ASSERT_EQ(result.residuals.size(), survey.observations.observations.size());
   EXPECT_TRUE(result.residuals[9].outlier);
+}
+
+// The CSV writer writes what the reader reads: ref_sigma_m, or ref_sigma_h_m and ref_sigma_v_m.
+TEST(ReferenceSigma, CsvRoundTrip) {
+  for (bool separate : {false, true}) {
+    SimulatedSurvey survey = SurveyedTargets(0.02, 3);
+    if (separate) survey.observations.reference_sigma_vertical.assign(40, 0.05);
+    survey.observations.reference_sigma[7] = 0.0;  // one exact target
+    const std::string text = FormatObservationsCsv(survey.observations, CsvWriteOptions());
+    EXPECT_NE(text.find(separate ? ",ref_sigma_h_m,ref_sigma_v_m\n" : ",ref_sigma_m\n"),
+              std::string::npos);
+    const ObservationSet back = ParseObservationsCsv(text, "s.csv", CsvReadOptions());
+    ASSERT_EQ(back.reference_sigma.size(), 40u);
+    for (int i = 0; i < 40; ++i) {
+      EXPECT_EQ(back.reference_sigma_of(i), survey.observations.reference_sigma_of(i));
+      EXPECT_EQ(back.reference_sigma_vertical_of(i),
+                survey.observations.reference_sigma_vertical_of(i));
+    }
+    EXPECT_EQ(back.reference_sigma_vertical.empty(), !separate);
+  }
 }
 
 TEST(ReferenceSigma, SubsetAndAddKeepEachObservationsSigma) {

@@ -152,28 +152,34 @@ TEST(ReferenceSigma, ZeroSigmasGiveTheExactReferencesFitBitForBit) {
   EXPECT_EQ(sa.final_cost, sb.final_cost);
 }
 
+// Refines `set` and expects the joint problem's solution, within `estimate_tolerance` of each
+// parameter's sigma, and its sigmas, within `sigma_tolerance` relative.
+void ExpectTheJointSolution(const ObservationSet& set, const RefineOptions& options,
+                            double estimate_tolerance, double sigma_tolerance,
+                            const std::string& what) {
+  RefineResult result;
+  RefineSummary summary;
+  Refine(options, set, &result, &summary);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
+  Eigen::Matrix<double, 7, 1> theta;
+  Eigen::Matrix<double, 7, 7> covariance;
+  SolveJoint(set, result.calibration, 2.0 / 3600 * kDegToRad, 0.005, &theta, &covariance);
+  const Eigen::Matrix<double, 7, 1> ours = result.calibration.ParameterVector();
+  for (int k = 0; k < kNumParameters; ++k) {
+    const double sigma = std::sqrt(covariance(k, k));
+    EXPECT_NEAR(ours[k], theta[k], estimate_tolerance * sigma) << ParameterName(k) << what;
+    EXPECT_NEAR(std::sqrt(result.covariance(k, k)) / sigma, 1.0, sigma_tolerance)
+        << ParameterName(k) << what;
+  }
+}
+
 // The marginalised fit is the joint problem's solution (to a small fraction of a sigma: the
 // marginalisation is exact at the linearisation, with the distance taken from the laser range),
 // with its covariance.
 TEST(ReferenceSigma, EqualsTheJointProblemWithTargetsAsParameters) {
-  for (std::uint64_t seed : {1, 2, 3}) {
-    const SimulatedSurvey survey = SurveyedTargets(0.03, seed);
-    RefineResult result;
-    RefineSummary summary;
-    Refine(PlainOptions(), survey.observations, &result, &summary);
-    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
-    Eigen::Matrix<double, 7, 1> theta;
-    Eigen::Matrix<double, 7, 7> covariance;
-    SolveJoint(survey.observations, result.calibration, 2.0 / 3600 * kDegToRad, 0.005, &theta,
-               &covariance);
-    const Eigen::Matrix<double, 7, 1> ours = result.calibration.ParameterVector();
-    for (int k = 0; k < kNumParameters; ++k) {
-      const double sigma = std::sqrt(covariance(k, k));
-      EXPECT_NEAR(ours[k], theta[k], 0.02 * sigma) << ParameterName(k) << " seed " << seed;
-      EXPECT_NEAR(std::sqrt(result.covariance(k, k)) / sigma, 1.0, 0.02)
-          << ParameterName(k) << " seed " << seed;
-    }
-  }
+  for (std::uint64_t seed : {1, 2, 3})
+    ExpectTheJointSolution(SurveyedTargets(0.03, seed).observations, PlainOptions(), 0.02, 0.02,
+                           " seed " + std::to_string(seed));
 }
 
 // Separate horizontal and vertical survey sigmas (the elevation and the range then correlate):
@@ -202,24 +208,10 @@ TEST(ReferenceSigma, SeparateHorizontalAndVerticalSigmasEqualTheJointProblem) {
     }
     RefineOptions options = PlainOptions();
     options.max_translation_sigma_in_range_sigmas = 100.0;  // angles only: tz is 3 range sigmas
-    RefineResult result;
-    RefineSummary summary;
-    Refine(options, survey.observations, &result, &summary);
-    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.FullReport();
-    Eigen::Matrix<double, 7, 1> theta;
-    Eigen::Matrix<double, 7, 7> covariance;
-    SolveJoint(survey.observations, result.calibration, 2.0 / 3600 * kDegToRad, 0.005, &theta,
-               &covariance);
-    const Eigen::Matrix<double, 7, 1> ours = result.calibration.ParameterVector();
-    for (int k = 0; k < kNumParameters; ++k) {
-      const double sigma = std::sqrt(covariance(k, k));
-      // Angles only the targets are 15-120 m away: the distance from the local origin stands for
-      // the distance from the gimbal (0.4 m off), a few 1e-2 sigma.
-      EXPECT_NEAR(ours[k], theta[k], (ranges ? 0.03 : 0.06) * sigma)
-          << ParameterName(k) << " ranges " << ranges;
-      EXPECT_NEAR(std::sqrt(result.covariance(k, k)) / sigma, 1.0, 0.03)
-          << ParameterName(k) << " ranges " << ranges;
-    }
+    // Angles only the targets are 15-120 m away: the distance from the local origin stands for
+    // the distance from the gimbal (0.4 m off), a few 1e-2 sigma.
+    ExpectTheJointSolution(survey.observations, options, ranges ? 0.03 : 0.06, 0.03,
+                           ranges ? " with ranges" : " angles only");
   }
 }
 

@@ -1,12 +1,9 @@
 // The network adjustment (network.h): what determines the network, the initial values (each
-// tracker from its known targets, each unknown target by intersection), the Ceres problem with
-// the targets eliminated first, and the covariance marginal over the targets.
+// tracker from its known targets, each unknown target by intersection), the solve (eocal's own,
+// network_schur.cc, or the Ceres baseline, network_solve.cc) and the covariance marginal over
+// the targets.
 #include "eocal/network.h"
 
-#include <ceres/ceres.h>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <chrono>
 #include <memory>
 
@@ -23,19 +20,22 @@ Eigen::Vector3d PointInLocal(const NetworkTracker& tracker, const Eigen::Vector3
   return tracker.local_from_site * (site - tracker.nominal_in_site);
 }
 
-PointingObservation SolverObservation(const Network& network, const NetworkObservation& o) {
-  const NetworkTracker& tracker = network.trackers[o.tracker];
+PointingObservation ReadingObservation(const NetworkTracker& tracker, double gimbal_az_deg,
+                                       double gimbal_el_deg, double gimbal_range, double weight) {
   Observation reading;
-  reading.gimbal_az_deg = o.gimbal_az_deg;
-  reading.gimbal_el_deg = o.gimbal_el_deg;
-  reading.gimbal_range = o.gimbal_range;
-  reading.weight = o.weight;
+  reading.gimbal_az_deg = gimbal_az_deg;
+  reading.gimbal_el_deg = gimbal_el_deg;
+  reading.gimbal_range = gimbal_range;
+  reading.weight = weight;
   reading.target_in_local = Eigen::Vector3d(1, 0, 0);  // the target is a parameter
   return MakePointingObservation(reading, tracker.sigma_arcsec / kArcsecPerRad, tracker.sigma_range,
                                  true);
 }
 
-Eigen::Matrix<double, 7, 1> ThetaOf(const Calibration& c) { return c.ParameterVector(); }
+PointingObservation SolverObservation(const Network& network, const NetworkObservation& o) {
+  return ReadingObservation(network.trackers[o.tracker], o.gimbal_az_deg, o.gimbal_el_deg,
+                            o.gimbal_range, o.weight);
+}
 
 Calibration CalibrationOf(const Eigen::Matrix<double, 7, 1>& theta, AzimuthConvention convention) {
   return Calibration::FromParameters({theta[0], theta[1], theta[2]}, theta.segment<3>(3), theta[6],
@@ -49,12 +49,10 @@ namespace {
 using internal::TargetBlock;
 using Theta = Eigen::Matrix<double, 7, 1>;
 
-// An unknown target's first position (internal::InitialPoint()) from its observations.
-Eigen::Vector3d IntersectRays(const Network& network, const std::vector<Theta>& theta,
+// An unknown target's first position (internal::InitialPoint()) from its observations, with
+// the trackers' initial calibrations.
+Eigen::Vector3d IntersectRays(const Network& network, const std::vector<Calibration>& calibrations,
                               const std::vector<int>& observations) {
-  std::vector<Calibration> calibrations;
-  for (size_t k = 0; k < theta.size(); ++k)
-    calibrations.push_back(internal::CalibrationOf(theta[k], network.trackers[k].convention));
   std::vector<NetworkReading> readings;
   for (int i : observations) {
     const NetworkObservation& o = network.observations[i];
@@ -100,7 +98,7 @@ std::vector<Theta> InitialTrackers(const Network& network, const NetworkOptions&
                       "': no initial calibration from its known targets (" + summary.termination +
                       ")",
                   "give it at least 3 well-spread known targets");
-    theta.push_back(internal::ThetaOf(result.calibration));
+    theta.push_back(result.calibration.ParameterVector());
   }
   return theta;
 }
@@ -112,11 +110,14 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
   const internal::NetworkLayout layout = internal::CheckNetworkDetermined(network);
   std::vector<Theta> theta = InitialTrackers(network, options);
   const auto t_init = std::chrono::steady_clock::now();
+  std::vector<Calibration> calibrations;
+  for (size_t k = 0; k < theta.size(); ++k)
+    calibrations.push_back(internal::CalibrationOf(theta[k], network.trackers[k].convention));
   std::vector<TargetBlock> targets(network.targets.size());
   for (size_t j = 0; j < targets.size(); ++j) {
     const NetworkTarget& t = network.targets[j];
     targets[j].position =
-        t.known ? t.surveyed_in_site : IntersectRays(network, theta, layout.of_target[j]);
+        t.known ? t.surveyed_in_site : IntersectRays(network, calibrations, layout.of_target[j]);
   }
   NetworkResult result;
   const std::vector<PointingObservation> observations =
@@ -128,8 +129,8 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
     internal::SolveNetworkSchur(network, options, layout, observations, &theta, &targets, &buffer,
                                 &result);
   const auto t_solve = std::chrono::steady_clock::now();
-  internal::NetworkCovariance(network, layout, observations, theta, targets, options.num_threads,
-                              &buffer, &result);
+  internal::NetworkCovariance(network, options, layout, observations, theta, targets, &buffer,
+                              &result);
   result.initial_seconds = std::chrono::duration<double>(t_init - start).count();
   result.solve_seconds = std::chrono::duration<double>(t_solve - t_init).count();
   result.covariance_seconds =

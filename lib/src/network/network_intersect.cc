@@ -1,14 +1,15 @@
 // Locating a target with an adjusted network (network.h): Gauss-Newton on its position with
-// the trackers' calibrations held, then the covariance of the readings' noise and of the
-// calibrations (dX/dtheta = -N^-1 J_X^T J_theta, C = N^-1 + G C_theta G^T).
+// the trackers' calibrations held (each reading linearised as the adjustment does), then the
+// covariance of the readings' noise and of the calibrations (dX/dtheta = -N^-1 J_X^T J_theta, C =
+// N^-1 + G C_theta G^T).
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
-#include <memory>
 #include <set>
 
 #include "eocal/angles.h"
 #include "eocal/error.h"
 #include "network/network_internal.h"
+#include "network/network_schur.h"
 
 namespace eocal {
 
@@ -28,16 +29,6 @@ NetworkCalibration NetworkCalibrationOf(const Network& network, const NetworkRes
 }
 
 namespace internal {
-
-PointingObservation ReadingObservation(const NetworkTracker& tracker, const NetworkReading& r) {
-  Observation reading;
-  reading.gimbal_az_deg = r.gimbal_az_deg;
-  reading.gimbal_el_deg = r.gimbal_el_deg;
-  reading.gimbal_range = r.gimbal_range;
-  reading.target_in_local = Eigen::Vector3d(1, 0, 0);  // the target is the unknown
-  return MakePointingObservation(reading, tracker.sigma_arcsec / kArcsecPerRad, tracker.sigma_range,
-                                 true);
-}
 
 Eigen::Vector3d InitialPoint(const std::vector<NetworkTracker>& trackers,
                              const std::vector<Calibration>& calibrations,
@@ -79,8 +70,9 @@ struct Linearisation {
   Eigen::VectorXd r;
 };
 
-Linearisation Linearise(const NetworkCalibration& n, const std::vector<NetworkReading>& readings,
-                        const Eigen::Vector3d& x) {
+Linearisation Linearise(const NetworkCalibration& n,
+                        const std::vector<internal::TrackerFrame>& frames,
+                        const std::vector<NetworkReading>& readings, const Eigen::Vector3d& x) {
   const int nt = static_cast<int>(n.trackers.size());
   int rows = 0;
   for (const NetworkReading& r : readings) rows += std::isfinite(r.gimbal_range) ? 3 : 2;
@@ -88,21 +80,17 @@ Linearisation Linearise(const NetworkCalibration& n, const std::vector<NetworkRe
                   Eigen::VectorXd::Zero(rows)};
   int row = 0;
   for (const NetworkReading& r : readings) {
-    const NetworkTracker& tracker = n.trackers[r.tracker];
-    std::unique_ptr<ceres::CostFunction> cost(
-        internal::MakeReadingCost(tracker, internal::ReadingObservation(tracker, r)));
-    const Eigen::Matrix<double, 7, 1> theta = internal::ThetaOf(n.calibrations[r.tracker]);
-    const int m = cost->num_residuals();
-    double res[3];
-    Eigen::Matrix<double, 3, 7, Eigen::RowMajor> jt;
-    Eigen::Matrix<double, 3, 3, Eigen::RowMajor> jx;
-    const double* params[2] = {theta.data(), x.data()};
-    double* jac[2] = {jt.data(), jx.data()};
-    cost->Evaluate(params, res, jac);
+    // The adjustment's own linearisation of a reading (network_schur.h).
+    internal::ReadingRows rr;
+    const int m = internal::LineariseReading(
+        frames[r.tracker],
+        internal::ReadingObservation(n.trackers[r.tracker], r.gimbal_az_deg, r.gimbal_el_deg,
+                                     r.gimbal_range, 1.0),
+        x, &rr, true);
     for (int i = 0; i < m; ++i) {
-      l.r[row + i] = res[i];
-      l.jx.row(row + i) = jx.row(i);
-      l.jt.block<1, 7>(row + i, 7 * r.tracker) = jt.row(i);
+      l.r[row + i] = rr.r[i];
+      for (int c = 0; c < 3; ++c) l.jx(row + i, c) = rr.jx[i][c];
+      for (int c = 0; c < 7; ++c) l.jt(row + i, 7 * r.tracker + c) = rr.jt[i][c];
     }
     row += m;
   }
@@ -126,14 +114,17 @@ Intersection IntersectReadings(const NetworkCalibration& n,
     throw Error("one tracker without a laser range sees a direction, not a point",
                 "give the readings of a second tracker, or a laser range");
   Eigen::Vector3d x = internal::InitialPoint(n.trackers, n.calibrations, readings);
+  std::vector<internal::TrackerFrame> frames;
+  for (size_t k = 0; k < n.trackers.size(); ++k)
+    frames.push_back(internal::FrameOf(n.trackers[k], n.calibrations[k].ParameterVector()));
   Linearisation l;
   for (int iteration = 0; iteration < 20; ++iteration) {
-    l = Linearise(n, readings, x);
+    l = Linearise(n, frames, readings, x);
     const Eigen::Vector3d step = (l.jx.transpose() * l.jx).ldlt().solve(-l.jx.transpose() * l.r);
     x += step;
     if (step.norm() < 1e-10 * (1.0 + x.norm())) break;
   }
-  l = Linearise(n, readings, x);
+  l = Linearise(n, frames, readings, x);
   Intersection out;
   out.position_in_site = x;
   const Eigen::Matrix3d n_inv = (l.jx.transpose() * l.jx).inverse();

@@ -100,8 +100,6 @@ namespace {
 
 constexpr int kBatch = 64;  // targets per rank update of the reduced system
 
-bool IsFreeTarget(const NetworkTarget& t) { return !t.known || t.sigma > 0.0; }
-
 // The per-thread sums of BuildSchurSystem(): the reduced system's lower triangle, the trackers'
 // diagonal (for the damping), the right side and the cost; and the batch of targets' rows
 // (Y stacked, c stacked) awaiting a rank update.
@@ -232,37 +230,14 @@ void BuildSchurSystem(const SchurProblem& p, const std::vector<TrackerFrame>& fr
   out->cost = sum.cost;
 }
 
-double NetworkCost(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
-                   const std::vector<TargetBlock>& x) {
-  const int targets = static_cast<int>(x.size());
-  const int chunks = NumChunks(targets, p.num_threads, 2000);
-  std::vector<double> cost(chunks, 0.0);
-  ParallelForChunks(targets, chunks, [&](int chunk, int begin, int end) {
-    for (int j = begin; j < end; ++j) {
-      const NetworkTarget& t = p.network->targets[j];
-      if (t.known && t.sigma > 0.0)
-        cost[chunk] += 0.5 * ((x[j].position - t.surveyed_in_site) / t.sigma).squaredNorm();
-      for (int i : p.layout->of_target[j]) {
-        ReadingRows rr;
-        LineariseReading(frames[p.network->observations[i].tracker], p.reading(i), x[j].position,
-                         &rr, false);
-        Weigh(p.loss, rr, &cost[chunk]);
-      }
-    }
-  });
-  double total = 0.0;
-  for (double c : cost) total += c;
-  return total;
-}
-
-namespace {
-
 std::vector<TrackerFrame> FramesOf(const Network& network, const std::vector<Theta>& theta) {
   std::vector<TrackerFrame> frames;
   for (size_t k = 0; k < theta.size(); ++k)
     frames.push_back(FrameOf(network.trackers[k], theta[k]));
   return frames;
 }
+
+namespace {
 
 // The step of every target from the trackers' step: d_x = -L^-T (c + Y d_theta).
 void BackSubstitute(const SchurProblem& p, const SchurSystem& sys, const Eigen::VectorXd& d_theta,
@@ -280,8 +255,6 @@ void BackSubstitute(const SchurProblem& p, const SchurSystem& sys, const Eigen::
   });
 }
 
-}  // namespace
-
 // Whether a step of the trackers' parameters is below 1e-3 of each one's sigma (from the damped
 // reduced system: the a priori sigma to within the damping): the remaining error is well below
 // what the data determine.
@@ -292,6 +265,8 @@ bool StepIsNegligible(const SchurSystem& sys, const Eigen::VectorXd& d_theta) {
     if (std::abs(d_theta[k]) > 1e-3 * std::sqrt(std::max(sigma[k], 0.0))) return false;
   return true;
 }
+
+}  // namespace
 
 std::vector<PointingObservation> SolverObservations(const Network& network, int num_threads) {
   std::vector<PointingObservation> out(network.observations.size());

@@ -68,9 +68,9 @@ std::vector<PointingObservation> SolverObservations(const Network& network, int 
 // naming a target whose block is singular.
 void BuildSchurSystem(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
                       const std::vector<TargetBlock>& x, double lambda, SchurSystem* out);
-// The cost at (theta, x).
-double NetworkCost(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
-                   const std::vector<TargetBlock>& x);
+// Each tracker's frame at its parameters.
+std::vector<TrackerFrame> FramesOf(const Network& network,
+                                   const std::vector<Eigen::Matrix<double, 7, 1>>& theta);
 
 ceres::LossFunction* MakeLoss(const NetworkOptions& options);  // null for none
 

@@ -1,7 +1,8 @@
-// The network's least-squares problem (network.h): one residual block per reading over its
-// tracker's 7 parameters and its target's position, one prior block per known target with a
-// sigma; the targets in the first elimination group (Schur). Then the normal matrix at the
-// solution and its Schur complement for the covariance marginal over the targets.
+// The network's least-squares problem as Ceres solves it, the benchmark's baseline
+// (NetworkOptions::Solver::kCeres): one autodiff residual block per reading over its tracker's 7
+// parameters and its target's position, one prior block per known target with a sigma; the
+// targets in the first elimination group (SPARSE_SCHUR). Then, for either solver, the normal
+// matrix at the solution and its Schur complement for the covariance marginal over the targets.
 #include <ceres/ceres.h>
 
 #include <Eigen/Cholesky>
@@ -30,12 +31,57 @@ struct PriorCost {
   }
 };
 
+// The reading of a target X (site frame) by a tracker of parameters theta = (roll, pitch, yaw
+// deg, T, d deg) at `nominal`: the residuals of pointing_residual.h, p = R^T M (X - nominal) - T
+// against u(a, e + d), R = Rz(yaw) Ry(pitch) Rx(roll) (conventions.md) as a quaternion.
+template <int kRows>
+struct ReadingCost {
+  PointingObservation o;
+  Eigen::Vector3d nominal;
+  Eigen::Matrix3d local_from_site;
+  AzimuthConvention convention;
+
+  template <typename T>
+  bool operator()(const T* theta, const T* x, T* residuals) const {
+    using std::cos;
+    using std::sin;
+    const T k = T(kRadPerDeg / 2);
+    const T cr = cos(theta[0] * k), sr = sin(theta[0] * k);
+    const T cp = cos(theta[1] * k), sp = sin(theta[1] * k);
+    const T cy = cos(theta[2] * k), sy = sin(theta[2] * k);
+    // q = qz(yaw) qy(pitch) qx(roll), Hamilton, scalar first.
+    const T q[4] = {cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr,
+                    cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr};
+    const T d[3] = {x[0] - nominal[0], x[1] - nominal[1], x[2] - nominal[2]};
+    T local[3];
+    for (int a = 0; a < 3; ++a)
+      local[a] = local_from_site(a, 0) * d[0] + local_from_site(a, 1) * d[1] +
+                 local_from_site(a, 2) * d[2];
+    T p[3];
+    RotateByConjugate(q, local, p);
+    for (int a = 0; a < 3; ++a) p[a] -= theta[3 + a];
+    const T dd = theta[6] * T(kRadPerDeg);
+    const T cd = cos(dd), sd = sin(dd);
+    const T ce = o.cos_el * cd - o.sin_el * sd, se = o.sin_el * cd + o.cos_el * sd;
+    T m[3], t_az[3], t_el[3];
+    DirectionAndTangents(o.cos_az, o.sin_az, ce, se, convention, m, t_az, t_el);
+    GnomonicResiduals(o, p, m, t_az, t_el, T(o.gimbal_range), residuals);
+    return true;
+  }
+};
+
+// The cost of a reading (ReadingCost<3> with a measured range, else <2>), autodiff.
+ceres::CostFunction* MakeReadingCost(const NetworkTracker& tracker, const PointingObservation& p) {
+  if (p.has_range)
+    return new ceres::AutoDiffCostFunction<ReadingCost<3>, 3, 7, 3>(new ReadingCost<3>{
+        p, tracker.nominal_in_site, tracker.local_from_site, tracker.convention});
+  return new ceres::AutoDiffCostFunction<ReadingCost<2>, 2, 7, 3>(
+      new ReadingCost<2>{p, tracker.nominal_in_site, tracker.local_from_site, tracker.convention});
+}
+
 ceres::CostFunction* ReadingCostOf(const Network& network, const NetworkObservation& o) {
   return MakeReadingCost(network.trackers[o.tracker], SolverObservation(network, o));
 }
-
-// Whether target j is a parameter (not a known target held exact).
-bool IsFree(const NetworkTarget& t) { return !t.known || t.sigma > 0.0; }
 
 }  // namespace
 
@@ -57,14 +103,6 @@ ceres::LossFunction* MakeLoss(const NetworkOptions& options) {
   }
 }
 
-ceres::CostFunction* MakeReadingCost(const NetworkTracker& tracker, const PointingObservation& p) {
-  if (p.has_range)
-    return new ceres::AutoDiffCostFunction<ReadingCost<3>, 3, 7, 3>(new ReadingCost<3>{
-        p, tracker.nominal_in_site, tracker.local_from_site, tracker.convention});
-  return new ceres::AutoDiffCostFunction<ReadingCost<2>, 2, 7, 3>(
-      new ReadingCost<2>{p, tracker.nominal_in_site, tracker.local_from_site, tracker.convention});
-}
-
 void SolveNetwork(const Network& network, const NetworkOptions& options, std::vector<Theta>* theta,
                   std::vector<TargetBlock>* targets, NetworkResult* result) {
   ceres::Problem::Options po;
@@ -76,7 +114,7 @@ void SolveNetwork(const Network& network, const NetworkOptions& options, std::ve
     const NetworkTarget& t = network.targets[j];
     problem.AddParameterBlock(x, 3);
     ordering->AddElementToGroup(x, 0);
-    if (!IsFree(t)) {
+    if (!IsFreeTarget(t)) {
       problem.SetParameterBlockConstant(x);
     } else if (t.known) {
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(
@@ -179,12 +217,12 @@ void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eige
     const int m = std::min(kBatch, end - j0);
     rows.setZero();
     for (int a = 0; a < m; ++a)
-      if (IsFree(p.network->targets[j0 + a]))
+      if (IsFreeTarget(p.network->targets[j0 + a]))
         for (int i : p.layout->of_target[j0 + a])
           rows.block<3, 7>(3 * a, 7 * p.network->observations[i].tracker) += sys.y[i];
     rows_c.noalias() = rows.topRows(3 * m) * c;
     for (int a = 0; a < m; ++a) {
-      if (!IsFree(p.network->targets[j0 + a])) continue;
+      if (!IsFreeTarget(p.network->targets[j0 + a])) continue;
       const Eigen::Matrix3d inner =
           Eigen::Matrix3d::Identity() +
           rows_c.middleRows<3>(3 * a) * rows.middleRows<3>(3 * a).transpose();
@@ -195,21 +233,21 @@ void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eige
 
 }  // namespace
 
-void NetworkCovariance(const Network& network, const NetworkLayout& layout,
+void NetworkCovariance(const Network& network, const NetworkOptions& options,
+                       const NetworkLayout& layout,
                        const std::vector<PointingObservation>& observations,
                        const std::vector<Theta>& theta, const std::vector<TargetBlock>& targets,
-                       int num_threads, ReadingBlocks* buffer, NetworkResult* result) {
+                       ReadingBlocks* buffer, NetworkResult* result) {
+  const int num_threads = options.num_threads;
   const SchurProblem p{&network, &layout, &observations, nullptr, num_threads};
-  std::vector<TrackerFrame> frames;
-  for (size_t k = 0; k < theta.size(); ++k)
-    frames.push_back(FrameOf(network.trackers[k], theta[k]));
+  const std::vector<TrackerFrame> frames = FramesOf(network, theta);
   SchurSystem sys;
   sys.y.swap(*buffer);
   BuildSchurSystem(p, frames, targets, 0.0, &sys);
   const int nt = static_cast<int>(theta.size());
   int free_targets = 0, rows = 0;
   for (const NetworkTarget& t : network.targets) {
-    free_targets += IsFree(t);
+    free_targets += IsFreeTarget(t);
     rows += t.known && t.sigma > 0.0 ? 3 : 0;
   }
   for (const PointingObservation& o : observations)
@@ -218,7 +256,8 @@ void NetworkCovariance(const Network& network, const NetworkLayout& layout,
   result->num_residuals = rows;
   result->redundancy = rows - 7 * nt - 3 * free_targets;
   result->variance_factor = result->redundancy > 0 ? 2.0 * sys.cost / result->redundancy : NAN;
-  result->global_test = GlobalVarianceTest(result->variance_factor, result->redundancy, 0.05);
+  result->global_test =
+      GlobalVarianceTest(result->variance_factor, result->redundancy, options.global_test_alpha);
   const double f = std::isfinite(result->variance_factor) ? result->variance_factor : 1.0;
   result->tracker_covariance = f * c;
   result->trackers.resize(nt);

@@ -19,18 +19,19 @@
 #include "eocal/version.h"
 #include "io/csv_lexer.h"
 #include "io/file_text.h"
+#include "io/json_values.h"
 
 namespace eocal {
 namespace {
 
-using Json = nlohmann::ordered_json;
+using internal::GlobalTestJson;
+using internal::Json;
+using internal::MatrixJson;
+using internal::Number;
 
 Json EulerJson(const EulerXyzDeg& e) {
   return Json{{"roll", e.roll_deg}, {"pitch", e.pitch_deg}, {"yaw", e.yaw_deg}};
 }
-
-// Finite doubles only: JSON has no NaN.
-Json Number(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
 
 // The "terms" object: one entry per fitted term, value and sigma keys with the term's unit.
 Json TermsJson(const std::vector<TermEstimate>& terms) {
@@ -45,17 +46,6 @@ Json TermsJson(const std::vector<TermEstimate>& terms) {
     j[t.name()] = e;
   }
   return j;
-}
-
-// Rows of numbers (null for NaN) of any matrix: the 7x7 ones and the covariance with terms.
-Json MatrixJson(const Eigen::MatrixXd& m) {
-  Json rows = Json::array();
-  for (int a = 0; a < m.rows(); ++a) {
-    Json row = Json::array();
-    for (int b = 0; b < m.cols(); ++b) row.push_back(Number(m(a, b)));
-    rows.push_back(row);
-  }
-  return rows;
 }
 
 Json IdentifiabilityJson(const IdentifiabilityRecord& id) {
@@ -90,11 +80,7 @@ Json RefinementJson(const RefinementRecord& r) {
   j["num_residuals"] = f.num_residuals;
   j["redundancy"] = f.redundancy;
   j["variance_factor"] = Number(f.variance_factor);
-  j["global_test"] = Json{{"alpha", f.global_test.alpha},
-                          {"statistic", Number(f.global_test.statistic)},
-                          {"lower", Number(f.global_test.lower)},
-                          {"upper", Number(f.global_test.upper)},
-                          {"accepted", f.global_test.accepted}};
+  j["global_test"] = GlobalTestJson(f.global_test);
   if (f.w_tested)
     j["w_test"] = Json{{"alpha", f.w_test.alpha},
                        {"num_tests", f.w_test.num_tests},

@@ -14,6 +14,7 @@
 #include "io/csv_lexer.h"
 #include "io/csv_table.h"
 #include "io/file_text.h"
+#include "io/json_values.h"
 
 namespace eocal {
 namespace {
@@ -323,7 +324,8 @@ std::string FormatReadingResidualsCsv(const Network& network, const NetworkResul
 }
 
 std::string FormatNetworkJson(const Network& network, const NetworkResult& result) {
-  using Json = nlohmann::ordered_json;
+  using internal::Json;
+  using internal::MatrixJson;
   Json j;
   j["format"] = "eocal-network-1";
   j["length_unit"] = network.length_unit;
@@ -332,12 +334,8 @@ std::string FormatNetworkJson(const Network& network, const NetworkResult& resul
   j["iterations"] = result.num_iterations;
   j["num_residuals"] = result.num_residuals;
   j["redundancy"] = result.redundancy;
-  j["variance_factor"] = result.variance_factor;
-  j["global_test"] = Json{{"alpha", result.global_test.alpha},
-                          {"statistic", result.global_test.statistic},
-                          {"lower", result.global_test.lower},
-                          {"upper", result.global_test.upper},
-                          {"accepted", result.global_test.accepted}};
+  j["variance_factor"] = internal::Number(result.variance_factor);
+  j["global_test"] = internal::GlobalTestJson(result.global_test);
   Json trackers = Json::array();
   for (size_t k = 0; k < network.trackers.size(); ++k) {
     const NetworkTracker& t = network.trackers[k];
@@ -346,34 +344,21 @@ std::string FormatNetworkJson(const Network& network, const NetworkResult& resul
     trackers.push_back(Json{
         {"tracker", t.name},
         {"nominal_in_site", {t.nominal_in_site.x(), t.nominal_in_site.y(), t.nominal_in_site.z()}},
-        {"local_from_site",
-         {{t.local_from_site(0, 0), t.local_from_site(0, 1), t.local_from_site(0, 2)},
-          {t.local_from_site(1, 0), t.local_from_site(1, 1), t.local_from_site(1, 2)},
-          {t.local_from_site(2, 0), t.local_from_site(2, 1), t.local_from_site(2, 2)}}},
+        {"local_from_site", MatrixJson(t.local_from_site)},
         {"sigma_arcsec", t.sigma_arcsec},
         {"sigma_range_m", t.sigma_range},
         {"calibration", e}});
   }
   j["trackers"] = trackers;
-  Json cov = Json::array();
-  for (int r = 0; r < result.tracker_covariance.rows(); ++r) {
-    Json row = Json::array();
-    for (int c = 0; c < result.tracker_covariance.cols(); ++c)
-      row.push_back(result.tracker_covariance(r, c));
-    cov.push_back(row);
-  }
-  j["tracker_covariance"] = cov;
+  j["tracker_covariance"] = MatrixJson(result.tracker_covariance);
   Json targets = Json::array();
   for (size_t i = 0; i < result.targets.size(); ++i) {
     const NetworkTargetResult& r = result.targets[i];
-    Json c = Json::array();
-    for (int a = 0; a < 3; ++a)
-      c.push_back({r.covariance(a, 0), r.covariance(a, 1), r.covariance(a, 2)});
     Json t{{"id", network.targets[i].id},
            {"known", network.targets[i].known},
            {"position_in_site",
             {r.position_in_site.x(), r.position_in_site.y(), r.position_in_site.z()}},
-           {"covariance", c},
+           {"covariance", MatrixJson(r.covariance)},
            {"num_observations", r.num_observations}};
     if (std::isfinite(r.w)) t["w"] = r.w, t["redundancy"] = r.redundancy;
     targets.push_back(t);

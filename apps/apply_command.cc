@@ -33,7 +33,8 @@ int RunApplyNetwork() {
   if (!FLAGS_calibration.empty())
     throw UsageError("--network and --calibration are both given",
                      "give one: --network locates from several trackers' readings");
-  for (const char* flag : {"mode", "station", "allow_unusable"})
+  // (The network's files are read whole, without --max_input_mb's bound.)
+  for (const char* flag : {"mode", "station", "allow_unusable", "max_input_mb"})
     if (FlagGiven(flag))
       throw UsageError("--" + std::string(flag) + " has no effect with --network",
                        "a network locates (site frame, its trackers' calibrations)");
@@ -59,8 +60,6 @@ int RunApply() {
   if (FLAGS_calibration.empty())
     throw UsageError("--calibration is required",
                      "give the calibration JSON: --calibration=cal.json");
-  if (FLAGS_input.empty())
-    throw UsageError("--input is required", "give the input CSV: --input=targets.csv");
   eocal::ApplyOptions options;
   if (FLAGS_mode == "locate") {
     options.mode = eocal::ApplyMode::kLocate;

@@ -81,8 +81,9 @@ void Reliability(const ComponentTests& t, const PointingObservation& o, double d
     *r_min = std::min(*r_min, r);
     const double mdb_sigmas = r > 1e-12 ? delta0 / t.sqrt_redundancy[k] : INFINITY;
     *bnr = std::max(*bnr, r > 1e-12 ? delta0 * std::sqrt((1.0 - r) / r) : INFINITY);
-    if (k < 2) {
-      *mdb_angle = std::max(*mdb_angle, mdb_sigmas / o.angle_scale * kArcsecPerRad);
+    if (k < 2) {  // the elevation's scale is angle_scale el_ratio (pointing_residual.h)
+      const double scale = k == 1 ? o.angle_scale * o.el_ratio : o.angle_scale;
+      *mdb_angle = std::max(*mdb_angle, mdb_sigmas / scale * kArcsecPerRad);
     } else {
       *mdb_range = mdb_sigmas / o.range_scale;
     }

@@ -113,15 +113,13 @@ eocal::SimulationOptions SimulationOptionsFromFlags() {
   sim.angle_noise_arcsec = FLAGS_angle_noise_arcsec;
   sim.angle_noise_on_sky = !FLAGS_angle_noise_on_encoders;
   sim.range_noise = FLAGS_range_noise_m;
-  if (FLAGS_gps_noise_m != 0.0 && FLAGS_target_sigma_m != 0.0)
+  if (!eocal::SetPositionNoise(FLAGS_gps_noise_m, FLAGS_target_sigma_m, &sim))
     throw UsageError("--gps_noise_m and --target_sigma_m are both given",
                      "give one: --target_sigma_m declares the noise (ref_sigma_m), --gps_noise_m "
                      "hides it from the fit");
   if (FLAGS_target_sigma_m != 0.0 && FLAGS_directions)
     throw UsageError("--target_sigma_m with --directions",
                      "a direction has no position to survey; drop one of the flags");
-  sim.position_noise = FLAGS_target_sigma_m != 0.0 ? FLAGS_target_sigma_m : FLAGS_gps_noise_m;
-  sim.declare_position_noise = FLAGS_target_sigma_m != 0.0;
   sim.outlier_fraction = FLAGS_outlier_fraction;
   sim.outlier_size_deg = FLAGS_outlier_size_deg;
   sim.gimbal_ranges = FLAGS_gimbal_ranges;

@@ -30,12 +30,10 @@ py::tuple Simulate(const py::object& truth, int num_targets, double min_az_deg, 
   o.angle_noise_arcsec = angle_noise_arcsec;
   o.range_noise = range_noise_m;
   // As `eocal simulate`: target_sigma_m is declared noise (ref_sigma_m), gps_noise_m hidden.
-  if (gps_noise_m != 0.0 && target_sigma_m != 0.0)
+  if (!eocal::SetPositionNoise(gps_noise_m, target_sigma_m, &o))
     throw eocal::Error("gps_noise_m and target_sigma_m are both given",
                        "give one: target_sigma_m declares the noise (ref_sigma_m), gps_noise_m "
                        "hides it from the fit");
-  o.position_noise = target_sigma_m != 0.0 ? target_sigma_m : gps_noise_m;
-  o.declare_position_noise = target_sigma_m != 0.0;
   o.outlier_fraction = outlier_fraction;
   o.outlier_size_deg = outlier_size_deg;
   o.gimbal_ranges = gimbal_ranges;

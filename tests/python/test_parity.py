@@ -281,6 +281,8 @@ def test_reference_sigmas_through_python_match_the_cli(tmp_path):
     assert cli["refinement"]["global_test"]["accepted"]
     with pytest.raises(eocal.Error, match="target_sigma_m"):
         eocal.simulate(gps_noise_m=0.01, target_sigma_m=0.02)
+    with pytest.raises(eocal.Error, match="needs reference positions"):
+        eocal.simulate(target_sigma_m=0.02, directions=True)
 
 
 def test_adjust_and_intersect_match_the_cli(tmp_path):

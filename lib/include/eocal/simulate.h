@@ -49,6 +49,11 @@ struct SimulationOptions {
   bool IsValid(std::string* error) const;
 };
 
+// Sets the reference positions' noise given one of the two ways `eocal simulate` and Python take
+// it: `hidden` from the fit (--gps_noise_m), or `declared` as each reference's survey sigma
+// (--target_sigma_m). Returns false, changing nothing, when both are given (non-zero).
+bool SetPositionNoise(double hidden, double declared, SimulationOptions* options);
+
 struct SimulatedSurvey {
   ObservationSet observations;
   Calibration truth;

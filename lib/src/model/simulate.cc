@@ -24,6 +24,8 @@ bool SimulationOptions::IsValid(std::string* error) const {
         std::isfinite(angle_noise_arcsec) && std::isfinite(range_noise) &&
         std::isfinite(position_noise)))
     return fail("noise levels must be finite and >= 0");
+  if (declare_position_noise && position_noise > 0 && !reference_ranges)
+    return fail("a declared position noise needs reference positions, not directions");
   if (!(outlier_fraction >= 0 && outlier_fraction <= 1))
     return fail("outlier_fraction must be in [0, 1]");
   if (!(outlier_size_deg >= 0 && outlier_size_deg <= 90))
@@ -117,6 +119,13 @@ SimulatedSurvey Simulate(const SimulationOptions& options, const Calibration& tr
     out.is_outlier.push_back(outlier);
   }
   return out;
+}
+
+bool SetPositionNoise(double hidden, double declared, SimulationOptions* options) {
+  if (hidden != 0.0 && declared != 0.0) return false;
+  options->position_noise = declared != 0.0 ? declared : hidden;
+  options->declare_position_noise = declared != 0.0;
+  return true;
 }
 
 }  // namespace eocal

@@ -15,6 +15,7 @@
 #include "io/csv_table.h"
 #include "io/file_text.h"
 #include "io/json_values.h"
+#include "network/network_internal.h"
 
 namespace eocal {
 namespace {
@@ -220,6 +221,9 @@ void ReadObservationsInto(const std::string& path, Network* network) {
     o.gimbal_el_deg = t.Required("gimbal_el_deg");
     o.gimbal_range = t.Number("gimbal_range_m").value_or(std::nan(""));
     o.weight = t.Number("weight").value_or(1.0);
+    const internal::ReadingProblem problem =
+        internal::CheckReadingValues(o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range, o.weight);
+    if (problem.column != nullptr) t.Fail(problem.column, problem.what, problem.hint);
     network->observations.push_back(o);
   }
 }
@@ -423,11 +427,9 @@ std::string IntersectReadingsCsv(const NetworkCalibration& network, const std::s
     r.gimbal_az_deg = t.Required("gimbal_az_deg");
     r.gimbal_el_deg = t.Required("gimbal_el_deg");
     r.gimbal_range = t.Number("gimbal_range_m").value_or(std::nan(""));
-    if (!(std::abs(r.gimbal_az_deg) <= 360.0 && std::abs(r.gimbal_el_deg) <= 90.0))
-      t.Fail("gimbal_az_deg", "a gimbal reading out of range",
-             "azimuths in [-360, 360], elevations in [-90, 90] degrees");
-    if (!std::isnan(r.gimbal_range) && !(r.gimbal_range > 0.0))
-      t.Fail("gimbal_range_m", "a laser range must be > 0", "leave it empty when not measured");
+    const internal::ReadingProblem problem =
+        internal::CheckReadingValues(r.gimbal_az_deg, r.gimbal_el_deg, r.gimbal_range, 1.0);
+    if (problem.column != nullptr) t.Fail(problem.column, problem.what, problem.hint);
     const std::string id = t.Text("id");
     if (id.empty()) t.Fail("id", "a reading needs the id of its target", "name the target");
     if (!groups.count(id)) ids.push_back(id), first_line[id] = t.line();

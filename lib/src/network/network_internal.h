@@ -19,6 +19,17 @@ struct NetworkLayout {
   std::vector<std::vector<int>> of_target, of_tracker;
 };
 
+// What is wrong with a reading's values (limits:: of observations.h, face 1): the column it is in
+// (null when nothing is), what and the hint. The network's readers and CheckNetworkDetermined()
+// check the same.
+struct ReadingProblem {
+  const char* column = nullptr;
+  const char* what = "";
+  const char* hint = "";
+};
+ReadingProblem CheckReadingValues(double gimbal_az_deg, double gimbal_el_deg, double gimbal_range,
+                                  double weight);
+
 // The layout; throws eocal::Error naming every undetermined block (network.h).
 NetworkLayout CheckNetworkDetermined(const Network& network);
 

@@ -17,17 +17,28 @@ void CheckObservation(const Network& network, const NetworkObservation& o) {
     throw Error(where, "an observation of an unknown tracker or target",
                 "every observation names a tracker of the trackers file and a target of the "
                 "targets file");
-  if (!(std::abs(o.gimbal_az_deg) <= limits::kMaxAbsAzimuthDeg &&
-        o.gimbal_el_deg >= limits::kMinElevationDeg && o.gimbal_el_deg <= limits::kMaxElevationDeg))
-    throw Error(where, "a gimbal reading out of range",
-                "azimuths in [-360, 360], elevations in [-90, 90] degrees (face 1)");
-  if (!std::isnan(o.gimbal_range) && !(o.gimbal_range > 0.0 && o.gimbal_range <= limits::kMaxRange))
-    throw Error(where, "a laser range must be > 0", "leave the cell empty when not measured");
-  if (!(o.weight >= 0.0 && std::isfinite(o.weight)))
-    throw Error(where, "a weight must be >= 0", "0 masks the observation");
+  const ReadingProblem problem =
+      CheckReadingValues(o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range, o.weight);
+  if (problem.column != nullptr) throw Error(where, problem.what, problem.hint);
 }
 
 }  // namespace
+
+ReadingProblem CheckReadingValues(double gimbal_az_deg, double gimbal_el_deg, double gimbal_range,
+                                  double weight) {
+  if (!(std::abs(gimbal_az_deg) <= limits::kMaxAbsAzimuthDeg))
+    return {"gimbal_az_deg", "a gimbal reading out of range",
+            "azimuths in [-360, 360], elevations in [-90, 90] degrees (face 1)"};
+  if (!(gimbal_el_deg >= limits::kMinElevationDeg && gimbal_el_deg <= limits::kMaxElevationDeg))
+    return {"gimbal_el_deg", "a gimbal reading out of range",
+            "azimuths in [-360, 360], elevations in [-90, 90] degrees (face 1)"};
+  if (!std::isnan(gimbal_range) && !(gimbal_range > 0.0 && gimbal_range <= limits::kMaxRange))
+    return {"gimbal_range_m", "a laser range must be > 0",
+            "leave the cell empty when not measured"};
+  if (!(weight >= 0.0 && std::isfinite(weight)))
+    return {"weight", "a weight must be >= 0", "0 masks the observation"};
+  return {};
+}
 
 NetworkLayout CheckNetworkDetermined(const Network& network) {
   NetworkLayout layout;

@@ -6,6 +6,7 @@
 
 #include "cli.h"
 #include "common_flags.h"
+#include "eocal/calibrate_options.h"
 #include "eocal/calibration_json.h"
 #include "eocal/geodetic.h"
 #include "eocal/network.h"
@@ -38,6 +39,20 @@ int RunAdjust() {
   if (!eocal::ParseLossType(FLAGS_loss, &options.loss))
     throw UsageError("invalid --loss '" + FLAGS_loss + "'",
                      "use none, huber, cauchy, soft_l1, arctan or tukey");
+  // The outlier verdict's options, checked by calibrate's option table (one rule, one message).
+  eocal::CalibrateOptions table;
+  for (const char* name : {"w_test_alpha", "refit"}) {
+    std::string value;
+    gflags::GetCommandLineOption(name, &value);
+    eocal::SetCalibrateOption(name, value, std::string("--") + name, &table);
+  }
+  if (options.loss == eocal::LossType::kNone && FlagGiven("refit"))
+    throw UsageError(
+        "--refit takes no effect with --loss=none (there are no outliers to refit "
+        "without)",
+        "drop --refit, or give a robust loss (--loss=cauchy)");
+  options.w_test_alpha = table.refine.w_test_alpha;
+  options.refit_without_outliers = table.refine.refit_without_outliers;
   options.num_threads = ThreadsFromFlags();
   std::optional<eocal::GeodeticPosition> site;
   if (!FLAGS_site.empty()) site = eocal::ParseStation(FLAGS_site);
@@ -88,9 +103,17 @@ int RunAdjust() {
                  t.sky_rms_arcsec);
   }
   std::fprintf(Messages(),
+               "outliers: %d reading(s) (%d kept in the fit), %d mis-surveyed target(s); "
+               "critical |w| %.3f (alpha %.3g over %d tests)%s\n",
+               result.num_outliers, result.num_outliers_kept, result.num_mis_surveyed,
+               result.w_test.critical_value, result.w_test.alpha, result.w_test.num_tests,
+               result.tests_computed ? "" : "; the w-tests are not computed (--refit=false)");
+  for (const std::string& w : result.warnings) std::fprintf(Messages(), "warning: %s\n", w.c_str());
+  std::fprintf(Messages(),
                "wrote %s: targets.csv, readings.csv, network.json and one JSON per tracker\n",
                FLAGS_output_dir.c_str());
-  return result.converged ? 0 : 4;
+  const bool usable = eocal::TrackerRecord(network, result, 0).usable;
+  return usable ? 0 : 4;
 }
 
 extern const Command kAdjustCommand;
@@ -100,10 +123,13 @@ const Command kAdjustCommand = {
     "  eocal adjust --observations=obs.csv --targets=targets.csv --trackers=trackers.csv\n"
     "      --output_dir=DIR [--loss=none]\n\n"
     "Each tracker's 7 parameters and every target (known: its survey prior; unknown: free) in\n"
-    "one least-squares problem, the targets eliminated by the Schur complement. Writes\n"
-    "DIR/TRACKER.json (the calibrate JSON: eocal apply reads it), DIR/targets.csv,\n"
-    "DIR/readings.csv (each reading's residual) and DIR/network.json. `eocal simulate "
-    "--num_trackers=3 --output_dir=DIR` makes a site to try.",
+    "one least-squares problem, the targets eliminated by the Schur complement. Under a robust\n"
+    "loss the readings beyond Baarda's critical value (--w_test_alpha) are outliers, left out\n"
+    "and the rest refitted (--refit); every reading and survey prior has its w-test, and a\n"
+    "known target whose prior fails is named mis-surveyed. Writes DIR/TRACKER.json (the\n"
+    "calibrate JSON: eocal apply reads it), DIR/targets.csv, DIR/readings.csv (each reading's\n"
+    "residual, w-test and verdict) and DIR/network.json. Exits 4 when the result is not\n"
+    "usable. `eocal simulate --num_trackers=3 --output_dir=DIR` makes a site to try.",
     {{"observations",
       "The readings: tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight]. Required."},
      {"targets", "The targets CSV. Required."},
@@ -113,6 +139,12 @@ const Command kAdjustCommand = {
      {"loss",
       "Robust loss on the readings: none, huber, cauchy (default), soft_l1, arctan, "
       "tukey; scale 3 sigmas."},
+     {"refit",
+      "With a robust loss: leave the outliers out and refit the rest by least squares (the "
+      "covariance and the w-tests are the refit's; without it the w-tests are not computed)."},
+     {"w_test_alpha",
+      "Family-wise significance of the outlier verdict, over every reading's and survey "
+      "prior's components (Baarda's w-test)."},
      "threads"},
     &RunAdjust};
 

@@ -56,6 +56,7 @@ set(EOCAL_TEST_SOURCES
   observations_test.cc
   reference_sigma_test.cc
   network_test.cc
+  network_outliers_test.cc
   output_files_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})

@@ -78,6 +78,17 @@ struct NetworkOptions {
   int max_iterations = 100;
   int num_threads = 1;
   double global_test_alpha = 0.05;
+  // The one outlier verdict (docs/statistics.md), as calibrate's: with a robust loss, a reading
+  // whose largest whitened component over the robust scale (at least 1) is beyond Baarda's
+  // critical value is an outlier; with refit_without_outliers the outliers are left out and the
+  // rest refitted by least squares until the set is stable (up to 3 rounds), and the covariance,
+  // the global test and the w-tests are the refit's. A flagged reading the network cannot do
+  // without (an unknown target's second tracker, a tracker's third known target) stays in the
+  // fit, an outlier kept. The critical value is family-wise at w_test_alpha over every tested
+  // component: the readings' and the known targets' priors (a mis-surveyed target is named so).
+  bool refit_without_outliers = true;
+  double w_test_alpha = 0.001;
+  double test_power = 0.8;
 };
 
 struct NetworkTrackerResult {
@@ -95,19 +106,29 @@ struct NetworkTargetResult {
   Eigen::Vector3d shift = Eigen::Vector3d::Zero();       // from the surveyed position (known)
   int num_observations = 0;
   // A known target with a sigma: the w-test of its prior (its largest component) and that
-  // component's redundancy number; NaN otherwise.
+  // component's redundancy number; NaN otherwise. mis_surveyed: |w| beyond the critical value
+  // (NetworkResult::w_test).
   double w = std::nan("");
   double redundancy = std::nan("");
+  bool mis_surveyed = false;
 };
 
 // One reading's residual at the solution, as calibrate's (residuals.h): the target's direction
 // minus the reading's through the model (azimuth on the sky, elevation; arcsec), the laser range
 // minus the target's distance (length unit; NaN without one); and the RMS of its whitened
 // components (in sigmas).
+// Baarda's w-test of the final least-squares fit (the component of largest |w|) and the smallest
+// redundancy number of its components, NaN when not computed (a reading out of the fit, or a
+// robust fit without the refit); the one outlier verdict (NetworkOptions); masked: weight 0.
 struct NetworkReadingResidual {
   double az_arcsec = 0.0, el_arcsec = 0.0;
   double range = std::nan("");
   double whitened_rms = 0.0;
+  double w = std::nan("");
+  double redundancy = std::nan("");
+  bool outlier = false;
+  bool in_fit = false;  // in the final fit (an outlier out of it, or kept)
+  bool masked = false;
 };
 
 struct NetworkResult {
@@ -120,6 +141,17 @@ struct NetworkResult {
   int redundancy = 0;
   double variance_factor = 0.0;
   GlobalTest global_test;
+  // The outlier verdict (NetworkOptions): the critical value shared by the classification, the
+  // readings' w-tests and the priors'; the robust scale of the classification (NaN without
+  // one); the readings flagged (out of the fit, or kept in it) and the mis-surveyed targets.
+  WTestCritical w_test;
+  double robust_scale = std::nan("");
+  int num_outliers = 0, num_outliers_kept = 0, num_mis_surveyed = 0;
+  bool tests_computed = false;  // the w-tests (not under a robust loss without the refit)
+  // Under the loss 'none', more than 3 and 0.5% of the readings flagged and kept: the fit is
+  // pulled by blunders (calibrate's rule), and no tracker's calibration is usable.
+  bool residuals_look_non_normal = false;
+  std::vector<std::string> warnings;
   int num_iterations = 0;
   double initial_cost = 0.0, final_cost = 0.0;
   bool converged = false;

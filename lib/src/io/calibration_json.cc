@@ -81,19 +81,16 @@ Json RefinementJson(const RefinementRecord& r) {
   j["redundancy"] = f.redundancy;
   j["variance_factor"] = Number(f.variance_factor);
   j["global_test"] = GlobalTestJson(f.global_test);
-  if (f.w_tested)
-    j["w_test"] = Json{{"alpha", f.w_test.alpha},
-                       {"num_tests", f.w_test.num_tests},
-                       {"alpha_single", Number(f.w_test.alpha_single)},
-                       {"critical_value", Number(f.w_test.critical_value)},
-                       {"power", f.w_test.power},
-                       {"delta0", Number(f.w_test.delta0)},
-                       {"num_beyond_critical", f.num_beyond_critical},
-                       {"num_rejected", f.num_rejected},
-                       {"min_redundancy", Number(f.min_redundancy)},
-                       {"max_mdb_arcsec", Number(f.max_mdb_arcsec)},
-                       {"max_bnr", Number(f.max_bnr)},
-                       {"max_parameter_effect", ParameterEffectJson(f.max_parameter_effect)}};
+  if (f.w_tested) {
+    Json w = internal::WTestCriticalJson(f.w_test);
+    w["num_beyond_critical"] = f.num_beyond_critical;
+    w["num_rejected"] = f.num_rejected;
+    w["min_redundancy"] = Number(f.min_redundancy);
+    w["max_mdb_arcsec"] = Number(f.max_mdb_arcsec);
+    w["max_bnr"] = Number(f.max_bnr);
+    w["max_parameter_effect"] = ParameterEffectJson(f.max_parameter_effect);
+    j["w_test"] = w;
+  }
   j["num_outliers"] = f.num_outliers;
   j["num_outliers_kept"] = f.num_outliers_kept;
   j["outlier_threshold"] = Number(f.outlier_threshold);

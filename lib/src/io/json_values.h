@@ -37,6 +37,16 @@ inline Json GlobalTestJson(const GlobalTest& t) {
               {"accepted", t.accepted}};
 }
 
+// The "w_test" object's critical value: Baarda's test at its family-wise alpha over its tests.
+inline Json WTestCriticalJson(const WTestCritical& w) {
+  return Json{{"alpha", w.alpha},
+              {"num_tests", w.num_tests},
+              {"alpha_single", Number(w.alpha_single)},
+              {"critical_value", Number(w.critical_value)},
+              {"power", w.power},
+              {"delta0", Number(w.delta0)}};
+}
+
 }  // namespace internal
 }  // namespace eocal
 

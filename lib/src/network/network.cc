@@ -11,6 +11,7 @@
 #include "eocal/refine.h"
 #include "model/pointing_residual.h"
 #include "network/network_internal.h"
+#include "network/network_outliers.h"
 #include "network/network_schur.h"
 
 namespace eocal {
@@ -40,6 +41,18 @@ PointingObservation SolverObservation(const Network& network, const NetworkObser
 Calibration CalibrationOf(const Eigen::Matrix<double, 7, 1>& theta, AzimuthConvention convention) {
   return Calibration::FromParameters({theta[0], theta[1], theta[2]}, theta.segment<3>(3), theta[6],
                                      convention);
+}
+
+void SolveNetworkWith(const Network& network, const NetworkOptions& options,
+                      const NetworkLayout& layout,
+                      const std::vector<PointingObservation>& observations,
+                      std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                      std::vector<TargetBlock>* targets, ReadingBlocks* buffer,
+                      NetworkResult* result) {
+  if (options.solver == NetworkOptions::Solver::kCeres)
+    SolveNetwork(network, options, layout, theta, targets, result);
+  else
+    SolveNetworkSchur(network, options, layout, observations, theta, targets, buffer, result);
 }
 
 }  // namespace internal
@@ -123,14 +136,16 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
   const std::vector<PointingObservation> observations =
       internal::SolverObservations(network, options.num_threads);
   internal::ReadingBlocks buffer;  // the readings' blocks, for the solve and the covariance
-  if (options.solver == NetworkOptions::Solver::kCeres)
-    internal::SolveNetwork(network, options, &theta, &targets, &result);
-  else
-    internal::SolveNetworkSchur(network, options, layout, observations, &theta, &targets, &buffer,
-                                &result);
+  internal::SolveNetworkWith(network, options, layout, observations, &theta, &targets, &buffer,
+                             &result);
+  const internal::NetworkFit fit = internal::RefitWithoutOutliers(
+      network, options, layout, observations, &theta, &targets, &buffer, &result);
   const auto t_solve = std::chrono::steady_clock::now();
-  internal::NetworkCovariance(network, options, layout, observations, theta, targets, &buffer,
-                              &result);
+  // The tests of the final least-squares fit: none under a robust loss without the refit.
+  const bool tests = options.loss == LossType::kNone || options.refit_without_outliers;
+  internal::NetworkCovariance(network, options, fit.layout, tests, observations, theta, targets,
+                              &buffer, &result);
+  internal::JudgeReadings(network, options, fit, &result);
   result.initial_seconds = std::chrono::duration<double>(t_init - start).count();
   result.solve_seconds = std::chrono::duration<double>(t_solve - t_init).count();
   result.covariance_seconds =
@@ -145,10 +160,14 @@ CalibrationRecord TrackerRecord(const Network& network, const NetworkResult& res
   record.method = "network";
   record.calibration = t.calibration;
   record.length_unit = network.length_unit;
-  record.usable = result.converged;
+  record.usable = result.converged && !result.residuals_look_non_normal;
   if (!result.converged)
     record.unusable_reasons.push_back("the network adjustment did not converge: " +
                                       result.termination);
+  if (result.residuals_look_non_normal)
+    record.unusable_reasons.push_back(
+        "the network's residuals are far from normal under the loss 'none' (blunders pull it): "
+        "use --loss=cauchy");
   record.num_observations = t.num_observations;
   record.sky_rms_arcsec = t.sky_rms_arcsec;
   record.has_sigma = true;

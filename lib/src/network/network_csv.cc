@@ -290,7 +290,7 @@ std::string FormatNetworkTrackersCsv(const Network& network) {
 std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult& result) {
   std::string out =
       "id,known,e_m,n_m,u_m,sigma_e_m,sigma_n_m,sigma_u_m,cov_en_m2,cov_eu_m2,cov_nu_m2,"
-      "shift_e_m,shift_n_m,shift_u_m,w,redundancy,num_observations\n";
+      "shift_e_m,shift_n_m,shift_u_m,w,redundancy,mis_surveyed,num_observations\n";
   for (size_t j = 0; j < result.targets.size(); ++j) {
     const NetworkTargetResult& r = result.targets[j];
     const NetworkTarget& t = network.targets[j];
@@ -303,7 +303,8 @@ std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult
       out += Row(",%.6f,%.6f,%.6f", r.shift.x(), r.shift.y(), r.shift.z());
     else
       out += ",,,";
-    out += std::isfinite(r.w) ? Row(",%.4f,%.4f", r.w, r.redundancy) : std::string(",,");
+    out += std::isfinite(r.w) ? Row(",%.4f,%.4f,%d", r.w, r.redundancy, r.mis_surveyed ? 1 : 0)
+                              : std::string(",,,");
     out += Row(",%d\n", r.num_observations);
   }
   return out;
@@ -311,18 +312,24 @@ std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult
 
 std::string FormatReadingResidualsCsv(const Network& network, const NetworkResult& result) {
   std::string out =
-      "tracker,id,az_residual_arcsec,el_residual_arcsec,range_residual_m,whitened_rms\n";
+      "tracker,id,az_residual_arcsec,el_residual_arcsec,range_residual_m,whitened_rms,w,"
+      "redundancy,outlier,in_fit\n";
   for (size_t i = 0; i < network.observations.size(); ++i) {
     const NetworkObservation& o = network.observations[i];
     out += network.trackers[o.tracker].name + "," + network.targets[o.target].id;
-    if (o.weight == 0.0) {
-      out += ",,,,\n";
+    const NetworkReadingResidual& r = result.readings[i];
+    if (r.masked) {
+      out += ",,,,,,,0,0\n";
       continue;
     }
-    const NetworkReadingResidual& r = result.readings[i];
     out += Row(",%.4f,%.4f,", r.az_arcsec, r.el_arcsec);
     if (std::isfinite(r.range)) out += Row("%.6f", r.range);
-    out += Row(",%.4f\n", r.whitened_rms);
+    out += Row(",%.4f,", r.whitened_rms);
+    if (std::isfinite(r.w))
+      out += Row("%.4f,%.4f", r.w, r.redundancy);
+    else
+      out += ",";
+    out += Row(",%d,%d\n", r.outlier ? 1 : 0, r.in_fit ? 1 : 0);
   }
   return out;
 }
@@ -340,6 +347,16 @@ std::string FormatNetworkJson(const Network& network, const NetworkResult& resul
   j["redundancy"] = result.redundancy;
   j["variance_factor"] = internal::Number(result.variance_factor);
   j["global_test"] = internal::GlobalTestJson(result.global_test);
+  // The one critical value of the outlier classification, the readings' w-tests and the priors'.
+  j["w_test"] = internal::WTestCriticalJson(result.w_test);
+  j["w_test"]["computed"] = result.tests_computed;
+  j["outlier_threshold"] = internal::Number(result.w_test.critical_value);
+  j["robust_scale"] = internal::Number(result.robust_scale);
+  j["num_outliers"] = result.num_outliers;
+  j["num_outliers_kept"] = result.num_outliers_kept;
+  j["num_mis_surveyed"] = result.num_mis_surveyed;
+  j["residuals_look_non_normal"] = result.residuals_look_non_normal;
+  j["warnings"] = result.warnings;
   Json trackers = Json::array();
   for (size_t k = 0; k < network.trackers.size(); ++k) {
     const NetworkTracker& t = network.trackers[k];
@@ -364,7 +381,8 @@ std::string FormatNetworkJson(const Network& network, const NetworkResult& resul
             {r.position_in_site.x(), r.position_in_site.y(), r.position_in_site.z()}},
            {"covariance", MatrixJson(r.covariance)},
            {"num_observations", r.num_observations}};
-    if (std::isfinite(r.w)) t["w"] = r.w, t["redundancy"] = r.redundancy;
+    if (std::isfinite(r.w))
+      t["w"] = r.w, t["redundancy"] = r.redundancy, t["mis_surveyed"] = r.mis_surveyed;
     targets.push_back(t);
   }
   j["targets"] = targets;

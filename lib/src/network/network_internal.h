@@ -55,17 +55,19 @@ Eigen::Vector3d InitialPoint(const std::vector<NetworkTracker>& trackers,
                              const std::vector<Calibration>& calibrations,
                              const std::vector<NetworkReading>& readings);
 
-// Solves from the initial values in place; fills the solve's fields of *result.
+// Solves from the initial values in place, with the readings of `layout`; fills the solve's
+// fields of *result.
 void SolveNetwork(const Network& network, const NetworkOptions& options,
-                  std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                  const NetworkLayout& layout, std::vector<Eigen::Matrix<double, 7, 1>>* theta,
                   std::vector<TargetBlock>* targets, NetworkResult* result);
 
-// The trackers' and targets' results at the solution, with the covariance marginal over the
-// targets (the Schur complement of the normal matrix), the variance factor, the global test (at
-// options.global_test_alpha) and the priors' w-tests. `buffer`: memory for the readings' blocks
-// (SolveNetworkSchur()'s).
+// The trackers' and targets' results at the solution of the readings of `layout`, with the
+// covariance marginal over the targets (the Schur complement of the normal matrix), the variance
+// factor, the global test (at options.global_test_alpha), the priors' w-tests and, with `tests`,
+// the readings' (every reading's residual; those of `layout` are in the fit). `buffer`: memory
+// for the readings' blocks (SolveNetworkSchur()'s).
 void NetworkCovariance(const Network& network, const NetworkOptions& options,
-                       const NetworkLayout& layout,
+                       const NetworkLayout& layout, bool tests,
                        const std::vector<PointingObservation>& observations,
                        const std::vector<Eigen::Matrix<double, 7, 1>>& theta,
                        const std::vector<TargetBlock>& targets,

@@ -7,6 +7,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -103,7 +104,8 @@ ceres::LossFunction* MakeLoss(const NetworkOptions& options) {
   }
 }
 
-void SolveNetwork(const Network& network, const NetworkOptions& options, std::vector<Theta>* theta,
+void SolveNetwork(const Network& network, const NetworkOptions& options,
+                  const NetworkLayout& layout, std::vector<Theta>* theta,
                   std::vector<TargetBlock>* targets, NetworkResult* result) {
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
@@ -126,10 +128,12 @@ void SolveNetwork(const Network& network, const NetworkOptions& options, std::ve
     problem.AddParameterBlock(th.data(), 7);
     ordering->AddElementToGroup(th.data(), 1);
   }
-  for (const NetworkObservation& o : network.observations) {
-    if (o.weight == 0.0) continue;
-    problem.AddResidualBlock(ReadingCostOf(network, o), MakeLoss(options),
-                             (*theta)[o.tracker].data(), (*targets)[o.target].position.data());
+  for (const std::vector<int>& of_target : layout.of_target) {
+    for (int i : of_target) {
+      const NetworkObservation& o = network.observations[i];
+      problem.AddResidualBlock(ReadingCostOf(network, o), MakeLoss(options),
+                               (*theta)[o.tracker].data(), (*targets)[o.target].position.data());
+    }
   }
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::SPARSE_SCHUR;
@@ -149,31 +153,35 @@ void SolveNetwork(const Network& network, const NetworkOptions& options, std::ve
 
 namespace {
 
-// Each reading's residual, each tracker's readings (count) and the RMS of their angle residuals
-// on the sky (arcsec).
+// Each reading's residual; each tracker's readings in the fit and the RMS of their angle
+// residuals on the sky (arcsec).
 void ReadingResiduals(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
                       const std::vector<TargetBlock>& targets, NetworkResult* result) {
   const int n = static_cast<int>(p.network->observations.size());
+  result->readings.assign(n, NetworkReadingResidual());
+  for (const std::vector<int>& of_target : p.layout->of_target)
+    for (int i : of_target) result->readings[i].in_fit = true;
   const int chunks = NumChunks(n, p.num_threads);
   std::vector<std::vector<double>> sum(chunks, std::vector<double>(frames.size(), 0.0));
   std::vector<std::vector<int>> count(chunks, std::vector<int>(frames.size(), 0));
-  result->readings.assign(n, NetworkReadingResidual());
   ParallelForChunks(n, chunks, [&](int chunk, int begin, int end) {
     for (int i = begin; i < end; ++i) {
       const NetworkObservation& o = p.network->observations[i];
-      if (o.weight == 0.0) continue;
+      NetworkReadingResidual& out = result->readings[i];
+      out.masked = o.weight == 0.0;
+      if (out.masked) continue;
       ReadingRows rr;
       LineariseReading(frames[o.tracker], p.reading(i), targets[o.target].position, &rr, false);
       const PointingObservation& po = p.reading(i);
       // As calibrate's (residuals.h): the target's direction minus the reading's, on the sky,
       // and the laser range minus the target's distance.
-      NetworkReadingResidual& out = result->readings[i];
       out.az_arcsec = rr.r[0] / po.angle_scale * kArcsecPerRad;
       out.el_arcsec = rr.r[1] / po.angle_scale * kArcsecPerRad;
       if (rr.rows == 3) out.range = -rr.r[2] / po.range_scale;
       double sq = 0.0;
       for (int k = 0; k < rr.rows; ++k) sq += rr.r[k] * rr.r[k];
       out.whitened_rms = std::sqrt(sq / rr.rows);
+      if (!out.in_fit) continue;
       sum[chunk][o.tracker] += out.az_arcsec * out.az_arcsec + out.el_arcsec * out.el_arcsec;
       ++count[chunk][o.tracker];
     }
@@ -184,6 +192,58 @@ void ReadingResiduals(const SchurProblem& p, const std::vector<TrackerFrame>& fr
     for (int c = 0; c < chunks; ++c) total += sum[c][k], readings += count[c][k];
     result->trackers[k].num_observations = readings;
     result->trackers[k].sky_rms_arcsec = readings > 0 ? std::sqrt(total / readings) : 0.0;
+  }
+}
+
+// The a priori covariance of a target and its trackers' parameters, as a reading's test needs
+// it (reliability.h's r = 1 - a^T N^-1 a): C (all trackers), and for a free target L (its block
+// V = L L^T), (Y C) (3 x 7 per tracker: C_xk = -L^-T (Y C)_k) and I + Y C Y^T
+// (C_xx = L^-T (I + Y C Y^T) L^-1).
+struct TargetAndTrackers {
+  const Eigen::MatrixXd* c = nullptr;
+  const Eigen::Matrix3d* l = nullptr;  // null: the target is held (exact)
+  Eigen::Matrix<double, 3, Eigen::Dynamic> yc;
+  Eigen::Matrix3d inner;
+};
+
+// Reading i's redundancy numbers and w-tests from its whitened rows a = (jt, jx): with
+// B = jx L^-T, a C a^T = jt C_kk jt^T - 2 jt (Y C)_k^T B^T + B (I + Y C Y^T) B^T. The component
+// of largest |w| = e / sqrt(r) and the smallest r go to *out.
+void TestReading(const ReadingRows& rr, int k, const TargetAndTrackers& cov,
+                 NetworkReadingResidual* out) {
+  const Eigen::Map<const Eigen::Matrix<double, 3, 7, Eigen::RowMajor>> jt(&rr.jt[0][0]);
+  const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> jx(&rr.jx[0][0]);
+  Eigen::Matrix3d q = jt * cov.c->block<7, 7>(7 * k, 7 * k) * jt.transpose();
+  if (cov.l != nullptr) {
+    const Eigen::Matrix3d bt =
+        cov.l->triangularView<Eigen::Lower>().solve(Eigen::Matrix3d(jx.transpose()));
+    const Eigen::Matrix3d cross = jt * cov.yc.middleCols<7>(7 * k).transpose() * bt;
+    q += bt.transpose() * cov.inner * bt - cross - cross.transpose();
+  }
+  double best = 0.0, smallest = 1.0;
+  for (int a = 0; a < rr.rows; ++a) {
+    const double red = std::clamp(1.0 - q(a, a), 0.0, 1.0);
+    const double w = red > 1e-12 ? rr.r[a] / std::sqrt(red) : 0.0;
+    if (std::abs(w) >= std::abs(best)) best = w;
+    smallest = std::min(smallest, red);
+  }
+  out->w = best;
+  out->redundancy = smallest;
+}
+
+// The w-tests of target j's readings in the fit.
+void TestReadings(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
+                  const std::vector<TargetBlock>& targets, int j, const TargetAndTrackers& cov,
+                  NetworkResult* result) {
+  for (int i : p.layout->of_target[j]) {
+    const int k = p.network->observations[i].tracker;
+    ReadingRows rr;
+    LineariseReading(frames[k], p.reading(i), targets[j].position, &rr, true);
+    if (rr.rows == 2) {  // the products take 3 rows
+      for (int a = 0; a < 7; ++a) rr.jt[2][a] = 0.0;
+      for (int a = 0; a < 3; ++a) rr.jx[2][a] = 0.0;
+    }
+    TestReading(rr, k, cov, &result->readings[i]);
   }
 }
 
@@ -207,12 +267,17 @@ void TargetCovariance(const SchurProblem& p, const SchurSystem& sys, const Eigen
   r->w = best;
 }
 
-// The covariances of targets [begin, end), 64 at a time: their rows Y stacked, times C in one
-// product, each target's I + Y C Y^T from its own rows.
+// What the covariance phase computes of targets [begin, end), 64 at a time: their rows Y
+// stacked, times C in one product, each target's I + Y C Y^T from its own rows; with `frames`
+// (the tests asked), its readings' w-tests.
 void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eigen::MatrixXd& c,
-                       double f, int begin, int end, NetworkResult* result) {
+                       double f, const std::vector<TrackerFrame>* frames,
+                       const std::vector<TargetBlock>& targets, int begin, int end,
+                       NetworkResult* result) {
   constexpr int kBatch = 64;
   Eigen::MatrixXd rows(3 * kBatch, c.rows()), rows_c;
+  TargetAndTrackers cov;
+  cov.c = &c;
   for (int j0 = begin; j0 < end; j0 += kBatch) {
     const int m = std::min(kBatch, end - j0);
     rows.setZero();
@@ -222,11 +287,15 @@ void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eige
           rows.block<3, 7>(3 * a, 7 * p.network->observations[i].tracker) += sys.y[i];
     rows_c.noalias() = rows.topRows(3 * m) * c;
     for (int a = 0; a < m; ++a) {
-      if (!IsFreeTarget(p.network->targets[j0 + a])) continue;
-      const Eigen::Matrix3d inner =
-          Eigen::Matrix3d::Identity() +
-          rows_c.middleRows<3>(3 * a) * rows.middleRows<3>(3 * a).transpose();
-      TargetCovariance(p, sys, inner, f, j0 + a, &result->targets[j0 + a]);
+      const int j = j0 + a;
+      cov.l = nullptr;
+      if (IsFreeTarget(p.network->targets[j])) {
+        cov.yc = rows_c.middleRows<3>(3 * a);
+        cov.inner = Eigen::Matrix3d::Identity() + cov.yc * rows.middleRows<3>(3 * a).transpose();
+        cov.l = &sys.l[j];
+        TargetCovariance(p, sys, cov.inner, f, j, &result->targets[j]);
+      }
+      if (frames != nullptr) TestReadings(p, *frames, targets, j, cov, result);
     }
   }
 }
@@ -234,7 +303,7 @@ void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eige
 }  // namespace
 
 void NetworkCovariance(const Network& network, const NetworkOptions& options,
-                       const NetworkLayout& layout,
+                       const NetworkLayout& layout, bool tests,
                        const std::vector<PointingObservation>& observations,
                        const std::vector<Theta>& theta, const std::vector<TargetBlock>& targets,
                        ReadingBlocks* buffer, NetworkResult* result) {
@@ -250,8 +319,8 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
     free_targets += IsFreeTarget(t);
     rows += t.known && t.sigma > 0.0 ? 3 : 0;
   }
-  for (const PointingObservation& o : observations)
-    rows += o.angle_scale > 0.0 ? NumPointingResiduals(o) : 0;
+  for (const std::vector<int>& of_target : layout.of_target)
+    for (int i : of_target) rows += NumPointingResiduals(observations[i]);
   const Eigen::MatrixXd c = sys.s.inverse();  // a priori (unscaled)
   result->num_residuals = rows;
   result->redundancy = rows - 7 * nt - 3 * free_targets;
@@ -274,8 +343,10 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
     r.num_observations = static_cast<int>(layout.of_target[j].size());
     if (t.known) r.shift = targets[j].position - t.surveyed_in_site;
   }
-  ParallelFor(static_cast<int>(targets.size()), num_threads,
-              [&](int begin, int end) { TargetCovariances(p, sys, c, f, begin, end, result); });
+  result->tests_computed = tests;
+  ParallelFor(static_cast<int>(targets.size()), num_threads, [&](int begin, int end) {
+    TargetCovariances(p, sys, c, f, tests ? &frames : nullptr, targets, begin, end, result);
+  });
 }
 
 }  // namespace internal

@@ -1,0 +1,78 @@
+// Internal: the one outlier verdict of the network's readings (NetworkOptions, network.h): the
+// classification of a solution, the layout of its inliers and the least-squares refit, with the
+// critical value the classification and the w-tests share (calibrate's rule, outlier_refit.h).
+#ifndef EOCAL_SRC_NETWORK_NETWORK_OUTLIERS_H_
+#define EOCAL_SRC_NETWORK_NETWORK_OUTLIERS_H_
+
+#include <string>
+#include <vector>
+
+#include "eocal/statistics.h"
+#include "network/network_internal.h"
+#include "network/network_schur.h"
+
+namespace eocal {
+namespace internal {
+
+// Baarda's critical value, family-wise at options.w_test_alpha over the residual components of
+// the readings of `layout` and the priors of the known targets with a sigma.
+WTestCritical NetworkCriticalValue(const Network& network, const NetworkOptions& options,
+                                   const NetworkLayout& layout,
+                                   const std::vector<PointingObservation>& observations);
+
+// A solution's classification: per observation, whether its largest whitened component over the
+// robust scale (1.4826 x the median |component|, at least 1) is beyond the threshold.
+struct ReadingClassification {
+  std::vector<char> flagged;
+  double robust_scale = 1.0;
+  int num_flagged = 0;
+};
+ReadingClassification ClassifyReadings(const SchurProblem& all,
+                                       const std::vector<TrackerFrame>& frames,
+                                       const std::vector<TargetBlock>& targets, double threshold);
+
+// The readings of `all` that are not flagged, and those flagged that the network cannot do
+// without (CheckNetworkDetermined()'s rules: an unknown target's only second tracker or range, a
+// tracker's third known target), counted in *kept.
+NetworkLayout InlierLayout(const Network& network, const NetworkLayout& all,
+                           const std::vector<char>& flagged, int* kept);
+
+// The phase "outliers and refit": the final fit's layout, its classification, the critical
+// value, the flagged readings it keeps, and the warnings.
+struct NetworkFit {
+  NetworkLayout layout;
+  ReadingClassification classification;
+  WTestCritical w_test;
+  int num_kept = 0;
+  std::vector<std::string> warnings;
+};
+
+// From the solution of every reading of `all` with options.loss at (*theta, *targets): under a
+// robust loss with the refit, the least-squares refit of the inliers (in place) until the set
+// is stable; otherwise the classification only (the flagged readings kept in the fit).
+NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& options,
+                                const NetworkLayout& all,
+                                const std::vector<PointingObservation>& observations,
+                                std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                                std::vector<TargetBlock>* targets, ReadingBlocks* buffer,
+                                NetworkResult* result);
+
+// The verdict into *result, after NetworkCovariance(): each reading's outlier flag (flagged by
+// the fit's classification), the counts, the mis-surveyed targets (|w| of the prior beyond the
+// critical value) and the warnings.
+void JudgeReadings(const Network& network, const NetworkOptions& options, const NetworkFit& fit,
+                   NetworkResult* result);
+
+// The solve of the readings of `layout` by options.solver (SolveNetworkSchur() or
+// SolveNetwork()).
+void SolveNetworkWith(const Network& network, const NetworkOptions& options,
+                      const NetworkLayout& layout,
+                      const std::vector<PointingObservation>& observations,
+                      std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                      std::vector<TargetBlock>* targets, ReadingBlocks* buffer,
+                      NetworkResult* result);
+
+}  // namespace internal
+}  // namespace eocal
+
+#endif  // EOCAL_SRC_NETWORK_NETWORK_OUTLIERS_H_

@@ -1,0 +1,235 @@
+// The network's one outlier verdict and its readings' w-tests (network_outliers.h): the
+// redundancy numbers against a dense least-squares problem built here from the model's
+// definition, blunders found and refitted without, what the network cannot do without kept.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <vector>
+
+#include "eocal/angles.h"
+#include "eocal/network.h"
+
+namespace eocal {
+namespace {
+
+// The whitened residuals of a reading by the model's definition (conventions.md): the target in
+// the gimbal frame, p = R^T (X - nominal) - T, against the ray u(a, e + d): its azimuth on the
+// sky and elevation over the sigma, and with a range |p| - rho over its sigma.
+std::vector<double> WhitenedReading(const NetworkTracker& tracker, const NetworkObservation& o,
+                                    const Eigen::Matrix<double, 7, 1>& theta,
+                                    const Eigen::Vector3d& x) {
+  const Calibration c = Calibration::FromParameters(
+      {theta[0], theta[1], theta[2]}, theta.segment<3>(3), theta[6], tracker.convention);
+  const Eigen::Vector3d p =
+      c.local_from_gimbal.transpose() * (tracker.local_from_site * (x - tracker.nominal_in_site)) -
+      c.translation_in_gimbal;
+  const AzEl seen = AzElFromVector(p, tracker.convention);
+  const double el = o.gimbal_el_deg + c.pitch_offset_deg;
+  std::vector<double> r = {WrapDeg180(seen.az_deg - o.gimbal_az_deg) * std::cos(DegToRad(el)) *
+                               3600.0 / tracker.sigma_arcsec,
+                           (seen.el_deg - el) * 3600.0 / tracker.sigma_arcsec};
+  if (std::isfinite(o.gimbal_range)) r.push_back((p.norm() - o.gimbal_range) / tracker.sigma_range);
+  return r;
+}
+
+// The dense whitened design matrix at the result (trackers' 7 parameters, then each free
+// target's 3) by central differences, its rows those of the readings in the fit and the priors;
+// the redundancy number of each row, 1 - a_i^T N^-1 a_i; per reading the smallest of its rows'.
+struct Dense {
+  std::vector<double> reading_redundancy;  // per observation (NaN out of the fit)
+  std::vector<double> reading_w;           // e / sqrt(r) of largest |.| of its rows
+  double sum_redundancy = 0.0;
+};
+
+Dense DenseRedundancy(const Network& network, const NetworkResult& result) {
+  const int nt = static_cast<int>(network.trackers.size());
+  std::vector<int> column(network.targets.size(), -1);
+  int u = 7 * nt;
+  for (size_t j = 0; j < network.targets.size(); ++j)
+    if (!network.targets[j].known || network.targets[j].sigma > 0.0) column[j] = u, u += 3;
+  std::vector<Eigen::Matrix<double, 7, 1>> theta;
+  for (const NetworkTrackerResult& t : result.trackers)
+    theta.push_back(t.calibration.ParameterVector());
+  std::vector<Eigen::VectorXd> rows;
+  std::vector<double> residual;
+  std::vector<int> row_reading;
+  const double h = 1e-6;
+  for (size_t i = 0; i < network.observations.size(); ++i) {
+    const NetworkObservation& o = network.observations[i];
+    if (!result.readings[i].in_fit) continue;
+    const NetworkTracker& tracker = network.trackers[o.tracker];
+    const Eigen::Vector3d x = result.targets[o.target].position_in_site;
+    const int m = std::isfinite(o.gimbal_range) ? 3 : 2;
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(m, u);
+    for (int p = 0; p < 7; ++p) {
+      Eigen::Matrix<double, 7, 1> plus = theta[o.tracker], minus = theta[o.tracker];
+      plus[p] += h, minus[p] -= h;
+      const auto rp = WhitenedReading(tracker, o, plus, x);
+      const auto rm = WhitenedReading(tracker, o, minus, x);
+      for (int c = 0; c < m; ++c) a(c, 7 * o.tracker + p) = (rp[c] - rm[c]) / (2 * h);
+    }
+    if (column[o.target] >= 0) {
+      for (int p = 0; p < 3; ++p) {
+        Eigen::Vector3d plus = x, minus = x;
+        plus[p] += 1e-4, minus[p] -= 1e-4;
+        const auto rp = WhitenedReading(tracker, o, theta[o.tracker], plus);
+        const auto rm = WhitenedReading(tracker, o, theta[o.tracker], minus);
+        for (int c = 0; c < m; ++c) a(c, column[o.target] + p) = (rp[c] - rm[c]) / 2e-4;
+      }
+    }
+    const auto e = WhitenedReading(tracker, o, theta[o.tracker], x);
+    for (int c = 0; c < m; ++c) {
+      rows.push_back(a.row(c).transpose()), row_reading.push_back(i);
+      residual.push_back(e[c]);
+    }
+  }
+  for (size_t j = 0; j < network.targets.size(); ++j) {
+    if (!network.targets[j].known || column[j] < 0) continue;
+    for (int p = 0; p < 3; ++p) {
+      Eigen::VectorXd a = Eigen::VectorXd::Zero(u);
+      a[column[j] + p] = 1.0 / network.targets[j].sigma;
+      rows.push_back(a), row_reading.push_back(-1), residual.push_back(0.0);
+    }
+  }
+  Eigen::MatrixXd design(rows.size(), u);
+  for (size_t r = 0; r < rows.size(); ++r) design.row(r) = rows[r].transpose();
+  const Eigen::MatrixXd n_inv = (design.transpose() * design).inverse();
+  Dense out;
+  out.reading_redundancy.assign(network.observations.size(), NAN);
+  out.reading_w.assign(network.observations.size(), 0.0);
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const double red = 1.0 - rows[r].dot(n_inv * rows[r]);
+    out.sum_redundancy += red;
+    if (row_reading[r] < 0) continue;
+    double& smallest = out.reading_redundancy[row_reading[r]];
+    smallest = std::isnan(smallest) ? red : std::min(smallest, red);
+    double& w = out.reading_w[row_reading[r]];
+    const double wr = residual[r] / std::sqrt(red);
+    if (std::abs(wr) > std::abs(w)) w = wr;
+  }
+  return out;
+}
+
+SimulatedSite SmallSite(bool ranges, std::uint64_t seed) {
+  SiteSimulationOptions sim;
+  sim.num_targets = 18;
+  sim.known_fraction = 0.5;
+  sim.ranges = ranges;
+  sim.seed = seed;
+  return SimulateSite(sim);
+}
+
+// The readings' redundancy numbers and w-tests are those of the dense problem: its design by
+// differences of the model's definition, N = A^T A inverted as a whole.
+TEST(NetworkOutliers, RedundancyNumbersAndWTestsAreThoseOfTheDenseProblem) {
+  for (bool ranges : {true, false}) {
+    const SimulatedSite site = SmallSite(ranges, 5);
+    const NetworkResult r = AdjustNetwork(site.network, NetworkOptions());
+    ASSERT_TRUE(r.converged) << r.termination;
+    ASSERT_TRUE(r.tests_computed);
+    const Dense dense = DenseRedundancy(site.network, r);
+    EXPECT_NEAR(dense.sum_redundancy, r.redundancy, 1e-4 * r.redundancy);
+    for (size_t i = 0; i < r.readings.size(); ++i) {
+      EXPECT_NEAR(r.readings[i].redundancy, dense.reading_redundancy[i], 1e-4) << i;
+      EXPECT_NEAR(r.readings[i].w, dense.reading_w[i], 1e-3 * (1.0 + std::abs(r.readings[i].w)))
+          << i;
+    }
+  }
+}
+
+// Without blunders, at the family-wise alpha 0.001 a site has a flagged reading once in 1000:
+// none in 8 sites (2 allowed), and the w-tests of every reading are computed.
+TEST(NetworkOutliers, CleanSitesHaveNoOutliers) {
+  int flagged = 0;
+  for (int s = 0; s < 8; ++s) {
+    const SimulatedSite site = SmallSite(s % 2 == 0, 40 + s);
+    NetworkOptions options;
+    options.loss = LossType::kCauchy;
+    const NetworkResult r = AdjustNetwork(site.network, options);
+    ASSERT_TRUE(r.converged) << r.termination;
+    for (const NetworkReadingResidual& reading : r.readings) {
+      EXPECT_TRUE(std::isfinite(reading.w));
+      EXPECT_LT(std::abs(reading.w), r.w_test.critical_value + 2.0);
+    }
+    flagged += r.num_outliers;
+    EXPECT_EQ(r.num_mis_surveyed, 0);
+  }
+  EXPECT_LE(flagged, 2);
+}
+
+// A blunder on a reading of an unknown target three trackers see and one on a known target's:
+// the robust fit flags both, the refit leaves them out, and its solution is the least-squares
+// fit of the network with them masked.
+TEST(NetworkOutliers, BlundersAreLeftOutAndTheRestRefitted) {
+  SimulatedSite site = SmallSite(true, 7);
+  std::vector<int> blundered;
+  for (size_t i = 0; i < site.network.observations.size() && blundered.size() < 2; ++i) {
+    const NetworkObservation& o = site.network.observations[i];
+    const bool known = site.network.targets[o.target].known;
+    if (known == blundered.empty()) continue;  // first an unknown target's, then a known one's
+    site.network.observations[i].gimbal_az_deg += 0.05;
+    blundered.push_back(static_cast<int>(i));
+  }
+  ASSERT_EQ(blundered.size(), 2u);
+  NetworkOptions robust;
+  robust.loss = LossType::kCauchy;
+  const NetworkResult r = AdjustNetwork(site.network, robust);
+  ASSERT_TRUE(r.converged) << r.termination;
+  EXPECT_EQ(r.num_outliers, 2);
+  EXPECT_EQ(r.num_outliers_kept, 0);
+  for (int i : blundered) {
+    EXPECT_TRUE(r.readings[i].outlier) << i;
+    EXPECT_FALSE(r.readings[i].in_fit) << i;
+    EXPECT_TRUE(std::isnan(r.readings[i].w)) << i;
+  }
+  Network masked = site.network;
+  for (int i : blundered) masked.observations[i].weight = 0.0;
+  const NetworkResult m = AdjustNetwork(masked, NetworkOptions());
+  EXPECT_NEAR(r.variance_factor, m.variance_factor, 1e-6);
+  EXPECT_EQ(r.redundancy, m.redundancy);
+  for (size_t k = 0; k < r.trackers.size(); ++k) {
+    const auto a = r.trackers[k].calibration.ParameterVector();
+    const auto b = m.trackers[k].calibration.ParameterVector();
+    for (int p = 0; p < 7; ++p)
+      EXPECT_NEAR(a[p], b[p], 1e-2 * std::sqrt(m.trackers[k].covariance(p, p))) << k << p;
+    EXPECT_NEAR(r.trackers[k].covariance(0, 0), m.trackers[k].covariance(0, 0),
+                1e-3 * m.trackers[k].covariance(0, 0));
+  }
+  // Under the loss 'none' the blunders stay in the fit, flagged and kept, with a warning.
+  const NetworkResult plain = AdjustNetwork(site.network, NetworkOptions());
+  EXPECT_GE(plain.num_outliers_kept, 1);
+  EXPECT_EQ(plain.num_outliers, plain.num_outliers_kept);
+  EXPECT_FALSE(plain.warnings.empty());
+}
+
+// An unknown target two trackers see without ranges has no reading to spare: a blunder on one
+// is flagged but kept (left out, the target would not be determined).
+TEST(NetworkOutliers, AReadingTheNetworkCannotDoWithoutIsKept) {
+  SimulatedSite site = SmallSite(false, 9);
+  Network& network = site.network;
+  int target = -1;
+  for (size_t j = 0; j < network.targets.size() && target < 0; ++j)
+    if (!network.targets[j].known) target = static_cast<int>(j);
+  ASSERT_GE(target, 0);
+  int blundered = -1, seen = 0;
+  for (size_t i = 0; i < network.observations.size(); ++i) {
+    NetworkObservation& o = network.observations[i];
+    if (o.target != target) continue;
+    if (++seen > 2) o.weight = 0.0;  // two trackers only
+    if (seen == 1) o.gimbal_el_deg += 0.2, blundered = static_cast<int>(i);
+  }
+  NetworkOptions robust;
+  robust.loss = LossType::kCauchy;
+  const NetworkResult r = AdjustNetwork(network, robust);
+  ASSERT_TRUE(r.converged) << r.termination;
+  EXPECT_TRUE(r.readings[blundered].outlier);
+  EXPECT_TRUE(r.readings[blundered].in_fit);
+  EXPECT_GE(r.num_outliers_kept, 1);
+  bool warned = false;
+  for (const std::string& w : r.warnings) warned = warned || w.find("cannot do without") != w.npos;
+  EXPECT_TRUE(warned);
+}
+
+}  // namespace
+}  // namespace eocal

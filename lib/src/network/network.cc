@@ -47,12 +47,13 @@ void SolveNetworkWith(const Network& network, const NetworkOptions& options,
                       const NetworkLayout& layout,
                       const std::vector<PointingObservation>& observations,
                       std::vector<Eigen::Matrix<double, 7, 1>>* theta,
-                      std::vector<TargetBlock>* targets, ReadingBlocks* buffer,
-                      NetworkResult* result) {
+                      std::vector<TargetBlock>* targets, SolveMemory* memory, NetworkResult* result,
+                      double step_tolerance) {
   if (options.solver == NetworkOptions::Solver::kCeres)
     SolveNetwork(network, options, layout, theta, targets, result);
   else
-    SolveNetworkSchur(network, options, layout, observations, theta, targets, buffer, result);
+    SolveNetworkSchur(network, options, layout, observations, theta, targets, memory, result,
+                      step_tolerance);
 }
 
 }  // namespace internal
@@ -135,16 +136,18 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
   NetworkResult result;
   const std::vector<PointingObservation> observations =
       internal::SolverObservations(network, options.num_threads);
-  internal::ReadingBlocks buffer;  // the readings' blocks, for the solve and the covariance
-  internal::SolveNetworkWith(network, options, layout, observations, &theta, &targets, &buffer,
-                             &result);
+  internal::SolveMemory memory;  // the solves' system, for the covariance
+  const bool refit = options.loss != LossType::kNone && options.refit_without_outliers;
+  internal::SolveNetworkWith(
+      network, options, layout, observations, &theta, &targets, &memory, &result,
+      refit ? internal::kClassifyingStepTolerance : internal::kStepTolerance);
   const internal::NetworkFit fit = internal::RefitWithoutOutliers(
-      network, options, layout, observations, &theta, &targets, &buffer, &result);
+      network, options, layout, observations, &theta, &targets, &memory, &result);
   const auto t_solve = std::chrono::steady_clock::now();
   // The tests of the final least-squares fit: none under a robust loss without the refit.
   const bool tests = options.loss == LossType::kNone || options.refit_without_outliers;
   internal::NetworkCovariance(network, options, fit.layout, tests, observations, theta, targets,
-                              &buffer, &result);
+                              &memory, &result);
   internal::JudgeReadings(network, options, fit, &result);
   result.initial_seconds = std::chrono::duration<double>(t_init - start).count();
   result.solve_seconds = std::chrono::duration<double>(t_solve - t_init).count();

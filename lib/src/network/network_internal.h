@@ -14,6 +14,8 @@
 namespace eocal {
 namespace internal {
 
+struct SolveMemory;  // network_schur.h
+
 // Which observations see each target, and each tracker's observations.
 struct NetworkLayout {
   std::vector<std::vector<int>> of_target, of_tracker;
@@ -64,14 +66,14 @@ void SolveNetwork(const Network& network, const NetworkOptions& options,
 // The trackers' and targets' results at the solution of the readings of `layout`, with the
 // covariance marginal over the targets (the Schur complement of the normal matrix), the variance
 // factor, the global test (at options.global_test_alpha), the priors' w-tests and, with `tests`,
-// the readings' (every reading's residual; those of `layout` are in the fit). `buffer`: memory
-// for the readings' blocks (SolveNetworkSchur()'s).
+// the readings' (every reading's residual; those of `layout` are in the fit). `memory`: the
+// solve's (SolveNetworkSchur()'s: its system when at the solution, else its blocks' memory).
 void NetworkCovariance(const Network& network, const NetworkOptions& options,
                        const NetworkLayout& layout, bool tests,
                        const std::vector<PointingObservation>& observations,
                        const std::vector<Eigen::Matrix<double, 7, 1>>& theta,
-                       const std::vector<TargetBlock>& targets,
-                       std::vector<Eigen::Matrix<double, 3, 7>>* buffer, NetworkResult* result);
+                       const std::vector<TargetBlock>& targets, SolveMemory* memory,
+                       NetworkResult* result);
 
 }  // namespace internal
 }  // namespace eocal

@@ -122,7 +122,7 @@ NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& op
                                 const NetworkLayout& all,
                                 const std::vector<PointingObservation>& observations,
                                 std::vector<Eigen::Matrix<double, 7, 1>>* theta,
-                                std::vector<TargetBlock>* targets, ReadingBlocks* buffer,
+                                std::vector<TargetBlock>* targets, SolveMemory* memory,
                                 NetworkResult* result) {
   NetworkFit fit;
   fit.w_test = NetworkCriticalValue(network, options, all, observations);
@@ -141,7 +141,7 @@ NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& op
   int iterations = result->num_iterations;
   for (int round = 0; round < 3; ++round) {
     fit.layout = InlierLayout(network, all, fit.classification.flagged, &fit.num_kept);
-    SolveNetworkWith(network, least_squares, fit.layout, observations, theta, targets, buffer,
+    SolveNetworkWith(network, least_squares, fit.layout, observations, theta, targets, memory,
                      result);
     iterations += result->num_iterations;
     ReadingClassification next =

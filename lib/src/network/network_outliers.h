@@ -54,7 +54,7 @@ NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& op
                                 const NetworkLayout& all,
                                 const std::vector<PointingObservation>& observations,
                                 std::vector<Eigen::Matrix<double, 7, 1>>* theta,
-                                std::vector<TargetBlock>* targets, ReadingBlocks* buffer,
+                                std::vector<TargetBlock>* targets, SolveMemory* memory,
                                 NetworkResult* result);
 
 // The verdict into *result, after NetworkCovariance(): each reading's outlier flag (flagged by
@@ -63,14 +63,18 @@ NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& op
 void JudgeReadings(const Network& network, const NetworkOptions& options, const NetworkFit& fit,
                    NetworkResult* result);
 
-// The solve of the readings of `layout` by options.solver (SolveNetworkSchur() or
-// SolveNetwork()).
+// The solve of the readings of `layout` by options.solver (SolveNetworkSchur() to steps below
+// `step_tolerance` sigma, or SolveNetwork()).
 void SolveNetworkWith(const Network& network, const NetworkOptions& options,
                       const NetworkLayout& layout,
                       const std::vector<PointingObservation>& observations,
                       std::vector<Eigen::Matrix<double, 7, 1>>* theta,
-                      std::vector<TargetBlock>* targets, ReadingBlocks* buffer,
-                      NetworkResult* result);
+                      std::vector<TargetBlock>* targets, SolveMemory* memory, NetworkResult* result,
+                      double step_tolerance = kStepTolerance);
+
+// The robust solve's step tolerance when the refit follows: it only classifies (a reading's
+// residual then moves by less than sqrt(1 - r) of a sigma), and the refit continues from it.
+constexpr double kClassifyingStepTolerance = 1.0;
 
 }  // namespace internal
 }  // namespace eocal

@@ -10,6 +10,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "base/parallel.h"
@@ -255,15 +256,16 @@ void BackSubstitute(const SchurProblem& p, const SchurSystem& sys, const Eigen::
   });
 }
 
-// Whether a step of the trackers' parameters is below 1e-3 of each one's sigma (from the damped
-// reduced system: the a priori sigma to within the damping): the remaining error is well below
-// what the data determine.
-bool StepIsNegligible(const SchurSystem& sys, const Eigen::VectorXd& d_theta) {
-  const Eigen::VectorXd sigma =
-      sys.s.ldlt().solve(Eigen::MatrixXd::Identity(sys.s.rows(), sys.s.cols())).diagonal();
-  for (int k = 0; k < d_theta.size(); ++k)
-    if (std::abs(d_theta[k]) > 1e-3 * std::sqrt(std::max(sigma[k], 0.0))) return false;
-  return true;
+// The Newton decrement of the step: the squared length of the whole step (trackers and targets)
+// in sigmas, g^T H^-1 g = sum_j |c_j|^2 + b^T d_theta (the block elimination of H; to within the
+// damping). A step of decrement delta^2 is delta sigma long in the metric of the information,
+// and lowers the cost by delta^2 / 2: below the tolerance's square the remaining error is well
+// below what the data determine.
+double Decrement(const SchurProblem& p, const SchurSystem& sys, const Eigen::VectorXd& d_theta) {
+  double sum = sys.b.dot(d_theta);
+  for (size_t j = 0; j < sys.c.size(); ++j)
+    if (IsFreeTarget(p.network->targets[j])) sum += sys.c[j].squaredNorm();
+  return sum;
 }
 
 }  // namespace
@@ -280,52 +282,73 @@ void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
                        const NetworkLayout& layout,
                        const std::vector<PointingObservation>& observations,
                        std::vector<Theta>* theta, std::vector<TargetBlock>* targets,
-                       ReadingBlocks* buffer, NetworkResult* result) {
+                       SolveMemory* memory, NetworkResult* result, double step_tolerance) {
   std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options));
   const SchurProblem p{&network, &layout, &observations, loss.get(), options.num_threads};
-  double lambda = 1e-4;
+  double lambda = 1e-4;  // sys's damping
   SchurSystem sys, next;
-  sys.y.swap(*buffer);
+  sys.y.swap(memory->system.y);
+  memory->at_solution = false;
   BuildSchurSystem(p, FramesOf(network, *theta), *targets, lambda, &sys);
   result->initial_cost = result->final_cost = sys.cost;
   std::vector<TargetBlock> trial(targets->size());
   result->converged = false;
   result->termination = "the iteration limit was reached";
   int iteration = 0;
+  const double small_cost = 0.5 * step_tolerance * step_tolerance;  // of a step that long
+  char converged[96];
+  std::snprintf(converged, sizeof converged, "the step is below %g sigma (its Newton decrement)",
+                step_tolerance);
+  bool sys_valid = true;  // sys.y holds the blocks of sys's point
   // Each trial point is linearised at once (its cost comes with it): accepted, it is the next
   // iteration's system; rejected, the current point is linearised again with more damping.
+  // Within a sigma of the minimum the steps are Gauss-Newton's (no damping): the last system is
+  // then the covariance's.
   while (iteration < options.max_iterations) {
     ++iteration;
     const Eigen::VectorXd d_theta = sys.s.ldlt().solve(sys.b);
+    const double decrement = Decrement(p, sys, d_theta);
+    if (decrement <= step_tolerance * step_tolerance) {
+      result->converged = true;
+      result->termination = converged;
+      break;
+    }
     BackSubstitute(p, sys, d_theta, *targets, &trial);
     std::vector<Theta> theta_trial = *theta;
     for (size_t k = 0; k < theta->size(); ++k) theta_trial[k] += d_theta.segment<7>(7 * k);
-    const double next_lambda = std::max(lambda / 3.0, 1e-12);
+    const double next_lambda = decrement < 1.0 ? 0.0 : std::max(lambda / 3.0, 1e-12);
     next.y.swap(sys.y);  // the current blocks are spent: the back-substitution is done
     BuildSchurSystem(p, FramesOf(network, theta_trial), trial, next_lambda, &next);
+    // A change of the cost below that of a step of the tolerance's length is the minimum to
+    // within it (and to within the cost's rounding, some 1e-8 at a million readings).
+    const bool small = std::abs(next.cost - sys.cost) <= small_cost;
     if (next.cost <= sys.cost) {
-      const bool small = sys.cost - next.cost <= 1e-12 * sys.cost || StepIsNegligible(sys, d_theta);
       *theta = theta_trial;
       targets->swap(trial);
       std::swap(sys, next);
       result->final_cost = sys.cost;
       lambda = next_lambda;
-      if (small) {
-        result->converged = true;
-        result->termination = "the step is below 1e-3 sigma of every tracker parameter";
-        break;
-      }
+    } else if (small) {
+      sys_valid = false;  // its blocks went to the rejected trial's
     } else {
-      if ((lambda *= 5.0) > 1e12) {
+      if ((lambda = std::max(5.0 * lambda, 1e-6)) > 1e12) {
         result->converged = true;  // no step decreases the cost: the minimum, to rounding
         result->termination = "no step decreases the cost (the minimum, to rounding)";
+        sys_valid = false;
         break;
       }
       sys.y.swap(next.y);
       BuildSchurSystem(p, FramesOf(network, *theta), *targets, lambda, &sys);
+      continue;
+    }
+    if (small) {
+      result->converged = true;
+      result->termination = converged;
+      break;
     }
   }
-  buffer->swap(sys.y);
+  memory->at_solution = sys_valid && lambda == 0.0 && loss == nullptr;
+  std::swap(memory->system, sys);
   result->num_iterations = iteration;
 }
 

@@ -50,7 +50,17 @@ struct SchurSystem {
   std::vector<Eigen::Matrix<double, 3, 7>> y;  // 168 bytes a reading: one buffer, swapped on
 };
 
-using ReadingBlocks = std::vector<Eigen::Matrix<double, 3, 7>>;
+// What a solve leaves for the covariance: its last system, the undamped least-squares
+// linearisation at its solution when `at_solution` (NetworkCovariance() then takes it as it is),
+// else only memory (the readings' blocks' pages are written once: a fresh MB costs 1-2 ms).
+struct SolveMemory {
+  SchurSystem system;
+  bool at_solution = false;
+};
+
+// The solves' tolerance, in sigmas of every parameter (the Newton decrement's square root: it
+// bounds each parameter's remaining error in units of its own sigma).
+constexpr double kStepTolerance = 1e-2;
 
 struct SchurProblem {
   const Network* network;
@@ -74,15 +84,14 @@ std::vector<TrackerFrame> FramesOf(const Network& network,
 
 ceres::LossFunction* MakeLoss(const NetworkOptions& options);  // null for none
 
-// Solves from the initial values in place with the solver above; fills the solve's fields.
-// `buffer` is the readings' blocks' memory (its pages written once, for the solve and then the
-// covariance: a fresh MB costs 1-2 ms here).
+// Solves from the initial values in place with the solver above, until its step is below
+// `step_tolerance` sigma (the Newton decrement); fills the solve's fields.
 void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
                        const NetworkLayout& layout,
                        const std::vector<PointingObservation>& observations,
                        std::vector<Eigen::Matrix<double, 7, 1>>* theta,
-                       std::vector<TargetBlock>* targets, ReadingBlocks* buffer,
-                       NetworkResult* result);
+                       std::vector<TargetBlock>* targets, SolveMemory* memory,
+                       NetworkResult* result, double step_tolerance = kStepTolerance);
 
 }  // namespace internal
 }  // namespace eocal

@@ -306,13 +306,17 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
                        const NetworkLayout& layout, bool tests,
                        const std::vector<PointingObservation>& observations,
                        const std::vector<Theta>& theta, const std::vector<TargetBlock>& targets,
-                       ReadingBlocks* buffer, NetworkResult* result) {
+                       SolveMemory* memory, NetworkResult* result) {
   const int num_threads = options.num_threads;
   const SchurProblem p{&network, &layout, &observations, nullptr, num_threads};
   const std::vector<TrackerFrame> frames = FramesOf(network, theta);
   SchurSystem sys;
-  sys.y.swap(*buffer);
-  BuildSchurSystem(p, frames, targets, 0.0, &sys);
+  if (memory->at_solution) {
+    std::swap(sys, memory->system);
+  } else {
+    sys.y.swap(memory->system.y);
+    BuildSchurSystem(p, frames, targets, 0.0, &sys);
+  }
   const int nt = static_cast<int>(theta.size());
   int free_targets = 0, rows = 0;
   for (const NetworkTarget& t : network.targets) {

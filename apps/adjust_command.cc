@@ -44,7 +44,11 @@ int RunAdjust() {
   for (const char* name : {"w_test_alpha", "refit"}) {
     std::string value;
     gflags::GetCommandLineOption(name, &value);
-    eocal::SetCalibrateOption(name, value, std::string("--") + name, &table);
+    try {
+      eocal::SetCalibrateOption(name, value, std::string("--") + name, &table);
+    } catch (const eocal::Error& e) {
+      throw UsageError(e.message(), e.hint());
+    }
   }
   if (options.loss == eocal::LossType::kNone && FlagGiven("refit"))
     throw UsageError(

@@ -606,7 +606,7 @@ py::dict TargetsOf(const eocal::Network& network, const eocal::NetworkResult& r)
   py::array_t<double> position({n, py::ssize_t{3}}), shift({n, py::ssize_t{3}});
   py::array_t<double> covariance({n, py::ssize_t{3}, py::ssize_t{3}});
   py::array_t<double> w(n), redundancy(n);
-  py::array_t<bool> known(n);
+  py::array_t<bool> known(n), mis_surveyed(n);
   py::array_t<int> count(n);
   std::vector<std::string> ids;
   for (py::ssize_t j = 0; j < n; ++j) {
@@ -620,21 +620,61 @@ py::dict TargetsOf(const eocal::Network& network, const eocal::NetworkResult& r)
     }
     w.mutable_at(j) = t.w;
     redundancy.mutable_at(j) = t.redundancy;
+    mis_surveyed.mutable_at(j) = t.mis_surveyed;
     count.mutable_at(j) = t.num_observations;
   }
   py::dict d;
   d["id"] = ids, d["known"] = known, d["position"] = position, d["covariance"] = covariance;
   d["shift"] = shift, d["w"] = w, d["redundancy"] = redundancy, d["num_observations"] = count;
+  d["mis_surveyed"] = mis_surveyed;
   return d;
+}
+
+// The readings' residuals, w-tests and verdict, in the observations' order (readings.csv's).
+py::dict ReadingsOf(const eocal::NetworkResult& r) {
+  const py::ssize_t n = static_cast<py::ssize_t>(r.readings.size());
+  py::array_t<double> az(n), el(n), range(n), rms(n), w(n), redundancy(n);
+  py::array_t<bool> outlier(n), in_fit(n);
+  for (py::ssize_t i = 0; i < n; ++i) {
+    const eocal::NetworkReadingResidual& x = r.readings[i];
+    az.mutable_at(i) = x.masked ? NAN : x.az_arcsec,
+    el.mutable_at(i) = x.masked ? NAN : x.el_arcsec;
+    range.mutable_at(i) = x.range, rms.mutable_at(i) = x.masked ? NAN : x.whitened_rms;
+    w.mutable_at(i) = x.w, redundancy.mutable_at(i) = x.redundancy;
+    outlier.mutable_at(i) = x.outlier, in_fit.mutable_at(i) = x.in_fit;
+  }
+  py::dict d;
+  d["az_residual_arcsec"] = az, d["el_residual_arcsec"] = el;
+  d["range_residual_m"] = range, d["whitened_rms"] = rms;
+  d["w"] = w, d["redundancy"] = redundancy, d["outlier"] = outlier, d["in_fit"] = in_fit;
+  return d;
+}
+
+// The outlier verdict's options as `eocal adjust` takes them: checked by calibrate's option
+// table (one rule, one message); refit given with the loss 'none' is an error.
+void SetVerdictOptions(double w_test_alpha, const py::object& refit,
+                       eocal::NetworkOptions* options) {
+  eocal::CalibrateOptions table;
+  eocal::SetCalibrateOption("w_test_alpha", eocal::CalibrateOptionNumberText(w_test_alpha),
+                            "w_test_alpha", &table);
+  options->w_test_alpha = table.refine.w_test_alpha;
+  if (refit.is_none()) return;
+  if (options->loss == eocal::LossType::kNone)
+    throw eocal::Error(
+        "refit takes no effect with loss='none' (there are no outliers to refit "
+        "without)",
+        "drop refit, or give a robust loss (loss='cauchy')");
+  options->refit_without_outliers = refit.cast<bool>();
 }
 
 py::dict Adjust(const std::string& observations, const std::string& targets,
                 const std::string& trackers, const std::string& loss, int threads,
-                const py::object& site) {
+                const py::object& site, double w_test_alpha, const py::object& refit) {
   eocal::NetworkOptions options;
   if (!eocal::ParseLossType(loss, &options.loss))
     throw eocal::Error("invalid loss '" + loss + "'",
                        "use none, huber, cauchy, soft_l1, arctan or tukey");
+  SetVerdictOptions(w_test_alpha, refit, &options);
   options.num_threads = threads > 0 ? threads : eocal::RefineOptions::EveryCore();
   std::optional<eocal::GeodeticPosition> origin;
   if (!site.is_none())
@@ -661,16 +701,12 @@ py::dict Adjust(const std::string& observations, const std::string& targets,
   py::dict d;
   d["trackers"] = per_tracker;
   d["targets"] = TargetsOf(network, r);
-  const py::ssize_t n = static_cast<py::ssize_t>(r.readings.size());
-  py::array_t<double> az(n), el(n), range(n), rms(n);
-  for (py::ssize_t i = 0; i < n; ++i) {
-    az.mutable_at(i) = r.readings[i].az_arcsec, el.mutable_at(i) = r.readings[i].el_arcsec;
-    range.mutable_at(i) = r.readings[i].range, rms.mutable_at(i) = r.readings[i].whitened_rms;
-  }
-  py::dict readings;
-  readings["az_residual_arcsec"] = az, readings["el_residual_arcsec"] = el;
-  readings["range_residual_m"] = range, readings["whitened_rms"] = rms;
-  d["readings"] = readings;
+  d["readings"] = ReadingsOf(r);
+  d["w_test_critical_value"] = r.w_test.critical_value;
+  d["num_outliers"] = r.num_outliers, d["num_outliers_kept"] = r.num_outliers_kept;
+  d["num_mis_surveyed"] = r.num_mis_surveyed;
+  d["warnings"] = r.warnings;
+  d["usable"] = eocal::TrackerRecord(network, r, 0).usable;
   d["tracker_covariance"] = r.tracker_covariance;
   d["variance_factor"] = r.variance_factor;
   d["redundancy"] = r.redundancy;
@@ -714,18 +750,22 @@ void BindNetwork(py::module_& m) {
                              })
       .def_readonly("tracker_covariance", &eocal::NetworkCalibration::tracker_covariance);
   m.def("adjust", &Adjust, R"doc(
-adjust(observations, targets, trackers, *, loss="cauchy", threads=0, site=None) -> dict
+adjust(observations, targets, trackers, *, loss="cauchy", threads=0, site=None,
+       w_test_alpha=0.001, refit=None) -> dict
 
 The network adjustment of `eocal adjust` on its three CSV files (paths; docs/bundle.md; site:
-(lat, lon, h) or "LAT,LON,H", as --site):
+(lat, lon, h) or "LAT,LON,H", as --site; w_test_alpha and refit as --w_test_alpha and --refit,
+refit True unless given):
 "trackers" (name -> Result, the calibrate schema), "targets" (arrays: id, known, position N x 3
-in the site frame, covariance N x 3 x 3, shift, w, redundancy, num_observations), "readings"
-(arrays in the observations' order: az_residual_arcsec, el_residual_arcsec, range_residual_m,
-whitened_rms),
+in the site frame, covariance N x 3 x 3, shift, w, redundancy, mis_surveyed, num_observations),
+"readings" (arrays in the observations' order, as readings.csv: az_residual_arcsec,
+el_residual_arcsec, range_residual_m, whitened_rms, w, redundancy, outlier, in_fit),
 "tracker_covariance" (7 per tracker), "variance_factor", "redundancy", "global_test_accepted",
-"converged" and "network" (a NetworkCalibration for intersect()).)doc",
+"w_test_critical_value", "num_outliers", "num_outliers_kept", "num_mis_surveyed", "warnings",
+"converged", "usable" and "network" (a NetworkCalibration for intersect()).)doc",
         py::arg("observations"), py::arg("targets"), py::arg("trackers"), py::kw_only(),
-        py::arg("loss") = "cauchy", py::arg("threads") = 0, py::arg("site") = py::none());
+        py::arg("loss") = "cauchy", py::arg("threads") = 0, py::arg("site") = py::none(),
+        py::arg("w_test_alpha") = 0.001, py::arg("refit") = py::none());
   m.def("read_network", &eocal::ReadNetworkCalibration,
         "The NetworkCalibration of a network.json (`eocal adjust`).", py::arg("path"));
   m.def("intersect", &Intersect, R"doc(

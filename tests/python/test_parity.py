@@ -331,6 +331,41 @@ def test_adjust_and_intersect_match_the_cli(tmp_path):
         eocal.intersect(r["network"], ["T1"], [10.0], [5.0])
 
 
+def test_adjust_outlier_verdict_matches_the_cli(tmp_path):
+    """A blunder in a site's readings: eocal.adjust() and `eocal adjust` (robust, refit) give one
+    verdict, the same w-tests and redundancy numbers, and refit=... is refused with loss='none'."""
+    site = tmp_path / "site"
+    binary = os.environ.get("EOCAL_BINARY", "eocal")
+    run = lambda *args: subprocess.run([binary, *args], check=True, capture_output=True,
+                                       text=True)
+    run("simulate", "--num_trackers=3", "--num_targets=24", f"--output_dir={site}", "--seed=3")
+    lines = (site / "observations.csv").read_text().splitlines()
+    row = lines[7].split(",")
+    row[2] = repr(float(row[2]) + 0.02)  # 72 arcsec on an azimuth
+    lines[7] = ",".join(row)
+    (site / "observations.csv").write_text("\n".join(lines) + "\n")
+    files = [str(site / n) for n in ("observations.csv", "targets.csv", "trackers.csv")]
+    out = tmp_path / "out"
+    run("adjust", f"--observations={files[0]}", f"--targets={files[1]}",
+        f"--trackers={files[2]}", f"--output_dir={out}")
+    r = eocal.adjust(*files)
+    readings = r["readings"]
+    assert r["num_outliers"] == 1 and readings["outlier"][6] and not readings["in_fit"][6]
+    assert np.isnan(readings["w"][6])
+    header, *rows = [l.split(",") for l in (out / "readings.csv").read_text().splitlines()]
+    column = {name: k for k, name in enumerate(header)}
+    assert [int(l[column["outlier"]]) for l in rows] == list(readings["outlier"].astype(int))
+    cli_w = np.array([float(l[column["w"]]) if l[column["w"]] else np.nan for l in rows])
+    np.testing.assert_allclose(readings["w"], cli_w, atol=1e-4, equal_nan=True)
+    network = json.loads((out / "network.json").read_text())
+    assert network["num_outliers"] == r["num_outliers"]
+    assert network["w_test"]["critical_value"] == pytest.approx(r["w_test_critical_value"])
+    with pytest.raises(eocal.Error, match="refit takes no effect"):
+        eocal.adjust(*files, loss="none", refit=True)
+    with pytest.raises(eocal.Error, match="w_test_alpha"):
+        eocal.adjust(*files, w_test_alpha=1.5)
+
+
 def test_separate_horizontal_and_vertical_sigmas_round_trip():
     """ref_sigma_h_m and ref_sigma_v_m: taken, kept by slices, pickles and DataFrames, and they
     change the fit against the isotropic sigma."""

@@ -72,9 +72,12 @@ void SolveNetworkWith(const Network& network, const NetworkOptions& options,
                       std::vector<TargetBlock>* targets, SolveMemory* memory, NetworkResult* result,
                       double step_tolerance = kStepTolerance);
 
-// The robust solve's step tolerance when the refit follows: it only classifies (a reading's
-// residual then moves by less than sqrt(1 - r) of a sigma), and the refit continues from it.
-constexpr double kClassifyingStepTolerance = 1.0;
+// The robust solve's step tolerance when the refit follows: it only classifies, and the refit
+// continues from it and classifies again at its own solution. Within 3 sigma of the robust
+// minimum (in the information's metric) a reading's residual is within 3 sqrt(1 - r) sigma of
+// its value there, and in practice within a small part of that: the step is spread over every
+// parameter of the network.
+constexpr double kClassifyingStepTolerance = 3.0;
 
 }  // namespace internal
 }  // namespace eocal

@@ -73,11 +73,12 @@ void SolveNetworkWith(const Network& network, const NetworkOptions& options,
                       double step_tolerance = kStepTolerance);
 
 // The robust solve's step tolerance when the refit follows: it only classifies, and the refit
-// continues from it and classifies again at its own solution. Within 3 sigma of the robust
-// minimum (in the information's metric) a reading's residual is within 3 sqrt(1 - r) sigma of
-// its value there, and in practice within a small part of that: the step is spread over every
-// parameter of the network.
-constexpr double kClassifyingStepTolerance = 3.0;
+// continues from it and classifies again at its own solution. Within 1 sigma of the robust
+// minimum (in the information's metric) a reading's residual is within sqrt(1 - r) sigma of its
+// value there. (At 3 sigma a clean site of 54 angle readings had a reading flagged that the
+// converged robust fit keeps: once out of the fit, its residual is a prediction's, and stays
+// beyond the threshold.)
+constexpr double kClassifyingStepTolerance = 1.0;
 
 }  // namespace internal
 }  // namespace eocal

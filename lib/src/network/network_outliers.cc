@@ -9,6 +9,7 @@
 #include <string>
 
 #include "base/parallel.h"
+#include "eocal/angles.h"
 #include "estimation/robust_scale.h"
 
 namespace eocal {
@@ -64,19 +65,32 @@ WTestCritical NetworkCriticalValue(const Network& network, const NetworkOptions&
 
 ReadingClassification ClassifyReadings(const SchurProblem& all,
                                        const std::vector<TrackerFrame>& frames,
-                                       const std::vector<TargetBlock>& targets, double threshold) {
+                                       const std::vector<TargetBlock>& targets, double threshold,
+                                       std::vector<NetworkReadingResidual>* residuals) {
   const int n = static_cast<int>(all.network->observations.size());
   std::vector<float> largest(n, 0.0f), sample(3 * static_cast<size_t>(n), NAN);
+  residuals->assign(n, NetworkReadingResidual());
+  for (int i = 0; i < n; ++i) (*residuals)[i].masked = all.network->observations[i].weight == 0.0;
   ParallelFor(static_cast<int>(targets.size()), all.num_threads, [&](int begin, int end) {
     for (int j = begin; j < end; ++j) {
       for (int i : all.layout->of_target[j]) {
         ReadingRows rr;
-        LineariseReading(frames[all.network->observations[i].tracker], all.reading(i),
-                         targets[j].position, &rr, false);
+        const PointingObservation& po = all.reading(i);
+        LineariseReading(frames[all.network->observations[i].tracker], po, targets[j].position, &rr,
+                         false);
+        // As calibrate's (residuals.h): the target's direction minus the reading's, on the sky,
+        // and the laser range minus the target's distance.
+        NetworkReadingResidual& out = (*residuals)[i];
+        out.az_arcsec = rr.r[0] / po.angle_scale * kArcsecPerRad;
+        out.el_arcsec = rr.r[1] / po.angle_scale * kArcsecPerRad;
+        if (rr.rows == 3) out.range = -rr.r[2] / po.range_scale;
+        double sq = 0.0;
         for (int c = 0; c < rr.rows; ++c) {
+          sq += rr.r[c] * rr.r[c];
           sample[3 * static_cast<size_t>(i) + c] = static_cast<float>(std::abs(rr.r[c]));
           largest[i] = std::max(largest[i], static_cast<float>(std::abs(rr.r[c])));
         }
+        out.whitened_rms = std::sqrt(sq / rr.rows);
       }
     }
   });
@@ -128,7 +142,8 @@ NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& op
   fit.w_test = NetworkCriticalValue(network, options, all, observations);
   const SchurProblem p{&network, &all, &observations, nullptr, options.num_threads};
   const double threshold = fit.w_test.critical_value;
-  fit.classification = ClassifyReadings(p, FramesOf(network, *theta), *targets, threshold);
+  fit.classification =
+      ClassifyReadings(p, FramesOf(network, *theta), *targets, threshold, &result->readings);
   const bool refit = options.loss != LossType::kNone && options.refit_without_outliers;
   if (!refit) {  // the flagged readings stay in the fit
     fit.layout = all;
@@ -145,7 +160,7 @@ NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& op
                      result);
     iterations += result->num_iterations;
     ReadingClassification next =
-        ClassifyReadings(p, FramesOf(network, *theta), *targets, threshold);
+        ClassifyReadings(p, FramesOf(network, *theta), *targets, threshold, &result->readings);
     if (next.flagged == fit.classification.flagged) break;
     if (round == 2) {  // keep the set the final solve used
       fit.warnings.push_back("the outlier set was still changing after 3 refits");

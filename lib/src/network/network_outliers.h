@@ -21,7 +21,9 @@ WTestCritical NetworkCriticalValue(const Network& network, const NetworkOptions&
                                    const std::vector<PointingObservation>& observations);
 
 // A solution's classification: per observation, whether its largest whitened component over the
-// robust scale (1.4826 x the median |component|, at least 1) is beyond the threshold.
+// robust scale (1.4826 x the median |component|, at least 1) is beyond the threshold. Each
+// reading's residual at the solution goes to *residuals (one per observation, as calibrate's:
+// residuals.h; a masked one's flagged masked), the final fit's as the result's.
 struct ReadingClassification {
   std::vector<char> flagged;
   double robust_scale = 1.0;
@@ -29,7 +31,8 @@ struct ReadingClassification {
 };
 ReadingClassification ClassifyReadings(const SchurProblem& all,
                                        const std::vector<TrackerFrame>& frames,
-                                       const std::vector<TargetBlock>& targets, double threshold);
+                                       const std::vector<TargetBlock>& targets, double threshold,
+                                       std::vector<NetworkReadingResidual>* residuals);
 
 // The readings of `all` that are not flagged, and those flagged that the network cannot do
 // without (CheckNetworkDetermined()'s rules: an unknown target's only second tracker or range, a

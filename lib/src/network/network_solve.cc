@@ -24,10 +24,10 @@ using Theta = Eigen::Matrix<double, 7, 1>;
 
 struct PriorCost {
   Eigen::Vector3d surveyed;
-  double inv_sigma;
+  Eigen::Vector3d inv_sigma;
   template <typename T>
   bool operator()(const T* x, T* r) const {
-    for (int k = 0; k < 3; ++k) r[k] = (x[k] - surveyed[k]) * inv_sigma;
+    for (int k = 0; k < 3; ++k) r[k] = (x[k] - surveyed[k]) * inv_sigma[k];
     return true;
   }
 };
@@ -119,8 +119,8 @@ void SolveNetwork(const Network& network, const NetworkOptions& options,
     if (!IsFreeTarget(t)) {
       problem.SetParameterBlockConstant(x);
     } else if (t.known) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(
-                                   new PriorCost{t.surveyed_in_site, 1.0 / t.sigma}),
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(new PriorCost{
+                                   t.surveyed_in_site, t.SigmaInSite().cwiseInverse()}),
                                nullptr, x);
     }
   }
@@ -153,45 +153,23 @@ void SolveNetwork(const Network& network, const NetworkOptions& options,
 
 namespace {
 
-// Each reading's residual; each tracker's readings in the fit and the RMS of their angle
-// residuals on the sky (arcsec).
-void ReadingResiduals(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
-                      const std::vector<TargetBlock>& targets, NetworkResult* result) {
-  const int n = static_cast<int>(p.network->observations.size());
-  result->readings.assign(n, NetworkReadingResidual());
+// The readings of the fit (`layout`; their residuals ClassifyReadings() computed): each
+// tracker's count and the RMS of their angle residuals on the sky (arcsec).
+void ReadingStatistics(const SchurProblem& p, NetworkResult* result) {
   for (const std::vector<int>& of_target : p.layout->of_target)
     for (int i : of_target) result->readings[i].in_fit = true;
-  const int chunks = NumChunks(n, p.num_threads);
-  std::vector<std::vector<double>> sum(chunks, std::vector<double>(frames.size(), 0.0));
-  std::vector<std::vector<int>> count(chunks, std::vector<int>(frames.size(), 0));
-  ParallelForChunks(n, chunks, [&](int chunk, int begin, int end) {
-    for (int i = begin; i < end; ++i) {
-      const NetworkObservation& o = p.network->observations[i];
-      NetworkReadingResidual& out = result->readings[i];
-      out.masked = o.weight == 0.0;
-      if (out.masked) continue;
-      ReadingRows rr;
-      LineariseReading(frames[o.tracker], p.reading(i), targets[o.target].position, &rr, false);
-      const PointingObservation& po = p.reading(i);
-      // As calibrate's (residuals.h): the target's direction minus the reading's, on the sky,
-      // and the laser range minus the target's distance.
-      out.az_arcsec = rr.r[0] / po.angle_scale * kArcsecPerRad;
-      out.el_arcsec = rr.r[1] / po.angle_scale * kArcsecPerRad;
-      if (rr.rows == 3) out.range = -rr.r[2] / po.range_scale;
-      double sq = 0.0;
-      for (int k = 0; k < rr.rows; ++k) sq += rr.r[k] * rr.r[k];
-      out.whitened_rms = std::sqrt(sq / rr.rows);
-      if (!out.in_fit) continue;
-      sum[chunk][o.tracker] += out.az_arcsec * out.az_arcsec + out.el_arcsec * out.el_arcsec;
-      ++count[chunk][o.tracker];
-    }
-  });
-  for (size_t k = 0; k < frames.size(); ++k) {
-    double total = 0.0;
-    int readings = 0;
-    for (int c = 0; c < chunks; ++c) total += sum[c][k], readings += count[c][k];
-    result->trackers[k].num_observations = readings;
-    result->trackers[k].sky_rms_arcsec = readings > 0 ? std::sqrt(total / readings) : 0.0;
+  std::vector<double> sum(result->trackers.size(), 0.0);
+  std::vector<int> count(result->trackers.size(), 0);
+  for (size_t i = 0; i < result->readings.size(); ++i) {
+    const NetworkReadingResidual& r = result->readings[i];
+    if (!r.in_fit) continue;
+    const int k = p.network->observations[i].tracker;
+    sum[k] += r.az_arcsec * r.az_arcsec + r.el_arcsec * r.el_arcsec;
+    ++count[k];
+  }
+  for (size_t k = 0; k < result->trackers.size(); ++k) {
+    result->trackers[k].num_observations = count[k];
+    result->trackers[k].sky_rms_arcsec = count[k] > 0 ? std::sqrt(sum[k] / count[k]) : 0.0;
   }
 }
 
@@ -257,11 +235,12 @@ void TargetCovariance(const SchurProblem& p, const SchurSystem& sys, const Eigen
   const Eigen::Matrix3d cpp = l_inv.transpose() * inner * l_inv;  // a priori
   r->covariance = f * cpp;
   if (!t.known) return;
-  // The prior's w-test: e / sqrt(r), r = 1 - C_kk / sigma^2 (a priori).
+  // The prior's w-test: e / sqrt(r), r = 1 - C_kk / sigma_k^2 (a priori).
+  const Eigen::Vector3d sigma = t.SigmaInSite();
   double best = 0.0;
   for (int a = 0; a < 3; ++a) {
-    const double red = 1.0 - cpp(a, a) / (t.sigma * t.sigma);
-    const double w = red > 1e-12 ? r->shift[a] / t.sigma / std::sqrt(red) : 0.0;
+    const double red = 1.0 - cpp(a, a) / (sigma[a] * sigma[a]);
+    const double w = red > 1e-12 ? r->shift[a] / sigma[a] / std::sqrt(red) : 0.0;
     if (std::abs(w) >= std::abs(best)) best = w, r->redundancy = red;
   }
   r->w = best;
@@ -338,7 +317,7 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
     result->trackers[k].calibration = CalibrationOf(theta[k], network.trackers[k].convention);
     result->trackers[k].covariance = f * c.block<7, 7>(7 * k, 7 * k);
   }
-  ReadingResiduals(p, frames, targets, result);
+  ReadingStatistics(p, result);
   result->targets.resize(targets.size());
   for (size_t j = 0; j < targets.size(); ++j) {
     NetworkTargetResult& r = result->targets[j];

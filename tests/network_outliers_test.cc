@@ -40,6 +40,8 @@ struct Dense {
   std::vector<double> reading_redundancy;  // per observation (NaN out of the fit)
   std::vector<double> reading_w;           // e / sqrt(r) of largest |.| of its rows
   double sum_redundancy = 0.0;
+  Eigen::MatrixXd n_inv;    // the a priori covariance of every parameter
+  std::vector<int> column;  // of each target's block (-1: held)
 };
 
 Dense DenseRedundancy(const Network& network, const NetworkResult& result) {
@@ -88,14 +90,16 @@ Dense DenseRedundancy(const Network& network, const NetworkResult& result) {
     if (!network.targets[j].known || column[j] < 0) continue;
     for (int p = 0; p < 3; ++p) {
       Eigen::VectorXd a = Eigen::VectorXd::Zero(u);
-      a[column[j] + p] = 1.0 / network.targets[j].sigma;
+      a[column[j] + p] = 1.0 / network.targets[j].SigmaInSite()[p];
       rows.push_back(a), row_reading.push_back(-1), residual.push_back(0.0);
     }
   }
   Eigen::MatrixXd design(rows.size(), u);
   for (size_t r = 0; r < rows.size(); ++r) design.row(r) = rows[r].transpose();
-  const Eigen::MatrixXd n_inv = (design.transpose() * design).inverse();
   Dense out;
+  out.n_inv = (design.transpose() * design).inverse();
+  out.column = column;
+  const Eigen::MatrixXd& n_inv = out.n_inv;
   out.reading_redundancy.assign(network.observations.size(), NAN);
   out.reading_w.assign(network.observations.size(), 0.0);
   for (size_t r = 0; r < rows.size(); ++r) {
@@ -120,16 +124,30 @@ SimulatedSite SmallSite(bool ranges, std::uint64_t seed) {
   return SimulateSite(sim);
 }
 
-// The readings' redundancy numbers and w-tests are those of the dense problem: its design by
-// differences of the model's definition, N = A^T A inverted as a whole.
+// The readings' redundancy numbers and w-tests, and the targets' covariance, are those of the
+// dense problem: its design by differences of the model's definition, N = A^T A inverted as a
+// whole; with isotropic survey sigmas and with horizontal 1 cm, vertical 5 cm.
 TEST(NetworkOutliers, RedundancyNumbersAndWTestsAreThoseOfTheDenseProblem) {
-  for (bool ranges : {true, false}) {
-    const SimulatedSite site = SmallSite(ranges, 5);
+  for (int variant = 0; variant < 3; ++variant) {
+    SimulatedSite site = SmallSite(variant != 1, 5);
+    if (variant == 2)
+      for (NetworkTarget& t : site.network.targets)
+        if (t.known) t.sigma = 0.01, t.sigma_vertical = 0.05;
     const NetworkResult r = AdjustNetwork(site.network, NetworkOptions());
     ASSERT_TRUE(r.converged) << r.termination;
     ASSERT_TRUE(r.tests_computed);
     const Dense dense = DenseRedundancy(site.network, r);
     EXPECT_NEAR(dense.sum_redundancy, r.redundancy, 1e-4 * r.redundancy);
+    for (size_t j = 0; j < site.network.targets.size(); ++j) {
+      if (dense.column[j] < 0) continue;
+      const Eigen::Matrix3d c =
+          r.variance_factor * dense.n_inv.block<3, 3>(dense.column[j], dense.column[j]);
+      for (int a = 0; a < 3; ++a)
+        EXPECT_NEAR(r.targets[j].covariance(a, a), c(a, a), 1e-4 * c(a, a)) << j << a;
+      if (site.network.targets[j].known) {
+        EXPECT_TRUE(std::isfinite(r.targets[j].w)) << j;
+      }
+    }
     for (size_t i = 0; i < r.readings.size(); ++i) {
       EXPECT_NEAR(r.readings[i].redundancy, dense.reading_redundancy[i], 1e-4) << i;
       EXPECT_NEAR(r.readings[i].w, dense.reading_w[i], 1e-3 * (1.0 + std::abs(r.readings[i].w)))

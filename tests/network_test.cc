@@ -270,7 +270,7 @@ TEST(Network, WgsPositionsGiveEachTrackerItsOwnEastNorthUp) {
   const NetworkResult flat = AdjustNetwork(site.network, NetworkOptions());
   const NetworkResult round = AdjustNetwork(wgs, NetworkOptions());
   EXPECT_NEAR(round.final_cost, flat.final_cost,
-              1e-5 * flat.final_cost);  // both stop at 1e-3 sigma
+              1e-5 * flat.final_cost);  // both stop at 1e-2 sigma
   for (size_t j = 0; j < flat.targets.size(); ++j)
     EXPECT_LT((round.targets[j].position_in_site - flat.targets[j].position_in_site).norm(), 2e-5);
   for (size_t k = 0; k < flat.trackers.size(); ++k) {
@@ -278,6 +278,44 @@ TEST(Network, WgsPositionsGiveEachTrackerItsOwnEastNorthUp) {
         wgs.trackers[k].local_from_site * flat.trackers[k].calibration.local_from_gimbal;
     EXPECT_LT((round.trackers[k].calibration.local_from_gimbal - expected).norm(), 1e-7) << k;
   }
+}
+
+}  // namespace
+}  // namespace eocal
+
+namespace eocal {
+namespace {
+
+// Separate horizontal and vertical survey sigmas: written by the targets' CSV as sigma_h_m and
+// sigma_v_m and read back, and a larger vertical sigma leaves the known targets' heights freer
+// (NetworkOutliers.RedundancyNumbersAndWTestsAreThoseOfTheDenseProblem checks the weights).
+TEST(Network, HorizontalAndVerticalTargetSigmasRoundTripAndWeigh) {
+  SiteSimulationOptions sim;
+  sim.num_targets = 30;
+  sim.seed = 21;
+  SimulatedSite site = SimulateSite(sim);
+  const NetworkResult isotropic = AdjustNetwork(site.network, NetworkOptions());
+  for (NetworkTarget& t : site.network.targets)
+    if (t.known) t.sigma_vertical = 10.0 * t.sigma;
+  const std::string dir = eocal_test::TempDir();
+  eocal_test::WriteText(dir + "/targets.csv", FormatNetworkTargetsCsv(site.network));
+  eocal_test::WriteText(dir + "/trackers.csv", FormatNetworkTrackersCsv(site.network));
+  eocal_test::WriteText(dir + "/obs.csv", FormatNetworkObservationsCsv(site.network));
+  const Network read = ReadNetwork(dir + "/obs.csv", dir + "/targets.csv", dir + "/trackers.csv");
+  ASSERT_EQ(read.targets.size(), site.network.targets.size());
+  for (size_t j = 0; j < read.targets.size(); ++j) {
+    EXPECT_DOUBLE_EQ(read.targets[j].sigma, site.network.targets[j].sigma) << j;
+    EXPECT_DOUBLE_EQ(read.targets[j].sigma_vertical, site.network.targets[j].sigma_vertical) << j;
+  }
+  const NetworkResult split = AdjustNetwork(read, NetworkOptions());
+  ASSERT_TRUE(split.converged) << split.termination;
+  int freer = 0, known = 0;
+  for (size_t j = 0; j < read.targets.size(); ++j) {
+    if (!read.targets[j].known) continue;
+    ++known;
+    freer += split.targets[j].covariance(2, 2) > 1.5 * isotropic.targets[j].covariance(2, 2);
+  }
+  EXPECT_EQ(freer, known);
 }
 
 }  // namespace

@@ -43,10 +43,17 @@ struct NetworkTracker {
 struct NetworkTarget {
   std::string id;
   // A known target: its surveyed position in the site frame and its sigma per axis (0: exact,
-  // held). An unknown one has neither.
+  // held), or with sigma_vertical > 0 its horizontal sigma per axis (east, north) and its
+  // vertical one (up: the site frame's, which a target within a few km shares to 0.02 deg).
+  // An unknown one has neither.
   bool known = false;
   Eigen::Vector3d surveyed_in_site = Eigen::Vector3d::Zero();
   double sigma = 0.0;
+  double sigma_vertical = 0.0;  // 0: as `sigma`
+  // The sigmas along the site frame's axes (east, north, up).
+  Eigen::Vector3d SigmaInSite() const {
+    return {sigma, sigma, sigma_vertical > 0.0 ? sigma_vertical : sigma};
+  }
 };
 
 struct NetworkObservation {

@@ -94,7 +94,8 @@ std::vector<Theta> InitialTrackers(const Network& network, const NetworkOptions&
     reading.source_line = o.source_line;
     reading.target_in_local =
         internal::PointInLocal(network.trackers[o.tracker], target.surveyed_in_site);
-    sets[o.tracker].Add(reading, target.id, target.sigma);
+    sets[o.tracker].Add(reading, target.id, target.sigma,
+                        target.sigma_vertical > 0.0 ? target.sigma_vertical : NAN);
   }
   std::vector<Theta> theta;
   for (size_t k = 0; k < sets.size(); ++k) {

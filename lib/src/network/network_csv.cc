@@ -43,6 +43,7 @@ class Table {
       }
     }
     header_.Require(required, lexer_, hint);
+    for (const Field& f : fields) header_columns_.push_back(f.column);
   }
 
   bool Next() {
@@ -75,6 +76,12 @@ class Table {
     const Field* f = Cell(name);
     lexer_.Fail(line_, f ? f->column : 1, what, hint);
   }
+  // An error of the header's column `name` (present).
+  [[noreturn]] void FailHeader(const char* name, const std::string& what,
+                               const std::string& hint) const {
+    const int k = header_.Find(name);
+    lexer_.Fail(header_.line, k < 0 ? 1 : header_columns_[k], what, hint);
+  }
   bool Has(const char* name) const { return header_.Has(name); }
   int line() const { return line_; }
 
@@ -84,13 +91,9 @@ class Table {
   std::optional<internal::ContentLines> lines_;
   internal::CsvHeader header_;
   std::vector<Field> fields_;
+  std::vector<int> header_columns_;
   int line_ = 0;
 };
-
-void RefuseNotYet(const Table& t, std::initializer_list<const char*> names, const char* hint) {
-  for (const char* name : names)
-    if (t.Has(name)) t.Fail(name, std::string("column '") + name + "' is not supported yet", hint);
-}
 
 // A row's position in the site frame: e_m, n_m, u_m, or lat_deg, lon_deg, h_m (WGS84, with the
 // site); false when every cell of the form is empty (allowed when `may_be_empty`).
@@ -168,24 +171,46 @@ std::vector<NetworkTracker> ReadTrackers(const std::string& path, const LocalGeo
   return trackers;
 }
 
+// A target's survey sigmas: sigma_m, or sigma_h_m and sigma_v_m (both > 0, or both 0 for an
+// exact target); none for an unknown one.
+void TargetSigmas(const Table& t, NetworkTarget* x) {
+  const bool split = t.Has("sigma_h_m");
+  const char* column = split ? "sigma_h_m" : "sigma_m";
+  x->sigma = t.Number(column).value_or(0.0);
+  if (!(x->sigma >= 0.0) || (!x->known && x->sigma != 0.0))
+    t.Fail(column, std::string(column) + " is >= 0, for a known target",
+           "leave it empty for an unknown target (or 0 for an exact one)");
+  if (!split) return;
+  x->sigma_vertical = t.Number("sigma_v_m").value_or(0.0);
+  if (!(x->sigma_vertical >= 0.0) || (!x->known && x->sigma_vertical != 0.0) ||
+      ((x->sigma > 0.0) != (x->sigma_vertical > 0.0)))
+    t.Fail("sigma_v_m", "sigma_v_m is > 0 with sigma_h_m > 0, for a known target",
+           "give both sigmas (or both 0 for an exact target); leave them empty for an unknown one");
+}
+
 std::vector<NetworkTarget> ReadTargets(const std::string& path, const LocalGeodeticFrame* site) {
   Table t(
       path,
       {"id", "e_m", "n_m", "u_m", "sigma_m", "lat_deg", "lon_deg", "h_m", "sigma_h_m", "sigma_v_m"},
-      {"id"}, "the header is id,e_m,n_m,u_m[,sigma_m] (or lat_deg,lon_deg,h_m with --site)");
+      {"id"},
+      "the header is id,e_m,n_m,u_m[,sigma_m or sigma_h_m,sigma_v_m] (or lat_deg,lon_deg,h_m "
+      "with --site)");
   std::vector<NetworkTarget> targets;
   std::set<std::string> ids;
+  if (t.Has("sigma_m") && (t.Has("sigma_h_m") || t.Has("sigma_v_m")))
+    t.FailHeader(t.Has("sigma_h_m") ? "sigma_h_m" : "sigma_v_m",
+                 "both sigma_m and sigma_h_m,sigma_v_m columns",
+                 "give one form: sigma_m per axis, or sigma_h_m and sigma_v_m");
+  if (t.Has("sigma_h_m") != t.Has("sigma_v_m"))
+    t.FailHeader(t.Has("sigma_h_m") ? "sigma_h_m" : "sigma_v_m",
+                 "sigma_h_m and sigma_v_m go together", "give both columns, or sigma_m");
   while (t.Next()) {
-    RefuseNotYet(t, {"sigma_h_m", "sigma_v_m"}, "give sigma_m, one sigma per axis");
     NetworkTarget x;
     x.id = t.Text("id");
     if (x.id.empty() || !ids.insert(x.id).second)
       t.Fail("id", "a target needs an id of its own", "name each target once");
     x.known = PositionOf(t, site, true, &x.surveyed_in_site);
-    x.sigma = t.Number("sigma_m").value_or(0.0);
-    if (!(x.sigma >= 0.0) || (!x.known && x.sigma != 0.0))
-      t.Fail("sigma_m", "sigma_m is >= 0, for a known target",
-             "leave it empty for an unknown target (or 0 for an exact one)");
+    TargetSigmas(t, &x);
     targets.push_back(x);
   }
   return targets;
@@ -268,12 +293,18 @@ std::string FormatNetworkObservationsCsv(const Network& network) {
 }
 
 std::string FormatNetworkTargetsCsv(const Network& network) {
-  std::string out = "id,e_m,n_m,u_m,sigma_m\n";
+  bool split = false;
+  for (const NetworkTarget& t : network.targets) split = split || t.sigma_vertical > 0.0;
+  std::string out = split ? "id,e_m,n_m,u_m,sigma_h_m,sigma_v_m\n" : "id,e_m,n_m,u_m,sigma_m\n";
   for (const NetworkTarget& t : network.targets) {
     out += t.id;
-    out += t.known ? Row(",%.6f,%.6f,%.6f,%.10g\n", t.surveyed_in_site.x(), t.surveyed_in_site.y(),
-                         t.surveyed_in_site.z(), t.sigma)
-                   : std::string(",,,,\n");
+    if (!t.known) {
+      out += split ? ",,,,,\n" : ",,,,\n";
+      continue;
+    }
+    out += Row(",%.6f,%.6f,%.6f,%.10g", t.surveyed_in_site.x(), t.surveyed_in_site.y(),
+               t.surveyed_in_site.z(), t.sigma);
+    out += split ? Row(",%.10g\n", t.SigmaInSite().z()) : std::string("\n");
   }
   return out;
 }

@@ -151,10 +151,11 @@ void AddTarget(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
   Eigen::Matrix3d v = Eigen::Matrix3d::Zero();
   Eigen::Vector3d gx = Eigen::Vector3d::Zero();
   if (t.known && t.sigma > 0.0) {
-    const Eigen::Vector3d e = (x[j].position - t.surveyed_in_site) / t.sigma;
+    const Eigen::Vector3d sigma = t.SigmaInSite();
+    const Eigen::Vector3d e = (x[j].position - t.surveyed_in_site).cwiseQuotient(sigma);
     part->cost += 0.5 * e.squaredNorm();
-    v.diagonal().setConstant(1.0 / (t.sigma * t.sigma));
-    gx = e / t.sigma;
+    v.diagonal() = sigma.cwiseInverse().cwiseAbs2();
+    gx = e.cwiseQuotient(sigma);
   }
   const std::vector<int>& obs = p.layout->of_target[j];
   for (int i : obs) {

@@ -11,6 +11,7 @@
 #include "eocal/geodetic.h"
 #include "eocal/network.h"
 #include "eocal/network_csv.h"
+#include "eocal/network_report.h"
 #include "eocal/output_files.h"
 
 DEFINE_string(targets, "",
@@ -78,6 +79,7 @@ int RunAdjust() {
   outputs.AddOutput("readings.csv", dir + "readings.csv");
   for (const eocal::NetworkTracker& t : network.trackers)
     outputs.AddOutput(t.name + ".json", dir + t.name + ".json");
+  if (!FLAGS_report.empty()) outputs.AddOutput("--report", FLAGS_report);
   outputs.Check();
   for (size_t k = 0; k < network.trackers.size(); ++k)
     outputs.Stage(
@@ -86,6 +88,11 @@ int RunAdjust() {
   outputs.Stage("targets.csv", eocal::FormatAdjustedTargetsCsv(network, result));
   outputs.Stage("network.json", eocal::FormatNetworkJson(network, result));
   outputs.Stage("readings.csv", eocal::FormatReadingResidualsCsv(network, result));
+  if (!FLAGS_report.empty()) {
+    eocal::NetworkReportOptions report;
+    report.observations_path = FLAGS_observations;
+    outputs.Stage("--report", eocal::RenderNetworkReport(network, result, report));
+  }
   outputs.Commit();
 
   std::fprintf(Messages(),
@@ -140,6 +147,10 @@ const Command kAdjustCommand = {
      {"trackers", "The trackers CSV. Required."},
      {"output_dir", "The directory for the results (created when missing). Required."},
      "site",
+     {"report",
+      "Also write the site report, one self-contained HTML file: the verdict, each tracker's "
+      "parameters, a map of the trackers and targets with their error ellipses, the outliers, "
+      "and each tracker's residual plots."},
      {"loss",
       "Robust loss on the readings: none, huber, cauchy (default), soft_l1, arctan, "
       "tukey; scale 3 sigmas."},

@@ -60,6 +60,7 @@ add_library(eocal
   src/network/network_intersect.cc
   src/network/network_layout.cc
   src/network/network_outliers.cc
+  src/network/network_report.cc
   src/network/network_schur.cc
   src/network/network_simulate.cc
   src/network/network_solve.cc

@@ -57,6 +57,7 @@ set(EOCAL_TEST_SOURCES
   reference_sigma_test.cc
   network_test.cc
   network_outliers_test.cc
+  network_report_test.cc
   output_files_test.cc
 )
 add_executable(eocal_tests ${EOCAL_TEST_SOURCES})

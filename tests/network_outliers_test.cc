@@ -250,5 +250,35 @@ TEST(NetworkOutliers, AReadingTheNetworkCannotDoWithoutIsKept) {
   EXPECT_TRUE(warned);
 }
 
+// A known target surveyed 30 cm off (15 of its sigmas, its readings with ranges at 1 cm): the
+// robust fit flags its survey, not its readings; the refit adjusts it from its readings alone,
+// as the least-squares fit of the network with the target declared unknown.
+TEST(NetworkOutliers, AMisSurveyedTargetIsNamedAndAdjustedWithoutItsSurvey) {
+  SimulatedSite site = SmallSite(true, 11);
+  int target = -1;
+  for (size_t j = 0; j < site.network.targets.size() && target < 0; ++j)
+    if (site.network.targets[j].known) target = static_cast<int>(j);
+  site.network.targets[target].surveyed_in_site.x() += 0.3;
+  NetworkOptions robust;
+  robust.loss = LossType::kCauchy;
+  const NetworkResult r = AdjustNetwork(site.network, robust);
+  ASSERT_TRUE(r.converged) << r.termination;
+  EXPECT_EQ(r.num_outliers, 0);
+  EXPECT_EQ(r.num_mis_surveyed, 1);
+  EXPECT_TRUE(r.targets[target].mis_surveyed);
+  EXPECT_FALSE(r.targets[target].prior_in_fit);
+  EXPECT_TRUE(std::isnan(r.targets[target].w));
+  EXPECT_NEAR(r.targets[target].shift.x(), -0.3, 0.05);
+  Network unknown = site.network;
+  unknown.targets[target].known = false;
+  unknown.targets[target].sigma = 0.0;
+  const NetworkResult u = AdjustNetwork(unknown, NetworkOptions());
+  EXPECT_EQ(r.redundancy, u.redundancy);
+  EXPECT_NEAR(r.variance_factor, u.variance_factor, 1e-6);
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(r.targets[target].position_in_site[a], u.targets[target].position_in_site[a],
+                1e-2 * std::sqrt(u.targets[target].covariance(a, a)));
+}
+
 }  // namespace
 }  // namespace eocal

@@ -80,7 +80,7 @@ struct NetworkOptions {
   // benchmark's baseline. The same minimum.
   enum class Solver { kSchur, kCeres };
   Solver solver = Solver::kSchur;
-  LossType loss = LossType::kNone;  // on the readings (the priors have none)
+  LossType loss = LossType::kNone;  // on the readings and the survey priors
   double loss_scale = 3.0;          // in sigmas of the whitened residuals
   int max_iterations = 100;
   int num_threads = 1;
@@ -112,12 +112,15 @@ struct NetworkTargetResult {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // length unit^2
   Eigen::Vector3d shift = Eigen::Vector3d::Zero();       // from the surveyed position (known)
   int num_observations = 0;
-  // A known target with a sigma: the w-test of its prior (its largest component) and that
-  // component's redundancy number; NaN otherwise. mis_surveyed: |w| beyond the critical value
-  // (NetworkResult::w_test).
+  // A known target with a sigma whose prior is in the final fit: the w-test of its prior (its
+  // largest component) and that component's redundancy number; NaN otherwise. mis_surveyed:
+  // the one outlier verdict on its survey (NetworkOptions: the prior is classified as a reading
+  // is, and left out of the refit when the target's readings determine it; or its |w| is
+  // beyond the critical value, NetworkResult::w_test).
   double w = std::nan("");
   double redundancy = std::nan("");
   bool mis_surveyed = false;
+  bool prior_in_fit = false;
 };
 
 // One reading's residual at the solution, as calibrate's (residuals.h): the target's direction

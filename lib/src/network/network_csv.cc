@@ -334,8 +334,8 @@ std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult
       out += Row(",%.6f,%.6f,%.6f", r.shift.x(), r.shift.y(), r.shift.z());
     else
       out += ",,,";
-    out += std::isfinite(r.w) ? Row(",%.4f,%.4f,%d", r.w, r.redundancy, r.mis_surveyed ? 1 : 0)
-                              : std::string(",,,");
+    out += std::isfinite(r.w) ? Row(",%.4f,%.4f", r.w, r.redundancy) : std::string(",,");
+    out += t.known && t.sigma > 0.0 ? Row(",%d", r.mis_surveyed ? 1 : 0) : std::string(",");
     out += Row(",%d\n", r.num_observations);
   }
   return out;
@@ -412,8 +412,9 @@ std::string FormatNetworkJson(const Network& network, const NetworkResult& resul
             {r.position_in_site.x(), r.position_in_site.y(), r.position_in_site.z()}},
            {"covariance", MatrixJson(r.covariance)},
            {"num_observations", r.num_observations}};
-    if (std::isfinite(r.w))
-      t["w"] = r.w, t["redundancy"] = r.redundancy, t["mis_surveyed"] = r.mis_surveyed;
+    if (std::isfinite(r.w)) t["w"] = r.w, t["redundancy"] = r.redundancy;
+    if (network.targets[i].known && network.targets[i].sigma > 0.0)
+      t["mis_surveyed"] = r.mis_surveyed, t["prior_in_fit"] = r.prior_in_fit;
     targets.push_back(t);
   }
   j["targets"] = targets;

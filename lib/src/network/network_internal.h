@@ -16,9 +16,11 @@ namespace internal {
 
 struct SolveMemory;  // network_schur.h
 
-// Which observations see each target, and each tracker's observations.
+// Which observations see each target, and each tracker's observations; the known targets whose
+// survey prior is left out of the fit (the outlier verdict's; empty: none).
 struct NetworkLayout {
   std::vector<std::vector<int>> of_target, of_tracker;
+  std::vector<char> prior_out;
 };
 
 // What is wrong with a reading's values (limits:: of observations.h, face 1): the column it is in
@@ -42,6 +44,14 @@ struct TargetBlock {
 
 // Whether a target is a parameter: unknown, or known with a survey sigma (not held exact).
 inline bool IsFreeTarget(const NetworkTarget& t) { return !t.known || t.sigma > 0.0; }
+// Whether target j's survey prior is in the fit of `layout`: known, with a sigma, not left out.
+inline bool PriorInFit(const NetworkLayout& layout, const NetworkTarget& t, int j) {
+  return t.known && t.sigma > 0.0 && (layout.prior_out.empty() || !layout.prior_out[j]);
+}
+// Whether target j is known in the fit of `layout`: held exact, or with its prior in it.
+inline bool KnownInFit(const NetworkLayout& layout, const NetworkTarget& t, int j) {
+  return t.known && (t.sigma == 0.0 || PriorInFit(layout, t, j));
+}
 
 // A reading's solver data (whitening by the tracker's sigmas and the weight; the target is the
 // parameter, not the reading's): of a reading to locate, and of a network's observation.

@@ -16,10 +16,10 @@ namespace eocal {
 namespace internal {
 namespace {
 
-// Whether target j is determined by the readings of `layout` (CheckNetworkDetermined()'s rule
-// for an unknown target: two trackers, or one with a range).
+// Whether target j is determined in the fit of `layout`: known in it, or by
+// CheckNetworkDetermined()'s rule for an unknown target (two trackers, or one with a range).
 bool TargetDetermined(const Network& network, const NetworkLayout& layout, int j) {
-  if (network.targets[j].known) return true;
+  if (KnownInFit(layout, network.targets[j], j)) return true;
   std::set<int> trackers;
   for (int i : layout.of_target[j]) {
     const NetworkObservation& o = network.observations[i];
@@ -31,8 +31,18 @@ bool TargetDetermined(const Network& network, const NetworkLayout& layout, int j
 
 int KnownReadings(const Network& network, const NetworkLayout& layout, int k) {
   int known = 0;
-  for (int i : layout.of_tracker[k]) known += network.targets[network.observations[i].target].known;
+  for (int i : layout.of_tracker[k]) {
+    const int j = network.observations[i].target;
+    known += KnownInFit(layout, network.targets[j], j);
+  }
   return known;
+}
+
+// Puts target j's flagged prior back into *layout, counted in *kept.
+void PutBackPrior(int j, NetworkLayout* layout, int* kept) {
+  if (!layout->prior_out[j]) return;
+  layout->prior_out[j] = 0;
+  ++*kept;
 }
 
 // Puts back into *layout the flagged readings of `all` that `keep` selects, counted in *kept.
@@ -94,6 +104,17 @@ ReadingClassification ClassifyReadings(const SchurProblem& all,
       }
     }
   });
+  // The survey priors' whitened components, tested as the readings' are.
+  const int m = static_cast<int>(targets.size());
+  std::vector<float> prior_largest(m, -1.0f);
+  for (int j = 0; j < m; ++j) {
+    const NetworkTarget& t = all.network->targets[j];
+    if (!(t.known && t.sigma > 0.0)) continue;
+    const Eigen::Vector3d e =
+        (targets[j].position - t.surveyed_in_site).cwiseQuotient(t.SigmaInSite()).cwiseAbs();
+    prior_largest[j] = static_cast<float>(e.maxCoeff());
+    for (int a = 0; a < 3; ++a) sample.push_back(static_cast<float>(e[a]));
+  }
   ReadingClassification out;
   out.robust_scale = ScaleOfSample(sample);
   const double scale = std::max(out.robust_scale, 1.0);
@@ -104,31 +125,42 @@ ReadingClassification ClassifyReadings(const SchurProblem& all,
       out.num_flagged += out.flagged[i];
     }
   }
+  out.prior_flagged.assign(m, 0);
+  for (int j = 0; j < m; ++j) out.prior_flagged[j] = prior_largest[j] / scale > threshold;
   return out;
 }
 
 NetworkLayout InlierLayout(const Network& network, const NetworkLayout& all,
-                           const std::vector<char>& flagged, int* kept) {
+                           const ReadingClassification& c, int* kept, int* priors_kept) {
+  const std::vector<char>& flagged = c.flagged;
   NetworkLayout layout;
   layout.of_target.resize(all.of_target.size());
   layout.of_tracker.resize(all.of_tracker.size());
+  layout.prior_out = c.prior_flagged;
   for (size_t j = 0; j < all.of_target.size(); ++j)
     for (int i : all.of_target[j])
       if (!flagged[i]) layout.of_target[j].push_back(i);
   for (size_t k = 0; k < all.of_tracker.size(); ++k)
     for (int i : all.of_tracker[k])
       if (!flagged[i]) layout.of_tracker[k].push_back(i);
-  *kept = 0;
-  for (size_t j = 0; j < all.of_target.size(); ++j)
-    if (!TargetDetermined(network, layout, static_cast<int>(j)))
-      PutBack(
-          network, all.of_target[j], flagged, [](int) { return true; }, &layout, kept);
-  for (size_t k = 0; k < all.of_tracker.size(); ++k)
-    if (KnownReadings(network, layout, static_cast<int>(k)) < 3)
-      PutBack(
-          network, all.of_tracker[k], flagged,
-          [&](int i) { return network.targets[network.observations[i].target].known; }, &layout,
-          kept);
+  *kept = *priors_kept = 0;
+  const auto every = [](int) { return true; };
+  for (size_t j = 0; j < all.of_target.size(); ++j) {
+    const int t = static_cast<int>(j);
+    if (!TargetDetermined(network, layout, t)) PutBackPrior(t, &layout, priors_kept);
+    if (!TargetDetermined(network, layout, t))
+      PutBack(network, all.of_target[j], flagged, every, &layout, kept);
+  }
+  const auto known = [&](int i) {
+    const int j = network.observations[i].target;
+    return KnownInFit(layout, network.targets[j], j);
+  };
+  for (size_t k = 0; k < all.of_tracker.size(); ++k) {
+    if (KnownReadings(network, layout, static_cast<int>(k)) >= 3) continue;
+    for (int i : all.of_tracker[k])
+      PutBackPrior(network.observations[i].target, &layout, priors_kept);
+    PutBack(network, all.of_tracker[k], flagged, known, &layout, kept);
+  }
   return layout;
 }
 
@@ -145,9 +177,10 @@ NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& op
   fit.classification =
       ClassifyReadings(p, FramesOf(network, *theta), *targets, threshold, &result->readings);
   const bool refit = options.loss != LossType::kNone && options.refit_without_outliers;
-  if (!refit) {  // the flagged readings stay in the fit
+  if (!refit) {  // the flagged readings and priors stay in the fit
     fit.layout = all;
     for (char f : fit.classification.flagged) fit.num_kept += f;
+    for (char f : fit.classification.prior_flagged) fit.num_priors_kept += f;
     return fit;
   }
   NetworkOptions least_squares = options;
@@ -155,13 +188,16 @@ NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& op
   const double initial_cost = result->initial_cost;
   int iterations = result->num_iterations;
   for (int round = 0; round < 3; ++round) {
-    fit.layout = InlierLayout(network, all, fit.classification.flagged, &fit.num_kept);
+    fit.layout =
+        InlierLayout(network, all, fit.classification, &fit.num_kept, &fit.num_priors_kept);
     SolveNetworkWith(network, least_squares, fit.layout, observations, theta, targets, memory,
                      result);
     iterations += result->num_iterations;
     ReadingClassification next =
         ClassifyReadings(p, FramesOf(network, *theta), *targets, threshold, &result->readings);
-    if (next.flagged == fit.classification.flagged) break;
+    if (next.flagged == fit.classification.flagged &&
+        next.prior_flagged == fit.classification.prior_flagged)
+      break;
     if (round == 2) {  // keep the set the final solve used
       fit.warnings.push_back("the outlier set was still changing after 3 refits");
       break;
@@ -187,19 +223,26 @@ void JudgeReadings(const Network& network, const NetworkOptions& options, const 
     in_fit += r.in_fit;
   }
   std::string mis_surveyed;
+  int left_out = 0;
   for (size_t j = 0; j < result->targets.size(); ++j) {
     NetworkTargetResult& t = result->targets[j];
-    t.mis_surveyed = std::abs(t.w) > fit.w_test.critical_value;  // false for NaN
+    t.prior_in_fit = PriorInFit(fit.layout, network.targets[j], static_cast<int>(j));
+    // Flagged by the classification (left out of the fit, or kept), or its w-test beyond the
+    // critical value (false for NaN).
+    t.mis_surveyed =
+        fit.classification.prior_flagged[j] || std::abs(t.w) > fit.w_test.critical_value;
     if (!t.mis_surveyed) continue;
+    left_out += !t.prior_in_fit;
     if (++result->num_mis_surveyed <= 5) mis_surveyed += " '" + network.targets[j].id + "'";
   }
   if (result->num_mis_surveyed > 0)
     result->warnings.push_back(
         std::to_string(result->num_mis_surveyed) +
-        " known target(s) are not where their survey says (the prior's |w| beyond the critical "
-        "value):" +
-        mis_surveyed + (result->num_mis_surveyed > 5 ? " ..." : "") +
-        "; survey them again, or leave their coordinates empty (unknown)");
+        " known target(s) are not where their survey says (beyond the critical value):" +
+        mis_surveyed + (result->num_mis_surveyed > 5 ? " ..." : "") + "; " +
+        std::to_string(left_out) +
+        " of them adjusted without their survey (from their readings, as unknown targets); "
+        "survey them again, or leave their coordinates empty (unknown)");
   const int kept = result->num_outliers_kept;
   if (kept == 0) return;
   const bool robust = options.loss != LossType::kNone;

@@ -28,17 +28,22 @@ struct ReadingClassification {
   std::vector<char> flagged;
   double robust_scale = 1.0;
   int num_flagged = 0;
+  // Per target: its survey prior's largest whitened component (the shift from the survey over
+  // its sigma) beyond the threshold; the priors are in the robust scale's sample.
+  std::vector<char> prior_flagged;
 };
 ReadingClassification ClassifyReadings(const SchurProblem& all,
                                        const std::vector<TrackerFrame>& frames,
                                        const std::vector<TargetBlock>& targets, double threshold,
                                        std::vector<NetworkReadingResidual>* residuals);
 
-// The readings of `all` that are not flagged, and those flagged that the network cannot do
-// without (CheckNetworkDetermined()'s rules: an unknown target's only second tracker or range, a
-// tracker's third known target), counted in *kept.
+// The readings of `all` that are not flagged, without the flagged priors (their targets are
+// then adjusted as unknown ones), and those flagged that the network cannot do without
+// (CheckNetworkDetermined()'s rules: a target's prior, or its only second tracker or range; a
+// tracker's third known target), counted in *kept and *priors_kept.
 NetworkLayout InlierLayout(const Network& network, const NetworkLayout& all,
-                           const std::vector<char>& flagged, int* kept);
+                           const ReadingClassification& classification, int* kept,
+                           int* priors_kept);
 
 // The phase "outliers and refit": the final fit's layout, its classification, the critical
 // value, the flagged readings it keeps, and the warnings.
@@ -46,7 +51,7 @@ struct NetworkFit {
   NetworkLayout layout;
   ReadingClassification classification;
   WTestCritical w_test;
-  int num_kept = 0;
+  int num_kept = 0, num_priors_kept = 0;
   std::vector<std::string> warnings;
 };
 

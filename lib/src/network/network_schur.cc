@@ -150,12 +150,15 @@ void AddTarget(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
   const bool free = IsFreeTarget(t);
   Eigen::Matrix3d v = Eigen::Matrix3d::Zero();
   Eigen::Vector3d gx = Eigen::Vector3d::Zero();
-  if (t.known && t.sigma > 0.0) {
+  if (PriorInFit(*p.layout, t, j)) {  // the survey prior, under the readings' loss
     const Eigen::Vector3d sigma = t.SigmaInSite();
+    ReadingRows prior;
+    prior.rows = 3;
     const Eigen::Vector3d e = (x[j].position - t.surveyed_in_site).cwiseQuotient(sigma);
-    part->cost += 0.5 * e.squaredNorm();
-    v.diagonal() = sigma.cwiseInverse().cwiseAbs2();
-    gx = e.cwiseQuotient(sigma);
+    for (int a = 0; a < 3; ++a) prior.r[a] = e[a];
+    const double w = Weigh(p.loss, prior, &part->cost);
+    v.diagonal() = w * sigma.cwiseInverse().cwiseAbs2();
+    gx = w * e.cwiseQuotient(sigma);
   }
   const std::vector<int>& obs = p.layout->of_target[j];
   for (int i : obs) {

@@ -118,10 +118,10 @@ void SolveNetwork(const Network& network, const NetworkOptions& options,
     ordering->AddElementToGroup(x, 0);
     if (!IsFreeTarget(t)) {
       problem.SetParameterBlockConstant(x);
-    } else if (t.known) {
+    } else if (PriorInFit(layout, t, static_cast<int>(j))) {  // under the readings' loss
       problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(new PriorCost{
                                    t.surveyed_in_site, t.SigmaInSite().cwiseInverse()}),
-                               nullptr, x);
+                               MakeLoss(options), x);
     }
   }
   for (Theta& th : *theta) {
@@ -234,7 +234,7 @@ void TargetCovariance(const SchurProblem& p, const SchurSystem& sys, const Eigen
       sys.l[j].triangularView<Eigen::Lower>().solve(Eigen::Matrix3d(Eigen::Matrix3d::Identity()));
   const Eigen::Matrix3d cpp = l_inv.transpose() * inner * l_inv;  // a priori
   r->covariance = f * cpp;
-  if (!t.known) return;
+  if (!PriorInFit(*p.layout, t, j)) return;
   // The prior's w-test: e / sqrt(r), r = 1 - C_kk / sigma_k^2 (a priori).
   const Eigen::Vector3d sigma = t.SigmaInSite();
   double best = 0.0;
@@ -298,9 +298,9 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
   }
   const int nt = static_cast<int>(theta.size());
   int free_targets = 0, rows = 0;
-  for (const NetworkTarget& t : network.targets) {
-    free_targets += IsFreeTarget(t);
-    rows += t.known && t.sigma > 0.0 ? 3 : 0;
+  for (size_t j = 0; j < network.targets.size(); ++j) {
+    free_targets += IsFreeTarget(network.targets[j]);
+    rows += PriorInFit(layout, network.targets[j], static_cast<int>(j)) ? 3 : 0;
   }
   for (const std::vector<int>& of_target : layout.of_target)
     for (int i : of_target) rows += NumPointingResiduals(observations[i]);

@@ -15,12 +15,7 @@ namespace {
 
 std::string Escape(const std::string& s) { return XmlEscape(s); }
 
-std::string Num(double v, const char* fmt = "%.6g") {
-  if (!std::isfinite(v)) return "n/a";
-  char buf[64];
-  std::snprintf(buf, sizeof(buf), fmt, v);
-  return buf;
-}
+std::string Num(double v, const char* fmt = "%.6g") { return ReportNumber(v, fmt); }
 
 struct Point {
   double x, y;
@@ -256,17 +251,7 @@ std::string TermsTable(const std::vector<TermEstimate>& terms, const std::string
 void WriteHead(const CalibrationRecord& record, const ReportOptions& options,
                std::ostringstream& h) {
   const AzimuthConvention conv = record.calibration.convention;
-  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/><title>"
-    << Escape(options.title)
-    << "</title><style>"
-       "body{font-family:sans-serif;margin:24px;color:#222;max-width:1400px}"
-       "table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ccc;padding:4px "
-       "10px;text-align:right}"
-       "th{background:#f4f4f4}td.l,th.l{text-align:left}.warn{color:#a33}"
-       "svg.plot{margin:6px;border:1px solid #eee;font-size:11px}svg "
-       "text.title{font-size:13px;font-weight:bold}"
-       "svg text.small{font-size:10px;fill:#555}.grid{display:flex;flex-wrap:wrap}"
-       "</style></head><body>\n";
+  h << HtmlReportHead(options.title);
   h << "<h1>" << Escape(options.title) << "</h1>\n<p>";
   if (!options.observations_path.empty())
     h << "Observations: <code>" << Escape(options.observations_path) << "</code>. ";

@@ -209,4 +209,25 @@ std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOpt
   return s.str();
 }
 
+std::string HtmlReportHead(const std::string& title) {
+  return "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"/><title>" +
+         XmlEscape(title) +
+         "</title><style>"
+         "body{font-family:sans-serif;margin:24px;color:#222;max-width:1400px}"
+         "table{border-collapse:collapse;margin:8px 0}td,th{border:1px solid #ccc;padding:4px "
+         "10px;text-align:right}"
+         "th{background:#f4f4f4}td.l,th.l{text-align:left}.warn{color:#a33}"
+         "svg.plot{margin:6px;border:1px solid #eee;font-size:11px}svg "
+         "text.title{font-size:13px;font-weight:bold}"
+         "svg text.small{font-size:10px;fill:#555}.grid{display:flex;flex-wrap:wrap}"
+         "</style></head><body>\n";
+}
+
+std::string ReportNumber(double v, const char* format) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, v);
+  return buf;
+}
+
 }  // namespace eocal

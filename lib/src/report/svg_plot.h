@@ -46,6 +46,13 @@ std::string XmlEscape(const std::string& text);
 
 std::string RenderSvgPlot(const std::vector<SvgSeries>& series, const SvgPlotOptions& options);
 
+// The head of a self-contained HTML report (the reports' one style sheet) up to and including
+// <body>, with `title` escaped.
+std::string HtmlReportHead(const std::string& title);
+
+// A number for a report: printf's `format`, or "n/a" when not finite.
+std::string ReportNumber(double v, const char* format = "%.6g");
+
 }  // namespace eocal
 
 #endif  // EOCAL_SVG_PLOT_H_

@@ -669,7 +669,8 @@ void SetVerdictOptions(double w_test_alpha, const py::object& refit,
 
 py::dict Adjust(const std::string& observations, const std::string& targets,
                 const std::string& trackers, const std::string& loss, int threads,
-                const py::object& site, double w_test_alpha, const py::object& refit) {
+                const py::object& site, double w_test_alpha, const py::object& refit,
+                const std::string& report) {
   eocal::NetworkOptions options;
   if (!eocal::ParseLossType(loss, &options.loss))
     throw eocal::Error("invalid loss '" + loss + "'",
@@ -684,11 +685,23 @@ py::dict Adjust(const std::string& observations, const std::string& targets,
                                            site.cast<std::vector<double>>().at(1),
                                            site.cast<std::vector<double>>().at(2)};
   if (origin) eocal::ValidateGeodeticPosition(*origin, "site");
+  eocal::OutputFiles outputs;  // the report never replaces an input
+  outputs.AddInput("observations", observations);
+  outputs.AddInput("targets", targets);
+  outputs.AddInput("trackers", trackers);
+  if (!report.empty()) outputs.AddOutput("report", report);
+  outputs.Check();
   const eocal::Network network = eocal::ReadNetwork(observations, targets, trackers, origin);
   eocal::NetworkResult r;
   {
     py::gil_scoped_release release;
     r = eocal::AdjustNetwork(network, options);
+  }
+  if (!report.empty()) {
+    eocal::NetworkReportOptions o;
+    o.observations_path = observations;
+    outputs.Stage("report", eocal::RenderNetworkReport(network, r, o));
+    outputs.Commit();
   }
   py::dict per_tracker;
   for (size_t k = 0; k < network.trackers.size(); ++k) {
@@ -751,11 +764,11 @@ void BindNetwork(py::module_& m) {
       .def_readonly("tracker_covariance", &eocal::NetworkCalibration::tracker_covariance);
   m.def("adjust", &Adjust, R"doc(
 adjust(observations, targets, trackers, *, loss="cauchy", threads=0, site=None,
-       w_test_alpha=0.001, refit=None) -> dict
+       w_test_alpha=0.001, refit=None, report="") -> dict
 
 The network adjustment of `eocal adjust` on its three CSV files (paths; docs/bundle.md; site:
 (lat, lon, h) or "LAT,LON,H", as --site; w_test_alpha and refit as --w_test_alpha and --refit,
-refit True unless given):
+refit True unless given; report: a path for the site report, as --report):
 "trackers" (name -> Result, the calibrate schema), "targets" (arrays: id, known, position N x 3
 in the site frame, covariance N x 3 x 3, shift, w, redundancy, mis_surveyed, num_observations),
 "readings" (arrays in the observations' order, as readings.csv: az_residual_arcsec,
@@ -765,7 +778,7 @@ el_residual_arcsec, range_residual_m, whitened_rms, w, redundancy, outlier, in_f
 "converged", "usable" and "network" (a NetworkCalibration for intersect()).)doc",
         py::arg("observations"), py::arg("targets"), py::arg("trackers"), py::kw_only(),
         py::arg("loss") = "cauchy", py::arg("threads") = 0, py::arg("site") = py::none(),
-        py::arg("w_test_alpha") = 0.001, py::arg("refit") = py::none());
+        py::arg("w_test_alpha") = 0.001, py::arg("refit") = py::none(), py::arg("report") = "");
   m.def("read_network", &eocal::ReadNetworkCalibration,
         "The NetworkCalibration of a network.json (`eocal adjust`).", py::arg("path"));
   m.def("intersect", &Intersect, R"doc(

@@ -360,6 +360,16 @@ def test_adjust_outlier_verdict_matches_the_cli(tmp_path):
     network = json.loads((out / "network.json").read_text())
     assert network["num_outliers"] == r["num_outliers"]
     assert network["w_test"]["critical_value"] == pytest.approx(r["w_test_critical_value"])
+    report = tmp_path / "site.html"
+    eocal.adjust(*files, report=str(report))
+    cli_report = tmp_path / "cli.html"
+    run("adjust", f"--observations={files[0]}", f"--targets={files[1]}",
+        f"--trackers={files[2]}", f"--output_dir={tmp_path / 'again'}", f"--report={cli_report}")
+    assert report.read_text() == cli_report.read_text()  # one report, both ways
+    assert report.read_text().count("<ellipse") == 24
+    with pytest.raises(eocal.Error, match="names the same file as targets"):
+        eocal.adjust(*files, report=files[1])
+    assert (site / "targets.csv").read_text().startswith("id,")
     with pytest.raises(eocal.Error, match="refit takes no effect"):
         eocal.adjust(*files, loss="none", refit=True)
     with pytest.raises(eocal.Error, match="w_test_alpha"):

@@ -23,6 +23,7 @@
 #include "eocal/localization.h"
 #include "eocal/network.h"
 #include "eocal/network_csv.h"
+#include "eocal/network_report.h"
 #include "eocal/observation_columns.h"
 #include "eocal/observations.h"
 #include "eocal/output_files.h"

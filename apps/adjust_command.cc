@@ -27,6 +27,88 @@ DECLARE_string(output_dir);
 
 namespace eocal_cli {
 
+namespace {
+
+// Makes `dir` and its missing parents; returns those it made, deepest first.
+std::vector<std::filesystem::path> MakeDirectories(const std::string& dir) {
+  std::vector<std::filesystem::path> missing;
+  for (std::filesystem::path p = std::filesystem::absolute(dir).lexically_normal();
+       !p.empty() && !std::filesystem::exists(p); p = p.parent_path()) {
+    missing.push_back(p);
+    if (p == p.parent_path()) break;
+  }
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) throw eocal::Error(dir + ": cannot create the directory: " + error.message());
+  return missing;
+}
+
+void PrintAdjustment(const eocal::Network& network, const eocal::NetworkResult& result) {
+  std::fprintf(Messages(),
+               "network: %zu trackers, %zu targets, %zu observations; %s after %d iterations\n"
+               "variance factor %.4g (redundancy %d), global test (alpha %.2g): %s\n",
+               network.trackers.size(), network.targets.size(), network.observations.size(),
+               result.converged ? "converged" : "NOT converged", result.num_iterations,
+               result.variance_factor, result.redundancy, result.global_test.alpha,
+               result.global_test.accepted ? "accepted" : "rejected");
+  for (size_t k = 0; k < network.trackers.size(); ++k) {
+    const eocal::NetworkTrackerResult& t = result.trackers[k];
+    const eocal::EulerXyzDeg e = t.calibration.Euler();
+    std::fprintf(Messages(),
+                 "  %-8s roll %.7f pitch %.7f yaw %.7f deg, T (%.4f, %.4f, %.4f), d %.7f deg; "
+                 "sky rms %.3f arcsec\n",
+                 network.trackers[k].name.c_str(), e.roll_deg, e.pitch_deg, e.yaw_deg,
+                 t.calibration.translation_in_gimbal.x(), t.calibration.translation_in_gimbal.y(),
+                 t.calibration.translation_in_gimbal.z(), t.calibration.pitch_offset_deg,
+                 t.sky_rms_arcsec);
+  }
+  std::fprintf(Messages(),
+               "outliers: %d reading(s) (%d kept in the fit), %d mis-surveyed target(s); "
+               "critical |w| %.3f (alpha %.3g over %d tests)%s\n",
+               result.num_outliers, result.num_outliers_kept, result.num_mis_surveyed,
+               result.w_test.critical_value, result.w_test.alpha, result.w_test.num_tests,
+               result.tests_computed ? "" : "; the w-tests are not computed (--refit=false)");
+  for (const std::string& w : result.warnings) std::fprintf(Messages(), "warning: %s\n", w.c_str());
+  std::fprintf(Messages(),
+               "wrote %s: targets.csv, readings.csv, network.json and one JSON per tracker\n",
+               FLAGS_output_dir.c_str());
+}
+
+// The outputs checked, the adjustment, the outputs written and the summary printed; the exit
+// status (4: not usable).
+int WriteAdjustment(const eocal::Network& network, const eocal::NetworkOptions& options) {
+  const std::string dir = FLAGS_output_dir + "/";
+  eocal::OutputFiles outputs;
+  outputs.AddInput("--observations", FLAGS_observations);
+  outputs.AddInput("--targets", FLAGS_targets);
+  outputs.AddInput("--trackers", FLAGS_trackers);
+  outputs.AddOutput("targets.csv", dir + "targets.csv");
+  outputs.AddOutput("network.json", dir + "network.json");
+  outputs.AddOutput("readings.csv", dir + "readings.csv");
+  for (const eocal::NetworkTracker& t : network.trackers)
+    outputs.AddOutput(t.name + ".json", dir + t.name + ".json");
+  if (!FLAGS_report.empty()) outputs.AddOutput("--report", FLAGS_report);
+  outputs.Check();
+  const eocal::NetworkResult result = eocal::AdjustNetwork(network, options);
+  for (size_t k = 0; k < network.trackers.size(); ++k)
+    outputs.Stage(
+        network.trackers[k].name + ".json",
+        eocal::FormatCalibrationJson(eocal::TrackerRecord(network, result, static_cast<int>(k))));
+  outputs.Stage("targets.csv", eocal::FormatAdjustedTargetsCsv(network, result));
+  outputs.Stage("network.json", eocal::FormatNetworkJson(network, result));
+  outputs.Stage("readings.csv", eocal::FormatReadingResidualsCsv(network, result));
+  if (!FLAGS_report.empty()) {
+    eocal::NetworkReportOptions report;
+    report.observations_path = FLAGS_observations;
+    outputs.Stage("--report", eocal::RenderNetworkReport(network, result, report));
+  }
+  outputs.Commit();
+  PrintAdjustment(network, result);
+  return eocal::TrackerRecord(network, result, 0).usable ? 0 : 4;
+}
+
+}  // namespace
+
 int RunAdjust() {
   for (const auto& [flag, value] : {std::pair{"observations", FLAGS_observations},
                                     {"targets", FLAGS_targets},
@@ -63,68 +145,18 @@ int RunAdjust() {
   if (!FLAGS_site.empty()) site = eocal::ParseStation(FLAGS_site);
   const eocal::Network network =
       eocal::ReadNetwork(FLAGS_observations, FLAGS_targets, FLAGS_trackers, site);
-  const eocal::NetworkResult result = eocal::AdjustNetwork(network, options);
-
-  std::error_code error;
-  std::filesystem::create_directories(FLAGS_output_dir, error);
-  if (error)
-    throw eocal::Error(FLAGS_output_dir + ": cannot create the directory: " + error.message());
-  const std::string dir = FLAGS_output_dir + "/";
-  eocal::OutputFiles outputs;
-  outputs.AddInput("--observations", FLAGS_observations);
-  outputs.AddInput("--targets", FLAGS_targets);
-  outputs.AddInput("--trackers", FLAGS_trackers);
-  outputs.AddOutput("targets.csv", dir + "targets.csv");
-  outputs.AddOutput("network.json", dir + "network.json");
-  outputs.AddOutput("readings.csv", dir + "readings.csv");
-  for (const eocal::NetworkTracker& t : network.trackers)
-    outputs.AddOutput(t.name + ".json", dir + t.name + ".json");
-  if (!FLAGS_report.empty()) outputs.AddOutput("--report", FLAGS_report);
-  outputs.Check();
-  for (size_t k = 0; k < network.trackers.size(); ++k)
-    outputs.Stage(
-        network.trackers[k].name + ".json",
-        eocal::FormatCalibrationJson(eocal::TrackerRecord(network, result, static_cast<int>(k))));
-  outputs.Stage("targets.csv", eocal::FormatAdjustedTargetsCsv(network, result));
-  outputs.Stage("network.json", eocal::FormatNetworkJson(network, result));
-  outputs.Stage("readings.csv", eocal::FormatReadingResidualsCsv(network, result));
-  if (!FLAGS_report.empty()) {
-    eocal::NetworkReportOptions report;
-    report.observations_path = FLAGS_observations;
-    outputs.Stage("--report", eocal::RenderNetworkReport(network, result, report));
+  // The outputs are checked before the solve (an output over an input is found at once), in the
+  // directory made for them; a failed run removes what it made (it changes no file).
+  const std::vector<std::filesystem::path> made = MakeDirectories(FLAGS_output_dir);
+  try {
+    return WriteAdjustment(network, options);
+  } catch (...) {
+    for (const std::filesystem::path& d : made) {
+      std::error_code ignored;
+      std::filesystem::remove(d, ignored);  // only when empty
+    }
+    throw;
   }
-  outputs.Commit();
-
-  std::fprintf(Messages(),
-               "network: %zu trackers, %zu targets, %zu observations; %s after %d iterations\n"
-               "variance factor %.4g (redundancy %d), global test (alpha %.2g): %s\n",
-               network.trackers.size(), network.targets.size(), network.observations.size(),
-               result.converged ? "converged" : "NOT converged", result.num_iterations,
-               result.variance_factor, result.redundancy, result.global_test.alpha,
-               result.global_test.accepted ? "accepted" : "rejected");
-  for (size_t k = 0; k < network.trackers.size(); ++k) {
-    const eocal::NetworkTrackerResult& t = result.trackers[k];
-    const eocal::EulerXyzDeg e = t.calibration.Euler();
-    std::fprintf(Messages(),
-                 "  %-8s roll %.7f pitch %.7f yaw %.7f deg, T (%.4f, %.4f, %.4f), d %.7f deg; "
-                 "sky rms %.3f arcsec\n",
-                 network.trackers[k].name.c_str(), e.roll_deg, e.pitch_deg, e.yaw_deg,
-                 t.calibration.translation_in_gimbal.x(), t.calibration.translation_in_gimbal.y(),
-                 t.calibration.translation_in_gimbal.z(), t.calibration.pitch_offset_deg,
-                 t.sky_rms_arcsec);
-  }
-  std::fprintf(Messages(),
-               "outliers: %d reading(s) (%d kept in the fit), %d mis-surveyed target(s); "
-               "critical |w| %.3f (alpha %.3g over %d tests)%s\n",
-               result.num_outliers, result.num_outliers_kept, result.num_mis_surveyed,
-               result.w_test.critical_value, result.w_test.alpha, result.w_test.num_tests,
-               result.tests_computed ? "" : "; the w-tests are not computed (--refit=false)");
-  for (const std::string& w : result.warnings) std::fprintf(Messages(), "warning: %s\n", w.c_str());
-  std::fprintf(Messages(),
-               "wrote %s: targets.csv, readings.csv, network.json and one JSON per tracker\n",
-               FLAGS_output_dir.c_str());
-  const bool usable = eocal::TrackerRecord(network, result, 0).usable;
-  return usable ? 0 : 4;
 }
 
 extern const Command kAdjustCommand;

@@ -931,10 +931,16 @@ TEST(Cli, AdjustASimulatedSite) {
   const std::string inputs = "adjust --observations=" + dir +
                              "/site/observations.csv --targets=" + dir +
                              "/site/targets.csv --trackers=" + dir + "/site/trackers.csv";
-  const auto r = RunEocal(inputs + " --loss=none --output_dir=" + dir + "/out");
+  // A failed run changes no file: the directories made for its outputs go with it.
+  const auto clash =
+      RunEocal(inputs + " --output_dir=" + dir + "/new/out --report=" + dir + "/site/targets.csv");
+  EXPECT_EQ(clash.exit_code, 1) << clash.output;
+  EXPECT_FALSE(eocal_test::FileExists(dir + "/new")) << clash.output;
+  const auto r = RunEocal(inputs + " --loss=none --output_dir=" + dir + "/out --report=" + dir +
+                          "/out/site.html");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* name :
-       {"T1.json", "T2.json", "T3.json", "targets.csv", "readings.csv", "network.json"})
+  for (const char* name : {"T1.json", "T2.json", "T3.json", "targets.csv", "readings.csv",
+                           "network.json", "site.html"})
     EXPECT_TRUE(eocal_test::FileExists(dir + "/out/" + name)) << name;
   const nlohmann::json network = ReadJson(dir + "/out/network.json");
   EXPECT_EQ(network["format"], "eocal-network-1");

@@ -148,7 +148,6 @@ std::vector<std::string> CaseNames() {
   return names;
 }
 
-
 class BadInput : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(BadInput, GivesItsExitCodeAndMessage) {

@@ -115,6 +115,12 @@ Dense DenseRedundancy(const Network& network, const NetworkResult& result) {
   return out;
 }
 
+NetworkResult AdjustRobustly(const Network& network) {
+  NetworkOptions robust;
+  robust.loss = LossType::kCauchy;
+  return AdjustNetwork(network, robust);
+}
+
 SimulatedSite SmallSite(bool ranges, std::uint64_t seed) {
   SiteSimulationOptions sim;
   sim.num_targets = 18;
@@ -162,9 +168,7 @@ TEST(NetworkOutliers, CleanSitesHaveNoOutliers) {
   int flagged = 0;
   for (int s = 0; s < 40; ++s) {
     const SimulatedSite site = SmallSite(s % 2 == 0, 40 + s);
-    NetworkOptions options;
-    options.loss = LossType::kCauchy;
-    const NetworkResult r = AdjustNetwork(site.network, options);
+    const NetworkResult r = AdjustRobustly(site.network);
     ASSERT_TRUE(r.converged) << r.termination;
     for (const NetworkReadingResidual& reading : r.readings) {
       if (!reading.in_fit) continue;
@@ -191,9 +195,7 @@ TEST(NetworkOutliers, BlundersAreLeftOutAndTheRestRefitted) {
     blundered.push_back(static_cast<int>(i));
   }
   ASSERT_EQ(blundered.size(), 2u);
-  NetworkOptions robust;
-  robust.loss = LossType::kCauchy;
-  const NetworkResult r = AdjustNetwork(site.network, robust);
+  const NetworkResult r = AdjustRobustly(site.network);
   ASSERT_TRUE(r.converged) << r.termination;
   EXPECT_EQ(r.num_outliers, 2);
   EXPECT_EQ(r.num_outliers_kept, 0);
@@ -238,9 +240,7 @@ TEST(NetworkOutliers, AReadingTheNetworkCannotDoWithoutIsKept) {
     if (++seen > 2) o.weight = 0.0;  // two trackers only
     if (seen == 1) o.gimbal_el_deg += 0.2, blundered = static_cast<int>(i);
   }
-  NetworkOptions robust;
-  robust.loss = LossType::kCauchy;
-  const NetworkResult r = AdjustNetwork(network, robust);
+  const NetworkResult r = AdjustRobustly(network);
   ASSERT_TRUE(r.converged) << r.termination;
   EXPECT_TRUE(r.readings[blundered].outlier);
   EXPECT_TRUE(r.readings[blundered].in_fit);
@@ -259,9 +259,7 @@ TEST(NetworkOutliers, AMisSurveyedTargetIsNamedAndAdjustedWithoutItsSurvey) {
   for (size_t j = 0; j < site.network.targets.size() && target < 0; ++j)
     if (site.network.targets[j].known) target = static_cast<int>(j);
   site.network.targets[target].surveyed_in_site.x() += 0.3;
-  NetworkOptions robust;
-  robust.loss = LossType::kCauchy;
-  const NetworkResult r = AdjustNetwork(site.network, robust);
+  const NetworkResult r = AdjustRobustly(site.network);
   ASSERT_TRUE(r.converged) << r.termination;
   EXPECT_EQ(r.num_outliers, 0);
   EXPECT_EQ(r.num_mis_surveyed, 1);

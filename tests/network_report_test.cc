@@ -7,14 +7,12 @@
 
 #include <string>
 
+#include "test_support.h"
+
 namespace eocal {
 namespace {
 
-int Count(const std::string& text, const std::string& what) {
-  int n = 0;
-  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
-  return n;
-}
+using eocal_test::CountOf;
 
 TEST(NetworkReport, NamesTheVerdictTheTrackersAndTheFlags) {
   SiteSimulationOptions sim;
@@ -45,9 +43,9 @@ TEST(NetworkReport, NamesTheVerdictTheTrackersAndTheFlags) {
             std::string::npos);
   EXPECT_NE(html.find("<td class=\"l\">T&lt;1&gt;&amp;</td>"), std::string::npos);
   EXPECT_EQ(html.find("T<1>"), std::string::npos);
-  EXPECT_EQ(Count(html, "<ellipse"), 30);
-  EXPECT_EQ(Count(html, "Residuals</h2>"), 1);
-  EXPECT_EQ(Count(html, ": azimuth residual"), 3);
+  EXPECT_EQ(CountOf(html, "<ellipse"), 30);
+  EXPECT_EQ(CountOf(html, "Residuals</h2>"), 1);
+  EXPECT_EQ(CountOf(html, ": azimuth residual"), 3);
 }
 
 TEST(NetworkReport, ALargeSitesMapDrawsALimitedSample) {
@@ -59,7 +57,7 @@ TEST(NetworkReport, ALargeSitesMapDrawsALimitedSample) {
   NetworkReportOptions options;
   options.max_map_targets = 500;
   const std::string html = RenderNetworkReport(site.network, r, options);
-  const int ellipses = Count(html, "<ellipse");
+  const int ellipses = CountOf(html, "<ellipse");
   EXPECT_LE(ellipses, 500);
   EXPECT_GE(ellipses, 450);
   EXPECT_NE(html.find(std::to_string(ellipses) + " of 2000 targets drawn"), std::string::npos);

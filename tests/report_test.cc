@@ -158,11 +158,7 @@ TEST(Report, RendersInHeadlessChromium) {
 namespace eocal {
 namespace {
 
-int Count(const std::string& text, const std::string& what) {
-  int n = 0;
-  for (size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
-  return n;
-}
+using eocal_test::CountOf;
 
 // The large surveys' truth.
 Calibration LargeSurveyTruth() {
@@ -195,10 +191,10 @@ TEST(Report, LargeSurveyDrawsEveryOutlierAndStaysSmall) {
   EXPECT_LT(html.size(), 2u << 20);
   // 6 residual plots (4 angle, 2 range) with a red marker per outlier each, and a red circle per
   // outlier in the sky plot.
-  EXPECT_EQ(Count(html, "fill=\"#d62728\""), 6 * outliers);
-  EXPECT_EQ(Count(html, "stroke=\"#d62728\""), outliers);
-  EXPECT_EQ(Count(html, "range residual vs range"), 1);
-  EXPECT_EQ(Count(html, ">binned mean<"), 6);
+  EXPECT_EQ(CountOf(html, "fill=\"#d62728\""), 6 * outliers);
+  EXPECT_EQ(CountOf(html, "stroke=\"#d62728\""), outliers);
+  EXPECT_EQ(CountOf(html, "range residual vs range"), 1);
+  EXPECT_EQ(CountOf(html, ">binned mean<"), 6);
   EXPECT_NE(html.find("<td class=\"l\">RC</td>"), std::string::npos);
   EXPECT_NE(html.find("(diverged)"), std::string::npos);
   EXPECT_EQ(html.find("docs/"), std::string::npos);
@@ -228,11 +224,11 @@ TEST(Report, ManyOutliersAreSampledAndTheCaptionsSaySo) {
   EXPECT_EQ(ro.paper_flow_note, "the paper's flow on one observation in 3 (20000 of 60000)");
   const std::string html = RenderHtmlReport(record, survey.observations, passes, ro);
   // 6 residual plots with `drawn` red markers each, and as many red circles in the sky plot.
-  EXPECT_EQ(Count(html, "fill=\"#d62728\""), 6 * drawn);
-  EXPECT_EQ(Count(html, "stroke=\"#d62728\""), drawn);
+  EXPECT_EQ(CountOf(html, "fill=\"#d62728\""), 6 * drawn);
+  EXPECT_EQ(CountOf(html, "stroke=\"#d62728\""), drawn);
   const std::string note = "(one in " + std::to_string(step) + " of the " +
                            std::to_string(outliers) + " outliers drawn)";
-  EXPECT_EQ(Count(html, note), 2);  // the residual plots' caption and the sky plot's
+  EXPECT_EQ(CountOf(html, note), 2);  // the residual plots' caption and the sky plot's
   EXPECT_NE(html.find(ro.paper_flow_note), std::string::npos);
   EXPECT_LT(html.size(), 2u << 20);
   // Without a range on every other observation, the range plots' own sample is named too.

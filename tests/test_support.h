@@ -40,6 +40,8 @@ CommandResult RunEocal(const std::string& args, const std::string& env = "");
 bool FileExists(const std::string& path);
 void WriteText(const std::string& path, const std::string& text);
 std::string ReadText(const std::string& path);  // the whole file ("" when unreadable)
+// How many times `what` occurs in `text` (overlapping ones too).
+int CountOf(const std::string& text, const std::string& what);
 
 }  // namespace eocal_test
 

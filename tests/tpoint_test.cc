@@ -599,9 +599,9 @@ TEST(TpointInterop, SouthZeroTermListWithHarmonicsAppliesBack) {
   const std::string dir = eocal_test::TempDir();
   const std::string run = "calibrate --observations=" + eocal_test::DataPath("mmt/k_and_e.dat") +
                           " --tpoint_south_zero --loss=none --allow_unusable";
-  const auto r = eocal_test::RunEocal(run + " --terms=CA,TF,TX,HASA2,HACA3,HESA2,ACES,ACEC" +
-                                      " --tpoint_output=" + dir + "/sz.mod --output=" + dir +
-                                      "/sz.json");
+  const auto r =
+      eocal_test::RunEocal(run + " --terms=CA,TF,TX,HASA2,HACA3,HESA2,ACES,ACEC" +
+                           " --tpoint_output=" + dir + "/sz.mod --output=" + dir + "/sz.json");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const CalibrationRecord json = ReadCalibrationJson(dir + "/sz.json");
   const TpointTermList list = ParseTpointTermList(ReadFileToString(dir + "/sz.mod"), "sz.mod");
@@ -613,15 +613,17 @@ TEST(TpointInterop, SouthZeroTermListWithHarmonicsAppliesBack) {
   // FirstOrderSouthZeroSign(): HESA2 (E result, sin 2A) and ACES change sign in S=0; HASA2 (A
   // result, sin 2A) and HACA3 (A result, cos 3A) keep it.
   for (const auto& [name, sign] : {std::pair<const char*, double>{"HESA2", -1.0},
-                                   {"ACES", -1.0}, {"HASA2", 1.0}, {"HACA3", 1.0}})
+                                   {"ACES", -1.0},
+                                   {"HASA2", 1.0},
+                                   {"HACA3", 1.0}})
     EXPECT_NEAR(TermsOf(list).at(name).first, sign * json.calibration.TermValue(FindTerm(name)),
                 5e-5)
         << name;
   for (const Eigen::Vector2d& ae : {Eigen::Vector2d(10, 20), Eigen::Vector2d(250, 65)})
-    EXPECT_LT((DirectionInLocal(back, ae[0], ae[1]) -
-               DirectionInLocal(json.calibration, ae[0], ae[1]))
-                  .norm(),
-              1e-9);
+    EXPECT_LT(
+        (DirectionInLocal(back, ae[0], ae[1]) - DirectionInLocal(json.calibration, ae[0], ae[1]))
+            .norm(),
+        1e-9);
   const auto nrx = eocal_test::RunEocal(run + " --terms=CA,NRX");
   EXPECT_EQ(nrx.exit_code, 2);
   EXPECT_THAT(nrx.output, HasSubstr("no form in TPOINT's S=0"));

@@ -667,8 +667,21 @@ void SetVerdictOptions(double w_test_alpha, const py::object& refit,
   options->refit_without_outliers = refit.cast<bool>();
 }
 
-py::dict Adjust(const std::string& observations, const std::string& targets,
-                const std::string& trackers, const std::string& loss, int threads,
+// One of adjust()'s inputs: a path (str or os.PathLike), or a pandas DataFrame written as the
+// CSV it stands for (its columns the file's; NaN an empty cell), named "observations
+// (DataFrame)" in messages. *path: the path ("" for a DataFrame).
+eocal::NetworkCsv NetworkInput(const py::object& input, const char* what, std::string* path) {
+  path->clear();
+  if (py::hasattr(input, "to_csv") && !py::isinstance<py::str>(input)) {
+    const std::string text = py::str(input.attr("to_csv")(py::arg("index") = false));
+    return {std::string(what) + " (DataFrame)", text};
+  }
+  *path = py::str(py::module_::import("os").attr("fspath")(input)).cast<std::string>();
+  return eocal::NetworkCsvFile(*path);
+}
+
+py::dict Adjust(const py::object& observations_in, const py::object& targets_in,
+                const py::object& trackers_in, const std::string& loss, int threads,
                 const py::object& site, double w_test_alpha, const py::object& refit,
                 const std::string& report) {
   eocal::NetworkOptions options;
@@ -685,13 +698,18 @@ py::dict Adjust(const std::string& observations, const std::string& targets,
                                            site.cast<std::vector<double>>().at(1),
                                            site.cast<std::vector<double>>().at(2)};
   if (origin) eocal::ValidateGeodeticPosition(*origin, "site");
+  std::string observations, targets, trackers;  // the paths given ("" for a DataFrame)
+  eocal::NetworkCsv observations_csv = NetworkInput(observations_in, "observations", &observations);
+  eocal::NetworkCsv targets_csv = NetworkInput(targets_in, "targets", &targets);
+  eocal::NetworkCsv trackers_csv = NetworkInput(trackers_in, "trackers", &trackers);
   eocal::OutputFiles outputs;  // the report never replaces an input
   outputs.AddInput("observations", observations);
   outputs.AddInput("targets", targets);
   outputs.AddInput("trackers", trackers);
   if (!report.empty()) outputs.AddOutput("report", report);
   outputs.Check();
-  const eocal::Network network = eocal::ReadNetwork(observations, targets, trackers, origin);
+  const eocal::Network network = eocal::ReadNetwork(
+      std::move(observations_csv), std::move(targets_csv), std::move(trackers_csv), origin);
   eocal::NetworkResult r;
   {
     py::gil_scoped_release release;
@@ -699,7 +717,7 @@ py::dict Adjust(const std::string& observations, const std::string& targets,
   }
   if (!report.empty()) {
     eocal::NetworkReportOptions o;
-    o.observations_path = observations;
+    o.observations_path = network.source_name;
     outputs.Stage("report", eocal::RenderNetworkReport(network, r, o));
     outputs.Commit();
   }
@@ -766,7 +784,8 @@ void BindNetwork(py::module_& m) {
 adjust(observations, targets, trackers, *, loss="cauchy", threads=0, site=None,
        w_test_alpha=0.001, refit=None, report="") -> dict
 
-The network adjustment of `eocal adjust` on its three CSV files (paths; docs/bundle.md; site:
+The network adjustment of `eocal adjust` on its three CSV files (paths, or pandas DataFrames with
+the files' columns, NaN for an empty cell; docs/bundle.md; site:
 (lat, lon, h) or "LAT,LON,H", as --site; w_test_alpha and refit as --w_test_alpha and --refit,
 refit True unless given; report: a path for the site report, as --report):
 "trackers" (name -> Result, the calibrate schema), "targets" (arrays: id, known, position N x 3

@@ -376,6 +376,28 @@ def test_adjust_outlier_verdict_matches_the_cli(tmp_path):
         eocal.adjust(*files, w_test_alpha=1.5)
 
 
+def test_adjust_takes_dataframes_as_its_files(tmp_path):
+    """eocal.adjust() on DataFrames of the three files gives what it gives on the files; a bad
+    cell is named by its line in the DataFrame's CSV."""
+    pd = pytest.importorskip("pandas")
+    site = tmp_path / "site"
+    subprocess.run([os.environ.get("EOCAL_BINARY", "eocal"), "simulate", "--num_trackers=3",
+                    "--num_targets=24", f"--output_dir={site}"], check=True, capture_output=True)
+    files = [site / n for n in ("observations.csv", "targets.csv", "trackers.csv")]
+    frames = [pd.read_csv(f) for f in files]
+    from_files = eocal.adjust(*files, loss="none")  # os.PathLike
+    from_frames = eocal.adjust(*frames, loss="none")
+    np.testing.assert_allclose(from_frames["targets"]["position"],
+                               from_files["targets"]["position"], atol=1e-6)
+    assert (from_frames["targets"]["known"] == from_files["targets"]["known"]).all()
+    np.testing.assert_allclose(from_frames["tracker_covariance"],
+                               from_files["tracker_covariance"], rtol=1e-6)
+    bad = frames[0].copy()
+    bad.loc[2, "gimbal_el_deg"] = 95.0
+    with pytest.raises(eocal.Error, match=r"observations \(DataFrame\):4:"):
+        eocal.adjust(bad, frames[1], frames[2])
+
+
 def test_separate_horizontal_and_vertical_sigmas_round_trip():
     """ref_sigma_h_m and ref_sigma_v_m: taken, kept by slices, pickles and DataFrames, and they
     change the fit against the isotropic sigma."""

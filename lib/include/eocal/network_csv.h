@@ -20,6 +20,16 @@ Network ReadNetwork(const std::string& observations_path, const std::string& tar
                     const std::string& trackers_path,
                     const std::optional<GeodeticPosition>& site = std::nullopt);
 
+// A network's CSV given as its text, named for messages (its path, or e.g. "observations
+// (DataFrame)": the lines counted from its header, line 1).
+struct NetworkCsv {
+  std::string name, text;
+};
+NetworkCsv NetworkCsvFile(const std::string& path);  // the file's text (ReadFileToString())
+// ReadNetwork() of three texts.
+Network ReadNetwork(NetworkCsv observations, NetworkCsv targets, NetworkCsv trackers,
+                    const std::optional<GeodeticPosition>& site = std::nullopt);
+
 // The three input files of a network, as ReadNetwork() reads them back.
 std::string FormatNetworkObservationsCsv(const Network& network);
 std::string FormatNetworkTargetsCsv(const Network& network);

@@ -26,9 +26,9 @@ using internal::Field;
 // `known`, each of `required` present.
 class Table {
  public:
-  Table(const std::string& path, const std::vector<const char*>& known,
+  Table(NetworkCsv input, const std::vector<const char*>& known,
         std::initializer_list<const char*> required, const char* hint)
-      : path_(path), text_(ReadFileToString(path)), lexer_(path) {
+      : path_(std::move(input.name)), text_(std::move(input.text)), lexer_(path_) {
     lines_.emplace(internal::StripBom(text_), lexer_, size_t{1} << 16, "#", "a line");
     std::vector<Field> fields;
     header_ = internal::ReadCsvHeader(&*lines_, &lexer_, &fields, hint);
@@ -143,8 +143,8 @@ Eigen::Matrix3d LocalFromSite(const LocalGeodeticFrame& site, const Eigen::Vecto
   return svd.matrixU() * svd.matrixV().transpose();  // the nearest rotation (rounding)
 }
 
-std::vector<NetworkTracker> ReadTrackers(const std::string& path, const LocalGeodeticFrame* site) {
-  Table t(path,
+std::vector<NetworkTracker> ReadTrackers(NetworkCsv input, const LocalGeodeticFrame* site) {
+  Table t(std::move(input),
           {"tracker", "e_m", "n_m", "u_m", "azimuth", "sigma_arcsec", "sigma_range_m", "lat_deg",
            "lon_deg", "h_m", "terms"},
           {"tracker"}, "the header is tracker,e_m,n_m,u_m[,azimuth,...]");
@@ -188,9 +188,9 @@ void TargetSigmas(const Table& t, NetworkTarget* x) {
            "give both sigmas (or both 0 for an exact target); leave them empty for an unknown one");
 }
 
-std::vector<NetworkTarget> ReadTargets(const std::string& path, const LocalGeodeticFrame* site) {
+std::vector<NetworkTarget> ReadTargets(NetworkCsv input, const LocalGeodeticFrame* site) {
   Table t(
-      path,
+      std::move(input),
       {"id", "e_m", "n_m", "u_m", "sigma_m", "lat_deg", "lon_deg", "h_m", "sigma_h_m", "sigma_v_m"},
       {"id"},
       "the header is id,e_m,n_m,u_m[,sigma_m or sigma_h_m,sigma_v_m] (or lat_deg,lon_deg,h_m "
@@ -223,8 +223,8 @@ int IndexOf(const std::vector<T>& v, const std::string& name, F key) {
   return -1;
 }
 
-void ReadObservationsInto(const std::string& path, Network* network) {
-  Table t(path,
+void ReadObservationsInto(NetworkCsv input, Network* network) {
+  Table t(std::move(input),
           {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "weight", "face"},
           {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg"},
           "the header is tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight]");
@@ -255,17 +255,25 @@ void ReadObservationsInto(const std::string& path, Network* network) {
 
 }  // namespace
 
-Network ReadNetwork(const std::string& observations_path, const std::string& targets_path,
-                    const std::string& trackers_path, const std::optional<GeodeticPosition>& site) {
+Network ReadNetwork(NetworkCsv observations, NetworkCsv targets, NetworkCsv trackers,
+                    const std::optional<GeodeticPosition>& site) {
   Network network;
-  network.source_name = observations_path;
+  network.source_name = observations.name;
   std::optional<LocalGeodeticFrame> frame;
   if (site) frame.emplace(*site);
-  network.trackers = ReadTrackers(trackers_path, frame ? &*frame : nullptr);
-  network.targets = ReadTargets(targets_path, frame ? &*frame : nullptr);
-  ReadObservationsInto(observations_path, &network);
+  network.trackers = ReadTrackers(std::move(trackers), frame ? &*frame : nullptr);
+  network.targets = ReadTargets(std::move(targets), frame ? &*frame : nullptr);
+  ReadObservationsInto(std::move(observations), &network);
   return network;
 }
+
+Network ReadNetwork(const std::string& observations_path, const std::string& targets_path,
+                    const std::string& trackers_path, const std::optional<GeodeticPosition>& site) {
+  return ReadNetwork(NetworkCsvFile(observations_path), NetworkCsvFile(targets_path),
+                     NetworkCsvFile(trackers_path), site);
+}
+
+NetworkCsv NetworkCsvFile(const std::string& path) { return {path, ReadFileToString(path)}; }
 
 namespace {
 
@@ -462,7 +470,8 @@ NetworkCalibration ReadNetworkCalibration(const std::string& path) {
 }
 
 std::string IntersectReadingsCsv(const NetworkCalibration& network, const std::string& path) {
-  Table t(path, {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m"},
+  Table t(NetworkCsvFile(path),
+          {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m"},
           {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg"},
           "the header is tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m]");
   std::vector<std::string> ids;

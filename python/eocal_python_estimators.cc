@@ -749,21 +749,23 @@ py::dict Adjust(const py::object& observations_in, const py::object& targets_in,
 
 py::tuple Intersect(const py::object& network, const std::vector<std::string>& tracker,
                     const std::vector<double>& az_deg, const std::vector<double>& el_deg,
-                    const py::object& range_m) {
+                    const py::object& range_m, const py::object& face) {
   const eocal::NetworkCalibration n =
       py::isinstance<eocal::NetworkCalibration>(network)
           ? network.cast<eocal::NetworkCalibration>()
           : eocal::ReadNetworkCalibration(py::str(network).cast<std::string>());
   std::vector<double> range = range_m.is_none() ? std::vector<double>(az_deg.size(), NAN)
                                                 : range_m.cast<std::vector<double>>();
+  const std::vector<int> faces =
+      face.is_none() ? std::vector<int>(az_deg.size(), 1) : face.cast<std::vector<int>>();
   if (tracker.size() != az_deg.size() || el_deg.size() != az_deg.size() ||
-      range.size() != az_deg.size())
-    throw eocal::Error("tracker, az_deg, el_deg (and range_m) need one value per reading");
+      range.size() != az_deg.size() || faces.size() != az_deg.size())
+    throw eocal::Error("tracker, az_deg, el_deg (and range_m, face) need one value per reading");
   std::vector<eocal::NetworkReading> readings;
   for (size_t i = 0; i < tracker.size(); ++i) {
     const int k = n.TrackerIndex(tracker[i]);
     if (k < 0) throw eocal::Error("tracker '" + tracker[i] + "' is not in the network");
-    readings.push_back({k, az_deg[i], el_deg[i], range[i]});
+    readings.push_back({k, az_deg[i], el_deg[i], range[i], faces[i]});
   }
   const eocal::Intersection x = eocal::IntersectReadings(n, readings);
   return py::make_tuple(Eigen::Vector3d(x.position_in_site), Eigen::Matrix3d(x.covariance));
@@ -801,13 +803,14 @@ el_residual_arcsec, range_residual_m, whitened_rms, w, redundancy, outlier, in_f
   m.def("read_network", &eocal::ReadNetworkCalibration,
         "The NetworkCalibration of a network.json (`eocal adjust`).", py::arg("path"));
   m.def("intersect", &Intersect, R"doc(
-intersect(network, tracker, az_deg, el_deg, range_m=None) -> (position 3, covariance 3 x 3)
+intersect(network, tracker, az_deg, el_deg, range_m=None, face=None) -> (position 3,
+covariance 3 x 3)
 
 One target located from its readings by the network's trackers (names, degrees, length unit),
 as `eocal apply --network`: the site-frame position and its covariance (the readings' noise and
 the trackers' calibrations). `network`: a NetworkCalibration or the path of a network.json.)doc",
         py::arg("network"), py::arg("tracker"), py::arg("az_deg"), py::arg("el_deg"),
-        py::arg("range_m") = py::none());
+        py::arg("range_m") = py::none(), py::arg("face") = py::none());
 }
 
 }  // namespace

@@ -318,5 +318,38 @@ TEST(Network, HorizontalAndVerticalTargetSigmasRoundTripAndWeigh) {
   EXPECT_EQ(freer, known);
 }
 
+// Face 2 readings (plunged: az + 180, 180 - el - 2d for the same direction) of every other
+// target: the site adjusts within its covariance of the truth, the pitch offset better
+// determined than with face 1 alone, and the CSV keeps the face column.
+TEST(Network, FaceTwoReadingsAdjustWithTheirOwnElevations) {
+  SiteSimulationOptions sim;
+  sim.num_targets = 30;
+  sim.seed = 31;
+  SimulatedSite site = SimulateSite(sim);
+  const NetworkResult face1 = AdjustNetwork(site.network, NetworkOptions());
+  for (NetworkObservation& o : site.network.observations) {
+    if (o.target % 2 == 0) continue;
+    o.face = 2;
+    o.gimbal_az_deg = WrapDeg360(o.gimbal_az_deg + 180.0);
+    o.gimbal_el_deg = 180.0 - o.gimbal_el_deg - 2.0 * site.truth[o.tracker].pitch_offset_deg;
+  }
+  const std::string dir = eocal_test::TempDir();
+  eocal_test::WriteText(dir + "/obs.csv", FormatNetworkObservationsCsv(site.network));
+  eocal_test::WriteText(dir + "/targets.csv", FormatNetworkTargetsCsv(site.network));
+  eocal_test::WriteText(dir + "/trackers.csv", FormatNetworkTrackersCsv(site.network));
+  const Network read = ReadNetwork(dir + "/obs.csv", dir + "/targets.csv", dir + "/trackers.csv");
+  for (size_t i = 0; i < read.observations.size(); ++i)
+    ASSERT_EQ(read.observations[i].face, site.network.observations[i].face) << i;
+  const NetworkResult both = AdjustNetwork(read, NetworkOptions());
+  ASSERT_TRUE(both.converged) << both.termination;
+  EXPECT_TRUE(both.global_test.accepted);
+  for (size_t k = 0; k < site.truth.size(); ++k) {
+    const auto e = ParameterError(both.trackers[k].calibration, site.truth[k]);
+    for (int p = 0; p < 7; ++p)
+      EXPECT_LT(std::abs(e[p]), 4.0 * std::sqrt(both.trackers[k].covariance(p, p))) << k << p;
+    EXPECT_LT(both.trackers[k].covariance(6, 6), face1.trackers[k].covariance(6, 6)) << k;
+  }
+}
+
 }  // namespace
 }  // namespace eocal

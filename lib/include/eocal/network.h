@@ -62,6 +62,9 @@ struct NetworkObservation {
   double gimbal_az_deg = 0.0, gimbal_el_deg = 0.0;
   double gimbal_range = std::nan("");  // NaN: not measured
   double weight = 1.0;
+  // 1, or 2 (plunged: the gimbal reads az + 180, 180 - el - 2d for the same direction; its
+  // elevation in [90, 270]). The rigid model's ray u(a, e + d) is the same for both.
+  int face = 1;
   int source_line = 0;  // for messages
 };
 
@@ -198,6 +201,7 @@ struct NetworkReading {
   int tracker = 0;  // index into NetworkCalibration::trackers
   double gimbal_az_deg = 0.0, gimbal_el_deg = 0.0;
   double gimbal_range = std::nan("");  // NaN: not measured
+  int face = 1;                        // as NetworkObservation's
 };
 
 struct Intersection {

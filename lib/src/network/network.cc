@@ -70,7 +70,7 @@ Eigen::Vector3d IntersectRays(const Network& network, const std::vector<Calibrat
   std::vector<NetworkReading> readings;
   for (int i : observations) {
     const NetworkObservation& o = network.observations[i];
-    readings.push_back({o.tracker, o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range});
+    readings.push_back({o.tracker, o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range, o.face});
   }
   return internal::InitialPoint(network.trackers, calibrations, readings);
 }
@@ -91,6 +91,7 @@ std::vector<Theta> InitialTrackers(const Network& network, const NetworkOptions&
     reading.gimbal_el_deg = o.gimbal_el_deg;
     reading.gimbal_range = o.gimbal_range;
     reading.weight = o.weight;
+    reading.face = o.face;
     reading.source_line = o.source_line;
     reading.target_in_local =
         internal::PointInLocal(network.trackers[o.tracker], target.surveyed_in_site);

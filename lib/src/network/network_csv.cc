@@ -223,11 +223,18 @@ int IndexOf(const std::vector<T>& v, const std::string& name, F key) {
   return -1;
 }
 
+// A row's face: 1 (an empty cell too) or 2.
+int FaceOf(const Table& t) {
+  const double face = t.Number("face").value_or(1.0);
+  if (face != 1.0 && face != 2.0) t.Fail("face", "face is 1 or 2", "leave it empty for face 1");
+  return static_cast<int>(face);
+}
+
 void ReadObservationsInto(NetworkCsv input, Network* network) {
   Table t(std::move(input),
           {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "weight", "face"},
           {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg"},
-          "the header is tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight]");
+          "the header is tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight,face]");
   while (t.Next()) {
     NetworkObservation o;
     o.source_line = t.line();
@@ -240,14 +247,13 @@ void ReadObservationsInto(NetworkCsv input, Network* network) {
     if (o.target < 0)
       t.Fail("id", "target '" + t.Text("id") + "' is not in the targets file",
              "add it there (empty coordinates for an unknown target)");
-    if (t.Number("face").value_or(1.0) != 1.0)
-      t.Fail("face", "face 2 readings in a network are not supported yet", "give face 1");
+    o.face = FaceOf(t);
     o.gimbal_az_deg = t.Required("gimbal_az_deg");
     o.gimbal_el_deg = t.Required("gimbal_el_deg");
     o.gimbal_range = t.Number("gimbal_range_m").value_or(std::nan(""));
     o.weight = t.Number("weight").value_or(1.0);
-    const internal::ReadingProblem problem =
-        internal::CheckReadingValues(o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range, o.weight);
+    const internal::ReadingProblem problem = internal::CheckReadingValues(
+        o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range, o.weight, o.face);
     if (problem.column != nullptr) t.Fail(problem.column, problem.what, problem.hint);
     network->observations.push_back(o);
   }
@@ -290,12 +296,16 @@ std::string Row(const char* format, ...) {
 }  // namespace
 
 std::string FormatNetworkObservationsCsv(const Network& network) {
-  std::string out = "tracker,id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,weight\n";
+  bool face2 = false;  // the face column only when a reading needs it
+  for (const NetworkObservation& o : network.observations) face2 = face2 || o.face == 2;
+  std::string out = face2 ? "tracker,id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,weight,face\n"
+                          : "tracker,id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m,weight\n";
   for (const NetworkObservation& o : network.observations) {
     out += network.trackers[o.tracker].name + "," + network.targets[o.target].id;
     out += Row(",%.10f,%.10f,", o.gimbal_az_deg, o.gimbal_el_deg);
     if (std::isfinite(o.gimbal_range)) out += Row("%.6f", o.gimbal_range);
-    out += Row(",%.10g\n", o.weight);
+    out += Row(",%.10g", o.weight);
+    out += face2 ? Row(",%d\n", o.face) : std::string("\n");
   }
   return out;
 }
@@ -471,9 +481,9 @@ NetworkCalibration ReadNetworkCalibration(const std::string& path) {
 
 std::string IntersectReadingsCsv(const NetworkCalibration& network, const std::string& path) {
   Table t(NetworkCsvFile(path),
-          {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m"},
+          {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "face"},
           {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg"},
-          "the header is tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m]");
+          "the header is tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,face]");
   std::vector<std::string> ids;
   std::map<std::string, std::vector<NetworkReading>> groups;
   std::map<std::string, int> first_line;
@@ -486,8 +496,9 @@ std::string IntersectReadingsCsv(const NetworkCalibration& network, const std::s
     r.gimbal_az_deg = t.Required("gimbal_az_deg");
     r.gimbal_el_deg = t.Required("gimbal_el_deg");
     r.gimbal_range = t.Number("gimbal_range_m").value_or(std::nan(""));
+    r.face = FaceOf(t);
     const internal::ReadingProblem problem =
-        internal::CheckReadingValues(r.gimbal_az_deg, r.gimbal_el_deg, r.gimbal_range, 1.0);
+        internal::CheckReadingValues(r.gimbal_az_deg, r.gimbal_el_deg, r.gimbal_range, 1.0, r.face);
     if (problem.column != nullptr) t.Fail(problem.column, problem.what, problem.hint);
     const std::string id = t.Text("id");
     if (id.empty()) t.Fail("id", "a reading needs the id of its target", "name the target");

@@ -23,16 +23,16 @@ struct NetworkLayout {
   std::vector<char> prior_out;
 };
 
-// What is wrong with a reading's values (limits:: of observations.h, face 1): the column it is in
-// (null when nothing is), what and the hint. The network's readers and CheckNetworkDetermined()
-// check the same.
+// What is wrong with a reading's values (limits:: of observations.h, for its face): the column it
+// is in (null when nothing is), what and the hint. The network's readers and
+// CheckNetworkDetermined() check the same.
 struct ReadingProblem {
   const char* column = nullptr;
   const char* what = "";
   const char* hint = "";
 };
 ReadingProblem CheckReadingValues(double gimbal_az_deg, double gimbal_el_deg, double gimbal_range,
-                                  double weight);
+                                  double weight, int face = 1);
 
 // The layout; throws eocal::Error naming every undetermined block (network.h).
 NetworkLayout CheckNetworkDetermined(const Network& network);

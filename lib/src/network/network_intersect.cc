@@ -103,9 +103,16 @@ Intersection IntersectReadings(const NetworkCalibration& n,
                                const std::vector<NetworkReading>& readings) {
   std::set<int> trackers;
   bool range = false;
-  for (const NetworkReading& r : readings) {
+  for (size_t i = 0; i < readings.size(); ++i) {
+    const NetworkReading& r = readings[i];
     if (r.tracker < 0 || r.tracker >= static_cast<int>(n.trackers.size()))
       throw Error("a reading of an unknown tracker", "name a tracker of the network");
+    const internal::ReadingProblem problem =
+        internal::CheckReadingValues(r.gimbal_az_deg, r.gimbal_el_deg, r.gimbal_range, 1.0, r.face);
+    if (problem.column != nullptr)
+      throw Error(
+          "reading " + std::to_string(i + 1) + ": " + problem.what + " (" + problem.column + ")",
+          problem.hint);
     trackers.insert(r.tracker);
     range = range || std::isfinite(r.gimbal_range);
   }

@@ -18,20 +18,24 @@ void CheckObservation(const Network& network, const NetworkObservation& o) {
                 "every observation names a tracker of the trackers file and a target of the "
                 "targets file");
   const ReadingProblem problem =
-      CheckReadingValues(o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range, o.weight);
+      CheckReadingValues(o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range, o.weight, o.face);
   if (problem.column != nullptr) throw Error(where, problem.what, problem.hint);
 }
 
 }  // namespace
 
 ReadingProblem CheckReadingValues(double gimbal_az_deg, double gimbal_el_deg, double gimbal_range,
-                                  double weight) {
+                                  double weight, int face) {
+  const char* range_hint =
+      face == 2 ? "azimuths in [-360, 360], elevations in [90, 270] degrees (face 2)"
+                : "azimuths in [-360, 360], elevations in [-90, 90] degrees (face 1)";
+  if (face != 1 && face != 2) return {"face", "face is 1 or 2", "leave it empty for face 1"};
   if (!(std::abs(gimbal_az_deg) <= limits::kMaxAbsAzimuthDeg))
-    return {"gimbal_az_deg", "a gimbal reading out of range",
-            "azimuths in [-360, 360], elevations in [-90, 90] degrees (face 1)"};
-  if (!(gimbal_el_deg >= limits::kMinElevationDeg && gimbal_el_deg <= limits::kMaxElevationDeg))
-    return {"gimbal_el_deg", "a gimbal reading out of range",
-            "azimuths in [-360, 360], elevations in [-90, 90] degrees (face 1)"};
+    return {"gimbal_az_deg", "a gimbal reading out of range", range_hint};
+  const double lo = face == 2 ? limits::kMinFace2ElevationDeg : limits::kMinElevationDeg;
+  const double hi = face == 2 ? limits::kMaxFace2ElevationDeg : limits::kMaxElevationDeg;
+  if (!(gimbal_el_deg >= lo && gimbal_el_deg <= hi))
+    return {"gimbal_el_deg", "a gimbal reading out of range", range_hint};
   if (!std::isnan(gimbal_range) && !(gimbal_range > 0.0 && gimbal_range <= limits::kMaxRange))
     return {"gimbal_range_m", "a laser range must be > 0",
             "leave the cell empty when not measured"};

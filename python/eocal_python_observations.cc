@@ -25,6 +25,7 @@ ObservationSet Take(const ObservationSet& set, const std::vector<py::ssize_t>& i
   part.convention = set.convention;
   part.source_name = set.source_name;
   part.length_unit = set.length_unit;
+  part.left_nasmyth = set.left_nasmyth;
   part.observations.reserve(indices.size());
   for (py::ssize_t i : indices)
     part.Add(set.observations[i], set.id(i), set.reference_sigma_of(i),
@@ -132,12 +133,14 @@ py::tuple Pickle(const ObservationSet& s) {
   std::vector<std::string> ids;
   for (size_t i = 0; i < s.ids.size(); ++i) ids.emplace_back(s.ids[i]);
   return py::make_tuple(raw, ids, eocal::AzimuthConventionName(s.convention), s.source_name,
-                        s.length_unit, s.reference_sigma, s.reference_sigma_vertical);
+                        s.length_unit, s.reference_sigma, s.reference_sigma_vertical,
+                        s.left_nasmyth);
 }
 
 ObservationSet Unpickle(const py::tuple& t) {
-  // 5 fields up to 0.2 (no reference sigmas), 7 since.
-  if (t.size() != 5 && t.size() != 7) throw eocal::Error("not a pickled eocal.Observations");
+  // 5 fields up to 0.2 (no reference sigmas), 7 with them, 8 with the left Nasmyth flag.
+  if (t.size() != 5 && t.size() != 7 && t.size() != 8)
+    throw eocal::Error("not a pickled eocal.Observations");
   const std::string raw = t[0].cast<std::string>();
   constexpr size_t kRowBytes = kPickleFields * sizeof(double);
   if (raw.size() % kRowBytes != 0) throw eocal::Error("a damaged pickled Observations");
@@ -160,10 +163,11 @@ ObservationSet Unpickle(const py::tuple& t) {
     throw eocal::Error("a damaged pickled Observations (azimuth)");
   s.source_name = t[3].cast<std::string>();
   s.length_unit = t[4].cast<std::string>();
-  if (t.size() == 7) {
+  if (t.size() >= 7) {
     s.reference_sigma = t[5].cast<std::vector<double>>();
     s.reference_sigma_vertical = t[6].cast<std::vector<double>>();
   }
+  if (t.size() == 8) s.left_nasmyth = t[7].cast<bool>();
   eocal::ValidateObservations(s);  // what came in a pickle is checked as any input
   return s;
 }

@@ -398,6 +398,21 @@ def test_adjust_takes_dataframes_as_its_files(tmp_path):
         eocal.adjust(bad, frames[1], frames[2])
 
 
+def test_a_left_nasmyth_run_stays_one_through_slices_and_pickles(tmp_path):
+    """A TPOINT run of a left Nasmyth focus (': ROTNL'): its slices and pickles keep the flag, so
+    that a fit of NRX or NRY on them is refused as on the whole run."""
+    run = tmp_path / "left.dat"
+    run.write_text("Cap\n: ALTAZ\n: ROTNL\n-30 14 40.3\n"
+                   "010.58 37.42 010.54 37.48 0.4\n015.16 47.40 015.14 47.46 0.2\n"
+                   "022.40 63.45 022.42 63.51 0.3\n033.28 42.80 033.25 42.86 0.1\n"
+                   "045.23 57.28 045.23 57.33 0.2\n068.04 67.87 068.07 67.92 0.2\n"
+                   "110.0 30.0 110.0 30.05 0.1\n200.0 50.0 200.0 50.05 0.1\nEND\n")
+    obs = eocal.read_observations(str(run))
+    for part in (obs, obs[:7], obs[np.arange(8) != 3], pickle.loads(pickle.dumps(obs))):
+        with pytest.raises(eocal.Error, match="right Nasmyth focus"):
+            eocal.calibrate(part, terms="NRY")
+
+
 def test_separate_horizontal_and_vertical_sigmas_round_trip():
     """ref_sigma_h_m and ref_sigma_v_m: taken, kept by slices, pickles and DataFrames, and they
     change the fit against the isotropic sigma."""

@@ -154,22 +154,30 @@ std::string SiteTruthJson(const eocal::SimulatedSite& site) {
                   j ? "," : "", site.network.targets[j].id.c_str(), x.x(), x.y(), x.z());
     out += buf;
   }
-  return out + "\n  ]\n}\n";
+  // The readings given a gross error: their lines in observations.csv (the header is line 1).
+  out += "\n  ],\n  \"outlier_lines\": [";
+  bool first = true;
+  for (size_t i = 0; i < site.is_outlier.size(); ++i) {
+    if (!site.is_outlier[i]) continue;
+    out += (first ? "" : ", ") + std::to_string(i + 2);
+    first = false;
+  }
+  return out + "]\n}\n";
 }
 
 // `--num_trackers=N`: a site for `eocal adjust`.
 int RunSimulateSite() {
   // The site draws each tracker's truth itself (SimulateSite()), over the full azimuth circle.
   std::vector<const char*> inert(std::begin(kTruthFlags), std::end(kTruthFlags));
-  for (const char* flag : {"output", "truth_output", "truth", "station", "directions",
-                           "outlier_fraction", "outlier_size_deg", "gps_noise_m", "term_truth",
-                           "min_az_deg", "max_az_deg", "angle_noise_on_encoders"})
+  for (const char* flag :
+       {"output", "truth_output", "truth", "station", "directions", "gps_noise_m", "term_truth",
+        "min_az_deg", "max_az_deg", "angle_noise_on_encoders"})
     inert.push_back(flag);
   for (const char* flag : inert)
     if (FlagGiven(flag))
       throw UsageError("--" + std::string(flag) + " has no effect with --num_trackers",
                        "a site takes --num_targets, --known_fraction, --target_sigma_m, the "
-                       "noise, span and --seed flags");
+                       "noise, outlier, span and --seed flags");
   if (FLAGS_output_dir.empty())
     throw UsageError("--num_trackers needs --output_dir", "the directory for the site's files");
   eocal::SiteSimulationOptions o;
@@ -184,12 +192,17 @@ int RunSimulateSite() {
   o.angle_noise_arcsec = FLAGS_angle_noise_arcsec;
   o.range_noise = FLAGS_range_noise_m;
   o.ranges = FLAGS_gimbal_ranges;
+  o.outlier_fraction = FLAGS_outlier_fraction;
+  o.outlier_size_deg = FLAGS_outlier_size_deg;
   o.seed = FLAGS_seed;
   if (!(o.known_fraction >= 0.0 && o.known_fraction <= 1.0) || o.num_targets < 1 ||
-      !(o.target_sigma >= 0.0) || !(o.min_range > 0.0 && o.min_range <= o.max_range))
+      !(o.target_sigma >= 0.0) || !(o.min_range > 0.0 && o.min_range <= o.max_range) ||
+      !(o.outlier_fraction >= 0.0 && o.outlier_fraction <= 1.0) ||
+      !(o.outlier_size_deg > 0.0 && o.outlier_size_deg <= 90.0))
     throw UsageError("invalid site options",
                      "--known_fraction in [0, 1], --num_targets >= 1, --target_sigma_m >= 0, "
-                     "0 < --min_range_m <= --max_range_m");
+                     "0 < --min_range_m <= --max_range_m, --outlier_fraction in [0, 1], "
+                     "--outlier_size_deg in (0, 90]");
   const eocal::SimulatedSite site = eocal::SimulateSite(o);
   std::error_code error;
   std::filesystem::create_directories(FLAGS_output_dir, error);

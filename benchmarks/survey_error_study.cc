@@ -297,3 +297,67 @@ std::string NetworkSection(int trials) {
         "%).\n\n";
   return md;
 }
+
+namespace {
+
+// One row of the verdict's table: sites with ranges or not, blunders up to `size_deg`.
+std::string VerdictRow(int trials, bool ranges, double size_deg) {
+  int blunders = 0, found = 0, clean_on_blundered = 0, clean_elsewhere = 0, sites_elsewhere = 0;
+  for (int trial = 0; trial < trials; ++trial) {
+    eocal::SiteSimulationOptions sim;  // 3 trackers, 20 known (2 cm) and 40 unknown targets
+    sim.angle_noise_arcsec = 2.0;
+    sim.outlier_fraction = 0.03;
+    sim.outlier_size_deg = size_deg;
+    sim.ranges = ranges;
+    sim.seed = 500000 + trial;
+    const eocal::SimulatedSite site = eocal::SimulateSite(sim);
+    eocal::NetworkOptions options;
+    options.loss = eocal::LossType::kCauchy;  // `eocal adjust`'s default, with the refit
+    const eocal::NetworkResult r = eocal::AdjustNetwork(site.network, options);
+    std::vector<char> blundered(site.network.targets.size(), 0);
+    for (size_t i = 0; i < r.readings.size(); ++i)
+      if (site.is_outlier[i]) blundered[site.network.observations[i].target] = 1;
+    int elsewhere = 0;
+    for (size_t i = 0; i < r.readings.size(); ++i) {
+      blunders += site.is_outlier[i];
+      found += site.is_outlier[i] && r.readings[i].outlier;
+      if (site.is_outlier[i] || !r.readings[i].outlier) continue;
+      if (blundered[site.network.observations[i].target])
+        ++clean_on_blundered;
+      else
+        ++elsewhere;
+    }
+    clean_elsewhere += elsewhere;
+    sites_elsewhere += elsewhere > 0;
+  }
+  const double sigmas = size_deg * 3600.0 / 2.0;
+  return std::string("| ") + (ranges ? "with ranges" : "angles only") + " | " +
+         Format("%.0f", sigmas / 4) + "-" + Format("%.0f", sigmas) + " | " +
+         std::to_string(blunders) + " | " + Format("%.1f", 100.0 * found / blunders) + "% | " +
+         std::to_string(clean_on_blundered) + " | " + std::to_string(clean_elsewhere) + " (" +
+         std::to_string(sites_elsewhere) + " sites) |\n";
+}
+
+}  // namespace
+
+std::string VerdictSection(int trials) {
+  const auto start = std::chrono::steady_clock::now();
+  std::string md = "## The network's outlier verdict\n\n";
+  md += std::to_string(trials) +
+        " simulated sites per row (`SimulateSite()`, seeds 500000...; the sites above, 2 "
+        "arcsec angles) with 3% of the readings given a gross error in both angles (uniform in "
+        "[size/4, size], random sign; `--outlier_fraction`, `--outlier_size_deg`), adjusted as "
+        "`eocal adjust` does by default (Cauchy, the refit, alpha 0.001). **Found**: blunders "
+        "the verdict calls outliers. **Clean flagged**: readings without a blunder called "
+        "outliers, on a target that has a blundered reading (its other readings share the "
+        "blunder's pull: with angles only a target of 3 readings has 3 redundant components), "
+        "and elsewhere.\n\n";
+  md +=
+      "| readings | blunder (sigmas) | blunders | found | clean flagged, same target | clean "
+      "flagged, elsewhere |\n|---|---|---|---|---|---|\n";
+  for (bool ranges : {true, false})
+    for (double size : {0.02, 0.005}) md += VerdictRow(trials, ranges, size);
+  std::fprintf(stderr, "%-20s ... %.1f s\n", "network verdict",
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return md + "\n";
+}

@@ -8,5 +8,7 @@
 std::string SurveyErrorSection(int trials);
 // The network's section: `trials` simulated 3-tracker sites against their Cramér-Rao bound.
 std::string NetworkSection(int trials);
+// The network's outlier verdict: `trials` sites per row with 3% blunders, found and false.
+std::string VerdictSection(int trials);
 
 #endif  // EOCAL_BENCHMARKS_SURVEY_ERROR_STUDY_H_

@@ -920,6 +920,25 @@ namespace {
 
 // A simulated 3-tracker site through `eocal adjust`: the three trackers' JSONs (apply reads them),
 // targets.csv and network.json; a failed run changes no file.
+// A site with gross errors: truth.json names the lines of observations.csv that have one, and
+// the outlier flags of a site are usage errors no more.
+TEST(Cli, SimulateASiteWithOutliers) {
+  const std::string dir = eocal_test::TempDir();
+  const auto r = RunEocal(
+      "simulate --num_trackers=2 --num_targets=50 --outlier_fraction=0.2 "
+      "--outlier_size_deg=0.05 --output_dir=" +
+      dir + "/site");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json truth = ReadJson(dir + "/site/truth.json");
+  const auto& lines = truth["outlier_lines"];
+  EXPECT_GT(lines.size(), 5u);
+  EXPECT_LT(lines.size(), 40u);
+  for (const auto& line : lines) EXPECT_TRUE(line.get<int>() >= 2 && line.get<int>() <= 101);
+  EXPECT_EQ(RunEocal("simulate --num_trackers=2 --outlier_fraction=2 --output_dir=" + dir + "/x")
+                .exit_code,
+            2);
+}
+
 TEST(Cli, AdjustASimulatedSite) {
   const std::string dir = eocal_test::TempDir();
   ASSERT_EQ(RunEocal("simulate --num_trackers=3 --num_targets=45 --target_sigma_m=0.02 "

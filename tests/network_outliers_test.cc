@@ -278,5 +278,31 @@ TEST(NetworkOutliers, AMisSurveyedTargetIsNamedAndAdjustedWithoutItsSurvey) {
                 1e-2 * std::sqrt(u.targets[target].covariance(a, a)));
 }
 
+// Sites with 3% of their readings given gross errors of 18-72 arcsec (9-36 sigma) in both
+// angles: the verdict finds at least 90% of them and flags at most one clean reading in all.
+TEST(NetworkOutliers, FindsSimulatedBlundersWithoutFalseAlarms) {
+  int blunders = 0, found = 0, false_alarms = 0;
+  for (int s = 0; s < 10; ++s) {
+    SiteSimulationOptions sim;
+    sim.num_targets = 60;
+    sim.angle_noise_arcsec = 2.0;
+    sim.outlier_fraction = 0.03;
+    sim.outlier_size_deg = 0.02;
+    sim.ranges = s % 2 == 0;
+    sim.seed = 70 + s;
+    const SimulatedSite site = SimulateSite(sim);
+    const NetworkResult r = AdjustRobustly(site.network);
+    ASSERT_TRUE(r.converged) << r.termination;
+    for (size_t i = 0; i < r.readings.size(); ++i) {
+      blunders += site.is_outlier[i];
+      found += site.is_outlier[i] && r.readings[i].outlier;
+      false_alarms += !site.is_outlier[i] && r.readings[i].outlier;
+    }
+  }
+  ASSERT_GT(blunders, 30);
+  EXPECT_GE(found, 0.9 * blunders) << found << " of " << blunders;
+  EXPECT_LE(false_alarms, 1);
+}
+
 }  // namespace
 }  // namespace eocal

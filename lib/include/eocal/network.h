@@ -234,6 +234,11 @@ struct SiteSimulationOptions {
   double angle_noise_arcsec = 2.0;               // on the sky
   double range_noise = 0.005;
   bool ranges = true;
+  // Gross reading errors, as one survey's (simulate.h): this fraction of the readings gets an
+  // error of up to outlier_size_deg in azimuth and elevation (uniform in [size/4, size], random
+  // sign), drawn from a stream of its own (a site without them is the same as before).
+  double outlier_fraction = 0.0;
+  double outlier_size_deg = 1.0;
   std::uint64_t seed = 1;
 };
 
@@ -241,6 +246,7 @@ struct SimulatedSite {
   Network network;
   std::vector<Calibration> truth;             // per tracker, in its local frame
   std::vector<Eigen::Vector3d> true_targets;  // site frame
+  std::vector<char> is_outlier;               // per observation: it got a gross error
 };
 
 SimulatedSite SimulateSite(const SiteSimulationOptions& options);

@@ -1,4 +1,5 @@
 // A simulated site (network.h): the readings are the exact model's plus noise.
+#include <algorithm>
 #include <random>
 
 #include "eocal/angles.h"
@@ -64,13 +65,25 @@ SimulatedSite SimulateSite(const SiteSimulationOptions& options) {
     network.targets.push_back(t);
     site.true_targets.push_back(x);
   }
+  std::mt19937_64 gross_rng(options.seed ^ 0x6f75746c69657273ull);  // "outliers"
   for (int k = 0; k < options.num_trackers; ++k) {
     for (int j = 0; j < options.num_targets; ++j) {
       NetworkObservation o =
           Read(site.truth[k], network.trackers[k], site.true_targets[j], options, &rng);
       o.tracker = k;
       o.target = j;
+      const bool outlier =
+          options.outlier_fraction > 0.0 && unit(gross_rng) < options.outlier_fraction;
+      if (outlier) {
+        auto gross = [&]() {
+          const double size = options.outlier_size_deg * (0.25 + 0.75 * unit(gross_rng));
+          return unit(gross_rng) < 0.5 ? -size : size;
+        };
+        o.gimbal_az_deg = WrapDeg360(o.gimbal_az_deg + gross());
+        o.gimbal_el_deg = std::clamp(o.gimbal_el_deg + gross(), -90.0, 90.0);
+      }
       network.observations.push_back(o);
+      site.is_outlier.push_back(outlier);
     }
   }
   return site;

@@ -174,7 +174,8 @@ const Command kAdjustCommand = {
     "residual, w-test and verdict) and DIR/network.json. Exits 4 when the result is not\n"
     "usable. `eocal simulate --num_trackers=3 --output_dir=DIR` makes a site to try.",
     {{"observations",
-      "The readings: tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight]. Required."},
+      "The readings: tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight,face]. "
+      "Required."},
      {"targets", "The targets CSV. Required."},
      {"trackers", "The trackers CSV. Required."},
      {"output_dir", "The directory for the results (created when missing). Required."},
@@ -184,8 +185,8 @@ const Command kAdjustCommand = {
       "parameters, a map of the trackers and targets with their error ellipses, the outliers, "
       "and each tracker's residual plots."},
      {"loss",
-      "Robust loss on the readings: none, huber, cauchy (default), soft_l1, arctan, "
-      "tukey; scale 3 sigmas."},
+      "Robust loss on the readings and the survey priors: none, huber, cauchy (default), "
+      "soft_l1, arctan, tukey; scale 3 sigmas."},
      {"refit",
       "With a robust loss: leave the outliers out and refit the rest by least squares (the "
       "covariance and the w-tests are the refit's; without it the w-tests are not computed)."},

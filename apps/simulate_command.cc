@@ -133,38 +133,6 @@ constexpr const char* kTruthFlags[] = {
     "roll_deg",  "pitch_deg",   "yaw_deg",   "tx",        "ty",   "tz",     "pitch_offset_deg",
     "ca_arcsec", "npae_arcsec", "tf_arcsec", "tx_arcsec", "rc_m", "rs_ppm", "azimuth"};
 
-// The site's truth: each tracker's calibration and every target's true position.
-std::string SiteTruthJson(const eocal::SimulatedSite& site) {
-  std::string out = "{\n  \"format\": \"eocal-site-truth-1\",\n  \"trackers\": [";
-  for (size_t k = 0; k < site.truth.size(); ++k) {
-    eocal::CalibrationRecord record;
-    record.method = "truth";
-    record.calibration = site.truth[k];
-    std::string json = eocal::FormatCalibrationJson(record);
-    while (!json.empty() && json.back() == '\n') json.pop_back();
-    out += std::string(k ? "," : "") + "\n    {\"tracker\": \"" + site.network.trackers[k].name +
-           "\", \"calibration\": " + json + "}";
-  }
-  out += "\n  ],\n  \"targets\": [";
-  char buf[256];
-  for (size_t j = 0; j < site.true_targets.size(); ++j) {
-    const Eigen::Vector3d& x = site.true_targets[j];
-    std::snprintf(buf, sizeof(buf),
-                  "%s\n    {\"id\": \"%s\", \"e_m\": %.6f, \"n_m\": %.6f, \"u_m\": %.6f}",
-                  j ? "," : "", site.network.targets[j].id.c_str(), x.x(), x.y(), x.z());
-    out += buf;
-  }
-  // The readings given a gross error: their lines in observations.csv (the header is line 1).
-  out += "\n  ],\n  \"outlier_lines\": [";
-  bool first = true;
-  for (size_t i = 0; i < site.is_outlier.size(); ++i) {
-    if (!site.is_outlier[i]) continue;
-    out += (first ? "" : ", ") + std::to_string(i + 2);
-    first = false;
-  }
-  return out + "]\n}\n";
-}
-
 // `--num_trackers=N`: a site for `eocal adjust`.
 int RunSimulateSite() {
   // The site draws each tracker's truth itself (SimulateSite()), over the full azimuth circle.
@@ -195,27 +163,22 @@ int RunSimulateSite() {
   o.outlier_fraction = FLAGS_outlier_fraction;
   o.outlier_size_deg = FLAGS_outlier_size_deg;
   o.seed = FLAGS_seed;
-  if (!(o.known_fraction >= 0.0 && o.known_fraction <= 1.0) || o.num_targets < 1 ||
-      !(o.target_sigma >= 0.0) || !(o.min_range > 0.0 && o.min_range <= o.max_range) ||
-      !(o.outlier_fraction >= 0.0 && o.outlier_fraction <= 1.0) ||
-      !(o.outlier_size_deg > 0.0 && o.outlier_size_deg <= 90.0))
-    throw UsageError("invalid site options",
-                     "--known_fraction in [0, 1], --num_targets >= 1, --target_sigma_m >= 0, "
-                     "0 < --min_range_m <= --max_range_m, --outlier_fraction in [0, 1], "
-                     "--outlier_size_deg in (0, 90]");
+  std::string why;
+  if (!o.IsValid(&why))
+    throw UsageError(why,
+                     "--num_trackers, --num_targets, --known_fraction, --target_sigma_m, "
+                     "--min_range_m, --max_range_m, --min_el_deg, --max_el_deg, the noises, "
+                     "--outlier_fraction, --outlier_size_deg");
   const eocal::SimulatedSite site = eocal::SimulateSite(o);
   std::error_code error;
   std::filesystem::create_directories(FLAGS_output_dir, error);
   if (error) throw eocal::Error(FLAGS_output_dir + ": cannot create: " + error.message());
   const std::string dir = FLAGS_output_dir + "/";
   eocal::OutputFiles outputs;
-  for (const char* name : {"observations.csv", "targets.csv", "trackers.csv", "truth.json"})
-    outputs.AddOutput(name, dir + name);
+  const auto files = eocal::SimulatedSiteFiles(site);
+  for (const auto& [name, text] : files) outputs.AddOutput(name, dir + name);
   outputs.Check();
-  outputs.Stage("observations.csv", eocal::FormatNetworkObservationsCsv(site.network));
-  outputs.Stage("targets.csv", eocal::FormatNetworkTargetsCsv(site.network));
-  outputs.Stage("trackers.csv", eocal::FormatNetworkTrackersCsv(site.network));
-  outputs.Stage("truth.json", SiteTruthJson(site));
+  for (const auto& [name, text] : files) outputs.Stage(name, text);
   outputs.Commit();
   std::fprintf(Messages(), "wrote %s: %d trackers, %d targets (%zu observations)\n",
                FLAGS_output_dir.c_str(), o.num_trackers, o.num_targets,

@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <optional>
@@ -771,6 +772,60 @@ py::tuple Intersect(const py::object& network, const std::vector<std::string>& t
   return py::make_tuple(Eigen::Vector3d(x.position_in_site), Eigen::Matrix3d(x.covariance));
 }
 
+// `eocal simulate --num_trackers`: the site's four files into output_dir, and its truth.
+py::dict SimulateSiteInto(const std::string& output_dir, const eocal::SiteSimulationOptions& o) {
+  std::string why;
+  if (!o.IsValid(&why)) throw eocal::Error(why);
+  if (output_dir.empty()) throw eocal::Error("simulate_site needs output_dir");
+  eocal::SimulatedSite site;
+  {
+    py::gil_scoped_release release;
+    site = eocal::SimulateSite(o);
+  }
+  std::error_code error;
+  std::filesystem::create_directories(output_dir, error);  // as the CLI does
+  if (error) throw eocal::Error(output_dir + ": cannot create the directory: " + error.message());
+  eocal::OutputFiles outputs;
+  const auto files = eocal::SimulatedSiteFiles(site);
+  for (const auto& [name, text] : files) outputs.AddOutput(name, output_dir + "/" + name);
+  outputs.Check();
+  for (const auto& [name, text] : files) outputs.Stage(name, text);
+  outputs.Commit();
+  py::dict truth, paths;
+  for (size_t k = 0; k < site.truth.size(); ++k)
+    truth[py::str(site.network.trackers[k].name)] = site.truth[k];
+  for (const auto& [name, text] : files) paths[py::str(name)] = output_dir + "/" + name;
+  const py::ssize_t n = static_cast<py::ssize_t>(site.true_targets.size());
+  py::array_t<double> position({n, py::ssize_t{3}});
+  std::vector<std::string> ids;
+  for (py::ssize_t j = 0; j < n; ++j) {
+    ids.push_back(site.network.targets[j].id);
+    for (int a = 0; a < 3; ++a) position.mutable_at(j, a) = site.true_targets[j][a];
+  }
+  std::vector<int> outlier_lines;
+  for (size_t i = 0; i < site.is_outlier.size(); ++i)
+    if (site.is_outlier[i]) outlier_lines.push_back(static_cast<int>(i) + 2);
+  py::dict d;
+  d["files"] = paths, d["truth"] = truth, d["target_id"] = ids, d["target_position"] = position;
+  d["outlier_lines"] = outlier_lines;
+  return d;
+}
+
+py::dict SimulateSitePy(const std::string& output_dir, int num_trackers, int num_targets,
+                        double known_fraction, double target_sigma_m, double min_range_m,
+                        double max_range_m, double min_el_deg, double max_el_deg,
+                        double angle_noise_arcsec, double range_noise_m, bool gimbal_ranges,
+                        double outlier_fraction, double outlier_size_deg, std::uint64_t seed) {
+  eocal::SiteSimulationOptions o;
+  o.num_trackers = num_trackers, o.num_targets = num_targets, o.known_fraction = known_fraction;
+  o.target_sigma = target_sigma_m, o.min_range = min_range_m, o.max_range = max_range_m;
+  o.min_el_deg = min_el_deg, o.max_el_deg = max_el_deg;
+  o.angle_noise_arcsec = angle_noise_arcsec, o.range_noise = range_noise_m;
+  o.ranges = gimbal_ranges, o.outlier_fraction = outlier_fraction;
+  o.outlier_size_deg = outlier_size_deg, o.seed = seed;
+  return SimulateSiteInto(output_dir, o);
+}
+
 void BindNetwork(py::module_& m) {
   py::class_<eocal::NetworkCalibration>(m, "NetworkCalibration",
                                         "An adjusted network's trackers, calibrations and joint "
@@ -800,6 +855,23 @@ el_residual_arcsec, range_residual_m, whitened_rms, w, redundancy, outlier, in_f
         py::arg("observations"), py::arg("targets"), py::arg("trackers"), py::kw_only(),
         py::arg("loss") = "cauchy", py::arg("threads") = 0, py::arg("site") = py::none(),
         py::arg("w_test_alpha") = 0.001, py::arg("refit") = py::none(), py::arg("report") = "");
+  m.def("simulate_site", &SimulateSitePy, R"doc(
+simulate_site(output_dir, *, num_trackers=3, num_targets=50, known_fraction=1/3,
+              target_sigma_m=0, min_range_m=300, max_range_m=5000, min_el_deg=-2, max_el_deg=45,
+              angle_noise_arcsec=5, range_noise_m=0.3, gimbal_ranges=True, outlier_fraction=0,
+              outlier_size_deg=1, seed=1) -> dict
+
+`eocal simulate --num_trackers` with its flags' defaults: writes observations.csv, targets.csv,
+trackers.csv and truth.json into output_dir (the same bytes) and returns "files" (name ->
+path, for adjust()), "truth" (tracker -> Calibration), "target_id", "target_position" (N x 3,
+site frame) and "outlier_lines" (the lines of observations.csv with a gross error).)doc",
+        py::arg("output_dir"), py::kw_only(), py::arg("num_trackers") = 3,
+        py::arg("num_targets") = 50, py::arg("known_fraction") = 1.0 / 3.0,
+        py::arg("target_sigma_m") = 0.0, py::arg("min_range_m") = 300.0,
+        py::arg("max_range_m") = 5000.0, py::arg("min_el_deg") = -2.0, py::arg("max_el_deg") = 45.0,
+        py::arg("angle_noise_arcsec") = 5.0, py::arg("range_noise_m") = 0.3,
+        py::arg("gimbal_ranges") = true, py::arg("outlier_fraction") = 0.0,
+        py::arg("outlier_size_deg") = 1.0, py::arg("seed") = std::uint64_t{1});
   m.def("read_network", &eocal::ReadNetworkCalibration,
         "The NetworkCalibration of a network.json (`eocal adjust`).", py::arg("path"));
   m.def("intersect", &Intersect, R"doc(

@@ -413,6 +413,28 @@ def test_a_left_nasmyth_run_stays_one_through_slices_and_pickles(tmp_path):
             eocal.calibrate(part, terms="NRY")
 
 
+def test_simulate_site_writes_the_clis_files(tmp_path):
+    """eocal.simulate_site() writes the bytes `eocal simulate --num_trackers` writes, with the
+    same defaults, and its truth is that of truth.json."""
+    binary = os.environ.get("EOCAL_BINARY", "eocal")
+    args = dict(num_trackers=2, num_targets=20, outlier_fraction=0.1, target_sigma_m=0.02, seed=9)
+    site = eocal.simulate_site(str(tmp_path / "py"), **args)
+    subprocess.run([binary, "simulate", f"--output_dir={tmp_path / 'cli'}"] +
+                   [f"--{k}={v}" for k, v in args.items()], check=True, capture_output=True)
+    for name in ("observations.csv", "targets.csv", "trackers.csv", "truth.json"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+    truth = json.loads((tmp_path / "cli" / "truth.json").read_text())
+    assert site["outlier_lines"] == truth["outlier_lines"] and site["outlier_lines"]
+    assert site["truth"]["T2"].euler_deg[2] == pytest.approx(
+        truth["trackers"][1]["calibration"]["euler_xyz_deg"]["yaw"], abs=1e-9)
+    assert site["target_position"].shape == (20, 3)
+    files = site["files"]
+    r = eocal.adjust(files["observations.csv"], files["targets.csv"], files["trackers.csv"])
+    assert r["num_outliers"] >= 1
+    with pytest.raises(eocal.Error, match="invalid site options"):
+        eocal.simulate_site(str(tmp_path / "x"), known_fraction=2)
+
+
 def test_separate_horizontal_and_vertical_sigmas_round_trip():
     """ref_sigma_h_m and ref_sigma_v_m: taken, kept by slices, pickles and DataFrames, and they
     change the fit against the isotropic sigma."""

@@ -240,6 +240,9 @@ struct SiteSimulationOptions {
   double outlier_fraction = 0.0;
   double outlier_size_deg = 1.0;
   std::uint64_t seed = 1;
+  // False, with what is wrong and the fix in *error, for options that make no site (every front
+  // end checks them so: `eocal simulate --num_trackers`, eocal.simulate_site()).
+  bool IsValid(std::string* error) const;
 };
 
 struct SimulatedSite {

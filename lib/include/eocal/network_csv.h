@@ -6,6 +6,8 @@
 
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "eocal/geodetic.h"
 #include "eocal/network.h"
@@ -29,6 +31,12 @@ NetworkCsv NetworkCsvFile(const std::string& path);  // the file's text (ReadFil
 // ReadNetwork() of three texts.
 Network ReadNetwork(NetworkCsv observations, NetworkCsv targets, NetworkCsv trackers,
                     const std::optional<GeodeticPosition>& site = std::nullopt);
+
+// The files `eocal simulate --num_trackers` writes, name and text: observations.csv,
+// targets.csv, trackers.csv, and truth.json (`"format": "eocal-site-truth-1"`: each tracker's
+// calibration JSON, each target's true position, and `outlier_lines`, the lines of
+// observations.csv with a gross error).
+std::vector<std::pair<std::string, std::string>> SimulatedSiteFiles(const SimulatedSite& site);
 
 // The three input files of a network, as ReadNetwork() reads them back.
 std::string FormatNetworkObservationsCsv(const Network& network);

@@ -295,6 +295,49 @@ std::string Row(const char* format, ...) {
 
 }  // namespace
 
+namespace {
+
+// The site's truth: each tracker's calibration and every target's true position.
+std::string SiteTruthJson(const SimulatedSite& site) {
+  std::string out = "{\n  \"format\": \"eocal-site-truth-1\",\n  \"trackers\": [";
+  for (size_t k = 0; k < site.truth.size(); ++k) {
+    CalibrationRecord record;
+    record.method = "truth";
+    record.calibration = site.truth[k];
+    std::string json = FormatCalibrationJson(record);
+    while (!json.empty() && json.back() == '\n') json.pop_back();
+    out += std::string(k ? "," : "") + "\n    {\"tracker\": \"" + site.network.trackers[k].name +
+           "\", \"calibration\": " + json + "}";
+  }
+  out += "\n  ],\n  \"targets\": [";
+  char buf[256];
+  for (size_t j = 0; j < site.true_targets.size(); ++j) {
+    const Eigen::Vector3d& x = site.true_targets[j];
+    std::snprintf(buf, sizeof(buf),
+                  "%s\n    {\"id\": \"%s\", \"e_m\": %.6f, \"n_m\": %.6f, \"u_m\": %.6f}",
+                  j ? "," : "", site.network.targets[j].id.c_str(), x.x(), x.y(), x.z());
+    out += buf;
+  }
+  // The readings given a gross error: their lines in observations.csv (the header is line 1).
+  out += "\n  ],\n  \"outlier_lines\": [";
+  bool first = true;
+  for (size_t i = 0; i < site.is_outlier.size(); ++i) {
+    if (!site.is_outlier[i]) continue;
+    out += (first ? "" : ", ") + std::to_string(i + 2);
+    first = false;
+  }
+  return out + "]\n}\n";
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> SimulatedSiteFiles(const SimulatedSite& site) {
+  return {{"observations.csv", FormatNetworkObservationsCsv(site.network)},
+          {"targets.csv", FormatNetworkTargetsCsv(site.network)},
+          {"trackers.csv", FormatNetworkTrackersCsv(site.network)},
+          {"truth.json", SiteTruthJson(site)}};
+}
+
 std::string FormatNetworkObservationsCsv(const Network& network) {
   bool face2 = false;  // the face column only when a reading needs it
   for (const NetworkObservation& o : network.observations) face2 = face2 || o.face == 2;

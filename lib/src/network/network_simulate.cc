@@ -28,6 +28,21 @@ NetworkObservation Read(const Calibration& truth, const NetworkTracker& tracker,
 
 }  // namespace
 
+bool SiteSimulationOptions::IsValid(std::string* error) const {
+  const bool ok = num_trackers >= 1 && num_trackers <= 1000 && num_targets >= 1 &&
+                  known_fraction >= 0.0 && known_fraction <= 1.0 && target_sigma >= 0.0 &&
+                  min_range > 0.0 && min_range <= max_range && min_el_deg >= -90.0 &&
+                  min_el_deg <= max_el_deg && max_el_deg <= 90.0 && angle_noise_arcsec > 0.0 &&
+                  range_noise > 0.0 && outlier_fraction >= 0.0 && outlier_fraction <= 1.0 &&
+                  outlier_size_deg > 0.0 && outlier_size_deg <= 90.0;
+  if (!ok && error != nullptr)
+    *error =
+        "invalid site options: trackers in [1, 1000], targets >= 1, known fraction in [0, 1], "
+        "target sigma >= 0, 0 < min range <= max range, -90 <= min el <= max el <= 90, "
+        "noises > 0, outlier fraction in [0, 1], outlier size in (0, 90] deg";
+  return ok;
+}
+
 SimulatedSite SimulateSite(const SiteSimulationOptions& options) {
   SimulatedSite site;
   std::mt19937_64 rng(options.seed);

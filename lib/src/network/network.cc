@@ -139,17 +139,15 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
   const std::vector<PointingObservation> observations =
       internal::SolverObservations(network, options.num_threads);
   internal::SolveMemory memory;  // the solves' system, for the covariance
-  const bool refit = options.loss != LossType::kNone && options.refit_without_outliers;
   internal::SolveNetworkWith(
       network, options, layout, observations, &theta, &targets, &memory, &result,
-      refit ? internal::kClassifyingStepTolerance : internal::kStepTolerance);
+      internal::RefitsWithoutOutliers(options) ? internal::kClassifyingStepTolerance
+                                               : internal::kStepTolerance);
   const internal::NetworkFit fit = internal::RefitWithoutOutliers(
       network, options, layout, observations, &theta, &targets, &memory, &result);
   const auto t_solve = std::chrono::steady_clock::now();
-  // The tests of the final least-squares fit: none under a robust loss without the refit.
-  const bool tests = options.loss == LossType::kNone || options.refit_without_outliers;
-  internal::NetworkCovariance(network, options, fit.layout, tests, observations, theta, targets,
-                              &memory, &result);
+  internal::NetworkCovariance(network, options, fit.layout, internal::TestsFinalFit(options),
+                              observations, theta, targets, &memory, &result);
   internal::JudgeReadings(network, options, fit, &result);
   result.initial_seconds = std::chrono::duration<double>(t_init - start).count();
   result.solve_seconds = std::chrono::duration<double>(t_solve - t_init).count();

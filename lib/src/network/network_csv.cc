@@ -396,7 +396,7 @@ std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult
     else
       out += ",,,";
     out += std::isfinite(r.w) ? Row(",%.4f,%.4f", r.w, r.redundancy) : std::string(",,");
-    out += t.known && t.sigma > 0.0 ? Row(",%d", r.mis_surveyed ? 1 : 0) : std::string(",");
+    out += internal::HasPrior(t) ? Row(",%d", r.mis_surveyed ? 1 : 0) : std::string(",");
     out += Row(",%d\n", r.num_observations);
   }
   return out;
@@ -474,7 +474,7 @@ std::string FormatNetworkJson(const Network& network, const NetworkResult& resul
            {"covariance", MatrixJson(r.covariance)},
            {"num_observations", r.num_observations}};
     if (std::isfinite(r.w)) t["w"] = r.w, t["redundancy"] = r.redundancy;
-    if (network.targets[i].known && network.targets[i].sigma > 0.0)
+    if (internal::HasPrior(network.targets[i]))
       t["mis_surveyed"] = r.mis_surveyed, t["prior_in_fit"] = r.prior_in_fit;
     targets.push_back(t);
   }

@@ -42,11 +42,13 @@ struct TargetBlock {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
 };
 
-// Whether a target is a parameter: unknown, or known with a survey sigma (not held exact).
-inline bool IsFreeTarget(const NetworkTarget& t) { return !t.known || t.sigma > 0.0; }
-// Whether target j's survey prior is in the fit of `layout`: known, with a sigma, not left out.
+// Whether a target has a survey prior: known, with a sigma (not held exact).
+inline bool HasPrior(const NetworkTarget& t) { return t.known && t.sigma > 0.0; }
+// Whether a target is a parameter: unknown, or with a prior.
+inline bool IsFreeTarget(const NetworkTarget& t) { return !t.known || HasPrior(t); }
+// Whether target j's survey prior is in the fit of `layout`: it has one, not left out.
 inline bool PriorInFit(const NetworkLayout& layout, const NetworkTarget& t, int j) {
-  return t.known && t.sigma > 0.0 && (layout.prior_out.empty() || !layout.prior_out[j]);
+  return HasPrior(t) && (layout.prior_out.empty() || !layout.prior_out[j]);
 }
 // Whether target j is known in the fit of `layout`: held exact, or with its prior in it.
 inline bool KnownInFit(const NetworkLayout& layout, const NetworkTarget& t, int j) {

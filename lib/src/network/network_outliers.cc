@@ -69,7 +69,7 @@ WTestCritical NetworkCriticalValue(const Network& network, const NetworkOptions&
   int components = 0;
   for (const std::vector<int>& of_target : layout.of_target)
     for (int i : of_target) components += NumPointingResiduals(observations[i]);
-  for (const NetworkTarget& t : network.targets) components += t.known && t.sigma > 0.0 ? 3 : 0;
+  for (const NetworkTarget& t : network.targets) components += HasPrior(t) ? 3 : 0;
   return WTestCriticalValue(options.w_test_alpha, std::max(components, 1), options.test_power);
 }
 
@@ -109,7 +109,7 @@ ReadingClassification ClassifyReadings(const SchurProblem& all,
   std::vector<float> prior_largest(m, -1.0f);
   for (int j = 0; j < m; ++j) {
     const NetworkTarget& t = all.network->targets[j];
-    if (!(t.known && t.sigma > 0.0)) continue;
+    if (!HasPrior(t)) continue;
     const Eigen::Vector3d e =
         (targets[j].position - t.surveyed_in_site).cwiseQuotient(t.SigmaInSite()).cwiseAbs();
     prior_largest[j] = static_cast<float>(e.maxCoeff());
@@ -176,8 +176,7 @@ NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& op
   const double threshold = fit.w_test.critical_value;
   fit.classification =
       ClassifyReadings(p, FramesOf(network, *theta), *targets, threshold, &result->readings);
-  const bool refit = options.loss != LossType::kNone && options.refit_without_outliers;
-  if (!refit) {  // the flagged readings and priors stay in the fit
+  if (!RefitsWithoutOutliers(options)) {  // the flagged readings and priors stay in the fit
     fit.layout = all;
     for (char f : fit.classification.flagged) fit.num_kept += f;
     for (char f : fit.classification.prior_flagged) fit.num_priors_kept += f;

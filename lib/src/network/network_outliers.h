@@ -45,6 +45,16 @@ NetworkLayout InlierLayout(const Network& network, const NetworkLayout& all,
                            const ReadingClassification& classification, int* kept,
                            int* priors_kept);
 
+// Whether the outliers are left out and the rest refitted (a robust loss with the refit), and
+// whether the final fit is one of least squares whose w-tests are computed (the refit's, or the
+// loss 'none').
+inline bool RefitsWithoutOutliers(const NetworkOptions& o) {
+  return o.loss != LossType::kNone && o.refit_without_outliers;
+}
+inline bool TestsFinalFit(const NetworkOptions& o) {
+  return o.loss == LossType::kNone || o.refit_without_outliers;
+}
+
 // The phase "outliers and refit": the final fit's layout, its classification, the critical
 // value, the flagged readings it keeps, and the warnings.
 struct NetworkFit {

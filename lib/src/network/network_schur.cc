@@ -166,11 +166,7 @@ void AddTarget(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
     ReadingRows rr;
     LineariseReading(frames[k], p.reading(i), x[j].position, &rr, true);
     const double w = Weigh(p.loss, rr, &part->cost);
-    if (rr.rows == 2) {  // a zero third row: the products below stay fixed-size
-      rr.r[2] = 0.0;
-      for (int k = 0; k < 7; ++k) rr.jt[2][k] = 0.0;
-      for (int k = 0; k < 3; ++k) rr.jx[2][k] = 0.0;
-    }
+    rr.PadToThreeRows();
     const Eigen::Map<const Eigen::Matrix<double, 3, 7, Eigen::RowMajor>> jt(&rr.jt[0][0]);
     const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> jx(&rr.jx[0][0]);
     const Eigen::Map<const Eigen::Vector3d> r(rr.r);

@@ -33,6 +33,13 @@ TrackerFrame FrameOf(const NetworkTracker& tracker, const Eigen::Matrix<double, 
 struct ReadingRows {
   int rows = 2;
   double r[3], jt[3][7], jx[3][3];
+  // Zeroes the third row of a reading without a range, so that products stay 3-row fixed-size.
+  void PadToThreeRows() {
+    if (rows == 3) return;
+    r[2] = 0.0;
+    for (double& v : jt[2]) v = 0.0;
+    for (double& v : jx[2]) v = 0.0;
+  }
 };
 // `o` is the reading's solver data (SolverObservation()); x the target in the site frame.
 int LineariseReading(const TrackerFrame& f, const PointingObservation& o, const Eigen::Vector3d& x,

@@ -217,10 +217,7 @@ void TestReadings(const SchurProblem& p, const std::vector<TrackerFrame>& frames
     const int k = p.network->observations[i].tracker;
     ReadingRows rr;
     LineariseReading(frames[k], p.reading(i), targets[j].position, &rr, true);
-    if (rr.rows == 2) {  // the products take 3 rows
-      for (int a = 0; a < 7; ++a) rr.jt[2][a] = 0.0;
-      for (int a = 0; a < 3; ++a) rr.jx[2][a] = 0.0;
-    }
+    rr.PadToThreeRows();
     TestReading(rr, k, cov, &result->readings[i]);
   }
 }

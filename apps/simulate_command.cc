@@ -2,7 +2,6 @@
 #include <gflags/gflags.h>
 
 #include <cstdio>
-#include <filesystem>
 #include <iterator>
 #include <vector>
 
@@ -170,16 +169,7 @@ int RunSimulateSite() {
                      "--min_range_m, --max_range_m, --min_el_deg, --max_el_deg, the noises, "
                      "--outlier_fraction, --outlier_size_deg");
   const eocal::SimulatedSite site = eocal::SimulateSite(o);
-  std::error_code error;
-  std::filesystem::create_directories(FLAGS_output_dir, error);
-  if (error) throw eocal::Error(FLAGS_output_dir + ": cannot create: " + error.message());
-  const std::string dir = FLAGS_output_dir + "/";
-  eocal::OutputFiles outputs;
-  const auto files = eocal::SimulatedSiteFiles(site);
-  for (const auto& [name, text] : files) outputs.AddOutput(name, dir + name);
-  outputs.Check();
-  for (const auto& [name, text] : files) outputs.Stage(name, text);
-  outputs.Commit();
+  eocal::WriteSimulatedSite(site, FLAGS_output_dir);
   std::fprintf(Messages(), "wrote %s: %d trackers, %d targets (%zu observations)\n",
                FLAGS_output_dir.c_str(), o.num_trackers, o.num_targets,
                site.network.observations.size());

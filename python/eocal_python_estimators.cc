@@ -6,7 +6,6 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
-#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <optional>
@@ -782,19 +781,11 @@ py::dict SimulateSiteInto(const std::string& output_dir, const eocal::SiteSimula
     py::gil_scoped_release release;
     site = eocal::SimulateSite(o);
   }
-  std::error_code error;
-  std::filesystem::create_directories(output_dir, error);  // as the CLI does
-  if (error) throw eocal::Error(output_dir + ": cannot create the directory: " + error.message());
-  eocal::OutputFiles outputs;
-  const auto files = eocal::SimulatedSiteFiles(site);
-  for (const auto& [name, text] : files) outputs.AddOutput(name, output_dir + "/" + name);
-  outputs.Check();
-  for (const auto& [name, text] : files) outputs.Stage(name, text);
-  outputs.Commit();
   py::dict truth, paths;
+  for (const auto& [name, path] : eocal::WriteSimulatedSite(site, output_dir))
+    paths[py::str(name)] = path;
   for (size_t k = 0; k < site.truth.size(); ++k)
     truth[py::str(site.network.trackers[k].name)] = site.truth[k];
-  for (const auto& [name, text] : files) paths[py::str(name)] = output_dir + "/" + name;
   const py::ssize_t n = static_cast<py::ssize_t>(site.true_targets.size());
   py::array_t<double> position({n, py::ssize_t{3}});
   std::vector<std::string> ids;
@@ -802,12 +793,9 @@ py::dict SimulateSiteInto(const std::string& output_dir, const eocal::SiteSimula
     ids.push_back(site.network.targets[j].id);
     for (int a = 0; a < 3; ++a) position.mutable_at(j, a) = site.true_targets[j][a];
   }
-  std::vector<int> outlier_lines;
-  for (size_t i = 0; i < site.is_outlier.size(); ++i)
-    if (site.is_outlier[i]) outlier_lines.push_back(static_cast<int>(i) + 2);
   py::dict d;
   d["files"] = paths, d["truth"] = truth, d["target_id"] = ids, d["target_position"] = position;
-  d["outlier_lines"] = outlier_lines;
+  d["outlier_lines"] = eocal::OutlierLines(site);
   return d;
 }
 

@@ -32,11 +32,14 @@ NetworkCsv NetworkCsvFile(const std::string& path);  // the file's text (ReadFil
 Network ReadNetwork(NetworkCsv observations, NetworkCsv targets, NetworkCsv trackers,
                     const std::optional<GeodeticPosition>& site = std::nullopt);
 
-// The files `eocal simulate --num_trackers` writes, name and text: observations.csv,
-// targets.csv, trackers.csv, and truth.json (`"format": "eocal-site-truth-1"`: each tracker's
-// calibration JSON, each target's true position, and `outlier_lines`, the lines of
-// observations.csv with a gross error).
-std::vector<std::pair<std::string, std::string>> SimulatedSiteFiles(const SimulatedSite& site);
+// Writes the files of `eocal simulate --num_trackers` into `dir` (made when missing), together
+// and never over an input (output_files.h): observations.csv, targets.csv, trackers.csv, and
+// truth.json (`"format": "eocal-site-truth-1"`: each tracker's calibration JSON, each target's
+// true position, and `outlier_lines`). Returns each file's name and path.
+std::vector<std::pair<std::string, std::string>> WriteSimulatedSite(const SimulatedSite& site,
+                                                                    const std::string& dir);
+// The lines of observations.csv whose readings got a gross error (the header is line 1).
+std::vector<int> OutlierLines(const SimulatedSite& site);
 
 // The three input files of a network, as ReadNetwork() reads them back.
 std::string FormatNetworkObservationsCsv(const Network& network);

@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <cstdarg>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -11,6 +12,7 @@
 
 #include "eocal/calibration_json.h"
 #include "eocal/geodetic.h"
+#include "eocal/output_files.h"
 #include "io/csv_lexer.h"
 #include "io/csv_table.h"
 #include "io/file_text.h"
@@ -293,10 +295,6 @@ std::string Row(const char* format, ...) {
   return buf;
 }
 
-}  // namespace
-
-namespace {
-
 // The site's truth: each tracker's calibration and every target's true position.
 std::string SiteTruthJson(const SimulatedSite& site) {
   std::string out = "{\n  \"format\": \"eocal-site-truth-1\",\n  \"trackers\": [";
@@ -318,24 +316,41 @@ std::string SiteTruthJson(const SimulatedSite& site) {
                   j ? "," : "", site.network.targets[j].id.c_str(), x.x(), x.y(), x.z());
     out += buf;
   }
-  // The readings given a gross error: their lines in observations.csv (the header is line 1).
   out += "\n  ],\n  \"outlier_lines\": [";
-  bool first = true;
-  for (size_t i = 0; i < site.is_outlier.size(); ++i) {
-    if (!site.is_outlier[i]) continue;
-    out += (first ? "" : ", ") + std::to_string(i + 2);
-    first = false;
-  }
+  const std::vector<int> lines = OutlierLines(site);
+  for (size_t i = 0; i < lines.size(); ++i) out += (i ? ", " : "") + std::to_string(lines[i]);
   return out + "]\n}\n";
 }
 
 }  // namespace
 
-std::vector<std::pair<std::string, std::string>> SimulatedSiteFiles(const SimulatedSite& site) {
-  return {{"observations.csv", FormatNetworkObservationsCsv(site.network)},
-          {"targets.csv", FormatNetworkTargetsCsv(site.network)},
-          {"trackers.csv", FormatNetworkTrackersCsv(site.network)},
-          {"truth.json", SiteTruthJson(site)}};
+std::vector<int> OutlierLines(const SimulatedSite& site) {
+  std::vector<int> lines;
+  for (size_t i = 0; i < site.is_outlier.size(); ++i)
+    if (site.is_outlier[i]) lines.push_back(static_cast<int>(i) + 2);
+  return lines;
+}
+
+std::vector<std::pair<std::string, std::string>> WriteSimulatedSite(const SimulatedSite& site,
+                                                                    const std::string& dir) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) throw Error(dir + ": cannot create the directory: " + error.message());
+  const std::pair<const char*, std::string> files[] = {
+      {"observations.csv", FormatNetworkObservationsCsv(site.network)},
+      {"targets.csv", FormatNetworkTargetsCsv(site.network)},
+      {"trackers.csv", FormatNetworkTrackersCsv(site.network)},
+      {"truth.json", SiteTruthJson(site)}};
+  OutputFiles outputs;
+  std::vector<std::pair<std::string, std::string>> paths;
+  for (const auto& [name, text] : files) {
+    paths.emplace_back(name, dir + "/" + name);
+    outputs.AddOutput(name, paths.back().second);
+  }
+  outputs.Check();
+  for (const auto& [name, text] : files) outputs.Stage(name, text);
+  outputs.Commit();
+  return paths;
 }
 
 std::string FormatNetworkObservationsCsv(const Network& network) {

@@ -286,22 +286,32 @@ TEST(Network, WgsPositionsGiveEachTrackerItsOwnEastNorthUp) {
 namespace eocal {
 namespace {
 
+// A simulated site of 30 targets (3 trackers, a third of the targets known).
+SimulatedSite SiteOf30Targets(std::uint64_t seed) {
+  SiteSimulationOptions sim;
+  sim.num_targets = 30;
+  sim.seed = seed;
+  return SimulateSite(sim);
+}
+
+// The network's three files as FormatNetwork*Csv() write them, read back by ReadNetwork().
+Network WrittenAndReadBack(const Network& network) {
+  const std::string dir = eocal_test::TempDir();
+  eocal_test::WriteText(dir + "/obs.csv", FormatNetworkObservationsCsv(network));
+  eocal_test::WriteText(dir + "/targets.csv", FormatNetworkTargetsCsv(network));
+  eocal_test::WriteText(dir + "/trackers.csv", FormatNetworkTrackersCsv(network));
+  return ReadNetwork(dir + "/obs.csv", dir + "/targets.csv", dir + "/trackers.csv");
+}
+
 // Separate horizontal and vertical survey sigmas: written by the targets' CSV as sigma_h_m and
 // sigma_v_m and read back, and a larger vertical sigma leaves the known targets' heights freer
 // (NetworkOutliers.RedundancyNumbersAndWTestsAreThoseOfTheDenseProblem checks the weights).
 TEST(Network, HorizontalAndVerticalTargetSigmasRoundTripAndWeigh) {
-  SiteSimulationOptions sim;
-  sim.num_targets = 30;
-  sim.seed = 21;
-  SimulatedSite site = SimulateSite(sim);
+  SimulatedSite site = SiteOf30Targets(21);
   const NetworkResult isotropic = AdjustNetwork(site.network, NetworkOptions());
   for (NetworkTarget& t : site.network.targets)
     if (t.known) t.sigma_vertical = 10.0 * t.sigma;
-  const std::string dir = eocal_test::TempDir();
-  eocal_test::WriteText(dir + "/targets.csv", FormatNetworkTargetsCsv(site.network));
-  eocal_test::WriteText(dir + "/trackers.csv", FormatNetworkTrackersCsv(site.network));
-  eocal_test::WriteText(dir + "/obs.csv", FormatNetworkObservationsCsv(site.network));
-  const Network read = ReadNetwork(dir + "/obs.csv", dir + "/targets.csv", dir + "/trackers.csv");
+  const Network read = WrittenAndReadBack(site.network);
   ASSERT_EQ(read.targets.size(), site.network.targets.size());
   for (size_t j = 0; j < read.targets.size(); ++j) {
     EXPECT_DOUBLE_EQ(read.targets[j].sigma, site.network.targets[j].sigma) << j;
@@ -322,10 +332,7 @@ TEST(Network, HorizontalAndVerticalTargetSigmasRoundTripAndWeigh) {
 // target: the site adjusts within its covariance of the truth, the pitch offset better
 // determined than with face 1 alone, and the CSV keeps the face column.
 TEST(Network, FaceTwoReadingsAdjustWithTheirOwnElevations) {
-  SiteSimulationOptions sim;
-  sim.num_targets = 30;
-  sim.seed = 31;
-  SimulatedSite site = SimulateSite(sim);
+  SimulatedSite site = SiteOf30Targets(31);
   const NetworkResult face1 = AdjustNetwork(site.network, NetworkOptions());
   for (NetworkObservation& o : site.network.observations) {
     if (o.target % 2 == 0) continue;
@@ -333,11 +340,7 @@ TEST(Network, FaceTwoReadingsAdjustWithTheirOwnElevations) {
     o.gimbal_az_deg = WrapDeg360(o.gimbal_az_deg + 180.0);
     o.gimbal_el_deg = 180.0 - o.gimbal_el_deg - 2.0 * site.truth[o.tracker].pitch_offset_deg;
   }
-  const std::string dir = eocal_test::TempDir();
-  eocal_test::WriteText(dir + "/obs.csv", FormatNetworkObservationsCsv(site.network));
-  eocal_test::WriteText(dir + "/targets.csv", FormatNetworkTargetsCsv(site.network));
-  eocal_test::WriteText(dir + "/trackers.csv", FormatNetworkTrackersCsv(site.network));
-  const Network read = ReadNetwork(dir + "/obs.csv", dir + "/targets.csv", dir + "/trackers.csv");
+  const Network read = WrittenAndReadBack(site.network);
   for (size_t i = 0; i < read.observations.size(); ++i)
     ASSERT_EQ(read.observations[i].face, site.network.observations[i].face) << i;
   const NetworkResult both = AdjustNetwork(read, NetworkOptions());

@@ -104,7 +104,7 @@ int WriteAdjustment(const eocal::Network& network, const eocal::NetworkOptions& 
   }
   outputs.Commit();
   PrintAdjustment(network, result);
-  return eocal::TrackerRecord(network, result, 0).usable ? 0 : 4;
+  return eocal::NetworkUnusableReasons(result).empty() ? 0 : 4;
 }
 
 }  // namespace

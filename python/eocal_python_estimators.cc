@@ -737,7 +737,7 @@ py::dict Adjust(const py::object& observations_in, const py::object& targets_in,
   d["num_outliers"] = r.num_outliers, d["num_outliers_kept"] = r.num_outliers_kept;
   d["num_mis_surveyed"] = r.num_mis_surveyed;
   d["warnings"] = r.warnings;
-  d["usable"] = eocal::TrackerRecord(network, r, 0).usable;
+  d["usable"] = eocal::NetworkUnusableReasons(r).empty();
   d["tracker_covariance"] = r.tracker_covariance;
   d["variance_factor"] = r.variance_factor;
   d["redundancy"] = r.redundancy;

@@ -157,20 +157,25 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
   return result;
 }
 
+std::vector<std::string> NetworkUnusableReasons(const NetworkResult& result) {
+  std::vector<std::string> reasons;
+  if (!result.converged)
+    reasons.push_back("the network adjustment did not converge: " + result.termination);
+  if (result.residuals_look_non_normal)
+    reasons.push_back(
+        "the network's residuals are far from normal under the loss 'none' (blunders pull it): "
+        "use --loss=cauchy");
+  return reasons;
+}
+
 CalibrationRecord TrackerRecord(const Network& network, const NetworkResult& result, int k) {
   const NetworkTrackerResult& t = result.trackers[k];
   CalibrationRecord record;
   record.method = "network";
   record.calibration = t.calibration;
   record.length_unit = network.length_unit;
-  record.usable = result.converged && !result.residuals_look_non_normal;
-  if (!result.converged)
-    record.unusable_reasons.push_back("the network adjustment did not converge: " +
-                                      result.termination);
-  if (result.residuals_look_non_normal)
-    record.unusable_reasons.push_back(
-        "the network's residuals are far from normal under the loss 'none' (blunders pull it): "
-        "use --loss=cauchy");
+  record.unusable_reasons = NetworkUnusableReasons(result);
+  record.usable = record.unusable_reasons.empty();
   record.num_observations = t.num_observations;
   record.sky_rms_arcsec = t.sky_rms_arcsec;
   record.has_sigma = true;

@@ -19,11 +19,11 @@ using Html = std::ostringstream;
 
 std::string Num(double v, const char* format = "%.6g") { return ReportNumber(v, format); }
 
-void WriteVerdict(const Network& network, const NetworkResult& result, Html& h) {
-  const CalibrationRecord record = TrackerRecord(network, result, 0);
-  h << "<div id=\"verdict\" style=\"border:2px solid " << (record.usable ? "#393" : "#c33")
+void WriteVerdict(const NetworkResult& result, Html& h) {
+  const std::vector<std::string> unusable = NetworkUnusableReasons(result);
+  h << "<div id=\"verdict\" style=\"border:2px solid " << (unusable.empty() ? "#393" : "#c33")
     << ";padding:8px 14px;margin:12px 0;max-width:900px\"><b style=\"font-size:1.2em\">"
-    << (record.usable ? "Usable" : "NOT USABLE") << "</b>";
+    << (unusable.empty() ? "Usable" : "NOT USABLE") << "</b>";
   h << " &#8212; variance factor " << Num(result.variance_factor, "%.4g") << " (redundancy "
     << result.redundancy << "), global test (alpha " << Num(result.global_test.alpha, "%g") << ") "
     << (result.global_test.accepted ? "accepted" : "<span class=\"warn\">rejected</span>") << "; "
@@ -31,9 +31,9 @@ void WriteVerdict(const Network& network, const NetworkResult& result, Html& h) 
     << " kept in the fit), " << result.num_mis_surveyed << " mis-surveyed target(s); critical |w| "
     << Num(result.w_test.critical_value, "%.3f") << " (alpha " << Num(result.w_test.alpha, "%g")
     << " over " << result.w_test.num_tests << " tests).";
-  if (!record.unusable_reasons.empty() || !result.warnings.empty()) {
+  if (!unusable.empty() || !result.warnings.empty()) {
     h << "<ul>";
-    for (const std::string& reason : record.unusable_reasons)
+    for (const std::string& reason : unusable)
       h << "<li class=\"warn\">" << XmlEscape(reason) << "</li>";
     for (const std::string& w : result.warnings) h << "<li>" << XmlEscape(w) << "</li>";
     h << "</ul>";
@@ -239,7 +239,7 @@ std::string RenderNetworkReport(const Network& network, const NetworkResult& res
   h << network.trackers.size() << " trackers, " << network.targets.size() << " targets, "
     << network.observations.size() << " readings; " << result.num_iterations << " iterations ("
     << XmlEscape(result.termination) << ").</p>\n";
-  WriteVerdict(network, result, h);
+  WriteVerdict(result, h);
   WriteTrackers(network, result, h);
   WriteMap(network, result, options, h);
   WriteFlags(network, result, h);

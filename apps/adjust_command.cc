@@ -15,8 +15,9 @@
 #include "eocal/output_files.h"
 
 DEFINE_string(targets, "",
-              "adjust: the targets CSV: id,e_m,n_m,u_m[,sigma_m or sigma_h_m,sigma_v_m] in the "
-              "site frame; empty coordinates for an unknown target (docs/bundle.md).");
+              "adjust, calibrate: the targets CSV: id,e_m,n_m,u_m[,sigma_m or sigma_h_m,sigma_v_m] "
+              "in the site frame (calibrate: the survey's local frame); empty coordinates for an "
+              "unknown target (docs/bundle.md).");
 DEFINE_string(trackers, "",
               "adjust: the trackers CSV: tracker,e_m,n_m,u_m[,azimuth,sigma_arcsec,sigma_range_m] "
               "(nominal positions in the site frame; docs/bundle.md).");

@@ -14,9 +14,11 @@
 #include "common_flags.h"
 #include "eocal/calibrate.h"
 #include "eocal/calibration_json.h"
+#include "eocal/network_csv.h"
 #include "eocal/output_files.h"
 #include "eocal/paper_flow.h"
 #include "eocal/report.h"
+#include "eocal/shared_targets.h"
 #include "eocal/tpoint.h"
 
 DEFINE_string(
@@ -35,7 +37,28 @@ DEFINE_string(tpoint_output, "",
               "calibrate: also write the fit as a TPOINT-style term list (IA IE AN AW and the axis "
               "terms, value and sigma in arcsec, sky RMS); `eocal apply` reads it back.");
 
+DEFINE_string(targets_output, "",
+              "calibrate --targets: also write the adjusted targets CSV (as `eocal adjust`'s "
+              "targets.csv: position, sigmas, shift from the survey, w-test, mis_surveyed).");
+DECLARE_string(targets);
+
 namespace eocal_cli {
+
+// The exit status of a run that wrote `record`: 0, or kExitUnusable (not usable, without
+// --allow_unusable), said on stderr with its reasons.
+int UnusableExit(const eocal::CalibrationRecord& record) {
+  if (record.usable) return 0;
+  std::fprintf(stderr, "eocal: %s: the calibration is not usable:\n",
+               FLAGS_allow_unusable ? "warning" : "error");
+  for (const std::string& reason : record.unusable_reasons)
+    std::fprintf(stderr, "  - %s\n", reason.c_str());
+  if (FLAGS_allow_unusable) return 0;
+  std::fprintf(stderr,
+               "  hint: the outputs are written (\"usable\": false) for inspection; `eocal "
+               "apply` refuses them. --allow_unusable exits 0 (exit status %d)\n",
+               kExitUnusable);
+  return kExitUnusable;
+}
 
 // The verdict first: usable, or not and why, with the pointing error to expect.
 void PrintVerdict(const eocal::CalibrationRecord& r) {
@@ -242,8 +265,87 @@ void PrintCrossValidation(const eocal::CrossValidationResult& cv) {
                cv.predicted_azimuth_arcsec, cv.predicted_elevation_arcsec);
 }
 
+// --targets: every flag given takes effect with a targets file, or is a usage error.
+void CheckFlagsTakeEffectWithTargets(const eocal::CalibrateOptions& options) {
+  if (const std::optional<eocal::InertOption> inert =
+          eocal::FindOptionInertWithTargets(options, GivenOptionFlags()))
+    throw UsageError(
+        "--" + inert->name + " has no effect with --targets: " + SpelledAsFlags(inert->reason),
+        SpelledAsFlags(inert->hint));
+  for (const char* flag : {"report", "tpoint_output", "format", "tpoint_south_zero", "refraction_k",
+                           "exclude", "length_unit", "max_input_mb", "progress"})
+    if (FlagGiven(flag))
+      throw UsageError(std::string("--") + flag +
+                           " has no effect with --targets (the readings and the targets are "
+                           "CSVs in metres, adjusted together)",
+                       std::string("drop --") + flag +
+                           ", or give the references in the observations without --targets");
+}
+
+void PrintTargetsVerdict(const eocal::NetworkResult& result) {
+  std::fprintf(Messages(),
+               "adjusted with its %zu targets: %s after %d iterations, variance factor %.4g "
+               "(redundancy %d), global test (alpha %.2g): %s\n",
+               result.targets.size(), result.converged ? "converged" : "NOT converged",
+               result.num_iterations, result.variance_factor, result.redundancy,
+               result.global_test.alpha, result.global_test.accepted ? "accepted" : "rejected");
+  std::fprintf(Messages(),
+               "%d mis-surveyed target(s); outliers: %d reading(s) (%d kept in the fit); "
+               "critical |w| %.3f (alpha %.3g over %d tests)\n",
+               result.num_mis_surveyed, result.num_outliers, result.num_outliers_kept,
+               result.w_test.critical_value, result.w_test.alpha, result.w_test.num_tests);
+  for (const std::string& w : result.warnings) std::fprintf(Messages(), "warning: %s\n", w.c_str());
+}
+
+// `eocal calibrate --targets`: the readings name their targets, adjusted with the tracker
+// (shared_targets.h); the calibration JSON, the residuals and the adjusted targets.
+int RunCalibrateWithTargets(const eocal::CalibrateOptions& options) {
+  CheckFlagsTakeEffectWithTargets(options);
+  eocal::OutputFiles outputs;
+  AddInputFlags(&outputs);
+  outputs.AddInput("--targets", FLAGS_targets);
+  outputs.AddOutput("--output", FLAGS_output);
+  outputs.AddOutput("--residuals_output", FLAGS_residuals_output);
+  outputs.AddOutput("--targets_output", FLAGS_targets_output);
+  outputs.Check();
+  KeepMessagesOffStandardOutput(outputs);
+  std::optional<eocal::GeodeticPosition> station;
+  if (!FLAGS_station.empty()) station = eocal::ParseStation(FLAGS_station);
+  const eocal::Network survey = eocal::ReadSurveyWithTargets(
+      eocal::NetworkCsvFile(FLAGS_observations), eocal::NetworkCsvFile(FLAGS_targets),
+      eocal::SurveyTracker(options, ConventionFromFlags()), station);
+  const eocal::SharedTargetsCalibration c = eocal::CalibrateWithTargets(options, survey);
+  const eocal::CalibrationRecord& record = c.record;
+  PrintVerdict(record);
+  PrintRecord(record);
+  PrintTargetsVerdict(c.result);
+  PrintResidualsTable(record, eocal::TrackerObservations(survey, c.result, 0),
+                      FLAGS_residuals_table);
+  std::fflush(Messages());
+  const bool residuals_in_json = FLAGS_residuals && FLAGS_residuals_output.empty();
+  if (!FLAGS_output.empty())
+    outputs.StageStream("--output", [&](const eocal::OutputFiles::Writer& write) {
+      eocal::StreamCalibrationJson(record, write, residuals_in_json, ThreadsFromFlags());
+    });
+  if (!FLAGS_residuals_output.empty())
+    outputs.StageStream("--residuals_output", [&](const eocal::OutputFiles::Writer& write) {
+      eocal::StreamResidualsCsv(record, write, ThreadsFromFlags());
+    });
+  if (!FLAGS_targets_output.empty())
+    outputs.Stage("--targets_output", eocal::FormatAdjustedTargetsCsv(survey, c.result));
+  outputs.Commit();
+  for (const char* flag : {"--output", "--residuals_output", "--targets_output"})
+    if (!outputs.PathOf(flag).empty())
+      std::fprintf(Messages(), "wrote %s\n", outputs.PathOf(flag).c_str());
+  return UnusableExit(record);
+}
+
 int RunCalibrate() {
   eocal::CalibrateOptions options = CalibrateOptionsFromFlags();
+  if (!FLAGS_targets_output.empty() && FLAGS_targets.empty())
+    throw UsageError("--targets_output without --targets: there are no adjusted targets",
+                     "give the targets file (--targets=targets.csv), or drop --targets_output");
+  if (!FLAGS_targets.empty()) return RunCalibrateWithTargets(options);
   CheckOptionFlagsTakeEffect(options, !FLAGS_report.empty());
   // The report needs the residuals and their outlier flags even when the JSON omits them.
   if (!FLAGS_report.empty()) options.include_residuals = true;
@@ -293,12 +395,6 @@ int RunCalibrate() {
   if (record.cross_validation) PrintCrossValidation(*record.cross_validation);
   if (record.term_selection) PrintTermSelection(*record.term_selection);
   std::fflush(Messages());
-  if (!record.usable) {
-    std::fprintf(stderr, "eocal: %s: the calibration is not usable:\n",
-                 FLAGS_allow_unusable ? "warning" : "error");
-    for (const std::string& reason : record.unusable_reasons)
-      std::fprintf(stderr, "  - %s\n", reason.c_str());
-  }
   // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)
   // the JSON has no residuals.
   const auto write_start = std::chrono::steady_clock::now();
@@ -320,14 +416,7 @@ int RunCalibrate() {
   for (const char* flag : {"--output", "--residuals_output", "--tpoint_output", "--report"})
     if (!outputs.PathOf(flag).empty())
       std::fprintf(Messages(), "wrote %s\n", outputs.PathOf(flag).c_str());
-  if (!record.usable && !FLAGS_allow_unusable) {
-    std::fprintf(stderr,
-                 "  hint: the outputs are written (\"usable\": false) for inspection; `eocal "
-                 "apply` refuses them. --allow_unusable exits 0 (exit status %d)\n",
-                 kExitUnusable);
-    return kExitUnusable;
-  }
-  return 0;
+  return UnusableExit(record);
 }
 
 extern const Command kCalibrateCommand;
@@ -396,7 +485,14 @@ const Command kCalibrateCommand = {
      {"allow_unusable",
       "Exit 0 although the calibration is not usable (its outputs are written either way, with "
       "\"usable\": false, and `eocal apply` refuses them without its own --allow_unusable)."},
-     "length_unit"},
+     "length_unit",
+     {"targets",
+      "A targets CSV (docs/bundle.md, \"One tracker, shared targets\"): "
+      "id,e_m,n_m,u_m[,sigma_m or sigma_h_m,sigma_v_m] in the survey's local frame (or "
+      "lat_deg,lon_deg,h_m with --station). The observations are then readings that name their "
+      "targets (id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight,face]): repeated sightings "
+      "of a target share its position, adjusted with the tracker."},
+     "targets_output"},
     &RunCalibrate};
 
 }  // namespace eocal_cli

@@ -52,6 +52,8 @@ int ThreadsFromFlags();
 size_t MaxInputBytesFromFlags();
 // The calibration options given as flags (names of the option table, calibrate_options.h).
 std::vector<std::string> GivenOptionFlags();
+// The option table's text in the command's spelling: "use method ceres" -> "use --method=ceres".
+std::string SpelledAsFlags(std::string text);
 // A calibration option given as a flag that takes no effect with the others (another method's,
 // the paper's flow's with ceres unless it runs -- --initial=paper, or calibrate's --report with
 // `report_runs_paper_flow` --, a robust loss's with --loss=none, --sigma_range_m with

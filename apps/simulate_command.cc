@@ -63,6 +63,10 @@ DEFINE_int32(num_trackers, 0,
 DEFINE_double(known_fraction, 1.0 / 3.0,
               "simulate: with --num_trackers, the fraction of the targets that are surveyed "
               "(known, with --target_sigma_m); the others are unknown.");
+DEFINE_int32(sightings, 1,
+             "simulate: with --num_trackers, the readings of each target by each tracker, each "
+             "with its own noise (repeated sightings of one position: with --num_trackers=1, the "
+             "inputs of `eocal calibrate --targets`), in [1, 100].");
 DEFINE_double(outlier_fraction, 0.0,
               "simulate: fraction of observations with a gross reading error.");
 DEFINE_double(outlier_size_deg, 1.0,
@@ -161,13 +165,14 @@ int RunSimulateSite() {
   o.ranges = FLAGS_gimbal_ranges;
   o.outlier_fraction = FLAGS_outlier_fraction;
   o.outlier_size_deg = FLAGS_outlier_size_deg;
+  o.sightings = FLAGS_sightings;
   o.seed = FLAGS_seed;
   std::string why;
   if (!o.IsValid(&why))
     throw UsageError(why,
                      "--num_trackers, --num_targets, --known_fraction, --target_sigma_m, "
                      "--min_range_m, --max_range_m, --min_el_deg, --max_el_deg, the noises, "
-                     "--outlier_fraction, --outlier_size_deg");
+                     "--outlier_fraction, --outlier_size_deg, --sightings");
   const eocal::SimulatedSite site = eocal::SimulateSite(o);
   eocal::WriteSimulatedSite(site, FLAGS_output_dir);
   std::fprintf(Messages(), "wrote %s: %d trackers, %d targets (%zu observations)\n",
@@ -184,9 +189,10 @@ int RunSimulate() {
       throw UsageError("--num_trackers must be in [1, 1000]", "or 0 for one survey");
     return RunSimulateSite();
   }
-  if (!FLAGS_output_dir.empty())
-    throw UsageError("--output_dir has no effect without --num_trackers",
-                     "give --num_trackers=N for a site, or --output=FILE.csv for one survey");
+  for (const char* flag : {"output_dir", "known_fraction", "sightings"})
+    if (FlagGiven(flag))
+      throw UsageError(std::string("--") + flag + " has no effect without --num_trackers",
+                       "give --num_trackers=N for a site, or --output=FILE.csv for one survey");
   if (FLAGS_output.empty())
     throw UsageError("--output is required",
                      "give the observations CSV to write: --output=survey.csv");
@@ -333,6 +339,7 @@ const Command kSimulateCommand = {
      "target_sigma_m",
      "num_trackers",
      "known_fraction",
+     "sightings",
      {"output_dir", "With --num_trackers: the directory for the site's files."},
      "outlier_fraction",
      "outlier_size_deg",

@@ -60,10 +60,12 @@ add_library(eocal
   src/network/network_intersect.cc
   src/network/network_layout.cc
   src/network/network_outliers.cc
+  src/network/network_record.cc
   src/network/network_report.cc
   src/network/network_schur.cc
   src/network/network_simulate.cc
   src/network/network_solve.cc
+  src/network/shared_targets.cc
   src/plan/plan.cc
   src/plan/plan_report.cc
   src/batch/batch.cc

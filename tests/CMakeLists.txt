@@ -56,6 +56,7 @@ set(EOCAL_TEST_SOURCES
   observations_test.cc
   reference_sigma_test.cc
   network_test.cc
+  shared_targets_test.cc
   network_outliers_test.cc
   network_report_test.cc
   output_files_test.cc

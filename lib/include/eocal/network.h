@@ -20,6 +20,7 @@
 
 #include "eocal/calibration.h"
 #include "eocal/calibration_record.h"
+#include "eocal/observations.h"
 #include "eocal/statistics.h"
 #include "eocal/types.h"
 
@@ -148,6 +149,7 @@ struct NetworkResult {
   std::vector<NetworkTrackerResult> trackers;
   std::vector<NetworkReadingResidual> readings;  // one per observation (masked: zeros)
   std::vector<NetworkTargetResult> targets;
+  LossType loss = LossType::kNone;  // the options' (the classification's, before the refit)
   // The trackers' joint covariance, 7 per tracker in their order, marginal over the targets.
   Eigen::MatrixXd tracker_covariance;
   int num_residuals = 0;
@@ -186,8 +188,17 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
 std::vector<std::string> NetworkUnusableReasons(const NetworkResult& result);
 
 // The record of tracker k's result in the calibrate JSON schema (calibration_json.h), so that
-// `eocal apply` and Python read it as any calibration.
-CalibrationRecord TrackerRecord(const Network& network, const NetworkResult& result, int k);
+// `eocal apply` and Python read it as any calibration: its verdict (NetworkUnusableReasons()),
+// the network's solve and tests as the refinement's account (the counts of outliers and masked
+// readings the tracker's), the predicted pointing error from its covariance at its targets, the
+// paper's RMS and, with `include_residuals`, each of its readings' residual as calibrate's
+// (residuals.h; the network's verdict, w-test and redundancy) with the target's id.
+CalibrationRecord TrackerRecord(const Network& network, const NetworkResult& result, int k,
+                                bool include_residuals = false);
+
+// Tracker k's readings as one survey's observations (observations.h): the adjusted targets'
+// positions in its local frame as their references, the targets' ids as theirs.
+ObservationSet TrackerObservations(const Network& network, const NetworkResult& result, int k);
 
 // What locating with an adjusted network needs (`eocal apply --network`): each tracker (nominal
 // position, convention, a priori sigmas), its calibration and the trackers' joint covariance.
@@ -226,8 +237,8 @@ Intersection IntersectReadings(const NetworkCalibration& network,
                                const std::vector<NetworkReading>& readings);
 
 // A simulated site with a known truth, for tests, studies and the docs: trackers on a circle about
-// the site origin, targets spread over the azimuth circle at ranges from the origin, every
-// tracker reading every target.
+// the site origin (one tracker at the origin), targets spread over the azimuth circle at ranges
+// from the origin, every tracker reading every target `sightings` times.
 struct SiteSimulationOptions {
   int num_trackers = 3;
   int num_targets = 60;
@@ -244,6 +255,9 @@ struct SiteSimulationOptions {
   // sign), drawn from a stream of its own (a site without them is the same as before).
   double outlier_fraction = 0.0;
   double outlier_size_deg = 1.0;
+  // Readings of each target by each tracker, each with its own noise (repeated sightings of one
+  // position: `eocal calibrate --targets`), in [1, 100].
+  int sightings = 1;
   std::uint64_t seed = 1;
   // False, with what is wrong and the fix in *error, for options that make no site (every front
   // end checks them so: `eocal simulate --num_trackers`, eocal.simulate_site()).

@@ -32,6 +32,15 @@ NetworkCsv NetworkCsvFile(const std::string& path);  // the file's text (ReadFil
 Network ReadNetwork(NetworkCsv observations, NetworkCsv targets, NetworkCsv trackers,
                     const std::optional<GeodeticPosition>& site = std::nullopt);
 
+// One tracker's readings of the targets of a targets file (`eocal calibrate --targets`,
+// shared_targets.h): the readings id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight,face]
+// (an optional tracker column names the tracker, one for every row), the targets as ReadNetwork()
+// reads them, in the survey's local frame (East-North-Up about `station` for lat_deg, lon_deg,
+// h_m; the tracker is at its origin). Throws eocal::Error with file:line:column.
+Network ReadSurveyWithTargets(NetworkCsv readings, NetworkCsv targets,
+                              const NetworkTracker& tracker,
+                              const std::optional<GeodeticPosition>& station = std::nullopt);
+
 // Writes the files of `eocal simulate --num_trackers` into `dir` (made when missing), together
 // and never over an input (output_files.h): observations.csv, targets.csv, trackers.csv, and
 // truth.json (`"format": "eocal-site-truth-1"`: each tracker's calibration JSON, each target's

@@ -5,6 +5,8 @@
 #include "eocal/network.h"
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <memory>
 
 #include "eocal/angles.h"
@@ -76,8 +78,17 @@ Eigen::Vector3d IntersectRays(const Network& network, const std::vector<Calibrat
 }
 
 // Each tracker's initial parameters: the refinement of its observations of known targets (at
-// their surveyed positions, with their sigmas).
-std::vector<Theta> InitialTrackers(const Network& network, const NetworkOptions& options) {
+// their surveyed positions, with their sigmas, under a robust loss); and per observation, whether
+// that refinement found it an outlier.
+struct InitialTrackers {
+  std::vector<Theta> theta;
+  std::vector<char> outlier;
+};
+
+InitialTrackers RefineEachTracker(const Network& network, const NetworkOptions& options) {
+  InitialTrackers out;
+  out.outlier.assign(network.observations.size(), 0);
+  std::vector<std::vector<int>> index(network.trackers.size());  // set row -> observation
   std::vector<ObservationSet> sets(network.trackers.size());
   for (size_t k = 0; k < sets.size(); ++k) {
     sets[k].convention = network.trackers[k].convention;
@@ -97,8 +108,8 @@ std::vector<Theta> InitialTrackers(const Network& network, const NetworkOptions&
         internal::PointInLocal(network.trackers[o.tracker], target.surveyed_in_site);
     sets[o.tracker].Add(reading, target.id, target.sigma,
                         target.sigma_vertical > 0.0 ? target.sigma_vertical : NAN);
+    index[o.tracker].push_back(static_cast<int>(&o - network.observations.data()));
   }
-  std::vector<Theta> theta;
   for (size_t k = 0; k < sets.size(); ++k) {
     RefineOptions refine;
     refine.loss = options.loss == LossType::kNone ? LossType::kCauchy : options.loss;
@@ -109,14 +120,49 @@ std::vector<Theta> InitialTrackers(const Network& network, const NetworkOptions&
     RefineResult result;
     RefineSummary summary;
     Refine(refine, sets[k], &result, &summary);
-    if (!summary.IsSolutionUsable())
+    const std::vector<std::string> reasons = summary.UnusableReasons();
+    if (!reasons.empty())
       throw Error(network.source_name + ": tracker '" + network.trackers[k].name +
-                      "': no initial calibration from its known targets (" + summary.termination +
-                      ")",
-                  "give it at least 3 well-spread known targets");
-    theta.push_back(result.calibration.ParameterVector());
+                      "': no initial calibration from its known targets: " + reasons.front(),
+                  "give it at least 3 well-spread known targets, and a priori sigmas that are "
+                  "the readings'");
+    out.theta.push_back(result.calibration.ParameterVector());
+    for (size_t i = 0; i < result.residuals.size(); ++i)
+      out.outlier[index[k][i]] = result.residuals[i].outlier;
   }
-  return theta;
+  return out;
+}
+
+// A known target's first position: its surveyed one; or, when every one of its (two or more)
+// readings is an outlier of the trackers' initial refinements and together they agree on a
+// point (its intersection, within 3 sigmas RMS), that point: the survey is then the suspect,
+// and a robust solve started at the survey would keep the readings out instead (a robust
+// loss has minima on both sides).
+Eigen::Vector3d InitialKnownTarget(const Network& network,
+                                   const std::vector<Calibration>& calibrations,
+                                   const std::vector<int>& observations,
+                                   const std::vector<char>& outlier, int j) {
+  const NetworkTarget& target = network.targets[j];
+  int flagged = 0;
+  std::vector<NetworkReading> readings;
+  for (int i : observations) {
+    const NetworkObservation& o = network.observations[i];
+    if (o.weight == 0.0) continue;
+    flagged += outlier[i];
+    readings.push_back({o.tracker, o.gimbal_az_deg, o.gimbal_el_deg, o.gimbal_range, o.face});
+  }
+  if (!internal::HasPrior(target) || readings.size() < 2 ||
+      flagged < static_cast<int>(readings.size()))
+    return target.surveyed_in_site;
+  NetworkCalibration held;
+  held.trackers = network.trackers;
+  held.calibrations = calibrations;
+  try {
+    const Intersection x = IntersectReadings(held, readings);
+    if (x.rms_whitened < 3.0) return x.position_in_site;
+  } catch (const Error&) {  // not determined by its readings: its survey it is
+  }
+  return target.surveyed_in_site;
 }
 
 }  // namespace
@@ -124,7 +170,8 @@ std::vector<Theta> InitialTrackers(const Network& network, const NetworkOptions&
 NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const internal::NetworkLayout layout = internal::CheckNetworkDetermined(network);
-  std::vector<Theta> theta = InitialTrackers(network, options);
+  const InitialTrackers initial = RefineEachTracker(network, options);
+  std::vector<Theta> theta = initial.theta;
   const auto t_init = std::chrono::steady_clock::now();
   std::vector<Calibration> calibrations;
   for (size_t k = 0; k < theta.size(); ++k)
@@ -132,10 +179,12 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
   std::vector<TargetBlock> targets(network.targets.size());
   for (size_t j = 0; j < targets.size(); ++j) {
     const NetworkTarget& t = network.targets[j];
-    targets[j].position =
-        t.known ? t.surveyed_in_site : IntersectRays(network, calibrations, layout.of_target[j]);
+    targets[j].position = t.known ? InitialKnownTarget(network, calibrations, layout.of_target[j],
+                                                       initial.outlier, static_cast<int>(j))
+                                  : IntersectRays(network, calibrations, layout.of_target[j]);
   }
   NetworkResult result;
+  result.loss = options.loss;
   const std::vector<PointingObservation> observations =
       internal::SolverObservations(network, options.num_threads);
   internal::SolveMemory memory;  // the solves' system, for the covariance
@@ -165,23 +214,18 @@ std::vector<std::string> NetworkUnusableReasons(const NetworkResult& result) {
     reasons.push_back(
         "the network's residuals are far from normal under the loss 'none' (blunders pull it): "
         "use --loss=cauchy");
+  // calibrate's rule (RefineSummary::UnusableReasons()): residuals far beyond the a priori sigmas.
+  const double sigma0 = std::sqrt(result.variance_factor);
+  if (result.redundancy > 0 && sigma0 > RefineSummary::kMaxUsableSigma0) {
+    char text[320];
+    std::snprintf(text, sizeof(text),
+                  "the residuals are %.1f times the a priori sigmas (sigma0; the global test "
+                  "rejects by more than a factor %.0f): a missing term, blunders, or sigmas that "
+                  "are too small (sigma_arcsec, sigma_range_m)",
+                  sigma0, RefineSummary::kMaxUsableSigma0);
+    reasons.push_back(text);
+  }
   return reasons;
-}
-
-CalibrationRecord TrackerRecord(const Network& network, const NetworkResult& result, int k) {
-  const NetworkTrackerResult& t = result.trackers[k];
-  CalibrationRecord record;
-  record.method = "network";
-  record.calibration = t.calibration;
-  record.length_unit = network.length_unit;
-  record.unusable_reasons = NetworkUnusableReasons(result);
-  record.usable = record.unusable_reasons.empty();
-  record.num_observations = t.num_observations;
-  record.sky_rms_arcsec = t.sky_rms_arcsec;
-  record.has_sigma = true;
-  for (int p = 0; p < kNumParameters; ++p) record.sigma[p].value = std::sqrt(t.covariance(p, p));
-  record.covariance = t.covariance;
-  return record;
 }
 
 }  // namespace eocal

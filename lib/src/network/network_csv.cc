@@ -106,7 +106,8 @@ bool PositionOf(const Table& t, const LocalGeodeticFrame* site, bool may_be_empt
     t.Fail("lat_deg", "both e_m,n_m,u_m and lat_deg,lon_deg,h_m columns", "give one form");
   if (geodetic && site == nullptr)
     t.Fail("lat_deg", "WGS84 positions need the site",
-           "give --site=LAT,LON,H (the site frame's origin)");
+           "give the frame's origin: --site=LAT,LON,H (adjust), --station=LAT,LON,H "
+           "(calibrate)");
   const char* names[3] = {"e_m", "n_m", "u_m"};
   if (geodetic) names[0] = "lat_deg", names[1] = "lon_deg", names[2] = "h_m";
   const int given = !!t.Cell(names[0]) + !!t.Cell(names[1]) + !!t.Cell(names[2]);
@@ -232,16 +233,44 @@ int FaceOf(const Table& t) {
   return static_cast<int>(face);
 }
 
-void ReadObservationsInto(NetworkCsv input, Network* network) {
-  Table t(std::move(input),
-          {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "weight", "face"},
-          {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg"},
-          "the header is tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight,face]");
+// The tracker of a row of one tracker's readings (ReadSurveyWithTargets()): an optional tracker
+// column names it, once for every row.
+int SurveyTrackerOf(const Table& t, Network* network, bool* named) {
+  if (!t.Has("tracker")) return 0;
+  const std::string name = t.Text("tracker");
+  if (name.empty()) t.Fail("tracker", "the tracker is empty", "name it, or drop the column");
+  if (!*named) {
+    network->trackers[0].name = name;
+    *named = true;
+  } else if (name != network->trackers[0].name) {
+    t.Fail("tracker",
+           "a second tracker '" + name + "' (the first rows are '" + network->trackers[0].name +
+               "'): a calibration is of one tracker",
+           "keep one tracker's rows, or adjust the trackers together with `eocal adjust`");
+  }
+  return 0;
+}
+
+// The readings into `network`: of its trackers (`one_tracker`: of its one tracker, the tracker
+// column optional).
+void ReadObservationsInto(NetworkCsv input, Network* network, bool one_tracker = false) {
+  Table t(
+      std::move(input),
+      {"tracker", "id", "gimbal_az_deg", "gimbal_el_deg", "gimbal_range_m", "weight", "face"},
+      one_tracker
+          ? std::initializer_list<const char*>{"id", "gimbal_az_deg", "gimbal_el_deg"}
+          : std::initializer_list<const char*>{"tracker", "id", "gimbal_az_deg", "gimbal_el_deg"},
+      one_tracker
+          ? "the header is id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight,face] (the "
+            "references are in the targets file)"
+          : "the header is tracker,id,gimbal_az_deg,gimbal_el_deg[,gimbal_range_m,weight,face]");
+  bool named = false;
   while (t.Next()) {
     NetworkObservation o;
     o.source_line = t.line();
-    o.tracker = IndexOf(network->trackers, t.Text("tracker"),
-                        [](const NetworkTracker& k) { return k.name; });
+    o.tracker = one_tracker ? SurveyTrackerOf(t, network, &named)
+                            : IndexOf(network->trackers, t.Text("tracker"),
+                                      [](const NetworkTracker& k) { return k.name; });
     if (o.tracker < 0)
       t.Fail("tracker", "tracker '" + t.Text("tracker") + "' is not in the trackers file",
              "add it there, or fix the name");
@@ -272,6 +301,21 @@ Network ReadNetwork(NetworkCsv observations, NetworkCsv targets, NetworkCsv trac
   network.trackers = ReadTrackers(std::move(trackers), frame ? &*frame : nullptr);
   network.targets = ReadTargets(std::move(targets), frame ? &*frame : nullptr);
   ReadObservationsInto(std::move(observations), &network);
+  return network;
+}
+
+Network ReadSurveyWithTargets(NetworkCsv readings, NetworkCsv targets,
+                              const NetworkTracker& tracker,
+                              const std::optional<GeodeticPosition>& station) {
+  Network network;
+  network.source_name = readings.name;
+  std::optional<LocalGeodeticFrame> frame;
+  if (station) frame.emplace(*station);
+  network.trackers = {tracker};
+  network.trackers[0].nominal_in_site = Eigen::Vector3d::Zero();
+  network.trackers[0].local_from_site = Eigen::Matrix3d::Identity();
+  network.targets = ReadTargets(std::move(targets), frame ? &*frame : nullptr);
+  ReadObservationsInto(std::move(readings), &network, true);
   return network;
 }
 

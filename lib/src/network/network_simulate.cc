@@ -34,12 +34,14 @@ bool SiteSimulationOptions::IsValid(std::string* error) const {
                   min_range > 0.0 && min_range <= max_range && min_el_deg >= -90.0 &&
                   min_el_deg <= max_el_deg && max_el_deg <= 90.0 && angle_noise_arcsec > 0.0 &&
                   range_noise > 0.0 && outlier_fraction >= 0.0 && outlier_fraction <= 1.0 &&
-                  outlier_size_deg > 0.0 && outlier_size_deg <= 90.0;
+                  outlier_size_deg > 0.0 && outlier_size_deg <= 90.0 && sightings >= 1 &&
+                  sightings <= 100;
   if (!ok && error != nullptr)
     *error =
         "invalid site options: trackers in [1, 1000], targets >= 1, known fraction in [0, 1], "
         "target sigma >= 0, 0 < min range <= max range, -90 <= min el <= max el <= 90, "
-        "noises > 0, outlier fraction in [0, 1], outlier size in (0, 90] deg";
+        "noises > 0, outlier fraction in [0, 1], outlier size in (0, 90] deg, sightings in [1, "
+        "100]";
   return ok;
 }
 
@@ -53,8 +55,10 @@ SimulatedSite SimulateSite(const SiteSimulationOptions& options) {
   for (int k = 0; k < options.num_trackers; ++k) {
     NetworkTracker t;
     t.name = "T" + std::to_string(k + 1);
+    // On the circle; one tracker at the origin (one survey's local frame).
     const double a = 2 * kPi * k / std::max(1, options.num_trackers);
-    t.nominal_in_site = options.tracker_radius * Eigen::Vector3d(std::sin(a), std::cos(a), 0.0);
+    if (options.num_trackers > 1)
+      t.nominal_in_site = options.tracker_radius * Eigen::Vector3d(std::sin(a), std::cos(a), 0.0);
     t.sigma_arcsec = options.angle_noise_arcsec;
     t.sigma_range = options.range_noise;
     network.trackers.push_back(t);
@@ -82,11 +86,11 @@ SimulatedSite SimulateSite(const SiteSimulationOptions& options) {
   }
   std::mt19937_64 gross_rng(options.seed ^ 0x6f75746c69657273ull);  // "outliers"
   for (int k = 0; k < options.num_trackers; ++k) {
-    for (int j = 0; j < options.num_targets; ++j) {
-      NetworkObservation o =
-          Read(site.truth[k], network.trackers[k], site.true_targets[j], options, &rng);
+    for (int j = 0; j < options.num_targets * options.sightings; ++j) {
+      NetworkObservation o = Read(site.truth[k], network.trackers[k],
+                                  site.true_targets[j / options.sightings], options, &rng);
       o.tracker = k;
-      o.target = j;
+      o.target = j / options.sightings;
       const bool outlier =
           options.outlier_fraction > 0.0 && unit(gross_rng) < options.outlier_fraction;
       if (outlier) {

@@ -668,6 +668,7 @@ TEST(Cli, EveryFlagOfEverySubcommandWorksOrIsAUsageError) {
   // with --initial=paper (or for --report): without it they are a usage error.
   const std::set<std::string> paper = {"paper_tolerance_deg", "paper_max_iterations",
                                        "initial_pitch_offset_deg"};
+  const std::set<std::string> site = {"known_fraction", "sightings", "output_dir"};
   for (const auto& [sub, args] : base) {
     std::set<std::string> mine;
     for (const auto& [flag, def] : own[sub]) {
@@ -678,6 +679,16 @@ TEST(Cli, EveryFlagOfEverySubcommandWorksOrIsAUsageError) {
       const bool needs_paper_flow = sub == "calibrate" && paper.count(flag);
       // --harmonic_frequency sets terms auto's default candidates: it needs --terms=auto.
       const bool needs_auto = flag == "harmonic_frequency";
+      // A site's flags act with --num_trackers only (and the site needs its directory).
+      if (sub == "simulate" && site.count(flag)) {
+        EXPECT_EQ(RunEocal(given).exit_code, 2) << flag;
+        if (flag != "output_dir") {
+          const auto r = RunEocal("simulate --num_trackers=1 --output_dir=" + dir + "/site_" +
+                                  flag + " --" + flag + "='" + def + "'");
+          EXPECT_EQ(r.exit_code, 0) << flag << "\n" << r.output;
+        }
+        continue;
+      }
       const auto r = RunEocal(given + (needs_paper_flow ? " --initial=paper" : "") +
                               (needs_auto ? " --terms=auto" : ""));
       EXPECT_EQ(r.exit_code, 0) << sub << " --" << flag << "=" << def << "\n" << r.output;
@@ -937,6 +948,63 @@ TEST(Cli, SimulateASiteWithOutliers) {
   EXPECT_EQ(RunEocal("simulate --num_trackers=2 --outlier_fraction=2 --output_dir=" + dir + "/x")
                 .exit_code,
             2);
+}
+
+// One tracker's readings of a targets file, each target seen 3 times (`calibrate --targets`):
+// the calibration JSON (apply reads it), the adjusted targets and the residuals; every flag that
+// would take no effect is a usage error, and a failed run writes nothing.
+TEST(Cli, CalibrateWithATargetsFile) {
+  const std::string dir = eocal_test::TempDir();
+  ASSERT_EQ(RunEocal("simulate --num_trackers=1 --num_targets=40 --known_fraction=1 --sightings=3 "
+                     "--target_sigma_m=0.02 --angle_noise_arcsec=2 --range_noise_m=0.005 "
+                     "--output_dir=" +
+                     dir + "/s")
+                .exit_code,
+            0);
+  const std::string inputs = "calibrate --observations=" + dir + "/s/observations.csv --targets=" +
+                             dir + "/s/targets.csv --sigma_arcsec=2 --sigma_range_m=0.005";
+  const auto r = RunEocal(inputs + " --output=" + dir + "/cal.json --targets_output=" + dir +
+                          "/adjusted.csv --residuals_output=" + dir + "/res.csv");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_THAT(r.output, HasSubstr("adjusted with its 40 targets"));
+  const nlohmann::json cal = ReadJson(dir + "/cal.json");
+  EXPECT_EQ(cal["method"], "network");
+  EXPECT_EQ(cal["usable"], true);
+  EXPECT_EQ(cal["num_observations"], 120);
+  EXPECT_EQ(cal["options"]["sigma_arcsec"], 2.0);
+  const nlohmann::json truth = ReadJson(dir + "/s/truth.json");
+  for (const char* axis : {"roll", "pitch", "yaw"}) {
+    const double value = cal["euler_xyz_deg"][axis];
+    const double sigma = cal["sigma"][std::string(axis) + "_deg"];
+    const double true_value = truth["trackers"][0]["calibration"]["euler_xyz_deg"][axis];
+    EXPECT_LT(std::abs(std::remainder(value - true_value, 360.0)), 4 * sigma) << axis;
+  }
+  const std::string adjusted = eocal_test::ReadText(dir + "/adjusted.csv");
+  EXPECT_EQ(adjusted.substr(0, adjusted.find('\n')),
+            "id,known,e_m,n_m,u_m,sigma_e_m,sigma_n_m,sigma_u_m,cov_en_m2,cov_eu_m2,cov_nu_m2,"
+            "shift_e_m,shift_n_m,shift_u_m,w,redundancy,mis_surveyed,num_observations");
+  EXPECT_EQ(eocal_test::CountOf(adjusted, "\n"), 41);
+  EXPECT_EQ(eocal_test::CountOf(eocal_test::ReadText(dir + "/res.csv"), "\n"), 121);
+  eocal_test::WriteText(dir + "/r.csv",
+                        "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nR,10,5,800\n");
+  EXPECT_EQ(RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir + "/r.csv").exit_code,
+            0);
+  const std::string bare = inputs.substr(0, inputs.find(" --sigma_arcsec"));
+  for (const char* flag : {" --terms=CA", " --method=svd", " --report=x.html", " --fix=tz",
+                           " --cross_validate=5", " --length_unit=mm"}) {
+    const auto usage = RunEocal(bare + flag);
+    EXPECT_EQ(usage.exit_code, 2) << flag << usage.output;
+    EXPECT_THAT(usage.output, HasSubstr("has no effect with --targets")) << flag;
+  }
+  EXPECT_EQ(RunEocal("calibrate --observations=" + dir + "/s/observations.csv --targets_output=" +
+                     dir + "/t.csv")
+                .exit_code,
+            2);
+  // An output over an input: nothing is written.
+  const auto clash = RunEocal(inputs + " --output=" + dir + "/new.json --targets_output=" + dir +
+                              "/s/targets.csv");
+  EXPECT_EQ(clash.exit_code, 1) << clash.output;
+  EXPECT_FALSE(eocal_test::FileExists(dir + "/new.json"));
 }
 
 TEST(Cli, AdjustASimulatedSite) {

@@ -680,6 +680,64 @@ eocal::NetworkCsv NetworkInput(const py::object& input, const char* what, std::s
   return eocal::NetworkCsvFile(*path);
 }
 
+// A frame's origin given as (lat, lon, h) or "LAT,LON,H", validated; none for None.
+std::optional<eocal::GeodeticPosition> OriginOf(const py::object& origin, const char* what) {
+  if (origin.is_none()) return std::nullopt;
+  eocal::GeodeticPosition g;
+  if (py::isinstance<py::str>(origin)) {
+    g = eocal::ParseStation(origin.cast<std::string>());
+  } else {
+    const std::vector<double> v = origin.cast<std::vector<double>>();
+    if (v.size() != 3) throw eocal::Error(std::string(what) + " is (lat_deg, lon_deg, h_m)");
+    g = {v[0], v[1], v[2]};
+  }
+  eocal::ValidateGeodeticPosition(g, what);
+  return g;
+}
+
+// `eocal calibrate --targets` (shared_targets.h): the readings (a path or a DataFrame) name the
+// targets of the targets file; the keywords are calibrate()'s that act with a targets file.
+py::dict CalibrateTargets(const py::object& readings_in, const py::object& targets_in,
+                          const std::string& azimuth, const py::object& station,
+                          const py::kwargs& kw) {
+  const eocal::CalibrateOptions options = CalibrateOptionsOf(kw, eocal::Method::kCeres, true);
+  std::vector<std::string> given;
+  for (const auto& item : kw) given.push_back(py::str(item.first));
+  if (const std::optional<eocal::InertOption> inert =
+          eocal::FindOptionInertWithTargets(options, given))
+    throw eocal::Error(inert->name + " has no effect with targets: " + inert->reason, inert->hint);
+  eocal::AzimuthConvention convention;
+  if (!eocal::ParseAzimuthConvention(azimuth, &convention))
+    throw eocal::Error("invalid azimuth '" + azimuth + "'", "use north_cw or x_ccw");
+  std::string readings_path, targets_path;
+  eocal::NetworkCsv readings = NetworkInput(readings_in, "readings", &readings_path);
+  eocal::NetworkCsv targets = NetworkInput(targets_in, "targets", &targets_path);
+  const eocal::Network survey = eocal::ReadSurveyWithTargets(
+      std::move(readings), std::move(targets), eocal::SurveyTracker(options, convention),
+      OriginOf(station, "station"));
+  eocal::SharedTargetsCalibration c;
+  {
+    py::gil_scoped_release release;
+    c = eocal::CalibrateWithTargets(options, survey);
+  }
+  Result t;
+  t.record = c.record;
+  t.summary.brief = "one tracker adjusted with its " + std::to_string(survey.targets.size()) +
+                    " targets (calibrate --targets)";
+  t.summary.usable = t.record.usable;
+  t.summary.seconds = c.result.seconds;
+  t.has_summary = true;
+  py::dict d;
+  d["result"] = t;
+  d["targets"] = TargetsOf(survey, c.result);
+  d["readings"] = ReadingsOf(c.result);
+  d["num_outliers"] = c.result.num_outliers;
+  d["num_outliers_kept"] = c.result.num_outliers_kept;
+  d["num_mis_surveyed"] = c.result.num_mis_surveyed;
+  d["warnings"] = c.result.warnings;
+  return d;
+}
+
 py::dict Adjust(const py::object& observations_in, const py::object& targets_in,
                 const py::object& trackers_in, const std::string& loss, int threads,
                 const py::object& site, double w_test_alpha, const py::object& refit,
@@ -690,14 +748,7 @@ py::dict Adjust(const py::object& observations_in, const py::object& targets_in,
                        "use none, huber, cauchy, soft_l1, arctan or tukey");
   SetVerdictOptions(w_test_alpha, refit, &options);
   options.num_threads = threads > 0 ? threads : eocal::RefineOptions::EveryCore();
-  std::optional<eocal::GeodeticPosition> origin;
-  if (!site.is_none())
-    origin = py::isinstance<py::str>(site)
-                 ? eocal::ParseStation(site.cast<std::string>())
-                 : eocal::GeodeticPosition{site.cast<std::vector<double>>().at(0),
-                                           site.cast<std::vector<double>>().at(1),
-                                           site.cast<std::vector<double>>().at(2)};
-  if (origin) eocal::ValidateGeodeticPosition(*origin, "site");
+  const std::optional<eocal::GeodeticPosition> origin = OriginOf(site, "site");
   std::string observations, targets, trackers;  // the paths given ("" for a DataFrame)
   eocal::NetworkCsv observations_csv = NetworkInput(observations_in, "observations", &observations);
   eocal::NetworkCsv targets_csv = NetworkInput(targets_in, "targets", &targets);
@@ -803,14 +854,15 @@ py::dict SimulateSitePy(const std::string& output_dir, int num_trackers, int num
                         double known_fraction, double target_sigma_m, double min_range_m,
                         double max_range_m, double min_el_deg, double max_el_deg,
                         double angle_noise_arcsec, double range_noise_m, bool gimbal_ranges,
-                        double outlier_fraction, double outlier_size_deg, std::uint64_t seed) {
+                        double outlier_fraction, double outlier_size_deg, int sightings,
+                        std::uint64_t seed) {
   eocal::SiteSimulationOptions o;
   o.num_trackers = num_trackers, o.num_targets = num_targets, o.known_fraction = known_fraction;
   o.target_sigma = target_sigma_m, o.min_range = min_range_m, o.max_range = max_range_m;
   o.min_el_deg = min_el_deg, o.max_el_deg = max_el_deg;
   o.angle_noise_arcsec = angle_noise_arcsec, o.range_noise = range_noise_m;
   o.ranges = gimbal_ranges, o.outlier_fraction = outlier_fraction;
-  o.outlier_size_deg = outlier_size_deg, o.seed = seed;
+  o.outlier_size_deg = outlier_size_deg, o.sightings = sightings, o.seed = seed;
   return SimulateSiteInto(output_dir, o);
 }
 
@@ -847,7 +899,7 @@ el_residual_arcsec, range_residual_m, whitened_rms, w, redundancy, outlier, in_f
 simulate_site(output_dir, *, num_trackers=3, num_targets=50, known_fraction=1/3,
               target_sigma_m=0, min_range_m=300, max_range_m=5000, min_el_deg=-2, max_el_deg=45,
               angle_noise_arcsec=5, range_noise_m=0.3, gimbal_ranges=True, outlier_fraction=0,
-              outlier_size_deg=1, seed=1) -> dict
+              outlier_size_deg=1, sightings=1, seed=1) -> dict
 
 `eocal simulate --num_trackers` with its flags' defaults: writes observations.csv, targets.csv,
 trackers.csv and truth.json into output_dir (the same bytes) and returns "files" (name ->
@@ -859,7 +911,22 @@ site frame) and "outlier_lines" (the lines of observations.csv with a gross erro
         py::arg("max_range_m") = 5000.0, py::arg("min_el_deg") = -2.0, py::arg("max_el_deg") = 45.0,
         py::arg("angle_noise_arcsec") = 5.0, py::arg("range_noise_m") = 0.3,
         py::arg("gimbal_ranges") = true, py::arg("outlier_fraction") = 0.0,
-        py::arg("outlier_size_deg") = 1.0, py::arg("seed") = std::uint64_t{1});
+        py::arg("outlier_size_deg") = 1.0, py::arg("sightings") = 1,
+        py::arg("seed") = std::uint64_t{1});
+  m.def("calibrate_targets", &CalibrateTargets, R"doc(
+calibrate_targets(readings, targets, *, azimuth="north_cw", station=None, **options) -> dict
+
+`eocal calibrate --targets`: one tracker's readings (a path or a DataFrame: id, gimbal_az_deg,
+gimbal_el_deg, optional gimbal_range_m, weight, face, tracker) of the targets of a targets file
+(a path or a DataFrame: id, e_m, n_m, u_m or lat_deg, lon_deg, h_m with station, sigma_m or
+sigma_h_m and sigma_v_m), repeated sightings of a target sharing one position, adjusted with the
+tracker (docs/bundle.md, "One tracker, shared targets"). The keywords are calibrate()'s that act
+here: loss, loss_scale_arcsec, sigma_arcsec, sigma_range_m, use_ranges, refit, max_iterations,
+threads, residuals, w_test_alpha; another is an error. Returns "result" (a Result, method
+"network", as the calibration JSON), "targets" and "readings" (arrays, as adjust()'s),
+"num_outliers", "num_outliers_kept", "num_mis_surveyed" and "warnings".)doc",
+        py::arg("readings"), py::arg("targets"), py::kw_only(), py::arg("azimuth") = "north_cw",
+        py::arg("station") = py::none());
   m.def("read_network", &eocal::ReadNetworkCalibration,
         "The NetworkCalibration of a network.json (`eocal adjust`).", py::arg("path"));
   m.def("intersect", &Intersect, R"doc(

@@ -435,6 +435,41 @@ def test_simulate_site_writes_the_clis_files(tmp_path):
         eocal.simulate_site(str(tmp_path / "x"), known_fraction=2)
 
 
+def test_calibrate_targets_matches_the_cli(tmp_path):
+    """eocal.calibrate_targets() gives what `eocal calibrate --targets` gives on the same files
+    (the calibration JSON, the adjusted targets), on DataFrames too; a keyword that takes no
+    effect with a targets file is an error, as the flag is."""
+    binary = os.environ.get("EOCAL_BINARY", "eocal")
+    site = eocal.simulate_site(str(tmp_path / "s"), num_trackers=1, num_targets=30,
+                               known_fraction=1.0, target_sigma_m=0.02, sightings=3, seed=4)
+    readings, targets = site["files"]["observations.csv"], site["files"]["targets.csv"]
+    cal, adjusted = tmp_path / "cal.json", tmp_path / "adjusted.csv"
+    subprocess.run([binary, "calibrate", f"--observations={readings}", f"--targets={targets}",
+                    f"--output={cal}", f"--targets_output={adjusted}"], check=True,
+                   capture_output=True)
+    r = eocal.calibrate_targets(readings, targets)
+    result = r["result"]
+    cli = json.loads(cal.read_text())
+    assert result.method == cli["method"] == "network"
+    assert result.calibration.euler_deg[2] == pytest.approx(cli["euler_xyz_deg"]["yaw"],
+                                                            abs=1e-9)
+    assert result.sigma["tx_m"] == pytest.approx(cli["sigma"]["tx"], rel=1e-9)
+    assert len(result.residual_az_deg) == 90
+    header, *rows = [l.split(",") for l in adjusted.read_text().splitlines()]
+    column = {name: k for k, name in enumerate(header)}
+    np.testing.assert_allclose(r["targets"]["position"][:, 2],
+                               [float(l[column["u_m"]]) for l in rows], atol=1e-6)
+    assert r["num_mis_surveyed"] == 0
+    pd = pytest.importorskip("pandas")
+    frames = eocal.calibrate_targets(pd.read_csv(readings), pd.read_csv(targets))
+    assert frames["result"].calibration.euler_deg[2] == pytest.approx(
+        result.calibration.euler_deg[2], abs=1e-9)
+    with pytest.raises(eocal.Error, match="terms has no effect with targets"):
+        eocal.calibrate_targets(readings, targets, terms="CA")
+    with pytest.raises(eocal.Error, match="method has no effect with targets"):
+        eocal.calibrate_targets(readings, targets, method="svd")
+
+
 def test_separate_horizontal_and_vertical_sigmas_round_trip():
     """ref_sigma_h_m and ref_sigma_v_m: taken, kept by slices, pickles and DataFrames, and they
     change the fit against the isotropic sigma."""

@@ -35,6 +35,7 @@
 #include "eocal/report.h"
 #include "eocal/residuals.h"
 #include "eocal/rotation.h"
+#include "eocal/shared_targets.h"
 #include "eocal/simulate.h"
 #include "eocal/statistics.h"
 #include "eocal/term_selection.h"

@@ -162,10 +162,7 @@ int main(int argc, char** argv) {
   }
   const int survey_trials = std::max(trials, 300);
   if (only_surveyed_targets) {
-    std::fputs((SurveyErrorSection(survey_trials) + NetworkSection(survey_trials) +
-                VerdictSection(survey_trials))
-                   .c_str(),
-               stdout);
+    std::fputs(SurveyedTargetsSections(survey_trials).c_str(), stdout);
     return 0;
   }
   std::vector<Cell> cells;
@@ -249,9 +246,7 @@ int main(int argc, char** argv) {
     if (!failures.empty()) md += "\nFailed trials (errors thrown):" + failures + "\n";
     md += "\n";
   }
-  md += SurveyErrorSection(survey_trials);
-  md += NetworkSection(survey_trials);
-  md += VerdictSection(survey_trials);
+  md += SurveyedTargetsSections(survey_trials);
   // Plots: the pitch offset's and yaw's RMS error against each varied factor.
   auto plot = [&](const std::string& group, const std::string& xlabel, bool log_x, int k,
                   const std::string& file) {

@@ -20,6 +20,7 @@
 
 #include "eocal/calibrate.h"
 #include "eocal/network.h"
+#include "eocal/shared_targets.h"
 #include "eocal/simulate.h"
 
 namespace {
@@ -360,4 +361,94 @@ std::string VerdictSection(int trials) {
   std::fprintf(stderr, "%-20s ... %.1f s\n", "network verdict",
                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   return md + "\n";
+}
+
+namespace {
+
+// A survey of one tracker, its targets read 5 times each, as calibrate reads it with per-reading
+// sigmas: each reading with its target's surveyed position and sigma (ref_sigma_m).
+eocal::ObservationSet PerReadingSigmas(const eocal::Network& survey) {
+  eocal::ObservationSet set;
+  for (const eocal::NetworkObservation& o : survey.observations) {
+    const eocal::NetworkTarget& t = survey.targets[o.target];
+    eocal::Observation reading;
+    reading.gimbal_az_deg = o.gimbal_az_deg;
+    reading.gimbal_el_deg = o.gimbal_el_deg;
+    reading.gimbal_range = o.gimbal_range;
+    reading.target_in_local = t.surveyed_in_site;
+    set.Add(reading, t.id, t.sigma);
+  }
+  return set;
+}
+
+void AddError(const eocal::Calibration& estimate, const eocal::ParameterMatrix& covariance,
+              const eocal::Calibration& truth, bool rejected, Accumulator* acc) {
+  Vec7 e = estimate.ParameterVector() - truth.ParameterVector();
+  for (int k = 0; k < 3; ++k) e[k] = std::remainder(e[k], 360.0);
+  acc->Add(e, covariance.diagonal().cwiseSqrt(), rejected);
+}
+
+}  // namespace
+
+std::string SharedTargetsSection(int trials) {
+  const auto start = std::chrono::steady_clock::now();
+  Accumulator shared, per_reading;
+  Vec7 crb = Vec7::Zero();
+  eocal::CalibrateOptions options;
+  options.include_residuals = false;
+  options.refine.loss = eocal::LossType::kNone;
+  for (int trial = 0; trial < trials; ++trial) {
+    eocal::SiteSimulationOptions sim;  // one tracker at the origin, 40 targets read 5 times
+    sim.num_trackers = 1;
+    sim.num_targets = 40;
+    sim.known_fraction = 1.0;
+    sim.sightings = 5;
+    sim.seed = 600000 + trial;
+    const eocal::SimulatedSite site = eocal::SimulateSite(sim);
+    options.refine.sigma_arcsec = sim.angle_noise_arcsec;
+    options.refine.sigma_range = sim.range_noise;
+    const eocal::SharedTargetsCalibration c = eocal::CalibrateWithTargets(options, site.network);
+    AddError(c.record.calibration, *c.record.covariance, site.truth[0],
+             !c.result.global_test.accepted, &shared);
+    eocal::CalibrationRecord record;
+    eocal::Calibrate(options, PerReadingSigmas(site.network), &record, nullptr);
+    AddError(record.calibration, *record.covariance, site.truth[0],
+             !record.refinement->summary.global_test.accepted, &per_reading);
+    crb += NetworkFisher(site, sim.angle_noise_arcsec / 3600.0 * kDeg, sim.range_noise)
+               .inverse()
+               .diagonal()
+               .head<7>();
+  }
+  crb = (crb / trials).cwiseSqrt();
+  std::fprintf(stderr, "%-20s ... %.1f s\n", "shared targets",
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  std::string md = "## One tracker, targets seen 5 times (`calibrate --targets`)\n\n";
+  md += std::to_string(trials) +
+        " simulated surveys (`SimulateSite()` with one tracker, seeds 600000...): 40 targets at "
+        "100-1500 m surveyed with 2 cm per axis, each read 5 times (2 arcsec angles, 5 mm "
+        "ranges), fitted by least squares two ways: **shared**, the targets file "
+        "(`calibrate --targets`: every sighting of a target sees one position), and **per "
+        "reading**, each reading with its target's `ref_sigma_m` (the survey error counted once "
+        "per sighting, as if independent). **CRB**: the inverse of the Fisher information of the "
+        "7 parameters and every target with its prior, from this study's own model.\n\n";
+  md +=
+      "| parameter | unit | CRB | shared RMSE/CRB | shared z SD | per reading RMSE/CRB | per "
+      "reading z SD |\n|---|---|---|---|---|---|---|\n";
+  const Vec7 rs = shared.Rmse(), zs = shared.NormalisedSd();
+  const Vec7 rp = per_reading.Rmse(), zp = per_reading.NormalisedSd();
+  for (int k = 0; k < 7; ++k)
+    md += std::string("| ") + kNames[k] + " | " + UnitName(k) + " | " +
+          Format("%.3f", crb[k] * Unit(k)) + " | " + Format("%.3f", rs[k] / crb[k]) + " | " +
+          Format("%.3f", zs[k]) + " | " + Format("%.3f", rp[k] / crb[k]) + " | " +
+          Format("%.3f", zp[k]) + " |\n";
+  md += "\nGlobal test rejections (alpha 0.05): shared " +
+        std::to_string(shared.global_test_rejections) + ", per reading " +
+        std::to_string(per_reading.global_test_rejections) + " of " + std::to_string(trials) +
+        ".\n\n";
+  return md;
+}
+
+std::string SurveyedTargetsSections(int trials) {
+  return SurveyErrorSection(trials) + SharedTargetsSection(trials) + NetworkSection(trials) +
+         VerdictSection(trials);
 }

@@ -125,7 +125,7 @@ int RunAdjust() {
                      "use none, huber, cauchy, soft_l1, arctan or tukey");
   // The outlier verdict's options, checked by calibrate's option table (one rule, one message).
   eocal::CalibrateOptions table;
-  for (const char* name : {"w_test_alpha", "refit"}) {
+  for (const char* name : {"w_test_alpha", "test_power", "refit"}) {
     std::string value;
     gflags::GetCommandLineOption(name, &value);
     try {
@@ -140,6 +140,7 @@ int RunAdjust() {
         "without)",
         "drop --refit, or give a robust loss (--loss=cauchy)");
   options.w_test_alpha = table.refine.w_test_alpha;
+  options.test_power = table.refine.test_power;
   options.refit_without_outliers = table.refine.refit_without_outliers;
   options.num_threads = ThreadsFromFlags();
   std::optional<eocal::GeodeticPosition> site;
@@ -194,6 +195,9 @@ const Command kAdjustCommand = {
      {"w_test_alpha",
       "Family-wise significance of the outlier verdict, over every reading's and survey "
       "prior's components (Baarda's w-test)."},
+     {"test_power",
+      "Power of the w-test for each reading's minimal detectable bias (readings.csv mdb_arcsec, "
+      "mdb_range_m, bnr)."},
      "threads"},
     &RunAdjust};
 

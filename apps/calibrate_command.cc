@@ -168,6 +168,14 @@ std::string TermListOf(const eocal::CalibrationRecord& record) {
       eocal::TermListOfRecord(record, caption, FLAGS_tpoint_south_zero));
 }
 
+// The report's date, now.
+std::string ReportDateNow() {
+  char date[64];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(date, sizeof(date), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  return date;
+}
+
 // The HTML report, with the paper's flow on the same data for the convergence plot
 // (eocal::PaperFlowForReport: at most 300 passes, on a sample of a large set).
 std::string ReportOf(const eocal::CalibrateOptions& options, const eocal::ObservationSet& set,
@@ -184,10 +192,7 @@ std::string ReportOf(const eocal::CalibrateOptions& options, const eocal::Observ
       ro.tpoint_terms.push_back({name, vs.first, vs.second});
     ro.tpoint_note = "The model " + TpointSigmaNote(record) + ".";
   }
-  char date[64];
-  const std::time_t now = std::time(nullptr);
-  std::strftime(date, sizeof(date), "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
-  ro.created = date;
+  ro.created = ReportDateNow();
   return eocal::RenderHtmlReport(record, set, passes, ro);
 }
 
@@ -272,7 +277,7 @@ void CheckFlagsTakeEffectWithTargets(const eocal::CalibrateOptions& options) {
     throw UsageError(
         "--" + inert->name + " has no effect with --targets: " + SpelledAsFlags(inert->reason),
         SpelledAsFlags(inert->hint));
-  for (const char* flag : {"report", "tpoint_output", "format", "tpoint_south_zero", "refraction_k",
+  for (const char* flag : {"tpoint_output", "format", "tpoint_south_zero", "refraction_k",
                            "exclude", "length_unit", "max_input_mb", "progress"})
     if (FlagGiven(flag))
       throw UsageError(std::string("--") + flag +
@@ -299,14 +304,17 @@ void PrintTargetsVerdict(const eocal::NetworkResult& result) {
 
 // `eocal calibrate --targets`: the readings name their targets, adjusted with the tracker
 // (shared_targets.h); the calibration JSON, the residuals and the adjusted targets.
-int RunCalibrateWithTargets(const eocal::CalibrateOptions& options) {
+int RunCalibrateWithTargets(eocal::CalibrateOptions options) {
   CheckFlagsTakeEffectWithTargets(options);
+  // The report needs the residuals and their outlier flags even when the JSON omits them.
+  if (!FLAGS_report.empty()) options.include_residuals = true;
   eocal::OutputFiles outputs;
   AddInputFlags(&outputs);
   outputs.AddInput("--targets", FLAGS_targets);
   outputs.AddOutput("--output", FLAGS_output);
   outputs.AddOutput("--residuals_output", FLAGS_residuals_output);
   outputs.AddOutput("--targets_output", FLAGS_targets_output);
+  outputs.AddOutput("--report", FLAGS_report);
   outputs.Check();
   KeepMessagesOffStandardOutput(outputs);
   std::optional<eocal::GeodeticPosition> station;
@@ -319,8 +327,8 @@ int RunCalibrateWithTargets(const eocal::CalibrateOptions& options) {
   PrintVerdict(record);
   PrintRecord(record);
   PrintTargetsVerdict(c.result);
-  PrintResidualsTable(record, eocal::TrackerObservations(survey, c.result, 0),
-                      FLAGS_residuals_table);
+  const eocal::ObservationSet adjusted = eocal::TrackerObservations(survey, c.result, 0);
+  PrintResidualsTable(record, adjusted, FLAGS_residuals_table);
   std::fflush(Messages());
   const bool residuals_in_json = FLAGS_residuals && FLAGS_residuals_output.empty();
   if (!FLAGS_output.empty())
@@ -333,8 +341,16 @@ int RunCalibrateWithTargets(const eocal::CalibrateOptions& options) {
     });
   if (!FLAGS_targets_output.empty())
     outputs.Stage("--targets_output", eocal::FormatAdjustedTargetsCsv(survey, c.result));
+  if (!FLAGS_report.empty()) {
+    // The references are the adjusted targets; the paper's flow, which takes them as exact, is
+    // not run.
+    eocal::ReportOptions ro;
+    ro.observations_path = FLAGS_observations + " with the targets of " + FLAGS_targets;
+    ro.created = ReportDateNow();
+    outputs.Stage("--report", eocal::RenderHtmlReport(record, adjusted, {}, ro));
+  }
   outputs.Commit();
-  for (const char* flag : {"--output", "--residuals_output", "--targets_output"})
+  for (const char* flag : {"--output", "--residuals_output", "--targets_output", "--report"})
     if (!outputs.PathOf(flag).empty())
       std::fprintf(Messages(), "wrote %s\n", outputs.PathOf(flag).c_str());
   return UnusableExit(record);

@@ -634,6 +634,7 @@ py::dict TargetsOf(const eocal::Network& network, const eocal::NetworkResult& r)
 py::dict ReadingsOf(const eocal::NetworkResult& r) {
   const py::ssize_t n = static_cast<py::ssize_t>(r.readings.size());
   py::array_t<double> az(n), el(n), range(n), rms(n), w(n), redundancy(n);
+  py::array_t<double> mdb(n), mdb_range(n), bnr(n);
   py::array_t<bool> outlier(n), in_fit(n);
   for (py::ssize_t i = 0; i < n; ++i) {
     const eocal::NetworkReadingResidual& x = r.readings[i];
@@ -642,22 +643,28 @@ py::dict ReadingsOf(const eocal::NetworkResult& r) {
     range.mutable_at(i) = x.range, rms.mutable_at(i) = x.masked ? NAN : x.whitened_rms;
     w.mutable_at(i) = x.w, redundancy.mutable_at(i) = x.redundancy;
     outlier.mutable_at(i) = x.outlier, in_fit.mutable_at(i) = x.in_fit;
+    mdb.mutable_at(i) = x.mdb_arcsec, mdb_range.mutable_at(i) = x.mdb_range;
+    bnr.mutable_at(i) = x.bnr;
   }
   py::dict d;
   d["az_residual_arcsec"] = az, d["el_residual_arcsec"] = el;
   d["range_residual_m"] = range, d["whitened_rms"] = rms;
   d["w"] = w, d["redundancy"] = redundancy, d["outlier"] = outlier, d["in_fit"] = in_fit;
+  d["mdb_arcsec"] = mdb, d["mdb_range_m"] = mdb_range, d["bnr"] = bnr;
   return d;
 }
 
 // The outlier verdict's options as `eocal adjust` takes them: checked by calibrate's option
 // table (one rule, one message); refit given with the loss 'none' is an error.
-void SetVerdictOptions(double w_test_alpha, const py::object& refit,
+void SetVerdictOptions(double w_test_alpha, double test_power, const py::object& refit,
                        eocal::NetworkOptions* options) {
   eocal::CalibrateOptions table;
   eocal::SetCalibrateOption("w_test_alpha", eocal::CalibrateOptionNumberText(w_test_alpha),
                             "w_test_alpha", &table);
+  eocal::SetCalibrateOption("test_power", eocal::CalibrateOptionNumberText(test_power),
+                            "test_power", &table);
   options->w_test_alpha = table.refine.w_test_alpha;
+  options->test_power = table.refine.test_power;
   if (refit.is_none()) return;
   if (options->loss == eocal::LossType::kNone)
     throw eocal::Error(
@@ -740,13 +747,13 @@ py::dict CalibrateTargets(const py::object& readings_in, const py::object& targe
 
 py::dict Adjust(const py::object& observations_in, const py::object& targets_in,
                 const py::object& trackers_in, const std::string& loss, int threads,
-                const py::object& site, double w_test_alpha, const py::object& refit,
-                const std::string& report) {
+                const py::object& site, double w_test_alpha, double test_power,
+                const py::object& refit, const std::string& report) {
   eocal::NetworkOptions options;
   if (!eocal::ParseLossType(loss, &options.loss))
     throw eocal::Error("invalid loss '" + loss + "'",
                        "use none, huber, cauchy, soft_l1, arctan or tukey");
-  SetVerdictOptions(w_test_alpha, refit, &options);
+  SetVerdictOptions(w_test_alpha, test_power, refit, &options);
   options.num_threads = threads > 0 ? threads : eocal::RefineOptions::EveryCore();
   const std::optional<eocal::GeodeticPosition> origin = OriginOf(site, "site");
   std::string observations, targets, trackers;  // the paths given ("" for a DataFrame)
@@ -879,22 +886,24 @@ void BindNetwork(py::module_& m) {
       .def_readonly("tracker_covariance", &eocal::NetworkCalibration::tracker_covariance);
   m.def("adjust", &Adjust, R"doc(
 adjust(observations, targets, trackers, *, loss="cauchy", threads=0, site=None,
-       w_test_alpha=0.001, refit=None, report="") -> dict
+       w_test_alpha=0.001, test_power=0.8, refit=None, report="") -> dict
 
 The network adjustment of `eocal adjust` on its three CSV files (paths, or pandas DataFrames with
 the files' columns, NaN for an empty cell; docs/bundle.md; site:
-(lat, lon, h) or "LAT,LON,H", as --site; w_test_alpha and refit as --w_test_alpha and --refit,
+(lat, lon, h) or "LAT,LON,H", as --site; w_test_alpha, test_power and refit as the flags,
 refit True unless given; report: a path for the site report, as --report):
 "trackers" (name -> Result, the calibrate schema), "targets" (arrays: id, known, position N x 3
 in the site frame, covariance N x 3 x 3, shift, w, redundancy, mis_surveyed, num_observations),
 "readings" (arrays in the observations' order, as readings.csv: az_residual_arcsec,
-el_residual_arcsec, range_residual_m, whitened_rms, w, redundancy, outlier, in_fit),
+el_residual_arcsec, range_residual_m, whitened_rms, w, redundancy, outlier, in_fit,
+mdb_arcsec, mdb_range_m, bnr),
 "tracker_covariance" (7 per tracker), "variance_factor", "redundancy", "global_test_accepted",
 "w_test_critical_value", "num_outliers", "num_outliers_kept", "num_mis_surveyed", "warnings",
 "converged", "usable" and "network" (a NetworkCalibration for intersect()).)doc",
         py::arg("observations"), py::arg("targets"), py::arg("trackers"), py::kw_only(),
         py::arg("loss") = "cauchy", py::arg("threads") = 0, py::arg("site") = py::none(),
-        py::arg("w_test_alpha") = 0.001, py::arg("refit") = py::none(), py::arg("report") = "");
+        py::arg("w_test_alpha") = 0.001, py::arg("test_power") = 0.8, py::arg("refit") = py::none(),
+        py::arg("report") = "");
   m.def("simulate_site", &SimulateSitePy, R"doc(
 simulate_site(output_dir, *, num_trackers=3, num_targets=50, known_fraction=1/3,
               target_sigma_m=0, min_range_m=300, max_range_m=5000, min_el_deg=-2, max_el_deg=45,
@@ -922,7 +931,7 @@ gimbal_el_deg, optional gimbal_range_m, weight, face, tracker) of the targets of
 sigma_h_m and sigma_v_m), repeated sightings of a target sharing one position, adjusted with the
 tracker (docs/bundle.md, "One tracker, shared targets"). The keywords are calibrate()'s that act
 here: loss, loss_scale_arcsec, sigma_arcsec, sigma_range_m, use_ranges, refit, max_iterations,
-threads, residuals, w_test_alpha; another is an error. Returns "result" (a Result, method
+threads, residuals, w_test_alpha, test_power; another is an error. Returns "result" (a Result, method
 "network", as the calibration JSON), "targets" and "readings" (arrays, as adjust()'s),
 "num_outliers", "num_outliers_kept", "num_mis_surveyed" and "warnings".)doc",
         py::arg("readings"), py::arg("targets"), py::kw_only(), py::arg("azimuth") = "north_cw",

@@ -961,11 +961,17 @@ TEST(Cli, CalibrateWithATargetsFile) {
                      dir + "/s")
                 .exit_code,
             0);
-  const std::string inputs = "calibrate --observations=" + dir + "/s/observations.csv --targets=" +
-                             dir + "/s/targets.csv --sigma_arcsec=2 --sigma_range_m=0.005";
+  const std::string inputs = "calibrate --observations=" + dir +
+                             "/s/observations.csv --targets=" + dir +
+                             "/s/targets.csv --sigma_arcsec=2 --sigma_range_m=0.005";
   const auto r = RunEocal(inputs + " --output=" + dir + "/cal.json --targets_output=" + dir +
-                          "/adjusted.csv --residuals_output=" + dir + "/res.csv");
+                          "/adjusted.csv --residuals_output=" + dir + "/res.csv --report=" + dir +
+                          "/report.html");
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string report = eocal_test::ReadText(dir + "/report.html");
+  EXPECT_THAT(report, HasSubstr("with the targets of"));
+  EXPECT_THAT(report, HasSubstr("The paper's flow was not run"));
+  EXPECT_THAT(report, Not(HasSubstr("MDB nan")));  // the readings' reliability is computed
   EXPECT_THAT(r.output, HasSubstr("adjusted with its 40 targets"));
   const nlohmann::json cal = ReadJson(dir + "/cal.json");
   EXPECT_EQ(cal["method"], "network");
@@ -987,17 +993,17 @@ TEST(Cli, CalibrateWithATargetsFile) {
   EXPECT_EQ(eocal_test::CountOf(eocal_test::ReadText(dir + "/res.csv"), "\n"), 121);
   eocal_test::WriteText(dir + "/r.csv",
                         "id,gimbal_az_deg,gimbal_el_deg,gimbal_range_m\nR,10,5,800\n");
-  EXPECT_EQ(RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir + "/r.csv").exit_code,
-            0);
+  EXPECT_EQ(
+      RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir + "/r.csv").exit_code, 0);
   const std::string bare = inputs.substr(0, inputs.find(" --sigma_arcsec"));
-  for (const char* flag : {" --terms=CA", " --method=svd", " --report=x.html", " --fix=tz",
+  for (const char* flag : {" --terms=CA", " --method=svd", " --tpoint_output=x.dat", " --fix=tz",
                            " --cross_validate=5", " --length_unit=mm"}) {
     const auto usage = RunEocal(bare + flag);
     EXPECT_EQ(usage.exit_code, 2) << flag << usage.output;
     EXPECT_THAT(usage.output, HasSubstr("has no effect with --targets")) << flag;
   }
-  EXPECT_EQ(RunEocal("calibrate --observations=" + dir + "/s/observations.csv --targets_output=" +
-                     dir + "/t.csv")
+  EXPECT_EQ(RunEocal("calibrate --observations=" + dir +
+                     "/s/observations.csv --targets_output=" + dir + "/t.csv")
                 .exit_code,
             2);
   // An output over an input: nothing is written.

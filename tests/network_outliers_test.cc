@@ -39,12 +39,16 @@ std::vector<double> WhitenedReading(const NetworkTracker& tracker, const Network
 struct Dense {
   std::vector<double> reading_redundancy;  // per observation (NaN out of the fit)
   std::vector<double> reading_w;           // e / sqrt(r) of largest |.| of its rows
+  // delta0 / sqrt(r) in the rows' units: of the angles the larger (arcsec), of the range (m);
+  // and the largest bias-to-noise ratio delta0 sqrt((1 - r) / r).
+  std::vector<double> mdb_arcsec, mdb_range, bnr;
   double sum_redundancy = 0.0;
   Eigen::MatrixXd n_inv;    // the a priori covariance of every parameter
   std::vector<int> column;  // of each target's block (-1: held)
 };
 
 Dense DenseRedundancy(const Network& network, const NetworkResult& result) {
+  const double delta0 = result.w_test.delta0;
   const int nt = static_cast<int>(network.trackers.size());
   std::vector<int> column(network.targets.size(), -1);
   int u = 7 * nt;
@@ -56,6 +60,8 @@ Dense DenseRedundancy(const Network& network, const NetworkResult& result) {
   std::vector<Eigen::VectorXd> rows;
   std::vector<double> residual;
   std::vector<int> row_reading;
+  std::vector<double> row_sigma;  // the row's unit: arcsec or m (a reading's sigma)
+  std::vector<int> row_component;
   const double h = 1e-6;
   for (size_t i = 0; i < network.observations.size(); ++i) {
     const NetworkObservation& o = network.observations[i];
@@ -84,6 +90,8 @@ Dense DenseRedundancy(const Network& network, const NetworkResult& result) {
     for (int c = 0; c < m; ++c) {
       rows.push_back(a.row(c).transpose()), row_reading.push_back(i);
       residual.push_back(e[c]);
+      row_sigma.push_back(c < 2 ? tracker.sigma_arcsec : tracker.sigma_range);
+      row_component.push_back(c);
     }
   }
   for (size_t j = 0; j < network.targets.size(); ++j) {
@@ -92,6 +100,7 @@ Dense DenseRedundancy(const Network& network, const NetworkResult& result) {
       Eigen::VectorXd a = Eigen::VectorXd::Zero(u);
       a[column[j] + p] = 1.0 / network.targets[j].SigmaInSite()[p];
       rows.push_back(a), row_reading.push_back(-1), residual.push_back(0.0);
+      row_sigma.push_back(0.0), row_component.push_back(-1);
     }
   }
   Eigen::MatrixXd design(rows.size(), u);
@@ -102,6 +111,9 @@ Dense DenseRedundancy(const Network& network, const NetworkResult& result) {
   const Eigen::MatrixXd& n_inv = out.n_inv;
   out.reading_redundancy.assign(network.observations.size(), NAN);
   out.reading_w.assign(network.observations.size(), 0.0);
+  out.mdb_arcsec.assign(network.observations.size(), 0.0);
+  out.mdb_range.assign(network.observations.size(), NAN);
+  out.bnr.assign(network.observations.size(), 0.0);
   for (size_t r = 0; r < rows.size(); ++r) {
     const double red = 1.0 - rows[r].dot(n_inv * rows[r]);
     out.sum_redundancy += red;
@@ -111,6 +123,13 @@ Dense DenseRedundancy(const Network& network, const NetworkResult& result) {
     double& w = out.reading_w[row_reading[r]];
     const double wr = residual[r] / std::sqrt(red);
     if (std::abs(wr) > std::abs(w)) w = wr;
+    const int i = row_reading[r];
+    const double mdb = delta0 / std::sqrt(red) * row_sigma[r];
+    if (row_component[r] == 2)
+      out.mdb_range[i] = mdb;
+    else
+      out.mdb_arcsec[i] = std::max(out.mdb_arcsec[i], mdb);
+    out.bnr[i] = std::max(out.bnr[i], delta0 * std::sqrt((1.0 - red) / red));
   }
   return out;
 }
@@ -158,6 +177,14 @@ TEST(NetworkOutliers, RedundancyNumbersAndWTestsAreThoseOfTheDenseProblem) {
       EXPECT_NEAR(r.readings[i].redundancy, dense.reading_redundancy[i], 1e-4) << i;
       EXPECT_NEAR(r.readings[i].w, dense.reading_w[i], 1e-3 * (1.0 + std::abs(r.readings[i].w)))
           << i;
+      // Their reliability, calibrate's (reliability.cc): MDB and bias-to-noise ratio.
+      EXPECT_NEAR(r.readings[i].mdb_arcsec, dense.mdb_arcsec[i], 1e-3 * dense.mdb_arcsec[i]) << i;
+      EXPECT_NEAR(r.readings[i].bnr, dense.bnr[i], 1e-3 * dense.bnr[i]) << i;
+      if (std::isnan(dense.mdb_range[i])) {
+        EXPECT_TRUE(std::isnan(r.readings[i].mdb_range)) << i;
+      } else {
+        EXPECT_NEAR(r.readings[i].mdb_range, dense.mdb_range[i], 1e-3 * dense.mdb_range[i]) << i;
+      }
     }
   }
 }

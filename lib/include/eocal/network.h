@@ -133,13 +133,17 @@ struct NetworkTargetResult {
 // components (in sigmas).
 // Baarda's w-test of the final least-squares fit (the component of largest |w|) and the smallest
 // redundancy number of its components, NaN when not computed (a reading out of the fit, or a
-// robust fit without the refit); the one outlier verdict (NetworkOptions); masked: weight 0.
+// robust fit without the refit), with its reliability as calibrate's (residuals.h): the minimal
+// detectable bias of its angles (the larger, arcsec on the sky) and of its range (length unit)
+// at NetworkOptions::test_power, and its bias-to-noise ratio; the one outlier verdict
+// (NetworkOptions); masked: weight 0.
 struct NetworkReadingResidual {
   double az_arcsec = 0.0, el_arcsec = 0.0;
   double range = std::nan("");
   double whitened_rms = 0.0;
   double w = std::nan("");
   double redundancy = std::nan("");
+  double mdb_arcsec = std::nan(""), mdb_range = std::nan(""), bnr = std::nan("");
   bool outlier = false;
   bool in_fit = false;  // in the final fit (an outlier out of it, or kept)
   bool masked = false;

@@ -61,8 +61,9 @@ std::string FormatNetworkTrackersCsv(const Network& network);
 std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult& result);
 
 // Each reading's residual (NetworkResult::readings): tracker, id, az_residual_arcsec,
-// el_residual_arcsec, range_residual_m (empty without a range), whitened_rms, in the
-// observations' order; a masked reading's residuals are empty.
+// el_residual_arcsec, range_residual_m (empty without a range), whitened_rms, w, redundancy,
+// outlier, in_fit, mdb_arcsec, mdb_range_m, bnr (empty when not tested), in the observations'
+// order; a masked reading's residuals are empty.
 std::string FormatReadingResidualsCsv(const Network& network, const NetworkResult& result);
 
 // Everything: the solve, the global test, each tracker's calibration and the trackers' joint

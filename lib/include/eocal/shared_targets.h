@@ -25,7 +25,7 @@ namespace eocal {
 
 // The calibrate options (calibrate_options.h names) that act on a survey with a targets file:
 // method (ceres only), loss, loss_scale_arcsec, sigma_arcsec, sigma_range_m, use_ranges, refit,
-// max_iterations, threads, residuals and w_test_alpha.
+// max_iterations, threads, residuals, w_test_alpha and test_power.
 const std::vector<std::string>& SharedTargetsOptionNames();
 
 // The first option of `given` (names) that takes no effect with a targets file (one not in
@@ -39,7 +39,8 @@ std::optional<InertOption> FindOptionInertWithTargets(const CalibrateOptions& op
 NetworkTracker SurveyTracker(const CalibrateOptions& options, AzimuthConvention convention);
 
 // The network options of calibrate's: the loss and its scale (loss_scale_arcsec in sigmas of the
-// angles, 0: 3), the iterations, threads and the outlier verdict's refit and w_test_alpha.
+// angles, 0: 3), the iterations, threads and the outlier verdict's refit, w_test_alpha and
+// test_power (of the readings' MDB).
 NetworkOptions NetworkOptionsOf(const CalibrateOptions& options);
 
 struct SharedTargetsCalibration {

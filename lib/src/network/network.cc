@@ -195,6 +195,7 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
   const internal::NetworkFit fit = internal::RefitWithoutOutliers(
       network, options, layout, observations, &theta, &targets, &memory, &result);
   const auto t_solve = std::chrono::steady_clock::now();
+  result.w_test = fit.w_test;  // the tests' critical value and delta0
   internal::NetworkCovariance(network, options, fit.layout, internal::TestsFinalFit(options),
                               observations, theta, targets, &memory, &result);
   internal::JudgeReadings(network, options, fit, &result);

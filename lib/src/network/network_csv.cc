@@ -464,13 +464,13 @@ std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult
 std::string FormatReadingResidualsCsv(const Network& network, const NetworkResult& result) {
   std::string out =
       "tracker,id,az_residual_arcsec,el_residual_arcsec,range_residual_m,whitened_rms,w,"
-      "redundancy,outlier,in_fit\n";
+      "redundancy,outlier,in_fit,mdb_arcsec,mdb_range_m,bnr\n";
   for (size_t i = 0; i < network.observations.size(); ++i) {
     const NetworkObservation& o = network.observations[i];
     out += network.trackers[o.tracker].name + "," + network.targets[o.target].id;
     const NetworkReadingResidual& r = result.readings[i];
     if (r.masked) {
-      out += ",,,,,,,0,0\n";
+      out += ",,,,,,,0,0,,,\n";
       continue;
     }
     out += Row(",%.4f,%.4f,", r.az_arcsec, r.el_arcsec);
@@ -480,7 +480,13 @@ std::string FormatReadingResidualsCsv(const Network& network, const NetworkResul
       out += Row("%.4f,%.4f", r.w, r.redundancy);
     else
       out += ",";
-    out += Row(",%d,%d\n", r.outlier ? 1 : 0, r.in_fit ? 1 : 0);
+    out += Row(",%d,%d,", r.outlier ? 1 : 0, r.in_fit ? 1 : 0);
+    if (std::isfinite(r.mdb_arcsec)) out += Row("%.4f", r.mdb_arcsec);
+    out += ",";
+    if (std::isfinite(r.mdb_range)) out += Row("%.6f", r.mdb_range);
+    out += ",";
+    if (std::isfinite(r.bnr)) out += Row("%.4f", r.bnr);
+    out += "\n";
   }
   return out;
 }

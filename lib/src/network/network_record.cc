@@ -30,6 +30,9 @@ void TrackerResiduals(const Network& network, const NetworkResult& result, int k
     r.masked = n.masked;
     r.w = n.w;
     r.redundancy = n.redundancy;
+    r.mdb_arcsec = n.mdb_arcsec;
+    r.mdb_range = n.mdb_range;
+    r.bnr = n.bnr;
     if (n.in_fit && !n.masked) {
       sum_az += r.az_deg * r.az_deg;
       sum_el += r.el_deg * r.el_deg;
@@ -67,8 +70,7 @@ RefineSummary TrackerSummary(const Network& network, const NetworkResult& result
   s.w_test = result.w_test;
   s.outlier_threshold = result.w_test.critical_value;
   s.robust_scale = std::isfinite(result.robust_scale) ? result.robust_scale : 1.0;
-  s.min_redundancy = NAN;
-  s.max_mdb_arcsec = s.max_bnr = NAN;
+  s.min_redundancy = s.max_mdb_arcsec = s.max_bnr = NAN;
   s.max_parameter_effect.fill(NAN);
   s.population_sd_arcsec = NAN;
   for (size_t i = 0; i < network.observations.size(); ++i) {
@@ -78,9 +80,10 @@ RefineSummary TrackerSummary(const Network& network, const NetworkResult& result
     s.num_outliers += r.outlier;
     s.num_outliers_kept += r.outlier && r.in_fit;
     if (std::abs(r.w) > result.w_test.critical_value) ++s.num_beyond_critical;
-    if (std::isfinite(r.redundancy))
-      s.min_redundancy =
-          std::isnan(s.min_redundancy) ? r.redundancy : std::min(s.min_redundancy, r.redundancy);
+    // The extremes over the tested readings (NaN: none tested); fmin and fmax skip a NaN.
+    s.min_redundancy = std::fmin(s.min_redundancy, r.redundancy);
+    s.max_mdb_arcsec = std::fmax(s.max_mdb_arcsec, r.mdb_arcsec);
+    s.max_bnr = std::fmax(s.max_bnr, r.bnr);
   }
   s.residuals_look_non_normal = result.residuals_look_non_normal;
   s.warnings = result.warnings;

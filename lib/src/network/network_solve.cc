@@ -186,9 +186,11 @@ struct TargetAndTrackers {
 
 // Reading i's redundancy numbers and w-tests from its whitened rows a = (jt, jx): with
 // B = jx L^-T, a C a^T = jt C_kk jt^T - 2 jt (Y C)_k^T B^T + B (I + Y C Y^T) B^T. The component
-// of largest |w| = e / sqrt(r) and the smallest r go to *out.
+// of largest |w| = e / sqrt(r) and the smallest r go to *out, with its reliability as
+// calibrate's (reliability.cc): the MDB of its angles (the larger, arcsec on the sky) and range,
+// delta0 / sqrt(r) unwhitened by `o`'s scales, and the bias-to-noise ratio delta0 sqrt((1-r)/r).
 void TestReading(const ReadingRows& rr, int k, const TargetAndTrackers& cov,
-                 NetworkReadingResidual* out) {
+                 const PointingObservation& o, double delta0, NetworkReadingResidual* out) {
   const Eigen::Map<const Eigen::Matrix<double, 3, 7, Eigen::RowMajor>> jt(&rr.jt[0][0]);
   const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> jx(&rr.jx[0][0]);
   Eigen::Matrix3d q = jt * cov.c->block<7, 7>(7 * k, 7 * k) * jt.transpose();
@@ -198,15 +200,25 @@ void TestReading(const ReadingRows& rr, int k, const TargetAndTrackers& cov,
     const Eigen::Matrix3d cross = jt * cov.yc.middleCols<7>(7 * k).transpose() * bt;
     q += bt.transpose() * cov.inner * bt - cross - cross.transpose();
   }
-  double best = 0.0, smallest = 1.0;
+  double best = 0.0, smallest = 1.0, mdb_angle = 0.0, bnr = 0.0;
   for (int a = 0; a < rr.rows; ++a) {
     const double red = std::clamp(1.0 - q(a, a), 0.0, 1.0);
     const double w = red > 1e-12 ? rr.r[a] / std::sqrt(red) : 0.0;
     if (std::abs(w) >= std::abs(best)) best = w;
     smallest = std::min(smallest, red);
+    const double mdb_sigmas = red > 1e-12 ? delta0 / std::sqrt(red) : INFINITY;
+    bnr = std::max(bnr, red > 1e-12 ? delta0 * std::sqrt((1.0 - red) / red) : INFINITY);
+    if (a == 2) {
+      out->mdb_range = mdb_sigmas / o.range_scale;
+    } else {
+      const double scale = a == 1 ? o.angle_scale * o.el_ratio : o.angle_scale;
+      mdb_angle = std::max(mdb_angle, mdb_sigmas / scale * kArcsecPerRad);
+    }
   }
   out->w = best;
   out->redundancy = smallest;
+  out->mdb_arcsec = mdb_angle;
+  out->bnr = bnr;
 }
 
 // The w-tests of target j's readings in the fit.
@@ -218,7 +230,7 @@ void TestReadings(const SchurProblem& p, const std::vector<TrackerFrame>& frames
     ReadingRows rr;
     LineariseReading(frames[k], p.reading(i), targets[j].position, &rr, true);
     rr.PadToThreeRows();
-    TestReading(rr, k, cov, &result->readings[i]);
+    TestReading(rr, k, cov, p.reading(i), result->w_test.delta0, &result->readings[i]);
   }
 }
 

@@ -9,9 +9,9 @@ namespace eocal {
 
 const std::vector<std::string>& SharedTargetsOptionNames() {
   static const std::vector<std::string> names = {
-      "method",      "loss",  "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m",
-      "use_ranges",  "refit", "max_iterations",    "threads",      "residuals",
-      "w_test_alpha"};
+      "method",       "loss",      "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m",
+      "use_ranges",   "refit",     "max_iterations",    "threads",      "residuals",
+      "w_test_alpha", "test_power"};
   return names;
 }
 
@@ -59,6 +59,7 @@ NetworkOptions NetworkOptionsOf(const CalibrateOptions& options) {
   n.num_threads = r.num_threads;
   n.global_test_alpha = r.global_test_alpha;
   n.w_test_alpha = r.w_test_alpha;
+  n.test_power = r.test_power;
   n.refit_without_outliers = r.refit_without_outliers && r.loss != LossType::kNone;
   return n;
 }

@@ -270,6 +270,20 @@ void PrintCrossValidation(const eocal::CrossValidationResult& cv) {
                cv.predicted_azimuth_arcsec, cv.predicted_elevation_arcsec);
 }
 
+// The calibration JSON (--output) and the residuals CSV (--residuals_output), streamed; with
+// --residuals_output (or --residuals=false) the JSON has no residuals.
+void StageRecord(const eocal::CalibrationRecord& record, eocal::OutputFiles* outputs) {
+  const bool residuals_in_json = FLAGS_residuals && FLAGS_residuals_output.empty();
+  if (!FLAGS_output.empty())
+    outputs->StageStream("--output", [&](const eocal::OutputFiles::Writer& write) {
+      eocal::StreamCalibrationJson(record, write, residuals_in_json, ThreadsFromFlags());
+    });
+  if (!FLAGS_residuals_output.empty())
+    outputs->StageStream("--residuals_output", [&](const eocal::OutputFiles::Writer& write) {
+      eocal::StreamResidualsCsv(record, write, ThreadsFromFlags());
+    });
+}
+
 // --targets: every flag given takes effect with a targets file, or is a usage error.
 void CheckFlagsTakeEffectWithTargets(const eocal::CalibrateOptions& options) {
   if (const std::optional<eocal::InertOption> inert =
@@ -330,15 +344,7 @@ int RunCalibrateWithTargets(eocal::CalibrateOptions options) {
   const eocal::ObservationSet adjusted = eocal::TrackerObservations(survey, c.result, 0);
   PrintResidualsTable(record, adjusted, FLAGS_residuals_table);
   std::fflush(Messages());
-  const bool residuals_in_json = FLAGS_residuals && FLAGS_residuals_output.empty();
-  if (!FLAGS_output.empty())
-    outputs.StageStream("--output", [&](const eocal::OutputFiles::Writer& write) {
-      eocal::StreamCalibrationJson(record, write, residuals_in_json, ThreadsFromFlags());
-    });
-  if (!FLAGS_residuals_output.empty())
-    outputs.StageStream("--residuals_output", [&](const eocal::OutputFiles::Writer& write) {
-      eocal::StreamResidualsCsv(record, write, ThreadsFromFlags());
-    });
+  StageRecord(record, &outputs);
   if (!FLAGS_targets_output.empty())
     outputs.Stage("--targets_output", eocal::FormatAdjustedTargetsCsv(survey, c.result));
   if (!FLAGS_report.empty()) {
@@ -411,18 +417,8 @@ int RunCalibrate() {
   if (record.cross_validation) PrintCrossValidation(*record.cross_validation);
   if (record.term_selection) PrintTermSelection(*record.term_selection);
   std::fflush(Messages());
-  // The JSON and the residuals CSV are streamed; with --residuals_output (or --residuals=false)
-  // the JSON has no residuals.
   const auto write_start = std::chrono::steady_clock::now();
-  const bool residuals_in_json = FLAGS_residuals && FLAGS_residuals_output.empty();
-  if (!FLAGS_output.empty())
-    outputs.StageStream("--output", [&](const eocal::OutputFiles::Writer& write) {
-      eocal::StreamCalibrationJson(record, write, residuals_in_json, ThreadsFromFlags());
-    });
-  if (!FLAGS_residuals_output.empty())
-    outputs.StageStream("--residuals_output", [&](const eocal::OutputFiles::Writer& write) {
-      eocal::StreamResidualsCsv(record, write, ThreadsFromFlags());
-    });
+  StageRecord(record, &outputs);
   if (!FLAGS_tpoint_output.empty()) outputs.Stage("--tpoint_output", TermListOf(record));
   if (!FLAGS_report.empty()) outputs.Stage("--report", ReportOf(options, set, record));
   outputs.Commit();

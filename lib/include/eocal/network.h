@@ -186,9 +186,10 @@ struct NetworkResult {
 // observations of known targets (its initial guess and datum); an observation out of range.
 NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& options);
 
-// Why the network's result is not one to use (empty when it is): not converged, or under the
-// loss 'none' pulled by blunders (NetworkResult::residuals_look_non_normal). Every tracker's
-// record says so (TrackerRecord()), and `eocal adjust` exits 4.
+// Why the network's result is not one to use (empty when it is): not converged, under the loss
+// 'none' pulled by blunders (NetworkResult::residuals_look_non_normal), or its residuals more
+// than RefineSummary::kMaxUsableSigma0 times the a priori sigmas (calibrate's rule). Every
+// tracker's record says so (TrackerRecord()), and `eocal adjust` exits 4.
 std::vector<std::string> NetworkUnusableReasons(const NetworkResult& result);
 
 // The record of tracker k's result in the calibrate JSON schema (calibration_json.h), so that

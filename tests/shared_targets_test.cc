@@ -10,6 +10,7 @@
 #include "eocal/angles.h"
 #include "eocal/calibrate.h"
 #include "eocal/error.h"
+#include "eocal/geodetic.h"
 #include "eocal/network_csv.h"
 
 namespace eocal {
@@ -169,6 +170,27 @@ TEST(SharedTargets, NetworkOptionsAreCalibratesInTheirUnits) {
 }
 
 NetworkCsv Csv(const char* name, const char* text) { return {name, text}; }
+
+// WGS84 targets with the station: in its East-North-Up; the station with local targets is an
+// error (it would take no effect).
+TEST(SharedTargets, TheStationPlacesWgsTargetsAndIsAnErrorOtherwise) {
+  const NetworkTracker tracker =
+      SurveyTracker(CalibrateOptions(), AzimuthConvention::kNorthClockwise);
+  const NetworkCsv readings = Csv("r.csv", "id,gimbal_az_deg,gimbal_el_deg\nA,10,1\n");
+  const GeodeticPosition station{45.0, 7.0, 300.0};
+  const Network wgs = ReadSurveyWithTargets(
+      readings, Csv("t.csv", "id,lat_deg,lon_deg,h_m,sigma_m\nA,45,7,310,0.02\n"), tracker,
+      station);
+  EXPECT_NEAR((wgs.targets[0].surveyed_in_site - Eigen::Vector3d(0, 0, 10)).norm(), 0.0, 1e-6);
+  try {
+    ReadSurveyWithTargets(readings, Csv("t.csv", "id,e_m,n_m,u_m\nA,100,500,10\n"), tracker,
+                          station);
+    ADD_FAILURE() << "a station that takes no effect was taken";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("t.csv: the station takes no effect"), std::string::npos)
+        << e.what();
+  }
+}
 
 TEST(SharedTargets, ReadingsNameOneTrackerAndTargetsOfTheFile) {
   const NetworkTracker tracker =

@@ -191,7 +191,9 @@ void TargetSigmas(const Table& t, NetworkTarget* x) {
            "give both sigmas (or both 0 for an exact target); leave them empty for an unknown one");
 }
 
-std::vector<NetworkTarget> ReadTargets(NetworkCsv input, const LocalGeodeticFrame* site) {
+// The targets; *geodetic (when not null): whether their positions are lat_deg, lon_deg, h_m.
+std::vector<NetworkTarget> ReadTargets(NetworkCsv input, const LocalGeodeticFrame* site,
+                                       bool* geodetic = nullptr) {
   Table t(
       std::move(input),
       {"id", "e_m", "n_m", "u_m", "sigma_m", "lat_deg", "lon_deg", "h_m", "sigma_h_m", "sigma_v_m"},
@@ -200,6 +202,7 @@ std::vector<NetworkTarget> ReadTargets(NetworkCsv input, const LocalGeodeticFram
       "with --site)");
   std::vector<NetworkTarget> targets;
   std::set<std::string> ids;
+  if (geodetic != nullptr) *geodetic = t.Has("lat_deg") || t.Has("lon_deg") || t.Has("h_m");
   if (t.Has("sigma_m") && (t.Has("sigma_h_m") || t.Has("sigma_v_m")))
     t.FailHeader(t.Has("sigma_h_m") ? "sigma_h_m" : "sigma_v_m",
                  "both sigma_m and sigma_h_m,sigma_v_m columns",
@@ -314,7 +317,15 @@ Network ReadSurveyWithTargets(NetworkCsv readings, NetworkCsv targets,
   network.trackers = {tracker};
   network.trackers[0].nominal_in_site = Eigen::Vector3d::Zero();
   network.trackers[0].local_from_site = Eigen::Matrix3d::Identity();
-  network.targets = ReadTargets(std::move(targets), frame ? &*frame : nullptr);
+  const std::string targets_name = targets.name;
+  bool geodetic = false;
+  network.targets = ReadTargets(std::move(targets), frame ? &*frame : nullptr, &geodetic);
+  // The station places WGS84 targets in the local frame; it takes no effect on local ones.
+  if (station && !geodetic)
+    throw Error(targets_name +
+                    ": the station takes no effect: the targets are in e_m, n_m, u_m "
+                    "(the survey's local frame)",
+                "drop the station, or give the targets as lat_deg, lon_deg, h_m");
   ReadObservationsInto(std::move(readings), &network, true);
   return network;
 }

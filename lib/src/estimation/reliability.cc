@@ -54,25 +54,15 @@ Eigen::MatrixXd AmbientToTangent(const Tangent& tangent, const double* plus, int
 
 }  // namespace
 
-namespace {
+// ComponentTests::WorstComponent() and Reliability() (reliability.h): shared with the network's
+// tests (network_solve.cc).
+int ComponentTests::WorstComponent() const {
+  int worst = 0;
+  for (int k = 1; k < rows; ++k)
+    if (std::abs(w[k]) > std::abs(w[worst])) worst = k;
+  return worst;
+}
 
-// The tests of one observation's residual components.
-struct ComponentTests {
-  double w[3] = {NAN, NAN, NAN};                // az, el, range components
-  double redundancy[3] = {NAN, NAN, NAN};       // in [0, 1]
-  double sqrt_redundancy[3] = {NAN, NAN, NAN};  // its square root, taken once
-  int rows = 0;
-
-  int WorstComponent() const {  // the component of largest |w|
-    int worst = 0;
-    for (int k = 1; k < rows; ++k)
-      if (std::abs(w[k]) > std::abs(w[worst])) worst = k;
-    return worst;
-  }
-};
-
-// One observation's MDB of its angles (arcsec on the sky, the larger), of its range (length
-// unit; NaN without), its bias-to-noise ratio and smallest redundancy number.
 void Reliability(const ComponentTests& t, const PointingObservation& o, double delta0,
                  double* mdb_angle, double* mdb_range, double* bnr, double* r_min) {
   *mdb_angle = 0.0, *mdb_range = NAN, *bnr = 0.0, *r_min = 1.0;
@@ -89,6 +79,8 @@ void Reliability(const ComponentTests& t, const PointingObservation& o, double d
     }
   }
 }
+
+namespace {
 
 void Merge(const TestExtremes& a, TestExtremes* into) {
   if (a.worst >= 0 && (into->worst < 0 || a.worst_abs_w > into->worst_abs_w))

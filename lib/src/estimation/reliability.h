@@ -30,6 +30,22 @@ struct ObservationTest {
   double bnr = NAN;         // its largest bias-to-noise ratio
 };
 
+// The tests of one observation's residual components (at most 3: az, el, range).
+struct ComponentTests {
+  double w[3] = {NAN, NAN, NAN};                // az, el, range components
+  double redundancy[3] = {NAN, NAN, NAN};       // in [0, 1]
+  double sqrt_redundancy[3] = {NAN, NAN, NAN};  // its square root, taken once
+  int rows = 0;
+
+  int WorstComponent() const;  // the component of largest |w|
+};
+
+// One observation's MDB of its angles (arcsec on the sky, the larger), of its range (length
+// unit; NaN without), its bias-to-noise ratio and smallest redundancy number, from its
+// components' redundancy numbers, `o`'s whitening scales and delta0 (WTestCritical).
+void Reliability(const ComponentTests& t, const PointingObservation& o, double delta0,
+                 double* mdb_angle, double* mdb_range, double* bnr, double* r_min);
+
 // The extremes of the tests over the fit (what the summary and data snooping need).
 struct TestExtremes {
   int worst = -1;  // the observation of largest |w|

@@ -13,6 +13,7 @@
 
 #include "base/parallel.h"
 #include "eocal/angles.h"
+#include "estimation/reliability.h"
 #include "network/network_internal.h"
 #include "network/network_schur.h"
 
@@ -186,9 +187,8 @@ struct TargetAndTrackers {
 
 // Reading i's redundancy numbers and w-tests from its whitened rows a = (jt, jx): with
 // B = jx L^-T, a C a^T = jt C_kk jt^T - 2 jt (Y C)_k^T B^T + B (I + Y C Y^T) B^T. The component
-// of largest |w| = e / sqrt(r) and the smallest r go to *out, with its reliability as
-// calibrate's (reliability.cc): the MDB of its angles (the larger, arcsec on the sky) and range,
-// delta0 / sqrt(r) unwhitened by `o`'s scales, and the bias-to-noise ratio delta0 sqrt((1-r)/r).
+// of largest |w| = e / sqrt(r) and the smallest r go to *out, with its reliability by
+// calibrate's Reliability() (reliability.h): MDB of the angles and range, bias-to-noise ratio.
 void TestReading(const ReadingRows& rr, int k, const TargetAndTrackers& cov,
                  const PointingObservation& o, double delta0, NetworkReadingResidual* out) {
   const Eigen::Map<const Eigen::Matrix<double, 3, 7, Eigen::RowMajor>> jt(&rr.jt[0][0]);
@@ -200,25 +200,17 @@ void TestReading(const ReadingRows& rr, int k, const TargetAndTrackers& cov,
     const Eigen::Matrix3d cross = jt * cov.yc.middleCols<7>(7 * k).transpose() * bt;
     q += bt.transpose() * cov.inner * bt - cross - cross.transpose();
   }
-  double best = 0.0, smallest = 1.0, mdb_angle = 0.0, bnr = 0.0;
+  ComponentTests t;
+  t.rows = rr.rows;
+  double best = 0.0;
   for (int a = 0; a < rr.rows; ++a) {
     const double red = std::clamp(1.0 - q(a, a), 0.0, 1.0);
-    const double w = red > 1e-12 ? rr.r[a] / std::sqrt(red) : 0.0;
+    t.redundancy[a] = red, t.sqrt_redundancy[a] = std::sqrt(red);
+    const double w = red > 1e-12 ? rr.r[a] / t.sqrt_redundancy[a] : 0.0;
     if (std::abs(w) >= std::abs(best)) best = w;
-    smallest = std::min(smallest, red);
-    const double mdb_sigmas = red > 1e-12 ? delta0 / std::sqrt(red) : INFINITY;
-    bnr = std::max(bnr, red > 1e-12 ? delta0 * std::sqrt((1.0 - red) / red) : INFINITY);
-    if (a == 2) {
-      out->mdb_range = mdb_sigmas / o.range_scale;
-    } else {
-      const double scale = a == 1 ? o.angle_scale * o.el_ratio : o.angle_scale;
-      mdb_angle = std::max(mdb_angle, mdb_sigmas / scale * kArcsecPerRad);
-    }
   }
   out->w = best;
-  out->redundancy = smallest;
-  out->mdb_arcsec = mdb_angle;
-  out->bnr = bnr;
+  Reliability(t, o, delta0, &out->mdb_arcsec, &out->mdb_range, &out->bnr, &out->redundancy);
 }
 
 // The w-tests of target j's readings in the fit.

@@ -341,7 +341,11 @@ int RunCalibrateWithTargets(eocal::CalibrateOptions options) {
   PrintVerdict(record);
   PrintRecord(record);
   PrintTargetsVerdict(c.result);
-  const eocal::ObservationSet adjusted = eocal::TrackerObservations(survey, c.result, 0);
+  // The readings with the adjusted targets as references, for the table and the report only
+  // (the record has its residuals).
+  const bool needs_adjusted = FLAGS_residuals_table > 0 || !FLAGS_report.empty();
+  const eocal::ObservationSet adjusted =
+      needs_adjusted ? eocal::TrackerObservations(survey, c.result, 0) : eocal::ObservationSet();
   PrintResidualsTable(record, adjusted, FLAGS_residuals_table);
   std::fflush(Messages());
   StageRecord(record, &outputs);

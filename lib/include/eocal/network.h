@@ -1,6 +1,7 @@
 // The network adjustment (docs/bundle.md): several trackers and the targets they look at in one
 // least-squares problem. Each tracker has the 7 parameters of the rigid model (conventions.md) in
-// its own local frame, the site frame shifted to its nominal position; each target is a
+// its own local frame, the site frame shifted to its nominal position, and the axis and range
+// terms it lists (CA NPAE TF TX RC RS, axis_terms.h); each target is a
 // parameter block of 3 (site frame), with its survey position and sigma as a prior (a known
 // target), or free (an unknown target, solved from the trackers that see it). The target blocks
 // are eliminated by the Schur complement (Ceres' SPARSE_SCHUR, targets in the first elimination
@@ -39,7 +40,22 @@ struct NetworkTracker {
   AzimuthConvention convention = AzimuthConvention::kNorthClockwise;
   double sigma_arcsec = 2.0;   // a gimbal angle reading, on the sky
   double sigma_range = 0.005;  // a laser range (length unit)
+  // The axis and range terms fitted with its 7 parameters (CA NPAE TF TX RC RS; the axis terms
+  // north_cw only), each from 0; the terms it does not list are 0. First-order terms are not
+  // terms of a network (ReadNetwork() and AdjustNetwork() refuse them).
+  TermSet terms;
 };
+
+// The number of tracker parameters: its 7, then its terms in Term order (CA ... RS), the order of
+// its block in NetworkResult::tracker_covariance and NetworkCalibration::tracker_covariance.
+int NumTrackerParameters(const NetworkTracker& tracker);
+// The tracker's terms in Term order (its block's order after the 7 parameters).
+std::vector<int> TrackerTermIds(const NetworkTracker& tracker);
+// The offset of tracker k's block in the trackers' joint covariance.
+int TrackerParameterOffset(const std::vector<NetworkTracker>& trackers, int k);
+// Why `terms` cannot be a network tracker's with `convention` (empty: they can): a first-order
+// term, or an axis term with the x_ccw convention.
+std::string NetworkTermsProblem(const TermSet& terms, AzimuthConvention convention);
 
 struct NetworkTarget {
   std::string id;
@@ -103,10 +119,14 @@ struct NetworkOptions {
 };
 
 struct NetworkTrackerResult {
-  Calibration calibration;  // in the tracker's local frame
+  Calibration calibration;  // in the tracker's local frame, with its terms' values
   // Marginal over the targets, in ParameterIndex units (deg, length unit), scaled by the
   // variance factor as the single-tracker refinement's is.
   ParameterMatrix covariance = ParameterMatrix::Zero();
+  // Of the 7 parameters then the tracker's terms (NumTrackerParameters(); the terms in their
+  // units: arcsec, length unit, ppm); the terms' values and sigmas in Term order.
+  Eigen::MatrixXd covariance_with_terms;
+  std::vector<TermEstimate> terms;
   int num_observations = 0;
   double sky_rms_arcsec = 0.0;
 };
@@ -154,7 +174,8 @@ struct NetworkResult {
   std::vector<NetworkReadingResidual> readings;  // one per observation (masked: zeros)
   std::vector<NetworkTargetResult> targets;
   LossType loss = LossType::kNone;  // the options' (the classification's, before the refit)
-  // The trackers' joint covariance, 7 per tracker in their order, marginal over the targets.
+  // The trackers' joint covariance, NumTrackerParameters() per tracker in their order (7 each
+  // without terms), marginal over the targets.
   Eigen::MatrixXd tracker_covariance;
   int num_residuals = 0;
   int redundancy = 0;
@@ -210,7 +231,8 @@ ObservationSet TrackerObservations(const Network& network, const NetworkResult& 
 struct NetworkCalibration {
   std::vector<NetworkTracker> trackers;
   std::vector<Calibration> calibrations;
-  Eigen::MatrixXd tracker_covariance;  // 7 per tracker, ParameterIndex order and units
+  // NumTrackerParameters() per tracker: ParameterIndex order and units, then its terms'.
+  Eigen::MatrixXd tracker_covariance;
   std::string length_unit = "m";
   // The index of the tracker named `name`, or -1.
   int TrackerIndex(const std::string& name) const;

@@ -40,15 +40,30 @@ PointingObservation SolverObservation(const Network& network, const NetworkObser
                             o.gimbal_range, o.weight);
 }
 
-Calibration CalibrationOf(const Eigen::Matrix<double, 7, 1>& theta, AzimuthConvention convention) {
-  return Calibration::FromParameters({theta[0], theta[1], theta[2]}, theta.segment<3>(3), theta[6],
-                                     convention);
+Calibration CalibrationOf(const TrackerTheta& theta, AzimuthConvention convention) {
+  Calibration c = Calibration::FromParameters({theta[0], theta[1], theta[2]}, theta.segment<3>(3),
+                                              theta[6], convention);
+  for (int t = 0; t < kNumTerms; ++t) c.SetTermValue(t, theta[kNumParameters + t]);
+  return c;
+}
+
+TrackerTheta ThetaOf(const Calibration& calibration) {
+  TrackerTheta theta;
+  theta.head<kNumParameters>() = calibration.ParameterVector();
+  for (int t = 0; t < kNumTerms; ++t) theta[kNumParameters + t] = calibration.TermValue(t);
+  return theta;
+}
+
+int TrackerBlockSize(const Network& network) {
+  for (const NetworkTracker& t : network.trackers)
+    if (!t.terms.empty()) return kMaxTrackerParameters;
+  return kNumParameters;
 }
 
 void SolveNetworkWith(const Network& network, const NetworkOptions& options,
                       const NetworkLayout& layout,
                       const std::vector<PointingObservation>& observations,
-                      std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                      std::vector<TrackerTheta>* theta,
                       std::vector<TargetBlock>* targets, SolveMemory* memory, NetworkResult* result,
                       double step_tolerance) {
   if (options.solver == NetworkOptions::Solver::kCeres)
@@ -60,10 +75,39 @@ void SolveNetworkWith(const Network& network, const NetworkOptions& options,
 
 }  // namespace internal
 
+int NumTrackerParameters(const NetworkTracker& tracker) {
+  return kNumParameters + tracker.terms.size();
+}
+
+std::vector<int> TrackerTermIds(const NetworkTracker& tracker) {
+  std::vector<int> ids;
+  for (int t = 0; t < kNumTerms; ++t)
+    if (tracker.terms.Contains(t)) ids.push_back(t);
+  return ids;
+}
+
+int TrackerParameterOffset(const std::vector<NetworkTracker>& trackers, int k) {
+  int offset = 0;
+  for (int i = 0; i < k; ++i) offset += NumTrackerParameters(trackers[i]);
+  return offset;
+}
+
+std::string NetworkTermsProblem(const TermSet& terms, AzimuthConvention convention) {
+  for (int t : terms) {
+    if (IsFirstOrderTerm(t))
+      return std::string("the first-order term ") + TermName(t) +
+             " is not a term of a network (its rigorous terms are CA NPAE TF TX RC RS)";
+    if (t < kNumAxisTerms && convention != AzimuthConvention::kNorthClockwise)
+      return std::string("the axis term ") + TermName(t) +
+             " is defined for the north_cw convention only";
+  }
+  return "";
+}
+
 namespace {
 
 using internal::TargetBlock;
-using Theta = Eigen::Matrix<double, 7, 1>;
+using Theta = internal::TrackerTheta;
 
 // An unknown target's first position (internal::InitialPoint()) from its observations, with
 // the trackers' initial calibrations.
@@ -126,7 +170,7 @@ InitialTrackers RefineEachTracker(const Network& network, const NetworkOptions& 
                       "': no initial calibration from its known targets: " + reasons.front(),
                   "give it at least 3 well-spread known targets, and a priori sigmas that are "
                   "the readings'");
-    out.theta.push_back(result.calibration.ParameterVector());
+    out.theta.push_back(internal::ThetaOf(result.calibration));  // its terms from 0
     for (size_t i = 0; i < result.residuals.size(); ++i)
       out.outlier[index[k][i]] = result.residuals[i].outlier;
   }

@@ -2,6 +2,7 @@
 #include "eocal/network_csv.h"
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cstdarg>
 #include <cstdio>
 #include <filesystem>
@@ -146,6 +147,29 @@ Eigen::Matrix3d LocalFromSite(const LocalGeodeticFrame& site, const Eigen::Vecto
   return svd.matrixU() * svd.matrixV().transpose();  // the nearest rotation (rounding)
 }
 
+// The tracker's `terms` column: a term list as calibrate's --terms (CA NPAE TF TX RC RS here,
+// separated by commas or spaces; a comma needs the field quoted).
+void TrackerTerms(Table* t, NetworkTracker* k) {
+  // Spaces separate names as commas do ("CA NPAE RC", "CA, NPAE").
+  std::string list = t->Text("terms");
+  std::replace(list.begin(), list.end(), '\t', ' ');
+  std::replace(list.begin(), list.end(), ',', ' ');
+  std::string names;
+  for (size_t start = 0; start < list.size();) {
+    const size_t end = std::min(list.find(' ', start), list.size());
+    if (end > start) names += (names.empty() ? "" : ",") + list.substr(start, end - start);
+    start = end + 1;
+  }
+  list = names;
+  std::string error;
+  if (!ParseTermList(list, &k->terms, &error))
+    t->Fail("terms", error.c_str(), "list terms as --terms does: CA NPAE TF TX RC RS");
+  const std::string problem = NetworkTermsProblem(k->terms, k->convention);
+  if (!problem.empty())
+    t->Fail("terms", problem.c_str(),
+            "fit the rigorous terms CA NPAE TF TX RC RS (the axis terms with azimuth north_cw)");
+}
+
 std::vector<NetworkTracker> ReadTrackers(NetworkCsv input, const LocalGeodeticFrame* site) {
   Table t(std::move(input),
           {"tracker", "e_m", "n_m", "u_m", "azimuth", "sigma_arcsec", "sigma_range_m", "lat_deg",
@@ -154,8 +178,6 @@ std::vector<NetworkTracker> ReadTrackers(NetworkCsv input, const LocalGeodeticFr
   std::vector<NetworkTracker> trackers;
   std::set<std::string> names;
   while (t.Next()) {
-    if (!t.Text("terms").empty())
-      t.Fail("terms", "axis terms in a network are not supported yet", "leave terms empty");
     NetworkTracker k;
     k.name = t.Text("tracker");
     if (k.name.empty() || !names.insert(k.name).second)
@@ -165,6 +187,7 @@ std::vector<NetworkTracker> ReadTrackers(NetworkCsv input, const LocalGeodeticFr
     const std::string azimuth = t.Text("azimuth");
     if (!azimuth.empty() && !ParseAzimuthConvention(azimuth, &k.convention))
       t.Fail("azimuth", "azimuth must be north_cw or x_ccw", "or leave it empty (north_cw)");
+    TrackerTerms(&t, &k);
     k.sigma_arcsec = t.Number("sigma_arcsec").value_or(k.sigma_arcsec);
     k.sigma_range = t.Number("sigma_range_m").value_or(k.sigma_range);
     if (!(k.sigma_arcsec > 0.0) || !(k.sigma_range > 0.0))
@@ -581,6 +604,7 @@ NetworkCalibration ReadNetworkCalibration(const std::string& path) {
       const CalibrationRecord record =
           ParseCalibrationJson(t.at("calibration").dump(), path + " (tracker " + k.name + ")");
       k.convention = record.calibration.convention;
+      for (const TermEstimate& e : record.terms) k.terms.Set(e.term, true, e.spelling);
       n.trackers.push_back(k);
       n.calibrations.push_back(record.calibration);
     }
@@ -593,8 +617,10 @@ NetworkCalibration ReadNetworkCalibration(const std::string& path) {
     throw Error(path + ": not a valid network JSON: " + e.what(),
                 "give the network.json that `eocal adjust` wrote");
   }
-  if (n.tracker_covariance.rows() != 7 * static_cast<int>(n.trackers.size()))
-    throw Error(path + ": the tracker covariance is not 7 per tracker", "write it again");
+  const int size = TrackerParameterOffset(n.trackers, static_cast<int>(n.trackers.size()));
+  if (n.tracker_covariance.rows() != size)
+    throw Error(path + ": the tracker covariance is not 7 per tracker and one per term",
+                "write it again");
   return n;
 }
 

@@ -16,6 +16,14 @@ namespace internal {
 
 struct SolveMemory;  // network_schur.h
 
+// A tracker's parameters as the solver holds them: the 7 (ParameterIndex order and units), then
+// the 6 rigorous terms at 7 + Term (CA NPAE TF TX arcsec, RC length unit, RS ppm); the terms the
+// tracker does not fit stay 0. A network without terms solves the first 7 only.
+constexpr int kMaxTrackerParameters = 7 + kNumTerms;
+using TrackerTheta = Eigen::Matrix<double, kMaxTrackerParameters, 1>;
+// The solver's block size of a network: 7, or kMaxTrackerParameters when a tracker has terms.
+int TrackerBlockSize(const Network& network);
+
 // Which observations see each target, and each tracker's observations; the known targets whose
 // survey prior is left out of the fit (the outlier verdict's; empty: none).
 struct NetworkLayout {
@@ -61,7 +69,8 @@ PointingObservation ReadingObservation(const NetworkTracker& tracker, double gim
                                        double gimbal_el_deg, double gimbal_range, double weight);
 PointingObservation SolverObservation(const Network& network, const NetworkObservation& o);
 Eigen::Vector3d PointInLocal(const NetworkTracker& tracker, const Eigen::Vector3d& site);
-Calibration CalibrationOf(const Eigen::Matrix<double, 7, 1>& theta, AzimuthConvention convention);
+Calibration CalibrationOf(const TrackerTheta& theta, AzimuthConvention convention);
+TrackerTheta ThetaOf(const Calibration& calibration);
 
 // A first position of the point `readings` see: the mean of the located points when some have a
 // range, else the least-squares intersection of the rays, sum (I - u u^T)(X - o) = 0.
@@ -72,7 +81,7 @@ Eigen::Vector3d InitialPoint(const std::vector<NetworkTracker>& trackers,
 // Solves from the initial values in place, with the readings of `layout`; fills the solve's
 // fields of *result.
 void SolveNetwork(const Network& network, const NetworkOptions& options,
-                  const NetworkLayout& layout, std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                  const NetworkLayout& layout, std::vector<TrackerTheta>* theta,
                   std::vector<TargetBlock>* targets, NetworkResult* result);
 
 // The trackers' and targets' results at the solution of the readings of `layout`, with the
@@ -83,7 +92,7 @@ void SolveNetwork(const Network& network, const NetworkOptions& options,
 void NetworkCovariance(const Network& network, const NetworkOptions& options,
                        const NetworkLayout& layout, bool tests,
                        const std::vector<PointingObservation>& observations,
-                       const std::vector<Eigen::Matrix<double, 7, 1>>& theta,
+                       const std::vector<TrackerTheta>& theta,
                        const std::vector<TargetBlock>& targets, SolveMemory* memory,
                        NetworkResult* result);
 

@@ -43,12 +43,11 @@ Eigen::Vector3d InitialPoint(const std::vector<NetworkTracker>& trackers,
     const Eigen::Matrix3d site_from_gimbal =
         tracker.local_from_site.transpose() * c.local_from_gimbal;
     const Eigen::Vector3d u =
-        site_from_gimbal * UnitVectorFromAzEl(r.gimbal_az_deg, r.gimbal_el_deg + c.pitch_offset_deg,
-                                              tracker.convention);
+        site_from_gimbal * GimbalDirectionOfReading(c, r.gimbal_az_deg, r.gimbal_el_deg);
     const Eigen::Vector3d origin =
         tracker.nominal_in_site + site_from_gimbal * c.translation_in_gimbal;
     if (std::isfinite(r.gimbal_range)) {
-      located += origin + r.gimbal_range * u;
+      located += origin + c.range_terms.Corrected(r.gimbal_range) * u;
       ++num_located;
     }
     const Eigen::Matrix3d perp = Eigen::Matrix3d::Identity() - u * u.transpose();
@@ -63,8 +62,8 @@ Eigen::Vector3d InitialPoint(const std::vector<NetworkTracker>& trackers,
 
 namespace {
 
-// The whitened Jacobians of every reading at x: over x (rows x 3) and over the trackers' 7
-// parameters each (rows x 7T), and the residuals.
+// The whitened Jacobians of every reading at x: over x (rows x 3) and over the trackers'
+// parameters (rows x their NumTrackerParameters(): the 7, then the terms), and the residuals.
 struct Linearisation {
   Eigen::MatrixXd jx, jt;
   Eigen::VectorXd r;
@@ -76,7 +75,9 @@ Linearisation Linearise(const NetworkCalibration& n,
   const int nt = static_cast<int>(n.trackers.size());
   int rows = 0;
   for (const NetworkReading& r : readings) rows += std::isfinite(r.gimbal_range) ? 3 : 2;
-  Linearisation l{Eigen::MatrixXd::Zero(rows, 3), Eigen::MatrixXd::Zero(rows, 7 * nt),
+  std::vector<int> offset(nt + 1, 0);
+  for (int k = 0; k < nt; ++k) offset[k + 1] = offset[k] + NumTrackerParameters(n.trackers[k]);
+  Linearisation l{Eigen::MatrixXd::Zero(rows, 3), Eigen::MatrixXd::Zero(rows, offset[nt]),
                   Eigen::VectorXd::Zero(rows)};
   int row = 0;
   for (const NetworkReading& r : readings) {
@@ -90,7 +91,10 @@ Linearisation Linearise(const NetworkCalibration& n,
     for (int i = 0; i < m; ++i) {
       l.r[row + i] = rr.r[i];
       for (int c = 0; c < 3; ++c) l.jx(row + i, c) = rr.jx[i][c];
-      for (int c = 0; c < 7; ++c) l.jt(row + i, 7 * r.tracker + c) = rr.jt[i][c];
+      for (int c = 0; c < kNumParameters; ++c) l.jt(row + i, offset[r.tracker] + c) = rr.jt[i][c];
+      int c = offset[r.tracker] + kNumParameters;
+      for (int t : TrackerTermIds(n.trackers[r.tracker]))
+        l.jt(row + i, c++) = rr.jt[i][kNumParameters + t];
     }
     row += m;
   }
@@ -123,7 +127,7 @@ Intersection IntersectReadings(const NetworkCalibration& n,
   Eigen::Vector3d x = internal::InitialPoint(n.trackers, n.calibrations, readings);
   std::vector<internal::TrackerFrame> frames;
   for (size_t k = 0; k < n.trackers.size(); ++k)
-    frames.push_back(internal::FrameOf(n.trackers[k], n.calibrations[k].ParameterVector()));
+    frames.push_back(internal::FrameOf(n.trackers[k], internal::ThetaOf(n.calibrations[k])));
   Linearisation l;
   for (int iteration = 0; iteration < 20; ++iteration) {
     l = Linearise(n, frames, readings, x);

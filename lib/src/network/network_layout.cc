@@ -44,6 +44,28 @@ ReadingProblem CheckReadingValues(double gimbal_az_deg, double gimbal_el_deg, do
   return {};
 }
 
+namespace {
+
+// What tracker k's terms lack before any solve: terms it cannot have, ranges for RC and RS.
+std::string TermCauses(const Network& network, const NetworkLayout& layout, int k) {
+  const NetworkTracker& tracker = network.trackers[k];
+  if (tracker.terms.empty()) return "";
+  const std::string head = "\n  tracker '" + tracker.name + "': ";
+  const std::string problem = NetworkTermsProblem(tracker.terms, tracker.convention);
+  if (!problem.empty()) return head + problem;
+  std::set<double> ranges;
+  for (int i : layout.of_tracker[k])
+    if (std::isfinite(network.observations[i].gimbal_range))
+      ranges.insert(network.observations[i].gimbal_range);
+  if (tracker.terms.Contains(kTermRC) && ranges.empty())
+    return head + "RC needs laser ranges, and it has none";
+  if (tracker.terms.Contains(kTermRS) && ranges.size() < 2)
+    return head + "RS needs laser ranges of two or more distances";
+  return "";
+}
+
+}  // namespace
+
 NetworkLayout CheckNetworkDetermined(const Network& network) {
   NetworkLayout layout;
   layout.of_target.resize(network.targets.size());
@@ -79,6 +101,7 @@ NetworkLayout CheckNetworkDetermined(const Network& network) {
       causes += "\n  tracker '" + network.trackers[k].name + "': " + std::to_string(known) +
                 " observation(s) of known targets; at least 3 are needed (its initial guess "
                 "and datum)";
+    causes += TermCauses(network, layout, static_cast<int>(k));
   }
   if (!causes.empty())
     throw Error(SourceLocation{network.source_name, 0, 0},

@@ -167,12 +167,13 @@ NetworkLayout InlierLayout(const Network& network, const NetworkLayout& all,
 NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& options,
                                 const NetworkLayout& all,
                                 const std::vector<PointingObservation>& observations,
-                                std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                                std::vector<TrackerTheta>* theta,
                                 std::vector<TargetBlock>* targets, SolveMemory* memory,
                                 NetworkResult* result) {
   NetworkFit fit;
   fit.w_test = NetworkCriticalValue(network, options, all, observations);
-  const SchurProblem p{&network, &all, &observations, nullptr, options.num_threads};
+  const SchurProblem p{&network, &all, &observations, nullptr, options.num_threads,
+                       TrackerBlockSize(network)};
   const double threshold = fit.w_test.critical_value;
   fit.classification =
       ClassifyReadings(p, FramesOf(network, *theta), *targets, threshold, &result->readings);

@@ -71,7 +71,7 @@ struct NetworkFit {
 NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& options,
                                 const NetworkLayout& all,
                                 const std::vector<PointingObservation>& observations,
-                                std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                                std::vector<TrackerTheta>* theta,
                                 std::vector<TargetBlock>* targets, SolveMemory* memory,
                                 NetworkResult* result);
 
@@ -86,7 +86,7 @@ void JudgeReadings(const Network& network, const NetworkOptions& options, const 
 void SolveNetworkWith(const Network& network, const NetworkOptions& options,
                       const NetworkLayout& layout,
                       const std::vector<PointingObservation>& observations,
-                      std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                      std::vector<TrackerTheta>* theta,
                       std::vector<TargetBlock>* targets, SolveMemory* memory, NetworkResult* result,
                       double step_tolerance = kStepTolerance);
 

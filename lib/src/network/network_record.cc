@@ -87,7 +87,8 @@ RefineSummary TrackerSummary(const Network& network, const NetworkResult& result
   }
   s.residuals_look_non_normal = result.residuals_look_non_normal;
   s.warnings = result.warnings;
-  s.rank = s.num_free_parameters = kNumParameters;  // AdjustNetwork() solves determined networks
+  // AdjustNetwork() solves determined networks.
+  s.rank = s.num_free_parameters = NumTrackerParameters(network.trackers[k]);
   s.length_unit = network.length_unit;
   s.initial_guess = "the refinement of the tracker's known targets at their surveyed positions";
   return s;
@@ -150,6 +151,12 @@ CalibrationRecord TrackerRecord(const Network& network, const NetworkResult& res
   record.has_sigma = true;
   for (int p = 0; p < kNumParameters; ++p) record.sigma[p].value = std::sqrt(t.covariance(p, p));
   record.covariance = t.covariance;
+  record.terms = t.terms;
+  if (!t.terms.empty()) {
+    record.full_covariance = t.covariance_with_terms;
+    for (int p = 0; p < kNumParameters; ++p) record.full_covariance_names.push_back(ParameterName(p));
+    for (const TermEstimate& e : t.terms) record.full_covariance_names.push_back(e.name());
+  }
   record.refinement = TrackerRefinement(network, result, k);
   const ObservationSet set = TrackerObservations(network, result, k);
   TrackerResiduals(network, result, k, set, include_residuals, &record);

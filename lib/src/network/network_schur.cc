@@ -21,7 +21,7 @@ namespace eocal {
 namespace internal {
 namespace {
 
-using Theta = Eigen::Matrix<double, 7, 1>;
+using Theta = TrackerTheta;
 
 // Rx(a), Ry(b), Rz(c) and their derivatives (per radian).
 void AxisRotations(const Theta& theta, Eigen::Matrix3d r[3], Eigen::Matrix3d dr[3]) {
@@ -52,16 +52,82 @@ TrackerFrame FrameOf(const NetworkTracker& tracker, const Theta& theta) {
   f.drt[2] = r[0].transpose() * r[1].transpose() * dr[2].transpose() * kRadPerDeg;
   f.rt_m = f.rt * f.local_from_site;
   for (int k = 0; k < 3; ++k) f.t[k] = theta[3 + k];
-  f.cos_d = std::cos(theta[6] * kRadPerDeg);
-  f.sin_d = std::sin(theta[6] * kRadPerDeg);
+  f.d_rad = theta[6] * kRadPerDeg;
+  f.cos_d = std::cos(f.d_rad);
+  f.sin_d = std::sin(f.d_rad);
+  f.with_terms = !tracker.terms.empty();
+  if (!f.with_terms) return f;
+  for (int k = 0; k < kNumAxisTerms; ++k) f.terms_rad[k] = theta[7 + k] / kArcsecPerRad;
+  f.range_terms[0] = theta[7 + kTermRC];
+  f.range_terms[1] = theta[7 + kTermRS] * 1e-6;
+  f.frame = MakeAxisFrame(f.terms_rad);
+  f.frame_derivatives = MakeAxisFrameDerivatives(f.frame);
+  for (int k = 0; k < kNumTerms; ++k) f.fits[k] = tracker.terms.Contains(k);
   return f;
 }
+
+namespace {
+
+// LineariseReading() with terms: the measured direction is the rigorous one of the reading
+// (pointing_residual.h's EvaluateTermsResiduals(), whose rows EvaluateTermsRows() writes for
+// calibrate), p = R^T M (X - nominal) - T, the true range rho (1 + RS) + RC.
+int LineariseReadingWithTerms(const TrackerFrame& f, const PointingObservation& o,
+                              const Eigen::Vector3d& local, ReadingRows* out, bool jacobians) {
+  TermsGeometry g;
+  const Eigen::Vector3d pv = f.rt * local - Eigen::Map<const Eigen::Vector3d>(f.t);
+  for (int k = 0; k < 3; ++k) g.p[k] = pv[k];
+  TermsDirectionAndTangents(o, f.frame, f.d_rad, f.terms_rad, g.m, g.ta, g.te, g.true_e, &g.inv_h);
+  g.pm = pv.dot(Eigen::Map<const Eigen::Vector3d>(g.m));
+  g.pa = g.p[0] * g.ta[0] + g.p[1] * g.ta[1];
+  g.pe = pv.dot(Eigen::Map<const Eigen::Vector3d>(g.te));
+  const double s = o.angle_scale;
+  out->r[0] = SmallAngleAtan2(g.pa, g.pm) * s;
+  out->r[1] = SmallAngleAtan2(g.pe, g.pm) * s;
+  const bool range = o.has_range;
+  out->rows = range ? 3 : 2;
+  g.norm = range ? pv.norm() : 0.0;
+  if (range)
+    out->r[2] = (g.norm - (o.gimbal_range * (1.0 + f.range_terms[1]) + f.range_terms[0])) *
+                o.range_scale;
+  if (!jacobians) return out->rows;
+  double grad[3][3];
+  GnomonicGradientInPoint(g.p, g.m, g.ta, g.te, g.pa, g.pe, g.pm, s, range, g.norm, o.range_scale,
+                          grad);
+  // d (pa, pe, pm) over d, CA, NPAE, TF, TX (per radian); d atan2(y, x) = (x dy - y dx) / r^2.
+  double dpa[5], dpe[5], dpm[5];
+  TermsDirectionDerivatives(o, f.frame, f.frame_derivatives, g, dpa, dpe, dpm);
+  const double da = s / (g.pa * g.pa + g.pm * g.pm), de = s / (g.pe * g.pe + g.pm * g.pm);
+  const Eigen::Vector3d d_angle[3] = {f.drt[0] * local, f.drt[1] * local, f.drt[2] * local};
+  for (int i = 0; i < out->rows; ++i) {
+    const Eigen::Map<const Eigen::Vector3d> gi(grad[i]);
+    const Eigen::Vector3d gx = f.rt_m.transpose() * gi;
+    double direction[5] = {};  // d r_i / d (d, CA, NPAE, TF, TX), per radian
+    for (int c = 0; c < 5 && i < 2; ++c)
+      direction[c] = i == 0 ? da * (g.pm * dpa[c] - g.pa * dpm[c])
+                            : de * (g.pm * dpe[c] - g.pe * dpm[c]);
+    for (int k = 0; k < 3; ++k) {
+      out->jx[i][k] = gx[k];
+      out->jt[i][k] = gi.dot(d_angle[k]);
+      out->jt[i][3 + k] = -grad[i][k];
+    }
+    out->jt[i][6] = direction[0] * kRadPerDeg;
+    for (int k = 0; k < kNumAxisTerms; ++k)
+      out->jt[i][7 + k] = f.fits[k] ? direction[1 + k] / kArcsecPerRad : 0.0;
+    const bool r = i == 2;
+    out->jt[i][7 + kTermRC] = r && f.fits[kTermRC] ? -o.range_scale : 0.0;
+    out->jt[i][7 + kTermRS] = r && f.fits[kTermRS] ? -o.range_scale * o.gimbal_range * 1e-6 : 0.0;
+  }
+  return out->rows;
+}
+
+}  // namespace
 
 int LineariseReading(const TrackerFrame& f, const PointingObservation& o, const Eigen::Vector3d& x,
                      ReadingRows* out, bool jacobians) {
   // The residuals of EvaluatePointingResidualsAnalytic() (pointing_residual.h) with p = R^T X - T
   // for the target X - nominal: the gnomonic angles against u(a, e + d), and the range.
   const Eigen::Vector3d local = f.local_from_site * (x - f.nominal);
+  if (f.with_terms) return LineariseReadingWithTerms(f, o, local, out, jacobians);
   const Eigen::Vector3d pv = f.rt * local - Eigen::Map<const Eigen::Vector3d>(f.t);
   const double p[3] = {pv[0], pv[1], pv[2]};
   const double ce = o.cos_el * f.cos_d - o.sin_el * f.sin_d;
@@ -101,13 +167,28 @@ namespace {
 
 constexpr int kBatch = 64;  // targets per rank update of the reduced system
 
-// The per-thread sums of BuildSchurSystem(): the reduced system's lower triangle, the trackers'
-// diagonal (for the damping), the right side and the cost; and the batch of targets' rows
-// (Y stacked, c stacked) awaiting a rank update.
+// The first N columns of a reading's tracker rows.
+template <int N>
+using JtMap = Eigen::Map<const Eigen::Matrix<double, 3, N, Eigen::RowMajor>, 0,
+                         Eigen::OuterStride<kMaxTrackerParameters>>;
+
+// The terms a tracker does not fit (a block of n > 7) are held: their rows and columns of the
+// reduced system are the identity's (their step 0; the covariance zeroes them).
+void HoldUnfittedTerms(const std::vector<TrackerFrame>& frames, int n, SchurSystem* out) {
+  if (n == 7) return;
+  for (size_t k = 0; k < frames.size(); ++k)
+    for (int t = 0; t < kNumTerms; ++t)
+      if (!frames[k].fits[t]) out->s(n * k + 7 + t, n * k + 7 + t) = 1.0;
+}
+
+// The per-thread sums of BuildSchurSystem() for trackers' blocks of N: the reduced system's
+// lower triangle, the trackers' diagonal (for the damping), the right side and the cost; and the
+// batch of targets' rows (Y stacked, c stacked) awaiting a rank update.
+template <int N>
 struct Partial {
   Eigen::MatrixXd s, rows;
   Eigen::VectorXd b, diag, c_rows;
-  std::vector<Eigen::Matrix<double, 7, 7>> u;  // each tracker's block, added to s at the end
+  std::vector<Eigen::Matrix<double, N, N>> u;  // each tracker's block, added to s at the end
   double cost = 0.0;
   int filled = 0;
   explicit Partial(int n)
@@ -116,7 +197,7 @@ struct Partial {
         b(Eigen::VectorXd::Zero(n)),
         diag(Eigen::VectorXd::Zero(n)),
         c_rows(Eigen::VectorXd::Zero(3 * kBatch)),
-        u(n / 7, Eigen::Matrix<double, 7, 7>::Zero()) {}
+        u(n / N, Eigen::Matrix<double, N, N>::Zero()) {}
   void Flush() {
     if (filled == 0) return;
     const auto r = rows.topRows(3 * filled);
@@ -143,8 +224,9 @@ double Weigh(const ceres::LossFunction* loss, const ReadingRows& rr, double* cos
 }
 
 // Target j's readings into the trackers' blocks and its own; its block eliminated into `part`.
+template <int N>
 void AddTarget(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
-               const std::vector<TargetBlock>& x, double lambda, int j, Partial* part,
+               const std::vector<TargetBlock>& x, double lambda, int j, Partial<N>* part,
                SchurSystem* out) {
   const NetworkTarget& t = p.network->targets[j];
   const bool free = IsFreeTarget(t);
@@ -167,15 +249,15 @@ void AddTarget(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
     LineariseReading(frames[k], p.reading(i), x[j].position, &rr, true);
     const double w = Weigh(p.loss, rr, &part->cost);
     rr.PadToThreeRows();
-    const Eigen::Map<const Eigen::Matrix<double, 3, 7, Eigen::RowMajor>> jt(&rr.jt[0][0]);
+    const JtMap<N> jt(&rr.jt[0][0]);
     const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> jx(&rr.jx[0][0]);
     const Eigen::Map<const Eigen::Vector3d> r(rr.r);
     part->u[k].noalias() += w * jt.transpose() * jt;
-    part->b.segment<7>(7 * k).noalias() -= w * jt.transpose() * r;
+    part->b.template segment<N>(N * k).noalias() -= w * jt.transpose() * r;
     if (!free) continue;
     v.noalias() += w * jx.transpose() * jx;
     gx.noalias() += w * jx.transpose() * r;
-    out->y[i].noalias() = w * jx.transpose() * jt;  // W, made L^-1 W below
+    out->Y<N>(i).noalias() = w * jx.transpose() * jt;  // W, made L^-1 W below
   }
   if (!free) return;
   Eigen::Matrix3d vd = v;
@@ -191,44 +273,55 @@ void AddTarget(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
   const int row = 3 * part->filled;
   for (int i : obs) {
     const int k = p.network->observations[i].tracker;
-    const Eigen::Matrix<double, 3, 7> w = out->y[i];
-    out->y[i].noalias() = l_inv * w;
-    part->rows.block<3, 7>(row, 7 * k) += out->y[i];
+    const Eigen::Matrix<double, 3, N> w = out->Y<N>(i);
+    out->Y<N>(i).noalias() = l_inv * w;
+    part->rows.template block<3, N>(row, N * k) += out->Y<N>(i);
   }
-  part->c_rows.segment<3>(row) = out->c[j];
+  part->c_rows.template segment<3>(row) = out->c[j];
   if (++part->filled == kBatch) part->Flush();
+}
+
+template <int N>
+void BuildSchurSystemOf(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
+                        const std::vector<TargetBlock>& x, double lambda, SchurSystem* out) {
+  const int n = N * static_cast<int>(frames.size());
+  const int targets = static_cast<int>(x.size());
+  out->n = N;
+  out->l.resize(targets);
+  out->c.resize(targets);
+  out->y.resize(3 * N * p.network->observations.size());
+  std::vector<std::unique_ptr<Partial<N>>> parts;
+  const int chunks = NumChunks(targets, p.num_threads, 2000);
+  for (int k = 0; k < chunks; ++k) parts.push_back(std::make_unique<Partial<N>>(n));
+  ParallelForChunks(targets, chunks, [&](int chunk, int begin, int end) {
+    Partial<N>& part = *parts[chunk];
+    for (int j = begin; j < end; ++j) AddTarget<N>(p, frames, x, lambda, j, &part, out);
+    part.Flush();
+    for (size_t k = 0; k < part.u.size(); ++k) {
+      part.s.template block<N, N>(N * k, N * k) += part.u[k];
+      part.diag.template segment<N>(N * k) += part.u[k].diagonal();  // the damping's scale
+    }
+  });
+  Partial<N>& sum = *parts[0];
+  for (int k = 1; k < chunks; ++k) {
+    sum.s += parts[k]->s, sum.b += parts[k]->b, sum.diag += parts[k]->diag;
+    sum.cost += parts[k]->cost;
+  }
+  out->s = sum.s.template selfadjointView<Eigen::Lower>();
+  out->s.diagonal() += lambda * sum.diag;
+  HoldUnfittedTerms(frames, N, out);
+  out->b = sum.b;
+  out->cost = sum.cost;
 }
 
 }  // namespace
 
 void BuildSchurSystem(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
                       const std::vector<TargetBlock>& x, double lambda, SchurSystem* out) {
-  const int n = 7 * static_cast<int>(frames.size());
-  const int targets = static_cast<int>(x.size());
-  out->l.resize(targets);
-  out->c.resize(targets);
-  out->y.resize(p.network->observations.size());
-  std::vector<std::unique_ptr<Partial>> parts;
-  const int chunks = NumChunks(targets, p.num_threads, 2000);
-  for (int k = 0; k < chunks; ++k) parts.push_back(std::make_unique<Partial>(n));
-  ParallelForChunks(targets, chunks, [&](int chunk, int begin, int end) {
-    Partial& part = *parts[chunk];
-    for (int j = begin; j < end; ++j) AddTarget(p, frames, x, lambda, j, &part, out);
-    part.Flush();
-    for (size_t k = 0; k < part.u.size(); ++k) {
-      part.s.block<7, 7>(7 * k, 7 * k) += part.u[k];
-      part.diag.segment<7>(7 * k) += part.u[k].diagonal();  // the damping's scale
-    }
-  });
-  Partial& sum = *parts[0];
-  for (int k = 1; k < chunks; ++k) {
-    sum.s += parts[k]->s, sum.b += parts[k]->b, sum.diag += parts[k]->diag;
-    sum.cost += parts[k]->cost;
-  }
-  out->s = sum.s.selfadjointView<Eigen::Lower>();
-  out->s.diagonal() += lambda * sum.diag;
-  out->b = sum.b;
-  out->cost = sum.cost;
+  if (p.block == 7)
+    BuildSchurSystemOf<7>(p, frames, x, lambda, out);
+  else
+    BuildSchurSystemOf<kMaxTrackerParameters>(p, frames, x, lambda, out);
 }
 
 std::vector<TrackerFrame> FramesOf(const Network& network, const std::vector<Theta>& theta) {
@@ -241,8 +334,10 @@ std::vector<TrackerFrame> FramesOf(const Network& network, const std::vector<The
 namespace {
 
 // The step of every target from the trackers' step: d_x = -L^-T (c + Y d_theta).
-void BackSubstitute(const SchurProblem& p, const SchurSystem& sys, const Eigen::VectorXd& d_theta,
-                    const std::vector<TargetBlock>& x, std::vector<TargetBlock>* trial) {
+template <int N>
+void BackSubstituteOf(const SchurProblem& p, const SchurSystem& sys,
+                      const Eigen::VectorXd& d_theta, const std::vector<TargetBlock>& x,
+                      std::vector<TargetBlock>* trial) {
   const int targets = static_cast<int>(x.size());
   ParallelFor(targets, p.num_threads, [&](int begin, int end) {
     for (int j = begin; j < end; ++j) {
@@ -250,10 +345,19 @@ void BackSubstitute(const SchurProblem& p, const SchurSystem& sys, const Eigen::
       if (!IsFreeTarget(p.network->targets[j])) continue;
       Eigen::Vector3d rhs = sys.c[j];
       for (int i : p.layout->of_target[j])
-        rhs.noalias() += sys.y[i] * d_theta.segment<7>(7 * p.network->observations[i].tracker);
+        rhs.noalias() +=
+            sys.Y<N>(i) * d_theta.segment<N>(N * p.network->observations[i].tracker);
       (*trial)[j].position -= sys.l[j].transpose().triangularView<Eigen::Upper>().solve(rhs);
     }
   });
+}
+
+void BackSubstitute(const SchurProblem& p, const SchurSystem& sys, const Eigen::VectorXd& d_theta,
+                    const std::vector<TargetBlock>& x, std::vector<TargetBlock>* trial) {
+  if (sys.n == 7)
+    BackSubstituteOf<7>(p, sys, d_theta, x, trial);
+  else
+    BackSubstituteOf<kMaxTrackerParameters>(p, sys, d_theta, x, trial);
 }
 
 // The Newton decrement of the step: the squared length of the whole step (trackers and targets)
@@ -284,7 +388,8 @@ void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
                        std::vector<Theta>* theta, std::vector<TargetBlock>* targets,
                        SolveMemory* memory, NetworkResult* result, double step_tolerance) {
   std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options));
-  const SchurProblem p{&network, &layout, &observations, loss.get(), options.num_threads};
+  const SchurProblem p{&network, &layout, &observations, loss.get(), options.num_threads,
+                       TrackerBlockSize(network)};
   double lambda = 1e-4;  // sys's damping
   SchurSystem sys, next;
   sys.y.swap(memory->system.y);
@@ -315,7 +420,8 @@ void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
     }
     BackSubstitute(p, sys, d_theta, *targets, &trial);
     std::vector<Theta> theta_trial = *theta;
-    for (size_t k = 0; k < theta->size(); ++k) theta_trial[k] += d_theta.segment<7>(7 * k);
+    for (size_t k = 0; k < theta->size(); ++k)
+      theta_trial[k].head(p.block) += d_theta.segment(p.block * k, p.block);
     const double next_lambda = decrement < 1.0 ? 0.0 : std::max(lambda / 3.0, 1e-12);
     next.y.swap(sys.y);  // the current blocks are spent: the back-substitution is done
     BuildSchurSystem(p, FramesOf(network, theta_trial), trial, next_lambda, &next);

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 #include <vector>
 
+#include "model/axis_frame.h"
 #include "network/network_internal.h"
 
 namespace eocal {
@@ -17,22 +18,30 @@ namespace internal {
 
 // A tracker's parameters as the readings' linearisation uses them: R^T (R = local_from_gimbal)
 // and its derivatives over roll, pitch and yaw (per degree), M = local_from_site, T, cos and sin
-// of d.
+// of d; with terms (the tracker lists some), their values in solver units (rad, length, a
+// fraction), their axis frame (axis_frame.h) and which of the 6 the tracker fits.
 struct TrackerFrame {
   Eigen::Matrix3d rt, drt[3];
   Eigen::Matrix3d local_from_site, rt_m;  // M and R^T M
   double t[3];
-  double cos_d, sin_d;
+  double cos_d, sin_d, d_rad;
   Eigen::Vector3d nominal;
   AzimuthConvention convention;
+  bool with_terms = false;
+  double terms_rad[kNumAxisTerms] = {}, range_terms[2] = {};
+  AxisFrame<double> frame;
+  AxisFrameDerivatives frame_derivatives;
+  bool fits[kNumTerms] = {};
 };
-TrackerFrame FrameOf(const NetworkTracker& tracker, const Eigen::Matrix<double, 7, 1>& theta);
+TrackerFrame FrameOf(const NetworkTracker& tracker, const TrackerTheta& theta);
 
-// One reading's whitened residuals and their derivatives over its tracker's 7 parameters (deg,
-// length unit, deg) and its target's position.
+// One reading's whitened residuals and their derivatives over its tracker's parameters
+// (TrackerTheta: deg, length unit, deg, then the terms per arcsec, length unit and ppm; a term
+// the tracker does not fit has a zero column; without terms only the first 7 are written) and
+// its target's position.
 struct ReadingRows {
   int rows = 2;
-  double r[3], jt[3][7], jx[3][3];
+  double r[3], jt[3][kMaxTrackerParameters], jx[3][3];
   // Zeroes the third row of a reading without a range, so that products stay 3-row fixed-size.
   void PadToThreeRows() {
     if (rows == 3) return;
@@ -48,13 +57,26 @@ int LineariseReading(const TrackerFrame& f, const PointingObservation& o, const 
 // What one linearisation of the network gives: the reduced system S d_theta = b over the
 // trackers (damped by lambda), the cost, and per target what its back-substitution needs
 // (L L^T = its damped block V, c = L^-1 g_x; per observation Y = L^-1 W, in observation order).
+// The trackers' blocks are of n = TrackerBlockSize() each (the terms a tracker does not fit are
+// held: their rows and columns of s are those of the identity, their b 0).
 struct SchurSystem {
+  int n = 7;
   Eigen::MatrixXd s;
   Eigen::VectorXd b;
   double cost = 0.0;
   std::vector<Eigen::Matrix3d> l;
   std::vector<Eigen::Vector3d> c;
-  std::vector<Eigen::Matrix<double, 3, 7>> y;  // 168 bytes a reading: one buffer, swapped on
+  // Y of reading i, 3 x n column-major at 3 n i (168 bytes a reading of 7: one buffer, swapped on).
+  std::vector<double> y;
+  template <int N>
+  Eigen::Map<Eigen::Matrix<double, 3, N>> Y(int i) {
+    return Eigen::Map<Eigen::Matrix<double, 3, N>>(y.data() + 3 * N * static_cast<size_t>(i));
+  }
+  template <int N>
+  Eigen::Map<const Eigen::Matrix<double, 3, N>> Y(int i) const {
+    return Eigen::Map<const Eigen::Matrix<double, 3, N>>(y.data() +
+                                                         3 * N * static_cast<size_t>(i));
+  }
 };
 
 // What a solve leaves for the covariance: its last system, the undamped least-squares
@@ -75,6 +97,7 @@ struct SchurProblem {
   const std::vector<PointingObservation>* observations;  // SolverObservations()
   const ceres::LossFunction* loss = nullptr;             // null: none
   int num_threads = 1;
+  int block = 7;  // TrackerBlockSize()
   const PointingObservation& reading(int i) const { return (*observations)[i]; }
 };
 
@@ -87,7 +110,7 @@ void BuildSchurSystem(const SchurProblem& p, const std::vector<TrackerFrame>& fr
                       const std::vector<TargetBlock>& x, double lambda, SchurSystem* out);
 // Each tracker's frame at its parameters.
 std::vector<TrackerFrame> FramesOf(const Network& network,
-                                   const std::vector<Eigen::Matrix<double, 7, 1>>& theta);
+                                   const std::vector<TrackerTheta>& theta);
 
 ceres::LossFunction* MakeLoss(const NetworkOptions& options);  // null for none
 
@@ -96,7 +119,7 @@ ceres::LossFunction* MakeLoss(const NetworkOptions& options);  // null for none
 void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
                        const NetworkLayout& layout,
                        const std::vector<PointingObservation>& observations,
-                       std::vector<Eigen::Matrix<double, 7, 1>>* theta,
+                       std::vector<TrackerTheta>* theta,
                        std::vector<TargetBlock>* targets, SolveMemory* memory,
                        NetworkResult* result, double step_tolerance = kStepTolerance);
 

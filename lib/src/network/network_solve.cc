@@ -13,6 +13,7 @@
 
 #include "base/parallel.h"
 #include "eocal/angles.h"
+#include "eocal/error.h"
 #include "estimation/reliability.h"
 #include "network/network_internal.h"
 #include "network/network_schur.h"
@@ -21,7 +22,7 @@ namespace eocal {
 namespace internal {
 namespace {
 
-using Theta = Eigen::Matrix<double, 7, 1>;
+using Theta = TrackerTheta;
 
 struct PriorCost {
   Eigen::Vector3d surveyed;
@@ -108,6 +109,10 @@ ceres::LossFunction* MakeLoss(const NetworkOptions& options) {
 void SolveNetwork(const Network& network, const NetworkOptions& options,
                   const NetworkLayout& layout, std::vector<Theta>* theta,
                   std::vector<TargetBlock>* targets, NetworkResult* result) {
+  if (TrackerBlockSize(network) != 7)
+    throw Error("the Ceres formulation of the network (the benchmark's baseline) has the 7 "
+                "parameters only",
+                "use the network's own solver (NetworkOptions::Solver::kSchur) for terms");
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(po);
@@ -189,15 +194,18 @@ struct TargetAndTrackers {
 // B = jx L^-T, a C a^T = jt C_kk jt^T - 2 jt (Y C)_k^T B^T + B (I + Y C Y^T) B^T. The component
 // of largest |w| = e / sqrt(r) and the smallest r go to *out, with its reliability by
 // calibrate's Reliability() (reliability.h): MDB of the angles and range, bias-to-noise ratio.
+template <int N>
 void TestReading(const ReadingRows& rr, int k, const TargetAndTrackers& cov,
                  const PointingObservation& o, double delta0, NetworkReadingResidual* out) {
-  const Eigen::Map<const Eigen::Matrix<double, 3, 7, Eigen::RowMajor>> jt(&rr.jt[0][0]);
+  const Eigen::Map<const Eigen::Matrix<double, 3, N, Eigen::RowMajor>, 0,
+                   Eigen::OuterStride<kMaxTrackerParameters>>
+      jt(&rr.jt[0][0]);
   const Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>> jx(&rr.jx[0][0]);
-  Eigen::Matrix3d q = jt * cov.c->block<7, 7>(7 * k, 7 * k) * jt.transpose();
+  Eigen::Matrix3d q = jt * cov.c->block<N, N>(N * k, N * k) * jt.transpose();
   if (cov.l != nullptr) {
     const Eigen::Matrix3d bt =
         cov.l->triangularView<Eigen::Lower>().solve(Eigen::Matrix3d(jx.transpose()));
-    const Eigen::Matrix3d cross = jt * cov.yc.middleCols<7>(7 * k).transpose() * bt;
+    const Eigen::Matrix3d cross = jt * cov.yc.middleCols<N>(N * k).transpose() * bt;
     q += bt.transpose() * cov.inner * bt - cross - cross.transpose();
   }
   ComponentTests t;
@@ -214,6 +222,7 @@ void TestReading(const ReadingRows& rr, int k, const TargetAndTrackers& cov,
 }
 
 // The w-tests of target j's readings in the fit.
+template <int N>
 void TestReadings(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
                   const std::vector<TargetBlock>& targets, int j, const TargetAndTrackers& cov,
                   NetworkResult* result) {
@@ -222,7 +231,7 @@ void TestReadings(const SchurProblem& p, const std::vector<TrackerFrame>& frames
     ReadingRows rr;
     LineariseReading(frames[k], p.reading(i), targets[j].position, &rr, true);
     rr.PadToThreeRows();
-    TestReading(rr, k, cov, p.reading(i), result->w_test.delta0, &result->readings[i]);
+    TestReading<N>(rr, k, cov, p.reading(i), result->w_test.delta0, &result->readings[i]);
   }
 }
 
@@ -249,7 +258,8 @@ void TargetCovariance(const SchurProblem& p, const SchurSystem& sys, const Eigen
 
 // What the covariance phase computes of targets [begin, end), 64 at a time: their rows Y
 // stacked, times C in one product, each target's I + Y C Y^T from its own rows; with `frames`
-// (the tests asked), its readings' w-tests.
+// (the tests asked), its readings' w-tests. N: the trackers' block size.
+template <int N>
 void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eigen::MatrixXd& c,
                        double f, const std::vector<TrackerFrame>* frames,
                        const std::vector<TargetBlock>& targets, int begin, int end,
@@ -264,7 +274,7 @@ void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eige
     for (int a = 0; a < m; ++a)
       if (IsFreeTarget(p.network->targets[j0 + a]))
         for (int i : p.layout->of_target[j0 + a])
-          rows.block<3, 7>(3 * a, 7 * p.network->observations[i].tracker) += sys.y[i];
+          rows.block<3, N>(3 * a, N * p.network->observations[i].tracker) += sys.Y<N>(i);
     rows_c.noalias() = rows.topRows(3 * m) * c;
     for (int a = 0; a < m; ++a) {
       const int j = j0 + a;
@@ -275,9 +285,89 @@ void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eige
         cov.l = &sys.l[j];
         TargetCovariance(p, sys, cov.inner, f, j, &result->targets[j]);
       }
-      if (frames != nullptr) TestReadings(p, *frames, targets, j, cov, result);
+      if (frames != nullptr) TestReadings<N>(p, *frames, targets, j, cov, result);
     }
   }
+}
+
+// The index in the solver's blocks of n (SchurSystem) of each tracker's parameters in
+// NumTrackerParameters() order: its 7, then its terms.
+std::vector<int> TrackerParameterIndices(const Network& network, int n) {
+  std::vector<int> index;
+  for (size_t k = 0; k < network.trackers.size(); ++k) {
+    for (int a = 0; a < kNumParameters; ++a) index.push_back(n * static_cast<int>(k) + a);
+    for (int t : TrackerTermIds(network.trackers[k]))
+      index.push_back(n * static_cast<int>(k) + kNumParameters + t);
+  }
+  return index;
+}
+
+// Each tracker's calibration (with its terms) and covariance, and the trackers' joint one, from
+// the solver's a priori covariance c (blocks of n) scaled by f.
+void TrackerResults(const Network& network, const std::vector<Theta>& theta,
+                    const Eigen::MatrixXd& c, int n, double f, NetworkResult* result) {
+  const std::vector<int> index = TrackerParameterIndices(network, n);
+  const int size = static_cast<int>(index.size());
+  result->tracker_covariance.resize(size, size);
+  for (int a = 0; a < size; ++a)
+    for (int b = 0; b < size; ++b) result->tracker_covariance(a, b) = f * c(index[a], index[b]);
+  result->trackers.resize(theta.size());
+  for (size_t k = 0; k < theta.size(); ++k) {
+    const NetworkTracker& tracker = network.trackers[k];
+    NetworkTrackerResult& r = result->trackers[k];
+    const int offset = TrackerParameterOffset(network.trackers, static_cast<int>(k));
+    const int m = NumTrackerParameters(tracker);
+    r.calibration = CalibrationOf(theta[k], tracker.convention);
+    r.covariance_with_terms = result->tracker_covariance.block(offset, offset, m, m);
+    r.covariance = r.covariance_with_terms.topLeftCorner<7, 7>();
+    r.terms.clear();
+    int a = kNumParameters;
+    for (int t : TrackerTermIds(tracker)) {
+      TermEstimate e;
+      e.term = t;
+      e.value = r.calibration.TermValue(t);
+      e.spelling = tracker.terms.Spelling(t);
+      e.sigma.value = std::sqrt(std::max(0.0, r.covariance_with_terms(a, a)));
+      r.terms.push_back(e);
+      ++a;
+    }
+  }
+}
+
+// Throws naming each tracker parameter the network does not determine (block by block, as
+// CheckNetworkDetermined()): no information at all, or a variance inflation (S^-1)_aa S_aa =
+// 1 / (1 - R^2) beyond 1e8 (R its multiple correlation with the others in the reduced system S,
+// marginal over the targets: 1 - R^2 below 1e-8, calibrate's rank tolerance).
+void CheckParametersDetermined(const Network& network, const SchurSystem& sys,
+                               const Eigen::MatrixXd& c) {
+  std::string causes;
+  const int n = sys.n;
+  for (size_t k = 0; k < network.trackers.size(); ++k) {
+    std::string names;
+    const auto check = [&](int a, const char* name) {
+      const int i = n * static_cast<int>(k) + a;
+      const double inflation = c(i, i) * sys.s(i, i);
+      if (!(sys.s(i, i) > 0.0) || !(inflation < 1e8)) names += std::string(" ") + name;
+    };
+    for (int a = 0; a < kNumParameters; ++a) check(a, ParameterName(a));
+    for (int t : TrackerTermIds(network.trackers[k])) check(kNumParameters + t, TermName(t));
+    if (!names.empty())
+      causes += "\n  tracker '" + network.trackers[k].name + "':" + names +
+                " (with its other parameters)";
+  }
+  if (!causes.empty())
+    throw Error(SourceLocation{network.source_name, 0, 0},
+                "the network does not determine these parameters:" + causes,
+                "drop the terms named, or add readings that tell them apart (elevations from "
+                "low to high, both faces, ranges of several distances)");
+}
+
+// The number of free parameters of the network: its trackers' and its free targets'.
+int NumFreeParameters(const Network& network) {
+  int n = 0;
+  for (const NetworkTracker& t : network.trackers) n += NumTrackerParameters(t);
+  for (const NetworkTarget& t : network.targets) n += IsFreeTarget(t) ? 3 : 0;
+  return n;
 }
 
 }  // namespace
@@ -288,7 +378,8 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
                        const std::vector<Theta>& theta, const std::vector<TargetBlock>& targets,
                        SolveMemory* memory, NetworkResult* result) {
   const int num_threads = options.num_threads;
-  const SchurProblem p{&network, &layout, &observations, nullptr, num_threads};
+  const SchurProblem p{&network,    &layout, &observations, nullptr, num_threads,
+                       TrackerBlockSize(network)};
   const std::vector<TrackerFrame> frames = FramesOf(network, theta);
   SchurSystem sys;
   if (memory->at_solution) {
@@ -297,27 +388,20 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
     sys.y.swap(memory->system.y);
     BuildSchurSystem(p, frames, targets, 0.0, &sys);
   }
-  const int nt = static_cast<int>(theta.size());
-  int free_targets = 0, rows = 0;
-  for (size_t j = 0; j < network.targets.size(); ++j) {
-    free_targets += IsFreeTarget(network.targets[j]);
+  int rows = 0;
+  for (size_t j = 0; j < network.targets.size(); ++j)
     rows += PriorInFit(layout, network.targets[j], static_cast<int>(j)) ? 3 : 0;
-  }
   for (const std::vector<int>& of_target : layout.of_target)
     for (int i : of_target) rows += NumPointingResiduals(observations[i]);
   const Eigen::MatrixXd c = sys.s.inverse();  // a priori (unscaled)
+  CheckParametersDetermined(network, sys, c);
   result->num_residuals = rows;
-  result->redundancy = rows - 7 * nt - 3 * free_targets;
+  result->redundancy = rows - NumFreeParameters(network);
   result->variance_factor = result->redundancy > 0 ? 2.0 * sys.cost / result->redundancy : NAN;
   result->global_test =
       GlobalVarianceTest(result->variance_factor, result->redundancy, options.global_test_alpha);
   const double f = std::isfinite(result->variance_factor) ? result->variance_factor : 1.0;
-  result->tracker_covariance = f * c;
-  result->trackers.resize(nt);
-  for (int k = 0; k < nt; ++k) {
-    result->trackers[k].calibration = CalibrationOf(theta[k], network.trackers[k].convention);
-    result->trackers[k].covariance = f * c.block<7, 7>(7 * k, 7 * k);
-  }
+  TrackerResults(network, theta, c, sys.n, f, result);
   ReadingStatistics(p, result);
   result->targets.resize(targets.size());
   for (size_t j = 0; j < targets.size(); ++j) {
@@ -329,7 +413,11 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
   }
   result->tests_computed = tests;
   ParallelFor(static_cast<int>(targets.size()), num_threads, [&](int begin, int end) {
-    TargetCovariances(p, sys, c, f, tests ? &frames : nullptr, targets, begin, end, result);
+    const std::vector<TrackerFrame>* with = tests ? &frames : nullptr;
+    if (sys.n == 7)
+      TargetCovariances<7>(p, sys, c, f, with, targets, begin, end, result);
+    else
+      TargetCovariances<kMaxTrackerParameters>(p, sys, c, f, with, targets, begin, end, result);
   });
 }
 

@@ -139,7 +139,9 @@ constexpr const char* kTruthFlags[] = {
 // `--num_trackers=N`: a site for `eocal adjust`.
 int RunSimulateSite() {
   // The site draws each tracker's truth itself (SimulateSite()), over the full azimuth circle.
-  std::vector<const char*> inert(std::begin(kTruthFlags), std::end(kTruthFlags));
+  // Its trackers take the axis and range terms' flags (each tracker's truth, and `terms`).
+  std::vector<const char*> inert(std::begin(kTruthFlags), std::end(kTruthFlags) - 7);
+  inert.push_back("azimuth");
   for (const char* flag :
        {"output", "truth_output", "truth", "station", "directions", "gps_noise_m", "term_truth",
         "min_az_deg", "max_az_deg", "angle_noise_on_encoders"})
@@ -148,7 +150,7 @@ int RunSimulateSite() {
     if (FlagGiven(flag))
       throw UsageError("--" + std::string(flag) + " has no effect with --num_trackers",
                        "a site takes --num_targets, --known_fraction, --target_sigma_m, the "
-                       "noise, outlier, span and --seed flags");
+                       "noise, outlier, span, term (--ca_arcsec ... --rs_ppm) and --seed flags");
   if (FLAGS_output_dir.empty())
     throw UsageError("--num_trackers needs --output_dir", "the directory for the site's files");
   eocal::SiteSimulationOptions o;
@@ -166,13 +168,19 @@ int RunSimulateSite() {
   o.outlier_fraction = FLAGS_outlier_fraction;
   o.outlier_size_deg = FLAGS_outlier_size_deg;
   o.sightings = FLAGS_sightings;
+  const double values[eocal::kNumTerms] = {FLAGS_ca_arcsec, FLAGS_npae_arcsec, FLAGS_tf_arcsec,
+                                           FLAGS_tx_arcsec, FLAGS_rc_m,        FLAGS_rs_ppm};
+  const char* flags[eocal::kNumTerms] = {"ca_arcsec", "npae_arcsec", "tf_arcsec",
+                                         "tx_arcsec", "rc_m",        "rs_ppm"};
+  for (int t = 0; t < eocal::kNumTerms; ++t)
+    if (FlagGiven(flags[t])) o.terms.emplace_back(t, values[t]);
   o.seed = FLAGS_seed;
   std::string why;
   if (!o.IsValid(&why))
     throw UsageError(why,
                      "--num_trackers, --num_targets, --known_fraction, --target_sigma_m, "
                      "--min_range_m, --max_range_m, --min_el_deg, --max_el_deg, the noises, "
-                     "--outlier_fraction, --outlier_size_deg, --sightings");
+                     "--outlier_fraction, --outlier_size_deg, --sightings, the term flags");
   const eocal::SimulatedSite site = eocal::SimulateSite(o);
   eocal::WriteSimulatedSite(site, FLAGS_output_dir);
   std::fprintf(Messages(), "wrote %s: %d trackers, %d targets (%zu observations)\n",

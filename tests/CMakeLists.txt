@@ -58,6 +58,7 @@ set(EOCAL_TEST_SOURCES
   network_test.cc
   shared_targets_test.cc
   network_outliers_test.cc
+  network_terms_test.cc
   network_report_test.cc
   output_files_test.cc
 )

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "eocal/calibration.h"
@@ -285,10 +286,15 @@ struct SiteSimulationOptions {
   // Readings of each target by each tracker, each with its own noise (repeated sightings of one
   // position: `eocal calibrate --targets`), in [1, 100].
   int sightings = 1;
+  // The trackers' axis and range terms (Term CA ... RS, the value in its unit: arcsec, length
+  // unit, ppm): every tracker's truth has them, and every tracker lists them (trackers.csv's
+  // `terms`) so that the adjustment fits them. None: the 7-parameter site as before.
+  std::vector<std::pair<int, double>> terms;
   std::uint64_t seed = 1;
   // False, with what is wrong and the fix in *error, for options that make no site (every front
   // end checks them so: `eocal simulate --num_trackers`, eocal.simulate_site()).
   bool IsValid(std::string* error) const;
+  bool TermsValid() const;  // of IsValid(): the terms
 };
 
 struct SimulatedSite {

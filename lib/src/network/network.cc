@@ -129,6 +129,43 @@ struct InitialTrackers {
   std::vector<char> outlier;
 };
 
+// Tracker k's refinement of its known targets (`set`) under a robust loss, with its terms when
+// they determine them; else, for a tracker with terms, without them (its terms from 0), whatever
+// its residuals (the terms it lacks show in them): *flags false, its outlier verdicts are not
+// to be taken then.
+RefineResult InitialRefinement(const Network& network, const NetworkOptions& options,
+                               const ObservationSet& set, size_t k, bool* flags) {
+  const NetworkTracker& tracker = network.trackers[k];
+  RefineOptions refine;
+  refine.loss = options.loss == LossType::kNone ? LossType::kCauchy : options.loss;
+  refine.sigma_arcsec = tracker.sigma_arcsec;
+  refine.sigma_range = tracker.sigma_range;
+  refine.compute_covariance = false;
+  refine.num_threads = options.num_threads;
+  refine.terms = tracker.terms;
+  RefineResult result;
+  RefineSummary summary;
+  Refine(refine, set, &result, &summary);
+  std::vector<std::string> reasons = summary.UnusableReasons();
+  *flags = true;
+  if (!reasons.empty() && !tracker.terms.empty()) {
+    refine.terms.clear();
+    result = RefineResult();
+    summary = RefineSummary();
+    Refine(refine, set, &result, &summary);
+    *flags = false;
+    reasons.clear();
+    if (!summary.converged || !summary.IsFullyDetermined())
+      reasons = summary.UnusableReasons();
+  }
+  if (!reasons.empty())
+    throw Error(network.source_name + ": tracker '" + tracker.name +
+                    "': no initial calibration from its known targets: " + reasons.front(),
+                "give it at least 3 well-spread known targets, and a priori sigmas that are "
+                "the readings'");
+  return result;
+}
+
 InitialTrackers RefineEachTracker(const Network& network, const NetworkOptions& options) {
   InitialTrackers out;
   out.outlier.assign(network.observations.size(), 0);
@@ -155,23 +192,10 @@ InitialTrackers RefineEachTracker(const Network& network, const NetworkOptions& 
     index[o.tracker].push_back(static_cast<int>(&o - network.observations.data()));
   }
   for (size_t k = 0; k < sets.size(); ++k) {
-    RefineOptions refine;
-    refine.loss = options.loss == LossType::kNone ? LossType::kCauchy : options.loss;
-    refine.sigma_arcsec = network.trackers[k].sigma_arcsec;
-    refine.sigma_range = network.trackers[k].sigma_range;
-    refine.compute_covariance = false;
-    refine.num_threads = options.num_threads;
-    RefineResult result;
-    RefineSummary summary;
-    Refine(refine, sets[k], &result, &summary);
-    const std::vector<std::string> reasons = summary.UnusableReasons();
-    if (!reasons.empty())
-      throw Error(network.source_name + ": tracker '" + network.trackers[k].name +
-                      "': no initial calibration from its known targets: " + reasons.front(),
-                  "give it at least 3 well-spread known targets, and a priori sigmas that are "
-                  "the readings'");
-    out.theta.push_back(internal::ThetaOf(result.calibration));  // its terms from 0
-    for (size_t i = 0; i < result.residuals.size(); ++i)
+    bool flags = true;
+    const RefineResult result = InitialRefinement(network, options, sets[k], k, &flags);
+    out.theta.push_back(internal::ThetaOf(result.calibration));
+    for (size_t i = 0; i < result.residuals.size() && flags; ++i)
       out.outlier[index[k][i]] = result.residuals[i].outlier;
   }
   return out;

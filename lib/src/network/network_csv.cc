@@ -464,11 +464,21 @@ std::string FormatNetworkTargetsCsv(const Network& network) {
 }
 
 std::string FormatNetworkTrackersCsv(const Network& network) {
-  std::string out = "tracker,e_m,n_m,u_m,azimuth,sigma_arcsec,sigma_range_m\n";
-  for (const NetworkTracker& k : network.trackers)
-    out += k.name + Row(",%.6f,%.6f,%.6f,%s,%.10g,%.10g\n", k.nominal_in_site.x(),
+  // The `terms` column when a tracker has terms, its names separated by spaces.
+  bool terms = false;
+  for (const NetworkTracker& k : network.trackers) terms = terms || !k.terms.empty();
+  std::string out = "tracker,e_m,n_m,u_m,azimuth,sigma_arcsec,sigma_range_m";
+  out += terms ? ",terms\n" : "\n";
+  for (const NetworkTracker& k : network.trackers) {
+    out += k.name + Row(",%.6f,%.6f,%.6f,%s,%.10g,%.10g", k.nominal_in_site.x(),
                         k.nominal_in_site.y(), k.nominal_in_site.z(),
                         AzimuthConventionName(k.convention), k.sigma_arcsec, k.sigma_range);
+    if (terms) {
+      out += ",";
+      for (int t : k.terms) out += (out.back() == ',' ? "" : " ") + k.terms.Spelling(t);
+    }
+    out += "\n";
+  }
   return out;
 }
 

@@ -159,6 +159,8 @@ int LineariseReading(const TrackerFrame& f, const PointingObservation& o, const 
       out->jt[i][3 + k] = -g[i][k];  // d p / d T = -I
     }
     out->jt[i][6] = dd[i] * kRadPerDeg;
+    if (f.zero_term_columns)
+      for (int k = kNumParameters; k < kMaxTrackerParameters; ++k) out->jt[i][k] = 0.0;
   }
   return out->rows;
 }
@@ -326,8 +328,11 @@ void BuildSchurSystem(const SchurProblem& p, const std::vector<TrackerFrame>& fr
 
 std::vector<TrackerFrame> FramesOf(const Network& network, const std::vector<Theta>& theta) {
   std::vector<TrackerFrame> frames;
-  for (size_t k = 0; k < theta.size(); ++k)
+  const bool terms = TrackerBlockSize(network) > kNumParameters;
+  for (size_t k = 0; k < theta.size(); ++k) {
     frames.push_back(FrameOf(network.trackers[k], theta[k]));
+    frames.back().zero_term_columns = terms && !frames.back().with_terms;
+  }
   return frames;
 }
 

@@ -28,6 +28,7 @@ struct TrackerFrame {
   Eigen::Vector3d nominal;
   AzimuthConvention convention;
   bool with_terms = false;
+  bool zero_term_columns = false;  // without terms, in a network whose blocks have them
   double terms_rad[kNumAxisTerms] = {}, range_terms[2] = {};
   AxisFrame<double> frame;
   AxisFrameDerivatives frame_derivatives;

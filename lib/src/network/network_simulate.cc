@@ -13,16 +13,18 @@ NetworkObservation Read(const Calibration& truth, const NetworkTracker& tracker,
                         const Eigen::Vector3d& x_site, const SiteSimulationOptions& options,
                         std::mt19937_64* rng) {
   std::normal_distribution<double> normal(0.0, 1.0);
-  const Eigen::Vector3d p = truth.local_from_gimbal.transpose() * tracker.local_from_site *
-                                (x_site - tracker.nominal_in_site) -
-                            truth.translation_in_gimbal;
+  const Eigen::Vector3d local = tracker.local_from_site * (x_site - tracker.nominal_in_site);
+  const Eigen::Vector3d p =
+      truth.local_from_gimbal.transpose() * local - truth.translation_in_gimbal;
   const AzEl azel = AzElFromVector(p, tracker.convention);
+  GimbalReading exact{azel.az_deg, azel.el_deg - truth.pitch_offset_deg, p.norm()};
+  if (HasAnyTerm(truth)) exact = GimbalCommandForTarget(truth, local);  // the rigorous inverse
   const double sigma_deg = options.angle_noise_arcsec / 3600.0;
   NetworkObservation o;
   const double cos_el = std::max(std::cos(azel.el_deg * kRadPerDeg), 1e-3);
-  o.gimbal_az_deg = WrapDeg360(azel.az_deg + sigma_deg / cos_el * normal(*rng));
-  o.gimbal_el_deg = azel.el_deg - truth.pitch_offset_deg + sigma_deg * normal(*rng);
-  if (options.ranges) o.gimbal_range = p.norm() + options.range_noise * normal(*rng);
+  o.gimbal_az_deg = WrapDeg360(exact.az_deg + sigma_deg / cos_el * normal(*rng));
+  o.gimbal_el_deg = exact.el_deg + sigma_deg * normal(*rng);
+  if (options.ranges) o.gimbal_range = exact.range + options.range_noise * normal(*rng);
   return o;
 }
 
@@ -35,14 +37,25 @@ bool SiteSimulationOptions::IsValid(std::string* error) const {
                   min_el_deg <= max_el_deg && max_el_deg <= 90.0 && angle_noise_arcsec > 0.0 &&
                   range_noise > 0.0 && outlier_fraction >= 0.0 && outlier_fraction <= 1.0 &&
                   outlier_size_deg > 0.0 && outlier_size_deg <= 90.0 && sightings >= 1 &&
-                  sightings <= 100;
+                  sightings <= 100 && TermsValid();
   if (!ok && error != nullptr)
     *error =
         "invalid site options: trackers in [1, 1000], targets >= 1, known fraction in [0, 1], "
         "target sigma >= 0, 0 < min range <= max range, -90 <= min el <= max el <= 90, "
         "noises > 0, outlier fraction in [0, 1], outlier size in (0, 90] deg, sightings in [1, "
-        "100]";
+        "100], terms CA NPAE TF TX RC RS each once with a plausible value";
   return ok;
+}
+
+bool SiteSimulationOptions::TermsValid() const {
+  std::vector<int> seen;
+  for (const auto& [term, value] : terms) {
+    if (term < 0 || term >= kNumTerms || !IsPlausibleValue(InfoOfTerm(term), value) ||
+        std::find(seen.begin(), seen.end(), term) != seen.end())
+      return false;
+    seen.push_back(term);
+  }
+  return true;
 }
 
 SimulatedSite SimulateSite(const SiteSimulationOptions& options) {
@@ -61,11 +74,16 @@ SimulatedSite SimulateSite(const SiteSimulationOptions& options) {
       t.nominal_in_site = options.tracker_radius * Eigen::Vector3d(std::sin(a), std::cos(a), 0.0);
     t.sigma_arcsec = options.angle_noise_arcsec;
     t.sigma_range = options.range_noise;
-    network.trackers.push_back(t);
-    site.truth.push_back(Calibration::FromParameters(
+    Calibration truth = Calibration::FromParameters(
         {0.3 * (unit(rng) - 0.5), 0.3 * (unit(rng) - 0.5), 360.0 * unit(rng)},
         Eigen::Vector3d(0.4 * (unit(rng) - 0.5), 0.4 * (unit(rng) - 0.5), 0.4 * unit(rng)),
-        0.2 * (unit(rng) - 0.5), t.convention));
+        0.2 * (unit(rng) - 0.5), t.convention);
+    for (const auto& [term, value] : options.terms) {
+      t.terms.Set(term);
+      truth.SetTermValue(term, value);
+    }
+    network.trackers.push_back(t);
+    site.truth.push_back(truth);
   }
   const int known = static_cast<int>(std::lround(options.known_fraction * options.num_targets));
   for (int j = 0; j < options.num_targets; ++j) {

@@ -1,6 +1,7 @@
 // `eocal adjust`: several trackers and their targets in one network adjustment (docs/bundle.md).
 #include <gflags/gflags.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -62,6 +63,12 @@ void PrintAdjustment(const eocal::Network& network, const eocal::NetworkResult& 
                  t.calibration.translation_in_gimbal.x(), t.calibration.translation_in_gimbal.y(),
                  t.calibration.translation_in_gimbal.z(), t.calibration.pitch_offset_deg,
                  t.sky_rms_arcsec);
+    // Its terms, as calibrate prints them (value and sigma in the term's unit).
+    for (const eocal::TermEstimate& term : t.terms) {
+      const std::string unit = eocal::UnitText(eocal::InfoOfTerm(term.term), network.length_unit);
+      std::fprintf(Messages(), "  %-8s %-5s %.5f +- %.3g %s\n", "", term.name(), term.value,
+                   term.sigma.value.value_or(NAN), unit.c_str());
+    }
   }
   std::fprintf(Messages(),
                "outliers: %d reading(s) (%d kept in the fit), %d mis-surveyed target(s); "

@@ -25,17 +25,18 @@ namespace eocal {
 
 // The calibrate options (calibrate_options.h names) that act on a survey with a targets file:
 // method (ceres only), loss, loss_scale_arcsec, sigma_arcsec, sigma_range_m, use_ranges, refit,
-// max_iterations, threads, residuals, w_test_alpha and test_power.
+// max_iterations, threads, residuals, w_test_alpha, test_power and terms (the rigorous ones:
+// CA NPAE TF TX RC RS).
 const std::vector<std::string>& SharedTargetsOptionNames();
 
 // The first option of `given` (names) that takes no effect with a targets file (one not in
-// SharedTargetsOptionNames()), or the method when it is not ceres (given or not); `because` is
-// "targets".
+// SharedTargetsOptionNames()), terms auto or a first-order term, or the method when it is not
+// ceres (given or not); `because` is "targets".
 std::optional<InertOption> FindOptionInertWithTargets(const CalibrateOptions& options,
                                                       const std::vector<std::string>& given);
 
 // The survey's tracker: at the origin of its local frame (the site frame), with the options' a
-// priori sigmas and `convention`.
+// priori sigmas and terms, and `convention`.
 NetworkTracker SurveyTracker(const CalibrateOptions& options, AzimuthConvention convention);
 
 // The network options of calibrate's: the loss and its scale (loss_scale_arcsec in sigmas of the

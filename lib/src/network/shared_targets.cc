@@ -9,9 +9,9 @@ namespace eocal {
 
 const std::vector<std::string>& SharedTargetsOptionNames() {
   static const std::vector<std::string> names = {
-      "method",       "loss",      "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m",
-      "use_ranges",   "refit",     "max_iterations",    "threads",      "residuals",
-      "w_test_alpha", "test_power"};
+      "method",       "loss",       "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m",
+      "use_ranges",   "refit",      "max_iterations",    "threads",      "residuals",
+      "w_test_alpha", "test_power", "terms"};
   return names;
 }
 
@@ -25,10 +25,22 @@ std::optional<InertOption> FindOptionInertWithTargets(const CalibrateOptions& op
                          "",
                          "",
                          "",
-                         "the shared targets' adjustment fits the 7 parameters with the loss, the "
-                         "sigmas and the outlier verdict only",
+                         "the shared targets' adjustment fits the 7 parameters and the rigorous "
+                         "terms with the loss, the sigmas and the outlier verdict only",
                          "drop it, or give the references in the observations (ref_* columns) "
                          "without a targets file"};
+  if (options.select_terms)
+    return InertOption{"terms", "targets", "", "", "",
+                       "the shared targets' adjustment fits the terms listed; it does not choose "
+                       "them (terms auto)",
+                       "list the terms (CA NPAE TF TX RC RS), or choose them without a targets "
+                       "file"};
+  for (int t : options.refine.terms)
+    if (IsFirstOrderTerm(t))
+      return InertOption{"terms", "targets", "", "", "",
+                         std::string("the first-order term ") + TermName(t) +
+                             " is not a term of the shared targets' adjustment",
+                         "fit the rigorous terms CA NPAE TF TX RC RS"};
   if (options.method != Method::kCeres)
     return InertOption{"method",
                        "targets",
@@ -47,6 +59,7 @@ NetworkTracker SurveyTracker(const CalibrateOptions& options, AzimuthConvention 
   tracker.convention = convention;
   tracker.sigma_arcsec = options.refine.sigma_arcsec;
   tracker.sigma_range = options.refine.sigma_range;
+  tracker.terms = options.refine.terms;
   return tracker;
 }
 

@@ -5,6 +5,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -862,8 +863,11 @@ py::dict SimulateSitePy(const std::string& output_dir, int num_trackers, int num
                         double max_range_m, double min_el_deg, double max_el_deg,
                         double angle_noise_arcsec, double range_noise_m, bool gimbal_ranges,
                         double outlier_fraction, double outlier_size_deg, int sightings,
+                        const std::array<std::optional<double>, eocal::kNumTerms>& terms,
                         std::uint64_t seed) {
   eocal::SiteSimulationOptions o;
+  for (int t = 0; t < eocal::kNumTerms; ++t)
+    if (terms[t]) o.terms.emplace_back(t, *terms[t]);
   o.num_trackers = num_trackers, o.num_targets = num_targets, o.known_fraction = known_fraction;
   o.target_sigma = target_sigma_m, o.min_range = min_range_m, o.max_range = max_range_m;
   o.min_el_deg = min_el_deg, o.max_el_deg = max_el_deg;
@@ -871,6 +875,24 @@ py::dict SimulateSitePy(const std::string& output_dir, int num_trackers, int num
   o.ranges = gimbal_ranges, o.outlier_fraction = outlier_fraction;
   o.outlier_size_deg = outlier_size_deg, o.sightings = sightings, o.seed = seed;
   return SimulateSiteInto(output_dir, o);
+}
+
+// simulate_site()'s keywords, the term flags among them (None: not given).
+py::dict SimulateSiteWithTerms(const std::string& output_dir, int num_trackers, int num_targets,
+                               double known_fraction, double target_sigma_m, double min_range_m,
+                               double max_range_m, double min_el_deg, double max_el_deg,
+                               double angle_noise_arcsec, double range_noise_m,
+                               bool gimbal_ranges, double outlier_fraction,
+                               double outlier_size_deg, int sightings,
+                               std::optional<double> ca_arcsec, std::optional<double> npae_arcsec,
+                               std::optional<double> tf_arcsec, std::optional<double> tx_arcsec,
+                               std::optional<double> rc_m, std::optional<double> rs_ppm,
+                               std::uint64_t seed) {
+  return SimulateSitePy(output_dir, num_trackers, num_targets, known_fraction, target_sigma_m,
+                        min_range_m, max_range_m, min_el_deg, max_el_deg, angle_noise_arcsec,
+                        range_noise_m, gimbal_ranges, outlier_fraction, outlier_size_deg,
+                        sightings, {ca_arcsec, npae_arcsec, tf_arcsec, tx_arcsec, rc_m, rs_ppm},
+                        seed);
 }
 
 void BindNetwork(py::module_& m) {
@@ -897,21 +919,25 @@ in the site frame, covariance N x 3 x 3, shift, w, redundancy, mis_surveyed, num
 "readings" (arrays in the observations' order, as readings.csv: az_residual_arcsec,
 el_residual_arcsec, range_residual_m, whitened_rms, w, redundancy, outlier, in_fit,
 mdb_arcsec, mdb_range_m, bnr),
-"tracker_covariance" (7 per tracker), "variance_factor", "redundancy", "global_test_accepted",
+"tracker_covariance" (7 per tracker, then its terms in the order CA NPAE TF TX RC RS; a
+tracker's terms are trackers.csv's `terms`), "variance_factor", "redundancy", "global_test_accepted",
 "w_test_critical_value", "num_outliers", "num_outliers_kept", "num_mis_surveyed", "warnings",
 "converged", "usable" and "network" (a NetworkCalibration for intersect()).)doc",
         py::arg("observations"), py::arg("targets"), py::arg("trackers"), py::kw_only(),
         py::arg("loss") = "cauchy", py::arg("threads") = 0, py::arg("site") = py::none(),
         py::arg("w_test_alpha") = 0.001, py::arg("test_power") = 0.8, py::arg("refit") = py::none(),
         py::arg("report") = "");
-  m.def("simulate_site", &SimulateSitePy, R"doc(
+  m.def("simulate_site", &SimulateSiteWithTerms, R"doc(
 simulate_site(output_dir, *, num_trackers=3, num_targets=50, known_fraction=1/3,
               target_sigma_m=0, min_range_m=300, max_range_m=5000, min_el_deg=-2, max_el_deg=45,
               angle_noise_arcsec=5, range_noise_m=0.3, gimbal_ranges=True, outlier_fraction=0,
-              outlier_size_deg=1, sightings=1, seed=1) -> dict
+              outlier_size_deg=1, sightings=1, ca_arcsec=None, npae_arcsec=None,
+              tf_arcsec=None, tx_arcsec=None, rc_m=None, rs_ppm=None, seed=1) -> dict
 
 `eocal simulate --num_trackers` with its flags' defaults: writes observations.csv, targets.csv,
-trackers.csv and truth.json into output_dir (the same bytes) and returns "files" (name ->
+trackers.csv and truth.json into output_dir (the same bytes). A term given (ca_arcsec ...
+rs_ppm, as the flags) is in every tracker's truth and in trackers.csv's terms. Returns
+"files" (name ->
 path, for adjust()), "truth" (tracker -> Calibration), "target_id", "target_position" (N x 3,
 site frame) and "outlier_lines" (the lines of observations.csv with a gross error).)doc",
         py::arg("output_dir"), py::kw_only(), py::arg("num_trackers") = 3,
@@ -921,6 +947,9 @@ site frame) and "outlier_lines" (the lines of observations.csv with a gross erro
         py::arg("angle_noise_arcsec") = 5.0, py::arg("range_noise_m") = 0.3,
         py::arg("gimbal_ranges") = true, py::arg("outlier_fraction") = 0.0,
         py::arg("outlier_size_deg") = 1.0, py::arg("sightings") = 1,
+        py::arg("ca_arcsec") = py::none(), py::arg("npae_arcsec") = py::none(),
+        py::arg("tf_arcsec") = py::none(), py::arg("tx_arcsec") = py::none(),
+        py::arg("rc_m") = py::none(), py::arg("rs_ppm") = py::none(),
         py::arg("seed") = std::uint64_t{1});
   m.def("calibrate_targets", &CalibrateTargets, R"doc(
 calibrate_targets(readings, targets, *, azimuth="north_cw", station=None, **options) -> dict
@@ -931,7 +960,8 @@ gimbal_el_deg, optional gimbal_range_m, weight, face, tracker) of the targets of
 sigma_h_m and sigma_v_m), repeated sightings of a target sharing one position, adjusted with the
 tracker (docs/bundle.md, "One tracker, shared targets"). The keywords are calibrate()'s that act
 here: loss, loss_scale_arcsec, sigma_arcsec, sigma_range_m, use_ranges, refit, max_iterations,
-threads, residuals, w_test_alpha, test_power; another is an error. Returns "result" (a Result, method
+threads, residuals, w_test_alpha, test_power and terms (CA NPAE TF TX RC RS); another is an
+error. Returns "result" (a Result, method
 "network", as the calibration JSON), "targets" and "readings" (arrays, as adjust()'s),
 "num_outliers", "num_outliers_kept", "num_mis_surveyed" and "warnings".)doc",
         py::arg("readings"), py::arg("targets"), py::kw_only(), py::arg("azimuth") = "north_cw",

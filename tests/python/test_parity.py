@@ -465,9 +465,52 @@ def test_calibrate_targets_matches_the_cli(tmp_path):
     assert frames["result"].calibration.euler_deg[2] == pytest.approx(
         result.calibration.euler_deg[2], abs=1e-9)
     with pytest.raises(eocal.Error, match="terms has no effect with targets"):
-        eocal.calibrate_targets(readings, targets, terms="CA")
+        eocal.calibrate_targets(readings, targets, terms="auto")
+    with pytest.raises(eocal.Error, match="first-order term ACEC"):
+        eocal.calibrate_targets(readings, targets, terms="CA,ACEC")
     with pytest.raises(eocal.Error, match="method has no effect with targets"):
         eocal.calibrate_targets(readings, targets, method="svd")
+
+
+def test_a_networks_terms_match_the_cli(tmp_path):
+    """A site whose trackers have axis and range terms: simulate_site()'s term keywords write the
+    bytes the flags write (trackers.csv lists the terms), and adjust() fits them as `eocal adjust`
+    does (values, sigmas, the joint covariance's size); calibrate_targets(terms=) as calibrate
+    --targets --terms."""
+    binary = os.environ.get("EOCAL_BINARY", "eocal")
+    args = dict(num_trackers=2, num_targets=40, max_el_deg=50, angle_noise_arcsec=2,
+                range_noise_m=0.005, ca_arcsec=25, npae_arcsec=-18, rc_m=0.03, seed=6)
+    site = eocal.simulate_site(str(tmp_path / "py"), **args)
+    subprocess.run([binary, "simulate", f"--output_dir={tmp_path / 'cli'}"] +
+                   [f"--{k}={v}" for k, v in args.items()], check=True, capture_output=True)
+    for name in ("observations.csv", "targets.csv", "trackers.csv", "truth.json"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+    assert (tmp_path / "py" / "trackers.csv").read_text().splitlines()[1].endswith(",CA NPAE RC")
+    assert site["truth"]["T1"].terms["CA"] == pytest.approx(25.0)
+    files = [site["files"][n] for n in ("observations.csv", "targets.csv", "trackers.csv")]
+    out = tmp_path / "out"
+    subprocess.run([binary, "adjust", f"--observations={files[0]}", f"--targets={files[1]}",
+                    f"--trackers={files[2]}", f"--output_dir={out}"], check=True,
+                   capture_output=True)
+    r = eocal.adjust(*files)
+    assert r["tracker_covariance"].shape == (20, 20)
+    t1 = r["trackers"]["T1"]
+    cli = json.loads((out / "T1.json").read_text())
+    assert t1.parameter_names[7:] == ["CA", "NPAE", "RC"]
+    for name, key in (("CA", "value_arcsec"), ("NPAE", "value_arcsec"), ("RC", "value_m")):
+        assert t1.calibration.terms[name] == pytest.approx(cli["terms"][name][key], abs=1e-9)
+    k = t1.parameter_names.index("RC")
+    assert np.sqrt(t1.covariance[k, k]) == pytest.approx(cli["terms"]["RC"]["sigma_m"], rel=1e-9)
+    one = eocal.simulate_site(str(tmp_path / "one"), num_trackers=1, num_targets=30,
+                              known_fraction=1.0, target_sigma_m=0.02, sightings=3,
+                              max_el_deg=50, ca_arcsec=25, rc_m=0.03, seed=2)
+    readings, targets = one["files"]["observations.csv"], one["files"]["targets.csv"]
+    cal = tmp_path / "cal.json"
+    subprocess.run([binary, "calibrate", f"--observations={readings}", f"--targets={targets}",
+                    "--terms=CA,RC", f"--output={cal}"], check=True, capture_output=True)
+    result = eocal.calibrate_targets(readings, targets, terms="CA,RC")["result"]
+    assert result.calibration.terms["CA"] == pytest.approx(
+        json.loads(cal.read_text())["terms"]["CA"]["value_arcsec"], abs=1e-9)
 
 
 def test_separate_horizontal_and_vertical_sigmas_round_trip():

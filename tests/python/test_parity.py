@@ -460,16 +460,16 @@ def test_calibrate_targets_matches_the_cli(tmp_path):
     np.testing.assert_allclose(r["targets"]["position"][:, 2],
                                [float(l[column["u_m"]]) for l in rows], atol=1e-6)
     assert r["num_mis_surveyed"] == 0
-    pd = pytest.importorskip("pandas")
-    frames = eocal.calibrate_targets(pd.read_csv(readings), pd.read_csv(targets))
-    assert frames["result"].calibration.euler_deg[2] == pytest.approx(
-        result.calibration.euler_deg[2], abs=1e-9)
     with pytest.raises(eocal.Error, match="terms has no effect with targets"):
         eocal.calibrate_targets(readings, targets, terms="auto")
     with pytest.raises(eocal.Error, match="first-order term ACEC"):
         eocal.calibrate_targets(readings, targets, terms="CA,ACEC")
     with pytest.raises(eocal.Error, match="method has no effect with targets"):
         eocal.calibrate_targets(readings, targets, method="svd")
+    pd = pytest.importorskip("pandas")
+    frames = eocal.calibrate_targets(pd.read_csv(readings), pd.read_csv(targets))
+    assert frames["result"].calibration.euler_deg[2] == pytest.approx(
+        result.calibration.euler_deg[2], abs=1e-9)
 
 
 def test_a_networks_terms_match_the_cli(tmp_path):

@@ -20,8 +20,9 @@ DEFINE_string(targets, "",
               "in the site frame (calibrate: the survey's local frame); empty coordinates for an "
               "unknown target (docs/bundle.md).");
 DEFINE_string(trackers, "",
-              "adjust: the trackers CSV: tracker,e_m,n_m,u_m[,azimuth,sigma_arcsec,sigma_range_m] "
-              "(nominal positions in the site frame; docs/bundle.md).");
+              "adjust: the trackers CSV: tracker,e_m,n_m,u_m[,azimuth,sigma_arcsec,sigma_range_m,"
+              "terms] (nominal positions in the site frame; terms: the axis and range terms the "
+              "tracker fits, e.g. \"CA NPAE RC\"; docs/bundle.md).");
 DEFINE_string(site, "",
               "adjust: the site frame's origin LAT,LON,H (WGS84, ellipsoidal): positions may then "
               "be lat_deg,lon_deg,h_m, and each tracker's local frame is its own East-North-Up.");

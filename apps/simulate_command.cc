@@ -59,7 +59,8 @@ DEFINE_double(target_sigma_m, 0.0,
 DEFINE_int32(num_trackers, 0,
              "simulate: a site of this many trackers (0: one survey) sharing --num_targets "
              "targets, written to --output_dir as observations.csv, targets.csv, trackers.csv "
-             "(eocal adjust's inputs) and truth.json (docs/bundle.md).");
+             "(eocal adjust's inputs) and truth.json (docs/bundle.md). The term flags given "
+             "(--ca_arcsec ... --rs_ppm) are every tracker's truth and its trackers.csv terms.");
 DEFINE_double(known_fraction, 1.0 / 3.0,
               "simulate: with --num_trackers, the fraction of the targets that are surveyed "
               "(known, with --target_sigma_m); the others are unknown.");

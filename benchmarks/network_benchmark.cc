@@ -36,8 +36,7 @@ const eocal::SimulatedSite& Site(int trackers, int targets, bool terms = false) 
   return *slot;
 }
 
-void RunNetwork(benchmark::State& state, eocal::NetworkOptions::Solver solver,
-                bool terms = false) {
+void RunNetwork(benchmark::State& state, eocal::NetworkOptions::Solver solver, bool terms = false) {
   const eocal::SimulatedSite& site =
       Site(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)), terms);
   eocal::NetworkOptions options;

@@ -881,18 +881,16 @@ py::dict SimulateSitePy(const std::string& output_dir, int num_trackers, int num
 py::dict SimulateSiteWithTerms(const std::string& output_dir, int num_trackers, int num_targets,
                                double known_fraction, double target_sigma_m, double min_range_m,
                                double max_range_m, double min_el_deg, double max_el_deg,
-                               double angle_noise_arcsec, double range_noise_m,
-                               bool gimbal_ranges, double outlier_fraction,
-                               double outlier_size_deg, int sightings,
+                               double angle_noise_arcsec, double range_noise_m, bool gimbal_ranges,
+                               double outlier_fraction, double outlier_size_deg, int sightings,
                                std::optional<double> ca_arcsec, std::optional<double> npae_arcsec,
                                std::optional<double> tf_arcsec, std::optional<double> tx_arcsec,
                                std::optional<double> rc_m, std::optional<double> rs_ppm,
                                std::uint64_t seed) {
   return SimulateSitePy(output_dir, num_trackers, num_targets, known_fraction, target_sigma_m,
                         min_range_m, max_range_m, min_el_deg, max_el_deg, angle_noise_arcsec,
-                        range_noise_m, gimbal_ranges, outlier_fraction, outlier_size_deg,
-                        sightings, {ca_arcsec, npae_arcsec, tf_arcsec, tx_arcsec, rc_m, rs_ppm},
-                        seed);
+                        range_noise_m, gimbal_ranges, outlier_fraction, outlier_size_deg, sightings,
+                        {ca_arcsec, npae_arcsec, tf_arcsec, tx_arcsec, rc_m, rs_ppm}, seed);
 }
 
 void BindNetwork(py::module_& m) {

@@ -996,8 +996,9 @@ TEST(Cli, CalibrateWithATargetsFile) {
   EXPECT_EQ(
       RunEocal("apply --calibration=" + dir + "/cal.json --input=" + dir + "/r.csv").exit_code, 0);
   const std::string bare = inputs.substr(0, inputs.find(" --sigma_arcsec"));
-  for (const char* flag : {" --terms=CA", " --method=svd", " --tpoint_output=x.dat", " --fix=tz",
-                           " --cross_validate=5", " --length_unit=mm"}) {
+  for (const char* flag :
+       {" --terms=auto", " --terms=CA,ACEC", " --method=svd", " --tpoint_output=x.dat", " --fix=tz",
+        " --cross_validate=5", " --length_unit=mm"}) {
     const auto usage = RunEocal(bare + flag);
     EXPECT_EQ(usage.exit_code, 2) << flag << usage.output;
     EXPECT_THAT(usage.output, HasSubstr("has no effect with --targets")) << flag;

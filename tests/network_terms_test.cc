@@ -3,12 +3,13 @@
 // solvers), against the truth of simulated sites, against a dense least-squares problem built
 // here from the model's functions (calibration.h), and what the network cannot determine.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <Eigen/Dense>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
+#include <random>
 #include <vector>
 
 #include "eocal/angles.h"
@@ -16,6 +17,7 @@
 #include "eocal/error.h"
 #include "eocal/network.h"
 #include "eocal/network_csv.h"
+#include "eocal/network_report.h"
 
 namespace eocal {
 namespace {
@@ -87,6 +89,70 @@ TEST(NetworkTerms, OneTrackerWithExactTargetsGivesCalibratesFitWithTerms) {
   EXPECT_EQ(network.trackers[0].terms[3].term, kTermRC);
 }
 
+// Both faces: a plunged reading of a target turns CA's sign and not NPAE's, so face pairs tell
+// them apart. Each target is read on both faces (from the truth, with the noise of the site);
+// the network and calibrate agree on the fit, and CA and NPAE are better determined than with
+// one face.
+TEST(NetworkTerms, BothFacesGiveCalibratesFitAndSeparateCAFromNPAE) {
+  SiteSimulationOptions sim = SiteWithTerms(1, 13);
+  sim.known_fraction = 1.0;
+  sim.target_sigma = 0.0;
+  sim.num_targets = 30;
+  const SimulatedSite one_face = SimulateSite(sim);
+  Network both = one_face.network;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  ObservationSet set;
+  for (const NetworkObservation& o : one_face.network.observations) {
+    const Eigen::Vector3d x = one_face.network.targets[o.target].surveyed_in_site;
+    const GimbalReading plunged = GimbalCommandForTarget(one_face.truth[0], x, 2);
+    NetworkObservation p = o;
+    p.face = 2;
+    const double s = 2.0 / 3600.0;
+    p.gimbal_az_deg =
+        WrapDeg360(plunged.az_deg + s / std::cos(DegToRad(o.gimbal_el_deg)) * normal(rng));
+    p.gimbal_el_deg = plunged.el_deg + s * normal(rng);
+    p.gimbal_range = plunged.range + 0.005 * normal(rng);
+    both.observations.push_back(p);
+  }
+  for (const NetworkObservation& o : both.observations) {
+    Observation reading;
+    reading.gimbal_az_deg = o.gimbal_az_deg;
+    reading.gimbal_el_deg = o.gimbal_el_deg;
+    reading.gimbal_range = o.gimbal_range;
+    reading.face = static_cast<std::int16_t>(o.face);
+    reading.target_in_local = both.targets[o.target].surveyed_in_site;
+    set.Add(reading, both.targets[o.target].id);
+  }
+  const NetworkResult one = AdjustNetwork(one_face.network, NetworkOptions());
+  const NetworkResult two = AdjustNetwork(both, NetworkOptions());
+  CalibrateOptions options;
+  options.refine.loss = LossType::kNone;
+  options.refine.sigma_arcsec = 2.0;
+  options.refine.sigma_range = 0.005;
+  options.refine.terms = both.trackers[0].terms;
+  CalibrationRecord record;
+  CalibrateSummary summary;
+  Calibrate(options, set, &record, &summary);
+  ASSERT_TRUE(record.usable);
+  const NetworkTracker& tracker = both.trackers[0];
+  const Eigen::VectorXd ours = Values(tracker, two.trackers[0].calibration, one_face.truth[0]);
+  const Eigen::VectorXd theirs = Values(tracker, record.calibration, one_face.truth[0]);
+  for (int p = 0; p < ours.size(); ++p) {
+    const double sigma = std::sqrt((*record.full_covariance)(p, p));
+    EXPECT_LT(std::abs(ours[p] - theirs[p]), 1e-4 * sigma) << p;
+  }
+  for (int p : {7, 8}) {  // CA, NPAE
+    const double with_one = std::sqrt(one.trackers[0].covariance_with_terms(p, p));
+    const double with_two = std::sqrt(two.trackers[0].covariance_with_terms(p, p));
+    EXPECT_LT(with_two, 0.5 * with_one) << p;
+  }
+  // The site report lists each tracker's terms.
+  const std::string report = RenderNetworkReport(both, two);
+  EXPECT_NE(report.find("<th>terms</th>"), std::string::npos);
+  EXPECT_NE(report.find("NPAE "), std::string::npos);
+}
+
 // Over several sites of three trackers with 2 cm known targets: every term is recovered, its
 // normalised error's spread near 1 (the covariance with the terms is the errors').
 TEST(NetworkTerms, ASitesTermsAreRecoveredWithinTheirSigmas) {
@@ -152,9 +218,8 @@ std::vector<double> WhitenedReading(const NetworkTracker& tracker, const Network
       c.local_from_gimbal.transpose() * (tracker.local_from_site * (x - tracker.nominal_in_site)) -
       c.translation_in_gimbal;
   const AzEl seen = AzElFromVector(p, tracker.convention);
-  const AzEl measured =
-      AzElFromVector(GimbalDirectionOfReading(c, o.gimbal_az_deg, o.gimbal_el_deg),
-                     tracker.convention);
+  const AzEl measured = AzElFromVector(
+      GimbalDirectionOfReading(c, o.gimbal_az_deg, o.gimbal_el_deg), tracker.convention);
   std::vector<double> r = {WrapDeg180(seen.az_deg - measured.az_deg) *
                                std::cos(DegToRad(measured.el_deg)) * 3600.0 / tracker.sigma_arcsec,
                            (seen.el_deg - measured.el_deg) * 3600.0 / tracker.sigma_arcsec};
@@ -172,8 +237,8 @@ Calibration Moved(const NetworkTracker& tracker, Calibration c, int p, double h)
   }
   Eigen::Matrix<double, 7, 1> v = c.ParameterVector();
   v[p] += h;
-  Calibration m = Calibration::FromParameters({v[0], v[1], v[2]}, v.segment<3>(3), v[6],
-                                              c.convention);
+  Calibration m =
+      Calibration::FromParameters({v[0], v[1], v[2]}, v.segment<3>(3), v[6], c.convention);
   m.terms = c.terms, m.range_terms = c.range_terms;
   return m;
 }
@@ -270,8 +335,8 @@ TEST(NetworkTerms, IntersectionPropagatesTheTermsCovariance) {
   // The site's files written and read back: trackers.csv lists the terms, network.json carries
   // the terms and their covariance, and a target seen by two trackers without ranges is located
   // within its stated covariance.
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("eocal_network_terms_" + std::to_string(::getpid()));
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("eocal_network_terms_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   const SimulatedSite site = SimulateSite(SiteWithTerms(3, 9));
   WriteSimulatedSite(site, dir.string());
@@ -280,8 +345,7 @@ TEST(NetworkTerms, IntersectionPropagatesTheTermsCovariance) {
   std::getline(trackers_csv, header);
   EXPECT_NE(header.find(",terms"), std::string::npos);
   const Network read = ReadNetwork((dir / "observations.csv").string(),
-                                   (dir / "targets.csv").string(),
-                                   (dir / "trackers.csv").string());
+                                   (dir / "targets.csv").string(), (dir / "trackers.csv").string());
   ASSERT_EQ(read.trackers[0].terms.size(), 4);
   const NetworkResult result = AdjustNetwork(read, NetworkOptions());
   const std::string json = FormatNetworkJson(read, result);

@@ -143,7 +143,7 @@ TEST(SharedTargets, RecordHasEveryReadingsResidualAndTheOptionsThatActed) {
   EXPECT_EQ(c.record.refinement->loss, "cauchy");
   EXPECT_TRUE(std::isfinite(c.record.predicted_pointing_arcsec));
   for (const auto& [name, value] : c.record.options)
-    EXPECT_NE(name, "terms") << "an option that did not act is recorded";
+    EXPECT_NE(name, "fix") << "an option that did not act is recorded";
   options.include_residuals = false;
   EXPECT_TRUE(CalibrateWithTargets(options, site.network).record.residuals.empty());
 }
@@ -151,9 +151,20 @@ TEST(SharedTargets, RecordHasEveryReadingsResidualAndTheOptionsThatActed) {
 TEST(SharedTargets, OptionsThatTakeNoEffectAreNamed) {
   CalibrateOptions options;
   EXPECT_FALSE(FindOptionInertWithTargets(options, {"loss", "sigma_arcsec", "w_test_alpha"}));
-  const auto terms = FindOptionInertWithTargets(options, {"loss", "terms"});
-  ASSERT_TRUE(terms);
-  EXPECT_EQ(terms->name, "terms");
+  const auto fix = FindOptionInertWithTargets(options, {"loss", "fix"});
+  ASSERT_TRUE(fix);
+  EXPECT_EQ(fix->name, "fix");
+  // The rigorous terms act; terms auto and a first-order term do not.
+  ASSERT_TRUE(ParseTermList("CA,NPAE,RC", &options.refine.terms, nullptr));
+  EXPECT_FALSE(FindOptionInertWithTargets(options, {"terms"}));
+  options.select_terms = true;
+  ASSERT_TRUE(FindOptionInertWithTargets(options, {"terms"}));
+  options.select_terms = false;
+  ASSERT_TRUE(ParseTermList("CA,ACEC", &options.refine.terms, nullptr));
+  const auto first_order = FindOptionInertWithTargets(options, {"terms"});
+  ASSERT_TRUE(first_order);
+  EXPECT_NE(first_order->reason.find("ACEC"), std::string::npos) << first_order->reason;
+  options.refine.terms.clear();
   options.method = Method::kSvd;
   const auto method = FindOptionInertWithTargets(options, {});
   ASSERT_TRUE(method);

@@ -63,9 +63,8 @@ int TrackerBlockSize(const Network& network) {
 void SolveNetworkWith(const Network& network, const NetworkOptions& options,
                       const NetworkLayout& layout,
                       const std::vector<PointingObservation>& observations,
-                      std::vector<TrackerTheta>* theta,
-                      std::vector<TargetBlock>* targets, SolveMemory* memory, NetworkResult* result,
-                      double step_tolerance) {
+                      std::vector<TrackerTheta>* theta, std::vector<TargetBlock>* targets,
+                      SolveMemory* memory, NetworkResult* result, double step_tolerance) {
   if (options.solver == NetworkOptions::Solver::kCeres)
     SolveNetwork(network, options, layout, theta, targets, result);
   else
@@ -155,8 +154,7 @@ RefineResult InitialRefinement(const Network& network, const NetworkOptions& opt
     Refine(refine, set, &result, &summary);
     *flags = false;
     reasons.clear();
-    if (!summary.converged || !summary.IsFullyDetermined())
-      reasons = summary.UnusableReasons();
+    if (!summary.converged || !summary.IsFullyDetermined()) reasons = summary.UnusableReasons();
   }
   if (!reasons.empty())
     throw Error(network.source_name + ": tracker '" + tracker.name +

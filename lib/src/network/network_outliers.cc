@@ -167,13 +167,12 @@ NetworkLayout InlierLayout(const Network& network, const NetworkLayout& all,
 NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& options,
                                 const NetworkLayout& all,
                                 const std::vector<PointingObservation>& observations,
-                                std::vector<TrackerTheta>* theta,
-                                std::vector<TargetBlock>* targets, SolveMemory* memory,
-                                NetworkResult* result) {
+                                std::vector<TrackerTheta>* theta, std::vector<TargetBlock>* targets,
+                                SolveMemory* memory, NetworkResult* result) {
   NetworkFit fit;
   fit.w_test = NetworkCriticalValue(network, options, all, observations);
-  const SchurProblem p{&network, &all, &observations, nullptr, options.num_threads,
-                       TrackerBlockSize(network)};
+  const SchurProblem p{
+      &network, &all, &observations, nullptr, options.num_threads, TrackerBlockSize(network)};
   const double threshold = fit.w_test.critical_value;
   fit.classification =
       ClassifyReadings(p, FramesOf(network, *theta), *targets, threshold, &result->readings);

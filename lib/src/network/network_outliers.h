@@ -71,9 +71,8 @@ struct NetworkFit {
 NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& options,
                                 const NetworkLayout& all,
                                 const std::vector<PointingObservation>& observations,
-                                std::vector<TrackerTheta>* theta,
-                                std::vector<TargetBlock>* targets, SolveMemory* memory,
-                                NetworkResult* result);
+                                std::vector<TrackerTheta>* theta, std::vector<TargetBlock>* targets,
+                                SolveMemory* memory, NetworkResult* result);
 
 // The verdict into *result, after NetworkCovariance(): each reading's outlier flag (flagged by
 // the fit's classification), the counts, the mis-surveyed targets (|w| of the prior beyond the
@@ -86,8 +85,8 @@ void JudgeReadings(const Network& network, const NetworkOptions& options, const 
 void SolveNetworkWith(const Network& network, const NetworkOptions& options,
                       const NetworkLayout& layout,
                       const std::vector<PointingObservation>& observations,
-                      std::vector<TrackerTheta>* theta,
-                      std::vector<TargetBlock>* targets, SolveMemory* memory, NetworkResult* result,
+                      std::vector<TrackerTheta>* theta, std::vector<TargetBlock>* targets,
+                      SolveMemory* memory, NetworkResult* result,
                       double step_tolerance = kStepTolerance);
 
 // The robust solve's step tolerance when the refit follows: it only classifies, and the refit

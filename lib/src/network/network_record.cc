@@ -154,7 +154,8 @@ CalibrationRecord TrackerRecord(const Network& network, const NetworkResult& res
   record.terms = t.terms;
   if (!t.terms.empty()) {
     record.full_covariance = t.covariance_with_terms;
-    for (int p = 0; p < kNumParameters; ++p) record.full_covariance_names.push_back(ParameterName(p));
+    for (int p = 0; p < kNumParameters; ++p)
+      record.full_covariance_names.push_back(ParameterName(p));
     for (const TermEstimate& e : t.terms) record.full_covariance_names.push_back(e.name());
   }
   record.refinement = TrackerRefinement(network, result, k);

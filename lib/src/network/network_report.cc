@@ -41,11 +41,30 @@ void WriteVerdict(const NetworkResult& result, Html& h) {
   h << "</div>\n";
 }
 
+bool AnyTrackerTerms(const Network& network) {
+  return std::any_of(network.trackers.begin(), network.trackers.end(),
+                     [](const NetworkTracker& t) { return !t.terms.empty(); });
+}
+
+// A tracker's terms, value and sigma in their units ("CA 25.1 &#177; 1.2&#8243;, RC ...").
+std::string TermsText(const NetworkTrackerResult& r, const std::string& length_unit) {
+  std::string out;
+  for (const TermEstimate& e : r.terms) {
+    const std::string unit = e.term < kNumAxisTerms
+                                 ? "&#8243;"
+                                 : " " + XmlEscape(UnitText(InfoOfTerm(e.term), length_unit));
+    out += std::string(out.empty() ? "" : ", ") + e.name() + " " + Num(e.value, "%.4g") +
+           " &#177; " + Num(e.sigma.value.value_or(NAN), "%.2g") + unit;
+  }
+  return out;
+}
+
 void WriteTrackers(const Network& network, const NetworkResult& result, Html& h) {
   const std::string u = XmlEscape(network.length_unit);
   h << "<h2>Trackers</h2>\n<table><tr><th class=\"l\">tracker</th><th>nominal e, n, u (" << u
     << ")</th><th>roll (deg)</th><th>pitch (deg)</th><th>yaw (deg)</th><th>T (" << u
-    << ")</th><th>pitch offset d (deg)</th><th>readings</th><th>sky RMS (arcsec)</th></tr>\n";
+    << ")</th><th>pitch offset d (deg)</th><th>readings</th><th>sky RMS (arcsec)</th>"
+    << (AnyTrackerTerms(network) ? "<th>terms</th>" : "") << "</tr>\n";
   for (size_t k = 0; k < network.trackers.size(); ++k) {
     const NetworkTracker& t = network.trackers[k];
     const NetworkTrackerResult& r = result.trackers[k];
@@ -61,7 +80,9 @@ void WriteTrackers(const Network& network, const NetworkResult& result, Html& h)
       << " &#177; " << Num(sigma(3), "%.2g") << ", " << Num(sigma(4), "%.2g") << ", "
       << Num(sigma(5), "%.2g") << "</td><td>" << Num(p[6], "%.7f") << " &#177; "
       << Num(sigma(6) * 3600, "%.2g") << "&#8243;</td><td>" << r.num_observations << "</td><td>"
-      << Num(r.sky_rms_arcsec, "%.3f") << "</td></tr>\n";
+      << Num(r.sky_rms_arcsec, "%.3f") << "</td>";
+    if (AnyTrackerTerms(network)) h << "<td>" << TermsText(r, network.length_unit) << "</td>";
+    h << "</tr>\n";
   }
   h << "</table>\n";
 }

@@ -87,8 +87,8 @@ int LineariseReadingWithTerms(const TrackerFrame& f, const PointingObservation& 
   out->rows = range ? 3 : 2;
   g.norm = range ? pv.norm() : 0.0;
   if (range)
-    out->r[2] = (g.norm - (o.gimbal_range * (1.0 + f.range_terms[1]) + f.range_terms[0])) *
-                o.range_scale;
+    out->r[2] =
+        (g.norm - (o.gimbal_range * (1.0 + f.range_terms[1]) + f.range_terms[0])) * o.range_scale;
   if (!jacobians) return out->rows;
   double grad[3][3];
   GnomonicGradientInPoint(g.p, g.m, g.ta, g.te, g.pa, g.pe, g.pm, s, range, g.norm, o.range_scale,
@@ -103,8 +103,8 @@ int LineariseReadingWithTerms(const TrackerFrame& f, const PointingObservation& 
     const Eigen::Vector3d gx = f.rt_m.transpose() * gi;
     double direction[5] = {};  // d r_i / d (d, CA, NPAE, TF, TX), per radian
     for (int c = 0; c < 5 && i < 2; ++c)
-      direction[c] = i == 0 ? da * (g.pm * dpa[c] - g.pa * dpm[c])
-                            : de * (g.pm * dpe[c] - g.pe * dpm[c]);
+      direction[c] =
+          i == 0 ? da * (g.pm * dpa[c] - g.pa * dpm[c]) : de * (g.pm * dpe[c] - g.pe * dpm[c]);
     for (int k = 0; k < 3; ++k) {
       out->jx[i][k] = gx[k];
       out->jt[i][k] = gi.dot(d_angle[k]);
@@ -340,9 +340,8 @@ namespace {
 
 // The step of every target from the trackers' step: d_x = -L^-T (c + Y d_theta).
 template <int N>
-void BackSubstituteOf(const SchurProblem& p, const SchurSystem& sys,
-                      const Eigen::VectorXd& d_theta, const std::vector<TargetBlock>& x,
-                      std::vector<TargetBlock>* trial) {
+void BackSubstituteOf(const SchurProblem& p, const SchurSystem& sys, const Eigen::VectorXd& d_theta,
+                      const std::vector<TargetBlock>& x, std::vector<TargetBlock>* trial) {
   const int targets = static_cast<int>(x.size());
   ParallelFor(targets, p.num_threads, [&](int begin, int end) {
     for (int j = begin; j < end; ++j) {
@@ -350,8 +349,7 @@ void BackSubstituteOf(const SchurProblem& p, const SchurSystem& sys,
       if (!IsFreeTarget(p.network->targets[j])) continue;
       Eigen::Vector3d rhs = sys.c[j];
       for (int i : p.layout->of_target[j])
-        rhs.noalias() +=
-            sys.Y<N>(i) * d_theta.segment<N>(N * p.network->observations[i].tracker);
+        rhs.noalias() += sys.Y<N>(i) * d_theta.segment<N>(N * p.network->observations[i].tracker);
       (*trial)[j].position -= sys.l[j].transpose().triangularView<Eigen::Upper>().solve(rhs);
     }
   });
@@ -393,8 +391,8 @@ void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
                        std::vector<Theta>* theta, std::vector<TargetBlock>* targets,
                        SolveMemory* memory, NetworkResult* result, double step_tolerance) {
   std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options));
-  const SchurProblem p{&network, &layout, &observations, loss.get(), options.num_threads,
-                       TrackerBlockSize(network)};
+  const SchurProblem p{
+      &network, &layout, &observations, loss.get(), options.num_threads, TrackerBlockSize(network)};
   double lambda = 1e-4;  // sys's damping
   SchurSystem sys, next;
   sys.y.swap(memory->system.y);

@@ -75,8 +75,7 @@ struct SchurSystem {
   }
   template <int N>
   Eigen::Map<const Eigen::Matrix<double, 3, N>> Y(int i) const {
-    return Eigen::Map<const Eigen::Matrix<double, 3, N>>(y.data() +
-                                                         3 * N * static_cast<size_t>(i));
+    return Eigen::Map<const Eigen::Matrix<double, 3, N>>(y.data() + 3 * N * static_cast<size_t>(i));
   }
 };
 
@@ -110,8 +109,7 @@ std::vector<PointingObservation> SolverObservations(const Network& network, int 
 void BuildSchurSystem(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
                       const std::vector<TargetBlock>& x, double lambda, SchurSystem* out);
 // Each tracker's frame at its parameters.
-std::vector<TrackerFrame> FramesOf(const Network& network,
-                                   const std::vector<TrackerTheta>& theta);
+std::vector<TrackerFrame> FramesOf(const Network& network, const std::vector<TrackerTheta>& theta);
 
 ceres::LossFunction* MakeLoss(const NetworkOptions& options);  // null for none
 
@@ -120,9 +118,9 @@ ceres::LossFunction* MakeLoss(const NetworkOptions& options);  // null for none
 void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
                        const NetworkLayout& layout,
                        const std::vector<PointingObservation>& observations,
-                       std::vector<TrackerTheta>* theta,
-                       std::vector<TargetBlock>* targets, SolveMemory* memory,
-                       NetworkResult* result, double step_tolerance = kStepTolerance);
+                       std::vector<TrackerTheta>* theta, std::vector<TargetBlock>* targets,
+                       SolveMemory* memory, NetworkResult* result,
+                       double step_tolerance = kStepTolerance);
 
 }  // namespace internal
 }  // namespace eocal

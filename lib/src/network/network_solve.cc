@@ -110,9 +110,10 @@ void SolveNetwork(const Network& network, const NetworkOptions& options,
                   const NetworkLayout& layout, std::vector<Theta>* theta,
                   std::vector<TargetBlock>* targets, NetworkResult* result) {
   if (TrackerBlockSize(network) != 7)
-    throw Error("the Ceres formulation of the network (the benchmark's baseline) has the 7 "
-                "parameters only",
-                "use the network's own solver (NetworkOptions::Solver::kSchur) for terms");
+    throw Error(
+        "the Ceres formulation of the network (the benchmark's baseline) has the 7 "
+        "parameters only",
+        "use the network's own solver (NetworkOptions::Solver::kSchur) for terms");
   ceres::Problem::Options po;
   po.loss_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(po);
@@ -378,8 +379,8 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
                        const std::vector<Theta>& theta, const std::vector<TargetBlock>& targets,
                        SolveMemory* memory, NetworkResult* result) {
   const int num_threads = options.num_threads;
-  const SchurProblem p{&network,    &layout, &observations, nullptr, num_threads,
-                       TrackerBlockSize(network)};
+  const SchurProblem p{&network, &layout,     &observations,
+                       nullptr,  num_threads, TrackerBlockSize(network)};
   const std::vector<TrackerFrame> frames = FramesOf(network, theta);
   SchurSystem sys;
   if (memory->at_solution) {

@@ -9,9 +9,11 @@ namespace eocal {
 
 const std::vector<std::string>& SharedTargetsOptionNames() {
   static const std::vector<std::string> names = {
-      "method",       "loss",       "loss_scale_arcsec", "sigma_arcsec", "sigma_range_m",
-      "use_ranges",   "refit",      "max_iterations",    "threads",      "residuals",
-      "w_test_alpha", "test_power", "terms"};
+      "method",       "loss",           "loss_scale_arcsec",
+      "sigma_arcsec", "sigma_range_m",  "use_ranges",
+      "refit",        "max_iterations", "threads",
+      "residuals",    "w_test_alpha",   "test_power",
+      "terms"};
   return names;
 }
 
@@ -30,14 +32,22 @@ std::optional<InertOption> FindOptionInertWithTargets(const CalibrateOptions& op
                          "drop it, or give the references in the observations (ref_* columns) "
                          "without a targets file"};
   if (options.select_terms)
-    return InertOption{"terms", "targets", "", "", "",
+    return InertOption{"terms",
+                       "targets",
+                       "",
+                       "",
+                       "",
                        "the shared targets' adjustment fits the terms listed; it does not choose "
                        "them (terms auto)",
                        "list the terms (CA NPAE TF TX RC RS), or choose them without a targets "
                        "file"};
   for (int t : options.refine.terms)
     if (IsFirstOrderTerm(t))
-      return InertOption{"terms", "targets", "", "", "",
+      return InertOption{"terms",
+                         "targets",
+                         "",
+                         "",
+                         "",
                          std::string("the first-order term ") + TermName(t) +
                              " is not a term of the shared targets' adjustment",
                          "fit the rigorous terms CA NPAE TF TX RC RS"};

@@ -189,6 +189,28 @@ TEST(NetworkOutliers, RedundancyNumbersAndWTestsAreThoseOfTheDenseProblem) {
   }
 }
 
+// The family-wise number of tests: every component of the readings in the fit and every seen
+// survey prior; a known target with a sigma that no reading sees has a prior of redundancy 0,
+// which is not a test.
+TEST(NetworkOutliers, AnUnseenTargetsPriorIsNotCountedAsATest) {
+  SimulatedSite site = SmallSite(true, 5);
+  const NetworkResult before = AdjustNetwork(site.network, NetworkOptions());
+  NetworkTarget unseen;
+  unseen.id = "UNSEEN";
+  unseen.known = true;
+  unseen.surveyed_in_site = Eigen::Vector3d(100, 200, 5);
+  unseen.sigma = 0.02;
+  site.network.targets.push_back(unseen);
+  const NetworkResult after = AdjustNetwork(site.network, NetworkOptions());
+  EXPECT_EQ(after.w_test.num_tests, before.w_test.num_tests);
+  EXPECT_EQ(after.redundancy, before.redundancy);
+  int components = 0, priors = 0;
+  for (const NetworkObservation& o : site.network.observations)
+    components += std::isfinite(o.gimbal_range) ? 3 : 2;
+  for (const NetworkTarget& t : site.network.targets) priors += t.known && t.sigma > 0.0;
+  EXPECT_EQ(after.w_test.num_tests, components + 3 * (priors - 1));
+}
+
 // Without blunders, at the family-wise alpha 0.001 a site has a flagged reading once in 1000:
 // none in 40 sites (2 allowed), and the w-tests of every reading are computed.
 TEST(NetworkOutliers, CleanSitesHaveNoOutliers) {

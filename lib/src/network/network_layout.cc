@@ -107,7 +107,8 @@ NetworkLayout CheckNetworkDetermined(const Network& network) {
     throw Error(SourceLocation{network.source_name, 0, 0},
                 "the network is not determined:" + causes,
                 "add observations of the blocks named (a second tracker or a laser range for "
-                "an unknown target, known targets for a tracker), or drop them");
+                "an unknown target, known targets for a tracker, laser ranges for its RC and "
+                "RS), or drop them (or the terms)");
   return layout;
 }
 

@@ -69,7 +69,9 @@ WTestCritical NetworkCriticalValue(const Network& network, const NetworkOptions&
   int components = 0;
   for (const std::vector<int>& of_target : layout.of_target)
     for (int i : of_target) components += NumPointingResiduals(observations[i]);
-  for (const NetworkTarget& t : network.targets) components += HasPrior(t) ? 3 : 0;
+  // A survey prior is tested when readings see its target (unseen, its redundancy is 0).
+  for (size_t j = 0; j < network.targets.size(); ++j)
+    components += HasPrior(network.targets[j]) && !layout.of_target[j].empty() ? 3 : 0;
   return WTestCriticalValue(options.w_test_alpha, std::max(components, 1), options.test_power);
 }
 

@@ -15,7 +15,7 @@ namespace eocal {
 namespace internal {
 
 // Baarda's critical value, family-wise at options.w_test_alpha over the residual components of
-// the readings of `layout` and the priors of the known targets with a sigma.
+// the readings of `layout` and the priors of the known targets with a sigma that readings see.
 WTestCritical NetworkCriticalValue(const Network& network, const NetworkOptions& options,
                                    const NetworkLayout& layout,
                                    const std::vector<PointingObservation>& observations);

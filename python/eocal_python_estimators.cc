@@ -798,6 +798,7 @@ py::dict Adjust(const py::object& observations_in, const py::object& targets_in,
   d["warnings"] = r.warnings;
   d["usable"] = eocal::NetworkUnusableReasons(r).empty();
   d["tracker_covariance"] = r.tracker_covariance;
+  d["tracker_covariance_names"] = eocal::TrackerParameterNames(network.trackers);
   d["variance_factor"] = r.variance_factor;
   d["redundancy"] = r.redundancy;
   d["global_test_accepted"] = r.global_test.accepted;
@@ -918,7 +919,8 @@ in the site frame, covariance N x 3 x 3, shift, w, redundancy, mis_surveyed, num
 el_residual_arcsec, range_residual_m, whitened_rms, w, redundancy, outlier, in_fit,
 mdb_arcsec, mdb_range_m, bnr),
 "tracker_covariance" (7 per tracker, then its terms in the order CA NPAE TF TX RC RS; a
-tracker's terms are trackers.csv's `terms`), "variance_factor", "redundancy", "global_test_accepted",
+tracker's terms are trackers.csv's `terms`), "tracker_covariance_names" (its rows: "T1.roll",
+..., "T1.CA"), "variance_factor", "redundancy", "global_test_accepted",
 "w_test_critical_value", "num_outliers", "num_outliers_kept", "num_mis_surveyed", "warnings",
 "converged", "usable" and "network" (a NetworkCalibration for intersect()).)doc",
         py::arg("observations"), py::arg("targets"), py::arg("trackers"), py::kw_only(),

@@ -54,6 +54,10 @@ int NumTrackerParameters(const NetworkTracker& tracker);
 std::vector<int> TrackerTermIds(const NetworkTracker& tracker);
 // The offset of tracker k's block in the trackers' joint covariance.
 int TrackerParameterOffset(const std::vector<NetworkTracker>& trackers, int k);
+// The name of each row of the trackers' joint covariance: "TRACKER.roll", ...,
+// "TRACKER.pitch_offset", then "TRACKER.CA" ... for its terms (network.json's
+// tracker_covariance_names, Python's adjust()).
+std::vector<std::string> TrackerParameterNames(const std::vector<NetworkTracker>& trackers);
 // Why `terms` cannot be a network tracker's with `convention` (empty: they can): a first-order
 // term, or an axis term with the x_ccw convention.
 std::string NetworkTermsProblem(const TermSet& terms, AzimuthConvention convention);

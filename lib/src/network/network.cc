@@ -91,6 +91,15 @@ int TrackerParameterOffset(const std::vector<NetworkTracker>& trackers, int k) {
   return offset;
 }
 
+std::vector<std::string> TrackerParameterNames(const std::vector<NetworkTracker>& trackers) {
+  std::vector<std::string> names;
+  for (const NetworkTracker& t : trackers) {
+    for (int p = 0; p < kNumParameters; ++p) names.push_back(t.name + "." + ParameterName(p));
+    for (int term : TrackerTermIds(t)) names.push_back(t.name + "." + TermName(term));
+  }
+  return names;
+}
+
 std::string NetworkTermsProblem(const TermSet& terms, AzimuthConvention convention) {
   for (int t : terms) {
     if (IsFirstOrderTerm(t))

@@ -573,6 +573,7 @@ std::string FormatNetworkJson(const Network& network, const NetworkResult& resul
   }
   j["trackers"] = trackers;
   j["tracker_covariance"] = MatrixJson(result.tracker_covariance);
+  j["tracker_covariance_names"] = TrackerParameterNames(network.trackers);
   Json targets = Json::array();
   for (size_t i = 0; i < result.targets.size(); ++i) {
     const NetworkTargetResult& r = result.targets[i];

@@ -54,10 +54,15 @@ TrackerTheta ThetaOf(const Calibration& calibration) {
   return theta;
 }
 
-int TrackerBlockSize(const Network& network) {
-  for (const NetworkTracker& t : network.trackers)
-    if (!t.terms.empty()) return kMaxTrackerParameters;
-  return kNumParameters;
+TrackerBlock TrackerBlockOf(const Network& network) {
+  TrackerBlock block;
+  for (int t = 0; t < kNumTerms; ++t)
+    for (const NetworkTracker& k : network.trackers)
+      if (k.terms.Contains(t)) {
+        block.column[t] = block.size++;
+        break;
+      }
+  return block;
 }
 
 void SolveNetworkWith(const Network& network, const NetworkOptions& options,

@@ -18,11 +18,19 @@ struct SolveMemory;  // network_schur.h
 
 // A tracker's parameters as the solver holds them: the 7 (ParameterIndex order and units), then
 // the 6 rigorous terms at 7 + Term (CA NPAE TF TX arcsec, RC length unit, RS ppm); the terms the
-// tracker does not fit stay 0. A network without terms solves the first 7 only.
+// tracker does not fit stay 0.
 constexpr int kMaxTrackerParameters = 7 + kNumTerms;
 using TrackerTheta = Eigen::Matrix<double, kMaxTrackerParameters, 1>;
-// The solver's block size of a network: 7, or kMaxTrackerParameters when a tracker has terms.
-int TrackerBlockSize(const Network& network);
+// The solver's block of every tracker in a network: the 7 parameters, then the terms any tracker
+// lists, in Term order (a tracker that does not list one holds it at 0): its size, 7 to 13, and
+// the column of each term in it (-1: no tracker lists it). A network without terms has blocks of
+// 7, and one whose trackers list CA NPAE RC blocks of 10.
+struct TrackerBlock {
+  int size = kNumParameters;
+  int column[kNumTerms] = {-1, -1, -1, -1, -1, -1};
+};
+TrackerBlock TrackerBlockOf(const Network& network);
+inline int TrackerBlockSize(const Network& network) { return TrackerBlockOf(network).size; }
 
 // Which observations see each target, and each tracker's observations; the known targets whose
 // survey prior is left out of the fit (the outlier verdict's; empty: none).

@@ -94,7 +94,7 @@ Linearisation Linearise(const NetworkCalibration& n,
       for (int c = 0; c < kNumParameters; ++c) l.jt(row + i, offset[r.tracker] + c) = rr.jt[i][c];
       int c = offset[r.tracker] + kNumParameters;
       for (int t : TrackerTermIds(n.trackers[r.tracker]))
-        l.jt(row + i, c++) = rr.jt[i][kNumParameters + t];
+        l.jt(row + i, c++) = rr.jt[i][frames[r.tracker].block.column[t]];
     }
     row += m;
   }

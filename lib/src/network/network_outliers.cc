@@ -174,7 +174,7 @@ NetworkFit RefitWithoutOutliers(const Network& network, const NetworkOptions& op
   NetworkFit fit;
   fit.w_test = NetworkCriticalValue(network, options, all, observations);
   const SchurProblem p{
-      &network, &all, &observations, nullptr, options.num_threads, TrackerBlockSize(network)};
+      &network, &all, &observations, nullptr, options.num_threads, TrackerBlockOf(network)};
   const double threshold = fit.w_test.critical_value;
   fit.classification =
       ClassifyReadings(p, FramesOf(network, *theta), *targets, threshold, &result->readings);

@@ -56,6 +56,9 @@ TrackerFrame FrameOf(const NetworkTracker& tracker, const Theta& theta) {
   f.cos_d = std::cos(f.d_rad);
   f.sin_d = std::sin(f.d_rad);
   f.with_terms = !tracker.terms.empty();
+  for (int k = 0; k < kNumTerms; ++k)
+    if (tracker.terms.Contains(k)) f.block.column[k] = kNumParameters + k;
+  f.block.size = f.with_terms ? kMaxTrackerParameters : kNumParameters;
   if (!f.with_terms) return f;
   for (int k = 0; k < kNumAxisTerms; ++k) f.terms_rad[k] = theta[7 + k] / kArcsecPerRad;
   f.range_terms[0] = theta[7 + kTermRC];
@@ -111,11 +114,15 @@ int LineariseReadingWithTerms(const TrackerFrame& f, const PointingObservation& 
       out->jt[i][3 + k] = -grad[i][k];
     }
     out->jt[i][6] = direction[0] * kRadPerDeg;
-    for (int k = 0; k < kNumAxisTerms; ++k)
-      out->jt[i][7 + k] = f.fits[k] ? direction[1 + k] / kArcsecPerRad : 0.0;
+    // The block's terms: the tracker's, the others' 0.
+    for (int k = kNumParameters; k < f.block.size; ++k) out->jt[i][k] = 0.0;
     const bool r = i == 2;
-    out->jt[i][7 + kTermRC] = r && f.fits[kTermRC] ? -o.range_scale : 0.0;
-    out->jt[i][7 + kTermRS] = r && f.fits[kTermRS] ? -o.range_scale * o.gimbal_range * 1e-6 : 0.0;
+    const double by_term[kNumTerms] = {
+        direction[1] / kArcsecPerRad, direction[2] / kArcsecPerRad,
+        direction[3] / kArcsecPerRad, direction[4] / kArcsecPerRad,
+        r ? -o.range_scale : 0.0,     r ? -o.range_scale * o.gimbal_range * 1e-6 : 0.0};
+    for (int k = 0; k < kNumTerms; ++k)
+      if (f.fits[k]) out->jt[i][f.block.column[k]] = by_term[k];
   }
   return out->rows;
 }
@@ -159,8 +166,7 @@ int LineariseReading(const TrackerFrame& f, const PointingObservation& o, const 
       out->jt[i][3 + k] = -g[i][k];  // d p / d T = -I
     }
     out->jt[i][6] = dd[i] * kRadPerDeg;
-    if (f.zero_term_columns)
-      for (int k = kNumParameters; k < kMaxTrackerParameters; ++k) out->jt[i][k] = 0.0;
+    for (int k = kNumParameters; k < f.block.size; ++k) out->jt[i][k] = 0.0;  // the block's terms
   }
   return out->rows;
 }
@@ -174,13 +180,14 @@ template <int N>
 using JtMap = Eigen::Map<const Eigen::Matrix<double, 3, N, Eigen::RowMajor>, 0,
                          Eigen::OuterStride<kMaxTrackerParameters>>;
 
-// The terms a tracker does not fit (a block of n > 7) are held: their rows and columns of the
-// reduced system are the identity's (their step 0; the covariance zeroes them).
+// The block's terms a tracker does not fit are held: their rows and columns of the reduced system
+// are the identity's (their step 0; the covariance leaves them out).
 void HoldUnfittedTerms(const std::vector<TrackerFrame>& frames, int n, SchurSystem* out) {
-  if (n == 7) return;
   for (size_t k = 0; k < frames.size(); ++k)
-    for (int t = 0; t < kNumTerms; ++t)
-      if (!frames[k].fits[t]) out->s(n * k + 7 + t, n * k + 7 + t) = 1.0;
+    for (int t = 0; t < kNumTerms; ++t) {
+      const int c = frames[k].block.column[t];
+      if (c >= 0 && !frames[k].fits[t]) out->s(n * k + c, n * k + c) = 1.0;
+    }
 }
 
 // The per-thread sums of BuildSchurSystem() for trackers' blocks of N: the reduced system's
@@ -320,20 +327,26 @@ void BuildSchurSystemOf(const SchurProblem& p, const std::vector<TrackerFrame>& 
 
 void BuildSchurSystem(const SchurProblem& p, const std::vector<TrackerFrame>& frames,
                       const std::vector<TargetBlock>& x, double lambda, SchurSystem* out) {
-  if (p.block == 7)
-    BuildSchurSystemOf<7>(p, frames, x, lambda, out);
-  else
-    BuildSchurSystemOf<kMaxTrackerParameters>(p, frames, x, lambda, out);
+  WithBlockSize(p.block.size, [&](auto size) {
+    BuildSchurSystemOf<decltype(size)::value>(p, frames, x, lambda, out);
+  });
 }
 
 std::vector<TrackerFrame> FramesOf(const Network& network, const std::vector<Theta>& theta) {
   std::vector<TrackerFrame> frames;
-  const bool terms = TrackerBlockSize(network) > kNumParameters;
+  const TrackerBlock block = TrackerBlockOf(network);
   for (size_t k = 0; k < theta.size(); ++k) {
     frames.push_back(FrameOf(network.trackers[k], theta[k]));
-    frames.back().zero_term_columns = terms && !frames.back().with_terms;
+    frames.back().block = block;
   }
   return frames;
+}
+
+void AddTrackerStep(const TrackerBlock& block, const Eigen::VectorXd& d, int offset,
+                    TrackerTheta* theta) {
+  theta->head<kNumParameters>() += d.segment<kNumParameters>(offset);
+  for (int t = 0; t < kNumTerms; ++t)
+    if (block.column[t] >= 0) (*theta)[kNumParameters + t] += d[offset + block.column[t]];
 }
 
 namespace {
@@ -357,10 +370,9 @@ void BackSubstituteOf(const SchurProblem& p, const SchurSystem& sys, const Eigen
 
 void BackSubstitute(const SchurProblem& p, const SchurSystem& sys, const Eigen::VectorXd& d_theta,
                     const std::vector<TargetBlock>& x, std::vector<TargetBlock>* trial) {
-  if (sys.n == 7)
-    BackSubstituteOf<7>(p, sys, d_theta, x, trial);
-  else
-    BackSubstituteOf<kMaxTrackerParameters>(p, sys, d_theta, x, trial);
+  WithBlockSize(sys.n, [&](auto size) {
+    BackSubstituteOf<decltype(size)::value>(p, sys, d_theta, x, trial);
+  });
 }
 
 // The Newton decrement of the step: the squared length of the whole step (trackers and targets)
@@ -392,7 +404,7 @@ void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
                        SolveMemory* memory, NetworkResult* result, double step_tolerance) {
   std::unique_ptr<ceres::LossFunction> loss(MakeLoss(options));
   const SchurProblem p{
-      &network, &layout, &observations, loss.get(), options.num_threads, TrackerBlockSize(network)};
+      &network, &layout, &observations, loss.get(), options.num_threads, TrackerBlockOf(network)};
   double lambda = 1e-4;  // sys's damping
   SchurSystem sys, next;
   sys.y.swap(memory->system.y);
@@ -424,7 +436,7 @@ void SolveNetworkSchur(const Network& network, const NetworkOptions& options,
     BackSubstitute(p, sys, d_theta, *targets, &trial);
     std::vector<Theta> theta_trial = *theta;
     for (size_t k = 0; k < theta->size(); ++k)
-      theta_trial[k].head(p.block) += d_theta.segment(p.block * k, p.block);
+      AddTrackerStep(p.block, d_theta, p.block.size * static_cast<int>(k), &theta_trial[k]);
     const double next_lambda = decrement < 1.0 ? 0.0 : std::max(lambda / 3.0, 1e-12);
     next.y.swap(sys.y);  // the current blocks are spent: the back-substitution is done
     BuildSchurSystem(p, FramesOf(network, theta_trial), trial, next_lambda, &next);

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <type_traits>
 #include <vector>
 
 #include "model/axis_frame.h"
@@ -28,18 +29,20 @@ struct TrackerFrame {
   Eigen::Vector3d nominal;
   AzimuthConvention convention;
   bool with_terms = false;
-  bool zero_term_columns = false;  // without terms, in a network whose blocks have them
   double terms_rad[kNumAxisTerms] = {}, range_terms[2] = {};
   AxisFrame<double> frame;
   AxisFrameDerivatives frame_derivatives;
   bool fits[kNumTerms] = {};
+  // The reading rows' layout (ReadingRows::jt): the block's size and each term's column
+  // (TrackerBlock); FrameOf() gives the tracker's own (its terms at 7 + Term), FramesOf() the
+  // network's.
+  TrackerBlock block;
 };
 TrackerFrame FrameOf(const NetworkTracker& tracker, const TrackerTheta& theta);
 
-// One reading's whitened residuals and their derivatives over its tracker's parameters
-// (TrackerTheta: deg, length unit, deg, then the terms per arcsec, length unit and ppm; a term
-// the tracker does not fit has a zero column; without terms only the first 7 are written) and
-// its target's position.
+// One reading's whitened residuals and their derivatives over its tracker's parameters in the
+// layout of its frame's block (the 7: deg, length unit, deg; then the block's terms per arcsec,
+// length unit and ppm, a term the tracker does not fit a zero column) and its target's position.
 struct ReadingRows {
   int rows = 2;
   double r[3], jt[3][kMaxTrackerParameters], jx[3][3];
@@ -58,8 +61,8 @@ int LineariseReading(const TrackerFrame& f, const PointingObservation& o, const 
 // What one linearisation of the network gives: the reduced system S d_theta = b over the
 // trackers (damped by lambda), the cost, and per target what its back-substitution needs
 // (L L^T = its damped block V, c = L^-1 g_x; per observation Y = L^-1 W, in observation order).
-// The trackers' blocks are of n = TrackerBlockSize() each (the terms a tracker does not fit are
-// held: their rows and columns of s are those of the identity, their b 0).
+// The trackers' blocks are of n = TrackerBlockSize() each (the block's terms a tracker does not
+// fit are held: their rows and columns of s are those of the identity, their b 0).
 struct SchurSystem {
   int n = 7;
   Eigen::MatrixXd s;
@@ -97,9 +100,35 @@ struct SchurProblem {
   const std::vector<PointingObservation>* observations;  // SolverObservations()
   const ceres::LossFunction* loss = nullptr;             // null: none
   int num_threads = 1;
-  int block = 7;  // TrackerBlockSize()
+  TrackerBlock block;  // TrackerBlockOf()
   const PointingObservation& reading(int i) const { return (*observations)[i]; }
 };
+
+// Calls f(std::integral_constant<int, N>()) for the block size n = N in [7, 13]: the solver's
+// fixed-size kernels, one per size.
+template <typename F>
+void WithBlockSize(int n, F&& f) {
+  switch (n) {
+    case 7:
+      return f(std::integral_constant<int, 7>());
+    case 8:
+      return f(std::integral_constant<int, 8>());
+    case 9:
+      return f(std::integral_constant<int, 9>());
+    case 10:
+      return f(std::integral_constant<int, 10>());
+    case 11:
+      return f(std::integral_constant<int, 11>());
+    case 12:
+      return f(std::integral_constant<int, 12>());
+    default:
+      return f(std::integral_constant<int, kMaxTrackerParameters>());
+  }
+}
+
+// theta += the tracker's step in the block's layout (its segment of d at `offset`).
+void AddTrackerStep(const TrackerBlock& block, const Eigen::VectorXd& d, int offset,
+                    TrackerTheta* theta);
 
 // SolverObservation() of every observation, on up to num_threads threads.
 std::vector<PointingObservation> SolverObservations(const Network& network, int num_threads);

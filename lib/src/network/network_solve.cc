@@ -294,11 +294,12 @@ void TargetCovariances(const SchurProblem& p, const SchurSystem& sys, const Eige
 // The index in the solver's blocks of n (SchurSystem) of each tracker's parameters in
 // NumTrackerParameters() order: its 7, then its terms.
 std::vector<int> TrackerParameterIndices(const Network& network, int n) {
+  const TrackerBlock block = TrackerBlockOf(network);
   std::vector<int> index;
   for (size_t k = 0; k < network.trackers.size(); ++k) {
     for (int a = 0; a < kNumParameters; ++a) index.push_back(n * static_cast<int>(k) + a);
     for (int t : TrackerTermIds(network.trackers[k]))
-      index.push_back(n * static_cast<int>(k) + kNumParameters + t);
+      index.push_back(n * static_cast<int>(k) + block.column[t]);
   }
   return index;
 }
@@ -343,6 +344,7 @@ void CheckParametersDetermined(const Network& network, const SchurSystem& sys,
                                const Eigen::MatrixXd& c) {
   std::string causes;
   const int n = sys.n;
+  const TrackerBlock block = TrackerBlockOf(network);
   for (size_t k = 0; k < network.trackers.size(); ++k) {
     std::string names;
     const auto check = [&](int a, const char* name) {
@@ -351,7 +353,7 @@ void CheckParametersDetermined(const Network& network, const SchurSystem& sys,
       if (!(sys.s(i, i) > 0.0) || !(inflation < 1e8)) names += std::string(" ") + name;
     };
     for (int a = 0; a < kNumParameters; ++a) check(a, ParameterName(a));
-    for (int t : TrackerTermIds(network.trackers[k])) check(kNumParameters + t, TermName(t));
+    for (int t : TrackerTermIds(network.trackers[k])) check(block.column[t], TermName(t));
     if (!names.empty())
       causes += "\n  tracker '" + network.trackers[k].name + "':" + names +
                 " (with its other parameters)";
@@ -380,7 +382,7 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
                        SolveMemory* memory, NetworkResult* result) {
   const int num_threads = options.num_threads;
   const SchurProblem p{&network, &layout,     &observations,
-                       nullptr,  num_threads, TrackerBlockSize(network)};
+                       nullptr,  num_threads, TrackerBlockOf(network)};
   const std::vector<TrackerFrame> frames = FramesOf(network, theta);
   SchurSystem sys;
   if (memory->at_solution) {
@@ -415,10 +417,9 @@ void NetworkCovariance(const Network& network, const NetworkOptions& options,
   result->tests_computed = tests;
   ParallelFor(static_cast<int>(targets.size()), num_threads, [&](int begin, int end) {
     const std::vector<TrackerFrame>* with = tests ? &frames : nullptr;
-    if (sys.n == 7)
-      TargetCovariances<7>(p, sys, c, f, with, targets, begin, end, result);
-    else
-      TargetCovariances<kMaxTrackerParameters>(p, sys, c, f, with, targets, begin, end, result);
+    WithBlockSize(sys.n, [&](auto size) {
+      TargetCovariances<decltype(size)::value>(p, sys, c, f, with, targets, begin, end, result);
+    });
   });
 }
 

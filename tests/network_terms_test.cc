@@ -192,6 +192,24 @@ TEST(NetworkTerms, ATermTheTruthHasAndTheFitLacksShowsInTheVariance) {
   EXPECT_EQ(without.tracker_covariance.rows(), 3 * 7);
 }
 
+// A term of |t| < 2 has calibrate's warning, with its tracker; a significant one has none.
+TEST(NetworkTerms, ATermTheDataBarelyDetermineIsWarnedOf) {
+  SimulatedSite site = SimulateSite(SiteWithTerms(3, 6));
+  for (NetworkTracker& t : site.network.trackers) t.terms.Set(kTermTX);  // its truth is 0
+  const NetworkResult r = AdjustNetwork(site.network, NetworkOptions());
+  int insignificant = 0;
+  for (size_t k = 0; k < r.trackers.size(); ++k)
+    for (const TermEstimate& e : r.trackers[k].terms) {
+      const std::string start =
+          "tracker '" + site.network.trackers[k].name + "': " + e.name() + " is not significant";
+      bool warned = false;
+      for (const std::string& w : r.warnings) warned = warned || w.rfind(start, 0) == 0;
+      EXPECT_EQ(warned, std::abs(*e.t_statistic()) < 2.0) << start;
+      insignificant += warned;
+    }
+  EXPECT_GE(insignificant, 1);  // TX's, at least one of three
+}
+
 TEST(NetworkTerms, OnlyTheTrackersThatListTermsFitThem) {
   SimulatedSite site = SimulateSite(SiteWithTerms(3, 8));
   site.network.trackers[1].terms.clear();  // its truth has them: its fit absorbs what it can

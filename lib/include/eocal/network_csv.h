@@ -67,7 +67,8 @@ std::string FormatAdjustedTargetsCsv(const Network& network, const NetworkResult
 std::string FormatReadingResidualsCsv(const Network& network, const NetworkResult& result);
 
 // Everything: the solve, the global test, each tracker's calibration and the trackers' joint
-// covariance (7 per tracker, ParameterIndex order and units), each target's result.
+// covariance (7 per tracker, ParameterIndex order and units, then its terms; its rows named by
+// tracker_covariance_names), each target's result.
 std::string FormatNetworkJson(const Network& network, const NetworkResult& result);
 
 // The trackers, calibrations and joint covariance of a network.json (FormatNetworkJson()).

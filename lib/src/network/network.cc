@@ -11,6 +11,7 @@
 
 #include "eocal/angles.h"
 #include "eocal/refine.h"
+#include "estimation/refine_messages.h"
 #include "model/pointing_residual.h"
 #include "network/network_internal.h"
 #include "network/network_outliers.h"
@@ -245,6 +246,17 @@ Eigen::Vector3d InitialKnownTarget(const Network& network,
   return target.surveyed_in_site;
 }
 
+// Calibrate's warning for each tracker's term of |t| < 2 (covariance.cc), with its tracker.
+void WarnOfInsignificantTerms(const Network& network, NetworkResult* result) {
+  for (size_t k = 0; k < result->trackers.size(); ++k)
+    for (const TermEstimate& e : result->trackers[k].terms) {
+      const std::optional<double> t = e.t_statistic();
+      if (t && std::abs(*t) < 2.0)
+        result->warnings.push_back("tracker '" + network.trackers[k].name +
+                                   "': " + internal::TermNotSignificantWarning(e.name(), *t));
+    }
+}
+
 }  // namespace
 
 NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& options) {
@@ -279,6 +291,7 @@ NetworkResult AdjustNetwork(const Network& network, const NetworkOptions& option
   internal::NetworkCovariance(network, options, fit.layout, internal::TestsFinalFit(options),
                               observations, theta, targets, &memory, &result);
   internal::JudgeReadings(network, options, fit, &result);
+  WarnOfInsignificantTerms(network, &result);
   result.initial_seconds = std::chrono::duration<double>(t_init - start).count();
   result.solve_seconds = std::chrono::duration<double>(t_solve - t_init).count();
   result.covariance_seconds =

@@ -2,9 +2,10 @@
 // (EvaluatePointingResidualsAnalytic(), pointing_residual.h, with the target as a parameter),
 // the normal equations built target by target on every core, each target's 3 x 3 block
 // eliminated on the spot (the Schur complement: S = U - sum W^T V^-1 W) so that only the
-// trackers' 7 T x 7 T system is solved, then each target back-substituted. A robust loss weights
-// each reading by rho'(|r|^2) (iteratively reweighted). Its passes are the linearisation, the
-// back-substitution and the trial cost, each one sweep over the observations.
+// trackers' n T x n T system is solved (n the block: 7, and the terms the trackers list), then
+// each target back-substituted. A robust loss weights each reading by rho'(|r|^2) (iteratively
+// reweighted). Its passes are the linearisation, the back-substitution and the trial cost, each
+// one sweep over the observations.
 #include "network/network_schur.h"
 
 #include <Eigen/Cholesky>

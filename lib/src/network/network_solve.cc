@@ -1,8 +1,9 @@
 // The network's least-squares problem as Ceres solves it, the benchmark's baseline
-// (NetworkOptions::Solver::kCeres): one autodiff residual block per reading over its tracker's 7
-// parameters and its target's position, one prior block per known target with a sigma; the
-// targets in the first elimination group (SPARSE_SCHUR). Then, for either solver, the normal
-// matrix at the solution and its Schur complement for the covariance marginal over the targets.
+// (NetworkOptions::Solver::kCeres; the 7-parameter model only): one autodiff residual block per
+// reading over its tracker's 7 parameters and its target's position, one prior block per known
+// target with a sigma; the targets in the first elimination group (SPARSE_SCHUR). Then, for either
+// solver, the normal matrix at the solution and its Schur complement for the covariance marginal
+// over the targets.
 #include <ceres/ceres.h>
 
 #include <Eigen/Cholesky>
@@ -182,7 +183,7 @@ void ReadingStatistics(const SchurProblem& p, NetworkResult* result) {
 
 // The a priori covariance of a target and its trackers' parameters, as a reading's test needs
 // it (reliability.h's r = 1 - a^T N^-1 a): C (all trackers), and for a free target L (its block
-// V = L L^T), (Y C) (3 x 7 per tracker: C_xk = -L^-T (Y C)_k) and I + Y C Y^T
+// V = L L^T), (Y C) (3 x n per tracker: C_xk = -L^-T (Y C)_k) and I + Y C Y^T
 // (C_xx = L^-T (I + Y C Y^T) L^-1).
 struct TargetAndTrackers {
   const Eigen::MatrixXd* c = nullptr;

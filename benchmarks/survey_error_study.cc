@@ -198,43 +198,87 @@ std::string SurveyErrorSection(int trials) {
 
 namespace {
 
-// The network's Fisher information at the truth of a site: the trackers' 7 parameters each and
-// every target's position, with the readings' information (this file's model) and the known
-// targets' priors; its inverse is the network's Cramér-Rao bound.
-Eigen::MatrixXd NetworkFisher(const eocal::SimulatedSite& site, double sigma_rad,
-                              double sigma_range) {
+// The network's Fisher information at the truth of a site: the trackers' P parameters each
+// (their values by `theta_of` of the truth, their readings by `reading`) and every target's
+// position, with the readings' information (this file's model) and the known targets' priors;
+// its inverse is the network's Cramér-Rao bound.
+template <int P, typename ThetaOf, typename ReadingOf>
+Eigen::MatrixXd NetworkFisherOf(const eocal::SimulatedSite& site, double sigma_rad,
+                                double sigma_range, ThetaOf theta_of, ReadingOf reading) {
+  using Theta = Eigen::Matrix<double, P, 1>;
   const eocal::Network& n = site.network;
   const int nt = static_cast<int>(n.trackers.size()), nx = static_cast<int>(n.targets.size());
-  Eigen::MatrixXd info = Eigen::MatrixXd::Zero(7 * nt + 3 * nx, 7 * nt + 3 * nx);
+  Eigen::MatrixXd info = Eigen::MatrixXd::Zero(P * nt + 3 * nx, P * nt + 3 * nx);
   const Eigen::Vector3d w(1 / (sigma_rad * sigma_rad), 1 / (sigma_rad * sigma_rad),
                           1 / (sigma_range * sigma_range));
   for (const eocal::NetworkObservation& o : n.observations) {
-    const Vec7 theta = site.truth[o.tracker].ParameterVector();
+    const Theta theta = theta_of(site.truth[o.tracker]);
     const Eigen::Vector3d x = site.true_targets[o.target] - n.trackers[o.tracker].nominal_in_site;
-    const double cos_el = std::cos(Reading(theta, x)[1]);
-    Eigen::Matrix<double, 3, 10> j;
-    for (int k = 0; k < 10; ++k) {
-      Vec7 ta = theta, tb = theta;
+    const double cos_el = std::cos(reading(theta, x)[1]);
+    Eigen::Matrix<double, 3, P + 3> j;
+    for (int k = 0; k < P + 3; ++k) {
+      Theta ta = theta, tb = theta;
       Eigen::Vector3d xa = x, xb = x;
-      const double step = k < 7 ? 1e-6 : 1e-4;
-      if (k < 7)
+      const double step = k < P ? 1e-6 : 1e-4;
+      if (k < P)
         ta[k] += step, tb[k] -= step;
       else
-        xa[k - 7] += step, xb[k - 7] -= step;
-      j.col(k) = Difference(Reading(ta, xa), Reading(tb, xb), cos_el) / (2 * step);
+        xa[k - P] += step, xb[k - P] -= step;
+      j.col(k) = Difference(reading(ta, xa), reading(tb, xb), cos_el) / (2 * step);
     }
-    const Eigen::Matrix<double, 10, 10> block = j.transpose() * w.asDiagonal() * j;
-    const int a = 7 * o.tracker, b = 7 * nt + 3 * o.target;
-    info.block<7, 7>(a, a) += block.topLeftCorner<7, 7>();
-    info.block<3, 3>(b, b) += block.bottomRightCorner<3, 3>();
-    info.block<7, 3>(a, b) += block.topRightCorner<7, 3>();
-    info.block<3, 7>(b, a) += block.bottomLeftCorner<3, 7>();
+    const Eigen::Matrix<double, P + 3, P + 3> block = j.transpose() * w.asDiagonal() * j;
+    const int a = P * o.tracker, b = P * nt + 3 * o.target;
+    info.block<P, P>(a, a) += block.template topLeftCorner<P, P>();
+    info.block<3, 3>(b, b) += block.template bottomRightCorner<3, 3>();
+    info.block<P, 3>(a, b) += block.template topRightCorner<P, 3>();
+    info.block<3, P>(b, a) += block.template bottomLeftCorner<3, P>();
   }
   for (int t = 0; t < nx; ++t)
     if (n.targets[t].known)
-      info.block<3, 3>(7 * nt + 3 * t, 7 * nt + 3 * t).diagonal().array() +=
+      info.block<3, 3>(P * nt + 3 * t, P * nt + 3 * t).diagonal().array() +=
           1.0 / (n.targets[t].sigma * n.targets[t].sigma);
   return info;
+}
+
+Eigen::MatrixXd NetworkFisher(const eocal::SimulatedSite& site, double sigma_rad,
+                              double sigma_range) {
+  return NetworkFisherOf<7>(
+      site, sigma_rad, sigma_range, [](const eocal::Calibration& c) { return c.ParameterVector(); },
+      [](const Vec7& theta, const Eigen::Vector3d& x) { return Reading(theta, x); });
+}
+
+// A tracker with CA, NPAE and RC: its 7 parameters, then CA and NPAE (arcsec) and RC (m).
+using Vec10 = Eigen::Matrix<double, 10, 1>;
+
+Vec10 ThetaWithTerms(const eocal::Calibration& c) {
+  Vec10 theta;
+  theta << c.ParameterVector(), c.TermValue(eocal::kTermCA), c.TermValue(eocal::kTermNPAE),
+      c.TermValue(eocal::kTermRC);
+  return theta;
+}
+
+// The reading with the terms to first order (TPOINT's, axis_terms.h: the true azimuth is the
+// encoder's plus dA = -CA sec E - NPAE tan E; the true range rho + RC), this file's own model:
+// the encoder azimuth az(p) + CA sec E + NPAE tan E, the laser range |p| - RC. The rigorous model
+// differs by the terms' squares, 1e-4 of them here.
+Eigen::Vector3d ReadingWithTerms(const Vec10& theta, const Eigen::Vector3d& x) {
+  Eigen::Vector3d r = Reading(theta.head<7>(), x);
+  const double e = r[1] + theta[6] * kDeg;  // the true elevation
+  const double ca = theta[7] / 3600.0 * kDeg, npae = theta[8] / 3600.0 * kDeg;
+  r[0] += ca / std::cos(e) + npae * std::tan(e);
+  r[2] -= theta[9];
+  return r;
+}
+
+// The table's rows of the trackers' 7 parameters, pooled: CRB, RMSE, their ratio, z SD.
+std::string TrackerRows(const Accumulator& trackers, const Vec7& crb_t) {
+  std::string md;
+  const Vec7 rt = trackers.Rmse(), zt = trackers.NormalisedSd();
+  for (int k = 0; k < 7; ++k)
+    md += std::string("| tracker ") + kNames[k] + " | " + UnitName(k) + " | " +
+          Format("%.3f", crb_t[k] * Unit(k)) + " | " + Format("%.3f", rt[k] * Unit(k)) + " | " +
+          Format("%.3f", rt[k] / crb_t[k]) + " | " + Format("%.3f", zt[k]) + " |\n";
+  return md;
 }
 
 }  // namespace
@@ -282,11 +326,7 @@ std::string NetworkSection(int trials) {
         "target (the known ones with their priors), from this study's own model. The trackers' "
         "rows pool the 3 trackers; the targets' rows pool the unknown targets.\n\n";
   md += "| quantity | unit | CRB | RMSE | RMSE/CRB | z SD |\n|---|---|---|---|---|---|\n";
-  const Vec7 rt = trackers.Rmse(), zt = trackers.NormalisedSd();
-  for (int k = 0; k < 7; ++k)
-    md += std::string("| tracker ") + kNames[k] + " | " + UnitName(k) + " | " +
-          Format("%.3f", crb_t[k] * Unit(k)) + " | " + Format("%.3f", rt[k] * Unit(k)) + " | " +
-          Format("%.3f", rt[k] / crb_t[k]) + " | " + Format("%.3f", zt[k]) + " |\n";
+  md += TrackerRows(trackers, crb_t);
   const Vec7 rx = targets.Rmse(), zx = targets.NormalisedSd();
   const char* axes[3] = {"east", "north", "up"};
   for (int a = 0; a < 3; ++a)
@@ -297,6 +337,68 @@ std::string NetworkSection(int trials) {
         std::to_string(unknown_total) + " (" + Format("%.2f", 100.0 * within / unknown_total) +
         "%).\n\n";
   return md;
+}
+
+std::string NetworkTermsSection(int trials) {
+  const auto start = std::chrono::steady_clock::now();
+  Accumulator trackers, terms;  // 7 parameters; CA, NPAE, RC (in the first 3 slots)
+  Vec7 crb_t = Vec7::Zero(), crb_terms = Vec7::Zero();
+  int failures = 0;
+  for (int trial = 0; trial < trials; ++trial) {
+    eocal::SiteSimulationOptions sim;  // 3 trackers, 20 known (2 cm) and 40 unknown targets
+    sim.max_el_deg = 50.0;             // CA and NPAE told apart by the elevation's spread
+    sim.terms = {{eocal::kTermCA, 25.0}, {eocal::kTermNPAE, -18.0}, {eocal::kTermRC, 0.03}};
+    sim.seed = 700000 + trial;
+    const eocal::SimulatedSite site = eocal::SimulateSite(sim);
+    eocal::NetworkResult r;
+    try {
+      r = eocal::AdjustNetwork(site.network, eocal::NetworkOptions());
+    } catch (const eocal::Error&) {
+      ++failures;
+      continue;
+    }
+    const Eigen::MatrixXd crb =
+        NetworkFisherOf<10>(site, sim.angle_noise_arcsec / 3600.0 * kDeg, sim.range_noise,
+                            ThetaWithTerms, ReadingWithTerms)
+            .inverse();
+    for (int k = 0; k < sim.num_trackers; ++k) {
+      const Vec10 e10 = ThetaWithTerms(r.trackers[k].calibration) - ThetaWithTerms(site.truth[k]);
+      Vec7 e = e10.head<7>();
+      for (int a = 0; a < 3; ++a) e[a] = std::remainder(e[a], 360.0);
+      const Eigen::VectorXd sigma = r.trackers[k].covariance_with_terms.diagonal().cwiseSqrt();
+      trackers.Add(e, sigma.head<7>(), false);
+      Vec7 e_terms = Vec7::Zero(), sigma_terms = Vec7::Ones();
+      e_terms.head<3>() = e10.tail<3>();
+      sigma_terms.head<3>() = sigma.tail<3>();
+      terms.Add(e_terms, sigma_terms, false);
+      crb_t += crb.diagonal().segment<7>(10 * k);
+      crb_terms.head<3>() += crb.diagonal().segment<3>(10 * k + 7);
+    }
+  }
+  crb_t = (crb_t / trackers.count).cwiseSqrt();
+  crb_terms = (crb_terms / terms.count).cwiseSqrt();
+  std::fprintf(stderr, "%-20s ... %.1f s\n", "network with terms",
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  std::string md = "## A network with axis and range terms: 3 trackers with CA, NPAE and RC\n\n";
+  md += std::to_string(trials) +
+        " simulated sites (seeds 700000...), as the network's above with elevations to 50 deg "
+        "and every tracker's truth and fit with CA 25 arcsec, NPAE -18 arcsec and RC 3 cm "
+        "(trackers.csv `terms`). **CRB**: the inverse of the joint Fisher information of every "
+        "tracker's 10 parameters and every target, from this study's own model with the terms to "
+        "first order (TPOINT's dA = -CA sec E - NPAE tan E; the range's constant). The rows pool "
+        "the 3 trackers. Failed fits: " +
+        std::to_string(failures) + ".\n\n";
+  md += "| quantity | unit | CRB | RMSE | RMSE/CRB | z SD |\n|---|---|---|---|---|---|\n";
+  md += TrackerRows(trackers, crb_t);
+  const Vec7 rx = terms.Rmse(), zx = terms.NormalisedSd();
+  const char* names[3] = {"CA", "NPAE", "RC"};
+  const char* units[3] = {"arcsec", "arcsec", "mm"};
+  const double scale[3] = {1.0, 1.0, 1000.0};
+  for (int a = 0; a < 3; ++a)
+    md += std::string("| tracker ") + names[a] + " | " + units[a] + " | " +
+          Format("%.3f", crb_terms[a] * scale[a]) + " | " + Format("%.3f", rx[a] * scale[a]) +
+          " | " + Format("%.3f", rx[a] / crb_terms[a]) + " | " + Format("%.3f", zx[a]) + " |\n";
+  return md + "\n";
 }
 
 namespace {
@@ -450,5 +552,5 @@ std::string SharedTargetsSection(int trials) {
 
 std::string SurveyedTargetsSections(int trials) {
   return SurveyErrorSection(trials) + SharedTargetsSection(trials) + NetworkSection(trials) +
-         VerdictSection(trials);
+         NetworkTermsSection(trials) + VerdictSection(trials);
 }

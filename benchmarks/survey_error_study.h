@@ -8,12 +8,15 @@
 std::string SurveyErrorSection(int trials);
 // The network's section: `trials` simulated 3-tracker sites against their Cramér-Rao bound.
 std::string NetworkSection(int trials);
+// The network with every tracker's CA, NPAE and RC: `trials` sites against their Cramér-Rao
+// bound.
+std::string NetworkTermsSection(int trials);
 // The network's outlier verdict: `trials` sites per row with 3% blunders, found and false.
 std::string VerdictSection(int trials);
 // One tracker's targets seen 5 times: `trials` surveys fitted with a targets file (shared
 // positions) and with per-reading sigmas, against their Cramér-Rao bound.
 std::string SharedTargetsSection(int trials);
-// The four sections above, in the study's order.
+// The five sections above, in the study's order.
 std::string SurveyedTargetsSections(int trials);
 
 #endif  // EOCAL_BENCHMARKS_SURVEY_ERROR_STUDY_H_

@@ -904,7 +904,13 @@ void BindNetwork(py::module_& m) {
                                for (const auto& t : n.trackers) names.push_back(t.name);
                                return names;
                              })
-      .def_readonly("tracker_covariance", &eocal::NetworkCalibration::tracker_covariance);
+      .def_readonly("tracker_covariance", &eocal::NetworkCalibration::tracker_covariance)
+      .def_property_readonly(
+          "tracker_covariance_names",
+          [](const eocal::NetworkCalibration& n) {
+            return eocal::TrackerParameterNames(n.trackers);
+          },
+          "The rows of tracker_covariance: \"T1.roll\", ..., \"T1.CA\" (its terms).");
   m.def("adjust", &Adjust, R"doc(
 adjust(observations, targets, trackers, *, loss="cauchy", threads=0, site=None,
        w_test_alpha=0.001, test_power=0.8, refit=None, report="") -> dict

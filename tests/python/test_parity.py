@@ -497,6 +497,8 @@ def test_a_networks_terms_match_the_cli(tmp_path):
     names = r["tracker_covariance_names"]
     assert names[7:10] == ["T1.CA", "T1.NPAE", "T1.RC"] and names[10] == "T2.roll"
     assert json.loads((out / "network.json").read_text())["tracker_covariance_names"] == names
+    assert eocal.read_network(str(out / "network.json")).tracker_covariance_names == names
+    assert r["network"].tracker_covariance.shape == (20, 20)
     t1 = r["trackers"]["T1"]
     cli = json.loads((out / "T1.json").read_text())
     assert t1.parameter_names[7:] == ["CA", "NPAE", "RC"]

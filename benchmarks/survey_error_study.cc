@@ -551,6 +551,10 @@ std::string SharedTargetsSection(int trials) {
 }
 
 std::string SurveyedTargetsSections(int trials) {
-  return SurveyErrorSection(trials) + SharedTargetsSection(trials) + NetworkSection(trials) +
-         NetworkTermsSection(trials) + VerdictSection(trials);
+  // One statement each, so that they run (and print their progress) in the study's order.
+  std::string md = SurveyErrorSection(trials);
+  md += SharedTargetsSection(trials);
+  md += NetworkSection(trials);
+  md += NetworkTermsSection(trials);
+  return md + VerdictSection(trials);
 }

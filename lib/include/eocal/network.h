@@ -85,7 +85,8 @@ struct NetworkObservation {
   double gimbal_range = std::nan("");  // NaN: not measured
   double weight = 1.0;
   // 1, or 2 (plunged: the gimbal reads az + 180, 180 - el - 2d for the same direction; its
-  // elevation in [90, 270]). The rigid model's ray u(a, e + d) is the same for both.
+  // elevation in [90, 270]). The rigid model's ray u(a, e + d) is the same for both; with terms,
+  // the rigorous direction of the reading as it is (CA's effect turns sign on face 2).
   int face = 1;
   int source_line = 0;  // for messages
 };

@@ -283,12 +283,10 @@ int EvaluateTermsRows(const TermsPoint& at, const PointingObservation& o, double
   const int rows =
       EvaluateTermsResiduals(o, at.q, at.t, at.d, at.terms, at.range_terms, at.frame, r, &geo);
   if (jacobian == nullptr) return rows;
-  // d residual / d p, and d atan2(y, x) = (x dy - y dx) / (x^2 + y^2) for the direction's part.
-  double dpa[5], dpe[5], dpm[5];
-  TermsDirectionDerivatives(o, at.frame, at.frame_derivatives, geo, dpa, dpe, dpm);
+  // d residual / d p, and the direction's part (TermsAngleRows()).
+  double angle_rows[2][5];
+  TermsAngleRows(o, at.frame, at.frame_derivatives, geo, angle_rows);
   const double s = o.angle_scale;
-  const double da = s / (geo.pa * geo.pa + geo.pm * geo.pm);
-  const double de = s / (geo.pe * geo.pe + geo.pm * geo.pm);
   const bool position = !o.reference_is_direction;
   double g[3][3];
   GnomonicGradientInPoint(geo.p, geo.m, geo.ta, geo.te, geo.pa, geo.pe, geo.pm, s, rows == 3,
@@ -300,11 +298,8 @@ int EvaluateTermsRows(const TermsPoint& at, const PointingObservation& o, double
     for (int c = 0; c < 4; ++c)
       row[c] = g[k][0] * dp[0][c] + g[k][1] * dp[1][c] + g[k][2] * dp[2][c];
     for (int c = 0; c < 3; ++c) row[4 + c] = position ? -g[k][c] : 0.0;
-    for (int c = 0; c < 5; ++c) {  // d (7) and CA, NPAE, TF, TX (8..11)
-      row[7 + c] = k == 0   ? da * (geo.pm * dpa[c] - geo.pa * dpm[c])
-                   : k == 1 ? de * (geo.pm * dpe[c] - geo.pe * dpm[c])
-                            : 0.0;
-    }
+    for (int c = 0; c < 5; ++c)  // d (7) and CA, NPAE, TF, TX (8..11)
+      row[7 + c] = k < 2 ? angle_rows[k][c] : 0.0;
     row[12] = k == 2 ? -o.range_scale : 0.0;                   // RC
     row[13] = k == 2 ? -o.range_scale * o.gimbal_range : 0.0;  // RS (a fraction)
     // Turning the reading by da turns the measured frame about z: r(a + da, p) = r(a, Rz(da) p).

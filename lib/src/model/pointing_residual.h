@@ -410,13 +410,14 @@ struct TermsGeometry {
 // (the solve's Jacobian rows, the classifications, the w-tests) goes through here, so that they
 // see the same residuals to the bit. `geometry` (may be null) receives the intermediates.
 // Returns the number of residuals.
-inline int EvaluateTermsResiduals(const PointingObservation& o, const double* q, const double* t,
-                                  const double* d, const double* terms, const double* range_terms,
-                                  const AxisFrame<double>& frame, double* residuals,
-                                  TermsGeometry* geometry = nullptr) {
-  TermsGeometry local;
-  TermsGeometry& g = geometry != nullptr ? *geometry : local;
-  PointForUnitQuaternion(o, q, t, g.p, g.v_cross_x);
+// The same residuals at the predicted point g->p (gimbal frame, already set): the rigorous measured
+// direction and its tangents into *g, the gnomonic angles and, with a range, |p| against the true
+// range rho (1 + RS) + RC, whitened. The network's readings (their target a parameter,
+// network_schur.cc) and EvaluateTermsResiduals() share it.
+inline int TermsResidualsAtPoint(const PointingObservation& o, const double* d, const double* terms,
+                                 const double* range_terms, const AxisFrame<double>& frame,
+                                 double* residuals, TermsGeometry* geometry) {
+  TermsGeometry& g = *geometry;
   TermsDirectionAndTangents(o, frame, d[0], terms, g.m, g.ta, g.te, g.true_e, &g.inv_h);
   const double* p = g.p;
   g.pm = p[0] * g.m[0] + p[1] * g.m[1] + p[2] * g.m[2];
@@ -434,6 +435,16 @@ inline int EvaluateTermsResiduals(const PointingObservation& o, const double* q,
   residuals[2] = (g.norm - true_range) * o.range_scale;
   ApplyElevationWhitening(o, 3, 1, residuals);
   return 3;
+}
+
+inline int EvaluateTermsResiduals(const PointingObservation& o, const double* q, const double* t,
+                                  const double* d, const double* terms, const double* range_terms,
+                                  const AxisFrame<double>& frame, double* residuals,
+                                  TermsGeometry* geometry = nullptr) {
+  TermsGeometry local;
+  TermsGeometry& g = geometry != nullptr ? *geometry : local;
+  PointForUnitQuaternion(o, q, t, g.p, g.v_cross_x);
+  return TermsResidualsAtPoint(o, d, terms, range_terms, frame, residuals, &g);
 }
 
 // The derivatives of an AxisFrame over CA (u does not depend on it) and NPAE (b does not).
@@ -495,6 +506,22 @@ inline void TermsDirectionDerivatives(const PointingObservation& o, const AxisFr
     out[r][2] = d3[r][2];
     out[r][3] = -o.cos_el * d3[r][0];
     out[r][4] = -cot * d3[r][0];
+  }
+}
+
+// The angle residuals' derivatives (before the elevation's whitening) over the measured
+// direction's 5 parameters d, CA, NPAE, TF, TX (per radian) at g: from TermsDirectionDerivatives(),
+// d atan2(y, x) = (x dy - y dx) / (x^2 + y^2). rows[0]: the azimuth's, rows[1]: the elevation's.
+inline void TermsAngleRows(const PointingObservation& o, const AxisFrame<double>& f,
+                           const AxisFrameDerivatives& df, const TermsGeometry& g,
+                           double rows[2][5]) {
+  double dpa[5], dpe[5], dpm[5];
+  TermsDirectionDerivatives(o, f, df, g, dpa, dpe, dpm);
+  const double da = o.angle_scale / (g.pa * g.pa + g.pm * g.pm);
+  const double de = o.angle_scale / (g.pe * g.pe + g.pm * g.pm);
+  for (int c = 0; c < 5; ++c) {
+    rows[0][c] = da * (g.pm * dpa[c] - g.pa * dpm[c]);
+    rows[1][c] = de * (g.pm * dpe[c] - g.pe * dpm[c]);
   }
 }
 

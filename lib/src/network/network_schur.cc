@@ -72,43 +72,29 @@ TrackerFrame FrameOf(const NetworkTracker& tracker, const Theta& theta) {
 
 namespace {
 
-// LineariseReading() with terms: the measured direction is the rigorous one of the reading
-// (pointing_residual.h's EvaluateTermsResiduals(), whose rows EvaluateTermsRows() writes for
-// calibrate), p = R^T M (X - nominal) - T, the true range rho (1 + RS) + RC.
+// LineariseReading() with terms: p = R^T M (X - nominal) - T against the reading's rigorous
+// direction, and the true range rho (1 + RS) + RC; the residuals and the direction's rows are
+// calibrate's (pointing_residual.h's TermsResidualsAtPoint() and TermsAngleRows()).
 int LineariseReadingWithTerms(const TrackerFrame& f, const PointingObservation& o,
                               const Eigen::Vector3d& local, ReadingRows* out, bool jacobians) {
   TermsGeometry g;
   const Eigen::Vector3d pv = f.rt * local - Eigen::Map<const Eigen::Vector3d>(f.t);
   for (int k = 0; k < 3; ++k) g.p[k] = pv[k];
-  TermsDirectionAndTangents(o, f.frame, f.d_rad, f.terms_rad, g.m, g.ta, g.te, g.true_e, &g.inv_h);
-  g.pm = pv.dot(Eigen::Map<const Eigen::Vector3d>(g.m));
-  g.pa = g.p[0] * g.ta[0] + g.p[1] * g.ta[1];
-  g.pe = pv.dot(Eigen::Map<const Eigen::Vector3d>(g.te));
-  const double s = o.angle_scale;
-  out->r[0] = SmallAngleAtan2(g.pa, g.pm) * s;
-  out->r[1] = SmallAngleAtan2(g.pe, g.pm) * s;
-  const bool range = o.has_range;
-  out->rows = range ? 3 : 2;
-  g.norm = range ? pv.norm() : 0.0;
-  if (range)
-    out->r[2] =
-        (g.norm - (o.gimbal_range * (1.0 + f.range_terms[1]) + f.range_terms[0])) * o.range_scale;
+  out->rows = TermsResidualsAtPoint(o, &f.d_rad, f.terms_rad, f.range_terms, f.frame, out->r, &g);
   if (!jacobians) return out->rows;
+  const double s = o.angle_scale;
+  const bool range = out->rows == 3;
   double grad[3][3];
   GnomonicGradientInPoint(g.p, g.m, g.ta, g.te, g.pa, g.pe, g.pm, s, range, g.norm, o.range_scale,
                           grad);
-  // d (pa, pe, pm) over d, CA, NPAE, TF, TX (per radian); d atan2(y, x) = (x dy - y dx) / r^2.
-  double dpa[5], dpe[5], dpm[5];
-  TermsDirectionDerivatives(o, f.frame, f.frame_derivatives, g, dpa, dpe, dpm);
-  const double da = s / (g.pa * g.pa + g.pm * g.pm), de = s / (g.pe * g.pe + g.pm * g.pm);
+  double angle_rows[2][5];  // d r_az, d r_el / d (d, CA, NPAE, TF, TX), per radian
+  TermsAngleRows(o, f.frame, f.frame_derivatives, g, angle_rows);
   const Eigen::Vector3d d_angle[3] = {f.drt[0] * local, f.drt[1] * local, f.drt[2] * local};
   for (int i = 0; i < out->rows; ++i) {
     const Eigen::Map<const Eigen::Vector3d> gi(grad[i]);
     const Eigen::Vector3d gx = f.rt_m.transpose() * gi;
-    double direction[5] = {};  // d r_i / d (d, CA, NPAE, TF, TX), per radian
-    for (int c = 0; c < 5 && i < 2; ++c)
-      direction[c] =
-          i == 0 ? da * (g.pm * dpa[c] - g.pa * dpm[c]) : de * (g.pm * dpe[c] - g.pe * dpm[c]);
+    const double zero[5] = {};
+    const double* direction = i < 2 ? angle_rows[i] : zero;
     for (int k = 0; k < 3; ++k) {
       out->jx[i][k] = gx[k];
       out->jt[i][k] = gi.dot(d_angle[k]);

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
+#include <sstream>
 
 #include "eocal/calibration_json.h"
 #include "eocal/geodetic.h"
@@ -150,19 +151,14 @@ Eigen::Matrix3d LocalFromSite(const LocalGeodeticFrame& site, const Eigen::Vecto
 // The tracker's `terms` column: a term list as calibrate's --terms (CA NPAE TF TX RC RS here,
 // separated by commas or spaces; a comma needs the field quoted).
 void TrackerTerms(Table* t, NetworkTracker* k) {
-  // Spaces separate names as commas do ("CA NPAE RC", "CA, NPAE").
+  // Spaces separate names as commas do ("CA NPAE RC", "CA, NPAE"): --terms' list of them.
   std::string list = t->Text("terms");
-  std::replace(list.begin(), list.end(), '\t', ' ');
   std::replace(list.begin(), list.end(), ',', ' ');
-  std::string names;
-  for (size_t start = 0; start < list.size();) {
-    const size_t end = std::min(list.find(' ', start), list.size());
-    if (end > start) names += (names.empty() ? "" : ",") + list.substr(start, end - start);
-    start = end + 1;
-  }
-  list = names;
+  std::istringstream words(list);
+  std::string name, names;
+  while (words >> name) names += (names.empty() ? "" : ",") + name;
   std::string error;
-  if (!ParseTermList(list, &k->terms, &error))
+  if (!ParseTermList(names, &k->terms, &error))
     t->Fail("terms", error.c_str(), "list terms as --terms does: CA NPAE TF TX RC RS");
   const std::string problem = NetworkTermsProblem(k->terms, k->convention);
   if (!problem.empty())
@@ -465,8 +461,7 @@ std::string FormatNetworkTargetsCsv(const Network& network) {
 
 std::string FormatNetworkTrackersCsv(const Network& network) {
   // The `terms` column when a tracker has terms, its names separated by spaces.
-  bool terms = false;
-  for (const NetworkTracker& k : network.trackers) terms = terms || !k.terms.empty();
+  const bool terms = internal::TrackerBlockSize(network) > kNumParameters;
   std::string out = "tracker,e_m,n_m,u_m,azimuth,sigma_arcsec,sigma_range_m";
   out += terms ? ",terms\n" : "\n";
   for (const NetworkTracker& k : network.trackers) {

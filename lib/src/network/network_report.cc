@@ -10,6 +10,7 @@
 
 #include "eocal/angles.h"
 #include "eocal/version.h"
+#include "network/network_internal.h"
 #include "report/svg_plot.h"
 
 namespace eocal {
@@ -41,11 +42,6 @@ void WriteVerdict(const NetworkResult& result, Html& h) {
   h << "</div>\n";
 }
 
-bool AnyTrackerTerms(const Network& network) {
-  return std::any_of(network.trackers.begin(), network.trackers.end(),
-                     [](const NetworkTracker& t) { return !t.terms.empty(); });
-}
-
 // A tracker's terms, value and sigma in their units ("CA 25.1 &#177; 1.2&#8243;, RC ...").
 std::string TermsText(const NetworkTrackerResult& r, const std::string& length_unit) {
   std::string out;
@@ -61,10 +57,11 @@ std::string TermsText(const NetworkTrackerResult& r, const std::string& length_u
 
 void WriteTrackers(const Network& network, const NetworkResult& result, Html& h) {
   const std::string u = XmlEscape(network.length_unit);
+  const bool terms = internal::TrackerBlockSize(network) > kNumParameters;  // a terms column
   h << "<h2>Trackers</h2>\n<table><tr><th class=\"l\">tracker</th><th>nominal e, n, u (" << u
     << ")</th><th>roll (deg)</th><th>pitch (deg)</th><th>yaw (deg)</th><th>T (" << u
     << ")</th><th>pitch offset d (deg)</th><th>readings</th><th>sky RMS (arcsec)</th>"
-    << (AnyTrackerTerms(network) ? "<th>terms</th>" : "") << "</tr>\n";
+    << (terms ? "<th>terms</th>" : "") << "</tr>\n";
   for (size_t k = 0; k < network.trackers.size(); ++k) {
     const NetworkTracker& t = network.trackers[k];
     const NetworkTrackerResult& r = result.trackers[k];
@@ -81,7 +78,7 @@ void WriteTrackers(const Network& network, const NetworkResult& result, Html& h)
       << Num(sigma(5), "%.2g") << "</td><td>" << Num(p[6], "%.7f") << " &#177; "
       << Num(sigma(6) * 3600, "%.2g") << "&#8243;</td><td>" << r.num_observations << "</td><td>"
       << Num(r.sky_rms_arcsec, "%.3f") << "</td>";
-    if (AnyTrackerTerms(network)) h << "<td>" << TermsText(r, network.length_unit) << "</td>";
+    if (terms) h << "<td>" << TermsText(r, network.length_unit) << "</td>";
     h << "</tr>\n";
   }
   h << "</table>\n";

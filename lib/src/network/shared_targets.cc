@@ -41,16 +41,12 @@ std::optional<InertOption> FindOptionInertWithTargets(const CalibrateOptions& op
                        "them (terms auto)",
                        "list the terms (CA NPAE TF TX RC RS), or choose them without a targets "
                        "file"};
-  for (int t : options.refine.terms)
-    if (IsFirstOrderTerm(t))
-      return InertOption{"terms",
-                         "targets",
-                         "",
-                         "",
-                         "",
-                         std::string("the first-order term ") + TermName(t) +
-                             " is not a term of the shared targets' adjustment",
-                         "fit the rigorous terms CA NPAE TF TX RC RS"};
+  // The network's rule on terms (the convention's part is the survey's, checked when it is read).
+  const std::string problem =
+      NetworkTermsProblem(options.refine.terms, AzimuthConvention::kNorthClockwise);
+  if (!problem.empty())
+    return InertOption{
+        "terms", "targets", "", "", "", problem, "fit the rigorous terms CA NPAE TF TX RC RS"};
   if (options.method != Method::kCeres)
     return InertOption{"method",
                        "targets",

@@ -5,7 +5,6 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <array>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -859,39 +858,28 @@ py::dict SimulateSiteInto(const std::string& output_dir, const eocal::SiteSimula
   return d;
 }
 
+// simulate_site()'s keywords: the flags', the term flags among them (None: not given).
 py::dict SimulateSitePy(const std::string& output_dir, int num_trackers, int num_targets,
                         double known_fraction, double target_sigma_m, double min_range_m,
                         double max_range_m, double min_el_deg, double max_el_deg,
                         double angle_noise_arcsec, double range_noise_m, bool gimbal_ranges,
                         double outlier_fraction, double outlier_size_deg, int sightings,
-                        const std::array<std::optional<double>, eocal::kNumTerms>& terms,
+                        std::optional<double> ca_arcsec, std::optional<double> npae_arcsec,
+                        std::optional<double> tf_arcsec, std::optional<double> tx_arcsec,
+                        std::optional<double> rc_m, std::optional<double> rs_ppm,
                         std::uint64_t seed) {
   eocal::SiteSimulationOptions o;
-  for (int t = 0; t < eocal::kNumTerms; ++t)
-    if (terms[t]) o.terms.emplace_back(t, *terms[t]);
   o.num_trackers = num_trackers, o.num_targets = num_targets, o.known_fraction = known_fraction;
   o.target_sigma = target_sigma_m, o.min_range = min_range_m, o.max_range = max_range_m;
   o.min_el_deg = min_el_deg, o.max_el_deg = max_el_deg;
   o.angle_noise_arcsec = angle_noise_arcsec, o.range_noise = range_noise_m;
   o.ranges = gimbal_ranges, o.outlier_fraction = outlier_fraction;
   o.outlier_size_deg = outlier_size_deg, o.sightings = sightings, o.seed = seed;
+  const std::optional<double> terms[eocal::kNumTerms] = {ca_arcsec, npae_arcsec, tf_arcsec,
+                                                         tx_arcsec, rc_m,        rs_ppm};
+  for (int t = 0; t < eocal::kNumTerms; ++t)
+    if (terms[t]) o.terms.emplace_back(t, *terms[t]);
   return SimulateSiteInto(output_dir, o);
-}
-
-// simulate_site()'s keywords, the term flags among them (None: not given).
-py::dict SimulateSiteWithTerms(const std::string& output_dir, int num_trackers, int num_targets,
-                               double known_fraction, double target_sigma_m, double min_range_m,
-                               double max_range_m, double min_el_deg, double max_el_deg,
-                               double angle_noise_arcsec, double range_noise_m, bool gimbal_ranges,
-                               double outlier_fraction, double outlier_size_deg, int sightings,
-                               std::optional<double> ca_arcsec, std::optional<double> npae_arcsec,
-                               std::optional<double> tf_arcsec, std::optional<double> tx_arcsec,
-                               std::optional<double> rc_m, std::optional<double> rs_ppm,
-                               std::uint64_t seed) {
-  return SimulateSitePy(output_dir, num_trackers, num_targets, known_fraction, target_sigma_m,
-                        min_range_m, max_range_m, min_el_deg, max_el_deg, angle_noise_arcsec,
-                        range_noise_m, gimbal_ranges, outlier_fraction, outlier_size_deg, sightings,
-                        {ca_arcsec, npae_arcsec, tf_arcsec, tx_arcsec, rc_m, rs_ppm}, seed);
 }
 
 void BindNetwork(py::module_& m) {
@@ -933,7 +921,7 @@ tracker's terms are trackers.csv's `terms`), "tracker_covariance_names" (its row
         py::arg("loss") = "cauchy", py::arg("threads") = 0, py::arg("site") = py::none(),
         py::arg("w_test_alpha") = 0.001, py::arg("test_power") = 0.8, py::arg("refit") = py::none(),
         py::arg("report") = "");
-  m.def("simulate_site", &SimulateSiteWithTerms, R"doc(
+  m.def("simulate_site", &SimulateSitePy, R"doc(
 simulate_site(output_dir, *, num_trackers=3, num_targets=50, known_fraction=1/3,
               target_sigma_m=0, min_range_m=300, max_range_m=5000, min_el_deg=-2, max_el_deg=45,
               angle_noise_arcsec=5, range_noise_m=0.3, gimbal_ranges=True, outlier_fraction=0,
